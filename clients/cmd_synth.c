@@ -1,0 +1,11 @@
+/* gait synth (stub until its issue lands) */
+#include <stdio.h>
+
+#include "commands.h"
+
+int gait_cmd_synth(int argc, char **argv)
+{
+    (void)argc;
+    fprintf(stderr, "gait %s: not implemented yet\n", argv[0]);
+    return GAIT_EXIT_FAIL;
+}

@@ -1,0 +1,60 @@
+/* gait: the command-line client of gaitid. One binary, subcommands. */
+#include <stdio.h>
+#include <string.h>
+
+#include "gait/error.h"
+#include "commands.h"
+
+static const struct {
+    const char *name;
+    gait_cmd_fn fn;
+    const char *help;
+} commands[] = {
+    { "inspect", gait_cmd_inspect, "show what a trial file holds (points, forces, events, strides)" },
+    { "sim", gait_cmd_sim, "simulate steps with the MPC gait model, compare with a recording" },
+    { "invdyn", gait_cmd_invdyn, "joint moments, powers, energy criteria of a trial" },
+    { "eval", gait_cmd_eval, "identification and deviation figures on a dataset" },
+    { "synth", gait_cmd_synth, "a synthetic population of walkers from the simulator" },
+    { "enroll", gait_cmd_enroll, "enroll a subject with gaitd" },
+    { "identify", gait_cmd_identify, "identify the walker of a trial file with gaitd" },
+    { "list", gait_cmd_list, "list the subjects in gaitd's gallery" },
+    { "show", gait_cmd_show, "show one subject of the gallery" },
+    { "delete", gait_cmd_delete, "delete a subject from the gallery" },
+    { "watch", gait_cmd_watch, "print live identification results" },
+    { "status", gait_cmd_status, "gaitd's counters and health" },
+    { "replay", gait_cmd_replay, "publish recorded trials as live capture streams" },
+    { "demo", gait_cmd_demo, "run the end-to-end demo on built-in defaults" },
+};
+
+static void usage(FILE *f)
+{
+    fprintf(f, "usage: gait COMMAND [OPTIONS] ...\n\ncommands:\n");
+    for (size_t i = 0; i < sizeof commands / sizeof commands[0]; i++)
+        fprintf(f, "  %-9s %s\n", commands[i].name, commands[i].help);
+    fprintf(f,
+            "\n`gait COMMAND --help` describes each command.\n"
+            "exit codes: 0 ok, 1 failed, 2 usage, 3 no daemon answered, 4 not found,\n"
+            "            5 refused by the daemon, 6 walker not recognised\n");
+}
+
+int main(int argc, char **argv)
+{
+    if (argc < 2) {
+        usage(stderr);
+        return GAIT_EXIT_USAGE;
+    }
+    if (!strcmp(argv[1], "--help") || !strcmp(argv[1], "-h") || !strcmp(argv[1], "help")) {
+        usage(stdout);
+        return GAIT_EXIT_OK;
+    }
+    if (!strcmp(argv[1], "--version")) {
+        printf("gait %s\n", gait_version());
+        return GAIT_EXIT_OK;
+    }
+    for (size_t i = 0; i < sizeof commands / sizeof commands[0]; i++)
+        if (!strcmp(argv[1], commands[i].name))
+            return commands[i].fn(argc - 1, argv + 1);
+    fprintf(stderr, "gait: unknown command '%s'\n\n", argv[1]);
+    usage(stderr);
+    return GAIT_EXIT_USAGE;
+}

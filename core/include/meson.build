@@ -1,0 +1,1 @@
+install_subdir('gait', install_dir : get_option('includedir'))

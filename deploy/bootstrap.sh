@@ -1,0 +1,81 @@
+#!/usr/bin/env bash
+# gaitid bootstrap: install the Debian packages, build, then run either the
+# demo (`demo`, README command 1) or the whole test suite (`test`, README
+# command 2, called by .ci/run).
+#
+#   bash deploy/bootstrap.sh demo     # install, build, run the end-to-end demo
+#   bash deploy/bootstrap.sh test     # install, build, run every test suite
+#
+# Environment: GAIT_DATA (real data, default ../shared/data when present),
+# GAIT_BUILD (build folder, default build), GAIT_SKIP_APT=1 to skip apt,
+# GAIT_NO_SANITIZE=1 to skip the ASan+UBSan pass of `test`.
+set -euo pipefail
+here=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+cd "$here"
+mode=${1:-demo}
+build=${GAIT_BUILD:-build}
+
+if [ -z "${GAIT_DATA:-}" ] && [ -d "$here/../shared/data" ]; then
+  export GAIT_DATA="$here/../shared/data"
+fi
+# Every DDS process we start uses the loopback-only configuration.
+export CYCLONEDDS_URI="file://$here/deploy/cyclonedds/loopback.xml"
+
+install_packages() {
+  [ "${GAIT_SKIP_APT:-0}" = 1 ] && return 0
+  local sudo=""
+  [ "$(id -u)" -ne 0 ] && sudo="sudo"
+  # shellcheck disable=SC2046
+  local want missing=()
+  while read -r want; do
+    [ -z "$want" ] && continue
+    dpkg-query -W -f='${Status}' "$want" 2>/dev/null | grep -q "install ok installed" || missing+=("$want")
+  done < deploy/debian-packages.txt
+  if [ ${#missing[@]} -gt 0 ]; then
+    echo "bootstrap: installing ${missing[*]}"
+    $sudo apt-get update -qq
+    DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}"
+  fi
+}
+
+configure() { # dir extra-args...
+  local dir=$1; shift
+  if [ -f "$dir/build.ninja" ]; then
+    meson setup --reconfigure "$dir" "$@" >/dev/null
+  else
+    meson setup "$dir" "$@" >/dev/null
+  fi
+}
+
+install_packages
+case "$mode" in
+  demo)
+    configure "$build"
+    ninja -C "$build"
+    exec "$build/clients/gait" demo
+    ;;
+  test)
+    werror=-Dwerror=true
+    configure "$build" $werror
+    ninja -C "$build"
+    status=0
+    meson test -C "$build" --print-errorlogs --num-processes 2 || status=1
+    if [ "${GAIT_NO_SANITIZE:-0}" != 1 ]; then
+      # Address + undefined behaviour sanitizers over the unit, data and fuzz
+      # suites (integration and benchmarks run in the plain build only).
+      configure "$build-asan" $werror -Db_sanitize=address,undefined -Db_lundef=false -Dbenchmarks=false
+      ninja -C "$build-asan"
+      meson test -C "$build-asan" --print-errorlogs --num-processes 2 --suite unit --suite data --suite fuzz || status=1
+    fi
+    exit $status
+    ;;
+  bench)
+    configure "$build" -Dbuildtype=release -Db_ndebug=true
+    ninja -C "$build"
+    meson test -C "$build" --benchmark --verbose
+    ;;
+  *)
+    echo "usage: bash deploy/bootstrap.sh demo|test|bench" >&2
+    exit 2
+    ;;
+esac

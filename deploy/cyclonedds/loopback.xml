@@ -1,0 +1,45 @@
+<?xml version="1.0" encoding="UTF-8" ?>
+<!--
+  gaitid: Cyclone DDS configuration for tests, the demo and benchmarks.
+
+  Loopback only: the interface is `lo`, multicast is off and discovery is
+  unicast to 127.0.0.1, so nothing leaves the machine. Every process that
+  gaitid's tests, demo or benchmarks start uses this file through
+  CYCLONEDDS_URI=file://.../loopback.xml and a domain id of its own
+  (ROS_DOMAIN_ID-like isolation: each test picks a distinct id).
+
+  Cyclone's built-in default multicasts SPDP on the first external
+  interface; never run gaitid's processes without a configuration.
+-->
+<CycloneDDS xmlns="https://cdds.io/config"
+            xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance"
+            xsi:schemaLocation="https://cdds.io/config https://raw.githubusercontent.com/eclipse-cyclonedds/cyclonedds/master/etc/cyclonedds.xsd">
+  <Domain Id="any">
+    <General>
+      <Interfaces>
+        <NetworkInterface name="lo" />
+      </Interfaces>
+      <AllowMulticast>false</AllowMulticast>
+      <MaxMessageSize>65500B</MaxMessageSize>
+    </General>
+    <Discovery>
+      <!-- Unicast discovery needs a participant index per process: each
+           process takes the lowest free one, and peers are probed on the
+           ports of indices 0..MaxAutoParticipantIndex. -->
+      <ParticipantIndex>auto</ParticipantIndex>
+      <MaxAutoParticipantIndex>60</MaxAutoParticipantIndex>
+      <Peers>
+        <Peer address="127.0.0.1" />
+      </Peers>
+    </Discovery>
+    <Internal>
+      <Watermarks>
+        <WhcHigh>500kB</WhcHigh>
+      </Watermarks>
+    </Internal>
+    <Tracing>
+      <Verbosity>warning</Verbosity>
+      <OutputFile>stderr</OutputFile>
+    </Tracing>
+  </Domain>
+</CycloneDDS>

@@ -1,0 +1,13 @@
+# proto/: the IDL of every DDS topic; idlc generates C that daemon and
+# clients link. Nothing else crosses the wire.
+gait_idl = custom_target('gait_idl',
+  input : 'gait.idl',
+  output : ['gait.c', 'gait.h'],
+  command : [idlc, '-o', '@OUTDIR@', '@INPUT@'])
+gaitproto_lib = static_library('gaitproto', gait_idl,
+  dependencies : [ddsc_dep],
+  c_args : cc.get_supported_arguments(['-Wno-missing-prototypes', '-Wno-pedantic', '-Wno-missing-field-initializers']))
+gaitproto_dep = declare_dependency(link_with : gaitproto_lib,
+  sources : gait_idl[1],
+  include_directories : include_directories('.'),
+  dependencies : [ddsc_dep])

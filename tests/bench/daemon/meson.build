@@ -1,0 +1,1 @@
+# bench tests of daemon: test(..., suite : ['bench', 'daemon'], timeout : ...)

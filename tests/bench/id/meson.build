@@ -1,0 +1,1 @@
+# bench tests of id: test(..., suite : ['bench', 'id'], timeout : ...)

@@ -1,0 +1,1 @@
+# bench tests of kin: test(..., suite : ['bench', 'kin'], timeout : ...)

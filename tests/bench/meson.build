@@ -1,0 +1,6 @@
+# One folder per core area; each owns its meson.build.
+subdir('model')
+subdir('sim')
+subdir('kin')
+subdir('id')
+subdir('daemon')

@@ -1,0 +1,1 @@
+# bench tests of model: test(..., suite : ['bench', 'model'], timeout : ...)

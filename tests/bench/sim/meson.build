@@ -1,0 +1,1 @@
+# bench tests of sim: test(..., suite : ['bench', 'sim'], timeout : ...)

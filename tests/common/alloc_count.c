@@ -1,0 +1,90 @@
+#include "alloc_count.h"
+
+#include <stdatomic.h>
+#include <stddef.h>
+
+#if defined(__SANITIZE_ADDRESS__)
+#define GAIT_NO_INTERPOSE 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define GAIT_NO_INTERPOSE 1
+#endif
+#endif
+
+static atomic_int armed;
+static atomic_long calls;
+
+#ifndef GAIT_NO_INTERPOSE
+extern void *__libc_malloc(size_t);
+extern void *__libc_calloc(size_t, size_t);
+extern void *__libc_realloc(void *, size_t);
+extern void *__libc_memalign(size_t, size_t);
+extern void __libc_free(void *);
+
+void *malloc(size_t n);
+void *calloc(size_t n, size_t m);
+void *realloc(void *p, size_t n);
+void free(void *p);
+int posix_memalign(void **p, size_t a, size_t n);
+void *aligned_alloc(size_t a, size_t n);
+
+void *malloc(size_t n)
+{
+    if (atomic_load(&armed))
+        atomic_fetch_add(&calls, 1);
+    return __libc_malloc(n);
+}
+
+void *calloc(size_t n, size_t m)
+{
+    if (atomic_load(&armed))
+        atomic_fetch_add(&calls, 1);
+    return __libc_calloc(n, m);
+}
+
+void *realloc(void *p, size_t n)
+{
+    if (atomic_load(&armed))
+        atomic_fetch_add(&calls, 1);
+    return __libc_realloc(p, n);
+}
+
+void free(void *p)
+{
+    __libc_free(p);
+}
+
+int posix_memalign(void **p, size_t a, size_t n)
+{
+    if (atomic_load(&armed))
+        atomic_fetch_add(&calls, 1);
+    void *q = __libc_memalign(a, n);
+    if (!q)
+        return 12; /* ENOMEM */
+    *p = q;
+    return 0;
+}
+
+void *aligned_alloc(size_t a, size_t n)
+{
+    if (atomic_load(&armed))
+        atomic_fetch_add(&calls, 1);
+    return __libc_memalign(a, n);
+}
+
+int alloc_count_available(void) { return 1; }
+#else
+int alloc_count_available(void) { return 0; }
+#endif
+
+void alloc_count_arm(void)
+{
+    atomic_store(&calls, 0);
+    atomic_store(&armed, 1);
+}
+
+long alloc_count_disarm(void)
+{
+    atomic_store(&armed, 0);
+    return atomic_load(&calls);
+}

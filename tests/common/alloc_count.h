@@ -1,0 +1,16 @@
+/* Counting allocator for tests: interposes malloc/calloc/realloc/free and
+ * the aligned variants over glibc's, counting calls while armed.
+ *
+ *   alloc_count_arm();  ... code under test ...  long n = alloc_count_disarm();
+ *
+ * alloc_count_available() is 0 under AddressSanitizer (which owns malloc);
+ * tests then skip the check with a message. */
+#ifndef GAIT_ALLOC_COUNT_H
+#define GAIT_ALLOC_COUNT_H
+
+int alloc_count_available(void);
+void alloc_count_arm(void);
+/* Stop counting; returns the number of allocation calls since arm. */
+long alloc_count_disarm(void);
+
+#endif

@@ -1,0 +1,44 @@
+#include "testutil.h"
+
+#include <stdio.h>
+#include <stdlib.h>
+#include <sys/stat.h>
+
+const char *gait_test_data_dir(void)
+{
+    const char *d = getenv("GAIT_DATA");
+    struct stat st;
+    if (!d || !*d) {
+        fprintf(stderr, "SKIP: GAIT_DATA is not set (point it at ../shared/data)\n");
+        return NULL;
+    }
+    if (stat(d, &st) != 0 || !S_ISDIR(st.st_mode)) {
+        fprintf(stderr, "SKIP: GAIT_DATA=%s is not a directory\n", d);
+        return NULL;
+    }
+    return d;
+}
+
+const char *gait_test_data_path(char *buf, size_t cap, const char *rel)
+{
+    const char *d = gait_test_data_dir();
+    if (!d)
+        return NULL;
+    snprintf(buf, cap, "%s/%s", d, rel);
+    return buf;
+}
+
+void gait_test_require_data(void)
+{
+    if (!gait_test_data_dir())
+        exit(GAIT_TEST_SKIP);
+}
+
+double gait_test_rand(unsigned long long *s, double lo, double hi)
+{
+    *s ^= *s >> 12;
+    *s ^= *s << 25;
+    *s ^= *s >> 27;
+    unsigned long long r = *s * 2685821657736338717ULL;
+    return lo + (hi - lo) * (double)(r >> 11) / 9007199254740992.0;
+}

@@ -1,0 +1,1 @@
+# data tests of dyn: test(..., suite : ['data', 'dyn'], timeout : ...)

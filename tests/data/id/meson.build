@@ -1,0 +1,1 @@
+# data tests of id: test(..., suite : ['data', 'id'], timeout : ...)

@@ -1,0 +1,1 @@
+# data tests of io: test(..., suite : ['data', 'io'], timeout : ...)

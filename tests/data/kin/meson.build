@@ -1,0 +1,1 @@
+# data tests of kin: test(..., suite : ['data', 'kin'], timeout : ...)

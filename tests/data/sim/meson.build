@@ -1,0 +1,1 @@
+# data tests of sim: test(..., suite : ['data', 'sim'], timeout : ...)

@@ -1,0 +1,1 @@
+# Fuzz targets: libFuzzer when -Dfuzzing=true (clang), else a corpus-replay driver run as tests.

@@ -1,0 +1,1 @@
+# Integration tests: the real gaitd, real DDS on loopback, a domain id each.

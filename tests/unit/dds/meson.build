@@ -1,0 +1,1 @@
+# unit tests of dds: test(..., suite : ['unit', 'dds'], timeout : ...)

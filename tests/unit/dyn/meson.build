@@ -1,0 +1,1 @@
+# unit tests of dyn: test(..., suite : ['unit', 'dyn'], timeout : ...)

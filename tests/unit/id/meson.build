@@ -1,0 +1,1 @@
+# unit tests of id: test(..., suite : ['unit', 'id'], timeout : ...)

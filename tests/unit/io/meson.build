@@ -1,0 +1,1 @@
+# unit tests of io: test(..., suite : ['unit', 'io'], timeout : ...)

@@ -1,0 +1,1 @@
+# unit tests of kin: test(..., suite : ['unit', 'kin'], timeout : ...)

@@ -1,0 +1,1 @@
+# unit tests of model: test(..., suite : ['unit', 'model'], timeout : ...)

@@ -1,0 +1,1 @@
+# unit tests of sim: test(..., suite : ['unit', 'sim'], timeout : ...)
