@@ -1,11 +1,777 @@
-/* gait demo (stub until its issue lands) */
+#define _XOPEN_SOURCE 700 /* nftw */
+/* gait demo: the end-to-end demonstration (README command 1).
+ *
+ * Starts gaitd (the built binary next to this one, or $GAITD) in a
+ * temporary state directory on loopback DDS, enrolls a population (Run1 of
+ * every Kinect subject when GAIT_DATA is set; otherwise built-in synthetic
+ * walkers, clearly marked), replays the probe walks (Run2) as live streams,
+ * prints who was recognised with scores and deviations, and stops gaitd
+ * cleanly (SIGTERM to its PID, wait, remove the directory). */
+#include <errno.h>
+#include <fcntl.h>
+#include <ftw.h>
+#include <limits.h>
+#include <math.h>
+#include <poll.h>
+#include <signal.h>
 #include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/socket.h>
+#include <sys/stat.h>
+#include <sys/un.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include "gait_proto.h"
 
 #include "commands.h"
+#include "ddsclient.h"
+#include "gait/kinect.h"
+#include "replay.h"
+#include "synthwalk.h"
+
+#define DEMO_DOMAIN 17
+#define DEMO_MAX 64
+
+typedef struct demo_subject {
+    char id[64];          /* gallery id ("sub3", "synth03") */
+    gait_trial *gallery;  /* enrollment walk */
+    gait_trial *probe;    /* probe walk (NULL when missing) */
+    char gallery_path[GAIT_KINECT_PATH_MAX];
+    char probe_path[GAIT_KINECT_PATH_MAX];
+    int enrolled;
+    int n_enroll_strides;
+    /* aggregated live results of the probe stream */
+    int n_results, n_match, n_correct;
+    char best[64];
+    double best_score_sum;
+    int best_votes;
+    double gps_sum, gdi_sum;
+    int n_gps, n_gdi;
+    double dev_z[8][3];   /* channel x side: sum of z */
+    int dev_n[8][3];
+} demo_subject;
+
+static pid_t demo_gaitd_pid;
+static char demo_dir[PATH_MAX];
+static int demo_keep;
+
+static void demo_help(FILE *f)
+{
+    fprintf(f,
+            "usage: gait demo [OPTIONS]\n"
+            "End-to-end demo: start gaitd in a temporary state directory on loopback DDS,\n"
+            "enroll a population, replay probe walks as live streams, print who was\n"
+            "recognised (scores, deviations), stop gaitd. Uses the Kinect data of\n"
+            "$GAIT_DATA/kinect-ucalgary (Run1 enrolled, Run2 probes) when present,\n"
+            "otherwise built-in synthetic walkers (a marked fallback).\n"
+            "  --domain N        DDS domain (default %d)\n"
+            "  --data DIR        kinect-ucalgary folder (default $GAIT_DATA/kinect-ucalgary)\n"
+            "  --synthetic       use the built-in synthetic walkers even when data exists\n"
+            "  --subjects N      at most N subjects (default all, synthetic: 12)\n"
+            "  --rate X          probe replay speed (default 1 = real time)\n"
+            "  --gaitd PATH      the daemon binary (default $GAITD, else ../daemon/gaitd\n"
+            "                    next to this binary)\n"
+            "  --keep            keep the state directory\n"
+            "  --json            one JSON object per probe on stdout, then a summary\n"
+            "  --timeout S       wait for gaitd and replies (default 20)\n"
+            "Without CYCLONEDDS_URI the demo uses deploy/cyclonedds/loopback.xml and refuses\n"
+            "to start DDS when that file cannot be found.\n"
+            "exit: 0 when gaitd ran, enrolled and answered for the probes and stopped cleanly.\n",
+            DEMO_DOMAIN);
+}
+
+/* ------------------------------------------------------------ gaitd child */
+
+static int rm_one(const char *path, const struct stat *sb, int flag, struct FTW *ftw)
+{
+    (void)sb;
+    (void)flag;
+    (void)ftw;
+    return remove(path);
+}
+
+static void demo_cleanup(void)
+{
+    if (demo_gaitd_pid > 0) {
+        kill(demo_gaitd_pid, SIGKILL);
+        waitpid(demo_gaitd_pid, NULL, 0);
+        demo_gaitd_pid = 0;
+    }
+    if (demo_dir[0] && !demo_keep)
+        nftw(demo_dir, rm_one, 16, FTW_DEPTH | FTW_PHYS);
+    demo_dir[0] = 0;
+}
+
+static void demo_on_signal(int sig)
+{
+    gr_request_stop();
+    if (demo_gaitd_pid > 0)
+        kill(demo_gaitd_pid, SIGTERM);
+    signal(sig, SIG_DFL);
+}
+
+static int find_gaitd(const char *opt, char *out, size_t cap)
+{
+    const char *env = getenv("GAITD");
+    if (opt && *opt) {
+        snprintf(out, cap, "%s", opt);
+    } else if (env && *env) {
+        snprintf(out, cap, "%s", env);
+    } else {
+        char exe[PATH_MAX];
+        ssize_t n = readlink("/proc/self/exe", exe, sizeof exe - 1);
+        if (n <= 0)
+            return -1;
+        exe[n] = 0;
+        char *slash = strrchr(exe, '/');
+        if (!slash)
+            return -1;
+        *slash = 0;
+        snprintf(out, cap, "%.4000s/../daemon/gaitd", exe);
+        if (access(out, X_OK) != 0)
+            snprintf(out, cap, "%.4000s/gaitd", exe); /* installed side by side */
+    }
+    return access(out, X_OK) == 0 ? 0 : -1;
+}
+
+/* Start gaitd; readiness comes on our NOTIFY_SOCKET (sd_notify READY=1). */
+static int start_gaitd(const char *exe, int domain, const char *dir, const char *normative,
+                       int *notify_fd)
+{
+    char state[PATH_MAX + 32], logp[PATH_MAX + 32], sock[PATH_MAX + 32], dom[16];
+    snprintf(state, sizeof state, "%s/state", dir);
+    snprintf(logp, sizeof logp, "%s/gaitd.log", dir);
+    snprintf(sock, sizeof sock, "%s/notify", dir);
+    snprintf(dom, sizeof dom, "%d", domain);
+    if (mkdir(state, 0700) != 0)
+        return -1;
+    *notify_fd = -1;
+    struct sockaddr_un sa;
+    memset(&sa, 0, sizeof sa);
+    sa.sun_family = AF_UNIX;
+    if (strlen(sock) < sizeof sa.sun_path) {
+        snprintf(sa.sun_path, sizeof sa.sun_path, "%s", sock);
+        int fd = socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+        if (fd >= 0 && bind(fd, (struct sockaddr *)&sa, sizeof sa) == 0)
+            *notify_fd = fd;
+        else if (fd >= 0)
+            close(fd);
+    }
+    int logfd = open(logp, O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+    if (logfd < 0)
+        return -1;
+    pid_t pid = fork();
+    if (pid < 0) {
+        close(logfd);
+        return -1;
+    }
+    if (pid == 0) {
+        dup2(logfd, 1);
+        dup2(logfd, 2);
+        if (*notify_fd >= 0)
+            setenv("NOTIFY_SOCKET", sock, 1);
+        else
+            unsetenv("NOTIFY_SOCKET");
+        const char *argv[] = { exe, "--no-config", "--domain_id", dom, "--state_dir", state,
+                               "--max_streams", "64",
+                               normative ? "--normative_file" : NULL, normative, NULL };
+        execv(exe, (char *const *)argv);
+        fprintf(stderr, "exec %s: %s\n", exe, strerror(errno));
+        _exit(127);
+    }
+    close(logfd);
+    demo_gaitd_pid = pid;
+    return 0;
+}
+
+static void dump_log(void)
+{
+    char logp[PATH_MAX + 32];
+    snprintf(logp, sizeof logp, "%s/gaitd.log", demo_dir);
+    FILE *f = fopen(logp, "r");
+    if (!f)
+        return;
+    fseek(f, 0, SEEK_END);
+    long sz = ftell(f);
+    fseek(f, sz > 4000 ? sz - 4000 : 0, SEEK_SET);
+    fprintf(stderr, "---- gaitd log (%s, last lines) ----\n", logp);
+    char buf[4096];
+    size_t n;
+    while ((n = fread(buf, 1, sizeof buf, f)) > 0)
+        fwrite(buf, 1, n, stderr);
+    fprintf(stderr, "---- end of gaitd log ----\n");
+    fclose(f);
+}
+
+static int gaitd_alive(void)
+{
+    if (demo_gaitd_pid <= 0)
+        return 0;
+    int st;
+    if (waitpid(demo_gaitd_pid, &st, WNOHANG) == demo_gaitd_pid) {
+        fprintf(stderr, "gait demo: gaitd exited early (status %d)\n",
+                WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st));
+        demo_gaitd_pid = 0;
+        return 0;
+    }
+    return 1;
+}
+
+static int wait_ready(gc_ctx *ctx, int notify_fd, double timeout_s)
+{
+    double t_end = gc_now() + timeout_s;
+    /* sd_notify first (cheap); a DaemonStatus with health OK as well */
+    while (gc_now() < t_end && notify_fd >= 0) {
+        if (!gaitd_alive())
+            return -1;
+        struct pollfd p = { notify_fd, POLLIN, 0 };
+        if (poll(&p, 1, 100) > 0) {
+            char buf[512];
+            ssize_t n = recv(notify_fd, buf, sizeof buf - 1, 0);
+            if (n > 0) {
+                buf[n] = 0;
+                if (strstr(buf, "READY=1"))
+                    return 0;
+            }
+        }
+    }
+    gait_v1_DaemonStatus st;
+    double left = t_end - gc_now();
+    while (left > 0) {
+        if (!gaitd_alive())
+            return -1;
+        if (gc_get_status(ctx, &st, left < 1 ? left : 1) == 0) {
+            int ok = st.health == gait_v1_HEALTH_OK || st.health == gait_v1_HEALTH_DEGRADED;
+            dds_sample_free(&st, &gait_v1_DaemonStatus_desc, DDS_FREE_CONTENTS);
+            if (ok)
+                return 0;
+        }
+        left = t_end - gc_now();
+    }
+    return -1;
+}
+
+static int stop_gaitd(double *elapsed, int *exit_status)
+{
+    if (demo_gaitd_pid <= 0)
+        return -1;
+    double t0 = gc_now();
+    kill(demo_gaitd_pid, SIGTERM);
+    for (;;) {
+        int st;
+        pid_t r = waitpid(demo_gaitd_pid, &st, WNOHANG);
+        if (r == demo_gaitd_pid) {
+            *elapsed = gc_now() - t0;
+            *exit_status = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
+            demo_gaitd_pid = 0;
+            return 0;
+        }
+        if (gc_now() - t0 > 10.0) {
+            kill(demo_gaitd_pid, SIGKILL);
+            waitpid(demo_gaitd_pid, NULL, 0);
+            demo_gaitd_pid = 0;
+            *elapsed = gc_now() - t0;
+            *exit_status = -1;
+            return -1;
+        }
+        gc_sleep(0.01);
+    }
+}
+
+/* ------------------------------------------------------------ population */
+
+static int load_kinect(const char *dir, demo_subject *subs, int max, int *n_out)
+{
+    gait_kinect_entry *e = NULL;
+    size_t n = 0;
+    gait_error err;
+    gait_error_clear(&err);
+    if (gait_kinect_dataset_scan(dir, &e, &n, &err) != 0) {
+        fprintf(stderr, "gait demo: %s\n", err.msg);
+        return -1;
+    }
+    int ns = 0;
+    for (size_t i = 0; i < n; i++) {
+        if (e[i].condition != GAIT_KINECT_NORMAL || (e[i].run != 1 && e[i].run != 2))
+            continue;
+        char id[64];
+        snprintf(id, sizeof id, "sub%d", e[i].subject);
+        int k;
+        for (k = 0; k < ns; k++)
+            if (!strcmp(subs[k].id, id))
+                break;
+        if (k == ns) {
+            if (ns >= max)
+                continue;
+            memset(&subs[ns], 0, sizeof subs[ns]);
+            snprintf(subs[ns].id, sizeof subs[ns].id, "%s", id);
+            ns++;
+        }
+        if (e[i].bytes == 0) {
+            fprintf(stderr, "gait demo: %s: empty file, skipped\n", e[i].path);
+            continue;
+        }
+        gait_trial *t = NULL;
+        if (gc_trial_read(e[i].path, &t, "demo") != 0)
+            continue;
+        if (e[i].run == 1) {
+            subs[k].gallery = t;
+            snprintf(subs[k].gallery_path, sizeof subs[k].gallery_path, "%s", e[i].path);
+        } else {
+            subs[k].probe = t;
+            snprintf(subs[k].probe_path, sizeof subs[k].probe_path, "%s", e[i].path);
+        }
+    }
+    gait_kinect_entries_free(e);
+    *n_out = ns;
+    return 0;
+}
+
+static int load_synthetic(demo_subject *subs, int n)
+{
+    for (int k = 0; k < n; k++) {
+        memset(&subs[k], 0, sizeof subs[k]);
+        snprintf(subs[k].id, sizeof subs[k].id, "synth%02d", k + 1);
+        if (gs_synth_walk(k, 1, 8.0, &subs[k].gallery) != 0 ||
+            gs_synth_walk(k, 2, 8.0, &subs[k].probe) != 0)
+            return -1;
+        snprintf(subs[k].gallery_path, sizeof subs[k].gallery_path, "built-in:%s/run1",
+                 subs[k].id);
+        snprintf(subs[k].probe_path, sizeof subs[k].probe_path, "built-in:%s/run2", subs[k].id);
+    }
+    return 0;
+}
+
+/* ------------------------------------------------------------ enroll */
+
+static int enroll_all(gc_ctx *ctx, demo_subject *subs, int n, double timeout_s, int quiet)
+{
+    gc_rpc rpc;
+    int rc = GAIT_EXIT_FAIL;
+    if (gc_rpc_open(&rpc, ctx, &gait_v1_EnrollRequest_desc,
+                    gait_proto_topic_name(GAIT_TOPIC_ENROLL_REQUEST), &gait_v1_EnrollReply_desc,
+                    gait_proto_topic_name(GAIT_TOPIC_ENROLL_REPLY)) != 0)
+        goto out;
+    if (gc_rpc_wait_daemon(&rpc, timeout_s) != 0) {
+        rc = gc_no_daemon(ctx, "demo");
+        goto out;
+    }
+    gait_v1_StrideRecord *strides = calloc(gait_v1_STRIDES_MAX, sizeof *strides);
+    if (!strides)
+        goto out;
+    int ok = 0;
+    for (int k = 0; k < n; k++) {
+        if (!subs[k].gallery)
+            continue;
+        int ns = gc_trial_strides(subs[k].gallery, strides, gait_v1_STRIDES_MAX, "demo",
+                                  subs[k].gallery_path);
+        if (ns <= 0) {
+            fprintf(stderr, "gait demo: %s: no stride in %s, not enrolled\n", subs[k].id,
+                    subs[k].gallery_path);
+            continue;
+        }
+        gait_v1_EnrollRequest req;
+        memset(&req, 0, sizeof req);
+        snprintf(req.client_id, sizeof req.client_id, "%s", ctx->client_id);
+        req.request_id = ctx->next_request_id++;
+        snprintf(req.subject_id, sizeof req.subject_id, "%s", subs[k].id);
+        snprintf(req.display_name, sizeof req.display_name, "%s", subs[k].id);
+        req.replace = true;
+        req.source = gait_v1_ENROLL_FROM_STRIDES;
+        req.strides._buffer = strides;
+        req.strides._length = req.strides._maximum = (uint32_t)ns;
+        dds_return_t wr = gait_proto_write(rpc.req_w, &gait_v1_EnrollRequest_desc, &req);
+        gait_v1_EnrollReply rep;
+        memset(&rep, 0, sizeof rep);
+        if (wr < 0 || gc_rpc_wait_reply(&rpc, req.request_id, &rep, sizeof rep,
+                                        &gait_v1_EnrollReply_desc, timeout_s) != 0) {
+            fprintf(stderr, "gait demo: %s: no enrollment reply\n", subs[k].id);
+            gc_strides_free(strides, (size_t)ns);
+            continue;
+        }
+        subs[k].n_enroll_strides = ns;
+        if (rep.status == gait_v1_STATUS_OK) {
+            subs[k].enrolled = 1;
+            ok++;
+            if (!quiet)
+                fprintf(stderr, "  enrolled %-8s %2d strides -> %u used\n", subs[k].id, ns,
+                        rep.strides_collected);
+        } else {
+            fprintf(stderr, "  %-8s refused: %s %s\n", subs[k].id, gc_status_name(rep.status),
+                    rep.reason);
+        }
+        dds_sample_free(&rep, &gait_v1_EnrollReply_desc, DDS_FREE_CONTENTS);
+        gc_strides_free(strides, (size_t)ns);
+    }
+    free(strides);
+    rc = ok > 0 ? GAIT_EXIT_OK : GAIT_EXIT_FAIL;
+out:
+    gc_rpc_close(&rpc);
+    return rc;
+}
+
+/* ------------------------------------------------------------ results */
+
+typedef struct vote {
+    char id[64];
+    int n;
+    double score;
+} vote;
+
+static void collect_results(dds_entity_t rd, demo_subject *subs, int n, vote votes[][16],
+                            int *n_votes, int json)
+{
+    gait_v1_IdentifyResult *buf = gait_v1_IdentifyResult__alloc();
+    for (;;) {
+        void *ptrs[1] = { buf };
+        dds_sample_info_t info;
+        if (dds_take(rd, ptrs, &info, 1, 1) <= 0)
+            break;
+        if (!info.valid_data)
+            continue;
+        /* The kinematic result (revision 0) and the refined one both count
+         * once per stride: keep the final revision when it comes. */
+        if (!buf->final)
+            continue;
+        int k;
+        for (k = 0; k < n; k++) {
+            char sid[80];
+            snprintf(sid, sizeof sid, "demo/%s", subs[k].id);
+            if (!strcmp(sid, buf->stream_id))
+                break;
+        }
+        if (k == n)
+            continue;
+        if (json > 1)
+            gc_print_result(stdout, buf, 1);
+        demo_subject *s = &subs[k];
+        s->n_results++;
+        if (isfinite(buf->gps_overall_deg)) {
+            s->gps_sum += buf->gps_overall_deg;
+            s->n_gps++;
+        }
+        if (isfinite(buf->gdi)) {
+            s->gdi_sum += buf->gdi;
+            s->n_gdi++;
+        }
+        for (uint32_t i = 0; i < buf->deviations._length; i++) {
+            const gait_v1_Deviation *d = &buf->deviations._buffer[i];
+            if ((unsigned)d->channel < 8 && (unsigned)d->side < 3 && isfinite(d->z)) {
+                s->dev_z[d->channel][d->side] += d->z;
+                s->dev_n[d->channel][d->side]++;
+            }
+        }
+        if (buf->decision == gait_v1_DECISION_MATCH && buf->candidates._length) {
+            s->n_match++;
+            const gait_v1_Candidate *c = &buf->candidates._buffer[0];
+            if (!strcmp(c->subject_id, s->id))
+                s->n_correct++;
+            int v;
+            for (v = 0; v < n_votes[k]; v++)
+                if (!strcmp(votes[k][v].id, c->subject_id))
+                    break;
+            if (v == n_votes[k] && v < 16) {
+                snprintf(votes[k][v].id, sizeof votes[k][v].id, "%s", c->subject_id);
+                votes[k][v].n = 0;
+                votes[k][v].score = 0;
+                n_votes[k]++;
+            }
+            if (v < 16) {
+                votes[k][v].n++;
+                votes[k][v].score += c->score;
+            }
+        }
+    }
+    gait_v1_IdentifyResult_free(buf, DDS_FREE_ALL);
+}
+
+/* ------------------------------------------------------------ main */
 
 int gait_cmd_demo(int argc, char **argv)
 {
-    (void)argc;
-    fprintf(stderr, "gait %s: not implemented yet\n", argv[0]);
-    return GAIT_EXIT_FAIL;
+    const char *cmd = "demo";
+    gc_opts o;
+    gc_opts_default(&o);
+    o.domain = DEMO_DOMAIN;
+    o.timeout_s = 20;
+    const char *data_opt = NULL, *gaitd_opt = NULL;
+    int synthetic = 0;
+    long max_subjects = 0;
+    double rate = 1.0;
+    for (int i = 1; i < argc; i++) {
+        const char *a = argv[i];
+        int c = gc_parse_common(&o, argc, argv, &i, cmd);
+        if (c < 0)
+            return GAIT_EXIT_USAGE;
+        if (c)
+            continue;
+        int has_val = i + 1 < argc;
+        if (!strcmp(a, "-h") || !strcmp(a, "--help")) {
+            demo_help(stdout);
+            return GAIT_EXIT_OK;
+        } else if (!strcmp(a, "--data") && has_val) {
+            data_opt = argv[++i];
+        } else if (!strcmp(a, "--gaitd") && has_val) {
+            gaitd_opt = argv[++i];
+        } else if (!strcmp(a, "--synthetic")) {
+            synthetic = 1;
+        } else if (!strcmp(a, "--keep")) {
+            demo_keep = 1;
+        } else if (!strcmp(a, "--subjects") && has_val) {
+            if (gc_parse_long(argv[++i], 1, DEMO_MAX, &max_subjects, "--subjects", cmd))
+                return GAIT_EXIT_USAGE;
+        } else if (!strcmp(a, "--rate") && has_val) {
+            if (gc_parse_double(argv[++i], 0.1, 100, &rate, "--rate", cmd))
+                return GAIT_EXIT_USAGE;
+        } else {
+            fprintf(stderr, "gait %s: unknown option or missing value: %s\n", cmd, a);
+            return GAIT_EXIT_USAGE;
+        }
+    }
+    double t_start = gc_now();
+    if (gc_check_dds_config(1, cmd) != 0)
+        return GAIT_EXIT_FAIL;
+    char gaitd[PATH_MAX];
+    if (find_gaitd(gaitd_opt, gaitd, sizeof gaitd) != 0) {
+        fprintf(stderr,
+                "gait demo: the gaitd binary was not found (%s); build it (ninja -C build) or\n"
+                "  point GAITD at it\n",
+                gaitd[0] ? gaitd : "../daemon/gaitd");
+        return GAIT_EXIT_FAIL;
+    }
+
+    /* population */
+    demo_subject *subs = calloc(DEMO_MAX, sizeof *subs);
+    if (!subs)
+        return GAIT_EXIT_FAIL;
+    int n = 0;
+    char data_dir[PATH_MAX] = "";
+    const char *gd = getenv("GAIT_DATA");
+    if (data_opt)
+        snprintf(data_dir, sizeof data_dir, "%s", data_opt);
+    else if (gd && *gd)
+        snprintf(data_dir, sizeof data_dir, "%s/kinect-ucalgary", gd);
+    const char *population = "kinect-ucalgary (Run1 enrolled, Run2 probes)";
+    struct stat sb;
+    if (!synthetic && data_dir[0] && stat(data_dir, &sb) == 0 && S_ISDIR(sb.st_mode)) {
+        if (load_kinect(data_dir, subs, max_subjects ? (int)max_subjects : DEMO_MAX, &n) != 0)
+            n = 0;
+    }
+    if (n == 0) {
+        if (!synthetic)
+            fprintf(stderr, "gait demo: no real data (GAIT_DATA unset or without kinect-ucalgary)\n");
+        /* `gait synth` (the simulator's population) is not wired here yet:
+         * the built-in kinematic walkers are the fallback. */
+        n = max_subjects ? (int)max_subjects : 12;
+        population = "BUILT-IN SYNTHETIC FALLBACK walkers (not real data, not the simulator)";
+        if (load_synthetic(subs, n) != 0) {
+            fprintf(stderr, "gait demo: cannot make the synthetic walkers\n");
+            free(subs);
+            return GAIT_EXIT_FAIL;
+        }
+    }
+    fprintf(stderr, "gait demo: population: %s, %d subjects\n", population, n);
+
+    /* gaitd */
+    const char *tmp = getenv("TMPDIR");
+    snprintf(demo_dir, sizeof demo_dir, "%s/gait-demo-XXXXXX", tmp && *tmp ? tmp : "/tmp");
+    if (!mkdtemp(demo_dir)) {
+        fprintf(stderr, "gait demo: mkdtemp: %s\n", strerror(errno));
+        free(subs);
+        return GAIT_EXIT_FAIL;
+    }
+    atexit(demo_cleanup);
+    signal(SIGINT, demo_on_signal);
+    signal(SIGTERM, demo_on_signal);
+    int notify_fd = -1;
+    fprintf(stderr, "gait demo: starting %s on domain %d (state in %s, DDS %s)\n", gaitd,
+            o.domain, demo_dir, getenv("CYCLONEDDS_URI"));
+    /* deviation scores need the normative curves (GAIT_DATA/normative) */
+    char normative[PATH_MAX + 64] = "";
+    if (gd && *gd) {
+        snprintf(normative, sizeof normative, "%s/normative/Schwartz2008.json", gd);
+        if (access(normative, R_OK) != 0)
+            normative[0] = 0;
+    }
+    if (start_gaitd(gaitd, o.domain, demo_dir, normative[0] ? normative : NULL, &notify_fd) != 0) {
+        fprintf(stderr, "gait demo: cannot start gaitd: %s\n", strerror(errno));
+        free(subs);
+        return GAIT_EXIT_FAIL;
+    }
+    int rc = GAIT_EXIT_FAIL;
+    gc_ctx ctx;
+    memset(&ctx, 0, sizeof ctx);
+    if (gc_open(&ctx, &o, cmd) != 0)
+        goto out;
+    if (wait_ready(&ctx, notify_fd, o.timeout_s) != 0) {
+        fprintf(stderr, "gait demo: gaitd did not become ready within %g s\n", o.timeout_s);
+        dump_log();
+        goto out;
+    }
+    fprintf(stderr, "gait demo: gaitd ready after %.1f s (pid %d)\n", gc_now() - t_start,
+            (int)demo_gaitd_pid);
+
+    /* enrollment */
+    fprintf(stderr, "gait demo: enrolling %d subjects from their strides\n", n);
+    if (enroll_all(&ctx, subs, n, o.timeout_s, o.quiet) != GAIT_EXIT_OK) {
+        fprintf(stderr, "gait demo: enrollment failed\n");
+        dump_log();
+        goto out;
+    }
+
+    /* probes: live streams */
+    dds_entity_t tr = gc_topic(&ctx, &gait_v1_IdentifyResult_desc,
+                               gait_proto_topic_name(GAIT_TOPIC_IDENTIFY_RESULT));
+    dds_entity_t rd = tr < 0 ? tr : gc_reader(&ctx, tr, GC_QOS_RESULT);
+    gc_frames *frames = calloc((size_t)n, sizeof *frames);
+    gr_stream *streams = calloc((size_t)n, sizeof *streams);
+    vote(*votes)[16] = calloc((size_t)n, sizeof *votes);
+    int *n_votes = calloc((size_t)n, sizeof *n_votes);
+    size_t ns = 0;
+    if (rd < 0 || !frames || !streams || !votes || !n_votes)
+        goto out_probe;
+    int *stream_subject = calloc((size_t)n, sizeof *stream_subject);
+    if (!stream_subject)
+        goto out_probe;
+    for (int k = 0; k < n; k++) {
+        if (!subs[k].probe)
+            continue;
+        if (gc_frames_from_trial(subs[k].probe, &frames[ns], cmd, subs[k].probe_path) != 0)
+            continue;
+        snprintf(streams[ns].id, sizeof streams[ns].id, "demo/%s", subs[k].id);
+        streams[ns].src = &frames[ns];
+        stream_subject[ns] = k;
+        ns++;
+    }
+    fprintf(stderr, "gait demo: replaying %zu probe walks as live streams (x%.1f)\n", ns, rate);
+    gr_opts ro = { .speed = rate, .loops = 1, .stagger_s = 0, .linger_s = 0.3, .dispose = 1,
+                   .progress = gc_progress_enabled(&o) };
+    gr_stats st;
+    int prc = gr_run(&ctx, streams, ns, &ro, NULL, NULL, &st);
+    if (prc != GAIT_EXIT_OK) {
+        fprintf(stderr, "gait demo: replay failed\n");
+        free(stream_subject);
+        goto out_probe;
+    }
+    /* results: wait until every probe stream has produced its final
+     * results (a quiet period) or the deadline */
+    double t_end = gc_now() + o.timeout_s, last_change = gc_now();
+    int last_total = -1;
+    while (gc_now() < t_end) {
+        collect_results(rd, subs, n, votes, n_votes, o.json > 1 ? 2 : 0);
+        int total = 0;
+        for (int k = 0; k < n; k++)
+            total += subs[k].n_results;
+        if (total != last_total) {
+            last_total = total;
+            last_change = gc_now();
+        }
+        if (total > 0 && gc_now() - last_change > 3.0)
+            break;
+        gc_sleep(0.2);
+    }
+    free(stream_subject);
+
+    /* table */
+    int n_probe = 0, n_correct = 0, n_answered = 0;
+    if (!o.json) {
+        printf("\n%s\n", population);
+        printf("%-14s %-8s %-9s %-9s %6s %7s %6s %6s  %-16s\n", "STREAM", "TRUE", "DECISION",
+               "BEST", "SCORE", "STRIDES", "GPS", "GDI", "MOST DEVIATING");
+    }
+    for (int k = 0; k < n; k++) {
+        demo_subject *s = &subs[k];
+        if (!s->probe)
+            continue;
+        n_probe++;
+        int bv = -1;
+        for (int v = 0; v < n_votes[k]; v++)
+            if (bv < 0 || votes[k][v].n > votes[k][bv].n)
+                bv = v;
+        const char *best = bv >= 0 ? votes[k][bv].id : "-";
+        double score = bv >= 0 ? votes[k][bv].score / votes[k][bv].n : NAN;
+        /* fused decision: the majority of the stride results */
+        const char *decision = s->n_results == 0                     ? "no-result"
+                               : (bv >= 0 && 2 * votes[k][bv].n >= s->n_results) ? "match"
+                                                                       : "unknown";
+        int correct = !strcmp(decision, "match") && !strcmp(best, s->id);
+        if (s->n_results)
+            n_answered++;
+        n_correct += correct;
+        int wc = -1, wsd = 0;
+        double wz = -INFINITY;
+        for (int c = 0; c < 8; c++)
+            for (int sd = 0; sd < 3; sd++)
+                if (s->dev_n[c][sd] && s->dev_z[c][sd] / s->dev_n[c][sd] > wz) {
+                    wz = s->dev_z[c][sd] / s->dev_n[c][sd];
+                    wc = c;
+                    wsd = sd;
+                }
+        char dev[48] = "-";
+        if (wc >= 0)
+            snprintf(dev, sizeof dev, "%s %s (z %.1f)", gc_channel_name(wc), gc_side_name(wsd), wz);
+        double gps = s->n_gps ? s->gps_sum / s->n_gps : NAN;
+        double gdi = s->n_gdi ? s->gdi_sum / s->n_gdi : NAN;
+        if (o.json) {
+            printf("{\"stream\":\"demo/%s\",\"true_subject\":\"%s\",\"decision\":\"%s\","
+                   "\"best\":\"%s\",\"correct\":%s,\"strides\":%d,\"strides_match\":%d,",
+                   s->id, s->id, decision, best, correct ? "true" : "false", s->n_results,
+                   s->n_match);
+            printf(isfinite(score) ? "\"score\":%.3f," : "\"score\":null,", score);
+            printf(isfinite(gps) ? "\"gps_deg\":%.2f," : "\"gps_deg\":null,", gps);
+            printf(isfinite(gdi) ? "\"gdi\":%.1f," : "\"gdi\":null,", gdi);
+            printf("\"most_deviating\":\"%s\"}\n", dev);
+        } else {
+            printf("%-14s %-8s %-9s %-9s %6.3f %3d/%-3d %6.1f %6.1f  %-16s%s\n",
+                   streams[0].id[0] ? s->id : s->id, s->id, decision, best, score, s->n_match,
+                   s->n_results, gps, gdi, dev, correct ? "" : (s->n_results ? "  <- wrong" : ""));
+        }
+    }
+    double elapsed = gc_now() - t_start;
+    if (o.json)
+        printf("{\"summary\":true,\"population\":\"%s\",\"subjects\":%d,\"probes\":%d,"
+               "\"answered\":%d,\"correct\":%d,\"frames_sent\":%llu}\n",
+               population, n, n_probe, n_answered, n_correct,
+               (unsigned long long)st.frames_sent);
+    else
+        printf("\nrecognised %d of %d probe walks (%d answered), %llu frames replayed, %.1f s\n",
+               n_correct, n_probe, n_answered, (unsigned long long)st.frames_sent, elapsed);
+    rc = n_answered > 0 ? GAIT_EXIT_OK : GAIT_EXIT_FAIL;
+    if (rc != GAIT_EXIT_OK) {
+        fprintf(stderr, "gait demo: gaitd published no result for the probes\n");
+        dump_log();
+    }
+out_probe:
+    for (size_t i = 0; i < ns; i++)
+        gc_frames_free(&frames[i]);
+    free(frames);
+    free(streams);
+    free(votes);
+    free(n_votes);
+out:
+    gc_close(&ctx);
+    if (notify_fd >= 0)
+        close(notify_fd);
+    if (demo_gaitd_pid > 0) {
+        double el = 0;
+        int ex = 0;
+        int s = stop_gaitd(&el, &ex);
+        fprintf(stderr, "gait demo: gaitd stopped (SIGTERM) in %.2f s, exit status %d\n", el, ex);
+        if (s != 0 || ex != 0) {
+            if (rc == GAIT_EXIT_OK)
+                dump_log();
+            rc = GAIT_EXIT_FAIL;
+        }
+    }
+    for (int k = 0; k < n; k++) {
+        gait_trial_free(subs[k].gallery);
+        gait_trial_free(subs[k].probe);
+    }
+    free(subs);
+    if (demo_keep)
+        fprintf(stderr, "gait demo: state kept in %s\n", demo_dir);
+    demo_cleanup();
+    return rc;
 }

@@ -1,11 +1,988 @@
-/* gait eval (stub until its issue lands) */
+/* gait eval: identification and deviation figures on a dataset, in the
+ * manner of ISO/IEC 19795-1 (closed-set rank-1 and CMC, verification EER
+ * and FNMR at FMR, open-set DIR at FPIR with leave-one-subject-out
+ * unknowns) and ROC AUC / side accuracy for deviation scores.
+ *
+ * Every figure is cross-validated: models are trained on gallery (or
+ * reference) data only, thresholds never see a probe, and a walker scored
+ * as unknown or as a reference stride is left out of the model that
+ * scores it. */
+#include <errno.h>
+#include <math.h>
+#include <stdint.h>
 #include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
 
 #include "commands.h"
+#include "gait/deviation.h"
+#include "gait/error.h"
+#include "gait/eval.h"
+#include "gait/ident.h"
+#include "gait/kin.h"
+#include "gait/kinect.h"
+#include "gait/match.h"
+#include "gait/normative.h"
+#include "gait/plot.h"
+#include "gait/signature.h"
+
+#define MAX_RUN 31
+#define MAX_ID 4096
+#define DEV_PER (GAIT_DEV_N_JOINTS * GAIT_DEV_POINTS)
+
+static void usage(FILE *f)
+{
+    fprintf(f,
+        "usage: gait eval identify --dataset kinect DIR --gallery-runs LIST --probe-runs LIST\n"
+        "                          [--features all|lengths|angles|spatiotemporal|model|energy[,..]]\n"
+        "                          [--space lda|wccn|plain] [--plot-dir DIR] [--json]\n"
+        "       gait eval deviation --dataset kinect DIR --normal-runs LIST --abnormal-runs LIST\n"
+        "                          [--baseline population|own] [--json]\n"
+        "       gait eval deviation --dataset fgdi FILE --reference-ids RANGE --test-ids RANGE [--json]\n"
+        "\n"
+        "identify: gallery = strides of the gallery runs (the model, its calibration and\n"
+        "  open-set threshold are learned on them only, leave-one-subject-out); a probe =\n"
+        "  one run of one subject, its strides fused (mean distance). Prints rank-1, CMC,\n"
+        "  EER and FNMR at FMR = 1 %% (probe x subject comparisons), DIR at FPIR = 1 %% (each\n"
+        "  subject in turn removed from model and gallery and probed as an unknown), and\n"
+        "  the rates at the model's own gallery-set threshold.\n"
+        "deviation (kinect): sagittal GDI of each stride against a normative model built\n"
+        "  from the normal runs of the other subjects (leave-one-subject-out); AUC of\n"
+        "  100 - GDI per run between abnormal and normal runs; the side that deviates most\n"
+        "  (runs 3, 4: right; 5, 6: left) against the truth. --baseline own compares each\n"
+        "  side with the walker's own normal runs.\n"
+        "deviation (fgdi): sagittal GDI (pelvis, hip, knee, ankle) of each stride against\n"
+        "  a model of the reference subjects' strides (a reference subject's own strides\n"
+        "  are scored by the model without it); AUC between test and reference strides.\n"
+        "LIST: runs like 1,2 or 3-6.  RANGE: ids like 1-42 or 1,3,5-9.\n"
+        "--plot-dir DIR writes det.png and cmc.png (identify).\n"
+        "exit codes: 0 ok, 1 failed, 2 usage.\n");
+}
+
+/* "1,2,5-7" into a bitmap over 0..cap-1. */
+static int parse_set(const char *s, unsigned char *set, size_t cap)
+{
+    memset(set, 0, cap);
+    const char *p = s;
+    int any = 0;
+    while (*p) {
+        char *e;
+        errno = 0;
+        long a = strtol(p, &e, 10), b = a;
+        if (e == p || errno)
+            return -1;
+        p = e;
+        if (*p == '-') {
+            p++;
+            b = strtol(p, &e, 10);
+            if (e == p || errno)
+                return -1;
+            p = e;
+        }
+        if (a < 0 || b < a || (size_t)b >= cap)
+            return -1;
+        for (long i = a; i <= b; i++)
+            set[i] = 1;
+        any = 1;
+        if (*p == ',')
+            p++;
+        else if (*p)
+            return -1;
+    }
+    return any ? 0 : -1;
+}
+
+/* ---------------------------------------------------------------- data -- */
+
+typedef struct ev_stride {
+    int subject, run, side; /* side 0 left, 1 right */
+    int condition;
+    double raw[GAIT_SIG_DIM];
+    double dev[DEV_PER];
+} ev_stride;
+
+typedef struct ev_set {
+    ev_stride *s;
+    size_t n, cap;
+    size_t files, empty, failed, no_stride;
+} ev_set;
+
+static ev_stride *ev_push(ev_set *set)
+{
+    if (set->n == set->cap) {
+        size_t cap = set->cap ? set->cap * 2 : 256;
+        ev_stride *ns = realloc(set->s, cap * sizeof *ns);
+        if (!ns)
+            return NULL;
+        set->s = ns;
+        set->cap = cap;
+    }
+    ev_stride *r = &set->s[set->n++];
+    memset(r, 0, sizeof *r);
+    return r;
+}
+
+static int cmp_double(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
+/* Stature proxy of a Kinect trial: median over frames of the head joint's
+ * height above the lower foot joint (the Kinect head joint sits near the
+ * middle of the head: a size measure, not the clinical height). */
+static double kinect_stature(const gait_trial *t)
+{
+    size_t nf = gait_trial_n_frames(t);
+    double *v = malloc((nf ? nf : 1) * sizeof *v);
+    size_t n = 0;
+    if (!v)
+        return NAN;
+    for (size_t f = 0; f < nf; f++) {
+        const double *h = gait_trial_point(t, f, GAIT_KINECT_HEAD);
+        const double *a = gait_trial_point(t, f, GAIT_KINECT_FOOT_L);
+        const double *b = gait_trial_point(t, f, GAIT_KINECT_FOOT_R);
+        if (!h || !a || !b)
+            continue;
+        double d = h[1] - fmin(a[1], b[1]);
+        if (isfinite(d))
+            v[n++] = d;
+    }
+    double r = NAN;
+    if (n) {
+        qsort(v, n, sizeof *v, cmp_double);
+        r = v[n / 2];
+    }
+    free(v);
+    return r;
+}
+
+static void stride_dev_curves(const gait_stride *st, double *dev)
+{
+    int left = st->side == GAIT_SIDE_LEFT;
+    /* the trunk stands in for the pelvis (Kinect has no pelvis markers) */
+    memcpy(dev + GAIT_DEV_PELVIS * GAIT_DEV_POINTS, st->segment_deg[GAIT_SEG_TRUNK],
+           GAIT_DEV_POINTS * sizeof *dev);
+    memcpy(dev + GAIT_DEV_HIP * GAIT_DEV_POINTS, st->joint_deg[left ? GAIT_ANGLE_HIP_L : GAIT_ANGLE_HIP_R],
+           GAIT_DEV_POINTS * sizeof *dev);
+    memcpy(dev + GAIT_DEV_KNEE * GAIT_DEV_POINTS, st->joint_deg[left ? GAIT_ANGLE_KNEE_L : GAIT_ANGLE_KNEE_R],
+           GAIT_DEV_POINTS * sizeof *dev);
+    memcpy(dev + GAIT_DEV_ANKLE * GAIT_DEV_POINTS,
+           st->joint_deg[left ? GAIT_ANGLE_ANKLE_L : GAIT_ANGLE_ANKLE_R], GAIT_DEV_POINTS * sizeof *dev);
+}
+
+static int load_kinect(const char *dir, const unsigned char *runs, ev_set *set, gait_error *err)
+{
+    gait_kinect_entry *e = NULL;
+    size_t ne = 0;
+    int rc = gait_kinect_dataset_scan(dir, &e, &ne, err);
+    if (rc)
+        return rc;
+    gait_kin_options o;
+    gait_kin_options_default(&o);
+    for (size_t i = 0; i < ne; i++) {
+        if (e[i].run < 0 || e[i].run > MAX_RUN || !runs[e[i].run])
+            continue;
+        set->files++;
+        if (e[i].bytes == 0) {
+            fprintf(stderr, "gait eval: %s: empty file, skipped\n", e[i].path);
+            set->empty++;
+            continue;
+        }
+        gait_trial *t = NULL;
+        gait_kin_result *kr = NULL;
+        gait_error e2;
+        if (gait_kinect_read(e[i].path, &t, &e2) || gait_kin_analyse_trial(t, &o, &kr, &e2)) {
+            fprintf(stderr, "gait eval: %s, skipped\n", e2.msg);
+            set->failed++;
+            gait_trial_free(t);
+            continue;
+        }
+        double stature = kinect_stature(t);
+        size_t ns = gait_kin_result_n_strides(kr);
+        if (ns == 0)
+            set->no_stride++;
+        for (size_t k = 0; k < ns; k++) {
+            const gait_stride *st = gait_kin_result_stride(kr, k);
+            gait_sig_input in;
+            if (gait_sig_from_stride(st, &in, &e2))
+                continue;
+            if (isfinite(stature))
+                in.stature_m = stature;
+            ev_stride *r = ev_push(set);
+            if (!r) {
+                gait_kin_result_free(kr);
+                gait_trial_free(t);
+                gait_kinect_entries_free(e);
+                return gait_error_set(err, GAIT_ENOMEM, "eval: out of memory");
+            }
+            r->subject = e[i].subject;
+            r->run = e[i].run;
+            r->condition = (int)e[i].condition;
+            r->side = st->side == GAIT_SIDE_LEFT ? 0 : 1;
+            gait_sig_build(&in, GAIT_FEAT_ALL, r->raw, NULL, NULL);
+            stride_dev_curves(st, r->dev);
+        }
+        gait_kin_result_free(kr);
+        gait_trial_free(t);
+    }
+    gait_kinect_entries_free(e);
+    if (set->n == 0)
+        return gait_error_set(err, GAIT_ENODATA, "%s: no stride in the selected runs", dir);
+    return GAIT_OK;
+}
+
+/* FGDI layout: one row per (stride, variable, dim), 101 values. */
+static int load_fgdi(const char *path, ev_set *set, gait_error *err)
+{
+    FILE *f = fopen(path, "r");
+    if (!f)
+        return gait_error_set(err, GAIT_EIO, "%s: %s", path, strerror(errno));
+    char *line = NULL;
+    size_t cap = 0;
+    ssize_t len;
+    size_t lineno = 0;
+    int rc = GAIT_OK;
+    /* strides are keyed by subject, session, trial, side, stride id */
+    typedef struct key {
+        int subject;
+        char sess[64], trial[64], sid[32];
+        int side;
+    } key;
+    key *keys = NULL;
+    size_t nk = 0, ck = 0;
+    while ((len = getline(&line, &cap, f)) > 0) {
+        lineno++;
+        if (lineno == 1)
+            continue; /* header */
+        char *fld[9 + 101];
+        size_t nf = 0;
+        char *p = line;
+        while (nf < 110) {
+            fld[nf++] = p;
+            char *c = strchr(p, ',');
+            if (!c)
+                break;
+            *c = 0;
+            p = c + 1;
+        }
+        if (nf < 110) {
+            rc = gait_error_set(err, GAIT_EFORMAT, "%s:%zu: %zu fields (expected 110)", path, lineno, nf);
+            break;
+        }
+        const char *var = fld[6];
+        int dim = atoi(fld[7]);
+        int joint = -1;
+        if (dim == 2) {
+            if (!strcmp(var, "PelvisAngles"))
+                joint = GAIT_DEV_PELVIS;
+            else if (!strcmp(var, "HipAngles"))
+                joint = GAIT_DEV_HIP;
+            else if (!strcmp(var, "KneeAngles"))
+                joint = GAIT_DEV_KNEE;
+            else if (!strcmp(var, "AnkleAngles"))
+                joint = GAIT_DEV_ANKLE;
+        }
+        if (joint < 0)
+            continue;
+        key k;
+        memset(&k, 0, sizeof k);
+        k.subject = atoi(fld[0]);
+        snprintf(k.sess, sizeof k.sess, "%s", fld[2]);
+        snprintf(k.trial, sizeof k.trial, "%s", fld[4]);
+        snprintf(k.sid, sizeof k.sid, "%s", fld[8]);
+        k.side = fld[5][0] == 'R' ? 1 : 0;
+        size_t i = 0;
+        while (i < nk && !(keys[i].subject == k.subject && keys[i].side == k.side &&
+                           !strcmp(keys[i].sess, k.sess) && !strcmp(keys[i].trial, k.trial) &&
+                           !strcmp(keys[i].sid, k.sid)))
+            i++;
+        if (i == nk) {
+            if (nk == ck) {
+                size_t nc = ck ? 2 * ck : 256;
+                key *nkp = realloc(keys, nc * sizeof *nkp);
+                if (!nkp) {
+                    rc = gait_error_set(err, GAIT_ENOMEM, "eval: out of memory");
+                    break;
+                }
+                keys = nkp;
+                ck = nc;
+            }
+            keys[nk++] = k;
+            ev_stride *r = ev_push(set);
+            if (!r) {
+                rc = gait_error_set(err, GAIT_ENOMEM, "eval: out of memory");
+                break;
+            }
+            r->subject = k.subject;
+            r->side = k.side;
+            for (size_t j = 0; j < DEV_PER; j++)
+                r->dev[j] = NAN;
+            for (size_t j = 0; j < GAIT_SIG_DIM; j++)
+                r->raw[j] = NAN;
+        }
+        for (int t = 0; t < GAIT_DEV_POINTS; t++) {
+            char *e;
+            double v = strtod(fld[9 + t], &e);
+            set->s[i].dev[joint * GAIT_DEV_POINTS + t] = (e == fld[9 + t]) ? NAN : v;
+        }
+    }
+    free(line);
+    free(keys);
+    fclose(f);
+    if (rc == GAIT_OK && set->n == 0)
+        rc = gait_error_set(err, GAIT_ENODATA, "%s: no stride", path);
+    set->files = 1;
+    return rc;
+}
+
+/* ------------------------------------------------------------- identify -- */
+
+typedef struct probe_unit {
+    int subject, run;
+    size_t first, n; /* indices into an index array */
+} probe_unit;
+
+/* Train a model on the gallery strides (subject != skip) and fill a gallery. */
+static int build_gallery(const gait_idmodel_config *cfg, const ev_set *set, const size_t *gi,
+                         size_t ng, int skip, gait_idmodel **mo, gait_gallery **go, gait_error *err)
+{
+    double *raw = malloc((ng ? ng : 1) * GAIT_SIG_DIM * sizeof *raw);
+    int64_t *subj = malloc((ng ? ng : 1) * sizeof *subj);
+    if (!raw || !subj) {
+        free(raw);
+        free(subj);
+        return gait_error_set(err, GAIT_ENOMEM, "eval: out of memory");
+    }
+    size_t n = 0;
+    for (size_t i = 0; i < ng; i++) {
+        const ev_stride *s = &set->s[gi[i]];
+        if (s->subject == skip)
+            continue;
+        memcpy(raw + n * GAIT_SIG_DIM, s->raw, sizeof s->raw);
+        subj[n++] = s->subject;
+    }
+    gait_idmodel *m = NULL;
+    int rc = gait_idmodel_train(cfg, raw, subj, n, &m, err);
+    gait_gallery *g = NULL;
+    if (!rc)
+        rc = gait_gallery_create(gait_idmodel_stride(m), &g, err);
+    float *t = rc ? NULL : gait_match_alloc(gait_idmodel_stride(m));
+    if (!rc && !t)
+        rc = gait_error_set(err, GAIT_ENOMEM, "eval: out of memory");
+    for (size_t i = 0; !rc && i < n; i++) {
+        rc = gait_idmodel_project(m, raw + i * GAIT_SIG_DIM, t, NULL, err);
+        if (!rc)
+            rc = gait_gallery_add(g, subj[i], t, err);
+    }
+    gait_match_free(t);
+    free(raw);
+    free(subj);
+    if (rc) {
+        gait_idmodel_free(m);
+        gait_gallery_free(g);
+        return rc;
+    }
+    *mo = m;
+    *go = g;
+    return GAIT_OK;
+}
+
+/* Fused per-subject distances of one probe unit (mean over its strides). */
+static int probe_distances(const gait_idmodel *m, const gait_gallery *g, const ev_set *set,
+                           const size_t *pi, const probe_unit *u, gait_ident_ws *ws,
+                           gait_fusion *fu, gait_candidate *cand, size_t *n_cand,
+                           gait_decision *dec, gait_candidate *stride_top, gait_error *err)
+{
+    float *t = gait_match_alloc(gait_idmodel_stride(m));
+    if (!t)
+        return gait_error_set(err, GAIT_ENOMEM, "eval: out of memory");
+    gait_fusion_reset(fu);
+    int rc = GAIT_OK;
+    gait_candidate c1;
+    size_t got;
+    gait_decision d1;
+    for (size_t k = 0; k < u->n && !rc; k++) {
+        rc = gait_idmodel_project(m, set->s[pi[u->first + k]].raw, t, NULL, err);
+        if (!rc)
+            rc = gait_identify(m, g, t, 1, ws, &c1, &got, &d1, err);
+        if (!rc)
+            rc = gait_fusion_update(fu, g, ws, err);
+        if (!rc && stride_top)
+            stride_top[k] = c1;
+    }
+    if (!rc)
+        rc = gait_fusion_solve(fu, m, g, gait_gallery_n_subjects(g), cand, n_cand, dec, err);
+    gait_match_free(t);
+    return rc;
+}
+
+static void json_or_text(int json, int *first, const char *name, double v)
+{
+    if (json) {
+        if (isfinite(v))
+            printf("%s\"%s\": %.6g", *first ? "" : ", ", name, v);
+        else
+            printf("%s\"%s\": null", *first ? "" : ", ", name);
+    } else {
+        printf("%-28s %.4f\n", name, v);
+    }
+    *first = 0;
+}
+
+static int write_plots(const char *dir, const double *gen, size_t ng, const double *imp, size_t ni,
+                       const double *cmc, size_t max_rank, const char *tag, gait_error *err)
+{
+    if (mkdir(dir, 0777) != 0 && errno != EEXIST)
+        return gait_error_set(err, GAIT_EIO, "%s: %s", dir, strerror(errno));
+    enum { NP = 400 };
+    double fmr[NP], fnmr[NP];
+    int rc = gait_eval_det(gen, ng, imp, ni, NP, fmr, fnmr, err);
+    if (rc)
+        return rc;
+    /* DET on log-log axes: log10 of the rates, zeros clipped to 1e-4 */
+    double lx[NP], ly[NP];
+    for (int i = 0; i < NP; i++) {
+        lx[i] = log10(fmax(fmr[i], 1e-4));
+        ly[i] = log10(fmax(fnmr[i], 1e-4));
+    }
+    char path[4096], title[256];
+    gait_plot *p = NULL;
+    if ((rc = gait_plot_create(&p, 800, 600, err)))
+        return rc;
+    snprintf(title, sizeof title, "DET (%s)", tag);
+    gait_plot_set_title(p, title);
+    gait_plot_set_labels(p, "log10 FMR", "log10 FNMR");
+    rc = gait_plot_add_line(p, lx, ly, NP, 0x1f77b4, 2, GAIT_PLOT_SOLID, tag, err);
+    snprintf(path, sizeof path, "%s/det.png", dir);
+    if (!rc)
+        rc = gait_plot_save_png(p, path, err);
+    gait_plot_free(p);
+    if (rc)
+        return rc;
+    double rx[64];
+    for (size_t r = 0; r < max_rank; r++)
+        rx[r] = (double)(r + 1);
+    if ((rc = gait_plot_create(&p, 800, 600, err)))
+        return rc;
+    snprintf(title, sizeof title, "CMC (%s)", tag);
+    gait_plot_set_title(p, title);
+    gait_plot_set_labels(p, "rank", "identification rate");
+    gait_plot_set_ylim(p, 0.0, 1.0);
+    rc = gait_plot_add_line(p, rx, cmc, max_rank, 0xd62728, 2, GAIT_PLOT_SOLID, tag, err);
+    snprintf(path, sizeof path, "%s/cmc.png", dir);
+    if (!rc)
+        rc = gait_plot_save_png(p, path, err);
+    gait_plot_free(p);
+    return rc;
+}
+
+static int eval_identify(const ev_set *set, const unsigned char *gruns, const unsigned char *pruns,
+                         const gait_idmodel_config *cfg, const char *plot_dir, int json,
+                         gait_error *err)
+{
+    int rc = GAIT_OK;
+    size_t *gi = malloc(set->n * sizeof *gi), *pi = malloc(set->n * sizeof *pi);
+    probe_unit *units = malloc(set->n * sizeof *units);
+    if (!gi || !pi || !units) {
+        free(gi); free(pi); free(units);
+        return gait_error_set(err, GAIT_ENOMEM, "eval: out of memory");
+    }
+    size_t ng = 0, np = 0, nu = 0;
+    for (size_t i = 0; i < set->n; i++)
+        if (gruns[set->s[i].run])
+            gi[ng++] = i;
+    /* probe units: strides of one (subject, run), in load order */
+    for (size_t i = 0; i < set->n; i++) {
+        const ev_stride *s = &set->s[i];
+        if (!pruns[s->run] || gruns[s->run])
+            continue;
+        if (!nu || units[nu - 1].subject != s->subject || units[nu - 1].run != s->run) {
+            units[nu].subject = s->subject;
+            units[nu].run = s->run;
+            units[nu].first = np;
+            units[nu].n = 0;
+            nu++;
+        }
+        pi[np++] = i;
+        units[nu - 1].n++;
+    }
+    gait_idmodel *m = NULL;
+    gait_gallery *g = NULL;
+    rc = build_gallery(cfg, set, gi, ng, -1, &m, &g, err);
+    if (rc)
+        goto out_free;
+    size_t S = gait_gallery_n_subjects(g);
+    gait_ident_ws *ws = NULL;
+    gait_fusion *fu = NULL;
+    gait_candidate *cand = malloc(S * sizeof *cand), *stop = malloc((np ? np : 1) * sizeof *stop);
+    double *gen = malloc((nu ? nu : 1) * sizeof *gen), *imp = malloc((nu ? nu : 1) * S * sizeof *imp);
+    double *kbest = malloc((nu ? nu : 1) * sizeof *kbest), *ubest = malloc((nu ? nu : 1) * sizeof *ubest);
+    int *kcorr = malloc((nu ? nu : 1) * sizeof *kcorr), *kacc = malloc((nu ? nu : 1) * sizeof *kacc);
+    size_t *rank = malloc((nu ? nu : 1) * sizeof *rank);
+    if (!cand || !stop || !gen || !imp || !kbest || !ubest || !kcorr || !kacc || !rank) {
+        rc = gait_error_set(err, GAIT_ENOMEM, "eval: out of memory");
+        goto out;
+    }
+    if ((rc = gait_ident_ws_create(gait_gallery_n(g) + 1, S + 1, &ws, err)) ||
+        (rc = gait_fusion_setup(&fu, 1024, S + 1, err)))
+        goto out;
+    size_t nk = 0, ngen = 0, nimp = 0, stride_ok = 0, stride_n = 0, n_unenrolled = 0;
+    for (size_t u = 0; u < nu; u++) {
+        int enrolled = 0;
+        for (size_t s = 0; s < S; s++)
+            enrolled |= gait_gallery_subject_id(g, s) == units[u].subject;
+        if (!enrolled) {
+            n_unenrolled++;
+            continue;
+        }
+        size_t nc = 0;
+        gait_decision dec;
+        rc = probe_distances(m, g, set, pi, &units[u], ws, fu, cand, &nc, &dec, stop + units[u].first, err);
+        if (rc)
+            goto out;
+        size_t r = 0;
+        for (size_t c = 0; c < nc; c++) {
+            if (cand[c].subject == units[u].subject) {
+                r = c + 1;
+                gen[ngen++] = cand[c].distance;
+            } else {
+                imp[nimp++] = cand[c].distance;
+            }
+        }
+        for (size_t k = 0; k < units[u].n; k++) {
+            stride_ok += stop[units[u].first + k].subject == units[u].subject;
+            stride_n++;
+        }
+        rank[nk] = r;
+        kcorr[nk] = r == 1;
+        kbest[nk] = cand[0].distance;
+        kacc[nk] = r == 1 && dec.accepted;
+        nk++;
+    }
+    if (nk == 0) {
+        rc = gait_error_set(err, GAIT_ENODATA, "eval: no probe of an enrolled subject");
+        goto out;
+    }
+    /* unknowns: each gallery subject removed from model and gallery in turn */
+    size_t nun = 0, un_acc = 0;
+    for (size_t s = 0; s < S && !rc; s++) {
+        int subj = (int)gait_gallery_subject_id(g, s);
+        gait_idmodel *m2 = NULL;
+        gait_gallery *g2 = NULL;
+        rc = build_gallery(cfg, set, gi, ng, subj, &m2, &g2, err);
+        if (rc)
+            break;
+        for (size_t u = 0; u < nu && !rc; u++) {
+            if (units[u].subject != subj)
+                continue;
+            size_t nc = 0;
+            gait_decision dec;
+            rc = probe_distances(m2, g2, set, pi, &units[u], ws, fu, cand, &nc, &dec, NULL, err);
+            if (!rc) {
+                ubest[nun++] = cand[0].distance;
+                un_acc += dec.accepted;
+            }
+        }
+        gait_idmodel_free(m2);
+        gait_gallery_free(g2);
+    }
+    if (rc)
+        goto out;
+    double cmc[64];
+    size_t max_rank = S < 10 ? S : 10;
+    gait_eval_cmc(rank, nk, max_rank, cmc, NULL);
+    double eer = NAN, fnmr1 = NAN, dir1 = NAN;
+    gait_eval_eer(gen, ngen, imp, nimp, &eer, NULL, NULL);
+    gait_eval_fnmr_at_fmr(gen, ngen, imp, nimp, 0.01, &fnmr1, NULL, NULL);
+    if (nun)
+        gait_eval_dir_at_fpir(kcorr, kbest, nk, ubest, nun, 0.01, &dir1, NULL, NULL);
+    size_t nacc = 0;
+    for (size_t i = 0; i < nk; i++)
+        nacc += (size_t)kacc[i];
+    char gname[128];
+    gait_sig_groups_name(cfg->groups, gname, sizeof gname);
+    int first = 1;
+    if (json)
+        printf("{\"protocol\": \"identify\", \"features\": \"%s\", \"space\": \"%s\", ", gname,
+               cfg->space == GAIT_ID_SPACE_LDA ? "lda" : cfg->space == GAIT_ID_SPACE_WCCN ? "wccn" : "plain");
+    else
+        printf("identification, features %s\n", gname);
+    json_or_text(json, &first, "n_subjects", (double)S);
+    json_or_text(json, &first, "n_probes", (double)nk);
+    json_or_text(json, &first, "n_gallery_strides", (double)gait_gallery_n(g));
+    json_or_text(json, &first, "n_probe_strides", (double)stride_n);
+    json_or_text(json, &first, "template_dim", (double)gait_idmodel_dim(m));
+    json_or_text(json, &first, "rank1", cmc[0]);
+    json_or_text(json, &first, "rank5", cmc[max_rank >= 5 ? 4 : max_rank - 1]);
+    json_or_text(json, &first, "rank1_per_stride", stride_n ? (double)stride_ok / (double)stride_n : NAN);
+    json_or_text(json, &first, "eer", eer);
+    json_or_text(json, &first, "fnmr_at_fmr_1pct", fnmr1);
+    json_or_text(json, &first, "dir_at_fpir_1pct", dir1);
+    json_or_text(json, &first, "n_unknown_probes", (double)nun);
+    json_or_text(json, &first, "model_threshold", gait_idmodel_threshold(m));
+    json_or_text(json, &first, "dir_at_model_threshold", (double)nacc / (double)nk);
+    json_or_text(json, &first, "fpir_at_model_threshold", nun ? (double)un_acc / (double)nun : NAN);
+    json_or_text(json, &first, "n_unenrolled_probes", (double)n_unenrolled);
+    if (json) {
+        printf(", \"cmc\": [");
+        for (size_t r = 0; r < max_rank; r++)
+            printf("%s%.4f", r ? ", " : "", cmc[r]);
+        printf("]}\n");
+    }
+    if (plot_dir)
+        rc = write_plots(plot_dir, gen, ngen, imp, nimp, cmc, max_rank, gname, err);
+out:
+    gait_fusion_cleanup(fu);
+    gait_ident_ws_free(ws);
+    free(cand); free(stop); free(gen); free(imp); free(kbest); free(ubest); free(kcorr);
+    free(kacc); free(rank);
+    gait_idmodel_free(m);
+    gait_gallery_free(g);
+out_free:
+    free(gi); free(pi); free(units);
+    return rc;
+}
+
+/* ------------------------------------------------------------ deviation -- */
+
+/* Train a deviation model on the strides selected by take(i) != 0. */
+static int train_dev(const ev_set *set, const unsigned char *take, unsigned joints,
+                     gait_devmodel **out, gait_error *err)
+{
+    double *cv = malloc((set->n ? set->n : 1) * DEV_PER * sizeof *cv);
+    if (!cv)
+        return gait_error_set(err, GAIT_ENOMEM, "eval: out of memory");
+    size_t n = 0;
+    for (size_t i = 0; i < set->n; i++)
+        if (take[i])
+            memcpy(cv + n++ * DEV_PER, set->s[i].dev, sizeof set->s[i].dev);
+    gait_devmodel_config cfg;
+    gait_devmodel_config_default(&cfg);
+    cfg.joints = joints;
+    int rc = gait_devmodel_train(&cfg, cv, n, out, err);
+    free(cv);
+    return rc;
+}
+
+static int eval_dev_kinect(const ev_set *set, const unsigned char *nruns, const unsigned char *aruns,
+                           int own_baseline, int json, gait_error *err)
+{
+    const unsigned joints = (1u << GAIT_DEV_HIP) | (1u << GAIT_DEV_KNEE) | (1u << GAIT_DEV_ANKLE);
+    int rc = GAIT_OK;
+    unsigned char *take = malloc(set->n);
+    gait_dev_score *sc = malloc(set->n * sizeof *sc);
+    int *ok = calloc(set->n, sizeof *ok);
+    double *pos = malloc(set->n * sizeof *pos), *neg = malloc(set->n * sizeof *neg);
+    double *spos = malloc(set->n * sizeof *spos), *sneg = malloc(set->n * sizeof *sneg);
+    if (!take || !sc || !ok || !pos || !neg || !spos || !sneg) {
+        rc = gait_error_set(err, GAIT_ENOMEM, "eval: out of memory");
+        goto out;
+    }
+    int maxs = 0;
+    for (size_t i = 0; i < set->n; i++)
+        maxs = set->s[i].subject > maxs ? set->s[i].subject : maxs;
+    /* leave-one-subject-out: the model that scores subject s never saw it */
+    for (int s = 0; s <= maxs; s++) {
+        int any = 0;
+        for (size_t i = 0; i < set->n; i++) {
+            take[i] = set->s[i].subject != s && nruns[set->s[i].run];
+            any |= set->s[i].subject == s;
+        }
+        if (!any)
+            continue;
+        gait_devmodel *dm = NULL;
+        if ((rc = train_dev(set, take, joints, &dm, err)))
+            goto out;
+        for (size_t i = 0; i < set->n; i++)
+            if (set->s[i].subject == s && (nruns[set->s[i].run] || aruns[set->s[i].run]))
+                ok[i] = gait_dev_score_stride(dm, set->s[i].dev, &sc[i], NULL) == GAIT_OK;
+        gait_devmodel_free(dm);
+    }
+    /* per run: mean deviation (100 - GDI) and the side attribution */
+    size_t npos = 0, nneg = 0, nsp = 0, nsn = 0, side_ok = 0, side_n = 0;
+    gait_dev_score buf[256];
+    int sides[256];
+    for (int s = 0; s <= maxs; s++) {
+        /* own baseline: per-side mean z over the subject's normal runs */
+        double base[2] = { 0, 0 };
+        size_t bn[2] = { 0, 0 };
+        for (size_t i = 0; i < set->n; i++)
+            if (ok[i] && set->s[i].subject == s && nruns[set->s[i].run]) {
+                gait_dev_attribution a1;
+                int sd = set->s[i].side;
+                if (!gait_dev_attribute(&sc[i], &sd, 1, &a1, NULL) && isfinite(a1.side_score[sd])) {
+                    base[sd] += a1.side_score[sd];
+                    bn[sd]++;
+                }
+            }
+        for (int r = 0; r <= MAX_RUN; r++) {
+            if (!nruns[r] && !aruns[r])
+                continue;
+            size_t n = 0;
+            double dsum = 0.0;
+            int cond = -1;
+            for (size_t i = 0; i < set->n && n < 256; i++)
+                if (ok[i] && set->s[i].subject == s && set->s[i].run == r) {
+                    buf[n] = sc[i];
+                    sides[n] = set->s[i].side;
+                    dsum += 100.0 - sc[i].gdi;
+                    cond = set->s[i].condition;
+                    if (aruns[r])
+                        spos[nsp++] = 100.0 - sc[i].gdi;
+                    else
+                        sneg[nsn++] = 100.0 - sc[i].gdi;
+                    n++;
+                }
+            if (!n)
+                continue;
+            if (aruns[r])
+                pos[npos++] = dsum / (double)n;
+            else
+                neg[nneg++] = dsum / (double)n;
+            if (!aruns[r] || (cond != GAIT_KINECT_ABNORMAL_LEFT && cond != GAIT_KINECT_ABNORMAL_RIGHT))
+                continue;
+            gait_dev_attribution at;
+            if (gait_dev_attribute(buf, sides, n, &at, NULL))
+                continue;
+            double l = at.side_score[0], rr = at.side_score[1];
+            if (own_baseline) {
+                l -= bn[0] ? base[0] / (double)bn[0] : 0.0;
+                rr -= bn[1] ? base[1] / (double)bn[1] : 0.0;
+            }
+            int side = (isnan(l) || isnan(rr)) ? at.side : (rr > l ? 1 : 0);
+            int truth = cond == GAIT_KINECT_ABNORMAL_RIGHT ? 1 : 0;
+            side_n++;
+            side_ok += side == truth;
+        }
+    }
+    double auc = NAN, sauc = NAN;
+    gait_eval_auc(pos, npos, neg, nneg, &auc, NULL);
+    gait_eval_auc(spos, nsp, sneg, nsn, &sauc, NULL);
+    int first = 1;
+    if (json)
+        printf("{\"protocol\": \"deviation\", \"dataset\": \"kinect\", \"baseline\": \"%s\", ",
+               own_baseline ? "own" : "population");
+    json_or_text(json, &first, "n_normal_runs", (double)nneg);
+    json_or_text(json, &first, "n_abnormal_runs", (double)npos);
+    json_or_text(json, &first, "auc", auc);
+    json_or_text(json, &first, "auc_per_stride", sauc);
+    json_or_text(json, &first, "side_accuracy", side_n ? (double)side_ok / (double)side_n : NAN);
+    json_or_text(json, &first, "n_side_runs", (double)side_n);
+    if (json)
+        printf("}\n");
+out:
+    free(take); free(sc); free(ok); free(pos); free(neg); free(spos); free(sneg);
+    return rc;
+}
+
+static int eval_dev_fgdi(const ev_set *set, const unsigned char *ref, const unsigned char *test,
+                         int json, gait_error *err)
+{
+    const unsigned joints = 0xFu; /* pelvis, hip, knee, ankle (sagittal) */
+    int rc = GAIT_OK;
+    unsigned char *take = malloc(set->n);
+    double *pos = malloc(set->n * sizeof *pos), *neg = malloc(set->n * sizeof *neg);
+    if (!take || !pos || !neg) {
+        rc = gait_error_set(err, GAIT_ENOMEM, "eval: out of memory");
+        goto out;
+    }
+    size_t np = 0, nn = 0;
+    gait_dev_score sc;
+    /* test strides: the model of all reference subjects */
+    for (size_t i = 0; i < set->n; i++)
+        take[i] = set->s[i].subject < MAX_ID && ref[set->s[i].subject];
+    gait_devmodel *dm = NULL;
+    if ((rc = train_dev(set, take, joints, &dm, err)))
+        goto out;
+    double gdi_test = 0.0;
+    for (size_t i = 0; i < set->n; i++)
+        if (set->s[i].subject < MAX_ID && test[set->s[i].subject] &&
+            !gait_dev_score_stride(dm, set->s[i].dev, &sc, NULL)) {
+            pos[np++] = 100.0 - sc.gdi;
+            gdi_test += sc.gdi;
+        }
+    gait_devmodel_free(dm);
+    /* reference strides: leave-one-subject-out */
+    double gdi_ref = 0.0;
+    for (size_t i = 0; i < set->n; i++) {
+        int s = set->s[i].subject;
+        if (s >= MAX_ID || !ref[s])
+            continue;
+        /* one model per subject: train when meeting its first stride */
+        size_t first = 0;
+        while (set->s[first].subject != s)
+            first++;
+        if (first != i)
+            continue;
+        for (size_t j = 0; j < set->n; j++)
+            take[j] = set->s[j].subject < MAX_ID && ref[set->s[j].subject] && set->s[j].subject != s;
+        if ((rc = train_dev(set, take, joints, &dm, err)))
+            goto out;
+        for (size_t j = 0; j < set->n; j++)
+            if (set->s[j].subject == s && !gait_dev_score_stride(dm, set->s[j].dev, &sc, NULL)) {
+                neg[nn++] = 100.0 - sc.gdi;
+                gdi_ref += sc.gdi;
+            }
+        gait_devmodel_free(dm);
+    }
+    double auc = NAN;
+    gait_eval_auc(pos, np, neg, nn, &auc, NULL);
+    int first = 1;
+    if (json)
+        printf("{\"protocol\": \"deviation\", \"dataset\": \"fgdi\", ");
+    json_or_text(json, &first, "n_reference_strides", (double)nn);
+    json_or_text(json, &first, "n_test_strides", (double)np);
+    json_or_text(json, &first, "auc", auc);
+    json_or_text(json, &first, "mean_gdi_reference_cv", nn ? gdi_ref / (double)nn : NAN);
+    json_or_text(json, &first, "mean_gdi_test", np ? gdi_test / (double)np : NAN);
+    if (json)
+        printf("}\n");
+out:
+    free(take); free(pos); free(neg);
+    return rc;
+}
+
+/* ----------------------------------------------------------------- main -- */
 
 int gait_cmd_eval(int argc, char **argv)
 {
-    (void)argc;
-    fprintf(stderr, "gait %s: not implemented yet\n", argv[0]);
-    return GAIT_EXIT_FAIL;
+    if (argc < 2 || !strcmp(argv[1], "--help") || !strcmp(argv[1], "-h")) {
+        usage(argc < 2 ? stderr : stdout);
+        return argc < 2 ? GAIT_EXIT_USAGE : GAIT_EXIT_OK;
+    }
+    const char *mode = argv[1];
+    if (strcmp(mode, "identify") && strcmp(mode, "deviation")) {
+        fprintf(stderr, "gait eval: unknown protocol '%s' (identify, deviation)\n", mode);
+        return GAIT_EXIT_USAGE;
+    }
+    const char *dataset = NULL, *path = NULL, *plot_dir = NULL;
+    const char *gl = NULL, *pl = NULL, *nl = NULL, *al = NULL, *rl = NULL, *tl = NULL;
+    int json = 0, own = 0;
+    gait_idmodel_config cfg;
+    gait_idmodel_config_default(&cfg);
+    gait_error err;
+    gait_error_clear(&err);
+    for (int i = 2; i < argc; i++) {
+        const char *a = argv[i];
+        const char *v = i + 1 < argc ? argv[i + 1] : NULL;
+#define NEEDV()                                                                      \
+    do {                                                                             \
+        if (!v) {                                                                    \
+            fprintf(stderr, "gait eval: %s needs a value\n", a);                    \
+            return GAIT_EXIT_USAGE;                                                  \
+        }                                                                            \
+        i++;                                                                         \
+    } while (0)
+        if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
+            usage(stdout);
+            return GAIT_EXIT_OK;
+        } else if (!strcmp(a, "--json")) {
+            json = 1;
+        } else if (!strcmp(a, "--dataset")) {
+            if (!v || i + 2 >= argc) {
+                fprintf(stderr, "gait eval: --dataset needs a kind and a path\n");
+                return GAIT_EXIT_USAGE;
+            }
+            dataset = argv[i + 1];
+            path = argv[i + 2];
+            i += 2;
+        } else if (!strcmp(a, "--gallery-runs")) {
+            NEEDV(); gl = v;
+        } else if (!strcmp(a, "--probe-runs")) {
+            NEEDV(); pl = v;
+        } else if (!strcmp(a, "--normal-runs")) {
+            NEEDV(); nl = v;
+        } else if (!strcmp(a, "--abnormal-runs")) {
+            NEEDV(); al = v;
+        } else if (!strcmp(a, "--reference-ids")) {
+            NEEDV(); rl = v;
+        } else if (!strcmp(a, "--test-ids")) {
+            NEEDV(); tl = v;
+        } else if (!strcmp(a, "--plot-dir")) {
+            NEEDV(); plot_dir = v;
+        } else if (!strcmp(a, "--baseline")) {
+            NEEDV();
+            if (!strcmp(v, "own"))
+                own = 1;
+            else if (strcmp(v, "population")) {
+                fprintf(stderr, "gait eval: --baseline population|own\n");
+                return GAIT_EXIT_USAGE;
+            }
+        } else if (!strcmp(a, "--features")) {
+            NEEDV();
+            if (gait_sig_parse_groups(v, &cfg.groups, &err)) {
+                fprintf(stderr, "gait eval: %s\n", err.msg);
+                return GAIT_EXIT_USAGE;
+            }
+        } else if (!strcmp(a, "--space")) {
+            NEEDV();
+            if (!strcmp(v, "lda"))
+                cfg.space = GAIT_ID_SPACE_LDA;
+            else if (!strcmp(v, "wccn"))
+                cfg.space = GAIT_ID_SPACE_WCCN;
+            else if (!strcmp(v, "plain"))
+                cfg.space = GAIT_ID_SPACE_PLAIN;
+            else {
+                fprintf(stderr, "gait eval: --space lda|wccn|plain\n");
+                return GAIT_EXIT_USAGE;
+            }
+        } else {
+            fprintf(stderr, "gait eval: unknown option '%s'\n", a);
+            return GAIT_EXIT_USAGE;
+        }
+#undef NEEDV
+    }
+    if (!dataset) {
+        fprintf(stderr, "gait eval: --dataset KIND PATH is required\n");
+        return GAIT_EXIT_USAGE;
+    }
+    unsigned char s1[MAX_RUN + 1], s2[MAX_RUN + 1], all[MAX_RUN + 1];
+    static unsigned char r1[MAX_ID], r2[MAX_ID];
+    ev_set set;
+    memset(&set, 0, sizeof set);
+    int rc;
+    if (!strcmp(mode, "identify")) {
+        if (strcmp(dataset, "kinect")) {
+            fprintf(stderr, "gait eval identify: dataset '%s' not supported (kinect)\n", dataset);
+            return GAIT_EXIT_USAGE;
+        }
+        if (!gl || !pl || parse_set(gl, s1, sizeof s1) || parse_set(pl, s2, sizeof s2)) {
+            fprintf(stderr, "gait eval identify: --gallery-runs LIST and --probe-runs LIST are required\n");
+            return GAIT_EXIT_USAGE;
+        }
+        for (int r = 0; r <= MAX_RUN; r++)
+            all[r] = s1[r] || s2[r];
+        rc = load_kinect(path, all, &set, &err);
+        if (!rc)
+            rc = eval_identify(&set, s1, s2, &cfg, plot_dir, json, &err);
+    } else if (!strcmp(dataset, "kinect")) {
+        if (!nl || !al || parse_set(nl, s1, sizeof s1) || parse_set(al, s2, sizeof s2)) {
+            fprintf(stderr, "gait eval deviation: --normal-runs LIST and --abnormal-runs LIST are required\n");
+            return GAIT_EXIT_USAGE;
+        }
+        for (int r = 0; r <= MAX_RUN; r++)
+            all[r] = s1[r] || s2[r];
+        rc = load_kinect(path, all, &set, &err);
+        if (!rc)
+            rc = eval_dev_kinect(&set, s1, s2, own, json, &err);
+    } else if (!strcmp(dataset, "fgdi")) {
+        if (!rl || !tl || parse_set(rl, r1, sizeof r1) || parse_set(tl, r2, sizeof r2)) {
+            fprintf(stderr, "gait eval deviation: --reference-ids RANGE and --test-ids RANGE are required\n");
+            return GAIT_EXIT_USAGE;
+        }
+        rc = load_fgdi(path, &set, &err);
+        if (!rc)
+            rc = eval_dev_fgdi(&set, r1, r2, json, &err);
+    } else {
+        fprintf(stderr, "gait eval deviation: dataset '%s' not supported (kinect, fgdi)\n", dataset);
+        return GAIT_EXIT_USAGE;
+    }
+    free(set.s);
+    if (rc) {
+        fprintf(stderr, "gait eval: %s\n", err.msg);
+        return rc == GAIT_ENOTFOUND ? GAIT_EXIT_NOTFOUND : GAIT_EXIT_FAIL;
+    }
+    return GAIT_EXIT_OK;
 }

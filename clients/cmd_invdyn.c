@@ -1,11 +1,464 @@
-/* gait invdyn (stub until its issue lands) */
+/* gait invdyn: joint moments, powers, work, the energy criteria J2..J4 and
+ * centre-of-mass energetics of a trial, per stride; optionally the curves
+ * as CSV and a comparison of two sessions (e.g. two prostheses). */
+#include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
 
+#include "gait/error.h"
+#include "gait/invdyn.h"
+#include "gait/io.h"
+#include "gait/kin.h"
+#include "gait/trial.h"
 #include "commands.h"
+
+#define MAX_STRIDES 256
+
+static void usage(FILE *f)
+{
+    fprintf(f,
+            "usage: gait invdyn FILE [--forces FILE] [--body-mass KG] [--height M]\n"
+            "                   [--links 5|7|9] [--table deleva-male|deleva-female|dempster]\n"
+            "                   [--cutoff HZ] [--csv OUT] [--compare FILE2] [--json]\n"
+            "\n"
+            "Sagittal inverse dynamics (bottom-up Newton-Euler, Winter's convention:\n"
+            "hip and knee extensor +, ankle plantarflexor +) with the trial's force\n"
+            "plates (C3D) or an OpenSim GRF file (--forces); without plates the ground\n"
+            "force is estimated from whole-body dynamics (flagged). Per stride and\n"
+            "joint: peak moments (N m), positive and negative work (J), the criteria\n"
+            "J2 = int |M| dt (N m s), J3 = K J2 (s^2), J4 = K int M^2 dt (N m s^2)\n"
+            "with K = T / (P L); centre-of-mass energetics from the ground forces.\n"
+            "  --forces FILE   ground reaction forces (MOT/STO) replacing the plates\n"
+            "  --body-mass KG  body mass (default: mean vertical force / g when the\n"
+            "                  forces cover the trial, else 70 kg, reported as assumed)\n"
+            "  --height M      stature for the segment tables (default 1.75)\n"
+            "  --cutoff HZ     low-pass of markers and forces (default 6)\n"
+            "  --csv OUT       per-frame moment, power and ground-force curves\n"
+            "  --compare FILE2 a second session: every criterion side by side with\n"
+            "                  mean, SD over strides, difference and Welch t\n"
+            "  --json          one JSON object on stdout\n"
+            "exit codes: 0 ok, 1 failed, 2 usage, 4 file not found\n");
+}
+
+typedef struct opts {
+    const char *forces;
+    double mass, height, cutoff;
+    int links, table, json;
+    const char *csv;
+} opts;
+
+typedef struct session {
+    const char *path;
+    gait_trial *t;
+    gait_kin_result *k;
+    gait_dyn_motion m;
+    gait_dyn_body body;
+    gait_dyn_result *r;
+    int mass_assumed;
+    size_t n;
+    gait_dyn_stride_summary s[MAX_STRIDES];
+    gait_side side[MAX_STRIDES];
+    size_t n_rejected;
+    char first_reject[GAIT_ERROR_MSG_MAX];
+} session;
+
+static void session_free(session *s)
+{
+    gait_dyn_result_free(s->r);
+    gait_dyn_motion_release(&s->m);
+    gait_kin_result_free(s->k);
+    gait_trial_free(s->t);
+}
+
+/* Mean total vertical plate force / g when every frame has a sample. */
+static double mass_from_plates(const gait_trial *t, const gait_dyn_plane *pl)
+{
+    size_t np = gait_trial_n_plates(t), ns = gait_trial_plate_samples(t);
+    if (np == 0 || ns == 0)
+        return NAN;
+    double s = 0.0;
+    for (size_t p = 0; p < np; p++) {
+        const gait_force_sample *f = gait_trial_plate_const(t, p);
+        for (size_t k = 0; k < ns; k++)
+            if (isfinite(f[k].force[0]))
+                s += f[k].force[0] * pl->up[0] + f[k].force[1] * pl->up[1] +
+                     f[k].force[2] * pl->up[2];
+    }
+    double m = s / (double)ns / 9.81;
+    return m > 20.0 && m < 250.0 ? m : NAN;
+}
+
+static int run_session(session *s, const opts *o, gait_error *err)
+{
+    int rc = gait_trial_read(s->path, &s->t, err);
+    if (rc)
+        return rc;
+    if (o->forces) {
+        rc = gait_trial_attach_grf(s->t, o->forces, err);
+        if (rc)
+            return rc;
+    }
+    gait_kin_options ko;
+    gait_kin_options_default(&ko);
+    if (o->cutoff > 0.0)
+        ko.cutoff_hz = o->cutoff;
+    rc = gait_kin_analyse_trial(s->t, &ko, &s->k, err);
+    if (rc)
+        return rc;
+    gait_dyn_plane pl;
+    rc = gait_dyn_motion_from_kin(s->k, &s->m, &pl, err);
+    if (rc)
+        return rc;
+    s->m.start_time_s = gait_trial_start_time(s->t);
+    double mass = o->mass;
+    s->mass_assumed = 0;
+    if (!(mass > 0.0)) {
+        mass = mass_from_plates(s->t, &pl);
+        if (!(mass > 0.0)) {
+            mass = 70.0;
+            s->mass_assumed = 1;
+        }
+    }
+    rc = gait_dyn_body_default(&s->body, 7, o->table, o->height, mass, err);
+    if (rc)
+        return rc;
+    s->body.mass = mass > s->body.mass ? mass : s->body.mass;
+    gait_dyn_options dop;
+    gait_dyn_options_default(&dop);
+    /* the kinematics pipeline already filtered the joints: differentiate
+     * them as they are, filter only the forces alike */
+    dop.kin_cutoff_hz = 0.0;
+    dop.force_cutoff_hz = o->cutoff > 0.0 ? o->cutoff : 6.0;
+    rc = gait_dyn_solve(&s->body, &s->m, s->t, &pl, &dop, &s->r, err);
+    if (rc)
+        return rc;
+    const gait_sagittal_frame *fr = gait_kin_result_frame(s->k);
+    int treadmill = fr && fr->treadmill;
+    size_t ns = gait_kin_result_n_strides(s->k);
+    s->n = 0;
+    for (size_t i = 0; i < ns && s->n < MAX_STRIDES; i++) {
+        const gait_stride *st = gait_kin_result_stride(s->k, i);
+        double L = st->st.stride_length_m;
+        gait_error e2;
+        if (!(L > 0.0)) {
+            if (s->n_rejected++ == 0)
+                snprintf(s->first_reject, sizeof s->first_reject,
+                         "stride %zu: no stride length", i);
+            continue;
+        }
+        if (gait_dyn_stride(s->r, &s->body, st->start_frame, st->end_frame, L,
+                            treadmill ? 0.0 : NAN, &s->s[s->n], &e2)) {
+            if (s->n_rejected++ == 0)
+                snprintf(s->first_reject, sizeof s->first_reject, "%s", e2.msg);
+            continue;
+        }
+        s->side[s->n] = st->side;
+        s->n++;
+    }
+    return GAIT_OK;
+}
+
+static const char *src_name(unsigned char mask)
+{
+    int plate = (mask >> GAIT_DYN_SRC_PLATE) & 1, est = (mask >> GAIT_DYN_SRC_ESTIMATED) & 1;
+    return plate && est ? "plates+estimated" : plate ? "plates" : est ? "estimated" : "none";
+}
+
+/* JSON numbers: NaN as null */
+static void jnum(FILE *f, double v)
+{
+    if (isfinite(v))
+        fprintf(f, "%.6g", v);
+    else
+        fprintf(f, "null");
+}
+
+static void print_text(const session *s)
+{
+    printf("%s: %zu frames at %.0f Hz, body mass %.1f kg%s, %zu strides",
+           s->path, s->r->n_frames, s->r->rate_hz, s->body.mass,
+           s->mass_assumed ? " (assumed)" : "", s->n);
+    if (s->n_rejected)
+        printf(" (%zu rejected: %s)", s->n_rejected, s->first_reject);
+    printf("\n");
+    for (size_t i = 0; i < s->n; i++) {
+        const gait_dyn_stride_summary *ss = &s->s[i];
+        printf("stride %zu (%s) %.3f-%.3f s: T %.3f s, L %.3f m, K %.4g s/(N m), forces: %s\n",
+               i + 1, s->side[i] == GAIT_SIDE_LEFT ? "left" : "right", ss->t0, ss->t1, ss->T,
+               ss->L, ss->K, src_name(ss->source_mask));
+        printf("  %-8s %9s %9s %8s %8s %9s %9s %10s\n", "joint", "peak+", "peak-", "W+ J",
+               "W- J", "J2 Nms", "J3 s^2", "J4 Nms^2");
+        for (int sd = 0; sd < 2; sd++)
+            for (int j = 0; j < GAIT_DYN_MAX_JOINTS; j++) {
+                const gait_dyn_joint_summary *js = &ss->joint[sd][j];
+                if (!isfinite(js->crit.J2))
+                    continue;
+                printf("  %-5s_%c  %9.1f %9.1f %8.2f %8.2f %9.2f %9.5f %10.4f\n",
+                       gait_dyn_joint_name(j), sd ? 'r' : 'l', js->peak_max, js->peak_min,
+                       js->work_pos, js->work_neg, js->crit.J2, js->crit.J3, js->crit.J4);
+            }
+        printf("  total    J2 %.2f N m s, J3 %.5f s^2, J4 %.4f N m s^2\n", ss->total.J2,
+               ss->total.J3, ss->total.J4);
+        printf("  COM: lower limit of losses %.1f J (kinetic +%.1f, potential -%.1f), external "
+               "work +%.1f/%.1f J, excursion %.1f cm, mean Fy/P %.3f, vs kinematics RMS %.1f/%.1f cm\n",
+               ss->com.loss_lower_limit, ss->com.kinetic_pos, ss->com.potential_neg,
+               ss->com.work_pos, ss->com.work_neg, 100.0 * ss->com.y_excursion,
+               ss->com.weight_ratio, 100.0 * ss->com.rms_kin[0], 100.0 * ss->com.rms_kin[1]);
+    }
+}
+
+static void print_json_session(FILE *f, const session *s)
+{
+    fprintf(f, "{\"file\":\"%s\",\"frames\":%zu,\"rate_hz\":%g,\"body_mass_kg\":%g,"
+               "\"mass_assumed\":%s,\"rejected\":%zu,\"strides\":[",
+            s->path, s->r->n_frames, s->r->rate_hz, s->body.mass,
+            s->mass_assumed ? "true" : "false", s->n_rejected);
+    for (size_t i = 0; i < s->n; i++) {
+        const gait_dyn_stride_summary *ss = &s->s[i];
+        fprintf(f, "%s{\"side\":\"%s\",\"t0\":%.4f,\"t1\":%.4f,\"T\":%.4f,\"L\":%.4f,\"K\":",
+                i ? "," : "", s->side[i] == GAIT_SIDE_LEFT ? "left" : "right", ss->t0, ss->t1,
+                ss->T, ss->L);
+        jnum(f, ss->K);
+        fprintf(f, ",\"forces\":\"%s\",\"joints\":{", src_name(ss->source_mask));
+        int first = 1;
+        for (int sd = 0; sd < 2; sd++)
+            for (int j = 0; j < GAIT_DYN_MAX_JOINTS; j++) {
+                const gait_dyn_joint_summary *js = &ss->joint[sd][j];
+                if (!isfinite(js->crit.J2))
+                    continue;
+                fprintf(f, "%s\"%s_%c\":{\"peak_max\":", first ? "" : ",",
+                        gait_dyn_joint_name(j), sd ? 'r' : 'l');
+                first = 0;
+                jnum(f, js->peak_max);
+                fprintf(f, ",\"peak_min\":");
+                jnum(f, js->peak_min);
+                fprintf(f, ",\"work_pos\":");
+                jnum(f, js->work_pos);
+                fprintf(f, ",\"work_neg\":");
+                jnum(f, js->work_neg);
+                fprintf(f, ",\"J2\":");
+                jnum(f, js->crit.J2);
+                fprintf(f, ",\"J3\":");
+                jnum(f, js->crit.J3);
+                fprintf(f, ",\"J4\":");
+                jnum(f, js->crit.J4);
+                fprintf(f, "}");
+            }
+        fprintf(f, "},\"total\":{\"J2\":");
+        jnum(f, ss->total.J2);
+        fprintf(f, ",\"J3\":");
+        jnum(f, ss->total.J3);
+        fprintf(f, ",\"J4\":");
+        jnum(f, ss->total.J4);
+        fprintf(f, "},\"com\":{\"loss_lower_limit\":");
+        jnum(f, ss->com.loss_lower_limit);
+        fprintf(f, ",\"kinetic_pos\":");
+        jnum(f, ss->com.kinetic_pos);
+        fprintf(f, ",\"potential_neg\":");
+        jnum(f, ss->com.potential_neg);
+        fprintf(f, ",\"work_pos\":");
+        jnum(f, ss->com.work_pos);
+        fprintf(f, ",\"work_neg\":");
+        jnum(f, ss->com.work_neg);
+        fprintf(f, ",\"y_excursion\":");
+        jnum(f, ss->com.y_excursion);
+        fprintf(f, ",\"weight_ratio\":");
+        jnum(f, ss->com.weight_ratio);
+        fprintf(f, "}}");
+    }
+    fprintf(f, "]}");
+}
+
+static int write_csv(const char *path, const gait_dyn_result *r, gait_error *err)
+{
+    FILE *f = fopen(path, "w");
+    if (!f)
+        return gait_error_set(err, GAIT_EIO, "%s: cannot open for writing", path);
+    fprintf(f, "time_s");
+    for (int s = 0; s < 2; s++)
+        for (size_t j = 0; j < r->n_links; j++)
+            fprintf(f, ",%s_%c_moment_Nm,%s_%c_power_W", gait_dyn_joint_name((int)j),
+                    s ? 'r' : 'l', gait_dyn_joint_name((int)j), s ? 'r' : 'l');
+    fprintf(f, ",grf_l_x_N,grf_l_y_N,grf_r_x_N,grf_r_y_N,source_l,source_r,flags\n");
+    for (size_t fr = 0; fr < r->n_frames; fr++) {
+        fprintf(f, "%.5f", r->start_time_s + (double)fr / r->rate_hz);
+        for (int s = 0; s < 2; s++)
+            for (size_t j = 0; j < r->n_links; j++) {
+                size_t k = (fr * 2 + (size_t)s) * GAIT_DYN_MAX_JOINTS + j;
+                fprintf(f, ",%.4f,%.4f", r->moment[k], r->power[k]);
+            }
+        for (int s = 0; s < 2; s++)
+            fprintf(f, ",%.3f,%.3f", r->grf[(fr * 2 + (size_t)s) * 3],
+                    r->grf[(fr * 2 + (size_t)s) * 3 + 1]);
+        fprintf(f, ",%d,%d,%u\n", r->source[fr * 2], r->source[fr * 2 + 1], r->flags[fr]);
+    }
+    int bad = ferror(f);
+    if (fclose(f) != 0 || bad)
+        return gait_error_set(err, GAIT_EIO, "%s: write failed", path);
+    return GAIT_OK;
+}
+
+static int exit_code(int rc)
+{
+    return rc == GAIT_ENOTFOUND || rc == GAIT_EIO ? GAIT_EXIT_NOTFOUND : GAIT_EXIT_FAIL;
+}
 
 int gait_cmd_invdyn(int argc, char **argv)
 {
-    (void)argc;
-    fprintf(stderr, "gait %s: not implemented yet\n", argv[0]);
-    return GAIT_EXIT_FAIL;
+    opts o = { NULL, NAN, 1.75, 6.0, 7, 0, 0, NULL };
+    const char *file = NULL, *file2 = NULL;
+    for (int i = 1; i < argc; i++) {
+        const char *a = argv[i];
+        int has = i + 1 < argc;
+        if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
+            usage(stdout);
+            return GAIT_EXIT_OK;
+        } else if (!strcmp(a, "--json")) {
+            o.json = 1;
+        } else if (!strcmp(a, "--forces") && has) {
+            o.forces = argv[++i];
+        } else if (!strcmp(a, "--csv") && has) {
+            o.csv = argv[++i];
+        } else if (!strcmp(a, "--compare") && has) {
+            file2 = argv[++i];
+        } else if ((!strcmp(a, "--body-mass") || !strcmp(a, "--height") ||
+                    !strcmp(a, "--cutoff")) && has) {
+            char *end;
+            double v = strtod(argv[++i], &end);
+            if (*end || !(v > 0.0) || !isfinite(v)) {
+                fprintf(stderr, "gait invdyn: %s needs a positive number, not '%s'\n", a, argv[i]);
+                return GAIT_EXIT_USAGE;
+            }
+            if (!strcmp(a, "--body-mass"))
+                o.mass = v;
+            else if (!strcmp(a, "--height"))
+                o.height = v;
+            else
+                o.cutoff = v;
+        } else if (!strcmp(a, "--table") && has) {
+            const char *v = argv[++i];
+            o.table = !strcmp(v, "deleva-male") ? 0 : !strcmp(v, "deleva-female") ? 1
+                    : !strcmp(v, "dempster") ? 2 : -1;
+            if (o.table < 0) {
+                fprintf(stderr, "gait invdyn: unknown table '%s'\n", v);
+                return GAIT_EXIT_USAGE;
+            }
+        } else if (!strcmp(a, "--links") && has) {
+            o.links = atoi(argv[++i]);
+            if (o.links != 7) {
+                fprintf(stderr, "gait invdyn: only --links 7 is available from marker files "
+                                "(the kinematics give hip, knee, ankle, toe)\n");
+                return GAIT_EXIT_USAGE;
+            }
+        } else if (a[0] == '-') {
+            fprintf(stderr, "gait invdyn: unknown or incomplete option '%s'\n\n", a);
+            usage(stderr);
+            return GAIT_EXIT_USAGE;
+        } else if (!file) {
+            file = a;
+        } else {
+            fprintf(stderr, "gait invdyn: one FILE only ('%s')\n", a);
+            return GAIT_EXIT_USAGE;
+        }
+    }
+    if (!file) {
+        usage(stderr);
+        return GAIT_EXIT_USAGE;
+    }
+    session *s[2] = { calloc(1, sizeof(session)), file2 ? calloc(1, sizeof(session)) : NULL };
+    if (!s[0] || (file2 && !s[1])) {
+        fprintf(stderr, "gait invdyn: out of memory\n");
+        free(s[0]);
+        free(s[1]);
+        return GAIT_EXIT_FAIL;
+    }
+    s[0]->path = file;
+    if (s[1])
+        s[1]->path = file2;
+    int code = GAIT_EXIT_OK;
+    gait_error err = { 0, "" };
+    for (int k = 0; k < 2 && code == GAIT_EXIT_OK; k++) {
+        if (!s[k])
+            continue;
+        int rc = run_session(s[k], &o, &err);
+        if (rc) {
+            fprintf(stderr, "gait invdyn: %s: %s\n", s[k]->path, err.msg);
+            code = exit_code(rc);
+        }
+    }
+    if (code == GAIT_EXIT_OK && o.csv) {
+        int rc = write_csv(o.csv, s[0]->r, &err);
+        if (rc) {
+            fprintf(stderr, "gait invdyn: %s\n", err.msg);
+            code = GAIT_EXIT_FAIL;
+        }
+    }
+    gait_dyn_compare_row rows[GAIT_DYN_COMPARE_MAX_ROWS];
+    size_t nr = 0;
+    if (code == GAIT_EXIT_OK && s[1]) {
+        if (s[0]->n == 0 || s[1]->n == 0) {
+            fprintf(stderr, "gait invdyn: compare: no stride in %s\n",
+                    s[0]->n == 0 ? s[0]->path : s[1]->path);
+            code = GAIT_EXIT_FAIL;
+        } else if (gait_dyn_compare(s[0]->s, s[0]->n, s[1]->s, s[1]->n, rows,
+                                    GAIT_DYN_COMPARE_MAX_ROWS, &nr, &err)) {
+            fprintf(stderr, "gait invdyn: compare: %s\n", err.msg);
+            code = GAIT_EXIT_FAIL;
+        }
+    }
+    if (code == GAIT_EXIT_OK) {
+        if (o.json) {
+            printf("{\"sessions\":[");
+            print_json_session(stdout, s[0]);
+            if (s[1]) {
+                printf(",");
+                print_json_session(stdout, s[1]);
+            }
+            printf("]");
+            if (s[1]) {
+                printf(",\"compare\":[");
+                for (size_t i = 0; i < nr; i++) {
+                    printf("%s{\"name\":\"%s\",\"unit\":\"%s\",\"mean\":[", i ? "," : "",
+                           rows[i].name, rows[i].unit);
+                    jnum(stdout, rows[i].mean[0]);
+                    printf(",");
+                    jnum(stdout, rows[i].mean[1]);
+                    printf("],\"sd\":[");
+                    jnum(stdout, rows[i].sd[0]);
+                    printf(",");
+                    jnum(stdout, rows[i].sd[1]);
+                    printf("],\"n\":[%zu,%zu],\"diff\":", rows[i].n[0], rows[i].n[1]);
+                    jnum(stdout, rows[i].diff);
+                    printf(",\"welch_t\":");
+                    jnum(stdout, rows[i].welch_t);
+                    printf(",\"welch_df\":");
+                    jnum(stdout, rows[i].welch_df);
+                    printf("}");
+                }
+                printf("]");
+            }
+            printf("}\n");
+        } else {
+            print_text(s[0]);
+            if (s[1]) {
+                print_text(s[1]);
+                printf("\ncomparison (A = %s, B = %s; mean +- SD over strides)\n", s[0]->path,
+                       s[1]->path);
+                printf("  %-22s %-8s %20s %20s %10s %8s %6s\n", "criterion", "unit", "A",
+                       "B", "B - A", "Welch t", "df");
+                for (size_t i = 0; i < nr; i++)
+                    printf("  %-22s %-8s %10.4g +- %-7.3g %10.4g +- %-7.3g %10.4g %8.2f %6.1f\n",
+                           rows[i].name, rows[i].unit, rows[i].mean[0], rows[i].sd[0],
+                           rows[i].mean[1], rows[i].sd[1], rows[i].diff, rows[i].welch_t,
+                           rows[i].welch_df);
+            }
+        }
+    }
+    for (int k = 0; k < 2; k++)
+        if (s[k]) {
+            session_free(s[k]);
+            free(s[k]);
+        }
+    return code;
 }

@@ -1,11 +1,172 @@
-/* gait replay (stub until its issue lands) */
+/* gait replay: recorded trials as live capture streams (the stand-in for a
+ * capture system). */
+#include <signal.h>
 #include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
 
 #include "commands.h"
+#include "ddsclient.h"
+#include "replay.h"
+
+static void replay_help(FILE *f)
+{
+    fprintf(f,
+            "usage: gait replay [OPTIONS] FILE...\n"
+            "Publish recorded trials (C3D, TRC, Kinect CSV) as live Frame streams, each\n"
+            "announced by its StreamInfo first: the stand-in for a capture system.\n"
+            "  --rate X               speed factor (1 = real time, the default; 2 = twice)\n"
+            "  --as-fast-as-possible  no pacing (gaitd's reliable readers throttle)\n"
+            "  --streams N            N streams at once (files used round-robin; default:\n"
+            "                         one stream per file)\n"
+            "  --loop K               play each trial K times (time and seq keep growing)\n"
+            "  --stream-prefix P      stream ids P0, P1, ... (default \"replay-\")\n"
+            "  --stream-id ID         the id of a single stream (instead of the prefix)\n"
+            "  --subject ID           StreamInfo.claimed_subject_id (an enrollment walk)\n"
+            "  --stagger S            start offset between streams, seconds (default 0)\n"
+            "  --linger S             keep the streams announced S s after the last frame\n"
+            "  --no-dispose           do not dispose the streams at the end\n");
+    gc_common_help(f);
+}
+
+static void on_signal(int sig)
+{
+    (void)sig;
+    gr_request_stop();
+}
 
 int gait_cmd_replay(int argc, char **argv)
 {
-    (void)argc;
-    fprintf(stderr, "gait %s: not implemented yet\n", argv[0]);
-    return GAIT_EXIT_FAIL;
+    const char *cmd = "replay";
+    gc_opts o;
+    gc_opts_default(&o);
+    gr_opts ro = { .speed = 1.0, .loops = 1, .stagger_s = 0, .linger_s = 0.5, .dispose = 1 };
+    long n_streams = 0, loops = 1;
+    const char *prefix = "replay-", *single_id = NULL, *subject = "";
+    char **files = calloc((size_t)argc + 1, sizeof *files);
+    int n_files = 0, rc = GAIT_EXIT_USAGE;
+    gc_frames *frames = NULL;
+    gr_stream *streams = NULL;
+    if (!files)
+        return GAIT_EXIT_FAIL;
+    for (int i = 1; i < argc; i++) {
+        const char *a = argv[i];
+        int c = gc_parse_common(&o, argc, argv, &i, cmd);
+        if (c < 0)
+            goto out;
+        if (c)
+            continue;
+        if (!strcmp(a, "-h") || !strcmp(a, "--help")) {
+            replay_help(stdout);
+            rc = GAIT_EXIT_OK;
+            goto out;
+        }
+        int has_val = i + 1 < argc;
+        if (!strcmp(a, "--rate") && has_val) {
+            if (gc_parse_double(argv[++i], 0.01, 1000, &ro.speed, "--rate", cmd))
+                goto out;
+        } else if (!strcmp(a, "--as-fast-as-possible")) {
+            ro.speed = 0;
+        } else if (!strcmp(a, "--streams") && has_val) {
+            if (gc_parse_long(argv[++i], 1, 100000, &n_streams, "--streams", cmd))
+                goto out;
+        } else if (!strcmp(a, "--loop") && has_val) {
+            if (gc_parse_long(argv[++i], 1, 1000000, &loops, "--loop", cmd))
+                goto out;
+        } else if (!strcmp(a, "--stream-prefix") && has_val) {
+            prefix = argv[++i];
+        } else if (!strcmp(a, "--stream-id") && has_val) {
+            single_id = argv[++i];
+        } else if (!strcmp(a, "--subject") && has_val) {
+            subject = argv[++i];
+        } else if (!strcmp(a, "--stagger") && has_val) {
+            if (gc_parse_double(argv[++i], 0, 3600, &ro.stagger_s, "--stagger", cmd))
+                goto out;
+        } else if (!strcmp(a, "--linger") && has_val) {
+            if (gc_parse_double(argv[++i], 0, 3600, &ro.linger_s, "--linger", cmd))
+                goto out;
+        } else if (!strcmp(a, "--no-dispose")) {
+            ro.dispose = 0;
+        } else if (a[0] == '-' && a[1]) {
+            fprintf(stderr, "gait %s: unknown option or missing value: %s\n", cmd, a);
+            goto out;
+        } else {
+            files[n_files++] = argv[i];
+        }
+    }
+    if (!n_files) {
+        fprintf(stderr, "gait %s: give at least one trial FILE (see --help)\n", cmd);
+        goto out;
+    }
+    if (n_streams == 0)
+        n_streams = n_files;
+    if (single_id && (n_streams != 1 || !gc_valid_id(single_id))) {
+        fprintf(stderr, "gait %s: --stream-id needs a single stream and a valid id\n", cmd);
+        goto out;
+    }
+    if (*subject && !gc_valid_id(subject)) {
+        fprintf(stderr, "gait %s: invalid --subject '%s'\n", cmd, subject);
+        goto out;
+    }
+    ro.loops = (unsigned)loops;
+    ro.progress = gc_progress_enabled(&o);
+
+    rc = GAIT_EXIT_FAIL;
+    frames = calloc((size_t)n_files, sizeof *frames);
+    streams = calloc((size_t)n_streams, sizeof *streams);
+    if (!frames || !streams)
+        goto out;
+    for (int i = 0; i < n_files; i++) {
+        gait_trial *t = NULL;
+        if (gc_trial_read(files[i], &t, cmd) != 0) {
+            rc = GAIT_EXIT_NOTFOUND;
+            goto out;
+        }
+        int r = gc_frames_from_trial(t, &frames[i], cmd, files[i]);
+        gait_trial_free(t);
+        if (r != 0)
+            goto out;
+    }
+    for (long k = 0; k < n_streams; k++) {
+        gr_stream *s = &streams[k];
+        if (single_id)
+            snprintf(s->id, sizeof s->id, "%s", single_id);
+        else
+            snprintf(s->id, sizeof s->id, "%s%ld", prefix, k);
+        if (!gc_valid_id(s->id)) {
+            fprintf(stderr, "gait %s: stream id '%s' is invalid (prefix too long?)\n", cmd, s->id);
+            rc = GAIT_EXIT_USAGE;
+            goto out;
+        }
+        s->src = &frames[k % n_files];
+        snprintf(s->claimed_subject, sizeof s->claimed_subject, "%s", subject);
+    }
+    gc_ctx ctx;
+    if (gc_open(&ctx, &o, cmd) != 0)
+        goto out;
+    signal(SIGINT, on_signal);
+    signal(SIGTERM, on_signal);
+    gr_stats st;
+    rc = gr_run(&ctx, streams, (size_t)n_streams, &ro, NULL, NULL, &st);
+    gc_close(&ctx);
+    if (rc == GAIT_EXIT_OK || st.frames_sent) {
+        if (o.json)
+            printf("{\"streams\":%ld,\"frames_sent\":%llu,\"write_errors\":%llu,\"elapsed_s\":%.3f,"
+                   "\"frames_per_s\":%.1f}\n",
+                   n_streams, (unsigned long long)st.frames_sent,
+                   (unsigned long long)st.write_errors, st.elapsed_s, st.frames_per_s);
+        else if (!o.quiet)
+            fprintf(stderr, "gait %s: %ld streams, %llu frames in %.2f s (%.0f frames/s), %llu "
+                            "write errors\n",
+                    cmd, n_streams, (unsigned long long)st.frames_sent, st.elapsed_s,
+                    st.frames_per_s, (unsigned long long)st.write_errors);
+    }
+out:
+    if (frames)
+        for (int i = 0; i < n_files; i++)
+            gc_frames_free(&frames[i]);
+    free(frames);
+    free(streams);
+    free(files);
+    return rc;
 }

@@ -1,1 +1,38 @@
 # Integration tests: the real gaitd, real DDS on loopback, a domain id each.
+#
+# Each test is a C program (harness: proc.c starts gaitd as a child with a
+# temporary state directory, waits for sd_notify READY=1 / DaemonStatus,
+# kills it by PID at exit or on any failure; ithelp.c: DDS helpers on the
+# client's plumbing) run as `test gaitd gait domain`. CYCLONEDDS_URI comes
+# from test_env (deploy/cyclonedds/loopback.xml).
+if is_variable('gaitd_exe')
+  it_lib = static_library('gait_it',
+    files('proc.c', 'ithelp.c') + gait_ddsclient_srcs,
+    c_args : gait_client_args,
+    include_directories : [gait_client_inc],
+    dependencies : [gaitcore_dep, gaitproto_dep, thread_dep])
+  it_dep = declare_dependency(link_with : it_lib,
+    include_directories : [gait_client_inc, include_directories('.')],
+    dependencies : [gaitcore_dep, gaitproto_dep, thread_dep])
+
+  # name, source, domain id, timeout (s), extra dependencies
+  it_tests = [
+    ['roundtrip', 'it_roundtrip.c', 61, 150, []],
+    ['streams20', 'it_streams.c', 62, 150, []],
+    ['malformed', 'it_malformed.c', 63, 120, []],
+    ['kill9', 'it_kill9.c', 64, 150, [sqlite_dep]],
+    ['sigterm', 'it_sigterm.c', 65, 90, []],
+  ]
+  foreach t : it_tests
+    exe = executable('it_' + t[0], t[1],
+      dependencies : [it_dep] + t[4])
+    test('integration_' + t[0], exe,
+      args : [gaitd_exe, gait_exe, t[2].to_string()],
+      env : test_env,
+      suite : ['integration'],
+      timeout : t[3],
+      depends : [gaitd_exe, gait_exe])
+  endforeach
+else
+  message('tests/integration: gaitd not built yet (no gaitd_exe), integration tests disabled')
+endif

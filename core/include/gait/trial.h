@@ -77,6 +77,22 @@ const char *gait_trial_label(const gait_trial *t, size_t point);
  * with a subject prefix such as "Bob:LASI". GAIT_ENOTFOUND when absent. */
 int gait_trial_find(const gait_trial *t, const char *label);
 
+/* What a point holds. Markers and joint centres are in metres; the model
+ * outputs some C3D files store as points (Plug-in Gait angles, moments,
+ * ...) keep the units of the file. */
+typedef enum gait_point_kind {
+    GAIT_POINT_MARKER = 0,
+    GAIT_POINT_ANGLE = 1,
+    GAIT_POINT_FORCE = 2,
+    GAIT_POINT_MOMENT = 3,
+    GAIT_POINT_POWER = 4,
+    GAIT_POINT_SCALAR = 5
+} gait_point_kind;
+
+void gait_trial_set_point_kind(gait_trial *t, size_t point, gait_point_kind kind);
+/* GAIT_POINT_MARKER unless set (and for an out-of-range point). */
+gait_point_kind gait_trial_point_kind(const gait_trial *t, size_t point);
+
 /* Positions [frame][point][xyz] in metres; NaN marks an invalid sample. */
 double *gait_trial_xyz(gait_trial *t);
 const double *gait_trial_xyz_const(const gait_trial *t);

@@ -17,6 +17,7 @@ struct gait_trial {
     double rate, start_time;
     double *xyz;
     char (*labels)[GAIT_LABEL_MAX];
+    unsigned char *kinds; /* gait_point_kind per point */
     int up_axis, up_sign;
 
     size_t n_analog, analog_per_frame;
@@ -71,7 +72,8 @@ int gait_trial_create(gait_trial **out, size_t n_frames, size_t n_points, double
     size_t nv = n_frames * n_points * 3;
     t->xyz = malloc((nv ? nv : 1) * sizeof *t->xyz);
     t->labels = calloc(n_points ? n_points : 1, sizeof *t->labels);
-    if (!t->xyz || !t->labels) {
+    t->kinds = calloc(n_points ? n_points : 1, 1);
+    if (!t->xyz || !t->labels || !t->kinds) {
         gait_trial_free(t);
         return gait_error_set(err, GAIT_ENOMEM, "trial: out of memory for %zu values", nv);
     }
@@ -99,6 +101,7 @@ void gait_trial_free(gait_trial *t)
         return;
     free(t->xyz);
     free(t->labels);
+    free(t->kinds);
     free(t->analog);
     free(t->analog_labels);
     free(t->analog_units);
@@ -117,6 +120,8 @@ int gait_trial_clone(const gait_trial *t, gait_trial **out, gait_error *err)
         return rc;
     memcpy(c->xyz, t->xyz, t->n_frames * t->n_points * 3 * sizeof *t->xyz);
     memcpy(c->labels, t->labels, t->n_points * sizeof *t->labels);
+    if (t->n_points)
+        memcpy(c->kinds, t->kinds, t->n_points);
     c->start_time = t->start_time;
     c->up_axis = t->up_axis;
     c->up_sign = t->up_sign;
@@ -199,6 +204,17 @@ int gait_trial_find(const gait_trial *t, const char *label)
             return (int)i;
     }
     return GAIT_ENOTFOUND;
+}
+
+void gait_trial_set_point_kind(gait_trial *t, size_t point, gait_point_kind kind)
+{
+    if (t && point < t->n_points && (int)kind >= GAIT_POINT_MARKER && (int)kind <= GAIT_POINT_SCALAR)
+        t->kinds[point] = (unsigned char)kind;
+}
+
+gait_point_kind gait_trial_point_kind(const gait_trial *t, size_t point)
+{
+    return (t && point < t->n_points) ? (gait_point_kind)t->kinds[point] : GAIT_POINT_MARKER;
 }
 
 double *gait_trial_xyz(gait_trial *t) { return t ? t->xyz : NULL; }

@@ -1,3 +1,8 @@
-# Placeholder until the area has sources: replace with a static_library
-# gait_kin_lib and its gait_kin_dep.
-gait_kin_dep = declare_dependency(dependencies : [gait_base_dep])
+# kinematics: canonical joints, sagittal frame, filters, events, strides,
+# batch and streaming pipelines (public header gait/kin.h).
+gait_kin_lib = static_library('gait_kin',
+  files('analyse.c', 'filter.c', 'joints.c', 'pipeline.c', 'sagittal.c', 'stream.c'),
+  include_directories : core_inc,
+  dependencies : [gait_base_dep, gait_io_dep, m_dep])
+gait_kin_dep = declare_dependency(link_with : gait_kin_lib,
+  include_directories : core_inc, dependencies : [gait_base_dep, gait_io_dep, m_dep])

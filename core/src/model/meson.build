@@ -1,3 +1,18 @@
-# Placeholder until the area has sources: replace with a static_library
-# gait_model_lib and its gait_model_dep.
-gait_model_dep = declare_dependency(dependencies : [gait_base_dep])
+# core/src/model: the planar 5/7/9-link body model (gait/model.h).
+#   model_int.h  internal: the model and data structs, the tree layout
+#   bsp.c        body-segment parameters from height and mass (de Leva 1996,
+#                Dempster via Winter), gait_model_spec_default
+#   model.c      creation, validation, queries, kinematics
+#   dynamics.c   mass matrix, bias, forward and inverse dynamics, linearisation
+gait_model_srcs = files(
+  'bsp.c',
+  'model.c',
+  'dynamics.c',
+)
+gait_model_lib = static_library('gait_model',
+  gait_model_srcs,
+  include_directories : core_inc,
+  c_args : core_c_args,
+  dependencies : [gait_base_dep, m_dep])
+gait_model_dep = declare_dependency(link_with : gait_model_lib,
+  include_directories : core_inc, dependencies : [gait_base_dep, m_dep])

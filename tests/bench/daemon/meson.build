@@ -1,1 +1,13 @@
-# bench tests of daemon: test(..., suite : ['bench', 'daemon'], timeout : ...)
+# Benchmark of gaitd over loopback DDS (suite 'bench'): frames/s ingested
+# from N streams at 100 Hz (ramped, largest N without loss), stride-to-result
+# latency p50/p99, resident memory per stream. One JSON object per line.
+# Uses the integration harness (tests/integration: it_dep).
+if is_variable('it_dep')
+  bench_daemon = executable('bench_daemon', 'bench_daemon.c',
+    dependencies : [it_dep])
+  benchmark('bench_daemon', bench_daemon,
+    args : [gaitd_exe, gait_exe, '70'],
+    env : test_env,
+    suite : ['bench', 'daemon'],
+    timeout : 90)
+endif

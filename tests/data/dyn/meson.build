@@ -1,1 +1,11 @@
-# data tests of dyn: test(..., suite : ['data', 'dyn'], timeout : ...)
+# data tests of dyn (suite data, dyn): inverse dynamics checked on ground
+# truth in GAIT_DATA; each exits 77 (skip) when GAIT_DATA is absent.
+#   bmc      simulated running, true moments (2 % RMS of peak)
+#   opensim  subject01 walk vs OpenSim ID (r >= 0.9), COM force vs kinematics (1 cm RMS)
+#   pig      gait-pig.c3d vs its Plug-in Gait moments (r >= 0.9)
+foreach name : ['bmc', 'opensim', 'pig']
+  test('dyn_' + name,
+    executable('test_dyn_' + name, files('test_' + name + '.c'),
+      dependencies : [gaitcore_dep, testutil_dep, m_dep]),
+    suite : ['data', 'dyn'], timeout : 60, env : test_env)
+endforeach

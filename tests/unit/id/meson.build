@@ -1,1 +1,14 @@
-# unit tests of id: test(..., suite : ['unit', 'id'], timeout : ...)
+# unit tests of id: matcher, OpenCV shim, metrics, identification model,
+# gallery and fusion, deviation scores.
+id_unit_tests = {
+  'id_match' : 'test_match.c',
+  'id_cvstats' : 'test_cvstats.c',
+  'id_metrics' : 'test_metrics.c',
+  'id_ident' : 'test_ident.c',
+  'id_deviation' : 'test_deviation.c',
+}
+foreach name, src : id_unit_tests
+  test(name, executable('test_' + name, src,
+      dependencies : [gaitcore_dep, testutil_dep, alloc_count_dep, cmocka_dep]),
+    env : test_env, suite : ['unit', 'id'], timeout : 30)
+endforeach

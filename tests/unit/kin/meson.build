@@ -1,1 +1,12 @@
-# unit tests of kin: test(..., suite : ['unit', 'kin'], timeout : ...)
+# unit tests of kin (suite unit, kin): filters against the analytic
+# response and published coefficients, gap filling, sagittal frame and
+# events on a synthetic walker in rotated lab frames, streaming = batch.
+kin_synth_lib = static_library('kin_synth', files('kin_synth.c', '../../common/testutil.c'),
+  include_directories : [core_inc, include_directories('.', '../../common')],
+  dependencies : [m_dep])
+kin_synth_dep = declare_dependency(link_with : kin_synth_lib,
+  include_directories : include_directories('.', '../../common'))
+
+test('kin', executable('test_kin', files('test_kin.c'),
+    dependencies : [gait_kin_dep, gait_io_dep, kin_synth_dep, alloc_count_dep, cmocka_dep, m_dep]),
+  env : test_env, suite : ['unit', 'kin'], timeout : 30)

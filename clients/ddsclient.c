@@ -1,0 +1,823 @@
+/* Shared DDS plumbing of the gait daemon commands (see ddsclient.h). */
+#include "ddsclient.h"
+
+#include <errno.h>
+#include <limits.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "gait_proto.h"
+
+#include "commands.h"
+#include "gait/error.h"
+#include "gait/kinect.h"
+#ifdef GAIT_HAVE_IO
+#include "gait/io.h"
+#endif
+#ifdef GAIT_HAVE_KIN
+#include "gait/kin.h"
+#endif
+
+/* ------------------------------------------------------------ options */
+
+void gc_opts_default(gc_opts *o)
+{
+    memset(o, 0, sizeof *o);
+    o->domain = 0;
+    const char *d = getenv("GAIT_DOMAIN");
+    if (d && *d) {
+        char *end;
+        long v = strtol(d, &end, 10);
+        if (!*end && v >= 0 && v <= 232)
+            o->domain = (int)v;
+    }
+    o->timeout_s = GC_DEFAULT_TIMEOUT_S;
+    o->progress = -1;
+}
+
+int gc_parse_double(const char *s, double lo, double hi, double *out, const char *what,
+                    const char *cmd)
+{
+    char *end;
+    errno = 0;
+    double v = s ? strtod(s, &end) : NAN;
+    if (!s || !*s || *end || errno || !isfinite(v) || v < lo || v > hi) {
+        fprintf(stderr, "gait %s: %s must be a number in [%g, %g], got '%s'\n", cmd, what, lo,
+                hi, s ? s : "");
+        return -1;
+    }
+    *out = v;
+    return 0;
+}
+
+int gc_parse_long(const char *s, long lo, long hi, long *out, const char *what, const char *cmd)
+{
+    char *end;
+    errno = 0;
+    long v = s ? strtol(s, &end, 10) : 0;
+    if (!s || !*s || *end || errno || v < lo || v > hi) {
+        fprintf(stderr, "gait %s: %s must be an integer in [%ld, %ld], got '%s'\n", cmd, what,
+                lo, hi, s ? s : "");
+        return -1;
+    }
+    *out = v;
+    return 0;
+}
+
+int gc_parse_common(gc_opts *o, int argc, char **argv, int *i, const char *cmd)
+{
+    const char *a = argv[*i];
+    if (!strcmp(a, "--json")) {
+        o->json = 1;
+        return 1;
+    }
+    if (!strcmp(a, "--progress")) {
+        o->progress = 1;
+        return 1;
+    }
+    if (!strcmp(a, "--no-progress")) {
+        o->progress = 0;
+        return 1;
+    }
+    if (!strcmp(a, "-q") || !strcmp(a, "--quiet")) {
+        o->quiet = 1;
+        return 1;
+    }
+    if (!strcmp(a, "--domain") || !strcmp(a, "--timeout")) {
+        if (*i + 1 >= argc) {
+            fprintf(stderr, "gait %s: %s needs a value\n", cmd, a);
+            return -1;
+        }
+        const char *v = argv[++*i];
+        if (!strcmp(a, "--domain")) {
+            long d;
+            if (gc_parse_long(v, 0, 232, &d, "--domain", cmd) != 0)
+                return -1;
+            o->domain = (int)d;
+        } else if (gc_parse_double(v, 0.01, 86400, &o->timeout_s, "--timeout", cmd) != 0) {
+            return -1;
+        }
+        return 1;
+    }
+    return 0;
+}
+
+void gc_common_help(FILE *f)
+{
+    fprintf(f,
+            "common options:\n"
+            "  --domain N      DDS domain id of gaitd (default $GAIT_DOMAIN or 0)\n"
+            "  --timeout S     seconds to wait for gaitd and its replies (default %g)\n"
+            "  --json          machine-readable output, one JSON object per line\n"
+            "  --progress      progress on stderr even when it is not a terminal\n"
+            "  --no-progress   no progress line\n"
+            "  -q, --quiet     only errors on stderr\n"
+            "  -h, --help      this help\n"
+            "DDS configuration: CYCLONEDDS_URI (e.g. file://.../deploy/cyclonedds/loopback.xml)\n"
+            "exit codes: 0 ok, 1 failed, 2 usage, 3 no gaitd answered, 4 not found,\n"
+            "            5 refused by gaitd, 6 walker not recognised\n",
+            GC_DEFAULT_TIMEOUT_S);
+}
+
+int gc_progress_enabled(const gc_opts *o)
+{
+    if (o->quiet)
+        return 0;
+    if (o->progress >= 0)
+        return o->progress;
+    return isatty(2);
+}
+
+/* ------------------------------------------------------------ time */
+
+double gc_now(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+int64_t gc_realtime_ns(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_REALTIME, &ts);
+    return (int64_t)ts.tv_sec * 1000000000LL + ts.tv_nsec;
+}
+
+void gc_sleep(double s)
+{
+    if (s <= 0)
+        return;
+    struct timespec ts = { (time_t)s, (long)((s - (double)(time_t)s) * 1e9) };
+    while (nanosleep(&ts, &ts) != 0 && errno == EINTR) {
+    }
+}
+
+/* ------------------------------------------------------------ DDS */
+
+#ifndef GAIT_LOOPBACK_XML
+#define GAIT_LOOPBACK_XML ""
+#endif
+
+static int file_exists(const char *p)
+{
+    struct stat st;
+    return p && *p && stat(p, &st) == 0 && S_ISREG(st.st_mode);
+}
+
+const char *gc_loopback_path(void)
+{
+    static char buf[PATH_MAX + 64];
+    if (file_exists(GAIT_LOOPBACK_XML))
+        return GAIT_LOOPBACK_XML;
+    /* build tree inside the source tree: <src>/<build>/clients/gait */
+    char exe[PATH_MAX];
+    ssize_t n = readlink("/proc/self/exe", exe, sizeof exe - 1);
+    if (n > 0) {
+        exe[n] = 0;
+        char *slash = strrchr(exe, '/');
+        if (slash) {
+            *slash = 0;
+            const char *rel[] = { "/../../deploy/cyclonedds/loopback.xml",
+                                  "/../deploy/cyclonedds/loopback.xml",
+                                  "/../share/gaitid/cyclonedds/loopback.xml" };
+            for (size_t i = 0; i < sizeof rel / sizeof rel[0]; i++) {
+                snprintf(buf, sizeof buf, "%s%s", exe, rel[i]);
+                if (file_exists(buf))
+                    return buf;
+            }
+        }
+    }
+    return NULL;
+}
+
+int gc_check_dds_config(int set_loopback, const char *cmd)
+{
+    const char *uri = getenv("CYCLONEDDS_URI");
+    if (uri && *uri)
+        return 0;
+    const char *p = set_loopback ? gc_loopback_path() : NULL;
+    if (p) {
+        char val[PATH_MAX + 80];
+        snprintf(val, sizeof val, "file://%s", p);
+        setenv("CYCLONEDDS_URI", val, 1);
+        return 0;
+    }
+    fprintf(stderr,
+            "gait %s: CYCLONEDDS_URI is not set%s; refusing to start DDS with Cyclone's default\n"
+            "  configuration (it multicasts on the external interface). Set\n"
+            "  CYCLONEDDS_URI=file://<gaitid>/deploy/cyclonedds/loopback.xml (or a site file).\n",
+            cmd, set_loopback ? " and deploy/cyclonedds/loopback.xml was not found" : "");
+    return -1;
+}
+
+int gc_open(gc_ctx *c, const gc_opts *o, const char *cmd)
+{
+    memset(c, 0, sizeof *c);
+    c->opts = *o;
+    if (gc_check_dds_config(0, cmd) != 0)
+        return -1;
+    char host[32] = "host";
+    gethostname(host, sizeof host - 1);
+    host[sizeof host - 1] = 0;
+    for (char *p = host; *p; p++)
+        if (!((*p >= 'a' && *p <= 'z') || (*p >= 'A' && *p <= 'Z') || (*p >= '0' && *p <= '9') ||
+              *p == '-' || *p == '.'))
+            *p = '-';
+    snprintf(c->client_id, sizeof c->client_id, "gait-%s-%ld", host, (long)getpid());
+    /* Request ids: unique across runs of the same pid (time-based start). */
+    c->next_request_id = (uint64_t)gc_realtime_ns() / 1000u;
+    c->pp = dds_create_participant((dds_domainid_t)o->domain, NULL, NULL);
+    if (c->pp < 0) {
+        fprintf(stderr, "gait %s: cannot create a DDS participant on domain %d: %s\n", cmd,
+                o->domain, dds_strretcode(c->pp));
+        return -1;
+    }
+    return 0;
+}
+
+void gc_close(gc_ctx *c)
+{
+    if (c->pp > 0)
+        dds_delete(c->pp);
+    c->pp = 0;
+}
+
+static gait_proto_topic topic_of_name(const char *name)
+{
+    for (int t = 0; t < GAIT_TOPIC_COUNT; t++) {
+        const char *n = gait_proto_topic_name((gait_proto_topic)t);
+        if (n && !strcmp(n, name))
+            return (gait_proto_topic)t;
+    }
+    return GAIT_TOPIC_COUNT;
+}
+
+dds_entity_t gc_topic(gc_ctx *c, const dds_topic_descriptor_t *desc, const char *name)
+{
+    dds_entity_t t = dds_create_topic(c->pp, desc, name, NULL, NULL);
+    if (t < 0)
+        fprintf(stderr, "gait: cannot create topic %s: %s\n", name, dds_strretcode(t));
+    return t;
+}
+
+static dds_qos_t *qos_for(dds_entity_t topic, int role)
+{
+    char name[128];
+    if (dds_get_name(topic, name, sizeof name) < 0)
+        return NULL;
+    gait_proto_topic t = topic_of_name(name);
+    if (t == GAIT_TOPIC_COUNT)
+        return NULL;
+    return gait_proto_qos(t, role ? GAIT_ROLE_WRITER : GAIT_ROLE_READER);
+}
+
+dds_entity_t gc_writer(gc_ctx *c, dds_entity_t topic, gc_qos kind)
+{
+    (void)kind;
+    dds_qos_t *q = qos_for(topic, 1);
+    dds_entity_t w = dds_create_writer(c->pp, topic, q, NULL);
+    if (q)
+        dds_delete_qos(q);
+    if (w < 0)
+        fprintf(stderr, "gait: cannot create a writer: %s\n", dds_strretcode(w));
+    return w;
+}
+
+dds_entity_t gc_reader(gc_ctx *c, dds_entity_t topic, gc_qos kind)
+{
+    (void)kind;
+    dds_qos_t *q = qos_for(topic, 0);
+    dds_entity_t r = dds_create_reader(c->pp, topic, q, NULL);
+    if (q)
+        dds_delete_qos(q);
+    if (r < 0)
+        fprintf(stderr, "gait: cannot create a reader: %s\n", dds_strretcode(r));
+    return r;
+}
+
+int gc_wait_matched(dds_entity_t w, dds_entity_t r, double timeout_s)
+{
+    double t_end = gc_now() + timeout_s;
+    for (;;) {
+        int ok = 1;
+        if (w) {
+            dds_publication_matched_status_t st;
+            if (dds_get_publication_matched_status(w, &st) < 0 || st.current_count == 0)
+                ok = 0;
+        }
+        if (ok && r) {
+            dds_subscription_matched_status_t st;
+            if (dds_get_subscription_matched_status(r, &st) < 0 || st.current_count == 0)
+                ok = 0;
+        }
+        if (ok)
+            return 0;
+        if (gc_now() > t_end)
+            return -1;
+        gc_sleep(0.01);
+    }
+}
+
+int gc_no_daemon(const gc_ctx *c, const char *cmd)
+{
+    fprintf(stderr, "gait %s: no gaitd answered on domain %d within %g s\n", cmd,
+            c->opts.domain, c->opts.timeout_s);
+    return GAIT_EXIT_NODAEMON;
+}
+
+int gc_rpc_open(gc_rpc *r, gc_ctx *c, const dds_topic_descriptor_t *req_desc,
+                const char *req_topic, const dds_topic_descriptor_t *rep_desc,
+                const char *rep_topic)
+{
+    memset(r, 0, sizeof *r);
+    r->c = c;
+    dds_entity_t tq = gc_topic(c, req_desc, req_topic);
+    dds_entity_t tr = gc_topic(c, rep_desc, rep_topic);
+    if (tq < 0 || tr < 0)
+        return -1;
+    r->req_w = gc_writer(c, tq, GC_QOS_REQUEST);
+    r->rep_r = gc_reader(c, tr, GC_QOS_REPLY);
+    if (r->req_w < 0 || r->rep_r < 0)
+        return -1;
+    r->ws = dds_create_waitset(c->pp);
+    r->rc = dds_create_readcondition(r->rep_r, DDS_ANY_STATE);
+    if (r->ws < 0 || r->rc < 0 || dds_waitset_attach(r->ws, r->rc, 0) < 0)
+        return -1;
+    return 0;
+}
+
+int gc_rpc_wait_daemon(gc_rpc *r, double timeout_s)
+{
+    if (gc_wait_matched(r->req_w, r->rep_r, timeout_s) != 0)
+        return -1;
+    /* Matching is seen from our side first; give the daemon's side the same
+     * discovery round trip before the first request (replies are volatile). */
+    gc_sleep(0.1);
+    return 0;
+}
+
+int gc_rpc_wait_reply(gc_rpc *r, uint64_t request_id, void *out, size_t sz,
+                      const dds_topic_descriptor_t *desc, double timeout_s)
+{
+    double t_end = gc_now() + timeout_s;
+    void *buf = dds_alloc(sz);
+    if (!buf)
+        return -1;
+    int got = -1;
+    while (got < 0) {
+        for (;;) {
+            void *ptrs[1] = { buf };
+            dds_sample_info_t info;
+            int n = dds_take(r->rep_r, ptrs, &info, 1, 1);
+            if (n <= 0)
+                break;
+            if (!info.valid_data)
+                continue;
+            /* Every reply type begins with client_id[64] then request_id. */
+            const char *cid = (const char *)buf;
+            uint64_t rid;
+            memcpy(&rid, (const char *)buf + 64, sizeof rid);
+            if (strcmp(cid, r->c->client_id) == 0 && rid == request_id) {
+                memcpy(out, buf, sz);
+                memset(buf, 0, sz); /* ownership of the contents moved to out */
+                got = 0;
+                break;
+            }
+            dds_sample_free(buf, desc, DDS_FREE_CONTENTS);
+            memset(buf, 0, sz);
+        }
+        if (got == 0)
+            break;
+        double left = t_end - gc_now();
+        if (left <= 0)
+            break;
+        dds_waitset_wait(r->ws, NULL, 0, DDS_SECS(1) < (dds_duration_t)(left * 1e9)
+                                             ? DDS_SECS(1)
+                                             : (dds_duration_t)(left * 1e9));
+    }
+    dds_free(buf);
+    return got;
+}
+
+void gc_rpc_close(gc_rpc *r)
+{
+    if (r->ws > 0)
+        dds_delete(r->ws);
+    if (r->rc > 0)
+        dds_delete(r->rc);
+    if (r->req_w > 0)
+        dds_delete(r->req_w);
+    if (r->rep_r > 0)
+        dds_delete(r->rep_r);
+    memset(r, 0, sizeof *r);
+}
+
+/* ------------------------------------------------------------ names */
+
+const char *gc_reason_name(int r)
+{
+    const char *n = gait_proto_reason_name((gait_v1_Reason)r);
+    return n ? n : "?";
+}
+
+const char *gc_decision_name(int d)
+{
+    const char *n = gait_proto_decision_name((gait_v1_Decision)d);
+    return n ? n : "?";
+}
+
+const char *gc_status_name(int s)
+{
+    const char *n = gait_proto_status_name((gait_v1_Status)s);
+    return n ? n : "?";
+}
+
+const char *gc_health_name(int h)
+{
+    const char *n = gait_proto_health_name((gait_v1_Health)h);
+    return n ? n : "?";
+}
+
+const char *gc_joint_name(int j)
+{
+    const char *n = gait_proto_joint_name((gait_v1_Joint)j);
+    return n ? n : "?";
+}
+
+const char *gc_side_name(int s)
+{
+    switch (s) {
+    case gait_v1_SIDE_LEFT:
+        return "left";
+    case gait_v1_SIDE_RIGHT:
+        return "right";
+    default:
+        return "-";
+    }
+}
+
+const char *gc_channel_name(int ch)
+{
+    static const char *names[] = { "trunk", "pelvis", "thigh", "shank",
+                                   "foot",  "hip",    "knee",  "ankle" };
+    return ch >= 0 && ch < (int)(sizeof names / sizeof names[0]) ? names[ch] : "?";
+}
+
+int gc_exit_for_status(int status)
+{
+    switch (status) {
+    case gait_v1_STATUS_OK:
+        return GAIT_EXIT_OK;
+    case gait_v1_STATUS_NOT_FOUND:
+        return GAIT_EXIT_NOTFOUND;
+    case gait_v1_STATUS_INVALID:
+    case gait_v1_STATUS_INTERNAL:
+        return GAIT_EXIT_FAIL;
+    default: /* EXISTS, REFUSED_QUALITY, LIMIT, TIMEOUT, SHUTTING_DOWN */
+        return GAIT_EXIT_REFUSED;
+    }
+}
+
+void gc_json_str(FILE *f, const char *s)
+{
+    fputc('"', f);
+    for (const unsigned char *p = (const unsigned char *)(s ? s : ""); *p; p++) {
+        if (*p == '"' || *p == '\\')
+            fprintf(f, "\\%c", *p);
+        else if (*p < 0x20)
+            fprintf(f, "\\u%04x", *p);
+        else
+            fputc(*p, f);
+    }
+    fputc('"', f);
+}
+
+int gc_valid_id(const char *s)
+{
+    size_t n = s ? strlen(s) : 0;
+    if (n < 1 || n > gait_v1_ID_LEN)
+        return 0;
+    for (size_t i = 0; i < n; i++) {
+        char ch = s[i];
+        if (!((ch >= 'a' && ch <= 'z') || (ch >= 'A' && ch <= 'Z') || (ch >= '0' && ch <= '9') ||
+              strchr("._:@/-", ch)))
+            return 0;
+    }
+    return 1;
+}
+
+/* ------------------------------------------------------------ trials */
+
+#ifndef GAIT_HAVE_IO
+static int ends_with(const char *s, const char *suf)
+{
+    size_t n = strlen(s), m = strlen(suf);
+    return n >= m && strcasecmp(s + n - m, suf) == 0;
+}
+#endif
+
+int gc_trial_read(const char *path, gait_trial **out, const char *cmd)
+{
+    gait_error err;
+    gait_error_clear(&err);
+    int rc;
+#ifdef GAIT_HAVE_IO
+    rc = gait_trial_read(path, out, &err);
+#else
+    if (ends_with(path, ".csv")) {
+        rc = gait_kinect_read(path, out, &err);
+    } else {
+        fprintf(stderr, "gait %s: %s: only Kinect CSV files can be read in this build\n", cmd,
+                path);
+        return -1;
+    }
+#endif
+    if (rc != 0) {
+        fprintf(stderr, "gait %s: %s\n", cmd, err.msg[0] ? err.msg : gait_strerror(rc));
+        return -1;
+    }
+    return 0;
+}
+
+void gc_strides_free(gait_v1_StrideRecord *s, size_t n)
+{
+    for (size_t i = 0; i < n; i++) {
+        dds_free(s[i].curves._buffer);
+        s[i].curves._buffer = NULL;
+        s[i].curves._length = s[i].curves._maximum = 0;
+    }
+}
+
+#ifdef GAIT_HAVE_KIN
+static int curve_finite(const double *x)
+{
+    for (int i = 0; i < GAIT_STRIDE_POINTS; i++)
+        if (!isfinite(x[i]))
+            return 0;
+    return 1;
+}
+
+static void add_curve(gait_v1_StrideRecord *r, int channel, int side, const double *x)
+{
+    if (!curve_finite(x) || r->curves._length >= gait_v1_CURVES_MAX)
+        return;
+    gait_v1_AngleCurve *c = &r->curves._buffer[r->curves._length++];
+    c->channel = (gait_v1_AngleChannel)channel;
+    c->side = (gait_v1_Side)side;
+    for (int i = 0; i < GAIT_STRIDE_POINTS; i++)
+        c->deg[i] = (float)x[i];
+}
+
+static double finite_or(double v, double dflt)
+{
+    return isfinite(v) ? v : dflt;
+}
+
+static float fnan(double v)
+{
+    return isfinite(v) ? (float)v : NAN;
+}
+
+/* Mean length of the segment between joints a and b over the stride's raw
+ * sagittal positions (NaN when unknown). */
+static float seg_len(const gait_stride *s, int a, int b)
+{
+    double sum = 0;
+    size_t n = 0;
+    for (size_t i = 0; i < s->n_raw && i < GAIT_STRIDE_MAX_RAW; i++) {
+        double dx = s->raw_xy[i][a][0] - s->raw_xy[i][b][0];
+        double dy = s->raw_xy[i][a][1] - s->raw_xy[i][b][1];
+        double d = sqrt(dx * dx + dy * dy);
+        if (isfinite(d)) {
+            sum += d;
+            n++;
+        }
+    }
+    return n ? (float)(sum / (double)n) : NAN;
+}
+
+static void stride_to_record(const gait_stride *s, gait_v1_StrideRecord *r)
+{
+    memset(r, 0, sizeof *r);
+    r->side = s->side == GAIT_SIDE_LEFT ? gait_v1_SIDE_LEFT : gait_v1_SIDE_RIGHT;
+    r->start_ns = (int64_t)llround(s->start_time_s * 1e9);
+    r->end_ns = (int64_t)llround(s->end_time_s * 1e9);
+    r->foot_off = fnan(s->foot_off);
+    r->opp_foot_off = fnan(s->opp_foot_off);
+    r->opp_foot_strike = fnan(s->opp_foot_strike);
+    r->stride_time_s = isfinite(s->st.stride_time_s) ? s->st.stride_time_s
+                                                     : s->end_time_s - s->start_time_s;
+    r->stride_length_m = s->st.stride_length_m;
+    r->speed_mps = s->st.speed_m_s;
+    r->cadence_spm = s->st.cadence_steps_min;
+    r->step_length_m = s->st.step_length_m;
+    r->step_time_s = s->st.step_time_s;
+    r->stance_pct = s->st.stance_pct;
+    r->double_support_pct = s->st.double_support_pct;
+    r->trunk_m = seg_len(s, GAIT_JOINT_PELVIS, GAIT_JOINT_NECK);
+    r->thigh_m[0] = seg_len(s, GAIT_JOINT_HIP_L, GAIT_JOINT_KNEE_L);
+    r->thigh_m[1] = seg_len(s, GAIT_JOINT_HIP_R, GAIT_JOINT_KNEE_R);
+    r->shank_m[0] = seg_len(s, GAIT_JOINT_KNEE_L, GAIT_JOINT_ANKLE_L);
+    r->shank_m[1] = seg_len(s, GAIT_JOINT_KNEE_R, GAIT_JOINT_ANKLE_R);
+    r->foot_m[0] = seg_len(s, GAIT_JOINT_ANKLE_L, GAIT_JOINT_TOE_L);
+    r->foot_m[1] = seg_len(s, GAIT_JOINT_ANKLE_R, GAIT_JOINT_TOE_R);
+    r->filled_fraction = fnan(s->quality.filled_fraction);
+    r->nan_count = (uint32_t)s->quality.nan_count;
+    r->flags = s->quality.flags;
+    double q = 1.0 - finite_or(s->quality.filled_fraction, 1.0);
+    r->quality = (float)(q < 0 ? 0 : q > 1 ? 1 : q);
+    r->curves._buffer = dds_alloc(sizeof(gait_v1_AngleCurve) * gait_v1_CURVES_MAX);
+    r->curves._maximum = gait_v1_CURVES_MAX;
+    r->curves._length = 0;
+    r->curves._release = true;
+    add_curve(r, gait_v1_ANGLE_TRUNK, gait_v1_SIDE_NONE, s->segment_deg[GAIT_SEG_TRUNK]);
+    /* This side first, then the other leg over the same cycle. */
+    gait_side sides[2] = { s->side, s->side == GAIT_SIDE_LEFT ? GAIT_SIDE_RIGHT : GAIT_SIDE_LEFT };
+    for (int k = 0; k < 2; k++) {
+        int left = sides[k] == GAIT_SIDE_LEFT;
+        int ws = left ? gait_v1_SIDE_LEFT : gait_v1_SIDE_RIGHT;
+        add_curve(r, gait_v1_ANGLE_THIGH, ws, s->segment_deg[left ? GAIT_SEG_THIGH_L : GAIT_SEG_THIGH_R]);
+        add_curve(r, gait_v1_ANGLE_SHANK, ws, s->segment_deg[left ? GAIT_SEG_SHANK_L : GAIT_SEG_SHANK_R]);
+        add_curve(r, gait_v1_ANGLE_FOOT, ws, s->segment_deg[left ? GAIT_SEG_FOOT_L : GAIT_SEG_FOOT_R]);
+        add_curve(r, gait_v1_ANGLE_HIP, ws, s->joint_deg[left ? GAIT_ANGLE_HIP_L : GAIT_ANGLE_HIP_R]);
+        add_curve(r, gait_v1_ANGLE_KNEE, ws, s->joint_deg[left ? GAIT_ANGLE_KNEE_L : GAIT_ANGLE_KNEE_R]);
+        add_curve(r, gait_v1_ANGLE_ANKLE, ws, s->joint_deg[left ? GAIT_ANGLE_ANKLE_L : GAIT_ANGLE_ANKLE_R]);
+    }
+}
+#endif
+
+int gc_trial_strides(const gait_trial *t, gait_v1_StrideRecord *out, size_t cap,
+                     const char *cmd, const char *path)
+{
+#ifdef GAIT_HAVE_KIN
+    gait_kin_options o;
+    gait_kin_options_default(&o);
+    gait_kin_result *res = NULL;
+    gait_error err;
+    gait_error_clear(&err);
+    int rc = gait_kin_analyse_trial(t, &o, &res, &err);
+    if (rc != 0) {
+        fprintf(stderr, "gait %s: %s: strides: %s\n", cmd, path,
+                err.msg[0] ? err.msg : gait_strerror(rc));
+        return -1;
+    }
+    size_t n = gait_kin_result_n_strides(res);
+    size_t k = 0;
+    for (size_t i = 0; i < n && k < cap; i++)
+        stride_to_record(gait_kin_result_stride(res, i), &out[k++]);
+    gait_kin_result_free(res);
+    return (int)k;
+#else
+    (void)t;
+    (void)out;
+    (void)cap;
+    fprintf(stderr,
+            "gait %s: %s: this build has no kinematics pipeline (gait/kin.h): strides cannot be\n"
+            "  computed from a file; enroll from a live stream instead (--stream NAME)\n",
+            cmd, path);
+    return -1;
+#endif
+}
+
+/* Kinect labels -> wire joints (the by-label fallback and the joints the
+ * canonical set of gait/kin.h does not have: spine mid, head). */
+static const struct {
+    const char *label;
+    int joint;
+} kinect_map[] = {
+    { GAIT_KINECT_LABEL_SPINE_BASE, gait_v1_JOINT_PELVIS },
+    { GAIT_KINECT_LABEL_SPINE_MID, gait_v1_JOINT_SPINE_MID },
+    { GAIT_KINECT_LABEL_NECK, gait_v1_JOINT_NECK },
+    { GAIT_KINECT_LABEL_HEAD, gait_v1_JOINT_HEAD },
+    { GAIT_KINECT_LABEL_SHOULDER_L, gait_v1_JOINT_SHOULDER_L },
+    { GAIT_KINECT_LABEL_SHOULDER_R, gait_v1_JOINT_SHOULDER_R },
+    { GAIT_KINECT_LABEL_HIP_L, gait_v1_JOINT_HIP_L },
+    { GAIT_KINECT_LABEL_HIP_R, gait_v1_JOINT_HIP_R },
+    { GAIT_KINECT_LABEL_KNEE_L, gait_v1_JOINT_KNEE_L },
+    { GAIT_KINECT_LABEL_KNEE_R, gait_v1_JOINT_KNEE_R },
+    { GAIT_KINECT_LABEL_ANKLE_L, gait_v1_JOINT_ANKLE_L },
+    { GAIT_KINECT_LABEL_ANKLE_R, gait_v1_JOINT_ANKLE_R },
+    { GAIT_KINECT_LABEL_FOOT_L, gait_v1_JOINT_TOE_L },
+    { GAIT_KINECT_LABEL_FOOT_R, gait_v1_JOINT_TOE_R },
+};
+
+#ifdef GAIT_HAVE_KIN
+static int wire_of_kin(int j)
+{
+    switch (j) {
+    case GAIT_JOINT_PELVIS: return gait_v1_JOINT_PELVIS;
+    case GAIT_JOINT_NECK: return gait_v1_JOINT_NECK;
+    case GAIT_JOINT_HIP_L: return gait_v1_JOINT_HIP_L;
+    case GAIT_JOINT_KNEE_L: return gait_v1_JOINT_KNEE_L;
+    case GAIT_JOINT_ANKLE_L: return gait_v1_JOINT_ANKLE_L;
+    case GAIT_JOINT_HEEL_L: return gait_v1_JOINT_HEEL_L;
+    case GAIT_JOINT_TOE_L: return gait_v1_JOINT_TOE_L;
+    case GAIT_JOINT_SHOULDER_L: return gait_v1_JOINT_SHOULDER_L;
+    case GAIT_JOINT_HIP_R: return gait_v1_JOINT_HIP_R;
+    case GAIT_JOINT_KNEE_R: return gait_v1_JOINT_KNEE_R;
+    case GAIT_JOINT_ANKLE_R: return gait_v1_JOINT_ANKLE_R;
+    case GAIT_JOINT_HEEL_R: return gait_v1_JOINT_HEEL_R;
+    case GAIT_JOINT_TOE_R: return gait_v1_JOINT_TOE_R;
+    case GAIT_JOINT_SHOULDER_R: return gait_v1_JOINT_SHOULDER_R;
+    default: return -1;
+    }
+}
+#endif
+
+static int axis_of(int axis, int sign)
+{
+    if (axis < 0 || axis > 2)
+        return gait_v1_AXIS_UNKNOWN;
+    return 1 + 2 * axis + (sign < 0 ? 1 : 0);
+}
+
+int gc_frames_from_trial(const gait_trial *t, gc_frames *out, const char *cmd,
+                         const char *path)
+{
+    memset(out, 0, sizeof *out);
+    size_t nf = gait_trial_n_frames(t);
+    if (nf == 0) {
+        fprintf(stderr, "gait %s: %s: no frames\n", cmd, path);
+        return -1;
+    }
+    out->n_frames = nf;
+    out->rate_hz = gait_trial_rate(t);
+    int sign = 0;
+    int ax = gait_trial_up_axis(t, &sign);
+    out->up_axis = axis_of(ax, sign);
+    snprintf(out->name, sizeof out->name, "%s", path);
+    out->xyz = malloc(nf * gait_v1_JOINT_COUNT * 3 * sizeof(double));
+    if (!out->xyz) {
+        fprintf(stderr, "gait %s: out of memory\n", cmd);
+        return -1;
+    }
+    for (size_t i = 0; i < nf * gait_v1_JOINT_COUNT * 3; i++)
+        out->xyz[i] = NAN;
+
+    int done = 0;
+#ifdef GAIT_HAVE_KIN
+    {
+        gait_kin_options o;
+        gait_kin_options_default(&o);
+        gait_kin_joints *kj = NULL;
+        gait_error err;
+        gait_error_clear(&err);
+        if (gait_kin_joints_from_trial(t, &o, &kj, &err) == 0 && kj->n_frames == nf) {
+            for (int j = 0; j < GAIT_JOINT_COUNT; j++) {
+                int w = wire_of_kin(j);
+                if (w < 0 || !kj->present[j])
+                    continue;
+                out->joint_mask |= 1u << w;
+                for (size_t f = 0; f < nf; f++)
+                    memcpy(&out->xyz[(f * gait_v1_JOINT_COUNT + (size_t)w) * 3],
+                           &kj->xyz[(f * GAIT_JOINT_COUNT + (size_t)j) * 3], 3 * sizeof(double));
+            }
+            if (out->up_axis == gait_v1_AXIS_UNKNOWN)
+                out->up_axis = axis_of(kj->up_axis, kj->up_sign);
+            done = 1;
+        }
+        gait_kin_joints_free(kj);
+    }
+#endif
+    /* By label: the Kinect joints (all of them when the kinematics mapping
+     * is unavailable, else the spine-mid and head it does not carry). */
+    for (size_t k = 0; k < sizeof kinect_map / sizeof kinect_map[0]; k++) {
+        int w = kinect_map[k].joint;
+        if (done && w != gait_v1_JOINT_SPINE_MID && w != gait_v1_JOINT_HEAD)
+            continue;
+        int p = gait_trial_find(t, kinect_map[k].label);
+        if (p < 0)
+            continue;
+        out->joint_mask |= 1u << w;
+        for (size_t f = 0; f < nf; f++) {
+            const double *x = gait_trial_point(t, f, (size_t)p);
+            memcpy(&out->xyz[(f * gait_v1_JOINT_COUNT + (size_t)w) * 3], x, 3 * sizeof(double));
+        }
+    }
+    if (!out->joint_mask) {
+        fprintf(stderr,
+                "gait %s: %s: no canonical joint found (labels not recognised%s)\n", cmd, path,
+#ifdef GAIT_HAVE_KIN
+                ""
+#else
+                "; this build maps Kinect labels only"
+#endif
+        );
+        gc_frames_free(out);
+        return -1;
+    }
+    if (out->up_axis == gait_v1_AXIS_UNKNOWN)
+        out->up_axis = gait_v1_AXIS_Y_POS; /* Kinect, OpenSim convention */
+    return 0;
+}
+
+void gc_frames_free(gc_frames *f)
+{
+    free(f->xyz);
+    f->xyz = NULL;
+}

@@ -1,0 +1,166 @@
+/* Shared DDS plumbing of the `gait` daemon commands, replay and demo:
+ * common options, the participant, topics with the QoS of proto/README.md,
+ * waiting for gaitd, request/reply with client-chosen request ids, names of
+ * the wire enumerations, trial -> strides / frames conversion. */
+#ifndef GAIT_CLIENT_DDSCLIENT_H
+#define GAIT_CLIENT_DDSCLIENT_H
+
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+
+#include "dds/dds.h"
+#include "gait.h"
+
+#include "gait/trial.h"
+
+/* Topic names (proto/README.md). */
+#define GC_TOPIC_FRAME "gait/v1/Frame"
+#define GC_TOPIC_STREAMINFO "gait/v1/StreamInfo"
+#define GC_TOPIC_ENROLL_REQ "gait/v1/EnrollRequest"
+#define GC_TOPIC_ENROLL_REP "gait/v1/EnrollReply"
+#define GC_TOPIC_IDENT_REQ "gait/v1/IdentifyRequest"
+#define GC_TOPIC_IDENT_REP "gait/v1/IdentifyReply"
+#define GC_TOPIC_RESULT "gait/v1/IdentifyResult"
+#define GC_TOPIC_GALLERY_REQ "gait/v1/GalleryQuery"
+#define GC_TOPIC_GALLERY_REP "gait/v1/GalleryReply"
+#define GC_TOPIC_STATUS "gait/v1/DaemonStatus"
+
+#define GC_DEFAULT_TIMEOUT_S 5.0
+
+typedef struct gc_opts {
+    int domain;         /* --domain N (default: $GAIT_DOMAIN, else 0) */
+    double timeout_s;   /* --timeout S */
+    int json;           /* --json: one JSON object per line on stdout */
+    int progress;       /* --progress: 1, --no-progress: 0, -1: when stderr is a tty */
+    int quiet;          /* -q */
+} gc_opts;
+
+void gc_opts_default(gc_opts *o);
+/* Consume one common option at argv[*i] (and its value): 1 when consumed,
+ * 0 when not a common option, -1 on a bad value (message printed). */
+int gc_parse_common(gc_opts *o, int argc, char **argv, int *i, const char *cmd);
+/* Help text of the common options. */
+void gc_common_help(FILE *f);
+int gc_progress_enabled(const gc_opts *o);
+
+/* Parse a number option value; -1 (message printed) when invalid. */
+int gc_parse_double(const char *s, double lo, double hi, double *out, const char *what,
+                    const char *cmd);
+int gc_parse_long(const char *s, long lo, long hi, long *out, const char *what, const char *cmd);
+
+typedef enum gc_qos {
+    GC_QOS_FRAME,       /* live samples */
+    GC_QOS_STREAMINFO,  /* stream descriptions: transient-local, keep last 1 */
+    GC_QOS_REQUEST,     /* requests: reliable, keep all, volatile */
+    GC_QOS_REPLY,       /* replies: reliable, keep last per instance */
+    GC_QOS_RESULT,      /* IdentifyResult: reliable */
+    GC_QOS_STATUS       /* DaemonStatus: reliable, transient-local, keep last 1 */
+} gc_qos;
+
+dds_qos_t *gc_qos_create(gc_qos kind);
+
+typedef struct gc_ctx {
+    dds_entity_t pp;
+    gc_opts opts;
+    char client_id[64];
+    uint64_t next_request_id;
+} gc_ctx;
+
+/* Refuse to run DDS without a configuration: when CYCLONEDDS_URI is unset,
+ * use the loopback file when it can be found (set_loopback), else fail.
+ * Returns 0 when DDS may start. */
+int gc_check_dds_config(int set_loopback, const char *cmd);
+/* Path of deploy/cyclonedds/loopback.xml (compiled-in or next to the
+ * build tree), NULL when not found. */
+const char *gc_loopback_path(void);
+
+int gc_open(gc_ctx *c, const gc_opts *o, const char *cmd);
+void gc_close(gc_ctx *c);
+dds_entity_t gc_topic(gc_ctx *c, const dds_topic_descriptor_t *desc, const char *name);
+dds_entity_t gc_writer(gc_ctx *c, dds_entity_t topic, gc_qos kind);
+dds_entity_t gc_reader(gc_ctx *c, dds_entity_t topic, gc_qos kind);
+
+double gc_now(void);           /* monotonic seconds */
+int64_t gc_realtime_ns(void);  /* CLOCK_REALTIME */
+void gc_sleep(double s);
+
+/* Wait until writer w has at least one matched reader (and reader r, when
+ * not 0, a matched writer); 0 when matched, -1 on timeout. */
+int gc_wait_matched(dds_entity_t w, dds_entity_t r, double timeout_s);
+/* The standard message and exit code when nothing answered. */
+int gc_no_daemon(const gc_ctx *c, const char *cmd);
+
+/* Request/reply: a writer of the request topic and a reader of the reply
+ * topic, waiting for the daemon's endpoints first. */
+typedef struct gc_rpc {
+    gc_ctx *c;
+    dds_entity_t req_w, rep_r, ws, rc;
+} gc_rpc;
+
+int gc_rpc_open(gc_rpc *r, gc_ctx *c, const dds_topic_descriptor_t *req_desc,
+                const char *req_topic, const dds_topic_descriptor_t *rep_desc,
+                const char *rep_topic);
+/* Wait for the daemon's reader and writer (0), or -1 after timeout. */
+int gc_rpc_wait_daemon(gc_rpc *r, double timeout_s);
+/* Take the next reply for (client_id, request_id) into out (a sample of the
+ * reply type of size sz, freed with dds_sample_free(..., DDS_FREE_CONTENTS)
+ * by the caller); 0 when one came, -1 on timeout. Replies of other
+ * requests are dropped. client_id and request_id are the first fields of
+ * every reply type. */
+int gc_rpc_wait_reply(gc_rpc *r, uint64_t request_id, void *out, size_t sz,
+                      const dds_topic_descriptor_t *desc, double timeout_s);
+void gc_rpc_close(gc_rpc *r);
+
+/* One IdentifyResult as a line of text or a JSON object (gait watch). */
+void gc_print_result(FILE *f, const gait_v1_IdentifyResult *r, int json);
+/* Index of the deviation with the largest finite z, -1 when none. */
+int gc_worst_deviation(const gait_v1_IdentifyResult *r);
+/* Wait for one DaemonStatus (out: caller frees the contents); 0 when one came. */
+int gc_get_status(gc_ctx *c, gait_v1_DaemonStatus *out, double timeout_s);
+
+/* Names of the wire enumerations. */
+const char *gc_reason_name(int r);
+const char *gc_decision_name(int d);
+const char *gc_status_name(int s);
+const char *gc_side_name(int s);
+const char *gc_channel_name(int ch);
+const char *gc_health_name(int h);
+const char *gc_joint_name(int j);
+/* Exit code for a reply status. */
+int gc_exit_for_status(int status);
+
+/* JSON string escaping to f. */
+void gc_json_str(FILE *f, const char *s);
+
+/* Whether an id is 1..63 chars of [A-Za-z0-9._:@/-]. */
+int gc_valid_id(const char *s);
+
+/* ---- trials ---- */
+
+/* Read a trial file (C3D, TRC, Kinect CSV). Message printed on failure. */
+int gc_trial_read(const char *path, gait_trial **out, const char *cmd);
+
+/* The strides of a trial as wire records (at most cap); returns the number
+ * (0 when none), -1 on failure (message printed). */
+int gc_trial_strides(const gait_trial *t, gait_v1_StrideRecord *out, size_t cap,
+                     const char *cmd, const char *path);
+/* Free the curve buffers of records made by gc_trial_strides. */
+void gc_strides_free(gait_v1_StrideRecord *s, size_t n);
+
+/* A trial as canonical wire frames: n_frames x GC_JOINTS positions (metres,
+ * NaN for missing), the joint mask present in the trial, the up axis. */
+typedef struct gc_frames {
+    size_t n_frames;
+    double rate_hz;
+    uint32_t joint_mask;           /* joints the trial provides */
+    int up_axis;                   /* gait_v1_Axis */
+    double *xyz;                   /* [frame][gait_v1_JOINT_COUNT][3] */
+    char name[128];
+} gc_frames;
+
+int gc_frames_from_trial(const gait_trial *t, gc_frames *out, const char *cmd,
+                         const char *path);
+void gc_frames_free(gc_frames *f);
+
+#endif

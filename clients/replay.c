@@ -1,0 +1,206 @@
+/* Frame publisher (see replay.h). */
+#include "replay.h"
+
+#include <math.h>
+#include <signal.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "gait_proto.h"
+
+#include "commands.h"
+
+static volatile sig_atomic_t stop_requested;
+
+void gr_request_stop(void)
+{
+    stop_requested = 1;
+}
+
+/* Time of frame f of loop l, trial time in seconds: loops follow each other
+ * with one frame period in between so that time never goes back. */
+static double frame_time(const gr_stream *s, unsigned loop, size_t f)
+{
+    double period = 1.0 / s->src->rate_hz;
+    double loop_len = (double)s->src->n_frames * period + period;
+    return (double)loop * loop_len + (double)f * period;
+}
+
+static void fill_frame(gait_v1_Frame *fr, gait_v1_JointPosition *jbuf, double *last,
+                       const gr_stream *s, int64_t t0_ns)
+{
+    const gc_frames *src = s->src;
+    size_t f = s->next_frame;
+    snprintf(fr->stream_id, sizeof fr->stream_id, "%s", s->id);
+    fr->seq = s->seq;
+    fr->capture_time_ns = t0_ns + (int64_t)llround(frame_time(s, s->loop, f) * 1e9);
+    fr->valid_mask = 0;
+    uint32_t n = 0;
+    for (int j = 0; j < gait_v1_JOINT_COUNT; j++) {
+        if (!(src->joint_mask & (1u << j)))
+            continue;
+        const double *p = &src->xyz[(f * gait_v1_JOINT_COUNT + (size_t)j) * 3];
+        double *l = &last[j * 3];
+        gait_v1_JointPosition *jp = &jbuf[n++];
+        jp->joint = (gait_v1_Joint)j;
+        if (isfinite(p[0]) && isfinite(p[1]) && isfinite(p[2])) {
+            fr->valid_mask |= 1u << j;
+            memcpy(l, p, 3 * sizeof(double));
+        }
+        /* an invalid joint carries its last position (or 0), never NaN */
+        jp->x = isfinite(l[0]) ? l[0] : 0.0;
+        jp->y = isfinite(l[1]) ? l[1] : 0.0;
+        jp->z = isfinite(l[2]) ? l[2] : 0.0;
+    }
+    fr->joints._buffer = jbuf;
+    fr->joints._length = n;
+    fr->joints._maximum = gait_v1_JOINT_COUNT;
+    fr->joints._release = false;
+    fr->forces._length = 0;
+    fr->forces._maximum = 0;
+    fr->forces._buffer = NULL;
+    fr->forces._release = false;
+}
+
+int gr_run(gc_ctx *ctx, gr_stream *streams, size_t n, const gr_opts *o, gr_ready_fn ready,
+           void *ready_arg, gr_stats *stats)
+{
+    const char *cmd = "replay";
+    memset(stats, 0, sizeof *stats);
+    dds_entity_t tf = gc_topic(ctx, &gait_v1_Frame_desc, gait_proto_topic_name(GAIT_TOPIC_FRAME));
+    dds_entity_t ti = gc_topic(ctx, &gait_v1_StreamInfo_desc,
+                               gait_proto_topic_name(GAIT_TOPIC_STREAM_INFO));
+    if (tf < 0 || ti < 0)
+        return GAIT_EXIT_FAIL;
+    dds_entity_t wf = gc_writer(ctx, tf, GC_QOS_FRAME);
+    dds_entity_t wi = gc_writer(ctx, ti, GC_QOS_STREAMINFO);
+    if (wf < 0 || wi < 0)
+        return GAIT_EXIT_FAIL;
+    int rc = GAIT_EXIT_OK;
+    if (gc_wait_matched(wf, 0, ctx->opts.timeout_s) != 0 ||
+        gc_wait_matched(wi, 0, ctx->opts.timeout_s) != 0) {
+        rc = gc_no_daemon(ctx, cmd);
+        goto out;
+    }
+    gc_sleep(0.1); /* let gaitd's side of the discovery complete too */
+
+    for (size_t k = 0; k < n; k++) {
+        gait_v1_StreamInfo si;
+        memset(&si, 0, sizeof si);
+        snprintf(si.stream_id, sizeof si.stream_id, "%s", streams[k].id);
+        snprintf(si.source_system, sizeof si.source_system, "replay");
+        const char *base = strrchr(streams[k].src->name, '/');
+        base = base ? base + 1 : streams[k].src->name;
+        snprintf(si.source_detail, sizeof si.source_detail, "%.*s", gait_v1_NAME_LEN, base);
+        si.frame_rate_hz = streams[k].src->rate_hz;
+        si.up_axis = (gait_v1_Axis)streams[k].src->up_axis;
+        si.forward_axis = gait_v1_AXIS_UNKNOWN;
+        si.length_unit = gait_v1_UNIT_METRE;
+        si.joint_mask = streams[k].src->joint_mask;
+        si.has_forces = false;
+        snprintf(si.claimed_subject_id, sizeof si.claimed_subject_id, "%s",
+                 streams[k].claimed_subject);
+        si.model = gait_v1_MODEL_7_LINK;
+        si.prosthetic_side = gait_v1_SIDE_NONE;
+        dds_return_t wr = gait_proto_write(wi, &gait_v1_StreamInfo_desc, &si);
+        if (wr < 0) {
+            fprintf(stderr, "gait %s: StreamInfo of %s refused: %s\n", cmd, streams[k].id,
+                    dds_strretcode(wr));
+            rc = GAIT_EXIT_FAIL;
+            goto out;
+        }
+        streams[k].next_frame = 0;
+        streams[k].loop = 0;
+        streams[k].seq = 1;
+        streams[k].done = 0;
+        streams[k].t_next = (double)k * o->stagger_s;
+    }
+    dds_wait_for_acks(wi, DDS_SECS(2));
+    gc_sleep(0.05);
+    if (ready && (rc = ready(ready_arg)) != GAIT_EXIT_OK)
+        goto out;
+
+    gait_v1_Frame fr;
+    memset(&fr, 0, sizeof fr);
+    gait_v1_JointPosition jbuf[gait_v1_JOINT_COUNT];
+    double *last = malloc(n * gait_v1_JOINT_COUNT * 3 * sizeof(double));
+    if (!last) {
+        rc = GAIT_EXIT_FAIL;
+        goto out;
+    }
+    for (size_t i = 0; i < n * gait_v1_JOINT_COUNT * 3; i++)
+        last[i] = NAN;
+    unsigned loops = o->loops ? o->loops : 1;
+    uint64_t total = 0;
+    for (size_t k = 0; k < n; k++)
+        total += (uint64_t)streams[k].src->n_frames * loops;
+    int64_t t0_ns = gc_realtime_ns();
+    double wall0 = gc_now();
+    double last_progress = 0;
+    size_t remaining = n;
+    while (remaining > 0 && !stop_requested) {
+        double now = o->speed > 0 ? (gc_now() - wall0) * o->speed : INFINITY;
+        double next_due = INFINITY;
+        for (size_t k = 0; k < n; k++) {
+            gr_stream *s = &streams[k];
+            /* as fast as possible: one frame per stream per round */
+            int budget = o->speed > 0 ? 1 << 20 : 1;
+            while (!s->done && budget-- > 0) {
+                double t_rel = frame_time(s, s->loop, s->next_frame) + (double)k * o->stagger_s;
+                if (o->speed > 0 && t_rel > now) {
+                    if (t_rel < next_due)
+                        next_due = t_rel;
+                    break;
+                }
+                fill_frame(&fr, jbuf, &last[k * gait_v1_JOINT_COUNT * 3], s, t0_ns);
+                dds_return_t wr = dds_write(wf, &fr);
+                if (wr < 0)
+                    stats->write_errors++;
+                else
+                    stats->frames_sent++;
+                s->seq++;
+                if (++s->next_frame >= s->src->n_frames) {
+                    s->next_frame = 0;
+                    if (++s->loop >= loops) {
+                        s->done = 1;
+                        remaining--;
+                    }
+                }
+            }
+        }
+        if (o->progress && gc_now() - last_progress > 0.25) {
+            last_progress = gc_now();
+            fprintf(stderr, "\rgait replay: %zu streams, %llu/%llu frames, %.0f s\033[K", n,
+                    (unsigned long long)stats->frames_sent, (unsigned long long)total,
+                    gc_now() - wall0);
+        }
+        if (o->speed > 0 && isfinite(next_due) && remaining > 0) {
+            double wait = next_due / o->speed - (gc_now() - wall0);
+            if (wait > 0)
+                gc_sleep(wait > 0.05 ? 0.05 : wait);
+        }
+    }
+    free(last);
+    dds_wait_for_acks(wf, DDS_SECS(5));
+    stats->elapsed_s = gc_now() - wall0;
+    stats->frames_per_s = stats->elapsed_s > 0 ? (double)stats->frames_sent / stats->elapsed_s : 0;
+    if (o->progress)
+        fprintf(stderr, "\r\033[K");
+    if (o->linger_s > 0)
+        gc_sleep(o->linger_s);
+    if (o->dispose) {
+        for (size_t k = 0; k < n; k++) {
+            gait_v1_StreamInfo si;
+            memset(&si, 0, sizeof si);
+            snprintf(si.stream_id, sizeof si.stream_id, "%s", streams[k].id);
+            dds_dispose(wi, &si);
+        }
+        dds_wait_for_acks(wi, DDS_SECS(2));
+    }
+    if (stop_requested)
+        rc = GAIT_EXIT_FAIL;
+out:
+    dds_delete(wf);
+    dds_delete(wi);
+    return rc;
+}

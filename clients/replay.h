@@ -1,0 +1,49 @@
+/* The frame publisher behind `gait replay` and `gait demo`: recorded trials
+ * as live capture streams (StreamInfo first, then Frames at the trial's
+ * rate times a speed factor, or as fast as gaitd takes them), many streams
+ * at once from one participant, one writer per topic. */
+#ifndef GAIT_CLIENT_REPLAY_H
+#define GAIT_CLIENT_REPLAY_H
+
+#include "ddsclient.h"
+
+typedef struct gr_stream {
+    char id[64];
+    const gc_frames *src;
+    char claimed_subject[64];   /* StreamInfo.claimed_subject_id ("" = none) */
+    /* progress, filled by gr_run */
+    size_t next_frame;          /* frames of the current loop sent */
+    unsigned loop;
+    uint64_t seq;
+    double t_next;              /* scaled time of the next frame, s */
+    int done;
+} gr_stream;
+
+typedef struct gr_opts {
+    double speed;               /* 1 = real time; <= 0 = as fast as possible */
+    unsigned loops;             /* times each trial is played (>= 1) */
+    double stagger_s;           /* start offset between consecutive streams */
+    double linger_s;            /* keep the streams alive after the last frame */
+    int progress;               /* progress line on stderr */
+    int dispose;                /* dispose the StreamInfo instances at the end */
+} gr_opts;
+
+typedef struct gr_stats {
+    uint64_t frames_sent;
+    uint64_t write_errors;      /* dds_write failures (timeouts under back-pressure) */
+    double elapsed_s;
+    double frames_per_s;
+} gr_stats;
+
+/* Called once every StreamInfo is out and before the first frame. */
+typedef int (*gr_ready_fn)(void *arg);
+
+/* Publish the streams. Returns a GAIT_EXIT_* code (3 when no gaitd reader
+ * matched within ctx->opts.timeout_s). */
+int gr_run(gc_ctx *ctx, gr_stream *streams, size_t n, const gr_opts *o, gr_ready_fn ready,
+           void *ready_arg, gr_stats *stats);
+
+/* Stop an ongoing gr_run at the next frame (signal handler safe). */
+void gr_request_stop(void);
+
+#endif

@@ -1,0 +1,100 @@
+/* gaitid core: sagittal deviation scores of a stride.
+ *
+ * Per stride (one side) and per joint of gait/normative.h:
+ *
+ *   sagittal GPS   the RMS difference from the normative mean over the
+ *                  cycle, in degrees, per joint (a "gait variable score")
+ *                  and overall (RMS over the joints present), after Baker et
+ *                  al. 2009's Gait Profile Score, on sagittal variables only;
+ *   joint z        (GPS_j - mean_j) / sd_j against the normative strides' own
+ *                  GPS_j distribution (models built from strides), or the
+ *                  RMS of the band-normalised difference (x - mean) / sd over
+ *                  the cycle (published tables);
+ *   sagittal GDI   on the scale of Schwartz & Rozumalski 2008's Gait
+ *                  Deviation Index: the stride's joint curves projected on
+ *                  the first principal components ("features") of the
+ *                  normative strides, d = distance to the normative mean
+ *                  there (plus, by default, the residual outside them),
+ *                  GDI = 100 - 10 (ln d - mean ln d_N) / sd ln d_N,
+ *                  so that 100 is the normative mean and 10 points one SD.
+ *
+ * They are "sagittal" indices: the clinical GDI and GPS use 3D variables.
+ * The model is const once built; scoring allocates nothing.
+ */
+#ifndef GAIT_DEVIATION_H
+#define GAIT_DEVIATION_H
+
+#include <stddef.h>
+
+#include "gait/error.h"
+#include "gait/normative.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+typedef struct gait_devmodel gait_devmodel;
+
+typedef struct gait_devmodel_config {
+    unsigned joints;   /* joints to use (bit mask of 1u << gait_dev_joint) */
+    size_t n_features; /* max PCA features for the GDI (default 15) */
+    double retain;     /* variance the features keep (default 0.98) */
+    int residual;      /* 1 (default): d also counts the part of the stride
+                          outside the features, |v - mean|; 0: the features
+                          only, as in Schwartz 2008. Features learned on
+                          normative strides alone do not span pathological
+                          deviations (a constant offset, a stiff knee), so
+                          feature-only distances miss them. */
+} gait_devmodel_config;
+
+void gait_devmodel_config_default(gait_devmodel_config *cfg);
+
+/* Build from n normative strides, each GAIT_DEV_N_JOINTS x 101 (row-major,
+ * NaN for an absent joint; a stride missing a selected joint is skipped).
+ * Needs >= 3 usable strides. */
+int gait_devmodel_train(const gait_devmodel_config *cfg, const double *curves, size_t n,
+                        gait_devmodel **out, gait_error *err);
+/* Build from a published band table only: GPS and band z, no GDI. */
+int gait_devmodel_from_normative(const gait_devmodel_config *cfg, const gait_normative *ref,
+                                 gait_devmodel **out, gait_error *err);
+void gait_devmodel_free(gait_devmodel *m);
+const gait_normative *gait_devmodel_normative(const gait_devmodel *m);
+unsigned gait_devmodel_joints(const gait_devmodel *m);
+size_t gait_devmodel_n_features(const gait_devmodel *m); /* 0 when no GDI */
+
+typedef struct gait_dev_score {
+    double gps[GAIT_DEV_N_JOINTS]; /* deg, NaN when the joint is absent */
+    double z[GAIT_DEV_N_JOINTS];
+    double gps_overall;            /* deg */
+    double z_max;                  /* largest joint z */
+    int worst_joint;               /* argmax z, -1 when none */
+    double gdi;                    /* NaN when the model has no features */
+    double gdi_distance;           /* d in feature space */
+    size_t n_nan;                  /* NaN samples met in selected joints */
+} gait_dev_score;
+
+/* Score one stride (GAIT_DEV_N_JOINTS x 101). A NaN sample in a selected
+ * joint is skipped in the GPS and imputed by the normative mean in the GDI
+ * (and counted); a joint with no finite sample is GAIT_ENODATA. */
+int gait_dev_score_stride(const gait_devmodel *m, const double *curves, gait_dev_score *out,
+                          gait_error *err);
+
+/* Attribution of a walk with strides of both sides: per joint and side the
+ * mean z over its strides, the side and joint that deviate most. */
+typedef struct gait_dev_attribution {
+    double z[2][GAIT_DEV_N_JOINTS]; /* [0 left, 1 right][joint], NaN when absent */
+    double side_score[2];           /* mean over joints of z (higher = more deviant) */
+    double gdi[2];                  /* mean sagittal GDI per side */
+    int side;                       /* 0 left, 1 right, -1 undecided */
+    int joint;                      /* worst joint on that side */
+} gait_dev_attribution;
+
+/* scores[i] of a stride of side sides[i] (0 left, 1 right). */
+int gait_dev_attribute(const gait_dev_score *scores, const int *sides, size_t n,
+                       gait_dev_attribution *out, gait_error *err);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif

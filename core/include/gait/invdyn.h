@@ -1,0 +1,397 @@
+/* gaitid core: sagittal inverse dynamics with ground reaction forces, joint
+ * powers and work, the energy criteria of the amputee study and
+ * centre-of-mass energetics.
+ *
+ * After "Investigation of amputee walking on the above-knee prosthesis"
+ * (9-link sagittal chain: trunk, and per leg thigh, shank, foot, toes; the
+ * criteria J2..J4; the centre of mass from the ground reaction forces; the
+ * lower limit of energy losses over a double step) and Winter, Biomechanics
+ * and Motor Control of Human Movement, ch. 5 (bottom-up Newton-Euler).
+ *
+ * Frames and signs (the same as gait/kin.h and gait/model.h)
+ * ---------------------------------------------------------
+ * Sagittal plane: x forward along the progression, y up, metres; a
+ * "moment" in 2D is counter-clockwise positive as seen from the subject's
+ * right side (the axis forward x up points to the right). The 2D cross
+ * product is r x F = r_x F_y - r_y F_x.
+ *
+ * Raw joint moment M_i: the net (muscle) moment that the proximal segment
+ * exerts on the distal segment of joint i, counter-clockwise positive, N m
+ * (the body model's joint torque u_i). Reported moments are clinical
+ * (Winter's internal moments): hip extensor +, knee extensor +, ankle
+ * plantarflexor +, MTP plantarflexor +, i.e. moment = sign_i * M_i with
+ * sign = -1, +1, -1, -1 (gait_dyn_clinical_sign). Joint power
+ * P_i = M_i (omega_distal - omega_proximal) does not depend on the
+ * convention: + is generation (concentric), - absorption.
+ *
+ * Units of the criteria, per joint i over one stride (double step) of
+ * duration T, P = M g the body weight, L the length of the double step:
+ *   J2_i = int_0^T |M_i| dt            N m s
+ *   K    = T / (P L)                   s / (N m)  = s / J
+ *   J3_i = K int_0^T |M_i| dt = K J2_i s^2         (NOT dimensionless)
+ *   J4_i = K int_0^T M_i^2 dt          N m s^2    (= J s^2)
+ * and the summary criterion is the sum over the joints of both legs.
+ * Integrals are trapezoidal over the frames of the stride.
+ *
+ * Centre of mass from the ground reaction forces (the study's system /1/,
+ * sagittal part):  M z'' = R_z - P,  M x'' = R_x  (here z is our y), with
+ * the initial conditions from periodicity: z(T) = z(0), x(T) - x(0) = S
+ * (S = the double-step length). Energy changes per time step dt:
+ *   dT = M/2 [v^2(t + dt) - v^2(t)],  dPi = P [z(t + dt) - z(t)],
+ * the lower limit of energy losses over a double step = sum of the positive
+ * dT + sum of |dPi| over the negative dPi. External work on the centre of
+ * mass: int F . v dt split by sign (whole body and per limb).
+ *
+ * Bad input: NULL, non-finite parameters, a plate loaded with no foot near
+ * its centre of pressure, too few frames give an error (nothing written).
+ * Missing kinematic samples (NaN) inside a trial give NaN moments at those
+ * frames with GAIT_DYN_FLAG_GAP set; a stride touching such a frame is
+ * rejected by gait_dyn_stride (GAIT_ENODATA, the frame named).
+ *
+ * No allocation in the per-frame loops; no globals; thread-safe on
+ * distinct outputs.
+ */
+#ifndef GAIT_INVDYN_H
+#define GAIT_INVDYN_H
+
+#include <stddef.h>
+
+#include "gait/error.h"
+#include "gait/trial.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* Links per leg: thigh, shank, foot, toes (9-link model: 4). */
+#define GAIT_DYN_MAX_LINKS 4
+/* Joints per leg: hip, knee, ankle, MTP. Joint i is at the proximal end of
+ * link i. */
+#define GAIT_DYN_MAX_JOINTS 4
+/* Points per leg in gait_dyn_motion: hip, knee, ankle, MTP, toe tip. */
+#define GAIT_DYN_LEG_POINTS 5
+
+enum {
+    GAIT_DYN_HIP = 0,
+    GAIT_DYN_KNEE = 1,
+    GAIT_DYN_ANKLE = 2,
+    GAIT_DYN_MTP = 3
+};
+/* Point indices of a leg. With 3 links the foot runs ankle -> TOE (MTP
+ * unused); with 4 links foot = ankle -> MTP, toes = MTP -> TOE; with 2
+ * links (5-link model) the shank ends at the ankle and carries the ground
+ * force. */
+enum {
+    GAIT_DYN_PT_HIP = 0,
+    GAIT_DYN_PT_KNEE = 1,
+    GAIT_DYN_PT_ANKLE = 2,
+    GAIT_DYN_PT_MTP = 3,
+    GAIT_DYN_PT_TOE = 4
+};
+
+/* "hip", "knee", "ankle", "mtp" ("?" out of range). */
+const char *gait_dyn_joint_name(int joint);
+/* +1 or -1: clinical (Winter) moment = sign * raw counter-clockwise moment
+ * on the distal segment. Hip -1, knee +1, ankle -1, mtp -1. */
+int gait_dyn_clinical_sign(int joint);
+
+/* ------------------------------------------------------------------------
+ * Body segment parameters
+ * ------------------------------------------------------------------------ */
+
+/* One rigid link, defined on the measured proximal -> distal points so that
+ * it follows the measured segment length. */
+typedef struct gait_dyn_segment {
+    double mass;      /* kg, > 0 (trunk: 0 = no trunk) */
+    double com_long;  /* centre of mass from the proximal point along proximal -> distal, fraction of that distance */
+    double com_perp;  /* centre of mass offset perpendicular (+90 deg, counter-clockwise of the axis), same fraction */
+    double inertia;   /* about the centre of mass, sagittal axis, kg m^2, >= 0 */
+} gait_dyn_segment;
+
+typedef struct gait_dyn_body {
+    double mass;      /* whole body M, kg: P = M g (the criteria, the centre of mass) */
+    double gravity;   /* g, m/s^2 (9.81) */
+    size_t n_links;   /* per leg: 2, 3 or 4 */
+    gait_dyn_segment leg[2][GAIT_DYN_MAX_LINKS]; /* [0 left, 1 right][thigh, shank, foot, toes] */
+    gait_dyn_segment trunk; /* HAT: from the hip midpoint to the trunk top (neck); mass 0 = absent */
+} gait_dyn_body;
+
+struct gait_model_spec; /* gait/model.h */
+
+/* Body from a body-model spec (gait_model_spec_default, then per-side
+ * overrides such as a stump-prosthesis shank): leg 1 of the model goes to
+ * side leg1_side (GAIT_SIDE_LEFT or RIGHT), leg 2 to the other; masses and
+ * inertias as given, centres of mass converted to fractions of the model's
+ * proximal -> distal point distance (feet: ankle -> toe tip, 9 links:
+ * ankle -> MTP). Body mass = sum of the segment masses. */
+int gait_dyn_body_from_model(const struct gait_model_spec *spec, gait_side leg1_side,
+                             gait_dyn_body *out, gait_error *err);
+
+/* Body from the tables alone: gait_model_spec_default for variant 5, 7 or
+ * 9 links and table (a gait_bsp_table value: 0 de Leva male, 1 de Leva
+ * female, 2 Dempster/Winter), both sides equal, then
+ * gait_dyn_body_from_model; body mass = mass_kg. For callers that cannot
+ * include gait/model.h beside gait/kin.h. */
+int gait_dyn_body_default(gait_dyn_body *out, int variant, int table, double height_m,
+                          double mass_kg, gait_error *err);
+
+/* Check a body (n_links 2..4, masses > 0 for the links used, inertias >= 0,
+ * everything finite, body mass >= the sum of the links). */
+int gait_dyn_body_check(const gait_dyn_body *b, gait_error *err);
+
+/* ------------------------------------------------------------------------
+ * Input motion
+ * ------------------------------------------------------------------------ */
+
+/* Sagittal joint trajectories. Arrays may be the caller's own (then do not
+ * call gait_dyn_motion_release) or allocated by gait_dyn_motion_alloc. */
+typedef struct gait_dyn_motion {
+    size_t n_frames;
+    double rate_hz;
+    double start_time_s;  /* time of frame 0 on the clock of the force plates' trial (plate sample 0 = time start_time_s) */
+    size_t n_links;       /* per leg, as in the body */
+    unsigned legs;        /* bit 0: left present, bit 1: right present */
+    double *leg_xy;       /* [frame][side][GAIT_DYN_LEG_POINTS][2], m; NaN = missing */
+    double *trunk_xy;     /* [frame][2] trunk top, or NULL (no trunk: no COM from kinematics, no estimation) */
+    double *heel_xy;      /* [frame][side][2] or NULL: the heel, used only to assign plates to feet */
+    unsigned char *contact; /* [frame][side] 1 = foot on the ground, or NULL: from the plates (estimation needs it) */
+} gait_dyn_motion;
+
+/* Arrays for n_frames (all NaN, contact 0); trunk/heel/contact allocated when
+ * the flags ask: with_trunk, with_heel, with_contact. */
+int gait_dyn_motion_alloc(gait_dyn_motion *m, size_t n_frames, double rate_hz, size_t n_links,
+                          int with_trunk, int with_heel, int with_contact, gait_error *err);
+void gait_dyn_motion_release(gait_dyn_motion *m);
+
+/* Sagittal plane of the lab: x = p . forward, y = p . up - floor_up. The
+ * lateral axis forward x up points to the right of the walker. */
+typedef struct gait_dyn_plane {
+    double forward[3];
+    double up[3];
+    double floor_up;
+} gait_dyn_plane;
+
+struct gait_kin_result; /* gait/kin.h */
+
+/* Motion from the kinematics pipeline (filtered, filled sagittal joints):
+ * 3 links per leg (hip, knee, ankle, toe), trunk top = neck when present,
+ * heels when present, contact from the kinematic events (heel strike to toe
+ * off); plane from the pipeline's sagittal frame. *plane may be NULL. */
+int gait_dyn_motion_from_kin(const struct gait_kin_result *k, gait_dyn_motion *m,
+                             gait_dyn_plane *plane, gait_error *err);
+
+/* ------------------------------------------------------------------------
+ * Inverse dynamics of a trial
+ * ------------------------------------------------------------------------ */
+
+typedef struct gait_dyn_options {
+    double kin_cutoff_hz;       /* zero-lag low-pass of the points before differentiation (gait_filtfilt); default 6; <= 0 none */
+    double force_cutoff_hz;     /* the same filter on the ground reaction forces; default: equal to kin_cutoff_hz
+                                   (NaN = follow kin_cutoff_hz); <= 0 none */
+    double contact_threshold_n; /* vertical force above which a plate is loaded; default 20 N */
+    double contact_max_dist_m;  /* farthest a foot may be from the centre of pressure at the loading onset; default 0.25 m */
+    int estimate_forces;        /* 1: where motion->contact has a foot down without a plate, estimate its
+                                   ground reaction from whole-body dynamics (needs the trunk and both
+                                   legs); 0: such a foot gets no force (flagged) (default 1) */
+} gait_dyn_options;
+
+void gait_dyn_options_default(gait_dyn_options *o);
+
+/* Where the ground reaction force on a foot came from (per frame, side). */
+enum {
+    GAIT_DYN_SRC_NONE = 0,      /* no load (swing) */
+    GAIT_DYN_SRC_PLATE = 1,     /* measured force plate(s) */
+    GAIT_DYN_SRC_ESTIMATED = 2  /* whole-body dynamics, cosine transfer in double support */
+};
+
+/* Per-frame flags. */
+enum {
+    GAIT_DYN_FLAG_GAP = 1u << 0,        /* a needed point is missing: moments NaN */
+    GAIT_DYN_FLAG_PLATE = 1u << 1,      /* some force measured */
+    GAIT_DYN_FLAG_ESTIMATED = 1u << 2,  /* some force estimated */
+    GAIT_DYN_FLAG_EDGE = 1u << 3,       /* first or last frame of a valid run (one-sided differences) */
+    GAIT_DYN_FLAG_NO_TRUNK = 1u << 4,   /* no trunk: COM, trunk residual NaN */
+    GAIT_DYN_FLAG_NO_FORCE = 1u << 5    /* motion->contact has a foot down that got no force */
+};
+
+/* Curves of a trial (owned by the library: gait_dyn_result_free). Index
+ * [f][s][j] = (f * 2 + s) * GAIT_DYN_MAX_JOINTS + j; joints beyond n_links
+ * and absent legs are NaN. */
+typedef struct gait_dyn_result {
+    size_t n_frames;
+    double rate_hz;
+    double start_time_s;
+    size_t n_links;
+    unsigned legs;
+    double *moment;        /* clinical moment (see top), N m */
+    double *moment_raw;    /* counter-clockwise moment on the distal segment, N m */
+    double *power;         /* W, + generation */
+    double *omega;         /* joint angular velocity omega_distal - omega_proximal, rad/s */
+    double *reaction;      /* [f][s][j][2]: joint force on the distal segment from the proximal one, N */
+    double *grf;           /* [f][s][3]: ground force on the foot Fx, Fy (N) and its moment about the
+                              sagittal origin (N m): the centre of pressure on y = c is x = (M0 + c Fx) / Fy */
+    unsigned char *source; /* [f][s]: GAIT_DYN_SRC_* */
+    unsigned char *flags;  /* [f]: GAIT_DYN_FLAG_* */
+    double *com;           /* [f][2] whole-body centre of mass from the segments, m (NaN without trunk) */
+    double *com_acc;       /* [f][2] its acceleration, m/s^2 */
+    double *residual;      /* [f][3] trunk residual: force x, y (N), moment (N m); 0 for consistent data */
+} gait_dyn_result;
+
+/* Whole trial: filter and differentiate the points (central differences),
+ * resample the plates to the frames (mean over each frame interval,
+ * moment-weighted centre of pressure), filter them alike, assign each
+ * loaded interval of a plate to the foot nearest its centre of pressure at
+ * the onset, estimate forces where there are none and contact says so,
+ * then Newton-Euler per leg from the distal link up and the trunk from the
+ * hips. plates (a trial with force plates in the lab frame, may be NULL),
+ * plane (lab -> sagittal for the plates; NULL = identity: forward +x,
+ * up +y, floor 0) and opt (NULL = defaults). */
+int gait_dyn_solve(const gait_dyn_body *body, const gait_dyn_motion *motion,
+                   const gait_trial *plates, const gait_dyn_plane *plane,
+                   const gait_dyn_options *opt, gait_dyn_result **out, gait_error *err);
+void gait_dyn_result_free(gait_dyn_result *r);
+
+/* ------------------------------------------------------------------------
+ * One chain, one instant (exact kinematics: simulators, the model check)
+ * ------------------------------------------------------------------------ */
+
+/* Kinematic state of one link: its two defining points, the acceleration of
+ * its centre of mass and its angular velocity and acceleration. */
+typedef struct gait_dyn_link_state {
+    double prox[2], dist[2]; /* m */
+    double com_acc[2];       /* m/s^2 */
+    double omega, alpha;     /* rad/s, rad/s^2 (counter-clockwise) */
+} gait_dyn_link_state;
+
+/* Bottom-up Newton-Euler on links 0 (proximal) .. n - 1 (distal), each
+ * segment i: F_p = m a_c - m g - F_d - F_ext,
+ *            M_p = I alpha - M_d - (p - c) x F_p - (d - c) x F_d - M_ext(c).
+ * ext = {Fx, Fy, M0} (force on link ext_link and its moment about the
+ * origin), or NULL. moment[i] (raw, on link i from link i - 1) and
+ * force[i] (may be NULL) get the joint loads at the proximal point of each
+ * link. */
+int gait_dyn_chain(const gait_dyn_segment *seg, const gait_dyn_link_state *st, size_t n,
+                   double gravity, const double ext[3], size_t ext_link, double *moment,
+                   double (*force)[2], gait_error *err);
+
+/* ------------------------------------------------------------------------
+ * Energy criteria and centre of mass
+ * ------------------------------------------------------------------------ */
+
+typedef struct gait_dyn_criteria {
+    double J2;  /* int |M| dt, N m s */
+    double J3;  /* K int |M| dt, s^2 */
+    double J4;  /* K int M^2 dt, N m s^2 */
+} gait_dyn_criteria;
+
+/* Criteria of one moment curve: n samples M[i * stride] at dt spanning one
+ * stride of duration T = (n - 1) dt, body weight P (N), double-step length
+ * L (m). GAIT_ENONFINITE when a sample is NaN, GAIT_EINVAL for n < 2 or a
+ * non-positive P, L, dt. */
+int gait_dyn_criteria_compute(const double *M, size_t n, size_t stride, double dt,
+                              double weight_n, double step_length_m, gait_dyn_criteria *out,
+                              gait_error *err);
+
+/* Centre of mass over one stride by integrating M x'' = Fx, M y'' = Fy - P
+ * (n samples at dt, total ground force), with x(T) - x(0) = S, y periodic
+ * (the mean acceleration of y over the stride is removed first: it is the
+ * body-weight mismatch, returned in *weight_ratio = mean Fy / P when not
+ * NULL), x(0) = x0 and mean y = y_mean (force integration cannot know
+ * them: take them from kinematics or 0). Outputs x, y, vx, vy (n each;
+ * vx, vy may be NULL). Trapezoidal integration. */
+int gait_dyn_com_integrate(const double *fx, const double *fy, size_t n, double dt,
+                           double mass, double gravity, double S, double x0, double y_mean,
+                           double *x, double *y, double *vx, double *vy, double *weight_ratio,
+                           gait_error *err);
+
+typedef struct gait_dyn_com_energetics {
+    double weight_ratio;   /* mean vertical ground force / P over the stride (1 for steady gait) */
+    double y_excursion;    /* max - min height of the centre of mass, m */
+    double kinetic_pos;    /* sum of the positive dT, J */
+    double potential_neg;  /* sum of |dPi| over the negative dPi, J */
+    double loss_lower_limit; /* kinetic_pos + potential_neg: the study's lower limit of losses, J */
+    double work_pos, work_neg;          /* int F . v dt split by sign, whole body, J (work_neg <= 0) */
+    double work_pos_leg[2], work_neg_leg[2]; /* the same per limb (individual limbs), J */
+    double rms_kin[2];     /* RMS difference x, y to the kinematic centre of mass (after matching x0 and
+                              mean y), m; NaN without kinematic COM */
+} gait_dyn_com_energetics;
+
+/* Energetics from a centre-of-mass curve (n samples at dt: x, y, vx, vy)
+ * and the ground forces per leg (fleg: [i][side][2], may be NULL: then
+ * fx, fy total only). */
+int gait_dyn_com_energetics_compute(const double *x, const double *y, const double *vx,
+                                    const double *vy, const double *fx, const double *fy,
+                                    const double *fleg, size_t n, double dt, double mass,
+                                    double gravity, gait_dyn_com_energetics *out,
+                                    gait_error *err);
+
+/* ------------------------------------------------------------------------
+ * Strides
+ * ------------------------------------------------------------------------ */
+
+typedef struct gait_dyn_joint_summary {
+    double peak_max, peak_min;       /* largest and smallest clinical moment, N m */
+    double work_pos, work_neg;       /* int max(P, 0) dt, int min(P, 0) dt over the stride, J */
+    double work_pos_phase[2];        /* [0 stance, 1 swing] of this leg (contact), J */
+    double work_neg_phase[2];
+    gait_dyn_criteria crit;
+} gait_dyn_joint_summary;
+
+enum {
+    GAIT_DYN_STRIDE_ESTIMATED = 1u << 0, /* some force estimated */
+    GAIT_DYN_STRIDE_PARTIAL_FORCE = 1u << 1, /* a foot down (motion->contact) got no force on some
+                                                frames; beyond 5 % of the frames the centre-of-mass
+                                                figures are NaN (the forces do not hold the body) */
+    GAIT_DYN_STRIDE_NO_TRUNK = 1u << 2
+};
+
+typedef struct gait_dyn_stride_summary {
+    size_t f0, f1;                /* first and last frame (inclusive) */
+    double t0, t1;                /* trial time, s */
+    double T, L, P, K;            /* s, m, N, s / (N m) */
+    unsigned flags;               /* GAIT_DYN_STRIDE_* */
+    unsigned char source_mask;    /* OR of the GAIT_DYN_SRC_* bits (1 << src) met */
+    gait_dyn_joint_summary joint[2][GAIT_DYN_MAX_JOINTS]; /* [side][joint]; NaN when absent */
+    gait_dyn_criteria total;      /* sums over all joints present */
+    gait_dyn_com_energetics com;  /* from the ground forces; NaN when a foot's force is unknown */
+} gait_dyn_stride_summary;
+
+/* Summaries of the stride of frames f0..f1 (inclusive: heel strike to the
+ * next heel strike of one side) with double-step length L (m, for K) and
+ * com_shift_m, the displacement S of the centre of mass in the lab over the
+ * stride for the force integration: L overground, 0 on a treadmill (NaN =
+ * L). The energetics are taken in the frame in which the centre of mass
+ * progresses by L (the belt's frame on a treadmill: vx + (L - S) / T); the
+ * comparison with the kinematic centre of mass in the lab frame.
+ * GAIT_ENODATA when a frame of it has a gap (named). */
+int gait_dyn_stride(const gait_dyn_result *r, const gait_dyn_body *body, size_t f0, size_t f1,
+                    double step_length_m, double com_shift_m, gait_dyn_stride_summary *out,
+                    gait_error *err);
+
+/* ------------------------------------------------------------------------
+ * Two sessions (e.g. two prostheses on one person)
+ * ------------------------------------------------------------------------ */
+
+typedef struct gait_dyn_compare_row {
+    char name[48];        /* "J2 knee_r", "J4 total", "loss_lower_limit", "work_pos hip_l", ... */
+    const char *unit;     /* static: "N m s", "s^2", "N m s^2", "J", "N m" */
+    double mean[2], sd[2];/* per session over strides (sd NaN for n < 2) */
+    size_t n[2];
+    double diff;          /* mean[1] - mean[0] */
+    double welch_t;       /* diff / sqrt(sd0^2/n0 + sd1^2/n1), NaN when undefined */
+    double welch_df;      /* Welch-Satterthwaite degrees of freedom */
+} gait_dyn_compare_row;
+
+/* Every criterion of two sets of strides side by side; writes at most cap
+ * rows, *n_rows gets the count (GAIT_DYN_COMPARE_MAX_ROWS is always
+ * enough). */
+#define GAIT_DYN_COMPARE_MAX_ROWS 160
+int gait_dyn_compare(const gait_dyn_stride_summary *a, size_t na,
+                     const gait_dyn_stride_summary *b, size_t nb, gait_dyn_compare_row *rows,
+                     size_t cap, size_t *n_rows, gait_error *err);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif

@@ -1,0 +1,453 @@
+/* gaitid core: kinematics. Canonical joints from any marker set, the
+ * sagittal frame, zero-lag filtering and gap filling, gait events, strides
+ * with time-normalised segment and joint angles and spatiotemporal
+ * parameters; in batch (a whole trial) and streaming (frames pushed one at
+ * a time) form.
+ *
+ * Conventions (used by the body model, dynamics, identification, daemon):
+ *
+ * - Sagittal frame: 2D, x forward along the direction of progression, y up,
+ *   metres. The direction of progression is local: the horizontal pelvis
+ *   displacement over +-0.5 s around each frame (curved walks follow; the
+ *   lateral sway of a stride cancels), so a stream window and the whole
+ *   trial give the same projection. y = 0 at the floor (the lowest foot
+ *   point of the trial; of the stride in a stride record); x = 0 at the lab
+ *   origin projected.
+ * - Segment angles (degrees), absolute, counter-clockwise positive in the
+ *   sagittal frame (x forward, y up), the references of gait/model.h:
+ *     thigh (hip->knee), shank (knee->ankle): 0 when the vector from the
+ *       proximal to the distal joint points straight down; theta =
+ *       atan2(u_x, -u_y). A thigh swung forward is positive.
+ *     trunk (pelvis->neck): 0 when pointing straight up; theta =
+ *       atan2(-u_x, u_y). A forward lean is negative (clockwise).
+ *     foot: the heel->toe line, 0 when horizontal pointing forward; theta =
+ *       atan2(u_y, u_x); positive lifts the toes. Without a heel point
+ *       (Kinect) the ankle->toe line plus options.foot_offset_deg.
+ * - Joint angles (degrees) as clinicians read them, sagittal only:
+ *     hip flexion  = theta_thigh - theta_trunk   (trunk stands in for the
+ *                    pelvis: clinical hip flexion also holds pelvic tilt,
+ *                    about +10 deg in normal gait)
+ *     knee flexion = theta_thigh - theta_shank   (0 straight, + flexed)
+ *     ankle dorsiflexion = theta_foot - theta_shank (0 with the foot square
+ *                    to the shank, + dorsiflexion).
+ * - Gait cycle: a stride of one side runs from its heel strike to its next
+ *   heel strike; time-normalised curves have GAIT_STRIDE_POINTS = 101
+ *   samples at 0, 1, ..., 100 % of the cycle.
+ *
+ * The streaming pipeline gives the same strides as the batch pipeline on the
+ * same frames (see gait_kin_stream_push for the tolerance).
+ */
+#ifndef GAIT_KIN_H
+#define GAIT_KIN_H
+
+#include <stddef.h>
+
+#include "gait/error.h"
+#include "gait/model.h" /* GAIT_SEG_TRUNK: segment index 0 in both */
+#include "gait/trial.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* ------------------------------------------------------------------------
+ * Canonical joints
+ * ------------------------------------------------------------------------ */
+
+/* Canonical joints: whatever the marker set, the pipeline works on these.
+ * PELVIS is the bottom of the trunk segment (mid hip joint centres when the
+ * hips are computed from pelvis markers, Kinect SpineBase, Winter's hip);
+ * NECK the top (C7 or shoulder midpoint, Kinect Neck, Winter's rib cage). */
+typedef enum gait_kin_joint {
+    GAIT_JOINT_PELVIS = 0,
+    GAIT_JOINT_NECK = 1,
+    GAIT_JOINT_HIP_L = 2,
+    GAIT_JOINT_KNEE_L = 3,
+    GAIT_JOINT_ANKLE_L = 4,
+    GAIT_JOINT_HEEL_L = 5,
+    GAIT_JOINT_TOE_L = 6,
+    GAIT_JOINT_SHOULDER_L = 7,
+    GAIT_JOINT_HIP_R = 8,
+    GAIT_JOINT_KNEE_R = 9,
+    GAIT_JOINT_ANKLE_R = 10,
+    GAIT_JOINT_HEEL_R = 11,
+    GAIT_JOINT_TOE_R = 12,
+    GAIT_JOINT_SHOULDER_R = 13,
+    GAIT_JOINT_COUNT = 14
+} gait_kin_joint;
+
+/* Joint of a side: gait_joint_side(GAIT_JOINT_KNEE_L, GAIT_SIDE_RIGHT) is
+ * GAIT_JOINT_KNEE_R (left-side joints are 2..7, right 8..13). */
+#define GAIT_JOINT_SIDE_OFFSET 6
+int gait_joint_side(int left_joint, gait_side side);
+/* "pelvis", "neck", "hip_l", ... (NULL when out of range). */
+const char *gait_kin_joint_name(int joint);
+
+/* Marker sets recognised from the point labels. */
+typedef enum gait_markerset {
+    GAIT_MARKERSET_UNKNOWN = 0,
+    GAIT_MARKERSET_PIG = 1,       /* Plug-in Gait lower body: LASI RASI (LPSI RPSI | SACR) LKNE LANK LHEE LTOE ... */
+    GAIT_MARKERSET_WINTER = 2,    /* Winter Table A.1: RIB CAGE, RIGHT HIP/KNEE/FIBULA/ANKLE/HEEL/MT5/TOE */
+    GAIT_MARKERSET_OPENSIM = 3,   /* OpenSim subject01: R.ASIS L.ASIS V.Sacral thigh/shank clusters, R.Heel ... */
+    GAIT_MARKERSET_KINECT = 4,    /* Kinect v2 joints: HipL KneeL AnkleL FootL SpineBase Neck ... */
+    GAIT_MARKERSET_CANONICAL = 5  /* labels are gait_joint_name() names */
+} gait_markerset;
+
+const char *gait_markerset_name(gait_markerset m); /* "pig", "winter", ... */
+/* Recognise the marker set from the labels of t (GAIT_MARKERSET_UNKNOWN
+ * when none fits: then gait_kin_joints_from_trial fails naming the missing
+ * labels). */
+gait_markerset gait_markerset_detect(const gait_trial *t);
+
+/* Hip joint centre regression for pelvis marker sets. */
+typedef enum gait_hjc_method {
+    GAIT_HJC_AUTO = 0,       /* Harrington when PSIS/SACR are present, else Davis */
+    GAIT_HJC_HARRINGTON = 1, /* Harrington et al. 2007, J Biomech 40:595 */
+    GAIT_HJC_DAVIS = 2       /* Davis et al. 1991 (Plug-in Gait), leg length needed */
+} gait_hjc_method;
+
+/* Canonical joint trajectories in the lab frame: xyz[(f * GAIT_JOINT_COUNT
+ * + j) * 3 + k], metres; NaN marks an invalid sample. present[j] is 1 when
+ * the marker set provides joint j at all (Kinect has no heel: present 0). */
+typedef struct gait_kin_joints {
+    size_t n_frames;
+    double rate_hz;
+    double start_time_s;          /* time of frame 0 (gait_trial_start_time) */
+    int up_axis, up_sign;         /* from the trial, or -1 / 0 when unknown */
+    gait_markerset markerset;
+    unsigned char present[GAIT_JOINT_COUNT];
+    double *xyz;                  /* n_frames * GAIT_JOINT_COUNT * 3 */
+} gait_kin_joints;
+
+int gait_kin_joints_create(gait_kin_joints **out, size_t n_frames, double rate_hz,
+                           gait_error *err);
+void gait_kin_joints_free(gait_kin_joints *j);
+
+/* ------------------------------------------------------------------------
+ * Options
+ * ------------------------------------------------------------------------ */
+
+typedef enum gait_event_method {
+    GAIT_EVENTS_AUTO = 0,     /* coordinate method (force plates are reported as extra events) */
+    GAIT_EVENTS_COORD = 1,    /* Zeni et al. 2008, coordinate: extrema of heel/toe - pelvis along progression */
+    GAIT_EVENTS_VELOCITY = 2, /* Zeni et al. 2008, velocity: sign changes of the heel/toe velocity relative to the pelvis */
+    GAIT_EVENTS_FORCE = 3     /* vertical force threshold on force plates (strides only where plates cover them) */
+} gait_event_method;
+
+typedef struct gait_kin_options {
+    double cutoff_hz;          /* Butterworth cut-off of the zero-lag low-pass, Hz; default 6; <= 0: no filter */
+    size_t max_gap_frames;     /* gaps up to this many frames are filled (cubic); default 10 */
+    double resample_hz;        /* batch only: resample the joints to this rate first; 0 = keep */
+    gait_event_method events;  /* default GAIT_EVENTS_AUTO */
+    double force_threshold_n;  /* vertical force threshold for plate events; default 20 N */
+    int up_axis, up_sign;      /* lab up axis (0..2, +-1); -1: from the trial, else inferred */
+    gait_hjc_method hjc;       /* default GAIT_HJC_AUTO */
+    double leg_length_m[2];    /* [left, right] ASIS-malleolus, for Davis; NaN: estimated from the markers */
+    double knee_width_m[2];    /* knee width per side; NaN: knee centre = KNE marker */
+    double ankle_width_m[2];   /* ankle width per side; NaN: ankle centre = ANK marker */
+    double marker_radius_m;    /* default 0.007 m */
+    double foot_offset_deg;    /* added to the foot angle (ankle->toe line) when no heel point exists; default 0 */
+    double min_stride_s;       /* strides shorter or longer are rejected: default 0.6 s */
+                               /*   (half of it is the event neighbourhood), */
+    double max_stride_s;       /*   2.5 s */
+} gait_kin_options;
+
+void gait_kin_options_default(gait_kin_options *o);
+
+/* Canonical joints of a trial: recognises the marker set (or uses the
+ * labels when they are canonical names), computes joint centres (Harrington
+ * or Davis hip, knee/ankle offset by half the widths when given), keeps NaN
+ * where a marker needed is NaN. GAIT_ENOTFOUND names a missing label. */
+int gait_kin_joints_from_trial(const gait_trial *t, const gait_kin_options *o,
+                               gait_kin_joints **out, gait_error *err);
+
+/* ------------------------------------------------------------------------
+ * Signal processing (single series; NaN = missing sample)
+ * ------------------------------------------------------------------------ */
+
+/* 2nd-order Butterworth low-pass by the bilinear transform with pre-warping
+ * (b[0..2], a[0..2], a[0] = 1). fc must be in (0, rate/2). */
+int gait_butter2_design(double fc_hz, double rate_hz, double b[3], double a[3], gait_error *err);
+
+/* Cut-off of the single pass such that the forward-backward filter (the
+ * squared magnitude of the pass) is at -3 dB at fc: Winter's correction
+ * (Winter 2009, sec. 3.4.4.3: fc / 0.802 for a 2nd-order pass run twice),
+ * applied exactly in the pre-warped domain: tan(pi fp / rate) =
+ * tan(pi fc / rate) / (sqrt(2) - 1)^(1/4). Always below rate / 2. */
+double gait_filtfilt_design_cutoff(double fc_hz, double rate_hz);
+
+/* Doubles of work space gait_filtfilt needs for n samples. */
+size_t gait_filtfilt_work_size(size_t n);
+
+/* Zero-lag low-pass: the 2nd-order Butterworth run forward then backward
+ * (4th order, zero phase, -3 dB at fc since the pass is designed at
+ * gait_filtfilt_design_cutoff(fc)). The ends are padded by odd reflection
+ * (3 cut-off periods, at most n - 1 samples) and the filter state starts in
+ * the steady state of the first padded sample, so a constant passes
+ * unchanged and a straight line to within the decayed start transient. x[i * stride], n samples, all finite (fill gaps first);
+ * work: gait_filtfilt_work_size(n) doubles (NULL: allocated). */
+int gait_filtfilt(double *x, size_t n, size_t stride, double fc_hz, double rate_hz,
+                  double *work, gait_error *err);
+
+/* Fill runs of NaN of at most max_gap samples by the cubic through the two
+ * valid samples on each side (Lagrange on their indices; quadratic or
+ * linear when only one sample exists on a side); runs at the ends and
+ * longer runs stay NaN. *n_filled (may be NULL) gets the number of samples
+ * filled. No allocation. */
+void gait_fill_gaps(double *x, size_t n, size_t stride, size_t max_gap, size_t *n_filled);
+
+/* Resample x (n samples at rate_in, time 0 at sample 0) to y (ny samples at
+ * rate_out) by cubic (Catmull-Rom) interpolation; NaN propagates from the
+ * neighbours used. Low-pass x first when rate_out < rate_in. */
+void gait_resample(const double *x, size_t n, double rate_in, double *y, size_t ny,
+                   double rate_out);
+
+/* Time normalisation of samples x[0..n-1] spanning one cycle (first and last
+ * sample are 0 and 100 %) to m points by linear interpolation on the
+ * fractional index (the curves are smooth at >= 30 Hz). */
+void gait_time_normalise(const double *x, size_t n, size_t stride, double *y, size_t m);
+
+/* ------------------------------------------------------------------------
+ * Sagittal frame
+ * ------------------------------------------------------------------------ */
+
+typedef struct gait_sagittal_frame {
+    double up[3];       /* unit vertical in the lab frame */
+    double forward[3];  /* unit direction of progression (horizontal) */
+    double lateral[3];  /* forward x up: to the right of the walker */
+    double floor_up;    /* lab coordinate along up of the floor, m */
+    double path_length_m; /* horizontal displacement of the pelvis, m */
+    int up_inferred;    /* 1 when up was inferred from the data */
+    int treadmill;      /* 1 when the pelvis hardly moved: forward from heel->toe */
+} gait_sagittal_frame;
+
+/* Sagittal frame of frames [first, first + n) of j: up from the options
+ * (or j->up_axis, else inferred: the mean direction from the feet to the
+ * pelvis and neck, less its component along the progression); forward =
+ * the mean horizontal velocity of the pelvis (the sum of its frame-to-frame
+ * displacements; a jump over max(0.15 m, 8 m/s x frame), a tracker that
+ * switched to another body, is left out and also splits the analysis);
+ * when the pelvis moved less than 0.3 m (treadmill), the mean horizontal
+ * heel->toe (ankle->toe) direction. GAIT_ENODATA when too few valid
+ * samples. */
+int gait_sagittal_frame_estimate(const gait_kin_joints *j, size_t first, size_t n,
+                                 const gait_kin_options *o, gait_sagittal_frame *out,
+                                 gait_error *err);
+
+/* Lab point -> sagittal (x forward, y up above the floor). */
+void gait_sagittal_project(const gait_sagittal_frame *f, const double p[3], double xy[2]);
+
+/* ------------------------------------------------------------------------
+ * Events
+ * ------------------------------------------------------------------------ */
+
+typedef enum gait_event_source {
+    GAIT_EVSRC_COORD = 1,
+    GAIT_EVSRC_VELOCITY = 2,
+    GAIT_EVSRC_FORCE = 3
+} gait_event_source;
+
+typedef struct gait_kin_event {
+    gait_event_kind kind;     /* GAIT_EVENT_HEEL_STRIKE or GAIT_EVENT_TOE_OFF */
+    gait_side side;
+    size_t frame;             /* frame index in the trial (stream: frames since create/reset) */
+    double time_s;            /* start_time + frame / rate (trial time, as C3D events) */
+    gait_event_source source;
+    int plate;                /* force plate index, -1 for kinematic events */
+} gait_kin_event;
+
+/* ------------------------------------------------------------------------
+ * Strides
+ * ------------------------------------------------------------------------ */
+
+#define GAIT_STRIDE_POINTS 101
+/* Raw-time sagittal joint positions kept per stride (frames start..end
+ * inclusive); a longer stride is resampled to this many samples. */
+#define GAIT_STRIDE_MAX_RAW 256
+
+/* Segment curves of a stride: index 0 is the trunk, GAIT_SEG_TRUNK of
+ * gait/model.h (= GAIT_KIN_SEG_TRUNK); the legs per side follow. */
+#define GAIT_KIN_SEG_TRUNK 0
+typedef enum gait_kin_segment {
+    GAIT_SEG_THIGH_L = 1,
+    GAIT_SEG_SHANK_L = 2,
+    GAIT_SEG_FOOT_L = 3,
+    GAIT_SEG_THIGH_R = 4,
+    GAIT_SEG_SHANK_R = 5,
+    GAIT_SEG_FOOT_R = 6,
+    GAIT_SEG_COUNT = 7
+} gait_kin_segment;
+
+typedef enum gait_joint_angle {
+    GAIT_ANGLE_HIP_L = 0,    /* hip flexion */
+    GAIT_ANGLE_KNEE_L = 1,   /* knee flexion */
+    GAIT_ANGLE_ANKLE_L = 2,  /* ankle dorsiflexion */
+    GAIT_ANGLE_HIP_R = 3,
+    GAIT_ANGLE_KNEE_R = 4,
+    GAIT_ANGLE_ANKLE_R = 5,
+    GAIT_ANGLE_COUNT = 6
+} gait_joint_angle;
+
+const char *gait_kin_segment_name(int seg);       /* "trunk", "thigh_l", ... */
+const char *gait_kin_angle_name(int angle);       /* "hip_flexion_l", ... */
+
+/* Quality flags of a stride. */
+enum {
+    GAIT_STRIDE_FILLED = 1u << 0,        /* some samples were gap-filled */
+    GAIT_STRIDE_NO_HEEL = 1u << 1,       /* no heel point: the ankle stood in for events */
+    GAIT_STRIDE_NO_TRUNK = 1u << 2,      /* no neck: trunk angle and hip flexion are NaN */
+    GAIT_STRIDE_RAW_RESAMPLED = 1u << 3, /* raw positions resampled to GAIT_STRIDE_MAX_RAW */
+    GAIT_STRIDE_NO_OPPOSITE = 1u << 4,   /* opposite-side events missing: double support NaN */
+    GAIT_STRIDE_ONE_SIDE = 1u << 5,      /* the marker set has one leg only (Winter) */
+    GAIT_STRIDE_NO_FOOT_OFF = 1u << 6    /* no toe off of this side found: foot_off NaN */
+};
+
+typedef struct gait_stride_quality {
+    double filled_fraction;  /* filled samples / samples of the used joints over the stride */
+    size_t nan_count;        /* samples still NaN in the stride (after filling) */
+    unsigned flags;          /* GAIT_STRIDE_* */
+} gait_stride_quality;
+
+typedef struct gait_spatiotemporal {
+    double stride_time_s;
+    double stride_length_m;    /* heel (ankle) displacement along progression over the stride */
+    double speed_m_s;          /* pelvis displacement along progression / stride time */
+    double cadence_steps_min;  /* 120 / stride time */
+    double step_length_m;      /* this side's heel ahead of the other's at the end strike (NaN unknown) */
+    double step_time_s;        /* opposite strike -> end strike (NaN unknown) */
+    double stance_pct;         /* foot off fraction x 100 */
+    double swing_pct;
+    double double_support_pct; /* both feet down: 0..opp off + opp strike..foot off */
+    double single_support_pct; /* opposite foot in swing: opp off .. opp strike */
+} gait_spatiotemporal;
+
+/* One stride of one side. Self-contained (no pointers): copy it freely. */
+typedef struct gait_stride {
+    gait_side side;
+    size_t start_frame, end_frame;   /* heel strikes (end = next strike of the same side) */
+    double start_time_s, end_time_s; /* trial time (stream: timestamps pushed) */
+    double foot_off;                 /* toe off of this side, fraction of the stride (0..1) */
+    double opp_foot_off;             /* opposite toe off, fraction (NaN when unknown) */
+    double opp_foot_strike;          /* opposite heel strike, fraction (NaN when unknown) */
+    gait_event_source source;
+    /* Time-normalised curves, degrees, conventions at the top of this file. */
+    double segment_deg[GAIT_SEG_COUNT][GAIT_STRIDE_POINTS];
+    double joint_deg[GAIT_ANGLE_COUNT][GAIT_STRIDE_POINTS];
+    /* Filtered sagittal joint positions at raw time (model fitting):
+     * raw_xy[i][joint] at time start_time_s + i * raw_dt_s, i < n_raw; x
+     * along the local heading, y above the stride's lowest foot point. */
+    size_t n_raw;
+    double raw_dt_s;
+    double raw_xy[GAIT_STRIDE_MAX_RAW][GAIT_JOINT_COUNT][2];
+    gait_spatiotemporal st;
+    gait_stride_quality quality;
+} gait_stride;
+
+/* Means over strides per side and symmetry between sides. */
+typedef struct gait_spatiotemporal_summary {
+    size_t n_strides[2];          /* [left, right] */
+    gait_spatiotemporal side[2];  /* means (NaN when a side has no stride) */
+    double speed_m_s, cadence_steps_min; /* over all strides */
+    /* Symmetry index 100 * (L - R) / (0.5 (L + R)) (Robinson et al. 1987),
+     * NaN when a side is missing. */
+    double symmetry_step_length_pct, symmetry_stance_pct, symmetry_stride_time_pct;
+} gait_spatiotemporal_summary;
+
+int gait_spatiotemporal_summarise(const gait_stride *strides, size_t n,
+                                  gait_spatiotemporal_summary *out, gait_error *err);
+
+/* ------------------------------------------------------------------------
+ * Batch pipeline
+ * ------------------------------------------------------------------------ */
+
+typedef struct gait_kin_result gait_kin_result;
+
+/* The whole pipeline on a trial: joints, resampling, gap filling (longer
+ * gaps split the trial into segments analysed apart), zero-lag filter,
+ * sagittal frame, events, strides. GAIT_ENODATA when not a single stride is
+ * found is NOT an error: the result then holds 0 strides. */
+int gait_kin_analyse_trial(const gait_trial *t, const gait_kin_options *o,
+                           gait_kin_result **out, gait_error *err);
+/* The same from canonical joints (force plate events unavailable). */
+int gait_kin_analyse_joints(const gait_kin_joints *j, const gait_kin_options *o,
+                            gait_kin_result **out, gait_error *err);
+void gait_kin_result_free(gait_kin_result *r);
+
+size_t gait_kin_result_n_strides(const gait_kin_result *r);
+const gait_stride *gait_kin_result_stride(const gait_kin_result *r, size_t i);
+/* Events in time order: kinematic events of the method used, then (AUTO
+ * with plates) the force plate events. */
+size_t gait_kin_result_n_events(const gait_kin_result *r);
+const gait_kin_event *gait_kin_result_event(const gait_kin_result *r, size_t i);
+const gait_sagittal_frame *gait_kin_result_frame(const gait_kin_result *r);
+/* Filtered, filled canonical joints in the sagittal frame: [frame][joint][2]
+ * (NaN where not available), at gait_kin_result_rate(). */
+const double *gait_kin_result_sagittal(const gait_kin_result *r, size_t *n_frames);
+double gait_kin_result_rate(const gait_kin_result *r);
+gait_markerset gait_kin_result_markerset(const gait_kin_result *r);
+/* Samples filled and left NaN over the used joints of the whole trial. */
+size_t gait_kin_result_n_filled(const gait_kin_result *r);
+size_t gait_kin_result_n_nan(const gait_kin_result *r);
+
+/* Force plate events of a trial: heel strike when the vertical force rises
+ * above threshold_n, toe off when it falls below, assigned to the foot
+ * (heel/toe midpoint) nearest the COP at the strike. Writes at most cap
+ * events, *n gets the number found. */
+int gait_kin_force_events(const gait_trial *t, const gait_kin_joints *j, double threshold_n,
+                          gait_kin_event *events, size_t cap, size_t *n, gait_error *err);
+
+/* ------------------------------------------------------------------------
+ * Streaming pipeline
+ * ------------------------------------------------------------------------ */
+
+/* One frame of canonical joints in the lab frame. */
+typedef struct gait_kin_frame {
+    double time_s;                   /* timestamp, s (frames at the nominal rate) */
+    unsigned valid;                  /* bit (1u << joint) set when xyz[joint] is valid */
+    double xyz[GAIT_JOINT_COUNT][3]; /* metres */
+} gait_kin_frame;
+
+/* Frame f of j as a stream frame (time start_time + f / rate). */
+void gait_kin_joints_frame(const gait_kin_joints *j, size_t f, gait_kin_frame *out);
+
+typedef struct gait_kin_stream gait_kin_stream;
+
+/* A stream at rate_hz (frames are expected at that rate; a timestamp jump
+ * over max_gap_frames periods restarts the analysis). State is sized here:
+ * a ring buffer of buffer_s seconds (>= 2 x max_stride_s + 1 s, default
+ * when buffer_s <= 0: 2 x max_stride_s + 1.5 s) and the work space of one
+ * analysis. Options: o->events must be AUTO, COORD or VELOCITY. */
+int gait_kin_stream_create(gait_kin_stream **out, const gait_kin_options *o, double rate_hz,
+                           double buffer_s, gait_error *err);
+void gait_kin_stream_free(gait_kin_stream *s);
+/* Forget all frames (the up axis inferred so far too). */
+void gait_kin_stream_reset(gait_kin_stream *s);
+
+/* Push one frame; strides completed by it are written to out[0..cap) and
+ * *n_out gets their number (cap 4 is always enough). No allocation.
+ * Every 0.5 s the window holding the pending strides is analysed; a stride
+ * is emitted once its end heel strike lies a margin (0.8 s by default: the
+ * event neighbourhood, the +-0.5 s heading, the filter settling) inside the
+ * window. The window is gap-filled and zero-lag filtered then, exactly as
+ * the batch pipeline does on the trial, so both give the same strides:
+ * same events to the frame, angle curves equal to rounding (1e-6 deg) when
+ * the up axis is known (options.up_axis, or the trial's for the batch).
+ * When up is inferred, the stream infers it from the frames in its ring
+ * (the batch from the whole trial): angles then differ by the difference of
+ * the two estimates, a fraction of a degree on steady walking. */
+int gait_kin_stream_push(gait_kin_stream *s, const gait_kin_frame *f, gait_stride *out,
+                         size_t cap, size_t *n_out, gait_error *err);
+/* End of stream: analyse what is buffered and emit the strides not yet
+ * emitted (those the margin held back). */
+int gait_kin_stream_flush(gait_kin_stream *s, gait_stride *out, size_t cap, size_t *n_out,
+                          gait_error *err);
+
+size_t gait_kin_stream_n_frames(const gait_kin_stream *s);   /* pushed since create/reset */
+size_t gait_kin_stream_n_invalid(const gait_kin_stream *s);  /* joint samples pushed invalid (NaN or mask) */
+size_t gait_kin_stream_n_strides(const gait_kin_stream *s);  /* emitted since create/reset */
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif

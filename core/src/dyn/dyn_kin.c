@@ -1,0 +1,101 @@
+/* Motion for inverse dynamics from the kinematics pipeline (gait/kin.h).
+ * Kept apart from gait/model.h users: both headers define gait_joint. */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "gait/invdyn.h"
+#include "gait/kin.h"
+
+int gait_dyn_motion_from_kin(const struct gait_kin_result *k, gait_dyn_motion *m,
+                             gait_dyn_plane *plane, gait_error *err)
+{
+    if (!k || !m)
+        return gait_error_set(err, GAIT_EINVAL, "dyn motion from kinematics: NULL argument");
+    size_t nf = 0;
+    const double *sag = gait_kin_result_sagittal(k, &nf);
+    double rate = gait_kin_result_rate(k);
+    if (!sag || nf < 4)
+        return gait_error_set(err, GAIT_ENODATA, "dyn motion from kinematics: %zu frames", nf);
+    gait_dyn_motion o;
+    int rc = gait_dyn_motion_alloc(&o, nf, rate, 3, 1, 1, 1, err);
+    if (rc)
+        return rc;
+    static const int jl[GAIT_DYN_LEG_POINTS] = { GAIT_JOINT_HIP_L, GAIT_JOINT_KNEE_L,
+                                                 GAIT_JOINT_ANKLE_L, -1, GAIT_JOINT_TOE_L };
+    unsigned legs = 0;
+    int trunk_any = 0;
+    for (size_t f = 0; f < nf; f++) {
+        for (int s = 0; s < 2; s++) {
+            gait_side side = s ? GAIT_SIDE_RIGHT : GAIT_SIDE_LEFT;
+            for (int p = 0; p < GAIT_DYN_LEG_POINTS; p++) {
+                if (jl[p] < 0)
+                    continue;
+                int j = gait_joint_side(jl[p], side);
+                const double *q = &sag[(f * GAIT_JOINT_COUNT + (size_t)j) * 2];
+                double *d = &o.leg_xy[(((f * 2 + (size_t)s) * GAIT_DYN_LEG_POINTS) + (size_t)p) * 2];
+                d[0] = q[0];
+                d[1] = q[1];
+                if (isfinite(q[0]))
+                    legs |= 1u << s;
+            }
+            int h = gait_joint_side(GAIT_JOINT_HEEL_L, side);
+            o.heel_xy[(f * 2 + (size_t)s) * 2] = sag[(f * GAIT_JOINT_COUNT + (size_t)h) * 2];
+            o.heel_xy[(f * 2 + (size_t)s) * 2 + 1] = sag[(f * GAIT_JOINT_COUNT + (size_t)h) * 2 + 1];
+        }
+        const double *nk = &sag[(f * GAIT_JOINT_COUNT + GAIT_JOINT_NECK) * 2];
+        o.trunk_xy[f * 2] = nk[0];
+        o.trunk_xy[f * 2 + 1] = nk[1];
+        if (isfinite(nk[0]))
+            trunk_any = 1;
+    }
+    o.legs = legs ? legs : 3u;
+    if (!trunk_any) {
+        free(o.trunk_xy);
+        o.trunk_xy = NULL;
+    }
+    /* contact: heel strike -> toe off per side, from the events in time order */
+    double t0 = 0.0;
+    size_t ne = gait_kin_result_n_events(k);
+    int known = 0;
+    for (size_t i = 0; i < ne; i++) {
+        const gait_kin_event *e = gait_kin_result_event(k, i);
+        if (!known) {
+            t0 = e->time_s - (double)e->frame / rate;
+            known = 1;
+        }
+    }
+    o.start_time_s = t0;
+    for (int s = 0; s < 2; s++) {
+        gait_side side = s ? GAIT_SIDE_RIGHT : GAIT_SIDE_LEFT;
+        long on = -1;
+        int first = 1;
+        for (size_t i = 0; i < ne; i++) {
+            const gait_kin_event *e = gait_kin_result_event(k, i);
+            if (e->side != side || e->source == GAIT_EVSRC_FORCE)
+                continue;
+            if (e->kind == GAIT_EVENT_HEEL_STRIKE) {
+                on = (long)e->frame;
+            } else if (e->kind == GAIT_EVENT_TOE_OFF) {
+                size_t a = on >= 0 ? (size_t)on : (first ? 0 : e->frame);
+                for (size_t f = a; f <= e->frame && f < nf; f++)
+                    o.contact[f * 2 + (size_t)s] = 1;
+                on = -1;
+            }
+            first = 0;
+        }
+        if (on >= 0)
+            for (size_t f = (size_t)on; f < nf; f++)
+                o.contact[f * 2 + (size_t)s] = 1;
+    }
+    if (plane) {
+        const gait_sagittal_frame *fr = gait_kin_result_frame(k);
+        if (fr) {
+            memcpy(plane->forward, fr->forward, sizeof plane->forward);
+            memcpy(plane->up, fr->up, sizeof plane->up);
+            plane->floor_up = fr->floor_up;
+        }
+    }
+    *m = o;
+    return GAIT_OK;
+}

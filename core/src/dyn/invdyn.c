@@ -1,0 +1,962 @@
+/* Sagittal inverse dynamics of a trial: segment kinematics from joint
+ * trajectories, ground reaction forces from plates (or estimated), bottom-up
+ * Newton-Euler per leg, the trunk from the hips. See gait/invdyn.h. */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "gait/invdyn.h"
+#include "gait/kin.h"
+#include "dyn/dyn_internal.h"
+
+#ifndef M_PI
+#define M_PI 3.14159265358979323846
+#endif
+
+const char *gait_dyn_joint_name(int joint)
+{
+    static const char *const names[GAIT_DYN_MAX_JOINTS] = { "hip", "knee", "ankle", "mtp" };
+    return joint >= 0 && joint < GAIT_DYN_MAX_JOINTS ? names[joint] : "?";
+}
+
+int gait_dyn_clinical_sign(int joint)
+{
+    /* Seen from the right with x forward: a hip extensor turns the thigh
+     * backwards (clockwise), a knee extensor swings the shank forward
+     * (counter-clockwise), a plantarflexor drops the toes (clockwise). */
+    return joint == GAIT_DYN_KNEE ? 1 : -1;
+}
+
+void gait_dyn_options_default(gait_dyn_options *o)
+{
+    if (!o)
+        return;
+    o->kin_cutoff_hz = 6.0;
+    o->force_cutoff_hz = NAN;
+    o->contact_threshold_n = 20.0;
+    o->contact_max_dist_m = 0.25;
+    o->estimate_forces = 1;
+}
+
+static int seg_ok(const gait_dyn_segment *s, int need_mass)
+{
+    if (!isfinite(s->mass) || !isfinite(s->com_long) || !isfinite(s->com_perp) ||
+        !isfinite(s->inertia))
+        return 0;
+    if (s->inertia < 0.0 || s->mass < 0.0)
+        return 0;
+    return need_mass ? s->mass > 0.0 : 1;
+}
+
+int gait_dyn_body_check(const gait_dyn_body *b, gait_error *err)
+{
+    if (!b)
+        return gait_error_set(err, GAIT_EINVAL, "dyn body: NULL");
+    if (b->n_links < 2 || b->n_links > GAIT_DYN_MAX_LINKS)
+        return gait_error_set(err, GAIT_EINVAL, "dyn body: %zu links per leg (2 to %d)",
+                              b->n_links, GAIT_DYN_MAX_LINKS);
+    if (!isfinite(b->gravity) || b->gravity < 0.0)
+        return gait_error_set(err, GAIT_EINVAL, "dyn body: gravity %g", b->gravity);
+    double sum = 0.0;
+    for (int s = 0; s < 2; s++)
+        for (size_t i = 0; i < b->n_links; i++) {
+            if (!seg_ok(&b->leg[s][i], 1))
+                return gait_error_set(err, GAIT_EINVAL,
+                                      "dyn body: %s leg link %zu: mass %g, com %g/%g, inertia %g"
+                                      " (need mass > 0, inertia >= 0, finite)",
+                                      s ? "right" : "left", i, b->leg[s][i].mass,
+                                      b->leg[s][i].com_long, b->leg[s][i].com_perp,
+                                      b->leg[s][i].inertia);
+            sum += b->leg[s][i].mass;
+        }
+    if (!seg_ok(&b->trunk, 0))
+        return gait_error_set(err, GAIT_EINVAL, "dyn body: trunk parameters invalid");
+    sum += b->trunk.mass;
+    if (!isfinite(b->mass) || !(b->mass > 0.0))
+        return gait_error_set(err, GAIT_EINVAL, "dyn body: body mass %g kg", b->mass);
+    if (b->trunk.mass > 0.0 && b->mass < 0.999 * sum)
+        return gait_error_set(err, GAIT_EINVAL,
+                              "dyn body: body mass %g kg below the sum of the segments %g kg",
+                              b->mass, sum);
+    return GAIT_OK;
+}
+
+int gait_dyn_motion_alloc(gait_dyn_motion *m, size_t n_frames, double rate_hz, size_t n_links,
+                          int with_trunk, int with_heel, int with_contact, gait_error *err)
+{
+    if (!m || n_frames == 0 || !(rate_hz > 0.0) || !isfinite(rate_hz) || n_links < 2 ||
+        n_links > GAIT_DYN_MAX_LINKS)
+        return gait_error_set(err, GAIT_EINVAL,
+                              "dyn motion: %zu frames at %g Hz with %zu links", n_frames,
+                              rate_hz, n_links);
+    if (n_frames > GAIT_TRIAL_MAX_FRAMES)
+        return gait_error_set(err, GAIT_ERANGE, "dyn motion: %zu frames (max %u)", n_frames,
+                              GAIT_TRIAL_MAX_FRAMES);
+    size_t nl = n_frames * 2 * GAIT_DYN_LEG_POINTS * 2;
+    double *leg = malloc(nl * sizeof *leg);
+    double *trunk = with_trunk ? malloc(n_frames * 2 * sizeof *trunk) : NULL;
+    double *heel = with_heel ? malloc(n_frames * 4 * sizeof *heel) : NULL;
+    unsigned char *contact = with_contact ? calloc(n_frames * 2, 1) : NULL;
+    if (!leg || (with_trunk && !trunk) || (with_heel && !heel) || (with_contact && !contact)) {
+        free(leg);
+        free(trunk);
+        free(heel);
+        free(contact);
+        return gait_error_set(err, GAIT_ENOMEM, "dyn motion: no memory for %zu frames",
+                              n_frames);
+    }
+    for (size_t i = 0; i < nl; i++)
+        leg[i] = NAN;
+    for (size_t i = 0; trunk && i < n_frames * 2; i++)
+        trunk[i] = NAN;
+    for (size_t i = 0; heel && i < n_frames * 4; i++)
+        heel[i] = NAN;
+    memset(m, 0, sizeof *m);
+    m->n_frames = n_frames;
+    m->rate_hz = rate_hz;
+    m->n_links = n_links;
+    m->legs = 3u;
+    m->leg_xy = leg;
+    m->trunk_xy = trunk;
+    m->heel_xy = heel;
+    m->contact = contact;
+    return GAIT_OK;
+}
+
+void gait_dyn_motion_release(gait_dyn_motion *m)
+{
+    if (!m)
+        return;
+    free(m->leg_xy);
+    free(m->trunk_xy);
+    free(m->heel_xy);
+    free(m->contact);
+    memset(m, 0, sizeof *m);
+}
+
+void gait_dyn_result_free(gait_dyn_result *r)
+{
+    if (!r)
+        return;
+    free(r->moment);
+    free(r->moment_raw);
+    free(r->power);
+    free(r->omega);
+    free(r->reaction);
+    free(r->grf);
+    free(r->source);
+    free(r->flags);
+    free(r->com);
+    free(r->com_acc);
+    free(r->residual);
+    free(r);
+}
+
+/* ------------------------------------------------------------------------
+ * The Newton-Euler kernel
+ * ------------------------------------------------------------------------ */
+
+static double cross2(const double a[2], const double b[2])
+{
+    return a[0] * b[1] - a[1] * b[0];
+}
+
+void dyn_link_com(const gait_dyn_segment *s, const double p[2], const double d[2], double c[2])
+{
+    double v[2] = { d[0] - p[0], d[1] - p[1] };
+    /* c = p + l v + q perp(v), perp(v) = (-v_y, v_x): +90 degrees */
+    c[0] = p[0] + s->com_long * v[0] - s->com_perp * v[1];
+    c[1] = p[1] + s->com_long * v[1] + s->com_perp * v[0];
+}
+
+int gait_dyn_chain(const gait_dyn_segment *seg, const gait_dyn_link_state *st, size_t n,
+                   double gravity, const double ext[3], size_t ext_link, double *moment,
+                   double (*force)[2], gait_error *err)
+{
+    if (!seg || !st || !moment || n == 0 || n > GAIT_DYN_MAX_LINKS + 1)
+        return gait_error_set(err, GAIT_EINVAL, "dyn chain: NULL argument or %zu links", n);
+    if (ext && ext_link >= n)
+        return gait_error_set(err, GAIT_EINVAL, "dyn chain: external force on link %zu of %zu",
+                              ext_link, n);
+    double Fp[GAIT_DYN_MAX_LINKS + 1][2], Mp[GAIT_DYN_MAX_LINKS + 1];
+    double Fd[2] = { 0.0, 0.0 }, Md = 0.0; /* load on link i at its distal point */
+    for (size_t k = n; k-- > 0;) {
+        const gait_dyn_link_state *s = &st[k];
+        const gait_dyn_segment *p = &seg[k];
+        double c[2];
+        dyn_link_com(p, s->prox, s->dist, c);
+        double Fe[2] = { 0.0, 0.0 }, Me = 0.0;
+        if (ext && ext_link == k) {
+            Fe[0] = ext[0];
+            Fe[1] = ext[1];
+            /* moment about c of a load given by its moment about the origin */
+            Me = ext[2] - cross2(c, Fe);
+        }
+        /* m a_c = F_p + F_d + F_e + m g */
+        double F[2] = { p->mass * s->com_acc[0] - Fd[0] - Fe[0],
+                        p->mass * (s->com_acc[1] + gravity) - Fd[1] - Fe[1] };
+        /* I alpha = M_p + M_d + (p - c) x F_p + (d - c) x F_d + M_e(c) */
+        double rp[2] = { s->prox[0] - c[0], s->prox[1] - c[1] };
+        double rd[2] = { s->dist[0] - c[0], s->dist[1] - c[1] };
+        double M = p->inertia * s->alpha - Md - cross2(rp, F) - cross2(rd, Fd) - Me;
+        if (!isfinite(M) || !isfinite(F[0]) || !isfinite(F[1]))
+            return gait_error_set(err, GAIT_ENONFINITE, "dyn chain: link %zu: non-finite load", k);
+        Fp[k][0] = F[0];
+        Fp[k][1] = F[1];
+        Mp[k] = M;
+        /* the proximal neighbour feels the opposite load at its distal point */
+        Fd[0] = -F[0];
+        Fd[1] = -F[1];
+        Md = -M;
+    }
+    for (size_t k = 0; k < n; k++) {
+        moment[k] = Mp[k];
+        if (force) {
+            force[k][0] = Fp[k][0];
+            force[k][1] = Fp[k][1];
+        }
+    }
+    return GAIT_OK;
+}
+
+/* ------------------------------------------------------------------------
+ * Trial pipeline
+ * ------------------------------------------------------------------------ */
+
+/* Proximal and distal point of link i of a leg with n links. */
+void dyn_link_points(size_t n, size_t i, int *p, int *d)
+{
+    static const int prox[GAIT_DYN_MAX_LINKS] = { GAIT_DYN_PT_HIP, GAIT_DYN_PT_KNEE,
+                                                  GAIT_DYN_PT_ANKLE, GAIT_DYN_PT_MTP };
+    *p = prox[i];
+    if (i + 1 < n)
+        *d = prox[i + 1];
+    else
+        *d = (n == 2) ? GAIT_DYN_PT_ANKLE : GAIT_DYN_PT_TOE;
+}
+
+#define LP(f, s, pt, k) (((((f) * 2 + (s)) * GAIT_DYN_LEG_POINTS) + (pt)) * 2 + (k))
+#define FSJ(f, s, j) ((((f) * 2) + (s)) * GAIT_DYN_MAX_JOINTS + (j))
+
+/* Workspace of one solve: every array sized once. */
+typedef struct dyn_ws {
+    size_t n;
+    double *pts;     /* filtered leg points, like motion->leg_xy */
+    double *trunk;   /* filtered trunk top [f][2] */
+    unsigned char *valid; /* [f] all needed points finite */
+    /* segment kinematics: [f][s][link] (link GAIT_DYN_MAX_LINKS = trunk, side 0) */
+    double *theta, *omega, *alpha;
+    double *com;     /* [f][s][link][2] */
+    double *acc;     /* [f][s][link][2] */
+    double *series;  /* n doubles */
+    double *work;    /* filtfilt work */
+    /* plates resampled to frames: [plate][f][4]: Fx, Fy, M0, COP x (sagittal) */
+    double *plate;
+    unsigned char *loaded; /* [plate][f] */
+    double *ext;     /* [f][3] whole-body external load */
+} dyn_ws;
+
+#define NLK (GAIT_DYN_MAX_LINKS + 1)
+#define SK(f, s, l) ((((f) * 2) + (s)) * NLK + (l))
+
+static void ws_free(dyn_ws *w)
+{
+    free(w->pts);
+    free(w->trunk);
+    free(w->valid);
+    free(w->theta);
+    free(w->omega);
+    free(w->alpha);
+    free(w->com);
+    free(w->acc);
+    free(w->series);
+    free(w->work);
+    free(w->plate);
+    free(w->loaded);
+    free(w->ext);
+}
+
+/* Central differences inside runs of valid frames: second order inside,
+ * one-sided second order at the run ends. x[i * stride]. */
+static void diff_run(const double *x, size_t stride, size_t a, size_t b, double dt, double *v,
+                     double *acc, size_t ostride)
+{
+    size_t m = b - a;
+    for (size_t i = a; i < b; i++) {
+        double vi, ai;
+        if (i > a && i + 1 < b) {
+            double xm = x[(i - 1) * stride], x0 = x[i * stride], xp = x[(i + 1) * stride];
+            vi = (xp - xm) / (2.0 * dt);
+            ai = (xp - 2.0 * x0 + xm) / (dt * dt);
+        } else if (i == a) {
+            double x0 = x[i * stride], x1 = x[(i + 1) * stride], x2 = x[(i + 2) * stride];
+            double x3 = m > 3 ? x[(i + 3) * stride] : 3.0 * x2 - 3.0 * x1 + x0;
+            vi = (-3.0 * x0 + 4.0 * x1 - x2) / (2.0 * dt);
+            ai = (2.0 * x0 - 5.0 * x1 + 4.0 * x2 - x3) / (dt * dt);
+        } else {
+            double x0 = x[i * stride], x1 = x[(i - 1) * stride], x2 = x[(i - 2) * stride];
+            double x3 = m > 3 ? x[(i - 3) * stride] : 3.0 * x2 - 3.0 * x1 + x0;
+            vi = (3.0 * x0 - 4.0 * x1 + x2) / (2.0 * dt);
+            ai = (2.0 * x0 - 5.0 * x1 + 4.0 * x2 - x3) / (dt * dt);
+        }
+        if (v)
+            v[i * ostride] = vi;
+        if (acc)
+            acc[i * ostride] = ai;
+    }
+}
+
+static int leg_present(const gait_dyn_motion *m, int s)
+{
+    return (m->legs >> s) & 1u;
+}
+
+/* Resample plate p of t to the motion's frames in the sagittal plane: mean
+ * force and mean moment about the sagittal origin over each frame interval
+ * (which is the moment-weighted mean centre of pressure). */
+static void resample_plate(const gait_trial *t, size_t p, const gait_dyn_motion *m,
+                           const gait_dyn_plane *pl, double *out)
+{
+    const gait_force_sample *fs = gait_trial_plate_const(t, p);
+    size_t ns = gait_trial_plate_samples(t);
+    double pr = gait_trial_plate_rate(t), t0 = gait_trial_start_time(t);
+    double dt = 1.0 / m->rate_hz;
+    double lat[3] = { pl->forward[1] * pl->up[2] - pl->forward[2] * pl->up[1],
+                      pl->forward[2] * pl->up[0] - pl->forward[0] * pl->up[2],
+                      pl->forward[0] * pl->up[1] - pl->forward[1] * pl->up[0] };
+    for (size_t f = 0; f < m->n_frames; f++) {
+        double tf = m->start_time_s + (double)f * dt;
+        double lo = (tf - 0.5 * dt - t0) * pr, hi = (tf + 0.5 * dt - t0) * pr;
+        long k0 = (long)ceil(lo), k1 = (long)ceil(hi);
+        if (k1 <= k0)
+            k1 = k0 + 1;
+        double sfx = 0.0, sfy = 0.0, sm = 0.0, sw = 0.0, scx = 0.0;
+        long cnt = 0;
+        for (long k = k0; k < k1; k++) {
+            cnt++;
+            if (k < 0 || (size_t)k >= ns)
+                continue;
+            const gait_force_sample *q = &fs[k];
+            if (!isfinite(q->force[0]) || !isfinite(q->force[1]) || !isfinite(q->force[2]) ||
+                !isfinite(q->cop[0]) || !isfinite(q->cop[1]) || !isfinite(q->cop[2]))
+                continue; /* no centre of pressure: below the plate's own threshold */
+            double F[3] = { q->force[0], q->force[1], q->force[2] };
+            double r[3];
+            for (int i = 0; i < 3; i++)
+                r[i] = q->cop[i] - pl->floor_up * pl->up[i];
+            double M[3] = { r[1] * F[2] - r[2] * F[1], r[2] * F[0] - r[0] * F[2],
+                            r[0] * F[1] - r[1] * F[0] };
+            double fm = isfinite(q->free_moment) ? q->free_moment : 0.0;
+            double fx = 0.0, fy = 0.0, m0 = 0.0, cx = 0.0;
+            for (int i = 0; i < 3; i++) {
+                fx += F[i] * pl->forward[i];
+                fy += F[i] * pl->up[i];
+                /* (r x F + T n) . (forward x up) = r_x F_y - r_y F_x (+ T n . lat) */
+                m0 += (M[i] + fm * pl->up[i]) * lat[i];
+                cx += q->cop[i] * pl->forward[i];
+            }
+            sfx += fx;
+            sfy += fy;
+            sm += m0;
+            double w = fabs(fy);
+            scx += w * cx;
+            sw += w;
+        }
+        double inv = cnt > 0 ? 1.0 / (double)cnt : 0.0;
+        out[f * 4 + 0] = sfx * inv;
+        out[f * 4 + 1] = sfy * inv;
+        out[f * 4 + 2] = sm * inv;
+        out[f * 4 + 3] = sw > 0.0 ? scx / sw : NAN;
+    }
+}
+
+/* How far the foot of side s at frame f is from a centre of pressure at x
+ * on the floor: the horizontal gap between x and the foot's extent (heel,
+ * ankle, toe) plus the height of its lowest point, so that a foot standing
+ * over the point scores its marker height and a swing foot passing over it
+ * scores its clearance on top. */
+static double foot_dist(const gait_dyn_motion *m, const dyn_ws *w, size_t f, int s,
+                        double copx)
+{
+    int tip = m->n_links == 2 ? GAIT_DYN_PT_ANKLE : GAIT_DYN_PT_TOE;
+    const double *an = &w->pts[LP(f, s, GAIT_DYN_PT_ANKLE, 0)];
+    const double *to = &w->pts[LP(f, s, tip, 0)];
+    double lo = fmin(an[0], to[0]), hi = fmax(an[0], to[0]), low = fmin(an[1], to[1]);
+    if (m->heel_xy) {
+        const double *he = &m->heel_xy[(f * 2 + (size_t)s) * 2];
+        if (isfinite(he[0]) && isfinite(he[1])) {
+            lo = fmin(lo, he[0]);
+            hi = fmax(hi, he[0]);
+            low = fmin(low, he[1]);
+        }
+    }
+    double gap = copx < lo ? lo - copx : copx > hi ? copx - hi : 0.0;
+    double d = gap + fmax(low, 0.0);
+    return isfinite(d) ? d : INFINITY;
+}
+
+static int filter_runs(double *x, size_t n, size_t stride, const unsigned char *valid,
+                       double fc, double rate, double *work, gait_error *err)
+{
+    if (!(fc > 0.0))
+        return GAIT_OK;
+    size_t a = 0;
+    while (a < n) {
+        while (a < n && !valid[a])
+            a++;
+        size_t b = a;
+        while (b < n && valid[b])
+            b++;
+        if (b - a >= 4) {
+            int rc = gait_filtfilt(x + a * stride, b - a, stride, fc, rate, work, err);
+            if (rc)
+                return rc;
+        }
+        a = b;
+    }
+    return GAIT_OK;
+}
+
+static int point_used(size_t nlk, int p)
+{
+    if (p == GAIT_DYN_PT_MTP)
+        return nlk == 4;
+    if (p == GAIT_DYN_PT_TOE)
+        return nlk >= 3;
+    return 1;
+}
+
+/* Bottom of the trunk: the midpoint of the hips (or the one hip). */
+static void trunk_base(const gait_dyn_motion *m, const double *pts, size_t f, double base[2])
+{
+    if ((m->legs & 3u) == 3u) {
+        base[0] = 0.5 * (pts[LP(f, 0, GAIT_DYN_PT_HIP, 0)] + pts[LP(f, 1, GAIT_DYN_PT_HIP, 0)]);
+        base[1] = 0.5 * (pts[LP(f, 0, GAIT_DYN_PT_HIP, 1)] + pts[LP(f, 1, GAIT_DYN_PT_HIP, 1)]);
+    } else {
+        int s = (m->legs & 1u) ? 0 : 1;
+        base[0] = pts[LP(f, s, GAIT_DYN_PT_HIP, 0)];
+        base[1] = pts[LP(f, s, GAIT_DYN_PT_HIP, 1)];
+    }
+}
+
+/* Whole-body centre of mass (needs the trunk and both legs) and the total
+ * external load the motion requires, from Newton and Euler for the whole
+ * body about the origin:
+ *   F_ext = sum m_i (a_i - g),  M0_ext = sum [I_i alpha_i + c_i x m_i (a_i - g)]
+ * with g = (0, -g). ext gets [f][3] (NaN where unknown). */
+static void whole_body(const gait_dyn_body *body, const gait_dyn_motion *m, const dyn_ws *w,
+                       int have_trunk, gait_dyn_result *r, double *ext)
+{
+    size_t n = m->n_frames;
+    for (size_t f = 0; f < n; f++) {
+        ext[f * 3] = ext[f * 3 + 1] = ext[f * 3 + 2] = NAN;
+        if (!w->valid[f] || !have_trunk || (m->legs & 3u) != 3u)
+            continue;
+        double ms = 0.0, c[2] = { 0, 0 }, a[2] = { 0, 0 }, F[2] = { 0, 0 }, M0 = 0.0;
+        for (int s = 0; s < 2; s++)
+            for (size_t l = 0; l < NLK; l++) {
+                const gait_dyn_segment *sg;
+                if (l < body->n_links)
+                    sg = &body->leg[s][l];
+                else if (l == GAIT_DYN_MAX_LINKS && s == 0)
+                    sg = &body->trunk;
+                else
+                    continue;
+                const double *ci = &w->com[SK(f, s, l) * 2], *ai = &w->acc[SK(f, s, l) * 2];
+                double fi[2] = { sg->mass * ai[0], sg->mass * (ai[1] + body->gravity) };
+                ms += sg->mass;
+                c[0] += sg->mass * ci[0];
+                c[1] += sg->mass * ci[1];
+                a[0] += sg->mass * ai[0];
+                a[1] += sg->mass * ai[1];
+                F[0] += fi[0];
+                F[1] += fi[1];
+                M0 += sg->inertia * w->alpha[SK(f, s, l)] + cross2(ci, fi);
+            }
+        r->com[f * 2] = c[0] / ms;
+        r->com[f * 2 + 1] = c[1] / ms;
+        r->com_acc[f * 2] = a[0] / ms;
+        r->com_acc[f * 2 + 1] = a[1] / ms;
+        ext[f * 3] = F[0];
+        ext[f * 3 + 1] = F[1];
+        ext[f * 3 + 2] = M0;
+    }
+}
+
+/* Frames since the current contact of side s began (contact[f][s] = 1). */
+static size_t contact_start(const gait_dyn_motion *m, size_t f, int s)
+{
+    size_t a = f;
+    while (a > 0 && m->contact[(a - 1) * 2 + (size_t)s])
+        a--;
+    return a;
+}
+
+/* Ground force where a foot is on the ground without a plate: the part of
+ * the whole-body load the plates do not explain; with both feet unmeasured,
+ * forces split by a cosine weight from the trailing to the leading foot
+ * over the double support, w_trail = (1 + cos(pi tau)) / 2, and the moment
+ * split so that each centre of pressure stays nearest its foot's middle
+ * (least squares on the shifts, delta_i = lambda F_y,i). */
+static void estimate_forces(const gait_dyn_motion *m, const dyn_ws *w, const double *ext,
+                            gait_dyn_result *r)
+{
+    size_t n = m->n_frames;
+    for (size_t f = 0; f < n; f++) {
+        if (!w->valid[f] || !isfinite(ext[f * 3]))
+            continue;
+        int unm[2], nu = 0;
+        double R[3] = { ext[f * 3], ext[f * 3 + 1], ext[f * 3 + 2] };
+        for (int s = 0; s < 2; s++) {
+            const double *g = &r->grf[(f * 2 + (size_t)s) * 3];
+            if (r->source[f * 2 + (size_t)s] == GAIT_DYN_SRC_PLATE) {
+                R[0] -= g[0];
+                R[1] -= g[1];
+                R[2] -= g[2];
+            } else if (m->contact[f * 2 + (size_t)s]) {
+                unm[nu++] = s;
+            }
+        }
+        if (nu == 0)
+            continue;
+        if (nu == 1) {
+            double *g = &r->grf[(f * 2 + (size_t)unm[0]) * 3];
+            g[0] = R[0];
+            g[1] = R[1];
+            g[2] = R[2];
+        } else {
+            size_t a0 = contact_start(m, f, 0), a1 = contact_start(m, f, 1);
+            int trail = a0 <= a1 ? 0 : 1;
+            size_t a = a0 > a1 ? a0 : a1, b = f;
+            while (b + 1 < n && m->contact[(b + 1) * 2] && m->contact[(b + 1) * 2 + 1])
+                b++;
+            double tau = b > a ? (double)(f - a) / (double)(b - a) : 0.5;
+            double wt[2];
+            wt[trail] = 0.5 * (1.0 + cos(M_PI * tau));
+            wt[1 - trail] = 1.0 - wt[trail];
+            double xr[2], sf2 = 0.0, sm = 0.0;
+            for (int s = 0; s < 2; s++) {
+                int tip = m->n_links == 2 ? GAIT_DYN_PT_ANKLE : GAIT_DYN_PT_TOE;
+                xr[s] = 0.5 * (w->pts[LP(f, s, GAIT_DYN_PT_ANKLE, 0)] + w->pts[LP(f, s, tip, 0)]);
+                double fy = wt[s] * R[1];
+                sf2 += fy * fy;
+                sm += xr[s] * fy;
+            }
+            double lam = sf2 > 1e-9 ? (R[2] - sm) / sf2 : 0.0;
+            for (int s = 0; s < 2; s++) {
+                double *g = &r->grf[(f * 2 + (size_t)s) * 3];
+                double fy = wt[s] * R[1];
+                g[0] = wt[s] * R[0];
+                g[1] = fy;
+                g[2] = sf2 > 1e-9 ? (xr[s] + lam * fy) * fy : wt[s] * R[2];
+            }
+        }
+        for (int k = 0; k < nu; k++)
+            r->source[f * 2 + (size_t)unm[k]] = GAIT_DYN_SRC_ESTIMATED;
+        r->flags[f] |= GAIT_DYN_FLAG_ESTIMATED;
+    }
+}
+
+int gait_dyn_solve(const gait_dyn_body *body, const gait_dyn_motion *motion,
+                   const gait_trial *plates, const gait_dyn_plane *plane,
+                   const gait_dyn_options *opt, gait_dyn_result **out, gait_error *err)
+{
+    if (!out)
+        return gait_error_set(err, GAIT_EINVAL, "dyn solve: NULL output");
+    int rc = gait_dyn_body_check(body, err);
+    if (rc)
+        return rc;
+    if (!motion || !motion->leg_xy)
+        return gait_error_set(err, GAIT_EINVAL, "dyn solve: no motion");
+    const gait_dyn_motion *m = motion;
+    if (m->n_links != body->n_links)
+        return gait_error_set(err, GAIT_EINVAL, "dyn solve: motion has %zu links, body %zu",
+                              m->n_links, body->n_links);
+    if (!(m->rate_hz > 0.0) || !isfinite(m->rate_hz) || !isfinite(m->start_time_s))
+        return gait_error_set(err, GAIT_EINVAL, "dyn solve: motion rate %g Hz", m->rate_hz);
+    if ((m->legs & 3u) == 0)
+        return gait_error_set(err, GAIT_EINVAL, "dyn solve: no leg in the motion");
+    if (m->n_frames < 4)
+        return gait_error_set(err, GAIT_ENODATA, "dyn solve: %zu frames (need 4)", m->n_frames);
+    if (m->n_frames > GAIT_TRIAL_MAX_FRAMES)
+        return gait_error_set(err, GAIT_ERANGE, "dyn solve: %zu frames", m->n_frames);
+    gait_dyn_options o;
+    gait_dyn_options_default(&o);
+    if (opt)
+        o = *opt;
+    if (isnan(o.force_cutoff_hz))
+        o.force_cutoff_hz = o.kin_cutoff_hz;
+    if (!(o.contact_threshold_n >= 0.0) || !(o.contact_max_dist_m > 0.0) ||
+        isnan(o.kin_cutoff_hz) || (o.kin_cutoff_hz > 0.0 && o.kin_cutoff_hz >= 0.5 * m->rate_hz))
+        return gait_error_set(err, GAIT_EINVAL,
+                              "dyn solve: options: cut-off %g Hz at %g Hz, threshold %g N, "
+                              "distance %g m", o.kin_cutoff_hz, m->rate_hz,
+                              o.contact_threshold_n, o.contact_max_dist_m);
+    if (o.force_cutoff_hz > 0.0 && o.force_cutoff_hz >= 0.5 * m->rate_hz)
+        o.force_cutoff_hz = 0.0;
+    gait_dyn_plane pl = { { 1.0, 0.0, 0.0 }, { 0.0, 1.0, 0.0 }, 0.0 };
+    if (plane)
+        pl = *plane;
+    {
+        double nf = sqrt(pl.forward[0] * pl.forward[0] + pl.forward[1] * pl.forward[1] +
+                         pl.forward[2] * pl.forward[2]);
+        double nu = sqrt(pl.up[0] * pl.up[0] + pl.up[1] * pl.up[1] + pl.up[2] * pl.up[2]);
+        double dp = pl.forward[0] * pl.up[0] + pl.forward[1] * pl.up[1] + pl.forward[2] * pl.up[2];
+        if (!(fabs(nf - 1.0) < 1e-6) || !(fabs(nu - 1.0) < 1e-6) || !(fabs(dp) < 1e-6) ||
+            !isfinite(pl.floor_up))
+            return gait_error_set(err, GAIT_EINVAL,
+                                  "dyn solve: plane axes must be orthonormal (|f| %g, |u| %g, f.u %g)",
+                                  nf, nu, dp);
+    }
+    size_t n_plates = plates ? gait_trial_n_plates(plates) : 0;
+    if (n_plates > 0 && (!(gait_trial_plate_rate(plates) > 0.0) ||
+                         gait_trial_plate_samples(plates) == 0))
+        return gait_error_set(err, GAIT_EINVAL, "dyn solve: plates without samples or rate");
+
+    const size_t n = m->n_frames, nlk = body->n_links;
+    const double dt = 1.0 / m->rate_hz;
+    const int have_trunk = m->trunk_xy && body->trunk.mass > 0.0;
+
+    dyn_ws w;
+    memset(&w, 0, sizeof w);
+    w.n = n;
+    size_t npts = n * 2 * GAIT_DYN_LEG_POINTS * 2;
+    w.pts = malloc(npts * sizeof *w.pts);
+    w.trunk = malloc(n * 2 * sizeof *w.trunk);
+    w.valid = calloc(n, 1);
+    w.theta = malloc(n * 2 * NLK * sizeof(double));
+    w.omega = malloc(n * 2 * NLK * sizeof(double));
+    w.alpha = malloc(n * 2 * NLK * sizeof(double));
+    w.com = malloc(n * 2 * NLK * 2 * sizeof(double));
+    w.acc = malloc(n * 2 * NLK * 2 * sizeof(double));
+    w.series = malloc(n * sizeof(double));
+    w.work = malloc(gait_filtfilt_work_size(n) * sizeof(double));
+    w.plate = n_plates ? malloc(n_plates * n * 4 * sizeof(double)) : NULL;
+    w.loaded = n_plates ? calloc(n_plates * n, 1) : NULL;
+    w.ext = malloc(n * 3 * sizeof(double));
+    gait_dyn_result *r = calloc(1, sizeof *r);
+    if (r) {
+        size_t nj = n * 2 * GAIT_DYN_MAX_JOINTS;
+        r->moment = malloc(nj * sizeof(double));
+        r->moment_raw = malloc(nj * sizeof(double));
+        r->power = malloc(nj * sizeof(double));
+        r->omega = malloc(nj * sizeof(double));
+        r->reaction = malloc(nj * 2 * sizeof(double));
+        r->grf = malloc(n * 2 * 3 * sizeof(double));
+        r->source = calloc(n * 2, 1);
+        r->flags = calloc(n, 1);
+        r->com = malloc(n * 2 * sizeof(double));
+        r->com_acc = malloc(n * 2 * sizeof(double));
+        r->residual = malloc(n * 3 * sizeof(double));
+    }
+    if (!w.pts || !w.trunk || !w.valid || !w.theta || !w.omega || !w.alpha || !w.com ||
+        !w.acc || !w.series || !w.work || !w.ext || (n_plates && (!w.plate || !w.loaded)) || !r ||
+        !r->moment || !r->moment_raw || !r->power || !r->omega || !r->reaction || !r->grf ||
+        !r->source || !r->flags || !r->com || !r->com_acc || !r->residual) {
+        ws_free(&w);
+        gait_dyn_result_free(r);
+        return gait_error_set(err, GAIT_ENOMEM, "dyn solve: no memory for %zu frames", n);
+    }
+    r->n_frames = n;
+    r->rate_hz = m->rate_hz;
+    r->start_time_s = m->start_time_s;
+    r->n_links = nlk;
+    r->legs = m->legs & 3u;
+    {
+        size_t nj = n * 2 * GAIT_DYN_MAX_JOINTS;
+        for (size_t i = 0; i < nj; i++)
+            r->moment[i] = r->moment_raw[i] = r->power[i] = r->omega[i] = NAN;
+        for (size_t i = 0; i < 2 * nj; i++)
+            r->reaction[i] = NAN;
+        for (size_t i = 0; i < n * 6; i++)
+            r->grf[i] = 0.0;
+        for (size_t i = 0; i < n * 2; i++)
+            r->com[i] = r->com_acc[i] = NAN;
+        for (size_t i = 0; i < n * 3; i++)
+            r->residual[i] = NAN;
+    }
+
+    /* 1. Valid frames: every point the present legs and the trunk need. */
+    memcpy(w.pts, m->leg_xy, npts * sizeof *w.pts);
+    for (size_t f = 0; f < n; f++) {
+        int ok = 1;
+        for (int s = 0; s < 2 && ok; s++) {
+            if (!leg_present(m, s))
+                continue;
+            for (size_t i = 0; i < nlk && ok; i++) {
+                int p, d;
+                dyn_link_points(nlk, i, &p, &d);
+                for (int k = 0; k < 2; k++)
+                    if (!isfinite(w.pts[LP(f, s, p, k)]) || !isfinite(w.pts[LP(f, s, d, k)]))
+                        ok = 0;
+            }
+        }
+        if (have_trunk) {
+            w.trunk[f * 2] = m->trunk_xy[f * 2];
+            w.trunk[f * 2 + 1] = m->trunk_xy[f * 2 + 1];
+            if (!isfinite(w.trunk[f * 2]) || !isfinite(w.trunk[f * 2 + 1]))
+                ok = 0;
+        }
+        w.valid[f] = (unsigned char)ok;
+    }
+    /* runs shorter than 4 frames cannot be differentiated: invalid */
+    for (size_t a = 0; a < n;) {
+        while (a < n && !w.valid[a])
+            a++;
+        size_t b = a;
+        while (b < n && w.valid[b])
+            b++;
+        if (b - a < 4)
+            for (size_t f = a; f < b; f++)
+                w.valid[f] = 0;
+        a = b;
+    }
+
+    /* 2. Zero-lag filter of every coordinate within the runs (the same
+     * filter as the kinematics: 2nd-order Butterworth forward and back). */
+    for (int s = 0; s < 2; s++) {
+        if (!leg_present(m, s))
+            continue;
+        for (int p = 0; p < GAIT_DYN_LEG_POINTS; p++) {
+            if (!point_used(nlk, p))
+                continue;
+            for (int k = 0; k < 2; k++) {
+                rc = filter_runs(&w.pts[LP(0, s, p, k)], n, 2 * GAIT_DYN_LEG_POINTS * 2,
+                                 w.valid, o.kin_cutoff_hz, m->rate_hz, w.work, err);
+                if (rc)
+                    goto fail;
+            }
+        }
+    }
+    if (have_trunk)
+        for (int k = 0; k < 2; k++) {
+            rc = filter_runs(&w.trunk[k], n, 2, w.valid, o.kin_cutoff_hz, m->rate_hz, w.work, err);
+            if (rc)
+                goto fail;
+        }
+
+    /* 3. Segment angles and centres of mass, then their derivatives. */
+    for (size_t f = 0; f < n; f++)
+        for (int s = 0; s < 2; s++)
+            for (size_t l = 0; l < NLK; l++) {
+                w.theta[SK(f, s, l)] = NAN;
+                w.com[SK(f, s, l) * 2] = w.com[SK(f, s, l) * 2 + 1] = NAN;
+            }
+    for (size_t f = 0; f < n; f++) {
+        if (!w.valid[f])
+            continue;
+        for (int s = 0; s < 2; s++) {
+            if (!leg_present(m, s))
+                continue;
+            for (size_t i = 0; i < nlk; i++) {
+                int p, d;
+                dyn_link_points(nlk, i, &p, &d);
+                const double *P = &w.pts[LP(f, s, p, 0)], *D = &w.pts[LP(f, s, d, 0)];
+                w.theta[SK(f, s, i)] = atan2(D[1] - P[1], D[0] - P[0]);
+                dyn_link_com(&body->leg[s][i], P, D, &w.com[SK(f, s, i) * 2]);
+            }
+        }
+        if (have_trunk) {
+            double base[2];
+            trunk_base(m, w.pts, f, base);
+            const double *T = &w.trunk[f * 2];
+            w.theta[SK(f, 0, GAIT_DYN_MAX_LINKS)] = atan2(T[1] - base[1], T[0] - base[0]);
+            dyn_link_com(&body->trunk, base, T, &w.com[SK(f, 0, GAIT_DYN_MAX_LINKS) * 2]);
+        }
+    }
+    for (size_t a = 0; a < n;) {
+        while (a < n && !w.valid[a])
+            a++;
+        size_t b = a;
+        while (b < n && w.valid[b])
+            b++;
+        if (b > a) {
+            r->flags[a] |= GAIT_DYN_FLAG_EDGE;
+            r->flags[b - 1] |= GAIT_DYN_FLAG_EDGE;
+            for (int s = 0; s < 2; s++)
+                for (size_t l = 0; l < NLK; l++) {
+                    int used = (l < nlk && leg_present(m, s)) ||
+                               (l == GAIT_DYN_MAX_LINKS && s == 0 && have_trunk);
+                    if (!used)
+                        continue;
+                    /* unwrap the angle within the run so that differences are smooth */
+                    for (size_t f = a + 1; f < b; f++) {
+                        double d = w.theta[SK(f, s, l)] - w.theta[SK(f - 1, s, l)];
+                        w.theta[SK(f, s, l)] -= 2.0 * M_PI * floor(d / (2.0 * M_PI) + 0.5);
+                    }
+                    diff_run(&w.theta[SK(0, s, l)], 2 * NLK, a, b, dt, &w.omega[SK(0, s, l)],
+                             &w.alpha[SK(0, s, l)], 2 * NLK);
+                    for (int k = 0; k < 2; k++)
+                        diff_run(&w.com[SK(0, s, l) * 2 + (size_t)k], 2 * NLK * 2, a, b, dt, NULL,
+                                 &w.acc[SK(0, s, l) * 2 + (size_t)k], 2 * NLK * 2);
+                }
+        }
+        a = b;
+    }
+
+    /* 4. Plates: resample, filter, find the loaded intervals, assign each
+     * to the foot nearest its centre of pressure at the onset. */
+    for (size_t p = 0; p < n_plates; p++) {
+        double *pd = &w.plate[p * n * 4];
+        resample_plate(plates, p, m, &pl, pd);
+        for (size_t f = 0; f < n; f++)
+            w.loaded[p * n + f] = pd[f * 4 + 1] > o.contact_threshold_n && isfinite(pd[f * 4 + 3]);
+        /* loaded intervals -> side + 1 in loaded[] (0 = unassigned) */
+        for (size_t a = 0; a < n;) {
+            while (a < n && !w.loaded[p * n + a])
+                a++;
+            if (a >= n)
+                break;
+            size_t b = a;
+            while (b < n && w.loaded[p * n + b])
+                b++;
+            /* onset: the first frame of the interval with valid kinematics */
+            int side = -1;
+            double best = INFINITY;
+            size_t fon = a;
+            while (fon < b && !w.valid[fon])
+                fon++;
+            if (fon < b) {
+                for (int s = 0; s < 2; s++) {
+                    if (!leg_present(m, s))
+                        continue;
+                    double d = foot_dist(m, &w, fon, s, pd[fon * 4 + 3]);
+                    if (d < best) {
+                        best = d;
+                        side = s;
+                    }
+                }
+                if (side < 0 || !(best <= o.contact_max_dist_m)) {
+                    rc = gait_error_set(err, GAIT_EINVAL,
+                                        "dyn solve: plate %zu: %.0f N at t = %.3f s (frame %zu) "
+                                        "with no foot within %.2f m of the centre of pressure "
+                                        "(nearest %.2f m): a force without a contact",
+                                        p, pd[fon * 4 + 1], m->start_time_s + (double)fon * dt,
+                                        fon, o.contact_max_dist_m, best);
+                    goto fail;
+                }
+            }
+            for (size_t f = a; f < b; f++)
+                w.loaded[p * n + f] = (unsigned char)(side + 1);
+            a = b;
+        }
+        if (o.force_cutoff_hz > 0.0 && n >= 4)
+            for (int k = 0; k < 3; k++) {
+                rc = gait_filtfilt(pd + k, n, 4, o.force_cutoff_hz, m->rate_hz, w.work, err);
+                if (rc) {
+                    gait_error_prefix(err, "dyn solve: plate %zu: ", p);
+                    goto fail;
+                }
+            }
+        for (size_t f = 0; f < n; f++) {
+            int side = (int)w.loaded[p * n + f] - 1;
+            if (side < 0)
+                continue;
+            double *g = &r->grf[(f * 2 + (size_t)side) * 3];
+            g[0] += pd[f * 4];
+            g[1] += pd[f * 4 + 1];
+            g[2] += pd[f * 4 + 2];
+            r->source[f * 2 + (size_t)side] = GAIT_DYN_SRC_PLATE;
+            r->flags[f] |= GAIT_DYN_FLAG_PLATE;
+        }
+    }
+
+    /* 5. Whole-body dynamics: centre of mass, total external load, and the
+     * estimate where a foot on the ground has no plate. */
+    whole_body(body, m, &w, have_trunk, r, w.ext);
+    if (o.estimate_forces && have_trunk && m->contact && (m->legs & 3u) == 3u)
+        estimate_forces(m, &w, w.ext, r);
+
+    if (m->contact)
+        for (size_t f = 0; f < n; f++)
+            for (int s = 0; s < 2; s++)
+                if (leg_present(m, s) && m->contact[f * 2 + (size_t)s] &&
+                    r->source[f * 2 + (size_t)s] == GAIT_DYN_SRC_NONE)
+                    r->flags[f] |= GAIT_DYN_FLAG_NO_FORCE;
+
+    /* 6. Newton-Euler per leg and frame, then the trunk from the hips. */
+    for (size_t f = 0; f < n; f++) {
+        if (!w.valid[f]) {
+            r->flags[f] |= GAIT_DYN_FLAG_GAP;
+            continue;
+        }
+        if (!have_trunk)
+            r->flags[f] |= GAIT_DYN_FLAG_NO_TRUNK;
+        double hipF[2][2] = { { 0, 0 }, { 0, 0 } }, hipM[2] = { 0, 0 };
+        for (int s = 0; s < 2; s++) {
+            if (!leg_present(m, s))
+                continue;
+            gait_dyn_link_state st[GAIT_DYN_MAX_LINKS];
+            for (size_t i = 0; i < nlk; i++) {
+                int p, d;
+                dyn_link_points(nlk, i, &p, &d);
+                memcpy(st[i].prox, &w.pts[LP(f, s, p, 0)], sizeof st[i].prox);
+                memcpy(st[i].dist, &w.pts[LP(f, s, d, 0)], sizeof st[i].dist);
+                st[i].com_acc[0] = w.acc[SK(f, s, i) * 2];
+                st[i].com_acc[1] = w.acc[SK(f, s, i) * 2 + 1];
+                st[i].omega = w.omega[SK(f, s, i)];
+                st[i].alpha = w.alpha[SK(f, s, i)];
+            }
+            const double *g = &r->grf[(f * 2 + (size_t)s) * 3];
+            int loaded = r->source[f * 2 + (size_t)s] != GAIT_DYN_SRC_NONE;
+            size_t el = nlk - 1;
+            if (nlk == 4 && loaded && fabs(g[1]) > 0.0) {
+                /* centre of pressure beyond the MTP joint: the toes carry it */
+                double cop[2] = { g[2] / g[1], 0.0 };
+                const double *A = st[2].prox, *B = st[2].dist;
+                double v[2] = { B[0] - A[0], B[1] - A[1] };
+                double q = ((cop[0] - A[0]) * v[0] + (cop[1] - A[1]) * v[1]) /
+                           (v[0] * v[0] + v[1] * v[1]);
+                el = q > 1.0 ? 3 : 2;
+            } else if (nlk == 4) {
+                el = 2;
+            }
+            double M[GAIT_DYN_MAX_LINKS], F[GAIT_DYN_MAX_LINKS][2];
+            rc = gait_dyn_chain(body->leg[s], st, nlk, body->gravity, loaded ? g : NULL, el, M,
+                                F, err);
+            if (rc) {
+                gait_error_prefix(err, "dyn solve: frame %zu, %s leg: ", f, s ? "right" : "left");
+                goto fail;
+            }
+            for (size_t j = 0; j < nlk; j++) {
+                r->moment_raw[FSJ(f, s, j)] = M[j];
+                r->moment[FSJ(f, s, j)] = gait_dyn_clinical_sign((int)j) * M[j];
+                r->reaction[FSJ(f, s, j) * 2] = F[j][0];
+                r->reaction[FSJ(f, s, j) * 2 + 1] = F[j][1];
+                double wp = j == 0 ? (have_trunk ? w.omega[SK(f, 0, GAIT_DYN_MAX_LINKS)] : NAN)
+                                   : w.omega[SK(f, s, j - 1)];
+                double om = w.omega[SK(f, s, j)] - wp;
+                r->omega[FSJ(f, s, j)] = om;
+                r->power[FSJ(f, s, j)] = M[j] * om;
+            }
+            hipF[s][0] = F[0][0];
+            hipF[s][1] = F[0][1];
+            hipM[s] = M[0];
+        }
+        if (have_trunk && (m->legs & 3u) == 3u) {
+            /* trunk: the thighs push on it with -F_hip, -M_hip at the hips */
+            const gait_dyn_segment *t = &body->trunk;
+            const double *c = &w.com[SK(f, 0, GAIT_DYN_MAX_LINKS) * 2];
+            const double *a = &w.acc[SK(f, 0, GAIT_DYN_MAX_LINKS) * 2];
+            double Fr[2] = { t->mass * a[0] + hipF[0][0] + hipF[1][0],
+                             t->mass * (a[1] + body->gravity) + hipF[0][1] + hipF[1][1] };
+            double Mr = t->inertia * w.alpha[SK(f, 0, GAIT_DYN_MAX_LINKS)] + hipM[0] + hipM[1];
+            for (int s = 0; s < 2; s++) {
+                const double *h = &w.pts[LP(f, s, GAIT_DYN_PT_HIP, 0)];
+                double rh[2] = { h[0] - c[0], h[1] - c[1] };
+                double mF[2] = { -hipF[s][0], -hipF[s][1] };
+                Mr -= cross2(rh, mF);
+            }
+            r->residual[f * 3] = Fr[0];
+            r->residual[f * 3 + 1] = Fr[1];
+            r->residual[f * 3 + 2] = Mr;
+        }
+    }
+    ws_free(&w);
+    *out = r;
+    return GAIT_OK;
+fail:
+    ws_free(&w);
+    gait_dyn_result_free(r);
+    return rc;
+}

@@ -1,0 +1,179 @@
+/* Normative reference curves (gait/normative.h). */
+#include "gait/normative.h"
+
+#include <cjson/cJSON.h>
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+static const char *const joint_names[GAIT_DEV_N_JOINTS] = { "pelvis", "hip", "knee", "ankle" };
+static const char *const schwartz_vars[GAIT_DEV_N_JOINTS] = { "PelvisAngles", "HipAngles",
+                                                              "KneeAngles", "AnkleAngles" };
+
+const char *gait_dev_joint_name(int j)
+{
+    return (j >= 0 && j < GAIT_DEV_N_JOINTS) ? joint_names[j] : NULL;
+}
+
+int gait_resample_cycle(const double *in, size_t n_in, double *out, size_t n_out)
+{
+    if (!in || !out || n_in < 2 || n_out < 2)
+        return GAIT_EINVAL;
+    /* sample i of n_out sits at u = i (n_in - 1) / (n_out - 1) input steps */
+    for (size_t i = 0; i < n_out; i++) {
+        double u = (double)i * (double)(n_in - 1) / (double)(n_out - 1);
+        size_t a = (size_t)floor(u);
+        if (a >= n_in - 1)
+            a = n_in - 2;
+        double w = u - (double)a;
+        out[i] = (1.0 - w) * in[a] + w * in[a + 1];
+    }
+    return GAIT_OK;
+}
+
+int gait_normative_parse_schwartz(const char *json, size_t len, const char *name,
+                                  const char *speed, gait_normative *out, gait_error *err)
+{
+    if (!json || !out)
+        return gait_error_set(err, GAIT_EINVAL, "normative: NULL argument");
+    if (!name)
+        name = "Schwartz2008.json";
+    if (!speed)
+        speed = "Free";
+    cJSON *root = cJSON_ParseWithLength(json, len);
+    if (!root)
+        return gait_error_set(err, GAIT_EFORMAT, "%s: not valid JSON", name);
+    int rc = GAIT_OK;
+    gait_normative r;
+    memset(&r, 0, sizeof r);
+    const cJSON *top = cJSON_GetObjectItemCaseSensitive(root, "Schwartz2008");
+    const cJSON *sp = top ? cJSON_GetObjectItemCaseSensitive(top, speed) : NULL;
+    if (!sp) {
+        rc = gait_error_set(err, GAIT_ENOTFOUND, "%s: no Schwartz2008/%s", name, speed);
+        goto done;
+    }
+    for (int j = 0; j < GAIT_DEV_N_JOINTS; j++) {
+        const cJSON *var = cJSON_GetObjectItemCaseSensitive(sp, schwartz_vars[j]);
+        /* X is the sagittal component (flexion, dorsiflexion, tilt) */
+        const cJSON *ax = var ? cJSON_GetObjectItemCaseSensitive(var, "X") : NULL;
+        if (!cJSON_IsArray(ax)) {
+            rc = gait_error_set(err, GAIT_EFORMAT, "%s: %s/%s/X missing", name, speed,
+                                schwartz_vars[j]);
+            goto done;
+        }
+        int n = cJSON_GetArraySize(ax);
+        if (n < 2 || n > 1001) {
+            rc = gait_error_set(err, GAIT_EFORMAT, "%s: %s/%s/X has %d rows", name, speed,
+                                schwartz_vars[j], n);
+            goto done;
+        }
+        double lo[1001], hi[1001], mean[1001], sd[1001];
+        for (int i = 0; i < n; i++) {
+            const cJSON *row = cJSON_GetArrayItem(ax, i);
+            const cJSON *a = cJSON_GetArrayItem(row, 1), *b = cJSON_GetArrayItem(row, 2);
+            if (!cJSON_IsArray(row) || cJSON_GetArraySize(row) != 3 || !cJSON_IsNumber(a) ||
+                !cJSON_IsNumber(b)) {
+                rc = gait_error_set(err, GAIT_EFORMAT, "%s: %s/%s/X row %d is not [pct, lo, hi]",
+                                    name, speed, schwartz_vars[j], i);
+                goto done;
+            }
+            lo[i] = a->valuedouble;
+            hi[i] = b->valuedouble;
+            /* the rows are mean - SD, mean + SD */
+            mean[i] = 0.5 * (lo[i] + hi[i]);
+            sd[i] = 0.5 * (hi[i] - lo[i]);
+        }
+        gait_resample_cycle(mean, (size_t)n, r.mean[j], GAIT_DEV_POINTS);
+        gait_resample_cycle(sd, (size_t)n, r.sd[j], GAIT_DEV_POINTS);
+        r.joints |= 1u << j;
+    }
+    *out = r;
+done:
+    cJSON_Delete(root);
+    return rc;
+}
+
+int gait_normative_load_schwartz(const char *path, const char *speed, gait_normative *out,
+                                 gait_error *err)
+{
+    if (!path || !out)
+        return gait_error_set(err, GAIT_EINVAL, "normative: NULL argument");
+    FILE *f = fopen(path, "rb");
+    if (!f)
+        return gait_error_set(err, GAIT_EIO, "%s: %s", path, strerror(errno));
+    size_t cap = 1 << 16, len = 0;
+    char *buf = malloc(cap);
+    int rc = GAIT_OK;
+    while (buf) {
+        size_t got = fread(buf + len, 1, cap - len, f);
+        len += got;
+        if (len < cap)
+            break;
+        if (cap >= (64u << 20)) {
+            rc = gait_error_set(err, GAIT_ERANGE, "%s: larger than 64 MiB", path);
+            break;
+        }
+        char *nb = realloc(buf, cap * 2);
+        if (!nb) {
+            free(buf);
+            buf = NULL;
+            break;
+        }
+        buf = nb;
+        cap *= 2;
+    }
+    int rerr = ferror(f);
+    fclose(f);
+    if (!buf)
+        return gait_error_set(err, GAIT_ENOMEM, "%s: out of memory", path);
+    if (rc == GAIT_OK && rerr)
+        rc = gait_error_set(err, GAIT_EIO, "%s: read error", path);
+    if (rc == GAIT_OK)
+        rc = gait_normative_parse_schwartz(buf, len, path, speed, out, err);
+    free(buf);
+    return rc;
+}
+
+int gait_normative_from_strides(const double *curves, size_t n, gait_normative *out,
+                                gait_error *err)
+{
+    if (!curves || !out)
+        return gait_error_set(err, GAIT_EINVAL, "normative: NULL argument");
+    gait_normative r;
+    memset(&r, 0, sizeof r);
+    const size_t per = (size_t)GAIT_DEV_N_JOINTS * GAIT_DEV_POINTS;
+    for (int j = 0; j < GAIT_DEV_N_JOINTS; j++) {
+        size_t have = 0;
+        for (size_t t = 0; t < GAIT_DEV_POINTS; t++) {
+            double s = 0.0, s2 = 0.0;
+            size_t c = 0;
+            for (size_t i = 0; i < n; i++) {
+                double v = curves[i * per + (size_t)j * GAIT_DEV_POINTS + t];
+                if (isfinite(v)) {
+                    s += v;
+                    c++;
+                }
+            }
+            double m = c ? s / (double)c : NAN;
+            for (size_t i = 0; i < n; i++) {
+                double v = curves[i * per + (size_t)j * GAIT_DEV_POINTS + t];
+                if (isfinite(v))
+                    s2 += (v - m) * (v - m);
+            }
+            r.mean[j][t] = m;
+            r.sd[j][t] = c >= 2 ? sqrt(s2 / (double)(c - 1)) : NAN;
+            if (c >= 2)
+                have++;
+        }
+        if (have == GAIT_DEV_POINTS)
+            r.joints |= 1u << j;
+    }
+    if (!r.joints)
+        return gait_error_set(err, GAIT_ENODATA, "normative: %zu strides, no joint with >= 2 at "
+                              "every point", n);
+    r.n_strides = n;
+    *out = r;
+    return GAIT_OK;
+}

@@ -1,0 +1,84 @@
+/* Signature input from a stride of the kinematics pipeline. Reads the
+ * gait_stride struct only (no kinematics code is called). */
+#include "gait/kin.h"
+#include "gait/signature.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+static int cmp_d(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
+/* Median over the stride's raw samples of |p_a - p_b| (sagittal plane). */
+static double median_dist(const gait_stride *s, int a, int b)
+{
+    double v[GAIT_STRIDE_MAX_RAW];
+    size_t n = 0;
+    for (size_t i = 0; i < s->n_raw && i < GAIT_STRIDE_MAX_RAW; i++) {
+        double dx = s->raw_xy[i][a][0] - s->raw_xy[i][b][0];
+        double dy = s->raw_xy[i][a][1] - s->raw_xy[i][b][1];
+        double d = sqrt(dx * dx + dy * dy);
+        if (isfinite(d))
+            v[n++] = d;
+    }
+    if (n == 0)
+        return NAN;
+    qsort(v, n, sizeof v[0], cmp_d);
+    return (n % 2) ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+int gait_sig_from_stride(const struct gait_stride *s, gait_sig_input *in, gait_error *err)
+{
+    if (!s || !in)
+        return gait_error_set(err, GAIT_EINVAL, "gait_sig_from_stride: NULL argument");
+    if (s->side != GAIT_SIDE_LEFT && s->side != GAIT_SIDE_RIGHT)
+        return gait_error_set(err, GAIT_EINVAL, "gait_sig_from_stride: stride without a side");
+    gait_sig_input_init(in);
+    for (int sd = 0; sd < 2; sd++) {
+        gait_side side = sd ? GAIT_SIDE_RIGHT : GAIT_SIDE_LEFT;
+        int hip = gait_joint_side(GAIT_JOINT_HIP_L, side), knee = gait_joint_side(GAIT_JOINT_KNEE_L, side);
+        int ank = gait_joint_side(GAIT_JOINT_ANKLE_L, side), toe = gait_joint_side(GAIT_JOINT_TOE_L, side);
+        in->thigh_m[sd] = median_dist(s, hip, knee);
+        in->shank_m[sd] = median_dist(s, knee, ank);
+        in->foot_m[sd] = median_dist(s, ank, toe);
+    }
+    in->trunk_m = median_dist(s, GAIT_JOINT_PELVIS, GAIT_JOINT_NECK);
+    double leg = 0.5 * (in->thigh_m[0] + in->shank_m[0] + in->thigh_m[1] + in->shank_m[1]);
+    if (!isfinite(leg)) /* one leg known */
+        leg = isfinite(in->thigh_m[0] + in->shank_m[0]) ? in->thigh_m[0] + in->shank_m[0]
+                                                         : in->thigh_m[1] + in->shank_m[1];
+    in->stature_m = leg + in->trunk_m;
+    /* curves: [0] the stride's side, [1] the other side */
+    for (int k = 0; k < 2; k++) {
+        int left = (s->side == GAIT_SIDE_LEFT) == (k == 0);
+        int ja = left ? 0 : 3;
+        int seg_thigh = left ? GAIT_SEG_THIGH_L : GAIT_SEG_THIGH_R;
+        int seg_shank = left ? GAIT_SEG_SHANK_L : GAIT_SEG_SHANK_R;
+        memcpy(in->curve[k][GAIT_SIG_HIP], s->joint_deg[ja + 0], sizeof in->curve[k][0]);
+        memcpy(in->curve[k][GAIT_SIG_KNEE], s->joint_deg[ja + 1], sizeof in->curve[k][0]);
+        memcpy(in->curve[k][GAIT_SIG_ANKLE], s->joint_deg[ja + 2], sizeof in->curve[k][0]);
+        memcpy(in->curve[k][GAIT_SIG_TRUNK], s->segment_deg[GAIT_SEG_TRUNK], sizeof in->curve[k][0]);
+        memcpy(in->curve[k][GAIT_SIG_THIGH], s->segment_deg[seg_thigh], sizeof in->curve[k][0]);
+        memcpy(in->curve[k][GAIT_SIG_SHANK], s->segment_deg[seg_shank], sizeof in->curve[k][0]);
+    }
+    const gait_spatiotemporal *st = &s->st;
+    in->cadence_spm = st->cadence_steps_min;
+    in->stride_length_m = st->stride_length_m;
+    in->speed_mps = st->speed_m_s;
+    in->stance_pct[0] = st->stance_pct;
+    /* the other foot's swing is this side's single support */
+    in->stance_pct[1] = isfinite(st->single_support_pct) ? 100.0 - st->single_support_pct : NAN;
+    in->double_support_pct = st->double_support_pct;
+    /* step-time symmetry: step time over the other step's time (1 = even) */
+    if (isfinite(st->step_time_s) && isfinite(st->stride_time_s) &&
+        st->stride_time_s > st->step_time_s && st->step_time_s > 0.0) {
+        double a = st->step_time_s, b = st->stride_time_s - st->step_time_s;
+        in->symmetry = a < b ? a / b : b / a;
+    }
+    in->stride_time_s = st->stride_time_s;
+    return GAIT_OK;
+}

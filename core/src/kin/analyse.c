@@ -1,0 +1,757 @@
+/* The analysis of one window of canonical joints, shared by the batch and
+ * the streaming pipeline: sagittal projection, gap filling, zero-lag
+ * filter, Zeni events, strides with angles and spatiotemporal parameters. */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "gait/kin.h"
+#include "kin/kin_internal.h"
+
+#ifndef M_PI
+#define M_PI 3.14159265358979323846
+#endif
+#define RAD2DEG (180.0 / M_PI)
+
+/* Least drop of heel - pelvis after a heel strike (rise of toe - pelvis
+ * after a toe off) within the neighbourhood, metres: rejects the wobbles of
+ * a noisy foot point while the smallest real excursion (slow walking, about
+ * 0.6 m/s over 0.2 s) is over 0.1 m. */
+#define KIN_EVENT_MIN_EXCURSION 0.02
+
+int kin_is_foot(int j)
+{
+    return j == GAIT_JOINT_HEEL_L || j == GAIT_JOINT_TOE_L || j == GAIT_JOINT_ANKLE_L ||
+           j == GAIT_JOINT_HEEL_R || j == GAIT_JOINT_TOE_R || j == GAIT_JOINT_ANKLE_R;
+}
+
+int kin_joint_used(int j)
+{
+    return j != GAIT_JOINT_SHOULDER_L && j != GAIT_JOINT_SHOULDER_R;
+}
+
+static const char *const seg_names[GAIT_SEG_COUNT] = {"trunk",   "thigh_l", "shank_l", "foot_l",
+                                                      "thigh_r", "shank_r", "foot_r"};
+static const char *const angle_names[GAIT_ANGLE_COUNT] = {
+    "hip_flexion_l", "knee_flexion_l", "ankle_dorsiflexion_l",
+    "hip_flexion_r", "knee_flexion_r", "ankle_dorsiflexion_r"};
+
+const char *gait_kin_segment_name(int seg)
+{
+    return (seg >= 0 && seg < GAIT_SEG_COUNT) ? seg_names[seg] : NULL;
+}
+
+const char *gait_kin_angle_name(int angle)
+{
+    return (angle >= 0 && angle < GAIT_ANGLE_COUNT) ? angle_names[angle] : NULL;
+}
+
+static size_t event_halfwidth(const gait_kin_options *o, double rate)
+{
+    /* Neighbourhood of an extremum: half the shortest stride, so that two
+     * strikes of one foot can never fall in one neighbourhood. */
+    double w = (getenv("KIN_W") ? atof(getenv("KIN_W")) : 0.5 * o->min_stride_s) * rate;
+    return w < 2.0 ? 2 : (size_t)lround(w);
+}
+
+int kin_ctx_init(kin_ctx *c, const gait_kin_options *o, double rate, size_t cap, gait_error *err)
+{
+    memset(c, 0, sizeof *c);
+    c->o = *o;
+    c->rate = rate;
+    c->cap = cap;
+    if (o->cutoff_hz > 0.0) {
+        if (kin_filter_setup(&c->filt, o->cutoff_hz, rate) != GAIT_OK)
+            return gait_error_set(err, GAIT_EINVAL,
+                                  "kinematics: cut-off %g Hz must lie in (0, %g) at %g Hz",
+                                  o->cutoff_hz, 0.5 * rate, rate);
+        c->filter_on = 1;
+    }
+    size_t w = event_halfwidth(o, rate);
+    c->ev_cap = 4 * (cap / w + 2);
+    c->sag = malloc(cap * KIN_J * 2 * sizeof *c->sag);
+    c->lab = malloc(cap * KIN_J * 3 * sizeof *c->lab);
+    c->fwd = malloc(cap * 3 * sizeof *c->fwd);
+    /* heading over +-0.5 s: about half a stride each side */
+    c->heading_h = (size_t)lround(0.5 * rate);
+    c->filled = malloc(cap * KIN_J);
+    c->ok = malloc(cap);
+    c->work = malloc(gait_filtfilt_work_size(cap) * sizeof *c->work);
+    c->tmp = malloc(4 * cap * sizeof *c->tmp);
+    c->ev = malloc(c->ev_cap * sizeof *c->ev);
+    c->stride = malloc(sizeof *c->stride);
+    if (!c->sag || !c->lab || !c->fwd || !c->filled || !c->ok || !c->work || !c->tmp || !c->ev || !c->stride) {
+        kin_ctx_cleanup(c);
+        return gait_error_set(err, GAIT_ENOMEM, "kinematics: no memory for a %zu-frame window",
+                              cap);
+    }
+    return GAIT_OK;
+}
+
+void kin_ctx_cleanup(kin_ctx *c)
+{
+    if (!c)
+        return;
+    free(c->sag);
+    free(c->lab);
+    free(c->fwd);
+    free(c->filled);
+    free(c->ok);
+    free(c->work);
+    free(c->tmp);
+    free(c->ev);
+    free(c->stride);
+    memset(c, 0, sizeof *c);
+}
+
+/* ---- events ------------------------------------------------------------ */
+
+static void add_event(kin_ctx *c, gait_event_kind kind, gait_side side, size_t abs_frame,
+                      double t, gait_event_source src)
+{
+    if (c->n_ev >= c->ev_cap)
+        return;
+    gait_kin_event *e = &c->ev[c->n_ev++];
+    e->kind = kind;
+    e->side = side;
+    e->frame = abs_frame;
+    e->time_s = t;
+    e->source = src;
+    e->plate = -1;
+}
+
+/* Extrema of sig[0..n) (sign +1: maxima, -1: minima) whose full
+ * neighbourhood [i - w, i + w] lies in the series, strictly above the
+ * samples before within w and not below those after (the first of a
+ * plateau), and with an excursion of at least KIN_EVENT_MIN_EXCURSION on
+ * the side `after` (+1 after, -1 before). Writes indices to idx. */
+static size_t extrema(const double *sig, size_t n, size_t w, int sign, size_t *idx, size_t cap)
+{
+    size_t m = 0;
+    if (n < 2 * w + 1)
+        return 0;
+    for (size_t i = w; i + w < n; i++) {
+        double v = sign * sig[i];
+        int is = 1;
+        double far = v;
+        for (size_t k = i - w; k < i && is; k++)
+            if (sign * sig[k] >= v)
+                is = 0;
+        for (size_t k = i + 1; k <= i + w && is; k++) {
+            double u = sign * sig[k];
+            if (u > v)
+                is = 0;
+            if (u < far)
+                far = u;
+        }
+        if (!is || v - far < KIN_EVENT_MIN_EXCURSION)
+            continue;
+        if (m < cap)
+            idx[m++] = i;
+        i += w; /* the next extremum is at least w + 1 later */
+    }
+    return m;
+}
+
+/* Velocity variant (Zeni et al. 2008): the frame where the velocity of the
+ * foot point relative to the pelvis along progression changes sign
+ * (+ to - for a strike, - to + for a toe off), the frame of the two whose
+ * velocity is nearer zero, kept when it is an extremum of the coordinate
+ * over the neighbourhood within one frame. */
+static size_t zero_cross(const double *sig, size_t n, size_t w, int sign, size_t *idx, size_t cap,
+                         double *vel)
+{
+    size_t m = 0;
+    if (n < 2 * w + 1)
+        return 0;
+    /* Central difference v_i = (x_{i+1} - x_{i-1}) / 2 (per frame). */
+    vel[0] = sig[1] - sig[0];
+    vel[n - 1] = sig[n - 1] - sig[n - 2];
+    for (size_t i = 1; i + 1 < n; i++)
+        vel[i] = 0.5 * (sig[i + 1] - sig[i - 1]);
+    size_t cand[512];
+    size_t nc = extrema(sig, n, w, sign, cand, sizeof cand / sizeof *cand);
+    for (size_t q = 0; q < nc; q++) {
+        size_t i = cand[q];
+        size_t best = i;
+        /* search the sign change within one frame of the extremum */
+        size_t lo = i > w ? i - 1 : i, hi = i + 1 < n - 1 ? i + 1 : i;
+        for (size_t k = lo; k < hi; k++) {
+            double a = sign * vel[k], b = sign * vel[k + 1];
+            if (a >= 0.0 && b < 0.0) {
+                best = fabs(a) <= fabs(b) ? k : k + 1;
+                break;
+            }
+        }
+        if (m < cap)
+            idx[m++] = best;
+    }
+    return m;
+}
+
+/* ---- angles -------------------------------------------------------------- */
+
+static double leg_angle(const double *p, const double *q)
+{
+    /* theta = atan2(u_x, -u_y): 0 pointing down, CCW (x forward, y up) + */
+    return atan2(q[0] - p[0], -(q[1] - p[1])) * RAD2DEG;
+}
+
+static double trunk_angle(const double *p, const double *q)
+{
+    /* theta = atan2(-u_x, u_y): 0 pointing up, CCW + (forward lean -) */
+    return atan2(-(q[0] - p[0]), q[1] - p[1]) * RAD2DEG;
+}
+
+/* Angle series of one kind over frames [s0, s0 + n) of the window. */
+enum { A_SEG, A_HIP, A_KNEE, A_ANKLE };
+
+static double foot_angle(const double *p, const double *q)
+{
+    /* theta = atan2(u_y, u_x): 0 horizontal forward, + lifts the toes */
+    return atan2(q[1] - p[1], q[0] - p[0]) * RAD2DEG;
+}
+
+static double seg_value(const kin_ctx *c, const double *row, int seg)
+{
+    int j0, j1;
+    switch (seg) {
+    case GAIT_KIN_SEG_TRUNK: j0 = GAIT_JOINT_PELVIS; j1 = GAIT_JOINT_NECK; break;
+    case GAIT_SEG_THIGH_L: j0 = GAIT_JOINT_HIP_L; j1 = GAIT_JOINT_KNEE_L; break;
+    case GAIT_SEG_SHANK_L: j0 = GAIT_JOINT_KNEE_L; j1 = GAIT_JOINT_ANKLE_L; break;
+    case GAIT_SEG_FOOT_L: j0 = GAIT_JOINT_HEEL_L; j1 = GAIT_JOINT_TOE_L; break;
+    case GAIT_SEG_THIGH_R: j0 = GAIT_JOINT_HIP_R; j1 = GAIT_JOINT_KNEE_R; break;
+    case GAIT_SEG_SHANK_R: j0 = GAIT_JOINT_KNEE_R; j1 = GAIT_JOINT_ANKLE_R; break;
+    default: j0 = GAIT_JOINT_HEEL_R; j1 = GAIT_JOINT_TOE_R; break;
+    }
+    int foot = seg == GAIT_SEG_FOOT_L || seg == GAIT_SEG_FOOT_R;
+    double off = 0.0;
+    if (foot && !c->present[j0]) {
+        /* no heel: the ankle->toe line, offset by the option */
+        j0 = seg == GAIT_SEG_FOOT_L ? GAIT_JOINT_ANKLE_L : GAIT_JOINT_ANKLE_R;
+        off = c->o.foot_offset_deg;
+    }
+    const double *p = row + 2 * j0, *q = row + 2 * j1;
+    if (!isfinite(p[0]) || !isfinite(q[0]) || !isfinite(p[1]) || !isfinite(q[1]))
+        return NAN;
+    if (foot)
+        return foot_angle(p, q) + off;
+    return seg == GAIT_KIN_SEG_TRUNK ? trunk_angle(p, q) : leg_angle(p, q);
+}
+
+static double joint_value(const kin_ctx *c, const double *row, int ang)
+{
+    int right = ang >= GAIT_ANGLE_HIP_R;
+    int base = right ? GAIT_SEG_THIGH_R : GAIT_SEG_THIGH_L;
+    switch (ang % 3) {
+    case 0: /* hip flexion = theta_thigh - theta_trunk */
+        return seg_value(c, row, base) - seg_value(c, row, GAIT_KIN_SEG_TRUNK);
+    case 1: /* knee flexion = theta_thigh - theta_shank */
+        return seg_value(c, row, base) - seg_value(c, row, base + 1);
+    default: /* dorsiflexion = theta_foot - theta_shank */
+        return seg_value(c, row, base + 2) - seg_value(c, row, base + 1);
+    }
+}
+
+/* ---- strides ------------------------------------------------------------- */
+
+/* Continuous angle series: the first finite value in (-180, 180], each
+ * next one within 180 deg of its predecessor (atan2 wraps at +-180 when a
+ * noisy foot point passes behind the ankle). */
+static void unwrap_deg(double *a, size_t n)
+{
+    double prev = NAN;
+    for (size_t i = 0; i < n; i++) {
+        if (!isfinite(a[i]))
+            continue;
+        double v = a[i];
+        if (!isfinite(prev)) {
+            v = remainder(v, 360.0);
+        } else {
+            while (v - prev > 180.0)
+                v -= 360.0;
+            while (v - prev < -180.0)
+                v += 360.0;
+        }
+        a[i] = prev = v;
+    }
+}
+
+static double frame_time(const kin_window *w, double rate, size_t a)
+{
+    return w->times ? w->times[a % w->src->cap] : w->time0 + (double)a / rate;
+}
+
+/* First event of kind/side in (a, b) (absolute frames), or SIZE_MAX. */
+static size_t first_event(const gait_kin_event *ev, size_t n, gait_event_kind kind,
+                          gait_side side, size_t a, size_t b)
+{
+    for (size_t i = 0; i < n; i++)
+        if (ev[i].kind == kind && ev[i].side == side && ev[i].frame > a && ev[i].frame < b)
+            return ev[i].frame;
+    return (size_t)-1;
+}
+
+static int build_stride(kin_ctx *c, const kin_window *w, gait_side side, size_t a0, size_t a1,
+                        const gait_kin_event *ev, size_t nev, gait_event_source src)
+{
+    gait_stride *s = c->stride;
+    const size_t first = w->first;
+    const double rate = c->rate;
+    size_t n = a1 - a0 + 1;
+    gait_side opp = side == GAIT_SIDE_LEFT ? GAIT_SIDE_RIGHT : GAIT_SIDE_LEFT;
+    double T = (double)(a1 - a0);
+    memset(s, 0, sizeof *s);
+    s->side = side;
+    s->start_frame = a0;
+    s->end_frame = a1;
+    s->start_time_s = frame_time(w, rate, a0);
+    s->end_time_s = frame_time(w, rate, a1);
+    s->source = src;
+    size_t to = first_event(ev, nev, GAIT_EVENT_TOE_OFF, side, a0, a1);
+    size_t oto = first_event(ev, nev, GAIT_EVENT_TOE_OFF, opp, a0, a1);
+    size_t ohs = first_event(ev, nev, GAIT_EVENT_HEEL_STRIKE, opp, a0, a1);
+    s->foot_off = to != (size_t)-1 ? (double)(to - a0) / T : NAN;
+    s->opp_foot_off = oto != (size_t)-1 ? (double)(oto - a0) / T : NAN;
+    s->opp_foot_strike = ohs != (size_t)-1 ? (double)(ohs - a0) / T : NAN;
+    if (to == (size_t)-1)
+        s->quality.flags |= GAIT_STRIDE_NO_FOOT_OFF;
+    if (oto == (size_t)-1 || ohs == (size_t)-1)
+        s->quality.flags |= GAIT_STRIDE_NO_OPPOSITE;
+    int heel = gait_joint_side(GAIT_JOINT_HEEL_L, side);
+    int oheel = gait_joint_side(GAIT_JOINT_HEEL_L, opp);
+    if (!c->present[heel]) {
+        heel = gait_joint_side(GAIT_JOINT_ANKLE_L, side);
+        oheel = gait_joint_side(GAIT_JOINT_ANKLE_L, opp);
+        s->quality.flags |= GAIT_STRIDE_NO_HEEL;
+    }
+    if (!c->present[GAIT_JOINT_NECK])
+        s->quality.flags |= GAIT_STRIDE_NO_TRUNK;
+    if (!c->present[GAIT_JOINT_HIP_L] || !c->present[GAIT_JOINT_HIP_R])
+        s->quality.flags |= GAIT_STRIDE_ONE_SIDE;
+
+    const double *sag0 = c->sag + (a0 - first) * KIN_J * 2;
+    /* Curves: per frame value, then linear time normalisation. */
+    double *tmp = c->tmp;
+    for (int g = 0; g < GAIT_SEG_COUNT; g++) {
+        for (size_t i = 0; i < n; i++)
+            tmp[i] = seg_value(c, sag0 + i * KIN_J * 2, g);
+        unwrap_deg(tmp, n);
+        gait_time_normalise(tmp, n, 1, s->segment_deg[g], GAIT_STRIDE_POINTS);
+    }
+    for (int g = 0; g < GAIT_ANGLE_COUNT; g++) {
+        for (size_t i = 0; i < n; i++)
+            tmp[i] = joint_value(c, sag0 + i * KIN_J * 2, g);
+        unwrap_deg(tmp, n);
+        gait_time_normalise(tmp, n, 1, s->joint_deg[g], GAIT_STRIDE_POINTS);
+    }
+    /* Raw-time positions, resampled when the stride is longer than the
+     * record holds. */
+    if (n <= GAIT_STRIDE_MAX_RAW) {
+        s->n_raw = n;
+        s->raw_dt_s = 1.0 / rate;
+        for (size_t i = 0; i < n; i++)
+            memcpy(s->raw_xy[i], sag0 + i * KIN_J * 2, KIN_J * 2 * sizeof(double));
+    } else {
+        s->n_raw = GAIT_STRIDE_MAX_RAW;
+        s->raw_dt_s = T / rate / (double)(GAIT_STRIDE_MAX_RAW - 1);
+        s->quality.flags |= GAIT_STRIDE_RAW_RESAMPLED;
+        for (int j = 0; j < KIN_J; j++)
+            for (int k = 0; k < 2; k++) {
+                gait_time_normalise(sag0 + 2 * j + k, n, KIN_J * 2, tmp, GAIT_STRIDE_MAX_RAW);
+                for (size_t i = 0; i < GAIT_STRIDE_MAX_RAW; i++)
+                    s->raw_xy[i][j][k] = tmp[i];
+            }
+    }
+    /* Raw heights above the stride's own floor (its lowest foot point), so
+     * that a record does not depend on the frames around it. */
+    double lowest = INFINITY;
+    for (size_t i = 0; i < s->n_raw; i++)
+        for (int j = 0; j < KIN_J; j++)
+            if (kin_is_foot(j) && isfinite(s->raw_xy[i][j][1]) && s->raw_xy[i][j][1] < lowest)
+                lowest = s->raw_xy[i][j][1];
+    if (isfinite(lowest))
+        for (size_t i = 0; i < s->n_raw; i++)
+            for (int j = 0; j < KIN_J; j++)
+                s->raw_xy[i][j][1] -= lowest;
+    /* Spatiotemporal parameters. */
+    const double *r0 = sag0, *r1 = sag0 + (n - 1) * KIN_J * 2;
+    gait_spatiotemporal *st = &s->st;
+    st->stride_time_s = T / rate;
+    st->stride_length_m = r1[2 * heel] - r0[2 * heel];
+    st->speed_m_s = (r1[2 * GAIT_JOINT_PELVIS] - r0[2 * GAIT_JOINT_PELVIS]) / st->stride_time_s;
+    st->cadence_steps_min = 120.0 / st->stride_time_s;
+    st->step_length_m = c->present[oheel] ? r1[2 * heel] - r1[2 * oheel] : NAN;
+    st->step_time_s = (1.0 - s->opp_foot_strike) * st->stride_time_s;
+    st->stance_pct = 100.0 * s->foot_off;
+    st->swing_pct = 100.0 - st->stance_pct;
+    st->double_support_pct = 100.0 * (s->opp_foot_off + (s->foot_off - s->opp_foot_strike));
+    st->single_support_pct = 100.0 * (s->opp_foot_strike - s->opp_foot_off);
+    /* Quality over the joints used. */
+    size_t used = 0, nfill = 0, nnan = 0;
+    for (size_t i = 0; i < n; i++) {
+        const unsigned char *fl = c->filled + (a0 - first + i) * KIN_J;
+        const double *row = sag0 + i * KIN_J * 2;
+        for (int j = 0; j < KIN_J; j++) {
+            if (!c->present[j] || !kin_joint_used(j))
+                continue;
+            used++;
+            nfill += fl[j] != 0;
+            nnan += !isfinite(row[2 * j]);
+        }
+    }
+    s->quality.filled_fraction = used ? (double)nfill / (double)used : 0.0;
+    s->quality.nan_count = nnan;
+    if (nfill)
+        s->quality.flags |= GAIT_STRIDE_FILLED;
+    return GAIT_OK;
+}
+
+/* ---- the window ---------------------------------------------------------- */
+
+static int side_has_events(const kin_ctx *c, gait_side side)
+{
+    int hip = gait_joint_side(GAIT_JOINT_HIP_L, side);
+    int heel = gait_joint_side(GAIT_JOINT_HEEL_L, side);
+    int ank = gait_joint_side(GAIT_JOINT_ANKLE_L, side);
+    int toe = gait_joint_side(GAIT_JOINT_TOE_L, side);
+    return c->present[hip] && (c->present[heel] || c->present[ank]) && c->present[toe];
+}
+
+static int ev_cmp(const void *a, const void *b)
+{
+    const gait_kin_event *x = a, *y = b;
+    if (x->frame != y->frame)
+        return x->frame < y->frame ? -1 : 1;
+    if (x->side != y->side)
+        return (int)x->side - (int)y->side;
+    return (int)x->kind - (int)y->kind;
+}
+
+/* Insertion sort: small arrays, no allocation, stable. */
+void kin_sort_events(gait_kin_event *ev, size_t n)
+{
+    for (size_t i = 1; i < n; i++) {
+        gait_kin_event e = ev[i];
+        size_t k = i;
+        while (k > 0 && ev_cmp(&ev[k - 1], &e) > 0) {
+            ev[k] = ev[k - 1];
+            k--;
+        }
+        ev[k] = e;
+    }
+}
+
+static int segment_events_and_strides(kin_ctx *c, const kin_window *w, size_t s0, size_t s1,
+                                      kin_emit_fn emit, void *user)
+{
+    const size_t n = s1 - s0, hw = event_halfwidth(&c->o, c->rate);
+    const size_t first = w->first;
+    size_t ev_begin = c->n_ev;
+    gait_event_source src =
+        c->o.events == GAIT_EVENTS_VELOCITY ? GAIT_EVSRC_VELOCITY : GAIT_EVSRC_COORD;
+    double *sig = c->tmp, *vel = c->tmp + c->cap;
+    size_t idx[512];
+    for (int sd = 0; sd < 2; sd++) {
+        gait_side side = sd == 0 ? GAIT_SIDE_LEFT : GAIT_SIDE_RIGHT;
+        if (!side_has_events(c, side))
+            continue;
+        int heel = gait_joint_side(GAIT_JOINT_HEEL_L, side);
+        if (!c->present[heel])
+            heel = gait_joint_side(GAIT_JOINT_ANKLE_L, side);
+        int toe = gait_joint_side(GAIT_JOINT_TOE_L, side);
+        int pel = c->present[GAIT_JOINT_PELVIS] ? GAIT_JOINT_PELVIS
+                                                : gait_joint_side(GAIT_JOINT_HIP_L, side);
+        /* Zeni et al. 2008, coordinate method: heel strike at the maxima of
+         * x_heel - x_pelvis, toe off at the minima of x_toe - x_pelvis
+         * (x along progression). */
+        for (int kind = 0; kind < 2; kind++) {
+            int jt = kind == 0 ? heel : toe;
+            for (size_t i = 0; i < n; i++) {
+                const double *row = c->sag + (s0 + i) * KIN_J * 2;
+                sig[i] = row[2 * jt] - row[2 * pel];
+            }
+            int sign = kind == 0 ? 1 : -1;
+            size_t m = c->o.events == GAIT_EVENTS_VELOCITY
+                           ? zero_cross(sig, n, hw, sign, idx, 512, vel)
+                           : extrema(sig, n, hw, sign, idx, 512);
+            for (size_t q = 0; q < m; q++) {
+                size_t a = first + s0 + idx[q];
+                add_event(c, kind == 0 ? GAIT_EVENT_HEEL_STRIKE : GAIT_EVENT_TOE_OFF, side, a,
+                          frame_time(w, c->rate, a), src);
+            }
+        }
+    }
+    gait_kin_event *ev = c->ev + ev_begin;
+    size_t nev = c->n_ev - ev_begin;
+    kin_sort_events(ev, nev);
+    if (!emit)
+        return GAIT_OK;
+    return kin_pair_strides(c, w, ev, nev, src, emit, user);
+}
+
+int kin_pair_strides(kin_ctx *c, const kin_window *w, const gait_kin_event *ev, size_t nev,
+                     gait_event_source src, kin_emit_fn emit, void *user)
+{
+    /* Strides: consecutive strikes of one side, within the plausible
+     * duration. */
+    size_t lo = (size_t)ceil(c->o.min_stride_s * c->rate);
+    size_t hi = (size_t)floor(c->o.max_stride_s * c->rate);
+    for (size_t i = 0; i < nev; i++) {
+        if (ev[i].kind != GAIT_EVENT_HEEL_STRIKE)
+            continue;
+        size_t k = i + 1;
+        while (k < nev && !(ev[k].kind == GAIT_EVENT_HEEL_STRIKE && ev[k].side == ev[i].side))
+            k++;
+        if (k >= nev)
+            continue;
+        size_t d = ev[k].frame - ev[i].frame;
+        if (d < lo || d > hi || ev[i].frame < w->first || ev[k].frame >= w->first + w->n)
+            continue;
+        int rc = build_stride(c, w, ev[i].side, ev[i].frame, ev[k].frame, ev, nev, src);
+        if (rc == GAIT_OK)
+            rc = emit(user, c->stride);
+        if (rc < 0)
+            return rc;
+    }
+    return GAIT_OK;
+}
+
+int kin_analyse(kin_ctx *c, const kin_window *w, kin_emit_fn emit, void *user, gait_error *err)
+{
+    const size_t n = w->n, first = w->first;
+    if (n > c->cap)
+        return gait_error_set(err, GAIT_ERANGE, "kinematics: window of %zu frames over %zu", n,
+                              c->cap);
+    c->n_ev = 0;
+    c->n_filled = c->n_nan = 0;
+    /* Joints present in the window (a joint never valid is absent). */
+    memset(c->present, 0, sizeof c->present);
+    for (size_t a = first; a < first + n; a++) {
+        const double *row = kin_src_at(w->src, a);
+        for (int j = 0; j < KIN_J; j++)
+            if (!c->present[j] && isfinite(row[3 * j]) && isfinite(row[3 * j + 1]) &&
+                isfinite(row[3 * j + 2]))
+                c->present[j] = 1;
+    }
+    if (w->frame) {
+        c->frame = *w->frame;
+    } else {
+        kin_stats own;
+        const kin_stats *st = w->stats;
+        if (!st) {
+            kin_stats_range(&own, w->src, first, n, c->rate);
+            st = &own;
+        }
+        int rc = kin_frame_from_stats(st, c->o.up_axis, c->o.up_sign, &c->frame, err);
+        if (rc != GAIT_OK)
+            return rc;
+    }
+    /* Lab coordinates of the window, NaN where invalid (filled[] marks the
+     * missing samples; cleared below for those that stay missing). */
+    for (size_t i = 0; i < n; i++) {
+        const double *row = kin_src_at(w->src, first + i);
+        double *o = c->lab + i * KIN_J * 3;
+        unsigned char *fl = c->filled + i * KIN_J;
+        for (int j = 0; j < KIN_J; j++) {
+            const double *p = row + 3 * j;
+            int ok = isfinite(p[0]) && isfinite(p[1]) && isfinite(p[2]);
+            for (int k = 0; k < 3; k++)
+                o[3 * j + k] = ok ? p[k] : NAN;
+            fl[j] = (unsigned char)!ok;
+        }
+    }
+    /* Tracker jumps: a pelvis displacement beyond the plausible splits the
+     * window (brk[i] = 1: frame i starts a new run). */
+    unsigned char *brk = c->ok;
+    {
+        const double jump = kin_jump_limit(c->rate);
+        const double *prev = NULL;
+        for (size_t i = 0; i < n; i++) {
+            const double *p = c->lab + (i * KIN_J + GAIT_JOINT_PELVIS) * 3;
+            brk[i] = 0;
+            if (!isfinite(p[0]))
+                continue;
+            if (prev) {
+                double d0 = p[0] - prev[0], d1 = p[1] - prev[1], d2 = p[2] - prev[2];
+                if (d0 * d0 + d1 * d1 + d2 * d2 > jump * jump)
+                    brk[i] = 1;
+            }
+            prev = p;
+        }
+    }
+    /* Fill and filter each coordinate, each run between jumps and each run
+     * of finite samples in it on its own. */
+    for (int j = 0; j < KIN_J; j++) {
+        if (!c->present[j])
+            continue;
+        for (int k = 0; k < 3; k++) {
+            double *x = c->lab + 3 * j + k;
+            size_t b0 = 0;
+            while (b0 < n) {
+                size_t b1 = b0 + 1;
+                while (b1 < n && !brk[b1])
+                    b1++;
+                double *xb = x + b0 * KIN_J * 3;
+                size_t nb = b1 - b0;
+                gait_fill_gaps(xb, nb, KIN_J * 3, c->o.max_gap_frames, NULL);
+                size_t i = 0;
+                while (c->filter_on && i < nb) {
+                    while (i < nb && !isfinite(xb[i * KIN_J * 3]))
+                        i++;
+                    size_t r0 = i;
+                    while (i < nb && isfinite(xb[i * KIN_J * 3]))
+                        i++;
+                    if (i - r0 >= 3)
+                        kin_filtfilt_run(&c->filt, xb + r0 * KIN_J * 3, i - r0, KIN_J * 3,
+                                         c->work);
+                }
+                b0 = b1;
+            }
+        }
+    }
+    /* Local heading: the horizontal displacement of the filtered pelvis over
+     * +-h (half a typical stride, so that the lateral sway of a stride
+     * cancels), within the run; the frame's own estimate (treadmill: the
+     * feet) when the pelvis moved less than 0.1 m. Local, so that a window
+     * and the whole trial give the same heading wherever the window holds
+     * +-h around the frame; curved walks follow. */
+    const gait_sagittal_frame *F = &c->frame;
+    {
+        size_t h = c->heading_h;
+        size_t r0 = 0;
+        for (size_t i = 0; i < n; i++) {
+            if (brk[i])
+                r0 = i;
+            size_t r1 = i + 1;
+            while (r1 < n && !brk[r1] && r1 <= i + h)
+                r1++;
+            size_t ia = i > r0 + h ? i - h : r0, ib = r1 - 1;
+            double *fw = c->fwd + 3 * i;
+            memcpy(fw, F->forward, 3 * sizeof *fw);
+            /* nearest valid pelvis samples inside [ia, ib] */
+            while (ia < i && !isfinite(c->lab[(ia * KIN_J + GAIT_JOINT_PELVIS) * 3]))
+                ia++;
+            while (ib > i && !isfinite(c->lab[(ib * KIN_J + GAIT_JOINT_PELVIS) * 3]))
+                ib--;
+            const double *pa = c->lab + (ia * KIN_J + GAIT_JOINT_PELVIS) * 3;
+            const double *pb = c->lab + (ib * KIN_J + GAIT_JOINT_PELVIS) * 3;
+            if (F->treadmill || ib <= ia || !isfinite(pa[0]) || !isfinite(pb[0]))
+                continue;
+            double d[3] = {pb[0] - pa[0], pb[1] - pa[1], pb[2] - pa[2]};
+            double du = d[0] * F->up[0] + d[1] * F->up[1] + d[2] * F->up[2];
+            for (int k = 0; k < 3; k++)
+                d[k] -= du * F->up[k];
+            double nd = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+            if (nd < 0.1)
+                continue;
+            for (int k = 0; k < 3; k++)
+                fw[k] = d[k] / nd;
+        }
+    }
+    for (size_t i = 0; i < n; i++) {
+        const double *row = c->lab + i * KIN_J * 3;
+        const double *fw = c->fwd + 3 * i;
+        double *o = c->sag + i * KIN_J * 2;
+        for (int j = 0; j < KIN_J; j++) {
+            const double *p = row + 3 * j;
+            o[2 * j] = p[0] * fw[0] + p[1] * fw[1] + p[2] * fw[2];
+            o[2 * j + 1] = p[0] * F->up[0] + p[1] * F->up[1] + p[2] * F->up[2];
+        }
+    }
+    /* Filled flags, counts, essential validity per frame, floor. */
+    double fl_min = INFINITY;
+    for (size_t i = 0; i < n; i++) {
+        double *o = c->sag + i * KIN_J * 2;
+        unsigned char *fl = c->filled + i * KIN_J;
+        int ok = 1;
+        for (int j = 0; j < KIN_J; j++) {
+            int fin = isfinite(o[2 * j]) && isfinite(o[2 * j + 1]);
+            if (fl[j] && !fin)
+                fl[j] = 0; /* still missing, not filled */
+            if (!c->present[j] || !kin_joint_used(j))
+                continue;
+            c->n_filled += fl[j];
+            c->n_nan += !fin;
+            if (!fin && j != GAIT_JOINT_NECK)
+                ok = 0;
+            if (fin && kin_is_foot(j) && o[2 * j + 1] < fl_min)
+                fl_min = o[2 * j + 1];
+        }
+        /* a jump ends the segment before it: frame i is not usable as the
+         * continuation of i - 1 (kept as a break: ok = 0 at i) */
+        c->ok[i] = (unsigned char)(ok && !brk[i]);
+    }
+    if (!w->frame)
+        c->frame.floor_up = isfinite(fl_min) ? fl_min : 0.0;
+    double floor_up = c->frame.floor_up;
+    for (size_t i = 0; i < n; i++) {
+        double *o = c->sag + i * KIN_J * 2;
+        for (int j = 0; j < KIN_J; j++)
+            o[2 * j + 1] -= floor_up;
+    }
+    /* Segments of essential validity; events and strides in each. */
+    size_t i = 0;
+    while (i < n) {
+        while (i < n && !c->ok[i])
+            i++;
+        size_t s0 = i;
+        while (i < n && c->ok[i])
+            i++;
+        if (i > s0) {
+            int rc = segment_events_and_strides(c, w, s0, i, emit, user);
+            if (rc < 0)
+                return gait_error_set(err, rc, "kinematics: stride output failed at frame %zu",
+                                      first + s0);
+        }
+    }
+    return GAIT_OK;
+}
+
+/* ---- summary --------------------------------------------------------------- */
+
+int gait_spatiotemporal_summarise(const gait_stride *strides, size_t n,
+                                  gait_spatiotemporal_summary *out, gait_error *err)
+{
+    if (!out || (n && !strides))
+        return gait_error_set(err, GAIT_EINVAL, "spatiotemporal summary: NULL argument");
+    gait_spatiotemporal_summary S;
+    memset(&S, 0, sizeof S);
+    enum { NF = sizeof(gait_spatiotemporal) / sizeof(double) };
+    double sum[2][NF], cnt[2][NF];
+    memset(sum, 0, sizeof sum);
+    memset(cnt, 0, sizeof cnt);
+    double sp = 0, cad = 0;
+    size_t nall = 0;
+    for (size_t i = 0; i < n; i++) {
+        int s = strides[i].side == GAIT_SIDE_RIGHT;
+        const double *v = (const double *)&strides[i].st;
+        S.n_strides[s]++;
+        for (size_t k = 0; k < NF; k++)
+            if (isfinite(v[k])) {
+                sum[s][k] += v[k];
+                cnt[s][k] += 1;
+            }
+        if (isfinite(strides[i].st.speed_m_s) && isfinite(strides[i].st.cadence_steps_min)) {
+            sp += strides[i].st.speed_m_s;
+            cad += strides[i].st.cadence_steps_min;
+            nall++;
+        }
+    }
+    for (int s = 0; s < 2; s++) {
+        double *m = (double *)&S.side[s];
+        for (size_t k = 0; k < NF; k++)
+            m[k] = cnt[s][k] > 0 ? sum[s][k] / cnt[s][k] : NAN;
+    }
+    S.speed_m_s = nall ? sp / (double)nall : NAN;
+    S.cadence_steps_min = nall ? cad / (double)nall : NAN;
+    /* Symmetry index SI = 100 (L - R) / (0.5 (L + R)) (Robinson 1987). */
+#define SYM(field) (100.0 * (S.side[0].field - S.side[1].field) / \
+                    (0.5 * (S.side[0].field + S.side[1].field)))
+    S.symmetry_step_length_pct = SYM(step_length_m);
+    S.symmetry_stance_pct = SYM(stance_pct);
+    S.symmetry_stride_time_pct = SYM(stride_time_s);
+#undef SYM
+    *out = S;
+    return GAIT_OK;
+}

@@ -1,0 +1,608 @@
+/* Canonical joints from the marker sets we meet; names; options. */
+#include <ctype.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "gait/kin.h"
+#include "kin/kin_internal.h"
+
+static const char *const joint_names[GAIT_JOINT_COUNT] = {
+    "pelvis", "neck",
+    "hip_l", "knee_l", "ankle_l", "heel_l", "toe_l", "shoulder_l",
+    "hip_r", "knee_r", "ankle_r", "heel_r", "toe_r", "shoulder_r"};
+
+const char *gait_kin_joint_name(int joint)
+{
+    return (joint >= 0 && joint < GAIT_JOINT_COUNT) ? joint_names[joint] : NULL;
+}
+
+int gait_joint_side(int left_joint, gait_side side)
+{
+    if (left_joint < GAIT_JOINT_HIP_L || left_joint > GAIT_JOINT_SHOULDER_L)
+        return left_joint;
+    return side == GAIT_SIDE_RIGHT ? left_joint + GAIT_JOINT_SIDE_OFFSET : left_joint;
+}
+
+const char *gait_markerset_name(gait_markerset m)
+{
+    switch (m) {
+    case GAIT_MARKERSET_PIG: return "pig";
+    case GAIT_MARKERSET_WINTER: return "winter";
+    case GAIT_MARKERSET_OPENSIM: return "opensim";
+    case GAIT_MARKERSET_KINECT: return "kinect";
+    case GAIT_MARKERSET_CANONICAL: return "canonical";
+    case GAIT_MARKERSET_UNKNOWN: break;
+    }
+    return "unknown";
+}
+
+void gait_kin_options_default(gait_kin_options *o)
+{
+    if (!o)
+        return;
+    memset(o, 0, sizeof *o);
+    o->cutoff_hz = 6.0;
+    o->max_gap_frames = 10;
+    o->resample_hz = 0.0;
+    o->events = GAIT_EVENTS_AUTO;
+    o->force_threshold_n = 20.0;
+    o->up_axis = -1;
+    o->up_sign = 0;
+    o->hjc = GAIT_HJC_AUTO;
+    for (int s = 0; s < 2; s++) {
+        o->leg_length_m[s] = NAN;
+        o->knee_width_m[s] = NAN;
+        o->ankle_width_m[s] = NAN;
+    }
+    o->marker_radius_m = 0.007;
+    o->foot_offset_deg = 0.0;
+    o->min_stride_s = 0.6;
+    o->max_stride_s = 2.5;
+}
+
+int gait_kin_joints_create(gait_kin_joints **out, size_t n_frames, double rate_hz, gait_error *err)
+{
+    if (!out || !(rate_hz > 0.0))
+        return gait_error_set(err, GAIT_EINVAL, "kin joints: NULL output or rate %g Hz", rate_hz);
+    if (n_frames > GAIT_TRIAL_MAX_FRAMES)
+        return gait_error_set(err, GAIT_ERANGE, "kin joints: %zu frames over the cap %u",
+                              n_frames, GAIT_TRIAL_MAX_FRAMES);
+    gait_kin_joints *j = calloc(1, sizeof *j);
+    double *xyz = malloc((n_frames ? n_frames : 1) * KIN_J * 3 * sizeof *xyz);
+    if (!j || !xyz) {
+        free(j);
+        free(xyz);
+        return gait_error_set(err, GAIT_ENOMEM, "kin joints: no memory for %zu frames", n_frames);
+    }
+    for (size_t i = 0; i < n_frames * KIN_J * 3; i++)
+        xyz[i] = NAN;
+    j->n_frames = n_frames;
+    j->rate_hz = rate_hz;
+    j->up_axis = -1;
+    j->xyz = xyz;
+    *out = j;
+    return GAIT_OK;
+}
+
+void gait_kin_joints_free(gait_kin_joints *j)
+{
+    if (!j)
+        return;
+    free(j->xyz);
+    free(j);
+}
+
+void gait_kin_joints_frame(const gait_kin_joints *j, size_t f, gait_kin_frame *out)
+{
+    out->time_s = j->start_time_s + (double)f / j->rate_hz;
+    out->valid = 0;
+    const double *p = j->xyz + f * KIN_J * 3;
+    for (int k = 0; k < KIN_J; k++) {
+        out->xyz[k][0] = p[3 * k];
+        out->xyz[k][1] = p[3 * k + 1];
+        out->xyz[k][2] = p[3 * k + 2];
+        if (isfinite(p[3 * k]) && isfinite(p[3 * k + 1]) && isfinite(p[3 * k + 2]))
+            out->valid |= 1u << k;
+    }
+}
+
+/* ---- label lookup ---------------------------------------------------- */
+
+/* Normalised label: the part after a subject prefix "Bob:", lower case,
+ * letters and digits only ("R.Thigh.Upper" -> "rthighupper"). */
+static void norm_label(const char *in, char *out, size_t cap)
+{
+    const char *c = strrchr(in, ':');
+    if (c)
+        in = c + 1;
+    size_t k = 0;
+    for (; *in && k + 1 < cap; in++)
+        if (isalnum((unsigned char)*in))
+            out[k++] = (char)tolower((unsigned char)*in);
+    out[k] = '\0';
+}
+
+typedef struct labels {
+    size_t n;
+    char (*norm)[GAIT_LABEL_MAX];
+} labels;
+
+static int labels_load(const gait_trial *t, labels *L)
+{
+    L->n = gait_trial_n_points(t);
+    L->norm = calloc(L->n ? L->n : 1, sizeof *L->norm);
+    if (!L->norm)
+        return GAIT_ENOMEM;
+    for (size_t i = 0; i < L->n; i++) {
+        const char *s = gait_trial_label(t, i);
+        norm_label(s ? s : "", L->norm[i], GAIT_LABEL_MAX);
+    }
+    return GAIT_OK;
+}
+
+/* Index of the first label among a '|'-separated list of normalised
+ * aliases, -1 when none is present. */
+static int find_any(const labels *L, const char *aliases)
+{
+    char want[GAIT_LABEL_MAX];
+    const char *p = aliases;
+    while (*p) {
+        size_t k = 0;
+        while (*p && *p != '|' && k + 1 < sizeof want)
+            want[k++] = *p++;
+        want[k] = '\0';
+        if (*p == '|')
+            p++;
+        for (size_t i = 0; i < L->n; i++)
+            if (strcmp(L->norm[i], want) == 0)
+                return (int)i;
+    }
+    return -1;
+}
+
+/* ---- marker set tables ------------------------------------------------ */
+
+/* Point aliases per canonical joint for the sets where a joint is one
+ * point (Kinect, Winter, canonical); NULL when the set lacks the joint. */
+static const char *const kinect_map[GAIT_JOINT_COUNT] = {
+    "spinebase", "neck",
+    "hipl|hipleft", "kneel|kneeleft", "anklel|ankleleft", NULL, "footl|footleft",
+    "shoulderl|shoulderleft|shouldl",
+    "hipr|hipright", "kneer|kneeright", "ankler|ankleright", NULL, "footr|footright",
+    "shoulderr|shoulderright|shouldr"};
+
+static const char *const winter_map[GAIT_JOINT_COUNT] = {
+    "righthip", "ribcage",
+    NULL, NULL, NULL, NULL, NULL, NULL,
+    "righthip", "rightknee", "rightankle", "rightheel", "righttoe", NULL};
+
+static int has_all(const labels *L, const char *const *list, size_t n)
+{
+    for (size_t i = 0; i < n; i++)
+        if (find_any(L, list[i]) < 0)
+            return 0;
+    return 1;
+}
+
+static const char *const pig_req[] = {"lasi", "rasi", "lkne", "rkne", "lank", "rank"};
+static const char *const osim_req[] = {"rasis", "lasis", "vsacral", "rheel", "lheel", "rtoetip",
+                                       "ltoetip", "rshankupper", "lshankupper"};
+static const char *const kinect_req[] = {"hipl|hipleft", "kneel|kneeleft", "anklel|ankleleft",
+                                         "hipr|hipright", "kneer|kneeright", "ankler|ankleright",
+                                         "spinebase"};
+static const char *const winter_req[] = {"righthip", "rightknee", "rightankle", "rightheel",
+                                         "righttoe"};
+
+static gait_markerset detect(const labels *L)
+{
+    /* canonical names: "pelvis" plus the leg joints ("hip_l" normalises
+     * like Kinect's "HipL", so "pelvis" tells them apart) */
+    int canon = find_any(L, "pelvis") >= 0;
+    for (int j = GAIT_JOINT_HIP_L; j <= GAIT_JOINT_ANKLE_R; j++) {
+        char nm[GAIT_LABEL_MAX];
+        norm_label(joint_names[j], nm, sizeof nm);
+        if (j == GAIT_JOINT_SHOULDER_L || j == GAIT_JOINT_HEEL_L || j == GAIT_JOINT_TOE_L)
+            continue;
+        if (find_any(L, nm) < 0)
+            canon = 0;
+    }
+    if (canon)
+        return GAIT_MARKERSET_CANONICAL;
+    if (has_all(L, pig_req, sizeof pig_req / sizeof *pig_req))
+        return GAIT_MARKERSET_PIG;
+    if (has_all(L, osim_req, sizeof osim_req / sizeof *osim_req))
+        return GAIT_MARKERSET_OPENSIM;
+    if (has_all(L, kinect_req, sizeof kinect_req / sizeof *kinect_req))
+        return GAIT_MARKERSET_KINECT;
+    if (has_all(L, winter_req, sizeof winter_req / sizeof *winter_req))
+        return GAIT_MARKERSET_WINTER;
+    return GAIT_MARKERSET_UNKNOWN;
+}
+
+gait_markerset gait_markerset_detect(const gait_trial *t)
+{
+    labels L;
+    if (!t || labels_load(t, &L) != GAIT_OK)
+        return GAIT_MARKERSET_UNKNOWN;
+    gait_markerset m = detect(&L);
+    free(L.norm);
+    return m;
+}
+
+/* ---- small vector helpers -------------------------------------------- */
+
+static int fin3(const double *p)
+{
+    return p && isfinite(p[0]) && isfinite(p[1]) && isfinite(p[2]);
+}
+static void sub3(const double *a, const double *b, double *r)
+{
+    r[0] = a[0] - b[0];
+    r[1] = a[1] - b[1];
+    r[2] = a[2] - b[2];
+}
+static double dot3(const double *a, const double *b)
+{
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+}
+static void cross3(const double *a, const double *b, double *r)
+{
+    r[0] = a[1] * b[2] - a[2] * b[1];
+    r[1] = a[2] * b[0] - a[0] * b[2];
+    r[2] = a[0] * b[1] - a[1] * b[0];
+}
+static int unit3(double *a)
+{
+    double n = sqrt(dot3(a, a));
+    if (!(n > 1e-12))
+        return -1;
+    a[0] /= n;
+    a[1] /= n;
+    a[2] /= n;
+    return 0;
+}
+static void set_nan3(double *p)
+{
+    p[0] = p[1] = p[2] = NAN;
+}
+static void mid3(const double *a, const double *b, double *r)
+{
+    if (!fin3(a) || !fin3(b)) {
+        set_nan3(r);
+        return;
+    }
+    r[0] = 0.5 * (a[0] + b[0]);
+    r[1] = 0.5 * (a[1] + b[1]);
+    r[2] = 0.5 * (a[2] + b[2]);
+}
+
+/* Point sample scaled to metres (the trial holds metres already). */
+static const double *pt(const gait_trial *t, int idx, size_t f)
+{
+    return idx < 0 ? NULL : gait_trial_point(t, f, (size_t)idx);
+}
+
+/* ---- pelvis-based sets (Plug-in Gait, OpenSim) ----------------------- */
+
+typedef struct pelvis_ids {
+    int lasi, rasi, lpsi, rpsi, sacr;
+} pelvis_ids;
+
+/* Pelvis frame (Plug-in Gait / ISB): origin mid-ASIS, y to the left
+ * (RASI -> LASI), x forward (from the PSIS midpoint or SACR, made
+ * orthogonal to y), z = x X y up. Returns -1 when markers are missing. */
+static int pelvis_frame(const gait_trial *t, const pelvis_ids *id, size_t f, double O[3],
+                        double ex[3], double ey[3], double ez[3], double *pw, double *pd)
+{
+    const double *la = pt(t, id->lasi, f), *ra = pt(t, id->rasi, f);
+    double back[3];
+    if (!fin3(la) || !fin3(ra))
+        return -1;
+    const double *lp = pt(t, id->lpsi, f), *rp = pt(t, id->rpsi, f), *sc = pt(t, id->sacr, f);
+    if (fin3(lp) && fin3(rp))
+        mid3(lp, rp, back);
+    else if (fin3(sc))
+        memcpy(back, sc, sizeof back);
+    else
+        return -1;
+    mid3(la, ra, O);
+    sub3(la, ra, ey);
+    *pw = sqrt(dot3(ey, ey));
+    if (unit3(ey) != 0)
+        return -1;
+    double v[3];
+    sub3(O, back, v);
+    *pd = sqrt(dot3(v, v));
+    double d = dot3(v, ey);
+    for (int k = 0; k < 3; k++)
+        ex[k] = v[k] - d * ey[k];
+    if (unit3(ex) != 0)
+        return -1;
+    cross3(ex, ey, ez);
+    return 0;
+}
+
+/* Hip joint centres in the pelvis frame (x forward, y left, z up), metres.
+ *
+ * Harrington et al. 2007 (ISB frame x anterior, y superior, z right; mm):
+ *   x = -0.24 PD - 9.9,  y = -0.30 PW - 10.9,  z = +-(0.33 PW + 7.3)
+ * with PW the inter-ASIS distance and PD the mid-ASIS to mid-PSIS depth.
+ *
+ * Davis et al. 1991 (Plug-in Gait): with leg length L, C = 0.115 L - 0.0153,
+ * theta = 0.5 rad, beta = 0.314 rad, xdis = 0.1288 L - 0.04856 (ASIS to
+ * trochanter), mr the marker radius, aa = PW / 2:
+ *   x = C cos(theta) sin(beta) - (xdis + mr) cos(beta)
+ *   y = -(C sin(theta) - aa)   (left hip; negated for the right)
+ *   z = -C cos(theta) cos(beta) - (xdis + mr) sin(beta) */
+static void hjc_local(int harrington, double pw, double pd, double leg, double mr, int left,
+                      double out[3])
+{
+    if (harrington) {
+        double PW = pw * 1000.0, PD = pd * 1000.0;
+        out[0] = (-0.24 * PD - 9.9) / 1000.0;
+        out[1] = (left ? 1.0 : -1.0) * (0.33 * PW + 7.3) / 1000.0;
+        out[2] = (-0.30 * PW - 10.9) / 1000.0;
+    } else {
+        const double th = 0.5, be = 0.314;
+        double C = 0.115 * leg - 0.0153;
+        double xdis = 0.1288 * leg - 0.04856;
+        double aa = 0.5 * pw;
+        out[0] = C * cos(th) * sin(be) - (xdis + mr) * cos(be);
+        out[1] = (left ? 1.0 : -1.0) * (aa - C * sin(th));
+        out[2] = -C * cos(th) * cos(be) - (xdis + mr) * sin(be);
+    }
+}
+
+/* Medial offset of a lateral marker (knee, ankle) by half the joint width
+ * plus the marker radius, along the pelvis lateral axis towards the
+ * midline: the medial direction of the shank axis is close to it in gait. */
+static void medial_offset(double *p, const double ey[3], int left, double width, double mr)
+{
+    if (!isfinite(width) || !fin3(p))
+        return;
+    double d = 0.5 * width + mr;
+    double s = left ? -1.0 : 1.0; /* left leg: towards -y (right) */
+    for (int k = 0; k < 3; k++)
+        p[k] += s * d * ey[k];
+}
+
+/* Mean distance between two points over the frames where both are valid. */
+static double mean_dist(const gait_trial *t, int a, int b, size_t n)
+{
+    double s = 0.0;
+    size_t m = 0;
+    for (size_t f = 0; f < n; f++) {
+        const double *p = pt(t, a, f), *q = pt(t, b, f);
+        if (!fin3(p) || !fin3(q))
+            continue;
+        double v[3];
+        sub3(p, q, v);
+        s += sqrt(dot3(v, v));
+        m++;
+    }
+    return m ? s / (double)m : NAN;
+}
+
+typedef struct leg_ids {
+    int knee, ankle, heel, toe, shoulder; /* markers; toe may be a midpoint pair */
+    int toe2;                             /* second toe marker to average, -1 */
+} leg_ids;
+
+static int fill_pelvis_set(const gait_trial *t, const labels *L, gait_markerset ms,
+                           const gait_kin_options *o, gait_kin_joints *J, gait_error *err)
+{
+    pelvis_ids id;
+    leg_ids leg[2];
+    int c7 = -1, lsho, rsho;
+    if (ms == GAIT_MARKERSET_PIG) {
+        id.lasi = find_any(L, "lasi");
+        id.rasi = find_any(L, "rasi");
+        id.lpsi = find_any(L, "lpsi");
+        id.rpsi = find_any(L, "rpsi");
+        id.sacr = find_any(L, "sacr|sacrum|vsac");
+        leg[0] = (leg_ids){find_any(L, "lkne"), find_any(L, "lank"), find_any(L, "lhee"),
+                           find_any(L, "ltoe"), -1, -1};
+        leg[1] = (leg_ids){find_any(L, "rkne"), find_any(L, "rank"), find_any(L, "rhee"),
+                           find_any(L, "rtoe"), -1, -1};
+        c7 = find_any(L, "c7");
+        lsho = find_any(L, "lsho");
+        rsho = find_any(L, "rsho");
+    } else {
+        /* OpenSim subject01: no knee or ankle markers in the walking trial;
+         * the knee is estimated as the Shank.Upper marker (just below the
+         * joint line, lateral) and the ankle as the midpoint of the heel
+         * and the lateral midfoot markers raised by nothing: both are
+         * approximations flagged by the set name (see the report). */
+        id.lasi = find_any(L, "lasis");
+        id.rasi = find_any(L, "rasis");
+        id.lpsi = find_any(L, "lpsis");
+        id.rpsi = find_any(L, "rpsis");
+        id.sacr = find_any(L, "vsacral|sacral|vsac");
+        leg[0] = (leg_ids){find_any(L, "lshankupper"), find_any(L, "lmidfootlat"),
+                           find_any(L, "lheel"), find_any(L, "ltoetip"), -1, -1};
+        leg[1] = (leg_ids){find_any(L, "rshankupper"), find_any(L, "rmidfootlat"),
+                           find_any(L, "rheel"), find_any(L, "rtoetip"), -1, -1};
+        lsho = find_any(L, "lacromium|lacromion");
+        rsho = find_any(L, "racromium|racromion");
+    }
+    leg[0].shoulder = lsho;
+    leg[1].shoulder = rsho;
+    int have_back = (id.lpsi >= 0 && id.rpsi >= 0) || id.sacr >= 0;
+    int harrington;
+    if (o->hjc == GAIT_HJC_HARRINGTON) {
+        if (!have_back)
+            return gait_error_set(err, GAIT_ENOTFOUND,
+                                  "%s: Harrington hip centre needs LPSI/RPSI or SACR",
+                                  gait_trial_name(t));
+        harrington = 1;
+    } else if (o->hjc == GAIT_HJC_DAVIS) {
+        harrington = 0;
+    } else {
+        harrington = have_back;
+    }
+    if (!have_back)
+        return gait_error_set(err, GAIT_ENOTFOUND,
+                              "%s: the pelvis frame needs LPSI/RPSI or SACR markers",
+                              gait_trial_name(t));
+    size_t n = J->n_frames;
+    double legl[2];
+    for (int s = 0; s < 2; s++) {
+        legl[s] = o->leg_length_m[s];
+        if (!isfinite(legl[s])) {
+            /* Leg length stands in as the mean ASIS-to-ankle-marker
+             * distance over the trial (the clinical ASIS-malleolus
+             * measure), for Davis only. */
+            legl[s] = mean_dist(t, s == 0 ? id.lasi : id.rasi, leg[s].ankle, n);
+        }
+    }
+    for (int s = 0; s < 2; s++)
+        J->present[gait_joint_side(GAIT_JOINT_HIP_L, s == 0 ? GAIT_SIDE_LEFT : GAIT_SIDE_RIGHT)] = 1;
+    J->present[GAIT_JOINT_PELVIS] = 1;
+    for (size_t f = 0; f < n; f++) {
+        double *row = J->xyz + f * KIN_J * 3;
+        double O[3], ex[3], ey[3], ez[3], pw, pd;
+        int okp = pelvis_frame(t, &id, f, O, ex, ey, ez, &pw, &pd) == 0;
+        for (int s = 0; s < 2; s++) {
+            int left = s == 0;
+            gait_side side = left ? GAIT_SIDE_LEFT : GAIT_SIDE_RIGHT;
+            double *hip = row + 3 * gait_joint_side(GAIT_JOINT_HIP_L, side);
+            if (okp && (harrington || isfinite(legl[s]))) {
+                double h[3];
+                hjc_local(harrington, pw, pd, legl[s], o->marker_radius_m, left, h);
+                for (int k = 0; k < 3; k++)
+                    hip[k] = O[k] + h[0] * ex[k] + h[1] * ey[k] + h[2] * ez[k];
+            } else {
+                set_nan3(hip);
+            }
+            const int ids[5] = {leg[s].knee, leg[s].ankle, leg[s].heel, leg[s].toe,
+                                leg[s].shoulder};
+            const int js[5] = {GAIT_JOINT_KNEE_L, GAIT_JOINT_ANKLE_L, GAIT_JOINT_HEEL_L,
+                               GAIT_JOINT_TOE_L, GAIT_JOINT_SHOULDER_L};
+            for (int q = 0; q < 5; q++) {
+                double *dst = row + 3 * gait_joint_side(js[q], side);
+                const double *src = pt(t, ids[q], f);
+                if (fin3(src))
+                    memcpy(dst, src, 3 * sizeof *dst);
+                else
+                    set_nan3(dst);
+            }
+            if (okp && ms == GAIT_MARKERSET_PIG) {
+                medial_offset(row + 3 * gait_joint_side(GAIT_JOINT_KNEE_L, side), ey, left,
+                              o->knee_width_m[s], o->marker_radius_m);
+                medial_offset(row + 3 * gait_joint_side(GAIT_JOINT_ANKLE_L, side), ey, left,
+                              o->ankle_width_m[s], o->marker_radius_m);
+            }
+        }
+        mid3(row + 3 * GAIT_JOINT_HIP_L, row + 3 * GAIT_JOINT_HIP_R, row + 3 * GAIT_JOINT_PELVIS);
+        const double *c = pt(t, c7, f);
+        if (fin3(c))
+            memcpy(row + 3 * GAIT_JOINT_NECK, c, 3 * sizeof(double));
+        else
+            mid3(row + 3 * GAIT_JOINT_SHOULDER_L, row + 3 * GAIT_JOINT_SHOULDER_R,
+                 row + 3 * GAIT_JOINT_NECK);
+    }
+    const int jl[5] = {GAIT_JOINT_KNEE_L, GAIT_JOINT_ANKLE_L, GAIT_JOINT_HEEL_L, GAIT_JOINT_TOE_L,
+                       GAIT_JOINT_SHOULDER_L};
+    for (int s = 0; s < 2; s++) {
+        const int ids[5] = {leg[s].knee, leg[s].ankle, leg[s].heel, leg[s].toe, leg[s].shoulder};
+        for (int q = 0; q < 5; q++)
+            if (ids[q] >= 0)
+                J->present[gait_joint_side(jl[q], s == 0 ? GAIT_SIDE_LEFT : GAIT_SIDE_RIGHT)] = 1;
+    }
+    J->present[GAIT_JOINT_NECK] = (c7 >= 0) || (lsho >= 0 && rsho >= 0);
+    return GAIT_OK;
+}
+
+static int fill_point_set(const gait_trial *t, const labels *L, const char *const *map,
+                          gait_kin_joints *J)
+{
+    int idx[GAIT_JOINT_COUNT];
+    for (int k = 0; k < KIN_J; k++) {
+        idx[k] = map[k] ? find_any(L, map[k]) : -1;
+        J->present[k] = idx[k] >= 0;
+    }
+    for (size_t f = 0; f < J->n_frames; f++) {
+        double *row = J->xyz + f * KIN_J * 3;
+        for (int k = 0; k < KIN_J; k++) {
+            const double *p = pt(t, idx[k], f);
+            if (fin3(p))
+                memcpy(row + 3 * k, p, 3 * sizeof(double));
+            else
+                set_nan3(row + 3 * k);
+        }
+    }
+    return GAIT_OK;
+}
+
+int gait_kin_joints_from_trial(const gait_trial *t, const gait_kin_options *o,
+                               gait_kin_joints **out, gait_error *err)
+{
+    gait_kin_options def;
+    if (!t || !out)
+        return gait_error_set(err, GAIT_EINVAL, "kin joints: NULL trial or output");
+    if (!o) {
+        gait_kin_options_default(&def);
+        o = &def;
+    }
+    labels L;
+    if (labels_load(t, &L) != GAIT_OK)
+        return gait_error_set(err, GAIT_ENOMEM, "kin joints: no memory for labels");
+    gait_markerset ms = detect(&L);
+    const char *name = gait_trial_name(t) ? gait_trial_name(t) : "trial";
+    if (ms == GAIT_MARKERSET_UNKNOWN) {
+        free(L.norm);
+        return gait_error_set(err, GAIT_ENOTFOUND,
+                              "%s: no known marker set among %zu point labels (need Plug-in "
+                              "Gait LASI RASI LKNE RKNE LANK RANK, Kinect HipL KneeL AnkleL "
+                              "SpineBase, OpenSim R.ASIS L.ASIS V.Sacral, Winter RIGHT HIP "
+                              "RIGHT KNEE RIGHT ANKLE RIGHT HEEL RIGHT TOE, or canonical names)",
+                              name, L.n);
+    }
+    gait_kin_joints *J;
+    int rc = gait_kin_joints_create(&J, gait_trial_n_frames(t), gait_trial_rate(t), err);
+    if (rc != GAIT_OK) {
+        free(L.norm);
+        return rc;
+    }
+    J->markerset = ms;
+    J->start_time_s = gait_trial_start_time(t);
+    int sign = 0;
+    J->up_axis = gait_trial_up_axis(t, &sign);
+    J->up_sign = sign;
+    if (J->up_axis < 0 || J->up_axis > 2 || (sign != 1 && sign != -1)) {
+        J->up_axis = -1;
+        J->up_sign = 0;
+    }
+    switch (ms) {
+    case GAIT_MARKERSET_PIG:
+    case GAIT_MARKERSET_OPENSIM:
+        rc = fill_pelvis_set(t, &L, ms, o, J, err);
+        break;
+    case GAIT_MARKERSET_KINECT:
+        rc = fill_point_set(t, &L, kinect_map, J);
+        break;
+    case GAIT_MARKERSET_WINTER:
+        rc = fill_point_set(t, &L, winter_map, J);
+        break;
+    case GAIT_MARKERSET_CANONICAL: {
+        const char *canon[GAIT_JOINT_COUNT];
+        char buf[GAIT_JOINT_COUNT][GAIT_LABEL_MAX];
+        for (int k = 0; k < KIN_J; k++) {
+            norm_label(joint_names[k], buf[k], GAIT_LABEL_MAX);
+            canon[k] = buf[k];
+        }
+        rc = fill_point_set(t, &L, canon, J);
+        break;
+    }
+    case GAIT_MARKERSET_UNKNOWN:
+        break;
+    }
+    free(L.norm);
+    if (rc != GAIT_OK) {
+        gait_kin_joints_free(J);
+        return rc;
+    }
+    *out = J;
+    return GAIT_OK;
+}

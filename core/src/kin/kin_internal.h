@@ -1,0 +1,120 @@
+/* Internal to the kinematics area: the analysis shared by the batch and
+ * the streaming pipeline, so that both give the same strides. */
+#ifndef GAIT_KIN_INTERNAL_H
+#define GAIT_KIN_INTERNAL_H
+
+#include <stddef.h>
+
+#include "gait/kin.h"
+
+#define KIN_J GAIT_JOINT_COUNT
+
+typedef struct kin_filter {
+    double b[3], a[3];
+    size_t pad;
+} kin_filter;
+
+void kin_butter2_k(double K, double b[3], double a[3]);
+/* Set up the forward-backward filter (-3 dB at fc overall). */
+int kin_filter_setup(kin_filter *f, double fc_hz, double rate_hz);
+/* n finite samples x[i * stride], work of gait_filtfilt_work_size(n). */
+void kin_filtfilt_run(const kin_filter *f, double *x, size_t n, size_t stride, double *work);
+
+/* Frame source: frame a (absolute index) is at base + (a % cap) * KIN_J * 3;
+ * the batch uses cap = n_frames, the stream its ring. */
+typedef struct kin_src {
+    const double *base;
+    size_t cap;
+} kin_src;
+
+static inline const double *kin_src_at(const kin_src *s, size_t abs_frame)
+{
+    return s->base + (abs_frame % s->cap) * KIN_J * 3;
+}
+
+/* Sums from which the sagittal frame follows: the plausible frame-to-frame
+ * displacements of the pelvis (a jump of the tracker to another body is
+ * left out), the trunk and foot points, the heel->toe vectors. Sums, so
+ * that the stream keeps them over its ring by adding the new frame and
+ * removing the one overwritten. */
+typedef struct kin_stats {
+    double disp[3];
+    double trunk[3], feet[3], foot_dir[3];
+    double n_disp, n_trunk, n_feet, n_foot_dir;
+} kin_stats;
+
+/* Largest plausible pelvis displacement between frames at rate: 8 m/s
+ * (faster than running) but at least 0.15 m. */
+double kin_jump_limit(double rate);
+/* Add (sign +1) or remove (-1) the displacement prev -> row (when
+ * plausible), or the points of a frame. */
+void kin_stats_disp(kin_stats *st, const double *prev, const double *row, double jump, double sign);
+void kin_stats_points(kin_stats *st, const double *row, double sign);
+void kin_stats_range(kin_stats *st, const kin_src *src, size_t first, size_t n, double rate);
+
+/* Sagittal frame from the sums (floor_up left 0). */
+int kin_frame_from_stats(const kin_stats *st, int up_axis, int up_sign, gait_sagittal_frame *out,
+                         gait_error *err);
+/* Sagittal frame from frames [first, first + n) of a source. */
+int kin_frame_estimate(const kin_src *src, size_t first, size_t n, double rate, int up_axis,
+                       int up_sign, gait_sagittal_frame *out, gait_error *err);
+
+/* Stride sink: called with each stride found (ctx->stride). Return < 0 to
+ * stop with that code. */
+typedef int (*kin_emit_fn)(void *user, const gait_stride *s);
+
+/* Workspace of one analysis, sized for up to cap frames (no allocation
+ * afterwards). */
+typedef struct kin_ctx {
+    gait_kin_options o;
+    double rate;
+    size_t cap;
+    kin_filter filt;
+    int filter_on;
+    double *sag;            /* cap * KIN_J * 2: sagittal, filled, filtered */
+    double *lab;            /* cap * KIN_J * 3: lab, filled, filtered */
+    double *fwd;            /* cap * 3: local heading per frame */
+    size_t heading_h;       /* heading over +-h frames */
+    unsigned char *filled;  /* cap * KIN_J */
+    unsigned char *ok;      /* cap: essential joints valid */
+    double *work;           /* filtfilt work */
+    double *tmp;            /* 4 * cap scratch */
+    gait_kin_event *ev;
+    size_t ev_cap, n_ev;
+    gait_stride *stride;    /* one stride being built */
+    unsigned char present[KIN_J];
+    gait_sagittal_frame frame;
+    size_t n_filled, n_nan; /* over the last window, used joints */
+} kin_ctx;
+
+int kin_ctx_init(kin_ctx *c, const gait_kin_options *o, double rate, size_t cap, gait_error *err);
+void kin_ctx_cleanup(kin_ctx *c);
+
+/* Analyse frames [first, first + n) of src: project on the sagittal frame
+ * (estimated on the window unless frame is given), fill, filter, find
+ * events and strides. times: optional time of each frame (indexed
+ * absolute % cap like src), else t0 + (a - first0) / rate where a is the
+ * absolute frame index and time_of_frame0 is the time of absolute frame 0.
+ * Events go to c->ev (absolute frames); each stride is passed to emit. */
+typedef struct kin_window {
+    const kin_src *src;
+    size_t first, n;
+    const double *times;    /* optional, same indexing as src frames */
+    double time0;           /* time of absolute frame 0 when times is NULL */
+    const gait_sagittal_frame *frame; /* given (floor included), else: */
+    const kin_stats *stats; /* sums to estimate it from, else the window's own */
+} kin_window;
+
+int kin_analyse(kin_ctx *c, const kin_window *w, kin_emit_fn emit, void *user, gait_error *err);
+
+/* Pair heel strikes of one side into strides over the window analysed
+ * last (c->sag), events sorted by frame; each stride goes to emit. */
+int kin_pair_strides(kin_ctx *c, const kin_window *w, const gait_kin_event *ev, size_t nev,
+                     gait_event_source src, kin_emit_fn emit, void *user);
+void kin_sort_events(gait_kin_event *ev, size_t n);
+
+int kin_is_foot(int j);
+/* Joint sets used by a stride: 1 when joint j takes part in angles/events. */
+int kin_joint_used(int j);
+
+#endif

@@ -1,0 +1,258 @@
+/* Streaming pipeline: frames pushed one at a time into a ring buffer; every
+ * hop the window that holds the pending strides is analysed exactly as the
+ * batch pipeline analyses a trial (kin_analyse), and the strides that lie
+ * far enough inside the window are emitted once. */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "gait/kin.h"
+#include "kin/kin_internal.h"
+
+#define NONE ((size_t)-1)
+
+struct gait_kin_stream {
+    gait_kin_options o;
+    double rate;
+    size_t cap;          /* ring frames */
+    double *ring;        /* cap * KIN_J * 3 */
+    double *times;       /* cap */
+    kin_ctx ctx;
+    size_t n_pushed;     /* absolute index of the next frame */
+    size_t base;         /* first frame of the current run (reset, time jump) */
+    size_t hop, margin;
+    size_t next_analysis;
+    size_t last_start[2]; /* start of the last stride emitted per side */
+    size_t need[2];       /* the next stride of a side starts at or after this frame */
+    double last_t;
+    size_t n_invalid, n_strides;
+    /* Sums of the sagittal frame over the frames of the current run held in
+     * the ring (added when pushed, removed when overwritten). */
+    kin_stats stats;
+    double jump;
+    /* output of the current push */
+    gait_stride *out;
+    size_t out_cap, n_out;
+    size_t win_first;
+    int flushing;
+};
+
+int gait_kin_stream_create(gait_kin_stream **out, const gait_kin_options *o, double rate_hz,
+                           double buffer_s, gait_error *err)
+{
+    gait_kin_options def;
+    if (!out || !(rate_hz > 0.0))
+        return gait_error_set(err, GAIT_EINVAL, "kin stream: NULL output or rate %g Hz", rate_hz);
+    if (!o) {
+        gait_kin_options_default(&def);
+        o = &def;
+    }
+    if (o->events != GAIT_EVENTS_AUTO && o->events != GAIT_EVENTS_COORD &&
+        o->events != GAIT_EVENTS_VELOCITY)
+        return gait_error_set(err, GAIT_EUNSUPPORTED,
+                              "kin stream: event method %d needs force plates (batch only)",
+                              (int)o->events);
+    if (!(o->min_stride_s > 0.0) || !(o->max_stride_s > o->min_stride_s))
+        return gait_error_set(err, GAIT_EINVAL, "kin stream: stride limits %g..%g s",
+                              o->min_stride_s, o->max_stride_s);
+    double need_s = 2.0 * o->max_stride_s + 1.0;
+    if (buffer_s <= 0.0)
+        buffer_s = 2.0 * o->max_stride_s + 1.5;
+    if (buffer_s < need_s)
+        return gait_error_set(err, GAIT_EINVAL,
+                              "kin stream: buffer of %g s below 2 x max stride + 1 s = %g s",
+                              buffer_s, need_s);
+    double capd = ceil(buffer_s * rate_hz);
+    if (capd > 1e6)
+        return gait_error_set(err, GAIT_ERANGE, "kin stream: buffer of %g frames over 1e6", capd);
+    gait_kin_stream *s = calloc(1, sizeof *s);
+    if (!s)
+        return gait_error_set(err, GAIT_ENOMEM, "kin stream: no memory");
+    s->o = *o;
+    s->rate = rate_hz;
+    s->cap = (size_t)capd;
+    s->ring = malloc(s->cap * KIN_J * 3 * sizeof *s->ring);
+    s->times = malloc(s->cap * sizeof *s->times);
+    if (!s->ring || !s->times) {
+        size_t cap = s->cap;
+        gait_kin_stream_free(s);
+        return gait_error_set(err, GAIT_ENOMEM, "kin stream: no memory for %zu frames", cap);
+    }
+    int rc = kin_ctx_init(&s->ctx, o, rate_hz, s->cap, err);
+    if (rc != GAIT_OK) {
+        gait_kin_stream_free(s);
+        return rc;
+    }
+    /* Margin: the strikes of a stride must lie this far inside the window
+     * so that their neighbourhood (half the shortest stride), the local
+     * heading (+-0.5 s) and the settling of the zero-lag filter (3 cut-off
+     * periods, 0.5 s at 6 Hz) are the same as in the whole trial: 0.5 s +
+     * 0.3 s + 2 frames by default. Hop: the analysis period. */
+    s->margin = s->ctx.heading_h + (size_t)lround(0.5 * o->min_stride_s * rate_hz) + 2;
+    s->jump = kin_jump_limit(rate_hz);
+    s->hop = (size_t)ceil(0.5 * rate_hz);
+    gait_kin_stream_reset(s);
+    *out = s;
+    return GAIT_OK;
+}
+
+void gait_kin_stream_free(gait_kin_stream *s)
+{
+    if (!s)
+        return;
+    kin_ctx_cleanup(&s->ctx);
+    free(s->ring);
+    free(s->times);
+    free(s);
+}
+
+static void restart(gait_kin_stream *s)
+{
+    s->base = s->n_pushed;
+    memset(&s->stats, 0, sizeof s->stats);
+    s->next_analysis = s->n_pushed + s->hop;
+    for (int k = 0; k < 2; k++) {
+        s->last_start[k] = NONE;
+        s->need[k] = s->n_pushed;
+    }
+}
+
+void gait_kin_stream_reset(gait_kin_stream *s)
+{
+    if (!s)
+        return;
+    s->n_pushed = 0;
+    s->n_invalid = 0;
+    s->n_strides = 0;
+    s->last_t = NAN;
+    restart(s);
+}
+
+static int stream_emit(void *user, const gait_stride *st)
+{
+    gait_kin_stream *s = user;
+    int k = st->side == GAIT_SIDE_RIGHT;
+    size_t last = s->n_pushed - 1;
+    if (!s->flushing && st->end_frame + s->margin > last)
+        return GAIT_OK; /* too near the newest frame: wait */
+    if (st->start_frame < s->win_first + s->margin && s->win_first != s->base)
+        return GAIT_OK; /* too near the oldest frame (already emitted or lost) */
+    if (s->last_start[k] != NONE && st->start_frame <= s->last_start[k])
+        return GAIT_OK; /* emitted before */
+    if (s->n_out >= s->out_cap)
+        return GAIT_OK; /* no room: the next analysis emits it */
+    s->out[s->n_out++] = *st;
+    s->last_start[k] = st->start_frame;
+    s->need[k] = st->end_frame;
+    s->n_strides++;
+    return GAIT_OK;
+}
+
+static int analyse_window(gait_kin_stream *s, gait_error *err)
+{
+    size_t end = s->n_pushed;
+    size_t first = s->need[0] < s->need[1] ? s->need[0] : s->need[1];
+    first = first > s->margin ? first - s->margin : 0;
+    if (first < s->base)
+        first = s->base;
+    if (end - first > s->cap)
+        first = end - s->cap;
+    size_t hw = (size_t)lround(0.5 * s->o.min_stride_s * s->rate);
+    if (end - first < 2 * hw + 2)
+        return GAIT_OK;
+    kin_src src = {s->ring, s->cap};
+    kin_window w = {&src, first, end - first, s->times, 0.0, NULL, &s->stats};
+    s->win_first = first;
+    gait_error e2;
+    int rc = kin_analyse(&s->ctx, &w, stream_emit, s, &e2);
+    if (rc == GAIT_ENODATA)
+        return GAIT_OK; /* nothing usable in the window yet */
+    if (rc != GAIT_OK) {
+        if (err)
+            *err = e2;
+        return rc;
+    }
+    return GAIT_OK;
+}
+
+int gait_kin_stream_push(gait_kin_stream *s, const gait_kin_frame *f, gait_stride *out,
+                         size_t cap, size_t *n_out, gait_error *err)
+{
+    if (!s || !f || !n_out || (cap && !out))
+        return gait_error_set(err, GAIT_EINVAL, "kin stream: NULL argument");
+    *n_out = 0;
+    /* A jump in time over the gap that filling bridges: a new run. */
+    if (isfinite(s->last_t) && isfinite(f->time_s) &&
+        f->time_s - s->last_t > ((double)s->o.max_gap_frames + 1.5) / s->rate)
+        restart(s);
+    s->last_t = f->time_s;
+    size_t slot = s->n_pushed % s->cap;
+    double *row = s->ring + slot * KIN_J * 3;
+    /* The frame about to be overwritten leaves the sums, with the
+     * displacement to its successor (still in the ring). */
+    if (s->n_pushed >= s->base + s->cap) {
+        size_t old = s->n_pushed - s->cap;
+        kin_stats_points(&s->stats, row, -1.0);
+        if (old + 1 < s->n_pushed)
+            kin_stats_disp(&s->stats, row, s->ring + ((old + 1) % s->cap) * KIN_J * 3, s->jump,
+                           -1.0);
+    }
+    for (int j = 0; j < KIN_J; j++) {
+        const double *p = f->xyz[j];
+        if ((f->valid >> j & 1u) && isfinite(p[0]) && isfinite(p[1]) && isfinite(p[2])) {
+            row[3 * j] = p[0];
+            row[3 * j + 1] = p[1];
+            row[3 * j + 2] = p[2];
+        } else {
+            row[3 * j] = row[3 * j + 1] = row[3 * j + 2] = NAN;
+            s->n_invalid++;
+        }
+    }
+    s->times[slot] = f->time_s;
+    if (s->n_pushed > s->base)
+        kin_stats_disp(&s->stats, s->ring + ((s->n_pushed - 1) % s->cap) * KIN_J * 3, row,
+                       s->jump, 1.0);
+    kin_stats_points(&s->stats, row, 1.0);
+    s->n_pushed++;
+    if (s->n_pushed < s->next_analysis)
+        return GAIT_OK;
+    s->next_analysis = s->n_pushed + s->hop;
+    s->out = out;
+    s->out_cap = cap;
+    s->n_out = 0;
+    s->flushing = 0;
+    int rc = analyse_window(s, err);
+    *n_out = s->n_out;
+    return rc;
+}
+
+int gait_kin_stream_flush(gait_kin_stream *s, gait_stride *out, size_t cap, size_t *n_out,
+                          gait_error *err)
+{
+    if (!s || !n_out || (cap && !out))
+        return gait_error_set(err, GAIT_EINVAL, "kin stream: NULL argument");
+    *n_out = 0;
+    if (s->n_pushed == s->base)
+        return GAIT_OK;
+    s->out = out;
+    s->out_cap = cap;
+    s->n_out = 0;
+    s->flushing = 1;
+    int rc = analyse_window(s, err);
+    s->flushing = 0;
+    *n_out = s->n_out;
+    return rc;
+}
+
+size_t gait_kin_stream_n_frames(const gait_kin_stream *s)
+{
+    return s ? s->n_pushed : 0;
+}
+size_t gait_kin_stream_n_invalid(const gait_kin_stream *s)
+{
+    return s ? s->n_invalid : 0;
+}
+size_t gait_kin_stream_n_strides(const gait_kin_stream *s)
+{
+    return s ? s->n_strides : 0;
+}

@@ -1,0 +1,807 @@
+/* Structured MPC QP: primal-dual interior point with Riccati Newton steps.
+ * See gait/mpc.h for the problem. The Riccati kernels below are written by
+ * hand on purpose: they run allocation-free inside the control loop on
+ * matrices of at most (nu + nx) = a few dozen rows, where a LAPACK call
+ * costs more than the arithmetic. */
+#include "gait/mpc.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+typedef struct stage {
+    double *A, *B, *b;          /* dynamics */
+    double *Q, *S, *R, *q, *r;  /* cost */
+    double *D, *E;              /* general rows */
+    double *lo, *hi;            /* nc = nu + ng row bounds (box rows first) */
+    double *x, *u;              /* current iterate */
+    double *xp, *up;            /* Newton target (Riccati solution) */
+    double *L;                  /* (nu+nx)^2 Cholesky factor of the stage KKT block */
+    double *y1;                 /* L11^{-1} g_u */
+    double *p;                  /* linear term of the cost-to-go at this stage */
+    double *sl, *su, *ll, *lu;  /* slacks and multipliers, nc each */
+    double *dsl, *dsu, *dll, *dlu; /* affine step */
+    double *sig, *gam, *v;      /* barrier weights, linear corrections, row values */
+    signed char *act;
+} stage;
+
+struct gait_mpc {
+    size_t nx, nu, N, ng, nc, nz;
+    gait_mpc_settings set;
+    stage *st;            /* N + 1 stages (stage N: Q, q, x, L = chol(Q_N)) */
+    double *M;            /* nx x nz scratch */
+    double *gz;           /* nz scratch */
+    double *pe;           /* nx scratch */
+    double *tmp;          /* nx scratch */
+    int have_warm;
+    double *block;
+    signed char *cblock;
+};
+
+void gait_mpc_settings_default(gait_mpc_settings *s)
+{
+    s->max_iter = 50;
+    s->tol = 1e-9;
+    s->warm_start = 1;
+}
+
+const char *gait_mpc_status_name(gait_mpc_status s)
+{
+    switch (s) {
+    case GAIT_MPC_SOLVED: return "solved";
+    case GAIT_MPC_MAX_ITER: return "iteration limit";
+    case GAIT_MPC_INFEASIBLE: return "infeasible";
+    case GAIT_MPC_NONFINITE: return "non-finite";
+    case GAIT_MPC_NOT_PD: return "not positive definite";
+    }
+    return "?";
+}
+
+int gait_mpc_setup(gait_mpc **out, size_t nx, size_t nu, size_t N, size_t ng,
+                   const gait_mpc_settings *s, gait_error *err)
+{
+    if (!out || nx == 0 || nu == 0 || N == 0 || nx > GAIT_MPC_MAX_NX || nu > GAIT_MPC_MAX_NU ||
+        N > GAIT_MPC_MAX_N || ng > GAIT_MPC_MAX_NG)
+        return gait_error_set(err, GAIT_EINVAL,
+                              "mpc setup: sizes nx=%zu nu=%zu N=%zu ng=%zu outside 1..%d, 1..%d, 1..%d, 0..%d",
+                              nx, nu, N, ng, GAIT_MPC_MAX_NX, GAIT_MPC_MAX_NU, GAIT_MPC_MAX_N,
+                              GAIT_MPC_MAX_NG);
+    gait_mpc *m = calloc(1, sizeof *m);
+    if (!m)
+        return gait_error_set(err, GAIT_ENOMEM, "mpc setup: out of memory");
+    m->nx = nx;
+    m->nu = nu;
+    m->N = N;
+    m->ng = ng;
+    m->nc = nu + ng;
+    m->nz = nu + nx;
+    if (s)
+        m->set = *s;
+    else
+        gait_mpc_settings_default(&m->set);
+    if (m->set.max_iter < 1)
+        m->set.max_iter = 1;
+    if (!(m->set.tol > 0))
+        m->set.tol = 1e-9;
+    size_t nc = m->nc, nz = m->nz;
+    size_t per = nx * nx + nx * nu + nx          /* A B b */
+                 + nx * nx + nu * nx + nu * nu + nx + nu /* Q S R q r */
+                 + ng * nx + ng * nu + 2 * nc    /* D E lo hi */
+                 + 2 * (nx + nu)                 /* x u xp up */
+                 + nz * nz + nu + nx             /* L y1 p */
+                 + 11 * nc;                      /* sl su ll lu, 4 affine, sig gam v */
+    size_t total = per * (N + 1) + nx * nz + nz + 2 * nx;
+    m->block = calloc(total, sizeof(double));
+    m->cblock = calloc(nc * (N + 1), 1);
+    m->st = calloc(N + 1, sizeof *m->st);
+    if (!m->block || !m->cblock || !m->st) {
+        gait_mpc_cleanup(m);
+        return gait_error_set(err, GAIT_ENOMEM, "mpc setup: out of memory");
+    }
+    double *p = m->block;
+#define TAKE(ptr, n) do { (ptr) = p; p += (n); } while (0)
+    for (size_t k = 0; k <= N; k++) {
+        stage *g = &m->st[k];
+        TAKE(g->A, nx * nx); TAKE(g->B, nx * nu); TAKE(g->b, nx);
+        TAKE(g->Q, nx * nx); TAKE(g->S, nu * nx); TAKE(g->R, nu * nu); TAKE(g->q, nx); TAKE(g->r, nu);
+        TAKE(g->D, ng * nx); TAKE(g->E, ng * nu); TAKE(g->lo, nc); TAKE(g->hi, nc);
+        TAKE(g->x, nx); TAKE(g->u, nu); TAKE(g->xp, nx); TAKE(g->up, nu);
+        TAKE(g->L, nz * nz); TAKE(g->y1, nu); TAKE(g->p, nx);
+        TAKE(g->sl, nc); TAKE(g->su, nc); TAKE(g->ll, nc); TAKE(g->lu, nc);
+        TAKE(g->dsl, nc); TAKE(g->dsu, nc); TAKE(g->dll, nc); TAKE(g->dlu, nc);
+        TAKE(g->sig, nc); TAKE(g->gam, nc); TAKE(g->v, nc);
+        g->act = m->cblock + k * nc;
+        for (size_t i = 0; i < nx; i++) {
+            g->A[i * nx + i] = 1.0;
+            g->Q[i * nx + i] = 1.0;
+        }
+        for (size_t i = 0; i < nu; i++)
+            g->R[i * nu + i] = 1.0;
+        for (size_t i = 0; i < nc; i++) {
+            g->lo[i] = -INFINITY;
+            g->hi[i] = INFINITY;
+        }
+    }
+    TAKE(m->M, nx * nz); TAKE(m->gz, nz); TAKE(m->pe, nx); TAKE(m->tmp, nx);
+#undef TAKE
+    *out = m;
+    return GAIT_OK;
+}
+
+void gait_mpc_cleanup(gait_mpc *m)
+{
+    if (!m)
+        return;
+    free(m->block);
+    free(m->cblock);
+    free(m->st);
+    free(m);
+}
+
+size_t gait_mpc_nx(const gait_mpc *m) { return m->nx; }
+size_t gait_mpc_nu(const gait_mpc *m) { return m->nu; }
+size_t gait_mpc_N(const gait_mpc *m) { return m->N; }
+
+int gait_mpc_update_dynamics(gait_mpc *m, size_t k, const double *A, const double *B,
+                             const double *b)
+{
+    if (!m || k >= m->N || !A || !B)
+        return GAIT_EINVAL;
+    stage *g = &m->st[k];
+    memcpy(g->A, A, m->nx * m->nx * sizeof *A);
+    memcpy(g->B, B, m->nx * m->nu * sizeof *B);
+    if (b)
+        memcpy(g->b, b, m->nx * sizeof *b);
+    else
+        memset(g->b, 0, m->nx * sizeof *g->b);
+    return GAIT_OK;
+}
+
+int gait_mpc_update_cost(gait_mpc *m, size_t k, const double *Q, const double *S,
+                         const double *R, const double *q, const double *r)
+{
+    if (!m || k > m->N || !Q || (k < m->N && !R))
+        return GAIT_EINVAL;
+    size_t nx = m->nx, nu = m->nu;
+    stage *g = &m->st[k];
+    memcpy(g->Q, Q, nx * nx * sizeof *Q);
+    if (k < m->N) {
+        memcpy(g->R, R, nu * nu * sizeof *R);
+        if (S)
+            memcpy(g->S, S, nu * nx * sizeof *S);
+        else
+            memset(g->S, 0, nu * nx * sizeof *g->S);
+    }
+    return gait_mpc_update_linear(m, k, q, r);
+}
+
+int gait_mpc_update_linear(gait_mpc *m, size_t k, const double *q, const double *r)
+{
+    if (!m || k > m->N)
+        return GAIT_EINVAL;
+    stage *g = &m->st[k];
+    if (q)
+        memcpy(g->q, q, m->nx * sizeof *q);
+    else
+        memset(g->q, 0, m->nx * sizeof *g->q);
+    if (k < m->N) {
+        if (r)
+            memcpy(g->r, r, m->nu * sizeof *r);
+        else
+            memset(g->r, 0, m->nu * sizeof *g->r);
+    }
+    return GAIT_OK;
+}
+
+int gait_mpc_update_bounds(gait_mpc *m, size_t k, const double *lbu, const double *ubu)
+{
+    if (!m || k >= m->N)
+        return GAIT_EINVAL;
+    stage *g = &m->st[k];
+    for (size_t i = 0; i < m->nu; i++) {
+        g->lo[i] = lbu ? lbu[i] : -INFINITY;
+        g->hi[i] = ubu ? ubu[i] : INFINITY;
+    }
+    return GAIT_OK;
+}
+
+int gait_mpc_update_general(gait_mpc *m, size_t k, const double *D, const double *E,
+                            const double *lg, const double *ug)
+{
+    if (!m || k >= m->N || m->ng == 0 || !D || !E)
+        return GAIT_EINVAL;
+    stage *g = &m->st[k];
+    memcpy(g->D, D, m->ng * m->nx * sizeof *D);
+    memcpy(g->E, E, m->ng * m->nu * sizeof *E);
+    for (size_t i = 0; i < m->ng; i++) {
+        g->lo[m->nu + i] = lg ? lg[i] : -INFINITY;
+        g->hi[m->nu + i] = ug ? ug[i] : INFINITY;
+    }
+    return GAIT_OK;
+}
+
+void gait_mpc_reset_warm_start(gait_mpc *m)
+{
+    if (m)
+        m->have_warm = 0;
+}
+
+const double *gait_mpc_u(const gait_mpc *m, size_t k) { return k < m->N ? m->st[k].u : NULL; }
+const double *gait_mpc_x(const gait_mpc *m, size_t k) { return k <= m->N ? m->st[k].x : NULL; }
+const signed char *gait_mpc_active(const gait_mpc *m, size_t k)
+{
+    return k < m->N ? m->st[k].act : NULL;
+}
+
+/* ---- hot kernels ------------------------------------------------------ */
+
+/* In-place lower Cholesky of the n x n (leading dimension ld) matrix; only
+ * the lower triangle is read. With ncol < n only the first ncol columns are
+ * factorised (stage 0: L11 and L21, the cost-to-go of the fixed x_0 is not
+ * needed). Returns -1 on a non-positive pivot. */
+static int chol_lower(size_t n, size_t ncol, size_t ld, double *W)
+{
+    for (size_t j = 0; j < ncol; j++) {
+        double *wj = W + j * ld;
+        double d = wj[j];
+        for (size_t l = 0; l < j; l++)
+            d -= wj[l] * wj[l];
+        if (!(d > 0))
+            return -1;
+        d = sqrt(d);
+        wj[j] = d;
+        double inv = 1.0 / d;
+        for (size_t i = j + 1; i < n; i++) {
+            double *wi = W + i * ld;
+            double s = wi[j];
+            for (size_t l = 0; l < j; l++)
+                s -= wi[l] * wj[l];
+            wi[j] = s * inv;
+        }
+    }
+    return 0;
+}
+
+/* Row value of constraint i at stage g: v = a_i^T [u; x]. */
+static double row_value(const gait_mpc *m, const stage *g, size_t i, const double *u,
+                        const double *x)
+{
+    if (i < m->nu)
+        return u[i];
+    size_t r = i - m->nu;
+    double s = 0;
+    for (size_t j = 0; j < m->nu; j++)
+        s += g->E[r * m->nu + j] * u[j];
+    for (size_t j = 0; j < m->nx; j++)
+        s += g->D[r * m->nx + j] * x[j];
+    return s;
+}
+
+/* Backward Riccati factorisation. Stage block, [u; x] order:
+ *   W_k = [R S; S^T Q] + sum_i sig_i a_i a_i^T + [B A]^T P_{k+1} [B A] = L L^T
+ * with P_{k+1} = L22_{k+1} L22_{k+1}^T, so that L22_k = chol(P_k) (the
+ * Schur complement) falls out of the same factorisation. */
+static int factorize(gait_mpc *m, int barrier)
+{
+    size_t nx = m->nx, nu = m->nu, nz = m->nz, N = m->N, ng = m->ng;
+    /* terminal: P_N = Q_N */
+    stage *t = &m->st[N];
+    for (size_t i = 0; i < nx; i++)
+        for (size_t j = 0; j <= i; j++)
+            t->L[i * nz + j] = t->Q[i * nx + j];
+    if (chol_lower(nx, nx, nz, t->L))
+        return -1;
+    const double *Lp = t->L; /* lower nx x nx, leading dimension nz */
+    size_t ldp = nz;
+    for (size_t kk = N; kk-- > 0;) {
+        stage *g = &m->st[kk];
+        double *M = m->M;
+        /* M = Lp^T [B A] (nx x nz): M[i][j] = sum_{l >= i} Lp[l][i] BA[l][j] */
+        for (size_t i = 0; i < nx; i++) {
+            double *mi = M + i * nz;
+            for (size_t j = 0; j < nz; j++)
+                mi[j] = 0;
+            for (size_t l = i; l < nx; l++) {
+                double c = Lp[l * ldp + i];
+                const double *bl = g->B + l * nu, *al = g->A + l * nx;
+                for (size_t j = 0; j < nu; j++)
+                    mi[j] += c * bl[j];
+                for (size_t j = 0; j < nx; j++)
+                    mi[nu + j] += c * al[j];
+            }
+        }
+        /* W = H + M^T M (lower triangle) */
+        double *W = g->L;
+        for (size_t i = 0; i < nz; i++) {
+            for (size_t j = 0; j <= i; j++) {
+                double h;
+                if (i < nu)
+                    h = g->R[i * nu + j];
+                else if (j < nu)
+                    h = g->S[j * nx + (i - nu)];
+                else
+                    h = g->Q[(i - nu) * nx + (j - nu)];
+                double s = 0;
+                for (size_t l = 0; l < nx; l++)
+                    s += M[l * nz + i] * M[l * nz + j];
+                W[i * nz + j] = h + s;
+            }
+        }
+        if (barrier) {
+            for (size_t i = 0; i < nu; i++)
+                W[i * nz + i] += g->sig[i];
+            for (size_t r = 0; r < ng; r++) {
+                double sg = g->sig[nu + r];
+                if (sg == 0)
+                    continue;
+                const double *E = g->E + r * nu, *D = g->D + r * nx;
+                for (size_t i = 0; i < nz; i++) {
+                    double ai = i < nu ? E[i] : D[i - nu];
+                    if (ai == 0)
+                        continue;
+                    for (size_t j = 0; j <= i; j++) {
+                        double aj = j < nu ? E[j] : D[j - nu];
+                        W[i * nz + j] += sg * ai * aj;
+                    }
+                }
+            }
+        }
+        if (chol_lower(nz, kk == 0 ? nu : nz, nz, W))
+            return -1;
+        Lp = W + nu * nz + nu;
+        ldp = nz;
+    }
+    return 0;
+}
+
+/* Backward solve for the linear terms and forward rollout: writes the
+ * Newton target (xp, up). With barrier, the stage gradient gets -a_i gam_i. */
+static void riccati_solve(gait_mpc *m, const double *x0, int barrier)
+{
+    size_t nx = m->nx, nu = m->nu, nz = m->nz, N = m->N, ng = m->ng;
+    stage *t = &m->st[N];
+    memcpy(t->p, t->q, nx * sizeof(double));
+    for (size_t kk = N; kk-- > 0;) {
+        stage *g = &m->st[kk];
+        stage *gn = &m->st[kk + 1];
+        const double *Lp = kk + 1 == N ? gn->L : gn->L + nu * nz + nu;
+        /* pe = P_{k+1} b + p_{k+1} = Lp (Lp^T b) + p */
+        double *tmp = m->tmp, *pe = m->pe;
+        for (size_t i = 0; i < nx; i++) {
+            double s = 0;
+            for (size_t l = i; l < nx; l++)
+                s += Lp[l * nz + i] * g->b[l];
+            tmp[i] = s;
+        }
+        for (size_t i = 0; i < nx; i++) {
+            double s = gn->p[i];
+            for (size_t l = 0; l <= i; l++)
+                s += Lp[i * nz + l] * tmp[l];
+            pe[i] = s;
+        }
+        /* gz = [r; q] - sum a_i gam_i + [B A]^T pe */
+        double *gz = m->gz;
+        for (size_t j = 0; j < nu; j++)
+            gz[j] = g->r[j];
+        for (size_t j = 0; j < nx; j++)
+            gz[nu + j] = g->q[j];
+        if (barrier) {
+            for (size_t i = 0; i < nu; i++)
+                gz[i] -= g->gam[i];
+            for (size_t r = 0; r < ng; r++) {
+                double c = g->gam[nu + r];
+                if (c == 0)
+                    continue;
+                for (size_t j = 0; j < nu; j++)
+                    gz[j] -= c * g->E[r * nu + j];
+                for (size_t j = 0; j < nx; j++)
+                    gz[nu + j] -= c * g->D[r * nx + j];
+            }
+        }
+        for (size_t l = 0; l < nx; l++) {
+            double c = pe[l];
+            const double *bl = g->B + l * nu, *al = g->A + l * nx;
+            for (size_t j = 0; j < nu; j++)
+                gz[j] += c * bl[j];
+            for (size_t j = 0; j < nx; j++)
+                gz[nu + j] += c * al[j];
+        }
+        /* y1 = L11^{-1} g_u; p_k = g_x - L21 y1 */
+        const double *L = g->L;
+        for (size_t i = 0; i < nu; i++) {
+            double s = gz[i];
+            for (size_t l = 0; l < i; l++)
+                s -= L[i * nz + l] * g->y1[l];
+            g->y1[i] = s / L[i * nz + i];
+        }
+        for (size_t i = 0; i < nx; i++) {
+            double s = gz[nu + i];
+            const double *li = L + (nu + i) * nz;
+            for (size_t l = 0; l < nu; l++)
+                s -= li[l] * g->y1[l];
+            g->p[i] = s;
+        }
+    }
+    /* forward: u = -L11^{-T} (L21^T x + y1), x+ = A x + B u + b */
+    memcpy(m->st[0].xp, x0, nx * sizeof(double));
+    for (size_t kk = 0; kk < N; kk++) {
+        stage *g = &m->st[kk];
+        const double *L = g->L;
+        double *u = g->up, *x = g->xp;
+        for (size_t i = 0; i < nu; i++) {
+            double s = g->y1[i];
+            for (size_t l = 0; l < nx; l++)
+                s += L[(nu + l) * nz + i] * x[l];
+            u[i] = s;
+        }
+        for (size_t i = nu; i-- > 0;) {
+            double s = u[i];
+            for (size_t l = i + 1; l < nu; l++)
+                s -= L[l * nz + i] * u[l];
+            u[i] = s / L[i * nz + i];
+        }
+        for (size_t i = 0; i < nu; i++)
+            u[i] = -u[i];
+        double *xn = m->st[kk + 1].xp;
+        for (size_t i = 0; i < nx; i++) {
+            double s = g->b[i];
+            const double *ai = g->A + i * nx, *bi = g->B + i * nu;
+            for (size_t l = 0; l < nx; l++)
+                s += ai[l] * x[l];
+            for (size_t l = 0; l < nu; l++)
+                s += bi[l] * u[l];
+            xn[i] = s;
+        }
+    }
+}
+
+static double objective(const gait_mpc *m)
+{
+    size_t nx = m->nx, nu = m->nu;
+    double J = 0;
+    for (size_t k = 0; k <= m->N; k++) {
+        const stage *g = &m->st[k];
+        for (size_t i = 0; i < nx; i++) {
+            double s = 0;
+            for (size_t j = 0; j < nx; j++)
+                s += g->Q[i * nx + j] * g->x[j];
+            J += g->x[i] * (0.5 * s + g->q[i]);
+        }
+        if (k == m->N)
+            break;
+        for (size_t i = 0; i < nu; i++) {
+            double s = 0, c = 0;
+            for (size_t j = 0; j < nu; j++)
+                s += g->R[i * nu + j] * g->u[j];
+            for (size_t j = 0; j < nx; j++)
+                c += g->S[i * nx + j] * g->x[j];
+            J += g->u[i] * (0.5 * s + c + g->r[i]);
+        }
+    }
+    return J;
+}
+
+static int finite_vec(size_t n, const double *v)
+{
+    for (size_t i = 0; i < n; i++)
+        if (!isfinite(v[i]))
+            return 0;
+    return 1;
+}
+
+/* Largest alpha in (0, 1] with s + alpha ds >= 0 and l + alpha dl >= 0. */
+static double max_step(const gait_mpc *m, int use_aff)
+{
+    double a = 1.0;
+    for (size_t k = 0; k < m->N; k++) {
+        const stage *g = &m->st[k];
+        for (size_t i = 0; i < m->nc; i++) {
+            const double *ds[2] = { g->dsl, g->dsu }, *dl[2] = { g->dll, g->dlu };
+            const double *s[2] = { g->sl, g->su }, *l[2] = { g->ll, g->lu };
+            int fin[2] = { isfinite(g->lo[i]), isfinite(g->hi[i]) };
+            (void)use_aff;
+            for (int side = 0; side < 2; side++) {
+                if (!fin[side])
+                    continue;
+                if (ds[side][i] < 0 && -s[side][i] / ds[side][i] < a)
+                    a = -s[side][i] / ds[side][i];
+                if (dl[side][i] < 0 && -l[side][i] / dl[side][i] < a)
+                    a = -l[side][i] / dl[side][i];
+            }
+        }
+    }
+    return a;
+}
+
+/* Steps of slacks and multipliers from the Newton target (xp, up):
+ *   ds_l = r_l + dv, ds_u = r_u - dv, dl = (-rc - l ds) / s
+ * with rc = l s + corr - sigma mu (the caller's complementarity target). */
+static void slack_steps(gait_mpc *m, int corrector, double sigma_mu)
+{
+    for (size_t k = 0; k < m->N; k++) {
+        stage *g = &m->st[k];
+        for (size_t i = 0; i < m->nc; i++) {
+            double vp = row_value(m, g, i, g->up, g->xp);
+            double dv = vp - g->v[i];
+            if (isfinite(g->lo[i])) {
+                double rl = g->v[i] - g->lo[i] - g->sl[i];
+                double rc = g->ll[i] * g->sl[i];
+                if (corrector)
+                    rc += g->dll[i] * g->dsl[i] - sigma_mu;
+                double ds = rl + dv;
+                g->dll[i] = (-rc - g->ll[i] * ds) / g->sl[i];
+                g->dsl[i] = ds;
+            } else {
+                g->dsl[i] = g->dll[i] = 0;
+            }
+            if (isfinite(g->hi[i])) {
+                double ru = g->hi[i] - g->v[i] - g->su[i];
+                double rc = g->lu[i] * g->su[i];
+                if (corrector)
+                    rc += g->dlu[i] * g->dsu[i] - sigma_mu;
+                double ds = ru - dv;
+                g->dlu[i] = (-rc - g->lu[i] * ds) / g->su[i];
+                g->dsu[i] = ds;
+            } else {
+                g->dsu[i] = g->dlu[i] = 0;
+            }
+        }
+    }
+}
+
+/* Barrier weights and the linear corrections gam for a complementarity
+ * target: gam = sig v + l_l - l_u - (rc_l + l_l r_l)/s_l + (rc_u + l_u r_u)/s_u
+ * (rc = l s + corr - sigma mu; the affine predictor has corr = 0, sigma = 0). */
+static void barrier_terms(gait_mpc *m, int corrector, double sigma_mu)
+{
+    for (size_t k = 0; k < m->N; k++) {
+        stage *g = &m->st[k];
+        for (size_t i = 0; i < m->nc; i++) {
+            double sig = 0, gam = 0, v = g->v[i];
+            if (isfinite(g->lo[i])) {
+                double w = g->ll[i] / g->sl[i];
+                double rl = v - g->lo[i] - g->sl[i];
+                double rc = g->ll[i] * g->sl[i];
+                if (corrector)
+                    rc += g->dll[i] * g->dsl[i] - sigma_mu;
+                sig += w;
+                gam += w * v + g->ll[i] - (rc + g->ll[i] * rl) / g->sl[i];
+            }
+            if (isfinite(g->hi[i])) {
+                double w = g->lu[i] / g->su[i];
+                double ru = g->hi[i] - v - g->su[i];
+                double rc = g->lu[i] * g->su[i];
+                if (corrector)
+                    rc += g->dlu[i] * g->dsu[i] - sigma_mu;
+                sig += w;
+                gam += w * v - g->lu[i] + (rc + g->lu[i] * ru) / g->su[i];
+            }
+            g->sig[i] = sig;
+            g->gam[i] = gam;
+        }
+    }
+}
+
+int gait_mpc_solve(gait_mpc *m, const double *x0, gait_mpc_info *info)
+{
+    if (!m || !x0 || !info)
+        return GAIT_EINVAL;
+    size_t nx = m->nx, nu = m->nu, N = m->N, nc = m->nc;
+    info->iter = 0;
+    info->mu = 0;
+    info->n_active = 0;
+    info->objective = NAN;
+    if (!finite_vec(nx, x0)) {
+        info->status = GAIT_MPC_NONFINITE;
+        return GAIT_OK;
+    }
+    size_t n_fin = 0; /* one-sided finite bounds */
+    for (size_t k = 0; k < N; k++) {
+        const stage *g = &m->st[k];
+        for (size_t i = 0; i < nc; i++) {
+            if (g->lo[i] > g->hi[i] || isnan(g->lo[i]) || isnan(g->hi[i])) {
+                info->status = GAIT_MPC_INFEASIBLE;
+                return GAIT_OK;
+            }
+            n_fin += (size_t)isfinite(g->lo[i]) + (size_t)isfinite(g->hi[i]);
+        }
+    }
+    /* 1. equality-constrained solution */
+    if (factorize(m, 0)) {
+        info->status = GAIT_MPC_NOT_PD;
+        return GAIT_OK;
+    }
+    riccati_solve(m, x0, 0);
+    int feasible = 1, finite = 1;
+    for (size_t k = 0; k <= N && finite; k++) {
+        stage *g = &m->st[k];
+        if (!finite_vec(nx, g->xp) || (k < N && !finite_vec(nu, g->up)))
+            finite = 0;
+        if (k == N || !finite)
+            continue;
+        for (size_t i = 0; i < nc && feasible; i++) {
+            if (!isfinite(g->lo[i]) && !isfinite(g->hi[i]))
+                continue;
+            double v = row_value(m, g, i, g->up, g->xp);
+            if (!(v > g->lo[i] && v < g->hi[i]))
+                feasible = 0;
+        }
+    }
+    if (!finite) {
+        info->status = GAIT_MPC_NONFINITE;
+        return GAIT_OK;
+    }
+    for (size_t k = 0; k <= N; k++) {
+        stage *g = &m->st[k];
+        memcpy(g->x, g->xp, nx * sizeof(double));
+        if (k < N)
+            memcpy(g->u, g->up, nu * sizeof(double));
+    }
+    if (feasible || n_fin == 0) {
+        for (size_t k = 0; k < N; k++) {
+            memset(m->st[k].act, 0, nc);
+            for (size_t i = 0; i < nc; i++)
+                m->st[k].ll[i] = m->st[k].lu[i] = 0;
+        }
+        m->have_warm = 0;
+        info->status = GAIT_MPC_SOLVED;
+        info->objective = objective(m);
+        return GAIT_OK;
+    }
+
+    /* 2. interior point from the equality solution. Slacks at least kappa
+     * inside; multipliers warm-started (shifted one stage) or 1. */
+    for (size_t k = 0; k < N; k++) {
+        stage *g = &m->st[k];
+        const stage *src = (m->set.warm_start && m->have_warm) ? &m->st[k + 1 < N ? k + 1 : k] : NULL;
+        for (size_t i = 0; i < nc; i++) {
+            double v = row_value(m, g, i, g->u, g->x);
+            g->v[i] = v;
+            double span = (isfinite(g->lo[i]) && isfinite(g->hi[i])) ? g->hi[i] - g->lo[i] : 1.0;
+            double kap = 0.05 * span;
+            if (kap < 1e-6)
+                kap = 1e-6;
+            double wl = src ? src->ll[i] : 1.0, wu = src ? src->lu[i] : 1.0;
+            if (wl < 1e-2)
+                wl = 1e-2;
+            if (wu < 1e-2)
+                wu = 1e-2;
+            g->sl[i] = isfinite(g->lo[i]) ? fmax(v - g->lo[i], kap) : 0;
+            g->su[i] = isfinite(g->hi[i]) ? fmax(g->hi[i] - v, kap) : 0;
+            g->ll[i] = isfinite(g->lo[i]) ? wl : 0;
+            g->lu[i] = isfinite(g->hi[i]) ? wu : 0;
+        }
+    }
+    /* Initial stationarity residual: the equality solution is stationary
+     * with zero multipliers, so r_d = sum a_i (l_u - l_l). It then shrinks
+     * by (1 - alpha) per step, exactly, since stationarity is linear. */
+    double rd = 0;
+    for (size_t k = 0; k < N; k++) {
+        const stage *g = &m->st[k];
+        for (size_t i = 0; i < nc; i++) {
+            double d = fabs(g->lu[i] - g->ll[i]);
+            if (i >= nu) {
+                double an = 0;
+                for (size_t j = 0; j < nu; j++)
+                    an = fmax(an, fabs(g->E[(i - nu) * nu + j]));
+                for (size_t j = 0; j < nx; j++)
+                    an = fmax(an, fabs(g->D[(i - nu) * nx + j]));
+                d *= an;
+            }
+            rd = fmax(rd, d);
+        }
+    }
+    double gscale = 1.0;
+    for (size_t k = 0; k <= N; k++) {
+        for (size_t i = 0; i < nx; i++)
+            gscale = fmax(gscale, fabs(m->st[k].q[i]));
+        if (k < N)
+            for (size_t i = 0; i < nu; i++)
+                gscale = fmax(gscale, fabs(m->st[k].r[i]));
+    }
+    double tol = m->set.tol;
+    gait_mpc_status status = GAIT_MPC_MAX_ITER;
+    double mu = 0;
+    int it;
+    for (it = 0; it < m->set.max_iter; it++) {
+        /* residuals and complementarity at the current iterate */
+        double rp = 0, bscale = 1.0;
+        mu = 0;
+        for (size_t k = 0; k < N; k++) {
+            stage *g = &m->st[k];
+            for (size_t i = 0; i < nc; i++) {
+                double v = row_value(m, g, i, g->u, g->x);
+                g->v[i] = v;
+                if (isfinite(g->lo[i])) {
+                    rp = fmax(rp, fabs(v - g->lo[i] - g->sl[i]));
+                    mu += g->ll[i] * g->sl[i];
+                    bscale = fmax(bscale, fabs(g->lo[i]));
+                }
+                if (isfinite(g->hi[i])) {
+                    rp = fmax(rp, fabs(g->hi[i] - v - g->su[i]));
+                    mu += g->lu[i] * g->su[i];
+                    bscale = fmax(bscale, fabs(g->hi[i]));
+                }
+            }
+        }
+        mu /= (double)n_fin;
+        if (!isfinite(mu) || !isfinite(rp)) {
+            status = GAIT_MPC_NONFINITE;
+            break;
+        }
+        if (mu < tol * gscale && rp < tol * bscale && rd < tol * gscale) {
+            status = GAIT_MPC_SOLVED;
+            break;
+        }
+        /* predictor */
+        barrier_terms(m, 0, 0);
+        if (factorize(m, 1)) {
+            status = GAIT_MPC_NOT_PD;
+            break;
+        }
+        riccati_solve(m, x0, 1);
+        slack_steps(m, 0, 0);
+        double a_aff = max_step(m, 1);
+        double mu_aff = 0;
+        for (size_t k = 0; k < N; k++) {
+            const stage *g = &m->st[k];
+            for (size_t i = 0; i < nc; i++) {
+                if (isfinite(g->lo[i]))
+                    mu_aff += (g->ll[i] + a_aff * g->dll[i]) * (g->sl[i] + a_aff * g->dsl[i]);
+                if (isfinite(g->hi[i]))
+                    mu_aff += (g->lu[i] + a_aff * g->dlu[i]) * (g->su[i] + a_aff * g->dsu[i]);
+            }
+        }
+        mu_aff /= (double)n_fin;
+        double sg = mu_aff / mu;
+        sg = sg * sg * sg;
+        /* corrector: same matrix, new right-hand side */
+        barrier_terms(m, 1, sg * mu);
+        riccati_solve(m, x0, 1);
+        slack_steps(m, 1, sg * mu);
+        double a = 0.995 * max_step(m, 0);
+        if (a > 1.0)
+            a = 1.0;
+        for (size_t k = 0; k <= N; k++) {
+            stage *g = &m->st[k];
+            for (size_t i = 0; i < nx; i++)
+                g->x[i] += a * (g->xp[i] - g->x[i]);
+            if (k == N)
+                break;
+            for (size_t i = 0; i < nu; i++)
+                g->u[i] += a * (g->up[i] - g->u[i]);
+            for (size_t i = 0; i < nc; i++) {
+                g->sl[i] += a * g->dsl[i];
+                g->su[i] += a * g->dsu[i];
+                g->ll[i] += a * g->dll[i];
+                g->lu[i] += a * g->dlu[i];
+            }
+        }
+        rd *= 1.0 - a;
+        if (!(a > 1e-12)) {
+            status = GAIT_MPC_INFEASIBLE;
+            it++;
+            break;
+        }
+    }
+    info->iter = it;
+    info->mu = mu;
+    info->status = status;
+    size_t nact = 0;
+    for (size_t k = 0; k < N; k++) {
+        stage *g = &m->st[k];
+        for (size_t i = 0; i < nc; i++) {
+            signed char a = 0;
+            if (isfinite(g->lo[i]) && g->ll[i] > g->sl[i])
+                a = -1;
+            else if (isfinite(g->hi[i]) && g->lu[i] > g->su[i])
+                a = 1;
+            g->act[i] = a;
+            nact += a != 0;
+        }
+    }
+    info->n_active = nact;
+    info->objective = objective(m);
+    m->have_warm = status == GAIT_MPC_SOLVED;
+    return GAIT_OK;
+}

@@ -1,0 +1,405 @@
+#include "config.h"
+
+#include <ctype.h>
+#include <errno.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "gait/error.h"
+
+#define OFF(f) offsetof(gd_config, f)
+#define SZ(f) sizeof(((gd_config *) 0)->f)
+
+static const gd_option options[] = {
+    { "domain_id", "dds", GD_OPT_INT, OFF(domain_id), 0, 0, 232, "0",
+      "DDS domain id of the participant" },
+    { "daemon_id", "dds", GD_OPT_STRING, OFF(daemon_id), SZ(daemon_id), 1, 63, "gaitd",
+      "key of this daemon's DaemonStatus (id rule of proto/README.md)" },
+
+    { "state_dir", "daemon", GD_OPT_STRING, OFF(state_dir), SZ(state_dir), 1, GD_PATH_MAX - 1,
+      "/var/lib/gaitid",
+      "directory of the gallery store; $STATE_DIRECTORY (systemd) replaces the default" },
+    { "store_file", "daemon", GD_OPT_STRING, OFF(store_file), SZ(store_file), 1, 63, "gallery.db",
+      "SQLite file of the gallery in state_dir (with its -wal and -shm files)" },
+    { "workers", "daemon", GD_OPT_INT, OFF(workers), 0, 1, 64, "2",
+      "worker threads (stride analysis, identification, requests)" },
+    { "log_level", "daemon", GD_OPT_STRING, OFF(log_level), SZ(log_level), 1, 15, "info",
+      "err, warning, notice, info or debug" },
+    { "log_burst", "daemon", GD_OPT_INT, OFF(log_burst), 0, 1, 1000, "10",
+      "messages about bad client input allowed per log_interval_ms and kind" },
+    { "log_interval_ms", "daemon", GD_OPT_INT, OFF(log_interval_ms), 0, 100, 3600000, "10000",
+      "window of the bad-input log rate limit, ms" },
+    { "status_period_ms", "daemon", GD_OPT_INT, OFF(status_period_ms), 0, 100, 60000, "1000",
+      "DaemonStatus publication period, ms" },
+    { "shutdown_timeout_ms", "daemon", GD_OPT_INT, OFF(shutdown_timeout_ms), 0, 100, 4000, "3000",
+      "time allowed to finish work in progress at SIGTERM before it is dropped, ms" },
+
+    { "max_streams", "limits", GD_OPT_INT, OFF(max_streams), 0, 1, 64, "16",
+      "capture streams served at once; further streams are refused (too_many_streams)" },
+    { "max_frame_rate", "limits", GD_OPT_DOUBLE, OFF(max_frame_rate), 0, 1, 2000, "250",
+      "frames per second accepted per stream (nominal rate and arrival rate); more is dropped (rate)" },
+    { "queue_depth", "limits", GD_OPT_INT, OFF(queue_depth), 0, 8, 65536, "512",
+      "frames waiting for analysis per stream; beyond it frames are dropped (queue_full)" },
+    { "request_queue", "limits", GD_OPT_INT, OFF(request_queue), 0, 1, 1024, "64",
+      "requests waiting for a worker; beyond it requests are refused (limit)" },
+    { "max_request_strides", "limits", GD_OPT_INT, OFF(max_request_strides), 0, 1, 32, "32",
+      "strides accepted in one EnrollRequest or IdentifyRequest" },
+    { "max_clients", "limits", GD_OPT_INT, OFF(max_clients), 0, 1, 1024, "64",
+      "client ids with requests outstanding (reader resource limit)" },
+    { "reply_cache", "limits", GD_OPT_INT, OFF(reply_cache), 0, 16, 4096, "256",
+      "replies kept for late-joining reply readers before they are unregistered" },
+
+    { "top_k", "identify", GD_OPT_INT, OFF(top_k), 0, 1, 10, "5",
+      "candidates in results and replies (a request may ask for fewer)" },
+    { "target_fmr", "identify", GD_OPT_DOUBLE, OFF(target_fmr), 0, 1e-6, 0.5, "0.01",
+      "open-set false-match rate the acceptance threshold is calibrated for" },
+    { "fusion_strides", "identify", GD_OPT_INT, OFF(fusion_strides), 0, 1, 32, "4",
+      "consecutive strides of a stream fused for a live decision" },
+    { "result_latency_ms", "identify", GD_OPT_INT, OFF(result_latency_ms), 0, 10, 60000, "500",
+      "latency budget of a kinematic result after its stride ends; later ones are counted late" },
+    { "refine", "identify", GD_OPT_BOOL, OFF(refine), 0, 0, 1, "true",
+      "publish a refined result after the body-model fit when the core provides it" },
+    { "min_stride_quality", "identify", GD_OPT_DOUBLE, OFF(min_stride_quality), 0, 0, 1, "0.5",
+      "strides of lower quality are refused (stride_quality)" },
+    { "normative_file", "identify", GD_OPT_STRING, OFF(normative_file), SZ(normative_file), 0,
+      GD_PATH_MAX - 1, "",
+      "Schwartz 2008 normative JSON for deviation scores; empty: no deviation scores" },
+    { "normative_speed", "identify", GD_OPT_STRING, OFF(normative_speed), SZ(normative_speed), 1,
+      15, "Free", "speed band of normative_file: VerySlow, Slow, Free, Fast, VeryFast" },
+
+    { "enroll_strides", "enroll", GD_OPT_INT, OFF(enroll_strides), 0, 1, 32, "6",
+      "good strides collected from a live stream for one enrollment" },
+    { "enroll_timeout_ms", "enroll", GD_OPT_INT, OFF(enroll_timeout_ms), 0, 1000, 600000, "60000",
+      "time allowed to collect them, ms" },
+    { "max_templates", "enroll", GD_OPT_INT, OFF(max_templates), 0, 1, 1000, "64",
+      "templates kept per subject (oldest dropped beyond it)" },
+};
+
+const gd_option *gd_config_options(size_t *n)
+{
+    *n = sizeof options / sizeof options[0];
+    return options;
+}
+
+const gd_option *gd_config_find(const char *name)
+{
+    for (size_t i = 0; i < sizeof options / sizeof options[0]; i++)
+        if (!strcmp(options[i].name, name))
+            return &options[i];
+    return NULL;
+}
+
+static int set_option(gd_config *c, const gd_option *o, const char *value, char *msg, size_t cap)
+{
+    char *p = (char *) c + o->offset;
+    switch (o->type) {
+    case GD_OPT_INT: {
+        char *end;
+        errno = 0;
+        long long v = strtoll(value, &end, 10);
+        if (errno || end == value || *end) {
+            snprintf(msg, cap, "%s: '%s' is not an integer", o->name, value);
+            return GAIT_EINVAL;
+        }
+        if ((double) v < o->min || (double) v > o->max) {
+            snprintf(msg, cap, "%s: %lld is out of bounds [%.0f, %.0f]", o->name, v, o->min, o->max);
+            return GAIT_ERANGE;
+        }
+        *(long *) (void *) p = (long) v;
+        return 0;
+    }
+    case GD_OPT_DOUBLE: {
+        char *end;
+        errno = 0;
+        double v = strtod(value, &end);
+        if (errno || end == value || *end || !isfinite(v)) {
+            snprintf(msg, cap, "%s: '%s' is not a finite number", o->name, value);
+            return GAIT_EINVAL;
+        }
+        if (v < o->min || v > o->max) {
+            snprintf(msg, cap, "%s: %g is out of bounds [%g, %g]", o->name, v, o->min, o->max);
+            return GAIT_ERANGE;
+        }
+        *(double *) (void *) p = v;
+        return 0;
+    }
+    case GD_OPT_BOOL:
+        if (!strcmp(value, "true") || !strcmp(value, "yes") || !strcmp(value, "on") ||
+            !strcmp(value, "1"))
+            *(int *) (void *) p = 1;
+        else if (!strcmp(value, "false") || !strcmp(value, "no") || !strcmp(value, "off") ||
+                 !strcmp(value, "0"))
+            *(int *) (void *) p = 0;
+        else {
+            snprintf(msg, cap, "%s: '%s' is not a boolean (true/false)", o->name, value);
+            return GAIT_EINVAL;
+        }
+        return 0;
+    case GD_OPT_STRING: {
+        size_t n = strlen(value);
+        if ((double) n < o->min || (double) n > o->max || n >= o->size) {
+            snprintf(msg, cap, "%s: length %zu is out of bounds [%.0f, %.0f]", o->name, n, o->min,
+                     o->max);
+            return GAIT_ERANGE;
+        }
+        for (size_t i = 0; i < n; i++)
+            if ((unsigned char) value[i] < 0x20) {
+                snprintf(msg, cap, "%s: control character in the value", o->name);
+                return GAIT_EINVAL;
+            }
+        memcpy(p, value, n + 1);
+        return 0;
+    }
+    }
+    return GAIT_EINVAL;
+}
+
+void gd_config_default(gd_config *c)
+{
+    char msg[256];
+    memset(c, 0, sizeof *c);
+    for (size_t i = 0; i < sizeof options / sizeof options[0]; i++) {
+        int rc = set_option(c, &options[i], options[i].def, msg, sizeof msg);
+        (void) rc; /* defaults are in bounds (tested) */
+    }
+}
+
+int gd_config_set(gd_config *c, const char *name, const char *value, char *msg, size_t cap)
+{
+    const gd_option *o = gd_config_find(name);
+    if (!o) {
+        snprintf(msg, cap, "unknown option '%s'", name);
+        return GAIT_ENOTFOUND;
+    }
+    return set_option(c, o, value, msg, cap);
+}
+
+static char *trim(char *s)
+{
+    while (isspace((unsigned char) *s))
+        s++;
+    size_t n = strlen(s);
+    while (n && isspace((unsigned char) s[n - 1]))
+        s[--n] = '\0';
+    return s;
+}
+
+#define GD_CONFIG_MAX_BYTES (1u << 20)
+#define GD_LINE_MAX 4096
+
+int gd_config_parse(gd_config *c, const char *text, size_t len, const char *name, char *msg,
+                    size_t cap)
+{
+    char section[64] = "";
+    char line[GD_LINE_MAX];
+    size_t lineno = 0, i = 0;
+    if (len > GD_CONFIG_MAX_BYTES) {
+        snprintf(msg, cap, "%s: larger than %u bytes", name, GD_CONFIG_MAX_BYTES);
+        return GAIT_ERANGE;
+    }
+    while (i < len) {
+        size_t j = i;
+        while (j < len && text[j] != '\n')
+            j++;
+        lineno++;
+        if (j - i >= sizeof line) {
+            snprintf(msg, cap, "%s:%zu: line too long", name, lineno);
+            return GAIT_EFORMAT;
+        }
+        memcpy(line, text + i, j - i);
+        line[j - i] = '\0';
+        i = j + 1;
+        char *s = trim(line);
+        if (!*s || *s == '#' || *s == ';')
+            continue;
+        if (*s == '[') {
+            char *e = strchr(s, ']');
+            if (!e || e[1] != '\0') {
+                snprintf(msg, cap, "%s:%zu: malformed section header", name, lineno);
+                return GAIT_EFORMAT;
+            }
+            *e = '\0';
+            char *sec = trim(s + 1);
+            int known = 0;
+            for (size_t k = 0; k < sizeof options / sizeof options[0]; k++)
+                if (!strcmp(options[k].section, sec))
+                    known = 1;
+            if (!known || strlen(sec) >= sizeof section) {
+                snprintf(msg, cap, "%s:%zu: unknown section [%s]", name, lineno, sec);
+                return GAIT_ENOTFOUND;
+            }
+            strcpy(section, sec);
+            continue;
+        }
+        char *eq = strchr(s, '=');
+        if (!eq) {
+            snprintf(msg, cap, "%s:%zu: expected 'key = value'", name, lineno);
+            return GAIT_EFORMAT;
+        }
+        *eq = '\0';
+        char *key = trim(s), *val = trim(eq + 1);
+        size_t vn = strlen(val);
+        if (vn >= 2 && val[0] == '"' && val[vn - 1] == '"') {
+            val[vn - 1] = '\0';
+            val++;
+        }
+        const gd_option *o = gd_config_find(key);
+        if (!o) {
+            snprintf(msg, cap, "%s:%zu: unknown option '%s'", name, lineno, key);
+            return GAIT_ENOTFOUND;
+        }
+        if (strcmp(o->section, section)) {
+            snprintf(msg, cap, "%s:%zu: option '%s' belongs in section [%s]", name, lineno, key,
+                     o->section);
+            return GAIT_EFORMAT;
+        }
+        char m[256];
+        int rc = set_option(c, o, val, m, sizeof m);
+        if (rc) {
+            snprintf(msg, cap, "%s:%zu: %s", name, lineno, m);
+            return rc;
+        }
+    }
+    return 0;
+}
+
+int gd_config_load(gd_config *c, const char *path, char *msg, size_t cap)
+{
+    FILE *f = fopen(path, "rb");
+    if (!f) {
+        snprintf(msg, cap, "%s: %s", path, strerror(errno));
+        return GAIT_EIO;
+    }
+    char *buf = malloc(GD_CONFIG_MAX_BYTES + 1);
+    if (!buf) {
+        fclose(f);
+        snprintf(msg, cap, "%s: out of memory", path);
+        return GAIT_ENOMEM;
+    }
+    size_t n = fread(buf, 1, GD_CONFIG_MAX_BYTES + 1, f);
+    int err = ferror(f);
+    fclose(f);
+    int rc;
+    if (err) {
+        snprintf(msg, cap, "%s: read error", path);
+        rc = GAIT_EIO;
+    } else if (memchr(buf, '\0', n)) {
+        snprintf(msg, cap, "%s: NUL byte in the file", path);
+        rc = GAIT_EFORMAT;
+    } else {
+        rc = gd_config_parse(c, buf, n, path, msg, cap);
+    }
+    free(buf);
+    return rc;
+}
+
+int gd_config_validate(const gd_config *c, char *msg, size_t cap)
+{
+    for (const char *p = c->daemon_id; *p; p++)
+        if (!(isalnum((unsigned char) *p) || strchr("._:@/-", *p))) {
+            snprintf(msg, cap, "daemon_id: '%s' has characters outside [A-Za-z0-9._:@/-]",
+                     c->daemon_id);
+            return GAIT_EINVAL;
+        }
+    if (strchr(c->store_file, '/')) {
+        snprintf(msg, cap, "store_file: '%s' must be a file name, not a path", c->store_file);
+        return GAIT_EINVAL;
+    }
+    int lvl = -1;
+    static const char *const levels[] = { "err", "error", "warning", "warn", "notice", "info",
+                                          "debug" };
+    for (size_t i = 0; i < sizeof levels / sizeof levels[0]; i++)
+        if (!strcmp(c->log_level, levels[i]))
+            lvl = (int) i;
+    if (lvl < 0) {
+        snprintf(msg, cap, "log_level: '%s' is not one of err, warning, notice, info, debug",
+                 c->log_level);
+        return GAIT_EINVAL;
+    }
+    static const char *const speeds[] = { "VerySlow", "Slow", "Free", "Fast", "VeryFast" };
+    int sp = 0;
+    for (size_t i = 0; i < sizeof speeds / sizeof speeds[0]; i++)
+        if (!strcmp(c->normative_speed, speeds[i]))
+            sp = 1;
+    if (!sp) {
+        snprintf(msg, cap, "normative_speed: '%s' is not one of VerySlow, Slow, Free, Fast, VeryFast",
+                 c->normative_speed);
+        return GAIT_EINVAL;
+    }
+    if (c->state_dir[0] != '/') {
+        snprintf(msg, cap, "state_dir: '%s' must be an absolute path", c->state_dir);
+        return GAIT_EINVAL;
+    }
+    return 0;
+}
+
+void gd_config_format(const gd_config *c, const gd_option *o, char *buf, size_t cap)
+{
+    const char *p = (const char *) c + o->offset;
+    switch (o->type) {
+    case GD_OPT_INT:
+        snprintf(buf, cap, "%ld", *(const long *) (const void *) p);
+        break;
+    case GD_OPT_DOUBLE:
+        snprintf(buf, cap, "%.17g", *(const double *) (const void *) p);
+        /* shortest text that round-trips */
+        for (int prec = 1; prec <= 17; prec++) {
+            char t[64];
+            snprintf(t, sizeof t, "%.*g", prec, *(const double *) (const void *) p);
+            if (strtod(t, NULL) == *(const double *) (const void *) p) {
+                snprintf(buf, cap, "%s", t);
+                break;
+            }
+        }
+        break;
+    case GD_OPT_BOOL:
+        snprintf(buf, cap, "%s", *(const int *) (const void *) p ? "true" : "false");
+        break;
+    case GD_OPT_STRING:
+        snprintf(buf, cap, "%s", p);
+        break;
+    }
+}
+
+static const char *type_name(gd_opt_type t)
+{
+    switch (t) {
+    case GD_OPT_INT: return "integer";
+    case GD_OPT_DOUBLE: return "number";
+    case GD_OPT_BOOL: return "boolean";
+    case GD_OPT_STRING: return "string";
+    }
+    return "?";
+}
+
+void gd_config_dump(const gd_config *c, FILE *f)
+{
+    gd_config def;
+    gd_config_default(&def);
+    fprintf(f, "# gaitd configuration (generated by `gaitd --no-config --dump-config`).\n"
+               "#\n"
+               "# Every option with its meaning, type, bounds and default; a commented-out\n"
+               "# line shows the default. Command-line overrides: --set key=value or\n"
+               "# --key value. Check a file with `gaitd --check-config FILE`.\n");
+    const char *section = "";
+    for (size_t i = 0; i < sizeof options / sizeof options[0]; i++) {
+        const gd_option *o = &options[i];
+        if (strcmp(section, o->section)) {
+            section = o->section;
+            fprintf(f, "\n[%s]\n", section);
+        }
+        char v[GD_PATH_MAX + 32], d[GD_PATH_MAX + 32];
+        gd_config_format(c, o, v, sizeof v);
+        gd_config_format(&def, o, d, sizeof d);
+        fprintf(f, "\n# %s\n", o->help);
+        if (o->type == GD_OPT_STRING)
+            fprintf(f, "# %s, length %.0f..%.0f, default \"%s\"\n", type_name(o->type), o->min,
+                    o->max, d);
+        else if (o->type == GD_OPT_BOOL)
+            fprintf(f, "# %s, default %s\n", type_name(o->type), d);
+        else
+            fprintf(f, "# %s, %g..%g, default %s\n", type_name(o->type), o->min, o->max, d);
+        fprintf(f, "%s%s = %s\n", strcmp(v, d) ? "" : "#", o->name, v);
+    }
+}

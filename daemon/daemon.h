@@ -1,0 +1,153 @@
+/* gaitd: the daemon context shared by the main (DDS waitset) thread and the
+ * workers. The main thread takes every sample, validates frames and queues
+ * them per stream, and dispatches requests; workers run the stream
+ * analysis and the requests (pool.h); every DDS write goes through
+ * gait_proto_write. */
+#ifndef GAITD_DAEMON_H
+#define GAITD_DAEMON_H
+
+#include <pthread.h>
+#include <stdatomic.h>
+#include <stdint.h>
+
+#include "dds/dds.h"
+#include "gait_proto.h"
+
+#include "gait/kin.h"
+
+#include "config.h"
+#include "engine.h"
+#include "log.h"
+#include "pool.h"
+#include "store.h"
+#include "validate.h"
+
+/* A live enrollment collecting strides on a stream. */
+typedef struct gd_live_enroll {
+    int active;
+    char client_id[64];
+    uint64_t request_id;
+    char subject_id[64];
+    char display_name[128];
+    int replace;
+    uint32_t needed;
+    int64_t deadline_ns;   /* monotonic */
+    double height_m, body_mass_kg;
+    double *raw;           /* needed x GAIT_SIG_DIM */
+    float *quality;
+    uint32_t collected;
+    uint32_t n_verdicts;
+    gait_v1_StrideVerdict verdicts[gait_v1_STRIDES_MAX];
+    uint32_t n_rejected;
+} gd_live_enroll;
+
+typedef enum gd_stream_state {
+    GD_STREAM_FREE = 0,
+    GD_STREAM_ACTIVE,
+    GD_STREAM_CLOSING
+} gd_stream_state;
+
+typedef struct gd_stream {
+    /* owned by the main thread (state under lock) */
+    char id[64];
+    gd_frame_check check;
+    int64_t t0_ns;               /* capture time of the first frame */
+    int have_t0;
+    double rate_hz;
+    int up_axis, up_sign;
+    double height_m;
+    char claimed_subject[64];
+    /* shared, under lock */
+    pthread_mutex_t lock;
+    gd_stream_state state;
+    int scheduled;               /* a task for this stream is queued or running */
+    int reconfigure;             /* worker recreates the kinematics (new StreamInfo) */
+    gait_kin_frame *ring;
+    int64_t *arrival;
+    size_t cap, head, count;
+    gd_live_enroll enroll;
+    /* worker only */
+    gait_kin_stream *kin;
+    gait_stride *out;            /* 4 strides */
+    uint32_t stride_index;
+    gd_fusion_state fusion;
+    char last_audited[64];
+    /* statistics */
+    atomic_ullong frames, dropped, strides;
+    unsigned long long frames_at_last_status;
+    int64_t last_status_ns;
+    float measured_rate;
+} gd_stream;
+
+typedef struct gd_reply_key {
+    int topic;
+    char client_id[64];
+    uint64_t request_id;
+} gd_reply_key;
+
+typedef struct gd_daemon {
+    gd_config cfg;
+    gd_counters counters;
+    char version[32];
+    int64_t started_real_ns;
+    atomic_int stopping;
+    atomic_int health_store_error;
+
+    pthread_mutex_t store_lock;
+    gd_store *store;
+    gd_engine *engine;
+    gd_pool *pool;
+    atomic_uint requests_queued;
+
+    dds_entity_t pp, waitset, guard;
+    dds_entity_t topic[GAIT_TOPIC_COUNT];
+    dds_entity_t reader[GAIT_TOPIC_COUNT];  /* Frame, StreamInfo, request topics */
+    dds_entity_t writer[GAIT_TOPIC_COUNT];  /* results, replies, status */
+
+    gd_stream *streams;
+    size_t n_slots;
+
+    pthread_mutex_t reply_lock;
+    gd_reply_key *replies;
+    size_t reply_head, reply_count;
+
+    gd_ratelimit rl_frame, rl_stream, rl_request, rl_worker;
+} gd_daemon;
+
+/* streams.c */
+int gd_streams_init(gd_daemon *d);
+void gd_streams_fini(gd_daemon *d);
+/* main thread: one StreamInfo sample (valid) or its disposal (valid == 0) */
+void gd_streams_on_info(gd_daemon *d, const gait_v1_StreamInfo *si, int valid);
+/* main thread: one Frame */
+void gd_streams_on_frame(gd_daemon *d, const gait_v1_Frame *f, int64_t arrival_ns);
+/* main thread: periodic (enrollment timeouts, rate measurement) */
+void gd_streams_tick(gd_daemon *d, int64_t now_ns);
+/* main thread: live enrollment request */
+void gd_streams_enroll(gd_daemon *d, const gait_v1_EnrollRequest *rq);
+/* shutdown: drop queued frames, answer pending enrollments */
+void gd_streams_shutdown(gd_daemon *d);
+size_t gd_streams_active(gd_daemon *d);
+/* fill the stream part of DaemonStatus */
+void gd_streams_status(gd_daemon *d, gait_v1_StreamStatus *out, size_t cap, size_t *n,
+                       int64_t now_ns);
+
+/* requests.c */
+void gd_requests_on_enroll(gd_daemon *d, gait_v1_EnrollRequest *rq);     /* takes ownership */
+void gd_requests_on_identify(gd_daemon *d, gait_v1_IdentifyRequest *rq); /* takes ownership */
+void gd_requests_on_gallery(gd_daemon *d, gait_v1_GalleryQuery *rq);     /* takes ownership */
+/* Commit an enrollment of raw signatures (worker); fills the reply. */
+void gd_enroll_commit(gd_daemon *d, const char *client_id, uint64_t request_id,
+                      const char *subject_id, const char *display_name, int replace,
+                      const double *raw, const float *quality, uint32_t n, uint32_t n_rejected,
+                      const char *source, double height_m, double body_mass_kg,
+                      gait_v1_EnrollReply *rep);
+/* Write a reply (EnrollReply, IdentifyReply, GalleryReply) and remember its
+ * instance; the oldest beyond reply_cache are unregistered. */
+void gd_reply_write(gd_daemon *d, gait_proto_topic t, const void *sample, const char *client_id,
+                    uint64_t request_id);
+void gd_replies_fini(gd_daemon *d);
+/* Rebuild the engine from the store (worker); logs a failure once. */
+void gd_engine_refresh(gd_daemon *d);
+
+#endif

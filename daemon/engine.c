@@ -1,0 +1,606 @@
+#include "engine.h"
+
+#include <math.h>
+#include <pthread.h>
+#include <stdatomic.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "gait/deviation.h"
+#include "gait/error.h"
+#include "gait/ident.h"
+#include "gait/normative.h"
+
+#define TEMPLATE_MAGIC 0x31475347u /* "GSG1" little-endian */
+
+struct gd_engine {
+    pthread_rwlock_t lock;
+    double target_fmr;
+    /* under lock */
+    gait_idmodel *model;
+    gait_gallery *gallery;
+    char (*slot_ids)[64]; /* subject_id by gallery subject label (store rowid) */
+    int64_t *slot_rowid;
+    size_t n_slots;
+    uint32_t n_subjects, n_templates;
+    atomic_ullong generation;
+    gait_devmodel *dev; /* const once built */
+};
+
+static atomic_size_t fusion_strides = 4;
+
+size_t gd_engine_fusion_strides(void)
+{
+    return atomic_load(&fusion_strides);
+}
+
+void gd_engine_set_fusion_strides(size_t k)
+{
+    atomic_store(&fusion_strides, k ? k : 1);
+}
+
+int gd_engine_create(gd_engine **out, const gd_engine_config *cfg, char *msg, size_t cap)
+{
+    *out = NULL;
+    gd_engine *e = calloc(1, sizeof *e);
+    if (!e) {
+        snprintf(msg, cap, "out of memory");
+        return GAIT_ENOMEM;
+    }
+    pthread_rwlock_init(&e->lock, NULL);
+    e->target_fmr = cfg->target_fmr;
+    atomic_init(&e->generation, 1);
+    if (cfg->normative_file && cfg->normative_file[0]) {
+        gait_error err;
+        gait_error_clear(&err);
+        gait_normative ref;
+        int rc = gait_normative_load_schwartz(cfg->normative_file,
+                                              cfg->normative_speed ? cfg->normative_speed : "Free",
+                                              &ref, &err);
+        gait_devmodel_config dc;
+        gait_devmodel_config_default(&dc);
+        dc.joints = (1u << GAIT_DEV_HIP) | (1u << GAIT_DEV_KNEE) | (1u << GAIT_DEV_ANKLE);
+        if (!rc)
+            rc = gait_devmodel_from_normative(&dc, &ref, &e->dev, &err);
+        if (rc) {
+            snprintf(msg, cap, "normative reference: %s", err.msg);
+            gd_engine_free(e);
+            return rc;
+        }
+    }
+    *out = e;
+    return 0;
+}
+
+static void drop_space(gd_engine *e)
+{
+    gait_idmodel_free(e->model);
+    gait_gallery_free(e->gallery);
+    free(e->slot_ids);
+    free(e->slot_rowid);
+    e->model = NULL;
+    e->gallery = NULL;
+    e->slot_ids = NULL;
+    e->slot_rowid = NULL;
+    e->n_slots = 0;
+}
+
+void gd_engine_free(gd_engine *e)
+{
+    if (!e)
+        return;
+    drop_space(e);
+    gait_devmodel_free(e->dev);
+    pthread_rwlock_destroy(&e->lock);
+    free(e);
+}
+
+size_t gd_template_size(void)
+{
+    return 8 + GAIT_SIG_DIM * sizeof(double);
+}
+
+void gd_template_encode(const double *raw, unsigned char *out)
+{
+    uint32_t h[2] = { TEMPLATE_MAGIC, GAIT_SIG_DIM };
+    memcpy(out, h, sizeof h);
+    memcpy(out + 8, raw, GAIT_SIG_DIM * sizeof(double));
+}
+
+int gd_template_decode(const void *data, size_t len, double *raw)
+{
+    uint32_t h[2];
+    if (!data || len != gd_template_size())
+        return GAIT_EFORMAT;
+    memcpy(h, data, sizeof h);
+    if (h[0] != TEMPLATE_MAGIC || h[1] != GAIT_SIG_DIM)
+        return GAIT_EFORMAT;
+    memcpy(raw, (const unsigned char *) data + 8, GAIT_SIG_DIM * sizeof(double));
+    return 0;
+}
+
+typedef struct loaded {
+    double *raw;
+    int64_t *label;
+    size_t n, cap;
+    char (*ids)[64];
+    int64_t *rowids;
+    size_t n_ids, cap_ids;
+    int bad;
+} loaded;
+
+static int load_cb(const gd_template_info *ti, const char *subject_id, const void *data,
+                   size_t len, void *arg)
+{
+    loaded *l = arg;
+    if (l->n == l->cap) {
+        size_t nc = l->cap ? 2 * l->cap : 64;
+        double *r = realloc(l->raw, nc * GAIT_SIG_DIM * sizeof(double));
+        if (!r)
+            return GAIT_ENOMEM;
+        l->raw = r;
+        int64_t *lb = realloc(l->label, nc * sizeof(int64_t));
+        if (!lb)
+            return GAIT_ENOMEM;
+        l->label = lb;
+        l->cap = nc;
+    }
+    if (gd_template_decode(data, len, l->raw + l->n * GAIT_SIG_DIM)) {
+        l->bad++;
+        return 0;
+    }
+    l->label[l->n++] = ti->subject_rowid;
+    if (!l->n_ids || l->rowids[l->n_ids - 1] != ti->subject_rowid) {
+        size_t k;
+        for (k = 0; k < l->n_ids; k++)
+            if (l->rowids[k] == ti->subject_rowid)
+                break;
+        if (k == l->n_ids) {
+            if (l->n_ids == l->cap_ids) {
+                size_t nc = l->cap_ids ? 2 * l->cap_ids : 16;
+                char (*ids)[64] = realloc(l->ids, nc * sizeof *ids);
+                if (!ids)
+                    return GAIT_ENOMEM;
+                l->ids = ids;
+                int64_t *rw = realloc(l->rowids, nc * sizeof *rw);
+                if (!rw)
+                    return GAIT_ENOMEM;
+                l->rowids = rw;
+                l->cap_ids = nc;
+            }
+            snprintf(l->ids[l->n_ids], 64, "%s", subject_id);
+            l->rowids[l->n_ids++] = ti->subject_rowid;
+        }
+    }
+    return 0;
+}
+
+int gd_engine_rebuild(gd_engine *e, gd_store *s, gd_store_lock_fn lock, void *lock_arg,
+                      char *msg, size_t cap)
+{
+    loaded l;
+    memset(&l, 0, sizeof l);
+    if (lock)
+        lock(lock_arg, 1);
+    int rc = gd_store_each_template(s, load_cb, &l, msg, cap);
+    if (lock)
+        lock(lock_arg, 0);
+    gait_idmodel *model = NULL;
+    gait_gallery *gallery = NULL;
+    gait_error err;
+    gait_error_clear(&err);
+    float *t = NULL;
+    if (!rc && l.n_ids >= 2) {
+        gait_idmodel_config ic;
+        gait_idmodel_config_default(&ic);
+        ic.groups = GAIT_FEAT_LENGTHS | GAIT_FEAT_ANGLES | GAIT_FEAT_SPATIOTEMPORAL;
+        ic.target_fmr = e->target_fmr;
+        rc = gait_idmodel_train(&ic, l.raw, l.label, l.n, &model, &err);
+        if (rc)
+            snprintf(msg, cap, "training the identification model on %zu templates of %zu "
+                               "subjects: %s", l.n, l.n_ids, err.msg);
+        if (!rc)
+            rc = gait_gallery_create(gait_idmodel_stride(model), &gallery, &err);
+        if (!rc) {
+            t = calloc(gait_idmodel_stride(model), sizeof *t);
+            if (!t)
+                rc = GAIT_ENOMEM;
+        }
+        for (size_t i = 0; !rc && i < l.n; i++) {
+            rc = gait_idmodel_project(model, l.raw + i * GAIT_SIG_DIM, t, NULL, &err);
+            if (!rc)
+                rc = gait_gallery_add(gallery, l.label[i], t, &err);
+            if (rc)
+                snprintf(msg, cap, "gallery: %s", err.msg);
+        }
+        if (!rc && s) {
+            size_t len = 0;
+            if (!gait_idmodel_save(model, NULL, 0, &len, &err) && len) {
+                void *buf = malloc(len);
+                if (buf && !gait_idmodel_save(model, buf, len, &len, &err)) {
+                    if (lock)
+                        lock(lock_arg, 1);
+                    char m2[256];
+                    gd_store_save_model(s, buf, len, (uint32_t) l.n_ids, (uint32_t) l.n, 0, m2,
+                                        sizeof m2);
+                    if (lock)
+                        lock(lock_arg, 0);
+                }
+                free(buf);
+            }
+        }
+    }
+    free(t);
+    if (rc) {
+        gait_idmodel_free(model);
+        gait_gallery_free(gallery);
+        free(l.raw);
+        free(l.label);
+        free(l.ids);
+        free(l.rowids);
+        return rc;
+    }
+    pthread_rwlock_wrlock(&e->lock);
+    drop_space(e);
+    e->model = model;
+    e->gallery = gallery;
+    e->slot_ids = l.ids;
+    e->slot_rowid = l.rowids;
+    e->n_slots = l.n_ids;
+    e->n_subjects = (uint32_t) l.n_ids;
+    e->n_templates = (uint32_t) l.n;
+    atomic_fetch_add(&e->generation, 1);
+    pthread_rwlock_unlock(&e->lock);
+    free(l.raw);
+    free(l.label);
+    return 0;
+}
+
+uint64_t gd_engine_generation(gd_engine *e)
+{
+    return atomic_load(&e->generation);
+}
+
+void gd_engine_size(gd_engine *e, uint32_t *subjects, uint32_t *templates, int *trained)
+{
+    pthread_rwlock_rdlock(&e->lock);
+    if (subjects)
+        *subjects = e->n_subjects;
+    if (templates)
+        *templates = e->n_templates;
+    if (trained)
+        *trained = e->model != NULL;
+    pthread_rwlock_unlock(&e->lock);
+}
+
+float gd_stride_quality(const gait_stride *s)
+{
+    double q = 1.0 - 2.0 * s->quality.filled_fraction;
+    if (s->quality.nan_count)
+        q *= 0.5;
+    if (!isfinite(q) || q < 0)
+        q = 0;
+    if (q > 1)
+        q = 1;
+    return (float) q;
+}
+
+int gd_engine_signature(const gait_stride *s, double height_m, double *raw, char *msg, size_t cap)
+{
+    gait_sig_input in;
+    gait_error err;
+    gait_error_clear(&err);
+    int rc = gait_sig_from_stride(s, &in, &err);
+    if (!rc) {
+        if (height_m > 0)
+            in.stature_m = height_m;
+        rc = gait_sig_build(&in, GAIT_FEAT_LENGTHS | GAIT_FEAT_ANGLES | GAIT_FEAT_SPATIOTEMPORAL,
+                            raw, NULL, &err);
+    }
+    if (rc)
+        snprintf(msg, cap, "signature: %s", err.msg);
+    return rc;
+}
+
+static const char *slot_name(const gd_engine *e, int64_t rowid)
+{
+    for (size_t i = 0; i < e->n_slots; i++)
+        if (e->slot_rowid[i] == rowid)
+            return e->slot_ids[i];
+    return "";
+}
+
+void gd_engine_fusion_free(gd_fusion_state *fs)
+{
+    if (fs->fusion)
+        gait_fusion_cleanup(fs->fusion);
+    fs->fusion = NULL;
+    fs->generation = 0;
+    fs->cap_subjects = 0;
+}
+
+int gd_engine_match(gd_engine *e, const double *raw, size_t k, gd_fusion_state *fs,
+                    gd_match *out, char *msg, size_t cap)
+{
+    memset(out, 0, sizeof *out);
+    if (k > gait_v1_TOPK_MAX)
+        k = gait_v1_TOPK_MAX;
+    if (k == 0)
+        k = 1;
+    out->target_fmr = (float) e->target_fmr;
+    out->threshold = NAN;
+    pthread_rwlock_rdlock(&e->lock);
+    if (!e->model || !e->gallery || gait_gallery_n(e->gallery) == 0) {
+        pthread_rwlock_unlock(&e->lock);
+        out->decision = gait_v1_DECISION_NO_GALLERY;
+        return 0;
+    }
+    gait_error err;
+    gait_error_clear(&err);
+    size_t n_t = gait_gallery_n(e->gallery), n_s = gait_gallery_n_subjects(e->gallery);
+    float *probe = calloc(gait_idmodel_stride(e->model), sizeof *probe);
+    gait_ident_ws *ws = NULL;
+    gait_candidate cand[gait_v1_TOPK_MAX];
+    size_t n = 0;
+    gait_decision dec;
+    int rc = probe ? 0 : GAIT_ENOMEM;
+    if (!rc)
+        rc = gait_ident_ws_create(n_t, n_s, &ws, &err);
+    if (!rc)
+        rc = gait_idmodel_project(e->model, raw, probe, NULL, &err);
+    if (!rc)
+        rc = gait_identify(e->model, e->gallery, probe, k, ws, cand, &n, &dec, &err);
+    if (!rc && fs) {
+        uint64_t gen = atomic_load(&e->generation);
+        if (!fs->fusion || fs->generation != gen || fs->cap_subjects < n_s) {
+            gd_engine_fusion_free(fs);
+            gait_fusion *f = NULL;
+            rc = gait_fusion_setup(&f, gd_engine_fusion_strides(), n_s, &err);
+            if (!rc) {
+                fs->fusion = f;
+                fs->generation = gen;
+                fs->cap_subjects = n_s;
+            }
+        }
+        if (!rc)
+            rc = gait_fusion_update(fs->fusion, e->gallery, ws, &err);
+        if (!rc)
+            rc = gait_fusion_solve(fs->fusion, e->model, e->gallery, k, cand, &n, &dec, &err);
+    }
+    if (!rc) {
+        out->decision = dec.accepted ? gait_v1_DECISION_MATCH : gait_v1_DECISION_UNKNOWN;
+        out->threshold = (float) dec.threshold;
+        out->n = n;
+        for (size_t i = 0; i < n; i++) {
+            snprintf(out->cand[i].subject_id, sizeof out->cand[i].subject_id, "%s",
+                     slot_name(e, cand[i].subject));
+            out->cand[i].score = (float) cand[i].score;
+            out->cand[i].distance = (float) cand[i].distance;
+        }
+    } else {
+        snprintf(msg, cap, "identify: %s", err.msg[0] ? err.msg : gait_strerror(rc));
+    }
+    pthread_rwlock_unlock(&e->lock);
+    gait_ident_ws_free(ws);
+    free(probe);
+    return rc;
+}
+
+int gd_engine_deviation(gd_engine *e, const gait_stride *s, gait_v1_Deviation *out, size_t cap,
+                        size_t *n, float *gps_overall, float *gdi, char *msg, size_t cap_msg)
+{
+    *n = 0;
+    *gps_overall = NAN;
+    *gdi = NAN;
+    if (!e->dev)
+        return GAIT_EUNSUPPORTED;
+    double curves[GAIT_DEV_N_JOINTS][GAIT_DEV_POINTS];
+    int off = s->side == GAIT_SIDE_RIGHT ? 3 : 0;
+    for (int p = 0; p < GAIT_DEV_POINTS; p++) {
+        curves[GAIT_DEV_PELVIS][p] = NAN;
+        curves[GAIT_DEV_HIP][p] = s->joint_deg[GAIT_ANGLE_HIP_L + off][p];
+        curves[GAIT_DEV_KNEE][p] = s->joint_deg[GAIT_ANGLE_KNEE_L + off][p];
+        curves[GAIT_DEV_ANKLE][p] = s->joint_deg[GAIT_ANGLE_ANKLE_L + off][p];
+    }
+    gait_dev_score sc;
+    gait_error err;
+    gait_error_clear(&err);
+    int rc = gait_dev_score_stride(e->dev, &curves[0][0], &sc, &err);
+    if (rc) {
+        snprintf(msg, cap_msg, "deviation: %s", err.msg);
+        return rc;
+    }
+    static const gait_v1_AngleChannel ch[GAIT_DEV_N_JOINTS] = {
+        gait_v1_ANGLE_PELVIS, gait_v1_ANGLE_HIP, gait_v1_ANGLE_KNEE, gait_v1_ANGLE_ANKLE
+    };
+    for (int j = 0; j < GAIT_DEV_N_JOINTS && *n < cap; j++) {
+        if (!isfinite(sc.gps[j]))
+            continue;
+        out[*n].channel = ch[j];
+        out[*n].side = s->side == GAIT_SIDE_RIGHT ? gait_v1_SIDE_RIGHT : gait_v1_SIDE_LEFT;
+        out[*n].gps_deg = (float) sc.gps[j];
+        out[*n].z = (float) sc.z[j];
+        (*n)++;
+    }
+    *gps_overall = (float) sc.gps_overall;
+    *gdi = (float) sc.gdi;
+    return 0;
+}
+
+/* ------------------------------------------------------------ wire strides */
+
+static void fill_nan(double *x, size_t n)
+{
+    for (size_t i = 0; i < n; i++)
+        x[i] = NAN;
+}
+
+int gd_stride_from_wire(const gait_v1_StrideRecord *w, gait_stride *s)
+{
+    memset(s, 0, offsetof(gait_stride, raw_xy));
+    s->side = w->side == gait_v1_SIDE_RIGHT ? GAIT_SIDE_RIGHT : GAIT_SIDE_LEFT;
+    s->start_time_s = 0.0;
+    s->end_time_s = (double) (w->end_ns - w->start_ns) * 1e-9;
+    s->foot_off = w->foot_off;
+    s->opp_foot_off = w->opp_foot_off;
+    s->opp_foot_strike = w->opp_foot_strike;
+    s->source = GAIT_EVSRC_COORD;
+    fill_nan(&s->segment_deg[0][0], GAIT_SEG_COUNT * GAIT_STRIDE_POINTS);
+    fill_nan(&s->joint_deg[0][0], GAIT_ANGLE_COUNT * GAIT_STRIDE_POINTS);
+    for (uint32_t i = 0; i < w->curves._length; i++) {
+        const gait_v1_AngleCurve *c = &w->curves._buffer[i];
+        int right = c->side == gait_v1_SIDE_RIGHT;
+        double *dst = NULL;
+        switch (c->channel) {
+        case gait_v1_ANGLE_TRUNK: dst = s->segment_deg[GAIT_SEG_TRUNK]; break;
+        case gait_v1_ANGLE_THIGH: dst = s->segment_deg[right ? GAIT_SEG_THIGH_R : GAIT_SEG_THIGH_L]; break;
+        case gait_v1_ANGLE_SHANK: dst = s->segment_deg[right ? GAIT_SEG_SHANK_R : GAIT_SEG_SHANK_L]; break;
+        case gait_v1_ANGLE_FOOT: dst = s->segment_deg[right ? GAIT_SEG_FOOT_R : GAIT_SEG_FOOT_L]; break;
+        case gait_v1_ANGLE_HIP: dst = s->joint_deg[right ? GAIT_ANGLE_HIP_R : GAIT_ANGLE_HIP_L]; break;
+        case gait_v1_ANGLE_KNEE: dst = s->joint_deg[right ? GAIT_ANGLE_KNEE_R : GAIT_ANGLE_KNEE_L]; break;
+        case gait_v1_ANGLE_ANKLE: dst = s->joint_deg[right ? GAIT_ANGLE_ANKLE_R : GAIT_ANGLE_ANKLE_L]; break;
+        case gait_v1_ANGLE_PELVIS: break;
+        }
+        if (dst)
+            for (int p = 0; p < GAIT_STRIDE_POINTS; p++)
+                dst[p] = c->deg[p];
+    }
+    s->n_raw = 0;
+    s->raw_dt_s = 0;
+    s->st.stride_time_s = w->stride_time_s;
+    s->st.stride_length_m = w->stride_length_m;
+    s->st.speed_m_s = w->speed_mps;
+    s->st.cadence_steps_min = w->cadence_spm;
+    s->st.step_length_m = w->step_length_m;
+    s->st.step_time_s = w->step_time_s;
+    s->st.stance_pct = w->stance_pct;
+    s->st.swing_pct = 100.0 - w->stance_pct;
+    s->st.double_support_pct = w->double_support_pct;
+    s->st.single_support_pct = NAN;
+    s->quality.filled_fraction = w->filled_fraction;
+    s->quality.nan_count = w->nan_count;
+    s->quality.flags = w->flags;
+    return 0;
+}
+
+int gd_signature_from_wire(const gait_v1_StrideRecord *w, double height_m, double *raw,
+                           char *msg, size_t cap)
+{
+    gait_stride *s = malloc(sizeof *s);
+    if (!s) {
+        snprintf(msg, cap, "out of memory");
+        return GAIT_ENOMEM;
+    }
+    gd_stride_from_wire(w, s);
+    gait_sig_input in;
+    gait_error err;
+    gait_error_clear(&err);
+    int rc = gait_sig_from_stride(s, &in, &err);
+    free(s);
+    if (!rc) {
+        in.trunk_m = w->trunk_m;
+        for (int k = 0; k < 2; k++) {
+            in.thigh_m[k] = w->thigh_m[k];
+            in.shank_m[k] = w->shank_m[k];
+            in.foot_m[k] = w->foot_m[k];
+        }
+        double leg = 0.5 * (in.thigh_m[0] + in.shank_m[0] + in.thigh_m[1] + in.shank_m[1]);
+        in.stature_m = height_m > 0 ? height_m : leg + in.trunk_m;
+        rc = gait_sig_build(&in, GAIT_FEAT_LENGTHS | GAIT_FEAT_ANGLES | GAIT_FEAT_SPATIOTEMPORAL,
+                            raw, NULL, &err);
+    }
+    if (rc)
+        snprintf(msg, cap, "signature: %s", err.msg);
+    return rc;
+}
+
+static float median_len(const gait_stride *s, int a, int b)
+{
+    double v[GAIT_STRIDE_MAX_RAW];
+    size_t n = 0;
+    for (size_t i = 0; i < s->n_raw && i < GAIT_STRIDE_MAX_RAW; i++) {
+        double dx = s->raw_xy[i][a][0] - s->raw_xy[i][b][0];
+        double dy = s->raw_xy[i][a][1] - s->raw_xy[i][b][1];
+        double d = sqrt(dx * dx + dy * dy);
+        if (isfinite(d)) {
+            size_t k = n++;
+            while (k > 0 && v[k - 1] > d) {
+                v[k] = v[k - 1];
+                k--;
+            }
+            v[k] = d;
+        }
+    }
+    if (!n)
+        return NAN;
+    return (float) ((n % 2) ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]));
+}
+
+void gd_stride_to_wire(const gait_stride *s, int64_t t0_ns, gait_v1_StrideRecord *w,
+                       gait_v1_AngleCurve *curves, size_t cap_curves)
+{
+    memset(w, 0, sizeof *w);
+    w->side = s->side == GAIT_SIDE_RIGHT ? gait_v1_SIDE_RIGHT : gait_v1_SIDE_LEFT;
+    w->start_ns = t0_ns + (int64_t) llround(s->start_time_s * 1e9);
+    w->end_ns = t0_ns + (int64_t) llround(s->end_time_s * 1e9);
+    w->foot_off = (float) s->foot_off;
+    w->opp_foot_off = (float) s->opp_foot_off;
+    w->opp_foot_strike = (float) s->opp_foot_strike;
+    w->stride_time_s = s->st.stride_time_s;
+    w->stride_length_m = s->st.stride_length_m;
+    w->speed_mps = s->st.speed_m_s;
+    w->cadence_spm = s->st.cadence_steps_min;
+    w->step_length_m = s->st.step_length_m;
+    w->step_time_s = s->st.step_time_s;
+    w->stance_pct = s->st.stance_pct;
+    w->double_support_pct = s->st.double_support_pct;
+    w->trunk_m = median_len(s, GAIT_JOINT_PELVIS, GAIT_JOINT_NECK);
+    for (int k = 0; k < 2; k++) {
+        gait_side sd = k ? GAIT_SIDE_RIGHT : GAIT_SIDE_LEFT;
+        w->thigh_m[k] = median_len(s, gait_joint_side(GAIT_JOINT_HIP_L, sd),
+                                   gait_joint_side(GAIT_JOINT_KNEE_L, sd));
+        w->shank_m[k] = median_len(s, gait_joint_side(GAIT_JOINT_KNEE_L, sd),
+                                   gait_joint_side(GAIT_JOINT_ANKLE_L, sd));
+        w->foot_m[k] = median_len(s, gait_joint_side(GAIT_JOINT_ANKLE_L, sd),
+                                  gait_joint_side(GAIT_JOINT_TOE_L, sd));
+    }
+    w->filled_fraction = (float) s->quality.filled_fraction;
+    w->nan_count = (uint32_t) s->quality.nan_count;
+    w->flags = s->quality.flags;
+    w->quality = gd_stride_quality(s);
+    static const struct { gait_v1_AngleChannel ch; int side; int seg; int joint; } map[] = {
+        { gait_v1_ANGLE_TRUNK, 0, GAIT_SEG_TRUNK, -1 },
+        { gait_v1_ANGLE_THIGH, 1, GAIT_SEG_THIGH_L, -1 },
+        { gait_v1_ANGLE_SHANK, 1, GAIT_SEG_SHANK_L, -1 },
+        { gait_v1_ANGLE_FOOT, 1, GAIT_SEG_FOOT_L, -1 },
+        { gait_v1_ANGLE_THIGH, 2, GAIT_SEG_THIGH_R, -1 },
+        { gait_v1_ANGLE_SHANK, 2, GAIT_SEG_SHANK_R, -1 },
+        { gait_v1_ANGLE_FOOT, 2, GAIT_SEG_FOOT_R, -1 },
+        { gait_v1_ANGLE_HIP, 1, -1, GAIT_ANGLE_HIP_L },
+        { gait_v1_ANGLE_KNEE, 1, -1, GAIT_ANGLE_KNEE_L },
+        { gait_v1_ANGLE_ANKLE, 1, -1, GAIT_ANGLE_ANKLE_L },
+        { gait_v1_ANGLE_HIP, 2, -1, GAIT_ANGLE_HIP_R },
+        { gait_v1_ANGLE_KNEE, 2, -1, GAIT_ANGLE_KNEE_R },
+        { gait_v1_ANGLE_ANKLE, 2, -1, GAIT_ANGLE_ANKLE_R },
+    };
+    size_t n = 0;
+    for (size_t i = 0; i < sizeof map / sizeof map[0] && n < cap_curves; i++) {
+        const double *src = map[i].seg >= 0 ? s->segment_deg[map[i].seg] : s->joint_deg[map[i].joint];
+        int ok = 1;
+        for (int p = 0; p < GAIT_STRIDE_POINTS; p++)
+            if (!isfinite(src[p]))
+                ok = 0;
+        if (!ok)
+            continue;
+        curves[n].channel = map[i].ch;
+        curves[n].side = (gait_v1_Side) map[i].side;
+        for (int p = 0; p < GAIT_STRIDE_POINTS; p++)
+            curves[n].deg[p] = (float) src[p];
+        n++;
+    }
+    w->curves._buffer = curves;
+    w->curves._length = (uint32_t) n;
+    w->curves._maximum = (uint32_t) cap_curves;
+    w->curves._release = false;
+}

@@ -1,0 +1,96 @@
+/* gaitd identification engine: the trained matching space, the in-memory
+ * gallery built from the store's templates, open-set decisions, fusion per
+ * stream, deviation scores. Wraps gait/ident.h, gait/signature.h and
+ * gait/deviation.h; logs nothing (the caller logs once per failure).
+ *
+ * Templates in the store are raw signatures (GAIT_SIG_DIM doubles), so that
+ * the space can be retrained whenever the gallery changes; the trained
+ * model (with its normalisation statistics) is saved next to them.
+ * Thread-safe: matching takes a read lock, a rebuild swaps under a write
+ * lock. */
+#ifndef GAITD_ENGINE_H
+#define GAITD_ENGINE_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "gait.h"
+#include "gait/kin.h"
+#include "gait/signature.h"
+#include "store.h"
+
+typedef struct gd_engine gd_engine;
+
+typedef struct gd_engine_config {
+    double target_fmr;
+    const char *normative_file;  /* "" or NULL: no deviation scores */
+    const char *normative_speed;
+} gd_engine_config;
+
+typedef struct gd_match {
+    gait_v1_Decision decision;
+    size_t n;
+    struct {
+        char subject_id[64];
+        float score, distance;
+    } cand[gait_v1_TOPK_MAX];
+    float threshold, target_fmr;
+} gd_match;
+
+/* Per-stream fusion state (zero-initialise; gd_engine_fusion_free). */
+typedef struct gd_fusion_state {
+    void *fusion;        /* gait_fusion */
+    uint64_t generation; /* of the gallery it was set up for */
+    size_t cap_subjects;
+} gd_fusion_state;
+
+int gd_engine_create(gd_engine **out, const gd_engine_config *cfg, char *msg, size_t cap);
+void gd_engine_free(gd_engine *e);
+
+/* Reload every template from the store and retrain; the store is used
+ * only during the call (the caller holds its lock around it, see
+ * gd_engine_rebuild_locked). Fewer than 2 subjects: no model (matching
+ * answers DECISION_NO_GALLERY). *saved_model_len > 0 when a model was
+ * trained and saved. */
+typedef int (*gd_store_lock_fn)(void *arg, int lock);
+int gd_engine_rebuild(gd_engine *e, gd_store *s, gd_store_lock_fn lock, void *lock_arg,
+                      char *msg, size_t cap);
+uint64_t gd_engine_generation(gd_engine *e);
+void gd_engine_size(gd_engine *e, uint32_t *subjects, uint32_t *templates, int *trained);
+
+/* Raw signature of a stride (hint height_m > 0 replaces the estimate). */
+int gd_engine_signature(const gait_stride *s, double height_m, double *raw, char *msg, size_t cap);
+/* Quality summary of a stride, 0..1: 1 - 2 x gap-filled fraction, halved
+ * when samples are still missing. */
+float gd_stride_quality(const gait_stride *s);
+
+/* Match one raw signature: top-k and the open-set decision. With fs, the
+ * decision is fused over the stream's last strides. */
+int gd_engine_match(gd_engine *e, const double *raw, size_t k, gd_fusion_state *fs,
+                    gd_match *out, char *msg, size_t cap);
+void gd_engine_fusion_free(gd_fusion_state *fs);
+size_t gd_engine_fusion_strides(void);
+void gd_engine_set_fusion_strides(size_t k);
+
+/* Deviation of a stride (needs a normative file): per joint of the
+ * stride's side into out (cap entries), *n written. GAIT_EUNSUPPORTED
+ * without a normative reference. */
+int gd_engine_deviation(gd_engine *e, const gait_stride *s, gait_v1_Deviation *out, size_t cap,
+                        size_t *n, float *gps_overall, float *gdi, char *msg, size_t cap_msg);
+
+/* Template bytes of a raw signature (and back). */
+size_t gd_template_size(void);
+void gd_template_encode(const double *raw, unsigned char *out);
+int gd_template_decode(const void *data, size_t len, double *raw);
+
+/* Wire stride -> gait_stride (curves, events, spatiotemporal, no raw
+ * positions); segment lengths go to in_lengths (7 floats: trunk, thigh
+ * L/R, shank L/R, foot L/R). Then the raw signature. */
+int gd_stride_from_wire(const gait_v1_StrideRecord *w, gait_stride *s);
+int gd_signature_from_wire(const gait_v1_StrideRecord *w, double height_m, double *raw,
+                           char *msg, size_t cap);
+/* gait_stride -> wire stride (for tests and clients' symmetry). */
+void gd_stride_to_wire(const gait_stride *s, int64_t t0_ns, gait_v1_StrideRecord *w,
+                       gait_v1_AngleCurve *curves, size_t cap_curves);
+
+#endif

@@ -1,0 +1,660 @@
+/* gaitd: the gaitid daemon. main = options, configuration, DDS entities,
+ * one waitset loop; signals only wake the loop (a signalfd thread triggers
+ * a guard condition); one cleanup path. */
+#include <errno.h>
+#include <poll.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/eventfd.h>
+#include <sys/signalfd.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include "daemon.h"
+#include "notify.h"
+
+#include "gait/error.h"
+
+#ifndef GAITD_SYSCONFDIR
+#define GAITD_SYSCONFDIR "/etc"
+#endif
+#define DEFAULT_CONFIG GAITD_SYSCONFDIR "/gaitid/gaitd.conf"
+
+enum { EXIT_OK = 0, EXIT_FAIL = 1, EXIT_USAGE = 2 };
+
+#define FRAME_BATCH 64
+#define FRAME_BATCHES_PER_WAKE 32
+#define REQUESTS_PER_WAKE 32
+
+static void usage(FILE *f)
+{
+    fprintf(f,
+            "usage: gaitd [OPTIONS]\n"
+            "\n"
+            "The gaitid daemon: identifies walkers from live DDS capture streams.\n"
+            "\n"
+            "  -c, --config FILE      configuration file (default %s, when it exists)\n"
+            "      --no-config        do not read any configuration file\n"
+            "      --set KEY=VALUE    override one option (repeatable)\n"
+            "      --KEY VALUE        the same, e.g. --domain-id 42 or --state-dir /tmp/g\n"
+            "      --check-config [FILE]  check the configuration and exit (0 valid, 2 not)\n"
+            "      --dump-config      print the configuration in effect as INI and exit\n"
+            "      --version          print the version and exit\n"
+            "  -h, --help             this help\n"
+            "\n"
+            "Options (see deploy/gaitd.conf for meanings and bounds):\n",
+            DEFAULT_CONFIG);
+    size_t n;
+    const gd_option *o = gd_config_options(&n);
+    for (size_t i = 0; i < n; i++)
+        fprintf(f, "  [%s] %s (default %s)\n", o[i].section, o[i].name,
+                o[i].def[0] ? o[i].def : "\"\"");
+    fprintf(f, "\nSignals: SIGTERM, SIGINT stop gracefully. Exit codes: 0 ok, 1 failure, "
+               "2 usage or invalid configuration.\n");
+}
+
+typedef struct cli {
+    const char *config;
+    int no_config, check, dump;
+    int n_set;
+    char **set_key, **set_val;
+} cli;
+
+static int parse_cli(int argc, char **argv, cli *c)
+{
+    memset(c, 0, sizeof *c);
+    c->set_key = calloc((size_t) argc, sizeof *c->set_key);
+    c->set_val = calloc((size_t) argc, sizeof *c->set_val);
+    if (!c->set_key || !c->set_val)
+        return -1;
+    for (int i = 1; i < argc; i++) {
+        const char *a = argv[i];
+        if (!strcmp(a, "-h") || !strcmp(a, "--help")) {
+            usage(stdout);
+            return 1;
+        }
+        if (!strcmp(a, "--version")) {
+            printf("gaitd %s (interface gait::v1, store schema %d)\n", gait_version(),
+                   GD_STORE_SCHEMA_VERSION);
+            return 1;
+        }
+        if (!strcmp(a, "-c") || !strcmp(a, "--config")) {
+            if (++i >= argc) {
+                fprintf(stderr, "gaitd: %s needs a file\n", a);
+                return -1;
+            }
+            c->config = argv[i];
+        } else if (!strncmp(a, "--config=", 9)) {
+            c->config = a + 9;
+        } else if (!strcmp(a, "--no-config")) {
+            c->no_config = 1;
+        } else if (!strcmp(a, "--check-config")) {
+            c->check = 1;
+            if (i + 1 < argc && argv[i + 1][0] != '-')
+                c->config = argv[++i];
+        } else if (!strcmp(a, "--dump-config")) {
+            c->dump = 1;
+        } else if (!strcmp(a, "--set")) {
+            if (++i >= argc || !strchr(argv[i], '=')) {
+                fprintf(stderr, "gaitd: --set needs KEY=VALUE\n");
+                return -1;
+            }
+            char *eq = strchr(argv[i], '=');
+            *eq = '\0';
+            c->set_key[c->n_set] = argv[i];
+            c->set_val[c->n_set++] = eq + 1;
+        } else if (!strncmp(a, "--", 2) && a[2]) {
+            /* --key value or --key=value, '-' and '_' alike */
+            static char keys[64][64];
+            if (c->n_set >= 64) {
+                fprintf(stderr, "gaitd: too many options\n");
+                return -1;
+            }
+            char *k = keys[c->n_set];
+            snprintf(k, 64, "%s", a + 2);
+            char *eq = strchr(k, '=');
+            const char *val = NULL;
+            if (eq) {
+                *eq = '\0';
+                val = strchr(a, '=') + 1;
+            }
+            for (char *p = k; *p; p++)
+                if (*p == '-')
+                    *p = '_';
+            if (!gd_config_find(k)) {
+                fprintf(stderr, "gaitd: unknown option '%s' (see --help)\n", a);
+                return -1;
+            }
+            if (!val) {
+                if (++i >= argc) {
+                    fprintf(stderr, "gaitd: %s needs a value\n", a);
+                    return -1;
+                }
+                val = argv[i];
+            }
+            c->set_key[c->n_set] = k;
+            c->set_val[c->n_set++] = (char *) val;
+        } else {
+            fprintf(stderr, "gaitd: unexpected argument '%s' (see --help)\n", a);
+            return -1;
+        }
+    }
+    return 0;
+}
+
+static int build_config(const cli *c, gd_config *cfg, const char **used_file)
+{
+    char msg[512];
+    gd_config_default(cfg);
+    *used_file = NULL;
+    /* systemd's StateDirectory= replaces the default state_dir (a file or
+     * an override still wins) */
+    const char *sd = getenv("STATE_DIRECTORY");
+    if (sd && sd[0] && !c->dump) {
+        char first[GD_PATH_MAX];
+        snprintf(first, sizeof first, "%s", sd);
+        char *colon = strchr(first, ':');
+        if (colon)
+            *colon = '\0';
+        if (gd_config_set(cfg, "state_dir", first, msg, sizeof msg))
+            fprintf(stderr, "gaitd: STATE_DIRECTORY ignored: %s\n", msg);
+    }
+    const char *file = c->config;
+    if (!file && !c->no_config && access(DEFAULT_CONFIG, F_OK) == 0)
+        file = DEFAULT_CONFIG;
+    if (c->no_config && c->config) {
+        fprintf(stderr, "gaitd: --no-config and a configuration file given\n");
+        return -1;
+    }
+    if (file) {
+        if (gd_config_load(cfg, file, msg, sizeof msg)) {
+            fprintf(stderr, "gaitd: %s\n", msg);
+            return -1;
+        }
+        *used_file = file;
+    }
+    for (int i = 0; i < c->n_set; i++)
+        if (gd_config_set(cfg, c->set_key[i], c->set_val[i], msg, sizeof msg)) {
+            fprintf(stderr, "gaitd: %s\n", msg);
+            return -1;
+        }
+    if (gd_config_validate(cfg, msg, sizeof msg)) {
+        fprintf(stderr, "gaitd: %s\n", msg);
+        return -1;
+    }
+    return 0;
+}
+
+/* ------------------------------------------------------------ signals */
+
+typedef struct sigctx {
+    int sfd, efd;
+    dds_entity_t guard;
+    atomic_int *stop;
+    pthread_t thread;
+} sigctx;
+
+static void *signal_thread(void *arg)
+{
+    sigctx *s = arg;
+    struct pollfd p[2] = { { s->sfd, POLLIN, 0 }, { s->efd, POLLIN, 0 } };
+    for (;;) {
+        if (poll(p, 2, -1) < 0) {
+            if (errno == EINTR)
+                continue;
+            break;
+        }
+        if (p[1].revents)
+            break;
+        if (p[0].revents & POLLIN) {
+            struct signalfd_siginfo si;
+            if (read(s->sfd, &si, sizeof si) != (ssize_t) sizeof si)
+                continue;
+            if (si.ssi_signo == SIGTERM || si.ssi_signo == SIGINT) {
+                atomic_store(s->stop, (int) si.ssi_signo);
+                dds_set_guardcondition(s->guard, true);
+            } else if (si.ssi_signo == SIGHUP) {
+                gd_log(GD_LOG_NOTICE, "SIGHUP: configuration reload is not supported; restart gaitd");
+            }
+        }
+    }
+    return NULL;
+}
+
+/* ------------------------------------------------------------ DDS */
+
+static int make_entities(gd_daemon *d)
+{
+    d->pp = dds_create_participant((dds_domainid_t) d->cfg.domain_id, NULL, NULL);
+    if (d->pp < 0) {
+        gd_log(GD_LOG_ERR, "DDS participant on domain %ld: %s", d->cfg.domain_id,
+               dds_strretcode(d->pp));
+        return GAIT_EIO;
+    }
+    for (int t = 0; t < GAIT_TOPIC_COUNT; t++) {
+        d->topic[t] = dds_create_topic(d->pp, gait_proto_topic_desc((gait_proto_topic) t),
+                                       gait_proto_topic_name((gait_proto_topic) t), NULL, NULL);
+        if (d->topic[t] < 0) {
+            gd_log(GD_LOG_ERR, "topic %s: %s", gait_proto_topic_name((gait_proto_topic) t),
+                   dds_strretcode(d->topic[t]));
+            return GAIT_EIO;
+        }
+    }
+    static const gait_proto_topic readers[] = { GAIT_TOPIC_FRAME, GAIT_TOPIC_STREAM_INFO,
+                                                GAIT_TOPIC_ENROLL_REQUEST,
+                                                GAIT_TOPIC_IDENTIFY_REQUEST,
+                                                GAIT_TOPIC_GALLERY_QUERY };
+    static const gait_proto_topic writers[] = { GAIT_TOPIC_IDENTIFY_RESULT, GAIT_TOPIC_ENROLL_REPLY,
+                                                GAIT_TOPIC_IDENTIFY_REPLY, GAIT_TOPIC_GALLERY_REPLY,
+                                                GAIT_TOPIC_DAEMON_STATUS };
+    d->waitset = dds_create_waitset(d->pp);
+    d->guard = dds_create_guardcondition(d->pp);
+    if (d->waitset < 0 || d->guard < 0 || dds_waitset_attach(d->waitset, d->guard, 0) < 0) {
+        gd_log(GD_LOG_ERR, "DDS waitset: failed");
+        return GAIT_EIO;
+    }
+    for (size_t i = 0; i < sizeof readers / sizeof readers[0]; i++) {
+        gait_proto_topic t = readers[i];
+        dds_qos_t *q = gait_proto_qos(t, GAIT_ROLE_READER);
+        if (t == GAIT_TOPIC_FRAME) {
+            int32_t inst = (int32_t) d->cfg.max_streams + 16;
+            dds_qset_resource_limits(q, inst * GAIT_PROTO_FRAME_DEPTH, inst, GAIT_PROTO_FRAME_DEPTH);
+        } else if (t != GAIT_TOPIC_STREAM_INFO) {
+            int32_t inst = (int32_t) d->cfg.max_clients;
+            dds_qset_resource_limits(q, inst * GAIT_PROTO_REQUEST_PER_CLIENT, inst,
+                                     GAIT_PROTO_REQUEST_PER_CLIENT);
+        } else {
+            int32_t inst = (int32_t) d->cfg.max_streams * 4;
+            dds_qset_resource_limits(q, inst, inst, 1);
+        }
+        d->reader[t] = dds_create_reader(d->pp, d->topic[t], q, NULL);
+        dds_delete_qos(q);
+        if (d->reader[t] < 0) {
+            gd_log(GD_LOG_ERR, "reader %s: %s", gait_proto_topic_name(t), dds_strretcode(d->reader[t]));
+            return GAIT_EIO;
+        }
+        dds_entity_t rc = dds_create_readcondition(d->reader[t], DDS_ANY_STATE);
+        if (rc < 0 || dds_waitset_attach(d->waitset, rc, (dds_attach_t) t) < 0) {
+            gd_log(GD_LOG_ERR, "read condition %s: failed", gait_proto_topic_name(t));
+            return GAIT_EIO;
+        }
+    }
+    for (size_t i = 0; i < sizeof writers / sizeof writers[0]; i++) {
+        gait_proto_topic t = writers[i];
+        dds_qos_t *q = gait_proto_qos(t, GAIT_ROLE_WRITER);
+        d->writer[t] = dds_create_writer(d->pp, d->topic[t], q, NULL);
+        dds_delete_qos(q);
+        if (d->writer[t] < 0) {
+            gd_log(GD_LOG_ERR, "writer %s: %s", gait_proto_topic_name(t), dds_strretcode(d->writer[t]));
+            return GAIT_EIO;
+        }
+    }
+    return 0;
+}
+
+static void take_stream_infos(gd_daemon *d)
+{
+    void *buf[FRAME_BATCH] = { NULL };
+    dds_sample_info_t si[FRAME_BATCH];
+    for (;;) {
+        memset(buf, 0, sizeof buf);
+        int n = dds_take(d->reader[GAIT_TOPIC_STREAM_INFO], buf, si, FRAME_BATCH, FRAME_BATCH);
+        if (n <= 0)
+            return;
+        for (int i = 0; i < n; i++) {
+            if (si[i].valid_data)
+                gd_streams_on_info(d, buf[i], 1);
+            else if (si[i].instance_state != DDS_IST_ALIVE)
+                gd_streams_on_info(d, buf[i], 0);
+        }
+        dds_return_loan(d->reader[GAIT_TOPIC_STREAM_INFO], buf, n);
+        if (n < FRAME_BATCH)
+            return;
+    }
+}
+
+static void take_frames(gd_daemon *d)
+{
+    void *buf[FRAME_BATCH];
+    dds_sample_info_t si[FRAME_BATCH];
+    for (int b = 0; b < FRAME_BATCHES_PER_WAKE; b++) {
+        memset(buf, 0, sizeof buf);
+        int n = dds_take(d->reader[GAIT_TOPIC_FRAME], buf, si, FRAME_BATCH, FRAME_BATCH);
+        if (n <= 0)
+            return;
+        int64_t now = gd_now_mono_ns();
+        for (int i = 0; i < n; i++)
+            if (si[i].valid_data)
+                gd_streams_on_frame(d, buf[i], now);
+        dds_return_loan(d->reader[GAIT_TOPIC_FRAME], buf, n);
+        if (n < FRAME_BATCH)
+            return;
+    }
+}
+
+static int take_requests(gd_daemon *d, gait_proto_topic t)
+{
+    const dds_topic_descriptor_t *desc = gait_proto_topic_desc(t);
+    int handled = 0;
+    for (int k = 0; k < REQUESTS_PER_WAKE; k++) {
+        void *s = dds_alloc(desc->m_size);
+        if (!s)
+            return handled;
+        memset(s, 0, desc->m_size);
+        void *buf[1] = { s };
+        dds_sample_info_t si;
+        int n = dds_take(d->reader[t], buf, &si, 1, 1);
+        if (n <= 0 || !si.valid_data) {
+            dds_sample_free(s, desc, DDS_FREE_ALL);
+            if (n <= 0)
+                return handled;
+            continue;
+        }
+        handled++;
+        switch (t) {
+        case GAIT_TOPIC_ENROLL_REQUEST: gd_requests_on_enroll(d, s); break;
+        case GAIT_TOPIC_IDENTIFY_REQUEST: gd_requests_on_identify(d, s); break;
+        case GAIT_TOPIC_GALLERY_QUERY: gd_requests_on_gallery(d, s); break;
+        default: dds_sample_free(s, desc, DDS_FREE_ALL); break;
+        }
+    }
+    return handled;
+}
+
+static void publish_status(gd_daemon *d, gait_v1_Health health, const char *reason)
+{
+    gait_v1_DaemonStatus st;
+    memset(&st, 0, sizeof st);
+    gait_proto_set_string(st.daemon_id, sizeof st.daemon_id, d->cfg.daemon_id);
+    gait_proto_set_string(st.version, sizeof st.version, d->version);
+    st.health = health;
+    snprintf(st.health_reason, sizeof st.health_reason, "%s", reason);
+    st.started_ns = d->started_real_ns;
+    st.now_ns = gd_now_real_ns();
+    st.streams = (uint32_t) gd_streams_active(d);
+    st.workers = (uint32_t) d->cfg.workers;
+    st.queue_used = (uint32_t) (d->pool ? gd_pool_queued(d->pool) : 0);
+    st.queue_capacity = (uint32_t) (d->pool ? gd_pool_capacity(d->pool) : 0);
+    gd_engine_size(d->engine, &st.gallery_subjects, &st.gallery_templates, NULL);
+    st.frames_received = atomic_load(&d->counters.frames_received);
+    st.frames_accepted = atomic_load(&d->counters.frames_accepted);
+    st.strides = atomic_load(&d->counters.strides);
+    st.results_published = atomic_load(&d->counters.results);
+    st.requests = atomic_load(&d->counters.requests);
+    st.enrollments = atomic_load(&d->counters.enrollments);
+    gait_v1_ReasonCount rc[gait_v1_REASONS_MAX];
+    uint32_t nr = 0;
+    for (unsigned r = 1; r < GD_REASON_COUNT && nr < gait_v1_REASONS_MAX; r++) {
+        unsigned long long v = gd_counters_get(&d->counters, (gait_v1_Reason) r);
+        if (v)
+            rc[nr++] = (gait_v1_ReasonCount) { (gait_v1_Reason) r, v };
+    }
+    st.rejected._buffer = rc;
+    st.rejected._length = nr;
+    gait_v1_StreamStatus ss[gait_v1_STATUS_STREAMS_MAX];
+    size_t ns = 0;
+    gd_streams_status(d, ss, gait_v1_STATUS_STREAMS_MAX, &ns, gd_now_mono_ns());
+    st.stream_status._buffer = ss;
+    st.stream_status._length = (uint32_t) ns;
+    dds_return_t w = gait_proto_write(d->writer[GAIT_TOPIC_DAEMON_STATUS], &gait_v1_DaemonStatus_desc,
+                                      &st);
+    if (w != DDS_RETCODE_OK)
+        gd_log_limited(&d->rl_worker, GD_LOG_ERR, "DaemonStatus not written: %s", dds_strretcode(w));
+}
+
+static gait_v1_Health current_health(gd_daemon *d, char *reason, size_t cap)
+{
+    if (atomic_load(&d->health_store_error)) {
+        snprintf(reason, cap, "gallery store errors (see the log)");
+        return gait_v1_HEALTH_DEGRADED;
+    }
+    size_t used = gd_pool_queued(d->pool), capq = gd_pool_capacity(d->pool);
+    if (used * 10 > capq * 9) {
+        snprintf(reason, cap, "work queue %zu of %zu: overloaded", used, capq);
+        return gait_v1_HEALTH_DEGRADED;
+    }
+    snprintf(reason, cap, "serving");
+    return gait_v1_HEALTH_OK;
+}
+
+/* ------------------------------------------------------------ main */
+
+static int ensure_dir(const char *path)
+{
+    struct stat st;
+    if (stat(path, &st) == 0)
+        return S_ISDIR(st.st_mode) ? 0 : GAIT_EIO;
+    if (mkdir(path, 0700) == 0)
+        return 0;
+    return GAIT_EIO;
+}
+
+int main(int argc, char **argv)
+{
+    cli c;
+    int prc = parse_cli(argc, argv, &c);
+    if (prc) {
+        free(c.set_key);
+        free(c.set_val);
+        return prc > 0 ? EXIT_OK : EXIT_USAGE;
+    }
+    static gd_daemon dm;
+    gd_daemon *d = &dm;
+    const char *file = NULL;
+    if (build_config(&c, &d->cfg, &file)) {
+        free(c.set_key);
+        free(c.set_val);
+        return EXIT_USAGE;
+    }
+    free(c.set_key);
+    free(c.set_val);
+    if (c.check) {
+        printf("%s: valid\n", file ? file : "(built-in defaults)");
+        return EXIT_OK;
+    }
+    if (c.dump) {
+        gd_config_dump(&d->cfg, stdout);
+        return fflush(stdout) == 0 ? EXIT_OK : EXIT_FAIL;
+    }
+
+    int status = EXIT_FAIL;
+    gd_log_set_journal(-1);
+    gd_log_set_level(gd_log_parse_level(d->cfg.log_level));
+    snprintf(d->version, sizeof d->version, "%s", gait_version());
+    d->started_real_ns = gd_now_real_ns();
+    gd_counters_init(&d->counters);
+    atomic_init(&d->stopping, 0);
+    atomic_init(&d->health_store_error, 0);
+    atomic_init(&d->requests_queued, 0);
+    pthread_mutex_init(&d->store_lock, NULL);
+    pthread_mutex_init(&d->reply_lock, NULL);
+    gd_ratelimit_init(&d->rl_frame, (unsigned) d->cfg.log_burst, d->cfg.log_interval_ms);
+    gd_ratelimit_init(&d->rl_stream, (unsigned) d->cfg.log_burst, d->cfg.log_interval_ms);
+    gd_ratelimit_init(&d->rl_request, (unsigned) d->cfg.log_burst, d->cfg.log_interval_ms);
+    gd_ratelimit_init(&d->rl_worker, (unsigned) d->cfg.log_burst, d->cfg.log_interval_ms);
+    gd_engine_set_fusion_strides((size_t) d->cfg.fusion_strides);
+    atomic_int stop_signal;
+    atomic_init(&stop_signal, 0);
+    sigctx sig = { -1, -1, 0, &stop_signal, 0 };
+    int sig_thread = 0;
+
+    gd_log(GD_LOG_INFO, "gaitd %s starting: domain %ld, state %s, %ld workers, config %s",
+           d->version, d->cfg.domain_id, d->cfg.state_dir, d->cfg.workers,
+           file ? file : "(defaults)");
+    if (!getenv("CYCLONEDDS_URI"))
+        gd_log(GD_LOG_WARNING, "CYCLONEDDS_URI is not set: Cyclone's defaults (multicast on the "
+                               "first interface) apply");
+
+    /* Signals: blocked in every thread (set before any thread starts) and
+     * read from a signalfd by one thread that only wakes the loop. */
+    sigset_t mask;
+    sigemptyset(&mask);
+    sigaddset(&mask, SIGTERM);
+    sigaddset(&mask, SIGINT);
+    sigaddset(&mask, SIGHUP);
+    pthread_sigmask(SIG_BLOCK, &mask, NULL);
+    signal(SIGPIPE, SIG_IGN);
+
+    char msg[GAIT_ERROR_MSG_MAX + 256];
+    char path[GD_PATH_MAX + GD_NAME_MAX + 2];
+    if (ensure_dir(d->cfg.state_dir)) {
+        gd_log(GD_LOG_ERR, "state directory %s: %s", d->cfg.state_dir, strerror(errno));
+        goto cleanup;
+    }
+    snprintf(path, sizeof path, "%.1023s/%.63s", d->cfg.state_dir, d->cfg.store_file);
+    if (gd_store_open(&d->store, path, msg, sizeof msg)) {
+        gd_log(GD_LOG_ERR, "gallery store: %s", msg);
+        goto cleanup;
+    }
+    gd_log(GD_LOG_INFO, "gallery store %s: schema %d, integrity ok", path,
+           gd_store_schema_version(d->store));
+    gd_engine_config ec = { d->cfg.target_fmr, d->cfg.normative_file, d->cfg.normative_speed };
+    if (gd_engine_create(&d->engine, &ec, msg, sizeof msg)) {
+        gd_log(GD_LOG_ERR, "%s", msg);
+        goto cleanup;
+    }
+    gd_engine_refresh(d);
+    d->replies = calloc((size_t) d->cfg.reply_cache, sizeof *d->replies);
+    if (!d->replies || gd_streams_init(d)) {
+        gd_log(GD_LOG_ERR, "out of memory");
+        goto cleanup;
+    }
+    if (gd_pool_create(&d->pool, (size_t) d->cfg.workers,
+                       (size_t) (d->cfg.max_streams + d->cfg.request_queue + 8))) {
+        gd_log(GD_LOG_ERR, "worker pool: cannot start %ld threads", d->cfg.workers);
+        goto cleanup;
+    }
+    if (make_entities(d))
+        goto cleanup;
+
+    sig.guard = d->guard;
+    sig.sfd = signalfd(-1, &mask, SFD_CLOEXEC);
+    sig.efd = eventfd(0, EFD_CLOEXEC);
+    if (sig.sfd < 0 || sig.efd < 0 || pthread_create(&sig.thread, NULL, signal_thread, &sig)) {
+        gd_log(GD_LOG_ERR, "signal handling: %s", strerror(errno));
+        goto cleanup;
+    }
+    sig_thread = 1;
+
+    int64_t period = d->cfg.status_period_ms * 1000000LL;
+    int64_t wd = gd_watchdog_ns();
+    int64_t now = gd_now_mono_ns();
+    int64_t next_status = now, next_wd = now, next_tick = now;
+    char hreason[128];
+    publish_status(d, gait_v1_HEALTH_OK, "serving");
+    gd_notify("READY=1\nSTATUS=serving");
+    gd_log(GD_LOG_NOTICE, "ready: serving %s on domain %ld", "gait/v1", d->cfg.domain_id);
+
+    while (!atomic_load(&stop_signal)) {
+        now = gd_now_mono_ns();
+        int64_t until = next_status;
+        if (wd && next_wd < until)
+            until = next_wd;
+        if (next_tick < until)
+            until = next_tick;
+        int64_t timeout = until > now ? until - now : 0;
+        dds_waitset_wait(d->waitset, NULL, 0, timeout);
+        bool trig = false;
+        dds_take_guardcondition(d->guard, &trig);
+        if (atomic_load(&stop_signal))
+            break;
+        take_stream_infos(d);
+        take_frames(d);
+        take_requests(d, GAIT_TOPIC_ENROLL_REQUEST);
+        take_requests(d, GAIT_TOPIC_IDENTIFY_REQUEST);
+        take_requests(d, GAIT_TOPIC_GALLERY_QUERY);
+        now = gd_now_mono_ns();
+        if (now >= next_tick) {
+            gd_streams_tick(d, now);
+            next_tick = now + 100000000LL;
+        }
+        if (now >= next_status) {
+            gait_v1_Health h = current_health(d, hreason, sizeof hreason);
+            publish_status(d, h, hreason);
+            next_status = now + period;
+        }
+        if (wd && now >= next_wd) {
+            gd_notify("WATCHDOG=1");
+            next_wd = now + wd / 2;
+        }
+    }
+    status = EXIT_OK;
+    gd_log(GD_LOG_NOTICE, "%s: stopping", strsignal(atomic_load(&stop_signal)));
+
+cleanup:
+    /* The one cleanup path: stop input, finish or drop the work with a
+     * reply, flush and checkpoint the store, leave the domain. */
+    atomic_store(&d->stopping, 1);
+    {
+        int64_t deadline = gd_now_mono_ns() + d->cfg.shutdown_timeout_ms * 1000000LL;
+        gd_notify("STOPPING=1\nSTATUS=stopping");
+        if (d->pp > 0 && d->writer[GAIT_TOPIC_DAEMON_STATUS] > 0 && d->engine)
+            publish_status(d, gait_v1_HEALTH_STOPPING, "stopping");
+        for (int t = 0; t < GAIT_TOPIC_COUNT; t++)
+            if (d->reader[t] > 0) {
+                dds_delete(d->reader[t]);
+                d->reader[t] = 0;
+            }
+        int joined = 1;
+        if (d->pool) {
+            if (d->streams)
+                gd_streams_shutdown(d);
+            if (gd_pool_stop(d->pool, deadline)) {
+                joined = 0;
+                gd_log(GD_LOG_WARNING, "work still running after %ld ms: dropped",
+                       d->cfg.shutdown_timeout_ms);
+            }
+        }
+        if (d->store) {
+            if (joined) {
+                gd_store_close(d->store);
+            } else {
+                /* a worker may still hold the store: checkpoint when it lets go */
+                int locked = 0;
+                for (int i = 0; i < 50 && !(locked = !pthread_mutex_trylock(&d->store_lock)); i++)
+                    usleep(10000);
+                if (locked)
+                    gd_store_checkpoint(d->store, NULL, 0);
+            }
+            d->store = joined ? NULL : d->store;
+        }
+        if (d->pp > 0 && d->writer[GAIT_TOPIC_DAEMON_STATUS] > 0) {
+            gait_v1_DaemonStatus key;
+            memset(&key, 0, sizeof key);
+            gait_proto_set_string(key.daemon_id, sizeof key.daemon_id, d->cfg.daemon_id);
+            dds_dispose(d->writer[GAIT_TOPIC_DAEMON_STATUS], &key);
+        }
+        if (sig_thread) {
+            uint64_t one = 1;
+            if (write(sig.efd, &one, sizeof one) < 0)
+                gd_log(GD_LOG_WARNING, "signal thread: %s", strerror(errno));
+            pthread_join(sig.thread, NULL);
+        }
+        if (sig.sfd >= 0)
+            close(sig.sfd);
+        if (sig.efd >= 0)
+            close(sig.efd);
+        if (joined) {
+            if (d->pp > 0)
+                dds_delete(d->pp);
+            gd_streams_fini(d);
+            gd_pool_free(d->pool);
+            gd_engine_free(d->engine);
+            gd_replies_fini(d);
+            gd_ratelimit_destroy(&d->rl_frame);
+            gd_ratelimit_destroy(&d->rl_stream);
+            gd_ratelimit_destroy(&d->rl_request);
+            gd_ratelimit_destroy(&d->rl_worker);
+        }
+        gd_log(GD_LOG_INFO, "stopped: %llu frames, %llu strides, %llu results, %llu requests",
+               (unsigned long long) atomic_load(&d->counters.frames_accepted),
+               (unsigned long long) atomic_load(&d->counters.strides),
+               (unsigned long long) atomic_load(&d->counters.results),
+               (unsigned long long) atomic_load(&d->counters.requests));
+        if (!joined)
+            _exit(status); /* workers still run: do not tear down under them */
+    }
+    return status;
+}

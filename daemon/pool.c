@@ -1,0 +1,176 @@
+#include "pool.h"
+
+#include <errno.h>
+#include <pthread.h>
+#include <stdlib.h>
+#include <time.h>
+
+#include "gait/error.h"
+
+typedef struct task {
+    gd_task_fn run, cancel;
+    void *arg;
+} task;
+
+struct gd_pool {
+    pthread_mutex_t lock;
+    pthread_cond_t work, idle;
+    pthread_t *threads;
+    size_t n_threads, started;
+    task *q;
+    size_t cap, head, count;
+    int stopping;
+    size_t running; /* threads alive */
+};
+
+static void *worker(void *arg)
+{
+    gd_pool *p = arg;
+    pthread_mutex_lock(&p->lock);
+    for (;;) {
+        while (!p->count && !p->stopping)
+            pthread_cond_wait(&p->work, &p->lock);
+        if (p->stopping)
+            break;
+        task t = p->q[p->head];
+        p->head = (p->head + 1) % p->cap;
+        p->count--;
+        pthread_mutex_unlock(&p->lock);
+        t.run(t.arg);
+        pthread_mutex_lock(&p->lock);
+    }
+    p->running--;
+    pthread_cond_broadcast(&p->idle);
+    pthread_mutex_unlock(&p->lock);
+    return NULL;
+}
+
+int gd_pool_create(gd_pool **out, size_t threads, size_t capacity)
+{
+    *out = NULL;
+    if (!threads || !capacity)
+        return GAIT_EINVAL;
+    gd_pool *p = calloc(1, sizeof *p);
+    if (!p)
+        return GAIT_ENOMEM;
+    p->threads = calloc(threads, sizeof *p->threads);
+    p->q = calloc(capacity, sizeof *p->q);
+    if (!p->threads || !p->q) {
+        free(p->threads);
+        free(p->q);
+        free(p);
+        return GAIT_ENOMEM;
+    }
+    p->cap = capacity;
+    p->n_threads = threads;
+    pthread_mutex_init(&p->lock, NULL);
+    pthread_cond_init(&p->work, NULL);
+    pthread_cond_init(&p->idle, NULL);
+    for (size_t i = 0; i < threads; i++) {
+        pthread_mutex_lock(&p->lock);
+        p->running++;
+        pthread_mutex_unlock(&p->lock);
+        if (pthread_create(&p->threads[i], NULL, worker, p) != 0) {
+            pthread_mutex_lock(&p->lock);
+            p->running--;
+            pthread_mutex_unlock(&p->lock);
+            gd_pool_stop(p, INT64_MAX);
+            gd_pool_free(p);
+            return GAIT_ENOMEM;
+        }
+        p->started++;
+    }
+    *out = p;
+    return 0;
+}
+
+int gd_pool_submit(gd_pool *p, gd_task_fn run, gd_task_fn cancel, void *arg)
+{
+    pthread_mutex_lock(&p->lock);
+    int rc = 0;
+    if (p->stopping)
+        rc = GAIT_ESTATE;
+    else if (p->count == p->cap)
+        rc = GAIT_ERANGE;
+    else {
+        p->q[(p->head + p->count) % p->cap] = (task) { run, cancel, arg };
+        p->count++;
+        pthread_cond_signal(&p->work);
+    }
+    pthread_mutex_unlock(&p->lock);
+    return rc;
+}
+
+size_t gd_pool_queued(gd_pool *p)
+{
+    pthread_mutex_lock(&p->lock);
+    size_t n = p->count;
+    pthread_mutex_unlock(&p->lock);
+    return n;
+}
+
+size_t gd_pool_capacity(gd_pool *p)
+{
+    return p->cap;
+}
+
+int gd_pool_stop(gd_pool *p, int64_t deadline_ns)
+{
+    pthread_mutex_lock(&p->lock);
+    p->stopping = 1;
+    pthread_cond_broadcast(&p->work);
+    /* cancel what is queued, outside the lock (cancel may submit nothing) */
+    while (p->count) {
+        task t = p->q[p->head];
+        p->head = (p->head + 1) % p->cap;
+        p->count--;
+        pthread_mutex_unlock(&p->lock);
+        if (t.cancel)
+            t.cancel(t.arg);
+        pthread_mutex_lock(&p->lock);
+    }
+    int rc = 0;
+    while (p->running) {
+        if (deadline_ns == INT64_MAX) {
+            pthread_cond_wait(&p->idle, &p->lock);
+            continue;
+        }
+        struct timespec now, ts;
+        clock_gettime(CLOCK_MONOTONIC, &now);
+        int64_t now_ns = (int64_t) now.tv_sec * 1000000000 + now.tv_nsec;
+        if (now_ns >= deadline_ns) {
+            rc = GAIT_ESTATE;
+            break;
+        }
+        /* condvars wait on CLOCK_REALTIME by default: convert the budget */
+        clock_gettime(CLOCK_REALTIME, &ts);
+        int64_t left = deadline_ns - now_ns;
+        if (left > 100000000)
+            left = 100000000;
+        ts.tv_nsec += (long) left;
+        ts.tv_sec += ts.tv_nsec / 1000000000;
+        ts.tv_nsec %= 1000000000;
+        pthread_cond_timedwait(&p->idle, &p->lock, &ts);
+    }
+    pthread_mutex_unlock(&p->lock);
+    if (rc == 0)
+        for (size_t i = 0; i < p->started; i++)
+            pthread_join(p->threads[i], NULL);
+    else
+        for (size_t i = 0; i < p->started; i++)
+            pthread_detach(p->threads[i]);
+    p->started = 0;
+    return rc;
+}
+
+void gd_pool_free(gd_pool *p)
+{
+    if (!p)
+        return;
+    pthread_mutex_destroy(&p->lock);
+    pthread_cond_destroy(&p->work);
+    pthread_cond_destroy(&p->idle);
+    free(p->threads);
+    free(p->q);
+    free(p);
+}

@@ -1,0 +1,27 @@
+/* gaitd worker pool: a fixed number of threads and one bounded FIFO of
+ * tasks. A task has a run function and a cancel function (called instead
+ * of run for tasks still queued at shutdown, e.g. to send a "shutting down"
+ * reply). */
+#ifndef GAITD_POOL_H
+#define GAITD_POOL_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+typedef struct gd_pool gd_pool;
+typedef void (*gd_task_fn)(void *arg);
+
+int gd_pool_create(gd_pool **out, size_t threads, size_t capacity);
+/* Queue a task: 0, or GAIT_ERANGE when the queue is full, GAIT_ESTATE when
+ * stopping (the task is then not queued: the caller handles arg). */
+int gd_pool_submit(gd_pool *p, gd_task_fn run, gd_task_fn cancel, void *arg);
+size_t gd_pool_queued(gd_pool *p);
+size_t gd_pool_capacity(gd_pool *p);
+/* Stop: cancel queued tasks, let running ones finish, join the threads.
+ * Returns 0, or GAIT_ESTATE when some task still runs at deadline_ns
+ * (monotonic); the pool then stays allocated (threads detached) and
+ * gd_pool_free must not be called. */
+int gd_pool_stop(gd_pool *p, int64_t deadline_ns);
+void gd_pool_free(gd_pool *p);
+
+#endif

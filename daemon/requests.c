@@ -1,0 +1,714 @@
+/* gaitd requests: enrollment, identification and gallery queries. The main
+ * thread checks what is cheap and queues the rest for a worker; every
+ * request gets exactly one final reply. */
+#include "daemon.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "gait/error.h"
+
+/* ------------------------------------------------------------ replies */
+
+static void key_sample(gait_proto_topic t, const gd_reply_key *k, void *buf)
+{
+    /* every reply type starts with client_id, request_id (the keys) */
+    switch (t) {
+    case GAIT_TOPIC_ENROLL_REPLY: {
+        gait_v1_EnrollReply *r = buf;
+        memset(r, 0, sizeof *r);
+        snprintf(r->client_id, sizeof r->client_id, "%s", k->client_id);
+        r->request_id = k->request_id;
+        break;
+    }
+    case GAIT_TOPIC_IDENTIFY_REPLY: {
+        gait_v1_IdentifyReply *r = buf;
+        memset(r, 0, sizeof *r);
+        snprintf(r->client_id, sizeof r->client_id, "%s", k->client_id);
+        r->request_id = k->request_id;
+        break;
+    }
+    default: {
+        gait_v1_GalleryReply *r = buf;
+        memset(r, 0, sizeof *r);
+        snprintf(r->client_id, sizeof r->client_id, "%s", k->client_id);
+        r->request_id = k->request_id;
+        break;
+    }
+    }
+}
+
+void gd_reply_write(gd_daemon *d, gait_proto_topic t, const void *sample, const char *client_id,
+                    uint64_t request_id)
+{
+    dds_return_t rc = gait_proto_write(d->writer[t], gait_proto_topic_desc(t), sample);
+    if (rc != DDS_RETCODE_OK) {
+        gd_log_limited(&d->rl_request, GD_LOG_ERR, "%s to %s/%llu not written: %s",
+                       gait_proto_topic_name(t), client_id, (unsigned long long) request_id,
+                       dds_strretcode(rc));
+        return;
+    }
+    gd_reply_key old;
+    int evict = 0;
+    pthread_mutex_lock(&d->reply_lock);
+    size_t cap = (size_t) d->cfg.reply_cache;
+    if (d->reply_count == cap) {
+        old = d->replies[d->reply_head];
+        d->reply_head = (d->reply_head + 1) % cap;
+        d->reply_count--;
+        evict = 1;
+    }
+    gd_reply_key *k = &d->replies[(d->reply_head + d->reply_count) % cap];
+    k->topic = (int) t;
+    snprintf(k->client_id, sizeof k->client_id, "%s", client_id);
+    k->request_id = request_id;
+    d->reply_count++;
+    pthread_mutex_unlock(&d->reply_lock);
+    if (evict) {
+        union {
+            gait_v1_EnrollReply e;
+            gait_v1_IdentifyReply i;
+            gait_v1_GalleryReply g;
+        } u;
+        key_sample((gait_proto_topic) old.topic, &old, &u);
+        dds_unregister_instance(d->writer[old.topic], &u);
+    }
+}
+
+void gd_replies_fini(gd_daemon *d)
+{
+    free(d->replies);
+    d->replies = NULL;
+}
+
+/* ------------------------------------------------------------ engine */
+
+static int store_lock_fn(void *arg, int lock)
+{
+    gd_daemon *d = arg;
+    if (lock)
+        pthread_mutex_lock(&d->store_lock);
+    else
+        pthread_mutex_unlock(&d->store_lock);
+    return 0;
+}
+
+void gd_engine_refresh(gd_daemon *d)
+{
+    char msg[GAIT_ERROR_MSG_MAX + 128];
+    int64_t t0 = gd_now_mono_ns();
+    int rc = gd_engine_rebuild(d->engine, d->store, store_lock_fn, d, msg, sizeof msg);
+    uint32_t ns = 0, nt = 0;
+    int trained = 0;
+    gd_engine_size(d->engine, &ns, &nt, &trained);
+    if (rc)
+        gd_log(GD_LOG_ERR, "identification model: %s", msg);
+    else
+        gd_log(GD_LOG_INFO, "gallery: %u subjects, %u templates, model %s (%.0f ms)", ns, nt,
+               trained ? "trained" : "not trained (fewer than 2 subjects)",
+               (double) (gd_now_mono_ns() - t0) * 1e-6);
+}
+
+/* ------------------------------------------------------------ enrollment */
+
+void gd_enroll_commit(gd_daemon *d, const char *client_id, uint64_t request_id,
+                      const char *subject_id, const char *display_name, int replace,
+                      const double *raw, const float *quality, uint32_t n, uint32_t n_rejected,
+                      const char *source, double height_m, double body_mass_kg,
+                      gait_v1_EnrollReply *rep)
+{
+    memset(rep, 0, sizeof *rep);
+    gait_proto_set_string(rep->client_id, sizeof rep->client_id, client_id);
+    rep->request_id = request_id;
+    gait_proto_set_string(rep->subject_id, sizeof rep->subject_id, subject_id);
+    rep->strides_collected = n;
+    size_t tsz = gd_template_size();
+    unsigned char *blobs = malloc((size_t) n * tsz + 1);
+    gd_template_in *t = calloc(n ? n : 1, sizeof *t);
+    if (!blobs || !t) {
+        free(blobs);
+        free(t);
+        rep->status = gait_v1_STATUS_INTERNAL;
+        snprintf(rep->reason, sizeof rep->reason, "out of memory");
+        return;
+    }
+    for (uint32_t i = 0; i < n; i++) {
+        gd_template_encode(raw + (size_t) i * GAIT_SIG_DIM, blobs + i * tsz);
+        t[i] = (gd_template_in) { blobs + i * tsz, tsz, GAIT_SIG_VERSION, 1,
+                                  quality ? quality[i] : 1.0 };
+    }
+    gd_enroll_in in = {
+        .subject_id = subject_id,
+        .display_name = display_name,
+        .height_m = height_m,
+        .body_mass_kg = body_mass_kg,
+        .source = source,
+        .client_id = client_id,
+        .request_id = request_id,
+        .n_rejected = n_rejected,
+        .replace = replace,
+        .max_templates = (uint32_t) d->cfg.max_templates,
+    };
+    char msg[512];
+    uint32_t stored = 0;
+    pthread_mutex_lock(&d->store_lock);
+    int rc = gd_store_enroll(d->store, &in, t, n, gd_now_real_ns(), &stored, msg, sizeof msg);
+    pthread_mutex_unlock(&d->store_lock);
+    free(blobs);
+    free(t);
+    if (rc) {
+        atomic_store(&d->health_store_error, 1);
+        gd_log(GD_LOG_ERR, "enrollment of %s: store: %s", subject_id, msg);
+        rep->status = gait_v1_STATUS_INTERNAL;
+        snprintf(rep->reason, sizeof rep->reason, "the gallery store failed; nothing was stored");
+        return;
+    }
+    atomic_fetch_add(&d->counters.enrollments, 1);
+    gd_log(GD_LOG_INFO, "enrolled %s: %u templates added (%u refused), %u stored (client %s, "
+                        "request %llu)", subject_id, n, n_rejected, stored, client_id,
+           (unsigned long long) request_id);
+    gd_engine_refresh(d);
+    rep->status = gait_v1_STATUS_OK;
+    rep->templates_stored = stored;
+    snprintf(rep->reason, sizeof rep->reason, "committed");
+}
+
+typedef struct req_task {
+    gd_daemon *d;
+    gait_proto_topic topic;
+    void *sample;
+} req_task;
+
+static void req_free(req_task *t)
+{
+    dds_sample_free(t->sample, gait_proto_topic_desc(t->topic), DDS_FREE_ALL);
+    atomic_fetch_sub(&t->d->requests_queued, 1);
+    free(t);
+}
+
+static void enroll_reply_simple(gd_daemon *d, const gait_v1_EnrollRequest *rq, gait_v1_Status st,
+                                const char *reason)
+{
+    gait_v1_EnrollReply rep;
+    memset(&rep, 0, sizeof rep);
+    gait_proto_set_string(rep.client_id, sizeof rep.client_id, rq->client_id);
+    rep.request_id = rq->request_id;
+    rep.status = st;
+    snprintf(rep.reason, sizeof rep.reason, "%s", reason);
+    if (memchr(rq->subject_id, 0, sizeof rq->subject_id))
+        gait_proto_set_string(rep.subject_id, sizeof rep.subject_id, rq->subject_id);
+    gd_reply_write(d, GAIT_TOPIC_ENROLL_REPLY, &rep, rq->client_id, rq->request_id);
+}
+
+static void identify_reply_simple(gd_daemon *d, const gait_v1_IdentifyRequest *rq,
+                                  gait_v1_Status st, const char *reason)
+{
+    gait_v1_IdentifyReply rep;
+    memset(&rep, 0, sizeof rep);
+    gait_proto_set_string(rep.client_id, sizeof rep.client_id, rq->client_id);
+    rep.request_id = rq->request_id;
+    rep.status = st;
+    rep.decision = gait_v1_DECISION_REJECTED;
+    rep.threshold = NAN;
+    rep.target_fmr = (float) d->cfg.target_fmr;
+    snprintf(rep.reason, sizeof rep.reason, "%s", reason);
+    gd_reply_write(d, GAIT_TOPIC_IDENTIFY_REPLY, &rep, rq->client_id, rq->request_id);
+}
+
+static void gallery_reply_simple(gd_daemon *d, const gait_v1_GalleryQuery *rq, gait_v1_Status st,
+                                 const char *reason)
+{
+    gait_v1_GalleryReply rep;
+    memset(&rep, 0, sizeof rep);
+    gait_proto_set_string(rep.client_id, sizeof rep.client_id, rq->client_id);
+    rep.request_id = rq->request_id;
+    rep.status = st;
+    snprintf(rep.reason, sizeof rep.reason, "%s", reason);
+    gd_reply_write(d, GAIT_TOPIC_GALLERY_REPLY, &rep, rq->client_id, rq->request_id);
+}
+
+static void req_cancel(void *arg)
+{
+    req_task *t = arg;
+    switch (t->topic) {
+    case GAIT_TOPIC_ENROLL_REQUEST:
+        enroll_reply_simple(t->d, t->sample, gait_v1_STATUS_SHUTTING_DOWN, "gaitd is stopping");
+        break;
+    case GAIT_TOPIC_IDENTIFY_REQUEST:
+        identify_reply_simple(t->d, t->sample, gait_v1_STATUS_SHUTTING_DOWN, "gaitd is stopping");
+        break;
+    default:
+        gallery_reply_simple(t->d, t->sample, gait_v1_STATUS_SHUTTING_DOWN, "gaitd is stopping");
+        break;
+    }
+    gd_counters_add(&t->d->counters, gait_v1_REASON_SHUTDOWN, 1);
+    req_free(t);
+}
+
+static void enroll_task(void *arg)
+{
+    req_task *t = arg;
+    gd_daemon *d = t->d;
+    gait_v1_EnrollRequest *rq = t->sample;
+    uint32_t n = rq->strides._length;
+    double *raw = malloc((size_t) (n ? n : 1) * GAIT_SIG_DIM * sizeof *raw);
+    float *q = malloc((n ? n : 1) * sizeof *q);
+    gait_v1_StrideVerdict verdicts[gait_v1_STRIDES_MAX];
+    uint32_t n_good = 0, n_bad = 0;
+    char why[GAIT_ERROR_MSG_MAX + 64];
+    if (!raw || !q) {
+        enroll_reply_simple(d, rq, gait_v1_STATUS_INTERNAL, "out of memory");
+        goto out;
+    }
+    for (uint32_t i = 0; i < n; i++) {
+        const gait_v1_StrideRecord *s = &rq->strides._buffer[i];
+        gait_v1_Reason r = gd_stride_check(s, d->cfg.min_stride_quality, why, sizeof why);
+        if (r == gait_v1_REASON_NONE &&
+            gd_signature_from_wire(s, rq->height_m, raw + (size_t) n_good * GAIT_SIG_DIM, why,
+                                   sizeof why))
+            r = gait_v1_REASON_STRIDE_SHAPE;
+        verdicts[i] = (gait_v1_StrideVerdict) { i, r, s->quality };
+        if (r == gait_v1_REASON_NONE) {
+            q[n_good++] = s->quality;
+        } else {
+            n_bad++;
+            gd_counters_add(&d->counters, r, 1);
+            gd_log_limited(&d->rl_request, GD_LOG_NOTICE, "enroll %s/%llu: stride %u refused: %s",
+                           rq->client_id, (unsigned long long) rq->request_id, i, why);
+        }
+    }
+    gait_v1_EnrollReply rep;
+    if (!n_good) {
+        memset(&rep, 0, sizeof rep);
+        gait_proto_set_string(rep.client_id, sizeof rep.client_id, rq->client_id);
+        rep.request_id = rq->request_id;
+        gait_proto_set_string(rep.subject_id, sizeof rep.subject_id, rq->subject_id);
+        rep.status = gait_v1_STATUS_REFUSED_QUALITY;
+        snprintf(rep.reason, sizeof rep.reason, "no stride of sufficient quality (%u refused)",
+                 n_bad);
+    } else {
+        gd_enroll_commit(d, rq->client_id, rq->request_id, rq->subject_id, rq->display_name,
+                         rq->replace, raw, q, n_good, n_bad, "request", rq->height_m,
+                         rq->body_mass_kg, &rep);
+    }
+    rep.strides_collected = n_good;
+    rep.strides_needed = n;
+    rep.verdicts._buffer = verdicts;
+    rep.verdicts._length = n;
+    gd_reply_write(d, GAIT_TOPIC_ENROLL_REPLY, &rep, rq->client_id, rq->request_id);
+out:
+    free(raw);
+    free(q);
+    req_free(t);
+}
+
+static void fill_candidates(const gd_match *m, gait_v1_Candidate *c)
+{
+    for (size_t i = 0; i < m->n; i++) {
+        memset(&c[i], 0, sizeof c[i]);
+        gait_proto_set_string(c[i].subject_id, sizeof c[i].subject_id, m->cand[i].subject_id);
+        c[i].score = m->cand[i].score;
+        c[i].distance = m->cand[i].distance;
+    }
+}
+
+static void identify_task(void *arg)
+{
+    req_task *t = arg;
+    gd_daemon *d = t->d;
+    gait_v1_IdentifyRequest *rq = t->sample;
+    uint32_t n = rq->strides._length;
+    size_t k = rq->top_k && rq->top_k < (uint32_t) d->cfg.top_k ? rq->top_k : (size_t) d->cfg.top_k;
+    gait_v1_StrideMatch per[gait_v1_STRIDES_MAX];
+    gait_v1_Candidate cand[gait_v1_TOPK_MAX];
+    gd_fusion_state fs;
+    memset(&fs, 0, sizeof fs);
+    gd_match fused;
+    memset(&fused, 0, sizeof fused);
+    fused.decision = gait_v1_DECISION_REJECTED;
+    fused.threshold = NAN;
+    fused.target_fmr = (float) d->cfg.target_fmr;
+    double *raw = malloc(GAIT_SIG_DIM * sizeof *raw);
+    char why[GAIT_ERROR_MSG_MAX + 64];
+    uint32_t n_good = 0;
+    int failed = 0;
+    if (!raw) {
+        identify_reply_simple(d, rq, gait_v1_STATUS_INTERNAL, "out of memory");
+        goto out;
+    }
+    for (uint32_t i = 0; i < n; i++) {
+        const gait_v1_StrideRecord *s = &rq->strides._buffer[i];
+        memset(&per[i], 0, sizeof per[i]);
+        per[i].index = i;
+        per[i].score = NAN;
+        gait_v1_Reason r = gd_stride_check(s, d->cfg.min_stride_quality, why, sizeof why);
+        if (r == gait_v1_REASON_NONE && gd_signature_from_wire(s, rq->height_m, raw, why, sizeof why))
+            r = gait_v1_REASON_STRIDE_SHAPE;
+        if (r != gait_v1_REASON_NONE) {
+            per[i].decision = gait_v1_DECISION_REJECTED;
+            per[i].reason = r;
+            gd_counters_add(&d->counters, r, 1);
+            gd_log_limited(&d->rl_request, GD_LOG_NOTICE, "identify %s/%llu: stride %u refused: %s",
+                           rq->client_id, (unsigned long long) rq->request_id, i, why);
+            continue;
+        }
+        gd_match m;
+        if (gd_engine_match(d->engine, raw, k, NULL, &m, why, sizeof why) ||
+            gd_engine_match(d->engine, raw, k, &fs, &fused, why, sizeof why)) {
+            gd_log_limited(&d->rl_request, GD_LOG_ERR, "identify %s/%llu: %s", rq->client_id,
+                           (unsigned long long) rq->request_id, why);
+            failed = 1;
+            break;
+        }
+        n_good++;
+        per[i].decision = m.decision;
+        if (m.n) {
+            gait_proto_set_string(per[i].subject_id, sizeof per[i].subject_id, m.cand[0].subject_id);
+            per[i].score = m.cand[0].score;
+        }
+    }
+    gd_engine_fusion_free(&fs);
+    if (failed) {
+        identify_reply_simple(d, rq, gait_v1_STATUS_INTERNAL, "identification failed");
+        goto out;
+    }
+    gait_v1_IdentifyReply rep;
+    memset(&rep, 0, sizeof rep);
+    gait_proto_set_string(rep.client_id, sizeof rep.client_id, rq->client_id);
+    rep.request_id = rq->request_id;
+    rep.target_fmr = (float) d->cfg.target_fmr;
+    rep.strides._buffer = per;
+    rep.strides._length = n;
+    if (!n_good) {
+        rep.status = gait_v1_STATUS_REFUSED_QUALITY;
+        rep.decision = gait_v1_DECISION_REJECTED;
+        rep.threshold = NAN;
+        snprintf(rep.reason, sizeof rep.reason, "no stride of sufficient quality");
+    } else {
+        rep.status = gait_v1_STATUS_OK;
+        rep.decision = fused.decision;
+        rep.threshold = fused.threshold;
+        fill_candidates(&fused, cand);
+        rep.candidates._buffer = cand;
+        rep.candidates._length = (uint32_t) fused.n;
+        snprintf(rep.reason, sizeof rep.reason, "%s over %u strides",
+                 gait_proto_decision_name(fused.decision), n_good);
+    }
+    {
+        char detail[160], msg[256];
+        snprintf(detail, sizeof detail, "decision=%s strides=%u score=%.3f",
+                 gait_proto_decision_name(rep.decision), n_good,
+                 fused.n ? (double) fused.cand[0].score : -1.0);
+        pthread_mutex_lock(&d->store_lock);
+        int rc = gd_store_audit(d->store, "identify", fused.n ? fused.cand[0].subject_id : "",
+                                rq->client_id, rq->request_id, detail, gd_now_real_ns(), msg,
+                                sizeof msg);
+        pthread_mutex_unlock(&d->store_lock);
+        if (rc) {
+            atomic_store(&d->health_store_error, 1);
+            gd_log_limited(&d->rl_worker, GD_LOG_ERR, "store: %s", msg);
+        }
+    }
+    gd_reply_write(d, GAIT_TOPIC_IDENTIFY_REPLY, &rep, rq->client_id, rq->request_id);
+out:
+    free(raw);
+    req_free(t);
+}
+
+typedef struct list_ctx {
+    gait_v1_SubjectSummary *subjects;
+    uint32_t n, cap;
+    gait_v1_TemplateSummary *templates;
+    uint32_t n_t, cap_t;
+} list_ctx;
+
+static void to_summary(const gd_subject_info *si, gait_v1_SubjectSummary *o)
+{
+    memset(o, 0, sizeof *o);
+    snprintf(o->subject_id, sizeof o->subject_id, "%s", si->subject_id);
+    snprintf(o->display_name, sizeof o->display_name, "%s", si->display_name);
+    o->n_templates = si->n_templates;
+    o->enrolled_ns = si->enrolled_ns;
+    o->updated_ns = si->updated_ns;
+    o->height_m = si->height_m;
+    o->body_mass_kg = si->body_mass_kg;
+}
+
+static int list_cb(const gd_subject_info *si, void *arg)
+{
+    list_ctx *c = arg;
+    if (c->n < c->cap)
+        to_summary(si, &c->subjects[c->n++]);
+    return 0;
+}
+
+static int tmpl_cb(const gd_template_info *ti, void *arg)
+{
+    list_ctx *c = arg;
+    if (c->n_t < c->cap_t) {
+        gait_v1_TemplateSummary *o = &c->templates[c->n_t++];
+        memset(o, 0, sizeof *o);
+        o->template_id = (uint64_t) ti->template_id;
+        o->created_ns = ti->created_ns;
+        o->n_strides = ti->n_strides;
+        o->quality = (float) ti->quality;
+        snprintf(o->source, sizeof o->source, "%s", ti->source);
+    }
+    return 0;
+}
+
+static void gallery_task(void *arg)
+{
+    req_task *t = arg;
+    gd_daemon *d = t->d;
+    gait_v1_GalleryQuery *rq = t->sample;
+    gait_v1_GalleryReply rep;
+    memset(&rep, 0, sizeof rep);
+    gait_proto_set_string(rep.client_id, sizeof rep.client_id, rq->client_id);
+    rep.request_id = rq->request_id;
+    list_ctx c;
+    memset(&c, 0, sizeof c);
+    c.cap = gait_v1_PAGE_MAX;
+    c.cap_t = gait_v1_TEMPLATES_MAX;
+    c.subjects = calloc(c.cap, sizeof *c.subjects);
+    c.templates = calloc(c.cap_t, sizeof *c.templates);
+    char msg[512];
+    int rc = (c.subjects && c.templates) ? 0 : GAIT_ENOMEM;
+    int changed = 0;
+    uint32_t n_subj = 0;
+    if (!rc) {
+        pthread_mutex_lock(&d->store_lock);
+        switch (rq->op) {
+        case gait_v1_GALLERY_LIST: {
+            uint32_t limit = rq->limit && rq->limit < gait_v1_PAGE_MAX ? rq->limit : gait_v1_PAGE_MAX;
+            rc = gd_store_list(d->store, rq->offset, limit, list_cb, &c, msg, sizeof msg);
+            break;
+        }
+        case gait_v1_GALLERY_SHOW: {
+            gd_subject_info si;
+            rc = gd_store_show(d->store, rq->subject_id, &si, tmpl_cb, &c, msg, sizeof msg);
+            if (!rc)
+                to_summary(&si, &c.subjects[c.n++]);
+            break;
+        }
+        case gait_v1_GALLERY_DELETE: {
+            uint32_t nd = 0;
+            rc = gd_store_delete(d->store, rq->subject_id, rq->client_id, rq->request_id,
+                                 gd_now_real_ns(), &nd, msg, sizeof msg);
+            if (!rc) {
+                rep.deleted_templates = nd;
+                changed = 1;
+            }
+            break;
+        }
+        }
+        if (!rc || rc == GAIT_ENOTFOUND)
+            gd_store_count(d->store, &n_subj, NULL, msg, sizeof msg);
+        pthread_mutex_unlock(&d->store_lock);
+    }
+    if (changed) {
+        gd_log(GD_LOG_INFO, "deleted subject %s: %u templates (client %s, request %llu)",
+               rq->subject_id, rep.deleted_templates, rq->client_id,
+               (unsigned long long) rq->request_id);
+        gd_engine_refresh(d);
+        pthread_mutex_lock(&d->store_lock);
+        gd_store_count(d->store, &n_subj, NULL, msg, sizeof msg);
+        pthread_mutex_unlock(&d->store_lock);
+    }
+    rep.total = n_subj;
+    if (!rc) {
+        rep.status = gait_v1_STATUS_OK;
+        snprintf(rep.reason, sizeof rep.reason, "ok");
+        rep.subjects._buffer = c.subjects;
+        rep.subjects._length = c.n;
+        rep.templates._buffer = c.templates;
+        rep.templates._length = c.n_t;
+    } else if (rc == GAIT_ENOTFOUND) {
+        rep.status = gait_v1_STATUS_NOT_FOUND;
+        snprintf(rep.reason, sizeof rep.reason, "no subject '%s'", rq->subject_id);
+    } else {
+        atomic_store(&d->health_store_error, 1);
+        gd_log(GD_LOG_ERR, "gallery %s: %s", rq->op == gait_v1_GALLERY_DELETE ? "delete" : "query",
+               msg);
+        rep.status = gait_v1_STATUS_INTERNAL;
+        snprintf(rep.reason, sizeof rep.reason, "the gallery store failed");
+    }
+    gd_reply_write(d, GAIT_TOPIC_GALLERY_REPLY, &rep, rq->client_id, rq->request_id);
+    free(c.subjects);
+    free(c.templates);
+    req_free(t);
+}
+
+/* ------------------------------------------------------------ dispatch */
+
+static int queue_request(gd_daemon *d, gait_proto_topic topic, void *sample, gd_task_fn run)
+{
+    if (atomic_load(&d->stopping))
+        return gait_v1_STATUS_SHUTTING_DOWN;
+    if (atomic_fetch_add(&d->requests_queued, 1) >= (unsigned) d->cfg.request_queue) {
+        atomic_fetch_sub(&d->requests_queued, 1);
+        return gait_v1_STATUS_LIMIT;
+    }
+    req_task *t = malloc(sizeof *t);
+    if (!t) {
+        atomic_fetch_sub(&d->requests_queued, 1);
+        return gait_v1_STATUS_INTERNAL;
+    }
+    *t = (req_task) { d, topic, sample };
+    int rc = gd_pool_submit(d->pool, run, req_cancel, t);
+    if (rc) {
+        free(t);
+        atomic_fetch_sub(&d->requests_queued, 1);
+        return rc == GAIT_ESTATE ? gait_v1_STATUS_SHUTTING_DOWN : gait_v1_STATUS_LIMIT;
+    }
+    return gait_v1_STATUS_OK;
+}
+
+static int client_ok(gd_daemon *d, const char *client_id, const char *what)
+{
+    if (memchr(client_id, 0, gait_v1_ID_LEN + 1) && gait_proto_id_valid(client_id))
+        return 1;
+    gd_counters_add(&d->counters, gait_v1_REASON_BAD_ID, 1);
+    gd_log_limited(&d->rl_request, GD_LOG_WARNING, "%s with an invalid client id dropped", what);
+    return 0;
+}
+
+static void refuse(gd_daemon *d, gait_v1_Reason r, const char *what, const char *client_id,
+                   uint64_t request_id, const char *why)
+{
+    gd_counters_add(&d->counters, r, 1);
+    gd_log_limited(&d->rl_request, GD_LOG_NOTICE, "%s %s/%llu refused: %s", what, client_id,
+                   (unsigned long long) request_id, why);
+}
+
+void gd_requests_on_enroll(gd_daemon *d, gait_v1_EnrollRequest *rq)
+{
+    const dds_topic_descriptor_t *desc = &gait_v1_EnrollRequest_desc;
+    atomic_fetch_add(&d->counters.requests, 1);
+    if (!client_ok(d, rq->client_id, "EnrollRequest")) {
+        dds_sample_free(rq, desc, DDS_FREE_ALL);
+        return;
+    }
+    const char *bad = NULL;
+    gait_v1_Status st = gait_v1_STATUS_INVALID;
+    gait_v1_Reason reason = gait_v1_REASON_BAD_REQUEST;
+    if (rq->source == gait_v1_ENROLL_FROM_STRIDES) {
+        if (!gait_proto_id_valid(rq->subject_id)) {
+            bad = "invalid subject id";
+            reason = gait_v1_REASON_BAD_ID;
+        } else if (!memchr(rq->display_name, 0, sizeof rq->display_name))
+            bad = "display name too long";
+        else if (rq->strides._length == 0)
+            bad = "no strides in the request";
+        else if (rq->strides._length > (uint32_t) d->cfg.max_request_strides) {
+            bad = "more strides than max_request_strides";
+            st = gait_v1_STATUS_LIMIT;
+            reason = gait_v1_REASON_REQUEST_LIMIT;
+        }
+    } else if (rq->source == gait_v1_ENROLL_FROM_STREAM) {
+        if (!gait_proto_id_valid(rq->stream_id)) {
+            bad = "invalid stream id";
+            reason = gait_v1_REASON_BAD_ID;
+        } else if (rq->subject_id[0] && !gait_proto_id_valid(rq->subject_id)) {
+            bad = "invalid subject id";
+            reason = gait_v1_REASON_BAD_ID;
+        } else if (rq->strides._length) {
+            bad = "strides given with ENROLL_FROM_STREAM";
+        }
+    } else {
+        bad = "unknown source";
+    }
+    if (!bad && (!isfinite(rq->height_m) || !isfinite(rq->body_mass_kg) || rq->height_m < 0 ||
+                 rq->height_m > 3 || rq->body_mass_kg < 0 || rq->body_mass_kg > 500)) {
+        bad = "height or mass out of range";
+        reason = gait_v1_REASON_OUT_OF_RANGE;
+    }
+    if (bad) {
+        refuse(d, reason, "EnrollRequest", rq->client_id, rq->request_id, bad);
+        enroll_reply_simple(d, rq, st, bad);
+        dds_sample_free(rq, desc, DDS_FREE_ALL);
+        return;
+    }
+    if (rq->source == gait_v1_ENROLL_FROM_STREAM) {
+        if (atomic_load(&d->stopping))
+            enroll_reply_simple(d, rq, gait_v1_STATUS_SHUTTING_DOWN, "gaitd is stopping");
+        else
+            gd_streams_enroll(d, rq);
+        dds_sample_free(rq, desc, DDS_FREE_ALL);
+        return;
+    }
+    int q = queue_request(d, GAIT_TOPIC_ENROLL_REQUEST, rq, enroll_task);
+    if (q != gait_v1_STATUS_OK) {
+        refuse(d, q == gait_v1_STATUS_LIMIT ? gait_v1_REASON_REQUEST_LIMIT : gait_v1_REASON_SHUTDOWN,
+               "EnrollRequest", rq->client_id, rq->request_id, "request queue full or stopping");
+        enroll_reply_simple(d, rq, (gait_v1_Status) q, "request queue full or gaitd stopping");
+        dds_sample_free(rq, desc, DDS_FREE_ALL);
+    }
+}
+
+void gd_requests_on_identify(gd_daemon *d, gait_v1_IdentifyRequest *rq)
+{
+    const dds_topic_descriptor_t *desc = &gait_v1_IdentifyRequest_desc;
+    atomic_fetch_add(&d->counters.requests, 1);
+    if (!client_ok(d, rq->client_id, "IdentifyRequest")) {
+        dds_sample_free(rq, desc, DDS_FREE_ALL);
+        return;
+    }
+    const char *bad = NULL;
+    gait_v1_Status st = gait_v1_STATUS_INVALID;
+    gait_v1_Reason reason = gait_v1_REASON_BAD_REQUEST;
+    if (rq->strides._length == 0)
+        bad = "no strides in the request";
+    else if (rq->strides._length > (uint32_t) d->cfg.max_request_strides) {
+        bad = "more strides than max_request_strides";
+        st = gait_v1_STATUS_LIMIT;
+        reason = gait_v1_REASON_REQUEST_LIMIT;
+    } else if (!isfinite(rq->height_m) || rq->height_m < 0 || rq->height_m > 3 ||
+               !isfinite(rq->body_mass_kg) || rq->body_mass_kg < 0 || rq->body_mass_kg > 500) {
+        bad = "height or mass out of range";
+        reason = gait_v1_REASON_OUT_OF_RANGE;
+    }
+    if (bad) {
+        refuse(d, reason, "IdentifyRequest", rq->client_id, rq->request_id, bad);
+        identify_reply_simple(d, rq, st, bad);
+        dds_sample_free(rq, desc, DDS_FREE_ALL);
+        return;
+    }
+    int q = queue_request(d, GAIT_TOPIC_IDENTIFY_REQUEST, rq, identify_task);
+    if (q != gait_v1_STATUS_OK) {
+        refuse(d, q == gait_v1_STATUS_LIMIT ? gait_v1_REASON_REQUEST_LIMIT : gait_v1_REASON_SHUTDOWN,
+               "IdentifyRequest", rq->client_id, rq->request_id, "request queue full or stopping");
+        identify_reply_simple(d, rq, (gait_v1_Status) q, "request queue full or gaitd stopping");
+        dds_sample_free(rq, desc, DDS_FREE_ALL);
+    }
+}
+
+void gd_requests_on_gallery(gd_daemon *d, gait_v1_GalleryQuery *rq)
+{
+    const dds_topic_descriptor_t *desc = &gait_v1_GalleryQuery_desc;
+    atomic_fetch_add(&d->counters.requests, 1);
+    if (!client_ok(d, rq->client_id, "GalleryQuery")) {
+        dds_sample_free(rq, desc, DDS_FREE_ALL);
+        return;
+    }
+    const char *bad = NULL;
+    if ((unsigned) rq->op > gait_v1_GALLERY_DELETE)
+        bad = "unknown operation";
+    else if (rq->op != gait_v1_GALLERY_LIST && !gait_proto_id_valid(rq->subject_id))
+        bad = "invalid subject id";
+    if (bad) {
+        refuse(d, gait_v1_REASON_BAD_REQUEST, "GalleryQuery", rq->client_id, rq->request_id, bad);
+        gallery_reply_simple(d, rq, gait_v1_STATUS_INVALID, bad);
+        dds_sample_free(rq, desc, DDS_FREE_ALL);
+        return;
+    }
+    int q = queue_request(d, GAIT_TOPIC_GALLERY_QUERY, rq, gallery_task);
+    if (q != gait_v1_STATUS_OK) {
+        refuse(d, q == gait_v1_STATUS_LIMIT ? gait_v1_REASON_REQUEST_LIMIT : gait_v1_REASON_SHUTDOWN,
+               "GalleryQuery", rq->client_id, rq->request_id, "request queue full or stopping");
+        gallery_reply_simple(d, rq, (gait_v1_Status) q, "request queue full or gaitd stopping");
+        dds_sample_free(rq, desc, DDS_FREE_ALL);
+    }
+}

@@ -1,0 +1,696 @@
+#include "store.h"
+
+#include <inttypes.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <sqlite3.h>
+
+#include "gait/error.h"
+
+struct gd_store {
+    sqlite3 *db;
+    int version;
+};
+
+/* Migration i takes the schema from version i to i + 1. */
+static const char *const migrations[GD_STORE_SCHEMA_VERSION] = {
+    /* 0 -> 1 */
+    "CREATE TABLE meta(key TEXT PRIMARY KEY, value TEXT NOT NULL);"
+    "CREATE TABLE subjects("
+    "  id INTEGER PRIMARY KEY,"
+    "  subject_id TEXT NOT NULL UNIQUE,"
+    "  display_name TEXT NOT NULL DEFAULT '',"
+    "  height_m REAL NOT NULL DEFAULT 0,"
+    "  enrolled_ns INTEGER NOT NULL,"
+    "  updated_ns INTEGER NOT NULL);"
+    "CREATE TABLE templates("
+    "  id INTEGER PRIMARY KEY,"
+    "  subject INTEGER NOT NULL REFERENCES subjects(id) ON DELETE CASCADE,"
+    "  created_ns INTEGER NOT NULL,"
+    "  sig_version INTEGER NOT NULL,"
+    "  n_strides INTEGER NOT NULL,"
+    "  quality REAL NOT NULL,"
+    "  source TEXT NOT NULL,"
+    "  data BLOB NOT NULL);"
+    "CREATE TABLE enrollments("
+    "  id INTEGER PRIMARY KEY,"
+    "  subject INTEGER NOT NULL REFERENCES subjects(id) ON DELETE CASCADE,"
+    "  time_ns INTEGER NOT NULL,"
+    "  source TEXT NOT NULL,"
+    "  n_templates INTEGER NOT NULL,"
+    "  n_rejected INTEGER NOT NULL,"
+    "  client_id TEXT NOT NULL,"
+    "  request_id INTEGER NOT NULL);"
+    "CREATE TABLE normalisation("
+    "  id INTEGER PRIMARY KEY CHECK (id = 1),"
+    "  trained_ns INTEGER NOT NULL,"
+    "  n_subjects INTEGER NOT NULL,"
+    "  n_templates INTEGER NOT NULL,"
+    "  data BLOB NOT NULL);"
+    "CREATE TABLE audit("
+    "  id INTEGER PRIMARY KEY,"
+    "  time_ns INTEGER NOT NULL,"
+    "  op TEXT NOT NULL,"
+    "  subject_id TEXT NOT NULL,"
+    "  client_id TEXT NOT NULL,"
+    "  request_id INTEGER NOT NULL,"
+    "  detail TEXT NOT NULL);"
+    "INSERT INTO meta(key, value) VALUES('created_by', 'gaitd');",
+    /* 1 -> 2: body mass of a subject, indexes */
+    "ALTER TABLE subjects ADD COLUMN body_mass_kg REAL NOT NULL DEFAULT 0;"
+    "CREATE INDEX templates_subject ON templates(subject);"
+    "CREATE INDEX enrollments_subject ON enrollments(subject);"
+    "CREATE INDEX audit_time ON audit(time_ns);",
+};
+
+static int fail(sqlite3 *db, int code, char *msg, size_t cap, const char *what)
+{
+    if (msg && cap)
+        snprintf(msg, cap, "%s: %s", what, db ? sqlite3_errmsg(db) : "no database");
+    return code;
+}
+
+static int exec(gd_store *s, const char *sql, char *msg, size_t cap)
+{
+    char *e = NULL;
+    if (sqlite3_exec(s->db, sql, NULL, NULL, &e) != SQLITE_OK) {
+        if (msg && cap)
+            snprintf(msg, cap, "%s", e ? e : sqlite3_errmsg(s->db));
+        sqlite3_free(e);
+        return GAIT_EIO;
+    }
+    return 0;
+}
+
+static int get_int(gd_store *s, const char *sql, int64_t *out)
+{
+    sqlite3_stmt *st;
+    if (sqlite3_prepare_v2(s->db, sql, -1, &st, NULL) != SQLITE_OK)
+        return GAIT_EIO;
+    int rc = GAIT_EIO;
+    if (sqlite3_step(st) == SQLITE_ROW) {
+        *out = sqlite3_column_int64(st, 0);
+        rc = 0;
+    }
+    sqlite3_finalize(st);
+    return rc;
+}
+
+int gd_store_schema_version(gd_store *s)
+{
+    return s ? s->version : -1;
+}
+
+int gd_store_integrity(gd_store *s, char *msg, size_t cap)
+{
+    sqlite3_stmt *st;
+    if (sqlite3_prepare_v2(s->db, "PRAGMA integrity_check", -1, &st, NULL) != SQLITE_OK)
+        return fail(s->db, GAIT_EIO, msg, cap, "integrity_check");
+    int rc = GAIT_EFORMAT;
+    if (sqlite3_step(st) == SQLITE_ROW) {
+        const char *r = (const char *) sqlite3_column_text(st, 0);
+        if (r && !strcmp(r, "ok"))
+            rc = 0;
+        else if (msg && cap)
+            snprintf(msg, cap, "integrity_check: %s", r ? r : "(null)");
+    } else {
+        rc = fail(s->db, GAIT_EIO, msg, cap, "integrity_check");
+    }
+    sqlite3_finalize(st);
+    return rc;
+}
+
+int gd_store_checkpoint(gd_store *s, char *msg, size_t cap)
+{
+    int logn = 0, ckpt = 0;
+    int rc = sqlite3_wal_checkpoint_v2(s->db, NULL, SQLITE_CHECKPOINT_TRUNCATE, &logn, &ckpt);
+    if (rc != SQLITE_OK)
+        return fail(s->db, GAIT_EIO, msg, cap, "wal_checkpoint(TRUNCATE)");
+    return 0;
+}
+
+static int migrate(gd_store *s, int target, char *msg, size_t cap)
+{
+    int64_t v = 0;
+    if (get_int(s, "PRAGMA user_version", &v))
+        return fail(s->db, GAIT_EIO, msg, cap, "user_version");
+    if (v > GD_STORE_SCHEMA_VERSION || v < 0) {
+        snprintf(msg, cap, "schema version %" PRId64 " is newer than this gaitd's (%d)", v,
+                 GD_STORE_SCHEMA_VERSION);
+        return GAIT_EUNSUPPORTED;
+    }
+    while (v < target) {
+        char m[256];
+        char sql[64];
+        if (exec(s, "BEGIN IMMEDIATE", m, sizeof m) || exec(s, migrations[v], m, sizeof m)) {
+            snprintf(msg, cap, "migration %" PRId64 " -> %" PRId64 ": %s", v, v + 1, m);
+            sqlite3_exec(s->db, "ROLLBACK", NULL, NULL, NULL);
+            return GAIT_EIO;
+        }
+        snprintf(sql, sizeof sql, "PRAGMA user_version = %d", (int) v + 1);
+        if (exec(s, sql, m, sizeof m) || exec(s, "COMMIT", m, sizeof m)) {
+            snprintf(msg, cap, "migration %" PRId64 " -> %" PRId64 ": %s", v, v + 1, m);
+            sqlite3_exec(s->db, "ROLLBACK", NULL, NULL, NULL);
+            return GAIT_EIO;
+        }
+        v++;
+    }
+    s->version = (int) v;
+    return 0;
+}
+
+int gd_store_open_version(gd_store **out, const char *path, int version, char *msg, size_t cap)
+{
+    *out = NULL;
+    if (version < 1 || version > GD_STORE_SCHEMA_VERSION) {
+        snprintf(msg, cap, "schema version %d is not supported", version);
+        return GAIT_EINVAL;
+    }
+    gd_store *s = calloc(1, sizeof *s);
+    if (!s) {
+        snprintf(msg, cap, "out of memory");
+        return GAIT_ENOMEM;
+    }
+    if (sqlite3_open_v2(path, &s->db, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE, NULL) !=
+        SQLITE_OK) {
+        int rc = fail(s->db, GAIT_EIO, msg, cap, path);
+        sqlite3_close(s->db);
+        free(s);
+        return rc;
+    }
+    sqlite3_busy_timeout(s->db, 2000);
+    sqlite3_extended_result_codes(s->db, 1);
+    char m[512];
+    int rc = 0;
+    sqlite3_stmt *st;
+    /* WAL: readers never block the writer; FULL: a COMMIT is on disk when it returns. */
+    if (sqlite3_prepare_v2(s->db, "PRAGMA journal_mode=WAL", -1, &st, NULL) == SQLITE_OK) {
+        if (sqlite3_step(st) != SQLITE_ROW ||
+            strcmp((const char *) sqlite3_column_text(st, 0), "wal")) {
+            snprintf(m, sizeof m, "journal_mode=WAL refused");
+            rc = GAIT_EIO;
+        }
+        sqlite3_finalize(st);
+    } else {
+        snprintf(m, sizeof m, "%s", sqlite3_errmsg(s->db));
+        rc = GAIT_EIO;
+    }
+    if (!rc)
+        rc = exec(s, "PRAGMA synchronous=FULL; PRAGMA secure_delete=ON; PRAGMA foreign_keys=ON;"
+                     "PRAGMA journal_size_limit=0;",
+                  m, sizeof m);
+    if (rc) {
+        snprintf(msg, cap, "%s: %s", path, m);
+        sqlite3_close(s->db);
+        free(s);
+        return rc;
+    }
+    rc = gd_store_integrity(s, m, sizeof m);
+    if (!rc)
+        rc = migrate(s, version, m, sizeof m);
+    if (rc) {
+        snprintf(msg, cap, "%s: %s", path, m);
+        sqlite3_close(s->db);
+        free(s);
+        return rc;
+    }
+    *out = s;
+    return 0;
+}
+
+int gd_store_open(gd_store **out, const char *path, char *msg, size_t cap)
+{
+    return gd_store_open_version(out, path, GD_STORE_SCHEMA_VERSION, msg, cap);
+}
+
+void gd_store_close(gd_store *s)
+{
+    if (!s)
+        return;
+    gd_store_checkpoint(s, NULL, 0);
+    sqlite3_close(s->db);
+    free(s);
+}
+
+static int prep(gd_store *s, sqlite3_stmt **st, const char *sql, char *msg, size_t cap)
+{
+    if (sqlite3_prepare_v2(s->db, sql, -1, st, NULL) != SQLITE_OK)
+        return fail(s->db, GAIT_EIO, msg, cap, "prepare");
+    return 0;
+}
+
+static int step_done(gd_store *s, sqlite3_stmt *st, char *msg, size_t cap, const char *what)
+{
+    int r = sqlite3_step(st);
+    sqlite3_finalize(st);
+    if (r != SQLITE_DONE)
+        return fail(s->db, GAIT_EIO, msg, cap, what);
+    return 0;
+}
+
+static int audit_insert(gd_store *s, const char *op, const char *subject_id,
+                        const char *client_id, uint64_t request_id, const char *detail,
+                        int64_t now_ns, char *msg, size_t cap)
+{
+    sqlite3_stmt *st;
+    if (prep(s, &st, "INSERT INTO audit(time_ns, op, subject_id, client_id, request_id, detail) "
+                     "VALUES(?, ?, ?, ?, ?, ?)", msg, cap))
+        return GAIT_EIO;
+    sqlite3_bind_int64(st, 1, now_ns);
+    sqlite3_bind_text(st, 2, op, -1, SQLITE_TRANSIENT);
+    sqlite3_bind_text(st, 3, subject_id ? subject_id : "", -1, SQLITE_TRANSIENT);
+    sqlite3_bind_text(st, 4, client_id ? client_id : "", -1, SQLITE_TRANSIENT);
+    sqlite3_bind_int64(st, 5, (int64_t) request_id);
+    sqlite3_bind_text(st, 6, detail ? detail : "", -1, SQLITE_TRANSIENT);
+    return step_done(s, st, msg, cap, "audit");
+}
+
+int gd_store_audit(gd_store *s, const char *op, const char *subject_id, const char *client_id,
+                   uint64_t request_id, const char *detail, int64_t now_ns, char *msg,
+                   size_t cap)
+{
+    return audit_insert(s, op, subject_id, client_id, request_id, detail, now_ns, msg, cap);
+}
+
+static int subject_rowid(gd_store *s, const char *subject_id, int64_t *rowid, char *msg,
+                         size_t cap)
+{
+    sqlite3_stmt *st;
+    if (prep(s, &st, "SELECT id FROM subjects WHERE subject_id = ?", msg, cap))
+        return GAIT_EIO;
+    sqlite3_bind_text(st, 1, subject_id, -1, SQLITE_TRANSIENT);
+    int r = sqlite3_step(st);
+    int rc;
+    if (r == SQLITE_ROW) {
+        *rowid = sqlite3_column_int64(st, 0);
+        rc = 0;
+    } else if (r == SQLITE_DONE) {
+        rc = GAIT_ENOTFOUND;
+    } else {
+        rc = fail(s->db, GAIT_EIO, msg, cap, "subject");
+    }
+    sqlite3_finalize(st);
+    return rc;
+}
+
+static int count_templates(gd_store *s, int64_t subject, uint32_t *n, char *msg, size_t cap)
+{
+    sqlite3_stmt *st;
+    if (prep(s, &st, "SELECT count(*) FROM templates WHERE subject = ?", msg, cap))
+        return GAIT_EIO;
+    sqlite3_bind_int64(st, 1, subject);
+    int rc = GAIT_EIO;
+    if (sqlite3_step(st) == SQLITE_ROW) {
+        *n = (uint32_t) sqlite3_column_int64(st, 0);
+        rc = 0;
+    }
+    sqlite3_finalize(st);
+    if (rc)
+        fail(s->db, rc, msg, cap, "count");
+    return rc;
+}
+
+int gd_store_enroll(gd_store *s, const gd_enroll_in *in, const gd_template_in *t, size_t n,
+                    int64_t now_ns, uint32_t *n_stored, char *msg, size_t cap)
+{
+    if (!in || !in->subject_id || !in->subject_id[0] || (n && !t)) {
+        snprintf(msg, cap, "enroll: invalid arguments");
+        return GAIT_EINVAL;
+    }
+    for (size_t i = 0; i < n; i++)
+        if (!t[i].data || !t[i].len || t[i].len > GD_STORE_MAX_BLOB) {
+            snprintf(msg, cap, "enroll: template %zu has an invalid size %zu", i, t[i].len);
+            return GAIT_EINVAL;
+        }
+    char m[512];
+    if (exec(s, "BEGIN IMMEDIATE", m, sizeof m)) {
+        snprintf(msg, cap, "enroll: %s", m);
+        return GAIT_EIO;
+    }
+    int rc;
+    int64_t subj = 0;
+    int dropped = 0;
+    sqlite3_stmt *st;
+    rc = subject_rowid(s, in->subject_id, &subj, msg, cap);
+    if (rc == GAIT_ENOTFOUND) {
+        rc = prep(s, &st, "INSERT INTO subjects(subject_id, display_name, height_m, body_mass_kg, "
+                          "enrolled_ns, updated_ns) VALUES(?, ?, ?, ?, ?, ?)", msg, cap);
+        if (!rc) {
+            sqlite3_bind_text(st, 1, in->subject_id, -1, SQLITE_TRANSIENT);
+            sqlite3_bind_text(st, 2, in->display_name ? in->display_name : "", -1,
+                              SQLITE_TRANSIENT);
+            sqlite3_bind_double(st, 3, in->height_m > 0 ? in->height_m : 0);
+            sqlite3_bind_double(st, 4, in->body_mass_kg > 0 ? in->body_mass_kg : 0);
+            sqlite3_bind_int64(st, 5, now_ns);
+            sqlite3_bind_int64(st, 6, now_ns);
+            rc = step_done(s, st, msg, cap, "insert subject");
+            subj = sqlite3_last_insert_rowid(s->db);
+        }
+    } else if (!rc) {
+        rc = prep(s, &st, "UPDATE subjects SET updated_ns = ?,"
+                          " display_name = CASE WHEN ? <> '' THEN ? ELSE display_name END,"
+                          " height_m = CASE WHEN ? > 0 THEN ? ELSE height_m END,"
+                          " body_mass_kg = CASE WHEN ? > 0 THEN ? ELSE body_mass_kg END"
+                          " WHERE id = ?", msg, cap);
+        if (!rc) {
+            const char *dn = in->display_name ? in->display_name : "";
+            sqlite3_bind_int64(st, 1, now_ns);
+            sqlite3_bind_text(st, 2, dn, -1, SQLITE_TRANSIENT);
+            sqlite3_bind_text(st, 3, dn, -1, SQLITE_TRANSIENT);
+            sqlite3_bind_double(st, 4, in->height_m);
+            sqlite3_bind_double(st, 5, in->height_m);
+            sqlite3_bind_double(st, 6, in->body_mass_kg);
+            sqlite3_bind_double(st, 7, in->body_mass_kg);
+            sqlite3_bind_int64(st, 8, subj);
+            rc = step_done(s, st, msg, cap, "update subject");
+        }
+        if (!rc && in->replace) {
+            rc = prep(s, &st, "DELETE FROM templates WHERE subject = ?", msg, cap);
+            if (!rc) {
+                sqlite3_bind_int64(st, 1, subj);
+                rc = step_done(s, st, msg, cap, "replace templates");
+                dropped = sqlite3_changes(s->db) > 0;
+            }
+        }
+    }
+    for (size_t i = 0; !rc && i < n; i++) {
+        rc = prep(s, &st, "INSERT INTO templates(subject, created_ns, sig_version, n_strides, "
+                          "quality, source, data) VALUES(?, ?, ?, ?, ?, ?, ?)", msg, cap);
+        if (rc)
+            break;
+        sqlite3_bind_int64(st, 1, subj);
+        sqlite3_bind_int64(st, 2, now_ns);
+        sqlite3_bind_int64(st, 3, t[i].sig_version);
+        sqlite3_bind_int64(st, 4, t[i].n_strides);
+        sqlite3_bind_double(st, 5, t[i].quality);
+        sqlite3_bind_text(st, 6, in->source ? in->source : "", -1, SQLITE_TRANSIENT);
+        sqlite3_bind_blob(st, 7, t[i].data, (int) t[i].len, SQLITE_TRANSIENT);
+        rc = step_done(s, st, msg, cap, "insert template");
+    }
+    if (!rc && in->max_templates) {
+        rc = prep(s, &st, "DELETE FROM templates WHERE subject = ?1 AND id NOT IN "
+                          "(SELECT id FROM templates WHERE subject = ?1 ORDER BY id DESC LIMIT ?2)",
+                  msg, cap);
+        if (!rc) {
+            sqlite3_bind_int64(st, 1, subj);
+            sqlite3_bind_int64(st, 2, in->max_templates);
+            rc = step_done(s, st, msg, cap, "cap templates");
+            if (sqlite3_changes(s->db) > 0)
+                dropped = 1;
+        }
+    }
+    if (!rc) {
+        rc = prep(s, &st, "INSERT INTO enrollments(subject, time_ns, source, n_templates, "
+                          "n_rejected, client_id, request_id) VALUES(?, ?, ?, ?, ?, ?, ?)", msg, cap);
+        if (!rc) {
+            sqlite3_bind_int64(st, 1, subj);
+            sqlite3_bind_int64(st, 2, now_ns);
+            sqlite3_bind_text(st, 3, in->source ? in->source : "", -1, SQLITE_TRANSIENT);
+            sqlite3_bind_int64(st, 4, (int64_t) n);
+            sqlite3_bind_int64(st, 5, in->n_rejected);
+            sqlite3_bind_text(st, 6, in->client_id ? in->client_id : "", -1, SQLITE_TRANSIENT);
+            sqlite3_bind_int64(st, 7, (int64_t) in->request_id);
+            rc = step_done(s, st, msg, cap, "insert enrollment");
+        }
+    }
+    uint32_t total = 0;
+    if (!rc)
+        rc = count_templates(s, subj, &total, msg, cap);
+    if (!rc) {
+        char detail[256];
+        snprintf(detail, sizeof detail, "templates_added=%zu templates=%u rejected=%u source=%s%s",
+                 n, total, in->n_rejected, in->source ? in->source : "",
+                 in->replace ? " replace" : "");
+        rc = audit_insert(s, "enroll", in->subject_id, in->client_id, in->request_id, detail,
+                          now_ns, msg, cap);
+    }
+    if (!rc && exec(s, "COMMIT", m, sizeof m)) {
+        snprintf(msg, cap, "enroll: COMMIT: %s", m);
+        rc = GAIT_EIO;
+    }
+    if (rc) {
+        sqlite3_exec(s->db, "ROLLBACK", NULL, NULL, NULL);
+        return rc;
+    }
+    if (n_stored)
+        *n_stored = total;
+    /* Templates replaced or dropped: erase their bytes from the WAL too. */
+    if (dropped)
+        gd_store_checkpoint(s, NULL, 0);
+    return 0;
+}
+
+int gd_store_delete(gd_store *s, const char *subject_id, const char *client_id,
+                    uint64_t request_id, int64_t now_ns, uint32_t *n_deleted, char *msg,
+                    size_t cap)
+{
+    char m[512];
+    if (exec(s, "BEGIN IMMEDIATE", m, sizeof m)) {
+        snprintf(msg, cap, "delete: %s", m);
+        return GAIT_EIO;
+    }
+    int64_t subj = 0;
+    uint32_t n = 0;
+    int rc = subject_rowid(s, subject_id, &subj, msg, cap);
+    if (rc == GAIT_ENOTFOUND)
+        snprintf(msg, cap, "no subject '%s'", subject_id);
+    if (!rc)
+        rc = count_templates(s, subj, &n, msg, cap);
+    sqlite3_stmt *st;
+    if (!rc && !(rc = prep(s, &st, "DELETE FROM subjects WHERE id = ?", msg, cap))) {
+        sqlite3_bind_int64(st, 1, subj);
+        rc = step_done(s, st, msg, cap, "delete subject");
+    }
+    /* The trained model holds statistics of every subject's templates: it
+     * goes too (gaitd retrains and saves a new one). */
+    if (!rc)
+        rc = exec(s, "DELETE FROM normalisation", m, sizeof m) ? GAIT_EIO : 0;
+    if (!rc) {
+        char detail[64];
+        snprintf(detail, sizeof detail, "templates_deleted=%u", n);
+        rc = audit_insert(s, "delete", subject_id, client_id, request_id, detail, now_ns, msg,
+                          cap);
+    }
+    if (!rc && exec(s, "COMMIT", m, sizeof m)) {
+        snprintf(msg, cap, "delete: COMMIT: %s", m);
+        rc = GAIT_EIO;
+    }
+    if (rc) {
+        sqlite3_exec(s->db, "ROLLBACK", NULL, NULL, NULL);
+        return rc;
+    }
+    if (n_deleted)
+        *n_deleted = n;
+    /* secure_delete zeroed the freed pages in their new versions; the
+     * checkpoint writes them over the database file and truncates the WAL
+     * that still held the old versions. */
+    return gd_store_checkpoint(s, msg, cap);
+}
+
+int gd_store_count(gd_store *s, uint32_t *subjects, uint32_t *templates, char *msg, size_t cap)
+{
+    int64_t a = 0, b = 0;
+    if (get_int(s, "SELECT count(*) FROM subjects", &a) ||
+        get_int(s, "SELECT count(*) FROM templates", &b))
+        return fail(s->db, GAIT_EIO, msg, cap, "count");
+    if (subjects)
+        *subjects = (uint32_t) a;
+    if (templates)
+        *templates = (uint32_t) b;
+    return 0;
+}
+
+static void copy_text(char *dst, size_t cap, const unsigned char *src)
+{
+    snprintf(dst, cap, "%s", src ? (const char *) src : "");
+}
+
+#define SUBJECT_COLS                                                                       \
+    "s.id, s.subject_id, s.display_name, s.height_m, s.body_mass_kg, s.enrolled_ns, "      \
+    "s.updated_ns, (SELECT count(*) FROM templates t WHERE t.subject = s.id)"
+
+static void read_subject(sqlite3_stmt *st, gd_subject_info *si)
+{
+    memset(si, 0, sizeof *si);
+    si->rowid = sqlite3_column_int64(st, 0);
+    copy_text(si->subject_id, sizeof si->subject_id, sqlite3_column_text(st, 1));
+    copy_text(si->display_name, sizeof si->display_name, sqlite3_column_text(st, 2));
+    si->height_m = sqlite3_column_double(st, 3);
+    si->body_mass_kg = sqlite3_column_double(st, 4);
+    si->enrolled_ns = sqlite3_column_int64(st, 5);
+    si->updated_ns = sqlite3_column_int64(st, 6);
+    si->n_templates = (uint32_t) sqlite3_column_int64(st, 7);
+}
+
+int gd_store_list(gd_store *s, uint32_t offset, uint32_t limit,
+                  int (*fn)(const gd_subject_info *, void *), void *arg, char *msg, size_t cap)
+{
+    sqlite3_stmt *st;
+    if (prep(s, &st, "SELECT " SUBJECT_COLS " FROM subjects s ORDER BY s.subject_id LIMIT ? OFFSET ?",
+             msg, cap))
+        return GAIT_EIO;
+    sqlite3_bind_int64(st, 1, limit);
+    sqlite3_bind_int64(st, 2, offset);
+    int r, rc = 0;
+    while ((r = sqlite3_step(st)) == SQLITE_ROW) {
+        gd_subject_info si;
+        read_subject(st, &si);
+        if ((rc = fn(&si, arg)) != 0)
+            break;
+    }
+    if (!rc && r != SQLITE_DONE)
+        rc = fail(s->db, GAIT_EIO, msg, cap, "list");
+    sqlite3_finalize(st);
+    return rc;
+}
+
+static void read_template(sqlite3_stmt *st, gd_template_info *ti)
+{
+    memset(ti, 0, sizeof *ti);
+    ti->template_id = sqlite3_column_int64(st, 0);
+    ti->subject_rowid = sqlite3_column_int64(st, 1);
+    ti->created_ns = sqlite3_column_int64(st, 2);
+    ti->sig_version = (uint32_t) sqlite3_column_int64(st, 3);
+    ti->n_strides = (uint32_t) sqlite3_column_int64(st, 4);
+    ti->quality = sqlite3_column_double(st, 5);
+    copy_text(ti->source, sizeof ti->source, sqlite3_column_text(st, 6));
+}
+
+int gd_store_show(gd_store *s, const char *subject_id, gd_subject_info *out,
+                  int (*fn)(const gd_template_info *, void *), void *arg, char *msg, size_t cap)
+{
+    sqlite3_stmt *st;
+    if (prep(s, &st, "SELECT " SUBJECT_COLS " FROM subjects s WHERE s.subject_id = ?", msg, cap))
+        return GAIT_EIO;
+    sqlite3_bind_text(st, 1, subject_id, -1, SQLITE_TRANSIENT);
+    int r = sqlite3_step(st);
+    if (r != SQLITE_ROW) {
+        sqlite3_finalize(st);
+        if (r == SQLITE_DONE) {
+            snprintf(msg, cap, "no subject '%s'", subject_id);
+            return GAIT_ENOTFOUND;
+        }
+        return fail(s->db, GAIT_EIO, msg, cap, "show");
+    }
+    read_subject(st, out);
+    sqlite3_finalize(st);
+    if (!fn)
+        return 0;
+    if (prep(s, &st, "SELECT id, subject, created_ns, sig_version, n_strides, quality, source "
+                     "FROM templates WHERE subject = ? ORDER BY id", msg, cap))
+        return GAIT_EIO;
+    sqlite3_bind_int64(st, 1, out->rowid);
+    int rc = 0;
+    while ((r = sqlite3_step(st)) == SQLITE_ROW) {
+        gd_template_info ti;
+        read_template(st, &ti);
+        if ((rc = fn(&ti, arg)) != 0)
+            break;
+    }
+    if (!rc && r != SQLITE_DONE)
+        rc = fail(s->db, GAIT_EIO, msg, cap, "show templates");
+    sqlite3_finalize(st);
+    return rc;
+}
+
+int gd_store_each_template(gd_store *s,
+                           int (*fn)(const gd_template_info *, const char *subject_id,
+                                     const void *data, size_t len, void *),
+                           void *arg, char *msg, size_t cap)
+{
+    sqlite3_stmt *st;
+    if (prep(s, &st, "SELECT t.id, t.subject, t.created_ns, t.sig_version, t.n_strides, "
+                     "t.quality, t.source, s.subject_id, t.data FROM templates t "
+                     "JOIN subjects s ON s.id = t.subject ORDER BY t.id", msg, cap))
+        return GAIT_EIO;
+    int r, rc = 0;
+    while ((r = sqlite3_step(st)) == SQLITE_ROW) {
+        gd_template_info ti;
+        read_template(st, &ti);
+        const char *sid = (const char *) sqlite3_column_text(st, 7);
+        const void *data = sqlite3_column_blob(st, 8);
+        size_t len = (size_t) sqlite3_column_bytes(st, 8);
+        if ((rc = fn(&ti, sid ? sid : "", data, len, arg)) != 0)
+            break;
+    }
+    if (!rc && r != SQLITE_DONE)
+        rc = fail(s->db, GAIT_EIO, msg, cap, "templates");
+    sqlite3_finalize(st);
+    return rc;
+}
+
+int gd_store_save_model(gd_store *s, const void *data, size_t len, uint32_t n_subjects,
+                        uint32_t n_templates, int64_t now_ns, char *msg, size_t cap)
+{
+    if (!data || !len || len > GD_STORE_MAX_BLOB * 4u) {
+        snprintf(msg, cap, "model: invalid size %zu", len);
+        return GAIT_EINVAL;
+    }
+    sqlite3_stmt *st;
+    if (prep(s, &st, "INSERT OR REPLACE INTO normalisation(id, trained_ns, n_subjects, "
+                     "n_templates, data) VALUES(1, ?, ?, ?, ?)", msg, cap))
+        return GAIT_EIO;
+    sqlite3_bind_int64(st, 1, now_ns);
+    sqlite3_bind_int64(st, 2, n_subjects);
+    sqlite3_bind_int64(st, 3, n_templates);
+    sqlite3_bind_blob(st, 4, data, (int) len, SQLITE_TRANSIENT);
+    return step_done(s, st, msg, cap, "save model");
+}
+
+int gd_store_load_model(gd_store *s, void **data, size_t *len, char *msg, size_t cap)
+{
+    sqlite3_stmt *st;
+    *data = NULL;
+    *len = 0;
+    if (prep(s, &st, "SELECT data FROM normalisation WHERE id = 1", msg, cap))
+        return GAIT_EIO;
+    int r = sqlite3_step(st), rc;
+    if (r == SQLITE_ROW) {
+        size_t n = (size_t) sqlite3_column_bytes(st, 0);
+        const void *p = sqlite3_column_blob(st, 0);
+        void *buf = n ? malloc(n) : NULL;
+        if (!buf) {
+            rc = GAIT_ENOMEM;
+            snprintf(msg, cap, "model: out of memory");
+        } else {
+            memcpy(buf, p, n);
+            *data = buf;
+            *len = n;
+            rc = 0;
+        }
+    } else if (r == SQLITE_DONE) {
+        rc = GAIT_ENOTFOUND;
+        snprintf(msg, cap, "no trained model");
+    } else {
+        rc = fail(s->db, GAIT_EIO, msg, cap, "load model");
+    }
+    sqlite3_finalize(st);
+    return rc;
+}
+
+int gd_store_clear_model(gd_store *s, char *msg, size_t cap)
+{
+    return exec(s, "DELETE FROM normalisation", msg, cap);
+}
+
+int gd_store_each_audit(gd_store *s, int (*fn)(const char *op, const char *subject,
+                                                const char *detail, void *),
+                        void *arg, char *msg, size_t cap)
+{
+    sqlite3_stmt *st;
+    if (prep(s, &st, "SELECT op, subject_id, detail FROM audit ORDER BY id", msg, cap))
+        return GAIT_EIO;
+    int r, rc = 0;
+    while ((r = sqlite3_step(st)) == SQLITE_ROW) {
+        if ((rc = fn((const char *) sqlite3_column_text(st, 0),
+                     (const char *) sqlite3_column_text(st, 1),
+                     (const char *) sqlite3_column_text(st, 2), arg)) != 0)
+            break;
+    }
+    if (!rc && r != SQLITE_DONE)
+        rc = fail(s->db, GAIT_EIO, msg, cap, "audit");
+    sqlite3_finalize(st);
+    return rc;
+}

@@ -1,0 +1,706 @@
+/* gaitd streams: per-stream validation and queueing (main thread), the
+ * streaming kinematics and the stride handler (workers), live enrollment. */
+#include "daemon.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "gait/error.h"
+
+#define STREAM_BATCH 64
+#define STRIDES_PER_PUSH 4
+
+static const int wire_to_kin[gait_v1_JOINT_COUNT] = {
+    [gait_v1_JOINT_PELVIS] = GAIT_JOINT_PELVIS,
+    [gait_v1_JOINT_SPINE_MID] = -1,
+    [gait_v1_JOINT_NECK] = GAIT_JOINT_NECK,
+    [gait_v1_JOINT_HEAD] = -1,
+    [gait_v1_JOINT_SHOULDER_L] = GAIT_JOINT_SHOULDER_L,
+    [gait_v1_JOINT_SHOULDER_R] = GAIT_JOINT_SHOULDER_R,
+    [gait_v1_JOINT_HIP_L] = GAIT_JOINT_HIP_L,
+    [gait_v1_JOINT_HIP_R] = GAIT_JOINT_HIP_R,
+    [gait_v1_JOINT_KNEE_L] = GAIT_JOINT_KNEE_L,
+    [gait_v1_JOINT_KNEE_R] = GAIT_JOINT_KNEE_R,
+    [gait_v1_JOINT_ANKLE_L] = GAIT_JOINT_ANKLE_L,
+    [gait_v1_JOINT_ANKLE_R] = GAIT_JOINT_ANKLE_R,
+    [gait_v1_JOINT_HEEL_L] = GAIT_JOINT_HEEL_L,
+    [gait_v1_JOINT_HEEL_R] = GAIT_JOINT_HEEL_R,
+    [gait_v1_JOINT_TOE_L] = GAIT_JOINT_TOE_L,
+    [gait_v1_JOINT_TOE_R] = GAIT_JOINT_TOE_R,
+};
+
+int gd_streams_init(gd_daemon *d)
+{
+    d->n_slots = (size_t) d->cfg.max_streams;
+    d->streams = calloc(d->n_slots, sizeof *d->streams);
+    if (!d->streams)
+        return GAIT_ENOMEM;
+    for (size_t i = 0; i < d->n_slots; i++) {
+        gd_stream *s = &d->streams[i];
+        pthread_mutex_init(&s->lock, NULL);
+        atomic_init(&s->frames, 0);
+        atomic_init(&s->dropped, 0);
+        atomic_init(&s->strides, 0);
+    }
+    return 0;
+}
+
+static void live_enroll_clear(gd_live_enroll *e)
+{
+    free(e->raw);
+    free(e->quality);
+    memset(e, 0, sizeof *e);
+}
+
+static void stream_release(gd_stream *s)
+{
+    gait_kin_stream_free(s->kin);
+    s->kin = NULL;
+    free(s->out);
+    s->out = NULL;
+    free(s->ring);
+    s->ring = NULL;
+    free(s->arrival);
+    s->arrival = NULL;
+    gd_engine_fusion_free(&s->fusion);
+    live_enroll_clear(&s->enroll);
+    s->cap = s->head = s->count = 0;
+}
+
+void gd_streams_fini(gd_daemon *d)
+{
+    if (!d->streams)
+        return;
+    for (size_t i = 0; i < d->n_slots; i++) {
+        stream_release(&d->streams[i]);
+        pthread_mutex_destroy(&d->streams[i].lock);
+    }
+    free(d->streams);
+    d->streams = NULL;
+}
+
+/* The slot of a stream that is not free (main thread: ids are written by
+ * the main thread only; the state under the slot's lock). */
+static gd_stream *find_stream(gd_daemon *d, const char *id)
+{
+    gd_stream *closing = NULL;
+    for (size_t i = 0; i < d->n_slots; i++) {
+        gd_stream *s = &d->streams[i];
+        pthread_mutex_lock(&s->lock);
+        gd_stream_state st = s->state;
+        int hit = st != GD_STREAM_FREE && !strcmp(s->id, id);
+        pthread_mutex_unlock(&s->lock);
+        if (hit && st == GD_STREAM_ACTIVE)
+            return s;
+        if (hit)
+            closing = s;
+    }
+    return closing;
+}
+
+static int stream_active(gd_stream *s)
+{
+    pthread_mutex_lock(&s->lock);
+    int a = s->state == GD_STREAM_ACTIVE;
+    pthread_mutex_unlock(&s->lock);
+    return a;
+}
+
+size_t gd_streams_active(gd_daemon *d)
+{
+    size_t n = 0;
+    for (size_t i = 0; i < d->n_slots; i++) {
+        pthread_mutex_lock(&d->streams[i].lock);
+        n += d->streams[i].state == GD_STREAM_ACTIVE;
+        pthread_mutex_unlock(&d->streams[i].lock);
+    }
+    return n;
+}
+
+static void axis_of(gait_v1_Axis a, int *axis, int *sign)
+{
+    *axis = ((int) a - 1) / 2;
+    *sign = (((int) a - 1) % 2) ? -1 : 1;
+}
+
+static int make_kin(gd_daemon *d, gd_stream *s, gait_kin_stream **out)
+{
+    gait_kin_options o;
+    gait_kin_options_default(&o);
+    o.up_axis = s->up_axis;
+    o.up_sign = s->up_sign;
+    gait_error err;
+    gait_error_clear(&err);
+    int rc = gait_kin_stream_create(out, &o, s->rate_hz, 0, &err);
+    if (rc)
+        gd_log_limited(&d->rl_stream, GD_LOG_ERR, "stream %s: kinematics: %s", s->id, err.msg);
+    return rc;
+}
+
+static void publish_enroll_reply(gd_daemon *d, const gd_live_enroll *e, gait_v1_Status st,
+                                 const char *reason, uint32_t stored)
+{
+    gait_v1_EnrollReply rep;
+    memset(&rep, 0, sizeof rep);
+    gait_proto_set_string(rep.client_id, sizeof rep.client_id, e->client_id);
+    rep.request_id = e->request_id;
+    rep.status = st;
+    snprintf(rep.reason, sizeof rep.reason, "%s", reason);
+    gait_proto_set_string(rep.subject_id, sizeof rep.subject_id, e->subject_id);
+    rep.strides_collected = e->collected;
+    rep.strides_needed = e->needed;
+    rep.templates_stored = stored;
+    rep.verdicts._buffer = (gait_v1_StrideVerdict *) e->verdicts;
+    rep.verdicts._length = e->n_verdicts;
+    rep.verdicts._maximum = gait_v1_STRIDES_MAX;
+    gd_reply_write(d, GAIT_TOPIC_ENROLL_REPLY, &rep, e->client_id, e->request_id);
+}
+
+void gd_streams_on_info(gd_daemon *d, const gait_v1_StreamInfo *si, int valid)
+{
+    char why[256];
+    if (!memchr(si->stream_id, 0, sizeof si->stream_id) || !gait_proto_id_valid(si->stream_id)) {
+        gd_counters_add(&d->counters, gait_v1_REASON_BAD_ID, 1);
+        gd_log_limited(&d->rl_stream, GD_LOG_WARNING, "StreamInfo with an invalid stream id refused");
+        return;
+    }
+    gd_stream *s = find_stream(d, si->stream_id);
+    if (!valid) {
+        if (s) {
+            pthread_mutex_lock(&s->lock);
+            if (s->state == GD_STREAM_ACTIVE) {
+                s->state = GD_STREAM_CLOSING;
+                if (s->enroll.active) {
+                    publish_enroll_reply(d, &s->enroll, gait_v1_STATUS_NOT_FOUND,
+                                         "the stream ended before enough strides", 0);
+                    live_enroll_clear(&s->enroll);
+                }
+                if (!s->scheduled) {
+                    /* nothing queued: release now */
+                    stream_release(s);
+                    s->state = GD_STREAM_FREE;
+                }
+            }
+            pthread_mutex_unlock(&s->lock);
+            gd_log(GD_LOG_INFO, "stream %s ended", si->stream_id);
+        }
+        return;
+    }
+    gait_v1_Reason r = gd_streaminfo_check(si, d->cfg.max_frame_rate, why, sizeof why);
+    if (r != gait_v1_REASON_NONE) {
+        gd_counters_add(&d->counters, r, 1);
+        gd_log_limited(&d->rl_stream, GD_LOG_WARNING, "StreamInfo %s refused (%s): %s",
+                       si->stream_id, gait_proto_reason_name(r), why);
+        return;
+    }
+    int axis, sign;
+    axis_of(si->up_axis, &axis, &sign);
+    if (s) {
+        pthread_mutex_lock(&s->lock);
+        if (s->state == GD_STREAM_ACTIVE) {
+            int changed = s->rate_hz != si->frame_rate_hz || s->up_axis != axis ||
+                          s->up_sign != sign || s->check.joint_mask != si->joint_mask ||
+                          s->check.unit_scale != gd_unit_scale(si->length_unit);
+            s->height_m = si->height_m;
+            snprintf(s->claimed_subject, sizeof s->claimed_subject, "%s", si->claimed_subject_id);
+            if (changed) {
+                s->rate_hz = si->frame_rate_hz;
+                s->up_axis = axis;
+                s->up_sign = sign;
+                gd_frame_check_init(&s->check, si->joint_mask, gd_unit_scale(si->length_unit),
+                                    d->cfg.max_frame_rate);
+                s->have_t0 = 0;
+                s->reconfigure = 1;
+            }
+            pthread_mutex_unlock(&s->lock);
+            return;
+        }
+        pthread_mutex_unlock(&s->lock);
+        /* closing: a new slot below */
+    }
+    gd_stream *slot = NULL;
+    for (size_t i = 0; i < d->n_slots && !slot; i++) {
+        pthread_mutex_lock(&d->streams[i].lock);
+        if (d->streams[i].state == GD_STREAM_FREE)
+            slot = &d->streams[i];
+        pthread_mutex_unlock(&d->streams[i].lock);
+    }
+    if (!slot) {
+        gd_counters_add(&d->counters, gait_v1_REASON_TOO_MANY_STREAMS, 1);
+        gd_log_limited(&d->rl_stream, GD_LOG_WARNING,
+                       "stream %s refused: max_streams (%ld) reached", si->stream_id,
+                       d->cfg.max_streams);
+        return;
+    }
+    s = slot;
+    pthread_mutex_lock(&s->lock);
+    snprintf(s->id, sizeof s->id, "%s", si->stream_id);
+    s->rate_hz = si->frame_rate_hz;
+    s->up_axis = axis;
+    s->up_sign = sign;
+    s->height_m = si->height_m;
+    snprintf(s->claimed_subject, sizeof s->claimed_subject, "%s", si->claimed_subject_id);
+    gd_frame_check_init(&s->check, si->joint_mask, gd_unit_scale(si->length_unit),
+                        d->cfg.max_frame_rate);
+    s->have_t0 = 0;
+    s->cap = (size_t) d->cfg.queue_depth;
+    s->ring = calloc(s->cap, sizeof *s->ring);
+    s->arrival = calloc(s->cap, sizeof *s->arrival);
+    s->out = calloc(STRIDES_PER_PUSH, sizeof *s->out);
+    s->head = s->count = 0;
+    s->stride_index = 0;
+    s->last_audited[0] = '\0';
+    s->reconfigure = 0;
+    atomic_store(&s->frames, 0);
+    atomic_store(&s->dropped, 0);
+    atomic_store(&s->strides, 0);
+    s->frames_at_last_status = 0;
+    s->last_status_ns = gd_now_mono_ns();
+    s->measured_rate = 0;
+    int rc = (s->ring && s->arrival && s->out) ? make_kin(d, s, &s->kin) : GAIT_ENOMEM;
+    if (rc) {
+        stream_release(s);
+        pthread_mutex_unlock(&s->lock);
+        gd_counters_add(&d->counters, gait_v1_REASON_INTERNAL, 1);
+        return;
+    }
+    s->state = GD_STREAM_ACTIVE;
+    pthread_mutex_unlock(&s->lock);
+    gd_log(GD_LOG_INFO, "stream %s: %s at %.1f Hz, joints 0x%04x", s->id, si->source_system,
+           si->frame_rate_hz, (unsigned) si->joint_mask);
+}
+
+/* ------------------------------------------------------------ worker side */
+
+static void audit_identify(gd_daemon *d, gd_stream *s, const gd_match *m)
+{
+    if (m->decision != gait_v1_DECISION_MATCH || !m->n ||
+        !strcmp(s->last_audited, m->cand[0].subject_id))
+        return;
+    snprintf(s->last_audited, sizeof s->last_audited, "%s", m->cand[0].subject_id);
+    char detail[160], msg[256];
+    snprintf(detail, sizeof detail, "stream=%s stride=%u score=%.3f", s->id, s->stride_index,
+             (double) m->cand[0].score);
+    pthread_mutex_lock(&d->store_lock);
+    int rc = gd_store_audit(d->store, "identify", m->cand[0].subject_id, "", 0, detail,
+                            gd_now_real_ns(), msg, sizeof msg);
+    pthread_mutex_unlock(&d->store_lock);
+    if (rc) {
+        atomic_store(&d->health_store_error, 1);
+        gd_log_limited(&d->rl_worker, GD_LOG_ERR, "store: %s", msg);
+    }
+}
+
+static void handle_stride(gd_daemon *d, gd_stream *s, const gait_stride *st, int64_t arrival_ns)
+{
+    uint32_t index = s->stride_index++;
+    atomic_fetch_add(&s->strides, 1);
+    atomic_fetch_add(&d->counters.strides, 1);
+
+    gait_v1_IdentifyResult r;
+    memset(&r, 0, sizeof r);
+    gait_proto_set_string(r.stream_id, sizeof r.stream_id, s->id);
+    r.stride_index = index;
+    r.revision = 0;
+    r.refined = false;
+    r.final = true; /* no body-model refinement in the core yet: revision 0 is final */
+    r.side = st->side == GAIT_SIDE_RIGHT ? gait_v1_SIDE_RIGHT : gait_v1_SIDE_LEFT;
+    r.stride_start_ns = s->t0_ns + (int64_t) llround(st->start_time_s * 1e9);
+    r.stride_end_ns = s->t0_ns + (int64_t) llround(st->end_time_s * 1e9);
+    r.target_fmr = (float) d->cfg.target_fmr;
+    r.threshold = NAN;
+    r.gps_overall_deg = NAN;
+    r.gdi = NAN;
+    r.fit.rms_deg = NAN;
+    r.fit.cost = NAN;
+    float quality = gd_stride_quality(st);
+    r.stride_quality = quality;
+    gait_v1_Candidate cand[gait_v1_TOPK_MAX];
+    gait_v1_Deviation dev[gait_v1_DEVIATIONS_MAX];
+    double *raw = NULL;
+    char msg[GAIT_ERROR_MSG_MAX + 64];
+    if (quality < d->cfg.min_stride_quality) {
+        r.decision = gait_v1_DECISION_REJECTED;
+        r.reason = gait_v1_REASON_STRIDE_QUALITY;
+        gd_counters_add(&d->counters, gait_v1_REASON_STRIDE_QUALITY, 1);
+    } else if (!(raw = malloc(GAIT_SIG_DIM * sizeof *raw)) ||
+               gd_engine_signature(st, s->height_m, raw, msg, sizeof msg)) {
+        r.decision = gait_v1_DECISION_REJECTED;
+        r.reason = gait_v1_REASON_STRIDE_SHAPE;
+        gd_counters_add(&d->counters, gait_v1_REASON_STRIDE_SHAPE, 1);
+        gd_log_limited(&d->rl_worker, GD_LOG_WARNING, "stream %s stride %u: %s", s->id, index,
+                       raw ? msg : "out of memory");
+        free(raw);
+        raw = NULL;
+    } else {
+        gd_match m;
+        if (gd_engine_match(d->engine, raw, (size_t) d->cfg.top_k, &s->fusion, &m, msg,
+                            sizeof msg)) {
+            gd_log_limited(&d->rl_worker, GD_LOG_ERR, "stream %s stride %u: %s", s->id, index, msg);
+            r.decision = gait_v1_DECISION_REJECTED;
+            r.reason = gait_v1_REASON_INTERNAL;
+            gd_counters_add(&d->counters, gait_v1_REASON_INTERNAL, 1);
+        } else {
+            r.decision = m.decision;
+            r.threshold = m.threshold;
+            for (size_t i = 0; i < m.n; i++) {
+                memset(&cand[i], 0, sizeof cand[i]);
+                gait_proto_set_string(cand[i].subject_id, sizeof cand[i].subject_id,
+                                      m.cand[i].subject_id);
+                cand[i].score = m.cand[i].score;
+                cand[i].distance = m.cand[i].distance;
+            }
+            r.candidates._buffer = cand;
+            r.candidates._length = (uint32_t) m.n;
+            audit_identify(d, s, &m);
+        }
+        size_t nd = 0;
+        if (gd_engine_deviation(d->engine, st, dev, gait_v1_DEVIATIONS_MAX, &nd, &r.gps_overall_deg,
+                                &r.gdi, msg, sizeof msg) == 0) {
+            r.deviations._buffer = dev;
+            r.deviations._length = (uint32_t) nd;
+        }
+    }
+    r.published_ns = gd_now_real_ns();
+    int64_t lat = gd_now_mono_ns() - arrival_ns;
+    r.latency_ms = (float) ((double) lat * 1e-6);
+    if (lat > d->cfg.result_latency_ms * 1000000LL)
+        atomic_fetch_add(&d->counters.late_results, 1);
+    dds_return_t wr = gait_proto_write(d->writer[GAIT_TOPIC_IDENTIFY_RESULT],
+                                       &gait_v1_IdentifyResult_desc, &r);
+    if (wr == DDS_RETCODE_OK) {
+        atomic_fetch_add(&d->counters.results, 1);
+        dds_unregister_instance(d->writer[GAIT_TOPIC_IDENTIFY_RESULT], &r);
+    } else {
+        gd_log_limited(&d->rl_worker, GD_LOG_ERR, "stream %s: IdentifyResult not written: %s",
+                       s->id, dds_strretcode(wr));
+    }
+
+    /* live enrollment on this stream */
+    pthread_mutex_lock(&s->lock);
+    gd_live_enroll *e = &s->enroll;
+    if (!e->active) {
+        pthread_mutex_unlock(&s->lock);
+        free(raw);
+        return;
+    }
+    if (!raw) {
+        e->n_rejected++;
+        if (e->n_verdicts < gait_v1_STRIDES_MAX)
+            e->verdicts[e->n_verdicts++] = (gait_v1_StrideVerdict) { index, r.reason, quality };
+    } else if (e->collected < e->needed) {
+        memcpy(e->raw + (size_t) e->collected * GAIT_SIG_DIM, raw, GAIT_SIG_DIM * sizeof *raw);
+        e->quality[e->collected] = quality;
+        e->collected++;
+    }
+    free(raw);
+    if (e->collected < e->needed) {
+        publish_enroll_reply(d, e, gait_v1_STATUS_IN_PROGRESS, "collecting strides", 0);
+        pthread_mutex_unlock(&s->lock);
+        return;
+    }
+    gd_live_enroll done = *e; /* take it out: the commit runs without the stream lock */
+    memset(e, 0, sizeof *e);
+    pthread_mutex_unlock(&s->lock);
+    gait_v1_EnrollReply rep;
+    gd_enroll_commit(d, done.client_id, done.request_id, done.subject_id, done.display_name,
+                     done.replace, done.raw, done.quality, done.collected, done.n_rejected, s->id,
+                     done.height_m, done.body_mass_kg, &rep);
+    rep.verdicts._buffer = done.verdicts;
+    rep.verdicts._length = done.n_verdicts;
+    rep.strides_collected = done.collected;
+    rep.strides_needed = done.needed;
+    gd_reply_write(d, GAIT_TOPIC_ENROLL_REPLY, &rep, done.client_id, done.request_id);
+    live_enroll_clear(&done);
+}
+
+static void stream_task(void *arg);
+
+static void stream_cancel(void *arg)
+{
+    gd_stream *s = ((void **) arg)[1];
+    gd_daemon *d = ((void **) arg)[0];
+    pthread_mutex_lock(&s->lock);
+    gd_counters_add(&d->counters, gait_v1_REASON_SHUTDOWN, s->count);
+    s->count = 0;
+    s->scheduled = 0;
+    pthread_mutex_unlock(&s->lock);
+    free(arg);
+}
+
+static int schedule(gd_daemon *d, gd_stream *s)
+{
+    void **arg = malloc(2 * sizeof *arg);
+    if (!arg)
+        return GAIT_ENOMEM;
+    arg[0] = d;
+    arg[1] = s;
+    int rc = gd_pool_submit(d->pool, stream_task, stream_cancel, arg);
+    if (rc)
+        free(arg);
+    return rc;
+}
+
+static void stream_task(void *arg)
+{
+    gd_daemon *d = ((void **) arg)[0];
+    gd_stream *s = ((void **) arg)[1];
+    gait_kin_frame *batch = malloc(STREAM_BATCH * sizeof *batch);
+    int64_t arrivals[STREAM_BATCH];
+    size_t n = 0;
+    pthread_mutex_lock(&s->lock);
+    if (s->reconfigure && s->state == GD_STREAM_ACTIVE) {
+        gait_kin_stream *k = NULL;
+        gait_kin_stream_free(s->kin);
+        s->kin = NULL;
+        if (make_kin(d, s, &k) == 0)
+            s->kin = k;
+        s->reconfigure = 0;
+    }
+    if (batch) {
+        while (n < STREAM_BATCH && s->count) {
+            batch[n] = s->ring[s->head];
+            arrivals[n] = s->arrival[s->head];
+            s->head = (s->head + 1) % s->cap;
+            s->count--;
+            n++;
+        }
+    }
+    pthread_mutex_unlock(&s->lock);
+
+    for (size_t i = 0; i < n && s->kin; i++) {
+        size_t n_out = 0;
+        gait_error err;
+        gait_error_clear(&err);
+        int rc = gait_kin_stream_push(s->kin, &batch[i], s->out, STRIDES_PER_PUSH, &n_out, &err);
+        if (rc) {
+            gd_log_limited(&d->rl_worker, GD_LOG_WARNING, "stream %s: kinematics: %s", s->id,
+                           err.msg);
+            continue;
+        }
+        for (size_t k = 0; k < n_out; k++)
+            handle_stride(d, s, &s->out[k], arrivals[i]);
+    }
+    free(batch);
+
+    pthread_mutex_lock(&s->lock);
+    if (s->count && !atomic_load(&d->stopping)) {
+        pthread_mutex_unlock(&s->lock);
+        /* more frames: go to the back of the queue (fairness between streams) */
+        if (gd_pool_submit(d->pool, stream_task, stream_cancel, arg) == 0)
+            return;
+        pthread_mutex_lock(&s->lock);
+        gd_counters_add(&d->counters, gait_v1_REASON_QUEUE_FULL, s->count);
+        atomic_fetch_add(&s->dropped, s->count);
+        s->count = 0;
+    }
+    if (s->state == GD_STREAM_CLOSING) {
+        if (s->kin && !atomic_load(&d->stopping)) {
+            size_t n_out = 0;
+            gait_error err;
+            gait_error_clear(&err);
+            if (gait_kin_stream_flush(s->kin, s->out, STRIDES_PER_PUSH, &n_out, &err) == 0) {
+                pthread_mutex_unlock(&s->lock);
+                for (size_t k = 0; k < n_out; k++)
+                    handle_stride(d, s, &s->out[k], gd_now_mono_ns());
+                pthread_mutex_lock(&s->lock);
+            }
+        }
+        stream_release(s);
+        s->state = GD_STREAM_FREE;
+    }
+    s->scheduled = 0;
+    pthread_mutex_unlock(&s->lock);
+    free(arg);
+}
+
+/* ------------------------------------------------------------ main side */
+
+void gd_streams_on_frame(gd_daemon *d, const gait_v1_Frame *f, int64_t arrival_ns)
+{
+    atomic_fetch_add(&d->counters.frames_received, 1);
+    if (!memchr(f->stream_id, 0, sizeof f->stream_id) || !gait_proto_id_valid(f->stream_id)) {
+        gd_counters_add(&d->counters, gait_v1_REASON_BAD_ID, 1);
+        gd_log_limited(&d->rl_frame, GD_LOG_WARNING, "frame with an invalid stream id dropped");
+        return;
+    }
+    gd_stream *s = find_stream(d, f->stream_id);
+    if (!s || !stream_active(s)) {
+        gd_counters_add(&d->counters, gait_v1_REASON_UNKNOWN_STREAM, 1);
+        gd_log_limited(&d->rl_frame, GD_LOG_WARNING,
+                       "frame of stream %s without a valid StreamInfo dropped", f->stream_id);
+        return;
+    }
+    uint64_t missing = 0;
+    gait_v1_Reason r = gd_frame_check_run(&s->check, f, arrival_ns, &missing);
+    if (missing)
+        gd_counters_add(&d->counters, gait_v1_REASON_SEQ_GAP, missing);
+    if (r != gait_v1_REASON_NONE) {
+        gd_counters_add(&d->counters, r, 1);
+        atomic_fetch_add(&s->dropped, 1);
+        gd_log_limited(&d->rl_frame, GD_LOG_WARNING, "stream %s: frame %llu dropped: %s",
+                       s->id, (unsigned long long) f->seq, gait_proto_reason_name(r));
+        return;
+    }
+    if (!s->have_t0) {
+        s->t0_ns = f->capture_time_ns;
+        s->have_t0 = 1;
+    }
+    gait_kin_frame kf;
+    kf.time_s = (double) (f->capture_time_ns - s->t0_ns) * 1e-9;
+    kf.valid = 0;
+    for (int j = 0; j < GAIT_JOINT_COUNT; j++)
+        kf.xyz[j][0] = kf.xyz[j][1] = kf.xyz[j][2] = NAN;
+    double scale = s->check.unit_scale;
+    for (uint32_t i = 0; i < f->joints._length; i++) {
+        const gait_v1_JointPosition *jp = &f->joints._buffer[i];
+        int k = wire_to_kin[jp->joint];
+        if (k < 0 || !(f->valid_mask & (1u << jp->joint)))
+            continue;
+        kf.xyz[k][0] = jp->x * scale;
+        kf.xyz[k][1] = jp->y * scale;
+        kf.xyz[k][2] = jp->z * scale;
+        kf.valid |= 1u << k;
+    }
+    pthread_mutex_lock(&s->lock);
+    if (s->count == s->cap) {
+        pthread_mutex_unlock(&s->lock);
+        gd_counters_add(&d->counters, gait_v1_REASON_QUEUE_FULL, 1);
+        atomic_fetch_add(&s->dropped, 1);
+        gd_log_limited(&d->rl_frame, GD_LOG_WARNING, "stream %s: queue full, frame dropped", s->id);
+        return;
+    }
+    size_t at = (s->head + s->count) % s->cap;
+    s->ring[at] = kf;
+    s->arrival[at] = arrival_ns;
+    s->count++;
+    atomic_fetch_add(&s->frames, 1);
+    atomic_fetch_add(&d->counters.frames_accepted, 1);
+    int need = !s->scheduled;
+    if (need)
+        s->scheduled = 1;
+    pthread_mutex_unlock(&s->lock);
+    if (need && schedule(d, s)) {
+        pthread_mutex_lock(&s->lock);
+        s->scheduled = 0;
+        pthread_mutex_unlock(&s->lock);
+    }
+}
+
+void gd_streams_enroll(gd_daemon *d, const gait_v1_EnrollRequest *rq)
+{
+    gd_live_enroll e;
+    memset(&e, 0, sizeof e);
+    snprintf(e.client_id, sizeof e.client_id, "%s", rq->client_id);
+    e.request_id = rq->request_id;
+    snprintf(e.subject_id, sizeof e.subject_id, "%s", rq->subject_id);
+    snprintf(e.display_name, sizeof e.display_name, "%s", rq->display_name);
+    e.needed = rq->n_strides ? rq->n_strides : (uint32_t) d->cfg.enroll_strides;
+    gd_stream *s = find_stream(d, rq->stream_id);
+    if (!s || !stream_active(s)) {
+        publish_enroll_reply(d, &e, gait_v1_STATUS_NOT_FOUND, "no such live stream", 0);
+        return;
+    }
+    if (!e.subject_id[0])
+        snprintf(e.subject_id, sizeof e.subject_id, "%s", s->claimed_subject);
+    if (!gait_proto_id_valid(e.subject_id)) {
+        publish_enroll_reply(d, &e, gait_v1_STATUS_INVALID,
+                             "no subject id (request or StreamInfo.claimed_subject_id)", 0);
+        return;
+    }
+    if (e.needed > (uint32_t) d->cfg.max_request_strides) {
+        publish_enroll_reply(d, &e, gait_v1_STATUS_LIMIT, "n_strides above max_request_strides", 0);
+        return;
+    }
+    e.replace = rq->replace;
+    e.height_m = rq->height_m > 0 ? rq->height_m : s->height_m;
+    e.body_mass_kg = rq->body_mass_kg;
+    int64_t timeout_ms = rq->timeout_ms ? (int64_t) rq->timeout_ms : d->cfg.enroll_timeout_ms;
+    if (timeout_ms > 600000)
+        timeout_ms = 600000;
+    e.deadline_ns = gd_now_mono_ns() + timeout_ms * 1000000LL;
+    e.raw = malloc((size_t) e.needed * GAIT_SIG_DIM * sizeof *e.raw);
+    e.quality = malloc((size_t) e.needed * sizeof *e.quality);
+    if (!e.raw || !e.quality) {
+        publish_enroll_reply(d, &e, gait_v1_STATUS_INTERNAL, "out of memory", 0);
+        live_enroll_clear(&e);
+        return;
+    }
+    e.active = 1;
+    pthread_mutex_lock(&s->lock);
+    if (s->enroll.active) {
+        pthread_mutex_unlock(&s->lock);
+        publish_enroll_reply(d, &e, gait_v1_STATUS_LIMIT,
+                             "an enrollment is already collecting strides on this stream", 0);
+        live_enroll_clear(&e);
+        return;
+    }
+    s->enroll = e;
+    publish_enroll_reply(d, &s->enroll, gait_v1_STATUS_IN_PROGRESS, "collecting strides", 0);
+    pthread_mutex_unlock(&s->lock);
+    gd_log(GD_LOG_INFO, "enrollment of %s from stream %s: collecting %u strides (client %s, "
+                        "request %llu)", e.subject_id, s->id, e.needed, e.client_id,
+           (unsigned long long) e.request_id);
+}
+
+void gd_streams_tick(gd_daemon *d, int64_t now_ns)
+{
+    for (size_t i = 0; i < d->n_slots; i++) {
+        gd_stream *s = &d->streams[i];
+        pthread_mutex_lock(&s->lock);
+        if (s->enroll.active && now_ns >= s->enroll.deadline_ns) {
+            publish_enroll_reply(d, &s->enroll, gait_v1_STATUS_TIMEOUT,
+                                 "not enough good strides before the timeout", 0);
+            gd_log(GD_LOG_NOTICE, "enrollment of %s on stream %s timed out (%u of %u strides)",
+                   s->enroll.subject_id, s->id, s->enroll.collected, s->enroll.needed);
+            live_enroll_clear(&s->enroll);
+        }
+        pthread_mutex_unlock(&s->lock);
+    }
+}
+
+void gd_streams_shutdown(gd_daemon *d)
+{
+    for (size_t i = 0; i < d->n_slots; i++) {
+        gd_stream *s = &d->streams[i];
+        pthread_mutex_lock(&s->lock);
+        if (s->count) {
+            gd_counters_add(&d->counters, gait_v1_REASON_SHUTDOWN, s->count);
+            s->count = 0;
+        }
+        if (s->enroll.active) {
+            publish_enroll_reply(d, &s->enroll, gait_v1_STATUS_SHUTTING_DOWN,
+                                 "gaitd is stopping", 0);
+            live_enroll_clear(&s->enroll);
+        }
+        pthread_mutex_unlock(&s->lock);
+    }
+}
+
+void gd_streams_status(gd_daemon *d, gait_v1_StreamStatus *out, size_t cap, size_t *n,
+                       int64_t now_ns)
+{
+    *n = 0;
+    for (size_t i = 0; i < d->n_slots; i++) {
+        gd_stream *s = &d->streams[i];
+        pthread_mutex_lock(&s->lock);
+        if (s->state == GD_STREAM_ACTIVE && *n < cap) {
+            gait_v1_StreamStatus *o = &out[(*n)++];
+            memset(o, 0, sizeof *o);
+            gait_proto_set_string(o->stream_id, sizeof o->stream_id, s->id);
+            o->frames = atomic_load(&s->frames);
+            o->dropped = atomic_load(&s->dropped);
+            o->strides = (uint32_t) atomic_load(&s->strides);
+            double dt = (double) (now_ns - s->last_status_ns) * 1e-9;
+            if (dt > 0.05) {
+                s->measured_rate = (float) ((double) (o->frames - s->frames_at_last_status) / dt);
+                s->frames_at_last_status = o->frames;
+                s->last_status_ns = now_ns;
+            }
+            o->frame_rate_hz = s->measured_rate;
+        }
+        pthread_mutex_unlock(&s->lock);
+    }
+}

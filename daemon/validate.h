@@ -1,0 +1,78 @@
+/* gaitd input validation: pure functions over wire samples, no DDS, no
+ * threads, no logs. Every refusal has a gait_v1_Reason that gaitd counts in
+ * DaemonStatus. */
+#ifndef GAITD_VALIDATE_H
+#define GAITD_VALIDATE_H
+
+#include <stdatomic.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#include "gait.h"
+
+#define GD_REASON_COUNT ((unsigned) gait_v1_REASON_SHUTDOWN + 1u)
+/* |coordinate| beyond this (metres) is REASON_OUT_OF_RANGE. */
+#define GD_MAX_ABS_POSITION_M 100.0
+/* |force component| beyond this is REASON_OUT_OF_RANGE. */
+#define GD_MAX_ABS_FORCE_N 50000.0
+#define GD_MAX_ABS_MOMENT_NM 5000.0
+/* Joints every stream needs: both hips, knees, ankles. */
+#define GD_REQUIRED_JOINTS ((1u << gait_v1_JOINT_HIP_L) | (1u << gait_v1_JOINT_HIP_R) |   \
+                            (1u << gait_v1_JOINT_KNEE_L) | (1u << gait_v1_JOINT_KNEE_R) | \
+                            (1u << gait_v1_JOINT_ANKLE_L) | (1u << gait_v1_JOINT_ANKLE_R))
+#define GD_ALL_JOINTS ((1u << gait_v1_JOINT_COUNT) - 1u)
+
+/* Counters shared by the DDS thread and the workers. */
+typedef struct gd_counters {
+    atomic_ullong reason[GD_REASON_COUNT];
+    atomic_ullong frames_received, frames_accepted, strides, results, late_results;
+    atomic_ullong requests, enrollments;
+} gd_counters;
+
+void gd_counters_init(gd_counters *c);
+void gd_counters_add(gd_counters *c, gait_v1_Reason r, unsigned long long n);
+unsigned long long gd_counters_get(const gd_counters *c, gait_v1_Reason r);
+
+/* Per-stream state of the frame checks. */
+typedef struct gd_frame_check {
+    uint32_t joint_mask;      /* from StreamInfo */
+    double unit_scale;        /* metres per unit */
+    double max_rate_hz;       /* arrival rate allowed */
+    double burst;             /* frames allowed at once above the rate */
+    double tokens;
+    int64_t last_arrival_ns;
+    int have_last;
+    uint64_t last_seq;
+    int64_t last_time_ns;
+} gd_frame_check;
+
+void gd_frame_check_init(gd_frame_check *c, uint32_t joint_mask, double unit_scale,
+                         double max_rate_hz);
+
+/* Check one frame that arrived at arrival_ns (monotonic). Returns
+ * REASON_NONE when it is accepted (and updates the state); *missing gets
+ * the number of frames skipped before it (sequence gap, counted by the
+ * caller as REASON_SEQ_GAP). Order: rate, stream id, joints, values,
+ * forces, sequence, time. A refused frame leaves the sequence state as it
+ * was (a rate-dropped one still counts against the rate). */
+gait_v1_Reason gd_frame_check_run(gd_frame_check *c, const gait_v1_Frame *f, int64_t arrival_ns,
+                                  uint64_t *missing);
+
+/* StreamInfo checks: id, 1 <= rate <= max_rate, up axis known, forward axis
+ * not collinear with up, unit, model, joint mask with the required joints
+ * and no unknown bits, finite hints, prosthetic segments consistent.
+ * REASON_NONE or the reason, with a message. */
+gait_v1_Reason gd_streaminfo_check(const gait_v1_StreamInfo *si, double max_rate_hz, char *why,
+                                   size_t cap);
+
+/* Stride record checks (requests): finite curves, known channels, each
+ * (channel, side) once, hip/knee/ankle of its side present, 0.4..2.5 s,
+ * times ordered, quality >= min_quality. REASON_NONE, REASON_STRIDE_SHAPE,
+ * REASON_NONFINITE or REASON_STRIDE_QUALITY. */
+gait_v1_Reason gd_stride_check(const gait_v1_StrideRecord *s, double min_quality, char *why,
+                               size_t cap);
+
+/* Scale of a length unit to metres (0 when unknown). */
+double gd_unit_scale(gait_v1_LengthUnit u);
+
+#endif

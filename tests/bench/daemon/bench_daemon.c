@@ -1,0 +1,341 @@
+/* Benchmark of gaitd over loopback DDS (one JSON object per line):
+ *
+ *  - ingest: N streams of synthetic walkers at 100 Hz from one participant
+ *    (one writer per topic), N ramped up; for each N the frames/s gaitd
+ *    accepted and whether any frame was lost (accepted < sent, rejected
+ *    for queue/rate/gap reasons, or a dds_write timeout); the largest N
+ *    without loss;
+ *  - latency: stride-to-result of the kinematic result (revision 0,
+ *    IdentifyResult.latency_ms: arrival of the stride's last frame to
+ *    publication) and of the refined one, p50 / p99, plus the transport
+ *    to this reader;
+ *  - memory: gaitd's VmRSS (/proc/PID/status) per active stream.
+ *
+ * Bounded in time (about 60 s). Args: gaitd gait domain. */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+
+#include "gait_proto.h"
+
+#include "ithelp.h"
+#include "synthwalk.h"
+
+#define RATE_HZ 100.0
+#define MAX_N 4096
+#define N_WALKERS 16
+#define STEP_S 4.0
+
+static long vmrss_kb(pid_t pid)
+{
+    char p[64], line[256];
+    snprintf(p, sizeof p, "/proc/%d/status", (int)pid);
+    FILE *f = fopen(p, "r");
+    long kb = -1;
+    if (!f)
+        return -1;
+    while (fgets(line, sizeof line, f))
+        if (!strncmp(line, "VmRSS:", 6))
+            kb = atol(line + 6);
+    fclose(f);
+    return kb;
+}
+
+static int cmp_double(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return x < y ? -1 : x > y;
+}
+
+static double pct(double *v, size_t n, double p)
+{
+    if (!n)
+        return NAN;
+    qsort(v, n, sizeof *v, cmp_double);
+    size_t i = (size_t)ceil(p / 100.0 * (double)n) - 1;
+    return v[i < n ? i : n - 1];
+}
+
+typedef struct lat {
+    double *v;
+    size_t n, cap;
+} lat;
+
+static void lat_add(lat *l, double x)
+{
+    if (l->n == l->cap) {
+        l->cap = l->cap ? 2 * l->cap : 1024;
+        l->v = realloc(l->v, l->cap * sizeof *l->v);
+    }
+    l->v[l->n++] = x;
+}
+
+static gc_frames walkers[N_WALKERS];
+static gait_v1_JointPosition jbuf[gait_v1_JOINT_COUNT];
+
+static void frame_of(gait_v1_Frame *fr, const char *id, const gc_frames *f, size_t i,
+                     uint64_t seq, int64_t t_ns)
+{
+    snprintf(fr->stream_id, sizeof fr->stream_id, "%s", id);
+    fr->seq = seq;
+    fr->capture_time_ns = t_ns;
+    uint32_t n = 0;
+    size_t fi = i % f->n_frames;
+    for (int j = 0; j < gait_v1_JOINT_COUNT; j++) {
+        if (!(f->joint_mask & (1u << j)))
+            continue;
+        const double *x = &f->xyz[(fi * gait_v1_JOINT_COUNT + (size_t)j) * 3];
+        jbuf[n].joint = (gait_v1_Joint)j;
+        jbuf[n].x = x[0];
+        jbuf[n].y = x[1];
+        jbuf[n].z = x[2];
+        n++;
+    }
+    fr->valid_mask = f->joint_mask;
+    fr->joints._buffer = jbuf;
+    fr->joints._length = n;
+    fr->joints._maximum = gait_v1_JOINT_COUNT;
+    fr->forces._length = 0;
+}
+
+static unsigned long long loss_reasons(const gait_v1_DaemonStatus *st)
+{
+    return it_reason_count(st, gait_v1_REASON_QUEUE_FULL) +
+           it_reason_count(st, gait_v1_REASON_SEQ_GAP) + it_reason_count(st, gait_v1_REASON_RATE) +
+           it_reason_count(st, gait_v1_REASON_TOO_MANY_STREAMS);
+}
+
+int main(int argc, char **argv)
+{
+    it_env e;
+    it_env_init(&e, argc, argv, "bench_daemon", 88);
+    double t_begin = it_now();
+    char dir[IT_PATH_MAX], state[IT_PATH_MAX + 16];
+    it_tmpdir(dir, sizeof dir, "bench");
+    snprintf(state, sizeof state, "%s/state", dir);
+    mkdir(state, 0700);
+
+    for (int k = 0; k < N_WALKERS; k++) {
+        gait_trial *t = NULL;
+        if (gs_synth_walk_rate(k, 2, 10.0, RATE_HZ, &t) != 0 ||
+            gc_frames_from_trial(t, &walkers[k], "bench", "synthetic") != 0)
+            it_fail("synthetic walker %d", k);
+        gait_trial_free(t);
+    }
+
+    gc_ctx ctx;
+    it_ctx(&ctx, &e, 10);
+    /* as many streams as gaitd allows: try high caps first */
+    static const char *caps[] = { "4096", "1024", "256", "64", "16" };
+    it_daemon d;
+    long max_streams = 16;
+    for (size_t c = 0; c < sizeof caps / sizeof caps[0]; c++) {
+        const char *extra[] = { "--max_streams", caps[c], NULL };
+        it_daemon_start(&d, e.gaitd, e.domain, state, extra);
+        it_sleep(0.3);
+        if (it_daemon_alive(&d)) {
+            max_streams = atol(caps[c]);
+            break;
+        }
+    }
+    if (!it_daemon_alive(&d))
+        it_fail("gaitd does not start");
+    if (it_daemon_wait_notify(&d, 20) != 0) {
+        gait_v1_DaemonStatus st;
+        if (it_status_after(&ctx, &st, 0, 20) != 0)
+            it_fail("gaitd not ready");
+        dds_sample_free(&st, &gait_v1_DaemonStatus_desc, DDS_FREE_CONTENTS);
+    }
+    it_log("gaitd pid %d, max_streams %ld", (int)d.pid, max_streams);
+
+    /* a gallery, so that results carry a real match */
+    gc_rpc rpc;
+    if (gc_rpc_open(&rpc, &ctx, &gait_v1_EnrollRequest_desc,
+                    gait_proto_topic_name(GAIT_TOPIC_ENROLL_REQUEST), &gait_v1_EnrollReply_desc,
+                    gait_proto_topic_name(GAIT_TOPIC_ENROLL_REPLY)) != 0 ||
+        gc_rpc_wait_daemon(&rpc, 10) != 0)
+        it_fail("no enrollment endpoints");
+    static gait_v1_StrideRecord strides[gait_v1_STRIDES_MAX];
+    for (int k = 0; k < N_WALKERS; k++) {
+        gait_trial *t = NULL;
+        gs_synth_walk_rate(k, 1, 10.0, RATE_HZ, &t);
+        int ns = gc_trial_strides(t, strides, 12, "bench", "synthetic");
+        gait_trial_free(t);
+        char id[32];
+        snprintf(id, sizeof id, "w%02d", k);
+        if (ns > 0)
+            it_enroll_strides(&rpc, id, strides, (size_t)ns, 20);
+        gc_strides_free(strides, (size_t)(ns > 0 ? ns : 0));
+    }
+    gc_rpc_close(&rpc);
+
+    dds_entity_t tf = gc_topic(&ctx, &gait_v1_Frame_desc, gait_proto_topic_name(GAIT_TOPIC_FRAME));
+    dds_entity_t ti = gc_topic(&ctx, &gait_v1_StreamInfo_desc,
+                               gait_proto_topic_name(GAIT_TOPIC_STREAM_INFO));
+    dds_entity_t tr = gc_topic(&ctx, &gait_v1_IdentifyResult_desc,
+                               gait_proto_topic_name(GAIT_TOPIC_IDENTIFY_RESULT));
+    dds_entity_t wf = gc_writer(&ctx, tf, GC_QOS_FRAME);
+    dds_entity_t wi = gc_writer(&ctx, ti, GC_QOS_STREAMINFO);
+    dds_entity_t rr = gc_reader(&ctx, tr, GC_QOS_RESULT);
+    if (gc_wait_matched(wf, 0, 10) || gc_wait_matched(wi, 0, 10) || gc_wait_matched(0, rr, 10))
+        it_fail("gaitd's endpoints did not match");
+    it_sleep(0.2);
+
+    long rss0 = vmrss_kb(d.pid);
+    static const long ramp[] = { 1, 8, 32, 64, 128, 256, 512, 1000, 2000, 4096 };
+    long best_n = 0;
+    double best_fps = 0;
+    lat l0 = { 0 }, l1 = { 0 }, lt = { 0 };
+    double rss_slope_kb = NAN;
+    static uint64_t seq[MAX_N];
+    static char ids[MAX_N][64];
+    gait_v1_IdentifyResult *res = gait_v1_IdentifyResult__alloc();
+    gait_v1_Frame fr;
+    memset(&fr, 0, sizeof fr);
+    int step_no = 0;
+    for (size_t ri = 0; ri < sizeof ramp / sizeof ramp[0]; ri++) {
+        long n = ramp[ri];
+        if (n > max_streams || n > MAX_N)
+            break;
+        if (it_now() - t_begin > 60)
+            break;
+        step_no++;
+        gait_v1_DaemonStatus s0;
+        if (it_status_after(&ctx, &s0, 0, 5) != 0)
+            it_fail("no DaemonStatus");
+        /* new stream ids per step */
+        for (long k = 0; k < n; k++) {
+            snprintf(ids[k], sizeof ids[k], "b%d-%ld", step_no, k);
+            seq[k] = 1;
+            gait_v1_StreamInfo si;
+            memset(&si, 0, sizeof si);
+            snprintf(si.stream_id, sizeof si.stream_id, "%s", ids[k]);
+            snprintf(si.source_system, sizeof si.source_system, "bench");
+            si.frame_rate_hz = RATE_HZ;
+            si.up_axis = (gait_v1_Axis)walkers[0].up_axis;
+            si.joint_mask = walkers[0].joint_mask;
+            dds_write(wi, &si);
+        }
+        dds_wait_for_acks(wi, DDS_SECS(5));
+        it_sleep(0.3);
+        uint64_t sent = 0, werr = 0;
+        int64_t t0_ns = 1000000000LL;
+        double w0 = it_now();
+        size_t ticks = (size_t)(STEP_S * RATE_HZ);
+        double late_max = 0;
+        for (size_t i = 0; i < ticks; i++) {
+            for (long k = 0; k < n; k++) {
+                frame_of(&fr, ids[k], &walkers[k % N_WALKERS], i + (size_t)(k * 7), seq[k]++,
+                         t0_ns + (int64_t)i * 10000000LL);
+                if (dds_write(wf, &fr) < 0)
+                    werr++;
+                else
+                    sent++;
+            }
+            /* results as they come (latency) */
+            for (;;) {
+                void *ptrs[1] = { res };
+                dds_sample_info_t info;
+                if (dds_take(rr, ptrs, &info, 1, 1) <= 0)
+                    break;
+                if (!info.valid_data)
+                    continue;
+                double transport = (double)(gc_realtime_ns() - res->published_ns) * 1e-6;
+                if (res->revision == 0) {
+                    lat_add(&l0, res->latency_ms);
+                    lat_add(&lt, res->latency_ms + transport);
+                } else {
+                    lat_add(&l1, res->latency_ms);
+                }
+            }
+            double due = w0 + (double)(i + 1) / RATE_HZ;
+            double now = it_now();
+            if (due > now)
+                it_sleep(due - now);
+            else if (now - due > late_max)
+                late_max = now - due;
+        }
+        double elapsed = it_now() - w0;
+        dds_wait_for_acks(wf, DDS_SECS(5));
+        it_sleep(0.5);
+        long rss = vmrss_kb(d.pid);
+        gait_v1_DaemonStatus s1;
+        if (it_status_after(&ctx, &s1, gc_realtime_ns(), 5) != 0)
+            it_fail("no DaemonStatus after step %ld", n);
+        unsigned long long acc = s1.frames_accepted - s0.frames_accepted;
+        unsigned long long lossr = loss_reasons(&s1) - loss_reasons(&s0);
+        /* the publisher kept the 100 Hz pace (else the rate is not what we claim) */
+        int paced = late_max < 0.5;
+        int lossless = acc >= sent && lossr == 0 && werr == 0;
+        double fps = (double)acc / elapsed;
+        printf("{\"name\":\"daemon_ingest\",\"streams\":%ld,\"rate_hz\":%.0f,\"value\":%.1f,"
+               "\"unit\":\"frames/s\",\"sent\":%llu,\"accepted\":%llu,\"write_errors\":%llu,"
+               "\"loss_counters\":%llu,\"publisher_late_max_s\":%.3f,\"lossless\":%s,"
+               "\"rss_kb\":%ld}\n",
+               n, RATE_HZ, fps, (unsigned long long)sent, acc, (unsigned long long)werr, lossr,
+               late_max, lossless && paced ? "true" : "false", rss);
+        fflush(stdout);
+        if (lossless && paced) {
+            best_n = n;
+            best_fps = fps;
+            if (n >= 8 && rss > 0 && rss0 > 0)
+                rss_slope_kb = (double)(rss - rss0) / (double)n;
+        }
+        /* end the step's streams (frees gaitd's slots) */
+        for (long k = 0; k < n; k++) {
+            gait_v1_StreamInfo si;
+            memset(&si, 0, sizeof si);
+            snprintf(si.stream_id, sizeof si.stream_id, "%s", ids[k]);
+            dds_dispose(wi, &si);
+        }
+        dds_wait_for_acks(wi, DDS_SECS(5));
+        dds_sample_free(&s0, &gait_v1_DaemonStatus_desc, DDS_FREE_CONTENTS);
+        dds_sample_free(&s1, &gait_v1_DaemonStatus_desc, DDS_FREE_CONTENTS);
+        it_sleep(0.5);
+        if (!(lossless && paced))
+            break;
+    }
+    /* late results */
+    it_sleep(1.0);
+    for (;;) {
+        void *ptrs[1] = { res };
+        dds_sample_info_t info;
+        if (dds_take(rr, ptrs, &info, 1, 1) <= 0)
+            break;
+        if (info.valid_data) {
+            if (res->revision == 0)
+                lat_add(&l0, res->latency_ms);
+            else
+                lat_add(&l1, res->latency_ms);
+        }
+    }
+    gait_v1_IdentifyResult_free(res, DDS_FREE_ALL);
+    printf("{\"name\":\"daemon_max_streams_lossless\",\"value\":%ld,\"unit\":\"streams\","
+           "\"rate_hz\":%.0f,\"frames_per_s\":%.1f,\"target\":1000,\"max_streams_config\":%ld}\n",
+           best_n, RATE_HZ, best_fps, max_streams);
+    printf("{\"name\":\"stride_result_latency_p50\",\"value\":%.3f,\"unit\":\"ms\",\"n\":%zu,"
+           "\"revision\":0}\n", pct(l0.v, l0.n, 50), l0.n);
+    printf("{\"name\":\"stride_result_latency_p99\",\"value\":%.3f,\"unit\":\"ms\",\"n\":%zu,"
+           "\"revision\":0,\"target\":10}\n", pct(l0.v, l0.n, 99), l0.n);
+    printf("{\"name\":\"stride_result_latency_e2e_p99\",\"value\":%.3f,\"unit\":\"ms\",\"n\":%zu,"
+           "\"note\":\"latency_ms + transport to the client\"}\n", pct(lt.v, lt.n, 99), lt.n);
+    printf("{\"name\":\"refined_result_latency_p50\",\"value\":%.3f,\"unit\":\"ms\",\"n\":%zu,"
+           "\"revision\":1}\n", pct(l1.v, l1.n, 50), l1.n);
+    printf("{\"name\":\"refined_result_latency_p99\",\"value\":%.3f,\"unit\":\"ms\",\"n\":%zu,"
+           "\"revision\":1}\n", pct(l1.v, l1.n, 99), l1.n);
+    printf("{\"name\":\"daemon_rss_per_stream\",\"value\":%.1f,\"unit\":\"kB\",\"rss0_kb\":%ld}\n",
+           rss_slope_kb, rss0);
+    free(l0.v);
+    free(l1.v);
+    free(lt.v);
+    double el;
+    int ds = it_daemon_stop(&d, SIGTERM, 10, &el);
+    printf("{\"name\":\"daemon_sigterm_exit\",\"value\":%.3f,\"unit\":\"s\",\"status\":%d}\n", el,
+           ds >= 0 && WIFEXITED(ds) ? WEXITSTATUS(ds) : -1);
+    for (int k = 0; k < N_WALKERS; k++)
+        gc_frames_free(&walkers[k]);
+    gc_close(&ctx);
+    return 0;
+}

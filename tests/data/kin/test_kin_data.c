@@ -1,0 +1,488 @@
+/* The kinematics pipeline on the real recordings of GAIT_DATA:
+ *
+ * - every Kinect run (kinect-ucalgary) that holds at least two strides of
+ *   walking (a pelvis path of 1.5 m or more: two strides of a slow walker)
+ *   gives strides; per-run counts are printed; the streaming pipeline gives
+ *   the same strides as the batch one on every run (same events to the
+ *   frame, joint angles within 0.5 deg); the detected heel strikes are
+ *   compared with the onsets of the "HS" gait-phase labels of the
+ *   SmoothedJointAngles files (printed: those labels come in blocks of 4
+ *   frames, see the report);
+ * - the events of gait-pig.c3d stored by the lab (Vicon) are matched by the
+ *   kinematic events within 2 frames, for gait-pig.c3d and for the raw
+ *   markers of the same trial (gait-raw.c3d); force plate events agree with
+ *   the stored ones within 1 frame;
+ * - newwalk.c3d and the OpenSim subject01 trial: kinematic events against
+ *   the force plate events (printed, within 3 frames);
+ * - Winter's table: the heel strike of the right foot is found.
+ *
+ * Exits 77 (skip) when GAIT_DATA is absent. */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "gait/io.h"
+#include "gait/kin.h"
+#include "gait/kinect.h"
+#include "testutil.h"
+
+static int failures;
+
+#define CHECK(c, ...)                                                \
+    do {                                                             \
+        if (!(c)) {                                                  \
+            fprintf(stderr, "FAIL %s:%d: ", __FILE__, __LINE__);     \
+            fprintf(stderr, __VA_ARGS__);                            \
+            fputc('\n', stderr);                                     \
+            failures++;                                              \
+        }                                                            \
+    } while (0)
+
+/* ---- streaming = batch ------------------------------------------------------- */
+
+static gait_stride stream_out[64];
+
+/* Push the joints of a trial frame by frame; compare with the batch
+ * strides. Returns the worst joint angle difference (deg). */
+static double stream_vs_batch(const char *name, const gait_kin_joints *j,
+                              const gait_kin_options *o, const gait_kin_result *r)
+{
+    gait_kin_stream *s;
+    gait_error e;
+    int rc = gait_kin_stream_create(&s, o, j->rate_hz, 0.0, &e);
+    CHECK(rc == GAIT_OK, "%s: stream: %s", name, e.msg);
+    if (rc != GAIT_OK)
+        return NAN;
+    size_t ng = 0, n;
+    gait_stride out[4];
+    gait_kin_frame f;
+    for (size_t i = 0; i < j->n_frames; i++) {
+        gait_kin_joints_frame(j, i, &f);
+        rc = gait_kin_stream_push(s, &f, out, 4, &n, &e);
+        CHECK(rc == GAIT_OK, "%s: push frame %zu: %s", name, i, e.msg);
+        for (size_t k = 0; k < n && ng < 64; k++)
+            stream_out[ng++] = out[k];
+    }
+    gait_kin_stream_flush(s, out, 4, &n, &e);
+    for (size_t k = 0; k < n && ng < 64; k++)
+        stream_out[ng++] = out[k];
+    gait_kin_stream_free(s);
+    size_t nb = gait_kin_result_n_strides(r);
+    CHECK(ng == nb, "%s: stream gave %zu strides, batch %zu", name, ng, nb);
+    double worst = 0;
+    for (size_t i = 0; i < nb; i++) {
+        const gait_stride *b = gait_kin_result_stride(r, i), *g = NULL;
+        for (size_t k = 0; k < ng; k++)
+            if (stream_out[k].side == b->side && stream_out[k].start_frame == b->start_frame &&
+                stream_out[k].end_frame == b->end_frame)
+                g = &stream_out[k];
+        CHECK(g != NULL, "%s: batch stride %zu-%zu (side %d) not streamed", name, b->start_frame,
+              b->end_frame, (int)b->side);
+        if (!g)
+            continue;
+        CHECK((isnan(g->foot_off) && isnan(b->foot_off)) || fabs(g->foot_off - b->foot_off) < 1e-9,
+              "%s: stride %zu foot off %g vs %g", name, b->start_frame, g->foot_off, b->foot_off);
+        for (int a = 0; a < GAIT_ANGLE_COUNT; a++)
+            for (int q = 0; q < GAIT_STRIDE_POINTS; q++) {
+                double d = fabs(g->joint_deg[a][q] - b->joint_deg[a][q]);
+                if (isfinite(d) && d > worst)
+                    worst = d;
+            }
+    }
+    CHECK(worst < 0.5, "%s: stream and batch angles differ by %.3g deg", name, worst);
+    return worst;
+}
+
+/* ---- Kinect ----------------------------------------------------------------------- */
+
+/* Onsets (first frame of a run) of the "HS" label per side from the
+ * SmoothedJointAngles file next to a GeometricPositions file (columns 9
+ * and 10: LA-GC-Phases, RA-GC-Phases). Returns -1 when absent. */
+static int hs_label_onsets(const char *geom, size_t on[2][64], size_t non[2])
+{
+    char path[GAIT_KINECT_PATH_MAX + 32];
+    const char *p = strstr(geom, "GeometricPositions");
+    if (!p)
+        return -1;
+    snprintf(path, sizeof path, "%.*sSmoothedJointAngles%s", (int)(p - geom), geom,
+             p + strlen("GeometricPositions"));
+    FILE *f = fopen(path, "r");
+    if (!f)
+        return -1;
+    char line[1024];
+    int prev[2] = {0, 0};
+    size_t row = 0;
+    non[0] = non[1] = 0;
+    int header = 1, labelled = 0;
+    while (fgets(line, sizeof line, f)) {
+        if (header) {
+            header = 0;
+            labelled = strstr(line, "GC-Phases") != NULL;
+            if (!labelled)
+                break;
+            continue;
+        }
+        /* fields 9 and 10 (1-based) */
+        char *fld[12] = {0};
+        int nf = 0;
+        char *save = NULL;
+        for (char *tok = strtok_r(line, ",\r\n", &save); tok && nf < 12;
+             tok = strtok_r(NULL, ",\r\n", &save))
+            fld[nf++] = tok;
+        if (nf < 10)
+            continue;
+        for (int s = 0; s < 2; s++) {
+            int hs = strncmp(fld[8 + s], "HS", 2) == 0;
+            if (hs && !prev[s] && non[s] < 64)
+                on[s][non[s]++] = row;
+            prev[s] = hs;
+        }
+        row++;
+    }
+    fclose(f);
+    return labelled ? 0 : -1;
+}
+
+static void kinect_runs(void)
+{
+    char dir[4096];
+    gait_test_data_path(dir, sizeof dir, "kinect-ucalgary");
+    gait_kinect_entry *en;
+    size_t n;
+    gait_error e;
+    int rc = gait_kinect_dataset_scan(dir, &en, &n, &e);
+    CHECK(rc == GAIT_OK, "kinect scan: %s", e.msg);
+    if (rc != GAIT_OK)
+        return;
+    size_t runs = 0, total = 0, without = 0, exempt = 0;
+    double worst = 0;
+    /* HS labels: histogram of the difference (detected - nearest onset) */
+    long hist[21] = {0};
+    size_t n_hs = 0, n_lab = 0;
+    gait_kin_options o;
+    gait_kin_options_default(&o);
+    for (size_t i = 0; i < n; i++) {
+        char name[64];
+        snprintf(name, sizeof name, "sub%d/Run%d", en[i].subject, en[i].run);
+        if (en[i].bytes == 0) {
+            printf("%s: empty file, skipped\n", name);
+            continue;
+        }
+        gait_trial *t;
+        rc = gait_kinect_read(en[i].path, &t, &e);
+        if (rc == GAIT_ENODATA) {
+            printf("%s: %s, skipped\n", name, e.msg);
+            continue;
+        }
+        CHECK(rc == GAIT_OK, "%s: read: %s", name, e.msg);
+        if (rc != GAIT_OK)
+            continue;
+        gait_kin_joints *j;
+        gait_kin_result *r;
+        rc = gait_kin_joints_from_trial(t, &o, &j, &e);
+        CHECK(rc == GAIT_OK, "%s: joints: %s", name, e.msg);
+        if (rc != GAIT_OK) {
+            gait_trial_free(t);
+            continue;
+        }
+        rc = gait_kin_analyse_joints(j, &o, &r, &e);
+        CHECK(rc == GAIT_OK, "%s: analyse: %s", name, e.msg);
+        if (rc == GAIT_OK) {
+            size_t ns = gait_kin_result_n_strides(r);
+            const gait_sagittal_frame *F = gait_kin_result_frame(r);
+            int holds_two = F->path_length_m >= 1.5;
+            printf("%s (%s): %zu strides, pelvis path %.2f m%s\n", name,
+                   gait_kinect_condition_name(en[i].condition), ns, F->path_length_m,
+                   holds_two ? "" : " (under two strides of walking: no stride required)");
+            CHECK(ns > 0 || !holds_two, "%s: no stride over a %.2f m walk", name,
+                  F->path_length_m);
+            /* walking towards the camera: progression along -Z */
+            CHECK(F->forward[2] < -0.95, "%s: forward %.2f %.2f %.2f", name, F->forward[0],
+                  F->forward[1], F->forward[2]);
+            runs++;
+            total += ns;
+            without += ns == 0;
+            exempt += !holds_two;
+            /* the stream is told the lab's up axis, as the batch reads it
+             * from the trial (a daemon has it from its configuration) */
+            gait_kin_options os = o;
+            os.up_axis = j->up_axis;
+            os.up_sign = j->up_sign;
+            double w = stream_vs_batch(name, j, &os, r);
+            if (w > worst)
+                worst = w;
+            size_t on[2][64], non[2];
+            if (hs_label_onsets(en[i].path, on, non) == 0) {
+                n_lab++;
+                for (size_t k = 0; k < gait_kin_result_n_events(r); k++) {
+                    const gait_kin_event *ev = gait_kin_result_event(r, k);
+                    if (ev->kind != GAIT_EVENT_HEEL_STRIKE)
+                        continue;
+                    int s = ev->side == GAIT_SIDE_RIGHT;
+                    long best = 1000;
+                    for (size_t q = 0; q < non[s]; q++) {
+                        long d = (long)ev->frame - (long)on[s][q];
+                        if (labs(d) < labs(best))
+                            best = d;
+                    }
+                    if (best < 1000) {
+                        n_hs++;
+                        hist[best < -10 ? 0 : best > 10 ? 20 : best + 10]++;
+                    }
+                }
+            }
+            gait_kin_result_free(r);
+        }
+        gait_kin_joints_free(j);
+        gait_trial_free(t);
+    }
+    gait_kinect_entries_free(en);
+    printf("kinect: %zu runs, %zu strides, %zu runs without a stride (%zu under two strides of "
+           "walking); stream = batch on every run, worst angle difference %.3g deg\n",
+           runs, total, without, exempt, worst);
+    long within2 = 0;
+    for (int d = -2; d <= 2; d++)
+        within2 += hist[d + 10];
+    printf("kinect HS labels (%zu labelled runs): %zu heel strikes, detected - label onset "
+           "(frames):",
+           n_lab, n_hs);
+    for (int d = -10; d <= 10; d++)
+        printf(" %s%d:%ld", d == -10 ? "<=" : d == 10 ? ">=" : "", d, hist[d + 10]);
+    printf("; within 2 frames: %.0f %%\n", n_hs ? 100.0 * (double)within2 / (double)n_hs : 0.0);
+    CHECK(runs >= 90, "only %zu Kinect runs analysed", runs);
+}
+
+/* ---- C3D and OpenSim ----------------------------------------------------------- */
+
+/* Largest |frame difference| between each reference event and the nearest
+ * detected event of the same kind and side (source filter: src or 0 for
+ * all). Only reference events inside [lo, hi] frames count. */
+static double match_events(const char *name, const gait_event *ref, size_t nref, double start,
+                           double rate, const gait_kin_result *r, int src, double lo, double hi,
+                           double tol, int require, size_t *matched)
+{
+    double worst = 0;
+    *matched = 0;
+    for (size_t i = 0; i < nref; i++) {
+        double fr = (ref[i].time_s - start) * rate;
+        if (fr < lo || fr > hi || ref[i].kind == GAIT_EVENT_OTHER)
+            continue;
+        double best = INFINITY;
+        for (size_t k = 0; k < gait_kin_result_n_events(r); k++) {
+            const gait_kin_event *ev = gait_kin_result_event(r, k);
+            if (ev->kind != ref[i].kind || ev->side != ref[i].side ||
+                (src && (int)ev->source != src))
+                continue;
+            double d = (double)ev->frame - fr;
+            if (fabs(d) < fabs(best))
+                best = d;
+        }
+        if (!require && !(fabs(best) <= tol)) {
+            printf("  %s %s %-11s at frame %6.1f: none (not on a plate)\n", name,
+                   ref[i].side == GAIT_SIDE_LEFT ? "left " : "right",
+                   ref[i].kind == GAIT_EVENT_HEEL_STRIKE ? "foot strike" : "foot off", fr);
+            continue;
+        }
+        printf("  %s %s %-11s at frame %6.1f: detected %+.1f frames\n", name,
+               ref[i].side == GAIT_SIDE_LEFT ? "left " : "right",
+               ref[i].kind == GAIT_EVENT_HEEL_STRIKE ? "foot strike" : "foot off", fr, best);
+        CHECK(fabs(best) <= tol, "%s: event at frame %.1f missed by %.1f frames (tolerance %g)",
+              name, fr, best, tol);
+        if (isfinite(best)) {
+            (*matched)++;
+            if (fabs(best) > worst)
+                worst = fabs(best);
+        }
+    }
+    return worst;
+}
+
+static gait_trial *read_trial(const char *rel)
+{
+    char path[4096];
+    gait_test_data_path(path, sizeof path, rel);
+    gait_trial *t;
+    gait_error e;
+    int rc = gait_trial_read(path, &t, &e);
+    CHECK(rc == GAIT_OK, "%s: %s", rel, e.msg);
+    return rc == GAIT_OK ? t : NULL;
+}
+
+/* Range of frames where the kinematic events can be seen: the valid
+ * sagittal pelvis, less the neighbourhood (half the shortest stride). */
+static void event_range(const gait_kin_result *r, const gait_kin_options *o, double *lo,
+                        double *hi)
+{
+    size_t n;
+    const double *s = gait_kin_result_sagittal(r, &n);
+    double w = 0.5 * o->min_stride_s * gait_kin_result_rate(r);
+    size_t a = 0, b = 0;
+    int seen = 0;
+    for (size_t f = 0; f < n; f++) {
+        const double *row = s + f * GAIT_JOINT_COUNT * 2;
+        if (isfinite(row[2 * GAIT_JOINT_PELVIS]) && isfinite(row[2 * GAIT_JOINT_TOE_L]) &&
+            isfinite(row[2 * GAIT_JOINT_TOE_R])) {
+            if (!seen)
+                a = f;
+            seen = 1;
+            b = f;
+        }
+    }
+    *lo = (double)a + w;
+    *hi = (double)b - w;
+}
+
+static void c3d_events(void)
+{
+    gait_trial *pig = read_trial("c3d/gait-pig.c3d");
+    gait_trial *raw = read_trial("c3d/gait-raw.c3d");
+    if (!pig || !raw) {
+        gait_trial_free(pig);
+        gait_trial_free(raw);
+        return;
+    }
+    size_t nref = gait_trial_n_events(pig);
+    CHECK(nref >= 4, "gait-pig.c3d: %zu stored events", nref);
+    gait_event *ref = calloc(nref ? nref : 1, sizeof *ref);
+    for (size_t i = 0; i < nref; i++)
+        ref[i] = *gait_trial_event(pig, i);
+    double start = gait_trial_start_time(pig), rate = gait_trial_rate(pig);
+    gait_trial *ts[2] = {pig, raw};
+    const char *names[2] = {"gait-pig.c3d", "gait-raw.c3d"};
+    for (int v = 0; v < 2; v++)
+        for (int m = 0; m < 2; m++) {
+            gait_kin_options o;
+            gait_kin_options_default(&o);
+            o.events = m ? GAIT_EVENTS_VELOCITY : GAIT_EVENTS_COORD;
+            gait_kin_result *r;
+            gait_error e;
+            int rc = gait_kin_analyse_trial(ts[v], &o, &r, &e);
+            CHECK(rc == GAIT_OK, "%s: %s", names[v], e.msg);
+            if (rc != GAIT_OK)
+                continue;
+            double lo, hi;
+            event_range(r, &o, &lo, &hi);
+            char label[64];
+            snprintf(label, sizeof label, "%s %s", names[v], m ? "velocity" : "coordinate");
+            size_t matched;
+            double worst = match_events(label, ref, nref, start, rate, r, 0, lo, hi, 2.0, 1, &matched);
+            printf("%s: %zu stored events in frames %.0f..%.0f matched, worst %.1f frames; %zu "
+                   "strides\n",
+                   label, matched, lo, hi, worst, gait_kin_result_n_strides(r));
+            CHECK(matched >= 4, "%s: only %zu events matched", label, matched);
+            CHECK(gait_kin_result_n_strides(r) >= 2, "%s: %zu strides", label,
+                  gait_kin_result_n_strides(r));
+            gait_kin_result_free(r);
+        }
+    /* force plates (AUTO reports them): against the stored events */
+    gait_kin_options o;
+    gait_kin_options_default(&o);
+    gait_kin_result *r;
+    if (gait_kin_analyse_trial(raw, &o, &r, NULL) == GAIT_OK) {
+        size_t matched = 0;
+        double worst = match_events("gait-raw.c3d plates", ref, nref, start, rate, r,
+                                    GAIT_EVSRC_FORCE, 0, 1e9, 1.0, 0, &matched);
+        /* only the contacts on the plates have force events */
+        printf("gait-raw.c3d force plates: %zu stored events matched within 1 frame, worst %.1f\n",
+               matched, worst);
+        CHECK(matched >= 3, "gait-raw.c3d: %zu plate events match stored ones", matched);
+        gait_kin_result_free(r);
+    }
+    free(ref);
+    gait_trial_free(pig);
+    gait_trial_free(raw);
+}
+
+/* Kinematic against force plate events of one trial (both from the
+ * pipeline with AUTO). */
+static void kin_vs_force(const char *name, gait_trial *t, double tol)
+{
+    gait_kin_options o;
+    gait_kin_options_default(&o);
+    gait_kin_result *r;
+    gait_error e;
+    int rc = gait_kin_analyse_trial(t, &o, &r, &e);
+    CHECK(rc == GAIT_OK, "%s: %s", name, e.msg);
+    if (rc != GAIT_OK)
+        return;
+    gait_event ref[64];
+    size_t nref = 0;
+    for (size_t k = 0; k < gait_kin_result_n_events(r) && nref < 64; k++) {
+        const gait_kin_event *ev = gait_kin_result_event(r, k);
+        if (ev->source != GAIT_EVSRC_FORCE)
+            continue;
+        memset(&ref[nref], 0, sizeof ref[nref]);
+        ref[nref].kind = ev->kind;
+        ref[nref].side = ev->side;
+        ref[nref].time_s = ev->time_s;
+        nref++;
+    }
+    double lo, hi;
+    event_range(r, &o, &lo, &hi);
+    size_t matched;
+    char label[96];
+    snprintf(label, sizeof label, "%s kinematic vs plates", name);
+    double worst = match_events(label, ref, nref, gait_trial_start_time(t), gait_trial_rate(t), r,
+                                (int)GAIT_EVSRC_COORD, lo, hi, tol, 1, &matched);
+    printf("%s: %zu force plate events, %zu matched by kinematic events, worst %.1f frames; %zu "
+           "strides\n",
+           name, nref, matched, worst, gait_kin_result_n_strides(r));
+    CHECK(nref >= 2, "%s: %zu force plate events", name, nref);
+    gait_kin_result_free(r);
+}
+
+static void other_trials(void)
+{
+    gait_trial *t = read_trial("c3d/newwalk.c3d");
+    if (t) {
+        kin_vs_force("newwalk.c3d", t, 3.0);
+        gait_trial_free(t);
+    }
+    t = read_trial("opensim/subject01_walk.trc");
+    if (t) {
+        char grf[4096];
+        gait_test_data_path(grf, sizeof grf, "opensim/subject01_walk_grf.mot");
+        gait_error e;
+        int rc = gait_trial_attach_grf(t, grf, &e);
+        CHECK(rc == GAIT_OK, "subject01_walk_grf.mot: %s", e.msg);
+        CHECK(gait_markerset_detect(t) == GAIT_MARKERSET_OPENSIM, "subject01: marker set %s",
+              gait_markerset_name(gait_markerset_detect(t)));
+        if (rc == GAIT_OK)
+            kin_vs_force("subject01_walk", t, 3.0);
+        gait_trial_free(t);
+    }
+    t = read_trial("bmc/WinterTableA1.txt");
+    if (t) {
+        CHECK(gait_markerset_detect(t) == GAIT_MARKERSET_WINTER, "Winter: marker set %s",
+              gait_markerset_name(gait_markerset_detect(t)));
+        gait_kin_result *r;
+        gait_error e;
+        int rc = gait_kin_analyse_trial(t, NULL, &r, &e);
+        CHECK(rc == GAIT_OK, "Winter: %s", e.msg);
+        if (rc == GAIT_OK) {
+            size_t hs = 0;
+            for (size_t k = 0; k < gait_kin_result_n_events(r); k++) {
+                const gait_kin_event *ev = gait_kin_result_event(r, k);
+                printf("  Winter table: right %s at frame %zu (%.3f s)\n",
+                       ev->kind == GAIT_EVENT_HEEL_STRIKE ? "heel strike" : "toe off",
+                       ev->frame + 1, ev->time_s);
+                hs += ev->kind == GAIT_EVENT_HEEL_STRIKE && ev->side == GAIT_SIDE_RIGHT;
+            }
+            CHECK(hs >= 1, "Winter: no right heel strike");
+            gait_kin_result_free(r);
+        }
+        gait_trial_free(t);
+    }
+}
+
+int main(void)
+{
+    gait_test_require_data();
+    kinect_runs();
+    c3d_events();
+    other_trials();
+    if (failures)
+        fprintf(stderr, "%d check(s) failed\n", failures);
+    return failures ? 1 : 0;
+}

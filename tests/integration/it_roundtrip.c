@@ -1,0 +1,154 @@
+/* Integration: enroll, identify, list, show, delete, status through `gait`
+ * against a real gaitd over loopback DDS; exit codes and --json output;
+ * the "no gaitd answered" path (exit 3). */
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+
+#include "ithelp.h"
+
+#define N_SUBJ 3
+
+static void expect_rc(int rc, int want, const char *what)
+{
+    if (rc != want)
+        it_fail("%s: exit %d, expected %d", what, rc, want);
+}
+
+static int count_lines(const char *s)
+{
+    int n = 0;
+    for (; *s; s++)
+        n += *s == '\n';
+    return n;
+}
+
+int main(int argc, char **argv)
+{
+    it_env e;
+    it_env_init(&e, argc, argv, "roundtrip", 170);
+    char dir[IT_PATH_MAX], state[IT_PATH_MAX + 16];
+    it_tmpdir(dir, sizeof dir, "roundtrip");
+    snprintf(state, sizeof state, "%s/state", dir);
+    mkdir(state, 0700);
+
+    /* subjects: Kinect Run1 / Run2 when GAIT_DATA has them, else synthetic */
+    char paths[N_SUBJ][2][IT_PATH_MAX];
+    char ids[N_SUBJ][64];
+    const char *data = getenv("GAIT_DATA");
+    int real = 0;
+    if (data && *data) {
+        real = 1;
+        int subj[N_SUBJ] = { 1, 2, 3 };
+        for (int k = 0; k < N_SUBJ && real; k++)
+            for (int r = 1; r <= 2; r++) {
+                snprintf(paths[k][r - 1], IT_PATH_MAX,
+                         "%s/kinect-ucalgary/sub%d/Run%d/subject%d_Seq_%d_Gen_%c_GeometricPositions_N.csv",
+                         data, subj[k], r, subj[k], r, 'F');
+                struct stat sb;
+                if (stat(paths[k][r - 1], &sb) != 0 || sb.st_size == 0) {
+                    snprintf(paths[k][r - 1], IT_PATH_MAX,
+                             "%s/kinect-ucalgary/sub%d/Run%d/subject%d_Seq_%d_Gen_%c_GeometricPositions_N.csv",
+                             data, subj[k], r, subj[k], r, 'M');
+                    if (stat(paths[k][r - 1], &sb) != 0 || sb.st_size == 0)
+                        real = 0;
+                }
+            }
+        for (int k = 0; k < N_SUBJ; k++)
+            snprintf(ids[k], sizeof ids[k], "sub%d", subj[k]);
+    }
+    if (!real) {
+        it_log("using built-in synthetic walkers (GAIT_DATA %s)", data ? "lacks the files" : "unset");
+        it_synth_population(dir, N_SUBJ, 10.0, paths);
+        for (int k = 0; k < N_SUBJ; k++)
+            snprintf(ids[k], sizeof ids[k], "synth%02d", k + 1);
+    }
+
+    gc_ctx ctx;
+    it_ctx(&ctx, &e, 10);
+    it_daemon d;
+    it_gaitd_start(&d, &e, &ctx, state, NULL, 30);
+
+    static char out[1 << 16];
+    expect_rc(it_gait(&e, 20, out, sizeof out, "status", "--json", NULL), 0, "status");
+    if (!strstr(out, "\"health\":\"ok\"") && !strstr(out, "\"health\""))
+        it_fail("status --json without health: %s", out);
+
+    expect_rc(it_gait(&e, 20, out, sizeof out, "list", "--json", NULL), 0, "list (empty)");
+    if (count_lines(out) != 0)
+        it_fail("empty gallery listed %d subjects", count_lines(out));
+
+    int rc = it_gait(&e, 30, out, sizeof out, "identify", "--json", paths[0][1], NULL);
+    if (rc != 6 && rc != 5)
+        it_fail("identify with an empty gallery: exit %d, expected 6 (unknown)", rc);
+
+    for (int k = 0; k < N_SUBJ; k++) {
+        char name[80];
+        snprintf(name, sizeof name, "walker %d", k + 1);
+        expect_rc(it_gait(&e, 30, out, sizeof out, "enroll", "--subject", ids[k], "--name", name,
+                          "--json", paths[k][0], NULL),
+                  0, "enroll");
+        if (!strstr(out, "\"status\":\"ok\""))
+            it_fail("enroll --json: %s", out);
+    }
+    expect_rc(it_gait(&e, 20, out, sizeof out, "list", "--json", NULL), 0, "list");
+    if (count_lines(out) != N_SUBJ)
+        it_fail("list: %d subjects, expected %d:\n%s", count_lines(out), N_SUBJ, out);
+    for (int k = 0; k < N_SUBJ; k++) {
+        char want[80];
+        snprintf(want, sizeof want, "\"subject\":\"%s\"", ids[k]);
+        if (!strstr(out, want))
+            it_fail("list lacks %s", ids[k]);
+    }
+    expect_rc(it_gait(&e, 20, out, sizeof out, "show", ids[0], "--json", NULL), 0, "show");
+    if (!strstr(out, ids[0]) || !strstr(out, "\"templates\":["))
+        it_fail("show --json: %s", out);
+
+    /* identify each probe walk (Run2) */
+    int correct = 0;
+    for (int k = 0; k < N_SUBJ; k++) {
+        rc = it_gait(&e, 30, out, sizeof out, "identify", "--json", paths[k][1], NULL);
+        char want[80];
+        snprintf(want, sizeof want, "\"subject\":\"%s\"", ids[k]);
+        int ok = rc == 0 && strstr(out, want) != NULL;
+        it_log("identify %s: exit %d %s", ids[k], rc, ok ? "correct" : out);
+        if (rc != 0 && rc != 6)
+            it_fail("identify: exit %d", rc);
+        correct += ok;
+    }
+    it_log("identified %d/%d probe walks", correct, N_SUBJ);
+    if (correct == 0)
+        it_fail("no probe walk was identified");
+
+    expect_rc(it_gait(&e, 20, out, sizeof out, "delete", ids[0], NULL), 0, "delete");
+    expect_rc(it_gait(&e, 20, out, sizeof out, "show", ids[0], NULL), 4, "show deleted");
+    expect_rc(it_gait(&e, 20, out, sizeof out, "delete", ids[0], NULL), 4, "delete again");
+    expect_rc(it_gait(&e, 20, out, sizeof out, "list", "--json", NULL), 0, "list after delete");
+    if (count_lines(out) != N_SUBJ - 1)
+        it_fail("after delete: %d subjects listed", count_lines(out));
+    expect_rc(it_gait(&e, 10, out, sizeof out, "enroll", "--help", NULL), 0, "enroll --help");
+    expect_rc(it_gait(&e, 10, out, sizeof out, "enroll", "--bogus", NULL), 2, "usage error");
+
+    /* nobody on another domain: exit 3 with the documented message */
+    {
+        char dom[16], err[4096];
+        snprintf(dom, sizeof dom, "%d", e.domain + 100);
+        const char *av[] = { e.gait, "status", "--domain", dom, "--timeout", "1", NULL };
+        rc = it_run(av, 20, out, sizeof out, err, sizeof err);
+        if (rc != 3 || !strstr(err, "no gaitd answered on domain"))
+            it_fail("no daemon: exit %d, stderr '%s'", rc, err);
+        it_log("no daemon on domain %s: exit 3, \"%.*s\"", dom, (int)strcspn(err, "\n"), err);
+    }
+
+    double el;
+    int st = it_daemon_stop(&d, SIGTERM, 10, &el);
+    if (st < 0 || !WIFEXITED(st) || WEXITSTATUS(st) != 0) {
+        it_daemon_dump_log(&d, 4000);
+        it_fail("gaitd did not stop cleanly (status %d)", st);
+    }
+    it_log("gaitd stopped in %.2f s", el);
+    gc_close(&ctx);
+    printf("roundtrip: ok (%d/%d identified, %s data)\n", correct, N_SUBJ, real ? "real" : "synthetic");
+    return 0;
+}

@@ -1,0 +1,119 @@
+/* Integration: SIGTERM under load (16 streams replayed as fast as gaitd
+ * takes them, enrollments in flight): gaitd exits within 5 s with status 0
+ * and leaves the WAL checkpointed (gallery.db-wal empty or gone). */
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+
+#include "gait_proto.h"
+
+#include "ithelp.h"
+#include "synthwalk.h"
+
+#define N_STREAMS 16
+
+int main(int argc, char **argv)
+{
+    it_env e;
+    it_env_init(&e, argc, argv, "sigterm", 120);
+    char dir[IT_PATH_MAX], state[IT_PATH_MAX + 16];
+    it_tmpdir(dir, sizeof dir, "sigterm");
+    snprintf(state, sizeof state, "%s/state", dir);
+    mkdir(state, 0700);
+    static char paths[4][2][IT_PATH_MAX];
+    it_synth_population(dir, 4, 10.0, paths);
+
+    gait_trial *t = NULL;
+    if (gs_synth_walk(1, 1, 10.0, &t) != 0)
+        it_fail("synthetic walker");
+    static gait_v1_StrideRecord strides[gait_v1_STRIDES_MAX];
+    int ns = gc_trial_strides(t, strides, 8, "it", "synthetic");
+    gait_trial_free(t);
+    if (ns <= 0)
+        it_fail("no stride in the synthetic walk");
+
+    gc_ctx ctx;
+    it_ctx(&ctx, &e, 10);
+    const char *extra[] = { "--max_streams", "32", NULL };
+    it_daemon d;
+    it_gaitd_start(&d, &e, &ctx, state, extra, 30);
+
+    gc_rpc rpc;
+    if (gc_rpc_open(&rpc, &ctx, &gait_v1_EnrollRequest_desc,
+                    gait_proto_topic_name(GAIT_TOPIC_ENROLL_REQUEST), &gait_v1_EnrollReply_desc,
+                    gait_proto_topic_name(GAIT_TOPIC_ENROLL_REPLY)) != 0 ||
+        gc_rpc_wait_daemon(&rpc, 10) != 0)
+        it_fail("no enrollment endpoints");
+    for (int k = 0; k < 4; k++) {
+        char id[32];
+        snprintf(id, sizeof id, "st-%d", k);
+        if (it_enroll_strides(&rpc, id, strides, (size_t)ns, 20) != gait_v1_STATUS_OK)
+            it_fail("enroll %s", id);
+    }
+
+    /* load: 16 streams as fast as possible, looping */
+    char dom[16];
+    snprintf(dom, sizeof dom, "%d", e.domain);
+    const char *av[] = { e.gait, "replay", "--domain", dom, "--as-fast-as-possible",
+                         "--streams", "16", "--loop", "1000", "--stream-prefix", "load-",
+                         "--timeout", "20", "-q",
+                         paths[0][1], paths[1][1], paths[2][1], paths[3][1], NULL };
+    char logp[IT_PATH_MAX + 32];
+    snprintf(logp, sizeof logp, "%s/replay.log", dir);
+    pid_t rp = it_spawn(av, logp);
+    it_sleep(3.0);
+
+    /* enrollments in flight at the moment of the signal */
+    for (int k = 0; k < 8; k++) {
+        gait_v1_EnrollRequest req;
+        memset(&req, 0, sizeof req);
+        snprintf(req.client_id, sizeof req.client_id, "%s", ctx.client_id);
+        req.request_id = ctx.next_request_id++;
+        snprintf(req.subject_id, sizeof req.subject_id, "late-%d", k);
+        req.replace = true;
+        req.source = gait_v1_ENROLL_FROM_STRIDES;
+        req.strides._buffer = strides;
+        req.strides._length = req.strides._maximum = (uint32_t)ns;
+        gait_proto_write(rpc.req_w, &gait_v1_EnrollRequest_desc, &req);
+    }
+    gait_v1_DaemonStatus st;
+    if (it_status_after(&ctx, &st, 0, 5) == 0) {
+        it_print_status(&st);
+        dds_sample_free(&st, &gait_v1_DaemonStatus_desc, DDS_FREE_CONTENTS);
+    }
+    if (!it_daemon_alive(&d))
+        it_fail("gaitd died under load");
+    double el = 0;
+    int ds = it_daemon_stop(&d, SIGTERM, 8, &el);
+    it_log("SIGTERM under load: exit after %.3f s, status %d", el,
+           ds >= 0 && WIFEXITED(ds) ? WEXITSTATUS(ds) : -1);
+    /* stop the load generator (our child, by pid) */
+    kill(rp, SIGTERM);
+    it_wait(rp, 10);
+    gc_rpc_close(&rpc);
+    gc_strides_free(strides, (size_t)ns);
+    gc_close(&ctx);
+
+    char wal[IT_PATH_MAX + 64];
+    snprintf(wal, sizeof wal, "%s/gallery.db-wal", state);
+    struct stat sb;
+    long wal_size = stat(wal, &sb) == 0 ? (long)sb.st_size : -1;
+    it_log("%s: %s (%ld bytes)", wal, wal_size < 0 ? "gone" : "present", wal_size);
+    printf("{\"name\":\"sigterm_exit\",\"value\":%.3f,\"unit\":\"s\",\"wal_bytes\":%ld}\n", el,
+           wal_size < 0 ? 0 : wal_size);
+    if (ds < 0) {
+        it_daemon_dump_log(&d, 4000);
+        it_fail("gaitd did not exit within 8 s of SIGTERM (killed)");
+    }
+    if (!WIFEXITED(ds) || WEXITSTATUS(ds) != 0) {
+        it_daemon_dump_log(&d, 4000);
+        it_fail("gaitd exit status %d after SIGTERM", ds);
+    }
+    if (el > 5.0)
+        it_fail("gaitd took %.2f s to exit (limit 5 s)", el);
+    if (wal_size > 0)
+        it_fail("the WAL was not checkpointed: %ld bytes left", wal_size);
+    return 0;
+}

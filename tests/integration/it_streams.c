@@ -1,0 +1,175 @@
+/* Integration: 20 replayed streams at once (`gait replay --streams 20`, one
+ * participant, one writer per topic), every stream identified: each gets
+ * IdentifyResults and its final decisions name the enrolled walker. */
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+
+#include "gait_proto.h"
+
+#include "ithelp.h"
+
+#define N_STREAMS 20
+
+int main(int argc, char **argv)
+{
+    it_env e;
+    it_env_init(&e, argc, argv, "streams20", 170);
+    char dir[IT_PATH_MAX], state[IT_PATH_MAX + 16];
+    it_tmpdir(dir, sizeof dir, "streams");
+    snprintf(state, sizeof state, "%s/state", dir);
+    mkdir(state, 0700);
+    static char paths[N_STREAMS][2][IT_PATH_MAX];
+    it_synth_population(dir, N_STREAMS, 10.0, paths);
+
+    gc_ctx ctx;
+    it_ctx(&ctx, &e, 10);
+    const char *extra[] = { "--max_streams", "32", NULL };
+    it_daemon d;
+    it_gaitd_start(&d, &e, &ctx, state, extra, 30);
+
+    /* gallery: run 1 of every walker, from its strides */
+    gc_rpc rpc;
+    if (gc_rpc_open(&rpc, &ctx, &gait_v1_EnrollRequest_desc,
+                    gait_proto_topic_name(GAIT_TOPIC_ENROLL_REQUEST), &gait_v1_EnrollReply_desc,
+                    gait_proto_topic_name(GAIT_TOPIC_ENROLL_REPLY)) != 0 ||
+        gc_rpc_wait_daemon(&rpc, 10) != 0)
+        it_fail("no enrollment endpoints");
+    static gait_v1_StrideRecord strides[gait_v1_STRIDES_MAX];
+    char ids[N_STREAMS][64];
+    for (int k = 0; k < N_STREAMS; k++) {
+        snprintf(ids[k], sizeof ids[k], "synth%02d", k + 1);
+        gait_trial *t = NULL;
+        if (gc_trial_read(paths[k][0], &t, "it") != 0)
+            it_fail("read %s", paths[k][0]);
+        int n = gc_trial_strides(t, strides, gait_v1_STRIDES_MAX, "it", paths[k][0]);
+        gait_trial_free(t);
+        if (n <= 0)
+            it_fail("no stride in %s", paths[k][0]);
+        int st = it_enroll_strides(&rpc, ids[k], strides, (size_t)n, 20);
+        gc_strides_free(strides, (size_t)n);
+        if (st != gait_v1_STATUS_OK)
+            it_fail("enroll %s: status %d", ids[k], st);
+    }
+    gc_rpc_close(&rpc);
+    it_log("enrolled %d walkers", N_STREAMS);
+
+    /* results reader before the streams start */
+    dds_entity_t tr = gc_topic(&ctx, &gait_v1_IdentifyResult_desc,
+                               gait_proto_topic_name(GAIT_TOPIC_IDENTIFY_RESULT));
+    dds_entity_t rd = gc_reader(&ctx, tr, GC_QOS_RESULT);
+    if (rd < 0)
+        it_fail("result reader");
+
+    /* 20 streams at once from one `gait replay` */
+    char dom[16];
+    snprintf(dom, sizeof dom, "%d", e.domain);
+    const char *av[N_STREAMS + 16];
+    size_t na = 0;
+    av[na++] = e.gait;
+    av[na++] = "replay";
+    av[na++] = "--domain";
+    av[na++] = dom;
+    av[na++] = "--rate";
+    av[na++] = "2";
+    av[na++] = "--stream-prefix";
+    av[na++] = "it20-";
+    av[na++] = "--timeout";
+    av[na++] = "20";
+    for (int k = 0; k < N_STREAMS; k++)
+        av[na++] = paths[k][1];
+    av[na] = NULL;
+    double t0 = it_now();
+    pid_t rp = it_spawn(av, NULL);
+
+    int n_final[N_STREAMS] = { 0 }, n_correct[N_STREAMS] = { 0 }, n_any[N_STREAMS] = { 0 };
+    double lat_max = 0, lat_sum = 0;
+    int lat_n = 0, replay_rc = -2;
+    gait_v1_IdentifyResult *buf = gait_v1_IdentifyResult__alloc();
+    double t_quiet = 0;
+    while (it_now() - t0 < 90) {
+        int got = 0;
+        for (;;) {
+            void *ptrs[1] = { buf };
+            dds_sample_info_t info;
+            if (dds_take(rd, ptrs, &info, 1, 1) <= 0)
+                break;
+            if (!info.valid_data)
+                continue;
+            int k;
+            if (sscanf(buf->stream_id, "it20-%d", &k) != 1 || k < 0 || k >= N_STREAMS)
+                continue;
+            got = 1;
+            n_any[k]++;
+            if (buf->revision == 0) {
+                lat_sum += buf->latency_ms;
+                lat_n++;
+                if (buf->latency_ms > lat_max)
+                    lat_max = buf->latency_ms;
+            }
+            if (!buf->final)
+                continue;
+            n_final[k]++;
+            if (buf->decision == gait_v1_DECISION_MATCH && buf->candidates._length &&
+                !strcmp(buf->candidates._buffer[0].subject_id, ids[k]))
+                n_correct[k]++;
+        }
+        if (replay_rc == -2) {
+            int st;
+            if (waitpid(rp, &st, WNOHANG) == rp) {
+                replay_rc = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
+                it_log("gait replay exited %d after %.1f s", replay_rc, it_now() - t0);
+                if (replay_rc != 0)
+                    it_fail("gait replay failed (exit %d)", replay_rc);
+                t_quiet = it_now();
+            }
+        }
+        if (got)
+            t_quiet = replay_rc == -2 ? 0 : it_now();
+        int all = 1;
+        for (int k = 0; k < N_STREAMS; k++)
+            all &= n_final[k] > 0;
+        if (replay_rc != -2 && ((all && it_now() - t_quiet > 2.0) || it_now() - t_quiet > 15.0))
+            break;
+        it_sleep(0.05);
+    }
+    gait_v1_IdentifyResult_free(buf, DDS_FREE_ALL);
+    if (replay_rc == -2) {
+        it_wait(rp, 1);
+        it_fail("gait replay did not finish");
+    }
+    int answered = 0, identified = 0, majority = 0, total_final = 0, total_correct = 0;
+    for (int k = 0; k < N_STREAMS; k++) {
+        fprintf(stderr, "  it20-%-3d %-8s results %2d final %2d correct %2d\n", k, ids[k],
+                n_any[k], n_final[k], n_correct[k]);
+        answered += n_final[k] > 0;
+        identified += n_correct[k] > 0;
+        majority += 2 * n_correct[k] > n_final[k];
+        total_final += n_final[k];
+        total_correct += n_correct[k];
+    }
+    gait_v1_DaemonStatus st;
+    if (it_status_after(&ctx, &st, 0, 5) == 0) {
+        it_print_status(&st);
+        dds_sample_free(&st, &gait_v1_DaemonStatus_desc, DDS_FREE_CONTENTS);
+    }
+    printf("{\"name\":\"streams20\",\"streams\":%d,\"answered\":%d,\"identified\":%d,"
+           "\"majority_correct\":%d,\"stride_results\":%d,\"stride_correct\":%d,"
+           "\"latency_ms_mean\":%.2f,\"latency_ms_max\":%.2f}\n",
+           N_STREAMS, answered, identified, majority, total_final, total_correct,
+           lat_n ? lat_sum / lat_n : 0.0, lat_max);
+    double el;
+    int ds = it_daemon_stop(&d, SIGTERM, 10, &el);
+    if (ds < 0 || !WIFEXITED(ds) || WEXITSTATUS(ds) != 0) {
+        it_daemon_dump_log(&d, 4000);
+        it_fail("gaitd did not stop cleanly");
+    }
+    gc_close(&ctx);
+    if (answered < N_STREAMS)
+        it_fail("%d of %d streams got no final result", N_STREAMS - answered, N_STREAMS);
+    if (majority < N_STREAMS)
+        it_fail("%d of %d streams not identified by the majority of their strides",
+                N_STREAMS - majority, N_STREAMS);
+    return 0;
+}

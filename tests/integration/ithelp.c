@@ -1,0 +1,238 @@
+#include "ithelp.h"
+
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "gait_proto.h"
+
+#include "gait/kinect.h"
+#include "synthwalk.h"
+
+void it_env_init(it_env *e, int argc, char **argv, const char *name, unsigned alarm_s)
+{
+    it_init(name, alarm_s);
+    if (argc < 4)
+        it_fail("usage: %s GAITD GAIT DOMAIN", argv[0]);
+    e->gaitd = argv[1];
+    e->gait = argv[2];
+    e->domain = atoi(argv[3]);
+    const char *uri = getenv("CYCLONEDDS_URI");
+    if (!uri || !*uri)
+        it_fail("CYCLONEDDS_URI is not set: refusing to run DDS without the loopback configuration");
+    snprintf(e->uri, sizeof e->uri, "%s", uri);
+    it_log("gaitd %s, gait %s, domain %d, %s", e->gaitd, e->gait, e->domain, e->uri);
+}
+
+void it_ctx(gc_ctx *ctx, const it_env *e, double timeout_s)
+{
+    gc_opts o;
+    gc_opts_default(&o);
+    o.domain = e->domain;
+    o.timeout_s = timeout_s;
+    if (gc_open(ctx, &o, "it") != 0)
+        it_fail("cannot open a DDS participant on domain %d", e->domain);
+}
+
+int it_status_after(gc_ctx *ctx, gait_v1_DaemonStatus *st, int64_t after_ns, double timeout_s)
+{
+    double t_end = gc_now() + timeout_s;
+    while (gc_now() < t_end) {
+        double left = t_end - gc_now();
+        if (gc_get_status(ctx, st, left) != 0)
+            return -1;
+        if (st->now_ns > after_ns)
+            return 0;
+        dds_sample_free(st, &gait_v1_DaemonStatus_desc, DDS_FREE_CONTENTS);
+        gc_sleep(0.1);
+    }
+    return -1;
+}
+
+void it_gaitd_start(it_daemon *d, const it_env *e, gc_ctx *ctx, const char *state_dir,
+                    const char *const *extra, double timeout_s)
+{
+    it_daemon_start(d, e->gaitd, e->domain, state_dir, extra);
+    double t0 = it_now();
+    if (it_daemon_wait_notify(d, timeout_s) == 0) {
+        it_log("gaitd pid %d ready (sd_notify) after %.2f s", (int)d->pid, it_now() - t0);
+        return;
+    }
+    if (!it_daemon_alive(d)) {
+        it_daemon_dump_log(d, 4000);
+        it_fail("gaitd exited before it was ready");
+    }
+    double left = timeout_s - (it_now() - t0);
+    gait_v1_DaemonStatus st;
+    while (left > 0) {
+        if (gc_get_status(ctx, &st, left < 1 ? left : 1) == 0) {
+            int ok = st.health == gait_v1_HEALTH_OK || st.health == gait_v1_HEALTH_DEGRADED;
+            dds_sample_free(&st, &gait_v1_DaemonStatus_desc, DDS_FREE_CONTENTS);
+            if (ok) {
+                it_log("gaitd pid %d ready (DaemonStatus) after %.2f s", (int)d->pid,
+                       it_now() - t0);
+                return;
+            }
+        }
+        if (!it_daemon_alive(d))
+            break;
+        left = timeout_s - (it_now() - t0);
+    }
+    it_daemon_dump_log(d, 4000);
+    it_fail("gaitd was not ready within %g s", timeout_s);
+}
+
+unsigned long long it_reason_count(const gait_v1_DaemonStatus *st, int reason)
+{
+    for (uint32_t i = 0; i < st->rejected._length; i++)
+        if ((int)st->rejected._buffer[i].reason == reason)
+            return st->rejected._buffer[i].count;
+    return 0;
+}
+
+void it_print_status(const gait_v1_DaemonStatus *st)
+{
+    fprintf(stderr, "  status: health %s, streams %u, frames %llu received %llu accepted, strides %llu, "
+                    "results %llu, enrollments %llu, gallery %u\n",
+            gc_health_name(st->health), st->streams, (unsigned long long)st->frames_received,
+            (unsigned long long)st->frames_accepted, (unsigned long long)st->strides,
+            (unsigned long long)st->results_published, (unsigned long long)st->enrollments,
+            st->gallery_subjects);
+    for (uint32_t i = 0; i < st->rejected._length; i++)
+        fprintf(stderr, "    rejected %-18s %llu\n", gc_reason_name(st->rejected._buffer[i].reason),
+                (unsigned long long)st->rejected._buffer[i].count);
+}
+
+void it_write_kinect_csv(const char *path, const gait_trial *t)
+{
+    FILE *f = fopen(path, "w");
+    if (!f)
+        it_fail("cannot write %s", path);
+    for (int j = 0; j < GAIT_KINECT_N_JOINTS; j++)
+        fprintf(f, "%s%sX,%sY,%sZ", j ? "," : "", gait_kinect_joint_label(j),
+                gait_kinect_joint_label(j), gait_kinect_joint_label(j));
+    for (int k = 0; k < GAIT_KINECT_N_DISTANCES; k++)
+        fprintf(f, ",%s", gait_kinect_distance_label(k));
+    fputc('\n', f);
+    for (size_t fr = 0; fr < gait_trial_n_frames(t); fr++) {
+        for (int j = 0; j < GAIT_KINECT_N_JOINTS; j++) {
+            const double *p = gait_trial_point(t, fr, (size_t)j);
+            fprintf(f, "%s%.5f,%.5f,%.5f", j ? "," : "", p[0], p[1], p[2]);
+        }
+        for (int k = 0; k < GAIT_KINECT_N_DISTANCES; k++)
+            fprintf(f, ",%.4f", 0.3);
+        fputc('\n', f);
+    }
+    fclose(f);
+}
+
+void it_synth_population(const char *dir, int n, double duration_s,
+                         char (*paths)[2][IT_PATH_MAX])
+{
+    for (int k = 0; k < n; k++)
+        for (int r = 1; r <= 2; r++) {
+            gait_trial *t = NULL;
+            if (gs_synth_walk(k, r, duration_s, &t) != 0)
+                it_fail("synthetic walker %d", k);
+            snprintf(paths[k][r - 1], IT_PATH_MAX, "%s/synth%02d_run%d.csv", dir, k + 1, r);
+            it_write_kinect_csv(paths[k][r - 1], t);
+            gait_trial_free(t);
+        }
+}
+
+int it_enroll_strides(gc_rpc *rpc, const char *subject, const gait_v1_StrideRecord *s,
+                      size_t n, double timeout_s)
+{
+    gait_v1_EnrollRequest req;
+    memset(&req, 0, sizeof req);
+    snprintf(req.client_id, sizeof req.client_id, "%s", rpc->c->client_id);
+    req.request_id = rpc->c->next_request_id++;
+    snprintf(req.subject_id, sizeof req.subject_id, "%s", subject);
+    req.replace = true;
+    req.source = gait_v1_ENROLL_FROM_STRIDES;
+    req.strides._buffer = (gait_v1_StrideRecord *)s;
+    req.strides._length = req.strides._maximum = (uint32_t)n;
+    if (gait_proto_write(rpc->req_w, &gait_v1_EnrollRequest_desc, &req) < 0)
+        return -1;
+    gait_v1_EnrollReply rep;
+    memset(&rep, 0, sizeof rep);
+    if (gc_rpc_wait_reply(rpc, req.request_id, &rep, sizeof rep, &gait_v1_EnrollReply_desc,
+                          timeout_s) != 0)
+        return -1;
+    int status = rep.status;
+    if (status != gait_v1_STATUS_OK)
+        it_log("enroll %s: %s %s", subject, gc_status_name(status), rep.reason);
+    dds_sample_free(&rep, &gait_v1_EnrollReply_desc, DDS_FREE_CONTENTS);
+    return status;
+}
+
+int it_gallery_list(gc_ctx *ctx, char (*ids)[64], int cap, double timeout_s)
+{
+    gc_rpc rpc;
+    if (gc_rpc_open(&rpc, ctx, &gait_v1_GalleryQuery_desc,
+                    gait_proto_topic_name(GAIT_TOPIC_GALLERY_QUERY), &gait_v1_GalleryReply_desc,
+                    gait_proto_topic_name(GAIT_TOPIC_GALLERY_REPLY)) != 0 ||
+        gc_rpc_wait_daemon(&rpc, timeout_s) != 0) {
+        gc_rpc_close(&rpc);
+        return -1;
+    }
+    int n = 0;
+    uint32_t offset = 0, total = 0;
+    do {
+        gait_v1_GalleryQuery q;
+        memset(&q, 0, sizeof q);
+        snprintf(q.client_id, sizeof q.client_id, "%s", ctx->client_id);
+        q.request_id = ctx->next_request_id++;
+        q.op = gait_v1_GALLERY_LIST;
+        q.offset = offset;
+        q.limit = gait_v1_PAGE_MAX;
+        gait_v1_GalleryReply rep;
+        memset(&rep, 0, sizeof rep);
+        if (gait_proto_write(rpc.req_w, &gait_v1_GalleryQuery_desc, &q) < 0 ||
+            gc_rpc_wait_reply(&rpc, q.request_id, &rep, sizeof rep, &gait_v1_GalleryReply_desc,
+                              timeout_s) != 0) {
+            gc_rpc_close(&rpc);
+            return -1;
+        }
+        total = rep.total;
+        for (uint32_t i = 0; i < rep.subjects._length && n < cap; i++)
+            snprintf(ids[n++], 64, "%s", rep.subjects._buffer[i].subject_id);
+        uint32_t got = rep.subjects._length;
+        dds_sample_free(&rep, &gait_v1_GalleryReply_desc, DDS_FREE_CONTENTS);
+        if (!got)
+            break;
+        offset += got;
+    } while (offset < total);
+    gc_rpc_close(&rpc);
+    return n;
+}
+
+int it_gait(const it_env *e, double timeout_s, char *out, size_t cap, ...)
+{
+    const char *argv[64];
+    char dom[16];
+    snprintf(dom, sizeof dom, "%d", e->domain);
+    size_t n = 0;
+    argv[n++] = e->gait;
+    va_list ap;
+    va_start(ap, cap);
+    const char *a = va_arg(ap, const char *);
+    if (a)
+        argv[n++] = a; /* the subcommand */
+    argv[n++] = "--domain";
+    argv[n++] = dom;
+    while (a && (a = va_arg(ap, const char *)) != NULL && n < 62)
+        argv[n++] = a;
+    va_end(ap);
+    argv[n] = NULL;
+    char err[8192];
+    int rc = it_run(argv, timeout_s, out, cap, err, sizeof err);
+    fprintf(stderr, "  $ gait");
+    for (size_t i = 1; i < n; i++)
+        fprintf(stderr, " %s", argv[i]);
+    fprintf(stderr, "  -> exit %d\n", rc);
+    if (err[0])
+        fprintf(stderr, "%s", err);
+    return rc;
+}

@@ -1,0 +1,55 @@
+/* Integration harness, DDS part: readiness, DaemonStatus counters, the
+ * gallery, enrollments, synthetic Kinect CSV files, built on the client's
+ * plumbing (clients/ddsclient.h). Every test passes the built gaitd and gait
+ * binaries as arguments and a domain id of its own. */
+#ifndef GAIT_IT_HELP_H
+#define GAIT_IT_HELP_H
+
+#include "ddsclient.h"
+#include "proc.h"
+
+#include <signal.h>
+#include <sys/wait.h>
+
+typedef struct it_env {
+    const char *gaitd;     /* argv[1] */
+    const char *gait;      /* argv[2] */
+    int domain;            /* argv[3] */
+    char uri[IT_PATH_MAX]; /* CYCLONEDDS_URI */
+} it_env;
+
+/* Parse "TEST gaitd gait domain", check CYCLONEDDS_URI (loopback), init. */
+void it_env_init(it_env *e, int argc, char **argv, const char *name, unsigned alarm_s);
+
+/* Start gaitd on e->domain in state_dir with extra options (NULL-terminated
+ * "--key", "value" pairs) and wait until it is ready (sd_notify READY=1 or
+ * a DaemonStatus with health OK); fails the test otherwise. */
+void it_gaitd_start(it_daemon *d, const it_env *e, gc_ctx *ctx, const char *state_dir,
+                    const char *const *extra, double timeout_s);
+
+/* Open a DDS context on e->domain. */
+void it_ctx(gc_ctx *ctx, const it_env *e, double timeout_s);
+
+/* The next DaemonStatus published after `after_ns` (UTC), 0 when one came. */
+int it_status_after(gc_ctx *ctx, gait_v1_DaemonStatus *st, int64_t after_ns, double timeout_s);
+unsigned long long it_reason_count(const gait_v1_DaemonStatus *st, int reason);
+void it_print_status(const gait_v1_DaemonStatus *st);
+
+/* Write a trial with Kinect labels as a UCalgary GeometricPositions CSV. */
+void it_write_kinect_csv(const char *path, const gait_trial *t);
+/* Synthetic walkers: dir/synthNN_runR.csv for subjects 0..n-1 and runs 1, 2
+ * (duration_s each); paths[k][r-1] filled (caller-sized IT_PATH_MAX). */
+void it_synth_population(const char *dir, int n, double duration_s,
+                         char (*paths)[2][IT_PATH_MAX]);
+
+/* Enroll subject from strides: the EnrollReply status, -1 without a reply. */
+int it_enroll_strides(gc_rpc *rpc, const char *subject, const gait_v1_StrideRecord *s,
+                      size_t n, double timeout_s);
+/* Gallery LIST into ids (at most cap); number listed, -1 without a reply. */
+int it_gallery_list(gc_ctx *ctx, char (*ids)[64], int cap, double timeout_s);
+
+/* Run `gait ARGS...` (NULL-terminated, without the binary) with --domain
+ * added, capture stdout; returns the exit code. */
+int it_gait(const it_env *e, double timeout_s, char *out, size_t cap, ...);
+
+#endif

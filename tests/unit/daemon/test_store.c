@@ -1,0 +1,314 @@
+/* gaitd gallery store: schema and migrations, integrity check, enrollment
+ * committed, delete leaves no template bytes in the database, WAL or shm
+ * file (scanned for a marker), audit without template bytes. */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include <cmocka.h>
+#include <sqlite3.h>
+
+#include "gait/error.h"
+#include "store.h"
+
+#define TSIZE 5000 /* larger than a page: overflow pages too */
+
+static char dir[256];
+
+static int setup(void **state)
+{
+    (void) state;
+    snprintf(dir, sizeof dir, "/tmp/gaitd-store-XXXXXX");
+    return mkdtemp(dir) ? 0 : -1;
+}
+
+static int teardown(void **state)
+{
+    (void) state;
+    char cmd[512];
+    snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
+    return system(cmd) == 0 ? 0 : -1;
+}
+
+static void path_of(char *buf, size_t cap, const char *name)
+{
+    snprintf(buf, cap, "%s/%s", dir, name);
+}
+
+/* A template whose every 16-byte window at offset 16k is the marker. */
+static void make_template(unsigned char *t, const char *marker16)
+{
+    for (size_t i = 0; i < TSIZE; i++)
+        t[i] = (unsigned char) marker16[i % 16];
+}
+
+/* Occurrences of marker in a file (0 when the file is absent or empty). */
+static size_t count_in_file(const char *path, const char *marker)
+{
+    FILE *f = fopen(path, "rb");
+    if (!f)
+        return 0;
+    fseek(f, 0, SEEK_END);
+    long n = ftell(f);
+    fseek(f, 0, SEEK_SET);
+    size_t hits = 0;
+    if (n > 0) {
+        unsigned char *buf = malloc((size_t) n);
+        assert_non_null(buf);
+        assert_int_equal(fread(buf, 1, (size_t) n, f), (size_t) n);
+        size_t m = strlen(marker);
+        for (long i = 0; i + (long) m <= n; i++)
+            if (!memcmp(buf + i, marker, m))
+                hits++;
+        free(buf);
+    }
+    fclose(f);
+    return hits;
+}
+
+static size_t count_all(const char *db, const char *marker)
+{
+    char p[600];
+    size_t n = count_in_file(db, marker);
+    snprintf(p, sizeof p, "%s-wal", db);
+    n += count_in_file(p, marker);
+    snprintf(p, sizeof p, "%s-shm", db);
+    n += count_in_file(p, marker);
+    snprintf(p, sizeof p, "%s-journal", db);
+    n += count_in_file(p, marker);
+    return n;
+}
+
+static int enroll(gd_store *s, const char *subject, const char *marker, size_t n, int replace,
+                  uint32_t cap, uint32_t *stored)
+{
+    unsigned char (*blobs)[TSIZE] = malloc(n * TSIZE);
+    gd_template_in *t = calloc(n, sizeof *t);
+    assert_non_null(blobs);
+    assert_non_null(t);
+    for (size_t i = 0; i < n; i++) {
+        make_template(blobs[i], marker);
+        t[i] = (gd_template_in) { blobs[i], TSIZE, 1, 1, 0.9 };
+    }
+    gd_enroll_in in = { subject, "Display", 1.75, 70.0, "request", "client-1", 7, 1, replace, cap };
+    char msg[512];
+    int rc = gd_store_enroll(s, &in, t, n, 1000, stored, msg, sizeof msg);
+    if (rc)
+        fprintf(stderr, "enroll: %s\n", msg);
+    free(blobs);
+    free(t);
+    return rc;
+}
+
+static int list_cb(const gd_subject_info *si, void *arg)
+{
+    char *out = arg;
+    strcat(out, si->subject_id);
+    strcat(out, ",");
+    return 0;
+}
+
+static int audit_cb(const char *op, const char *subject, const char *detail, void *arg)
+{
+    char *out = arg;
+    strcat(out, op);
+    strcat(out, ":");
+    strcat(out, subject);
+    strcat(out, ":");
+    strcat(out, detail);
+    strcat(out, "\n");
+    return 0;
+}
+
+static void test_enroll_delete_no_bytes(void **state)
+{
+    (void) state;
+    char db[600], msg[512];
+    path_of(db, sizeof db, "gallery.db");
+    gd_store *s;
+    assert_int_equal(gd_store_open(&s, db, msg, sizeof msg), 0);
+    assert_int_equal(gd_store_schema_version(s), GD_STORE_SCHEMA_VERSION);
+    assert_int_equal(gd_store_integrity(s, msg, sizeof msg), 0);
+
+    const char *MA = "@@ALICE-MARK-01@";
+    const char *MB = "@@BOB---MARK-02@";
+    uint32_t stored = 0;
+    assert_int_equal(enroll(s, "alice", MA, 3, 0, 0, &stored), 0);
+    assert_int_equal(stored, 3);
+    assert_int_equal(enroll(s, "bob", MB, 2, 0, 0, &stored), 0);
+    assert_int_equal(stored, 2);
+    uint32_t ns = 0, nt = 0;
+    assert_int_equal(gd_store_count(s, &ns, &nt, msg, sizeof msg), 0);
+    assert_int_equal(ns, 2);
+    assert_int_equal(nt, 5);
+    char names[256] = "";
+    assert_int_equal(gd_store_list(s, 0, 10, list_cb, names, msg, sizeof msg), 0);
+    assert_string_equal(names, "alice,bob,");
+    names[0] = '\0';
+    assert_int_equal(gd_store_list(s, 1, 10, list_cb, names, msg, sizeof msg), 0);
+    assert_string_equal(names, "bob,");
+    gd_subject_info si;
+    assert_int_equal(gd_store_show(s, "alice", &si, NULL, NULL, msg, sizeof msg), 0);
+    assert_int_equal(si.n_templates, 3);
+    assert_true(si.height_m == 1.75);
+    assert_true(si.body_mass_kg == 70.0);
+    assert_int_equal(gd_store_show(s, "carol", &si, NULL, NULL, msg, sizeof msg), GAIT_ENOTFOUND);
+
+    /* committed: the bytes are in the files (the scanner works) */
+    assert_int_equal(gd_store_checkpoint(s, msg, sizeof msg), 0);
+    assert_true(count_all(db, MA) > 0);
+    assert_true(count_all(db, MB) > 0);
+
+    uint32_t nd = 0;
+    assert_int_equal(gd_store_delete(s, "alice", "client-2", 9, 2000, &nd, msg, sizeof msg), 0);
+    assert_int_equal(nd, 3);
+    assert_int_equal(count_all(db, MA), 0); /* not in db, -wal, -shm */
+    assert_true(count_all(db, MB) > 0);
+    assert_int_equal(gd_store_delete(s, "alice", "client-2", 10, 2000, &nd, msg, sizeof msg),
+                     GAIT_ENOTFOUND);
+
+    /* replace: bob's old templates are gone from the files as well */
+    const char *MC = "@@BOB---MARK-03@";
+    assert_int_equal(enroll(s, "bob", MC, 1, 1, 0, &stored), 0);
+    assert_int_equal(stored, 1);
+    assert_int_equal(count_all(db, MB), 0);
+    assert_true(count_all(db, MC) > 0);
+
+    /* cap: at most 2 templates kept */
+    const char *MD = "@@DAVE--MARK-04@";
+    assert_int_equal(enroll(s, "dave", MD, 5, 0, 2, &stored), 0);
+    assert_int_equal(stored, 2);
+
+    char audit[4096] = "";
+    assert_int_equal(gd_store_each_audit(s, audit_cb, audit, msg, sizeof msg), 0);
+    assert_non_null(strstr(audit, "enroll:alice:"));
+    assert_non_null(strstr(audit, "delete:alice:templates_deleted=3"));
+    assert_non_null(strstr(audit, "enroll:bob:"));
+    assert_int_equal(gd_store_audit(s, "identify", "bob", "c", 3, "decision=match", 3000, msg,
+                                    sizeof msg), 0);
+    gd_store_close(s);
+
+    /* reopen: integrity ok, contents as left */
+    assert_int_equal(gd_store_open(&s, db, msg, sizeof msg), 0);
+    assert_int_equal(gd_store_show(s, "alice", &si, NULL, NULL, msg, sizeof msg), GAIT_ENOTFOUND);
+    assert_int_equal(gd_store_show(s, "bob", &si, NULL, NULL, msg, sizeof msg), 0);
+    assert_int_equal(si.n_templates, 1);
+    assert_int_equal(gd_store_count(s, &ns, &nt, msg, sizeof msg), 0);
+    assert_int_equal(ns, 2);
+    assert_int_equal(nt, 3);
+    gd_store_close(s);
+    /* the audit records never held template bytes */
+    assert_int_equal(count_all(db, MA), 0);
+    assert_int_equal(count_all(db, MB), 0);
+}
+
+static void test_model_blob(void **state)
+{
+    (void) state;
+    char db[600], msg[512];
+    path_of(db, sizeof db, "model.db");
+    gd_store *s;
+    assert_int_equal(gd_store_open(&s, db, msg, sizeof msg), 0);
+    void *data;
+    size_t len;
+    assert_int_equal(gd_store_load_model(s, &data, &len, msg, sizeof msg), GAIT_ENOTFOUND);
+    const char blob[] = "normalisation statistics";
+    assert_int_equal(gd_store_save_model(s, blob, sizeof blob, 2, 4, 5, msg, sizeof msg), 0);
+    assert_int_equal(gd_store_load_model(s, &data, &len, msg, sizeof msg), 0);
+    assert_int_equal(len, sizeof blob);
+    assert_memory_equal(data, blob, len);
+    free(data);
+    gd_store_close(s);
+}
+
+static void exec_sql(const char *db, const char *sql)
+{
+    sqlite3 *h;
+    assert_int_equal(sqlite3_open(db, &h), SQLITE_OK);
+    char *e = NULL;
+    int rc = sqlite3_exec(h, sql, NULL, NULL, &e);
+    if (rc != SQLITE_OK)
+        fprintf(stderr, "sql: %s\n", e ? e : "?");
+    sqlite3_free(e);
+    assert_int_equal(rc, SQLITE_OK);
+    sqlite3_close(h);
+}
+
+static void test_migrations(void **state)
+{
+    (void) state;
+    char db[600], msg[512];
+    path_of(db, sizeof db, "old.db");
+    gd_store *s;
+    /* a gallery written by schema 1 (no body mass, no indexes) */
+    assert_int_equal(gd_store_open_version(&s, db, 1, msg, sizeof msg), 0);
+    assert_int_equal(gd_store_schema_version(s), 1);
+    gd_store_close(s);
+    exec_sql(db, "INSERT INTO subjects(subject_id, display_name, height_m, enrolled_ns, updated_ns) "
+                 "VALUES('old', 'Old One', 1.6, 1, 1);"
+                 "INSERT INTO templates(subject, created_ns, sig_version, n_strides, quality, "
+                 "source, data) VALUES(1, 1, 1, 1, 0.5, 'request', x'00112233');");
+    /* opening migrates to the current schema and keeps the data */
+    assert_int_equal(gd_store_open(&s, db, msg, sizeof msg), 0);
+    assert_int_equal(gd_store_schema_version(s), GD_STORE_SCHEMA_VERSION);
+    gd_subject_info si;
+    assert_int_equal(gd_store_show(s, "old", &si, NULL, NULL, msg, sizeof msg), 0);
+    assert_string_equal(si.display_name, "Old One");
+    assert_int_equal(si.n_templates, 1);
+    assert_true(si.body_mass_kg == 0.0);
+    gd_store_close(s);
+    /* idempotent */
+    assert_int_equal(gd_store_open(&s, db, msg, sizeof msg), 0);
+    assert_int_equal(gd_store_schema_version(s), GD_STORE_SCHEMA_VERSION);
+    gd_store_close(s);
+
+    /* a newer schema is refused, the file untouched */
+    exec_sql(db, "PRAGMA user_version = 99");
+    assert_int_equal(gd_store_open(&s, db, msg, sizeof msg), GAIT_EUNSUPPORTED);
+    assert_non_null(strstr(msg, "newer"));
+}
+
+static void test_corrupt_refused(void **state)
+{
+    (void) state;
+    char db[600], msg[512];
+    path_of(db, sizeof db, "corrupt.db");
+    gd_store *s;
+    assert_int_equal(gd_store_open(&s, db, msg, sizeof msg), 0);
+    uint32_t stored;
+    assert_int_equal(enroll(s, "x", "@@XXXXX-MARK-05@", 4, 0, 0, &stored), 0);
+    gd_store_close(s);
+    /* scribble over the pages after the first */
+    FILE *f = fopen(db, "r+b");
+    assert_non_null(f);
+    fseek(f, 0, SEEK_END);
+    long n = ftell(f);
+    assert_true(n > 8192);
+    unsigned char junk[4096];
+    for (size_t i = 0; i < sizeof junk; i++)
+        junk[i] = (unsigned char) (i * 7 + 3);
+    for (long off = 4096; off + 4096 <= n; off += 8192) {
+        fseek(f, off, SEEK_SET);
+        fwrite(junk, 1, sizeof junk, f);
+    }
+    fclose(f);
+    int rc = gd_store_open(&s, db, msg, sizeof msg);
+    assert_true(rc < 0);
+    fprintf(stderr, "corrupt store refused as expected: %s\n", msg);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_enroll_delete_no_bytes),
+        cmocka_unit_test(test_model_blob),
+        cmocka_unit_test(test_migrations),
+        cmocka_unit_test(test_corrupt_refused),
+    };
+    return cmocka_run_group_tests(tests, setup, teardown);
+}

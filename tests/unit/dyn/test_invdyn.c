@@ -1,0 +1,789 @@
+/* Unit tests of gait/invdyn.h against independent sources:
+ *  - the body model's floating-base Newton-Euler (gait_model_inverse) on
+ *    random consistent states, 7 and 9 links;
+ *  - the body model's forward dynamics (Lagrange mass matrix) under known
+ *    torques: a simulated single-support motion whose applied torques the
+ *    bottom-up recursion must recover to 1e-6 N m (exact kinematics), and
+ *    the whole trial pipeline (sampled positions, central differences, a
+ *    plate) to a fraction of a percent;
+ *  - closed forms for the criteria, the centre-of-mass integration and the
+ *    energetics; Welch's t by hand;
+ *  - bad input: NaN, gaps, a force without a foot, too few frames.
+ * Note: gait/model.h and gait/kin.h both define gait_joint, so this file
+ * includes model.h only. */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#include <cmocka.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "gait/invdyn.h"
+#include "gait/model.h"
+#include "gait/trial.h"
+#include "testutil.h"
+
+#ifndef M_PI
+#define M_PI 3.14159265358979323846
+#endif
+
+/* ------------------------------------------------------------------------
+ * Exact segment kinematics of a model state
+ * ------------------------------------------------------------------------ */
+
+static void perp(const double r[2], double o[2])
+{
+    o[0] = -r[1];
+    o[1] = r[0];
+}
+
+/* a_P = a_ref + alpha perp(P - ref) - omega^2 (P - ref), both points on seg */
+static void acc_on(const double *zd, const double *zdd, int seg, const double aref[2],
+                   const double pref[2], const double p[2], double out[2])
+{
+    double r[2] = { p[0] - pref[0], p[1] - pref[1] }, q[2];
+    perp(r, q);
+    out[0] = aref[0] + zdd[seg] * q[0] - zd[seg] * zd[seg] * r[0];
+    out[1] = aref[1] + zdd[seg] * q[1] - zd[seg] * zd[seg] * r[1];
+}
+
+typedef struct exact {
+    double pts[GAIT_PT_COUNT][2];
+    double acom[GAIT_MODEL_MAX_SEG][2]; /* segment COM accelerations */
+} exact;
+
+static const int leg_seg[2][4] = {
+    { GAIT_SEG_THIGH1, GAIT_SEG_SHANK1, GAIT_SEG_FOOT1, GAIT_SEG_TOE1 },
+    { GAIT_SEG_THIGH2, GAIT_SEG_SHANK2, GAIT_SEG_FOOT2, GAIT_SEG_TOE2 },
+};
+static const int leg_pt[2][5] = {
+    { GAIT_PT_HIP, GAIT_PT_KNEE1, GAIT_PT_ANKLE1, GAIT_PT_MTP1, GAIT_PT_TOE1 },
+    { GAIT_PT_HIP, GAIT_PT_KNEE2, GAIT_PT_ANKLE2, GAIT_PT_MTP2, GAIT_PT_TOE2 },
+};
+
+static void exact_state(const gait_model *m, gait_model_data *d, const double *z,
+                        const double *zd, const double *zdd, exact *e)
+{
+    gait_error err;
+    assert_int_equal(gait_model_points(m, d, z, e->pts, &err), 0);
+    size_t nseg = gait_model_nseg(m);
+    size_t nl = nseg == 5 ? 2 : nseg == 7 ? 3 : 4;
+    double ahip[2];
+    if (gait_model_get_contact(m) == GAIT_CONTACT_FLOATING) {
+        ahip[0] = zdd[nseg];
+        ahip[1] = zdd[nseg + 1];
+    } else {
+        /* the contact point is fixed: walk up the stance leg */
+        double a0[2] = { 0, 0 }, a1[2], a2[2];
+        const double *C = e->pts[GAIT_PT_CONTACT];
+        if (nl == 2) {
+            acc_on(zd, zdd, GAIT_SEG_SHANK1, a0, C, e->pts[GAIT_PT_KNEE1], a1);
+        } else {
+            acc_on(zd, zdd, GAIT_SEG_FOOT1, a0, C, e->pts[GAIT_PT_ANKLE1], a2);
+            acc_on(zd, zdd, GAIT_SEG_SHANK1, a2, e->pts[GAIT_PT_ANKLE1], e->pts[GAIT_PT_KNEE1], a1);
+        }
+        acc_on(zd, zdd, GAIT_SEG_THIGH1, a1, e->pts[GAIT_PT_KNEE1], e->pts[GAIT_PT_HIP], ahip);
+    }
+    acc_on(zd, zdd, GAIT_SEG_TRUNK, ahip, e->pts[GAIT_PT_HIP], e->pts[GAIT_PT_SEG_COM0], e->acom[0]);
+    for (int L = 0; L < 2; L++) {
+        double aprox[2] = { ahip[0], ahip[1] };
+        for (size_t i = 0; i < nl; i++) {
+            int sg = leg_seg[L][i];
+            const double *O = e->pts[leg_pt[L][i]];
+            acc_on(zd, zdd, sg, aprox, O, e->pts[GAIT_PT_SEG_COM0 + sg], e->acom[sg]);
+            if (i + 1 < nl) {
+                double an[2];
+                acc_on(zd, zdd, sg, aprox, O, e->pts[leg_pt[L][i + 1]], an);
+                aprox[0] = an[0];
+                aprox[1] = an[1];
+            }
+        }
+    }
+}
+
+/* Link states of model leg L (0 = leg 1) for gait_dyn_chain. */
+static void leg_states(size_t nl, const exact *e, const double *zd, const double *zdd, int L,
+                       gait_dyn_link_state *st)
+{
+    for (size_t i = 0; i < nl; i++) {
+        int sg = leg_seg[L][i];
+        int pd = (i + 1 < nl) ? leg_pt[L][i + 1] : (nl == 2 ? leg_pt[L][2] : leg_pt[L][4]);
+        if (nl == 3 && i == 2)
+            pd = leg_pt[L][4];
+        memcpy(st[i].prox, e->pts[leg_pt[L][i]], sizeof st[i].prox);
+        memcpy(st[i].dist, e->pts[pd], sizeof st[i].dist);
+        st[i].com_acc[0] = e->acom[sg][0];
+        st[i].com_acc[1] = e->acom[sg][1];
+        st[i].omega = zd[sg];
+        st[i].alpha = zdd[sg];
+    }
+}
+
+/* Whole-body external load the motion needs: F = sum m (a - g),
+ * M0 = sum [I alpha + c x m (a - g)] (about the origin). */
+static void whole_body_load(const gait_model_spec *sp, size_t nseg, const exact *e,
+                            const double *zdd, double ext[3])
+{
+    ext[0] = ext[1] = ext[2] = 0.0;
+    for (size_t k = 0; k < nseg; k++) {
+        const gait_segment_params *p = &sp->seg[k];
+        double f[2] = { p->mass * e->acom[k][0], p->mass * (e->acom[k][1] + sp->gravity) };
+        const double *c = e->pts[GAIT_PT_SEG_COM0 + k];
+        ext[0] += f[0];
+        ext[1] += f[1];
+        ext[2] += p->inertia * zdd[k] + c[0] * f[1] - c[1] * f[0];
+    }
+}
+
+static int model_nl(gait_model_variant v)
+{
+    return v == GAIT_MODEL_5LINK ? 2 : v == GAIT_MODEL_7LINK ? 3 : 4;
+}
+
+/* ------------------------------------------------------------------------
+ * 1. Against the model's floating-base Newton-Euler
+ * ------------------------------------------------------------------------ */
+
+static void check_floating(gait_model_variant v)
+{
+    gait_error err;
+    gait_model_spec sp;
+    assert_int_equal(gait_model_spec_default(&sp, v, GAIT_CONTACT_FLOATING,
+                                             GAIT_BSP_DELEVA_MALE, 1.78, 74.0, &err), 0);
+    /* a prosthetic right shank (leg 2): lighter, COM higher */
+    sp.seg[GAIT_SEG_SHANK2].mass *= 0.6;
+    sp.seg[GAIT_SEG_SHANK2].com[0] *= 0.7;
+    sp.seg[GAIT_SEG_SHANK2].inertia *= 0.5;
+    gait_model *m = NULL;
+    gait_model_data *d = NULL;
+    assert_int_equal(gait_model_create(&sp, &m, &err), 0);
+    assert_int_equal(gait_model_data_create(m, &d, &err), 0);
+    gait_dyn_body body;
+    assert_int_equal(gait_dyn_body_from_model(&sp, GAIT_SIDE_LEFT, &body, &err), 0);
+    size_t nseg = gait_model_nseg(m), nq = gait_model_nq(m), nl = (size_t)model_nl(v);
+    assert_int_equal(body.n_links, nl);
+    unsigned long long rs = 12345;
+    double worst = 0.0, worst_com = 0.0;
+    for (int trial = 0; trial < 50; trial++) {
+        double z[GAIT_MODEL_MAX_NQ], zd[GAIT_MODEL_MAX_NQ], zdd[GAIT_MODEL_MAX_NQ];
+        for (size_t i = 0; i < nq; i++) {
+            z[i] = gait_test_rand(&rs, -0.5, 0.5);
+            zd[i] = gait_test_rand(&rs, -3, 3);
+            zdd[i] = gait_test_rand(&rs, -30, 30);
+        }
+        z[nseg] = 0.3;
+        z[nseg + 1] = 0.95;
+        exact e;
+        exact_state(m, d, z, zd, zdd, &e);
+        /* a ground force on foot 1 (shank 1 with 5 links) at a sole point */
+        int fseg = nl == 2 ? GAIT_SEG_SHANK1 : GAIT_SEG_FOOT1;
+        const double *ank = e.pts[GAIT_PT_ANKLE1];
+        gait_model_force gf = { fseg, { ank[0] + 0.03, ank[1] - 0.07 }, { 80.0, 700.0 }, 0.0 };
+        gait_model_id id;
+        assert_int_equal(gait_model_inverse(m, d, z, zd, zdd, &gf, 1, &id, &err), 0);
+        for (int L = 0; L < 2; L++) {
+            gait_dyn_link_state st[4];
+            leg_states(nl, &e, zd, zdd, L, st);
+            /* the COM from the fractions must be the model's COM point */
+            for (size_t i = 0; i < nl; i++) {
+                const gait_dyn_segment *bs = &body.leg[L][i];
+                double v2[2] = { st[i].dist[0] - st[i].prox[0], st[i].dist[1] - st[i].prox[1] };
+                double c[2] = { st[i].prox[0] + bs->com_long * v2[0] - bs->com_perp * v2[1],
+                                st[i].prox[1] + bs->com_long * v2[1] + bs->com_perp * v2[0] };
+                const double *mc = e.pts[GAIT_PT_SEG_COM0 + leg_seg[L][i]];
+                double dc = hypot(c[0] - mc[0], c[1] - mc[1]);
+                if (dc > worst_com)
+                    worst_com = dc;
+            }
+            double ext[3] = { gf.force[0], gf.force[1],
+                              gf.point[0] * gf.force[1] - gf.point[1] * gf.force[0] };
+            double M[4];
+            assert_int_equal(gait_dyn_chain(body.leg[L], st, nl, sp.gravity,
+                                            L == 0 ? ext : NULL, nl == 2 ? 1 : 2, M, NULL, &err),
+                             0);
+            for (size_t i = 0; i < nl; i++) {
+                double ref = id.torque[2 * i + (size_t)L]; /* hip1, hip2, knee1, ... */
+                double dlt = fabs(M[i] - ref) / (1.0 + fabs(ref));
+                if (dlt > worst)
+                    worst = dlt;
+            }
+        }
+    }
+    printf("floating %d-link: bottom-up vs model Newton-Euler max rel diff %.3g, COM %.3g m\n",
+           (int)v, worst, worst_com);
+    assert_true(worst < 1e-9);
+    assert_true(worst_com < 1e-12);
+    gait_model_data_free(d);
+    gait_model_free(m);
+}
+
+static void test_vs_model_floating(void **state)
+{
+    (void)state;
+    check_floating(GAIT_MODEL_5LINK);
+    check_floating(GAIT_MODEL_7LINK);
+    check_floating(GAIT_MODEL_9LINK);
+}
+
+/* ------------------------------------------------------------------------
+ * 2. Forward dynamics under known torques, then recover them
+ * ------------------------------------------------------------------------ */
+
+#define SIM_RATE 1000.0
+#define SIM_N 601
+
+typedef struct sim {
+    gait_model_spec sp;
+    gait_model *m;
+    gait_model_data *d;
+    size_t nq, nu, nseg;
+    double z[SIM_N][GAIT_MODEL_MAX_NQ], zd[SIM_N][GAIT_MODEL_MAX_NQ], zdd[SIM_N][GAIT_MODEL_MAX_NQ];
+    double u[SIM_N][GAIT_MODEL_MAX_NU];
+} sim;
+
+/* Known torques: gravity compensation of the current posture (the model's
+ * static inverse dynamics), a PD hold of a mid-stance posture and smooth
+ * bursts. Whatever the law, the torques applied are known exactly. */
+static void torques(const sim *s, double t, const double *z, const double *zd, double *u)
+{
+    static const double zref[7] = { 0.05, 0.1, -0.25, 0.05, -0.45, 0.0, 0.1 };
+    size_t nj = gait_model_njoint(s->m);
+    double zero[GAIT_MODEL_MAX_NQ] = { 0 };
+    gait_model_id id;
+    gait_error err;
+    assert_int_equal(gait_model_inverse(s->m, s->d, z, zero, zero, NULL, 0, &id, &err), 0);
+    /* joint j drives segment j + 1 relative to its proximal neighbour */
+    for (size_t j = 0; j < nj; j++) {
+        size_t sg = j + 1;
+        size_t par = sg <= 2 ? 0 : sg - 2;
+        double rel = (z[sg] - zref[sg]) - (z[par] - zref[par]);
+        double rd = zd[sg] - zd[par];
+        u[j] = id.u[j] - 100.0 * rel - 10.0 * rd +
+               15.0 * sin(2.0 * M_PI * (1.3 + 0.2 * (double)j) * t);
+    }
+    /* ground torque P2 on the stance foot */
+    u[nj] = id.u[nj] + 5.0 * sin(2.0 * M_PI * 0.9 * t);
+}
+
+static void sim_run(sim *s)
+{
+    gait_error err;
+    assert_int_equal(gait_model_spec_default(&s->sp, GAIT_MODEL_7LINK, GAIT_CONTACT_PINNED,
+                                             GAIT_BSP_DELEVA_MALE, 1.75, 70.0, &err), 0);
+    s->sp.contact_torque_input = 1;
+    assert_int_equal(gait_model_create(&s->sp, &s->m, &err), 0);
+    assert_int_equal(gait_model_data_create(s->m, &s->d, &err), 0);
+    s->nq = gait_model_nq(s->m);
+    s->nu = gait_model_nu(s->m);
+    s->nseg = gait_model_nseg(s->m);
+    static const double z0[7] = { 0.05, 0.1, -0.25, 0.05, -0.45, 0.0, 0.1 };
+    memcpy(s->z[0], z0, sizeof z0);
+    memset(s->zd[0], 0, sizeof s->zd[0]);
+    s->zd[0][1] = 0.8;
+    const double h = 1.0 / SIM_RATE;
+    for (size_t k = 0; k < SIM_N; k++) {
+        double t = (double)k * h;
+        torques(s, t, s->z[k], s->zd[k], s->u[k]);
+        assert_int_equal(gait_model_forward(s->m, s->d, s->z[k], s->zd[k], s->u[k], NULL, 0,
+                                            s->zdd[k], &err), 0);
+        if (k + 1 == SIM_N)
+            break;
+        /* RK4 on (z, z') with the torque law evaluated at each stage */
+        double k1z[9], k1v[9], k2z[9], k2v[9], k3z[9], k3v[9], k4z[9], k4v[9], zt[9], vt[9], ut[9];
+        size_t nq = s->nq;
+        for (size_t i = 0; i < nq; i++) {
+            k1z[i] = s->zd[k][i];
+            k1v[i] = s->zdd[k][i];
+            zt[i] = s->z[k][i] + 0.5 * h * k1z[i];
+            vt[i] = s->zd[k][i] + 0.5 * h * k1v[i];
+        }
+        torques(s, t + 0.5 * h, zt, vt, ut);
+        assert_int_equal(gait_model_forward(s->m, s->d, zt, vt, ut, NULL, 0, k2v, &err), 0);
+        for (size_t i = 0; i < nq; i++) {
+            k2z[i] = vt[i];
+            zt[i] = s->z[k][i] + 0.5 * h * k2z[i];
+            vt[i] = s->zd[k][i] + 0.5 * h * k2v[i];
+        }
+        torques(s, t + 0.5 * h, zt, vt, ut);
+        assert_int_equal(gait_model_forward(s->m, s->d, zt, vt, ut, NULL, 0, k3v, &err), 0);
+        for (size_t i = 0; i < nq; i++) {
+            k3z[i] = vt[i];
+            zt[i] = s->z[k][i] + h * k3z[i];
+            vt[i] = s->zd[k][i] + h * k3v[i];
+        }
+        torques(s, t + h, zt, vt, ut);
+        assert_int_equal(gait_model_forward(s->m, s->d, zt, vt, ut, NULL, 0, k4v, &err), 0);
+        for (size_t i = 0; i < nq; i++) {
+            k4z[i] = vt[i];
+            s->z[k + 1][i] = s->z[k][i] + h / 6.0 * (k1z[i] + 2 * k2z[i] + 2 * k3z[i] + k4z[i]);
+            s->zd[k + 1][i] = s->zd[k][i] + h / 6.0 * (k1v[i] + 2 * k2v[i] + 2 * k3v[i] + k4v[i]);
+        }
+    }
+}
+
+static void test_recover_torques(void **state)
+{
+    (void)state;
+    gait_error err;
+    sim *s = calloc(1, sizeof *s);
+    assert_non_null(s);
+    sim_run(s);
+    gait_dyn_body body;
+    /* leg 1 (stance) = right */
+    assert_int_equal(gait_dyn_body_from_model(&s->sp, GAIT_SIDE_RIGHT, &body, &err), 0);
+
+    /* (a) exact kinematics: recursion vs the applied torques */
+    double worst = 0.0, peak = 0.0;
+    for (size_t k = 0; k < SIM_N; k++) {
+        exact e;
+        exact_state(s->m, s->d, s->z[k], s->zd[k], s->zdd[k], &e);
+        double ext[3];
+        whole_body_load(&s->sp, s->nseg, &e, s->zdd[k], ext);
+        for (int L = 0; L < 2; L++) {
+            gait_dyn_link_state st[4];
+            leg_states(3, &e, s->zd[k], s->zdd[k], L, st);
+            double M[3];
+            int side = L == 0 ? 1 : 0;
+            assert_int_equal(gait_dyn_chain(body.leg[side], st, 3, s->sp.gravity,
+                                            L == 0 ? ext : NULL, 2, M, NULL, &err), 0);
+            for (size_t i = 0; i < 3; i++) {
+                double ref = s->u[k][2 * i + (size_t)L];
+                if (fabs(ref) > peak)
+                    peak = fabs(ref);
+                if (fabs(M[i] - ref) > worst)
+                    worst = fabs(M[i] - ref);
+            }
+        }
+    }
+    printf("simulated stance (forward dynamics, %d samples): applied torques recovered to "
+           "%.3g N m (peak %.1f N m)\n", SIM_N, worst, peak);
+    assert_true(worst < 1e-6);
+
+    /* (b) the trial pipeline on the sampled positions: central differences,
+     * no filter, the whole-body load as a force plate under the stance foot */
+    gait_dyn_motion mo;
+    assert_int_equal(gait_dyn_motion_alloc(&mo, SIM_N, SIM_RATE, 3, 1, 0, 1, &err), 0);
+    gait_trial *pt = NULL;
+    assert_int_equal(gait_trial_create(&pt, SIM_N, 0, SIM_RATE, &err), 0);
+    assert_int_equal(gait_trial_set_plates(pt, 1, SIM_N, SIM_RATE, &err), 0);
+    gait_force_sample *fs = gait_trial_plate(pt, 0);
+    for (size_t k = 0; k < SIM_N; k++) {
+        exact e;
+        exact_state(s->m, s->d, s->z[k], s->zd[k], s->zdd[k], &e);
+        for (int L = 0; L < 2; L++) {
+            int side = L == 0 ? 1 : 0;
+            for (int p = 0; p < 5; p++) {
+                if (p == GAIT_DYN_PT_MTP)
+                    continue;
+                double *q = &mo.leg_xy[((k * 2 + (size_t)side) * GAIT_DYN_LEG_POINTS + (size_t)p) * 2];
+                q[0] = e.pts[leg_pt[L][p]][0];
+                q[1] = e.pts[leg_pt[L][p]][1];
+            }
+        }
+        mo.trunk_xy[k * 2] = e.pts[GAIT_PT_TRUNK_TOP][0];
+        mo.trunk_xy[k * 2 + 1] = e.pts[GAIT_PT_TRUNK_TOP][1];
+        mo.contact[k * 2 + 1] = 1;
+        double ext[3];
+        whole_body_load(&s->sp, s->nseg, &e, s->zdd[k], ext);
+        /* plate sample: force in the lab (x, y up, z lateral), COP on y = c */
+        double c = 0.0;
+        fs[k].force[0] = ext[0];
+        fs[k].force[1] = ext[1];
+        fs[k].force[2] = 0.0;
+        fs[k].cop[0] = (ext[2] + c * ext[0]) / ext[1];
+        fs[k].cop[1] = c;
+        fs[k].cop[2] = 0.0;
+        fs[k].free_moment = 0.0;
+    }
+    gait_dyn_options o;
+    gait_dyn_options_default(&o);
+    o.kin_cutoff_hz = 0.0;
+    o.force_cutoff_hz = 0.0;
+    gait_dyn_result *r = NULL;
+    assert_int_equal(gait_dyn_solve(&body, &mo, pt, NULL, &o, &r, &err), 0);
+    double w2 = 0.0, wres = 0.0;
+    for (size_t k = 2; k + 2 < SIM_N; k++) {
+        for (int L = 0; L < 2; L++) {
+            int side = L == 0 ? 1 : 0;
+            for (size_t i = 0; i < 3; i++) {
+                double got = r->moment_raw[(k * 2 + (size_t)side) * GAIT_DYN_MAX_JOINTS + i];
+                double dlt = fabs(got - s->u[k][2 * i + (size_t)L]);
+                if (dlt > w2)
+                    w2 = dlt;
+            }
+            assert_int_equal(r->source[k * 2 + (size_t)side],
+                             L == 0 ? GAIT_DYN_SRC_PLATE : GAIT_DYN_SRC_NONE);
+        }
+        double res = fabs(r->residual[k * 3 + 2]);
+        if (res > wres)
+            wres = res;
+    }
+    printf("same motion through gait_dyn_solve (positions at %.0f Hz, central differences): "
+           "max torque error %.3g N m = %.3g %% of peak; trunk residual moment %.3g N m\n",
+           SIM_RATE, w2, 100.0 * w2 / peak, wres);
+    assert_true(w2 < 0.005 * peak);
+    assert_true(wres < 0.005 * peak);
+
+    /* (c) no plate: the same load estimated from whole-body dynamics */
+    gait_dyn_result *r2 = NULL;
+    assert_int_equal(gait_dyn_solve(&body, &mo, NULL, NULL, &o, &r2, &err), 0);
+    double w3 = 0.0;
+    for (size_t k = 2; k + 2 < SIM_N; k++) {
+        assert_int_equal(r2->source[k * 2 + 1], GAIT_DYN_SRC_ESTIMATED);
+        assert_true(r2->flags[k] & GAIT_DYN_FLAG_ESTIMATED);
+        for (int L = 0; L < 2; L++)
+            for (size_t i = 0; i < 3; i++) {
+                int side = L == 0 ? 1 : 0;
+                double got = r2->moment_raw[(k * 2 + (size_t)side) * GAIT_DYN_MAX_JOINTS + i];
+                double dlt = fabs(got - s->u[k][2 * i + (size_t)L]);
+                if (dlt > w3)
+                    w3 = dlt;
+            }
+    }
+    printf("estimated ground force (no plate, single support): max torque error %.3g N m\n", w3);
+    assert_true(w3 < 0.005 * peak);
+
+    /* (d) a stride summary of it: criteria agree with the direct formula */
+    gait_dyn_stride_summary ss;
+    assert_int_equal(gait_dyn_stride(r, &body, 10, SIM_N - 11, 1.4, NAN, &ss, &err), 0);
+    double j2 = 0.0;
+    for (size_t k = 10; k <= SIM_N - 11; k++) {
+        double wgt = (k == 10 || k == SIM_N - 11) ? 0.5 : 1.0;
+        j2 += wgt * fabs(r->moment[(k * 2 + 1) * GAIT_DYN_MAX_JOINTS + GAIT_DYN_KNEE]);
+    }
+    j2 /= SIM_RATE;
+    assert_true(fabs(ss.joint[1][GAIT_DYN_KNEE].crit.J2 - j2) < 1e-9 * (1.0 + j2));
+    assert_true(fabs(ss.K - ss.T / (ss.P * ss.L)) < 1e-15);
+
+    gait_dyn_result_free(r);
+    gait_dyn_result_free(r2);
+    gait_trial_free(pt);
+    gait_dyn_motion_release(&mo);
+    gait_model_data_free(s->d);
+    gait_model_free(s->m);
+    free(s);
+}
+
+/* ------------------------------------------------------------------------
+ * 3. Closed forms
+ * ------------------------------------------------------------------------ */
+
+static void test_criteria(void **state)
+{
+    (void)state;
+    gait_error err;
+    const size_t n = 2001;
+    const double T = 1.1, A = 50.0, P = 700.0, L = 1.3, dt = T / (double)(n - 1);
+    double *M = malloc(n * sizeof *M);
+    for (size_t i = 0; i < n; i++)
+        M[i] = A * sin(2.0 * M_PI * (double)i * dt / T);
+    gait_dyn_criteria c;
+    assert_int_equal(gait_dyn_criteria_compute(M, n, 1, dt, P, L, &c, &err), 0);
+    /* int_0^T |A sin| = 2 A T / pi; int_0^T A^2 sin^2 = A^2 T / 2; K = T / (P L) */
+    double K = T / (P * L);
+    assert_true(fabs(c.J2 - 2.0 * A * T / M_PI) < 1e-5 * c.J2);
+    assert_true(fabs(c.J3 - K * 2.0 * A * T / M_PI) < 1e-5 * c.J3);
+    assert_true(fabs(c.J4 - K * A * A * T / 2.0) < 1e-6 * c.J4);
+    /* bad input */
+    gait_dyn_criteria keep = { 1, 2, 3 };
+    M[7] = NAN;
+    assert_int_equal(gait_dyn_criteria_compute(M, n, 1, dt, P, L, &keep, &err), GAIT_ENONFINITE);
+    assert_true(keep.J2 == 1 && keep.J3 == 2 && keep.J4 == 3);
+    assert_int_equal(gait_dyn_criteria_compute(M, n, 1, dt, 0.0, L, &keep, &err), GAIT_EINVAL);
+    assert_int_equal(gait_dyn_criteria_compute(M, 1, 1, dt, P, L, &keep, &err), GAIT_EINVAL);
+    free(M);
+}
+
+static void test_com_integration(void **state)
+{
+    (void)state;
+    gait_error err;
+    /* y = y0 + a sin(w t), x = v t + b sin(2 w t) over one period T:
+     * forces M y'' + M g and M x''; integrating must give them back. */
+    const size_t n = 1001;
+    const double T = 1.0, w = 2.0 * M_PI / T, a = 0.025, b = 0.02, v = 1.3, Mb = 72.0,
+                 g = 9.81, y0 = 0.95, dt = T / (double)(n - 1);
+    double *buf = malloc(n * 6 * sizeof *buf);
+    double *fx = buf, *fy = buf + n, *x = buf + 2 * n, *y = buf + 3 * n, *vx = buf + 4 * n,
+           *vy = buf + 5 * n;
+    for (size_t i = 0; i < n; i++) {
+        double t = (double)i * dt;
+        fy[i] = Mb * (-a * w * w * sin(w * t) + g);
+        fx[i] = Mb * (-4.0 * b * w * w * sin(2.0 * w * t));
+    }
+    double wr;
+    assert_int_equal(gait_dyn_com_integrate(fx, fy, n, dt, Mb, g, v * T, 0.0, y0, x, y, vx, vy,
+                                            &wr, &err), 0);
+    double ex = 0, ey = 0, ev = 0;
+    for (size_t i = 0; i < n; i++) {
+        double t = (double)i * dt;
+        ex = fmax(ex, fabs(x[i] - (v * t + b * sin(2.0 * w * t))));
+        ey = fmax(ey, fabs(y[i] - (y0 + a * sin(w * t))));
+        ev = fmax(ev, fabs(vy[i] - a * w * cos(w * t)));
+    }
+    printf("COM integration on a closed form: max error x %.2g m, y %.2g m, vy %.2g m/s\n", ex,
+           ey, ev);
+    assert_true(ex < 1e-5 && ey < 1e-5 && ev < 1e-4);
+    assert_true(fabs(wr - 1.0) < 1e-9);
+
+    /* energetics: potential drops 2 a per period, kinetic rises by
+     * the positive increments of M/2 v^2 */
+    gait_dyn_com_energetics e;
+    assert_int_equal(gait_dyn_com_energetics_compute(x, y, vx, vy, fx, fy, NULL, n, dt, Mb, g,
+                                                     &e, &err), 0);
+    assert_true(fabs(e.potential_neg - Mb * g * 2.0 * a) < 1e-3 * Mb * g * 2.0 * a);
+    double kp = 0.0;
+    for (size_t i = 0; i + 1 < n; i++) {
+        double t0 = (double)i * dt, t1 = t0 + dt;
+        double v0x = v + 2 * b * w * cos(2 * w * t0), v0y = a * w * cos(w * t0);
+        double v1x = v + 2 * b * w * cos(2 * w * t1), v1y = a * w * cos(w * t1);
+        double d = 0.5 * Mb * ((v1x * v1x + v1y * v1y) - (v0x * v0x + v0y * v0y));
+        if (d > 0)
+            kp += d;
+    }
+    assert_true(fabs(e.kinetic_pos - kp) < 1e-3 * kp);
+    assert_true(fabs(e.loss_lower_limit - (e.kinetic_pos + e.potential_neg)) < 1e-12);
+    assert_true(fabs(e.y_excursion - 2.0 * a) < 1e-5);
+    /* over a periodic stride the net external work is ~0: W+ = -W- */
+    assert_true(fabs(e.work_pos + e.work_neg) < 1e-3 * e.work_pos);
+
+    /* a 2 % body-weight mismatch is reported, not integrated into a drift */
+    for (size_t i = 0; i < n; i++)
+        fy[i] *= 1.02;
+    assert_int_equal(gait_dyn_com_integrate(fx, fy, n, dt, Mb, g, v * T, 0.0, y0, x, y, vx, vy,
+                                            &wr, &err), 0);
+    assert_true(fabs(wr - 1.02) < 1e-9);
+    assert_true(fabs(y[n - 1] - y[0]) < 1e-9);
+    fy[3] = NAN;
+    assert_int_equal(gait_dyn_com_integrate(fx, fy, n, dt, Mb, g, v * T, 0.0, y0, x, y, vx, vy,
+                                            &wr, &err), GAIT_ENONFINITE);
+    free(buf);
+}
+
+static void test_compare(void **state)
+{
+    (void)state;
+    gait_error err;
+    gait_dyn_stride_summary a[3], b[4];
+    memset(a, 0, sizeof a);
+    memset(b, 0, sizeof b);
+    const double va[3] = { 10, 12, 14 }, vb[4] = { 20, 21, 22, 23 };
+    for (int i = 0; i < 3; i++) {
+        for (int s = 0; s < 2; s++)
+            for (int j = 0; j < 4; j++) {
+                a[i].joint[s][j].crit.J2 = va[i];
+                a[i].joint[s][j].crit.J3 = a[i].joint[s][j].crit.J4 = NAN;
+            }
+        a[i].total.J2 = va[i];
+    }
+    for (int i = 0; i < 4; i++) {
+        for (int s = 0; s < 2; s++)
+            for (int j = 0; j < 4; j++) {
+                b[i].joint[s][j].crit.J2 = vb[i];
+                b[i].joint[s][j].crit.J3 = b[i].joint[s][j].crit.J4 = NAN;
+            }
+        b[i].total.J2 = vb[i];
+    }
+    gait_dyn_compare_row rows[GAIT_DYN_COMPARE_MAX_ROWS];
+    size_t nr = 0;
+    assert_int_equal(gait_dyn_compare(a, 3, b, 4, rows, GAIT_DYN_COMPARE_MAX_ROWS, &nr, &err), 0);
+    const gait_dyn_compare_row *t = NULL;
+    for (size_t i = 0; i < nr; i++)
+        if (!strcmp(rows[i].name, "J2 total"))
+            t = &rows[i];
+    assert_non_null(t);
+    /* by hand: means 12, 21.5; SD 2, 1.29099; t = 9.5 / sqrt(4/3 + 1.6667/4) */
+    double q0 = 4.0 / 3.0, q1 = (5.0 / 3.0) / 4.0;
+    assert_true(fabs(t->mean[0] - 12.0) < 1e-12 && fabs(t->mean[1] - 21.5) < 1e-12);
+    assert_true(fabs(t->diff - 9.5) < 1e-12);
+    assert_true(fabs(t->welch_t - 9.5 / sqrt(q0 + q1)) < 1e-9);
+    double df = (q0 + q1) * (q0 + q1) / (q0 * q0 / 2.0 + q1 * q1 / 3.0);
+    assert_true(fabs(t->welch_df - df) < 1e-9);
+    assert_string_equal(t->unit, "N m s");
+    assert_int_equal(gait_dyn_compare(a, 0, b, 4, rows, 10, &nr, &err), GAIT_EINVAL);
+}
+
+/* ------------------------------------------------------------------------
+ * 4. Bad input
+ * ------------------------------------------------------------------------ */
+
+static void simple_body(gait_dyn_body *b)
+{
+    memset(b, 0, sizeof *b);
+    b->mass = 70.0;
+    b->gravity = 9.81;
+    b->n_links = 3;
+    for (int s = 0; s < 2; s++) {
+        b->leg[s][0] = (gait_dyn_segment){ 7.0, 0.43, 0.0, 0.12 };
+        b->leg[s][1] = (gait_dyn_segment){ 3.2, 0.43, 0.0, 0.04 };
+        b->leg[s][2] = (gait_dyn_segment){ 1.0, 0.4, 0.0, 0.004 };
+    }
+}
+
+/* A standing pose with a small sway, both legs. */
+static void standing(gait_dyn_motion *m, size_t n)
+{
+    gait_error err;
+    assert_int_equal(gait_dyn_motion_alloc(m, n, 100.0, 3, 0, 0, 0, &err), 0);
+    for (size_t f = 0; f < n; f++) {
+        double sway = 0.01 * sin(0.1 * (double)f);
+        for (int s = 0; s < 2; s++) {
+            double *p = &m->leg_xy[((f * 2 + (size_t)s) * GAIT_DYN_LEG_POINTS) * 2];
+            double x = s ? 0.15 : 0.0;
+            p[0] = x + sway; p[1] = 0.9;
+            p[2] = x + sway * 0.5; p[3] = 0.5;
+            p[4] = x; p[5] = 0.08;
+            p[8] = x + 0.15; p[9] = 0.02;
+        }
+    }
+}
+
+static void test_bad_input(void **state)
+{
+    (void)state;
+    gait_error err;
+    gait_dyn_body b;
+    simple_body(&b);
+    gait_dyn_motion m;
+    standing(&m, 200);
+    gait_dyn_result *r = NULL;
+
+    /* NaN body parameter */
+    gait_dyn_body bb = b;
+    bb.leg[1][1].inertia = NAN;
+    assert_int_equal(gait_dyn_solve(&bb, &m, NULL, NULL, NULL, &r, &err), GAIT_EINVAL);
+    assert_null(r);
+    assert_non_null(strstr(err.msg, "right leg link 1"));
+
+    /* too few frames */
+    gait_dyn_motion shortm = m;
+    shortm.n_frames = 3;
+    assert_int_equal(gait_dyn_solve(&b, &shortm, NULL, NULL, NULL, &r, &err), GAIT_ENODATA);
+    assert_null(r);
+
+    /* a plate loaded where no foot is: the force has no contact */
+    gait_trial *t = NULL;
+    assert_int_equal(gait_trial_create(&t, 200, 0, 100.0, &err), 0);
+    assert_int_equal(gait_trial_set_plates(t, 1, 200, 100.0, &err), 0);
+    gait_force_sample *fs = gait_trial_plate(t, 0);
+    for (size_t f = 0; f < 200; f++) {
+        fs[f].force[0] = 0; fs[f].force[1] = 0; fs[f].force[2] = 0;
+        fs[f].cop[0] = fs[f].cop[1] = fs[f].cop[2] = NAN;
+        fs[f].free_moment = 0;
+    }
+    for (size_t f = 50; f < 120; f++) {
+        fs[f].force[1] = 600.0;
+        fs[f].cop[0] = 2.5; /* 2.5 m ahead of both feet */
+        fs[f].cop[1] = 0.0;
+        fs[f].cop[2] = 0.0;
+    }
+    assert_int_equal(gait_dyn_solve(&b, &m, t, NULL, NULL, &r, &err), GAIT_EINVAL);
+    assert_null(r);
+    assert_non_null(strstr(err.msg, "no foot"));
+    printf("force without contact: %s\n", err.msg);
+
+    /* the same force under the right foot is fine and goes to the right */
+    for (size_t f = 50; f < 120; f++)
+        fs[f].cop[0] = 0.2;
+    assert_int_equal(gait_dyn_solve(&b, &m, t, NULL, NULL, &r, &err), 0);
+    assert_int_equal(r->source[80 * 2 + 1], GAIT_DYN_SRC_PLATE);
+    assert_int_equal(r->source[80 * 2 + 0], GAIT_DYN_SRC_NONE);
+    gait_dyn_result_free(r);
+    r = NULL;
+
+    /* a gap (NaN knee) in the middle: flagged, moments NaN, strides over it refused */
+    for (size_t f = 100; f < 104; f++)
+        m.leg_xy[((f * 2 + 0) * GAIT_DYN_LEG_POINTS + GAIT_DYN_PT_KNEE) * 2] = NAN;
+    assert_int_equal(gait_dyn_solve(&b, &m, t, NULL, NULL, &r, &err), 0);
+    for (size_t f = 100; f < 104; f++) {
+        assert_true(r->flags[f] & GAIT_DYN_FLAG_GAP);
+        for (int s = 0; s < 2; s++)
+            for (int j = 0; j < 3; j++)
+                assert_true(isnan(r->moment[(f * 2 + (size_t)s) * GAIT_DYN_MAX_JOINTS + (size_t)j]));
+    }
+    assert_true(r->flags[99] & GAIT_DYN_FLAG_EDGE);
+    assert_true(isfinite(r->moment[(60 * 2 + 1) * GAIT_DYN_MAX_JOINTS + 1]));
+    gait_dyn_stride_summary ss;
+    memset(&ss, 0x5a, sizeof ss);
+    unsigned char before = ((unsigned char *)&ss)[0];
+    assert_int_equal(gait_dyn_stride(r, &b, 60, 140, 1.2, NAN, &ss, &err), GAIT_ENODATA);
+    assert_int_equal(((unsigned char *)&ss)[0], before);
+    assert_non_null(strstr(err.msg, "frame 100"));
+    /* a stride clear of it works */
+    assert_int_equal(gait_dyn_stride(r, &b, 20, 95, 1.2, NAN, &ss, &err), 0);
+    assert_true(isfinite(ss.joint[1][GAIT_DYN_KNEE].crit.J2));
+    assert_true(isnan(ss.joint[0][GAIT_DYN_MTP].crit.J2));
+    gait_dyn_result_free(r);
+
+    /* a plane that is not orthonormal */
+    gait_dyn_plane pl = { { 1, 0, 0 }, { 0.5, 1, 0 }, 0 };
+    r = NULL;
+    assert_int_equal(gait_dyn_solve(&b, &m, t, &pl, NULL, &r, &err), GAIT_EINVAL);
+    assert_null(r);
+    gait_trial_free(t);
+    gait_dyn_motion_release(&m);
+}
+
+/* Double support without plates: the estimate splits the whole-body load
+ * so that the two feet sum to it, the trailing foot unloading smoothly. */
+static void test_double_support_estimate(void **state)
+{
+    (void)state;
+    gait_error err;
+    gait_dyn_body b;
+    simple_body(&b);
+    b.trunk = (gait_dyn_segment){ 48.0, 0.5, 0.0, 2.0 };
+    b.mass = 48.0 + 2 * (7.0 + 3.2 + 1.0);
+    gait_dyn_motion m;
+    const size_t n = 300;
+    assert_int_equal(gait_dyn_motion_alloc(&m, n, 100.0, 3, 1, 0, 1, &err), 0);
+    for (size_t f = 0; f < n; f++) {
+        double t = (double)f / 100.0, xh = 0.3 * t + 0.02 * sin(3.0 * t);
+        for (int s = 0; s < 2; s++) {
+            double *p = &m.leg_xy[((f * 2 + (size_t)s) * GAIT_DYN_LEG_POINTS) * 2];
+            double x = s ? 0.35 : -0.25;
+            p[0] = xh; p[1] = 0.9 + 0.01 * cos(3.0 * t);
+            p[2] = 0.5 * (xh + x); p[3] = 0.48;
+            p[4] = x; p[5] = 0.08;
+            p[8] = x + 0.15; p[9] = 0.02;
+            m.contact[f * 2 + (size_t)s] = (unsigned char)(s == 0 ? f < 200 : f >= 100);
+        }
+        m.trunk_xy[f * 2] = xh;
+        m.trunk_xy[f * 2 + 1] = 1.45;
+    }
+    gait_dyn_result *r = NULL;
+    assert_int_equal(gait_dyn_solve(&b, &m, NULL, NULL, NULL, &r, &err), 0);
+    double prev = INFINITY;
+    for (size_t f = 100; f < 200; f++) {
+        assert_int_equal(r->source[f * 2], GAIT_DYN_SRC_ESTIMATED);
+        assert_int_equal(r->source[f * 2 + 1], GAIT_DYN_SRC_ESTIMATED);
+        double fy0 = r->grf[(f * 2) * 3 + 1], fy1 = r->grf[(f * 2 + 1) * 3 + 1];
+        double tot = (b.trunk.mass + 2 * (7.0 + 3.2 + 1.0)) * (r->com_acc[f * 2 + 1] + 9.81);
+        assert_true(fabs(fy0 + fy1 - tot) < 1e-6 * tot);
+        assert_true(fy0 <= prev + 1e-9); /* the trailing (left) foot unloads */
+        prev = fy0;
+    }
+    /* single support after: all on the right */
+    assert_true(fabs(r->grf[(250 * 2) * 3 + 1]) < 1e-12);
+    assert_int_equal(r->source[250 * 2], GAIT_DYN_SRC_NONE);
+    gait_dyn_result_free(r);
+    gait_dyn_motion_release(&m);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_vs_model_floating),
+        cmocka_unit_test(test_recover_torques),
+        cmocka_unit_test(test_criteria),
+        cmocka_unit_test(test_com_integration),
+        cmocka_unit_test(test_compare),
+        cmocka_unit_test(test_bad_input),
+        cmocka_unit_test(test_double_support_estimate),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}

@@ -1,0 +1,157 @@
+/* Deviation scores: resampling, normative from strides, sagittal GPS
+ * against a hand computation, the GDI scale on its own normative group
+ * (mean 100, SD 10), attribution of side and joint; Schwartz JSON parsing
+ * of a small document. */
+#include <math.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdlib.h>
+#include <string.h>
+#include <cmocka.h>
+
+#include "gait/deviation.h"
+#include "gait/normative.h"
+#include "testutil.h"
+
+#define PER (GAIT_DEV_N_JOINTS * GAIT_DEV_POINTS)
+
+static void healthy_stride(unsigned long long *seed, double *c, double scale)
+{
+    double ph = gait_test_rand(seed, -0.1, 0.1), a = gait_test_rand(seed, 0.9, 1.1);
+    for (int t = 0; t < GAIT_DEV_POINTS; t++) {
+        double u = 2 * M_PI * t / 100.0 + ph;
+        c[0 * GAIT_DEV_POINTS + t] = 10 + 2 * sin(2 * u) * scale;
+        c[1 * GAIT_DEV_POINTS + t] = 20 + 20 * a * cos(u) * scale;
+        c[2 * GAIT_DEV_POINTS + t] = 30 + 28 * a * sin(u - 1) * scale;
+        c[3 * GAIT_DEV_POINTS + t] = 5 * sin(u + 1) * a * scale + gait_test_rand(seed, -1, 1);
+    }
+}
+
+static void test_resample(void **state)
+{
+    (void)state;
+    double in[51], out[101];
+    for (int i = 0; i < 51; i++)
+        in[i] = 3.0 * i; /* linear in percent: 1.5 per % */
+    assert_int_equal(gait_resample_cycle(in, 51, out, 101), 0);
+    for (int i = 0; i < 101; i++)
+        assert_true(fabs(out[i] - 1.5 * i) < 1e-12);
+}
+
+static void test_gps_and_gdi(void **state)
+{
+    (void)state;
+    unsigned long long seed = 4;
+    enum { N = 80 };
+    double *cv = malloc(N * PER * sizeof *cv);
+    for (int i = 0; i < N; i++)
+        healthy_stride(&seed, cv + i * PER, 1.0);
+    gait_devmodel_config cfg;
+    gait_devmodel_config_default(&cfg);
+    cfg.joints = 0xF;
+    gait_devmodel *m = NULL;
+    gait_error err;
+    assert_int_equal(gait_devmodel_train(&cfg, cv, N, &m, &err), 0);
+    assert_true(gait_devmodel_n_features(m) >= 2);
+    const gait_normative *ref = gait_devmodel_normative(m);
+    assert_int_equal(ref->joints, 0xF);
+    /* GDI of the normative strides: mean 100, SD 10 by construction */
+    double s = 0, s2 = 0;
+    gait_dev_score sc;
+    for (int i = 0; i < N; i++) {
+        assert_int_equal(gait_dev_score_stride(m, cv + i * PER, &sc, &err), 0);
+        s += sc.gdi;
+        s2 += sc.gdi * sc.gdi;
+    }
+    double mean = s / N, sd = sqrt((s2 - N * mean * mean) / (N - 1));
+    assert_true(fabs(mean - 100) < 1e-6);
+    assert_true(fabs(sd - 10) < 1e-6);
+    /* GPS by hand: the knee curve shifted by 5 deg everywhere -> knee GPS 5 */
+    double x[PER];
+    for (int j = 0; j < GAIT_DEV_N_JOINTS; j++)
+        memcpy(x + j * GAIT_DEV_POINTS, ref->mean[j], GAIT_DEV_POINTS * sizeof(double));
+    for (int t = 0; t < GAIT_DEV_POINTS; t++)
+        x[2 * GAIT_DEV_POINTS + t] += 5.0;
+    assert_int_equal(gait_dev_score_stride(m, x, &sc, &err), 0);
+    assert_true(fabs(sc.gps[2] - 5.0) < 1e-12);
+    assert_true(fabs(sc.gps[1]) < 1e-12);
+    assert_true(fabs(sc.gps_overall - 5.0 / 2.0) < 1e-12); /* sqrt(25 / 4) */
+    assert_int_equal(sc.worst_joint, 2);
+    assert_true(sc.gdi < 95.0);
+    /* a stiff (scaled-down) gait scores far below 100 */
+    double stiff[PER];
+    healthy_stride(&seed, stiff, 0.4);
+    assert_int_equal(gait_dev_score_stride(m, stiff, &sc, &err), 0);
+    assert_true(sc.gdi < 70.0);
+    /* attribution: right strides stiff, left normal -> right, and the joint
+     * with the largest z */
+    gait_dev_score scs[4];
+    int sides[4] = { 0, 1, 0, 1 };
+    for (int i = 0; i < 4; i++) {
+        double c[PER];
+        healthy_stride(&seed, c, sides[i] ? 0.5 : 1.0);
+        assert_int_equal(gait_dev_score_stride(m, c, &scs[i], &err), 0);
+    }
+    gait_dev_attribution at;
+    assert_int_equal(gait_dev_attribute(scs, sides, 4, &at, &err), 0);
+    assert_int_equal(at.side, 1);
+    assert_true(at.gdi[1] < at.gdi[0]);
+    assert_true(at.joint >= 0);
+    /* NaN samples: counted, skipped in the GPS */
+    x[GAIT_DEV_POINTS + 3] = NAN;
+    assert_int_equal(gait_dev_score_stride(m, x, &sc, &err), 0);
+    assert_int_equal(sc.n_nan, 1);
+    for (int t = 0; t < GAIT_DEV_POINTS; t++)
+        x[GAIT_DEV_POINTS + t] = NAN;
+    assert_int_equal(gait_dev_score_stride(m, x, &sc, &err), GAIT_ENODATA);
+    gait_devmodel_free(m);
+    free(cv);
+}
+
+static void test_schwartz_parse(void **state)
+{
+    (void)state;
+    /* 3 rows at 0, 50, 100 %: mean (lo + hi)/2, sd (hi - lo)/2 */
+    const char *json =
+        "{\"Schwartz2008\":{\"Free\":{"
+        "\"PelvisAngles\":{\"X\":[[0,0,2],[50,2,4],[100,4,6]]},"
+        "\"HipAngles\":{\"X\":[[0,10,20],[50,0,10],[100,10,20]]},"
+        "\"KneeAngles\":{\"X\":[[0,0,10],[50,50,70],[100,0,10]]},"
+        "\"AnkleAngles\":{\"X\":[[0,-1,1],[50,-1,1],[100,-1,1]]}}}}";
+    gait_normative r;
+    gait_error err;
+    assert_int_equal(gait_normative_parse_schwartz(json, strlen(json), "t", "Free", &r, &err), 0);
+    assert_int_equal(r.joints, 0xF);
+    assert_true(fabs(r.mean[GAIT_DEV_PELVIS][0] - 1) < 1e-12);
+    assert_true(fabs(r.mean[GAIT_DEV_PELVIS][25] - 2) < 1e-12); /* half way 0..50 % */
+    assert_true(fabs(r.mean[GAIT_DEV_KNEE][50] - 60) < 1e-12);
+    assert_true(fabs(r.sd[GAIT_DEV_KNEE][50] - 10) < 1e-12);
+    assert_true(fabs(r.sd[GAIT_DEV_KNEE][0] - 5) < 1e-12);
+    assert_int_equal(gait_normative_parse_schwartz(json, strlen(json), "t", "Fast", &r, &err),
+                     GAIT_ENOTFOUND);
+    assert_int_equal(gait_normative_parse_schwartz("{", 1, "t", "Free", &r, &err), GAIT_EFORMAT);
+    /* a table model: band z of the mean is 0 */
+    gait_devmodel_config cfg;
+    gait_devmodel_config_default(&cfg);
+    gait_devmodel *m = NULL;
+    assert_int_equal(gait_devmodel_from_normative(&cfg, &r, &m, &err), 0);
+    double x[PER];
+    for (int j = 0; j < GAIT_DEV_N_JOINTS; j++)
+        memcpy(x + j * GAIT_DEV_POINTS, r.mean[j], sizeof r.mean[j]);
+    gait_dev_score sc;
+    assert_int_equal(gait_dev_score_stride(m, x, &sc, &err), 0);
+    assert_true(fabs(sc.z[GAIT_DEV_KNEE]) < 1e-12);
+    assert_true(isnan(sc.gdi));
+    gait_devmodel_free(m);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_resample),
+        cmocka_unit_test(test_gps_and_gdi),
+        cmocka_unit_test(test_schwartz_parse),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}

@@ -1,0 +1,334 @@
+/* Identification model, gallery, identify, fusion: independent checks
+ * (closed-form normalisation and Fisher direction), synthetic walkers not
+ * seen in training, serialisation round trips, no allocation per query. */
+#include <math.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+#include <cmocka.h>
+
+#include "alloc_count.h"
+#include "base/la.h"
+#include "gait/ident.h"
+#include "gait/match.h"
+#include "synth.h"
+
+/* Plain space, lengths only: the template is (x - mean) / sd per used
+ * feature, in column order (stature first). */
+static void test_plain_normalisation(void **state)
+{
+    (void)state;
+    unsigned long long seed = 3;
+    enum { S = 6, R = 5, N = S * R };
+    double *raw = malloc(N * GAIT_SIG_DIM * sizeof *raw);
+    int64_t subj[N];
+    for (int s = 0; s < S; s++) {
+        synth_subject ss;
+        synth_subject_make(&ss, &seed);
+        for (int r = 0; r < R; r++) {
+            synth_stride(&ss, 1.0, &seed, raw + (s * R + r) * GAIT_SIG_DIM);
+            subj[s * R + r] = 100 + s;
+        }
+    }
+    gait_idmodel_config cfg;
+    gait_idmodel_config_default(&cfg);
+    cfg.groups = GAIT_FEAT_LENGTHS;
+    cfg.space = GAIT_ID_SPACE_PLAIN;
+    gait_idmodel *m = NULL;
+    gait_error err;
+    assert_int_equal(gait_idmodel_train(&cfg, raw, subj, N, &m, &err), 0);
+    assert_int_equal(gait_idmodel_dim(m), GAIT_SIG_N_LENGTHS);
+    float t[16];
+    assert_int_equal(gait_idmodel_project(m, raw, t, NULL, &err), 0);
+    for (int j = 0; j < GAIT_SIG_N_LENGTHS; j++) {
+        double mu = 0, s2 = 0;
+        for (int i = 0; i < N; i++)
+            mu += raw[i * GAIT_SIG_DIM + j];
+        mu /= N;
+        for (int i = 0; i < N; i++)
+            s2 += pow(raw[i * GAIT_SIG_DIM + j] - mu, 2);
+        double sd = sqrt(s2 / (N - 1));
+        assert_true(fabs(t[j] - (raw[j] - mu) / sd) < 1e-5);
+    }
+    for (int j = GAIT_SIG_N_LENGTHS; j < 16; j++)
+        assert_true(t[j] == 0.0f);
+    /* a NaN is imputed by the mean: contributes 0 and is counted */
+    double x[GAIT_SIG_DIM];
+    memcpy(x, raw, sizeof x);
+    x[0] = NAN;
+    size_t nn = 0;
+    assert_int_equal(gait_idmodel_project(m, x, t, &nn, &err), 0);
+    assert_int_equal(nn, 1);
+    assert_true(t[0] == 0.0f);
+    gait_idmodel_free(m);
+    free(raw);
+}
+
+/* Two classes, no shrinkage: the single LDA direction is Fisher's
+ * w ~ Sw^-1 (mu_1 - mu_2) in raw coordinates (scale-invariant). */
+static void test_fisher_direction(void **state)
+{
+    (void)state;
+    unsigned long long seed = 8;
+    enum { R = 40, N = 2 * R, D = GAIT_SIG_N_LENGTHS };
+    double *raw = malloc(N * GAIT_SIG_DIM * sizeof *raw);
+    int64_t subj[N];
+    synth_subject a, b;
+    synth_subject_make(&a, &seed);
+    synth_subject_make(&b, &seed);
+    for (int i = 0; i < N; i++) {
+        synth_stride(i < R ? &a : &b, 3.0, &seed, raw + i * GAIT_SIG_DIM);
+        subj[i] = i < R ? 1 : 2;
+    }
+    gait_idmodel_config cfg;
+    gait_idmodel_config_default(&cfg);
+    cfg.groups = GAIT_FEAT_LENGTHS;
+    cfg.reg = 0.0;
+    cfg.calib_loso = 0;
+    gait_idmodel *m = NULL;
+    gait_error err;
+    assert_int_equal(gait_idmodel_train(&cfg, raw, subj, N, &m, &err), 0);
+    assert_int_equal(gait_idmodel_dim(m), 1);
+    /* reference */
+    double mu[2][D] = { { 0 } }, Sw[D * D] = { 0 };
+    for (int i = 0; i < N; i++)
+        for (int j = 0; j < D; j++)
+            mu[i >= R][j] += raw[i * GAIT_SIG_DIM + j] / R;
+    for (int i = 0; i < N; i++)
+        for (int j = 0; j < D; j++)
+            for (int k = 0; k < D; k++)
+                Sw[j * D + k] += (raw[i * GAIT_SIG_DIM + j] - mu[i >= R][j]) *
+                                 (raw[i * GAIT_SIG_DIM + k] - mu[i >= R][k]);
+    double w[D];
+    for (int j = 0; j < D; j++)
+        w[j] = mu[0][j] - mu[1][j];
+    assert_int_equal(gait_la_chol(D, Sw), 0);
+    gait_la_chol_solve(D, Sw, w);
+    /* the model's direction: project unit perturbations of each feature */
+    double dir[D];
+    float t0[16], t1[16];
+    double x[GAIT_SIG_DIM];
+    memcpy(x, raw, sizeof x);
+    gait_idmodel_project(m, x, t0, NULL, &err);
+    for (int j = 0; j < D; j++) {
+        double h = 1e-3 * fabs(x[j]);
+        x[j] += h;
+        gait_idmodel_project(m, x, t1, NULL, &err);
+        x[j] -= h;
+        dir[j] = ((double)t1[0] - t0[0]) / h;
+    }
+    double c = gait_la_dot(D, dir, w) / (gait_la_norm2(D, dir) * gait_la_norm2(D, w));
+    assert_true(fabs(fabs(c) - 1.0) < 1e-3);
+    gait_idmodel_free(m);
+    free(raw);
+}
+
+typedef struct setup {
+    size_t n;
+    double *raw;
+    int64_t *subj;
+} setup;
+
+static setup make_set(int first_subject, int n_subj, int per, double noise, unsigned long long seed0)
+{
+    setup s;
+    s.n = (size_t)n_subj * (size_t)per;
+    s.raw = malloc(s.n * GAIT_SIG_DIM * sizeof *s.raw);
+    s.subj = malloc(s.n * sizeof *s.subj);
+    for (int i = 0; i < n_subj; i++) {
+        unsigned long long seed = seed0 + 1000u * (unsigned)(first_subject + i);
+        synth_subject ss;
+        synth_subject_make(&ss, &seed);
+        for (int r = 0; r < per; r++) {
+            synth_stride(&ss, noise, &seed, s.raw + ((size_t)i * per + r) * GAIT_SIG_DIM);
+            s.subj[i * per + r] = first_subject + i;
+        }
+    }
+    return s;
+}
+
+/* Train on walkers 0..19; enroll 100..114 (never seen by training) with
+ * 3 strides, probe with 3 other strides each; unknowns 200..214. */
+static void test_open_set_unseen(void **state)
+{
+    (void)state;
+    setup train = make_set(0, 20, 4, 1.0, 1);
+    gait_idmodel *m = NULL;
+    gait_error err;
+    gait_idmodel_config cfg;
+    gait_idmodel_config_default(&cfg);
+    assert_int_equal(gait_idmodel_train(&cfg, train.raw, train.subj, train.n, &m, &err), 0);
+    size_t stride = gait_idmodel_stride(m);
+    assert_true(gait_idmodel_dim(m) >= 2 && gait_idmodel_dim(m) <= 19);
+    double a, b;
+    gait_idmodel_calibration(m, &a, &b);
+    assert_true(b < 0.0); /* farther = less likely the same walker */
+    assert_true(gait_idmodel_score(m, 0.0) > gait_idmodel_score(m, 10.0));
+
+    setup all = make_set(100, 15, 6, 1.0, 1); /* strides 0-2 enrol, 3-5 probe */
+    setup unk = make_set(200, 15, 3, 1.0, 1);
+    gait_gallery *g = NULL;
+    assert_int_equal(gait_gallery_create(stride, &g, &err), 0);
+    float *t = gait_match_alloc(stride);
+    for (size_t i = 0; i < all.n; i++)
+        if (i % 6 < 3) {
+            gait_idmodel_project(m, all.raw + i * GAIT_SIG_DIM, t, NULL, &err);
+            assert_int_equal(gait_gallery_add(g, all.subj[i], t, &err), 0);
+        }
+    assert_int_equal(gait_gallery_n(g), 45);
+    assert_int_equal(gait_gallery_n_subjects(g), 15);
+    gait_ident_ws *ws = NULL;
+    assert_int_equal(gait_ident_ws_create(64, 32, &ws, &err), 0);
+    gait_candidate cand[5];
+    gait_decision dec;
+    size_t got, correct = 0, accepted_known = 0, accepted_unknown = 0, n_probe = 0;
+    double sg = 0, si = 0;
+    for (size_t i = 0; i < all.n; i++) {
+        if (i % 6 < 3)
+            continue;
+        gait_idmodel_project(m, all.raw + i * GAIT_SIG_DIM, t, NULL, &err);
+        assert_int_equal(gait_identify(m, g, t, 5, ws, cand, &got, &dec, &err), 0);
+        assert_int_equal(got, 5);
+        for (size_t k = 1; k < got; k++)
+            assert_true(cand[k].distance >= cand[k - 1].distance);
+        correct += cand[0].subject == all.subj[i];
+        accepted_known += dec.accepted && dec.subject == all.subj[i];
+        sg += cand[0].score;
+        si += cand[4].score;
+        n_probe++;
+    }
+    for (size_t i = 0; i < unk.n; i++) {
+        gait_idmodel_project(m, unk.raw + i * GAIT_SIG_DIM, t, NULL, &err);
+        assert_int_equal(gait_identify(m, g, t, 1, ws, cand, &got, &dec, &err), 0);
+        accepted_unknown += dec.accepted;
+    }
+    print_message("unseen walkers: rank-1 %zu/%zu, accepted %zu, unknowns accepted %zu/%zu\n",
+                  correct, n_probe, accepted_known, accepted_unknown, unk.n);
+    assert_true(correct >= n_probe * 95 / 100);
+    assert_true(accepted_known >= n_probe * 80 / 100);
+    assert_true(accepted_unknown <= unk.n / 10); /* target FMR 1 % per comparison */
+    assert_true(sg / n_probe > si / n_probe);
+
+    /* no allocation per query */
+    if (alloc_count_available()) {
+        alloc_count_arm();
+        for (int r = 0; r < 5; r++) {
+            gait_idmodel_project(m, all.raw + 3 * GAIT_SIG_DIM, t, NULL, &err);
+            gait_identify(m, g, t, 5, ws, cand, &got, &dec, &err);
+        }
+        assert_int_equal(alloc_count_disarm(), 0);
+    } else {
+        print_message("allocation count unavailable (sanitizer): skipped\n");
+    }
+
+    /* fusion: the mean of the per-subject distances of the last K = 2 */
+    gait_fusion *f = NULL;
+    assert_int_equal(gait_fusion_setup(&f, 2, 32, &err), 0);
+    double keep[3][15];
+    for (int r = 0; r < 3; r++) {
+        gait_idmodel_project(m, all.raw + (size_t)(3 + r % 3) * GAIT_SIG_DIM, t, NULL, &err);
+        gait_identify(m, g, t, 1, ws, cand, &got, &dec, &err);
+        memcpy(keep[r], gait_ident_ws_subject_dist(ws), sizeof keep[r]);
+        assert_int_equal(gait_fusion_update(f, g, ws, &err), 0);
+    }
+    assert_int_equal(gait_fusion_count(f), 2);
+    gait_candidate fc[15];
+    assert_int_equal(gait_fusion_solve(f, m, g, 15, fc, &got, &dec, &err), 0);
+    assert_int_equal(got, 15);
+    for (size_t k = 0; k < got; k++) {
+        size_t s = 0;
+        while (gait_gallery_subject_id(g, s) != fc[k].subject)
+            s++;
+        assert_true(fabs(fc[k].distance - 0.5 * (keep[1][s] + keep[2][s])) < 1e-9);
+    }
+    assert_int_equal(fc[0].subject, 100);
+    gait_fusion_reset(f);
+    assert_int_equal(gait_fusion_solve(f, m, g, 1, fc, &got, &dec, &err), GAIT_ESTATE);
+    gait_fusion_cleanup(f);
+    gait_fusion_cleanup(NULL);
+
+    /* serialisation: same templates after a round trip, corruption caught */
+    size_t len = 0;
+    assert_int_equal(gait_idmodel_save(m, NULL, 0, &len, &err), 0);
+    unsigned char *blob = malloc(len);
+    assert_int_equal(gait_idmodel_save(m, blob, len, &len, &err), 0);
+    gait_idmodel *m2 = NULL;
+    assert_int_equal(gait_idmodel_load(blob, len, &m2, &err), 0);
+    float *t2 = gait_match_alloc(stride);
+    gait_idmodel_project(m, all.raw, t, NULL, &err);
+    gait_idmodel_project(m2, all.raw, t2, NULL, &err);
+    assert_memory_equal(t, t2, stride * sizeof *t);
+    assert_true(gait_idmodel_threshold(m2) == gait_idmodel_threshold(m));
+    blob[len / 2] ^= 1;
+    gait_idmodel *m3 = NULL;
+    assert_int_equal(gait_idmodel_load(blob, len, &m3, &err), GAIT_EFORMAT);
+    assert_null(m3);
+    free(blob);
+    gait_idmodel_free(m2);
+
+    assert_int_equal(gait_gallery_save(g, NULL, 0, &len, &err), 0);
+    blob = malloc(len);
+    assert_int_equal(gait_gallery_save(g, blob, len, &len, &err), 0);
+    gait_gallery *g2 = NULL;
+    assert_int_equal(gait_gallery_load(blob, len, &g2, &err), 0);
+    assert_int_equal(gait_gallery_n(g2), gait_gallery_n(g));
+    assert_memory_equal(gait_gallery_data(g2), gait_gallery_data(g), 45 * stride * sizeof(float));
+    assert_int_equal(gait_gallery_load(blob, len - 1, &g2, &err), GAIT_EFORMAT);
+    free(blob);
+    assert_int_equal(gait_gallery_remove(g2, 101, &err), 0);
+    assert_int_equal(gait_gallery_n(g2), 42);
+    assert_int_equal(gait_gallery_n_subjects(g2), 14);
+    assert_int_equal(gait_gallery_remove(g2, 101, &err), GAIT_ENOTFOUND);
+    gait_idmodel_project(m, all.raw + 2 * 6 * GAIT_SIG_DIM, t, NULL, &err); /* subject 102 */
+    assert_int_equal(gait_identify(m, g2, t, 1, ws, cand, &got, &dec, &err), 0);
+    assert_int_equal(cand[0].subject, 102);
+    gait_gallery_free(g2);
+
+    gait_match_free(t);
+    gait_match_free(t2);
+    gait_ident_ws_free(ws);
+    gait_gallery_free(g);
+    gait_idmodel_free(m);
+    free(train.raw); free(train.subj);
+    free(all.raw); free(all.subj);
+    free(unk.raw); free(unk.subj);
+}
+
+static void test_errors(void **state)
+{
+    (void)state;
+    double raw[2 * GAIT_SIG_DIM];
+    int64_t subj[2] = { 1, 2 };
+    for (size_t i = 0; i < 2 * GAIT_SIG_DIM; i++)
+        raw[i] = (double)i;
+    gait_idmodel *m = (gait_idmodel *)0x1;
+    gait_error err;
+    /* singletons only: no genuine pair */
+    assert_int_equal(gait_idmodel_train(NULL, raw, subj, 2, &m, &err), GAIT_ENODATA);
+    assert_true(m == (gait_idmodel *)0x1);
+    unsigned g = 0;
+    assert_int_equal(gait_sig_parse_groups("all,-angles", &g, &err), 0);
+    assert_int_equal(g, GAIT_FEAT_ALL & ~GAIT_FEAT_ANGLES);
+    assert_int_equal(gait_sig_parse_groups("lengths,st", &g, &err), 0);
+    assert_int_equal(g, GAIT_FEAT_LENGTHS | GAIT_FEAT_SPATIOTEMPORAL);
+    assert_int_equal(gait_sig_parse_groups("legs", &g, &err), GAIT_EINVAL);
+    gait_gallery *gal = NULL;
+    assert_int_equal(gait_gallery_create(20, &gal, &err), GAIT_EINVAL);
+    gait_gallery_free(NULL);
+    gait_idmodel_free(NULL);
+    gait_ident_ws_free(NULL);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_plain_normalisation),
+        cmocka_unit_test(test_fisher_direction),
+        cmocka_unit_test(test_open_set_unseen),
+        cmocka_unit_test(test_errors),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}

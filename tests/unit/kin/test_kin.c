@@ -1,0 +1,558 @@
+/* Unit tests of core/src/kin against independent references: the analytic
+ * frequency response of the Butterworth design and scipy's published
+ * coefficients, exact polynomial reproduction for gap filling, a synthetic
+ * walker with events known by construction, in arbitrarily rotated lab
+ * frames, and the batch pipeline as the reference of the streaming one. */
+#include <math.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <cmocka.h>
+
+#include "alloc_count.h"
+#include "gait/kin.h"
+#include "gait/trial.h"
+#include "kin_synth.h"
+#include "testutil.h"
+
+#ifndef M_PI
+#define M_PI 3.14159265358979323846
+#endif
+
+/* ---- filter ---------------------------------------------------------------- */
+
+static void test_butter_coefficients(void **state)
+{
+    (void)state;
+    /* scipy.signal.butter(2, 6 / 50): b = [0.02785977, 0.05571953,
+     * 0.02785977], a = [1, -1.47548044, 0.58691951]. */
+    double b[3], a[3];
+    assert_int_equal(gait_butter2_design(6.0, 100.0, b, a, NULL), GAIT_OK);
+    assert_true(fabs(b[0] - 0.02785977) < 1e-7);
+    assert_true(fabs(b[1] - 0.05571953) < 1e-7);
+    assert_true(fabs(b[2] - 0.02785977) < 1e-7);
+    assert_true(fabs(a[1] + 1.47548044) < 1e-7);
+    assert_true(fabs(a[2] - 0.58691951) < 1e-7);
+    gait_error e;
+    assert_int_equal(gait_butter2_design(60.0, 100.0, b, a, &e), GAIT_EINVAL);
+    assert_non_null(strstr(e.msg, "60"));
+    /* Winter's correction: about fc / 0.802 at low normalised frequency. */
+    double fp = gait_filtfilt_design_cutoff(6.0, 1000.0);
+    assert_true(fabs(fp - 6.0 / 0.802) < 0.01);
+}
+
+/* Amplitude of a sinusoid of frequency f after gait_filtfilt, measured by
+ * projection on sin/cos over the middle of a long series. */
+static double filtfilt_gain(double f, double fc, double rate)
+{
+    size_t n = 4000;
+    double *x = malloc(n * sizeof *x);
+    for (size_t i = 0; i < n; i++)
+        x[i] = sin(2.0 * M_PI * f * (double)i / rate + 0.3);
+    assert_int_equal(gait_filtfilt(x, n, 1, fc, rate, NULL, NULL), GAIT_OK);
+    double sc = 0, ss = 0;
+    size_t m = 0;
+    for (size_t i = 1000; i < 3000; i++) {
+        double ph = 2.0 * M_PI * f * (double)i / rate + 0.3;
+        ss += x[i] * sin(ph);
+        sc += x[i] * cos(ph);
+        m++;
+    }
+    free(x);
+    /* zero phase: all of it in the sin component */
+    assert_true(fabs(sc / (double)m) < 2e-3);
+    return 2.0 * ss / (double)m;
+}
+
+static void test_filtfilt_response(void **state)
+{
+    (void)state;
+    const double rate = 100.0, fc = 6.0;
+    /* Analytic response of the forward-backward pass: the squared
+     * magnitude of the pre-warped 2nd-order Butterworth designed at fp,
+     *   |H|^2 = 1 / (1 + (tan(pi f / fs) / tan(pi fp / fs))^4). */
+    double fp = gait_filtfilt_design_cutoff(fc, rate);
+    const double fs[] = {1.0, 3.0, 6.0, 9.0, 15.0};
+    for (size_t k = 0; k < sizeof fs / sizeof *fs; k++) {
+        double r = tan(M_PI * fs[k] / rate) / tan(M_PI * fp / rate);
+        double want = 1.0 / (1.0 + r * r * r * r);
+        double got = filtfilt_gain(fs[k], fc, rate);
+        assert_true(fabs(got - want) < 2e-3);
+    }
+    /* -3 dB at the cut-off */
+    assert_true(fabs(filtfilt_gain(fc, fc, rate) - sqrt(0.5)) < 2e-3);
+}
+
+static void test_filtfilt_step_constant(void **state)
+{
+    (void)state;
+    size_t n = 200;
+    double x[200], work[3 * 200 + 4];
+    for (size_t i = 0; i < n; i++)
+        x[i] = 1.5;
+    assert_int_equal(gait_filtfilt(x, n, 1, 6.0, 100.0, work, NULL), GAIT_OK);
+    for (size_t i = 0; i < n; i++)
+        assert_true(fabs(x[i] - 1.5) < 1e-12);
+    /* A step between samples 99 and 100: zero phase makes the response
+     * antisymmetric about the step, y[100 + k] = 1 - y[99 - k], with a
+     * small overshoot (the squared 2nd-order Butterworth: 3.5 %). */
+    for (size_t i = 0; i < n; i++)
+        x[i] = i < 100 ? 0.0 : 1.0;
+    assert_int_equal(gait_filtfilt(x, n, 1, 6.0, 100.0, work, NULL), GAIT_OK);
+    double mx = 0;
+    for (size_t k = 0; k < 60; k++) {
+        assert_true(fabs(x[100 + k] - (1.0 - x[99 - k])) < 1e-6);
+        if (x[100 + k] > mx)
+            mx = x[100 + k];
+    }
+    assert_true(mx > 1.02 && mx < 1.05);
+    assert_true(fabs(x[0]) < 1e-6 && fabs(x[n - 1] - 1.0) < 1e-6);
+    /* a straight line passes (odd reflection continues it) */
+    for (size_t i = 0; i < n; i++)
+        x[i] = 0.01 * (double)i - 0.3;
+    assert_int_equal(gait_filtfilt(x, n, 1, 6.0, 100.0, work, NULL), GAIT_OK);
+    for (size_t i = 0; i < n; i++)
+        assert_true(fabs(x[i] - (0.01 * (double)i - 0.3)) < 1e-6);
+    /* NaN is refused */
+    x[7] = NAN;
+    gait_error e;
+    assert_int_equal(gait_filtfilt(x, n, 1, 6.0, 100.0, work, &e), GAIT_ENONFINITE);
+    assert_non_null(strstr(e.msg, "sample 7"));
+}
+
+/* ---- gaps, resampling, normalisation ------------------------------------------ */
+
+static double cubic(double t)
+{
+    return 0.3 - 0.2 * t + 0.05 * t * t - 0.001 * t * t * t;
+}
+
+static void test_fill_gaps(void **state)
+{
+    (void)state;
+    double x[60];
+    for (int i = 0; i < 60; i++)
+        x[i] = cubic(i);
+    /* gaps of 1, 10 (filled exactly: a cubic through 4 points is itself),
+     * 11 (left), and at the ends (left) */
+    x[5] = NAN;
+    for (int i = 15; i < 25; i++)
+        x[i] = NAN;
+    for (int i = 30; i < 41; i++)
+        x[i] = NAN;
+    x[0] = NAN;
+    x[59] = NAN;
+    size_t nf = 0;
+    gait_fill_gaps(x, 60, 1, 10, &nf);
+    assert_int_equal(nf, 11);
+    assert_true(fabs(x[5] - cubic(5)) < 1e-12);
+    for (int i = 15; i < 25; i++)
+        assert_true(fabs(x[i] - cubic(i)) < 1e-10);
+    for (int i = 30; i < 41; i++)
+        assert_true(isnan(x[i]));
+    assert_true(isnan(x[0]) && isnan(x[59]));
+    /* one valid sample on a side: the order drops, still exact for a line */
+    double y[8] = {0.0, NAN, 2.0, NAN, NAN, 5.0, 6.0, 7.0};
+    gait_fill_gaps(y, 8, 1, 10, &nf);
+    assert_int_equal(nf, 3);
+    assert_true(fabs(y[1] - 1.0) < 1e-12 && fabs(y[3] - 3.0) < 1e-12 && fabs(y[4] - 4.0) < 1e-12);
+}
+
+static void test_resample_normalise(void **state)
+{
+    (void)state;
+    double x[200], y[120];
+    for (int i = 0; i < 200; i++)
+        x[i] = sin(2.0 * M_PI * 1.5 * i / 100.0);
+    gait_resample(x, 200, 100.0, y, 120, 60.0);
+    for (int i = 0; i < 119; i++)
+        assert_true(fabs(y[i] - sin(2.0 * M_PI * 1.5 * i / 60.0)) < 1e-4);
+    double z[11], w[101];
+    for (int i = 0; i < 11; i++)
+        z[i] = 2.0 * i;
+    gait_time_normalise(z, 11, 1, w, 101);
+    for (int i = 0; i < 101; i++)
+        assert_true(fabs(w[i] - 0.2 * i) < 1e-12);
+}
+
+/* ---- sagittal frame --------------------------------------------------------- */
+
+static gait_kin_joints *synth_joints(const kin_synth *p)
+{
+    gait_kin_joints *j;
+    assert_int_equal(gait_kin_joints_create(&j, p->n_frames, p->rate_hz, NULL), GAIT_OK);
+    kin_synth_fill(p, j);
+    return j;
+}
+
+static void random_rotation(unsigned long long *seed, double R[9])
+{
+    double a[3];
+    double n;
+    do {
+        for (int k = 0; k < 3; k++)
+            a[k] = gait_test_rand(seed, -1, 1);
+        n = sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]);
+    } while (n < 0.2);
+    for (int k = 0; k < 3; k++)
+        a[k] /= n;
+    kin_synth_rotation(a, gait_test_rand(seed, -M_PI, M_PI), R);
+}
+
+static void test_sagittal_rotated(void **state)
+{
+    (void)state;
+    unsigned long long seed = 99;
+    for (int trial = 0; trial < 20; trial++) {
+        kin_synth p;
+        kin_synth_default(&p);
+        random_rotation(&seed, p.R);
+        p.origin[0] = gait_test_rand(&seed, -5, 5);
+        p.origin[1] = gait_test_rand(&seed, -5, 5);
+        p.origin[2] = gait_test_rand(&seed, -5, 5);
+        p.noise_m = 0.002;
+        gait_kin_joints *j = synth_joints(&p);
+        gait_sagittal_frame F;
+        assert_int_equal(gait_sagittal_frame_estimate(j, 0, j->n_frames, NULL, &F, NULL), GAIT_OK);
+        /* truth: forward = R e_x, up = R e_y: within 1 deg (noise 2 mm) */
+        double fwd[3] = {p.R[0], p.R[3], p.R[6]}, up[3] = {p.R[1], p.R[4], p.R[7]};
+        double cf = F.forward[0] * fwd[0] + F.forward[1] * fwd[1] + F.forward[2] * fwd[2];
+        double cu = F.up[0] * up[0] + F.up[1] * up[1] + F.up[2] * up[2];
+        assert_true(cu > cos(1.0 * M_PI / 180.0));
+        assert_true(cf > cos(1.0 * M_PI / 180.0));
+        assert_true(F.up_inferred);
+        gait_kin_joints_free(j);
+    }
+    /* Kinect-like: Y up, walking towards the camera along -Z */
+    kin_synth p;
+    kin_synth_default(&p);
+    double R[9] = {0, 0, 1, 0, 1, 0, -1, 0, 0}; /* x_sag -> -Z, y -> Y, z -> X */
+    memcpy(p.R, R, sizeof R);
+    p.origin[2] = 4.5;
+    gait_kin_joints *j = synth_joints(&p);
+    j->up_axis = 1;
+    j->up_sign = 1;
+    gait_sagittal_frame F;
+    assert_int_equal(gait_sagittal_frame_estimate(j, 0, j->n_frames, NULL, &F, NULL), GAIT_OK);
+    assert_true(fabs(F.forward[2] + 1.0) < 1e-6);
+    assert_true(fabs(F.up[1] - 1.0) < 1e-12 && !F.up_inferred);
+    double xy[2];
+    gait_sagittal_project(&F, j->xyz + 3 * GAIT_JOINT_PELVIS, xy);
+    assert_true(fabs(xy[1] - (0.88 + 0.02 * cos(4.0 * M_PI * (0.0 - p.phase_s) / p.stride_s) - 0.02)) < 1e-6);
+    gait_kin_joints_free(j);
+}
+
+/* ---- events and strides ------------------------------------------------------ */
+
+static int near_event(const gait_kin_result *r, gait_side side, gait_event_kind kind, double t,
+                      double tol_s)
+{
+    for (size_t i = 0; i < gait_kin_result_n_events(r); i++) {
+        const gait_kin_event *e = gait_kin_result_event(r, i);
+        if (e->side == side && e->kind == kind && fabs(e->time_s - t) <= tol_s)
+            return 1;
+    }
+    return 0;
+}
+
+static void check_events(const kin_synth *p, const gait_kin_result *r, double tol_frames)
+{
+    double tol = tol_frames / p->rate_hz;
+    double dur = (double)p->n_frames / p->rate_hz;
+    size_t found = 0, expected = 0;
+    for (int s = 0; s < 2; s++)
+        for (int k = 0; k < 2; k++) {
+            gait_side side = s ? GAIT_SIDE_RIGHT : GAIT_SIDE_LEFT;
+            gait_event_kind kind = k ? GAIT_EVENT_TOE_OFF : GAIT_EVENT_HEEL_STRIKE;
+            double t[64];
+            size_t n = kin_synth_events(p, side, kind, t, 64);
+            for (size_t i = 0; i < n; i++) {
+                /* events within the neighbourhood of the ends cannot be seen */
+                if (t[i] < 0.35 || t[i] > dur - 0.35)
+                    continue;
+                expected++;
+                if (near_event(r, side, kind, t[i], tol))
+                    found++;
+                else
+                    print_message("missing %s %s at %.3f s\n", s ? "right" : "left",
+                                  k ? "TO" : "HS", t[i]);
+            }
+        }
+    assert_true(expected > 8);
+    assert_int_equal(found, expected);
+}
+
+static void test_events_synthetic(void **state)
+{
+    (void)state;
+    unsigned long long seed = 7;
+    for (int variant = 0; variant < 2; variant++)
+        for (int trial = 0; trial < 6; trial++) {
+            kin_synth p;
+            kin_synth_default(&p);
+            random_rotation(&seed, p.R);
+            p.rate_hz = trial % 2 ? 30.0 : 100.0;
+            p.n_frames = (size_t)(6.0 * p.rate_hz);
+            p.noise_m = 0.003;
+            p.seed = seed;
+            gait_kin_joints *j = synth_joints(&p);
+            gait_kin_options o;
+            gait_kin_options_default(&o);
+            o.events = variant ? GAIT_EVENTS_VELOCITY : GAIT_EVENTS_COORD;
+            gait_kin_result *r;
+            assert_int_equal(gait_kin_analyse_joints(j, &o, &r, NULL), GAIT_OK);
+            /* the 6 Hz low-pass rounds the kinks: 2 frames at 100 Hz, 1 at 30 */
+            check_events(&p, r, p.rate_hz > 50 ? 2.0 : 1.0);
+            size_t ns = gait_kin_result_n_strides(r);
+            assert_true(ns >= 6);
+            for (size_t i = 0; i < ns; i++) {
+                const gait_stride *s = gait_kin_result_stride(r, i);
+                assert_true(fabs(s->st.stride_time_s - p.stride_s) < 2.5 / p.rate_hz);
+                assert_true(fabs(s->foot_off - p.stance) < 0.03);
+                assert_true(fabs(s->opp_foot_strike - 0.5) < 0.03);
+                assert_true(fabs(s->opp_foot_off - (p.stance - 0.5)) < 0.03);
+                /* an event one frame off moves the heel by its terminal
+                 * swing speed (~2.1 x speed) over one frame */
+                double fr = 1.0 / p.rate_hz;
+                assert_true(fabs(s->st.stride_length_m - p.speed * p.stride_s) <
+                            0.03 + 2.2 * p.speed * fr);
+                assert_true(fabs(s->st.speed_m_s - p.speed) < 0.05);
+                assert_true(fabs(s->st.double_support_pct - 20.0) < 4.0);
+                assert_true(fabs(s->st.cadence_steps_min - 120.0 / p.stride_s) <
+                            0.5 + 120.0 * 1.5 * fr / (p.stride_s * p.stride_s));
+                /* step length: half the stride for this symmetric gait; the
+                 * low-pass rounds the stop of the heel at the strike, which
+                 * then lags by about 2 cm */
+                assert_true(fabs(s->st.step_length_m - 0.5 * p.speed * p.stride_s) <
+                            0.04 + 2.2 * p.speed * fr);
+                /* synthetic feet are flat: foot angle near 0 in stance;
+                 * knee flexion within its range */
+                int left = s->side == GAIT_SIDE_LEFT;
+                const double *foot = s->segment_deg[left ? GAIT_SEG_FOOT_L : GAIT_SEG_FOOT_R];
+                const double *knee = s->joint_deg[left ? GAIT_ANGLE_KNEE_L : GAIT_ANGLE_KNEE_R];
+                assert_true(fabs(foot[30] - atan2(-0.01, 0.22) * 180.0 / M_PI) < 2.0);
+                for (int q = 0; q < GAIT_STRIDE_POINTS; q++)
+                    assert_true(knee[q] > -5.0 && knee[q] < 90.0);
+                assert_int_equal(s->n_raw, (size_t)lround(s->st.stride_time_s * p.rate_hz) + 1);
+            }
+            gait_spatiotemporal_summary S;
+            assert_int_equal(gait_spatiotemporal_summarise(gait_kin_result_stride(r, 0), 1, &S, NULL),
+                             GAIT_OK);
+            gait_kin_result_free(r);
+            gait_kin_joints_free(j);
+        }
+}
+
+static void test_gaps_split(void **state)
+{
+    (void)state;
+    kin_synth p;
+    kin_synth_default(&p);
+    p.n_frames = 1000;
+    gait_kin_joints *j = synth_joints(&p);
+    /* a short gap (filled) and a long one (splits: no stride crosses it) */
+    for (size_t f = 200; f < 206; f++)
+        for (int k = 0; k < 3; k++)
+            j->xyz[(f * GAIT_JOINT_COUNT + GAIT_JOINT_HEEL_L) * 3 + (size_t)k] = NAN;
+    for (size_t f = 500; f < 540; f++)
+        for (int k = 0; k < 3; k++)
+            j->xyz[(f * GAIT_JOINT_COUNT + GAIT_JOINT_KNEE_R) * 3 + (size_t)k] = NAN;
+    gait_kin_result *r;
+    assert_int_equal(gait_kin_analyse_joints(j, NULL, &r, NULL), GAIT_OK);
+    assert_int_equal(gait_kin_result_n_filled(r), 6);
+    assert_int_equal(gait_kin_result_n_nan(r), 40);
+    int filled_seen = 0;
+    for (size_t i = 0; i < gait_kin_result_n_strides(r); i++) {
+        const gait_stride *s = gait_kin_result_stride(r, i);
+        assert_false(s->start_frame < 540 && s->end_frame >= 500);
+        if (s->quality.flags & GAIT_STRIDE_FILLED) {
+            filled_seen = 1;
+            assert_true(s->quality.filled_fraction > 0.0);
+        }
+    }
+    assert_true(filled_seen);
+    gait_kin_result_free(r);
+    gait_kin_joints_free(j);
+}
+
+/* ---- markersets ----------------------------------------------------------------- */
+
+static void test_markerset(void **state)
+{
+    (void)state;
+    const char *pig[] = {"Bob:LASI", "Bob:RASI", "Bob:LPSI", "Bob:RPSI", "Bob:LKNE", "Bob:RKNE",
+                         "Bob:LANK", "Bob:RANK", "Bob:LHEE", "Bob:RHEE", "Bob:LTOE", "Bob:RTOE"};
+    gait_trial *t;
+    assert_int_equal(gait_trial_create(&t, 3, 12, 100.0, NULL), GAIT_OK);
+    for (size_t i = 0; i < 12; i++)
+        gait_trial_set_label(t, i, pig[i], NULL);
+    assert_int_equal(gait_markerset_detect(t), GAIT_MARKERSET_PIG);
+    /* Harrington hip centre on a pelvis of width 0.25, depth 0.16, x fwd,
+     * y left, z up (lab = pelvis frame): left hip at
+     * (-0.24 PD - 9.9, 0.33 PW + 7.3, -0.30 PW - 10.9) mm from mid-ASIS. */
+    double *x = gait_trial_xyz(t);
+    const double P[4][3] = {{0.1, 0.125, 1.0}, {0.1, -0.125, 1.0}, {-0.06, 0.05, 1.0}, {-0.06, -0.05, 1.0}};
+    for (size_t f = 0; f < 3; f++)
+        for (size_t m = 0; m < 4; m++)
+            memcpy(x + (f * 12 + m) * 3, P[m], sizeof P[m]);
+    gait_kin_joints *j;
+    assert_int_equal(gait_kin_joints_from_trial(t, NULL, &j, NULL), GAIT_OK);
+    const double *hl = j->xyz + GAIT_JOINT_HIP_L * 3, *hr = j->xyz + GAIT_JOINT_HIP_R * 3;
+    double PW = 250, PD = 160;
+    assert_true(fabs(hl[0] - (0.1 + (-0.24 * PD - 9.9) / 1000)) < 1e-9);
+    assert_true(fabs(hl[1] - (0.33 * PW + 7.3) / 1000) < 1e-9);
+    assert_true(fabs(hl[2] - (1.0 + (-0.30 * PW - 10.9) / 1000)) < 1e-9);
+    assert_true(fabs(hr[1] + (0.33 * PW + 7.3) / 1000) < 1e-9);
+    assert_true(isnan(j->xyz[GAIT_JOINT_KNEE_L * 3]));
+    gait_kin_joints_free(j);
+    gait_trial_free(t);
+
+    const char *kin[] = {"FootL", "AnkleL", "KneeL", "HipL", "FootR", "AnkleR", "KneeR", "HipR",
+                         "SpineBase", "Neck"};
+    assert_int_equal(gait_trial_create(&t, 3, 10, 30.0, NULL), GAIT_OK);
+    for (size_t i = 0; i < 10; i++)
+        gait_trial_set_label(t, i, kin[i], NULL);
+    assert_int_equal(gait_markerset_detect(t), GAIT_MARKERSET_KINECT);
+    assert_int_equal(gait_kin_joints_from_trial(t, NULL, &j, NULL), GAIT_OK);
+    assert_int_equal(j->present[GAIT_JOINT_HEEL_L], 0);
+    assert_int_equal(j->present[GAIT_JOINT_TOE_L], 1);
+    gait_kin_joints_free(j);
+    gait_trial_free(t);
+
+    assert_int_equal(gait_trial_create(&t, 3, 2, 30.0, NULL), GAIT_OK);
+    gait_error e;
+    assert_int_equal(gait_kin_joints_from_trial(t, NULL, &j, &e), GAIT_ENOTFOUND);
+    assert_non_null(strstr(e.msg, "marker set"));
+    gait_trial_free(t);
+}
+
+/* ---- streaming ------------------------------------------------------------------- */
+
+static void compare_stream_batch(const kin_synth *p, gait_kin_joints *j, int check_alloc)
+{
+    gait_kin_options o;
+    gait_kin_options_default(&o);
+    gait_kin_result *r;
+    assert_int_equal(gait_kin_analyse_joints(j, &o, &r, NULL), GAIT_OK);
+    gait_kin_stream *s;
+    assert_int_equal(gait_kin_stream_create(&s, &o, p->rate_hz, 0.0, NULL), GAIT_OK);
+    gait_stride *out = malloc(4 * sizeof *out);
+    gait_stride *got = malloc(64 * sizeof *got);
+    size_t ng = 0, n;
+    gait_kin_frame fr;
+    if (check_alloc && alloc_count_available())
+        alloc_count_arm();
+    for (size_t f = 0; f < j->n_frames; f++) {
+        gait_kin_joints_frame(j, f, &fr);
+        assert_int_equal(gait_kin_stream_push(s, &fr, out, 4, &n, NULL), GAIT_OK);
+        for (size_t k = 0; k < n && ng < 64; k++)
+            got[ng++] = out[k];
+    }
+    if (check_alloc && alloc_count_available()) {
+        long na = alloc_count_disarm();
+        assert_int_equal(na, 0);
+    } else if (check_alloc) {
+        print_message("allocation count unavailable (sanitizer): check skipped\n");
+    }
+    assert_int_equal(gait_kin_stream_flush(s, out, 4, &n, NULL), GAIT_OK);
+    for (size_t k = 0; k < n && ng < 64; k++)
+        got[ng++] = out[k];
+    size_t nb = gait_kin_result_n_strides(r);
+    assert_int_equal(ng, nb);
+    double worst = 0;
+    for (size_t i = 0; i < nb; i++) {
+        const gait_stride *b = gait_kin_result_stride(r, i);
+        const gait_stride *g = NULL;
+        for (size_t k = 0; k < ng; k++)
+            if (got[k].side == b->side && got[k].start_frame == b->start_frame)
+                g = &got[k];
+        assert_non_null(g);
+        assert_int_equal(g->end_frame, b->end_frame);
+        assert_true(fabs(g->foot_off - b->foot_off) < 1e-9 || (isnan(g->foot_off) && isnan(b->foot_off)));
+        for (int a = 0; a < GAIT_ANGLE_COUNT; a++)
+            for (int q = 0; q < GAIT_STRIDE_POINTS; q++) {
+                double d = fabs(g->joint_deg[a][q] - b->joint_deg[a][q]);
+                if (d > worst)
+                    worst = d;
+            }
+    }
+    print_message("stream vs batch: %zu strides, worst joint angle difference %.3g deg\n", nb, worst);
+    assert_true(worst < 0.5);
+    assert_int_equal(gait_kin_stream_n_strides(s), ng);
+    free(out);
+    free(got);
+    gait_kin_stream_free(s);
+    gait_kin_result_free(r);
+}
+
+static void test_stream_matches_batch(void **state)
+{
+    (void)state;
+    unsigned long long seed = 3;
+    for (int trial = 0; trial < 4; trial++) {
+        kin_synth p;
+        kin_synth_default(&p);
+        random_rotation(&seed, p.R);
+        p.rate_hz = trial % 2 ? 30.0 : 100.0;
+        p.n_frames = (size_t)(12.0 * p.rate_hz);
+        p.noise_m = 0.003;
+        p.seed = seed;
+        gait_kin_joints *j = synth_joints(&p);
+        compare_stream_batch(&p, j, trial == 0);
+        gait_kin_joints_free(j);
+    }
+}
+
+static void test_stream_errors(void **state)
+{
+    (void)state;
+    gait_kin_stream *s = NULL;
+    gait_kin_options o;
+    gait_kin_options_default(&o);
+    gait_error e;
+    assert_int_equal(gait_kin_stream_create(&s, &o, 0.0, 0.0, &e), GAIT_EINVAL);
+    assert_int_equal(gait_kin_stream_create(&s, &o, 100.0, 2.0, &e), GAIT_EINVAL);
+    assert_non_null(strstr(e.msg, "buffer"));
+    o.events = GAIT_EVENTS_FORCE;
+    assert_int_equal(gait_kin_stream_create(&s, &o, 100.0, 0.0, &e), GAIT_EUNSUPPORTED);
+    assert_null(s);
+    gait_kin_stream_free(NULL);
+    gait_kin_result_free(NULL);
+    gait_kin_joints_free(NULL);
+    /* invalid joints are counted */
+    gait_kin_options_default(&o);
+    assert_int_equal(gait_kin_stream_create(&s, &o, 100.0, 0.0, NULL), GAIT_OK);
+    gait_kin_frame f;
+    memset(&f, 0, sizeof f);
+    f.valid = 0x3u;
+    size_t n;
+    assert_int_equal(gait_kin_stream_push(s, &f, NULL, 0, &n, NULL), GAIT_OK);
+    assert_int_equal(gait_kin_stream_n_invalid(s), GAIT_JOINT_COUNT - 2);
+    assert_int_equal(gait_kin_stream_n_frames(s), 1);
+    gait_kin_stream_reset(s);
+    assert_int_equal(gait_kin_stream_n_frames(s), 0);
+    gait_kin_stream_free(s);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_butter_coefficients),
+        cmocka_unit_test(test_filtfilt_response),
+        cmocka_unit_test(test_filtfilt_step_constant),
+        cmocka_unit_test(test_fill_gaps),
+        cmocka_unit_test(test_resample_normalise),
+        cmocka_unit_test(test_sagittal_rotated),
+        cmocka_unit_test(test_events_synthetic),
+        cmocka_unit_test(test_gaps_split),
+        cmocka_unit_test(test_markerset),
+        cmocka_unit_test(test_stream_matches_batch),
+        cmocka_unit_test(test_stream_errors),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}

@@ -1,0 +1,243 @@
+/* MPC-driven simulation on the body model: tracking of the ballistic
+ * reference on the linearised and the nonlinear plant, torque limits,
+ * the RK4-consistent discretisation against the exact exponential of an
+ * oscillator, a whole stride with the legs exchanged, no allocation in a
+ * run. */
+#include <math.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <string.h>
+
+#include <cmocka.h>
+
+#include "alloc_count.h"
+#include "gait/sim.h"
+#include "testutil.h"
+
+/* A normal step (single support, about 0.4 s): start just after the
+ * opposite toe-off (stance leg ahead, swing leg behind with the knee
+ * flexed), end at the opposite heel strike (stance leg behind, swing leg
+ * ahead). Angles in rad, gait/model.h conventions. */
+static const double Z0_5[5] = { -0.05, 0.30, -0.25, 0.18, -0.85 };
+static const double ZT_5[5] = { -0.05, -0.28, 0.38, -0.35, 0.22 };
+static const double Z0_7[7] = { -0.05, 0.30, -0.25, 0.18, -0.85, 0.0, -0.6 };
+static const double ZT_7[7] = { -0.05, -0.28, 0.38, -0.35, 0.22, 0.15, 0.2 };
+static const double T_STEP = 0.40;
+
+static gait_model *make_model(int variant)
+{
+    gait_sim_body b = { 70.0, 0.50, 0.42, 0.42, 0.25, { 0.05, 0.07 } };
+    gait_model *m = NULL;
+    assert_int_equal(gait_sim_model_create(&m, variant, &b, 0.5, 1, NULL), GAIT_OK);
+    return m;
+}
+
+static void run_step(int variant, gait_sim_plant plant, int limits, const double *tmax,
+                     gait_sim_stats *st, gait_sim **sim_out, gait_model **m_out,
+                     gait_sim_reference **r_out)
+{
+    gait_model *m = make_model(variant);
+    gait_sim_options o;
+    gait_sim_options_default(&o, m);
+    o.plant = plant;
+    o.limits = limits;
+    if (tmax)
+        memcpy(o.torque_max, tmax, sizeof o.torque_max);
+    gait_sim *s = NULL;
+    assert_int_equal(gait_sim_setup(&s, m, &o, NULL), GAIT_OK);
+    gait_sim_reference *r = NULL;
+    gait_ballistic_status bs;
+    gait_error e;
+    int rc = gait_sim_reference_ballistic(&r, m, GAIT_SIM_FEET_FOLLOW, variant == 5 ? Z0_5 : Z0_7,
+                                          variant == 5 ? ZT_5 : ZT_7, T_STEP, &bs, &e);
+    if (rc)
+        fprintf(stderr, "%s\n", e.msg);
+    assert_int_equal(rc, GAIT_OK);
+    assert_int_equal(bs, GAIT_BALLISTIC_OK);
+    assert_int_equal(gait_sim_run(s, r, T_STEP, variant == 5 ? Z0_5 : Z0_7, NULL, NULL, st, NULL), GAIT_OK);
+    *sim_out = s;
+    *m_out = m;
+    *r_out = r;
+}
+
+static void test_reference_boundaries(void **state)
+{
+    (void)state;
+    for (int v = 5; v <= 7; v += 2)
+        for (int feet = 0; feet < 2; feet++) {
+            gait_model *m = make_model(v);
+            gait_sim_reference *r = NULL;
+            gait_ballistic_status bs;
+            const double *z0 = v == 5 ? Z0_5 : Z0_7, *zT = v == 5 ? ZT_5 : ZT_7;
+            assert_int_equal(gait_sim_reference_ballistic(&r, m, (gait_sim_feet)feet, z0, zT, T_STEP, &bs, NULL), GAIT_OK);
+            assert_int_equal(bs, GAIT_BALLISTIC_OK);
+            double z[11], zd[11];
+            gait_sim_reference_eval(r, 0, z, zd, NULL);
+            for (int i = 0; i < v; i++)
+                assert_true(fabs(z[i] - z0[i]) < 1e-9);
+            gait_sim_reference_eval(r, T_STEP, z, NULL, NULL);
+            for (int i = 0; i < v; i++)
+                assert_true(fabs(z[i] - zT[i]) < 1e-9);
+            /* velocity is the derivative of the path */
+            double zp[11], zm[11];
+            gait_sim_reference_eval(r, 0.2 + 1e-6, zp, NULL, NULL);
+            gait_sim_reference_eval(r, 0.2 - 1e-6, zm, NULL, NULL);
+            gait_sim_reference_eval(r, 0.2, z, zd, NULL);
+            for (int i = 0; i < v; i++)
+                assert_true(fabs((zp[i] - zm[i]) / 2e-6 - zd[i]) < 1e-6);
+            gait_sim_reference_free(r);
+            gait_sim_model_free(m);
+        }
+}
+
+static void test_discretise(void **state)
+{
+    (void)state;
+    /* x'' = -w^2 x + u: exact ZOH map known in closed form */
+    const double w = 7.0, h = 1e-3;
+    const int msub = 10;
+    double Ac[4] = { 0, 1, -w * w, 0 }, Bc[2] = { 0, 1 }, c[2] = { 0, 0.5 }, Ad[4], Bd[2], cd[2];
+    gait_sim_discretise(2, 1, Ac, Bc, c, h, msub, Ad, Bd, cd);
+    double T = h * msub, cw = cos(w * T), sw = sin(w * T);
+    double Aex[4] = { cw, sw / w, -w * sw, cw };
+    double Bex[2] = { (1 - cw) / (w * w), sw / w };
+    for (int i = 0; i < 4; i++)
+        assert_true(fabs(Ad[i] - Aex[i]) < 1e-10);
+    for (int i = 0; i < 2; i++) {
+        assert_true(fabs(Bd[i] - Bex[i]) < 1e-10);
+        assert_true(fabs(cd[i] - 0.5 * Bex[i]) < 1e-10);
+    }
+}
+
+static void test_tracking(void **state)
+{
+    (void)state;
+    for (int v = 5; v <= 7; v += 2) {
+        gait_sim_stats st;
+        gait_sim *s;
+        gait_model *m;
+        gait_sim_reference *r;
+        run_step(v, GAIT_SIM_PLANT_LINEAR, 0, NULL, &st, &s, &m, &r);
+        printf("%d links, linearised plant: tracking RMS %.4f deg (max %.4f), %zu samples\n", v,
+               st.tracking_rms_deg, st.tracking_max_deg, st.n_samples);
+        assert_int_equal(st.status, GAIT_SIM_OK);
+        assert_true(st.tracking_rms_deg < 0.1);
+        gait_sim_cleanup(s);
+        gait_sim_reference_free(r);
+        gait_sim_model_free(m);
+
+        run_step(v, GAIT_SIM_PLANT_NONLINEAR, 0, NULL, &st, &s, &m, &r);
+        printf("%d links, nonlinear plant: tracking RMS %.4f deg (max %.4f), max torques", v,
+               st.tracking_rms_deg, st.tracking_max_deg);
+        for (size_t i = 0; i < gait_sim_model_nu(m); i++)
+            printf(" %.1f", st.max_abs_torque[i]);
+        printf(" N m\n");
+        assert_int_equal(st.status, GAIT_SIM_OK);
+        assert_int_equal(st.n_mpc_not_solved, 0);
+        assert_true(st.tracking_rms_deg < 1.0);
+        /* the samples hold consistent points: thigh length from hip to knee */
+        const gait_sim_sample *sp = gait_sim_sample_at(s, gait_sim_n_samples(s) / 2);
+        double dx = sp->pts[GAIT_SIM_PT_KNEE2][0] - sp->pts[GAIT_SIM_PT_HIP][0];
+        double dy = sp->pts[GAIT_SIM_PT_KNEE2][1] - sp->pts[GAIT_SIM_PT_HIP][1];
+        assert_true(fabs(sqrt(dx * dx + dy * dy) - 0.42) < 1e-9);
+
+        /* tight limits: 40 % of the unconstrained peaks */
+        double tmax[GAIT_SIM_MAX_NU] = { 0 };
+        for (size_t i = 0; i < gait_sim_model_nu(m); i++)
+            tmax[i] = 0.4 * st.max_abs_torque[i] + 1.0;
+        gait_sim_cleanup(s);
+        gait_sim_reference_free(r);
+        gait_sim_model_free(m);
+        run_step(v, GAIT_SIM_PLANT_NONLINEAR, 1, tmax, &st, &s, &m, &r);
+        printf("%d links, tight limits: %zu of %zu control steps with a limit active, max excess %.3g N m, "
+               "tracking RMS %.3f deg, status %d\n", v, st.n_active_steps, st.n_samples,
+               st.max_limit_excess, st.tracking_rms_deg, (int)st.status);
+        for (size_t i = 0; i < gait_sim_model_nu(m); i++)
+            assert_true(st.max_abs_torque[i] <= tmax[i] + 1e-9);
+        assert_true(st.max_limit_excess <= 1e-9);
+        assert_true(st.n_active_steps > 0);
+        size_t flagged = 0;
+        for (size_t k = 0; k + 1 < gait_sim_n_samples(s); k++) {
+            const gait_sim_sample *q = gait_sim_sample_at(s, k);
+            for (size_t i = 0; i < gait_sim_model_nu(m); i++)
+                if (q->active[i]) {
+                    flagged++;
+                    assert_true(fabs(fabs(q->u[i]) - tmax[i]) < 1e-3 * tmax[i]);
+                }
+        }
+        assert_true(flagged > 0);
+        gait_sim_cleanup(s);
+        gait_sim_reference_free(r);
+        gait_sim_model_free(m);
+    }
+}
+
+static void test_stride_and_alloc(void **state)
+{
+    (void)state;
+    gait_model *m = make_model(7);
+    gait_sim_options o;
+    gait_sim_options_default(&o, m);
+    gait_sim *s = NULL;
+    assert_int_equal(gait_sim_setup(&s, m, &o, NULL), GAIT_OK);
+    /* step 1: single support, then double support blending to the
+     * relabelled start pose of step 2 (the same step, legs exchanged) */
+    gait_sim_reference *r = NULL;
+    gait_ballistic_status bs;
+    assert_int_equal(gait_sim_reference_ballistic(&r, m, GAIT_SIM_FEET_FOLLOW, Z0_7, ZT_7, T_STEP, &bs, NULL), GAIT_OK);
+    double znext[7], zdnext[7] = { 0 };
+    memcpy(znext, Z0_7, sizeof znext);
+    gait_sim_swap_legs(m, znext); /* next step's start in this step's labels */
+    assert_int_equal(gait_sim_reference_set_blend(r, 0.12, znext, zdnext, NULL), GAIT_OK);
+    double D = gait_sim_reference_duration(r);
+    assert_true(fabs(D - 0.52) < 1e-12);
+    gait_sim_stats st;
+    if (alloc_count_available()) {
+        alloc_count_arm();
+        gait_sim_run(s, r, D, Z0_7, NULL, NULL, &st, NULL);
+        long n = alloc_count_disarm();
+        assert_int_equal(n, 0);
+    } else {
+        printf("allocation count skipped: allocator not interposable (sanitizer build)\n");
+        gait_sim_run(s, r, D, Z0_7, NULL, NULL, &st, NULL);
+    }
+    printf("stride step 1 (SS + DS): tracking RMS %.3f deg\n", st.tracking_rms_deg);
+    assert_int_equal(st.status, GAIT_SIM_OK);
+    assert_true(st.tracking_rms_deg < 1.5);
+    double z[7], zd[7];
+    gait_sim_final_state(s, z, zd);
+    gait_sim_swap_legs(m, z);
+    gait_sim_swap_legs(m, zd);
+    for (int i = 0; i < 7; i++) {
+        printf("  relabelled end of step 1, angle %d: %.4f (start pose %.4f)\n", i, z[i], Z0_7[i]);
+        /* the blend asks for fast motion in 0.12 s: a few degrees of lag */
+        assert_true(fabs(z[i] - Z0_7[i]) < 0.1);
+    }
+    /* step 2 from the relabelled state */
+    gait_sim_reference *r2 = NULL;
+    assert_int_equal(gait_sim_reference_ballistic(&r2, m, GAIT_SIM_FEET_FOLLOW, z, ZT_7, T_STEP, &bs, NULL), GAIT_OK);
+    assert_int_equal(gait_sim_run(s, r2, T_STEP, z, NULL, NULL, &st, NULL), GAIT_OK);
+    printf("stride step 2: tracking RMS %.3f deg\n", st.tracking_rms_deg);
+    assert_int_equal(st.status, GAIT_SIM_OK);
+    assert_true(st.tracking_rms_deg < 1.0);
+    gait_sim_reference_free(r);
+    gait_sim_reference_free(r2);
+    gait_sim_cleanup(s);
+    gait_sim_model_free(m);
+    gait_sim_cleanup(NULL);
+    gait_sim_reference_free(NULL);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_reference_boundaries),
+        cmocka_unit_test(test_discretise),
+        cmocka_unit_test(test_tracking),
+        cmocka_unit_test(test_stride_and_alloc),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
