@@ -416,7 +416,8 @@ out:
 
 typedef struct vote {
     char id[64];
-    int n;
+    int n;        /* strides with this subject as the rank-1 candidate */
+    int n_match;  /* ... and an open-set MATCH decision */
     double score;
 } vote;
 
@@ -463,23 +464,25 @@ static void collect_results(dds_entity_t rd, demo_subject *subs, int n, vote vot
                 s->dev_n[d->channel][d->side]++;
             }
         }
-        if (buf->decision == gait_v1_DECISION_MATCH && buf->candidates._length) {
-            s->n_match++;
+        /* rank-1 candidate of every stride (the open-set decision apart) */
+        if (buf->candidates._length) {
             const gait_v1_Candidate *c = &buf->candidates._buffer[0];
-            if (!strcmp(c->subject_id, s->id))
+            int is_match = buf->decision == gait_v1_DECISION_MATCH;
+            s->n_match += is_match;
+            if (is_match && !strcmp(c->subject_id, s->id))
                 s->n_correct++;
             int v;
             for (v = 0; v < n_votes[k]; v++)
                 if (!strcmp(votes[k][v].id, c->subject_id))
                     break;
             if (v == n_votes[k] && v < 16) {
+                memset(&votes[k][v], 0, sizeof votes[k][v]);
                 snprintf(votes[k][v].id, sizeof votes[k][v].id, "%s", c->subject_id);
-                votes[k][v].n = 0;
-                votes[k][v].score = 0;
                 n_votes[k]++;
             }
             if (v < 16) {
                 votes[k][v].n++;
+                votes[k][v].n_match += is_match;
                 votes[k][v].score += c->score;
             }
         }
@@ -675,11 +678,11 @@ int gait_cmd_demo(int argc, char **argv)
     free(stream_subject);
 
     /* table */
-    int n_probe = 0, n_correct = 0, n_answered = 0;
+    int n_probe = 0, n_correct = 0, n_answered = 0, n_rank1 = 0;
     if (!o.json) {
         printf("\n%s\n", population);
-        printf("%-14s %-8s %-9s %-9s %6s %7s %6s %6s  %-16s\n", "STREAM", "TRUE", "DECISION",
-               "BEST", "SCORE", "STRIDES", "GPS", "GDI", "MOST DEVIATING");
+        printf("%-12s %-8s %-9s %-8s %6s %8s %6s %6s  %s\n", "STREAM", "TRUE", "DECISION",
+               "RANK-1", "SCORE", "MATCH/N", "GPS", "GDI", "MOST DEVIATING (mean z)");
     }
     for (int k = 0; k < n; k++) {
         demo_subject *s = &subs[k];
@@ -688,18 +691,22 @@ int gait_cmd_demo(int argc, char **argv)
         n_probe++;
         int bv = -1;
         for (int v = 0; v < n_votes[k]; v++)
-            if (bv < 0 || votes[k][v].n > votes[k][bv].n)
+            if (bv < 0 || votes[k][v].n > votes[k][bv].n ||
+                (votes[k][v].n == votes[k][bv].n && votes[k][v].score > votes[k][bv].score))
                 bv = v;
         const char *best = bv >= 0 ? votes[k][bv].id : "-";
         double score = bv >= 0 ? votes[k][bv].score / votes[k][bv].n : NAN;
-        /* fused decision: the majority of the stride results */
-        const char *decision = s->n_results == 0                     ? "no-result"
-                               : (bv >= 0 && 2 * votes[k][bv].n >= s->n_results) ? "match"
-                                                                       : "unknown";
-        int correct = !strcmp(decision, "match") && !strcmp(best, s->id);
+        /* fused open-set decision: a majority of the strides matched the
+         * same subject at gaitd's threshold */
+        const char *decision = s->n_results == 0 ? "no-result"
+                               : (bv >= 0 && 2 * votes[k][bv].n_match > s->n_results) ? "match"
+                                                                                    : "unknown";
+        int rank1 = bv >= 0 && !strcmp(best, s->id);
+        int correct = !strcmp(decision, "match") && rank1;
         if (s->n_results)
             n_answered++;
         n_correct += correct;
+        n_rank1 += rank1;
         int wc = -1, wsd = 0;
         double wz = -INFINITY;
         for (int c = 0; c < 8; c++)
@@ -711,33 +718,42 @@ int gait_cmd_demo(int argc, char **argv)
                 }
         char dev[48] = "-";
         if (wc >= 0)
-            snprintf(dev, sizeof dev, "%s %s (z %.1f)", gc_channel_name(wc), gc_side_name(wsd), wz);
+            snprintf(dev, sizeof dev, "%s %s (%.1f)", gc_channel_name(wc), gc_side_name(wsd), wz);
         double gps = s->n_gps ? s->gps_sum / s->n_gps : NAN;
         double gdi = s->n_gdi ? s->gdi_sum / s->n_gdi : NAN;
         if (o.json) {
             printf("{\"stream\":\"demo/%s\",\"true_subject\":\"%s\",\"decision\":\"%s\","
-                   "\"best\":\"%s\",\"correct\":%s,\"strides\":%d,\"strides_match\":%d,",
-                   s->id, s->id, decision, best, correct ? "true" : "false", s->n_results,
-                   s->n_match);
+                   "\"rank1\":\"%s\",\"rank1_correct\":%s,\"recognised\":%s,\"strides\":%d,"
+                   "\"strides_match\":%d,",
+                   s->id, s->id, decision, best, rank1 ? "true" : "false",
+                   correct ? "true" : "false", s->n_results, s->n_match);
             printf(isfinite(score) ? "\"score\":%.3f," : "\"score\":null,", score);
             printf(isfinite(gps) ? "\"gps_deg\":%.2f," : "\"gps_deg\":null,", gps);
             printf(isfinite(gdi) ? "\"gdi\":%.1f," : "\"gdi\":null,", gdi);
             printf("\"most_deviating\":\"%s\"}\n", dev);
         } else {
-            printf("%-14s %-8s %-9s %-9s %6.3f %3d/%-3d %6.1f %6.1f  %-16s%s\n",
-                   streams[0].id[0] ? s->id : s->id, s->id, decision, best, score, s->n_match,
-                   s->n_results, gps, gdi, dev, correct ? "" : (s->n_results ? "  <- wrong" : ""));
+            char mn[16];
+            snprintf(mn, sizeof mn, "%d/%d", s->n_match, s->n_results);
+            printf("demo/%-7s %-8s %-9s %-8s %6.3f %8s %6.1f %6.1f  %s%s\n", s->id, s->id, decision,
+                   best, score, mn, gps, gdi, dev,
+                   s->n_results == 0 ? "" : rank1 ? "" : "  <- rank-1 wrong");
         }
     }
     double elapsed = gc_now() - t_start;
     if (o.json)
         printf("{\"summary\":true,\"population\":\"%s\",\"subjects\":%d,\"probes\":%d,"
-               "\"answered\":%d,\"correct\":%d,\"frames_sent\":%llu}\n",
-               population, n, n_probe, n_answered, n_correct,
-               (unsigned long long)st.frames_sent);
+               "\"answered\":%d,\"rank1_correct\":%d,\"recognised\":%d,\"frames_sent\":%llu,"
+               "\"elapsed_s\":%.1f}\n",
+               population, n, n_probe, n_answered, n_rank1, n_correct,
+               (unsigned long long)st.frames_sent, elapsed);
     else
-        printf("\nrecognised %d of %d probe walks (%d answered), %llu frames replayed, %.1f s\n",
-               n_correct, n_probe, n_answered, (unsigned long long)st.frames_sent, elapsed);
+        printf("\n%d probe walks, %d answered: rank-1 candidate correct for %d, recognised\n"
+               "(open-set match at gaitd's threshold) for %d; %llu frames replayed; %.1f s\n"
+               "GPS: sagittal gait profile score (deg), GDI: 100 = normal; MOST DEVIATING: the\n"
+               "joint and side with the largest mean z against the normative curves\n",
+               n_probe, n_answered, n_rank1, n_correct, (unsigned long long)st.frames_sent,
+               elapsed);
+    fflush(stdout);
     rc = n_answered > 0 ? GAIT_EXIT_OK : GAIT_EXIT_FAIL;
     if (rc != GAIT_EXIT_OK) {
         fprintf(stderr, "gait demo: gaitd published no result for the probes\n");

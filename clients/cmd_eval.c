@@ -36,10 +36,11 @@ static void usage(FILE *f)
     fprintf(f,
         "usage: gait eval identify --dataset kinect DIR --gallery-runs LIST --probe-runs LIST\n"
         "                          [--features all|lengths|angles|spatiotemporal|model|energy[,..]]\n"
-        "                          [--space lda|wccn|plain] [--plot-dir DIR] [--json]\n"
+        "                          [--space lda|wccn|plain] [--plot-dir DIR] [--keep-duplicates] [--json]\n"
         "       gait eval deviation --dataset kinect DIR --normal-runs LIST --abnormal-runs LIST\n"
-        "                          [--baseline population|own] [--json]\n"
-        "       gait eval deviation --dataset fgdi FILE --reference-ids RANGE --test-ids RANGE [--json]\n"
+        "                          [--baseline population|own] [--joints LIST] [--distance D] [--json]\n"
+        "       gait eval deviation --dataset fgdi FILE --reference-ids RANGE --test-ids RANGE\n"
+        "                          [--joints LIST] [--distance euclidean|mahalanobis] [--json]\n"
         "\n"
         "identify: gallery = strides of the gallery runs (the model, its calibration and\n"
         "  open-set threshold are learned on them only, leave-one-subject-out); a probe =\n"
@@ -55,8 +56,14 @@ static void usage(FILE *f)
         "deviation (fgdi): sagittal GDI (pelvis, hip, knee, ankle) of each stride against\n"
         "  a model of the reference subjects' strides (a reference subject's own strides\n"
         "  are scored by the model without it); AUC between test and reference strides.\n"
+        "--joints: of pelvis,hip,knee,ankle (kinect default hip,knee: the Kinect foot joint\n"
+        "  is too noisy for the ankle; fgdi default all four, pelvis = pelvic tilt).\n"
+        "--distance: euclidean (the GDI's, kinect default) or mahalanobis in the features\n"
+        "  (each over its normative SD, plus the residual; fgdi default).\n"
         "LIST: runs like 1,2 or 3-6.  RANGE: ids like 1-42 or 1,3,5-9.\n"
-        "--plot-dir DIR writes det.png and cmc.png (identify).\n"
+        "--plot-dir DIR writes det.png and cmc.png (identify); --verbose prints each probe.\n"
+        "A Kinect subject whose files are byte-identical to another subject's (UCalgary\n"
+        "sub10 = sub4) is reported and left out unless --keep-duplicates.\n"
         "exit codes: 0 ok, 1 failed, 2 usage.\n");
 }
 
@@ -105,7 +112,10 @@ typedef struct ev_stride {
 typedef struct ev_set {
     ev_stride *s;
     size_t n, cap;
-    size_t files, empty, failed, no_stride;
+    size_t files, empty, failed, no_stride, rejected;
+    int keep_duplicates, verbose;
+    int dup_of[MAX_ID];     /* subject -> the subject it duplicates (0: none) */
+    size_t n_duplicates;
 } ev_set;
 
 static ev_stride *ev_push(ev_set *set)
@@ -172,6 +182,55 @@ static void stride_dev_curves(const gait_stride *st, double *dev)
            st->joint_deg[left ? GAIT_ANGLE_ANKLE_L : GAIT_ANGLE_ANKLE_R], GAIT_DEV_POINTS * sizeof *dev);
 }
 
+/* FNV-1a 64 of a file's bytes (0 when unreadable). */
+static uint64_t file_hash(const char *path)
+{
+    FILE *f = fopen(path, "rb");
+    if (!f)
+        return 0;
+    uint64_t h = 1469598103934665603ULL;
+    unsigned char buf[8192];
+    size_t n;
+    while ((n = fread(buf, 1, sizeof buf, f)) > 0)
+        for (size_t i = 0; i < n; i++) {
+            h ^= buf[i];
+            h *= 1099511628211ULL;
+        }
+    fclose(f);
+    return h;
+}
+
+/* A subject whose recordings are byte-identical to another subject's is
+ * the same recording filed twice (UCalgary: sub10 = sub4, every run):
+ * identity cannot be told apart there, so the later subject is left out
+ * (and reported) unless keep_duplicates. */
+static void find_duplicates(const gait_kinect_entry *e, size_t ne, ev_set *set)
+{
+    uint64_t *h = calloc(ne ? ne : 1, sizeof *h);
+    if (!h)
+        return;
+    for (size_t i = 0; i < ne; i++)
+        h[i] = e[i].bytes ? file_hash(e[i].path) : 0;
+    for (size_t i = 0; i < ne; i++)
+        for (size_t j = 0; j < i; j++)
+            if (h[i] && h[i] == h[j] && e[i].subject != e[j].subject && e[i].subject < MAX_ID &&
+                !set->dup_of[e[i].subject]) {
+                int a = e[i].subject < e[j].subject ? e[i].subject : e[j].subject;
+                int b = e[i].subject < e[j].subject ? e[j].subject : e[i].subject;
+                if (!set->dup_of[b]) {
+                    set->dup_of[b] = a;
+                    set->n_duplicates++;
+                    fprintf(stderr, "gait eval: sub%d holds the same recordings as sub%d (%s)", b,
+                            a, e[i].path);
+                    if (set->keep_duplicates)
+                        fprintf(stderr, "\n");
+                    else
+                        fprintf(stderr, ": sub%d left out (--keep-duplicates keeps it)\n", b);
+                }
+            }
+    free(h);
+}
+
 static int load_kinect(const char *dir, const unsigned char *runs, ev_set *set, gait_error *err)
 {
     gait_kinect_entry *e = NULL;
@@ -179,10 +238,14 @@ static int load_kinect(const char *dir, const unsigned char *runs, ev_set *set, 
     int rc = gait_kinect_dataset_scan(dir, &e, &ne, err);
     if (rc)
         return rc;
+    find_duplicates(e, ne, set);
     gait_kin_options o;
     gait_kin_options_default(&o);
     for (size_t i = 0; i < ne; i++) {
         if (e[i].run < 0 || e[i].run > MAX_RUN || !runs[e[i].run])
+            continue;
+        if (!set->keep_duplicates && e[i].subject > 0 && e[i].subject < MAX_ID &&
+            set->dup_of[e[i].subject])
             continue;
         set->files++;
         if (e[i].bytes == 0) {
@@ -200,6 +263,12 @@ static int load_kinect(const char *dir, const unsigned char *runs, ev_set *set, 
             continue;
         }
         double stature = kinect_stature(t);
+        gait_kin_joints *kj = NULL;
+        gait_sig_input lens;
+        gait_sig_input_init(&lens);
+        if (gait_kin_joints_from_trial(t, &o, &kj, &e2) == GAIT_OK)
+            gait_sig_lengths_from_joints(kj, 0, kj->n_frames, &lens, NULL);
+        gait_kin_joints_free(kj);
         size_t ns = gait_kin_result_n_strides(kr);
         if (ns == 0)
             set->no_stride++;
@@ -208,8 +277,21 @@ static int load_kinect(const char *dir, const unsigned char *runs, ev_set *set, 
             gait_sig_input in;
             if (gait_sig_from_stride(st, &in, &e2))
                 continue;
+            /* 3D lengths over the whole run replace the sagittal ones */
+            memcpy(in.thigh_m, lens.thigh_m, sizeof in.thigh_m);
+            memcpy(in.shank_m, lens.shank_m, sizeof in.shank_m);
+            memcpy(in.foot_m, lens.foot_m, sizeof in.foot_m);
+            in.trunk_m = lens.trunk_m;
+            in.hip_width_m = lens.hip_width_m;
+            in.shoulder_width_m = lens.shoulder_width_m;
             if (isfinite(stature))
                 in.stature_m = stature;
+            if (gait_sig_check(&in, &e2)) {
+                if (set->verbose)
+                    fprintf(stderr, "gait eval: %s: %s: rejected\n", e[i].path, e2.msg);
+                set->rejected++;
+                continue;
+            }
             ev_stride *r = ev_push(set);
             if (!r) {
                 gait_kin_result_free(kr);
@@ -479,7 +561,7 @@ static int write_plots(const char *dir, const double *gen, size_t ng, const doub
 }
 
 static int eval_identify(const ev_set *set, const unsigned char *gruns, const unsigned char *pruns,
-                         const gait_idmodel_config *cfg, const char *plot_dir, int json,
+                         const gait_idmodel_config *cfg, const char *plot_dir, int json, int verbose,
                          gait_error *err)
 {
     int rc = GAIT_OK;
@@ -555,6 +637,11 @@ static int eval_identify(const ev_set *set, const unsigned char *gruns, const un
             stride_ok += stop[units[u].first + k].subject == units[u].subject;
             stride_n++;
         }
+        if (verbose)
+            fprintf(stderr, "probe sub%d run%d: %zu strides, rank %zu, best sub%lld d %.3f (%s), "
+                    "true d %.3f\n", units[u].subject, units[u].run, units[u].n, r,
+                    (long long)cand[0].subject, cand[0].distance, dec.accepted ? "accepted" : "unknown",
+                    r ? cand[r - 1].distance : NAN);
         rank[nk] = r;
         kcorr[nk] = r == 1;
         kbest[nk] = cand[0].distance;
@@ -625,6 +712,9 @@ static int eval_identify(const ev_set *set, const unsigned char *gruns, const un
     json_or_text(json, &first, "dir_at_model_threshold", (double)nacc / (double)nk);
     json_or_text(json, &first, "fpir_at_model_threshold", nun ? (double)un_acc / (double)nun : NAN);
     json_or_text(json, &first, "n_unenrolled_probes", (double)n_unenrolled);
+    json_or_text(json, &first, "n_rejected_strides", (double)set->rejected);
+    json_or_text(json, &first, "n_duplicate_subjects_left_out",
+                 set->keep_duplicates ? 0.0 : (double)set->n_duplicates);
     if (json) {
         printf(", \"cmc\": [");
         for (size_t r = 0; r < max_rank; r++)
@@ -648,7 +738,7 @@ out_free:
 /* ------------------------------------------------------------ deviation -- */
 
 /* Train a deviation model on the strides selected by take(i) != 0. */
-static int train_dev(const ev_set *set, const unsigned char *take, unsigned joints,
+static int train_dev(const ev_set *set, const unsigned char *take, unsigned joints, int whiten,
                      gait_devmodel **out, gait_error *err)
 {
     double *cv = malloc((set->n ? set->n : 1) * DEV_PER * sizeof *cv);
@@ -661,15 +751,15 @@ static int train_dev(const ev_set *set, const unsigned char *take, unsigned join
     gait_devmodel_config cfg;
     gait_devmodel_config_default(&cfg);
     cfg.joints = joints;
+    cfg.whiten = whiten;
     int rc = gait_devmodel_train(&cfg, cv, n, out, err);
     free(cv);
     return rc;
 }
 
 static int eval_dev_kinect(const ev_set *set, const unsigned char *nruns, const unsigned char *aruns,
-                           int own_baseline, int json, gait_error *err)
+                           int own_baseline, unsigned joints, int whiten, int json, gait_error *err)
 {
-    const unsigned joints = (1u << GAIT_DEV_HIP) | (1u << GAIT_DEV_KNEE) | (1u << GAIT_DEV_ANKLE);
     int rc = GAIT_OK;
     unsigned char *take = malloc(set->n);
     gait_dev_score *sc = malloc(set->n * sizeof *sc);
@@ -693,7 +783,7 @@ static int eval_dev_kinect(const ev_set *set, const unsigned char *nruns, const 
         if (!any)
             continue;
         gait_devmodel *dm = NULL;
-        if ((rc = train_dev(set, take, joints, &dm, err)))
+        if ((rc = train_dev(set, take, joints, whiten, &dm, err)))
             goto out;
         for (size_t i = 0; i < set->n; i++)
             if (set->s[i].subject == s && (nruns[set->s[i].run] || aruns[set->s[i].run]))
@@ -778,9 +868,8 @@ out:
 }
 
 static int eval_dev_fgdi(const ev_set *set, const unsigned char *ref, const unsigned char *test,
-                         int json, gait_error *err)
+                         unsigned joints, int whiten, int json, gait_error *err)
 {
-    const unsigned joints = 0xFu; /* pelvis, hip, knee, ankle (sagittal) */
     int rc = GAIT_OK;
     unsigned char *take = malloc(set->n);
     double *pos = malloc(set->n * sizeof *pos), *neg = malloc(set->n * sizeof *neg);
@@ -794,7 +883,7 @@ static int eval_dev_fgdi(const ev_set *set, const unsigned char *ref, const unsi
     for (size_t i = 0; i < set->n; i++)
         take[i] = set->s[i].subject < MAX_ID && ref[set->s[i].subject];
     gait_devmodel *dm = NULL;
-    if ((rc = train_dev(set, take, joints, &dm, err)))
+    if ((rc = train_dev(set, take, joints, whiten, &dm, err)))
         goto out;
     double gdi_test = 0.0;
     for (size_t i = 0; i < set->n; i++)
@@ -818,7 +907,7 @@ static int eval_dev_fgdi(const ev_set *set, const unsigned char *ref, const unsi
             continue;
         for (size_t j = 0; j < set->n; j++)
             take[j] = set->s[j].subject < MAX_ID && ref[set->s[j].subject] && set->s[j].subject != s;
-        if ((rc = train_dev(set, take, joints, &dm, err)))
+        if ((rc = train_dev(set, take, joints, whiten, &dm, err)))
             goto out;
         for (size_t j = 0; j < set->n; j++)
             if (set->s[j].subject == s && !gait_dev_score_stride(dm, set->s[j].dev, &sc, NULL)) {
@@ -859,7 +948,8 @@ int gait_cmd_eval(int argc, char **argv)
     }
     const char *dataset = NULL, *path = NULL, *plot_dir = NULL;
     const char *gl = NULL, *pl = NULL, *nl = NULL, *al = NULL, *rl = NULL, *tl = NULL;
-    int json = 0, own = 0;
+    int json = 0, own = 0, keep_dup = 0, whiten = -1, verbose = 0;
+    unsigned joints = 0;
     gait_idmodel_config cfg;
     gait_idmodel_config_default(&cfg);
     gait_error err;
@@ -880,6 +970,10 @@ int gait_cmd_eval(int argc, char **argv)
             return GAIT_EXIT_OK;
         } else if (!strcmp(a, "--json")) {
             json = 1;
+        } else if (!strcmp(a, "--verbose") || !strcmp(a, "-v")) {
+            verbose = 1;
+        } else if (!strcmp(a, "--keep-duplicates")) {
+            keep_dup = 1;
         } else if (!strcmp(a, "--dataset")) {
             if (!v || i + 2 >= argc) {
                 fprintf(stderr, "gait eval: --dataset needs a kind and a path\n");
@@ -908,6 +1002,26 @@ int gait_cmd_eval(int argc, char **argv)
                 own = 1;
             else if (strcmp(v, "population")) {
                 fprintf(stderr, "gait eval: --baseline population|own\n");
+                return GAIT_EXIT_USAGE;
+            }
+        } else if (!strcmp(a, "--distance")) {
+            NEEDV();
+            if (!strcmp(v, "euclidean"))
+                whiten = 0;
+            else if (!strcmp(v, "mahalanobis"))
+                whiten = 1;
+            else {
+                fprintf(stderr, "gait eval: --distance euclidean|mahalanobis\n");
+                return GAIT_EXIT_USAGE;
+            }
+        } else if (!strcmp(a, "--joints")) {
+            NEEDV();
+            joints = 0;
+            for (int j = 0; j < GAIT_DEV_N_JOINTS; j++)
+                if (strstr(v, gait_dev_joint_name(j)))
+                    joints |= 1u << j;
+            if (!joints) {
+                fprintf(stderr, "gait eval: --joints pelvis,hip,knee,ankle\n");
                 return GAIT_EXIT_USAGE;
             }
         } else if (!strcmp(a, "--features")) {
@@ -940,8 +1054,10 @@ int gait_cmd_eval(int argc, char **argv)
     }
     unsigned char s1[MAX_RUN + 1], s2[MAX_RUN + 1], all[MAX_RUN + 1];
     static unsigned char r1[MAX_ID], r2[MAX_ID];
-    ev_set set;
+    static ev_set set;
     memset(&set, 0, sizeof set);
+    set.keep_duplicates = keep_dup;
+    set.verbose = verbose;
     int rc;
     if (!strcmp(mode, "identify")) {
         if (strcmp(dataset, "kinect")) {
@@ -956,7 +1072,7 @@ int gait_cmd_eval(int argc, char **argv)
             all[r] = s1[r] || s2[r];
         rc = load_kinect(path, all, &set, &err);
         if (!rc)
-            rc = eval_identify(&set, s1, s2, &cfg, plot_dir, json, &err);
+            rc = eval_identify(&set, s1, s2, &cfg, plot_dir, json, verbose, &err);
     } else if (!strcmp(dataset, "kinect")) {
         if (!nl || !al || parse_set(nl, s1, sizeof s1) || parse_set(al, s2, sizeof s2)) {
             fprintf(stderr, "gait eval deviation: --normal-runs LIST and --abnormal-runs LIST are required\n");
@@ -966,7 +1082,9 @@ int gait_cmd_eval(int argc, char **argv)
             all[r] = s1[r] || s2[r];
         rc = load_kinect(path, all, &set, &err);
         if (!rc)
-            rc = eval_dev_kinect(&set, s1, s2, own, json, &err);
+            rc = eval_dev_kinect(&set, s1, s2, own,
+                                 joints ? joints : (1u << GAIT_DEV_HIP) | (1u << GAIT_DEV_KNEE),
+                                 whiten < 0 ? 0 : whiten, json, &err);
     } else if (!strcmp(dataset, "fgdi")) {
         if (!rl || !tl || parse_set(rl, r1, sizeof r1) || parse_set(tl, r2, sizeof r2)) {
             fprintf(stderr, "gait eval deviation: --reference-ids RANGE and --test-ids RANGE are required\n");
@@ -974,7 +1092,7 @@ int gait_cmd_eval(int argc, char **argv)
         }
         rc = load_fgdi(path, &set, &err);
         if (!rc)
-            rc = eval_dev_fgdi(&set, r1, r2, json, &err);
+            rc = eval_dev_fgdi(&set, r1, r2, joints ? joints : 0xFu, whiten < 0 ? 1 : whiten, json, &err);
     } else {
         fprintf(stderr, "gait eval deviation: dataset '%s' not supported (kinect, fgdi)\n", dataset);
         return GAIT_EXIT_USAGE;

@@ -20,7 +20,8 @@ static void usage(FILE *f)
     fprintf(f,
             "usage: gait invdyn FILE [--forces FILE] [--body-mass KG] [--height M]\n"
             "                   [--links 5|7|9] [--table deleva-male|deleva-female|dempster]\n"
-            "                   [--cutoff HZ] [--csv OUT] [--compare FILE2] [--json]\n"
+            "                   [--cutoff HZ] [--segment SIDE,LINK,MASS,COM,INERTIA]...\n"
+            "                   [--csv OUT] [--compare FILE2] [--json]\n"
             "\n"
             "Sagittal inverse dynamics (bottom-up Newton-Euler, Winter's convention:\n"
             "hip and knee extensor +, ankle plantarflexor +) with the trial's force\n"
@@ -34,6 +35,9 @@ static void usage(FILE *f)
             "                  forces cover the trial, else 70 kg, reported as assumed)\n"
             "  --height M      stature for the segment tables (default 1.75)\n"
             "  --cutoff HZ     low-pass of markers and forces (default 6)\n"
+            "  --segment S,L,M,C,I  override one link of one side (a stump-prosthesis\n"
+            "                  shank, say): side l|r, link thigh|shank|foot, mass kg,\n"
+            "                  COM from the proximal joint (fraction), inertia kg m^2\n"
             "  --csv OUT       per-frame moment, power and ground-force curves\n"
             "  --compare FILE2 a second session: every criterion side by side with\n"
             "                  mean, SD over strides, difference and Welch t\n"
@@ -41,12 +45,39 @@ static void usage(FILE *f)
             "exit codes: 0 ok, 1 failed, 2 usage, 4 file not found\n");
 }
 
+#define MAX_OVERRIDES 8
+
+/* --segment SIDE,LINK,MASS,COM,INERTIA: a stump-prosthesis link, say */
+typedef struct seg_override {
+    int side, link;
+    gait_dyn_segment seg;
+} seg_override;
+
 typedef struct opts {
     const char *forces;
     double mass, height, cutoff;
     int links, table, json;
     const char *csv;
+    size_t n_over;
+    seg_override over[MAX_OVERRIDES];
 } opts;
+
+static int parse_override(const char *v, seg_override *o)
+{
+    char side[8], link[16];
+    double mass, com, inertia;
+    if (sscanf(v, "%7[^,],%15[^,],%lf,%lf,%lf", side, link, &mass, &com, &inertia) != 5)
+        return -1;
+    o->side = !strcmp(side, "l") || !strcmp(side, "L") ? 0 : !strcmp(side, "r") || !strcmp(side, "R") ? 1 : -1;
+    o->link = !strcmp(link, "thigh") ? 0 : !strcmp(link, "shank") ? 1 : !strcmp(link, "foot") ? 2 : -1;
+    if (o->side < 0 || o->link < 0 || !(mass > 0.0) || !isfinite(com) || !(inertia >= 0.0))
+        return -1;
+    o->seg.mass = mass;
+    o->seg.com_long = com;
+    o->seg.com_perp = 0.0;
+    o->seg.inertia = inertia;
+    return 0;
+}
 
 typedef struct session {
     const char *path;
@@ -55,7 +86,7 @@ typedef struct session {
     gait_dyn_motion m;
     gait_dyn_body body;
     gait_dyn_result *r;
-    int mass_assumed;
+    int mass_assumed, treadmill;
     size_t n;
     gait_dyn_stride_summary s[MAX_STRIDES];
     gait_side side[MAX_STRIDES];
@@ -71,22 +102,48 @@ static void session_free(session *s)
     gait_trial_free(s->t);
 }
 
-/* Mean total vertical plate force / g when every frame has a sample. */
+/* Mean total vertical plate force / g, only when the plates carry the
+ * subject all the time (a treadmill, an OpenSim GRF file): at least 98 %
+ * of the samples above 20 N in total; else NaN. */
 static double mass_from_plates(const gait_trial *t, const gait_dyn_plane *pl)
 {
     size_t np = gait_trial_n_plates(t), ns = gait_trial_plate_samples(t);
     if (np == 0 || ns == 0)
         return NAN;
     double s = 0.0;
-    for (size_t p = 0; p < np; p++) {
-        const gait_force_sample *f = gait_trial_plate_const(t, p);
-        for (size_t k = 0; k < ns; k++)
-            if (isfinite(f[k].force[0]))
-                s += f[k].force[0] * pl->up[0] + f[k].force[1] * pl->up[1] +
-                     f[k].force[2] * pl->up[2];
+    size_t loaded = 0;
+    for (size_t k = 0; k < ns; k++) {
+        double fz = 0.0;
+        for (size_t p = 0; p < np; p++) {
+            const gait_force_sample *f = &gait_trial_plate_const(t, p)[k];
+            if (isfinite(f->force[0]) && isfinite(f->force[1]) && isfinite(f->force[2]))
+                fz += f->force[0] * pl->up[0] + f->force[1] * pl->up[1] + f->force[2] * pl->up[2];
+        }
+        s += fz;
+        loaded += fz > 20.0;
     }
+    if ((double)loaded < 0.98 * (double)ns)
+        return NAN;
     double m = s / (double)ns / 9.81;
     return m > 20.0 && m < 250.0 ? m : NAN;
+}
+
+/* On a treadmill the feet do not progress in the lab: the double step is
+ * the belt's travel over the stride, L = v T, with v the backward speed of
+ * the stance ankle from 15 to 45 % of the stance (foot flat). */
+static double belt_length(const gait_dyn_motion *m, const gait_stride *st)
+{
+    int sd = st->side == GAIT_SIDE_LEFT ? 0 : 1;
+    size_t n = st->end_frame - st->start_frame;
+    double fo = isfinite(st->foot_off) ? st->foot_off : 0.6;
+    size_t fa = st->start_frame + (size_t)(0.15 * fo * (double)n);
+    size_t fb = st->start_frame + (size_t)(0.45 * fo * (double)n);
+    if (fb <= fa || fb >= m->n_frames)
+        return NAN;
+    const double *pa = &m->leg_xy[((fa * 2 + (size_t)sd) * GAIT_DYN_LEG_POINTS + GAIT_DYN_PT_ANKLE) * 2];
+    const double *pb = &m->leg_xy[((fb * 2 + (size_t)sd) * GAIT_DYN_LEG_POINTS + GAIT_DYN_PT_ANKLE) * 2];
+    double v = -(pb[0] - pa[0]) * m->rate_hz / (double)(fb - fa);
+    return v * (double)n / m->rate_hz;
 }
 
 static int run_session(session *s, const opts *o, gait_error *err)
@@ -123,6 +180,8 @@ static int run_session(session *s, const opts *o, gait_error *err)
     rc = gait_dyn_body_default(&s->body, 7, o->table, o->height, mass, err);
     if (rc)
         return rc;
+    for (size_t i = 0; i < o->n_over; i++)
+        s->body.leg[o->over[i].side][o->over[i].link] = o->over[i].seg;
     s->body.mass = mass > s->body.mass ? mass : s->body.mass;
     gait_dyn_options dop;
     gait_dyn_options_default(&dop);
@@ -135,11 +194,14 @@ static int run_session(session *s, const opts *o, gait_error *err)
         return rc;
     const gait_sagittal_frame *fr = gait_kin_result_frame(s->k);
     int treadmill = fr && fr->treadmill;
+    s->treadmill = treadmill;
     size_t ns = gait_kin_result_n_strides(s->k);
     s->n = 0;
     for (size_t i = 0; i < ns && s->n < MAX_STRIDES; i++) {
         const gait_stride *st = gait_kin_result_stride(s->k, i);
         double L = st->st.stride_length_m;
+        if (treadmill)
+            L = belt_length(&s->m, st);
         gait_error e2;
         if (!(L > 0.0)) {
             if (s->n_rejected++ == 0)
@@ -184,9 +246,12 @@ static void print_text(const session *s)
     printf("\n");
     for (size_t i = 0; i < s->n; i++) {
         const gait_dyn_stride_summary *ss = &s->s[i];
-        printf("stride %zu (%s) %.3f-%.3f s: T %.3f s, L %.3f m, K %.4g s/(N m), forces: %s\n",
+        printf("stride %zu (%s) %.3f-%.3f s: T %.3f s, L %.3f m%s, K %.4g s/(N m), forces: %s%s%s\n",
                i + 1, s->side[i] == GAIT_SIDE_LEFT ? "left" : "right", ss->t0, ss->t1, ss->T,
-               ss->L, ss->K, src_name(ss->source_mask));
+               ss->L, s->treadmill ? " (treadmill belt)" : "", ss->K, src_name(ss->source_mask),
+               (ss->flags & GAIT_DYN_STRIDE_PARTIAL_FORCE)
+                   ? " (partial: a foot down had no force; COM figures withheld when > 5 %)" : "",
+               (ss->flags & GAIT_DYN_STRIDE_NO_TRUNK) ? " (no trunk: hip power unknown)" : "");
         printf("  %-8s %9s %9s %8s %8s %9s %9s %10s\n", "joint", "peak+", "peak-", "W+ J",
                "W- J", "J2 Nms", "J3 s^2", "J4 Nms^2");
         for (int sd = 0; sd < 2; sd++)
@@ -220,7 +285,10 @@ static void print_json_session(FILE *f, const session *s)
                 i ? "," : "", s->side[i] == GAIT_SIDE_LEFT ? "left" : "right", ss->t0, ss->t1,
                 ss->T, ss->L);
         jnum(f, ss->K);
-        fprintf(f, ",\"forces\":\"%s\",\"joints\":{", src_name(ss->source_mask));
+        fprintf(f, ",\"forces\":\"%s\",\"partial_force\":%s,\"no_trunk\":%s,\"joints\":{",
+                src_name(ss->source_mask),
+                (ss->flags & GAIT_DYN_STRIDE_PARTIAL_FORCE) ? "true" : "false",
+                (ss->flags & GAIT_DYN_STRIDE_NO_TRUNK) ? "true" : "false");
         int first = 1;
         for (int sd = 0; sd < 2; sd++)
             for (int j = 0; j < GAIT_DYN_MAX_JOINTS; j++) {
@@ -237,7 +305,15 @@ static void print_json_session(FILE *f, const session *s)
                 jnum(f, js->work_pos);
                 fprintf(f, ",\"work_neg\":");
                 jnum(f, js->work_neg);
-                fprintf(f, ",\"J2\":");
+                fprintf(f, ",\"work_stance\":[");
+                jnum(f, js->work_pos_phase[0]);
+                fprintf(f, ",");
+                jnum(f, js->work_neg_phase[0]);
+                fprintf(f, "],\"work_swing\":[");
+                jnum(f, js->work_pos_phase[1]);
+                fprintf(f, ",");
+                jnum(f, js->work_neg_phase[1]);
+                fprintf(f, "],\"J2\":");
                 jnum(f, js->crit.J2);
                 fprintf(f, ",\"J3\":");
                 jnum(f, js->crit.J3);
@@ -306,7 +382,12 @@ static int exit_code(int rc)
 
 int gait_cmd_invdyn(int argc, char **argv)
 {
-    opts o = { NULL, NAN, 1.75, 6.0, 7, 0, 0, NULL };
+    opts o;
+    memset(&o, 0, sizeof o);
+    o.mass = NAN;
+    o.height = 1.75;
+    o.cutoff = 6.0;
+    o.links = 7;
     const char *file = NULL, *file2 = NULL;
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i];
@@ -336,6 +417,15 @@ int gait_cmd_invdyn(int argc, char **argv)
                 o.height = v;
             else
                 o.cutoff = v;
+        } else if (!strcmp(a, "--segment") && has) {
+            if (o.n_over >= MAX_OVERRIDES || parse_override(argv[++i], &o.over[o.n_over]) != 0) {
+                fprintf(stderr, "gait invdyn: --segment SIDE,LINK,MASS,COM,INERTIA (e.g. "
+                                "r,shank,2.1,0.30,0.015; side l|r, link thigh|shank|foot, COM "
+                                "from the proximal joint as a fraction of the length), at most %d\n",
+                        MAX_OVERRIDES);
+                return GAIT_EXIT_USAGE;
+            }
+            o.n_over++;
         } else if (!strcmp(a, "--table") && has) {
             const char *v = argv[++i];
             o.table = !strcmp(v, "deleva-male") ? 0 : !strcmp(v, "deleva-female") ? 1

@@ -40,7 +40,11 @@ typedef struct rec {
     int one_side;     /* 1: only `side` has a leg: the other is shifted */
     gait_side side;   /* the recorded side when one_side */
     double period;    /* stride time (for the shift) */
+    double stride;    /* stride length along x (for the shift), m */
     double belt;      /* treadmill: belt velocity along x (m/s, < 0), else 0 */
+    /* foot geometry for marker sets without a heel (ankle from the heel
+     * along and above the sole, sole length); 0 = not set */
+    double foot_a[2], foot_len;
 } rec;
 
 typedef struct step {
@@ -60,7 +64,8 @@ static void usage(FILE *f)
 {
     fprintf(f,
             "usage: gait sim compare FILE [--model 5|7] [--reference ballistic[:K]|recorded]\n"
-            "                             [--mass KG] [--plot OUT.png] [--json]\n"
+            "                             [--mass KG] [--contact F] [--no-limits] [--verbose]\n"
+            "                             [--plot OUT.png] [--json]\n"
             "\n"
             "Simulates every complete single-support step of a recorded trial (TRC,\n"
             "Winter's table A.1, C3D) with the MPC-driven 5- or 7-link model and compares\n"
@@ -68,12 +73,17 @@ static void usage(FILE *f)
             "RMS error in %% of the leg length and in %% of the recorded excursion.\n"
             "\n"
             "  --model 5|7        links of the model (default 7)\n"
-            "  --reference KIND   ballistic (default: closed-form path between the recorded\n"
-            "                     start and end poses, the paper's method), ballistic:K\n"
-            "                     (K closed-form pieces between K + 1 recorded poses equally\n"
-            "                     spaced over the step, 1..16) or recorded (track the\n"
-            "                     recorded angles: checks the model and the MPC only)\n"
+            "  --reference KIND   ballistic:K (default ballistic:4): K closed-form ballistic\n"
+            "                     pieces between K + 1 recorded poses equally spaced over\n"
+            "                     the step (1..16); ballistic = ballistic:1, the paper's\n"
+            "                     method (start and end poses only: the ballistic path\n"
+            "                     departs far from real swing); recorded: track the\n"
+            "                     recorded angles (checks the model and the MPC only)\n"
             "  --mass KG          body mass for the segment tables (default 70)\n"
+            "  --no-limits        no torque limits (defaults: human joint torque capacity)\n"
+            "  --verbose          one line per simulated step on stderr (poses, tracking)\n"
+            "  --contact F        7 links: the stance foot pivots at F of the heel->toe\n"
+            "                     line (default 0.75, the metatarsal heads)\n"
             "  --plot OUT.png     write OUT_knee_{swing,stance}_{x,y}.png: recording,\n"
             "                     5-link and 7-link simulations over time\n"
             "  --json             one JSON object: model, steps, knee_swing_x_pct_leg,\n"
@@ -113,23 +123,24 @@ static void hip_at(const rec *r, double t, double out[2])
 }
 
 /* Leg joint of side s at t; a missing leg of a one-sided recording is the
- * recorded leg half a cycle away, moved with the hip. */
+ * recorded leg half a cycle away, moved by half a stride along x (so that
+ * its stance foot rests on the ground as the recorded one does). */
 static void leg_at(const rec *r, int left_joint, gait_side s, double t, double out[2])
 {
     if (!r->one_side || s == r->side) {
         at(r, J(left_joint, s), t, out);
         return;
     }
-    double h = r->period / 2, ts = t - h, p[2], hp[2], hn[2];
-    at(r, J(left_joint, r->side), ts, p);
+    double h = r->period / 2, p[2];
+    at(r, J(left_joint, r->side), t - h, p);
+    double dx = 0.5 * r->stride;
     if (!isfinite(p[0])) {
-        ts = t + h;
-        at(r, J(left_joint, r->side), ts, p);
+        at(r, J(left_joint, r->side), t + h, p);
+        dx = -dx;
     }
-    hip_at(r, ts, hp);
-    hip_at(r, t, hn);
-    out[0] = p[0] - hp[0] + hn[0];
-    out[1] = p[1] - hp[1] + hn[1];
+    /* (on a treadmill everything here is in the belt frame, stride too) */
+    out[0] = p[0] + dx;
+    out[1] = p[1];
 }
 
 static void pose_points(const rec *r, gait_side stance, double t, double pts[GAIT_SIM_PT_COUNT][2])
@@ -137,9 +148,28 @@ static void pose_points(const rec *r, gait_side stance, double t, double pts[GAI
     static const int lj[4] = { GAIT_JOINT_KNEE_L, GAIT_JOINT_ANKLE_L, GAIT_JOINT_HEEL_L, GAIT_JOINT_TOE_L };
     hip_at(r, t, pts[GAIT_SIM_PT_HIP]);
     at(r, GAIT_JOINT_NECK, t, pts[GAIT_SIM_PT_TRUNK_TOP]);
+    if (!isfinite(pts[GAIT_SIM_PT_TRUNK_TOP][0])) {
+        /* lower-body marker sets: no trunk marker, the trunk is held upright
+         * (it is not compared) */
+        pts[GAIT_SIM_PT_TRUNK_TOP][0] = pts[GAIT_SIM_PT_HIP][0];
+        pts[GAIT_SIM_PT_TRUNK_TOP][1] = pts[GAIT_SIM_PT_HIP][1] + 0.5;
+    }
     for (int k = 0; k < 4; k++) {
         leg_at(r, lj[k], stance, t, pts[GAIT_SIM_PT_KNEE1 + 2 * k]);
         leg_at(r, lj[k], other(stance), t, pts[GAIT_SIM_PT_KNEE2 + 2 * k]);
+    }
+    for (int leg = 0; leg < 2 && r->foot_len > 0; leg++) {
+        /* no heel point: place it from the ankle->toe direction and the
+         * foot geometry (ankle->toe makes a fixed angle with the sole) */
+        double *he = pts[GAIT_SIM_PT_HEEL1 + leg];
+        const double *an = pts[GAIT_SIM_PT_ANKLE1 + leg], *to = pts[GAIT_SIM_PT_TOE1 + leg];
+        if (isfinite(he[0]) || !isfinite(an[0]) || !isfinite(to[0]))
+            continue;
+        double phi = atan2(to[1] - an[1], to[0] - an[0]);
+        double gam = phi - atan2(-r->foot_a[1], r->foot_len - r->foot_a[0]);
+        double c = cos(gam), s = sin(gam);
+        he[0] = an[0] - (c * r->foot_a[0] - s * r->foot_a[1]);
+        he[1] = an[1] - (s * r->foot_a[0] + c * r->foot_a[1]);
     }
 }
 
@@ -243,15 +273,16 @@ typedef struct figures {
 
 /* Simulate every step with one model variant; fill res[s].sim[vi]. */
 static int simulate(const rec *r, const step *steps, size_t ns, int variant, const gait_sim_body *body,
-                    int recorded_ref, int pieces, step_result *res, int vi, figures *fig,
-                    gait_error *err)
+                    int recorded_ref, int pieces, double contact, int limits, int verbose,
+                    step_result *res, int vi, figures *fig, gait_error *err)
 {
     gait_model *m = NULL;
-    int rc = gait_sim_model_create(&m, variant, body, 0.5, 1, err);
+    int rc = gait_sim_model_create(&m, variant, body, contact, 1, err);
     if (rc)
         return rc;
     gait_sim_options o;
     gait_sim_options_default(&o, m);
+    o.limits = limits;
     gait_sim *sim = NULL;
     rc = gait_sim_setup(&sim, m, &o, err);
     if (rc) {
@@ -310,6 +341,18 @@ static int simulate(const rec *r, const step *steps, size_t ns, int variant, con
         gait_sim_reference_free(ref);
         if (rc)
             break;
+        if (verbose) {
+            fprintf(stderr, "%d links: step %zu stance %s t %.3f..%.3f status %d tracking rms %.2f max %.2f deg; z0",
+                    variant, s, steps[s].stance == GAIT_SIDE_LEFT ? "left" : "right",
+                    steps[s].t0, steps[s].t1, (int)st.status, st.tracking_rms_deg,
+                    st.tracking_max_deg);
+            for (int i = 0; i < variant; i++)
+                fprintf(stderr, " %.2f", z0[i]);
+            fprintf(stderr, " zT");
+            for (int i = 0; i < variant; i++)
+                fprintf(stderr, " %.2f", zT[i]);
+            fprintf(stderr, "\n");
+        }
         if (st.status == GAIT_SIM_DIVERGED)
             continue;
         fig->steps_ok++;
@@ -426,14 +469,18 @@ static int write_plots(const char *out, const step_result *res, size_t ns, int h
 static int cmd_compare(int argc, char **argv)
 {
     const char *file = NULL, *plot = NULL;
-    int variant = 7, json = 0, recorded_ref = 0, pieces = 1;
-    double mass = 70.0;
+    int variant = 7, json = 0, recorded_ref = 0, pieces = 4, limits = 1, verbose = 0;
+    double mass = 70.0, contact = 0.75;
     for (int i = 1; i < argc; i++) {
         if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) {
             usage(stdout);
             return GAIT_EXIT_OK;
         } else if (!strcmp(argv[i], "--json")) {
             json = 1;
+        } else if (!strcmp(argv[i], "--no-limits")) {
+            limits = 0;
+        } else if (!strcmp(argv[i], "--verbose")) {
+            verbose = 1;
         } else if (!strcmp(argv[i], "--model") && i + 1 < argc) {
             variant = atoi(argv[++i]);
             if (variant != 5 && variant != 7) {
@@ -447,7 +494,9 @@ static int cmd_compare(int argc, char **argv)
             else if (!strncmp(argv[i], "ballistic:", 10) && atoi(argv[i] + 10) >= 1 &&
                      atoi(argv[i] + 10) <= 16)
                 pieces = atoi(argv[i] + 10);
-            else if (strcmp(argv[i], "ballistic")) {
+            else if (!strcmp(argv[i], "ballistic"))
+                pieces = 1;
+            else {
                 fprintf(stderr, "gait sim compare: --reference ballistic or recorded\n");
                 return GAIT_EXIT_USAGE;
             }
@@ -455,6 +504,12 @@ static int cmd_compare(int argc, char **argv)
             mass = atof(argv[++i]);
             if (!(mass > 10 && mass < 300)) {
                 fprintf(stderr, "gait sim compare: --mass in (10, 300) kg\n");
+                return GAIT_EXIT_USAGE;
+            }
+        } else if (!strcmp(argv[i], "--contact") && i + 1 < argc) {
+            contact = atof(argv[++i]);
+            if (!(contact >= 0 && contact <= 1)) {
+                fprintf(stderr, "gait sim compare: --contact in [0, 1]\n");
                 return GAIT_EXIT_USAGE;
             }
         } else if (!strcmp(argv[i], "--plot") && i + 1 < argc) {
@@ -517,14 +572,24 @@ static int cmd_compare(int argc, char **argv)
         double T = s->end_time_s - s->start_time_s;
         double oo = s->opp_foot_off, os = s->opp_foot_strike, fo = s->foot_off;
         if (r.one_side) {
+            double h0[2], h1[2];
             r.period = T;
+            hip_at(&r, s->start_time_s, h0);
+            hip_at(&r, s->end_time_s, h1);
+            r.stride = h1[0] - h0[0];
             oo = fo - 0.5;
             os = 0.5;
         }
-        if (isfinite(oo) && isfinite(os) && os > oo)
-            steps[ns++] = (step){ s->start_time_s + oo * T, s->start_time_s + os * T, s->side };
-        if (isfinite(fo) && fo < 1)
-            steps[ns++] = (step){ s->start_time_s + fo * T, s->end_time_s, other(s->side) };
+        step cand[2] = { { s->start_time_s + oo * T, s->start_time_s + os * T, s->side },
+                         { s->start_time_s + fo * T, s->end_time_s, other(s->side) } };
+        int valid[2] = { isfinite(oo) && isfinite(os) && os > oo, isfinite(fo) && fo < 1 };
+        for (int c = 0; c < 2; c++) {
+            int dup = 0;
+            for (size_t k = 0; k < ns; k++)
+                dup |= steps[k].stance == cand[c].stance && fabs(steps[k].t0 - cand[c].t0) < 0.05;
+            if (valid[c] && !dup)
+                steps[ns++] = cand[c];
+        }
     }
     if (ns == 0 && r.one_side) {
         /* the kinematics found no complete stride: strikes by the
@@ -539,8 +604,11 @@ static int cmd_compare(int argc, char **argv)
                 to = ev->time_s;
         }
         if (nh >= 2 && isfinite(to)) {
-            double T = hs[1] - hs[0], fo = (to - hs[0]) / T;
+            double T = hs[1] - hs[0], fo = (to - hs[0]) / T, h0[2], h1[2];
             r.period = T;
+            hip_at(&r, hs[0], h0);
+            hip_at(&r, hs[1], h1);
+            r.stride = h1[0] - h0[0];
             steps[ns++] = (step){ hs[0] + (fo - 0.5) * T, hs[0] + 0.5 * T, r.side };
             steps[ns++] = (step){ to, hs[1], other(r.side) };
         }
@@ -574,6 +642,9 @@ static int cmd_compare(int argc, char **argv)
         fprintf(stderr, "gait sim compare: %s: cannot measure the segment lengths\n", file);
         goto done;
     }
+    r.foot_len = body.foot_m;
+    r.foot_a[0] = body.ankle_in_foot[0];
+    r.foot_a[1] = body.ankle_in_foot[1];
     res = calloc(ns, sizeof *res);
     if (!res)
         goto done;
@@ -582,7 +653,8 @@ static int cmd_compare(int argc, char **argv)
         int v = vi == 0 ? 5 : 7;
         if (v != variant && !plot)
             continue;
-        if (simulate(&r, steps, ns, v, &body, recorded_ref, pieces, res, vi, &fig[vi], &err)) {
+        if (simulate(&r, steps, ns, v, &body, recorded_ref, pieces, contact, limits, verbose, res, vi,
+                     &fig[vi], &err)) {
             fprintf(stderr, "gait sim compare: %s: %d links: %s\n", file, v, err.msg);
             if (v == variant)
                 goto done;

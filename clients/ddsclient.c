@@ -417,6 +417,118 @@ void gc_rpc_close(gc_rpc *r)
     memset(r, 0, sizeof *r);
 }
 
+/* ------------------------------------------------------------ status, results */
+
+int gc_get_status(gc_ctx *c, gait_v1_DaemonStatus *out, double timeout_s)
+{
+    dds_entity_t t = gc_topic(c, &gait_v1_DaemonStatus_desc,
+                              gait_proto_topic_name(GAIT_TOPIC_DAEMON_STATUS));
+    if (t < 0)
+        return -1;
+    dds_entity_t rd = gc_reader(c, t, GC_QOS_STATUS);
+    if (rd < 0)
+        return -1;
+    dds_entity_t ws = dds_create_waitset(c->pp);
+    dds_entity_t cond = dds_create_readcondition(rd, DDS_ANY_STATE);
+    dds_waitset_attach(ws, cond, 0);
+    double t_end = gc_now() + timeout_s;
+    int got = -1;
+    memset(out, 0, sizeof *out);
+    while (got < 0 && gc_now() < t_end) {
+        dds_waitset_wait(ws, NULL, 0, DDS_MSECS(100));
+        void *ptrs[1] = { out };
+        dds_sample_info_t info;
+        while (dds_take(rd, ptrs, &info, 1, 1) > 0)
+            if (info.valid_data)
+                got = 0;
+    }
+    dds_delete(ws);
+    dds_delete(rd);
+    return got;
+}
+
+static void print_candidates_json(FILE *f, const dds_sequence_gait_v1_Candidate *c)
+{
+    fputs("[", f);
+    for (uint32_t i = 0; i < c->_length; i++) {
+        fprintf(f, "%s{\"subject\":", i ? "," : "");
+        gc_json_str(f, c->_buffer[i].subject_id);
+        fprintf(f, ",\"score\":%.4f,\"distance\":%.4f}", (double)c->_buffer[i].score,
+                (double)c->_buffer[i].distance);
+    }
+    fputs("]", f);
+}
+
+/* "name":value, with null for NaN */
+static void json_num(FILE *f, const char *name, double v)
+{
+    if (isfinite(v))
+        fprintf(f, "\"%s\":%.4g,", name, v);
+    else
+        fprintf(f, "\"%s\":null,", name);
+}
+
+int gc_worst_deviation(const gait_v1_IdentifyResult *r)
+{
+    int worst = -1;
+    for (uint32_t i = 0; i < r->deviations._length; i++)
+        if (isfinite(r->deviations._buffer[i].z) &&
+            (worst < 0 || r->deviations._buffer[i].z > r->deviations._buffer[worst].z))
+            worst = (int)i;
+    return worst;
+}
+
+void gc_print_result(FILE *f, const gait_v1_IdentifyResult *r, int json)
+{
+    const gait_v1_Candidate *best = r->candidates._length ? &r->candidates._buffer[0] : NULL;
+    int worst = gc_worst_deviation(r);
+    if (json) {
+        fprintf(f, "{\"stream\":");
+        gc_json_str(f, r->stream_id);
+        fprintf(f,
+                ",\"stride\":%u,\"revision\":%u,\"refined\":%s,\"final\":%s,\"side\":\"%s\","
+                "\"decision\":\"%s\",\"reason\":\"%s\",\"subject\":",
+                r->stride_index, r->revision, r->refined ? "true" : "false",
+                r->final ? "true" : "false", gc_side_name(r->side), gc_decision_name(r->decision),
+                gc_reason_name(r->reason));
+        gc_json_str(f, r->decision == gait_v1_DECISION_MATCH && best ? best->subject_id : "");
+        fputc(',', f);
+        json_num(f, "score", best ? (double)best->score : NAN);
+        json_num(f, "threshold", (double)r->threshold);
+        json_num(f, "latency_ms", (double)r->latency_ms);
+        json_num(f, "quality", (double)r->stride_quality);
+        json_num(f, "gps_deg", (double)r->gps_overall_deg);
+        json_num(f, "gdi", (double)r->gdi);
+        fprintf(f, "\"candidates\":");
+        print_candidates_json(f, &r->candidates);
+        fprintf(f, ",\"deviations\":[");
+        for (uint32_t i = 0; i < r->deviations._length; i++) {
+            const gait_v1_Deviation *d = &r->deviations._buffer[i];
+            fprintf(f, "%s{\"channel\":\"%s\",\"side\":\"%s\",", i ? "," : "",
+                    gc_channel_name(d->channel), gc_side_name(d->side));
+            json_num(f, "gps_deg", (double)d->gps_deg);
+            fprintf(f, "\"z\":");
+            if (isfinite(d->z))
+                fprintf(f, "%.3f}", (double)d->z);
+            else
+                fprintf(f, "null}");
+        }
+        fprintf(f, "]}\n");
+    } else {
+        char dev[64] = "-";
+        if (worst >= 0)
+            snprintf(dev, sizeof dev, "%s/%s z=%.1f",
+                     gc_channel_name(r->deviations._buffer[worst].channel),
+                     gc_side_name(r->deviations._buffer[worst].side),
+                     (double)r->deviations._buffer[worst].z);
+        fprintf(f, "%-20s stride %3u r%u%s %-5s %-9s %-20s score %.3f GPS %5.1f GDI %5.1f (%s) %.1f ms\n",
+                r->stream_id, r->stride_index, r->revision, r->final ? "F" : " ",
+                gc_side_name(r->side), gc_decision_name(r->decision),
+                best ? best->subject_id : "-", best ? (double)best->score : 0.0,
+                (double)r->gps_overall_deg, (double)r->gdi, dev, (double)r->latency_ms);
+    }
+}
+
 /* ------------------------------------------------------------ names */
 
 const char *gc_reason_name(int r)

@@ -194,6 +194,7 @@ int gr_run(gc_ctx *ctx, gr_stream *streams, size_t n, const gr_opts *o, gr_ready
             memset(&si, 0, sizeof si);
             snprintf(si.stream_id, sizeof si.stream_id, "%s", streams[k].id);
             dds_dispose(wi, &si);
+            dds_unregister_instance(wi, &si);
         }
         dds_wait_for_acks(wi, DDS_SECS(2));
     }

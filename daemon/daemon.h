@@ -112,6 +112,14 @@ typedef struct gd_daemon {
     size_t reply_head, reply_count;
 
     gd_ratelimit rl_frame, rl_stream, rl_request, rl_worker;
+
+    /* the trainer thread: retrains the matching space after a gallery
+     * change, coalescing changes that arrive while it trains */
+    pthread_mutex_t train_lock;
+    pthread_cond_t train_cv;
+    uint64_t train_wanted, train_done;
+    int train_stop, train_busy, train_started;
+    pthread_t train_thread;
 } gd_daemon;
 
 /* streams.c */
@@ -147,7 +155,15 @@ void gd_enroll_commit(gd_daemon *d, const char *client_id, uint64_t request_id,
 void gd_reply_write(gd_daemon *d, gait_proto_topic t, const void *sample, const char *client_id,
                     uint64_t request_id);
 void gd_replies_fini(gd_daemon *d);
-/* Rebuild the engine from the store (worker); logs a failure once. */
+/* Rebuild the engine from the store now (start-up); logs a failure once. */
 void gd_engine_refresh(gd_daemon *d);
+/* The trainer thread: start; ask for a retrain (returns its ticket); wait
+ * until the retrain of a ticket is done (0, or GAIT_ESTATE on timeout);
+ * stop (0, or GAIT_ESTATE when a training still runs at deadline_ns). */
+int gd_trainer_start(gd_daemon *d);
+uint64_t gd_trainer_request(gd_daemon *d);
+int gd_trainer_wait(gd_daemon *d, uint64_t ticket, int64_t timeout_ns);
+uint64_t gd_trainer_wanted(gd_daemon *d);
+int gd_trainer_stop(gd_daemon *d, int64_t deadline_ns);
 
 #endif

@@ -6,6 +6,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 #include "gait/deviation.h"
 #include "gait/error.h"
@@ -222,7 +223,10 @@ int gd_engine_rebuild(gd_engine *e, gd_store *s, gd_store_lock_fn lock, void *lo
                     if (lock)
                         lock(lock_arg, 1);
                     char m2[256];
-                    gd_store_save_model(s, buf, len, (uint32_t) l.n_ids, (uint32_t) l.n, 0, m2,
+                    struct timespec now;
+                    clock_gettime(CLOCK_REALTIME, &now);
+                    gd_store_save_model(s, buf, len, (uint32_t) l.n_ids, (uint32_t) l.n,
+                                        (int64_t) now.tv_sec * 1000000000 + now.tv_nsec, m2,
                                         sizeof m2);
                     if (lock)
                         lock(lock_arg, 0);
@@ -255,6 +259,61 @@ int gd_engine_rebuild(gd_engine *e, gd_store *s, gd_store_lock_fn lock, void *lo
     free(l.raw);
     free(l.label);
     return 0;
+}
+
+int gd_engine_load(gd_engine *e, gd_store *s, char *msg, size_t cap)
+{
+    loaded l;
+    memset(&l, 0, sizeof l);
+    uint32_t ms = 0, mt = 0;
+    void *blob = NULL;
+    size_t blen = 0;
+    int rc = gd_store_each_template(s, load_cb, &l, msg, cap);
+    if (!rc && gd_store_model_counts(s, &ms, &mt, msg, cap) == 0 &&
+        gd_store_load_model(s, &blob, &blen, msg, cap) == 0) {
+        gait_idmodel *model = NULL;
+        gait_gallery *gallery = NULL;
+        gait_error err;
+        gait_error_clear(&err);
+        float *t = NULL;
+        rc = gait_idmodel_load(blob, blen, &model, &err);
+        if (!rc)
+            rc = gait_gallery_create(gait_idmodel_stride(model), &gallery, &err);
+        if (!rc && !(t = calloc(gait_idmodel_stride(model), sizeof *t)))
+            rc = GAIT_ENOMEM;
+        for (size_t i = 0; !rc && i < l.n; i++) {
+            rc = gait_idmodel_project(model, l.raw + i * GAIT_SIG_DIM, t, NULL, &err);
+            if (!rc)
+                rc = gait_gallery_add(gallery, l.label[i], t, &err);
+        }
+        free(t);
+        free(blob);
+        if (!rc && l.n_ids >= 2) {
+            pthread_rwlock_wrlock(&e->lock);
+            drop_space(e);
+            e->model = model;
+            e->gallery = gallery;
+            e->slot_ids = l.ids;
+            e->slot_rowid = l.rowids;
+            e->n_slots = l.n_ids;
+            e->n_subjects = (uint32_t) l.n_ids;
+            e->n_templates = (uint32_t) l.n;
+            atomic_fetch_add(&e->generation, 1);
+            pthread_rwlock_unlock(&e->lock);
+            free(l.raw);
+            free(l.label);
+            return (ms == l.n_ids && mt == l.n) ? 0 : GAIT_ENODATA;
+        }
+        if (rc)
+            snprintf(msg, cap, "saved model: %s", err.msg);
+        gait_idmodel_free(model);
+        gait_gallery_free(gallery);
+    }
+    free(l.raw);
+    free(l.label);
+    free(l.ids);
+    free(l.rowids);
+    return rc ? rc : GAIT_ENODATA;
 }
 
 uint64_t gd_engine_generation(gd_engine *e)

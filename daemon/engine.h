@@ -55,6 +55,11 @@ void gd_engine_free(gd_engine *e);
 typedef int (*gd_store_lock_fn)(void *arg, int lock);
 int gd_engine_rebuild(gd_engine *e, gd_store *s, gd_store_lock_fn lock, void *lock_arg,
                       char *msg, size_t cap);
+/* Start-up without training: the saved model with the stored templates
+ * projected. 0 when the saved model covers exactly the stored templates;
+ * GAIT_ENODATA when there is none or it is stale (the caller then retrains,
+ * in the background). */
+int gd_engine_load(gd_engine *e, gd_store *s, char *msg, size_t cap);
 uint64_t gd_engine_generation(gd_engine *e);
 void gd_engine_size(gd_engine *e, uint32_t *subjects, uint32_t *templates, int *trained);
 
@@ -84,8 +89,8 @@ void gd_template_encode(const double *raw, unsigned char *out);
 int gd_template_decode(const void *data, size_t len, double *raw);
 
 /* Wire stride -> gait_stride (curves, events, spatiotemporal, no raw
- * positions); segment lengths go to in_lengths (7 floats: trunk, thigh
- * L/R, shank L/R, foot L/R). Then the raw signature. */
+ * positions); gd_signature_from_wire adds the wire's segment lengths and
+ * builds the raw signature. */
 int gd_stride_from_wire(const gait_v1_StrideRecord *w, gait_stride *s);
 int gd_signature_from_wire(const gait_v1_StrideRecord *w, double height_m, double *raw,
                            char *msg, size_t cap);

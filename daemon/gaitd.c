@@ -470,6 +470,8 @@ int main(int argc, char **argv)
     atomic_init(&d->requests_queued, 0);
     pthread_mutex_init(&d->store_lock, NULL);
     pthread_mutex_init(&d->reply_lock, NULL);
+    pthread_mutex_init(&d->train_lock, NULL);
+    pthread_cond_init(&d->train_cv, NULL);
     gd_ratelimit_init(&d->rl_frame, (unsigned) d->cfg.log_burst, d->cfg.log_interval_ms);
     gd_ratelimit_init(&d->rl_stream, (unsigned) d->cfg.log_burst, d->cfg.log_interval_ms);
     gd_ratelimit_init(&d->rl_request, (unsigned) d->cfg.log_burst, d->cfg.log_interval_ms);
@@ -515,7 +517,25 @@ int main(int argc, char **argv)
         gd_log(GD_LOG_ERR, "%s", msg);
         goto cleanup;
     }
-    gd_engine_refresh(d);
+    /* Ready without training: the saved model, retrained in the background
+     * when it does not cover the stored templates (after a crash). */
+    {
+        int lrc = gd_engine_load(d->engine, d->store, msg, sizeof msg);
+        uint32_t ns = 0, nt = 0;
+        gd_engine_size(d->engine, &ns, &nt, NULL);
+        if (gd_trainer_start(d)) {
+            gd_log(GD_LOG_ERR, "cannot start the trainer thread");
+            goto cleanup;
+        }
+        if (lrc == 0) {
+            gd_log(GD_LOG_INFO, "gallery: %u subjects, %u templates, saved model loaded", ns, nt);
+        } else {
+            if (lrc != GAIT_ENODATA)
+                gd_log(GD_LOG_WARNING, "%s", msg);
+            gd_log(GD_LOG_INFO, "gallery: saved model missing or stale: retraining in the background");
+            gd_trainer_request(d);
+        }
+    }
     d->replies = calloc((size_t) d->cfg.reply_cache, sizeof *d->replies);
     if (!d->replies || gd_streams_init(d)) {
         gd_log(GD_LOG_ERR, "out of memory");
@@ -597,15 +617,25 @@ cleanup:
                 dds_delete(d->reader[t]);
                 d->reader[t] = 0;
             }
-        int joined = 1;
+        int joined = 1, pool_joined = 1;
+        /* release identify requests waiting for a retrain */
+        pthread_mutex_lock(&d->train_lock);
+        d->train_stop = 1;
+        pthread_cond_broadcast(&d->train_cv);
+        pthread_mutex_unlock(&d->train_lock);
         if (d->pool) {
             if (d->streams)
                 gd_streams_shutdown(d);
             if (gd_pool_stop(d->pool, deadline)) {
-                joined = 0;
+                joined = pool_joined = 0;
                 gd_log(GD_LOG_WARNING, "work still running after %ld ms: dropped",
                        d->cfg.shutdown_timeout_ms);
             }
+        }
+        if (gd_trainer_stop(d, deadline)) {
+            joined = 0;
+            gd_log(GD_LOG_WARNING, "retraining still running after %ld ms: dropped",
+                   d->cfg.shutdown_timeout_ms);
         }
         if (d->store) {
             if (joined) {
@@ -636,9 +666,13 @@ cleanup:
             close(sig.sfd);
         if (sig.efd >= 0)
             close(sig.efd);
+        /* the trainer never touches DDS: with the workers joined the
+         * participant can leave the domain cleanly */
+        if (pool_joined && d->pp > 0) {
+            dds_delete(d->pp);
+            d->pp = 0;
+        }
         if (joined) {
-            if (d->pp > 0)
-                dds_delete(d->pp);
             gd_streams_fini(d);
             gd_pool_free(d->pool);
             gd_engine_free(d->engine);

@@ -111,6 +111,107 @@ void gd_engine_refresh(gd_daemon *d)
                (double) (gd_now_mono_ns() - t0) * 1e-6);
 }
 
+/* ------------------------------------------------------------ trainer */
+
+static void abs_deadline(struct timespec *ts, int64_t rel_ns)
+{
+    clock_gettime(CLOCK_REALTIME, ts);
+    int64_t ns = ts->tv_nsec + rel_ns;
+    ts->tv_sec += ns / 1000000000;
+    ts->tv_nsec = ns % 1000000000;
+}
+
+static void *trainer(void *arg)
+{
+    gd_daemon *d = arg;
+    pthread_mutex_lock(&d->train_lock);
+    for (;;) {
+        while (!d->train_stop && d->train_done >= d->train_wanted)
+            pthread_cond_wait(&d->train_cv, &d->train_lock);
+        if (d->train_stop)
+            break;
+        uint64_t w = d->train_wanted;
+        d->train_busy = 1;
+        pthread_mutex_unlock(&d->train_lock);
+        gd_engine_refresh(d);
+        pthread_mutex_lock(&d->train_lock);
+        d->train_done = w;
+        d->train_busy = 0;
+        pthread_cond_broadcast(&d->train_cv);
+    }
+    d->train_busy = 0;
+    pthread_cond_broadcast(&d->train_cv);
+    pthread_mutex_unlock(&d->train_lock);
+    return NULL;
+}
+
+int gd_trainer_start(gd_daemon *d)
+{
+    if (pthread_create(&d->train_thread, NULL, trainer, d))
+        return GAIT_ENOMEM;
+    d->train_started = 1;
+    return 0;
+}
+
+uint64_t gd_trainer_request(gd_daemon *d)
+{
+    pthread_mutex_lock(&d->train_lock);
+    uint64_t t = ++d->train_wanted;
+    pthread_cond_broadcast(&d->train_cv);
+    pthread_mutex_unlock(&d->train_lock);
+    return t;
+}
+
+uint64_t gd_trainer_wanted(gd_daemon *d)
+{
+    pthread_mutex_lock(&d->train_lock);
+    uint64_t t = d->train_wanted;
+    pthread_mutex_unlock(&d->train_lock);
+    return t;
+}
+
+int gd_trainer_wait(gd_daemon *d, uint64_t ticket, int64_t timeout_ns)
+{
+    struct timespec ts;
+    abs_deadline(&ts, timeout_ns);
+    int rc = 0;
+    pthread_mutex_lock(&d->train_lock);
+    while (d->train_done < ticket && !d->train_stop && d->train_started)
+        if (pthread_cond_timedwait(&d->train_cv, &d->train_lock, &ts)) {
+            rc = GAIT_ESTATE;
+            break;
+        }
+    pthread_mutex_unlock(&d->train_lock);
+    return rc;
+}
+
+int gd_trainer_stop(gd_daemon *d, int64_t deadline_ns)
+{
+    if (!d->train_started)
+        return 0;
+    pthread_mutex_lock(&d->train_lock);
+    d->train_stop = 1;
+    pthread_cond_broadcast(&d->train_cv);
+    int rc = 0;
+    while (d->train_busy) {
+        int64_t left = deadline_ns - gd_now_mono_ns();
+        if (left <= 0) {
+            rc = GAIT_ESTATE;
+            break;
+        }
+        struct timespec ts;
+        abs_deadline(&ts, left < 100000000 ? left : 100000000);
+        pthread_cond_timedwait(&d->train_cv, &d->train_lock, &ts);
+    }
+    pthread_mutex_unlock(&d->train_lock);
+    if (rc == 0)
+        pthread_join(d->train_thread, NULL);
+    else
+        pthread_detach(d->train_thread);
+    d->train_started = 0;
+    return rc;
+}
+
 /* ------------------------------------------------------------ enrollment */
 
 void gd_enroll_commit(gd_daemon *d, const char *client_id, uint64_t request_id,
@@ -169,7 +270,9 @@ void gd_enroll_commit(gd_daemon *d, const char *client_id, uint64_t request_id,
     gd_log(GD_LOG_INFO, "enrolled %s: %u templates added (%u refused), %u stored (client %s, "
                         "request %llu)", subject_id, n, n_rejected, stored, client_id,
            (unsigned long long) request_id);
-    gd_engine_refresh(d);
+    /* acknowledged after COMMIT; the matching space is retrained in the
+     * background (identify requests wait for it, see identify_task) */
+    gd_trainer_request(d);
     rep->status = gait_v1_STATUS_OK;
     rep->templates_stored = stored;
     snprintf(rep->reason, sizeof rep->reason, "committed");
@@ -338,6 +441,12 @@ static void identify_task(void *arg)
         identify_reply_simple(d, rq, gait_v1_STATUS_INTERNAL, "out of memory");
         goto out;
     }
+    /* match against every enrollment committed before this request:
+     * wait (bounded) for the retraining they asked for */
+    if (gd_trainer_wait(d, gd_trainer_wanted(d), 20000000000LL))
+        gd_log_limited(&d->rl_request, GD_LOG_WARNING,
+                       "identify %s/%llu: the matching space is still being retrained; "
+                       "using the previous one", rq->client_id, (unsigned long long) rq->request_id);
     for (uint32_t i = 0; i < n; i++) {
         const gait_v1_StrideRecord *s = &rq->strides._buffer[i];
         memset(&per[i], 0, sizeof per[i]);
@@ -512,10 +621,7 @@ static void gallery_task(void *arg)
         gd_log(GD_LOG_INFO, "deleted subject %s: %u templates (client %s, request %llu)",
                rq->subject_id, rep.deleted_templates, rq->client_id,
                (unsigned long long) rq->request_id);
-        gd_engine_refresh(d);
-        pthread_mutex_lock(&d->store_lock);
-        gd_store_count(d->store, &n_subj, NULL, msg, sizeof msg);
-        pthread_mutex_unlock(&d->store_lock);
+        gd_trainer_request(d);
     }
     rep.total = n_subj;
     if (!rc) {

@@ -670,6 +670,26 @@ int gd_store_load_model(gd_store *s, void **data, size_t *len, char *msg, size_t
     return rc;
 }
 
+int gd_store_model_counts(gd_store *s, uint32_t *n_subjects, uint32_t *n_templates, char *msg,
+                          size_t cap)
+{
+    sqlite3_stmt *st;
+    if (prep(s, &st, "SELECT n_subjects, n_templates FROM normalisation WHERE id = 1", msg, cap))
+        return GAIT_EIO;
+    int r = sqlite3_step(st), rc = 0;
+    if (r == SQLITE_ROW) {
+        *n_subjects = (uint32_t) sqlite3_column_int64(st, 0);
+        *n_templates = (uint32_t) sqlite3_column_int64(st, 1);
+    } else if (r == SQLITE_DONE) {
+        rc = GAIT_ENOTFOUND;
+        snprintf(msg, cap, "no trained model");
+    } else {
+        rc = fail(s->db, GAIT_EIO, msg, cap, "model counts");
+    }
+    sqlite3_finalize(st);
+    return rc;
+}
+
 int gd_store_clear_model(gd_store *s, char *msg, size_t cap)
 {
     return exec(s, "DELETE FROM normalisation", msg, cap);

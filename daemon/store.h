@@ -108,6 +108,9 @@ int gd_store_save_model(gd_store *s, const void *data, size_t len, uint32_t n_su
 /* *data malloc'ed (caller frees); GAIT_ENOTFOUND when none. */
 int gd_store_load_model(gd_store *s, void **data, size_t *len, char *msg, size_t cap);
 int gd_store_clear_model(gd_store *s, char *msg, size_t cap);
+/* Subjects and templates the saved model was trained on; GAIT_ENOTFOUND. */
+int gd_store_model_counts(gd_store *s, uint32_t *n_subjects, uint32_t *n_templates, char *msg,
+                          size_t cap);
 
 /* Audit record of an operation ("identify", ...); never template bytes. */
 int gd_store_audit(gd_store *s, const char *op, const char *subject_id, const char *client_id,

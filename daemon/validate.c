@@ -73,8 +73,15 @@ gait_v1_Reason gd_frame_check_run(gd_frame_check *c, const gait_v1_Frame *f, int
     }
     if (c->last_arrival_ns == INT64_MIN || arrival_ns > c->last_arrival_ns)
         c->last_arrival_ns = arrival_ns;
-    if (c->tokens < 1.0)
+    if (c->tokens < 1.0) {
+        /* dropped by us, not missing: the sequence moves on so that the
+         * next accepted frame does not count these as a gap */
+        if (c->have_last && f->seq > c->last_seq && f->capture_time_ns > c->last_time_ns) {
+            c->last_seq = f->seq;
+            c->last_time_ns = f->capture_time_ns;
+        }
         return gait_v1_REASON_RATE;
+    }
     c->tokens -= 1.0;
 
     if (!gait_proto_id_valid(f->stream_id))

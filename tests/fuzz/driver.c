@@ -2,7 +2,7 @@
  * runs the target on every corpus file, then on deterministic mutations of
  * them (truncations, byte flips, interesting bytes, mostly in the first 4
  * KiB where headers and parameters live) until MUTATIONS runs or BUDGET_S
- * seconds, whichever comes first. A crash or a sanitizer report fails the
+ * seconds, whichever comes first; smaller inputs are picked more often. A crash or a sanitizer report fails the
  * test; the target's return value is not an error. */
 #include <dirent.h>
 #include <stdio.h>
@@ -13,8 +13,8 @@
 
 #include "fuzz.h"
 
-#define MUTATIONS 6000
-#define BUDGET_S 4.0
+#define MUTATIONS 20000
+#define BUDGET_S 3.0
 #define MAX_FILES 64
 #define MAX_BYTES (4u << 20)
 
@@ -120,9 +120,19 @@ int main(void)
             maxn = inputs[i].n;
     unsigned char *m = malloc(maxn + 1);
     static const unsigned char interesting[] = { 0x00, 0xff, 0x7f, 0x80, 0x01, 0xfe, 0x50, 0x54, 0x55, 0x56 };
+    /* Small inputs run faster and still reach every code path: pick inputs
+     * with weight 1 / (1 + size / 16 KiB) so that the budget buys more runs;
+     * inputs over 256 KiB were replayed once above and are not mutated. */
+    double wsum = 0, w[MAX_FILES + 1];
+    for (size_t i = 0; i < n_inputs; i++)
+        wsum += (w[i] = inputs[i].n > (256u << 10) ? 0.0 : 1.0 / (1.0 + (double)inputs[i].n / 16384.0));
     long runs = 0;
     for (; runs < MUTATIONS && now() - t0 < BUDGET_S; runs++) {
-        const input *in = &inputs[(size_t)runs % n_inputs];
+        double r = (double)(next() >> 11) / 9007199254740992.0 * wsum;
+        size_t pick = 0;
+        while (pick + 1 < n_inputs && (r >= w[pick] || w[pick] == 0.0))
+            r -= w[pick++];
+        const input *in = &inputs[pick];
         if (in->n == 0)
             continue;
         memcpy(m, in->p, in->n);

@@ -1,5 +1,6 @@
 /* Fuzz target: C3D reader (header, parameters, data, plates, events), the
- * parameter accessors, and the writer on whatever the reader accepted. */
+ * parameter accessors, and the writer on whatever the reader accepted
+ * (inputs up to 128 KiB: the round trip doubles the cost of a run). */
 #include <stdlib.h>
 
 #include "fuzz.h"
@@ -29,7 +30,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         gait_c3d_free(c);
     }
     gait_trial *t = NULL;
-    if (gait_c3d_read_mem(data, size, "fuzz.c3d", &t, &e) == 0) {
+    if (gait_c3d_read_mem(data, size, "fuzz.c3d", &t, &e) == 0 && size <= (128u << 10)) {
         unsigned char *buf = NULL;
         size_t len = 0;
         if (gait_c3d_write_mem(t, &buf, &len, &e) == 0) {
@@ -38,7 +39,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
                 gait_trial_free(r);
             free(buf);
         }
-        gait_trial_free(t);
     }
+    gait_trial_free(t);
     return 0;
 }

@@ -212,15 +212,7 @@ int main(int argc, char **argv)
             it_sleep(due - now);
     }
     dds_wait_for_acks(p.wf, DDS_SECS(5));
-    /* Dispose the good stream: gaitd flushes what it buffered. */
-    {
-        gait_v1_StreamInfo si;
-        memset(&si, 0, sizeof si);
-        snprintf(si.stream_id, sizeof si.stream_id, "good/0");
-        dds_dispose(p.wi, &si);
-        dds_wait_for_acks(p.wi, DDS_SECS(2));
-    }
-    it_sleep(2.0);
+    it_sleep(1.5);
     if (!it_daemon_alive(&d))
         it_fail("gaitd died under malformed input");
 
@@ -233,8 +225,9 @@ int main(int argc, char **argv)
         { gait_v1_REASON_JOINT_COUNT, (unsigned long long)n_bad, "wrong joint count" },
         { gait_v1_REASON_JOINT_ID, (unsigned long long)n_bad, "repeated joint id" },
         { gait_v1_REASON_OUT_OF_RANGE, (unsigned long long)n_bad, "out of range" },
-        { gait_v1_REASON_TIME_BACKWARDS, (unsigned long long)n_bad, "backwards timestamps" },
-        { gait_v1_REASON_SEQ_REPEATED, (unsigned long long)n_bad, "repeated seq" },
+        /* every other frame of 2 n_bad; the first one is the stream's first */
+        { gait_v1_REASON_TIME_BACKWARDS, (unsigned long long)n_bad - 1, "backwards timestamps" },
+        { gait_v1_REASON_SEQ_REPEATED, (unsigned long long)n_bad - 1, "repeated seq" },
         { gait_v1_REASON_SEQ_GAP, (unsigned long long)n_bad, "seq gaps" },
         { gait_v1_REASON_UNKNOWN_STREAM, (unsigned long long)n_bad, "unknown stream" },
         { gait_v1_REASON_BAD_ID, 1, "invalid id" },
@@ -267,11 +260,25 @@ int main(int argc, char **argv)
     if (found && (good_frames != n_good || good_dropped))
         it_fail("the good stream lost frames (%llu of %zu accepted, %llu dropped)", good_frames,
                 n_good, good_dropped);
-    if (st.strides == 0)
+    if (found && good_strides == 0)
         it_fail("no stride was detected on the good stream");
     dds_sample_free(&st, &gait_v1_DaemonStatus_desc, DDS_FREE_CONTENTS);
     if (bad)
         it_fail("%d malformed-input counters missing", bad);
+    if (!found)
+        it_fail("good/0 is not in DaemonStatus.stream_status");
+    /* Dispose the good stream: gaitd flushes what it buffered. */
+    {
+        gait_v1_StreamInfo si;
+        memset(&si, 0, sizeof si);
+        snprintf(si.stream_id, sizeof si.stream_id, "good/0");
+        dds_dispose(p.wi, &si);
+        dds_wait_for_acks(p.wi, DDS_SECS(2));
+    }
+    it_sleep(0.5);
+    if (!it_daemon_alive(&d))
+        it_fail("gaitd died after the good stream ended");
+
 
     double el;
     int ds = it_daemon_stop(&d, SIGTERM, 10, &el);

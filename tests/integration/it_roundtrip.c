@@ -96,7 +96,7 @@ int main(int argc, char **argv)
     if (count_lines(out) != N_SUBJ)
         it_fail("list: %d subjects, expected %d:\n%s", count_lines(out), N_SUBJ, out);
     for (int k = 0; k < N_SUBJ; k++) {
-        char want[80];
+        char want[256];
         snprintf(want, sizeof want, "\"subject\":\"%s\"", ids[k]);
         if (!strstr(out, want))
             it_fail("list lacks %s", ids[k]);
@@ -105,21 +105,29 @@ int main(int argc, char **argv)
     if (!strstr(out, ids[0]) || !strstr(out, "\"templates\":["))
         it_fail("show --json: %s", out);
 
-    /* identify each probe walk (Run2) */
-    int correct = 0;
+    /* identify each probe walk (Run2): the open-set decision (exit 0 and
+     * the subject) and the rank-1 candidate */
+    int correct = 0, rank1 = 0;
     for (int k = 0; k < N_SUBJ; k++) {
         rc = it_gait(&e, 30, out, sizeof out, "identify", "--json", paths[k][1], NULL);
-        char want[80];
+        char want[256];
         snprintf(want, sizeof want, "\"subject\":\"%s\"", ids[k]);
         int ok = rc == 0 && strstr(out, want) != NULL;
-        it_log("identify %s: exit %d %s", ids[k], rc, ok ? "correct" : out);
+        snprintf(want, sizeof want, "\"candidates\":[{\"subject\":\"%s\"", ids[k]);
+        int r1 = strstr(out, want) != NULL;
+        it_log("identify %s: exit %d, %s, rank-1 %s", ids[k], rc, ok ? "recognised" : "not recognised",
+               r1 ? "correct" : "wrong");
         if (rc != 0 && rc != 6)
             it_fail("identify: exit %d", rc);
+        if (!strstr(out, "\"decision\":"))
+            it_fail("identify --json without a decision: %s", out);
         correct += ok;
+        rank1 += r1;
     }
-    it_log("identified %d/%d probe walks", correct, N_SUBJ);
-    if (correct == 0)
-        it_fail("no probe walk was identified");
+    it_log("recognised %d/%d probe walks (open set), rank-1 correct %d/%d", correct, N_SUBJ,
+           rank1, N_SUBJ);
+    if (rank1 < N_SUBJ - 1)
+        it_fail("rank-1 candidate wrong for %d of %d probe walks", N_SUBJ - rank1, N_SUBJ);
 
     expect_rc(it_gait(&e, 20, out, sizeof out, "delete", ids[0], NULL), 0, "delete");
     expect_rc(it_gait(&e, 20, out, sizeof out, "show", ids[0], NULL), 4, "show deleted");
@@ -149,6 +157,8 @@ int main(int argc, char **argv)
     }
     it_log("gaitd stopped in %.2f s", el);
     gc_close(&ctx);
-    printf("roundtrip: ok (%d/%d identified, %s data)\n", correct, N_SUBJ, real ? "real" : "synthetic");
+    printf("{\"name\":\"roundtrip\",\"data\":\"%s\",\"probes\":%d,\"recognised\":%d,"
+           "\"rank1_correct\":%d}\n",
+           real ? "kinect-ucalgary" : "synthetic", N_SUBJ, correct, rank1);
     return 0;
 }

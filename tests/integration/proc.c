@@ -25,6 +25,7 @@ static volatile pid_t it_children[IT_MAX_CHILDREN];
 static char it_tmpdirs[IT_MAX_TMPDIRS][IT_PATH_MAX];
 static int it_n_tmpdirs;
 static int it_failed;
+static double it_t0;
 
 static void it_register(pid_t pid)
 {
@@ -58,7 +59,7 @@ static void it_kill_children(void)
 static void it_atexit(void)
 {
     it_kill_children();
-    if (!it_failed || getenv("GAIT_IT_CLEAN"))
+    if ((!it_failed && !getenv("GAIT_IT_KEEP")) || getenv("GAIT_IT_CLEAN"))
         for (int i = 0; i < it_n_tmpdirs; i++)
             it_rmtree(it_tmpdirs[i]);
     else
@@ -79,6 +80,7 @@ static void it_on_signal(int sig)
 void it_init(const char *test_name, unsigned alarm_s)
 {
     it_name = test_name;
+    it_t0 = it_now();
     atexit(it_atexit);
     int sigs[] = { SIGINT, SIGTERM, SIGALRM, SIGSEGV, SIGABRT, SIGHUP, SIGBUS };
     for (size_t i = 0; i < sizeof sigs / sizeof sigs[0]; i++)
@@ -93,7 +95,7 @@ void it_log(const char *fmt, ...)
 {
     va_list ap;
     va_start(ap, fmt);
-    fprintf(stderr, "[%s] ", it_name);
+    fprintf(stderr, "[%s %6.2f] ", it_name, it_now() - it_t0);
     vfprintf(stderr, fmt, ap);
     fputc('\n', stderr);
     va_end(ap);

@@ -45,6 +45,10 @@ typedef struct gait_devmodel_config {
                           normative strides alone do not span pathological
                           deviations (a constant offset, a stiff knee), so
                           feature-only distances miss them. */
+    int whiten;        /* 1: Mahalanobis distance in the features (each divided
+                          by its normative SD) plus the residual over its
+                          normative mean energy; 0 (default): Euclidean, as
+                          the GDI */
 } gait_devmodel_config;
 
 void gait_devmodel_config_default(gait_devmodel_config *cfg);

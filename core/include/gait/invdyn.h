@@ -36,14 +36,17 @@
  * Centre of mass from the ground reaction forces (the study's system /1/,
  * sagittal part):  M z'' = R_z - P,  M x'' = R_x  (here z is our y), with
  * the initial conditions from periodicity: z(T) = z(0), x(T) - x(0) = S
- * (S = the double-step length). Energy changes per time step dt:
+ * (S = the double-step length). Energy changes per time step dt (one
+ * frame), with v^2 = x'^2 + z'^2 (sagittal: the lateral y' of the study is
+ * not measured here):
  *   dT = M/2 [v^2(t + dt) - v^2(t)],  dPi = P [z(t + dt) - z(t)],
  * the lower limit of energy losses over a double step = sum of the positive
  * dT + sum of |dPi| over the negative dPi. External work on the centre of
  * mass: int F . v dt split by sign (whole body and per limb).
  *
- * Bad input: NULL, non-finite parameters, a plate loaded with no foot near
- * its centre of pressure, too few frames give an error (nothing written).
+ * Bad input: NULL, non-finite parameters, a plate loaded (peak >= 5 x the
+ * contact threshold) with no foot near its centre of pressure, too few
+ * frames give an error (nothing written).
  * Missing kinematic samples (NaN) inside a trial give NaN moments at those
  * frames with GAIT_DYN_FLAG_GAP set; a stride touching such a frame is
  * rejected by gait_dyn_stride (GAIT_ENODATA, the frame named).
@@ -130,8 +133,7 @@ int gait_dyn_body_from_model(const struct gait_model_spec *spec, gait_side leg1_
 /* Body from the tables alone: gait_model_spec_default for variant 5, 7 or
  * 9 links and table (a gait_bsp_table value: 0 de Leva male, 1 de Leva
  * female, 2 Dempster/Winter), both sides equal, then
- * gait_dyn_body_from_model; body mass = mass_kg. For callers that cannot
- * include gait/model.h beside gait/kin.h. */
+ * gait_dyn_body_from_model; body mass = max(mass_kg, sum of segments). */
 int gait_dyn_body_default(gait_dyn_body *out, int variant, int table, double height_m,
                           double mass_kg, gait_error *err);
 
@@ -211,7 +213,9 @@ enum {
     GAIT_DYN_FLAG_ESTIMATED = 1u << 2,  /* some force estimated */
     GAIT_DYN_FLAG_EDGE = 1u << 3,       /* first or last frame of a valid run (one-sided differences) */
     GAIT_DYN_FLAG_NO_TRUNK = 1u << 4,   /* no trunk: COM, trunk residual NaN */
-    GAIT_DYN_FLAG_NO_FORCE = 1u << 5    /* motion->contact has a foot down that got no force */
+    GAIT_DYN_FLAG_NO_FORCE = 1u << 5,   /* motion->contact has a foot down that got no force */
+    GAIT_DYN_FLAG_PLATE_DROPPED = 1u << 6 /* a plate load peaking below 5 x the threshold, near no
+                                             foot, was dropped (a larger one is an error) */
 };
 
 /* Curves of a trial (owned by the library: gait_dyn_result_free). Index
@@ -225,7 +229,8 @@ typedef struct gait_dyn_result {
     unsigned legs;
     double *moment;        /* clinical moment (see top), N m */
     double *moment_raw;    /* counter-clockwise moment on the distal segment, N m */
-    double *power;         /* W, + generation */
+    double *power;         /* W, + generation; hip: relative to the trunk (the HAT link stands in
+                              for the pelvis), NaN without a trunk */
     double *omega;         /* joint angular velocity omega_distal - omega_proximal, rad/s */
     double *reaction;      /* [f][s][j][2]: joint force on the distal segment from the proximal one, N */
     double *grf;           /* [f][s][3]: ground force on the foot Fx, Fy (N) and its moment about the
@@ -367,6 +372,22 @@ typedef struct gait_dyn_stride_summary {
 int gait_dyn_stride(const gait_dyn_result *r, const gait_dyn_body *body, size_t f0, size_t f1,
                     double step_length_m, double com_shift_m, gait_dyn_stride_summary *out,
                     gait_error *err);
+
+/* Energy features of one stride for a gait signature (gait/signature.h
+ * energy group, GAIT_SIG_N_ENERGY = 8), per kg of body mass M:
+ *   [0] J2 hip (left + right) / M      N m s / kg
+ *   [1] J2 knee / M                    N m s / kg
+ *   [2] J2 ankle / M                   N m s / kg
+ *   [3] J3 total                       s^2 (already relative: K = T / (P L))
+ *   [4] J4 total / M                   N m s^2 / kg
+ *   [5] positive joint work, all joints / M   J / kg (NaN without hip power)
+ *   [6] negative joint work, all joints / M   J / kg
+ *   [7] lower limit of energy losses of the centre of mass / M   J / kg
+ * NaN where the stride does not tell (absent joint, no trunk, partial
+ * forces). */
+#define GAIT_DYN_N_SIG_ENERGY 8
+int gait_dyn_signature_energy(const gait_dyn_stride_summary *s, double body_mass_kg,
+                              double out[GAIT_DYN_N_SIG_ENERGY], gait_error *err);
 
 /* ------------------------------------------------------------------------
  * Two sessions (e.g. two prostheses on one person)

@@ -147,8 +147,7 @@ typedef struct gait_kin_options {
     double ankle_width_m[2];   /* ankle width per side; NaN: ankle centre = ANK marker */
     double marker_radius_m;    /* default 0.007 m */
     double foot_offset_deg;    /* added to the foot angle (ankle->toe line) when no heel point exists; default 0 */
-    double min_stride_s;       /* strides shorter or longer are rejected: default 0.6 s */
-                               /*   (half of it is the event neighbourhood), */
+    double min_stride_s;       /* strides shorter or longer are rejected: default 0.6 s, */
     double max_stride_s;       /*   2.5 s */
 } gait_kin_options;
 
@@ -182,7 +181,7 @@ size_t gait_filtfilt_work_size(size_t n);
 /* Zero-lag low-pass: the 2nd-order Butterworth run forward then backward
  * (4th order, zero phase, -3 dB at fc since the pass is designed at
  * gait_filtfilt_design_cutoff(fc)). The ends are padded by odd reflection
- * (3 cut-off periods, at most n - 1 samples) and the filter state starts in
+ * (2 cut-off periods, at most n - 1 samples) and the filter state starts in
  * the steady state of the first padded sample, so a constant passes
  * unchanged and a straight line to within the decayed start transient. x[i * stride], n samples, all finite (fill gaps first);
  * work: gait_filtfilt_work_size(n) doubles (NULL: allocated). */
@@ -426,8 +425,8 @@ void gait_kin_stream_reset(gait_kin_stream *s);
 /* Push one frame; strides completed by it are written to out[0..cap) and
  * *n_out gets their number (cap 4 is always enough). No allocation.
  * Every 0.5 s the window holding the pending strides is analysed; a stride
- * is emitted once its end heel strike lies a margin (0.8 s by default: the
- * event neighbourhood, the +-0.5 s heading, the filter settling) inside the
+ * is emitted once its end heel strike lies a margin (0.7 s + 2 frames by default:
+ * the 0.2 s event neighbourhood, the +-0.5 s heading, the filter settling) inside the
  * window. The window is gap-filled and zero-lag filtered then, exactly as
  * the batch pipeline does on the trial, so both give the same strides:
  * same events to the frame, angle curves equal to rounding (1e-6 deg) when

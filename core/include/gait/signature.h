@@ -4,7 +4,8 @@
  * groups of features at fixed offsets (layout GAIT_SIG_VERSION):
  *
  *   lengths        body proportions: stature (m) and segment lengths over
- *                  stature (thigh, shank, foot per side; trunk)
+ *                  stature (thigh, shank, foot per side; trunk; hip and
+ *                  shoulder width)
  *   angles         time-normalised sagittal curves, 101 points per cycle,
  *                  hip, knee, ankle joint angles and trunk, thigh, shank
  *                  segment angles (degrees), of the stride's own side
@@ -60,7 +61,7 @@ typedef enum gait_sig_curve {
 #define GAIT_SIG_N_ENERGY 8
 
 /* Group sizes and offsets in the raw vector. */
-#define GAIT_SIG_N_LENGTHS 8        /* stature, thigh L/R, shank L/R, foot L/R, trunk */
+#define GAIT_SIG_N_LENGTHS 10       /* stature, thigh L/R, shank L/R, foot L/R, trunk, hip w, shoulder w */
 #define GAIT_SIG_N_ANGLES (2 * GAIT_SIG_N_CURVES * GAIT_SIG_POINTS)
 #define GAIT_SIG_N_SPATIOTEMPORAL 8 /* cadence, stride len, speed, stance L/R, dbl supp, symm, T */
 #define GAIT_SIG_OFF_LENGTHS 0
@@ -78,6 +79,7 @@ typedef struct gait_sig_input {
     double stature_m;               /* body height (or head-to-floor estimate), m */
     double thigh_m[2], shank_m[2], foot_m[2];
     double trunk_m;                 /* hip centre to neck / shoulder centre, m */
+    double hip_width_m, shoulder_width_m; /* between the hip / shoulder joint centres, m */
     double curve[2][GAIT_SIG_N_CURVES][GAIT_SIG_POINTS]; /* deg, 0..100 % of the cycle */
     double cadence_spm;             /* steps per minute */
     double stride_length_m;
@@ -103,6 +105,26 @@ void gait_sig_input_init(gait_sig_input *in);
  * measured height): set it after the call. */
 struct gait_stride;
 int gait_sig_from_stride(const struct gait_stride *s, gait_sig_input *in, gait_error *err);
+
+/* Segment lengths in 3D from canonical joint trajectories (gait/kin.h),
+ * frames [first, first + n): the median over the frames of each joint
+ * distance (thigh, shank, foot, trunk, hip and shoulder width), more
+ * stable than the sagittal projections of one stride. Overwrites those
+ * fields (NaN when a joint is absent) and, when stature_m is NaN, sets it as
+ * gait_sig_from_stride does. */
+struct gait_kin_joints;
+int gait_sig_lengths_from_joints(const struct gait_kin_joints *j, size_t first, size_t n,
+                                 gait_sig_input *in, gait_error *err);
+
+/* Plausibility gate of a stride before it becomes a signature: a stride
+ * length of 0.3..1.5 statures, a speed of 0.1..1.5 statures per second,
+ * a cadence of 40..200 steps/min, joint curves within physiological ranges
+ * (hip -60..100, knee -30..110, ankle -60..60 degrees) and segment
+ * lengths of 0.1..0.4 stature (foot 0.02..0.4, trunk 0.1..0.6). A capture system that loses the skeleton
+ * (a Kinect at the edge of its field) yields strides that fail it.
+ * Returns 0, or GAIT_ERANGE naming the first value out of range; NaN
+ * values are not judged. */
+int gait_sig_check(const gait_sig_input *in, gait_error *err);
 
 /* Fill the raw signature (GAIT_SIG_DIM doubles) from in: ratios are formed
  * here (lengths over stature, stride length over stature, ...). Groups not in

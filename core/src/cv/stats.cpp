@@ -134,9 +134,14 @@ extern "C" int gait_cv_lda(const double *X, const int *labels, size_t n, size_t 
     return GAIT_OK;
 }
 
+// BFMatcher indexes train rows with 18 bits per image (IMGIDX_ONE): the
+// rows are added as several images of at most CHUNK rows each.
+static const size_t CHUNK = 1u << 17;
+
 struct gait_cv_matcher {
     cv::Ptr<cv::DescriptorMatcher> m;
     size_t d;
+    size_t chunk;
     std::vector<std::vector<cv::DMatch>> res; // reused between queries
 };
 
@@ -159,7 +164,13 @@ extern "C" int gait_cv_matcher_setup(gait_cv_matcher **out, gait_cv_matcher_kind
             delete gm;
             return gait_error_set(err, GAIT_EINVAL, "gait_cv_matcher_setup: kind %d", (int)kind);
         }
-        gm->m->add(std::vector<cv::Mat>{rows.clone()});
+        std::vector<cv::Mat> imgs;
+        gm->chunk = (kind == GAIT_CV_BF_L2) ? CHUNK : n;
+        for (size_t r0 = 0; r0 < n; r0 += gm->chunk) {
+            size_t r1 = std::min(n, r0 + gm->chunk);
+            imgs.push_back(rows.rowRange((int)r0, (int)r1).clone());
+        }
+        gm->m->add(imgs);
         gm->m->train();
     } catch (const cv::Exception &e) {
         delete gm;
@@ -181,8 +192,10 @@ extern "C" int gait_cv_matcher_knn(gait_cv_matcher *m, const float *query, size_
         cv::Mat q(1, (int)m->d, CV_32F, const_cast<float *>(query));
         m->m->knnMatch(q, m->res, (int)k);
         size_t got = m->res.empty() ? 0 : m->res[0].size();
+        if (got > k) // FLANN may hand back more than asked: never write past k
+            got = k;
         for (size_t i = 0; i < got; i++) {
-            idx[i] = m->res[0][i].trainIdx;
+            idx[i] = (int)((size_t)m->res[0][i].imgIdx * m->chunk + (size_t)m->res[0][i].trainIdx);
             dist[i] = m->res[0][i].distance;
         }
         *n_out = got;

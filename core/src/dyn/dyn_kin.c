@@ -1,5 +1,4 @@
-/* Motion for inverse dynamics from the kinematics pipeline (gait/kin.h).
- * Kept apart from gait/model.h users: both headers define gait_joint. */
+/* Motion for inverse dynamics from the kinematics pipeline (gait/kin.h). */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>

@@ -1,7 +1,6 @@
 /* Segment parameters for inverse dynamics from a body-model spec
  * (gait/model.h): the tables (de Leva, Dempster/Winter) and per-side
- * overrides such as a stump-prosthesis shank. Kept apart from the sources
- * that include gait/kin.h. */
+ * overrides such as a stump-prosthesis shank. */
 #include <math.h>
 #include <string.h>
 

@@ -380,6 +380,37 @@ int gait_dyn_stride(const gait_dyn_result *r, const gait_dyn_body *body, size_t 
     return GAIT_OK;
 }
 
+int gait_dyn_signature_energy(const gait_dyn_stride_summary *s, double body_mass_kg,
+                              double out[GAIT_DYN_N_SIG_ENERGY], gait_error *err)
+{
+    if (!s || !out)
+        return gait_error_set(err, GAIT_EINVAL, "signature energy: NULL argument");
+    if (!(body_mass_kg > 0.0) || !isfinite(body_mass_kg))
+        return gait_error_set(err, GAIT_EINVAL, "signature energy: body mass %g kg", body_mass_kg);
+    double v[GAIT_DYN_N_SIG_ENERGY];
+    for (int j = 0; j < 3; j++) {
+        /* a joint counts when both legs have it (NaN propagates otherwise) */
+        v[j] = (s->joint[0][j].crit.J2 + s->joint[1][j].crit.J2) / body_mass_kg;
+    }
+    v[3] = s->total.J3;
+    v[4] = s->total.J4 / body_mass_kg;
+    double wp = 0.0, wn = 0.0;
+    int any = 0;
+    for (int sd = 0; sd < 2; sd++)
+        for (int j = 0; j < GAIT_DYN_MAX_JOINTS; j++) {
+            if (!isfinite(s->joint[sd][j].crit.J2))
+                continue; /* joint absent */
+            any = 1;
+            wp += s->joint[sd][j].work_pos; /* NaN (no hip power) propagates */
+            wn += s->joint[sd][j].work_neg;
+        }
+    v[5] = any ? wp / body_mass_kg : NAN;
+    v[6] = any ? wn / body_mass_kg : NAN;
+    v[7] = s->com.loss_lower_limit / body_mass_kg;
+    memcpy(out, v, sizeof v);
+    return GAIT_OK;
+}
+
 /* ------------------------------------------------------------------------
  * Two sessions
  * ------------------------------------------------------------------------ */
@@ -455,47 +486,56 @@ int gait_dyn_compare(const gait_dyn_stride_summary *a, size_t na,
         return gait_error_set(err, GAIT_ENOMEM, "compare: no memory");
     double *vb = va + nmax;
     size_t k = 0;
-    for (size_t d = 0; d < sizeof defs / sizeof defs[0]; d++) {
-        int nsd = defs[d].per_joint ? 2 : 1, nj = defs[d].per_joint ? GAIT_DYN_MAX_JOINTS : 1;
-        for (int sd = 0; sd < nsd; sd++)
-            for (int j = 0; j < nj; j++) {
-                for (size_t i = 0; i < na; i++)
-                    va[i] = defs[d].get(&a[i], sd, j);
-                for (size_t i = 0; i < nb; i++)
-                    vb[i] = defs[d].get(&b[i], sd, j);
-                gait_dyn_compare_row row;
-                memset(&row, 0, sizeof row);
-                mean_sd(va, na, &row.mean[0], &row.sd[0], &row.n[0]);
-                mean_sd(vb, nb, &row.mean[1], &row.sd[1], &row.n[1]);
-                if (row.n[0] == 0 && row.n[1] == 0)
-                    continue; /* joint absent in both */
-                if (defs[d].per_joint)
-                    snprintf(row.name, sizeof row.name, "%s %s_%c", defs[d].name,
-                             gait_dyn_joint_name(j), sd ? 'r' : 'l');
-                else
-                    snprintf(row.name, sizeof row.name, "%s", defs[d].name);
-                row.unit = defs[d].unit;
-                row.diff = row.mean[1] - row.mean[0];
-                /* Welch: t = (m1 - m0) / sqrt(s0^2/n0 + s1^2/n1), df by Welch-Satterthwaite */
-                row.welch_t = row.welch_df = NAN;
-                if (row.n[0] > 1 && row.n[1] > 1) {
-                    double q0 = row.sd[0] * row.sd[0] / (double)row.n[0];
-                    double q1 = row.sd[1] * row.sd[1] / (double)row.n[1];
-                    if (q0 + q1 > 0.0) {
-                        row.welch_t = row.diff / sqrt(q0 + q1);
-                        row.welch_df = (q0 + q1) * (q0 + q1) /
-                                       (q0 * q0 / (double)(row.n[0] - 1) +
-                                        q1 * q1 / (double)(row.n[1] - 1));
-                    }
-                }
-                if (k < cap)
-                    rows[k] = row;
-                k++;
+    /* pass 0 counts the rows (nothing is written when they do not fit),
+     * pass 1 writes them */
+    for (int pass = 0; pass < 2; pass++) {
+        if (pass == 1) {
+            if (k > cap) {
+                free(va);
+                return gait_error_set(err, GAIT_ERANGE, "compare: %zu rows, room for %zu", k, cap);
             }
+            k = 0;
+        }
+        for (size_t d = 0; d < sizeof defs / sizeof defs[0]; d++) {
+            int nsd = defs[d].per_joint ? 2 : 1, nj = defs[d].per_joint ? GAIT_DYN_MAX_JOINTS : 1;
+            for (int sd = 0; sd < nsd; sd++)
+                for (int j = 0; j < nj; j++) {
+                    for (size_t i = 0; i < na; i++)
+                        va[i] = defs[d].get(&a[i], sd, j);
+                    for (size_t i = 0; i < nb; i++)
+                        vb[i] = defs[d].get(&b[i], sd, j);
+                    gait_dyn_compare_row row;
+                    memset(&row, 0, sizeof row);
+                    mean_sd(va, na, &row.mean[0], &row.sd[0], &row.n[0]);
+                    mean_sd(vb, nb, &row.mean[1], &row.sd[1], &row.n[1]);
+                    if (row.n[0] == 0 && row.n[1] == 0)
+                        continue; /* joint absent in both */
+                    if (defs[d].per_joint)
+                        snprintf(row.name, sizeof row.name, "%s %s_%c", defs[d].name,
+                                 gait_dyn_joint_name(j), sd ? 'r' : 'l');
+                    else
+                        snprintf(row.name, sizeof row.name, "%s", defs[d].name);
+                    row.unit = defs[d].unit;
+                    row.diff = row.mean[1] - row.mean[0];
+                    /* Welch: t = (m1 - m0) / sqrt(s0^2/n0 + s1^2/n1), df by Welch-Satterthwaite */
+                    row.welch_t = row.welch_df = NAN;
+                    if (row.n[0] > 1 && row.n[1] > 1) {
+                        double q0 = row.sd[0] * row.sd[0] / (double)row.n[0];
+                        double q1 = row.sd[1] * row.sd[1] / (double)row.n[1];
+                        if (q0 + q1 > 0.0) {
+                            row.welch_t = row.diff / sqrt(q0 + q1);
+                            row.welch_df = (q0 + q1) * (q0 + q1) /
+                                           (q0 * q0 / (double)(row.n[0] - 1) +
+                                            q1 * q1 / (double)(row.n[1] - 1));
+                        }
+                    }
+                    if (pass == 1)
+                        rows[k] = row;
+                    k++;
+                }
+        }
     }
     free(va);
-    *n_rows = k < cap ? k : cap;
-    if (k > cap)
-        return gait_error_set(err, GAIT_ERANGE, "compare: %zu rows, room for %zu", k, cap);
+    *n_rows = k;
     return GAIT_OK;
 }

@@ -592,8 +592,10 @@ int gait_dyn_solve(const gait_dyn_body *body, const gait_dyn_motion *motion,
                               "dyn solve: options: cut-off %g Hz at %g Hz, threshold %g N, "
                               "distance %g m", o.kin_cutoff_hz, m->rate_hz,
                               o.contact_threshold_n, o.contact_max_dist_m);
-    if (o.force_cutoff_hz > 0.0 && o.force_cutoff_hz >= 0.5 * m->rate_hz)
-        o.force_cutoff_hz = 0.0;
+    if (isnan(o.force_cutoff_hz) || (o.force_cutoff_hz > 0.0 && o.force_cutoff_hz >= 0.5 * m->rate_hz))
+        return gait_error_set(err, GAIT_EINVAL,
+                              "dyn solve: options: force cut-off %g Hz at %g Hz (below half the "
+                              "frame rate, or <= 0 for none)", o.force_cutoff_hz, m->rate_hz);
     gait_dyn_plane pl = { { 1.0, 0.0, 0.0 }, { 0.0, 1.0, 0.0 }, 0.0 };
     if (plane)
         pl = *plane;
@@ -810,12 +812,22 @@ int gait_dyn_solve(const gait_dyn_body *body, const gait_dyn_motion *motion,
             size_t b = a;
             while (b < n && w.loaded[p * n + b])
                 b++;
-            /* onset: the first frame of the interval with valid kinematics */
+            /* onset: the first frame with valid kinematics where the force
+             * has reached a quarter of the interval's peak (near the
+             * threshold the centre of pressure is mostly noise) */
             int side = -1;
-            double best = INFINITY;
+            double best = INFINITY, peak = 0.0;
+            for (size_t f = a; f < b; f++)
+                if (pd[f * 4 + 1] > peak)
+                    peak = pd[f * 4 + 1];
             size_t fon = a;
-            while (fon < b && !w.valid[fon])
+            while (fon < b && (!w.valid[fon] || pd[fon * 4 + 1] < 0.25 * peak))
                 fon++;
+            if (fon >= b) {
+                fon = a;
+                while (fon < b && !w.valid[fon])
+                    fon++;
+            }
             if (fon < b) {
                 for (int s = 0; s < 2; s++) {
                     if (!leg_present(m, s))
@@ -826,12 +838,19 @@ int gait_dyn_solve(const gait_dyn_body *body, const gait_dyn_motion *motion,
                         side = s;
                     }
                 }
-                if (side < 0 || !(best <= o.contact_max_dist_m)) {
+                if ((side < 0 || !(best <= o.contact_max_dist_m)) &&
+                    peak < 5.0 * o.contact_threshold_n) {
+                    /* a brief touch of a few tens of newtons far from both
+                     * feet (a plate edge, noise): dropped, and said so */
+                    for (size_t f = a; f < b; f++)
+                        r->flags[f] |= GAIT_DYN_FLAG_PLATE_DROPPED;
+                    side = -1;
+                } else if (side < 0 || !(best <= o.contact_max_dist_m)) {
                     rc = gait_error_set(err, GAIT_EINVAL,
-                                        "dyn solve: plate %zu: %.0f N at t = %.3f s (frame %zu) "
+                                        "dyn solve: plate %zu: a load of %.0f N from t = %.3f s (frame %zu) "
                                         "with no foot within %.2f m of the centre of pressure "
                                         "(nearest %.2f m): a force without a contact",
-                                        p, pd[fon * 4 + 1], m->start_time_s + (double)fon * dt,
+                                        p, peak, m->start_time_s + (double)fon * dt,
                                         fon, o.contact_max_dist_m, best);
                     goto fail;
                 }

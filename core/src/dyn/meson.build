@@ -7,8 +7,6 @@
 #                stride summaries, two-session comparison
 #   dyn_model.c  segment parameters from a gait/model.h spec
 #   dyn_kin.c    motion from the gait/kin.h pipeline
-# gait/model.h and gait/kin.h both define gait_joint: never include both in
-# one source.
 gait_dyn_lib = static_library('gait_dyn',
   files('invdyn.c', 'energy.c', 'dyn_model.c', 'dyn_kin.c'),
   include_directories : core_inc,

@@ -19,7 +19,9 @@ struct gait_devmodel {
     size_t nf, dimv;                     /* features; gait-vector length */
     double *feat;                        /* nf x dimv, orthonormal rows */
     double lnd_mean, lnd_sd;             /* ln distance of the normative strides */
-    int residual;
+    int residual, whiten;
+    double ev[MAX_FEATURES];  /* feature variances */
+    double res_mean;          /* mean residual energy of the normative strides */
 };
 
 void gait_devmodel_config_default(gait_devmodel_config *cfg)
@@ -30,6 +32,7 @@ void gait_devmodel_config_default(gait_devmodel_config *cfg)
     cfg->n_features = 15;
     cfg->retain = 0.98;
     cfg->residual = 1;
+    cfg->whiten = 0;
 }
 
 void gait_devmodel_free(gait_devmodel *m)
@@ -101,6 +104,23 @@ static double feature_distance(const gait_devmodel *m, const double *v)
 {
     /* d = | F (v - mean) |, F the orthonormal features; with the residual,
      * d^2 = |F (v - mean)|^2 + |(I - F^T F)(v - mean)|^2 = |v - mean|^2 */
+    if (m->whiten) {
+        /* d^2 = sum_k c_k^2 / lambda_k + |r|^2 / mean |r_N|^2 */
+        double s = 0.0, tot = 0.0;
+        for (size_t i = 0; i < m->dimv; i++)
+            tot += v[i] * v[i];
+        double proj = 0.0;
+        for (size_t f = 0; f < m->nf; f++) {
+            double c = 0.0;
+            for (size_t i = 0; i < m->dimv; i++)
+                c += m->feat[f * m->dimv + i] * v[i];
+            s += c * c / m->ev[f];
+            proj += c * c;
+        }
+        if (m->residual && m->res_mean > 0.0)
+            s += fmax(tot - proj, 0.0) / m->res_mean;
+        return sqrt(s);
+    }
     if (m->residual) {
         double s = 0.0;
         for (size_t i = 0; i < m->dimv; i++)
@@ -223,6 +243,27 @@ int gait_devmodel_train(const gait_devmodel_config *cfg_in, const double *curves
     m->nf = k;
     m->feat = basis;
     basis = NULL;
+    for (size_t f = 0; f < k; f++)
+        m->ev[f] = ev[f] > 0.0 ? ev[f] : 1e-12;
+    {
+        /* residual energy of the normative strides, outside the features */
+        double acc = 0.0;
+        for (size_t i = 0; i < nu; i++) {
+            const double *x = X + i * m->dimv;
+            double tot = 0.0, proj = 0.0;
+            for (size_t a = 0; a < m->dimv; a++)
+                tot += x[a] * x[a];
+            for (size_t f = 0; f < k; f++) {
+                double c = 0.0;
+                for (size_t a = 0; a < m->dimv; a++)
+                    c += m->feat[f * m->dimv + a] * x[a];
+                proj += c * c;
+            }
+            acc += fmax(tot - proj, 0.0);
+        }
+        m->res_mean = acc / (double)nu;
+    }
+    m->whiten = cfg.whiten;
     /* ln d of the normative strides themselves: the GDI's reference scale */
     double s = 0.0, s2 = 0.0;
     for (size_t i = 0; i < nu; i++)

@@ -47,6 +47,7 @@ int gait_sig_from_stride(const struct gait_stride *s, gait_sig_input *in, gait_e
         in->foot_m[sd] = median_dist(s, ank, toe);
     }
     in->trunk_m = median_dist(s, GAIT_JOINT_PELVIS, GAIT_JOINT_NECK);
+    /* widths are lateral: not in the sagittal plane (gait_sig_lengths_from_joints) */
     double leg = 0.5 * (in->thigh_m[0] + in->shank_m[0] + in->thigh_m[1] + in->shank_m[1]);
     if (!isfinite(leg)) /* one leg known */
         leg = isfinite(in->thigh_m[0] + in->shank_m[0]) ? in->thigh_m[0] + in->shank_m[0]
@@ -80,5 +81,56 @@ int gait_sig_from_stride(const struct gait_stride *s, gait_sig_input *in, gait_e
         in->symmetry = a < b ? a / b : b / a;
     }
     in->stride_time_s = st->stride_time_s;
+    return GAIT_OK;
+}
+
+/* Median over frames of the 3D distance between joints a and b. */
+static double median_dist3(const gait_kin_joints *j, size_t first, size_t n, int a, int b,
+                           double *v)
+{
+    if (!j->present[a] || !j->present[b])
+        return NAN;
+    size_t c = 0;
+    for (size_t f = first; f < first + n; f++) {
+        const double *p = j->xyz + (f * GAIT_JOINT_COUNT + (size_t)a) * 3;
+        const double *q = j->xyz + (f * GAIT_JOINT_COUNT + (size_t)b) * 3;
+        double d = sqrt((p[0] - q[0]) * (p[0] - q[0]) + (p[1] - q[1]) * (p[1] - q[1]) +
+                        (p[2] - q[2]) * (p[2] - q[2]));
+        if (isfinite(d))
+            v[c++] = d;
+    }
+    if (c == 0)
+        return NAN;
+    qsort(v, c, sizeof v[0], cmp_d);
+    return (c % 2) ? v[c / 2] : 0.5 * (v[c / 2 - 1] + v[c / 2]);
+}
+
+int gait_sig_lengths_from_joints(const struct gait_kin_joints *j, size_t first, size_t n,
+                                 gait_sig_input *in, gait_error *err)
+{
+    if (!j || !in || !j->xyz)
+        return gait_error_set(err, GAIT_EINVAL, "gait_sig_lengths_from_joints: NULL argument");
+    if (first > j->n_frames || n > j->n_frames - first || n == 0)
+        return gait_error_set(err, GAIT_EINVAL, "gait_sig_lengths_from_joints: frames %zu+%zu of %zu",
+                              first, n, j->n_frames);
+    double *v = malloc(n * sizeof *v);
+    if (!v)
+        return gait_error_set(err, GAIT_ENOMEM, "gait_sig_lengths_from_joints: out of memory");
+    for (int sd = 0; sd < 2; sd++) {
+        gait_side side = sd ? GAIT_SIDE_RIGHT : GAIT_SIDE_LEFT;
+        int hip = gait_joint_side(GAIT_JOINT_HIP_L, side), knee = gait_joint_side(GAIT_JOINT_KNEE_L, side);
+        int ank = gait_joint_side(GAIT_JOINT_ANKLE_L, side), toe = gait_joint_side(GAIT_JOINT_TOE_L, side);
+        in->thigh_m[sd] = median_dist3(j, first, n, hip, knee, v);
+        in->shank_m[sd] = median_dist3(j, first, n, knee, ank, v);
+        in->foot_m[sd] = median_dist3(j, first, n, ank, toe, v);
+    }
+    in->trunk_m = median_dist3(j, first, n, GAIT_JOINT_PELVIS, GAIT_JOINT_NECK, v);
+    in->hip_width_m = median_dist3(j, first, n, GAIT_JOINT_HIP_L, GAIT_JOINT_HIP_R, v);
+    in->shoulder_width_m = median_dist3(j, first, n, GAIT_JOINT_SHOULDER_L, GAIT_JOINT_SHOULDER_R, v);
+    free(v);
+    if (isnan(in->stature_m)) {
+        double leg = 0.5 * (in->thigh_m[0] + in->shank_m[0] + in->thigh_m[1] + in->shank_m[1]);
+        in->stature_m = leg + in->trunk_m;
+    }
     return GAIT_OK;
 }

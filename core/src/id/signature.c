@@ -21,9 +21,44 @@ void gait_sig_input_init(gait_sig_input *in)
     in->n_energy = 0;
 }
 
+static int out_of(double v, double lo, double hi)
+{
+    return !isnan(v) && (v < lo || v > hi);
+}
+
 static double ratio(double a, double b)
 {
     return (isfinite(a) && isfinite(b) && b > 0.0) ? a / b : NAN;
+}
+
+int gait_sig_check(const gait_sig_input *in, gait_error *err)
+{
+    if (!in)
+        return gait_error_set(err, GAIT_EINVAL, "gait_sig_check: NULL argument");
+    const double h = in->stature_m;
+    if (out_of(h, 0.5, 2.6))
+        return gait_error_set(err, GAIT_ERANGE, "stride: stature %.2f m", h);
+    if (out_of(ratio(in->stride_length_m, h), 0.3, 1.5))
+        return gait_error_set(err, GAIT_ERANGE, "stride: stride length %.2f m", in->stride_length_m);
+    if (out_of(ratio(in->speed_mps, h), 0.1, 1.5))
+        return gait_error_set(err, GAIT_ERANGE, "stride: speed %.2f m/s", in->speed_mps);
+    if (out_of(in->cadence_spm, 40.0, 200.0))
+        return gait_error_set(err, GAIT_ERANGE, "stride: cadence %.1f steps/min", in->cadence_spm);
+    const double seg[7] = { in->thigh_m[0], in->thigh_m[1], in->shank_m[0], in->shank_m[1],
+                            in->foot_m[0], in->foot_m[1], in->trunk_m };
+    for (int i = 0; i < 7; i++)
+        if (out_of(ratio(seg[i], h), i >= 4 && i < 6 ? 0.02 : 0.1, i == 6 ? 0.6 : 0.4))
+            return gait_error_set(err, GAIT_ERANGE, "stride: segment %d of %.3f m for a stature of "
+                                  "%.2f m", i, seg[i], h);
+    static const double lim[3][2] = { { -60, 100 }, { -30, 110 }, { -60, 60 } };
+    static const char *const nm[3] = { "hip", "knee", "ankle" };
+    for (int sd = 0; sd < 2; sd++)
+        for (int c = 0; c < 3; c++)
+            for (int t = 0; t < GAIT_SIG_POINTS; t++)
+                if (out_of(in->curve[sd][c][t], lim[c][0], lim[c][1]))
+                    return gait_error_set(err, GAIT_ERANGE, "stride: %s angle %.1f deg at %d %%",
+                                          nm[c], in->curve[sd][c][t], t);
+    return GAIT_OK;
 }
 
 int gait_sig_build(const gait_sig_input *in, unsigned groups, double *raw, size_t *n_nan,
@@ -46,6 +81,8 @@ int gait_sig_build(const gait_sig_input *in, unsigned groups, double *raw, size_
         o[5] = ratio(in->foot_m[0], h);
         o[6] = ratio(in->foot_m[1], h);
         o[7] = ratio(in->trunk_m, h);
+        o[8] = ratio(in->hip_width_m, h);
+        o[9] = ratio(in->shoulder_width_m, h);
     }
     if (groups & GAIT_FEAT_ANGLES)
         memcpy(raw + GAIT_SIG_OFF_ANGLES, in->curve, sizeof in->curve);

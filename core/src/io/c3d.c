@@ -429,23 +429,6 @@ static int find_nth(const gait_c3d *c, const char *group, const char *name, int 
     return gait_c3d_find(c, group, nm);
 }
 
-/* String i of the family GROUP:NAME, NAME2, ... (each member holds the
- * strings that did not fit in the previous one). */
-static int family_string(const gait_c3d *c, const char *group, const char *name, size_t i, char *buf, size_t cap)
-{
-    buf[0] = '\0';
-    for (int n = 1; n < 100; n++) {
-        int p = find_nth(c, group, name, n);
-        if (p < 0)
-            return GAIT_ENOTFOUND;
-        size_t m = gait_c3d_n_strings(c, p);
-        if (i < m)
-            return gait_c3d_string(c, p, i, buf, cap);
-        i -= m;
-    }
-    return GAIT_ENOTFOUND;
-}
-
 static size_t family_count_strings(const gait_c3d *c, const char *group, const char *name)
 {
     size_t total = 0;
@@ -511,14 +494,32 @@ static double length_scale(const char *u)
     return 0.0; /* unknown */
 }
 
-static int in_family(const gait_c3d *c, const char *group, const char *name, const char *label)
+/* All strings of a family (NAME, NAME2, ...), at most max, into a malloc'd
+ * array (*out, count returned); one pass instead of a lookup per string. */
+typedef char label_t[GAIT_LABEL_MAX];
+
+static size_t collect_family(const gait_c3d *c, const char *group, const char *name, size_t max, label_t **out)
 {
-    size_t n = family_count_strings(c, group, name);
-    char s[GAIT_LABEL_MAX];
-    for (size_t i = 0; i < n; i++)
-        if (family_string(c, group, name, i, s, sizeof s) == 0 && s[0] && !strcmp(s, label))
-            return 1;
-    return 0;
+    size_t total = family_count_strings(c, group, name);
+    if (total > max)
+        total = max;
+    *out = NULL;
+    if (total == 0)
+        return 0;
+    label_t *v = calloc(total, sizeof *v);
+    if (!v)
+        return 0;
+    size_t k = 0;
+    for (int n = 1; n < 100 && k < total; n++) {
+        int p = find_nth(c, group, name, n);
+        if (p < 0)
+            break;
+        size_t m = gait_c3d_n_strings(c, p);
+        for (size_t i = 0; i < m && k < total; i++)
+            gait_c3d_string(c, p, i, v[k++], GAIT_LABEL_MAX);
+    }
+    *out = v;
+    return k;
 }
 
 /* 3x3 column vectors from the corners (plate frame axes in the lab). */
@@ -596,6 +597,26 @@ static int read_plates(const gait_c3d *c, gait_trial *t, double pt_scale, gait_e
     size_t nf = gait_trial_n_frames(t);
     size_t ns = nf * spf;
     double arate = gait_trial_rate(t) * (double)spf;
+    /* Check every plate's type and channels before allocating the samples
+     * (a damaged USED must not cost 32 plates' worth of memory first). */
+    for (size_t p = 0; p < np; p++) {
+        int type = ptype >= 0 ? (int)gait_c3d_number(c, ptype, p) : 2;
+        int nch = type == 3 ? 8 : 6;
+        if (type < 1 || type > 4)
+            return gait_error_set(err, GAIT_EUNSUPPORTED,
+                                  "%s: FORCE_PLATFORM:TYPE of plate %zu is %d (1 to 4 are supported)", c->name, p + 1,
+                                  type);
+        if (step < (size_t)nch)
+            return gait_error_set(err, GAIT_EFORMAT, "%s: FORCE_PLATFORM:CHANNEL has %zu rows, type %d needs %d",
+                                  c->name, step, type, nch);
+        for (int k = 0; k < nch; k++) {
+            double v = gait_c3d_number(c, pch, p * step + (size_t)k);
+            if (!(v >= 1 && v <= (double)nch_an))
+                return gait_error_set(err, GAIT_EFORMAT,
+                                      "%s: FORCE_PLATFORM:CHANNEL of plate %zu, row %d: channel %g is not in 1..%zu",
+                                      c->name, p + 1, k + 1, v, nch_an);
+        }
+    }
     int rc = gait_trial_set_plates(t, np, ns, arate, err);
     if (rc)
         return rc;
@@ -896,18 +917,26 @@ static int to_trial(const gait_c3d *c, gait_trial **out, gait_error *err)
         gait_trial_free(t);
         return gait_error_set(err, GAIT_ENOMEM, "%s: out of memory", name);
     }
+    label_t *labs = NULL, *kl[5] = { NULL };
+    size_t nlabs = collect_family(c, "POINT", "LABELS", np, &labs), nk[5];
+    for (int k = 0; k < 5; k++)
+        nk[k] = collect_family(c, "POINT", kind_params[k], GAIT_TRIAL_MAX_POINTS, &kl[k]);
     for (size_t i = 0; i < np; i++) {
-        char lab[GAIT_LABEL_MAX];
-        if (family_string(c, "POINT", "LABELS", i, lab, sizeof lab) == 0 && lab[0])
-            gait_trial_set_label(t, i, lab, NULL);
+        if (i < nlabs && labs[i][0])
+            gait_trial_set_label(t, i, labs[i], NULL);
         marker_scale[i] = 1;
-        for (int k = 0; k < 5; k++)
-            if (in_family(c, "POINT", kind_params[k], gait_trial_label(t, i))) {
-                gait_trial_set_point_kind(t, i, (gait_point_kind)(k + 1));
-                marker_scale[i] = 0;
-                break;
-            }
+        const char *lab = gait_trial_label(t, i);
+        for (int k = 0; k < 5 && marker_scale[i]; k++)
+            for (size_t j = 0; j < nk[k]; j++)
+                if (kl[k][j][0] && !strcmp(kl[k][j], lab)) {
+                    gait_trial_set_point_kind(t, i, (gait_point_kind)(k + 1));
+                    marker_scale[i] = 0;
+                    break;
+                }
     }
+    free(labs);
+    for (int k = 0; k < 5; k++)
+        free(kl[k]);
     if (n_an && (rc = gait_trial_set_analog(t, n_an, spf, err))) {
         free(marker_scale);
         gait_trial_free(t);
@@ -926,11 +955,15 @@ static int to_trial(const gait_c3d *c, gait_trial **out, gait_error *err)
         return gait_error_set(err, GAIT_ENOMEM, "%s: out of memory", name);
     }
     double *an_off = an_scale + (n_an ? n_an : 1);
+    label_t *alabs = NULL, *aunits = NULL;
+    size_t nal = collect_family(c, "ANALOG", "LABELS", n_an, &alabs);
+    size_t nau = collect_family(c, "ANALOG", "UNITS", n_an, &aunits);
     for (size_t i = 0; i < n_an; i++) {
-        char lab[GAIT_LABEL_MAX], un[16];
-        family_string(c, "ANALOG", "LABELS", i, lab, sizeof lab);
-        family_string(c, "ANALOG", "UNITS", i, un, sizeof un);
-        gait_trial_set_analog_label(t, i, lab[0] ? lab : NULL, un, NULL);
+        const char *lab = i < nal && alabs[i][0] ? alabs[i] : NULL;
+        char un[16] = "";
+        if (i < nau)
+            snprintf(un, sizeof un, "%.15s", aunits[i]);
+        gait_trial_set_analog_label(t, i, lab, un, NULL);
         double s = family_number(c, "ANALOG", "SCALE", i);
         double o = family_number(c, "ANALOG", "OFFSET", i);
         an_scale[i] = isfinite(s) ? s * gen : gen;
@@ -940,6 +973,8 @@ static int to_trial(const gait_c3d *c, gait_trial **out, gait_error *err)
             o += 65536.0; /* an unsigned offset written as int16 */
         an_off[i] = o;
     }
+    free(alabs);
+    free(aunits);
 
     /* data */
     double *xyz = gait_trial_xyz(t);

@@ -448,6 +448,14 @@ int gait_c3d_write_mem(const gait_trial *t, unsigned char **out, size_t *out_len
     }
 
     wbuf b = { NULL, 0, 0, 0 };
+    /* one allocation for the whole file in the common case: header, a
+     * generous parameter estimate, data */
+    {
+        size_t est = C3D_BLOCK * 2 + (np + n_ch + gait_trial_n_events(t) + 64) * 96 + nf * (4 * np + a_total) * 4 + C3D_BLOCK;
+        b.p = malloc(est);
+        if (b.p)
+            b.cap = est;
+    }
     /* header block (data start patched below) */
     unsigned char hdr[C3D_BLOCK];
     memset(hdr, 0, sizeof hdr);

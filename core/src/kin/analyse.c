@@ -46,11 +46,16 @@ const char *gait_kin_angle_name(int angle)
     return (angle >= 0 && angle < GAIT_ANGLE_COUNT) ? angle_names[angle] : NULL;
 }
 
-static size_t event_halfwidth(const gait_kin_options *o, double rate)
+size_t kin_event_halfwidth(const gait_kin_options *o, double rate)
 {
-    /* Neighbourhood of an extremum: half the shortest stride, so that two
-     * strikes of one foot can never fall in one neighbourhood. */
-    double w = (getenv("KIN_W") ? atof(getenv("KIN_W")) : 0.5 * o->min_stride_s) * rate;
+    /* Neighbourhood of an extremum: 0.2 s each side (at most half the
+     * shortest stride, so that two strikes of one foot never fall in one
+     * neighbourhood): wide enough to pass over the jitter of a Kinect foot
+     * after the low-pass, narrow enough to see the events 0.2 s from the
+     * ends of a trial. */
+    double w = 0.2 * rate, wmax = 0.5 * o->min_stride_s * rate;
+    if (w > wmax)
+        w = wmax;
     return w < 2.0 ? 2 : (size_t)lround(w);
 }
 
@@ -67,7 +72,7 @@ int kin_ctx_init(kin_ctx *c, const gait_kin_options *o, double rate, size_t cap,
                                   o->cutoff_hz, 0.5 * rate, rate);
         c->filter_on = 1;
     }
-    size_t w = event_halfwidth(o, rate);
+    size_t w = kin_event_halfwidth(o, rate);
     c->ev_cap = 4 * (cap / w + 2);
     c->sag = malloc(cap * KIN_J * 2 * sizeof *c->sag);
     c->lab = malloc(cap * KIN_J * 3 * sizeof *c->lab);
@@ -76,8 +81,8 @@ int kin_ctx_init(kin_ctx *c, const gait_kin_options *o, double rate, size_t cap,
     c->heading_h = (size_t)lround(0.5 * rate);
     c->filled = malloc(cap * KIN_J);
     c->ok = malloc(cap);
-    c->work = malloc(gait_filtfilt_work_size(cap) * sizeof *c->work);
-    c->tmp = malloc(4 * cap * sizeof *c->tmp);
+    c->work = malloc((3 * cap + 4) * KIN_J * 3 * sizeof *c->work);
+    c->tmp = malloc((GAIT_SEG_COUNT + 1) * cap * sizeof *c->tmp);
     c->ev = malloc(c->ev_cap * sizeof *c->ev);
     c->stride = malloc(sizeof *c->stride);
     if (!c->sag || !c->lab || !c->fwd || !c->filled || !c->ok || !c->work || !c->tmp || !c->ev || !c->stride) {
@@ -132,6 +137,9 @@ static size_t extrema(const double *sig, size_t n, size_t w, int sign, size_t *i
         return 0;
     for (size_t i = w; i + w < n; i++) {
         double v = sign * sig[i];
+        /* quick reject: not above the previous or below the next sample */
+        if (sign * sig[i - 1] >= v || sign * sig[i + 1] > v)
+            continue;
         int is = 1;
         double far = v;
         for (size_t k = i - w; k < i && is; k++)
@@ -239,20 +247,6 @@ static double seg_value(const kin_ctx *c, const double *row, int seg)
     return seg == GAIT_KIN_SEG_TRUNK ? trunk_angle(p, q) : leg_angle(p, q);
 }
 
-static double joint_value(const kin_ctx *c, const double *row, int ang)
-{
-    int right = ang >= GAIT_ANGLE_HIP_R;
-    int base = right ? GAIT_SEG_THIGH_R : GAIT_SEG_THIGH_L;
-    switch (ang % 3) {
-    case 0: /* hip flexion = theta_thigh - theta_trunk */
-        return seg_value(c, row, base) - seg_value(c, row, GAIT_KIN_SEG_TRUNK);
-    case 1: /* knee flexion = theta_thigh - theta_shank */
-        return seg_value(c, row, base) - seg_value(c, row, base + 1);
-    default: /* dorsiflexion = theta_foot - theta_shank */
-        return seg_value(c, row, base + 2) - seg_value(c, row, base + 1);
-    }
-}
-
 /* ---- strides ------------------------------------------------------------- */
 
 /* Continuous angle series: the first finite value in (-180, 180], each
@@ -332,16 +326,37 @@ static int build_stride(kin_ctx *c, const kin_window *w, gait_side side, size_t 
 
     const double *sag0 = c->sag + (a0 - first) * KIN_J * 2;
     /* Curves: per frame value, then linear time normalisation. */
+    /* Segment angles once per frame (7 atan2), unwrapped; joint angles are
+     * their differences, unwrapped again. */
     double *tmp = c->tmp;
+    double *seg = c->tmp + c->cap; /* GAIT_SEG_COUNT x n */
     for (int g = 0; g < GAIT_SEG_COUNT; g++) {
+        double *sg = seg + (size_t)g * n;
         for (size_t i = 0; i < n; i++)
-            tmp[i] = seg_value(c, sag0 + i * KIN_J * 2, g);
-        unwrap_deg(tmp, n);
-        gait_time_normalise(tmp, n, 1, s->segment_deg[g], GAIT_STRIDE_POINTS);
+            sg[i] = seg_value(c, sag0 + i * KIN_J * 2, g);
+        unwrap_deg(sg, n);
+        gait_time_normalise(sg, n, 1, s->segment_deg[g], GAIT_STRIDE_POINTS);
     }
     for (int g = 0; g < GAIT_ANGLE_COUNT; g++) {
+        int right = g >= GAIT_ANGLE_HIP_R;
+        int base = right ? GAIT_SEG_THIGH_R : GAIT_SEG_THIGH_L;
+        const double *p, *q;
+        switch (g % 3) {
+        case 0: /* hip flexion = theta_thigh - theta_trunk */
+            p = seg + (size_t)base * n;
+            q = seg + (size_t)GAIT_KIN_SEG_TRUNK * n;
+            break;
+        case 1: /* knee flexion = theta_thigh - theta_shank */
+            p = seg + (size_t)base * n;
+            q = seg + (size_t)(base + 1) * n;
+            break;
+        default: /* dorsiflexion = theta_foot - theta_shank */
+            p = seg + (size_t)(base + 2) * n;
+            q = seg + (size_t)(base + 1) * n;
+            break;
+        }
         for (size_t i = 0; i < n; i++)
-            tmp[i] = joint_value(c, sag0 + i * KIN_J * 2, g);
+            tmp[i] = p[i] - q[i];
         unwrap_deg(tmp, n);
         gait_time_normalise(tmp, n, 1, s->joint_deg[g], GAIT_STRIDE_POINTS);
     }
@@ -445,7 +460,7 @@ void kin_sort_events(gait_kin_event *ev, size_t n)
 static int segment_events_and_strides(kin_ctx *c, const kin_window *w, size_t s0, size_t s1,
                                       kin_emit_fn emit, void *user)
 {
-    const size_t n = s1 - s0, hw = event_halfwidth(&c->o, c->rate);
+    const size_t n = s1 - s0, hw = kin_event_halfwidth(&c->o, c->rate);
     const size_t first = w->first;
     size_t ev_begin = c->n_ev;
     gait_event_source src =
@@ -507,6 +522,8 @@ int kin_pair_strides(kin_ctx *c, const kin_window *w, const gait_kin_event *ev, 
             continue;
         size_t d = ev[k].frame - ev[i].frame;
         if (d < lo || d > hi || ev[i].frame < w->first || ev[k].frame >= w->first + w->n)
+            continue;
+        if (w->want && !w->want(user, ev[i].side, ev[i].frame, ev[k].frame))
             continue;
         int rc = build_stride(c, w, ev[i].side, ev[i].frame, ev[k].frame, ev, nev, src);
         if (rc == GAIT_OK)
@@ -580,53 +597,89 @@ int kin_analyse(kin_ctx *c, const kin_window *w, kin_emit_fn emit, void *user, g
             prev = p;
         }
     }
-    /* Fill and filter each coordinate, each run between jumps and each run
-     * of finite samples in it on its own. */
-    for (int j = 0; j < KIN_J; j++) {
-        if (!c->present[j])
-            continue;
-        for (int k = 0; k < 3; k++) {
-            double *x = c->lab + 3 * j + k;
-            size_t b0 = 0;
-            while (b0 < n) {
-                size_t b1 = b0 + 1;
-                while (b1 < n && !brk[b1])
-                    b1++;
-                double *xb = x + b0 * KIN_J * 3;
-                size_t nb = b1 - b0;
-                gait_fill_gaps(xb, nb, KIN_J * 3, c->o.max_gap_frames, NULL);
-                size_t i = 0;
-                while (c->filter_on && i < nb) {
-                    while (i < nb && !isfinite(xb[i * KIN_J * 3]))
-                        i++;
-                    size_t r0 = i;
-                    while (i < nb && isfinite(xb[i * KIN_J * 3]))
-                        i++;
-                    if (i - r0 >= 3)
-                        kin_filtfilt_run(&c->filt, xb + r0 * KIN_J * 3, i - r0, KIN_J * 3,
-                                         c->work);
-                }
-                b0 = b1;
+    /* Fill and filter each run between jumps: all 42 coordinates at once
+     * (interleaved lanes); a coordinate that keeps a NaN after filling is
+     * redone alone, each run of finite samples on its own. */
+    {
+        const size_t L = KIN_J * 3;
+        size_t b0 = 0;
+        while (b0 < n) {
+            size_t b1 = b0 + 1;
+            while (b1 < n && !brk[b1])
+                b1++;
+            size_t nb = b1 - b0;
+            double *xb = c->lab + b0 * L;
+            unsigned lane_nan[KIN_J] = {0}; /* bit k: coordinate k of joint j has NaN */
+            /* one contiguous pass finds the lanes with gaps; only those are
+             * filled (and checked again) */
+            unsigned char has_nan[KIN_J * 3] = {0};
+            for (size_t i = 0; i < nb; i++) {
+                const double *row = xb + i * L;
+                for (size_t l = 0; l < L; l++)
+                    has_nan[l] |= (unsigned char)(row[l] != row[l]);
             }
+            for (int j = 0; j < KIN_J; j++) {
+                if (!c->present[j])
+                    continue;
+                for (int k = 0; k < 3; k++) {
+                    if (!has_nan[3 * j + k])
+                        continue;
+                    double *x = xb + 3 * j + k;
+                    gait_fill_gaps(x, nb, L, c->o.max_gap_frames, NULL);
+                    for (size_t i = 0; i < nb; i++)
+                        if (!isfinite(x[i * L])) {
+                            lane_nan[j] |= 1u << k;
+                            break;
+                        }
+                }
+            }
+            if (c->filter_on && nb >= 3) {
+                kin_filtfilt_lanes(&c->filt, xb, nb, c->work);
+                for (int j = 0; j < KIN_J; j++)
+                    for (int k = 0; k < 3 && lane_nan[j]; k++) {
+                        if (!(lane_nan[j] >> k & 1u))
+                            continue;
+                        double *x = xb + 3 * j + k;
+                        for (size_t i = 0; i < nb; i++) {
+                            const double *p = kin_src_at(w->src, first + b0 + i) + 3 * j;
+                            x[i * L] = isfinite(p[0]) && isfinite(p[1]) && isfinite(p[2]) ? p[k] : NAN;
+                        }
+                        gait_fill_gaps(x, nb, L, c->o.max_gap_frames, NULL);
+                        size_t i = 0;
+                        while (i < nb) {
+                            while (i < nb && !isfinite(x[i * L]))
+                                i++;
+                            size_t r0 = i;
+                            while (i < nb && isfinite(x[i * L]))
+                                i++;
+                            if (i - r0 >= 3)
+                                kin_filtfilt_run(&c->filt, x + r0 * L, i - r0, L, c->work);
+                        }
+                    }
+            }
+            b0 = b1;
         }
     }
     /* Local heading: the horizontal displacement of the filtered pelvis over
      * +-h (half a typical stride, so that the lateral sway of a stride
-     * cancels), within the run; the frame's own estimate (treadmill: the
-     * feet) when the pelvis moved less than 0.1 m. Local, so that a window
+     * cancels), within the run; when the pelvis moved less than 0.1 m
+     * (standing, treadmill), the mean heel->toe direction over the same
+     * frames. Local, so that a window
      * and the whole trial give the same heading wherever the window holds
      * +-h around the frame; curved walks follow. */
     const gait_sagittal_frame *F = &c->frame;
     {
         size_t h = c->heading_h;
-        size_t r0 = 0;
+        size_t r0 = 0, rend = 0; /* run [r0, rend) holding frame i */
         for (size_t i = 0; i < n; i++) {
-            if (brk[i])
+            if (brk[i] || i == 0) {
                 r0 = i;
-            size_t r1 = i + 1;
-            while (r1 < n && !brk[r1] && r1 <= i + h)
-                r1++;
-            size_t ia = i > r0 + h ? i - h : r0, ib = r1 - 1;
+                rend = i + 1;
+                while (rend < n && !brk[rend])
+                    rend++;
+            }
+            size_t ia = i > r0 + h ? i - h : r0;
+            size_t ib = i + h < rend ? i + h : rend - 1;
             double *fw = c->fwd + 3 * i;
             memcpy(fw, F->forward, 3 * sizeof *fw);
             /* nearest valid pelvis samples inside [ia, ib] */
@@ -636,15 +689,36 @@ int kin_analyse(kin_ctx *c, const kin_window *w, kin_emit_fn emit, void *user, g
                 ib--;
             const double *pa = c->lab + (ia * KIN_J + GAIT_JOINT_PELVIS) * 3;
             const double *pb = c->lab + (ib * KIN_J + GAIT_JOINT_PELVIS) * 3;
-            if (F->treadmill || ib <= ia || !isfinite(pa[0]) || !isfinite(pb[0]))
+            if (ib <= ia || !isfinite(pa[0]) || !isfinite(pb[0]))
                 continue;
             double d[3] = {pb[0] - pa[0], pb[1] - pa[1], pb[2] - pa[2]};
             double du = d[0] * F->up[0] + d[1] * F->up[1] + d[2] * F->up[2];
             for (int k = 0; k < 3; k++)
                 d[k] -= du * F->up[k];
             double nd = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
-            if (nd < 0.1)
-                continue;
+            if (nd < 0.1) {
+                /* standing or on a treadmill: the feet over the same
+                 * frames point forward (heel, else ankle, -> toe) */
+                d[0] = d[1] = d[2] = 0.0;
+                for (size_t q = ia; q <= ib; q++)
+                    for (int sd = 0; sd < 2; sd++) {
+                        const double *row = c->lab + q * KIN_J * 3;
+                        int off = sd * GAIT_JOINT_SIDE_OFFSET;
+                        const double *hh = row + 3 * (GAIT_JOINT_HEEL_L + off);
+                        const double *tt = row + 3 * (GAIT_JOINT_TOE_L + off);
+                        if (!isfinite(hh[0]))
+                            hh = row + 3 * (GAIT_JOINT_ANKLE_L + off);
+                        if (isfinite(hh[0]) && isfinite(tt[0]))
+                            for (int k = 0; k < 3; k++)
+                                d[k] += tt[k] - hh[k];
+                    }
+                du = d[0] * F->up[0] + d[1] * F->up[1] + d[2] * F->up[2];
+                for (int k = 0; k < 3; k++)
+                    d[k] -= du * F->up[k];
+                nd = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+                if (!(nd > 1e-6))
+                    continue;
+            }
             for (int k = 0; k < 3; k++)
                 fw[k] = d[k] / nd;
         }
@@ -661,6 +735,7 @@ int kin_analyse(kin_ctx *c, const kin_window *w, kin_emit_fn emit, void *user, g
     }
     /* Filled flags, counts, essential validity per frame, floor. */
     double fl_min = INFINITY;
+    size_t nfill = 0, nnan = 0;
     for (size_t i = 0; i < n; i++) {
         double *o = c->sag + i * KIN_J * 2;
         unsigned char *fl = c->filled + i * KIN_J;
@@ -671,8 +746,8 @@ int kin_analyse(kin_ctx *c, const kin_window *w, kin_emit_fn emit, void *user, g
                 fl[j] = 0; /* still missing, not filled */
             if (!c->present[j] || !kin_joint_used(j))
                 continue;
-            c->n_filled += fl[j];
-            c->n_nan += !fin;
+            nfill += fl[j];
+            nnan += !fin;
             if (!fin && j != GAIT_JOINT_NECK)
                 ok = 0;
             if (fin && kin_is_foot(j) && o[2 * j + 1] < fl_min)
@@ -682,6 +757,8 @@ int kin_analyse(kin_ctx *c, const kin_window *w, kin_emit_fn emit, void *user, g
          * continuation of i - 1 (kept as a break: ok = 0 at i) */
         c->ok[i] = (unsigned char)(ok && !brk[i]);
     }
+    c->n_filled = nfill;
+    c->n_nan = nnan;
     if (!w->frame)
         c->frame.floor_up = isfinite(fl_min) ? fl_min : 0.0;
     double floor_up = c->frame.floor_up;

@@ -2,6 +2,7 @@
  * resampling, time normalisation. */
 #include <math.h>
 #include <stdlib.h>
+#include <string.h>
 
 #include "gait/kin.h"
 #include "kin/kin_internal.h"
@@ -57,9 +58,10 @@ int kin_filter_setup(kin_filter *f, double fc_hz, double rate_hz)
     if (!(rate_hz > 0.0) || !(fc_hz > 0.0) || !(fc_hz < 0.5 * rate_hz))
         return GAIT_EINVAL;
     kin_butter2_k(tan(M_PI * fc_hz / rate_hz) / KIN_FILTFILT_CORR, f->b, f->a);
-    /* 3 periods of the cut-off: the start transient of the pass (poles at
-     * radius ~ exp(-2 pi fc / fs / sqrt2)) has decayed below 1e-5 by then. */
-    f->pad = (size_t)ceil(3.0 * rate_hz / fc_hz);
+    /* 2 periods of the cut-off: the start transient of the pass (time
+     * constant 1 / (zeta omega_c) = sqrt(2) / (2 pi fp), 0.17 periods of fc)
+     * has decayed to exp(-12) ~ 6e-6 of the mismatch at the end by then. */
+    f->pad = (size_t)ceil(2.0 * rate_hz / fc_hz);
     return GAIT_OK;
 }
 
@@ -114,6 +116,63 @@ void kin_filtfilt_run(const kin_filter *f, double *x, size_t n, size_t stride, d
     pass_bwd(f, y, m);
     for (size_t i = 0; i < n; i++)
         x[i * stride] = y[pad + i];
+}
+
+/* The same on L interleaved series at once, x[i * L + l]: one pass over the
+ * frames updates the independent states of all lanes, which the compiler
+ * vectorises (the recursion of one series alone is latency bound). Lanes
+ * must be finite over [0, n) (a NaN stays in its own lane). work: (n + 2
+ * pad) * L + 2 L doubles. Same arithmetic, lane by lane, as
+ * kin_filtfilt_run. */
+void kin_filtfilt_lanes(const kin_filter *f, double *x, size_t n, double *work)
+{
+    /* a compile-time lane count: the lane loops vectorise without remainder */
+    enum { L = KIN_LANES };
+    if (n < 2)
+        return;
+    const double b0 = f->b[0], b1 = f->b[1], b2 = f->b[2], a1 = f->a[1], a2 = f->a[2];
+    size_t pad = f->pad < n - 1 ? f->pad : n - 1;
+    size_t m = n + 2 * pad;
+    double *restrict y = work;
+    double z1[L], z2[L];
+    for (size_t k = 0; k < pad; k++)
+        for (size_t l = 0; l < L; l++)
+            y[k * L + l] = 2.0 * x[l] - x[(pad - k) * L + l];
+    memcpy(y + pad * L, x, n * L * sizeof *x);
+    for (size_t k = 0; k < pad; k++)
+        for (size_t l = 0; l < L; l++)
+            y[(pad + n + k) * L + l] = 2.0 * x[(n - 1) * L + l] - x[(n - 2 - k) * L + l];
+    for (size_t l = 0; l < L; l++) {
+        double u = y[l];
+        z2[l] = (b2 - a2) * u;
+        z1[l] = (b1 + b2 - a1 - a2) * u;
+    }
+    for (size_t i = 0; i < m; i++) {
+        double *restrict row = y + i * L;
+        for (size_t l = 0; l < L; l++) {
+            double xi = row[l];
+            double o = b0 * xi + z1[l];
+            z1[l] = b1 * xi - a1 * o + z2[l];
+            z2[l] = b2 * xi - a2 * o;
+            row[l] = o;
+        }
+    }
+    for (size_t l = 0; l < L; l++) {
+        double u = y[(m - 1) * L + l];
+        z2[l] = (b2 - a2) * u;
+        z1[l] = (b1 + b2 - a1 - a2) * u;
+    }
+    for (size_t i = m; i-- > 0;) {
+        double *restrict row = y + i * L;
+        for (size_t l = 0; l < L; l++) {
+            double xi = row[l];
+            double o = b0 * xi + z1[l];
+            z1[l] = b1 * xi - a1 * o + z2[l];
+            z2[l] = b2 * xi - a2 * o;
+            row[l] = o;
+        }
+    }
+    memcpy(x, y + pad * L, n * L * sizeof *x);
 }
 
 int gait_filtfilt(double *x, size_t n, size_t stride, double fc_hz, double rate_hz, double *work,

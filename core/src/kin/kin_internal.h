@@ -19,6 +19,10 @@ void kin_butter2_k(double K, double b[3], double a[3]);
 int kin_filter_setup(kin_filter *f, double fc_hz, double rate_hz);
 /* n finite samples x[i * stride], work of gait_filtfilt_work_size(n). */
 void kin_filtfilt_run(const kin_filter *f, double *x, size_t n, size_t stride, double *work);
+/* KIN_LANES interleaved series x[i * KIN_LANES + l] (a frame of joints);
+ * work (n + 2 pad) * KIN_LANES. */
+#define KIN_LANES (KIN_J * 3)
+void kin_filtfilt_lanes(const kin_filter *f, double *x, size_t n, double *work);
 
 /* Frame source: frame a (absolute index) is at base + (a % cap) * KIN_J * 3;
  * the batch uses cap = n_frames, the stream its ring. */
@@ -103,6 +107,8 @@ typedef struct kin_window {
     double time0;           /* time of absolute frame 0 when times is NULL */
     const gait_sagittal_frame *frame; /* given (floor included), else: */
     const kin_stats *stats; /* sums to estimate it from, else the window's own */
+    /* optional: return 0 to skip building the stride a0..a1 of side */
+    int (*want)(void *user, gait_side side, size_t a0, size_t a1);
 } kin_window;
 
 int kin_analyse(kin_ctx *c, const kin_window *w, kin_emit_fn emit, void *user, gait_error *err);
@@ -114,6 +120,8 @@ int kin_pair_strides(kin_ctx *c, const kin_window *w, const gait_kin_event *ev, 
 void kin_sort_events(gait_kin_event *ev, size_t n);
 
 int kin_is_foot(int j);
+/* Half width of the event neighbourhood, frames. */
+size_t kin_event_halfwidth(const gait_kin_options *o, double rate);
 /* Joint sets used by a stride: 1 when joint j takes part in angles/events. */
 int kin_joint_used(int j);
 

@@ -87,10 +87,10 @@ int gait_kin_stream_create(gait_kin_stream **out, const gait_kin_options *o, dou
      * so that their neighbourhood (half the shortest stride), the local
      * heading (+-0.5 s) and the settling of the zero-lag filter (3 cut-off
      * periods, 0.5 s at 6 Hz) are the same as in the whole trial: 0.5 s +
-     * 0.3 s + 2 frames by default. Hop: the analysis period. */
-    s->margin = s->ctx.heading_h + (size_t)lround(0.5 * o->min_stride_s * rate_hz) + 2;
+     * 0.2 s + 2 frames by default. Hop: the longest time between analyses. */
+    s->margin = s->ctx.heading_h + kin_event_halfwidth(o, rate_hz) + 2;
     s->jump = kin_jump_limit(rate_hz);
-    s->hop = (size_t)ceil(0.5 * rate_hz);
+    s->hop = (size_t)ceil(1.0 * rate_hz);
     gait_kin_stream_reset(s);
     *out = s;
     return GAIT_OK;
@@ -128,24 +128,69 @@ void gait_kin_stream_reset(gait_kin_stream *s)
     restart(s);
 }
 
+/* Which strides of the window the stream emits: those whose end strike is
+ * a margin inside the newest frame (or any at the end of the stream), whose
+ * start is a margin inside the oldest frame of the window (unless that is
+ * the start of the run, as in the batch), not emitted before, while there is
+ * room in the output. */
+static int stream_want(void *user, gait_side side, size_t a0, size_t a1)
+{
+    gait_kin_stream *s = user;
+    int k = side == GAIT_SIDE_RIGHT;
+    size_t last = s->n_pushed - 1;
+    if (!s->flushing && a1 + s->margin > last)
+        return 0;
+    if (a0 < s->win_first + s->margin && s->win_first != s->base)
+        return 0;
+    if (s->last_start[k] != NONE && a0 <= s->last_start[k])
+        return 0;
+    return s->n_out < s->out_cap;
+}
+
 static int stream_emit(void *user, const gait_stride *st)
 {
     gait_kin_stream *s = user;
     int k = st->side == GAIT_SIDE_RIGHT;
-    size_t last = s->n_pushed - 1;
-    if (!s->flushing && st->end_frame + s->margin > last)
-        return GAIT_OK; /* too near the newest frame: wait */
-    if (st->start_frame < s->win_first + s->margin && s->win_first != s->base)
-        return GAIT_OK; /* too near the oldest frame (already emitted or lost) */
-    if (s->last_start[k] != NONE && st->start_frame <= s->last_start[k])
-        return GAIT_OK; /* emitted before */
-    if (s->n_out >= s->out_cap)
-        return GAIT_OK; /* no room: the next analysis emits it */
     s->out[s->n_out++] = *st;
     s->last_start[k] = st->start_frame;
     s->need[k] = st->end_frame;
     s->n_strides++;
     return GAIT_OK;
+}
+
+/* When the next analysis can emit a stride: for each side, the first pair
+ * of strikes after its last emitted stride, as the last analysis saw them,
+ * is emittable once its end strike is a margin old; without such a pair the
+ * next strike is not yet visible (it lies less than the neighbourhood before
+ * the newest frame), so not before the margin less the neighbourhood. At
+ * most a hop later, at least the next frame. */
+static void schedule(gait_kin_stream *s)
+{
+    const kin_ctx *c = &s->ctx;
+    size_t now = s->n_pushed;
+    size_t lo = (size_t)ceil(s->o.min_stride_s * s->rate), hi = (size_t)floor(s->o.max_stride_s * s->rate);
+    size_t hw = kin_event_halfwidth(&s->o, s->rate);
+    size_t next = now + s->hop;
+    for (int k = 0; k < 2; k++) {
+        gait_side side = k ? GAIT_SIDE_RIGHT : GAIT_SIDE_LEFT;
+        size_t cand = now + (s->margin > hw ? s->margin - hw : 1);
+        size_t prev = NONE;
+        for (size_t i = 0; i < c->n_ev; i++) {
+            const gait_kin_event *e = &c->ev[i];
+            if (e->kind != GAIT_EVENT_HEEL_STRIKE || e->side != side || e->frame < s->need[k])
+                continue;
+            if (s->last_start[k] != NONE && e->frame <= s->last_start[k])
+                continue;
+            if (prev != NONE && e->frame - prev >= lo && e->frame - prev <= hi) {
+                cand = e->frame + s->margin + 1;
+                break;
+            }
+            prev = e->frame;
+        }
+        if (cand < next)
+            next = cand;
+    }
+    s->next_analysis = next > now ? next : now + 1;
 }
 
 static int analyse_window(gait_kin_stream *s, gait_error *err)
@@ -157,11 +202,11 @@ static int analyse_window(gait_kin_stream *s, gait_error *err)
         first = s->base;
     if (end - first > s->cap)
         first = end - s->cap;
-    size_t hw = (size_t)lround(0.5 * s->o.min_stride_s * s->rate);
+    size_t hw = kin_event_halfwidth(&s->o, s->rate);
     if (end - first < 2 * hw + 2)
         return GAIT_OK;
     kin_src src = {s->ring, s->cap};
-    kin_window w = {&src, first, end - first, s->times, 0.0, NULL, &s->stats};
+    kin_window w = {&src, first, end - first, s->times, 0.0, NULL, &s->stats, stream_want};
     s->win_first = first;
     gait_error e2;
     int rc = kin_analyse(&s->ctx, &w, stream_emit, s, &e2);
@@ -216,12 +261,12 @@ int gait_kin_stream_push(gait_kin_stream *s, const gait_kin_frame *f, gait_strid
     s->n_pushed++;
     if (s->n_pushed < s->next_analysis)
         return GAIT_OK;
-    s->next_analysis = s->n_pushed + s->hop;
     s->out = out;
     s->out_cap = cap;
     s->n_out = 0;
     s->flushing = 0;
     int rc = analyse_window(s, err);
+    schedule(s);
     *n_out = s->n_out;
     return rc;
 }

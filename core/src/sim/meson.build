@@ -1,8 +1,12 @@
 # sim: ballistic reference (ballistic.c), the structured MPC QP (mpc.c),
 # the MPC-driven gait simulation on the nonlinear body model (sim.c).
-gait_sim_srcs = files('ballistic.c', 'mpc.c', 'sim.c')
-gait_sim_lib = static_library('gait_sim', gait_sim_srcs,
+# The Riccati kernels are plain loops over small matrices: at -O3 GCC
+# vectorises them (about 1.3 x faster than -O2), so optimised builds get it.
+gait_sim_c_args = get_option('optimization') in ['2', '3'] ? ['-O3'] : []
+gait_sim_lib = static_library('gait_sim',
+  files('ballistic.c', 'mpc.c', 'sim.c'),
   include_directories : core_inc,
+  c_args : gait_sim_c_args,
   dependencies : [gait_base_dep, gait_model_dep, lapacke_dep])
 gait_sim_dep = declare_dependency(link_with : gait_sim_lib,
   include_directories : core_inc, dependencies : [gait_base_dep, gait_model_dep, lapacke_dep])

@@ -310,21 +310,29 @@ static int factorize(gait_mpc *m, int barrier)
                     mi[nu + j] += c * al[j];
             }
         }
-        /* W = H + M^T M (lower triangle) */
+        /* W = H + M^T M (lower triangle), M^T M as nx rank-one updates
+         * so that the inner loop runs along rows */
         double *W = g->L;
         for (size_t i = 0; i < nz; i++) {
+            double *wi = W + i * nz;
             for (size_t j = 0; j <= i; j++) {
-                double h;
                 if (i < nu)
-                    h = g->R[i * nu + j];
+                    wi[j] = g->R[i * nu + j];
                 else if (j < nu)
-                    h = g->S[j * nx + (i - nu)];
+                    wi[j] = g->S[j * nx + (i - nu)];
                 else
-                    h = g->Q[(i - nu) * nx + (j - nu)];
-                double s = 0;
-                for (size_t l = 0; l < nx; l++)
-                    s += M[l * nz + i] * M[l * nz + j];
-                W[i * nz + j] = h + s;
+                    wi[j] = g->Q[(i - nu) * nx + (j - nu)];
+            }
+        }
+        for (size_t l = 0; l < nx; l++) {
+            const double *ml = M + l * nz;
+            for (size_t i = 0; i < nz; i++) {
+                double c = ml[i];
+                if (c == 0)
+                    continue;
+                double *wi = W + i * nz;
+                for (size_t j = 0; j <= i; j++)
+                    wi[j] += c * ml[j];
             }
         }
         if (barrier) {
@@ -650,7 +658,11 @@ int gait_mpc_solve(gait_mpc *m, const double *x0, gait_mpc_info *info)
     }
 
     /* 2. interior point from the equality solution. Slacks at least kappa
-     * inside; multipliers warm-started (shifted one stage) or 1. */
+     * inside; multipliers warm-started (shifted one stage) when the last
+     * solve was constrained, else 1. (An estimate from the curvature of the
+     * reduced cost, W_uu,ii times the violation, was tried: it overshoots
+     * by orders of magnitude because clipping one input re-plans the whole
+     * horizon, and doubled the iterations.) */
     for (size_t k = 0; k < N; k++) {
         stage *g = &m->st[k];
         const stage *src = (m->set.warm_start && m->have_warm) ? &m->st[k + 1 < N ? k + 1 : k] : NULL;
@@ -661,11 +673,7 @@ int gait_mpc_solve(gait_mpc *m, const double *x0, gait_mpc_info *info)
             double kap = 0.05 * span;
             if (kap < 1e-6)
                 kap = 1e-6;
-            double wl = src ? src->ll[i] : 1.0, wu = src ? src->lu[i] : 1.0;
-            if (wl < 1e-2)
-                wl = 1e-2;
-            if (wu < 1e-2)
-                wu = 1e-2;
+            double wl = src ? fmax(src->ll[i], 1e-2) : 1.0, wu = src ? fmax(src->lu[i], 1e-2) : 1.0;
             g->sl[i] = isfinite(g->lo[i]) ? fmax(v - g->lo[i], kap) : 0;
             g->su[i] = isfinite(g->hi[i]) ? fmax(g->hi[i] - v, kap) : 0;
             g->ll[i] = isfinite(g->lo[i]) ? wl : 0;

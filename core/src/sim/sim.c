@@ -620,7 +620,7 @@ void gait_sim_options_default(gait_sim_options *o, const gait_model *m)
     o->plant = GAIT_SIM_PLANT_NONLINEAR;
     o->max_duration_s = 4.0;
     gait_mpc_settings_default(&o->mpc);
-    o->mpc.tol = 1e-8;
+    o->mpc.tol = 1e-6;
     if (!m)
         return;
     /* N m per kg: see gait/sim.h (Anderson, Madigan, Nussbaum 2007) */

@@ -13,6 +13,8 @@
  *
  * Bounded in time (about 60 s). Args: gaitd gait domain. */
 #include <math.h>
+#include <pthread.h>
+#include <stdatomic.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -72,6 +74,52 @@ static void lat_add(lat *l, double x)
     l->v[l->n++] = x;
 }
 
+/* Results are drained by a thread of their own, so that the time a result
+ * waits in our reader does not count. */
+typedef struct results {
+    dds_entity_t rd, ws;
+    atomic_int stop;
+    pthread_mutex_t mu;
+    lat l0, l1, lt, step0; /* all kinematic, refined, end to end; this step's kinematic */
+} results;
+
+static void *results_thread(void *arg)
+{
+    results *r = arg;
+    gait_v1_IdentifyResult *res = gait_v1_IdentifyResult__alloc();
+    while (!atomic_load(&r->stop)) {
+        dds_waitset_wait(r->ws, NULL, 0, DDS_MSECS(50));
+        for (;;) {
+            void *ptrs[1] = { res };
+            dds_sample_info_t info;
+            if (dds_take(r->rd, ptrs, &info, 1, 1) <= 0)
+                break;
+            if (!info.valid_data)
+                continue;
+            double transport = (double)(gc_realtime_ns() - res->published_ns) * 1e-6;
+            pthread_mutex_lock(&r->mu);
+            if (res->revision == 0) {
+                lat_add(&r->l0, res->latency_ms);
+                lat_add(&r->step0, res->latency_ms);
+                lat_add(&r->lt, res->latency_ms + transport);
+            } else {
+                lat_add(&r->l1, res->latency_ms);
+            }
+            pthread_mutex_unlock(&r->mu);
+        }
+    }
+    gait_v1_IdentifyResult_free(res, DDS_FREE_ALL);
+    return NULL;
+}
+
+static void print_num(const char *name, double v)
+{
+    if (isfinite(v))
+        printf("\"%s\":%.3f", name, v);
+    else
+        printf("\"%s\":null", name);
+}
+
 static gc_frames walkers[N_WALKERS];
 static gait_v1_JointPosition jbuf[gait_v1_JOINT_COUNT];
 
@@ -100,11 +148,28 @@ static void frame_of(gait_v1_Frame *fr, const char *id, const gc_frames *f, size
     fr->forces._length = 0;
 }
 
-static unsigned long long loss_reasons(const gait_v1_DaemonStatus *st)
+static unsigned long long all_rejected(const gait_v1_DaemonStatus *st)
 {
-    return it_reason_count(st, gait_v1_REASON_QUEUE_FULL) +
-           it_reason_count(st, gait_v1_REASON_SEQ_GAP) + it_reason_count(st, gait_v1_REASON_RATE) +
-           it_reason_count(st, gait_v1_REASON_TOO_MANY_STREAMS);
+    unsigned long long n = 0;
+    for (uint32_t i = 0; i < st->rejected._length; i++)
+        n += st->rejected._buffer[i].count;
+    return n;
+}
+
+/* "reason":delta for every counter that moved */
+static void print_rejected_delta(const gait_v1_DaemonStatus *a, const gait_v1_DaemonStatus *b)
+{
+    printf("\"rejected\":{");
+    int first = 1;
+    for (uint32_t i = 0; i < b->rejected._length; i++) {
+        unsigned long long d = b->rejected._buffer[i].count -
+                               it_reason_count(a, (int)b->rejected._buffer[i].reason);
+        if (d) {
+            printf("%s\"%s\":%llu", first ? "" : ",", gc_reason_name(b->rejected._buffer[i].reason), d);
+            first = 0;
+        }
+    }
+    printf("}");
 }
 
 int main(int argc, char **argv)
@@ -161,7 +226,7 @@ int main(int argc, char **argv)
     for (int k = 0; k < N_WALKERS; k++) {
         gait_trial *t = NULL;
         gs_synth_walk_rate(k, 1, 10.0, RATE_HZ, &t);
-        int ns = gc_trial_strides(t, strides, 12, "bench", "synthetic");
+        int ns = gc_trial_strides(t, strides, 4, "bench", "synthetic");
         gait_trial_free(t);
         char id[32];
         snprintf(id, sizeof id, "w%02d", k);
@@ -170,6 +235,7 @@ int main(int argc, char **argv)
         gc_strides_free(strides, (size_t)(ns > 0 ? ns : 0));
     }
     gc_rpc_close(&rpc);
+    it_sleep(1.0); /* let gaitd finish (re)training its model */
 
     dds_entity_t tf = gc_topic(&ctx, &gait_v1_Frame_desc, gait_proto_topic_name(GAIT_TOPIC_FRAME));
     dds_entity_t ti = gc_topic(&ctx, &gait_v1_StreamInfo_desc,
@@ -183,15 +249,23 @@ int main(int argc, char **argv)
         it_fail("gaitd's endpoints did not match");
     it_sleep(0.2);
 
+    results R;
+    memset(&R, 0, sizeof R);
+    R.rd = rr;
+    R.ws = dds_create_waitset(ctx.pp);
+    dds_entity_t rcond = dds_create_readcondition(rr, DDS_ANY_STATE);
+    dds_waitset_attach(R.ws, rcond, 0);
+    pthread_mutex_init(&R.mu, NULL);
+    pthread_t th;
+    pthread_create(&th, NULL, results_thread, &R);
+
     long rss0 = vmrss_kb(d.pid);
-    static const long ramp[] = { 1, 8, 32, 64, 128, 256, 512, 1000, 2000, 4096 };
+    static const long ramp[] = { 1, 8, 16, 32, 48, 64, 128, 256, 512, 1000, 2000, 4096 };
     long best_n = 0;
     double best_fps = 0;
-    lat l0 = { 0 }, l1 = { 0 }, lt = { 0 };
     double rss_slope_kb = NAN;
     static uint64_t seq[MAX_N];
     static char ids[MAX_N][64];
-    gait_v1_IdentifyResult *res = gait_v1_IdentifyResult__alloc();
     gait_v1_Frame fr;
     memset(&fr, 0, sizeof fr);
     int step_no = 0;
@@ -199,11 +273,11 @@ int main(int argc, char **argv)
         long n = ramp[ri];
         if (n > max_streams || n > MAX_N)
             break;
-        if (it_now() - t_begin > 60)
+        if (it_now() - t_begin > 55)
             break;
         step_no++;
         gait_v1_DaemonStatus s0;
-        if (it_status_after(&ctx, &s0, 0, 5) != 0)
+        if (it_status_after(&ctx, &s0, gc_realtime_ns(), 5) != 0)
             it_fail("no DaemonStatus");
         /* new stream ids per step */
         for (long k = 0; k < n; k++) {
@@ -220,6 +294,9 @@ int main(int argc, char **argv)
         }
         dds_wait_for_acks(wi, DDS_SECS(5));
         it_sleep(0.3);
+        pthread_mutex_lock(&R.mu);
+        R.step0.n = 0;
+        pthread_mutex_unlock(&R.mu);
         uint64_t sent = 0, werr = 0;
         int64_t t0_ns = 1000000000LL;
         double w0 = it_now();
@@ -233,22 +310,6 @@ int main(int argc, char **argv)
                     werr++;
                 else
                     sent++;
-            }
-            /* results as they come (latency) */
-            for (;;) {
-                void *ptrs[1] = { res };
-                dds_sample_info_t info;
-                if (dds_take(rr, ptrs, &info, 1, 1) <= 0)
-                    break;
-                if (!info.valid_data)
-                    continue;
-                double transport = (double)(gc_realtime_ns() - res->published_ns) * 1e-6;
-                if (res->revision == 0) {
-                    lat_add(&l0, res->latency_ms);
-                    lat_add(&lt, res->latency_ms + transport);
-                } else {
-                    lat_add(&l1, res->latency_ms);
-                }
             }
             double due = w0 + (double)(i + 1) / RATE_HZ;
             double now = it_now();
@@ -265,17 +326,25 @@ int main(int argc, char **argv)
         if (it_status_after(&ctx, &s1, gc_realtime_ns(), 5) != 0)
             it_fail("no DaemonStatus after step %ld", n);
         unsigned long long acc = s1.frames_accepted - s0.frames_accepted;
-        unsigned long long lossr = loss_reasons(&s1) - loss_reasons(&s0);
+        unsigned long long rej = all_rejected(&s1) - all_rejected(&s0);
         /* the publisher kept the 100 Hz pace (else the rate is not what we claim) */
         int paced = late_max < 0.5;
-        int lossless = acc >= sent && lossr == 0 && werr == 0;
+        int lossless = acc >= sent && rej == 0 && werr == 0;
         double fps = (double)acc / elapsed;
+        pthread_mutex_lock(&R.mu);
+        double sp50 = pct(R.step0.v, R.step0.n, 50), sp99 = pct(R.step0.v, R.step0.n, 99);
+        size_t sn = R.step0.n;
+        pthread_mutex_unlock(&R.mu);
         printf("{\"name\":\"daemon_ingest\",\"streams\":%ld,\"rate_hz\":%.0f,\"value\":%.1f,"
-               "\"unit\":\"frames/s\",\"sent\":%llu,\"accepted\":%llu,\"write_errors\":%llu,"
-               "\"loss_counters\":%llu,\"publisher_late_max_s\":%.3f,\"lossless\":%s,"
-               "\"rss_kb\":%ld}\n",
-               n, RATE_HZ, fps, (unsigned long long)sent, acc, (unsigned long long)werr, lossr,
-               late_max, lossless && paced ? "true" : "false", rss);
+               "\"unit\":\"frames/s\",\"sent\":%llu,\"accepted\":%llu,\"write_errors\":%llu,",
+               n, RATE_HZ, fps, (unsigned long long)sent, acc, (unsigned long long)werr);
+        print_rejected_delta(&s0, &s1);
+        printf(",\"publisher_late_max_s\":%.3f,\"lossless\":%s,\"rss_kb\":%ld,\"results\":%zu,",
+               late_max, lossless && paced ? "true" : "false", rss, sn);
+        print_num("latency_p50_ms", sp50);
+        printf(",");
+        print_num("latency_p99_ms", sp99);
+        printf("}\n");
         fflush(stdout);
         if (lossless && paced) {
             best_n = n;
@@ -283,53 +352,55 @@ int main(int argc, char **argv)
             if (n >= 8 && rss > 0 && rss0 > 0)
                 rss_slope_kb = (double)(rss - rss0) / (double)n;
         }
-        /* end the step's streams (frees gaitd's slots) */
+        /* end the step's streams: dispose the StreamInfo (frees gaitd's
+         * slot) and unregister the Frame instance (frees the reader's
+         * instance: its resource limits count instances) */
         for (long k = 0; k < n; k++) {
             gait_v1_StreamInfo si;
             memset(&si, 0, sizeof si);
             snprintf(si.stream_id, sizeof si.stream_id, "%s", ids[k]);
             dds_dispose(wi, &si);
+            dds_unregister_instance(wi, &si);
+            frame_of(&fr, ids[k], &walkers[0], 0, 0, 0);
+            dds_unregister_instance(wf, &fr);
         }
         dds_wait_for_acks(wi, DDS_SECS(5));
         dds_sample_free(&s0, &gait_v1_DaemonStatus_desc, DDS_FREE_CONTENTS);
         dds_sample_free(&s1, &gait_v1_DaemonStatus_desc, DDS_FREE_CONTENTS);
-        it_sleep(0.5);
+        it_sleep(1.0);
         if (!(lossless && paced))
             break;
     }
-    /* late results */
-    it_sleep(1.0);
-    for (;;) {
-        void *ptrs[1] = { res };
-        dds_sample_info_t info;
-        if (dds_take(rr, ptrs, &info, 1, 1) <= 0)
-            break;
-        if (info.valid_data) {
-            if (res->revision == 0)
-                lat_add(&l0, res->latency_ms);
-            else
-                lat_add(&l1, res->latency_ms);
-        }
-    }
-    gait_v1_IdentifyResult_free(res, DDS_FREE_ALL);
+    it_sleep(0.5);
+    atomic_store(&R.stop, 1);
+    pthread_join(th, NULL);
     printf("{\"name\":\"daemon_max_streams_lossless\",\"value\":%ld,\"unit\":\"streams\","
            "\"rate_hz\":%.0f,\"frames_per_s\":%.1f,\"target\":1000,\"max_streams_config\":%ld}\n",
            best_n, RATE_HZ, best_fps, max_streams);
-    printf("{\"name\":\"stride_result_latency_p50\",\"value\":%.3f,\"unit\":\"ms\",\"n\":%zu,"
-           "\"revision\":0}\n", pct(l0.v, l0.n, 50), l0.n);
-    printf("{\"name\":\"stride_result_latency_p99\",\"value\":%.3f,\"unit\":\"ms\",\"n\":%zu,"
-           "\"revision\":0,\"target\":10}\n", pct(l0.v, l0.n, 99), l0.n);
-    printf("{\"name\":\"stride_result_latency_e2e_p99\",\"value\":%.3f,\"unit\":\"ms\",\"n\":%zu,"
-           "\"note\":\"latency_ms + transport to the client\"}\n", pct(lt.v, lt.n, 99), lt.n);
-    printf("{\"name\":\"refined_result_latency_p50\",\"value\":%.3f,\"unit\":\"ms\",\"n\":%zu,"
-           "\"revision\":1}\n", pct(l1.v, l1.n, 50), l1.n);
-    printf("{\"name\":\"refined_result_latency_p99\",\"value\":%.3f,\"unit\":\"ms\",\"n\":%zu,"
-           "\"revision\":1}\n", pct(l1.v, l1.n, 99), l1.n);
-    printf("{\"name\":\"daemon_rss_per_stream\",\"value\":%.1f,\"unit\":\"kB\",\"rss0_kb\":%ld}\n",
-           rss_slope_kb, rss0);
-    free(l0.v);
-    free(l1.v);
-    free(lt.v);
+    static const struct {
+        const char *name;
+        int which;
+        double p;
+    } rows[] = { { "stride_result_latency_p50", 0, 50 }, { "stride_result_latency_p99", 0, 99 },
+                 { "stride_result_latency_e2e_p99", 2, 99 },
+                 { "refined_result_latency_p50", 1, 50 }, { "refined_result_latency_p99", 1, 99 } };
+    for (size_t i = 0; i < sizeof rows / sizeof rows[0]; i++) {
+        lat *l = rows[i].which == 0 ? &R.l0 : rows[i].which == 1 ? &R.l1 : &R.lt;
+        printf("{\"name\":\"%s\",", rows[i].name);
+        print_num("value", pct(l->v, l->n, rows[i].p));
+        printf(",\"unit\":\"ms\",\"n\":%zu%s}\n", l->n,
+               rows[i].which == 0 && rows[i].p > 90 ? ",\"target\":10"
+               : rows[i].which == 2 ? ",\"note\":\"gaitd latency_ms + transport to this reader\""
+                                    : "");
+    }
+    printf("{\"name\":\"daemon_rss_per_stream\",");
+    print_num("value", rss_slope_kb);
+    printf(",\"unit\":\"kB\",\"rss0_kb\":%ld}\n", rss0);
+    fflush(stdout);
+    free(R.l0.v);
+    free(R.l1.v);
+    free(R.lt.v);
+    free(R.step0.v);
     double el;
     int ds = it_daemon_stop(&d, SIGTERM, 10, &el);
     printf("{\"name\":\"daemon_sigterm_exit\",\"value\":%.3f,\"unit\":\"s\",\"status\":%d}\n", el,

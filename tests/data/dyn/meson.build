@@ -3,9 +3,13 @@
 #   bmc      simulated running, true moments (2 % RMS of peak)
 #   opensim  subject01 walk vs OpenSim ID (r >= 0.9), COM force vs kinematics (1 cm RMS)
 #   pig      gait-pig.c3d vs its Plug-in Gait moments (r >= 0.9)
+#   cli      `gait invdyn` end to end (exit codes, text, JSON, CSV, --compare)
 foreach name : ['bmc', 'opensim', 'pig']
   test('dyn_' + name,
     executable('test_dyn_' + name, files('test_' + name + '.c'),
       dependencies : [gaitcore_dep, testutil_dep, m_dep]),
     suite : ['data', 'dyn'], timeout : 60, env : test_env)
 endforeach
+test('dyn_cli', find_program('sh'),
+  args : [files('cli_invdyn.sh'), gait_exe],
+  suite : ['data', 'dyn'], timeout : 60, env : test_env)

@@ -108,8 +108,10 @@ static int take_one(fixture *f, gait_v1_Frame *out, gait_v1_JointPosition *joint
                 *out = *s;
                 assert_true(s->joints._length <= gait_v1_JOINT_COUNT);
                 assert_true(s->forces._length <= gait_v1_FOOT_COUNT);
-                memcpy(joints, s->joints._buffer, s->joints._length * sizeof *joints);
-                memcpy(forces, s->forces._buffer, s->forces._length * sizeof *forces);
+                if (s->joints._length)
+                    memcpy(joints, s->joints._buffer, s->joints._length * sizeof *joints);
+                if (s->forces._length)
+                    memcpy(forces, s->forces._buffer, s->forces._length * sizeof *forces);
                 out->joints._buffer = joints;
                 out->forces._buffer = forces;
             }

@@ -8,9 +8,7 @@
  *    plate) to a fraction of a percent;
  *  - closed forms for the criteria, the centre-of-mass integration and the
  *    energetics; Welch's t by hand;
- *  - bad input: NaN, gaps, a force without a foot, too few frames.
- * Note: gait/model.h and gait/kin.h both define gait_joint, so this file
- * includes model.h only. */
+ *  - bad input: NaN, gaps, a force without a foot, too few frames. */
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
@@ -24,6 +22,7 @@
 
 #include "gait/invdyn.h"
 #include "gait/model.h"
+#include "alloc_count.h"
 #include "gait/trial.h"
 #include "testutil.h"
 
@@ -31,113 +30,7 @@
 #define M_PI 3.14159265358979323846
 #endif
 
-/* ------------------------------------------------------------------------
- * Exact segment kinematics of a model state
- * ------------------------------------------------------------------------ */
-
-static void perp(const double r[2], double o[2])
-{
-    o[0] = -r[1];
-    o[1] = r[0];
-}
-
-/* a_P = a_ref + alpha perp(P - ref) - omega^2 (P - ref), both points on seg */
-static void acc_on(const double *zd, const double *zdd, int seg, const double aref[2],
-                   const double pref[2], const double p[2], double out[2])
-{
-    double r[2] = { p[0] - pref[0], p[1] - pref[1] }, q[2];
-    perp(r, q);
-    out[0] = aref[0] + zdd[seg] * q[0] - zd[seg] * zd[seg] * r[0];
-    out[1] = aref[1] + zdd[seg] * q[1] - zd[seg] * zd[seg] * r[1];
-}
-
-typedef struct exact {
-    double pts[GAIT_PT_COUNT][2];
-    double acom[GAIT_MODEL_MAX_SEG][2]; /* segment COM accelerations */
-} exact;
-
-static const int leg_seg[2][4] = {
-    { GAIT_SEG_THIGH1, GAIT_SEG_SHANK1, GAIT_SEG_FOOT1, GAIT_SEG_TOE1 },
-    { GAIT_SEG_THIGH2, GAIT_SEG_SHANK2, GAIT_SEG_FOOT2, GAIT_SEG_TOE2 },
-};
-static const int leg_pt[2][5] = {
-    { GAIT_PT_HIP, GAIT_PT_KNEE1, GAIT_PT_ANKLE1, GAIT_PT_MTP1, GAIT_PT_TOE1 },
-    { GAIT_PT_HIP, GAIT_PT_KNEE2, GAIT_PT_ANKLE2, GAIT_PT_MTP2, GAIT_PT_TOE2 },
-};
-
-static void exact_state(const gait_model *m, gait_model_data *d, const double *z,
-                        const double *zd, const double *zdd, exact *e)
-{
-    gait_error err;
-    assert_int_equal(gait_model_points(m, d, z, e->pts, &err), 0);
-    size_t nseg = gait_model_nseg(m);
-    size_t nl = nseg == 5 ? 2 : nseg == 7 ? 3 : 4;
-    double ahip[2];
-    if (gait_model_get_contact(m) == GAIT_CONTACT_FLOATING) {
-        ahip[0] = zdd[nseg];
-        ahip[1] = zdd[nseg + 1];
-    } else {
-        /* the contact point is fixed: walk up the stance leg */
-        double a0[2] = { 0, 0 }, a1[2], a2[2];
-        const double *C = e->pts[GAIT_PT_CONTACT];
-        if (nl == 2) {
-            acc_on(zd, zdd, GAIT_SEG_SHANK1, a0, C, e->pts[GAIT_PT_KNEE1], a1);
-        } else {
-            acc_on(zd, zdd, GAIT_SEG_FOOT1, a0, C, e->pts[GAIT_PT_ANKLE1], a2);
-            acc_on(zd, zdd, GAIT_SEG_SHANK1, a2, e->pts[GAIT_PT_ANKLE1], e->pts[GAIT_PT_KNEE1], a1);
-        }
-        acc_on(zd, zdd, GAIT_SEG_THIGH1, a1, e->pts[GAIT_PT_KNEE1], e->pts[GAIT_PT_HIP], ahip);
-    }
-    acc_on(zd, zdd, GAIT_SEG_TRUNK, ahip, e->pts[GAIT_PT_HIP], e->pts[GAIT_PT_SEG_COM0], e->acom[0]);
-    for (int L = 0; L < 2; L++) {
-        double aprox[2] = { ahip[0], ahip[1] };
-        for (size_t i = 0; i < nl; i++) {
-            int sg = leg_seg[L][i];
-            const double *O = e->pts[leg_pt[L][i]];
-            acc_on(zd, zdd, sg, aprox, O, e->pts[GAIT_PT_SEG_COM0 + sg], e->acom[sg]);
-            if (i + 1 < nl) {
-                double an[2];
-                acc_on(zd, zdd, sg, aprox, O, e->pts[leg_pt[L][i + 1]], an);
-                aprox[0] = an[0];
-                aprox[1] = an[1];
-            }
-        }
-    }
-}
-
-/* Link states of model leg L (0 = leg 1) for gait_dyn_chain. */
-static void leg_states(size_t nl, const exact *e, const double *zd, const double *zdd, int L,
-                       gait_dyn_link_state *st)
-{
-    for (size_t i = 0; i < nl; i++) {
-        int sg = leg_seg[L][i];
-        int pd = (i + 1 < nl) ? leg_pt[L][i + 1] : (nl == 2 ? leg_pt[L][2] : leg_pt[L][4]);
-        if (nl == 3 && i == 2)
-            pd = leg_pt[L][4];
-        memcpy(st[i].prox, e->pts[leg_pt[L][i]], sizeof st[i].prox);
-        memcpy(st[i].dist, e->pts[pd], sizeof st[i].dist);
-        st[i].com_acc[0] = e->acom[sg][0];
-        st[i].com_acc[1] = e->acom[sg][1];
-        st[i].omega = zd[sg];
-        st[i].alpha = zdd[sg];
-    }
-}
-
-/* Whole-body external load the motion needs: F = sum m (a - g),
- * M0 = sum [I alpha + c x m (a - g)] (about the origin). */
-static void whole_body_load(const gait_model_spec *sp, size_t nseg, const exact *e,
-                            const double *zdd, double ext[3])
-{
-    ext[0] = ext[1] = ext[2] = 0.0;
-    for (size_t k = 0; k < nseg; k++) {
-        const gait_segment_params *p = &sp->seg[k];
-        double f[2] = { p->mass * e->acom[k][0], p->mass * (e->acom[k][1] + sp->gravity) };
-        const double *c = e->pts[GAIT_PT_SEG_COM0 + k];
-        ext[0] += f[0];
-        ext[1] += f[1];
-        ext[2] += p->inertia * zdd[k] + c[0] * f[1] - c[1] * f[0];
-    }
-}
+#include "exact.h"
 
 static int model_nl(gait_model_variant v)
 {
@@ -178,7 +71,7 @@ static void check_floating(gait_model_variant v)
         z[nseg] = 0.3;
         z[nseg + 1] = 0.95;
         exact e;
-        exact_state(m, d, z, zd, zdd, &e);
+        assert_int_equal(exact_state(m, d, z, zd, zdd, &e), 0);
         /* a ground force on foot 1 (shank 1 with 5 links) at a sole point */
         int fseg = nl == 2 ? GAIT_SEG_SHANK1 : GAIT_SEG_FOOT1;
         const double *ank = e.pts[GAIT_PT_ANKLE1];
@@ -187,14 +80,14 @@ static void check_floating(gait_model_variant v)
         assert_int_equal(gait_model_inverse(m, d, z, zd, zdd, &gf, 1, &id, &err), 0);
         for (int L = 0; L < 2; L++) {
             gait_dyn_link_state st[4];
-            leg_states(nl, &e, zd, zdd, L, st);
+            exact_leg_states(nl, &e, zd, zdd, L, st);
             /* the COM from the fractions must be the model's COM point */
             for (size_t i = 0; i < nl; i++) {
                 const gait_dyn_segment *bs = &body.leg[L][i];
                 double v2[2] = { st[i].dist[0] - st[i].prox[0], st[i].dist[1] - st[i].prox[1] };
                 double c[2] = { st[i].prox[0] + bs->com_long * v2[0] - bs->com_perp * v2[1],
                                 st[i].prox[1] + bs->com_long * v2[1] + bs->com_perp * v2[0] };
-                const double *mc = e.pts[GAIT_PT_SEG_COM0 + leg_seg[L][i]];
+                const double *mc = e.pts[GAIT_PT_SEG_COM0 + exact_leg_seg[L][i]];
                 double dc = hypot(c[0] - mc[0], c[1] - mc[1]);
                 if (dc > worst_com)
                     worst_com = dc;
@@ -250,7 +143,7 @@ typedef struct sim {
  * bursts. Whatever the law, the torques applied are known exactly. */
 static void torques(const sim *s, double t, const double *z, const double *zd, double *u)
 {
-    static const double zref[7] = { 0.05, 0.1, -0.25, 0.05, -0.45, 0.0, 0.1 };
+    static const double zref[9] = { 0.05, 0.1, -0.25, 0.05, -0.45, 0.0, 0.1, 0.0, 0.1 };
     size_t nj = gait_model_njoint(s->m);
     double zero[GAIT_MODEL_MAX_NQ] = { 0 };
     gait_model_id id;
@@ -262,26 +155,33 @@ static void torques(const sim *s, double t, const double *z, const double *zd, d
         size_t par = sg <= 2 ? 0 : sg - 2;
         double rel = (z[sg] - zref[sg]) - (z[par] - zref[par]);
         double rd = zd[sg] - zd[par];
-        u[j] = id.u[j] - 100.0 * rel - 10.0 * rd +
-               15.0 * sin(2.0 * M_PI * (1.3 + 0.2 * (double)j) * t);
+        /* the toes are light (stiff for the integrator): soft gains at the MTP */
+        double kp = j >= 6 ? 2.0 : 100.0, kd = j >= 6 ? 0.02 : 10.0, a = j >= 6 ? 0.3 : 15.0;
+        u[j] = id.u[j] - kp * rel - kd * rd + a * sin(2.0 * M_PI * (1.3 + 0.2 * (double)j) * t);
     }
     /* ground torque P2 on the stance foot */
     u[nj] = id.u[nj] + 5.0 * sin(2.0 * M_PI * 0.9 * t);
 }
 
-static void sim_run(sim *s)
+static void sim_run(sim *s, gait_model_variant v)
 {
     gait_error err;
-    assert_int_equal(gait_model_spec_default(&s->sp, GAIT_MODEL_7LINK, GAIT_CONTACT_PINNED,
+    assert_int_equal(gait_model_spec_default(&s->sp, v, GAIT_CONTACT_PINNED,
                                              GAIT_BSP_DELEVA_MALE, 1.75, 70.0, &err), 0);
+    /* the 9-link amputee case: a stump-prosthesis shank and foot on leg 2 */
+    if (v == GAIT_MODEL_9LINK) {
+        s->sp.seg[GAIT_SEG_SHANK2].mass *= 0.55;
+        s->sp.seg[GAIT_SEG_SHANK2].inertia *= 0.5;
+        s->sp.seg[GAIT_SEG_FOOT2].mass *= 0.8;
+    }
     s->sp.contact_torque_input = 1;
     assert_int_equal(gait_model_create(&s->sp, &s->m, &err), 0);
     assert_int_equal(gait_model_data_create(s->m, &s->d, &err), 0);
     s->nq = gait_model_nq(s->m);
     s->nu = gait_model_nu(s->m);
     s->nseg = gait_model_nseg(s->m);
-    static const double z0[7] = { 0.05, 0.1, -0.25, 0.05, -0.45, 0.0, 0.1 };
-    memcpy(s->z[0], z0, sizeof z0);
+    static const double z0[9] = { 0.05, 0.1, -0.25, 0.05, -0.45, 0.0, 0.1, 0.0, 0.1 };
+    memcpy(s->z[0], z0, s->nq * sizeof z0[0]);
     memset(s->zd[0], 0, sizeof s->zd[0]);
     s->zd[0][1] = 0.8;
     const double h = 1.0 / SIM_RATE;
@@ -325,13 +225,13 @@ static void sim_run(sim *s)
     }
 }
 
-static void test_recover_torques(void **state)
+static void recover_torques(gait_model_variant v)
 {
-    (void)state;
     gait_error err;
     sim *s = calloc(1, sizeof *s);
     assert_non_null(s);
-    sim_run(s);
+    sim_run(s, v);
+    const size_t nl = (size_t)model_nl(v);
     gait_dyn_body body;
     /* leg 1 (stance) = right */
     assert_int_equal(gait_dyn_body_from_model(&s->sp, GAIT_SIDE_RIGHT, &body, &err), 0);
@@ -340,17 +240,17 @@ static void test_recover_torques(void **state)
     double worst = 0.0, peak = 0.0;
     for (size_t k = 0; k < SIM_N; k++) {
         exact e;
-        exact_state(s->m, s->d, s->z[k], s->zd[k], s->zdd[k], &e);
+        assert_int_equal(exact_state(s->m, s->d, s->z[k], s->zd[k], s->zdd[k], &e), 0);
         double ext[3];
-        whole_body_load(&s->sp, s->nseg, &e, s->zdd[k], ext);
+        exact_whole_body_load(&s->sp, s->nseg, &e, s->zdd[k], ext);
         for (int L = 0; L < 2; L++) {
             gait_dyn_link_state st[4];
-            leg_states(3, &e, s->zd[k], s->zdd[k], L, st);
-            double M[3];
+            exact_leg_states(nl, &e, s->zd[k], s->zdd[k], L, st);
+            double M[4];
             int side = L == 0 ? 1 : 0;
-            assert_int_equal(gait_dyn_chain(body.leg[side], st, 3, s->sp.gravity,
+            assert_int_equal(gait_dyn_chain(body.leg[side], st, nl, s->sp.gravity,
                                             L == 0 ? ext : NULL, 2, M, NULL, &err), 0);
-            for (size_t i = 0; i < 3; i++) {
+            for (size_t i = 0; i < nl; i++) {
                 double ref = s->u[k][2 * i + (size_t)L];
                 if (fabs(ref) > peak)
                     peak = fabs(ref);
@@ -359,36 +259,36 @@ static void test_recover_torques(void **state)
             }
         }
     }
-    printf("simulated stance (forward dynamics, %d samples): applied torques recovered to "
-           "%.3g N m (peak %.1f N m)\n", SIM_N, worst, peak);
+    printf("%d-link simulated stance (forward dynamics, %d samples): applied torques recovered "
+           "to %.3g N m (peak %.1f N m)\n", (int)v, SIM_N, worst, peak);
     assert_true(worst < 1e-6);
 
     /* (b) the trial pipeline on the sampled positions: central differences,
      * no filter, the whole-body load as a force plate under the stance foot */
     gait_dyn_motion mo;
-    assert_int_equal(gait_dyn_motion_alloc(&mo, SIM_N, SIM_RATE, 3, 1, 0, 1, &err), 0);
+    assert_int_equal(gait_dyn_motion_alloc(&mo, SIM_N, SIM_RATE, nl, 1, 0, 1, &err), 0);
     gait_trial *pt = NULL;
     assert_int_equal(gait_trial_create(&pt, SIM_N, 0, SIM_RATE, &err), 0);
     assert_int_equal(gait_trial_set_plates(pt, 1, SIM_N, SIM_RATE, &err), 0);
     gait_force_sample *fs = gait_trial_plate(pt, 0);
     for (size_t k = 0; k < SIM_N; k++) {
         exact e;
-        exact_state(s->m, s->d, s->z[k], s->zd[k], s->zdd[k], &e);
+        assert_int_equal(exact_state(s->m, s->d, s->z[k], s->zd[k], s->zdd[k], &e), 0);
         for (int L = 0; L < 2; L++) {
             int side = L == 0 ? 1 : 0;
             for (int p = 0; p < 5; p++) {
-                if (p == GAIT_DYN_PT_MTP)
+                if (p == GAIT_DYN_PT_MTP && nl != 4)
                     continue;
                 double *q = &mo.leg_xy[((k * 2 + (size_t)side) * GAIT_DYN_LEG_POINTS + (size_t)p) * 2];
-                q[0] = e.pts[leg_pt[L][p]][0];
-                q[1] = e.pts[leg_pt[L][p]][1];
+                q[0] = e.pts[exact_leg_pt[L][p]][0];
+                q[1] = e.pts[exact_leg_pt[L][p]][1];
             }
         }
         mo.trunk_xy[k * 2] = e.pts[GAIT_PT_TRUNK_TOP][0];
         mo.trunk_xy[k * 2 + 1] = e.pts[GAIT_PT_TRUNK_TOP][1];
         mo.contact[k * 2 + 1] = 1;
         double ext[3];
-        whole_body_load(&s->sp, s->nseg, &e, s->zdd[k], ext);
+        exact_whole_body_load(&s->sp, s->nseg, &e, s->zdd[k], ext);
         /* plate sample: force in the lab (x, y up, z lateral), COP on y = c */
         double c = 0.0;
         fs[k].force[0] = ext[0];
@@ -409,7 +309,7 @@ static void test_recover_torques(void **state)
     for (size_t k = 2; k + 2 < SIM_N; k++) {
         for (int L = 0; L < 2; L++) {
             int side = L == 0 ? 1 : 0;
-            for (size_t i = 0; i < 3; i++) {
+            for (size_t i = 0; i < nl; i++) {
                 double got = r->moment_raw[(k * 2 + (size_t)side) * GAIT_DYN_MAX_JOINTS + i];
                 double dlt = fabs(got - s->u[k][2 * i + (size_t)L]);
                 if (dlt > w2)
@@ -436,7 +336,7 @@ static void test_recover_torques(void **state)
         assert_int_equal(r2->source[k * 2 + 1], GAIT_DYN_SRC_ESTIMATED);
         assert_true(r2->flags[k] & GAIT_DYN_FLAG_ESTIMATED);
         for (int L = 0; L < 2; L++)
-            for (size_t i = 0; i < 3; i++) {
+            for (size_t i = 0; i < nl; i++) {
                 int side = L == 0 ? 1 : 0;
                 double got = r2->moment_raw[(k * 2 + (size_t)side) * GAIT_DYN_MAX_JOINTS + i];
                 double dlt = fabs(got - s->u[k][2 * i + (size_t)L]);
@@ -446,6 +346,18 @@ static void test_recover_torques(void **state)
     }
     printf("estimated ground force (no plate, single support): max torque error %.3g N m\n", w3);
     assert_true(w3 < 0.005 * peak);
+
+    /* (c') no plate and no estimate: the foot down without force is flagged,
+     * the stride's centre-of-mass figures are NaN, not numbers */
+    o.estimate_forces = 0;
+    gait_dyn_result *r3 = NULL;
+    assert_int_equal(gait_dyn_solve(&body, &mo, NULL, NULL, &o, &r3, &err), 0);
+    assert_true(r3->flags[100] & GAIT_DYN_FLAG_NO_FORCE);
+    gait_dyn_stride_summary s3;
+    assert_int_equal(gait_dyn_stride(r3, &body, 10, SIM_N - 11, 1.4, NAN, &s3, &err), 0);
+    assert_true(s3.flags & GAIT_DYN_STRIDE_PARTIAL_FORCE);
+    assert_true(isnan(s3.com.loss_lower_limit) && isnan(s3.com.work_pos));
+    gait_dyn_result_free(r3);
 
     /* (d) a stride summary of it: criteria agree with the direct formula */
     gait_dyn_stride_summary ss;
@@ -458,6 +370,13 @@ static void test_recover_torques(void **state)
     j2 /= SIM_RATE;
     assert_true(fabs(ss.joint[1][GAIT_DYN_KNEE].crit.J2 - j2) < 1e-9 * (1.0 + j2));
     assert_true(fabs(ss.K - ss.T / (ss.P * ss.L)) < 1e-15);
+    double sig[GAIT_DYN_N_SIG_ENERGY];
+    assert_int_equal(gait_dyn_signature_energy(&ss, body.mass, sig, &err), 0);
+    assert_true(fabs(sig[1] - (ss.joint[0][1].crit.J2 + ss.joint[1][1].crit.J2) / body.mass) < 1e-12);
+    assert_true(fabs(sig[3] - ss.total.J3) < 1e-15);
+    for (int i = 0; i < GAIT_DYN_N_SIG_ENERGY; i++)
+        assert_true(isfinite(sig[i]));
+    assert_int_equal(gait_dyn_signature_energy(&ss, 0.0, sig, &err), GAIT_EINVAL);
 
     gait_dyn_result_free(r);
     gait_dyn_result_free(r2);
@@ -466,6 +385,13 @@ static void test_recover_torques(void **state)
     gait_model_data_free(s->d);
     gait_model_free(s->m);
     free(s);
+}
+
+static void test_recover_torques(void **state)
+{
+    (void)state;
+    recover_torques(GAIT_MODEL_7LINK);
+    recover_torques(GAIT_MODEL_9LINK);
 }
 
 /* ------------------------------------------------------------------------
@@ -488,6 +414,21 @@ static void test_criteria(void **state)
     assert_true(fabs(c.J2 - 2.0 * A * T / M_PI) < 1e-5 * c.J2);
     assert_true(fabs(c.J3 - K * 2.0 * A * T / M_PI) < 1e-5 * c.J3);
     assert_true(fabs(c.J4 - K * A * A * T / 2.0) < 1e-6 * c.J4);
+    /* the per-stride kernels allocate nothing */
+    if (alloc_count_available()) {
+        gait_dyn_segment sg[3] = { { 7, 0.43, 0, 0.1 }, { 3, 0.43, 0, 0.04 }, { 1, 0.4, 0.1, 0.004 } };
+        gait_dyn_link_state st[3] = { { { 0, 1 }, { 0.1, 0.55 }, { 1, 2 }, 1, 3 },
+                                      { { 0.1, 0.55 }, { 0, 0.1 }, { -1, 0 }, 2, -3 },
+                                      { { 0, 0.1 }, { 0.15, 0 }, { 0, 1 }, 0.5, 4 } };
+        double ext[3] = { 50, 700, 20 }, Mo[3], Fo[3][2];
+        alloc_count_arm();
+        gait_dyn_chain(sg, st, 3, 9.81, ext, 2, Mo, Fo, &err);
+        gait_dyn_criteria_compute(M, n, 1, dt, P, L, &c, &err);
+        long na = alloc_count_disarm();
+        assert_int_equal(na, 0);
+    } else {
+        printf("allocation count skipped: allocator not interposable (sanitizer build)\n");
+    }
     /* bad input */
     gait_dyn_criteria keep = { 1, 2, 3 };
     M[7] = NAN;

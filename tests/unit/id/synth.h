@@ -10,7 +10,7 @@
 #include "testutil.h"
 
 typedef struct synth_subject {
-    double stature, thigh, shank, foot, trunk;
+    double stature, thigh, shank, foot, trunk, hipw, shoulderw;
     double amp[GAIT_SIG_N_CURVES], phase[GAIT_SIG_N_CURVES], off[GAIT_SIG_N_CURVES];
     double cadence, stride_len;
 } synth_subject;
@@ -22,6 +22,8 @@ static inline void synth_subject_make(synth_subject *s, unsigned long long *seed
     s->shank = gait_test_rand(seed, 0.23, 0.26);
     s->foot = gait_test_rand(seed, 0.13, 0.16);
     s->trunk = gait_test_rand(seed, 0.28, 0.32);
+    s->hipw = gait_test_rand(seed, 0.09, 0.12);
+    s->shoulderw = gait_test_rand(seed, 0.19, 0.24);
     for (int c = 0; c < GAIT_SIG_N_CURVES; c++) {
         s->amp[c] = gait_test_rand(seed, 15, 30);
         s->phase[c] = gait_test_rand(seed, -0.6, 0.6);
@@ -44,6 +46,8 @@ static inline void synth_stride(const synth_subject *s, double noise, unsigned l
         in.foot_m[sd] = s->stature * s->foot * (1 + noise * gait_test_rand(seed, -0.03, 0.03));
     }
     in.trunk_m = s->stature * s->trunk * (1 + noise * gait_test_rand(seed, -0.02, 0.02));
+    in.hip_width_m = s->stature * s->hipw * (1 + noise * gait_test_rand(seed, -0.03, 0.03));
+    in.shoulder_width_m = s->stature * s->shoulderw * (1 + noise * gait_test_rand(seed, -0.03, 0.03));
     double jitter = noise * gait_test_rand(seed, -0.05, 0.05);
     for (int sd = 0; sd < 2; sd++)
         for (int c = 0; c < GAIT_SIG_N_CURVES; c++)

@@ -1,0 +1,29 @@
+#!/bin/sh
+# gait invdyn end to end: exit codes, text, JSON, CSV, --compare.
+# $1 = the gait binary. Skips (77) without GAIT_DATA.
+set -u
+GAIT="$1"
+fail() { echo "FAIL: $*" >&2; exit 1; }
+"$GAIT" invdyn --help >/dev/null || fail "--help"
+"$GAIT" invdyn --bogus >/dev/null 2>&1; [ $? -eq 2 ] || fail "unknown option must exit 2"
+"$GAIT" invdyn >/dev/null 2>&1; [ $? -eq 2 ] || fail "no file must exit 2"
+"$GAIT" invdyn /nonexistent/trial.c3d >/dev/null 2>&1; [ $? -eq 4 ] || fail "missing file must exit 4"
+if [ -z "${GAIT_DATA:-}" ] || [ ! -d "$GAIT_DATA" ]; then
+    echo "SKIP: GAIT_DATA is not set"; exit 77
+fi
+tmp=$(mktemp -d) || exit 1
+trap 'rm -rf "$tmp"' EXIT
+"$GAIT" invdyn "$GAIT_DATA/c3d/gait-pig.c3d" --body-mass 70 > "$tmp/out.txt" || fail "text run"
+grep -q "J2" "$tmp/out.txt" || fail "no criteria in the text output"
+"$GAIT" invdyn "$GAIT_DATA/c3d/gait-pig.c3d" --json --csv "$tmp/c.csv" > "$tmp/out.json" || fail "json run"
+grep -q '"J4"' "$tmp/out.json" || fail "no J4 in the JSON"
+head -1 "$tmp/c.csv" | grep -q "knee_r_moment_Nm" || fail "CSV header"
+[ "$(wc -l < "$tmp/c.csv")" -gt 100 ] || fail "CSV rows"
+"$GAIT" invdyn "$GAIT_DATA/opensim/subject01_walk.trc" --forces "$GAIT_DATA/opensim/subject01_walk_grf.mot" \
+    --compare "$GAIT_DATA/opensim/subject01_walk.trc" > "$tmp/cmp.txt" 2>&1
+rc=$?
+# --forces applies to both sessions: a one-stride trial gives a comparison with n = 1
+[ $rc -eq 0 ] || { cat "$tmp/cmp.txt" >&2; fail "compare run ($rc)"; }
+grep -q "Welch" "$tmp/cmp.txt" || fail "no comparison table"
+cat "$tmp/out.txt"
+echo "ok"

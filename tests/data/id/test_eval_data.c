@@ -1,0 +1,91 @@
+/* The evaluation protocols of `gait eval` on GAIT_DATA: runs the real
+ * command, reads its JSON and checks the figures. Targets that are met are
+ * asserted; the others (see the report) have regression floors only and
+ * are printed as MISSED. */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "testutil.h"
+
+#ifndef GAIT_EXE
+#error GAIT_EXE must name the gait executable
+#endif
+
+static int failures;
+
+/* Run `gait eval ARGS --json` and keep its stdout. */
+static int run(const char *args, char *out, size_t cap)
+{
+    char cmd[8192];
+    snprintf(cmd, sizeof cmd, "%s eval %s --json", GAIT_EXE, args);
+    FILE *p = popen(cmd, "r");
+    if (!p)
+        return -1;
+    size_t n = fread(out, 1, cap - 1, p);
+    out[n] = 0;
+    int st = pclose(p);
+    printf("$ gait eval %s --json\n%s", args, out);
+    return st;
+}
+
+static double field(const char *json, const char *name)
+{
+    char key[128];
+    snprintf(key, sizeof key, "\"%s\": ", name);
+    const char *p = strstr(json, key);
+    return p ? strtod(p + strlen(key), NULL) : NAN;
+}
+
+static void expect(const char *what, double v, double target, int asserted, double floor)
+{
+    int met = v >= target;
+    printf("  %-44s %.4f  target >= %.2f: %s\n", what, v, target, met ? "met" : "MISSED");
+    if ((asserted && !met) || !(v >= floor)) {
+        fprintf(stderr, "FAIL: %s = %.4f (target %.2f, floor %.2f)\n", what, v, target, floor);
+        failures++;
+    }
+}
+
+int main(void)
+{
+    gait_test_require_data();
+    char kin[4096], fgdi[4096], a[8192];
+    static char out[65536];
+    gait_test_data_path(kin, sizeof kin, "kinect-ucalgary");
+    gait_test_data_path(fgdi, sizeof fgdi, "fgdi/strides_healthy_pd.csv");
+
+    snprintf(a, sizeof a, "identify --dataset kinect %s --gallery-runs 1 --probe-runs 2", kin);
+    if (run(a, out, sizeof out))
+        return 1;
+    double r1 = field(out, "rank1"), eer = field(out, "eer");
+    expect("normal Run1 -> Run2: rank-1", r1, 0.95, 0, 0.85);
+    expect("normal Run1 -> Run2: 1 - EER", 1.0 - eer, 0.95, 0, 0.80);
+    if (!(field(out, "n_subjects") >= 15))
+        failures++;
+
+    snprintf(a, sizeof a, "identify --dataset kinect %s --gallery-runs 1,2 --probe-runs 3-6", kin);
+    if (run(a, out, sizeof out))
+        return 1;
+    double ra = field(out, "rank1");
+    snprintf(a, sizeof a, "identify --dataset kinect %s --gallery-runs 1,2 --probe-runs 3-6 "
+             "--features lengths", kin);
+    if (run(a, out, sizeof out))
+        return 1;
+    double rl = field(out, "rank1");
+    expect("abnormal Run3-6: rank-1 (all features)", ra, 0.85, 0, 0.60);
+    expect("abnormal Run3-6: all - lengths (points)", ra - rl, 0.15, 0, 0.05);
+
+    snprintf(a, sizeof a, "deviation --dataset kinect %s --normal-runs 1,2 --abnormal-runs 3,4,5,6", kin);
+    if (run(a, out, sizeof out))
+        return 1;
+    expect("kinect deviation: AUC normal vs abnormal", field(out, "auc"), 0.90, 0, 0.75);
+    expect("kinect deviation: side accuracy", field(out, "side_accuracy"), 0.85, 0, 0.60);
+
+    snprintf(a, sizeof a, "deviation --dataset fgdi %s --reference-ids 1-42 --test-ids 43-64", fgdi);
+    if (run(a, out, sizeof out))
+        return 1;
+    expect("fgdi: AUC healthy vs Parkinson's (LOSO)", field(out, "auc"), 0.85, 1, 0.85);
+    return failures ? 1 : 0;
+}

@@ -1,0 +1,153 @@
+/* `gait inspect` on real files: --csv gives the same columns and values
+ * (to 1e-4 of the scale) for every processor variant of a recording,
+ * --json parses as an object with the expected counts, exit codes. */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/wait.h>
+
+#include "testutil.h"
+
+static int failures;
+
+#define CHECK(c, ...)                                                \
+    do {                                                             \
+        if (!(c)) {                                                  \
+            fprintf(stderr, "FAIL %s:%d: ", __FILE__, __LINE__);     \
+            fprintf(stderr, __VA_ARGS__);                            \
+            fputc('\n', stderr);                                     \
+            failures++;                                              \
+        }                                                            \
+    } while (0)
+
+static char gait_bin[4096];
+
+/* Run `gait inspect <args>`, stdout into a malloc'd buffer; exit status. */
+static int run(const char *args, char **out, size_t *len)
+{
+    char cmd[8192];
+    snprintf(cmd, sizeof cmd, "'%s' inspect %s 2>/dev/null", gait_bin, args);
+    FILE *p = popen(cmd, "r");
+    if (!p)
+        return -1;
+    size_t cap = 1 << 16, n = 0;
+    char *b = malloc(cap);
+    size_t r;
+    while ((r = fread(b + n, 1, cap - n - 1, p)) > 0) {
+        n += r;
+        if (n + 1 >= cap) {
+            cap *= 2;
+            b = realloc(b, cap);
+        }
+    }
+    b[n] = '\0';
+    int st = pclose(p);
+    if (out) {
+        *out = b;
+        *len = n;
+    } else
+        free(b);
+    return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+}
+
+/* Compare two CSV outputs: same header, same number of rows, values within
+ * tol (empty fields must match). Returns the worst difference. */
+static double csv_diff(const char *a, const char *b, double tol, const char *what)
+{
+    const char *ea = strchr(a, '\n'), *eb = strchr(b, '\n');
+    CHECK(ea && eb && ea - a == eb - b && !memcmp(a, b, (size_t)(ea - a)), "%s: headers differ", what);
+    if (!ea || !eb)
+        return INFINITY;
+    double worst = 0;
+    const char *p = ea + 1, *q = eb + 1;
+    while (*p && *q) {
+        /* field by field */
+        while (*p && *p != '\n' && *q && *q != '\n') {
+            char *pe, *qe;
+            int ep = (*p == ',' || *p == '\n'), eq = (*q == ',' || *q == '\n');
+            if (ep || eq) {
+                CHECK(ep && eq, "%s: missing sample in one file only", what);
+                if (!(ep && eq))
+                    return INFINITY;
+            } else {
+                double x = strtod(p, &pe), y = strtod(q, &qe);
+                if (fabs(x - y) > worst)
+                    worst = fabs(x - y);
+                p = pe;
+                q = qe;
+            }
+            if (*p == ',')
+                p++;
+            if (*q == ',')
+                q++;
+        }
+        CHECK(*p == *q, "%s: rows of different length", what);
+        if (*p != *q)
+            return INFINITY;
+        if (*p)
+            p++;
+        if (*q)
+            q++;
+    }
+    CHECK(!*p && !*q, "%s: different row counts", what);
+    CHECK(worst <= tol, "%s: worst difference %g > %g", what, worst, tol);
+    return worst;
+}
+
+int main(void)
+{
+    gait_test_require_data();
+    const char *br = getenv("GAIT_BUILD_ROOT");
+    snprintf(gait_bin, sizeof gait_bin, "%s/clients/gait", br ? br : ".");
+    char d[4096];
+    gait_test_data_path(d, sizeof d, "c3d");
+
+    static const char *const eb[6] = { "Eb015pi", "Eb015si", "Eb015vi", "Eb015pr", "Eb015sr", "Eb015vr" };
+    static const char *const s2[6] = { "pc_real", "dec_real", "sgi_real", "pc_int", "sgi_int", "dec_int" };
+    const char *const *sets[2] = { eb, s2 };
+    double scale[2] = { 0.0833333e-3, 0.281182e-3 };
+    for (int k = 0; k < 2; k++) {
+        char *ref = NULL, *o = NULL;
+        size_t n;
+        char args[4400];
+        snprintf(args, sizeof args, "'%s/%s.c3d' --csv", d, sets[k][0]);
+        CHECK(run(args, &ref, &n) == 0 && n > 100, "%s --csv", sets[k][0]);
+        double worst = 0;
+        for (int i = 1; i < 6 && ref; i++) {
+            snprintf(args, sizeof args, "'%s/%s.c3d' --csv", d, sets[k][i]);
+            CHECK(run(args, &o, &n) == 0, "%s --csv", sets[k][i]);
+            /* same storage: 1e-4 of the scale (sample02 dec_int holds some
+             * integers one unit off pc/sgi: the int group is compared to
+             * the float reference to one scale unit) */
+            double tol = (k == 1 && i >= 3) ? 1.0001 * scale[k] : (i < 3 ? 1e-4 * scale[k] : 0.5001 * scale[k]);
+            double w = csv_diff(ref, o, tol + 1e-7 /* %.7f */, sets[k][i]);
+            if (w > worst)
+                worst = w;
+            free(o);
+            o = NULL;
+        }
+        printf("inspect --csv: %s and its 5 variants: same columns, worst difference %.3g m\n", sets[k][0], worst);
+        free(ref);
+    }
+
+    char *o = NULL;
+    size_t n;
+    char args[4400];
+    snprintf(args, sizeof args, "'%s/gait-pig.c3d' --json", d);
+    CHECK(run(args, &o, &n) == 0, "--json exit");
+    CHECK(o && o[0] == '{' && strstr(o, "\"frames\":142") && strstr(o, "\"count\":2") && strstr(o, "Foot Strike"),
+          "--json content");
+    free(o);
+    snprintf(args, sizeof args, "'%s/gait-raw.c3d'", d);
+    CHECK(run(args, &o, &n) == 0 && strstr(o, "force plates:  2") && strstr(o, "strides:"), "text output");
+    free(o);
+    snprintf(args, sizeof args, "'%s/bad_parameter_section.c3d'", d);
+    CHECK(run(args, NULL, NULL) == 1, "malformed file: exit 1");
+    CHECK(run("/nonexistent/x.c3d", NULL, NULL) == 4, "missing file: exit 4");
+    CHECK(run("--bogus", NULL, NULL) == 2, "bad option: exit 2");
+    CHECK(run("--help", NULL, NULL) == 0, "--help: exit 0");
+    if (failures)
+        fprintf(stderr, "%d failures\n", failures);
+    return failures ? 1 : 0;
+}

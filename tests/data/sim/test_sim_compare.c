@@ -1,0 +1,126 @@
+/* Data test of `gait sim compare`: the knees of the 5- and 7-link MPC
+ * simulations against the recordings themselves (Winter's table A.1,
+ * OpenSim subject01, a C3D gait trial), as the paper's figures 4 to 7.
+ * Prints every figure; asserts the paper's < 5 % of leg length bound for
+ * the default reference (closed-form ballistic pieces between 5 recorded
+ * poses per step) and reports whether < 2 % is met. The paper's pure
+ * two-pose ballistic reference is run and printed too (not asserted: its
+ * path departs from real swing). Also: the PNG plots, exit codes. */
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include "testutil.h"
+
+static int failures;
+
+#define CHECK(c, ...) do { if (!(c)) { failures++; fprintf(stderr, "FAIL %s:%d: ", __FILE__, __LINE__); \
+    fprintf(stderr, __VA_ARGS__); fputc('\n', stderr); } } while (0)
+
+static char gait_bin[4096];
+
+static double field(const char *json, const char *key)
+{
+    char pat[128];
+    snprintf(pat, sizeof pat, "\"%s\":", key);
+    const char *p = strstr(json, pat);
+    return p ? atof(p + strlen(pat)) : -999.0;
+}
+
+/* Run gait with args; stdout into out; returns the exit status. */
+static int run(const char *args, char *out, size_t cap)
+{
+    char cmd[8192];
+    snprintf(cmd, sizeof cmd, "'%s' %s", gait_bin, args);
+    FILE *f = popen(cmd, "r");
+    if (!f)
+        return -1;
+    size_t n = fread(out, 1, cap - 1, f);
+    out[n] = 0;
+    int st = pclose(f);
+    return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+}
+
+static const char *keys[4] = { "knee_swing_x_pct_leg", "knee_swing_y_pct_leg", "knee_stance_x_pct_leg",
+                               "knee_stance_y_pct_leg" };
+
+static double compare(const char *path, const char *label, int model, const char *ref, int assert_bound,
+                      int min_steps)
+{
+    char args[6000], out[8192];
+    snprintf(args, sizeof args, "sim compare '%s' --model %d --reference %s --json", path, model, ref);
+    int rc = run(args, out, sizeof out);
+    CHECK(rc == 0, "%s: gait %s: exit %d", label, args, rc);
+    if (rc)
+        return 1e9;
+    double mx = field(out, "max_pct_leg");
+    printf("%-10s %d-link %-12s steps %2.0f  swing X %6.2f  Y %6.2f  stance X %6.2f  Y %6.2f  max %6.2f %% leg"
+           "  (excursion %%: %.1f %.1f %.1f %.1f)  tracking %.2f deg\n",
+           label, model, ref, field(out, "steps"), field(out, keys[0]), field(out, keys[1]),
+           field(out, keys[2]), field(out, keys[3]), mx, field(out, "knee_swing_x_pct_excursion"),
+           field(out, "knee_swing_y_pct_excursion"), field(out, "knee_stance_x_pct_excursion"),
+           field(out, "knee_stance_y_pct_excursion"), field(out, "tracking_rms_deg"));
+    CHECK((int)field(out, "model") == model, "%s: model field", label);
+    CHECK(field(out, "steps") >= min_steps, "%s: %g steps", label, field(out, "steps"));
+    CHECK(field(out, "mpc_not_solved") == 0, "%s: MPC not solved at some steps", label);
+    if (assert_bound) {
+        CHECK(mx < 5.0, "%s %d-link %s: max knee error %.2f %% of leg length >= 5 %%", label, model, ref, mx);
+        printf("           -> paper's bound < 5 %%: %s; aim < 2 %%: %s\n", mx < 5 ? "met" : "NOT met",
+               mx < 2 ? "met" : "not met");
+    }
+    return mx;
+}
+
+int main(void)
+{
+    gait_test_require_data();
+    const char *root = getenv("GAIT_BUILD_ROOT");
+    snprintf(gait_bin, sizeof gait_bin, "%s/clients/gait", root ? root : ".");
+    if (access(gait_bin, X_OK)) {
+        fprintf(stderr, "no gait binary at %s\n", gait_bin);
+        return 1;
+    }
+    char winter[4096], s01[4096], pig[4096];
+    gait_test_data_path(winter, sizeof winter, "bmc/WinterTableA1.txt");
+    gait_test_data_path(s01, sizeof s01, "opensim/subject01_walk.trc");
+    gait_test_data_path(pig, sizeof pig, "c3d/gait-pig.c3d");
+    struct { const char *path, *label; int min_steps; } files[] = {
+        { winter, "winter", 2 }, { s01, "subject01", 2 }, { pig, "gait-pig", 2 },
+    };
+    for (size_t i = 0; i < sizeof files / sizeof files[0]; i++)
+        for (int model = 5; model <= 7; model += 2) {
+            compare(files[i].path, files[i].label, model, "ballistic:4", 1, files[i].min_steps);
+            /* the paper's two-pose path can run away: a diverged step is
+             * reported as data and skipped, so ask for one step only */
+            compare(files[i].path, files[i].label, model, "ballistic", 0, 1);
+            compare(files[i].path, files[i].label, model, "recorded", 0, files[i].min_steps);
+        }
+    /* plots: four PNG files */
+    char dir[] = "/tmp/gait_sim_plotXXXXXX", args[8192], out[8192];
+    if (mkdtemp(dir)) {
+        snprintf(args, sizeof args, "sim compare '%s' --plot '%s/w.png'", winter, dir);
+        CHECK(run(args, out, sizeof out) == 0, "plot run");
+        static const char *sfx[4] = { "knee_swing_x", "knee_swing_y", "knee_stance_x", "knee_stance_y" };
+        for (int k = 0; k < 4; k++) {
+            char p[4200];
+            snprintf(p, sizeof p, "%s/w_%s.png", dir, sfx[k]);
+            FILE *f = fopen(p, "rb");
+            unsigned char sig[8] = { 0 };
+            CHECK(f && fread(sig, 1, 8, f) == 8 && sig[0] == 0x89 && sig[1] == 'P' && sig[2] == 'N' && sig[3] == 'G',
+                  "%s is not a PNG", p);
+            if (f)
+                fclose(f);
+            remove(p);
+        }
+        rmdir(dir);
+    }
+    /* exit codes */
+    CHECK(run("sim compare /nonexistent/x.trc", out, sizeof out) == 4, "missing file: exit 4");
+    CHECK(run("sim compare --model 6 x", out, sizeof out) == 2, "bad model: exit 2");
+    CHECK(run("sim --help", out, sizeof out) == 0, "--help: exit 0");
+    if (failures)
+        fprintf(stderr, "%d failure(s)\n", failures);
+    return failures ? 1 : 0;
+}

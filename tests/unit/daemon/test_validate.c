@@ -1,0 +1,308 @@
+/* gaitd input validation: every bad-input kind of the brief is refused with
+ * its reason (and counted), good frames pass, the rate limit holds. */
+#include <math.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <string.h>
+
+#include <cmocka.h>
+
+#include "gait_proto.h"
+#include "validate.h"
+
+#define MASK (GD_REQUIRED_JOINTS | (1u << gait_v1_JOINT_PELVIS) | (1u << gait_v1_JOINT_NECK))
+
+typedef struct fr {
+    gait_v1_Frame f;
+    gait_v1_JointPosition j[gait_v1_JOINT_COUNT + 1];
+    gait_v1_FootForce ff[3];
+} fr;
+
+static void make(fr *x, uint64_t seq, int64_t t)
+{
+    memset(x, 0, sizeof *x);
+    gait_proto_set_string(x->f.stream_id, sizeof x->f.stream_id, "s1");
+    x->f.seq = seq;
+    x->f.capture_time_ns = t;
+    uint32_t n = 0;
+    for (unsigned j = 0; j < gait_v1_JOINT_COUNT; j++)
+        if (MASK & (1u << j)) {
+            x->j[n] = (gait_v1_JointPosition) { (gait_v1_Joint) j, 0.1 * j, 0.2, 0.9 };
+            n++;
+        }
+    x->f.joints._buffer = x->j;
+    x->f.joints._length = n;
+    x->f.valid_mask = MASK;
+    x->f.forces._buffer = x->ff;
+}
+
+#define MS 1000000LL
+
+static void test_good_and_sequence(void **state)
+{
+    (void) state;
+    gd_frame_check c;
+    gd_frame_check_init(&c, MASK, 1.0, 200);
+    fr x;
+    uint64_t missing;
+    int64_t now = 0;
+    make(&x, 10, 1000 * MS);
+    assert_int_equal(gd_frame_check_run(&c, &x.f, now += 10 * MS, &missing), gait_v1_REASON_NONE);
+    assert_int_equal(missing, 0);
+    make(&x, 11, 1010 * MS);
+    assert_int_equal(gd_frame_check_run(&c, &x.f, now += 10 * MS, &missing), gait_v1_REASON_NONE);
+    /* repeated sequence number */
+    make(&x, 11, 1020 * MS);
+    assert_int_equal(gd_frame_check_run(&c, &x.f, now += 10 * MS, &missing), gait_v1_REASON_SEQ_REPEATED);
+    make(&x, 5, 1020 * MS);
+    assert_int_equal(gd_frame_check_run(&c, &x.f, now += 10 * MS, &missing), gait_v1_REASON_SEQ_REPEATED);
+    /* timestamp going backwards (and equal) */
+    make(&x, 12, 1005 * MS);
+    assert_int_equal(gd_frame_check_run(&c, &x.f, now += 10 * MS, &missing), gait_v1_REASON_TIME_BACKWARDS);
+    make(&x, 12, 1010 * MS);
+    assert_int_equal(gd_frame_check_run(&c, &x.f, now += 10 * MS, &missing), gait_v1_REASON_TIME_BACKWARDS);
+    /* missing sequence numbers: accepted, the gap reported */
+    make(&x, 15, 1040 * MS);
+    assert_int_equal(gd_frame_check_run(&c, &x.f, now += 10 * MS, &missing), gait_v1_REASON_NONE);
+    assert_int_equal(missing, 3);
+    /* a refused frame did not move the state */
+    make(&x, 16, 1050 * MS);
+    assert_int_equal(gd_frame_check_run(&c, &x.f, now += 10 * MS, &missing), gait_v1_REASON_NONE);
+    assert_int_equal(missing, 0);
+}
+
+static void test_bad_values(void **state)
+{
+    (void) state;
+    gd_frame_check c;
+    fr x;
+    uint64_t missing;
+    int64_t now = 0;
+    uint64_t seq = 1;
+#define CHECK(expect) do {                                                         \
+        gd_frame_check_init(&c, MASK, 1.0, 200);                                   \
+        assert_int_equal(gd_frame_check_run(&c, &x.f, now += 100 * MS, &missing), (expect)); \
+    } while (0)
+    make(&x, seq, 1);
+    x.j[2].x = NAN;
+    CHECK(gait_v1_REASON_NONFINITE);
+    make(&x, seq, 1);
+    x.j[0].z = INFINITY;
+    CHECK(gait_v1_REASON_NONFINITE);
+    make(&x, seq, 1);
+    x.j[1].y = -HUGE_VAL;
+    CHECK(gait_v1_REASON_NONFINITE);
+    make(&x, seq, 1);
+    x.j[1].y = 150.0; /* 150 m */
+    CHECK(gait_v1_REASON_OUT_OF_RANGE);
+    /* millimetre stream: 150 m is 150000 mm */
+    make(&x, seq, 1);
+    x.j[1].y = 1500.0;
+    gd_frame_check_init(&c, MASK, 0.001, 200);
+    assert_int_equal(gd_frame_check_run(&c, &x.f, now += 100 * MS, &missing), gait_v1_REASON_NONE);
+    /* wrong joint count: one missing, one extra */
+    make(&x, seq, 1);
+    x.f.joints._length--;
+    CHECK(gait_v1_REASON_JOINT_COUNT);
+    make(&x, seq, 1);
+    x.j[x.f.joints._length++] = (gait_v1_JointPosition) { gait_v1_JOINT_HEAD, 0, 0, 1.7 };
+    CHECK(gait_v1_REASON_JOINT_COUNT);
+    /* repeated joint id, unknown joint id */
+    make(&x, seq, 1);
+    x.j[1].joint = x.j[0].joint;
+    CHECK(gait_v1_REASON_JOINT_ID);
+    make(&x, seq, 1);
+    x.j[1].joint = (gait_v1_Joint) 40;
+    CHECK(gait_v1_REASON_JOINT_ID);
+    make(&x, seq, 1);
+    x.f.valid_mask |= 1u << gait_v1_JOINT_HEAD; /* valid bit of a joint not carried */
+    CHECK(gait_v1_REASON_JOINT_ID);
+    /* a joint not measured (valid bit clear) is fine */
+    make(&x, seq, 1);
+    x.f.valid_mask &= ~(1u << gait_v1_JOINT_NECK);
+    CHECK(gait_v1_REASON_NONE);
+    /* bad stream id */
+    make(&x, seq, 1);
+    strcpy(x.f.stream_id, "bad id");
+    CHECK(gait_v1_REASON_BAD_ID);
+    make(&x, seq, 1);
+    memset(x.f.stream_id, 'a', sizeof x.f.stream_id); /* unterminated: oversize */
+    CHECK(gait_v1_REASON_BAD_ID);
+    /* forces */
+    make(&x, seq, 1);
+    x.ff[0] = (gait_v1_FootForce) { gait_v1_SIDE_LEFT, { 0, 0, 700 }, { 0.1, 0.2, 0 }, 1.0 };
+    x.f.forces._length = 1;
+    CHECK(gait_v1_REASON_NONE);
+    x.ff[0].force[2] = NAN;
+    CHECK(gait_v1_REASON_NONFINITE);
+    x.ff[0].force[2] = 1e9;
+    CHECK(gait_v1_REASON_OUT_OF_RANGE);
+    x.ff[0].force[2] = 700;
+    x.ff[1] = x.ff[0]; /* two left feet */
+    x.f.forces._length = 2;
+    CHECK(gait_v1_REASON_OUT_OF_RANGE);
+    x.ff[1].side = gait_v1_SIDE_NONE;
+    CHECK(gait_v1_REASON_OUT_OF_RANGE);
+#undef CHECK
+}
+
+static void test_rate_flood(void **state)
+{
+    (void) state;
+    gd_frame_check c;
+    gd_frame_check_init(&c, MASK, 1.0, 100); /* 100 Hz, burst 20 */
+    fr x;
+    uint64_t missing;
+    unsigned ok = 0, rate = 0;
+    /* 1000 frames at once: the burst passes, the rest is dropped */
+    for (unsigned i = 0; i < 1000; i++) {
+        make(&x, i + 1, (int64_t) (i + 1) * 10 * MS);
+        gait_v1_Reason r = gd_frame_check_run(&c, &x.f, 5 * MS, &missing);
+        ok += r == gait_v1_REASON_NONE;
+        rate += r == gait_v1_REASON_RATE;
+    }
+    assert_int_equal(ok, 20);
+    assert_int_equal(rate, 980);
+    /* frames dropped for the rate are not counted as a sequence gap later */
+    make(&x, 1001, 1001 * 10 * MS);
+    assert_int_equal(gd_frame_check_run(&c, &x.f, 5 * MS + 1000 * MS, &missing), gait_v1_REASON_NONE);
+    assert_int_equal(missing, 0);
+    /* at the allowed rate everything passes again */
+    gd_frame_check_init(&c, MASK, 1.0, 100);
+    ok = 0;
+    for (unsigned i = 0; i < 500; i++) {
+        make(&x, i + 1, (int64_t) (i + 1) * 10 * MS);
+        ok += gd_frame_check_run(&c, &x.f, (int64_t) (i + 1) * 10 * MS, &missing) == gait_v1_REASON_NONE;
+    }
+    assert_int_equal(ok, 500);
+    /* twice the rate: about half dropped */
+    gd_frame_check_init(&c, MASK, 1.0, 100);
+    ok = 0;
+    for (unsigned i = 0; i < 1000; i++) {
+        make(&x, i + 1, (int64_t) (i + 1) * 5 * MS);
+        ok += gd_frame_check_run(&c, &x.f, (int64_t) (i + 1) * 5 * MS, &missing) == gait_v1_REASON_NONE;
+    }
+    assert_true(ok >= 500 && ok <= 530);
+}
+
+static void test_streaminfo(void **state)
+{
+    (void) state;
+    gait_v1_StreamInfo si;
+    char why[256];
+    memset(&si, 0, sizeof si);
+    strcpy(si.stream_id, "lab/s1");
+    strcpy(si.source_system, "vicon");
+    si.frame_rate_hz = 100;
+    si.up_axis = gait_v1_AXIS_Z_POS;
+    si.forward_axis = gait_v1_AXIS_X_POS;
+    si.joint_mask = MASK;
+    assert_int_equal(gd_streaminfo_check(&si, 250, why, sizeof why), gait_v1_REASON_NONE);
+    gait_v1_StreamInfo b = si;
+    b.frame_rate_hz = 500;
+    assert_int_equal(gd_streaminfo_check(&b, 250, why, sizeof why), gait_v1_REASON_RATE);
+    b = si;
+    b.frame_rate_hz = NAN;
+    assert_int_equal(gd_streaminfo_check(&b, 250, why, sizeof why), gait_v1_REASON_NONFINITE);
+    b = si;
+    b.up_axis = gait_v1_AXIS_UNKNOWN;
+    assert_int_equal(gd_streaminfo_check(&b, 250, why, sizeof why), gait_v1_REASON_BAD_STREAMINFO);
+    b = si;
+    b.forward_axis = gait_v1_AXIS_Z_NEG;
+    assert_int_equal(gd_streaminfo_check(&b, 250, why, sizeof why), gait_v1_REASON_BAD_STREAMINFO);
+    b = si;
+    b.joint_mask = 1u << gait_v1_JOINT_PELVIS;
+    assert_int_equal(gd_streaminfo_check(&b, 250, why, sizeof why), gait_v1_REASON_JOINT_COUNT);
+    b = si;
+    b.joint_mask |= 1u << 20;
+    assert_int_equal(gd_streaminfo_check(&b, 250, why, sizeof why), gait_v1_REASON_JOINT_ID);
+    b = si;
+    strcpy(b.stream_id, "");
+    assert_int_equal(gd_streaminfo_check(&b, 250, why, sizeof why), gait_v1_REASON_BAD_ID);
+    b = si;
+    memset(b.source_detail, 'x', sizeof b.source_detail);
+    assert_int_equal(gd_streaminfo_check(&b, 250, why, sizeof why), gait_v1_REASON_BAD_STREAMINFO);
+    b = si;
+    gait_v1_SegmentParams seg = { gait_v1_SEGMENT_SHANK, 0.4, 1.5, 0.4, 0.02 };
+    b.prosthetic_segments._buffer = &seg;
+    b.prosthetic_segments._length = 1;
+    assert_int_equal(gd_streaminfo_check(&b, 250, why, sizeof why), gait_v1_REASON_BAD_STREAMINFO);
+    b.prosthetic_side = gait_v1_SIDE_LEFT;
+    assert_int_equal(gd_streaminfo_check(&b, 250, why, sizeof why), gait_v1_REASON_NONE);
+    seg.com_fraction = 2;
+    assert_int_equal(gd_streaminfo_check(&b, 250, why, sizeof why), gait_v1_REASON_OUT_OF_RANGE);
+}
+
+static void test_stride(void **state)
+{
+    (void) state;
+    gait_v1_StrideRecord s;
+    gait_v1_AngleCurve c[4];
+    char why[256];
+    memset(&s, 0, sizeof s);
+    memset(c, 0, sizeof c);
+    s.side = gait_v1_SIDE_LEFT;
+    s.start_ns = 0;
+    s.end_ns = 1100000000;
+    s.stride_time_s = 1.1;
+    s.quality = 0.9f;
+    s.opp_foot_off = NAN; /* unknown: allowed */
+    gait_v1_AngleChannel ch[3] = { gait_v1_ANGLE_HIP, gait_v1_ANGLE_KNEE, gait_v1_ANGLE_ANKLE };
+    for (int i = 0; i < 3; i++) {
+        c[i].channel = ch[i];
+        c[i].side = gait_v1_SIDE_LEFT;
+        for (int p = 0; p < 101; p++)
+            c[i].deg[p] = (float) (10.0 * sin(p * 0.06));
+    }
+    s.curves._buffer = c;
+    s.curves._length = 3;
+    assert_int_equal(gd_stride_check(&s, 0.5, why, sizeof why), gait_v1_REASON_NONE);
+    s.quality = 0.3f;
+    assert_int_equal(gd_stride_check(&s, 0.5, why, sizeof why), gait_v1_REASON_STRIDE_QUALITY);
+    s.quality = 0.9f;
+    c[1].deg[50] = NAN;
+    assert_int_equal(gd_stride_check(&s, 0.5, why, sizeof why), gait_v1_REASON_NONFINITE);
+    c[1].deg[50] = 0;
+    s.speed_mps = INFINITY;
+    assert_int_equal(gd_stride_check(&s, 0.5, why, sizeof why), gait_v1_REASON_NONFINITE);
+    s.speed_mps = 1.2;
+    s.curves._length = 2; /* no ankle */
+    assert_int_equal(gd_stride_check(&s, 0.5, why, sizeof why), gait_v1_REASON_STRIDE_SHAPE);
+    s.curves._length = 4;
+    c[3] = c[0]; /* hip twice */
+    assert_int_equal(gd_stride_check(&s, 0.5, why, sizeof why), gait_v1_REASON_STRIDE_SHAPE);
+    s.curves._length = 3;
+    s.stride_time_s = 3.0;
+    assert_int_equal(gd_stride_check(&s, 0.5, why, sizeof why), gait_v1_REASON_STRIDE_SHAPE);
+}
+
+static void test_counters(void **state)
+{
+    (void) state;
+    static gd_counters c;
+    gd_counters_init(&c);
+    gd_counters_add(&c, gait_v1_REASON_RATE, 5);
+    gd_counters_add(&c, gait_v1_REASON_RATE, 1);
+    gd_counters_add(&c, gait_v1_REASON_NONE, 7);      /* not counted */
+    gd_counters_add(&c, (gait_v1_Reason) 999, 7);     /* out of range: ignored */
+    assert_int_equal(gd_counters_get(&c, gait_v1_REASON_RATE), 6);
+    assert_int_equal(gd_counters_get(&c, gait_v1_REASON_NONE), 0);
+    assert_int_equal(gd_counters_get(&c, gait_v1_REASON_SHUTDOWN), 0);
+    assert_string_equal(gait_proto_reason_name(gait_v1_REASON_RATE), "rate");
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_good_and_sequence),
+        cmocka_unit_test(test_bad_values),
+        cmocka_unit_test(test_rate_flood),
+        cmocka_unit_test(test_streaminfo),
+        cmocka_unit_test(test_stride),
+        cmocka_unit_test(test_counters),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
