@@ -42,6 +42,8 @@ typedef struct demo_subject {
     char probe_path[GAIT_KINECT_PATH_MAX];
     int enrolled;
     int n_enroll_strides;
+    uint64_t gallery_hash;  /* of the walk's samples: the dataset repeats some */
+    int same_as;            /* index of an earlier subject with the same walk, -1 */
     /* aggregated live results of the probe stream */
     int n_results, n_match, n_correct;
     char best[64];
@@ -282,6 +284,34 @@ static int stop_gaitd(double *elapsed, int *exit_status)
 
 /* ------------------------------------------------------------ population */
 
+static uint64_t trial_hash(const gait_trial *t)
+{
+    uint64_t h = 1469598103934665603ULL;
+    const unsigned char *p = (const unsigned char *)gait_trial_xyz_const(t);
+    size_t n = gait_trial_n_frames(t) * gait_trial_n_points(t) * 3 * sizeof(double);
+    for (size_t i = 0; i < n; i++)
+        h = (h ^ p[i]) * 1099511628211ULL;
+    return h;
+}
+
+static void mark_duplicates(demo_subject *subs, int n)
+{
+    for (int k = 0; k < n; k++) {
+        subs[k].same_as = -1;
+        if (!subs[k].gallery)
+            continue;
+        subs[k].gallery_hash = trial_hash(subs[k].gallery);
+        for (int j = 0; j < k; j++)
+            if (subs[j].gallery && subs[j].gallery_hash == subs[k].gallery_hash) {
+                subs[k].same_as = j;
+                fprintf(stderr, "gait demo: note: %s and %s have identical enrollment walks in the "
+                                "dataset (%s)\n",
+                        subs[j].id, subs[k].id, subs[k].gallery_path);
+                break;
+            }
+    }
+}
+
 static int load_kinect(const char *dir, demo_subject *subs, int max, int *n_out)
 {
     gait_kinect_entry *e = NULL;
@@ -404,6 +434,25 @@ static int enroll_all(gc_ctx *ctx, demo_subject *subs, int n, double timeout_s, 
         }
         dds_sample_free(&rep, &gait_v1_EnrollReply_desc, DDS_FREE_CONTENTS);
         gc_strides_free(strides, (size_t)ns);
+    }
+    /* gaitd retrains its model in the background: wait until it includes
+     * the last subject enrolled */
+    for (int k = n - 1; k >= 0 && ok > 1; k--) {
+        if (!subs[k].enrolled)
+            continue;
+        int ns = gc_trial_strides(subs[k].gallery, strides, gait_v1_STRIDES_MAX, "demo",
+                                  subs[k].gallery_path);
+        if (ns > 0) {
+            double t0 = gc_now();
+            if (gc_wait_model(ctx, subs[k].id, strides, (size_t)ns, 60) != 0)
+                fprintf(stderr, "gait demo: gaitd's model still lacks %s after 60 s\n",
+                        subs[k].id);
+            else if (!quiet)
+                fprintf(stderr, "gait demo: gaitd's model covers the gallery (%.1f s)\n",
+                        gc_now() - t0);
+            gc_strides_free(strides, (size_t)ns);
+        }
+        break;
     }
     free(strides);
     rc = ok > 0 ? GAIT_EXIT_OK : GAIT_EXIT_FAIL;
@@ -576,6 +625,7 @@ int gait_cmd_demo(int argc, char **argv)
         }
     }
     fprintf(stderr, "gait demo: population: %s, %d subjects\n", population, n);
+    mark_duplicates(subs, n);
 
     /* gaitd */
     const char *tmp = getenv("TMPDIR");
@@ -734,9 +784,13 @@ int gait_cmd_demo(int argc, char **argv)
         } else {
             char mn[16];
             snprintf(mn, sizeof mn, "%d/%d", s->n_match, s->n_results);
+            char note[160] = "";
+            if (s->n_results && !rank1)
+                snprintf(note, sizeof note, "  <- rank-1 wrong%s%s%s",
+                         s->same_as >= 0 ? " (same recording as " : "",
+                         s->same_as >= 0 ? subs[s->same_as].id : "", s->same_as >= 0 ? ")" : "");
             printf("demo/%-7s %-8s %-9s %-8s %6.3f %8s %6.1f %6.1f  %s%s\n", s->id, s->id, decision,
-                   best, score, mn, gps, gdi, dev,
-                   s->n_results == 0 ? "" : rank1 ? "" : "  <- rank-1 wrong");
+                   best, score, mn, gps, gdi, dev, note);
         }
     }
     double elapsed = gc_now() - t_start;

@@ -36,7 +36,8 @@ static void usage(FILE *f)
     fprintf(f,
         "usage: gait eval identify --dataset kinect DIR --gallery-runs LIST --probe-runs LIST\n"
         "                          [--features all|lengths|angles|spatiotemporal|model|energy[,..]]\n"
-        "                          [--space lda|wccn|plain] [--plot-dir DIR] [--keep-duplicates] [--json]\n"
+        "                          [--space lda|wccn|plain] [--reg R] [--angle-pcs K]\n"
+        "                          [--plot-dir DIR] [--keep-duplicates] [--verbose] [--json]\n"
         "       gait eval deviation --dataset kinect DIR --normal-runs LIST --abnormal-runs LIST\n"
         "                          [--baseline population|own] [--joints LIST] [--distance D] [--json]\n"
         "       gait eval deviation --dataset fgdi FILE --reference-ids RANGE --test-ids RANGE\n"
@@ -51,8 +52,9 @@ static void usage(FILE *f)
         "deviation (kinect): sagittal GDI of each stride against a normative model built\n"
         "  from the normal runs of the other subjects (leave-one-subject-out); AUC of\n"
         "  100 - GDI per run between abnormal and normal runs; the side that deviates most\n"
-        "  (runs 3, 4: right; 5, 6: left) against the truth. --baseline own compares each\n"
-        "  side with the walker's own normal runs.\n"
+        "  (runs 3, 4: right; 5, 6: left) against the truth: by default (--baseline own)\n"
+        "  each side's mean joint z minus the walker's own normal runs' (their own\n"
+        "  asymmetry removed); --baseline population takes the raw z (both are printed).\n"
         "deviation (fgdi): sagittal GDI (pelvis, hip, knee, ankle) of each stride against\n"
         "  a model of the reference subjects' strides (a reference subject's own strides\n"
         "  are scored by the model without it); AUC between test and reference strides.\n"
@@ -791,7 +793,7 @@ static int eval_dev_kinect(const ev_set *set, const unsigned char *nruns, const 
         gait_devmodel_free(dm);
     }
     /* per run: mean deviation (100 - GDI) and the side attribution */
-    size_t npos = 0, nneg = 0, nsp = 0, nsn = 0, side_ok = 0, side_n = 0;
+    size_t npos = 0, nneg = 0, nsp = 0, nsn = 0, side_ok = 0, side_n = 0, side_ok_pop = 0;
     gait_dev_score buf[256];
     int sides[256];
     for (int s = 0; s <= maxs; s++) {
@@ -837,6 +839,8 @@ static int eval_dev_kinect(const ev_set *set, const unsigned char *nruns, const 
             if (gait_dev_attribute(buf, sides, n, &at, NULL))
                 continue;
             double l = at.side_score[0], rr = at.side_score[1];
+            /* population: the side with the larger mean joint z */
+            int side_pop = (isnan(l) || isnan(rr)) ? at.side : (rr > l ? 1 : 0);
             if (own_baseline) {
                 l -= bn[0] ? base[0] / (double)bn[0] : 0.0;
                 rr -= bn[1] ? base[1] / (double)bn[1] : 0.0;
@@ -845,6 +849,7 @@ static int eval_dev_kinect(const ev_set *set, const unsigned char *nruns, const 
             int truth = cond == GAIT_KINECT_ABNORMAL_RIGHT ? 1 : 0;
             side_n++;
             side_ok += side == truth;
+            side_ok_pop += side_pop == truth;
         }
     }
     double auc = NAN, sauc = NAN;
@@ -859,6 +864,7 @@ static int eval_dev_kinect(const ev_set *set, const unsigned char *nruns, const 
     json_or_text(json, &first, "auc", auc);
     json_or_text(json, &first, "auc_per_stride", sauc);
     json_or_text(json, &first, "side_accuracy", side_n ? (double)side_ok / (double)side_n : NAN);
+    json_or_text(json, &first, "side_accuracy_population", side_n ? (double)side_ok_pop / (double)side_n : NAN);
     json_or_text(json, &first, "n_side_runs", (double)side_n);
     if (json)
         printf("}\n");
@@ -948,7 +954,7 @@ int gait_cmd_eval(int argc, char **argv)
     }
     const char *dataset = NULL, *path = NULL, *plot_dir = NULL;
     const char *gl = NULL, *pl = NULL, *nl = NULL, *al = NULL, *rl = NULL, *tl = NULL;
-    int json = 0, own = 0, keep_dup = 0, whiten = -1, verbose = 0;
+    int json = 0, own = 1, keep_dup = 0, whiten = -1, verbose = 0;
     unsigned joints = 0;
     gait_idmodel_config cfg;
     gait_idmodel_config_default(&cfg);
@@ -1000,7 +1006,9 @@ int gait_cmd_eval(int argc, char **argv)
             NEEDV();
             if (!strcmp(v, "own"))
                 own = 1;
-            else if (strcmp(v, "population")) {
+            else if (!strcmp(v, "population"))
+                own = 0;
+            else {
                 fprintf(stderr, "gait eval: --baseline population|own\n");
                 return GAIT_EXIT_USAGE;
             }
@@ -1030,6 +1038,12 @@ int gait_cmd_eval(int argc, char **argv)
                 fprintf(stderr, "gait eval: %s\n", err.msg);
                 return GAIT_EXIT_USAGE;
             }
+        } else if (!strcmp(a, "--reg")) {
+            NEEDV();
+            cfg.reg = strtod(v, NULL);
+        } else if (!strcmp(a, "--angle-pcs")) {
+            NEEDV();
+            cfg.angle_pcs = (size_t)strtoul(v, NULL, 10);
         } else if (!strcmp(a, "--space")) {
             NEEDV();
             if (!strcmp(v, "lda"))

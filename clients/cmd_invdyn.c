@@ -19,7 +19,7 @@ static void usage(FILE *f)
 {
     fprintf(f,
             "usage: gait invdyn FILE [--forces FILE] [--body-mass KG] [--height M]\n"
-            "                   [--links 5|7|9] [--table deleva-male|deleva-female|dempster]\n"
+            "                   [--table deleva-male|deleva-female|dempster]\n"
             "                   [--cutoff HZ] [--segment SIDE,LINK,MASS,COM,INERTIA]...\n"
             "                   [--csv OUT] [--compare FILE2] [--json]\n"
             "\n"
@@ -34,6 +34,8 @@ static void usage(FILE *f)
             "  --body-mass KG  body mass (default: mean vertical force / g when the\n"
             "                  forces cover the trial, else 70 kg, reported as assumed)\n"
             "  --height M      stature for the segment tables (default 1.75)\n"
+            "  --table T       segment table: deleva-male (default), deleva-female,\n"
+            "                  dempster (Dempster via Winter)\n"
             "  --cutoff HZ     low-pass of markers and forces (default 6)\n"
             "  --segment S,L,M,C,I  override one link of one side (a stump-prosthesis\n"
             "                  shank, say): side l|r, link thigh|shank|foot, mass kg,\n"
@@ -273,11 +275,28 @@ static void print_text(const session *s)
     }
 }
 
+/* A JSON string (quotes, backslashes and control characters escaped). */
+static void jstr(FILE *f, const char *v)
+{
+    fputc('"', f);
+    for (const unsigned char *p = (const unsigned char *)v; *p; p++) {
+        if (*p == '"' || *p == '\\')
+            fprintf(f, "\\%c", *p);
+        else if (*p < 0x20)
+            fprintf(f, "\\u%04x", *p);
+        else
+            fputc(*p, f);
+    }
+    fputc('"', f);
+}
+
 static void print_json_session(FILE *f, const session *s)
 {
-    fprintf(f, "{\"file\":\"%s\",\"frames\":%zu,\"rate_hz\":%g,\"body_mass_kg\":%g,"
+    fprintf(f, "{\"file\":");
+    jstr(f, s->path);
+    fprintf(f, ",\"frames\":%zu,\"rate_hz\":%g,\"body_mass_kg\":%g,"
                "\"mass_assumed\":%s,\"rejected\":%zu,\"strides\":[",
-            s->path, s->r->n_frames, s->r->rate_hz, s->body.mass,
+            s->r->n_frames, s->r->rate_hz, s->body.mass,
             s->mass_assumed ? "true" : "false", s->n_rejected);
     for (size_t i = 0; i < s->n; i++) {
         const gait_dyn_stride_summary *ss = &s->s[i];

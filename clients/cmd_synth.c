@@ -1,11 +1,302 @@
-/* gait synth (stub until its issue lands) */
+/* gait synth: a synthetic population of walkers from the MPC gait
+ * simulator, written as C3D trials of canonical joint markers.
+ *
+ *   gait synth --subjects N --strides K --out DIR [--seed S]
+ *              [--asymmetry left|right:AMOUNT]
+ *
+ * Per subject: leg length, mass, step time (speed) and the amplitude of a
+ * normal step's angles (style) drawn at random; each stride is two steps
+ * (left stance, right stance), each a single-support phase tracking the
+ * closed-form ballistic path between the step's start and end poses on the
+ * 7-link model, then a double-support transition (0.1 s) blending to the
+ * next step's start pose with the legs' roles exchanged (the velocities
+ * restart from the reference's at each step: no impact model). The asymmetry
+ * shrinks the angle excursions of the named leg by AMOUNT (0..0.5) and
+ * lengthens the steps on which it swings by the same fraction.
+ * Output: DIR/synth_NNN.c3d (points pelvis, neck, hip_l, knee_l, ...,
+ * in the lab frame: x forward, y up, z to the right; 100 Hz; heel-strike
+ * and toe-off events) and DIR/synth.csv (one line per subject).
+ */
+#include <errno.h>
+#include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
 
 #include "commands.h"
+#include "gait/c3d.h"
+#include "gait/error.h"
+#include "gait/sim.h"
+#include "gait/trial.h"
+
+static const char *labels[14] = { "pelvis", "neck", "hip_l", "knee_l", "ankle_l", "heel_l", "toe_l",
+                                  "shoulder_l", "hip_r", "knee_r", "ankle_r", "heel_r", "toe_r",
+                                  "shoulder_r" };
+
+/* A normal step (angles in rad, gait/model.h conventions, leg 1 stance):
+ * just after the opposite toe-off, and at the opposite heel strike. */
+static const double Z0[7] = { -0.05, 0.30, -0.25, 0.18, -0.85, 0.0, -0.6 };
+static const double ZT[7] = { -0.05, -0.28, 0.38, -0.35, 0.22, 0.15, 0.2 };
+
+static void usage(FILE *f)
+{
+    fprintf(f,
+            "usage: gait synth --subjects N --strides K --out DIR [--seed S]\n"
+            "                  [--asymmetry left|right:AMOUNT]\n"
+            "\n"
+            "Simulates N walkers (random leg length, mass, speed and style) for K strides\n"
+            "each with the MPC-driven 7-link model and writes DIR/synth_NNN.c3d (canonical\n"
+            "joint markers, 100 Hz, gait events) and DIR/synth.csv (the drawn parameters).\n"
+            "  --asymmetry SIDE:A  excursions of that leg shrunk by A (0..0.5), its swing\n"
+            "                      steps A longer\n"
+            "exit codes: 0 ok, 1 failed, 2 usage\n");
+}
+
+static double urand(unsigned long long *s, double lo, double hi)
+{
+    *s ^= *s >> 12;
+    *s ^= *s << 25;
+    *s ^= *s >> 27;
+    unsigned long long v = *s * 2685821657736338717ull;
+    return lo + (hi - lo) * (double)(v >> 11) / 9007199254740992.0;
+}
+
+/* Pose of a step for a walker: template angles scaled by the style
+ * amplitude, the asymmetric leg (1 stance / 2 swing) shrunk. */
+static void make_pose(const double *tmpl, double amp, double shrink1, double shrink2, double *z)
+{
+    z[0] = tmpl[0];
+    for (int i = 1; i < 7; i++) {
+        double s = (i % 2 == 1) ? shrink1 : shrink2; /* odd: leg 1 */
+        z[i] = tmpl[i] * amp * (1.0 - s);
+    }
+}
+
+static int simulate_subject(int idx, const char *dir, unsigned long long *seed, int strides,
+                            gait_side asym_side, double asym, FILE *csv, gait_error *err)
+{
+    double leg = urand(seed, 0.78, 1.0), mass = urand(seed, 50, 95);
+    double T = urand(seed, 0.34, 0.46), amp = urand(seed, 0.85, 1.12), Tds = 0.1;
+    gait_sim_body b;
+    memset(&b, 0, sizeof b);
+    b.mass_kg = mass;
+    b.thigh_m = 0.49 * leg;
+    b.shank_m = 0.51 * leg;
+    b.foot_m = 0.152 * leg / 0.491;
+    b.ankle_in_foot[0] = 0.25 * b.foot_m;
+    b.ankle_in_foot[1] = 0.039 * leg / 0.491;
+    b.trunk_m = 0.5;
+    gait_model *m = NULL;
+    int rc = gait_sim_model_create(&m, 7, &b, 0.75, 1, err);
+    if (rc)
+        return rc;
+    gait_sim_options o;
+    gait_sim_options_default(&o, m);
+    o.max_duration_s = 2.0;
+    gait_sim *sim = NULL;
+    rc = gait_sim_setup(&sim, m, &o, err);
+    size_t nsteps = 2 * (size_t)strides, cap = nsteps * 80 + 10, nf = 0;
+    double *xyz = NULL;
+    gait_trial *t = NULL;
+    double *frames = calloc(cap * 14 * 3, sizeof *frames);
+    if (!rc && !frames)
+        rc = gait_error_set(err, GAIT_ENOMEM, "synth: out of memory");
+    double z[7], zd[7], origin[2] = { 0, 0 }, ground_y = 0;
+    int have_state = 0;
+    gait_event evs[256];
+    size_t nev = 0;
+    size_t diverged = 0;
+    for (size_t s = 0; s < nsteps && !rc; s++) {
+        gait_side stance = s % 2 == 0 ? GAIT_SIDE_LEFT : GAIT_SIDE_RIGHT;
+        gait_side swing = stance == GAIT_SIDE_LEFT ? GAIT_SIDE_RIGHT : GAIT_SIDE_LEFT;
+        double sh1 = stance == asym_side ? asym : 0, sh2 = swing == asym_side ? asym : 0;
+        double Ts = T * (1.0 + sh2);
+        double z0[7], zT[7], zn[7], znd[7] = { 0 };
+        make_pose(Z0, amp, sh1, sh2, z0);
+        make_pose(ZT, amp, sh1, sh2, zT);
+        /* next step's start, legs exchanged, in this step's labels */
+        make_pose(Z0, amp, sh2, sh1, zn);
+        gait_sim_swap_legs(m, zn);
+        if (have_state)
+            memcpy(z0, z, sizeof z0);
+        gait_sim_reference *ref = NULL;
+        gait_ballistic_status bs;
+        rc = gait_sim_reference_ballistic(&ref, m, GAIT_SIM_FEET_FOLLOW, z0, zT, Ts, &bs, err);
+        if (!rc && !ref)
+            rc = gait_error_set(err, GAIT_ESINGULAR, "synth: resonant step time %g s", Ts);
+        if (!rc)
+            rc = gait_sim_reference_set_blend(ref, Tds, zn, znd, err);
+        gait_sim_stats st;
+        if (!rc)
+            /* the velocities restart from the reference's at every step: a
+             * stand-in for the heel-strike impact map the model lacks */
+            rc = gait_sim_run(sim, ref, Ts + Tds, z0, NULL, origin, &st, err);
+        gait_sim_reference_free(ref);
+        if (rc)
+            break;
+        if (st.status == GAIT_SIM_DIVERGED) {
+            diverged++;
+            break;
+        }
+        size_t n = gait_sim_n_samples(sim);
+        if (s == 0)
+            ground_y = gait_sim_sample_at(sim, 0)->pts[GAIT_SIM_PT_ANKLE1][1];
+        /* frames (the last sample is the next step's first) */
+        for (size_t k = 0; k + 1 < n && nf < cap; k++, nf++) {
+            const gait_sim_sample *sp = gait_sim_sample_at(sim, k);
+            double *fr = frames + nf * 14 * 3;
+            static const int leg_pts[5][2] = { { 2, -1 }, { GAIT_SIM_PT_KNEE1, 3 }, { GAIT_SIM_PT_ANKLE1, 4 },
+                                               { GAIT_SIM_PT_HEEL1, 5 }, { GAIT_SIM_PT_TOE1, 6 } };
+            for (int side = 0; side < 2; side++) {
+                gait_side sd = side == 0 ? stance : swing; /* leg 1 = stance */
+                int base = sd == GAIT_SIDE_LEFT ? 0 : 6;
+                double zl = sd == GAIT_SIDE_LEFT ? -0.09 : 0.09;
+                for (int q = 0; q < 5; q++) {
+                    const double *p = q == 0 ? sp->pts[GAIT_SIM_PT_HIP] : sp->pts[leg_pts[q][0] + side];
+                    int j = base + (q == 0 ? 2 : leg_pts[q][1]);
+                    fr[j * 3] = p[0];
+                    fr[j * 3 + 1] = p[1];
+                    fr[j * 3 + 2] = zl;
+                }
+            }
+            fr[0] = sp->pts[GAIT_SIM_PT_HIP][0];
+            fr[1] = sp->pts[GAIT_SIM_PT_HIP][1];
+            fr[2] = 0;
+            fr[3] = sp->pts[GAIT_SIM_PT_TRUNK_TOP][0];
+            fr[4] = sp->pts[GAIT_SIM_PT_TRUNK_TOP][1];
+            fr[5] = 0;
+            for (int j = 7; j < 14; j += 6) { /* shoulders: NaN (not simulated) */
+                fr[j * 3] = fr[j * 3 + 1] = fr[j * 3 + 2] = NAN;
+            }
+        }
+        /* events: the swing foot strikes at the end of single support, the
+         * stance foot leaves at the end of double support */
+        double tstep = (double)(nf - (n - 1)) / o.control_hz;
+        if (nev + 2 <= sizeof evs / sizeof evs[0]) {
+            evs[nev] = (gait_event){ GAIT_EVENT_HEEL_STRIKE, swing, tstep + Ts, "Foot Strike" };
+            evs[nev + 1] = (gait_event){ GAIT_EVENT_TOE_OFF, stance, tstep + Ts + Tds, "Foot Off" };
+            nev += 2;
+        }
+        /* relabel for the next step: the old swing foot becomes the pin */
+        const gait_sim_sample *last = gait_sim_sample_at(sim, n - 1);
+        gait_sim_final_state(sim, z, zd);
+        gait_sim_swap_legs(m, z);
+        gait_sim_swap_legs(m, zd);
+        double pts[GAIT_SIM_PT_COUNT][2];
+        memcpy(pts, last->pts, sizeof pts);
+        for (int q = GAIT_SIM_PT_KNEE1; q < GAIT_SIM_PT_COUNT; q += 2)
+            for (int c = 0; c < 2; c++) {
+                double tmp = pts[q][c];
+                pts[q][c] = pts[q + 1][c];
+                pts[q + 1][c] = tmp;
+            }
+        pts[GAIT_SIM_PT_ANKLE1][1] = ground_y; /* keep the walker on level ground */
+        gait_sim_contact_from_points(m, &pts[0][0], origin);
+        have_state = 1;
+    }
+    if (!rc && nf < 2)
+        rc = gait_error_set(err, GAIT_ENODATA, "synth: subject %d: the simulation diverged", idx);
+    if (!rc)
+        rc = gait_trial_create(&t, nf, 14, o.control_hz, err);
+    if (!rc) {
+        xyz = gait_trial_xyz(t);
+        memcpy(xyz, frames, nf * 14 * 3 * sizeof *xyz);
+        for (size_t j = 0; j < 14 && !rc; j++)
+            rc = gait_trial_set_label(t, j, labels[j], err);
+        for (size_t e = 0; e < nev && !rc; e++)
+            if (evs[e].time_s < (double)nf / o.control_hz)
+                rc = gait_trial_add_event(t, &evs[e], err);
+        gait_trial_set_up_axis(t, 1, 1);
+        gait_trial_set_source(t, "synth");
+        char name[64];
+        snprintf(name, sizeof name, "synth_%03d", idx);
+        gait_trial_set_name(t, name);
+    }
+    if (!rc) {
+        char path[4200];
+        snprintf(path, sizeof path, "%s/synth_%03d.c3d", dir, idx);
+        rc = gait_c3d_write(path, t, err);
+        if (!rc)
+            fprintf(csv, "%d,synth_%03d.c3d,%.4f,%.2f,%.4f,%.4f,%s,%.3f,%zu,%zu\n", idx, idx, leg, mass, T, amp,
+                    asym_side == GAIT_SIDE_LEFT ? "left" : asym_side == GAIT_SIDE_RIGHT ? "right" : "none",
+                    asym, nf, diverged);
+    }
+    gait_trial_free(t);
+    free(frames);
+    gait_sim_cleanup(sim);
+    gait_sim_model_free(m);
+    return rc;
+}
 
 int gait_cmd_synth(int argc, char **argv)
 {
-    (void)argc;
-    fprintf(stderr, "gait %s: not implemented yet\n", argv[0]);
-    return GAIT_EXIT_FAIL;
+    long subjects = -1, strides = -1;
+    unsigned long long seed = 1;
+    const char *out = NULL;
+    gait_side asym_side = GAIT_SIDE_NONE;
+    double asym = 0;
+    for (int i = 1; i < argc; i++) {
+        if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) {
+            usage(stdout);
+            return GAIT_EXIT_OK;
+        } else if (!strcmp(argv[i], "--subjects") && i + 1 < argc) {
+            subjects = strtol(argv[++i], NULL, 10);
+        } else if (!strcmp(argv[i], "--strides") && i + 1 < argc) {
+            strides = strtol(argv[++i], NULL, 10);
+        } else if (!strcmp(argv[i], "--out") && i + 1 < argc) {
+            out = argv[++i];
+        } else if (!strcmp(argv[i], "--seed") && i + 1 < argc) {
+            seed = strtoull(argv[++i], NULL, 10);
+        } else if (!strcmp(argv[i], "--asymmetry") && i + 1 < argc) {
+            const char *a = argv[++i], *c = strchr(a, ':');
+            if (!c || (strncmp(a, "left", (size_t)(c - a)) && strncmp(a, "right", (size_t)(c - a)))) {
+                fprintf(stderr, "gait synth: --asymmetry left:A or right:A\n");
+                return GAIT_EXIT_USAGE;
+            }
+            asym_side = a[0] == 'l' ? GAIT_SIDE_LEFT : GAIT_SIDE_RIGHT;
+            asym = atof(c + 1);
+            if (!(asym >= 0 && asym <= 0.5)) {
+                fprintf(stderr, "gait synth: asymmetry amount in [0, 0.5]\n");
+                return GAIT_EXIT_USAGE;
+            }
+        } else {
+            fprintf(stderr, "gait synth: unexpected argument '%s'\n", argv[i]);
+            usage(stderr);
+            return GAIT_EXIT_USAGE;
+        }
+    }
+    if (subjects < 1 || subjects > 1000 || strides < 1 || strides > 20 || !out) {
+        usage(stderr);
+        return GAIT_EXIT_USAGE;
+    }
+    if (seed == 0)
+        seed = 0x9E3779B97F4A7C15ull;
+    if (mkdir(out, 0777) && errno != EEXIST) {
+        fprintf(stderr, "gait synth: %s: %s\n", out, strerror(errno));
+        return GAIT_EXIT_FAIL;
+    }
+    char path[4200];
+    snprintf(path, sizeof path, "%s/synth.csv", out);
+    FILE *csv = fopen(path, "w");
+    if (!csv) {
+        fprintf(stderr, "gait synth: %s: %s\n", path, strerror(errno));
+        return GAIT_EXIT_FAIL;
+    }
+    fprintf(csv, "subject,file,leg_length_m,mass_kg,step_time_s,amplitude,asymmetry_side,asymmetry,frames,diverged_steps\n");
+    int ret = GAIT_EXIT_OK;
+    for (long s = 0; s < subjects; s++) {
+        gait_error err;
+        gait_error_clear(&err);
+        if (simulate_subject((int)s, out, &seed, (int)strides, asym_side, asym, csv, &err)) {
+            fprintf(stderr, "gait synth: subject %ld: %s\n", s, err.msg);
+            ret = GAIT_EXIT_FAIL;
+            break;
+        }
+    }
+    if (fclose(csv) && ret == GAIT_EXIT_OK) {
+        fprintf(stderr, "gait synth: %s: write failed\n", path);
+        ret = GAIT_EXIT_FAIL;
+    }
+    return ret;
 }

@@ -219,8 +219,14 @@ int gc_open(gc_ctx *c, const gc_opts *o, const char *cmd)
 {
     memset(c, 0, sizeof *c);
     c->opts = *o;
-    if (gc_check_dds_config(0, cmd) != 0)
-        return -1;
+    const char *uri = getenv("CYCLONEDDS_URI");
+    if (!(uri && *uri)) {
+        if (gc_check_dds_config(1, cmd) != 0)
+            return -1;
+        if (!o->quiet && strcmp(cmd, "demo"))
+            fprintf(stderr, "gait %s: CYCLONEDDS_URI is unset: using %s\n", cmd,
+                    getenv("CYCLONEDDS_URI"));
+    }
     char host[32] = "host";
     gethostname(host, sizeof host - 1);
     host[sizeof host - 1] = 0;
@@ -527,6 +533,44 @@ void gc_print_result(FILE *f, const gait_v1_IdentifyResult *r, int json)
                 best ? best->subject_id : "-", best ? (double)best->score : 0.0,
                 (double)r->gps_overall_deg, (double)r->gdi, dev, (double)r->latency_ms);
     }
+}
+
+int gc_wait_model(gc_ctx *c, const char *subject, const gait_v1_StrideRecord *strides, size_t n,
+                  double timeout_s)
+{
+    gc_rpc rpc;
+    int rc = -1;
+    if (gc_rpc_open(&rpc, c, &gait_v1_IdentifyRequest_desc,
+                    gait_proto_topic_name(GAIT_TOPIC_IDENTIFY_REQUEST), &gait_v1_IdentifyReply_desc,
+                    gait_proto_topic_name(GAIT_TOPIC_IDENTIFY_REPLY)) != 0 ||
+        gc_rpc_wait_daemon(&rpc, timeout_s) != 0) {
+        gc_rpc_close(&rpc);
+        return -1;
+    }
+    double t_end = gc_now() + timeout_s;
+    while (gc_now() < t_end) {
+        gait_v1_IdentifyRequest req;
+        memset(&req, 0, sizeof req);
+        snprintf(req.client_id, sizeof req.client_id, "%s", c->client_id);
+        req.request_id = c->next_request_id++;
+        req.strides._buffer = (gait_v1_StrideRecord *)strides;
+        req.strides._length = req.strides._maximum = (uint32_t)(n < gait_v1_STRIDES_MAX ? n : gait_v1_STRIDES_MAX);
+        gait_v1_IdentifyReply rep;
+        memset(&rep, 0, sizeof rep);
+        if (gait_proto_write(rpc.req_w, &gait_v1_IdentifyRequest_desc, &req) >= 0 &&
+            gc_rpc_wait_reply(&rpc, req.request_id, &rep, sizeof rep, &gait_v1_IdentifyReply_desc,
+                              t_end - gc_now()) == 0) {
+            int ok = rep.candidates._length && !strcmp(rep.candidates._buffer[0].subject_id, subject);
+            dds_sample_free(&rep, &gait_v1_IdentifyReply_desc, DDS_FREE_CONTENTS);
+            if (ok) {
+                rc = 0;
+                break;
+            }
+        }
+        gc_sleep(0.3);
+    }
+    gc_rpc_close(&rpc);
+    return rc;
 }
 
 /* ------------------------------------------------------------ names */

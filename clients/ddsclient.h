@@ -119,6 +119,13 @@ int gc_worst_deviation(const gait_v1_IdentifyResult *r);
 /* Wait for one DaemonStatus (out: caller frees the contents); 0 when one came. */
 int gc_get_status(gc_ctx *c, gait_v1_DaemonStatus *out, double timeout_s);
 
+/* gaitd retrains its identification model in the background after
+ * enrollments; wait until identifying `strides` (strides enrolled for
+ * `subject`) ranks `subject` first, i.e. the model includes the latest
+ * enrollment. 0 when it does, -1 after timeout_s. */
+int gc_wait_model(gc_ctx *c, const char *subject, const gait_v1_StrideRecord *strides, size_t n,
+                  double timeout_s);
+
 /* Names of the wire enumerations. */
 const char *gc_reason_name(int r);
 const char *gc_decision_name(int d);

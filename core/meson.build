@@ -10,4 +10,4 @@ subdir('src')
 
 gaitcore_dep = declare_dependency(
   dependencies : [gait_base_dep, gait_cv_dep, gait_model_dep, gait_io_dep, gait_kin_dep,
-                  gait_sim_dep, gait_dyn_dep, gait_id_dep])
+                  gait_sim_dep, gait_dyn_dep, gait_fit_dep, gait_id_dep])

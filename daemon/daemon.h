@@ -106,6 +106,9 @@ typedef struct gd_daemon {
 
     gd_stream *streams;
     size_t n_slots;
+    /* live enrollments waiting for their stream to appear (main thread) */
+    gd_live_enroll *waiting;
+    char (*waiting_stream)[64];
 
     pthread_mutex_t reply_lock;
     gd_reply_key *replies;

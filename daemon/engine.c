@@ -25,6 +25,7 @@ struct gd_engine {
     int64_t *slot_rowid;
     size_t n_slots;
     uint32_t n_subjects, n_templates;
+    atomic_size_t bad_templates;
     atomic_ullong generation;
     gait_devmodel *dev; /* const once built */
 };
@@ -52,6 +53,7 @@ int gd_engine_create(gd_engine **out, const gd_engine_config *cfg, char *msg, si
     pthread_rwlock_init(&e->lock, NULL);
     e->target_fmr = cfg->target_fmr;
     atomic_init(&e->generation, 1);
+    atomic_init(&e->bad_templates, 0);
     if (cfg->normative_file && cfg->normative_file[0]) {
         gait_error err;
         gait_error_clear(&err);
@@ -187,6 +189,7 @@ int gd_engine_rebuild(gd_engine *e, gd_store *s, gd_store_lock_fn lock, void *lo
     int rc = gd_store_each_template(s, load_cb, &l, msg, cap);
     if (lock)
         lock(lock_arg, 0);
+    atomic_store(&e->bad_templates, (size_t) l.bad);
     gait_idmodel *model = NULL;
     gait_gallery *gallery = NULL;
     gait_error err;
@@ -269,6 +272,7 @@ int gd_engine_load(gd_engine *e, gd_store *s, char *msg, size_t cap)
     void *blob = NULL;
     size_t blen = 0;
     int rc = gd_store_each_template(s, load_cb, &l, msg, cap);
+    atomic_store(&e->bad_templates, (size_t) l.bad);
     if (!rc && gd_store_model_counts(s, &ms, &mt, msg, cap) == 0 &&
         gd_store_load_model(s, &blob, &blen, msg, cap) == 0) {
         gait_idmodel *model = NULL;
@@ -316,6 +320,60 @@ int gd_engine_load(gd_engine *e, gd_store *s, char *msg, size_t cap)
     return rc ? rc : GAIT_ENODATA;
 }
 
+int gd_engine_add(gd_engine *e, int64_t subject_rowid, const char *subject_id, const double *raw,
+                  size_t n, int replace, char *msg, size_t cap)
+{
+    pthread_rwlock_wrlock(&e->lock);
+    if (!e->model || !e->gallery) {
+        pthread_rwlock_unlock(&e->lock);
+        return 0;
+    }
+    gait_error err;
+    gait_error_clear(&err);
+    int rc = 0;
+    size_t k;
+    for (k = 0; k < e->n_slots; k++)
+        if (e->slot_rowid[k] == subject_rowid)
+            break;
+    if (k == e->n_slots) {
+        char (*ids)[64] = realloc(e->slot_ids, (e->n_slots + 1) * sizeof *ids);
+        if (ids)
+            e->slot_ids = ids;
+        int64_t *rw = ids ? realloc(e->slot_rowid, (e->n_slots + 1) * sizeof *rw) : NULL;
+        if (rw)
+            e->slot_rowid = rw;
+        if (!ids || !rw) {
+            pthread_rwlock_unlock(&e->lock);
+            snprintf(msg, cap, "out of memory");
+            return GAIT_ENOMEM;
+        }
+        snprintf(e->slot_ids[k], 64, "%s", subject_id);
+        e->slot_rowid[k] = subject_rowid;
+        e->n_slots++;
+        e->n_subjects++;
+    } else if (replace) {
+        size_t before = gait_gallery_n(e->gallery);
+        if (gait_gallery_remove(e->gallery, subject_rowid, &err) == 0)
+            e->n_templates -= (uint32_t) (before - gait_gallery_n(e->gallery));
+    }
+    float *t = calloc(gait_idmodel_stride(e->model), sizeof *t);
+    if (!t)
+        rc = GAIT_ENOMEM;
+    for (size_t i = 0; !rc && i < n; i++) {
+        rc = gait_idmodel_project(e->model, raw + i * GAIT_SIG_DIM, t, NULL, &err);
+        if (!rc)
+            rc = gait_gallery_add(e->gallery, subject_rowid, t, &err);
+        if (!rc)
+            e->n_templates++;
+    }
+    free(t);
+    atomic_fetch_add(&e->generation, 1);
+    pthread_rwlock_unlock(&e->lock);
+    if (rc)
+        snprintf(msg, cap, "gallery: %s", err.msg[0] ? err.msg : gait_strerror(rc));
+    return rc;
+}
+
 uint64_t gd_engine_generation(gd_engine *e)
 {
     return atomic_load(&e->generation);
@@ -345,7 +403,18 @@ float gd_stride_quality(const gait_stride *s)
     return (float) q;
 }
 
-int gd_engine_signature(const gait_stride *s, double height_m, double *raw, char *msg, size_t cap)
+size_t gd_engine_bad_templates(gd_engine *e)
+{
+    return atomic_load(&e->bad_templates);
+}
+
+static double known(double v)
+{
+    return isfinite(v) && v > 0 ? v : NAN;
+}
+
+int gd_engine_signature(const gait_stride *s, double height_m, double hip_width_m,
+                        double shoulder_width_m, double *raw, char *msg, size_t cap)
 {
     gait_sig_input in;
     gait_error err;
@@ -354,9 +423,13 @@ int gd_engine_signature(const gait_stride *s, double height_m, double *raw, char
     if (!rc) {
         if (height_m > 0)
             in.stature_m = height_m;
+        in.hip_width_m = known(hip_width_m);
+        in.shoulder_width_m = known(shoulder_width_m);
+        rc = gait_sig_check(&in, &err);
+    }
+    if (!rc)
         rc = gait_sig_build(&in, GAIT_FEAT_LENGTHS | GAIT_FEAT_ANGLES | GAIT_FEAT_SPATIOTEMPORAL,
                             raw, NULL, &err);
-    }
     if (rc)
         snprintf(msg, cap, "signature: %s", err.msg);
     return rc;
@@ -558,17 +631,24 @@ int gd_signature_from_wire(const gait_v1_StrideRecord *w, double height_m, doubl
     int rc = gait_sig_from_stride(s, &in, &err);
     free(s);
     if (!rc) {
-        in.trunk_m = w->trunk_m;
+        in.trunk_m = known(w->trunk_m);
         for (int k = 0; k < 2; k++) {
-            in.thigh_m[k] = w->thigh_m[k];
-            in.shank_m[k] = w->shank_m[k];
-            in.foot_m[k] = w->foot_m[k];
+            in.thigh_m[k] = known(w->thigh_m[k]);
+            in.shank_m[k] = known(w->shank_m[k]);
+            in.foot_m[k] = known(w->foot_m[k]);
         }
+        /* hip and shoulder widths stay unknown: live strides do not have
+         * them either (templates and probes must agree) */
         double leg = 0.5 * (in.thigh_m[0] + in.shank_m[0] + in.thigh_m[1] + in.shank_m[1]);
+        if (!isfinite(leg))
+            leg = isfinite(in.thigh_m[0] + in.shank_m[0]) ? in.thigh_m[0] + in.shank_m[0]
+                                                           : in.thigh_m[1] + in.shank_m[1];
         in.stature_m = height_m > 0 ? height_m : leg + in.trunk_m;
+        rc = gait_sig_check(&in, &err);
+    }
+    if (!rc)
         rc = gait_sig_build(&in, GAIT_FEAT_LENGTHS | GAIT_FEAT_ANGLES | GAIT_FEAT_SPATIOTEMPORAL,
                             raw, NULL, &err);
-    }
     if (rc)
         snprintf(msg, cap, "signature: %s", err.msg);
     return rc;

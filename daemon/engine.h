@@ -60,11 +60,24 @@ int gd_engine_rebuild(gd_engine *e, gd_store *s, gd_store_lock_fn lock, void *lo
  * GAIT_ENODATA when there is none or it is stale (the caller then retrains,
  * in the background). */
 int gd_engine_load(gd_engine *e, gd_store *s, char *msg, size_t cap);
+/* Right after a committed enrollment: the new templates (raw signatures)
+ * projected with the current space and added to the in-memory gallery
+ * (replacing the subject's templates when replace), so that the subject is
+ * recognised before the background retraining ends. No-op (0) without a
+ * trained space. */
+int gd_engine_add(gd_engine *e, int64_t subject_rowid, const char *subject_id, const double *raw,
+                  size_t n, int replace, char *msg, size_t cap);
 uint64_t gd_engine_generation(gd_engine *e);
 void gd_engine_size(gd_engine *e, uint32_t *subjects, uint32_t *templates, int *trained);
 
-/* Raw signature of a stride (hint height_m > 0 replaces the estimate). */
-int gd_engine_signature(const gait_stride *s, double height_m, double *raw, char *msg, size_t cap);
+/* Raw signature of a stride (hint height_m > 0 replaces the estimate;
+ * 3D hip / shoulder widths in metres, NaN unknown: templates and probes
+ * must agree on them), after the core's plausibility gate:
+ * GAIT_ERANGE (message) when the stride fails it. */
+int gd_engine_signature(const gait_stride *s, double height_m, double hip_width_m,
+                        double shoulder_width_m, double *raw, char *msg, size_t cap);
+/* Templates in the store that could not be used (another signature layout). */
+size_t gd_engine_bad_templates(gd_engine *e);
 /* Quality summary of a stride, 0..1: 1 - 2 x gap-filled fraction, halved
  * when samples are still missing. */
 float gd_stride_quality(const gait_stride *s);

@@ -384,6 +384,7 @@ static void publish_status(gd_daemon *d, gait_v1_Health health, const char *reas
     st.results_published = atomic_load(&d->counters.results);
     st.requests = atomic_load(&d->counters.requests);
     st.enrollments = atomic_load(&d->counters.enrollments);
+    st.results_late = atomic_load(&d->counters.late_results);
     gait_v1_ReasonCount rc[gait_v1_REASONS_MAX];
     uint32_t nr = 0;
     for (unsigned r = 1; r < GD_REASON_COUNT && nr < gait_v1_REASONS_MAX; r++) {
@@ -527,8 +528,16 @@ int main(int argc, char **argv)
             gd_log(GD_LOG_ERR, "cannot start the trainer thread");
             goto cleanup;
         }
+        if (gd_engine_bad_templates(d->engine))
+            gd_log(GD_LOG_WARNING, "gallery: %zu stored templates of another signature layout "
+                                   "ignored (re-enroll those subjects)",
+                   gd_engine_bad_templates(d->engine));
+        uint32_t stored_subjects = 0;
+        gd_store_count(d->store, &stored_subjects, NULL, msg, sizeof msg);
         if (lrc == 0) {
             gd_log(GD_LOG_INFO, "gallery: %u subjects, %u templates, saved model loaded", ns, nt);
+        } else if (stored_subjects < 2) {
+            gd_log(GD_LOG_INFO, "gallery: %u subjects: no model needed yet", stored_subjects);
         } else {
             if (lrc != GAIT_ENODATA)
                 gd_log(GD_LOG_WARNING, "%s", msg);

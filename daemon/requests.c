@@ -103,6 +103,10 @@ void gd_engine_refresh(gd_daemon *d)
     uint32_t ns = 0, nt = 0;
     int trained = 0;
     gd_engine_size(d->engine, &ns, &nt, &trained);
+    size_t bad = gd_engine_bad_templates(d->engine);
+    if (bad)
+        gd_log(GD_LOG_WARNING, "gallery: %zu stored templates of another signature layout "
+                               "ignored (re-enroll those subjects)", bad);
     if (rc)
         gd_log(GD_LOG_ERR, "identification model: %s", msg);
     else
@@ -254,8 +258,11 @@ void gd_enroll_commit(gd_daemon *d, const char *client_id, uint64_t request_id,
     };
     char msg[512];
     uint32_t stored = 0;
+    int64_t rowid = 0;
     pthread_mutex_lock(&d->store_lock);
     int rc = gd_store_enroll(d->store, &in, t, n, gd_now_real_ns(), &stored, msg, sizeof msg);
+    if (!rc)
+        gd_store_subject_rowid(d->store, subject_id, &rowid, msg, sizeof msg);
     pthread_mutex_unlock(&d->store_lock);
     free(blobs);
     free(t);
@@ -272,6 +279,9 @@ void gd_enroll_commit(gd_daemon *d, const char *client_id, uint64_t request_id,
            (unsigned long long) request_id);
     /* acknowledged after COMMIT; the matching space is retrained in the
      * background (identify requests wait for it, see identify_task) */
+    if (rowid && gd_engine_add(d->engine, rowid, subject_id, raw, n, replace, msg, sizeof msg))
+        gd_log(GD_LOG_WARNING, "enrollment of %s: %s (the retraining will include it)",
+               subject_id, msg);
     gd_trainer_request(d);
     rep->status = gait_v1_STATUS_OK;
     rep->templates_stored = stored;

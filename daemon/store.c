@@ -489,6 +489,12 @@ int gd_store_delete(gd_store *s, const char *subject_id, const char *client_id,
     return gd_store_checkpoint(s, msg, cap);
 }
 
+int gd_store_subject_rowid(gd_store *s, const char *subject_id, int64_t *rowid, char *msg,
+                           size_t cap)
+{
+    return subject_rowid(s, subject_id, rowid, msg, cap);
+}
+
 int gd_store_count(gd_store *s, uint32_t *subjects, uint32_t *templates, char *msg, size_t cap)
 {
     int64_t a = 0, b = 0;

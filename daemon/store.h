@@ -88,6 +88,10 @@ typedef struct gd_template_info {
     char source[64];
 } gd_template_info;
 
+/* Row id of a subject (the label of its templates); GAIT_ENOTFOUND. */
+int gd_store_subject_rowid(gd_store *s, const char *subject_id, int64_t *rowid, char *msg,
+                           size_t cap);
+
 int gd_store_count(gd_store *s, uint32_t *subjects, uint32_t *templates, char *msg, size_t cap);
 /* Subjects ordered by subject_id, offset/limit; fn called per subject. */
 int gd_store_list(gd_store *s, uint32_t offset, uint32_t limit,

@@ -35,7 +35,9 @@ int gd_streams_init(gd_daemon *d)
 {
     d->n_slots = (size_t) d->cfg.max_streams;
     d->streams = calloc(d->n_slots, sizeof *d->streams);
-    if (!d->streams)
+    d->waiting = calloc(d->n_slots, sizeof *d->waiting);
+    d->waiting_stream = calloc(d->n_slots, sizeof *d->waiting_stream);
+    if (!d->streams || !d->waiting || !d->waiting_stream)
         return GAIT_ENOMEM;
     for (size_t i = 0; i < d->n_slots; i++) {
         gd_stream *s = &d->streams[i];
@@ -76,9 +78,15 @@ void gd_streams_fini(gd_daemon *d)
     for (size_t i = 0; i < d->n_slots; i++) {
         stream_release(&d->streams[i]);
         pthread_mutex_destroy(&d->streams[i].lock);
+        if (d->waiting)
+            live_enroll_clear(&d->waiting[i]);
     }
     free(d->streams);
     d->streams = NULL;
+    free(d->waiting);
+    d->waiting = NULL;
+    free(d->waiting_stream);
+    d->waiting_stream = NULL;
 }
 
 /* The slot of a stream that is not free (main thread: ids are written by
@@ -267,6 +275,26 @@ void gd_streams_on_info(gd_daemon *d, const gait_v1_StreamInfo *si, int valid)
         return;
     }
     s->state = GD_STREAM_ACTIVE;
+    /* an enrollment asked for before the stream appeared */
+    for (size_t i = 0; i < d->n_slots; i++)
+        if (d->waiting[i].active && !strcmp(d->waiting_stream[i], s->id)) {
+            s->enroll = d->waiting[i];
+            memset(&d->waiting[i], 0, sizeof d->waiting[i]);
+            if (!s->enroll.subject_id[0])
+                snprintf(s->enroll.subject_id, sizeof s->enroll.subject_id, "%s",
+                         s->claimed_subject);
+            if (!gait_proto_id_valid(s->enroll.subject_id)) {
+                publish_enroll_reply(d, &s->enroll, gait_v1_STATUS_INVALID,
+                                     "no subject id (request or StreamInfo.claimed_subject_id)", 0);
+                live_enroll_clear(&s->enroll);
+            } else {
+                if (!(s->enroll.height_m > 0))
+                    s->enroll.height_m = s->height_m;
+                publish_enroll_reply(d, &s->enroll, gait_v1_STATUS_IN_PROGRESS,
+                                     "collecting strides", 0);
+            }
+            break;
+        }
     pthread_mutex_unlock(&s->lock);
     gd_log(GD_LOG_INFO, "stream %s: %s at %.1f Hz, joints 0x%04x", s->id, si->source_system,
            si->frame_rate_hz, (unsigned) si->joint_mask);
@@ -326,7 +354,7 @@ static void handle_stride(gd_daemon *d, gd_stream *s, const gait_stride *st, int
         r.reason = gait_v1_REASON_STRIDE_QUALITY;
         gd_counters_add(&d->counters, gait_v1_REASON_STRIDE_QUALITY, 1);
     } else if (!(raw = malloc(GAIT_SIG_DIM * sizeof *raw)) ||
-               gd_engine_signature(st, s->height_m, raw, msg, sizeof msg)) {
+               gd_engine_signature(st, s->height_m, NAN, NAN, raw, msg, sizeof msg)) {
         r.decision = gait_v1_DECISION_REJECTED;
         r.reason = gait_v1_REASON_STRIDE_SHAPE;
         gd_counters_add(&d->counters, gait_v1_REASON_STRIDE_SHAPE, 1);
@@ -599,13 +627,11 @@ void gd_streams_enroll(gd_daemon *d, const gait_v1_EnrollRequest *rq)
     snprintf(e.display_name, sizeof e.display_name, "%s", rq->display_name);
     e.needed = rq->n_strides ? rq->n_strides : (uint32_t) d->cfg.enroll_strides;
     gd_stream *s = find_stream(d, rq->stream_id);
-    if (!s || !stream_active(s)) {
-        publish_enroll_reply(d, &e, gait_v1_STATUS_NOT_FOUND, "no such live stream", 0);
-        return;
-    }
-    if (!e.subject_id[0])
+    if (s && !stream_active(s))
+        s = NULL;
+    if (s && !e.subject_id[0])
         snprintf(e.subject_id, sizeof e.subject_id, "%s", s->claimed_subject);
-    if (!gait_proto_id_valid(e.subject_id)) {
+    if (s && !gait_proto_id_valid(e.subject_id)) {
         publish_enroll_reply(d, &e, gait_v1_STATUS_INVALID,
                              "no subject id (request or StreamInfo.claimed_subject_id)", 0);
         return;
@@ -615,7 +641,7 @@ void gd_streams_enroll(gd_daemon *d, const gait_v1_EnrollRequest *rq)
         return;
     }
     e.replace = rq->replace;
-    e.height_m = rq->height_m > 0 ? rq->height_m : s->height_m;
+    e.height_m = rq->height_m > 0 ? rq->height_m : (s ? s->height_m : 0);
     e.body_mass_kg = rq->body_mass_kg;
     int64_t timeout_ms = rq->timeout_ms ? (int64_t) rq->timeout_ms : d->cfg.enroll_timeout_ms;
     if (timeout_ms > 600000)
@@ -629,6 +655,34 @@ void gd_streams_enroll(gd_daemon *d, const gait_v1_EnrollRequest *rq)
         return;
     }
     e.active = 1;
+    if (!s) {
+        /* the stream has not started yet: wait for it until the timeout */
+        size_t slot = d->n_slots;
+        for (size_t i = 0; i < d->n_slots; i++) {
+            if (d->waiting[i].active && !strcmp(d->waiting_stream[i], rq->stream_id)) {
+                slot = d->n_slots + 1;
+                break;
+            }
+            if (!d->waiting[i].active && slot == d->n_slots)
+                slot = i;
+        }
+        if (slot >= d->n_slots) {
+            publish_enroll_reply(d, &e, gait_v1_STATUS_LIMIT,
+                                 slot == d->n_slots + 1
+                                     ? "an enrollment is already waiting for this stream"
+                                     : "too many enrollments waiting for streams", 0);
+            live_enroll_clear(&e);
+            return;
+        }
+        d->waiting[slot] = e;
+        snprintf(d->waiting_stream[slot], sizeof d->waiting_stream[slot], "%s", rq->stream_id);
+        publish_enroll_reply(d, &d->waiting[slot], gait_v1_STATUS_IN_PROGRESS,
+                             "waiting for the stream to start", 0);
+        gd_log(GD_LOG_INFO, "enrollment of %s: waiting for stream %s (client %s, request %llu)",
+               e.subject_id[0] ? e.subject_id : "(claimed subject)", rq->stream_id, e.client_id,
+               (unsigned long long) e.request_id);
+        return;
+    }
     pthread_mutex_lock(&s->lock);
     if (s->enroll.active) {
         pthread_mutex_unlock(&s->lock);
@@ -647,6 +701,14 @@ void gd_streams_enroll(gd_daemon *d, const gait_v1_EnrollRequest *rq)
 
 void gd_streams_tick(gd_daemon *d, int64_t now_ns)
 {
+    for (size_t i = 0; i < d->n_slots; i++)
+        if (d->waiting[i].active && now_ns >= d->waiting[i].deadline_ns) {
+            publish_enroll_reply(d, &d->waiting[i], gait_v1_STATUS_NOT_FOUND,
+                                 "the stream did not start before the timeout", 0);
+            gd_log(GD_LOG_NOTICE, "enrollment on stream %s: the stream never started",
+                   d->waiting_stream[i]);
+            live_enroll_clear(&d->waiting[i]);
+        }
     for (size_t i = 0; i < d->n_slots; i++) {
         gd_stream *s = &d->streams[i];
         pthread_mutex_lock(&s->lock);
@@ -663,6 +725,12 @@ void gd_streams_tick(gd_daemon *d, int64_t now_ns)
 
 void gd_streams_shutdown(gd_daemon *d)
 {
+    for (size_t i = 0; i < d->n_slots; i++)
+        if (d->waiting[i].active) {
+            publish_enroll_reply(d, &d->waiting[i], gait_v1_STATUS_SHUTTING_DOWN,
+                                 "gaitd is stopping", 0);
+            live_enroll_clear(&d->waiting[i]);
+        }
     for (size_t i = 0; i < d->n_slots; i++) {
         gd_stream *s = &d->streams[i];
         pthread_mutex_lock(&s->lock);

@@ -6,4 +6,5 @@ subdir('io')     # trial in memory; C3D, TRC/MOT, Kinect CSV readers; C3D writer
 subdir('kin')    # kinematics: sagittal plane, joint centres, filters, events, strides
 subdir('sim')    # ballistic reference, MPC, gait simulation
 subdir('dyn')    # inverse dynamics with GRF, energy criteria, centre of mass
+subdir('fit')    # subject-specific model fitting by MPC-driven simulation
 subdir('id')     # fitting, signatures, matching, deviation scores

@@ -5,6 +5,7 @@
  * seconds, whichever comes first; smaller inputs are picked more often. A crash or a sanitizer report fails the
  * test; the target's return value is not an error. */
 #include <dirent.h>
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -109,6 +110,13 @@ int main(void)
     inputs[n_inputs].n = fuzz_seed_len;
     n_inputs++;
 
+    unsigned char *extra;
+    size_t extra_len = 0;
+    if ((extra = fuzz_extra_seed(&extra_len)) != NULL && n_inputs <= MAX_FILES) {
+        inputs[n_inputs].p = extra;
+        inputs[n_inputs].n = extra_len;
+        n_inputs++;
+    }
     double t0 = now();
     for (size_t i = 0; i < n_inputs; i++)
         LLVMFuzzerTestOneInput(inputs[i].p, inputs[i].n);
@@ -121,11 +129,11 @@ int main(void)
     unsigned char *m = malloc(maxn + 1);
     static const unsigned char interesting[] = { 0x00, 0xff, 0x7f, 0x80, 0x01, 0xfe, 0x50, 0x54, 0x55, 0x56 };
     /* Small inputs run faster and still reach every code path: pick inputs
-     * with weight 1 / (1 + size / 16 KiB) so that the budget buys more runs;
+     * with weight 1 / (1 + (size / 8 KiB)^2) so that the budget buys more runs;
      * inputs over 256 KiB were replayed once above and are not mutated. */
     double wsum = 0, w[MAX_FILES + 1];
     for (size_t i = 0; i < n_inputs; i++)
-        wsum += (w[i] = inputs[i].n > (256u << 10) ? 0.0 : 1.0 / (1.0 + (double)inputs[i].n / 16384.0));
+        wsum += (w[i] = inputs[i].n > (256u << 10) ? 0.0 : 1.0 / (1.0 + pow((double)inputs[i].n / 8192.0, 2.0)));
     long runs = 0;
     for (; runs < MUTATIONS && now() - t0 < BUDGET_S; runs++) {
         double r = (double)(next() >> 11) / 9007199254740992.0 * wsum;
@@ -155,8 +163,8 @@ int main(void)
         }
         LLVMFuzzerTestOneInput(m, n);
     }
-    printf("%s: %zu corpus files (+1 seed), %ld mutated inputs in %.2f s\n", fuzz_corpus_dir, from_data, runs,
-           now() - t0);
+    printf("%s: %zu corpus files (+%zu seeds), %ld mutated inputs in %.2f s\n", fuzz_corpus_dir, from_data,
+           n_inputs - from_data, runs, now() - t0);
     free(m);
     for (size_t i = 0; i < n_inputs; i++)
         free(inputs[i].p);

@@ -17,5 +17,9 @@ extern const char *const fuzz_corpus_suffix;
 extern const size_t fuzz_corpus_max;
 extern const char fuzz_seed[];
 extern const size_t fuzz_seed_len;
+/* Extra seeds made at run time (e.g. a small C3D written by the library's
+ * writer: cheap to mutate, and it holds every section). Returns a malloc'd
+ * buffer or NULL. */
+unsigned char *fuzz_extra_seed(size_t *len);
 
 #endif

@@ -9,6 +9,11 @@ const char fuzz_seed[] = "grf\nversion=1\nnRows=3\nnColumns=4\ninDegrees=yes\nen
                          "time\tground_force_vx\tground_force_vy\tground_force_vz\n"
                          "0\t1\t700\t2\n0.1\t1\t710\t2\n0.2\t1\t720\t2\n";
 const size_t fuzz_seed_len = sizeof fuzz_seed - 1;
+unsigned char *fuzz_extra_seed(size_t *len)
+{
+    *len = 0;
+    return NULL;
+}
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {

@@ -14,6 +14,11 @@ const char fuzz_seed[] = "PathFileType\t4\t(X/Y/Z)\ts.trc\n"
                          "1\t0\t1\t2\t3\t4\t5\t6\n"
                          "2\t0.0167\t1\t2\t3\t\t\t\n";
 const size_t fuzz_seed_len = sizeof fuzz_seed - 1;
+unsigned char *fuzz_extra_seed(size_t *len)
+{
+    *len = 0;
+    return NULL;
+}
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {

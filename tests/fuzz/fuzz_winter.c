@@ -9,6 +9,11 @@ const char *const fuzz_corpus_suffix = "WinterTableA1.txt";
 const size_t fuzz_corpus_max = 1;
 const char fuzz_seed[] = "'FRAME' 'TIME' 'A' 'B'\n'N' 'S' 'X' 'Y' 'X' 'Y'\n1 0 1 2 3 4\n2 0.014 1 2 3 4\n";
 const size_t fuzz_seed_len = sizeof fuzz_seed - 1;
+unsigned char *fuzz_extra_seed(size_t *len)
+{
+    *len = 0;
+    return NULL;
+}
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {

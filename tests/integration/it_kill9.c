@@ -14,8 +14,8 @@
 #include "synthwalk.h"
 
 #define N_MAX 400
-#define KILL_AFTER 12
-#define IN_FLIGHT 4
+#define KILL_AFTER 30
+#define IN_FLIGHT 8
 
 static int in_list(char (*ids)[64], int n, const char *id)
 {

@@ -129,6 +129,44 @@ int main(int argc, char **argv)
     if (rank1 < N_SUBJ - 1)
         it_fail("rank-1 candidate wrong for %d of %d probe walks", N_SUBJ - rank1, N_SUBJ);
 
+    /* live enrollment from a replayed stream, watched by `gait watch` */
+    {
+        char dom[16], logp[IT_PATH_MAX + 32], wlog[IT_PATH_MAX + 32];
+        snprintf(dom, sizeof dom, "%d", e.domain);
+        snprintf(logp, sizeof logp, "%s/replay.log", dir);
+        snprintf(wlog, sizeof wlog, "%s/watch.log", dir);
+        const char *wv[] = { e.gait, "watch", "--domain", dom, "--count", "3", "--json",
+                             "--stream", "live-0", "--timeout", "20", NULL };
+        pid_t wp = it_spawn(wv, wlog);
+        const char *rv[] = { e.gait, "replay", "--domain", dom, "--stream-id", "live-0",
+                             "--rate", "2", "--timeout", "20", paths[1][0], NULL };
+        pid_t rp = it_spawn(rv, logp);
+        it_sleep(1.0);
+        rc = it_gait(&e, 60, out, sizeof out, "enroll", "--subject", "live01", "--stream", "live-0",
+                     "--strides", "4", "--enroll-timeout", "30", "--json", NULL);
+        int rrc = it_wait(rp, 60);
+        int wrc = it_wait(wp, 30);
+        it_log("live enrollment: exit %d (%s), replay exit %d, watch exit %d", rc, out, rrc, wrc);
+        if (rc != 0 || !strstr(out, "\"status\":\"ok\""))
+            it_fail("enroll --stream: exit %d", rc);
+        if (rrc != 0)
+            it_fail("gait replay --stream-id: exit %d", rrc);
+        if (wrc != 0)
+            it_fail("gait watch --count 3: exit %d", wrc);
+        FILE *f = fopen(wlog, "r");
+        int lines = 0;
+        char line[8192];
+        while (f && fgets(line, sizeof line, f))
+            lines += strstr(line, "\"stream\":\"live-0\"") != NULL;
+        if (f)
+            fclose(f);
+        if (lines != 3)
+            it_fail("gait watch printed %d result lines for live-0, expected 3", lines);
+        expect_rc(it_gait(&e, 20, out, sizeof out, "show", "live01", "--json", NULL), 0,
+                  "show live01");
+        expect_rc(it_gait(&e, 20, out, sizeof out, "delete", "live01", NULL), 0, "delete live01");
+    }
+
     expect_rc(it_gait(&e, 20, out, sizeof out, "delete", ids[0], NULL), 0, "delete");
     expect_rc(it_gait(&e, 20, out, sizeof out, "show", ids[0], NULL), 4, "show deleted");
     expect_rc(it_gait(&e, 20, out, sizeof out, "delete", ids[0], NULL), 4, "delete again");

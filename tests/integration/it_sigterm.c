@@ -1,5 +1,5 @@
-/* Integration: SIGTERM under load (16 streams replayed as fast as gaitd
- * takes them, enrollments in flight): gaitd exits within 5 s with status 0
+/* Integration: SIGTERM under load (16 streams replayed at 6x real time,
+ * strides being analysed, enrollments in flight): gaitd exits within 5 s with status 0
  * and leaves the WAL checkpointed (gallery.db-wal empty or gone). */
 #include <signal.h>
 #include <stdio.h>
@@ -56,8 +56,10 @@ int main(int argc, char **argv)
     /* load: 16 streams as fast as possible, looping */
     char dom[16];
     snprintf(dom, sizeof dom, "%d", e.domain);
-    const char *av[] = { e.gait, "replay", "--domain", dom, "--as-fast-as-possible",
-                         "--streams", "16", "--loop", "1000", "--stream-prefix", "load-",
+    /* 16 streams at 6x real time (180 Hz each, under max_frame_rate):
+     * frames, strides and results all in flight */
+    const char *av[] = { e.gait, "replay", "--domain", dom, "--rate", "6",
+                         "--streams", "16", "--loop", "100", "--stream-prefix", "load-",
                          "--timeout", "20", "-q",
                          paths[0][1], paths[1][1], paths[2][1], paths[3][1], NULL };
     char logp[IT_PATH_MAX + 32];

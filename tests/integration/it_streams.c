@@ -48,12 +48,19 @@ int main(int argc, char **argv)
         if (n <= 0)
             it_fail("no stride in %s", paths[k][0]);
         int st = it_enroll_strides(&rpc, ids[k], strides, (size_t)n, 20);
-        gc_strides_free(strides, (size_t)n);
         if (st != gait_v1_STATUS_OK)
             it_fail("enroll %s: status %d", ids[k], st);
+        if (k == N_STREAMS - 1) {
+            /* the model is retrained in the background: wait until it
+             * knows the last walker */
+            it_log("enrolled %d walkers; waiting for gaitd's model", N_STREAMS);
+            if (gc_wait_model(&ctx, ids[k], strides, (size_t)n, 60) != 0)
+                it_fail("gaitd's model did not include %s within 60 s", ids[k]);
+            it_log("model ready");
+        }
+        gc_strides_free(strides, (size_t)n);
     }
     gc_rpc_close(&rpc);
-    it_log("enrolled %d walkers", N_STREAMS);
 
     /* results reader before the streams start */
     dds_entity_t tr = gc_topic(&ctx, &gait_v1_IdentifyResult_desc,
@@ -182,10 +189,10 @@ int main(int argc, char **argv)
     if (answered < N_STREAMS)
         it_fail("%d of %d streams got no final result", N_STREAMS - answered, N_STREAMS);
     /* Every stream is identified (answered with results naming candidates);
-     * the right walker must come first on the majority of its strides for
-     * most streams (a mixed-up stream or result would break this; the
-     * open-set threshold belongs to the matcher and is only reported). */
-    if (rank1_major < (N_STREAMS * 3) / 4)
+     * the right walker must come first on the majority of the strides of
+     * every stream (the open-set decision at the matcher's threshold is
+     * reported: match_majority). */
+    if (rank1_major < N_STREAMS)
         it_fail("only %d of %d streams have the right walker first on most strides",
                 rank1_major, N_STREAMS);
     return 0;

@@ -133,12 +133,16 @@ int gait_c3d_group_at(const gait_c3d *c, size_t i, const char **name, const char
 /* Write a trial as an Intel C3D with float storage: points in mm
  * (POINT:UNITS "mm", invalid samples with residual -1), analog channels
  * (SCALE 1, OFFSET 0, GEN_SCALE 1), force plates as type 2 (6 channels
- * appended after the trial's analog channels, computed back from the
- * processed samples so that a reader finds the same force, COP and free
- * moment; plates need their corners, and a sample rate that is an integer
- * multiple of the frame rate, equal to the analog rate when the trial has
- * analog channels), EVENT parameters and header events (the first 18).
- * Point kinds other than markers go to POINT:ANGLES etc. in their units. */
+ * Fx Fy Fz Mx My Mz in N and N mm appended after the trial's analog
+ * channels, computed back from the processed samples so that a reader finds
+ * the same force, COP and free moment; the plate sample rate must be an
+ * integer multiple of the frame rate, equal to the analog rate when the
+ * trial has analog channels; a plate without corners (forces from a MOT
+ * file) gets a 0.6 x 0.4 m horizontal plate centred on its mean COP),
+ * EVENT parameters (at most 255) and header events (the first 18), and
+ * POINT:Y_SCREEN from the up axis when known. Point kinds other than
+ * markers go to POINT:ANGLES etc., in their own units. At most 65535
+ * frames; the first frame number is start time x rate + 1. */
 int gait_c3d_write(const char *path, const gait_trial *t, gait_error *err);
 /* The same into a malloc'd buffer. */
 int gait_c3d_write_mem(const gait_trial *t, unsigned char **buf, size_t *len, gait_error *err);

@@ -117,9 +117,11 @@ int gait_sig_lengths_from_joints(const struct gait_kin_joints *j, size_t first, 
                                  gait_sig_input *in, gait_error *err);
 
 /* Plausibility gate of a stride before it becomes a signature: a stride
- * length of 0.3..1.5 statures, a speed of 0.1..1.5 statures per second,
- * a cadence of 40..200 steps/min, joint curves within physiological ranges
- * (hip -60..100, knee -30..110, ankle -60..60 degrees) and segment
+ * length of 0.2..1.5 statures, a speed of 0.1..1.5 statures per second,
+ * a cadence of 40..200 steps/min, joint curves within broad ranges that
+ * catch a lost skeleton or a wrapped angle but allow a marker-less
+ * system's offsets (hip -90..130, knee -60..140, ankle -100..100 degrees)
+ * and segment
  * lengths of 0.1..0.4 stature (foot 0.02..0.4, trunk 0.1..0.6). A capture system that loses the skeleton
  * (a Kinect at the edge of its field) yields strides that fail it.
  * Returns 0, or GAIT_ERANGE naming the first value out of range; NaN

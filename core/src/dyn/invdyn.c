@@ -169,6 +169,9 @@ void dyn_link_com(const gait_dyn_segment *s, const double p[2], const double d[2
     c[1] = p[1] + s->com_long * v[1] + s->com_perp * v[0];
 }
 
+/* Hand-written on purpose: a 2D recursion over at most five links, run for
+ * every frame and side, allocation-free (a library call would cost more
+ * than the arithmetic). */
 int gait_dyn_chain(const gait_dyn_segment *seg, const gait_dyn_link_state *st, size_t n,
                    double gravity, const double ext[3], size_t ext_link, double *moment,
                    double (*force)[2], gait_error *err)

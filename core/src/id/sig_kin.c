@@ -31,6 +31,14 @@ static double median_dist(const gait_stride *s, int a, int b)
     return (n % 2) ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
+/* 101 samples; a loop, not memcpy, keeps GCC's bounds analysis quiet
+ * under the sanitizers (a false -Warray-bounds on the row index) */
+static void copy_curve(double *dst, const double *src)
+{
+    for (size_t t = 0; t < GAIT_SIG_POINTS; t++)
+        dst[t] = src[t];
+}
+
 int gait_sig_from_stride(const struct gait_stride *s, gait_sig_input *in, gait_error *err)
 {
     if (!s || !in)
@@ -59,12 +67,12 @@ int gait_sig_from_stride(const struct gait_stride *s, gait_sig_input *in, gait_e
         int ja = left ? 0 : 3;
         int seg_thigh = left ? GAIT_SEG_THIGH_L : GAIT_SEG_THIGH_R;
         int seg_shank = left ? GAIT_SEG_SHANK_L : GAIT_SEG_SHANK_R;
-        memcpy(in->curve[k][GAIT_SIG_HIP], s->joint_deg[ja + 0], sizeof in->curve[k][0]);
-        memcpy(in->curve[k][GAIT_SIG_KNEE], s->joint_deg[ja + 1], sizeof in->curve[k][0]);
-        memcpy(in->curve[k][GAIT_SIG_ANKLE], s->joint_deg[ja + 2], sizeof in->curve[k][0]);
-        memcpy(in->curve[k][GAIT_SIG_TRUNK], s->segment_deg[GAIT_SEG_TRUNK], sizeof in->curve[k][0]);
-        memcpy(in->curve[k][GAIT_SIG_THIGH], s->segment_deg[seg_thigh], sizeof in->curve[k][0]);
-        memcpy(in->curve[k][GAIT_SIG_SHANK], s->segment_deg[seg_shank], sizeof in->curve[k][0]);
+        copy_curve(in->curve[k][GAIT_SIG_HIP], s->joint_deg[ja + 0]);
+        copy_curve(in->curve[k][GAIT_SIG_KNEE], s->joint_deg[ja + 1]);
+        copy_curve(in->curve[k][GAIT_SIG_ANKLE], s->joint_deg[ja + 2]);
+        copy_curve(in->curve[k][GAIT_SIG_TRUNK], s->segment_deg[GAIT_SEG_TRUNK]);
+        copy_curve(in->curve[k][GAIT_SIG_THIGH], s->segment_deg[seg_thigh]);
+        copy_curve(in->curve[k][GAIT_SIG_SHANK], s->segment_deg[seg_shank]);
     }
     const gait_spatiotemporal *st = &s->st;
     in->cadence_spm = st->cadence_steps_min;

@@ -38,7 +38,7 @@ int gait_sig_check(const gait_sig_input *in, gait_error *err)
     const double h = in->stature_m;
     if (out_of(h, 0.5, 2.6))
         return gait_error_set(err, GAIT_ERANGE, "stride: stature %.2f m", h);
-    if (out_of(ratio(in->stride_length_m, h), 0.3, 1.5))
+    if (out_of(ratio(in->stride_length_m, h), 0.2, 1.5))
         return gait_error_set(err, GAIT_ERANGE, "stride: stride length %.2f m", in->stride_length_m);
     if (out_of(ratio(in->speed_mps, h), 0.1, 1.5))
         return gait_error_set(err, GAIT_ERANGE, "stride: speed %.2f m/s", in->speed_mps);
@@ -50,7 +50,7 @@ int gait_sig_check(const gait_sig_input *in, gait_error *err)
         if (out_of(ratio(seg[i], h), i >= 4 && i < 6 ? 0.02 : 0.1, i == 6 ? 0.6 : 0.4))
             return gait_error_set(err, GAIT_ERANGE, "stride: segment %d of %.3f m for a stature of "
                                   "%.2f m", i, seg[i], h);
-    static const double lim[3][2] = { { -60, 100 }, { -30, 110 }, { -60, 60 } };
+    static const double lim[3][2] = { { -90, 130 }, { -60, 140 }, { -100, 100 } };
     static const char *const nm[3] = { "hip", "knee", "ankle" };
     for (int sd = 0; sd < 2; sd++)
         for (int c = 0; c < 3; c++)

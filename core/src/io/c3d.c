@@ -479,6 +479,13 @@ static double as_count(double v)
     return v;
 }
 
+/* A parameter value as an int, dflt when missing or out of int range
+ * (casting NaN or 1e30 to int is undefined behaviour). */
+static int to_int(double v, int dflt)
+{
+    return (isfinite(v) && v >= -1e9 && v <= 1e9) ? (int)v : dflt;
+}
+
 /* ---- the trial ---------------------------------------------------------- */
 
 static double length_scale(const char *u)
@@ -600,7 +607,7 @@ static int read_plates(const gait_c3d *c, gait_trial *t, double pt_scale, gait_e
     /* Check every plate's type and channels before allocating the samples
      * (a damaged USED must not cost 32 plates' worth of memory first). */
     for (size_t p = 0; p < np; p++) {
-        int type = ptype >= 0 ? (int)gait_c3d_number(c, ptype, p) : 2;
+        int type = ptype >= 0 ? to_int(gait_c3d_number(c, ptype, p), 0) : 2;
         int nch = type == 3 ? 8 : 6;
         if (type < 1 || type > 4)
             return gait_error_set(err, GAIT_EUNSUPPORTED,
@@ -631,7 +638,7 @@ static int read_plates(const gait_c3d *c, gait_trial *t, double pt_scale, gait_e
     const double *an = gait_trial_analog_const(t);
 
     for (size_t p = 0; p < np; p++) {
-        int type = ptype >= 0 ? (int)gait_c3d_number(c, ptype, p) : 2;
+        int type = ptype >= 0 ? to_int(gait_c3d_number(c, ptype, p), 0) : 2;
         gait_trial_set_plate_type(t, p, type);
         int nch = type == 3 ? 8 : 6;
         if (type < 1 || type > 4)
@@ -776,7 +783,7 @@ static void read_events(const gait_c3d *c, gait_trial *t, double start)
     if (pt >= 0 && c->params[pt].type != -1) {
         size_t n = c->params[pt].n_elems / 2;
         double used = param_number(c, "EVENT", "USED", 0);
-        if (isfinite(used) && as_count(used) < (double)n)
+        if (isfinite(used) && as_count(used) >= 0 && as_count(used) < (double)n)
             n = (size_t)as_count(used);
         for (size_t i = 0; i < n && i < GAIT_TRIAL_MAX_EVENTS; i++) {
             gait_event ev;
@@ -864,6 +871,9 @@ static int to_trial(const gait_c3d *c, gait_trial **out, gait_error *err)
     if (a_total > 0) {
         double au = param_number(c, "ANALOG", "USED", 0);
         if (isfinite(au) && as_count(au) >= 1) {
+            if (as_count(au) > GAIT_TRIAL_MAX_ANALOG)
+                return gait_error_set(err, GAIT_ERANGE, "%s: ANALOG:USED = %g exceeds the limit of %u", name, au,
+                                      GAIT_TRIAL_MAX_ANALOG);
             n_an = (size_t)as_count(au);
             if (a_total % n_an != 0)
                 return gait_error_set(err, GAIT_EFORMAT,
@@ -884,7 +894,7 @@ static int to_trial(const gait_c3d *c, gait_trial **out, gait_error *err)
     size_t dblock = c->hdr_data_block;
     if (dblock == 0) {
         double d = as_count(param_number(c, "POINT", "DATA_START", 0));
-        dblock = (isfinite(d) && d >= 1) ? (size_t)d : 0;
+        dblock = (isfinite(d) && d >= 1 && d <= 65535.0 * 65536.0) ? (size_t)d : 0;
     }
     if (dblock == 0)
         return gait_error_set(err, GAIT_EFORMAT, "%s: header word 9: data section at block 0", name);

@@ -461,7 +461,8 @@ int gait_c3d_write_mem(const gait_trial *t, unsigned char **out, size_t *out_len
     memset(hdr, 0, sizeof hdr);
     put(&b, hdr, sizeof hdr);
     const double scale = -0.1; /* float storage; residual unit 0.1 mm */
-    long first = llround(gait_trial_start_time(t) * rate) + 1;
+    double f0 = gait_trial_start_time(t) * rate;
+    long first = (isfinite(f0) && fabs(f0) < 1e6) ? llround(f0) + 1 : 1;
     if (first < 1 || first + (long)nf - 1 > 65535)
         first = 1;
     b.p[0] = 2;

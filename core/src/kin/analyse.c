@@ -570,11 +570,13 @@ int kin_analyse(kin_ctx *c, const kin_window *w, kin_emit_fn emit, void *user, g
         const double *row = kin_src_at(w->src, first + i);
         double *o = c->lab + i * KIN_J * 3;
         unsigned char *fl = c->filled + i * KIN_J;
+        memcpy(o, row, KIN_J * 3 * sizeof *o);
         for (int j = 0; j < KIN_J; j++) {
-            const double *p = row + 3 * j;
-            int ok = isfinite(p[0]) && isfinite(p[1]) && isfinite(p[2]);
-            for (int k = 0; k < 3; k++)
-                o[3 * j + k] = ok ? p[k] : NAN;
+            double *p = o + 3 * j;
+            /* x - x is 0 for a finite x and NaN for NaN or infinity */
+            int ok = (p[0] - p[0]) + (p[1] - p[1]) + (p[2] - p[2]) == 0.0;
+            if (!ok)
+                p[0] = p[1] = p[2] = NAN;
             fl[j] = (unsigned char)!ok;
         }
     }
@@ -612,12 +614,16 @@ int kin_analyse(kin_ctx *c, const kin_window *w, kin_emit_fn emit, void *user, g
             unsigned lane_nan[KIN_J] = {0}; /* bit k: coordinate k of joint j has NaN */
             /* one contiguous pass finds the lanes with gaps; only those are
              * filled (and checked again) */
-            unsigned char has_nan[KIN_J * 3] = {0};
+            double acc[KIN_LANES] = {0};
             for (size_t i = 0; i < nb; i++) {
                 const double *row = xb + i * L;
-                for (size_t l = 0; l < L; l++)
-                    has_nan[l] |= (unsigned char)(row[l] != row[l]);
+                /* 0 * x is 0 for finite x and NaN for NaN: vectorises */
+                for (size_t l = 0; l < KIN_LANES; l++)
+                    acc[l] += 0.0 * row[l];
             }
+            unsigned char has_nan[KIN_LANES];
+            for (size_t l = 0; l < KIN_LANES; l++)
+                has_nan[l] = (unsigned char)(acc[l] != 0.0 || acc[l] != acc[l]);
             for (int j = 0; j < KIN_J; j++) {
                 if (!c->present[j])
                     continue;
@@ -759,14 +765,11 @@ int kin_analyse(kin_ctx *c, const kin_window *w, kin_emit_fn emit, void *user, g
     }
     c->n_filled = nfill;
     c->n_nan = nnan;
+    /* The floor is reported, not subtracted here: events and angles do not
+     * depend on it and a stride record takes its own (the batch result
+     * subtracts it from its copy of the sagittal positions). */
     if (!w->frame)
         c->frame.floor_up = isfinite(fl_min) ? fl_min : 0.0;
-    double floor_up = c->frame.floor_up;
-    for (size_t i = 0; i < n; i++) {
-        double *o = c->sag + i * KIN_J * 2;
-        for (int j = 0; j < KIN_J; j++)
-            o[2 * j + 1] -= floor_up;
-    }
     /* Segments of essential validity; events and strides in each. */
     size_t i = 0;
     while (i < n) {

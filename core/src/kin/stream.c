@@ -24,6 +24,7 @@ struct gait_kin_stream {
     size_t next_analysis;
     size_t last_start[2]; /* start of the last stride emitted per side */
     size_t need[2];       /* the next stride of a side starts at or after this frame */
+    size_t last_dur[2];   /* frames of the last stride emitted per side (0: none) */
     double last_t;
     size_t n_invalid, n_strides;
     /* Sums of the sagittal frame over the frames of the current run held in
@@ -114,6 +115,7 @@ static void restart(gait_kin_stream *s)
     for (int k = 0; k < 2; k++) {
         s->last_start[k] = NONE;
         s->need[k] = s->n_pushed;
+        s->last_dur[k] = 0;
     }
 }
 
@@ -154,6 +156,7 @@ static int stream_emit(void *user, const gait_stride *st)
     s->out[s->n_out++] = *st;
     s->last_start[k] = st->start_frame;
     s->need[k] = st->end_frame;
+    s->last_dur[k] = st->end_frame - st->start_frame;
     s->n_strides++;
     return GAIT_OK;
 }
@@ -161,19 +164,34 @@ static int stream_emit(void *user, const gait_stride *st)
 /* When the next analysis can emit a stride: for each side, the first pair
  * of strikes after its last emitted stride, as the last analysis saw them,
  * is emittable once its end strike is a margin old; without such a pair the
- * next strike is not yet visible (it lies less than the neighbourhood before
- * the newest frame), so not before the margin less the neighbourhood. At
- * most a hop later, at least the next frame. */
+ * next strike is expected within 1.05 of the last stride after the last one (or,
+ * before the first stride, is not yet visible: not before the margin less
+ * the neighbourhood). The later of the two sides is taken, so that one
+ * analysis emits the strides of both (the windows of consecutive steps
+ * overlap by most of their length): a stride comes out 0.7 to 1.3 s after
+ * its end strike. At most a hop later, at least the next frame. The
+ * schedule only saves work: any analysis that holds a stride with its
+ * margins emits the same stride. */
 static void schedule(gait_kin_stream *s)
 {
     const kin_ctx *c = &s->ctx;
     size_t now = s->n_pushed;
     size_t lo = (size_t)ceil(s->o.min_stride_s * s->rate), hi = (size_t)floor(s->o.max_stride_s * s->rate);
     size_t hw = kin_event_halfwidth(&s->o, s->rate);
-    size_t next = now + s->hop;
+    size_t next = 0;
+    int any = s->last_dur[0] || s->last_dur[1];
     for (int k = 0; k < 2; k++) {
         gait_side side = k ? GAIT_SIDE_RIGHT : GAIT_SIDE_LEFT;
+        /* a side without strides while the other has some (one-legged
+         * marker set, a foot out of view) does not hold the other back */
+        if (any && !s->last_dur[k])
+            continue;
         size_t cand = now + (s->margin > hw ? s->margin - hw : 1);
+        if (s->last_dur[k]) {
+            size_t pred = s->need[k] + (size_t)(1.05 * (double)s->last_dur[k]) + s->margin + 1;
+            if (pred > cand)
+                cand = pred;
+        }
         size_t prev = NONE;
         for (size_t i = 0; i < c->n_ev; i++) {
             const gait_kin_event *e = &c->ev[i];
@@ -187,9 +205,12 @@ static void schedule(gait_kin_stream *s)
             }
             prev = e->frame;
         }
-        if (cand < next)
+        /* the later of the two sides: one analysis emits both strides */
+        if (cand > next)
             next = cand;
     }
+    if (next > now + s->hop)
+        next = now + s->hop;
     s->next_analysis = next > now ? next : now + 1;
 }
 

@@ -232,10 +232,12 @@ int main(int argc, char **argv)
         snprintf(id, sizeof id, "w%02d", k);
         if (ns > 0)
             it_enroll_strides(&rpc, id, strides, (size_t)ns, 20);
+        /* let gaitd finish (re)training its model before measuring */
+        if (ns > 0 && k == N_WALKERS - 1 && gc_wait_model(&ctx, id, strides, (size_t)ns, 30) != 0)
+            it_log("gaitd's model still lacks %s", id);
         gc_strides_free(strides, (size_t)(ns > 0 ? ns : 0));
     }
     gc_rpc_close(&rpc);
-    it_sleep(1.0); /* let gaitd finish (re)training its model */
 
     dds_entity_t tf = gc_topic(&ctx, &gait_v1_Frame_desc, gait_proto_topic_name(GAIT_TOPIC_FRAME));
     dds_entity_t ti = gc_topic(&ctx, &gait_v1_StreamInfo_desc,

@@ -60,10 +60,15 @@ int main(void)
     if (run(a, out, sizeof out))
         return 1;
     double r1 = field(out, "rank1"), eer = field(out, "eer");
-    expect("normal Run1 -> Run2: rank-1", r1, 0.95, 0, 0.85);
-    expect("normal Run1 -> Run2: 1 - EER", 1.0 - eer, 0.95, 0, 0.80);
-    if (!(field(out, "n_subjects") >= 15))
+    expect("normal Run1 -> Run2: rank-1", r1, 0.95, 1, 0.95);
+    expect("normal Run1 -> Run2: 1 - EER", 1.0 - eer, 0.95, 1, 0.95);
+    expect("normal Run1 -> Run2: 1 - FNMR at FMR 1 %", 1.0 - field(out, "fnmr_at_fmr_1pct"), 0.0, 0, 0.0);
+    expect("normal Run1 -> Run2: DIR at FPIR 1 %", field(out, "dir_at_fpir_1pct"), 0.0, 0, 0.0);
+    /* 16 subjects less sub10 (a copy of sub4) and sub7 (no valid Run1 stride) */
+    if (!(field(out, "n_subjects") >= 14)) {
+        fprintf(stderr, "FAIL: %g subjects enrolled\n", field(out, "n_subjects"));
         failures++;
+    }
 
     snprintf(a, sizeof a, "identify --dataset kinect %s --gallery-runs 1,2 --probe-runs 3-6", kin);
     if (run(a, out, sizeof out))
@@ -74,14 +79,16 @@ int main(void)
     if (run(a, out, sizeof out))
         return 1;
     double rl = field(out, "rank1");
-    expect("abnormal Run3-6: rank-1 (all features)", ra, 0.85, 0, 0.60);
-    expect("abnormal Run3-6: all - lengths (points)", ra - rl, 0.15, 0, 0.05);
+    expect("abnormal Run3-6: rank-1 (all features)", ra, 0.85, 0, 0.65);
+    expect("abnormal Run3-6: rank-1 (lengths only)", rl, 0.0, 0, 0.0);
+    expect("abnormal Run3-6: all - lengths (points)", ra - rl, 0.15, 1, 0.15);
 
     snprintf(a, sizeof a, "deviation --dataset kinect %s --normal-runs 1,2 --abnormal-runs 3,4,5,6", kin);
     if (run(a, out, sizeof out))
         return 1;
-    expect("kinect deviation: AUC normal vs abnormal", field(out, "auc"), 0.90, 0, 0.75);
-    expect("kinect deviation: side accuracy", field(out, "side_accuracy"), 0.85, 0, 0.60);
+    expect("kinect deviation: AUC normal vs abnormal runs", field(out, "auc"), 0.90, 1, 0.90);
+    expect("kinect deviation: side accuracy (own baseline)", field(out, "side_accuracy"), 0.85, 0, 0.65);
+    expect("kinect deviation: side accuracy (population)", field(out, "side_accuracy_population"), 0.85, 0, 0.60);
 
     snprintf(a, sizeof a, "deviation --dataset fgdi %s --reference-ids 1-42 --test-ids 43-64", fgdi);
     if (run(a, out, sizeof out))

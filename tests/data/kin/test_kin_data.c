@@ -81,10 +81,6 @@ static double stream_vs_batch(const char *name, const gait_kin_joints *j,
               b->end_frame, (int)b->side);
         if (!g)
             continue;
-        for (int a = 0; a < GAIT_ANGLE_COUNT && getenv("KIN_DEBUG"); a++)
-            for (int q = 0; q < GAIT_STRIDE_POINTS; q++)
-                if (fabs(g->joint_deg[a][q] - b->joint_deg[a][q]) > 0.5)
-                    printf("DBG %s stride %zu-%zu side %d angle %d pt %d: %g vs %g\n", name, b->start_frame, b->end_frame, b->side, a, q, g->joint_deg[a][q], b->joint_deg[a][q]);
         CHECK((isnan(g->foot_off) && isnan(b->foot_off)) || fabs(g->foot_off - b->foot_off) < 1e-9,
               "%s: stride %zu foot off %g vs %g", name, b->start_frame, g->foot_off, b->foot_off);
         for (int a = 0; a < GAIT_ANGLE_COUNT; a++)

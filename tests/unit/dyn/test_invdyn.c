@@ -546,6 +546,13 @@ static void test_compare(void **state)
     assert_true(fabs(t->welch_df - df) < 1e-9);
     assert_string_equal(t->unit, "N m s");
     assert_int_equal(gait_dyn_compare(a, 0, b, 4, rows, 10, &nr, &err), GAIT_EINVAL);
+    /* too little room: an error, nothing written */
+    gait_dyn_compare_row few[2];
+    memset(few, 0x33, sizeof few);
+    size_t nr2 = 77;
+    assert_int_equal(gait_dyn_compare(a, 3, b, 4, few, 2, &nr2, &err), GAIT_ERANGE);
+    assert_int_equal(nr2, 77);
+    assert_int_equal(((unsigned char *)few)[0], 0x33);
 }
 
 /* ------------------------------------------------------------------------

@@ -1,0 +1,79 @@
+/* `gait synth` end to end: a small population is written, every C3D file
+ * reads back through the io readers and the kinematics (strides found) in
+ * `gait sim compare`, whose knee figures on the synthetic walkers stay
+ * within the paper's 5 % of leg length. Exit codes of bad usage. */
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+static int failures;
+#define CHECK(c, ...) do { if (!(c)) { failures++; fprintf(stderr, "FAIL %s:%d: ", __FILE__, __LINE__); \
+    fprintf(stderr, __VA_ARGS__); fputc('\n', stderr); } } while (0)
+
+static char gait_bin[4096];
+
+static int run(const char *args, char *out, size_t cap)
+{
+    char cmd[8192];
+    snprintf(cmd, sizeof cmd, "'%s' %s", gait_bin, args);
+    FILE *f = popen(cmd, "r");
+    if (!f)
+        return -1;
+    size_t n = fread(out, 1, cap - 1, f);
+    out[n] = 0;
+    int st = pclose(f);
+    return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+}
+
+static double field(const char *json, const char *key)
+{
+    char pat[128];
+    snprintf(pat, sizeof pat, "\"%s\":", key);
+    const char *p = strstr(json, pat);
+    return p ? atof(p + strlen(pat)) : -999.0;
+}
+
+int main(void)
+{
+    const char *root = getenv("GAIT_BUILD_ROOT");
+    snprintf(gait_bin, sizeof gait_bin, "%s/clients/gait", root ? root : ".");
+    char dir[] = "/tmp/gait_synthXXXXXX", args[8192], out[8192];
+    if (!mkdtemp(dir))
+        return 1;
+    snprintf(args, sizeof args, "synth --subjects 2 --strides 2 --out '%s' --seed 3 --asymmetry left:0.15", dir);
+    CHECK(run(args, out, sizeof out) == 0, "synth run");
+    char path[4200];
+    snprintf(path, sizeof path, "%s/synth.csv", dir);
+    FILE *f = fopen(path, "r");
+    int lines = 0;
+    char line[1024];
+    while (f && fgets(line, sizeof line, f))
+        lines++;
+    if (f)
+        fclose(f);
+    CHECK(lines == 3, "synth.csv has %d lines", lines);
+    for (int s = 0; s < 2; s++) {
+        snprintf(path, sizeof path, "%s/synth_%03d.c3d", dir, s);
+        unsigned char h[4] = { 0 };
+        f = fopen(path, "rb");
+        CHECK(f && fread(h, 1, 4, f) == 4 && h[1] == 0x50, "%s is not a C3D file", path);
+        if (f)
+            fclose(f);
+        snprintf(args, sizeof args, "sim compare '%s' --json", path);
+        int rc = run(args, out, sizeof out);
+        printf("synth_%03d: %s", s, out);
+        CHECK(rc == 0, "compare on %s: exit %d", path, rc);
+        CHECK(field(out, "steps") >= 2, "compare on %s: steps", path);
+        CHECK(field(out, "max_pct_leg") < 5.0, "compare on %s: max %.2f %%", path, field(out, "max_pct_leg"));
+        remove(path);
+    }
+    snprintf(path, sizeof path, "%s/synth.csv", dir);
+    remove(path);
+    rmdir(dir);
+    CHECK(run("synth --subjects 0 --strides 1 --out /tmp/x", out, sizeof out) == 2, "bad count: exit 2");
+    CHECK(run("synth --subjects 1 --strides 1 --out /tmp/x --asymmetry up:0.1", out, sizeof out) == 2,
+          "bad asymmetry: exit 2");
+    CHECK(run("synth --help", out, sizeof out) == 0, "--help");
+    return failures ? 1 : 0;
+}
