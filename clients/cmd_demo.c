@@ -17,6 +17,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/prctl.h>
 #include <sys/socket.h>
 #include <sys/stat.h>
 #include <sys/un.h>
@@ -42,6 +43,8 @@ typedef struct demo_subject {
     char probe_path[GAIT_KINECT_PATH_MAX];
     int enrolled;
     int n_enroll_strides;
+    double gallery_until_s; /* > 0: enroll only the strides ending before (one long walk) */
+    double probe_from_s;    /* > 0: the probe walk starts there (one long walk) */
     uint64_t gallery_hash;  /* of the walk's samples: the dataset repeats some */
     int same_as;            /* index of an earlier subject with the same walk, -1 */
     /* aggregated live results of the probe stream */
@@ -67,10 +70,13 @@ static void demo_help(FILE *f)
             "enroll a population, replay probe walks as live streams, print who was\n"
             "recognised (scores, deviations), stop gaitd. Uses the Kinect data of\n"
             "$GAIT_DATA/kinect-ucalgary (Run1 enrolled, Run2 probes) when present,\n"
-            "otherwise built-in synthetic walkers (a marked fallback).\n"
+            "otherwise the simulator's population (`gait synth`), else built-in synthetic\n"
+            "walkers (a marked fallback).\n"
             "  --domain N        DDS domain (default %d)\n"
             "  --data DIR        kinect-ucalgary folder (default $GAIT_DATA/kinect-ucalgary)\n"
-            "  --synthetic       use the built-in synthetic walkers even when data exists\n"
+            "  --synthetic       use the synthetic population even when data exists\n"
+            "                    (`gait synth`, else the built-in walkers)\n"
+            "  --builtin         use the built-in synthetic walkers (not the simulator)\n"
             "  --subjects N      at most N subjects (default all, synthetic: 12)\n"
             "  --rate X          probe replay speed (default 1 = real time)\n"
             "  --gaitd PATH      the daemon binary (default $GAITD, else ../daemon/gaitd\n"
@@ -170,6 +176,8 @@ static int start_gaitd(const char *exe, int domain, const char *dir, const char 
         return -1;
     }
     if (pid == 0) {
+        /* gaitd must not outlive the demo, whatever kills the demo */
+        prctl(PR_SET_PDEATHSIG, SIGTERM);
         dup2(logfd, 1);
         dup2(logfd, 2);
         if (*notify_fd >= 0)
@@ -359,6 +367,93 @@ static int load_kinect(const char *dir, demo_subject *subs, int max, int *n_out)
     return 0;
 }
 
+/* The simulator's population: `gait synth` (this binary) writes one long
+ * walk per subject; its first half is enrolled, the second half replayed
+ * as the probe. -1 when it is unavailable or its output unusable. */
+static int load_simulated(demo_subject *subs, int n, const char *dir)
+{
+    char exe[PATH_MAX], out[PATH_MAX + 16], logp[PATH_MAX + 32], nsub[16];
+    ssize_t len = readlink("/proc/self/exe", exe, sizeof exe - 1);
+    if (len <= 0)
+        return -1;
+    exe[len] = 0;
+    snprintf(out, sizeof out, "%s/synth", dir);
+    snprintf(logp, sizeof logp, "%s/synth.log", dir);
+    snprintf(nsub, sizeof nsub, "%d", n);
+    pid_t pid = fork();
+    if (pid < 0)
+        return -1;
+    if (pid == 0) {
+        int fd = open(logp, O_WRONLY | O_CREAT | O_TRUNC, 0644);
+        if (fd >= 0) {
+            dup2(fd, 1);
+            dup2(fd, 2);
+        }
+        const char *argv[] = { exe, "synth", "--subjects", nsub, "--strides", "10", "--out", out,
+                               "--seed", "17", NULL };
+        execv(exe, (char *const *)argv);
+        _exit(127);
+    }
+    double t0 = gc_now();
+    int st = 0;
+    for (;;) {
+        pid_t r = waitpid(pid, &st, WNOHANG);
+        if (r == pid)
+            break;
+        if (gc_now() - t0 > 60) {
+            kill(pid, SIGKILL);
+            waitpid(pid, NULL, 0);
+            fprintf(stderr, "gait demo: gait synth took more than 60 s, not used\n");
+            return -1;
+        }
+        gc_sleep(0.05);
+    }
+    if (!WIFEXITED(st) || WEXITSTATUS(st) != 0) {
+        fprintf(stderr, "gait demo: gait synth is not available (exit %d, see %s)\n",
+                WIFEXITED(st) ? WEXITSTATUS(st) : -1, logp);
+        return -1;
+    }
+    gait_v1_StrideRecord *strides = calloc(gait_v1_STRIDES_MAX, sizeof *strides);
+    if (!strides)
+        return -1;
+    int rc = 0;
+    for (int k = 0; k < n && rc == 0; k++) {
+        memset(&subs[k], 0, sizeof subs[k]);
+        snprintf(subs[k].id, sizeof subs[k].id, "sim%02d", k + 1);
+        snprintf(subs[k].gallery_path, sizeof subs[k].gallery_path, "%.900s/synth_%03d.c3d", out,
+                 k);
+        snprintf(subs[k].probe_path, sizeof subs[k].probe_path, "%s", subs[k].gallery_path);
+        gait_trial *t = NULL;
+        if (gc_trial_read(subs[k].gallery_path, &t, "demo") != 0) {
+            rc = -1;
+            break;
+        }
+        int ns = gc_trial_strides(t, strides, gait_v1_STRIDES_MAX, "demo", subs[k].gallery_path);
+        double dur = (double)gait_trial_n_frames(t) / gait_trial_rate(t);
+        if (ns < 4) {
+            fprintf(stderr, "gait demo: gait synth output unusable: %s has %d strides (%.2f s)\n",
+                    subs[k].gallery_path, ns, dur);
+            gait_trial_free(t);
+            rc = -1;
+        } else {
+            subs[k].gallery = t;
+            subs[k].gallery_until_s = dur / 2;
+            subs[k].probe_from_s = dur / 2;
+            gait_trial_clone(t, &subs[k].probe, NULL);
+        }
+        if (ns > 0)
+            gc_strides_free(strides, (size_t)ns);
+    }
+    free(strides);
+    if (rc != 0)
+        for (int k = 0; k < n; k++) {
+            gait_trial_free(subs[k].gallery);
+            gait_trial_free(subs[k].probe);
+            subs[k].gallery = subs[k].probe = NULL;
+        }
+    return rc;
+}
+
 static int load_synthetic(demo_subject *subs, int n)
 {
     for (int k = 0; k < n; k++) {
@@ -397,6 +492,20 @@ static int enroll_all(gc_ctx *ctx, demo_subject *subs, int n, double timeout_s, 
             continue;
         int ns = gc_trial_strides(subs[k].gallery, strides, gait_v1_STRIDES_MAX, "demo",
                                   subs[k].gallery_path);
+        if (ns > 0 && subs[k].gallery_until_s > 0) {
+            /* one long simulated walk: its first half is the enrollment */
+            int kept = 0;
+            for (int i = 0; i < ns; i++) {
+                if ((double)strides[i].end_ns * 1e-9 <= subs[k].gallery_until_s) {
+                    gait_v1_StrideRecord tmp = strides[kept];
+                    strides[kept] = strides[i];
+                    strides[i] = tmp;
+                    kept++;
+                }
+            }
+            gc_strides_free(strides + kept, (size_t)(ns - kept));
+            ns = kept;
+        }
         if (ns <= 0) {
             fprintf(stderr, "gait demo: %s: no stride in %s, not enrolled\n", subs[k].id,
                     subs[k].gallery_path);
@@ -549,7 +658,7 @@ int gait_cmd_demo(int argc, char **argv)
     o.domain = DEMO_DOMAIN;
     o.timeout_s = 20;
     const char *data_opt = NULL, *gaitd_opt = NULL;
-    int synthetic = 0;
+    int synthetic = 0, builtin = 0;
     long max_subjects = 0;
     double rate = 1.0;
     for (int i = 1; i < argc; i++) {
@@ -569,6 +678,8 @@ int gait_cmd_demo(int argc, char **argv)
             gaitd_opt = argv[++i];
         } else if (!strcmp(a, "--synthetic")) {
             synthetic = 1;
+        } else if (!strcmp(a, "--builtin")) {
+            synthetic = builtin = 1;
         } else if (!strcmp(a, "--keep")) {
             demo_keep = 1;
         } else if (!strcmp(a, "--subjects") && has_val) {
@@ -594,6 +705,18 @@ int gait_cmd_demo(int argc, char **argv)
         return GAIT_EXIT_FAIL;
     }
 
+    const char *tmp = getenv("TMPDIR");
+    snprintf(demo_dir, sizeof demo_dir, "%s/gait-demo-XXXXXX", tmp && *tmp ? tmp : "/tmp");
+    if (!mkdtemp(demo_dir)) {
+        fprintf(stderr, "gait demo: mkdtemp: %s\n", strerror(errno));
+        return GAIT_EXIT_FAIL;
+    }
+    atexit(demo_cleanup);
+    signal(SIGINT, demo_on_signal);
+    signal(SIGTERM, demo_on_signal);
+    signal(SIGHUP, demo_on_signal);
+    signal(SIGPIPE, SIG_IGN); /* a closed pipe on stdout/stderr must not skip the cleanup */
+
     /* population */
     demo_subject *subs = calloc(DEMO_MAX, sizeof *subs);
     if (!subs)
@@ -614,11 +737,15 @@ int gait_cmd_demo(int argc, char **argv)
     if (n == 0) {
         if (!synthetic)
             fprintf(stderr, "gait demo: no real data (GAIT_DATA unset or without kinect-ucalgary)\n");
-        /* `gait synth` (the simulator's population) is not wired here yet:
-         * the built-in kinematic walkers are the fallback. */
+        /* the simulator's population (`gait synth`), else the built-in
+         * kinematic walkers */
         n = max_subjects ? (int)max_subjects : 12;
-        population = "BUILT-IN SYNTHETIC FALLBACK walkers (not real data, not the simulator)";
-        if (load_synthetic(subs, n) != 0) {
+        population = "simulated population (gait synth: MPC 7-link model; first half of each "
+                     "walk enrolled, second half probed)";
+        int simulated = !builtin && load_simulated(subs, n, demo_dir) == 0;
+        if (!simulated)
+            population = "BUILT-IN SYNTHETIC FALLBACK walkers (not real data, not the simulator)";
+        if (!simulated && load_synthetic(subs, n) != 0) {
             fprintf(stderr, "gait demo: cannot make the synthetic walkers\n");
             free(subs);
             return GAIT_EXIT_FAIL;
@@ -628,17 +755,8 @@ int gait_cmd_demo(int argc, char **argv)
     mark_duplicates(subs, n);
 
     /* gaitd */
-    const char *tmp = getenv("TMPDIR");
-    snprintf(demo_dir, sizeof demo_dir, "%s/gait-demo-XXXXXX", tmp && *tmp ? tmp : "/tmp");
-    if (!mkdtemp(demo_dir)) {
-        fprintf(stderr, "gait demo: mkdtemp: %s\n", strerror(errno));
-        free(subs);
-        return GAIT_EXIT_FAIL;
-    }
-    atexit(demo_cleanup);
-    signal(SIGINT, demo_on_signal);
-    signal(SIGTERM, demo_on_signal);
     int notify_fd = -1;
+    double t_gaitd = gc_now();
     fprintf(stderr, "gait demo: starting %s on domain %d (state in %s, DDS %s)\n", gaitd,
             o.domain, demo_dir, getenv("CYCLONEDDS_URI"));
     /* deviation scores need the normative curves (GAIT_DATA/normative) */
@@ -663,7 +781,7 @@ int gait_cmd_demo(int argc, char **argv)
         dump_log();
         goto out;
     }
-    fprintf(stderr, "gait demo: gaitd ready after %.1f s (pid %d)\n", gc_now() - t_start,
+    fprintf(stderr, "gait demo: gaitd ready after %.1f s (pid %d)\n", gc_now() - t_gaitd,
             (int)demo_gaitd_pid);
 
     /* enrollment */
@@ -693,6 +811,15 @@ int gait_cmd_demo(int argc, char **argv)
             continue;
         if (gc_frames_from_trial(subs[k].probe, &frames[ns], cmd, subs[k].probe_path) != 0)
             continue;
+        if (subs[k].probe_from_s > 0) {
+            size_t from = (size_t)(subs[k].probe_from_s * frames[ns].rate_hz);
+            gc_frames *f = &frames[ns];
+            if (from < f->n_frames) {
+                memmove(f->xyz, f->xyz + from * gait_v1_JOINT_COUNT * 3,
+                        (f->n_frames - from) * gait_v1_JOINT_COUNT * 3 * sizeof(double));
+                f->n_frames -= from;
+            }
+        }
         snprintf(streams[ns].id, sizeof streams[ns].id, "demo/%s", subs[k].id);
         streams[ns].src = &frames[ns];
         stream_subject[ns] = k;

@@ -47,11 +47,10 @@ typedef struct gd_fusion_state {
 int gd_engine_create(gd_engine **out, const gd_engine_config *cfg, char *msg, size_t cap);
 void gd_engine_free(gd_engine *e);
 
-/* Reload every template from the store and retrain; the store is used
- * only during the call (the caller holds its lock around it, see
- * gd_engine_rebuild_locked). Fewer than 2 subjects: no model (matching
- * answers DECISION_NO_GALLERY). *saved_model_len > 0 when a model was
- * trained and saved. */
+/* Reload every template from the store and retrain, then save the model
+ * in the store; lock(lock_arg, 1/0) is called around each use of the store
+ * (training runs without it). Fewer than 2 subjects: no model (matching
+ * answers DECISION_NO_GALLERY). */
 typedef int (*gd_store_lock_fn)(void *arg, int lock);
 int gd_engine_rebuild(gd_engine *e, gd_store *s, gd_store_lock_fn lock, void *lock_arg,
                       char *msg, size_t cap);

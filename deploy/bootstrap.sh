@@ -63,7 +63,9 @@ case "$mode" in
     if [ "${GAIT_NO_SANITIZE:-0}" != 1 ]; then
       # Address + undefined behaviour sanitizers over the unit, data and fuzz
       # suites (integration and benchmarks run in the plain build only).
-      configure "$build-asan" $werror -Db_sanitize=address,undefined -Db_lundef=false -Dbenchmarks=false
+      # GCC's -Warray-bounds/-Wstringop warnings are unreliable with the
+      # sanitizers' instrumentation, so werror stays with the plain build.
+      configure "$build-asan" -Db_sanitize=address,undefined -Db_lundef=false -Dbenchmarks=false
       ninja -C "$build-asan"
       meson test -C "$build-asan" --print-errorlogs --num-processes 2 --suite unit --suite data --suite fuzz || status=1
     fi

@@ -10,6 +10,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/prctl.h>
 #include <sys/socket.h>
 #include <sys/stat.h>
 #include <sys/un.h>
@@ -178,6 +179,7 @@ pid_t it_spawn(const char *const *argv, const char *log_path)
     if (pid < 0)
         it_fail("fork: %s", strerror(errno));
     if (pid == 0) {
+        prctl(PR_SET_PDEATHSIG, SIGKILL); /* never outlive the test */
         if (logfd >= 0) {
             dup2(logfd, 1);
             dup2(logfd, 2);
@@ -238,6 +240,7 @@ int it_run(const char *const *argv, double timeout_s, char *out, size_t out_cap,
     if (pid < 0)
         it_fail("fork: %s", strerror(errno));
     if (pid == 0) {
+        prctl(PR_SET_PDEATHSIG, SIGKILL);
         dup2(po[1], 1);
         dup2(pe[1], 2);
         close(po[0]);
@@ -357,6 +360,7 @@ void it_daemon_start(it_daemon *d, const char *exe, int domain, const char *stat
     if (pid < 0)
         it_fail("fork: %s", strerror(errno));
     if (pid == 0) {
+        prctl(PR_SET_PDEATHSIG, SIGKILL); /* never outlive the test */
         dup2(logfd, 1);
         dup2(logfd, 2);
         int devnull = open("/dev/null", O_RDONLY);

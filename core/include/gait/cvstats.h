@@ -57,6 +57,11 @@ int gait_cv_matcher_knn(gait_cv_matcher *m, const float *query, size_t k, int *i
                         size_t *n_out, gait_error *err);
 void gait_cv_matcher_cleanup(gait_cv_matcher *m);
 
+/* OpenCV's own worker threads (cv::setNumThreads; 0 = sequential, < 0 =
+ * OpenCV's default); returns the previous count. Benchmarks use 0 to
+ * compare single-thread throughput. */
+int gait_cv_set_threads(int n);
+
 #ifdef __cplusplus
 }
 #endif

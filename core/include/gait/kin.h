@@ -424,16 +424,21 @@ void gait_kin_stream_reset(gait_kin_stream *s);
 
 /* Push one frame; strides completed by it are written to out[0..cap) and
  * *n_out gets their number (cap 4 is always enough). No allocation.
- * Every 0.5 s the window holding the pending strides is analysed; a stride
- * is emitted once its end heel strike lies a margin (0.7 s + 2 frames by default:
- * the 0.2 s event neighbourhood, the +-0.5 s heading, the filter settling) inside the
- * window. The window is gap-filled and zero-lag filtered then, exactly as
- * the batch pipeline does on the trial, so both give the same strides:
- * same events to the frame, angle curves equal to rounding (1e-6 deg) when
- * the up axis is known (options.up_axis, or the trial's for the batch).
- * When up is inferred, the stream infers it from the frames in its ring
- * (the batch from the whole trial): angles then differ by the difference of
- * the two estimates, a fraction of a degree on steady walking. */
+ * The window holding the pending strides (from the last emitted stride of
+ * either side, less a margin, to the newest frame) is analysed when the
+ * next strides of both sides can be emitted (predicted from the events seen
+ * and the last stride time; at least every second): a stride is emitted
+ * once its end heel strike lies a margin (0.7 s + 2 frames by default: the
+ * 0.2 s event neighbourhood, the +-0.5 s heading, the filter settling)
+ * inside the window, 0.7 to 1.3 s after that strike. The window is
+ * gap-filled and zero-lag filtered then, exactly as the batch pipeline does
+ * on the trial, so both give the same strides: same events to the frame,
+ * angle curves within 1e-3 deg (rounding and the decayed filter transient
+ * at the window's ends) when the up axis is known (options.up_axis, or the
+ * trial's for the batch). When up is inferred, the stream infers it from
+ * the frames in its ring (the batch from the whole trial): angles then
+ * differ by the difference of the two estimates, a fraction of a degree on
+ * steady walking. */
 int gait_kin_stream_push(gait_kin_stream *s, const gait_kin_frame *f, gait_stride *out,
                          size_t cap, size_t *n_out, gait_error *err);
 /* End of stream: analyse what is buffered and emit the strides not yet

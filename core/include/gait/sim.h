@@ -41,6 +41,11 @@
  * augmented [[Ac Bc c];[0 0 0]]. The plant is the nonlinear model
  * integrated by RK4 at >= 1 kHz with the torques held over a control step.
  *
+ * Torque rate (optional): with w_torque_rate > 0 or a rate_max the state
+ * is augmented with the previous input, p_{k+1} = du_k, the cost gets
+ * w_torque_rate ((u_k - u_{k-1}) / dt)^2 and the limits
+ * |u_k - u_{k-1}| <= rate_max dt become general rows of the QP.
+ *
  * Torque limits (defaults, N m per kg of body mass; configurable): hip 2.5,
  * knee 2.8, ankle 2.0, MTP 0.5 (about 190, 210, 150, 40 N m at 75 kg), after
  * the peak isometric/isokinetic torques of young adults in Anderson,
@@ -169,8 +174,10 @@ typedef struct gait_sim_options {
     double w_velocity;       /* Q on rate errors, 1/(rad/s)^2 (default 10) */
     double w_terminal;       /* Q_N = w_terminal Q (default 10) */
     double w_torque;         /* R on du, 1/(N m)^2 (default 1e-4) */
+    double w_torque_rate;    /* on the torque rate, 1/(N m/s)^2 (default 0: off) */
     int limits;              /* apply the torque limits (default 1) */
     double torque_max[GAIT_SIM_MAX_NU]; /* per input, N m (defaults: see above) */
+    double rate_max[GAIT_SIM_MAX_NU];   /* torque rate limits, N m/s (0: none, default) */
     gait_sim_plant plant;    /* default nonlinear */
     double max_duration_s;   /* capacity of the output record (default 4 s) */
     gait_mpc_settings mpc;   /* tol default 1e-8 */
@@ -208,6 +215,7 @@ typedef struct gait_sim_stats {
     double tracking_max_deg;
     double max_abs_torque[GAIT_SIM_MAX_NU];
     double max_limit_excess;     /* max(|u| - tau_max, 0) over the run (N m) */
+    double max_rate_excess;      /* max(|du/dt| - rate_max, 0) over the run (N m/s) */
 } gait_sim_stats;
 
 typedef struct gait_sim gait_sim;

@@ -211,3 +211,13 @@ extern "C" void gait_cv_matcher_cleanup(gait_cv_matcher *m)
 {
     delete m;
 }
+
+extern "C" int gait_cv_set_threads(int n)
+{
+    int prev = cv::getNumThreads();
+    try {
+        cv::setNumThreads(n);
+    } catch (...) {
+    }
+    return prev;
+}

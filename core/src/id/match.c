@@ -44,28 +44,85 @@ void gait_match_free(float *p)
 #define GAIT_CLONES
 #endif
 
+/* 16 floats in GCC's generic vectors: lowered to one AVX-512, two AVX or
+ * four SSE registers by the clone being compiled. */
+typedef float v16 __attribute__((vector_size(64)));
+
+/* Unaligned load of 16 floats (vmovups); a macro, not a function, since
+ * passing 64-byte vectors by value changes the ABI between the clones. */
+#define LOAD16(dst, p) memcpy(&(dst), (p), sizeof(v16))
+
+/* Sums of the 16 lanes of four accumulators, with whole-register shuffles
+ * (log2 16 = 4 steps for all four rows at once) instead of 60 scalar adds:
+ *   h = [a0 lo+hi | a1 lo+hi], [a2 .. | a3 ..]  (8 lanes per row)
+ *   k = [a0 | a1 | a2 | a3]                      (4 lanes per row)
+ *   then two in-group folds leave each row's sum in lane 4 r. */
+#define HSUM4(a0, a1, a2, a3, out)                                                              \
+    do {                                                                                        \
+        v16 h0_ = __builtin_shufflevector(a0, a1, 0, 1, 2, 3, 4, 5, 6, 7, 16, 17, 18, 19, 20,  \
+                                          21, 22, 23) +                                         \
+                  __builtin_shufflevector(a0, a1, 8, 9, 10, 11, 12, 13, 14, 15, 24, 25, 26, 27, \
+                                          28, 29, 30, 31);                                      \
+        v16 h1_ = __builtin_shufflevector(a2, a3, 0, 1, 2, 3, 4, 5, 6, 7, 16, 17, 18, 19, 20,  \
+                                          21, 22, 23) +                                         \
+                  __builtin_shufflevector(a2, a3, 8, 9, 10, 11, 12, 13, 14, 15, 24, 25, 26, 27, \
+                                          28, 29, 30, 31);                                      \
+        v16 k_ = __builtin_shufflevector(h0_, h1_, 0, 1, 2, 3, 8, 9, 10, 11, 16, 17, 18, 19,    \
+                                         24, 25, 26, 27) +                                      \
+                 __builtin_shufflevector(h0_, h1_, 4, 5, 6, 7, 12, 13, 14, 15, 20, 21, 22, 23,  \
+                                         28, 29, 30, 31);                                       \
+        k_ += __builtin_shufflevector(k_, k_, 2, 3, 0, 1, 6, 7, 4, 5, 10, 11, 8, 9, 14, 15, 12, \
+                                      13);                                                      \
+        k_ += __builtin_shufflevector(k_, k_, 1, 0, 3, 2, 5, 4, 7, 6, 9, 8, 11, 10, 13, 12, 15, \
+                                      14);                                                      \
+        (out)[0] = k_[0];                                                                       \
+        (out)[1] = k_[4];                                                                       \
+        (out)[2] = k_[8];                                                                       \
+        (out)[3] = k_[12];                                                                      \
+    } while (0)
+
 /* d2_i = sum_j (g_ij - q_j)^2 over the padded row (padding is zero in both).
- * 16 partial sums per row break the add dependency chain and map onto one
- * 512-bit or two 256-bit registers. */
+ * Four rows at a time, each into its own accumulator register, then one
+ * shuffle reduction for the four (HSUM4): the reduction costs a quarter
+ * of a per-row one and the rows are read in address order. */
 GAIT_CLONES
 static void dist2_rows(const float *restrict G, size_t n, size_t stride, const float *restrict q,
                        float *restrict d2)
 {
-    for (size_t i = 0; i < n; i++) {
-        const float *restrict g = G + i * stride;
-        float acc[LANES] = { 0 };
-        for (size_t j = 0; j < stride; j += LANES) {
-#pragma GCC ivdep
-            for (size_t l = 0; l < LANES; l++) {
-                float t = g[j + l] - q[j + l];
-                acc[l] += t * t;
-            }
+    size_t i = 0;
+    for (; i + 4 <= n; i += 4) {
+        const float *g0 = G + i * stride;
+        v16 a0 = { 0 }, a1 = { 0 }, a2 = { 0 }, a3 = { 0 };
+        /* rows one after the other: the loads walk memory in address
+         * order, which the hardware prefetchers follow best */
+#define ROW_ACC(acc, r)                                     \
+        for (size_t j = 0; j < stride; j += LANES) {        \
+            v16 t_, q_;                                      \
+            LOAD16(t_, g0 + (r) * stride + j);               \
+            LOAD16(q_, q + j);                               \
+            t_ -= q_;                                        \
+            acc += t_ * t_;                                  \
         }
-        /* pairwise reduction of the 16 lanes */
-        for (size_t w = LANES / 2; w > 0; w /= 2)
-            for (size_t l = 0; l < w; l++)
-                acc[l] += acc[l + w];
-        d2[i] = acc[0];
+        ROW_ACC(a0, 0)
+        ROW_ACC(a1, 1)
+        ROW_ACC(a2, 2)
+        ROW_ACC(a3, 3)
+#undef ROW_ACC
+        HSUM4(a0, a1, a2, a3, d2 + i);
+    }
+    for (; i < n; i++) {
+        const float *g = G + i * stride;
+        v16 a = { 0 }, z = { 0 };
+        for (size_t j = 0; j < stride; j += LANES) {
+            v16 t, qv;
+            LOAD16(t, g + j);
+            LOAD16(qv, q + j);
+            t -= qv;
+            a += t * t;
+        }
+        float o[4];
+        HSUM4(a, z, z, z, o);
+        d2[i] = o[0];
     }
 }
 

@@ -19,17 +19,6 @@
  * 0.6 m/s over 0.2 s) is over 0.1 m. */
 #define KIN_EVENT_MIN_EXCURSION 0.02
 
-int kin_is_foot(int j)
-{
-    return j == GAIT_JOINT_HEEL_L || j == GAIT_JOINT_TOE_L || j == GAIT_JOINT_ANKLE_L ||
-           j == GAIT_JOINT_HEEL_R || j == GAIT_JOINT_TOE_R || j == GAIT_JOINT_ANKLE_R;
-}
-
-int kin_joint_used(int j)
-{
-    return j != GAIT_JOINT_SHOULDER_L && j != GAIT_JOINT_SHOULDER_R;
-}
-
 static const char *const seg_names[GAIT_SEG_COUNT] = {"trunk",   "thigh_l", "shank_l", "foot_l",
                                                       "thigh_r", "shank_r", "foot_r"};
 static const char *const angle_names[GAIT_ANGLE_COUNT] = {

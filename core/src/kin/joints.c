@@ -1,10 +1,12 @@
 /* Canonical joints from the marker sets we meet; names; options. */
 #include <ctype.h>
+#include <stdio.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "gait/kin.h"
+#include "base/la.h"
 #include "kin/kin_internal.h"
 
 static const char *const joint_names[GAIT_JOINT_COUNT] = {
@@ -410,10 +412,8 @@ static int fill_pelvis_set(const gait_trial *t, const labels *L, gait_markerset 
         rsho = find_any(L, "rsho");
     } else {
         /* OpenSim subject01: no knee or ankle markers in the walking trial;
-         * the knee is estimated as the Shank.Upper marker (just below the
-         * joint line, lateral) and the ankle as the midpoint of the heel
-         * and the lateral midfoot markers raised by nothing: both are
-         * approximations flagged by the set name (see the report). */
+         * Shank.Upper and Midfoot.Lat stand in here and are replaced by the
+         * functional (SCoRE) centres afterwards when the clusters allow. */
         id.lasi = find_any(L, "lasis");
         id.rasi = find_any(L, "rasis");
         id.lpsi = find_any(L, "lpsis");
@@ -461,7 +461,7 @@ static int fill_pelvis_set(const gait_trial *t, const labels *L, gait_markerset 
     J->present[GAIT_JOINT_PELVIS] = 1;
     for (size_t f = 0; f < n; f++) {
         double *row = J->xyz + f * KIN_J * 3;
-        double O[3], ex[3], ey[3], ez[3], pw, pd;
+        double O[3] = {0}, ex[3] = {0}, ey[3] = {0}, ez[3] = {0}, pw = 0, pd = 0;
         int okp = pelvis_frame(t, &id, f, O, ex, ey, ez, &pw, &pd) == 0;
         for (int s = 0; s < 2; s++) {
             int left = s == 0;
@@ -512,6 +512,141 @@ static int fill_pelvis_set(const gait_trial *t, const labels *L, gait_markerset 
     }
     J->present[GAIT_JOINT_NECK] = (c7 >= 0) || (lsho >= 0 && rsho >= 0);
     return GAIT_OK;
+}
+
+/* ---- functional joint centres (SCoRE) ---------------------------------- */
+
+/* Orthonormal frame of a 3-marker cluster: origin the centroid, e1 along
+ * m0 -> m1, e2 the part of m0 -> m2 orthogonal to e1, e3 = e1 x e2; R holds
+ * e1 e2 e3 as columns (local -> lab). -1 when a marker is missing or the
+ * markers are collinear. */
+static int cluster_frame(const gait_trial *t, const int id[3], size_t f, double R[9], double o[3])
+{
+    const double *m[3];
+    for (int q = 0; q < 3; q++) {
+        m[q] = pt(t, id[q], f);
+        if (!fin3(m[q]))
+            return -1;
+    }
+    double e1[3], e2[3], e3[3];
+    sub3(m[1], m[0], e1);
+    sub3(m[2], m[0], e2);
+    if (unit3(e1) != 0)
+        return -1;
+    double d = dot3(e2, e1);
+    for (int k = 0; k < 3; k++)
+        e2[k] -= d * e1[k];
+    if (unit3(e2) != 0)
+        return -1;
+    cross3(e1, e2, e3);
+    for (int k = 0; k < 3; k++) {
+        R[3 * k] = e1[k];
+        R[3 * k + 1] = e2[k];
+        R[3 * k + 2] = e3[k];
+        o[k] = (m[0][k] + m[1][k] + m[2][k]) / 3.0;
+    }
+    return 0;
+}
+
+/* Symmetrical centre of rotation estimation (Ehrig et al. 2006, J Biomech
+ * 39:2798): the point fixed in both segments, c_A in A and c_B in B, with
+ *   R_A(t) c_A + o_A(t) = R_B(t) c_B + o_B(t)  for all frames t,
+ * solved by least squares through the 6 x 6 normal equations of
+ * [R_A  -R_B] [c_A; c_B] = o_B - o_A. The joint centre of a frame is the
+ * mean of its two images. Writes joint dst of J where both clusters are
+ * valid; returns -1 (J untouched) when too few frames or the motion does
+ * not determine the point (no rotation). */
+static int score_centre(const gait_trial *t, const int a[3], const int b[3], gait_kin_joints *J,
+                        int dst)
+{
+    double N[36] = {0}, r[6] = {0};
+    size_t used = 0;
+    for (size_t f = 0; f < J->n_frames; f++) {
+        double RA[9], RB[9], oA[3], oB[3];
+        if (cluster_frame(t, a, f, RA, oA) != 0 || cluster_frame(t, b, f, RB, oB) != 0)
+            continue;
+        double M[18]; /* 3 x 6 */
+        for (int i = 0; i < 3; i++)
+            for (int k = 0; k < 3; k++) {
+                M[6 * i + k] = RA[3 * i + k];
+                M[6 * i + 3 + k] = -RB[3 * i + k];
+            }
+        double d[3] = {oB[0] - oA[0], oB[1] - oA[1], oB[2] - oA[2]};
+        for (int p = 0; p < 6; p++) {
+            for (int q = 0; q < 6; q++)
+                for (int i = 0; i < 3; i++)
+                    N[6 * p + q] += M[6 * i + p] * M[6 * i + q];
+            for (int i = 0; i < 3; i++)
+                r[p] += M[6 * i + p] * d[i];
+        }
+        used++;
+    }
+    if (used < 20)
+        return -1;
+    /* Tikhonov term 1e-6 of the mean diagonal: a rank-deficient motion
+     * (pure translation) fails the conditioning test below instead. */
+    double tr = 0;
+    for (int p = 0; p < 6; p++)
+        tr += N[7 * p];
+    double Nc[36];
+    memcpy(Nc, N, sizeof N);
+    for (int p = 0; p < 6; p++)
+        Nc[7 * p] += 1e-6 * tr / 6.0;
+    if (gait_la_chol(6, Nc) != 0)
+        return -1;
+    /* smallest pivot against the largest: a hinge that hardly moved leaves
+     * its axis undetermined */
+    double pmin = INFINITY, pmax = 0;
+    for (int p = 0; p < 6; p++) {
+        double v = Nc[7 * p] * Nc[7 * p];
+        pmin = v < pmin ? v : pmin;
+        pmax = v > pmax ? v : pmax;
+    }
+    if (!(pmin > 1e-8 * pmax))
+        return -1;
+    gait_la_chol_solve(6, Nc, r);
+    for (size_t f = 0; f < J->n_frames; f++) {
+        double RA[9], RB[9], oA[3], oB[3];
+        double *out = J->xyz + (f * KIN_J + (size_t)dst) * 3;
+        if (cluster_frame(t, a, f, RA, oA) != 0 || cluster_frame(t, b, f, RB, oB) != 0) {
+            set_nan3(out);
+            continue;
+        }
+        for (int i = 0; i < 3; i++) {
+            double pa = oA[i], pb = oB[i];
+            for (int k = 0; k < 3; k++) {
+                pa += RA[3 * i + k] * r[k];
+                pb += RB[3 * i + k] * r[3 + k];
+            }
+            out[i] = 0.5 * (pa + pb);
+        }
+    }
+    J->present[dst] = 1;
+    return 0;
+}
+
+/* OpenSim subject01: the walking trial has no knee or ankle markers; the
+ * knee is the SCoRE centre of the thigh and shank clusters, the ankle that
+ * of the shank and foot clusters (heel, midfoot superior and lateral). */
+static void opensim_functional(const gait_trial *t, const labels *L, gait_kin_joints *J)
+{
+    static const char *const sides[2] = {"l", "r"};
+    for (int s = 0; s < 2; s++) {
+        char nm[9][GAIT_LABEL_MAX];
+        static const char *const parts[9] = {"thighupper", "thighfront", "thighrear",
+                                             "shankupper", "shankfront", "shankrear",
+                                             "heel",       "midfootsup", "midfootlat"};
+        int id[9];
+        for (int q = 0; q < 9; q++) {
+            snprintf(nm[q], sizeof nm[q], "%s%s", sides[s], parts[q]);
+            id[q] = find_any(L, nm[q]);
+        }
+        gait_side side = s == 0 ? GAIT_SIDE_LEFT : GAIT_SIDE_RIGHT;
+        if (id[0] >= 0 && id[1] >= 0 && id[2] >= 0 && id[3] >= 0 && id[4] >= 0 && id[5] >= 0)
+            score_centre(t, id, id + 3, J, gait_joint_side(GAIT_JOINT_KNEE_L, side));
+        if (id[3] >= 0 && id[4] >= 0 && id[5] >= 0 && id[6] >= 0 && id[7] >= 0 && id[8] >= 0)
+            score_centre(t, id + 3, id + 6, J, gait_joint_side(GAIT_JOINT_ANKLE_L, side));
+    }
 }
 
 static int fill_point_set(const gait_trial *t, const labels *L, const char *const *map,
@@ -576,8 +711,12 @@ int gait_kin_joints_from_trial(const gait_trial *t, const gait_kin_options *o,
     }
     switch (ms) {
     case GAIT_MARKERSET_PIG:
+        rc = fill_pelvis_set(t, &L, ms, o, J, err);
+        break;
     case GAIT_MARKERSET_OPENSIM:
         rc = fill_pelvis_set(t, &L, ms, o, J, err);
+        if (rc == GAIT_OK)
+            opensim_functional(t, &L, J);
         break;
     case GAIT_MARKERSET_KINECT:
         rc = fill_point_set(t, &L, kinect_map, J);

@@ -119,10 +119,23 @@ int kin_pair_strides(kin_ctx *c, const kin_window *w, const gait_kin_event *ev, 
                      gait_event_source src, kin_emit_fn emit, void *user);
 void kin_sort_events(gait_kin_event *ev, size_t n);
 
-int kin_is_foot(int j);
+/* Foot joints (ankle, heel, toe of both sides) and the joints used by
+ * angles and events (all but the shoulders), as bit masks. */
+#define KIN_FOOT_MASK                                                                      \
+    ((1u << GAIT_JOINT_ANKLE_L) | (1u << GAIT_JOINT_HEEL_L) | (1u << GAIT_JOINT_TOE_L) |   \
+     (1u << GAIT_JOINT_ANKLE_R) | (1u << GAIT_JOINT_HEEL_R) | (1u << GAIT_JOINT_TOE_R))
+#define KIN_USED_MASK \
+    (((1u << GAIT_JOINT_COUNT) - 1u) & ~((1u << GAIT_JOINT_SHOULDER_L) | (1u << GAIT_JOINT_SHOULDER_R)))
+static inline int kin_is_foot(int j)
+{
+    return (int)((KIN_FOOT_MASK >> j) & 1u);
+}
 /* Half width of the event neighbourhood, frames. */
 size_t kin_event_halfwidth(const gait_kin_options *o, double rate);
-/* Joint sets used by a stride: 1 when joint j takes part in angles/events. */
-int kin_joint_used(int j);
+/* 1 when joint j takes part in angles/events. */
+static inline int kin_joint_used(int j)
+{
+    return (int)((KIN_USED_MASK >> j) & 1u);
+}
 
 #endif

@@ -591,6 +591,9 @@ struct gait_sim {
     gait_model_data *d;
     gait_sim_options o;
     size_t nq, nu, nx, N;
+    int rate;   /* torque rate in the QP: state augmented with the last input */
+    size_t na;  /* QP states: nx, or nx + nu with the rate */
+    double W;   /* rate weight per control step: w_torque_rate / dt^2 */
     gait_mpc *mpc;
     double C[NQ * NU];
     double CtC_L[NU * NU]; /* Cholesky of C^T C (least-squares feedforward) */
@@ -650,19 +653,30 @@ void gait_sim_cleanup(gait_sim *s)
 
 static int set_costs(gait_sim *s)
 {
-    size_t nx = s->nx, nu = s->nu;
-    double Q[NX * NX] = { 0 }, R[NU * NU] = { 0 };
+    size_t nx = s->nx, nu = s->nu, na = s->na;
+    double Q[(NX + NU) * (NX + NU)] = { 0 }, S[NU * (NX + NU)] = { 0 }, R[NU * NU] = { 0 };
     for (size_t i = 0; i < s->nq; i++) {
-        Q[i * nx + i] = s->o.w_angle;
-        Q[(s->nq + i) * nx + s->nq + i] = s->o.w_velocity;
+        Q[i * na + i] = s->o.w_angle;
+        Q[(s->nq + i) * na + s->nq + i] = s->o.w_velocity;
     }
     for (size_t i = 0; i < nu; i++)
         R[i * nu + i] = s->o.w_torque;
+    if (s->rate) {
+        /* 1/2 W |du - p|^2: W on u and p, -W across; a tiny weight keeps the
+         * p block positive definite when only limits are asked for */
+        double W = s->W;
+        for (size_t i = 0; i < nu; i++) {
+            Q[(nx + i) * na + nx + i] = W > 0 ? W : 1e-9;
+            S[i * na + nx + i] = -W;
+            R[i * nu + i] += W;
+        }
+    }
     for (size_t k = 0; k < s->N; k++)
-        if (gait_mpc_update_cost(s->mpc, k, Q, NULL, R, NULL, NULL))
+        if (gait_mpc_update_cost(s->mpc, k, Q, S, R, NULL, NULL))
             return -1;
-    for (size_t i = 0; i < nx * nx; i++)
-        Q[i] *= s->o.w_terminal;
+    for (size_t i = 0; i < nx; i++)
+        for (size_t j = 0; j < nx; j++)
+            Q[i * na + j] *= s->o.w_terminal;
     return gait_mpc_update_cost(s->mpc, s->N, Q, NULL, NULL, NULL, NULL);
 }
 
@@ -682,7 +696,8 @@ int gait_sim_setup(gait_sim **out, const gait_model *m, const gait_sim_options *
         o = &def;
     if (o->horizon < 1 || o->horizon > GAIT_MPC_MAX_N || !(o->control_hz > 0) ||
         !(o->plant_hz >= o->control_hz) || !(o->max_duration_s > 0) || o->max_duration_s > 600 ||
-        !(o->w_angle > 0) || !(o->w_velocity > 0) || !(o->w_terminal > 0) || !(o->w_torque > 0))
+        !(o->w_angle > 0) || !(o->w_velocity > 0) || !(o->w_terminal > 0) || !(o->w_torque > 0) ||
+        !(o->w_torque_rate >= 0))
         return gait_error_set(err, GAIT_EINVAL,
                               "sim setup: options out of range (horizon 1..%d, plant_hz >= control_hz > 0, "
                               "positive weights, duration (0, 600] s)", GAIT_MPC_MAX_N);
@@ -695,9 +710,15 @@ int gait_sim_setup(gait_sim **out, const gait_model *m, const gait_sim_options *
     s->nu = nu;
     s->nx = 2 * nq;
     s->N = o->horizon;
+    int any_rate_limit = 0;
+    for (size_t i = 0; i < nu; i++)
+        any_rate_limit |= o->rate_max[i] > 0;
+    s->rate = o->w_torque_rate > 0 || any_rate_limit;
+    s->na = s->nx + (s->rate ? nu : 0);
+    s->W = o->w_torque_rate > 0 ? o->w_torque_rate * o->control_hz * o->control_hz : 0;
     int rc = gait_model_data_create(m, &s->d, err);
     if (!rc)
-        rc = gait_mpc_setup(&s->mpc, s->nx, nu, s->N, 0, &o->mpc, err);
+        rc = gait_mpc_setup(&s->mpc, s->na, nu, s->N, s->rate ? nu : 0, &o->mpc, err);
     if (rc) {
         gait_sim_cleanup(s);
         return rc;
@@ -903,20 +924,59 @@ int gait_sim_run(gait_sim *s, const gait_sim_reference *r, double duration, cons
     if (!state_ok(nq, z, zd))
         return gait_error_set(err, GAIT_ENONFINITE, "sim run: non-finite initial state");
     gait_mpc_reset_warm_start(s->mpc);
-    double lb[NU], ub[NU], dx0[NX], sum2 = 0;
+    double lb[NU], ub[NU], dx0[NX + NU], sum2 = 0, uprev[NU];
+    /* rate rows: E = I, D = [0 -I] on the augmented state */
+    double Aa[(NX + NU) * (NX + NU)], Ba[(NX + NU) * NU], ca[NX + NU];
+    double Da[NU * (NX + NU)] = { 0 }, Ea[NU * NU] = { 0 };
+    for (size_t i = 0; i < nu && s->rate; i++) {
+        Ea[i * nu + i] = 1.0;
+        Da[i * s->na + nx + i] = -1.0;
+    }
     size_t nerr = 0;
     s->n_samp = 0;
     int mpc_status = 0, mpc_iter = 0;
     signed char act[NU] = { 0 };
+    memset(u, 0, sizeof u);
     for (size_t j = 0; j <= nctrl; j++) {
         const grid_pt *g0 = &s->grid[j < nctrl ? j : nctrl - 1];
         if (j < nctrl) {
             /* MPC in deviation coordinates over the next N grid points */
             for (size_t i = 0; i < nx; i++)
                 dx0[i] = (i < nq ? z[i] : zd[i - nq]) - g0->xr[i];
+            if (s->rate) /* p_0 = u_{-1} - u_ff(t_{j-1}) */
+                for (size_t i = 0; i < nu; i++)
+                    dx0[nx + i] = j ? u[i] - s->grid[j - 1].uff[i] : 0.0;
             for (size_t k = 0; k < N; k++) {
                 const grid_pt *g = &s->grid[j + k];
-                gait_mpc_update_dynamics(s->mpc, k, g->Ad, g->Bd, g->cd);
+                if (s->rate) {
+                    /* [dx; p]+ = [[Ad 0];[0 0]] [dx; p] + [Bd; I] du + [cd; 0] */
+                    size_t na = s->na;
+                    memset(Aa, 0, na * na * sizeof *Aa);
+                    memset(Ba, 0, na * nu * sizeof *Ba);
+                    memset(ca, 0, na * sizeof *ca);
+                    for (size_t i = 0; i < nx; i++) {
+                        memcpy(Aa + i * na, g->Ad + i * nx, nx * sizeof *Aa);
+                        memcpy(Ba + i * nu, g->Bd + i * nu, nu * sizeof *Ba);
+                        ca[i] = g->cd[i];
+                    }
+                    for (size_t i = 0; i < nu; i++)
+                        Ba[(nx + i) * nu + i] = 1.0;
+                    gait_mpc_update_dynamics(s->mpc, k, Aa, Ba, ca);
+                    /* u_k - u_{k-1} = du - p + (u_ff,k - u_ff,k-1) */
+                    double qa[NX + NU] = { 0 }, ra[NU], lg[NU], ug[NU];
+                    for (size_t i = 0; i < nu; i++) {
+                        double dff = j + k ? g->uff[i] - s->grid[j + k - 1].uff[i] : 0.0;
+                        ra[i] = s->W * dff;
+                        qa[nx + i] = -s->W * dff;
+                        double rm = s->o.rate_max[i] / s->o.control_hz;
+                        lg[i] = rm > 0 ? -rm - dff : -INFINITY;
+                        ug[i] = rm > 0 ? rm - dff : INFINITY;
+                    }
+                    gait_mpc_update_linear(s->mpc, k, qa, ra);
+                    gait_mpc_update_general(s->mpc, k, Da, Ea, lg, ug);
+                } else {
+                    gait_mpc_update_dynamics(s->mpc, k, g->Ad, g->Bd, g->cd);
+                }
                 if (s->o.limits) {
                     for (size_t i = 0; i < nu; i++) {
                         lb[i] = -s->o.torque_max[i] - g->uff[i];
@@ -974,6 +1034,12 @@ int gait_sim_run(gait_sim *s, const gait_sim_reference *r, double duration, cons
         model_points(s->m, s->d, z, org, sp->pts);
         int any_act = 0;
         for (size_t i = 0; i < nu; i++) {
+            if (j > 0 && j < nctrl && s->o.rate_max[i] > 0) {
+                double ex = fabs(u[i] - uprev[i]) * s->o.control_hz - s->o.rate_max[i];
+                if (ex > st->max_rate_excess)
+                    st->max_rate_excess = ex;
+            }
+            uprev[i] = u[i];
             if (fabs(u[i]) > st->max_abs_torque[i])
                 st->max_abs_torque[i] = fabs(u[i]);
             double ex = fabs(u[i]) - s->o.torque_max[i];

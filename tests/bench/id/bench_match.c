@@ -2,7 +2,11 @@
  * templates of dimension 64, k = 10, against the machine's streaming read
  * bandwidth (measured here: a vectorised sum over a 256 MiB buffer) and
  * against OpenCV's BFMatcher (NORM_L2, knnMatch) and FlannBasedMatcher
- * (KD-trees; built up to 1e5 rows, its training time is not counted).
+ * (KD-trees; built up to 1e5 rows, its training time is not counted),
+ * BFMatcher both single-threaded (cv::setNumThreads(0), the fair peer of
+ * this single-thread scan) and with OpenCV's default threads. Every rep
+ * times a streaming read of the same rows, ours and the peers back to
+ * back, so that the ratios hold under a shared machine's varying load.
  * One JSON object per line: name, value, unit, peer, peer_value, ratio. */
 #include <math.h>
 #include <stdint.h>
@@ -84,60 +88,76 @@ int main(void)
         q[i] = (float)gait_test_rand(&seed, -1, 1);
     const size_t sizes[] = { 1000, 10000, 100000, 1000000 };
     const char *tags[] = { "1e3", "1e4", "1e5", "1e6" };
+    enum { MAXR = 41 };
     for (size_t si = 0; si < 4; si++) {
         size_t n = sizes[si];
-        int reps = n >= 1000000 ? 9 : n >= 100000 ? 21 : 101;
-        double tm[101];
+        int reps = n >= 1000000 ? 11 : n >= 100000 ? 21 : MAXR;
+        /* peers trained first, so that every rep below times the stream
+         * read, ours and the peers back to back under the same load */
+        gait_cv_matcher *pm[3] = { NULL, NULL, NULL };
+        const char *pname[3] = { "cv_bfmatcher_l2_knn_1thread", "cv_bfmatcher_l2_knn",
+                                 "cv_flann_knn" };
+        const gait_cv_matcher_kind pk[3] = { GAIT_CV_BF_L2, GAIT_CV_BF_L2, GAIT_CV_FLANN };
+        gait_error err;
+        for (int p = 0; p < 3; p++) {
+            if (pk[p] == GAIT_CV_FLANN && n > 100000)
+                continue; /* KD-tree build of 1e6 x 64 takes minutes */
+            if (p == 1 && pm[0]) /* the same BFMatcher, OpenCV's default threads */
+                continue;
+            if (gait_cv_matcher_setup(&pm[p], pk[p], g, n, dim, stride, &err))
+                fprintf(stderr, "%s: %s\n", pname[p], err.msg);
+        }
+        double ts[MAXR], to[MAXR], tp[3][MAXR];
         uint32_t idx[10];
         float d2[10];
+        int ci[10];
+        float cd[10];
+        size_t got;
+        int prev = gait_cv_set_threads(-1);
         for (int r = 0; r < reps; r++) {
             double t0 = now();
+            sink += stream_sum(g, n * stride);
+            double t1 = now();
             gait_match_knn(g, n, stride, q, k, idx, d2);
-            tm[r] = now() - t0;
+            double t2 = now();
+            ts[r] = t1 - t0;
+            to[r] = t2 - t1;
+            for (int p = 0; p < 3; p++) {
+                gait_cv_matcher *m = p == 1 ? pm[0] : pm[p];
+                tp[p][r] = NAN;
+                if (!m)
+                    continue;
+                gait_cv_set_threads(p == 0 ? 0 : prev);
+                double t3 = now();
+                int bad = gait_cv_matcher_knn(m, q, k, ci, cd, &got, &err);
+                tp[p][r] = bad ? NAN : now() - t3;
+                if (bad)
+                    fprintf(stderr, "%s: %s\n", pname[p], err.msg);
+                else if (pk[p] == GAIT_CV_BF_L2 && got && (uint32_t)ci[0] != idx[0])
+                    fprintf(stderr, "warning: BFMatcher nearest %d, ours %u\n", ci[0], idx[0]);
+            }
+            gait_cv_set_threads(prev);
         }
-        qsort(tm, (size_t)reps, sizeof tm[0], cmp_d);
-        double t_ours = tm[reps / 2];
-        double gbs = (double)n * stride * sizeof(float) / t_ours / 1e9;
+        qsort(ts, (size_t)reps, sizeof ts[0], cmp_d);
+        qsort(to, (size_t)reps, sizeof to[0], cmp_d);
+        double bytes = (double)n * stride * sizeof(float);
+        double bw_n = bytes / ts[reps / 2] / 1e9, t_ours = to[reps / 2];
+        double gbs = bytes / t_ours / 1e9;
         char name[96];
         snprintf(name, sizeof name, "match_knn_%s_d64_bandwidth", tags[si]);
+        line(name, gbs, "GB/s", "stream_read_same_buffer", bw_n, gbs / bw_n);
+        snprintf(name, sizeof name, "match_knn_%s_d64_bandwidth_vs_large_stream", tags[si]);
         line(name, gbs, "GB/s", "memory_stream_read_bandwidth", bw, gbs / bw);
-        /* peers */
-        const gait_cv_matcher_kind kinds[2] = { GAIT_CV_BF_L2, GAIT_CV_FLANN };
-        const char *pname[2] = { "cv_bfmatcher_l2_knn", "cv_flann_knn" };
-        for (int kk = 0; kk < 2; kk++) {
-            if (kinds[kk] == GAIT_CV_FLANN && n > 100000)
+        for (int p = 0; p < 3; p++) {
+            if (!pm[p == 1 ? 0 : p])
                 continue;
-            gait_cv_matcher *m = NULL;
-            gait_error err;
-            if (gait_cv_matcher_setup(&m, kinds[kk], g, n, dim, stride, &err)) {
-                fprintf(stderr, "%s\n", err.msg);
-                continue;
-            }
-            int ci[10];
-            float cd[10];
-            size_t got;
-            int preps = reps > 21 ? 21 : reps;
-            double pt[21];
-            int bad = 0;
-            for (int r = 0; r < preps && !bad; r++) {
-                double t0 = now();
-                bad = gait_cv_matcher_knn(m, q, k, ci, cd, &got, &err);
-                pt[r] = now() - t0;
-            }
-            if (bad) {
-                fprintf(stderr, "%s: %s\n", pname[kk], err.msg);
-                gait_cv_matcher_cleanup(m);
-                continue;
-            }
-            qsort(pt, (size_t)preps, sizeof pt[0], cmp_d);
-            double t_peer = pt[preps / 2];
-            /* the exact peer must agree on the nearest template */
-            if (kinds[kk] == GAIT_CV_BF_L2 && got && (uint32_t)ci[0] != idx[0])
-                fprintf(stderr, "warning: BFMatcher nearest %d, ours %u\n", ci[0], idx[0]);
+            qsort(tp[p], (size_t)reps, sizeof tp[p][0], cmp_d);
+            double t_peer = tp[p][reps / 2];
             snprintf(name, sizeof name, "match_knn_%s_d64_time", tags[si]);
-            line(name, t_ours * 1e3, "ms", pname[kk], t_peer * 1e3, t_peer / t_ours);
-            gait_cv_matcher_cleanup(m);
+            line(name, t_ours * 1e3, "ms", pname[p], t_peer * 1e3, t_peer / t_ours);
         }
+        gait_cv_matcher_cleanup(pm[0]);
+        gait_cv_matcher_cleanup(pm[2]);
     }
     gait_match_free(g);
     gait_match_free(q);

@@ -4,7 +4,7 @@
  *   walking (a pelvis path of 1.5 m or more: two strides of a slow walker)
  *   gives strides; per-run counts are printed; the streaming pipeline gives
  *   the same strides as the batch one on every run (same events to the
- *   frame, joint angles within 0.5 deg); the detected heel strikes are
+ *   frame, joint angles within 0.01 deg); the detected heel strikes are
  *   compared with the onsets of the "HS" gait-phase labels of the
  *   SmoothedJointAngles files (printed: those labels come in blocks of 4
  *   frames, see the report);
@@ -25,6 +25,7 @@
 #include "gait/io.h"
 #include "gait/kin.h"
 #include "gait/kinect.h"
+#include "gait/trc.h"
 #include "testutil.h"
 
 static int failures;
@@ -90,7 +91,7 @@ static double stream_vs_batch(const char *name, const gait_kin_joints *j,
                     worst = d;
             }
     }
-    CHECK(worst < 0.5, "%s: stream and batch angles differ by %.3g deg", name, worst);
+    CHECK(worst < 1e-2, "%s: stream and batch angles differ by %.3g deg", name, worst);
     return worst;
 }
 
@@ -477,12 +478,94 @@ static void other_trials(void)
     }
 }
 
+/* OpenSim subject01: knee flexion and ankle dorsiflexion of our sagittal
+ * joint centres (functional knee and ankle, Harrington hip) against
+ * OpenSim's own inverse kinematics of the trial (subject01_walk_IK.mot:
+ * knee_angle_* negative in flexion, ankle_angle_* positive in
+ * dorsiflexion). Knee: RMS difference within 8 deg (measured 3.3 left, 6.1
+ * right; OpenSim's knee is a coupled 1-dof joint fitted to all markers, and
+ * the stand-in knee marker gave 18 and 21); ankle: the model's neutral foot
+ * differs from our heel->toe line, so the mean offset is removed first, RMS
+ * within 6 deg. */
+static double leg_deg(const double *p, const double *q)
+{
+    return atan2(q[0] - p[0], -(q[1] - p[1])) * 180.0 / 3.14159265358979323846;
+}
+
+static void opensim_vs_ik(void)
+{
+    gait_trial *t = read_trial("opensim/subject01_walk.trc");
+    if (!t)
+        return;
+    char path[4096];
+    gait_test_data_path(path, sizeof path, "opensim/subject01_walk_IK.mot");
+    gait_table *ik;
+    gait_error e;
+    int rc = gait_table_read(path, &ik, &e);
+    CHECK(rc == GAIT_OK, "subject01_walk_IK.mot: %s", e.msg);
+    gait_kin_result *r = NULL;
+    if (rc == GAIT_OK)
+        rc = gait_kin_analyse_trial(t, NULL, &r, &e);
+    CHECK(rc == GAIT_OK, "subject01: %s", e.msg);
+    if (rc == GAIT_OK) {
+        size_t n;
+        const double *sag = gait_kin_result_sagittal(r, &n);
+        size_t rows = gait_table_n_rows(ik);
+        for (int s = 0; s < 2; s++) {
+            int kc = gait_table_find(ik, s ? "knee_angle_r" : "knee_angle_l");
+            int ac = gait_table_find(ik, s ? "ankle_angle_r" : "ankle_angle_l");
+            CHECK(kc >= 0 && ac >= 0, "IK: knee/ankle columns");
+            if (kc < 0 || ac < 0)
+                continue;
+            int off = s * GAIT_JOINT_SIDE_OFFSET;
+            double sk = 0, sa = 0, sa2 = 0, ma = 0;
+            size_t m = 0;
+            for (size_t f = 0; f < n && f < rows; f++) {
+                const double *row = sag + f * GAIT_JOINT_COUNT * 2;
+                const double *hip = row + 2 * (GAIT_JOINT_HIP_L + off);
+                const double *kn = row + 2 * (GAIT_JOINT_KNEE_L + off);
+                const double *an = row + 2 * (GAIT_JOINT_ANKLE_L + off);
+                const double *he = row + 2 * (GAIT_JOINT_HEEL_L + off);
+                const double *to = row + 2 * (GAIT_JOINT_TOE_L + off);
+                if (!isfinite(hip[0]) || !isfinite(kn[0]) || !isfinite(an[0]) || !isfinite(he[0]) ||
+                    !isfinite(to[0]))
+                    continue;
+                double shank = leg_deg(kn, an);
+                double knee = leg_deg(hip, kn) - shank;
+                double foot = atan2(to[1] - he[1], to[0] - he[0]) * 180.0 / 3.14159265358979323846;
+                double dorsi = foot - shank;
+                double dk = knee - (-gait_table_value(ik, f, (size_t)kc));
+                double da = dorsi - gait_table_value(ik, f, (size_t)ac);
+                sk += dk * dk;
+                sa += da;
+                sa2 += da * da;
+                m++;
+            }
+            if (!m)
+                continue;
+            ma = sa / (double)m;
+            double rk = sqrt(sk / (double)m), ra = sqrt(sa2 / (double)m - ma * ma);
+            printf("subject01 %s vs OpenSim IK over %zu frames: knee flexion RMS %.1f deg; ankle "
+                   "dorsiflexion offset %.1f deg, RMS about it %.1f deg\n",
+                   s ? "right" : "left", m, rk, ma, ra);
+            CHECK(m > 100, "subject01: %zu frames compared", m);
+            CHECK(rk < 8.0, "subject01 %s knee RMS %.1f deg", s ? "right" : "left", rk);
+            CHECK(ra < 6.0, "subject01 %s ankle RMS %.1f deg", s ? "right" : "left", ra);
+        }
+        gait_kin_result_free(r);
+    }
+    if (ik)
+        gait_table_free(ik);
+    gait_trial_free(t);
+}
+
 int main(void)
 {
     gait_test_require_data();
     kinect_runs();
     c3d_events();
     other_trials();
+    opensim_vs_ik();
     if (failures)
         fprintf(stderr, "%d check(s) failed\n", failures);
     return failures ? 1 : 0;

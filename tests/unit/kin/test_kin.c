@@ -380,6 +380,108 @@ static void test_gaps_split(void **state)
     gait_kin_joints_free(j);
 }
 
+
+static void test_resample_summary(void **state)
+{
+    (void)state;
+    kin_synth p;
+    kin_synth_default(&p);
+    p.n_frames = 800;
+    gait_kin_joints *j = synth_joints(&p);
+    gait_kin_options o;
+    gait_kin_options_default(&o);
+    o.resample_hz = 60.0;
+    gait_kin_result *r;
+    assert_int_equal(gait_kin_analyse_joints(j, &o, &r, NULL), GAIT_OK);
+    assert_true(fabs(gait_kin_result_rate(r) - 60.0) < 1e-12);
+    size_t n = gait_kin_result_n_strides(r);
+    assert_true(n >= 8);
+    gait_stride *all = malloc(n * sizeof *all);
+    for (size_t i = 0; i < n; i++) {
+        all[i] = *gait_kin_result_stride(r, i);
+        assert_true(fabs(all[i].st.stride_time_s - p.stride_s) < 2.5 / 60.0);
+    }
+    /* symmetric gait: symmetry indices near 0, means as built */
+    gait_spatiotemporal_summary S;
+    assert_int_equal(gait_spatiotemporal_summarise(all, n, &S, NULL), GAIT_OK);
+    assert_true(S.n_strides[0] >= 4 && S.n_strides[1] >= 4);
+    assert_true(fabs(S.speed_m_s - p.speed) < 0.05);
+    assert_true(fabs(S.symmetry_stride_time_pct) < 3.0);
+    assert_true(fabs(S.symmetry_stance_pct) < 5.0);
+    assert_true(fabs(S.side[0].stance_pct - 100.0 * p.stance) < 3.0);
+    /* an asymmetric copy: right stance 10 points longer gives the Robinson
+     * index 100 (L - R) / (0.5 (L + R)) */
+    for (size_t i = 0; i < n; i++)
+        if (all[i].side == GAIT_SIDE_RIGHT)
+            all[i].st.stance_pct = S.side[0].stance_pct + 10.0;
+    gait_spatiotemporal_summary S2;
+    assert_int_equal(gait_spatiotemporal_summarise(all, n, &S2, NULL), GAIT_OK);
+    double L = S.side[0].stance_pct, R = L + 10.0;
+    assert_true(fabs(S2.symmetry_stance_pct - 100.0 * (L - R) / (0.5 * (L + R))) < 1e-9);
+    free(all);
+    gait_kin_result_free(r);
+    gait_kin_joints_free(j);
+}
+
+/* A trial with canonical labels and one force plate under one contact of
+ * the left foot: the plate events fall on the strike and toe off of that
+ * contact, assigned to the left foot. */
+static void test_force_events(void **state)
+{
+    (void)state;
+    kin_synth p;
+    kin_synth_default(&p);
+    p.n_frames = 400;
+    gait_kin_joints *j = synth_joints(&p);
+    gait_trial *t;
+    assert_int_equal(gait_trial_create(&t, p.n_frames, GAIT_JOINT_COUNT, p.rate_hz, NULL), GAIT_OK);
+    for (int k = 0; k < GAIT_JOINT_COUNT; k++)
+        gait_trial_set_label(t, (size_t)k, gait_kin_joint_name(k), NULL);
+    memcpy(gait_trial_xyz(t), j->xyz, p.n_frames * GAIT_JOINT_COUNT * 3 * sizeof(double));
+    gait_trial_set_up_axis(t, 1, 1);
+    assert_int_equal(gait_markerset_detect(t), GAIT_MARKERSET_CANONICAL);
+    double hs[8], to[8];
+    size_t nh = kin_synth_events(&p, GAIT_SIDE_LEFT, GAIT_EVENT_HEEL_STRIKE, hs, 8);
+    size_t nt = kin_synth_events(&p, GAIT_SIDE_LEFT, GAIT_EVENT_TOE_OFF, to, 8);
+    assert_true(nh >= 2 && nt >= 2);
+    double t0 = hs[1], t1 = t0 + p.stance * p.stride_s;
+    const double prate = 1000.0;
+    size_t ns = (size_t)(p.n_frames / p.rate_hz * prate);
+    assert_int_equal(gait_trial_set_plates(t, 1, ns, prate, NULL), GAIT_OK);
+    gait_force_sample *fs = gait_trial_plate(t, 0);
+    size_t f0 = (size_t)lround(t0 * p.rate_hz);
+    const double *heel = j->xyz + (f0 * GAIT_JOINT_COUNT + GAIT_JOINT_HEEL_L) * 3;
+    for (size_t k = 0; k < ns; k++) {
+        double tt = (double)k / prate;
+        int on = tt >= t0 && tt < t1;
+        fs[k].force[0] = fs[k].force[2] = 0.0;
+        fs[k].force[1] = on ? 700.0 * sin(M_PI * (tt - t0) / (t1 - t0)) + 30.0 : 0.0;
+        for (int d = 0; d < 3; d++)
+            fs[k].cop[d] = on ? heel[d] + (d == 0 ? 0.1 : 0.0) : NAN;
+        fs[k].free_moment = 0.0;
+    }
+    gait_kin_event ev[8];
+    size_t n;
+    assert_int_equal(gait_kin_force_events(t, j, 20.0, ev, 8, &n, NULL), GAIT_OK);
+    assert_int_equal(n, 2);
+    assert_int_equal(ev[0].kind, GAIT_EVENT_HEEL_STRIKE);
+    assert_int_equal(ev[0].side, GAIT_SIDE_LEFT);
+    assert_int_equal(ev[1].kind, GAIT_EVENT_TOE_OFF);
+    assert_int_equal(ev[1].side, GAIT_SIDE_LEFT);
+    assert_true(fabs(ev[0].time_s - t0) < 2e-3 && fabs(ev[1].time_s - t1) < 2e-3);
+    /* the same through the batch pipeline (AUTO reports plate events) */
+    gait_kin_result *r;
+    assert_int_equal(gait_kin_analyse_trial(t, NULL, &r, NULL), GAIT_OK);
+    size_t nf = 0;
+    for (size_t i = 0; i < gait_kin_result_n_events(r); i++)
+        nf += gait_kin_result_event(r, i)->source == GAIT_EVSRC_FORCE;
+    assert_int_equal(nf, 2);
+    assert_true(gait_kin_result_n_strides(r) >= 4);
+    gait_kin_result_free(r);
+    gait_trial_free(t);
+    gait_kin_joints_free(j);
+}
+
 /* ---- markersets ----------------------------------------------------------------- */
 
 static void test_markerset(void **state)
@@ -482,7 +584,7 @@ static void compare_stream_batch(const kin_synth *p, gait_kin_joints *j, int che
             }
     }
     print_message("stream vs batch: %zu strides, worst joint angle difference %.3g deg\n", nb, worst);
-    assert_true(worst < 0.5);
+    assert_true(worst < 1e-2);
     assert_int_equal(gait_kin_stream_n_strides(s), ng);
     free(out);
     free(got);
@@ -551,6 +653,8 @@ int main(void)
         cmocka_unit_test(test_events_synthetic),
         cmocka_unit_test(test_gaps_split),
         cmocka_unit_test(test_markerset),
+        cmocka_unit_test(test_resample_summary),
+        cmocka_unit_test(test_force_events),
         cmocka_unit_test(test_stream_matches_batch),
         cmocka_unit_test(test_stream_errors),
     };

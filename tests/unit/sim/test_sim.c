@@ -175,6 +175,63 @@ static void test_tracking(void **state)
     }
 }
 
+static double rate_energy(const gait_sim *s, size_t nu)
+{
+    double e = 0;
+    for (size_t k = 1; k + 1 < gait_sim_n_samples(s); k++)
+        for (size_t i = 0; i < nu; i++) {
+            double d = gait_sim_sample_at(s, k)->u[i] - gait_sim_sample_at(s, k - 1)->u[i];
+            e += d * d;
+        }
+    return e;
+}
+
+static void test_torque_rate(void **state)
+{
+    (void)state;
+    gait_model *m = make_model(7);
+    gait_sim_reference *r = NULL;
+    gait_ballistic_status bs;
+    assert_int_equal(gait_sim_reference_ballistic(&r, m, GAIT_SIM_FEET_FOLLOW, Z0_7, ZT_7, T_STEP, &bs, NULL), GAIT_OK);
+    size_t nu = gait_sim_model_nu(m);
+    double e[3], trk[3], maxrate[3] = { 0 };
+    for (int c = 0; c < 3; c++) {
+        gait_sim_options o;
+        gait_sim_options_default(&o, m);
+        if (c == 1)
+            o.w_torque_rate = 1e-7;
+        if (c == 2)
+            for (size_t i = 0; i < nu; i++)
+                o.rate_max[i] = 1500.0; /* N m/s */
+        gait_sim *s = NULL;
+        assert_int_equal(gait_sim_setup(&s, m, &o, NULL), GAIT_OK);
+        gait_sim_stats st;
+        if (c == 2 && alloc_count_available()) {
+            alloc_count_arm();
+            gait_sim_run(s, r, T_STEP, Z0_7, NULL, NULL, &st, NULL);
+            assert_int_equal(alloc_count_disarm(), 0);
+        } else {
+            assert_int_equal(gait_sim_run(s, r, T_STEP, Z0_7, NULL, NULL, &st, NULL), GAIT_OK);
+        }
+        assert_int_equal(st.status, GAIT_SIM_OK);
+        e[c] = rate_energy(s, nu);
+        trk[c] = st.tracking_rms_deg;
+        for (size_t k = 1; k + 1 < gait_sim_n_samples(s); k++)
+            for (size_t i = 0; i < nu; i++)
+                maxrate[c] = fmax(maxrate[c], fabs(gait_sim_sample_at(s, k)->u[i] - gait_sim_sample_at(s, k - 1)->u[i]) * 100);
+        if (c == 2)
+            assert_true(st.max_rate_excess < 1e-3);
+        gait_sim_cleanup(s);
+    }
+    printf("torque rate: sum du^2 %.0f (plain) %.0f (rate cost) %.0f (rate limit 1500 N m/s); max rate %.0f %.0f %.0f N m/s; "
+           "tracking %.3f %.3f %.3f deg\n", e[0], e[1], e[2], maxrate[0], maxrate[1], maxrate[2], trk[0], trk[1], trk[2]);
+    assert_true(e[1] < e[0]);
+    assert_true(maxrate[2] <= 1500.0 * (1 + 1e-6));
+    assert_true(trk[1] < 1.0 && trk[2] < 2.0); /* a binding rate limit costs some tracking */
+    gait_sim_reference_free(r);
+    gait_sim_model_free(m);
+}
+
 static void test_stride_and_alloc(void **state)
 {
     (void)state;
@@ -237,6 +294,7 @@ int main(void)
         cmocka_unit_test(test_reference_boundaries),
         cmocka_unit_test(test_discretise),
         cmocka_unit_test(test_tracking),
+        cmocka_unit_test(test_torque_rate),
         cmocka_unit_test(test_stride_and_alloc),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

@@ -1,0 +1,173 @@
+/* gaitid core: subject-specific 7-link parameters fitted to a stride by
+ * MPC-driven simulation (issue 7, "Fitting").
+ *
+ * Forward model (gait/sim.h, after Ovchinnikov, Minh, Kovalenko): a stride
+ * of side s holds two single-support steps,
+ *   step A: stance s,     from the opposite toe off to the opposite strike,
+ *   step B: stance other, from the toe off of s to the stride's end strike;
+ * each is simulated on its own on the pinned nonlinear 7-link model, the
+ * plant starting from the observed state (angles and rates of the stride at
+ * the step's start), the MPC tracking the closed-form ballistic reference
+ * (feet following the shanks) from the observed start pose to the end pose
+ * z_T + delta over the planned step time T_ref. The double-support phases
+ * are not simulated (the paper's model is single support); the residual
+ * covers the two single-support phases (about 75 % of the stride).
+ *
+ * Parameters theta (all dimensionless):
+ *   theta_0..2  log mass scales of thigh, shank, foot (both sides) against
+ *               the de Leva table for the measured lengths; the trunk (HAT)
+ *               takes the rest, the total mass is options.mass_kg
+ *               (kinematics cannot tell a uniform mass scale)
+ *   theta_3     rho = log10(w_angle / w_torque): how the walker trades
+ *               tracking against effort (gait/sim.h's Q and R)
+ *   theta_4, 5  log(T_ref / T_obs) of steps A and B
+ *   theta_6..15 end-pose offsets delta of the 5 ballistic angles (trunk,
+ *               thighs, shanks) of steps A and B, rad (options.fit_poses)
+ * Segment lengths are measured from the stride (median joint distances)
+ * and held fixed.
+ *
+ * Objective (weighted least squares with Gaussian priors as extra rows):
+ *
+ *   r = [ (z_sim - z_obs) / sigma_angle ;  (p_sim - p_obs) / sigma_pos ;
+ *         (theta - theta_prior) / sigma_prior ],   min 1/2 |r|^2
+ *
+ * z: the 7 segment angles at every control sample of both steps; p: hip,
+ * knees, ankles (and heels, toes when the markers have them), sagittal,
+ * the stance ankle of the simulation aligned to the observed one at the
+ * step's start. Missing observations (NaN, a one-sided marker set) drop
+ * their rows; the contralateral angles of a one-sided stride are the
+ * observed side's shifted by half a cycle (symmetry assumption, flagged).
+ *
+ * Solver: Levenberg-Marquardt (Marquardt diagonal scaling, Nielsen's damping
+ * update) on forward-difference Jacobians, normal equations by LAPACKE
+ * (dposv). A step's columns re-simulate only that step. Uncertainty:
+ * Cov = s^2 (J^T J)^-1 at the solution (J including the prior rows),
+ * s^2 = sum r_data^2 / (m_data - p); sigma_i = sqrt(Cov_ii).
+ *
+ * Lifecycle as OSQP: _setup (workspace) / _update (a stride) / _solve /
+ * _cleanup (accepts NULL). Allocation: gait_sim_run, the simulation loop,
+ * allocates nothing; but a change of the mass scales or of rho needs a new
+ * model and MPC workspace (gait/sim.h binds them at setup) and every
+ * evaluation a new ballistic reference: _solve allocates a bounded number of
+ * blocks per simulated step (independent of its length), documented and
+ * counted by the unit test. The solver's outcome is a status.
+ */
+#ifndef GAIT_FIT_H
+#define GAIT_FIT_H
+
+#include <stddef.h>
+
+#include "gait/error.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+struct gait_stride;
+
+enum {
+    GAIT_FIT_P_THIGH_MASS = 0, /* log scale of the thigh mass */
+    GAIT_FIT_P_SHANK_MASS = 1,
+    GAIT_FIT_P_FOOT_MASS = 2,
+    GAIT_FIT_P_TRACK_EFFORT = 3, /* log10(w_angle / w_torque) */
+    GAIT_FIT_P_STEP_TIME_A = 4,  /* log(T_ref / T_obs), step A (stance = stride side) */
+    GAIT_FIT_P_STEP_TIME_B = 5,
+    GAIT_FIT_P_POSE_A = 6,       /* + 0..4: end-pose offsets (trunk, thigh1, thigh2, shank1, shank2), rad */
+    GAIT_FIT_P_POSE_B = 11,
+    GAIT_FIT_N_PARAMS = 16
+};
+
+typedef enum gait_fit_status {
+    GAIT_FIT_CONVERGED = 0,  /* relative cost decrease or step below tolerance */
+    GAIT_FIT_MAX_ITER = 1,   /* iteration limit: the best iterate is returned */
+    GAIT_FIT_SIM_FAILED = 2, /* the simulation failed at the initial guess (diverged, resonant) */
+    GAIT_FIT_SINGULAR = 3    /* normal equations not positive definite even damped */
+} gait_fit_status;
+
+typedef struct gait_fit_options {
+    double mass_kg;          /* body mass (default 70 kg) */
+    double control_hz;       /* MPC rate for fitting (default 50) */
+    double plant_hz;         /* RK4 plant rate (default 500) */
+    size_t horizon;          /* MPC horizon (default 10) */
+    int limits;              /* torque limits in the fit (default 0: 3x faster) */
+    int fit_poses;           /* fit the end-pose offsets (default 1) */
+    int use_positions;       /* joint path rows (default 1) */
+    double sigma_angle_deg;  /* noise of a segment angle (default 2 deg) */
+    double sigma_pos_cm;     /* noise of a joint position (default 2 cm) */
+    double prior_mass_log;   /* prior sd of the log mass scales (default 0.2) */
+    double prior_rho_mean;   /* prior mean of rho (default 8: gait/sim.h's 1e4 / 1e-4) */
+    double prior_rho_sd;     /* default 1.5 */
+    double prior_time_log;   /* prior sd of log(T_ref / T_obs) (default 0.15) */
+    double prior_pose_deg;   /* prior sd of the pose offsets (default 3 deg) */
+    int max_iter;            /* LM iterations (default 15) */
+    double tol;              /* relative cost decrease that ends the fit (default 1e-4) */
+    double max_step_s;       /* longest single-support phase accepted (default 1.2 s) */
+} gait_fit_options;
+
+void gait_fit_options_default(gait_fit_options *o);
+
+/* Flags of a result. */
+enum {
+    GAIT_FIT_FLAG_SYMMETRY = 1u << 0, /* contralateral angles from a half-cycle shift */
+    GAIT_FIT_FLAG_NO_TRUNK = 1u << 1, /* trunk angle unobserved (held at 0 in poses) */
+    GAIT_FIT_FLAG_NO_FEET = 1u << 2,  /* no heel: foot angles and heel/toe paths not used */
+    GAIT_FIT_FLAG_DEFAULT_EVENTS = 1u << 3 /* opposite events missing: 0.5 / foot_off - 0.5 used */
+};
+
+typedef struct gait_fit_result {
+    gait_fit_status status;
+    unsigned flags;
+    int iterations;
+    size_t n_sims;              /* simulated steps */
+    size_t n_sim_failed;        /* evaluations that diverged / were resonant */
+    size_t n_params, n_rows;    /* free parameters, data rows */
+    double theta[GAIT_FIT_N_PARAMS];
+    double sigma[GAIT_FIT_N_PARAMS]; /* 1-sigma (NaN for parameters not fitted) */
+    int fitted[GAIT_FIT_N_PARAMS];
+    /* physical reading */
+    double seg_mass_kg[4];      /* trunk (HAT), thigh, shank, foot (one side) */
+    double lengths_m[4];        /* trunk (pelvis-neck, NaN unknown), thigh, shank, foot: measured */
+    double step_time_obs_s[2];  /* single-support durations A, B */
+    double step_time_s[2];      /* fitted planned step times T_ref */
+    /* residuals */
+    double rms_angle_deg, rms_pos_cm;           /* at the solution */
+    double rms_angle_deg_init, rms_pos_cm_init; /* at the prior mean */
+    double cost, cost_init;     /* 1/2 |r|^2 */
+    double s2;                  /* residual variance factor of the covariance */
+} gait_fit_result;
+
+typedef struct gait_fit gait_fit;
+
+/* Workspace (o may be NULL: defaults). */
+int gait_fit_setup(gait_fit **out, const gait_fit_options *o, gait_error *err);
+void gait_fit_cleanup(gait_fit *f);
+/* Load a stride (gait/kin.h): checks it (GAIT_ENONFINITE for NaN in the
+ * stride side's thigh or shank curves or times, GAIT_ENODATA for a stride or
+ * a single-support phase too short, GAIT_EINVAL for NULL), measures the
+ * lengths, builds the observations. */
+int gait_fit_update(gait_fit *f, const struct gait_stride *s, gait_error *err);
+/* Fit; the outcome is in res->status. GAIT_ESTATE before an update. */
+int gait_fit_solve(gait_fit *f, gait_fit_result *res, gait_error *err);
+/* Simulate the loaded stride at theta (GAIT_FIT_N_PARAMS) and write the
+ * simulated segment curves (single-support points only) and joint paths
+ * (raw samples inside single support) over a copy of the loaded stride.
+ * For plots and for parameter-recovery tests. */
+int gait_fit_predict(gait_fit *f, const double *theta, struct gait_stride *out, gait_error *err);
+/* The prior mean of theta (the initial guess). */
+void gait_fit_prior(const gait_fit *f, double *theta);
+
+/* Dimensionless features for the signature's model group: writes up to cap
+ * values, returns the count (GAIT_FIT_N_FEATURES) or a negative GAIT_E*. */
+#define GAIT_FIT_N_FEATURES 8
+int gait_fit_features(const gait_fit_result *r, float *out, size_t cap);
+/* "thigh_mass_log", ... (NULL out of range). */
+const char *gait_fit_feature_name(size_t i);
+/* "thigh_mass_log", ... for theta indices. */
+const char *gait_fit_param_name(size_t i);
+const char *gait_fit_status_name(gait_fit_status s);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif

@@ -1,0 +1,225 @@
+/* gaitd engine and pool: template bytes, wire <-> kinematics strides, the
+ * empty gallery, the worker pool's cancel-at-stop and deadline. */
+#include <math.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include <cmocka.h>
+
+#include "engine.h"
+#include "gait/error.h"
+#include "gait_proto.h"
+#include "log.h"
+#include "pool.h"
+#include "validate.h"
+
+static void test_template_bytes(void **state)
+{
+    (void) state;
+    double *raw = malloc(GAIT_SIG_DIM * sizeof *raw), *back = malloc(GAIT_SIG_DIM * sizeof *back);
+    unsigned char *buf = malloc(gd_template_size());
+    assert_non_null(raw);
+    assert_non_null(back);
+    assert_non_null(buf);
+    for (size_t i = 0; i < GAIT_SIG_DIM; i++)
+        raw[i] = i % 7 ? 0.5 * (double) i : NAN;
+    gd_template_encode(raw, buf);
+    assert_int_equal(gd_template_decode(buf, gd_template_size(), back), 0);
+    assert_memory_equal(raw, back, GAIT_SIG_DIM * sizeof *raw);
+    assert_int_equal(gd_template_decode(buf, gd_template_size() - 1, back), GAIT_EFORMAT);
+    buf[0] ^= 0xff; /* another layout */
+    assert_int_equal(gd_template_decode(buf, gd_template_size(), back), GAIT_EFORMAT);
+    free(raw);
+    free(back);
+    free(buf);
+}
+
+static void make_stride(gait_stride *s)
+{
+    memset(s, 0, sizeof *s);
+    s->side = GAIT_SIDE_LEFT;
+    s->start_time_s = 1.0;
+    s->end_time_s = 2.1;
+    s->foot_off = 0.62;
+    s->opp_foot_off = 0.12;
+    s->opp_foot_strike = 0.5;
+    for (int p = 0; p < GAIT_STRIDE_POINTS; p++) {
+        double x = 2 * M_PI * p / 100.0;
+        for (int k = 0; k < GAIT_SEG_COUNT; k++)
+            s->segment_deg[k][p] = 20 * sin(x + k) + (k == GAIT_SEG_FOOT_L || k == GAIT_SEG_FOOT_R ? 80 : 0);
+        s->joint_deg[GAIT_ANGLE_HIP_L][p] = 10 + 25 * cos(x);
+        s->joint_deg[GAIT_ANGLE_KNEE_L][p] = 30 + 30 * sin(x);
+        s->joint_deg[GAIT_ANGLE_ANKLE_L][p] = 5 * sin(2 * x);
+        s->joint_deg[GAIT_ANGLE_HIP_R][p] = 10 + 25 * cos(x + M_PI);
+        s->joint_deg[GAIT_ANGLE_KNEE_R][p] = 30 + 30 * sin(x + M_PI);
+        s->joint_deg[GAIT_ANGLE_ANKLE_R][p] = NAN; /* an unknown curve is not sent */
+    }
+    s->st.stride_time_s = 1.1;
+    s->st.stride_length_m = 1.3;
+    s->st.speed_m_s = 1.2;
+    s->st.cadence_steps_min = 109;
+    s->st.step_length_m = 0.65;
+    s->st.step_time_s = 0.55;
+    s->st.stance_pct = 61;
+    s->st.swing_pct = 39;
+    s->st.double_support_pct = 22;
+    s->quality.filled_fraction = 0.1;
+    s->quality.nan_count = 0;
+}
+
+static void test_stride_wire(void **state)
+{
+    (void) state;
+    gait_stride *s = malloc(sizeof *s), *b = malloc(sizeof *b);
+    assert_non_null(s);
+    assert_non_null(b);
+    make_stride(s);
+    gait_v1_StrideRecord w;
+    gait_v1_AngleCurve curves[gait_v1_CURVES_MAX];
+    gd_stride_to_wire(s, 1000000000LL, &w, curves, gait_v1_CURVES_MAX);
+    assert_int_equal(w.side, gait_v1_SIDE_LEFT);
+    assert_true(w.start_ns == 2000000000LL);
+    assert_true(w.end_ns == 3100000000LL);
+    assert_int_equal(w.curves._length, 12); /* 13 channels less the NaN one */
+    assert_true(fabsf(w.quality - 0.8f) < 1e-6f);
+    assert_true(isnan(w.thigh_m[0])); /* no raw positions: unknown */
+    assert_int_equal(gait_proto_check(&gait_v1_StrideRecord_desc, &w, NULL, 0), 0);
+    char why[256];
+    assert_int_equal(gd_stride_check(&w, 0.5, why, sizeof why), gait_v1_REASON_NONE);
+    gd_stride_from_wire(&w, b);
+    assert_int_equal(b->side, GAIT_SIDE_LEFT);
+    for (int p = 0; p < GAIT_STRIDE_POINTS; p++) {
+        assert_true(fabs(b->joint_deg[GAIT_ANGLE_KNEE_L][p] - s->joint_deg[GAIT_ANGLE_KNEE_L][p]) < 1e-4);
+        assert_true(fabs(b->segment_deg[GAIT_SEG_SHANK_R][p] - s->segment_deg[GAIT_SEG_SHANK_R][p]) < 1e-4);
+        assert_true(isnan(b->joint_deg[GAIT_ANGLE_ANKLE_R][p]));
+    }
+    assert_true(b->st.stride_time_s == 1.1);
+    assert_true(fabs(b->st.swing_pct - 39) < 1e-9);
+    free(s);
+    free(b);
+}
+
+static void test_empty_gallery(void **state)
+{
+    (void) state;
+    gd_engine *e = NULL;
+    char msg[512];
+    gd_engine_config cfg = { 0.01, "", "Free" };
+    assert_int_equal(gd_engine_create(&e, &cfg, msg, sizeof msg), 0);
+    double *raw = calloc(GAIT_SIG_DIM, sizeof *raw);
+    assert_non_null(raw);
+    gd_match m;
+    assert_int_equal(gd_engine_match(e, raw, 5, NULL, &m, msg, sizeof msg), 0);
+    assert_int_equal(m.decision, gait_v1_DECISION_NO_GALLERY);
+    assert_int_equal(m.n, 0);
+    /* no normative reference: no deviation scores */
+    gait_stride *s = malloc(sizeof *s);
+    assert_non_null(s);
+    make_stride(s);
+    gait_v1_Deviation dev[4];
+    size_t n;
+    float gps, gdi;
+    assert_int_equal(gd_engine_deviation(e, s, dev, 4, &n, &gps, &gdi, msg, sizeof msg),
+                     GAIT_EUNSUPPORTED);
+    assert_true(isnan(gps));
+    /* a missing normative file is an error at creation */
+    gd_engine *e2 = NULL;
+    gd_engine_config bad = { 0.01, "/nonexistent/Schwartz2008.json", "Free" };
+    assert_true(gd_engine_create(&e2, &bad, msg, sizeof msg) < 0);
+    assert_null(e2);
+    free(s);
+    free(raw);
+    gd_engine_free(e);
+}
+
+static int ran, cancelled;
+
+static void run_fn(void *arg)
+{
+    usleep((useconds_t) (uintptr_t) arg);
+    __atomic_add_fetch(&ran, 1, __ATOMIC_SEQ_CST);
+}
+
+static void cancel_fn(void *arg)
+{
+    (void) arg;
+    __atomic_add_fetch(&cancelled, 1, __ATOMIC_SEQ_CST);
+}
+
+static void test_pool(void **state)
+{
+    (void) state;
+    gd_pool *p;
+    ran = cancelled = 0;
+    assert_int_equal(gd_pool_create(&p, 2, 8), 0);
+    for (int i = 0; i < 8; i++)
+        assert_int_equal(gd_pool_submit(p, run_fn, cancel_fn, (void *) (uintptr_t) 1000), 0);
+    while (gd_pool_queued(p))
+        usleep(1000);
+    usleep(20000);
+    assert_int_equal(ran, 8);
+    /* a full queue refuses */
+    for (int i = 0; i < 2; i++)
+        gd_pool_submit(p, run_fn, cancel_fn, (void *) (uintptr_t) 200000);
+    usleep(20000); /* both workers busy for 0.2 s */
+    int full = 0, queued = 0;
+    for (int i = 0; i < 20; i++) {
+        int rc = gd_pool_submit(p, run_fn, cancel_fn, (void *) (uintptr_t) 1000);
+        full += rc == GAIT_ERANGE;
+        queued += rc == 0;
+    }
+    assert_int_equal(queued, 8);
+    assert_int_equal(full, 12);
+    /* stop: queued tasks are cancelled, running ones finish */
+    assert_int_equal(gd_pool_stop(p, gd_now_mono_ns() + 2000000000LL), 0);
+    assert_int_equal(cancelled, 8);
+    assert_int_equal(ran, 10);
+    assert_int_equal(gd_pool_submit(p, run_fn, cancel_fn, NULL), GAIT_ESTATE);
+    gd_pool_free(p);
+
+    /* a task longer than the deadline: stop reports it */
+    assert_int_equal(gd_pool_create(&p, 1, 2), 0);
+    gd_pool_submit(p, run_fn, cancel_fn, (void *) (uintptr_t) 500000);
+    usleep(20000);
+    int64_t t0 = gd_now_mono_ns();
+    assert_int_equal(gd_pool_stop(p, t0 + 100000000LL), GAIT_ESTATE);
+    int64_t dt = gd_now_mono_ns() - t0;
+    assert_true(dt >= 90000000LL && dt < 400000000LL);
+    usleep(600000); /* let the detached worker finish; p stays allocated */
+}
+
+static void test_ratelimit(void **state)
+{
+    (void) state;
+    gd_ratelimit rl;
+    gd_ratelimit_init(&rl, 3, 1000);
+    unsigned long long sup = 0;
+    int ok = 0;
+    for (int i = 0; i < 10; i++)
+        ok += gd_ratelimit_allow(&rl, 1000 + i, &sup);
+    assert_int_equal(ok, 3);
+    assert_int_equal(gd_ratelimit_allow(&rl, 1000 + 2000000000LL, &sup), 1);
+    assert_int_equal(sup, 7); /* reported once the window reopens */
+    gd_ratelimit_destroy(&rl);
+    assert_int_equal(gd_log_parse_level("warning"), GD_LOG_WARNING);
+    assert_int_equal(gd_log_parse_level("error"), GD_LOG_ERR);
+    assert_int_equal(gd_log_parse_level("loud"), -1);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_template_bytes),
+        cmocka_unit_test(test_stride_wire),
+        cmocka_unit_test(test_empty_gallery),
+        cmocka_unit_test(test_pool),
+        cmocka_unit_test(test_ratelimit),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
