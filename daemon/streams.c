@@ -425,8 +425,13 @@ static void handle_stride(gd_daemon *d, gd_stream *s, const gait_stride *st, int
     }
     free(raw);
     if (e->collected < e->needed) {
-        publish_enroll_reply(d, e, gait_v1_STATUS_IN_PROGRESS, "collecting strides", 0);
+        /* progress: written without the stream lock (dds_write may block
+         * up to the reliability's max blocking time) */
+        gd_live_enroll progress = *e;
+        progress.raw = NULL;
+        progress.quality = NULL;
         pthread_mutex_unlock(&s->lock);
+        publish_enroll_reply(d, &progress, gait_v1_STATUS_IN_PROGRESS, "collecting strides", 0);
         return;
     }
     gd_live_enroll done = *e; /* take it out: the commit runs without the stream lock */

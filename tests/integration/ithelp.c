@@ -10,6 +10,27 @@
 #include "gait/kinect.h"
 #include "synthwalk.h"
 
+/* Whether anything publishes DaemonStatus on domain d (another run of the
+ * same test from another build folder, a developer's gaitd). */
+static int domain_busy(int d)
+{
+    gc_opts o;
+    gc_opts_default(&o);
+    o.domain = d;
+    o.quiet = 1;
+    gc_ctx c;
+    if (gc_open(&c, &o, "it") != 0)
+        return 1;
+    int busy = 1;
+    dds_entity_t t = gc_topic(&c, &gait_v1_DaemonStatus_desc,
+                              gait_proto_topic_name(GAIT_TOPIC_DAEMON_STATUS));
+    dds_entity_t r = t < 0 ? t : gc_reader(&c, t, GC_QOS_STATUS);
+    if (r > 0)
+        busy = gc_wait_matched(0, r, 1.0) == 0;
+    gc_close(&c);
+    return busy;
+}
+
 void it_env_init(it_env *e, int argc, char **argv, const char *name, unsigned alarm_s)
 {
     it_init(name, alarm_s);
@@ -22,6 +43,15 @@ void it_env_init(it_env *e, int argc, char **argv, const char *name, unsigned al
     if (!uri || !*uri)
         it_fail("CYCLONEDDS_URI is not set: refusing to run DDS without the loopback configuration");
     snprintf(e->uri, sizeof e->uri, "%s", uri);
+    /* the domain id is ours alone only if nobody else runs this test now */
+    int d = e->domain;
+    for (int k = 1; k <= 3 && domain_busy(d); k++) {
+        it_log("domain %d is in use by another gaitd: trying %d", d, e->domain + 20 * k);
+        d = e->domain + 20 * k;
+    }
+    if (d != e->domain && domain_busy(d))
+        it_fail("domains %d..%d are all in use by other gaitd processes", e->domain, d);
+    e->domain = d;
     it_log("gaitd %s, gait %s, domain %d, %s", e->gaitd, e->gait, e->domain, e->uri);
 }
 

@@ -62,6 +62,10 @@ int gait_devmodel_train(const gait_devmodel_config *cfg, const double *curves, s
 int gait_devmodel_from_normative(const gait_devmodel_config *cfg, const gait_normative *ref,
                                  gait_devmodel **out, gait_error *err);
 void gait_devmodel_free(gait_devmodel *m);
+/* Serialise (buf NULL: *len gets the size); versioned, little-endian,
+ * checksummed, like the identification model. */
+int gait_devmodel_save(const gait_devmodel *m, void *buf, size_t cap, size_t *len, gait_error *err);
+int gait_devmodel_load(const void *buf, size_t len, gait_devmodel **out, gait_error *err);
 const gait_normative *gait_devmodel_normative(const gait_devmodel *m);
 unsigned gait_devmodel_joints(const gait_devmodel *m);
 size_t gait_devmodel_n_features(const gait_devmodel *m); /* 0 when no GDI */

@@ -426,9 +426,11 @@ int gait_fit_update(gait_fit *f, const gait_stride *s, gait_error *err)
         double hphi = 0.01;
         for (int q = 0; q < NQ; q++) {
             double a0 = obs_angle(f, s, q, p->stance, p->phi0), a1 = obs_angle(f, s, q, p->stance, p->phi1);
+            /* z'(t0) by the second-order backward difference: it uses the
+             * phase before the step only (the double support) */
             double am = obs_angle(f, s, q, p->stance, p->phi0 - hphi);
-            double ap = obs_angle(f, s, q, p->stance, p->phi0 + hphi);
-            double v = (ap - am) / (2 * hphi * T);
+            double am2 = obs_angle(f, s, q, p->stance, p->phi0 - 2 * hphi);
+            double v = (3 * a0 - 4 * am + am2) / (2 * hphi * T);
             if (q >= 5 && !isfinite(a0)) {
                 /* feet unobserved: square to the shank, moving with it */
                 a0 = p->z0[q - 2];
@@ -580,7 +582,8 @@ static int eval_step(gait_fit *f, int k, const double *theta, double *rows, gait
         for (size_t j = 0; j < GAIT_STRIDE_POINTS; j++) {
             double phi = (double)j / (GAIT_STRIDE_POINTS - 1);
             double t = (phi - p->phi0) * T;
-            if (t < 0 || t > (double)(p->n - 1) * dtc)
+            /* the end point stays observed: it defines the end pose z_T */
+            if (t < 0 || t > (double)(p->n - 1) * dtc || t >= p->D - 1e-9)
                 continue;
             double u = t / dtc;
             size_t i = (size_t)u;
@@ -603,12 +606,17 @@ static int eval_step(gait_fit *f, int k, const double *theta, double *rows, gait
             const gait_sim_sample *a = gait_sim_sample_at(f->sim, i), *b = gait_sim_sample_at(f->sim, i + 1);
             for (int q = 0; q < NPT; q++) {
                 int jt = obs_joint(f, q, p->stance, p->swing);
-                if (q == GAIT_SIM_PT_HIP)
-                    jt = GAIT_JOINT_PELVIS;
                 if (jt < 0)
                     continue;
-                for (int c = 0; c < 2; c++)
-                    pred->raw_xy[j][jt][c] = (1 - w) * a->pts[q][c] + w * b->pts[q][c] + off[c];
+                for (int c = 0; c < 2; c++) {
+                    double v = (1 - w) * a->pts[q][c] + w * b->pts[q][c] + off[c];
+                    pred->raw_xy[j][jt][c] = v;
+                    /* the model has one hip point: both hips and the pelvis */
+                    if (q == GAIT_SIM_PT_HIP) {
+                        pred->raw_xy[j][GAIT_JOINT_HIP_L][c] = v;
+                        pred->raw_xy[j][GAIT_JOINT_HIP_R][c] = v;
+                    }
+                }
             }
         }
     }
@@ -645,7 +653,8 @@ static void rms_of(const gait_fit *f, const double *r, double *ang_deg, double *
     size_t na = 0, np = 0;
     for (int k = 0; k < 2; k++) {
         const fit_step *p = &f->st[k];
-        sa += 0, na += p->n_ang, np += p->n_pos;
+        na += p->n_ang;
+        np += p->n_pos;
         for (size_t i = 0; i < p->n; i++) {
             const double *x = r + p->row0 + i * ROWS_PER_SAMPLE;
             for (int q = 0; q < NQ; q++)

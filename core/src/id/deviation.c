@@ -6,6 +6,7 @@
 #include <string.h>
 
 #include "gait/cvstats.h"
+#include "idutil.h"
 
 #define MAX_FEATURES 64
 #define PER_STRIDE ((size_t)GAIT_DEV_N_JOINTS * GAIT_DEV_POINTS)
@@ -413,5 +414,117 @@ int gait_dev_attribute(const gait_dev_score *s, const int *sides, size_t n,
             }
     }
     *out = a;
+    return GAIT_OK;
+}
+
+/* ---- serialisation ---- */
+static const char dev_magic[8] = { 'G', 'A', 'I', 'T', 'D', 'E', 'V', '1' };
+
+static void dev_write(const gait_devmodel *m, gait_blob *b)
+{
+    gait_blob_put(b, dev_magic, 8);
+    gait_blob_u32(b, m->joints);
+    gait_blob_u32(b, (uint32_t)m->band_only);
+    gait_blob_u32(b, (uint32_t)m->residual);
+    gait_blob_u32(b, (uint32_t)m->whiten);
+    gait_blob_u32(b, m->ref.joints);
+    gait_blob_u64(b, m->ref.n_strides);
+    for (int j = 0; j < GAIT_DEV_N_JOINTS; j++)
+        for (int t = 0; t < GAIT_DEV_POINTS; t++) {
+            gait_blob_f64(b, m->ref.mean[j][t]);
+            gait_blob_f64(b, m->ref.sd[j][t]);
+        }
+    for (int j = 0; j < GAIT_DEV_N_JOINTS; j++) {
+        gait_blob_f64(b, m->gps_mean[j]);
+        gait_blob_f64(b, m->gps_sd[j]);
+    }
+    gait_blob_u32(b, (uint32_t)m->nf);
+    gait_blob_u32(b, (uint32_t)m->dimv);
+    for (size_t i = 0; i < m->nf * m->dimv; i++)
+        gait_blob_f64(b, m->feat[i]);
+    for (size_t f = 0; f < m->nf; f++)
+        gait_blob_f64(b, m->ev[f]);
+    gait_blob_f64(b, m->lnd_mean);
+    gait_blob_f64(b, m->lnd_sd);
+    gait_blob_f64(b, m->res_mean);
+}
+
+int gait_devmodel_save(const gait_devmodel *m, void *buf, size_t cap, size_t *len, gait_error *err)
+{
+    if (!m || !len)
+        return gait_error_set(err, GAIT_EINVAL, "gait_devmodel_save: NULL argument");
+    gait_blob c = { .buf = NULL, .ok = 1 };
+    dev_write(m, &c);
+    size_t need = c.pos + 8;
+    if (!buf) {
+        *len = need;
+        return GAIT_OK;
+    }
+    if (cap < need)
+        return gait_error_set(err, GAIT_ERANGE, "gait_devmodel_save: %zu bytes needed, %zu given",
+                              need, cap);
+    gait_blob b = { .buf = buf, .cap = cap, .ok = 1 };
+    dev_write(m, &b);
+    gait_blob_u64(&b, gait_fnv1a(buf, b.pos));
+    *len = b.pos;
+    return GAIT_OK;
+}
+
+int gait_devmodel_load(const void *buf, size_t len, gait_devmodel **out, gait_error *err)
+{
+    if (!buf || !out)
+        return gait_error_set(err, GAIT_EINVAL, "gait_devmodel_load: NULL argument");
+    if (len < 16 || memcmp(buf, dev_magic, 8))
+        return gait_error_set(err, GAIT_EFORMAT, "deviation model: not a gaitid deviation blob");
+    gait_blob ck = { .rbuf = (const unsigned char *)buf + len - 8, .cap = 8, .ok = 1 };
+    if (gait_blob_get_u64(&ck) != gait_fnv1a(buf, len - 8))
+        return gait_error_set(err, GAIT_EFORMAT, "deviation model: checksum mismatch");
+    gait_blob b = { .rbuf = buf, .cap = len - 8, .ok = 1 };
+    char mg[8];
+    gait_blob_get(&b, mg, 8);
+    gait_devmodel *m = calloc(1, sizeof *m);
+    if (!m)
+        return gait_error_set(err, GAIT_ENOMEM, "deviation model: out of memory");
+    m->joints = gait_blob_get_u32(&b);
+    m->band_only = (int)gait_blob_get_u32(&b);
+    m->residual = (int)gait_blob_get_u32(&b);
+    m->whiten = (int)gait_blob_get_u32(&b);
+    m->ref.joints = gait_blob_get_u32(&b);
+    m->ref.n_strides = gait_blob_get_u64(&b);
+    for (int j = 0; j < GAIT_DEV_N_JOINTS; j++)
+        for (int t = 0; t < GAIT_DEV_POINTS; t++) {
+            m->ref.mean[j][t] = gait_blob_get_f64(&b);
+            m->ref.sd[j][t] = gait_blob_get_f64(&b);
+        }
+    for (int j = 0; j < GAIT_DEV_N_JOINTS; j++) {
+        m->gps_mean[j] = gait_blob_get_f64(&b);
+        m->gps_sd[j] = gait_blob_get_f64(&b);
+    }
+    m->nf = gait_blob_get_u32(&b);
+    m->dimv = gait_blob_get_u32(&b);
+    if (!b.ok || m->nf > MAX_FEATURES || m->dimv > PER_STRIDE ||
+        (m->joints & ~((1u << GAIT_DEV_N_JOINTS) - 1u))) {
+        free(m);
+        return gait_error_set(err, GAIT_EFORMAT, "deviation model: bad header");
+    }
+    if (m->nf) {
+        m->feat = malloc(m->nf * m->dimv * sizeof *m->feat);
+        if (!m->feat) {
+            free(m);
+            return gait_error_set(err, GAIT_ENOMEM, "deviation model: out of memory");
+        }
+        for (size_t i = 0; i < m->nf * m->dimv; i++)
+            m->feat[i] = gait_blob_get_f64(&b);
+    }
+    for (size_t f = 0; f < m->nf; f++)
+        m->ev[f] = gait_blob_get_f64(&b);
+    m->lnd_mean = gait_blob_get_f64(&b);
+    m->lnd_sd = gait_blob_get_f64(&b);
+    m->res_mean = gait_blob_get_f64(&b);
+    if (!b.ok || b.pos != b.cap) {
+        gait_devmodel_free(m);
+        return gait_error_set(err, GAIT_EFORMAT, "deviation model: truncated or trailing bytes");
+    }
+    *out = m;
     return GAIT_OK;
 }

@@ -597,6 +597,7 @@ static int read_plates(const gait_c3d *c, gait_trial *t, double pt_scale, gait_e
     int pcor = gait_c3d_find(c, "FORCE_PLATFORM", "CORNERS");
     int pori = gait_c3d_find(c, "FORCE_PLATFORM", "ORIGIN");
     int pcal = gait_c3d_find(c, "FORCE_PLATFORM", "CAL_MATRIX");
+    int pzero = gait_c3d_find(c, "FORCE_PLATFORM", "ZERO");
     size_t cal_step = 0;
     if (pcal >= 0 && c->params[pcal].n_dims >= 2)
         cal_step = (size_t)c->params[pcal].dims[0] * (size_t)c->params[pcal].dims[1];
@@ -705,11 +706,32 @@ static int read_plates(const gait_c3d *c, gait_trial *t, double pt_scale, gait_e
                 for (size_t j = 0; j < 6; j++) /* column */
                     cal[6 * i + j] = gait_c3d_number(c, pcal, cal_step * p + i + rows * j);
         }
+        /* FORCE_PLATFORM:ZERO = [first, last] point frames (1-based) of an
+         * unloaded baseline: its mean is subtracted from each plate channel.
+         * A first frame of 0 means the data are already zeroed (Vicon writes
+         * [0, 10] after zeroing, [1, 10] when it has not), as BTK reads it. */
+        double base[8] = { 0, 0, 0, 0, 0, 0, 0, 0 };
+        if (pzero >= 0 && c->params[pzero].n_elems >= 2) {
+            double z0 = gait_c3d_number(c, pzero, 0), z1 = gait_c3d_number(c, pzero, 1);
+            if (z0 >= 1 && z1 >= z0 && z1 <= (double)nf) {
+                size_t a0 = ((size_t)z0 - 1) * spf, a1 = (size_t)z1 * spf;
+                for (int q = 0; q < nch; q++) {
+                    double sum = 0.0;
+                    size_t cnt = 0;
+                    for (size_t k = a0; k < a1; k++)
+                        if (isfinite(an[k * nch_an + ch[q]])) {
+                            sum += an[k * nch_an + ch[q]];
+                            cnt++;
+                        }
+                    base[q] = cnt ? sum / (double)cnt : 0.0;
+                }
+            }
+        }
         gait_force_sample *fs = gait_trial_plate(t, p);
         for (size_t k = 0; k < ns; k++) {
             double raw[8];
             for (int q = 0; q < nch; q++)
-                raw[q] = an[k * nch_an + ch[q]];
+                raw[q] = an[k * nch_an + ch[q]] - base[q];
             double F[3], M[3], P[2];
             int have_cop = 0;
             if (type == 1) {

@@ -533,12 +533,17 @@ int kin_analyse(kin_ctx *c, const kin_window *w, kin_emit_fn emit, void *user, g
     c->n_filled = c->n_nan = 0;
     /* Joints present in the window (a joint never valid is absent). */
     memset(c->present, 0, sizeof c->present);
-    for (size_t a = first; a < first + n; a++) {
-        const double *row = kin_src_at(w->src, a);
-        for (int j = 0; j < KIN_J; j++)
-            if (!c->present[j] && isfinite(row[3 * j]) && isfinite(row[3 * j + 1]) &&
-                isfinite(row[3 * j + 2]))
-                c->present[j] = 1;
+    {
+        int np = 0;
+        for (size_t a = first; a < first + n && np < KIN_J; a++) {
+            const double *row = kin_src_at(w->src, a);
+            for (int j = 0; j < KIN_J; j++)
+                if (!c->present[j] && isfinite(row[3 * j]) && isfinite(row[3 * j + 1]) &&
+                    isfinite(row[3 * j + 2])) {
+                    c->present[j] = 1;
+                    np++;
+                }
+        }
     }
     if (w->frame) {
         c->frame = *w->frame;
@@ -564,10 +569,13 @@ int kin_analyse(kin_ctx *c, const kin_window *w, kin_emit_fn emit, void *user, g
             double *p = o + 3 * j;
             /* x - x is 0 for a finite x and NaN for NaN or infinity */
             int ok = (p[0] - p[0]) + (p[1] - p[1]) + (p[2] - p[2]) == 0.0;
-            if (!ok)
-                p[0] = p[1] = p[2] = NAN;
             fl[j] = (unsigned char)!ok;
         }
+        /* a joint with one coordinate invalid is invalid (rare: sources
+         * write NaN to all three) */
+        for (int j = 0; j < KIN_J; j++)
+            if (fl[j])
+                o[3 * j] = o[3 * j + 1] = o[3 * j + 2] = NAN;
     }
     /* Tracker jumps: a pelvis displacement beyond the plausible splits the
      * window (brk[i] = 1: frame i starts a new run). */
@@ -731,21 +739,24 @@ int kin_analyse(kin_ctx *c, const kin_window *w, kin_emit_fn emit, void *user, g
     /* Filled flags, counts, essential validity per frame, floor. */
     double fl_min = INFINITY;
     size_t nfill = 0, nnan = 0;
+    unsigned consider = 0; /* present and used joints */
+    for (int j = 0; j < KIN_J; j++)
+        if (c->present[j] && kin_joint_used(j))
+            consider |= 1u << j;
     for (size_t i = 0; i < n; i++) {
         double *o = c->sag + i * KIN_J * 2;
         unsigned char *fl = c->filled + i * KIN_J;
         int ok = 1;
         for (int j = 0; j < KIN_J; j++) {
-            int fin = isfinite(o[2 * j]) && isfinite(o[2 * j + 1]);
-            if (fl[j] && !fin)
-                fl[j] = 0; /* still missing, not filled */
-            if (!c->present[j] || !kin_joint_used(j))
+            /* x - x + y - y is 0 for finite x, y, NaN otherwise */
+            int fin = (o[2 * j] - o[2 * j]) + (o[2 * j + 1] - o[2 * j + 1]) == 0.0;
+            fl[j] = (unsigned char)(fl[j] & fin); /* still missing: not filled */
+            if (!((consider >> j) & 1u))
                 continue;
             nfill += fl[j];
             nnan += !fin;
-            if (!fin && j != GAIT_JOINT_NECK)
-                ok = 0;
-            if (fin && kin_is_foot(j) && o[2 * j + 1] < fl_min)
+            ok &= fin | (j == GAIT_JOINT_NECK);
+            if (fin && ((KIN_FOOT_MASK >> j) & 1u) && o[2 * j + 1] < fl_min)
                 fl_min = o[2 * j + 1];
         }
         /* a jump ends the segment before it: frame i is not usable as the

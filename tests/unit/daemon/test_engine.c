@@ -191,7 +191,8 @@ static void test_pool(void **state)
     assert_int_equal(gd_pool_stop(p, t0 + 100000000LL), GAIT_ESTATE);
     int64_t dt = gd_now_mono_ns() - t0;
     assert_true(dt >= 90000000LL && dt < 400000000LL);
-    usleep(600000); /* let the detached worker finish; p stays allocated */
+    usleep(600000); /* the detached worker has finished by now */
+    gd_pool_free(p);
 }
 
 static void test_ratelimit(void **state)

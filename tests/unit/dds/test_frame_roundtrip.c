@@ -10,6 +10,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include <cmocka.h>
 
@@ -17,12 +18,18 @@
 
 #define DOMAIN_ID 41u
 
+/* The same test may run at once from another build folder on the same
+ * host and domain: samples carry ids with our pid, others are ignored. */
+static char my_stream[64], my_late[64];
+
 typedef struct fixture {
     dds_entity_t pp, topic, reader, writer, ws, rc;
 } fixture;
 
 static int setup(void **state)
 {
+    snprintf(my_stream, sizeof my_stream, "lab1/vicon:walkway-%ld", (long) getpid());
+    snprintf(my_late, sizeof my_late, "late-%ld", (long) getpid());
     fixture *f = calloc(1, sizeof *f);
     if (!f)
         return -1;
@@ -63,7 +70,7 @@ static int teardown(void **state)
 static void fill_frame(gait_v1_Frame *fr, gait_v1_JointPosition *joints, gait_v1_FootForce *forces)
 {
     memset(fr, 0, sizeof *fr);
-    assert_int_equal(gait_proto_set_string(fr->stream_id, sizeof fr->stream_id, "lab1/vicon:walkway-2"), 0);
+    assert_int_equal(gait_proto_set_string(fr->stream_id, sizeof fr->stream_id, my_stream), 0);
     fr->seq = UINT64_C(0xfedcba9876543210);
     fr->capture_time_ns = INT64_C(1765640000123456789);
     for (unsigned j = 0; j < gait_v1_JOINT_COUNT; j++) {
@@ -103,6 +110,9 @@ static int take_one(fixture *f, gait_v1_Frame *out, gait_v1_JointPosition *joint
         assert_true(n >= 0);
         if (n == 1) {
             int valid = si.valid_data;
+            if (valid && strncmp(((const gait_v1_Frame *) buf[0])->stream_id, my_stream,
+                                 strlen(my_stream) - 6))
+                valid = 0; /* another process's sample */
             if (valid) {
                 const gait_v1_Frame *s = buf[0];
                 *out = *s;
@@ -325,7 +335,7 @@ static void test_streaminfo_late_joiner(void **state)
     assert_true(w > 0);
     gait_v1_StreamInfo si;
     memset(&si, 0, sizeof si);
-    gait_proto_set_string(si.stream_id, sizeof si.stream_id, "late");
+    gait_proto_set_string(si.stream_id, sizeof si.stream_id, my_late);
     gait_proto_set_string(si.source_system, sizeof si.source_system, "vicon");
     si.frame_rate_hz = 100.0;
     si.up_axis = gait_v1_AXIS_Z_POS;
@@ -349,9 +359,9 @@ static void test_streaminfo_late_joiner(void **state)
         void *buf[1] = { NULL };
         dds_sample_info_t info;
         int n = dds_take(r, buf, &info, 1, 1);
-        if (n == 1 && info.valid_data) {
+        if (n == 1 && info.valid_data && !strcmp(((const gait_v1_StreamInfo *) buf[0])->stream_id, my_late)) {
             const gait_v1_StreamInfo *s = buf[0];
-            assert_string_equal(s->stream_id, "late");
+            assert_string_equal(s->stream_id, my_late);
             assert_string_equal(s->source_system, "vicon");
             assert_true(s->frame_rate_hz == 100.0);
             assert_int_equal(s->up_axis, gait_v1_AXIS_Z_POS);

@@ -2,6 +2,7 @@
 # gallery and fusion, deviation scores.
 id_unit_tests = {
   'id_match' : 'test_match.c',
+  'id_signature' : 'test_signature.c',
   'id_cvstats' : 'test_cvstats.c',
   'id_metrics' : 'test_metrics.c',
   'id_ident' : 'test_ident.c',

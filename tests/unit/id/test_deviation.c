@@ -105,6 +105,22 @@ static void test_gps_and_gdi(void **state)
     for (int t = 0; t < GAIT_DEV_POINTS; t++)
         x[GAIT_DEV_POINTS + t] = NAN;
     assert_int_equal(gait_dev_score_stride(m, x, &sc, &err), GAIT_ENODATA);
+    /* serialisation: the loaded model scores identically */
+    size_t len = 0;
+    assert_int_equal(gait_devmodel_save(m, NULL, 0, &len, &err), 0);
+    unsigned char *blob = malloc(len);
+    assert_int_equal(gait_devmodel_save(m, blob, len, &len, &err), 0);
+    gait_devmodel *m2 = NULL;
+    assert_int_equal(gait_devmodel_load(blob, len, &m2, &err), 0);
+    gait_dev_score r1, r2;
+    assert_int_equal(gait_dev_score_stride(m, stiff, &r1, &err), 0);
+    assert_int_equal(gait_dev_score_stride(m2, stiff, &r2, &err), 0);
+    assert_true(r1.gdi == r2.gdi && r1.gps_overall == r2.gps_overall && r1.z[2] == r2.z[2]);
+    blob[len - 9] ^= 4;
+    gait_devmodel *m3 = NULL;
+    assert_int_equal(gait_devmodel_load(blob, len, &m3, &err), GAIT_EFORMAT);
+    free(blob);
+    gait_devmodel_free(m2);
     gait_devmodel_free(m);
     free(cv);
 }

@@ -1,0 +1,163 @@
+/* Data tests of gait/fit.h on real strides (GAIT_DATA; exit 77 without):
+ * Winter's Table A.1 (one right stride, one-sided marker set: the left leg
+ * by the half-cycle symmetry) and the first strides of a few Kinect v2
+ * runs of kinect-ucalgary (no heel: feet unobserved). Each fit must end
+ * with a status of converged or iteration limit and an RMS residual on the
+ * segment angles below 5 degrees. Residuals, parameters and times are
+ * printed. */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "gait/fit.h"
+#include "gait/kin.h"
+#include "gait/kinect.h"
+#include "gait/winter.h"
+#include "testutil.h"
+
+static int failures = 0;
+
+#define CHECK(c, ...)                                                                              \
+    do {                                                                                           \
+        if (!(c)) {                                                                                \
+            printf("FAIL: " __VA_ARGS__);                                                          \
+            printf("\n");                                                                          \
+            failures++;                                                                            \
+        }                                                                                          \
+    } while (0)
+
+static double now_ms(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+    return (double)ts.tv_sec * 1e3 + (double)ts.tv_nsec * 1e-6;
+}
+
+static size_t n_fits = 0;
+static double sum_ms = 0, worst_rms = 0;
+
+static void fit_stride(const char *name, const gait_stride *s, double mass_kg)
+{
+    gait_fit_options o;
+    gait_fit_options_default(&o);
+    o.mass_kg = mass_kg;
+    gait_fit *f = NULL;
+    gait_error e;
+    int rc = gait_fit_setup(&f, &o, &e);
+    CHECK(rc == GAIT_OK, "%s: setup: %s", name, e.msg);
+    if (rc)
+        return;
+    rc = gait_fit_update(f, s, &e);
+    if (rc) {
+        /* a stride the fit cannot use is reported, not fitted */
+        printf("%s: stride not usable: %s\n", name, e.msg);
+        CHECK(rc == GAIT_ENODATA || rc == GAIT_ERANGE || rc == GAIT_ENONFINITE || rc == GAIT_EINVAL,
+              "%s: update: %s", name, e.msg);
+        gait_fit_cleanup(f);
+        return;
+    }
+    gait_fit_result r;
+    double t0 = now_ms();
+    rc = gait_fit_solve(f, &r, &e);
+    double ms = now_ms() - t0;
+    CHECK(rc == GAIT_OK, "%s: solve: %s", name, e.msg);
+    if (!rc) {
+        printf("%s: %s, flags 0x%x, %d it, %zu sims (%zu failed), %.0f ms; angles %.2f deg (prior %.2f), "
+               "paths %.2f cm (prior %.2f); lengths thigh %.3f shank %.3f foot %.3f m\n",
+               name, gait_fit_status_name(r.status), r.flags, r.iterations, r.n_sims, r.n_sim_failed, ms,
+               r.rms_angle_deg, r.rms_angle_deg_init, r.rms_pos_cm, r.rms_pos_cm_init, r.lengths_m[1],
+               r.lengths_m[2], r.lengths_m[3]);
+        printf("   ");
+        for (size_t i = 0; i < 6; i++)
+            printf(" %s %.3f+-%.3f", gait_fit_param_name(i), r.theta[i], r.sigma[i]);
+        printf("\n    masses trunk %.1f thigh %.2f shank %.2f foot %.2f kg; step times %.3f/%.3f s (observed %.3f/%.3f)\n",
+               r.seg_mass_kg[0], r.seg_mass_kg[1], r.seg_mass_kg[2], r.seg_mass_kg[3], r.step_time_s[0],
+               r.step_time_s[1], r.step_time_obs_s[0], r.step_time_obs_s[1]);
+        CHECK(r.status == GAIT_FIT_CONVERGED || r.status == GAIT_FIT_MAX_ITER, "%s: status %s", name,
+              gait_fit_status_name(r.status));
+        CHECK(r.rms_angle_deg < 5.0, "%s: RMS angle residual %.2f deg", name, r.rms_angle_deg);
+        CHECK(r.cost <= r.cost_init, "%s: cost rose", name);
+        n_fits++;
+        sum_ms += ms;
+        if (r.rms_angle_deg > worst_rms)
+            worst_rms = r.rms_angle_deg;
+    }
+    gait_fit_cleanup(f);
+}
+
+static void winter(void)
+{
+    char path[4096];
+    gait_test_data_path(path, sizeof path, "bmc/WinterTableA1.txt");
+    gait_trial *t = NULL;
+    gait_error e;
+    int rc = gait_winter_read(path, &t, &e);
+    CHECK(rc == GAIT_OK, "Winter: %s", e.msg);
+    if (rc)
+        return;
+    gait_kin_result *kr = NULL;
+    rc = gait_kin_analyse_trial(t, NULL, &kr, &e);
+    CHECK(rc == GAIT_OK, "Winter kin: %s", e.msg);
+    size_t ns = rc ? 0 : gait_kin_result_n_strides(kr);
+    CHECK(ns >= 1, "Winter: no stride");
+    for (size_t i = 0; i < ns; i++) {
+        char name[64];
+        snprintf(name, sizeof name, "winter stride %zu", i);
+        fit_stride(name, gait_kin_result_stride(kr, i), 56.7); /* Winter's subject: 56.7 kg */
+    }
+    gait_kin_result_free(kr);
+    gait_trial_free(t);
+}
+
+static void kinect(void)
+{
+    char dir[4096];
+    gait_test_data_path(dir, sizeof dir, "kinect-ucalgary");
+    gait_kinect_entry *en = NULL;
+    size_t n = 0;
+    gait_error e;
+    int rc = gait_kinect_dataset_scan(dir, &en, &n, &e);
+    CHECK(rc == GAIT_OK, "kinect scan: %s", e.msg);
+    if (rc)
+        return;
+    /* the first normal run of the first few subjects, up to 2 strides each */
+    int done = 0, last_subject = -1;
+    for (size_t i = 0; i < n && done < 5; i++) {
+        if (en[i].condition != GAIT_KINECT_NORMAL || en[i].bytes == 0 || en[i].subject == last_subject)
+            continue;
+        gait_trial *t = NULL;
+        if (gait_kinect_read(en[i].path, &t, &e))
+            continue;
+        gait_kin_result *kr = NULL;
+        if (gait_kin_analyse_trial(t, NULL, &kr, &e) == GAIT_OK) {
+            size_t ns = gait_kin_result_n_strides(kr);
+            for (size_t k = 0; k < ns && k < 2; k++) {
+                char name[64];
+                snprintf(name, sizeof name, "kinect sub%d run%d stride %zu", en[i].subject, en[i].run, k);
+                fit_stride(name, gait_kin_result_stride(kr, k), 70.0);
+            }
+            if (ns > 0) {
+                done++;
+                last_subject = en[i].subject;
+            }
+            gait_kin_result_free(kr);
+        }
+        gait_trial_free(t);
+    }
+    CHECK(done >= 3, "kinect: only %d runs with strides", done);
+    gait_kinect_entries_free(en);
+}
+
+int main(void)
+{
+    gait_test_require_data();
+    winter();
+    kinect();
+    printf("fit data: %zu strides fitted, %.0f ms CPU per stride on average, worst angle RMS %.2f deg\n", n_fits,
+           n_fits ? sum_ms / (double)n_fits : 0.0, worst_rms);
+    if (failures)
+        printf("%d failure(s)\n", failures);
+    return failures ? 1 : 0;
+}
