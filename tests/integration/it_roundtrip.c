@@ -138,12 +138,14 @@ int main(int argc, char **argv)
         const char *wv[] = { e.gait, "watch", "--domain", dom, "--count", "3", "--json",
                              "--stream", "live-0", "--timeout", "20", NULL };
         pid_t wp = it_spawn(wv, wlog);
+        /* a Kinect walk holds 2-3 strides: loop it */
         const char *rv[] = { e.gait, "replay", "--domain", dom, "--stream-id", "live-0",
-                             "--rate", "2", "--timeout", "20", paths[1][0], NULL };
+                             "--rate", "2", "--loop", real ? "4" : "1", "--timeout", "20",
+                             paths[1][0], NULL };
         pid_t rp = it_spawn(rv, logp);
         it_sleep(1.0);
         rc = it_gait(&e, 60, out, sizeof out, "enroll", "--subject", "live01", "--stream", "live-0",
-                     "--strides", "4", "--enroll-timeout", "30", "--json", NULL);
+                     "--strides", "3", "--enroll-timeout", "30", "--json", NULL);
         int rrc = it_wait(rp, 60);
         int wrc = it_wait(wp, 30);
         it_log("live enrollment: exit %d (%s), replay exit %d, watch exit %d", rc, out, rrc, wrc);

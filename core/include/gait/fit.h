@@ -39,8 +39,10 @@
  * observed side's shifted by half a cycle (symmetry assumption, flagged).
  *
  * Solver: Levenberg-Marquardt (Marquardt diagonal scaling, Nielsen's damping
- * update) on forward-difference Jacobians, normal equations by LAPACKE
- * (dposv). A step's columns re-simulate only that step. Uncertainty:
+ * update, box bounds by projection) on forward-difference Jacobians,
+ * refreshed every third iteration and Broyden-updated in between; normal
+ * equations by LAPACKE (dposv). A step's columns re-simulate only that
+ * step. Start: the prior mean, the planned step times scanned on a grid. Uncertainty:
  * Cov = s^2 (J^T J)^-1 at the solution (J including the prior rows),
  * s^2 = sum r_data^2 / (m_data - p); sigma_i = sqrt(Cov_ii).
  *
@@ -100,7 +102,7 @@ typedef struct gait_fit_options {
     double prior_time_log;   /* prior sd of log(T_ref / T_obs) (default 0.15) */
     double prior_pose_deg;   /* prior sd of the pose offsets (default 3 deg) */
     int max_iter;            /* LM iterations (default 15) */
-    double tol;              /* relative cost decrease that ends the fit (default 1e-4) */
+    double tol;              /* relative cost decrease that ends the fit (default 1e-3) */
     double max_step_s;       /* longest single-support phase accepted (default 1.2 s) */
 } gait_fit_options;
 
@@ -111,7 +113,9 @@ enum {
     GAIT_FIT_FLAG_SYMMETRY = 1u << 0, /* contralateral angles from a half-cycle shift */
     GAIT_FIT_FLAG_NO_TRUNK = 1u << 1, /* trunk angle unobserved (held at 0 in poses) */
     GAIT_FIT_FLAG_NO_FEET = 1u << 2,  /* no heel: foot angles and heel/toe paths not used */
-    GAIT_FIT_FLAG_DEFAULT_EVENTS = 1u << 3 /* opposite events missing: 0.5 / foot_off - 0.5 used */
+    GAIT_FIT_FLAG_DEFAULT_EVENTS = 1u << 3, /* opposite events missing: 0.5 / foot_off - 0.5 used */
+    GAIT_FIT_FLAG_REF_VELOCITY = 1u << 4    /* a step diverged from the observed rates: it starts
+                                               at the reference's */
 };
 
 typedef struct gait_fit_result {
@@ -131,7 +135,10 @@ typedef struct gait_fit_result {
     double step_time_s[2];      /* fitted planned step times T_ref */
     /* residuals */
     double rms_angle_deg, rms_pos_cm;           /* at the solution */
-    double rms_angle_deg_init, rms_pos_cm_init; /* at the prior mean */
+    double rms_angle_deg_init, rms_pos_cm_init; /* at the start (prior mean, scanned T_ref) */
+    /* per model angle: trunk, thigh1, thigh2, shank1, shank2, foot1, foot2
+     * (1 = stance leg of each step; NaN when unobserved) */
+    double rms_by_angle_deg[7];
     double cost, cost_init;     /* 1/2 |r|^2 */
     double s2;                  /* residual variance factor of the covariance */
 } gait_fit_result;

@@ -155,8 +155,11 @@ void gait_kin_options_default(gait_kin_options *o);
 
 /* Canonical joints of a trial: recognises the marker set (or uses the
  * labels when they are canonical names), computes joint centres (Harrington
- * or Davis hip, knee/ankle offset by half the widths when given), keeps NaN
- * where a marker needed is NaN. GAIT_ENOTFOUND names a missing label. */
+ * or Davis hip, knee/ankle offset by half the widths when given; for the
+ * OpenSim set, which has no knee or ankle markers, the functional SCoRE
+ * centres of the thigh/shank and shank/foot clusters, Ehrig et al. 2006),
+ * keeps NaN where a marker needed is NaN. GAIT_ENOTFOUND names a missing
+ * label. */
 int gait_kin_joints_from_trial(const gait_trial *t, const gait_kin_options *o,
                                gait_kin_joints **out, gait_error *err);
 

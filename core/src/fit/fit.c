@@ -27,6 +27,7 @@ typedef struct fit_step {
     double *pos;           /* n x NPT x 2 observed positions, m (NaN: no row) */
     size_t row0;           /* first row in the residual vector */
     size_t n_ang, n_pos;   /* valid rows */
+    int ref_velocity;      /* 1: start at the reference's rates (observed ones diverged) */
 } fit_step;
 
 struct gait_fit {
@@ -70,7 +71,7 @@ void gait_fit_options_default(gait_fit_options *o)
     o->prior_time_log = 0.15;
     o->prior_pose_deg = 3.0;
     o->max_iter = 15;
-    o->tol = 1e-4;
+    o->tol = 1e-3;
     o->max_step_s = 1.2;
 }
 
@@ -120,6 +121,20 @@ static double prior_sd(const gait_fit *f, size_t i)
     if (i <= GAIT_FIT_P_STEP_TIME_B)
         return f->o.prior_time_log;
     return f->o.prior_pose_deg * DEG;
+}
+
+/* Box bounds (projected LM steps): beyond them the fit would explain model
+ * error by absurd bodies (a foot of 6 kg, a walker that stops tracking). */
+static void bounds(size_t i, double *lo, double *hi)
+{
+    if (i <= GAIT_FIT_P_FOOT_MASS)
+        *lo = -0.7, *hi = 0.7; /* a factor 2 either way */
+    else if (i == GAIT_FIT_P_TRACK_EFFORT)
+        *lo = 3.0, *hi = 13.0;
+    else if (i <= GAIT_FIT_P_STEP_TIME_B)
+        *lo = -0.4, *hi = 0.4;
+    else
+        *lo = -15 * DEG, *hi = 15 * DEG;
 }
 
 static int is_free(const gait_fit *f, size_t i) { return i < GAIT_FIT_P_POSE_A || f->o.fit_poses; }
@@ -431,11 +446,14 @@ int gait_fit_update(gait_fit *f, const gait_stride *s, gait_error *err)
             double am = obs_angle(f, s, q, p->stance, p->phi0 - hphi);
             double am2 = obs_angle(f, s, q, p->stance, p->phi0 - 2 * hphi);
             double v = (3 * a0 - 4 * am + am2) / (2 * hphi * T);
-            if (q >= 5 && !isfinite(a0)) {
-                /* feet unobserved: square to the shank, moving with it */
-                a0 = p->z0[q - 2];
-                a1 = p->zT[q - 2];
-                v = p->zd0[q - 2];
+            if (q == 5 && !isfinite(a0)) {
+                /* feet unobserved: the stance foot flat and still, the swing
+                 * foot square to its shank, moving with it */
+                a0 = a1 = v = 0.0;
+            } else if (q == 6 && !isfinite(a0)) {
+                a0 = p->z0[4];
+                a1 = p->zT[4];
+                v = p->zd0[4];
             } else if (q == 0 && !isfinite(a0)) {
                 a0 = a1 = v = 0.0;
             }
@@ -444,6 +462,7 @@ int gait_fit_update(gait_fit *f, const gait_stride *s, gait_error *err)
             p->zd0[q] = isfinite(v) ? v : 0.0;
         }
         p->n_ang = p->n_pos = 0;
+        p->ref_velocity = 0;
         for (size_t i = 0; i < p->n; i++) {
             double phi = p->phi0 + (double)i * dtc / T;
             for (int q = 0; q < NQ; q++) {
@@ -542,8 +561,8 @@ static int eval_step(gait_fit *f, int k, const double *theta, double *rows, gait
     gait_sim_stats st;
     int rc = gait_sim_reference_ballistic(&ref, f->m, GAIT_SIM_FEET_FOLLOW, p->z0, zT, Tref, &bs, NULL);
     if (!rc && ref)
-        rc = gait_sim_run(f->sim, ref, (double)(p->n - 1) / f->o.control_hz + 1e-9, p->z0, p->zd0, NULL,
-                          &st, NULL);
+        rc = gait_sim_run(f->sim, ref, (double)(p->n - 1) / f->o.control_hz + 1e-9, p->z0,
+                          p->ref_velocity ? NULL : p->zd0, NULL, &st, NULL);
     gait_sim_reference_free(ref);
     if (rc || !ref || st.status == GAIT_SIM_DIVERGED || gait_sim_n_samples(f->sim) < p->n) {
         f->n_failed++;
@@ -644,6 +663,26 @@ static double half_sq(size_t n, const double *r)
     for (size_t i = 0; i < n; i++)
         s += r[i] * r[i];
     return 0.5 * s;
+}
+
+/* RMS per model angle (leg 1 = stance of each step), degrees */
+static void rms_by_angle(const gait_fit *f, const double *r, double *out)
+{
+    for (int q = 0; q < NQ; q++) {
+        double s2 = 0;
+        size_t n = 0;
+        for (int k = 0; k < 2; k++) {
+            const fit_step *p = &f->st[k];
+            for (size_t i = 1; i < p->n; i++) {
+                if (!isfinite(p->ang[i * NQ + (size_t)q]))
+                    continue;
+                double x = r[p->row0 + i * ROWS_PER_SAMPLE + (size_t)q];
+                s2 += x * x;
+                n++;
+            }
+        }
+        out[q] = n ? sqrt(s2 / (double)n) * f->o.sigma_angle_deg : NAN;
+    }
 }
 
 /* RMS of the data rows in degrees and cm */
@@ -778,7 +817,37 @@ int gait_fit_solve(gait_fit *f, gait_fit_result *res, gait_error *err)
     gait_fit_prior(f, theta);
     memset(f->r, 0, f->rows * sizeof *f->r);
     memset(f->rt, 0, f->rows * sizeof *f->rt);
-    if (eval_all(f, theta, f->r)) {
+    /* Start: the prior mean, except the planned step times, scanned per
+     * step over log(T_ref / T_obs) in {0, +-0.1, ..., +-0.4}: the ballistic
+     * path is the most nonlinear in T (near-resonant modes of the swing
+     * leg make long steps diverge), and the scan costs 9 simulations per
+     * step. A step that diverges at every T from the observed rates (noisy
+     * velocities at the events of a marker-less recording) starts from the
+     * reference's rates. */
+    static const double scan[9] = { 0, -0.1, 0.1, -0.2, 0.2, -0.3, 0.3, -0.4, 0.4 };
+    int start_ok = 1;
+    for (int k = 0; k < 2; k++) {
+        size_t ip = GAIT_FIT_P_STEP_TIME_A + (size_t)k;
+        double best = INFINITY, best_v = 0;
+        for (int pass = 0; pass < 2 && !isfinite(best); pass++) {
+            f->st[k].ref_velocity = pass;
+            for (int c = 0; c < 9; c++) {
+                theta[ip] = scan[c];
+                double *rk = f->r + f->st[k].row0;
+                if (eval_step(f, k, theta, rk, NULL))
+                    continue;
+                double pr = scan[c] / prior_sd(f, ip);
+                double ck = half_sq(f->n_max * ROWS_PER_SAMPLE, rk) + 0.5 * pr * pr;
+                if (ck < best)
+                    best = ck, best_v = scan[c];
+            }
+        }
+        if (f->st[k].ref_velocity)
+            out.flags |= GAIT_FIT_FLAG_REF_VELOCITY;
+        theta[ip] = best_v;
+        start_ok &= isfinite(best);
+    }
+    if (!start_ok || eval_all(f, theta, f->r)) {
         out.status = GAIT_FIT_SIM_FAILED;
         fill_physical(f, theta, &out);
         out.rms_angle_deg = out.rms_pos_cm = out.rms_angle_deg_init = out.rms_pos_cm_init = NAN;
@@ -794,12 +863,17 @@ int gait_fit_solve(gait_fit *f, gait_fit_result *res, gait_error *err)
     double A[NP * NP], g[NP], M[NP * NP], d[NP];
     double lambda = 1e-2, nu = 2.0;
     gait_fit_status status = GAIT_FIT_MAX_ITER;
-    int it;
+    /* J by finite differences at the start and every third iteration, by
+     * Broyden's rank-one update J += (dr - J d) d^T / d^T d in between
+     * (Madsen, Nielsen, Tingleff 2004, sec. 3.4): a full J costs about 20
+     * simulated steps, an update nothing. A failed iteration on an updated
+     * J recomputes it before the fit may stop. */
+    jacobian(f, theta, f->r, idx, np);
+    int fresh = 1, since_full = 0, it;
     for (it = 0; it < f->o.max_iter; it++) {
-        jacobian(f, theta, f->r, idx, np);
         normal_eq(f, np, f->r, A, g);
         int accepted = 0, done = 0;
-        for (int tries = 0; tries < 10 && !accepted; tries++) {
+        for (int tries = 0; tries < 8 && !accepted && !done; tries++) {
             /* (J^T J + lambda diag(J^T J)) d = -J^T r */
             memcpy(M, A, np * np * sizeof *M);
             for (size_t a = 0; a < np; a++) {
@@ -811,7 +885,15 @@ int gait_fit_solve(gait_fit *f, gait_fit_result *res, gait_error *err)
                 nu *= 2;
                 continue;
             }
-            /* predicted decrease L(0) - L(d) = -d^T g - 1/2 d^T A d */
+            memcpy(trial, theta, sizeof trial);
+            for (size_t a = 0; a < np; a++) {
+                double lo, hi, v = theta[idx[a]] + d[a];
+                bounds(idx[a], &lo, &hi);
+                trial[idx[a]] = v < lo ? lo : v > hi ? hi : v;
+                d[a] = trial[idx[a]] - theta[idx[a]];
+            }
+            /* predicted decrease of the projected step,
+             * L(0) - L(d) = -d^T g - 1/2 d^T A d */
             double pred = 0, dmax = 0;
             for (size_t a = 0; a < np; a++) {
                 double Ad = 0;
@@ -821,42 +903,72 @@ int gait_fit_solve(gait_fit *f, gait_fit_result *res, gait_error *err)
                 if (fabs(d[a]) > dmax)
                     dmax = fabs(d[a]);
             }
-            memcpy(trial, theta, sizeof trial);
-            for (size_t a = 0; a < np; a++)
-                trial[idx[a]] += d[a];
+            if (dmax < 1e-7) {
+                done = 1;
+                break;
+            }
             double cnew = eval_all(f, trial, f->rt) ? INFINITY : half_sq(f->rows, f->rt);
             if (cnew < cost) {
                 double rho = pred > 0 ? (cost - cnew) / pred : 0.5;
                 double fac = 1 - pow(2 * rho - 1, 3);
                 lambda *= fac > 1.0 / 3 ? fac : 1.0 / 3;
                 nu = 2;
-                double dec = cost - cnew;
+                double dec = cost - cnew, dd = 0;
+                for (size_t a = 0; a < np; a++)
+                    dd += d[a] * d[a];
+                /* Broyden: u = (r_new - r) - J d */
+                for (size_t i = 0; i < f->rows; i++) {
+                    double Jd = 0;
+                    for (size_t a = 0; a < np; a++)
+                        Jd += f->J[a * f->rows + i] * d[a];
+                    f->rp[i] = f->rt[i] - f->r[i] - Jd;
+                }
+                for (size_t a = 0; a < np; a++) {
+                    double w = d[a] / dd;
+                    double *col = f->J + a * f->rows;
+                    for (size_t i = 0; i < f->rows; i++)
+                        col[i] += f->rp[i] * w;
+                }
+                fresh = 0;
                 memcpy(theta, trial, sizeof theta);
                 double *sw = f->r;
                 f->r = f->rt;
                 f->rt = sw;
                 cost = cnew;
                 accepted = 1;
-                if (dec < f->o.tol * cost || dmax < 1e-6)
+                if (dec < f->o.tol * cost)
                     done = 1;
             } else {
                 lambda *= nu;
                 nu *= 2;
-                if (dmax < 1e-7)
-                    done = 1, tries = 10;
             }
         }
-        if (!accepted && !done)
+        if (!accepted && !fresh && !done) {
+            /* the updated J may be poor: a fresh one before giving up */
+            jacobian(f, theta, f->r, idx, np);
+            fresh = 1;
+            since_full = 0;
+            continue;
+        }
+        if (!accepted)
             done = 1; /* no descent at any damping: a (local) minimum */
         if (done) {
             status = GAIT_FIT_CONVERGED;
             it++;
             break;
         }
+        if (++since_full >= 3) {
+            jacobian(f, theta, f->r, idx, np);
+            fresh = 1;
+            since_full = 0;
+        }
     }
+    /* the covariance needs the true J at the solution */
+    if (!fresh)
+        jacobian(f, theta, f->r, idx, np);
+    normal_eq(f, np, f->r, A, g);
     out.iterations = it;
-    /* Cov = s^2 (J^T J)^-1 with the last Jacobian (at the previous iterate,
-     * within tol of the solution), s^2 from the data rows */
+    /* Cov = s^2 (J^T J)^-1 at the solution, s^2 from the data rows */
     double sdata = 2.0 * (cost - half_sq(NP, f->r + f->rows - NP));
     out.s2 = n_data > np ? sdata / (double)(n_data - np) : NAN;
     memcpy(M, A, np * np * sizeof *M);
@@ -871,6 +983,7 @@ int gait_fit_solve(gait_fit *f, gait_fit_result *res, gait_error *err)
     fill_physical(f, theta, &out);
     out.cost = cost;
     rms_of(f, f->r, &out.rms_angle_deg, &out.rms_pos_cm);
+    rms_by_angle(f, f->r, out.rms_by_angle_deg);
     out.n_sims = f->n_sims;
     out.n_sim_failed = f->n_failed;
     *res = out;

@@ -670,17 +670,10 @@ int gait_mpc_solve(gait_mpc *m, const double *x0, gait_mpc_info *info)
             double v = row_value(m, g, i, g->u, g->x);
             g->v[i] = v;
             double span = (isfinite(g->lo[i]) && isfinite(g->hi[i])) ? g->hi[i] - g->lo[i] : 1.0;
-            double kap = 0.05 * span;
+            double kap = 0.2 * span;
             if (kap < 1e-6)
                 kap = 1e-6;
-            double l0 = 1.0;
-            if (i < nu && !src) {
-                double d = 0;
-                for (size_t j = 0; j <= i; j++)
-                    d += g->L[i * m->nz + j] * g->L[i * m->nz + j];
-                l0 = fmax(1.0, sqrt(d * kap));
-            }
-            double wl = src ? fmax(src->ll[i], 1e-2) : l0, wu = src ? fmax(src->lu[i], 1e-2) : l0;
+            double wl = src ? fmax(src->ll[i], 1e-2) : 10.0, wu = src ? fmax(src->lu[i], 1e-2) : 10.0;
             g->sl[i] = isfinite(g->lo[i]) ? fmax(v - g->lo[i], kap) : 0;
             g->su[i] = isfinite(g->hi[i]) ? fmax(g->hi[i] - v, kap) : 0;
             g->ll[i] = isfinite(g->lo[i]) ? wl : 0;

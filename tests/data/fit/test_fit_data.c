@@ -69,7 +69,10 @@ static void fit_stride(const char *name, const gait_stride *s, double mass_kg)
                name, gait_fit_status_name(r.status), r.flags, r.iterations, r.n_sims, r.n_sim_failed, ms,
                r.rms_angle_deg, r.rms_angle_deg_init, r.rms_pos_cm, r.rms_pos_cm_init, r.lengths_m[1],
                r.lengths_m[2], r.lengths_m[3]);
-        printf("   ");
+        printf("    RMS by angle (trunk, thigh st/sw, shank st/sw, foot st/sw):");
+        for (int q = 0; q < 7; q++)
+            printf(" %.2f", r.rms_by_angle_deg[q]);
+        printf(" deg\n   ");
         for (size_t i = 0; i < 6; i++)
             printf(" %s %.3f+-%.3f", gait_fit_param_name(i), r.theta[i], r.sigma[i]);
         printf("\n    masses trunk %.1f thigh %.2f shank %.2f foot %.2f kg; step times %.3f/%.3f s (observed %.3f/%.3f)\n",
@@ -87,6 +90,85 @@ static void fit_stride(const char *name, const gait_stride *s, double mass_kg)
     gait_fit_cleanup(f);
 }
 
+/* Winter's table holds one right stride, but its closing heel strike lies
+ * 0.17 s before the end, inside the event margin of gait/kin.h, which then
+ * finds no stride. The stride is assembled here from the pipeline's own
+ * filtered sagittal joints and events: the closing strike by Zeni's
+ * coordinate rule (maximum of heel - pelvis along the progression) as the
+ * pipeline applies it, the segment angles with the conventions of
+ * gait/kin.h, time-normalised linearly. The left leg stays NaN. */
+static int winter_stride(const gait_kin_result *kr, gait_stride *s)
+{
+    size_t nf = 0;
+    const double *sag = gait_kin_result_sagittal(kr, &nf);
+    double rate = gait_kin_result_rate(kr);
+    size_t hs = (size_t)-1, to = (size_t)-1;
+    for (size_t k = 0; k < gait_kin_result_n_events(kr); k++) {
+        const gait_kin_event *ev = gait_kin_result_event(kr, k);
+        if (ev->side != GAIT_SIDE_RIGHT)
+            continue;
+        if (ev->kind == GAIT_EVENT_HEEL_STRIKE && hs == (size_t)-1)
+            hs = ev->frame;
+        if (ev->kind == GAIT_EVENT_TOE_OFF && hs != (size_t)-1 && ev->frame > hs && to == (size_t)-1)
+            to = ev->frame;
+    }
+    if (!sag || hs == (size_t)-1 || to == (size_t)-1)
+        return -1;
+#define P(f, j, c) sag[((f) * GAIT_JOINT_COUNT + (size_t)(j)) * 2 + (c)]
+    size_t hs2 = (size_t)-1;
+    double best = -INFINITY;
+    for (size_t fr = to + 1; fr < nf; fr++) {
+        double d = P(fr, GAIT_JOINT_HEEL_R, 0) - P(fr, GAIT_JOINT_PELVIS, 0);
+        if (isfinite(d) && d > best)
+            best = d, hs2 = fr;
+    }
+    if (hs2 == (size_t)-1 || hs2 + 2 >= nf || hs2 - hs + 1 > GAIT_STRIDE_MAX_RAW)
+        return -1;
+    memset(s, 0, sizeof *s);
+    size_t n = hs2 - hs + 1;
+    double T = (double)(n - 1) / rate;
+    s->side = GAIT_SIDE_RIGHT;
+    s->start_frame = hs;
+    s->end_frame = hs2;
+    s->foot_off = (double)(to - hs) / (double)(n - 1);
+    s->opp_foot_off = s->opp_foot_strike = NAN;
+    s->n_raw = n;
+    s->raw_dt_s = 1.0 / rate;
+    double lowest = INFINITY;
+    for (size_t i = 0; i < n; i++)
+        for (int j = 0; j < GAIT_JOINT_COUNT; j++) {
+            s->raw_xy[i][j][0] = P(hs + i, j, 0);
+            s->raw_xy[i][j][1] = P(hs + i, j, 1);
+            if ((j == GAIT_JOINT_HEEL_R || j == GAIT_JOINT_TOE_R) && P(hs + i, j, 1) < lowest)
+                lowest = P(hs + i, j, 1);
+        }
+    for (size_t i = 0; i < n; i++)
+        for (int j = 0; j < GAIT_JOINT_COUNT; j++)
+            s->raw_xy[i][j][1] -= lowest;
+    static double seg[GAIT_SEG_COUNT][GAIT_STRIDE_MAX_RAW];
+    for (size_t i = 0; i < n; i++) {
+        double (*x)[2] = s->raw_xy[i];
+        int hip = isfinite(x[GAIT_JOINT_HIP_R][0]) ? GAIT_JOINT_HIP_R : GAIT_JOINT_PELVIS;
+        seg[GAIT_KIN_SEG_TRUNK][i] = atan2(-(x[GAIT_JOINT_NECK][0] - x[GAIT_JOINT_PELVIS][0]),
+                                           x[GAIT_JOINT_NECK][1] - x[GAIT_JOINT_PELVIS][1]) * 180 / M_PI;
+        seg[GAIT_SEG_THIGH_R][i] = atan2(x[GAIT_JOINT_KNEE_R][0] - x[hip][0],
+                                         -(x[GAIT_JOINT_KNEE_R][1] - x[hip][1])) * 180 / M_PI;
+        seg[GAIT_SEG_SHANK_R][i] = atan2(x[GAIT_JOINT_ANKLE_R][0] - x[GAIT_JOINT_KNEE_R][0],
+                                         -(x[GAIT_JOINT_ANKLE_R][1] - x[GAIT_JOINT_KNEE_R][1])) * 180 / M_PI;
+        seg[GAIT_SEG_FOOT_R][i] = atan2(x[GAIT_JOINT_TOE_R][1] - x[GAIT_JOINT_HEEL_R][1],
+                                        x[GAIT_JOINT_TOE_R][0] - x[GAIT_JOINT_HEEL_R][0]) * 180 / M_PI;
+        seg[GAIT_SEG_THIGH_L][i] = seg[GAIT_SEG_SHANK_L][i] = seg[GAIT_SEG_FOOT_L][i] = NAN;
+    }
+    for (int g = 0; g < GAIT_SEG_COUNT; g++)
+        gait_time_normalise(seg[g], n, 1, s->segment_deg[g], GAIT_STRIDE_POINTS);
+    s->st.stride_time_s = T;
+    s->quality.flags = GAIT_STRIDE_ONE_SIDE;
+#undef P
+    printf("Winter stride assembled: frames %zu..%zu (%.3f s), toe off at %.0f %%\n", hs, hs2, T,
+           100 * s->foot_off);
+    return 0;
+}
+
 static void winter(void)
 {
     char path[4096];
@@ -101,11 +183,17 @@ static void winter(void)
     rc = gait_kin_analyse_trial(t, NULL, &kr, &e);
     CHECK(rc == GAIT_OK, "Winter kin: %s", e.msg);
     size_t ns = rc ? 0 : gait_kin_result_n_strides(kr);
-    CHECK(ns >= 1, "Winter: no stride");
     for (size_t i = 0; i < ns; i++) {
         char name[64];
         snprintf(name, sizeof name, "winter stride %zu", i);
         fit_stride(name, gait_kin_result_stride(kr, i), 56.7); /* Winter's subject: 56.7 kg */
+    }
+    static gait_stride ws;
+    if (!rc && ns == 0) {
+        int wr = winter_stride(kr, &ws);
+        CHECK(wr == 0, "Winter: no stride could be assembled");
+        if (!wr)
+            fit_stride("winter stride (assembled)", &ws, 56.7);
     }
     gait_kin_result_free(kr);
     gait_trial_free(t);

@@ -20,7 +20,7 @@
 
 /* The same test may run at once from another build folder on the same
  * host and domain: samples carry ids with our pid, others are ignored. */
-static char my_stream[64], my_late[64];
+static char my_tag[24], my_stream[64], my_late[64];
 
 typedef struct fixture {
     dds_entity_t pp, topic, reader, writer, ws, rc;
@@ -28,8 +28,9 @@ typedef struct fixture {
 
 static int setup(void **state)
 {
-    snprintf(my_stream, sizeof my_stream, "lab1/vicon:walkway-%ld", (long) getpid());
-    snprintf(my_late, sizeof my_late, "late-%ld", (long) getpid());
+    snprintf(my_tag, sizeof my_tag, "p%ld", (long) getpid());
+    snprintf(my_stream, sizeof my_stream, "lab1/vicon:walkway-%s", my_tag);
+    snprintf(my_late, sizeof my_late, "late-%s", my_tag);
     fixture *f = calloc(1, sizeof *f);
     if (!f)
         return -1;
@@ -99,8 +100,9 @@ static void fill_frame(gait_v1_Frame *fr, gait_v1_JointPosition *joints, gait_v1
 }
 
 /* Take one sample within timeout; returns 1 and copies it, 0 on timeout. */
-static int take_one(fixture *f, gait_v1_Frame *out, gait_v1_JointPosition *joints,
-                    gait_v1_FootForce *forces, dds_duration_t timeout)
+static int take_one(fixture *f, gait_v1_Frame *out,
+                    gait_v1_JointPosition *joints, gait_v1_FootForce *forces,
+                    dds_duration_t timeout)
 {
     dds_time_t deadline = dds_time() + timeout;
     for (;;) {
@@ -110,8 +112,8 @@ static int take_one(fixture *f, gait_v1_Frame *out, gait_v1_JointPosition *joint
         assert_true(n >= 0);
         if (n == 1) {
             int valid = si.valid_data;
-            if (valid && strncmp(((const gait_v1_Frame *) buf[0])->stream_id, my_stream,
-                                 strlen(my_stream) - 6))
+            const char *id = ((const gait_v1_Frame *) buf[0])->stream_id;
+            if (valid && !(memchr(id, 0, gait_v1_ID_LEN + 1) && strstr(id, my_tag)))
                 valid = 0; /* another process's sample */
             if (valid) {
                 const gait_v1_Frame *s = buf[0];
@@ -213,6 +215,7 @@ static void test_oversize_refused(void **state)
      * terminator. Plain dds_write would send 63 characters (a truncation);
      * gait_proto_write refuses it. */
     memset(fr.stream_id, 'x', sizeof fr.stream_id);
+    memcpy(fr.stream_id, my_tag, strlen(my_tag)); /* a truncated copy would be ours */
     assert_int_equal(gait_proto_write(f->writer, &gait_v1_Frame_desc, &fr), DDS_RETCODE_BAD_PARAMETER);
     assert_int_equal(gait_proto_check(&gait_v1_Frame_desc, &fr, why, sizeof why), DDS_RETCODE_BAD_PARAMETER);
     assert_non_null(strstr(why, "longer than its bound"));
@@ -221,6 +224,7 @@ static void test_oversize_refused(void **state)
     big[sizeof big - 1] = '\0';
     assert_int_equal(gait_proto_set_string(fr.stream_id, sizeof fr.stream_id, big), DDS_RETCODE_BAD_PARAMETER);
     big[gait_v1_ID_LEN] = '\0'; /* exactly at the bound: accepted */
+    memcpy(big + gait_v1_ID_LEN - strlen(my_tag), my_tag, strlen(my_tag));
     assert_int_equal(gait_proto_set_string(fr.stream_id, sizeof fr.stream_id, big), DDS_RETCODE_OK);
     assert_int_equal(gait_proto_check(&gait_v1_Frame_desc, &fr, NULL, 0), DDS_RETCODE_OK);
 

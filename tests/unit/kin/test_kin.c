@@ -638,6 +638,35 @@ static void test_stream_errors(void **state)
     assert_int_equal(gait_kin_stream_n_frames(s), 1);
     gait_kin_stream_reset(s);
     assert_int_equal(gait_kin_stream_n_frames(s), 0);
+    /* a pause in the timestamps (2 s) restarts the analysis: no stride
+     * spans it, strides come on both sides of it */
+    kin_synth p;
+    kin_synth_default(&p);
+    p.n_frames = 1200;
+    gait_kin_joints *j = synth_joints(&p);
+    gait_stride *out = malloc(4 * sizeof *out);
+    size_t before = 0, after = 0, across = 0;
+    for (size_t i = 0; i < j->n_frames; i++) {
+        gait_kin_joints_frame(j, i, &f);
+        if (i >= 600)
+            f.time_s += 2.0;
+        assert_int_equal(gait_kin_stream_push(s, &f, out, 4, &n, NULL), GAIT_OK);
+        for (size_t k = 0; k < n; k++) {
+            before += out[k].end_frame < 600;
+            after += out[k].start_frame >= 600;
+            across += out[k].start_frame < 600 && out[k].end_frame >= 600;
+        }
+    }
+    assert_int_equal(gait_kin_stream_flush(s, out, 4, &n, NULL), GAIT_OK);
+    for (size_t k = 0; k < n; k++) {
+        before += out[k].end_frame < 600;
+        after += out[k].start_frame >= 600;
+        across += out[k].start_frame < 600 && out[k].end_frame >= 600;
+    }
+    assert_true(before >= 6 && after >= 6);
+    assert_int_equal(across, 0);
+    free(out);
+    gait_kin_joints_free(j);
     gait_kin_stream_free(s);
 }
 
