@@ -14,11 +14,13 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
+#include <time.h>
 
 #include "commands.h"
 #include "gait/deviation.h"
 #include "gait/error.h"
 #include "gait/eval.h"
+#include "gait/fit.h"
 #include "gait/ident.h"
 #include "gait/kin.h"
 #include "gait/kinect.h"
@@ -37,7 +39,7 @@ static void usage(FILE *f)
         "usage: gait eval identify --dataset kinect DIR --gallery-runs LIST --probe-runs LIST\n"
         "                          [--features all|lengths|angles|spatiotemporal|model|energy[,..]]\n"
         "                          [--space lda|wccn|plain] [--reg R] [--angle-pcs K]\n"
-        "                          [--plot-dir DIR] [--keep-duplicates] [--verbose] [--json]\n"
+        "                          [--fit] [--plot-dir DIR] [--keep-duplicates] [--verbose] [--json]\n"
         "       gait eval deviation --dataset kinect DIR --normal-runs LIST --abnormal-runs LIST\n"
         "                          [--baseline population|own] [--joints LIST] [--distance D] [--json]\n"
         "       gait eval deviation --dataset fgdi FILE --reference-ids RANGE --test-ids RANGE\n"
@@ -63,6 +65,8 @@ static void usage(FILE *f)
         "--distance: euclidean (the GDI's, kinect default) or mahalanobis in the features\n"
         "  (each over its normative SD, plus the residual; fgdi default).\n"
         "LIST: runs like 1,2 or 3-6.  RANGE: ids like 1-42 or 1,3,5-9.\n"
+        "--fit fits the 7-link model to every stride by simulation (gait/fit.h) and puts its\n"
+        "  dimensionless parameters in the signature's model group (slow: ~0.1-0.5 s a stride).\n"
         "--plot-dir DIR writes det.png and cmc.png (identify); --verbose prints each probe.\n"
         "A Kinect subject whose files are byte-identical to another subject's (UCalgary\n"
         "sub10 = sub4) is reported and left out unless --keep-duplicates.\n"
@@ -115,7 +119,9 @@ typedef struct ev_set {
     ev_stride *s;
     size_t n, cap;
     size_t files, empty, failed, no_stride, rejected;
-    int keep_duplicates, verbose;
+    int keep_duplicates, verbose, fit;
+    size_t fit_ok, fit_failed;
+    double fit_seconds;
     int dup_of[MAX_ID];     /* subject -> the subject it duplicates (0: none) */
     size_t n_duplicates;
 } ev_set;
@@ -243,6 +249,11 @@ static int load_kinect(const char *dir, const unsigned char *runs, ev_set *set, 
     find_duplicates(e, ne, set);
     gait_kin_options o;
     gait_kin_options_default(&o);
+    gait_fit *fit = NULL;
+    if (set->fit && (rc = gait_fit_setup(&fit, NULL, err))) {
+        gait_kinect_entries_free(e);
+        return rc;
+    }
     for (size_t i = 0; i < ne; i++) {
         if (e[i].run < 0 || e[i].run > MAX_RUN || !runs[e[i].run])
             continue;
@@ -288,6 +299,28 @@ static int load_kinect(const char *dir, const unsigned char *runs, ev_set *set, 
             in.shoulder_width_m = lens.shoulder_width_m;
             if (isfinite(stature))
                 in.stature_m = stature;
+            if (fit) {
+                /* the model group: dimensionless parameters of the 7-link
+                 * model fitted to this stride by simulation (gait/fit.h) */
+                gait_fit_result fr;
+                float fv[GAIT_FIT_N_FEATURES];
+                struct timespec t0, t1;
+                clock_gettime(CLOCK_MONOTONIC, &t0);
+                int frc = gait_fit_update(fit, st, &e2);
+                if (!frc)
+                    frc = gait_fit_solve(fit, &fr, &e2);
+                int nf = frc ? -1 : gait_fit_features(&fr, fv, GAIT_FIT_N_FEATURES);
+                clock_gettime(CLOCK_MONOTONIC, &t1);
+                set->fit_seconds += (double)(t1.tv_sec - t0.tv_sec) + 1e-9 * (double)(t1.tv_nsec - t0.tv_nsec);
+                if (nf > 0) {
+                    in.n_model = (size_t)nf < GAIT_SIG_N_MODEL ? (size_t)nf : GAIT_SIG_N_MODEL;
+                    for (size_t m = 0; m < in.n_model; m++)
+                        in.model[m] = fv[m];
+                    set->fit_ok++;
+                } else {
+                    set->fit_failed++;
+                }
+            }
             if (gait_sig_check(&in, &e2)) {
                 if (set->verbose)
                     fprintf(stderr, "gait eval: %s: %s: rejected\n", e[i].path, e2.msg);
@@ -298,6 +331,7 @@ static int load_kinect(const char *dir, const unsigned char *runs, ev_set *set, 
             if (!r) {
                 gait_kin_result_free(kr);
                 gait_trial_free(t);
+                gait_fit_cleanup(fit);
                 gait_kinect_entries_free(e);
                 return gait_error_set(err, GAIT_ENOMEM, "eval: out of memory");
             }
@@ -311,6 +345,7 @@ static int load_kinect(const char *dir, const unsigned char *runs, ev_set *set, 
         gait_kin_result_free(kr);
         gait_trial_free(t);
     }
+    gait_fit_cleanup(fit);
     gait_kinect_entries_free(e);
     if (set->n == 0)
         return gait_error_set(err, GAIT_ENODATA, "%s: no stride in the selected runs", dir);
@@ -715,6 +750,12 @@ static int eval_identify(const ev_set *set, const unsigned char *gruns, const un
     json_or_text(json, &first, "fpir_at_model_threshold", nun ? (double)un_acc / (double)nun : NAN);
     json_or_text(json, &first, "n_unenrolled_probes", (double)n_unenrolled);
     json_or_text(json, &first, "n_rejected_strides", (double)set->rejected);
+    if (set->fit) {
+        json_or_text(json, &first, "n_strides_fitted", (double)set->fit_ok);
+        json_or_text(json, &first, "n_strides_fit_failed", (double)set->fit_failed);
+        json_or_text(json, &first, "fit_seconds_per_stride",
+                     set->fit_ok + set->fit_failed ? set->fit_seconds / (double)(set->fit_ok + set->fit_failed) : NAN);
+    }
     json_or_text(json, &first, "n_duplicate_subjects_left_out",
                  set->keep_duplicates ? 0.0 : (double)set->n_duplicates);
     if (json) {
@@ -954,7 +995,7 @@ int gait_cmd_eval(int argc, char **argv)
     }
     const char *dataset = NULL, *path = NULL, *plot_dir = NULL;
     const char *gl = NULL, *pl = NULL, *nl = NULL, *al = NULL, *rl = NULL, *tl = NULL;
-    int json = 0, own = 1, keep_dup = 0, whiten = -1, verbose = 0;
+    int json = 0, own = 1, keep_dup = 0, do_fit = 0, whiten = -1, verbose = 0;
     unsigned joints = 0;
     gait_idmodel_config cfg;
     gait_idmodel_config_default(&cfg);
@@ -978,6 +1019,8 @@ int gait_cmd_eval(int argc, char **argv)
             json = 1;
         } else if (!strcmp(a, "--verbose") || !strcmp(a, "-v")) {
             verbose = 1;
+        } else if (!strcmp(a, "--fit")) {
+            do_fit = 1;
         } else if (!strcmp(a, "--keep-duplicates")) {
             keep_dup = 1;
         } else if (!strcmp(a, "--dataset")) {
@@ -1072,6 +1115,7 @@ int gait_cmd_eval(int argc, char **argv)
     memset(&set, 0, sizeof set);
     set.keep_duplicates = keep_dup;
     set.verbose = verbose;
+    set.fit = do_fit;
     int rc;
     if (!strcmp(mode, "identify")) {
         if (strcmp(dataset, "kinect")) {

@@ -9,7 +9,11 @@
  * plant starting from the observed state (angles and rates of the stride at
  * the step's start), the MPC tracking the closed-form ballistic reference
  * (feet following the shanks) from the observed start pose to the end pose
- * z_T + delta over the planned step time T_ref. The double-support phases
+ * z_T + delta over the planned step time T_ref; with options.mid_keyframe
+ * (default) the reference is piecewise ballistic through the observed pose
+ * at mid single support, at T_ref / 2 (gait_sim_reference_keyframes): one
+ * ballistic arc cannot bend the swing knee as a walker does (7-10 deg RMS
+ * on the swing thigh and shank of real strides). The double-support phases
  * are not simulated (the paper's model is single support); the residual
  * covers the two single-support phases (about 75 % of the stride).
  *
@@ -93,6 +97,7 @@ typedef struct gait_fit_options {
     size_t horizon;          /* MPC horizon (default 10) */
     int limits;              /* torque limits in the fit (default 0: 3x faster) */
     int fit_poses;           /* fit the end-pose offsets (default 1) */
+    int mid_keyframe;        /* reference through the observed mid-step pose (default 1) */
     int use_positions;       /* joint path rows (default 1) */
     double sigma_angle_deg;  /* noise of a segment angle (default 2 deg) */
     double sigma_pos_cm;     /* noise of a joint position (default 2 cm) */

@@ -445,9 +445,16 @@ void gait_kin_stream_reset(gait_kin_stream *s);
 int gait_kin_stream_push(gait_kin_stream *s, const gait_kin_frame *f, gait_stride *out,
                          size_t cap, size_t *n_out, gait_error *err);
 /* End of stream: analyse what is buffered and emit the strides not yet
- * emitted (those the margin held back). */
+ * emitted (those the margin held back), at most cap per call: call again
+ * until *n_out is 0. */
 int gait_kin_stream_flush(gait_kin_stream *s, gait_stride *out, size_t cap, size_t *n_out,
                           gait_error *err);
+
+/* Latency against work: with n = 2 an analysis waits for two strides per
+ * side (a stride then comes out up to one stride later, 0.7 to 2.5 s after
+ * its end strike) and the windows overlap less: about 1.4 x the frames per
+ * second of n = 1 (the default). Strides are the same. n is 1 or 2. */
+int gait_kin_stream_set_strides_per_analysis(gait_kin_stream *s, int n, gait_error *err);
 
 size_t gait_kin_stream_n_frames(const gait_kin_stream *s);   /* pushed since create/reset */
 size_t gait_kin_stream_n_invalid(const gait_kin_stream *s);  /* joint samples pushed invalid (NaN or mask) */

@@ -23,6 +23,7 @@ typedef struct fit_step {
     double t0, D;          /* start (s from the stride's start) and duration */
     size_t n;              /* control samples compared: k / control_hz <= D */
     double z0[NQ], zd0[NQ], zT[NQ];
+    double zM[3][NQ];      /* observed poses inside single support (keyframes) */
     double *ang;           /* n x NQ observed angles, rad (NaN: no row) */
     double *pos;           /* n x NPT x 2 observed positions, m (NaN: no row) */
     size_t row0;           /* first row in the residual vector */
@@ -62,6 +63,7 @@ void gait_fit_options_default(gait_fit_options *o)
     o->horizon = 10;
     o->limits = 0;
     o->fit_poses = 1;
+    o->mid_keyframe = 2;
     o->use_positions = 1;
     o->sigma_angle_deg = 2.0;
     o->sigma_pos_cm = 2.0;
@@ -176,10 +178,10 @@ int gait_fit_setup(gait_fit **out, const gait_fit_options *o, gait_error *err)
         !(o->sigma_angle_deg > 0) || !(o->sigma_pos_cm > 0) || !(o->prior_mass_log > 0) ||
         !(o->prior_rho_sd > 0) || !isfinite(o->prior_rho_mean) || !(o->prior_time_log > 0) ||
         !(o->prior_pose_deg > 0) || o->max_iter < 1 || !(o->tol > 0) ||
-        !(o->max_step_s > 0.1 && o->max_step_s <= 3.0))
+        !(o->max_step_s > 0.1 && o->max_step_s <= 3.0) || o->mid_keyframe < 0 || o->mid_keyframe > 3)
         return gait_error_set(err, GAIT_EINVAL,
                               "fit setup: options out of range (mass 10..400 kg, control 10..500 Hz, "
-                              "plant >= control, horizon 2..100, positive sigmas and priors)");
+                              "plant >= control, horizon 2..100, positive sigmas and priors, 0..3 keyframes)");
     gait_fit *f = calloc(1, sizeof *f);
     if (!f)
         return gait_error_set(err, GAIT_ENOMEM, "fit setup: out of memory");
@@ -457,6 +459,18 @@ int gait_fit_update(gait_fit *f, const gait_stride *s, gait_error *err)
             } else if (q == 0 && !isfinite(a0)) {
                 a0 = a1 = v = 0.0;
             }
+            int nk = f->o.mid_keyframe;
+            for (int j = 0; j < nk; j++) {
+                double phk = p->phi0 + (p->phi1 - p->phi0) * (double)(j + 1) / (double)(nk + 1);
+                double amid = obs_angle(f, s, q, p->stance, phk);
+                if (q == 5 && !isfinite(amid))
+                    amid = 0.0;
+                else if (q == 6 && !isfinite(amid))
+                    amid = p->zM[j][4];
+                else if (q == 0 && !isfinite(amid))
+                    amid = 0.0;
+                p->zM[j][q] = amid;
+            }
             p->z0[q] = a0;
             p->zT[q] = a1;
             p->zd0[q] = isfinite(v) ? v : 0.0;
@@ -559,7 +573,24 @@ static int eval_step(gait_fit *f, int k, const double *theta, double *rows, gait
     gait_sim_reference *ref = NULL;
     gait_ballistic_status bs = GAIT_BALLISTIC_UNSOLVED;
     gait_sim_stats st;
-    int rc = gait_sim_reference_ballistic(&ref, f->m, GAIT_SIM_FEET_FOLLOW, p->z0, zT, Tref, &bs, NULL);
+    int rc;
+    if (f->o.mid_keyframe > 0) {
+        /* piecewise ballistic through the observed poses inside the step */
+        int nk = f->o.mid_keyframe;
+        double zk[5 * NQ], tk[5];
+        memcpy(zk, p->z0, sizeof p->z0);
+        tk[0] = 0;
+        for (int j = 0; j < nk; j++) {
+            memcpy(zk + (size_t)(j + 1) * NQ, p->zM[j], sizeof p->zM[j]);
+            tk[j + 1] = Tref * (double)(j + 1) / (double)(nk + 1);
+        }
+        memcpy(zk + (size_t)(nk + 1) * NQ, zT, sizeof zT);
+        tk[nk + 1] = Tref;
+        rc = gait_sim_reference_keyframes(&ref, f->m, GAIT_SIM_FEET_FOLLOW, zk, tk, (size_t)nk + 2, &bs,
+                                          NULL);
+    } else {
+        rc = gait_sim_reference_ballistic(&ref, f->m, GAIT_SIM_FEET_FOLLOW, p->z0, zT, Tref, &bs, NULL);
+    }
     if (!rc && ref)
         rc = gait_sim_run(f->sim, ref, (double)(p->n - 1) / f->o.control_hz + 1e-9, p->z0,
                           p->ref_velocity ? NULL : p->zd0, NULL, &st, NULL);

@@ -25,6 +25,7 @@ struct gait_kin_stream {
     size_t last_start[2]; /* start of the last stride emitted per side */
     size_t need[2];       /* the next stride of a side starts at or after this frame */
     size_t last_dur[2];   /* frames of the last stride emitted per side (0: none) */
+    int per_analysis;     /* strides per side that one analysis waits for (1, 2) */
     double last_t;
     size_t n_invalid, n_strides;
     /* Sums of the sagittal frame over the frames of the current run held in
@@ -91,6 +92,7 @@ int gait_kin_stream_create(gait_kin_stream **out, const gait_kin_options *o, dou
      * 0.2 s + 2 frames by default. Hop: the longest time between analyses. */
     s->margin = s->ctx.heading_h + kin_event_halfwidth(o, rate_hz) + 2;
     s->jump = kin_jump_limit(rate_hz);
+    s->per_analysis = 1;
     s->hop = (size_t)ceil(1.0 * rate_hz);
     gait_kin_stream_reset(s);
     *out = s;
@@ -205,12 +207,16 @@ static void schedule(gait_kin_stream *s)
             }
             prev = e->frame;
         }
+        /* waiting for one more stride of the side: its end a stride later */
+        if (s->per_analysis > 1 && s->last_dur[k])
+            cand += (size_t)(1.05 * (double)s->last_dur[k]);
         /* the later of the two sides: one analysis emits both strides */
         if (cand > next)
             next = cand;
     }
-    if (next > now + s->hop)
-        next = now + s->hop;
+    size_t hop = s->hop * (size_t)s->per_analysis;
+    if (next > now + hop)
+        next = now + hop;
     s->next_analysis = next > now ? next : now + 1;
 }
 
@@ -308,6 +314,14 @@ int gait_kin_stream_flush(gait_kin_stream *s, gait_stride *out, size_t cap, size
     s->flushing = 0;
     *n_out = s->n_out;
     return rc;
+}
+
+int gait_kin_stream_set_strides_per_analysis(gait_kin_stream *s, int n, gait_error *err)
+{
+    if (!s || n < 1 || n > 2)
+        return gait_error_set(err, GAIT_EINVAL, "kin stream: %d strides per analysis (1 or 2)", n);
+    s->per_analysis = n;
+    return GAIT_OK;
 }
 
 size_t gait_kin_stream_n_frames(const gait_kin_stream *s)

@@ -658,8 +658,11 @@ int gait_mpc_solve(gait_mpc *m, const double *x0, gait_mpc_info *info)
     }
 
     /* 2. interior point from the equality solution. Slacks at least kappa
-     * inside; multipliers warm-started (shifted one stage) when the last
-     * solve was constrained, else 1. (An estimate from the curvature of the
+     * inside (kappa = 0.2 of the bound span); multipliers warm-started
+     * (shifted one stage) when the last solve was constrained, else 10.
+     * Both picked on the benchmark problem and the tracking runs (kappa
+     * 0.05 -> 0.2 and lambda 1 -> 10 cut the iterations by a third, random
+     * test problems unchanged). (An estimate from the curvature of the
      * reduced cost, W_uu,ii times the violation, was tried: it overshoots
      * by orders of magnitude because clipping one input re-plans the whole
      * horizon, and doubled the iterations.) */

@@ -19,7 +19,7 @@ static double now_s(void)
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
-static int run(double rate, const char *name, size_t total)
+static int run(double rate, const char *name, size_t total, int per_analysis)
 {
     kin_synth p;
     kin_synth_default(&p);
@@ -47,6 +47,7 @@ static int run(double rate, const char *name, size_t total)
         fprintf(stderr, "%s\n", e.msg);
         return 1;
     }
+    gait_kin_stream_set_strides_per_analysis(s, per_analysis, NULL);
     gait_stride *out = malloc(4 * sizeof *out);
     size_t n, strides = 0;
     double best = 0;
@@ -78,7 +79,9 @@ static int run(double rate, const char *name, size_t total)
 
 int main(void)
 {
-    int rc = run(100.0, "kin_stream_frames_per_s", 1000000);
-    rc |= run(30.0, "kin_stream_frames_per_s_30hz", 500000);
+    /* default latency (one stride per side per analysis), then two */
+    int rc = run(100.0, "kin_stream_frames_per_s", 1000000, 1);
+    rc |= run(30.0, "kin_stream_frames_per_s_30hz", 500000, 1);
+    rc |= run(100.0, "kin_stream_frames_per_s_2strides", 1000000, 2);
     return rc;
 }

@@ -2,7 +2,8 @@
  *
  * - every Kinect run (kinect-ucalgary) that holds at least two strides of
  *   walking (a pelvis path of 1.5 m or more: two strides of a slow walker)
- *   gives strides; per-run counts are printed; the streaming pipeline gives
+ *   gives strides; per-run counts are printed; the streaming pipeline (one
+ *   and two strides per analysis) gives
  *   the same strides as the batch one on every run (same events to the
  *   frame, joint angles within 0.01 deg); the detected heel strikes are
  *   compared with the onsets of the "HS" gait-phase labels of the
@@ -47,7 +48,8 @@ static gait_stride stream_out[64];
 /* Push the joints of a trial frame by frame; compare with the batch
  * strides. Returns the worst joint angle difference (deg). */
 static double stream_vs_batch(const char *name, const gait_kin_joints *j,
-                              const gait_kin_options *o, const gait_kin_result *r)
+                              const gait_kin_options *o, const gait_kin_result *r,
+                              int per_analysis)
 {
     gait_kin_stream *s;
     gait_error e;
@@ -55,6 +57,7 @@ static double stream_vs_batch(const char *name, const gait_kin_joints *j,
     CHECK(rc == GAIT_OK, "%s: stream: %s", name, e.msg);
     if (rc != GAIT_OK)
         return NAN;
+    gait_kin_stream_set_strides_per_analysis(s, per_analysis, NULL);
     size_t ng = 0, n;
     gait_stride out[4];
     gait_kin_frame f;
@@ -65,9 +68,11 @@ static double stream_vs_batch(const char *name, const gait_kin_joints *j,
         for (size_t k = 0; k < n && ng < 64; k++)
             stream_out[ng++] = out[k];
     }
-    gait_kin_stream_flush(s, out, 4, &n, &e);
-    for (size_t k = 0; k < n && ng < 64; k++)
-        stream_out[ng++] = out[k];
+    do {
+        gait_kin_stream_flush(s, out, 4, &n, &e);
+        for (size_t k = 0; k < n && ng < 64; k++)
+            stream_out[ng++] = out[k];
+    } while (n > 0);
     gait_kin_stream_free(s);
     size_t nb = gait_kin_result_n_strides(r);
     CHECK(ng == nb, "%s: stream gave %zu strides, batch %zu", name, ng, nb);
@@ -210,9 +215,11 @@ static void kinect_runs(void)
             gait_kin_options os = o;
             os.up_axis = j->up_axis;
             os.up_sign = j->up_sign;
-            double w = stream_vs_batch(name, j, &os, r);
-            if (w > worst)
-                worst = w;
+            for (int pa = 1; pa <= 2; pa++) {
+                double w = stream_vs_batch(name, j, &os, r, pa);
+                if (w > worst)
+                    worst = w;
+            }
             size_t on[2][64], non[2];
             if (hs_label_onsets(en[i].path, on, non) == 0) {
                 n_lab++;

@@ -535,7 +535,8 @@ static void test_markerset(void **state)
 
 /* ---- streaming ------------------------------------------------------------------- */
 
-static void compare_stream_batch(const kin_synth *p, gait_kin_joints *j, int check_alloc)
+static void compare_stream_batch(const kin_synth *p, gait_kin_joints *j, int check_alloc,
+                                 int per_analysis)
 {
     gait_kin_options o;
     gait_kin_options_default(&o);
@@ -543,6 +544,7 @@ static void compare_stream_batch(const kin_synth *p, gait_kin_joints *j, int che
     assert_int_equal(gait_kin_analyse_joints(j, &o, &r, NULL), GAIT_OK);
     gait_kin_stream *s;
     assert_int_equal(gait_kin_stream_create(&s, &o, p->rate_hz, 0.0, NULL), GAIT_OK);
+    assert_int_equal(gait_kin_stream_set_strides_per_analysis(s, per_analysis, NULL), GAIT_OK);
     gait_stride *out = malloc(4 * sizeof *out);
     gait_stride *got = malloc(64 * sizeof *got);
     size_t ng = 0, n;
@@ -561,9 +563,11 @@ static void compare_stream_batch(const kin_synth *p, gait_kin_joints *j, int che
     } else if (check_alloc) {
         print_message("allocation count unavailable (sanitizer): check skipped\n");
     }
-    assert_int_equal(gait_kin_stream_flush(s, out, 4, &n, NULL), GAIT_OK);
-    for (size_t k = 0; k < n && ng < 64; k++)
-        got[ng++] = out[k];
+    do {
+        assert_int_equal(gait_kin_stream_flush(s, out, 4, &n, NULL), GAIT_OK);
+        for (size_t k = 0; k < n && ng < 64; k++)
+            got[ng++] = out[k];
+    } while (n > 0);
     size_t nb = gait_kin_result_n_strides(r);
     assert_int_equal(ng, nb);
     double worst = 0;
@@ -602,10 +606,11 @@ static void test_stream_matches_batch(void **state)
         random_rotation(&seed, p.R);
         p.rate_hz = trial % 2 ? 30.0 : 100.0;
         p.n_frames = (size_t)(12.0 * p.rate_hz);
+        /* trials 2, 3: two strides per analysis */
         p.noise_m = 0.003;
         p.seed = seed;
         gait_kin_joints *j = synth_joints(&p);
-        compare_stream_batch(&p, j, trial == 0);
+        compare_stream_batch(&p, j, trial == 0, 1 + trial / 2);
         gait_kin_joints_free(j);
     }
 }
