@@ -35,11 +35,11 @@ static const gd_option options[] = {
     { "shutdown_timeout_ms", "daemon", GD_OPT_INT, OFF(shutdown_timeout_ms), 0, 100, 4000, "3000",
       "time allowed to finish work in progress at SIGTERM before it is dropped, ms" },
 
-    { "max_streams", "limits", GD_OPT_INT, OFF(max_streams), 0, 1, 64, "16",
+    { "max_streams", "limits", GD_OPT_INT, OFF(max_streams), 0, 1, 4096, "256",
       "capture streams served at once; further streams are refused (too_many_streams)" },
     { "max_frame_rate", "limits", GD_OPT_DOUBLE, OFF(max_frame_rate), 0, 1, 2000, "250",
       "frames per second accepted per stream (nominal rate and arrival rate); more is dropped (rate)" },
-    { "queue_depth", "limits", GD_OPT_INT, OFF(queue_depth), 0, 8, 65536, "512",
+    { "queue_depth", "limits", GD_OPT_INT, OFF(queue_depth), 0, 8, 65536, "256",
       "frames waiting for analysis per stream; beyond it frames are dropped (queue_full)" },
     { "request_queue", "limits", GD_OPT_INT, OFF(request_queue), 0, 1, 1024, "64",
       "requests waiting for a worker; beyond it requests are refused (limit)" },

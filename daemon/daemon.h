@@ -66,9 +66,13 @@ typedef struct gd_stream {
     int64_t *arrival;
     size_t cap, head, count;
     gd_live_enroll enroll;
+    /* main thread only: the id hash chain and the deferred scheduling */
+    struct gd_stream *hnext;
+    int in_hash;
+    int dirty;                   /* in d->dirty: frames queued since the last flush */
+    void *task_arg[2];           /* { d, s }: the pool task of this stream */
     /* worker only */
     gait_kin_stream *kin;
-    gait_stride *out;            /* 4 strides */
     uint32_t stride_index;
     gd_fusion_state fusion;
     char last_audited[64];
@@ -106,6 +110,13 @@ typedef struct gd_daemon {
 
     gd_stream *streams;
     size_t n_slots;
+    /* main thread: streams by id (chained hash of slots not free), the
+     * streams with frames queued since the last gd_streams_flush */
+    gd_stream **hash;
+    size_t hash_mask;
+    gd_stream **dirty;
+    size_t n_dirty;
+    size_t free_hint;
     /* live enrollments waiting for their stream to appear (main thread) */
     gd_live_enroll *waiting;
     char (*waiting_stream)[64];
@@ -121,6 +132,15 @@ typedef struct gd_daemon {
     pthread_mutex_t train_lock;
     pthread_cond_t train_cv;
     uint64_t train_wanted, train_done;
+    uint64_t train_generation;   /* retrains completed */
+    atomic_int train_abandon;    /* stopping: a running retrain's result is dropped */
+
+    /* identify audit records, written to the store off the hot path (by
+     * the trainer thread) */
+    pthread_mutex_t audit_lock;
+    struct gd_audit_rec *audit;
+    size_t audit_n, audit_cap;
+    unsigned long long audit_dropped;
     int train_stop, train_busy, train_started;
     pthread_t train_thread;
 } gd_daemon;
@@ -130,8 +150,12 @@ int gd_streams_init(gd_daemon *d);
 void gd_streams_fini(gd_daemon *d);
 /* main thread: one StreamInfo sample (valid) or its disposal (valid == 0) */
 void gd_streams_on_info(gd_daemon *d, const gait_v1_StreamInfo *si, int valid);
-/* main thread: one Frame */
+/* main thread: one Frame (queued; its stream's task is submitted by
+ * gd_streams_flush, once per batch of samples) */
 void gd_streams_on_frame(gd_daemon *d, const gait_v1_Frame *f, int64_t arrival_ns);
+void gd_streams_flush(gd_daemon *d);
+/* identify audit records queued by the workers, written by the trainer */
+void gd_audit_flush(gd_daemon *d);
 /* main thread: periodic (enrollment timeouts, rate measurement) */
 void gd_streams_tick(gd_daemon *d, int64_t now_ns);
 /* main thread: live enrollment request */

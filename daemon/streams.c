@@ -9,8 +9,52 @@
 
 #include "gait/error.h"
 
-#define STREAM_BATCH 64
+#define STREAM_BATCH 128
 #define STRIDES_PER_PUSH 4
+#define RING_INITIAL 32
+#define AUDIT_MAX 4096
+
+/* The audit record of an identification (written by the trainer thread). */
+typedef struct gd_audit_rec {
+    char subject_id[64];
+    char detail[160];
+    int64_t at_ns;
+} gd_audit_rec;
+
+/* The strides one push can emit: per worker thread, not per stream
+ * (gait_stride is large and stride handling ends within the task). */
+static pthread_key_t out_key;
+static pthread_once_t out_once = PTHREAD_ONCE_INIT;
+
+static void out_key_make(void)
+{
+    pthread_key_create(&out_key, free);
+}
+
+static gait_stride *worker_out(void)
+{
+    pthread_once(&out_once, out_key_make);
+    gait_stride *o = pthread_getspecific(out_key);
+    if (!o) {
+        o = calloc(STRIDES_PER_PUSH, sizeof *o);
+        if (o && pthread_setspecific(out_key, o)) {
+            free(o);
+            o = NULL;
+        }
+    }
+    return o;
+}
+
+/* FNV-1a of a stream id */
+static size_t id_hash(const char *id)
+{
+    uint64_t h = 1469598103934665603ULL;
+    for (const unsigned char *p = (const unsigned char *) id; *p; p++) {
+        h ^= *p;
+        h *= 1099511628211ULL;
+    }
+    return (size_t) (h ^ (h >> 29));
+}
 
 static const int wire_to_kin[gait_v1_JOINT_COUNT] = {
     [gait_v1_JOINT_PELVIS] = GAIT_JOINT_PELVIS,
@@ -37,7 +81,16 @@ int gd_streams_init(gd_daemon *d)
     d->streams = calloc(d->n_slots, sizeof *d->streams);
     d->waiting = calloc(d->n_slots, sizeof *d->waiting);
     d->waiting_stream = calloc(d->n_slots, sizeof *d->waiting_stream);
-    if (!d->streams || !d->waiting || !d->waiting_stream)
+    size_t hs = 16;
+    while (hs < 2 * d->n_slots)
+        hs *= 2;
+    d->hash = calloc(hs, sizeof *d->hash);
+    d->hash_mask = hs - 1;
+    d->dirty = calloc(d->n_slots, sizeof *d->dirty);
+    d->n_dirty = 0;
+    d->free_hint = 0;
+    pthread_mutex_init(&d->audit_lock, NULL);
+    if (!d->streams || !d->waiting || !d->waiting_stream || !d->hash || !d->dirty)
         return GAIT_ENOMEM;
     for (size_t i = 0; i < d->n_slots; i++) {
         gd_stream *s = &d->streams[i];
@@ -45,6 +98,8 @@ int gd_streams_init(gd_daemon *d)
         atomic_init(&s->frames, 0);
         atomic_init(&s->dropped, 0);
         atomic_init(&s->strides, 0);
+        s->task_arg[0] = d;
+        s->task_arg[1] = s;
     }
     return 0;
 }
@@ -60,8 +115,6 @@ static void stream_release(gd_stream *s)
 {
     gait_kin_stream_free(s->kin);
     s->kin = NULL;
-    free(s->out);
-    s->out = NULL;
     free(s->ring);
     s->ring = NULL;
     free(s->arrival);
@@ -87,25 +140,65 @@ void gd_streams_fini(gd_daemon *d)
     d->waiting = NULL;
     free(d->waiting_stream);
     d->waiting_stream = NULL;
+    free(d->hash);
+    d->hash = NULL;
+    free(d->dirty);
+    d->dirty = NULL;
+    pthread_mutex_lock(&d->audit_lock);
+    free(d->audit);
+    d->audit = NULL;
+    d->audit_n = d->audit_cap = 0;
+    pthread_mutex_unlock(&d->audit_lock);
 }
 
-/* The slot of a stream that is not free (main thread: ids are written by
- * the main thread only; the state under the slot's lock). */
+/* The slot of a stream that is not free (main thread: ids and the hash
+ * are written by the main thread only; the state under the slot's lock,
+ * since a worker frees a closing slot). Slots found free on the way are
+ * unlinked. */
 static gd_stream *find_stream(gd_daemon *d, const char *id)
 {
     gd_stream *closing = NULL;
-    for (size_t i = 0; i < d->n_slots; i++) {
-        gd_stream *s = &d->streams[i];
+    gd_stream **pp = &d->hash[id_hash(id) & d->hash_mask];
+    while (*pp) {
+        gd_stream *s = *pp;
         pthread_mutex_lock(&s->lock);
         gd_stream_state st = s->state;
-        int hit = st != GD_STREAM_FREE && !strcmp(s->id, id);
         pthread_mutex_unlock(&s->lock);
-        if (hit && st == GD_STREAM_ACTIVE)
-            return s;
-        if (hit)
+        if (st == GD_STREAM_FREE) {
+            *pp = s->hnext;
+            s->hnext = NULL;
+            s->in_hash = 0;
+            continue;
+        }
+        if (!strcmp(s->id, id)) {
+            if (st == GD_STREAM_ACTIVE)
+                return s;
             closing = s;
+        }
+        pp = &s->hnext;
     }
     return closing;
+}
+
+static void hash_unlink(gd_daemon *d, gd_stream *s)
+{
+    if (!s->in_hash)
+        return;
+    gd_stream **pp = &d->hash[id_hash(s->id) & d->hash_mask];
+    while (*pp && *pp != s)
+        pp = &(*pp)->hnext;
+    if (*pp)
+        *pp = s->hnext;
+    s->hnext = NULL;
+    s->in_hash = 0;
+}
+
+static void hash_insert(gd_daemon *d, gd_stream *s)
+{
+    size_t b = id_hash(s->id) & d->hash_mask;
+    s->hnext = d->hash[b];
+    d->hash[b] = s;
+    s->in_hash = 1;
 }
 
 static int stream_active(gd_stream *s)
@@ -229,10 +322,13 @@ void gd_streams_on_info(gd_daemon *d, const gait_v1_StreamInfo *si, int valid)
         /* closing: a new slot below */
     }
     gd_stream *slot = NULL;
-    for (size_t i = 0; i < d->n_slots && !slot; i++) {
+    for (size_t k = 0; k < d->n_slots && !slot; k++) {
+        size_t i = (d->free_hint + k) % d->n_slots;
         pthread_mutex_lock(&d->streams[i].lock);
-        if (d->streams[i].state == GD_STREAM_FREE)
+        if (d->streams[i].state == GD_STREAM_FREE && !d->streams[i].dirty) {
             slot = &d->streams[i];
+            d->free_hint = i + 1;
+        }
         pthread_mutex_unlock(&d->streams[i].lock);
     }
     if (!slot) {
@@ -243,6 +339,7 @@ void gd_streams_on_info(gd_daemon *d, const gait_v1_StreamInfo *si, int valid)
         return;
     }
     s = slot;
+    hash_unlink(d, s); /* freed by a worker since: its old id */
     pthread_mutex_lock(&s->lock);
     snprintf(s->id, sizeof s->id, "%s", si->stream_id);
     s->rate_hz = si->frame_rate_hz;
@@ -253,10 +350,10 @@ void gd_streams_on_info(gd_daemon *d, const gait_v1_StreamInfo *si, int valid)
     gd_frame_check_init(&s->check, si->joint_mask, gd_unit_scale(si->length_unit),
                         d->cfg.max_frame_rate);
     s->have_t0 = 0;
-    s->cap = (size_t) d->cfg.queue_depth;
-    s->ring = calloc(s->cap, sizeof *s->ring);
-    s->arrival = calloc(s->cap, sizeof *s->arrival);
-    s->out = calloc(STRIDES_PER_PUSH, sizeof *s->out);
+    /* the ring grows up to queue_depth when a worker falls behind */
+    s->cap = (size_t) d->cfg.queue_depth < RING_INITIAL ? (size_t) d->cfg.queue_depth : RING_INITIAL;
+    s->ring = malloc(s->cap * sizeof *s->ring);
+    s->arrival = malloc(s->cap * sizeof *s->arrival);
     s->head = s->count = 0;
     s->stride_index = 0;
     s->last_audited[0] = '\0';
@@ -267,7 +364,7 @@ void gd_streams_on_info(gd_daemon *d, const gait_v1_StreamInfo *si, int valid)
     s->frames_at_last_status = 0;
     s->last_status_ns = gd_now_mono_ns();
     s->measured_rate = 0;
-    int rc = (s->ring && s->arrival && s->out) ? make_kin(d, s, &s->kin) : GAIT_ENOMEM;
+    int rc = (s->ring && s->arrival) ? make_kin(d, s, &s->kin) : GAIT_ENOMEM;
     if (rc) {
         stream_release(s);
         pthread_mutex_unlock(&s->lock);
@@ -275,6 +372,7 @@ void gd_streams_on_info(gd_daemon *d, const gait_v1_StreamInfo *si, int valid)
         return;
     }
     s->state = GD_STREAM_ACTIVE;
+    hash_insert(d, s);
     /* an enrollment asked for before the stream appeared */
     for (size_t i = 0; i < d->n_slots; i++)
         if (d->waiting[i].active && !strcmp(d->waiting_stream[i], s->id)) {
@@ -308,14 +406,56 @@ static void audit_identify(gd_daemon *d, gd_stream *s, const gd_match *m)
         !strcmp(s->last_audited, m->cand[0].subject_id))
         return;
     snprintf(s->last_audited, sizeof s->last_audited, "%s", m->cand[0].subject_id);
-    char detail[160], msg[256];
-    snprintf(detail, sizeof detail, "stream=%s stride=%u score=%.3f", s->id, s->stride_index,
-             (double) m->cand[0].score);
+    /* queued: the store (synchronous=FULL, shared with the trainer) is
+     * written by the trainer thread, never on the result's path */
+    pthread_mutex_lock(&d->audit_lock);
+    if (d->audit_n == d->audit_cap && d->audit_cap < AUDIT_MAX) {
+        size_t nc = d->audit_cap ? 2 * d->audit_cap : 64;
+        gd_audit_rec *a = realloc(d->audit, nc * sizeof *a);
+        if (a) {
+            d->audit = a;
+            d->audit_cap = nc;
+        }
+    }
+    if (d->audit_n < d->audit_cap) {
+        gd_audit_rec *a = &d->audit[d->audit_n++];
+        snprintf(a->subject_id, sizeof a->subject_id, "%s", m->cand[0].subject_id);
+        snprintf(a->detail, sizeof a->detail, "stream=%s stride=%u score=%.3f", s->id,
+                 s->stride_index, (double) m->cand[0].score);
+        a->at_ns = gd_now_real_ns();
+    } else {
+        d->audit_dropped++;
+    }
+    pthread_mutex_unlock(&d->audit_lock);
+}
+
+void gd_audit_flush(gd_daemon *d)
+{
+    pthread_mutex_lock(&d->audit_lock);
+    gd_audit_rec *a = d->audit;
+    size_t n = d->audit_n;
+    unsigned long long dropped = d->audit_dropped;
+    d->audit = NULL;
+    d->audit_n = d->audit_cap = 0;
+    d->audit_dropped = 0;
+    pthread_mutex_unlock(&d->audit_lock);
+    if (dropped)
+        gd_log(GD_LOG_WARNING, "audit: %llu identify records dropped (queue full)", dropped);
+    if (!n) {
+        free(a);
+        return;
+    }
+    char msg[256];
+    int failed = 0;
     pthread_mutex_lock(&d->store_lock);
-    int rc = gd_store_audit(d->store, "identify", m->cand[0].subject_id, "", 0, detail,
-                            gd_now_real_ns(), msg, sizeof msg);
+    if (d->store)
+        for (size_t i = 0; i < n && !failed; i++)
+            if (gd_store_audit(d->store, "identify", a[i].subject_id, "", 0, a[i].detail,
+                               a[i].at_ns, msg, sizeof msg))
+                failed = 1;
     pthread_mutex_unlock(&d->store_lock);
-    if (rc) {
+    free(a);
+    if (failed) {
         atomic_store(&d->health_store_error, 1);
         gd_log_limited(&d->rl_worker, GD_LOG_ERR, "store: %s", msg);
     }
@@ -460,28 +600,20 @@ static void stream_cancel(void *arg)
     s->count = 0;
     s->scheduled = 0;
     pthread_mutex_unlock(&s->lock);
-    free(arg);
 }
 
 static int schedule(gd_daemon *d, gd_stream *s)
 {
-    void **arg = malloc(2 * sizeof *arg);
-    if (!arg)
-        return GAIT_ENOMEM;
-    arg[0] = d;
-    arg[1] = s;
-    int rc = gd_pool_submit(d->pool, stream_task, stream_cancel, arg);
-    if (rc)
-        free(arg);
-    return rc;
+    return gd_pool_submit(d->pool, stream_task, stream_cancel, s->task_arg);
 }
 
 static void stream_task(void *arg)
 {
     gd_daemon *d = ((void **) arg)[0];
     gd_stream *s = ((void **) arg)[1];
-    gait_kin_frame *batch = malloc(STREAM_BATCH * sizeof *batch);
+    gait_kin_frame batch[STREAM_BATCH];
     int64_t arrivals[STREAM_BATCH];
+    gait_stride *out = worker_out();
     size_t n = 0;
     pthread_mutex_lock(&s->lock);
     if (s->reconfigure && s->state == GD_STREAM_ACTIVE) {
@@ -492,14 +624,12 @@ static void stream_task(void *arg)
             s->kin = k;
         s->reconfigure = 0;
     }
-    if (batch) {
-        while (n < STREAM_BATCH && s->count) {
-            batch[n] = s->ring[s->head];
-            arrivals[n] = s->arrival[s->head];
-            s->head = (s->head + 1) % s->cap;
-            s->count--;
-            n++;
-        }
+    while (out && n < STREAM_BATCH && s->count) {
+        batch[n] = s->ring[s->head];
+        arrivals[n] = s->arrival[s->head];
+        s->head = (s->head + 1) % s->cap;
+        s->count--;
+        n++;
     }
     pthread_mutex_unlock(&s->lock);
 
@@ -507,16 +637,15 @@ static void stream_task(void *arg)
         size_t n_out = 0;
         gait_error err;
         gait_error_clear(&err);
-        int rc = gait_kin_stream_push(s->kin, &batch[i], s->out, STRIDES_PER_PUSH, &n_out, &err);
+        int rc = gait_kin_stream_push(s->kin, &batch[i], out, STRIDES_PER_PUSH, &n_out, &err);
         if (rc) {
             gd_log_limited(&d->rl_worker, GD_LOG_WARNING, "stream %s: kinematics: %s", s->id,
                            err.msg);
             continue;
         }
         for (size_t k = 0; k < n_out; k++)
-            handle_stride(d, s, &s->out[k], arrivals[i]);
+            handle_stride(d, s, &out[k], arrivals[i]);
     }
-    free(batch);
 
     pthread_mutex_lock(&s->lock);
     if (s->count && !atomic_load(&d->stopping)) {
@@ -530,14 +659,14 @@ static void stream_task(void *arg)
         s->count = 0;
     }
     if (s->state == GD_STREAM_CLOSING) {
-        if (s->kin && !atomic_load(&d->stopping)) {
+        if (s->kin && out && !atomic_load(&d->stopping)) {
             size_t n_out = 0;
             gait_error err;
             gait_error_clear(&err);
-            if (gait_kin_stream_flush(s->kin, s->out, STRIDES_PER_PUSH, &n_out, &err) == 0) {
+            if (gait_kin_stream_flush(s->kin, out, STRIDES_PER_PUSH, &n_out, &err) == 0) {
                 pthread_mutex_unlock(&s->lock);
                 for (size_t k = 0; k < n_out; k++)
-                    handle_stride(d, s, &s->out[k], gd_now_mono_ns());
+                    handle_stride(d, s, &out[k], gd_now_mono_ns());
                 pthread_mutex_lock(&s->lock);
             }
         }
@@ -546,7 +675,6 @@ static void stream_task(void *arg)
     }
     s->scheduled = 0;
     pthread_mutex_unlock(&s->lock);
-    free(arg);
 }
 
 /* ------------------------------------------------------------ main side */
@@ -560,7 +688,7 @@ void gd_streams_on_frame(gd_daemon *d, const gait_v1_Frame *f, int64_t arrival_n
         return;
     }
     gd_stream *s = find_stream(d, f->stream_id);
-    if (!s || !stream_active(s)) {
+    if (!s) {
         gd_counters_add(&d->counters, gait_v1_REASON_UNKNOWN_STREAM, 1);
         gd_log_limited(&d->rl_frame, GD_LOG_WARNING,
                        "frame of stream %s without a valid StreamInfo dropped", f->stream_id);
@@ -598,6 +726,36 @@ void gd_streams_on_frame(gd_daemon *d, const gait_v1_Frame *f, int64_t arrival_n
         kf.valid |= 1u << k;
     }
     pthread_mutex_lock(&s->lock);
+    if (s->state != GD_STREAM_ACTIVE) {
+        /* its StreamInfo was disposed: the frames still in flight */
+        pthread_mutex_unlock(&s->lock);
+        gd_counters_add(&d->counters, gait_v1_REASON_UNKNOWN_STREAM, 1);
+        gd_log_limited(&d->rl_frame, GD_LOG_WARNING,
+                       "frame of stream %s after its end dropped", f->stream_id);
+        return;
+    }
+    if (s->count == s->cap && s->cap < (size_t) d->cfg.queue_depth) {
+        /* grow the ring (unrolled so that the queued frames stay in order) */
+        size_t nc = 2 * s->cap > (size_t) d->cfg.queue_depth ? (size_t) d->cfg.queue_depth
+                                                              : 2 * s->cap;
+        gait_kin_frame *r = malloc(nc * sizeof *r);
+        int64_t *a = malloc(nc * sizeof *a);
+        if (r && a) {
+            for (size_t i = 0; i < s->count; i++) {
+                r[i] = s->ring[(s->head + i) % s->cap];
+                a[i] = s->arrival[(s->head + i) % s->cap];
+            }
+            free(s->ring);
+            free(s->arrival);
+            s->ring = r;
+            s->arrival = a;
+            s->cap = nc;
+            s->head = 0;
+        } else {
+            free(r);
+            free(a);
+        }
+    }
     if (s->count == s->cap) {
         pthread_mutex_unlock(&s->lock);
         gd_counters_add(&d->counters, gait_v1_REASON_QUEUE_FULL, 1);
@@ -609,17 +767,35 @@ void gd_streams_on_frame(gd_daemon *d, const gait_v1_Frame *f, int64_t arrival_n
     s->ring[at] = kf;
     s->arrival[at] = arrival_ns;
     s->count++;
-    atomic_fetch_add(&s->frames, 1);
-    atomic_fetch_add(&d->counters.frames_accepted, 1);
     int need = !s->scheduled;
-    if (need)
-        s->scheduled = 1;
     pthread_mutex_unlock(&s->lock);
-    if (need && schedule(d, s)) {
-        pthread_mutex_lock(&s->lock);
-        s->scheduled = 0;
-        pthread_mutex_unlock(&s->lock);
+    atomic_fetch_add_explicit(&s->frames, 1, memory_order_relaxed);
+    atomic_fetch_add_explicit(&d->counters.frames_accepted, 1, memory_order_relaxed);
+    /* the task is submitted once per batch of samples (gd_streams_flush),
+     * not once per frame */
+    if (need && !s->dirty) {
+        s->dirty = 1;
+        d->dirty[d->n_dirty++] = s;
     }
+}
+
+void gd_streams_flush(gd_daemon *d)
+{
+    for (size_t i = 0; i < d->n_dirty; i++) {
+        gd_stream *s = d->dirty[i];
+        s->dirty = 0;
+        pthread_mutex_lock(&s->lock);
+        int need = s->count && !s->scheduled && s->state != GD_STREAM_FREE;
+        if (need)
+            s->scheduled = 1;
+        pthread_mutex_unlock(&s->lock);
+        if (need && schedule(d, s)) {
+            pthread_mutex_lock(&s->lock);
+            s->scheduled = 0;
+            pthread_mutex_unlock(&s->lock);
+        }
+    }
+    d->n_dirty = 0;
 }
 
 void gd_streams_enroll(gd_daemon *d, const gait_v1_EnrollRequest *rq)

@@ -94,17 +94,19 @@ typedef enum gait_sim_point {
 /* What a recording tells about the body: lengths measured from markers. */
 typedef struct gait_sim_body {
     double mass_kg;         /* body mass (anthropometric tables scale with it) */
-    double trunk_m;         /* pelvis (hip) to neck */
+    double trunk_m;         /* pelvis (hip) to neck (informative) */
     double thigh_m, shank_m;
     double foot_m;          /* heel to toe (7 links) */
     double ankle_in_foot[2];/* ankle from the heel: along the heel->toe line, and above it */
 } gait_sim_body;
 
 /* A pinned single-support model (variant 5 or 7) from the de Leva 1996 male
- * table for the height implied by the thigh + shank length (leg = 0.53 H,
- * Winter Fig. 4.1: 0.245 + 0.246), with the measured lengths (COM and
- * inertia scaled), the stance contact at contact_fraction of the sole
- * (7 links) and the ground torque input when ground_torque = 1. */
+ * table for the height implied by the thigh + shank length (hip to ankle =
+ * 0.491 H, Winter Fig. 4.1: 0.245 H + 0.246 H), with the measured thigh,
+ * shank and foot lengths (COM and inertia scaled with the length; the
+ * trunk keeps the table's, trunk_m is not used), the stance contact at
+ * contact_fraction of the sole (7 links) and the ground torque input when
+ * ground_torque = 1. */
 int gait_sim_model_create(gait_model **out, int variant, const gait_sim_body *body,
                           double contact_fraction, int ground_torque, gait_error *err);
 void gait_sim_model_free(gait_model *m);

@@ -217,6 +217,14 @@ static void schedule(gait_kin_stream *s)
     size_t hop = s->hop * (size_t)s->per_analysis;
     if (next > now + hop)
         next = now + hop;
+    /* before the oldest pending stride start (less the margin) leaves the
+     * ring */
+    size_t oldest = s->need[0] < s->need[1] ? s->need[0] : s->need[1];
+    oldest = oldest > s->margin ? oldest - s->margin : 0;
+    if (oldest < s->base)
+        oldest = s->base;
+    if (next > oldest + s->cap)
+        next = oldest + s->cap;
     s->next_analysis = next > now ? next : now + 1;
 }
 

@@ -62,7 +62,14 @@ static void test_recovery(void **state)
     (void)state;
     gait_error err;
     gait_fit *f = NULL;
-    assert_int_equal(gait_fit_setup(&f, NULL, &err), GAIT_OK);
+    /* One ballistic arc per step (the paper's reference): with interior
+     * keyframes the keyframe poses are read from the observed curves, and a
+     * stride simulated with T_ref != T_obs passes them at other times, so
+     * that no parameter vector reproduces it exactly. */
+    gait_fit_options o;
+    gait_fit_options_default(&o);
+    o.mid_keyframe = 0;
+    assert_int_equal(gait_fit_setup(&f, &o, &err), GAIT_OK);
     static gait_stride base, obs;
     fit_synth_stride(&base);
     assert_int_equal(gait_fit_update(f, &base, &err), GAIT_OK);
