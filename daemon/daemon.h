@@ -133,7 +133,6 @@ typedef struct gd_daemon {
     pthread_cond_t train_cv;
     uint64_t train_wanted, train_done;
     uint64_t train_generation;   /* retrains completed */
-    atomic_int train_abandon;    /* stopping: a running retrain's result is dropped */
 
     /* identify audit records, written to the store off the hot path (by
      * the trainer thread) */

@@ -24,8 +24,9 @@
 
 enum { EXIT_OK = 0, EXIT_FAIL = 1, EXIT_USAGE = 2 };
 
-#define FRAME_BATCH 64
-#define FRAME_BATCHES_PER_WAKE 32
+#define FRAME_BATCH 256
+#define FRAME_BATCHES_PER_WAKE 64
+#define INFO_BATCH 64
 #define REQUESTS_PER_WAKE 32
 
 static void usage(FILE *f)
@@ -296,21 +297,26 @@ static int make_entities(gd_daemon *d)
 
 static void take_stream_infos(gd_daemon *d)
 {
-    void *buf[FRAME_BATCH] = { NULL };
-    dds_sample_info_t si[FRAME_BATCH];
+    void *buf[INFO_BATCH] = { NULL };
+    dds_sample_info_t si[INFO_BATCH];
     for (;;) {
         memset(buf, 0, sizeof buf);
-        int n = dds_take(d->reader[GAIT_TOPIC_STREAM_INFO], buf, si, FRAME_BATCH, FRAME_BATCH);
+        int n = dds_take(d->reader[GAIT_TOPIC_STREAM_INFO], buf, si, INFO_BATCH, INFO_BATCH);
         if (n <= 0)
             return;
         for (int i = 0; i < n; i++) {
-            if (si[i].valid_data)
-                gd_streams_on_info(d, buf[i], 1);
-            else if (si[i].instance_state != DDS_IST_ALIVE)
+            /* A disposal (dds_dispose: an invalid sample; dds_writedispose:
+             * a valid one whose instance is already NOT_ALIVE_DISPOSED) or
+             * the last writer gone (NOT_ALIVE_NO_WRITERS) ends the stream;
+             * its content is not a StreamInfo to check: only the key
+             * counts. */
+            if (si[i].instance_state != DDS_IST_ALIVE)
                 gd_streams_on_info(d, buf[i], 0);
+            else if (si[i].valid_data)
+                gd_streams_on_info(d, buf[i], 1);
         }
         dds_return_loan(d->reader[GAIT_TOPIC_STREAM_INFO], buf, n);
-        if (n < FRAME_BATCH)
+        if (n < INFO_BATCH)
             return;
     }
 }
@@ -329,6 +335,8 @@ static void take_frames(gd_daemon *d)
             if (si[i].valid_data)
                 gd_streams_on_frame(d, buf[i], now);
         dds_return_loan(d->reader[GAIT_TOPIC_FRAME], buf, n);
+        /* one task submission per stream and batch */
+        gd_streams_flush(d);
         if (n < FRAME_BATCH)
             return;
     }
@@ -385,6 +393,12 @@ static void publish_status(gd_daemon *d, gait_v1_Health health, const char *reas
     st.requests = atomic_load(&d->counters.requests);
     st.enrollments = atomic_load(&d->counters.enrollments);
     st.results_late = atomic_load(&d->counters.late_results);
+    pthread_mutex_lock(&d->train_lock);
+    st.model_generation = d->train_generation;
+    st.model_pending = (uint32_t) (d->train_wanted - d->train_done);
+    st.retraining = d->train_busy != 0;
+    pthread_mutex_unlock(&d->train_lock);
+    st.model_templates = st.gallery_templates;
     gait_v1_ReasonCount rc[gait_v1_REASONS_MAX];
     uint32_t nr = 0;
     for (unsigned r = 1; r < GD_REASON_COUNT && nr < gait_v1_REASONS_MAX; r++) {
@@ -472,6 +486,7 @@ int main(int argc, char **argv)
     pthread_mutex_init(&d->store_lock, NULL);
     pthread_mutex_init(&d->reply_lock, NULL);
     pthread_mutex_init(&d->train_lock, NULL);
+    pthread_mutex_init(&d->audit_lock, NULL);
     pthread_cond_init(&d->train_cv, NULL);
     gd_ratelimit_init(&d->rl_frame, (unsigned) d->cfg.log_burst, d->cfg.log_interval_ms);
     gd_ratelimit_init(&d->rl_stream, (unsigned) d->cfg.log_burst, d->cfg.log_interval_ms);
@@ -648,6 +663,7 @@ cleanup:
         }
         if (d->store) {
             if (joined) {
+                gd_audit_flush(d);
                 gd_store_close(d->store);
             } else {
                 /* a worker may still hold the store: checkpoint when it lets go */

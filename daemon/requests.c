@@ -3,10 +3,14 @@
  * request gets exactly one final reply. */
 #include "daemon.h"
 
+#include <errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/resource.h>
+#include <sys/syscall.h>
+#include <unistd.h>
 
 #include "gait/error.h"
 
@@ -128,18 +132,34 @@ static void abs_deadline(struct timespec *ts, int64_t rel_ns)
 static void *trainer(void *arg)
 {
     gd_daemon *d = arg;
+    /* background work: below the workers that publish live results (a
+     * thread's nice value is its own on Linux) */
+    errno = 0;
+    if (setpriority(PRIO_PROCESS, (id_t) syscall(SYS_gettid), 10) != 0 && errno)
+        gd_log(GD_LOG_DEBUG, "trainer: nice 10: %s", strerror(errno));
     pthread_mutex_lock(&d->train_lock);
     for (;;) {
-        while (!d->train_stop && d->train_done >= d->train_wanted)
-            pthread_cond_wait(&d->train_cv, &d->train_lock);
+        while (!d->train_stop && d->train_done >= d->train_wanted) {
+            /* identify audit records queued by the workers, every 200 ms */
+            pthread_mutex_unlock(&d->train_lock);
+            gd_audit_flush(d);
+            pthread_mutex_lock(&d->train_lock);
+            if (d->train_stop || d->train_done < d->train_wanted)
+                break;
+            struct timespec ts;
+            abs_deadline(&ts, 200000000);
+            pthread_cond_timedwait(&d->train_cv, &d->train_lock, &ts);
+        }
         if (d->train_stop)
             break;
         uint64_t w = d->train_wanted;
         d->train_busy = 1;
         pthread_mutex_unlock(&d->train_lock);
         gd_engine_refresh(d);
+        gd_audit_flush(d);
         pthread_mutex_lock(&d->train_lock);
         d->train_done = w;
+        d->train_generation++;
         d->train_busy = 0;
         pthread_cond_broadcast(&d->train_cv);
     }

@@ -89,7 +89,6 @@ int gd_streams_init(gd_daemon *d)
     d->dirty = calloc(d->n_slots, sizeof *d->dirty);
     d->n_dirty = 0;
     d->free_hint = 0;
-    pthread_mutex_init(&d->audit_lock, NULL);
     if (!d->streams || !d->waiting || !d->waiting_stream || !d->hash || !d->dirty)
         return GAIT_ENOMEM;
     for (size_t i = 0; i < d->n_slots; i++) {
@@ -738,22 +737,22 @@ void gd_streams_on_frame(gd_daemon *d, const gait_v1_Frame *f, int64_t arrival_n
         /* grow the ring (unrolled so that the queued frames stay in order) */
         size_t nc = 2 * s->cap > (size_t) d->cfg.queue_depth ? (size_t) d->cfg.queue_depth
                                                               : 2 * s->cap;
-        gait_kin_frame *r = malloc(nc * sizeof *r);
-        int64_t *a = malloc(nc * sizeof *a);
-        if (r && a) {
+        gait_kin_frame *nr = malloc(nc * sizeof *nr);
+        int64_t *na = malloc(nc * sizeof *na);
+        if (nr && na) {
             for (size_t i = 0; i < s->count; i++) {
-                r[i] = s->ring[(s->head + i) % s->cap];
-                a[i] = s->arrival[(s->head + i) % s->cap];
+                nr[i] = s->ring[(s->head + i) % s->cap];
+                na[i] = s->arrival[(s->head + i) % s->cap];
             }
             free(s->ring);
             free(s->arrival);
-            s->ring = r;
-            s->arrival = a;
+            s->ring = nr;
+            s->arrival = na;
             s->cap = nc;
             s->head = 0;
         } else {
-            free(r);
-            free(a);
+            free(nr);
+            free(na);
         }
     }
     if (s->count == s->cap) {

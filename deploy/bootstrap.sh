@@ -27,14 +27,14 @@ install_packages() {
   [ "$(id -u)" -ne 0 ] && sudo="sudo"
   # shellcheck disable=SC2046
   local want missing=()
-  while read -r want; do
+  while read -r want || [ -n "$want" ]; do
     [ -z "$want" ] && continue
     dpkg-query -W -f='${Status}' "$want" 2>/dev/null | grep -q "install ok installed" || missing+=("$want")
   done < deploy/debian-packages.txt
   if [ ${#missing[@]} -gt 0 ]; then
     echo "bootstrap: installing ${missing[*]}"
     $sudo apt-get update -qq
-    DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}"
+    DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq "${missing[@]}"
   fi
 }
 
