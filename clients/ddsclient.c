@@ -535,42 +535,45 @@ void gc_print_result(FILE *f, const gait_v1_IdentifyResult *r, int json)
     }
 }
 
+int gc_wait_trained(gc_ctx *c, double timeout_s)
+{
+    dds_entity_t t = gc_topic(c, &gait_v1_DaemonStatus_desc,
+                              gait_proto_topic_name(GAIT_TOPIC_DAEMON_STATUS));
+    if (t < 0)
+        return -1;
+    dds_entity_t rd = gc_reader(c, t, GC_QOS_STATUS);
+    if (rd < 0)
+        return -1;
+    dds_entity_t ws = dds_create_waitset(c->pp);
+    dds_entity_t cond = dds_create_readcondition(rd, DDS_ANY_STATE);
+    dds_waitset_attach(ws, cond, 0);
+    /* a status that reflects every enrollment acknowledged before now */
+    int64_t after_ns = gc_realtime_ns();
+    double t_end = gc_now() + timeout_s;
+    int rc = -1;
+    gait_v1_DaemonStatus st;
+    memset(&st, 0, sizeof st);
+    while (rc < 0 && gc_now() < t_end) {
+        dds_waitset_wait(ws, NULL, 0, DDS_MSECS(100));
+        void *ptrs[1] = { &st };
+        dds_sample_info_t info;
+        while (dds_take(rd, ptrs, &info, 1, 1) > 0)
+            if (info.valid_data && st.now_ns > after_ns && st.model_pending == 0 && !st.retraining)
+                rc = 0;
+    }
+    dds_sample_free(&st, &gait_v1_DaemonStatus_desc, DDS_FREE_CONTENTS);
+    dds_delete(ws);
+    dds_delete(rd);
+    return rc;
+}
+
 int gc_wait_model(gc_ctx *c, const char *subject, const gait_v1_StrideRecord *strides, size_t n,
                   double timeout_s)
 {
-    gc_rpc rpc;
-    int rc = -1;
-    if (gc_rpc_open(&rpc, c, &gait_v1_IdentifyRequest_desc,
-                    gait_proto_topic_name(GAIT_TOPIC_IDENTIFY_REQUEST), &gait_v1_IdentifyReply_desc,
-                    gait_proto_topic_name(GAIT_TOPIC_IDENTIFY_REPLY)) != 0 ||
-        gc_rpc_wait_daemon(&rpc, timeout_s) != 0) {
-        gc_rpc_close(&rpc);
-        return -1;
-    }
-    double t_end = gc_now() + timeout_s;
-    while (gc_now() < t_end) {
-        gait_v1_IdentifyRequest req;
-        memset(&req, 0, sizeof req);
-        snprintf(req.client_id, sizeof req.client_id, "%s", c->client_id);
-        req.request_id = c->next_request_id++;
-        req.strides._buffer = (gait_v1_StrideRecord *)strides;
-        req.strides._length = req.strides._maximum = (uint32_t)(n < gait_v1_STRIDES_MAX ? n : gait_v1_STRIDES_MAX);
-        gait_v1_IdentifyReply rep;
-        memset(&rep, 0, sizeof rep);
-        if (gait_proto_write(rpc.req_w, &gait_v1_IdentifyRequest_desc, &req) >= 0 &&
-            gc_rpc_wait_reply(&rpc, req.request_id, &rep, sizeof rep, &gait_v1_IdentifyReply_desc,
-                              t_end - gc_now()) == 0) {
-            int ok = rep.candidates._length && !strcmp(rep.candidates._buffer[0].subject_id, subject);
-            dds_sample_free(&rep, &gait_v1_IdentifyReply_desc, DDS_FREE_CONTENTS);
-            if (ok) {
-                rc = 0;
-                break;
-            }
-        }
-        gc_sleep(0.3);
-    }
-    gc_rpc_close(&rpc);
-    return rc;
+    (void)subject;
+    (void)strides;
+    (void)n;
+    return gc_wait_trained(c, timeout_s);
 }
 
 /* ------------------------------------------------------------ names */

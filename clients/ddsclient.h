@@ -120,9 +120,12 @@ int gc_worst_deviation(const gait_v1_IdentifyResult *r);
 int gc_get_status(gc_ctx *c, gait_v1_DaemonStatus *out, double timeout_s);
 
 /* gaitd retrains its identification model in the background after
- * enrollments; wait until identifying `strides` (strides enrolled for
- * `subject`) ranks `subject` first, i.e. the model includes the latest
- * enrollment. 0 when it does, -1 after timeout_s. */
+ * enrollments; wait until a DaemonStatus published after this call says
+ * that every gallery change is in the trained model (model_pending 0, no
+ * retraining running). 0 then, -1 after timeout_s. */
+int gc_wait_trained(gc_ctx *c, double timeout_s);
+/* The same, for callers that enrolled `subject` with `strides` (kept for
+ * their symmetry; the status alone decides). */
 int gc_wait_model(gc_ctx *c, const char *subject, const gait_v1_StrideRecord *strides, size_t n,
                   double timeout_s);
 

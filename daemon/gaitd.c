@@ -587,6 +587,7 @@ int main(int argc, char **argv)
     int64_t now = gd_now_mono_ns();
     int64_t next_status = now, next_wd = now, next_tick = now;
     char hreason[128];
+    uint64_t status_gen = 0;
     publish_status(d, gait_v1_HEALTH_OK, "serving");
     gd_notify("READY=1\nSTATUS=serving");
     gd_log(GD_LOG_NOTICE, "ready: serving %s on domain %ld", "gait/v1", d->cfg.domain_id);
@@ -614,10 +615,16 @@ int main(int argc, char **argv)
             gd_streams_tick(d, now);
             next_tick = now + 100000000LL;
         }
-        if (now >= next_status) {
+        /* a retraining that ended is told at once (clients wait for it
+         * on DaemonStatus.model_pending) */
+        pthread_mutex_lock(&d->train_lock);
+        uint64_t gen = d->train_generation;
+        pthread_mutex_unlock(&d->train_lock);
+        if (now >= next_status || gen != status_gen) {
             gait_v1_Health h = current_health(d, hreason, sizeof hreason);
             publish_status(d, h, hreason);
             next_status = now + period;
+            status_gen = gen;
         }
         if (wd && now >= next_wd) {
             gd_notify("WATCHDOG=1");
