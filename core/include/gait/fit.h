@@ -10,10 +10,12 @@
  * the step's start), the MPC tracking the closed-form ballistic reference
  * (feet following the shanks) from the observed start pose to the end pose
  * z_T + delta over the planned step time T_ref; with options.mid_keyframe
- * (default) the reference is piecewise ballistic through the observed pose
- * at mid single support, at T_ref / 2 (gait_sim_reference_keyframes): one
- * ballistic arc cannot bend the swing knee as a walker does (7-10 deg RMS
- * on the swing thigh and shank of real strides). The double-support phases
+ * = n (default 2) the reference is piecewise ballistic through the n
+ * observed poses at 1/(n+1), 2/(n+1), ... of single support, passed at the
+ * same fractions of T_ref (gait_sim_reference_keyframes): one ballistic arc
+ * cannot bend the swing knee as a walker does (measured on 9 Kinect
+ * strides: 5-10 deg RMS on the swing thigh and shank with n = 0, 3-7 with
+ * n = 1, 1.8-3.7 with n = 2). The double-support phases
  * are not simulated (the paper's model is single support); the residual
  * covers the two single-support phases (about 75 % of the stride).
  *
@@ -46,8 +48,8 @@
  * update, box bounds by projection) on forward-difference Jacobians,
  * refreshed every third iteration and Broyden-updated in between; normal
  * equations by LAPACKE (dposv). A step's columns re-simulate only that
- * step. Start: the prior mean, the planned step times scanned on a grid. Uncertainty:
- * Cov = s^2 (J^T J)^-1 at the solution (J including the prior rows),
+ * step. Start: the prior mean, the planned step times scanned on a grid.
+ * Uncertainty: Cov = s^2 (J^T J)^-1 at the solution (J including the prior rows),
  * s^2 = sum r_data^2 / (m_data - p); sigma_i = sqrt(Cov_ii).
  *
  * Lifecycle as OSQP: _setup (workspace) / _update (a stride) / _solve /
@@ -97,7 +99,7 @@ typedef struct gait_fit_options {
     size_t horizon;          /* MPC horizon (default 10) */
     int limits;              /* torque limits in the fit (default 0: 3x faster) */
     int fit_poses;           /* fit the end-pose offsets (default 1) */
-    int mid_keyframe;        /* reference through the observed mid-step pose (default 1) */
+    int mid_keyframe;        /* interior keyframes (observed poses) of the reference, 0..3 (default 2) */
     int use_positions;       /* joint path rows (default 1) */
     double sigma_angle_deg;  /* noise of a segment angle (default 2 deg) */
     double sigma_pos_cm;     /* noise of a joint position (default 2 cm) */
@@ -133,6 +135,12 @@ typedef struct gait_fit_result {
     double theta[GAIT_FIT_N_PARAMS];
     double sigma[GAIT_FIT_N_PARAMS]; /* 1-sigma (NaN for parameters not fitted) */
     int fitted[GAIT_FIT_N_PARAMS];
+    /* 1 where the solution sits on a box bound (mass logs +-0.7, rho 3..13,
+     * step-time logs +-0.4, poses +-15 deg): the data push beyond it, the
+     * sigma there is the curvature only. On real strides the thigh and
+     * shank mass scales often do: they absorb model error (see the
+     * report in tests/data/fit). */
+    int at_bound[GAIT_FIT_N_PARAMS];
     /* physical reading */
     double seg_mass_kg[4];      /* trunk (HAT), thigh, shank, foot (one side) */
     double lengths_m[4];        /* trunk (pelvis-neck, NaN unknown), thigh, shank, foot: measured */
@@ -155,8 +163,11 @@ int gait_fit_setup(gait_fit **out, const gait_fit_options *o, gait_error *err);
 void gait_fit_cleanup(gait_fit *f);
 /* Load a stride (gait/kin.h): checks it (GAIT_ENONFINITE for NaN in the
  * stride side's thigh or shank curves or times, GAIT_ENODATA for a stride or
- * a single-support phase too short, GAIT_EINVAL for NULL), measures the
- * lengths, builds the observations. */
+ * a single-support phase too short, GAIT_ERANGE for one too long,
+ * GAIT_EINVAL for NULL), measures the lengths, builds the observations.
+ * After a failure no stride is loaded (_solve: GAIT_ESTATE). NaN joint
+ * positions and the other side's NaN curves are allowed (rows dropped,
+ * symmetry). */
 int gait_fit_update(gait_fit *f, const struct gait_stride *s, gait_error *err);
 /* Fit; the outcome is in res->status. GAIT_ESTATE before an update. */
 int gait_fit_solve(gait_fit *f, gait_fit_result *res, gait_error *err);
@@ -168,8 +179,15 @@ int gait_fit_predict(gait_fit *f, const double *theta, struct gait_stride *out, 
 /* The prior mean of theta (the initial guess). */
 void gait_fit_prior(const gait_fit *f, double *theta);
 
-/* Dimensionless features for the signature's model group: writes up to cap
- * values, returns the count (GAIT_FIT_N_FEATURES) or a negative GAIT_E*. */
+/* Dimensionless features for the signature's model group (gait/signature.h,
+ * GAIT_SIG_N_MODEL = 16 >= 8): writes min(cap, 8) values, returns the count
+ * GAIT_FIT_N_FEATURES (or GAIT_EINVAL for NULL). In order:
+ *   thigh_mass_log, shank_mass_log, foot_mass_log  theta_0..2
+ *   track_effort_log10                            theta_3 (rho)
+ *   step_time_a_log, step_time_b_log              theta_4, 5
+ *   step_time_a_froude, step_time_b_froude        T_ref / sqrt(leg / g)
+ * All NaN when res->status is GAIT_FIT_SIM_FAILED. The signature's model
+ * array is double: copy with a cast (sig.model[i] = feat[i], n_model = 8). */
 #define GAIT_FIT_N_FEATURES 8
 int gait_fit_features(const gait_fit_result *r, float *out, size_t cap);
 /* "thigh_mass_log", ... (NULL out of range). */

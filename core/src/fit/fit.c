@@ -36,6 +36,7 @@ struct gait_fit {
     int loaded;
     gait_model_spec base;
     gait_stride *stride;   /* copy of the loaded stride (for _predict) */
+    gait_stride *pred;     /* _predict's scratch: out stays untouched on failure */
     fit_step st[2];
     unsigned flags;
     double lengths[4], leg_m;
@@ -156,6 +157,7 @@ void gait_fit_cleanup(gait_fit *f)
     gait_sim_cleanup(f->sim);
     gait_model_free(f->m);
     free(f->stride);
+    free(f->pred);
     free(f->obs_mem);
     free(f->scratch);
     free(f->r);
@@ -189,13 +191,14 @@ int gait_fit_setup(gait_fit **out, const gait_fit_options *o, gait_error *err)
     f->n_max = (size_t)ceil(o->max_step_s * o->control_hz) + 2;
     f->rows = 2 * f->n_max * ROWS_PER_SAMPLE + NP;
     f->stride = malloc(sizeof *f->stride);
+    f->pred = malloc(sizeof *f->pred);
     f->obs_mem = malloc(2 * f->n_max * ROWS_PER_SAMPLE * sizeof(double));
     f->scratch = malloc(GAIT_STRIDE_MAX_RAW * sizeof(double));
     f->r = calloc(f->rows, sizeof(double));
     f->rt = calloc(f->rows, sizeof(double));
     f->rp = calloc(f->rows, sizeof(double));
     f->J = calloc(f->rows * NP, sizeof(double));
-    if (!f->stride || !f->obs_mem || !f->scratch || !f->r || !f->rt || !f->rp || !f->J) {
+    if (!f->stride || !f->pred || !f->obs_mem || !f->scratch || !f->r || !f->rt || !f->rp || !f->J) {
         gait_fit_cleanup(f);
         return gait_error_set(err, GAIT_ENOMEM, "fit setup: out of memory");
     }
@@ -324,6 +327,8 @@ int gait_fit_update(gait_fit *f, const gait_stride *s, gait_error *err)
 {
     if (!f || !s)
         return gait_error_set(err, GAIT_EINVAL, "fit update: NULL argument");
+    /* a failed update leaves no stride loaded (the old one is overwritten) */
+    f->loaded = 0;
     if (s->side != GAIT_SIDE_LEFT && s->side != GAIT_SIDE_RIGHT)
         return gait_error_set(err, GAIT_EINVAL, "fit update: stride side %d", (int)s->side);
     double T = s->st.stride_time_s;
@@ -757,7 +762,10 @@ static void jacobian(gait_fit *f, const double *theta, const double *r, const si
             if ((pass == 0) == shared)
                 continue;
             double *col = f->J + c * rows;
-            double h = j == GAIT_FIT_P_TRACK_EFFORT ? 1e-2 : (j >= GAIT_FIT_P_POSE_A ? 1e-3 : 1e-3);
+            /* h: 1e-3 on the logs and the pose offsets (rad), 1e-2 decades on
+             * rho; far above the simulation's rounding (the QP is solved
+             * exactly when no bound is active), far below the curvature */
+            double h = j == GAIT_FIT_P_TRACK_EFFORT ? 1e-2 : 1e-3;
             int k1 = j == GAIT_FIT_P_STEP_TIME_B || j >= GAIT_FIT_P_POSE_B ? 1 : 0;
             int ok = 0;
             for (int sgn = 0; sgn < 2 && !ok; sgn++) {
@@ -1011,6 +1019,11 @@ int gait_fit_solve(gait_fit *f, gait_fit_result *res, gait_error *err)
         status = GAIT_FIT_SINGULAR;
     }
     out.status = status;
+    for (size_t i = 0; i < NP; i++) {
+        double lo, hi;
+        bounds(i, &lo, &hi);
+        out.at_bound[i] = out.fitted[i] && (theta[i] <= lo + 1e-9 || theta[i] >= hi - 1e-9);
+    }
     fill_physical(f, theta, &out);
     out.cost = cost;
     rms_of(f, f->r, &out.rms_angle_deg, &out.rms_pos_cm);
@@ -1027,11 +1040,12 @@ int gait_fit_predict(gait_fit *f, const double *theta, gait_stride *out, gait_er
         return gait_error_set(err, GAIT_EINVAL, "fit predict: NULL argument");
     if (!f->loaded)
         return gait_error_set(err, GAIT_ESTATE, "fit predict: no stride loaded (gait_fit_update)");
-    *out = *f->stride;
+    *f->pred = *f->stride;
     for (int k = 0; k < 2; k++)
-        if (eval_step(f, k, theta, NULL, out))
+        if (eval_step(f, k, theta, NULL, f->pred))
             return gait_error_set(err, GAIT_ESINGULAR, "fit predict: the simulation of step %c failed "
                                   "(diverged or resonant step time)", 'A' + k);
+    *out = *f->pred;
     return GAIT_OK;
 }
 

@@ -564,18 +564,21 @@ int kin_analyse(kin_ctx *c, const kin_window *w, kin_emit_fn emit, void *user, g
         const double *row = kin_src_at(w->src, first + i);
         double *o = c->lab + i * KIN_J * 3;
         unsigned char *fl = c->filled + i * KIN_J;
-        memcpy(o, row, KIN_J * 3 * sizeof *o);
+        /* One pass, no library memcpy (a 336-byte copy per frame went
+         * through rep movs): x - x is 0 for a finite x and NaN for NaN or
+         * infinity; a joint with one coordinate invalid is invalid (rare:
+         * sources write NaN to all three). */
         for (int j = 0; j < KIN_J; j++) {
-            double *p = o + 3 * j;
-            /* x - x is 0 for a finite x and NaN for NaN or infinity */
-            int ok = (p[0] - p[0]) + (p[1] - p[1]) + (p[2] - p[2]) == 0.0;
+            const double *p = row + 3 * j;
+            double x = p[0], y = p[1], z = p[2];
+            int ok = (x - x) + (y - y) + (z - z) == 0.0;
             fl[j] = (unsigned char)!ok;
+            if (!ok)
+                x = y = z = NAN;
+            o[3 * j] = x;
+            o[3 * j + 1] = y;
+            o[3 * j + 2] = z;
         }
-        /* a joint with one coordinate invalid is invalid (rare: sources
-         * write NaN to all three) */
-        for (int j = 0; j < KIN_J; j++)
-            if (fl[j])
-                o[3 * j] = o[3 * j + 1] = o[3 * j + 2] = NAN;
     }
     /* Tracker jumps: a pelvis displacement beyond the plausible splits the
      * window (brk[i] = 1: frame i starts a new run). */
@@ -609,18 +612,19 @@ int kin_analyse(kin_ctx *c, const kin_window *w, kin_emit_fn emit, void *user, g
             size_t nb = b1 - b0;
             double *xb = c->lab + b0 * L;
             unsigned lane_nan[KIN_J] = {0}; /* bit k: coordinate k of joint j has NaN */
-            /* one contiguous pass finds the lanes with gaps; only those are
-             * filled (and checked again) */
-            double acc[KIN_LANES] = {0};
+            /* the lanes with gaps (only those are filled and checked
+             * again): a joint missing in any frame of the run, from the
+             * flags of the copy above (a missing joint is NaN in all three
+             * lanes, a present one finite in all three) */
+            unsigned char miss[KIN_J] = {0};
             for (size_t i = 0; i < nb; i++) {
-                const double *row = xb + i * L;
-                /* 0 * x is 0 for finite x and NaN for NaN: vectorises */
-                for (size_t l = 0; l < KIN_LANES; l++)
-                    acc[l] += 0.0 * row[l];
+                const unsigned char *fl = c->filled + (b0 + i) * KIN_J;
+                for (int j = 0; j < KIN_J; j++)
+                    miss[j] |= fl[j];
             }
             unsigned char has_nan[KIN_LANES];
-            for (size_t l = 0; l < KIN_LANES; l++)
-                has_nan[l] = (unsigned char)(acc[l] != 0.0 || acc[l] != acc[l]);
+            for (int j = 0; j < KIN_J; j++)
+                has_nan[3 * j] = has_nan[3 * j + 1] = has_nan[3 * j + 2] = miss[j];
             for (int j = 0; j < KIN_J; j++) {
                 if (!c->present[j])
                     continue;
@@ -726,38 +730,43 @@ int kin_analyse(kin_ctx *c, const kin_window *w, kin_emit_fn emit, void *user, g
                 fw[k] = d[k] / nd;
         }
     }
-    for (size_t i = 0; i < n; i++) {
-        const double *row = c->lab + i * KIN_J * 3;
-        const double *fw = c->fwd + 3 * i;
-        double *o = c->sag + i * KIN_J * 2;
-        for (int j = 0; j < KIN_J; j++) {
-            const double *p = row + 3 * j;
-            o[2 * j] = p[0] * fw[0] + p[1] * fw[1] + p[2] * fw[2];
-            o[2 * j + 1] = p[0] * F->up[0] + p[1] * F->up[1] + p[2] * F->up[2];
-        }
-    }
-    /* Filled flags, counts, essential validity per frame, floor. */
+    /* Projection, then filled flags, counts, essential validity per frame
+     * and floor, in one pass over the frames. The frame's axes in locals:
+     * the stores to sag could alias them otherwise, which kept the joint
+     * loop from vectorising. Per joint masks instead of branches: the
+     * same sums, in the same order. */
     double fl_min = INFINITY;
     size_t nfill = 0, nnan = 0;
-    unsigned consider = 0; /* present and used joints */
-    for (int j = 0; j < KIN_J; j++)
-        if (c->present[j] && kin_joint_used(j))
-            consider |= 1u << j;
+    unsigned char cons[KIN_J], need[KIN_J], footm[KIN_J];
+    for (int j = 0; j < KIN_J; j++) {
+        /* present and used joints; all but the neck essential */
+        cons[j] = (unsigned char)(c->present[j] && kin_joint_used(j));
+        need[j] = (unsigned char)(cons[j] && j != GAIT_JOINT_NECK);
+        footm[j] = (unsigned char)(cons[j] && kin_is_foot(j));
+    }
+    const double u0 = F->up[0], u1 = F->up[1], u2 = F->up[2];
     for (size_t i = 0; i < n; i++) {
-        double *o = c->sag + i * KIN_J * 2;
+        const double *row = c->lab + i * KIN_J * 3;
+        const double f0 = c->fwd[3 * i], f1 = c->fwd[3 * i + 1], f2 = c->fwd[3 * i + 2];
+        double *restrict o = c->sag + i * KIN_J * 2;
+        for (int j = 0; j < KIN_J; j++) {
+            const double *p = row + 3 * j;
+            o[2 * j] = p[0] * f0 + p[1] * f1 + p[2] * f2;
+            o[2 * j + 1] = p[0] * u0 + p[1] * u1 + p[2] * u2;
+        }
         unsigned char *fl = c->filled + i * KIN_J;
         int ok = 1;
         for (int j = 0; j < KIN_J; j++) {
             /* x - x + y - y is 0 for finite x, y, NaN otherwise */
             int fin = (o[2 * j] - o[2 * j]) + (o[2 * j + 1] - o[2 * j + 1]) == 0.0;
-            fl[j] = (unsigned char)(fl[j] & fin); /* still missing: not filled */
-            if (!((consider >> j) & 1u))
-                continue;
-            nfill += fl[j];
-            nnan += !fin;
-            ok &= fin | (j == GAIT_JOINT_NECK);
-            if (fin && ((KIN_FOOT_MASK >> j) & 1u) && o[2 * j + 1] < fl_min)
-                fl_min = o[2 * j + 1];
+            unsigned char f = (unsigned char)(fl[j] & fin); /* still missing: not filled */
+            fl[j] = f;
+            nfill += (size_t)(f & cons[j]);
+            nnan += (size_t)((!fin) & cons[j]);
+            ok &= fin | !need[j];
+            double y = o[2 * j + 1];
+            if (footm[j] & fin)
+                fl_min = y < fl_min ? y : fl_min;
         }
         /* a jump ends the segment before it: frame i is not usable as the
          * continuation of i - 1 (kept as a break: ok = 0 at i) */

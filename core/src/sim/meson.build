@@ -3,6 +3,17 @@
 # The Riccati kernels are plain loops over small matrices: at -O3 GCC
 # vectorises them (about 1.3 x faster than -O2), so optimised builds get it.
 gait_sim_c_args = get_option('optimization') in ['2', '3'] ? ['-O3'] : []
+# Let the AVX2 + FMA clones of the hot kernels (mpc.c, sim.c) contract a * b + c
+# into FMAs (ISO C mode turns contraction off); the portable clones have no
+# FMA instruction, so nothing changes for them.
+gait_sim_c_args += cc.get_supported_arguments('-ffp-contract=fast')
+# The kernels' inner loops are mostly dot products: without reassociation GCC
+# keeps them scalar. -fassociative-math (which needs -fno-signed-zeros and
+# -fno-trapping-math) lets it vectorise the sums; NaN/Inf semantics are kept
+# (no -ffinite-math-only: the solvers' isfinite() checks still hold).
+if get_option('optimization') in ['2', '3']
+  gait_sim_c_args += cc.get_supported_arguments('-fassociative-math', '-fno-signed-zeros', '-fno-trapping-math')
+endif
 gait_sim_lib = static_library('gait_sim',
   files('ballistic.c', 'mpc.c', 'sim.c'),
   include_directories : core_inc,

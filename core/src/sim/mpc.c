@@ -9,8 +9,22 @@
 #include <stdlib.h>
 #include <string.h>
 
+/* The hot kernels (Riccati factorisation and solves, the interior-point
+ * vector updates) are compiled twice, for x86-64-v3 (AVX2 + FMA; with
+ * -ffp-contract=fast from meson.build the FMAs are used) and for the
+ * portable baseline, and picked at load time by an ifunc: the portable
+ * build flags stay as they are. GCC on x86-64 Linux only (clang's
+ * target_clones syntax differs); elsewhere plain functions. */
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__linux__) && \
+    !defined(GAIT_NO_MULTIVERSION)
+#define HOT __attribute__((target_clones("arch=x86-64-v3", "default")))
+#else
+#define HOT
+#endif
+
 typedef struct stage {
     double *A, *B, *b;          /* dynamics */
+    double *BA;                 /* [B A], nx x nz, contiguous rows for the kernels */
     double *Q, *S, *R, *q, *r;  /* cost */
     double *D, *E;              /* general rows */
     double *lo, *hi;            /* nc = nu + ng row bounds (box rows first) */
@@ -85,6 +99,7 @@ int gait_mpc_setup(gait_mpc **out, size_t nx, size_t nu, size_t N, size_t ng,
         m->set.tol = 1e-9;
     size_t nc = m->nc, nz = m->nz;
     size_t per = nx * nx + nx * nu + nx          /* A B b */
+                 + nx * (nu + nx)                /* BA */
                  + nx * nx + nu * nx + nu * nu + nx + nu /* Q S R q r */
                  + ng * nx + ng * nu + 2 * nc    /* D E lo hi */
                  + 2 * (nx + nu)                 /* x u xp up */
@@ -102,7 +117,7 @@ int gait_mpc_setup(gait_mpc **out, size_t nx, size_t nu, size_t N, size_t ng,
 #define TAKE(ptr, n) do { (ptr) = p; p += (n); } while (0)
     for (size_t k = 0; k <= N; k++) {
         stage *g = &m->st[k];
-        TAKE(g->A, nx * nx); TAKE(g->B, nx * nu); TAKE(g->b, nx);
+        TAKE(g->A, nx * nx); TAKE(g->B, nx * nu); TAKE(g->b, nx); TAKE(g->BA, nx * nz);
         TAKE(g->Q, nx * nx); TAKE(g->S, nu * nx); TAKE(g->R, nu * nu); TAKE(g->q, nx); TAKE(g->r, nu);
         TAKE(g->D, ng * nx); TAKE(g->E, ng * nu); TAKE(g->lo, nc); TAKE(g->hi, nc);
         TAKE(g->x, nx); TAKE(g->u, nu); TAKE(g->xp, nx); TAKE(g->up, nu);
@@ -113,6 +128,7 @@ int gait_mpc_setup(gait_mpc **out, size_t nx, size_t nu, size_t N, size_t ng,
         g->act = m->cblock + k * nc;
         for (size_t i = 0; i < nx; i++) {
             g->A[i * nx + i] = 1.0;
+            g->BA[i * nz + nu + i] = 1.0;
             g->Q[i * nx + i] = 1.0;
         }
         for (size_t i = 0; i < nu; i++)
@@ -154,6 +170,10 @@ int gait_mpc_update_dynamics(gait_mpc *m, size_t k, const double *A, const doubl
         memcpy(g->b, b, m->nx * sizeof *b);
     else
         memset(g->b, 0, m->nx * sizeof *g->b);
+    for (size_t i = 0; i < m->nx; i++) {
+        memcpy(g->BA + i * m->nz, B + i * m->nu, m->nu * sizeof *B);
+        memcpy(g->BA + i * m->nz + m->nu, A + i * m->nx, m->nx * sizeof *A);
+    }
     return GAIT_OK;
 }
 
@@ -235,11 +255,60 @@ const signed char *gait_mpc_active(const gait_mpc *m, size_t k)
 
 /* ---- hot kernels ------------------------------------------------------ */
 
+/* w[0..n) += sum_{l < nl} c[l cs] r[l ld + 0..n): a row of a matrix product
+ * accumulated in registers, 8 and 4 columns at a time (GCC vector
+ * extensions: ymm registers in the AVX2 clone, pairs of xmm in the
+ * portable one). Hand-written hot kernel: GCC does not keep the row in
+ * registers across l for a run-time n. */
+#if defined(__GNUC__)
+typedef double v4d __attribute__((vector_size(32)));
+#endif
+
+static inline void row_accum(size_t n, double *restrict w, size_t nl, const double *restrict c,
+                             size_t cs, const double *restrict r, size_t ld)
+{
+    size_t j = 0;
+#if defined(__GNUC__)
+    for (; j + 8 <= n; j += 8) {
+        v4d a0, a1, r0, r1;
+        memcpy(&a0, w + j, sizeof a0);
+        memcpy(&a1, w + j + 4, sizeof a1);
+        for (size_t l = 0; l < nl; l++) {
+            double cl = c[l * cs];
+            v4d cv = { cl, cl, cl, cl };
+            memcpy(&r0, r + l * ld + j, sizeof r0);
+            memcpy(&r1, r + l * ld + j + 4, sizeof r1);
+            a0 += cv * r0;
+            a1 += cv * r1;
+        }
+        memcpy(w + j, &a0, sizeof a0);
+        memcpy(w + j + 4, &a1, sizeof a1);
+    }
+    for (; j + 4 <= n; j += 4) {
+        v4d a0, r0;
+        memcpy(&a0, w + j, sizeof a0);
+        for (size_t l = 0; l < nl; l++) {
+            double cl = c[l * cs];
+            v4d cv = { cl, cl, cl, cl };
+            memcpy(&r0, r + l * ld + j, sizeof r0);
+            a0 += cv * r0;
+        }
+        memcpy(w + j, &a0, sizeof a0);
+    }
+#endif
+    for (; j < n; j++) {
+        double a = w[j];
+        for (size_t l = 0; l < nl; l++)
+            a += c[l * cs] * r[l * ld + j];
+        w[j] = a;
+    }
+}
+
 /* In-place lower Cholesky of the n x n (leading dimension ld) matrix; only
  * the lower triangle is read. With ncol < n only the first ncol columns are
  * factorised (stage 0: L11 and L21, the cost-to-go of the fixed x_0 is not
  * needed). Returns -1 on a non-positive pivot. */
-static int chol_lower(size_t n, size_t ncol, size_t ld, double *W)
+HOT static int chol_lower(size_t n, size_t ncol, size_t ld, double *W)
 {
     for (size_t j = 0; j < ncol; j++) {
         double *wj = W + j * ld;
@@ -281,7 +350,7 @@ static double row_value(const gait_mpc *m, const stage *g, size_t i, const doubl
  *   W_k = [R S; S^T Q] + sum_i sig_i a_i a_i^T + [B A]^T P_{k+1} [B A] = L L^T
  * with P_{k+1} = L22_{k+1} L22_{k+1}^T, so that L22_k = chol(P_k) (the
  * Schur complement) falls out of the same factorisation. */
-static int factorize(gait_mpc *m, int barrier)
+HOT static int factorize(gait_mpc *m, int barrier)
 {
     size_t nx = m->nx, nu = m->nu, nz = m->nz, N = m->N, ng = m->ng;
     /* terminal: P_N = Q_N */
@@ -296,44 +365,28 @@ static int factorize(gait_mpc *m, int barrier)
     for (size_t kk = N; kk-- > 0;) {
         stage *g = &m->st[kk];
         double *M = m->M;
-        /* M = Lp^T [B A] (nx x nz): M[i][j] = sum_{l >= i} Lp[l][i] BA[l][j] */
+        /* M = Lp^T [B A] (nx x nz): M[i][j] = sum_{l >= i} Lp[l][i] BA[l][j],
+         * as axpys along the contiguous rows of BA */
         for (size_t i = 0; i < nx; i++) {
             double *mi = M + i * nz;
             for (size_t j = 0; j < nz; j++)
                 mi[j] = 0;
-            for (size_t l = i; l < nx; l++) {
-                double c = Lp[l * ldp + i];
-                const double *bl = g->B + l * nu, *al = g->A + l * nx;
-                for (size_t j = 0; j < nu; j++)
-                    mi[j] += c * bl[j];
-                for (size_t j = 0; j < nx; j++)
-                    mi[nu + j] += c * al[j];
-            }
+            row_accum(nz, mi, nx - i, Lp + i * ldp + i, ldp, g->BA + i * nz, nz);
         }
-        /* W = H + M^T M (lower triangle), M^T M as nx rank-one updates
-         * so that the inner loop runs along rows */
+        /* W = H + M^T M. Whole rows (both triangles; only the lower one
+         * is read by the factorisation): full-length axpys vectorise,
+         * triangular ones of varying length do not, and the extra
+         * arithmetic is cheaper than the loop overhead it saves. */
         double *W = g->L;
         for (size_t i = 0; i < nz; i++) {
-            double *wi = W + i * nz;
-            for (size_t j = 0; j <= i; j++) {
+            double *restrict wi = W + i * nz;
+            for (size_t j = 0; j < nz; j++) {
                 if (i < nu)
-                    wi[j] = g->R[i * nu + j];
-                else if (j < nu)
-                    wi[j] = g->S[j * nx + (i - nu)];
+                    wi[j] = j < nu ? g->R[i * nu + j] : g->S[i * nx + (j - nu)];
                 else
-                    wi[j] = g->Q[(i - nu) * nx + (j - nu)];
+                    wi[j] = j < nu ? g->S[j * nx + (i - nu)] : g->Q[(i - nu) * nx + (j - nu)];
             }
-        }
-        for (size_t l = 0; l < nx; l++) {
-            const double *ml = M + l * nz;
-            for (size_t i = 0; i < nz; i++) {
-                double c = ml[i];
-                if (c == 0)
-                    continue;
-                double *wi = W + i * nz;
-                for (size_t j = 0; j <= i; j++)
-                    wi[j] += c * ml[j];
-            }
+            row_accum(nz, wi, nx, M + i, nz, M, nz);
         }
         if (barrier) {
             for (size_t i = 0; i < nu; i++)
@@ -364,7 +417,7 @@ static int factorize(gait_mpc *m, int barrier)
 
 /* Backward solve for the linear terms and forward rollout: writes the
  * Newton target (xp, up). With barrier, the stage gradient gets -a_i gam_i. */
-static void riccati_solve(gait_mpc *m, const double *x0, int barrier)
+HOT static void riccati_solve(gait_mpc *m, const double *x0, int barrier)
 {
     size_t nx = m->nx, nu = m->nu, nz = m->nz, N = m->N, ng = m->ng;
     stage *t = &m->st[N];
@@ -408,11 +461,9 @@ static void riccati_solve(gait_mpc *m, const double *x0, int barrier)
         }
         for (size_t l = 0; l < nx; l++) {
             double c = pe[l];
-            const double *bl = g->B + l * nu, *al = g->A + l * nx;
-            for (size_t j = 0; j < nu; j++)
-                gz[j] += c * bl[j];
-            for (size_t j = 0; j < nx; j++)
-                gz[nu + j] += c * al[j];
+            const double *restrict bal = g->BA + l * nz;
+            for (size_t j = 0; j < nz; j++)
+                gz[j] += c * bal[j];
         }
         /* y1 = L11^{-1} g_u; p_k = g_x - L21 y1 */
         const double *L = g->L;
@@ -498,7 +549,7 @@ static int finite_vec(size_t n, const double *v)
 }
 
 /* Largest alpha in (0, 1] with s + alpha ds >= 0 and l + alpha dl >= 0. */
-static double max_step(const gait_mpc *m, int use_aff)
+HOT static double max_step(const gait_mpc *m, int use_aff)
 {
     double a = 1.0;
     for (size_t k = 0; k < m->N; k++) {
@@ -524,7 +575,7 @@ static double max_step(const gait_mpc *m, int use_aff)
 /* Steps of slacks and multipliers from the Newton target (xp, up):
  *   ds_l = r_l + dv, ds_u = r_u - dv, dl = (-rc - l ds) / s
  * with rc = l s + corr - sigma mu (the caller's complementarity target). */
-static void slack_steps(gait_mpc *m, int corrector, double sigma_mu)
+HOT static void slack_steps(gait_mpc *m, int corrector, double sigma_mu)
 {
     for (size_t k = 0; k < m->N; k++) {
         stage *g = &m->st[k];
@@ -560,7 +611,7 @@ static void slack_steps(gait_mpc *m, int corrector, double sigma_mu)
 /* Barrier weights and the linear corrections gam for a complementarity
  * target: gam = sig v + l_l - l_u - (rc_l + l_l r_l)/s_l + (rc_u + l_u r_u)/s_u
  * (rc = l s + corr - sigma mu; the affine predictor has corr = 0, sigma = 0). */
-static void barrier_terms(gait_mpc *m, int corrector, double sigma_mu)
+HOT static void barrier_terms(gait_mpc *m, int corrector, double sigma_mu)
 {
     for (size_t k = 0; k < m->N; k++) {
         stage *g = &m->st[k];

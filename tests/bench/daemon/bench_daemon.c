@@ -11,7 +11,7 @@
  *    to this reader;
  *  - memory: gaitd's VmRSS (/proc/PID/status) per active stream.
  *
- * Bounded in time (about 60 s). Args: gaitd gait domain. */
+ * Bounded in time (about 90 s). Args: gaitd gait domain. */
 #include <math.h>
 #include <pthread.h>
 #include <stdatomic.h>
@@ -28,7 +28,8 @@
 #define RATE_HZ 100.0
 #define MAX_N 4096
 #define N_WALKERS 16
-#define STEP_S 4.0
+#define STEP_S 3.0
+#define BUDGET_S 85.0
 
 static long vmrss_kb(pid_t pid)
 {
@@ -175,7 +176,7 @@ static void print_rejected_delta(const gait_v1_DaemonStatus *a, const gait_v1_Da
 int main(int argc, char **argv)
 {
     it_env e;
-    it_env_init(&e, argc, argv, "bench_daemon", 88);
+    it_env_init(&e, argc, argv, "bench_daemon", 118);
     double t_begin = it_now();
     char dir[IT_PATH_MAX], state[IT_PATH_MAX + 16];
     it_tmpdir(dir, sizeof dir, "bench");
@@ -233,7 +234,7 @@ int main(int argc, char **argv)
         if (ns > 0)
             it_enroll_strides(&rpc, id, strides, (size_t)ns, 20);
         /* let gaitd finish (re)training its model before measuring */
-        if (ns > 0 && k == N_WALKERS - 1 && gc_wait_model(&ctx, id, strides, (size_t)ns, 30) != 0)
+        if (ns > 0 && k == N_WALKERS - 1 && gc_wait_trained(&ctx, 30) != 0)
             it_log("gaitd's model still lacks %s", id);
         gc_strides_free(strides, (size_t)(ns > 0 ? ns : 0));
     }
@@ -262,7 +263,7 @@ int main(int argc, char **argv)
     pthread_create(&th, NULL, results_thread, &R);
 
     long rss0 = vmrss_kb(d.pid);
-    static const long ramp[] = { 1, 8, 16, 32, 48, 64, 128, 256, 512, 1000, 2000, 4096 };
+    static const long ramp[] = { 1, 16, 64, 256, 512, 1000, 1500, 2000, 3000, 4096 };
     long best_n = 0;
     double best_fps = 0;
     double rss_slope_kb = NAN;
@@ -275,7 +276,7 @@ int main(int argc, char **argv)
         long n = ramp[ri];
         if (n > max_streams || n > MAX_N)
             break;
-        if (it_now() - t_begin > 55)
+        if (it_now() - t_begin > BUDGET_S)
             break;
         step_no++;
         gait_v1_DaemonStatus s0;

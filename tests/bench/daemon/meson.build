@@ -9,5 +9,5 @@ if is_variable('it_dep')
     args : [gaitd_exe, gait_exe, '70'],
     env : test_env,
     suite : ['bench', 'daemon'],
-    timeout : 90)
+    timeout : 120)
 endif

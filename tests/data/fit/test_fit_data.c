@@ -76,7 +76,8 @@ static void fit_stride(const char *name, const gait_stride *s, double mass_kg)
             printf(" %.2f", r.rms_by_angle_deg[q]);
         printf(" deg\n   ");
         for (size_t i = 0; i < 6; i++)
-            printf(" %s %.3f+-%.3f", gait_fit_param_name(i), r.theta[i], r.sigma[i]);
+            printf(" %s %.3f+-%.3f%s", gait_fit_param_name(i), r.theta[i], r.sigma[i],
+                   r.at_bound[i] ? " (bound)" : "");
         printf("\n    masses trunk %.1f thigh %.2f shank %.2f foot %.2f kg; step times %.3f/%.3f s (observed %.3f/%.3f)\n",
                r.seg_mass_kg[0], r.seg_mass_kg[1], r.seg_mass_kg[2], r.seg_mass_kg[3], r.step_time_s[0],
                r.step_time_s[1], r.step_time_obs_s[0], r.step_time_obs_s[1]);

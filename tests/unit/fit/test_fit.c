@@ -172,6 +172,15 @@ static void test_bad_input(void **state)
     fit_synth_stride(&s);
     s.n_raw = 2;
     assert_int_equal(gait_fit_update(f, &s, &err), GAIT_ENODATA);
+    /* a failed update unloads the previous stride */
+    fit_synth_stride(&s);
+    assert_int_equal(gait_fit_update(f, &s, &err), GAIT_OK);
+    s.segment_deg[GAIT_SEG_THIGH_R][0] = INFINITY;
+    assert_int_equal(gait_fit_update(f, &s, &err), GAIT_ENONFINITE);
+    assert_int_equal(gait_fit_solve(f, &res, &err), GAIT_ESTATE);
+    double theta[GAIT_FIT_N_PARAMS];
+    gait_fit_prior(f, theta);
+    assert_int_equal(gait_fit_predict(f, theta, &s, &err), GAIT_ESTATE);
     assert_int_equal(gait_fit_features(NULL, NULL, 0), GAIT_EINVAL);
     gait_fit_cleanup(f);
     gait_fit_cleanup(NULL);
