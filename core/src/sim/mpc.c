@@ -459,12 +459,7 @@ HOT static void riccati_solve(gait_mpc *m, const double *x0, int barrier)
                     gz[nu + j] -= c * g->D[r * nx + j];
             }
         }
-        for (size_t l = 0; l < nx; l++) {
-            double c = pe[l];
-            const double *restrict bal = g->BA + l * nz;
-            for (size_t j = 0; j < nz; j++)
-                gz[j] += c * bal[j];
-        }
+        row_accum(nz, gz, nx, pe, 1, g->BA, nz);
         /* y1 = L11^{-1} g_u; p_k = g_x - L21 y1 */
         const double *L = g->L;
         for (size_t i = 0; i < nu; i++) {
@@ -487,12 +482,9 @@ HOT static void riccati_solve(gait_mpc *m, const double *x0, int barrier)
         stage *g = &m->st[kk];
         const double *L = g->L;
         double *u = g->up, *x = g->xp;
-        for (size_t i = 0; i < nu; i++) {
-            double s = g->y1[i];
-            for (size_t l = 0; l < nx; l++)
-                s += L[(nu + l) * nz + i] * x[l];
-            u[i] = s;
-        }
+        /* u = y1 + L21^T x as a row accumulation over the rows of L21 */
+        memcpy(u, g->y1, nu * sizeof *u);
+        row_accum(nu, u, nx, x, 1, L + nu * nz, nz);
         for (size_t i = nu; i-- > 0;) {
             double s = u[i];
             for (size_t l = i + 1; l < nu; l++)

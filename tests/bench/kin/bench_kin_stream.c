@@ -77,11 +77,17 @@ static int run(double rate, const char *name, size_t total, int per_analysis)
     return 0;
 }
 
-int main(void)
+int main(int argc, char **argv)
 {
+    /* optional argument: a fraction of the default frame counts (e.g. 0.02
+     * under valgrind --tool=callgrind, to count instructions) */
+    double scale = argc > 1 ? atof(argv[1]) : 1.0;
+    if (!(scale > 0.0) || scale > 100.0)
+        scale = 1.0;
+    size_t n100 = (size_t)(1e6 * scale), n30 = (size_t)(5e5 * scale);
     /* default latency (one stride per side per analysis), then two */
-    int rc = run(100.0, "kin_stream_frames_per_s", 1000000, 1);
-    rc |= run(30.0, "kin_stream_frames_per_s_30hz", 500000, 1);
-    rc |= run(100.0, "kin_stream_frames_per_s_2strides", 1000000, 2);
+    int rc = run(100.0, "kin_stream_frames_per_s", n100, 1);
+    rc |= run(30.0, "kin_stream_frames_per_s_30hz", n30, 1);
+    rc |= run(100.0, "kin_stream_frames_per_s_2strides", n100, 2);
     return rc;
 }
