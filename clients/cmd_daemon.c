@@ -894,7 +894,11 @@ int gait_cmd_status(int argc, char **argv)
         for (uint32_t i = 0; i < st.rejected._length; i++)
             printf("%s\"%s\":%llu", i ? "," : "", gc_reason_name(st.rejected._buffer[i].reason),
                    (unsigned long long)st.rejected._buffer[i].count);
-        printf("},\"stream_status\":[");
+        printf("},\"results_late\":%llu,\"model_generation\":%llu,\"model_pending\":%u,"
+               "\"model_templates\":%u,\"retraining\":%s",
+               (unsigned long long)st.results_late, (unsigned long long)st.model_generation,
+               st.model_pending, st.model_templates, st.retraining ? "true" : "false");
+        printf(",\"stream_status\":[");
         for (uint32_t i = 0; i < st.stream_status._length; i++) {
             const gait_v1_StreamStatus *s = &st.stream_status._buffer[i];
             printf("%s{\"stream\":", i ? "," : "");
@@ -912,6 +916,9 @@ int gait_cmd_status(int argc, char **argv)
                st.queue_used, st.queue_capacity);
         printf("  gallery      %u subjects, %u templates\n", st.gallery_subjects,
                st.gallery_templates);
+        printf("  model        generation %llu, %u changes pending%s\n",
+               (unsigned long long)st.model_generation, st.model_pending,
+               st.retraining ? ", retraining" : "");
         printf("  frames       %llu received, %llu accepted\n",
                (unsigned long long)st.frames_received, (unsigned long long)st.frames_accepted);
         printf("  strides      %llu   results %llu   requests %llu   enrollments %llu\n",

@@ -39,6 +39,7 @@ static void usage(FILE *f)
         "usage: gait eval identify --dataset kinect DIR --gallery-runs LIST --probe-runs LIST\n"
         "                          [--features all|lengths|angles|spatiotemporal|model|energy[,..]]\n"
         "                          [--space lda|wccn|plain] [--reg R] [--angle-pcs K]\n"
+        "                          [--side-match off|min] [--fusion G1+G2[+..]]\n"
         "                          [--fit] [--plot-dir DIR] [--keep-duplicates] [--verbose] [--json]\n"
         "       gait eval deviation --dataset kinect DIR --normal-runs LIST --abnormal-runs LIST\n"
         "                          [--baseline population|own] [--joints LIST] [--distance D] [--json]\n"
@@ -51,12 +52,22 @@ static void usage(FILE *f)
         "  EER and FNMR at FMR = 1 %% (probe x subject comparisons), DIR at FPIR = 1 %% (each\n"
         "  subject in turn removed from model and gallery and probed as an unknown), and\n"
         "  the rates at the model's own gallery-set threshold.\n"
+        "--side-match min: the model and the galleries (one per side) learn each stride's\n"
+        "  own-side curves only (contralateral curves left out); a probe's distance to a\n"
+        "  subject is the smaller of its two sides' fused distances (robust to one leg's\n"
+        "  abnormality in principle; off by default: it did not help on Kinect Run3-6).\n"
+        "--fusion G1+G2: one model per group set (e.g. lengths+all), the gallery-calibrated\n"
+        "  log-likelihood ratios summed per subject (fused distance = -sum LLR).\n"
         "deviation (kinect): sagittal GDI of each stride against a normative model built\n"
         "  from the normal runs of the other subjects (leave-one-subject-out); AUC of\n"
         "  100 - GDI per run between abnormal and normal runs; the side that deviates most\n"
         "  (runs 3, 4: right; 5, 6: left) against the truth: by default (--baseline own)\n"
         "  each side's mean joint z minus the walker's own normal runs' (their own\n"
-        "  asymmetry removed); --baseline population takes the raw z (both are printed).\n"
+        "  asymmetry removed); --baseline population takes the raw z (both are printed);\n"
+        "  side_accuracy_curves: the side whose mean curves moved more (RMS) from the\n"
+        "  walker's own normal runs' mean curves of that side; side_accuracy_curves_z: the\n"
+        "  same with each curve point over its within-walker SD (the other walkers' normal\n"
+        "  runs, leave-one-subject-out).\n"
         "deviation (fgdi): sagittal GDI (pelvis, hip, knee, ankle) of each stride against\n"
         "  a model of the reference subjects' strides (a reference subject's own strides\n"
         "  are scored by the model without it); AUC between test and reference strides.\n"
@@ -537,6 +548,260 @@ static int probe_distances(const gait_idmodel *m, const gait_gallery *g, const e
     return rc;
 }
 
+
+/* Side-separated matching (--side-match min; off by default): an abnormality
+ * of one leg perturbs that leg's curves in every stride, as the
+ * ipsilateral curves of its own strides and the contralateral ones of the
+ * other side's. Here the model learns the gallery strides with their
+ * contralateral curves left out (NaN: unused columns), so that a template
+ * of a left stride describes the left leg (and the trunk, the lengths and
+ * the spatiotemporal parameters) only; each side has a gallery of its own
+ * strides. A probe's distance to a subject is, per side, the mean over the
+ * probe's strides of that side of the best distance to the subject's
+ * templates of the same side, and then the smaller of the two sides: the
+ * unaffected leg decides. The rule is fixed a priori (no parameter, nothing
+ * fitted on probes). */
+static void mask_contralateral(double *raw)
+{
+    for (size_t j = GAIT_SIG_OFF_ANGLES + GAIT_SIG_N_CURVES * GAIT_SIG_POINTS;
+         j < GAIT_SIG_OFF_ANGLES + GAIT_SIG_N_ANGLES; j++)
+        raw[j] = NAN;
+}
+
+static int build_side_galleries(const gait_idmodel_config *cfg, const ev_set *set,
+                                const size_t *gi, size_t ng, int skip, gait_idmodel **mo,
+                                gait_gallery *go[2], gait_error *err)
+{
+    double *raw = malloc((ng ? ng : 1) * GAIT_SIG_DIM * sizeof *raw);
+    int64_t *subj = malloc((ng ? ng : 1) * sizeof *subj);
+    int *side = malloc((ng ? ng : 1) * sizeof *side);
+    if (!raw || !subj || !side) {
+        free(raw); free(subj); free(side);
+        return gait_error_set(err, GAIT_ENOMEM, "eval: out of memory");
+    }
+    size_t n = 0;
+    for (size_t i = 0; i < ng; i++) {
+        const ev_stride *s = &set->s[gi[i]];
+        if (s->subject == skip)
+            continue;
+        memcpy(raw + n * GAIT_SIG_DIM, s->raw, sizeof s->raw);
+        mask_contralateral(raw + n * GAIT_SIG_DIM);
+        side[n] = s->side;
+        subj[n++] = s->subject;
+    }
+    gait_idmodel *m = NULL;
+    gait_gallery *g[2] = { NULL, NULL };
+    int rc = gait_idmodel_train(cfg, raw, subj, n, &m, err);
+    for (int k = 0; k < 2 && !rc; k++)
+        rc = gait_gallery_create(gait_idmodel_stride(m), &g[k], err);
+    float *t = rc ? NULL : gait_match_alloc(gait_idmodel_stride(m));
+    if (!rc && !t)
+        rc = gait_error_set(err, GAIT_ENOMEM, "eval: out of memory");
+    for (size_t i = 0; !rc && i < n; i++) {
+        rc = gait_idmodel_project(m, raw + i * GAIT_SIG_DIM, t, NULL, err);
+        if (!rc)
+            rc = gait_gallery_add(g[side[i]], subj[i], t, err);
+    }
+    gait_match_free(t);
+    free(raw); free(subj); free(side);
+    if (!rc && (gait_gallery_n(g[0]) == 0 || gait_gallery_n(g[1]) == 0))
+        rc = gait_error_set(err, GAIT_ENODATA, "eval: no gallery stride of one side");
+    if (rc) {
+        gait_idmodel_free(m);
+        gait_gallery_free(g[0]);
+        gait_gallery_free(g[1]);
+        return rc;
+    }
+    *mo = m;
+    go[0] = g[0];
+    go[1] = g[1];
+    return GAIT_OK;
+}
+
+static int cmp_cand(const void *a, const void *b)
+{
+    double x = ((const gait_candidate *)a)->distance, y = ((const gait_candidate *)b)->distance;
+    return (x > y) - (x < y);
+}
+
+/* Score fusion over feature groups (--fusion G1+G2..., off by default): one
+ * model per group set (e.g. lengths+all: a lengths-only expert beside the
+ * full signature; each its own LDA, calibration and threshold, learned on
+ * the gallery by leave-one-subject-out), a probe's
+ * per-subject fused distance per model as in probe_distances, and the
+ * log-likelihood ratios a_k + b_k d_k summed over the models (the fusion
+ * of independent calibrated experts; no weight is fitted on probes: the
+ * calibrations come from the gallery alone). The fused "distance" of a
+ * subject is -sum_k llr_k, so that smaller is better as elsewhere. */
+#define MAX_FUSE 4
+
+typedef struct fuse_set {
+    size_t k;
+    gait_idmodel *m[MAX_FUSE];
+    gait_gallery *g[MAX_FUSE];
+} fuse_set;
+
+static void fuse_free(fuse_set *f)
+{
+    for (size_t i = 0; i < f->k; i++) {
+        gait_idmodel_free(f->m[i]);
+        gait_gallery_free(f->g[i]);
+    }
+    f->k = 0;
+}
+
+static int fuse_build(const gait_idmodel_config *cfg, const unsigned *groups, size_t k,
+                      const ev_set *set, const size_t *gi, size_t ng, int skip, fuse_set *f,
+                      gait_error *err)
+{
+    memset(f, 0, sizeof *f);
+    for (size_t i = 0; i < k; i++) {
+        gait_idmodel_config c = *cfg;
+        c.groups = groups[i];
+        int rc = build_gallery(&c, set, gi, ng, skip, &f->m[i], &f->g[i], err);
+        if (rc) {
+            fuse_free(f);
+            return rc;
+        }
+        f->k = i + 1;
+    }
+    return GAIT_OK;
+}
+
+static int probe_distances_fused(const fuse_set *f, const ev_set *set, const size_t *pi,
+                                 const probe_unit *u, gait_ident_ws *ws, gait_fusion *fu,
+                                 gait_candidate *cand, size_t *n_cand, gait_decision *dec,
+                                 gait_candidate *stride_top, gait_error *err)
+{
+    size_t S = gait_gallery_n_subjects(f->g[0]);
+    gait_candidate *c = malloc((S ? S : 1) * sizeof *c);
+    gait_candidate *acc = malloc((S ? S : 1) * sizeof *acc);
+    if (!c || !acc) {
+        free(c); free(acc);
+        return gait_error_set(err, GAIT_ENOMEM, "eval: out of memory");
+    }
+    int rc = GAIT_OK;
+    double thr = 0.0;
+    for (size_t s = 0; s < S; s++) {
+        acc[s].subject = gait_gallery_subject_id(f->g[0], s);
+        acc[s].llr = 0.0;
+    }
+    for (size_t k = 0; k < f->k && !rc; k++) {
+        size_t nc = 0;
+        gait_decision d1;
+        rc = probe_distances(f->m[k], f->g[k], set, pi, u, ws, fu, c, &nc, &d1,
+                             k == 0 ? stride_top : NULL, err);
+        if (rc)
+            break;
+        double a, b;
+        gait_idmodel_calibration(f->m[k], &a, &b);
+        thr += a + b * gait_idmodel_threshold(f->m[k]);
+        for (size_t j = 0; j < nc; j++)
+            for (size_t s = 0; s < S; s++)
+                if (acc[s].subject == c[j].subject)
+                    acc[s].llr += a + b * c[j].distance;
+    }
+    if (!rc) {
+        for (size_t s = 0; s < S; s++) {
+            acc[s].distance = -acc[s].llr;
+            acc[s].score = 1.0 / (1.0 + exp(-acc[s].llr));
+        }
+        qsort(acc, S, sizeof *acc, cmp_cand);
+        memcpy(cand, acc, S * sizeof *acc);
+        *n_cand = S;
+        dec->subject = acc[0].subject;
+        dec->distance = acc[0].distance;
+        dec->score = acc[0].score;
+        /* accept when the fused LLR beats the sum of the models' own
+         * threshold LLRs (each at its gallery-set false-match rate) */
+        dec->threshold = -thr;
+        dec->accepted = acc[0].distance <= dec->threshold;
+    }
+    free(c); free(acc);
+    return rc;
+}
+
+/* Candidates of one probe unit by side-separated matching (see above):
+ * cand receives every subject of either gallery, ascending distance. */
+static int probe_distances_side(const gait_idmodel *m, gait_gallery *const g[2], const ev_set *set,
+                                const size_t *pi, const probe_unit *u, gait_ident_ws *ws,
+                                gait_fusion *fu, gait_candidate *cand, size_t *n_cand,
+                                gait_decision *dec, gait_candidate *stride_top, gait_error *err)
+{
+    float *t = gait_match_alloc(gait_idmodel_stride(m));
+    size_t cap = gait_gallery_n_subjects(g[0]) + gait_gallery_n_subjects(g[1]);
+    gait_candidate *sc = malloc((cap ? cap : 1) * sizeof *sc);
+    double *raw = malloc(GAIT_SIG_DIM * sizeof *raw);
+    if (!t || !sc || !raw) {
+        gait_match_free(t); free(sc); free(raw);
+        return gait_error_set(err, GAIT_ENOMEM, "eval: out of memory");
+    }
+    int rc = GAIT_OK;
+    size_t nc = 0;
+    for (int side = 0; side < 2 && !rc; side++) {
+        gait_fusion_reset(fu);
+        size_t used = 0;
+        for (size_t k = 0; k < u->n && !rc; k++) {
+            const ev_stride *s = &set->s[pi[u->first + k]];
+            if (s->side != side)
+                continue;
+            gait_candidate c1;
+            size_t got;
+            gait_decision d1;
+            memcpy(raw, s->raw, GAIT_SIG_DIM * sizeof *raw);
+            mask_contralateral(raw);
+            rc = gait_idmodel_project(m, raw, t, NULL, err);
+            if (!rc)
+                rc = gait_identify(m, g[side], t, 1, ws, &c1, &got, &d1, err);
+            if (!rc)
+                rc = gait_fusion_update(fu, g[side], ws, err);
+            if (!rc && stride_top)
+                stride_top[k] = c1;
+            used++;
+        }
+        if (rc || !used)
+            continue;
+        size_t ns = gait_gallery_n_subjects(g[side]), got = 0;
+        gait_decision d1;
+        rc = gait_fusion_solve(fu, m, g[side], ns, sc + nc, &got, &d1, err);
+        if (rc)
+            break;
+        /* merge: the smaller distance of the two sides per subject */
+        size_t w = nc;
+        for (size_t c = nc; c < nc + got; c++) {
+            size_t o = 0;
+            while (o < nc && sc[o].subject != sc[c].subject)
+                o++;
+            if (o < nc) {
+                if (sc[c].distance < sc[o].distance)
+                    sc[o] = sc[c];
+            } else {
+                sc[w++] = sc[c];
+            }
+        }
+        nc = w;
+    }
+    if (!rc && nc == 0)
+        rc = gait_error_set(err, GAIT_ENODATA, "eval: probe sub%d run%d: no stride", u->subject, u->run);
+    if (!rc) {
+        qsort(sc, nc, sizeof *sc, cmp_cand);
+        for (size_t c = 0; c < nc; c++) {
+            sc[c].score = gait_idmodel_score(m, sc[c].distance);
+            double a, b;
+            gait_idmodel_calibration(m, &a, &b);
+            sc[c].llr = a + b * sc[c].distance;
+            cand[c] = sc[c];
+        }
+        *n_cand = nc;
+        dec->subject = sc[0].subject;
+        dec->distance = sc[0].distance;
+        dec->score = sc[0].score;
+        dec->threshold = gait_idmodel_threshold(m);
+        dec->accepted = sc[0].distance <= dec->threshold;
+    }
+    gait_match_free(t); free(sc); free(raw);
+    return rc;
+}
 static void json_or_text(int json, int *first, const char *name, double v)
 {
     if (json) {
@@ -598,9 +863,11 @@ static int write_plots(const char *dir, const double *gen, size_t ng, const doub
 }
 
 static int eval_identify(const ev_set *set, const unsigned char *gruns, const unsigned char *pruns,
-                         const gait_idmodel_config *cfg, const char *plot_dir, int json, int verbose,
-                         gait_error *err)
+                         const gait_idmodel_config *cfg, int side_match, const unsigned *fg,
+                         size_t nfg, const char *plot_dir, int json, int verbose, gait_error *err)
 {
+    fuse_set fs, fs2;
+    memset(&fs, 0, sizeof fs);
     int rc = GAIT_OK;
     size_t *gi = malloc(set->n * sizeof *gi), *pi = malloc(set->n * sizeof *pi);
     probe_unit *units = malloc(set->n * sizeof *units);
@@ -629,9 +896,18 @@ static int eval_identify(const ev_set *set, const unsigned char *gruns, const un
     }
     gait_idmodel *m = NULL;
     gait_gallery *g = NULL;
+    gait_idmodel *ms = NULL;
+    gait_gallery *gs[2] = { NULL, NULL };
     rc = build_gallery(cfg, set, gi, ng, -1, &m, &g, err);
-    if (rc)
+    if (!rc && nfg)
+        rc = fuse_build(cfg, fg, nfg, set, gi, ng, -1, &fs, err);
+    else if (!rc && side_match)
+        rc = build_side_galleries(cfg, set, gi, ng, -1, &ms, gs, err);
+    if (rc) {
+        gait_idmodel_free(m);
+        gait_gallery_free(g);
         goto out_free;
+    }
     size_t S = gait_gallery_n_subjects(g);
     gait_ident_ws *ws = NULL;
     gait_fusion *fu = NULL;
@@ -658,7 +934,15 @@ static int eval_identify(const ev_set *set, const unsigned char *gruns, const un
         }
         size_t nc = 0;
         gait_decision dec;
-        rc = probe_distances(m, g, set, pi, &units[u], ws, fu, cand, &nc, &dec, stop + units[u].first, err);
+        if (nfg)
+            rc = probe_distances_fused(&fs, set, pi, &units[u], ws, fu, cand, &nc, &dec,
+                                       stop + units[u].first, err);
+        else if (side_match)
+            rc = probe_distances_side(ms, gs, set, pi, &units[u], ws, fu, cand, &nc, &dec,
+                                      stop + units[u].first, err);
+        else
+            rc = probe_distances(m, g, set, pi, &units[u], ws, fu, cand, &nc, &dec,
+                                 stop + units[u].first, err);
         if (rc)
             goto out;
         size_t r = 0;
@@ -694,8 +978,14 @@ static int eval_identify(const ev_set *set, const unsigned char *gruns, const un
     for (size_t s = 0; s < S && !rc; s++) {
         int subj = (int)gait_gallery_subject_id(g, s);
         gait_idmodel *m2 = NULL;
-        gait_gallery *g2 = NULL;
-        rc = build_gallery(cfg, set, gi, ng, subj, &m2, &g2, err);
+        gait_gallery *g2 = NULL, *gs2[2] = { NULL, NULL };
+        memset(&fs2, 0, sizeof fs2);
+        if (nfg)
+            rc = fuse_build(cfg, fg, nfg, set, gi, ng, subj, &fs2, err);
+        else if (side_match)
+            rc = build_side_galleries(cfg, set, gi, ng, subj, &m2, gs2, err);
+        else
+            rc = build_gallery(cfg, set, gi, ng, subj, &m2, &g2, err);
         if (rc)
             break;
         for (size_t u = 0; u < nu && !rc; u++) {
@@ -703,7 +993,12 @@ static int eval_identify(const ev_set *set, const unsigned char *gruns, const un
                 continue;
             size_t nc = 0;
             gait_decision dec;
-            rc = probe_distances(m2, g2, set, pi, &units[u], ws, fu, cand, &nc, &dec, NULL, err);
+            if (nfg)
+                rc = probe_distances_fused(&fs2, set, pi, &units[u], ws, fu, cand, &nc, &dec, NULL, err);
+            else if (side_match)
+                rc = probe_distances_side(m2, gs2, set, pi, &units[u], ws, fu, cand, &nc, &dec, NULL, err);
+            else
+                rc = probe_distances(m2, g2, set, pi, &units[u], ws, fu, cand, &nc, &dec, NULL, err);
             if (!rc) {
                 ubest[nun++] = cand[0].distance;
                 un_acc += dec.accepted;
@@ -711,6 +1006,9 @@ static int eval_identify(const ev_set *set, const unsigned char *gruns, const un
         }
         gait_idmodel_free(m2);
         gait_gallery_free(g2);
+        gait_gallery_free(gs2[0]);
+        gait_gallery_free(gs2[1]);
+        fuse_free(&fs2);
     }
     if (rc)
         goto out;
@@ -729,7 +1027,8 @@ static int eval_identify(const ev_set *set, const unsigned char *gruns, const un
     gait_sig_groups_name(cfg->groups, gname, sizeof gname);
     int first = 1;
     if (json)
-        printf("{\"protocol\": \"identify\", \"features\": \"%s\", \"space\": \"%s\", ", gname,
+        printf("{\"protocol\": \"identify\", \"features\": \"%s\", \"side_match\": \"%s\", "
+               "\"space\": \"%s\", ", gname, side_match ? "min" : "off",
                cfg->space == GAIT_ID_SPACE_LDA ? "lda" : cfg->space == GAIT_ID_SPACE_WCCN ? "wccn" : "plain");
     else
         printf("identification, features %s\n", gname);
@@ -737,7 +1036,7 @@ static int eval_identify(const ev_set *set, const unsigned char *gruns, const un
     json_or_text(json, &first, "n_probes", (double)nk);
     json_or_text(json, &first, "n_gallery_strides", (double)gait_gallery_n(g));
     json_or_text(json, &first, "n_probe_strides", (double)stride_n);
-    json_or_text(json, &first, "template_dim", (double)gait_idmodel_dim(m));
+    json_or_text(json, &first, "template_dim", (double)gait_idmodel_dim(side_match ? ms : m));
     json_or_text(json, &first, "rank1", cmc[0]);
     json_or_text(json, &first, "rank5", cmc[max_rank >= 5 ? 4 : max_rank - 1]);
     json_or_text(json, &first, "rank1_per_stride", stride_n ? (double)stride_ok / (double)stride_n : NAN);
@@ -745,7 +1044,7 @@ static int eval_identify(const ev_set *set, const unsigned char *gruns, const un
     json_or_text(json, &first, "fnmr_at_fmr_1pct", fnmr1);
     json_or_text(json, &first, "dir_at_fpir_1pct", dir1);
     json_or_text(json, &first, "n_unknown_probes", (double)nun);
-    json_or_text(json, &first, "model_threshold", gait_idmodel_threshold(m));
+    json_or_text(json, &first, "model_threshold", gait_idmodel_threshold(side_match ? ms : m));
     json_or_text(json, &first, "dir_at_model_threshold", (double)nacc / (double)nk);
     json_or_text(json, &first, "fpir_at_model_threshold", nun ? (double)un_acc / (double)nun : NAN);
     json_or_text(json, &first, "n_unenrolled_probes", (double)n_unenrolled);
@@ -773,7 +1072,11 @@ out:
     free(kacc); free(rank);
     gait_idmodel_free(m);
     gait_gallery_free(g);
+    gait_idmodel_free(ms);
+    gait_gallery_free(gs[0]);
+    gait_gallery_free(gs[1]);
 out_free:
+    fuse_free(&fs);
     free(gi); free(pi); free(units);
     return rc;
 }
@@ -837,7 +1140,65 @@ static int eval_dev_kinect(const ev_set *set, const unsigned char *nruns, const 
     size_t npos = 0, nneg = 0, nsp = 0, nsn = 0, side_ok = 0, side_n = 0, side_ok_pop = 0;
     gait_dev_score buf[256];
     int sides[256];
+    size_t side_ok_curve = 0, side_ok_curve_z = 0;
+    /* per subject and side, the mean normal-run curve (for the
+     * within-walker SD of each curve point, pooled over the other walkers) */
+    double *smean = calloc((size_t)(maxs + 1) * 2 * DEV_PER, sizeof *smean);
+    size_t *scnt = calloc((size_t)(maxs + 1) * 2, sizeof *scnt);
+    if (!smean || !scnt) {
+        free(smean); free(scnt);
+        rc = gait_error_set(err, GAIT_ENOMEM, "eval: out of memory");
+        goto out;
+    }
+    for (size_t i = 0; i < set->n; i++)
+        if (ok[i] && nruns[set->s[i].run] && set->s[i].subject >= 0) {
+            size_t o = (size_t)set->s[i].subject * 2 + (size_t)set->s[i].side;
+            for (size_t j = 0; j < DEV_PER; j++)
+                smean[o * DEV_PER + j] += set->s[i].dev[j];
+            scnt[o]++;
+        }
+    for (size_t o = 0; o < (size_t)(maxs + 1) * 2; o++)
+        for (size_t j = 0; j < DEV_PER; j++)
+            smean[o * DEV_PER + j] = scnt[o] ? smean[o * DEV_PER + j] / (double)scnt[o] : NAN;
     for (int s = 0; s <= maxs; s++) {
+        /* within-walker variance of each curve point over the normal runs
+         * of the other walkers (leave-one-subject-out) */
+        static double wvar[DEV_PER];
+        {
+            static size_t wc[DEV_PER];
+            memset(wvar, 0, sizeof wvar);
+            memset(wc, 0, sizeof wc);
+            for (size_t i = 0; i < set->n; i++)
+                if (ok[i] && nruns[set->s[i].run] && set->s[i].subject >= 0 && set->s[i].subject != s) {
+                    size_t o = (size_t)set->s[i].subject * 2 + (size_t)set->s[i].side;
+                    if (scnt[o] < 2)
+                        continue;
+                    for (size_t j = 0; j < DEV_PER; j++) {
+                        double d = set->s[i].dev[j] - smean[o * DEV_PER + j];
+                        if (isfinite(d)) {
+                            wvar[j] += d * d;
+                            wc[j]++;
+                        }
+                    }
+                }
+            for (size_t j = 0; j < DEV_PER; j++)
+                wvar[j] = wc[j] > 1 ? wvar[j] / (double)(wc[j] - 1) : NAN;
+        }
+        /* own curves: per side, the mean of each selected joint's curve
+         * over the subject's normal-run strides of that side */
+        static double ncur[2][DEV_PER];
+        size_t ncn[2] = { 0, 0 };
+        memset(ncur, 0, sizeof ncur);
+        for (size_t i = 0; i < set->n; i++)
+            if (set->s[i].subject == s && nruns[set->s[i].run] && ok[i]) {
+                int sd = set->s[i].side;
+                for (size_t j = 0; j < DEV_PER; j++)
+                    ncur[sd][j] += set->s[i].dev[j];
+                ncn[sd]++;
+            }
+        for (int sd = 0; sd < 2; sd++)
+            for (size_t j = 0; j < DEV_PER; j++)
+                ncur[sd][j] = ncn[sd] ? ncur[sd][j] / (double)ncn[sd] : NAN;
         /* own baseline: per-side mean z over the subject's normal runs */
         double base[2] = { 0, 0 };
         size_t bn[2] = { 0, 0 };
@@ -891,6 +1252,50 @@ static int eval_dev_kinect(const ev_set *set, const unsigned char *nruns, const 
             side_n++;
             side_ok += side == truth;
             side_ok_pop += side_pop == truth;
+            /* which leg's curves moved more from the walker's own normal
+             * runs: per side, the RMS over the selected joints and the cycle
+             * of the run's mean curve minus the normal runs' mean curve */
+            {
+                static double acur[2][DEV_PER];
+                size_t acn[2] = { 0, 0 };
+                memset(acur, 0, sizeof acur);
+                for (size_t i = 0; i < set->n; i++)
+                    if (ok[i] && set->s[i].subject == s && set->s[i].run == r) {
+                        int sd = set->s[i].side;
+                        for (size_t j = 0; j < DEV_PER; j++)
+                            acur[sd][j] += set->s[i].dev[j];
+                        acn[sd]++;
+                    }
+                double rms[2] = { NAN, NAN }, rz[2] = { NAN, NAN };
+                for (int sd = 0; sd < 2; sd++) {
+                    if (!acn[sd] || !ncn[sd])
+                        continue;
+                    double ss = 0.0, sz = 0.0;
+                    size_t c = 0, cz = 0;
+                    for (int jt = 0; jt < GAIT_DEV_N_JOINTS; jt++) {
+                        if (!(joints & (1u << jt)))
+                            continue;
+                        for (int t = 0; t < GAIT_DEV_POINTS; t++) {
+                            size_t j = (size_t)jt * GAIT_DEV_POINTS + (size_t)t;
+                            double d = acur[sd][j] / (double)acn[sd] - ncur[sd][j];
+                            if (isfinite(d)) {
+                                ss += d * d;
+                                c++;
+                                if (wvar[j] > 0.0) {
+                                    sz += d * d / wvar[j];
+                                    cz++;
+                                }
+                            }
+                        }
+                    }
+                    rms[sd] = c ? sqrt(ss / (double)c) : NAN;
+                    rz[sd] = cz ? sqrt(sz / (double)cz) : NAN;
+                }
+                int side_z = (isnan(rz[0]) || isnan(rz[1])) ? side : (rz[1] > rz[0] ? 1 : 0);
+                side_ok_curve_z += side_z == truth;
+                int side_c = (isnan(rms[0]) || isnan(rms[1])) ? side : (rms[1] > rms[0] ? 1 : 0);
+                side_ok_curve += side_c == truth;
+            }
         }
     }
     double auc = NAN, sauc = NAN;
@@ -906,9 +1311,13 @@ static int eval_dev_kinect(const ev_set *set, const unsigned char *nruns, const 
     json_or_text(json, &first, "auc_per_stride", sauc);
     json_or_text(json, &first, "side_accuracy", side_n ? (double)side_ok / (double)side_n : NAN);
     json_or_text(json, &first, "side_accuracy_population", side_n ? (double)side_ok_pop / (double)side_n : NAN);
+    json_or_text(json, &first, "side_accuracy_curves", side_n ? (double)side_ok_curve / (double)side_n : NAN);
+    json_or_text(json, &first, "side_accuracy_curves_z", side_n ? (double)side_ok_curve_z / (double)side_n : NAN);
     json_or_text(json, &first, "n_side_runs", (double)side_n);
     if (json)
         printf("}\n");
+    free(smean);
+    free(scnt);
 out:
     free(take); free(sc); free(ok); free(pos); free(neg); free(spos); free(sneg);
     return rc;
@@ -995,7 +1404,10 @@ int gait_cmd_eval(int argc, char **argv)
     }
     const char *dataset = NULL, *path = NULL, *plot_dir = NULL;
     const char *gl = NULL, *pl = NULL, *nl = NULL, *al = NULL, *rl = NULL, *tl = NULL;
-    int json = 0, own = 1, keep_dup = 0, do_fit = 0, whiten = -1, verbose = 0;
+    int json = 0, own = 1, keep_dup = 0, do_fit = 0, whiten = -1, verbose = 0, side_match = 0;
+    unsigned fg[MAX_FUSE];
+    size_t nfg = 0;
+    const char *fusion = NULL;
     unsigned joints = 0;
     gait_idmodel_config cfg;
     gait_idmodel_config_default(&cfg);
@@ -1043,6 +1455,18 @@ int gait_cmd_eval(int argc, char **argv)
             NEEDV(); rl = v;
         } else if (!strcmp(a, "--test-ids")) {
             NEEDV(); tl = v;
+        } else if (!strcmp(a, "--fusion")) {
+            NEEDV(); fusion = v;
+        } else if (!strcmp(a, "--side-match")) {
+            NEEDV();
+            if (!strcmp(v, "min"))
+                side_match = 1;
+            else if (!strcmp(v, "off"))
+                side_match = 0;
+            else {
+                fprintf(stderr, "gait eval: --side-match min|off\n");
+                return GAIT_EXIT_USAGE;
+            }
         } else if (!strcmp(a, "--plot-dir")) {
             NEEDV(); plot_dir = v;
         } else if (!strcmp(a, "--baseline")) {
@@ -1105,6 +1529,17 @@ int gait_cmd_eval(int argc, char **argv)
         }
 #undef NEEDV
     }
+    if (fusion && strcmp(fusion, "off")) {
+        char buf[256];
+        snprintf(buf, sizeof buf, "%s", fusion);
+        for (char *tok = strtok(buf, "+"); tok; tok = strtok(NULL, "+")) {
+            if (nfg == MAX_FUSE || gait_sig_parse_groups(tok, &fg[nfg], &err)) {
+                fprintf(stderr, "gait eval: --fusion: up to %d groups like lengths+angles+st\n", MAX_FUSE);
+                return GAIT_EXIT_USAGE;
+            }
+            nfg++;
+        }
+    }
     if (!dataset) {
         fprintf(stderr, "gait eval: --dataset KIND PATH is required\n");
         return GAIT_EXIT_USAGE;
@@ -1130,7 +1565,7 @@ int gait_cmd_eval(int argc, char **argv)
             all[r] = s1[r] || s2[r];
         rc = load_kinect(path, all, &set, &err);
         if (!rc)
-            rc = eval_identify(&set, s1, s2, &cfg, plot_dir, json, verbose, &err);
+            rc = eval_identify(&set, s1, s2, &cfg, side_match, fg, nfg, plot_dir, json, verbose, &err);
     } else if (!strcmp(dataset, "kinect")) {
         if (!nl || !al || parse_set(nl, s1, sizeof s1) || parse_set(al, s2, sizeof s2)) {
             fprintf(stderr, "gait eval deviation: --normal-runs LIST and --abnormal-runs LIST are required\n");

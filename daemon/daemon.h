@@ -133,6 +133,7 @@ typedef struct gd_daemon {
     pthread_cond_t train_cv;
     uint64_t train_wanted, train_done;
     uint64_t train_generation;   /* retrains completed */
+    void *deferred;              /* identify tasks waiting for a retrain (requests.c) */
 
     /* identify audit records, written to the store off the hot path (by
      * the trainer thread) */
@@ -170,6 +171,9 @@ void gd_streams_status(gd_daemon *d, gait_v1_StreamStatus *out, size_t cap, size
 void gd_requests_on_enroll(gd_daemon *d, gait_v1_EnrollRequest *rq);     /* takes ownership */
 void gd_requests_on_identify(gd_daemon *d, gait_v1_IdentifyRequest *rq); /* takes ownership */
 void gd_requests_on_gallery(gd_daemon *d, gait_v1_GalleryQuery *rq);     /* takes ownership */
+/* main thread: resubmit the identify requests whose retraining is done,
+ * timed out, or all of them when stopping */
+void gd_requests_tick(gd_daemon *d);
 /* Commit an enrollment of raw signatures (worker); fills the reply. */
 void gd_enroll_commit(gd_daemon *d, const char *client_id, uint64_t request_id,
                       const char *subject_id, const char *display_name, int replace,

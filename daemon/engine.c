@@ -502,7 +502,11 @@ int gd_engine_match(gd_engine *e, const double *raw, size_t k, gd_fusion_state *
     }
     if (!rc) {
         out->decision = dec.accepted ? gait_v1_DECISION_MATCH : gait_v1_DECISION_UNKNOWN;
-        out->threshold = (float) dec.threshold;
+        /* The core's threshold is a distance (accept when d <= t); the
+         * wire's threshold is in the unit of Candidate.score (a calibrated
+         * probability): the score of a candidate at distance t. With the
+         * calibration's b < 0, d <= t exactly when score >= this. */
+        out->threshold = (float) gait_idmodel_score(e->model, dec.threshold);
         out->n = n;
         for (size_t i = 0; i < n; i++) {
             snprintf(out->cand[i].subject_id, sizeof out->cand[i].subject_id, "%s",

@@ -27,6 +27,7 @@ enum { EXIT_OK = 0, EXIT_FAIL = 1, EXIT_USAGE = 2 };
 #define FRAME_BATCH 256
 #define FRAME_BATCHES_PER_WAKE 64
 #define INFO_BATCH 64
+#define GD_FRAME_READER_DEPTH 256
 #define REQUESTS_PER_WAKE 32
 
 static void usage(FILE *f)
@@ -260,8 +261,12 @@ static int make_entities(gd_daemon *d)
         gait_proto_topic t = readers[i];
         dds_qos_t *q = gait_proto_qos(t, GAIT_ROLE_READER);
         if (t == GAIT_TOPIC_FRAME) {
+            /* a deeper history than the writers' 64 (a reader's history is
+             * its own): 2.5 s at 100 Hz absorb a burst, or a moment when
+             * the main thread does not get the CPU, without a gap */
             int32_t inst = (int32_t) d->cfg.max_streams + 16;
-            dds_qset_resource_limits(q, inst * GAIT_PROTO_FRAME_DEPTH, inst, GAIT_PROTO_FRAME_DEPTH);
+            dds_qset_history(q, DDS_HISTORY_KEEP_LAST, GD_FRAME_READER_DEPTH);
+            dds_qset_resource_limits(q, inst * GD_FRAME_READER_DEPTH, inst, GD_FRAME_READER_DEPTH);
         } else if (t != GAIT_TOPIC_STREAM_INFO) {
             int32_t inst = (int32_t) d->cfg.max_clients;
             dds_qset_resource_limits(q, inst * GAIT_PROTO_REQUEST_PER_CLIENT, inst,
@@ -610,6 +615,7 @@ int main(int argc, char **argv)
         take_requests(d, GAIT_TOPIC_ENROLL_REQUEST);
         take_requests(d, GAIT_TOPIC_IDENTIFY_REQUEST);
         take_requests(d, GAIT_TOPIC_GALLERY_QUERY);
+        gd_requests_tick(d);
         now = gd_now_mono_ns();
         if (now >= next_tick) {
             gd_streams_tick(d, now);
@@ -654,6 +660,8 @@ cleanup:
         d->train_stop = 1;
         pthread_cond_broadcast(&d->train_cv);
         pthread_mutex_unlock(&d->train_lock);
+        if (d->pool)
+            gd_requests_tick(d); /* parked identify requests: answered by the pool's cancel */
         if (d->pool) {
             if (d->streams)
                 gd_streams_shutdown(d);

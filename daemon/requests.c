@@ -312,6 +312,11 @@ typedef struct req_task {
     gd_daemon *d;
     gait_proto_topic topic;
     void *sample;
+    /* identify: the retraining it waits for (0: not yet asked) and until
+     * when; while it waits it is parked in d->deferred, not on a worker */
+    uint64_t ticket;
+    int64_t deadline_ns;
+    struct req_task *next;
 } req_task;
 
 static void req_free(req_task *t)
@@ -471,12 +476,34 @@ static void identify_task(void *arg)
         identify_reply_simple(d, rq, gait_v1_STATUS_INTERNAL, "out of memory");
         goto out;
     }
-    /* match against every enrollment committed before this request:
-     * wait (bounded) for the retraining they asked for */
-    if (gd_trainer_wait(d, gd_trainer_wanted(d), 20000000000LL))
-        gd_log_limited(&d->rl_request, GD_LOG_WARNING,
-                       "identify %s/%llu: the matching space is still being retrained; "
-                       "using the previous one", rq->client_id, (unsigned long long) rq->request_id);
+    /* match against every enrollment committed before this request: wait
+     * (bounded) for the retraining they asked for, parked off the workers
+     * (a worker blocked here would stall the live streams) */
+    {
+        int64_t now = gd_now_mono_ns();
+        if (!t->ticket) {
+            t->ticket = gd_trainer_wanted(d);
+            t->deadline_ns = now + 20000000000LL;
+        }
+        pthread_mutex_lock(&d->train_lock);
+        int wait = d->train_done < t->ticket && !d->train_stop && d->train_started &&
+                   now < t->deadline_ns;
+        int late = d->train_done < t->ticket;
+        if (wait) {
+            t->next = d->deferred;
+            d->deferred = t;
+        }
+        pthread_mutex_unlock(&d->train_lock);
+        if (wait) {
+            free(raw);
+            return; /* resubmitted by gd_requests_tick */
+        }
+        if (late)
+            gd_log_limited(&d->rl_request, GD_LOG_WARNING,
+                           "identify %s/%llu: the matching space is still being retrained; "
+                           "using the previous one", rq->client_id,
+                           (unsigned long long) rq->request_id);
+    }
     for (uint32_t i = 0; i < n; i++) {
         const gait_v1_StrideRecord *s = &rq->strides._buffer[i];
         memset(&per[i], 0, sizeof per[i]);
@@ -679,6 +706,32 @@ static void gallery_task(void *arg)
 
 /* ------------------------------------------------------------ dispatch */
 
+void gd_requests_tick(gd_daemon *d)
+{
+    int64_t now = gd_now_mono_ns();
+    req_task *ready = NULL;
+    pthread_mutex_lock(&d->train_lock);
+    req_task **pp = (req_task **) &d->deferred;
+    while (*pp) {
+        req_task *t = *pp;
+        if (d->train_done >= t->ticket || d->train_stop || now >= t->deadline_ns) {
+            *pp = t->next;
+            t->next = ready;
+            ready = t;
+        } else {
+            pp = &t->next;
+        }
+    }
+    pthread_mutex_unlock(&d->train_lock);
+    while (ready) {
+        req_task *t = ready;
+        ready = t->next;
+        t->next = NULL;
+        if (gd_pool_submit(d->pool, identify_task, req_cancel, t))
+            req_cancel(t);
+    }
+}
+
 static int queue_request(gd_daemon *d, gait_proto_topic topic, void *sample, gd_task_fn run)
 {
     if (atomic_load(&d->stopping))
@@ -692,7 +745,7 @@ static int queue_request(gd_daemon *d, gait_proto_topic topic, void *sample, gd_
         atomic_fetch_sub(&d->requests_queued, 1);
         return gait_v1_STATUS_INTERNAL;
     }
-    *t = (req_task) { d, topic, sample };
+    *t = (req_task) { d, topic, sample, 0, 0, NULL };
     int rc = gd_pool_submit(d->pool, run, req_cancel, t);
     if (rc) {
         free(t);

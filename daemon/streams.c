@@ -460,18 +460,6 @@ void gd_audit_flush(gd_daemon *d)
     }
 }
 
-static FILE *trace_f(void)
-{
-    static FILE *f;
-    static int init;
-    if (!init) {
-        init = 1;
-        if (getenv("GAITD_TRACE"))
-            f = fopen(getenv("GAITD_TRACE"), "a");
-    }
-    return f;
-}
-
 static void handle_stride(gd_daemon *d, gd_stream *s, const gait_stride *st, int64_t arrival_ns)
 {
     uint32_t index = s->stride_index++;
@@ -542,8 +530,6 @@ static void handle_stride(gd_daemon *d, gd_stream *s, const gait_stride *st, int
             r.deviations._length = (uint32_t) nd;
         }
     }
-    if (trace_f())
-        fprintf(trace_f(), "TRACE handle %.3f\n", (gd_now_mono_ns() - arrival_ns) * 1e-6);
     r.published_ns = gd_now_real_ns();
     int64_t lat = gd_now_mono_ns() - arrival_ns;
     r.latency_ms = (float) ((double) lat * 1e-6);
@@ -624,7 +610,6 @@ static void stream_task(void *arg)
 {
     gd_daemon *d = ((void **) arg)[0];
     gd_stream *s = ((void **) arg)[1];
-    int64_t TRstart = gd_now_mono_ns();
     gait_kin_frame batch[STREAM_BATCH];
     int64_t arrivals[STREAM_BATCH];
     gait_stride *out = worker_out();
@@ -651,11 +636,7 @@ static void stream_task(void *arg)
         size_t n_out = 0;
         gait_error err;
         gait_error_clear(&err);
-        int64_t TRp0 = gd_now_mono_ns();
         int rc = gait_kin_stream_push(s->kin, &batch[i], out, STRIDES_PER_PUSH, &n_out, &err);
-        if (n_out && trace_f())
-            fprintf(trace_f(), "TRACE push %.3f queue %.3f start %.3f i %zu n %zu\n", (gd_now_mono_ns() - TRp0) * 1e-6,
-                    (TRp0 - arrivals[i]) * 1e-6, (TRstart - arrivals[i]) * 1e-6, i, n);
         if (rc) {
             gd_log_limited(&d->rl_worker, GD_LOG_WARNING, "stream %s: kinematics: %s", s->id,
                            err.msg);

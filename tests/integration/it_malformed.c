@@ -278,6 +278,46 @@ int main(int argc, char **argv)
     it_sleep(0.5);
     if (!it_daemon_alive(&d))
         it_fail("gaitd died after the good stream ended");
+    /* The end of a stream by dds_writedispose (a valid sample on a
+     * disposed instance, here with a content that would not pass as a
+     * StreamInfo) and by dds_dispose: neither is a bad StreamInfo, both
+     * free the stream (issue 8.4). */
+    {
+        unsigned long long bad_before = 0;
+        gait_v1_DaemonStatus s0;
+        if (it_status_after(&ctx, &s0, gc_realtime_ns(), 10) != 0)
+            it_fail("no fresh DaemonStatus");
+        bad_before = it_reason_count(&s0, gait_v1_REASON_BAD_STREAMINFO);
+        dds_sample_free(&s0, &gait_v1_DaemonStatus_desc, DDS_FREE_CONTENTS);
+        stream_info(&p, "wd/0", &f, rate);
+        stream_info(&p, "wd/1", &f, rate);
+        dds_wait_for_acks(p.wi, DDS_SECS(2));
+        it_sleep(0.3);
+        gait_v1_StreamInfo si;
+        memset(&si, 0, sizeof si);
+        snprintf(si.stream_id, sizeof si.stream_id, "wd/0");
+        dds_writedispose(p.wi, &si);
+        snprintf(si.stream_id, sizeof si.stream_id, "wd/1");
+        dds_dispose(p.wi, &si);
+        dds_wait_for_acks(p.wi, DDS_SECS(2));
+        it_sleep(0.3);
+        gait_v1_DaemonStatus s1;
+        if (it_status_after(&ctx, &s1, gc_realtime_ns(), 10) != 0)
+            it_fail("no fresh DaemonStatus");
+        unsigned long long bad_after = it_reason_count(&s1, gait_v1_REASON_BAD_STREAMINFO);
+        int listed = 0;
+        for (uint32_t i = 0; i < s1.stream_status._length; i++)
+            if (!strncmp(s1.stream_status._buffer[i].stream_id, "wd/", 3) ||
+                !strcmp(s1.stream_status._buffer[i].stream_id, "good/0"))
+                listed++;
+        dds_sample_free(&s1, &gait_v1_DaemonStatus_desc, DDS_FREE_CONTENTS);
+        fprintf(stderr, "  disposal: bad_streaminfo %llu -> %llu, %d disposed streams still listed\n",
+                bad_before, bad_after, listed);
+        if (bad_after != bad_before)
+            it_fail("a disposed StreamInfo was counted as bad_streaminfo");
+        if (listed)
+            it_fail("%d disposed streams are still served", listed);
+    }
 
 
     double el;

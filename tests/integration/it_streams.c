@@ -129,6 +129,19 @@ int main(int argc, char **argv)
                              buf->candidates._buffer[0].subject_id);
                 if (buf->decision == gait_v1_DECISION_MATCH && top)
                     n_correct[k]++;
+                /* the threshold is in the unit of the scores (issue 8.5):
+                 * a match scores at least the threshold, an unknown less */
+                double sc = buf->candidates._buffer[0].score, th = buf->threshold;
+                if (buf->decision == gait_v1_DECISION_MATCH ||
+                    buf->decision == gait_v1_DECISION_UNKNOWN) {
+                    if (!(th >= 0 && th <= 1))
+                        it_fail("stream %s stride %u: threshold %g is not a score", buf->stream_id,
+                                buf->stride_index, th);
+                    if ((buf->decision == gait_v1_DECISION_MATCH && sc < th - 1e-5) ||
+                        (buf->decision == gait_v1_DECISION_UNKNOWN && sc > th + 1e-5))
+                        it_fail("stream %s stride %u: decision %d with score %g, threshold %g",
+                                buf->stream_id, buf->stride_index, (int)buf->decision, sc, th);
+                }
             }
         }
         if (replay_rc == -2) {

@@ -209,31 +209,50 @@ static double foot_angle(const double *p, const double *q)
     return atan2(q[1] - p[1], q[0] - p[0]) * RAD2DEG;
 }
 
-static double seg_value(const kin_ctx *c, const double *row, int seg)
+/* The joints, offset and angle kind of a segment, once per stride rather
+ * than per frame: the foot from the heel, else the ankle with the offset. */
+typedef struct seg_def {
+    int j0, j1, kind; /* kind: 0 leg, 1 trunk, 2 foot */
+    double off;
+} seg_def;
+
+static seg_def seg_setup(const kin_ctx *c, int seg)
 {
-    int j0, j1;
+    seg_def d;
     switch (seg) {
-    case GAIT_KIN_SEG_TRUNK: j0 = GAIT_JOINT_PELVIS; j1 = GAIT_JOINT_NECK; break;
-    case GAIT_SEG_THIGH_L: j0 = GAIT_JOINT_HIP_L; j1 = GAIT_JOINT_KNEE_L; break;
-    case GAIT_SEG_SHANK_L: j0 = GAIT_JOINT_KNEE_L; j1 = GAIT_JOINT_ANKLE_L; break;
-    case GAIT_SEG_FOOT_L: j0 = GAIT_JOINT_HEEL_L; j1 = GAIT_JOINT_TOE_L; break;
-    case GAIT_SEG_THIGH_R: j0 = GAIT_JOINT_HIP_R; j1 = GAIT_JOINT_KNEE_R; break;
-    case GAIT_SEG_SHANK_R: j0 = GAIT_JOINT_KNEE_R; j1 = GAIT_JOINT_ANKLE_R; break;
-    default: j0 = GAIT_JOINT_HEEL_R; j1 = GAIT_JOINT_TOE_R; break;
+    case GAIT_KIN_SEG_TRUNK: d.j0 = GAIT_JOINT_PELVIS; d.j1 = GAIT_JOINT_NECK; break;
+    case GAIT_SEG_THIGH_L: d.j0 = GAIT_JOINT_HIP_L; d.j1 = GAIT_JOINT_KNEE_L; break;
+    case GAIT_SEG_SHANK_L: d.j0 = GAIT_JOINT_KNEE_L; d.j1 = GAIT_JOINT_ANKLE_L; break;
+    case GAIT_SEG_FOOT_L: d.j0 = GAIT_JOINT_HEEL_L; d.j1 = GAIT_JOINT_TOE_L; break;
+    case GAIT_SEG_THIGH_R: d.j0 = GAIT_JOINT_HIP_R; d.j1 = GAIT_JOINT_KNEE_R; break;
+    case GAIT_SEG_SHANK_R: d.j0 = GAIT_JOINT_KNEE_R; d.j1 = GAIT_JOINT_ANKLE_R; break;
+    default: d.j0 = GAIT_JOINT_HEEL_R; d.j1 = GAIT_JOINT_TOE_R; break;
     }
     int foot = seg == GAIT_SEG_FOOT_L || seg == GAIT_SEG_FOOT_R;
-    double off = 0.0;
-    if (foot && !c->present[j0]) {
+    d.off = 0.0;
+    if (foot && !c->present[d.j0]) {
         /* no heel: the ankle->toe line, offset by the option */
-        j0 = seg == GAIT_SEG_FOOT_L ? GAIT_JOINT_ANKLE_L : GAIT_JOINT_ANKLE_R;
-        off = c->o.foot_offset_deg;
+        d.j0 = seg == GAIT_SEG_FOOT_L ? GAIT_JOINT_ANKLE_L : GAIT_JOINT_ANKLE_R;
+        d.off = c->o.foot_offset_deg;
     }
-    const double *p = row + 2 * j0, *q = row + 2 * j1;
-    if (!isfinite(p[0]) || !isfinite(q[0]) || !isfinite(p[1]) || !isfinite(q[1]))
-        return NAN;
-    if (foot)
-        return foot_angle(p, q) + off;
-    return seg == GAIT_KIN_SEG_TRUNK ? trunk_angle(p, q) : leg_angle(p, q);
+    d.kind = foot ? 2 : seg == GAIT_KIN_SEG_TRUNK ? 1 : 0;
+    return d;
+}
+
+/* The segment's angle at the rows row0 + i * KIN_J * 2, i < n (NaN where
+ * a point is missing). */
+static void seg_series(const seg_def *d, const double *row0, size_t n, double *out)
+{
+    for (size_t i = 0; i < n; i++) {
+        const double *row = row0 + i * KIN_J * 2;
+        const double *p = row + 2 * d->j0, *q = row + 2 * d->j1;
+        if (!isfinite(p[0]) || !isfinite(q[0]) || !isfinite(p[1]) || !isfinite(q[1]))
+            out[i] = NAN;
+        else if (d->kind == 2)
+            out[i] = foot_angle(p, q) + d->off;
+        else
+            out[i] = d->kind == 1 ? trunk_angle(p, q) : leg_angle(p, q);
+    }
 }
 
 /* ---- strides ------------------------------------------------------------- */
@@ -319,12 +338,14 @@ static int build_stride(kin_ctx *c, const kin_window *w, gait_side side, size_t 
      * their differences, unwrapped again. */
     double *tmp = c->tmp;
     double *seg = c->tmp + c->cap; /* GAIT_SEG_COUNT x n */
+    kin_tn_table tn;
+    kin_tn_setup(&tn, n, GAIT_STRIDE_POINTS);
     for (int g = 0; g < GAIT_SEG_COUNT; g++) {
         double *sg = seg + (size_t)g * n;
-        for (size_t i = 0; i < n; i++)
-            sg[i] = seg_value(c, sag0 + i * KIN_J * 2, g);
+        seg_def d = seg_setup(c, g);
+        seg_series(&d, sag0, n, sg);
         unwrap_deg(sg, n);
-        gait_time_normalise(sg, n, 1, s->segment_deg[g], GAIT_STRIDE_POINTS);
+        kin_tn_apply(&tn, sg, 1, s->segment_deg[g]);
     }
     for (int g = 0; g < GAIT_ANGLE_COUNT; g++) {
         int right = g >= GAIT_ANGLE_HIP_R;
@@ -347,7 +368,7 @@ static int build_stride(kin_ctx *c, const kin_window *w, gait_side side, size_t 
         for (size_t i = 0; i < n; i++)
             tmp[i] = p[i] - q[i];
         unwrap_deg(tmp, n);
-        gait_time_normalise(tmp, n, 1, s->joint_deg[g], GAIT_STRIDE_POINTS);
+        kin_tn_apply(&tn, tmp, 1, s->joint_deg[g]);
     }
     /* Raw-time positions, resampled when the stride is longer than the
      * record holds. */
@@ -514,15 +535,20 @@ int kin_pair_strides(kin_ctx *c, const kin_window *w, const gait_kin_event *ev, 
             continue;
         if (w->want && !w->want(user, ev[i].side, ev[i].frame, ev[k].frame))
             continue;
+        gait_stride *own = c->stride, *dst = w->slot ? w->slot(user) : NULL;
+        if (dst)
+            c->stride = dst;
         int rc = build_stride(c, w, ev[i].side, ev[i].frame, ev[k].frame, ev, nev, src);
+        c->stride = own;
         if (rc == GAIT_OK)
-            rc = emit(user, c->stride);
+            rc = emit(user, dst ? dst : own);
         if (rc < 0)
             return rc;
     }
     return GAIT_OK;
 }
 
+KIN_HOT_CLONES
 int kin_analyse(kin_ctx *c, const kin_window *w, kin_emit_fn emit, void *user, gait_error *err)
 {
     const size_t n = w->n, first = w->first;
@@ -564,10 +590,21 @@ int kin_analyse(kin_ctx *c, const kin_window *w, kin_emit_fn emit, void *user, g
         const double *row = kin_src_at(w->src, first + i);
         double *o = c->lab + i * KIN_J * 3;
         unsigned char *fl = c->filled + i * KIN_J;
-        /* One pass, no library memcpy (a 336-byte copy per frame went
-         * through rep movs): x - x is 0 for a finite x and NaN for NaN or
-         * infinity; a joint with one coordinate invalid is invalid (rare:
-         * sources write NaN to all three). */
+        /* x - x is 0 for a finite x and NaN for NaN or infinity: a frame
+         * all finite (the common case) is copied by a vector loop, no
+         * library memcpy (a 336-byte copy per frame went through rep movs),
+         * and has no flag set. */
+        double all = 0.0;
+        for (int l = 0; l < KIN_LANES; l++)
+            all += row[l] - row[l];
+        if (all == 0.0) {
+            for (int l = 0; l < KIN_LANES; l++)
+                o[l] = row[l];
+            memset(fl, 0, KIN_J);
+            continue;
+        }
+        /* a joint with one coordinate invalid is invalid (rare: sources
+         * write NaN to all three) */
         for (int j = 0; j < KIN_J; j++) {
             const double *p = row + 3 * j;
             double x = p[0], y = p[1], z = p[2];
@@ -756,6 +793,23 @@ int kin_analyse(kin_ctx *c, const kin_window *w, kin_emit_fn emit, void *user, g
         }
         unsigned char *fl = c->filled + i * KIN_J;
         int ok = 1;
+        /* a frame all finite (the common case): no flag changes, nothing
+         * missing, only the floor */
+        double all = 0.0;
+        unsigned char anyfl = 0;
+        for (int l = 0; l < KIN_J * 2; l++)
+            all += o[l] - o[l];
+        for (int j = 0; j < KIN_J; j++)
+            anyfl |= fl[j];
+        if (all == 0.0 && !anyfl) {
+            for (int j = 0; j < KIN_J; j++) {
+                double y = o[2 * j + 1];
+                if (footm[j])
+                    fl_min = y < fl_min ? y : fl_min;
+            }
+            c->ok[i] = (unsigned char)!brk[i];
+            continue;
+        }
         for (int j = 0; j < KIN_J; j++) {
             /* x - x + y - y is 0 for finite x, y, NaN otherwise */
             int fin = (o[2 * j] - o[2 * j]) + (o[2 * j + 1] - o[2 * j + 1]) == 0.0;

@@ -123,14 +123,45 @@ void kin_filtfilt_run(const kin_filter *f, double *x, size_t n, size_t stride, d
  * vectorises (the recursion of one series alone is latency bound). Lanes
  * must be finite over [0, n) (a NaN stays in its own lane). work: (n + 2
  * pad) * L + 2 L doubles. Same arithmetic, lane by lane, as
- * kin_filtfilt_run. */
+ * kin_filtfilt_run. The forward pass reads the series in place (only the
+ * reflected pads are built in work) and the backward pass writes the
+ * series in place: no copy of the window in and out. */
+/* One step of the direct form II transposed on the KIN_LANES lanes of a
+ * frame, from in to out (rows that do not overlap), or in place. */
+static inline void lanes_step(const kin_filter *f, const double *restrict in,
+                              double *restrict out, double *restrict z1, double *restrict z2)
+{
+    const double b0 = f->b[0], b1 = f->b[1], b2 = f->b[2], a1 = f->a[1], a2 = f->a[2];
+    for (size_t l = 0; l < KIN_LANES; l++) {
+        double xi = in[l];
+        double o = b0 * xi + z1[l];
+        z1[l] = b1 * xi - a1 * o + z2[l];
+        z2[l] = b2 * xi - a2 * o;
+        out[l] = o;
+    }
+}
+
+static inline void lanes_step_inplace(const kin_filter *f, double *restrict row,
+                                      double *restrict z1, double *restrict z2)
+{
+    const double b0 = f->b[0], b1 = f->b[1], b2 = f->b[2], a1 = f->a[1], a2 = f->a[2];
+    for (size_t l = 0; l < KIN_LANES; l++) {
+        double xi = row[l];
+        double o = b0 * xi + z1[l];
+        z1[l] = b1 * xi - a1 * o + z2[l];
+        z2[l] = b2 * xi - a2 * o;
+        row[l] = o;
+    }
+}
+
+KIN_HOT_CLONES
 void kin_filtfilt_lanes(const kin_filter *f, double *x, size_t n, double *work)
 {
     /* a compile-time lane count: the lane loops vectorise without remainder */
     enum { L = KIN_LANES };
     if (n < 2)
         return;
-    const double b0 = f->b[0], b1 = f->b[1], b2 = f->b[2], a1 = f->a[1], a2 = f->a[2];
+    const double b1 = f->b[1], b2 = f->b[2], a1 = f->a[1], a2 = f->a[2];
     size_t pad = f->pad < n - 1 ? f->pad : n - 1;
     size_t m = n + 2 * pad;
     double *restrict y = work;
@@ -138,41 +169,35 @@ void kin_filtfilt_lanes(const kin_filter *f, double *x, size_t n, double *work)
     for (size_t k = 0; k < pad; k++)
         for (size_t l = 0; l < L; l++)
             y[k * L + l] = 2.0 * x[l] - x[(pad - k) * L + l];
-    memcpy(y + pad * L, x, n * L * sizeof *x);
     for (size_t k = 0; k < pad; k++)
         for (size_t l = 0; l < L; l++)
             y[(pad + n + k) * L + l] = 2.0 * x[(n - 1) * L + l] - x[(n - 2 - k) * L + l];
+    /* the steady state of the first input sample (the first pad sample, or
+     * x[0] without pad) */
     for (size_t l = 0; l < L; l++) {
-        double u = y[l];
+        double u = pad ? y[l] : x[l];
         z2[l] = (b2 - a2) * u;
         z1[l] = (b1 + b2 - a1 - a2) * u;
     }
-    for (size_t i = 0; i < m; i++) {
-        double *restrict row = y + i * L;
-        for (size_t l = 0; l < L; l++) {
-            double xi = row[l];
-            double o = b0 * xi + z1[l];
-            z1[l] = b1 * xi - a1 * o + z2[l];
-            z2[l] = b2 * xi - a2 * o;
-            row[l] = o;
-        }
-    }
+    /* forward: input row i of the padded series is y[i] in the pads and
+     * x[i - pad] inside; the output goes to y[i] */
+    for (size_t i = 0; i < pad; i++)
+        lanes_step_inplace(f, y + i * L, z1, z2);
+    for (size_t i = pad; i < pad + n; i++)
+        lanes_step(f, x + (i - pad) * L, y + i * L, z1, z2);
+    for (size_t i = pad + n; i < m; i++)
+        lanes_step_inplace(f, y + i * L, z1, z2);
     for (size_t l = 0; l < L; l++) {
         double u = y[(m - 1) * L + l];
         z2[l] = (b2 - a2) * u;
         z1[l] = (b1 + b2 - a1 - a2) * u;
     }
-    for (size_t i = m; i-- > 0;) {
-        double *restrict row = y + i * L;
-        for (size_t l = 0; l < L; l++) {
-            double xi = row[l];
-            double o = b0 * xi + z1[l];
-            z1[l] = b1 * xi - a1 * o + z2[l];
-            z2[l] = b2 * xi - a2 * o;
-            row[l] = o;
-        }
-    }
-    memcpy(x, y + pad * L, n * L * sizeof *x);
+    /* backward over the end pad (its output is not kept: written in
+     * place), then over the series, written back to x */
+    for (size_t i = m; i-- > pad + n;)
+        lanes_step_inplace(f, y + i * L, z1, z2);
+    for (size_t i = pad + n; i-- > pad;)
+        lanes_step(f, y + i * L, x + (i - pad) * L, z1, z2);
 }
 
 int gait_filtfilt(double *x, size_t n, size_t stride, double fc_hz, double rate_hz, double *work,
@@ -302,6 +327,32 @@ void gait_time_normalise(const double *x, size_t n, size_t stride, double *y, si
             continue;
         }
         double u = s - (double)k;
+        y[i] = (1.0 - u) * x[k * stride] + u * x[(k + 1) * stride];
+    }
+}
+
+void kin_tn_setup(kin_tn_table *t, size_t n, size_t m)
+{
+    t->n = n;
+    t->m = m < GAIT_STRIDE_POINTS ? m : GAIT_STRIDE_POINTS;
+    for (size_t i = 0; i < t->m; i++) {
+        double s = t->m > 1 ? (double)i * (double)(n - 1) / (double)(t->m - 1) : 0.0;
+        size_t k = (size_t)s;
+        t->k[i] = k;
+        t->u[i] = s - (double)k;
+    }
+}
+
+void kin_tn_apply(const kin_tn_table *t, const double *x, size_t stride, double *y)
+{
+    const size_t n = t->n;
+    for (size_t i = 0; i < t->m; i++) {
+        size_t k = t->k[i];
+        if (k >= n - 1) {
+            y[i] = x[(n - 1) * stride];
+            continue;
+        }
+        double u = t->u[i];
         y[i] = (1.0 - u) * x[k * stride] + u * x[(k + 1) * stride];
     }
 }

@@ -9,6 +9,23 @@
 
 #define KIN_J GAIT_JOINT_COUNT
 
+/* Small allocation-free hot kernels (the lane loops of the filter and the
+ * projection of a window) are compiled twice, for AVX2 and for the
+ * baseline x86-64, and the loader picks one by the CPU (function
+ * multiversioning, GCC and clang on x86-64 ELF): the loops over the 42
+ * lanes of a frame run 4 doubles wide instead of 2. The same IEEE
+ * operations lane by lane (AVX2 alone brings no FMA, and contraction is off
+ * in C11 mode anyway), so the results are bit for bit those of the
+ * baseline. -DKIN_NO_CLONES builds the baseline alone (to measure it). */
+#if defined(__x86_64__) && defined(__ELF__) && defined(__has_attribute) && !defined(KIN_NO_CLONES)
+#if __has_attribute(target_clones)
+#define KIN_HOT_CLONES __attribute__((target_clones("avx2", "default")))
+#endif
+#endif
+#ifndef KIN_HOT_CLONES
+#define KIN_HOT_CLONES
+#endif
+
 typedef struct kin_filter {
     double b[3], a[3];
     size_t pad;
@@ -23,6 +40,19 @@ void kin_filtfilt_run(const kin_filter *f, double *x, size_t n, size_t stride, d
  * work (n + 2 pad) * KIN_LANES. */
 #define KIN_LANES (KIN_J * 3)
 void kin_filtfilt_lanes(const kin_filter *f, double *x, size_t n, double *work);
+
+/* gait_time_normalise of many series of one length n >= 1 to m points: the
+ * sample positions s_i = i (n - 1) / (m - 1) (k_i = floor s_i, u_i = s_i -
+ * k_i) once in a table, then y_i = (1 - u_i) x[k_i] + u_i x[k_i + 1] per
+ * series: the same numbers as gait_time_normalise, one division per table
+ * instead of one per point and series. */
+typedef struct kin_tn_table {
+    size_t n, m;
+    size_t k[GAIT_STRIDE_POINTS];
+    double u[GAIT_STRIDE_POINTS];
+} kin_tn_table;
+void kin_tn_setup(kin_tn_table *t, size_t n, size_t m);
+void kin_tn_apply(const kin_tn_table *t, const double *x, size_t stride, double *y);
 
 /* Frame source: frame a (absolute index) is at base + (a % cap) * KIN_J * 3;
  * the batch uses cap = n_frames, the stream its ring. */
@@ -109,6 +139,10 @@ typedef struct kin_window {
     const kin_stats *stats; /* sums to estimate it from, else the window's own */
     /* optional: return 0 to skip building the stride a0..a1 of side */
     int (*want)(void *user, gait_side side, size_t a0, size_t a1);
+    /* optional: where to build the stride just wanted (the caller's
+     * output slot, which emit then finds filled: a gait_stride is 68 kB,
+     * so this saves its copy), else NULL to build in c->stride */
+    gait_stride *(*slot)(void *user);
 } kin_window;
 
 int kin_analyse(kin_ctx *c, const kin_window *w, kin_emit_fn emit, void *user, gait_error *err);

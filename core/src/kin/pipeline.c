@@ -164,7 +164,7 @@ static int analyse(const gait_kin_joints *j0, const gait_trial *t, const gait_ki
         return rc;
     }
     kin_src src = {j->xyz, cap};
-    kin_window w = {&src, 0, j->n_frames, NULL, j->start_time_s, NULL, NULL, NULL};
+    kin_window w = {&src, 0, j->n_frames, NULL, j->start_time_s, NULL, NULL, NULL, NULL};
     int use_force = o->events == GAIT_EVENTS_FORCE;
     if (j->n_frames == 0) {
         rc = gait_error_set(err, GAIT_ENODATA, "%s: no frames",

@@ -32,6 +32,7 @@ struct gait_kin_stream {
      * the ring (added when pushed, removed when overwritten). */
     kin_stats stats;
     double jump;
+    double gap_s;        /* a time jump over this starts a new run */
     /* output of the current push */
     gait_stride *out;
     size_t out_cap, n_out;
@@ -92,6 +93,8 @@ int gait_kin_stream_create(gait_kin_stream **out, const gait_kin_options *o, dou
      * 0.2 s + 2 frames by default. Hop: the longest time between analyses. */
     s->margin = s->ctx.heading_h + kin_event_halfwidth(o, rate_hz) + 2;
     s->jump = kin_jump_limit(rate_hz);
+    /* the gap that filling bridges (once here: no division per frame) */
+    s->gap_s = ((double)o->max_gap_frames + 1.5) / rate_hz;
     s->per_analysis = 1;
     s->hop = (size_t)ceil(1.0 * rate_hz);
     gait_kin_stream_reset(s);
@@ -151,11 +154,21 @@ static int stream_want(void *user, gait_side side, size_t a0, size_t a1)
     return s->n_out < s->out_cap;
 }
 
+/* The stride is built in place in the caller's output (want made sure
+ * there is room). */
+static gait_stride *stream_slot(void *user)
+{
+    gait_kin_stream *s = user;
+    return &s->out[s->n_out];
+}
+
 static int stream_emit(void *user, const gait_stride *st)
 {
     gait_kin_stream *s = user;
     int k = st->side == GAIT_SIDE_RIGHT;
-    s->out[s->n_out++] = *st;
+    if (st != &s->out[s->n_out])
+        s->out[s->n_out] = *st;
+    s->n_out++;
     s->last_start[k] = st->start_frame;
     s->need[k] = st->end_frame;
     s->last_dur[k] = st->end_frame - st->start_frame;
@@ -241,7 +254,8 @@ static int analyse_window(gait_kin_stream *s, gait_error *err)
     if (end - first < 2 * hw + 2)
         return GAIT_OK;
     kin_src src = {s->ring, s->cap};
-    kin_window w = {&src, first, end - first, s->times, 0.0, NULL, &s->stats, stream_want};
+    kin_window w = {&src, first, end - first, s->times, 0.0, NULL, &s->stats, stream_want,
+                    stream_slot};
     s->win_first = first;
     gait_error e2;
     int rc = kin_analyse(&s->ctx, &w, stream_emit, s, &e2);
@@ -263,7 +277,7 @@ int gait_kin_stream_push(gait_kin_stream *s, const gait_kin_frame *f, gait_strid
     *n_out = 0;
     /* A jump in time over the gap that filling bridges: a new run. */
     if (isfinite(s->last_t) && isfinite(f->time_s) &&
-        f->time_s - s->last_t > ((double)s->o.max_gap_frames + 1.5) / s->rate)
+        f->time_s - s->last_t > s->gap_s)
         restart(s);
     s->last_t = f->time_s;
     size_t slot = s->n_pushed % s->cap;

@@ -28,7 +28,7 @@
 #define RATE_HZ 100.0
 #define MAX_N 4096
 #define N_WALKERS 16
-#define STEP_S 3.0
+#define STEP_S 4.0
 #define BUDGET_S 85.0
 
 static long vmrss_kb(pid_t pid)
@@ -240,6 +240,20 @@ int main(int argc, char **argv)
     }
     gc_rpc_close(&rpc);
 
+    /* The capture side as an efficient multi-stream gateway would be: one
+     * writer for all the instances, and Cyclone's write batching (samples
+     * of one tick packed into few datagrams, sent by dds_write_flush at
+     * the end of the tick) on top of the loopback configuration. Batching
+     * needs explicit flushes, so it is only on for this second participant
+     * (the domain is recreated with the extended configuration). */
+    gc_close(&ctx);
+    {
+        static char uri[IT_PATH_MAX + 256];
+        snprintf(uri, sizeof uri, "%s,<Internal><WriteBatch>true</WriteBatch></Internal>", e.uri);
+        setenv("CYCLONEDDS_URI", uri, 1);
+    }
+    it_ctx(&ctx, &e, 10);
+
     dds_entity_t tf = gc_topic(&ctx, &gait_v1_Frame_desc, gait_proto_topic_name(GAIT_TOPIC_FRAME));
     dds_entity_t ti = gc_topic(&ctx, &gait_v1_StreamInfo_desc,
                                gait_proto_topic_name(GAIT_TOPIC_STREAM_INFO));
@@ -295,6 +309,7 @@ int main(int argc, char **argv)
             si.joint_mask = walkers[0].joint_mask;
             dds_write(wi, &si);
         }
+        dds_write_flush(wi);
         dds_wait_for_acks(wi, DDS_SECS(5));
         it_sleep(0.3);
         pthread_mutex_lock(&R.mu);
@@ -307,6 +322,10 @@ int main(int argc, char **argv)
         double late_max = 0;
         for (size_t i = 0; i < ticks; i++) {
             for (long k = 0; k < n; k++) {
+                /* streams start at their own time in the first second
+                 * (capture systems do not start in the same 10 ms) */
+                if (i < (size_t)((k * 37) % (long)RATE_HZ))
+                    continue;
                 frame_of(&fr, ids[k], &walkers[k % N_WALKERS], i + (size_t)(k * 7), seq[k]++,
                          t0_ns + (int64_t)i * 10000000LL);
                 if (dds_write(wf, &fr) < 0)
@@ -314,6 +333,7 @@ int main(int argc, char **argv)
                 else
                     sent++;
             }
+            dds_write_flush(wf);
             double due = w0 + (double)(i + 1) / RATE_HZ;
             double now = it_now();
             if (due > now)
@@ -322,6 +342,7 @@ int main(int argc, char **argv)
                 late_max = now - due;
         }
         double elapsed = it_now() - w0;
+        dds_write_flush(wf);
         dds_wait_for_acks(wf, DDS_SECS(5));
         it_sleep(0.5);
         long rss = vmrss_kb(d.pid);
@@ -367,6 +388,8 @@ int main(int argc, char **argv)
             frame_of(&fr, ids[k], &walkers[0], 0, 0, 0);
             dds_unregister_instance(wf, &fr);
         }
+        dds_write_flush(wi);
+        dds_write_flush(wf);
         dds_wait_for_acks(wi, DDS_SECS(5));
         dds_sample_free(&s0, &gait_v1_DaemonStatus_desc, DDS_FREE_CONTENTS);
         dds_sample_free(&s1, &gait_v1_DaemonStatus_desc, DDS_FREE_CONTENTS);

@@ -79,7 +79,14 @@ int main(void)
     if (run(a, out, sizeof out))
         return 1;
     double rl = field(out, "rank1");
-    expect("abnormal Run3-6: rank-1 (all features)", ra, 0.85, 0, 0.65);
+    snprintf(a, sizeof a, "identify --dataset kinect %s --gallery-runs 1,2 --probe-runs 3-6 "
+             "--fusion lengths+all", kin);
+    if (run(a, out, sizeof out))
+        return 1;
+    double rf = field(out, "rank1");
+    /* floors: the figures of the snapshot less about two probes of 58 */
+    expect("abnormal Run3-6: rank-1 (all features)", ra, 0.85, 0, 0.72);
+    expect("abnormal Run3-6: rank-1 (fusion lengths+all)", rf, 0.85, 0, 0.72);
     expect("abnormal Run3-6: rank-1 (lengths only)", rl, 0.0, 0, 0.0);
     expect("abnormal Run3-6: all - lengths (points)", ra - rl, 0.15, 1, 0.15);
 
@@ -87,8 +94,10 @@ int main(void)
     if (run(a, out, sizeof out))
         return 1;
     expect("kinect deviation: AUC normal vs abnormal runs", field(out, "auc"), 0.90, 1, 0.90);
-    expect("kinect deviation: side accuracy (own baseline)", field(out, "side_accuracy"), 0.85, 0, 0.65);
-    expect("kinect deviation: side accuracy (population)", field(out, "side_accuracy_population"), 0.85, 0, 0.60);
+    expect("kinect deviation: side accuracy (own baseline)", field(out, "side_accuracy"), 0.85, 0, 0.74);
+    expect("kinect deviation: side accuracy (population)", field(out, "side_accuracy_population"), 0.85, 0, 0.67);
+    expect("kinect deviation: side accuracy (own curves)", field(out, "side_accuracy_curves"), 0.85, 0, 0.60);
+    expect("kinect deviation: side accuracy (own curves, z)", field(out, "side_accuracy_curves_z"), 0.85, 0, 0.60);
 
     snprintf(a, sizeof a, "deviation --dataset fgdi %s --reference-ids 1-42 --test-ids 43-64", fgdi);
     if (run(a, out, sizeof out))

@@ -17,6 +17,7 @@
 #include "alloc_count.h"
 #include "gait/kin.h"
 #include "gait/trial.h"
+#include "kin/kin_internal.h"
 #include "kin_synth.h"
 #include "testutil.h"
 
@@ -86,6 +87,57 @@ static void test_filtfilt_response(void **state)
     }
     /* -3 dB at the cut-off */
     assert_true(fabs(filtfilt_gain(fc, fc, rate) - sqrt(0.5)) < 2e-3);
+}
+
+/* The 42-lane filter of the pipeline (in place, multiversioned) against
+ * gait_filtfilt on each lane alone: the same arithmetic, so bit for bit
+ * equal, for windows shorter and longer than the reflected pads. */
+static void test_filtfilt_lanes_equal_series(void **state)
+{
+    (void)state;
+    const size_t ns[] = {2, 3, 7, 20, 35, 36, 120, 333};
+    const double rates[] = {100.0, 30.0};
+    for (size_t r = 0; r < 2; r++)
+        for (size_t q = 0; q < sizeof ns / sizeof *ns; q++) {
+            size_t n = ns[q];
+            double *x = malloc(n * KIN_LANES * sizeof *x);
+            double *ref = malloc(n * KIN_LANES * sizeof *ref);
+            double *work = malloc((3 * n + 4) * KIN_LANES * sizeof *work);
+            assert_non_null(x);
+            assert_non_null(ref);
+            assert_non_null(work);
+            for (size_t i = 0; i < n * KIN_LANES; i++)
+                x[i] = ref[i] = sin(0.37 * (double)i) + 0.01 * (double)(i % 17);
+            kin_filter f;
+            assert_int_equal(kin_filter_setup(&f, 6.0, rates[r]), GAIT_OK);
+            kin_filtfilt_lanes(&f, x, n, work);
+            for (size_t l = 0; l < KIN_LANES; l++)
+                assert_int_equal(gait_filtfilt(ref + l, n, KIN_LANES, 6.0, rates[r], NULL, NULL),
+                                 GAIT_OK);
+            assert_memory_equal(x, ref, n * KIN_LANES * sizeof *x);
+            free(x);
+            free(ref);
+            free(work);
+        }
+}
+
+/* The time normalisation table of the stride curves against
+ * gait_time_normalise: bit for bit equal. */
+static void test_time_normalise_table(void **state)
+{
+    (void)state;
+    const size_t ns[] = {1, 2, 3, 33, 101, 110, 257};
+    double x[257 * 2], y[GAIT_STRIDE_POINTS], ref[GAIT_STRIDE_POINTS];
+    for (size_t i = 0; i < 257 * 2; i++)
+        x[i] = cos(0.1 * (double)i) * (double)(i % 5);
+    for (size_t q = 0; q < sizeof ns / sizeof *ns; q++)
+        for (size_t stride = 1; stride <= 2; stride++) {
+            kin_tn_table t;
+            kin_tn_setup(&t, ns[q], GAIT_STRIDE_POINTS);
+            kin_tn_apply(&t, x, stride, y);
+            gait_time_normalise(x, ns[q], stride, ref, GAIT_STRIDE_POINTS);
+            assert_memory_equal(y, ref, sizeof y);
+        }
 }
 
 static void test_filtfilt_step_constant(void **state)
@@ -680,6 +732,8 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_butter_coefficients),
         cmocka_unit_test(test_filtfilt_response),
+        cmocka_unit_test(test_filtfilt_lanes_equal_series),
+        cmocka_unit_test(test_time_normalise_table),
         cmocka_unit_test(test_filtfilt_step_constant),
         cmocka_unit_test(test_fill_gaps),
         cmocka_unit_test(test_resample_normalise),
