@@ -33,7 +33,9 @@ static double field(const char *json, const char *key)
 static int run(const char *args, char *out, size_t cap)
 {
     char cmd[8192];
-    snprintf(cmd, sizeof cmd, "'%s' %s", gait_bin, args);
+    int w = snprintf(cmd, sizeof cmd, "'%s' %s", gait_bin, args);
+    if (w < 0 || (size_t)w >= sizeof cmd)
+        return -1;
     FILE *f = popen(cmd, "r");
     if (!f)
         return -1;
