@@ -535,11 +535,20 @@ static void handle_stride(gd_daemon *d, gd_stream *s, const gait_stride *st, int
     r.latency_ms = (float) ((double) lat * 1e-6);
     if (lat > d->cfg.result_latency_ms * 1000000LL)
         atomic_fetch_add(&d->counters.late_results, 1);
+    int64_t w0 = gd_now_mono_ns();
     dds_return_t wr = gait_proto_write(d->writer[GAIT_TOPIC_IDENTIFY_RESULT],
                                        &gait_v1_IdentifyResult_desc, &r);
     if (wr == DDS_RETCODE_OK) {
         atomic_fetch_add(&d->counters.results, 1);
         dds_unregister_instance(d->writer[GAIT_TOPIC_IDENTIFY_RESULT], &r);
+        /* a reliable result reader that does not acknowledge fills the
+         * writer's history: dds_write then blocks this worker (up to the
+         * max blocking time), and every stream queued behind it waits */
+        int64_t blocked = gd_now_mono_ns() - w0;
+        if (blocked > 20000000LL)
+            gd_log_limited(&d->rl_worker, GD_LOG_WARNING,
+                           "stream %s: IdentifyResult write blocked %.0f ms (a result reader "
+                           "is slow to acknowledge)", s->id, (double) blocked * 1e-6);
     } else {
         gd_log_limited(&d->rl_worker, GD_LOG_ERR, "stream %s: IdentifyResult not written: %s",
                        s->id, dds_strretcode(wr));
@@ -622,6 +631,12 @@ static void stream_task(void *arg)
         if (make_kin(d, s, &k) == 0)
             s->kin = k;
         s->reconfigure = 0;
+    }
+    if (!out && s->count) {
+        /* no stride buffer (out of memory): drop rather than spin */
+        gd_counters_add(&d->counters, gait_v1_REASON_INTERNAL, s->count);
+        atomic_fetch_add(&s->dropped, s->count);
+        s->count = 0;
     }
     while (out && n < STREAM_BATCH && s->count) {
         batch[n] = s->ring[s->head];
