@@ -74,7 +74,10 @@ int kin_ctx_init(kin_ctx *c, const gait_kin_options *o, double rate, size_t cap,
     c->tmp = malloc((GAIT_SEG_COUNT + 1) * cap * sizeof *c->tmp);
     c->ev = malloc(c->ev_cap * sizeof *c->ev);
     c->stride = malloc(sizeof *c->stride);
-    if (!c->sag || !c->lab || !c->fwd || !c->filled || !c->ok || !c->work || !c->tmp || !c->ev || !c->stride) {
+    c->segc = malloc(cap * GAIT_SEG_COUNT * sizeof *c->segc);
+    c->segc_ok = calloc(cap, 1);
+    if (!c->sag || !c->lab || !c->fwd || !c->filled || !c->ok || !c->work || !c->tmp || !c->ev ||
+        !c->stride || !c->segc || !c->segc_ok) {
         kin_ctx_cleanup(c);
         return gait_error_set(err, GAIT_ENOMEM, "kinematics: no memory for a %zu-frame window",
                               cap);
@@ -95,6 +98,8 @@ void kin_ctx_cleanup(kin_ctx *c)
     free(c->tmp);
     free(c->ev);
     free(c->stride);
+    free(c->segc);
+    free(c->segc_ok);
     memset(c, 0, sizeof *c);
 }
 
@@ -239,20 +244,16 @@ static seg_def seg_setup(const kin_ctx *c, int seg)
     return d;
 }
 
-/* The segment's angle at the rows row0 + i * KIN_J * 2, i < n (NaN where
- * a point is missing). */
-static void seg_series(const seg_def *d, const double *row0, size_t n, double *out)
+/* The segment's angle in a row of sagittal positions (NaN where a point is
+ * missing). */
+static double seg_angle(const seg_def *d, const double *row)
 {
-    for (size_t i = 0; i < n; i++) {
-        const double *row = row0 + i * KIN_J * 2;
-        const double *p = row + 2 * d->j0, *q = row + 2 * d->j1;
-        if (!isfinite(p[0]) || !isfinite(q[0]) || !isfinite(p[1]) || !isfinite(q[1]))
-            out[i] = NAN;
-        else if (d->kind == 2)
-            out[i] = foot_angle(p, q) + d->off;
-        else
-            out[i] = d->kind == 1 ? trunk_angle(p, q) : leg_angle(p, q);
-    }
+    const double *p = row + 2 * d->j0, *q = row + 2 * d->j1;
+    if (!isfinite(p[0]) || !isfinite(q[0]) || !isfinite(p[1]) || !isfinite(q[1]))
+        return NAN;
+    if (d->kind == 2)
+        return foot_angle(p, q) + d->off;
+    return d->kind == 1 ? trunk_angle(p, q) : leg_angle(p, q);
 }
 
 /* ---- strides ------------------------------------------------------------- */
@@ -340,10 +341,26 @@ static int build_stride(kin_ctx *c, const kin_window *w, gait_side side, size_t 
     double *seg = c->tmp + c->cap; /* GAIT_SEG_COUNT x n */
     kin_tn_table tn;
     kin_tn_setup(&tn, n, GAIT_STRIDE_POINTS);
+    {
+        /* raw angles of the stride's frames, from the analysis' cache */
+        seg_def d[GAIT_SEG_COUNT];
+        for (int g = 0; g < GAIT_SEG_COUNT; g++)
+            d[g] = seg_setup(c, g);
+        const size_t i0 = a0 - first;
+        for (size_t i = 0; i < n; i++) {
+            double *cv = c->segc + (i0 + i) * GAIT_SEG_COUNT;
+            if (!c->segc_ok[i0 + i]) {
+                const double *row = sag0 + i * KIN_J * 2;
+                for (int g = 0; g < GAIT_SEG_COUNT; g++)
+                    cv[g] = seg_angle(&d[g], row);
+                c->segc_ok[i0 + i] = 1;
+            }
+            for (int g = 0; g < GAIT_SEG_COUNT; g++)
+                seg[(size_t)g * n + i] = cv[g];
+        }
+    }
     for (int g = 0; g < GAIT_SEG_COUNT; g++) {
         double *sg = seg + (size_t)g * n;
-        seg_def d = seg_setup(c, g);
-        seg_series(&d, sag0, n, sg);
         unwrap_deg(sg, n);
         kin_tn_apply(&tn, sg, 1, s->segment_deg[g]);
     }
@@ -557,6 +574,8 @@ int kin_analyse(kin_ctx *c, const kin_window *w, kin_emit_fn emit, void *user, g
                               c->cap);
     c->n_ev = 0;
     c->n_filled = c->n_nan = 0;
+    /* new sagittal positions: no segment angle known yet */
+    memset(c->segc_ok, 0, n);
     /* Joints present in the window (a joint never valid is absent). */
     memset(c->present, 0, sizeof c->present);
     {

@@ -113,6 +113,12 @@ typedef struct kin_ctx {
     unsigned char *ok;      /* cap: essential joints valid */
     double *work;           /* filtfilt work */
     double *tmp;            /* 4 * cap scratch */
+    /* Segment angles of the window frames (cap * GAIT_SEG_COUNT, raw
+     * atan2 values before unwrapping), computed on first use by a stride
+     * of the analysis (segc_ok[i]): the strides of both sides overlap, and
+     * the stream emits both from one analysis. Cleared by kin_analyse. */
+    double *segc;
+    unsigned char *segc_ok;
     gait_kin_event *ev;
     size_t ev_cap, n_ev;
     gait_stride *stride;    /* one stride being built */
