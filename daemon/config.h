@@ -38,6 +38,7 @@ typedef struct gd_config {
     long fusion_strides;
     long result_latency_ms;
     int refine;
+    long refine_queue;
     double min_stride_quality;
     char normative_file[GD_PATH_MAX];
     char normative_speed[16];

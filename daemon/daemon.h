@@ -101,6 +101,7 @@ typedef struct gd_daemon {
     gd_store *store;
     gd_engine *engine;
     gd_pool *pool;
+    struct gd_refiner *refiner;  /* model fits off the pool (refine.c), NULL when off */
     atomic_uint requests_queued;
 
     dds_entity_t pp, waitset, guard;

@@ -13,6 +13,7 @@
 #include <unistd.h>
 
 #include "daemon.h"
+#include "refine.h"
 #include "notify.h"
 
 #include "gait/error.h"
@@ -404,6 +405,8 @@ static void publish_status(gd_daemon *d, gait_v1_Health health, const char *reas
     st.retraining = d->train_busy != 0;
     pthread_mutex_unlock(&d->train_lock);
     st.model_templates = st.gallery_templates;
+    st.results_refined = gd_refiner_refined(d->refiner);
+    st.refine_dropped = gd_refiner_dropped(d->refiner);
     gait_v1_ReasonCount rc[gait_v1_REASONS_MAX];
     uint32_t nr = 0;
     for (unsigned r = 1; r < GD_REASON_COUNT && nr < gait_v1_REASONS_MAX; r++) {
@@ -565,6 +568,10 @@ int main(int argc, char **argv)
             gd_trainer_request(d);
         }
     }
+    if (d->cfg.refine && gd_refiner_start(d, &d->refiner)) {
+        gd_log(GD_LOG_ERR, "cannot start the refiner thread");
+        goto cleanup;
+    }
     d->replies = calloc((size_t) d->cfg.reply_cache, sizeof *d->replies);
     if (!d->replies || gd_streams_init(d)) {
         gd_log(GD_LOG_ERR, "out of memory");
@@ -671,6 +678,12 @@ cleanup:
                        d->cfg.shutdown_timeout_ms);
             }
         }
+        /* the refiner writes results: it leaves before the participant */
+        if (d->refiner && gd_refiner_stop(d->refiner, deadline)) {
+            joined = pool_joined = 0;
+            gd_log(GD_LOG_WARNING, "model fit still running after %ld ms: dropped",
+                   d->cfg.shutdown_timeout_ms);
+        }
         if (gd_trainer_stop(d, deadline)) {
             joined = 0;
             gd_log(GD_LOG_WARNING, "retraining still running after %ld ms: dropped",
@@ -715,6 +728,7 @@ cleanup:
         if (joined) {
             gd_streams_fini(d);
             gd_pool_free(d->pool);
+            gd_refiner_free(d->refiner);
             gd_engine_free(d->engine);
             gd_replies_fini(d);
             gd_ratelimit_destroy(&d->rl_frame);

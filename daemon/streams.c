@@ -1,6 +1,7 @@
 /* gaitd streams: per-stream validation and queueing (main thread), the
  * streaming kinematics and the stride handler (workers), live enrollment. */
 #include "daemon.h"
+#include "refine.h"
 
 #include <math.h>
 #include <stdio.h>
@@ -472,7 +473,7 @@ static void handle_stride(gd_daemon *d, gd_stream *s, const gait_stride *st, int
     r.stride_index = index;
     r.revision = 0;
     r.refined = false;
-    r.final = true; /* no body-model refinement in the core yet: revision 0 is final */
+    r.final = true; /* unless a refinement follows (below) */
     r.side = st->side == GAIT_SIDE_RIGHT ? gait_v1_SIDE_RIGHT : gait_v1_SIDE_LEFT;
     r.stride_start_ns = s->t0_ns + (int64_t) llround(st->start_time_s * 1e9);
     r.stride_end_ns = s->t0_ns + (int64_t) llround(st->end_time_s * 1e9);
@@ -530,6 +531,10 @@ static void handle_stride(gd_daemon *d, gd_stream *s, const gait_stride *st, int
             r.deviations._length = (uint32_t) nd;
         }
     }
+    /* A stride that was matched gets a second revision after the model fit
+     * (refine.c); the others are final now. */
+    int refine = d->refiner && raw && r.decision != gait_v1_DECISION_REJECTED;
+    r.final = !refine;
     r.published_ns = gd_now_real_ns();
     int64_t lat = gd_now_mono_ns() - arrival_ns;
     r.latency_ms = (float) ((double) lat * 1e-6);
@@ -553,6 +558,8 @@ static void handle_stride(gd_daemon *d, gd_stream *s, const gait_stride *st, int
         gd_log_limited(&d->rl_worker, GD_LOG_ERR, "stream %s: IdentifyResult not written: %s",
                        s->id, dds_strretcode(wr));
     }
+    if (refine)
+        gd_refiner_submit(d->refiner, st, &r, NAN);
 
     /* live enrollment on this stream */
     pthread_mutex_lock(&s->lock);

@@ -92,6 +92,7 @@ int main(int argc, char **argv)
 
     int n_final[N_STREAMS] = { 0 }, n_correct[N_STREAMS] = { 0 }, n_any[N_STREAMS] = { 0 };
     int n_rank1[N_STREAMS] = { 0 };
+    int n_refined = 0, n_refined_bad = 0;
     char last_top[N_STREAMS][64];
     memset(last_top, 0, sizeof last_top);
     double lat_max = 0, lat_sum = 0;
@@ -121,6 +122,12 @@ int main(int argc, char **argv)
             if (!buf->final)
                 continue;
             n_final[k]++;
+            /* revision 1: the same stride after the 7-link model fit */
+            if (buf->revision == 1 && buf->refined) {
+                n_refined++;
+                if (!(buf->fit.rms_deg >= 0 && buf->fit.rms_deg < 30))
+                    n_refined_bad++;
+            }
             if (buf->candidates._length) {
                 int top = !strcmp(buf->candidates._buffer[0].subject_id, ids[k]);
                 n_rank1[k] += top;
@@ -199,6 +206,12 @@ int main(int argc, char **argv)
         it_fail("gaitd did not stop cleanly");
     }
     gc_close(&ctx);
+    fprintf(stderr, "  refined results (model fit): %d, with an implausible residual: %d\n",
+            n_refined, n_refined_bad);
+    if (n_refined == 0)
+        it_fail("no refined (model-fit) result was published");
+    if (n_refined_bad)
+        it_fail("%d refined results have a residual outside 0..30 deg", n_refined_bad);
     if (answered < N_STREAMS)
         it_fail("%d of %d streams got no final result", N_STREAMS - answered, N_STREAMS);
     /* Every stream is identified (answered with results naming candidates);

@@ -1,0 +1,235 @@
+#include "refine.h"
+
+#include <errno.h>
+#include <math.h>
+#include <pthread.h>
+#include <stdatomic.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/resource.h>
+#include <sys/syscall.h>
+#include <unistd.h>
+
+#include "daemon.h"
+#include "gait/fit.h"
+#include "log.h"
+
+typedef struct job {
+    gait_stride stride;
+    gait_v1_IdentifyResult res;
+    gait_v1_Candidate cand[gait_v1_TOPK_MAX];
+    gait_v1_Deviation dev[gait_v1_DEVIATIONS_MAX];
+    double mass_kg;
+} job;
+
+struct gd_refiner {
+    gd_daemon *d;
+    pthread_t thread;
+    int started;
+    pthread_mutex_t lock;
+    pthread_cond_t cv;
+    int stop;
+    int done;            /* the thread has left its loop */
+    job *ring;           /* cap slots, allocated once */
+    size_t cap, head, count;
+    job current;         /* the job being fitted (copied out of the ring) */
+    gait_fit *fit;
+    atomic_ullong refined, dropped;
+};
+
+static void publish(gd_refiner *r, job *j, const gait_fit_result *fr)
+{
+    gait_v1_IdentifyResult *res = &j->res;
+    res->revision = 1;
+    res->final = true;
+    res->refined = fr != NULL;
+    res->candidates._buffer = j->cand;
+    res->deviations._buffer = j->dev;
+    if (fr) {
+        res->fit.model = gait_v1_MODEL_7_LINK;
+        res->fit.converged = fr->status == GAIT_FIT_CONVERGED;
+        res->fit.rms_deg = (float) fr->rms_angle_deg;
+        res->fit.cost = (float) fr->cost;
+        res->fit.iterations = (uint32_t) (fr->iterations > 0 ? fr->iterations : 0);
+    }
+    res->published_ns = gd_now_real_ns();
+    dds_return_t wr = gait_proto_write(r->d->writer[GAIT_TOPIC_IDENTIFY_RESULT],
+                                       &gait_v1_IdentifyResult_desc, res);
+    if (wr == DDS_RETCODE_OK) {
+        atomic_fetch_add(&r->d->counters.results, 1);
+        dds_unregister_instance(r->d->writer[GAIT_TOPIC_IDENTIFY_RESULT], res);
+    } else {
+        gd_log_limited(&r->d->rl_worker, GD_LOG_ERR, "refined IdentifyResult not written: %s",
+                       dds_strretcode(wr));
+    }
+}
+
+static void *refine_thread(void *arg)
+{
+    gd_refiner *r = arg;
+    /* below the workers: the kinematic results come first (a thread's nice
+     * value is its own on Linux) */
+    if (setpriority(PRIO_PROCESS, (id_t) syscall(SYS_gettid), 10) != 0 && errno)
+        gd_log(GD_LOG_DEBUG, "refiner: nice 10: %s", strerror(errno));
+    for (;;) {
+        pthread_mutex_lock(&r->lock);
+        while (!r->stop && r->count == 0)
+            pthread_cond_wait(&r->cv, &r->lock);
+        if (r->stop) {
+            pthread_mutex_unlock(&r->lock);
+            break;
+        }
+        r->current = r->ring[r->head];
+        r->head = (r->head + 1) % r->cap;
+        r->count--;
+        pthread_mutex_unlock(&r->lock);
+
+        job *j = &r->current;
+        gait_error err;
+        gait_fit_result fr;
+        int rc = gait_fit_update(r->fit, &j->stride, &err);
+        if (rc == 0)
+            rc = gait_fit_solve(r->fit, &fr, &err);
+        if (rc == 0 && fr.status != GAIT_FIT_SIM_FAILED) {
+            atomic_fetch_add(&r->refined, 1);
+            publish(r, j, &fr);
+        } else {
+            /* the fit is data: a stride it cannot fit still gets its final
+             * revision, unrefined, and the reason once in the log */
+            gd_log_limited(&r->d->rl_worker, GD_LOG_INFO, "stream %s stride %u: no model fit: %s",
+                           j->res.stream_id, j->res.stride_index,
+                           rc ? err.msg : gait_fit_status_name(fr.status));
+            publish(r, j, NULL);
+        }
+    }
+    pthread_mutex_lock(&r->lock);
+    r->done = 1;
+    pthread_cond_broadcast(&r->cv);
+    pthread_mutex_unlock(&r->lock);
+    return NULL;
+}
+
+int gd_refiner_start(gd_daemon *d, gd_refiner **out)
+{
+    gd_refiner *r = calloc(1, sizeof *r);
+    if (!r)
+        return GAIT_ENOMEM;
+    r->d = d;
+    r->cap = (size_t) d->cfg.refine_queue;
+    r->ring = calloc(r->cap, sizeof *r->ring);
+    gait_fit_options o;
+    gait_fit_options_default(&o);
+    gait_error err;
+    if (!r->ring || gait_fit_setup(&r->fit, &o, &err)) {
+        gd_log(GD_LOG_ERR, "refiner: %s", r->ring ? err.msg : "out of memory");
+        free(r->ring);
+        free(r);
+        return GAIT_ENOMEM;
+    }
+    pthread_mutex_init(&r->lock, NULL);
+    pthread_cond_init(&r->cv, NULL);
+    atomic_init(&r->refined, 0);
+    atomic_init(&r->dropped, 0);
+    if (pthread_create(&r->thread, NULL, refine_thread, r)) {
+        gait_fit_cleanup(r->fit);
+        free(r->ring);
+        free(r);
+        return GAIT_ENOMEM;
+    }
+    r->started = 1;
+    *out = r;
+    return 0;
+}
+
+void gd_refiner_submit(gd_refiner *r, const gait_stride *st, const gait_v1_IdentifyResult *rev0,
+                       double body_mass_kg)
+{
+    pthread_mutex_lock(&r->lock);
+    if (r->stop) {
+        pthread_mutex_unlock(&r->lock);
+        return;
+    }
+    if (r->count == r->cap) {
+        /* full: the oldest waiting stride goes out final, unrefined */
+        job *old = &r->ring[r->head];
+        r->head = (r->head + 1) % r->cap;
+        r->count--;
+        atomic_fetch_add(&r->dropped, 1);
+        publish(r, old, NULL);
+    }
+    job *j = &r->ring[(r->head + r->count) % r->cap];
+    j->stride = *st;
+    j->res = *rev0;
+    size_t nc = rev0->candidates._length, nd = rev0->deviations._length;
+    if (nc > gait_v1_TOPK_MAX)
+        nc = gait_v1_TOPK_MAX;
+    if (nd > gait_v1_DEVIATIONS_MAX)
+        nd = gait_v1_DEVIATIONS_MAX;
+    if (nc)
+        memcpy(j->cand, rev0->candidates._buffer, nc * sizeof *j->cand);
+    if (nd)
+        memcpy(j->dev, rev0->deviations._buffer, nd * sizeof *j->dev);
+    j->res.candidates._length = (uint32_t) nc;
+    j->res.deviations._length = (uint32_t) nd;
+    j->res.candidates._release = false;
+    j->res.deviations._release = false;
+    j->mass_kg = body_mass_kg;
+    r->count++;
+    pthread_cond_signal(&r->cv);
+    pthread_mutex_unlock(&r->lock);
+}
+
+int gd_refiner_stop(gd_refiner *r, int64_t deadline_ns)
+{
+    if (!r)
+        return 0;
+    pthread_mutex_lock(&r->lock);
+    r->stop = 1;
+    /* what waits is answered now: final, unrefined */
+    while (r->count) {
+        job *old = &r->ring[r->head];
+        r->head = (r->head + 1) % r->cap;
+        r->count--;
+        atomic_fetch_add(&r->dropped, 1);
+        publish(r, old, NULL);
+    }
+    pthread_cond_broadcast(&r->cv);
+    while (!r->done && gd_now_mono_ns() < deadline_ns) {
+        struct timespec ts;
+        clock_gettime(CLOCK_REALTIME, &ts);
+        ts.tv_nsec += 20000000L;
+        if (ts.tv_nsec >= 1000000000L) {
+            ts.tv_sec++;
+            ts.tv_nsec -= 1000000000L;
+        }
+        pthread_cond_timedwait(&r->cv, &r->lock, &ts);
+    }
+    int done = r->done;
+    pthread_mutex_unlock(&r->lock);
+    if (!done)
+        return GAIT_ESTATE;
+    pthread_join(r->thread, NULL);
+    r->started = 0;
+    return 0;
+}
+
+void gd_refiner_free(gd_refiner *r)
+{
+    if (!r)
+        return;
+    gait_fit_cleanup(r->fit);
+    pthread_mutex_destroy(&r->lock);
+    pthread_cond_destroy(&r->cv);
+    free(r->ring);
+    free(r);
+}
+
+unsigned long long gd_refiner_refined(const gd_refiner *r)
+{
+    return r ? atomic_load(&((gd_refiner *) r)->refined) : 0;
+}
+
+unsigned long long gd_refiner_dropped(const gd_refiner *r)
+{
+    return r ? atomic_load(&((gd_refiner *) r)->dropped) : 0;
+}
