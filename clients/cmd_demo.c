@@ -186,6 +186,9 @@ static int start_gaitd(const char *exe, int domain, const char *dir, const char 
             unsetenv("NOTIFY_SOCKET");
         const char *argv[] = { exe, "--no-config", "--domain_id", dom, "--state_dir", state,
                                "--max_streams", "64",
+                               /* the daemon's default, said out loud: the
+                                * summary line names it */
+                               "--target_fmr", "0.01",
                                normative ? "--normative_file" : NULL, normative, NULL };
         execv(exe, (char *const *)argv);
         fprintf(stderr, "exec %s: %s\n", exe, strerror(errno));
@@ -490,6 +493,14 @@ static int enroll_all(gc_ctx *ctx, demo_subject *subs, int n, double timeout_s, 
     for (int k = 0; k < n; k++) {
         if (!subs[k].gallery)
             continue;
+        /* A second identity with byte-identical walks (UCalgary sub10 =
+         * sub4) is not enrolled: its copy would sit at distance 0 from an
+         * "impostor" and the open-set calibration would reject everyone. */
+        if (subs[k].same_as >= 0) {
+            fprintf(stderr, "gait demo: %s not enrolled (same walks as %s)\n", subs[k].id,
+                    subs[subs[k].same_as].id);
+            continue;
+        }
         int ns = gc_trial_strides(subs[k].gallery, strides, gait_v1_STRIDES_MAX, "demo",
                                   subs[k].gallery_path);
         if (ns > 0 && subs[k].gallery_until_s > 0) {
@@ -929,7 +940,7 @@ int gait_cmd_demo(int argc, char **argv)
                (unsigned long long)st.frames_sent, elapsed);
     else
         printf("\n%d probe walks, %d answered: rank-1 candidate correct for %d, recognised\n"
-               "(open-set match at gaitd's threshold) for %d; %llu frames replayed; %.1f s\n"
+               "(open-set match at gaitd's threshold, target FMR 1 %%) for %d; %llu frames replayed; %.1f s\n"
                "GPS: sagittal gait profile score (deg), GDI: 100 = normal; MOST DEVIATING: the\n"
                "joint and side with the largest mean z against the normative curves\n",
                n_probe, n_answered, n_rank1, n_correct, (unsigned long long)st.frames_sent,
