@@ -199,3 +199,40 @@ void gait_io_copy_field(char *dst, size_t cap, const char *f, size_t n)
     memcpy(dst, f, n);
     dst[n] = '\0';
 }
+
+int gait_io_text_read_mem(gait_io_text_parser parse, const char *fn, const void *buf, size_t len,
+                          const char *name, gait_trial **out, gait_error *err)
+{
+    if (!out || (!buf && len))
+        return gait_error_set(err, GAIT_EINVAL, "%s: NULL argument", fn);
+    if (!name)
+        name = "(memory)";
+    if (len > GAIT_IO_MAX_TEXT_BYTES)
+        return gait_error_set(err, GAIT_ERANGE, "%s: %zu bytes is larger than the limit", name, len);
+    char *text = gait_io_strndup(buf, len);
+    if (!text)
+        return gait_error_set(err, GAIT_ENOMEM, "%s: out of memory", name);
+    int rc = parse(text, len, name, out, err);
+    free(text);
+    return rc;
+}
+
+int gait_io_text_read_file(gait_io_text_parser parse, const char *fn, const char *path,
+                           gait_trial **out, gait_error *err)
+{
+    if (!path || !out)
+        return gait_error_set(err, GAIT_EINVAL, "%s: NULL argument", fn);
+    unsigned char *buf = NULL;
+    size_t len = 0;
+    int rc = gait_io_slurp(path, GAIT_IO_MAX_TEXT_BYTES, &buf, &len, err);
+    if (rc)
+        return rc;
+    gait_trial *t = NULL;
+    rc = parse((const char *)buf, len, path, &t, err);
+    free(buf);
+    if (rc)
+        return rc;
+    gait_trial_set_name(t, gait_io_basename(path));
+    *out = t;
+    return GAIT_OK;
+}

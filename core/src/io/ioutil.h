@@ -13,6 +13,7 @@
 #include <stdint.h>
 
 #include "gait/error.h"
+#include "gait/trial.h"
 
 /* Largest file a reader loads: 1 GiB. A C3D of 10^7 frames x 4096 points
  * would be larger than the trial caps anyway; this bounds the read itself. */
@@ -27,6 +28,19 @@ int gait_io_slurp(const char *path, size_t max, unsigned char **buf, size_t *len
 
 /* Malloc'd NUL-terminated copy of len bytes. NULL when out of memory. */
 char *gait_io_strndup(const void *p, size_t len);
+
+/* A parser of one whole NUL-terminated text (TRC, Kinect CSV, Winter's
+ * table): name is the file or "(memory)" for messages. */
+typedef int (*gait_io_text_parser)(const char *text, size_t len, const char *name,
+                                   gait_trial **out, gait_error *err);
+/* The two entry points every text reader shares: from memory (copied and
+ * NUL-terminated, capped at GAIT_IO_MAX_TEXT_BYTES) and from a file (read
+ * whole, the trial named after the file's basename). fn names the public
+ * function in argument errors. */
+int gait_io_text_read_mem(gait_io_text_parser parse, const char *fn, const void *buf, size_t len,
+                          const char *name, gait_trial **out, gait_error *err);
+int gait_io_text_read_file(gait_io_text_parser parse, const char *fn, const char *path,
+                           gait_trial **out, gait_error *err);
 
 /* The last component of a path ("a/b/c.c3d" -> "c.c3d"). */
 const char *gait_io_basename(const char *path);
