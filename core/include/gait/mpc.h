@@ -15,14 +15,24 @@
  * recursion works on Cholesky factors of the cost-to-go, as HPIPM's
  * square-root variant), R_k positive definite.
  *
- * Algorithm. First the equality-constrained problem (one factorisation, one
- * solve). When that solution satisfies every bound strictly it is the
+ * Algorithm. Active sets are tried first (settings.active_set): the equality
+ * QP with a guessed set of inputs fixed at their bounds (eliminated from the
+ * stage, one Riccati pass) is the exact optimum when the free inputs are
+ * within their bounds and the fixed bounds' multipliers (from the adjoint)
+ * are non-negative; failing either, violated bounds are fixed and
+ * wrong-signed ones freed for a few rounds (primal-dual active set). The
+ * first guess is the previous solution's active set shifted one stage;
+ * without one, the bounds the equality solution violates. Then (or when the
+ * guess is empty) the equality-constrained problem (one factorisation, one
+ * solve; the factorisation is kept while A, B, Q, S, R are unchanged). When that solution satisfies every bound strictly it is the
  * optimum (KKT holds with zero multipliers) and _solve returns after
  * 0 interior-point iterations: the common case of tracking away from the
  * torque limits. Otherwise Mehrotra predictor-corrector iterations start
  * from it, the multipliers warm-started from the previous solution shifted
  * by one stage (settings.warm_start). Each iteration: one Riccati
- * factorisation of the barrier-augmented Hessian and two solves.
+ * factorisation of the barrier-augmented Hessian and two solves; once the
+ * iterates' active set stops changing it is tried as above (crossover), and
+ * when it meets KKT that exact solution is returned.
  *
  * Lifecycle as OSQP: _setup (allocates the workspace) / _update_* (copy
  * data) / _solve (no allocation, no logging) / _cleanup (accepts NULL).
@@ -56,6 +66,8 @@ typedef struct gait_mpc_settings {
     int max_iter;    /* interior-point iterations (default 50) */
     double tol;      /* on complementarity, primal and dual residuals (default 1e-9, scaled) */
     int warm_start;  /* shift the previous multipliers one stage (default 1) */
+    int active_set;  /* try active-set solves before / inside the interior point
+                      * (default 1; 0: interior point only) */
 } gait_mpc_settings;
 
 typedef struct gait_mpc_info {
@@ -64,6 +76,11 @@ typedef struct gait_mpc_info {
     double objective;  /* cost of the returned solution */
     double mu;         /* final complementarity measure */
     size_t n_active;   /* bounds (box + general) active at the solution */
+    int active_set;    /* 1: solved by active-set rounds (iter = 0): the equality
+                        * QP with the active inputs fixed at their bounds met
+                        * KKT (primal and multiplier signs) */
+    int n_factor;      /* Riccati factorisations this solve took (0: the cached
+                        * one of an unchanged A, B, Q, S, R was reused) */
 } gait_mpc_info;
 
 typedef struct gait_mpc gait_mpc;

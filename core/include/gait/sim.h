@@ -218,6 +218,8 @@ typedef struct gait_sim_stats {
     double max_abs_torque[GAIT_SIM_MAX_NU];
     double max_limit_excess;     /* max(|u| - tau_max, 0) over the run (N m) */
     double max_rate_excess;      /* max(|du/dt| - rate_max, 0) over the run (N m/s) */
+    size_t n_mpc_factor;         /* Riccati factorisations over all control steps */
+    size_t n_mpc_active_set;     /* control steps solved by the active-set shortcut */
 } gait_sim_stats;
 
 typedef struct gait_sim gait_sim;

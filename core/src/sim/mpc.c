@@ -37,7 +37,11 @@ typedef struct stage {
     double *sl, *su, *ll, *lu;  /* slacks and multipliers, nc each */
     double *dsl, *dsu, *dll, *dlu; /* affine step */
     double *sig, *gam, *v;      /* barrier weights, linear corrections, row values */
+    double *wc;                 /* nz: W_{:,F} u_F, the fixed inputs' coupling (active-set solve) */
     signed char *act;
+    signed char *fix;           /* nu: -1 / +1 input fixed at its lower / upper bound, 0 free */
+    signed char *gact;          /* nu: box activity of the last solve that had bounds */
+    signed char *pfix;          /* nu: the interior point's active set at the last iterate */
 } stage;
 
 struct gait_mpc {
@@ -49,6 +53,8 @@ struct gait_mpc {
     double *pe;           /* nx scratch */
     double *tmp;          /* nx scratch */
     int have_warm;
+    int plain_valid;      /* L holds the factorisation without barrier or fixed inputs */
+    int n_factor;         /* factorisations in this solve */
     double *block;
     signed char *cblock;
 };
@@ -58,6 +64,7 @@ void gait_mpc_settings_default(gait_mpc_settings *s)
     s->max_iter = 50;
     s->tol = 1e-9;
     s->warm_start = 1;
+    s->active_set = 1;
 }
 
 const char *gait_mpc_status_name(gait_mpc_status s)
@@ -106,10 +113,11 @@ int gait_mpc_setup(gait_mpc **out, size_t nx, size_t nu, size_t N, size_t ng,
                  + ng * nx + ng * nu + 2 * nc    /* D E lo hi */
                  + 2 * (nx + nu)                 /* x u xp up */
                  + nz * nz + nu + nx             /* L y1 p */
-                 + 11 * nc;                      /* sl su ll lu, 4 affine, sig gam v */
+                 + 11 * nc                       /* sl su ll lu, 4 affine, sig gam v */
+                 + nz;                           /* wc */
     size_t total = per * (N + 1) + nx * nz + nz + 2 * nx;
     m->block = calloc(total, sizeof(double));
-    m->cblock = calloc(nc * (N + 1), 1);
+    m->cblock = calloc((nc + 3 * nu) * (N + 1), 1);
     m->st = calloc(N + 1, sizeof *m->st);
     if (!m->block || !m->cblock || !m->st) {
         gait_mpc_cleanup(m);
@@ -126,8 +134,11 @@ int gait_mpc_setup(gait_mpc **out, size_t nx, size_t nu, size_t N, size_t ng,
         TAKE(g->L, nz * nz); TAKE(g->y1, nu); TAKE(g->p, nx);
         TAKE(g->sl, nc); TAKE(g->su, nc); TAKE(g->ll, nc); TAKE(g->lu, nc);
         TAKE(g->dsl, nc); TAKE(g->dsu, nc); TAKE(g->dll, nc); TAKE(g->dlu, nc);
-        TAKE(g->sig, nc); TAKE(g->gam, nc); TAKE(g->v, nc);
-        g->act = m->cblock + k * nc;
+        TAKE(g->sig, nc); TAKE(g->gam, nc); TAKE(g->v, nc); TAKE(g->wc, nz);
+        g->act = m->cblock + k * (nc + 3 * nu);
+        g->fix = g->act + nc;
+        g->gact = g->fix + nu;
+        g->pfix = g->gact + nu;
         for (size_t i = 0; i < nx; i++) {
             g->A[i * nx + i] = 1.0;
             g->BA[i * nz + nu + i] = 1.0;
@@ -168,6 +179,9 @@ int gait_mpc_update_dynamics(gait_mpc *m, size_t k, const double *A, const doubl
     if (!m || k >= m->N || !A || !B)
         return GAIT_EINVAL;
     stage *g = &m->st[k];
+    /* b enters the solve only: the factorisation stays valid unless A or B change */
+    if (memcmp(g->A, A, m->nx * m->nx * sizeof *A) || memcmp(g->B, B, m->nx * m->nu * sizeof *B))
+        m->plain_valid = 0;
     memcpy(g->A, A, m->nx * m->nx * sizeof *A);
     memcpy(g->B, B, m->nx * m->nu * sizeof *B);
     if (b)
@@ -188,6 +202,7 @@ int gait_mpc_update_cost(gait_mpc *m, size_t k, const double *Q, const double *S
         return GAIT_EINVAL;
     size_t nx = m->nx, nu = m->nu;
     stage *g = &m->st[k];
+    m->plain_valid = 0;
     memcpy(g->Q, Q, nx * nx * sizeof *Q);
     if (k < m->N) {
         memcpy(g->R, R, nu * nu * sizeof *R);
@@ -438,9 +453,19 @@ static double row_value(const gait_mpc *m, const stage *g, size_t i, const doubl
 /* Backward Riccati factorisation. Stage block, [u; x] order:
  *   W_k = [R S; S^T Q] + sum_i sig_i a_i a_i^T + [B A]^T P_{k+1} [B A] = L L^T
  * with P_{k+1} = L22_{k+1} L22_{k+1}^T, so that L22_k = chol(P_k) (the
- * Schur complement) falls out of the same factorisation. */
-HOT static int factorize(gait_mpc *m, int barrier)
+ * Schur complement) falls out of the same factorisation.
+ * mode: 0 plain, 1 with the barrier terms, 2 with the inputs u_F of
+ * stage k fixed (g->fix) at their bounds c_F, eliminated exactly: the
+ * stage problem min 1/2 z^T W z + g^T z s.t. z_F = c_F has the free part
+ *   W_ff z_f = -(g_f + W_fF c_F),
+ * so row and column F of W become unit vectors (L_FF = I, no coupling, and
+ * the Schur complement is that of W_ff) and wc = W_{:F} c_F is added to the
+ * gradient in riccati_solve, where g_F = -c_F then gives u_F = c_F. */
+HOT static int factorize(gait_mpc *m, int mode)
 {
+    int barrier = mode == 1;
+    m->plain_valid = 0;
+    m->n_factor++;
     size_t nx = m->nx, nu = m->nu, nz = m->nz, N = m->N, ng = m->ng;
     /* terminal: P_N = Q_N */
     stage *t = &m->st[N];
@@ -493,18 +518,40 @@ HOT static int factorize(gait_mpc *m, int barrier)
                 }
             }
         }
+        if (mode == 2) {
+            double *wc = g->wc;
+            for (size_t j = 0; j < nz; j++)
+                wc[j] = 0;
+            for (size_t i = 0; i < nu; i++) {
+                if (!g->fix[i])
+                    continue;
+                double c = g->fix[i] < 0 ? g->lo[i] : g->hi[i];
+                /* upper triangle: W_ji = W[j][i] for j < i, W[i][j] for j > i */
+                for (size_t j = 0; j < i; j++) {
+                    wc[j] += W[j * nz + i] * c;
+                    W[j * nz + i] = 0;
+                }
+                for (size_t j = i + 1; j < nz; j++) {
+                    wc[j] += W[i * nz + j] * c;
+                    W[i * nz + j] = 0;
+                }
+                W[i * nz + i] = 1.0;
+            }
+        }
         if (chol_lower(nz, kk == 0 ? nu : nz, nz, W))
             return -1;
         Lp = W + nu * nz + nu;
         ldp = nz;
     }
+    m->plain_valid = mode == 0;
     return 0;
 }
 
 /* Backward solve for the linear terms and forward rollout: writes the
  * Newton target (xp, up). With barrier, the stage gradient gets -a_i gam_i. */
-HOT static void riccati_solve(gait_mpc *m, const double *x0, int barrier)
+HOT static void riccati_solve(gait_mpc *m, const double *x0, int mode)
 {
+    int barrier = mode == 1;
     size_t nx = m->nx, nu = m->nu, nz = m->nz, N = m->N, ng = m->ng;
     stage *t = &m->st[N];
     memcpy(t->p, t->q, nx * sizeof(double));
@@ -546,6 +593,13 @@ HOT static void riccati_solve(gait_mpc *m, const double *x0, int barrier)
             }
         }
         row_accum(nz, gz, nx, 1.0, pe, 1, g->BA, nz);
+        if (mode == 2) {
+            for (size_t j = 0; j < nz; j++)
+                gz[j] += g->wc[j];
+            for (size_t i = 0; i < nu; i++)
+                if (g->fix[i])
+                    gz[i] = -(g->fix[i] < 0 ? g->lo[i] : g->hi[i]);
+        }
         /* y1 = L11^{-1} g_u; p_k = g_x - L21 y1 */
         const double *L = g->L;
         for (size_t i = 0; i < nu; i++) {
@@ -719,15 +773,140 @@ HOT static void barrier_terms(gait_mpc *m, int corrector, double sigma_mu)
     }
 }
 
-int gait_mpc_solve(gait_mpc *m, const double *x0, gait_mpc_info *info)
+/* Primal-dual active-set rounds (Hintermueller, Ito & Kunisch 2002) from
+ * the guess in g->fix: solve the equality-constrained QP with u_F = c_F
+ * (one Riccati pass, factorize mode 2), then check KKT:
+ *   primal: lo_i <= u_i <= hi_i for the free inputs, lg <= D x + E u <= ug;
+ *   dual:   the multiplier of each fixed bound >= 0, from stationarity
+ *           R_i u + S_i x + r_i + B_i^T lambda_{k+1} + mu_u - mu_l = 0,
+ *           lambda_{k+1} = P_{k+1} x_{k+1} + p_{k+1} (the adjoint).
+ * Both hold: (xp, up) is the exact optimum, 1 return. Otherwise violated
+ * free bounds are fixed and wrong-signed fixed ones freed, up to `rounds`
+ * times; 0 (and the interior point runs) if no round passes, or a general
+ * row is violated (rows are never fixed). The multipliers go to dll / dlu
+ * (the interior point's scratch). Writes L, xp, up only. */
+static int active_set_solve(gait_mpc *m, const double *x0, double tolg, int rounds)
 {
-    if (!m || !x0 || !info)
-        return GAIT_EINVAL;
+    size_t nx = m->nx, nu = m->nu, nz = m->nz, N = m->N, nc = m->nc;
+    int last = 0;
+    for (int rd = 0; rd < rounds; rd++) {
+        if (factorize(m, 2))
+            return 0;
+        riccati_solve(m, x0, 2);
+        int changed = 0;
+        for (size_t k = 0; k < N; k++) {
+            stage *g = &m->st[k], *gn = &m->st[k + 1];
+            if (!finite_vec(nu, g->up) || !finite_vec(nx, gn->xp))
+                return 0;
+            for (size_t i = nu; i < nc; i++) {
+                double v = row_value(m, g, i, g->up, g->xp);
+                if (v < g->lo[i] || v > g->hi[i])
+                    return 0;
+                g->dll[i] = g->dlu[i] = 0;
+            }
+            int anyfix = 0;
+            for (size_t i = 0; i < nu; i++)
+                anyfix |= g->fix[i];
+            if (anyfix) {
+                /* lambda = Lp (Lp^T x+) + p+ */
+                const double *Lp = k + 1 == N ? gn->L : gn->L + nu * nz + nu;
+                double *t = m->tmp, *lam = m->pe;
+                for (size_t i = 0; i < nx; i++) {
+                    double sum = 0;
+                    for (size_t l = i; l < nx; l++)
+                        sum += Lp[l * nz + i] * gn->xp[l];
+                    t[i] = sum;
+                }
+                for (size_t i = 0; i < nx; i++) {
+                    double sum = gn->p[i];
+                    for (size_t l = 0; l <= i; l++)
+                        sum += Lp[i * nz + l] * t[l];
+                    lam[i] = sum;
+                }
+            }
+            for (size_t i = 0; i < nu; i++) {
+                double u = g->up[i];
+                g->dll[i] = g->dlu[i] = 0;
+                if (g->fix[i]) {
+                    const double *h = g->H + i * nz;
+                    double gr = g->r[i];
+                    for (size_t j = 0; j < nu; j++)
+                        gr += h[j] * g->up[j];
+                    for (size_t j = 0; j < nx; j++)
+                        gr += h[nu + j] * g->xp[j];
+                    for (size_t l = 0; l < nx; l++)
+                        gr += g->B[l * nu + i] * m->pe[l];
+                    double mult = g->fix[i] < 0 ? gr : -gr;
+                    if (mult < -tolg) {
+                        g->fix[i] = 0;
+                        changed++;
+                    } else if (g->fix[i] < 0) {
+                        g->dll[i] = fmax(mult, 0);
+                    } else {
+                        g->dlu[i] = fmax(mult, 0);
+                    }
+                } else if (u < g->lo[i]) {
+                    g->fix[i] = -1;
+                    changed++;
+                } else if (u > g->hi[i]) {
+                    g->fix[i] = 1;
+                    changed++;
+                }
+            }
+        }
+        if (!changed)
+            return 1;
+        if (rd > 0 && changed >= last) /* not converging: leave it to the interior point */
+            return 0;
+        last = changed;
+    }
+    return 0;
+}
+
+/* The active-set solution (xp, up, fix, dll, dlu) becomes the result. */
+static void accept_active_set(gait_mpc *m, gait_mpc_info *info)
+{
+    size_t nx = m->nx, nu = m->nu, N = m->N, nc = m->nc, nact = 0;
+    for (size_t k = 0; k <= N; k++) {
+        stage *g = &m->st[k];
+        memcpy(g->x, g->xp, nx * sizeof(double));
+        if (k == N)
+            break;
+        memcpy(g->u, g->up, nu * sizeof(double));
+        for (size_t i = 0; i < nc; i++) {
+            double v = row_value(m, g, i, g->u, g->x);
+            g->act[i] = i < nu ? g->fix[i] : 0;
+            nact += g->act[i] != 0;
+            g->ll[i] = isfinite(g->lo[i]) ? g->dll[i] : 0;
+            g->lu[i] = isfinite(g->hi[i]) ? g->dlu[i] : 0;
+            g->sl[i] = isfinite(g->lo[i]) ? v - g->lo[i] : 0;
+            g->su[i] = isfinite(g->hi[i]) ? g->hi[i] - v : 0;
+        }
+    }
+    m->have_warm = 1;
+    info->status = GAIT_MPC_SOLVED;
+    info->iter = 0;
+    info->mu = 0;
+    info->n_active = nact;
+    info->active_set = 1;
+    info->objective = objective(m);
+}
+
+/* Active-set rounds before the interior point, one factorisation each.
+ * Rounds stop early when the number of changed bounds does not shrink (the
+ * iteration cycles on heavily saturated problems, e.g. the benchmark's 98
+ * of 120 inputs at a limit), so a bad guess costs about two. Measured on
+ * the 7-link 0.4 s step: 4 rounds 48 factorisations per run, 2: 83, 1: 129. */
+#define AS_ROUNDS 8
+
+static int solve(gait_mpc *m, const double *x0, gait_mpc_info *info)
+{
     size_t nx = m->nx, nu = m->nu, N = m->N, nc = m->nc;
     info->iter = 0;
     info->mu = 0;
     info->n_active = 0;
     info->objective = NAN;
+    info->active_set = 0;
     if (!finite_vec(nx, x0)) {
         info->status = GAIT_MPC_NONFINITE;
         return GAIT_OK;
@@ -743,8 +922,40 @@ int gait_mpc_solve(gait_mpc *m, const double *x0, gait_mpc_info *info)
             n_fin += (size_t)isfinite(g->lo[i]) + (size_t)isfinite(g->hi[i]);
         }
     }
-    /* 1. equality-constrained solution */
-    if (factorize(m, 0)) {
+    double gscale = 1.0;
+    for (size_t k = 0; k <= N; k++) {
+        for (size_t i = 0; i < nx; i++)
+            gscale = fmax(gscale, fabs(m->st[k].q[i]));
+        if (k < N)
+            for (size_t i = 0; i < nu; i++)
+                gscale = fmax(gscale, fabs(m->st[k].r[i]));
+    }
+    double tol = m->set.tol;
+    /* 0. the previous active set shifted one stage (the horizon moved by
+     * one step), solved by active-set rounds: exact when KKT holds */
+    int tried = 0;
+    if (n_fin > 0 && m->set.warm_start && m->set.active_set) {
+        int any = 0;
+        for (size_t k = 0; k < N; k++) {
+            stage *g = &m->st[k];
+            const signed char *src = m->st[k + 1 < N ? k + 1 : k].gact;
+            for (size_t i = 0; i < nu; i++) {
+                g->fix[i] = (src[i] < 0 && isfinite(g->lo[i])) ? -1
+                            : (src[i] > 0 && isfinite(g->hi[i])) ? 1 : 0;
+                any |= g->fix[i];
+            }
+        }
+        if (any) {
+            tried = 1;
+            if (active_set_solve(m, x0, tol * gscale, AS_ROUNDS)) {
+                accept_active_set(m, info);
+                return GAIT_OK;
+            }
+        }
+    }
+    /* 1. equality-constrained solution (the factorisation is kept while
+     * A, B, Q, S, R do not change) */
+    if (!m->plain_valid && factorize(m, 0)) {
         info->status = GAIT_MPC_NOT_PD;
         return GAIT_OK;
     }
@@ -785,6 +996,21 @@ int gait_mpc_solve(gait_mpc *m, const double *x0, gait_mpc_info *info)
         info->objective = objective(m);
         return GAIT_OK;
     }
+    /* 1b. active-set rounds from the bounds the equality solution violates */
+    if (!tried && m->set.active_set) {
+        int any = 0;
+        for (size_t k = 0; k < N; k++) {
+            stage *g = &m->st[k];
+            for (size_t i = 0; i < nu; i++) {
+                g->fix[i] = g->u[i] < g->lo[i] ? -1 : g->u[i] > g->hi[i] ? 1 : 0;
+                any |= g->fix[i];
+            }
+        }
+        if (any && active_set_solve(m, x0, tol * gscale, AS_ROUNDS)) {
+            accept_active_set(m, info);
+            return GAIT_OK;
+        }
+    }
 
     /* 2. interior point from the equality solution. Slacks at least kappa
      * inside (kappa = 0.2 of the bound span); multipliers warm-started
@@ -815,6 +1041,8 @@ int gait_mpc_solve(gait_mpc *m, const double *x0, gait_mpc_info *info)
     /* Initial stationarity residual: the equality solution is stationary
      * with zero multipliers, so r_d = sum a_i (l_u - l_l). It then shrinks
      * by (1 - alpha) per step, exactly, since stationarity is linear. */
+    for (size_t k = 0; k < N; k++)
+        memset(m->st[k].pfix, 2, nu); /* no iterate yet */
     double rd = 0;
     for (size_t k = 0; k < N; k++) {
         const stage *g = &m->st[k];
@@ -831,15 +1059,6 @@ int gait_mpc_solve(gait_mpc *m, const double *x0, gait_mpc_info *info)
             rd = fmax(rd, d);
         }
     }
-    double gscale = 1.0;
-    for (size_t k = 0; k <= N; k++) {
-        for (size_t i = 0; i < nx; i++)
-            gscale = fmax(gscale, fabs(m->st[k].q[i]));
-        if (k < N)
-            for (size_t i = 0; i < nu; i++)
-                gscale = fmax(gscale, fabs(m->st[k].r[i]));
-    }
-    double tol = m->set.tol;
     gait_mpc_status status = GAIT_MPC_MAX_ITER;
     double mu = 0;
     int it;
@@ -923,6 +1142,33 @@ int gait_mpc_solve(gait_mpc *m, const double *x0, gait_mpc_info *info)
             it++;
             break;
         }
+        /* Crossover: once the iterates' active set (l > s) has stopped
+         * changing, solve the equality QP with it fixed; if that meets KKT
+         * it is the exact optimum and the remaining iterations (which only
+         * shrink mu towards tol) are skipped. One factorisation per try. */
+        int same = 1, rows_active = 0;
+        for (size_t k = 0; k < N; k++) {
+            stage *g = &m->st[k];
+            for (size_t i = 0; i < nc; i++) {
+                signed char c = (isfinite(g->lo[i]) && g->ll[i] > g->sl[i]) ? -1
+                                : (isfinite(g->hi[i]) && g->lu[i] > g->su[i]) ? 1 : 0;
+                if (i >= nu) {
+                    rows_active |= c != 0;
+                    continue;
+                }
+                same &= c == g->pfix[i];
+                g->pfix[i] = c;
+            }
+        }
+        if (same && !rows_active && it >= 1 && m->set.active_set) {
+            for (size_t k = 0; k < N; k++)
+                memcpy(m->st[k].fix, m->st[k].pfix, nu);
+            if (active_set_solve(m, x0, tol * gscale, 1)) {
+                accept_active_set(m, info);
+                info->iter = it + 1;
+                return GAIT_OK;
+            }
+        }
     }
     info->iter = it;
     info->mu = mu;
@@ -944,4 +1190,25 @@ int gait_mpc_solve(gait_mpc *m, const double *x0, gait_mpc_info *info)
     info->objective = objective(m);
     m->have_warm = status == GAIT_MPC_SOLVED;
     return GAIT_OK;
+}
+
+int gait_mpc_solve(gait_mpc *m, const double *x0, gait_mpc_info *info)
+{
+    if (!m || !x0 || !info)
+        return GAIT_EINVAL;
+    m->n_factor = 0;
+    int rc = solve(m, x0, info);
+    info->n_factor = m->n_factor;
+    /* remember the box activity for the next guess, unless this problem
+     * had no input bounds at all (then the last bounded one stays) */
+    if (info->status == GAIT_MPC_SOLVED) {
+        int bounded = 0;
+        for (size_t k = 0; k < m->N && !bounded; k++)
+            for (size_t i = 0; i < m->nu; i++)
+                bounded |= isfinite(m->st[k].lo[i]) || isfinite(m->st[k].hi[i]);
+        if (bounded)
+            for (size_t k = 0; k < m->N; k++)
+                memcpy(m->st[k].gact, m->st[k].act, m->nu);
+    }
+    return rc;
 }

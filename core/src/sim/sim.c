@@ -991,6 +991,8 @@ int gait_sim_run(gait_sim *s, const gait_sim_reference *r, double duration, cons
             gait_mpc_solve(s->mpc, dx0, &info);
             mpc_status = (int)info.status;
             mpc_iter = info.iter;
+            st->n_mpc_factor += (size_t)info.n_factor;
+            st->n_mpc_active_set += (size_t)info.active_set;
             const double *du = gait_mpc_u(s->mpc, 0);
             int usable = info.status == GAIT_MPC_SOLVED || info.status == GAIT_MPC_MAX_ITER;
             if (info.status != GAIT_MPC_SOLVED)

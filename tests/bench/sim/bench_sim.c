@@ -101,7 +101,7 @@ int main(void)
     double *H = malloc(sizeof(double) * NB * NUB * NB * NUB), *f = malloc(sizeof(double) * NB * NUB);
     double U[NB * NUB], maxdiff = 0;
     unsigned long long seed = 1;
-    int iters_con = 0;
+    int iters_con = 0, fac_con = 0, fac_ric = 0;
     for (int it = 0; it < NS; it++) {
         int w0 = it % (NGRID - NB);
         for (int k = 0; k < NB; k++)
@@ -131,6 +131,8 @@ int main(void)
         gait_mpc_solve(mpc, x0, &ic);
         t_con[it] = now_us() - t0;
         iters_con += ic.iter;
+        fac_con += ic.n_factor;
+        fac_ric += info.n_factor;
         /* dense peer on the unconstrained problem */
         const double *A[NB], *B[NB], *b[NB], *Qp[NB + 1], *Sp[NB], *Rp[NB], *qp[NB + 1], *rp[NB];
         for (int k = 0; k <= NB; k++) {
@@ -161,8 +163,9 @@ int main(void)
            "\"peer_value\":%.2f,\"ratio\":%.2f}\n", ric_med, den_med, den_med / ric_med);
     printf("{\"name\":\"mpc7_step_us_p99\",\"value\":%.2f,\"unit\":\"us\",\"peer\":\"dense_condensed_qp\","
            "\"peer_value\":%.2f,\"ratio\":%.2f}\n", ric_p99, den_p99, den_p99 / ric_p99);
-    printf("{\"name\":\"mpc7_step_us_limits_active_median\",\"value\":%.2f,\"unit\":\"us\",\"iterations_mean\":%.1f}\n",
-           con_med, (double)iters_con / NS);
+    printf("{\"name\":\"mpc7_step_us_limits_active_median\",\"value\":%.2f,\"unit\":\"us\",\"iterations_mean\":%.1f,"
+           "\"factorisations_mean\":%.2f}\n", con_med, (double)iters_con / NS, (double)fac_con / NS);
+    printf("{\"name\":\"mpc7_factorisations_mean\",\"value\":%.2f,\"unit\":\"1\"}\n", (double)fac_ric / NS);
     printf("{\"name\":\"mpc7_step_us_limits_active_p99\",\"value\":%.2f,\"unit\":\"us\"}\n", con_p99);
     printf("{\"name\":\"mpc7_vs_dense_max_rel_diff\",\"value\":%.3g,\"unit\":\"1\"}\n", maxdiff);
 
@@ -186,7 +189,8 @@ int main(void)
     }
     double run_med = pct(t_run, NR, 0.5);
     printf("{\"name\":\"sim7_step_ms_median\",\"value\":%.3f,\"unit\":\"ms\",\"step_s\":0.4,\"control_hz\":100,"
-           "\"plant_hz\":1000,\"tracking_rms_deg\":%.4f}\n", run_med, st.tracking_rms_deg);
+           "\"plant_hz\":1000,\"tracking_rms_deg\":%.4f,\"factorisations\":%zu,\"active_set_steps\":%zu}\n",
+           run_med, st.tracking_rms_deg, st.n_mpc_factor, st.n_mpc_active_set);
     gait_sim_cleanup(s);
     gait_sim_reference_free(r7);
     gait_sim_model_free(m7);

@@ -204,6 +204,9 @@ static void test_no_alloc_and_status(void **state)
     make(&s, p, 6, 3, 10, 0.3);
     gait_mpc *m = load(p, 1, 0);
     gait_mpc_info info;
+    /* the cold solve: the interior point's iteration count on this problem */
+    gait_mpc_solve(m, p->x0, &info);
+    int it0 = info.iter;
     if (alloc_count_available()) {
         alloc_count_arm();
         for (int i = 0; i < 5; i++)
@@ -215,10 +218,16 @@ static void test_no_alloc_and_status(void **state)
         gait_mpc_solve(m, p->x0, &info);
     }
     assert_int_equal(info.status, GAIT_MPC_SOLVED);
-    assert_true(info.iter > 0 && info.n_active > 0);
-    /* warm start: the same problem again needs no more iterations */
-    int it1 = info.iter;
+    /* bounds active: by the interior point, or by an active-set solve
+     * (the warm guess from the solves before, or crossover) */
+    assert_true((info.iter > 0 || info.active_set) && info.n_active > 0);
+    /* warm start: the same problem again needs no more iterations (than
+     * the last or the cold solve: when the last one was an active-set solve,
+     * iter = 0, its guess shifted one stage need not fit the same problem) */
+    int it1 = info.iter > it0 ? info.iter : it0;
     gait_mpc_solve(m, p->x0, &info);
+    printf("iterations: cold %d, repeated %d\n", it0, info.iter);
+    assert_int_equal(info.status, GAIT_MPC_SOLVED);
     assert_true(info.iter <= it1 + 2);
     /* lb > ub is a status, not an error */
     double lb[3] = { 1, 1, 1 }, ub[3] = { 0, 0, 0 };
@@ -236,11 +245,137 @@ static void test_no_alloc_and_status(void **state)
     free(p);
 }
 
+/* The active-set shortcut along a closed loop on a time-invariant problem
+ * (the previous solution shifted one stage is then close to the next
+ * optimum): it must be taken, with one factorisation when the shifted guess
+ * is right, and agree with the interior point alone (settings.active_set =
+ * 0, tight tol) and with the dense reference: inputs, active flags,
+ * objective. Also the cached factorisation: a second solve with unchanged
+ * A, B, Q, S, R and no bounds reuses it (n_factor 0) and gives the same
+ * solution as a fresh workspace. */
+static void test_active_set_shortcut(void **state)
+{
+    (void)state;
+    unsigned long long s = 7;
+    int n_shortcut = 0, n_one_factor = 0, n_steps = 0, n_with_active = 0;
+    for (int trial = 0; trial < 6; trial++) {
+        prob *p = malloc(sizeof *p);
+        size_t nx = 3 + (size_t)trial % 3, nu = 1 + (size_t)trial % 3, N = 8 + (size_t)trial % 4;
+        make(&s, p, nx, nu, N, 0.4);
+        for (size_t k = 1; k < N; k++) { /* time-invariant stages */
+            memcpy(p->A[k], p->A[0], sizeof p->A[0]);
+            memcpy(p->B[k], p->B[0], sizeof p->B[0]);
+            memcpy(p->b[k], p->b[0], sizeof p->b[0]);
+            memcpy(p->Q[k], p->Q[0], sizeof p->Q[0]);
+            memcpy(p->S[k], p->S[0], sizeof p->S[0]);
+            memcpy(p->R[k], p->R[0], sizeof p->R[0]);
+            memcpy(p->q[k], p->q[0], sizeof p->q[0]);
+            memcpy(p->r[k], p->r[0], sizeof p->r[0]);
+            memcpy(p->lb + k * nu, p->lb, nu * sizeof *p->lb);
+            memcpy(p->ub + k * nu, p->ub, nu * sizeof *p->ub);
+        }
+        gait_mpc *m = load(p, 1, 0), *ip = load(p, 1, 0);
+        gait_mpc_settings set;
+        gait_mpc_settings_default(&set);
+        set.tol = 1e-13;
+        set.active_set = 0;
+        gait_mpc_cleanup(ip);
+        assert_int_equal(gait_mpc_setup(&ip, nx, nu, N, 0, &set, NULL), GAIT_OK);
+        for (size_t k = 0; k <= N; k++) {
+            gait_mpc_update_cost(ip, k, p->Q[k], k < N ? p->S[k] : NULL, k < N ? p->R[k] : NULL,
+                                 p->q[k], k < N ? p->r[k] : NULL);
+            if (k < N) {
+                gait_mpc_update_dynamics(ip, k, p->A[k], p->B[k], p->b[k]);
+                gait_mpc_update_bounds(ip, k, p->lb + k * nu, p->ub + k * nu);
+            }
+        }
+        size_t n = N * nu;
+        double *H = malloc(n * n * sizeof *H), *f = malloc(n * sizeof *f), *U = malloc(n * sizeof *U);
+        for (int step = 0; step < 12; step++) {
+            gait_mpc_info ia, ib;
+            assert_int_equal(gait_mpc_solve(m, p->x0, &ia), GAIT_OK);
+            assert_int_equal(gait_mpc_solve(ip, p->x0, &ib), GAIT_OK);
+            assert_int_equal(ia.status, GAIT_MPC_SOLVED);
+            assert_int_equal(ib.status, GAIT_MPC_SOLVED);
+            assert_int_equal(ib.active_set, 0);
+            reference(p, 1, U, H, f);
+            n_steps++;
+            n_shortcut += ia.active_set;
+            n_one_factor += ia.active_set && ia.n_factor == 1;
+            n_with_active += ia.n_active > 0;
+            double dmax = 0, umax = 1;
+            for (size_t k = 0; k < N; k++)
+                for (size_t i = 0; i < nu; i++) {
+                    double a = gait_mpc_u(m, k)[i], b = gait_mpc_u(ip, k)[i];
+                    umax = fmax(umax, fabs(U[k * nu + i]));
+                    dmax = fmax(dmax, fmax(fabs(a - b), fabs(a - U[k * nu + i])));
+                    assert_true(a >= p->lb[k * nu + i] && a <= p->ub[k * nu + i]);
+                    /* same active flags as the interior point's */
+                    assert_int_equal(gait_mpc_active(m, k)[i], gait_mpc_active(ip, k)[i]);
+                }
+            if (dmax > 1e-6 * umax)
+                fprintf(stderr, "trial %d step %d: max |dU| %.3g (active set %d)\n", trial, step, dmax,
+                        ia.active_set);
+            assert_true(dmax < 1e-6 * umax);
+            assert_int_equal(ia.n_active, ib.n_active);
+            assert_true(fabs(ia.objective - ib.objective) < 1e-8 * (1 + fabs(ib.objective)));
+            /* closed loop: apply u_0 */
+            double xn[MX];
+            for (size_t i = 0; i < nx; i++) {
+                double v = p->b[0][i];
+                for (size_t j = 0; j < nx; j++)
+                    v += p->A[0][i * nx + j] * p->x0[j];
+                for (size_t j = 0; j < nu; j++)
+                    v += p->B[0][i * nu + j] * gait_mpc_u(m, 0)[j];
+                xn[i] = v;
+            }
+            memcpy(p->x0, xn, nx * sizeof *xn);
+        }
+        /* cached factorisation: unchanged matrices, bounds removed */
+        for (size_t k = 0; k < N; k++)
+            gait_mpc_update_bounds(m, k, NULL, NULL);
+        gait_mpc_info i1, i2;
+        gait_mpc_solve(m, p->x0, &i1);
+        assert_int_equal(i1.n_factor, 1);
+        for (size_t k = 0; k < N; k++)
+            gait_mpc_update_dynamics(m, k, p->A[k], p->B[k], p->b[k]); /* same data */
+        p->x0[0] += 0.5;
+        gait_mpc_solve(m, p->x0, &i2);
+        assert_int_equal(i2.status, GAIT_MPC_SOLVED);
+        assert_int_equal(i2.n_factor, 0);
+        gait_mpc *fresh = load(p, 0, 0);
+        gait_mpc_info i3;
+        gait_mpc_solve(fresh, p->x0, &i3);
+        assert_int_equal(i3.n_factor, 1);
+        for (size_t k = 0; k < N; k++)
+            for (size_t i = 0; i < nu; i++)
+                assert_true(gait_mpc_u(m, k)[i] == gait_mpc_u(fresh, k)[i]);
+        /* a changed matrix invalidates it */
+        p->A[1][0] += 0.01;
+        gait_mpc_update_dynamics(m, 1, p->A[1], p->B[1], p->b[1]);
+        gait_mpc_solve(m, p->x0, &i2);
+        assert_int_equal(i2.n_factor, 1);
+        gait_mpc_cleanup(fresh);
+        gait_mpc_cleanup(m);
+        gait_mpc_cleanup(ip);
+        free(H);
+        free(f);
+        free(U);
+        free(p);
+    }
+    printf("closed loop: %d steps, %d with active bounds, %d by active set (%d with one factorisation)\n",
+           n_steps, n_with_active, n_shortcut, n_one_factor);
+    assert_true(n_with_active >= n_steps / 2);
+    assert_true(n_shortcut >= n_with_active / 2);
+    assert_true(n_one_factor >= 10);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_vs_dense),
         cmocka_unit_test(test_no_alloc_and_status),
+        cmocka_unit_test(test_active_set_shortcut),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
