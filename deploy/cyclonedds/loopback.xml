@@ -33,6 +33,10 @@
       </Peers>
     </Discovery>
     <Internal>
+      <!-- Hundreds of 100 Hz streams into one reader overrun the kernel's
+           default UDP receive buffer in bursts; ask for 4 MiB (capped by
+           net.core.rmem_max; Cyclone warns and goes on when it gets less). -->
+      <SocketReceiveBufferSize min="default" max="4MiB" />
       <Watermarks>
         <WhcHigh>500kB</WhcHigh>
       </Watermarks>
