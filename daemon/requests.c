@@ -772,6 +772,22 @@ static void refuse(gd_daemon *d, gait_v1_Reason r, const char *what, const char 
                    (unsigned long long) request_id, why);
 }
 
+/* Subject hints a client may send: 0 (unknown) or a plausible human. */
+static int hints_ok(double height_m, double body_mass_kg)
+{
+    return isfinite(height_m) && isfinite(body_mass_kg) && height_m >= 0 && height_m <= 3 &&
+           body_mass_kg >= 0 && body_mass_kg <= 500;
+}
+
+/* A request the pool did not take (queue full, or stopping): counted and
+ * logged; the caller sends the reply of its own type. */
+static void refuse_queued(gd_daemon *d, int q, const char *what, const char *client_id,
+                          uint64_t request_id)
+{
+    refuse(d, q == gait_v1_STATUS_LIMIT ? gait_v1_REASON_REQUEST_LIMIT : gait_v1_REASON_SHUTDOWN,
+           what, client_id, request_id, "request queue full or stopping");
+}
+
 void gd_requests_on_enroll(gd_daemon *d, gait_v1_EnrollRequest *rq)
 {
     const dds_topic_descriptor_t *desc = &gait_v1_EnrollRequest_desc;
@@ -809,8 +825,7 @@ void gd_requests_on_enroll(gd_daemon *d, gait_v1_EnrollRequest *rq)
     } else {
         bad = "unknown source";
     }
-    if (!bad && (!isfinite(rq->height_m) || !isfinite(rq->body_mass_kg) || rq->height_m < 0 ||
-                 rq->height_m > 3 || rq->body_mass_kg < 0 || rq->body_mass_kg > 500)) {
+    if (!bad && !hints_ok(rq->height_m, rq->body_mass_kg)) {
         bad = "height or mass out of range";
         reason = gait_v1_REASON_OUT_OF_RANGE;
     }
@@ -830,8 +845,7 @@ void gd_requests_on_enroll(gd_daemon *d, gait_v1_EnrollRequest *rq)
     }
     int q = queue_request(d, GAIT_TOPIC_ENROLL_REQUEST, rq, enroll_task);
     if (q != gait_v1_STATUS_OK) {
-        refuse(d, q == gait_v1_STATUS_LIMIT ? gait_v1_REASON_REQUEST_LIMIT : gait_v1_REASON_SHUTDOWN,
-               "EnrollRequest", rq->client_id, rq->request_id, "request queue full or stopping");
+        refuse_queued(d, q, "EnrollRequest", rq->client_id, rq->request_id);
         enroll_reply_simple(d, rq, (gait_v1_Status) q, "request queue full or gaitd stopping");
         dds_sample_free(rq, desc, DDS_FREE_ALL);
     }
@@ -854,8 +868,7 @@ void gd_requests_on_identify(gd_daemon *d, gait_v1_IdentifyRequest *rq)
         bad = "more strides than max_request_strides";
         st = gait_v1_STATUS_LIMIT;
         reason = gait_v1_REASON_REQUEST_LIMIT;
-    } else if (!isfinite(rq->height_m) || rq->height_m < 0 || rq->height_m > 3 ||
-               !isfinite(rq->body_mass_kg) || rq->body_mass_kg < 0 || rq->body_mass_kg > 500) {
+    } else if (!hints_ok(rq->height_m, rq->body_mass_kg)) {
         bad = "height or mass out of range";
         reason = gait_v1_REASON_OUT_OF_RANGE;
     }
@@ -867,8 +880,7 @@ void gd_requests_on_identify(gd_daemon *d, gait_v1_IdentifyRequest *rq)
     }
     int q = queue_request(d, GAIT_TOPIC_IDENTIFY_REQUEST, rq, identify_task);
     if (q != gait_v1_STATUS_OK) {
-        refuse(d, q == gait_v1_STATUS_LIMIT ? gait_v1_REASON_REQUEST_LIMIT : gait_v1_REASON_SHUTDOWN,
-               "IdentifyRequest", rq->client_id, rq->request_id, "request queue full or stopping");
+        refuse_queued(d, q, "IdentifyRequest", rq->client_id, rq->request_id);
         identify_reply_simple(d, rq, (gait_v1_Status) q, "request queue full or gaitd stopping");
         dds_sample_free(rq, desc, DDS_FREE_ALL);
     }
@@ -895,8 +907,7 @@ void gd_requests_on_gallery(gd_daemon *d, gait_v1_GalleryQuery *rq)
     }
     int q = queue_request(d, GAIT_TOPIC_GALLERY_QUERY, rq, gallery_task);
     if (q != gait_v1_STATUS_OK) {
-        refuse(d, q == gait_v1_STATUS_LIMIT ? gait_v1_REASON_REQUEST_LIMIT : gait_v1_REASON_SHUTDOWN,
-               "GalleryQuery", rq->client_id, rq->request_id, "request queue full or stopping");
+        refuse_queued(d, q, "GalleryQuery", rq->client_id, rq->request_id);
         gallery_reply_simple(d, rq, (gait_v1_Status) q, "request queue full or gaitd stopping");
         dds_sample_free(rq, desc, DDS_FREE_ALL);
     }

@@ -200,7 +200,9 @@ static void p_strs(pwriter *w, const char *name, int id, int width, size_t n, st
     } while (done < n);
 }
 
-static void p_floats(pwriter *w, const char *name, int id, size_t n, double v)
+/* n copies of one value as a float (elem 4) or int16 (elem 2) parameter,
+ * split into NAME, NAME2, ... of at most 255 values (the C3D dimension cap). */
+static void p_filled(pwriter *w, const char *name, int id, size_t n, int elem, double v)
 {
     size_t done = 0;
     int part = 1;
@@ -212,34 +214,27 @@ static void p_floats(pwriter *w, const char *name, int id, size_t n, double v)
         else
             snprintf(nm, sizeof nm, "%s%d", name, part);
         int dims[1] = { (int)k };
-        param_head(w, nm, id, 4, 1, dims);
-        for (size_t i = 0; i < k; i++)
-            put_f32(w->b, v);
+        param_head(w, nm, id, elem, 1, dims);
+        for (size_t i = 0; i < k; i++) {
+            if (elem == 4)
+                put_f32(w->b, v);
+            else
+                put_i16(w->b, (int)v);
+        }
         put_desc(w->b, "");
         done += k;
         part++;
     } while (done < n);
 }
 
+static void p_floats(pwriter *w, const char *name, int id, size_t n, double v)
+{
+    p_filled(w, name, id, n, 4, v);
+}
+
 static void p_int16s(pwriter *w, const char *name, int id, size_t n, int v)
 {
-    size_t done = 0;
-    int part = 1;
-    do {
-        size_t k = n - done > 255 ? 255 : n - done;
-        char nm[40];
-        if (part == 1)
-            snprintf(nm, sizeof nm, "%s", name);
-        else
-            snprintf(nm, sizeof nm, "%s%d", name, part);
-        int dims[1] = { (int)k };
-        param_head(w, nm, id, 2, 1, dims);
-        for (size_t i = 0; i < k; i++)
-            put_i16(w->b, v);
-        put_desc(w->b, "");
-        done += k;
-        part++;
-    } while (done < n);
+    p_filled(w, name, id, n, 2, v);
 }
 
 /* ---- string sources ---- */
