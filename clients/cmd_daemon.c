@@ -643,23 +643,35 @@ static void show_help(FILE *f)
     gc_common_help(f);
 }
 
-int gait_cmd_show(int argc, char **argv)
+/* show and delete: parse "[OPTIONS] ID" and query. *have_reply when gaitd
+ * answered (a refusal is reported on stderr, except for delete --json,
+ * whose JSON carries it). Returns the exit code; rep is the caller's to
+ * free. */
+static int subject_query(int argc, char **argv, const char *cmd, int op, void (*help)(FILE *),
+                         gc_opts *o, const char **id, gait_v1_GalleryReply *rep, int *have_reply)
 {
-    const char *cmd = "show";
-    gc_opts o;
-    const char *id[1] = { NULL };
-    int rc = simple_parse(argc, argv, cmd, &o, id, 1, show_help);
+    *have_reply = 0;
+    memset(rep, 0, sizeof *rep);
+    int rc = simple_parse(argc, argv, cmd, o, id, 1, help);
     if (rc)
         return rc < 0 ? GAIT_EXIT_OK : rc;
+    rc = gallery_query(o, cmd, op, id[0], 0, 0, rep);
+    *have_reply = rc != GAIT_EXIT_NODAEMON && rep->client_id[0];
+    if (rc != GAIT_EXIT_OK && *have_reply && !(o->json && op == gait_v1_GALLERY_DELETE))
+        fprintf(stderr, "gait %s: %s: %s%s%s\n", cmd, id[0], gc_status_name(rep->status),
+                rep->reason[0] ? ": " : "", rep->reason);
+    return rc;
+}
+
+int gait_cmd_show(int argc, char **argv)
+{
+    gc_opts o;
+    const char *id[1] = { NULL };
     gait_v1_GalleryReply rep;
-    memset(&rep, 0, sizeof rep);
-    rc = gallery_query(&o, cmd, gait_v1_GALLERY_SHOW, id[0], 0, 0, &rep);
-    if (rc == GAIT_EXIT_NODAEMON)
-        return rc;
-    if (rc != GAIT_EXIT_OK) {
-        if (rep.client_id[0])
-            fprintf(stderr, "gait %s: %s: %s%s%s\n", cmd, id[0], gc_status_name(rep.status),
-                    rep.reason[0] ? ": " : "", rep.reason);
+    int have_reply;
+    int rc = subject_query(argc, argv, "show", gait_v1_GALLERY_SHOW, show_help, &o, id, &rep,
+                           &have_reply);
+    if (!have_reply || rc != GAIT_EXIT_OK) {
         dds_sample_free(&rep, &gait_v1_GalleryReply_desc, DDS_FREE_CONTENTS);
         return rc;
     }
@@ -711,29 +723,20 @@ static void delete_help(FILE *f)
 
 int gait_cmd_delete(int argc, char **argv)
 {
-    const char *cmd = "delete";
     gc_opts o;
     const char *id[1] = { NULL };
-    int rc = simple_parse(argc, argv, cmd, &o, id, 1, delete_help);
-    if (rc)
-        return rc < 0 ? GAIT_EXIT_OK : rc;
     gait_v1_GalleryReply rep;
-    memset(&rep, 0, sizeof rep);
-    rc = gallery_query(&o, cmd, gait_v1_GALLERY_DELETE, id[0], 0, 0, &rep);
-    if (rc == GAIT_EXIT_NODAEMON)
-        return rc;
-    if (o.json && rep.client_id[0]) {
+    int have_reply;
+    int rc = subject_query(argc, argv, "delete", gait_v1_GALLERY_DELETE, delete_help, &o, id, &rep,
+                           &have_reply);
+    if (have_reply && o.json) {
         printf("{\"subject\":");
         gc_json_str(stdout, id[0]);
         printf(",\"status\":\"%s\",\"reason\":", gc_status_name(rep.status));
         gc_json_str(stdout, rep.reason);
         printf(",\"deleted_templates\":%u}\n", rep.deleted_templates);
-    } else if (rc == GAIT_EXIT_OK) {
-        if (!o.quiet)
-            printf("deleted %s (%u templates)\n", id[0], rep.deleted_templates);
-    } else if (rep.client_id[0]) {
-        fprintf(stderr, "gait %s: %s: %s%s%s\n", cmd, id[0], gc_status_name(rep.status),
-                rep.reason[0] ? ": " : "", rep.reason);
+    } else if (have_reply && rc == GAIT_EXIT_OK && !o.quiet) {
+        printf("deleted %s (%u templates)\n", id[0], rep.deleted_templates);
     }
     dds_sample_free(&rep, &gait_v1_GalleryReply_desc, DDS_FREE_CONTENTS);
     return rc;
