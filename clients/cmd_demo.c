@@ -49,6 +49,7 @@ typedef struct demo_subject {
     int same_as;            /* index of an earlier subject with the same walk, -1 */
     /* aggregated live results of the probe stream */
     int n_results, n_match, n_correct;
+    int n_rejected, reject_reason; /* strides gaitd refused (quality, shape) */
     char best[64];
     double best_score_sum;
     int best_votes;
@@ -618,6 +619,10 @@ static void collect_results(dds_entity_t rd, demo_subject *subs, int n, vote vot
             gc_print_result(stdout, buf, 1);
         demo_subject *s = &subs[k];
         s->n_results++;
+        if (buf->decision == gait_v1_DECISION_REJECTED) {
+            s->n_rejected++;
+            s->reject_reason = (int)buf->reason;
+        }
         if (isfinite(buf->gps_overall_deg)) {
             s->gps_sum += buf->gps_overall_deg;
             s->n_gps++;
@@ -865,8 +870,13 @@ int gait_cmd_demo(int argc, char **argv)
     }
     free(stream_subject);
 
-    /* table */
-    int n_probe = 0, n_correct = 0, n_answered = 0, n_rank1 = 0;
+    /* table. The open-set answer is judged against who is enrolled: for a
+     * walker not in the gallery "unknown" is the right answer; a walk whose
+     * recording is an enrolled subject's (the dataset repeats sub4 as sub10)
+     * is expected to match that subject. */
+    int n_probe = 0, n_answered = 0;
+    int e_probe = 0, e_rank1 = 0, e_accept = 0, e_reject = 0, e_wrong = 0;
+    int u_probe = 0, u_reject = 0, u_false = 0, n_same = 0, n_refused = 0;
     if (!o.json) {
         printf("\n%s\n", population);
         printf("%-12s %-8s %-9s %-8s %6s %8s %6s %6s  %s\n", "STREAM", "TRUE", "DECISION",
@@ -886,15 +896,43 @@ int gait_cmd_demo(int argc, char **argv)
         double score = bv >= 0 ? votes[k][bv].score / votes[k][bv].n : NAN;
         /* fused open-set decision: a majority of the strides matched the
          * same subject at gaitd's threshold */
-        const char *decision = s->n_results == 0 ? "no-result"
-                               : (bv >= 0 && 2 * votes[k][bv].n_match > s->n_results) ? "match"
-                                                                                    : "unknown";
-        int rank1 = bv >= 0 && !strcmp(best, s->id);
-        int correct = !strcmp(decision, "match") && rank1;
+        int matched = bv >= 0 && 2 * votes[k][bv].n_match > s->n_results;
+        const char *decision = s->n_results == 0                ? "no-result"
+                               : s->n_rejected == s->n_results ? "rejected"
+                               : matched                       ? "match"
+                                                               : "unknown";
+        const char *expect = s->enrolled ? s->id : s->same_as >= 0 ? subs[s->same_as].id : NULL;
+        int rank1 = bv >= 0 && expect && !strcmp(best, expect);
+        int correct = matched && rank1;
+        char note[160] = "";
         if (s->n_results)
             n_answered++;
-        n_correct += correct;
-        n_rank1 += rank1;
+        if (s->n_results && s->n_rejected == s->n_results) {
+            n_refused++;
+            snprintf(note, sizeof note, "  <- every stride refused (%s)",
+                     gc_reason_name(s->reject_reason));
+        } else if (s->enrolled) {
+            e_probe++;
+            e_rank1 += rank1;
+            e_accept += correct;
+            e_wrong += matched && !rank1;
+            e_reject += !matched;
+            if (matched && !rank1)
+                snprintf(note, sizeof note, "  <- wrong match");
+            else if (!matched)
+                snprintf(note, sizeof note, "  <- not recognised%s",
+                         rank1 ? "" : ", rank-1 wrong");
+        } else if (s->same_as >= 0) {
+            n_same++;
+            snprintf(note, sizeof note, "  (not enrolled: same recording as %s%s)",
+                     subs[s->same_as].id, correct ? ", matched it" : "");
+        } else {
+            u_probe++;
+            u_reject += !matched;
+            u_false += matched;
+            snprintf(note, sizeof note, "  (not enrolled: %s)",
+                     matched ? "false match" : "unknown is right");
+        }
         int wc = -1, wsd = 0;
         double wz = -INFINITY;
         for (int c = 0; c < 8; c++)
@@ -910,11 +948,12 @@ int gait_cmd_demo(int argc, char **argv)
         double gps = s->n_gps ? s->gps_sum / s->n_gps : NAN;
         double gdi = s->n_gdi ? s->gdi_sum / s->n_gdi : NAN;
         if (o.json) {
-            printf("{\"stream\":\"demo/%s\",\"true_subject\":\"%s\",\"decision\":\"%s\","
-                   "\"rank1\":\"%s\",\"rank1_correct\":%s,\"recognised\":%s,\"strides\":%d,"
-                   "\"strides_match\":%d,",
-                   s->id, s->id, decision, best, rank1 ? "true" : "false",
-                   correct ? "true" : "false", s->n_results, s->n_match);
+            printf("{\"stream\":\"demo/%s\",\"true_subject\":\"%s\",\"enrolled\":%s,"
+                   "\"decision\":\"%s\",\"rank1\":\"%s\",\"rank1_correct\":%s,\"recognised\":%s,"
+                   "\"strides\":%d,\"strides_match\":%d,\"strides_refused\":%d,",
+                   s->id, s->id, s->enrolled ? "true" : "false", decision, best,
+                   rank1 ? "true" : "false", correct ? "true" : "false", s->n_results,
+                   s->n_match, s->n_rejected);
             printf(isfinite(score) ? "\"score\":%.3f," : "\"score\":null,", score);
             printf(isfinite(gps) ? "\"gps_deg\":%.2f," : "\"gps_deg\":null,", gps);
             printf(isfinite(gdi) ? "\"gdi\":%.1f," : "\"gdi\":null,", gdi);
@@ -922,11 +961,6 @@ int gait_cmd_demo(int argc, char **argv)
         } else {
             char mn[16];
             snprintf(mn, sizeof mn, "%d/%d", s->n_match, s->n_results);
-            char note[160] = "";
-            if (s->n_results && !rank1)
-                snprintf(note, sizeof note, "  <- rank-1 wrong%s%s%s",
-                         s->same_as >= 0 ? " (same recording as " : "",
-                         s->same_as >= 0 ? subs[s->same_as].id : "", s->same_as >= 0 ? ")" : "");
             printf("demo/%-7s %-8s %-9s %-8s %6.3f %8s %6.1f %6.1f  %s%s\n", s->id, s->id, decision,
                    best, score, mn, gps, gdi, dev, note);
         }
@@ -934,17 +968,29 @@ int gait_cmd_demo(int argc, char **argv)
     double elapsed = gc_now() - t_start;
     if (o.json)
         printf("{\"summary\":true,\"population\":\"%s\",\"subjects\":%d,\"probes\":%d,"
-               "\"answered\":%d,\"rank1_correct\":%d,\"recognised\":%d,\"frames_sent\":%llu,"
-               "\"elapsed_s\":%.1f}\n",
-               population, n, n_probe, n_answered, n_rank1, n_correct,
-               (unsigned long long)st.frames_sent, elapsed);
-    else
-        printf("\n%d probe walks, %d answered: rank-1 candidate correct for %d, recognised\n"
-               "(open-set match at gaitd's threshold, target FMR 1 %%) for %d; %llu frames replayed; %.1f s\n"
-               "GPS: sagittal gait profile score (deg), GDI: 100 = normal; MOST DEVIATING: the\n"
-               "joint and side with the largest mean z against the normative curves\n",
-               n_probe, n_answered, n_rank1, n_correct, (unsigned long long)st.frames_sent,
+               "\"answered\":%d,\"enrolled_probes\":%d,\"rank1_correct\":%d,"
+               "\"correct_accepts\":%d,\"false_rejects\":%d,\"wrong_matches\":%d,"
+               "\"unenrolled_probes\":%d,\"correct_rejects\":%d,\"false_matches\":%d,"
+               "\"refused_walks\":%d,\"frames_sent\":%llu,\"elapsed_s\":%.1f}\n",
+               population, n, n_probe, n_answered, e_probe, e_rank1, e_accept, e_reject, e_wrong,
+               u_probe, u_reject, u_false, n_refused, (unsigned long long)st.frames_sent,
                elapsed);
+    else {
+        printf("\n%d probe walks (%llu frames replayed live, %.1f s), %d answered.\n", n_probe,
+               (unsigned long long)st.frames_sent, elapsed, n_answered);
+        printf("Enrolled walkers (%d): rank-1 candidate right for %d; open-set decision at\n"
+               "gaitd's threshold (target FMR 1 %%): %d recognised, %d not recognised, %d wrong match.\n",
+               e_probe, e_rank1, e_accept, e_reject, e_wrong);
+        if (u_probe || n_same)
+            printf("Walkers not enrolled (%d): %d answered unknown (right), %d false match%s.\n",
+                   u_probe + n_same, u_reject, u_false,
+                   n_same ? "; a repeated recording is expected to match its original" : "");
+        if (n_refused)
+            printf("%d walk%s with every stride refused by gaitd's quality checks.\n", n_refused,
+                   n_refused == 1 ? "" : "s");
+        printf("GPS: sagittal gait profile score (deg), GDI: 100 = normal; MOST DEVIATING: the\n"
+               "joint and side with the largest mean z against the normative curves\n");
+    }
     fflush(stdout);
     rc = n_answered > 0 ? GAIT_EXIT_OK : GAIT_EXIT_FAIL;
     if (rc != GAIT_EXIT_OK) {

@@ -34,10 +34,30 @@ static const char *labels[14] = { "pelvis", "neck", "hip_l", "knee_l", "ankle_l"
                                   "shoulder_l", "hip_r", "knee_r", "ankle_r", "heel_r", "toe_r",
                                   "shoulder_r" };
 
-/* A normal step (angles in rad, gait/model.h conventions, leg 1 stance):
- * just after the opposite toe-off, and at the opposite heel strike. */
-static const double Z0[7] = { -0.05, 0.30, -0.25, 0.18, -0.85, 0.0, -0.6 };
-static const double ZT[7] = { -0.05, -0.28, 0.38, -0.35, 0.22, 0.15, 0.2 };
+/* A normal step (angles in rad, gait/model.h conventions: z = [phi,
+ * alpha1, alpha2, beta1, beta2, gamma1, gamma2], leg 1 stance) at 0, 1/4,
+ * 1/2, 3/4 and the whole of single support: from just after the opposite
+ * toe-off to the opposite heel strike. The paper's single ballistic arc
+ * between the first and the last pose swings the knee backwards (about 60
+ * deg of hyperextension at mid-swing); the intermediate poses carry the
+ * swing knee's flexion of normal walking (Winter 2009, table A.1: about 60
+ * deg early in swing, 45 at mid-swing, 20 late, knee flexion = alpha2 -
+ * beta2), the swing foot at a near-neutral ankle (gamma2 - beta2 about
+ * 0.1), the stance leg and trunk in between its end poses (inverted
+ * pendulum), the stance heel rising at the end. */
+#define N_KEY 5
+static const double ZK[N_KEY][7] = {
+    { -0.05, 0.30, -0.25, 0.18, -0.85, 0.0, -0.6 },
+    { -0.05, 0.155, 0.05, 0.0475, -0.95, 0.0, -0.85 },
+    { -0.05, 0.01, 0.25, -0.085, -0.50, 0.0, -0.40 },
+    { -0.05, -0.135, 0.36, -0.2175, -0.02, 0.05, 0.08 },
+    { -0.05, -0.28, 0.38, -0.35, 0.22, 0.15, 0.2 },
+};
+static const double KEY_AT[N_KEY] = { 0, 0.25, 0.5, 0.75, 1 };
+/* step-to-step variability, standard deviations (uniform draws) */
+#define STEP_CV 0.02
+#define ANGLE_SD 0.02 /* rad, about 1.1 deg */
+#define SQRT3 1.7320508075688772
 
 static void usage(FILE *f)
 {
@@ -73,8 +93,17 @@ static void make_pose(const double *tmpl, double amp, double shrink1, double shr
     }
 }
 
-static int simulate_subject(int idx, const char *dir, unsigned long long *seed, int strides,
-                            gait_side asym_side, double asym, FILE *csv, gait_error *err)
+/* A draw whose walk the model cannot carry through (the simulation of a
+ * step diverges: a step time too short for the leg, say) is discarded and
+ * the subject drawn again: the population is that of walkers the model can
+ * simulate, and synth.csv says how many draws each took. */
+#define SYNTH_REDRAW 1
+#define SYNTH_MAX_DRAWS 16
+
+/* 0, SYNTH_REDRAW, or a negative GAIT_E* code */
+static int simulate_subject(int idx, int draw, const char *dir, unsigned long long *seed,
+                            int strides, gait_side asym_side, double asym, FILE *csv,
+                            gait_error *err)
 {
     double leg = urand(seed, 0.78, 1.0), mass = urand(seed, 50, 95);
     double T = urand(seed, 0.34, 0.46), amp = urand(seed, 0.85, 1.12), Tds = 0.1;
@@ -112,17 +141,28 @@ static int simulate_subject(int idx, const char *dir, unsigned long long *seed, 
         gait_side swing = stance == GAIT_SIDE_LEFT ? GAIT_SIDE_RIGHT : GAIT_SIDE_LEFT;
         double sh1 = stance == asym_side ? asym : 0, sh2 = swing == asym_side ? asym : 0;
         double Ts = T * (1.0 + sh2);
-        double z0[7], zT[7], zn[7], znd[7] = { 0 };
-        make_pose(Z0, amp, sh1, sh2, z0);
-        make_pose(ZT, amp, sh1, sh2, zT);
+        double zk[N_KEY][7], tk[N_KEY], zn[7], znd[7] = { 0 };
+        /* stride-to-stride variability of real walking (step time CV about
+         * 2 %, joint angles about 1-2 deg, Winter 2009): without it every
+         * stride of a walker is the same and a metric learned on the gallery
+         * has no within-subject scatter to learn from */
+        Ts *= 1.0 + urand(seed, -STEP_CV, STEP_CV) * SQRT3;
+        for (int k = 0; k < N_KEY; k++) {
+            make_pose(ZK[k], amp, sh1, sh2, zk[k]);
+            for (int i = 1; k > 0 && i < 7; i++)
+                zk[k][i] += urand(seed, -ANGLE_SD, ANGLE_SD) * SQRT3;
+            tk[k] = KEY_AT[k] * Ts;
+        }
+        double *z0 = zk[0];
         /* next step's start, legs exchanged, in this step's labels */
-        make_pose(Z0, amp, sh2, sh1, zn);
+        make_pose(ZK[0], amp, sh2, sh1, zn);
         gait_sim_swap_legs(m, zn);
         if (have_state)
-            memcpy(z0, z, sizeof z0);
+            memcpy(z0, z, sizeof z);
         gait_sim_reference *ref = NULL;
         gait_ballistic_status bs;
-        rc = gait_sim_reference_ballistic(&ref, m, GAIT_SIM_FEET_FOLLOW, z0, zT, Ts, &bs, err);
+        rc = gait_sim_reference_keyframes(&ref, m, GAIT_SIM_FEET_FOLLOW, &zk[0][0], tk, N_KEY,
+                                          &bs, err);
         if (!rc && !ref)
             rc = gait_error_set(err, GAIT_ESINGULAR, "synth: resonant step time %g s", Ts);
         if (!rc)
@@ -195,8 +235,10 @@ static int simulate_subject(int idx, const char *dir, unsigned long long *seed, 
         gait_sim_contact_from_points(m, &pts[0][0], origin);
         have_state = 1;
     }
+    if (!rc && diverged)
+        rc = SYNTH_REDRAW;
     if (!rc && nf < 2)
-        rc = gait_error_set(err, GAIT_ENODATA, "synth: subject %d: the simulation diverged", idx);
+        rc = gait_error_set(err, GAIT_ENODATA, "synth: subject %d: no frames simulated", idx);
     if (!rc)
         rc = gait_trial_create(&t, nf, 14, o.control_hz, err);
     if (!rc) {
@@ -218,9 +260,9 @@ static int simulate_subject(int idx, const char *dir, unsigned long long *seed, 
         snprintf(path, sizeof path, "%s/synth_%03d.c3d", dir, idx);
         rc = gait_c3d_write(path, t, err);
         if (!rc)
-            fprintf(csv, "%d,synth_%03d.c3d,%.4f,%.2f,%.4f,%.4f,%s,%.3f,%zu,%zu\n", idx, idx, leg, mass, T, amp,
+            fprintf(csv, "%d,synth_%03d.c3d,%.4f,%.2f,%.4f,%.4f,%s,%.3f,%zu,%d\n", idx, idx, leg, mass, T, amp,
                     asym_side == GAIT_SIDE_LEFT ? "left" : asym_side == GAIT_SIDE_RIGHT ? "right" : "none",
-                    asym, nf, diverged);
+                    asym, nf, draw);
     }
     gait_trial_free(t);
     free(frames);
@@ -283,12 +325,22 @@ int gait_cmd_synth(int argc, char **argv)
         fprintf(stderr, "gait synth: %s: %s\n", path, strerror(errno));
         return GAIT_EXIT_FAIL;
     }
-    fprintf(csv, "subject,file,leg_length_m,mass_kg,step_time_s,amplitude,asymmetry_side,asymmetry,frames,diverged_steps\n");
+    fprintf(csv, "subject,file,leg_length_m,mass_kg,step_time_s,amplitude,asymmetry_side,asymmetry,frames,draws\n");
     int ret = GAIT_EXIT_OK;
     for (long s = 0; s < subjects; s++) {
         gait_error err;
         gait_error_clear(&err);
-        if (simulate_subject((int)s, out, &seed, (int)strides, asym_side, asym, csv, &err)) {
+        int r = SYNTH_REDRAW, draw = 0;
+        while (r == SYNTH_REDRAW && draw < SYNTH_MAX_DRAWS)
+            r = simulate_subject((int)s, ++draw, out, &seed, (int)strides, asym_side, asym, csv,
+                                 &err);
+        if (r == SYNTH_REDRAW) {
+            fprintf(stderr, "gait synth: subject %ld: the simulation diverged in %d draws\n", s,
+                    draw);
+            ret = GAIT_EXIT_FAIL;
+            break;
+        }
+        if (r) {
             fprintf(stderr, "gait synth: subject %ld: %s\n", s, err.msg);
             ret = GAIT_EXIT_FAIL;
             break;

@@ -744,20 +744,9 @@ static float fnan(double v)
 
 /* Mean length of the segment between joints a and b over the stride's raw
  * sagittal positions (NaN when unknown). */
-static float seg_len(const gait_stride *s, int a, int b)
+static float seg_len(const gait_stride *s, gait_kin_joint a, gait_kin_joint b)
 {
-    double sum = 0;
-    size_t n = 0;
-    for (size_t i = 0; i < s->n_raw && i < GAIT_STRIDE_MAX_RAW; i++) {
-        double dx = s->raw_xy[i][a][0] - s->raw_xy[i][b][0];
-        double dy = s->raw_xy[i][a][1] - s->raw_xy[i][b][1];
-        double d = sqrt(dx * dx + dy * dy);
-        if (isfinite(d)) {
-            sum += d;
-            n++;
-        }
-    }
-    return n ? (float)(sum / (double)n) : NAN;
+    return (float)gait_stride_segment_length(s, a, b);
 }
 
 static void stride_to_record(const gait_stride *s, gait_v1_StrideRecord *r)
@@ -895,6 +884,19 @@ static int axis_of(int axis, int sign)
     return 1 + 2 * axis + (sign < 0 ? 1 : 0);
 }
 
+/* Whether joint j has a sample anywhere: a labelled point that is never
+ * valid (gait synth's shoulders) is not streamed, else the replay would
+ * have to send a made-up position for it in every frame. */
+static int any_finite(const double *xyz, size_t nf, size_t stride, size_t j)
+{
+    for (size_t f = 0; f < nf; f++) {
+        const double *p = xyz + (f * stride + j) * 3;
+        if (isfinite(p[0]) && isfinite(p[1]) && isfinite(p[2]))
+            return 1;
+    }
+    return 0;
+}
+
 int gc_frames_from_trial(const gait_trial *t, gc_frames *out, const char *cmd,
                          const char *path)
 {
@@ -929,7 +931,7 @@ int gc_frames_from_trial(const gait_trial *t, gc_frames *out, const char *cmd,
         if (gait_kin_joints_from_trial(t, &o, &kj, &err) == 0 && kj->n_frames == nf) {
             for (int j = 0; j < GAIT_JOINT_COUNT; j++) {
                 int w = wire_of_kin(j);
-                if (w < 0 || !kj->present[j])
+                if (w < 0 || !kj->present[j] || !any_finite(kj->xyz, nf, GAIT_JOINT_COUNT, j))
                     continue;
                 out->joint_mask |= 1u << w;
                 for (size_t f = 0; f < nf; f++)
@@ -950,7 +952,7 @@ int gc_frames_from_trial(const gait_trial *t, gc_frames *out, const char *cmd,
         if (done && w != gait_v1_JOINT_SPINE_MID && w != gait_v1_JOINT_HEAD)
             continue;
         int p = gait_trial_find(t, kinect_map[k].label);
-        if (p < 0)
+        if (p < 0 || !any_finite(gait_trial_point(t, 0, 0), nf, gait_trial_n_points(t), (size_t)p))
             continue;
         out->joint_mask |= 1u << w;
         for (size_t f = 0; f < nf; f++) {

@@ -413,26 +413,18 @@ static double known(double v)
     return isfinite(v) && v > 0 ? v : NAN;
 }
 
-int gd_engine_signature(const gait_stride *s, double height_m, double hip_width_m,
-                        double shoulder_width_m, double *raw, char *msg, size_t cap)
+/* A live stride's signature goes through its wire form, as an enrolled
+ * file's strides do (StrideRecord): templates and probes then carry the
+ * same information (the record has no opposite-side stance, for one; a
+ * feature finite in probes and missing in every template would dominate
+ * the distance). */
+int gd_engine_signature(const gait_stride *s, double height_m, double *raw, char *msg,
+                        size_t cap)
 {
-    gait_sig_input in;
-    gait_error err;
-    gait_error_clear(&err);
-    int rc = gait_sig_from_stride(s, &in, &err);
-    if (!rc) {
-        if (height_m > 0)
-            in.stature_m = height_m;
-        in.hip_width_m = known(hip_width_m);
-        in.shoulder_width_m = known(shoulder_width_m);
-        rc = gait_sig_check(&in, &err);
-    }
-    if (!rc)
-        rc = gait_sig_build(&in, GAIT_FEAT_LENGTHS | GAIT_FEAT_ANGLES | GAIT_FEAT_SPATIOTEMPORAL,
-                            raw, NULL, &err);
-    if (rc)
-        snprintf(msg, cap, "signature: %s", err.msg);
-    return rc;
+    gait_v1_StrideRecord w;
+    gait_v1_AngleCurve curves[gait_v1_CURVES_MAX];
+    gd_stride_to_wire(s, 0, &w, curves, gait_v1_CURVES_MAX);
+    return gd_signature_from_wire(&w, height_m, raw, msg, cap);
 }
 
 static const char *slot_name(const gd_engine *e, int64_t rowid)
@@ -658,26 +650,9 @@ int gd_signature_from_wire(const gait_v1_StrideRecord *w, double height_m, doubl
     return rc;
 }
 
-static float median_len(const gait_stride *s, int a, int b)
+static float median_len(const gait_stride *s, gait_kin_joint a, gait_kin_joint b)
 {
-    double v[GAIT_STRIDE_MAX_RAW];
-    size_t n = 0;
-    for (size_t i = 0; i < s->n_raw && i < GAIT_STRIDE_MAX_RAW; i++) {
-        double dx = s->raw_xy[i][a][0] - s->raw_xy[i][b][0];
-        double dy = s->raw_xy[i][a][1] - s->raw_xy[i][b][1];
-        double d = sqrt(dx * dx + dy * dy);
-        if (isfinite(d)) {
-            size_t k = n++;
-            while (k > 0 && v[k - 1] > d) {
-                v[k] = v[k - 1];
-                k--;
-            }
-            v[k] = d;
-        }
-    }
-    if (!n)
-        return NAN;
-    return (float) ((n % 2) ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]));
+    return (float) gait_stride_segment_length(s, a, b);
 }
 
 void gd_stride_to_wire(const gait_stride *s, int64_t t0_ns, gait_v1_StrideRecord *w,

@@ -69,12 +69,12 @@ int gd_engine_add(gd_engine *e, int64_t subject_rowid, const char *subject_id, c
 uint64_t gd_engine_generation(gd_engine *e);
 void gd_engine_size(gd_engine *e, uint32_t *subjects, uint32_t *templates, int *trained);
 
-/* Raw signature of a stride (hint height_m > 0 replaces the estimate;
- * 3D hip / shoulder widths in metres, NaN unknown: templates and probes
- * must agree on them), after the core's plausibility gate:
- * GAIT_ERANGE (message) when the stride fails it. */
-int gd_engine_signature(const gait_stride *s, double height_m, double hip_width_m,
-                        double shoulder_width_m, double *raw, char *msg, size_t cap);
+/* Raw signature of a live stride (hint height_m > 0 replaces the
+ * estimate), computed from its wire form exactly as an enrolled
+ * StrideRecord's (gd_signature_from_wire), after the core's plausibility
+ * gate: GAIT_ERANGE (message) when the stride fails it. */
+int gd_engine_signature(const gait_stride *s, double height_m, double *raw, char *msg,
+                        size_t cap);
 /* Templates in the store that could not be used (another signature layout). */
 size_t gd_engine_bad_templates(gd_engine *e);
 /* Quality summary of a stride, 0..1: 1 - 2 x gap-filled fraction, halved

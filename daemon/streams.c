@@ -494,7 +494,7 @@ static void handle_stride(gd_daemon *d, gd_stream *s, const gait_stride *st, int
         r.reason = gait_v1_REASON_STRIDE_QUALITY;
         gd_counters_add(&d->counters, gait_v1_REASON_STRIDE_QUALITY, 1);
     } else if (!(raw = malloc(GAIT_SIG_DIM * sizeof *raw)) ||
-               gd_engine_signature(st, s->height_m, NAN, NAN, raw, msg, sizeof msg)) {
+               gd_engine_signature(st, s->height_m, raw, msg, sizeof msg)) {
         r.decision = gait_v1_DECISION_REJECTED;
         r.reason = gait_v1_REASON_STRIDE_SHAPE;
         gd_counters_add(&d->counters, gait_v1_REASON_STRIDE_SHAPE, 1);

@@ -345,6 +345,13 @@ typedef struct gait_stride {
     gait_stride_quality quality;
 } gait_stride;
 
+/* Length of the segment between joints a and b over the stride: the
+ * median of its sagittal length in raw_xy (robust to the outlying frames
+ * of markerless trackers), m; NaN when no frame has both joints. The one
+ * definition used by templates (files) and live strides alike. No
+ * allocation. */
+double gait_stride_segment_length(const gait_stride *s, gait_kin_joint a, gait_kin_joint b);
+
 /* Means over strides per side and symmetry between sides. */
 typedef struct gait_spatiotemporal_summary {
     size_t n_strides[2];          /* [left, right] */

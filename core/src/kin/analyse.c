@@ -917,3 +917,28 @@ int gait_spatiotemporal_summarise(const gait_stride *strides, size_t n,
     *out = S;
     return GAIT_OK;
 }
+
+double gait_stride_segment_length(const gait_stride *s, gait_kin_joint a, gait_kin_joint b)
+{
+    if (!s || (unsigned)a >= GAIT_JOINT_COUNT || (unsigned)b >= GAIT_JOINT_COUNT)
+        return NAN;
+    /* median by insertion into a sorted array: n_raw <= 256, on the stack */
+    double v[GAIT_STRIDE_MAX_RAW];
+    size_t n = 0;
+    for (size_t i = 0; i < s->n_raw && i < GAIT_STRIDE_MAX_RAW; i++) {
+        double dx = s->raw_xy[i][a][0] - s->raw_xy[i][b][0];
+        double dy = s->raw_xy[i][a][1] - s->raw_xy[i][b][1];
+        double d = sqrt(dx * dx + dy * dy);
+        if (!isfinite(d))
+            continue;
+        size_t k = n++;
+        while (k > 0 && v[k - 1] > d) {
+            v[k] = v[k - 1];
+            k--;
+        }
+        v[k] = d;
+    }
+    if (!n)
+        return NAN;
+    return (n % 2) ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}

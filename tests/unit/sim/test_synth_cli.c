@@ -73,6 +73,39 @@ int main(void)
     snprintf(path, sizeof path, "%s/synth.csv", dir);
     remove(path);
     rmdir(dir);
+    /* every walker walks all its strides: a draw the model cannot carry
+     * through is drawn again (seed 17 had a subject diverge in its second
+     * step, which cut its walk to 0.47 s) */
+    char dir2[] = "/tmp/gait_synthXXXXXX";
+    CHECK(mkdtemp(dir2) != NULL, "mkdtemp");
+    snprintf(args, sizeof args, "synth --subjects 3 --strides 10 --out '%s' --seed 17", dir2);
+    CHECK(run(args, out, sizeof out) == 0, "synth run, seed 17");
+    snprintf(path, sizeof path, "%s/synth.csv", dir2);
+    f = fopen(path, "r");
+    lines = 0;
+    while (f && fgets(line, sizeof line, f)) {
+        unsigned frames = 0, draws = 0;
+        char *c = strrchr(line, ',');
+        if (lines++ == 0 || !c)
+            continue;
+        draws = (unsigned)atoi(c + 1);
+        *c = 0;
+        c = strrchr(line, ',');
+        frames = c ? (unsigned)atoi(c + 1) : 0;
+        /* 20 steps of >= 0.34 s at 100 Hz */
+        CHECK(frames >= 680 && draws >= 1, "subject line %d: %u frames, %u draws", lines - 1,
+              frames, draws);
+    }
+    if (f)
+        fclose(f);
+    CHECK(lines == 4, "synth.csv (seed 17) has %d lines", lines);
+    for (int s = 0; s < 3; s++) {
+        snprintf(path, sizeof path, "%s/synth_%03d.c3d", dir2, s);
+        remove(path);
+    }
+    snprintf(path, sizeof path, "%s/synth.csv", dir2);
+    remove(path);
+    rmdir(dir2);
     CHECK(run("synth --subjects 0 --strides 1 --out /tmp/x", out, sizeof out) == 2, "bad count: exit 2");
     CHECK(run("synth --subjects 1 --strides 1 --out /tmp/x --asymmetry up:0.1", out, sizeof out) == 2,
           "bad asymmetry: exit 2");
