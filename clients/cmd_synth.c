@@ -4,15 +4,19 @@
  *   gait synth --subjects N --strides K --out DIR [--seed S]
  *              [--asymmetry left|right:AMOUNT]
  *
- * Per subject: leg length, mass, step time (speed) and the amplitude of a
- * normal step's angles (style) drawn at random; each stride is two steps
- * (left stance, right stance), each a single-support phase tracking the
- * closed-form ballistic path between the step's start and end poses on the
- * 7-link model, then a double-support transition (0.1 s) blending to the
- * next step's start pose with the legs' roles exchanged (the velocities
- * restart from the reference's at each step: no impact model). The asymmetry
- * shrinks the angle excursions of the named leg by AMOUNT (0..0.5) and
- * lengthens the steps on which it swings by the same fraction.
+ * Per subject: leg length, thigh/shank proportion, foot length, mass, step
+ * time (speed), the amplitude of a normal step's angles and a posture of
+ * its own (style) drawn at random. Each stride is two steps (left stance,
+ * right stance), each a single-support phase tracking a piecewise
+ * ballistic path through five keyframes of a normal step (with step-to-
+ * step variability: step time CV 2 %, angles about 1 deg) on the 7-link
+ * model, then a double-support transition (0.1 s) blending to the next
+ * step's start pose with the legs' roles exchanged; at the exchange the
+ * pin moves to the leading foot through a plastic impact of its contact
+ * point (gait_model_impact), so velocities carry over from step to step.
+ * A draw whose walk diverges is drawn again (synth.csv: draws). The
+ * asymmetry shrinks the angle excursions of the named leg by AMOUNT
+ * (0..0.5) and lengthens the steps on which it swings by the same fraction.
  * Output: DIR/synth_NNN.c3d (points pelvis, neck, hip_l, knee_l, ...,
  * in the lab frame: x forward, y up, z to the right; 100 Hz; heel-strike
  * and toe-off events) and DIR/synth.csv (one line per subject).
@@ -27,6 +31,7 @@
 #include "commands.h"
 #include "gait/c3d.h"
 #include "gait/error.h"
+#include "gait/model.h"
 #include "gait/sim.h"
 #include "gait/trial.h"
 
@@ -57,6 +62,7 @@ static const double KEY_AT[N_KEY] = { 0, 0.25, 0.5, 0.75, 1 };
 /* step-to-step variability, standard deviations (uniform draws) */
 #define STEP_CV 0.02
 #define ANGLE_SD 0.02 /* rad, about 1.1 deg */
+#define STYLE_SD 0.045 /* rad, about 2.5 deg: between walkers */
 #define SQRT3 1.7320508075688772
 
 static void usage(FILE *f)
@@ -65,7 +71,7 @@ static void usage(FILE *f)
             "usage: gait synth --subjects N --strides K --out DIR [--seed S]\n"
             "                  [--asymmetry left|right:AMOUNT]\n"
             "\n"
-            "Simulates N walkers (random leg length, mass, speed and style) for K strides\n"
+            "Simulates N walkers (random size, proportions, mass, speed and style) for K strides\n"
             "each with the MPC-driven 7-link model and writes DIR/synth_NNN.c3d (canonical\n"
             "joint markers, 100 Hz, gait events) and DIR/synth.csv (the drawn parameters).\n"
             "  --asymmetry SIDE:A  excursions of that leg shrunk by A (0..0.5), its swing\n"
@@ -93,6 +99,62 @@ static void make_pose(const double *tmpl, double amp, double shrink1, double shr
     }
 }
 
+/* The keyframes of one step (poses zk at times tk over single support of
+ * Ts seconds) for a walker of style amplitude amp, leg 1 / leg 2 shrunk by
+ * sh1 / sh2, nominal step time T. Stride-to-stride variability of real
+ * walking (step time CV about 2 %, joint angles about 1-2 deg, Winter
+ * 2009): without it every stride of a walker is the same and a metric
+ * learned on the gallery has no within-subject scatter to learn from. */
+static void draw_step(unsigned long long *seed, double amp, const double style[7], double sh1,
+                      double sh2, double T, double zk[N_KEY][7], double tk[N_KEY], double *Ts)
+{
+    *Ts = T * (1.0 + sh2) * (1.0 + urand(seed, -STEP_CV, STEP_CV) * SQRT3);
+    for (int k = 0; k < N_KEY; k++) {
+        make_pose(ZK[k], amp, sh1, sh2, zk[k]);
+        for (int i = 0; i < 7; i++)
+            zk[k][i] += style[i];
+        for (int i = 1; k > 0 && i < 7; i++)
+            zk[k][i] += urand(seed, -ANGLE_SD, ANGLE_SD) * SQRT3;
+        tk[k] = KEY_AT[k] * *Ts;
+    }
+}
+
+/* The pin moves to the leading foot at the end of double support. The
+ * pinned model let that foot's contact point move; its velocity is made
+ * zero by a plastic impact of that point on the floating model (momentum
+ * conserved, gait_model_impact), in the current leg labels. */
+static int pin_switch(const gait_model *mp, gait_model_data *dp, const gait_model *mf,
+                      gait_model_data *df, const double *z, double *zd, gait_error *err)
+{
+    const gait_model_spec *sp = gait_model_get_spec(mp);
+    size_t nq = gait_model_nq(mp);
+    double pts[GAIT_PT_COUNT][2], J[2 * GAIT_MODEL_MAX_NQ];
+    int rc = gait_model_points(mp, dp, z, pts, err);
+    if (!rc)
+        rc = gait_model_point_jacobian(mp, dp, z, GAIT_SEG_TRUNK, pts[GAIT_PT_HIP], J, err);
+    if (rc)
+        return rc;
+    double zf[GAIT_MODEL_MAX_NQ], zdf[GAIT_MODEL_MAX_NQ], zdp[GAIT_MODEL_MAX_NQ];
+    memcpy(zf, z, nq * sizeof *zf);
+    memcpy(zdf, zd, nq * sizeof *zdf);
+    zf[nq] = pts[GAIT_PT_HIP][0];
+    zf[nq + 1] = pts[GAIT_PT_HIP][1];
+    zdf[nq] = zdf[nq + 1] = 0;
+    for (size_t k = 0; k < nq; k++) {
+        zdf[nq] += J[k] * zd[k];
+        zdf[nq + 1] += J[nq + k] * zd[k];
+    }
+    const gait_segment_params *f2 = &sp->seg[GAIT_SEG_FOOT2];
+    double local[2] = { f2->heel[0] + sp->contact_fraction * f2->length, f2->heel[1] }, c[2];
+    int seg = GAIT_SEG_FOOT2;
+    rc = gait_model_segment_point(mf, df, zf, seg, local, c, err);
+    if (!rc)
+        rc = gait_model_impact(mf, df, zf, zdf, &seg, (const double(*)[2])c, 1, zdp, NULL, err);
+    if (!rc)
+        memcpy(zd, zdp, nq * sizeof *zd);
+    return rc;
+}
+
 /* A draw whose walk the model cannot carry through (the simulation of a
  * step diverges: a step time too short for the leg, say) is discarded and
  * the subject drawn again: the population is that of walkers the model can
@@ -110,9 +172,17 @@ static int simulate_subject(int idx, int draw, const char *dir, unsigned long lo
     gait_sim_body b;
     memset(&b, 0, sizeof b);
     b.mass_kg = mass;
-    b.thigh_m = 0.49 * leg;
-    b.shank_m = 0.51 * leg;
-    b.foot_m = 0.152 * leg / 0.491;
+    /* people differ in proportions (thigh share of the leg 0.47-0.51,
+     * foot length +-8 %: de Leva 1996's spread) and in style (a posture of
+     * their own: every keyframe angle offset by about 2.5 deg), not only
+     * in size and speed */
+    double thigh_frac = urand(seed, 0.47, 0.51), foot_scale = urand(seed, 0.92, 1.08);
+    double style[7] = { 0 };
+    for (int i = 0; i < 7; i++)
+        style[i] = urand(seed, -STYLE_SD, STYLE_SD) * SQRT3;
+    b.thigh_m = thigh_frac * leg;
+    b.shank_m = (1.0 - thigh_frac) * leg;
+    b.foot_m = foot_scale * 0.152 * leg / 0.491;
     b.ankle_in_foot[0] = 0.25 * b.foot_m;
     b.ankle_in_foot[1] = 0.039 * leg / 0.491;
     b.trunk_m = 0.5;
@@ -125,6 +195,19 @@ static int simulate_subject(int idx, int draw, const char *dir, unsigned long lo
     o.max_duration_s = 2.0;
     gait_sim *sim = NULL;
     rc = gait_sim_setup(&sim, m, &o, err);
+    /* the floating twin of the pinned model, for the pin switch */
+    gait_model *mf = NULL;
+    gait_model_data *dp = NULL, *df = NULL;
+    if (!rc) {
+        gait_model_spec fs = *gait_model_get_spec(m);
+        fs.contact = GAIT_CONTACT_FLOATING;
+        fs.contact_torque_input = 0;
+        rc = gait_model_create(&fs, &mf, err);
+    }
+    if (!rc)
+        rc = gait_model_data_create(m, &dp, err);
+    if (!rc)
+        rc = gait_model_data_create(mf, &df, err);
     size_t nsteps = 2 * (size_t)strides, cap = nsteps * 80 + 10, nf = 0;
     double *xyz = NULL;
     gait_trial *t = NULL;
@@ -140,22 +223,15 @@ static int simulate_subject(int idx, int draw, const char *dir, unsigned long lo
         gait_side stance = s % 2 == 0 ? GAIT_SIDE_LEFT : GAIT_SIDE_RIGHT;
         gait_side swing = stance == GAIT_SIDE_LEFT ? GAIT_SIDE_RIGHT : GAIT_SIDE_LEFT;
         double sh1 = stance == asym_side ? asym : 0, sh2 = swing == asym_side ? asym : 0;
-        double Ts = T * (1.0 + sh2);
-        double zk[N_KEY][7], tk[N_KEY], zn[7], znd[7] = { 0 };
-        /* stride-to-stride variability of real walking (step time CV about
-         * 2 %, joint angles about 1-2 deg, Winter 2009): without it every
-         * stride of a walker is the same and a metric learned on the gallery
-         * has no within-subject scatter to learn from */
-        Ts *= 1.0 + urand(seed, -STEP_CV, STEP_CV) * SQRT3;
-        for (int k = 0; k < N_KEY; k++) {
-            make_pose(ZK[k], amp, sh1, sh2, zk[k]);
-            for (int i = 1; k > 0 && i < 7; i++)
-                zk[k][i] += urand(seed, -ANGLE_SD, ANGLE_SD) * SQRT3;
-            tk[k] = KEY_AT[k] * Ts;
-        }
+        double Ts, zk[N_KEY][7], tk[N_KEY], zn[7], znd[7] = { 0 };
+        draw_step(seed, amp, style, sh1, sh2, T, zk, tk, &Ts);
         double *z0 = zk[0];
-        /* next step's start, legs exchanged, in this step's labels */
+        /* double support ends in the next step's start pose (legs
+         * exchanged, in this step's labels); its velocities are the
+         * simulation's own through the pin switch, not the reference's */
         make_pose(ZK[0], amp, sh2, sh1, zn);
+        for (int i = 0; i < 7; i++)
+            zn[i] += style[i];
         gait_sim_swap_legs(m, zn);
         if (have_state)
             memcpy(z0, z, sizeof z);
@@ -169,9 +245,7 @@ static int simulate_subject(int idx, int draw, const char *dir, unsigned long lo
             rc = gait_sim_reference_set_blend(ref, Tds, zn, znd, err);
         gait_sim_stats st;
         if (!rc)
-            /* the velocities restart from the reference's at every step: a
-             * stand-in for the heel-strike impact map the model lacks */
-            rc = gait_sim_run(sim, ref, Ts + Tds, z0, NULL, origin, &st, err);
+            rc = gait_sim_run(sim, ref, Ts + Tds, z0, have_state ? zd : NULL, origin, &st, err);
         gait_sim_reference_free(ref);
         if (rc)
             break;
@@ -221,6 +295,9 @@ static int simulate_subject(int idx, int draw, const char *dir, unsigned long lo
         /* relabel for the next step: the old swing foot becomes the pin */
         const gait_sim_sample *last = gait_sim_sample_at(sim, n - 1);
         gait_sim_final_state(sim, z, zd);
+        rc = pin_switch(m, dp, mf, df, z, zd, err);
+        if (rc)
+            break;
         gait_sim_swap_legs(m, z);
         gait_sim_swap_legs(m, zd);
         double pts[GAIT_SIM_PT_COUNT][2];
@@ -267,6 +344,9 @@ static int simulate_subject(int idx, int draw, const char *dir, unsigned long lo
     gait_trial_free(t);
     free(frames);
     gait_sim_cleanup(sim);
+    gait_model_data_free(dp);
+    gait_model_data_free(df);
+    gait_model_free(mf);
     gait_sim_model_free(m);
     return rc;
 }

@@ -90,6 +90,7 @@ extern "C" {
 #define GAIT_MODEL_MAX_JOINT (GAIT_MODEL_MAX_SEG - 1)
 #define GAIT_MODEL_MAX_NU    (GAIT_MODEL_MAX_JOINT + 1)
 #define GAIT_MODEL_MAX_FORCES 16
+#define GAIT_MODEL_MAX_CONTACTS 2
 
 typedef enum gait_model_variant {
     GAIT_MODEL_5LINK = 5,
@@ -311,6 +312,19 @@ int gait_model_inverse(const gait_model *m, gait_model_data *d, const double *z,
 int gait_model_linearize(const gait_model *m, gait_model_data *d, const double *z,
                          const double *zd, const double *u, const gait_model_force *f,
                          size_t nf, double *A, double *Bu, double *zdd, gait_error *err);
+
+/* Rigid plastic impact (heel strike): nc (1..GAIT_MODEL_MAX_CONTACTS)
+ * contact points, each the material point of segment seg[k] at world point
+ * p[k], stick from the impact on; z does not change. Solves
+ *   B (z'+ - z'-) = J^T Lambda,  J z'+ = 0
+ * for the post-impact velocities zd_plus (nq) and, when impulse is not
+ * NULL, the ground impulses Lambda (2 nc: x, y per contact, N s). Use the
+ * floating configuration for a heel strike with the old stance foot free
+ * (the pinned one keeps its pin as an extra implicit contact).
+ * GAIT_ESINGULAR when the contacts are not independent. */
+int gait_model_impact(const gait_model *m, gait_model_data *d, const double *z,
+                      const double *zd_minus, const int *seg, const double (*p)[2], size_t nc,
+                      double *zd_plus, double *impulse, gait_error *err);
 
 #ifdef __cplusplus
 }

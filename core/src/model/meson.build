@@ -4,10 +4,12 @@
 #                Dempster via Winter), gait_model_spec_default
 #   model.c      creation, validation, queries, kinematics
 #   dynamics.c   mass matrix, bias, forward and inverse dynamics, linearisation
+#   impact.c     rigid plastic impact (the heel-strike map)
 gait_model_srcs = files(
   'bsp.c',
   'model.c',
   'dynamics.c',
+  'impact.c',
 )
 gait_model_lib = static_library('gait_model',
   gait_model_srcs,

@@ -6,6 +6,9 @@
  *  - physics checks with a closed-form answer (free fall, static ground
  *    torque = M g (x_com - x_contact));
  *  - point Jacobian against finite differences of the point position;
+ *  - the heel-strike impact map: the contact sticks, angular momentum about
+ *    it is conserved, linear momentum changes by the impulse, kinetic
+ *    energy is lost, a second impact is the identity;
  *  - bad input; no allocation in the dynamics calls;
  *  - the body-segment tables in the code against ../shared/data/bmc (skipped
  *    without GAIT_DATA).
@@ -746,6 +749,9 @@ static void test_no_allocation(void **state)
             rc |= gait_model_point_jacobian(m, d, z, f[1].segment, f[1].point, J, NULL);
             rc |= gait_model_com(m, d, z, zd, c, v, NULL);
             rc |= gait_model_point_acc(m, d, z, zd, zdd, f[1].segment, f[1].point, c, NULL);
+            double lam[2];
+            rc |= gait_model_impact(m, d, z, zd, &f[1].segment, (const double(*)[2])f[1].point, 1,
+                                    zdd, lam, NULL);
             z[0] = NAN; /* the error path too */
             (void)gait_model_forward(m, d, z, zd, NULL, NULL, 0, zdd, &err);
             long n = alloc_count_disarm();
@@ -754,6 +760,135 @@ static void test_no_allocation(void **state)
             gait_model_data_free(d);
             gait_model_free(m);
         }
+}
+
+/* --------------------------------------------------------------- impact */
+
+/* Angular momentum about q: sum m_i (r_i - q) x v_i + I_i omega_i, from the
+ * segment COMs (their velocities through the point Jacobian) and the
+ * spec's masses and inertias: an independent sum, not the mass matrix. */
+static double ang_momentum(const gait_model *m, gait_model_data *d, const double *z,
+                           const double *zd, const double q[2])
+{
+    const gait_model_spec *sp = gait_model_get_spec(m);
+    double pts[GAIT_PT_COUNT][2], J[2 * NQ];
+    size_t nq = gait_model_nq(m), nseg = gait_model_nseg(m);
+    assert_int_equal(gait_model_points(m, d, z, pts, NULL), 0);
+    double H = 0;
+    for (size_t i = 0; i < nseg; i++) {
+        const double *c = pts[GAIT_PT_SEG_COM0 + i];
+        assert_int_equal(gait_model_point_jacobian(m, d, z, (int)i, c, J, NULL), 0);
+        double vx = 0, vy = 0;
+        for (size_t k = 0; k < nq; k++) {
+            vx += J[k] * zd[k];
+            vy += J[nq + k] * zd[k];
+        }
+        H += sp->seg[i].mass * ((c[0] - q[0]) * vy - (c[1] - q[1]) * vx) +
+             sp->seg[i].inertia * zd[i];
+    }
+    return H;
+}
+
+static void point_vel(const gait_model *m, gait_model_data *d, const double *z, const double *zd,
+                      int seg, const double p[2], double v[2])
+{
+    double J[2 * NQ];
+    size_t nq = gait_model_nq(m);
+    assert_int_equal(gait_model_point_jacobian(m, d, z, seg, p, J, NULL), 0);
+    v[0] = v[1] = 0;
+    for (size_t k = 0; k < nq; k++) {
+        v[0] += J[k] * zd[k];
+        v[1] += J[nq + k] * zd[k];
+    }
+}
+
+static void test_impact(void **state)
+{
+    (void)state;
+    double worst_v = 0, worst_h = 0, worst_p = 0, worst_idem = 0;
+    for (int vi = 0; vi < 3; vi++) {
+        gait_model *m;
+        gait_model_data *d;
+        assert_int_equal(mt_make(variants[vi], GAIT_CONTACT_FLOATING, GAIT_BSP_DELEVA_MALE, &m, &d),
+                         0);
+        size_t nq = gait_model_nq(m);
+        double M = gait_model_total_mass(m);
+        /* the new contact: the swing heel (7, 9 links) or ankle (5) */
+        int heel = gait_model_nseg(m) >= 7;
+        int seg2 = heel ? GAIT_SEG_FOOT2 : GAIT_SEG_SHANK2;
+        int pt2 = heel ? GAIT_PT_HEEL2 : GAIT_PT_ANKLE2;
+        int seg1 = heel ? GAIT_SEG_FOOT1 : GAIT_SEG_SHANK1;
+        int pt1 = heel ? GAIT_PT_TOE1 : GAIT_PT_ANKLE1;
+        unsigned long long rng = 31 + (unsigned long long)vi;
+        for (int trial = 0; trial < 200; trial++) {
+            double z[NQ], zd[NQ], zp[NQ], zpp[NQ], lam[4], lam2[4];
+            mt_random_state(&rng, m, 0.3, 1.5, z, zd);
+            double pts[GAIT_PT_COUNT][2];
+            assert_int_equal(gait_model_points(m, d, z, pts, NULL), 0);
+            const double(*p)[2] = (const double(*)[2])pts[pt2];
+            int sg[2] = { seg2, seg1 };
+            double pp[2][2] = { { pts[pt2][0], pts[pt2][1] }, { pts[pt1][0], pts[pt1][1] } };
+            assert_int_equal(gait_model_impact(m, d, z, zd, sg, p, 1, zp, lam, NULL), 0);
+            /* the contact sticks */
+            double v[2], vm[2];
+            point_vel(m, d, z, zd, seg2, pts[pt2], vm);
+            point_vel(m, d, z, zp, seg2, pts[pt2], v);
+            double scale = 1.0 + fabs(vm[0]) + fabs(vm[1]);
+            worst_v = fmax(worst_v, (fabs(v[0]) + fabs(v[1])) / scale);
+            /* angular momentum about the contact is conserved */
+            double H0 = ang_momentum(m, d, z, zd, pts[pt2]), H1 = ang_momentum(m, d, z, zp, pts[pt2]);
+            worst_h = fmax(worst_h, fabs(H1 - H0) / (1.0 + fabs(H0)));
+            /* linear momentum changes by the ground impulse */
+            double c[2], c0[2], c1[2];
+            assert_int_equal(gait_model_com(m, d, z, zd, c, c0, NULL), 0);
+            assert_int_equal(gait_model_com(m, d, z, zp, c, c1, NULL), 0);
+            for (int k = 0; k < 2; k++)
+                worst_p = fmax(worst_p, fabs(M * (c1[k] - c0[k]) - lam[k]) / (1.0 + fabs(lam[k])));
+            /* a plastic impact loses kinetic energy */
+            double T0, T1, V;
+            assert_int_equal(gait_model_energy(m, d, z, zd, &T0, &V, NULL), 0);
+            assert_int_equal(gait_model_energy(m, d, z, zp, &T1, &V, NULL), 0);
+            assert_true(T1 <= T0 * (1 + 1e-12) + 1e-12);
+            /* a second impact changes nothing */
+            assert_int_equal(gait_model_impact(m, d, z, zp, sg, p, 1, zpp, lam2, NULL), 0);
+            for (size_t k = 0; k < nq; k++)
+                worst_idem = fmax(worst_idem, fabs(zpp[k] - zp[k]) / (1.0 + fabs(zp[k])));
+            /* both feet: both stick */
+            assert_int_equal(gait_model_impact(m, d, z, zd, sg, (const double(*)[2])pp, 2, zpp, lam2,
+                                               NULL), 0);
+            point_vel(m, d, z, zpp, seg2, pp[0], v);
+            worst_v = fmax(worst_v, (fabs(v[0]) + fabs(v[1])) / scale);
+            point_vel(m, d, z, zpp, seg1, pp[1], v);
+            worst_v = fmax(worst_v, (fabs(v[0]) + fabs(v[1])) / scale);
+        }
+        /* bad input: outputs untouched */
+        double z[NQ], zd[NQ], out[NQ], lam[4];
+        mt_random_state(&rng, m, 0.3, 1.0, z, zd);
+        double pts[GAIT_PT_COUNT][2];
+        assert_int_equal(gait_model_points(m, d, z, pts, NULL), 0);
+        int sg[2] = { seg2, seg2 };
+        double pp[2][2] = { { pts[pt2][0], pts[pt2][1] }, { pts[pt2][0], pts[pt2][1] } };
+        for (size_t k = 0; k < nq; k++)
+            out[k] = 42.0;
+        gait_error err;
+        assert_int_equal(gait_model_impact(m, d, z, zd, sg, (const double(*)[2])pp, 0, out, lam, &err),
+                         GAIT_EINVAL);
+        assert_int_equal(gait_model_impact(m, d, z, zd, sg, (const double(*)[2])pp, 2, out, lam, &err),
+                         GAIT_ESINGULAR);
+        zd[1] = NAN;
+        assert_int_equal(gait_model_impact(m, d, z, zd, sg, (const double(*)[2])pp, 1, out, lam, &err),
+                         GAIT_ENONFINITE);
+        for (size_t k = 0; k < nq; k++)
+            assert_true(out[k] == 42.0);
+        gait_model_data_free(d);
+        gait_model_free(m);
+    }
+    printf("impact: contact velocity %.2g, angular momentum %.2g, linear momentum %.2g, "
+           "idempotence %.2g (relative)\n", worst_v, worst_h, worst_p, worst_idem);
+    assert_true(worst_v < 1e-10);
+    assert_true(worst_h < 1e-10);
+    assert_true(worst_p < 1e-10);
+    assert_true(worst_idem < 1e-10);
 }
 
 /* ------------------------------------------------- tables vs shared data */
@@ -884,6 +1019,7 @@ int main(void)
         cmocka_unit_test(test_pinned_without_ground_torque),
         cmocka_unit_test(test_linearisation),
         cmocka_unit_test(test_energy_conservation),
+        cmocka_unit_test(test_impact),
         cmocka_unit_test(test_no_allocation),
         cmocka_unit_test(test_tables_against_data),
     };
