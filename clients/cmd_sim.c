@@ -24,6 +24,7 @@
 #include <string.h>
 
 #include "commands.h"
+#include "ddsclient.h"
 #include "gait/error.h"
 #include "gait/io.h"
 #include "gait/kin.h"
@@ -501,17 +502,11 @@ static int cmd_compare(int argc, char **argv)
                 return GAIT_EXIT_USAGE;
             }
         } else if (!strcmp(argv[i], "--mass") && i + 1 < argc) {
-            mass = atof(argv[++i]);
-            if (!(mass > 10 && mass < 300)) {
-                fprintf(stderr, "gait sim compare: --mass in (10, 300) kg\n");
+            if (gc_parse_double(argv[++i], 10, 300, &mass, "--mass", "sim compare"))
                 return GAIT_EXIT_USAGE;
-            }
         } else if (!strcmp(argv[i], "--contact") && i + 1 < argc) {
-            contact = atof(argv[++i]);
-            if (!(contact >= 0 && contact <= 1)) {
-                fprintf(stderr, "gait sim compare: --contact in [0, 1]\n");
+            if (gc_parse_double(argv[++i], 0, 1, &contact, "--contact", "sim compare"))
                 return GAIT_EXIT_USAGE;
-            }
         } else if (!strcmp(argv[i], "--plot") && i + 1 < argc) {
             plot = argv[++i];
         } else if (argv[i][0] == '-' || file) {

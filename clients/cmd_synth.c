@@ -29,6 +29,7 @@
 #include <sys/stat.h>
 
 #include "commands.h"
+#include "ddsclient.h"
 #include "gait/c3d.h"
 #include "gait/error.h"
 #include "gait/model.h"
@@ -363,13 +364,21 @@ int gait_cmd_synth(int argc, char **argv)
             usage(stdout);
             return GAIT_EXIT_OK;
         } else if (!strcmp(argv[i], "--subjects") && i + 1 < argc) {
-            subjects = strtol(argv[++i], NULL, 10);
+            if (gc_parse_long(argv[++i], 1, 1000, &subjects, "--subjects", "synth"))
+                return GAIT_EXIT_USAGE;
         } else if (!strcmp(argv[i], "--strides") && i + 1 < argc) {
-            strides = strtol(argv[++i], NULL, 10);
+            if (gc_parse_long(argv[++i], 1, 20, &strides, "--strides", "synth"))
+                return GAIT_EXIT_USAGE;
         } else if (!strcmp(argv[i], "--out") && i + 1 < argc) {
             out = argv[++i];
         } else if (!strcmp(argv[i], "--seed") && i + 1 < argc) {
-            seed = strtoull(argv[++i], NULL, 10);
+            char *end;
+            errno = 0;
+            seed = strtoull(argv[++i], &end, 10);
+            if (errno || end == argv[i] || *end || argv[i][0] == '-') {
+                fprintf(stderr, "gait synth: --seed takes a whole number, not '%s'\n", argv[i]);
+                return GAIT_EXIT_USAGE;
+            }
         } else if (!strcmp(argv[i], "--asymmetry") && i + 1 < argc) {
             const char *a = argv[++i], *c = strchr(a, ':');
             if (!c || (strncmp(a, "left", (size_t)(c - a)) && strncmp(a, "right", (size_t)(c - a)))) {
@@ -377,11 +386,8 @@ int gait_cmd_synth(int argc, char **argv)
                 return GAIT_EXIT_USAGE;
             }
             asym_side = a[0] == 'l' ? GAIT_SIDE_LEFT : GAIT_SIDE_RIGHT;
-            asym = atof(c + 1);
-            if (!(asym >= 0 && asym <= 0.5)) {
-                fprintf(stderr, "gait synth: asymmetry amount in [0, 0.5]\n");
+            if (gc_parse_double(c + 1, 0, 0.5, &asym, "--asymmetry amount", "synth"))
                 return GAIT_EXIT_USAGE;
-            }
         } else {
             fprintf(stderr, "gait synth: unexpected argument '%s'\n", argv[i]);
             usage(stderr);
