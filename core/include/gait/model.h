@@ -326,6 +326,25 @@ int gait_model_impact(const gait_model *m, gait_model_data *d, const double *z,
                       const double *zd_minus, const int *seg, const double (*p)[2], size_t nc,
                       double *zd_plus, double *impulse, gait_error *err);
 
+/* A point held on the ground: the material point local (segment frame) of
+ * segment, held at the world point anchor. */
+typedef struct gait_model_contact_point {
+    int segment;
+    double local[2];
+    double anchor[2];
+} gait_model_contact_point;
+
+/* Forward dynamics with nc (1..GAIT_MODEL_MAX_CONTACTS) points held, e.g.
+ * both feet in double support on the floating configuration (a closed
+ * chain): B z'' = C u - h + J^T lambda with the constraint acceleration
+ * J z'' = -J' z' - 2 w e' - w^2 e (e: the points' distance from their
+ * anchors; w >= 0 rad/s, Baumgarte's stabilisation, 0 = exact). zdd (nq);
+ * lambda (2 nc, may be NULL): ground forces on the body, world x, y, N. */
+int gait_model_forward_contact(const gait_model *m, gait_model_data *d, const double *z,
+                               const double *zd, const double *u,
+                               const gait_model_contact_point *c, size_t nc, double w,
+                               double *zdd, double *lambda, gait_error *err);
+
 #ifdef __cplusplus
 }
 #endif

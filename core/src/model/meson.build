@@ -4,12 +4,13 @@
 #                Dempster via Winter), gait_model_spec_default
 #   model.c      creation, validation, queries, kinematics
 #   dynamics.c   mass matrix, bias, forward and inverse dynamics, linearisation
-#   impact.c     rigid plastic impact (the heel-strike map)
+#   contact.c    contacts: rigid plastic impact (the heel-strike map) and
+#                forward dynamics with feet held on the ground (double support)
 gait_model_srcs = files(
   'bsp.c',
   'model.c',
   'dynamics.c',
-  'impact.c',
+  'contact.c',
 )
 gait_model_lib = static_library('gait_model',
   gait_model_srcs,

@@ -9,6 +9,9 @@
  *  - the heel-strike impact map: the contact sticks, angular momentum about
  *    it is conserved, linear momentum changes by the impulse, kinetic
  *    energy is lost, a second impact is the identity;
+ *  - double support (both feet held): the constraint acceleration, the held
+ *    forces against inverse dynamics, energy and feet drift of an
+ *    unactuated closed-chain simulation;
  *  - bad input; no allocation in the dynamics calls;
  *  - the body-segment tables in the code against ../shared/data/bmc (skipped
  *    without GAIT_DATA).
@@ -752,6 +755,8 @@ static void test_no_allocation(void **state)
             double lam[2];
             rc |= gait_model_impact(m, d, z, zd, &f[1].segment, (const double(*)[2])f[1].point, 1,
                                     zdd, lam, NULL);
+            gait_model_contact_point cp = { f[1].segment, { 0.01, 0.0 }, { 0.0, 0.0 } };
+            rc |= gait_model_forward_contact(m, d, z, zd, NULL, &cp, 1, 10.0, zdd, lam, NULL);
             z[0] = NAN; /* the error path too */
             (void)gait_model_forward(m, d, z, zd, NULL, NULL, 0, zdd, &err);
             long n = alloc_count_disarm();
@@ -891,6 +896,163 @@ static void test_impact(void **state)
     assert_true(worst_idem < 1e-10);
 }
 
+/* Double support, a closed chain: both feet held. The constraint
+ * acceleration holds, the held forces reproduce the inputs through the
+ * (MuJoCo-checked) inverse dynamics, and an unactuated RK4 simulation
+ * conserves energy (the contact forces do no work) while the feet stay put. */
+static void rk4_contact(const gait_model *m, gait_model_data *d, const gait_model_contact_point *c,
+                        double w, double h, double *z, double *zd)
+{
+    size_t nq = gait_model_nq(m);
+    double k1[2][NQ], k2[2][NQ], k3[2][NQ], k4[2][NQ], zt[NQ], vt[NQ];
+    assert_int_equal(gait_model_forward_contact(m, d, z, zd, NULL, c, 2, w, k1[1], NULL, NULL), 0);
+    memcpy(k1[0], zd, nq * sizeof *zd);
+    for (size_t i = 0; i < nq; i++) {
+        zt[i] = z[i] + 0.5 * h * k1[0][i];
+        vt[i] = zd[i] + 0.5 * h * k1[1][i];
+    }
+    assert_int_equal(gait_model_forward_contact(m, d, zt, vt, NULL, c, 2, w, k2[1], NULL, NULL), 0);
+    memcpy(k2[0], vt, nq * sizeof *vt);
+    for (size_t i = 0; i < nq; i++) {
+        zt[i] = z[i] + 0.5 * h * k2[0][i];
+        vt[i] = zd[i] + 0.5 * h * k2[1][i];
+    }
+    assert_int_equal(gait_model_forward_contact(m, d, zt, vt, NULL, c, 2, w, k3[1], NULL, NULL), 0);
+    memcpy(k3[0], vt, nq * sizeof *vt);
+    for (size_t i = 0; i < nq; i++) {
+        zt[i] = z[i] + h * k3[0][i];
+        vt[i] = zd[i] + h * k3[1][i];
+    }
+    assert_int_equal(gait_model_forward_contact(m, d, zt, vt, NULL, c, 2, w, k4[1], NULL, NULL), 0);
+    memcpy(k4[0], vt, nq * sizeof *vt);
+    for (size_t i = 0; i < nq; i++) {
+        z[i] += h / 6 * (k1[0][i] + 2 * k2[0][i] + 2 * k3[0][i] + k4[0][i]);
+        zd[i] += h / 6 * (k1[1][i] + 2 * k2[1][i] + 2 * k3[1][i] + k4[1][i]);
+    }
+}
+
+static void test_double_support(void **state)
+{
+    (void)state;
+    double worst_acc = 0, worst_id = 0, worst_e = 0, worst_drift0 = 0, worst_drift = 0;
+    for (int vi = 1; vi < 3; vi++) { /* 7 and 9 links: feet */
+        gait_model *m;
+        gait_model_data *d;
+        assert_int_equal(mt_make(variants[vi], GAIT_CONTACT_FLOATING, GAIT_BSP_DELEVA_MALE, &m, &d),
+                         0);
+        const gait_model_spec *sp = gait_model_get_spec(m);
+        size_t nq = gait_model_nq(m), nu = gait_model_nu(m);
+        unsigned long long rng = 77 + (unsigned long long)vi;
+        for (int trial = 0; trial < 100; trial++) {
+            double z[NQ], zd[NQ], zdd[NQ], lam[4], u[NU], Cm[NQ * NU], Cu[NQ];
+            mt_random_state(&rng, m, 0.2, 1.0, z, zd);
+            gait_model_contact_point c[2];
+            for (int k = 0; k < 2; k++) {
+                int seg = k ? GAIT_SEG_FOOT2 : GAIT_SEG_FOOT1;
+                c[k].segment = seg;
+                /* trailing foot on its forefoot, leading foot on its heel */
+                c[k].local[0] = sp->seg[seg].heel[0] + (k ? 0.0 : 0.8) * sp->seg[seg].length;
+                c[k].local[1] = sp->seg[seg].heel[1];
+                assert_int_equal(gait_model_segment_point(m, d, z, seg, c[k].local, c[k].anchor,
+                                                          NULL), 0);
+            }
+            for (size_t j = 0; j < nu; j++)
+                u[j] = gait_test_rand(&rng, -40.0, 40.0);
+            assert_int_equal(gait_model_forward_contact(m, d, z, zd, u, c, 2, 0.0, zdd, lam, NULL), 0);
+            /* J z'' + J' z' = 0 at each foot */
+            for (int k = 0; k < 2; k++) {
+                double a[2];
+                assert_int_equal(gait_model_point_acc(m, d, z, zd, zdd, c[k].segment, c[k].anchor,
+                                                      a, NULL), 0);
+                worst_acc = fmax(worst_acc, fmax(fabs(a[0]), fabs(a[1])));
+            }
+            /* the held forces as external forces: inverse dynamics gives C u */
+            gait_model_force f[2];
+            for (int k = 0; k < 2; k++) {
+                f[k].segment = c[k].segment;
+                f[k].point[0] = c[k].anchor[0];
+                f[k].point[1] = c[k].anchor[1];
+                f[k].force[0] = lam[2 * k];
+                f[k].force[1] = lam[2 * k + 1];
+                f[k].moment = 0;
+            }
+            gait_model_id id;
+            assert_int_equal(gait_model_inverse(m, d, z, zd, zdd, f, 2, &id, NULL), 0);
+            gait_model_input_map(m, Cm);
+            for (size_t i = 0; i < nq; i++) {
+                Cu[i] = 0;
+                for (size_t j = 0; j < nu; j++)
+                    Cu[i] += Cm[i * nu + j] * u[j];
+                worst_id = fmax(worst_id, fabs(id.Q[i] - Cu[i]) / (1.0 + fabs(Cu[i])));
+            }
+        }
+        /* unactuated closed chain, 0.3 s RK4 at 1 kHz from a consistent state */
+        unsigned long long rng0 = rng;
+        double drift_h[2] = { 0, 0 };
+        for (int run = 0; run < 3; run++) {
+            /* 0: exact constraint (w = 0) at 1 kHz, 1: Baumgarte w = 20, 2: w = 0 at 2 kHz
+             * (the same start: the drift must fall as the method's order) */
+            double w = run == 1 ? 20.0 : 0.0, z[NQ], zd[NQ], zp[NQ], T0, V0, T1, V1;
+            rng = rng0;
+            mt_random_state(&rng, m, 0.15, 0.5, z, zd);
+            gait_model_contact_point c[2];
+            int sg[2];
+            double pp[2][2];
+            for (int k = 0; k < 2; k++) {
+                int seg = k ? GAIT_SEG_FOOT2 : GAIT_SEG_FOOT1;
+                c[k].segment = sg[k] = seg;
+                c[k].local[0] = sp->seg[seg].heel[0] + (k ? 0.0 : 0.8) * sp->seg[seg].length;
+                c[k].local[1] = sp->seg[seg].heel[1];
+                assert_int_equal(gait_model_segment_point(m, d, z, seg, c[k].local, c[k].anchor,
+                                                          NULL), 0);
+                pp[k][0] = c[k].anchor[0];
+                pp[k][1] = c[k].anchor[1];
+            }
+            /* velocities consistent with both feet held: the impact map */
+            assert_int_equal(gait_model_impact(m, d, z, zd, sg, (const double(*)[2])pp, 2, zp, NULL,
+                                               NULL), 0);
+            memcpy(zd, zp, nq * sizeof *zd);
+            assert_int_equal(gait_model_energy(m, d, z, zd, &T0, &V0, NULL), 0);
+            double drift = 0;
+            int nstep = run == 2 ? 600 : 300;
+            for (int step = 0; step < nstep; step++) {
+                rk4_contact(m, d, c, w, 0.3 / nstep, z, zd);
+                for (int k = 0; k < 2; k++) {
+                    double p[2];
+                    assert_int_equal(gait_model_segment_point(m, d, z, c[k].segment, c[k].local, p,
+                                                              NULL), 0);
+                    drift = fmax(drift, hypot(p[0] - c[k].anchor[0], p[1] - c[k].anchor[1]));
+                }
+            }
+            assert_int_equal(gait_model_energy(m, d, z, zd, &T1, &V1, NULL), 0);
+            if (run == 1) {
+                worst_drift = fmax(worst_drift, drift);
+            } else {
+                drift_h[run / 2] = drift;
+                if (run == 0) {
+                    worst_drift0 = fmax(worst_drift0, drift);
+                    worst_e = fmax(worst_e, fabs((T1 + V1) - (T0 + V0)) / (T0 + fabs(V0)));
+                }
+            }
+        }
+        /* RK4: halving the step divides the drift by about 16 */
+        printf("double support, %s: feet drift %.2g m at 1 kHz, %.2g m at 2 kHz\n",
+               vi == 1 ? "7 links" : "9 links", drift_h[0], drift_h[1]);
+        assert_true(drift_h[0] > 8.0 * drift_h[1]);
+        gait_model_data_free(d);
+        gait_model_free(m);
+    }
+    printf("double support: constraint acc %.2g m/s^2, inverse vs inputs %.2g, energy drift %.2g "
+           "(0.3 s), feet drift %.2g m (w = 0) / %.2g m (w = 20)\n",
+           worst_acc, worst_id, worst_e, worst_drift0, worst_drift);
+    assert_true(worst_acc < 1e-8);
+    assert_true(worst_id < 1e-9);
+    /* the unactuated chain collapses (fast joint motion by 0.3 s): RK4 at
+     * 1 kHz keeps energy to about 1e-5, the feet to about 10 um */
+    assert_true(worst_e < 2e-5);
+    assert_true(worst_drift < 2e-5);
+}
+
 /* ------------------------------------------------- tables vs shared data */
 
 /* Find `name` (first column, exact after trimming) in a tab-separated
@@ -1020,6 +1182,7 @@ int main(void)
         cmocka_unit_test(test_linearisation),
         cmocka_unit_test(test_energy_conservation),
         cmocka_unit_test(test_impact),
+        cmocka_unit_test(test_double_support),
         cmocka_unit_test(test_no_allocation),
         cmocka_unit_test(test_tables_against_data),
     };
