@@ -27,6 +27,7 @@
 #include "gait_proto.h"
 
 #include "commands.h"
+#include "normbuild.h"
 #include "ddsclient.h"
 #include "gait/kinect.h"
 #include "replay.h"
@@ -775,12 +776,33 @@ int gait_cmd_demo(int argc, char **argv)
     double t_gaitd = gc_now();
     fprintf(stderr, "gait demo: starting %s on domain %d (state in %s, DDS %s)\n", gaitd,
             o.domain, demo_dir, getenv("CYCLONEDDS_URI"));
-    /* deviation scores need the normative curves (GAIT_DATA/normative) */
+    /* Deviation scores need a normative reference. The published table
+     * (GAIT_DATA/normative, Schwartz 2008) is for marker-based 3D labs: a
+     * Kinect or the simulator measures the joints with offsets of its own,
+     * so the demo builds one from its enrolled (healthy) walks, as a lab
+     * would from its own healthy walkers (`gait normative`); the table only
+     * when that fails. */
     char normative[PATH_MAX + 64] = "";
-    if (gd && *gd) {
-        snprintf(normative, sizeof normative, "%s/normative/Schwartz2008.json", gd);
-        if (access(normative, R_OK) != 0)
+    {
+        gn_builder nb;
+        memset(&nb, 0, sizeof nb);
+        for (int k = 0; k < n; k++)
+            if (subs[k].gallery && subs[k].same_as < 0)
+                gn_add_trial(&nb, subs[k].gallery, subs[k].gallery_until_s, subs[k].gallery_path);
+        snprintf(normative, sizeof normative, "%.*s/normative.json", PATH_MAX, demo_dir);
+        gait_normative ref;
+        if (gn_write(&nb, "Free", normative, &ref) == 0) {
+            fprintf(stderr, "gait demo: deviation reference: %zu strides of the enrolled walks "
+                            "(%zu refused)\n", nb.n, nb.n_refused);
+        } else {
             normative[0] = 0;
+            if (gd && *gd) {
+                snprintf(normative, sizeof normative, "%s/normative/Schwartz2008.json", gd);
+                if (access(normative, R_OK) != 0)
+                    normative[0] = 0;
+            }
+        }
+        gn_free(&nb);
     }
     if (start_gaitd(gaitd, o.domain, demo_dir, normative[0] ? normative : NULL, &notify_fd) != 0) {
         fprintf(stderr, "gait demo: cannot start gaitd: %s\n", strerror(errno));
@@ -989,7 +1011,8 @@ int gait_cmd_demo(int argc, char **argv)
             printf("%d walk%s with every stride refused by gaitd's quality checks.\n", n_refused,
                    n_refused == 1 ? "" : "s");
         printf("GPS: sagittal gait profile score (deg), GDI: 100 = normal; MOST DEVIATING: the\n"
-               "joint and side with the largest mean z against the normative curves\n");
+               "joint and side with the largest mean z against the normative reference (built\n"
+               "from the enrolled walks: the people are their own healthy cohort here)\n");
     }
     fflush(stdout);
     rc = n_answered > 0 ? GAIT_EXIT_OK : GAIT_EXIT_FAIL;

@@ -15,6 +15,7 @@ static const struct {
     { "invdyn", gait_cmd_invdyn, "joint moments, powers, energy criteria of a trial" },
     { "eval", gait_cmd_eval, "identification and deviation figures on a dataset" },
     { "synth", gait_cmd_synth, "a synthetic population of walkers from the simulator" },
+    { "normative", gait_cmd_normative, "a normative reference from healthy walkers' trials" },
     { "enroll", gait_cmd_enroll, "enroll a subject with gaitd" },
     { "identify", gait_cmd_identify, "identify the walker of a trial file with gaitd" },
     { "list", gait_cmd_list, "list the subjects in gaitd's gallery" },

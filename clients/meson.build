@@ -7,6 +7,7 @@ gait_client_srcs = files(
   'cmd_invdyn.c',
   'cmd_eval.c',
   'cmd_synth.c',
+  'cmd_normative.c',
   'cmd_daemon.c',
   'cmd_replay.c',
   'cmd_demo.c',

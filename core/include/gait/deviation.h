@@ -97,6 +97,11 @@ typedef struct gait_dev_attribution {
     int joint;                      /* worst joint on that side */
 } gait_dev_attribution;
 
+/* The GAIT_DEV_N_JOINTS x 101 curves of a stride of gait/kin.h, of its own
+ * side: trunk tilt (standing in for the pelvis), hip, knee, ankle. */
+struct gait_stride;
+void gait_dev_curves_from_stride(const struct gait_stride *st, double *curves);
+
 /* scores[i] of a stride of side sides[i] (0 left, 1 right). */
 int gait_dev_attribute(const gait_dev_score *scores, const int *sides, size_t n,
                        gait_dev_attribution *out, gait_error *err);

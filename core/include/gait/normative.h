@@ -54,6 +54,14 @@ int gait_normative_parse_schwartz(const char *json, size_t len, const char *name
 int gait_normative_from_strides(const double *curves, size_t n, gait_normative *out,
                                 gait_error *err);
 
+/* Write ref as a Schwartz2008.json-layout file (the layout
+ * gait_normative_load_schwartz reads, gaitd's normative_file) under the
+ * given speed name, at 101 points: mean -+ SD per point. Every joint must
+ * be present (GAIT_ENODATA otherwise). A reference built from a lab's own
+ * healthy walkers thus serves gaitd as the published table does. */
+int gait_normative_save_schwartz(const gait_normative *ref, const char *speed, const char *path,
+                                 gait_error *err);
+
 /* Linear resampling of n_in equally spaced samples over [0, 100] % onto
  * n_out points. */
 int gait_resample_cycle(const double *in, size_t n_in, double *out, size_t n_out);

@@ -177,3 +177,54 @@ int gait_normative_from_strides(const double *curves, size_t n, gait_normative *
     *out = r;
     return GAIT_OK;
 }
+
+int gait_normative_save_schwartz(const gait_normative *ref, const char *speed, const char *path,
+                                 gait_error *err)
+{
+    if (!ref || !path)
+        return gait_error_set(err, GAIT_EINVAL, "normative: NULL argument");
+    if (!speed)
+        speed = "Free";
+    for (int j = 0; j < GAIT_DEV_N_JOINTS; j++) {
+        if (!(ref->joints & (1u << j)))
+            return gait_error_set(err, GAIT_ENODATA, "normative: no %s curves to write",
+                                  gait_dev_joint_name(j));
+        for (int i = 0; i < GAIT_DEV_POINTS; i++)
+            if (!isfinite(ref->mean[j][i]) || !isfinite(ref->sd[j][i]))
+                return gait_error_set(err, GAIT_ENONFINITE, "normative: %s at %d %% not finite",
+                                      gait_dev_joint_name(j), i);
+    }
+    int rc = GAIT_OK;
+    cJSON *root = cJSON_CreateObject(), *top = cJSON_AddObjectToObject(root, "Schwartz2008");
+    cJSON *sp = top ? cJSON_AddObjectToObject(top, speed) : NULL;
+    for (int j = 0; sp && j < GAIT_DEV_N_JOINTS; j++) {
+        cJSON *var = cJSON_AddObjectToObject(sp, schwartz_vars[j]);
+        cJSON *ax = var ? cJSON_AddArrayToObject(var, "X") : NULL;
+        for (int i = 0; ax && i < GAIT_DEV_POINTS; i++) {
+            double row[3] = { i, ref->mean[j][i] - ref->sd[j][i], ref->mean[j][i] + ref->sd[j][i] };
+            cJSON *r = cJSON_CreateDoubleArray(row, 3);
+            if (!r || !cJSON_AddItemToArray(ax, r)) {
+                cJSON_Delete(r);
+                ax = NULL;
+            }
+        }
+        if (!ax)
+            sp = NULL;
+    }
+    char *text = sp ? cJSON_Print(root) : NULL;
+    cJSON_Delete(root);
+    if (!text)
+        return gait_error_set(err, GAIT_ENOMEM, "normative: out of memory");
+    FILE *f = fopen(path, "wb");
+    if (!f) {
+        rc = gait_error_set(err, GAIT_EIO, "%s: %s", path, strerror(errno));
+    } else {
+        size_t len = strlen(text);
+        int bad = fwrite(text, 1, len, f) != len;
+        bad |= fclose(f) != 0;
+        if (bad)
+            rc = gait_error_set(err, GAIT_EIO, "%s: write failed (disk full?)", path);
+    }
+    cJSON_free(text);
+    return rc;
+}

@@ -1,13 +1,15 @@
 /* Deviation scores: resampling, normative from strides, sagittal GPS
  * against a hand computation, the GDI scale on its own normative group
  * (mean 100, SD 10), attribution of side and joint; Schwartz JSON parsing
- * of a small document. */
+ * of a small document, and writing a reference in that layout. */
 #include <math.h>
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 #include <cmocka.h>
 
 #include "gait/deviation.h"
@@ -162,12 +164,51 @@ static void test_schwartz_parse(void **state)
     gait_devmodel_free(m);
 }
 
+/* A reference from strides, written in the Schwartz layout and read back
+ * (gaitd's normative_file): the same mean and SD; an incomplete one and an
+ * unwritable path are refused. */
+static void test_schwartz_save(void **state)
+{
+    (void)state;
+    unsigned long long seed = 9;
+    enum { N = 30 };
+    double *cv = malloc(N * PER * sizeof *cv);
+    assert_non_null(cv);
+    for (int i = 0; i < N; i++)
+        healthy_stride(&seed, cv + i * PER, 1.0);
+    gait_normative ref, back;
+    gait_error err;
+    assert_int_equal(gait_normative_from_strides(cv, N, &ref, &err), 0);
+    char path[] = "/tmp/gait_normXXXXXX";
+    int fd = mkstemp(path);
+    assert_true(fd >= 0);
+    close(fd);
+    assert_int_equal(gait_normative_save_schwartz(&ref, "Free", path, &err), 0);
+    assert_int_equal(gait_normative_load_schwartz(path, "Free", &back, &err), 0);
+    assert_int_equal(back.joints, 0xF);
+    double worst = 0;
+    for (int j = 0; j < GAIT_DEV_N_JOINTS; j++)
+        for (int t = 0; t < GAIT_DEV_POINTS; t++)
+            worst = fmax(worst, fmax(fabs(back.mean[j][t] - ref.mean[j][t]),
+                                     fabs(back.sd[j][t] - ref.sd[j][t])));
+    assert_true(worst < 1e-9);
+    assert_int_equal(gait_normative_load_schwartz(path, "Slow", &back, &err), GAIT_ENOTFOUND);
+    remove(path);
+    ref.joints &= ~(1u << GAIT_DEV_ANKLE);
+    assert_int_equal(gait_normative_save_schwartz(&ref, "Free", path, &err), GAIT_ENODATA);
+    ref.joints |= 1u << GAIT_DEV_ANKLE;
+    assert_int_equal(gait_normative_save_schwartz(&ref, "Free", "/nonexistent/dir/n.json", &err),
+                     GAIT_EIO);
+    free(cv);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_resample),
         cmocka_unit_test(test_gps_and_gdi),
         cmocka_unit_test(test_schwartz_parse),
+        cmocka_unit_test(test_schwartz_save),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
