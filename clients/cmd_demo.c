@@ -148,9 +148,10 @@ static int find_gaitd(const char *opt, char *out, size_t cap)
 
 /* Start gaitd; readiness comes on our NOTIFY_SOCKET (sd_notify READY=1). */
 static int start_gaitd(const char *exe, int domain, const char *dir, const char *normative,
-                       int *notify_fd)
+                       double max_frame_rate, int *notify_fd)
 {
-    char state[PATH_MAX + 32], logp[PATH_MAX + 32], sock[PATH_MAX + 32], dom[16];
+    char state[PATH_MAX + 32], logp[PATH_MAX + 32], sock[PATH_MAX + 32], dom[16], mfr[32];
+    snprintf(mfr, sizeof mfr, "%.0f", max_frame_rate);
     snprintf(state, sizeof state, "%s/state", dir);
     snprintf(logp, sizeof logp, "%s/gaitd.log", dir);
     snprintf(sock, sizeof sock, "%s/notify", dir);
@@ -187,7 +188,7 @@ static int start_gaitd(const char *exe, int domain, const char *dir, const char 
         else
             unsetenv("NOTIFY_SOCKET");
         const char *argv[] = { exe, "--no-config", "--domain_id", dom, "--state_dir", state,
-                               "--max_streams", "64",
+                               "--max_streams", "64", "--max_frame_rate", mfr,
                                /* the daemon's default, said out loud: the
                                 * summary line names it */
                                "--target_fmr", "0.01",
@@ -804,7 +805,11 @@ int gait_cmd_demo(int argc, char **argv)
         }
         gn_free(&nb);
     }
-    if (start_gaitd(gaitd, o.domain, demo_dir, normative[0] ? normative : NULL, &notify_fd) != 0) {
+    /* faster than real time, a 100 Hz walk arrives at rate x 100 frames/s:
+     * above gaitd's default flood limit (250) it would be cut */
+    double mfr = fmin(2000.0, fmax(250.0, 125.0 * rate));
+    if (start_gaitd(gaitd, o.domain, demo_dir, normative[0] ? normative : NULL, mfr,
+                    &notify_fd) != 0) {
         fprintf(stderr, "gait demo: cannot start gaitd: %s\n", strerror(errno));
         free(subs);
         return GAIT_EXIT_FAIL;

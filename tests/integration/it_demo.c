@@ -1,0 +1,56 @@
+/* Integration: README command 1's main job, `gait demo`, on the simulated
+ * population (`gait synth`: no data needed, as on a fresh machine): gaitd
+ * starts, the walkers are enrolled, their probe walks replayed live (x4),
+ * every walk answered, the right walker first and recognised at gaitd's
+ * threshold for all but at most one, no wrong open-set match, deviation
+ * scores present, gaitd stopped cleanly (exit 0). */
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "ithelp.h"
+
+#define N_WALKERS 6
+
+static long field(const char *line, const char *key)
+{
+    char pat[64];
+    snprintf(pat, sizeof pat, "\"%s\":", key);
+    const char *p = strstr(line, pat);
+    if (!p)
+        it_fail("demo summary has no %s: %s", key, line);
+    return strtol(p + strlen(pat), NULL, 10);
+}
+
+int main(int argc, char **argv)
+{
+    it_env e;
+    it_env_init(&e, argc, argv, "demo", 240);
+    static char out[1 << 16];
+    char n[8];
+    snprintf(n, sizeof n, "%d", N_WALKERS);
+    int rc = it_gait(&e, 200, out, sizeof out, "demo", "--synthetic", "--subjects", n, "--rate",
+                     "4", "--json", "--gaitd", e.gaitd, NULL);
+    if (rc != 0)
+        it_fail("gait demo exited %d:\n%s", rc, out);
+    const char *sum = strstr(out, "{\"summary\":true");
+    if (!sum)
+        it_fail("no summary line in:\n%s", out);
+    long probes = field(sum, "probes"), answered = field(sum, "answered");
+    long rank1 = field(sum, "rank1_correct"), accepts = field(sum, "correct_accepts");
+    long wrong = field(sum, "wrong_matches");
+    it_log("demo: %ld probes, %ld answered, rank-1 right %ld, recognised %ld, wrong matches %ld",
+           probes, answered, rank1, accepts, wrong);
+    if (probes != N_WALKERS || answered != probes)
+        it_fail("%ld of %ld probe walks answered", answered, probes);
+    if (rank1 < probes - 1)
+        it_fail("rank-1 right for %ld of %ld walkers", rank1, probes);
+    if (accepts < probes - 1)
+        it_fail("recognised (open set, FMR 1 %%) %ld of %ld walkers", accepts, probes);
+    if (wrong != 0)
+        it_fail("%ld wrong open-set matches", wrong);
+    if (!strstr(out, "\"gps_deg\":") || strstr(sum, "\"refused_walks\":0") == NULL)
+        it_fail("deviation scores missing or walks refused:\n%s", out);
+    it_log("ok");
+    return 0;
+}
