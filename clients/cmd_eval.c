@@ -13,10 +13,12 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <dirent.h>
 #include <sys/stat.h>
 #include <time.h>
 
 #include "commands.h"
+#include "gait/c3d.h"
 #include "gait/deviation.h"
 #include "gait/error.h"
 #include "gait/eval.h"
@@ -41,7 +43,9 @@ static void usage(FILE *f)
         "                          [--space lda|wccn|plain] [--reg R] [--angle-pcs K]\n"
         "                          [--side-match off|min] [--fusion G1+G2[+..]]\n"
         "                          [--fit] [--plot-dir DIR] [--keep-duplicates] [--verbose] [--json]\n"
-        "       gait eval deviation --dataset kinect DIR --normal-runs LIST --abnormal-runs LIST\n"
+        "       gait eval identify --dataset c3d DIR --gallery-runs LIST --probe-runs LIST\n"
+        "                          [--subject-from auto|param|dir|name] [options as for kinect]\n"
+        "       gait eval deviation --dataset kinect|c3d DIR --normal-runs LIST --abnormal-runs LIST\n"
         "                          [--baseline population|own] [--joints LIST] [--distance D] [--json]\n"
         "       gait eval deviation --dataset fgdi FILE --reference-ids RANGE --test-ids RANGE\n"
         "                          [--joints LIST] [--distance euclidean|mahalanobis] [--json]\n"
@@ -79,6 +83,15 @@ static void usage(FILE *f)
         "--fit fits the 7-link model to every stride by simulation (gait/fit.h) and puts its\n"
         "  dimensionless parameters in the signature's model group (slow: ~0.1-0.5 s a stride).\n"
         "--plot-dir DIR writes det.png and cmc.png (identify); --verbose prints each probe.\n"
+        );
+    fprintf(f,
+        "c3d: DIR/*.c3d and DIR/NAME/*.c3d; a file's subject is (--subject-from auto: the\n"
+        "  first that applies) param: the C3D parameter SUBJECTS:NAMES; dir: the subfolder\n"
+        "  NAME; name: the file name up to its first '_' (S01_walk2.c3d: S01). A subject's\n"
+        "  files in path order are its runs 1, 2, ...; a file without strides (no known\n"
+        "  marker set) is skipped but keeps its number. The JSON lists the subjects; with\n"
+        "  too few subjects or no probe of a gallery subject it says status \"insufficient\"\n"
+        "  and why (exit 0). Deviation side accuracy needs Kinect conditions (null here).\n"
         "A Kinect subject whose files are byte-identical to another subject's (UCalgary\n"
         "sub10 = sub4) is reported and left out unless --keep-duplicates.\n"
         "exit codes: 0 ok, 1 failed, 2 usage.\n");
@@ -135,6 +148,9 @@ typedef struct ev_set {
     double fit_seconds;
     int dup_of[MAX_ID];     /* subject -> the subject it duplicates (0: none) */
     size_t n_duplicates;
+    int subject_rule;       /* c3d: SUBJ_* */
+    struct c3d_file *c3d;   /* c3d: the files, their subjects and runs */
+    size_t n_c3d;
 } ev_set;
 
 static ev_stride *ev_push(ev_set *set)
@@ -250,6 +266,92 @@ static void find_duplicates(const gait_kinect_entry *e, size_t ne, ev_set *set)
     free(h);
 }
 
+/* The strides of one trial into set (subject, run, condition given):
+ * kinematics, signatures (3D segment lengths over the whole trial; the
+ * stature when the caller knows it, else NaN: thigh + shank + trunk),
+ * deviation curves. GAIT_ENOMEM is fatal; any other failure means the
+ * trial was skipped (counted in set->failed, message in err). */
+static int add_trial(ev_set *set, const gait_trial *t, gait_fit *fit, int subject, int run,
+                     int condition, double stature, const char *path, gait_error *err)
+{
+    gait_kin_options o;
+    gait_kin_options_default(&o);
+    gait_kin_result *kr = NULL;
+    gait_error e2;
+    if (gait_kin_analyse_trial(t, &o, &kr, &e2)) {
+        gait_error_set(err, GAIT_ENODATA, "%s", e2.msg);
+        set->failed++;
+        return GAIT_ENODATA;
+    }
+    gait_kin_joints *kj = NULL;
+    gait_sig_input lens;
+    gait_sig_input_init(&lens);
+    if (gait_kin_joints_from_trial(t, &o, &kj, &e2) == GAIT_OK)
+        gait_sig_lengths_from_joints(kj, 0, kj->n_frames, &lens, NULL);
+    gait_kin_joints_free(kj);
+    size_t ns = gait_kin_result_n_strides(kr);
+    if (ns == 0)
+        set->no_stride++;
+    for (size_t k = 0; k < ns; k++) {
+        const gait_stride *st = gait_kin_result_stride(kr, k);
+        gait_sig_input in;
+        if (gait_sig_from_stride(st, &in, &e2))
+            continue;
+        /* 3D lengths over the whole run replace the sagittal ones */
+        memcpy(in.thigh_m, lens.thigh_m, sizeof in.thigh_m);
+        memcpy(in.shank_m, lens.shank_m, sizeof in.shank_m);
+        memcpy(in.foot_m, lens.foot_m, sizeof in.foot_m);
+        in.trunk_m = lens.trunk_m;
+        in.hip_width_m = lens.hip_width_m;
+        in.shoulder_width_m = lens.shoulder_width_m;
+        if (isfinite(stature))
+            in.stature_m = stature;
+        else if (isfinite(lens.stature_m))
+            in.stature_m = lens.stature_m;
+        if (fit) {
+            /* the model group: dimensionless parameters of the 7-link
+             * model fitted to this stride by simulation (gait/fit.h) */
+            gait_fit_result fr;
+            float fv[GAIT_FIT_N_FEATURES];
+            struct timespec t0, t1;
+            clock_gettime(CLOCK_MONOTONIC, &t0);
+            int frc = gait_fit_update(fit, st, &e2);
+            if (!frc)
+                frc = gait_fit_solve(fit, &fr, &e2);
+            int nf = frc ? -1 : gait_fit_features(&fr, fv, GAIT_FIT_N_FEATURES);
+            clock_gettime(CLOCK_MONOTONIC, &t1);
+            set->fit_seconds += (double)(t1.tv_sec - t0.tv_sec) + 1e-9 * (double)(t1.tv_nsec - t0.tv_nsec);
+            if (nf > 0) {
+                in.n_model = (size_t)nf < GAIT_SIG_N_MODEL ? (size_t)nf : GAIT_SIG_N_MODEL;
+                for (size_t m = 0; m < in.n_model; m++)
+                    in.model[m] = fv[m];
+                set->fit_ok++;
+            } else {
+                set->fit_failed++;
+            }
+        }
+        if (gait_sig_check(&in, &e2)) {
+            if (set->verbose)
+                fprintf(stderr, "gait eval: %s: %s: rejected\n", path, e2.msg);
+            set->rejected++;
+            continue;
+        }
+        ev_stride *r = ev_push(set);
+        if (!r) {
+            gait_kin_result_free(kr);
+            return gait_error_set(err, GAIT_ENOMEM, "eval: out of memory");
+        }
+        r->subject = subject;
+        r->run = run;
+        r->condition = condition;
+        r->side = st->side == GAIT_SIDE_LEFT ? 0 : 1;
+        gait_sig_build(&in, GAIT_FEAT_ALL, r->raw, NULL, NULL);
+        stride_dev_curves(st, r->dev);
+    }
+    gait_kin_result_free(kr);
+    return GAIT_OK;
+}
+
 static int load_kinect(const char *dir, const unsigned char *runs, ev_set *set, gait_error *err)
 {
     gait_kinect_entry *e = NULL;
@@ -258,8 +360,6 @@ static int load_kinect(const char *dir, const unsigned char *runs, ev_set *set, 
     if (rc)
         return rc;
     find_duplicates(e, ne, set);
-    gait_kin_options o;
-    gait_kin_options_default(&o);
     gait_fit *fit = NULL;
     if (set->fit && (rc = gait_fit_setup(&fit, NULL, err))) {
         gait_kinect_entries_free(e);
@@ -278,89 +378,299 @@ static int load_kinect(const char *dir, const unsigned char *runs, ev_set *set, 
             continue;
         }
         gait_trial *t = NULL;
-        gait_kin_result *kr = NULL;
         gait_error e2;
-        if (gait_kinect_read(e[i].path, &t, &e2) || gait_kin_analyse_trial(t, &o, &kr, &e2)) {
+        if (gait_kinect_read(e[i].path, &t, &e2)) {
             fprintf(stderr, "gait eval: %s, skipped\n", e2.msg);
             set->failed++;
-            gait_trial_free(t);
             continue;
         }
-        double stature = kinect_stature(t);
-        gait_kin_joints *kj = NULL;
-        gait_sig_input lens;
-        gait_sig_input_init(&lens);
-        if (gait_kin_joints_from_trial(t, &o, &kj, &e2) == GAIT_OK)
-            gait_sig_lengths_from_joints(kj, 0, kj->n_frames, &lens, NULL);
-        gait_kin_joints_free(kj);
-        size_t ns = gait_kin_result_n_strides(kr);
-        if (ns == 0)
-            set->no_stride++;
-        for (size_t k = 0; k < ns; k++) {
-            const gait_stride *st = gait_kin_result_stride(kr, k);
-            gait_sig_input in;
-            if (gait_sig_from_stride(st, &in, &e2))
-                continue;
-            /* 3D lengths over the whole run replace the sagittal ones */
-            memcpy(in.thigh_m, lens.thigh_m, sizeof in.thigh_m);
-            memcpy(in.shank_m, lens.shank_m, sizeof in.shank_m);
-            memcpy(in.foot_m, lens.foot_m, sizeof in.foot_m);
-            in.trunk_m = lens.trunk_m;
-            in.hip_width_m = lens.hip_width_m;
-            in.shoulder_width_m = lens.shoulder_width_m;
-            if (isfinite(stature))
-                in.stature_m = stature;
-            if (fit) {
-                /* the model group: dimensionless parameters of the 7-link
-                 * model fitted to this stride by simulation (gait/fit.h) */
-                gait_fit_result fr;
-                float fv[GAIT_FIT_N_FEATURES];
-                struct timespec t0, t1;
-                clock_gettime(CLOCK_MONOTONIC, &t0);
-                int frc = gait_fit_update(fit, st, &e2);
-                if (!frc)
-                    frc = gait_fit_solve(fit, &fr, &e2);
-                int nf = frc ? -1 : gait_fit_features(&fr, fv, GAIT_FIT_N_FEATURES);
-                clock_gettime(CLOCK_MONOTONIC, &t1);
-                set->fit_seconds += (double)(t1.tv_sec - t0.tv_sec) + 1e-9 * (double)(t1.tv_nsec - t0.tv_nsec);
-                if (nf > 0) {
-                    in.n_model = (size_t)nf < GAIT_SIG_N_MODEL ? (size_t)nf : GAIT_SIG_N_MODEL;
-                    for (size_t m = 0; m < in.n_model; m++)
-                        in.model[m] = fv[m];
-                    set->fit_ok++;
-                } else {
-                    set->fit_failed++;
-                }
-            }
-            if (gait_sig_check(&in, &e2)) {
-                if (set->verbose)
-                    fprintf(stderr, "gait eval: %s: %s: rejected\n", e[i].path, e2.msg);
-                set->rejected++;
-                continue;
-            }
-            ev_stride *r = ev_push(set);
-            if (!r) {
-                gait_kin_result_free(kr);
-                gait_trial_free(t);
-                gait_fit_cleanup(fit);
-                gait_kinect_entries_free(e);
-                return gait_error_set(err, GAIT_ENOMEM, "eval: out of memory");
-            }
-            r->subject = e[i].subject;
-            r->run = e[i].run;
-            r->condition = (int)e[i].condition;
-            r->side = st->side == GAIT_SIDE_LEFT ? 0 : 1;
-            gait_sig_build(&in, GAIT_FEAT_ALL, r->raw, NULL, NULL);
-            stride_dev_curves(st, r->dev);
-        }
-        gait_kin_result_free(kr);
+        rc = add_trial(set, t, fit, e[i].subject, e[i].run, (int)e[i].condition,
+                       kinect_stature(t), e[i].path, &e2);
         gait_trial_free(t);
+        if (rc == GAIT_ENOMEM) {
+            gait_fit_cleanup(fit);
+            gait_kinect_entries_free(e);
+            return gait_error_set(err, GAIT_ENOMEM, "eval: out of memory");
+        }
+        if (rc)
+            fprintf(stderr, "gait eval: %s, skipped\n", e2.msg);
+        rc = GAIT_OK;
     }
     gait_fit_cleanup(fit);
     gait_kinect_entries_free(e);
     if (set->n == 0)
         return gait_error_set(err, GAIT_ENODATA, "%s: no stride in the selected runs", dir);
     return GAIT_OK;
+}
+
+/* A folder of C3D files (--dataset c3d DIR). The files: DIR/F.c3d and
+ * DIR/NAME/F.c3d (one level of subfolders; the extension in any case).
+ * The subject of a file, by the first rule that applies (--subject-from
+ * auto), or by the rule named:
+ *   param  the C3D parameter SUBJECTS:NAMES (its first name; Vicon Nexus
+ *          writes it), when present and not blank;
+ *   dir    the subfolder of DIR holding the file (DIR/NAME/x.c3d: NAME);
+ *   name   the file name up to its first '_' (S01_walk2.c3d: S01), the
+ *          whole name without the extension when it has no '_'.
+ * Runs (the protocol units of --gallery-runs, --probe-runs, --normal-runs,
+ * --abnormal-runs) are a subject's files in the byte order of their
+ * paths, numbered 1, 2, ... (at most MAX_RUN); a file without a usable
+ * stride (no known marker set, no walk) is reported and skipped but keeps
+ * its number. Subject ids are 1, 2, ... in the order of the names. */
+enum { SUBJ_AUTO = 0, SUBJ_PARAM = 1, SUBJ_DIR = 2, SUBJ_NAME = 3 };
+#define C3D_NAME_MAX 256
+
+typedef struct c3d_file {
+    char path[4096];
+    char subject[C3D_NAME_MAX];
+    const char *rule;
+    int id, run;
+} c3d_file;
+
+static int has_c3d_ext(const char *n)
+{
+    size_t l = strlen(n);
+    return l > 4 && n[l - 4] == '.' && (n[l - 3] | 32) == 'c' && n[l - 2] == '3' && (n[l - 1] | 32) == 'd';
+}
+
+static int cmp_c3d_path(const void *a, const void *b)
+{
+    return strcmp(((const c3d_file *)a)->path, ((const c3d_file *)b)->path);
+}
+
+/* SUBJECTS:NAMES[0] of a C3D file into buf (0), or -1. */
+static int c3d_subject_param(const char *path, char *buf, size_t cap)
+{
+    FILE *f = fopen(path, "rb");
+    if (!f)
+        return -1;
+    unsigned char *data = NULL;
+    size_t n = 0, c = 0;
+    int rc = -1;
+    for (;;) {
+        if (n == c) {
+            size_t nc = c ? 2 * c : 65536;
+            unsigned char *nd = realloc(data, nc);
+            if (!nd)
+                break;
+            data = nd;
+            c = nc;
+        }
+        size_t got = fread(data + n, 1, c - n, f);
+        n += got;
+        if (got == 0)
+            break;
+    }
+    fclose(f);
+    gait_c3d *p = NULL;
+    if (data && gait_c3d_parse_mem(data, n, path, &p, NULL) == GAIT_OK) {
+        int k = gait_c3d_find(p, "SUBJECTS", "NAMES");
+        if (k >= 0 && gait_c3d_n_strings(p, k) > 0 && gait_c3d_string(p, k, 0, buf, cap) == GAIT_OK &&
+            buf[0])
+            rc = 0;
+        gait_c3d_free(p);
+    }
+    free(data);
+    return rc;
+}
+
+/* Enumerate the C3D files of dir with their subjects and runs (sorted by path). */
+static int c3d_scan(const char *dir, int rule, c3d_file **out, size_t *n_out, size_t *n_names,
+                    gait_error *err)
+{
+    c3d_file *fs = NULL;
+    size_t n = 0, cap = 0;
+    DIR *d = opendir(dir);
+    if (!d)
+        return gait_error_set(err, GAIT_EIO, "%s: %s", dir, strerror(errno));
+    struct dirent *de;
+    int rc = GAIT_OK;
+    while (!rc && (de = readdir(d))) {
+        if (de->d_name[0] == '.')
+            continue;
+        char p[4096];
+        snprintf(p, sizeof p, "%s/%s", dir, de->d_name);
+        struct stat sb;
+        if (stat(p, &sb))
+            continue;
+        /* files of DIR itself (sub = NULL) or of one subfolder */
+        DIR *d2 = S_ISDIR(sb.st_mode) ? opendir(p) : NULL;
+        struct dirent *de2 = NULL;
+        for (;;) {
+            const char *fname, *sub = NULL;
+            if (S_ISDIR(sb.st_mode)) {
+                if (!d2 || !(de2 = readdir(d2)))
+                    break;
+                fname = de2->d_name;
+                sub = de->d_name;
+            } else {
+                fname = de->d_name;
+            }
+            if (fname[0] != '.' && has_c3d_ext(fname)) {
+                if (n == cap) {
+                    size_t nc = cap ? 2 * cap : 64;
+                    c3d_file *nf = realloc(fs, nc * sizeof *nf);
+                    if (!nf) {
+                        rc = gait_error_set(err, GAIT_ENOMEM, "eval: out of memory");
+                        break;
+                    }
+                    fs = nf;
+                    cap = nc;
+                }
+                c3d_file *f = &fs[n];
+                memset(f, 0, sizeof *f);
+                if (sub)
+                    snprintf(f->path, sizeof f->path, "%s/%s/%s", dir, sub, fname);
+                else
+                    snprintf(f->path, sizeof f->path, "%s/%s", dir, fname);
+                struct stat fb;
+                if (!stat(f->path, &fb) && S_ISREG(fb.st_mode)) {
+                    if ((rule == SUBJ_AUTO || rule == SUBJ_PARAM) &&
+                        !c3d_subject_param(f->path, f->subject, sizeof f->subject)) {
+                        f->rule = "param";
+                    } else if ((rule == SUBJ_AUTO || rule == SUBJ_DIR) && sub) {
+                        snprintf(f->subject, sizeof f->subject, "%s", sub);
+                        f->rule = "dir";
+                    } else if (rule == SUBJ_AUTO || rule == SUBJ_NAME) {
+                        snprintf(f->subject, sizeof f->subject, "%s", fname);
+                        char *u = strchr(f->subject, '_');
+                        if (u && u != f->subject)
+                            *u = 0;
+                        else
+                            f->subject[strlen(f->subject) - 4] = 0;
+                        f->rule = "name";
+                    }
+                    if (f->rule)
+                        n++;
+                    else
+                        fprintf(stderr, "gait eval: %s: no subject by the rule asked, skipped\n", f->path);
+                }
+            }
+            if (!S_ISDIR(sb.st_mode))
+                break;
+        }
+        if (d2)
+            closedir(d2);
+    }
+    closedir(d);
+    if (rc) {
+        free(fs);
+        return rc;
+    }
+    if (n == 0) {
+        free(fs);
+        return gait_error_set(err, GAIT_ENODATA, "%s: no .c3d file (in it or its subfolders)", dir);
+    }
+    qsort(fs, n, sizeof *fs, cmp_c3d_path);
+    /* subject ids in name order, runs in path order within a subject */
+    size_t nn = 0;
+    for (size_t i = 0; i < n; i++) {
+        int id = 1;
+        for (size_t j = 0; j < n; j++)
+            if (strcmp(fs[j].subject, fs[i].subject) < 0) {
+                int first = 1;
+                for (size_t k = 0; k < j; k++)
+                    first &= strcmp(fs[k].subject, fs[j].subject) != 0;
+                id += first;
+            }
+        fs[i].id = id;
+        int run = 1;
+        for (size_t j = 0; j < i; j++)
+            run += !strcmp(fs[j].subject, fs[i].subject);
+        fs[i].run = run;
+        nn = (size_t)id > nn ? (size_t)id : nn;
+    }
+    *out = fs;
+    *n_out = n;
+    *n_names = nn;
+    return GAIT_OK;
+}
+
+static int load_c3d(const char *dir, const unsigned char *runs, ev_set *set, gait_error *err)
+{
+    c3d_file *fs = NULL;
+    size_t nf = 0, nn = 0;
+    int rc = c3d_scan(dir, set->subject_rule, &fs, &nf, &nn, err);
+    if (rc)
+        return rc;
+    if (nn >= MAX_ID) {
+        free(fs);
+        return gait_error_set(err, GAIT_ERANGE, "%s: %zu subjects (at most %d)", dir, nn, MAX_ID - 1);
+    }
+    gait_fit *fit = NULL;
+    if (set->fit && (rc = gait_fit_setup(&fit, NULL, err))) {
+        free(fs);
+        return rc;
+    }
+    set->c3d = fs;
+    set->n_c3d = nf;
+    for (size_t i = 0; i < nf; i++) {
+        c3d_file *f = &fs[i];
+        if (f->run > MAX_RUN) {
+            fprintf(stderr, "gait eval: %s: run %d of %s beyond %d, skipped\n", f->path, f->run,
+                    f->subject, MAX_RUN);
+            continue;
+        }
+        if (!runs[f->run])
+            continue;
+        set->files++;
+        gait_trial *t = NULL;
+        gait_error e2;
+        if (gait_c3d_read(f->path, &t, &e2)) {
+            fprintf(stderr, "gait eval: %s, skipped\n", e2.msg);
+            set->failed++;
+            continue;
+        }
+        size_t before = set->n;
+        rc = add_trial(set, t, fit, f->id, f->run, 0, NAN, f->path, &e2);
+        gait_trial_free(t);
+        if (rc == GAIT_ENOMEM) {
+            gait_fit_cleanup(fit);
+            return gait_error_set(err, GAIT_ENOMEM, "eval: out of memory");
+        }
+        if (rc)
+            fprintf(stderr, "gait eval: %s, skipped\n", e2.msg);
+        else if (set->verbose)
+            fprintf(stderr, "gait eval: %s: subject %s (%s), run %d: %zu strides\n", f->path,
+                    f->subject, f->rule, f->run, set->n - before);
+        rc = GAIT_OK;
+    }
+    gait_fit_cleanup(fit);
+    if (set->n == 0)
+        return gait_error_set(err, GAIT_ENODATA, "%s: no usable stride in the selected runs of "
+                              "%zu C3D files", dir, nf);
+    return GAIT_OK;
+}
+
+/* The subjects of a C3D folder as JSON: name, id, naming rule, runs found,
+ * strides kept. */
+static void c3d_json_subjects(const ev_set *set)
+{
+    printf(", \"subjects\": [");
+    int firsts = 1;
+    for (int id = 1; id < MAX_ID; id++) {
+        const c3d_file *f = NULL;
+        for (size_t j = 0; j < set->n_c3d && !f; j++)
+            if (set->c3d[j].id == id)
+                f = &set->c3d[j];
+        if (!f)
+            break;
+        int runs = 0;
+        for (size_t j = 0; j < set->n_c3d; j++)
+            runs += set->c3d[j].id == f->id;
+        size_t strides = 0;
+        for (size_t j = 0; j < set->n; j++)
+            strides += set->s[j].subject == f->id;
+        printf("%s{\"id\": %d, \"name\": \"", firsts ? "" : ", ", f->id);
+        for (const char *c = f->subject; *c; c++)
+            if (*c == '"' || *c == '\\')
+                printf("\\%c", *c);
+            else if ((unsigned char)*c >= 0x20)
+                putchar(*c);
+        printf("\", \"rule\": \"%s\", \"runs\": %d, \"strides\": %zu}", f->rule, runs, strides);
+        firsts = 0;
+    }
+    printf("]");
 }
 
 /* FGDI layout: one row per (stride, variable, dim), 101 values. */
@@ -894,6 +1204,55 @@ static int eval_identify(const ev_set *set, const unsigned char *gruns, const un
         pi[np++] = i;
         units[nu - 1].n++;
     }
+    {
+        /* enough for an identification figure? a model needs >= 2 gallery
+         * subjects, >= 3 gallery strides, one subject with >= 2; a figure
+         * needs a probe of an enrolled subject. Otherwise say so (status
+         * "insufficient") rather than fail: a small C3D folder is a valid
+         * dataset. */
+        size_t sg = 0, multi = 0, nprobe = 0;
+        for (size_t i = 0; i < ng; i++) {
+            int subj = set->s[gi[i]].subject, first = 1;
+            size_t c = 0;
+            for (size_t j = 0; j < ng; j++) {
+                first &= !(j < i && set->s[gi[j]].subject == subj);
+                c += set->s[gi[j]].subject == subj;
+            }
+            sg += (size_t)first;
+            multi += first && c >= 2;
+        }
+        for (size_t u = 0; u < nu; u++)
+            for (size_t i = 0; i < ng; i++)
+                if (set->s[gi[i]].subject == units[u].subject) {
+                    nprobe++;
+                    break;
+                }
+        if (sg < 2 || ng < 3 || !multi || !nprobe) {
+            char why[256];
+            if (sg < 2 || ng < 3 || !multi)
+                snprintf(why, sizeof why, "identification needs >= 2 subjects with strides in the "
+                         "gallery runs (>= 3 strides, one subject with >= 2): found %zu subjects, "
+                         "%zu strides", sg, ng);
+            else
+                snprintf(why, sizeof why, "no probe run of a gallery subject: %zu probe runs, none "
+                         "of the %zu gallery subjects", nu, sg);
+            if (json) {
+                printf("{\"protocol\": \"identify\", \"dataset\": \"%s\", \"status\": "
+                       "\"insufficient\", \"note\": \"%s\", \"n_subjects\": %zu, \"n_probes\": %zu, "
+                       "\"n_gallery_strides\": %zu, \"n_probe_strides\": %zu, \"n_files\": %zu, "
+                       "\"n_files_failed\": %zu, \"rank1\": null, \"eer\": null, "
+                       "\"fnmr_at_fmr_1pct\": null, \"dir_at_fpir_1pct\": null",
+                       set->c3d ? "c3d" : "kinect", why, sg, nprobe, ng, np, set->files,
+                       set->failed);
+                if (set->c3d)
+                    c3d_json_subjects(set);
+                printf("}\n");
+            } else {
+                printf("identification: not enough data: %s\n", why);
+            }
+            goto out_free;
+        }
+    }
     gait_idmodel *m = NULL;
     gait_gallery *g = NULL;
     gait_idmodel *ms = NULL;
@@ -1025,13 +1384,18 @@ static int eval_identify(const ev_set *set, const unsigned char *gruns, const un
         nacc += (size_t)kacc[i];
     char gname[128];
     gait_sig_groups_name(cfg->groups, gname, sizeof gname);
+    int few = S < 5 || nk < 5;
     int first = 1;
     if (json)
-        printf("{\"protocol\": \"identify\", \"features\": \"%s\", \"side_match\": \"%s\", "
-               "\"space\": \"%s\", ", gname, side_match ? "min" : "off",
+        printf("{\"protocol\": \"identify\", \"dataset\": \"%s\", \"status\": \"%s\", "
+               "%s\"features\": \"%s\", \"side_match\": \"%s\", "
+               "\"space\": \"%s\", ", set->c3d ? "c3d" : "kinect", few ? "too_few" : "ok",
+               few ? "\"note\": \"fewer than 5 subjects or 5 probe runs: the figures are computed "
+                     "but say little\", " : "", gname, side_match ? "min" : "off",
                cfg->space == GAIT_ID_SPACE_LDA ? "lda" : cfg->space == GAIT_ID_SPACE_WCCN ? "wccn" : "plain");
     else
-        printf("identification, features %s\n", gname);
+        printf("identification, features %s%s\n", gname,
+               few ? " (fewer than 5 subjects or 5 probe runs: the figures say little)" : "");
     json_or_text(json, &first, "n_subjects", (double)S);
     json_or_text(json, &first, "n_probes", (double)nk);
     json_or_text(json, &first, "n_gallery_strides", (double)gait_gallery_n(g));
@@ -1061,7 +1425,10 @@ static int eval_identify(const ev_set *set, const unsigned char *gruns, const un
         printf(", \"cmc\": [");
         for (size_t r = 0; r < max_rank; r++)
             printf("%s%.4f", r ? ", " : "", cmc[r]);
-        printf("]}\n");
+        printf("]");
+        if (set->c3d)
+            c3d_json_subjects(set);
+        printf("}\n");
     }
     if (plot_dir)
         rc = write_plots(plot_dir, gen, ngen, imp, nimp, cmc, max_rank, gname, err);
@@ -1117,6 +1484,7 @@ static int eval_dev_kinect(const ev_set *set, const unsigned char *nruns, const 
         goto out;
     }
     int maxs = 0;
+    size_t n_unscored = 0;
     for (size_t i = 0; i < set->n; i++)
         maxs = set->s[i].subject > maxs ? set->s[i].subject : maxs;
     /* leave-one-subject-out: the model that scores subject s never saw it */
@@ -1129,8 +1497,16 @@ static int eval_dev_kinect(const ev_set *set, const unsigned char *nruns, const 
         if (!any)
             continue;
         gait_devmodel *dm = NULL;
-        if ((rc = train_dev(set, take, joints, whiten, &dm, err)))
-            goto out;
+        if ((rc = train_dev(set, take, joints, whiten, &dm, err))) {
+            if (rc != GAIT_ENODATA)
+                goto out;
+            /* too few normative strides without this walker (a small C3D
+             * folder): its runs are not scored, and the JSON says so */
+            fprintf(stderr, "gait eval: subject %d not scored: %s\n", s, err->msg);
+            n_unscored++;
+            rc = GAIT_OK;
+            continue;
+        }
         for (size_t i = 0; i < set->n; i++)
             if (set->s[i].subject == s && (nruns[set->s[i].run] || aruns[set->s[i].run]))
                 ok[i] = gait_dev_score_stride(dm, set->s[i].dev, &sc[i], NULL) == GAIT_OK;
@@ -1303,8 +1679,8 @@ static int eval_dev_kinect(const ev_set *set, const unsigned char *nruns, const 
     gait_eval_auc(spos, nsp, sneg, nsn, &sauc, NULL);
     int first = 1;
     if (json)
-        printf("{\"protocol\": \"deviation\", \"dataset\": \"kinect\", \"baseline\": \"%s\", ",
-               own_baseline ? "own" : "population");
+        printf("{\"protocol\": \"deviation\", \"dataset\": \"%s\", \"baseline\": \"%s\", ",
+               set->c3d ? "c3d" : "kinect", own_baseline ? "own" : "population");
     json_or_text(json, &first, "n_normal_runs", (double)nneg);
     json_or_text(json, &first, "n_abnormal_runs", (double)npos);
     json_or_text(json, &first, "auc", auc);
@@ -1314,8 +1690,14 @@ static int eval_dev_kinect(const ev_set *set, const unsigned char *nruns, const 
     json_or_text(json, &first, "side_accuracy_curves", side_n ? (double)side_ok_curve / (double)side_n : NAN);
     json_or_text(json, &first, "side_accuracy_curves_z", side_n ? (double)side_ok_curve_z / (double)side_n : NAN);
     json_or_text(json, &first, "n_side_runs", (double)side_n);
-    if (json)
+    json_or_text(json, &first, "n_subjects_unscored", (double)n_unscored);
+    if (json) {
+        if (!npos || !nneg)
+            printf(", \"note\": \"no AUC: %zu normal and %zu abnormal runs scored\"", nneg, npos);
+        if (set->c3d)
+            c3d_json_subjects(set);
         printf("}\n");
+    }
     free(smean);
     free(scnt);
 out:
@@ -1405,6 +1787,7 @@ int gait_cmd_eval(int argc, char **argv)
     const char *dataset = NULL, *path = NULL, *plot_dir = NULL;
     const char *gl = NULL, *pl = NULL, *nl = NULL, *al = NULL, *rl = NULL, *tl = NULL;
     int json = 0, own = 1, keep_dup = 0, do_fit = 0, whiten = -1, verbose = 0, side_match = 0;
+    int subject_rule = SUBJ_AUTO;
     unsigned fg[MAX_FUSE];
     size_t nfg = 0;
     const char *fusion = NULL;
@@ -1465,6 +1848,20 @@ int gait_cmd_eval(int argc, char **argv)
                 side_match = 0;
             else {
                 fprintf(stderr, "gait eval: --side-match min|off\n");
+                return GAIT_EXIT_USAGE;
+            }
+        } else if (!strcmp(a, "--subject-from")) {
+            NEEDV();
+            if (!strcmp(v, "auto"))
+                subject_rule = SUBJ_AUTO;
+            else if (!strcmp(v, "param"))
+                subject_rule = SUBJ_PARAM;
+            else if (!strcmp(v, "dir"))
+                subject_rule = SUBJ_DIR;
+            else if (!strcmp(v, "name"))
+                subject_rule = SUBJ_NAME;
+            else {
+                fprintf(stderr, "gait eval: --subject-from auto|param|dir|name\n");
                 return GAIT_EXIT_USAGE;
             }
         } else if (!strcmp(a, "--plot-dir")) {
@@ -1552,9 +1949,11 @@ int gait_cmd_eval(int argc, char **argv)
     set.verbose = verbose;
     set.fit = do_fit;
     int rc;
+    set.subject_rule = subject_rule;
+    int is_c3d = !strcmp(dataset, "c3d");
     if (!strcmp(mode, "identify")) {
-        if (strcmp(dataset, "kinect")) {
-            fprintf(stderr, "gait eval identify: dataset '%s' not supported (kinect)\n", dataset);
+        if (strcmp(dataset, "kinect") && !is_c3d) {
+            fprintf(stderr, "gait eval identify: dataset '%s' not supported (kinect, c3d)\n", dataset);
             return GAIT_EXIT_USAGE;
         }
         if (!gl || !pl || parse_set(gl, s1, sizeof s1) || parse_set(pl, s2, sizeof s2)) {
@@ -1563,17 +1962,17 @@ int gait_cmd_eval(int argc, char **argv)
         }
         for (int r = 0; r <= MAX_RUN; r++)
             all[r] = s1[r] || s2[r];
-        rc = load_kinect(path, all, &set, &err);
+        rc = is_c3d ? load_c3d(path, all, &set, &err) : load_kinect(path, all, &set, &err);
         if (!rc)
             rc = eval_identify(&set, s1, s2, &cfg, side_match, fg, nfg, plot_dir, json, verbose, &err);
-    } else if (!strcmp(dataset, "kinect")) {
+    } else if (!strcmp(dataset, "kinect") || is_c3d) {
         if (!nl || !al || parse_set(nl, s1, sizeof s1) || parse_set(al, s2, sizeof s2)) {
             fprintf(stderr, "gait eval deviation: --normal-runs LIST and --abnormal-runs LIST are required\n");
             return GAIT_EXIT_USAGE;
         }
         for (int r = 0; r <= MAX_RUN; r++)
             all[r] = s1[r] || s2[r];
-        rc = load_kinect(path, all, &set, &err);
+        rc = is_c3d ? load_c3d(path, all, &set, &err) : load_kinect(path, all, &set, &err);
         if (!rc)
             rc = eval_dev_kinect(&set, s1, s2, own,
                                  joints ? joints : (1u << GAIT_DEV_HIP) | (1u << GAIT_DEV_KNEE),
@@ -1587,10 +1986,11 @@ int gait_cmd_eval(int argc, char **argv)
         if (!rc)
             rc = eval_dev_fgdi(&set, r1, r2, joints ? joints : 0xFu, whiten < 0 ? 1 : whiten, json, &err);
     } else {
-        fprintf(stderr, "gait eval deviation: dataset '%s' not supported (kinect, fgdi)\n", dataset);
+        fprintf(stderr, "gait eval deviation: dataset '%s' not supported (kinect, c3d, fgdi)\n", dataset);
         return GAIT_EXIT_USAGE;
     }
     free(set.s);
+    free(set.c3d);
     if (rc) {
         fprintf(stderr, "gait eval: %s\n", err.msg);
         return rc == GAIT_ENOTFOUND ? GAIT_EXIT_NOTFOUND : GAIT_EXIT_FAIL;

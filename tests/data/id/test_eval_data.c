@@ -103,5 +103,28 @@ int main(void)
     if (run(a, out, sizeof out))
         return 1;
     expect("fgdi: AUC healthy vs Parkinson's (LOSO)", field(out, "auc"), 0.85, 1, 0.85);
+
+    /* the C3D folder: four gait trials with strides (gait-pig and gait-raw
+     * of subject A22 by SUBJECTS:NAMES, gait-pig-nz of "Sylvia", newwalk by
+     * its file name), the conformance samples skipped. Too few walkers for
+     * figures: the command must run and say so. */
+    char c3d[4096];
+    gait_test_data_path(c3d, sizeof c3d, "c3d");
+    snprintf(a, sizeof a, "identify --dataset c3d %s --gallery-runs 1 --probe-runs 2", c3d);
+    if (run(a, out, sizeof out))
+        return 1;
+    if (!strstr(out, "\"dataset\": \"c3d\"") || !strstr(out, "\"status\": \"too_few\"") ||
+        !strstr(out, "\"name\": \"A22\", \"rule\": \"param\", \"runs\": 2, \"strides\": 4") ||
+        field(out, "n_subjects") != 3 || field(out, "n_probes") != 1) {
+        fprintf(stderr, "FAIL: gait eval identify --dataset c3d: unexpected JSON\n");
+        failures++;
+    }
+    snprintf(a, sizeof a, "identify --dataset c3d %s --gallery-runs 1 --probe-runs 3", c3d);
+    if (run(a, out, sizeof out))
+        return 1;
+    if (!strstr(out, "\"status\": \"insufficient\"") || !strstr(out, "\"rank1\": null")) {
+        fprintf(stderr, "FAIL: gait eval identify --dataset c3d (no probe): unexpected JSON\n");
+        failures++;
+    }
     return failures ? 1 : 0;
 }

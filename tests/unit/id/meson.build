@@ -13,3 +13,10 @@ foreach name, src : id_unit_tests
       dependencies : [gaitcore_dep, testutil_dep, alloc_count_dep, cmocka_dep]),
     env : test_env, suite : ['unit', 'id'], timeout : 30)
 endforeach
+# `gait eval --dataset c3d` on a synthetic folder written by the C3D writer
+test('id_eval_c3d', executable('test_id_eval_c3d',
+    'test_eval_c3d.c', meson.project_source_root() / 'clients' / 'synthwalk.c',
+    include_directories : gait_client_inc,
+    dependencies : [gaitcore_dep],
+    c_args : ['-DGAIT_EXE="@0@"'.format(gait_exe.full_path())]),
+  env : test_env, suite : ['unit', 'id'], timeout : 60, depends : [gait_exe])

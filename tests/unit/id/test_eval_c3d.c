@@ -1,0 +1,121 @@
+/* `gait eval --dataset c3d DIR` on a synthetic folder: walkers of the
+ * built-in synthetic gait (clients/synthwalk.c, Kinect joint labels at
+ * 100 Hz) written by the C3D writer as DIR/walkerNN_runM.c3d (subjects by
+ * the file-name rule) and DIR/walker07/w7_trialM.c3d (by the folder rule; alone, by the name rule); the
+ * command's JSON must name the subjects and runs it found, identify the
+ * walkers of run 2 from run 1, and say "insufficient" (exit 0) for a
+ * folder of one walker. */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include "gait/c3d.h"
+#include "gait/trial.h"
+#include "synthwalk.h"
+
+#ifndef GAIT_EXE
+#error GAIT_EXE must name the gait executable
+#endif
+
+static int failures;
+
+#define CHECK(c)                                                              \
+    do {                                                                      \
+        if (!(c)) {                                                           \
+            fprintf(stderr, "FAIL %s:%d: %s\n", __FILE__, __LINE__, #c);      \
+            failures++;                                                       \
+        }                                                                     \
+    } while (0)
+
+static int write_walk(const char *path, int subject, int run)
+{
+    gait_trial *t = NULL;
+    gait_error err;
+    if (gs_synth_walk_rate(subject, run, 6.0, 100.0, &t))
+        return -1;
+    int rc = gait_c3d_write(path, t, &err);
+    if (rc)
+        fprintf(stderr, "%s: %s\n", path, err.msg);
+    gait_trial_free(t);
+    return rc;
+}
+
+static int run(const char *args, char *out, size_t cap)
+{
+    char cmd[8192];
+    snprintf(cmd, sizeof cmd, "%s eval %s --json 2>/dev/null", GAIT_EXE, args);
+    FILE *p = popen(cmd, "r");
+    if (!p)
+        return -1;
+    size_t n = fread(out, 1, cap - 1, p);
+    out[n] = 0;
+    int st = pclose(p);
+    printf("$ gait eval %s --json\n%s", args, out);
+    return st;
+}
+
+static double field(const char *json, const char *name)
+{
+    char key[128];
+    snprintf(key, sizeof key, "\"%s\": ", name);
+    const char *p = strstr(json, key);
+    return p ? strtod(p + strlen(key), NULL) : NAN;
+}
+
+int main(void)
+{
+    const char *tmp = getenv("TMPDIR");
+    char dir[2048], one[4096], path[8192], args[16384];
+    static char out[65536];
+    snprintf(dir, sizeof dir, "%s/gait_c3d_XXXXXX", tmp && *tmp ? tmp : "/tmp");
+    if (!mkdtemp(dir))
+        return 1;
+    enum { W = 6 };
+    for (int s = 0; s < W; s++)
+        for (int r = 1; r <= 2; r++) {
+            snprintf(path, sizeof path, "%s/walker%02d_run%d.c3d", dir, s + 1, r);
+            CHECK(write_walk(path, s, r) == 0);
+        }
+    /* a seventh walker in a subfolder: subject by the folder rule */
+    snprintf(path, sizeof path, "%s/walker07", dir);
+    CHECK(mkdir(path, 0777) == 0);
+    for (int r = 1; r <= 2; r++) {
+        snprintf(path, sizeof path, "%s/walker07/w7_trial%d.c3d", dir, r);
+        CHECK(write_walk(path, W, r) == 0);
+    }
+    /* a file no reader accepts: reported, skipped, still run 1 of its subject */
+    snprintf(path, sizeof path, "%s/junk_1.c3d", dir);
+    FILE *f = fopen(path, "wb");
+    CHECK(f && fputs("not a c3d file", f) >= 0);
+    if (f)
+        fclose(f);
+
+    snprintf(args, sizeof args, "identify --dataset c3d %s --gallery-runs 1 --probe-runs 2", dir);
+    CHECK(run(args, out, sizeof out) == 0);
+    CHECK(strstr(out, "\"dataset\": \"c3d\"") && strstr(out, "\"status\": \"ok\""));
+    CHECK(field(out, "n_subjects") == W + 1);
+    CHECK(field(out, "n_probes") == W + 1);
+    CHECK(field(out, "rank1") >= 0.99);
+    CHECK(strstr(out, "\"name\": \"walker01\", \"rule\": \"name\", \"runs\": 2"));
+    CHECK(strstr(out, "\"name\": \"walker07\", \"rule\": \"dir\", \"runs\": 2"));
+    CHECK(strstr(out, "\"name\": \"junk\", \"rule\": \"name\", \"runs\": 1, \"strides\": 0"));
+
+    snprintf(args, sizeof args, "deviation --dataset c3d %s --normal-runs 1 --abnormal-runs 2", dir);
+    CHECK(run(args, out, sizeof out) == 0);
+    CHECK(field(out, "n_normal_runs") == W + 1 && field(out, "n_abnormal_runs") == W + 1);
+
+    /* one walker: no identification figure, said so, exit 0 */
+    snprintf(one, sizeof one, "%s/walker07", dir);
+    snprintf(args, sizeof args, "identify --dataset c3d %s --gallery-runs 1 --probe-runs 2", one);
+    CHECK(run(args, out, sizeof out) == 0);
+    CHECK(strstr(out, "\"status\": \"insufficient\"") && strstr(out, "\"rank1\": null"));
+    CHECK(field(out, "n_subjects") == 1);
+
+    snprintf(path, sizeof path, "rm -rf '%s'", dir);
+    if (system(path) != 0)
+        fprintf(stderr, "could not remove %s\n", dir);
+    return failures ? 1 : 0;
+}
