@@ -42,6 +42,7 @@ static void usage(FILE *f)
         "                          [--features all|lengths|angles|spatiotemporal|model|energy[,..]]\n"
         "                          [--space lda|wccn|plain] [--reg R] [--angle-pcs K]\n"
         "                          [--side-match off|min] [--fusion G1+G2[+..]]\n"
+        "                          [--upper-lengths] [--stride-fusion mean|median|znorm|rank]\n"
         "                          [--fit] [--plot-dir DIR] [--keep-duplicates] [--verbose] [--json]\n"
         "       gait eval identify --dataset c3d DIR --gallery-runs LIST --probe-runs LIST\n"
         "                          [--subject-from auto|param|dir|name] [options as for kinect]\n"
@@ -82,6 +83,16 @@ static void usage(FILE *f)
         "LIST: runs like 1,2 or 3-6.  RANGE: ids like 1-42 or 1,3,5-9.\n"
         "--fit fits the 7-link model to every stride by simulation (gait/fit.h) and puts its\n"
         "  dimensionless parameters in the signature's model group (slow: ~0.1-0.5 s a stride).\n"
+        );
+    fprintf(f,
+        "--upper-lengths (kinect): upper-body segment lengths over stature (upper arm,\n"
+        "  forearm per side, neck-head, spine base-mid, spine mid-neck, shoulder width;\n"
+        "  median over the run's frames) join the signature, in the model group's slots\n"
+        "  (not with --fit; the signature layout has no lengths slot for them yet).\n"
+        "--stride-fusion mean|median|znorm|rank: a probe run's strides fused by the mean\n"
+        "  (default) or median of the per-subject distances, the mean z-normed distance\n"
+        "  (each subject's impostor mean and SD from the other gallery subjects' strides)\n"
+        "  or the mean rank (Borda); not with --fusion or --side-match.\n"
         "--plot-dir DIR writes det.png and cmc.png (identify); --verbose prints each probe.\n"
         );
     fprintf(f,
@@ -93,7 +104,8 @@ static void usage(FILE *f)
         "  too few subjects or no probe of a gallery subject it says status \"insufficient\"\n"
         "  and why (exit 0). Deviation side accuracy needs Kinect conditions (null here).\n"
         "A Kinect subject whose files are byte-identical to another subject's (UCalgary\n"
-        "sub10 = sub4) is reported and left out unless --keep-duplicates.\n"
+        "sub10 = sub4) is reported and left out unless --keep-duplicates; so is a run\n"
+        "byte-identical to another run of the same subject (sub6 Run6 = Run5).\n"
         "exit codes: 0 ok, 1 failed, 2 usage.\n");
 }
 
@@ -148,7 +160,10 @@ typedef struct ev_set {
     double fit_seconds;
     int dup_of[MAX_ID];     /* subject -> the subject it duplicates (0: none) */
     size_t n_duplicates;
+    unsigned char *dup_run; /* kinect entry -> a copy of another run of its subject */
+    size_t n_dup_runs;
     int subject_rule;       /* c3d: SUBJ_* */
+    int upper_lengths;      /* kinect: --upper-lengths */
     struct c3d_file *c3d;   /* c3d: the files, their subjects and runs */
     size_t n_c3d;
 } ev_set;
@@ -203,6 +218,43 @@ static double kinect_stature(const gait_trial *t)
     return r;
 }
 
+/* Upper-body segment lengths of a Kinect trial (median over frames of
+ * each 3D joint distance, m): upper arm L/R (shoulder-elbow), forearm L/R
+ * (elbow-wrist), neck-head, spine base-mid, spine mid-neck, shoulder
+ * width. A leg's abnormality leaves them alone. */
+#define N_UPPER 8
+static void kinect_upper_lengths(const gait_trial *t, double *out)
+{
+    static const int pair[N_UPPER][2] = {
+        { GAIT_KINECT_SHOULDER_L, GAIT_KINECT_ELBOW_L }, { GAIT_KINECT_SHOULDER_R, GAIT_KINECT_ELBOW_R },
+        { GAIT_KINECT_ELBOW_L, GAIT_KINECT_WRIST_L },    { GAIT_KINECT_ELBOW_R, GAIT_KINECT_WRIST_R },
+        { GAIT_KINECT_NECK, GAIT_KINECT_HEAD },          { GAIT_KINECT_SPINE_BASE, GAIT_KINECT_SPINE_MID },
+        { GAIT_KINECT_SPINE_MID, GAIT_KINECT_NECK },     { GAIT_KINECT_SHOULDER_L, GAIT_KINECT_SHOULDER_R },
+    };
+    size_t nf = gait_trial_n_frames(t);
+    double *v = malloc((nf ? nf : 1) * sizeof *v);
+    for (int k = 0; k < N_UPPER; k++) {
+        size_t n = 0;
+        for (size_t f = 0; v && f < nf; f++) {
+            const double *a = gait_trial_point(t, f, (size_t)pair[k][0]);
+            const double *b = gait_trial_point(t, f, (size_t)pair[k][1]);
+            if (!a || !b)
+                continue;
+            double d = sqrt((a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]) +
+                            (a[2] - b[2]) * (a[2] - b[2]));
+            if (isfinite(d))
+                v[n++] = d;
+        }
+        if (n) {
+            qsort(v, n, sizeof *v, cmp_double);
+            out[k] = v[n / 2];
+        } else {
+            out[k] = NAN;
+        }
+    }
+    free(v);
+}
+
 static void stride_dev_curves(const gait_stride *st, double *dev)
 {
     int left = st->side == GAIT_SIDE_LEFT;
@@ -248,7 +300,15 @@ static void find_duplicates(const gait_kinect_entry *e, size_t ne, ev_set *set)
         h[i] = e[i].bytes ? file_hash(e[i].path) : 0;
     for (size_t i = 0; i < ne; i++)
         for (size_t j = 0; j < i; j++)
-            if (h[i] && h[i] == h[j] && e[i].subject != e[j].subject && e[i].subject < MAX_ID &&
+            if (h[i] && h[i] == h[j] && e[i].subject == e[j].subject && e[i].run != e[j].run &&
+                e[i].run >= 0 && e[i].run <= MAX_RUN && !set->dup_run[i]) {
+                /* one walker's run filed twice (UCalgary sub6: Run6 = Run5):
+                 * one recording, counted once (the later run left out) */
+                set->dup_run[i] = 1;
+                set->n_dup_runs++;
+                fprintf(stderr, "gait eval: %s is byte-identical to run %d of the same subject%s\n",
+                        e[i].path, e[j].run, set->keep_duplicates ? "" : ": left out (--keep-duplicates keeps it)");
+            } else if (h[i] && h[i] == h[j] && e[i].subject != e[j].subject && e[i].subject < MAX_ID &&
                 !set->dup_of[e[i].subject]) {
                 int a = e[i].subject < e[j].subject ? e[i].subject : e[j].subject;
                 int b = e[i].subject < e[j].subject ? e[j].subject : e[i].subject;
@@ -272,7 +332,8 @@ static void find_duplicates(const gait_kinect_entry *e, size_t ne, ev_set *set)
  * deviation curves. GAIT_ENOMEM is fatal; any other failure means the
  * trial was skipped (counted in set->failed, message in err). */
 static int add_trial(ev_set *set, const gait_trial *t, gait_fit *fit, int subject, int run,
-                     int condition, double stature, const char *path, gait_error *err)
+                     int condition, double stature, const double *upper, const char *path,
+                     gait_error *err)
 {
     gait_kin_options o;
     gait_kin_options_default(&o);
@@ -308,6 +369,13 @@ static int add_trial(ev_set *set, const gait_trial *t, gait_fit *fit, int subjec
             in.stature_m = stature;
         else if (isfinite(lens.stature_m))
             in.stature_m = lens.stature_m;
+        if (upper && set->upper_lengths) {
+            /* --upper-lengths: over stature, in the model group's slots
+             * (the signature layout has no place for them yet) */
+            in.n_model = N_UPPER;
+            for (int q = 0; q < N_UPPER; q++)
+                in.model[q] = upper[q] / in.stature_m;
+        }
         if (fit) {
             /* the model group: dimensionless parameters of the 7-link
              * model fitted to this stride by simulation (gait/fit.h) */
@@ -359,6 +427,11 @@ static int load_kinect(const char *dir, const unsigned char *runs, ev_set *set, 
     int rc = gait_kinect_dataset_scan(dir, &e, &ne, err);
     if (rc)
         return rc;
+    set->dup_run = calloc(ne ? ne : 1, 1);
+    if (!set->dup_run) {
+        gait_kinect_entries_free(e);
+        return gait_error_set(err, GAIT_ENOMEM, "eval: out of memory");
+    }
     find_duplicates(e, ne, set);
     gait_fit *fit = NULL;
     if (set->fit && (rc = gait_fit_setup(&fit, NULL, err))) {
@@ -370,6 +443,8 @@ static int load_kinect(const char *dir, const unsigned char *runs, ev_set *set, 
             continue;
         if (!set->keep_duplicates && e[i].subject > 0 && e[i].subject < MAX_ID &&
             set->dup_of[e[i].subject])
+            continue;
+        if (!set->keep_duplicates && set->dup_run[i])
             continue;
         set->files++;
         if (e[i].bytes == 0) {
@@ -384,8 +459,10 @@ static int load_kinect(const char *dir, const unsigned char *runs, ev_set *set, 
             set->failed++;
             continue;
         }
+        double upper[N_UPPER];
+        kinect_upper_lengths(t, upper);
         rc = add_trial(set, t, fit, e[i].subject, e[i].run, (int)e[i].condition,
-                       kinect_stature(t), e[i].path, &e2);
+                       kinect_stature(t), upper, e[i].path, &e2);
         gait_trial_free(t);
         if (rc == GAIT_ENOMEM) {
             gait_fit_cleanup(fit);
@@ -622,7 +699,7 @@ static int load_c3d(const char *dir, const unsigned char *runs, ev_set *set, gai
             continue;
         }
         size_t before = set->n;
-        rc = add_trial(set, t, fit, f->id, f->run, 0, NAN, f->path, &e2);
+        rc = add_trial(set, t, fit, f->id, f->run, 0, NAN, NULL, f->path, &e2);
         gait_trial_free(t);
         if (rc == GAIT_ENOMEM) {
             gait_fit_cleanup(fit);
@@ -859,6 +936,141 @@ static int probe_distances(const gait_idmodel *m, const gait_gallery *g, const e
 }
 
 
+static int cmp_cand(const void *a, const void *b)
+{
+    double x = ((const gait_candidate *)a)->distance, y = ((const gait_candidate *)b)->distance;
+    return (x > y) - (x < y);
+}
+
+/* Other fusions of a probe's strides (--stride-fusion; experimental):
+ * per stride, the per-subject best distances d_ks; then per subject
+ *   median: the median over strides of d_ks;
+ *   znorm:  the mean over strides of (d_ks - mu_s) / sd_s, mu_s and sd_s the
+ *           mean and SD of subject s's best distances from the other
+ *           subjects' gallery strides (an impostor cohort of the gallery
+ *           only; Auckenthaler et al. 2000 z-norm);
+ *   rank:   the mean over strides of the rank of s among the subjects
+ *           (Borda count), ties broken by the mean distance. */
+enum { FUSE_MEAN = 0, FUSE_MEDIAN = 1, FUSE_ZNORM = 2, FUSE_RANK = 3 };
+
+static int znorm_stats(const gait_idmodel *m, const gait_gallery *g, double *mu, double *sd,
+                       gait_error *err)
+{
+    size_t n = gait_gallery_n(g), S = gait_gallery_n_subjects(g), st = gait_gallery_stride(g);
+    size_t dim = gait_idmodel_dim(m);
+    const float *d = gait_gallery_data(g);
+    double *best = malloc((S ? S : 1) * sizeof *best);
+    size_t *cnt = calloc(S ? S : 1, sizeof *cnt);
+    if (!best || !cnt) {
+        free(best); free(cnt);
+        return gait_error_set(err, GAIT_ENOMEM, "eval: out of memory");
+    }
+    for (size_t s = 0; s < S; s++)
+        mu[s] = sd[s] = 0.0;
+    for (size_t i = 0; i < n; i++) {
+        int64_t a = gait_gallery_subject_of(g, i);
+        for (size_t s = 0; s < S; s++)
+            best[s] = INFINITY;
+        for (size_t j = 0; j < n; j++) {
+            int64_t b = gait_gallery_subject_of(g, j);
+            if (b == a)
+                continue;
+            double q = 0.0;
+            for (size_t k = 0; k < dim; k++) {
+                double e = (double)d[i * st + k] - (double)d[j * st + k];
+                q += e * e;
+            }
+            size_t slot = 0;
+            while (slot < S && gait_gallery_subject_id(g, slot) != b)
+                slot++;
+            if (slot < S && q < best[slot])
+                best[slot] = q;
+        }
+        for (size_t s = 0; s < S; s++)
+            if (isfinite(best[s])) {
+                double v = sqrt(best[s]);
+                mu[s] += v;
+                sd[s] += v * v;
+                cnt[s]++;
+            }
+    }
+    for (size_t s = 0; s < S; s++) {
+        double c = (double)(cnt[s] ? cnt[s] : 1);
+        mu[s] /= c;
+        sd[s] = sqrt(fmax(sd[s] / c - mu[s] * mu[s], 1e-12));
+    }
+    free(best); free(cnt);
+    return GAIT_OK;
+}
+
+static int probe_distances_alt(const gait_idmodel *m, const gait_gallery *g, const ev_set *set,
+                               const size_t *pi, const probe_unit *u, gait_ident_ws *ws, int mode,
+                               gait_candidate *cand, size_t *n_cand, gait_decision *dec,
+                               gait_candidate *stride_top, gait_error *err)
+{
+    size_t S = gait_gallery_n_subjects(g);
+    float *t = gait_match_alloc(gait_idmodel_stride(m));
+    double *D = malloc((u->n ? u->n : 1) * S * sizeof *D), *mu = malloc(S * sizeof *mu),
+           *sd = malloc(S * sizeof *sd), *col = malloc((u->n ? u->n : 1) * sizeof *col);
+    int rc = (!t || !D || !mu || !sd || !col) ? gait_error_set(err, GAIT_ENOMEM, "eval: out of memory") : GAIT_OK;
+    if (!rc && mode == FUSE_ZNORM)
+        rc = znorm_stats(m, g, mu, sd, err);
+    for (size_t k = 0; k < u->n && !rc; k++) {
+        gait_candidate c1;
+        size_t got;
+        gait_decision d1;
+        rc = gait_idmodel_project(m, set->s[pi[u->first + k]].raw, t, NULL, err);
+        if (!rc)
+            rc = gait_identify(m, g, t, 1, ws, &c1, &got, &d1, err);
+        if (!rc) {
+            memcpy(D + k * S, gait_ident_ws_subject_dist(ws), S * sizeof *D);
+            if (stride_top)
+                stride_top[k] = c1;
+        }
+    }
+    if (!rc) {
+        for (size_t s = 0; s < S; s++) {
+            double v = 0.0, mean = 0.0;
+            for (size_t k = 0; k < u->n; k++)
+                mean += D[k * S + s] / (double)u->n;
+            if (mode == FUSE_MEDIAN) {
+                for (size_t k = 0; k < u->n; k++)
+                    col[k] = D[k * S + s];
+                qsort(col, u->n, sizeof *col, cmp_double);
+                v = u->n % 2 ? col[u->n / 2] : 0.5 * (col[u->n / 2 - 1] + col[u->n / 2]);
+            } else if (mode == FUSE_ZNORM) {
+                v = (mean - mu[s]) / sd[s];
+            } else if (mode == FUSE_RANK) {
+                for (size_t k = 0; k < u->n; k++) {
+                    size_t r = 0;
+                    for (size_t o = 0; o < S; o++)
+                        r += D[k * S + o] < D[k * S + s];
+                    v += (double)r / (double)u->n;
+                }
+                v += 1e-6 * mean;
+            } else {
+                v = mean;
+            }
+            cand[s].subject = gait_gallery_subject_id(g, s);
+            cand[s].distance = v;
+            cand[s].score = gait_idmodel_score(m, mean);
+            cand[s].llr = 0.0;
+        }
+        qsort(cand, S, sizeof *cand, cmp_cand);
+        *n_cand = S;
+        dec->subject = cand[0].subject;
+        dec->distance = cand[0].distance;
+        dec->score = cand[0].score;
+        dec->threshold = gait_idmodel_threshold(m);
+        /* the model's threshold is a distance: it means nothing to z-norm
+         * and rank scores */
+        dec->accepted = mode == FUSE_MEDIAN && cand[0].distance <= dec->threshold;
+    }
+    gait_match_free(t);
+    free(D); free(mu); free(sd); free(col);
+    return rc;
+}
+
 /* Side-separated matching (--side-match min; off by default): an abnormality
  * of one leg perturbs that leg's curves in every stride, as the
  * ipsilateral curves of its own strides and the contralateral ones of the
@@ -928,11 +1140,6 @@ static int build_side_galleries(const gait_idmodel_config *cfg, const ev_set *se
     return GAIT_OK;
 }
 
-static int cmp_cand(const void *a, const void *b)
-{
-    double x = ((const gait_candidate *)a)->distance, y = ((const gait_candidate *)b)->distance;
-    return (x > y) - (x < y);
-}
 
 /* Score fusion over feature groups (--fusion G1+G2..., off by default): one
  * model per group set (e.g. lengths+all: a lengths-only expert beside the
@@ -1174,7 +1381,8 @@ static int write_plots(const char *dir, const double *gen, size_t ng, const doub
 
 static int eval_identify(const ev_set *set, const unsigned char *gruns, const unsigned char *pruns,
                          const gait_idmodel_config *cfg, int side_match, const unsigned *fg,
-                         size_t nfg, const char *plot_dir, int json, int verbose, gait_error *err)
+                         size_t nfg, int stride_fusion, const char *plot_dir, int json, int verbose,
+                         gait_error *err)
 {
     fuse_set fs, fs2;
     memset(&fs, 0, sizeof fs);
@@ -1299,6 +1507,9 @@ static int eval_identify(const ev_set *set, const unsigned char *gruns, const un
         else if (side_match)
             rc = probe_distances_side(ms, gs, set, pi, &units[u], ws, fu, cand, &nc, &dec,
                                       stop + units[u].first, err);
+        else if (stride_fusion)
+            rc = probe_distances_alt(m, g, set, pi, &units[u], ws, stride_fusion, cand, &nc, &dec,
+                                     stop + units[u].first, err);
         else
             rc = probe_distances(m, g, set, pi, &units[u], ws, fu, cand, &nc, &dec,
                                  stop + units[u].first, err);
@@ -1356,6 +1567,8 @@ static int eval_identify(const ev_set *set, const unsigned char *gruns, const un
                 rc = probe_distances_fused(&fs2, set, pi, &units[u], ws, fu, cand, &nc, &dec, NULL, err);
             else if (side_match)
                 rc = probe_distances_side(m2, gs2, set, pi, &units[u], ws, fu, cand, &nc, &dec, NULL, err);
+            else if (stride_fusion)
+                rc = probe_distances_alt(m2, g2, set, pi, &units[u], ws, stride_fusion, cand, &nc, &dec, NULL, err);
             else
                 rc = probe_distances(m2, g2, set, pi, &units[u], ws, fu, cand, &nc, &dec, NULL, err);
             if (!rc) {
@@ -1388,10 +1601,13 @@ static int eval_identify(const ev_set *set, const unsigned char *gruns, const un
     int first = 1;
     if (json)
         printf("{\"protocol\": \"identify\", \"dataset\": \"%s\", \"status\": \"%s\", "
-               "%s\"features\": \"%s\", \"side_match\": \"%s\", "
+               "%s\"features\": \"%s\", \"upper_lengths\": %s, \"stride_fusion\": \"%s\", "
+               "\"side_match\": \"%s\", "
                "\"space\": \"%s\", ", set->c3d ? "c3d" : "kinect", few ? "too_few" : "ok",
                few ? "\"note\": \"fewer than 5 subjects or 5 probe runs: the figures are computed "
-                     "but say little\", " : "", gname, side_match ? "min" : "off",
+                     "but say little\", " : "", gname, set->upper_lengths ? "true" : "false",
+               (const char *[]){ "mean", "median", "znorm", "rank" }[stride_fusion],
+               side_match ? "min" : "off",
                cfg->space == GAIT_ID_SPACE_LDA ? "lda" : cfg->space == GAIT_ID_SPACE_WCCN ? "wccn" : "plain");
     else
         printf("identification, features %s%s\n", gname,
@@ -1421,6 +1637,8 @@ static int eval_identify(const ev_set *set, const unsigned char *gruns, const un
     }
     json_or_text(json, &first, "n_duplicate_subjects_left_out",
                  set->keep_duplicates ? 0.0 : (double)set->n_duplicates);
+    json_or_text(json, &first, "n_duplicate_runs_left_out",
+                 set->keep_duplicates ? 0.0 : (double)set->n_dup_runs);
     if (json) {
         printf(", \"cmc\": [");
         for (size_t r = 0; r < max_rank; r++)
@@ -1691,6 +1909,8 @@ static int eval_dev_kinect(const ev_set *set, const unsigned char *nruns, const 
     json_or_text(json, &first, "side_accuracy_curves_z", side_n ? (double)side_ok_curve_z / (double)side_n : NAN);
     json_or_text(json, &first, "n_side_runs", (double)side_n);
     json_or_text(json, &first, "n_subjects_unscored", (double)n_unscored);
+    json_or_text(json, &first, "n_duplicate_runs_left_out",
+                 set->keep_duplicates ? 0.0 : (double)set->n_dup_runs);
     if (json) {
         if (!npos || !nneg)
             printf(", \"note\": \"no AUC: %zu normal and %zu abnormal runs scored\"", nneg, npos);
@@ -1787,7 +2007,7 @@ int gait_cmd_eval(int argc, char **argv)
     const char *dataset = NULL, *path = NULL, *plot_dir = NULL;
     const char *gl = NULL, *pl = NULL, *nl = NULL, *al = NULL, *rl = NULL, *tl = NULL;
     int json = 0, own = 1, keep_dup = 0, do_fit = 0, whiten = -1, verbose = 0, side_match = 0;
-    int subject_rule = SUBJ_AUTO;
+    int subject_rule = SUBJ_AUTO, stride_fusion = FUSE_MEAN, upper_lengths = 0;
     unsigned fg[MAX_FUSE];
     size_t nfg = 0;
     const char *fusion = NULL;
@@ -1814,6 +2034,22 @@ int gait_cmd_eval(int argc, char **argv)
             json = 1;
         } else if (!strcmp(a, "--verbose") || !strcmp(a, "-v")) {
             verbose = 1;
+        } else if (!strcmp(a, "--stride-fusion")) {
+            NEEDV();
+            if (!strcmp(v, "mean"))
+                stride_fusion = FUSE_MEAN;
+            else if (!strcmp(v, "median"))
+                stride_fusion = FUSE_MEDIAN;
+            else if (!strcmp(v, "znorm"))
+                stride_fusion = FUSE_ZNORM;
+            else if (!strcmp(v, "rank"))
+                stride_fusion = FUSE_RANK;
+            else {
+                fprintf(stderr, "gait eval: --stride-fusion mean|median|znorm|rank\n");
+                return GAIT_EXIT_USAGE;
+            }
+        } else if (!strcmp(a, "--upper-lengths")) {
+            upper_lengths = 1;
         } else if (!strcmp(a, "--fit")) {
             do_fit = 1;
         } else if (!strcmp(a, "--keep-duplicates")) {
@@ -1937,6 +2173,14 @@ int gait_cmd_eval(int argc, char **argv)
             nfg++;
         }
     }
+    if (upper_lengths && do_fit) {
+        fprintf(stderr, "gait eval: --upper-lengths and --fit both use the model group\n");
+        return GAIT_EXIT_USAGE;
+    }
+    if (stride_fusion != FUSE_MEAN && (side_match || fusion)) {
+        fprintf(stderr, "gait eval: --stride-fusion goes with neither --fusion nor --side-match\n");
+        return GAIT_EXIT_USAGE;
+    }
     if (!dataset) {
         fprintf(stderr, "gait eval: --dataset KIND PATH is required\n");
         return GAIT_EXIT_USAGE;
@@ -1950,6 +2194,7 @@ int gait_cmd_eval(int argc, char **argv)
     set.fit = do_fit;
     int rc;
     set.subject_rule = subject_rule;
+    set.upper_lengths = upper_lengths;
     int is_c3d = !strcmp(dataset, "c3d");
     if (!strcmp(mode, "identify")) {
         if (strcmp(dataset, "kinect") && !is_c3d) {
@@ -1964,7 +2209,8 @@ int gait_cmd_eval(int argc, char **argv)
             all[r] = s1[r] || s2[r];
         rc = is_c3d ? load_c3d(path, all, &set, &err) : load_kinect(path, all, &set, &err);
         if (!rc)
-            rc = eval_identify(&set, s1, s2, &cfg, side_match, fg, nfg, plot_dir, json, verbose, &err);
+            rc = eval_identify(&set, s1, s2, &cfg, side_match, fg, nfg, stride_fusion, plot_dir, json,
+                               verbose, &err);
     } else if (!strcmp(dataset, "kinect") || is_c3d) {
         if (!nl || !al || parse_set(nl, s1, sizeof s1) || parse_set(al, s2, sizeof s2)) {
             fprintf(stderr, "gait eval deviation: --normal-runs LIST and --abnormal-runs LIST are required\n");
@@ -1991,6 +2237,7 @@ int gait_cmd_eval(int argc, char **argv)
     }
     free(set.s);
     free(set.c3d);
+    free(set.dup_run);
     if (rc) {
         fprintf(stderr, "gait eval: %s\n", err.msg);
         return rc == GAIT_ENOTFOUND ? GAIT_EXIT_NOTFOUND : GAIT_EXIT_FAIL;
