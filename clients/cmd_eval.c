@@ -951,7 +951,7 @@ static int cmp_cand(const void *a, const void *b)
  *           only; Auckenthaler et al. 2000 z-norm);
  *   rank:   the mean over strides of the rank of s among the subjects
  *           (Borda count), ties broken by the mean distance. */
-enum { FUSE_MEAN = 0, FUSE_MEDIAN = 1, FUSE_ZNORM = 2, FUSE_RANK = 3 };
+enum { FUSE_MEAN = 0, FUSE_MEDIAN = 1, FUSE_ZNORM = 2, FUSE_RANK = 3, FUSE_CENTROID = 4 };
 
 static int znorm_stats(const gait_idmodel *m, const gait_gallery *g, double *mu, double *sd,
                        gait_error *err)
@@ -1027,6 +1027,28 @@ static int probe_distances_alt(const gait_idmodel *m, const gait_gallery *g, con
             if (stride_top)
                 stride_top[k] = c1;
         }
+    }
+    if (!rc && mode == FUSE_CENTROID) {
+        /* the probe's templates averaged, matched once */
+        size_t st = gait_idmodel_stride(m);
+        float *c = gait_match_alloc(st);
+        if (!c)
+            rc = gait_error_set(err, GAIT_ENOMEM, "eval: out of memory");
+        for (size_t j = 0; !rc && j < st; j++)
+            c[j] = 0.0f;
+        for (size_t k = 0; k < u->n && !rc; k++) {
+            rc = gait_idmodel_project(m, set->s[pi[u->first + k]].raw, t, NULL, err);
+            for (size_t j = 0; !rc && j < st; j++)
+                c[j] += t[j] / (float)u->n;
+        }
+        gait_candidate c1;
+        size_t got;
+        gait_decision d1;
+        if (!rc)
+            rc = gait_identify(m, g, c, 1, ws, &c1, &got, &d1, err);
+        for (size_t k = 0; !rc && k < u->n; k++)
+            memcpy(D + k * S, gait_ident_ws_subject_dist(ws), S * sizeof *D);
+        gait_match_free(c);
     }
     if (!rc) {
         for (size_t s = 0; s < S; s++) {
@@ -1606,7 +1628,7 @@ static int eval_identify(const ev_set *set, const unsigned char *gruns, const un
                "\"space\": \"%s\", ", set->c3d ? "c3d" : "kinect", few ? "too_few" : "ok",
                few ? "\"note\": \"fewer than 5 subjects or 5 probe runs: the figures are computed "
                      "but say little\", " : "", gname, set->upper_lengths ? "true" : "false",
-               (const char *[]){ "mean", "median", "znorm", "rank" }[stride_fusion],
+               (const char *[]){ "mean", "median", "znorm", "rank", "centroid" }[stride_fusion],
                side_match ? "min" : "off",
                cfg->space == GAIT_ID_SPACE_LDA ? "lda" : cfg->space == GAIT_ID_SPACE_WCCN ? "wccn" : "plain");
     else
@@ -2044,6 +2066,8 @@ int gait_cmd_eval(int argc, char **argv)
                 stride_fusion = FUSE_ZNORM;
             else if (!strcmp(v, "rank"))
                 stride_fusion = FUSE_RANK;
+            else if (!strcmp(v, "centroid"))
+                stride_fusion = FUSE_CENTROID;
             else {
                 fprintf(stderr, "gait eval: --stride-fusion mean|median|znorm|rank\n");
                 return GAIT_EXIT_USAGE;

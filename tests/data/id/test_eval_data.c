@@ -62,18 +62,39 @@ int main(void)
     double r1 = field(out, "rank1"), eer = field(out, "eer");
     expect("normal Run1 -> Run2: rank-1", r1, 0.95, 1, 0.95);
     expect("normal Run1 -> Run2: 1 - EER", 1.0 - eer, 0.95, 1, 0.95);
-    expect("normal Run1 -> Run2: 1 - FNMR at FMR 1 %", 1.0 - field(out, "fnmr_at_fmr_1pct"), 0.0, 0, 0.0);
-    expect("normal Run1 -> Run2: DIR at FPIR 1 %", field(out, "dir_at_fpir_1pct"), 0.0, 0, 0.0);
+    /* floors: the snapshot's figures (FNMR 0 of 13 probes' comparisons,
+     * DIR 12 of 13) less about one probe */
+    expect("normal Run1 -> Run2: 1 - FNMR at FMR 1 %", 1.0 - field(out, "fnmr_at_fmr_1pct"), 0.0, 0, 0.90);
+    expect("normal Run1 -> Run2: DIR at FPIR 1 %", field(out, "dir_at_fpir_1pct"), 0.0, 0, 0.84);
     /* 16 subjects less sub10 (a copy of sub4) and sub7 (no valid Run1 stride) */
     if (!(field(out, "n_subjects") >= 14)) {
         fprintf(stderr, "FAIL: %g subjects enrolled\n", field(out, "n_subjects"));
         failures++;
     }
 
+    snprintf(a, sizeof a, "identify --dataset kinect %s --gallery-runs 1 --probe-runs 2 "
+             "--upper-lengths", kin);
+    if (run(a, out, sizeof out))
+        return 1;
+    expect("normal Run1 -> Run2, upper lengths: rank-1", field(out, "rank1"), 0.95, 1, 0.95);
+    expect("normal Run1 -> Run2, upper lengths: DIR at FPIR 1 %", field(out, "dir_at_fpir_1pct"),
+           0.0, 0, 0.84);
+
     snprintf(a, sizeof a, "identify --dataset kinect %s --gallery-runs 1,2 --probe-runs 3-6", kin);
     if (run(a, out, sizeof out))
         return 1;
     double ra = field(out, "rank1");
+    /* 15 subjects x 4 abnormal runs, less sub5 Run3 and Run6 (no usable
+     * stride) and sub6 Run6 (a byte-identical copy of its Run5) */
+    if (field(out, "n_probes") != 57 || field(out, "n_duplicate_runs_left_out") != 1) {
+        fprintf(stderr, "FAIL: %g abnormal probe runs (expected 57)\n", field(out, "n_probes"));
+        failures++;
+    }
+    snprintf(a, sizeof a, "identify --dataset kinect %s --gallery-runs 1,2 --probe-runs 3-6 "
+             "--upper-lengths", kin);
+    if (run(a, out, sizeof out))
+        return 1;
+    double ru = field(out, "rank1");
     snprintf(a, sizeof a, "identify --dataset kinect %s --gallery-runs 1,2 --probe-runs 3-6 "
              "--features lengths", kin);
     if (run(a, out, sizeof out))
@@ -84,9 +105,10 @@ int main(void)
     if (run(a, out, sizeof out))
         return 1;
     double rf = field(out, "rank1");
-    /* floors: the figures of the snapshot less about two probes of 58 */
-    expect("abnormal Run3-6: rank-1 (all features)", ra, 0.85, 0, 0.72);
-    expect("abnormal Run3-6: rank-1 (fusion lengths+all)", rf, 0.85, 0, 0.72);
+    /* floors: the figures of the snapshot less about two probes of 57 */
+    expect("abnormal Run3-6: rank-1 (all features)", ra, 0.85, 0, 0.71);
+    expect("abnormal Run3-6: rank-1 (all + upper-body lengths)", ru, 0.85, 0, 0.77);
+    expect("abnormal Run3-6: rank-1 (fusion lengths+all)", rf, 0.85, 0, 0.73);
     expect("abnormal Run3-6: rank-1 (lengths only)", rl, 0.0, 0, 0.0);
     expect("abnormal Run3-6: all - lengths (points)", ra - rl, 0.15, 1, 0.15);
 
@@ -94,8 +116,8 @@ int main(void)
     if (run(a, out, sizeof out))
         return 1;
     expect("kinect deviation: AUC normal vs abnormal runs", field(out, "auc"), 0.90, 1, 0.90);
-    expect("kinect deviation: side accuracy (own baseline)", field(out, "side_accuracy"), 0.85, 0, 0.74);
-    expect("kinect deviation: side accuracy (population)", field(out, "side_accuracy_population"), 0.85, 0, 0.67);
+    expect("kinect deviation: side accuracy (own baseline)", field(out, "side_accuracy"), 0.85, 0, 0.73);
+    expect("kinect deviation: side accuracy (population)", field(out, "side_accuracy_population"), 0.85, 0, 0.68);
     expect("kinect deviation: side accuracy (own curves)", field(out, "side_accuracy_curves"), 0.85, 0, 0.60);
     expect("kinect deviation: side accuracy (own curves, z)", field(out, "side_accuracy_curves_z"), 0.85, 0, 0.60);
 
