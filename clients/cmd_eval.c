@@ -1867,6 +1867,10 @@ static int eval_dev_kinect(const ev_set *set, const unsigned char *nruns, const 
             int truth = cond == GAIT_KINECT_ABNORMAL_RIGHT ? 1 : 0;
             side_n++;
             side_ok += side == truth;
+            if (set->verbose)
+                fprintf(stderr, "run sub%d run%d: truth %s, own baseline %s (L %.2f R %.2f), "
+                        "population %s\n", s, r, truth ? "right" : "left", side ? "right" : "left",
+                        l, rr, side_pop ? "right" : "left");
             side_ok_pop += side_pop == truth;
             /* which leg's curves moved more from the walker's own normal
              * runs: per side, the RMS over the selected joints and the cycle
