@@ -559,7 +559,8 @@ static int c3d_scan(const char *dir, int rule, c3d_file **out, size_t *n_out, si
     size_t n = 0, cap = 0;
     DIR *d = opendir(dir);
     if (!d)
-        return gait_error_set(err, GAIT_EIO, "%s: %s", dir, strerror(errno));
+        return gait_error_set(err, errno == ENOENT ? GAIT_ENOTFOUND : GAIT_EIO, "%s: %s", dir,
+                              strerror(errno));
     struct dirent *de;
     int rc = GAIT_OK;
     while (!rc && (de = readdir(d))) {

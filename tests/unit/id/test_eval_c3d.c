@@ -10,6 +10,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include "gait/c3d.h"
@@ -103,6 +104,15 @@ int main(void)
     CHECK(strstr(out, "\"name\": \"walker07\", \"rule\": \"dir\", \"runs\": 2"));
     CHECK(strstr(out, "\"name\": \"junk\", \"rule\": \"name\", \"runs\": 1, \"strides\": 0"));
 
+    /* the other stride fusions find the same walkers */
+    static const char *const fusions[] = { "median", "znorm", "rank", "centroid" };
+    for (size_t k = 0; k < sizeof fusions / sizeof *fusions; k++) {
+        snprintf(args, sizeof args, "identify --dataset c3d %s --gallery-runs 1 --probe-runs 2 "
+                 "--stride-fusion %s", dir, fusions[k]);
+        CHECK(run(args, out, sizeof out) == 0);
+        CHECK(field(out, "rank1") >= 0.99);
+    }
+
     snprintf(args, sizeof args, "deviation --dataset c3d %s --normal-runs 1 --abnormal-runs 2", dir);
     CHECK(run(args, out, sizeof out) == 0);
     CHECK(field(out, "n_normal_runs") == W + 1 && field(out, "n_abnormal_runs") == W + 1);
@@ -113,6 +123,11 @@ int main(void)
     CHECK(run(args, out, sizeof out) == 0);
     CHECK(strstr(out, "\"status\": \"insufficient\"") && strstr(out, "\"rank1\": null"));
     CHECK(field(out, "n_subjects") == 1);
+
+    /* a folder that is not there: exit 4 (not found) */
+    snprintf(args, sizeof args, "identify --dataset c3d %s/absent --gallery-runs 1 --probe-runs 2", dir);
+    int st = run(args, out, sizeof out);
+    CHECK(WIFEXITED(st) && WEXITSTATUS(st) == 4);
 
     snprintf(path, sizeof path, "rm -rf '%s'", dir);
     if (system(path) != 0)
