@@ -515,6 +515,13 @@ static int cmp_c3d_path(const void *a, const void *b)
     return strcmp(((const c3d_file *)a)->path, ((const c3d_file *)b)->path);
 }
 
+static int cmp_c3d_subject(const void *a, const void *b)
+{
+    const c3d_file *x = *(const c3d_file *const *)a, *y = *(const c3d_file *const *)b;
+    int c = strcmp(x->subject, y->subject);
+    return c ? c : strcmp(x->path, y->path);
+}
+
 /* SUBJECTS:NAMES[0] of a C3D file into buf (0), or -1. */
 static int c3d_subject_param(const char *path, char *buf, size_t cap)
 {
@@ -640,24 +647,25 @@ static int c3d_scan(const char *dir, int rule, c3d_file **out, size_t *n_out, si
         return gait_error_set(err, GAIT_ENODATA, "%s: no .c3d file (in it or its subfolders)", dir);
     }
     qsort(fs, n, sizeof *fs, cmp_c3d_path);
-    /* subject ids in name order, runs in path order within a subject */
+    /* subject ids in name order, runs in path order within a subject:
+     * a stable order by (name, path) numbers both */
+    c3d_file **by = malloc(n * sizeof *by);
+    if (!by) {
+        free(fs);
+        return gait_error_set(err, GAIT_ENOMEM, "eval: out of memory");
+    }
+    for (size_t i = 0; i < n; i++)
+        by[i] = &fs[i];
+    qsort(by, n, sizeof *by, cmp_c3d_subject);
     size_t nn = 0;
     for (size_t i = 0; i < n; i++) {
-        int id = 1;
-        for (size_t j = 0; j < n; j++)
-            if (strcmp(fs[j].subject, fs[i].subject) < 0) {
-                int first = 1;
-                for (size_t k = 0; k < j; k++)
-                    first &= strcmp(fs[k].subject, fs[j].subject) != 0;
-                id += first;
-            }
-        fs[i].id = id;
-        int run = 1;
-        for (size_t j = 0; j < i; j++)
-            run += !strcmp(fs[j].subject, fs[i].subject);
-        fs[i].run = run;
-        nn = (size_t)id > nn ? (size_t)id : nn;
+        int same = i > 0 && !strcmp(by[i - 1]->subject, by[i]->subject);
+        if (!same)
+            nn++;
+        by[i]->id = (int)(nn < (size_t)MAX_ID ? nn : (size_t)MAX_ID);
+        by[i]->run = same ? by[i - 1]->run + 1 : 1;
     }
+    free(by);
     *out = fs;
     *n_out = n;
     *n_names = nn;
