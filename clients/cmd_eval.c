@@ -255,20 +255,6 @@ static void kinect_upper_lengths(const gait_trial *t, double *out)
     free(v);
 }
 
-static void stride_dev_curves(const gait_stride *st, double *dev)
-{
-    int left = st->side == GAIT_SIDE_LEFT;
-    /* the trunk stands in for the pelvis (Kinect has no pelvis markers) */
-    memcpy(dev + GAIT_DEV_PELVIS * GAIT_DEV_POINTS, st->segment_deg[GAIT_SEG_TRUNK],
-           GAIT_DEV_POINTS * sizeof *dev);
-    memcpy(dev + GAIT_DEV_HIP * GAIT_DEV_POINTS, st->joint_deg[left ? GAIT_ANGLE_HIP_L : GAIT_ANGLE_HIP_R],
-           GAIT_DEV_POINTS * sizeof *dev);
-    memcpy(dev + GAIT_DEV_KNEE * GAIT_DEV_POINTS, st->joint_deg[left ? GAIT_ANGLE_KNEE_L : GAIT_ANGLE_KNEE_R],
-           GAIT_DEV_POINTS * sizeof *dev);
-    memcpy(dev + GAIT_DEV_ANKLE * GAIT_DEV_POINTS,
-           st->joint_deg[left ? GAIT_ANGLE_ANKLE_L : GAIT_ANGLE_ANKLE_R], GAIT_DEV_POINTS * sizeof *dev);
-}
-
 /* FNV-1a 64 of a file's bytes (0 when unreadable). */
 static uint64_t file_hash(const char *path)
 {
@@ -414,7 +400,7 @@ static int add_trial(ev_set *set, const gait_trial *t, gait_fit *fit, int subjec
         r->condition = condition;
         r->side = st->side == GAIT_SIDE_LEFT ? 0 : 1;
         gait_sig_build(&in, GAIT_FEAT_ALL, r->raw, NULL, NULL);
-        stride_dev_curves(st, r->dev);
+        gait_dev_curves_from_stride(st, r->dev);
     }
     gait_kin_result_free(kr);
     return GAIT_OK;

@@ -14,21 +14,9 @@ static int cmp_d(const void *a, const void *b)
 }
 
 /* Median over the stride's raw samples of |p_a - p_b| (sagittal plane). */
-static double median_dist(const gait_stride *s, int a, int b)
+static double median_dist(const gait_stride *s, gait_kin_joint a, gait_kin_joint b)
 {
-    double v[GAIT_STRIDE_MAX_RAW];
-    size_t n = 0;
-    for (size_t i = 0; i < s->n_raw && i < GAIT_STRIDE_MAX_RAW; i++) {
-        double dx = s->raw_xy[i][a][0] - s->raw_xy[i][b][0];
-        double dy = s->raw_xy[i][a][1] - s->raw_xy[i][b][1];
-        double d = sqrt(dx * dx + dy * dy);
-        if (isfinite(d))
-            v[n++] = d;
-    }
-    if (n == 0)
-        return NAN;
-    qsort(v, n, sizeof v[0], cmp_d);
-    return (n % 2) ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+    return gait_stride_segment_length(s, a, b);
 }
 
 /* 101 samples; a loop, not memcpy, keeps GCC's bounds analysis quiet
