@@ -1,4 +1,5 @@
 /* gait: the command-line client of gaitid. One binary, subcommands. */
+#include <errno.h>
 #include <stdio.h>
 #include <string.h>
 
@@ -52,9 +53,20 @@ int main(int argc, char **argv)
         printf("gait %s\n", gait_version());
         return GAIT_EXIT_OK;
     }
-    for (size_t i = 0; i < sizeof commands / sizeof commands[0]; i++)
-        if (!strcmp(argv[1], commands[i].name))
-            return commands[i].fn(argc - 1, argv + 1);
+    for (size_t i = 0; i < sizeof commands / sizeof commands[0]; i++) {
+        if (!strcmp(argv[1], commands[i].name)) {
+            int rc = commands[i].fn(argc - 1, argv + 1);
+            /* output that did not reach its file (a full disk, a closed
+             * pipe) is a failure of the command, whatever it printed */
+            if (fflush(stdout) != 0 || ferror(stdout)) {
+                fprintf(stderr, "gait %s: writing the output failed: %s\n", argv[1],
+                        strerror(errno ? errno : EIO));
+                if (rc == GAIT_EXIT_OK)
+                    rc = GAIT_EXIT_FAIL;
+            }
+            return rc;
+        }
+    }
     fprintf(stderr, "gait: unknown command '%s'\n\n", argv[1]);
     usage(stderr);
     return GAIT_EXIT_USAGE;

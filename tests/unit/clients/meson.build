@@ -1,0 +1,3 @@
+# unit tests of the `gait` command's behaviour on bad input and full disks
+test('cli_output', executable('test_cli_output', 'test_cli_output.c'),
+  depends : gait_exe, env : test_env, suite : ['unit', 'clients'], timeout : 60)
