@@ -168,6 +168,12 @@ size_t gd_streams_active(gd_daemon *d);
 void gd_streams_status(gd_daemon *d, gait_v1_StreamStatus *out, size_t cap, size_t *n,
                        int64_t now_ns);
 
+/* worker threads' scratch (pool hooks, arg = the daemon), and the
+ * matching scratch of the calling worker (NULL outside the pool) */
+void gd_worker_init(void *arg);
+void gd_worker_fini(void *arg);
+gd_engine_ws *gd_worker_ws(void);
+
 /* requests.c */
 void gd_requests_on_enroll(gd_daemon *d, gait_v1_EnrollRequest *rq);     /* takes ownership */
 void gd_requests_on_identify(gd_daemon *d, gait_v1_IdentifyRequest *rq); /* takes ownership */

@@ -27,7 +27,8 @@ struct gd_engine {
     uint32_t n_subjects, n_templates;
     atomic_size_t bad_templates;
     atomic_ullong generation;
-    gait_devmodel *dev; /* const once built */
+    gait_devmodel *dev; /* const once built: GPS and band z */
+    gait_devmodel *gdi; /* const once built: the GDI-scale index (see synth_normative) */
 };
 
 static atomic_size_t fusion_strides = 4;
@@ -40,6 +41,80 @@ size_t gd_engine_fusion_strides(void)
 void gd_engine_set_fusion_strides(size_t k)
 {
     atomic_store(&fusion_strides, k ? k : 1);
+}
+
+/* splitmix64 and Box-Muller: a fixed sequence, so that every gaitd (and
+ * every test) builds the same index from the same band. */
+static uint64_t sm64(uint64_t *x)
+{
+    uint64_t z = (*x += 0x9e3779b97f4a7c15ULL);
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+    return z ^ (z >> 31);
+}
+
+static double gauss(uint64_t *x)
+{
+    double u = ((double) (sm64(x) >> 11) + 0.5) * 0x1p-53;
+    double v = ((double) (sm64(x) >> 11) + 0.5) * 0x1p-53;
+    return sqrt(-2.0 * log(u)) * cos(2.0 * M_PI * v);
+}
+
+#define GDI_STRIDES 256
+#define GDI_HARMONICS 5
+
+/* A published band (mean, SD per point) has no strides, and the GDI needs
+ * the principal components of normative strides and the spread of their
+ * distances. We draw GDI_STRIDES normative strides from the band, per
+ * joint independently:
+ *
+ *   x_i(t) = mean(t) + sd(t) g_i(t),
+ *   g_i(t) = w_0 a_0 + sum_{h=1..H} w_h (a_h cos 2 pi h t + b_h sin 2 pi h t),
+ *   a, b ~ N(0, 1),  w_h proportional to 1 / (1 + h),  sum_h w_h^2 = 1,
+ *
+ * so that g has unit variance at every t (the band's SD is reproduced
+ * pointwise) and is smooth over the cycle (harmonics up to H = 5, as gait
+ * curves are), then train the core's deviation model on them
+ * (gait_devmodel_train). The index is on the GDI scale of that population:
+ * 100 at the band's mean curves, 10 points per SD of ln d over strides
+ * drawn from the band. */
+static int gdi_model(const gait_devmodel_config *dc, const gait_normative *ref,
+                     gait_devmodel **out, gait_error *err)
+{
+    const size_t per = (size_t) GAIT_DEV_N_JOINTS * GAIT_DEV_POINTS;
+    double *cv = malloc(GDI_STRIDES * per * sizeof *cv);
+    if (!cv)
+        return gait_error_set(err, GAIT_ENOMEM, "GDI index: out of memory");
+    double w[GDI_HARMONICS + 1], sw = 0;
+    for (int h = 0; h <= GDI_HARMONICS; h++) {
+        w[h] = 1.0 / (1.0 + h);
+        sw += w[h] * w[h];
+    }
+    for (int h = 0; h <= GDI_HARMONICS; h++)
+        w[h] /= sqrt(sw);
+    uint64_t seed = 0x6761697464676469ULL; /* "gaitdgdi" */
+    for (size_t i = 0; i < GDI_STRIDES; i++)
+        for (int j = 0; j < GAIT_DEV_N_JOINTS; j++) {
+            double *x = cv + i * per + (size_t) j * GAIT_DEV_POINTS;
+            double a[GDI_HARMONICS + 1], b[GDI_HARMONICS + 1];
+            for (int h = 0; h <= GDI_HARMONICS; h++) {
+                a[h] = gauss(&seed);
+                b[h] = gauss(&seed);
+            }
+            for (int p = 0; p < GAIT_DEV_POINTS; p++) {
+                if (!(ref->joints & (1u << j))) {
+                    x[p] = NAN;
+                    continue;
+                }
+                double t = (double) p / (GAIT_DEV_POINTS - 1), g = w[0] * a[0];
+                for (int h = 1; h <= GDI_HARMONICS; h++)
+                    g += w[h] * (a[h] * cos(2 * M_PI * h * t) + b[h] * sin(2 * M_PI * h * t));
+                x[p] = ref->mean[j][p] + ref->sd[j][p] * g;
+            }
+        }
+    int rc = gait_devmodel_train(dc, cv, GDI_STRIDES, out, err);
+    free(cv);
+    return rc;
 }
 
 int gd_engine_create(gd_engine **out, const gd_engine_config *cfg, char *msg, size_t cap)
@@ -66,6 +141,8 @@ int gd_engine_create(gd_engine **out, const gd_engine_config *cfg, char *msg, si
         dc.joints = (1u << GAIT_DEV_HIP) | (1u << GAIT_DEV_KNEE) | (1u << GAIT_DEV_ANKLE);
         if (!rc)
             rc = gait_devmodel_from_normative(&dc, &ref, &e->dev, &err);
+        if (!rc)
+            rc = gdi_model(&dc, &ref, &e->gdi, &err);
         if (rc) {
             snprintf(msg, cap, "normative reference: %s", err.msg);
             gd_engine_free(e);
@@ -95,6 +172,7 @@ void gd_engine_free(gd_engine *e)
         return;
     drop_space(e);
     gait_devmodel_free(e->dev);
+    gait_devmodel_free(e->gdi);
     pthread_rwlock_destroy(&e->lock);
     free(e);
 }
@@ -452,8 +530,82 @@ void gd_engine_fusion_free(gd_fusion_state *fs)
     fs->cap_subjects = 0;
 }
 
-int gd_engine_match(gd_engine *e, const double *raw, size_t k, gd_fusion_state *fs,
-                    gd_match *out, char *msg, size_t cap)
+struct gd_engine_ws {
+    float *probe;
+    size_t probe_cap;
+    gait_ident_ws *iw;
+    size_t cap_templates, cap_subjects;
+    size_t grown;
+};
+
+/* (Re)size ws for n_t templates, n_s subjects and a probe of stride floats,
+ * with headroom so that a growing gallery regrows it rarely. */
+static int ws_fit(gd_engine_ws *ws, size_t stride, size_t n_t, size_t n_s, gait_error *err)
+{
+    if (stride > ws->probe_cap) {
+        size_t c = stride < 256 ? 256 : stride;
+        float *p = calloc(c, sizeof *p);
+        if (!p)
+            return gait_error_set(err, GAIT_ENOMEM, "identify: out of memory (probe)");
+        free(ws->probe);
+        ws->probe = p;
+        ws->probe_cap = c;
+        ws->grown++;
+    }
+    if (!ws->iw || n_t > ws->cap_templates || n_s > ws->cap_subjects) {
+        size_t ct = 2 * n_t < 1024 ? 1024 : 2 * n_t, cs = 2 * n_s < 128 ? 128 : 2 * n_s;
+        gait_ident_ws *w = NULL;
+        int rc = gait_ident_ws_create(ct, cs, &w, err);
+        if (rc)
+            return rc;
+        gait_ident_ws_free(ws->iw);
+        ws->iw = w;
+        ws->cap_templates = ct;
+        ws->cap_subjects = cs;
+        ws->grown++;
+    }
+    return 0;
+}
+
+int gd_engine_ws_create(gd_engine *e, gd_engine_ws **out)
+{
+    *out = NULL;
+    gd_engine_ws *ws = calloc(1, sizeof *ws);
+    if (!ws)
+        return GAIT_ENOMEM;
+    gait_error err;
+    gait_error_clear(&err);
+    pthread_rwlock_rdlock(&e->lock);
+    size_t stride = e->model ? gait_idmodel_stride(e->model) : 0;
+    size_t n_t = e->gallery ? gait_gallery_n(e->gallery) : 0;
+    size_t n_s = e->gallery ? gait_gallery_n_subjects(e->gallery) : 0;
+    pthread_rwlock_unlock(&e->lock);
+    int rc = ws_fit(ws, stride, n_t, n_s, &err);
+    if (rc) {
+        gd_engine_ws_free(ws);
+        return rc;
+    }
+    ws->grown = 0;
+    *out = ws;
+    return 0;
+}
+
+void gd_engine_ws_free(gd_engine_ws *ws)
+{
+    if (!ws)
+        return;
+    free(ws->probe);
+    gait_ident_ws_free(ws->iw);
+    free(ws);
+}
+
+size_t gd_engine_ws_grown(const gd_engine_ws *ws)
+{
+    return ws->grown;
+}
+
+int gd_engine_match(gd_engine *e, gd_engine_ws *ws, const double *raw, size_t k,
+                    gd_fusion_state *fs, gd_match *out, char *msg, size_t cap)
 {
     memset(out, 0, sizeof *out);
     if (k > gait_v1_TOPK_MAX)
@@ -471,32 +623,35 @@ int gd_engine_match(gd_engine *e, const double *raw, size_t k, gd_fusion_state *
     gait_error err;
     gait_error_clear(&err);
     size_t n_t = gait_gallery_n(e->gallery), n_s = gait_gallery_n_subjects(e->gallery);
-    float *probe = calloc(gait_idmodel_stride(e->model), sizeof *probe);
-    gait_ident_ws *ws = NULL;
     gait_candidate cand[gait_v1_TOPK_MAX];
     size_t n = 0;
     gait_decision dec;
-    int rc = probe ? 0 : GAIT_ENOMEM;
+    /* the worker's scratch: regrown only when the gallery outgrew it */
+    int rc = ws ? ws_fit(ws, gait_idmodel_stride(e->model), n_t, n_s, &err)
+                : gait_error_set(&err, GAIT_EINVAL, "no workspace");
     if (!rc)
-        rc = gait_ident_ws_create(n_t, n_s, &ws, &err);
+        rc = gait_idmodel_project(e->model, raw, ws->probe, NULL, &err);
     if (!rc)
-        rc = gait_idmodel_project(e->model, raw, probe, NULL, &err);
-    if (!rc)
-        rc = gait_identify(e->model, e->gallery, probe, k, ws, cand, &n, &dec, &err);
+        rc = gait_identify(e->model, e->gallery, ws->probe, k, ws->iw, cand, &n, &dec, &err);
     if (!rc && fs) {
         uint64_t gen = atomic_load(&e->generation);
-        if (!fs->fusion || fs->generation != gen || fs->cap_subjects < n_s) {
+        if (fs->fusion && fs->generation != gen && fs->cap_subjects >= n_s) {
+            /* the gallery changed: the fused distances start again */
+            gait_fusion_reset(fs->fusion);
+            fs->generation = gen;
+        } else if (!fs->fusion || fs->generation != gen) {
             gd_engine_fusion_free(fs);
+            size_t cs = 2 * n_s < 64 ? 64 : 2 * n_s;
             gait_fusion *f = NULL;
-            rc = gait_fusion_setup(&f, gd_engine_fusion_strides(), n_s, &err);
+            rc = gait_fusion_setup(&f, gd_engine_fusion_strides(), cs, &err);
             if (!rc) {
                 fs->fusion = f;
                 fs->generation = gen;
-                fs->cap_subjects = n_s;
+                fs->cap_subjects = cs;
             }
         }
         if (!rc)
-            rc = gait_fusion_update(fs->fusion, e->gallery, ws, &err);
+            rc = gait_fusion_update(fs->fusion, e->gallery, ws->iw, &err);
         if (!rc)
             rc = gait_fusion_solve(fs->fusion, e->model, e->gallery, k, cand, &n, &dec, &err);
     }
@@ -518,8 +673,6 @@ int gd_engine_match(gd_engine *e, const double *raw, size_t k, gd_fusion_state *
         snprintf(msg, cap, "identify: %s", err.msg[0] ? err.msg : gait_strerror(rc));
     }
     pthread_rwlock_unlock(&e->lock);
-    gait_ident_ws_free(ws);
-    free(probe);
     return rc;
 }
 
@@ -560,7 +713,11 @@ int gd_engine_deviation(gd_engine *e, const gait_stride *s, gait_v1_Deviation *o
         (*n)++;
     }
     *gps_overall = (float) sc.gps_overall;
-    *gdi = (float) sc.gdi;
+    /* the band model has no features: the index comes from the model
+     * trained on strides drawn from the band (gdi_model) */
+    gait_dev_score sg;
+    if (e->gdi && gait_dev_score_stride(e->gdi, &curves[0][0], &sg, &err) == 0)
+        *gdi = (float) sg.gdi;
     return 0;
 }
 

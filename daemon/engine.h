@@ -81,10 +81,22 @@ size_t gd_engine_bad_templates(gd_engine *e);
  * when samples are still missing. */
 float gd_stride_quality(const gait_stride *s);
 
+/* Scratch of gd_engine_match (the projected probe, the identification
+ * workspace): one per worker thread, created when the thread starts, sized
+ * for the current gallery with headroom. A match regrows it only when the
+ * gallery has outgrown it (after enrollments: counted by
+ * gd_engine_ws_grown), so that matching allocates nothing otherwise. */
+typedef struct gd_engine_ws gd_engine_ws;
+int gd_engine_ws_create(gd_engine *e, gd_engine_ws **out);
+void gd_engine_ws_free(gd_engine_ws *ws);
+size_t gd_engine_ws_grown(const gd_engine_ws *ws);
+
 /* Match one raw signature: top-k and the open-set decision. With fs, the
- * decision is fused over the stream's last strides. */
-int gd_engine_match(gd_engine *e, const double *raw, size_t k, gd_fusion_state *fs,
-                    gd_match *out, char *msg, size_t cap);
+ * decision is fused over the stream's last strides (its state is set up
+ * when the stream's first stride is matched, reset when the gallery
+ * changes). */
+int gd_engine_match(gd_engine *e, gd_engine_ws *ws, const double *raw, size_t k,
+                    gd_fusion_state *fs, gd_match *out, char *msg, size_t cap);
 void gd_engine_fusion_free(gd_fusion_state *fs);
 size_t gd_engine_fusion_strides(void);
 void gd_engine_set_fusion_strides(size_t k);

@@ -577,8 +577,9 @@ int main(int argc, char **argv)
         gd_log(GD_LOG_ERR, "out of memory");
         goto cleanup;
     }
-    if (gd_pool_create(&d->pool, (size_t) d->cfg.workers,
-                       (size_t) (d->cfg.max_streams + d->cfg.request_queue + 8))) {
+    if (gd_pool_create_ex(&d->pool, (size_t) d->cfg.workers,
+                          (size_t) (d->cfg.max_streams + d->cfg.request_queue + 8), "gd-worker",
+                          gd_worker_init, gd_worker_fini, d)) {
         gd_log(GD_LOG_ERR, "worker pool: cannot start %ld threads", d->cfg.workers);
         goto cleanup;
     }

@@ -1,7 +1,9 @@
+#define _GNU_SOURCE /* pthread_setname_np */
 #include "pool.h"
 
 #include <errno.h>
 #include <pthread.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <time.h>
 
@@ -21,11 +23,18 @@ struct gd_pool {
     size_t cap, head, count;
     int stopping;
     size_t running; /* threads alive */
+    char name[16];
+    void (*init)(void *), (*fini)(void *);
+    void *hook_arg;
 };
 
 static void *worker(void *arg)
 {
     gd_pool *p = arg;
+    if (p->name[0])
+        pthread_setname_np(pthread_self(), p->name);
+    if (p->init)
+        p->init(p->hook_arg);
     pthread_mutex_lock(&p->lock);
     for (;;) {
         while (!p->count && !p->stopping)
@@ -39,6 +48,10 @@ static void *worker(void *arg)
         t.run(t.arg);
         pthread_mutex_lock(&p->lock);
     }
+    pthread_mutex_unlock(&p->lock);
+    if (p->fini)
+        p->fini(p->hook_arg);
+    pthread_mutex_lock(&p->lock);
     p->running--;
     pthread_cond_broadcast(&p->idle);
     pthread_mutex_unlock(&p->lock);
@@ -46,6 +59,12 @@ static void *worker(void *arg)
 }
 
 int gd_pool_create(gd_pool **out, size_t threads, size_t capacity)
+{
+    return gd_pool_create_ex(out, threads, capacity, NULL, NULL, NULL, NULL);
+}
+
+int gd_pool_create_ex(gd_pool **out, size_t threads, size_t capacity, const char *name,
+                      void (*init)(void *), void (*fini)(void *), void *arg)
 {
     *out = NULL;
     if (!threads || !capacity)
@@ -63,6 +82,11 @@ int gd_pool_create(gd_pool **out, size_t threads, size_t capacity)
     }
     p->cap = capacity;
     p->n_threads = threads;
+    if (name)
+        snprintf(p->name, sizeof p->name, "%s", name);
+    p->init = init;
+    p->fini = fini;
+    p->hook_arg = arg;
     pthread_mutex_init(&p->lock, NULL);
     pthread_cond_init(&p->work, NULL);
     pthread_cond_init(&p->idle, NULL);

@@ -521,8 +521,8 @@ static void identify_task(void *arg)
             continue;
         }
         gd_match m;
-        if (gd_engine_match(d->engine, raw, k, NULL, &m, why, sizeof why) ||
-            gd_engine_match(d->engine, raw, k, &fs, &fused, why, sizeof why)) {
+        if (gd_engine_match(d->engine, gd_worker_ws(), raw, k, NULL, &m, why, sizeof why) ||
+            gd_engine_match(d->engine, gd_worker_ws(), raw, k, &fs, &fused, why, sizeof why)) {
             gd_log_limited(&d->rl_request, GD_LOG_ERR, "identify %s/%llu: %s", rq->client_id,
                            (unsigned long long) rq->request_id, why);
             failed = 1;

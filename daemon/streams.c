@@ -22,28 +22,45 @@ typedef struct gd_audit_rec {
     int64_t at_ns;
 } gd_audit_rec;
 
-/* The strides one push can emit: per worker thread, not per stream
- * (gait_stride is large and stride handling ends within the task). */
-static pthread_key_t out_key;
-static pthread_once_t out_once = PTHREAD_ONCE_INIT;
+/* Per worker thread (not per stream): the strides one push can emit
+ * (gait_stride is large and stride handling ends within the task), the
+ * raw signature and the matching scratch. Created when the thread starts
+ * (gd_worker_init, a pool hook), so that nothing on a stride's path
+ * allocates. */
+typedef struct gd_worker {
+    gait_stride out[STRIDES_PER_PUSH];
+    double raw[GAIT_SIG_DIM];
+    gd_engine_ws *ws;
+} gd_worker;
 
-static void out_key_make(void)
+static _Thread_local gd_worker *tls_worker;
+
+void gd_worker_init(void *arg)
 {
-    pthread_key_create(&out_key, free);
+    gd_daemon *d = arg;
+    gd_worker *w = calloc(1, sizeof *w);
+    if (w && gd_engine_ws_create(d->engine, &w->ws)) {
+        free(w);
+        w = NULL;
+    }
+    if (!w)
+        gd_log(GD_LOG_ERR, "worker: no scratch (out of memory): its streams' frames are dropped");
+    tls_worker = w;
 }
 
-static gait_stride *worker_out(void)
+void gd_worker_fini(void *arg)
 {
-    pthread_once(&out_once, out_key_make);
-    gait_stride *o = pthread_getspecific(out_key);
-    if (!o) {
-        o = calloc(STRIDES_PER_PUSH, sizeof *o);
-        if (o && pthread_setspecific(out_key, o)) {
-            free(o);
-            o = NULL;
-        }
+    (void) arg;
+    if (tls_worker) {
+        gd_engine_ws_free(tls_worker->ws);
+        free(tls_worker);
+        tls_worker = NULL;
     }
-    return o;
+}
+
+gd_engine_ws *gd_worker_ws(void)
+{
+    return tls_worker ? tls_worker->ws : NULL;
 }
 
 /* FNV-1a of a stream id */
@@ -487,24 +504,23 @@ static void handle_stride(gd_daemon *d, gd_stream *s, const gait_stride *st, int
     r.stride_quality = quality;
     gait_v1_Candidate cand[gait_v1_TOPK_MAX];
     gait_v1_Deviation dev[gait_v1_DEVIATIONS_MAX];
+    gd_worker *w = tls_worker; /* non-NULL: checked by stream_task */
     double *raw = NULL;
     char msg[GAIT_ERROR_MSG_MAX + 64];
     if (quality < d->cfg.min_stride_quality) {
         r.decision = gait_v1_DECISION_REJECTED;
         r.reason = gait_v1_REASON_STRIDE_QUALITY;
         gd_counters_add(&d->counters, gait_v1_REASON_STRIDE_QUALITY, 1);
-    } else if (!(raw = malloc(GAIT_SIG_DIM * sizeof *raw)) ||
-               gd_engine_signature(st, s->height_m, NAN, NAN, raw, msg, sizeof msg)) {
+    } else if (gd_engine_signature(st, s->height_m, NAN, NAN, w->raw, msg, sizeof msg)) {
         r.decision = gait_v1_DECISION_REJECTED;
         r.reason = gait_v1_REASON_STRIDE_SHAPE;
         gd_counters_add(&d->counters, gait_v1_REASON_STRIDE_SHAPE, 1);
         gd_log_limited(&d->rl_worker, GD_LOG_WARNING, "stream %s stride %u: %s", s->id, index,
-                       raw ? msg : "out of memory");
-        free(raw);
-        raw = NULL;
+                       msg);
     } else {
+        raw = w->raw;
         gd_match m;
-        if (gd_engine_match(d->engine, raw, (size_t) d->cfg.top_k, &s->fusion, &m, msg,
+        if (gd_engine_match(d->engine, w->ws, raw, (size_t) d->cfg.top_k, &s->fusion, &m, msg,
                             sizeof msg)) {
             gd_log_limited(&d->rl_worker, GD_LOG_ERR, "stream %s stride %u: %s", s->id, index, msg);
             r.decision = gait_v1_DECISION_REJECTED;
@@ -566,7 +582,6 @@ static void handle_stride(gd_daemon *d, gd_stream *s, const gait_stride *st, int
     gd_live_enroll *e = &s->enroll;
     if (!e->active) {
         pthread_mutex_unlock(&s->lock);
-        free(raw);
         return;
     }
     if (!raw) {
@@ -578,7 +593,6 @@ static void handle_stride(gd_daemon *d, gd_stream *s, const gait_stride *st, int
         e->quality[e->collected] = quality;
         e->collected++;
     }
-    free(raw);
     if (e->collected < e->needed) {
         /* progress: written without the stream lock (dds_write may block
          * up to the reliability's max blocking time) */
@@ -628,7 +642,7 @@ static void stream_task(void *arg)
     gd_stream *s = ((void **) arg)[1];
     gait_kin_frame batch[STREAM_BATCH];
     int64_t arrivals[STREAM_BATCH];
-    gait_stride *out = worker_out();
+    gait_stride *out = tls_worker ? tls_worker->out : NULL;
     size_t n = 0;
     pthread_mutex_lock(&s->lock);
     if (s->reconfigure && s->state == GD_STREAM_ACTIVE) {

@@ -12,8 +12,11 @@
 
 #include <cmocka.h>
 
+#include "alloc_count.h"
 #include "engine.h"
+#include "store.h"
 #include "gait/error.h"
+#include "gait/normative.h"
 #include "gait_proto.h"
 #include "log.h"
 #include "pool.h"
@@ -115,7 +118,7 @@ static void test_empty_gallery(void **state)
     double *raw = calloc(GAIT_SIG_DIM, sizeof *raw);
     assert_non_null(raw);
     gd_match m;
-    assert_int_equal(gd_engine_match(e, raw, 5, NULL, &m, msg, sizeof msg), 0);
+    assert_int_equal(gd_engine_match(e, NULL, raw, 5, NULL, &m, msg, sizeof msg), 0);
     assert_int_equal(m.decision, gait_v1_DECISION_NO_GALLERY);
     assert_int_equal(m.n, 0);
     /* no normative reference: no deviation scores */
@@ -135,6 +138,229 @@ static void test_empty_gallery(void **state)
     assert_null(e2);
     free(s);
     free(raw);
+    gd_engine_free(e);
+}
+
+/* The same splitmix64 / Box-Muller as the engine's, another seed: strides
+ * drawn from the band independently of the ones the index was built on. */
+static uint64_t t_sm64(uint64_t *x)
+{
+    uint64_t z = (*x += 0x9e3779b97f4a7c15ULL);
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+    return z ^ (z >> 31);
+}
+
+static double t_gauss(uint64_t *x)
+{
+    double u = ((double) (t_sm64(x) >> 11) + 0.5) * 0x1p-53;
+    double v = ((double) (t_sm64(x) >> 11) + 0.5) * 0x1p-53;
+    return sqrt(-2.0 * log(u)) * cos(2.0 * M_PI * v);
+}
+
+/* Random raw signatures around per-subject means: ns subjects x nt
+ * templates into the store, then the engine trained on them. */
+static gd_store *trained_engine(gd_engine *e, const char *dir, size_t ns, size_t nt,
+                                double *means, uint64_t *seed)
+{
+    char path[512], msg[512];
+    snprintf(path, sizeof path, "%s/g.db", dir);
+    gd_store *st = NULL;
+    assert_int_equal(gd_store_open(&st, path, msg, sizeof msg), 0);
+    double *raw = malloc(GAIT_SIG_DIM * sizeof *raw);
+    unsigned char *blob = malloc(nt * gd_template_size());
+    gd_template_in *t = calloc(nt, sizeof *t);
+    assert_non_null(raw);
+    assert_non_null(blob);
+    assert_non_null(t);
+    for (size_t k = 0; k < ns; k++) {
+        for (size_t i = 0; i < GAIT_SIG_DIM; i++)
+            means[k * GAIT_SIG_DIM + i] = t_gauss(seed);
+        for (size_t j = 0; j < nt; j++) {
+            for (size_t i = 0; i < GAIT_SIG_DIM; i++)
+                raw[i] = means[k * GAIT_SIG_DIM + i] + 0.1 * t_gauss(seed);
+            gd_template_encode(raw, blob + j * gd_template_size());
+            t[j] = (gd_template_in) { blob + j * gd_template_size(), gd_template_size(),
+                                      GAIT_SIG_VERSION, 1, 1.0 };
+        }
+        char id[16];
+        snprintf(id, sizeof id, "s%02zu", k);
+        gd_enroll_in in = { .subject_id = id, .source = "request", .client_id = "test" };
+        uint32_t stored = 0;
+        assert_int_equal(gd_store_enroll(st, &in, t, nt, 1, &stored, msg, sizeof msg), 0);
+    }
+    assert_int_equal(gd_engine_rebuild(e, st, NULL, NULL, msg, sizeof msg), 0);
+    free(raw);
+    free(blob);
+    free(t);
+    return st;
+}
+
+/* Matching on the result path allocates nothing: the probe and the
+ * identification workspace are the worker's (gd_engine_ws, created once),
+ * the stream's fusion state is set up at its first stride. */
+static void test_match_no_alloc(void **state)
+{
+    (void) state;
+    char dir[] = "/tmp/gaitd-engine-XXXXXX";
+    assert_non_null(mkdtemp(dir));
+    gd_engine *e = NULL;
+    char msg[512];
+    gd_engine_config cfg = { 0.01, "", "Free" };
+    assert_int_equal(gd_engine_create(&e, &cfg, msg, sizeof msg), 0);
+    enum { NS = 6, NT = 4 };
+    double *means = malloc(NS * GAIT_SIG_DIM * sizeof *means);
+    assert_non_null(means);
+    uint64_t seed = 42;
+    gd_store *st = trained_engine(e, dir, NS, NT, means, &seed);
+    gd_engine_ws *ws = NULL;
+    assert_int_equal(gd_engine_ws_create(e, &ws), 0);
+    double *probe = malloc(GAIT_SIG_DIM * sizeof *probe);
+    assert_non_null(probe);
+    gd_fusion_state fs;
+    memset(&fs, 0, sizeof fs);
+    gd_match m;
+    for (size_t i = 0; i < GAIT_SIG_DIM; i++)
+        probe[i] = means[3 * GAIT_SIG_DIM + i] + 0.1 * t_gauss(&seed);
+    /* the stream's first stride sets up its fusion state */
+    assert_int_equal(gd_engine_match(e, ws, probe, 5, &fs, &m, msg, sizeof msg), 0);
+    if (!alloc_count_available()) {
+        print_message("allocation count unavailable (sanitizer): structural check only\n");
+    } else {
+        alloc_count_arm();
+        for (int r = 0; r < 20; r++) {
+            gd_engine_match(e, ws, probe, 5, &fs, &m, msg, sizeof msg);
+            gd_engine_match(e, ws, probe, 3, NULL, &m, msg, sizeof msg);
+        }
+        long n = alloc_count_disarm();
+        assert_int_equal(n, 0);
+    }
+    assert_int_equal(gd_engine_ws_grown(ws), 0);
+    assert_int_equal(m.n, 3);
+    assert_string_equal(m.cand[0].subject_id, "s03");
+    /* a gallery that outgrows the workspace regrows it (once), then the
+     * matching is allocation-free again */
+    enum { NADD = 1100 };
+    double *more = malloc(NADD * GAIT_SIG_DIM * sizeof *more);
+    assert_non_null(more);
+    for (size_t i = 0; i < NADD * GAIT_SIG_DIM; i++)
+        more[i] = means[(i % GAIT_SIG_DIM)] + 0.1 * t_gauss(&seed);
+    assert_int_equal(gd_engine_add(e, 999, "s99", more, NADD, 0, msg, sizeof msg), 0);
+    free(more);
+    assert_int_equal(gd_engine_match(e, ws, probe, 5, NULL, &m, msg, sizeof msg), 0);
+    assert_true(gd_engine_ws_grown(ws) >= 1);
+    size_t grown = gd_engine_ws_grown(ws);
+    assert_int_equal(gd_engine_match(e, ws, probe, 5, NULL, &m, msg, sizeof msg), 0);
+    assert_int_equal(gd_engine_ws_grown(ws), grown);
+    gd_engine_fusion_free(&fs);
+    gd_engine_ws_free(ws);
+    gd_store_close(st);
+    char path[600], side[640];
+    snprintf(path, sizeof path, "%s/g.db", dir);
+    unlink(path);
+    snprintf(side, sizeof side, "%s-wal", path);
+    unlink(side);
+    snprintf(side, sizeof side, "%s-shm", path);
+    unlink(side);
+    rmdir(dir);
+    free(means);
+    free(probe);
+    gd_engine_free(e);
+}
+
+/* Live results carry a finite GDI-scale index built from the normative
+ * band alone: strides drawn from the band (independently of the engine's
+ * draw) score 100 on average with 10 points per SD, the band's mean
+ * scores above 100, a stiff knee far below. */
+static void test_gdi_from_band(void **state)
+{
+    (void) state;
+    char path[] = "/tmp/gaitd-normative-XXXXXX";
+    int fd = mkstemp(path);
+    assert_true(fd >= 0);
+    /* a Schwartz-like band: rows [percent, lo, hi] */
+    FILE *f = fdopen(fd, "w");
+    assert_non_null(f);
+    fprintf(f, "{\"Schwartz2008\":{\"Free\":{");
+    static const char *names[4] = { "PelvisAngles", "HipAngles", "KneeAngles", "AnkleAngles" };
+    for (int j = 0; j < 4; j++) {
+        fprintf(f, "%s\"%s\":{\"X\":[", j ? "," : "", names[j]);
+        for (int p = 0; p <= 100; p += 2) {
+            double x = 2 * M_PI * p / 100.0;
+            double mean = j == 0 ? 10 + 2 * sin(2 * x) : j == 1 ? 15 + 25 * cos(x)
+                        : j == 2 ? 30 - 28 * cos(x) + 8 * sin(2 * x) : 5 * sin(2 * x);
+            double sd = 3 + 1.5 * sin(x) * sin(x);
+            fprintf(f, "%s[%d,%.6f,%.6f]", p ? "," : "", p, mean - sd, mean + sd);
+        }
+        fprintf(f, "]}");
+    }
+    fprintf(f, "}}}");
+    fclose(f);
+    gd_engine *e = NULL;
+    char msg[512];
+    gd_engine_config cfg = { 0.01, path, "Free" };
+    assert_int_equal(gd_engine_create(&e, &cfg, msg, sizeof msg), 0);
+    gait_normative ref;
+    gait_error err;
+    assert_int_equal(gait_normative_load_schwartz(path, "Free", &ref, &err), 0);
+    unlink(path);
+    gait_stride *s = malloc(sizeof *s);
+    assert_non_null(s);
+    make_stride(s);
+    gait_v1_Deviation dev[4];
+    size_t n;
+    float gps, gdi;
+    static const int ang[3] = { GAIT_ANGLE_HIP_L, GAIT_ANGLE_KNEE_L, GAIT_ANGLE_ANKLE_L };
+    /* the band's mean */
+    for (int k = 0; k < 3; k++)
+        for (int p = 0; p < GAIT_STRIDE_POINTS; p++)
+            s->joint_deg[ang[k]][p] = ref.mean[k + 1][p];
+    assert_int_equal(gd_engine_deviation(e, s, dev, 4, &n, &gps, &gdi, msg, sizeof msg), 0);
+    assert_true(isfinite(gdi));
+    assert_true(gdi > 100);
+    assert_true(gps < 1e-6f);
+    /* strides from the band: smooth unit-variance deviations per joint */
+    enum { N = 400 };
+    uint64_t seed = 7;
+    double sum = 0, sq = 0;
+    for (int i = 0; i < N; i++) {
+        for (int k = 0; k < 3; k++) {
+            double a[6], b[6], w[6], sw = 0;
+            for (int h = 0; h < 6; h++) {
+                w[h] = 1.0 / (1.0 + h);
+                sw += w[h] * w[h];
+                a[h] = t_gauss(&seed);
+                b[h] = t_gauss(&seed);
+            }
+            for (int p = 0; p < GAIT_STRIDE_POINTS; p++) {
+                double t = p / 100.0, g = w[0] * a[0];
+                for (int h = 1; h < 6; h++)
+                    g += w[h] * (a[h] * cos(2 * M_PI * h * t) + b[h] * sin(2 * M_PI * h * t));
+                s->joint_deg[ang[k]][p] = ref.mean[k + 1][p] + ref.sd[k + 1][p] * g / sqrt(sw);
+            }
+        }
+        assert_int_equal(gd_engine_deviation(e, s, dev, 4, &n, &gps, &gdi, msg, sizeof msg), 0);
+        assert_true(isfinite(gdi));
+        sum += gdi;
+        sq += (double) gdi * gdi;
+    }
+    double mean = sum / N, sd = sqrt(sq / N - mean * mean);
+    print_message("GDI of strides drawn from the band: mean %.2f, SD %.2f\n", mean, sd);
+    assert_true(fabs(mean - 100) < 3);
+    assert_true(fabs(sd - 10) < 3);
+    /* a stiff knee: flexion held at its mean value over the cycle (the
+     * band's knee swings about 60 degrees with an SD of 3 to 4.5) */
+    double km = 0;
+    for (int p = 0; p < GAIT_STRIDE_POINTS; p++)
+        km += ref.mean[GAIT_DEV_KNEE][p] / GAIT_STRIDE_POINTS;
+    for (int k = 0; k < 3; k++)
+        for (int p = 0; p < GAIT_STRIDE_POINTS; p++)
+            s->joint_deg[ang[k]][p] = k == 1 ? km : ref.mean[k + 1][p];
+    assert_int_equal(gd_engine_deviation(e, s, dev, 4, &n, &gps, &gdi, msg, sizeof msg), 0);
+    print_message("GDI of a stiff knee: %.2f\n", (double) gdi);
+    assert_true(isfinite(gdi));
+    assert_true(gdi < 70);
+    free(s);
     gd_engine_free(e);
 }
 
@@ -219,6 +445,8 @@ int main(void)
         cmocka_unit_test(test_template_bytes),
         cmocka_unit_test(test_stride_wire),
         cmocka_unit_test(test_empty_gallery),
+        cmocka_unit_test(test_match_no_alloc),
+        cmocka_unit_test(test_gdi_from_band),
         cmocka_unit_test(test_pool),
         cmocka_unit_test(test_ratelimit),
     };
