@@ -8,6 +8,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/prctl.h>
 #include <sys/resource.h>
 #include <sys/syscall.h>
 #include <unistd.h>
@@ -111,7 +112,10 @@ void gd_engine_refresh(gd_daemon *d)
     if (bad)
         gd_log(GD_LOG_WARNING, "gallery: %zu stored templates of another signature layout "
                                "ignored (re-enroll those subjects)", bad);
-    if (rc)
+    if (rc && atomic_load(&d->stopping))
+        gd_log(GD_LOG_NOTICE, "identification model: %s after %.0f ms", msg,
+               (double) (gd_now_mono_ns() - t0) * 1e-6);
+    else if (rc)
         gd_log(GD_LOG_ERR, "identification model: %s", msg);
     else
         gd_log(GD_LOG_INFO, "gallery: %u subjects, %u templates, model %s (%.0f ms)", ns, nt,
@@ -132,6 +136,7 @@ static void abs_deadline(struct timespec *ts, int64_t rel_ns)
 static void *trainer(void *arg)
 {
     gd_daemon *d = arg;
+    prctl(PR_SET_NAME, "gd-train", 0, 0, 0);
     /* background work: below the workers that publish live results (a
      * thread's nice value is its own on Linux) */
     errno = 0;

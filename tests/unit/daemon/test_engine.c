@@ -1,6 +1,9 @@
 /* gaitd engine and pool: template bytes, wire <-> kinematics strides, the
  * empty gallery, the worker pool's cancel-at-stop and deadline. */
 #include <math.h>
+#include <pthread.h>
+#include <stdatomic.h>
+#include <time.h>
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
@@ -364,6 +367,85 @@ static void test_gdi_from_band(void **state)
     gd_engine_free(e);
 }
 
+typedef struct rebuild_arg {
+    gd_engine *e;
+    gd_store *st;
+    int rc;
+    double seconds;
+} rebuild_arg;
+
+static double mono_s(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double) ts.tv_sec + 1e-9 * (double) ts.tv_nsec;
+}
+
+static void *rebuild_thread(void *arg)
+{
+    rebuild_arg *a = arg;
+    char msg[512];
+    double t0 = mono_s();
+    a->rc = gd_engine_rebuild(a->e, a->st, NULL, NULL, msg, sizeof msg);
+    a->seconds = mono_s() - t0;
+    return NULL;
+}
+
+/* A retraining (seconds on a large gallery) gives up within ~50 ms of the
+ * cancel flag; the engine keeps its previous space. */
+static void test_rebuild_cancel(void **state)
+{
+    (void) state;
+    char dir[] = "/tmp/gaitd-cancel-XXXXXX";
+    assert_non_null(mkdtemp(dir));
+    gd_engine *e = NULL;
+    char msg[512];
+    gd_engine_config cfg = { 0.01, "", "Free" };
+    assert_int_equal(gd_engine_create(&e, &cfg, msg, sizeof msg), 0);
+    enum { NS = 50, NT = 3 };
+    double *means = malloc(NS * GAIT_SIG_DIM * sizeof *means);
+    assert_non_null(means);
+    uint64_t seed = 9;
+    double t0 = mono_s();
+    gd_store *st = trained_engine(e, dir, NS, NT, means, &seed);
+    double full = mono_s() - t0;
+    uint64_t gen = gd_engine_generation(e);
+    atomic_int stop;
+    atomic_init(&stop, 0);
+    gd_engine_set_cancel(e, &stop);
+    rebuild_arg a = { e, st, 1, 0 };
+    pthread_t th;
+    assert_int_equal(pthread_create(&th, NULL, rebuild_thread, &a), 0);
+    usleep(200000);
+    atomic_store(&stop, 1);
+    pthread_join(th, NULL);
+    print_message("store + training %.2f s; cancelled after %.3f s\n", full, a.seconds);
+    if (a.rc == 0) {
+        /* finished before the flag: nothing to cancel on this machine */
+        assert_true(a.seconds < 0.25);
+    } else {
+        assert_int_equal(a.rc, GAIT_ESTATE);
+        assert_true(a.seconds < 0.2 + 0.5);
+        assert_true(gd_engine_generation(e) == gen);
+    }
+    uint32_t ns = 0;
+    int trained = 0;
+    gd_engine_size(e, &ns, NULL, &trained);
+    assert_true(trained);
+    assert_int_equal(ns, NS);
+    gd_store_close(st);
+    char path[600], side[640];
+    snprintf(path, sizeof path, "%s/g.db", dir);
+    unlink(path);
+    snprintf(side, sizeof side, "%s-wal", path);
+    unlink(side);
+    snprintf(side, sizeof side, "%s-shm", path);
+    unlink(side);
+    rmdir(dir);
+    free(means);
+    gd_engine_free(e);
+}
+
 static int ran, cancelled;
 
 static void run_fn(void *arg)
@@ -447,6 +529,7 @@ int main(void)
         cmocka_unit_test(test_empty_gallery),
         cmocka_unit_test(test_match_no_alloc),
         cmocka_unit_test(test_gdi_from_band),
+        cmocka_unit_test(test_rebuild_cancel),
         cmocka_unit_test(test_pool),
         cmocka_unit_test(test_ratelimit),
     };
