@@ -73,6 +73,9 @@ typedef struct gd_stream {
     void *task_arg[2];           /* { d, s }: the pool task of this stream */
     /* worker only */
     gait_kin_stream *kin;
+    gait_kin_stream *spare_kin;  /* the last stream's, kept for the slot's next one */
+    double spare_rate_hz;
+    int spare_up_axis, spare_up_sign;
     uint32_t stride_index;
     gd_fusion_state fusion;
     char last_audited[64];

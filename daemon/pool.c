@@ -1,10 +1,10 @@
-#define _GNU_SOURCE /* pthread_setname_np */
 #include "pool.h"
 
 #include <errno.h>
 #include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <sys/prctl.h>
 #include <time.h>
 
 #include "gait/error.h"
@@ -32,7 +32,7 @@ static void *worker(void *arg)
 {
     gd_pool *p = arg;
     if (p->name[0])
-        pthread_setname_np(pthread_self(), p->name);
+        prctl(PR_SET_NAME, p->name, 0, 0, 0);
     if (p->init)
         p->init(p->hook_arg);
     pthread_mutex_lock(&p->lock);

@@ -3,14 +3,20 @@
 #include <errno.h>
 #include <math.h>
 #include <pthread.h>
+#include <sched.h>
 #include <stdatomic.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/prctl.h>
 #include <sys/resource.h>
 #include <sys/syscall.h>
 #include <unistd.h>
 
 #include "daemon.h"
+
+#ifndef SCHED_IDLE
+#define SCHED_IDLE 5 /* Linux (<sched.h> names it under _GNU_SOURCE only) */
+#endif
 #include "gait/fit.h"
 #include "log.h"
 
@@ -67,10 +73,18 @@ static void publish(gd_refiner *r, job *j, const gait_fit_result *fr)
 static void *refine_thread(void *arg)
 {
     gd_refiner *r = arg;
-    /* below the workers: the kinematic results come first (a thread's nice
-     * value is its own on Linux) */
-    if (setpriority(PRIO_PROCESS, (id_t) syscall(SYS_gettid), 10) != 0 && errno)
-        gd_log(GD_LOG_DEBUG, "refiner: nice 10: %s", strerror(errno));
+    prctl(PR_SET_NAME, "gd-refine", 0, 0, 0);
+    /* below everything: the kinematic results come first. nice 10 still
+     * takes about a tenth of a CPU that a nice-0 worker wants (and far more
+     * on a machine loaded by other processes); SCHED_IDLE runs the fits only
+     * on CPU time nobody else wants (a thread's policy and nice value are
+     * its own on Linux). */
+    struct sched_param sp = { .sched_priority = 0 };
+    if (pthread_setschedparam(pthread_self(), SCHED_IDLE, &sp) != 0) {
+        errno = 0;
+        if (setpriority(PRIO_PROCESS, (id_t) syscall(SYS_gettid), 19) != 0 && errno)
+            gd_log(GD_LOG_DEBUG, "refiner: nice 19: %s", strerror(errno));
+    }
     for (;;) {
         pthread_mutex_lock(&r->lock);
         while (!r->stop && r->count == 0)

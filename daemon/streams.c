@@ -130,8 +130,17 @@ static void live_enroll_clear(gd_live_enroll *e)
 
 static void stream_release(gd_stream *s)
 {
-    gait_kin_stream_free(s->kin);
-    s->kin = NULL;
+    /* the kinematics' state (most of a stream's memory) stays with the
+     * slot for its next stream: reset, not reallocated, when the rate and
+     * the up axis match (no page faults on the frame path of new streams) */
+    if (s->kin) {
+        gait_kin_stream_free(s->spare_kin);
+        s->spare_kin = s->kin;
+        s->spare_rate_hz = s->rate_hz;
+        s->spare_up_axis = s->up_axis;
+        s->spare_up_sign = s->up_sign;
+        s->kin = NULL;
+    }
     free(s->ring);
     s->ring = NULL;
     free(s->arrival);
@@ -147,6 +156,8 @@ void gd_streams_fini(gd_daemon *d)
         return;
     for (size_t i = 0; i < d->n_slots; i++) {
         stream_release(&d->streams[i]);
+        gait_kin_stream_free(d->streams[i].spare_kin);
+        d->streams[i].spare_kin = NULL;
         pthread_mutex_destroy(&d->streams[i].lock);
         if (d->waiting)
             live_enroll_clear(&d->waiting[i]);
@@ -245,6 +256,15 @@ static void axis_of(gait_v1_Axis a, int *axis, int *sign)
 
 static int make_kin(gd_daemon *d, gd_stream *s, gait_kin_stream **out)
 {
+    if (s->spare_kin && s->spare_rate_hz == s->rate_hz && s->spare_up_axis == s->up_axis &&
+        s->spare_up_sign == s->up_sign) {
+        gait_kin_stream_reset(s->spare_kin);
+        *out = s->spare_kin;
+        s->spare_kin = NULL;
+        return 0;
+    }
+    gait_kin_stream_free(s->spare_kin);
+    s->spare_kin = NULL;
     gait_kin_options o;
     gait_kin_options_default(&o);
     o.up_axis = s->up_axis;
