@@ -18,7 +18,10 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <dirent.h>
 #include <sys/stat.h>
+#include <time.h>
+#include <unistd.h>
 
 #include "gait_proto.h"
 
@@ -44,6 +47,90 @@ static long vmrss_kb(pid_t pid)
             kb = atol(line + 6);
     fclose(f);
     return kb;
+}
+
+/* CPU time of a process (user + system, all threads) in seconds, and per
+ * thread name (Cyclone's "recvUC", "tev", gaitd's "gd-worker", ...):
+ * accumulated into names / secs (cap entries). */
+static double proc_cpu_s(pid_t pid)
+{
+    char p[64], buf[1024];
+    snprintf(p, sizeof p, "/proc/%d/stat", (int)pid);
+    FILE *f = fopen(p, "r");
+    if (!f)
+        return NAN;
+    size_t n = fread(buf, 1, sizeof buf - 1, f);
+    fclose(f);
+    buf[n] = 0;
+    char *q = strrchr(buf, ')');
+    unsigned long ut = 0, st = 0;
+    if (!q || sscanf(q + 2, "%*c %*d %*d %*d %*d %*d %*u %*u %*u %*u %*u %lu %lu", &ut, &st) != 2)
+        return NAN;
+    return (double)(ut + st) / (double)sysconf(_SC_CLK_TCK);
+}
+
+typedef struct thr_cpu {
+    char name[32];
+    double s;
+} thr_cpu;
+
+static size_t threads_cpu(pid_t pid, thr_cpu *t, size_t cap)
+{
+    char p[64];
+    snprintf(p, sizeof p, "/proc/%d/task", (int)pid);
+    DIR *dir = opendir(p);
+    size_t n = 0;
+    if (!dir)
+        return 0;
+    struct dirent *de;
+    while ((de = readdir(dir))) {
+        if (de->d_name[0] == '.')
+            continue;
+        char path[320], buf[1024];
+        snprintf(path, sizeof path, "/proc/%d/task/%s/stat", (int)pid, de->d_name);
+        FILE *f = fopen(path, "r");
+        if (!f)
+            continue;
+        size_t len = fread(buf, 1, sizeof buf - 1, f);
+        fclose(f);
+        buf[len] = 0;
+        char *a = strchr(buf, '('), *b = strrchr(buf, ')');
+        unsigned long ut = 0, st = 0;
+        if (!a || !b || sscanf(b + 2, "%*c %*d %*d %*d %*d %*d %*u %*u %*u %*u %*u %lu %lu", &ut, &st) != 2)
+            continue;
+        char name[32];
+        size_t l = (size_t)(b - a - 1) < sizeof name - 1 ? (size_t)(b - a - 1) : sizeof name - 1;
+        memcpy(name, a + 1, l);
+        name[l] = 0;
+        /* one entry per name (Cyclone's "recvMC"/"recvUC", the workers) */
+        size_t k;
+        for (k = 0; k < n; k++)
+            if (!strcmp(t[k].name, name))
+                break;
+        if (k == n) {
+            if (n == cap)
+                continue;
+            snprintf(t[n].name, sizeof t[n].name, "%s", name);
+            t[n++].s = 0;
+        }
+        t[k].s += (double)(ut + st) / (double)sysconf(_SC_CLK_TCK);
+    }
+    closedir(dir);
+    return n;
+}
+
+static double self_cpu_s(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+static double thread_cpu_s(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
 static int cmp_double(const void *a, const void *b)
@@ -277,7 +364,17 @@ int main(int argc, char **argv)
     pthread_create(&th, NULL, results_thread, &R);
 
     long rss0 = vmrss_kb(d.pid);
-    static const long ramp[] = { 1, 16, 64, 256, 512, 1000, 1500, 2000, 3000, 4096 };
+    static long ramp[16] = { 1, 16, 64, 256, 512, 1000, 1500, 2000, 3000, 4096 };
+    size_t n_ramp = 10;
+    /* BENCH_RAMP=512,1000: only these steps (profiling runs) */
+    if (getenv("BENCH_RAMP")) {
+        n_ramp = 0;
+        for (char *q = getenv("BENCH_RAMP"); *q && n_ramp < 16;) {
+            ramp[n_ramp++] = strtol(q, &q, 10);
+            while (*q == ',')
+                q++;
+        }
+    }
     long best_n = 0;
     double best_fps = 0;
     double rss_slope_kb = NAN;
@@ -286,7 +383,7 @@ int main(int argc, char **argv)
     gait_v1_Frame fr;
     memset(&fr, 0, sizeof fr);
     int step_no = 0;
-    for (size_t ri = 0; ri < sizeof ramp / sizeof ramp[0]; ri++) {
+    for (size_t ri = 0; ri < n_ramp; ri++) {
         long n = ramp[ri];
         if (n > max_streams || n > MAX_N)
             break;
@@ -317,7 +414,11 @@ int main(int argc, char **argv)
         pthread_mutex_unlock(&R.mu);
         uint64_t sent = 0, werr = 0;
         int64_t t0_ns = 1000000000LL;
+        it_log("step %ld streams: sending", n);
         double w0 = it_now();
+        double g0 = proc_cpu_s(d.pid), p0 = self_cpu_s(), pt0 = thread_cpu_s();
+        thr_cpu tc0[32], tc1[32];
+        size_t ntc0 = threads_cpu(d.pid, tc0, 32);
         size_t ticks = (size_t)(STEP_S * RATE_HZ);
         double late_max = 0;
         for (size_t i = 0; i < ticks; i++) {
@@ -342,8 +443,11 @@ int main(int argc, char **argv)
                 late_max = now - due;
         }
         double elapsed = it_now() - w0;
+        double pt1 = thread_cpu_s();
         dds_write_flush(wf);
         dds_wait_for_acks(wf, DDS_SECS(5));
+        double g1 = proc_cpu_s(d.pid), p1 = self_cpu_s();
+        size_t ntc1 = threads_cpu(d.pid, tc1, 32);
         it_sleep(0.5);
         long rss = vmrss_kb(d.pid);
         gait_v1_DaemonStatus s1;
@@ -368,7 +472,20 @@ int main(int argc, char **argv)
         print_num("latency_p50_ms", sp50);
         printf(",");
         print_num("latency_p99_ms", sp99);
-        printf("}\n");
+        /* CPU per frame: gaitd (all threads), this process (the publisher
+         * loop, Cyclone's threads, the result reader), the loop alone */
+        printf(",\"gaitd_cpu_us_per_frame\":%.2f,\"publisher_cpu_us_per_frame\":%.2f,"
+               "\"publisher_loop_cpu_us_per_frame\":%.2f,\"gaitd_threads_cpu_s\":{",
+               sent ? 1e6 * (g1 - g0) / (double)sent : 0.0, sent ? 1e6 * (p1 - p0) / (double)sent : 0.0,
+               sent ? 1e6 * (pt1 - pt0) / (double)sent : 0.0);
+        for (size_t a = 0; a < ntc1; a++) {
+            double before = 0;
+            for (size_t b = 0; b < ntc0; b++)
+                if (!strcmp(tc0[b].name, tc1[a].name))
+                    before = tc0[b].s;
+            printf("%s\"%s\":%.2f", a ? "," : "", tc1[a].name, tc1[a].s - before);
+        }
+        printf("}}\n");
         fflush(stdout);
         if (lossless && paced) {
             best_n = n;
