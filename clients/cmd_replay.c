@@ -1,5 +1,6 @@
 /* gait replay: recorded trials as live capture streams (the stand-in for a
  * capture system). */
+#include <malloc.h>
 #include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -140,6 +141,21 @@ int gait_cmd_replay(int argc, char **argv)
         }
         s->src = &frames[k % n_files];
         snprintf(s->claimed_subject, sizeof s->claimed_subject, "%s", subject);
+    }
+    /* A publisher of many streams: Cyclone's write batching (the frames of
+     * one round packed into few datagrams, sent at dds_write_flush) on top
+     * of the configuration, and freed memory kept in the process (a
+     * sample is allocated per write and freed at its acknowledgement;
+     * glibc's trimming turns that into page faults: about 40 % of the
+     * publisher's CPU time at 50k frames/s). */
+    mallopt(M_MMAP_THRESHOLD, 4 << 20);
+    mallopt(M_TRIM_THRESHOLD, 64 << 20);
+    mallopt(M_TOP_PAD, 4 << 20);
+    static char uri[8192];
+    const char *base = getenv("CYCLONEDDS_URI");
+    if (base && *base && strlen(base) < sizeof uri - 128 && !strstr(base, "WriteBatch")) {
+        snprintf(uri, sizeof uri, "%s,<Internal><WriteBatch>true</WriteBatch></Internal>", base);
+        setenv("CYCLONEDDS_URI", uri, 1);
     }
     gc_ctx ctx;
     if (gc_open(&ctx, &o, cmd) != 0)

@@ -115,6 +115,7 @@ int gr_run(gc_ctx *ctx, gr_stream *streams, size_t n, const gr_opts *o, gr_ready
         streams[k].done = 0;
         streams[k].t_next = (double)k * o->stagger_s;
     }
+    dds_write_flush(wi); /* with write batching nothing leaves before a flush */
     dds_wait_for_acks(wi, DDS_SECS(2));
     gc_sleep(0.05);
     if (ready && (rc = ready(ready_arg)) != GAIT_EXIT_OK)
@@ -168,6 +169,9 @@ int gr_run(gc_ctx *ctx, gr_stream *streams, size_t n, const gr_opts *o, gr_ready
                 }
             }
         }
+        /* one round: with write batching (gait replay turns it on) the
+         * frames of all streams go out packed in a few datagrams */
+        dds_write_flush(wf);
         if (o->progress && gc_now() - last_progress > 0.25) {
             last_progress = gc_now();
             fprintf(stderr, "\rgait replay: %zu streams, %llu/%llu frames, %.0f s\033[K", n,
@@ -181,6 +185,7 @@ int gr_run(gc_ctx *ctx, gr_stream *streams, size_t n, const gr_opts *o, gr_ready
         }
     }
     free(last);
+    dds_write_flush(wf);
     dds_wait_for_acks(wf, DDS_SECS(5));
     stats->elapsed_s = gc_now() - wall0;
     stats->frames_per_s = stats->elapsed_s > 0 ? (double)stats->frames_sent / stats->elapsed_s : 0;
@@ -196,6 +201,7 @@ int gr_run(gc_ctx *ctx, gr_stream *streams, size_t n, const gr_opts *o, gr_ready
             dds_dispose(wi, &si);
             dds_unregister_instance(wi, &si);
         }
+        dds_write_flush(wi);
         dds_wait_for_acks(wi, DDS_SECS(2));
     }
     if (stop_requested)
