@@ -37,8 +37,15 @@
            default UDP receive buffer in bursts; ask for 4 MiB (capped by
            net.core.rmem_max; Cyclone warns and goes on when it gets less). -->
       <SocketReceiveBufferSize min="default" max="4MiB" />
+      <!-- A writer blocks (up to the reliability's max blocking time) when
+           this much of what it sent is not acknowledged yet. 500 kB is 16 ms
+           of frames from 512 streams at 100 Hz, and a few hundred
+           IdentifyResults: a reader whose acknowledgements are a little late
+           (its receive thread waiting for a CPU) stalled the publisher and
+           gaitd's workers. 8 MB: about a quarter of a second at 1000
+           streams. -->
       <Watermarks>
-        <WhcHigh>500kB</WhcHigh>
+        <WhcHigh>8MB</WhcHigh>
       </Watermarks>
     </Internal>
     <Tracing>
