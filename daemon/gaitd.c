@@ -748,6 +748,11 @@ cleanup:
             gd_ratelimit_destroy(&d->rl_request);
             gd_ratelimit_destroy(&d->rl_worker);
         }
+        unsigned long long scn = atomic_load(&d->counters.stride_cpu_n);
+        if (scn)
+            gd_log(GD_LOG_INFO, "kinematic results: %llu, CPU per stride %.1f us mean, %.1f us max",
+                   scn, 1e-3 * (double) atomic_load(&d->counters.stride_cpu_ns) / (double) scn,
+                   1e-3 * (double) atomic_load(&d->counters.stride_cpu_max_ns));
         gd_log(GD_LOG_INFO, "stopped: %llu frames, %llu strides, %llu results, %llu requests",
                (unsigned long long) atomic_load(&d->counters.frames_accepted),
                (unsigned long long) atomic_load(&d->counters.strides),

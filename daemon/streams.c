@@ -7,6 +7,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 #include "gait/error.h"
 
@@ -500,6 +501,8 @@ void gd_audit_flush(gd_daemon *d)
 
 static void handle_stride(gd_daemon *d, gd_stream *s, const gait_stride *st, int64_t arrival_ns)
 {
+    struct timespec c0;
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &c0);
     uint32_t index = s->stride_index++;
     atomic_fetch_add(&s->strides, 1);
     atomic_fetch_add(&d->counters.strides, 1);
@@ -596,6 +599,15 @@ static void handle_stride(gd_daemon *d, gd_stream *s, const gait_stride *st, int
     }
     if (refine)
         gd_refiner_submit(d->refiner, st, &r, NAN);
+    struct timespec c1;
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &c1);
+    unsigned long long cpu = (unsigned long long) ((c1.tv_sec - c0.tv_sec) * 1000000000LL +
+                                                   (c1.tv_nsec - c0.tv_nsec));
+    atomic_fetch_add_explicit(&d->counters.stride_cpu_ns, cpu, memory_order_relaxed);
+    atomic_fetch_add_explicit(&d->counters.stride_cpu_n, 1, memory_order_relaxed);
+    unsigned long long mx = atomic_load_explicit(&d->counters.stride_cpu_max_ns, memory_order_relaxed);
+    while (cpu > mx && !atomic_compare_exchange_weak(&d->counters.stride_cpu_max_ns, &mx, cpu))
+        ;
 
     /* live enrollment on this stream */
     pthread_mutex_lock(&s->lock);

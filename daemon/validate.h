@@ -26,6 +26,9 @@
 typedef struct gd_counters {
     atomic_ullong reason[GD_REASON_COUNT];
     atomic_ullong frames_received, frames_accepted, strides, results, late_results;
+    /* CPU time (thread clock) of the kinematic result of a stride: quality,
+     * signature, match, deviation, publication (ns, sum and max) */
+    atomic_ullong stride_cpu_ns, stride_cpu_max_ns, stride_cpu_n;
     atomic_ullong requests, enrollments;
 } gd_counters;
 

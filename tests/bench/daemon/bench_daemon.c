@@ -12,6 +12,7 @@
  *  - memory: gaitd's VmRSS (/proc/PID/status) per active stream.
  *
  * Bounded in time (about 90 s). Args: gaitd gait domain. */
+#include <malloc.h>
 #include <math.h>
 #include <pthread.h>
 #include <stdatomic.h>
@@ -262,6 +263,11 @@ static void print_rejected_delta(const gait_v1_DaemonStatus *a, const gait_v1_Da
 
 int main(int argc, char **argv)
 {
+    /* the publisher keeps freed memory (see clients/cmd_replay.c): a
+     * sample per write, freed at its acknowledgement */
+    mallopt(M_MMAP_THRESHOLD, 4 << 20);
+    mallopt(M_TRIM_THRESHOLD, 64 << 20);
+    mallopt(M_TOP_PAD, 4 << 20);
     it_env e;
     it_env_init(&e, argc, argv, "bench_daemon", 118);
     double t_begin = it_now();
