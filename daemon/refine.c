@@ -36,18 +36,20 @@ struct gd_refiner {
     pthread_cond_t cv;
     int stop;
     int done;            /* the thread has left its loop */
-    job *ring;           /* cap slots, allocated once */
+    job *slots;          /* cap + 1 jobs, allocated once */
+    job **ring;          /* cap of them waiting, in order */
     size_t cap, head, count;
-    job current;         /* the job being fitted (copied out of the ring) */
+    job *current;        /* the one being fitted: swapped with a ring slot */
+    atomic_int popping;  /* the fit thread holds lock (see gd_refiner_submit) */
     gait_fit *fit;
     atomic_ullong refined, dropped;
 };
 
+static void write_rev1(gd_refiner *r, gait_v1_IdentifyResult *res);
+
 static void publish(gd_refiner *r, job *j, const gait_fit_result *fr)
 {
     gait_v1_IdentifyResult *res = &j->res;
-    res->revision = 1;
-    res->final = true;
     res->refined = fr != NULL;
     res->candidates._buffer = j->cand;
     res->deviations._buffer = j->dev;
@@ -58,6 +60,13 @@ static void publish(gd_refiner *r, job *j, const gait_fit_result *fr)
         res->fit.cost = (float) fr->cost;
         res->fit.iterations = (uint32_t) (fr->iterations > 0 ? fr->iterations : 0);
     }
+    write_rev1(r, res);
+}
+
+static void write_rev1(gd_refiner *r, gait_v1_IdentifyResult *res)
+{
+    res->revision = 1;
+    res->final = true;
     res->published_ns = gd_now_real_ns();
     dds_return_t wr = gait_proto_write(r->d->writer[GAIT_TOPIC_IDENTIFY_RESULT],
                                        &gait_v1_IdentifyResult_desc, res);
@@ -86,19 +95,29 @@ static void *refine_thread(void *arg)
             gd_log(GD_LOG_DEBUG, "refiner: nice 19: %s", strerror(errno));
     }
     for (;;) {
+        /* while this thread (SCHED_IDLE: it may lose the CPU for long)
+         * holds the lock, popping tells the workers not to wait for it;
+         * what it does under the lock is a pointer swap, not a copy */
         pthread_mutex_lock(&r->lock);
-        while (!r->stop && r->count == 0)
+        atomic_store_explicit(&r->popping, 1, memory_order_relaxed);
+        while (!r->stop && r->count == 0) {
+            atomic_store_explicit(&r->popping, 0, memory_order_relaxed);
             pthread_cond_wait(&r->cv, &r->lock);
+            atomic_store_explicit(&r->popping, 1, memory_order_relaxed);
+        }
         if (r->stop) {
+            atomic_store_explicit(&r->popping, 0, memory_order_relaxed);
             pthread_mutex_unlock(&r->lock);
             break;
         }
-        r->current = r->ring[r->head];
+        job *j = r->ring[r->head];
+        r->ring[r->head] = r->current;
+        r->current = j;
         r->head = (r->head + 1) % r->cap;
         r->count--;
+        atomic_store_explicit(&r->popping, 0, memory_order_relaxed);
         pthread_mutex_unlock(&r->lock);
 
-        job *j = &r->current;
         gait_error err;
         gait_fit_result fr;
         int rc = gait_fit_update(r->fit, &j->stride, &err);
@@ -130,22 +149,29 @@ int gd_refiner_start(gd_daemon *d, gd_refiner **out)
         return GAIT_ENOMEM;
     r->d = d;
     r->cap = (size_t) d->cfg.refine_queue;
+    r->slots = calloc(r->cap + 1, sizeof *r->slots);
     r->ring = calloc(r->cap, sizeof *r->ring);
     gait_fit_options o;
     gait_fit_options_default(&o);
     gait_error err;
-    if (!r->ring || gait_fit_setup(&r->fit, &o, &err)) {
-        gd_log(GD_LOG_ERR, "refiner: %s", r->ring ? err.msg : "out of memory");
+    if (!r->slots || !r->ring || gait_fit_setup(&r->fit, &o, &err)) {
+        gd_log(GD_LOG_ERR, "refiner: %s", r->slots && r->ring ? err.msg : "out of memory");
+        free(r->slots);
         free(r->ring);
         free(r);
         return GAIT_ENOMEM;
     }
+    for (size_t i = 0; i < r->cap; i++)
+        r->ring[i] = &r->slots[i];
+    r->current = &r->slots[r->cap];
+    atomic_init(&r->popping, 0);
     pthread_mutex_init(&r->lock, NULL);
     pthread_cond_init(&r->cv, NULL);
     atomic_init(&r->refined, 0);
     atomic_init(&r->dropped, 0);
     if (pthread_create(&r->thread, NULL, refine_thread, r)) {
         gait_fit_cleanup(r->fit);
+        free(r->slots);
         free(r->ring);
         free(r);
         return GAIT_ENOMEM;
@@ -158,20 +184,32 @@ int gd_refiner_start(gd_daemon *d, gd_refiner **out)
 void gd_refiner_submit(gd_refiner *r, const gait_stride *st, const gait_v1_IdentifyResult *rev0,
                        double body_mass_kg)
 {
-    pthread_mutex_lock(&r->lock);
+    if (pthread_mutex_trylock(&r->lock) != 0) {
+        if (atomic_load_explicit(&r->popping, memory_order_relaxed)) {
+            /* the fit thread (SCHED_IDLE) holds the lock and may not run
+             * again for a while: never wait for it on the result path;
+             * this stride goes out final, unrefined */
+            gait_v1_IdentifyResult res = *rev0;
+            res.refined = false;
+            atomic_fetch_add(&r->dropped, 1);
+            write_rev1(r, &res);
+            return;
+        }
+        pthread_mutex_lock(&r->lock);
+    }
     if (r->stop) {
         pthread_mutex_unlock(&r->lock);
         return;
     }
     if (r->count == r->cap) {
         /* full: the oldest waiting stride goes out final, unrefined */
-        job *old = &r->ring[r->head];
+        job *old = r->ring[r->head];
         r->head = (r->head + 1) % r->cap;
         r->count--;
         atomic_fetch_add(&r->dropped, 1);
         publish(r, old, NULL);
     }
-    job *j = &r->ring[(r->head + r->count) % r->cap];
+    job *j = r->ring[(r->head + r->count) % r->cap];
     j->stride = *st;
     j->res = *rev0;
     size_t nc = rev0->candidates._length, nd = rev0->deviations._length;
@@ -201,7 +239,7 @@ int gd_refiner_stop(gd_refiner *r, int64_t deadline_ns)
     r->stop = 1;
     /* what waits is answered now: final, unrefined */
     while (r->count) {
-        job *old = &r->ring[r->head];
+        job *old = r->ring[r->head];
         r->head = (r->head + 1) % r->cap;
         r->count--;
         atomic_fetch_add(&r->dropped, 1);
@@ -234,6 +272,7 @@ void gd_refiner_free(gd_refiner *r)
     gait_fit_cleanup(r->fit);
     pthread_mutex_destroy(&r->lock);
     pthread_cond_destroy(&r->cv);
+    free(r->slots);
     free(r->ring);
     free(r);
 }
