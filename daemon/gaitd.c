@@ -2,7 +2,6 @@
  * one waitset loop; signals only wake the loop (a signalfd thread triggers
  * a guard condition); one cleanup path. */
 #include <errno.h>
-#include <malloc.h>
 #include <poll.h>
 #include <signal.h>
 #include <stdio.h>
@@ -457,14 +456,6 @@ static int ensure_dir(const char *path)
 
 int main(int argc, char **argv)
 {
-    /* Keep freed memory in the process: Cyclone allocates and frees a
-     * sample per frame on its receive thread, streams come and go; with
-     * glibc's default trimming (and mmap for blocks over 128 kB) that memory
-     * goes back to the kernel and comes back as page faults on the frame
-     * path (measured: a tenth of the workers' time at 512 streams). */
-    mallopt(M_MMAP_THRESHOLD, 4 << 20);
-    mallopt(M_TRIM_THRESHOLD, 64 << 20);
-    mallopt(M_TOP_PAD, 4 << 20);
     cli c;
     int prc = parse_cli(argc, argv, &c);
     if (prc) {

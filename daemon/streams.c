@@ -360,6 +360,17 @@ void gd_streams_on_info(gd_daemon *d, const gait_v1_StreamInfo *si, int valid)
         /* closing: a new slot below */
     }
     gd_stream *slot = NULL;
+    /* first a free slot that kept the kinematics of a stream like this one
+     * (reset instead of allocated and faulted in again), else any */
+    for (size_t i = 0; i < d->n_slots && !slot; i++) {
+        gd_stream *c = &d->streams[i];
+        pthread_mutex_lock(&c->lock);
+        if (c->state == GD_STREAM_FREE && !c->dirty && c->spare_kin &&
+            c->spare_rate_hz == si->frame_rate_hz && c->spare_up_axis == axis &&
+            c->spare_up_sign == sign)
+            slot = c;
+        pthread_mutex_unlock(&c->lock);
+    }
     for (size_t k = 0; k < d->n_slots && !slot; k++) {
         size_t i = (d->free_hint + k) % d->n_slots;
         pthread_mutex_lock(&d->streams[i].lock);
