@@ -34,6 +34,9 @@
 #define N_WALKERS 16
 #define STEP_S 4.0
 #define BUDGET_S 85.0
+/* lossless also means on time: no frame written later than this after its
+ * 10 ms tick (else the publisher did not keep 100 Hz) */
+#define LATE_BOUND_S 0.5
 
 static long vmrss_kb(pid_t pid)
 {
@@ -462,7 +465,7 @@ int main(int argc, char **argv)
         unsigned long long acc = s1.frames_accepted - s0.frames_accepted;
         unsigned long long rej = all_rejected(&s1) - all_rejected(&s0);
         /* the publisher kept the 100 Hz pace (else the rate is not what we claim) */
-        int paced = late_max < 0.5;
+        int paced = late_max < LATE_BOUND_S;
         int lossless = acc >= sent && rej == 0 && werr == 0;
         double fps = (double)acc / elapsed;
         pthread_mutex_lock(&R.mu);
@@ -473,8 +476,9 @@ int main(int argc, char **argv)
                "\"unit\":\"frames/s\",\"sent\":%llu,\"accepted\":%llu,\"write_errors\":%llu,",
                n, RATE_HZ, fps, (unsigned long long)sent, acc, (unsigned long long)werr);
         print_rejected_delta(&s0, &s1);
-        printf(",\"publisher_late_max_s\":%.3f,\"lossless\":%s,\"rss_kb\":%ld,\"results\":%zu,",
-               late_max, lossless && paced ? "true" : "false", rss, sn);
+        printf(",\"publisher_late_max_s\":%.3f,\"late_bound_s\":%.1f,\"lossless\":%s,\"rss_kb\":%ld,"
+               "\"results\":%zu,",
+               late_max, LATE_BOUND_S, lossless && paced ? "true" : "false", rss, sn);
         print_num("latency_p50_ms", sp50);
         printf(",");
         print_num("latency_p99_ms", sp99);
@@ -554,6 +558,26 @@ int main(int argc, char **argv)
     int ds = it_daemon_stop(&d, SIGTERM, 10, &el);
     printf("{\"name\":\"daemon_sigterm_exit\",\"value\":%.3f,\"unit\":\"s\",\"status\":%d}\n", el,
            ds >= 0 && WIFEXITED(ds) ? WEXITSTATUS(ds) : -1);
+    /* gaitd logs the CPU time of its kinematic results at stop */
+    {
+        FILE *lf = fopen(d.log_path, "r");
+        char line[512];
+        unsigned long long nres = 0;
+        double mean = NAN, mx = NAN;
+        while (lf && fgets(line, sizeof line, lf)) {
+            const char *p = strstr(line, "kinematic results: ");
+            if (p)
+                sscanf(p, "kinematic results: %llu, CPU per stride %lf us mean, %lf us max", &nres,
+                       &mean, &mx);
+        }
+        if (lf)
+            fclose(lf);
+        printf("{\"name\":\"stride_result_cpu\",");
+        print_num("value", mean);
+        printf(",\"unit\":\"us\",");
+        print_num("max_us", mx);
+        printf(",\"n\":%llu,\"note\":\"thread CPU time of a revision-0 result in gaitd\"}\n", nres);
+    }
     for (int k = 0; k < N_WALKERS; k++)
         gc_frames_free(&walkers[k]);
     gc_close(&ctx);
