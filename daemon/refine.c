@@ -67,7 +67,12 @@ static void write_rev1(gd_refiner *r, gait_v1_IdentifyResult *res)
 {
     res->revision = 1;
     res->final = true;
-    res->published_ns = gd_now_real_ns();
+    /* latency_ms: still from the arrival of the stride's last frame, now to
+     * this publication (revision 0's plus the time since it) */
+    int64_t now = gd_now_real_ns();
+    if (now > res->published_ns)
+        res->latency_ms += (float) ((double) (now - res->published_ns) * 1e-6);
+    res->published_ns = now;
     dds_return_t wr = gait_proto_write(r->d->writer[GAIT_TOPIC_IDENTIFY_RESULT],
                                        &gait_v1_IdentifyResult_desc, res);
     if (wr == DDS_RETCODE_OK) {
