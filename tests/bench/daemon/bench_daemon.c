@@ -213,10 +213,8 @@ static void print_num(const char *name, double v)
 }
 
 static gc_frames walkers[N_WALKERS];
-static gait_v1_JointPosition jbuf[gait_v1_JOINT_COUNT];
-
-static void frame_of(gait_v1_Frame *fr, const char *id, const gc_frames *f, size_t i,
-                     uint64_t seq, int64_t t_ns)
+static void frame_of(gait_v1_Frame *fr, gait_v1_JointPosition *jbuf, const char *id,
+                     const gc_frames *f, size_t i, uint64_t seq, int64_t t_ns)
 {
     snprintf(fr->stream_id, sizeof fr->stream_id, "%s", id);
     fr->seq = seq;
@@ -238,6 +236,55 @@ static void frame_of(gait_v1_Frame *fr, const char *id, const gc_frames *f, size
     fr->joints._length = n;
     fr->joints._maximum = gait_v1_JOINT_COUNT;
     fr->forces._length = 0;
+}
+
+#define PUB_MAX 8
+
+/* One publisher thread: the streams idx, idx + nthr, ... at 100 Hz, one
+ * flush per tick. */
+typedef struct pub {
+    dds_entity_t wf;
+    int idx, nthr;
+    long n;
+    double w0;
+    int64_t t0_ns;
+    uint64_t *seq;
+    char (*ids)[64];
+    uint64_t sent, werr;
+    double late_max, cpu_s;
+} pub;
+
+static void *pub_thread(void *arg)
+{
+    pub *p = arg;
+    gait_v1_Frame fr;
+    gait_v1_JointPosition jb[gait_v1_JOINT_COUNT];
+    memset(&fr, 0, sizeof fr);
+    size_t ticks = (size_t)(STEP_S * RATE_HZ);
+    double c0 = thread_cpu_s();
+    for (size_t i = 0; i < ticks; i++) {
+        for (long k = p->idx; k < p->n; k += p->nthr) {
+            /* streams start at their own time in the first second
+             * (capture systems do not start in the same 10 ms) */
+            if (i < (size_t)((k * 37) % (long)RATE_HZ))
+                continue;
+            frame_of(&fr, jb, p->ids[k], &walkers[k % N_WALKERS], i + (size_t)(k * 7),
+                     p->seq[k]++, p->t0_ns + (int64_t)i * 10000000LL);
+            if (dds_write(p->wf, &fr) < 0)
+                p->werr++;
+            else
+                p->sent++;
+        }
+        dds_write_flush(p->wf);
+        double due = p->w0 + (double)(i + 1) / RATE_HZ;
+        double now = it_now();
+        if (due > now)
+            it_sleep(due - now);
+        else if (now - due > p->late_max)
+            p->late_max = now - due;
+    }
+    p->cpu_s = thread_cpu_s() - c0;
+    return NULL;
 }
 
 static unsigned long long all_rejected(const gait_v1_DaemonStatus *st)
@@ -355,10 +402,23 @@ int main(int argc, char **argv)
                                gait_proto_topic_name(GAIT_TOPIC_STREAM_INFO));
     dds_entity_t tr = gc_topic(&ctx, &gait_v1_IdentifyResult_desc,
                                gait_proto_topic_name(GAIT_TOPIC_IDENTIFY_RESULT));
-    dds_entity_t wf = gc_writer(&ctx, tf, GC_QOS_FRAME);
+    /* BENCH_PUB_THREADS (default 2) publisher threads, a writer each, the
+     * streams dealt out round robin: one thread at ~9 us a write cannot
+     * write 1000 frames in a 10 ms tick */
+    int n_pub = getenv("BENCH_PUB_THREADS") ? atoi(getenv("BENCH_PUB_THREADS")) : 2;
+    if (n_pub < 1)
+        n_pub = 1;
+    if (n_pub > PUB_MAX)
+        n_pub = PUB_MAX;
+    dds_entity_t wf[PUB_MAX];
+    for (int t = 0; t < n_pub; t++)
+        wf[t] = gc_writer(&ctx, tf, GC_QOS_FRAME);
     dds_entity_t wi = gc_writer(&ctx, ti, GC_QOS_STREAMINFO);
     dds_entity_t rr = gc_reader(&ctx, tr, GC_QOS_RESULT);
-    if (gc_wait_matched(wf, 0, 10) || gc_wait_matched(wi, 0, 10) || gc_wait_matched(0, rr, 10))
+    for (int t = 0; t < n_pub; t++)
+        if (gc_wait_matched(wf[t], 0, 10))
+            it_fail("gaitd's frame reader did not match");
+    if (gc_wait_matched(wi, 0, 10) || gc_wait_matched(0, rr, 10))
         it_fail("gaitd's endpoints did not match");
     it_sleep(0.2);
 
@@ -391,6 +451,7 @@ int main(int argc, char **argv)
     static char ids[MAX_N][64];
     gait_v1_Frame fr;
     memset(&fr, 0, sizeof fr);
+    gait_v1_JointPosition jb[gait_v1_JOINT_COUNT];
     int step_no = 0;
     for (size_t ri = 0; ri < n_ramp; ri++) {
         long n = ramp[ri];
@@ -421,40 +482,42 @@ int main(int argc, char **argv)
         pthread_mutex_lock(&R.mu);
         R.step0.n = 0;
         pthread_mutex_unlock(&R.mu);
-        uint64_t sent = 0, werr = 0;
         int64_t t0_ns = 1000000000LL;
         it_log("step %ld streams: sending", n);
         double w0 = it_now();
-        double g0 = proc_cpu_s(d.pid), p0 = self_cpu_s(), pt0 = thread_cpu_s();
+        double g0 = proc_cpu_s(d.pid), p0 = self_cpu_s();
         thr_cpu tc0[32], tc1[32];
         size_t ntc0 = threads_cpu(d.pid, tc0, 32);
-        size_t ticks = (size_t)(STEP_S * RATE_HZ);
-        double late_max = 0;
-        for (size_t i = 0; i < ticks; i++) {
-            for (long k = 0; k < n; k++) {
-                /* streams start at their own time in the first second
-                 * (capture systems do not start in the same 10 ms) */
-                if (i < (size_t)((k * 37) % (long)RATE_HZ))
-                    continue;
-                frame_of(&fr, ids[k], &walkers[k % N_WALKERS], i + (size_t)(k * 7), seq[k]++,
-                         t0_ns + (int64_t)i * 10000000LL);
-                if (dds_write(wf, &fr) < 0)
-                    werr++;
-                else
-                    sent++;
-            }
-            dds_write_flush(wf);
-            double due = w0 + (double)(i + 1) / RATE_HZ;
-            double now = it_now();
-            if (due > now)
-                it_sleep(due - now);
-            else if (now - due > late_max)
-                late_max = now - due;
+        pub P[PUB_MAX];
+        for (int t = 0; t < n_pub; t++) {
+            memset(&P[t], 0, sizeof P[t]);
+            P[t].wf = wf[t];
+            P[t].idx = t;
+            P[t].nthr = n_pub;
+            P[t].n = n;
+            P[t].w0 = w0;
+            P[t].t0_ns = t0_ns;
+            P[t].seq = seq;
+            P[t].ids = ids;
+        }
+        pthread_t pth[PUB_MAX];
+        for (int t = 0; t < n_pub; t++)
+            pthread_create(&pth[t], NULL, pub_thread, &P[t]);
+        uint64_t sent = 0, werr = 0;
+        double late_max = 0, pub_cpu = 0;
+        for (int t = 0; t < n_pub; t++) {
+            pthread_join(pth[t], NULL);
+            sent += P[t].sent;
+            werr += P[t].werr;
+            pub_cpu += P[t].cpu_s;
+            if (P[t].late_max > late_max)
+                late_max = P[t].late_max;
         }
         double elapsed = it_now() - w0;
-        double pt1 = thread_cpu_s();
-        dds_write_flush(wf);
-        dds_wait_for_acks(wf, DDS_SECS(5));
+        for (int t = 0; t < n_pub; t++) {
+            dds_write_flush(wf[t]);
+            dds_wait_for_acks(wf[t], DDS_SECS(5));
+        }
         double g1 = proc_cpu_s(d.pid), p1 = self_cpu_s();
         size_t ntc1 = threads_cpu(d.pid, tc1, 32);
         it_sleep(0.5);
@@ -476,9 +539,9 @@ int main(int argc, char **argv)
                "\"unit\":\"frames/s\",\"sent\":%llu,\"accepted\":%llu,\"write_errors\":%llu,",
                n, RATE_HZ, fps, (unsigned long long)sent, acc, (unsigned long long)werr);
         print_rejected_delta(&s0, &s1);
-        printf(",\"publisher_late_max_s\":%.3f,\"late_bound_s\":%.1f,\"lossless\":%s,\"rss_kb\":%ld,"
+        printf(",\"publisher_threads\":%d,\"publisher_late_max_s\":%.3f,\"late_bound_s\":%.1f,\"lossless\":%s,\"rss_kb\":%ld,"
                "\"results\":%zu,",
-               late_max, LATE_BOUND_S, lossless && paced ? "true" : "false", rss, sn);
+               n_pub, late_max, LATE_BOUND_S, lossless && paced ? "true" : "false", rss, sn);
         print_num("latency_p50_ms", sp50);
         printf(",");
         print_num("latency_p99_ms", sp99);
@@ -487,7 +550,7 @@ int main(int argc, char **argv)
         printf(",\"gaitd_cpu_us_per_frame\":%.2f,\"publisher_cpu_us_per_frame\":%.2f,"
                "\"publisher_loop_cpu_us_per_frame\":%.2f,\"gaitd_threads_cpu_s\":{",
                sent ? 1e6 * (g1 - g0) / (double)sent : 0.0, sent ? 1e6 * (p1 - p0) / (double)sent : 0.0,
-               sent ? 1e6 * (pt1 - pt0) / (double)sent : 0.0);
+               sent ? 1e6 * pub_cpu / (double)sent : 0.0);
         for (size_t a = 0; a < ntc1; a++) {
             double before = 0;
             for (size_t b = 0; b < ntc0; b++)
@@ -512,11 +575,12 @@ int main(int argc, char **argv)
             snprintf(si.stream_id, sizeof si.stream_id, "%s", ids[k]);
             dds_dispose(wi, &si);
             dds_unregister_instance(wi, &si);
-            frame_of(&fr, ids[k], &walkers[0], 0, 0, 0);
-            dds_unregister_instance(wf, &fr);
+            frame_of(&fr, jb, ids[k], &walkers[0], 0, 0, 0);
+            dds_unregister_instance(wf[k % n_pub], &fr);
         }
         dds_write_flush(wi);
-        dds_write_flush(wf);
+        for (int t = 0; t < n_pub; t++)
+            dds_write_flush(wf[t]);
         dds_wait_for_acks(wi, DDS_SECS(5));
         dds_sample_free(&s0, &gait_v1_DaemonStatus_desc, DDS_FREE_CONTENTS);
         dds_sample_free(&s1, &gait_v1_DaemonStatus_desc, DDS_FREE_CONTENTS);
