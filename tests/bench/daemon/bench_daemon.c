@@ -402,10 +402,12 @@ int main(int argc, char **argv)
                                gait_proto_topic_name(GAIT_TOPIC_STREAM_INFO));
     dds_entity_t tr = gc_topic(&ctx, &gait_v1_IdentifyResult_desc,
                                gait_proto_topic_name(GAIT_TOPIC_IDENTIFY_RESULT));
-    /* BENCH_PUB_THREADS (default 2) publisher threads, a writer each, the
+    /* BENCH_PUB_THREADS publisher threads (default 1), a writer each, the
      * streams dealt out round robin: one thread at ~9 us a write cannot
-     * write 1000 frames in a 10 ms tick */
-    int n_pub = getenv("BENCH_PUB_THREADS") ? atoi(getenv("BENCH_PUB_THREADS")) : 2;
+     * write 1000 frames in a 10 ms tick, but on 2 shared cores a second
+     * one mostly takes CPU time from gaitd (measured: more sequence gaps at
+     * 512 streams) */
+    int n_pub = getenv("BENCH_PUB_THREADS") ? atoi(getenv("BENCH_PUB_THREADS")) : 1;
     if (n_pub < 1)
         n_pub = 1;
     if (n_pub > PUB_MAX)
