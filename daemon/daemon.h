@@ -73,6 +73,9 @@ typedef struct gd_stream {
     void *task_arg[2];           /* { d, s }: the pool task of this stream */
     /* worker only */
     gait_kin_stream *kin;
+    gait_kin_stream *spare_kin;  /* the last stream's, kept for the slot's next one */
+    double spare_rate_hz;
+    int spare_up_axis, spare_up_sign;
     uint32_t stride_index;
     gd_fusion_state fusion;
     char last_audited[64];
@@ -167,6 +170,12 @@ size_t gd_streams_active(gd_daemon *d);
 /* fill the stream part of DaemonStatus */
 void gd_streams_status(gd_daemon *d, gait_v1_StreamStatus *out, size_t cap, size_t *n,
                        int64_t now_ns);
+
+/* worker threads' scratch (pool hooks, arg = the daemon), and the
+ * matching scratch of the calling worker (NULL outside the pool) */
+void gd_worker_init(void *arg);
+void gd_worker_fini(void *arg);
+gd_engine_ws *gd_worker_ws(void);
 
 /* requests.c */
 void gd_requests_on_enroll(gd_daemon *d, gait_v1_EnrollRequest *rq);     /* takes ownership */

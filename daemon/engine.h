@@ -11,6 +11,7 @@
 #ifndef GAITD_ENGINE_H
 #define GAITD_ENGINE_H
 
+#include <stdatomic.h>
 #include <stddef.h>
 #include <stdint.h>
 
@@ -49,11 +50,16 @@ void gd_engine_free(gd_engine *e);
 
 /* Reload every template from the store and retrain, then save the model
  * in the store; lock(lock_arg, 1/0) is called around each use of the store
- * (training runs without it). Fewer than 2 subjects: no model (matching
+ * (training runs without it, in a child process that
+ * gd_engine_set_cancel's flag stops). Fewer than 2 subjects: no model (matching
  * answers DECISION_NO_GALLERY). */
 typedef int (*gd_store_lock_fn)(void *arg, int lock);
 int gd_engine_rebuild(gd_engine *e, gd_store *s, gd_store_lock_fn lock, void *lock_arg,
                       char *msg, size_t cap);
+/* A flag (e.g. the daemon's stopping flag) that makes a retraining in
+ * progress give up within ~50 ms: gd_engine_rebuild then returns
+ * GAIT_ESTATE and the engine keeps its previous space. */
+void gd_engine_set_cancel(gd_engine *e, const atomic_int *flag);
 /* Start-up without training: the saved model with the stored templates
  * projected. 0 when the saved model covers exactly the stored templates;
  * GAIT_ENODATA when there is none or it is stale (the caller then retrains,
@@ -81,10 +87,22 @@ size_t gd_engine_bad_templates(gd_engine *e);
  * when samples are still missing. */
 float gd_stride_quality(const gait_stride *s);
 
+/* Scratch of gd_engine_match (the projected probe, the identification
+ * workspace): one per worker thread, created when the thread starts, sized
+ * for the current gallery with headroom. A match regrows it only when the
+ * gallery has outgrown it (after enrollments: counted by
+ * gd_engine_ws_grown), so that matching allocates nothing otherwise. */
+typedef struct gd_engine_ws gd_engine_ws;
+int gd_engine_ws_create(gd_engine *e, gd_engine_ws **out);
+void gd_engine_ws_free(gd_engine_ws *ws);
+size_t gd_engine_ws_grown(const gd_engine_ws *ws);
+
 /* Match one raw signature: top-k and the open-set decision. With fs, the
- * decision is fused over the stream's last strides. */
-int gd_engine_match(gd_engine *e, const double *raw, size_t k, gd_fusion_state *fs,
-                    gd_match *out, char *msg, size_t cap);
+ * decision is fused over the stream's last strides (its state is set up
+ * when the stream's first stride is matched, reset when the gallery
+ * changes). */
+int gd_engine_match(gd_engine *e, gd_engine_ws *ws, const double *raw, size_t k,
+                    gd_fusion_state *fs, gd_match *out, char *msg, size_t cap);
 void gd_engine_fusion_free(gd_fusion_state *fs);
 size_t gd_engine_fusion_strides(void);
 void gd_engine_set_fusion_strides(size_t k);

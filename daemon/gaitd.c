@@ -541,6 +541,8 @@ int main(int argc, char **argv)
         gd_log(GD_LOG_ERR, "%s", msg);
         goto cleanup;
     }
+    /* a retraining still running at SIGTERM is abandoned at once */
+    gd_engine_set_cancel(d->engine, &d->stopping);
     /* Ready without training: the saved model, retrained in the background
      * when it does not cover the stored templates (after a crash). */
     {
@@ -577,8 +579,9 @@ int main(int argc, char **argv)
         gd_log(GD_LOG_ERR, "out of memory");
         goto cleanup;
     }
-    if (gd_pool_create(&d->pool, (size_t) d->cfg.workers,
-                       (size_t) (d->cfg.max_streams + d->cfg.request_queue + 8))) {
+    if (gd_pool_create_ex(&d->pool, (size_t) d->cfg.workers,
+                          (size_t) (d->cfg.max_streams + d->cfg.request_queue + 8), "gd-worker",
+                          gd_worker_init, gd_worker_fini, d)) {
         gd_log(GD_LOG_ERR, "worker pool: cannot start %ld threads", d->cfg.workers);
         goto cleanup;
     }
@@ -736,6 +739,11 @@ cleanup:
             gd_ratelimit_destroy(&d->rl_request);
             gd_ratelimit_destroy(&d->rl_worker);
         }
+        unsigned long long scn = atomic_load(&d->counters.stride_cpu_n);
+        if (scn)
+            gd_log(GD_LOG_INFO, "kinematic results: %llu, CPU per stride %.1f us mean, %.1f us max",
+                   scn, 1e-3 * (double) atomic_load(&d->counters.stride_cpu_ns) / (double) scn,
+                   1e-3 * (double) atomic_load(&d->counters.stride_cpu_max_ns));
         gd_log(GD_LOG_INFO, "stopped: %llu frames, %llu strides, %llu results, %llu requests",
                (unsigned long long) atomic_load(&d->counters.frames_accepted),
                (unsigned long long) atomic_load(&d->counters.strides),

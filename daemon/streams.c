@@ -7,6 +7,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 #include "gait/error.h"
 
@@ -22,28 +23,45 @@ typedef struct gd_audit_rec {
     int64_t at_ns;
 } gd_audit_rec;
 
-/* The strides one push can emit: per worker thread, not per stream
- * (gait_stride is large and stride handling ends within the task). */
-static pthread_key_t out_key;
-static pthread_once_t out_once = PTHREAD_ONCE_INIT;
+/* Per worker thread (not per stream): the strides one push can emit
+ * (gait_stride is large and stride handling ends within the task), the
+ * raw signature and the matching scratch. Created when the thread starts
+ * (gd_worker_init, a pool hook), so that nothing on a stride's path
+ * allocates. */
+typedef struct gd_worker {
+    gait_stride out[STRIDES_PER_PUSH];
+    double raw[GAIT_SIG_DIM];
+    gd_engine_ws *ws;
+} gd_worker;
 
-static void out_key_make(void)
+static _Thread_local gd_worker *tls_worker;
+
+void gd_worker_init(void *arg)
 {
-    pthread_key_create(&out_key, free);
+    gd_daemon *d = arg;
+    gd_worker *w = calloc(1, sizeof *w);
+    if (w && gd_engine_ws_create(d->engine, &w->ws)) {
+        free(w);
+        w = NULL;
+    }
+    if (!w)
+        gd_log(GD_LOG_ERR, "worker: no scratch (out of memory): its streams' frames are dropped");
+    tls_worker = w;
 }
 
-static gait_stride *worker_out(void)
+void gd_worker_fini(void *arg)
 {
-    pthread_once(&out_once, out_key_make);
-    gait_stride *o = pthread_getspecific(out_key);
-    if (!o) {
-        o = calloc(STRIDES_PER_PUSH, sizeof *o);
-        if (o && pthread_setspecific(out_key, o)) {
-            free(o);
-            o = NULL;
-        }
+    (void) arg;
+    if (tls_worker) {
+        gd_engine_ws_free(tls_worker->ws);
+        free(tls_worker);
+        tls_worker = NULL;
     }
-    return o;
+}
+
+gd_engine_ws *gd_worker_ws(void)
+{
+    return tls_worker ? tls_worker->ws : NULL;
 }
 
 /* FNV-1a of a stream id */
@@ -113,8 +131,17 @@ static void live_enroll_clear(gd_live_enroll *e)
 
 static void stream_release(gd_stream *s)
 {
-    gait_kin_stream_free(s->kin);
-    s->kin = NULL;
+    /* the kinematics' state (most of a stream's memory) stays with the
+     * slot for its next stream: reset, not reallocated, when the rate and
+     * the up axis match (no page faults on the frame path of new streams) */
+    if (s->kin) {
+        gait_kin_stream_free(s->spare_kin);
+        s->spare_kin = s->kin;
+        s->spare_rate_hz = s->rate_hz;
+        s->spare_up_axis = s->up_axis;
+        s->spare_up_sign = s->up_sign;
+        s->kin = NULL;
+    }
     free(s->ring);
     s->ring = NULL;
     free(s->arrival);
@@ -130,6 +157,8 @@ void gd_streams_fini(gd_daemon *d)
         return;
     for (size_t i = 0; i < d->n_slots; i++) {
         stream_release(&d->streams[i]);
+        gait_kin_stream_free(d->streams[i].spare_kin);
+        d->streams[i].spare_kin = NULL;
         pthread_mutex_destroy(&d->streams[i].lock);
         if (d->waiting)
             live_enroll_clear(&d->waiting[i]);
@@ -228,6 +257,15 @@ static void axis_of(gait_v1_Axis a, int *axis, int *sign)
 
 static int make_kin(gd_daemon *d, gd_stream *s, gait_kin_stream **out)
 {
+    if (s->spare_kin && s->spare_rate_hz == s->rate_hz && s->spare_up_axis == s->up_axis &&
+        s->spare_up_sign == s->up_sign) {
+        gait_kin_stream_reset(s->spare_kin);
+        *out = s->spare_kin;
+        s->spare_kin = NULL;
+        return 0;
+    }
+    gait_kin_stream_free(s->spare_kin);
+    s->spare_kin = NULL;
     gait_kin_options o;
     gait_kin_options_default(&o);
     o.up_axis = s->up_axis;
@@ -322,6 +360,17 @@ void gd_streams_on_info(gd_daemon *d, const gait_v1_StreamInfo *si, int valid)
         /* closing: a new slot below */
     }
     gd_stream *slot = NULL;
+    /* first a free slot that kept the kinematics of a stream like this one
+     * (reset instead of allocated and faulted in again), else any */
+    for (size_t i = 0; i < d->n_slots && !slot; i++) {
+        gd_stream *c = &d->streams[i];
+        pthread_mutex_lock(&c->lock);
+        if (c->state == GD_STREAM_FREE && !c->dirty && c->spare_kin &&
+            c->spare_rate_hz == si->frame_rate_hz && c->spare_up_axis == axis &&
+            c->spare_up_sign == sign)
+            slot = c;
+        pthread_mutex_unlock(&c->lock);
+    }
     for (size_t k = 0; k < d->n_slots && !slot; k++) {
         size_t i = (d->free_hint + k) % d->n_slots;
         pthread_mutex_lock(&d->streams[i].lock);
@@ -463,6 +512,8 @@ void gd_audit_flush(gd_daemon *d)
 
 static void handle_stride(gd_daemon *d, gd_stream *s, const gait_stride *st, int64_t arrival_ns)
 {
+    struct timespec c0;
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &c0);
     uint32_t index = s->stride_index++;
     atomic_fetch_add(&s->strides, 1);
     atomic_fetch_add(&d->counters.strides, 1);
@@ -487,24 +538,23 @@ static void handle_stride(gd_daemon *d, gd_stream *s, const gait_stride *st, int
     r.stride_quality = quality;
     gait_v1_Candidate cand[gait_v1_TOPK_MAX];
     gait_v1_Deviation dev[gait_v1_DEVIATIONS_MAX];
+    gd_worker *w = tls_worker; /* non-NULL: checked by stream_task */
     double *raw = NULL;
     char msg[GAIT_ERROR_MSG_MAX + 64];
     if (quality < d->cfg.min_stride_quality) {
         r.decision = gait_v1_DECISION_REJECTED;
         r.reason = gait_v1_REASON_STRIDE_QUALITY;
         gd_counters_add(&d->counters, gait_v1_REASON_STRIDE_QUALITY, 1);
-    } else if (!(raw = malloc(GAIT_SIG_DIM * sizeof *raw)) ||
-               gd_engine_signature(st, s->height_m, raw, msg, sizeof msg)) {
+    } else if (gd_engine_signature(st, s->height_m, w->raw, msg, sizeof msg)) {
         r.decision = gait_v1_DECISION_REJECTED;
         r.reason = gait_v1_REASON_STRIDE_SHAPE;
         gd_counters_add(&d->counters, gait_v1_REASON_STRIDE_SHAPE, 1);
         gd_log_limited(&d->rl_worker, GD_LOG_WARNING, "stream %s stride %u: %s", s->id, index,
-                       raw ? msg : "out of memory");
-        free(raw);
-        raw = NULL;
+                       msg);
     } else {
+        raw = w->raw;
         gd_match m;
-        if (gd_engine_match(d->engine, raw, (size_t) d->cfg.top_k, &s->fusion, &m, msg,
+        if (gd_engine_match(d->engine, w->ws, raw, (size_t) d->cfg.top_k, &s->fusion, &m, msg,
                             sizeof msg)) {
             gd_log_limited(&d->rl_worker, GD_LOG_ERR, "stream %s stride %u: %s", s->id, index, msg);
             r.decision = gait_v1_DECISION_REJECTED;
@@ -560,13 +610,21 @@ static void handle_stride(gd_daemon *d, gd_stream *s, const gait_stride *st, int
     }
     if (refine)
         gd_refiner_submit(d->refiner, st, &r, NAN);
+    struct timespec c1;
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &c1);
+    unsigned long long cpu = (unsigned long long) ((c1.tv_sec - c0.tv_sec) * 1000000000LL +
+                                                   (c1.tv_nsec - c0.tv_nsec));
+    atomic_fetch_add_explicit(&d->counters.stride_cpu_ns, cpu, memory_order_relaxed);
+    atomic_fetch_add_explicit(&d->counters.stride_cpu_n, 1, memory_order_relaxed);
+    unsigned long long mx = atomic_load_explicit(&d->counters.stride_cpu_max_ns, memory_order_relaxed);
+    while (cpu > mx && !atomic_compare_exchange_weak(&d->counters.stride_cpu_max_ns, &mx, cpu))
+        ;
 
     /* live enrollment on this stream */
     pthread_mutex_lock(&s->lock);
     gd_live_enroll *e = &s->enroll;
     if (!e->active) {
         pthread_mutex_unlock(&s->lock);
-        free(raw);
         return;
     }
     if (!raw) {
@@ -578,7 +636,6 @@ static void handle_stride(gd_daemon *d, gd_stream *s, const gait_stride *st, int
         e->quality[e->collected] = quality;
         e->collected++;
     }
-    free(raw);
     if (e->collected < e->needed) {
         /* progress: written without the stream lock (dds_write may block
          * up to the reliability's max blocking time) */
@@ -628,7 +685,7 @@ static void stream_task(void *arg)
     gd_stream *s = ((void **) arg)[1];
     gait_kin_frame batch[STREAM_BATCH];
     int64_t arrivals[STREAM_BATCH];
-    gait_stride *out = worker_out();
+    gait_stride *out = tls_worker ? tls_worker->out : NULL;
     size_t n = 0;
     pthread_mutex_lock(&s->lock);
     if (s->reconfigure && s->state == GD_STREAM_ACTIVE) {

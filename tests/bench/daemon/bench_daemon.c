@@ -12,13 +12,17 @@
  *  - memory: gaitd's VmRSS (/proc/PID/status) per active stream.
  *
  * Bounded in time (about 90 s). Args: gaitd gait domain. */
+#include <malloc.h>
 #include <math.h>
 #include <pthread.h>
 #include <stdatomic.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <dirent.h>
 #include <sys/stat.h>
+#include <time.h>
+#include <unistd.h>
 
 #include "gait_proto.h"
 
@@ -30,6 +34,9 @@
 #define N_WALKERS 16
 #define STEP_S 4.0
 #define BUDGET_S 85.0
+/* lossless also means on time: no frame written later than this after its
+ * 10 ms tick (else the publisher did not keep 100 Hz) */
+#define LATE_BOUND_S 0.5
 
 static long vmrss_kb(pid_t pid)
 {
@@ -44,6 +51,90 @@ static long vmrss_kb(pid_t pid)
             kb = atol(line + 6);
     fclose(f);
     return kb;
+}
+
+/* CPU time of a process (user + system, all threads) in seconds, and per
+ * thread name (Cyclone's "recvUC", "tev", gaitd's "gd-worker", ...):
+ * accumulated into names / secs (cap entries). */
+static double proc_cpu_s(pid_t pid)
+{
+    char p[64], buf[1024];
+    snprintf(p, sizeof p, "/proc/%d/stat", (int)pid);
+    FILE *f = fopen(p, "r");
+    if (!f)
+        return NAN;
+    size_t n = fread(buf, 1, sizeof buf - 1, f);
+    fclose(f);
+    buf[n] = 0;
+    char *q = strrchr(buf, ')');
+    unsigned long ut = 0, st = 0;
+    if (!q || sscanf(q + 2, "%*c %*d %*d %*d %*d %*d %*u %*u %*u %*u %*u %lu %lu", &ut, &st) != 2)
+        return NAN;
+    return (double)(ut + st) / (double)sysconf(_SC_CLK_TCK);
+}
+
+typedef struct thr_cpu {
+    char name[32];
+    double s;
+} thr_cpu;
+
+static size_t threads_cpu(pid_t pid, thr_cpu *t, size_t cap)
+{
+    char p[64];
+    snprintf(p, sizeof p, "/proc/%d/task", (int)pid);
+    DIR *dir = opendir(p);
+    size_t n = 0;
+    if (!dir)
+        return 0;
+    struct dirent *de;
+    while ((de = readdir(dir))) {
+        if (de->d_name[0] == '.')
+            continue;
+        char path[320], buf[1024];
+        snprintf(path, sizeof path, "/proc/%d/task/%s/stat", (int)pid, de->d_name);
+        FILE *f = fopen(path, "r");
+        if (!f)
+            continue;
+        size_t len = fread(buf, 1, sizeof buf - 1, f);
+        fclose(f);
+        buf[len] = 0;
+        char *a = strchr(buf, '('), *b = strrchr(buf, ')');
+        unsigned long ut = 0, st = 0;
+        if (!a || !b || sscanf(b + 2, "%*c %*d %*d %*d %*d %*d %*u %*u %*u %*u %*u %lu %lu", &ut, &st) != 2)
+            continue;
+        char name[32];
+        size_t l = (size_t)(b - a - 1) < sizeof name - 1 ? (size_t)(b - a - 1) : sizeof name - 1;
+        memcpy(name, a + 1, l);
+        name[l] = 0;
+        /* one entry per name (Cyclone's "recvMC"/"recvUC", the workers) */
+        size_t k;
+        for (k = 0; k < n; k++)
+            if (!strcmp(t[k].name, name))
+                break;
+        if (k == n) {
+            if (n == cap)
+                continue;
+            snprintf(t[n].name, sizeof t[n].name, "%s", name);
+            t[n++].s = 0;
+        }
+        t[k].s += (double)(ut + st) / (double)sysconf(_SC_CLK_TCK);
+    }
+    closedir(dir);
+    return n;
+}
+
+static double self_cpu_s(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+static double thread_cpu_s(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
 static int cmp_double(const void *a, const void *b)
@@ -122,10 +213,8 @@ static void print_num(const char *name, double v)
 }
 
 static gc_frames walkers[N_WALKERS];
-static gait_v1_JointPosition jbuf[gait_v1_JOINT_COUNT];
-
-static void frame_of(gait_v1_Frame *fr, const char *id, const gc_frames *f, size_t i,
-                     uint64_t seq, int64_t t_ns)
+static void frame_of(gait_v1_Frame *fr, gait_v1_JointPosition *jbuf, const char *id,
+                     const gc_frames *f, size_t i, uint64_t seq, int64_t t_ns)
 {
     snprintf(fr->stream_id, sizeof fr->stream_id, "%s", id);
     fr->seq = seq;
@@ -147,6 +236,55 @@ static void frame_of(gait_v1_Frame *fr, const char *id, const gc_frames *f, size
     fr->joints._length = n;
     fr->joints._maximum = gait_v1_JOINT_COUNT;
     fr->forces._length = 0;
+}
+
+#define PUB_MAX 8
+
+/* One publisher thread: the streams idx, idx + nthr, ... at 100 Hz, one
+ * flush per tick. */
+typedef struct pub {
+    dds_entity_t wf;
+    int idx, nthr;
+    long n;
+    double w0;
+    int64_t t0_ns;
+    uint64_t *seq;
+    char (*ids)[64];
+    uint64_t sent, werr;
+    double late_max, cpu_s;
+} pub;
+
+static void *pub_thread(void *arg)
+{
+    pub *p = arg;
+    gait_v1_Frame fr;
+    gait_v1_JointPosition jb[gait_v1_JOINT_COUNT];
+    memset(&fr, 0, sizeof fr);
+    size_t ticks = (size_t)(STEP_S * RATE_HZ);
+    double c0 = thread_cpu_s();
+    for (size_t i = 0; i < ticks; i++) {
+        for (long k = p->idx; k < p->n; k += p->nthr) {
+            /* streams start at their own time in the first second
+             * (capture systems do not start in the same 10 ms) */
+            if (i < (size_t)((k * 37) % (long)RATE_HZ))
+                continue;
+            frame_of(&fr, jb, p->ids[k], &walkers[k % N_WALKERS], i + (size_t)(k * 7),
+                     p->seq[k]++, p->t0_ns + (int64_t)i * 10000000LL);
+            if (dds_write(p->wf, &fr) < 0)
+                p->werr++;
+            else
+                p->sent++;
+        }
+        dds_write_flush(p->wf);
+        double due = p->w0 + (double)(i + 1) / RATE_HZ;
+        double now = it_now();
+        if (due > now)
+            it_sleep(due - now);
+        else if (now - due > p->late_max)
+            p->late_max = now - due;
+    }
+    p->cpu_s = thread_cpu_s() - c0;
+    return NULL;
 }
 
 static unsigned long long all_rejected(const gait_v1_DaemonStatus *st)
@@ -175,6 +313,11 @@ static void print_rejected_delta(const gait_v1_DaemonStatus *a, const gait_v1_Da
 
 int main(int argc, char **argv)
 {
+    /* the publisher keeps freed memory (see clients/cmd_replay.c): a
+     * sample per write, freed at its acknowledgement */
+    mallopt(M_MMAP_THRESHOLD, 4 << 20);
+    mallopt(M_TRIM_THRESHOLD, 64 << 20);
+    mallopt(M_TOP_PAD, 4 << 20);
     it_env e;
     it_env_init(&e, argc, argv, "bench_daemon", 118);
     double t_begin = it_now();
@@ -259,10 +402,25 @@ int main(int argc, char **argv)
                                gait_proto_topic_name(GAIT_TOPIC_STREAM_INFO));
     dds_entity_t tr = gc_topic(&ctx, &gait_v1_IdentifyResult_desc,
                                gait_proto_topic_name(GAIT_TOPIC_IDENTIFY_RESULT));
-    dds_entity_t wf = gc_writer(&ctx, tf, GC_QOS_FRAME);
+    /* BENCH_PUB_THREADS publisher threads (default 1), a writer each, the
+     * streams dealt out round robin: one thread at ~9 us a write cannot
+     * write 1000 frames in a 10 ms tick, but on 2 shared cores a second
+     * one mostly takes CPU time from gaitd (measured: more sequence gaps at
+     * 512 streams) */
+    int n_pub = getenv("BENCH_PUB_THREADS") ? atoi(getenv("BENCH_PUB_THREADS")) : 1;
+    if (n_pub < 1)
+        n_pub = 1;
+    if (n_pub > PUB_MAX)
+        n_pub = PUB_MAX;
+    dds_entity_t wf[PUB_MAX];
+    for (int t = 0; t < n_pub; t++)
+        wf[t] = gc_writer(&ctx, tf, GC_QOS_FRAME);
     dds_entity_t wi = gc_writer(&ctx, ti, GC_QOS_STREAMINFO);
     dds_entity_t rr = gc_reader(&ctx, tr, GC_QOS_RESULT);
-    if (gc_wait_matched(wf, 0, 10) || gc_wait_matched(wi, 0, 10) || gc_wait_matched(0, rr, 10))
+    for (int t = 0; t < n_pub; t++)
+        if (gc_wait_matched(wf[t], 0, 10))
+            it_fail("gaitd's frame reader did not match");
+    if (gc_wait_matched(wi, 0, 10) || gc_wait_matched(0, rr, 10))
         it_fail("gaitd's endpoints did not match");
     it_sleep(0.2);
 
@@ -277,7 +435,17 @@ int main(int argc, char **argv)
     pthread_create(&th, NULL, results_thread, &R);
 
     long rss0 = vmrss_kb(d.pid);
-    static const long ramp[] = { 1, 16, 64, 256, 512, 1000, 1500, 2000, 3000, 4096 };
+    static long ramp[16] = { 1, 16, 64, 256, 512, 1000, 1500, 2000, 3000, 4096 };
+    size_t n_ramp = 10;
+    /* BENCH_RAMP=512,1000: only these steps (profiling runs) */
+    if (getenv("BENCH_RAMP")) {
+        n_ramp = 0;
+        for (char *q = getenv("BENCH_RAMP"); *q && n_ramp < 16;) {
+            ramp[n_ramp++] = strtol(q, &q, 10);
+            while (*q == ',')
+                q++;
+        }
+    }
     long best_n = 0;
     double best_fps = 0;
     double rss_slope_kb = NAN;
@@ -285,8 +453,9 @@ int main(int argc, char **argv)
     static char ids[MAX_N][64];
     gait_v1_Frame fr;
     memset(&fr, 0, sizeof fr);
+    gait_v1_JointPosition jb[gait_v1_JOINT_COUNT];
     int step_no = 0;
-    for (size_t ri = 0; ri < sizeof ramp / sizeof ramp[0]; ri++) {
+    for (size_t ri = 0; ri < n_ramp; ri++) {
         long n = ramp[ri];
         if (n > max_streams || n > MAX_N)
             break;
@@ -315,35 +484,44 @@ int main(int argc, char **argv)
         pthread_mutex_lock(&R.mu);
         R.step0.n = 0;
         pthread_mutex_unlock(&R.mu);
-        uint64_t sent = 0, werr = 0;
         int64_t t0_ns = 1000000000LL;
+        it_log("step %ld streams: sending", n);
         double w0 = it_now();
-        size_t ticks = (size_t)(STEP_S * RATE_HZ);
-        double late_max = 0;
-        for (size_t i = 0; i < ticks; i++) {
-            for (long k = 0; k < n; k++) {
-                /* streams start at their own time in the first second
-                 * (capture systems do not start in the same 10 ms) */
-                if (i < (size_t)((k * 37) % (long)RATE_HZ))
-                    continue;
-                frame_of(&fr, ids[k], &walkers[k % N_WALKERS], i + (size_t)(k * 7), seq[k]++,
-                         t0_ns + (int64_t)i * 10000000LL);
-                if (dds_write(wf, &fr) < 0)
-                    werr++;
-                else
-                    sent++;
-            }
-            dds_write_flush(wf);
-            double due = w0 + (double)(i + 1) / RATE_HZ;
-            double now = it_now();
-            if (due > now)
-                it_sleep(due - now);
-            else if (now - due > late_max)
-                late_max = now - due;
+        double g0 = proc_cpu_s(d.pid), p0 = self_cpu_s();
+        thr_cpu tc0[32], tc1[32];
+        size_t ntc0 = threads_cpu(d.pid, tc0, 32);
+        pub P[PUB_MAX];
+        for (int t = 0; t < n_pub; t++) {
+            memset(&P[t], 0, sizeof P[t]);
+            P[t].wf = wf[t];
+            P[t].idx = t;
+            P[t].nthr = n_pub;
+            P[t].n = n;
+            P[t].w0 = w0;
+            P[t].t0_ns = t0_ns;
+            P[t].seq = seq;
+            P[t].ids = ids;
+        }
+        pthread_t pth[PUB_MAX];
+        for (int t = 0; t < n_pub; t++)
+            pthread_create(&pth[t], NULL, pub_thread, &P[t]);
+        uint64_t sent = 0, werr = 0;
+        double late_max = 0, pub_cpu = 0;
+        for (int t = 0; t < n_pub; t++) {
+            pthread_join(pth[t], NULL);
+            sent += P[t].sent;
+            werr += P[t].werr;
+            pub_cpu += P[t].cpu_s;
+            if (P[t].late_max > late_max)
+                late_max = P[t].late_max;
         }
         double elapsed = it_now() - w0;
-        dds_write_flush(wf);
-        dds_wait_for_acks(wf, DDS_SECS(5));
+        for (int t = 0; t < n_pub; t++) {
+            dds_write_flush(wf[t]);
+            dds_wait_for_acks(wf[t], DDS_SECS(5));
+        }
+        double g1 = proc_cpu_s(d.pid), p1 = self_cpu_s();
+        size_t ntc1 = threads_cpu(d.pid, tc1, 32);
         it_sleep(0.5);
         long rss = vmrss_kb(d.pid);
         gait_v1_DaemonStatus s1;
@@ -352,7 +530,7 @@ int main(int argc, char **argv)
         unsigned long long acc = s1.frames_accepted - s0.frames_accepted;
         unsigned long long rej = all_rejected(&s1) - all_rejected(&s0);
         /* the publisher kept the 100 Hz pace (else the rate is not what we claim) */
-        int paced = late_max < 0.5;
+        int paced = late_max < LATE_BOUND_S;
         int lossless = acc >= sent && rej == 0 && werr == 0;
         double fps = (double)acc / elapsed;
         pthread_mutex_lock(&R.mu);
@@ -363,12 +541,26 @@ int main(int argc, char **argv)
                "\"unit\":\"frames/s\",\"sent\":%llu,\"accepted\":%llu,\"write_errors\":%llu,",
                n, RATE_HZ, fps, (unsigned long long)sent, acc, (unsigned long long)werr);
         print_rejected_delta(&s0, &s1);
-        printf(",\"publisher_late_max_s\":%.3f,\"lossless\":%s,\"rss_kb\":%ld,\"results\":%zu,",
-               late_max, lossless && paced ? "true" : "false", rss, sn);
+        printf(",\"publisher_threads\":%d,\"publisher_late_max_s\":%.3f,\"late_bound_s\":%.1f,\"lossless\":%s,\"rss_kb\":%ld,"
+               "\"results\":%zu,",
+               n_pub, late_max, LATE_BOUND_S, lossless && paced ? "true" : "false", rss, sn);
         print_num("latency_p50_ms", sp50);
         printf(",");
         print_num("latency_p99_ms", sp99);
-        printf("}\n");
+        /* CPU per frame: gaitd (all threads), this process (the publisher
+         * loop, Cyclone's threads, the result reader), the loop alone */
+        printf(",\"gaitd_cpu_us_per_frame\":%.2f,\"publisher_cpu_us_per_frame\":%.2f,"
+               "\"publisher_loop_cpu_us_per_frame\":%.2f,\"gaitd_threads_cpu_s\":{",
+               sent ? 1e6 * (g1 - g0) / (double)sent : 0.0, sent ? 1e6 * (p1 - p0) / (double)sent : 0.0,
+               sent ? 1e6 * pub_cpu / (double)sent : 0.0);
+        for (size_t a = 0; a < ntc1; a++) {
+            double before = 0;
+            for (size_t b = 0; b < ntc0; b++)
+                if (!strcmp(tc0[b].name, tc1[a].name))
+                    before = tc0[b].s;
+            printf("%s\"%s\":%.2f", a ? "," : "", tc1[a].name, tc1[a].s - before);
+        }
+        printf("}}\n");
         fflush(stdout);
         if (lossless && paced) {
             best_n = n;
@@ -385,11 +577,12 @@ int main(int argc, char **argv)
             snprintf(si.stream_id, sizeof si.stream_id, "%s", ids[k]);
             dds_dispose(wi, &si);
             dds_unregister_instance(wi, &si);
-            frame_of(&fr, ids[k], &walkers[0], 0, 0, 0);
-            dds_unregister_instance(wf, &fr);
+            frame_of(&fr, jb, ids[k], &walkers[0], 0, 0, 0);
+            dds_unregister_instance(wf[k % n_pub], &fr);
         }
         dds_write_flush(wi);
-        dds_write_flush(wf);
+        for (int t = 0; t < n_pub; t++)
+            dds_write_flush(wf[t]);
         dds_wait_for_acks(wi, DDS_SECS(5));
         dds_sample_free(&s0, &gait_v1_DaemonStatus_desc, DDS_FREE_CONTENTS);
         dds_sample_free(&s1, &gait_v1_DaemonStatus_desc, DDS_FREE_CONTENTS);
@@ -431,6 +624,26 @@ int main(int argc, char **argv)
     int ds = it_daemon_stop(&d, SIGTERM, 10, &el);
     printf("{\"name\":\"daemon_sigterm_exit\",\"value\":%.3f,\"unit\":\"s\",\"status\":%d}\n", el,
            ds >= 0 && WIFEXITED(ds) ? WEXITSTATUS(ds) : -1);
+    /* gaitd logs the CPU time of its kinematic results at stop */
+    {
+        FILE *lf = fopen(d.log_path, "r");
+        char line[512];
+        unsigned long long nres = 0;
+        double mean = NAN, mx = NAN;
+        while (lf && fgets(line, sizeof line, lf)) {
+            const char *p = strstr(line, "kinematic results: ");
+            if (p)
+                sscanf(p, "kinematic results: %llu, CPU per stride %lf us mean, %lf us max", &nres,
+                       &mean, &mx);
+        }
+        if (lf)
+            fclose(lf);
+        printf("{\"name\":\"stride_result_cpu\",");
+        print_num("value", mean);
+        printf(",\"unit\":\"us\",");
+        print_num("max_us", mx);
+        printf(",\"n\":%llu,\"note\":\"thread CPU time of a revision-0 result in gaitd\"}\n", nres);
+    }
     for (int k = 0; k < N_WALKERS; k++)
         gc_frames_free(&walkers[k]);
     gc_close(&ctx);
