@@ -49,11 +49,14 @@ typedef struct demo_subject {
     uint64_t gallery_hash;  /* of the walk's samples: the dataset repeats some */
     int same_as;            /* index of an earlier subject with the same walk, -1 */
     /* aggregated live results of the probe stream */
-    int n_results, n_match, n_correct;
+    int n_results, n_match;
     int n_rejected, reject_reason; /* strides gaitd refused (quality, shape) */
-    char best[64];
-    double best_score_sum;
-    int best_votes;
+    /* the stream's latest answer: gaitd fuses it over the last strides
+     * (fusion_strides), so it is the stream's decision */
+    long last_index;
+    int last_decision;
+    char last_id[64];
+    double last_score;
     double gps_sum, gdi_sum;
     int n_gps, n_gdi;
     double dev_z[8][3];   /* channel x side: sum of z */
@@ -586,15 +589,7 @@ out:
 
 /* ------------------------------------------------------------ results */
 
-typedef struct vote {
-    char id[64];
-    int n;        /* strides with this subject as the rank-1 candidate */
-    int n_match;  /* ... and an open-set MATCH decision */
-    double score;
-} vote;
-
-static void collect_results(dds_entity_t rd, demo_subject *subs, int n, vote votes[][16],
-                            int *n_votes, int json)
+static void collect_results(dds_entity_t rd, demo_subject *subs, int n, int json)
 {
     gait_v1_IdentifyResult *buf = gait_v1_IdentifyResult__alloc();
     for (;;) {
@@ -640,28 +635,15 @@ static void collect_results(dds_entity_t rd, demo_subject *subs, int n, vote vot
                 s->dev_n[d->channel][d->side]++;
             }
         }
-        /* rank-1 candidate of every stride (the open-set decision apart) */
-        if (buf->candidates._length) {
-            const gait_v1_Candidate *c = &buf->candidates._buffer[0];
-            int is_match = buf->decision == gait_v1_DECISION_MATCH;
-            s->n_match += is_match;
-            if (is_match && !strcmp(c->subject_id, s->id))
-                s->n_correct++;
-            int v;
-            for (v = 0; v < n_votes[k]; v++)
-                if (!strcmp(votes[k][v].id, c->subject_id))
-                    break;
-            if (v == n_votes[k] && v < 16) {
-                memset(&votes[k][v], 0, sizeof votes[k][v]);
-                snprintf(votes[k][v].id, sizeof votes[k][v].id, "%s", c->subject_id);
-                n_votes[k]++;
-            }
-            if (v < 16) {
-                votes[k][v].n++;
-                votes[k][v].n_match += is_match;
-                votes[k][v].score += c->score;
-            }
+        if (s->n_results == 1 || (long)buf->stride_index >= s->last_index) {
+            s->last_index = (long)buf->stride_index;
+            s->last_decision = (int)buf->decision;
+            snprintf(s->last_id, sizeof s->last_id, "%s",
+                     buf->candidates._length ? buf->candidates._buffer[0].subject_id : "");
+            s->last_score = buf->candidates._length ? buf->candidates._buffer[0].score : NAN;
         }
+        /* strides matched on their own (MATCH/N) */
+        s->n_match += buf->decision == gait_v1_DECISION_MATCH;
     }
     gait_v1_IdentifyResult_free(buf, DDS_FREE_ALL);
 }
@@ -841,10 +823,8 @@ int gait_cmd_demo(int argc, char **argv)
     dds_entity_t rd = tr < 0 ? tr : gc_reader(&ctx, tr, GC_QOS_RESULT);
     gc_frames *frames = calloc((size_t)n, sizeof *frames);
     gr_stream *streams = calloc((size_t)n, sizeof *streams);
-    vote(*votes)[16] = calloc((size_t)n, sizeof *votes);
-    int *n_votes = calloc((size_t)n, sizeof *n_votes);
     size_t ns = 0;
-    if (rd < 0 || !frames || !streams || !votes || !n_votes)
+    if (rd < 0 || !frames || !streams)
         goto out_probe;
     int *stream_subject = calloc((size_t)n, sizeof *stream_subject);
     if (!stream_subject)
@@ -883,7 +863,7 @@ int gait_cmd_demo(int argc, char **argv)
     double t_end = gc_now() + o.timeout_s, last_change = gc_now();
     int last_total = -1;
     while (gc_now() < t_end) {
-        collect_results(rd, subs, n, votes, n_votes, o.json > 1 ? 2 : 0);
+        collect_results(rd, subs, n, o.json > 1 ? 2 : 0);
         int total = 0;
         for (int k = 0; k < n; k++)
             total += subs[k].n_results;
@@ -914,29 +894,25 @@ int gait_cmd_demo(int argc, char **argv)
         if (!s->probe)
             continue;
         n_probe++;
-        int bv = -1;
-        for (int v = 0; v < n_votes[k]; v++)
-            if (bv < 0 || votes[k][v].n > votes[k][bv].n ||
-                (votes[k][v].n == votes[k][bv].n && votes[k][v].score > votes[k][bv].score))
-                bv = v;
-        const char *best = bv >= 0 ? votes[k][bv].id : "-";
-        double score = bv >= 0 ? votes[k][bv].score / votes[k][bv].n : NAN;
-        /* fused open-set decision: a majority of the strides matched the
-         * same subject at gaitd's threshold */
-        int matched = bv >= 0 && 2 * votes[k][bv].n_match > s->n_results;
-        const char *decision = s->n_results == 0                ? "no-result"
-                               : s->n_rejected == s->n_results ? "rejected"
-                               : matched                       ? "match"
-                                                               : "unknown";
+        /* the stream's answer is gaitd's latest, fused over its last
+         * strides; MATCH/N counts the strides matched on their own */
+        int answered_stream = s->n_results > 0 && s->last_decision != gait_v1_DECISION_REJECTED;
+        const char *best = answered_stream && s->last_id[0] ? s->last_id : "-";
+        double score = answered_stream ? s->last_score : NAN;
+        int matched = answered_stream && s->last_decision == gait_v1_DECISION_MATCH;
+        const char *decision = s->n_results == 0  ? "no-result"
+                               : !answered_stream ? "rejected"
+                               : matched          ? "match"
+                                                  : "unknown";
         const char *expect = s->enrolled ? s->id : s->same_as >= 0 ? subs[s->same_as].id : NULL;
-        int rank1 = bv >= 0 && expect && !strcmp(best, expect);
+        int rank1 = best[0] != '-' && expect && !strcmp(best, expect);
         int correct = matched && rank1;
         char note[160] = "";
         if (s->n_results)
             n_answered++;
-        if (s->n_results && s->n_rejected == s->n_results) {
+        if (s->n_results && !answered_stream) {
             n_refused++;
-            snprintf(note, sizeof note, "  <- every stride refused (%s)",
+            snprintf(note, sizeof note, "  <- its strides refused (%s)",
                      gc_reason_name(s->reject_reason));
         } else if (s->enrolled) {
             e_probe++;
@@ -1030,8 +1006,6 @@ out_probe:
         gc_frames_free(&frames[i]);
     free(frames);
     free(streams);
-    free(votes);
-    free(n_votes);
 out:
     gc_close(&ctx);
     if (notify_fd >= 0)

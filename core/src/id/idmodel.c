@@ -488,6 +488,39 @@ static void fit_logistic(const double *gen, size_t ng, const double *imp, size_t
     *b_out = b / s;
 }
 
+/* Phi^-1(p), the standard normal quantile, 0 < p < 1 (P. J. Acklam's
+ * rational approximation, relative error below 1.2e-9). */
+static double inv_normal_cdf(double p)
+{
+    static const double a[6] = { -3.969683028665376e+01, 2.209460984245205e+02,
+                                 -2.759285104469687e+02, 1.383577518672690e+02,
+                                 -3.066479806614716e+01, 2.506628277459239e+00 };
+    static const double b[5] = { -5.447609879822406e+01, 1.615858368580409e+02,
+                                 -1.556989798598866e+02, 6.680131188771972e+01,
+                                 -1.328068155288572e+01 };
+    static const double c[6] = { -7.784894002430293e-03, -3.223964580411365e-01,
+                                 -2.400758277161838e+00, -2.549732539343734e+00,
+                                 4.374664141464968e+00, 2.938163982698783e+00 };
+    static const double d[4] = { 7.784695709041462e-03, 3.224671290700398e-01,
+                                 2.445134137142996e+00, 3.754408661907416e+00 };
+    const double lo = 0.02425, hi = 1 - lo;
+    if (!(p > 0 && p < 1))
+        return p <= 0 ? -INFINITY : INFINITY;
+    if (p < lo) {
+        double q = sqrt(-2 * log(p));
+        return (((((c[0] * q + c[1]) * q + c[2]) * q + c[3]) * q + c[4]) * q + c[5]) /
+               ((((d[0] * q + d[1]) * q + d[2]) * q + d[3]) * q + 1);
+    }
+    if (p > hi) {
+        double q = sqrt(-2 * log(1 - p));
+        return -(((((c[0] * q + c[1]) * q + c[2]) * q + c[3]) * q + c[4]) * q + c[5]) /
+               ((((d[0] * q + d[1]) * q + d[2]) * q + d[3]) * q + 1);
+    }
+    double q = p - 0.5, r = q * q;
+    return (((((a[0] * r + a[1]) * r + a[2]) * r + a[3]) * r + a[4]) * r + a[5]) * q /
+           (((((b[0] * r + b[1]) * r + b[2]) * r + b[3]) * r + b[4]) * r + 1);
+}
+
 int gait_idmodel_train(const gait_idmodel_config *cfg_in, const double *raw, const int64_t *subject,
                        size_t n, gait_idmodel **out, gait_error *err)
 {
@@ -583,19 +616,43 @@ int gait_idmodel_train(const gait_idmodel_config *cfg_in, const double *raw, con
     }
     fit_logistic(gen, ng, imp, ni, &m->cal_a, &m->cal_b);
     /* Threshold for the target FMR on the impostor distances:
-     * FMR(t) = #{imp <= t} / n_imp; k = floor(target n_imp) impostors may
-     * match, the threshold sits half way to the (k+1)-th. */
+     * FMR(t) = #{imp <= t} / n_imp. With k = floor(target n_imp) >= 5
+     * impostors allowed to match, the empirical quantile: half way from
+     * the k-th to the (k+1)-th. With fewer (a gallery of 15 walkers gives
+     * about 45 held-out probes: k = 0 at 1 %) the empirical "quantile" is
+     * the single closest impostor pair, an estimate of the 1/(n+1)
+     * quantile, not of the target, that jumps with any one stride (the
+     * same gallery enrolled through gaitd and evaluated by gait eval gave
+     * 3.5 and 5.8); then the tail is extrapolated from a log-normal fit of
+     * the impostor distances (positive, right-skewed):
+     *   t = exp(mean(ln d) + z sd(ln d)),  z = Phi^-1(target)  */
     {
         double *ti = cfg.per_probe ? pimp : imp;
         size_t nt = cfg.per_probe ? npi : ni;
         gait_sort_doubles(ti, nt);
         size_t k = (size_t)floor(cfg.target_fmr * (double)nt);
-        if (k >= nt)
+        if (k >= nt) {
             m->threshold = ti[nt - 1];
-        else if (k == 0)
-            m->threshold = ti[0] * (1.0 - 1e-9);
-        else
+        } else if (k >= 5) {
             m->threshold = 0.5 * (ti[k - 1] + ti[k]);
+        } else {
+            double s1 = 0, s2 = 0;
+            size_t nl = 0;
+            for (size_t i = 0; i < nt; i++)
+                if (ti[i] > 0) {
+                    double l = log(ti[i]);
+                    s1 += l;
+                    s2 += l * l;
+                    nl++;
+                }
+            if (nl >= 3) {
+                double mu = s1 / (double)nl;
+                double sd = sqrt(fmax(0.0, (s2 - (double)nl * mu * mu) / (double)(nl - 1)));
+                m->threshold = exp(mu + inv_normal_cdf(cfg.target_fmr) * sd);
+            } else {
+                m->threshold = ti[0] * (1.0 - 1e-9);
+            }
+        }
     }
     m->groups = cfg.groups;
     m->space = cfg.space;

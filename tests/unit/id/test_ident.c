@@ -297,6 +297,53 @@ static void test_open_set_unseen(void **state)
     free(unk.raw); free(unk.subj);
 }
 
+/* The open-set threshold of a small gallery (15 walkers, 3 strides: 45
+ * held-out probes, too few for an empirical 1 % quantile) holds the target
+ * on walkers it never saw: 600 unknown strides against the model's own
+ * training gallery (as gaitd uses it), FPIR about 1 %. */
+static void test_threshold_small_gallery(void **state)
+{
+    (void)state;
+    setup train = make_set(300, 15, 3, 1.0, 1);
+    gait_idmodel *m = NULL;
+    gait_error err;
+    gait_idmodel_config cfg;
+    gait_idmodel_config_default(&cfg);
+    assert_int_equal(gait_idmodel_train(&cfg, train.raw, train.subj, train.n, &m, &err), 0);
+    size_t stride = gait_idmodel_stride(m);
+    gait_gallery *g = NULL;
+    assert_int_equal(gait_gallery_create(stride, &g, &err), 0);
+    float *t = gait_match_alloc(stride);
+    for (size_t i = 0; i < train.n; i++) {
+        gait_idmodel_project(m, train.raw + i * GAIT_SIG_DIM, t, NULL, &err);
+        assert_int_equal(gait_gallery_add(g, train.subj[i], t, &err), 0);
+    }
+    gait_ident_ws *ws = NULL;
+    assert_int_equal(gait_ident_ws_create(64, 32, &ws, &err), 0);
+    setup unk = make_set(1000, 600, 1, 1.0, 1);
+    size_t acc = 0;
+    for (size_t i = 0; i < unk.n; i++) {
+        gait_candidate cand[1];
+        gait_decision dec;
+        size_t got;
+        gait_idmodel_project(m, unk.raw + i * GAIT_SIG_DIM, t, NULL, &err);
+        assert_int_equal(gait_identify(m, g, t, 1, ws, cand, &got, &dec, &err), 0);
+        acc += dec.accepted;
+    }
+    double fpir = (double)acc / (double)unk.n;
+    print_message("small gallery: threshold %.3f, FPIR %.4f on %zu unknown strides (target 0.01)\n",
+                  gait_idmodel_threshold(m), fpir, unk.n);
+    assert_true(fpir <= 0.04);
+    gait_ident_ws_free(ws);
+    gait_match_free(t);
+    gait_gallery_free(g);
+    gait_idmodel_free(m);
+    free(train.raw);
+    free(train.subj);
+    free(unk.raw);
+    free(unk.subj);
+}
+
 static void test_errors(void **state)
 {
     (void)state;
@@ -328,6 +375,7 @@ int main(void)
         cmocka_unit_test(test_plain_normalisation),
         cmocka_unit_test(test_fisher_direction),
         cmocka_unit_test(test_open_set_unseen),
+        cmocka_unit_test(test_threshold_small_gallery),
         cmocka_unit_test(test_errors),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
