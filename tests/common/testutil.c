@@ -2,7 +2,9 @@
 
 #include <stdio.h>
 #include <stdlib.h>
+#include <string.h>
 #include <sys/stat.h>
+#include <sys/wait.h>
 
 const char *gait_test_data_dir(void)
 {
@@ -41,4 +43,27 @@ double gait_test_rand(unsigned long long *s, double lo, double hi)
     *s ^= *s >> 27;
     unsigned long long r = *s * 2685821657736338717ULL;
     return lo + (hi - lo) * (double)(r >> 11) / 9007199254740992.0;
+}
+
+int gait_test_run_gait(const char *args, char *out, size_t cap)
+{
+    const char *root = getenv("GAIT_BUILD_ROOT");
+    size_t len = strlen(args) + (root ? strlen(root) : 1) + 32;
+    char *cmd = malloc(len);
+    if (!cmd)
+        return -1;
+    snprintf(cmd, len, "'%s/clients/gait' %s", root ? root : ".", args);
+    FILE *f = popen(cmd, "r");
+    free(cmd);
+    if (!f)
+        return -1;
+    size_t n = cap ? fread(out, 1, cap - 1, f) : 0;
+    if (cap)
+        out[n] = 0;
+    /* drain what did not fit, so that the child is not killed by SIGPIPE */
+    char sink[4096];
+    while (fread(sink, 1, sizeof sink, f) > 0)
+        ;
+    int st = pclose(f);
+    return st != -1 && WIFEXITED(st) ? WEXITSTATUS(st) : -1;
 }

@@ -16,4 +16,11 @@ void gait_test_require_data(void);
 /* A deterministic uniform random number in [lo, hi) (xorshift64*). */
 double gait_test_rand(unsigned long long *state, double lo, double hi);
 
+/* Run `gait ARGS` through the shell (the built binary,
+ * $GAIT_BUILD_ROOT/clients/gait; ARGS quoted by the caller and free to
+ * redirect, e.g. "inspect F --json 2>&1 >/dev/full"), its stdout (at most
+ * cap - 1 bytes) into out. Returns the exit code, -1 when it could not run
+ * or ended by a signal. */
+int gait_test_run_gait(const char *args, char *out, size_t cap);
+
 #endif

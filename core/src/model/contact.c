@@ -32,6 +32,25 @@
 #define NQ GAIT_MODEL_MAX_NQ
 #define NC2 (2 * GAIT_MODEL_MAX_CONTACTS)
 
+/* The contact-space factors both contact problems share: B = L L^T in
+ * place, X = B^-1 J^T (nq x nr), G = J X (the inverse inertia the contacts
+ * see) factorised in place. what names the caller in the messages. */
+static int contact_factor(size_t nq, size_t nr, double *B, const double *J, double *X,
+                          double *G, const char *what, gait_error *err)
+{
+    if (gait_la_chol(nq, B))
+        return gait_error_set(err, GAIT_ESINGULAR, "%s: mass matrix not positive definite", what);
+    for (size_t i = 0; i < nq; i++)
+        for (size_t j = 0; j < nr; j++)
+            X[i * nr + j] = J[j * nq + i];
+    gait_la_chol_solve_mat(nq, nr, B, X);
+    gait_la_gemm(nr, nq, nr, J, X, G);
+    if (gait_la_chol(nr, G))
+        return gait_error_set(err, GAIT_ESINGULAR,
+                              "%s: contacts not independent (J B^-1 J^T singular)", what);
+    return GAIT_OK;
+}
+
 int gait_model_impact(const gait_model *m, gait_model_data *d, const double *z,
                       const double *zd_minus, const int *seg, const double (*p)[2], size_t nc,
                       double *zd_plus, double *impulse, gait_error *err)
@@ -55,20 +74,9 @@ int gait_model_impact(const gait_model *m, gait_model_data *d, const double *z,
         if (rc)
             return rc;
     }
-    if (gait_la_chol(nq, B))
-        return gait_error_set(err, GAIT_ESINGULAR, "gait_model_impact: mass matrix not positive "
-                                                   "definite");
-    /* X = B^-1 J^T (nq x nr) */
-    for (size_t i = 0; i < nq; i++)
-        for (size_t j = 0; j < nr; j++)
-            X[i * nr + j] = J[j * nq + i];
-    gait_la_chol_solve_mat(nq, nr, B, X);
-    /* G = J X, the inverse inertia seen at the contacts */
-    gait_la_gemm(nr, nq, nr, J, X, G);
-    if (gait_la_chol(nr, G))
-        return gait_error_set(err, GAIT_ESINGULAR,
-                              "gait_model_impact: contacts not independent (J B^-1 J^T "
-                              "singular)");
+    rc = contact_factor(nq, nr, B, J, X, G, "gait_model_impact", err);
+    if (rc)
+        return rc;
     gait_la_gemv(nr, nq, J, zd_minus, r);
     for (size_t j = 0; j < nr; j++)
         lam[j] = -r[j];
@@ -151,18 +159,10 @@ int gait_model_forward_contact(const gait_model *m, gait_model_data *d, const do
         for (int q = 0; q < 2; q++)
             r[2 * k + (size_t)q] = -a[q] - 2.0 * w * ed[q] - w * w * e[q];
     }
-    if (gait_la_chol(nq, B))
-        return gait_error_set(err, GAIT_ESINGULAR,
-                              "gait_model_forward_contact: mass matrix not positive definite");
+    rc = contact_factor(nq, nr, B, J, X, G, "gait_model_forward_contact", err);
+    if (rc)
+        return rc;
     gait_la_chol_solve(nq, B, y);
-    for (size_t i = 0; i < nq; i++)
-        for (size_t j = 0; j < nr; j++)
-            X[i * nr + j] = J[j * nq + i];
-    gait_la_chol_solve_mat(nq, nr, B, X);
-    gait_la_gemm(nr, nq, nr, J, X, G);
-    if (gait_la_chol(nr, G))
-        return gait_error_set(err, GAIT_ESINGULAR,
-                              "gait_model_forward_contact: contacts not independent");
     gait_la_gemv(nr, nq, J, y, lam);
     for (size_t j = 0; j < nr; j++)
         lam[j] = r[j] - lam[j];

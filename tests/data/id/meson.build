@@ -2,8 +2,7 @@
 # recordings in GAIT_DATA (skip, exit 77, when it is absent), asserting the
 # targets that are met and printing the figures of all of them.
 test('id_data_eval', executable('test_id_data_eval', 'test_eval_data.c',
-    dependencies : [gaitcore_dep, testutil_dep],
-    c_args : ['-DGAIT_EXE="@0@"'.format(gait_exe.full_path())]),
+    dependencies : [gaitcore_dep, testutil_dep]),
   env : test_env, suite : ['data', 'id'], timeout : 120, depends : [gait_exe])
 test('id_data_normative', executable('test_id_data_normative', 'test_normative_data.c',
     dependencies : [gaitcore_dep, testutil_dep]),

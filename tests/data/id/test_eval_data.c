@@ -9,23 +9,15 @@
 
 #include "testutil.h"
 
-#ifndef GAIT_EXE
-#error GAIT_EXE must name the gait executable
-#endif
 
 static int failures;
 
 /* Run `gait eval ARGS --json` and keep its stdout. */
 static int run(const char *args, char *out, size_t cap)
 {
-    char cmd[8192];
-    snprintf(cmd, sizeof cmd, "%s eval %s --json", GAIT_EXE, args);
-    FILE *p = popen(cmd, "r");
-    if (!p)
-        return -1;
-    size_t n = fread(out, 1, cap - 1, p);
-    out[n] = 0;
-    int st = pclose(p);
+    char a[20000];
+    snprintf(a, sizeof a, "eval %s --json", args);
+    int st = gait_test_run_gait(a, out, cap);
     printf("$ gait eval %s --json\n%s", args, out);
     return st;
 }

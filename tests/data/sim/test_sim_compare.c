@@ -19,7 +19,6 @@ static int failures;
 #define CHECK(c, ...) do { if (!(c)) { failures++; fprintf(stderr, "FAIL %s:%d: ", __FILE__, __LINE__); \
     fprintf(stderr, __VA_ARGS__); fputc('\n', stderr); } } while (0)
 
-static char gait_bin[4096];
 
 static double field(const char *json, const char *key)
 {
@@ -32,17 +31,7 @@ static double field(const char *json, const char *key)
 /* Run gait with args; stdout into out; returns the exit status. */
 static int run(const char *args, char *out, size_t cap)
 {
-    char cmd[8192];
-    int w = snprintf(cmd, sizeof cmd, "'%s' %s", gait_bin, args);
-    if (w < 0 || (size_t)w >= sizeof cmd)
-        return -1;
-    FILE *f = popen(cmd, "r");
-    if (!f)
-        return -1;
-    size_t n = fread(out, 1, cap - 1, f);
-    out[n] = 0;
-    int st = pclose(f);
-    return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+    return gait_test_run_gait(args, out, cap);
 }
 
 static const char *keys[4] = { "knee_swing_x_pct_leg", "knee_swing_y_pct_leg", "knee_stance_x_pct_leg",
@@ -78,12 +67,6 @@ static double compare(const char *path, const char *label, int model, const char
 int main(void)
 {
     gait_test_require_data();
-    const char *root = getenv("GAIT_BUILD_ROOT");
-    snprintf(gait_bin, sizeof gait_bin, "%s/clients/gait", root ? root : ".");
-    if (access(gait_bin, X_OK)) {
-        fprintf(stderr, "no gait binary at %s\n", gait_bin);
-        return 1;
-    }
     char winter[4096], s01[4096], pig[4096];
     gait_test_data_path(winter, sizeof winter, "bmc/WinterTableA1.txt");
     gait_test_data_path(s01, sizeof s01, "opensim/subject01_walk.trc");

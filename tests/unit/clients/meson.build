@@ -1,3 +1,4 @@
 # unit tests of the `gait` command's behaviour on bad input and full disks
-test('cli_output', executable('test_cli_output', 'test_cli_output.c'),
+test('cli_output', executable('test_cli_output', 'test_cli_output.c',
+    dependencies : [testutil_dep]),
   depends : gait_exe, env : test_env, suite : ['unit', 'clients'], timeout : 60)

@@ -6,33 +6,24 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/wait.h>
 #include <unistd.h>
+
+#include "testutil.h"
 
 static int failures;
 #define CHECK(c, ...) do { if (!(c)) { failures++; fprintf(stderr, "FAIL %s:%d: ", __FILE__, __LINE__); \
     fprintf(stderr, __VA_ARGS__); fputc('\n', stderr); } } while (0)
 
-static char gait_bin[4096];
-
-/* run `gait ARGS` with stdout to out_path, stderr captured in err */
+/* run `gait ARGS` with stdout to out_path, its stderr captured in err */
 static int run(const char *args, const char *out_path, char *err, size_t cap)
 {
-    char cmd[20000];
-    snprintf(cmd, sizeof cmd, "'%s' %s 2>&1 >%s", gait_bin, args, out_path);
-    FILE *f = popen(cmd, "r");
-    if (!f)
-        return -1;
-    size_t n = fread(err, 1, cap - 1, f);
-    err[n] = 0;
-    int st = pclose(f);
-    return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+    char a[20000];
+    snprintf(a, sizeof a, "%s 2>&1 >%s", args, out_path);
+    return gait_test_run_gait(a, err, cap);
 }
 
 int main(void)
 {
-    const char *root = getenv("GAIT_BUILD_ROOT");
-    snprintf(gait_bin, sizeof gait_bin, "%s/clients/gait", root ? root : ".");
     if (access("/dev/full", W_OK) != 0) {
         printf("SKIP: no /dev/full\n");
         return 77;

@@ -17,6 +17,5 @@ endforeach
 test('id_eval_c3d', executable('test_id_eval_c3d',
     'test_eval_c3d.c', meson.project_source_root() / 'clients' / 'synthwalk.c',
     include_directories : gait_client_inc,
-    dependencies : [gaitcore_dep],
-    c_args : ['-DGAIT_EXE="@0@"'.format(gait_exe.full_path())]),
+    dependencies : [gaitcore_dep, testutil_dep]),
   env : test_env, suite : ['unit', 'id'], timeout : 60, depends : [gait_exe])

@@ -16,10 +16,8 @@
 #include "gait/c3d.h"
 #include "gait/trial.h"
 #include "synthwalk.h"
+#include "testutil.h"
 
-#ifndef GAIT_EXE
-#error GAIT_EXE must name the gait executable
-#endif
 
 static int failures;
 
@@ -46,14 +44,9 @@ static int write_walk(const char *path, int subject, int run)
 
 static int run(const char *args, char *out, size_t cap)
 {
-    char cmd[8192];
-    snprintf(cmd, sizeof cmd, "%s eval %s --json 2>/dev/null", GAIT_EXE, args);
-    FILE *p = popen(cmd, "r");
-    if (!p)
-        return -1;
-    size_t n = fread(out, 1, cap - 1, p);
-    out[n] = 0;
-    int st = pclose(p);
+    char a[20000];
+    snprintf(a, sizeof a, "eval %s --json 2>/dev/null", args);
+    int st = gait_test_run_gait(a, out, cap);
     printf("$ gait eval %s --json\n%s", args, out);
     return st;
 }
@@ -126,8 +119,7 @@ int main(void)
 
     /* a folder that is not there: exit 4 (not found) */
     snprintf(args, sizeof args, "identify --dataset c3d %s/absent --gallery-runs 1 --probe-runs 2", dir);
-    int st = run(args, out, sizeof out);
-    CHECK(WIFEXITED(st) && WEXITSTATUS(st) == 4);
+    CHECK(run(args, out, sizeof out) == 4);
 
     snprintf(path, sizeof path, "rm -rf '%s'", dir);
     if (system(path) != 0)

@@ -152,15 +152,23 @@ static setup make_set(int first_subject, int n_subj, int per, double noise, unsi
 
 /* Train on walkers 0..19; enroll 100..114 (never seen by training) with
  * 3 strides, probe with 3 other strides each; unknowns 200..214. */
-static void test_open_set_unseen(void **state)
+/* The identification model with the default configuration, trained on s. */
+static gait_idmodel *train_default(const setup *s)
 {
-    (void)state;
-    setup train = make_set(0, 20, 4, 1.0, 1);
     gait_idmodel *m = NULL;
     gait_error err;
     gait_idmodel_config cfg;
     gait_idmodel_config_default(&cfg);
-    assert_int_equal(gait_idmodel_train(&cfg, train.raw, train.subj, train.n, &m, &err), 0);
+    assert_int_equal(gait_idmodel_train(&cfg, s->raw, s->subj, s->n, &m, &err), 0);
+    return m;
+}
+
+static void test_open_set_unseen(void **state)
+{
+    (void)state;
+    setup train = make_set(0, 20, 4, 1.0, 1);
+    gait_idmodel *m = train_default(&train);
+    gait_error err;
     size_t stride = gait_idmodel_stride(m);
     assert_true(gait_idmodel_dim(m) >= 2 && gait_idmodel_dim(m) <= 19);
     double a, b;
@@ -305,11 +313,8 @@ static void test_threshold_small_gallery(void **state)
 {
     (void)state;
     setup train = make_set(300, 15, 3, 1.0, 1);
-    gait_idmodel *m = NULL;
+    gait_idmodel *m = train_default(&train);
     gait_error err;
-    gait_idmodel_config cfg;
-    gait_idmodel_config_default(&cfg);
-    assert_int_equal(gait_idmodel_train(&cfg, train.raw, train.subj, train.n, &m, &err), 0);
     size_t stride = gait_idmodel_stride(m);
     gait_gallery *g = NULL;
     assert_int_equal(gait_gallery_create(stride, &g, &err), 0);

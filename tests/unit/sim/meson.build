@@ -8,5 +8,6 @@ test('sim_mpc', executable('test_sim_mpc', 'test_mpc.c', 'dense_qp.c',
 test('sim_sim', executable('test_sim_sim', 'test_sim.c',
     dependencies : [gait_sim_dep, testutil_dep, alloc_count_dep, cmocka_dep]),
   env : test_env, suite : ['unit', 'sim'], timeout : 60)
-test('sim_synth_cli', executable('test_sim_synth_cli', 'test_synth_cli.c'),
+test('sim_synth_cli', executable('test_sim_synth_cli', 'test_synth_cli.c',
+    dependencies : [testutil_dep]),
   depends : gait_exe, env : test_env, suite : ['unit', 'sim'], timeout : 60)

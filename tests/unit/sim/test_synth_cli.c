@@ -7,23 +7,15 @@
 #include <string.h>
 #include <unistd.h>
 
+#include "testutil.h"
+
 static int failures;
 #define CHECK(c, ...) do { if (!(c)) { failures++; fprintf(stderr, "FAIL %s:%d: ", __FILE__, __LINE__); \
     fprintf(stderr, __VA_ARGS__); fputc('\n', stderr); } } while (0)
 
-static char gait_bin[4096];
-
 static int run(const char *args, char *out, size_t cap)
 {
-    char cmd[8192];
-    snprintf(cmd, sizeof cmd, "'%s' %s", gait_bin, args);
-    FILE *f = popen(cmd, "r");
-    if (!f)
-        return -1;
-    size_t n = fread(out, 1, cap - 1, f);
-    out[n] = 0;
-    int st = pclose(f);
-    return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+    return gait_test_run_gait(args, out, cap);
 }
 
 static double field(const char *json, const char *key)
@@ -36,8 +28,6 @@ static double field(const char *json, const char *key)
 
 int main(void)
 {
-    const char *root = getenv("GAIT_BUILD_ROOT");
-    snprintf(gait_bin, sizeof gait_bin, "%s/clients/gait", root ? root : ".");
     char dir[] = "/tmp/gait_synthXXXXXX", args[8192], out[8192];
     if (!mkdtemp(dir))
         return 1;
