@@ -22,5 +22,8 @@ double gait_test_rand(unsigned long long *state, double lo, double hi);
  * cap - 1 bytes) into out. Returns the exit code, -1 when it could not run
  * or ended by a signal. */
 int gait_test_run_gait(const char *args, char *out, size_t cap);
+/* The number after the first "name": (spaces allowed) in a JSON text;
+ * NaN when absent or null. */
+double gait_test_json_number(const char *json, const char *name);
 
 #endif

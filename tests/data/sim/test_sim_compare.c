@@ -20,12 +20,9 @@ static int failures;
     fprintf(stderr, __VA_ARGS__); fputc('\n', stderr); } } while (0)
 
 
-static double field(const char *json, const char *key)
+static double field(const char *json, const char *name)
 {
-    char pat[128];
-    snprintf(pat, sizeof pat, "\"%s\":", key);
-    const char *p = strstr(json, pat);
-    return p ? atof(p + strlen(pat)) : -999.0;
+    return gait_test_json_number(json, name);
 }
 
 /* Run gait with args; stdout into out; returns the exit status. */

@@ -53,10 +53,7 @@ static int run(const char *args, char *out, size_t cap)
 
 static double field(const char *json, const char *name)
 {
-    char key[128];
-    snprintf(key, sizeof key, "\"%s\": ", name);
-    const char *p = strstr(json, key);
-    return p ? strtod(p + strlen(key), NULL) : NAN;
+    return gait_test_json_number(json, name);
 }
 
 int main(void)

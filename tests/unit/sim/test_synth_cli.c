@@ -18,12 +18,9 @@ static int run(const char *args, char *out, size_t cap)
     return gait_test_run_gait(args, out, cap);
 }
 
-static double field(const char *json, const char *key)
+static double field(const char *json, const char *name)
 {
-    char pat[128];
-    snprintf(pat, sizeof pat, "\"%s\":", key);
-    const char *p = strstr(json, pat);
-    return p ? atof(p + strlen(pat)) : -999.0;
+    return gait_test_json_number(json, name);
 }
 
 int main(void)
