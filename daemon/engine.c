@@ -8,9 +8,6 @@
 #include <string.h>
 #include <errno.h>
 #include <fcntl.h>
-#include <poll.h>
-#include <signal.h>
-#include <sys/wait.h>
 #include <time.h>
 #include <unistd.h>
 
@@ -269,115 +266,24 @@ void gd_engine_set_cancel(gd_engine *e, const atomic_int *flag)
     e->cancel = flag;
 }
 
-static int write_all(int fd, const void *buf, size_t n)
+static int train_cancelled(void *arg)
 {
-    const unsigned char *p = buf;
-    while (n) {
-        ssize_t w = write(fd, p, n);
-        if (w < 0 && errno == EINTR)
-            continue;
-        if (w <= 0)
-            return -1;
-        p += w;
-        n -= (size_t) w;
-    }
-    return 0;
+    const atomic_int *flag = arg;
+    return flag && atomic_load(flag);
 }
 
 /* Training takes seconds on a large gallery (leave-one-subject-out
- * calibration) and the core's training has no cancellation point, so it
- * runs in a child process that a shutdown can kill: the child trains on
- * its copy of the templates and sends back the saved model (the format
- * the store keeps), or its error message; the parent polls the cancel flag
- * while it waits. Without fork (out of memory) it trains in process. The
- * child only computes (core, reference LAPACK: no threads, no locks held
- * across fork but malloc's, which glibc resets) and leaves with _exit. */
+ * calibration): the core polls the engine's cancel flag between its
+ * projections, so that a shutdown stops it within one of them. */
 static int train_model(gd_engine *e, const gait_idmodel_config *ic, const double *raw,
                        const int64_t *label, size_t n, gait_idmodel **out, gait_error *err)
 {
-    int fds[2];
-    pid_t pid = -1;
-    if (pipe(fds) == 0) {
-        pid = fork();
-        if (pid < 0) {
-            close(fds[0]);
-            close(fds[1]);
-        }
-    }
-    if (pid < 0)
-        return gait_idmodel_train(ic, raw, label, n, out, err);
-    if (pid == 0) {
-        close(fds[0]);
-        gait_idmodel *m = NULL;
-        gait_error ce;
-        gait_error_clear(&ce);
-        int32_t hdr[2] = { 0, 0 };
-        void *buf = NULL;
-        size_t len = 0;
-        hdr[0] = gait_idmodel_train(ic, raw, label, n, &m, &ce);
-        if (!hdr[0] && !(hdr[0] = gait_idmodel_save(m, NULL, 0, &len, &ce))) {
-            buf = malloc(len);
-            hdr[0] = buf ? gait_idmodel_save(m, buf, len, &len, &ce) : GAIT_ENOMEM;
-        }
-        if (hdr[0]) {
-            buf = ce.msg;
-            len = strlen(ce.msg);
-        }
-        hdr[1] = (int32_t) len;
-        int ok = write_all(fds[1], hdr, sizeof hdr) == 0 && write_all(fds[1], buf, len) == 0;
-        _exit(ok ? 0 : 1);
-    }
-    close(fds[1]);
-    int32_t hdr[2];
-    unsigned char *buf = NULL;
-    size_t got = 0, want = sizeof hdr;
-    int rc = 0, cancelled = 0;
-    for (;;) {
-        if (e->cancel && atomic_load(e->cancel)) {
-            cancelled = 1;
-            break;
-        }
-        struct pollfd pfd = { fds[0], POLLIN, 0 };
-        int pr = poll(&pfd, 1, 50);
-        if (pr < 0 && errno != EINTR) {
-            rc = gait_error_set(err, GAIT_EIO, "training: poll: %s", strerror(errno));
-            break;
-        }
-        if (pr <= 0)
-            continue;
-        unsigned char *dst = got < sizeof hdr ? (unsigned char *) hdr + got : buf + (got - sizeof hdr);
-        ssize_t r = read(fds[0], dst, want - got);
-        if (r < 0 && errno == EINTR)
-            continue;
-        if (r <= 0) {
-            rc = gait_error_set(err, GAIT_EIO, "training: the training process ended early");
-            break;
-        }
-        got += (size_t) r;
-        if (got == sizeof hdr && !buf) {
-            if (hdr[1] < 0 || !(buf = malloc((size_t) hdr[1] + 1))) {
-                rc = gait_error_set(err, GAIT_ENOMEM, "training: out of memory");
-                break;
-            }
-            want = sizeof hdr + (size_t) hdr[1];
-        }
-        if (buf && got == want)
-            break;
-    }
-    close(fds[0]);
-    if (cancelled || rc)
-        kill(pid, SIGKILL);
-    int st = 0;
-    while (waitpid(pid, &st, 0) < 0 && errno == EINTR)
-        ;
-    if (cancelled)
+    gait_idmodel_config c = *ic;
+    c.cancelled = train_cancelled;
+    c.cancel_arg = (void *) e->cancel;
+    int rc = gait_idmodel_train(&c, raw, label, n, out, err);
+    if (rc == GAIT_ESTATE && e->cancel && atomic_load(e->cancel))
         rc = gait_error_set(err, GAIT_ESTATE, "training cancelled (shutdown)");
-    else if (!rc && hdr[0]) {
-        buf[hdr[1]] = 0;
-        rc = gait_error_set(err, hdr[0], "%s", (char *) buf);
-    } else if (!rc)
-        rc = gait_idmodel_load(buf, (size_t) hdr[1], out, err);
-    free(buf);
     return rc;
 }
 

@@ -50,14 +50,13 @@ void gd_engine_free(gd_engine *e);
 
 /* Reload every template from the store and retrain, then save the model
  * in the store; lock(lock_arg, 1/0) is called around each use of the store
- * (training runs without it, in a child process that
- * gd_engine_set_cancel's flag stops). Fewer than 2 subjects: no model (matching
+ * (training runs without it, polling gd_engine_set_cancel's flag). Fewer than 2 subjects: no model (matching
  * answers DECISION_NO_GALLERY). */
 typedef int (*gd_store_lock_fn)(void *arg, int lock);
 int gd_engine_rebuild(gd_engine *e, gd_store *s, gd_store_lock_fn lock, void *lock_arg,
                       char *msg, size_t cap);
 /* A flag (e.g. the daemon's stopping flag) that makes a retraining in
- * progress give up within ~50 ms: gd_engine_rebuild then returns
+ * progress give up within one of the core's projections: gd_engine_rebuild then returns
  * GAIT_ESTATE and the engine keeps its previous space. */
 void gd_engine_set_cancel(gd_engine *e, const atomic_int *flag);
 /* Start-up without training: the saved model with the stored templates

@@ -60,6 +60,12 @@ typedef struct gait_idmodel_config {
                                comparison (FMR of one template pair) */
     int calib_loso;         /* 1: calibrate on leave-one-subject-out projections
                                (default); 0: on the trained projection */
+    /* Optional (NULL by default): polled before each of the training's
+     * projections (one per held-out subject in the calibration); non-zero
+     * stops it with GAIT_ESTATE, *out untouched. For a service that must
+     * stop within a bounded time while a large gallery trains. */
+    int (*cancelled)(void *arg);
+    void *cancel_arg;
 } gait_idmodel_config;
 
 void gait_idmodel_config_default(gait_idmodel_config *cfg);

@@ -37,6 +37,8 @@ void gait_idmodel_config_default(gait_idmodel_config *cfg)
     cfg->target_fmr = 0.01;
     cfg->calib_loso = 1;
     cfg->per_probe = 1;
+    cfg->cancelled = NULL;
+    cfg->cancel_arg = NULL;
 }
 
 /* A projection learned on one training set: t = A (x - mu), unused
@@ -575,6 +577,10 @@ int gait_idmodel_train(const gait_idmodel_config *cfg_in, const double *raw, con
                             "signatures (need >= 2 subjects, one with >= 2)", C, multi);
         goto fail;
     }
+    if (cfg.cancelled && cfg.cancelled(cfg.cancel_arg)) {
+        rc = gait_error_set(err, GAIT_ESTATE, "gait_idmodel_train: cancelled");
+        goto fail;
+    }
     rc = train_projection(&cfg, raw, cls, n, C, &p, err);
     if (rc)
         goto fail;
@@ -593,6 +599,10 @@ int gait_idmodel_train(const gait_idmodel_config *cfg_in, const double *raw, con
     for (size_t h = 0; h < C; h++) {
         proj ph = { .A = NULL };
         const proj *use = &p;
+        if (cfg.cancelled && cfg.cancelled(cfg.cancel_arg)) {
+            rc = gait_error_set(err, GAIT_ESTATE, "gait_idmodel_train: cancelled");
+            goto fail;
+        }
         if (cfg.calib_loso && C >= 3) {
             /* relabel without h: classes above h shift down */
             for (size_t i = 0; i < n; i++)

@@ -349,6 +349,39 @@ static void test_threshold_small_gallery(void **state)
     free(unk.subj);
 }
 
+static int cancel_after(void *arg)
+{
+    int *calls = arg;
+    return ++*calls > 3;
+}
+
+/* A training whose cancel callback fires stops with GAIT_ESTATE and leaves
+ * *out alone; the callback is polled once per projection (1 + one per
+ * held-out subject). */
+static void test_train_cancel(void **state)
+{
+    (void)state;
+    setup train = make_set(500, 8, 3, 1.0, 1);
+    gait_idmodel_config cfg;
+    gait_idmodel_config_default(&cfg);
+    int calls = 0;
+    cfg.cancelled = cancel_after;
+    cfg.cancel_arg = &calls;
+    gait_idmodel *m = (gait_idmodel *)&calls; /* a sentinel: must stay */
+    gait_error err;
+    assert_int_equal(gait_idmodel_train(&cfg, train.raw, train.subj, train.n, &m, &err),
+                     GAIT_ESTATE);
+    assert_ptr_equal(m, (gait_idmodel *)&calls);
+    assert_int_equal(calls, 4);
+    calls = -100; /* never fires: a whole training polls 1 + 8 times */
+    m = NULL;
+    assert_int_equal(gait_idmodel_train(&cfg, train.raw, train.subj, train.n, &m, &err), 0);
+    assert_int_equal(calls, -100 + 9);
+    gait_idmodel_free(m);
+    free(train.raw);
+    free(train.subj);
+}
+
 static void test_errors(void **state)
 {
     (void)state;
@@ -381,6 +414,7 @@ int main(void)
         cmocka_unit_test(test_fisher_direction),
         cmocka_unit_test(test_open_set_unseen),
         cmocka_unit_test(test_threshold_small_gallery),
+        cmocka_unit_test(test_train_cancel),
         cmocka_unit_test(test_errors),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
