@@ -227,14 +227,18 @@ static void test_match_no_alloc(void **state)
         probe[i] = means[3 * GAIT_SIG_DIM + i] + 0.1 * t_gauss(&seed);
     /* the stream's first stride sets up its fusion state */
     assert_int_equal(gd_engine_match(e, ws, probe, 5, &fs, &m, msg, sizeof msg), 0);
-    if (!alloc_count_available()) {
+    /* the matches run either way (m ends as a top-3 answer); they are
+     * counted when the allocator can be (not under AddressSanitizer) */
+    int counting = alloc_count_available();
+    if (!counting)
         print_message("allocation count unavailable (sanitizer): structural check only\n");
-    } else {
+    else
         alloc_count_arm();
-        for (int r = 0; r < 20; r++) {
-            gd_engine_match(e, ws, probe, 5, &fs, &m, msg, sizeof msg);
-            gd_engine_match(e, ws, probe, 3, NULL, &m, msg, sizeof msg);
-        }
+    for (int r = 0; r < 20; r++) {
+        gd_engine_match(e, ws, probe, 5, &fs, &m, msg, sizeof msg);
+        gd_engine_match(e, ws, probe, 3, NULL, &m, msg, sizeof msg);
+    }
+    if (counting) {
         long n = alloc_count_disarm();
         assert_int_equal(n, 0);
     }
