@@ -32,6 +32,7 @@ typedef struct stage {
     double *x, *u;              /* current iterate */
     double *xp, *up;            /* Newton target (Riccati solution) */
     double *L;                  /* (nu+nx)^2 Cholesky factor of the stage KKT block */
+    double *Ldi;                /* nu+nx: 1 / diag(L), the solves multiply */
     double *y1;                 /* L11^{-1} g_u */
     double *p;                  /* linear term of the cost-to-go at this stage */
     double *sl, *su, *ll, *lu;  /* slacks and multipliers, nc each */
@@ -112,7 +113,7 @@ int gait_mpc_setup(gait_mpc **out, size_t nx, size_t nu, size_t N, size_t ng,
                  + nx * nx + nu * nx + nu * nu + nx + nu /* Q S R q r */
                  + ng * nx + ng * nu + 2 * nc    /* D E lo hi */
                  + 2 * (nx + nu)                 /* x u xp up */
-                 + nz * nz + nu + nx             /* L y1 p */
+                 + nz * nz + nz + nu + nx        /* L Ldi y1 p */
                  + 11 * nc                       /* sl su ll lu, 4 affine, sig gam v */
                  + nz;                           /* wc */
     size_t total = per * (N + 1) + nx * nz + nz + 2 * nx;
@@ -131,7 +132,7 @@ int gait_mpc_setup(gait_mpc **out, size_t nx, size_t nu, size_t N, size_t ng,
         TAKE(g->Q, nx * nx); TAKE(g->S, nu * nx); TAKE(g->R, nu * nu); TAKE(g->q, nx); TAKE(g->r, nu);
         TAKE(g->D, ng * nx); TAKE(g->E, ng * nu); TAKE(g->lo, nc); TAKE(g->hi, nc);
         TAKE(g->x, nx); TAKE(g->u, nu); TAKE(g->xp, nx); TAKE(g->up, nu);
-        TAKE(g->L, nz * nz); TAKE(g->y1, nu); TAKE(g->p, nx);
+        TAKE(g->L, nz * nz); TAKE(g->Ldi, nz); TAKE(g->y1, nu); TAKE(g->p, nx);
         TAKE(g->sl, nc); TAKE(g->su, nc); TAKE(g->ll, nc); TAKE(g->lu, nc);
         TAKE(g->dsl, nc); TAKE(g->dsu, nc); TAKE(g->dll, nc); TAKE(g->dlu, nc);
         TAKE(g->sig, nc); TAKE(g->gam, nc); TAKE(g->v, nc); TAKE(g->wc, nz);
@@ -402,6 +403,82 @@ static inline ALWAYS_INLINE void row_accum(size_t n, double *restrict w, size_t 
     }
 }
 
+/* Four rows at once: w[i ldw + 0..n) += alpha sum_{l < nl} c[i ci + l cl] r[l ld + 0..n)
+ * for i < ni (ni <= 4). Hand-written hot kernel (register blocking, as
+ * BLASFEO's): the row-at-a-time row_accum keeps 4 FMA chains of length nl
+ * in flight at best and 2 on the last 4 columns, so it is bound by the FMA
+ * latency; a 4 x 8 block keeps 8 independent chains and loads each r
+ * vector once for four rows. Sums start at zero and are added to w at the
+ * end, so alpha (a constant after inlining) costs nothing per term. */
+static inline ALWAYS_INLINE void block4_accum(size_t ni, size_t n, double *restrict w, size_t ldw,
+                                              size_t nl, double alpha, const double *restrict c,
+                                              size_t ci, size_t cl, const double *restrict r,
+                                              size_t ld)
+{
+#if defined(__GNUC__)
+    if (ni == 4) {
+        size_t j = 0;
+        for (; j + 8 <= n; j += 8) {
+            v4d a00 = { 0, 0, 0, 0 }, a01 = a00, a10 = a00, a11 = a00, a20 = a00, a21 = a00,
+                a30 = a00, a31 = a00, r0, r1;
+            for (size_t l = 0; l < nl; l++) {
+                const double *cc = c + l * cl;
+                memcpy(&r0, r + l * ld + j, sizeof r0);
+                memcpy(&r1, r + l * ld + j + 4, sizeof r1);
+                v4d c0 = { cc[0], cc[0], cc[0], cc[0] };
+                a00 += c0 * r0;
+                a01 += c0 * r1;
+                v4d c1 = { cc[ci], cc[ci], cc[ci], cc[ci] };
+                a10 += c1 * r0;
+                a11 += c1 * r1;
+                v4d c2 = { cc[2 * ci], cc[2 * ci], cc[2 * ci], cc[2 * ci] };
+                a20 += c2 * r0;
+                a21 += c2 * r1;
+                v4d c3 = { cc[3 * ci], cc[3 * ci], cc[3 * ci], cc[3 * ci] };
+                a30 += c3 * r0;
+                a31 += c3 * r1;
+            }
+            v4d acc[8] = { a00, a01, a10, a11, a20, a21, a30, a31 };
+            for (size_t i = 0; i < 4; i++)
+                for (size_t h = 0; h < 2; h++) {
+                    v4d t;
+                    memcpy(&t, w + i * ldw + j + 4 * h, sizeof t);
+                    t += alpha * acc[2 * i + h];
+                    memcpy(w + i * ldw + j + 4 * h, &t, sizeof t);
+                }
+        }
+        for (; j + 4 <= n; j += 4) {
+            v4d a0 = { 0, 0, 0, 0 }, a1 = a0, a2 = a0, a3 = a0, r0;
+            for (size_t l = 0; l < nl; l++) {
+                const double *cc = c + l * cl;
+                memcpy(&r0, r + l * ld + j, sizeof r0);
+                v4d c0 = { cc[0], cc[0], cc[0], cc[0] };
+                v4d c1 = { cc[ci], cc[ci], cc[ci], cc[ci] };
+                v4d c2 = { cc[2 * ci], cc[2 * ci], cc[2 * ci], cc[2 * ci] };
+                v4d c3 = { cc[3 * ci], cc[3 * ci], cc[3 * ci], cc[3 * ci] };
+                a0 += c0 * r0;
+                a1 += c1 * r0;
+                a2 += c2 * r0;
+                a3 += c3 * r0;
+            }
+            v4d acc[4] = { a0, a1, a2, a3 };
+            for (size_t i = 0; i < 4; i++) {
+                v4d t;
+                memcpy(&t, w + i * ldw + j, sizeof t);
+                t += alpha * acc[i];
+                memcpy(w + i * ldw + j, &t, sizeof t);
+            }
+        }
+        if (j < n)
+            for (size_t i = 0; i < 4; i++)
+                row_accum(n - j, w + i * ldw + j, nl, alpha, c + i * ci, cl, r + j, ld);
+        return;
+    }
+#endif
+    for (size_t i = 0; i < ni; i++)
+        row_accum(n, w + i * ldw, nl, alpha, c + i * ci, cl, r, ld);
+}
+
 /* In-place lower Cholesky W = L L^T of the n x n (leading dimension ld)
  * symmetric matrix given by its upper triangle (diagonal included; the
  * strict lower triangle is overwritten, not read). With ncol < n only
@@ -415,19 +492,51 @@ static inline ALWAYS_INLINE void row_accum(size_t n, double *restrict w, size_t 
  * is copied into the lower triangle, where the rest of the solver reads
  * it. (The row-major lower variant is all dot products of varying length,
  * which vectorise poorly.) */
-HOT static int chol_lower(size_t n, size_t ncol, size_t ld, double *W)
+HOT static int chol_lower(size_t n, size_t ncol, size_t ld, double *W, double *dinv)
 {
-    for (size_t k = 0; k < ncol; k++) {
-        double *wk = W + k * ld + k;
-        row_accum(n - k, wk, k, -1.0, W + k, ld, W + k, ld);
-        double d = wk[0];
-        if (!(d > 0))
-            return -1;
-        d = sqrt(d);
-        wk[0] = d;
-        double inv = 1.0 / d;
-        for (size_t j = 1; j < n - k; j++)
-            wk[j] *= inv;
+    for (size_t kb = 0; kb < ncol; kb += 4) {
+        size_t nb = ncol - kb < 4 ? ncol - kb : 4;
+        /* rows kb..kb+nb: first the update from the finished rows l < kb,
+         * four rows at once (block4_accum), from column kb on: the entries
+         * left of the diagonal inside the 4 x 4 block become junk, which is
+         * never read (rows are read from their diagonal on, or at columns
+         * >= kb by later rows) and overwritten by the copy of L below */
+        block4_accum(nb, n - kb, W + kb * ld + kb, ld, kb, -1.0, W + kb, 1, ld, W + kb, ld);
+        for (size_t k = kb; k < kb + nb; k++) {
+            double *wk = W + k * ld + k;
+            /* then the rows of this block above k */
+            row_accum(n - kb, W + k * ld + kb, k - kb, -1.0, W + kb * ld + k, ld,
+                      W + kb * ld + kb, ld);
+            double d = wk[0];
+            if (!(d > 0))
+                return -1;
+            /* 1/sqrt(d) = sqrt(d) (1/d): the square root and the division
+             * run side by side, not one after the other (this chain of
+             * pivots is the factorisation's critical path) */
+            double rd = 1.0 / d;
+#if defined(__GNUC__)
+            __asm__("" : "+x"(rd)); /* else GCC folds sq * (1/d) into sq / d, after the sqrt */
+#endif
+            double sq = sqrt(d), inv = sq * rd;
+            dinv[k] = inv;
+            /* the row from column kb (junk left of k, d inv = sqrt(d) on the
+             * diagonal) in the same 4-wide pieces as the next row's loads:
+             * stores and loads of different offsets would defeat the
+             * store-to-load forwarding on this critical path */
+            double *wr = W + k * ld + kb;
+            size_t j = 0;
+#if defined(__GNUC__)
+            v4d iv = { inv, inv, inv, inv };
+            for (; j + 4 <= n - kb; j += 4) {
+                v4d t;
+                memcpy(&t, wr + j, sizeof t);
+                t *= iv;
+                memcpy(wr + j, &t, sizeof t);
+            }
+#endif
+            for (; j < n - kb; j++)
+                wr[j] *= inv;
+        }
     }
     for (size_t k = 0; k < ncol; k++)
         for (size_t i = k + 1; i < n; i++)
@@ -472,7 +581,7 @@ HOT static int factorize(gait_mpc *m, int mode)
     for (size_t i = 0; i < nx; i++)
         for (size_t j = 0; j <= i; j++)
             t->L[i * nz + j] = t->L[j * nz + i] = t->Q[i * nx + j];
-    if (chol_lower(nx, nx, nz, t->L))
+    if (chol_lower(nx, nx, nz, t->L, t->Ldi))
         return -1;
     const double *Lp = t->L; /* lower nx x nx, leading dimension nz */
     size_t ldp = nz;
@@ -480,24 +589,27 @@ HOT static int factorize(gait_mpc *m, int mode)
         stage *g = &m->st[kk];
         double *M = m->M;
         /* M = Lp^T [B A] (nx x nz): M[i][j] = sum_{l >= i} Lp[l][i] BA[l][j],
-         * as axpys along the contiguous rows of BA */
-        for (size_t i = 0; i < nx; i++) {
-            double *mi = M + i * nz;
-            for (size_t j = 0; j < nz; j++)
-                mi[j] = 0;
-            row_accum(nz, mi, nx - i, 1.0, Lp + i * ldp + i, ldp, g->BA + i * nz, nz);
+         * four rows of M at a time along the contiguous rows of BA: the
+         * triangle's corner (l < i + 3) row by row, the rest for all four */
+        memset(M, 0, nx * nz * sizeof *M);
+        for (size_t i = 0; i < nx; i += 4) {
+            size_t ni = nx - i < 4 ? nx - i : 4, lc = i + ni - 1;
+            for (size_t r = 0; r < ni; r++)
+                row_accum(nz, M + (i + r) * nz, lc - (i + r), 1.0, Lp + (i + r) * ldp + i + r, ldp,
+                          g->BA + (i + r) * nz, nz);
+            block4_accum(ni, nz, M + i * nz, nz, nx - lc, 1.0, Lp + lc * ldp + i, 1, ldp,
+                         g->BA + lc * nz, nz);
         }
         /* W = H + M^T M, upper triangle (chol_lower reads rows from the
-         * diagonal on), as row accumulations over the rows of M. H: see
+         * diagonal on), four rows at a time from the 4-column block holding
+         * the diagonal (the few entries left of it are not read). H: see
          * gait_mpc_update_cost. */
         double *W = g->L;
-        for (size_t i = 0; i < nz; i++) {
-            double *restrict wi = W + i * nz;
-            /* the upper triangle, from the 4-column block holding the
-             * diagonal (the few entries left of it are not read) */
-            size_t j0 = i & ~(size_t)3;
-            memcpy(wi + j0, g->H + i * nz + j0, (nz - j0) * sizeof *wi);
-            row_accum(nz - j0, wi + j0, nx, 1.0, M + i, nz, M + j0, nz);
+        for (size_t i = 0; i < nz; i += 4) {
+            size_t ni = nz - i < 4 ? nz - i : 4;
+            for (size_t r = 0; r < ni; r++)
+                memcpy(W + (i + r) * nz + i, g->H + (i + r) * nz + i, (nz - i) * sizeof *W);
+            block4_accum(ni, nz - i, W + i * nz + i, nz, nx, 1.0, M + i, 1, nz, M + i, nz);
         }
         if (barrier) {
             for (size_t i = 0; i < nu; i++)
@@ -538,7 +650,7 @@ HOT static int factorize(gait_mpc *m, int mode)
                 W[i * nz + i] = 1.0;
             }
         }
-        if (chol_lower(nz, kk == 0 ? nu : nz, nz, W))
+        if (chol_lower(nz, kk == 0 ? nu : nz, nz, W, g->Ldi))
             return -1;
         Lp = W + nu * nz + nu;
         ldp = nz;
@@ -606,7 +718,7 @@ HOT static void riccati_solve(gait_mpc *m, const double *x0, int mode)
             double s = gz[i];
             for (size_t l = 0; l < i; l++)
                 s -= L[i * nz + l] * g->y1[l];
-            g->y1[i] = s / L[i * nz + i];
+            g->y1[i] = s * g->Ldi[i];
         }
         for (size_t i = 0; i < nx; i++) {
             double s = gz[nu + i];
@@ -629,7 +741,7 @@ HOT static void riccati_solve(gait_mpc *m, const double *x0, int mode)
             double s = u[i];
             for (size_t l = i + 1; l < nu; l++)
                 s -= L[l * nz + i] * u[l];
-            u[i] = s / L[i * nz + i];
+            u[i] = s * g->Ldi[i];
         }
         for (size_t i = 0; i < nu; i++)
             u[i] = -u[i];
