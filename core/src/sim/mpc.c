@@ -479,19 +479,33 @@ static inline ALWAYS_INLINE void block4_accum(size_t ni, size_t n, double *restr
         row_accum(n, w + i * ldw, nl, alpha, c + i * ci, cl, r, ld);
 }
 
-/* In-place lower Cholesky W = L L^T of the n x n (leading dimension ld)
+/* In-place Cholesky W = L L^T = U^T U of the n x n (leading dimension ld)
  * symmetric matrix given by its upper triangle (diagonal included; the
- * strict lower triangle is overwritten, not read). With ncol < n only
- * the first ncol columns are factorised (stage 0: L11 and L21, the
- * cost-to-go of the fixed x_0 is not needed). Returns -1 on a non-positive
- * pivot.
+ * strict lower triangle is not read), left as U = L^T in the upper
+ * triangle (the strict lower one holds junk), with dinv = 1 / diag(U).
+ * With ncol < n only the first ncol rows of U are computed (stage 0: U11
+ * and U12, the cost-to-go of the fixed x_0 is not needed). Returns -1 on a
+ * non-positive pivot.
  *
- * Computed as the upper factor U = L^T, row by row (left-looking):
+ * Row by row (left-looking), in panels of four rows:
  *   U_k,k:n = (W_k,k:n - sum_{l<k} U_l,k U_l,k:n) / sqrt(pivot),
- * whose inner loops run along contiguous rows (row_accum), then L = U^T
- * is copied into the lower triangle, where the rest of the solver reads
- * it. (The row-major lower variant is all dot products of varying length,
- * which vectorise poorly.) */
+ * whose inner loops run along contiguous rows (row_accum, block4_accum).
+ * The rest of the solver reads U (rows of U are columns of L), so L is
+ * never formed. (The row-major lower variant is all dot products of
+ * varying length, which vectorise poorly.) */
+/* 1/sqrt(d) = sqrt(d) (1/d): the square root and the division run side by
+ * side, not one after the other (the chain of pivots is the
+ * factorisation's critical path). */
+static inline ALWAYS_INLINE double inv_sqrt(double d, double *sq)
+{
+    double rd = 1.0 / d;
+#if defined(__GNUC__) && defined(__x86_64__)
+    __asm__("" : "+x"(rd)); /* else GCC folds sq * (1/d) into sq / d, after the sqrt */
+#endif
+    *sq = sqrt(d);
+    return *sq * rd;
+}
+
 HOT static int chol_lower(size_t n, size_t ncol, size_t ld, double *W, double *dinv)
 {
     for (size_t kb = 0; kb < ncol; kb += 4) {
@@ -500,8 +514,66 @@ HOT static int chol_lower(size_t n, size_t ncol, size_t ld, double *W, double *d
          * four rows at once (block4_accum), from column kb on: the entries
          * left of the diagonal inside the 4 x 4 block become junk, which is
          * never read (rows are read from their diagonal on, or at columns
-         * >= kb by later rows) and overwritten by the copy of L below */
+         * >= kb by later rows) */
         block4_accum(nb, n - kb, W + kb * ld + kb, ld, kb, -1.0, W + kb, 1, ld, W + kb, ld);
+#if defined(__GNUC__)
+        if (nb == 4) {
+            /* the 4 x 4 diagonal block in registers (hand-written hot kernel:
+             * no loads or stores, no loops of varying length between the
+             * four pivots), then the panel right of it, four columns at a
+             * time: U_k,j = (W_k,j - sum_{kb <= l < k} U_l,k U_l,j) / U_k,k */
+            double *w0 = W + kb * ld + kb, *w1 = w0 + ld, *w2 = w1 + ld, *w3 = w2 + ld;
+            double s0, s1, s2, s3;
+            double p0 = w0[0];
+            if (!(p0 > 0))
+                return -1;
+            double i0 = inv_sqrt(p0, &s0);
+            double u01 = w0[1] * i0, u02 = w0[2] * i0, u03 = w0[3] * i0;
+            double p1 = w1[1] - u01 * u01;
+            if (!(p1 > 0))
+                return -1;
+            double i1 = inv_sqrt(p1, &s1);
+            double u12 = (w1[2] - u01 * u02) * i1, u13 = (w1[3] - u01 * u03) * i1;
+            double p2 = w2[2] - u02 * u02 - u12 * u12;
+            if (!(p2 > 0))
+                return -1;
+            double i2 = inv_sqrt(p2, &s2);
+            double u23 = (w2[3] - u02 * u03 - u12 * u13) * i2;
+            double p3 = w3[3] - u03 * u03 - u13 * u13 - u23 * u23;
+            if (!(p3 > 0))
+                return -1;
+            double i3 = inv_sqrt(p3, &s3);
+            w0[0] = s0; w0[1] = u01; w0[2] = u02; w0[3] = u03;
+            w1[1] = s1; w1[2] = u12; w1[3] = u13;
+            w2[2] = s2; w2[3] = u23;
+            w3[3] = s3;
+            dinv[kb] = i0; dinv[kb + 1] = i1; dinv[kb + 2] = i2; dinv[kb + 3] = i3;
+            size_t j = 4, nr = n - kb;
+            for (; j + 4 <= nr; j += 4) {
+                v4d r0, r1, r2, r3;
+                memcpy(&r0, w0 + j, sizeof r0);
+                memcpy(&r1, w1 + j, sizeof r1);
+                memcpy(&r2, w2 + j, sizeof r2);
+                memcpy(&r3, w3 + j, sizeof r3);
+                r0 *= i0;
+                r1 = (r1 - u01 * r0) * i1;
+                r2 = (r2 - u02 * r0 - u12 * r1) * i2;
+                r3 = (r3 - u03 * r0 - u13 * r1 - u23 * r2) * i3;
+                memcpy(w0 + j, &r0, sizeof r0);
+                memcpy(w1 + j, &r1, sizeof r1);
+                memcpy(w2 + j, &r2, sizeof r2);
+                memcpy(w3 + j, &r3, sizeof r3);
+            }
+            for (; j < nr; j++) {
+                double r0 = w0[j] * i0;
+                double r1 = (w1[j] - u01 * r0) * i1;
+                double r2 = (w2[j] - u02 * r0 - u12 * r1) * i2;
+                double r3 = (w3[j] - u03 * r0 - u13 * r1 - u23 * r2) * i3;
+                w0[j] = r0; w1[j] = r1; w2[j] = r2; w3[j] = r3;
+            }
+            continue;
+        }
+#endif
         for (size_t k = kb; k < kb + nb; k++) {
             double *wk = W + k * ld + k;
             /* then the rows of this block above k */
@@ -510,14 +582,7 @@ HOT static int chol_lower(size_t n, size_t ncol, size_t ld, double *W, double *d
             double d = wk[0];
             if (!(d > 0))
                 return -1;
-            /* 1/sqrt(d) = sqrt(d) (1/d): the square root and the division
-             * run side by side, not one after the other (this chain of
-             * pivots is the factorisation's critical path) */
-            double rd = 1.0 / d;
-#if defined(__GNUC__)
-            __asm__("" : "+x"(rd)); /* else GCC folds sq * (1/d) into sq / d, after the sqrt */
-#endif
-            double sq = sqrt(d), inv = sq * rd;
+            double sq, inv = inv_sqrt(d, &sq);
             dinv[k] = inv;
             /* the row from column kb (junk left of k, d inv = sqrt(d) on the
              * diagonal) in the same 4-wide pieces as the next row's loads:
@@ -538,9 +603,6 @@ HOT static int chol_lower(size_t n, size_t ncol, size_t ld, double *W, double *d
                 wr[j] *= inv;
         }
     }
-    for (size_t k = 0; k < ncol; k++)
-        for (size_t i = k + 1; i < n; i++)
-            W[i * ld + k] = W[k * ld + i];
     return 0;
 }
 
@@ -583,21 +645,21 @@ HOT static int factorize(gait_mpc *m, int mode)
             t->L[i * nz + j] = t->L[j * nz + i] = t->Q[i * nx + j];
     if (chol_lower(nx, nx, nz, t->L, t->Ldi))
         return -1;
-    const double *Lp = t->L; /* lower nx x nx, leading dimension nz */
+    const double *Lp = t->L; /* nx x nx, leading dimension nz: U_{k+1} = Lp^T in the upper triangle */
     size_t ldp = nz;
     for (size_t kk = N; kk-- > 0;) {
         stage *g = &m->st[kk];
         double *M = m->M;
-        /* M = Lp^T [B A] (nx x nz): M[i][j] = sum_{l >= i} Lp[l][i] BA[l][j],
+        /* M = Lp^T [B A] (nx x nz): M[i][j] = sum_{l >= i} U[i][l] BA[l][j],
          * four rows of M at a time along the contiguous rows of BA: the
          * triangle's corner (l < i + 3) row by row, the rest for all four */
         memset(M, 0, nx * nz * sizeof *M);
         for (size_t i = 0; i < nx; i += 4) {
             size_t ni = nx - i < 4 ? nx - i : 4, lc = i + ni - 1;
             for (size_t r = 0; r < ni; r++)
-                row_accum(nz, M + (i + r) * nz, lc - (i + r), 1.0, Lp + (i + r) * ldp + i + r, ldp,
+                row_accum(nz, M + (i + r) * nz, lc - (i + r), 1.0, Lp + (i + r) * ldp + i + r, 1,
                           g->BA + (i + r) * nz, nz);
-            block4_accum(ni, nz, M + i * nz, nz, nx - lc, 1.0, Lp + lc * ldp + i, 1, ldp,
+            block4_accum(ni, nz, M + i * nz, nz, nx - lc, 1.0, Lp + i * ldp + lc, ldp, 1,
                          g->BA + lc * nz, nz);
         }
         /* W = H + M^T M, upper triangle (chol_lower reads rows from the
@@ -659,6 +721,28 @@ HOT static int factorize(gait_mpc *m, int mode)
     return 0;
 }
 
+/* out = P v + p with P = U^T U (U upper n x n, leading dimension ld):
+ * t = U v along the rows of U, then out = p + U^T t as axpys along them. */
+static inline ALWAYS_INLINE void p_times(size_t n, const double *U, size_t ld, const double *v,
+                                         const double *p, double *restrict t,
+                                         double *restrict out)
+{
+    for (size_t i = 0; i < n; i++) {
+        const double *ui = U + i * ld;
+        double s = 0;
+        for (size_t l = i; l < n; l++)
+            s += ui[l] * v[l];
+        t[i] = s;
+    }
+    memcpy(out, p, n * sizeof *out);
+    for (size_t i = 0; i < n; i++) {
+        const double *ui = U + i * ld;
+        double ti = t[i];
+        for (size_t j = i; j < n; j++)
+            out[j] += ui[j] * ti;
+    }
+}
+
 /* Backward solve for the linear terms and forward rollout: writes the
  * Newton target (xp, up). With barrier, the stage gradient gets -a_i gam_i. */
 HOT static void riccati_solve(gait_mpc *m, const double *x0, int mode)
@@ -672,19 +756,8 @@ HOT static void riccati_solve(gait_mpc *m, const double *x0, int mode)
         stage *gn = &m->st[kk + 1];
         const double *Lp = kk + 1 == N ? gn->L : gn->L + nu * nz + nu;
         /* pe = P_{k+1} b + p_{k+1} = Lp (Lp^T b) + p */
-        double *tmp = m->tmp, *pe = m->pe;
-        for (size_t i = 0; i < nx; i++) {
-            double s = 0;
-            for (size_t l = i; l < nx; l++)
-                s += Lp[l * nz + i] * g->b[l];
-            tmp[i] = s;
-        }
-        for (size_t i = 0; i < nx; i++) {
-            double s = gn->p[i];
-            for (size_t l = 0; l <= i; l++)
-                s += Lp[i * nz + l] * tmp[l];
-            pe[i] = s;
-        }
+        double *pe = m->pe;
+        p_times(nx, Lp, nz, g->b, gn->p, m->tmp, pe);
         /* gz = [r; q] - sum a_i gam_i + [B A]^T pe */
         double *gz = m->gz;
         for (size_t j = 0; j < nu; j++)
@@ -712,35 +785,39 @@ HOT static void riccati_solve(gait_mpc *m, const double *x0, int mode)
                 if (g->fix[i])
                     gz[i] = -(g->fix[i] < 0 ? g->lo[i] : g->hi[i]);
         }
-        /* y1 = L11^{-1} g_u; p_k = g_x - L21 y1 */
-        const double *L = g->L;
+        /* y1 = L11^{-1} g_u = U11^{-T} g_u (column-wise along the rows of
+         * U11); p_k = g_x - L21 y1 = g_x - U12^T y1 */
+        const double *U = g->L;
+        double *y1 = g->y1;
+        memcpy(y1, gz, nu * sizeof *y1);
         for (size_t i = 0; i < nu; i++) {
-            double s = gz[i];
-            for (size_t l = 0; l < i; l++)
-                s -= L[i * nz + l] * g->y1[l];
-            g->y1[i] = s * g->Ldi[i];
+            double yi = y1[i] * g->Ldi[i];
+            y1[i] = yi;
+            for (size_t j = i + 1; j < nu; j++)
+                y1[j] -= U[i * nz + j] * yi;
         }
-        for (size_t i = 0; i < nx; i++) {
-            double s = gz[nu + i];
-            const double *li = L + (nu + i) * nz;
-            for (size_t l = 0; l < nu; l++)
-                s -= li[l] * g->y1[l];
-            g->p[i] = s;
-        }
+        memcpy(g->p, gz + nu, nx * sizeof *g->p);
+        row_accum(nx, g->p, nu, -1.0, y1, 1, U + nu, nz);
     }
     /* forward: u = -L11^{-T} (L21^T x + y1), x+ = A x + B u + b */
     memcpy(m->st[0].xp, x0, nx * sizeof(double));
     for (size_t kk = 0; kk < N; kk++) {
         stage *g = &m->st[kk];
-        const double *L = g->L;
+        const double *U = g->L;
         double *u = g->up, *x = g->xp;
-        /* u = y1 + L21^T x as a row accumulation over the rows of L21 */
-        memcpy(u, g->y1, nu * sizeof *u);
-        row_accum(nu, u, nx, 1.0, x, 1, L + nu * nz, nz);
+        /* u = y1 + L21^T x = y1 + U12 x, then U11 u' = u (back substitution
+         * along the rows of U11) */
+        for (size_t i = 0; i < nu; i++) {
+            const double *ui = U + i * nz + nu;
+            double s = g->y1[i];
+            for (size_t l = 0; l < nx; l++)
+                s += ui[l] * x[l];
+            u[i] = s;
+        }
         for (size_t i = nu; i-- > 0;) {
             double s = u[i];
             for (size_t l = i + 1; l < nu; l++)
-                s -= L[l * nz + i] * u[l];
+                s -= U[i * nz + l] * u[l];
             u[i] = s * g->Ldi[i];
         }
         for (size_t i = 0; i < nu; i++)
@@ -922,19 +999,7 @@ static int active_set_solve(gait_mpc *m, const double *x0, double tolg, int roun
             if (anyfix) {
                 /* lambda = Lp (Lp^T x+) + p+ */
                 const double *Lp = k + 1 == N ? gn->L : gn->L + nu * nz + nu;
-                double *t = m->tmp, *lam = m->pe;
-                for (size_t i = 0; i < nx; i++) {
-                    double sum = 0;
-                    for (size_t l = i; l < nx; l++)
-                        sum += Lp[l * nz + i] * gn->xp[l];
-                    t[i] = sum;
-                }
-                for (size_t i = 0; i < nx; i++) {
-                    double sum = gn->p[i];
-                    for (size_t l = 0; l <= i; l++)
-                        sum += Lp[i * nz + l] * t[l];
-                    lam[i] = sum;
-                }
+                p_times(nx, Lp, nz, gn->xp, gn->p, m->tmp, m->pe);
             }
             for (size_t i = 0; i < nu; i++) {
                 double u = g->up[i];
