@@ -23,8 +23,9 @@
 #endif
 
 typedef struct stage {
-    double *A, *B, *b;          /* dynamics */
+    double *b;                  /* dynamics: x+ = [B A] [u; x] + b */
     double *BA;                 /* [B A], nx x nz, contiguous rows for the kernels */
+    double *BAT;                /* [B A]^T, nz x nx: the rollout and the adjoint as row accumulations */
     double *H;                  /* [R S; S^T Q], nz x nz, both triangles from the lower */
     double *Q, *S, *R, *q, *r;  /* cost */
     double *D, *E;              /* general rows */
@@ -107,8 +108,8 @@ int gait_mpc_setup(gait_mpc **out, size_t nx, size_t nu, size_t N, size_t ng,
     if (!(m->set.tol > 0))
         m->set.tol = 1e-9;
     size_t nc = m->nc, nz = m->nz;
-    size_t per = nx * nx + nx * nu + nx          /* A B b */
-                 + nx * (nu + nx)                /* BA */
+    size_t per = nx                              /* b */
+                 + 2 * nx * (nu + nx)            /* BA BAT */
                  + (nu + nx) * (nu + nx)         /* H */
                  + nx * nx + nu * nx + nu * nu + nx + nu /* Q S R q r */
                  + ng * nx + ng * nu + 2 * nc    /* D E lo hi */
@@ -128,7 +129,7 @@ int gait_mpc_setup(gait_mpc **out, size_t nx, size_t nu, size_t N, size_t ng,
 #define TAKE(ptr, n) do { (ptr) = p; p += (n); } while (0)
     for (size_t k = 0; k <= N; k++) {
         stage *g = &m->st[k];
-        TAKE(g->A, nx * nx); TAKE(g->B, nx * nu); TAKE(g->b, nx); TAKE(g->BA, nx * nz); TAKE(g->H, nz * nz);
+        TAKE(g->b, nx); TAKE(g->BA, nx * nz); TAKE(g->BAT, nz * nx); TAKE(g->H, nz * nz);
         TAKE(g->Q, nx * nx); TAKE(g->S, nu * nx); TAKE(g->R, nu * nu); TAKE(g->q, nx); TAKE(g->r, nu);
         TAKE(g->D, ng * nx); TAKE(g->E, ng * nu); TAKE(g->lo, nc); TAKE(g->hi, nc);
         TAKE(g->x, nx); TAKE(g->u, nu); TAKE(g->xp, nx); TAKE(g->up, nu);
@@ -141,8 +142,8 @@ int gait_mpc_setup(gait_mpc **out, size_t nx, size_t nu, size_t N, size_t ng,
         g->gact = g->fix + nu;
         g->pfix = g->gact + nu;
         for (size_t i = 0; i < nx; i++) {
-            g->A[i * nx + i] = 1.0;
             g->BA[i * nz + nu + i] = 1.0;
+            g->BAT[(nu + i) * nx + i] = 1.0;
             g->Q[i * nx + i] = 1.0;
         }
         for (size_t i = 0; i < nu; i++)
@@ -181,18 +182,26 @@ int gait_mpc_update_dynamics(gait_mpc *m, size_t k, const double *A, const doubl
         return GAIT_EINVAL;
     stage *g = &m->st[k];
     /* b enters the solve only: the factorisation stays valid unless A or B change */
-    if (memcmp(g->A, A, m->nx * m->nx * sizeof *A) || memcmp(g->B, B, m->nx * m->nu * sizeof *B))
+    size_t nx = m->nx, nu = m->nu, nz = m->nz;
+    int same = 1;
+    for (size_t i = 0; i < nx && same; i++)
+        same = !memcmp(g->BA + i * nz, B + i * nu, nu * sizeof *B) &&
+               !memcmp(g->BA + i * nz + nu, A + i * nx, nx * sizeof *A);
+    if (!same)
         m->plain_valid = 0;
-    memcpy(g->A, A, m->nx * m->nx * sizeof *A);
-    memcpy(g->B, B, m->nx * m->nu * sizeof *B);
     if (b)
-        memcpy(g->b, b, m->nx * sizeof *b);
+        memcpy(g->b, b, nx * sizeof *b);
     else
-        memset(g->b, 0, m->nx * sizeof *g->b);
-    for (size_t i = 0; i < m->nx; i++) {
-        memcpy(g->BA + i * m->nz, B + i * m->nu, m->nu * sizeof *B);
-        memcpy(g->BA + i * m->nz + m->nu, A + i * m->nx, m->nx * sizeof *A);
+        memset(g->b, 0, nx * sizeof *g->b);
+    if (same)
+        return GAIT_OK;
+    for (size_t i = 0; i < nx; i++) {
+        memcpy(g->BA + i * nz, B + i * nu, nu * sizeof *B);
+        memcpy(g->BA + i * nz + nu, A + i * nx, nx * sizeof *A);
     }
+    for (size_t j = 0; j < nz; j++)
+        for (size_t i = 0; i < nx; i++)
+            g->BAT[j * nx + i] = g->BA[i * nz + j];
     return GAIT_OK;
 }
 
@@ -482,7 +491,10 @@ static inline ALWAYS_INLINE void block4_accum(size_t ni, size_t n, double *restr
 /* In-place Cholesky W = L L^T = U^T U of the n x n (leading dimension ld)
  * symmetric matrix given by its upper triangle (diagonal included; the
  * strict lower triangle is not read), left as U = L^T in the upper
- * triangle (the strict lower one holds junk), with dinv = 1 / diag(U).
+ * triangle, with dinv = 1 / diag(U). The strict lower triangle of the
+ * factorised rows is left zero (it is only written inside the 4 x 4
+ * diagonal blocks, which are cleared), so that the solves can take rows of
+ * U whole.
  * With ncol < n only the first ncol rows of U are computed (stage 0: U11
  * and U12, the cost-to-go of the fixed x_0 is not needed). Returns -1 on a
  * non-positive pivot.
@@ -514,7 +526,7 @@ HOT static int chol_lower(size_t n, size_t ncol, size_t ld, double *W, double *d
          * four rows at once (block4_accum), from column kb on: the entries
          * left of the diagonal inside the 4 x 4 block become junk, which is
          * never read (rows are read from their diagonal on, or at columns
-         * >= kb by later rows) */
+         * >= kb by later rows) and cleared at the end */
         block4_accum(nb, n - kb, W + kb * ld + kb, ld, kb, -1.0, W + kb, 1, ld, W + kb, ld);
 #if defined(__GNUC__)
         if (nb == 4) {
@@ -544,9 +556,9 @@ HOT static int chol_lower(size_t n, size_t ncol, size_t ld, double *W, double *d
                 return -1;
             double i3 = inv_sqrt(p3, &s3);
             w0[0] = s0; w0[1] = u01; w0[2] = u02; w0[3] = u03;
-            w1[1] = s1; w1[2] = u12; w1[3] = u13;
-            w2[2] = s2; w2[3] = u23;
-            w3[3] = s3;
+            w1[0] = 0; w1[1] = s1; w1[2] = u12; w1[3] = u13;
+            w2[0] = 0; w2[1] = 0; w2[2] = s2; w2[3] = u23;
+            w3[0] = 0; w3[1] = 0; w3[2] = 0; w3[3] = s3;
             dinv[kb] = i0; dinv[kb + 1] = i1; dinv[kb + 2] = i2; dinv[kb + 3] = i3;
             size_t j = 4, nr = n - kb;
             for (; j + 4 <= nr; j += 4) {
@@ -601,6 +613,9 @@ HOT static int chol_lower(size_t n, size_t ncol, size_t ld, double *W, double *d
 #endif
             for (; j < n - kb; j++)
                 wr[j] *= inv;
+            wk[0] = sq;
+            for (j = kb; j < k; j++)
+                W[k * ld + j] = 0;
         }
     }
     return 0;
@@ -641,8 +656,8 @@ HOT static int factorize(gait_mpc *m, int mode)
     /* terminal: P_N = Q_N */
     stage *t = &m->st[N];
     for (size_t i = 0; i < nx; i++)
-        for (size_t j = 0; j <= i; j++)
-            t->L[i * nz + j] = t->L[j * nz + i] = t->Q[i * nx + j];
+        for (size_t j = i; j < nx; j++)
+            t->L[i * nz + j] = t->Q[j * nx + i]; /* upper from the lower of Q_N */
     if (chol_lower(nx, nx, nz, t->L, t->Ldi))
         return -1;
     const double *Lp = t->L; /* nx x nx, leading dimension nz: U_{k+1} = Lp^T in the upper triangle */
@@ -685,7 +700,7 @@ HOT static int factorize(gait_mpc *m, int mode)
                     double ai = i < nu ? E[i] : D[i - nu];
                     if (ai == 0)
                         continue;
-                    for (size_t j = 0; j < nz; j++) { /* both triangles: chol_lower */
+                    for (size_t j = i; j < nz; j++) { /* the upper triangle: chol_lower */
                         double aj = j < nu ? E[j] : D[j - nu];
                         W[i * nz + j] += sg * ai * aj;
                     }
@@ -721,8 +736,11 @@ HOT static int factorize(gait_mpc *m, int mode)
     return 0;
 }
 
-/* out = P v + p with P = U^T U (U upper n x n, leading dimension ld):
- * t = U v along the rows of U, then out = p + U^T t as axpys along them. */
+/* out = P v + p with P = U^T U (U upper n x n, leading dimension ld, zero
+ * below the diagonal: see chol_lower): t = U v as dot products along the
+ * whole rows, then out = p + U^T t accumulated in registers over them (axpys
+ * from the diagonal on store and reload out at shifting offsets, which
+ * defeats store-to-load forwarding). */
 static inline ALWAYS_INLINE void p_times(size_t n, const double *U, size_t ld, const double *v,
                                          const double *p, double *restrict t,
                                          double *restrict out)
@@ -730,17 +748,12 @@ static inline ALWAYS_INLINE void p_times(size_t n, const double *U, size_t ld, c
     for (size_t i = 0; i < n; i++) {
         const double *ui = U + i * ld;
         double s = 0;
-        for (size_t l = i; l < n; l++)
+        for (size_t l = 0; l < n; l++)
             s += ui[l] * v[l];
         t[i] = s;
     }
     memcpy(out, p, n * sizeof *out);
-    for (size_t i = 0; i < n; i++) {
-        const double *ui = U + i * ld;
-        double ti = t[i];
-        for (size_t j = i; j < n; j++)
-            out[j] += ui[j] * ti;
-    }
+    row_accum(n, out, n, 1.0, t, 1, U, ld);
 }
 
 /* Backward solve for the linear terms and forward rollout: writes the
@@ -822,16 +835,11 @@ HOT static void riccati_solve(gait_mpc *m, const double *x0, int mode)
         }
         for (size_t i = 0; i < nu; i++)
             u[i] = -u[i];
+        /* x+ = b + [B A] [u; x], accumulated along the rows of [B A]^T */
         double *xn = m->st[kk + 1].xp;
-        for (size_t i = 0; i < nx; i++) {
-            double s = g->b[i];
-            const double *ai = g->A + i * nx, *bi = g->B + i * nu;
-            for (size_t l = 0; l < nx; l++)
-                s += ai[l] * x[l];
-            for (size_t l = 0; l < nu; l++)
-                s += bi[l] * u[l];
-            xn[i] = s;
-        }
+        memcpy(xn, g->b, nx * sizeof *xn);
+        row_accum(nx, xn, nu, 1.0, u, 1, g->BAT, nx);
+        row_accum(nx, xn, nx, 1.0, x, 1, g->BAT + nu * nx, nx);
     }
 }
 
@@ -1011,8 +1019,9 @@ static int active_set_solve(gait_mpc *m, const double *x0, double tolg, int roun
                         gr += h[j] * g->up[j];
                     for (size_t j = 0; j < nx; j++)
                         gr += h[nu + j] * g->xp[j];
+                    const double *bi = g->BAT + i * nx;
                     for (size_t l = 0; l < nx; l++)
-                        gr += g->B[l * nu + i] * m->pe[l];
+                        gr += bi[l] * m->pe[l];
                     double mult = g->fix[i] < 0 ? gr : -gr;
                     if (mult < -tolg) {
                         g->fix[i] = 0;
