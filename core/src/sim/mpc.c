@@ -412,17 +412,19 @@ static inline ALWAYS_INLINE void row_accum(size_t n, double *restrict w, size_t 
     }
 }
 
-/* Four rows at once: w[i ldw + 0..n) += alpha sum_{l < nl} c[i ci + l cl] r[l ld + 0..n)
- * for i < ni (ni <= 4). Hand-written hot kernel (register blocking, as
+/* Four rows at once: w[i ldw + 0..n) = s[i ldw + 0..n) + alpha sum_{l < nl} c[i ci + l cl] r[l ld + 0..n)
+ * for i < ni (ni <= 4), with s = w (in place) or another matrix of the
+ * same leading dimension (so that W = H + M^T M needs no copy of H first),
+ * or NULL for zero. Hand-written hot kernel (register blocking, as
  * BLASFEO's): the row-at-a-time row_accum keeps 4 FMA chains of length nl
  * in flight at best and 2 on the last 4 columns, so it is bound by the FMA
  * latency; a 4 x 8 block keeps 8 independent chains and loads each r
  * vector once for four rows. Sums start at zero and are added to w at the
  * end, so alpha (a constant after inlining) costs nothing per term. */
-static inline ALWAYS_INLINE void block4_accum(size_t ni, size_t n, double *restrict w, size_t ldw,
-                                              size_t nl, double alpha, const double *restrict c,
-                                              size_t ci, size_t cl, const double *restrict r,
-                                              size_t ld)
+static inline ALWAYS_INLINE void block4_accum(size_t ni, size_t n, double *w, size_t ldw,
+                                              const double *s, size_t nl, double alpha,
+                                              const double *restrict c, size_t ci, size_t cl,
+                                              const double *restrict r, size_t ld)
 {
 #if defined(__GNUC__)
     if (ni == 4) {
@@ -450,8 +452,9 @@ static inline ALWAYS_INLINE void block4_accum(size_t ni, size_t n, double *restr
             v4d acc[8] = { a00, a01, a10, a11, a20, a21, a30, a31 };
             for (size_t i = 0; i < 4; i++)
                 for (size_t h = 0; h < 2; h++) {
-                    v4d t;
-                    memcpy(&t, w + i * ldw + j + 4 * h, sizeof t);
+                    v4d t = { 0, 0, 0, 0 };
+                    if (s)
+                        memcpy(&t, s + i * ldw + j + 4 * h, sizeof t);
                     t += alpha * acc[2 * i + h];
                     memcpy(w + i * ldw + j + 4 * h, &t, sizeof t);
                 }
@@ -472,20 +475,28 @@ static inline ALWAYS_INLINE void block4_accum(size_t ni, size_t n, double *restr
             }
             v4d acc[4] = { a0, a1, a2, a3 };
             for (size_t i = 0; i < 4; i++) {
-                v4d t;
-                memcpy(&t, w + i * ldw + j, sizeof t);
+                v4d t = { 0, 0, 0, 0 };
+                if (s)
+                    memcpy(&t, s + i * ldw + j, sizeof t);
                 t += alpha * acc[i];
                 memcpy(w + i * ldw + j, &t, sizeof t);
             }
         }
         if (j < n)
-            for (size_t i = 0; i < 4; i++)
+            for (size_t i = 0; i < 4; i++) {
+                for (size_t q = j; q < n; q++)
+                    w[i * ldw + q] = s ? s[i * ldw + q] : 0;
                 row_accum(n - j, w + i * ldw + j, nl, alpha, c + i * ci, cl, r + j, ld);
+            }
         return;
     }
 #endif
-    for (size_t i = 0; i < ni; i++)
+    for (size_t i = 0; i < ni; i++) {
+        if (s != w)
+            for (size_t q = 0; q < n; q++)
+                w[i * ldw + q] = s ? s[i * ldw + q] : 0;
         row_accum(n, w + i * ldw, nl, alpha, c + i * ci, cl, r, ld);
+    }
 }
 
 /* In-place Cholesky W = L L^T = U^T U of the n x n (leading dimension ld)
@@ -527,7 +538,8 @@ HOT static int chol_lower(size_t n, size_t ncol, size_t ld, double *W, double *d
          * left of the diagonal inside the 4 x 4 block become junk, which is
          * never read (rows are read from their diagonal on, or at columns
          * >= kb by later rows) and cleared at the end */
-        block4_accum(nb, n - kb, W + kb * ld + kb, ld, kb, -1.0, W + kb, 1, ld, W + kb, ld);
+        block4_accum(nb, n - kb, W + kb * ld + kb, ld, W + kb * ld + kb, kb, -1.0, W + kb, 1, ld,
+                     W + kb, ld);
 #if defined(__GNUC__)
         if (nb == 4) {
             /* the 4 x 4 diagonal block in registers (hand-written hot kernel:
@@ -668,14 +680,13 @@ HOT static int factorize(gait_mpc *m, int mode)
         /* M = Lp^T [B A] (nx x nz): M[i][j] = sum_{l >= i} U[i][l] BA[l][j],
          * four rows of M at a time along the contiguous rows of BA: the
          * triangle's corner (l < i + 3) row by row, the rest for all four */
-        memset(M, 0, nx * nz * sizeof *M);
         for (size_t i = 0; i < nx; i += 4) {
             size_t ni = nx - i < 4 ? nx - i : 4, lc = i + ni - 1;
+            block4_accum(ni, nz, M + i * nz, nz, NULL, nx - lc, 1.0, Lp + i * ldp + lc, ldp, 1,
+                         g->BA + lc * nz, nz);
             for (size_t r = 0; r < ni; r++)
                 row_accum(nz, M + (i + r) * nz, lc - (i + r), 1.0, Lp + (i + r) * ldp + i + r, 1,
                           g->BA + (i + r) * nz, nz);
-            block4_accum(ni, nz, M + i * nz, nz, nx - lc, 1.0, Lp + i * ldp + lc, ldp, 1,
-                         g->BA + lc * nz, nz);
         }
         /* W = H + M^T M, upper triangle (chol_lower reads rows from the
          * diagonal on), four rows at a time from the 4-column block holding
@@ -684,9 +695,8 @@ HOT static int factorize(gait_mpc *m, int mode)
         double *W = g->L;
         for (size_t i = 0; i < nz; i += 4) {
             size_t ni = nz - i < 4 ? nz - i : 4;
-            for (size_t r = 0; r < ni; r++)
-                memcpy(W + (i + r) * nz + i, g->H + (i + r) * nz + i, (nz - i) * sizeof *W);
-            block4_accum(ni, nz - i, W + i * nz + i, nz, nx, 1.0, M + i, 1, nz, M + i, nz);
+            block4_accum(ni, nz - i, W + i * nz + i, nz, g->H + i * nz + i, nx, 1.0, M + i, 1, nz,
+                         M + i, nz);
         }
         if (barrier) {
             for (size_t i = 0; i < nu; i++)
