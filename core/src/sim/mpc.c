@@ -25,13 +25,12 @@
 typedef struct stage {
     double *b;                  /* dynamics: x+ = [B A] [u; x] + b */
     double *BA;                 /* [B A], nx x nz, contiguous rows for the kernels */
-    double *BAT;                /* [B A]^T, nz x nx: the rollout and the adjoint as row accumulations */
     double *H;                  /* [R S; S^T Q], nz x nz, both triangles from the lower */
     double *Q, *S, *R, *q, *r;  /* cost */
     double *D, *E;              /* general rows */
     double *lo, *hi;            /* nc = nu + ng row bounds (box rows first) */
-    double *x, *u;              /* current iterate */
-    double *xp, *up;            /* Newton target (Riccati solution) */
+    double *x, *u;              /* current iterate (x = u + nu: z = [u; x] contiguous) */
+    double *xp, *up;            /* Newton target (Riccati solution), xp = up + nu */
     double *L;                  /* (nu+nx)^2 Cholesky factor of the stage KKT block */
     double *Ldi;                /* nu+nx: 1 / diag(L), the solves multiply */
     double *y1;                 /* L11^{-1} g_u */
@@ -109,7 +108,7 @@ int gait_mpc_setup(gait_mpc **out, size_t nx, size_t nu, size_t N, size_t ng,
         m->set.tol = 1e-9;
     size_t nc = m->nc, nz = m->nz;
     size_t per = nx                              /* b */
-                 + 2 * nx * (nu + nx)            /* BA BAT */
+                 + nx * (nu + nx)                /* BA */
                  + (nu + nx) * (nu + nx)         /* H */
                  + nx * nx + nu * nx + nu * nu + nx + nu /* Q S R q r */
                  + ng * nx + ng * nu + 2 * nc    /* D E lo hi */
@@ -129,10 +128,10 @@ int gait_mpc_setup(gait_mpc **out, size_t nx, size_t nu, size_t N, size_t ng,
 #define TAKE(ptr, n) do { (ptr) = p; p += (n); } while (0)
     for (size_t k = 0; k <= N; k++) {
         stage *g = &m->st[k];
-        TAKE(g->b, nx); TAKE(g->BA, nx * nz); TAKE(g->BAT, nz * nx); TAKE(g->H, nz * nz);
+        TAKE(g->b, nx); TAKE(g->BA, nx * nz); TAKE(g->H, nz * nz);
         TAKE(g->Q, nx * nx); TAKE(g->S, nu * nx); TAKE(g->R, nu * nu); TAKE(g->q, nx); TAKE(g->r, nu);
         TAKE(g->D, ng * nx); TAKE(g->E, ng * nu); TAKE(g->lo, nc); TAKE(g->hi, nc);
-        TAKE(g->x, nx); TAKE(g->u, nu); TAKE(g->xp, nx); TAKE(g->up, nu);
+        TAKE(g->u, nu); TAKE(g->x, nx); TAKE(g->up, nu); TAKE(g->xp, nx);
         TAKE(g->L, nz * nz); TAKE(g->Ldi, nz); TAKE(g->y1, nu); TAKE(g->p, nx);
         TAKE(g->sl, nc); TAKE(g->su, nc); TAKE(g->ll, nc); TAKE(g->lu, nc);
         TAKE(g->dsl, nc); TAKE(g->dsu, nc); TAKE(g->dll, nc); TAKE(g->dlu, nc);
@@ -143,7 +142,6 @@ int gait_mpc_setup(gait_mpc **out, size_t nx, size_t nu, size_t N, size_t ng,
         g->pfix = g->gact + nu;
         for (size_t i = 0; i < nx; i++) {
             g->BA[i * nz + nu + i] = 1.0;
-            g->BAT[(nu + i) * nx + i] = 1.0;
             g->Q[i * nx + i] = 1.0;
         }
         for (size_t i = 0; i < nu; i++)
@@ -199,9 +197,6 @@ int gait_mpc_update_dynamics(gait_mpc *m, size_t k, const double *A, const doubl
         memcpy(g->BA + i * nz, B + i * nu, nu * sizeof *B);
         memcpy(g->BA + i * nz + nu, A + i * nx, nx * sizeof *A);
     }
-    for (size_t j = 0; j < nz; j++)
-        for (size_t i = 0; i < nx; i++)
-            g->BAT[j * nx + i] = g->BA[i * nz + j];
     return GAIT_OK;
 }
 
@@ -230,6 +225,13 @@ int gait_mpc_update_cost(gait_mpc *m, size_t k, const double *Q, const double *S
                                     : g->Q[(i - nu) * nx + (j - nu)];
                 g->H[i * nz + j] = g->H[j * nz + i] = v;
             }
+    } else {
+        /* stage N: Q_N mirrored into the x block of H, for the objective */
+        size_t nz = m->nz;
+        double *Hx = g->H + nu * nz + nu;
+        for (size_t i = 0; i < nx; i++)
+            for (size_t j = 0; j <= i; j++)
+                Hx[i * nz + j] = Hx[j * nz + i] = g->Q[i * nx + j];
     }
     return gait_mpc_update_linear(m, k, q, r);
 }
@@ -845,36 +847,43 @@ HOT static void riccati_solve(gait_mpc *m, const double *x0, int mode)
         }
         for (size_t i = 0; i < nu; i++)
             u[i] = -u[i];
-        /* x+ = b + [B A] [u; x], accumulated along the rows of [B A]^T */
+        /* x+ = b + [B A] z, z = [u; x] = up (contiguous, see stage) */
         double *xn = m->st[kk + 1].xp;
-        memcpy(xn, g->b, nx * sizeof *xn);
-        row_accum(nx, xn, nu, 1.0, u, 1, g->BAT, nx);
-        row_accum(nx, xn, nx, 1.0, x, 1, g->BAT + nu * nx, nx);
+        for (size_t i = 0; i < nx; i++) {
+            const double *bai = g->BA + i * nz;
+            double s = 0;
+            for (size_t l = 0; l < nz; l++)
+                s += bai[l] * u[l];
+            xn[i] = g->b[i] + s;
+        }
     }
 }
 
-static double objective(const gait_mpc *m)
+/* J = sum_{k<N} (1/2 z_k^T H_k z_k + [r; q]_k^T z_k) + 1/2 x_N^T Q_N x_N + q_N^T x_N,
+ * z = [u; x], with H z accumulated along the rows of the (symmetric, both
+ * triangles) H: the lower triangles of R, Q as the solver reads them. */
+HOT static double objective(const gait_mpc *m)
 {
-    size_t nx = m->nx, nu = m->nu;
-    double J = 0;
+    size_t nx = m->nx, nu = m->nu, nz = m->nz;
+    double J = 0, *w = m->gz;
     for (size_t k = 0; k <= m->N; k++) {
         const stage *g = &m->st[k];
-        for (size_t i = 0; i < nx; i++) {
-            double s = 0;
-            for (size_t j = 0; j < nx; j++)
-                s += g->Q[i * nx + j] * g->x[j];
-            J += g->x[i] * (0.5 * s + g->q[i]);
-        }
-        if (k == m->N)
+        const double *Hx = g->H + nu * nz;
+        if (k == m->N) {
+            memset(w, 0, nx * sizeof *w);
+            row_accum(nx, w, nx, 1.0, g->x, 1, Hx + nu, nz);
+            for (size_t i = 0; i < nx; i++)
+                J += g->x[i] * (0.5 * w[i] + g->q[i]);
             break;
-        for (size_t i = 0; i < nu; i++) {
-            double s = 0, c = 0;
-            for (size_t j = 0; j < nu; j++)
-                s += g->R[i * nu + j] * g->u[j];
-            for (size_t j = 0; j < nx; j++)
-                c += g->S[i * nx + j] * g->x[j];
-            J += g->u[i] * (0.5 * s + c + g->r[i]);
         }
+        memset(w, 0, nz * sizeof *w);
+        row_accum(nz, w, nz, 1.0, g->u, 1, g->H, nz); /* z = [u; x] = u */
+        double Ju = 0, Jx = 0;
+        for (size_t i = 0; i < nu; i++)
+            Ju += g->u[i] * (0.5 * w[i] + g->r[i]);
+        for (size_t i = 0; i < nx; i++)
+            Jx += g->x[i] * (0.5 * w[nu + i] + g->q[i]);
+        J += Ju + Jx;
     }
     return J;
 }
@@ -1029,9 +1038,8 @@ static int active_set_solve(gait_mpc *m, const double *x0, double tolg, int roun
                         gr += h[j] * g->up[j];
                     for (size_t j = 0; j < nx; j++)
                         gr += h[nu + j] * g->xp[j];
-                    const double *bi = g->BAT + i * nx;
                     for (size_t l = 0; l < nx; l++)
-                        gr += bi[l] * m->pe[l];
+                        gr += g->BA[l * nz + i] * m->pe[l];
                     double mult = g->fix[i] < 0 ? gr : -gr;
                     if (mult < -tolg) {
                         g->fix[i] = 0;
@@ -1059,16 +1067,28 @@ static int active_set_solve(gait_mpc *m, const double *x0, double tolg, int roun
     return 0;
 }
 
+/* The Newton target (xp, up) becomes the iterate (x, u): the buffers are
+ * swapped, not copied (xp, up are scratch for the next solve). */
+static void take_target(gait_mpc *m)
+{
+    for (size_t k = 0; k <= m->N; k++) {
+        stage *g = &m->st[k];
+        double *t = g->x;
+        g->x = g->xp;
+        g->xp = t;
+        t = g->u;
+        g->u = g->up;
+        g->up = t;
+    }
+}
+
 /* The active-set solution (xp, up, fix, dll, dlu) becomes the result. */
 static void accept_active_set(gait_mpc *m, gait_mpc_info *info)
 {
-    size_t nx = m->nx, nu = m->nu, N = m->N, nc = m->nc, nact = 0;
-    for (size_t k = 0; k <= N; k++) {
+    size_t nu = m->nu, N = m->N, nc = m->nc, nact = 0;
+    take_target(m);
+    for (size_t k = 0; k < N; k++) {
         stage *g = &m->st[k];
-        memcpy(g->x, g->xp, nx * sizeof(double));
-        if (k == N)
-            break;
-        memcpy(g->u, g->up, nu * sizeof(double));
         for (size_t i = 0; i < nc; i++) {
             double v = row_value(m, g, i, g->u, g->x);
             g->act[i] = i < nu ? g->fix[i] : 0;
@@ -1175,12 +1195,7 @@ static int solve(gait_mpc *m, const double *x0, gait_mpc_info *info)
         info->status = GAIT_MPC_NONFINITE;
         return GAIT_OK;
     }
-    for (size_t k = 0; k <= N; k++) {
-        stage *g = &m->st[k];
-        memcpy(g->x, g->xp, nx * sizeof(double));
-        if (k < N)
-            memcpy(g->u, g->up, nu * sizeof(double));
-    }
+    take_target(m);
     if (feasible || n_fin == 0) {
         for (size_t k = 0; k < N; k++) {
             memset(m->st[k].act, 0, nc);
