@@ -500,33 +500,63 @@ int gait_sim_reference_set_blend(gait_sim_reference *r, double Tds, const double
  * Block upper triangular [[P Q];[0 I]]: only the top n rows are stored.
  * ====================================================================== */
 
-/* Y <- I + a M Y, top rows: [I + a Ac Y1, a (Ac Y2 + G)] with G = [Bc c] */
-static void horner_step(size_t n, size_t na, const double *Ac, const double *G, double a,
-                        double *Y, double *W)
+/* The two kernels below are compiled for x86-64-v3 (AVX2 + FMA) and the
+ * portable baseline, picked at load time, as the Riccati kernels in mpc.c
+ * (see there); plain functions elsewhere. */
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__linux__) && \
+    !defined(GAIT_NO_MULTIVERSION)
+#define SIM_HOT __attribute__((target_clones("arch=x86-64-v3", "default")))
+#else
+#define SIM_HOT
+#endif
+
+/* Y <- I + a M Y, top rows: [I + a Ac Y1, a (Ac Y2 + G)] with G = [Bc c].
+ * Row i of Ac Y as the sum of Ac_il Y_l over the rows of Y (contiguous,
+ * vectorised), skipping zero Ac_il: the mechanical Ac = [[0 I];[A21 A22]]
+ * has one entry in each of its top rows, so this halves the work there. */
+SIM_HOT static void horner_step(size_t n, size_t na, const double *Ac, const double *G, double a,
+                                double *restrict Y, double *restrict W)
 {
     for (size_t i = 0; i < n; i++) {
-        for (size_t j = 0; j < na; j++) {
-            double s = 0;
-            for (size_t l = 0; l < n; l++)
-                s += Ac[i * n + l] * Y[l * na + j];
-            if (j >= n)
-                s += G[i * (na - n) + (j - n)];
-            W[i * na + j] = a * s + (i == j ? 1.0 : 0.0);
+        double *wi = W + i * na;
+        for (size_t j = 0; j < n; j++)
+            wi[j] = 0;
+        for (size_t j = n; j < na; j++)
+            wi[j] = G[i * (na - n) + (j - n)];
+        for (size_t l = 0; l < n; l++) {
+            double c = Ac[i * n + l];
+            if (c == 0)
+                continue;
+            const double *yl = Y + l * na;
+            for (size_t j = 0; j < na; j++)
+                wi[j] += c * yl[j];
         }
+        for (size_t j = 0; j < na; j++)
+            wi[j] *= a;
+        wi[i] += 1.0;
     }
     memcpy(Y, W, n * na * sizeof *Y);
 }
 
-/* C = X Y for [[X1 X2];[0 I]] [[Y1 Y2];[0 I]] = [[X1 Y1, X1 Y2 + X2];[0 I]] */
-static void block_mul(size_t n, size_t na, const double *X, const double *Y, double *C)
+/* C = X Y for [[X1 X2];[0 I]] [[Y1 Y2];[0 I]] = [[X1 Y1, X1 Y2 + X2];[0 I]],
+ * row i of C accumulated over the rows of Y */
+SIM_HOT static void block_mul(size_t n, size_t na, const double *restrict X,
+                              const double *restrict Y, double *restrict C)
 {
-    for (size_t i = 0; i < n; i++)
-        for (size_t j = 0; j < na; j++) {
-            double s = j >= n ? X[i * na + j] : 0.0;
-            for (size_t l = 0; l < n; l++)
-                s += X[i * na + l] * Y[l * na + j];
-            C[i * na + j] = s;
+    for (size_t i = 0; i < n; i++) {
+        double *ci = C + i * na;
+        const double *xi = X + i * na;
+        for (size_t j = 0; j < n; j++)
+            ci[j] = 0;
+        for (size_t j = n; j < na; j++)
+            ci[j] = xi[j];
+        for (size_t l = 0; l < n; l++) {
+            double c = xi[l];
+            const double *yl = Y + l * na;
+            for (size_t j = 0; j < na; j++)
+                ci[j] += c * yl[j];
         }
+    }
 }
 
 void gait_sim_discretise(size_t n, size_t nu, const double *Ac, const double *Bc,
