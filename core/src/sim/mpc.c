@@ -47,6 +47,7 @@ typedef struct stage {
 
 struct gait_mpc {
     size_t nx, nu, N, ng, nc, nz;
+    size_t ld;            /* row stride of BA, H, L, M: nz rounded up to 4, zero padded */
     gait_mpc_settings set;
     stage *st;            /* N + 1 stages (stage N: Q, q, x, L = chol(Q_N)) */
     double *M;            /* nx x nz scratch */
@@ -98,6 +99,9 @@ int gait_mpc_setup(gait_mpc **out, size_t nx, size_t nu, size_t N, size_t ng,
     m->ng = ng;
     m->nc = nu + ng;
     m->nz = nu + nx;
+    /* whole 4-wide vectors in the kernels: the padding columns are zero
+     * in BA and H, so they stay zero in M, W and U (no scalar tails) */
+    m->ld = (m->nz + 3) & ~(size_t)3;
     if (s)
         m->set = *s;
     else
@@ -106,17 +110,17 @@ int gait_mpc_setup(gait_mpc **out, size_t nx, size_t nu, size_t N, size_t ng,
         m->set.max_iter = 1;
     if (!(m->set.tol > 0))
         m->set.tol = 1e-9;
-    size_t nc = m->nc, nz = m->nz;
+    size_t nc = m->nc, nz = m->nz, ld = m->ld;
     size_t per = nx                              /* b */
-                 + nx * (nu + nx)                /* BA */
-                 + (nu + nx) * (nu + nx)         /* H */
+                 + nx * ld                       /* BA */
+                 + nz * ld                       /* H */
                  + nx * nx + nu * nx + nu * nu + nx + nu /* Q S R q r */
                  + ng * nx + ng * nu + 2 * nc    /* D E lo hi */
                  + 2 * (nx + nu)                 /* x u xp up */
-                 + nz * nz + nz + nu + nx        /* L Ldi y1 p */
+                 + nz * ld + nz + nu + nx        /* L Ldi y1 p */
                  + 11 * nc                       /* sl su ll lu, 4 affine, sig gam v */
                  + nz;                           /* wc */
-    size_t total = per * (N + 1) + nx * nz + nz + 2 * nx;
+    size_t total = per * (N + 1) + nx * ld + ld + 2 * nx;
     m->block = calloc(total, sizeof(double));
     m->cblock = calloc((nc + 3 * nu) * (N + 1), 1);
     m->st = calloc(N + 1, sizeof *m->st);
@@ -128,11 +132,11 @@ int gait_mpc_setup(gait_mpc **out, size_t nx, size_t nu, size_t N, size_t ng,
 #define TAKE(ptr, n) do { (ptr) = p; p += (n); } while (0)
     for (size_t k = 0; k <= N; k++) {
         stage *g = &m->st[k];
-        TAKE(g->b, nx); TAKE(g->BA, nx * nz); TAKE(g->H, nz * nz);
+        TAKE(g->b, nx); TAKE(g->BA, nx * ld); TAKE(g->H, nz * ld);
         TAKE(g->Q, nx * nx); TAKE(g->S, nu * nx); TAKE(g->R, nu * nu); TAKE(g->q, nx); TAKE(g->r, nu);
         TAKE(g->D, ng * nx); TAKE(g->E, ng * nu); TAKE(g->lo, nc); TAKE(g->hi, nc);
         TAKE(g->u, nu); TAKE(g->x, nx); TAKE(g->up, nu); TAKE(g->xp, nx);
-        TAKE(g->L, nz * nz); TAKE(g->Ldi, nz); TAKE(g->y1, nu); TAKE(g->p, nx);
+        TAKE(g->L, nz * ld); TAKE(g->Ldi, nz); TAKE(g->y1, nu); TAKE(g->p, nx);
         TAKE(g->sl, nc); TAKE(g->su, nc); TAKE(g->ll, nc); TAKE(g->lu, nc);
         TAKE(g->dsl, nc); TAKE(g->dsu, nc); TAKE(g->dll, nc); TAKE(g->dlu, nc);
         TAKE(g->sig, nc); TAKE(g->gam, nc); TAKE(g->v, nc); TAKE(g->wc, nz);
@@ -141,19 +145,19 @@ int gait_mpc_setup(gait_mpc **out, size_t nx, size_t nu, size_t N, size_t ng,
         g->gact = g->fix + nu;
         g->pfix = g->gact + nu;
         for (size_t i = 0; i < nx; i++) {
-            g->BA[i * nz + nu + i] = 1.0;
+            g->BA[i * ld + nu + i] = 1.0;
             g->Q[i * nx + i] = 1.0;
         }
         for (size_t i = 0; i < nu; i++)
             g->R[i * nu + i] = 1.0;
         for (size_t i = 0; i < nz; i++)
-            g->H[i * nz + i] = 1.0;
+            g->H[i * ld + i] = 1.0;
         for (size_t i = 0; i < nc; i++) {
             g->lo[i] = -INFINITY;
             g->hi[i] = INFINITY;
         }
     }
-    TAKE(m->M, nx * nz); TAKE(m->gz, nz); TAKE(m->pe, nx); TAKE(m->tmp, nx);
+    TAKE(m->M, nx * ld); TAKE(m->gz, ld); TAKE(m->pe, nx); TAKE(m->tmp, nx);
 #undef TAKE
     *out = m;
     return GAIT_OK;
@@ -180,11 +184,11 @@ int gait_mpc_update_dynamics(gait_mpc *m, size_t k, const double *A, const doubl
         return GAIT_EINVAL;
     stage *g = &m->st[k];
     /* b enters the solve only: the factorisation stays valid unless A or B change */
-    size_t nx = m->nx, nu = m->nu, nz = m->nz;
+    size_t nx = m->nx, nu = m->nu, ld = m->ld;
     int same = 1;
     for (size_t i = 0; i < nx && same; i++)
-        same = !memcmp(g->BA + i * nz, B + i * nu, nu * sizeof *B) &&
-               !memcmp(g->BA + i * nz + nu, A + i * nx, nx * sizeof *A);
+        same = !memcmp(g->BA + i * ld, B + i * nu, nu * sizeof *B) &&
+               !memcmp(g->BA + i * ld + nu, A + i * nx, nx * sizeof *A);
     if (!same)
         m->plain_valid = 0;
     if (b)
@@ -194,8 +198,8 @@ int gait_mpc_update_dynamics(gait_mpc *m, size_t k, const double *A, const doubl
     if (same)
         return GAIT_OK;
     for (size_t i = 0; i < nx; i++) {
-        memcpy(g->BA + i * nz, B + i * nu, nu * sizeof *B);
-        memcpy(g->BA + i * nz + nu, A + i * nx, nx * sizeof *A);
+        memcpy(g->BA + i * ld, B + i * nu, nu * sizeof *B);
+        memcpy(g->BA + i * ld + nu, A + i * nx, nx * sizeof *A);
     }
     return GAIT_OK;
 }
@@ -217,21 +221,21 @@ int gait_mpc_update_cost(gait_mpc *m, size_t k, const double *Q, const double *S
             memset(g->S, 0, nu * nx * sizeof *g->S);
         /* the stage Hessian with both triangles, mirrored from the lower
          * one (only the lower triangles of R and Q are read) */
-        size_t nz = m->nz;
+        size_t nz = m->nz, ld = m->ld;
         for (size_t i = 0; i < nz; i++)
             for (size_t j = 0; j <= i; j++) {
                 double v = i < nu ? g->R[i * nu + j]
                            : j < nu ? g->S[j * nx + (i - nu)]
                                     : g->Q[(i - nu) * nx + (j - nu)];
-                g->H[i * nz + j] = g->H[j * nz + i] = v;
+                g->H[i * ld + j] = g->H[j * ld + i] = v;
             }
     } else {
         /* stage N: Q_N mirrored into the x block of H, for the objective */
-        size_t nz = m->nz;
-        double *Hx = g->H + nu * nz + nu;
+        size_t ld = m->ld;
+        double *Hx = g->H + nu * ld + nu;
         for (size_t i = 0; i < nx; i++)
             for (size_t j = 0; j <= i; j++)
-                Hx[i * nz + j] = Hx[j * nz + i] = g->Q[i * nx + j];
+                Hx[i * ld + j] = Hx[j * ld + i] = g->Q[i * nx + j];
     }
     return gait_mpc_update_linear(m, k, q, r);
 }
@@ -666,16 +670,16 @@ HOT static int factorize(gait_mpc *m, int mode)
     int barrier = mode == 1;
     m->plain_valid = 0;
     m->n_factor++;
-    size_t nx = m->nx, nu = m->nu, nz = m->nz, N = m->N, ng = m->ng;
+    size_t nx = m->nx, nu = m->nu, nz = m->nz, N = m->N, ng = m->ng, ld = m->ld;
     /* terminal: P_N = Q_N */
     stage *t = &m->st[N];
     for (size_t i = 0; i < nx; i++)
         for (size_t j = i; j < nx; j++)
-            t->L[i * nz + j] = t->Q[j * nx + i]; /* upper from the lower of Q_N */
-    if (chol_lower(nx, nx, nz, t->L, t->Ldi))
+            t->L[i * ld + j] = t->Q[j * nx + i]; /* upper from the lower of Q_N */
+    if (chol_lower((nx + 3) & ~(size_t)3, nx, ld, t->L, t->Ldi)) /* zero padded: see gait_mpc_setup */
         return -1;
-    const double *Lp = t->L; /* nx x nx, leading dimension nz: U_{k+1} = Lp^T in the upper triangle */
-    size_t ldp = nz;
+    const double *Lp = t->L; /* nx x nx, leading dimension ld: U_{k+1} = Lp^T in the upper triangle */
+    size_t ldp = ld;
     for (size_t kk = N; kk-- > 0;) {
         stage *g = &m->st[kk];
         double *M = m->M;
@@ -684,11 +688,11 @@ HOT static int factorize(gait_mpc *m, int mode)
          * triangle's corner (l < i + 3) row by row, the rest for all four */
         for (size_t i = 0; i < nx; i += 4) {
             size_t ni = nx - i < 4 ? nx - i : 4, lc = i + ni - 1;
-            block4_accum(ni, nz, M + i * nz, nz, NULL, nx - lc, 1.0, Lp + i * ldp + lc, ldp, 1,
-                         g->BA + lc * nz, nz);
+            block4_accum(ni, ld, M + i * ld, ld, NULL, nx - lc, 1.0, Lp + i * ldp + lc, ldp, 1,
+                         g->BA + lc * ld, ld);
             for (size_t r = 0; r < ni; r++)
-                row_accum(nz, M + (i + r) * nz, lc - (i + r), 1.0, Lp + (i + r) * ldp + i + r, 1,
-                          g->BA + (i + r) * nz, nz);
+                row_accum(ld, M + (i + r) * ld, lc - (i + r), 1.0, Lp + (i + r) * ldp + i + r, 1,
+                          g->BA + (i + r) * ld, ld);
         }
         /* W = H + M^T M, upper triangle (chol_lower reads rows from the
          * diagonal on), four rows at a time from the 4-column block holding
@@ -697,12 +701,12 @@ HOT static int factorize(gait_mpc *m, int mode)
         double *W = g->L;
         for (size_t i = 0; i < nz; i += 4) {
             size_t ni = nz - i < 4 ? nz - i : 4;
-            block4_accum(ni, nz - i, W + i * nz + i, nz, g->H + i * nz + i, nx, 1.0, M + i, 1, nz,
-                         M + i, nz);
+            block4_accum(ni, ld - i, W + i * ld + i, ld, g->H + i * ld + i, nx, 1.0, M + i, 1, ld,
+                         M + i, ld);
         }
         if (barrier) {
             for (size_t i = 0; i < nu; i++)
-                W[i * nz + i] += g->sig[i];
+                W[i * ld + i] += g->sig[i];
             for (size_t r = 0; r < ng; r++) {
                 double sg = g->sig[nu + r];
                 if (sg == 0)
@@ -714,7 +718,7 @@ HOT static int factorize(gait_mpc *m, int mode)
                         continue;
                     for (size_t j = i; j < nz; j++) { /* the upper triangle: chol_lower */
                         double aj = j < nu ? E[j] : D[j - nu];
-                        W[i * nz + j] += sg * ai * aj;
+                        W[i * ld + j] += sg * ai * aj;
                     }
                 }
             }
@@ -729,20 +733,19 @@ HOT static int factorize(gait_mpc *m, int mode)
                 double c = g->fix[i] < 0 ? g->lo[i] : g->hi[i];
                 /* upper triangle: W_ji = W[j][i] for j < i, W[i][j] for j > i */
                 for (size_t j = 0; j < i; j++) {
-                    wc[j] += W[j * nz + i] * c;
-                    W[j * nz + i] = 0;
+                    wc[j] += W[j * ld + i] * c;
+                    W[j * ld + i] = 0;
                 }
                 for (size_t j = i + 1; j < nz; j++) {
-                    wc[j] += W[i * nz + j] * c;
-                    W[i * nz + j] = 0;
+                    wc[j] += W[i * ld + j] * c;
+                    W[i * ld + j] = 0;
                 }
-                W[i * nz + i] = 1.0;
+                W[i * ld + i] = 1.0;
             }
         }
-        if (chol_lower(nz, kk == 0 ? nu : nz, nz, W, g->Ldi))
+        if (chol_lower(ld, kk == 0 ? nu : nz, ld, W, g->Ldi))
             return -1;
-        Lp = W + nu * nz + nu;
-        ldp = nz;
+        Lp = W + nu * ld + nu;
     }
     m->plain_valid = mode == 0;
     return 0;
@@ -773,16 +776,16 @@ static inline ALWAYS_INLINE void p_times(size_t n, const double *U, size_t ld, c
 HOT static void riccati_solve(gait_mpc *m, const double *x0, int mode)
 {
     int barrier = mode == 1;
-    size_t nx = m->nx, nu = m->nu, nz = m->nz, N = m->N, ng = m->ng;
+    size_t nx = m->nx, nu = m->nu, nz = m->nz, N = m->N, ng = m->ng, ld = m->ld;
     stage *t = &m->st[N];
     memcpy(t->p, t->q, nx * sizeof(double));
     for (size_t kk = N; kk-- > 0;) {
         stage *g = &m->st[kk];
         stage *gn = &m->st[kk + 1];
-        const double *Lp = kk + 1 == N ? gn->L : gn->L + nu * nz + nu;
+        const double *Lp = kk + 1 == N ? gn->L : gn->L + nu * ld + nu;
         /* pe = P_{k+1} b + p_{k+1} = Lp (Lp^T b) + p */
         double *pe = m->pe;
-        p_times(nx, Lp, nz, g->b, gn->p, m->tmp, pe);
+        p_times(nx, Lp, ld, g->b, gn->p, m->tmp, pe);
         /* gz = [r; q] - sum a_i gam_i + [B A]^T pe */
         double *gz = m->gz;
         for (size_t j = 0; j < nu; j++)
@@ -802,7 +805,7 @@ HOT static void riccati_solve(gait_mpc *m, const double *x0, int mode)
                     gz[nu + j] -= c * g->D[r * nx + j];
             }
         }
-        row_accum(nz, gz, nx, 1.0, pe, 1, g->BA, nz);
+        row_accum(nz, gz, nx, 1.0, pe, 1, g->BA, ld);
         if (mode == 2) {
             for (size_t j = 0; j < nz; j++)
                 gz[j] += g->wc[j];
@@ -819,10 +822,10 @@ HOT static void riccati_solve(gait_mpc *m, const double *x0, int mode)
             double yi = y1[i] * g->Ldi[i];
             y1[i] = yi;
             for (size_t j = i + 1; j < nu; j++)
-                y1[j] -= U[i * nz + j] * yi;
+                y1[j] -= U[i * ld + j] * yi;
         }
         memcpy(g->p, gz + nu, nx * sizeof *g->p);
-        row_accum(nx, g->p, nu, -1.0, y1, 1, U + nu, nz);
+        row_accum(nx, g->p, nu, -1.0, y1, 1, U + nu, ld);
     }
     /* forward: u = -L11^{-T} (L21^T x + y1), x+ = A x + B u + b */
     memcpy(m->st[0].xp, x0, nx * sizeof(double));
@@ -833,7 +836,7 @@ HOT static void riccati_solve(gait_mpc *m, const double *x0, int mode)
         /* u = y1 + L21^T x = y1 + U12 x, then U11 u' = u (back substitution
          * along the rows of U11) */
         for (size_t i = 0; i < nu; i++) {
-            const double *ui = U + i * nz + nu;
+            const double *ui = U + i * ld + nu;
             double s = g->y1[i];
             for (size_t l = 0; l < nx; l++)
                 s += ui[l] * x[l];
@@ -842,7 +845,7 @@ HOT static void riccati_solve(gait_mpc *m, const double *x0, int mode)
         for (size_t i = nu; i-- > 0;) {
             double s = u[i];
             for (size_t l = i + 1; l < nu; l++)
-                s -= U[i * nz + l] * u[l];
+                s -= U[i * ld + l] * u[l];
             u[i] = s * g->Ldi[i];
         }
         for (size_t i = 0; i < nu; i++)
@@ -850,7 +853,7 @@ HOT static void riccati_solve(gait_mpc *m, const double *x0, int mode)
         /* x+ = b + [B A] z, z = [u; x] = up (contiguous, see stage) */
         double *xn = m->st[kk + 1].xp;
         for (size_t i = 0; i < nx; i++) {
-            const double *bai = g->BA + i * nz;
+            const double *bai = g->BA + i * ld;
             double s = 0;
             for (size_t l = 0; l < nz; l++)
                 s += bai[l] * u[l];
@@ -864,20 +867,20 @@ HOT static void riccati_solve(gait_mpc *m, const double *x0, int mode)
  * triangles) H: the lower triangles of R, Q as the solver reads them. */
 HOT static double objective(const gait_mpc *m)
 {
-    size_t nx = m->nx, nu = m->nu, nz = m->nz;
+    size_t nx = m->nx, nu = m->nu, nz = m->nz, ld = m->ld;
     double J = 0, *w = m->gz;
     for (size_t k = 0; k <= m->N; k++) {
         const stage *g = &m->st[k];
-        const double *Hx = g->H + nu * nz;
+        const double *Hx = g->H + nu * ld;
         if (k == m->N) {
             memset(w, 0, nx * sizeof *w);
-            row_accum(nx, w, nx, 1.0, g->x, 1, Hx + nu, nz);
+            row_accum(nx, w, nx, 1.0, g->x, 1, Hx + nu, ld);
             for (size_t i = 0; i < nx; i++)
                 J += g->x[i] * (0.5 * w[i] + g->q[i]);
             break;
         }
         memset(w, 0, nz * sizeof *w);
-        row_accum(nz, w, nz, 1.0, g->u, 1, g->H, nz); /* z = [u; x] = u */
+        row_accum(nz, w, nz, 1.0, g->u, 1, g->H, ld); /* z = [u; x] = u */
         double Ju = 0, Jx = 0;
         for (size_t i = 0; i < nu; i++)
             Ju += g->u[i] * (0.5 * w[i] + g->r[i]);
@@ -1003,7 +1006,7 @@ HOT static void barrier_terms(gait_mpc *m, int corrector, double sigma_mu)
  * (the interior point's scratch). Writes L, xp, up only. */
 static int active_set_solve(gait_mpc *m, const double *x0, double tolg, int rounds)
 {
-    size_t nx = m->nx, nu = m->nu, nz = m->nz, N = m->N, nc = m->nc;
+    size_t nx = m->nx, nu = m->nu, ld = m->ld, N = m->N, nc = m->nc;
     int last = 0;
     for (int rd = 0; rd < rounds; rd++) {
         if (factorize(m, 2))
@@ -1025,21 +1028,21 @@ static int active_set_solve(gait_mpc *m, const double *x0, double tolg, int roun
                 anyfix |= g->fix[i];
             if (anyfix) {
                 /* lambda = Lp (Lp^T x+) + p+ */
-                const double *Lp = k + 1 == N ? gn->L : gn->L + nu * nz + nu;
-                p_times(nx, Lp, nz, gn->xp, gn->p, m->tmp, m->pe);
+                const double *Lp = k + 1 == N ? gn->L : gn->L + nu * ld + nu;
+                p_times(nx, Lp, ld, gn->xp, gn->p, m->tmp, m->pe);
             }
             for (size_t i = 0; i < nu; i++) {
                 double u = g->up[i];
                 g->dll[i] = g->dlu[i] = 0;
                 if (g->fix[i]) {
-                    const double *h = g->H + i * nz;
+                    const double *h = g->H + i * ld;
                     double gr = g->r[i];
                     for (size_t j = 0; j < nu; j++)
                         gr += h[j] * g->up[j];
                     for (size_t j = 0; j < nx; j++)
                         gr += h[nu + j] * g->xp[j];
                     for (size_t l = 0; l < nx; l++)
-                        gr += g->BA[l * nz + i] * m->pe[l];
+                        gr += g->BA[l * ld + i] * m->pe[l];
                     double mult = g->fix[i] < 0 ? gr : -gr;
                     if (mult < -tolg) {
                         g->fix[i] = 0;
