@@ -18,8 +18,8 @@
 #include "gait/mpc.h"
 #include "testutil.h"
 
-#define MX 8
-#define MU 4
+#define MX 16
+#define MU 8
 #define MN 12
 
 typedef struct prob {
@@ -129,9 +129,14 @@ static void test_vs_dense(void **state)
     (void)state;
     unsigned long long s = 2024;
     int n_with_active = 0, max_iter_seen = 0;
-    for (int trial = 0; trial < 40; trial++) {
+    for (int trial = 0; trial < 48; trial++) {
         prob *p = malloc(sizeof *p);
         size_t nx = 2 + (size_t)trial % 5, nu = 1 + (size_t)trial % 3, N = 3 + (size_t)trial % 8;
+        if (trial >= 40) { /* sizes that take every path of the blocked kernels (panels of 4, padding) */
+            nx = 9 + (size_t)trial % 8;
+            nu = 4 + (size_t)trial % 5;
+            N = 4 + (size_t)trial % 9;
+        }
         int bounds = trial % 4 != 0;
         make(&s, p, nx, nu, N, bounds ? gait_test_rand(&s, 0.1, 1.5) : 1.0);
         size_t n = N * nu;
@@ -192,7 +197,7 @@ static void test_vs_dense(void **state)
         free(U);
         free(p);
     }
-    printf("problems with active bounds: %d of 30, most IPM iterations %d\n", n_with_active, max_iter_seen);
+    printf("problems with active bounds: %d of 36 bounded, most IPM iterations %d\n", n_with_active, max_iter_seen);
     assert_true(n_with_active >= 15);
 }
 
