@@ -570,11 +570,14 @@ void gait_sim_discretise(size_t n, size_t nu, const double *Ac, const double *Bc
             G[i * (nu + 1) + j] = Bc[i * nu + j];
         G[i * (nu + 1) + nu] = c ? c[i] : 0.0;
     }
-    /* T4(hM) = I + hM (I + hM/2 (I + hM/3 (I + hM/4))) by Horner */
-    for (size_t i = 0; i < n; i++)
-        for (size_t j = 0; j < na; j++)
-            Y[i * na + j] = i == j ? 1.0 : 0.0;
-    horner_step(n, na, Ac, G, h / 4, Y, W);
+    /* T4(hM) = I + hM (I + hM/2 (I + hM/3 (I + hM/4))) by Horner; the
+     * innermost step on Y = I is I + (h/4) [Ac G], no product needed */
+    for (size_t i = 0; i < n; i++) {
+        for (size_t j = 0; j < n; j++)
+            Y[i * na + j] = (h / 4) * Ac[i * n + j] + (i == j ? 1.0 : 0.0);
+        for (size_t j = n; j < na; j++)
+            Y[i * na + j] = (h / 4) * G[i * (na - n) + (j - n)];
+    }
     horner_step(n, na, Ac, G, h / 3, Y, W);
     horner_step(n, na, Ac, G, h / 2, Y, W);
     horner_step(n, na, Ac, G, h, Y, W);
