@@ -891,6 +891,13 @@ HOT static double objective(const gait_mpc *m)
     return J;
 }
 
+/* fmax(acc, v) for an acc that is not NaN (a NaN v leaves acc), inline:
+ * fmax is a libm call here, and these run over every bound of every stage */
+static inline double max_acc(double acc, double v)
+{
+    return v > acc ? v : acc;
+}
+
 static int finite_vec(size_t n, const double *v)
 {
     for (size_t i = 0; i < n; i++)
@@ -1048,9 +1055,9 @@ static int active_set_solve(gait_mpc *m, const double *x0, double tolg, int roun
                         g->fix[i] = 0;
                         changed++;
                     } else if (g->fix[i] < 0) {
-                        g->dll[i] = fmax(mult, 0);
+                        g->dll[i] = max_acc(0.0, mult);
                     } else {
-                        g->dlu[i] = fmax(mult, 0);
+                        g->dlu[i] = max_acc(0.0, mult);
                     }
                 } else if (u < g->lo[i]) {
                     g->fix[i] = -1;
@@ -1144,10 +1151,10 @@ static int solve(gait_mpc *m, const double *x0, gait_mpc_info *info)
     double gscale = 1.0;
     for (size_t k = 0; k <= N; k++) {
         for (size_t i = 0; i < nx; i++)
-            gscale = fmax(gscale, fabs(m->st[k].q[i]));
+            gscale = max_acc(gscale, fabs(m->st[k].q[i]));
         if (k < N)
             for (size_t i = 0; i < nu; i++)
-                gscale = fmax(gscale, fabs(m->st[k].r[i]));
+                gscale = max_acc(gscale, fabs(m->st[k].r[i]));
     }
     double tol = m->set.tol;
     /* 0. the previous active set shifted one stage (the horizon moved by
@@ -1245,9 +1252,9 @@ static int solve(gait_mpc *m, const double *x0, gait_mpc_info *info)
             double kap = 0.2 * span;
             if (kap < 1e-6)
                 kap = 1e-6;
-            double wl = src ? fmax(src->ll[i], 1e-2) : 10.0, wu = src ? fmax(src->lu[i], 1e-2) : 10.0;
-            g->sl[i] = isfinite(g->lo[i]) ? fmax(v - g->lo[i], kap) : 0;
-            g->su[i] = isfinite(g->hi[i]) ? fmax(g->hi[i] - v, kap) : 0;
+            double wl = src ? max_acc(1e-2, src->ll[i]) : 10.0, wu = src ? max_acc(1e-2, src->lu[i]) : 10.0;
+            g->sl[i] = isfinite(g->lo[i]) ? max_acc(kap, v - g->lo[i]) : 0;
+            g->su[i] = isfinite(g->hi[i]) ? max_acc(kap, g->hi[i] - v) : 0;
             g->ll[i] = isfinite(g->lo[i]) ? wl : 0;
             g->lu[i] = isfinite(g->hi[i]) ? wu : 0;
         }
@@ -1265,12 +1272,12 @@ static int solve(gait_mpc *m, const double *x0, gait_mpc_info *info)
             if (i >= nu) {
                 double an = 0;
                 for (size_t j = 0; j < nu; j++)
-                    an = fmax(an, fabs(g->E[(i - nu) * nu + j]));
+                    an = max_acc(an, fabs(g->E[(i - nu) * nu + j]));
                 for (size_t j = 0; j < nx; j++)
-                    an = fmax(an, fabs(g->D[(i - nu) * nx + j]));
+                    an = max_acc(an, fabs(g->D[(i - nu) * nx + j]));
                 d *= an;
             }
-            rd = fmax(rd, d);
+            rd = max_acc(rd, d);
         }
     }
     gait_mpc_status status = GAIT_MPC_MAX_ITER;
@@ -1286,14 +1293,14 @@ static int solve(gait_mpc *m, const double *x0, gait_mpc_info *info)
                 double v = row_value(m, g, i, g->u, g->x);
                 g->v[i] = v;
                 if (isfinite(g->lo[i])) {
-                    rp = fmax(rp, fabs(v - g->lo[i] - g->sl[i]));
+                    rp = max_acc(rp, fabs(v - g->lo[i] - g->sl[i]));
                     mu += g->ll[i] * g->sl[i];
-                    bscale = fmax(bscale, fabs(g->lo[i]));
+                    bscale = max_acc(bscale, fabs(g->lo[i]));
                 }
                 if (isfinite(g->hi[i])) {
-                    rp = fmax(rp, fabs(g->hi[i] - v - g->su[i]));
+                    rp = max_acc(rp, fabs(g->hi[i] - v - g->su[i]));
                     mu += g->lu[i] * g->su[i];
-                    bscale = fmax(bscale, fabs(g->hi[i]));
+                    bscale = max_acc(bscale, fabs(g->hi[i]));
                 }
             }
         }
