@@ -505,6 +505,53 @@ static inline ALWAYS_INLINE void block4_accum(size_t ni, size_t n, double *w, si
     }
 }
 
+/* y[i] = y0[i] + sum_{l < n} A[i lda + l] x[l] for i < m (y0 NULL: 0): four
+ * rows at once, four columns at a time, the four sums reduced together at
+ * the end. Hand-written hot kernel: GCC's vectorised dot product per row
+ * spends more on its prologue, epilogue and reduction than on the ~20
+ * products of these rows. */
+static inline ALWAYS_INLINE void matvec(size_t m, size_t n, const double *restrict A, size_t lda,
+                                        const double *restrict x, const double *y0,
+                                        double *restrict y)
+{
+    size_t i = 0;
+#if defined(__GNUC__)
+    for (; i + 4 <= m; i += 4) {
+        const double *a0 = A + i * lda, *a1 = a0 + lda, *a2 = a1 + lda, *a3 = a2 + lda;
+        v4d s0 = { 0, 0, 0, 0 }, s1 = s0, s2 = s0, s3 = s0, xv, r;
+        size_t l = 0;
+        for (; l + 4 <= n; l += 4) {
+            memcpy(&xv, x + l, sizeof xv);
+            memcpy(&r, a0 + l, sizeof r);
+            s0 += r * xv;
+            memcpy(&r, a1 + l, sizeof r);
+            s1 += r * xv;
+            memcpy(&r, a2 + l, sizeof r);
+            s2 += r * xv;
+            memcpy(&r, a3 + l, sizeof r);
+            s3 += r * xv;
+        }
+        double t[4] = { (s0[0] + s0[1]) + (s0[2] + s0[3]), (s1[0] + s1[1]) + (s1[2] + s1[3]),
+                        (s2[0] + s2[1]) + (s2[2] + s2[3]), (s3[0] + s3[1]) + (s3[2] + s3[3]) };
+        for (; l < n; l++) {
+            t[0] += a0[l] * x[l];
+            t[1] += a1[l] * x[l];
+            t[2] += a2[l] * x[l];
+            t[3] += a3[l] * x[l];
+        }
+        for (size_t q = 0; q < 4; q++)
+            y[i + q] = (y0 ? y0[i + q] : 0) + t[q];
+    }
+#endif
+    for (; i < m; i++) {
+        const double *ai = A + i * lda;
+        double s = 0;
+        for (size_t l = 0; l < n; l++)
+            s += ai[l] * x[l];
+        y[i] = (y0 ? y0[i] : 0) + s;
+    }
+}
+
 /* In-place Cholesky W = L L^T = U^T U of the n x n (leading dimension ld)
  * symmetric matrix given by its upper triangle (diagonal included; the
  * strict lower triangle is not read), left as U = L^T in the upper
@@ -752,21 +799,14 @@ HOT static int factorize(gait_mpc *m, int mode)
 }
 
 /* out = P v + p with P = U^T U (U upper n x n, leading dimension ld, zero
- * below the diagonal: see chol_lower): t = U v as dot products along the
- * whole rows, then out = p + U^T t accumulated in registers over them (axpys
+ * below the diagonal: see chol_lower): t = U v along the whole rows, then out = p + U^T t accumulated in registers over them (axpys
  * from the diagonal on store and reload out at shifting offsets, which
  * defeats store-to-load forwarding). */
 static inline ALWAYS_INLINE void p_times(size_t n, const double *U, size_t ld, const double *v,
                                          const double *p, double *restrict t,
                                          double *restrict out)
 {
-    for (size_t i = 0; i < n; i++) {
-        const double *ui = U + i * ld;
-        double s = 0;
-        for (size_t l = 0; l < n; l++)
-            s += ui[l] * v[l];
-        t[i] = s;
-    }
+    matvec(n, n, U, ld, v, NULL, t);
     memcpy(out, p, n * sizeof *out);
     row_accum(n, out, n, 1.0, t, 1, U, ld);
 }
@@ -835,13 +875,7 @@ HOT static void riccati_solve(gait_mpc *m, const double *x0, int mode)
         double *u = g->up, *x = g->xp;
         /* u = y1 + L21^T x = y1 + U12 x, then U11 u' = u (back substitution
          * along the rows of U11) */
-        for (size_t i = 0; i < nu; i++) {
-            const double *ui = U + i * ld + nu;
-            double s = g->y1[i];
-            for (size_t l = 0; l < nx; l++)
-                s += ui[l] * x[l];
-            u[i] = s;
-        }
+        matvec(nu, nx, U + nu, ld, x, g->y1, u);
         for (size_t i = nu; i-- > 0;) {
             double s = u[i];
             for (size_t l = i + 1; l < nu; l++)
@@ -852,13 +886,7 @@ HOT static void riccati_solve(gait_mpc *m, const double *x0, int mode)
             u[i] = -u[i];
         /* x+ = b + [B A] z, z = [u; x] = up (contiguous, see stage) */
         double *xn = m->st[kk + 1].xp;
-        for (size_t i = 0; i < nx; i++) {
-            const double *bai = g->BA + i * ld;
-            double s = 0;
-            for (size_t l = 0; l < nz; l++)
-                s += bai[l] * u[l];
-            xn[i] = g->b[i] + s;
-        }
+        matvec(nx, nz, g->BA, ld, u, g->b, xn);
     }
 }
 
