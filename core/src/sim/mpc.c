@@ -731,15 +731,12 @@ HOT static int factorize(gait_mpc *m, int mode)
         stage *g = &m->st[kk];
         double *M = m->M;
         /* M = Lp^T [B A] (nx x nz): M[i][j] = sum_{l >= i} U[i][l] BA[l][j],
-         * four rows of M at a time along the contiguous rows of BA: the
-         * triangle's corner (l < i + 3) row by row, the rest for all four */
+         * four rows of M at a time along the contiguous rows of BA, from
+         * l = i for all four (U is zero below its diagonal: chol_lower) */
         for (size_t i = 0; i < nx; i += 4) {
-            size_t ni = nx - i < 4 ? nx - i : 4, lc = i + ni - 1;
-            block4_accum(ni, ld, M + i * ld, ld, NULL, nx - lc, 1.0, Lp + i * ldp + lc, ldp, 1,
-                         g->BA + lc * ld, ld);
-            for (size_t r = 0; r < ni; r++)
-                row_accum(ld, M + (i + r) * ld, lc - (i + r), 1.0, Lp + (i + r) * ldp + i + r, 1,
-                          g->BA + (i + r) * ld, ld);
+            size_t ni = nx - i < 4 ? nx - i : 4;
+            block4_accum(ni, ld, M + i * ld, ld, NULL, nx - i, 1.0, Lp + i * ldp + i, ldp, 1,
+                         g->BA + i * ld, ld);
         }
         /* W = H + M^T M, upper triangle (chol_lower reads rows from the
          * diagonal on), four rows at a time from the 4-column block holding
