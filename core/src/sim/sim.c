@@ -7,12 +7,14 @@
 #include <string.h>
 
 #include "base/la.h"
+#include "sim/kernels.h"
 #include "gait/model.h"
 
 #define NQ GAIT_SIM_MAX_NQ
 #define NU GAIT_SIM_MAX_NU
 #define NX (2 * GAIT_SIM_MAX_NQ)
 #define NA (NX + NU + 1)
+#define NAP ((NA + 3) / 4 * 4)
 
 /* ======================================================================
  * Body from a recording
@@ -510,61 +512,62 @@ int gait_sim_reference_set_blend(gait_sim_reference *r, double Tds, const double
 #define SIM_HOT
 #endif
 
-/* Y <- I + a M Y, top rows: [I + a Ac Y1, a (Ac Y2 + G)] with G = [Bc c].
- * Row i of Ac Y as the sum of Ac_il Y_l over the rows of Y (contiguous,
- * vectorised), skipping zero Ac_il: the mechanical Ac = [[0 I];[A21 A22]]
- * has one entry in each of its top rows, so this halves the work there. */
-SIM_HOT static void horner_step(size_t n, size_t na, const double *Ac, const double *G, double a,
-                                double *restrict Y, double *restrict W)
+/* Y <- I + a M Y, top rows: [I + a Ac Y1, a (Ac Y2 + G)] with G = [Bc c];
+ * rows of Y, W have stride ld >= na (a multiple of 4, zero padded). Row i
+ * of Ac Y accumulated in registers over the rows of Y (row_accum); rows of
+ * Ac with few entries (the mechanical Ac = [[0 I];[A21 A22]] has one in
+ * each top row) as axpys of those rows only. */
+SIM_HOT static void horner_step(size_t n, size_t na, size_t ld, const double *Ac, const double *G,
+                                double a, double *restrict Y, double *restrict W)
 {
     for (size_t i = 0; i < n; i++) {
-        double *wi = W + i * na;
+        double *wi = W + i * ld;
+        const double *ai = Ac + i * n;
         for (size_t j = 0; j < n; j++)
             wi[j] = 0;
         for (size_t j = n; j < na; j++)
             wi[j] = G[i * (na - n) + (j - n)];
-        for (size_t l = 0; l < n; l++) {
-            double c = Ac[i * n + l];
-            if (c == 0)
-                continue;
-            const double *yl = Y + l * na;
-            for (size_t j = 0; j < na; j++)
-                wi[j] += c * yl[j];
+        for (size_t j = na; j < ld; j++)
+            wi[j] = 0;
+        size_t nnz = 0;
+        for (size_t l = 0; l < n; l++)
+            nnz += ai[l] != 0;
+        if (4 * nnz < n) {
+            for (size_t l = 0; l < n; l++)
+                if (ai[l] != 0)
+                    row_accum(ld, wi, 1, 1.0, ai + l, 1, Y + l * ld, ld);
+        } else {
+            row_accum(ld, wi, n, 1.0, ai, 1, Y, ld);
         }
-        for (size_t j = 0; j < na; j++)
+        for (size_t j = 0; j < ld; j++)
             wi[j] *= a;
         wi[i] += 1.0;
     }
-    memcpy(Y, W, n * na * sizeof *Y);
+    memcpy(Y, W, n * ld * sizeof *Y);
 }
 
 /* C = X Y for [[X1 X2];[0 I]] [[Y1 Y2];[0 I]] = [[X1 Y1, X1 Y2 + X2];[0 I]],
- * row i of C accumulated over the rows of Y */
-SIM_HOT static void block_mul(size_t n, size_t na, const double *restrict X,
+ * row i of C accumulated in registers over the rows of Y (stride ld) */
+SIM_HOT static void block_mul(size_t n, size_t ld, const double *restrict X,
                               const double *restrict Y, double *restrict C)
 {
     for (size_t i = 0; i < n; i++) {
-        double *ci = C + i * na;
-        const double *xi = X + i * na;
+        double *ci = C + i * ld;
+        const double *xi = X + i * ld;
         for (size_t j = 0; j < n; j++)
             ci[j] = 0;
-        for (size_t j = n; j < na; j++)
+        for (size_t j = n; j < ld; j++)
             ci[j] = xi[j];
-        for (size_t l = 0; l < n; l++) {
-            double c = xi[l];
-            const double *yl = Y + l * na;
-            for (size_t j = 0; j < na; j++)
-                ci[j] += c * yl[j];
-        }
+        row_accum(ld, ci, n, 1.0, xi, 1, Y, ld);
     }
 }
 
 void gait_sim_discretise(size_t n, size_t nu, const double *Ac, const double *Bc,
                          const double *c, double h, int m, double *Ad, double *Bd, double *cd)
 {
-    size_t na = n + nu + 1;
+    size_t na = n + nu + 1, ld = (na + 3) & ~(size_t)3; /* whole vectors in row_accum */
     double G[NX * (NU + 1)];
-    double Y[NX * NA], W[NX * NA], P[NX * NA], R[NX * NA];
+    double Y[NX * NAP], W[NX * NAP], P[NX * NAP], R[NX * NAP];
     for (size_t i = 0; i < n; i++) {
         for (size_t j = 0; j < nu; j++)
             G[i * (nu + 1) + j] = Bc[i * nu + j];
@@ -574,13 +577,15 @@ void gait_sim_discretise(size_t n, size_t nu, const double *Ac, const double *Bc
      * innermost step on Y = I is I + (h/4) [Ac G], no product needed */
     for (size_t i = 0; i < n; i++) {
         for (size_t j = 0; j < n; j++)
-            Y[i * na + j] = (h / 4) * Ac[i * n + j] + (i == j ? 1.0 : 0.0);
+            Y[i * ld + j] = (h / 4) * Ac[i * n + j] + (i == j ? 1.0 : 0.0);
         for (size_t j = n; j < na; j++)
-            Y[i * na + j] = (h / 4) * G[i * (na - n) + (j - n)];
+            Y[i * ld + j] = (h / 4) * G[i * (na - n) + (j - n)];
+        for (size_t j = na; j < ld; j++)
+            Y[i * ld + j] = 0;
     }
-    horner_step(n, na, Ac, G, h / 3, Y, W);
-    horner_step(n, na, Ac, G, h / 2, Y, W);
-    horner_step(n, na, Ac, G, h, Y, W);
+    horner_step(n, na, ld, Ac, G, h / 3, Y, W);
+    horner_step(n, na, ld, Ac, G, h / 2, Y, W);
+    horner_step(n, na, ld, Ac, G, h, Y, W);
     /* Y^m by binary powers: P accumulates the product */
     int first = 1;
     if (m < 1)
@@ -588,26 +593,26 @@ void gait_sim_discretise(size_t n, size_t nu, const double *Ac, const double *Bc
     while (m) {
         if (m & 1) {
             if (first) {
-                memcpy(P, Y, n * na * sizeof *P);
+                memcpy(P, Y, n * ld * sizeof *P);
                 first = 0;
             } else {
-                block_mul(n, na, P, Y, R);
-                memcpy(P, R, n * na * sizeof *P);
+                block_mul(n, ld, P, Y, R);
+                memcpy(P, R, n * ld * sizeof *P);
             }
         }
         m >>= 1;
         if (m) {
-            block_mul(n, na, Y, Y, R);
-            memcpy(Y, R, n * na * sizeof *Y);
+            block_mul(n, ld, Y, Y, R);
+            memcpy(Y, R, n * ld * sizeof *Y);
         }
     }
     for (size_t i = 0; i < n; i++) {
         for (size_t j = 0; j < n; j++)
-            Ad[i * n + j] = P[i * na + j];
+            Ad[i * n + j] = P[i * ld + j];
         for (size_t j = 0; j < nu; j++)
-            Bd[i * nu + j] = P[i * na + n + j];
+            Bd[i * nu + j] = P[i * ld + n + j];
         if (cd)
-            cd[i] = P[i * na + n + nu];
+            cd[i] = P[i * ld + n + nu];
     }
 }
 
