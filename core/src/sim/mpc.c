@@ -31,6 +31,8 @@ typedef struct stage {
     double *Q, *S, *R, *q, *r;  /* cost */
     double *D, *E;              /* general rows */
     double *lo, *hi;            /* nc = nu + ng row bounds (box rows first) */
+    size_t nfin_box, nfin_gen;  /* finite one-sided bounds of the box / general rows */
+    int bad_box, bad_gen;       /* some row with lo > hi or a NaN bound */
     double *x, *u;              /* current iterate (x = u + nu: z = [u; x] contiguous) */
     double *xp, *up;            /* Newton target (Riccati solution), xp = up + nu */
     double *L;                  /* (nu+nx)^2 Cholesky factor of the stage KKT block */
@@ -260,6 +262,18 @@ int gait_mpc_update_linear(gait_mpc *m, size_t k, const double *q, const double 
     return GAIT_OK;
 }
 
+/* Counts of finite bounds and inconsistent rows, kept by the _update
+ * calls so that a solve need not scan every bound of every stage. */
+static void scan_rows(const double *lo, const double *hi, size_t n, size_t *nfin, int *bad)
+{
+    *nfin = 0;
+    *bad = 0;
+    for (size_t i = 0; i < n; i++) {
+        *nfin += (size_t)isfinite(lo[i]) + (size_t)isfinite(hi[i]);
+        *bad |= lo[i] > hi[i] || isnan(lo[i]) || isnan(hi[i]);
+    }
+}
+
 int gait_mpc_update_bounds(gait_mpc *m, size_t k, const double *lbu, const double *ubu)
 {
     if (!m || k >= m->N)
@@ -269,6 +283,7 @@ int gait_mpc_update_bounds(gait_mpc *m, size_t k, const double *lbu, const doubl
         g->lo[i] = lbu ? lbu[i] : -INFINITY;
         g->hi[i] = ubu ? ubu[i] : INFINITY;
     }
+    scan_rows(g->lo, g->hi, m->nu, &g->nfin_box, &g->bad_box);
     return GAIT_OK;
 }
 
@@ -284,6 +299,7 @@ int gait_mpc_update_general(gait_mpc *m, size_t k, const double *D, const double
         g->lo[m->nu + i] = lg ? lg[i] : -INFINITY;
         g->hi[m->nu + i] = ug ? ug[i] : INFINITY;
     }
+    scan_rows(g->lo + m->nu, g->hi + m->nu, m->ng, &g->nfin_gen, &g->bad_gen);
     return GAIT_OK;
 }
 
@@ -1049,13 +1065,11 @@ static int solve(gait_mpc *m, const double *x0, gait_mpc_info *info)
     size_t n_fin = 0; /* one-sided finite bounds */
     for (size_t k = 0; k < N; k++) {
         const stage *g = &m->st[k];
-        for (size_t i = 0; i < nc; i++) {
-            if (g->lo[i] > g->hi[i] || isnan(g->lo[i]) || isnan(g->hi[i])) {
-                info->status = GAIT_MPC_INFEASIBLE;
-                return GAIT_OK;
-            }
-            n_fin += (size_t)isfinite(g->lo[i]) + (size_t)isfinite(g->hi[i]);
+        if (g->bad_box || g->bad_gen) {
+            info->status = GAIT_MPC_INFEASIBLE;
+            return GAIT_OK;
         }
+        n_fin += g->nfin_box + g->nfin_gen;
     }
     double gscale = 1.0;
     for (size_t k = 0; k <= N; k++) {
@@ -1100,7 +1114,7 @@ static int solve(gait_mpc *m, const double *x0, gait_mpc_info *info)
         stage *g = &m->st[k];
         if (!finite_vec(nx, g->xp) || (k < N && !finite_vec(nu, g->up)))
             finite = 0;
-        if (k == N || !finite)
+        if (k == N || !finite || n_fin == 0)
             continue;
         for (size_t i = 0; i < nc && feasible; i++) {
             if (!isfinite(g->lo[i]) && !isfinite(g->hi[i]))
@@ -1333,9 +1347,8 @@ int gait_mpc_solve(gait_mpc *m, const double *x0, gait_mpc_info *info)
      * had no input bounds at all (then the last bounded one stays) */
     if (info->status == GAIT_MPC_SOLVED) {
         int bounded = 0;
-        for (size_t k = 0; k < m->N && !bounded; k++)
-            for (size_t i = 0; i < m->nu; i++)
-                bounded |= isfinite(m->st[k].lo[i]) || isfinite(m->st[k].hi[i]);
+        for (size_t k = 0; k < m->N; k++)
+            bounded |= m->st[k].nfin_box > 0;
         if (bounded)
             for (size_t k = 0; k < m->N; k++)
                 memcpy(m->st[k].gact, m->st[k].act, m->nu);
