@@ -696,9 +696,10 @@ HOT static int factorize(gait_mpc *m, int mode)
 }
 
 /* out = P v + p with P = U^T U (U upper n x n, leading dimension ld, zero
- * below the diagonal: see chol_lower): t = U v along the whole rows, then out = p + U^T t accumulated in registers over them (axpys
- * from the diagonal on store and reload out at shifting offsets, which
- * defeats store-to-load forwarding). */
+ * below the diagonal: see chol_lower): t = U v along the whole rows, then
+ * out = p + U^T t accumulated in registers over them (axpys from the
+ * diagonal on store and reload out at shifting offsets, which defeats
+ * store-to-load forwarding). */
 static inline ALWAYS_INLINE void p_times(size_t n, const double *U, size_t ld, const double *v,
                                          const double *p, double *restrict t,
                                          double *restrict out)
@@ -764,7 +765,7 @@ HOT static void riccati_solve(gait_mpc *m, const double *x0, int mode)
         memcpy(g->p, gz + nu, nx * sizeof *g->p);
         row_accum(nx, g->p, nu, -1.0, y1, 1, U + nu, ld);
     }
-    /* forward: u = -L11^{-T} (L21^T x + y1), x+ = A x + B u + b */
+    /* forward: u = -L11^{-T} (L21^T x + y1) = -U11^{-1} (U12 x + y1), x+ = A x + B u + b */
     memcpy(m->st[0].xp, x0, nx * sizeof(double));
     for (size_t kk = 0; kk < N; kk++) {
         stage *g = &m->st[kk];
