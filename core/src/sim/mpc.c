@@ -9,6 +9,8 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "sim/kernels.h"
+
 /* The hot kernels (Riccati factorisation and solves, the interior-point
  * vector updates) are compiled twice, for x86-64-v3 (AVX2 + FMA; with
  * -ffp-contract=fast from meson.build the FMAs are used) and for the
@@ -23,15 +25,18 @@
 #endif
 
 typedef struct stage {
-    double *A, *B, *b;          /* dynamics */
+    double *b;                  /* dynamics: x+ = [B A] [u; x] + b */
     double *BA;                 /* [B A], nx x nz, contiguous rows for the kernels */
     double *H;                  /* [R S; S^T Q], nz x nz, both triangles from the lower */
     double *Q, *S, *R, *q, *r;  /* cost */
     double *D, *E;              /* general rows */
     double *lo, *hi;            /* nc = nu + ng row bounds (box rows first) */
-    double *x, *u;              /* current iterate */
-    double *xp, *up;            /* Newton target (Riccati solution) */
+    size_t nfin_box, nfin_gen;  /* finite one-sided bounds of the box / general rows */
+    int bad_box, bad_gen;       /* some row with lo > hi or a NaN bound */
+    double *x, *u;              /* current iterate (x = u + nu: z = [u; x] contiguous) */
+    double *xp, *up;            /* Newton target (Riccati solution), xp = up + nu */
     double *L;                  /* (nu+nx)^2 Cholesky factor of the stage KKT block */
+    double *Ldi;                /* nu+nx: 1 / diag(L), the solves multiply */
     double *y1;                 /* L11^{-1} g_u */
     double *p;                  /* linear term of the cost-to-go at this stage */
     double *sl, *su, *ll, *lu;  /* slacks and multipliers, nc each */
@@ -46,6 +51,7 @@ typedef struct stage {
 
 struct gait_mpc {
     size_t nx, nu, N, ng, nc, nz;
+    size_t ld;            /* row stride of BA, H, L, M: nz rounded up to 4, zero padded */
     gait_mpc_settings set;
     stage *st;            /* N + 1 stages (stage N: Q, q, x, L = chol(Q_N)) */
     double *M;            /* nx x nz scratch */
@@ -97,6 +103,9 @@ int gait_mpc_setup(gait_mpc **out, size_t nx, size_t nu, size_t N, size_t ng,
     m->ng = ng;
     m->nc = nu + ng;
     m->nz = nu + nx;
+    /* whole 4-wide vectors in the kernels: the padding columns are zero
+     * in BA and H, so they stay zero in M, W and U (no scalar tails) */
+    m->ld = (m->nz + 3) & ~(size_t)3;
     if (s)
         m->set = *s;
     else
@@ -105,17 +114,17 @@ int gait_mpc_setup(gait_mpc **out, size_t nx, size_t nu, size_t N, size_t ng,
         m->set.max_iter = 1;
     if (!(m->set.tol > 0))
         m->set.tol = 1e-9;
-    size_t nc = m->nc, nz = m->nz;
-    size_t per = nx * nx + nx * nu + nx          /* A B b */
-                 + nx * (nu + nx)                /* BA */
-                 + (nu + nx) * (nu + nx)         /* H */
+    size_t nc = m->nc, nz = m->nz, ld = m->ld;
+    size_t per = nx                              /* b */
+                 + nx * ld                       /* BA */
+                 + nz * ld                       /* H */
                  + nx * nx + nu * nx + nu * nu + nx + nu /* Q S R q r */
                  + ng * nx + ng * nu + 2 * nc    /* D E lo hi */
                  + 2 * (nx + nu)                 /* x u xp up */
-                 + nz * nz + nu + nx             /* L y1 p */
+                 + nz * ld + nz + nu + nx        /* L Ldi y1 p */
                  + 11 * nc                       /* sl su ll lu, 4 affine, sig gam v */
                  + nz;                           /* wc */
-    size_t total = per * (N + 1) + nx * nz + nz + 2 * nx;
+    size_t total = per * (N + 1) + nx * ld + ld + 2 * nx;
     m->block = calloc(total, sizeof(double));
     m->cblock = calloc((nc + 3 * nu) * (N + 1), 1);
     m->st = calloc(N + 1, sizeof *m->st);
@@ -127,11 +136,11 @@ int gait_mpc_setup(gait_mpc **out, size_t nx, size_t nu, size_t N, size_t ng,
 #define TAKE(ptr, n) do { (ptr) = p; p += (n); } while (0)
     for (size_t k = 0; k <= N; k++) {
         stage *g = &m->st[k];
-        TAKE(g->A, nx * nx); TAKE(g->B, nx * nu); TAKE(g->b, nx); TAKE(g->BA, nx * nz); TAKE(g->H, nz * nz);
+        TAKE(g->b, nx); TAKE(g->BA, nx * ld); TAKE(g->H, nz * ld);
         TAKE(g->Q, nx * nx); TAKE(g->S, nu * nx); TAKE(g->R, nu * nu); TAKE(g->q, nx); TAKE(g->r, nu);
         TAKE(g->D, ng * nx); TAKE(g->E, ng * nu); TAKE(g->lo, nc); TAKE(g->hi, nc);
-        TAKE(g->x, nx); TAKE(g->u, nu); TAKE(g->xp, nx); TAKE(g->up, nu);
-        TAKE(g->L, nz * nz); TAKE(g->y1, nu); TAKE(g->p, nx);
+        TAKE(g->u, nu); TAKE(g->x, nx); TAKE(g->up, nu); TAKE(g->xp, nx);
+        TAKE(g->L, nz * ld); TAKE(g->Ldi, nz); TAKE(g->y1, nu); TAKE(g->p, nx);
         TAKE(g->sl, nc); TAKE(g->su, nc); TAKE(g->ll, nc); TAKE(g->lu, nc);
         TAKE(g->dsl, nc); TAKE(g->dsu, nc); TAKE(g->dll, nc); TAKE(g->dlu, nc);
         TAKE(g->sig, nc); TAKE(g->gam, nc); TAKE(g->v, nc); TAKE(g->wc, nz);
@@ -140,20 +149,19 @@ int gait_mpc_setup(gait_mpc **out, size_t nx, size_t nu, size_t N, size_t ng,
         g->gact = g->fix + nu;
         g->pfix = g->gact + nu;
         for (size_t i = 0; i < nx; i++) {
-            g->A[i * nx + i] = 1.0;
-            g->BA[i * nz + nu + i] = 1.0;
+            g->BA[i * ld + nu + i] = 1.0;
             g->Q[i * nx + i] = 1.0;
         }
         for (size_t i = 0; i < nu; i++)
             g->R[i * nu + i] = 1.0;
         for (size_t i = 0; i < nz; i++)
-            g->H[i * nz + i] = 1.0;
+            g->H[i * ld + i] = 1.0;
         for (size_t i = 0; i < nc; i++) {
             g->lo[i] = -INFINITY;
             g->hi[i] = INFINITY;
         }
     }
-    TAKE(m->M, nx * nz); TAKE(m->gz, nz); TAKE(m->pe, nx); TAKE(m->tmp, nx);
+    TAKE(m->M, nx * ld); TAKE(m->gz, ld); TAKE(m->pe, nx); TAKE(m->tmp, nx);
 #undef TAKE
     *out = m;
     return GAIT_OK;
@@ -180,17 +188,22 @@ int gait_mpc_update_dynamics(gait_mpc *m, size_t k, const double *A, const doubl
         return GAIT_EINVAL;
     stage *g = &m->st[k];
     /* b enters the solve only: the factorisation stays valid unless A or B change */
-    if (memcmp(g->A, A, m->nx * m->nx * sizeof *A) || memcmp(g->B, B, m->nx * m->nu * sizeof *B))
+    size_t nx = m->nx, nu = m->nu, ld = m->ld;
+    int same = 1;
+    for (size_t i = 0; i < nx && same; i++)
+        same = !memcmp(g->BA + i * ld, B + i * nu, nu * sizeof *B) &&
+               !memcmp(g->BA + i * ld + nu, A + i * nx, nx * sizeof *A);
+    if (!same)
         m->plain_valid = 0;
-    memcpy(g->A, A, m->nx * m->nx * sizeof *A);
-    memcpy(g->B, B, m->nx * m->nu * sizeof *B);
     if (b)
-        memcpy(g->b, b, m->nx * sizeof *b);
+        memcpy(g->b, b, nx * sizeof *b);
     else
-        memset(g->b, 0, m->nx * sizeof *g->b);
-    for (size_t i = 0; i < m->nx; i++) {
-        memcpy(g->BA + i * m->nz, B + i * m->nu, m->nu * sizeof *B);
-        memcpy(g->BA + i * m->nz + m->nu, A + i * m->nx, m->nx * sizeof *A);
+        memset(g->b, 0, nx * sizeof *g->b);
+    if (same)
+        return GAIT_OK;
+    for (size_t i = 0; i < nx; i++) {
+        memcpy(g->BA + i * ld, B + i * nu, nu * sizeof *B);
+        memcpy(g->BA + i * ld + nu, A + i * nx, nx * sizeof *A);
     }
     return GAIT_OK;
 }
@@ -212,14 +225,21 @@ int gait_mpc_update_cost(gait_mpc *m, size_t k, const double *Q, const double *S
             memset(g->S, 0, nu * nx * sizeof *g->S);
         /* the stage Hessian with both triangles, mirrored from the lower
          * one (only the lower triangles of R and Q are read) */
-        size_t nz = m->nz;
+        size_t nz = m->nz, ld = m->ld;
         for (size_t i = 0; i < nz; i++)
             for (size_t j = 0; j <= i; j++) {
                 double v = i < nu ? g->R[i * nu + j]
                            : j < nu ? g->S[j * nx + (i - nu)]
                                     : g->Q[(i - nu) * nx + (j - nu)];
-                g->H[i * nz + j] = g->H[j * nz + i] = v;
+                g->H[i * ld + j] = g->H[j * ld + i] = v;
             }
+    } else {
+        /* stage N: Q_N mirrored into the x block of H, for the objective */
+        size_t ld = m->ld;
+        double *Hx = g->H + nu * ld + nu;
+        for (size_t i = 0; i < nx; i++)
+            for (size_t j = 0; j <= i; j++)
+                Hx[i * ld + j] = Hx[j * ld + i] = g->Q[i * nx + j];
     }
     return gait_mpc_update_linear(m, k, q, r);
 }
@@ -242,6 +262,18 @@ int gait_mpc_update_linear(gait_mpc *m, size_t k, const double *q, const double 
     return GAIT_OK;
 }
 
+/* Counts of finite bounds and inconsistent rows, kept by the _update
+ * calls so that a solve need not scan every bound of every stage. */
+static void scan_rows(const double *lo, const double *hi, size_t n, size_t *nfin, int *bad)
+{
+    *nfin = 0;
+    *bad = 0;
+    for (size_t i = 0; i < n; i++) {
+        *nfin += (size_t)isfinite(lo[i]) + (size_t)isfinite(hi[i]);
+        *bad |= lo[i] > hi[i] || isnan(lo[i]) || isnan(hi[i]);
+    }
+}
+
 int gait_mpc_update_bounds(gait_mpc *m, size_t k, const double *lbu, const double *ubu)
 {
     if (!m || k >= m->N)
@@ -251,6 +283,7 @@ int gait_mpc_update_bounds(gait_mpc *m, size_t k, const double *lbu, const doubl
         g->lo[i] = lbu ? lbu[i] : -INFINITY;
         g->hi[i] = ubu ? ubu[i] : INFINITY;
     }
+    scan_rows(g->lo, g->hi, m->nu, &g->nfin_box, &g->bad_box);
     return GAIT_OK;
 }
 
@@ -266,6 +299,7 @@ int gait_mpc_update_general(gait_mpc *m, size_t k, const double *D, const double
         g->lo[m->nu + i] = lg ? lg[i] : -INFINITY;
         g->hi[m->nu + i] = ug ? ug[i] : INFINITY;
     }
+    scan_rows(g->lo + m->nu, g->hi + m->nu, m->ng, &g->nfin_gen, &g->bad_gen);
     return GAIT_OK;
 }
 
@@ -284,154 +318,271 @@ const signed char *gait_mpc_active(const gait_mpc *m, size_t k)
 
 /* ---- hot kernels ------------------------------------------------------ */
 
-/* w[0..n) += alpha sum_{l < nl} c[l cs] r[l ld + 0..n): a row of a matrix
- * product accumulated in registers, 16, 8 and 4 columns at a time (GCC
- * vector extensions: ymm registers in the AVX2 clone, pairs of xmm in the
- * portable one). Hand-written hot kernel: GCC does not keep the row in
- * registers across l for a run-time n. Measured on the 14-state, 6-input,
- * N = 20 benchmark: one unconstrained solve 46.9 -> 27.5 us (thread CPU,
- * min of 20 x 200), with the upper-triangle Cholesky below. */
-#if defined(__GNUC__)
-typedef double v4d __attribute__((vector_size(32)));
-#endif
-
-#if defined(__GNUC__)
-#define ALWAYS_INLINE __attribute__((always_inline))
-#else
-#define ALWAYS_INLINE
-#endif
-/* always inlined: so that each clone of its callers gets its own copy */
-static inline ALWAYS_INLINE void row_accum(size_t n, double *restrict w, size_t nl, double alpha,
-                             const double *restrict c, size_t cs, const double *restrict r,
-                             size_t ld)
+/* Four rows at once: w[i ldw + 0..n) = s[i ldw + 0..n) + alpha sum_{l < nl} c[i ci + l cl] r[l ld + 0..n)
+ * for i < ni (ni <= 4), with s = w (in place) or another matrix of the
+ * same leading dimension (so that W = H + M^T M needs no copy of H first),
+ * or NULL for zero. Hand-written hot kernel (register blocking, as
+ * BLASFEO's): the row-at-a-time row_accum keeps 4 FMA chains of length nl
+ * in flight at best and 2 on the last 4 columns, so it is bound by the FMA
+ * latency; a 4 x 8 block keeps 8 independent chains and loads each r
+ * vector once for four rows. Sums start at zero and are added to w at the
+ * end, so alpha (a constant after inlining) costs nothing per term. */
+static inline ALWAYS_INLINE void block4_accum(size_t ni, size_t n, double *w, size_t ldw,
+                                              const double *s, size_t nl, double alpha,
+                                              const double *restrict c, size_t ci, size_t cl,
+                                              const double *restrict r, size_t ld)
 {
-    size_t j = 0;
 #if defined(__GNUC__)
-    /* independent accumulators: the FMA latency, not the arithmetic,
-     * bounds a single chain over l */
-    for (; j + 16 <= n; j += 16) {
-        v4d a0, a1, a2, a3, r0, r1, r2, r3;
-        memcpy(&a0, w + j, sizeof a0);
-        memcpy(&a1, w + j + 4, sizeof a1);
-        memcpy(&a2, w + j + 8, sizeof a2);
-        memcpy(&a3, w + j + 12, sizeof a3);
-        for (size_t l = 0; l < nl; l++) {
-            double cl = alpha * c[l * cs];
-            v4d cv = { cl, cl, cl, cl };
-            const double *rl = r + l * ld + j;
-            memcpy(&r0, rl, sizeof r0);
-            memcpy(&r1, rl + 4, sizeof r1);
-            memcpy(&r2, rl + 8, sizeof r2);
-            memcpy(&r3, rl + 12, sizeof r3);
-            a0 += cv * r0;
-            a1 += cv * r1;
-            a2 += cv * r2;
-            a3 += cv * r3;
+    if (ni == 4) {
+        size_t j = 0;
+        for (; j + 8 <= n; j += 8) {
+            v4d a00 = { 0, 0, 0, 0 }, a01 = a00, a10 = a00, a11 = a00, a20 = a00, a21 = a00,
+                a30 = a00, a31 = a00, r0, r1;
+            for (size_t l = 0; l < nl; l++) {
+                const double *cc = c + l * cl;
+                memcpy(&r0, r + l * ld + j, sizeof r0);
+                memcpy(&r1, r + l * ld + j + 4, sizeof r1);
+                v4d c0 = { cc[0], cc[0], cc[0], cc[0] };
+                a00 += c0 * r0;
+                a01 += c0 * r1;
+                v4d c1 = { cc[ci], cc[ci], cc[ci], cc[ci] };
+                a10 += c1 * r0;
+                a11 += c1 * r1;
+                v4d c2 = { cc[2 * ci], cc[2 * ci], cc[2 * ci], cc[2 * ci] };
+                a20 += c2 * r0;
+                a21 += c2 * r1;
+                v4d c3 = { cc[3 * ci], cc[3 * ci], cc[3 * ci], cc[3 * ci] };
+                a30 += c3 * r0;
+                a31 += c3 * r1;
+            }
+            v4d acc[8] = { a00, a01, a10, a11, a20, a21, a30, a31 };
+            for (size_t i = 0; i < 4; i++)
+                for (size_t h = 0; h < 2; h++) {
+                    v4d t = { 0, 0, 0, 0 };
+                    if (s)
+                        memcpy(&t, s + i * ldw + j + 4 * h, sizeof t);
+                    t += alpha * acc[2 * i + h];
+                    memcpy(w + i * ldw + j + 4 * h, &t, sizeof t);
+                }
         }
-        memcpy(w + j, &a0, sizeof a0);
-        memcpy(w + j + 4, &a1, sizeof a1);
-        memcpy(w + j + 8, &a2, sizeof a2);
-        memcpy(w + j + 12, &a3, sizeof a3);
-    }
-    for (; j + 8 <= n; j += 8) {
-        v4d a0, a1, b0 = { 0, 0, 0, 0 }, b1 = { 0, 0, 0, 0 }, r0, r1;
-        memcpy(&a0, w + j, sizeof a0);
-        memcpy(&a1, w + j + 4, sizeof a1);
-        size_t l = 0;
-        for (; l + 2 <= nl; l += 2) {
-            double cl = alpha * c[l * cs], cm = alpha * c[(l + 1) * cs];
-            v4d cv = { cl, cl, cl, cl }, cw = { cm, cm, cm, cm };
-            memcpy(&r0, r + l * ld + j, sizeof r0);
-            memcpy(&r1, r + l * ld + j + 4, sizeof r1);
-            a0 += cv * r0;
-            a1 += cv * r1;
-            memcpy(&r0, r + (l + 1) * ld + j, sizeof r0);
-            memcpy(&r1, r + (l + 1) * ld + j + 4, sizeof r1);
-            b0 += cw * r0;
-            b1 += cw * r1;
+        for (; j + 4 <= n; j += 4) {
+            v4d a0 = { 0, 0, 0, 0 }, a1 = a0, a2 = a0, a3 = a0, r0;
+            for (size_t l = 0; l < nl; l++) {
+                const double *cc = c + l * cl;
+                memcpy(&r0, r + l * ld + j, sizeof r0);
+                v4d c0 = { cc[0], cc[0], cc[0], cc[0] };
+                v4d c1 = { cc[ci], cc[ci], cc[ci], cc[ci] };
+                v4d c2 = { cc[2 * ci], cc[2 * ci], cc[2 * ci], cc[2 * ci] };
+                v4d c3 = { cc[3 * ci], cc[3 * ci], cc[3 * ci], cc[3 * ci] };
+                a0 += c0 * r0;
+                a1 += c1 * r0;
+                a2 += c2 * r0;
+                a3 += c3 * r0;
+            }
+            v4d acc[4] = { a0, a1, a2, a3 };
+            for (size_t i = 0; i < 4; i++) {
+                v4d t = { 0, 0, 0, 0 };
+                if (s)
+                    memcpy(&t, s + i * ldw + j, sizeof t);
+                t += alpha * acc[i];
+                memcpy(w + i * ldw + j, &t, sizeof t);
+            }
         }
-        for (; l < nl; l++) {
-            double cl = alpha * c[l * cs];
-            v4d cv = { cl, cl, cl, cl };
-            memcpy(&r0, r + l * ld + j, sizeof r0);
-            memcpy(&r1, r + l * ld + j + 4, sizeof r1);
-            a0 += cv * r0;
-            a1 += cv * r1;
-        }
-        a0 += b0;
-        a1 += b1;
-        memcpy(w + j, &a0, sizeof a0);
-        memcpy(w + j + 4, &a1, sizeof a1);
-    }
-    for (; j + 4 <= n; j += 4) {
-        v4d a0, b0 = { 0, 0, 0, 0 }, r0;
-        memcpy(&a0, w + j, sizeof a0);
-        size_t l = 0;
-        for (; l + 2 <= nl; l += 2) {
-            double cl = alpha * c[l * cs], cm = alpha * c[(l + 1) * cs];
-            v4d cv = { cl, cl, cl, cl }, cw = { cm, cm, cm, cm };
-            memcpy(&r0, r + l * ld + j, sizeof r0);
-            a0 += cv * r0;
-            memcpy(&r0, r + (l + 1) * ld + j, sizeof r0);
-            b0 += cw * r0;
-        }
-        for (; l < nl; l++) {
-            double cl = alpha * c[l * cs];
-            v4d cv = { cl, cl, cl, cl };
-            memcpy(&r0, r + l * ld + j, sizeof r0);
-            a0 += cv * r0;
-        }
-        a0 += b0;
-        memcpy(w + j, &a0, sizeof a0);
+        if (j < n)
+            for (size_t i = 0; i < 4; i++) {
+                for (size_t q = j; q < n; q++)
+                    w[i * ldw + q] = s ? s[i * ldw + q] : 0;
+                row_accum(n - j, w + i * ldw + j, nl, alpha, c + i * ci, cl, r + j, ld);
+            }
+        return;
     }
 #endif
-    for (; j < n; j++) {
-        /* four partial sums, again for the latency */
-        double a0 = 0, a1 = 0, a2 = 0, a3 = 0;
-        size_t l = 0;
-        for (; l + 4 <= nl; l += 4) {
-            a0 += c[l * cs] * r[l * ld + j];
-            a1 += c[(l + 1) * cs] * r[(l + 1) * ld + j];
-            a2 += c[(l + 2) * cs] * r[(l + 2) * ld + j];
-            a3 += c[(l + 3) * cs] * r[(l + 3) * ld + j];
-        }
-        double t = 0;
-        for (; l < nl; l++)
-            t += c[l * cs] * r[l * ld + j];
-        w[j] += alpha * ((a0 + a1) + (a2 + a3) + t);
+    for (size_t i = 0; i < ni; i++) {
+        if (s != w)
+            for (size_t q = 0; q < n; q++)
+                w[i * ldw + q] = s ? s[i * ldw + q] : 0;
+        row_accum(n, w + i * ldw, nl, alpha, c + i * ci, cl, r, ld);
     }
 }
 
-/* In-place lower Cholesky W = L L^T of the n x n (leading dimension ld)
- * symmetric matrix given by its upper triangle (diagonal included; the
- * strict lower triangle is overwritten, not read). With ncol < n only
- * the first ncol columns are factorised (stage 0: L11 and L21, the
- * cost-to-go of the fixed x_0 is not needed). Returns -1 on a non-positive
- * pivot.
- *
- * Computed as the upper factor U = L^T, row by row (left-looking):
- *   U_k,k:n = (W_k,k:n - sum_{l<k} U_l,k U_l,k:n) / sqrt(pivot),
- * whose inner loops run along contiguous rows (row_accum), then L = U^T
- * is copied into the lower triangle, where the rest of the solver reads
- * it. (The row-major lower variant is all dot products of varying length,
- * which vectorise poorly.) */
-HOT static int chol_lower(size_t n, size_t ncol, size_t ld, double *W)
+/* y[i] = y0[i] + sum_{l < n} A[i lda + l] x[l] for i < m (y0 NULL: 0): four
+ * rows at once, four columns at a time, the four sums reduced together at
+ * the end. Hand-written hot kernel: GCC's vectorised dot product per row
+ * spends more on its prologue, epilogue and reduction than on the ~20
+ * products of these rows. */
+static inline ALWAYS_INLINE void matvec(size_t m, size_t n, const double *restrict A, size_t lda,
+                                        const double *restrict x, const double *y0,
+                                        double *restrict y)
 {
-    for (size_t k = 0; k < ncol; k++) {
-        double *wk = W + k * ld + k;
-        row_accum(n - k, wk, k, -1.0, W + k, ld, W + k, ld);
-        double d = wk[0];
-        if (!(d > 0))
-            return -1;
-        d = sqrt(d);
-        wk[0] = d;
-        double inv = 1.0 / d;
-        for (size_t j = 1; j < n - k; j++)
-            wk[j] *= inv;
+    size_t i = 0;
+#if defined(__GNUC__)
+    for (; i + 4 <= m; i += 4) {
+        const double *a0 = A + i * lda, *a1 = a0 + lda, *a2 = a1 + lda, *a3 = a2 + lda;
+        v4d s0 = { 0, 0, 0, 0 }, s1 = s0, s2 = s0, s3 = s0, xv, r;
+        size_t l = 0;
+        for (; l + 4 <= n; l += 4) {
+            memcpy(&xv, x + l, sizeof xv);
+            memcpy(&r, a0 + l, sizeof r);
+            s0 += r * xv;
+            memcpy(&r, a1 + l, sizeof r);
+            s1 += r * xv;
+            memcpy(&r, a2 + l, sizeof r);
+            s2 += r * xv;
+            memcpy(&r, a3 + l, sizeof r);
+            s3 += r * xv;
+        }
+        double t[4] = { (s0[0] + s0[1]) + (s0[2] + s0[3]), (s1[0] + s1[1]) + (s1[2] + s1[3]),
+                        (s2[0] + s2[1]) + (s2[2] + s2[3]), (s3[0] + s3[1]) + (s3[2] + s3[3]) };
+        for (; l < n; l++) {
+            t[0] += a0[l] * x[l];
+            t[1] += a1[l] * x[l];
+            t[2] += a2[l] * x[l];
+            t[3] += a3[l] * x[l];
+        }
+        for (size_t q = 0; q < 4; q++)
+            y[i + q] = (y0 ? y0[i + q] : 0) + t[q];
     }
-    for (size_t k = 0; k < ncol; k++)
-        for (size_t i = k + 1; i < n; i++)
-            W[i * ld + k] = W[k * ld + i];
+#endif
+    for (; i < m; i++) {
+        const double *ai = A + i * lda;
+        double s = 0;
+        for (size_t l = 0; l < n; l++)
+            s += ai[l] * x[l];
+        y[i] = (y0 ? y0[i] : 0) + s;
+    }
+}
+
+/* In-place Cholesky W = L L^T = U^T U of the n x n (leading dimension ld)
+ * symmetric matrix given by its upper triangle (diagonal included; the
+ * strict lower triangle is not read), left as U = L^T in the upper
+ * triangle, with dinv = 1 / diag(U). The strict lower triangle of the
+ * factorised rows is left zero (it is only written inside the 4 x 4
+ * diagonal blocks, which are cleared), so that the solves can take rows of
+ * U whole.
+ * With ncol < n only the first ncol rows of U are computed (stage 0: U11
+ * and U12, the cost-to-go of the fixed x_0 is not needed). Returns -1 on a
+ * non-positive pivot.
+ *
+ * Row by row (left-looking), in panels of four rows:
+ *   U_k,k:n = (W_k,k:n - sum_{l<k} U_l,k U_l,k:n) / sqrt(pivot),
+ * whose inner loops run along contiguous rows (row_accum, block4_accum).
+ * The rest of the solver reads U (rows of U are columns of L), so L is
+ * never formed. (The row-major lower variant is all dot products of
+ * varying length, which vectorise poorly.) */
+/* 1/sqrt(d) = sqrt(d) (1/d): the square root and the division run side by
+ * side, not one after the other (the chain of pivots is the
+ * factorisation's critical path). */
+static inline ALWAYS_INLINE double inv_sqrt(double d, double *sq)
+{
+    double rd = 1.0 / d;
+#if defined(__GNUC__) && defined(__x86_64__)
+    __asm__("" : "+x"(rd)); /* else GCC folds sq * (1/d) into sq / d, after the sqrt */
+#endif
+    *sq = sqrt(d);
+    return *sq * rd;
+}
+
+HOT static int chol_lower(size_t n, size_t ncol, size_t ld, double *W, double *dinv)
+{
+    for (size_t kb = 0; kb < ncol; kb += 4) {
+        size_t nb = ncol - kb < 4 ? ncol - kb : 4;
+        /* rows kb..kb+nb: first the update from the finished rows l < kb,
+         * four rows at once (block4_accum), from column kb on: the entries
+         * left of the diagonal inside the 4 x 4 block become junk, which is
+         * never read (rows are read from their diagonal on, or at columns
+         * >= kb by later rows) and cleared at the end */
+        block4_accum(nb, n - kb, W + kb * ld + kb, ld, W + kb * ld + kb, kb, -1.0, W + kb, 1, ld,
+                     W + kb, ld);
+#if defined(__GNUC__)
+        if (nb == 4) {
+            /* the 4 x 4 diagonal block in registers (hand-written hot kernel:
+             * no loads or stores, no loops of varying length between the
+             * four pivots), then the panel right of it, four columns at a
+             * time: U_k,j = (W_k,j - sum_{kb <= l < k} U_l,k U_l,j) / U_k,k */
+            double *w0 = W + kb * ld + kb, *w1 = w0 + ld, *w2 = w1 + ld, *w3 = w2 + ld;
+            double s0, s1, s2, s3;
+            double p0 = w0[0];
+            if (!(p0 > 0))
+                return -1;
+            double i0 = inv_sqrt(p0, &s0);
+            double u01 = w0[1] * i0, u02 = w0[2] * i0, u03 = w0[3] * i0;
+            double p1 = w1[1] - u01 * u01;
+            if (!(p1 > 0))
+                return -1;
+            double i1 = inv_sqrt(p1, &s1);
+            double u12 = (w1[2] - u01 * u02) * i1, u13 = (w1[3] - u01 * u03) * i1;
+            double p2 = w2[2] - u02 * u02 - u12 * u12;
+            if (!(p2 > 0))
+                return -1;
+            double i2 = inv_sqrt(p2, &s2);
+            double u23 = (w2[3] - u02 * u03 - u12 * u13) * i2;
+            double p3 = w3[3] - u03 * u03 - u13 * u13 - u23 * u23;
+            if (!(p3 > 0))
+                return -1;
+            double i3 = inv_sqrt(p3, &s3);
+            w0[0] = s0; w0[1] = u01; w0[2] = u02; w0[3] = u03;
+            w1[0] = 0; w1[1] = s1; w1[2] = u12; w1[3] = u13;
+            w2[0] = 0; w2[1] = 0; w2[2] = s2; w2[3] = u23;
+            w3[0] = 0; w3[1] = 0; w3[2] = 0; w3[3] = s3;
+            dinv[kb] = i0; dinv[kb + 1] = i1; dinv[kb + 2] = i2; dinv[kb + 3] = i3;
+            size_t j = 4, nr = n - kb;
+            for (; j + 4 <= nr; j += 4) {
+                v4d r0, r1, r2, r3;
+                memcpy(&r0, w0 + j, sizeof r0);
+                memcpy(&r1, w1 + j, sizeof r1);
+                memcpy(&r2, w2 + j, sizeof r2);
+                memcpy(&r3, w3 + j, sizeof r3);
+                r0 *= i0;
+                r1 = (r1 - u01 * r0) * i1;
+                r2 = (r2 - u02 * r0 - u12 * r1) * i2;
+                r3 = (r3 - u03 * r0 - u13 * r1 - u23 * r2) * i3;
+                memcpy(w0 + j, &r0, sizeof r0);
+                memcpy(w1 + j, &r1, sizeof r1);
+                memcpy(w2 + j, &r2, sizeof r2);
+                memcpy(w3 + j, &r3, sizeof r3);
+            }
+            for (; j < nr; j++) {
+                double r0 = w0[j] * i0;
+                double r1 = (w1[j] - u01 * r0) * i1;
+                double r2 = (w2[j] - u02 * r0 - u12 * r1) * i2;
+                double r3 = (w3[j] - u03 * r0 - u13 * r1 - u23 * r2) * i3;
+                w0[j] = r0; w1[j] = r1; w2[j] = r2; w3[j] = r3;
+            }
+            continue;
+        }
+#endif
+        for (size_t k = kb; k < kb + nb; k++) {
+            double *wk = W + k * ld + k;
+            /* then the rows of this block above k */
+            row_accum(n - kb, W + k * ld + kb, k - kb, -1.0, W + kb * ld + k, ld,
+                      W + kb * ld + kb, ld);
+            double d = wk[0];
+            if (!(d > 0))
+                return -1;
+            double sq, inv = inv_sqrt(d, &sq);
+            dinv[k] = inv;
+            /* the row from column kb (junk left of k, d inv = sqrt(d) on the
+             * diagonal) in the same 4-wide pieces as the next row's loads:
+             * stores and loads of different offsets would defeat the
+             * store-to-load forwarding on this critical path */
+            double *wr = W + k * ld + kb;
+            size_t j = 0;
+#if defined(__GNUC__)
+            v4d iv = { inv, inv, inv, inv };
+            for (; j + 4 <= n - kb; j += 4) {
+                v4d t;
+                memcpy(&t, wr + j, sizeof t);
+                t *= iv;
+                memcpy(wr + j, &t, sizeof t);
+            }
+#endif
+            for (; j < n - kb; j++)
+                wr[j] *= inv;
+            wk[0] = sq;
+            for (j = kb; j < k; j++)
+                W[k * ld + j] = 0;
+        }
+    }
     return 0;
 }
 
@@ -466,42 +617,40 @@ HOT static int factorize(gait_mpc *m, int mode)
     int barrier = mode == 1;
     m->plain_valid = 0;
     m->n_factor++;
-    size_t nx = m->nx, nu = m->nu, nz = m->nz, N = m->N, ng = m->ng;
+    size_t nx = m->nx, nu = m->nu, nz = m->nz, N = m->N, ng = m->ng, ld = m->ld;
     /* terminal: P_N = Q_N */
     stage *t = &m->st[N];
     for (size_t i = 0; i < nx; i++)
-        for (size_t j = 0; j <= i; j++)
-            t->L[i * nz + j] = t->L[j * nz + i] = t->Q[i * nx + j];
-    if (chol_lower(nx, nx, nz, t->L))
+        for (size_t j = i; j < nx; j++)
+            t->L[i * ld + j] = t->Q[j * nx + i]; /* upper from the lower of Q_N */
+    if (chol_lower((nx + 3) & ~(size_t)3, nx, ld, t->L, t->Ldi)) /* zero padded: see gait_mpc_setup */
         return -1;
-    const double *Lp = t->L; /* lower nx x nx, leading dimension nz */
-    size_t ldp = nz;
+    const double *Lp = t->L; /* nx x nx, leading dimension ld: U_{k+1} = Lp^T in the upper triangle */
+    size_t ldp = ld;
     for (size_t kk = N; kk-- > 0;) {
         stage *g = &m->st[kk];
         double *M = m->M;
-        /* M = Lp^T [B A] (nx x nz): M[i][j] = sum_{l >= i} Lp[l][i] BA[l][j],
-         * as axpys along the contiguous rows of BA */
-        for (size_t i = 0; i < nx; i++) {
-            double *mi = M + i * nz;
-            for (size_t j = 0; j < nz; j++)
-                mi[j] = 0;
-            row_accum(nz, mi, nx - i, 1.0, Lp + i * ldp + i, ldp, g->BA + i * nz, nz);
+        /* M = Lp^T [B A] (nx x nz): M[i][j] = sum_{l >= i} U[i][l] BA[l][j],
+         * four rows of M at a time along the contiguous rows of BA, from
+         * l = i for all four (U is zero below its diagonal: chol_lower) */
+        for (size_t i = 0; i < nx; i += 4) {
+            size_t ni = nx - i < 4 ? nx - i : 4;
+            block4_accum(ni, ld, M + i * ld, ld, NULL, nx - i, 1.0, Lp + i * ldp + i, ldp, 1,
+                         g->BA + i * ld, ld);
         }
         /* W = H + M^T M, upper triangle (chol_lower reads rows from the
-         * diagonal on), as row accumulations over the rows of M. H: see
+         * diagonal on), four rows at a time from the 4-column block holding
+         * the diagonal (the few entries left of it are not read). H: see
          * gait_mpc_update_cost. */
         double *W = g->L;
-        for (size_t i = 0; i < nz; i++) {
-            double *restrict wi = W + i * nz;
-            /* the upper triangle, from the 4-column block holding the
-             * diagonal (the few entries left of it are not read) */
-            size_t j0 = i & ~(size_t)3;
-            memcpy(wi + j0, g->H + i * nz + j0, (nz - j0) * sizeof *wi);
-            row_accum(nz - j0, wi + j0, nx, 1.0, M + i, nz, M + j0, nz);
+        for (size_t i = 0; i < nz; i += 4) {
+            size_t ni = nz - i < 4 ? nz - i : 4;
+            block4_accum(ni, ld - i, W + i * ld + i, ld, g->H + i * ld + i, nx, 1.0, M + i, 1, ld,
+                         M + i, ld);
         }
         if (barrier) {
             for (size_t i = 0; i < nu; i++)
-                W[i * nz + i] += g->sig[i];
+                W[i * ld + i] += g->sig[i];
             for (size_t r = 0; r < ng; r++) {
                 double sg = g->sig[nu + r];
                 if (sg == 0)
@@ -511,9 +660,9 @@ HOT static int factorize(gait_mpc *m, int mode)
                     double ai = i < nu ? E[i] : D[i - nu];
                     if (ai == 0)
                         continue;
-                    for (size_t j = 0; j < nz; j++) { /* both triangles: chol_lower */
+                    for (size_t j = i; j < nz; j++) { /* the upper triangle: chol_lower */
                         double aj = j < nu ? E[j] : D[j - nu];
-                        W[i * nz + j] += sg * ai * aj;
+                        W[i * ld + j] += sg * ai * aj;
                     }
                 }
             }
@@ -528,23 +677,36 @@ HOT static int factorize(gait_mpc *m, int mode)
                 double c = g->fix[i] < 0 ? g->lo[i] : g->hi[i];
                 /* upper triangle: W_ji = W[j][i] for j < i, W[i][j] for j > i */
                 for (size_t j = 0; j < i; j++) {
-                    wc[j] += W[j * nz + i] * c;
-                    W[j * nz + i] = 0;
+                    wc[j] += W[j * ld + i] * c;
+                    W[j * ld + i] = 0;
                 }
                 for (size_t j = i + 1; j < nz; j++) {
-                    wc[j] += W[i * nz + j] * c;
-                    W[i * nz + j] = 0;
+                    wc[j] += W[i * ld + j] * c;
+                    W[i * ld + j] = 0;
                 }
-                W[i * nz + i] = 1.0;
+                W[i * ld + i] = 1.0;
             }
         }
-        if (chol_lower(nz, kk == 0 ? nu : nz, nz, W))
+        if (chol_lower(ld, kk == 0 ? nu : nz, ld, W, g->Ldi))
             return -1;
-        Lp = W + nu * nz + nu;
-        ldp = nz;
+        Lp = W + nu * ld + nu;
     }
     m->plain_valid = mode == 0;
     return 0;
+}
+
+/* out = P v + p with P = U^T U (U upper n x n, leading dimension ld, zero
+ * below the diagonal: see chol_lower): t = U v along the whole rows, then
+ * out = p + U^T t accumulated in registers over them (axpys from the
+ * diagonal on store and reload out at shifting offsets, which defeats
+ * store-to-load forwarding). */
+static inline ALWAYS_INLINE void p_times(size_t n, const double *U, size_t ld, const double *v,
+                                         const double *p, double *restrict t,
+                                         double *restrict out)
+{
+    matvec(n, n, U, ld, v, NULL, t);
+    memcpy(out, p, n * sizeof *out);
+    row_accum(n, out, n, 1.0, t, 1, U, ld);
 }
 
 /* Backward solve for the linear terms and forward rollout: writes the
@@ -552,27 +714,16 @@ HOT static int factorize(gait_mpc *m, int mode)
 HOT static void riccati_solve(gait_mpc *m, const double *x0, int mode)
 {
     int barrier = mode == 1;
-    size_t nx = m->nx, nu = m->nu, nz = m->nz, N = m->N, ng = m->ng;
+    size_t nx = m->nx, nu = m->nu, nz = m->nz, N = m->N, ng = m->ng, ld = m->ld;
     stage *t = &m->st[N];
     memcpy(t->p, t->q, nx * sizeof(double));
     for (size_t kk = N; kk-- > 0;) {
         stage *g = &m->st[kk];
         stage *gn = &m->st[kk + 1];
-        const double *Lp = kk + 1 == N ? gn->L : gn->L + nu * nz + nu;
+        const double *Lp = kk + 1 == N ? gn->L : gn->L + nu * ld + nu;
         /* pe = P_{k+1} b + p_{k+1} = Lp (Lp^T b) + p */
-        double *tmp = m->tmp, *pe = m->pe;
-        for (size_t i = 0; i < nx; i++) {
-            double s = 0;
-            for (size_t l = i; l < nx; l++)
-                s += Lp[l * nz + i] * g->b[l];
-            tmp[i] = s;
-        }
-        for (size_t i = 0; i < nx; i++) {
-            double s = gn->p[i];
-            for (size_t l = 0; l <= i; l++)
-                s += Lp[i * nz + l] * tmp[l];
-            pe[i] = s;
-        }
+        double *pe = m->pe;
+        p_times(nx, Lp, ld, g->b, gn->p, m->tmp, pe);
         /* gz = [r; q] - sum a_i gam_i + [B A]^T pe */
         double *gz = m->gz;
         for (size_t j = 0; j < nu; j++)
@@ -592,7 +743,7 @@ HOT static void riccati_solve(gait_mpc *m, const double *x0, int mode)
                     gz[nu + j] -= c * g->D[r * nx + j];
             }
         }
-        row_accum(nz, gz, nx, 1.0, pe, 1, g->BA, nz);
+        row_accum(nz, gz, nx, 1.0, pe, 1, g->BA, ld);
         if (mode == 2) {
             for (size_t j = 0; j < nz; j++)
                 gz[j] += g->wc[j];
@@ -600,76 +751,77 @@ HOT static void riccati_solve(gait_mpc *m, const double *x0, int mode)
                 if (g->fix[i])
                     gz[i] = -(g->fix[i] < 0 ? g->lo[i] : g->hi[i]);
         }
-        /* y1 = L11^{-1} g_u; p_k = g_x - L21 y1 */
-        const double *L = g->L;
+        /* y1 = L11^{-1} g_u = U11^{-T} g_u (column-wise along the rows of
+         * U11); p_k = g_x - L21 y1 = g_x - U12^T y1 */
+        const double *U = g->L;
+        double *y1 = g->y1;
+        memcpy(y1, gz, nu * sizeof *y1);
         for (size_t i = 0; i < nu; i++) {
-            double s = gz[i];
-            for (size_t l = 0; l < i; l++)
-                s -= L[i * nz + l] * g->y1[l];
-            g->y1[i] = s / L[i * nz + i];
+            double yi = y1[i] * g->Ldi[i];
+            y1[i] = yi;
+            for (size_t j = i + 1; j < nu; j++)
+                y1[j] -= U[i * ld + j] * yi;
         }
-        for (size_t i = 0; i < nx; i++) {
-            double s = gz[nu + i];
-            const double *li = L + (nu + i) * nz;
-            for (size_t l = 0; l < nu; l++)
-                s -= li[l] * g->y1[l];
-            g->p[i] = s;
-        }
+        memcpy(g->p, gz + nu, nx * sizeof *g->p);
+        row_accum(nx, g->p, nu, -1.0, y1, 1, U + nu, ld);
     }
-    /* forward: u = -L11^{-T} (L21^T x + y1), x+ = A x + B u + b */
+    /* forward: u = -L11^{-T} (L21^T x + y1) = -U11^{-1} (U12 x + y1), x+ = A x + B u + b */
     memcpy(m->st[0].xp, x0, nx * sizeof(double));
     for (size_t kk = 0; kk < N; kk++) {
         stage *g = &m->st[kk];
-        const double *L = g->L;
+        const double *U = g->L;
         double *u = g->up, *x = g->xp;
-        /* u = y1 + L21^T x as a row accumulation over the rows of L21 */
-        memcpy(u, g->y1, nu * sizeof *u);
-        row_accum(nu, u, nx, 1.0, x, 1, L + nu * nz, nz);
+        /* u = y1 + L21^T x = y1 + U12 x, then U11 u' = u (back substitution
+         * along the rows of U11) */
+        matvec(nu, nx, U + nu, ld, x, g->y1, u);
         for (size_t i = nu; i-- > 0;) {
             double s = u[i];
             for (size_t l = i + 1; l < nu; l++)
-                s -= L[l * nz + i] * u[l];
-            u[i] = s / L[i * nz + i];
+                s -= U[i * ld + l] * u[l];
+            u[i] = s * g->Ldi[i];
         }
         for (size_t i = 0; i < nu; i++)
             u[i] = -u[i];
+        /* x+ = b + [B A] z, z = [u; x] = up (contiguous, see stage) */
         double *xn = m->st[kk + 1].xp;
-        for (size_t i = 0; i < nx; i++) {
-            double s = g->b[i];
-            const double *ai = g->A + i * nx, *bi = g->B + i * nu;
-            for (size_t l = 0; l < nx; l++)
-                s += ai[l] * x[l];
-            for (size_t l = 0; l < nu; l++)
-                s += bi[l] * u[l];
-            xn[i] = s;
-        }
+        matvec(nx, nz, g->BA, ld, u, g->b, xn);
     }
 }
 
-static double objective(const gait_mpc *m)
+/* J = sum_{k<N} (1/2 z_k^T H_k z_k + [r; q]_k^T z_k) + 1/2 x_N^T Q_N x_N + q_N^T x_N,
+ * z = [u; x], with H z accumulated along the rows of the (symmetric, both
+ * triangles) H: the lower triangles of R, Q as the solver reads them. */
+HOT static double objective(const gait_mpc *m)
 {
-    size_t nx = m->nx, nu = m->nu;
-    double J = 0;
+    size_t nx = m->nx, nu = m->nu, nz = m->nz, ld = m->ld;
+    double J = 0, *w = m->gz;
     for (size_t k = 0; k <= m->N; k++) {
         const stage *g = &m->st[k];
-        for (size_t i = 0; i < nx; i++) {
-            double s = 0;
-            for (size_t j = 0; j < nx; j++)
-                s += g->Q[i * nx + j] * g->x[j];
-            J += g->x[i] * (0.5 * s + g->q[i]);
-        }
-        if (k == m->N)
+        const double *Hx = g->H + nu * ld;
+        if (k == m->N) {
+            memset(w, 0, nx * sizeof *w);
+            row_accum(nx, w, nx, 1.0, g->x, 1, Hx + nu, ld);
+            for (size_t i = 0; i < nx; i++)
+                J += g->x[i] * (0.5 * w[i] + g->q[i]);
             break;
-        for (size_t i = 0; i < nu; i++) {
-            double s = 0, c = 0;
-            for (size_t j = 0; j < nu; j++)
-                s += g->R[i * nu + j] * g->u[j];
-            for (size_t j = 0; j < nx; j++)
-                c += g->S[i * nx + j] * g->x[j];
-            J += g->u[i] * (0.5 * s + c + g->r[i]);
         }
+        memset(w, 0, nz * sizeof *w);
+        row_accum(nz, w, nz, 1.0, g->u, 1, g->H, ld); /* z = [u; x] = u */
+        double Ju = 0, Jx = 0;
+        for (size_t i = 0; i < nu; i++)
+            Ju += g->u[i] * (0.5 * w[i] + g->r[i]);
+        for (size_t i = 0; i < nx; i++)
+            Jx += g->x[i] * (0.5 * w[nu + i] + g->q[i]);
+        J += Ju + Jx;
     }
     return J;
+}
+
+/* fmax(acc, v) for an acc that is not NaN (a NaN v leaves acc), inline:
+ * fmax is a libm call here, and these run over every bound of every stage */
+static inline double max_acc(double acc, double v)
+{
+    return v > acc ? v : acc;
 }
 
 static int finite_vec(size_t n, const double *v)
@@ -787,7 +939,7 @@ HOT static void barrier_terms(gait_mpc *m, int corrector, double sigma_mu)
  * (the interior point's scratch). Writes L, xp, up only. */
 static int active_set_solve(gait_mpc *m, const double *x0, double tolg, int rounds)
 {
-    size_t nx = m->nx, nu = m->nu, nz = m->nz, N = m->N, nc = m->nc;
+    size_t nx = m->nx, nu = m->nu, ld = m->ld, N = m->N, nc = m->nc;
     int last = 0;
     for (int rd = 0; rd < rounds; rd++) {
         if (factorize(m, 2))
@@ -809,41 +961,29 @@ static int active_set_solve(gait_mpc *m, const double *x0, double tolg, int roun
                 anyfix |= g->fix[i];
             if (anyfix) {
                 /* lambda = Lp (Lp^T x+) + p+ */
-                const double *Lp = k + 1 == N ? gn->L : gn->L + nu * nz + nu;
-                double *t = m->tmp, *lam = m->pe;
-                for (size_t i = 0; i < nx; i++) {
-                    double sum = 0;
-                    for (size_t l = i; l < nx; l++)
-                        sum += Lp[l * nz + i] * gn->xp[l];
-                    t[i] = sum;
-                }
-                for (size_t i = 0; i < nx; i++) {
-                    double sum = gn->p[i];
-                    for (size_t l = 0; l <= i; l++)
-                        sum += Lp[i * nz + l] * t[l];
-                    lam[i] = sum;
-                }
+                const double *Lp = k + 1 == N ? gn->L : gn->L + nu * ld + nu;
+                p_times(nx, Lp, ld, gn->xp, gn->p, m->tmp, m->pe);
             }
             for (size_t i = 0; i < nu; i++) {
                 double u = g->up[i];
                 g->dll[i] = g->dlu[i] = 0;
                 if (g->fix[i]) {
-                    const double *h = g->H + i * nz;
+                    const double *h = g->H + i * ld;
                     double gr = g->r[i];
                     for (size_t j = 0; j < nu; j++)
                         gr += h[j] * g->up[j];
                     for (size_t j = 0; j < nx; j++)
                         gr += h[nu + j] * g->xp[j];
                     for (size_t l = 0; l < nx; l++)
-                        gr += g->B[l * nu + i] * m->pe[l];
+                        gr += g->BA[l * ld + i] * m->pe[l];
                     double mult = g->fix[i] < 0 ? gr : -gr;
                     if (mult < -tolg) {
                         g->fix[i] = 0;
                         changed++;
                     } else if (g->fix[i] < 0) {
-                        g->dll[i] = fmax(mult, 0);
+                        g->dll[i] = max_acc(0.0, mult);
                     } else {
-                        g->dlu[i] = fmax(mult, 0);
+                        g->dlu[i] = max_acc(0.0, mult);
                     }
                 } else if (u < g->lo[i]) {
                     g->fix[i] = -1;
@@ -863,16 +1003,28 @@ static int active_set_solve(gait_mpc *m, const double *x0, double tolg, int roun
     return 0;
 }
 
+/* The Newton target (xp, up) becomes the iterate (x, u): the buffers are
+ * swapped, not copied (xp, up are scratch for the next solve). */
+static void take_target(gait_mpc *m)
+{
+    for (size_t k = 0; k <= m->N; k++) {
+        stage *g = &m->st[k];
+        double *t = g->x;
+        g->x = g->xp;
+        g->xp = t;
+        t = g->u;
+        g->u = g->up;
+        g->up = t;
+    }
+}
+
 /* The active-set solution (xp, up, fix, dll, dlu) becomes the result. */
 static void accept_active_set(gait_mpc *m, gait_mpc_info *info)
 {
-    size_t nx = m->nx, nu = m->nu, N = m->N, nc = m->nc, nact = 0;
-    for (size_t k = 0; k <= N; k++) {
+    size_t nu = m->nu, N = m->N, nc = m->nc, nact = 0;
+    take_target(m);
+    for (size_t k = 0; k < N; k++) {
         stage *g = &m->st[k];
-        memcpy(g->x, g->xp, nx * sizeof(double));
-        if (k == N)
-            break;
-        memcpy(g->u, g->up, nu * sizeof(double));
         for (size_t i = 0; i < nc; i++) {
             double v = row_value(m, g, i, g->u, g->x);
             g->act[i] = i < nu ? g->fix[i] : 0;
@@ -914,21 +1066,19 @@ static int solve(gait_mpc *m, const double *x0, gait_mpc_info *info)
     size_t n_fin = 0; /* one-sided finite bounds */
     for (size_t k = 0; k < N; k++) {
         const stage *g = &m->st[k];
-        for (size_t i = 0; i < nc; i++) {
-            if (g->lo[i] > g->hi[i] || isnan(g->lo[i]) || isnan(g->hi[i])) {
-                info->status = GAIT_MPC_INFEASIBLE;
-                return GAIT_OK;
-            }
-            n_fin += (size_t)isfinite(g->lo[i]) + (size_t)isfinite(g->hi[i]);
+        if (g->bad_box || g->bad_gen) {
+            info->status = GAIT_MPC_INFEASIBLE;
+            return GAIT_OK;
         }
+        n_fin += g->nfin_box + g->nfin_gen;
     }
     double gscale = 1.0;
     for (size_t k = 0; k <= N; k++) {
         for (size_t i = 0; i < nx; i++)
-            gscale = fmax(gscale, fabs(m->st[k].q[i]));
+            gscale = max_acc(gscale, fabs(m->st[k].q[i]));
         if (k < N)
             for (size_t i = 0; i < nu; i++)
-                gscale = fmax(gscale, fabs(m->st[k].r[i]));
+                gscale = max_acc(gscale, fabs(m->st[k].r[i]));
     }
     double tol = m->set.tol;
     /* 0. the previous active set shifted one stage (the horizon moved by
@@ -965,7 +1115,7 @@ static int solve(gait_mpc *m, const double *x0, gait_mpc_info *info)
         stage *g = &m->st[k];
         if (!finite_vec(nx, g->xp) || (k < N && !finite_vec(nu, g->up)))
             finite = 0;
-        if (k == N || !finite)
+        if (k == N || !finite || n_fin == 0)
             continue;
         for (size_t i = 0; i < nc && feasible; i++) {
             if (!isfinite(g->lo[i]) && !isfinite(g->hi[i]))
@@ -979,12 +1129,7 @@ static int solve(gait_mpc *m, const double *x0, gait_mpc_info *info)
         info->status = GAIT_MPC_NONFINITE;
         return GAIT_OK;
     }
-    for (size_t k = 0; k <= N; k++) {
-        stage *g = &m->st[k];
-        memcpy(g->x, g->xp, nx * sizeof(double));
-        if (k < N)
-            memcpy(g->u, g->up, nu * sizeof(double));
-    }
+    take_target(m);
     if (feasible || n_fin == 0) {
         for (size_t k = 0; k < N; k++) {
             memset(m->st[k].act, 0, nc);
@@ -1031,9 +1176,9 @@ static int solve(gait_mpc *m, const double *x0, gait_mpc_info *info)
             double kap = 0.2 * span;
             if (kap < 1e-6)
                 kap = 1e-6;
-            double wl = src ? fmax(src->ll[i], 1e-2) : 10.0, wu = src ? fmax(src->lu[i], 1e-2) : 10.0;
-            g->sl[i] = isfinite(g->lo[i]) ? fmax(v - g->lo[i], kap) : 0;
-            g->su[i] = isfinite(g->hi[i]) ? fmax(g->hi[i] - v, kap) : 0;
+            double wl = src ? max_acc(1e-2, src->ll[i]) : 10.0, wu = src ? max_acc(1e-2, src->lu[i]) : 10.0;
+            g->sl[i] = isfinite(g->lo[i]) ? max_acc(kap, v - g->lo[i]) : 0;
+            g->su[i] = isfinite(g->hi[i]) ? max_acc(kap, g->hi[i] - v) : 0;
             g->ll[i] = isfinite(g->lo[i]) ? wl : 0;
             g->lu[i] = isfinite(g->hi[i]) ? wu : 0;
         }
@@ -1051,12 +1196,12 @@ static int solve(gait_mpc *m, const double *x0, gait_mpc_info *info)
             if (i >= nu) {
                 double an = 0;
                 for (size_t j = 0; j < nu; j++)
-                    an = fmax(an, fabs(g->E[(i - nu) * nu + j]));
+                    an = max_acc(an, fabs(g->E[(i - nu) * nu + j]));
                 for (size_t j = 0; j < nx; j++)
-                    an = fmax(an, fabs(g->D[(i - nu) * nx + j]));
+                    an = max_acc(an, fabs(g->D[(i - nu) * nx + j]));
                 d *= an;
             }
-            rd = fmax(rd, d);
+            rd = max_acc(rd, d);
         }
     }
     gait_mpc_status status = GAIT_MPC_MAX_ITER;
@@ -1072,14 +1217,14 @@ static int solve(gait_mpc *m, const double *x0, gait_mpc_info *info)
                 double v = row_value(m, g, i, g->u, g->x);
                 g->v[i] = v;
                 if (isfinite(g->lo[i])) {
-                    rp = fmax(rp, fabs(v - g->lo[i] - g->sl[i]));
+                    rp = max_acc(rp, fabs(v - g->lo[i] - g->sl[i]));
                     mu += g->ll[i] * g->sl[i];
-                    bscale = fmax(bscale, fabs(g->lo[i]));
+                    bscale = max_acc(bscale, fabs(g->lo[i]));
                 }
                 if (isfinite(g->hi[i])) {
-                    rp = fmax(rp, fabs(g->hi[i] - v - g->su[i]));
+                    rp = max_acc(rp, fabs(g->hi[i] - v - g->su[i]));
                     mu += g->lu[i] * g->su[i];
-                    bscale = fmax(bscale, fabs(g->hi[i]));
+                    bscale = max_acc(bscale, fabs(g->hi[i]));
                 }
             }
         }
@@ -1203,9 +1348,8 @@ int gait_mpc_solve(gait_mpc *m, const double *x0, gait_mpc_info *info)
      * had no input bounds at all (then the last bounded one stays) */
     if (info->status == GAIT_MPC_SOLVED) {
         int bounded = 0;
-        for (size_t k = 0; k < m->N && !bounded; k++)
-            for (size_t i = 0; i < m->nu; i++)
-                bounded |= isfinite(m->st[k].lo[i]) || isfinite(m->st[k].hi[i]);
+        for (size_t k = 0; k < m->N; k++)
+            bounded |= m->st[k].nfin_box > 0;
         if (bounded)
             for (size_t k = 0; k < m->N; k++)
                 memcpy(m->st[k].gact, m->st[k].act, m->nu);

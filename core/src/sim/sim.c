@@ -7,12 +7,14 @@
 #include <string.h>
 
 #include "base/la.h"
+#include "sim/kernels.h"
 #include "gait/model.h"
 
 #define NQ GAIT_SIM_MAX_NQ
 #define NU GAIT_SIM_MAX_NU
 #define NX (2 * GAIT_SIM_MAX_NQ)
 #define NA (NX + NU + 1)
+#define NAP ((NA + 3) / 4 * 4)
 
 /* ======================================================================
  * Body from a recording
@@ -500,54 +502,90 @@ int gait_sim_reference_set_blend(gait_sim_reference *r, double Tds, const double
  * Block upper triangular [[P Q];[0 I]]: only the top n rows are stored.
  * ====================================================================== */
 
-/* Y <- I + a M Y, top rows: [I + a Ac Y1, a (Ac Y2 + G)] with G = [Bc c] */
-static void horner_step(size_t n, size_t na, const double *Ac, const double *G, double a,
-                        double *Y, double *W)
+/* The two kernels below are compiled for x86-64-v3 (AVX2 + FMA) and the
+ * portable baseline, picked at load time, as the Riccati kernels in mpc.c
+ * (see there); plain functions elsewhere. */
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__linux__) && \
+    !defined(GAIT_NO_MULTIVERSION)
+#define SIM_HOT __attribute__((target_clones("arch=x86-64-v3", "default")))
+#else
+#define SIM_HOT
+#endif
+
+/* Y <- I + a M Y, top rows: [I + a Ac Y1, a (Ac Y2 + G)] with G = [Bc c];
+ * rows of Y, W have stride ld >= na (a multiple of 4, zero padded). Row i
+ * of Ac Y accumulated in registers over the rows of Y (row_accum); rows of
+ * Ac with few entries (the mechanical Ac = [[0 I];[A21 A22]] has one in
+ * each top row) as axpys of those rows only. */
+SIM_HOT static void horner_step(size_t n, size_t na, size_t ld, const double *Ac, const double *G,
+                                double a, double *restrict Y, double *restrict W)
 {
     for (size_t i = 0; i < n; i++) {
-        for (size_t j = 0; j < na; j++) {
-            double s = 0;
+        double *wi = W + i * ld;
+        const double *ai = Ac + i * n;
+        for (size_t j = 0; j < n; j++)
+            wi[j] = 0;
+        for (size_t j = n; j < na; j++)
+            wi[j] = G[i * (na - n) + (j - n)];
+        for (size_t j = na; j < ld; j++)
+            wi[j] = 0;
+        size_t nnz = 0;
+        for (size_t l = 0; l < n; l++)
+            nnz += ai[l] != 0;
+        if (4 * nnz < n) {
             for (size_t l = 0; l < n; l++)
-                s += Ac[i * n + l] * Y[l * na + j];
-            if (j >= n)
-                s += G[i * (na - n) + (j - n)];
-            W[i * na + j] = a * s + (i == j ? 1.0 : 0.0);
+                if (ai[l] != 0)
+                    row_accum(ld, wi, 1, 1.0, ai + l, 1, Y + l * ld, ld);
+        } else {
+            row_accum(ld, wi, n, 1.0, ai, 1, Y, ld);
         }
+        for (size_t j = 0; j < ld; j++)
+            wi[j] *= a;
+        wi[i] += 1.0;
     }
-    memcpy(Y, W, n * na * sizeof *Y);
+    memcpy(Y, W, n * ld * sizeof *Y);
 }
 
-/* C = X Y for [[X1 X2];[0 I]] [[Y1 Y2];[0 I]] = [[X1 Y1, X1 Y2 + X2];[0 I]] */
-static void block_mul(size_t n, size_t na, const double *X, const double *Y, double *C)
+/* C = X Y for [[X1 X2];[0 I]] [[Y1 Y2];[0 I]] = [[X1 Y1, X1 Y2 + X2];[0 I]],
+ * row i of C accumulated in registers over the rows of Y (stride ld) */
+SIM_HOT static void block_mul(size_t n, size_t ld, const double *restrict X,
+                              const double *restrict Y, double *restrict C)
 {
-    for (size_t i = 0; i < n; i++)
-        for (size_t j = 0; j < na; j++) {
-            double s = j >= n ? X[i * na + j] : 0.0;
-            for (size_t l = 0; l < n; l++)
-                s += X[i * na + l] * Y[l * na + j];
-            C[i * na + j] = s;
-        }
+    for (size_t i = 0; i < n; i++) {
+        double *ci = C + i * ld;
+        const double *xi = X + i * ld;
+        for (size_t j = 0; j < n; j++)
+            ci[j] = 0;
+        for (size_t j = n; j < ld; j++)
+            ci[j] = xi[j];
+        row_accum(ld, ci, n, 1.0, xi, 1, Y, ld);
+    }
 }
 
 void gait_sim_discretise(size_t n, size_t nu, const double *Ac, const double *Bc,
                          const double *c, double h, int m, double *Ad, double *Bd, double *cd)
 {
-    size_t na = n + nu + 1;
+    size_t na = n + nu + 1, ld = (na + 3) & ~(size_t)3; /* whole vectors in row_accum */
     double G[NX * (NU + 1)];
-    double Y[NX * NA], W[NX * NA], P[NX * NA], R[NX * NA];
+    double Y[NX * NAP], W[NX * NAP], P[NX * NAP], R[NX * NAP];
     for (size_t i = 0; i < n; i++) {
         for (size_t j = 0; j < nu; j++)
             G[i * (nu + 1) + j] = Bc[i * nu + j];
         G[i * (nu + 1) + nu] = c ? c[i] : 0.0;
     }
-    /* T4(hM) = I + hM (I + hM/2 (I + hM/3 (I + hM/4))) by Horner */
-    for (size_t i = 0; i < n; i++)
-        for (size_t j = 0; j < na; j++)
-            Y[i * na + j] = i == j ? 1.0 : 0.0;
-    horner_step(n, na, Ac, G, h / 4, Y, W);
-    horner_step(n, na, Ac, G, h / 3, Y, W);
-    horner_step(n, na, Ac, G, h / 2, Y, W);
-    horner_step(n, na, Ac, G, h, Y, W);
+    /* T4(hM) = I + hM (I + hM/2 (I + hM/3 (I + hM/4))) by Horner; the
+     * innermost step on Y = I is I + (h/4) [Ac G], no product needed */
+    for (size_t i = 0; i < n; i++) {
+        for (size_t j = 0; j < n; j++)
+            Y[i * ld + j] = (h / 4) * Ac[i * n + j] + (i == j ? 1.0 : 0.0);
+        for (size_t j = n; j < na; j++)
+            Y[i * ld + j] = (h / 4) * G[i * (na - n) + (j - n)];
+        for (size_t j = na; j < ld; j++)
+            Y[i * ld + j] = 0;
+    }
+    horner_step(n, na, ld, Ac, G, h / 3, Y, W);
+    horner_step(n, na, ld, Ac, G, h / 2, Y, W);
+    horner_step(n, na, ld, Ac, G, h, Y, W);
     /* Y^m by binary powers: P accumulates the product */
     int first = 1;
     if (m < 1)
@@ -555,26 +593,26 @@ void gait_sim_discretise(size_t n, size_t nu, const double *Ac, const double *Bc
     while (m) {
         if (m & 1) {
             if (first) {
-                memcpy(P, Y, n * na * sizeof *P);
+                memcpy(P, Y, n * ld * sizeof *P);
                 first = 0;
             } else {
-                block_mul(n, na, P, Y, R);
-                memcpy(P, R, n * na * sizeof *P);
+                block_mul(n, ld, P, Y, R);
+                memcpy(P, R, n * ld * sizeof *P);
             }
         }
         m >>= 1;
         if (m) {
-            block_mul(n, na, Y, Y, R);
-            memcpy(Y, R, n * na * sizeof *Y);
+            block_mul(n, ld, Y, Y, R);
+            memcpy(Y, R, n * ld * sizeof *Y);
         }
     }
     for (size_t i = 0; i < n; i++) {
         for (size_t j = 0; j < n; j++)
-            Ad[i * n + j] = P[i * na + j];
+            Ad[i * n + j] = P[i * ld + j];
         for (size_t j = 0; j < nu; j++)
-            Bd[i * nu + j] = P[i * na + n + j];
+            Bd[i * nu + j] = P[i * ld + n + j];
         if (cd)
-            cd[i] = P[i * na + n + nu];
+            cd[i] = P[i * ld + n + nu];
     }
 }
 
