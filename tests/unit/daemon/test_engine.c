@@ -395,7 +395,7 @@ static void *rebuild_thread(void *arg)
     return NULL;
 }
 
-/* A retraining (seconds on a large gallery) gives up within ~50 ms of the
+/* A retraining (seconds on a large gallery) gives up within one projection of the
  * cancel flag; the engine keeps its previous space. */
 static void test_rebuild_cancel(void **state)
 {
