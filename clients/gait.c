@@ -32,7 +32,7 @@ static void usage(FILE *f)
 {
     fprintf(f, "usage: gait COMMAND [OPTIONS] ...\n\ncommands:\n");
     for (size_t i = 0; i < sizeof commands / sizeof commands[0]; i++)
-        fprintf(f, "  %-9s %s\n", commands[i].name, commands[i].help);
+        fprintf(f, "  %-10s %s\n", commands[i].name, commands[i].help);
     fprintf(f,
             "\n`gait COMMAND --help` describes each command.\n"
             "exit codes: 0 ok, 1 failed, 2 usage, 3 no daemon answered, 4 not found,\n"
