@@ -66,7 +66,8 @@ static const gd_option options[] = {
       "strides of lower quality are refused (stride_quality)" },
     { "normative_file", "identify", GD_OPT_STRING, OFF(normative_file), SZ(normative_file), 0,
       GD_PATH_MAX - 1, "",
-      "Schwartz 2008 normative JSON for deviation scores; empty: no deviation scores" },
+      "deviation reference, Schwartz 2008 JSON (or `gait normative` of healthy walkers); "
+      "empty: none" },
     { "normative_speed", "identify", GD_OPT_STRING, OFF(normative_speed), SZ(normative_speed), 1,
       15, "Free", "speed band of normative_file: VerySlow, Slow, Free, Fast, VeryFast" },
 
