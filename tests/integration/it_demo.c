@@ -3,10 +3,14 @@
  * starts, the walkers are enrolled, their probe walks replayed live (x4),
  * every walk answered, the right walker first and recognised at gaitd's
  * threshold for all but at most one, no wrong open-set match, deviation
- * scores present, gaitd stopped cleanly (exit 0). */
+ * scores present, gaitd stopped cleanly (exit 0). With GAIT_DATA, the same
+ * on the Kinect walkers (Run1 enrolled, Run2 live x4): every walk
+ * answered, the right walker first for all but two of the enrolled ones,
+ * no wrong or false match. */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include "ithelp.h"
 
@@ -51,6 +55,37 @@ int main(int argc, char **argv)
         it_fail("%ld wrong open-set matches", wrong);
     if (!strstr(out, "\"gps_deg\":") || strstr(sum, "\"refused_walks\":0") == NULL)
         it_fail("deviation scores missing or walks refused:\n%s", out);
+
+    const char *gd = getenv("GAIT_DATA");
+    char kin[IT_PATH_MAX];
+    snprintf(kin, sizeof kin, "%s/kinect-ucalgary", gd ? gd : "");
+    if (!gd || access(kin, R_OK) != 0) {
+        it_log("no GAIT_DATA/kinect-ucalgary: the Kinect part is skipped");
+        it_log("ok");
+        return 0;
+    }
+    rc = it_gait(&e, 200, out, sizeof out, "demo", "--data", kin, "--rate", "4", "--json",
+                 "--gaitd", e.gaitd, NULL);
+    if (rc != 0)
+        it_fail("gait demo (Kinect) exited %d:\n%s", rc, out);
+    sum = strstr(out, "{\"summary\":true");
+    if (!sum)
+        it_fail("no summary line in:\n%s", out);
+    probes = field(sum, "probes");
+    answered = field(sum, "answered");
+    long enrolled = field(sum, "enrolled_probes");
+    rank1 = field(sum, "rank1_correct");
+    wrong = field(sum, "wrong_matches");
+    long false_m = field(sum, "false_matches");
+    it_log("demo (Kinect): %ld probes, %ld answered, rank-1 right %ld of %ld enrolled, "
+           "recognised %ld, wrong matches %ld, false matches %ld",
+           probes, answered, rank1, enrolled, field(sum, "correct_accepts"), wrong, false_m);
+    if (answered != probes || probes < 15)
+        it_fail("%ld of %ld Kinect walks answered", answered, probes);
+    if (rank1 < enrolled - 2)
+        it_fail("rank-1 right for %ld of %ld enrolled Kinect walkers", rank1, enrolled);
+    if (wrong != 0 || false_m != 0)
+        it_fail("%ld wrong and %ld false open-set matches", wrong, false_m);
     it_log("ok");
     return 0;
 }
