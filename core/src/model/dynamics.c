@@ -30,37 +30,7 @@
 
 static void trig(const gait_model *m, gait_model_data *d, const double *z)
 {
-    for (int i = 0; i < m->nseg; i++) {
-        d->c[i] = cos(z[i]);
-        d->s[i] = sin(z[i]);
-    }
-}
-
-/* B(z) into out (nq x nq), cos/sin already in d. */
-static void mass_matrix(const gait_model *m, const gait_model_data *d, double *out)
-{
-    int n = m->nseg, nq = m->nq;
-    for (int i = 0; i < n; i++) {
-        out[i * nq + i] = m->P[i][i];
-        for (int j = i + 1; j < n; j++) {
-            double b = m->P[i][j] * CD(d, i, j) - m->X[i][j] * SD(d, i, j);
-            out[i * nq + j] = b;
-            out[j * nq + i] = b;
-        }
-    }
-    if (m->floating) {
-        int x = n, y = n + 1;
-        for (int i = 0; i < n; i++) {
-            /* R(th_i) S A_i = (-c Ay - s Ax, c Ax - s Ay) */
-            double ax = m->Am[i][0], ay = m->Am[i][1];
-            double bx = -d->c[i] * ay - d->s[i] * ax;
-            double by = d->c[i] * ax - d->s[i] * ay;
-            out[i * nq + x] = out[x * nq + i] = bx;
-            out[i * nq + y] = out[y * nq + i] = by;
-        }
-        out[x * nq + x] = out[y * nq + y] = m->total_mass;
-        out[x * nq + y] = out[y * nq + x] = 0.0;
-    }
+    gm_trig(m, d, z);
 }
 
 /* D(z) f2(z') into c (nq). */
@@ -101,6 +71,155 @@ static void gravity(const gait_model *m, const gait_model_data *d, double *g_out
         g_out[n] = 0.0;
         g_out[n + 1] = g * m->total_mass;
     }
+}
+
+#if defined(__GNUC__)
+#define GM_INLINE static inline __attribute__((always_inline))
+#else
+#define GM_INLINE static inline
+#endif
+
+/* B(z) into B and h(z, z') = D f2 + g A f1 into h (either may be NULL), in
+ * one pass over the pairs i < j: every entry needs c = cos(th_j - th_i),
+ * s = sin(th_j - th_i), and since P, c are symmetric and X, s antisymmetric,
+ *     B_ij = B_ji = P_ij c - X_ij s
+ *     g_ij = X_ij c + P_ij s = -g_ji,   h_i = -sum_j th_j'^2 g_ij + g (R S A_i)_y
+ * so each pair costs one cos/sin difference and feeds both h_i and h_j.
+ * Hand-written hot kernel (the plant's forward dynamics, 4 calls per RK4
+ * step); cos/sin already in d. */
+GM_INLINE void mass_bias(const gait_model *m, const gait_model_data *d, const double *zd,
+                         double *B, double *h)
+{
+    int n = m->nseg, nq = m->nq;
+    double w2[GM_NS];
+    double gr = m->spec.gravity;
+    for (int i = 0; i < n; i++) {
+        if (B)
+            B[i * nq + i] = m->P[i][i];
+        if (h) {
+            w2[i] = zd[i] * zd[i];
+            h[i] = gr * (d->c[i] * m->Am[i][0] - d->s[i] * m->Am[i][1]);
+        }
+    }
+    for (int i = 0; i < n; i++) {
+        double ci = d->c[i], si = d->s[i];
+        for (int j = i + 1; j < n; j++) {
+            double c = d->c[j] * ci + d->s[j] * si;
+            double sn = d->s[j] * ci - d->c[j] * si;
+            if (B) {
+                double b = m->P[i][j] * c - m->X[i][j] * sn;
+                B[i * nq + j] = b;
+                B[j * nq + i] = b;
+            }
+            if (h) {
+                double g = m->X[i][j] * c + m->P[i][j] * sn;
+                h[i] -= w2[j] * g;
+                h[j] += w2[i] * g;
+            }
+        }
+    }
+    if (m->floating) {
+        int x = n, y = n + 1;
+        double fx = 0.0, fy = gr * m->total_mass;
+        for (int i = 0; i < n; i++) {
+            double ax = m->Am[i][0], ay = m->Am[i][1];
+            double rax = d->c[i] * ax - d->s[i] * ay, ray = d->s[i] * ax + d->c[i] * ay;
+            if (B) { /* R(th_i) S A_i = (-ray, rax) */
+                B[i * nq + x] = B[x * nq + i] = -ray;
+                B[i * nq + y] = B[y * nq + i] = rax;
+            }
+            if (h) { /* h_r = -sum_j th_j'^2 R(th_j) A_j + (0, g M) */
+                fx -= w2[i] * rax;
+                fy -= w2[i] * ray;
+            }
+        }
+        if (B) {
+            B[x * nq + x] = B[y * nq + y] = m->total_mass;
+            B[x * nq + y] = B[y * nq + x] = 0.0;
+        }
+        if (h) {
+            h[x] = fx;
+            h[y] = fy;
+        }
+    }
+}
+
+/* B = L D L^T in place: unit lower L below the diagonal, D on it (the
+ * upper triangle is left as it was), dinv = 1 / D. Rather than Cholesky's
+ * L L^T: no square roots, and the solves multiply by dinv instead of
+ * dividing (with L L^T the chain of dependent sqrt and divisions was most
+ * of the factorisation's and solve's time at n = 7). Row j, with
+ * w_jk = L_jk D_k:
+ *     w_ji = B_ji - sum_{k<i} w_jk L_ik,  L_ji = w_ji / D_i,
+ *     D_j  = B_jj - sum_{k<j} w_jk L_jk
+ * Hand-written kernel: called with a constant n from ldl_fixed, so the
+ * loops unroll. Returns -1 when B is not positive definite. */
+GM_INLINE int ldl_n(int n, double *L, double *dinv)
+{
+    for (int j = 0; j < n; j++) {
+        double w[GM_NQ];
+        double dj = L[j * n + j];
+        for (int i = 0; i < j; i++) {
+            double t = L[j * n + i];
+            for (int k = 0; k < i; k++)
+                t -= w[k] * L[i * n + k];
+            w[i] = t;
+            double l = t * dinv[i];
+            L[j * n + i] = l;
+            dj -= t * l;
+        }
+        if (!(dj > 0.0))
+            return -1;
+        L[j * n + j] = dj;
+        dinv[j] = 1.0 / dj;
+    }
+    return 0;
+}
+
+/* L D L^T X = Y in place, Y n x nrhs row-major: forward with the unit L,
+ * scale by dinv, back with L^T; whole rows at a time, so the inner loops
+ * run along the right-hand sides. */
+GM_INLINE void ldl_solve_n(int n, int nrhs, const double *L, const double *dinv, double *Y)
+{
+    for (int i = 1; i < n; i++)
+        for (int k = 0; k < i; k++) {
+            double l = L[i * n + k];
+            for (int c = 0; c < nrhs; c++)
+                Y[i * nrhs + c] -= l * Y[k * nrhs + c];
+        }
+    for (int i = 0; i < n; i++)
+        for (int c = 0; c < nrhs; c++)
+            Y[i * nrhs + c] *= dinv[i];
+    for (int i = n - 2; i >= 0; i--)
+        for (int k = i + 1; k < n; k++) {
+            double l = L[k * n + i];
+            for (int c = 0; c < nrhs; c++)
+                Y[i * nrhs + c] -= l * Y[k * nrhs + c];
+        }
+}
+
+/* The common sizes (5, 7, 9 links pinned; 7 floating) with n constant. */
+static int ldl_fixed(int n, double *L, double *dinv)
+{
+    switch (n) {
+    case 5: return ldl_n(5, L, dinv);
+    case 7: return ldl_n(7, L, dinv);
+    case 9: return ldl_n(9, L, dinv);
+    default: return ldl_n(n, L, dinv);
+    }
+}
+
+static void ldl_solve_fixed(int n, int nrhs, const double *L, const double *dinv, double *Y)
+{
+    if (nrhs == 1) {
+        switch (n) {
+        case 5: ldl_solve_n(5, 1, L, dinv, Y); return;
+        case 7: ldl_solve_n(7, 1, L, dinv, Y); return;
+        case 9: ldl_solve_n(9, 1, L, dinv, Y); return;
+        default: break;
+        }
+    }
+    ldl_solve_n(n, nrhs, L, dinv, Y);
 }
 
 /* Q_ext: a force F at material point p of segment s contributes, for every
@@ -146,7 +265,7 @@ int gait_model_mass_matrix(const gait_model *m, gait_model_data *d, const double
     if (rc)
         return rc;
     trig(m, d, z);
-    mass_matrix(m, d, B);
+    mass_bias(m, d, NULL, B, NULL);
     return GAIT_OK;
 }
 
@@ -188,11 +307,7 @@ int gait_model_bias(const gait_model *m, gait_model_data *d, const double *z, co
     if (rc)
         return rc;
     trig(m, d, z);
-    double g[GM_NQ];
-    coriolis(m, d, zd, h);
-    gravity(m, d, g);
-    for (int i = 0; i < m->nq; i++)
-        h[i] += g[i];
+    mass_bias(m, d, zd, NULL, h);
     return GAIT_OK;
 }
 
@@ -208,7 +323,7 @@ int gait_model_energy(const gait_model *m, gait_model_data *d, const double *z, 
     gm_prepare(m, d, z);
     if (T) {
         /* T = 1/2 z'^T B z' */
-        mass_matrix(m, d, d->B);
+        mass_bias(m, d, NULL, d->B, NULL);
         int nq = m->nq;
         double t = 0.0;
         for (int i = 0; i < nq; i++) {
@@ -258,16 +373,13 @@ static int check_u(const gait_model *m, const double *u, const char *fn, gait_er
     return GAIT_OK;
 }
 
-/* rhs = C u + Q_ext - h; B and its Cholesky factor in d->L. Needs gm_prepare. */
+/* rhs = C u + Q_ext - h; B and its L D L^T factor in d->L, d->dinv. Needs gm_prepare. */
 static int fd_core(const gait_model *m, gait_model_data *d, const double *zd, const double *u,
                    const gait_model_force *f, size_t nf, const char *fn, gait_error *err)
 {
     int nq = m->nq;
-    double g[GM_NQ];
-    coriolis(m, d, zd, d->h);
-    gravity(m, d, g);
+    mass_bias(m, d, zd, d->B, d->h);
     for (int i = 0; i < nq; i++) {
-        d->h[i] += g[i];
         double r = -d->h[i];
         if (u)
             for (int j = 0; j < m->nu; j++)
@@ -275,12 +387,11 @@ static int fd_core(const gait_model *m, gait_model_data *d, const double *zd, co
         d->rhs[i] = r;
     }
     external(m, d, f, nf, d->rhs);
-    mass_matrix(m, d, d->B);
     memcpy(d->L, d->B, sizeof(double) * (size_t)(nq * nq));
-    if (gait_la_chol((size_t)nq, d->L) != 0)
+    if (ldl_fixed(nq, d->L, d->dinv) != 0)
         return gait_error_set(err, GAIT_ESINGULAR, "%s: mass matrix not positive definite", fn);
     memcpy(d->q, d->rhs, sizeof(double) * (size_t)nq);
-    gait_la_chol_solve((size_t)nq, d->L, d->q);
+    ldl_solve_fixed(nq, 1, d->L, d->dinv, d->q);
     return GAIT_OK;
 }
 
@@ -419,12 +530,8 @@ int gait_model_inverse(const gait_model *m, gait_model_data *d, const double *z,
         res.u[m->nu - 1] = res.root_moment;
 
     /* Q = B z'' + h - Q_ext */
-    double h[GM_NQ], gq[GM_NQ];
-    mass_matrix(m, d, d->B);
-    coriolis(m, d, zd, h);
-    gravity(m, d, gq);
-    for (int i = 0; i < nq; i++)
-        h[i] += gq[i];
+    double h[GM_NQ];
+    mass_bias(m, d, zd, d->B, h);
     for (int i = 0; i < nq; i++) /* scratch: Q_ext */
         d->rhs[i] = 0.0;
     external(m, d, f, nf, d->rhs);
@@ -530,8 +637,8 @@ int gait_model_linearize(const gait_model *m, gait_model_data *d, const double *
         }
     }
 
-    gait_la_chol_solve_mat((size_t)nq, (size_t)nq, d->L, G);
-    gait_la_chol_solve_mat((size_t)nq, (size_t)nq, d->L, H);
+    ldl_solve_fixed(nq, nq, d->L, d->dinv, G);
+    ldl_solve_fixed(nq, nq, d->L, d->dinv, H);
     if (A) {
         for (int i = 0; i < nq; i++)
             for (int k = 0; k < nq; k++) {
@@ -544,7 +651,7 @@ int gait_model_linearize(const gait_model *m, gait_model_data *d, const double *
         for (int i = 0; i < nq; i++)
             for (int j = 0; j < nu; j++)
                 Bu[i * nu + j] = m->C[i][j];
-        gait_la_chol_solve_mat((size_t)nq, (size_t)nu, d->L, Bu);
+        ldl_solve_fixed(nq, nu, d->L, d->dinv, Bu);
     }
     if (zdd)
         memcpy(zdd, w, sizeof(double) * (size_t)nq);

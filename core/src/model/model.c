@@ -1,5 +1,7 @@
 /* Planar body model: validation, tree layout, queries and kinematics.
  * Conventions and symbols: gait/model.h; layout: model/model_int.h. */
+/* sincos (glibc): one call per angle instead of two */
+#define _GNU_SOURCE
 #include "model/model_int.h"
 
 #include <math.h>
@@ -488,13 +490,24 @@ int gm_check_forces(const gait_model *m, const gait_model_force *f, size_t nf, c
 }
 
 /* E_root = r0 (ground point or hip position); E_s = E_p + R(th_p) lev. */
+void gm_trig(const gait_model *m, gait_model_data *d, const double *z)
+{
+    /* the forward dynamics' largest fixed cost after the Cholesky: one
+     * sincos (shared range reduction) rather than a cos and a sin */
+    for (int s = 0; s < m->nseg; s++) {
+#ifdef __GLIBC__
+        sincos(z[s], &d->s[s], &d->c[s]);
+#else
+        d->c[s] = cos(z[s]);
+        d->s[s] = sin(z[s]);
+#endif
+    }
+}
+
 void gm_prepare(const gait_model *m, gait_model_data *d, const double *z)
 {
     int n = m->nseg;
-    for (int s = 0; s < n; s++) {
-        d->c[s] = cos(z[s]);
-        d->s[s] = sin(z[s]);
-    }
+    gm_trig(m, d, z);
     int r = m->root;
     if (m->floating) {
         d->E[r][0] = z[n];

@@ -64,6 +64,7 @@ struct gait_model_data {
     double h[GM_NQ];
     double q[GM_NQ];
     double rhs[GM_NQ];
+    double dinv[GM_NQ];            /* 1 / D of the L D L^T factor in L (dynamics.c) */
     double G[GM_NQ * GM_NQ];
     double H[GM_NQ * GM_NQ];
 };
@@ -73,6 +74,8 @@ double gm_zero_angle(int seg);
 /* Check z (nq) and optionally zd (nq) for finite values. */
 int gm_check_state(const gait_model *m, const double *z, const double *zd, const char *fn,
                    gait_error *err);
+/* cos/sin of every angle into d (no entry points). */
+void gm_trig(const gait_model *m, gait_model_data *d, const double *z);
 /* cos/sin of every angle and the world entry points into d. */
 void gm_prepare(const gait_model *m, gait_model_data *d, const double *z);
 /* World position of the zero-pose vector v of segment s (after gm_prepare). */
