@@ -35,7 +35,8 @@
  *
  * with (Ad, Bd, cd) the RK4-consistent discretisation of the model's
  * analytic linearisation along the reference (at every control instant of
- * the horizon, computed once per run on the control grid):
+ * the horizon, computed once per run on the control grid; a grid point
+ * whose reference values are bitwise unchanged since the last run is kept):
  * Phi = T4(h M)^m, T4 the degree-4 Taylor polynomial RK4 applies to a linear
  * system, h the plant step, m plant steps per control step, M the
  * augmented [[Ac Bc c];[0 0 0]]. The plant is the nonlinear model

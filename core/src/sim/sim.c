@@ -622,6 +622,10 @@ void gait_sim_discretise(size_t n, size_t nu, const double *Ac, const double *Bc
 
 typedef struct grid_pt {
     double *Ad, *Bd, *cd, *xr, *uff;
+    double *zddr;  /* the reference's z'' there: with xr, the key of the cache */
+    double h;      /* plant step and steps per control step it was made for */
+    int msub;
+    int valid;     /* computed and not failed since */
 } grid_pt;
 
 struct gait_sim {
@@ -788,7 +792,7 @@ int gait_sim_setup(gait_sim **out, const gait_model *m, const gait_sim_options *
 
     s->cap_samp = (size_t)ceil(o->max_duration_s * o->control_hz) + 1;
     s->cap_grid = s->cap_samp + s->N + 1;
-    size_t nx = s->nx, per = nx * nx + nx * nu + nx + nx + nu;
+    size_t nx = s->nx, per = nx * nx + nx * nu + nx + nx + nu + nq;
     s->gridmem = calloc(per * s->cap_grid, sizeof(double));
     s->grid = calloc(s->cap_grid, sizeof *s->grid);
     s->samp = calloc(s->cap_samp, sizeof *s->samp);
@@ -803,6 +807,7 @@ int gait_sim_setup(gait_sim **out, const gait_model *m, const gait_sim_options *
         s->grid[k].cd = p + nx * nx + nx * nu;
         s->grid[k].xr = p + nx * nx + nx * nu + nx;
         s->grid[k].uff = p + nx * nx + nx * nu + 2 * nx;
+        s->grid[k].zddr = p + nx * nx + nx * nu + 2 * nx + nu;
     }
     if (set_costs(s)) {
         gait_sim_cleanup(s);
@@ -875,13 +880,22 @@ static int feedforward(gait_sim *s, const double *z, const double *zd, const dou
 }
 
 /* Continuous deviation model at a reference point and its discretisation
- * into grid point g: dx' = Ac dx + Bc du + c, c = [0; f(z_r, z_r', u_ff) - z_r''] */
+ * into grid point g: dx' = Ac dx + Bc du + c, c = [0; f(z_r, z_r', u_ff) - z_r''].
+ * Everything here is a function of (z_r, z_r', z_r'') alone (the model is
+ * immutable, the plant kind fixed at setup), so a grid point whose
+ * reference values are bitwise those it was computed for (the same step
+ * simulated again, as the fit's and the benchmark's repeated runs do) is
+ * kept: exact, and safe whatever happened to the reference object. */
 static int grid_point(gait_sim *s, const gait_sim_reference *r, double t, grid_pt *g, double h,
                       int msub)
 {
     size_t nq = s->nq, nu = s->nu, nx = s->nx;
     double z[NQ], zd[NQ], zdd[NQ], Alin[NQ * NX], Bu[NQ * NU], zddm[NQ];
     gait_sim_reference_eval(r, t, z, zd, zdd);
+    if (g->valid && g->h == h && g->msub == msub && !memcmp(z, g->xr, nq * sizeof *z) &&
+        !memcmp(zd, g->xr + nq, nq * sizeof *zd) && !memcmp(zdd, g->zddr, nq * sizeof *zdd))
+        return 0;
+    g->valid = 0;
     if (feedforward(s, z, zd, zdd, g->uff))
         return -1;
     if (s->o.plant == GAIT_SIM_PLANT_LINEAR) {
@@ -909,6 +923,10 @@ static int grid_point(gait_sim *s, const gait_sim_reference *r, double t, grid_p
     gait_sim_discretise(nx, nu, Ac, Bc, c, h, msub, g->Ad, g->Bd, g->cd);
     memcpy(g->xr, z, nq * sizeof *z);
     memcpy(g->xr + nq, zd, nq * sizeof *zd);
+    memcpy(g->zddr, zdd, nq * sizeof *zdd);
+    g->h = h;
+    g->msub = msub;
+    g->valid = 1;
     return 0;
 }
 

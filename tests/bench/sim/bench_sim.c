@@ -191,6 +191,23 @@ int main(void)
     printf("{\"name\":\"sim7_step_ms_median\",\"value\":%.3f,\"unit\":\"ms\",\"step_s\":0.4,\"control_hz\":100,"
            "\"plant_hz\":1000,\"tracking_rms_deg\":%.4f,\"factorisations\":%zu,\"active_set_steps\":%zu}\n",
            run_med, st.tracking_rms_deg, st.n_mpc_factor, st.n_mpc_active_set);
+    /* the same with a different reference every run (two steps taken in
+     * turn): the simulator keeps the linearisation grid of a reference it
+     * has just run, so this one pays for the whole grid each time (60
+     * linearisations, feedforwards, discretisations), as `gait sim compare`
+     * does on a recording's successive steps */
+    static const double ZT2[7] = { -0.04, -0.27, 0.37, -0.34, 0.21, 0.14, 0.19 };
+    gait_sim_reference *r7b = NULL;
+    gait_sim_reference_ballistic(&r7b, m7, GAIT_SIM_FEET_FOLLOW, Z0, ZT2, 0.4, &bs, NULL);
+    for (int i = 0; i < NR; i++) { /* r7 timed, after r7b each time */
+        gait_sim_run(s, r7b, 0.4, Z0, NULL, NULL, &st, NULL);
+        double t0 = now_us();
+        gait_sim_run(s, r7, 0.4, Z0, NULL, NULL, &st, NULL);
+        t_run[i] = (now_us() - t0) / 1000.0;
+    }
+    printf("{\"name\":\"sim7_step_new_reference_ms_median\",\"value\":%.3f,\"unit\":\"ms\","
+           "\"tracking_rms_deg\":%.4f}\n", pct(t_run, NR, 0.5), st.tracking_rms_deg);
+    gait_sim_reference_free(r7b);
     gait_sim_cleanup(s);
     gait_sim_reference_free(r7);
     gait_sim_model_free(m7);

@@ -175,6 +175,61 @@ static void test_tracking(void **state)
     }
 }
 
+/* The simulator keeps the linearisation grid of the last run where the
+ * reference's values are unchanged: a run after another reference must
+ * give what a fresh simulator gives, and a repeated run what the first gave
+ * (the slow reference: a new gait_sim for every run). */
+static void copy_run(const gait_sim *s, size_t nq, size_t nu, double *out, size_t *n)
+{
+    *n = gait_sim_n_samples(s);
+    for (size_t k = 0; k < *n; k++) {
+        const gait_sim_sample *q = gait_sim_sample_at(s, k);
+        memcpy(out + k * (nq + nu), q->z, nq * sizeof *out);
+        memcpy(out + k * (nq + nu) + nq, q->u, nu * sizeof *out);
+    }
+}
+
+static void test_grid_reuse(void **state)
+{
+    (void)state;
+    gait_model *m = make_model(7);
+    size_t nq = gait_sim_model_nq(m), nu = gait_sim_model_nu(m);
+    static const double ZT_b[7] = { -0.04, -0.27, 0.37, -0.34, 0.21, 0.14, 0.19 };
+    gait_sim_reference *ra = NULL, *rb = NULL;
+    gait_ballistic_status bs;
+    assert_int_equal(gait_sim_reference_ballistic(&ra, m, GAIT_SIM_FEET_FOLLOW, Z0_7, ZT_7, T_STEP, &bs, NULL), 0);
+    assert_int_equal(gait_sim_reference_ballistic(&rb, m, GAIT_SIM_FEET_FOLLOW, Z0_7, ZT_b, T_STEP, &bs, NULL), 0);
+    enum { CAP = 64 * 14 };
+    static double fa[CAP], fb[CAP], x[CAP];
+    size_t na, nb, n;
+    const gait_sim_reference *refs[2] = { ra, rb };
+    double *fresh[2] = { fa, fb };
+    size_t *nf[2] = { &na, &nb };
+    for (int i = 0; i < 2; i++) {
+        gait_sim *s = NULL;
+        gait_sim_stats st;
+        assert_int_equal(gait_sim_setup(&s, m, NULL, NULL), 0);
+        assert_int_equal(gait_sim_run(s, refs[i], T_STEP, Z0_7, NULL, NULL, &st, NULL), 0);
+        copy_run(s, nq, nu, fresh[i], nf[i]);
+        gait_sim_cleanup(s);
+    }
+    gait_sim *s = NULL;
+    gait_sim_stats st;
+    assert_int_equal(gait_sim_setup(&s, m, NULL, NULL), 0);
+    const int order[4] = { 0, 0, 1, 0 }; /* fresh, repeated, changed, changed back */
+    for (int i = 0; i < 4; i++) {
+        assert_int_equal(gait_sim_run(s, refs[order[i]], T_STEP, Z0_7, NULL, NULL, &st, NULL), 0);
+        copy_run(s, nq, nu, x, &n);
+        assert_int_equal(n, *nf[order[i]]);
+        for (size_t k = 0; k < n * (nq + nu); k++)
+            assert_true(x[k] == fresh[order[i]][k]);
+    }
+    gait_sim_cleanup(s);
+    gait_sim_reference_free(ra);
+    gait_sim_reference_free(rb);
+    gait_sim_model_free(m);
+}
+
 static double rate_energy(const gait_sim *s, size_t nu)
 {
     double e = 0;
@@ -294,6 +349,7 @@ int main(void)
         cmocka_unit_test(test_reference_boundaries),
         cmocka_unit_test(test_discretise),
         cmocka_unit_test(test_tracking),
+        cmocka_unit_test(test_grid_reuse),
         cmocka_unit_test(test_torque_rate),
         cmocka_unit_test(test_stride_and_alloc),
     };
