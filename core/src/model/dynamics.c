@@ -78,6 +78,13 @@ static void gravity(const gait_model *m, const gait_model_data *d, double *g_out
 #else
 #define GM_INLINE static inline
 #endif
+/* complete unrolling of the fixed-size kernels below (n constant at the
+ * call); GCC does not do it by itself for the triangular pair loops */
+#if defined(__GNUC__) && !defined(__clang__)
+#define GM_UNROLL _Pragma("GCC unroll 12")
+#else
+#define GM_UNROLL
+#endif
 
 /* B(z) into B and h(z, z') = D f2 + g A f1 into h (either may be NULL), in
  * one pass over the pairs i < j: every entry needs c = cos(th_j - th_i),
@@ -87,10 +94,10 @@ static void gravity(const gait_model *m, const gait_model_data *d, double *g_out
  * so each pair costs one cos/sin difference and feeds both h_i and h_j.
  * Hand-written hot kernel (the plant's forward dynamics, 4 calls per RK4
  * step); cos/sin already in d. */
-GM_INLINE void mass_bias(const gait_model *m, const gait_model_data *d, const double *zd,
-                         double *B, double *h)
+GM_INLINE void mass_bias_n(int n, const gait_model *m, const gait_model_data *d,
+                           const double *zd, double *B, double *h)
 {
-    int n = m->nseg, nq = m->nq;
+    int nq = m->nq;
     double w2[GM_NS];
     double gr = m->spec.gravity;
     for (int i = 0; i < n; i++) {
@@ -101,8 +108,10 @@ GM_INLINE void mass_bias(const gait_model *m, const gait_model_data *d, const do
             h[i] = gr * (d->c[i] * m->Am[i][0] - d->s[i] * m->Am[i][1]);
         }
     }
+    GM_UNROLL
     for (int i = 0; i < n; i++) {
         double ci = d->c[i], si = d->s[i];
+        GM_UNROLL
         for (int j = i + 1; j < n; j++) {
             double c = d->c[j] * ci + d->s[j] * si;
             double sn = d->s[j] * ci - d->c[j] * si;
@@ -142,6 +151,17 @@ GM_INLINE void mass_bias(const gait_model *m, const gait_model_data *d, const do
             h[y] = fy;
         }
     }
+}
+
+/* The pinned 7-link model (the simulator's plant) with n constant, so the
+ * pair loop unrolls; the other sizes as they come. */
+GM_INLINE void mass_bias(const gait_model *m, const gait_model_data *d, const double *zd,
+                         double *B, double *h)
+{
+    if (m->nseg == 7 && !m->floating)
+        mass_bias_n(7, m, d, zd, B, h);
+    else
+        mass_bias_n(m->nseg, m, d, zd, B, h);
 }
 
 /* B = L D L^T in place: unit lower L below the diagonal, D on it (the
@@ -409,7 +429,10 @@ int gait_model_forward(const gait_model *m, gait_model_data *d, const double *z,
         rc = gm_check_forces(m, f, nf, "gait_model_forward", err);
     if (rc)
         return rc;
-    gm_prepare(m, d, z);
+    if (nf) /* the entry points serve only the external forces */
+        gm_prepare(m, d, z);
+    else
+        gm_trig(m, d, z);
     rc = fd_core(m, d, zd, u, f, nf, "gait_model_forward", err);
     if (rc)
         return rc;
