@@ -490,18 +490,57 @@ int gm_check_forces(const gait_model *m, const gait_model_force *f, size_t nf, c
 }
 
 /* E_root = r0 (ground point or hip position); E_s = E_p + R(th_p) lev. */
+/* sin x and cos x together. x = q pi/2 + r, |r| <= pi/4: q rounded by the
+ * 1.5 2^52 trick, r by Cody-Waite with pi/2 in three parts of 33 bits (the
+ * products q P1, q P2 exact for |q| < 2^20), then fdlibm's __kernel_sin and
+ * __kernel_cos on r (errors below 1 ulp; cos as w + ((1 - w) - z/2 + z r)
+ * with w = 1 - z/2, which keeps the rounding of 1 - z/2) and the quadrant
+ * q mod 4. About a quarter of glibc's sincos instructions and no call; for
+ * |x| >= 1e5 (no body angle) glibc's. Hand-written hot kernel: 7 of them
+ * per forward-dynamics call, 4 calls per RK4 step of the simulator. */
+void gm_sincos(double x, double *sn, double *cs)
+{
+    if (!(fabs(x) < 1e5)) {
+#ifdef __GLIBC__
+        sincos(x, sn, cs);
+#else
+        *sn = sin(x);
+        *cs = cos(x);
+#endif
+        return;
+    }
+    static const double two_pi = 6.36619772367581382433e-01; /* 2 / pi */
+    static const double p1 = 1.57079632673412561417e+00;     /* first 33 bits of pi/2 */
+    static const double p2 = 6.07710050630396597660e-11;     /* next 33 bits */
+    static const double p3 = 2.02226624879595063154e-21;     /* pi/2 - p1 - p2 */
+    static const double S1 = -1.66666666666666324348e-01, S2 = 8.33333333332248946124e-03,
+                        S3 = -1.98412698298579493134e-04, S4 = 2.75573137070700676789e-06,
+                        S5 = -2.50507602534068634195e-08, S6 = 1.58969099521155010221e-10;
+    static const double C1 = 4.16666666666666019037e-02, C2 = -1.38888888888741095749e-03,
+                        C3 = 2.48015872894767294178e-05, C4 = -2.75573143513906633035e-07,
+                        C5 = 2.08757232129817482790e-09, C6 = -1.13596475577881948265e-11;
+    volatile double shift = 0x1.8p52; /* volatile: the rounding must not be folded away */
+    double q = (x * two_pi + shift) - shift;
+    double r = ((x - q * p1) - q * p2) - q * p3;
+    double z = r * r, w = z * z;
+    /* sin r = r + r^3 (S1 + z R_s),  cos r = 1 - z/2 + z^2 R_c */
+    double rs = S2 + z * (S3 + z * S4) + z * w * (S5 + z * S6);
+    double s = r + z * r * (S1 + z * rs);
+    double rc = z * (C1 + z * (C2 + z * C3)) + w * w * (C4 + z * (C5 + z * C6));
+    double hz = 0.5 * z, one_hz = 1.0 - hz;
+    double c = one_hz + (((1.0 - one_hz) - hz) + z * rc);
+    switch ((int)(long long)q & 3) {
+    case 0: *sn = s; *cs = c; break;
+    case 1: *sn = c; *cs = -s; break;
+    case 2: *sn = -s; *cs = -c; break;
+    default: *sn = -c; *cs = s; break;
+    }
+}
+
 void gm_trig(const gait_model *m, gait_model_data *d, const double *z)
 {
-    /* the forward dynamics' largest fixed cost after the Cholesky: one
-     * sincos (shared range reduction) rather than a cos and a sin */
-    for (int s = 0; s < m->nseg; s++) {
-#ifdef __GLIBC__
-        sincos(z[s], &d->s[s], &d->c[s]);
-#else
-        d->c[s] = cos(z[s]);
-        d->s[s] = sin(z[s]);
-#endif
-    }
+    for (int s = 0; s < m->nseg; s++)
+        gm_sincos(z[s], &d->s[s], &d->c[s]);
 }
 
 void gm_prepare(const gait_model *m, gait_model_data *d, const double *z)

@@ -74,6 +74,8 @@ double gm_zero_angle(int seg);
 /* Check z (nq) and optionally zd (nq) for finite values. */
 int gm_check_state(const gait_model *m, const double *z, const double *zd, const char *fn,
                    gait_error *err);
+/* sin x, cos x (below 1 ulp; model.c). */
+void gm_sincos(double x, double *sn, double *cs);
 /* cos/sin of every angle into d (no entry points). */
 void gm_trig(const gait_model *m, gait_model_data *d, const double *z);
 /* cos/sin of every angle and the world entry points into d. */
