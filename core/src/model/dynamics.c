@@ -21,7 +21,6 @@
 #include <math.h>
 #include <string.h>
 
-#include "base/la.h"
 #include "model/model_int.h"
 
 /* cos(th_j - th_i) and sin(th_j - th_i) from the cached cos/sin. */

@@ -884,7 +884,7 @@ static int feedforward(gait_sim *s, const double *z, const double *zd, const dou
  * Everything here is a function of (z_r, z_r', z_r'') alone (the model is
  * immutable, the plant kind fixed at setup), so a grid point whose
  * reference values are bitwise those it was computed for (the same step
- * simulated again, as the fit's and the benchmark's repeated runs do) is
+ * simulated again, as in the benchmark's repeated runs) is
  * kept: exact, and safe whatever happened to the reference object. */
 static int grid_point(gait_sim *s, const gait_sim_reference *r, double t, grid_pt *g, double h,
                       int msub)
