@@ -463,6 +463,29 @@ int gait_kin_stream_flush(gait_kin_stream *s, gait_stride *out, size_t cap, size
  * second of n = 1 (the default). Strides are the same. n is 1 or 2. */
 int gait_kin_stream_set_strides_per_analysis(gait_kin_stream *s, int n, gait_error *err);
 
+/* Work space shared by streams: an analysis needs buffers for a window of
+ * up to gait_kin_stream_window_frames(s) frames (0.7 MB at 100 Hz), dead
+ * between analyses. Streams created with gait_kin_stream_create_shared have
+ * none of their own (their state is the ring, 0.2 MB at 100 Hz) and push
+ * and flush through the _ws variants with a scratch at least that large
+ * (GAIT_ERANGE otherwise); a thread's scratch stays in its cache from one
+ * stream to the next and a new stream touches only its ring. A scratch is
+ * used by one push or flush at a time (one per thread); the strides are
+ * those of the stream's own buffers, bit for bit. _reserve grows the
+ * scratch (the only allocation, when a stream needs more than any before);
+ * the _ws variants accept a NULL scratch for the stream's own buffers. */
+typedef struct gait_kin_scratch gait_kin_scratch;
+int gait_kin_scratch_create(gait_kin_scratch **out, size_t frames, gait_error *err);
+int gait_kin_scratch_reserve(gait_kin_scratch *ws, size_t frames, gait_error *err);
+void gait_kin_scratch_free(gait_kin_scratch *ws);
+int gait_kin_stream_create_shared(gait_kin_stream **out, const gait_kin_options *o,
+                                  double rate_hz, double buffer_s, gait_error *err);
+size_t gait_kin_stream_window_frames(const gait_kin_stream *s);
+int gait_kin_stream_push_ws(gait_kin_stream *s, gait_kin_scratch *ws, const gait_kin_frame *f,
+                            gait_stride *out, size_t cap, size_t *n_out, gait_error *err);
+int gait_kin_stream_flush_ws(gait_kin_stream *s, gait_kin_scratch *ws, gait_stride *out,
+                             size_t cap, size_t *n_out, gait_error *err);
+
 size_t gait_kin_stream_n_frames(const gait_kin_stream *s);   /* pushed since create/reset */
 size_t gait_kin_stream_n_invalid(const gait_kin_stream *s);  /* joint samples pushed invalid (NaN or mask) */
 size_t gait_kin_stream_n_strides(const gait_kin_stream *s);  /* emitted since create/reset */

@@ -50,6 +50,12 @@ size_t kin_event_halfwidth(const gait_kin_options *o, double rate)
 
 int kin_ctx_init(kin_ctx *c, const gait_kin_options *o, double rate, size_t cap, gait_error *err)
 {
+    return kin_ctx_init_params(c, o, rate, cap, 1, err);
+}
+
+int kin_ctx_init_params(kin_ctx *c, const gait_kin_options *o, double rate, size_t cap,
+                        int own_bufs, gait_error *err)
+{
     memset(c, 0, sizeof *c);
     c->o = *o;
     c->rate = rate;
@@ -63,43 +69,65 @@ int kin_ctx_init(kin_ctx *c, const gait_kin_options *o, double rate, size_t cap,
     }
     size_t w = kin_event_halfwidth(o, rate);
     c->ev_cap = 4 * (cap / w + 2);
-    c->sag = malloc(cap * KIN_J * 2 * sizeof *c->sag);
-    c->lab = malloc(cap * KIN_J * 3 * sizeof *c->lab);
-    c->fwd = malloc(cap * 3 * sizeof *c->fwd);
     /* heading over +-0.5 s: about half a stride each side */
     c->heading_h = (size_t)lround(0.5 * rate);
-    c->filled = malloc(cap * KIN_J);
-    c->ok = malloc(cap);
-    c->work = malloc((3 * cap + 4) * KIN_J * 3 * sizeof *c->work);
-    c->tmp = malloc((GAIT_SEG_COUNT + 1) * cap * sizeof *c->tmp);
     c->ev = malloc(c->ev_cap * sizeof *c->ev);
-    c->stride = malloc(sizeof *c->stride);
-    c->segc = malloc(cap * GAIT_SEG_COUNT * sizeof *c->segc);
-    c->segc_ok = calloc(cap, 1);
-    if (!c->sag || !c->lab || !c->fwd || !c->filled || !c->ok || !c->work || !c->tmp || !c->ev ||
-        !c->stride || !c->segc || !c->segc_ok) {
+    if (!c->ev || (own_bufs && kin_bufs_init(&c->b, cap) != GAIT_OK)) {
         kin_ctx_cleanup(c);
         return gait_error_set(err, GAIT_ENOMEM, "kinematics: no memory for a %zu-frame window",
                               cap);
     }
+    c->own = c->b;
     return GAIT_OK;
+}
+
+int kin_bufs_init(kin_bufs *b, size_t cap)
+{
+    memset(b, 0, sizeof *b);
+    b->cap = cap;
+    b->sag = malloc(cap * KIN_J * 2 * sizeof *b->sag);
+    b->lab = malloc(cap * KIN_J * 3 * sizeof *b->lab);
+    b->fwd = malloc(cap * 3 * sizeof *b->fwd);
+    b->filled = malloc(cap * KIN_J);
+    b->ok = malloc(cap);
+    /* kin_filtfilt_lanes: (n + 2 pad) rows and 2 of state; pad is at most
+     * n - 1 (kin_filtfilt_run's reflection) */
+    b->work = malloc((3 * cap + 4) * KIN_J * 3 * sizeof *b->work);
+    b->tmp = malloc((GAIT_SEG_COUNT + 1) * cap * sizeof *b->tmp);
+    b->stride = malloc(sizeof *b->stride);
+    b->segc = malloc(cap * GAIT_SEG_COUNT * sizeof *b->segc);
+    b->segc_ok = calloc(cap ? cap : 1, 1);
+    if (!b->sag || !b->lab || !b->fwd || !b->filled || !b->ok || !b->work || !b->tmp ||
+        !b->stride || !b->segc || !b->segc_ok) {
+        kin_bufs_cleanup(b);
+        return GAIT_ENOMEM;
+    }
+    return GAIT_OK;
+}
+
+void kin_bufs_cleanup(kin_bufs *b)
+{
+    if (!b)
+        return;
+    free(b->sag);
+    free(b->lab);
+    free(b->fwd);
+    free(b->filled);
+    free(b->ok);
+    free(b->work);
+    free(b->tmp);
+    free(b->stride);
+    free(b->segc);
+    free(b->segc_ok);
+    memset(b, 0, sizeof *b);
 }
 
 void kin_ctx_cleanup(kin_ctx *c)
 {
     if (!c)
         return;
-    free(c->sag);
-    free(c->lab);
-    free(c->fwd);
-    free(c->filled);
-    free(c->ok);
-    free(c->work);
-    free(c->tmp);
     free(c->ev);
-    free(c->stride);
-    free(c->segc);
-    free(c->segc_ok);
+    kin_bufs_cleanup(&c->own);
     memset(c, 0, sizeof *c);
 }
 
@@ -298,7 +326,7 @@ static size_t first_event(const gait_kin_event *ev, size_t n, gait_event_kind ki
 static int build_stride(kin_ctx *c, const kin_window *w, gait_side side, size_t a0, size_t a1,
                         const gait_kin_event *ev, size_t nev, gait_event_source src)
 {
-    gait_stride *s = c->stride;
+    gait_stride *s = c->b.stride;
     const size_t first = w->first;
     const double rate = c->rate;
     size_t n = a1 - a0 + 1;
@@ -333,12 +361,12 @@ static int build_stride(kin_ctx *c, const kin_window *w, gait_side side, size_t 
     if (!c->present[GAIT_JOINT_HIP_L] || !c->present[GAIT_JOINT_HIP_R])
         s->quality.flags |= GAIT_STRIDE_ONE_SIDE;
 
-    const double *sag0 = c->sag + (a0 - first) * KIN_J * 2;
+    const double *sag0 = c->b.sag + (a0 - first) * KIN_J * 2;
     /* Curves: per frame value, then linear time normalisation. */
     /* Segment angles once per frame (7 atan2), unwrapped; joint angles are
      * their differences, unwrapped again. */
-    double *tmp = c->tmp;
-    double *seg = c->tmp + c->cap; /* GAIT_SEG_COUNT x n */
+    double *tmp = c->b.tmp;
+    double *seg = c->b.tmp + c->cap; /* GAIT_SEG_COUNT x n */
     kin_tn_table tn;
     kin_tn_setup(&tn, n, GAIT_STRIDE_POINTS);
     {
@@ -348,12 +376,12 @@ static int build_stride(kin_ctx *c, const kin_window *w, gait_side side, size_t 
             d[g] = seg_setup(c, g);
         const size_t i0 = a0 - first;
         for (size_t i = 0; i < n; i++) {
-            double *cv = c->segc + (i0 + i) * GAIT_SEG_COUNT;
-            if (!c->segc_ok[i0 + i]) {
+            double *cv = c->b.segc + (i0 + i) * GAIT_SEG_COUNT;
+            if (!c->b.segc_ok[i0 + i]) {
                 const double *row = sag0 + i * KIN_J * 2;
                 for (int g = 0; g < GAIT_SEG_COUNT; g++)
                     cv[g] = seg_angle(&d[g], row);
-                c->segc_ok[i0 + i] = 1;
+                c->b.segc_ok[i0 + i] = 1;
             }
             for (int g = 0; g < GAIT_SEG_COUNT; g++)
                 seg[(size_t)g * n + i] = cv[g];
@@ -432,7 +460,7 @@ static int build_stride(kin_ctx *c, const kin_window *w, gait_side side, size_t 
     /* Quality over the joints used. */
     size_t used = 0, nfill = 0, nnan = 0;
     for (size_t i = 0; i < n; i++) {
-        const unsigned char *fl = c->filled + (a0 - first + i) * KIN_J;
+        const unsigned char *fl = c->b.filled + (a0 - first + i) * KIN_J;
         const double *row = sag0 + i * KIN_J * 2;
         for (int j = 0; j < KIN_J; j++) {
             if (!c->present[j] || !kin_joint_used(j))
@@ -492,7 +520,7 @@ static int segment_events_and_strides(kin_ctx *c, const kin_window *w, size_t s0
     size_t ev_begin = c->n_ev;
     gait_event_source src =
         c->o.events == GAIT_EVENTS_VELOCITY ? GAIT_EVSRC_VELOCITY : GAIT_EVSRC_COORD;
-    double *sig = c->tmp, *vel = c->tmp + c->cap;
+    double *sig = c->b.tmp, *vel = c->b.tmp + c->cap;
     size_t idx[512];
     for (int sd = 0; sd < 2; sd++) {
         gait_side side = sd == 0 ? GAIT_SIDE_LEFT : GAIT_SIDE_RIGHT;
@@ -510,7 +538,7 @@ static int segment_events_and_strides(kin_ctx *c, const kin_window *w, size_t s0
         for (int kind = 0; kind < 2; kind++) {
             int jt = kind == 0 ? heel : toe;
             for (size_t i = 0; i < n; i++) {
-                const double *row = c->sag + (s0 + i) * KIN_J * 2;
+                const double *row = c->b.sag + (s0 + i) * KIN_J * 2;
                 sig[i] = row[2 * jt] - row[2 * pel];
             }
             int sign = kind == 0 ? 1 : -1;
@@ -552,11 +580,11 @@ int kin_pair_strides(kin_ctx *c, const kin_window *w, const gait_kin_event *ev, 
             continue;
         if (w->want && !w->want(user, ev[i].side, ev[i].frame, ev[k].frame))
             continue;
-        gait_stride *own = c->stride, *dst = w->slot ? w->slot(user) : NULL;
+        gait_stride *own = c->b.stride, *dst = w->slot ? w->slot(user) : NULL;
         if (dst)
-            c->stride = dst;
+            c->b.stride = dst;
         int rc = build_stride(c, w, ev[i].side, ev[i].frame, ev[k].frame, ev, nev, src);
-        c->stride = own;
+        c->b.stride = own;
         if (rc == GAIT_OK)
             rc = emit(user, dst ? dst : own);
         if (rc < 0)
@@ -575,7 +603,7 @@ int kin_analyse(kin_ctx *c, const kin_window *w, kin_emit_fn emit, void *user, g
     c->n_ev = 0;
     c->n_filled = c->n_nan = 0;
     /* new sagittal positions: no segment angle known yet */
-    memset(c->segc_ok, 0, n);
+    memset(c->b.segc_ok, 0, n);
     /* Joints present in the window (a joint never valid is absent). */
     memset(c->present, 0, sizeof c->present);
     {
@@ -607,8 +635,8 @@ int kin_analyse(kin_ctx *c, const kin_window *w, kin_emit_fn emit, void *user, g
      * missing samples; cleared below for those that stay missing). */
     for (size_t i = 0; i < n; i++) {
         const double *row = kin_src_at(w->src, first + i);
-        double *o = c->lab + i * KIN_J * 3;
-        unsigned char *fl = c->filled + i * KIN_J;
+        double *o = c->b.lab + i * KIN_J * 3;
+        unsigned char *fl = c->b.filled + i * KIN_J;
         /* x - x is 0 for a finite x and NaN for NaN or infinity: a frame
          * all finite (the common case) is copied by a vector loop, no
          * library memcpy (a 336-byte copy per frame went through rep movs),
@@ -638,12 +666,12 @@ int kin_analyse(kin_ctx *c, const kin_window *w, kin_emit_fn emit, void *user, g
     }
     /* Tracker jumps: a pelvis displacement beyond the plausible splits the
      * window (brk[i] = 1: frame i starts a new run). */
-    unsigned char *brk = c->ok;
+    unsigned char *brk = c->b.ok;
     {
         const double jump = kin_jump_limit(c->rate);
         const double *prev = NULL;
         for (size_t i = 0; i < n; i++) {
-            const double *p = c->lab + (i * KIN_J + GAIT_JOINT_PELVIS) * 3;
+            const double *p = c->b.lab + (i * KIN_J + GAIT_JOINT_PELVIS) * 3;
             brk[i] = 0;
             if (!isfinite(p[0]))
                 continue;
@@ -666,7 +694,7 @@ int kin_analyse(kin_ctx *c, const kin_window *w, kin_emit_fn emit, void *user, g
             while (b1 < n && !brk[b1])
                 b1++;
             size_t nb = b1 - b0;
-            double *xb = c->lab + b0 * L;
+            double *xb = c->b.lab + b0 * L;
             unsigned lane_nan[KIN_J] = {0}; /* bit k: coordinate k of joint j has NaN */
             /* the lanes with gaps (only those are filled and checked
              * again): a joint missing in any frame of the run, from the
@@ -674,7 +702,7 @@ int kin_analyse(kin_ctx *c, const kin_window *w, kin_emit_fn emit, void *user, g
              * lanes, a present one finite in all three) */
             unsigned char miss[KIN_J] = {0};
             for (size_t i = 0; i < nb; i++) {
-                const unsigned char *fl = c->filled + (b0 + i) * KIN_J;
+                const unsigned char *fl = c->b.filled + (b0 + i) * KIN_J;
                 for (int j = 0; j < KIN_J; j++)
                     miss[j] |= fl[j];
             }
@@ -697,7 +725,7 @@ int kin_analyse(kin_ctx *c, const kin_window *w, kin_emit_fn emit, void *user, g
                 }
             }
             if (c->filter_on && nb >= 3) {
-                kin_filtfilt_lanes(&c->filt, xb, nb, c->work);
+                kin_filtfilt_lanes(&c->filt, xb, nb, c->b.work);
                 for (int j = 0; j < KIN_J; j++)
                     for (int k = 0; k < 3 && lane_nan[j]; k++) {
                         if (!(lane_nan[j] >> k & 1u))
@@ -716,7 +744,7 @@ int kin_analyse(kin_ctx *c, const kin_window *w, kin_emit_fn emit, void *user, g
                             while (i < nb && isfinite(x[i * L]))
                                 i++;
                             if (i - r0 >= 3)
-                                kin_filtfilt_run(&c->filt, x + r0 * L, i - r0, L, c->work);
+                                kin_filtfilt_run(&c->filt, x + r0 * L, i - r0, L, c->b.work);
                         }
                     }
             }
@@ -743,15 +771,15 @@ int kin_analyse(kin_ctx *c, const kin_window *w, kin_emit_fn emit, void *user, g
             }
             size_t ia = i > r0 + h ? i - h : r0;
             size_t ib = i + h < rend ? i + h : rend - 1;
-            double *fw = c->fwd + 3 * i;
+            double *fw = c->b.fwd + 3 * i;
             memcpy(fw, F->forward, 3 * sizeof *fw);
             /* nearest valid pelvis samples inside [ia, ib] */
-            while (ia < i && !isfinite(c->lab[(ia * KIN_J + GAIT_JOINT_PELVIS) * 3]))
+            while (ia < i && !isfinite(c->b.lab[(ia * KIN_J + GAIT_JOINT_PELVIS) * 3]))
                 ia++;
-            while (ib > i && !isfinite(c->lab[(ib * KIN_J + GAIT_JOINT_PELVIS) * 3]))
+            while (ib > i && !isfinite(c->b.lab[(ib * KIN_J + GAIT_JOINT_PELVIS) * 3]))
                 ib--;
-            const double *pa = c->lab + (ia * KIN_J + GAIT_JOINT_PELVIS) * 3;
-            const double *pb = c->lab + (ib * KIN_J + GAIT_JOINT_PELVIS) * 3;
+            const double *pa = c->b.lab + (ia * KIN_J + GAIT_JOINT_PELVIS) * 3;
+            const double *pb = c->b.lab + (ib * KIN_J + GAIT_JOINT_PELVIS) * 3;
             if (ib <= ia || !isfinite(pa[0]) || !isfinite(pb[0]))
                 continue;
             double d[3] = {pb[0] - pa[0], pb[1] - pa[1], pb[2] - pa[2]};
@@ -765,7 +793,7 @@ int kin_analyse(kin_ctx *c, const kin_window *w, kin_emit_fn emit, void *user, g
                 d[0] = d[1] = d[2] = 0.0;
                 for (size_t q = ia; q <= ib; q++)
                     for (int sd = 0; sd < 2; sd++) {
-                        const double *row = c->lab + q * KIN_J * 3;
+                        const double *row = c->b.lab + q * KIN_J * 3;
                         int off = sd * GAIT_JOINT_SIDE_OFFSET;
                         const double *hh = row + 3 * (GAIT_JOINT_HEEL_L + off);
                         const double *tt = row + 3 * (GAIT_JOINT_TOE_L + off);
@@ -802,15 +830,15 @@ int kin_analyse(kin_ctx *c, const kin_window *w, kin_emit_fn emit, void *user, g
     }
     const double u0 = F->up[0], u1 = F->up[1], u2 = F->up[2];
     for (size_t i = 0; i < n; i++) {
-        const double *row = c->lab + i * KIN_J * 3;
-        const double f0 = c->fwd[3 * i], f1 = c->fwd[3 * i + 1], f2 = c->fwd[3 * i + 2];
-        double *restrict o = c->sag + i * KIN_J * 2;
+        const double *row = c->b.lab + i * KIN_J * 3;
+        const double f0 = c->b.fwd[3 * i], f1 = c->b.fwd[3 * i + 1], f2 = c->b.fwd[3 * i + 2];
+        double *restrict o = c->b.sag + i * KIN_J * 2;
         for (int j = 0; j < KIN_J; j++) {
             const double *p = row + 3 * j;
             o[2 * j] = p[0] * f0 + p[1] * f1 + p[2] * f2;
             o[2 * j + 1] = p[0] * u0 + p[1] * u1 + p[2] * u2;
         }
-        unsigned char *fl = c->filled + i * KIN_J;
+        unsigned char *fl = c->b.filled + i * KIN_J;
         int ok = 1;
         /* a frame all finite (the common case): no flag changes, nothing
          * missing, only the floor */
@@ -826,7 +854,7 @@ int kin_analyse(kin_ctx *c, const kin_window *w, kin_emit_fn emit, void *user, g
                 if (footm[j])
                     fl_min = y < fl_min ? y : fl_min;
             }
-            c->ok[i] = (unsigned char)!brk[i];
+            c->b.ok[i] = (unsigned char)!brk[i];
             continue;
         }
         for (int j = 0; j < KIN_J; j++) {
@@ -843,7 +871,7 @@ int kin_analyse(kin_ctx *c, const kin_window *w, kin_emit_fn emit, void *user, g
         }
         /* a jump ends the segment before it: frame i is not usable as the
          * continuation of i - 1 (kept as a break: ok = 0 at i) */
-        c->ok[i] = (unsigned char)(ok && !brk[i]);
+        c->b.ok[i] = (unsigned char)(ok && !brk[i]);
     }
     c->n_filled = nfill;
     c->n_nan = nnan;
@@ -855,10 +883,10 @@ int kin_analyse(kin_ctx *c, const kin_window *w, kin_emit_fn emit, void *user, g
     /* Segments of essential validity; events and strides in each. */
     size_t i = 0;
     while (i < n) {
-        while (i < n && !c->ok[i])
+        while (i < n && !c->b.ok[i])
             i++;
         size_t s0 = i;
-        while (i < n && c->ok[i])
+        while (i < n && c->b.ok[i])
             i++;
         if (i > s0) {
             int rc = segment_events_and_strides(c, w, s0, i, emit, user);

@@ -97,37 +97,53 @@ int kin_frame_estimate(const kin_src *src, size_t first, size_t n, double rate, 
  * stop with that code. */
 typedef int (*kin_emit_fn)(void *user, const gait_stride *s);
 
-/* Workspace of one analysis, sized for up to cap frames (no allocation
- * afterwards). */
-typedef struct kin_ctx {
-    gait_kin_options o;
-    double rate;
+/* Buffers of one analysis, sized for up to cap frames: scratch, dead
+ * between analyses, so that the streams of one thread can share one set
+ * (gait_kin_scratch) instead of touching 0.7 MB each. */
+typedef struct kin_bufs {
     size_t cap;
-    kin_filter filt;
-    int filter_on;
     double *sag;            /* cap * KIN_J * 2: sagittal, filled, filtered */
     double *lab;            /* cap * KIN_J * 3: lab, filled, filtered */
     double *fwd;            /* cap * 3: local heading per frame */
-    size_t heading_h;       /* heading over +-h frames */
     unsigned char *filled;  /* cap * KIN_J */
     unsigned char *ok;      /* cap: essential joints valid */
     double *work;           /* filtfilt work */
-    double *tmp;            /* 4 * cap scratch */
+    double *tmp;            /* (GAIT_SEG_COUNT + 1) * cap scratch */
     /* Segment angles of the window frames (cap * GAIT_SEG_COUNT, raw
      * atan2 values before unwrapping), computed on first use by a stride
      * of the analysis (segc_ok[i]): the strides of both sides overlap, and
      * the stream emits both from one analysis. Cleared by kin_analyse. */
     double *segc;
     unsigned char *segc_ok;
+    gait_stride *stride;    /* one stride being built */
+} kin_bufs;
+
+int kin_bufs_init(kin_bufs *b, size_t cap);
+void kin_bufs_cleanup(kin_bufs *b);
+
+/* Workspace of one analysis: parameters, the events of the last analysis
+ * (the stream schedules from them) and the buffers b, its own (own, freed
+ * by cleanup) or lent by a scratch for one analysis (cap <= b.cap). */
+typedef struct kin_ctx {
+    gait_kin_options o;
+    double rate;
+    size_t cap;
+    kin_filter filt;
+    int filter_on;
+    size_t heading_h;       /* heading over +-h frames */
+    kin_bufs b, own;
     gait_kin_event *ev;
     size_t ev_cap, n_ev;
-    gait_stride *stride;    /* one stride being built */
     unsigned char present[KIN_J];
     gait_sagittal_frame frame;
     size_t n_filled, n_nan; /* over the last window, used joints */
 } kin_ctx;
 
 int kin_ctx_init(kin_ctx *c, const gait_kin_options *o, double rate, size_t cap, gait_error *err);
+/* The same, with own buffers only when own_bufs (else b must be lent
+ * before each analysis). */
+int kin_ctx_init_params(kin_ctx *c, const gait_kin_options *o, double rate, size_t cap,
+                        int own_bufs, gait_error *err);
 void kin_ctx_cleanup(kin_ctx *c);
 
 /* Analyse frames [first, first + n) of src: project on the sagittal frame

@@ -206,7 +206,7 @@ static int analyse(const gait_kin_joints *j0, const gait_trial *t, const gait_ki
     }
     memcpy(r->events, c.ev, c.n_ev * sizeof *r->events);
     memcpy(r->events + c.n_ev, fev, nf * sizeof *fev);
-    memcpy(r->sag, c.sag, j->n_frames * KIN_J * 2 * sizeof *r->sag);
+    memcpy(r->sag, c.b.sag, j->n_frames * KIN_J * 2 * sizeof *r->sag);
     for (size_t i = 0; i < j->n_frames * KIN_J; i++)
         r->sag[2 * i + 1] -= c.frame.floor_up;
     kin_ctx_cleanup(&c);

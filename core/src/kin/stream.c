@@ -40,8 +40,8 @@ struct gait_kin_stream {
     int flushing;
 };
 
-int gait_kin_stream_create(gait_kin_stream **out, const gait_kin_options *o, double rate_hz,
-                           double buffer_s, gait_error *err)
+static int stream_create(gait_kin_stream **out, const gait_kin_options *o, double rate_hz,
+                         double buffer_s, int own_bufs, gait_error *err)
 {
     gait_kin_options def;
     if (!out || !(rate_hz > 0.0))
@@ -81,7 +81,7 @@ int gait_kin_stream_create(gait_kin_stream **out, const gait_kin_options *o, dou
         gait_kin_stream_free(s);
         return gait_error_set(err, GAIT_ENOMEM, "kin stream: no memory for %zu frames", cap);
     }
-    int rc = kin_ctx_init(&s->ctx, o, rate_hz, s->cap, err);
+    int rc = kin_ctx_init_params(&s->ctx, o, rate_hz, s->cap, own_bufs, err);
     if (rc != GAIT_OK) {
         gait_kin_stream_free(s);
         return rc;
@@ -100,6 +100,64 @@ int gait_kin_stream_create(gait_kin_stream **out, const gait_kin_options *o, dou
     gait_kin_stream_reset(s);
     *out = s;
     return GAIT_OK;
+}
+
+int gait_kin_stream_create(gait_kin_stream **out, const gait_kin_options *o, double rate_hz,
+                           double buffer_s, gait_error *err)
+{
+    return stream_create(out, o, rate_hz, buffer_s, 1, err);
+}
+
+int gait_kin_stream_create_shared(gait_kin_stream **out, const gait_kin_options *o,
+                                  double rate_hz, double buffer_s, gait_error *err)
+{
+    return stream_create(out, o, rate_hz, buffer_s, 0, err);
+}
+
+size_t gait_kin_stream_window_frames(const gait_kin_stream *s)
+{
+    return s ? s->cap : 0;
+}
+
+/* ---- scratch shared by the streams of one thread --------------------------- */
+
+struct gait_kin_scratch {
+    kin_bufs b;
+};
+
+int gait_kin_scratch_create(gait_kin_scratch **out, size_t frames, gait_error *err)
+{
+    if (!out)
+        return gait_error_set(err, GAIT_EINVAL, "kin scratch: NULL output");
+    gait_kin_scratch *ws = calloc(1, sizeof *ws);
+    if (!ws || kin_bufs_init(&ws->b, frames ? frames : 1) != GAIT_OK) {
+        free(ws);
+        return gait_error_set(err, GAIT_ENOMEM, "kin scratch: no memory for %zu frames", frames);
+    }
+    *out = ws;
+    return GAIT_OK;
+}
+
+int gait_kin_scratch_reserve(gait_kin_scratch *ws, size_t frames, gait_error *err)
+{
+    if (!ws)
+        return gait_error_set(err, GAIT_EINVAL, "kin scratch: NULL scratch");
+    if (frames <= ws->b.cap)
+        return GAIT_OK;
+    kin_bufs nb;
+    if (kin_bufs_init(&nb, frames) != GAIT_OK)
+        return gait_error_set(err, GAIT_ENOMEM, "kin scratch: no memory for %zu frames", frames);
+    kin_bufs_cleanup(&ws->b);
+    ws->b = nb;
+    return GAIT_OK;
+}
+
+void gait_kin_scratch_free(gait_kin_scratch *ws)
+{
+    if (!ws)
+        return;
+    kin_bufs_cleanup(&ws->b);
+    free(ws);
 }
 
 void gait_kin_stream_free(gait_kin_stream *s)
@@ -241,7 +299,7 @@ static void schedule(gait_kin_stream *s)
     s->next_analysis = next > now ? next : now + 1;
 }
 
-static int analyse_window(gait_kin_stream *s, gait_error *err)
+static int analyse_window(gait_kin_stream *s, gait_kin_scratch *ws, gait_error *err)
 {
     size_t end = s->n_pushed;
     size_t first = s->need[0] < s->need[1] ? s->need[0] : s->need[1];
@@ -258,7 +316,12 @@ static int analyse_window(gait_kin_stream *s, gait_error *err)
                     stream_slot};
     s->win_first = first;
     gait_error e2;
+    /* the scratch's buffers for this analysis only (the next one may be on
+     * another thread's) */
+    if (ws)
+        s->ctx.b = ws->b;
     int rc = kin_analyse(&s->ctx, &w, stream_emit, s, &e2);
+    s->ctx.b = s->ctx.own;
     if (rc == GAIT_ENODATA)
         return GAIT_OK; /* nothing usable in the window yet */
     if (rc != GAIT_OK) {
@@ -269,11 +332,31 @@ static int analyse_window(gait_kin_stream *s, gait_error *err)
     return GAIT_OK;
 }
 
+/* Buffers for the analysis: the scratch's (large enough) or the stream's
+ * own. */
+static int check_bufs(const gait_kin_stream *s, const gait_kin_scratch *ws, gait_error *err)
+{
+    if (ws ? ws->b.cap < s->cap : !s->ctx.own.sag)
+        return gait_error_set(err, ws ? GAIT_ERANGE : GAIT_EINVAL,
+                              "kin stream: %s (the stream needs %zu frames)",
+                              ws ? "scratch too small" : "shared stream without a scratch", s->cap);
+    return GAIT_OK;
+}
+
 int gait_kin_stream_push(gait_kin_stream *s, const gait_kin_frame *f, gait_stride *out,
                          size_t cap, size_t *n_out, gait_error *err)
 {
+    return gait_kin_stream_push_ws(s, NULL, f, out, cap, n_out, err);
+}
+
+int gait_kin_stream_push_ws(gait_kin_stream *s, gait_kin_scratch *ws, const gait_kin_frame *f,
+                            gait_stride *out, size_t cap, size_t *n_out, gait_error *err)
+{
     if (!s || !f || !n_out || (cap && !out))
         return gait_error_set(err, GAIT_EINVAL, "kin stream: NULL argument");
+    int brc = check_bufs(s, ws, err);
+    if (brc != GAIT_OK)
+        return brc;
     *n_out = 0;
     /* A jump in time over the gap that filling bridges: a new run. */
     if (isfinite(s->last_t) && isfinite(f->time_s) &&
@@ -314,7 +397,7 @@ int gait_kin_stream_push(gait_kin_stream *s, const gait_kin_frame *f, gait_strid
     s->out_cap = cap;
     s->n_out = 0;
     s->flushing = 0;
-    int rc = analyse_window(s, err);
+    int rc = analyse_window(s, ws, err);
     schedule(s);
     *n_out = s->n_out;
     return rc;
@@ -323,8 +406,17 @@ int gait_kin_stream_push(gait_kin_stream *s, const gait_kin_frame *f, gait_strid
 int gait_kin_stream_flush(gait_kin_stream *s, gait_stride *out, size_t cap, size_t *n_out,
                           gait_error *err)
 {
+    return gait_kin_stream_flush_ws(s, NULL, out, cap, n_out, err);
+}
+
+int gait_kin_stream_flush_ws(gait_kin_stream *s, gait_kin_scratch *ws, gait_stride *out,
+                             size_t cap, size_t *n_out, gait_error *err)
+{
     if (!s || !n_out || (cap && !out))
         return gait_error_set(err, GAIT_EINVAL, "kin stream: NULL argument");
+    int brc = check_bufs(s, ws, err);
+    if (brc != GAIT_OK)
+        return brc;
     *n_out = 0;
     if (s->n_pushed == s->base)
         return GAIT_OK;
@@ -332,7 +424,7 @@ int gait_kin_stream_flush(gait_kin_stream *s, gait_stride *out, size_t cap, size
     s->out_cap = cap;
     s->n_out = 0;
     s->flushing = 1;
-    int rc = analyse_window(s, err);
+    int rc = analyse_window(s, ws, err);
     s->flushing = 0;
     *n_out = s->n_out;
     return rc;

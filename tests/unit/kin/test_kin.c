@@ -727,6 +727,95 @@ static void test_stream_errors(void **state)
     gait_kin_stream_free(s);
 }
 
+/* Streams sharing one scratch, their pushes interleaved (two walkers at 100
+ * and 30 Hz): the strides of streams with their own buffers, bit for bit
+ * (the reference is the own-buffer stream, itself checked against the
+ * batch above); no allocation per push; the misuses are errors. */
+static void test_stream_shared_scratch(void **state)
+{
+    (void)state;
+    enum { NS = 2, MAXS = 64 };
+    gait_kin_options o;
+    gait_kin_options_default(&o);
+    gait_kin_joints *j[NS];
+    gait_kin_stream *own[NS], *sh[NS];
+    gait_stride *got[2][NS];
+    size_t ng[2][NS] = {{0}};
+    unsigned long long seed = 11;
+    size_t longest = 0;
+    gait_kin_scratch *ws;
+    assert_int_equal(gait_kin_scratch_create(&ws, 10, NULL), GAIT_OK);
+    for (int k = 0; k < NS; k++) {
+        kin_synth p;
+        kin_synth_default(&p);
+        random_rotation(&seed, p.R);
+        p.rate_hz = k ? 30.0 : 100.0;
+        p.n_frames = (size_t)(12.0 * p.rate_hz);
+        p.noise_m = 0.003;
+        p.seed = seed + (unsigned long long)k;
+        j[k] = synth_joints(&p);
+        if (j[k]->n_frames > longest)
+            longest = j[k]->n_frames;
+        assert_int_equal(gait_kin_stream_create(&own[k], &o, p.rate_hz, 0.0, NULL), GAIT_OK);
+        assert_int_equal(gait_kin_stream_create_shared(&sh[k], &o, p.rate_hz, 0.0, NULL),
+                         GAIT_OK);
+        got[0][k] = malloc(MAXS * sizeof(gait_stride));
+        got[1][k] = malloc(MAXS * sizeof(gait_stride));
+    }
+    gait_stride *out = malloc(4 * sizeof *out);
+    gait_kin_frame fr;
+    size_t n;
+    gait_error e;
+    /* too small, and no scratch at all: errors, nothing pushed */
+    gait_kin_joints_frame(j[0], 0, &fr);
+    assert_int_equal(gait_kin_stream_push_ws(sh[0], ws, &fr, out, 4, &n, &e), GAIT_ERANGE);
+    assert_non_null(strstr(e.msg, "scratch"));
+    assert_int_equal(gait_kin_stream_push(sh[0], &fr, out, 4, &n, &e), GAIT_EINVAL);
+    assert_int_equal(gait_kin_stream_n_frames(sh[0]), 0);
+    for (int k = 0; k < NS; k++)
+        assert_int_equal(gait_kin_scratch_reserve(ws, gait_kin_stream_window_frames(sh[k]), NULL),
+                         GAIT_OK);
+    if (alloc_count_available())
+        alloc_count_arm();
+    for (size_t f = 0; f < longest; f++)
+        for (int k = 0; k < NS; k++) {
+            if (f >= j[k]->n_frames)
+                continue;
+            gait_kin_joints_frame(j[k], f, &fr);
+            for (int v = 0; v < 2; v++) {
+                gait_kin_stream *s = v ? sh[k] : own[k];
+                assert_int_equal(gait_kin_stream_push_ws(s, v ? ws : NULL, &fr, out, 4, &n, NULL),
+                                 GAIT_OK);
+                for (size_t q = 0; q < n && ng[v][k] < MAXS; q++)
+                    got[v][k][ng[v][k]++] = out[q];
+            }
+        }
+    if (alloc_count_available())
+        assert_int_equal(alloc_count_disarm(), 0);
+    for (int k = 0; k < NS; k++) {
+        for (int v = 0; v < 2; v++)
+            do {
+                assert_int_equal(gait_kin_stream_flush_ws(v ? sh[k] : own[k], v ? ws : NULL, out,
+                                                          4, &n, NULL),
+                                 GAIT_OK);
+                for (size_t q = 0; q < n && ng[v][k] < MAXS; q++)
+                    got[v][k][ng[v][k]++] = out[q];
+            } while (n > 0);
+        assert_true(ng[0][k] >= 10);
+        assert_int_equal(ng[1][k], ng[0][k]);
+        for (size_t i = 0; i < ng[0][k]; i++)
+            assert_memory_equal(&got[1][k][i], &got[0][k][i], sizeof(gait_stride));
+        gait_kin_stream_free(own[k]);
+        gait_kin_stream_free(sh[k]);
+        gait_kin_joints_free(j[k]);
+        free(got[0][k]);
+        free(got[1][k]);
+    }
+    free(out);
+    gait_kin_scratch_free(ws);
+    gait_kin_scratch_free(NULL);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -745,6 +834,7 @@ int main(void)
         cmocka_unit_test(test_force_events),
         cmocka_unit_test(test_stream_matches_batch),
         cmocka_unit_test(test_stream_errors),
+        cmocka_unit_test(test_stream_shared_scratch),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
