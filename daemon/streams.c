@@ -25,13 +25,18 @@ typedef struct gd_audit_rec {
 
 /* Per worker thread (not per stream): the strides one push can emit
  * (gait_stride is large and stride handling ends within the task), the
- * raw signature and the matching scratch. Created when the thread starts
- * (gd_worker_init, a pool hook), so that nothing on a stride's path
- * allocates. */
+ * raw signature, the matching scratch and the kinematics' analysis
+ * buffers (the streams are created without their own: 0.7 MB each at
+ * 100 Hz that hundreds of streams touched in turn, now one set that stays
+ * in the worker's cache). Created when the thread starts (gd_worker_init,
+ * a pool hook), so that nothing on a stride's path allocates; the
+ * kinematics scratch grows once if a stream needs a longer window than any
+ * before (a higher rate). */
 typedef struct gd_worker {
     gait_stride out[STRIDES_PER_PUSH];
     double raw[GAIT_SIG_DIM];
     gd_engine_ws *ws;
+    gait_kin_scratch *kin_ws;
 } gd_worker;
 
 static _Thread_local gd_worker *tls_worker;
@@ -40,7 +45,10 @@ void gd_worker_init(void *arg)
 {
     gd_daemon *d = arg;
     gd_worker *w = calloc(1, sizeof *w);
-    if (w && gd_engine_ws_create(d->engine, &w->ws)) {
+    /* 100 Hz with the default stride limits (6.5 s): grown when needed */
+    if (w && (gd_engine_ws_create(d->engine, &w->ws) ||
+              gait_kin_scratch_create(&w->kin_ws, 650, NULL))) {
+        gd_engine_ws_free(w->ws);
         free(w);
         w = NULL;
     }
@@ -54,6 +62,7 @@ void gd_worker_fini(void *arg)
     (void) arg;
     if (tls_worker) {
         gd_engine_ws_free(tls_worker->ws);
+        gait_kin_scratch_free(tls_worker->kin_ws);
         free(tls_worker);
         tls_worker = NULL;
     }
@@ -272,7 +281,7 @@ static int make_kin(gd_daemon *d, gd_stream *s, gait_kin_stream **out)
     o.up_sign = s->up_sign;
     gait_error err;
     gait_error_clear(&err);
-    int rc = gait_kin_stream_create(out, &o, s->rate_hz, 0, &err);
+    int rc = gait_kin_stream_create_shared(out, &o, s->rate_hz, 0, &err);
     if (rc)
         gd_log_limited(&d->rl_stream, GD_LOG_ERR, "stream %s: kinematics: %s", s->id, err.msg);
     return rc;
@@ -686,6 +695,7 @@ static void stream_task(void *arg)
     gait_kin_frame batch[STREAM_BATCH];
     int64_t arrivals[STREAM_BATCH];
     gait_stride *out = tls_worker ? tls_worker->out : NULL;
+    gait_kin_scratch *kws = tls_worker ? tls_worker->kin_ws : NULL;
     size_t n = 0;
     pthread_mutex_lock(&s->lock);
     if (s->reconfigure && s->state == GD_STREAM_ACTIVE) {
@@ -711,11 +721,19 @@ static void stream_task(void *arg)
     }
     pthread_mutex_unlock(&s->lock);
 
+    if (n && s->kin) {
+        gait_error err;
+        gait_error_clear(&err);
+        if (gait_kin_scratch_reserve(kws, gait_kin_stream_window_frames(s->kin), &err))
+            gd_log_limited(&d->rl_worker, GD_LOG_ERR, "stream %s: kinematics: %s", s->id,
+                           err.msg);
+    }
     for (size_t i = 0; i < n && s->kin; i++) {
         size_t n_out = 0;
         gait_error err;
         gait_error_clear(&err);
-        int rc = gait_kin_stream_push(s->kin, &batch[i], out, STRIDES_PER_PUSH, &n_out, &err);
+        int rc = gait_kin_stream_push_ws(s->kin, kws, &batch[i], out, STRIDES_PER_PUSH,
+                                         &n_out, &err);
         if (rc) {
             gd_log_limited(&d->rl_worker, GD_LOG_WARNING, "stream %s: kinematics: %s", s->id,
                            err.msg);
@@ -741,7 +759,8 @@ static void stream_task(void *arg)
             size_t n_out = 0;
             gait_error err;
             gait_error_clear(&err);
-            if (gait_kin_stream_flush(s->kin, out, STRIDES_PER_PUSH, &n_out, &err) == 0) {
+            if (gait_kin_scratch_reserve(kws, gait_kin_stream_window_frames(s->kin), &err) == 0 &&
+                gait_kin_stream_flush_ws(s->kin, kws, out, STRIDES_PER_PUSH, &n_out, &err) == 0) {
                 pthread_mutex_unlock(&s->lock);
                 for (size_t k = 0; k < n_out; k++)
                     handle_stride(d, s, &out[k], gd_now_mono_ns());
