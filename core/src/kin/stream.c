@@ -38,6 +38,7 @@ struct gait_kin_stream {
     size_t out_cap, n_out;
     size_t win_first;
     int flushing;
+    int analysed;        /* the push's analysis ran (ctx.ev is its events) */
 };
 
 static int stream_create(gait_kin_stream **out, const gait_kin_options *o, double rate_hz,
@@ -273,6 +274,16 @@ static void schedule(gait_kin_stream *s)
             if (s->last_start[k] != NONE && e->frame <= s->last_start[k])
                 continue;
             if (prev != NONE && e->frame - prev >= lo && e->frame - prev <= hi) {
+                /* A pair the analysis just done held with its margins and
+                 * did not emit though it had room is no stride (a tracker
+                 * jump or a gap between the strikes splits the window
+                 * there) and stays none: without this its time would be
+                 * past and every frame would be analysed until the
+                 * strides after the split are due. */
+                if (s->analysed && e->frame + s->margin < now && s->n_out < s->out_cap) {
+                    prev = e->frame;
+                    continue;
+                }
                 cand = e->frame + s->margin + 1;
                 break;
             }
@@ -302,6 +313,7 @@ static void schedule(gait_kin_stream *s)
 static int analyse_window(gait_kin_stream *s, gait_kin_scratch *ws, gait_error *err)
 {
     size_t end = s->n_pushed;
+    s->analysed = 0;
     size_t first = s->need[0] < s->need[1] ? s->need[0] : s->need[1];
     first = first > s->margin ? first - s->margin : 0;
     if (first < s->base)
@@ -322,6 +334,7 @@ static int analyse_window(gait_kin_stream *s, gait_kin_scratch *ws, gait_error *
         s->ctx.b = ws->b;
     int rc = kin_analyse(&s->ctx, &w, stream_emit, s, &e2);
     s->ctx.b = s->ctx.own;
+    s->analysed = rc == GAIT_OK;
     if (rc == GAIT_ENODATA)
         return GAIT_OK; /* nothing usable in the window yet */
     if (rc != GAIT_OK) {
