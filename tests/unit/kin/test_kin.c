@@ -665,6 +665,19 @@ static void test_stream_matches_batch(void **state)
         compare_stream_batch(&p, j, trial == 0, 1 + trial / 2);
         gait_kin_joints_free(j);
     }
+    /* a tracker jump (the whole body 1 m along x from frame 600 on, over
+     * the 0.15 m a frame can move): the pair of strikes across it is no
+     * stride in either, the strides on both sides of it are the same */
+    kin_synth p;
+    kin_synth_default(&p);
+    p.n_frames = 1400;
+    p.noise_m = 0.003;
+    gait_kin_joints *j = synth_joints(&p);
+    for (size_t f = 600; f < j->n_frames; f++)
+        for (int q = 0; q < GAIT_JOINT_COUNT; q++)
+            j->xyz[(f * GAIT_JOINT_COUNT + (size_t)q) * 3] += 1.0;
+    compare_stream_batch(&p, j, 0, 1);
+    gait_kin_joints_free(j);
 }
 
 static void test_stream_errors(void **state)
