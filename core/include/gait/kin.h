@@ -437,7 +437,8 @@ void gait_kin_stream_reset(gait_kin_stream *s);
  * The window holding the pending strides (from the last emitted stride of
  * either side, less a margin, to the newest frame) is analysed when the
  * next strides of both sides can be emitted (predicted from the events seen
- * and the last stride time; at least every second): a stride is emitted
+ * and the last stride time; at least every second, or every 1.1 x the last
+ * stride when that is longer): a stride is emitted
  * once its end heel strike lies a margin (0.7 s + 2 frames by default: the
  * 0.2 s event neighbourhood, the +-0.5 s heading, the filter settling)
  * inside the window, 0.7 to 1.3 s after that strike. The window is

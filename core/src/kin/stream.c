@@ -91,7 +91,8 @@ static int stream_create(gait_kin_stream **out, const gait_kin_options *o, doubl
      * so that their neighbourhood (half the shortest stride), the local
      * heading (+-0.5 s) and the settling of the zero-lag filter (3 cut-off
      * periods, 0.5 s at 6 Hz) are the same as in the whole trial: 0.5 s +
-     * 0.2 s + 2 frames by default. Hop: the longest time between analyses. */
+     * 0.2 s + 2 frames by default. Hop: the longest time between analyses
+     * (schedule: or 1.1 x the last stride). */
     s->margin = s->ctx.heading_h + kin_event_halfwidth(o, rate_hz) + 2;
     s->jump = kin_jump_limit(rate_hz);
     /* the gap that filling bridges (once here: no division per frame) */
@@ -296,7 +297,16 @@ static void schedule(gait_kin_stream *s)
         if (cand > next)
             next = cand;
     }
-    size_t hop = s->hop * (size_t)s->per_analysis;
+    /* At most a hop, or a stride (1.1 x the longer last one, over the 1.05
+     * of the predictions) when that is longer: a hop shorter than the
+     * stride cut every other analysis short of the later side's stride (at
+     * 1.1 s strides a third of the analyses then emitted one stride, not
+     * two). */
+    size_t hop = s->hop;
+    size_t dur = s->last_dur[0] > s->last_dur[1] ? s->last_dur[0] : s->last_dur[1];
+    if ((size_t)(1.1 * (double)dur) > hop)
+        hop = (size_t)(1.1 * (double)dur);
+    hop *= (size_t)s->per_analysis;
     if (next > now + hop)
         next = now + hop;
     /* before the oldest pending stride start (less the margin) leaves the
