@@ -84,6 +84,10 @@ double kin_jump_limit(double rate);
  * plausible), or the points of a frame. */
 void kin_stats_disp(kin_stats *st, const double *prev, const double *row, double jump, double sign);
 void kin_stats_points(kin_stats *st, const double *row, double sign);
+/* Its two parts: the trunk and foot points (the vertical when it is
+ * inferred, unused when it is given) and the heel->toe vectors. */
+void kin_stats_points_up(kin_stats *st, const double *row, double sign);
+void kin_stats_foot_dir(kin_stats *st, const double *row, double sign);
 void kin_stats_range(kin_stats *st, const kin_src *src, size_t first, size_t n, double rate);
 
 /* Sagittal frame from the sums (floor_up left 0). */

@@ -53,6 +53,12 @@ void kin_stats_disp(kin_stats *st, const double *prev, const double *row, double
 
 void kin_stats_points(kin_stats *st, const double *row, double sign)
 {
+    kin_stats_points_up(st, row, sign);
+    kin_stats_foot_dir(st, row, sign);
+}
+
+void kin_stats_points_up(kin_stats *st, const double *row, double sign)
+{
     static const int trunk[] = {GAIT_JOINT_PELVIS, GAIT_JOINT_NECK};
     for (int q = 0; q < 2; q++) {
         const double *t = row + 3 * trunk[q];
@@ -70,6 +76,10 @@ void kin_stats_points(kin_stats *st, const double *row, double sign)
             st->n_feet += sign;
         }
     }
+}
+
+void kin_stats_foot_dir(kin_stats *st, const double *row, double sign)
+{
     for (int s = 0; s < 2; s++) {
         int off = s * GAIT_JOINT_SIDE_OFFSET;
         const double *h = row + 3 * (GAIT_JOINT_HEEL_L + off), *t = row + 3 * (GAIT_JOINT_TOE_L + off);

@@ -39,6 +39,7 @@ struct gait_kin_stream {
     size_t win_first;
     int flushing;
     int analysed;        /* the push's analysis ran (ctx.ev is its events) */
+    int up_given;        /* options give the vertical (as kin_frame_from_stats takes it) */
 };
 
 static int stream_create(gait_kin_stream **out, const gait_kin_options *o, double rate_hz,
@@ -98,6 +99,7 @@ static int stream_create(gait_kin_stream **out, const gait_kin_options *o, doubl
     /* the gap that filling bridges (once here: no division per frame) */
     s->gap_s = ((double)o->max_gap_frames + 1.5) / rate_hz;
     s->per_analysis = 1;
+    s->up_given = o->up_axis >= 0 && o->up_axis <= 2 && (o->up_sign == 1 || o->up_sign == -1);
     s->hop = (size_t)ceil(1.0 * rate_hz);
     gait_kin_stream_reset(s);
     *out = s;
@@ -366,6 +368,16 @@ static int check_bufs(const gait_kin_stream *s, const gait_kin_scratch *ws, gait
     return GAIT_OK;
 }
 
+/* The sums of the frame's points that the sagittal frame will use: with
+ * the vertical given (kin_frame_from_stats then reads neither), not the
+ * trunk and foot points (two thirds of the per-frame cost of the sums). */
+static void stats_points(gait_kin_stream *s, const double *row, double sign)
+{
+    if (!s->up_given)
+        kin_stats_points_up(&s->stats, row, sign);
+    kin_stats_foot_dir(&s->stats, row, sign);
+}
+
 int gait_kin_stream_push(gait_kin_stream *s, const gait_kin_frame *f, gait_stride *out,
                          size_t cap, size_t *n_out, gait_error *err)
 {
@@ -392,7 +404,7 @@ int gait_kin_stream_push_ws(gait_kin_stream *s, gait_kin_scratch *ws, const gait
      * displacement to its successor (still in the ring). */
     if (s->n_pushed >= s->base + s->cap) {
         size_t old = s->n_pushed - s->cap;
-        kin_stats_points(&s->stats, row, -1.0);
+        stats_points(s, row, -1.0);
         if (old + 1 < s->n_pushed)
             kin_stats_disp(&s->stats, row, s->ring + ((old + 1) % s->cap) * KIN_J * 3, s->jump,
                            -1.0);
@@ -412,7 +424,7 @@ int gait_kin_stream_push_ws(gait_kin_stream *s, gait_kin_scratch *ws, const gait
     if (s->n_pushed > s->base)
         kin_stats_disp(&s->stats, s->ring + ((s->n_pushed - 1) % s->cap) * KIN_J * 3, row,
                        s->jump, 1.0);
-    kin_stats_points(&s->stats, row, 1.0);
+    stats_points(s, row, 1.0);
     s->n_pushed++;
     if (s->n_pushed < s->next_analysis)
         return GAIT_OK;
