@@ -409,7 +409,17 @@ int gait_kin_stream_push_ws(gait_kin_stream *s, gait_kin_scratch *ws, const gait
             kin_stats_disp(&s->stats, row, s->ring + ((old + 1) % s->cap) * KIN_J * 3, s->jump,
                            -1.0);
     }
-    for (int j = 0; j < KIN_J; j++) {
+    /* x - x is 0 for a finite x and NaN otherwise: a frame all valid and
+     * finite (the common case) is copied by a vector loop, without a branch
+     * per joint */
+    const double *xyz = &f->xyz[0][0];
+    double all = 0.0;
+    for (int l = 0; l < KIN_J * 3; l++)
+        all += xyz[l] - xyz[l];
+    int all_ok = all == 0.0 && (f->valid & ((1u << KIN_J) - 1u)) == (1u << KIN_J) - 1u;
+    for (int l = 0; all_ok && l < KIN_J * 3; l++)
+        row[l] = xyz[l];
+    for (int j = 0; !all_ok && j < KIN_J; j++) {
         const double *p = f->xyz[j];
         if ((f->valid >> j & 1u) && isfinite(p[0]) && isfinite(p[1]) && isfinite(p[2])) {
             row[3 * j] = p[0];
