@@ -38,10 +38,12 @@ struct gait_kin_stream {
     size_t out_cap, n_out;
     size_t win_first;
     int flushing;
+    int analysed;        /* the push's analysis ran (ctx.ev is its events) */
+    int up_given;        /* options give the vertical (as kin_frame_from_stats takes it) */
 };
 
-int gait_kin_stream_create(gait_kin_stream **out, const gait_kin_options *o, double rate_hz,
-                           double buffer_s, gait_error *err)
+static int stream_create(gait_kin_stream **out, const gait_kin_options *o, double rate_hz,
+                         double buffer_s, int own_bufs, gait_error *err)
 {
     gait_kin_options def;
     if (!out || !(rate_hz > 0.0))
@@ -81,7 +83,7 @@ int gait_kin_stream_create(gait_kin_stream **out, const gait_kin_options *o, dou
         gait_kin_stream_free(s);
         return gait_error_set(err, GAIT_ENOMEM, "kin stream: no memory for %zu frames", cap);
     }
-    int rc = kin_ctx_init(&s->ctx, o, rate_hz, s->cap, err);
+    int rc = kin_ctx_init_params(&s->ctx, o, rate_hz, s->cap, own_bufs, err);
     if (rc != GAIT_OK) {
         gait_kin_stream_free(s);
         return rc;
@@ -90,16 +92,76 @@ int gait_kin_stream_create(gait_kin_stream **out, const gait_kin_options *o, dou
      * so that their neighbourhood (half the shortest stride), the local
      * heading (+-0.5 s) and the settling of the zero-lag filter (3 cut-off
      * periods, 0.5 s at 6 Hz) are the same as in the whole trial: 0.5 s +
-     * 0.2 s + 2 frames by default. Hop: the longest time between analyses. */
+     * 0.2 s + 2 frames by default. Hop: the longest time between analyses
+     * (schedule: or 1.1 x the last stride). */
     s->margin = s->ctx.heading_h + kin_event_halfwidth(o, rate_hz) + 2;
     s->jump = kin_jump_limit(rate_hz);
     /* the gap that filling bridges (once here: no division per frame) */
     s->gap_s = ((double)o->max_gap_frames + 1.5) / rate_hz;
     s->per_analysis = 1;
+    s->up_given = o->up_axis >= 0 && o->up_axis <= 2 && (o->up_sign == 1 || o->up_sign == -1);
     s->hop = (size_t)ceil(1.0 * rate_hz);
     gait_kin_stream_reset(s);
     *out = s;
     return GAIT_OK;
+}
+
+int gait_kin_stream_create(gait_kin_stream **out, const gait_kin_options *o, double rate_hz,
+                           double buffer_s, gait_error *err)
+{
+    return stream_create(out, o, rate_hz, buffer_s, 1, err);
+}
+
+int gait_kin_stream_create_shared(gait_kin_stream **out, const gait_kin_options *o,
+                                  double rate_hz, double buffer_s, gait_error *err)
+{
+    return stream_create(out, o, rate_hz, buffer_s, 0, err);
+}
+
+size_t gait_kin_stream_window_frames(const gait_kin_stream *s)
+{
+    return s ? s->cap : 0;
+}
+
+/* ---- scratch shared by the streams of one thread --------------------------- */
+
+struct gait_kin_scratch {
+    kin_bufs b;
+};
+
+int gait_kin_scratch_create(gait_kin_scratch **out, size_t frames, gait_error *err)
+{
+    if (!out)
+        return gait_error_set(err, GAIT_EINVAL, "kin scratch: NULL output");
+    gait_kin_scratch *ws = calloc(1, sizeof *ws);
+    if (!ws || kin_bufs_init(&ws->b, frames ? frames : 1) != GAIT_OK) {
+        free(ws);
+        return gait_error_set(err, GAIT_ENOMEM, "kin scratch: no memory for %zu frames", frames);
+    }
+    *out = ws;
+    return GAIT_OK;
+}
+
+int gait_kin_scratch_reserve(gait_kin_scratch *ws, size_t frames, gait_error *err)
+{
+    if (!ws)
+        return gait_error_set(err, GAIT_EINVAL, "kin scratch: NULL scratch");
+    if (frames <= ws->b.cap)
+        return GAIT_OK;
+    kin_bufs nb;
+    if (kin_bufs_init(&nb, frames) != GAIT_OK)
+        return gait_error_set(err, GAIT_ENOMEM, "kin scratch: no memory for %zu frames", frames);
+    kin_bufs_cleanup(&ws->b);
+    ws->b = nb;
+    return GAIT_OK;
+}
+
+void gait_kin_scratch_free(gait_kin_scratch *ws)
+{
+    if (!ws)
+        return;
+    kin_bufs_cleanup(&ws->b);
+    free(ws);
 }
 
 void gait_kin_stream_free(gait_kin_stream *s)
@@ -215,6 +277,16 @@ static void schedule(gait_kin_stream *s)
             if (s->last_start[k] != NONE && e->frame <= s->last_start[k])
                 continue;
             if (prev != NONE && e->frame - prev >= lo && e->frame - prev <= hi) {
+                /* A pair the analysis just done held with its margins and
+                 * did not emit though it had room is no stride (a tracker
+                 * jump or a gap between the strikes splits the window
+                 * there) and stays none: without this its time would be
+                 * past and every frame would be analysed until the
+                 * strides after the split are due. */
+                if (s->analysed && e->frame + s->margin < now && s->n_out < s->out_cap) {
+                    prev = e->frame;
+                    continue;
+                }
                 cand = e->frame + s->margin + 1;
                 break;
             }
@@ -227,7 +299,16 @@ static void schedule(gait_kin_stream *s)
         if (cand > next)
             next = cand;
     }
-    size_t hop = s->hop * (size_t)s->per_analysis;
+    /* At most a hop, or a stride (1.1 x the longer last one, over the 1.05
+     * of the predictions) when that is longer: a hop shorter than the
+     * stride cut every other analysis short of the later side's stride (at
+     * 1.1 s strides a third of the analyses then emitted one stride, not
+     * two). */
+    size_t hop = s->hop;
+    size_t dur = s->last_dur[0] > s->last_dur[1] ? s->last_dur[0] : s->last_dur[1];
+    if ((size_t)(1.1 * (double)dur) > hop)
+        hop = (size_t)(1.1 * (double)dur);
+    hop *= (size_t)s->per_analysis;
     if (next > now + hop)
         next = now + hop;
     /* before the oldest pending stride start (less the margin) leaves the
@@ -241,9 +322,10 @@ static void schedule(gait_kin_stream *s)
     s->next_analysis = next > now ? next : now + 1;
 }
 
-static int analyse_window(gait_kin_stream *s, gait_error *err)
+static int analyse_window(gait_kin_stream *s, gait_kin_scratch *ws, gait_error *err)
 {
     size_t end = s->n_pushed;
+    s->analysed = 0;
     size_t first = s->need[0] < s->need[1] ? s->need[0] : s->need[1];
     first = first > s->margin ? first - s->margin : 0;
     if (first < s->base)
@@ -258,7 +340,13 @@ static int analyse_window(gait_kin_stream *s, gait_error *err)
                     stream_slot};
     s->win_first = first;
     gait_error e2;
+    /* the scratch's buffers for this analysis only (the next one may be on
+     * another thread's) */
+    if (ws)
+        s->ctx.b = ws->b;
     int rc = kin_analyse(&s->ctx, &w, stream_emit, s, &e2);
+    s->ctx.b = s->ctx.own;
+    s->analysed = rc == GAIT_OK;
     if (rc == GAIT_ENODATA)
         return GAIT_OK; /* nothing usable in the window yet */
     if (rc != GAIT_OK) {
@@ -269,11 +357,41 @@ static int analyse_window(gait_kin_stream *s, gait_error *err)
     return GAIT_OK;
 }
 
+/* Buffers for the analysis: the scratch's (large enough) or the stream's
+ * own. */
+static int check_bufs(const gait_kin_stream *s, const gait_kin_scratch *ws, gait_error *err)
+{
+    if (ws ? ws->b.cap < s->cap : !s->ctx.own.sag)
+        return gait_error_set(err, ws ? GAIT_ERANGE : GAIT_EINVAL,
+                              "kin stream: %s (the stream needs %zu frames)",
+                              ws ? "scratch too small" : "shared stream without a scratch", s->cap);
+    return GAIT_OK;
+}
+
+/* The sums of the frame's points that the sagittal frame will use: with
+ * the vertical given (kin_frame_from_stats then reads neither), not the
+ * trunk and foot points (two thirds of the per-frame cost of the sums). */
+static void stats_points(gait_kin_stream *s, const double *row, double sign)
+{
+    if (!s->up_given)
+        kin_stats_points_up(&s->stats, row, sign);
+    kin_stats_foot_dir(&s->stats, row, sign);
+}
+
 int gait_kin_stream_push(gait_kin_stream *s, const gait_kin_frame *f, gait_stride *out,
                          size_t cap, size_t *n_out, gait_error *err)
 {
+    return gait_kin_stream_push_ws(s, NULL, f, out, cap, n_out, err);
+}
+
+int gait_kin_stream_push_ws(gait_kin_stream *s, gait_kin_scratch *ws, const gait_kin_frame *f,
+                            gait_stride *out, size_t cap, size_t *n_out, gait_error *err)
+{
     if (!s || !f || !n_out || (cap && !out))
         return gait_error_set(err, GAIT_EINVAL, "kin stream: NULL argument");
+    int brc = check_bufs(s, ws, err);
+    if (brc != GAIT_OK)
+        return brc;
     *n_out = 0;
     /* A jump in time over the gap that filling bridges: a new run. */
     if (isfinite(s->last_t) && isfinite(f->time_s) &&
@@ -286,12 +404,22 @@ int gait_kin_stream_push(gait_kin_stream *s, const gait_kin_frame *f, gait_strid
      * displacement to its successor (still in the ring). */
     if (s->n_pushed >= s->base + s->cap) {
         size_t old = s->n_pushed - s->cap;
-        kin_stats_points(&s->stats, row, -1.0);
+        stats_points(s, row, -1.0);
         if (old + 1 < s->n_pushed)
             kin_stats_disp(&s->stats, row, s->ring + ((old + 1) % s->cap) * KIN_J * 3, s->jump,
                            -1.0);
     }
-    for (int j = 0; j < KIN_J; j++) {
+    /* x - x is 0 for a finite x and NaN otherwise: a frame all valid and
+     * finite (the common case) is copied by a vector loop, without a branch
+     * per joint */
+    const double *xyz = &f->xyz[0][0];
+    double all = 0.0;
+    for (int l = 0; l < KIN_J * 3; l++)
+        all += xyz[l] - xyz[l];
+    int all_ok = all == 0.0 && (f->valid & ((1u << KIN_J) - 1u)) == (1u << KIN_J) - 1u;
+    for (int l = 0; all_ok && l < KIN_J * 3; l++)
+        row[l] = xyz[l];
+    for (int j = 0; !all_ok && j < KIN_J; j++) {
         const double *p = f->xyz[j];
         if ((f->valid >> j & 1u) && isfinite(p[0]) && isfinite(p[1]) && isfinite(p[2])) {
             row[3 * j] = p[0];
@@ -306,7 +434,7 @@ int gait_kin_stream_push(gait_kin_stream *s, const gait_kin_frame *f, gait_strid
     if (s->n_pushed > s->base)
         kin_stats_disp(&s->stats, s->ring + ((s->n_pushed - 1) % s->cap) * KIN_J * 3, row,
                        s->jump, 1.0);
-    kin_stats_points(&s->stats, row, 1.0);
+    stats_points(s, row, 1.0);
     s->n_pushed++;
     if (s->n_pushed < s->next_analysis)
         return GAIT_OK;
@@ -314,7 +442,7 @@ int gait_kin_stream_push(gait_kin_stream *s, const gait_kin_frame *f, gait_strid
     s->out_cap = cap;
     s->n_out = 0;
     s->flushing = 0;
-    int rc = analyse_window(s, err);
+    int rc = analyse_window(s, ws, err);
     schedule(s);
     *n_out = s->n_out;
     return rc;
@@ -323,8 +451,17 @@ int gait_kin_stream_push(gait_kin_stream *s, const gait_kin_frame *f, gait_strid
 int gait_kin_stream_flush(gait_kin_stream *s, gait_stride *out, size_t cap, size_t *n_out,
                           gait_error *err)
 {
+    return gait_kin_stream_flush_ws(s, NULL, out, cap, n_out, err);
+}
+
+int gait_kin_stream_flush_ws(gait_kin_stream *s, gait_kin_scratch *ws, gait_stride *out,
+                             size_t cap, size_t *n_out, gait_error *err)
+{
     if (!s || !n_out || (cap && !out))
         return gait_error_set(err, GAIT_EINVAL, "kin stream: NULL argument");
+    int brc = check_bufs(s, ws, err);
+    if (brc != GAIT_OK)
+        return brc;
     *n_out = 0;
     if (s->n_pushed == s->base)
         return GAIT_OK;
@@ -332,7 +469,7 @@ int gait_kin_stream_flush(gait_kin_stream *s, gait_stride *out, size_t cap, size
     s->out_cap = cap;
     s->n_out = 0;
     s->flushing = 1;
-    int rc = analyse_window(s, err);
+    int rc = analyse_window(s, ws, err);
     s->flushing = 0;
     *n_out = s->n_out;
     return rc;
