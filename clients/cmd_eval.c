@@ -2014,6 +2014,28 @@ out:
 
 /* ----------------------------------------------------------------- main -- */
 
+/* The index of v among names (n of them), or -1 after a usage message
+ * naming the choices: for the options that take one of a few words. */
+static int pick(const char *opt, const char *v, const char *const *names, int n)
+{
+    for (int k = 0; k < n; k++)
+        if (!strcmp(v, names[k]))
+            return k;
+    fprintf(stderr, "gait eval: %s ", opt);
+    for (int k = 0; k < n; k++)
+        fprintf(stderr, "%s%s", k ? "|" : "", names[k]);
+    fprintf(stderr, ", not '%s'\n", v);
+    return -1;
+}
+#define PICK(dst, opt, ...)                                                           \
+    do {                                                                           \
+        static const char *const names_[] = { __VA_ARGS__ };                       \
+        int k_ = pick(opt, v, names_, (int)(sizeof names_ / sizeof names_[0]));    \
+        if (k_ < 0)                                                                \
+            return GAIT_EXIT_USAGE;                                                \
+        dst = k_;                                                                  \
+    } while (0)
+
 int gait_cmd_eval(int argc, char **argv)
 {
     if (argc < 2 || !strcmp(argv[1], "--help") || !strcmp(argv[1], "-h")) {
@@ -2056,21 +2078,8 @@ int gait_cmd_eval(int argc, char **argv)
         } else if (!strcmp(a, "--verbose") || !strcmp(a, "-v")) {
             verbose = 1;
         } else if (!strcmp(a, "--stride-fusion")) {
-            NEEDV();
-            if (!strcmp(v, "mean"))
-                stride_fusion = FUSE_MEAN;
-            else if (!strcmp(v, "median"))
-                stride_fusion = FUSE_MEDIAN;
-            else if (!strcmp(v, "znorm"))
-                stride_fusion = FUSE_ZNORM;
-            else if (!strcmp(v, "rank"))
-                stride_fusion = FUSE_RANK;
-            else if (!strcmp(v, "centroid"))
-                stride_fusion = FUSE_CENTROID;
-            else {
-                fprintf(stderr, "gait eval: --stride-fusion mean|median|znorm|rank\n");
-                return GAIT_EXIT_USAGE;
-            }
+            NEEDV(); /* in the order of the FUSE_* values */
+            PICK(stride_fusion, "--stride-fusion", "mean", "median", "znorm", "rank", "centroid");
         } else if (!strcmp(a, "--upper-lengths")) {
             upper_lengths = 1;
         } else if (!strcmp(a, "--fit")) {
@@ -2101,50 +2110,18 @@ int gait_cmd_eval(int argc, char **argv)
             NEEDV(); fusion = v;
         } else if (!strcmp(a, "--side-match")) {
             NEEDV();
-            if (!strcmp(v, "min"))
-                side_match = 1;
-            else if (!strcmp(v, "off"))
-                side_match = 0;
-            else {
-                fprintf(stderr, "gait eval: --side-match min|off\n");
-                return GAIT_EXIT_USAGE;
-            }
+            PICK(side_match, "--side-match", "off", "min");
         } else if (!strcmp(a, "--subject-from")) {
-            NEEDV();
-            if (!strcmp(v, "auto"))
-                subject_rule = SUBJ_AUTO;
-            else if (!strcmp(v, "param"))
-                subject_rule = SUBJ_PARAM;
-            else if (!strcmp(v, "dir"))
-                subject_rule = SUBJ_DIR;
-            else if (!strcmp(v, "name"))
-                subject_rule = SUBJ_NAME;
-            else {
-                fprintf(stderr, "gait eval: --subject-from auto|param|dir|name\n");
-                return GAIT_EXIT_USAGE;
-            }
+            NEEDV(); /* in the order of the SUBJ_* values */
+            PICK(subject_rule, "--subject-from", "auto", "param", "dir", "name");
         } else if (!strcmp(a, "--plot-dir")) {
             NEEDV(); plot_dir = v;
         } else if (!strcmp(a, "--baseline")) {
             NEEDV();
-            if (!strcmp(v, "own"))
-                own = 1;
-            else if (!strcmp(v, "population"))
-                own = 0;
-            else {
-                fprintf(stderr, "gait eval: --baseline population|own\n");
-                return GAIT_EXIT_USAGE;
-            }
+            PICK(own, "--baseline", "population", "own");
         } else if (!strcmp(a, "--distance")) {
             NEEDV();
-            if (!strcmp(v, "euclidean"))
-                whiten = 0;
-            else if (!strcmp(v, "mahalanobis"))
-                whiten = 1;
-            else {
-                fprintf(stderr, "gait eval: --distance euclidean|mahalanobis\n");
-                return GAIT_EXIT_USAGE;
-            }
+            PICK(whiten, "--distance", "euclidean", "mahalanobis");
         } else if (!strcmp(a, "--joints")) {
             NEEDV();
             joints = 0;
@@ -2169,16 +2146,9 @@ int gait_cmd_eval(int argc, char **argv)
             cfg.angle_pcs = (size_t)strtoul(v, NULL, 10);
         } else if (!strcmp(a, "--space")) {
             NEEDV();
-            if (!strcmp(v, "lda"))
-                cfg.space = GAIT_ID_SPACE_LDA;
-            else if (!strcmp(v, "wccn"))
-                cfg.space = GAIT_ID_SPACE_WCCN;
-            else if (!strcmp(v, "plain"))
-                cfg.space = GAIT_ID_SPACE_PLAIN;
-            else {
-                fprintf(stderr, "gait eval: --space lda|wccn|plain\n");
-                return GAIT_EXIT_USAGE;
-            }
+            int sp; /* in the order of gait_id_space */
+            PICK(sp, "--space", "lda", "wccn", "plain");
+            cfg.space = (gait_id_space)sp;
         } else {
             fprintf(stderr, "gait eval: unknown option '%s'\n", a);
             return GAIT_EXIT_USAGE;
