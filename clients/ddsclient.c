@@ -425,8 +425,14 @@ void gc_rpc_close(gc_rpc *r)
 
 /* ------------------------------------------------------------ status, results */
 
-int gc_get_status(gc_ctx *c, gait_v1_DaemonStatus *out, double timeout_s)
+/* Take gaitd's DaemonStatus samples until one is accepted (any valid one
+ * when accept is NULL) or timeout_s passes; the last one taken stays in
+ * *st (memset first; the caller frees its contents). 0 when accepted. */
+static int status_until(gc_ctx *c, double timeout_s,
+                        int (*accept)(const gait_v1_DaemonStatus *st, int64_t arg), int64_t arg,
+                        gait_v1_DaemonStatus *st)
 {
+    memset(st, 0, sizeof *st);
     dds_entity_t t = gc_topic(c, &gait_v1_DaemonStatus_desc,
                               gait_proto_topic_name(GAIT_TOPIC_DAEMON_STATUS));
     if (t < 0)
@@ -438,19 +444,23 @@ int gc_get_status(gc_ctx *c, gait_v1_DaemonStatus *out, double timeout_s)
     dds_entity_t cond = dds_create_readcondition(rd, DDS_ANY_STATE);
     dds_waitset_attach(ws, cond, 0);
     double t_end = gc_now() + timeout_s;
-    int got = -1;
-    memset(out, 0, sizeof *out);
-    while (got < 0 && gc_now() < t_end) {
+    int rc = -1;
+    while (rc < 0 && gc_now() < t_end) {
         dds_waitset_wait(ws, NULL, 0, DDS_MSECS(100));
-        void *ptrs[1] = { out };
+        void *ptrs[1] = { st };
         dds_sample_info_t info;
         while (dds_take(rd, ptrs, &info, 1, 1) > 0)
-            if (info.valid_data)
-                got = 0;
+            if (info.valid_data && (!accept || accept(st, arg)))
+                rc = 0;
     }
     dds_delete(ws);
     dds_delete(rd);
-    return got;
+    return rc;
+}
+
+int gc_get_status(gc_ctx *c, gait_v1_DaemonStatus *out, double timeout_s)
+{
+    return status_until(c, timeout_s, NULL, 0, out);
 }
 
 static void print_candidates_json(FILE *f, const dds_sequence_gait_v1_Candidate *c)
@@ -535,35 +545,18 @@ void gc_print_result(FILE *f, const gait_v1_IdentifyResult *r, int json)
     }
 }
 
+/* a status published after `after_ns` with no retraining pending */
+static int trained_after(const gait_v1_DaemonStatus *st, int64_t after_ns)
+{
+    return st->now_ns > after_ns && st->model_pending == 0 && !st->retraining;
+}
+
 int gc_wait_trained(gc_ctx *c, double timeout_s)
 {
-    dds_entity_t t = gc_topic(c, &gait_v1_DaemonStatus_desc,
-                              gait_proto_topic_name(GAIT_TOPIC_DAEMON_STATUS));
-    if (t < 0)
-        return -1;
-    dds_entity_t rd = gc_reader(c, t, GC_QOS_STATUS);
-    if (rd < 0)
-        return -1;
-    dds_entity_t ws = dds_create_waitset(c->pp);
-    dds_entity_t cond = dds_create_readcondition(rd, DDS_ANY_STATE);
-    dds_waitset_attach(ws, cond, 0);
     /* a status that reflects every enrollment acknowledged before now */
-    int64_t after_ns = gc_realtime_ns();
-    double t_end = gc_now() + timeout_s;
-    int rc = -1;
     gait_v1_DaemonStatus st;
-    memset(&st, 0, sizeof st);
-    while (rc < 0 && gc_now() < t_end) {
-        dds_waitset_wait(ws, NULL, 0, DDS_MSECS(100));
-        void *ptrs[1] = { &st };
-        dds_sample_info_t info;
-        while (dds_take(rd, ptrs, &info, 1, 1) > 0)
-            if (info.valid_data && st.now_ns > after_ns && st.model_pending == 0 && !st.retraining)
-                rc = 0;
-    }
+    int rc = status_until(c, timeout_s, trained_after, gc_realtime_ns(), &st);
     dds_sample_free(&st, &gait_v1_DaemonStatus_desc, DDS_FREE_CONTENTS);
-    dds_delete(ws);
-    dds_delete(rd);
     return rc;
 }
 
