@@ -511,36 +511,15 @@ static int cmp_c3d_subject(const void *a, const void *b)
 /* SUBJECTS:NAMES[0] of a C3D file into buf (0), or -1. */
 static int c3d_subject_param(const char *path, char *buf, size_t cap)
 {
-    FILE *f = fopen(path, "rb");
-    if (!f)
-        return -1;
-    unsigned char *data = NULL;
-    size_t n = 0, c = 0;
     int rc = -1;
-    for (;;) {
-        if (n == c) {
-            size_t nc = c ? 2 * c : 65536;
-            unsigned char *nd = realloc(data, nc);
-            if (!nd)
-                break;
-            data = nd;
-            c = nc;
-        }
-        size_t got = fread(data + n, 1, c - n, f);
-        n += got;
-        if (got == 0)
-            break;
-    }
-    fclose(f);
     gait_c3d *p = NULL;
-    if (data && gait_c3d_parse_mem(data, n, path, &p, NULL) == GAIT_OK) {
+    if (gait_c3d_parse(path, &p, NULL) == GAIT_OK) {
         int k = gait_c3d_find(p, "SUBJECTS", "NAMES");
         if (k >= 0 && gait_c3d_n_strings(p, k) > 0 && gait_c3d_string(p, k, 0, buf, cap) == GAIT_OK &&
             buf[0])
             rc = 0;
         gait_c3d_free(p);
     }
-    free(data);
     return rc;
 }
 

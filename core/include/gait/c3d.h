@@ -109,6 +109,8 @@ typedef struct gait_c3d_param_info {
 /* Parse the header and the parameter section (not the data). */
 int gait_c3d_parse_mem(const void *buf, size_t len, const char *name, gait_c3d **out,
                        gait_error *err);
+/* The same from a file (read whole, within the readers' size cap). */
+int gait_c3d_parse(const char *path, gait_c3d **out, gait_error *err);
 void gait_c3d_free(gait_c3d *c);
 
 int gait_c3d_processor(const gait_c3d *c); /* GAIT_C3D_INTEL, _DEC or _MIPS */

@@ -1081,6 +1081,20 @@ int gait_c3d_read_mem(const void *buf, size_t len, const char *name, gait_trial 
     return rc;
 }
 
+int gait_c3d_parse(const char *path, gait_c3d **out, gait_error *err)
+{
+    if (!path || !out)
+        return gait_error_set(err, GAIT_EINVAL, "gait_c3d_parse: NULL argument");
+    unsigned char *buf = NULL;
+    size_t len = 0;
+    int rc = gait_io_slurp(path, GAIT_IO_MAX_FILE_BYTES, &buf, &len, err);
+    if (rc)
+        return rc;
+    rc = gait_c3d_parse_mem(buf, len, path, out, err);
+    free(buf);
+    return rc;
+}
+
 int gait_c3d_read(const char *path, gait_trial **out, gait_error *err)
 {
     if (!path || !out)
