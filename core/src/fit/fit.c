@@ -561,6 +561,19 @@ static int ensure_model(gait_fit *f, const double *theta)
 /* Simulate step k at theta; rows (the step's block of the residual) get
  * the weighted differences. pred (may be NULL) receives the simulated
  * curves and paths. Returns 0, or -1 when the simulation failed. */
+/* The simulated samples around control step u (>= 0) of step p, for a
+ * linear interpolation: returns the weight w of *b, (1 - w) of *a. */
+static double sample_pair(const gait_fit *f, const fit_step *p, double u,
+                          const gait_sim_sample **a, const gait_sim_sample **b)
+{
+    size_t i = (size_t)u;
+    if (i >= p->n - 1)
+        i = p->n - 2;
+    *a = gait_sim_sample_at(f->sim, i);
+    *b = gait_sim_sample_at(f->sim, i + 1);
+    return u - (double)i;
+}
+
 static int eval_step(gait_fit *f, int k, const double *theta, double *rows, gait_stride *pred)
 {
     fit_step *p = &f->st[k];
@@ -640,12 +653,8 @@ static int eval_step(gait_fit *f, int k, const double *theta, double *rows, gait
             /* the end point stays observed: it defines the end pose z_T */
             if (t < 0 || t > (double)(p->n - 1) * dtc || t >= p->D - 1e-9)
                 continue;
-            double u = t / dtc;
-            size_t i = (size_t)u;
-            if (i >= p->n - 1)
-                i = p->n - 2;
-            double w = u - (double)i;
-            const gait_sim_sample *a = gait_sim_sample_at(f->sim, i), *b = gait_sim_sample_at(f->sim, i + 1);
+            const gait_sim_sample *a, *b;
+            double w = sample_pair(f, p, t / dtc, &a, &b);
             for (int q = 0; q < NQ; q++)
                 pred->segment_deg[kin_seg(q, p->stance)][j] = ((1 - w) * a->z[q] + w * b->z[q]) / DEG;
         }
@@ -653,12 +662,8 @@ static int eval_step(gait_fit *f, int k, const double *theta, double *rows, gait
             double t = (double)j * pred->raw_dt_s - p->t0;
             if (t < 0 || t > (double)(p->n - 1) * dtc)
                 continue;
-            double u = t / dtc;
-            size_t i = (size_t)u;
-            if (i >= p->n - 1)
-                i = p->n - 2;
-            double w = u - (double)i;
-            const gait_sim_sample *a = gait_sim_sample_at(f->sim, i), *b = gait_sim_sample_at(f->sim, i + 1);
+            const gait_sim_sample *a, *b;
+            double w = sample_pair(f, p, t / dtc, &a, &b);
             for (int q = 0; q < NPT; q++) {
                 int jt = obs_joint(f, q, p->stance, p->swing);
                 if (jt < 0)
