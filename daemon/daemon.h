@@ -119,6 +119,7 @@ typedef struct gd_daemon {
     gd_stream **hash;
     size_t hash_mask;
     gd_stream **dirty;
+    void **dirty_args; /* their task arguments, one gd_pool_submit_many */
     size_t n_dirty;
     size_t free_hint;
     /* live enrollments waiting for their stream to appear (main thread) */

@@ -9,6 +9,9 @@
 
 #include "gait/error.h"
 
+/* tasks a worker takes per lock acquisition (see worker) */
+#define POOL_TAKE 8
+
 typedef struct task {
     gd_task_fn run, cancel;
     void *arg;
@@ -21,6 +24,7 @@ struct gd_pool {
     size_t n_threads, started;
     task *q;
     size_t cap, head, count;
+    size_t sleeping; /* threads in pthread_cond_wait(work) */
     int stopping;
     size_t running; /* threads alive */
     char name[16];
@@ -37,15 +41,30 @@ static void *worker(void *arg)
         p->init(p->hook_arg);
     pthread_mutex_lock(&p->lock);
     for (;;) {
-        while (!p->count && !p->stopping)
+        while (!p->count && !p->stopping) {
+            p->sleeping++;
             pthread_cond_wait(&p->work, &p->lock);
+            p->sleeping--;
+        }
         if (p->stopping)
             break;
-        task t = p->q[p->head];
-        p->head = (p->head + 1) % p->cap;
-        p->count--;
+        /* Take a share of the queue at once, not one task per lock: with
+         * hundreds of streams a batch of samples queues one short task per
+         * stream, and one lock round trip (and its contention with the
+         * submitting thread, a futex wait on this 2-core machine) per task
+         * cost as much as the task. A share (count / threads, at most
+         * POOL_TAKE) keeps the other workers busy too. */
+        task t[POOL_TAKE];
+        size_t n = p->count / p->n_threads;
+        n = n < 1 ? 1 : n > POOL_TAKE ? POOL_TAKE : n;
+        for (size_t i = 0; i < n; i++) {
+            t[i] = p->q[p->head];
+            p->head = (p->head + 1) % p->cap;
+        }
+        p->count -= n;
         pthread_mutex_unlock(&p->lock);
-        t.run(t.arg);
+        for (size_t i = 0; i < n; i++)
+            t[i].run(t[i].arg);
         pthread_mutex_lock(&p->lock);
     }
     pthread_mutex_unlock(&p->lock);
@@ -110,19 +129,36 @@ int gd_pool_create_ex(gd_pool **out, size_t threads, size_t capacity, const char
 
 int gd_pool_submit(gd_pool *p, gd_task_fn run, gd_task_fn cancel, void *arg)
 {
+    size_t queued = 0;
+    int rc = gd_pool_submit_many(p, run, cancel, &arg, 1, &queued);
+    return rc ? rc : queued == 1 ? 0 : GAIT_ERANGE;
+}
+
+int gd_pool_submit_many(gd_pool *p, gd_task_fn run, gd_task_fn cancel, void *const *args,
+                        size_t n, size_t *queued)
+{
+    *queued = 0;
     pthread_mutex_lock(&p->lock);
-    int rc = 0;
-    if (p->stopping)
-        rc = GAIT_ESTATE;
-    else if (p->count == p->cap)
-        rc = GAIT_ERANGE;
-    else {
-        p->q[(p->head + p->count) % p->cap] = (task) { run, cancel, arg };
-        p->count++;
-        pthread_cond_signal(&p->work);
+    if (p->stopping) {
+        pthread_mutex_unlock(&p->lock);
+        return GAIT_ESTATE;
     }
+    size_t k = 0;
+    for (; k < n && p->count < p->cap; k++) {
+        p->q[(p->head + p->count) % p->cap] = (task) { run, cancel, args[k] };
+        p->count++;
+    }
+    /* wake only as many sleeping workers as there are new tasks: each wake
+     * is a futex system call */
+    size_t wake = k < p->sleeping ? k : p->sleeping;
+    if (wake >= p->n_threads)
+        pthread_cond_broadcast(&p->work);
+    else
+        for (size_t i = 0; i < wake; i++)
+            pthread_cond_signal(&p->work);
     pthread_mutex_unlock(&p->lock);
-    return rc;
+    *queued = k;
+    return 0;
 }
 
 size_t gd_pool_queued(gd_pool *p)

@@ -20,6 +20,11 @@ int gd_pool_create_ex(gd_pool **out, size_t threads, size_t capacity, const char
 /* Queue a task: 0, or GAIT_ERANGE when the queue is full, GAIT_ESTATE when
  * stopping (the task is then not queued: the caller handles arg). */
 int gd_pool_submit(gd_pool *p, gd_task_fn run, gd_task_fn cancel, void *arg);
+/* Queue args[0..n) with one lock acquisition (the tasks of one batch of
+ * samples): *queued = how many fit, in order (the caller handles the rest);
+ * GAIT_ESTATE when stopping (none queued). */
+int gd_pool_submit_many(gd_pool *p, gd_task_fn run, gd_task_fn cancel, void *const *args,
+                        size_t n, size_t *queued);
 size_t gd_pool_queued(gd_pool *p);
 size_t gd_pool_capacity(gd_pool *p);
 /* Stop: cancel queued tasks, let running ones finish, join the threads.

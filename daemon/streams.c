@@ -115,9 +115,11 @@ int gd_streams_init(gd_daemon *d)
     d->hash = calloc(hs, sizeof *d->hash);
     d->hash_mask = hs - 1;
     d->dirty = calloc(d->n_slots, sizeof *d->dirty);
+    d->dirty_args = calloc(d->n_slots, sizeof *d->dirty_args);
     d->n_dirty = 0;
     d->free_hint = 0;
-    if (!d->streams || !d->waiting || !d->waiting_stream || !d->hash || !d->dirty)
+    if (!d->streams || !d->waiting || !d->waiting_stream || !d->hash || !d->dirty ||
+        !d->dirty_args)
         return GAIT_ENOMEM;
     for (size_t i = 0; i < d->n_slots; i++) {
         gd_stream *s = &d->streams[i];
@@ -181,6 +183,7 @@ void gd_streams_fini(gd_daemon *d)
     free(d->hash);
     d->hash = NULL;
     free(d->dirty);
+    free(d->dirty_args);
     d->dirty = NULL;
     pthread_mutex_lock(&d->audit_lock);
     free(d->audit);
@@ -683,11 +686,6 @@ static void stream_cancel(void *arg)
     pthread_mutex_unlock(&s->lock);
 }
 
-static int schedule(gd_daemon *d, gd_stream *s)
-{
-    return gd_pool_submit(d->pool, stream_task, stream_cancel, s->task_arg);
-}
-
 static void stream_task(void *arg)
 {
     gd_daemon *d = ((void **) arg)[0];
@@ -878,6 +876,7 @@ void gd_streams_on_frame(gd_daemon *d, const gait_v1_Frame *f, int64_t arrival_n
 
 void gd_streams_flush(gd_daemon *d)
 {
+    size_t m = 0;
     for (size_t i = 0; i < d->n_dirty; i++) {
         gd_stream *s = d->dirty[i];
         s->dirty = 0;
@@ -886,13 +885,25 @@ void gd_streams_flush(gd_daemon *d)
         if (need)
             s->scheduled = 1;
         pthread_mutex_unlock(&s->lock);
-        if (need && schedule(d, s)) {
-            pthread_mutex_lock(&s->lock);
-            s->scheduled = 0;
-            pthread_mutex_unlock(&s->lock);
+        if (need) {
+            d->dirty[m] = s;
+            d->dirty_args[m++] = s->task_arg;
         }
     }
     d->n_dirty = 0;
+    /* one queue operation for the whole batch (one lock, one wake per idle
+     * worker) instead of one per stream */
+    size_t queued = 0;
+    if (m)
+        gd_pool_submit_many(d->pool, stream_task, stream_cancel, d->dirty_args, m, &queued);
+    for (size_t i = queued; i < m; i++) {
+        /* the pool queue is full (or stopping): the frames stay queued on
+         * the stream and the next batch schedules it again */
+        gd_stream *s = d->dirty[i];
+        pthread_mutex_lock(&s->lock);
+        s->scheduled = 0;
+        pthread_mutex_unlock(&s->lock);
+    }
 }
 
 void gd_streams_enroll(gd_daemon *d, const gait_v1_EnrollRequest *rq)

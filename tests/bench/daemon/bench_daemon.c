@@ -1,10 +1,12 @@
 /* Benchmark of gaitd over loopback DDS (one JSON object per line):
  *
  *  - ingest: N streams of synthetic walkers at 100 Hz from one participant
- *    (one writer per topic), N ramped up; for each N the frames/s gaitd
- *    accepted and whether any frame was lost (accepted < sent, rejected
- *    for queue/rate/gap reasons, or a dds_write timeout); the largest N
- *    without loss;
+ *    (one writer per topic), N ramped up (each step adds streams to the
+ *    running ones, as a site brings capture systems online); for each N
+ *    the frames/s gaitd accepted and whether any frame was lost (accepted
+ *    < sent, rejected for queue/rate/gap reasons, or a dds_write timeout)
+ *    over the whole step, CPU time per frame and the publisher's pace over
+ *    its last STEP_S (after a WARM_S warm-up); the largest N without loss;
  *  - latency: stride-to-result of the kinematic result (revision 0,
  *    IdentifyResult.latency_ms: arrival of the stride's last frame to
  *    publication) and of the refined one, p50 / p99, plus the transport
@@ -33,6 +35,12 @@
 #define MAX_N 4096
 #define N_WALKERS 16
 #define STEP_S 4.0
+/* Each step first runs WARM_S unmeasured (the step's new streams start in
+ * it and fill their buffers: their first-touch page faults are a start-up
+ * cost, not the sustained one); CPU time and the pace are measured over
+ * the STEP_S after it, losses over the whole step. The streams persist
+ * from step to step (a step adds streams to the running ones). */
+#define WARM_S 1.0
 #define BUDGET_S 85.0
 /* lossless also means on time: no frame written later than this after its
  * 10 ms tick (else the publisher did not keep 100 Hz) */
@@ -248,9 +256,11 @@ typedef struct pub {
     long n;
     double w0;
     int64_t t0_ns;
+    size_t tick0;   /* ticks sent in earlier steps (capture time goes on) */
+    long n_old;     /* streams already running before this step */
     uint64_t *seq;
     char (*ids)[64];
-    uint64_t sent, werr;
+    uint64_t sent, sent_meas, werr;
     double late_max, cpu_s;
 } pub;
 
@@ -260,27 +270,33 @@ static void *pub_thread(void *arg)
     gait_v1_Frame fr;
     gait_v1_JointPosition jb[gait_v1_JOINT_COUNT];
     memset(&fr, 0, sizeof fr);
-    size_t ticks = (size_t)(STEP_S * RATE_HZ);
-    double c0 = thread_cpu_s();
+    size_t warm = (size_t)(WARM_S * RATE_HZ);
+    size_t ticks = warm + (size_t)(STEP_S * RATE_HZ);
+    double c0 = 0;
     for (size_t i = 0; i < ticks; i++) {
+        if (i == warm)
+            c0 = thread_cpu_s();
         for (long k = p->idx; k < p->n; k += p->nthr) {
-            /* streams start at their own time in the first second
+            /* new streams start at their own time in the warm-up second
              * (capture systems do not start in the same 10 ms) */
-            if (i < (size_t)((k * 37) % (long)RATE_HZ))
+            if (k >= p->n_old && i < (size_t)((k * 37) % (long)RATE_HZ))
                 continue;
-            frame_of(&fr, jb, p->ids[k], &walkers[k % N_WALKERS], i + (size_t)(k * 7),
-                     p->seq[k]++, p->t0_ns + (int64_t)i * 10000000LL);
+            size_t tick = p->tick0 + i;
+            frame_of(&fr, jb, p->ids[k], &walkers[k % N_WALKERS], tick + (size_t)(k * 7),
+                     p->seq[k]++, p->t0_ns + (int64_t)tick * 10000000LL);
             if (dds_write(p->wf, &fr) < 0)
                 p->werr++;
-            else
+            else {
                 p->sent++;
+                p->sent_meas += i >= warm;
+            }
         }
         dds_write_flush(p->wf);
         double due = p->w0 + (double)(i + 1) / RATE_HZ;
         double now = it_now();
         if (due > now)
             it_sleep(due - now);
-        else if (now - due > p->late_max)
+        else if (i >= warm && now - due > p->late_max)
             p->late_max = now - due;
     }
     p->cpu_s = thread_cpu_s() - c0;
@@ -318,6 +334,7 @@ int main(int argc, char **argv)
     mallopt(M_MMAP_THRESHOLD, 4 << 20);
     mallopt(M_TRIM_THRESHOLD, 64 << 20);
     mallopt(M_TOP_PAD, 4 << 20);
+    if (getenv("BENCH_ARENA1")) mallopt(M_ARENA_MAX, 1);
     it_env e;
     it_env_init(&e, argc, argv, "bench_daemon", 118);
     double t_begin = it_now();
@@ -391,8 +408,10 @@ int main(int argc, char **argv)
      * (the domain is recreated with the extended configuration). */
     gc_close(&ctx);
     {
-        static char uri[IT_PATH_MAX + 256];
-        snprintf(uri, sizeof uri, "%s,<Internal><WriteBatch>true</WriteBatch></Internal>", e.uri);
+        static char uri[IT_PATH_MAX + 1024];
+        const char *extra = getenv("BENCH_PUB_XML") ? getenv("BENCH_PUB_XML") : "";
+        snprintf(uri, sizeof uri, "%s,<Internal><WriteBatch>true</WriteBatch>%s</Internal>", e.uri,
+                 extra);
         setenv("CYCLONEDDS_URI", uri, 1);
     }
     it_ctx(&ctx, &e, 10);
@@ -454,20 +473,20 @@ int main(int argc, char **argv)
     gait_v1_Frame fr;
     memset(&fr, 0, sizeof fr);
     gait_v1_JointPosition jb[gait_v1_JOINT_COUNT];
-    int step_no = 0;
+    long n_old = 0;     /* streams running from earlier steps */
+    size_t tick0 = 0;   /* ticks sent so far (capture time of the next) */
     for (size_t ri = 0; ri < n_ramp; ri++) {
         long n = ramp[ri];
         if (n > max_streams || n > MAX_N)
             break;
         if (it_now() - t_begin > BUDGET_S)
             break;
-        step_no++;
         gait_v1_DaemonStatus s0;
         if (it_status_after(&ctx, &s0, gc_realtime_ns(), 5) != 0)
             it_fail("no DaemonStatus");
-        /* new stream ids per step */
-        for (long k = 0; k < n; k++) {
-            snprintf(ids[k], sizeof ids[k], "b%d-%ld", step_no, k);
+        /* the step's new streams */
+        for (long k = n_old; k < n; k++) {
+            snprintf(ids[k], sizeof ids[k], "b-%ld", k);
             seq[k] = 1;
             gait_v1_StreamInfo si;
             memset(&si, 0, sizeof si);
@@ -487,9 +506,7 @@ int main(int argc, char **argv)
         int64_t t0_ns = 1000000000LL;
         it_log("step %ld streams: sending", n);
         double w0 = it_now();
-        double g0 = proc_cpu_s(d.pid), p0 = self_cpu_s();
         thr_cpu tc0[32], tc1[32];
-        size_t ntc0 = threads_cpu(d.pid, tc0, 32);
         pub P[PUB_MAX];
         for (int t = 0; t < n_pub; t++) {
             memset(&P[t], 0, sizeof P[t]);
@@ -499,17 +516,24 @@ int main(int argc, char **argv)
             P[t].n = n;
             P[t].w0 = w0;
             P[t].t0_ns = t0_ns;
+            P[t].tick0 = tick0;
+            P[t].n_old = n_old;
             P[t].seq = seq;
             P[t].ids = ids;
         }
         pthread_t pth[PUB_MAX];
         for (int t = 0; t < n_pub; t++)
             pthread_create(&pth[t], NULL, pub_thread, &P[t]);
-        uint64_t sent = 0, werr = 0;
+        /* CPU time from the end of the warm-up */
+        it_sleep(w0 + WARM_S - it_now());
+        double g0 = proc_cpu_s(d.pid), p0 = self_cpu_s();
+        size_t ntc0 = threads_cpu(d.pid, tc0, 32);
+        uint64_t sent = 0, sent_meas = 0, werr = 0;
         double late_max = 0, pub_cpu = 0;
         for (int t = 0; t < n_pub; t++) {
             pthread_join(pth[t], NULL);
             sent += P[t].sent;
+            sent_meas += P[t].sent_meas;
             werr += P[t].werr;
             pub_cpu += P[t].cpu_s;
             if (P[t].late_max > late_max)
@@ -542,8 +566,9 @@ int main(int argc, char **argv)
                n, RATE_HZ, fps, (unsigned long long)sent, acc, (unsigned long long)werr);
         print_rejected_delta(&s0, &s1);
         printf(",\"publisher_threads\":%d,\"publisher_late_max_s\":%.3f,\"late_bound_s\":%.1f,\"lossless\":%s,\"rss_kb\":%ld,"
-               "\"results\":%zu,",
-               n_pub, late_max, LATE_BOUND_S, lossless && paced ? "true" : "false", rss, sn);
+               "\"publisher_rss_kb\":%ld,\"results\":%zu,",
+               n_pub, late_max, LATE_BOUND_S, lossless && paced ? "true" : "false", rss,
+               vmrss_kb(getpid()), sn);
         print_num("latency_p50_ms", sp50);
         printf(",");
         print_num("latency_p99_ms", sp99);
@@ -551,8 +576,9 @@ int main(int argc, char **argv)
          * loop, Cyclone's threads, the result reader), the loop alone */
         printf(",\"gaitd_cpu_us_per_frame\":%.2f,\"publisher_cpu_us_per_frame\":%.2f,"
                "\"publisher_loop_cpu_us_per_frame\":%.2f,\"gaitd_threads_cpu_s\":{",
-               sent ? 1e6 * (g1 - g0) / (double)sent : 0.0, sent ? 1e6 * (p1 - p0) / (double)sent : 0.0,
-               sent ? 1e6 * pub_cpu / (double)sent : 0.0);
+               sent_meas ? 1e6 * (g1 - g0) / (double)sent_meas : 0.0,
+               sent_meas ? 1e6 * (p1 - p0) / (double)sent_meas : 0.0,
+               sent_meas ? 1e6 * pub_cpu / (double)sent_meas : 0.0);
         for (size_t a = 0; a < ntc1; a++) {
             double before = 0;
             for (size_t b = 0; b < ntc0; b++)
@@ -568,28 +594,30 @@ int main(int argc, char **argv)
             if (n >= 8 && rss > 0 && rss0 > 0)
                 rss_slope_kb = (double)(rss - rss0) / (double)n;
         }
-        /* end the step's streams: dispose the StreamInfo (frees gaitd's
-         * slot) and unregister the Frame instance (frees the reader's
-         * instance: its resource limits count instances) */
-        for (long k = 0; k < n; k++) {
-            gait_v1_StreamInfo si;
-            memset(&si, 0, sizeof si);
-            snprintf(si.stream_id, sizeof si.stream_id, "%s", ids[k]);
-            dds_dispose(wi, &si);
-            dds_unregister_instance(wi, &si);
-            frame_of(&fr, jb, ids[k], &walkers[0], 0, 0, 0);
-            dds_unregister_instance(wf[k % n_pub], &fr);
-        }
-        dds_write_flush(wi);
-        for (int t = 0; t < n_pub; t++)
-            dds_write_flush(wf[t]);
-        dds_wait_for_acks(wi, DDS_SECS(5));
+        n_old = n;
+        tick0 += (size_t)((WARM_S + STEP_S) * RATE_HZ);
         dds_sample_free(&s0, &gait_v1_DaemonStatus_desc, DDS_FREE_CONTENTS);
         dds_sample_free(&s1, &gait_v1_DaemonStatus_desc, DDS_FREE_CONTENTS);
         it_sleep(1.0);
         if (!(lossless && paced))
             break;
     }
+    /* end the streams: dispose the StreamInfo (frees gaitd's
+     * slot) and unregister the Frame instance (frees the reader's
+     * instance: its resource limits count instances) */
+    for (long k = 0; k < n_old; k++) {
+        gait_v1_StreamInfo si;
+        memset(&si, 0, sizeof si);
+        snprintf(si.stream_id, sizeof si.stream_id, "%s", ids[k]);
+        dds_dispose(wi, &si);
+        dds_unregister_instance(wi, &si);
+        frame_of(&fr, jb, ids[k], &walkers[0], 0, 0, 0);
+        dds_unregister_instance(wf[k % n_pub], &fr);
+    }
+    dds_write_flush(wi);
+    for (int t = 0; t < n_pub; t++)
+        dds_write_flush(wf[t]);
+    dds_wait_for_acks(wi, DDS_SECS(5));
     it_sleep(0.5);
     atomic_store(&R.stop, 1);
     pthread_join(th, NULL);

@@ -464,6 +464,14 @@ static void cancel_fn(void *arg)
     __atomic_add_fetch(&cancelled, 1, __ATOMIC_SEQ_CST);
 }
 
+static int record_seq;
+
+/* a task that notes when it ran (1, 2, ...) in the int it points to */
+static void record_fn(void *arg)
+{
+    *(int *) arg = __atomic_add_fetch(&record_seq, 1, __ATOMIC_SEQ_CST);
+}
+
 static void test_pool(void **state)
 {
     (void) state;
@@ -493,6 +501,30 @@ static void test_pool(void **state)
     assert_int_equal(cancelled, 8);
     assert_int_equal(ran, 10);
     assert_int_equal(gd_pool_submit(p, run_fn, cancel_fn, NULL), GAIT_ESTATE);
+    gd_pool_free(p);
+
+    /* a batch: queued in order with one call, as many as fit */
+    static int order[16];
+    record_seq = 0;
+    ran = cancelled = 0;
+    assert_int_equal(gd_pool_create(&p, 1, 8), 0);
+    gd_pool_submit(p, run_fn, cancel_fn, (void *) (uintptr_t) 100000);
+    usleep(20000); /* the worker is busy */
+    void *args[12];
+    for (int i = 0; i < 12; i++)
+        args[i] = &order[i];
+    size_t nq = 99;
+    assert_int_equal(gd_pool_submit_many(p, record_fn, cancel_fn, args, 12, &nq), 0);
+    assert_int_equal(nq, 8);
+    while (gd_pool_queued(p))
+        usleep(1000);
+    usleep(20000);
+    for (int i = 0; i < 8; i++)
+        assert_int_equal(order[i], i + 1); /* FIFO */
+    assert_int_equal(order[8], 0);
+    assert_int_equal(gd_pool_stop(p, gd_now_mono_ns() + 2000000000LL), 0);
+    assert_int_equal(gd_pool_submit_many(p, record_fn, cancel_fn, args, 1, &nq), GAIT_ESTATE);
+    assert_int_equal(nq, 0);
     gd_pool_free(p);
 
     /* a task longer than the deadline: stop reports it */
