@@ -556,7 +556,10 @@ int main(int argc, char **argv)
         /* the publisher kept the 100 Hz pace (else the rate is not what we claim) */
         int paced = late_max < LATE_BOUND_S;
         int lossless = acc >= sent && rej == 0 && werr == 0;
-        double fps = (double)acc / elapsed;
+        /* the rate over the measured part (after the warm-up): its frames,
+         * less the step's losses if any, over its duration (the pace) */
+        double meas_s = elapsed - WARM_S;
+        double fps = meas_s > 0 && sent ? (double)sent_meas * ((double)(acc < sent ? acc : sent) / (double)sent) / meas_s : 0.0;
         pthread_mutex_lock(&R.mu);
         double sp50 = pct(R.step0.v, R.step0.n, 50), sp99 = pct(R.step0.v, R.step0.n, 99);
         size_t sn = R.step0.n;
