@@ -946,27 +946,61 @@ int gait_spatiotemporal_summarise(const gait_stride *strides, size_t n,
     return GAIT_OK;
 }
 
+/* k-th smallest of v[0..n) (0-based), v reordered: Wirth's selection,
+ * O(n) on average. After it, v[0..k) <= v[k] <= v[k+1..n). */
+static double select_kth(double *v, size_t n, size_t k)
+{
+    size_t lo = 0, hi = n - 1;
+    while (lo < hi) {
+        double x = v[k];
+        size_t i = lo, j = hi;
+        do {
+            while (v[i] < x)
+                i++;
+            while (x < v[j])
+                j--;
+            if (i <= j) {
+                double t = v[i];
+                v[i] = v[j];
+                v[j] = t;
+                i++;
+                if (j == 0)
+                    break;
+                j--;
+            }
+        } while (i <= j);
+        if (j < k)
+            lo = i;
+        if (k < i)
+            hi = j;
+    }
+    return v[k];
+}
+
 double gait_stride_segment_length(const gait_stride *s, gait_kin_joint a, gait_kin_joint b)
 {
     if (!s || (unsigned)a >= GAIT_JOINT_COUNT || (unsigned)b >= GAIT_JOINT_COUNT)
         return NAN;
-    /* median by insertion into a sorted array: n_raw <= 256, on the stack */
+    /* median of the per-frame lengths by selection (n_raw <= 256, on the
+     * stack; gaitd computes this for every segment of every live stride) */
     double v[GAIT_STRIDE_MAX_RAW];
     size_t n = 0;
     for (size_t i = 0; i < s->n_raw && i < GAIT_STRIDE_MAX_RAW; i++) {
         double dx = s->raw_xy[i][a][0] - s->raw_xy[i][b][0];
         double dy = s->raw_xy[i][a][1] - s->raw_xy[i][b][1];
         double d = sqrt(dx * dx + dy * dy);
-        if (!isfinite(d))
-            continue;
-        size_t k = n++;
-        while (k > 0 && v[k - 1] > d) {
-            v[k] = v[k - 1];
-            k--;
-        }
-        v[k] = d;
+        if (isfinite(d))
+            v[n++] = d;
     }
     if (!n)
         return NAN;
-    return (n % 2) ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+    double hi = select_kth(v, n, n / 2);
+    if (n % 2)
+        return hi;
+    /* the lower middle value: the largest of v[0..n/2) */
+    double lo = v[0];
+    for (size_t i = 1; i < n / 2; i++)
+        if (v[i] > lo)
+            lo = v[i];
+    return 0.5 * (lo + hi);
 }

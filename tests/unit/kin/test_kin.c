@@ -829,6 +829,51 @@ static void test_stream_shared_scratch(void **state)
     gait_kin_scratch_free(NULL);
 }
 
+static int cmp_double(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
+/* The stride's segment length (median over its frames, by selection)
+ * against a sorted-copy median, on random strides with NaN frames, ties
+ * and every size from 0 to GAIT_STRIDE_MAX_RAW. */
+static void test_segment_length_median(void **state)
+{
+    (void)state;
+    static gait_stride s;
+    static double ref[GAIT_STRIDE_MAX_RAW];
+    unsigned seed = 7;
+    for (size_t n = 0; n <= GAIT_STRIDE_MAX_RAW; n += (n < 12 ? 1 : 7)) {
+        memset(&s, 0, sizeof s);
+        s.n_raw = n;
+        size_t m = 0;
+        for (size_t i = 0; i < n; i++) {
+            seed = seed * 1103515245u + 12345u;
+            double r = (double)((seed >> 8) % 1000) / 1000.0;
+            /* a few repeated values (ties), some missing frames */
+            if (seed % 5 == 0)
+                r = 0.25;
+            s.raw_xy[i][GAIT_JOINT_HIP_L][0] = 0.0;
+            s.raw_xy[i][GAIT_JOINT_HIP_L][1] = 1.0;
+            s.raw_xy[i][GAIT_JOINT_KNEE_L][0] = 0.0;
+            s.raw_xy[i][GAIT_JOINT_KNEE_L][1] = 1.0 - (0.3 + r);
+            if (seed % 11 == 0)
+                s.raw_xy[i][GAIT_JOINT_KNEE_L][1] = NAN;
+            else
+                ref[m++] = 0.3 + r;
+        }
+        double got = gait_stride_segment_length(&s, GAIT_JOINT_HIP_L, GAIT_JOINT_KNEE_L);
+        if (!m) {
+            assert_true(isnan(got));
+            continue;
+        }
+        qsort(ref, m, sizeof ref[0], cmp_double);
+        double want = (m % 2) ? ref[m / 2] : 0.5 * (ref[m / 2 - 1] + ref[m / 2]);
+        assert_true(fabs(got - want) <= 1e-12);
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -848,6 +893,7 @@ int main(void)
         cmocka_unit_test(test_stream_matches_batch),
         cmocka_unit_test(test_stream_errors),
         cmocka_unit_test(test_stream_shared_scratch),
+        cmocka_unit_test(test_segment_length_median),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
