@@ -83,6 +83,11 @@ static int stream_create(gait_kin_stream **out, const gait_kin_options *o, doubl
         gait_kin_stream_free(s);
         return gait_error_set(err, GAIT_ENOMEM, "kin stream: no memory for %zu frames", cap);
     }
+    /* Touch the ring once here: left to the pushes, its pages fault in one
+     * by one over the stream's first seconds (a few microseconds each, the
+     * largest cost of a new stream's pushes in gaitd), in the hot path. */
+    memset(s->ring, 0, s->cap * KIN_J * 3 * sizeof *s->ring);
+    memset(s->times, 0, s->cap * sizeof *s->times);
     int rc = kin_ctx_init_params(&s->ctx, o, rate_hz, s->cap, own_bufs, err);
     if (rc != GAIT_OK) {
         gait_kin_stream_free(s);
