@@ -25,7 +25,7 @@
 
 enum { EXIT_OK = 0, EXIT_FAIL = 1, EXIT_USAGE = 2 };
 
-#define FRAME_BATCH 256
+#define FRAME_BATCH GD_FRAME_BATCH
 #define FRAME_BATCHES_PER_WAKE 64
 #define INFO_BATCH 64
 #define GD_FRAME_READER_DEPTH 256
@@ -327,20 +327,50 @@ static void take_stream_infos(gd_daemon *d)
     }
 }
 
+/* Frame samples owned by the main thread, their sequences at their bounds:
+ * dds_take deserialises into them and reuses the joint and force buffers
+ * (a loan would allocate and free both sequences of every frame). */
+static int frame_bufs_init(gd_daemon *d)
+{
+    d->frame_buf = calloc(FRAME_BATCH, sizeof *d->frame_buf);
+    if (!d->frame_buf)
+        return GAIT_ENOMEM;
+    for (size_t i = 0; i < FRAME_BATCH; i++) {
+        gait_v1_Frame *f = &d->frame_buf[i];
+        f->joints._buffer = dds_alloc(gait_v1_JOINT_COUNT * sizeof *f->joints._buffer);
+        f->joints._maximum = gait_v1_JOINT_COUNT;
+        f->joints._release = true;
+        f->forces._buffer = dds_alloc(gait_v1_FOOT_COUNT * sizeof *f->forces._buffer);
+        f->forces._maximum = gait_v1_FOOT_COUNT;
+        f->forces._release = true;
+        d->frame_ptr[i] = f;
+        if (!f->joints._buffer || !f->forces._buffer)
+            return GAIT_ENOMEM;
+    }
+    return 0;
+}
+
+static void frame_bufs_fini(gd_daemon *d)
+{
+    if (!d->frame_buf)
+        return;
+    for (size_t i = 0; i < FRAME_BATCH; i++)
+        dds_sample_free(&d->frame_buf[i], &gait_v1_Frame_desc, DDS_FREE_CONTENTS);
+    free(d->frame_buf);
+    d->frame_buf = NULL;
+}
+
 static void take_frames(gd_daemon *d)
 {
-    void *buf[FRAME_BATCH];
     dds_sample_info_t si[FRAME_BATCH];
     for (int b = 0; b < FRAME_BATCHES_PER_WAKE; b++) {
-        memset(buf, 0, sizeof buf);
-        int n = dds_take(d->reader[GAIT_TOPIC_FRAME], buf, si, FRAME_BATCH, FRAME_BATCH);
+        int n = dds_take(d->reader[GAIT_TOPIC_FRAME], d->frame_ptr, si, FRAME_BATCH, FRAME_BATCH);
         if (n <= 0)
             return;
         int64_t now = gd_now_mono_ns();
         for (int i = 0; i < n; i++)
             if (si[i].valid_data)
-                gd_streams_on_frame(d, buf[i], now);
-        dds_return_loan(d->reader[GAIT_TOPIC_FRAME], buf, n);
+                gd_streams_on_frame(d, &d->frame_buf[i], now);
         /* one task submission per stream and batch */
         gd_streams_flush(d);
         if (n < FRAME_BATCH)
@@ -575,7 +605,7 @@ int main(int argc, char **argv)
         goto cleanup;
     }
     d->replies = calloc((size_t) d->cfg.reply_cache, sizeof *d->replies);
-    if (!d->replies || gd_streams_init(d)) {
+    if (!d->replies || gd_streams_init(d) || frame_bufs_init(d)) {
         gd_log(GD_LOG_ERR, "out of memory");
         goto cleanup;
     }
@@ -734,6 +764,7 @@ cleanup:
             gd_refiner_free(d->refiner);
             gd_engine_free(d->engine);
             gd_replies_fini(d);
+            frame_bufs_fini(d);
             gd_ratelimit_destroy(&d->rl_frame);
             gd_ratelimit_destroy(&d->rl_stream);
             gd_ratelimit_destroy(&d->rl_request);
