@@ -39,10 +39,12 @@ struct gd_refiner {
     job *slots;          /* cap + 1 jobs, allocated once */
     job **ring;          /* cap of them waiting, in order */
     size_t cap, head, count;
+    size_t reserved;     /* slots promised by gd_refiner_reserve, not filled yet */
     job *current;        /* the one being fitted: swapped with a ring slot */
     atomic_int popping;  /* the fit thread holds lock (see gd_refiner_submit) */
     gait_fit *fit;
     atomic_ullong refined, dropped;
+    atomic_size_t unfilled; /* reservations given up without the lock */
 };
 
 static void write_rev1(gd_refiner *r, gait_v1_IdentifyResult *res);
@@ -170,6 +172,7 @@ int gd_refiner_start(gd_daemon *d, gd_refiner **out)
         r->ring[i] = &r->slots[i];
     r->current = &r->slots[r->cap];
     atomic_init(&r->popping, 0);
+    atomic_init(&r->unfilled, 0);
     pthread_mutex_init(&r->lock, NULL);
     pthread_cond_init(&r->cv, NULL);
     atomic_init(&r->refined, 0);
@@ -186,6 +189,28 @@ int gd_refiner_start(gd_daemon *d, gd_refiner **out)
     return 0;
 }
 
+int gd_refiner_reserve(gd_refiner *r)
+{
+    if (pthread_mutex_trylock(&r->lock) != 0) {
+        if (atomic_load_explicit(&r->popping, memory_order_relaxed)) {
+            /* the fit thread holds the lock and may not run again for a
+             * while: no promise of a refinement (never wait for it) */
+            atomic_fetch_add(&r->dropped, 1);
+            return 0;
+        }
+        pthread_mutex_lock(&r->lock);
+    }
+    size_t back = atomic_exchange(&r->unfilled, 0);
+    r->reserved = r->reserved > back ? r->reserved - back : 0;
+    int ok = !r->stop && r->count + r->reserved < r->cap;
+    if (ok)
+        r->reserved++;
+    pthread_mutex_unlock(&r->lock);
+    if (!ok)
+        atomic_fetch_add(&r->dropped, 1);
+    return ok;
+}
+
 void gd_refiner_submit(gd_refiner *r, const gait_stride *st, const gait_v1_IdentifyResult *rev0,
                        double body_mass_kg)
 {
@@ -198,10 +223,17 @@ void gd_refiner_submit(gd_refiner *r, const gait_stride *st, const gait_v1_Ident
             res.refined = false;
             atomic_fetch_add(&r->dropped, 1);
             write_rev1(r, &res);
+            /* the slot stays reserved until the lock is free again: a
+             * later reservation can take it back (reserved counts down
+             * under the lock, below) */
+            atomic_fetch_add(&r->unfilled, 1);
             return;
         }
         pthread_mutex_lock(&r->lock);
     }
+    /* the reservation is filled now (or given back: stop) */
+    size_t back = atomic_exchange(&r->unfilled, 0) + 1;
+    r->reserved = r->reserved > back ? r->reserved - back : 0;
     if (r->stop) {
         pthread_mutex_unlock(&r->lock);
         return;

@@ -8,9 +8,15 @@
  * refined = true and the fit's figures. The fit runs off the worker pool so
  * that it never delays the kinematic results of any stream.
  *
- * The queue is bounded (refine_queue slots, allocated once): when it is
- * full, the oldest waiting stride is published final without refinement
- * and counted (refine_dropped); at shutdown the waiting ones likewise. */
+ * The queue is bounded (refine_queue slots, allocated once). A worker
+ * reserves a slot before it publishes revision 0: when none is free (the
+ * fits fall behind, as they do beyond a few streams: a fit takes 0.1-0.5 s
+ * and every stream completes a stride a second) the stride is not queued,
+ * its revision 0 is final and it is counted (refine_dropped). Under
+ * overload this costs nothing per stride, where evicting the oldest
+ * waiting stride cost a second IdentifyResult (its final revision 1) and
+ * a copy of the stride. At shutdown the waiting ones are published final
+ * without refinement. */
 #ifndef GAITD_REFINE_H
 #define GAITD_REFINE_H
 
@@ -23,8 +29,13 @@ struct gd_daemon;
 typedef struct gd_refiner gd_refiner;
 
 int gd_refiner_start(struct gd_daemon *d, gd_refiner **out);
+/* Reserve a queue slot for a stride about to be published: 1, or 0 when
+ * the queue is full, stopping or its lock is held by the fit thread (the
+ * stride is then not refined: its revision 0 is final). Never blocks on
+ * the fit. */
+int gd_refiner_reserve(gd_refiner *r);
 /* Copy a stride and its revision-0 result (candidates and deviations too)
- * into the queue. Never blocks on the fit. */
+ * into the slot reserved for it. Never blocks on the fit. */
 void gd_refiner_submit(gd_refiner *r, const gait_stride *st, const gait_v1_IdentifyResult *rev0,
                        double body_mass_kg);
 /* Finish the fit in progress (or give up at deadline_ns), publish the

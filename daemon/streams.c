@@ -595,7 +595,8 @@ static void handle_stride(gd_daemon *d, gd_stream *s, const gait_stride *st, int
     }
     /* A stride that was matched gets a second revision after the model fit
      * (refine.c); the others are final now. */
-    int refine = d->refiner && raw && r.decision != gait_v1_DECISION_REJECTED;
+    int refine = d->refiner && raw && r.decision != gait_v1_DECISION_REJECTED &&
+                 gd_refiner_reserve(d->refiner);
     r.final = !refine;
     r.published_ns = gd_now_real_ns();
     int64_t lat = gd_now_mono_ns() - arrival_ns;
