@@ -43,6 +43,7 @@ static void usage(FILE *f)
         "                          [--space lda|wccn|plain] [--reg R] [--angle-pcs K]\n"
         "                          [--side-match off|min] [--fusion G1+G2[+..]]\n"
         "                          [--upper-lengths] [--stride-fusion mean|median|znorm|rank]\n"
+        "                          [--nuisance auto|off|LIST]\n"
         "                          [--fit] [--plot-dir DIR] [--keep-duplicates] [--verbose] [--json]\n"
         "       gait eval identify --dataset c3d DIR --gallery-runs LIST --probe-runs LIST\n"
         "                          [--subject-from auto|param|dir|name] [options as for kinect]\n"
@@ -57,18 +58,32 @@ static void usage(FILE *f)
         "  EER and FNMR at FMR = 1 %% (probe x subject comparisons), DIR at FPIR = 1 %% (each\n"
         "  subject in turn removed from model and gallery and probed as an unknown), and\n"
         "  the rates at the model's own gallery-set threshold.\n"
+        "--nuisance auto|off|LIST: the identification model also learns, as within-\n"
+        "  walker scatter, how a condition moves each walker (gait/ident.h): the strides\n"
+        "  of the other walkers' probe runs recorded in a condition the gallery runs do not\n"
+        "  have (auto, the default: Kinect _AR/_AL runs against an _N gallery; nothing when\n"
+        "  all runs share a condition, as Run1 -> Run2 or C3D), or of the runs in LIST.\n"
+        "  Leave-one-subject-out: the model that scores a walker's probes never saw that\n"
+        "  walker's nuisance strides. Not with --fusion or --side-match.\n"
         "--side-match min: the model and the galleries (one per side) learn each stride's\n"
         "  own-side curves only (contralateral curves left out); a probe's distance to a\n"
         "  subject is the smaller of its two sides' fused distances (robust to one leg's\n"
         "  abnormality in principle; off by default: it did not help on Kinect Run3-6).\n"
         "--fusion G1+G2: one model per group set (e.g. lengths+all), the gallery-calibrated\n"
         "  log-likelihood ratios summed per subject (fused distance = -sum LLR).\n"
+        );
+    fprintf(f,
         "deviation (kinect): sagittal GDI of each stride against a normative model built\n"
         "  from the normal runs of the other subjects (leave-one-subject-out); AUC of\n"
         "  100 - GDI per run between abnormal and normal runs; the side that deviates most\n"
         "  (runs 3, 4: right; 5, 6: left) against the truth: by default (--baseline own)\n"
         "  each side's mean joint z minus the walker's own normal runs' (their own\n"
         "  asymmetry removed); --baseline population takes the raw z (both are printed);\n"
+        "  both legs of every stride are scored (a stride holds one cycle of each leg;\n"
+        "  side_accuracy_own_legs_only: each stride's own leg only);\n"
+        "  side_accuracy_vote: the majority of three signs, that joint z, the knee whose\n"
+        "  flexion range fell more and the leg whose stance share fell more (right minus\n"
+        "  left against the walker's own normal runs; a tie: the joint z);\n"
         "  side_accuracy_curves: the side whose mean curves moved more (RMS) from the\n"
         "  walker's own normal runs' mean curves of that side; side_accuracy_curves_z: the\n"
         "  same with each curve point over its within-walker SD (the other walkers' normal\n"
@@ -149,6 +164,9 @@ typedef struct ev_stride {
     int condition;
     double raw[GAIT_SIG_DIM];
     double dev[DEV_PER];
+    double dev_opp[DEV_PER];  /* the opposite leg's cycle within the stride */
+    int has_opp;
+    double leg[2][GAIT_DEV_LEG_N]; /* per-leg features (knee range, stance) */
 } ev_stride;
 
 typedef struct ev_set {
@@ -401,6 +419,8 @@ static int add_trial(ev_set *set, const gait_trial *t, gait_fit *fit, int subjec
         r->side = st->side == GAIT_SIDE_LEFT ? 0 : 1;
         gait_sig_build(&in, GAIT_FEAT_ALL, r->raw, NULL, NULL);
         gait_dev_curves_from_stride(st, r->dev);
+        r->has_opp = gait_dev_curves_opposite(st, r->dev_opp) == 0;
+        gait_dev_leg_features(st, r->leg);
     }
     gait_kin_result_free(kr);
     return GAIT_OK;
@@ -925,6 +945,7 @@ static int cmp_cand(const void *a, const void *b)
  *           only; Auckenthaler et al. 2000 z-norm);
  *   rank:   the mean over strides of the rank of s among the subjects
  *           (Borda count), ties broken by the mean distance. */
+enum { NUIS_AUTO = 0, NUIS_OFF = 1, NUIS_RUNS = 2 };
 enum { FUSE_MEAN = 0, FUSE_MEDIAN = 1, FUSE_ZNORM = 2, FUSE_RANK = 3, FUSE_CENTROID = 4 };
 
 static int znorm_stats(const gait_idmodel *m, const gait_gallery *g, double *mu, double *sd,
@@ -1375,11 +1396,72 @@ static int write_plots(const char *dir, const double *gen, size_t ng, const doub
     return rc;
 }
 
-static int eval_identify(const ev_set *set, const unsigned char *gruns, const unsigned char *pruns,
-                         const gait_idmodel_config *cfg, int side_match, const unsigned *fg,
-                         size_t nfg, int stride_fusion, const char *plot_dir, int json, int verbose,
-                         gait_error *err)
+/* The nuisance set of a model (--nuisance): the strides flagged in nflag
+ * of every subject but skip (the probe walker), in cfg's nuisance fields;
+ * *buf and *sub are allocated (freed by the caller). */
+static int nuisance_cfg(const ev_set *set, const unsigned char *nflag, int skip,
+                        gait_idmodel_config *cfg, double **buf, int64_t **sub, gait_error *err)
 {
+    size_t n = 0;
+    for (size_t i = 0; i < set->n; i++)
+        n += nflag[i] && set->s[i].subject != skip;
+    double *r = malloc((n ? n : 1) * GAIT_SIG_DIM * sizeof *r);
+    int64_t *q = malloc((n ? n : 1) * sizeof *q);
+    if (!r || !q) {
+        free(r);
+        free(q);
+        return gait_error_set(err, GAIT_ENOMEM, "eval: out of memory");
+    }
+    n = 0;
+    for (size_t i = 0; i < set->n; i++)
+        if (nflag[i] && set->s[i].subject != skip) {
+            memcpy(r + n * GAIT_SIG_DIM, set->s[i].raw, sizeof set->s[i].raw);
+            q[n++] = set->s[i].subject;
+        }
+    cfg->nuisance_raw = r;
+    cfg->nuisance_subject = q;
+    cfg->n_nuisance = n;
+    *buf = r;
+    *sub = q;
+    return GAIT_OK;
+}
+
+static int eval_identify(const ev_set *set, const unsigned char *gruns, const unsigned char *pruns,
+                         const gait_idmodel_config *cfg0, int side_match, const unsigned *fg,
+                         size_t nfg, int stride_fusion, int nuis_mode, const unsigned char *nuis_runs,
+                         const char *plot_dir, int json, int verbose, gait_error *err)
+{
+    gait_idmodel_config cfgv = *cfg0;
+    unsigned char *nuis = NULL; /* per stride: in the nuisance set */
+    size_t n_nuis = 0;
+    if (nfg || side_match)
+        nuis_mode = NUIS_OFF; /* those build their own models */
+    if (nuis_mode != NUIS_OFF && !nfg && !side_match) {
+        unsigned gcond = 0;
+        for (size_t i = 0; i < set->n; i++)
+            if (gruns[set->s[i].run] && set->s[i].condition >= 0 && set->s[i].condition < 32)
+                gcond |= 1u << set->s[i].condition;
+        nuis = calloc(set->n ? set->n : 1, 1);
+        if (!nuis)
+            return gait_error_set(err, GAIT_ENOMEM, "eval: out of memory");
+        for (size_t i = 0; i < set->n; i++) {
+            const ev_stride *q = &set->s[i];
+            if (nuis_mode == NUIS_AUTO)
+                nuis[i] = pruns[q->run] && !gruns[q->run] && q->condition >= 0 &&
+                          q->condition < 32 && !(gcond & (1u << q->condition));
+            else
+                nuis[i] = nuis_runs[q->run];
+            n_nuis += nuis[i];
+        }
+        if (!n_nuis) {
+            free(nuis);
+            nuis = NULL;
+        }
+    }
+    const gait_idmodel_config *cfg = &cfgv;
+    double *nbuf = NULL;
+    int64_t *nsub = NULL;
+    int nuis_subject = -1; /* the probe walker the model m was built without */
     fuse_set fs, fs2;
     memset(&fs, 0, sizeof fs);
     int rc = GAIT_OK;
@@ -1461,6 +1543,8 @@ static int eval_identify(const ev_set *set, const unsigned char *gruns, const un
     gait_gallery *g = NULL;
     gait_idmodel *ms = NULL;
     gait_gallery *gs[2] = { NULL, NULL };
+    if (nuis && (rc = nuisance_cfg(set, nuis, -1, &cfgv, &nbuf, &nsub, err)))
+        goto out_free;
     rc = build_gallery(cfg, set, gi, ng, -1, &m, &g, err);
     if (!rc && nfg)
         rc = fuse_build(cfg, fg, nfg, set, gi, ng, -1, &fs, err);
@@ -1497,6 +1581,21 @@ static int eval_identify(const ev_set *set, const unsigned char *gruns, const un
         }
         size_t nc = 0;
         gait_decision dec;
+        if (nuis && units[u].subject != nuis_subject) {
+            /* the model that scores this walker never saw its nuisance runs */
+            free(nbuf);
+            free(nsub);
+            nbuf = NULL;
+            nsub = NULL;
+            gait_idmodel_free(m);
+            gait_gallery_free(g);
+            m = NULL;
+            g = NULL;
+            if ((rc = nuisance_cfg(set, nuis, units[u].subject, &cfgv, &nbuf, &nsub, err)) ||
+                (rc = build_gallery(cfg, set, gi, ng, -1, &m, &g, err)))
+                goto out;
+            nuis_subject = units[u].subject;
+        }
         if (nfg)
             rc = probe_distances_fused(&fs, set, pi, &units[u], ws, fu, cand, &nc, &dec,
                                        stop + units[u].first, err);
@@ -1539,7 +1638,16 @@ static int eval_identify(const ev_set *set, const unsigned char *gruns, const un
         rc = gait_error_set(err, GAIT_ENODATA, "eval: no probe of an enrolled subject");
         goto out;
     }
-    /* unknowns: each gallery subject removed from model and gallery in turn */
+    /* unknowns: each gallery subject removed from model and gallery in turn
+     * (its nuisance rows, if any, are ignored: it is not in the training) */
+    if (nuis) {
+        free(nbuf);
+        free(nsub);
+        nbuf = NULL;
+        nsub = NULL;
+        if ((rc = nuisance_cfg(set, nuis, -1, &cfgv, &nbuf, &nsub, err)))
+            goto out;
+    }
     size_t nun = 0, un_acc = 0;
     for (size_t s = 0; s < S && !rc; s++) {
         int subj = (int)gait_gallery_subject_id(g, s);
@@ -1598,12 +1706,13 @@ static int eval_identify(const ev_set *set, const unsigned char *gruns, const un
     if (json)
         printf("{\"protocol\": \"identify\", \"dataset\": \"%s\", \"status\": \"%s\", "
                "%s\"features\": \"%s\", \"upper_lengths\": %s, \"stride_fusion\": \"%s\", "
-               "\"side_match\": \"%s\", "
+               "\"side_match\": \"%s\", \"nuisance\": \"%s\", "
                "\"space\": \"%s\", ", set->c3d ? "c3d" : "kinect", few ? "too_few" : "ok",
                few ? "\"note\": \"fewer than 5 subjects or 5 probe runs: the figures are computed "
                      "but say little\", " : "", gname, set->upper_lengths ? "true" : "false",
                (const char *[]){ "mean", "median", "znorm", "rank", "centroid" }[stride_fusion],
                side_match ? "min" : "off",
+               nuis_mode == NUIS_OFF ? "off" : nuis_mode == NUIS_AUTO ? "auto" : "runs",
                cfg->space == GAIT_ID_SPACE_LDA ? "lda" : cfg->space == GAIT_ID_SPACE_WCCN ? "wccn" : "plain");
     else
         printf("identification, features %s%s\n", gname,
@@ -1612,6 +1721,7 @@ static int eval_identify(const ev_set *set, const unsigned char *gruns, const un
     json_or_text(json, &first, "n_probes", (double)nk);
     json_or_text(json, &first, "n_gallery_strides", (double)gait_gallery_n(g));
     json_or_text(json, &first, "n_probe_strides", (double)stride_n);
+    json_or_text(json, &first, "n_nuisance_strides", (double)n_nuis);
     json_or_text(json, &first, "template_dim", (double)gait_idmodel_dim(side_match ? ms : m));
     json_or_text(json, &first, "rank1", cmc[0]);
     json_or_text(json, &first, "rank5", cmc[max_rank >= 5 ? 4 : max_rank - 1]);
@@ -1657,6 +1767,9 @@ out:
     gait_gallery_free(gs[0]);
     gait_gallery_free(gs[1]);
 out_free:
+    free(nbuf);
+    free(nsub);
+    free(nuis);
     fuse_free(&fs);
     free(gi); free(pi); free(units);
     return rc;
@@ -1684,16 +1797,36 @@ static int train_dev(const ev_set *set, const unsigned char *take, unsigned join
     return rc;
 }
 
+/* Mean over the strides of subject s in the runs of runs[] (or run r when
+ * runs is NULL) of the right-minus-left difference of leg feature f (NaN
+ * when none). */
+static double leg_asym(const ev_set *set, int s, const unsigned char *runs, int r, int f)
+{
+    double acc = 0.0;
+    size_t c = 0;
+    for (size_t i = 0; i < set->n; i++) {
+        const ev_stride *q = &set->s[i];
+        if (q->subject != s || (runs ? !runs[q->run] : q->run != r))
+            continue;
+        double d = q->leg[1][f] - q->leg[0][f];
+        if (isfinite(d)) {
+            acc += d;
+            c++;
+        }
+    }
+    return c ? acc / (double)c : NAN;
+}
+
 static int eval_dev_kinect(const ev_set *set, const unsigned char *nruns, const unsigned char *aruns,
                            int own_baseline, unsigned joints, int whiten, int json, gait_error *err)
 {
     int rc = GAIT_OK;
     unsigned char *take = malloc(set->n);
-    gait_dev_score *sc = malloc(set->n * sizeof *sc);
-    int *ok = calloc(set->n, sizeof *ok);
+    gait_dev_score *sc = malloc(set->n * sizeof *sc), *sc_opp = malloc(set->n * sizeof *sc_opp);
+    int *ok = calloc(set->n, sizeof *ok), *ok_opp = calloc(set->n, sizeof *ok_opp);
     double *pos = malloc(set->n * sizeof *pos), *neg = malloc(set->n * sizeof *neg);
     double *spos = malloc(set->n * sizeof *spos), *sneg = malloc(set->n * sizeof *sneg);
-    if (!take || !sc || !ok || !pos || !neg || !spos || !sneg) {
+    if (!take || !sc || !ok || !sc_opp || !ok_opp || !pos || !neg || !spos || !sneg) {
         rc = gait_error_set(err, GAIT_ENOMEM, "eval: out of memory");
         goto out;
     }
@@ -1722,15 +1855,18 @@ static int eval_dev_kinect(const ev_set *set, const unsigned char *nruns, const 
             continue;
         }
         for (size_t i = 0; i < set->n; i++)
-            if (set->s[i].subject == s && (nruns[set->s[i].run] || aruns[set->s[i].run]))
+            if (set->s[i].subject == s && (nruns[set->s[i].run] || aruns[set->s[i].run])) {
                 ok[i] = gait_dev_score_stride(dm, set->s[i].dev, &sc[i], NULL) == GAIT_OK;
+                ok_opp[i] = set->s[i].has_opp &&
+                            gait_dev_score_stride(dm, set->s[i].dev_opp, &sc_opp[i], NULL) == GAIT_OK;
+            }
         gait_devmodel_free(dm);
     }
     /* per run: mean deviation (100 - GDI) and the side attribution */
     size_t npos = 0, nneg = 0, nsp = 0, nsn = 0, side_ok = 0, side_n = 0, side_ok_pop = 0;
     gait_dev_score buf[256];
     int sides[256];
-    size_t side_ok_curve = 0, side_ok_curve_z = 0;
+    size_t side_ok_curve = 0, side_ok_curve_z = 0, side_ok_ownleg = 0, side_ok_vote = 0;
     /* per subject and side, the mean normal-run curve (for the
      * within-walker SD of each curve point, pooled over the other walkers) */
     double *smean = calloc((size_t)(maxs + 1) * 2 * DEV_PER, sizeof *smean);
@@ -1790,15 +1926,24 @@ static int eval_dev_kinect(const ev_set *set, const unsigned char *nruns, const 
             for (size_t j = 0; j < DEV_PER; j++)
                 ncur[sd][j] = ncn[sd] ? ncur[sd][j] / (double)ncn[sd] : NAN;
         /* own baseline: per-side mean z over the subject's normal runs */
-        double base[2] = { 0, 0 };
-        size_t bn[2] = { 0, 0 };
+        /* [0]: the strides' own legs only; [1]: both legs of every stride
+         * (the opposite leg's cycle within the stride too, the default) */
+        double base[2][2] = { { 0, 0 }, { 0, 0 } };
+        size_t bn[2][2] = { { 0, 0 }, { 0, 0 } };
         for (size_t i = 0; i < set->n; i++)
             if (ok[i] && set->s[i].subject == s && nruns[set->s[i].run]) {
                 gait_dev_attribution a1;
                 int sd = set->s[i].side;
-                if (!gait_dev_attribute(&sc[i], &sd, 1, &a1, NULL) && isfinite(a1.side_score[sd])) {
-                    base[sd] += a1.side_score[sd];
-                    bn[sd]++;
+                if (!gait_dev_attribute(&sc[i], &sd, 1, &a1, NULL) && isfinite(a1.side_score[sd]))
+                    for (int v = 0; v < 2; v++) {
+                        base[v][sd] += a1.side_score[sd];
+                        bn[v][sd]++;
+                    }
+                sd = 1 - sd;
+                if (ok_opp[i] && !gait_dev_attribute(&sc_opp[i], &sd, 1, &a1, NULL) &&
+                    isfinite(a1.side_score[sd])) {
+                    base[1][sd] += a1.side_score[sd];
+                    bn[1][sd]++;
                 }
             }
         for (int r = 0; r <= MAX_RUN; r++) {
@@ -1825,22 +1970,61 @@ static int eval_dev_kinect(const ev_set *set, const unsigned char *nruns, const 
                 pos[npos++] = dsum / (double)n;
             else
                 neg[nneg++] = dsum / (double)n;
+            size_t n_own = n;
+            for (size_t i = 0; i < set->n && n < 256; i++)
+                if (ok_opp[i] && set->s[i].subject == s && set->s[i].run == r) {
+                    buf[n] = sc_opp[i];
+                    sides[n] = 1 - set->s[i].side;
+                    n++;
+                }
             if (!aruns[r] || (cond != GAIT_KINECT_ABNORMAL_LEFT && cond != GAIT_KINECT_ABNORMAL_RIGHT))
                 continue;
-            gait_dev_attribution at;
-            if (gait_dev_attribute(buf, sides, n, &at, NULL))
+            gait_dev_attribution at, at_own;
+            if (gait_dev_attribute(buf, sides, n, &at, NULL) ||
+                gait_dev_attribute(buf, sides, n_own, &at_own, NULL))
                 continue;
+            int truth = cond == GAIT_KINECT_ABNORMAL_RIGHT ? 1 : 0;
+            {
+                /* the strides' own legs only (the attribution before both legs) */
+                double l0 = at_own.side_score[0], r0 = at_own.side_score[1];
+                if (own_baseline) {
+                    l0 -= bn[0][0] ? base[0][0] / (double)bn[0][0] : 0.0;
+                    r0 -= bn[0][1] ? base[0][1] / (double)bn[0][1] : 0.0;
+                }
+                int side0 = (isnan(l0) || isnan(r0)) ? at_own.side : (r0 > l0 ? 1 : 0);
+                side_ok_ownleg += side0 == truth;
+            }
             double l = at.side_score[0], rr = at.side_score[1];
             /* population: the side with the larger mean joint z */
             int side_pop = (isnan(l) || isnan(rr)) ? at.side : (rr > l ? 1 : 0);
             if (own_baseline) {
-                l -= bn[0] ? base[0] / (double)bn[0] : 0.0;
-                rr -= bn[1] ? base[1] / (double)bn[1] : 0.0;
+                l -= bn[1][0] ? base[1][0] / (double)bn[1][0] : 0.0;
+                rr -= bn[1][1] ? base[1][1] / (double)bn[1][1] : 0.0;
             }
             int side = (isnan(l) || isnan(rr)) ? at.side : (rr > l ? 1 : 0);
-            int truth = cond == GAIT_KINECT_ABNORMAL_RIGHT ? 1 : 0;
             side_n++;
             side_ok += side == truth;
+            {
+                /* the vote: the joint z above, a stiffer knee (its flexion
+                 * range fell against the other knee's, relative to the
+                 * walker's own normal runs) and a shorter stance (the leg
+                 * offloaded); each a sign, the majority decides, a tie the
+                 * joint z */
+                double dk = leg_asym(set, s, NULL, r, GAIT_LEGF_KNEE_ROM) -
+                            leg_asym(set, s, nruns, -1, GAIT_LEGF_KNEE_ROM);
+                double dst = leg_asym(set, s, NULL, r, GAIT_LEGF_STANCE) -
+                             leg_asym(set, s, nruns, -1, GAIT_LEGF_STANCE);
+                int vz = side ? 1 : -1;
+                int vk = isfinite(dk) ? (dk < 0.0) - (dk > 0.0) : 0;
+                int vs = isfinite(dst) ? (dst < 0.0) - (dst > 0.0) : 0;
+                int sum = vz + vk + vs;
+                int side_v = sum > 0 ? 1 : sum < 0 ? 0 : side;
+                side_ok_vote += side_v == truth;
+                if (set->verbose)
+                    fprintf(stderr, "run sub%d run%d: vote %s (z %s, knee range R-L %+.1f deg, "
+                            "stance R-L %+.3f against the normal runs)\n", s, r,
+                            side_v ? "right" : "left", side ? "right" : "left", dk, dst);
+            }
             if (set->verbose)
                 fprintf(stderr, "run sub%d run%d: truth %s, own baseline %s (L %.2f R %.2f), "
                         "population %s\n", s, r, truth ? "right" : "left", side ? "right" : "left",
@@ -1905,6 +2089,8 @@ static int eval_dev_kinect(const ev_set *set, const unsigned char *nruns, const 
     json_or_text(json, &first, "auc_per_stride", sauc);
     json_or_text(json, &first, "side_accuracy", side_n ? (double)side_ok / (double)side_n : NAN);
     json_or_text(json, &first, "side_accuracy_population", side_n ? (double)side_ok_pop / (double)side_n : NAN);
+    json_or_text(json, &first, "side_accuracy_vote", side_n ? (double)side_ok_vote / (double)side_n : NAN);
+    json_or_text(json, &first, "side_accuracy_own_legs_only", side_n ? (double)side_ok_ownleg / (double)side_n : NAN);
     json_or_text(json, &first, "side_accuracy_curves", side_n ? (double)side_ok_curve / (double)side_n : NAN);
     json_or_text(json, &first, "side_accuracy_curves_z", side_n ? (double)side_ok_curve_z / (double)side_n : NAN);
     json_or_text(json, &first, "n_side_runs", (double)side_n);
@@ -1921,7 +2107,7 @@ static int eval_dev_kinect(const ev_set *set, const unsigned char *nruns, const 
     free(smean);
     free(scnt);
 out:
-    free(take); free(sc); free(ok); free(pos); free(neg); free(spos); free(sneg);
+    free(take); free(sc); free(ok); free(sc_opp); free(ok_opp); free(pos); free(neg); free(spos); free(sneg);
     return rc;
 }
 
@@ -2030,6 +2216,8 @@ int gait_cmd_eval(int argc, char **argv)
     const char *gl = NULL, *pl = NULL, *nl = NULL, *al = NULL, *rl = NULL, *tl = NULL;
     int json = 0, own = 1, keep_dup = 0, do_fit = 0, whiten = -1, verbose = 0, side_match = 0;
     int subject_rule = SUBJ_AUTO, stride_fusion = FUSE_MEAN, upper_lengths = 0;
+    int nuis_mode = NUIS_AUTO;
+    static unsigned char nuis_runs[MAX_RUN + 1];
     unsigned fg[MAX_FUSE];
     size_t nfg = 0;
     const char *fusion = NULL;
@@ -2061,6 +2249,18 @@ int gait_cmd_eval(int argc, char **argv)
             PICK(stride_fusion, "--stride-fusion", "mean", "median", "znorm", "rank", "centroid");
         } else if (!strcmp(a, "--upper-lengths")) {
             upper_lengths = 1;
+        } else if (!strcmp(a, "--nuisance")) {
+            NEEDV();
+            if (!strcmp(v, "auto"))
+                nuis_mode = NUIS_AUTO;
+            else if (!strcmp(v, "off"))
+                nuis_mode = NUIS_OFF;
+            else if (!parse_set(v, nuis_runs, sizeof nuis_runs))
+                nuis_mode = NUIS_RUNS;
+            else {
+                fprintf(stderr, "gait eval: --nuisance takes auto, off or a run LIST, not '%s'\n", v);
+                return GAIT_EXIT_USAGE;
+            }
         } else if (!strcmp(a, "--fit")) {
             do_fit = 1;
         } else if (!strcmp(a, "--keep-duplicates")) {
@@ -2149,6 +2349,10 @@ int gait_cmd_eval(int argc, char **argv)
         fprintf(stderr, "gait eval: --upper-lengths and --fit both use the model group\n");
         return GAIT_EXIT_USAGE;
     }
+    if (nuis_mode == NUIS_RUNS && (side_match || fusion)) {
+        fprintf(stderr, "gait eval: --nuisance LIST is not supported with --side-match or --fusion\n");
+        return GAIT_EXIT_USAGE;
+    }
     if (stride_fusion != FUSE_MEAN && (side_match || fusion)) {
         fprintf(stderr, "gait eval: --stride-fusion goes with neither --fusion nor --side-match\n");
         return GAIT_EXIT_USAGE;
@@ -2181,7 +2385,8 @@ int gait_cmd_eval(int argc, char **argv)
             all[r] = s1[r] || s2[r];
         rc = is_c3d ? load_c3d(path, all, &set, &err) : load_kinect(path, all, &set, &err);
         if (!rc)
-            rc = eval_identify(&set, s1, s2, &cfg, side_match, fg, nfg, stride_fusion, plot_dir, json,
+            rc = eval_identify(&set, s1, s2, &cfg, side_match, fg, nfg, stride_fusion,
+                               nuis_mode, nuis_runs, plot_dir, json,
                                verbose, &err);
     } else if (!strcmp(dataset, "kinect") || is_c3d) {
         if (!nl || !al || parse_set(nl, s1, sizeof s1) || parse_set(al, s2, sizeof s2)) {

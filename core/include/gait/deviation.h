@@ -102,6 +102,23 @@ typedef struct gait_dev_attribution {
 struct gait_stride;
 void gait_dev_curves_from_stride(const struct gait_stride *st, double *curves);
 
+/* The same curves of the opposite leg over its own cycle within the
+ * stride: each stride holds one full cycle of both legs, the opposite's
+ * starting at its strike (opp_foot_strike) and wrapping past 100 %; the
+ * trunk tilt is shifted alike. -1 (curves all NaN) when the opposite strike
+ * is unknown. */
+int gait_dev_curves_opposite(const struct gait_stride *st, double *curves);
+
+/* Per-leg features of one stride of gait/kin.h, from both legs' curves
+ * and events within the stride (a stride holds one full cycle of each
+ * leg): out[leg][f], leg 0 left, 1 right, NaN when unavailable.
+ *   KNEE_ROM  knee flexion range over the cycle (deg)
+ *   STANCE    the leg's stance, strike to toe off, as a fraction of the
+ *             stride (the opposite leg's from opp_foot_strike to
+ *             opp_foot_off + 1, steady walking assumed) */
+enum { GAIT_LEGF_KNEE_ROM = 0, GAIT_LEGF_STANCE = 1, GAIT_DEV_LEG_N = 2 };
+void gait_dev_leg_features(const struct gait_stride *st, double out[2][GAIT_DEV_LEG_N]);
+
 /* scores[i] of a stride of side sides[i] (0 left, 1 right). */
 int gait_dev_attribute(const gait_dev_score *scores, const int *sides, size_t n,
                        gait_dev_attribution *out, gait_error *err);

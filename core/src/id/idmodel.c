@@ -39,6 +39,10 @@ void gait_idmodel_config_default(gait_idmodel_config *cfg)
     cfg->per_probe = 1;
     cfg->cancelled = NULL;
     cfg->cancel_arg = NULL;
+    cfg->nuisance_raw = NULL;
+    cfg->nuisance_subject = NULL;
+    cfg->n_nuisance = 0;
+    cfg->nuisance_weight = 1.0;
 }
 
 /* A projection learned on one training set: t = A (x - mu), unused
@@ -85,12 +89,13 @@ static int column_group(size_t j)
  *    s_k = v_k . (x - mean) / sqrt(lambda_k);
  *    the mid vector m = B (x - mu) stacks both;
  * 3. space: Sw = sum_i (m_i - mean_c(i))(m_i - mean_c(i))^T / (n - C),
- *    shrunk Sw_r = (1 - r) Sw + r tr(Sw)/d I, W1 = Lambda^-1/2 V^T of Sw_r;
+ *    plus w Sn, the nuisance rows' scatter around their class means (rows
+ *    with ncls[k] >= 0, class ncls[k]; see gait_idmodel_config), shrunk Sw_r = (1 - r) Sw + r tr(Sw)/d I, W1 = Lambda^-1/2 V^T of Sw_r;
  *    LDA: Sb = sum_c n_c (mean_c - mean)(mean_c - mean)^T / n, U = eigvecs of
  *    W1 Sb W1^T, P = U_q^T W1 with q <= C - 1; WCCN: P = W1; plain: P = I;
  * 4. A = P B. */
 static int train_projection(const gait_idmodel_config *cfg, const double *raw, const int *cls,
-                            size_t n_all, size_t C, proj *out, gait_error *err)
+                            size_t n_all, size_t C, const int *ncls, proj *out, gait_error *err)
 {
     int rc = GAIT_OK;
     size_t n = 0;
@@ -275,6 +280,28 @@ static int train_projection(const gait_idmodel_config *cfg, const double *raw, c
         double tr = 0.0;
         for (size_t a = 0; a < d * d; a++)
             Sw[a] /= dof;
+        if (ncls && cfg->nuisance_raw && cfg->n_nuisance && cfg->nuisance_weight > 0.0) {
+            /* Sw += w Sn */
+            proj pb = *out;
+            pb.A = B;
+            pb.dim = d;
+            double mv[MAX_DIM];
+            size_t nn = 0;
+            for (size_t k = 0; k < cfg->n_nuisance; k++)
+                nn += ncls[k] >= 0 && (size_t)ncls[k] < C && cnt[ncls[k]] > 0;
+            for (size_t k = 0; nn && k < cfg->n_nuisance; k++) {
+                if (ncls[k] < 0 || (size_t)ncls[k] >= C || !cnt[ncls[k]])
+                    continue;
+                proj_apply(&pb, cfg->nuisance_raw + k * GAIT_SIG_DIM, mv);
+                const double *mc = cm + (size_t)ncls[k] * d;
+                double w = cfg->nuisance_weight / (double)nn;
+                for (size_t a = 0; a < d; a++) {
+                    double da = mv[a] - mc[a];
+                    for (size_t b = 0; b < d; b++)
+                        Sw[a * d + b] += w * da * (mv[b] - mc[b]);
+                }
+            }
+        }
         for (size_t a = 0; a < d; a++)
             tr += Sw[a * d + a];
         double r = cfg->reg >= 0.0 && cfg->reg <= 1.0 ? cfg->reg : 0.2;
@@ -544,6 +571,7 @@ int gait_idmodel_train(const gait_idmodel_config *cfg_in, const double *raw, con
     int *cls = malloc((n ? n : 1) * sizeof *cls);
     int *cls2 = malloc((n ? n : 1) * sizeof *cls2);
     int64_t *ids = malloc((n ? n : 1) * sizeof *ids);
+    int *ncls = NULL, *ncls2 = NULL; /* nuisance rows' classes */
     size_t *cnt = NULL;
     double *gen = NULL, *imp = NULL, *T = NULL, *best = NULL, *pimp = NULL;
     gait_idmodel *m = calloc(1, sizeof *m);
@@ -581,7 +609,21 @@ int gait_idmodel_train(const gait_idmodel_config *cfg_in, const double *raw, con
         rc = gait_error_set(err, GAIT_ESTATE, "gait_idmodel_train: cancelled");
         goto fail;
     }
-    rc = train_projection(&cfg, raw, cls, n, C, &p, err);
+    if (cfg.nuisance_raw && cfg.nuisance_subject && cfg.n_nuisance) {
+        ncls = malloc(cfg.n_nuisance * sizeof *ncls);
+        ncls2 = malloc(cfg.n_nuisance * sizeof *ncls2);
+        if (!ncls || !ncls2) {
+            rc = gait_error_set(err, GAIT_ENOMEM, "gait_idmodel_train: out of memory");
+            goto fail;
+        }
+        for (size_t k = 0; k < cfg.n_nuisance; k++) {
+            size_t c = 0;
+            while (c < C && ids[c] != cfg.nuisance_subject[k])
+                c++;
+            ncls[k] = c < C ? (int)c : -1;
+        }
+    }
+    rc = train_projection(&cfg, raw, cls, n, C, ncls, &p, err);
     if (rc)
         goto fail;
     /* Calibration data: every subject held out in turn (LOSO: the
@@ -607,8 +649,10 @@ int gait_idmodel_train(const gait_idmodel_config *cfg_in, const double *raw, con
             /* relabel without h: classes above h shift down */
             for (size_t i = 0; i < n; i++)
                 cls2[i] = cls[i] == (int)h ? -1 : (cls[i] > (int)h ? cls[i] - 1 : cls[i]);
+            for (size_t k = 0; ncls && k < cfg.n_nuisance; k++)
+                ncls2[k] = ncls[k] == (int)h ? -1 : (ncls[k] > (int)h ? ncls[k] - 1 : ncls[k]);
             gait_error e2;
-            if (train_projection(&cfg, raw, cls2, n, C - 1, &ph, &e2) != GAIT_OK) {
+            if (train_projection(&cfg, raw, cls2, n, C - 1, ncls2, &ph, &e2) != GAIT_OK) {
                 free(ph.A);
                 continue;
             }
@@ -684,6 +728,8 @@ fail:
     free(m);
     free(cls);
     free(cls2);
+    free(ncls);
+    free(ncls2);
     free(ids);
     free(cnt);
     free(gen);

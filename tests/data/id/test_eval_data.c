@@ -55,6 +55,11 @@ int main(void)
      * DIR 12 of 13) less about one probe */
     expect("normal Run1 -> Run2: 1 - FNMR at FMR 1 %", 1.0 - field(out, "fnmr_at_fmr_1pct"), 0.0, 0, 0.90);
     expect("normal Run1 -> Run2: DIR at FPIR 1 %", field(out, "dir_at_fpir_1pct"), 0.0, 0, 0.84);
+    /* one condition (normal) in gallery and probes: --nuisance auto learns nothing */
+    if (field(out, "n_nuisance_strides") != 0) {
+        fprintf(stderr, "FAIL: Run1 -> Run2 used %g nuisance strides\n", field(out, "n_nuisance_strides"));
+        failures++;
+    }
     /* 16 subjects less sub10 (a copy of sub4) and sub7 (no valid Run1 stride) */
     if (!(field(out, "n_subjects") >= 14)) {
         fprintf(stderr, "FAIL: %g subjects enrolled\n", field(out, "n_subjects"));
@@ -79,6 +84,16 @@ int main(void)
         fprintf(stderr, "FAIL: %g abnormal probe runs (expected 57)\n", field(out, "n_probes"));
         failures++;
     }
+    /* the nuisance (default --nuisance auto): the other walkers' _AR/_AL strides */
+    if (!(field(out, "n_nuisance_strides") > 100)) {
+        fprintf(stderr, "FAIL: abnormal Run3-6: %g nuisance strides\n", field(out, "n_nuisance_strides"));
+        failures++;
+    }
+    snprintf(a, sizeof a, "identify --dataset kinect %s --gallery-runs 1,2 --probe-runs 3-6 "
+             "--nuisance off", kin);
+    if (run(a, out, sizeof out))
+        return 1;
+    double r0 = field(out, "rank1");
     snprintf(a, sizeof a, "identify --dataset kinect %s --gallery-runs 1,2 --probe-runs 3-6 "
              "--upper-lengths", kin);
     if (run(a, out, sizeof out))
@@ -95,8 +110,9 @@ int main(void)
         return 1;
     double rf = field(out, "rank1");
     /* floors: the figures of the snapshot less about two probes of 57 */
-    expect("abnormal Run3-6: rank-1 (all features)", ra, 0.85, 0, 0.71);
-    expect("abnormal Run3-6: rank-1 (all + upper-body lengths)", ru, 0.85, 0, 0.77);
+    expect("abnormal Run3-6: rank-1 (all features)", ra, 0.85, 1, 0.85);
+    expect("abnormal Run3-6: rank-1 (all + upper-body lengths)", ru, 0.85, 1, 0.85);
+    expect("abnormal Run3-6: rank-1 (no nuisance)", r0, 0.85, 0, 0.71);
     expect("abnormal Run3-6: rank-1 (fusion lengths+all)", rf, 0.85, 0, 0.73);
     expect("abnormal Run3-6: rank-1 (lengths only)", rl, 0.0, 0, 0.0);
     expect("abnormal Run3-6: all - lengths (points)", ra - rl, 0.15, 1, 0.15);
@@ -105,7 +121,9 @@ int main(void)
     if (run(a, out, sizeof out))
         return 1;
     expect("kinect deviation: AUC normal vs abnormal runs", field(out, "auc"), 0.90, 1, 0.90);
-    expect("kinect deviation: side accuracy (own baseline)", field(out, "side_accuracy"), 0.85, 0, 0.73);
+    expect("kinect deviation: side accuracy (own baseline)", field(out, "side_accuracy"), 0.85, 0, 0.75);
+    expect("kinect deviation: side accuracy (vote z, knee range, stance)", field(out, "side_accuracy_vote"), 0.85, 0, 0.80);
+    expect("kinect deviation: side accuracy (own legs only)", field(out, "side_accuracy_own_legs_only"), 0.85, 0, 0.73);
     expect("kinect deviation: side accuracy (population)", field(out, "side_accuracy_population"), 0.85, 0, 0.68);
     expect("kinect deviation: side accuracy (own curves)", field(out, "side_accuracy_curves"), 0.85, 0, 0.60);
     expect("kinect deviation: side accuracy (own curves, z)", field(out, "side_accuracy_curves_z"), 0.85, 0, 0.60);

@@ -13,6 +13,7 @@
 #include <cmocka.h>
 
 #include "gait/deviation.h"
+#include "gait/kin.h"
 #include "gait/normative.h"
 #include "testutil.h"
 
@@ -202,10 +203,93 @@ static void test_schwartz_save(void **state)
     free(cv);
 }
 
+/* The opposite leg's cycle within a stride: curves built as a smooth
+ * periodic function of that leg's own phase, (p - ofs) mod 1 at stride
+ * fraction p, come back as the function of 0..100 % of its cycle (to the
+ * linear interpolation error of a 1 % grid); the trunk is shifted alike;
+ * an unknown opposite strike gives -1 and NaN. */
+static double opp_f(int j, double ph) { return 10.0 * (j + 1) * sin(2.0 * M_PI * ph + 0.3 * j) + 5.0 * j; }
+
+static void test_curves_opposite(void **state)
+{
+    (void)state;
+    static gait_stride st;
+    memset(&st, 0, sizeof st);
+    const double ofs = 0.487;
+    for (int side = 0; side < 2; side++) {
+        st.side = side ? GAIT_SIDE_RIGHT : GAIT_SIDE_LEFT;
+        st.opp_foot_strike = ofs;
+        int oleft = side == 1; /* the opposite leg is the left one */
+        for (int t = 0; t < GAIT_STRIDE_POINTS; t++) {
+            double ph = t / 100.0 - ofs;
+            ph -= floor(ph);
+            st.segment_deg[GAIT_SEG_TRUNK][t] = opp_f(0, ph);
+            st.joint_deg[oleft ? GAIT_ANGLE_HIP_L : GAIT_ANGLE_HIP_R][t] = opp_f(1, ph);
+            st.joint_deg[oleft ? GAIT_ANGLE_KNEE_L : GAIT_ANGLE_KNEE_R][t] = opp_f(2, ph);
+            st.joint_deg[oleft ? GAIT_ANGLE_ANKLE_L : GAIT_ANGLE_ANKLE_R][t] = opp_f(3, ph);
+            /* the stride's own leg: something else */
+            st.joint_deg[oleft ? GAIT_ANGLE_KNEE_R : GAIT_ANGLE_KNEE_L][t] = 1000.0;
+        }
+        double c[GAIT_DEV_N_JOINTS * GAIT_DEV_POINTS];
+        assert_int_equal(gait_dev_curves_opposite(&st, c), 0);
+        double worst = 0.0;
+        for (int j = 0; j < GAIT_DEV_N_JOINTS; j++)
+            for (int t = 0; t < GAIT_DEV_POINTS; t++)
+                worst = fmax(worst, fabs(c[j * GAIT_DEV_POINTS + t] - opp_f(j, t / 100.0)));
+        /* linear interpolation of amplitude A on a 1 % grid: <= A (2 pi h)^2 / 8 */
+        assert_true(worst < 40.0 * pow(2.0 * M_PI * 0.01, 2) / 8.0 + 1e-9);
+    }
+    st.opp_foot_strike = NAN;
+    double c[GAIT_DEV_N_JOINTS * GAIT_DEV_POINTS];
+    assert_int_equal(gait_dev_curves_opposite(&st, c), -1);
+    assert_true(isnan(c[0]) && isnan(c[GAIT_DEV_N_JOINTS * GAIT_DEV_POINTS - 1]));
+}
+
+/* Per-leg features: knee range of each leg's curve over the stride and
+ * each leg's stance from the stride's events, computed here directly. */
+static void test_leg_features(void **state)
+{
+    (void)state;
+    static gait_stride st;
+    memset(&st, 0, sizeof st);
+    st.side = GAIT_SIDE_RIGHT;
+    st.foot_off = 0.62;
+    st.opp_foot_off = 0.11;
+    st.opp_foot_strike = 0.49;
+    for (int t = 0; t < GAIT_STRIDE_POINTS; t++) {
+        double u = 2.0 * M_PI * t / 100.0;
+        st.joint_deg[GAIT_ANGLE_KNEE_R][t] = 30.0 + 25.0 * sin(u) + 5.0 * sin(2.0 * u);
+        st.joint_deg[GAIT_ANGLE_KNEE_L][t] = t == 40 ? NAN : 20.0 + 15.0 * cos(u);
+    }
+    double f[2][GAIT_DEV_LEG_N];
+    gait_dev_leg_features(&st, f);
+    for (int leg = 0; leg < 2; leg++) {
+        const double *k = st.joint_deg[leg ? GAIT_ANGLE_KNEE_R : GAIT_ANGLE_KNEE_L];
+        double lo = 1e300, hi = -1e300;
+        for (int t = 0; t < GAIT_STRIDE_POINTS; t++)
+            if (!isnan(k[t])) {
+                lo = k[t] < lo ? k[t] : lo;
+                hi = k[t] > hi ? k[t] : hi;
+            }
+        assert_true(fabs(f[leg][GAIT_LEGF_KNEE_ROM] - (hi - lo)) < 1e-12);
+    }
+    /* the left knee: 15 cos, range 30 on the 1 % grid */
+    assert_true(fabs(f[0][GAIT_LEGF_KNEE_ROM] - 30.0) < 1e-9);
+    assert_true(fabs(f[1][GAIT_LEGF_STANCE] - 0.62) < 1e-12);           /* own (right) */
+    assert_true(fabs(f[0][GAIT_LEGF_STANCE] - (1.0 - 0.49 + 0.11)) < 1e-12); /* opposite */
+    st.opp_foot_strike = NAN;
+    gait_dev_leg_features(&st, f);
+    assert_true(isnan(f[0][GAIT_LEGF_STANCE]) && fabs(f[1][GAIT_LEGF_STANCE] - 0.62) < 1e-12);
+    gait_dev_leg_features(NULL, f);
+    assert_true(isnan(f[0][0]) && isnan(f[1][1]));
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_resample),
+        cmocka_unit_test(test_curves_opposite),
+        cmocka_unit_test(test_leg_features),
         cmocka_unit_test(test_gps_and_gdi),
         cmocka_unit_test(test_schwartz_parse),
         cmocka_unit_test(test_schwartz_save),

@@ -126,6 +126,125 @@ static void test_fisher_direction(void **state)
     free(raw);
 }
 
+/* Nuisance scatter: two classes, no shrinkage; nuisance rows of both
+ * subjects displaced along one direction. The LDA direction must be
+ * Fisher's with the nuisance scatter added, w ~ (Sw / (n - 2) + Sn)^-1
+ * (mu_1 - mu_2), Sn = sum_k (x_k - mu_c(k))(x_k - mu_c(k))^T / n_k in raw
+ * coordinates (computed here independently, by Cholesky); rows of a
+ * subject absent from the training change nothing. */
+static void test_nuisance_direction(void **state)
+{
+    (void)state;
+    unsigned long long seed = 21;
+    enum { R = 40, N = 2 * R, D = GAIT_SIG_N_LENGTHS, K = 12 };
+    double *raw = malloc(N * GAIT_SIG_DIM * sizeof *raw);
+    double *nr = malloc((K + 4) * GAIT_SIG_DIM * sizeof *nr);
+    int64_t subj[N], nsub[K + 4];
+    synth_subject a, b;
+    synth_subject_make(&a, &seed);
+    synth_subject_make(&b, &seed);
+    for (int i = 0; i < N; i++) {
+        synth_stride(i < R ? &a : &b, 3.0, &seed, raw + i * GAIT_SIG_DIM);
+        subj[i] = i < R ? 1 : 2;
+    }
+    /* nuisance: a condition lengthens the thigh and shortens the shank */
+    for (int k = 0; k < K; k++) {
+        synth_stride(k % 2 ? &b : &a, 3.0, &seed, nr + k * GAIT_SIG_DIM);
+        double amt = gait_test_rand(&seed, 0.5, 1.5) * 0.03;
+        nr[k * GAIT_SIG_DIM + 1] += amt; /* thigh L */
+        nr[k * GAIT_SIG_DIM + 3] -= amt; /* shank L */
+        nsub[k] = k % 2 ? 2 : 1;
+    }
+    gait_idmodel_config cfg;
+    gait_idmodel_config_default(&cfg);
+    cfg.groups = GAIT_FEAT_LENGTHS;
+    cfg.reg = 0.0;
+    cfg.calib_loso = 0;
+    cfg.nuisance_raw = nr;
+    cfg.nuisance_subject = nsub;
+    cfg.n_nuisance = K;
+    gait_idmodel *m = NULL;
+    gait_error err;
+    assert_int_equal(gait_idmodel_train(&cfg, raw, subj, N, &m, &err), 0);
+    assert_int_equal(gait_idmodel_dim(m), 1);
+    double mu[2][D] = { { 0 } }, S[D * D] = { 0 };
+    for (int i = 0; i < N; i++)
+        for (int j = 0; j < D; j++)
+            mu[i >= R][j] += raw[i * GAIT_SIG_DIM + j] / R;
+    for (int i = 0; i < N; i++)
+        for (int j = 0; j < D; j++)
+            for (int k = 0; k < D; k++)
+                S[j * D + k] += (raw[i * GAIT_SIG_DIM + j] - mu[i >= R][j]) *
+                                (raw[i * GAIT_SIG_DIM + k] - mu[i >= R][k]) / (N - 2);
+    for (int q = 0; q < K; q++) {
+        const double *c = mu[nsub[q] == 2];
+        for (int j = 0; j < D; j++)
+            for (int k = 0; k < D; k++)
+                S[j * D + k] += (nr[q * GAIT_SIG_DIM + j] - c[j]) * (nr[q * GAIT_SIG_DIM + k] - c[k]) / K;
+    }
+    double w[D];
+    for (int j = 0; j < D; j++)
+        w[j] = mu[0][j] - mu[1][j];
+    assert_int_equal(gait_la_chol(D, S), 0);
+    gait_la_chol_solve(D, S, w);
+    double dir[D];
+    float t0[16], t1[16];
+    double x[GAIT_SIG_DIM];
+    memcpy(x, raw, sizeof x);
+    gait_idmodel_project(m, x, t0, NULL, &err);
+    for (int j = 0; j < D; j++) {
+        double h = 1e-3 * fabs(x[j]);
+        x[j] += h;
+        gait_idmodel_project(m, x, t1, NULL, &err);
+        x[j] -= h;
+        dir[j] = ((double)t1[0] - t0[0]) / h;
+    }
+    double c = gait_la_dot(D, dir, w) / (gait_la_norm2(D, dir) * gait_la_norm2(D, w));
+    assert_true(fabs(fabs(c) - 1.0) < 1e-3);
+    /* the nuisance direction (thigh up, shank down) weighs less than
+     * without the nuisance */
+    gait_idmodel *m0 = NULL;
+    cfg.nuisance_raw = NULL;
+    cfg.n_nuisance = 0;
+    assert_int_equal(gait_idmodel_train(&cfg, raw, subj, N, &m0, &err), 0);
+    float u0[16], u1[16], v0[16], v1[16];
+    memcpy(x, raw, sizeof x);
+    gait_idmodel_project(m, x, u0, NULL, &err);
+    gait_idmodel_project(m0, x, v0, NULL, &err);
+    x[1] += 0.03;
+    x[3] -= 0.03;
+    gait_idmodel_project(m, x, u1, NULL, &err);
+    gait_idmodel_project(m0, x, v1, NULL, &err);
+    /* relative to each model's class separation */
+    float p0[16], p1[16], q0[16], q1[16];
+    gait_idmodel_project(m, raw, p0, NULL, &err);
+    gait_idmodel_project(m, raw + R * GAIT_SIG_DIM, p1, NULL, &err);
+    gait_idmodel_project(m0, raw, q0, NULL, &err);
+    gait_idmodel_project(m0, raw + R * GAIT_SIG_DIM, q1, NULL, &err);
+    double with = fabs((double)u1[0] - u0[0]) / fabs((double)p1[0] - p0[0]);
+    double without = fabs((double)v1[0] - v0[0]) / fabs((double)q1[0] - q0[0]);
+    assert_true(with < 0.8 * without);
+    gait_idmodel_free(m0);
+    m0 = NULL;
+    /* nuisance rows of subjects not in the training change nothing */
+    for (int k = 0; k < 4; k++) {
+        memcpy(nr + (K + k) * GAIT_SIG_DIM, nr, GAIT_SIG_DIM * sizeof *nr);
+        nsub[K + k] = 77;
+    }
+    cfg.nuisance_raw = nr + K * GAIT_SIG_DIM;
+    cfg.nuisance_subject = nsub + K;
+    cfg.n_nuisance = 4;
+    assert_int_equal(gait_idmodel_train(&cfg, raw, subj, N, &m0, &err), 0);
+    gait_idmodel_project(m0, raw, u0, NULL, &err);
+    gait_idmodel_project(m0, raw + R * GAIT_SIG_DIM, u1, NULL, &err);
+    assert_true(fabs((double)u0[0] - q0[0]) < 1e-5 * (1 + fabs((double)q0[0])));
+    assert_true(fabs((double)u1[0] - q1[0]) < 1e-5 * (1 + fabs((double)q1[0])));
+    gait_idmodel_free(m0);
+    gait_idmodel_free(m);
+    free(nr);
+    free(raw);
+}
+
 typedef struct setup {
     size_t n;
     double *raw;
@@ -416,6 +535,7 @@ int main(void)
         cmocka_unit_test(test_threshold_small_gallery),
         cmocka_unit_test(test_train_cancel),
         cmocka_unit_test(test_errors),
+        cmocka_unit_test(test_nuisance_direction),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
