@@ -70,12 +70,12 @@ typedef struct gait_idmodel_config {
      * signatures of training subjects (nuisance_subject) recorded under
      * conditions the matching should ignore (an induced abnormality, a
      * brace, a load). Their scatter around their subject's training mean,
-     * Sn = sum (m - mean_c)(m - mean_c)^T / n_nuisance in the normalised
+     * Sn = sum (m - mean_c)(m - mean_c)^T / (rows used) in the normalised
      * space, joins the within-class scatter, Sw + nuisance_weight Sn, before
      * the shrinkage (LDA and WCCN): directions along which a condition moves
      * a walker weigh less. Rows of subjects absent from the training set are
-     * ignored (so that the calibration's held-out subject stays unseen). The
-     * model keeps no reference to them. */
+     * ignored (so that the calibration's held-out subject stays unseen); a
+     * weight <= 0 ignores them all. The model keeps no reference to them. */
     const double *nuisance_raw;
     const int64_t *nuisance_subject;
     size_t n_nuisance;

@@ -90,7 +90,8 @@ static int column_group(size_t j)
  *    the mid vector m = B (x - mu) stacks both;
  * 3. space: Sw = sum_i (m_i - mean_c(i))(m_i - mean_c(i))^T / (n - C),
  *    plus w Sn, the nuisance rows' scatter around their class means (rows
- *    with ncls[k] >= 0, class ncls[k]; see gait_idmodel_config), shrunk Sw_r = (1 - r) Sw + r tr(Sw)/d I, W1 = Lambda^-1/2 V^T of Sw_r;
+ *    with ncls[k] >= 0, class ncls[k]; see gait_idmodel_config),
+ *    shrunk Sw_r = (1 - r) Sw + r tr(Sw)/d I, W1 = Lambda^-1/2 V^T of Sw_r;
  *    LDA: Sb = sum_c n_c (mean_c - mean)(mean_c - mean)^T / n, U = eigvecs of
  *    W1 Sb W1^T, P = U_q^T W1 with q <= C - 1; WCCN: P = W1; plain: P = I;
  * 4. A = P B. */
