@@ -14,7 +14,9 @@
  *  - memory: gaitd's VmRSS (/proc/PID/status) per active stream.
  *
  * Bounded in time (about 90 s). Args: gaitd gait domain. */
+#include <errno.h>
 #include <malloc.h>
+#include <sys/resource.h>
 #include <math.h>
 #include <pthread.h>
 #include <stdatomic.h>
@@ -145,6 +147,18 @@ static double thread_cpu_s(void)
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
+/* Seconds this thread has waited on a run queue (runnable, no CPU):
+ * the second field of /proc/thread-self/schedstat; NAN when unknown. */
+static double thread_runq_wait_s(void)
+{
+    FILE *f = fopen("/proc/thread-self/schedstat", "r");
+    unsigned long long run = 0, wait = 0;
+    int ok = f && fscanf(f, "%llu %llu", &run, &wait) == 2;
+    if (f)
+        fclose(f);
+    return ok ? 1e-9 * (double)wait : NAN;
+}
+
 static int cmp_double(const void *a, const void *b)
 {
     double x = *(const double *)a, y = *(const double *)b;
@@ -262,6 +276,10 @@ typedef struct pub {
     char (*ids)[64];
     uint64_t sent, sent_meas, werr;
     double late_max, cpu_s;
+    /* measured part: time the thread waited for a CPU, and the time in
+     * dds_write beyond its CPU time and that wait (blocked: the writer's
+     * history full of unacknowledged samples) */
+    double runq_s, blocked_s;
 } pub;
 
 static void *pub_thread(void *arg)
@@ -272,10 +290,13 @@ static void *pub_thread(void *arg)
     memset(&fr, 0, sizeof fr);
     size_t warm = (size_t)(WARM_S * RATE_HZ);
     size_t ticks = warm + (size_t)(STEP_S * RATE_HZ);
-    double c0 = 0;
+    double c0 = 0, q0 = 0, busy = 0;
     for (size_t i = 0; i < ticks; i++) {
-        if (i == warm)
+        if (i == warm) {
             c0 = thread_cpu_s();
+            q0 = thread_runq_wait_s();
+        }
+        double b0 = it_now();
         for (long k = p->idx; k < p->n; k += p->nthr) {
             /* new streams start at their own time in the warm-up second
              * (capture systems do not start in the same 10 ms) */
@@ -292,6 +313,8 @@ static void *pub_thread(void *arg)
             }
         }
         dds_write_flush(p->wf);
+        if (i >= warm)
+            busy += it_now() - b0;
         double due = p->w0 + (double)(i + 1) / RATE_HZ;
         double now = it_now();
         if (due > now)
@@ -300,6 +323,12 @@ static void *pub_thread(void *arg)
             p->late_max = now - due;
     }
     p->cpu_s = thread_cpu_s() - c0;
+    p->runq_s = thread_runq_wait_s() - q0;
+    /* the sleeps between ticks are outside busy; what remains of the
+     * writing time beyond CPU and run-queue wait was spent blocked */
+    p->blocked_s = busy - p->cpu_s - p->runq_s;
+    if (p->blocked_s < 0)
+        p->blocked_s = 0;
     return NULL;
 }
 
@@ -407,6 +436,19 @@ int main(int argc, char **argv)
      * needs explicit flushes, so it is only on for this second participant
      * (the domain is recreated with the extended configuration). */
     gc_close(&ctx);
+    /* The capture systems are other machines in a lab; here they share
+     * gaitd's 2 cores, at the same priority by default. BENCH_PUB_NICE=-10
+     * (root) runs the publisher above gaitd instead: a frame is then
+     * written on time and gaitd, on what CPU is left, takes it or loses it
+     * (counted). On Linux the nice value is per thread and inherited: it
+     * is set here, after gaitd was started, before this participant's
+     * threads and the publisher threads exist. */
+    int pub_nice = getenv("BENCH_PUB_NICE") ? atoi(getenv("BENCH_PUB_NICE")) : 0;
+    if (pub_nice && setpriority(PRIO_PROCESS, 0, pub_nice) != 0) {
+        it_log("publisher priority: nice %d not permitted (%s): equal priority", pub_nice,
+               strerror(errno));
+        pub_nice = 0;
+    }
     {
         static char uri[IT_PATH_MAX + 1024];
         const char *extra = getenv("BENCH_PUB_XML") ? getenv("BENCH_PUB_XML") : "";
@@ -529,13 +571,15 @@ int main(int argc, char **argv)
         double g0 = proc_cpu_s(d.pid), p0 = self_cpu_s();
         size_t ntc0 = threads_cpu(d.pid, tc0, 32);
         uint64_t sent = 0, sent_meas = 0, werr = 0;
-        double late_max = 0, pub_cpu = 0;
+        double late_max = 0, pub_cpu = 0, pub_runq = 0, pub_blocked = 0;
         for (int t = 0; t < n_pub; t++) {
             pthread_join(pth[t], NULL);
             sent += P[t].sent;
             sent_meas += P[t].sent_meas;
             werr += P[t].werr;
             pub_cpu += P[t].cpu_s;
+            pub_runq += P[t].runq_s;
+            pub_blocked += P[t].blocked_s;
             if (P[t].late_max > late_max)
                 late_max = P[t].late_max;
         }
@@ -578,10 +622,11 @@ int main(int argc, char **argv)
         /* CPU per frame: gaitd (all threads), this process (the publisher
          * loop, Cyclone's threads, the result reader), the loop alone */
         printf(",\"gaitd_cpu_us_per_frame\":%.2f,\"publisher_cpu_us_per_frame\":%.2f,"
-               "\"publisher_loop_cpu_us_per_frame\":%.2f,\"gaitd_threads_cpu_s\":{",
+               "\"publisher_loop_cpu_us_per_frame\":%.2f,\"publisher_runq_wait_s\":%.3f,"
+               "\"publisher_blocked_s\":%.3f,\"publisher_nice\":%d,\"gaitd_threads_cpu_s\":{",
                sent_meas ? 1e6 * (g1 - g0) / (double)sent_meas : 0.0,
                sent_meas ? 1e6 * (p1 - p0) / (double)sent_meas : 0.0,
-               sent_meas ? 1e6 * pub_cpu / (double)sent_meas : 0.0);
+               sent_meas ? 1e6 * pub_cpu / (double)sent_meas : 0.0, pub_runq, pub_blocked, pub_nice);
         for (size_t a = 0; a < ntc1; a++) {
             double before = 0;
             for (size_t b = 0; b < ntc0; b++)
