@@ -12,6 +12,12 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+/* the serdata interface (dds_takecdr, see take_frames); Cyclone's atomics
+ * header in it writes the GNU keyword asm, which strict C11 lacks */
+#define asm __asm__
+#include <dds/ddsi/ddsi_serdata.h>
+#undef asm
+
 #include "daemon.h"
 #include "refine.h"
 #include "notify.h"
@@ -360,17 +366,29 @@ static void frame_bufs_fini(gd_daemon *d)
     d->frame_buf = NULL;
 }
 
+/* Frames are taken as serialised samples (dds_takecdr) and deserialised
+ * here, after the reader's lock is released: dds_take deserialises under
+ * the lock that Cyclone's receive thread needs for every sample it
+ * delivers, and at hundreds of streams the two threads then spent more
+ * time waking each other (futex calls) than deserialising. */
 static void take_frames(gd_daemon *d)
 {
     dds_sample_info_t si[FRAME_BATCH];
+    struct ddsi_serdata *sd[FRAME_BATCH];
     for (int b = 0; b < FRAME_BATCHES_PER_WAKE; b++) {
-        int n = dds_take(d->reader[GAIT_TOPIC_FRAME], d->frame_ptr, si, FRAME_BATCH, FRAME_BATCH);
+        int n = dds_takecdr(d->reader[GAIT_TOPIC_FRAME], sd, FRAME_BATCH, si, DDS_ANY_STATE);
         if (n <= 0)
             return;
         int64_t now = gd_now_mono_ns();
-        for (int i = 0; i < n; i++)
-            if (si[i].valid_data)
-                gd_streams_on_frame(d, &d->frame_buf[i], now);
+        for (int i = 0; i < n; i++) {
+            if (si[i].valid_data) {
+                if (ddsi_serdata_to_sample(sd[i], &d->frame_buf[i], NULL, NULL))
+                    gd_streams_on_frame(d, &d->frame_buf[i], now);
+                else
+                    gd_counters_add(&d->counters, gait_v1_REASON_INTERNAL, 1);
+            }
+            ddsi_serdata_unref(sd[i]);
+        }
         /* one task submission per stream and batch */
         gd_streams_flush(d);
         if (n < FRAME_BATCH)
