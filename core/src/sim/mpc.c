@@ -47,6 +47,10 @@ typedef struct stage {
     signed char *fix;           /* nu: -1 / +1 input fixed at its lower / upper bound, 0 free */
     signed char *gact;          /* nu: box activity of the last solve that had bounds */
     signed char *pfix;          /* nu: the interior point's active set at the last iterate */
+    signed char *lfix;          /* nu: the fixed inputs L was computed with (lmode 2) */
+    int lmode;                  /* what L holds: -1 nothing reusable, 0 plain (also mode 2
+                                 * with no input of this stage fixed), 2 the inputs lfix
+                                 * fixed; consistent with the L of stage k + 1 */
 } stage;
 
 struct gait_mpc {
@@ -59,8 +63,7 @@ struct gait_mpc {
     double *pe;           /* nx scratch */
     double *tmp;          /* nx scratch */
     int have_warm;
-    int plain_valid;      /* L holds the factorisation without barrier or fixed inputs */
-    int n_factor;         /* factorisations in this solve */
+    int n_factor;         /* factorisations (whole or partial) in this solve */
     double *block;
     signed char *cblock;
 };
@@ -126,7 +129,7 @@ int gait_mpc_setup(gait_mpc **out, size_t nx, size_t nu, size_t N, size_t ng,
                  + nz;                           /* wc */
     size_t total = per * (N + 1) + nx * ld + ld + 2 * nx;
     m->block = calloc(total, sizeof(double));
-    m->cblock = calloc((nc + 3 * nu) * (N + 1), 1);
+    m->cblock = calloc((nc + 4 * nu) * (N + 1), 1);
     m->st = calloc(N + 1, sizeof *m->st);
     if (!m->block || !m->cblock || !m->st) {
         gait_mpc_cleanup(m);
@@ -144,10 +147,12 @@ int gait_mpc_setup(gait_mpc **out, size_t nx, size_t nu, size_t N, size_t ng,
         TAKE(g->sl, nc); TAKE(g->su, nc); TAKE(g->ll, nc); TAKE(g->lu, nc);
         TAKE(g->dsl, nc); TAKE(g->dsu, nc); TAKE(g->dll, nc); TAKE(g->dlu, nc);
         TAKE(g->sig, nc); TAKE(g->gam, nc); TAKE(g->v, nc); TAKE(g->wc, nz);
-        g->act = m->cblock + k * (nc + 3 * nu);
+        g->act = m->cblock + k * (nc + 4 * nu);
         g->fix = g->act + nc;
         g->gact = g->fix + nu;
         g->pfix = g->gact + nu;
+        g->lfix = g->pfix + nu;
+        g->lmode = -1;
         for (size_t i = 0; i < nx; i++) {
             g->BA[i * ld + nu + i] = 1.0;
             g->Q[i * nx + i] = 1.0;
@@ -194,7 +199,7 @@ int gait_mpc_update_dynamics(gait_mpc *m, size_t k, const double *A, const doubl
         same = !memcmp(g->BA + i * ld, B + i * nu, nu * sizeof *B) &&
                !memcmp(g->BA + i * ld + nu, A + i * nx, nx * sizeof *A);
     if (!same)
-        m->plain_valid = 0;
+        g->lmode = -1;
     if (b)
         memcpy(g->b, b, nx * sizeof *b);
     else
@@ -215,7 +220,7 @@ int gait_mpc_update_cost(gait_mpc *m, size_t k, const double *Q, const double *S
         return GAIT_EINVAL;
     size_t nx = m->nx, nu = m->nu;
     stage *g = &m->st[k];
-    m->plain_valid = 0;
+    g->lmode = -1;
     memcpy(g->Q, Q, nx * nx * sizeof *Q);
     if (k < m->N) {
         memcpy(g->R, R, nu * nu * sizeof *R);
@@ -280,8 +285,12 @@ int gait_mpc_update_bounds(gait_mpc *m, size_t k, const double *lbu, const doubl
         return GAIT_EINVAL;
     stage *g = &m->st[k];
     for (size_t i = 0; i < m->nu; i++) {
-        g->lo[i] = lbu ? lbu[i] : -INFINITY;
-        g->hi[i] = ubu ? ubu[i] : INFINITY;
+        double lo = lbu ? lbu[i] : -INFINITY, hi = ubu ? ubu[i] : INFINITY;
+        /* a factor with fixed inputs carries their bounds in wc */
+        if (g->lmode == 2 && (lo != g->lo[i] || hi != g->hi[i]))
+            g->lmode = -1;
+        g->lo[i] = lo;
+        g->hi[i] = hi;
     }
     scan_rows(g->lo, g->hi, m->nu, &g->nfin_box, &g->bad_box);
     return GAIT_OK;
@@ -482,6 +491,19 @@ static inline ALWAYS_INLINE double inv_sqrt(double d, double *sq)
     return *sq * rd;
 }
 
+/* the same with 1/d returned too (the unscaled elimination of the 4 x 4
+ * pivot block) */
+static inline ALWAYS_INLINE double inv_sqrt_r(double d, double *sq, double *rd_out)
+{
+    double rd = 1.0 / d;
+#if defined(__GNUC__) && defined(__x86_64__)
+    __asm__("" : "+x"(rd));
+#endif
+    *rd_out = rd;
+    *sq = sqrt(d);
+    return *sq * rd;
+}
+
 HOT static int chol_lower(size_t n, size_t ncol, size_t ld, double *W, double *dinv)
 {
     for (size_t kb = 0; kb < ncol; kb += 4) {
@@ -500,26 +522,36 @@ HOT static int chol_lower(size_t n, size_t ncol, size_t ld, double *W, double *d
              * four pivots), then the panel right of it, four columns at a
              * time: U_k,j = (W_k,j - sum_{kb <= l < k} U_l,k U_l,j) / U_k,k */
             double *w0 = W + kb * ld + kb, *w1 = w0 + ld, *w2 = w1 + ld, *w3 = w2 + ld;
-            double s0, s1, s2, s3;
+            double s0, s1, s2, s3, rd0, rd1, rd2, rd3;
+            /* The pivots by unscaled elimination, a_kj = W_kj - sum_{l<k}
+             * a_lk a_lj / p_l, p_k = a_kk: the chain from one pivot to the
+             * next runs through a division only; the square roots (U_kj =
+             * a_kj / sqrt(p_k)) are off it. */
             double p0 = w0[0];
             if (!(p0 > 0))
                 return -1;
-            double i0 = inv_sqrt(p0, &s0);
-            double u01 = w0[1] * i0, u02 = w0[2] * i0, u03 = w0[3] * i0;
-            double p1 = w1[1] - u01 * u01;
+            double i0 = inv_sqrt_r(p0, &s0, &rd0);
+            double a01 = w0[1], a02 = w0[2], a03 = w0[3];
+            double l01 = a01 * rd0, l02 = a02 * rd0, l03 = a03 * rd0;
+            double p1 = w1[1] - l01 * a01;
             if (!(p1 > 0))
                 return -1;
-            double i1 = inv_sqrt(p1, &s1);
-            double u12 = (w1[2] - u01 * u02) * i1, u13 = (w1[3] - u01 * u03) * i1;
-            double p2 = w2[2] - u02 * u02 - u12 * u12;
+            double i1 = inv_sqrt_r(p1, &s1, &rd1);
+            double a12 = w1[2] - l01 * a02, a13 = w1[3] - l01 * a03;
+            double l12 = a12 * rd1, l13 = a13 * rd1;
+            double p2 = w2[2] - l02 * a02 - l12 * a12;
             if (!(p2 > 0))
                 return -1;
-            double i2 = inv_sqrt(p2, &s2);
-            double u23 = (w2[3] - u02 * u03 - u12 * u13) * i2;
-            double p3 = w3[3] - u03 * u03 - u13 * u13 - u23 * u23;
+            double i2 = inv_sqrt_r(p2, &s2, &rd2);
+            double a23 = w2[3] - l02 * a03 - l12 * a13;
+            double l23 = a23 * rd2;
+            double p3 = w3[3] - l03 * a03 - l13 * a13 - l23 * a23;
             if (!(p3 > 0))
                 return -1;
-            double i3 = inv_sqrt(p3, &s3);
+            double i3 = inv_sqrt_r(p3, &s3, &rd3);
+            (void)rd3;
+            double u01 = a01 * i0, u02 = a02 * i0, u03 = a03 * i0;
+            double u12 = a12 * i1, u13 = a13 * i1, u23 = a23 * i2;
             w0[0] = s0; w0[1] = u01; w0[2] = u02; w0[3] = u03;
             w1[0] = 0; w1[1] = s1; w1[2] = u12; w1[3] = u13;
             w2[0] = 0; w2[1] = 0; w2[2] = s2; w2[3] = u23;
@@ -611,24 +643,55 @@ static double row_value(const gait_mpc *m, const stage *g, size_t i, const doubl
  *   W_ff z_f = -(g_f + W_fF c_F),
  * so row and column F of W become unit vectors (L_FF = I, no coupling, and
  * the Schur complement is that of W_ff) and wc = W_{:F} c_F is added to the
- * gradient in riccati_solve, where g_F = -c_F then gives u_F = c_F. */
+ * gradient in riccati_solve, where g_F = -c_F then gives u_F = c_F.
+ *
+ * Partial refactorisation: W_k depends on stage k's data and on P_{k+1}
+ * only, so the stages from N down to the first one whose data or fixed
+ * inputs differ from those its L was made with (lmode, lfix) keep their L,
+ * exactly; the recursion restarts there. An active-set round that fixes
+ * inputs of the first few stages only (saturation comes from the current
+ * deviation, at the start of the horizon) then refactorises those few.
+ * Counted in n_factor when any stage is recomputed. */
+static int stage_kept(const gait_mpc *m, const stage *g, int mode)
+{
+    if (mode == 1 || g->lmode < 0)
+        return 0;
+    int anyfix = 0;
+    if (mode == 2)
+        for (size_t i = 0; i < m->nu; i++)
+            anyfix |= g->fix[i];
+    if (!anyfix)
+        return g->lmode == 0;
+    return g->lmode == 2 && !memcmp(g->lfix, g->fix, m->nu);
+}
+
 HOT static int factorize(gait_mpc *m, int mode)
 {
     int barrier = mode == 1;
-    m->plain_valid = 0;
-    m->n_factor++;
     size_t nx = m->nx, nu = m->nu, nz = m->nz, N = m->N, ng = m->ng, ld = m->ld;
-    /* terminal: P_N = Q_N */
+    /* terminal: P_N = Q_N (does not depend on the mode) */
     stage *t = &m->st[N];
-    for (size_t i = 0; i < nx; i++)
-        for (size_t j = i; j < nx; j++)
-            t->L[i * ld + j] = t->Q[j * nx + i]; /* upper from the lower of Q_N */
-    if (chol_lower((nx + 3) & ~(size_t)3, nx, ld, t->L, t->Ldi)) /* zero padded: see gait_mpc_setup */
-        return -1;
-    const double *Lp = t->L; /* nx x nx, leading dimension ld: U_{k+1} = Lp^T in the upper triangle */
+    int redo = t->lmode < 0;
+    if (redo) {
+        m->n_factor++;
+        for (size_t i = 0; i < nx; i++)
+            for (size_t j = i; j < nx; j++)
+                t->L[i * ld + j] = t->Q[j * nx + i]; /* upper from the lower of Q_N */
+        if (chol_lower((nx + 3) & ~(size_t)3, nx, ld, t->L, t->Ldi)) /* zero padded: see gait_mpc_setup */
+            return -1;
+        t->lmode = 0;
+    }
     size_t ldp = ld;
     for (size_t kk = N; kk-- > 0;) {
         stage *g = &m->st[kk];
+        if (!redo && stage_kept(m, g, mode))
+            continue;
+        if (!redo)
+            m->n_factor++;
+        redo = 1;
+        g->lmode = -1; /* until the factorisation below succeeds */
+        /* U_{k+1} = Lp^T in the upper triangle, nx x nx, leading dimension ld */
+        const double *Lp = kk + 1 == N ? t->L : m->st[kk + 1].L + nu * ld + nu;
         double *M = m->M;
         /* M = Lp^T [B A] (nx x nz): M[i][j] = sum_{l >= i} U[i][l] BA[l][j],
          * four rows of M at a time along the contiguous rows of BA, from
@@ -667,7 +730,11 @@ HOT static int factorize(gait_mpc *m, int mode)
                 }
             }
         }
-        if (mode == 2) {
+        int anyfix = 0;
+        if (mode == 2)
+            for (size_t i = 0; i < nu; i++)
+                anyfix |= g->fix[i];
+        if (anyfix) {
             double *wc = g->wc;
             for (size_t j = 0; j < nz; j++)
                 wc[j] = 0;
@@ -689,9 +756,10 @@ HOT static int factorize(gait_mpc *m, int mode)
         }
         if (chol_lower(ld, kk == 0 ? nu : nz, ld, W, g->Ldi))
             return -1;
-        Lp = W + nu * ld + nu;
+        g->lmode = barrier ? -1 : anyfix ? 2 : 0;
+        if (anyfix)
+            memcpy(g->lfix, g->fix, nu);
     }
-    m->plain_valid = mode == 0;
     return 0;
 }
 
@@ -744,7 +812,7 @@ HOT static void riccati_solve(gait_mpc *m, const double *x0, int mode)
             }
         }
         row_accum(nz, gz, nx, 1.0, pe, 1, g->BA, ld);
-        if (mode == 2) {
+        if (mode == 2 && g->lmode == 2) { /* a stage with no input fixed: no wc (see factorize) */
             for (size_t j = 0; j < nz; j++)
                 gz[j] += g->wc[j];
             for (size_t i = 0; i < nu; i++)
@@ -1105,7 +1173,7 @@ static int solve(gait_mpc *m, const double *x0, gait_mpc_info *info)
     }
     /* 1. equality-constrained solution (the factorisation is kept while
      * A, B, Q, S, R do not change) */
-    if (!m->plain_valid && factorize(m, 0)) {
+    if (factorize(m, 0)) {
         info->status = GAIT_MPC_NOT_PD;
         return GAIT_OK;
     }

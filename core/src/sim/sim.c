@@ -512,80 +512,186 @@ int gait_sim_reference_set_blend(gait_sim_reference *r, double Tds, const double
 #define SIM_HOT
 #endif
 
-/* Y <- I + a M Y, top rows: [I + a Ac Y1, a (Ac Y2 + G)] with G = [Bc c];
- * rows of Y, W have stride ld >= na (a multiple of 4, zero padded). Row i
- * of Ac Y accumulated in registers over the rows of Y (row_accum); rows of
- * Ac with few entries (the mechanical Ac = [[0 I];[A21 A22]] has one in
- * each top row) as axpys of those rows only. */
-SIM_HOT static void horner_step(size_t n, size_t na, size_t ld, const double *Ac, const double *G,
-                                double a, double *restrict Y, double *restrict W)
+/* Four rows at once: out_r[0..ld) = alpha (sum_{l < nl} c_r[l] Y[l ld + 0..ld) + sel a_r)
+ * for r < 4 (sel: 0/1 per column, applied to the addend rows a_r), ld a
+ * multiple of 4. Hand-written hot kernel (register blocking, as the 4 x 8
+ * blocks of mpc.c): the row-at-a-time accumulation keeps one chain of nl
+ * FMAs per vector, bound by the FMA latency; four rows share each load of
+ * Y and keep 8 independent chains. A block of fewer rows passes a zero
+ * coefficient row and a scratch output for the missing ones. */
+static inline ALWAYS_INLINE void rows4(size_t ld, size_t nl, const double *const c[4],
+                                       const double *restrict Y, const double *sel,
+                                       const double *const a[4], double alpha,
+                                       double *const out[4])
 {
+    size_t j = 0;
+#if defined(__GNUC__)
+    for (; j + 8 <= ld; j += 8) {
+        v4d s00 = { 0, 0, 0, 0 }, s01 = s00, s10 = s00, s11 = s00, s20 = s00, s21 = s00,
+            s30 = s00, s31 = s00, r0, r1;
+        for (size_t l = 0; l < nl; l++) {
+            memcpy(&r0, Y + l * ld + j, sizeof r0);
+            memcpy(&r1, Y + l * ld + j + 4, sizeof r1);
+            v4d c0 = { c[0][l], c[0][l], c[0][l], c[0][l] };
+            s00 += c0 * r0;
+            s01 += c0 * r1;
+            v4d c1 = { c[1][l], c[1][l], c[1][l], c[1][l] };
+            s10 += c1 * r0;
+            s11 += c1 * r1;
+            v4d c2 = { c[2][l], c[2][l], c[2][l], c[2][l] };
+            s20 += c2 * r0;
+            s21 += c2 * r1;
+            v4d c3 = { c[3][l], c[3][l], c[3][l], c[3][l] };
+            s30 += c3 * r0;
+            s31 += c3 * r1;
+        }
+        v4d acc[8] = { s00, s01, s10, s11, s20, s21, s30, s31 }, m0, m1;
+        memcpy(&m0, sel + j, sizeof m0);
+        memcpy(&m1, sel + j + 4, sizeof m1);
+        for (size_t r = 0; r < 4; r++) {
+            v4d t0, t1;
+            memcpy(&t0, a[r] + j, sizeof t0);
+            memcpy(&t1, a[r] + j + 4, sizeof t1);
+            t0 = alpha * (acc[2 * r] + m0 * t0);
+            t1 = alpha * (acc[2 * r + 1] + m1 * t1);
+            memcpy(out[r] + j, &t0, sizeof t0);
+            memcpy(out[r] + j + 4, &t1, sizeof t1);
+        }
+    }
+    for (; j + 4 <= ld; j += 4) {
+        v4d s0 = { 0, 0, 0, 0 }, s1 = s0, s2 = s0, s3 = s0, r0;
+        for (size_t l = 0; l < nl; l++) {
+            memcpy(&r0, Y + l * ld + j, sizeof r0);
+            v4d c0 = { c[0][l], c[0][l], c[0][l], c[0][l] };
+            v4d c1 = { c[1][l], c[1][l], c[1][l], c[1][l] };
+            v4d c2 = { c[2][l], c[2][l], c[2][l], c[2][l] };
+            v4d c3 = { c[3][l], c[3][l], c[3][l], c[3][l] };
+            s0 += c0 * r0;
+            s1 += c1 * r0;
+            s2 += c2 * r0;
+            s3 += c3 * r0;
+        }
+        v4d acc[4] = { s0, s1, s2, s3 }, m0;
+        memcpy(&m0, sel + j, sizeof m0);
+        for (size_t r = 0; r < 4; r++) {
+            v4d t0;
+            memcpy(&t0, a[r] + j, sizeof t0);
+            t0 = alpha * (acc[r] + m0 * t0);
+            memcpy(out[r] + j, &t0, sizeof t0);
+        }
+    }
+#endif
+    for (; j < ld; j++)
+        for (size_t r = 0; r < 4; r++) {
+            double t = 0;
+            for (size_t l = 0; l < nl; l++)
+                t += c[r][l] * Y[l * ld + j];
+            out[r][j] = alpha * (t + sel[j] * a[r][j]);
+        }
+}
+
+/* Rows rows[0..nr) of out (stride ld) by rows4, four at a time; the
+ * coefficient row of out row i is c + i * ldc, its addend row a + i * ld. */
+static inline ALWAYS_INLINE void rows_by4(size_t ld, size_t nl, const size_t *rows, size_t nr,
+                                          const double *c, size_t ldc, const double *restrict Y,
+                                          const double *sel, const double *a, double alpha,
+                                          double *out, const double *zero, double *scratch)
+{
+    for (size_t b = 0; b < nr; b += 4) {
+        const double *cr[4], *ar[4];
+        double *orow[4];
+        for (size_t r = 0; r < 4; r++) {
+            if (b + r < nr) {
+                size_t i = rows[b + r];
+                cr[r] = c + i * ldc;
+                ar[r] = a + i * ld;
+                orow[r] = out + i * ld;
+            } else {
+                cr[r] = zero;
+                ar[r] = zero;
+                orow[r] = scratch;
+            }
+        }
+        rows4(ld, nl, cr, Y, sel, ar, alpha, orow);
+    }
+}
+
+/* Y <- I + a M Y, top rows: [I + a Ac Y1, a (Ac Y2 + G)] with G = [Bc c],
+ * here Gp = [0 G 0] padded to the stride ld >= na of Y, W (a multiple of 4,
+ * zero padded). Rows of Ac with few entries (the mechanical Ac = [[0 I];
+ * [A21 A22]] has one in each top row) as axpys of those rows of Y only, the
+ * others four at a time (rows4). */
+SIM_HOT static void horner_step(size_t n, size_t ld, const double *Ac, const double *Gp,
+                                const double *ones, const double *zero, double a,
+                                double *restrict Y, double *restrict W, double *scratch)
+{
+    size_t dense[NX], nd = 0;
     for (size_t i = 0; i < n; i++) {
-        double *wi = W + i * ld;
         const double *ai = Ac + i * n;
-        for (size_t j = 0; j < n; j++)
-            wi[j] = 0;
-        for (size_t j = n; j < na; j++)
-            wi[j] = G[i * (na - n) + (j - n)];
-        for (size_t j = na; j < ld; j++)
-            wi[j] = 0;
         size_t nnz = 0;
         for (size_t l = 0; l < n; l++)
             nnz += ai[l] != 0;
         if (4 * nnz < n) {
+            double *wi = W + i * ld;
+            memcpy(wi, Gp + i * ld, ld * sizeof *wi);
             for (size_t l = 0; l < n; l++)
                 if (ai[l] != 0)
                     row_accum(ld, wi, 1, 1.0, ai + l, 1, Y + l * ld, ld);
+            for (size_t j = 0; j < ld; j++)
+                wi[j] *= a;
         } else {
-            row_accum(ld, wi, n, 1.0, ai, 1, Y, ld);
+            dense[nd++] = i;
         }
-        for (size_t j = 0; j < ld; j++)
-            wi[j] *= a;
-        wi[i] += 1.0;
     }
+    rows_by4(ld, n, dense, nd, Ac, n, Y, ones, Gp, a, W, zero, scratch);
+    for (size_t i = 0; i < n; i++)
+        W[i * ld + i] += 1.0;
     memcpy(Y, W, n * ld * sizeof *Y);
 }
 
-/* C = X Y for [[X1 X2];[0 I]] [[Y1 Y2];[0 I]] = [[X1 Y1, X1 Y2 + X2];[0 I]],
- * row i of C accumulated in registers over the rows of Y (stride ld) */
+/* C = X Y for [[X1 X2];[0 I]] [[Y1 Y2];[0 I]] = [[X1 Y1, X1 Y2 + X2];[0 I]]
+ * (stride ld), four rows of C at a time (rows4; sel = [0 1]: the X2 part) */
 SIM_HOT static void block_mul(size_t n, size_t ld, const double *restrict X,
-                              const double *restrict Y, double *restrict C)
+                              const double *restrict Y, const double *sel, const double *zero,
+                              double *restrict C, double *scratch)
 {
-    for (size_t i = 0; i < n; i++) {
-        double *ci = C + i * ld;
-        const double *xi = X + i * ld;
-        for (size_t j = 0; j < n; j++)
-            ci[j] = 0;
-        for (size_t j = n; j < ld; j++)
-            ci[j] = xi[j];
-        row_accum(ld, ci, n, 1.0, xi, 1, Y, ld);
-    }
+    size_t rows[NX];
+    for (size_t i = 0; i < n; i++)
+        rows[i] = i;
+    rows_by4(ld, n, rows, n, X, ld, Y, sel, X, 1.0, C, zero, scratch);
 }
 
 void gait_sim_discretise(size_t n, size_t nu, const double *Ac, const double *Bc,
                          const double *c, double h, int m, double *Ad, double *Bd, double *cd)
 {
-    size_t na = n + nu + 1, ld = (na + 3) & ~(size_t)3; /* whole vectors in row_accum */
-    double G[NX * (NU + 1)];
+    size_t na = n + nu + 1, ld = (na + 3) & ~(size_t)3; /* whole vectors in the kernels */
+    double Gp[NX * NAP], sel[NAP], ones[NAP], zero[NAP] = { 0 }, scratch[NAP];
     double Y[NX * NAP], W[NX * NAP], P[NX * NAP], R[NX * NAP];
+    for (size_t j = 0; j < ld; j++) {
+        sel[j] = j >= n ? 1.0 : 0.0;
+        ones[j] = 1.0;
+    }
     for (size_t i = 0; i < n; i++) {
+        double *gi = Gp + i * ld;
+        for (size_t j = 0; j < n; j++)
+            gi[j] = 0;
         for (size_t j = 0; j < nu; j++)
-            G[i * (nu + 1) + j] = Bc[i * nu + j];
-        G[i * (nu + 1) + nu] = c ? c[i] : 0.0;
+            gi[n + j] = Bc[i * nu + j];
+        gi[n + nu] = c ? c[i] : 0.0;
+        for (size_t j = na; j < ld; j++)
+            gi[j] = 0;
     }
     /* T4(hM) = I + hM (I + hM/2 (I + hM/3 (I + hM/4))) by Horner; the
      * innermost step on Y = I is I + (h/4) [Ac G], no product needed */
     for (size_t i = 0; i < n; i++) {
         for (size_t j = 0; j < n; j++)
             Y[i * ld + j] = (h / 4) * Ac[i * n + j] + (i == j ? 1.0 : 0.0);
-        for (size_t j = n; j < na; j++)
-            Y[i * ld + j] = (h / 4) * G[i * (na - n) + (j - n)];
-        for (size_t j = na; j < ld; j++)
-            Y[i * ld + j] = 0;
+        for (size_t j = n; j < ld; j++)
+            Y[i * ld + j] = (h / 4) * Gp[i * ld + j];
     }
-    horner_step(n, na, ld, Ac, G, h / 3, Y, W);
-    horner_step(n, na, ld, Ac, G, h / 2, Y, W);
-    horner_step(n, na, ld, Ac, G, h, Y, W);
+    horner_step(n, ld, Ac, Gp, ones, zero, h / 3, Y, W, scratch);
+    horner_step(n, ld, Ac, Gp, ones, zero, h / 2, Y, W, scratch);
+    horner_step(n, ld, Ac, Gp, ones, zero, h, Y, W, scratch);
     /* Y^m by binary powers: P accumulates the product */
     int first = 1;
     if (m < 1)
@@ -596,13 +702,13 @@ void gait_sim_discretise(size_t n, size_t nu, const double *Ac, const double *Bc
                 memcpy(P, Y, n * ld * sizeof *P);
                 first = 0;
             } else {
-                block_mul(n, ld, P, Y, R);
+                block_mul(n, ld, P, Y, sel, zero, R, scratch);
                 memcpy(P, R, n * ld * sizeof *P);
             }
         }
         m >>= 1;
         if (m) {
-            block_mul(n, ld, Y, Y, R);
+            block_mul(n, ld, Y, Y, sel, zero, R, scratch);
             memcpy(Y, R, n * ld * sizeof *Y);
         }
     }

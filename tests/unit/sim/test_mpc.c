@@ -252,8 +252,8 @@ static void test_no_alloc_and_status(void **state)
 
 /* The active-set shortcut along a closed loop on a time-invariant problem
  * (the previous solution shifted one stage is then close to the next
- * optimum): it must be taken, with one factorisation when the shifted guess
- * is right, and agree with the interior point alone (settings.active_set =
+ * optimum): it must be taken, with at most one factorisation when the
+ * shifted guess is right, and agree with the interior point alone (settings.active_set =
  * 0, tight tol) and with the dense reference: inputs, active flags,
  * objective. Also the cached factorisation: a second solve with unchanged
  * A, B, Q, S, R and no bounds reuses it (n_factor 0) and gives the same
@@ -306,7 +306,9 @@ static void test_active_set_shortcut(void **state)
             reference(p, 1, U, H, f);
             n_steps++;
             n_shortcut += ia.active_set;
-            n_one_factor += ia.active_set && ia.n_factor == 1;
+            /* at most one: none when the stages, bounds and fixed inputs are
+             * those of the last factorisation (kept, see factorize) */
+            n_one_factor += ia.active_set && ia.n_factor <= 1;
             n_with_active += ia.n_active > 0;
             double dmax = 0, umax = 1;
             for (size_t k = 0; k < N; k++)
@@ -368,7 +370,7 @@ static void test_active_set_shortcut(void **state)
         free(U);
         free(p);
     }
-    printf("closed loop: %d steps, %d with active bounds, %d by active set (%d with one factorisation)\n",
+    printf("closed loop: %d steps, %d with active bounds, %d by active set (%d with at most one factorisation)\n",
            n_steps, n_with_active, n_shortcut, n_one_factor);
     assert_true(n_with_active >= n_steps / 2);
     assert_true(n_shortcut >= n_with_active / 2);
