@@ -777,6 +777,78 @@ static inline ALWAYS_INLINE void p_times(size_t n, const double *U, size_t ld, c
     row_accum(n, out, n, 1.0, t, 1, U, ld);
 }
 
+/* The two triangular solves with U11 (nu x nu, stride ld, dinv = 1 /
+ * diag): y <- U11^{-T} y (forward, column-wise along the rows of U11) and
+ * y <- U11^{-1} y (back substitution). Each step needs the one before, so
+ * they are latency bound; written for a constant n (TRI_CASES below) GCC
+ * unrolls them and keeps y in registers: with a run-time n every y_j went
+ * through a store and a reload per step, and the short inner loops were
+ * mostly prologue. */
+static inline ALWAYS_INLINE void tri_solve_t_n(size_t n, const double *U, size_t ld,
+                                               const double *dinv, double *y)
+{
+    double v[GAIT_MPC_MAX_NU];
+#pragma GCC unroll 8
+    for (size_t i = 0; i < n; i++)
+        v[i] = y[i];
+#pragma GCC unroll 8
+    for (size_t i = 0; i < n; i++) {
+        double yi = v[i] * dinv[i];
+        v[i] = yi;
+#pragma GCC unroll 8
+        for (size_t j = i + 1; j < n; j++)
+            v[j] -= U[i * ld + j] * yi;
+    }
+#pragma GCC unroll 8
+    for (size_t i = 0; i < n; i++)
+        y[i] = v[i];
+}
+
+static inline ALWAYS_INLINE void tri_solve_n(size_t n, const double *U, size_t ld,
+                                             const double *dinv, double *y)
+{
+    double v[GAIT_MPC_MAX_NU];
+#pragma GCC unroll 8
+    for (size_t i = 0; i < n; i++)
+        v[i] = y[i];
+#pragma GCC unroll 8
+    for (size_t i = n; i-- > 0;) {
+        double s = v[i];
+#pragma GCC unroll 8
+        for (size_t l = i + 1; l < n; l++)
+            s -= U[i * ld + l] * v[l];
+        v[i] = s * dinv[i];
+    }
+#pragma GCC unroll 8
+    for (size_t i = 0; i < n; i++)
+        y[i] = v[i];
+}
+
+#define TRI_CASES(f)                                                                      \
+    switch (n) {                                                                          \
+    case 1: f(1, U, ld, dinv, y); break;                                                  \
+    case 2: f(2, U, ld, dinv, y); break;                                                  \
+    case 3: f(3, U, ld, dinv, y); break;                                                  \
+    case 4: f(4, U, ld, dinv, y); break;                                                  \
+    case 5: f(5, U, ld, dinv, y); break;                                                  \
+    case 6: f(6, U, ld, dinv, y); break;                                                  \
+    case 7: f(7, U, ld, dinv, y); break;                                                  \
+    case 8: f(8, U, ld, dinv, y); break;                                                  \
+    default: f(n, U, ld, dinv, y); break;                                                 \
+    }
+
+static inline ALWAYS_INLINE void tri_solve_t(size_t n, const double *U, size_t ld,
+                                             const double *dinv, double *y)
+{
+    TRI_CASES(tri_solve_t_n)
+}
+
+static inline ALWAYS_INLINE void tri_solve(size_t n, const double *U, size_t ld,
+                                           const double *dinv, double *y)
+{
+    TRI_CASES(tri_solve_n)
+}
+
 /* Backward solve for the linear terms and forward rollout: writes the
  * Newton target (xp, up). With barrier, the stage gradient gets -a_i gam_i. */
 HOT static void riccati_solve(gait_mpc *m, const double *x0, int mode)
@@ -824,12 +896,7 @@ HOT static void riccati_solve(gait_mpc *m, const double *x0, int mode)
         const double *U = g->L;
         double *y1 = g->y1;
         memcpy(y1, gz, nu * sizeof *y1);
-        for (size_t i = 0; i < nu; i++) {
-            double yi = y1[i] * g->Ldi[i];
-            y1[i] = yi;
-            for (size_t j = i + 1; j < nu; j++)
-                y1[j] -= U[i * ld + j] * yi;
-        }
+        tri_solve_t(nu, U, ld, g->Ldi, y1);
         memcpy(g->p, gz + nu, nx * sizeof *g->p);
         row_accum(nx, g->p, nu, -1.0, y1, 1, U + nu, ld);
     }
@@ -842,12 +909,7 @@ HOT static void riccati_solve(gait_mpc *m, const double *x0, int mode)
         /* u = y1 + L21^T x = y1 + U12 x, then U11 u' = u (back substitution
          * along the rows of U11) */
         matvec(nu, nx, U + nu, ld, x, g->y1, u);
-        for (size_t i = nu; i-- > 0;) {
-            double s = u[i];
-            for (size_t l = i + 1; l < nu; l++)
-                s -= U[i * ld + l] * u[l];
-            u[i] = s * g->Ldi[i];
-        }
+        tri_solve(nu, U, ld, g->Ldi, u);
         for (size_t i = 0; i < nu; i++)
             u[i] = -u[i];
         /* x+ = b + [B A] z, z = [u; x] = up (contiguous, see stage) */
@@ -857,8 +919,10 @@ HOT static void riccati_solve(gait_mpc *m, const double *x0, int mode)
 }
 
 /* J = sum_{k<N} (1/2 z_k^T H_k z_k + [r; q]_k^T z_k) + 1/2 x_N^T Q_N x_N + q_N^T x_N,
- * z = [u; x], with H z accumulated along the rows of the (symmetric, both
- * triangles) H: the lower triangles of R, Q as the solver reads them. */
+ * z = [u; x], with H z as dot products along the rows of the (symmetric,
+ * both triangles) H, four rows at a time (matvec: the stages' sums are
+ * independent, a row accumulation chained each over all nz rows): the
+ * lower triangles of R, Q as the solver reads them. */
 HOT static double objective(const gait_mpc *m)
 {
     size_t nx = m->nx, nu = m->nu, nz = m->nz, ld = m->ld;
@@ -867,14 +931,12 @@ HOT static double objective(const gait_mpc *m)
         const stage *g = &m->st[k];
         const double *Hx = g->H + nu * ld;
         if (k == m->N) {
-            memset(w, 0, nx * sizeof *w);
-            row_accum(nx, w, nx, 1.0, g->x, 1, Hx + nu, ld);
+            matvec(nx, nx, Hx + nu, ld, g->x, NULL, w);
             for (size_t i = 0; i < nx; i++)
                 J += g->x[i] * (0.5 * w[i] + g->q[i]);
             break;
         }
-        memset(w, 0, nz * sizeof *w);
-        row_accum(nz, w, nz, 1.0, g->u, 1, g->H, ld); /* z = [u; x] = u */
+        matvec(nz, nz, g->H, ld, g->u, NULL, w); /* z = [u; x] = u */
         double Ju = 0, Jx = 0;
         for (size_t i = 0; i < nu; i++)
             Ju += g->u[i] * (0.5 * w[i] + g->r[i]);
