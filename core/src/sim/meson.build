@@ -14,6 +14,10 @@ gait_sim_c_args += cc.get_supported_arguments('-ffp-contract=fast')
 if get_option('optimization') in ['2', '3']
   gait_sim_c_args += cc.get_supported_arguments('-fassociative-math', '-fno-signed-zeros', '-fno-trapping-math')
 endif
+# The vectors and matrix rows copied in the hot loops are a few dozen
+# bytes: GCC's loop distribution turns such copy loops into libc memcpy /
+# memmove calls, which cost more than the copies.
+gait_sim_c_args += cc.get_supported_arguments('-fno-tree-loop-distribute-patterns')
 gait_sim_lib = static_library('gait_sim',
   files('ballistic.c', 'mpc.c', 'sim.c'),
   include_directories : core_inc,

@@ -24,10 +24,43 @@
 #define HOT
 #endif
 
+/* dst[0..n) = src[0..n), inline: the vectors of the Riccati passes are a
+ * few dozen bytes, where a libc memcpy call costs more than the copy
+ * (fixed-size memcpy of one vector compiles to a load and a store) */
+static inline ALWAYS_INLINE void copy_vec(size_t n, double *restrict dst,
+                                          const double *restrict src)
+{
+    size_t j = 0;
+#if defined(__GNUC__)
+    for (; j + 4 <= n; j += 4) {
+        v4d t;
+        memcpy(&t, src + j, sizeof t);
+        memcpy(dst + j, &t, sizeof t);
+    }
+#endif
+    for (; j < n; j++)
+        dst[j] = src[j];
+}
+
+/* the bits of a[0..n) and b[0..n) equal (memcmp's answer, inline) */
+static inline int same_bits(size_t n, const double *a, const double *b)
+{
+    unsigned long long d = 0;
+    for (size_t j = 0; j < n; j++) {
+        unsigned long long x, y;
+        memcpy(&x, a + j, sizeof x);
+        memcpy(&y, b + j, sizeof y);
+        d |= x ^ y;
+    }
+    return d == 0;
+}
+
 typedef struct stage {
     double *b;                  /* dynamics: x+ = [B A] [u; x] + b */
     double *BA;                 /* [B A], nx x nz, contiguous rows for the kernels */
     double *H;                  /* [R S; S^T Q], nz x nz, both triangles from the lower */
+    double *hd;                 /* nz: diag(H) (stage N: Q_N in the x part) */
+    int hdiag;                  /* H (stage N: Q_N) is diagonal: the objective reads hd only */
     double *Q, *S, *R, *q, *r;  /* cost */
     double *D, *E;              /* general rows */
     double *lo, *hi;            /* nc = nu + ng row bounds (box rows first) */
@@ -120,7 +153,7 @@ int gait_mpc_setup(gait_mpc **out, size_t nx, size_t nu, size_t N, size_t ng,
     size_t nc = m->nc, nz = m->nz, ld = m->ld;
     size_t per = nx                              /* b */
                  + nx * ld                       /* BA */
-                 + nz * ld                       /* H */
+                 + nz * ld + nz                  /* H hd */
                  + nx * nx + nu * nx + nu * nu + nx + nu /* Q S R q r */
                  + ng * nx + ng * nu + 2 * nc    /* D E lo hi */
                  + 2 * (nx + nu)                 /* x u xp up */
@@ -139,7 +172,7 @@ int gait_mpc_setup(gait_mpc **out, size_t nx, size_t nu, size_t N, size_t ng,
 #define TAKE(ptr, n) do { (ptr) = p; p += (n); } while (0)
     for (size_t k = 0; k <= N; k++) {
         stage *g = &m->st[k];
-        TAKE(g->b, nx); TAKE(g->BA, nx * ld); TAKE(g->H, nz * ld);
+        TAKE(g->b, nx); TAKE(g->BA, nx * ld); TAKE(g->H, nz * ld); TAKE(g->hd, nz);
         TAKE(g->Q, nx * nx); TAKE(g->S, nu * nx); TAKE(g->R, nu * nu); TAKE(g->q, nx); TAKE(g->r, nu);
         TAKE(g->D, ng * nx); TAKE(g->E, ng * nu); TAKE(g->lo, nc); TAKE(g->hi, nc);
         TAKE(g->u, nu); TAKE(g->x, nx); TAKE(g->up, nu); TAKE(g->xp, nx);
@@ -161,6 +194,9 @@ int gait_mpc_setup(gait_mpc **out, size_t nx, size_t nu, size_t N, size_t ng,
             g->R[i * nu + i] = 1.0;
         for (size_t i = 0; i < nz; i++)
             g->H[i * ld + i] = 1.0;
+        for (size_t i = 0; i < nz; i++)
+            g->hd[i] = k < N || i >= nu ? 1.0 : 0.0;
+        g->hdiag = 1;
         for (size_t i = 0; i < nc; i++) {
             g->lo[i] = -INFINITY;
             g->hi[i] = INFINITY;
@@ -196,19 +232,19 @@ int gait_mpc_update_dynamics(gait_mpc *m, size_t k, const double *A, const doubl
     size_t nx = m->nx, nu = m->nu, ld = m->ld;
     int same = 1;
     for (size_t i = 0; i < nx && same; i++)
-        same = !memcmp(g->BA + i * ld, B + i * nu, nu * sizeof *B) &&
-               !memcmp(g->BA + i * ld + nu, A + i * nx, nx * sizeof *A);
+        same = same_bits(nu, g->BA + i * ld, B + i * nu) &&
+               same_bits(nx, g->BA + i * ld + nu, A + i * nx);
     if (!same)
         g->lmode = -1;
     if (b)
-        memcpy(g->b, b, nx * sizeof *b);
+        copy_vec(nx, g->b, b);
     else
         memset(g->b, 0, nx * sizeof *g->b);
     if (same)
         return GAIT_OK;
-    for (size_t i = 0; i < nx; i++) {
-        memcpy(g->BA + i * ld, B + i * nu, nu * sizeof *B);
-        memcpy(g->BA + i * ld + nu, A + i * nx, nx * sizeof *A);
+    for (size_t i = 0; i < nx; i++) { /* rows of a few dozen bytes: inline copies */
+        copy_vec(nu, g->BA + i * ld, B + i * nu);
+        copy_vec(nx, g->BA + i * ld + nu, A + i * nx);
     }
     return GAIT_OK;
 }
@@ -221,6 +257,7 @@ int gait_mpc_update_cost(gait_mpc *m, size_t k, const double *Q, const double *S
     size_t nx = m->nx, nu = m->nu;
     stage *g = &m->st[k];
     g->lmode = -1;
+    int diag = 1; /* no off-diagonal entry in the lower triangles read */
     memcpy(g->Q, Q, nx * nx * sizeof *Q);
     if (k < m->N) {
         memcpy(g->R, R, nu * nu * sizeof *R);
@@ -237,15 +274,25 @@ int gait_mpc_update_cost(gait_mpc *m, size_t k, const double *Q, const double *S
                            : j < nu ? g->S[j * nx + (i - nu)]
                                     : g->Q[(i - nu) * nx + (j - nu)];
                 g->H[i * ld + j] = g->H[j * ld + i] = v;
+                if (i == j)
+                    g->hd[i] = v;
+                else
+                    diag &= v == 0;
             }
     } else {
         /* stage N: Q_N mirrored into the x block of H, for the objective */
         size_t ld = m->ld;
         double *Hx = g->H + nu * ld + nu;
         for (size_t i = 0; i < nx; i++)
-            for (size_t j = 0; j <= i; j++)
+            for (size_t j = 0; j <= i; j++) {
                 Hx[i * ld + j] = Hx[j * ld + i] = g->Q[i * nx + j];
+                if (i == j)
+                    g->hd[nu + i] = g->Q[i * nx + j];
+                else
+                    diag &= g->Q[i * nx + j] == 0;
+            }
     }
+    g->hdiag = diag;
     return gait_mpc_update_linear(m, k, q, r);
 }
 
@@ -773,7 +820,7 @@ static inline ALWAYS_INLINE void p_times(size_t n, const double *U, size_t ld, c
                                          double *restrict out)
 {
     matvec(n, n, U, ld, v, NULL, t);
-    memcpy(out, p, n * sizeof *out);
+    copy_vec(n, out, p);
     row_accum(n, out, n, 1.0, t, 1, U, ld);
 }
 
@@ -856,7 +903,7 @@ HOT static void riccati_solve(gait_mpc *m, const double *x0, int mode)
     int barrier = mode == 1;
     size_t nx = m->nx, nu = m->nu, nz = m->nz, N = m->N, ng = m->ng, ld = m->ld;
     stage *t = &m->st[N];
-    memcpy(t->p, t->q, nx * sizeof(double));
+    copy_vec(nx, t->p, t->q);
     for (size_t kk = N; kk-- > 0;) {
         stage *g = &m->st[kk];
         stage *gn = &m->st[kk + 1];
@@ -895,13 +942,13 @@ HOT static void riccati_solve(gait_mpc *m, const double *x0, int mode)
          * U11); p_k = g_x - L21 y1 = g_x - U12^T y1 */
         const double *U = g->L;
         double *y1 = g->y1;
-        memcpy(y1, gz, nu * sizeof *y1);
+        copy_vec(nu, y1, gz);
         tri_solve_t(nu, U, ld, g->Ldi, y1);
-        memcpy(g->p, gz + nu, nx * sizeof *g->p);
+        copy_vec(nx, g->p, gz + nu);
         row_accum(nx, g->p, nu, -1.0, y1, 1, U + nu, ld);
     }
     /* forward: u = -L11^{-T} (L21^T x + y1) = -U11^{-1} (U12 x + y1), x+ = A x + B u + b */
-    memcpy(m->st[0].xp, x0, nx * sizeof(double));
+    copy_vec(nx, m->st[0].xp, x0);
     for (size_t kk = 0; kk < N; kk++) {
         stage *g = &m->st[kk];
         const double *U = g->L;
@@ -930,6 +977,21 @@ HOT static double objective(const gait_mpc *m)
     for (size_t k = 0; k <= m->N; k++) {
         const stage *g = &m->st[k];
         const double *Hx = g->H + nu * ld;
+        if (g->hdiag) {
+            /* diagonal Q, R and no S (the tracking costs): 1/2 H_ii z_i^2 */
+            const double *hx = g->hd + nu;
+            double Ju = 0, Jx = 0;
+            for (size_t i = 0; i < nx; i++)
+                Jx += g->x[i] * (0.5 * hx[i] * g->x[i] + g->q[i]);
+            if (k == m->N) {
+                J += Jx;
+                break;
+            }
+            for (size_t i = 0; i < nu; i++)
+                Ju += g->u[i] * (0.5 * g->hd[i] * g->u[i] + g->r[i]);
+            J += Ju + Jx;
+            continue;
+        }
         if (k == m->N) {
             matvec(nx, nx, Hx + nu, ld, g->x, NULL, w);
             for (size_t i = 0; i < nx; i++)
