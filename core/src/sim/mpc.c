@@ -42,19 +42,6 @@ static inline ALWAYS_INLINE void copy_vec(size_t n, double *restrict dst,
         dst[j] = src[j];
 }
 
-/* the bits of a[0..n) and b[0..n) equal (memcmp's answer, inline) */
-static inline int same_bits(size_t n, const double *a, const double *b)
-{
-    unsigned long long d = 0;
-    for (size_t j = 0; j < n; j++) {
-        unsigned long long x, y;
-        memcpy(&x, a + j, sizeof x);
-        memcpy(&y, b + j, sizeof y);
-        d |= x ^ y;
-    }
-    return d == 0;
-}
-
 typedef struct stage {
     double *b;                  /* dynamics: x+ = [B A] [u; x] + b */
     double *BA;                 /* [B A], nx x nz, contiguous rows for the kernels */
@@ -232,19 +219,19 @@ int gait_mpc_update_dynamics(gait_mpc *m, size_t k, const double *A, const doubl
     size_t nx = m->nx, nu = m->nu, ld = m->ld;
     int same = 1;
     for (size_t i = 0; i < nx && same; i++)
-        same = same_bits(nu, g->BA + i * ld, B + i * nu) &&
-               same_bits(nx, g->BA + i * ld + nu, A + i * nx);
+        same = !memcmp(g->BA + i * ld, B + i * nu, nu * sizeof *B) &&
+               !memcmp(g->BA + i * ld + nu, A + i * nx, nx * sizeof *A);
     if (!same)
         g->lmode = -1;
     if (b)
-        copy_vec(nx, g->b, b);
+        memcpy(g->b, b, nx * sizeof *b);
     else
         memset(g->b, 0, nx * sizeof *g->b);
     if (same)
         return GAIT_OK;
-    for (size_t i = 0; i < nx; i++) { /* rows of a few dozen bytes: inline copies */
-        copy_vec(nu, g->BA + i * ld, B + i * nu);
-        copy_vec(nx, g->BA + i * ld + nu, A + i * nx);
+    for (size_t i = 0; i < nx; i++) {
+        memcpy(g->BA + i * ld, B + i * nu, nu * sizeof *B);
+        memcpy(g->BA + i * ld + nu, A + i * nx, nx * sizeof *A);
     }
     return GAIT_OK;
 }
@@ -753,8 +740,11 @@ HOT static int factorize(gait_mpc *m, int mode)
          * the diagonal (the few entries left of it are not read). H: see
          * gait_mpc_update_cost. */
         double *W = g->L;
-        for (size_t i = 0; i < nz; i += 4) {
-            size_t ni = nz - i < 4 ? nz - i : 4;
+        /* stage 0: rows of U11 and U12 only (chol_lower's ncol below), in
+         * whole blocks of four */
+        size_t nrow = kk == 0 && ((nu + 3) & ~(size_t)3) < nz ? (nu + 3) & ~(size_t)3 : nz;
+        for (size_t i = 0; i < nrow; i += 4) {
+            size_t ni = nrow - i < 4 ? nrow - i : 4;
             block4_accum(ni, ld - i, W + i * ld + i, ld, g->H + i * ld + i, nx, 1.0, M + i, 1, ld,
                          M + i, ld);
         }
@@ -1264,8 +1254,8 @@ static int solve(gait_mpc *m, const double *x0, gait_mpc_info *info)
         }
         n_fin += g->nfin_box + g->nfin_gen;
     }
-    double gscale = 1.0;
-    for (size_t k = 0; k <= N; k++) {
+    double gscale = 1.0; /* the tolerances' scale: needed with bounds only */
+    for (size_t k = 0; k <= N && n_fin > 0; k++) {
         for (size_t i = 0; i < nx; i++)
             gscale = max_acc(gscale, fabs(m->st[k].q[i]));
         if (k < N)
