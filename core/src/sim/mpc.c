@@ -1119,7 +1119,7 @@ HOT static void barrier_terms(gait_mpc *m, int corrector, double sigma_mu)
  * times; 0 (and the interior point runs) if no round passes, or a general
  * row is violated (rows are never fixed). The multipliers go to dll / dlu
  * (the interior point's scratch). Writes L, xp, up only. */
-static int active_set_solve(gait_mpc *m, const double *x0, double tolg, int rounds)
+HOT static int active_set_solve(gait_mpc *m, const double *x0, double tolg, int rounds)
 {
     size_t nx = m->nx, nu = m->nu, ld = m->ld, N = m->N, nc = m->nc;
     int last = 0;
@@ -1233,7 +1233,7 @@ static void accept_active_set(gait_mpc *m, gait_mpc_info *info)
  * the 7-link 0.4 s step: 4 rounds 48 factorisations per run, 2: 83, 1: 129. */
 #define AS_ROUNDS 8
 
-static int solve(gait_mpc *m, const double *x0, gait_mpc_info *info)
+HOT static int solve(gait_mpc *m, const double *x0, gait_mpc_info *info)
 {
     size_t nx = m->nx, nu = m->nu, N = m->N, nc = m->nc;
     info->iter = 0;
