@@ -1,7 +1,7 @@
 /* MPC-driven simulation on the body model: tracking of the ballistic
  * reference on the linearised and the nonlinear plant, torque limits,
  * the RK4-consistent discretisation against the exact exponential of an
- * oscillator, a whole stride with the legs exchanged, no allocation in a
+ * oscillator and its blocked kernels against plain loops, a whole stride with the legs exchanged, no allocation in a
  * run. */
 #include <math.h>
 #include <setjmp.h>
@@ -110,6 +110,102 @@ static void test_discretise(void **state)
         assert_true(fabs(Bd[i] - Bex[i]) < 1e-10);
         assert_true(fabs(cd[i] - 0.5 * Bex[i]) < 1e-10);
     }
+}
+
+/* Plain-loop reference of the RK4-consistent map: Y = T4(h M) on the whole
+ * augmented M = [[Ac Bc c];[0 0 0]] (na x na), then Y^m by m - 1 products. */
+static void discretise_reference(size_t n, size_t nu, const double *Ac, const double *Bc,
+                                 const double *c, double h, int m, double *Phi)
+{
+    enum { MA = 40 };
+    size_t na = n + nu + 1;
+    static double M[MA * MA], Y[MA * MA], T[MA * MA], P[MA * MA];
+    memset(M, 0, sizeof M);
+    for (size_t i = 0; i < n; i++) {
+        for (size_t j = 0; j < n; j++)
+            M[i * na + j] = h * Ac[i * n + j];
+        for (size_t j = 0; j < nu; j++)
+            M[i * na + n + j] = h * Bc[i * nu + j];
+        M[i * na + n + nu] = h * c[i];
+    }
+    /* Y = I + X (I + X/2 (I + X/3 (I + X/4))) */
+    for (size_t i = 0; i < na * na; i++)
+        Y[i] = (i % (na + 1) == 0 ? 1.0 : 0.0) + M[i] / 4;
+    for (int d = 3; d >= 1; d--) {
+        for (size_t i = 0; i < na; i++)
+            for (size_t j = 0; j < na; j++) {
+                double t = 0;
+                for (size_t l = 0; l < na; l++)
+                    t += M[i * na + l] * Y[l * na + j];
+                T[i * na + j] = (i == j ? 1.0 : 0.0) + t / d;
+            }
+        memcpy(Y, T, sizeof T);
+    }
+    memcpy(P, Y, sizeof P);
+    for (int k = 1; k < m; k++) {
+        for (size_t i = 0; i < na; i++)
+            for (size_t j = 0; j < na; j++) {
+                double t = 0;
+                for (size_t l = 0; l < na; l++)
+                    t += P[i * na + l] * Y[l * na + j];
+                T[i * na + j] = t;
+            }
+        memcpy(P, T, sizeof T);
+    }
+    memcpy(Phi, P, na * na * sizeof *Phi);
+}
+
+/* gait_sim_discretise's blocked kernels (sparse rows of Ac as axpys, the
+ * others four at a time, block products of the top rows only) against the
+ * plain loops above, on the mechanical structure Ac = [[0 I];[A21 A22]] and
+ * on a dense Ac, odd and even m, state counts that leave partial blocks. */
+static void test_discretise_blocked(void **state)
+{
+    (void)state;
+    static const size_t sizes[3][2] = { { 14, 7 }, { 10, 5 }, { 22, 9 } };
+    unsigned long long seed = 3;
+    for (int sz = 0; sz < 3; sz++)
+        for (int dense = 0; dense < 2; dense++)
+            for (int m = 7; m <= 10; m += 3) {
+                size_t n = sizes[sz][0], nu = sizes[sz][1], nq = n / 2, na = n + nu + 1;
+                double Ac[22 * 22], Bc[22 * 9], c[22], Ad[22 * 22], Bd[22 * 9], cd[22];
+                static double Phi[40 * 40];
+                for (size_t i = 0; i < n * n; i++) {
+                    seed ^= seed << 13;
+                    seed ^= seed >> 7;
+                    seed ^= seed << 17;
+                    double r = (double)(seed % 2001) / 1000.0 - 1.0;
+                    size_t row = i / n, col = i % n;
+                    /* joint stiffness to ~900 s^-2 (omega 30 rad/s), damping ~10 s^-1 */
+                    Ac[i] = dense ? 30.0 * r
+                            : row < nq ? (col == nq + row ? 1.0 : 0.0)
+                                       : (col < nq ? 900.0 * r : 10.0 * r);
+                }
+                for (size_t i = 0; i < n * nu; i++) {
+                    seed ^= seed << 13;
+                    seed ^= seed >> 7;
+                    seed ^= seed << 17;
+                    Bc[i] = (dense || i / nu >= nq) ? (double)(seed % 2001) / 100.0 - 10.0 : 0.0;
+                }
+                for (size_t i = 0; i < n; i++)
+                    c[i] = (dense || i >= nq) ? 0.1 * (double)i - 0.5 : 0.0;
+                gait_sim_discretise(n, nu, Ac, Bc, c, 1e-3, m, Ad, Bd, cd);
+                discretise_reference(n, nu, Ac, Bc, c, 1e-3, m, Phi);
+                double dmax = 0, pmax = 0;
+                for (size_t i = 0; i < n; i++) {
+                    for (size_t j = 0; j < na; j++)
+                        pmax = fmax(pmax, fabs(Phi[i * na + j]));
+                    for (size_t j = 0; j < n; j++)
+                        dmax = fmax(dmax, fabs(Ad[i * n + j] - Phi[i * na + j]));
+                    for (size_t j = 0; j < nu; j++)
+                        dmax = fmax(dmax, fabs(Bd[i * nu + j] - Phi[i * na + n + j]));
+                    dmax = fmax(dmax, fabs(cd[i] - Phi[i * na + n + nu]));
+                }
+                if (!(dmax <= 1e-13 * pmax))
+                    fprintf(stderr, "n %zu nu %zu dense %d m %d: max diff %.3g of %.3g\n", n, nu,
+                            dense, m, dmax, pmax);
+                assert_true(dmax <= 1e-13 * pmax);
+            }
 }
 
 static void test_tracking(void **state)
@@ -348,6 +444,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_reference_boundaries),
         cmocka_unit_test(test_discretise),
+        cmocka_unit_test(test_discretise_blocked),
         cmocka_unit_test(test_tracking),
         cmocka_unit_test(test_grid_reuse),
         cmocka_unit_test(test_torque_rate),
