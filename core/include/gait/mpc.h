@@ -102,6 +102,10 @@ size_t gait_mpc_N(const gait_mpc *m);
 /* Stage data (row-major; k < N). b may be NULL (= 0). */
 int gait_mpc_update_dynamics(gait_mpc *m, size_t k, const double *A, const double *B,
                              const double *b);
+/* Receding horizon: stage k takes the dynamics (A, B, b) of stage k + 1
+ * for k < N - 1, without copying them; stage N - 1 keeps its own until
+ * the next gait_mpc_update_dynamics(m, N - 1, ...). Costs and bounds stay. */
+int gait_mpc_shift_dynamics(gait_mpc *m);
 /* Stage cost, k <= N (at k = N only Q and q are used). Any of S, q, r may
  * be NULL (= 0). Q: nx x nx, S: nu x nx, R: nu x nu. */
 int gait_mpc_update_cost(gait_mpc *m, size_t k, const double *Q, const double *S,

@@ -236,6 +236,34 @@ int gait_mpc_update_dynamics(gait_mpc *m, size_t k, const double *A, const doubl
     return GAIT_OK;
 }
 
+int gait_mpc_shift_dynamics(gait_mpc *m)
+{
+    if (!m)
+        return GAIT_EINVAL;
+    /* the stages' [B A] and b buffers rotate one place (pointers only:
+     * a copy of every stage's [B A] per control step was ~3 % of a
+     * simulated step); every factorisation made with them is void */
+    size_t N = m->N;
+    if (N == 1) {
+        m->st[0].lmode = -1;
+        return GAIT_OK;
+    }
+    double *BA0 = m->st[0].BA, *b0 = m->st[0].b;
+    for (size_t k = 0; k + 1 < N; k++) {
+        m->st[k].BA = m->st[k + 1].BA;
+        m->st[k].b = m->st[k + 1].b;
+        m->st[k].lmode = -1;
+    }
+    m->st[N - 1].BA = BA0;
+    m->st[N - 1].b = b0;
+    m->st[N - 1].lmode = -1;
+    /* stage N - 1 now holds the old stage 0's data: copy the old last one
+     * into it, so that it keeps its own as documented */
+    memcpy(BA0, m->st[N - 2].BA, m->nx * m->ld * sizeof *BA0);
+    memcpy(b0, m->st[N - 2].b, m->nx * sizeof *b0);
+    return GAIT_OK;
+}
+
 int gait_mpc_update_cost(gait_mpc *m, size_t k, const double *Q, const double *S,
                          const double *R, const double *q, const double *r)
 {

@@ -1108,6 +1108,11 @@ int gait_sim_run(gait_sim *s, const gait_sim_reference *r, double duration, cons
             if (s->rate) /* p_0 = u_{-1} - u_ff(t_{j-1}) */
                 for (size_t i = 0; i < nu; i++)
                     dx0[nx + i] = j ? u[i] - s->grid[j - 1].uff[i] : 0.0;
+            /* the horizon moved one grid point: stage k now has what stage
+             * k + 1 had (no copy), only the last one is new */
+            int shifted = j > 0 && !s->rate;
+            if (shifted)
+                gait_mpc_shift_dynamics(s->mpc);
             for (size_t k = 0; k < N; k++) {
                 const grid_pt *g = &s->grid[j + k];
                 if (s->rate) {
@@ -1136,7 +1141,7 @@ int gait_sim_run(gait_sim *s, const gait_sim_reference *r, double duration, cons
                     }
                     gait_mpc_update_linear(s->mpc, k, qa, ra);
                     gait_mpc_update_general(s->mpc, k, Da, Ea, lg, ug);
-                } else {
+                } else if (!shifted || k + 1 == N) {
                     gait_mpc_update_dynamics(s->mpc, k, g->Ad, g->Bd, g->cd);
                 }
                 if (s->o.limits) {

@@ -377,12 +377,66 @@ static void test_active_set_shortcut(void **state)
     assert_true(n_one_factor >= 10);
 }
 
+/* gait_mpc_shift_dynamics: after a solve, shifting the stages' dynamics
+ * and giving the last stage new ones is the same problem as a fresh
+ * workspace loaded with the shifted dynamics (same costs and bounds per
+ * stage index): bitwise the same solution without bounds (the same plain
+ * factorisation and solve), to the solver's tolerance with them (the
+ * shifted workspace starts from its active-set guess). N = 1 included. */
+static void test_shift_dynamics(void **state)
+{
+    (void)state;
+    unsigned long long s = 11;
+    for (int trial = 0; trial < 4; trial++) {
+        size_t nx = 3 + (size_t)trial, nu = 1 + (size_t)trial % 3, N = trial == 3 ? 1 : 6 + (size_t)trial;
+        prob *p = malloc(sizeof *p), *pa = malloc(sizeof *pa), *pb = malloc(sizeof *pb);
+        make(&s, p, nx, nu, N + 1, 0.4);
+        *pa = *p;
+        pa->N = N;
+        memcpy(pa->Q[N], p->Q[N + 1], sizeof p->Q[0]);
+        memcpy(pa->q[N], p->q[N + 1], sizeof p->q[0]);
+        *pb = *pa;
+        for (size_t k = 0; k < N; k++) {
+            memcpy(pb->A[k], p->A[k + 1], sizeof p->A[0]);
+            memcpy(pb->B[k], p->B[k + 1], sizeof p->B[0]);
+            memcpy(pb->b[k], p->b[k + 1], sizeof p->b[0]);
+        }
+        for (int bounds = 0; bounds < 2; bounds++) {
+            gait_mpc *ma = load(pa, bounds, 0), *mb = load(pb, bounds, 0);
+            gait_mpc_info ia, ib;
+            assert_int_equal(gait_mpc_solve(ma, pa->x0, &ia), GAIT_OK);
+            assert_int_equal(gait_mpc_shift_dynamics(ma), GAIT_OK);
+            assert_int_equal(gait_mpc_update_dynamics(ma, N - 1, p->A[N], p->B[N], p->b[N]), GAIT_OK);
+            assert_int_equal(gait_mpc_solve(ma, pa->x0, &ia), GAIT_OK);
+            assert_int_equal(gait_mpc_solve(mb, pb->x0, &ib), GAIT_OK);
+            assert_int_equal(ia.status, GAIT_MPC_SOLVED);
+            assert_int_equal(ib.status, GAIT_MPC_SOLVED);
+            assert_true(ia.n_factor >= 1); /* every stage's factor was void */
+            for (size_t k = 0; k < N; k++)
+                for (size_t i = 0; i < nu; i++) {
+                    double a = gait_mpc_u(ma, k)[i], b = gait_mpc_u(mb, k)[i];
+                    if (!bounds)
+                        assert_true(a == b);
+                    else
+                        assert_true(fabs(a - b) < 1e-6 * (1 + fabs(b)));
+                }
+            gait_mpc_cleanup(ma);
+            gait_mpc_cleanup(mb);
+        }
+        free(p);
+        free(pa);
+        free(pb);
+    }
+    assert_int_equal(gait_mpc_shift_dynamics(NULL), GAIT_EINVAL);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_vs_dense),
         cmocka_unit_test(test_no_alloc_and_status),
         cmocka_unit_test(test_active_set_shortcut),
+        cmocka_unit_test(test_shift_dynamics),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
