@@ -79,8 +79,10 @@ typedef struct gait_mpc_info {
     int active_set;    /* 1: solved by active-set rounds (iter = 0): the equality
                         * QP with the active inputs fixed at their bounds met
                         * KKT (primal and multiplier signs) */
-    int n_factor;      /* Riccati factorisations this solve took (0: the cached
-                        * one of an unchanged A, B, Q, S, R was reused) */
+    int n_factor;      /* Riccati factorisations this solve took, whole or
+                        * partial (the stages from N down to the first whose
+                        * A, B, Q, S, R, fixed inputs or their bounds changed
+                        * keep their factors; 0: all were reused) */
 } gait_mpc_info;
 
 typedef struct gait_mpc gait_mpc;
