@@ -79,8 +79,10 @@ typedef struct gait_mpc_info {
     int active_set;    /* 1: solved by active-set rounds (iter = 0): the equality
                         * QP with the active inputs fixed at their bounds met
                         * KKT (primal and multiplier signs) */
-    int n_factor;      /* Riccati factorisations this solve took (0: the cached
-                        * one of an unchanged A, B, Q, S, R was reused) */
+    int n_factor;      /* Riccati factorisations this solve took, whole or
+                        * partial (the stages from N down to the first whose
+                        * A, B, Q, S, R, fixed inputs or their bounds changed
+                        * keep their factors; 0: all were reused) */
 } gait_mpc_info;
 
 typedef struct gait_mpc gait_mpc;
@@ -102,6 +104,10 @@ size_t gait_mpc_N(const gait_mpc *m);
 /* Stage data (row-major; k < N). b may be NULL (= 0). */
 int gait_mpc_update_dynamics(gait_mpc *m, size_t k, const double *A, const double *B,
                              const double *b);
+/* Receding horizon: stage k takes the dynamics (A, B, b) of stage k + 1
+ * for k < N - 1, without copying them; stage N - 1 keeps its own until
+ * the next gait_mpc_update_dynamics(m, N - 1, ...). Costs and bounds stay. */
+int gait_mpc_shift_dynamics(gait_mpc *m);
 /* Stage cost, k <= N (at k = N only Q and q are used). Any of S, q, r may
  * be NULL (= 0). Q: nx x nx, S: nu x nx, R: nu x nu. */
 int gait_mpc_update_cost(gait_mpc *m, size_t k, const double *Q, const double *S,

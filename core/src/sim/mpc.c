@@ -24,10 +24,30 @@
 #define HOT
 #endif
 
+/* dst[0..n) = src[0..n), inline: the vectors of the Riccati passes are a
+ * few dozen bytes, where a libc memcpy call costs more than the copy
+ * (fixed-size memcpy of one vector compiles to a load and a store) */
+static inline ALWAYS_INLINE void copy_vec(size_t n, double *restrict dst,
+                                          const double *restrict src)
+{
+    size_t j = 0;
+#if defined(__GNUC__)
+    for (; j + 4 <= n; j += 4) {
+        v4d t;
+        memcpy(&t, src + j, sizeof t);
+        memcpy(dst + j, &t, sizeof t);
+    }
+#endif
+    for (; j < n; j++)
+        dst[j] = src[j];
+}
+
 typedef struct stage {
     double *b;                  /* dynamics: x+ = [B A] [u; x] + b */
     double *BA;                 /* [B A], nx x nz, contiguous rows for the kernels */
     double *H;                  /* [R S; S^T Q], nz x nz, both triangles from the lower */
+    double *hd;                 /* nz: diag(H) (stage N: Q_N in the x part) */
+    int hdiag;                  /* H (stage N: Q_N) is diagonal: the objective reads hd only */
     double *Q, *S, *R, *q, *r;  /* cost */
     double *D, *E;              /* general rows */
     double *lo, *hi;            /* nc = nu + ng row bounds (box rows first) */
@@ -47,6 +67,10 @@ typedef struct stage {
     signed char *fix;           /* nu: -1 / +1 input fixed at its lower / upper bound, 0 free */
     signed char *gact;          /* nu: box activity of the last solve that had bounds */
     signed char *pfix;          /* nu: the interior point's active set at the last iterate */
+    signed char *lfix;          /* nu: the fixed inputs L was computed with (lmode 2) */
+    int lmode;                  /* what L holds: -1 nothing reusable, 0 plain (also mode 2
+                                 * with no input of this stage fixed), 2 the inputs lfix
+                                 * fixed; consistent with the L of stage k + 1 */
 } stage;
 
 struct gait_mpc {
@@ -59,8 +83,7 @@ struct gait_mpc {
     double *pe;           /* nx scratch */
     double *tmp;          /* nx scratch */
     int have_warm;
-    int plain_valid;      /* L holds the factorisation without barrier or fixed inputs */
-    int n_factor;         /* factorisations in this solve */
+    int n_factor;         /* factorisations (whole or partial) in this solve */
     double *block;
     signed char *cblock;
 };
@@ -117,7 +140,7 @@ int gait_mpc_setup(gait_mpc **out, size_t nx, size_t nu, size_t N, size_t ng,
     size_t nc = m->nc, nz = m->nz, ld = m->ld;
     size_t per = nx                              /* b */
                  + nx * ld                       /* BA */
-                 + nz * ld                       /* H */
+                 + nz * ld + nz                  /* H hd */
                  + nx * nx + nu * nx + nu * nu + nx + nu /* Q S R q r */
                  + ng * nx + ng * nu + 2 * nc    /* D E lo hi */
                  + 2 * (nx + nu)                 /* x u xp up */
@@ -126,7 +149,7 @@ int gait_mpc_setup(gait_mpc **out, size_t nx, size_t nu, size_t N, size_t ng,
                  + nz;                           /* wc */
     size_t total = per * (N + 1) + nx * ld + ld + 2 * nx;
     m->block = calloc(total, sizeof(double));
-    m->cblock = calloc((nc + 3 * nu) * (N + 1), 1);
+    m->cblock = calloc((nc + 4 * nu) * (N + 1), 1);
     m->st = calloc(N + 1, sizeof *m->st);
     if (!m->block || !m->cblock || !m->st) {
         gait_mpc_cleanup(m);
@@ -136,7 +159,7 @@ int gait_mpc_setup(gait_mpc **out, size_t nx, size_t nu, size_t N, size_t ng,
 #define TAKE(ptr, n) do { (ptr) = p; p += (n); } while (0)
     for (size_t k = 0; k <= N; k++) {
         stage *g = &m->st[k];
-        TAKE(g->b, nx); TAKE(g->BA, nx * ld); TAKE(g->H, nz * ld);
+        TAKE(g->b, nx); TAKE(g->BA, nx * ld); TAKE(g->H, nz * ld); TAKE(g->hd, nz);
         TAKE(g->Q, nx * nx); TAKE(g->S, nu * nx); TAKE(g->R, nu * nu); TAKE(g->q, nx); TAKE(g->r, nu);
         TAKE(g->D, ng * nx); TAKE(g->E, ng * nu); TAKE(g->lo, nc); TAKE(g->hi, nc);
         TAKE(g->u, nu); TAKE(g->x, nx); TAKE(g->up, nu); TAKE(g->xp, nx);
@@ -144,10 +167,12 @@ int gait_mpc_setup(gait_mpc **out, size_t nx, size_t nu, size_t N, size_t ng,
         TAKE(g->sl, nc); TAKE(g->su, nc); TAKE(g->ll, nc); TAKE(g->lu, nc);
         TAKE(g->dsl, nc); TAKE(g->dsu, nc); TAKE(g->dll, nc); TAKE(g->dlu, nc);
         TAKE(g->sig, nc); TAKE(g->gam, nc); TAKE(g->v, nc); TAKE(g->wc, nz);
-        g->act = m->cblock + k * (nc + 3 * nu);
+        g->act = m->cblock + k * (nc + 4 * nu);
         g->fix = g->act + nc;
         g->gact = g->fix + nu;
         g->pfix = g->gact + nu;
+        g->lfix = g->pfix + nu;
+        g->lmode = -1;
         for (size_t i = 0; i < nx; i++) {
             g->BA[i * ld + nu + i] = 1.0;
             g->Q[i * nx + i] = 1.0;
@@ -156,6 +181,9 @@ int gait_mpc_setup(gait_mpc **out, size_t nx, size_t nu, size_t N, size_t ng,
             g->R[i * nu + i] = 1.0;
         for (size_t i = 0; i < nz; i++)
             g->H[i * ld + i] = 1.0;
+        for (size_t i = 0; i < nz; i++)
+            g->hd[i] = k < N || i >= nu ? 1.0 : 0.0;
+        g->hdiag = 1;
         for (size_t i = 0; i < nc; i++) {
             g->lo[i] = -INFINITY;
             g->hi[i] = INFINITY;
@@ -194,7 +222,7 @@ int gait_mpc_update_dynamics(gait_mpc *m, size_t k, const double *A, const doubl
         same = !memcmp(g->BA + i * ld, B + i * nu, nu * sizeof *B) &&
                !memcmp(g->BA + i * ld + nu, A + i * nx, nx * sizeof *A);
     if (!same)
-        m->plain_valid = 0;
+        g->lmode = -1;
     if (b)
         memcpy(g->b, b, nx * sizeof *b);
     else
@@ -208,6 +236,34 @@ int gait_mpc_update_dynamics(gait_mpc *m, size_t k, const double *A, const doubl
     return GAIT_OK;
 }
 
+int gait_mpc_shift_dynamics(gait_mpc *m)
+{
+    if (!m)
+        return GAIT_EINVAL;
+    /* the stages' [B A] and b buffers rotate one place (pointers only:
+     * a copy of every stage's [B A] per control step was ~3 % of a
+     * simulated step); every factorisation made with them is void */
+    size_t N = m->N;
+    if (N == 1) {
+        m->st[0].lmode = -1;
+        return GAIT_OK;
+    }
+    double *BA0 = m->st[0].BA, *b0 = m->st[0].b;
+    for (size_t k = 0; k + 1 < N; k++) {
+        m->st[k].BA = m->st[k + 1].BA;
+        m->st[k].b = m->st[k + 1].b;
+        m->st[k].lmode = -1;
+    }
+    m->st[N - 1].BA = BA0;
+    m->st[N - 1].b = b0;
+    m->st[N - 1].lmode = -1;
+    /* stage N - 1 now holds the old stage 0's data: copy the old last one
+     * into it, so that it keeps its own as documented */
+    memcpy(BA0, m->st[N - 2].BA, m->nx * m->ld * sizeof *BA0);
+    memcpy(b0, m->st[N - 2].b, m->nx * sizeof *b0);
+    return GAIT_OK;
+}
+
 int gait_mpc_update_cost(gait_mpc *m, size_t k, const double *Q, const double *S,
                          const double *R, const double *q, const double *r)
 {
@@ -215,7 +271,8 @@ int gait_mpc_update_cost(gait_mpc *m, size_t k, const double *Q, const double *S
         return GAIT_EINVAL;
     size_t nx = m->nx, nu = m->nu;
     stage *g = &m->st[k];
-    m->plain_valid = 0;
+    g->lmode = -1;
+    int diag = 1; /* no off-diagonal entry in the lower triangles read */
     memcpy(g->Q, Q, nx * nx * sizeof *Q);
     if (k < m->N) {
         memcpy(g->R, R, nu * nu * sizeof *R);
@@ -232,15 +289,25 @@ int gait_mpc_update_cost(gait_mpc *m, size_t k, const double *Q, const double *S
                            : j < nu ? g->S[j * nx + (i - nu)]
                                     : g->Q[(i - nu) * nx + (j - nu)];
                 g->H[i * ld + j] = g->H[j * ld + i] = v;
+                if (i == j)
+                    g->hd[i] = v;
+                else
+                    diag &= v == 0;
             }
     } else {
         /* stage N: Q_N mirrored into the x block of H, for the objective */
         size_t ld = m->ld;
         double *Hx = g->H + nu * ld + nu;
         for (size_t i = 0; i < nx; i++)
-            for (size_t j = 0; j <= i; j++)
+            for (size_t j = 0; j <= i; j++) {
                 Hx[i * ld + j] = Hx[j * ld + i] = g->Q[i * nx + j];
+                if (i == j)
+                    g->hd[nu + i] = g->Q[i * nx + j];
+                else
+                    diag &= g->Q[i * nx + j] == 0;
+            }
     }
+    g->hdiag = diag;
     return gait_mpc_update_linear(m, k, q, r);
 }
 
@@ -280,8 +347,12 @@ int gait_mpc_update_bounds(gait_mpc *m, size_t k, const double *lbu, const doubl
         return GAIT_EINVAL;
     stage *g = &m->st[k];
     for (size_t i = 0; i < m->nu; i++) {
-        g->lo[i] = lbu ? lbu[i] : -INFINITY;
-        g->hi[i] = ubu ? ubu[i] : INFINITY;
+        double lo = lbu ? lbu[i] : -INFINITY, hi = ubu ? ubu[i] : INFINITY;
+        /* a factor with fixed inputs carries their bounds in wc */
+        if (g->lmode == 2 && (lo != g->lo[i] || hi != g->hi[i]))
+            g->lmode = -1;
+        g->lo[i] = lo;
+        g->hi[i] = hi;
     }
     scan_rows(g->lo, g->hi, m->nu, &g->nfin_box, &g->bad_box);
     return GAIT_OK;
@@ -482,6 +553,19 @@ static inline ALWAYS_INLINE double inv_sqrt(double d, double *sq)
     return *sq * rd;
 }
 
+/* the same with 1/d returned too (the unscaled elimination of the 4 x 4
+ * pivot block) */
+static inline ALWAYS_INLINE double inv_sqrt_r(double d, double *sq, double *rd_out)
+{
+    double rd = 1.0 / d;
+#if defined(__GNUC__) && defined(__x86_64__)
+    __asm__("" : "+x"(rd));
+#endif
+    *rd_out = rd;
+    *sq = sqrt(d);
+    return *sq * rd;
+}
+
 HOT static int chol_lower(size_t n, size_t ncol, size_t ld, double *W, double *dinv)
 {
     for (size_t kb = 0; kb < ncol; kb += 4) {
@@ -500,26 +584,36 @@ HOT static int chol_lower(size_t n, size_t ncol, size_t ld, double *W, double *d
              * four pivots), then the panel right of it, four columns at a
              * time: U_k,j = (W_k,j - sum_{kb <= l < k} U_l,k U_l,j) / U_k,k */
             double *w0 = W + kb * ld + kb, *w1 = w0 + ld, *w2 = w1 + ld, *w3 = w2 + ld;
-            double s0, s1, s2, s3;
+            double s0, s1, s2, s3, rd0, rd1, rd2, rd3;
+            /* The pivots by unscaled elimination, a_kj = W_kj - sum_{l<k}
+             * a_lk a_lj / p_l, p_k = a_kk: the chain from one pivot to the
+             * next runs through a division only; the square roots (U_kj =
+             * a_kj / sqrt(p_k)) are off it. */
             double p0 = w0[0];
             if (!(p0 > 0))
                 return -1;
-            double i0 = inv_sqrt(p0, &s0);
-            double u01 = w0[1] * i0, u02 = w0[2] * i0, u03 = w0[3] * i0;
-            double p1 = w1[1] - u01 * u01;
+            double i0 = inv_sqrt_r(p0, &s0, &rd0);
+            double a01 = w0[1], a02 = w0[2], a03 = w0[3];
+            double l01 = a01 * rd0, l02 = a02 * rd0, l03 = a03 * rd0;
+            double p1 = w1[1] - l01 * a01;
             if (!(p1 > 0))
                 return -1;
-            double i1 = inv_sqrt(p1, &s1);
-            double u12 = (w1[2] - u01 * u02) * i1, u13 = (w1[3] - u01 * u03) * i1;
-            double p2 = w2[2] - u02 * u02 - u12 * u12;
+            double i1 = inv_sqrt_r(p1, &s1, &rd1);
+            double a12 = w1[2] - l01 * a02, a13 = w1[3] - l01 * a03;
+            double l12 = a12 * rd1, l13 = a13 * rd1;
+            double p2 = w2[2] - l02 * a02 - l12 * a12;
             if (!(p2 > 0))
                 return -1;
-            double i2 = inv_sqrt(p2, &s2);
-            double u23 = (w2[3] - u02 * u03 - u12 * u13) * i2;
-            double p3 = w3[3] - u03 * u03 - u13 * u13 - u23 * u23;
+            double i2 = inv_sqrt_r(p2, &s2, &rd2);
+            double a23 = w2[3] - l02 * a03 - l12 * a13;
+            double l23 = a23 * rd2;
+            double p3 = w3[3] - l03 * a03 - l13 * a13 - l23 * a23;
             if (!(p3 > 0))
                 return -1;
-            double i3 = inv_sqrt(p3, &s3);
+            double i3 = inv_sqrt_r(p3, &s3, &rd3);
+            (void)rd3;
+            double u01 = a01 * i0, u02 = a02 * i0, u03 = a03 * i0;
+            double u12 = a12 * i1, u13 = a13 * i1, u23 = a23 * i2;
             w0[0] = s0; w0[1] = u01; w0[2] = u02; w0[3] = u03;
             w1[0] = 0; w1[1] = s1; w1[2] = u12; w1[3] = u13;
             w2[0] = 0; w2[1] = 0; w2[2] = s2; w2[3] = u23;
@@ -611,24 +705,55 @@ static double row_value(const gait_mpc *m, const stage *g, size_t i, const doubl
  *   W_ff z_f = -(g_f + W_fF c_F),
  * so row and column F of W become unit vectors (L_FF = I, no coupling, and
  * the Schur complement is that of W_ff) and wc = W_{:F} c_F is added to the
- * gradient in riccati_solve, where g_F = -c_F then gives u_F = c_F. */
+ * gradient in riccati_solve, where g_F = -c_F then gives u_F = c_F.
+ *
+ * Partial refactorisation: W_k depends on stage k's data and on P_{k+1}
+ * only, so the stages from N down to the first one whose data or fixed
+ * inputs differ from those its L was made with (lmode, lfix) keep their L,
+ * exactly; the recursion restarts there. An active-set round that fixes
+ * inputs of the first few stages only (saturation comes from the current
+ * deviation, at the start of the horizon) then refactorises those few.
+ * Counted in n_factor when any stage is recomputed. */
+static int stage_kept(const gait_mpc *m, const stage *g, int mode)
+{
+    if (mode == 1 || g->lmode < 0)
+        return 0;
+    int anyfix = 0;
+    if (mode == 2)
+        for (size_t i = 0; i < m->nu; i++)
+            anyfix |= g->fix[i];
+    if (!anyfix)
+        return g->lmode == 0;
+    return g->lmode == 2 && !memcmp(g->lfix, g->fix, m->nu);
+}
+
 HOT static int factorize(gait_mpc *m, int mode)
 {
     int barrier = mode == 1;
-    m->plain_valid = 0;
-    m->n_factor++;
     size_t nx = m->nx, nu = m->nu, nz = m->nz, N = m->N, ng = m->ng, ld = m->ld;
-    /* terminal: P_N = Q_N */
+    /* terminal: P_N = Q_N (does not depend on the mode) */
     stage *t = &m->st[N];
-    for (size_t i = 0; i < nx; i++)
-        for (size_t j = i; j < nx; j++)
-            t->L[i * ld + j] = t->Q[j * nx + i]; /* upper from the lower of Q_N */
-    if (chol_lower((nx + 3) & ~(size_t)3, nx, ld, t->L, t->Ldi)) /* zero padded: see gait_mpc_setup */
-        return -1;
-    const double *Lp = t->L; /* nx x nx, leading dimension ld: U_{k+1} = Lp^T in the upper triangle */
+    int redo = t->lmode < 0;
+    if (redo) {
+        m->n_factor++;
+        for (size_t i = 0; i < nx; i++)
+            for (size_t j = i; j < nx; j++)
+                t->L[i * ld + j] = t->Q[j * nx + i]; /* upper from the lower of Q_N */
+        if (chol_lower((nx + 3) & ~(size_t)3, nx, ld, t->L, t->Ldi)) /* zero padded: see gait_mpc_setup */
+            return -1;
+        t->lmode = 0;
+    }
     size_t ldp = ld;
     for (size_t kk = N; kk-- > 0;) {
         stage *g = &m->st[kk];
+        if (!redo && stage_kept(m, g, mode))
+            continue;
+        if (!redo)
+            m->n_factor++;
+        redo = 1;
+        g->lmode = -1; /* until the factorisation below succeeds */
+        /* U_{k+1} = Lp^T in the upper triangle, nx x nx, leading dimension ld */
+        const double *Lp = kk + 1 == N ? t->L : m->st[kk + 1].L + nu * ld + nu;
         double *M = m->M;
         /* M = Lp^T [B A] (nx x nz): M[i][j] = sum_{l >= i} U[i][l] BA[l][j],
          * four rows of M at a time along the contiguous rows of BA, from
@@ -643,8 +768,11 @@ HOT static int factorize(gait_mpc *m, int mode)
          * the diagonal (the few entries left of it are not read). H: see
          * gait_mpc_update_cost. */
         double *W = g->L;
-        for (size_t i = 0; i < nz; i += 4) {
-            size_t ni = nz - i < 4 ? nz - i : 4;
+        /* stage 0: rows of U11 and U12 only (chol_lower's ncol below), in
+         * whole blocks of four */
+        size_t nrow = kk == 0 && ((nu + 3) & ~(size_t)3) < nz ? (nu + 3) & ~(size_t)3 : nz;
+        for (size_t i = 0; i < nrow; i += 4) {
+            size_t ni = nrow - i < 4 ? nrow - i : 4;
             block4_accum(ni, ld - i, W + i * ld + i, ld, g->H + i * ld + i, nx, 1.0, M + i, 1, ld,
                          M + i, ld);
         }
@@ -667,7 +795,11 @@ HOT static int factorize(gait_mpc *m, int mode)
                 }
             }
         }
-        if (mode == 2) {
+        int anyfix = 0;
+        if (mode == 2)
+            for (size_t i = 0; i < nu; i++)
+                anyfix |= g->fix[i];
+        if (anyfix) {
             double *wc = g->wc;
             for (size_t j = 0; j < nz; j++)
                 wc[j] = 0;
@@ -689,9 +821,10 @@ HOT static int factorize(gait_mpc *m, int mode)
         }
         if (chol_lower(ld, kk == 0 ? nu : nz, ld, W, g->Ldi))
             return -1;
-        Lp = W + nu * ld + nu;
+        g->lmode = barrier ? -1 : anyfix ? 2 : 0;
+        if (anyfix)
+            memcpy(g->lfix, g->fix, nu);
     }
-    m->plain_valid = mode == 0;
     return 0;
 }
 
@@ -705,8 +838,80 @@ static inline ALWAYS_INLINE void p_times(size_t n, const double *U, size_t ld, c
                                          double *restrict out)
 {
     matvec(n, n, U, ld, v, NULL, t);
-    memcpy(out, p, n * sizeof *out);
+    copy_vec(n, out, p);
     row_accum(n, out, n, 1.0, t, 1, U, ld);
+}
+
+/* The two triangular solves with U11 (nu x nu, stride ld, dinv = 1 /
+ * diag): y <- U11^{-T} y (forward, column-wise along the rows of U11) and
+ * y <- U11^{-1} y (back substitution). Each step needs the one before, so
+ * they are latency bound; written for a constant n (TRI_CASES below) GCC
+ * unrolls them and keeps y in registers: with a run-time n every y_j went
+ * through a store and a reload per step, and the short inner loops were
+ * mostly prologue. */
+static inline ALWAYS_INLINE void tri_solve_t_n(size_t n, const double *U, size_t ld,
+                                               const double *dinv, double *y)
+{
+    double v[GAIT_MPC_MAX_NU];
+#pragma GCC unroll 8
+    for (size_t i = 0; i < n; i++)
+        v[i] = y[i];
+#pragma GCC unroll 8
+    for (size_t i = 0; i < n; i++) {
+        double yi = v[i] * dinv[i];
+        v[i] = yi;
+#pragma GCC unroll 8
+        for (size_t j = i + 1; j < n; j++)
+            v[j] -= U[i * ld + j] * yi;
+    }
+#pragma GCC unroll 8
+    for (size_t i = 0; i < n; i++)
+        y[i] = v[i];
+}
+
+static inline ALWAYS_INLINE void tri_solve_n(size_t n, const double *U, size_t ld,
+                                             const double *dinv, double *y)
+{
+    double v[GAIT_MPC_MAX_NU];
+#pragma GCC unroll 8
+    for (size_t i = 0; i < n; i++)
+        v[i] = y[i];
+#pragma GCC unroll 8
+    for (size_t i = n; i-- > 0;) {
+        double s = v[i];
+#pragma GCC unroll 8
+        for (size_t l = i + 1; l < n; l++)
+            s -= U[i * ld + l] * v[l];
+        v[i] = s * dinv[i];
+    }
+#pragma GCC unroll 8
+    for (size_t i = 0; i < n; i++)
+        y[i] = v[i];
+}
+
+#define TRI_CASES(f)                                                                      \
+    switch (n) {                                                                          \
+    case 1: f(1, U, ld, dinv, y); break;                                                  \
+    case 2: f(2, U, ld, dinv, y); break;                                                  \
+    case 3: f(3, U, ld, dinv, y); break;                                                  \
+    case 4: f(4, U, ld, dinv, y); break;                                                  \
+    case 5: f(5, U, ld, dinv, y); break;                                                  \
+    case 6: f(6, U, ld, dinv, y); break;                                                  \
+    case 7: f(7, U, ld, dinv, y); break;                                                  \
+    case 8: f(8, U, ld, dinv, y); break;                                                  \
+    default: f(n, U, ld, dinv, y); break;                                                 \
+    }
+
+static inline ALWAYS_INLINE void tri_solve_t(size_t n, const double *U, size_t ld,
+                                             const double *dinv, double *y)
+{
+    TRI_CASES(tri_solve_t_n)
+}
+
+static inline ALWAYS_INLINE void tri_solve(size_t n, const double *U, size_t ld,
+                                           const double *dinv, double *y)
+{
+    TRI_CASES(tri_solve_n)
 }
 
 /* Backward solve for the linear terms and forward rollout: writes the
@@ -716,7 +921,7 @@ HOT static void riccati_solve(gait_mpc *m, const double *x0, int mode)
     int barrier = mode == 1;
     size_t nx = m->nx, nu = m->nu, nz = m->nz, N = m->N, ng = m->ng, ld = m->ld;
     stage *t = &m->st[N];
-    memcpy(t->p, t->q, nx * sizeof(double));
+    copy_vec(nx, t->p, t->q);
     for (size_t kk = N; kk-- > 0;) {
         stage *g = &m->st[kk];
         stage *gn = &m->st[kk + 1];
@@ -744,7 +949,7 @@ HOT static void riccati_solve(gait_mpc *m, const double *x0, int mode)
             }
         }
         row_accum(nz, gz, nx, 1.0, pe, 1, g->BA, ld);
-        if (mode == 2) {
+        if (mode == 2 && g->lmode == 2) { /* a stage with no input fixed: no wc (see factorize) */
             for (size_t j = 0; j < nz; j++)
                 gz[j] += g->wc[j];
             for (size_t i = 0; i < nu; i++)
@@ -755,18 +960,13 @@ HOT static void riccati_solve(gait_mpc *m, const double *x0, int mode)
          * U11); p_k = g_x - L21 y1 = g_x - U12^T y1 */
         const double *U = g->L;
         double *y1 = g->y1;
-        memcpy(y1, gz, nu * sizeof *y1);
-        for (size_t i = 0; i < nu; i++) {
-            double yi = y1[i] * g->Ldi[i];
-            y1[i] = yi;
-            for (size_t j = i + 1; j < nu; j++)
-                y1[j] -= U[i * ld + j] * yi;
-        }
-        memcpy(g->p, gz + nu, nx * sizeof *g->p);
+        copy_vec(nu, y1, gz);
+        tri_solve_t(nu, U, ld, g->Ldi, y1);
+        copy_vec(nx, g->p, gz + nu);
         row_accum(nx, g->p, nu, -1.0, y1, 1, U + nu, ld);
     }
     /* forward: u = -L11^{-T} (L21^T x + y1) = -U11^{-1} (U12 x + y1), x+ = A x + B u + b */
-    memcpy(m->st[0].xp, x0, nx * sizeof(double));
+    copy_vec(nx, m->st[0].xp, x0);
     for (size_t kk = 0; kk < N; kk++) {
         stage *g = &m->st[kk];
         const double *U = g->L;
@@ -774,12 +974,7 @@ HOT static void riccati_solve(gait_mpc *m, const double *x0, int mode)
         /* u = y1 + L21^T x = y1 + U12 x, then U11 u' = u (back substitution
          * along the rows of U11) */
         matvec(nu, nx, U + nu, ld, x, g->y1, u);
-        for (size_t i = nu; i-- > 0;) {
-            double s = u[i];
-            for (size_t l = i + 1; l < nu; l++)
-                s -= U[i * ld + l] * u[l];
-            u[i] = s * g->Ldi[i];
-        }
+        tri_solve(nu, U, ld, g->Ldi, u);
         for (size_t i = 0; i < nu; i++)
             u[i] = -u[i];
         /* x+ = b + [B A] z, z = [u; x] = up (contiguous, see stage) */
@@ -789,8 +984,10 @@ HOT static void riccati_solve(gait_mpc *m, const double *x0, int mode)
 }
 
 /* J = sum_{k<N} (1/2 z_k^T H_k z_k + [r; q]_k^T z_k) + 1/2 x_N^T Q_N x_N + q_N^T x_N,
- * z = [u; x], with H z accumulated along the rows of the (symmetric, both
- * triangles) H: the lower triangles of R, Q as the solver reads them. */
+ * z = [u; x], with H z as dot products along the rows of the (symmetric,
+ * both triangles) H, four rows at a time (matvec: the stages' sums are
+ * independent, a row accumulation chained each over all nz rows): the
+ * lower triangles of R, Q as the solver reads them. */
 HOT static double objective(const gait_mpc *m)
 {
     size_t nx = m->nx, nu = m->nu, nz = m->nz, ld = m->ld;
@@ -798,15 +995,28 @@ HOT static double objective(const gait_mpc *m)
     for (size_t k = 0; k <= m->N; k++) {
         const stage *g = &m->st[k];
         const double *Hx = g->H + nu * ld;
+        if (g->hdiag) {
+            /* diagonal Q, R and no S (the tracking costs): 1/2 H_ii z_i^2 */
+            const double *hx = g->hd + nu;
+            double Ju = 0, Jx = 0;
+            for (size_t i = 0; i < nx; i++)
+                Jx += g->x[i] * (0.5 * hx[i] * g->x[i] + g->q[i]);
+            if (k == m->N) {
+                J += Jx;
+                break;
+            }
+            for (size_t i = 0; i < nu; i++)
+                Ju += g->u[i] * (0.5 * g->hd[i] * g->u[i] + g->r[i]);
+            J += Ju + Jx;
+            continue;
+        }
         if (k == m->N) {
-            memset(w, 0, nx * sizeof *w);
-            row_accum(nx, w, nx, 1.0, g->x, 1, Hx + nu, ld);
+            matvec(nx, nx, Hx + nu, ld, g->x, NULL, w);
             for (size_t i = 0; i < nx; i++)
                 J += g->x[i] * (0.5 * w[i] + g->q[i]);
             break;
         }
-        memset(w, 0, nz * sizeof *w);
-        row_accum(nz, w, nz, 1.0, g->u, 1, g->H, ld); /* z = [u; x] = u */
+        matvec(nz, nz, g->H, ld, g->u, NULL, w); /* z = [u; x] = u */
         double Ju = 0, Jx = 0;
         for (size_t i = 0; i < nu; i++)
             Ju += g->u[i] * (0.5 * w[i] + g->r[i]);
@@ -937,7 +1147,7 @@ HOT static void barrier_terms(gait_mpc *m, int corrector, double sigma_mu)
  * times; 0 (and the interior point runs) if no round passes, or a general
  * row is violated (rows are never fixed). The multipliers go to dll / dlu
  * (the interior point's scratch). Writes L, xp, up only. */
-static int active_set_solve(gait_mpc *m, const double *x0, double tolg, int rounds)
+HOT static int active_set_solve(gait_mpc *m, const double *x0, double tolg, int rounds)
 {
     size_t nx = m->nx, nu = m->nu, ld = m->ld, N = m->N, nc = m->nc;
     int last = 0;
@@ -1051,7 +1261,7 @@ static void accept_active_set(gait_mpc *m, gait_mpc_info *info)
  * the 7-link 0.4 s step: 4 rounds 48 factorisations per run, 2: 83, 1: 129. */
 #define AS_ROUNDS 8
 
-static int solve(gait_mpc *m, const double *x0, gait_mpc_info *info)
+HOT static int solve(gait_mpc *m, const double *x0, gait_mpc_info *info)
 {
     size_t nx = m->nx, nu = m->nu, N = m->N, nc = m->nc;
     info->iter = 0;
@@ -1072,8 +1282,8 @@ static int solve(gait_mpc *m, const double *x0, gait_mpc_info *info)
         }
         n_fin += g->nfin_box + g->nfin_gen;
     }
-    double gscale = 1.0;
-    for (size_t k = 0; k <= N; k++) {
+    double gscale = 1.0; /* the tolerances' scale: needed with bounds only */
+    for (size_t k = 0; k <= N && n_fin > 0; k++) {
         for (size_t i = 0; i < nx; i++)
             gscale = max_acc(gscale, fabs(m->st[k].q[i]));
         if (k < N)
@@ -1105,7 +1315,7 @@ static int solve(gait_mpc *m, const double *x0, gait_mpc_info *info)
     }
     /* 1. equality-constrained solution (the factorisation is kept while
      * A, B, Q, S, R do not change) */
-    if (!m->plain_valid && factorize(m, 0)) {
+    if (factorize(m, 0)) {
         info->status = GAIT_MPC_NOT_PD;
         return GAIT_OK;
     }
