@@ -62,6 +62,10 @@ static const gd_option options[] = {
       "publish a refined result (revision 1) after fitting the 7-link model to each stride" },
     { "refine_queue", "identify", GD_OPT_INT, OFF(refine_queue), 0, 1, 1024, "32",
       "strides waiting for the model fit; when full a new stride is not refined (its kinematic result is final)" },
+    { "refine_max_cpu_pressure", "identify", GD_OPT_DOUBLE, OFF(refine_max_cpu_pressure), 0, 0, 1,
+      "0.1",
+      "a model fit starts only while the share of time tasks waited for a CPU "
+      "(/proc/pressure/cpu, some) stays below this: the fits are shed under load; 1: never" },
     { "min_stride_quality", "identify", GD_OPT_DOUBLE, OFF(min_stride_quality), 0, 0, 1, "0.5",
       "strides of lower quality are refused (stride_quality)" },
     { "normative_file", "identify", GD_OPT_STRING, OFF(normative_file), SZ(normative_file), 0,

@@ -39,6 +39,7 @@ typedef struct gd_config {
     long result_latency_ms;
     int refine;
     long refine_queue;
+    double refine_max_cpu_pressure;
     double min_stride_quality;
     char normative_file[GD_PATH_MAX];
     char normative_speed[16];

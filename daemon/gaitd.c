@@ -618,10 +618,6 @@ int main(int argc, char **argv)
             gd_trainer_request(d);
         }
     }
-    if (d->cfg.refine && gd_refiner_start(d, &d->refiner)) {
-        gd_log(GD_LOG_ERR, "cannot start the refiner thread");
-        goto cleanup;
-    }
     d->replies = calloc((size_t) d->cfg.reply_cache, sizeof *d->replies);
     if (!d->replies || gd_streams_init(d) || frame_bufs_init(d)) {
         gd_log(GD_LOG_ERR, "out of memory");
@@ -631,6 +627,12 @@ int main(int argc, char **argv)
                           (size_t) (d->cfg.max_streams + d->cfg.request_queue + 8), "gd-worker",
                           gd_worker_init, gd_worker_fini, d)) {
         gd_log(GD_LOG_ERR, "worker pool: cannot start %ld threads", d->cfg.workers);
+        goto cleanup;
+    }
+    /* after the pool (the fits wait for it to be idle), before the DDS
+     * entities (no stride can reach a worker yet) */
+    if (d->cfg.refine && gd_refiner_start(d, &d->refiner)) {
+        gd_log(GD_LOG_ERR, "cannot start the refiner thread");
         goto cleanup;
     }
     if (make_entities(d))

@@ -5,6 +5,7 @@
 #include <pthread.h>
 #include <sched.h>
 #include <stdatomic.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/prctl.h>
@@ -45,9 +46,81 @@ struct gd_refiner {
     gait_fit *fit;
     atomic_ullong refined, dropped;
     atomic_size_t unfilled; /* reservations given up without the lock */
+    /* CPU pressure at the previous check (fit thread only) */
+    int psi_have;
+    unsigned long long psi_total;
+    int64_t psi_t;
+    atomic_ullong shed_waits; /* 50 ms waits for a quieter CPU */
 };
 
 static void write_rev1(gd_refiner *r, gait_v1_IdentifyResult *res);
+
+/* The fits are optional work: under load they are shed. SCHED_IDLE alone
+ * does not make them free: measured at 512 streams, the fits made the
+ * capture publisher wait 4x longer for a CPU (0.30 s against 0.07 s in
+ * 4 s), and at 1500 streams gaitd's reader lost frames that it kept
+ * without them. So a fit starts only while the kernel's CPU pressure (the
+ * share of time some task waited for a CPU, /proc/pressure/cpu "some",
+ * measured since the previous check, i.e. over the last fit) stays at or
+ * below refine_max_cpu_pressure; else this thread checks again every 50
+ * ms, its queue fills and new strides go out final, unrefined
+ * (gd_refiner_reserve). Without PSI (old kernels) the fits are not shed.
+ * 1 when stopping. */
+static int read_cpu_pressure_us(unsigned long long *total)
+{
+    FILE *f = fopen("/proc/pressure/cpu", "r");
+    if (!f)
+        return -1;
+    char line[256];
+    int rc = -1;
+    if (fgets(line, sizeof line, f)) {
+        const char *t = strstr(line, "total=");
+        if (!strncmp(line, "some", 4) && t && sscanf(t + 6, "%llu", total) == 1)
+            rc = 0;
+    }
+    fclose(f);
+    return rc;
+}
+
+static int wait_for_quiet(gd_refiner *r)
+{
+    double max_p = r->d->cfg.refine_max_cpu_pressure;
+    for (;;) {
+        pthread_mutex_lock(&r->lock);
+        int stop = r->stop;
+        pthread_mutex_unlock(&r->lock);
+        if (stop)
+            return 1;
+        unsigned long long n;
+        if (max_p >= 1.0 || read_cpu_pressure_us(&n))
+            return 0;
+        int64_t t = gd_now_mono_ns();
+        if (!r->psi_have) {
+            r->psi_have = 1;
+            r->psi_total = n;
+            r->psi_t = t;
+        } else if (t - r->psi_t >= 20000000LL) {
+            /* p = stall time / wall time over the interval (us / ns) */
+            double p = (double) (n - r->psi_total) * 1e3 / (double) (t - r->psi_t);
+            r->psi_total = n;
+            r->psi_t = t;
+            if (p <= max_p)
+                return 0;
+            atomic_fetch_add(&r->shed_waits, 1);
+        }
+        struct timespec ts;
+        clock_gettime(CLOCK_REALTIME, &ts);
+        ts.tv_nsec += 50000000L;
+        if (ts.tv_nsec >= 1000000000L) {
+            ts.tv_sec++;
+            ts.tv_nsec -= 1000000000L;
+        }
+        pthread_mutex_lock(&r->lock);
+        if (!r->stop)
+            pthread_cond_timedwait(&r->cv, &r->lock, &ts);
+        pthread_mutex_unlock(&r->lock);
+    }
+}
 
 static void publish(gd_refiner *r, job *j, const gait_fit_result *fr)
 {
@@ -102,6 +175,8 @@ static void *refine_thread(void *arg)
             gd_log(GD_LOG_DEBUG, "refiner: nice 19: %s", strerror(errno));
     }
     for (;;) {
+        if (wait_for_quiet(r))
+            break;
         /* while this thread (SCHED_IDLE: it may lose the CPU for long)
          * holds the lock, popping tells the workers not to wait for it;
          * what it does under the lock is a pointer swap, not a copy */

@@ -387,7 +387,9 @@ int main(int argc, char **argv)
     it_daemon d;
     long max_streams = 16;
     for (size_t c = 0; c < sizeof caps / sizeof caps[0]; c++) {
-        const char *extra[] = { "--max_streams", caps[c], NULL };
+        /* BENCH_GAITD_SET="name=value": one more option (profiling runs) */
+        const char *set = getenv("BENCH_GAITD_SET");
+        const char *extra[] = { "--max_streams", caps[c], set ? "--set" : NULL, set, NULL };
         it_daemon_start(&d, e.gaitd, e.domain, state, extra);
         it_sleep(0.3);
         if (it_daemon_alive(&d)) {
