@@ -46,11 +46,11 @@ struct gd_refiner {
     gait_fit *fit;
     atomic_ullong refined, dropped;
     atomic_size_t unfilled; /* reservations given up without the lock */
-    /* CPU pressure at the previous check (fit thread only) */
-    int psi_have;
-    unsigned long long psi_total;
-    int64_t psi_t;
     atomic_ullong shed_waits; /* 50 ms waits for a quieter CPU */
+    /* CPU pressure at the fit's last cancel poll (fit thread only) */
+    int poll_ok;
+    unsigned long long poll_n;
+    int64_t poll_t;
 };
 
 static void write_rev1(gd_refiner *r, gait_v1_IdentifyResult *res);
@@ -61,9 +61,9 @@ static void write_rev1(gd_refiner *r, gait_v1_IdentifyResult *res);
  * 4 s), and at 1500 streams gaitd's reader lost frames that it kept
  * without them. So a fit starts only while the kernel's CPU pressure (the
  * share of time some task waited for a CPU, /proc/pressure/cpu "some",
- * measured since the previous check, i.e. over the last fit) stays at or
- * below refine_max_cpu_pressure; else this thread checks again every 50
- * ms, its queue fills and new strides go out final, unrefined
+ * over a 20 ms probe before the fit) is at most refine_max_cpu_pressure;
+ * else this thread probes again 50 ms later, its queue fills and new
+ * strides go out final, unrefined
  * (gd_refiner_reserve). Without PSI (old kernels) the fits are not shed.
  * 1 when stopping. */
 static int read_cpu_pressure_us(unsigned long long *total)
@@ -82,44 +82,74 @@ static int read_cpu_pressure_us(unsigned long long *total)
     return rc;
 }
 
+/* wait up to ms milliseconds (woken by stop): 1 when stopping */
+static int nap(gd_refiner *r, long ms)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_REALTIME, &ts);
+    ts.tv_nsec += ms * 1000000L;
+    ts.tv_sec += ts.tv_nsec / 1000000000L;
+    ts.tv_nsec %= 1000000000L;
+    pthread_mutex_lock(&r->lock);
+    if (!r->stop)
+        pthread_cond_timedwait(&r->cv, &r->lock, &ts);
+    int stop = r->stop;
+    pthread_mutex_unlock(&r->lock);
+    return stop;
+}
+
 static int wait_for_quiet(gd_refiner *r)
 {
     double max_p = r->d->cfg.refine_max_cpu_pressure;
     for (;;) {
-        pthread_mutex_lock(&r->lock);
-        int stop = r->stop;
-        pthread_mutex_unlock(&r->lock);
-        if (stop)
+        unsigned long long n0, n1;
+        if (max_p >= 1.0 || read_cpu_pressure_us(&n0)) {
+            pthread_mutex_lock(&r->lock);
+            int stop = r->stop;
+            pthread_mutex_unlock(&r->lock);
+            return stop;
+        }
+        /* the pressure while this thread does not compete: over a 20 ms
+         * probe before the fit (p = stall us / wall ns x 1e3) */
+        int64_t t0 = gd_now_mono_ns();
+        if (nap(r, 20))
             return 1;
-        unsigned long long n;
-        if (max_p >= 1.0 || read_cpu_pressure_us(&n))
+        int64_t t1 = gd_now_mono_ns();
+        if (read_cpu_pressure_us(&n1) || t1 <= t0)
             return 0;
-        int64_t t = gd_now_mono_ns();
-        if (!r->psi_have) {
-            r->psi_have = 1;
-            r->psi_total = n;
-            r->psi_t = t;
-        } else if (t - r->psi_t >= 20000000LL) {
-            /* p = stall time / wall time over the interval (us / ns) */
-            double p = (double) (n - r->psi_total) * 1e3 / (double) (t - r->psi_t);
-            r->psi_total = n;
-            r->psi_t = t;
-            if (p <= max_p)
-                return 0;
-            atomic_fetch_add(&r->shed_waits, 1);
+        double p = (double) (n1 - n0) * 1e3 / (double) (t1 - t0);
+        if (p <= max_p) {
+            r->poll_ok = 1;
+            r->poll_n = n1;
+            r->poll_t = t1;
+            return 0;
         }
-        struct timespec ts;
-        clock_gettime(CLOCK_REALTIME, &ts);
-        ts.tv_nsec += 50000000L;
-        if (ts.tv_nsec >= 1000000000L) {
-            ts.tv_sec++;
-            ts.tv_nsec -= 1000000000L;
-        }
-        pthread_mutex_lock(&r->lock);
-        if (!r->stop)
-            pthread_cond_timedwait(&r->cv, &r->lock, &ts);
-        pthread_mutex_unlock(&r->lock);
+        atomic_fetch_add(&r->shed_waits, 1);
+        if (nap(r, 50))
+            return 1;
     }
+}
+
+/* The fit's cancel poll (gait_fit_options.cancelled, every iteration): a
+ * fit that started on a quiet CPU stops when the pressure since the last
+ * poll rises above refine_max_cpu_pressure (load arrived while it ran: a
+ * SCHED_IDLE thread still takes CPU time from it) or gaitd stops. */
+static int fit_cancelled(void *arg)
+{
+    gd_refiner *r = arg;
+    pthread_mutex_lock(&r->lock);
+    int stop = r->stop;
+    pthread_mutex_unlock(&r->lock);
+    if (stop)
+        return 1;
+    unsigned long long n;
+    int64_t t = gd_now_mono_ns();
+    if (!r->poll_ok || t - r->poll_t < 20000000LL || read_cpu_pressure_us(&n))
+        return 0;
+    double p = (double) (n - r->poll_n) * 1e3 / (double) (t - r->poll_t);
+    r->poll_n = n;
+    r->poll_t = t;
+    return p > r->d->cfg.refine_max_cpu_pressure;
 }
 
 static void publish(gd_refiner *r, job *j, const gait_fit_result *fr)
@@ -205,7 +235,12 @@ static void *refine_thread(void *arg)
         int rc = gait_fit_update(r->fit, &j->stride, &err);
         if (rc == 0)
             rc = gait_fit_solve(r->fit, &fr, &err);
-        if (rc == 0 && fr.status != GAIT_FIT_SIM_FAILED) {
+        r->poll_ok = 0;
+        if (rc == 0 && fr.status == GAIT_FIT_CANCELLED) {
+            /* shed under load (or stopping): final, unrefined */
+            atomic_fetch_add(&r->dropped, 1);
+            publish(r, j, NULL);
+        } else if (rc == 0 && fr.status != GAIT_FIT_SIM_FAILED) {
             atomic_fetch_add(&r->refined, 1);
             publish(r, j, &fr);
         } else {
@@ -235,6 +270,10 @@ int gd_refiner_start(gd_daemon *d, gd_refiner **out)
     r->ring = calloc(r->cap, sizeof *r->ring);
     gait_fit_options o;
     gait_fit_options_default(&o);
+    if (d->cfg.refine_max_cpu_pressure < 1.0) {
+        o.cancelled = fit_cancelled;
+        o.cancel_arg = r;
+    }
     gait_error err;
     if (!r->slots || !r->ring || gait_fit_setup(&r->fit, &o, &err)) {
         gd_log(GD_LOG_ERR, "refiner: %s", r->slots && r->ring ? err.msg : "out of memory");

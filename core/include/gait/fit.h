@@ -89,7 +89,9 @@ typedef enum gait_fit_status {
     GAIT_FIT_CONVERGED = 0,  /* relative cost decrease or step below tolerance */
     GAIT_FIT_MAX_ITER = 1,   /* iteration limit: the best iterate is returned */
     GAIT_FIT_SIM_FAILED = 2, /* the simulation failed at the initial guess (diverged, resonant) */
-    GAIT_FIT_SINGULAR = 3    /* normal equations not positive definite even damped */
+    GAIT_FIT_SINGULAR = 3,   /* normal equations not positive definite even damped */
+    GAIT_FIT_CANCELLED = 4   /* the cancelled callback asked to stop: the best iterate so
+                                far, no uncertainties (sigma NaN) */
 } gait_fit_status;
 
 typedef struct gait_fit_options {
@@ -111,6 +113,11 @@ typedef struct gait_fit_options {
     int max_iter;            /* LM iterations (default 15) */
     double tol;              /* relative cost decrease that ends the fit (default 1e-3) */
     double max_step_s;       /* longest single-support phase accepted (default 1.2 s) */
+    /* Polled before the first Jacobian and at every iteration (a few
+     * tens of simulated steps apart): non-zero stops the fit with
+     * GAIT_FIT_CANCELLED. NULL (the default): never. */
+    int (*cancelled)(void *arg);
+    void *cancel_arg;
 } gait_fit_options;
 
 void gait_fit_options_default(gait_fit_options *o);

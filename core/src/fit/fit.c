@@ -85,6 +85,7 @@ const char *gait_fit_status_name(gait_fit_status s)
     case GAIT_FIT_MAX_ITER: return "iteration limit";
     case GAIT_FIT_SIM_FAILED: return "simulation failed";
     case GAIT_FIT_SINGULAR: return "singular";
+    case GAIT_FIT_CANCELLED: return "cancelled";
     }
     return "?";
 }
@@ -912,9 +913,13 @@ int gait_fit_solve(gait_fit *f, gait_fit_result *res, gait_error *err)
      * (Madsen, Nielsen, Tingleff 2004, sec. 3.4): a full J costs about 20
      * simulated steps, an update nothing. A failed iteration on an updated
      * J recomputes it before the fit may stop. */
-    jacobian(f, theta, f->r, idx, np);
+    int cancelled = f->o.cancelled && f->o.cancelled(f->o.cancel_arg);
+    if (!cancelled)
+        jacobian(f, theta, f->r, idx, np);
     int fresh = 1, since_full = 0, it;
-    for (it = 0; it < f->o.max_iter; it++) {
+    for (it = 0; it < f->o.max_iter && !cancelled; it++) {
+        if (f->o.cancelled && (cancelled = f->o.cancelled(f->o.cancel_arg)) != 0)
+            break;
         normal_eq(f, np, f->r, A, g);
         int accepted = 0, done = 0;
         for (int tries = 0; tries < 8 && !accepted && !done; tries++) {
@@ -1006,6 +1011,21 @@ int gait_fit_solve(gait_fit *f, gait_fit_result *res, gait_error *err)
             fresh = 1;
             since_full = 0;
         }
+    }
+    if (cancelled) {
+        /* the best iterate, without the covariance's extra Jacobian */
+        out.status = GAIT_FIT_CANCELLED;
+        out.iterations = it;
+        for (size_t i = 0; i < NP; i++)
+            out.sigma[i] = NAN;
+        fill_physical(f, theta, &out);
+        out.cost = cost;
+        rms_of(f, f->r, &out.rms_angle_deg, &out.rms_pos_cm);
+        rms_by_angle(f, f->r, out.rms_by_angle_deg);
+        out.n_sims = f->n_sims;
+        out.n_sim_failed = f->n_failed;
+        *res = out;
+        return GAIT_OK;
     }
     /* the covariance needs the true J at the solution */
     if (!fresh)

@@ -136,6 +136,54 @@ static void test_recovery(void **state)
     gait_fit_cleanup(f);
 }
 
+/* cancels at its n-th poll (the polls counted in *arg) */
+static int cancel_at;
+static int cancel_cb(void *arg)
+{
+    int *polls = arg;
+    return ++*polls >= cancel_at;
+}
+
+/* The cancel callback: polled before the first Jacobian and once per
+ * iteration; a cancelled fit returns the best iterate so far (never worse
+ * than the start), no sigmas, and fewer simulated steps than a full fit. */
+static void test_cancel(void **state)
+{
+    (void)state;
+    gait_error err;
+    static gait_stride st;
+    fit_synth_stride(&st);
+    size_t full_sims = 0;
+    for (int at = 0; at <= 3; at++) {
+        int polls = 0;
+        gait_fit_options o;
+        gait_fit_options_default(&o);
+        if (at) {
+            cancel_at = at;
+            o.cancelled = cancel_cb;
+            o.cancel_arg = &polls;
+        }
+        gait_fit *f = NULL;
+        assert_int_equal(gait_fit_setup(&f, &o, &err), GAIT_OK);
+        assert_int_equal(gait_fit_update(f, &st, &err), GAIT_OK);
+        gait_fit_result res;
+        assert_int_equal(gait_fit_solve(f, &res, &err), GAIT_OK);
+        if (!at) {
+            full_sims = res.n_sims;
+            assert_true(res.status != GAIT_FIT_CANCELLED);
+        } else {
+            assert_int_equal(res.status, GAIT_FIT_CANCELLED);
+            assert_int_equal(polls, at);
+            assert_int_equal(res.iterations, at < 2 ? 0 : at - 2);
+            assert_true(res.cost <= res.cost_init);
+            assert_true(isnan(res.sigma[GAIT_FIT_P_THIGH_MASS]));
+            assert_true(res.n_sims < full_sims);
+        }
+        gait_fit_cleanup(f);
+    }
+    assert_string_equal(gait_fit_status_name(GAIT_FIT_CANCELLED), "cancelled");
+}
+
 static void test_bad_input(void **state)
 {
     (void)state;
@@ -219,6 +267,7 @@ static void test_alloc(void **state)
 int main(void)
 {
     const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_cancel),
         cmocka_unit_test(test_bad_input),
         cmocka_unit_test(test_alloc),
         cmocka_unit_test(test_recovery),
