@@ -1012,36 +1012,28 @@ int gait_fit_solve(gait_fit *f, gait_fit_result *res, gait_error *err)
             since_full = 0;
         }
     }
+    out.iterations = it;
     if (cancelled) {
         /* the best iterate, without the covariance's extra Jacobian */
-        out.status = GAIT_FIT_CANCELLED;
-        out.iterations = it;
+        status = GAIT_FIT_CANCELLED;
         for (size_t i = 0; i < NP; i++)
             out.sigma[i] = NAN;
-        fill_physical(f, theta, &out);
-        out.cost = cost;
-        rms_of(f, f->r, &out.rms_angle_deg, &out.rms_pos_cm);
-        rms_by_angle(f, f->r, out.rms_by_angle_deg);
-        out.n_sims = f->n_sims;
-        out.n_sim_failed = f->n_failed;
-        *res = out;
-        return GAIT_OK;
-    }
-    /* the covariance needs the true J at the solution */
-    if (!fresh)
-        jacobian(f, theta, f->r, idx, np);
-    normal_eq(f, np, f->r, A, g);
-    out.iterations = it;
-    /* Cov = s^2 (J^T J)^-1 at the solution, s^2 from the data rows */
-    double sdata = 2.0 * (cost - half_sq(NP, f->r + f->rows - NP));
-    out.s2 = n_data > np ? sdata / (double)(n_data - np) : NAN;
-    memcpy(M, A, np * np * sizeof *M);
-    if (LAPACKE_dpotrf(LAPACK_ROW_MAJOR, 'L', (lapack_int)np, M, (lapack_int)np) == 0 &&
-        LAPACKE_dpotri(LAPACK_ROW_MAJOR, 'L', (lapack_int)np, M, (lapack_int)np) == 0) {
-        for (size_t a = 0; a < np; a++)
-            out.sigma[idx[a]] = sqrt(out.s2 * M[a * np + a]);
-    } else if (status == GAIT_FIT_CONVERGED) {
-        status = GAIT_FIT_SINGULAR;
+    } else {
+        /* the covariance needs the true J at the solution */
+        if (!fresh)
+            jacobian(f, theta, f->r, idx, np);
+        normal_eq(f, np, f->r, A, g);
+        /* Cov = s^2 (J^T J)^-1 at the solution, s^2 from the data rows */
+        double sdata = 2.0 * (cost - half_sq(NP, f->r + f->rows - NP));
+        out.s2 = n_data > np ? sdata / (double)(n_data - np) : NAN;
+        memcpy(M, A, np * np * sizeof *M);
+        if (LAPACKE_dpotrf(LAPACK_ROW_MAJOR, 'L', (lapack_int)np, M, (lapack_int)np) == 0 &&
+            LAPACKE_dpotri(LAPACK_ROW_MAJOR, 'L', (lapack_int)np, M, (lapack_int)np) == 0) {
+            for (size_t a = 0; a < np; a++)
+                out.sigma[idx[a]] = sqrt(out.s2 * M[a * np + a]);
+        } else if (status == GAIT_FIT_CONVERGED) {
+            status = GAIT_FIT_SINGULAR;
+        }
     }
     out.status = status;
     for (size_t i = 0; i < NP; i++) {
