@@ -46,7 +46,7 @@ struct gd_refiner {
     gait_fit *fit;
     atomic_ullong refined, dropped;
     atomic_size_t unfilled; /* reservations given up without the lock */
-    atomic_ullong shed_waits; /* 50 ms waits for a quieter CPU */
+    atomic_ullong shed_waits; /* waits for a quieter CPU */
     /* CPU pressure at the fit's last cancel poll (fit thread only) */
     int poll_ok;
     unsigned long long poll_n;
@@ -61,8 +61,8 @@ static void write_rev1(gd_refiner *r, gait_v1_IdentifyResult *res);
  * 4 s), and at 1500 streams gaitd's reader lost frames that it kept
  * without them. So a fit starts only while the kernel's CPU pressure (the
  * share of time some task waited for a CPU, /proc/pressure/cpu "some",
- * over a 20 ms probe before the fit) is at most refine_max_cpu_pressure;
- * else this thread probes again 50 ms later, its queue fills and new
+ * over a 100 ms probe before the fit) is at most refine_max_cpu_pressure;
+ * else this thread probes again 200 ms later, its queue fills and new
  * strides go out final, unrefined
  * (gd_refiner_reserve). Without PSI (old kernels) the fits are not shed.
  * 1 when stopping. */
@@ -109,10 +109,13 @@ static int wait_for_quiet(gd_refiner *r)
             pthread_mutex_unlock(&r->lock);
             return stop;
         }
-        /* the pressure while this thread does not compete: over a 20 ms
-         * probe before the fit (p = stall us / wall ns x 1e3) */
+        /* the pressure while this thread does not compete: over a 100 ms
+         * probe before the fit (p = stall us / wall ns x 1e3); shorter
+         * probes caught the moments when a loaded machine's threads all
+         * blocked at once, and every fit so started ran its start-up (a
+         * few tens of ms of simulation) before its first cancel poll */
         int64_t t0 = gd_now_mono_ns();
-        if (nap(r, 20))
+        if (nap(r, 100))
             return 1;
         int64_t t1 = gd_now_mono_ns();
         if (read_cpu_pressure_us(&n1) || t1 <= t0)
@@ -125,7 +128,7 @@ static int wait_for_quiet(gd_refiner *r)
             return 0;
         }
         atomic_fetch_add(&r->shed_waits, 1);
-        if (nap(r, 50))
+        if (nap(r, 200))
             return 1;
     }
 }
@@ -237,9 +240,11 @@ static void *refine_thread(void *arg)
             rc = gait_fit_solve(r->fit, &fr, &err);
         r->poll_ok = 0;
         if (rc == 0 && fr.status == GAIT_FIT_CANCELLED) {
-            /* shed under load (or stopping): final, unrefined */
+            /* shed under load (or stopping): final, unrefined; the load
+             * is not gone in a moment */
             atomic_fetch_add(&r->dropped, 1);
             publish(r, j, NULL);
+            nap(r, 200);
         } else if (rc == 0 && fr.status != GAIT_FIT_SIM_FAILED) {
             atomic_fetch_add(&r->refined, 1);
             publish(r, j, &fr);
