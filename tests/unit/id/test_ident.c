@@ -67,6 +67,32 @@ static void test_plain_normalisation(void **state)
     free(raw);
 }
 
+/* |cos| between a one-dimensional model's direction in raw coordinates
+ * (its response to small perturbations of each of the first d features of
+ * raw, by finite differences) and Fisher's S^-1 (mu0 - mu1); S (d x d) is
+ * overwritten by its Cholesky factor. */
+static double fisher_cos(const gait_idmodel *m, const double *raw, size_t d, double *S,
+                         const double *mu0, const double *mu1)
+{
+    double w[GAIT_SIG_DIM], dir[GAIT_SIG_DIM], x[GAIT_SIG_DIM];
+    float t0[16], t1[16];
+    gait_error err;
+    for (size_t j = 0; j < d; j++)
+        w[j] = mu0[j] - mu1[j];
+    assert_int_equal(gait_la_chol(d, S), 0);
+    gait_la_chol_solve(d, S, w);
+    memcpy(x, raw, sizeof x);
+    gait_idmodel_project(m, x, t0, NULL, &err);
+    for (size_t j = 0; j < d; j++) {
+        double h = 1e-3 * fabs(x[j]);
+        x[j] += h;
+        gait_idmodel_project(m, x, t1, NULL, &err);
+        x[j] -= h;
+        dir[j] = ((double)t1[0] - t0[0]) / h;
+    }
+    return fabs(gait_la_dot(d, dir, w) / (gait_la_norm2(d, dir) * gait_la_norm2(d, w)));
+}
+
 /* Two classes, no shrinkage: the single LDA direction is Fisher's
  * w ~ Sw^-1 (mu_1 - mu_2) in raw coordinates (scale-invariant). */
 static void test_fisher_direction(void **state)
@@ -102,26 +128,7 @@ static void test_fisher_direction(void **state)
             for (int k = 0; k < D; k++)
                 Sw[j * D + k] += (raw[i * GAIT_SIG_DIM + j] - mu[i >= R][j]) *
                                  (raw[i * GAIT_SIG_DIM + k] - mu[i >= R][k]);
-    double w[D];
-    for (int j = 0; j < D; j++)
-        w[j] = mu[0][j] - mu[1][j];
-    assert_int_equal(gait_la_chol(D, Sw), 0);
-    gait_la_chol_solve(D, Sw, w);
-    /* the model's direction: project unit perturbations of each feature */
-    double dir[D];
-    float t0[16], t1[16];
-    double x[GAIT_SIG_DIM];
-    memcpy(x, raw, sizeof x);
-    gait_idmodel_project(m, x, t0, NULL, &err);
-    for (int j = 0; j < D; j++) {
-        double h = 1e-3 * fabs(x[j]);
-        x[j] += h;
-        gait_idmodel_project(m, x, t1, NULL, &err);
-        x[j] -= h;
-        dir[j] = ((double)t1[0] - t0[0]) / h;
-    }
-    double c = gait_la_dot(D, dir, w) / (gait_la_norm2(D, dir) * gait_la_norm2(D, w));
-    assert_true(fabs(fabs(c) - 1.0) < 1e-3);
+    assert_true(fabs(fisher_cos(m, raw, D, Sw, mu[0], mu[1]) - 1.0) < 1e-3);
     gait_idmodel_free(m);
     free(raw);
 }
@@ -182,25 +189,8 @@ static void test_nuisance_direction(void **state)
             for (int k = 0; k < D; k++)
                 S[j * D + k] += (nr[q * GAIT_SIG_DIM + j] - c[j]) * (nr[q * GAIT_SIG_DIM + k] - c[k]) / K;
     }
-    double w[D];
-    for (int j = 0; j < D; j++)
-        w[j] = mu[0][j] - mu[1][j];
-    assert_int_equal(gait_la_chol(D, S), 0);
-    gait_la_chol_solve(D, S, w);
-    double dir[D];
-    float t0[16], t1[16];
+    assert_true(fabs(fisher_cos(m, raw, D, S, mu[0], mu[1]) - 1.0) < 1e-3);
     double x[GAIT_SIG_DIM];
-    memcpy(x, raw, sizeof x);
-    gait_idmodel_project(m, x, t0, NULL, &err);
-    for (int j = 0; j < D; j++) {
-        double h = 1e-3 * fabs(x[j]);
-        x[j] += h;
-        gait_idmodel_project(m, x, t1, NULL, &err);
-        x[j] -= h;
-        dir[j] = ((double)t1[0] - t0[0]) / h;
-    }
-    double c = gait_la_dot(D, dir, w) / (gait_la_norm2(D, dir) * gait_la_norm2(D, w));
-    assert_true(fabs(fabs(c) - 1.0) < 1e-3);
     /* the nuisance direction (thigh up, shank down) weighs less than
      * without the nuisance */
     gait_idmodel *m0 = NULL;
