@@ -6,9 +6,6 @@
 #ifndef GAITD_DAEMON_H
 #define GAITD_DAEMON_H
 
-/* Frame samples taken per dds_take (gaitd.c) */
-#define GD_FRAME_BATCH 256
-
 #include <pthread.h>
 #include <stdatomic.h>
 #include <stdint.h>
@@ -121,9 +118,8 @@ typedef struct gd_daemon {
      * streams with frames queued since the last gd_streams_flush */
     gd_stream **hash;
     size_t hash_mask;
-    /* main thread: the Frame samples dds_take fills (gaitd.c) */
-    gait_v1_Frame *frame_buf;
-    void *frame_ptr[GD_FRAME_BATCH];
+    /* main thread: the Frame sample take_frames deserialises into (gaitd.c) */
+    gait_v1_Frame *frame;
     gd_stream **dirty;
     void **dirty_args; /* their task arguments, one gd_pool_submit_many */
     size_t n_dirty;

@@ -31,7 +31,7 @@
 
 enum { EXIT_OK = 0, EXIT_FAIL = 1, EXIT_USAGE = 2 };
 
-#define FRAME_BATCH GD_FRAME_BATCH
+#define FRAME_BATCH 256
 #define FRAME_BATCHES_PER_WAKE 64
 #define INFO_BATCH 64
 #define GD_FRAME_READER_DEPTH 256
@@ -333,37 +333,31 @@ static void take_stream_infos(gd_daemon *d)
     }
 }
 
-/* Frame samples owned by the main thread, their sequences at their bounds:
- * dds_take deserialises into them and reuses the joint and force buffers
- * (a loan would allocate and free both sequences of every frame). */
-static int frame_bufs_init(gd_daemon *d)
+/* The Frame sample owned by the main thread, its sequences at their
+ * bounds: take_frames deserialises each frame into it and the joint and
+ * force buffers are reused (a loan would allocate and free both sequences
+ * of every frame). */
+static int frame_buf_init(gd_daemon *d)
 {
-    d->frame_buf = calloc(FRAME_BATCH, sizeof *d->frame_buf);
-    if (!d->frame_buf)
+    gait_v1_Frame *f = d->frame = calloc(1, sizeof *d->frame);
+    if (!f)
         return GAIT_ENOMEM;
-    for (size_t i = 0; i < FRAME_BATCH; i++) {
-        gait_v1_Frame *f = &d->frame_buf[i];
-        f->joints._buffer = dds_alloc(gait_v1_JOINT_COUNT * sizeof *f->joints._buffer);
-        f->joints._maximum = gait_v1_JOINT_COUNT;
-        f->joints._release = true;
-        f->forces._buffer = dds_alloc(gait_v1_FOOT_COUNT * sizeof *f->forces._buffer);
-        f->forces._maximum = gait_v1_FOOT_COUNT;
-        f->forces._release = true;
-        d->frame_ptr[i] = f;
-        if (!f->joints._buffer || !f->forces._buffer)
-            return GAIT_ENOMEM;
-    }
-    return 0;
+    f->joints._buffer = dds_alloc(gait_v1_JOINT_COUNT * sizeof *f->joints._buffer);
+    f->joints._maximum = gait_v1_JOINT_COUNT;
+    f->joints._release = true;
+    f->forces._buffer = dds_alloc(gait_v1_FOOT_COUNT * sizeof *f->forces._buffer);
+    f->forces._maximum = gait_v1_FOOT_COUNT;
+    f->forces._release = true;
+    return f->joints._buffer && f->forces._buffer ? 0 : GAIT_ENOMEM;
 }
 
-static void frame_bufs_fini(gd_daemon *d)
+static void frame_buf_fini(gd_daemon *d)
 {
-    if (!d->frame_buf)
+    if (!d->frame)
         return;
-    for (size_t i = 0; i < FRAME_BATCH; i++)
-        dds_sample_free(&d->frame_buf[i], &gait_v1_Frame_desc, DDS_FREE_CONTENTS);
-    free(d->frame_buf);
-    d->frame_buf = NULL;
+    dds_sample_free(d->frame, &gait_v1_Frame_desc, DDS_FREE_CONTENTS);
+    free(d->frame);
+    d->frame = NULL;
 }
 
 /* Frames are taken as serialised samples (dds_takecdr) and deserialised
@@ -382,8 +376,8 @@ static void take_frames(gd_daemon *d)
         int64_t now = gd_now_mono_ns();
         for (int i = 0; i < n; i++) {
             if (si[i].valid_data) {
-                if (ddsi_serdata_to_sample(sd[i], &d->frame_buf[i], NULL, NULL))
-                    gd_streams_on_frame(d, &d->frame_buf[i], now);
+                if (ddsi_serdata_to_sample(sd[i], d->frame, NULL, NULL))
+                    gd_streams_on_frame(d, d->frame, now);
                 else
                     gd_counters_add(&d->counters, gait_v1_REASON_INTERNAL, 1);
             }
@@ -619,7 +613,7 @@ int main(int argc, char **argv)
         }
     }
     d->replies = calloc((size_t) d->cfg.reply_cache, sizeof *d->replies);
-    if (!d->replies || gd_streams_init(d) || frame_bufs_init(d)) {
+    if (!d->replies || gd_streams_init(d) || frame_buf_init(d)) {
         gd_log(GD_LOG_ERR, "out of memory");
         goto cleanup;
     }
@@ -784,7 +778,7 @@ cleanup:
             gd_refiner_free(d->refiner);
             gd_engine_free(d->engine);
             gd_replies_fini(d);
-            frame_bufs_fini(d);
+            frame_buf_fini(d);
             gd_ratelimit_destroy(&d->rl_frame);
             gd_ratelimit_destroy(&d->rl_stream);
             gd_ratelimit_destroy(&d->rl_request);

@@ -40,13 +40,14 @@ struct gd_refiner {
     job *slots;          /* cap + 1 jobs, allocated once */
     job **ring;          /* cap of them waiting, in order */
     size_t cap, head, count;
-    size_t reserved;     /* slots promised by gd_refiner_reserve, not filled yet */
+    /* slots promised by gd_refiner_reserve, not filled yet: counted up
+     * under lock, down by gd_refiner_submit (without it when the fit thread
+     * holds it) */
+    atomic_size_t reserved;
     job *current;        /* the one being fitted: swapped with a ring slot */
     atomic_int popping;  /* the fit thread holds lock (see gd_refiner_submit) */
     gait_fit *fit;
     atomic_ullong refined, dropped;
-    atomic_size_t unfilled; /* reservations given up without the lock */
-    atomic_ullong shed_waits; /* waits for a quieter CPU */
     /* CPU pressure at the fit's last cancel poll (fit thread only) */
     int poll_ok;
     unsigned long long poll_n;
@@ -98,36 +99,50 @@ static int nap(gd_refiner *r, long ms)
     return stop;
 }
 
+static int stopping(gd_refiner *r)
+{
+    pthread_mutex_lock(&r->lock);
+    int stop = r->stop;
+    pthread_mutex_unlock(&r->lock);
+    return stop;
+}
+
+/* Set the pressure mark (r->poll_*) to now: 0, or -1 without PSI. */
+static int pressure_mark(gd_refiner *r)
+{
+    r->poll_ok = read_cpu_pressure_us(&r->poll_n) == 0;
+    r->poll_t = gd_now_mono_ns();
+    return r->poll_ok ? 0 : -1;
+}
+
+/* The CPU pressure since the mark, p = stall us / wall ns x 1e3, and the
+ * mark moved to now: 0, or -1 (no mark, PSI unreadable). */
+static int pressure_since_mark(gd_refiner *r, double *p)
+{
+    unsigned long long n0 = r->poll_n;
+    int64_t t0 = r->poll_t;
+    if (!r->poll_ok || pressure_mark(r) || r->poll_t <= t0)
+        return -1;
+    *p = (double) (r->poll_n - n0) * 1e3 / (double) (r->poll_t - t0);
+    return 0;
+}
+
 static int wait_for_quiet(gd_refiner *r)
 {
     double max_p = r->d->cfg.refine_max_cpu_pressure;
     for (;;) {
-        unsigned long long n0, n1;
-        if (max_p >= 1.0 || read_cpu_pressure_us(&n0)) {
-            pthread_mutex_lock(&r->lock);
-            int stop = r->stop;
-            pthread_mutex_unlock(&r->lock);
-            return stop;
-        }
+        if (max_p >= 1.0 || pressure_mark(r))
+            return stopping(r);
         /* the pressure while this thread does not compete: over a 100 ms
-         * probe before the fit (p = stall us / wall ns x 1e3); shorter
-         * probes caught the moments when a loaded machine's threads all
-         * blocked at once, and every fit so started ran its start-up (a
-         * few tens of ms of simulation) before its first cancel poll */
-        int64_t t0 = gd_now_mono_ns();
+         * probe before the fit; shorter probes caught the moments when a
+         * loaded machine's threads all blocked at once, and every fit so
+         * started ran its start-up (a few tens of ms of simulation) before
+         * its first cancel poll. The mark then stays for fit_cancelled. */
         if (nap(r, 100))
             return 1;
-        int64_t t1 = gd_now_mono_ns();
-        if (read_cpu_pressure_us(&n1) || t1 <= t0)
+        double p;
+        if (pressure_since_mark(r, &p) || p <= max_p)
             return 0;
-        double p = (double) (n1 - n0) * 1e3 / (double) (t1 - t0);
-        if (p <= max_p) {
-            r->poll_ok = 1;
-            r->poll_n = n1;
-            r->poll_t = t1;
-            return 0;
-        }
-        atomic_fetch_add(&r->shed_waits, 1);
         if (nap(r, 200))
             return 1;
     }
@@ -140,18 +155,11 @@ static int wait_for_quiet(gd_refiner *r)
 static int fit_cancelled(void *arg)
 {
     gd_refiner *r = arg;
-    pthread_mutex_lock(&r->lock);
-    int stop = r->stop;
-    pthread_mutex_unlock(&r->lock);
-    if (stop)
+    if (stopping(r))
         return 1;
-    unsigned long long n;
-    int64_t t = gd_now_mono_ns();
-    if (!r->poll_ok || t - r->poll_t < 20000000LL || read_cpu_pressure_us(&n))
+    double p;
+    if (!r->poll_ok || gd_now_mono_ns() - r->poll_t < 20000000LL || pressure_since_mark(r, &p))
         return 0;
-    double p = (double) (n - r->poll_n) * 1e3 / (double) (t - r->poll_t);
-    r->poll_n = n;
-    r->poll_t = t;
     return p > r->d->cfg.refine_max_cpu_pressure;
 }
 
@@ -238,7 +246,6 @@ static void *refine_thread(void *arg)
         int rc = gait_fit_update(r->fit, &j->stride, &err);
         if (rc == 0)
             rc = gait_fit_solve(r->fit, &fr, &err);
-        r->poll_ok = 0;
         if (rc == 0 && fr.status == GAIT_FIT_CANCELLED) {
             /* shed under load (or stopping): final, unrefined; the load
              * is not gone in a moment */
@@ -291,7 +298,7 @@ int gd_refiner_start(gd_daemon *d, gd_refiner **out)
         r->ring[i] = &r->slots[i];
     r->current = &r->slots[r->cap];
     atomic_init(&r->popping, 0);
-    atomic_init(&r->unfilled, 0);
+    atomic_init(&r->reserved, 0);
     pthread_mutex_init(&r->lock, NULL);
     pthread_cond_init(&r->cv, NULL);
     atomic_init(&r->refined, 0);
@@ -319,11 +326,9 @@ int gd_refiner_reserve(gd_refiner *r)
         }
         pthread_mutex_lock(&r->lock);
     }
-    size_t back = atomic_exchange(&r->unfilled, 0);
-    r->reserved = r->reserved > back ? r->reserved - back : 0;
-    int ok = !r->stop && r->count + r->reserved < r->cap;
+    int ok = !r->stop && r->count + atomic_load(&r->reserved) < r->cap;
     if (ok)
-        r->reserved++;
+        atomic_fetch_add(&r->reserved, 1);
     pthread_mutex_unlock(&r->lock);
     if (!ok)
         atomic_fetch_add(&r->dropped, 1);
@@ -333,37 +338,28 @@ int gd_refiner_reserve(gd_refiner *r)
 void gd_refiner_submit(gd_refiner *r, const gait_stride *st, const gait_v1_IdentifyResult *rev0,
                        double body_mass_kg)
 {
-    if (pthread_mutex_trylock(&r->lock) != 0) {
-        if (atomic_load_explicit(&r->popping, memory_order_relaxed)) {
-            /* the fit thread (SCHED_IDLE) holds the lock and may not run
-             * again for a while: never wait for it on the result path;
-             * this stride goes out final, unrefined */
-            gait_v1_IdentifyResult res = *rev0;
-            res.refined = false;
-            atomic_fetch_add(&r->dropped, 1);
-            write_rev1(r, &res);
-            /* the slot stays reserved until the lock is free again: a
-             * later reservation can take it back (reserved counts down
-             * under the lock, below) */
-            atomic_fetch_add(&r->unfilled, 1);
-            return;
-        }
+    int locked = pthread_mutex_trylock(&r->lock) == 0;
+    if (!locked && !atomic_load_explicit(&r->popping, memory_order_relaxed)) {
         pthread_mutex_lock(&r->lock);
+        locked = 1;
     }
-    /* the reservation is filled now (or given back: stop) */
-    size_t back = atomic_exchange(&r->unfilled, 0) + 1;
-    r->reserved = r->reserved > back ? r->reserved - back : 0;
-    if (r->stop) {
+    /* the reservation is used now, whichever way the stride goes */
+    atomic_fetch_sub(&r->reserved, 1);
+    if (locked && r->stop) {
         pthread_mutex_unlock(&r->lock);
         return;
     }
-    if (r->count == r->cap) {
-        /* full: the oldest waiting stride goes out final, unrefined */
-        job *old = r->ring[r->head];
-        r->head = (r->head + 1) % r->cap;
-        r->count--;
+    if (!locked || r->count == r->cap) {
+        /* the fit thread (SCHED_IDLE) holds the lock and may not run again
+         * for a while: never wait for it on the result path (a full queue
+         * cannot happen with a reservation); final, unrefined */
+        if (locked)
+            pthread_mutex_unlock(&r->lock);
+        gait_v1_IdentifyResult res = *rev0;
+        res.refined = false;
         atomic_fetch_add(&r->dropped, 1);
-        publish(r, old, NULL);
+        write_rev1(r, &res);
+        return;
     }
     job *j = r->ring[(r->head + r->count) % r->cap];
     j->stride = *st;

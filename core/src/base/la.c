@@ -206,3 +206,49 @@ double gait_la_max_rel_diff(size_t n, const double *a, const double *b, double f
     }
     return worst;
 }
+
+/* k-th smallest of v[0..n) (0-based), v reordered: Wirth's selection,
+ * O(n) on average. After it, v[0..k) <= v[k] <= v[k+1..n). */
+static double select_kth(double *v, size_t n, size_t k)
+{
+    size_t lo = 0, hi = n - 1;
+    while (lo < hi) {
+        double x = v[k];
+        size_t i = lo, j = hi;
+        do {
+            while (v[i] < x)
+                i++;
+            while (x < v[j])
+                j--;
+            if (i <= j) {
+                double t = v[i];
+                v[i] = v[j];
+                v[j] = t;
+                i++;
+                if (j == 0)
+                    break;
+                j--;
+            }
+        } while (i <= j);
+        if (j < k)
+            lo = i;
+        if (k < i)
+            hi = j;
+    }
+    return v[k];
+}
+
+double gait_la_median(double *v, size_t n)
+{
+    if (!n)
+        return NAN;
+    double hi = select_kth(v, n, n / 2);
+    if (n % 2)
+        return hi;
+    /* the lower middle value: the largest of v[0..n/2) */
+    double lo = v[0];
+    for (size_t i = 1; i < n / 2; i++)
+        if (v[i] > lo)
+            lo = v[i];
+    return 0.5 * (lo + hi);
+}

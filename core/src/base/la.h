@@ -43,4 +43,8 @@ double gait_la_norm2(size_t n, const double *a);
 /* Largest |a_i - b_i| / max(|a_i|, |b_i|, floor). */
 double gait_la_max_rel_diff(size_t n, const double *a, const double *b, double floor);
 
+/* Median of v[0..n) (the mean of the two middle values when n is even; NaN
+ * for n = 0); v is reordered. By selection, O(n) on average. */
+double gait_la_median(double *v, size_t n);
+
 #endif

@@ -836,6 +836,12 @@ static void fill_physical(const gait_fit *f, const double *theta, gait_fit_resul
     memcpy(res->theta, theta, sizeof res->theta);
 }
 
+/* the caller's cancel callback, if any */
+static int cancel_poll(const gait_fit *f)
+{
+    return f->o.cancelled && f->o.cancelled(f->o.cancel_arg);
+}
+
 int gait_fit_solve(gait_fit *f, gait_fit_result *res, gait_error *err)
 {
     if (!f || !res)
@@ -913,12 +919,12 @@ int gait_fit_solve(gait_fit *f, gait_fit_result *res, gait_error *err)
      * (Madsen, Nielsen, Tingleff 2004, sec. 3.4): a full J costs about 20
      * simulated steps, an update nothing. A failed iteration on an updated
      * J recomputes it before the fit may stop. */
-    int cancelled = f->o.cancelled && f->o.cancelled(f->o.cancel_arg);
+    int cancelled = cancel_poll(f);
     if (!cancelled)
         jacobian(f, theta, f->r, idx, np);
     int fresh = 1, since_full = 0, it;
     for (it = 0; it < f->o.max_iter && !cancelled; it++) {
-        if (f->o.cancelled && (cancelled = f->o.cancelled(f->o.cancel_arg)) != 0)
+        if ((cancelled = cancel_poll(f)) != 0)
             break;
         normal_eq(f, np, f->r, A, g);
         int accepted = 0, done = 0;

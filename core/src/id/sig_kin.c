@@ -7,11 +7,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-static int cmp_d(const void *a, const void *b)
-{
-    double x = *(const double *)a, y = *(const double *)b;
-    return (x > y) - (x < y);
-}
+#include "base/la.h"
 
 /* Median over the stride's raw samples of |p_a - p_b| (sagittal plane). */
 static double median_dist(const gait_stride *s, gait_kin_joint a, gait_kin_joint b)
@@ -95,10 +91,7 @@ static double median_dist3(const gait_kin_joints *j, size_t first, size_t n, int
         if (isfinite(d))
             v[c++] = d;
     }
-    if (c == 0)
-        return NAN;
-    qsort(v, c, sizeof v[0], cmp_d);
-    return (c % 2) ? v[c / 2] : 0.5 * (v[c / 2 - 1] + v[c / 2]);
+    return gait_la_median(v, c);
 }
 
 int gait_sig_lengths_from_joints(const struct gait_kin_joints *j, size_t first, size_t n,

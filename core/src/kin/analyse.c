@@ -6,6 +6,7 @@
 #include <string.h>
 
 #include "gait/kin.h"
+#include "base/la.h"
 #include "kin/kin_internal.h"
 
 #ifndef M_PI
@@ -946,37 +947,6 @@ int gait_spatiotemporal_summarise(const gait_stride *strides, size_t n,
     return GAIT_OK;
 }
 
-/* k-th smallest of v[0..n) (0-based), v reordered: Wirth's selection,
- * O(n) on average. After it, v[0..k) <= v[k] <= v[k+1..n). */
-static double select_kth(double *v, size_t n, size_t k)
-{
-    size_t lo = 0, hi = n - 1;
-    while (lo < hi) {
-        double x = v[k];
-        size_t i = lo, j = hi;
-        do {
-            while (v[i] < x)
-                i++;
-            while (x < v[j])
-                j--;
-            if (i <= j) {
-                double t = v[i];
-                v[i] = v[j];
-                v[j] = t;
-                i++;
-                if (j == 0)
-                    break;
-                j--;
-            }
-        } while (i <= j);
-        if (j < k)
-            lo = i;
-        if (k < i)
-            hi = j;
-    }
-    return v[k];
-}
-
 double gait_stride_segment_length(const gait_stride *s, gait_kin_joint a, gait_kin_joint b)
 {
     if (!s || (unsigned)a >= GAIT_JOINT_COUNT || (unsigned)b >= GAIT_JOINT_COUNT)
@@ -992,15 +962,5 @@ double gait_stride_segment_length(const gait_stride *s, gait_kin_joint a, gait_k
         if (isfinite(d))
             v[n++] = d;
     }
-    if (!n)
-        return NAN;
-    double hi = select_kth(v, n, n / 2);
-    if (n % 2)
-        return hi;
-    /* the lower middle value: the largest of v[0..n/2) */
-    double lo = v[0];
-    for (size_t i = 1; i < n / 2; i++)
-        if (v[i] > lo)
-            lo = v[i];
-    return 0.5 * (lo + hi);
+    return gait_la_median(v, n);
 }

@@ -111,13 +111,22 @@ static void test_stride_wire(void **state)
     free(b);
 }
 
-static void test_empty_gallery(void **state)
+/* an engine with the tests' configuration (target FMR 1 %, no normative
+ * reference) */
+static gd_engine *new_engine(void)
 {
-    (void) state;
     gd_engine *e = NULL;
     char msg[512];
     gd_engine_config cfg = { 0.01, "", "Free" };
     assert_int_equal(gd_engine_create(&e, &cfg, msg, sizeof msg), 0);
+    return e;
+}
+
+static void test_empty_gallery(void **state)
+{
+    (void) state;
+    gd_engine *e = new_engine();
+    char msg[512];
     double *raw = calloc(GAIT_SIG_DIM, sizeof *raw);
     assert_non_null(raw);
     gd_match m;
@@ -199,6 +208,21 @@ static gd_store *trained_engine(gd_engine *e, const char *dir, size_t ns, size_t
     return st;
 }
 
+/* close and delete what trained_engine made (the store's files, dir) */
+static void trained_engine_free(gd_store *st, const char *dir, double *means)
+{
+    gd_store_close(st);
+    char path[600], side[640];
+    snprintf(path, sizeof path, "%s/g.db", dir);
+    unlink(path);
+    snprintf(side, sizeof side, "%s-wal", path);
+    unlink(side);
+    snprintf(side, sizeof side, "%s-shm", path);
+    unlink(side);
+    rmdir(dir);
+    free(means);
+}
+
 /* Matching on the result path allocates nothing: the probe and the
  * identification workspace are the worker's (gd_engine_ws, created once),
  * the stream's fusion state is set up at its first stride. */
@@ -207,10 +231,8 @@ static void test_match_no_alloc(void **state)
     (void) state;
     char dir[] = "/tmp/gaitd-engine-XXXXXX";
     assert_non_null(mkdtemp(dir));
-    gd_engine *e = NULL;
+    gd_engine *e = new_engine();
     char msg[512];
-    gd_engine_config cfg = { 0.01, "", "Free" };
-    assert_int_equal(gd_engine_create(&e, &cfg, msg, sizeof msg), 0);
     enum { NS = 6, NT = 4 };
     double *means = malloc(NS * GAIT_SIG_DIM * sizeof *means);
     assert_non_null(means);
@@ -261,16 +283,7 @@ static void test_match_no_alloc(void **state)
     assert_int_equal(gd_engine_ws_grown(ws), grown);
     gd_engine_fusion_free(&fs);
     gd_engine_ws_free(ws);
-    gd_store_close(st);
-    char path[600], side[640];
-    snprintf(path, sizeof path, "%s/g.db", dir);
-    unlink(path);
-    snprintf(side, sizeof side, "%s-wal", path);
-    unlink(side);
-    snprintf(side, sizeof side, "%s-shm", path);
-    unlink(side);
-    rmdir(dir);
-    free(means);
+    trained_engine_free(st, dir, means);
     free(probe);
     gd_engine_free(e);
 }
@@ -402,10 +415,7 @@ static void test_rebuild_cancel(void **state)
     (void) state;
     char dir[] = "/tmp/gaitd-cancel-XXXXXX";
     assert_non_null(mkdtemp(dir));
-    gd_engine *e = NULL;
-    char msg[512];
-    gd_engine_config cfg = { 0.01, "", "Free" };
-    assert_int_equal(gd_engine_create(&e, &cfg, msg, sizeof msg), 0);
+    gd_engine *e = new_engine();
     enum { NS = 50, NT = 3 };
     double *means = malloc(NS * GAIT_SIG_DIM * sizeof *means);
     assert_non_null(means);
@@ -437,16 +447,7 @@ static void test_rebuild_cancel(void **state)
     gd_engine_size(e, &ns, NULL, &trained);
     assert_true(trained);
     assert_int_equal(ns, NS);
-    gd_store_close(st);
-    char path[600], side[640];
-    snprintf(path, sizeof path, "%s/g.db", dir);
-    unlink(path);
-    snprintf(side, sizeof side, "%s-wal", path);
-    unlink(side);
-    snprintf(side, sizeof side, "%s-shm", path);
-    unlink(side);
-    rmdir(dir);
-    free(means);
+    trained_engine_free(st, dir, means);
     gd_engine_free(e);
 }
 
