@@ -67,6 +67,25 @@ static void test_plain_normalisation(void **state)
     free(raw);
 }
 
+/* Two classes of r rows each (rows 0..r, r..n of raw, the first d
+ * features): their means and scale x the pooled within-class scatter (d x d). */
+static void two_class_scatter(const double *raw, int n, int r, size_t d, double scale, double *mu0,
+                              double *mu1, double *S)
+{
+    double *mu[2] = { mu0, mu1 };
+    memset(mu0, 0, d * sizeof *mu0);
+    memset(mu1, 0, d * sizeof *mu1);
+    memset(S, 0, d * d * sizeof *S);
+    for (int i = 0; i < n; i++)
+        for (size_t j = 0; j < d; j++)
+            mu[i >= r][j] += raw[i * GAIT_SIG_DIM + j] / r;
+    for (int i = 0; i < n; i++)
+        for (size_t j = 0; j < d; j++)
+            for (size_t k = 0; k < d; k++)
+                S[j * d + k] += (raw[i * GAIT_SIG_DIM + j] - mu[i >= r][j]) *
+                                (raw[i * GAIT_SIG_DIM + k] - mu[i >= r][k]) * scale;
+}
+
 /* |cos| between a one-dimensional model's direction in raw coordinates
  * (its response to small perturbations of each of the first d features of
  * raw, by finite differences) and Fisher's S^-1 (mu0 - mu1); S (d x d) is
@@ -119,15 +138,8 @@ static void test_fisher_direction(void **state)
     assert_int_equal(gait_idmodel_train(&cfg, raw, subj, N, &m, &err), 0);
     assert_int_equal(gait_idmodel_dim(m), 1);
     /* reference */
-    double mu[2][D] = { { 0 } }, Sw[D * D] = { 0 };
-    for (int i = 0; i < N; i++)
-        for (int j = 0; j < D; j++)
-            mu[i >= R][j] += raw[i * GAIT_SIG_DIM + j] / R;
-    for (int i = 0; i < N; i++)
-        for (int j = 0; j < D; j++)
-            for (int k = 0; k < D; k++)
-                Sw[j * D + k] += (raw[i * GAIT_SIG_DIM + j] - mu[i >= R][j]) *
-                                 (raw[i * GAIT_SIG_DIM + k] - mu[i >= R][k]);
+    double mu[2][D], Sw[D * D];
+    two_class_scatter(raw, N, R, D, 1.0, mu[0], mu[1], Sw);
     assert_true(fabs(fisher_cos(m, raw, D, Sw, mu[0], mu[1]) - 1.0) < 1e-3);
     gait_idmodel_free(m);
     free(raw);
@@ -174,15 +186,8 @@ static void test_nuisance_direction(void **state)
     gait_error err;
     assert_int_equal(gait_idmodel_train(&cfg, raw, subj, N, &m, &err), 0);
     assert_int_equal(gait_idmodel_dim(m), 1);
-    double mu[2][D] = { { 0 } }, S[D * D] = { 0 };
-    for (int i = 0; i < N; i++)
-        for (int j = 0; j < D; j++)
-            mu[i >= R][j] += raw[i * GAIT_SIG_DIM + j] / R;
-    for (int i = 0; i < N; i++)
-        for (int j = 0; j < D; j++)
-            for (int k = 0; k < D; k++)
-                S[j * D + k] += (raw[i * GAIT_SIG_DIM + j] - mu[i >= R][j]) *
-                                (raw[i * GAIT_SIG_DIM + k] - mu[i >= R][k]) / (N - 2);
+    double mu[2][D], S[D * D];
+    two_class_scatter(raw, N, R, D, 1.0 / (N - 2), mu[0], mu[1], S);
     for (int q = 0; q < K; q++) {
         const double *c = mu[nsub[q] == 2];
         for (int j = 0; j < D; j++)
