@@ -147,10 +147,15 @@ int gait_cmd_replay(int argc, char **argv)
      * of the configuration, and freed memory kept in the process (a
      * sample is allocated per write and freed at its acknowledgement;
      * glibc's trimming turns that into page faults: about 40 % of the
-     * publisher's CPU time at 50k frames/s). */
+     * publisher's CPU time at 50k frames/s). One malloc arena: the
+     * writing thread allocates, Cyclone's receive thread frees at the
+     * acknowledgement, and with an arena per thread a 1000-stream
+     * publisher settled, from run to run, at 290 or at 550 MB and at 6-7
+     * or 11-14 us a frame; with one, 291 MB and 5-7 us every time. */
     mallopt(M_MMAP_THRESHOLD, 4 << 20);
     mallopt(M_TRIM_THRESHOLD, 64 << 20);
     mallopt(M_TOP_PAD, 4 << 20);
+    mallopt(M_ARENA_MAX, 1);
     static char uri[8192];
     const char *base = getenv("CYCLONEDDS_URI");
     if (base && *base && strlen(base) < sizeof uri - 128 && !strstr(base, "WriteBatch")) {

@@ -17,6 +17,12 @@ static const gd_option options[] = {
     { "daemon_id", "dds", GD_OPT_STRING, OFF(daemon_id), SZ(daemon_id), 1, 63, "gaitd",
       "key of this daemon's DaemonStatus (id rule of proto/README.md)" },
 
+    { "receive_nice", "dds", GD_OPT_INT, OFF(receive_nice), 0, -20, 19, "-5",
+      "nice value of Cyclone DDS's receive and event threads (recv, recvUC, tev: they "
+      "receive and acknowledge the frames), ahead of the analysis; below the process's own "
+      "it needs CAP_SYS_NICE or an RLIMIT_NICE (systemd LimitNICE=), else they stay and "
+      "gaitd says so" },
+
     { "state_dir", "daemon", GD_OPT_STRING, OFF(state_dir), SZ(state_dir), 1, GD_PATH_MAX - 1,
       "/var/lib/gaitid",
       "directory of the gallery store; $STATE_DIRECTORY (systemd) replaces the default" },
@@ -38,7 +44,7 @@ static const gd_option options[] = {
     { "max_streams", "limits", GD_OPT_INT, OFF(max_streams), 0, 1, 4096, "256",
       "capture streams served at once; further streams are refused (too_many_streams)" },
     { "max_frame_rate", "limits", GD_OPT_DOUBLE, OFF(max_frame_rate), 0, 1, 2000, "250",
-      "frames per second accepted per stream (nominal rate and arrival rate); more is dropped (rate)" },
+      "frames per second accepted per stream (nominal rate, and the rate of their send times); more is dropped (rate)" },
     { "queue_depth", "limits", GD_OPT_INT, OFF(queue_depth), 0, 8, 65536, "256",
       "frames waiting for analysis per stream; beyond it frames are dropped (queue_full)" },
     { "request_queue", "limits", GD_OPT_INT, OFF(request_queue), 0, 1, 1024, "64",

@@ -19,6 +19,7 @@ typedef struct gd_config {
     char state_dir[GD_PATH_MAX];
     char store_file[GD_NAME_MAX];
     long workers;
+    long receive_nice;
     char log_level[16];
     long log_burst;
     long log_interval_ms;

@@ -145,7 +145,7 @@ typedef struct gd_daemon {
     /* identify audit records, written to the store off the hot path (by
      * the trainer thread) */
     pthread_mutex_t audit_lock;
-    struct gd_audit_rec *audit;
+    struct gd_store_audit_rec *audit;
     size_t audit_n, audit_cap;
     unsigned long long audit_dropped;
     int train_stop, train_busy, train_started;
@@ -159,7 +159,10 @@ void gd_streams_fini(gd_daemon *d);
 void gd_streams_on_info(gd_daemon *d, const gait_v1_StreamInfo *si, int valid);
 /* main thread: one Frame (queued; its stream's task is submitted by
  * gd_streams_flush, once per batch of samples) */
-void gd_streams_on_frame(gd_daemon *d, const gait_v1_Frame *f, int64_t arrival_ns);
+/* arrival_ns: when the main thread took it (latency); sent_ns: its send
+ * time on the same clock, not after arrival_ns (rate) */
+void gd_streams_on_frame(gd_daemon *d, const gait_v1_Frame *f, int64_t arrival_ns,
+                         int64_t sent_ns);
 void gd_streams_flush(gd_daemon *d);
 /* identify audit records queued by the workers, written by the trainer */
 void gd_audit_flush(gd_daemon *d);

@@ -1,6 +1,7 @@
 /* gaitd: the gaitid daemon. main = options, configuration, DDS entities,
  * one waitset loop; signals only wake the loop (a signalfd thread triggers
  * a guard condition); one cleanup path. */
+#include <dirent.h>
 #include <errno.h>
 #include <poll.h>
 #include <signal.h>
@@ -8,6 +9,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/eventfd.h>
+#include <sys/resource.h>
 #include <sys/signalfd.h>
 #include <sys/stat.h>
 #include <unistd.h>
@@ -234,6 +236,50 @@ static void *signal_thread(void *arg)
 
 /* ------------------------------------------------------------ DDS */
 
+/* Cyclone's receive threads (recv, recvUC, recvMC) and its event thread
+ * (tev: it sends the acknowledgements) above the workers; they exist once
+ * the participant does. A receive thread that waits for a CPU lets the
+ * socket buffer overflow, and late acknowledgements fill the writer's
+ * history: a reliable stream then spends its retransmissions, or loses
+ * frames for good once the writer's history moved on; a worker that waits
+ * only delays a result. A thread's nice value is its own on Linux.
+ * Without the right to lower it, the threads stay as they are (said
+ * once). */
+static void receive_threads_nice(long nice)
+{
+    DIR *dir = opendir("/proc/self/task");
+    if (!dir)
+        return;
+    int set = 0, denied = 0;
+    struct dirent *e;
+    while ((e = readdir(dir))) {
+        char path[300], comm[32] = "";
+        if (e->d_name[0] == '.')
+            continue;
+        snprintf(path, sizeof path, "/proc/self/task/%s/comm", e->d_name);
+        FILE *f = fopen(path, "r");
+        if (!f)
+            continue;
+        if (!fgets(comm, sizeof comm, f))
+            comm[0] = 0;
+        fclose(f);
+        comm[strcspn(comm, "\n")] = 0;
+        if (strcmp(comm, "recv") && strcmp(comm, "recvUC") && strcmp(comm, "recvMC") && strcmp(comm, "tev"))
+            continue;
+        if (setpriority(PRIO_PROCESS, (id_t) atol(e->d_name), (int) nice) == 0)
+            set++;
+        else
+            denied++;
+    }
+    closedir(dir);
+    if (denied)
+        gd_log(GD_LOG_NOTICE, "DDS receive threads: nice %ld not permitted (%d of %d threads; "
+                              "CAP_SYS_NICE or LimitNICE=%ld allows it): left at the process's",
+               nice, denied, set + denied, nice);
+    else if (set)
+        gd_log(GD_LOG_DEBUG, "DDS receive threads: %d at nice %ld", set, nice);
+}
+
 static int make_entities(gd_daemon *d)
 {
     d->pp = dds_create_participant((dds_domainid_t) d->cfg.domain_id, NULL, NULL);
@@ -242,6 +288,7 @@ static int make_entities(gd_daemon *d)
                dds_strretcode(d->pp));
         return GAIT_EIO;
     }
+    receive_threads_nice(d->cfg.receive_nice);
     for (int t = 0; t < GAIT_TOPIC_COUNT; t++) {
         d->topic[t] = dds_create_topic(d->pp, gait_proto_topic_desc((gait_proto_topic) t),
                                        gait_proto_topic_name((gait_proto_topic) t), NULL, NULL);
@@ -373,11 +420,15 @@ static void take_frames(gd_daemon *d)
         int n = dds_takecdr(d->reader[GAIT_TOPIC_FRAME], sd, FRAME_BATCH, si, DDS_ANY_STATE);
         if (n <= 0)
             return;
-        int64_t now = gd_now_mono_ns();
+        int64_t now = gd_now_mono_ns(), now_real = gd_now_real_ns();
         for (int i = 0; i < n; i++) {
             if (si[i].valid_data) {
+                /* the rate on the send time: a backlog in this reader (a
+                 * stall here, a burst of retransmissions) is the sender's
+                 * pace, not a flood */
+                int64_t sent = gd_frame_sent_ns(now, now_real, si[i].source_timestamp);
                 if (ddsi_serdata_to_sample(sd[i], d->frame, NULL, NULL))
-                    gd_streams_on_frame(d, d->frame, now);
+                    gd_streams_on_frame(d, d->frame, now, sent);
                 else
                     gd_counters_add(&d->counters, gait_v1_REASON_INTERNAL, 1);
             }

@@ -274,6 +274,38 @@ int gd_store_audit(gd_store *s, const char *op, const char *subject_id, const ch
     return audit_insert(s, op, subject_id, client_id, request_id, detail, now_ns, msg, cap);
 }
 
+int gd_store_audit_many(gd_store *s, const char *op, const gd_store_audit_rec *r, size_t n,
+                        char *msg, size_t cap)
+{
+    if (!n)
+        return 0;
+    char m[512];
+    if (exec(s, "BEGIN IMMEDIATE", m, sizeof m)) {
+        snprintf(msg, cap, "audit: %s", m);
+        return GAIT_EIO;
+    }
+    sqlite3_stmt *st = NULL;
+    int rc = prep(s, &st, "INSERT INTO audit(time_ns, op, subject_id, client_id, request_id, detail) "
+                          "VALUES(?, ?, ?, '', 0, ?)", msg, cap);
+    for (size_t i = 0; !rc && i < n; i++) {
+        sqlite3_bind_int64(st, 1, r[i].at_ns);
+        sqlite3_bind_text(st, 2, op, -1, SQLITE_STATIC);
+        sqlite3_bind_text(st, 3, r[i].subject_id, -1, SQLITE_STATIC);
+        sqlite3_bind_text(st, 4, r[i].detail, -1, SQLITE_STATIC);
+        if (sqlite3_step(st) != SQLITE_DONE)
+            rc = fail(s->db, GAIT_EIO, msg, cap, "audit");
+        sqlite3_reset(st);
+    }
+    sqlite3_finalize(st);
+    if (!rc && exec(s, "COMMIT", m, sizeof m)) {
+        snprintf(msg, cap, "audit: COMMIT: %s", m);
+        rc = GAIT_EIO;
+    }
+    if (rc)
+        sqlite3_exec(s->db, "ROLLBACK", NULL, NULL, NULL);
+    return rc;
+}
+
 static int subject_rowid(gd_store *s, const char *subject_id, int64_t *rowid, char *msg,
                          size_t cap)
 {

@@ -120,6 +120,17 @@ int gd_store_model_counts(gd_store *s, uint32_t *n_subjects, uint32_t *n_templat
 int gd_store_audit(gd_store *s, const char *op, const char *subject_id, const char *client_id,
                    uint64_t request_id, const char *detail, int64_t now_ns, char *msg,
                    size_t cap);
+/* Audit records of one operation in one transaction (one fsync for the
+ * lot: the identify records a busy daemon queues, about a thousand a
+ * second at 1000 streams, each its own COMMIT were as many fsyncs). All
+ * or none: on failure nothing of the batch is stored. */
+typedef struct gd_store_audit_rec {
+    char subject_id[64];
+    char detail[160];
+    int64_t at_ns;
+} gd_store_audit_rec;
+int gd_store_audit_many(gd_store *s, const char *op, const gd_store_audit_rec *r, size_t n,
+                        char *msg, size_t cap);
 /* Audit records (oldest first) for tests and `gait show`: fn(op, subject, detail). */
 int gd_store_each_audit(gd_store *s, int (*fn)(const char *op, const char *subject,
                                                 const char *detail, void *),

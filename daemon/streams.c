@@ -16,12 +16,8 @@
 #define RING_INITIAL 32
 #define AUDIT_MAX 4096
 
-/* The audit record of an identification (written by the trainer thread). */
-typedef struct gd_audit_rec {
-    char subject_id[64];
-    char detail[160];
-    int64_t at_ns;
-} gd_audit_rec;
+/* The identify audit records (gd_store_audit_rec) are queued here and
+ * written by the trainer thread, a batch per transaction. */
 
 /* Per worker thread (not per stream): the strides one push can emit
  * (gait_stride is large and stride handling ends within the task), the
@@ -472,14 +468,14 @@ static void audit_identify(gd_daemon *d, gd_stream *s, const gd_match *m)
     pthread_mutex_lock(&d->audit_lock);
     if (d->audit_n == d->audit_cap && d->audit_cap < AUDIT_MAX) {
         size_t nc = d->audit_cap ? 2 * d->audit_cap : 64;
-        gd_audit_rec *a = realloc(d->audit, nc * sizeof *a);
+        gd_store_audit_rec *a = realloc(d->audit, nc * sizeof *a);
         if (a) {
             d->audit = a;
             d->audit_cap = nc;
         }
     }
     if (d->audit_n < d->audit_cap) {
-        gd_audit_rec *a = &d->audit[d->audit_n++];
+        gd_store_audit_rec *a = &d->audit[d->audit_n++];
         snprintf(a->subject_id, sizeof a->subject_id, "%s", m->cand[0].subject_id);
         snprintf(a->detail, sizeof a->detail, "stream=%s stride=%u score=%.3f", s->id,
                  s->stride_index, (double) m->cand[0].score);
@@ -493,7 +489,7 @@ static void audit_identify(gd_daemon *d, gd_stream *s, const gd_match *m)
 void gd_audit_flush(gd_daemon *d)
 {
     pthread_mutex_lock(&d->audit_lock);
-    gd_audit_rec *a = d->audit;
+    gd_store_audit_rec *a = d->audit;
     size_t n = d->audit_n;
     unsigned long long dropped = d->audit_dropped;
     d->audit = NULL;
@@ -510,10 +506,7 @@ void gd_audit_flush(gd_daemon *d)
     int failed = 0;
     pthread_mutex_lock(&d->store_lock);
     if (d->store)
-        for (size_t i = 0; i < n && !failed; i++)
-            if (gd_store_audit(d->store, "identify", a[i].subject_id, "", 0, a[i].detail,
-                               a[i].at_ns, msg, sizeof msg))
-                failed = 1;
+        failed = gd_store_audit_many(d->store, "identify", a, n, msg, sizeof msg) != 0;
     pthread_mutex_unlock(&d->store_lock);
     free(a);
     if (failed) {
@@ -775,7 +768,8 @@ static void stream_task(void *arg)
 
 /* ------------------------------------------------------------ main side */
 
-void gd_streams_on_frame(gd_daemon *d, const gait_v1_Frame *f, int64_t arrival_ns)
+void gd_streams_on_frame(gd_daemon *d, const gait_v1_Frame *f, int64_t arrival_ns,
+                         int64_t sent_ns)
 {
     atomic_fetch_add(&d->counters.frames_received, 1);
     if (!memchr(f->stream_id, 0, sizeof f->stream_id) || !gait_proto_id_valid(f->stream_id)) {
@@ -791,7 +785,7 @@ void gd_streams_on_frame(gd_daemon *d, const gait_v1_Frame *f, int64_t arrival_n
         return;
     }
     uint64_t missing = 0;
-    gait_v1_Reason r = gd_frame_check_run(&s->check, f, arrival_ns, &missing);
+    gait_v1_Reason r = gd_frame_check_run(&s->check, f, sent_ns, &missing);
     if (missing)
         gd_counters_add(&d->counters, gait_v1_REASON_SEQ_GAP, missing);
     if (r != gait_v1_REASON_NONE) {

@@ -64,6 +64,19 @@ static int finite3(const double *v, size_t n)
     return 1;
 }
 
+int64_t gd_frame_sent_ns(int64_t arrival_ns, int64_t now_real_ns, int64_t source_ns)
+{
+    /* a writer's clock ahead of ours (or a timestamp in the future) is
+     * taken as "now": a sender never earns tokens beyond the wall time */
+    if (source_ns <= 0 || source_ns >= now_real_ns)
+        return arrival_ns;
+    /* and never more than GD_FRAME_MAX_WAIT_NS in the past: what a
+     * sender that backdates its timestamps can gain is that much of the
+     * rate, once (the bucket then runs on the last send time) */
+    int64_t waited = now_real_ns - source_ns;
+    return arrival_ns - (waited < GD_FRAME_MAX_WAIT_NS ? waited : GD_FRAME_MAX_WAIT_NS);
+}
+
 gait_v1_Reason gd_frame_check_run(gd_frame_check *c, const gait_v1_Frame *f, int64_t arrival_ns,
                                   uint64_t *missing)
 {

@@ -52,12 +52,23 @@ typedef struct gd_frame_check {
 void gd_frame_check_init(gd_frame_check *c, uint32_t joint_mask, double unit_scale,
                          double max_rate_hz);
 
-/* Check one frame that arrived at arrival_ns (monotonic). Returns
+/* Check one frame that arrived at arrival_ns (monotonic; the rate is
+ * judged on it: the caller passes the frame's send time on that clock,
+ * never later than its arrival, so that frames that waited in our own
+ * reader are not a flood, while a sender's timestamps can never earn more
+ * than the configured rate over the wall time that passed). Returns
  * REASON_NONE when it is accepted (and updates the state); *missing gets
  * the number of frames skipped before it (sequence gap, counted by the
  * caller as REASON_SEQ_GAP). Order: rate, stream id, joints, values,
  * forces, sequence, time. A refused frame leaves the sequence state as it
  * was (a rate-dropped one still counts against the rate). */
+/* The send time of a sample taken at arrival_ns (monotonic) and now_real
+ * (realtime), written at source_ns (the writer's realtime clock): on the
+ * monotonic clock, never after arrival_ns nor more than
+ * GD_FRAME_MAX_WAIT_NS before it (the frame reader's history holds 2.56 s
+ * of a 100 Hz stream). */
+#define GD_FRAME_MAX_WAIT_NS 3000000000LL
+int64_t gd_frame_sent_ns(int64_t arrival_ns, int64_t now_real_ns, int64_t source_ns);
 gait_v1_Reason gd_frame_check_run(gd_frame_check *c, const gait_v1_Frame *f, int64_t arrival_ns,
                                   uint64_t *missing);
 

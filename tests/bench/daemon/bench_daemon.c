@@ -358,12 +358,13 @@ static void print_rejected_delta(const gait_v1_DaemonStatus *a, const gait_v1_Da
 
 int main(int argc, char **argv)
 {
-    /* the publisher keeps freed memory (see clients/cmd_replay.c): a
-     * sample per write, freed at its acknowledgement */
+    /* the publisher's malloc as gait replay's (clients/cmd_replay.c):
+     * freed memory kept, one arena (a sample per write, freed at its
+     * acknowledgement by another thread) */
     mallopt(M_MMAP_THRESHOLD, 4 << 20);
     mallopt(M_TRIM_THRESHOLD, 64 << 20);
     mallopt(M_TOP_PAD, 4 << 20);
-    if (getenv("BENCH_ARENA1")) mallopt(M_ARENA_MAX, 1);
+    mallopt(M_ARENA_MAX, 1);
     it_env e;
     it_env_init(&e, argc, argv, "bench_daemon", 118);
     double t_begin = it_now();

@@ -191,6 +191,22 @@ static void test_enroll_delete_no_bytes(void **state)
     assert_non_null(strstr(audit, "enroll:bob:"));
     assert_int_equal(gd_store_audit(s, "identify", "bob", "c", 3, "decision=match", 3000, msg,
                                     sizeof msg), 0);
+    /* a batch: one transaction, every record in order */
+    gd_store_audit_rec batch[3];
+    memset(batch, 0, sizeof batch);
+    for (int i = 0; i < 3; i++) {
+        snprintf(batch[i].subject_id, sizeof batch[i].subject_id, "bob");
+        snprintf(batch[i].detail, sizeof batch[i].detail, "stride=%d", i);
+        batch[i].at_ns = 4000 + i;
+    }
+    assert_int_equal(gd_store_audit_many(s, "identify", batch, 3, msg, sizeof msg), 0);
+    assert_int_equal(gd_store_audit_many(s, "identify", batch, 0, msg, sizeof msg), 0);
+    audit[0] = 0;
+    assert_int_equal(gd_store_each_audit(s, audit_cb, audit, msg, sizeof msg), 0);
+    const char *b0 = strstr(audit, "identify:bob:stride=0"), *b2 = strstr(audit, "identify:bob:stride=2");
+    assert_non_null(b0);
+    assert_non_null(b2);
+    assert_true(b0 < b2);
     gd_store_close(s);
 
     /* reopen: integrity ok, contents as left */

@@ -188,6 +188,51 @@ static void test_rate_flood(void **state)
     assert_true(ok >= 500 && ok <= 530);
 }
 
+/* A backlog taken at one instant (frames that waited in the reader) is
+ * judged on its send times; timestamps cannot buy more than the rate over
+ * the wall time that passed. */
+static void test_rate_backlog(void **state)
+{
+    (void) state;
+    const int64_t real0 = 1700000000LL * 1000000000LL, mono0 = 5000 * MS;
+    /* the clamp: the past maps back, the future (or no timestamp) is now */
+    assert_int_equal(gd_frame_sent_ns(mono0, real0, real0 - 40 * MS), mono0 - 40 * MS);
+    assert_int_equal(gd_frame_sent_ns(mono0, real0, real0 + 40 * MS), mono0);
+    assert_int_equal(gd_frame_sent_ns(mono0, real0, 0), mono0);
+    gd_frame_check c;
+    gd_frame_check_init(&c, MASK, 1.0, 100); /* 100 Hz, burst 20 */
+    fr x;
+    uint64_t missing;
+    /* 0.64 s of a 100 Hz stream, sent on time, all taken at mono0 */
+    unsigned ok = 0;
+    for (unsigned i = 0; i < 64; i++) {
+        make(&x, i + 1, (int64_t) (i + 1) * 10 * MS);
+        int64_t sent = gd_frame_sent_ns(mono0, real0, real0 - (int64_t) (64 - i) * 10 * MS);
+        ok += gd_frame_check_run(&c, &x.f, sent, &missing) == gait_v1_REASON_NONE;
+    }
+    assert_int_equal(ok, 64);
+    /* a flood that backdates its timestamps, 10 ms apart from an hour
+     * ago, all at one instant: it gains GD_FRAME_MAX_WAIT_NS of the rate
+     * once, then nothing but the wall time that passes */
+    gd_frame_check_init(&c, MASK, 1.0, 100);
+    ok = 0;
+    for (unsigned i = 0; i < 1000; i++) {
+        make(&x, i + 1, (int64_t) (i + 1) * 10 * MS);
+        int64_t sent = gd_frame_sent_ns(mono0, real0, real0 - 3600000 * MS + (int64_t) i * 10 * MS);
+        ok += gd_frame_check_run(&c, &x.f, sent, &missing) == gait_v1_REASON_NONE;
+    }
+    assert_true(ok <= 20 + 1); /* all map to mono0 - 3 s: the burst only */
+    ok = 0;
+    for (unsigned i = 0; i < 1000; i++) {
+        make(&x, 1001 + i, (int64_t) (1001 + i) * 10 * MS);
+        int64_t sent = gd_frame_sent_ns(mono0 + 50 * MS, real0 + 50 * MS,
+                                        real0 + 50 * MS - 2990 * MS + (int64_t) i * 3 * MS);
+        ok += gd_frame_check_run(&c, &x.f, sent, &missing) == gait_v1_REASON_NONE;
+    }
+    /* 3.05 s of wall time since the first send time: at most 305 + 20 */
+    assert_true(ok <= 330);
+}
+
 static void test_streaminfo(void **state)
 {
     (void) state;
@@ -300,6 +345,7 @@ int main(void)
         cmocka_unit_test(test_good_and_sequence),
         cmocka_unit_test(test_bad_values),
         cmocka_unit_test(test_rate_flood),
+        cmocka_unit_test(test_rate_backlog),
         cmocka_unit_test(test_streaminfo),
         cmocka_unit_test(test_stride),
         cmocka_unit_test(test_counters),
