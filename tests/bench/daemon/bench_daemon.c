@@ -28,6 +28,8 @@
 #include <time.h>
 #include <unistd.h>
 
+#include "dds/dds.h"
+#include "dds/ddsc/dds_statistics.h"
 #include "gait_proto.h"
 
 #include "ithelp.h"
@@ -332,6 +334,30 @@ static void *pub_thread(void *arg)
     return NULL;
 }
 
+/* Cyclone's transport statistics of the frame writers (summed): what the
+ * reliable protocol spent on retransmissions and how long it held the
+ * writers back (their unacknowledged data above WhcHigh). */
+static const char *const wstat_names[] = { "rexmit_bytes", "rexmit_lost_count", "throttle_count",
+                                           "time_throttle" };
+#define N_WSTAT 4
+static void writer_stats(const dds_entity_t *wf, int n, uint64_t out[N_WSTAT])
+{
+    memset(out, 0, N_WSTAT * sizeof *out);
+    for (int t = 0; t < n; t++) {
+        struct dds_statistics *st = dds_create_statistics(wf[t]);
+        if (!st)
+            continue;
+        for (int k = 0; k < N_WSTAT; k++) {
+            const struct dds_stat_keyvalue *kv = dds_lookup_statistic(st, wstat_names[k]);
+            if (kv && kv->kind == DDS_STAT_KIND_UINT64)
+                out[k] += kv->u.u64;
+            else if (kv && kv->kind == DDS_STAT_KIND_UINT32)
+                out[k] += kv->u.u32;
+        }
+        dds_delete_statistics(st);
+    }
+}
+
 static unsigned long long all_rejected(const gait_v1_DaemonStatus *st)
 {
     unsigned long long n = 0;
@@ -573,6 +599,8 @@ int main(int argc, char **argv)
         it_sleep(w0 + WARM_S - it_now());
         double g0 = proc_cpu_s(d.pid), p0 = self_cpu_s();
         size_t ntc0 = threads_cpu(d.pid, tc0, 32);
+        uint64_t ws0[N_WSTAT], ws1[N_WSTAT];
+        writer_stats(wf, n_pub, ws0);
         uint64_t sent = 0, sent_meas = 0, werr = 0;
         double late_max = 0, pub_cpu = 0, pub_runq = 0, pub_blocked = 0;
         for (int t = 0; t < n_pub; t++) {
@@ -593,6 +621,7 @@ int main(int argc, char **argv)
         }
         double g1 = proc_cpu_s(d.pid), p1 = self_cpu_s();
         size_t ntc1 = threads_cpu(d.pid, tc1, 32);
+        writer_stats(wf, n_pub, ws1);
         it_sleep(0.5);
         long rss = vmrss_kb(d.pid);
         gait_v1_DaemonStatus s1;
@@ -626,10 +655,15 @@ int main(int argc, char **argv)
          * loop, Cyclone's threads, the result reader), the loop alone */
         printf(",\"gaitd_cpu_us_per_frame\":%.2f,\"publisher_cpu_us_per_frame\":%.2f,"
                "\"publisher_loop_cpu_us_per_frame\":%.2f,\"publisher_runq_wait_s\":%.3f,"
-               "\"publisher_blocked_s\":%.3f,\"publisher_nice\":%d,\"gaitd_threads_cpu_s\":{",
+               "\"publisher_blocked_s\":%.3f,\"publisher_nice\":%d,",
                sent_meas ? 1e6 * (g1 - g0) / (double)sent_meas : 0.0,
                sent_meas ? 1e6 * (p1 - p0) / (double)sent_meas : 0.0,
                sent_meas ? 1e6 * pub_cpu / (double)sent_meas : 0.0, pub_runq, pub_blocked, pub_nice);
+        printf("\"publisher_rexmit_bytes\":%llu,\"publisher_rexmit_lost\":%llu,"
+               "\"publisher_throttled\":%llu,\"publisher_throttled_s\":%.3f,",
+               (unsigned long long)(ws1[0] - ws0[0]), (unsigned long long)(ws1[1] - ws0[1]),
+               (unsigned long long)(ws1[2] - ws0[2]), 1e-9 * (double)(ws1[3] - ws0[3]));
+        printf("\"gaitd_threads_cpu_s\":{");
         for (size_t a = 0; a < ntc1; a++) {
             double before = 0;
             for (size_t b = 0; b < ntc0; b++)
