@@ -180,9 +180,6 @@ void gd_streams_status(gd_daemon *d, gait_v1_StreamStatus *out, size_t cap, size
 /* worker threads' scratch (pool hooks, arg = the daemon), and the
  * matching scratch of the calling worker (NULL outside the pool) */
 void gd_worker_init(void *arg);
-/* after a worker ran the tasks it took at once: the results they wrote
- * are sent (one flush of the result writer) */
-void gd_worker_after(void *arg);
 void gd_worker_fini(void *arg);
 gd_engine_ws *gd_worker_ws(void);
 

@@ -236,28 +236,6 @@ static void *signal_thread(void *arg)
 
 /* ------------------------------------------------------------ DDS */
 
-/* Cyclone's write batching on top of the configuration: a write is
- * queued in the writer and sent at dds_write_flush. A worker flushes the
- * results of all the tasks it took at once (gd_worker_after): at 1000
- * streams a stride a second each, a datagram per result cost 150 us of a
- * stride's 200 us of CPU. Every other write here is flushed at once.
- * Before the participant exists (Cyclone reads CYCLONEDDS_URI then); a
- * configuration that sets WriteBatch itself is left as it is. */
-static void write_batching(void)
-{
-    static const char frag[] = "<Internal><WriteBatch>true</WriteBatch></Internal>";
-    const char *base = getenv("CYCLONEDDS_URI");
-    if (base && strstr(base, "WriteBatch"))
-        return;
-    size_t n = (base ? strlen(base) : 0) + sizeof frag + 2;
-    char *uri = malloc(n);
-    if (!uri)
-        return;
-    snprintf(uri, n, "%s%s%s", base && *base ? base : "", base && *base ? "," : "", frag);
-    setenv("CYCLONEDDS_URI", uri, 1);
-    free(uri);
-}
-
 /* Cyclone's receive threads (recv, recvUC, recvMC) and its event thread
  * (tev: it sends the acknowledgements) above the workers; they exist once
  * the participant does. A receive thread that waits for a CPU lets the
@@ -304,7 +282,6 @@ static void receive_threads_nice(long nice)
 
 static int make_entities(gd_daemon *d)
 {
-    write_batching();
     d->pp = dds_create_participant((dds_domainid_t) d->cfg.domain_id, NULL, NULL);
     if (d->pp < 0) {
         gd_log(GD_LOG_ERR, "DDS participant on domain %ld: %s", d->cfg.domain_id,
@@ -539,7 +516,6 @@ static void publish_status(gd_daemon *d, gait_v1_Health health, const char *reas
     st.stream_status._length = (uint32_t) ns;
     dds_return_t w = gait_proto_write(d->writer[GAIT_TOPIC_DAEMON_STATUS], &gait_v1_DaemonStatus_desc,
                                       &st);
-    dds_write_flush(d->writer[GAIT_TOPIC_DAEMON_STATUS]);
     if (w != DDS_RETCODE_OK)
         gd_log_limited(&d->rl_worker, GD_LOG_ERR, "DaemonStatus not written: %s", dds_strretcode(w));
 }
@@ -694,7 +670,7 @@ int main(int argc, char **argv)
     }
     if (gd_pool_create_ex(&d->pool, (size_t) d->cfg.workers,
                           (size_t) (d->cfg.max_streams + d->cfg.request_queue + 8), "gd-worker",
-                          gd_worker_init, gd_worker_after, gd_worker_fini, d)) {
+                          gd_worker_init, gd_worker_fini, d)) {
         gd_log(GD_LOG_ERR, "worker pool: cannot start %ld threads", d->cfg.workers);
         goto cleanup;
     }
@@ -830,7 +806,6 @@ cleanup:
             memset(&key, 0, sizeof key);
             gait_proto_set_string(key.daemon_id, sizeof key.daemon_id, d->cfg.daemon_id);
             dds_dispose(d->writer[GAIT_TOPIC_DAEMON_STATUS], &key);
-            dds_write_flush(d->writer[GAIT_TOPIC_DAEMON_STATUS]);
         }
         if (sig_thread) {
             uint64_t one = 1;

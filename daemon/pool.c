@@ -28,7 +28,7 @@ struct gd_pool {
     int stopping;
     size_t running; /* threads alive */
     char name[16];
-    void (*init)(void *), (*after)(void *), (*fini)(void *);
+    void (*init)(void *), (*fini)(void *);
     void *hook_arg;
 };
 
@@ -65,8 +65,6 @@ static void *worker(void *arg)
         pthread_mutex_unlock(&p->lock);
         for (size_t i = 0; i < n; i++)
             t[i].run(t[i].arg);
-        if (p->after)
-            p->after(p->hook_arg);
         pthread_mutex_lock(&p->lock);
     }
     pthread_mutex_unlock(&p->lock);
@@ -81,12 +79,11 @@ static void *worker(void *arg)
 
 int gd_pool_create(gd_pool **out, size_t threads, size_t capacity)
 {
-    return gd_pool_create_ex(out, threads, capacity, NULL, NULL, NULL, NULL, NULL);
+    return gd_pool_create_ex(out, threads, capacity, NULL, NULL, NULL, NULL);
 }
 
 int gd_pool_create_ex(gd_pool **out, size_t threads, size_t capacity, const char *name,
-                      void (*init)(void *), void (*after)(void *), void (*fini)(void *),
-                      void *arg)
+                      void (*init)(void *), void (*fini)(void *), void *arg)
 {
     *out = NULL;
     if (!threads || !capacity)
@@ -107,7 +104,6 @@ int gd_pool_create_ex(gd_pool **out, size_t threads, size_t capacity, const char
     if (name)
         snprintf(p->name, sizeof p->name, "%s", name);
     p->init = init;
-    p->after = after;
     p->fini = fini;
     p->hook_arg = arg;
     pthread_mutex_init(&p->lock, NULL);

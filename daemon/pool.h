@@ -13,13 +13,10 @@ typedef void (*gd_task_fn)(void *arg);
 
 int gd_pool_create(gd_pool **out, size_t threads, size_t capacity);
 /* The same, with hooks run in each worker thread: init(arg) before its
- * first task (per-thread scratch is created there, once), after(arg) when
- * it has run the tasks it took at once (a share of the queue) and before
- * it waits for more, fini(arg) when it leaves. Threads are named `name`
- * (at most 15 characters). Hooks may be NULL. */
+ * first task (per-thread scratch is created there, once), fini(arg) when
+ * it leaves. Threads are named `name` (at most 15 characters). */
 int gd_pool_create_ex(gd_pool **out, size_t threads, size_t capacity, const char *name,
-                      void (*init)(void *), void (*after)(void *), void (*fini)(void *),
-                      void *arg);
+                      void (*init)(void *), void (*fini)(void *), void *arg);
 /* Queue a task: 0, or GAIT_ERANGE when the queue is full, GAIT_ESTATE when
  * stopping (the task is then not queued: the caller handles arg). */
 int gd_pool_submit(gd_pool *p, gd_task_fn run, gd_task_fn cancel, void *arg);

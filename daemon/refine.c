@@ -198,7 +198,6 @@ static void write_rev1(gd_refiner *r, gait_v1_IdentifyResult *res)
         gd_log_limited(&r->d->rl_worker, GD_LOG_ERR, "refined IdentifyResult not written: %s",
                        dds_strretcode(wr));
     }
-    dds_write_flush(r->d->writer[GAIT_TOPIC_IDENTIFY_RESULT]);
 }
 
 static void *refine_thread(void *arg)

@@ -49,7 +49,6 @@ void gd_reply_write(gd_daemon *d, gait_proto_topic t, const void *sample, const 
                     uint64_t request_id)
 {
     dds_return_t rc = gait_proto_write(d->writer[t], gait_proto_topic_desc(t), sample);
-    dds_write_flush(d->writer[t]); /* write batching (gaitd.c): a reply goes now */
     if (rc != DDS_RETCODE_OK) {
         gd_log_limited(&d->rl_request, GD_LOG_ERR, "%s to %s/%llu not written: %s",
                        gait_proto_topic_name(t), client_id, (unsigned long long) request_id,
@@ -80,7 +79,6 @@ void gd_reply_write(gd_daemon *d, gait_proto_topic t, const void *sample, const 
         } u;
         key_sample((gait_proto_topic) old.topic, &old, &u);
         dds_unregister_instance(d->writer[old.topic], &u);
-        dds_write_flush(d->writer[old.topic]);
     }
 }
 

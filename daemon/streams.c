@@ -33,7 +33,6 @@ typedef struct gd_worker {
     double raw[GAIT_SIG_DIM];
     gd_engine_ws *ws;
     gait_kin_scratch *kin_ws;
-    int unflushed; /* results written since the last flush */
 } gd_worker;
 
 static _Thread_local gd_worker *tls_worker;
@@ -54,18 +53,9 @@ void gd_worker_init(void *arg)
     tls_worker = w;
 }
 
-void gd_worker_after(void *arg)
-{
-    gd_daemon *d = arg;
-    if (tls_worker && tls_worker->unflushed) {
-        dds_write_flush(d->writer[GAIT_TOPIC_IDENTIFY_RESULT]);
-        tls_worker->unflushed = 0;
-    }
-}
-
 void gd_worker_fini(void *arg)
 {
-    gd_worker_after(arg);
+    (void) arg;
     if (tls_worker) {
         gd_engine_ws_free(tls_worker->ws);
         gait_kin_scratch_free(tls_worker->kin_ws);
@@ -612,7 +602,6 @@ static void handle_stride(gd_daemon *d, gd_stream *s, const gait_stride *st, int
     if (wr == DDS_RETCODE_OK) {
         atomic_fetch_add(&d->counters.results, 1);
         dds_unregister_instance(d->writer[GAIT_TOPIC_IDENTIFY_RESULT], &r);
-        w->unflushed = 1; /* sent by gd_worker_after */
         /* a reliable result reader that does not acknowledge fills the
          * writer's history: dds_write then blocks this worker (up to the
          * max blocking time), and every stream queued behind it waits */
