@@ -47,6 +47,17 @@
       <Watermarks>
         <WhcHigh>8MB</WhcHigh>
       </Watermarks>
+      <!-- Samples a reader keeps that arrived after a gap, per writer,
+           while the gap is retransmitted (default 128). One writer of
+           1000 streams at 100 Hz sends 100 samples a millisecond: a
+           datagram dropped by a full socket buffer was repaired only after
+           the next ~1 ms of samples had been thrown away too, and their
+           retransmission overflowed the buffer again. Measured (4 s steps
+           at 1000 streams): 7 to 91 dropped datagrams cost 64 to 127 MB
+           of retransmissions and 34k to 118k frames lost for good; with
+           65536 (0.65 s, memory only while a gap is open) 7 and 62
+           dropped datagrams cost 0.5 and 3.6 MB and no frame. -->
+      <PrimaryReorderMaxSamples>65536</PrimaryReorderMaxSamples>
     </Internal>
     <Tracing>
       <Verbosity>warning</Verbosity>

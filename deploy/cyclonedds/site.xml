@@ -65,6 +65,13 @@
            systems arrive together; a larger buffer avoids drops. The
            kernel's net.core.rmem_max must allow it. -->
       <SocketReceiveBufferSize min="1MB" />
+      <!-- Samples gaitd keeps per capture writer that arrived after a lost
+           datagram, while it is retransmitted (default 128): a writer of
+           many streams sends far more than 128 in the time a repair takes,
+           and what does not fit is retransmitted too (see loopback.xml:
+           a few dropped datagrams then cost 100 MB of retransmissions and
+           frames lost for good). 65536 holds 0.65 s of 1000 streams. -->
+      <PrimaryReorderMaxSamples>65536</PrimaryReorderMaxSamples>
     </Internal>
     <!-- Security: DDS Security (authentication, access control,
          encryption) needs certificates and governance/permissions
