@@ -245,6 +245,15 @@ static void *signal_thread(void *arg)
  * only delays a result. A thread's nice value is its own on Linux.
  * Without the right to lower it, the threads stay as they are (said
  * once). */
+static int is_receive_thread(const char *comm)
+{
+    static const char *const names[] = { "recv", "recvUC", "recvMC", "tev" };
+    for (size_t i = 0; i < sizeof names / sizeof names[0]; i++)
+        if (!strcmp(comm, names[i]))
+            return 1;
+    return 0;
+}
+
 static void receive_threads_nice(long nice)
 {
     DIR *dir = opendir("/proc/self/task");
@@ -264,7 +273,7 @@ static void receive_threads_nice(long nice)
             comm[0] = 0;
         fclose(f);
         comm[strcspn(comm, "\n")] = 0;
-        if (strcmp(comm, "recv") && strcmp(comm, "recvUC") && strcmp(comm, "recvMC") && strcmp(comm, "tev"))
+        if (!is_receive_thread(comm))
             continue;
         if (setpriority(PRIO_PROCESS, (id_t) atol(e->d_name), (int) nice) == 0)
             set++;
