@@ -13,9 +13,24 @@
 #include "ddsclient.h"
 #include "gait/trial.h"
 
-static int is_help(const char *a)
+/* The options every daemon command shares, and --help, at argv[*i]:
+ * ARG_ERROR (a bad common option, said), ARG_DONE (consumed: go on),
+ * ARG_HELP (help printed to stdout: exit 0) or ARG_OWN (the command's
+ * own). */
+enum { ARG_ERROR = -1, ARG_OWN = 0, ARG_DONE = 1, ARG_HELP = 2 };
+static int common_arg(gc_opts *o, int argc, char **argv, int *i, const char *cmd,
+                      void (*help)(FILE *))
 {
-    return !strcmp(a, "-h") || !strcmp(a, "--help");
+    int c = gc_parse_common(o, argc, argv, i, cmd);
+    if (c < 0)
+        return ARG_ERROR;
+    if (c)
+        return ARG_DONE;
+    if (!strcmp(argv[*i], "-h") || !strcmp(argv[*i], "--help")) {
+        help(stdout);
+        return ARG_HELP;
+    }
+    return ARG_OWN;
 }
 
 static void print_time_ns(FILE *f, int64_t ns)
@@ -70,6 +85,39 @@ static int strides_of_files(char **files, int n_files, gait_v1_StrideRecord *out
     return (int)k;
 }
 
+/* The strides of the trial files, in a new array (*out, gc_strides_free
+ * and free it): their number, or -1 (said) when none was read. */
+static int load_strides(char **files, int n_files, const char *cmd, int progress,
+                        gait_v1_StrideRecord **out)
+{
+    gait_v1_StrideRecord *strides = calloc(gait_v1_STRIDES_MAX, sizeof *strides);
+    *out = NULL;
+    if (!strides)
+        return -1;
+    int n = strides_of_files(files, n_files, strides, gait_v1_STRIDES_MAX, cmd, progress);
+    if (n == 0)
+        fprintf(stderr, "gait %s: no stride found in the file(s)\n", cmd);
+    if (n <= 0) {
+        free(strides);
+        return -1;
+    }
+    *out = strides;
+    return n;
+}
+
+/* --height and --mass, the walker's hints: 1 consumed, 0 not these, -1
+ * a bad value (said). */
+static int hint_arg(char **argv, int *i, int has_val, double *height, double *mass,
+                    const char *cmd)
+{
+    const char *a = argv[*i];
+    if (!strcmp(a, "--height") && has_val)
+        return gc_parse_double(argv[++*i], 0.3, 3, height, "--height", cmd) ? -1 : 1;
+    if (!strcmp(a, "--mass") && has_val)
+        return gc_parse_double(argv[++*i], 1, 500, mass, "--mass", cmd) ? -1 : 1;
+    return 0;
+}
+
 /* ------------------------------------------------------------ enroll */
 
 static void enroll_help(FILE *f)
@@ -122,17 +170,14 @@ int gait_cmd_enroll(int argc, char **argv)
     int rc = GAIT_EXIT_USAGE;
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i];
-        int c = gc_parse_common(&o, argc, argv, &i, cmd);
-        if (c < 0)
-            goto out;
-        if (c)
-            continue;
-        if (is_help(a)) {
-            enroll_help(stdout);
+        int c = common_arg(&o, argc, argv, &i, cmd, enroll_help);
+        if (c == ARG_HELP)
             rc = GAIT_EXIT_OK;
+        if (c == ARG_ERROR || c == ARG_HELP)
             goto out;
-        }
-        int has_val = i + 1 < argc;
+        if (c == ARG_DONE)
+            continue;
+        int has_val = i + 1 < argc, h;
         if (!strcmp(a, "--replace")) {
             replace = 1;
         } else if (!strcmp(a, "--dry-run")) {
@@ -149,11 +194,8 @@ int gait_cmd_enroll(int argc, char **argv)
         } else if (!strcmp(a, "--enroll-timeout") && has_val) {
             if (gc_parse_double(argv[++i], 0.1, 86400, &enroll_timeout, "--enroll-timeout", cmd))
                 goto out;
-        } else if (!strcmp(a, "--height") && has_val) {
-            if (gc_parse_double(argv[++i], 0.3, 3, &height, "--height", cmd))
-                goto out;
-        } else if (!strcmp(a, "--mass") && has_val) {
-            if (gc_parse_double(argv[++i], 1, 500, &mass, "--mass", cmd))
+        } else if ((h = hint_arg(argv, &i, has_val, &height, &mass, cmd)) != 0) {
+            if (h < 0)
                 goto out;
         } else if (a[0] == '-' && a[1]) {
             fprintf(stderr, "gait %s: unknown option or missing value: %s\n", cmd, a);
@@ -185,20 +227,8 @@ int gait_cmd_enroll(int argc, char **argv)
     gait_v1_StrideRecord *strides = NULL;
     int n = 0;
     if (!stream) {
-        strides = calloc(gait_v1_STRIDES_MAX, sizeof *strides);
-        if (!strides) {
-            rc = GAIT_EXIT_FAIL;
-            goto out;
-        }
-        n = strides_of_files(files, n_files, strides, gait_v1_STRIDES_MAX, cmd, progress);
+        n = load_strides(files, n_files, cmd, progress, &strides);
         if (n < 0) {
-            free(strides);
-            rc = GAIT_EXIT_FAIL;
-            goto out;
-        }
-        if (n == 0) {
-            fprintf(stderr, "gait %s: no stride found in the file(s)\n", cmd);
-            free(strides);
             rc = GAIT_EXIT_FAIL;
             goto out;
         }
@@ -355,25 +385,19 @@ int gait_cmd_identify(int argc, char **argv)
         return GAIT_EXIT_FAIL;
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i];
-        int c = gc_parse_common(&o, argc, argv, &i, cmd);
-        if (c < 0)
-            goto out;
-        if (c)
-            continue;
-        if (is_help(a)) {
-            identify_help(stdout);
+        int c = common_arg(&o, argc, argv, &i, cmd, identify_help);
+        if (c == ARG_HELP)
             rc = GAIT_EXIT_OK;
+        if (c == ARG_ERROR || c == ARG_HELP)
             goto out;
-        }
-        int has_val = i + 1 < argc;
+        if (c == ARG_DONE)
+            continue;
+        int has_val = i + 1 < argc, h;
         if (!strcmp(a, "--top") && has_val) {
             if (gc_parse_long(argv[++i], 1, gait_v1_TOPK_MAX, &top_k, "--top", cmd))
                 goto out;
-        } else if (!strcmp(a, "--height") && has_val) {
-            if (gc_parse_double(argv[++i], 0.3, 3, &height, "--height", cmd))
-                goto out;
-        } else if (!strcmp(a, "--mass") && has_val) {
-            if (gc_parse_double(argv[++i], 1, 500, &mass, "--mass", cmd))
+        } else if ((h = hint_arg(argv, &i, has_val, &height, &mass, cmd)) != 0) {
+            if (h < 0)
                 goto out;
         } else if (a[0] == '-' && a[1]) {
             fprintf(stderr, "gait %s: unknown option or missing value: %s\n", cmd, a);
@@ -387,15 +411,9 @@ int gait_cmd_identify(int argc, char **argv)
         goto out;
     }
     rc = GAIT_EXIT_FAIL;
-    strides = calloc(gait_v1_STRIDES_MAX, sizeof *strides);
-    if (!strides)
-        goto out;
-    n = strides_of_files(files, n_files, strides, gait_v1_STRIDES_MAX, cmd,
-                         gc_progress_enabled(&o));
-    if (n < 0)
-        goto out;
-    if (n == 0) {
-        fprintf(stderr, "gait %s: no stride found in the file(s)\n", cmd);
+    n = load_strides(files, n_files, cmd, gc_progress_enabled(&o), &strides);
+    if (n < 0) {
+        n = 0;
         goto out;
     }
     gc_ctx ctx;
@@ -555,15 +573,13 @@ static int simple_parse(int argc, char **argv, const char *cmd, gc_opts *o, cons
     gc_opts_default(o);
     int n_pos = 0;
     for (int i = 1; i < argc; i++) {
-        int c = gc_parse_common(o, argc, argv, &i, cmd);
-        if (c < 0)
+        int c = common_arg(o, argc, argv, &i, cmd, help);
+        if (c == ARG_ERROR)
             return GAIT_EXIT_USAGE;
-        if (c)
-            continue;
-        if (is_help(argv[i])) {
-            help(stdout);
+        if (c == ARG_HELP)
             return -1;
-        }
+        if (c == ARG_DONE)
+            continue;
         if (argv[i][0] == '-' && argv[i][1]) {
             fprintf(stderr, "gait %s: unknown option %s\n", cmd, argv[i]);
             return GAIT_EXIT_USAGE;
@@ -776,15 +792,13 @@ int gait_cmd_watch(int argc, char **argv)
     int final_only = 0;
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i];
-        int c = gc_parse_common(&o, argc, argv, &i, cmd);
-        if (c < 0)
+        int c = common_arg(&o, argc, argv, &i, cmd, watch_help);
+        if (c == ARG_ERROR)
             return GAIT_EXIT_USAGE;
-        if (c)
-            continue;
-        if (is_help(a)) {
-            watch_help(stdout);
+        if (c == ARG_HELP)
             return GAIT_EXIT_OK;
-        }
+        if (c == ARG_DONE)
+            continue;
         int has_val = i + 1 < argc;
         if (!strcmp(a, "--count") && has_val) {
             if (gc_parse_long(argv[++i], 1, 1000000000L, &count, "--count", cmd))
