@@ -186,16 +186,26 @@ typedef struct ev_set {
     size_t n_c3d;
 } ev_set;
 
+/* Room for one more element in arr (n used of *cap, each size bytes):
+ * doubled when full (first: the first capacity). The array, moved or not,
+ * or NULL when out of memory (arr is then still valid). */
+static void *grow(void *arr, size_t n, size_t *cap, size_t size, size_t first)
+{
+    if (n < *cap)
+        return arr;
+    size_t nc = *cap ? 2 * *cap : first;
+    void *p = realloc(arr, nc * size);
+    if (p)
+        *cap = nc;
+    return p;
+}
+
 static ev_stride *ev_push(ev_set *set)
 {
-    if (set->n == set->cap) {
-        size_t cap = set->cap ? set->cap * 2 : 256;
-        ev_stride *ns = realloc(set->s, cap * sizeof *ns);
-        if (!ns)
-            return NULL;
-        set->s = ns;
-        set->cap = cap;
-    }
+    ev_stride *ns = grow(set->s, set->n, &set->cap, sizeof *set->s, 256);
+    if (!ns)
+        return NULL;
+    set->s = ns;
     ev_stride *r = &set->s[set->n++];
     memset(r, 0, sizeof *r);
     return r;
@@ -577,16 +587,12 @@ static int c3d_scan(const char *dir, int rule, c3d_file **out, size_t *n_out, si
                 fname = de->d_name;
             }
             if (fname[0] != '.' && has_c3d_ext(fname)) {
-                if (n == cap) {
-                    size_t nc = cap ? 2 * cap : 64;
-                    c3d_file *nf = realloc(fs, nc * sizeof *nf);
-                    if (!nf) {
-                        rc = gait_error_set(err, GAIT_ENOMEM, "eval: out of memory");
-                        break;
-                    }
-                    fs = nf;
-                    cap = nc;
+                c3d_file *nf = grow(fs, n, &cap, sizeof *fs, 64);
+                if (!nf) {
+                    rc = gait_error_set(err, GAIT_ENOMEM, "eval: out of memory");
+                    break;
                 }
+                fs = nf;
                 c3d_file *f = &fs[n];
                 memset(f, 0, sizeof *f);
                 if (sub)
@@ -810,16 +816,12 @@ static int load_fgdi(const char *path, ev_set *set, gait_error *err)
                            !strcmp(keys[i].sid, k.sid)))
             i++;
         if (i == nk) {
-            if (nk == ck) {
-                size_t nc = ck ? 2 * ck : 256;
-                key *nkp = realloc(keys, nc * sizeof *nkp);
-                if (!nkp) {
-                    rc = gait_error_set(err, GAIT_ENOMEM, "eval: out of memory");
-                    break;
-                }
-                keys = nkp;
-                ck = nc;
+            key *nkp = grow(keys, nk, &ck, sizeof *keys, 256);
+            if (!nkp) {
+                rc = gait_error_set(err, GAIT_ENOMEM, "eval: out of memory");
+                break;
             }
+            keys = nkp;
             keys[nk++] = k;
             ev_stride *r = ev_push(set);
             if (!r) {
