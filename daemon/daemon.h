@@ -61,6 +61,13 @@ typedef struct gd_stream {
     pthread_mutex_t lock;
     gd_stream_state state;
     int scheduled;               /* a task for this stream is queued or running */
+    /* The urgent path (gd_streams_flush): frames that will make the
+     * kinematics run their next analysis, which emits the strides, do not
+     * wait behind every other stream's task; the task moves to the pool's
+     * urgent queue. */
+    int running;                 /* its task runs now */
+    int promoted;                /* its queued task was moved to the urgent queue */
+    size_t due;                  /* queued frames that run the next analysis (0 unknown) */
     int reconfigure;             /* worker recreates the kinematics (new StreamInfo) */
     gait_kin_frame *ring;
     int64_t *arrival;
@@ -122,6 +129,8 @@ typedef struct gd_daemon {
     gait_v1_Frame *frame;
     gd_stream **dirty;
     void **dirty_args; /* their task arguments, one gd_pool_submit_many */
+    gd_stream **urgent; /* gd_streams_flush: tasks for the urgent queue */
+    void **urgent_args;
     size_t n_dirty;
     size_t free_hint;
     /* live enrollments waiting for their stream to appear (main thread) */

@@ -24,6 +24,9 @@ struct gd_pool {
     size_t n_threads, started;
     task *q;
     size_t cap, head, count;
+    /* the urgent queue: run before the other (work that a result waits for) */
+    task *uq;
+    size_t uhead, ucount;
     size_t sleeping; /* threads in pthread_cond_wait(work) */
     int stopping;
     size_t running; /* threads alive */
@@ -41,7 +44,7 @@ static void *worker(void *arg)
         p->init(p->hook_arg);
     pthread_mutex_lock(&p->lock);
     for (;;) {
-        while (!p->count && !p->stopping) {
+        while (!p->count && !p->ucount && !p->stopping) {
             p->sleeping++;
             pthread_cond_wait(&p->work, &p->lock);
             p->sleeping--;
@@ -55,13 +58,23 @@ static void *worker(void *arg)
          * cost as much as the task. A share (count / threads, at most
          * POOL_TAKE) keeps the other workers busy too. */
         task t[POOL_TAKE];
-        size_t n = p->count / p->n_threads;
-        n = n < 1 ? 1 : n > POOL_TAKE ? POOL_TAKE : n;
-        for (size_t i = 0; i < n; i++) {
-            t[i] = p->q[p->head];
-            p->head = (p->head + 1) % p->cap;
+        size_t n;
+        if (p->ucount) {
+            /* urgent work first, one task at a time: it is what results
+             * wait for, and the other workers may take the next */
+            n = 1;
+            t[0] = p->uq[p->uhead];
+            p->uhead = (p->uhead + 1) % p->cap;
+            p->ucount--;
+        } else {
+            n = p->count / p->n_threads;
+            n = n < 1 ? 1 : n > POOL_TAKE ? POOL_TAKE : n;
+            for (size_t i = 0; i < n; i++) {
+                t[i] = p->q[p->head];
+                p->head = (p->head + 1) % p->cap;
+            }
+            p->count -= n;
         }
-        p->count -= n;
         pthread_mutex_unlock(&p->lock);
         for (size_t i = 0; i < n; i++)
             t[i].run(t[i].arg);
@@ -93,9 +106,11 @@ int gd_pool_create_ex(gd_pool **out, size_t threads, size_t capacity, const char
         return GAIT_ENOMEM;
     p->threads = calloc(threads, sizeof *p->threads);
     p->q = calloc(capacity, sizeof *p->q);
-    if (!p->threads || !p->q) {
+    p->uq = calloc(capacity, sizeof *p->uq);
+    if (!p->threads || !p->q || !p->uq) {
         free(p->threads);
         free(p->q);
+        free(p->uq);
         free(p);
         return GAIT_ENOMEM;
     }
@@ -134,8 +149,8 @@ int gd_pool_submit(gd_pool *p, gd_task_fn run, gd_task_fn cancel, void *arg)
     return rc ? rc : queued == 1 ? 0 : GAIT_ERANGE;
 }
 
-int gd_pool_submit_many(gd_pool *p, gd_task_fn run, gd_task_fn cancel, void *const *args,
-                        size_t n, size_t *queued)
+static int submit(gd_pool *p, int urgent, gd_task_fn run, gd_task_fn cancel, void *const *args,
+                  size_t n, size_t *queued)
 {
     *queued = 0;
     pthread_mutex_lock(&p->lock);
@@ -143,10 +158,12 @@ int gd_pool_submit_many(gd_pool *p, gd_task_fn run, gd_task_fn cancel, void *con
         pthread_mutex_unlock(&p->lock);
         return GAIT_ESTATE;
     }
+    task *q = urgent ? p->uq : p->q;
+    size_t head = urgent ? p->uhead : p->head, *count = urgent ? &p->ucount : &p->count;
     size_t k = 0;
-    for (; k < n && p->count < p->cap; k++) {
-        p->q[(p->head + p->count) % p->cap] = (task) { run, cancel, args[k] };
-        p->count++;
+    for (; k < n && *count < p->cap; k++) {
+        q[(head + *count) % p->cap] = (task) { run, cancel, args[k] };
+        ++*count;
     }
     /* wake only as many sleeping workers as there are new tasks: each wake
      * is a futex system call */
@@ -161,10 +178,44 @@ int gd_pool_submit_many(gd_pool *p, gd_task_fn run, gd_task_fn cancel, void *con
     return 0;
 }
 
+int gd_pool_submit_many(gd_pool *p, gd_task_fn run, gd_task_fn cancel, void *const *args,
+                        size_t n, size_t *queued)
+{
+    return submit(p, 0, run, cancel, args, n, queued);
+}
+
+int gd_pool_submit_urgent_many(gd_pool *p, gd_task_fn run, gd_task_fn cancel,
+                               void *const *args, size_t n, size_t *queued)
+{
+    return submit(p, 1, run, cancel, args, n, queued);
+}
+
+size_t gd_pool_promote_many(gd_pool *p, gd_task_fn run, void *const *args, size_t n)
+{
+    size_t moved = 0;
+    pthread_mutex_lock(&p->lock);
+    for (size_t k = 0; k < n && !p->stopping && p->ucount < p->cap; k++)
+        for (size_t i = 0; i < p->count; i++) {
+            size_t at = (p->head + i) % p->cap;
+            if (p->q[at].run != run || p->q[at].arg != args[k])
+                continue;
+            p->uq[(p->uhead + p->ucount++) % p->cap] = p->q[at];
+            /* close the gap: the tasks before it move up one place */
+            for (size_t j = i; j > 0; j--)
+                p->q[(p->head + j) % p->cap] = p->q[(p->head + j - 1) % p->cap];
+            p->head = (p->head + 1) % p->cap;
+            p->count--;
+            moved++;
+            break;
+        }
+    pthread_mutex_unlock(&p->lock);
+    return moved;
+}
+
 size_t gd_pool_queued(gd_pool *p)
 {
     pthread_mutex_lock(&p->lock);
-    size_t n = p->count;
+    size_t n = p->count + p->ucount;
     pthread_mutex_unlock(&p->lock);
     return n;
 }
@@ -180,10 +231,17 @@ int gd_pool_stop(gd_pool *p, int64_t deadline_ns)
     p->stopping = 1;
     pthread_cond_broadcast(&p->work);
     /* cancel what is queued, outside the lock (cancel may submit nothing) */
-    while (p->count) {
-        task t = p->q[p->head];
-        p->head = (p->head + 1) % p->cap;
-        p->count--;
+    while (p->count || p->ucount) {
+        task t;
+        if (p->ucount) {
+            t = p->uq[p->uhead];
+            p->uhead = (p->uhead + 1) % p->cap;
+            p->ucount--;
+        } else {
+            t = p->q[p->head];
+            p->head = (p->head + 1) % p->cap;
+            p->count--;
+        }
         pthread_mutex_unlock(&p->lock);
         if (t.cancel)
             t.cancel(t.arg);
@@ -232,5 +290,6 @@ void gd_pool_free(gd_pool *p)
     pthread_cond_destroy(&p->idle);
     free(p->threads);
     free(p->q);
+    free(p->uq);
     free(p);
 }

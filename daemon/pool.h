@@ -25,6 +25,15 @@ int gd_pool_submit(gd_pool *p, gd_task_fn run, gd_task_fn cancel, void *arg);
  * GAIT_ESTATE when stopping (none queued). */
 int gd_pool_submit_many(gd_pool *p, gd_task_fn run, gd_task_fn cancel, void *const *args,
                         size_t n, size_t *queued);
+/* The same into the urgent queue: its tasks run before any of the other
+ * queue, one per worker at a time (work that a result waits for). */
+int gd_pool_submit_urgent_many(gd_pool *p, gd_task_fn run, gd_task_fn cancel,
+                               void *const *args, size_t n, size_t *queued);
+/* Move the queued tasks (run, args[k]) from the other queue to the
+ * urgent one, each at most once and keeping the others' order; a task not
+ * found (taken already) is left alone. Returns how many moved. O(queue)
+ * per task. */
+size_t gd_pool_promote_many(gd_pool *p, gd_task_fn run, void *const *args, size_t n);
 size_t gd_pool_queued(gd_pool *p);
 size_t gd_pool_capacity(gd_pool *p);
 /* Stop: cancel queued tasks, let running ones finish, join the threads.

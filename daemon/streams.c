@@ -112,10 +112,12 @@ int gd_streams_init(gd_daemon *d)
     d->hash_mask = hs - 1;
     d->dirty = calloc(d->n_slots, sizeof *d->dirty);
     d->dirty_args = calloc(d->n_slots, sizeof *d->dirty_args);
+    d->urgent = calloc(d->n_slots, sizeof *d->urgent);
+    d->urgent_args = calloc(d->n_slots, sizeof *d->urgent_args);
     d->n_dirty = 0;
     d->free_hint = 0;
     if (!d->streams || !d->waiting || !d->waiting_stream || !d->hash || !d->dirty ||
-        !d->dirty_args)
+        !d->dirty_args || !d->urgent || !d->urgent_args)
         return GAIT_ENOMEM;
     for (size_t i = 0; i < d->n_slots; i++) {
         gd_stream *s = &d->streams[i];
@@ -180,7 +182,10 @@ void gd_streams_fini(gd_daemon *d)
     d->hash = NULL;
     free(d->dirty);
     free(d->dirty_args);
+    free(d->urgent);
+    free(d->urgent_args);
     d->dirty = NULL;
+    d->urgent = NULL;
     pthread_mutex_lock(&d->audit_lock);
     free(d->audit);
     d->audit = NULL;
@@ -415,6 +420,8 @@ void gd_streams_on_info(gd_daemon *d, const gait_v1_StreamInfo *si, int valid)
     s->stride_index = 0;
     s->last_audited[0] = '\0';
     s->reconfigure = 0;
+    s->due = 0;
+    s->promoted = 0;
     atomic_store(&s->frames, 0);
     atomic_store(&s->dropped, 0);
     atomic_store(&s->strides, 0);
@@ -669,6 +676,12 @@ static void handle_stride(gd_daemon *d, gd_stream *s, const gait_stride *st, int
 
 static void stream_task(void *arg);
 
+/* Whether the frames queued on s make its next analysis run (under s->lock). */
+static int analysis_due(const gd_stream *s)
+{
+    return s->due && s->count >= s->due;
+}
+
 static void stream_cancel(void *arg)
 {
     gd_stream *s = ((void **) arg)[1];
@@ -690,6 +703,8 @@ static void stream_task(void *arg)
     gait_kin_scratch *kws = tls_worker ? tls_worker->kin_ws : NULL;
     size_t n = 0;
     pthread_mutex_lock(&s->lock);
+    s->running = 1;
+    s->promoted = 0;
     if (s->reconfigure && s->state == GD_STREAM_ACTIVE) {
         gait_kin_stream *k = NULL;
         gait_kin_stream_free(s->kin);
@@ -734,12 +749,23 @@ static void stream_task(void *arg)
         for (size_t k = 0; k < n_out; k++)
             handle_stride(d, s, &out[k], arrivals[i]);
     }
+    size_t due = gait_kin_stream_frames_to_analysis(s->kin);
 
     pthread_mutex_lock(&s->lock);
+    s->due = due;
+    s->running = 0;
     if (s->count && !atomic_load(&d->stopping)) {
+        /* more frames: to the back of the queue (fairness between
+         * streams), or to the urgent one when they run an analysis */
+        int urgent = analysis_due(s);
         pthread_mutex_unlock(&s->lock);
-        /* more frames: go to the back of the queue (fairness between streams) */
-        if (gd_pool_submit(d->pool, stream_task, stream_cancel, arg) == 0)
+        void *args[1] = { arg };
+        size_t queued = 0;
+        if (urgent)
+            gd_pool_submit_urgent_many(d->pool, stream_task, stream_cancel, args, 1, &queued);
+        else
+            gd_pool_submit_many(d->pool, stream_task, stream_cancel, args, 1, &queued);
+        if (queued == 1)
             return;
         pthread_mutex_lock(&s->lock);
         gd_counters_add(&d->counters, gait_v1_REASON_QUEUE_FULL, s->count);
@@ -857,7 +883,7 @@ void gd_streams_on_frame(gd_daemon *d, const gait_v1_Frame *f, int64_t arrival_n
     s->ring[at] = kf;
     s->arrival[at] = arrival_ns;
     s->count++;
-    int need = !s->scheduled;
+    int need = !s->scheduled || (!s->running && !s->promoted && analysis_due(s));
     pthread_mutex_unlock(&s->lock);
     atomic_fetch_add_explicit(&s->frames, 1, memory_order_relaxed);
     atomic_fetch_add_explicit(&d->counters.frames_accepted, 1, memory_order_relaxed);
@@ -869,36 +895,60 @@ void gd_streams_on_frame(gd_daemon *d, const gait_v1_Frame *f, int64_t arrival_n
     }
 }
 
+/* The tasks of (args[0..m), streams ss) that did not fit in the pool
+ * queue (or it is stopping): their frames stay queued on the stream and
+ * the next batch schedules it again. */
+static void unschedule(gd_stream *const *ss, size_t from, size_t m)
+{
+    for (size_t i = from; i < m; i++) {
+        pthread_mutex_lock(&ss[i]->lock);
+        ss[i]->scheduled = 0;
+        pthread_mutex_unlock(&ss[i]->lock);
+    }
+}
+
 void gd_streams_flush(gd_daemon *d)
 {
-    size_t m = 0;
+    size_t m = 0, mu = 0, np = 0;
     for (size_t i = 0; i < d->n_dirty; i++) {
         gd_stream *s = d->dirty[i];
         s->dirty = 0;
         pthread_mutex_lock(&s->lock);
         int need = s->count && !s->scheduled && s->state != GD_STREAM_FREE;
+        int urgent = analysis_due(s);
+        /* a queued task whose frames now run an analysis: moved ahead
+         * (below; the slots past m + mu of the lists hold them) */
+        int promote = !need && s->scheduled && !s->running && !s->promoted && urgent;
         if (need)
             s->scheduled = 1;
+        if (promote)
+            s->promoted = 1;
         pthread_mutex_unlock(&s->lock);
-        if (need) {
+        if (need && urgent) {
+            d->urgent[mu] = s;
+            d->urgent_args[mu++] = s->task_arg;
+        } else if (need) {
             d->dirty[m] = s;
             d->dirty_args[m++] = s->task_arg;
+        } else if (promote) {
+            d->urgent_args[d->n_slots - 1 - np++] = s->task_arg;
         }
     }
     d->n_dirty = 0;
     /* one queue operation for the whole batch (one lock, one wake per idle
      * worker) instead of one per stream */
     size_t queued = 0;
-    if (m)
-        gd_pool_submit_many(d->pool, stream_task, stream_cancel, d->dirty_args, m, &queued);
-    for (size_t i = queued; i < m; i++) {
-        /* the pool queue is full (or stopping): the frames stay queued on
-         * the stream and the next batch schedules it again */
-        gd_stream *s = d->dirty[i];
-        pthread_mutex_lock(&s->lock);
-        s->scheduled = 0;
-        pthread_mutex_unlock(&s->lock);
+    if (mu) {
+        gd_pool_submit_urgent_many(d->pool, stream_task, stream_cancel, d->urgent_args, mu,
+                                   &queued);
+        unschedule(d->urgent, queued, mu);
     }
+    if (m) {
+        gd_pool_submit_many(d->pool, stream_task, stream_cancel, d->dirty_args, m, &queued);
+        unschedule(d->dirty, queued, m);
+    }
+    if (np)
+        gd_pool_promote_many(d->pool, stream_task, d->urgent_args + d->n_slots - np, np);
 }
 
 void gd_streams_enroll(gd_daemon *d, const gait_v1_EnrollRequest *rq)

@@ -488,6 +488,10 @@ int gait_kin_stream_flush_ws(gait_kin_stream *s, gait_kin_scratch *ws, gait_stri
                              size_t cap, size_t *n_out, gait_error *err);
 
 size_t gait_kin_stream_n_frames(const gait_kin_stream *s);   /* pushed since create/reset */
+/* Pushes until the one that runs the next analysis (the one that may emit
+ * strides), that one included: >= 1; 0 for NULL. A scheduler can run such
+ * a push first. */
+size_t gait_kin_stream_frames_to_analysis(const gait_kin_stream *s);
 size_t gait_kin_stream_n_invalid(const gait_kin_stream *s);  /* joint samples pushed invalid (NaN or mask) */
 size_t gait_kin_stream_n_strides(const gait_kin_stream *s);  /* emitted since create/reset */
 

@@ -492,6 +492,12 @@ size_t gait_kin_stream_n_frames(const gait_kin_stream *s)
 {
     return s ? s->n_pushed : 0;
 }
+size_t gait_kin_stream_frames_to_analysis(const gait_kin_stream *s)
+{
+    if (!s)
+        return 0;
+    return s->next_analysis > s->n_pushed ? s->next_analysis - s->n_pushed : 1;
+}
 size_t gait_kin_stream_n_invalid(const gait_kin_stream *s)
 {
     return s ? s->n_invalid : 0;

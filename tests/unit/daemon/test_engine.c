@@ -528,6 +528,34 @@ static void test_pool(void **state)
     assert_int_equal(nq, 0);
     gd_pool_free(p);
 
+    /* the urgent queue runs first; a promoted task leaves the other queue
+     * (each at most once, the others keep their order) */
+    memset(order, 0, sizeof order);
+    record_seq = 0;
+    assert_int_equal(gd_pool_create(&p, 1, 8), 0);
+    gd_pool_submit(p, run_fn, cancel_fn, (void *) (uintptr_t) 100000);
+    usleep(20000); /* the worker is busy */
+    assert_int_equal(gd_pool_submit_many(p, record_fn, cancel_fn, args, 5, &nq), 0);
+    assert_int_equal(nq, 5);
+    assert_int_equal(gd_pool_submit_urgent_many(p, record_fn, cancel_fn, args + 5, 1, &nq), 0);
+    assert_int_equal(nq, 1);
+    void *promote[3] = { args[3], args[1], args[9] }; /* args[9] is not queued */
+    assert_int_equal(gd_pool_promote_many(p, record_fn, promote, 3), 2);
+    assert_int_equal(gd_pool_promote_many(p, record_fn, promote, 1), 0); /* moved already */
+    assert_int_equal(gd_pool_queued(p), 6);
+    while (gd_pool_queued(p))
+        usleep(1000);
+    usleep(20000);
+    assert_int_equal(order[5], 1); /* the urgent one, then the promoted ones in turn */
+    assert_int_equal(order[3], 2);
+    assert_int_equal(order[1], 3);
+    assert_int_equal(order[0], 4); /* then the rest in order */
+    assert_int_equal(order[2], 5);
+    assert_int_equal(order[4], 6);
+    assert_int_equal(order[9], 0);
+    assert_int_equal(gd_pool_stop(p, gd_now_mono_ns() + 2000000000LL), 0);
+    gd_pool_free(p);
+
     /* a task longer than the deadline: stop reports it */
     assert_int_equal(gd_pool_create(&p, 1, 2), 0);
     gd_pool_submit(p, run_fn, cancel_fn, (void *) (uintptr_t) 500000);
