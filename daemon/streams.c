@@ -895,9 +895,9 @@ void gd_streams_on_frame(gd_daemon *d, const gait_v1_Frame *f, int64_t arrival_n
     }
 }
 
-/* The tasks of (args[0..m), streams ss) that did not fit in the pool
- * queue (or it is stopping): their frames stay queued on the stream and
- * the next batch schedules it again. */
+/* The streams ss[from..m) whose tasks did not fit in the pool queue (or
+ * it is stopping): their frames stay queued on the stream and the next
+ * batch schedules it again. */
 static void unschedule(gd_stream *const *ss, size_t from, size_t m)
 {
     for (size_t i = from; i < m; i++) {
@@ -917,7 +917,8 @@ void gd_streams_flush(gd_daemon *d)
         int need = s->count && !s->scheduled && s->state != GD_STREAM_FREE;
         int urgent = analysis_due(s);
         /* a queued task whose frames now run an analysis: moved ahead
-         * (below; the slots past m + mu of the lists hold them) */
+         * (below; its argument is kept at the end of urgent_args, the
+         * urgent submissions fill it from the start) */
         int promote = !need && s->scheduled && !s->running && !s->promoted && urgent;
         if (need)
             s->scheduled = 1;
