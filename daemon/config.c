@@ -28,8 +28,9 @@ static const gd_option options[] = {
       "directory of the gallery store; $STATE_DIRECTORY (systemd) replaces the default" },
     { "store_file", "daemon", GD_OPT_STRING, OFF(store_file), SZ(store_file), 1, 63, "gallery.db",
       "SQLite file of the gallery in state_dir (with its -wal and -shm files)" },
-    { "workers", "daemon", GD_OPT_INT, OFF(workers), 0, 1, 64, "2",
-      "worker threads (stride analysis, identification, requests)" },
+    { "workers", "daemon", GD_OPT_INT, OFF(workers), 0, 1, 64, "3",
+      "worker threads (stride analysis, identification, requests); 3 on 2 cores: a stride's "
+      "urgent work starts while two run other streams' frames" },
     { "log_level", "daemon", GD_OPT_STRING, OFF(log_level), SZ(log_level), 1, 15, "info",
       "err, warning, notice, info or debug" },
     { "log_burst", "daemon", GD_OPT_INT, OFF(log_burst), 0, 1, 1000, "10",

@@ -31,7 +31,7 @@ static void test_defaults_in_bounds(void **state)
     gd_config_default(&c);
     assert_int_equal(gd_config_validate(&c, msg, sizeof msg), 0);
     assert_int_equal(c.domain_id, 0);
-    assert_int_equal(c.workers, 2);
+    assert_int_equal(c.workers, 3);
     assert_string_equal(c.state_dir, "/var/lib/gaitid");
     assert_true(c.refine == 1);
     /* every option the brief asks for exists */
@@ -167,7 +167,7 @@ static void test_dump_roundtrip(void **state)
         assert_string_equal(a, b);
     }
     assert_non_null(strstr(text, "\ndomain_id = 7\n"));
-    assert_non_null(strstr(text, "\n#workers = 2\n"));
+    assert_non_null(strstr(text, "\n#workers = 3\n"));
     free(text);
 }
 
