@@ -35,6 +35,22 @@ struct gd_pool {
     void *hook_arg;
 };
 
+/* The next task, the urgent queue's first (under the lock, one queued). */
+static task pop(gd_pool *p)
+{
+    task t;
+    if (p->ucount) {
+        t = p->uq[p->uhead];
+        p->uhead = (p->uhead + 1) % p->cap;
+        p->ucount--;
+    } else {
+        t = p->q[p->head];
+        p->head = (p->head + 1) % p->cap;
+        p->count--;
+    }
+    return t;
+}
+
 static void *worker(void *arg)
 {
     gd_pool *p = arg;
@@ -58,23 +74,12 @@ static void *worker(void *arg)
          * cost as much as the task. A share (count / threads, at most
          * POOL_TAKE) keeps the other workers busy too. */
         task t[POOL_TAKE];
-        size_t n;
-        if (p->ucount) {
-            /* urgent work first, one task at a time: it is what results
-             * wait for, and the other workers may take the next */
-            n = 1;
-            t[0] = p->uq[p->uhead];
-            p->uhead = (p->uhead + 1) % p->cap;
-            p->ucount--;
-        } else {
-            n = p->count / p->n_threads;
-            n = n < 1 ? 1 : n > POOL_TAKE ? POOL_TAKE : n;
-            for (size_t i = 0; i < n; i++) {
-                t[i] = p->q[p->head];
-                p->head = (p->head + 1) % p->cap;
-            }
-            p->count -= n;
-        }
+        /* urgent work one task at a time: it is what results wait for,
+         * and the other workers may take the next */
+        size_t n = p->ucount ? 1 : p->count / p->n_threads;
+        n = n < 1 ? 1 : n > POOL_TAKE ? POOL_TAKE : n;
+        for (size_t i = 0; i < n; i++)
+            t[i] = pop(p);
         pthread_mutex_unlock(&p->lock);
         for (size_t i = 0; i < n; i++)
             t[i].run(t[i].arg);
@@ -232,16 +237,7 @@ int gd_pool_stop(gd_pool *p, int64_t deadline_ns)
     pthread_cond_broadcast(&p->work);
     /* cancel what is queued, outside the lock (cancel may submit nothing) */
     while (p->count || p->ucount) {
-        task t;
-        if (p->ucount) {
-            t = p->uq[p->uhead];
-            p->uhead = (p->uhead + 1) % p->cap;
-            p->ucount--;
-        } else {
-            t = p->q[p->head];
-            p->head = (p->head + 1) % p->cap;
-            p->count--;
-        }
+        task t = pop(p);
         pthread_mutex_unlock(&p->lock);
         if (t.cancel)
             t.cancel(t.arg);

@@ -284,19 +284,10 @@ int gd_store_audit_many(gd_store *s, const char *op, const gd_store_audit_rec *r
         snprintf(msg, cap, "audit: %s", m);
         return GAIT_EIO;
     }
-    sqlite3_stmt *st = NULL;
-    int rc = prep(s, &st, "INSERT INTO audit(time_ns, op, subject_id, client_id, request_id, detail) "
-                          "VALUES(?, ?, ?, '', 0, ?)", msg, cap);
-    for (size_t i = 0; !rc && i < n; i++) {
-        sqlite3_bind_int64(st, 1, r[i].at_ns);
-        sqlite3_bind_text(st, 2, op, -1, SQLITE_STATIC);
-        sqlite3_bind_text(st, 3, r[i].subject_id, -1, SQLITE_STATIC);
-        sqlite3_bind_text(st, 4, r[i].detail, -1, SQLITE_STATIC);
-        if (sqlite3_step(st) != SQLITE_DONE)
-            rc = fail(s->db, GAIT_EIO, msg, cap, "audit");
-        sqlite3_reset(st);
-    }
-    sqlite3_finalize(st);
+    /* the per-record insert of gd_store_audit; the COMMIT is the cost */
+    int rc = 0;
+    for (size_t i = 0; !rc && i < n; i++)
+        rc = audit_insert(s, op, r[i].subject_id, "", 0, r[i].detail, r[i].at_ns, msg, cap);
     if (!rc && exec(s, "COMMIT", m, sizeof m)) {
         snprintf(msg, cap, "audit: COMMIT: %s", m);
         rc = GAIT_EIO;

@@ -14,6 +14,7 @@
 #include <cmocka.h>
 
 #include "alloc_count.h"
+#include "base/la.h" /* plain-loop products for the reference */
 #include "gait/sim.h"
 #include "testutil.h"
 
@@ -132,25 +133,14 @@ static void discretise_reference(size_t n, size_t nu, const double *Ac, const do
     for (size_t i = 0; i < na * na; i++)
         Y[i] = (i % (na + 1) == 0 ? 1.0 : 0.0) + M[i] / 4;
     for (int d = 3; d >= 1; d--) {
-        for (size_t i = 0; i < na; i++)
-            for (size_t j = 0; j < na; j++) {
-                double t = 0;
-                for (size_t l = 0; l < na; l++)
-                    t += M[i * na + l] * Y[l * na + j];
-                T[i * na + j] = (i == j ? 1.0 : 0.0) + t / d;
-            }
-        memcpy(Y, T, sizeof T);
+        gait_la_gemm(na, na, na, M, Y, T);
+        for (size_t i = 0; i < na * na; i++)
+            Y[i] = (i % (na + 1) == 0 ? 1.0 : 0.0) + T[i] / d;
     }
     memcpy(P, Y, sizeof P);
     for (int k = 1; k < m; k++) {
-        for (size_t i = 0; i < na; i++)
-            for (size_t j = 0; j < na; j++) {
-                double t = 0;
-                for (size_t l = 0; l < na; l++)
-                    t += P[i * na + l] * Y[l * na + j];
-                T[i * na + j] = t;
-            }
-        memcpy(P, T, sizeof T);
+        gait_la_gemm(na, na, na, P, Y, T);
+        memcpy(P, T, na * na * sizeof *T);
     }
     memcpy(Phi, P, na * na * sizeof *Phi);
 }
