@@ -18,6 +18,12 @@ add_project_arguments('-D_POSIX_C_SOURCE=200809L', '-D_DEFAULT_SOURCE', language
 add_project_arguments(cc.get_supported_arguments([
     '-Wshadow', '-Wstrict-prototypes', '-Wmissing-prototypes', '-Wno-unused-parameter',
     '-Wvla', '-Wformat=2', '-Wno-format-nonliteral']), language : 'c')
+# -Dfuzzing=true: every object carries libFuzzer's coverage counters (the
+# targets add -fsanitize=fuzzer for the entry point); without them the
+# fuzzer sees only the target's own few edges and mutates blindly.
+if get_option('fuzzing')
+  add_project_arguments('-fsanitize=fuzzer-no-link', language : ['c', 'cpp'])
+endif
 
 m_dep = cc.find_library('m', required : true)
 thread_dep = dependency('threads')

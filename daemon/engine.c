@@ -15,6 +15,7 @@
 #include "gait/error.h"
 #include "gait/ident.h"
 #include "gait/normative.h"
+#include "validate.h"
 
 #define TEMPLATE_MAGIC 0x31475347u /* "GSG1" little-endian */
 
@@ -756,7 +757,11 @@ int gd_stride_from_wire(const gait_v1_StrideRecord *w, gait_stride *s)
     memset(s, 0, offsetof(gait_stride, raw_xy));
     s->side = w->side == gait_v1_SIDE_RIGHT ? GAIT_SIDE_RIGHT : GAIT_SIDE_LEFT;
     s->start_time_s = 0.0;
-    s->end_time_s = (double) (w->end_ns - w->start_ns) * 1e-9;
+    /* unsigned: the difference of two int64 can overflow in a record that
+     * gd_stride_check has not seen */
+    s->end_time_s = w->end_ns > w->start_ns
+                        ? (double) ((uint64_t) w->end_ns - (uint64_t) w->start_ns) * 1e-9
+                        : w->stride_time_s;
     s->foot_off = w->foot_off;
     s->opp_foot_off = w->opp_foot_off;
     s->opp_foot_strike = w->opp_foot_strike;
@@ -845,8 +850,8 @@ void gd_stride_to_wire(const gait_stride *s, int64_t t0_ns, gait_v1_StrideRecord
 {
     memset(w, 0, sizeof *w);
     w->side = s->side == GAIT_SIDE_RIGHT ? gait_v1_SIDE_RIGHT : gait_v1_SIDE_LEFT;
-    w->start_ns = t0_ns + (int64_t) llround(s->start_time_s * 1e9);
-    w->end_ns = t0_ns + (int64_t) llround(s->end_time_s * 1e9);
+    w->start_ns = gd_ns_after(t0_ns, s->start_time_s);
+    w->end_ns = gd_ns_after(t0_ns, s->end_time_s);
     w->foot_off = (float) s->foot_off;
     w->opp_foot_off = (float) s->opp_foot_off;
     w->opp_foot_strike = (float) s->opp_foot_strike;

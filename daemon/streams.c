@@ -80,25 +80,6 @@ static size_t id_hash(const char *id)
     return (size_t) (h ^ (h >> 29));
 }
 
-static const int wire_to_kin[gait_v1_JOINT_COUNT] = {
-    [gait_v1_JOINT_PELVIS] = GAIT_JOINT_PELVIS,
-    [gait_v1_JOINT_SPINE_MID] = -1,
-    [gait_v1_JOINT_NECK] = GAIT_JOINT_NECK,
-    [gait_v1_JOINT_HEAD] = -1,
-    [gait_v1_JOINT_SHOULDER_L] = GAIT_JOINT_SHOULDER_L,
-    [gait_v1_JOINT_SHOULDER_R] = GAIT_JOINT_SHOULDER_R,
-    [gait_v1_JOINT_HIP_L] = GAIT_JOINT_HIP_L,
-    [gait_v1_JOINT_HIP_R] = GAIT_JOINT_HIP_R,
-    [gait_v1_JOINT_KNEE_L] = GAIT_JOINT_KNEE_L,
-    [gait_v1_JOINT_KNEE_R] = GAIT_JOINT_KNEE_R,
-    [gait_v1_JOINT_ANKLE_L] = GAIT_JOINT_ANKLE_L,
-    [gait_v1_JOINT_ANKLE_R] = GAIT_JOINT_ANKLE_R,
-    [gait_v1_JOINT_HEEL_L] = GAIT_JOINT_HEEL_L,
-    [gait_v1_JOINT_HEEL_R] = GAIT_JOINT_HEEL_R,
-    [gait_v1_JOINT_TOE_L] = GAIT_JOINT_TOE_L,
-    [gait_v1_JOINT_TOE_R] = GAIT_JOINT_TOE_R,
-};
-
 int gd_streams_init(gd_daemon *d)
 {
     d->n_slots = (size_t) d->cfg.max_streams;
@@ -538,8 +519,8 @@ static void handle_stride(gd_daemon *d, gd_stream *s, const gait_stride *st, int
     r.refined = false;
     r.final = true; /* unless a refinement follows (below) */
     r.side = st->side == GAIT_SIDE_RIGHT ? gait_v1_SIDE_RIGHT : gait_v1_SIDE_LEFT;
-    r.stride_start_ns = s->t0_ns + (int64_t) llround(st->start_time_s * 1e9);
-    r.stride_end_ns = s->t0_ns + (int64_t) llround(st->end_time_s * 1e9);
+    r.stride_start_ns = gd_ns_after(s->t0_ns, st->start_time_s);
+    r.stride_end_ns = gd_ns_after(s->t0_ns, st->end_time_s);
     r.target_fmr = (float) d->cfg.target_fmr;
     r.threshold = NAN;
     r.gps_overall_deg = NAN;
@@ -826,21 +807,7 @@ void gd_streams_on_frame(gd_daemon *d, const gait_v1_Frame *f, int64_t arrival_n
         s->have_t0 = 1;
     }
     gait_kin_frame kf;
-    kf.time_s = (double) (f->capture_time_ns - s->t0_ns) * 1e-9;
-    kf.valid = 0;
-    for (int j = 0; j < GAIT_JOINT_COUNT; j++)
-        kf.xyz[j][0] = kf.xyz[j][1] = kf.xyz[j][2] = NAN;
-    double scale = s->check.unit_scale;
-    for (uint32_t i = 0; i < f->joints._length; i++) {
-        const gait_v1_JointPosition *jp = &f->joints._buffer[i];
-        int k = wire_to_kin[jp->joint];
-        if (k < 0 || !(f->valid_mask & (1u << jp->joint)))
-            continue;
-        kf.xyz[k][0] = jp->x * scale;
-        kf.xyz[k][1] = jp->y * scale;
-        kf.xyz[k][2] = jp->z * scale;
-        kf.valid |= 1u << k;
-    }
+    gd_frame_to_kin(f, s->check.unit_scale, s->t0_ns, &kf);
     pthread_mutex_lock(&s->lock);
     if (s->state != GD_STREAM_ACTIVE) {
         /* its StreamInfo was disposed: the frames still in flight */

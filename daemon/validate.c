@@ -242,6 +242,13 @@ gait_v1_Reason gd_stride_check(const gait_v1_StrideRecord *s, double min_quality
         BAD(gait_v1_REASON_STRIDE_SHAPE, "stride time %.3f s outside 0.4..2.5 s", s->stride_time_s);
     if (s->end_ns <= s->start_ns)
         BAD(gait_v1_REASON_STRIDE_SHAPE, "end_ns not after start_ns");
+    /* the heel strikes' interval is the stride time; taken in unsigned
+     * arithmetic, since a record can hold any two times (their signed
+     * difference can overflow: found by tests/fuzz/fuzz_strides) */
+    double span_s = (double) ((uint64_t) s->end_ns - (uint64_t) s->start_ns) * 1e-9;
+    if (fabs(span_s - s->stride_time_s) > GD_STRIDE_SPAN_TOL_S)
+        BAD(gait_v1_REASON_STRIDE_SHAPE, "end_ns - start_ns is %.3f s, the stride time %.3f s",
+            span_s, s->stride_time_s);
     if (s->curves._length > gait_v1_CURVES_MAX || (s->curves._length && !s->curves._buffer))
         BAD(gait_v1_REASON_STRIDE_SHAPE, "too many curves");
     uint32_t seen[3] = { 0, 0, 0 };
@@ -266,4 +273,54 @@ gait_v1_Reason gd_stride_check(const gait_v1_StrideRecord *s, double min_quality
     why[0] = '\0';
     return gait_v1_REASON_NONE;
 #undef BAD
+}
+
+static const int wire_to_kin[gait_v1_JOINT_COUNT] = {
+    [gait_v1_JOINT_PELVIS] = GAIT_JOINT_PELVIS,
+    [gait_v1_JOINT_SPINE_MID] = -1,
+    [gait_v1_JOINT_NECK] = GAIT_JOINT_NECK,
+    [gait_v1_JOINT_HEAD] = -1,
+    [gait_v1_JOINT_SHOULDER_L] = GAIT_JOINT_SHOULDER_L,
+    [gait_v1_JOINT_SHOULDER_R] = GAIT_JOINT_SHOULDER_R,
+    [gait_v1_JOINT_HIP_L] = GAIT_JOINT_HIP_L,
+    [gait_v1_JOINT_HIP_R] = GAIT_JOINT_HIP_R,
+    [gait_v1_JOINT_KNEE_L] = GAIT_JOINT_KNEE_L,
+    [gait_v1_JOINT_KNEE_R] = GAIT_JOINT_KNEE_R,
+    [gait_v1_JOINT_ANKLE_L] = GAIT_JOINT_ANKLE_L,
+    [gait_v1_JOINT_ANKLE_R] = GAIT_JOINT_ANKLE_R,
+    [gait_v1_JOINT_HEEL_L] = GAIT_JOINT_HEEL_L,
+    [gait_v1_JOINT_HEEL_R] = GAIT_JOINT_HEEL_R,
+    [gait_v1_JOINT_TOE_L] = GAIT_JOINT_TOE_L,
+    [gait_v1_JOINT_TOE_R] = GAIT_JOINT_TOE_R,
+};
+
+void gd_frame_to_kin(const gait_v1_Frame *f, double unit_scale, int64_t t0_ns, gait_kin_frame *out)
+{
+    /* unsigned: accepted times only increase from t0_ns, but a sender's
+     * clock may span the whole int64 range, where the signed difference
+     * overflows */
+    out->time_s = (double) ((uint64_t) f->capture_time_ns - (uint64_t) t0_ns) * 1e-9;
+    out->valid = 0;
+    for (int j = 0; j < GAIT_JOINT_COUNT; j++)
+        out->xyz[j][0] = out->xyz[j][1] = out->xyz[j][2] = NAN;
+    for (uint32_t i = 0; i < f->joints._length; i++) {
+        const gait_v1_JointPosition *jp = &f->joints._buffer[i];
+        int k = wire_to_kin[jp->joint];
+        if (k < 0 || !(f->valid_mask & (1u << jp->joint)))
+            continue;
+        out->xyz[k][0] = jp->x * unit_scale;
+        out->xyz[k][1] = jp->y * unit_scale;
+        out->xyz[k][2] = jp->z * unit_scale;
+        out->valid |= 1u << k;
+    }
+}
+
+int64_t gd_ns_after(int64_t t0_ns, double s)
+{
+    double d = s * 1e9;
+    int64_t r;
+    /* 9.2e18 < 2^63: llround stays defined */
+    if (!(fabs(d) < 9.2e18) || __builtin_add_overflow(t0_ns, (int64_t) llround(d), &r))
+        return d > 0 ? INT64_MAX : INT64_MIN;
+    return r;
 }

@@ -9,6 +9,7 @@
 #include <stdint.h>
 
 #include "gait.h"
+#include "gait/kin.h"
 
 #define GD_REASON_COUNT ((unsigned) gait_v1_REASON_SHUTDOWN + 1u)
 /* |coordinate| beyond this (metres) is REASON_OUT_OF_RANGE. */
@@ -79,12 +80,24 @@ gait_v1_Reason gd_frame_check_run(gd_frame_check *c, const gait_v1_Frame *f, int
 gait_v1_Reason gd_streaminfo_check(const gait_v1_StreamInfo *si, double max_rate_hz, char *why,
                                    size_t cap);
 
+/* end_ns - start_ns against stride_time_s, s */
+#define GD_STRIDE_SPAN_TOL_S 0.1
 /* Stride record checks (requests): finite curves, known channels, each
  * (channel, side) once, hip/knee/ankle of its side present, 0.4..2.5 s,
- * times ordered, quality >= min_quality. REASON_NONE, REASON_STRIDE_SHAPE,
+ * times ordered and end_ns - start_ns within GD_STRIDE_SPAN_TOL_S of the
+ * stride time (a frame at 10 Hz), quality >= min_quality. REASON_NONE, REASON_STRIDE_SHAPE,
  * REASON_NONFINITE or REASON_STRIDE_QUALITY. */
 gait_v1_Reason gd_stride_check(const gait_v1_StrideRecord *s, double min_quality, char *why,
                                size_t cap);
+
+/* An accepted frame (gd_frame_check_run) as the kinematics take it: time
+ * from the stream's first frame t0_ns, positions in metres, the joints
+ * gait/kin.h has and valid_mask marks. */
+void gd_frame_to_kin(const gait_v1_Frame *f, double unit_scale, int64_t t0_ns, gait_kin_frame *out);
+
+/* t0_ns + s seconds on a sender's clock, in ns, saturated at the int64
+ * range (a stride's times from its stream's first frame). */
+int64_t gd_ns_after(int64_t t0_ns, double s);
 
 /* Scale of a length unit to metres (0 when unknown). */
 double gd_unit_scale(gait_v1_LengthUnit u);

@@ -1,5 +1,7 @@
-# Fuzz targets, one per reader, with the libFuzzer entry point
-# LLVMFuzzerTestOneInput (fuzz_*.c).
+# Fuzz targets with the libFuzzer entry point LLVMFuzzerTestOneInput
+# (fuzz_*.c): one per file reader, and three of gaitd's inputs (a
+# capture system's StreamInfo and Frames, a client's StrideRecord, the
+# configuration), on the daemon's own code (gaitd_lib).
 #   -Dfuzzing=true  (clang): built with -fsanitize=fuzzer; run them by hand,
 #                   e.g. ./fuzz_c3d -max_total_time=600 corpus/
 #   -Dfuzzing=false (default): linked with driver.c, which replays the
@@ -8,6 +10,12 @@
 #                   (truncations, byte flips), at most 4 s; registered as
 #                   tests of suite 'fuzz'. Meant for the ASan/UBSan build.
 fuzz_targets = ['c3d', 'trc', 'mot', 'kinect', 'winter']
+# name, extra sources, dependencies
+fuzz_daemon_targets = [
+  ['frames', [meson.project_source_root() / 'clients' / 'synthwalk.c'], [gaitd_dep]],
+  ['strides', [], [gaitd_dep]],
+  ['config', [], [gaitd_dep]],
+]
 if get_option('fuzzing')
   if cc.get_id() != 'clang'
     error('-Dfuzzing=true needs clang (CC=clang meson setup ...)')
@@ -18,11 +26,25 @@ if get_option('fuzzing')
       link_args : ['-fsanitize=fuzzer'],
       dependencies : [gaitcore_dep, m_dep])
   endforeach
+  foreach t : fuzz_daemon_targets
+    executable('fuzz_' + t[0], files('fuzz_' + t[0] + '.c') + t[1],
+      c_args : ['-fsanitize=fuzzer'],
+      link_args : ['-fsanitize=fuzzer'],
+      include_directories : [gait_client_inc],
+      dependencies : [gaitcore_dep, m_dep] + t[2])
+  endforeach
 else
   foreach name : fuzz_targets
     test('fuzz_' + name,
       executable('fuzz_' + name, files('fuzz_' + name + '.c', 'driver.c'),
         dependencies : [gaitcore_dep, m_dep]),
       suite : ['fuzz', 'io'], timeout : 30, env : test_env)
+  endforeach
+  foreach t : fuzz_daemon_targets
+    test('fuzz_' + t[0],
+      executable('fuzz_' + t[0], files('fuzz_' + t[0] + '.c', 'driver.c') + t[1],
+        include_directories : [gait_client_inc],
+        dependencies : [gaitcore_dep, m_dep] + t[2]),
+      suite : ['fuzz', 'daemon'], timeout : 30, env : test_env)
   endforeach
 endif

@@ -595,7 +595,7 @@ int kin_pair_strides(kin_ctx *c, const kin_window *w, const gait_kin_event *ev, 
 }
 
 KIN_HOT_CLONES
-int kin_analyse(kin_ctx *c, const kin_window *w, kin_emit_fn emit, void *user, gait_error *err)
+static int analyse(kin_ctx *c, const kin_window *w, kin_emit_fn emit, void *user, gait_error *err)
 {
     const size_t n = w->n, first = w->first;
     if (n > c->cap)
@@ -897,6 +897,14 @@ int kin_analyse(kin_ctx *c, const kin_window *w, kin_emit_fn emit, void *user, g
         }
     }
     return GAIT_OK;
+}
+
+/* The clones are dispatched inside this file: clang before 17 names the
+ * dispatcher of a cloned function "<name>.ifunc", so that other files
+ * could not call it by its name. */
+int kin_analyse(kin_ctx *c, const kin_window *w, kin_emit_fn emit, void *user, gait_error *err)
+{
+    return analyse(c, w, emit, user, err);
 }
 
 /* ---- summary --------------------------------------------------------------- */

@@ -155,7 +155,7 @@ static inline void lanes_step_inplace(const kin_filter *f, double *restrict row,
 }
 
 KIN_HOT_CLONES
-void kin_filtfilt_lanes(const kin_filter *f, double *x, size_t n, double *work)
+static void filtfilt_lanes(const kin_filter *f, double *x, size_t n, double *work)
 {
     /* a compile-time lane count: the lane loops vectorise without remainder */
     enum { L = KIN_LANES };
@@ -198,6 +198,14 @@ void kin_filtfilt_lanes(const kin_filter *f, double *x, size_t n, double *work)
         lanes_step_inplace(f, y + i * L, z1, z2);
     for (size_t i = pad + n; i-- > pad;)
         lanes_step(f, y + i * L, x + (i - pad) * L, z1, z2);
+}
+
+/* The clones are dispatched inside this file: clang before 17 names the
+ * dispatcher of a cloned function "<name>.ifunc", so that other files
+ * could not call it by its name. */
+void kin_filtfilt_lanes(const kin_filter *f, double *x, size_t n, double *work)
+{
+    filtfilt_lanes(f, x, n, work);
 }
 
 int gait_filtfilt(double *x, size_t n, size_t stride, double fc_hz, double rate_hz, double *work,

@@ -322,6 +322,44 @@ static void test_stride(void **state)
     s.curves._length = 3;
     s.stride_time_s = 3.0;
     assert_int_equal(gd_stride_check(&s, 0.5, why, sizeof why), gait_v1_REASON_STRIDE_SHAPE);
+    s.stride_time_s = 1.1;
+    /* the heel strikes' interval must be the stride time */
+    s.end_ns = 1150000000;
+    assert_int_equal(gd_stride_check(&s, 0.5, why, sizeof why), gait_v1_REASON_NONE);
+    s.end_ns = 1300000000;
+    assert_int_equal(gd_stride_check(&s, 0.5, why, sizeof why), gait_v1_REASON_STRIDE_SHAPE);
+    /* times whose signed difference overflows (found by fuzz_strides) */
+    s.start_ns = INT64_MIN + 1;
+    s.end_ns = INT64_MAX;
+    assert_int_equal(gd_stride_check(&s, 0.5, why, sizeof why), gait_v1_REASON_STRIDE_SHAPE);
+    s.start_ns = -550000000;
+    s.end_ns = 550000000;
+    assert_int_equal(gd_stride_check(&s, 0.5, why, sizeof why), gait_v1_REASON_NONE);
+}
+
+/* A sender's clock may use the whole int64 range: the time from the
+ * stream's first frame and a stride's times back on that clock neither
+ * overflow nor lose the ns of ordinary clocks. */
+static void test_clock_range(void **state)
+{
+    (void) state;
+    fr x;
+    gait_kin_frame kf;
+    make(&x, 1, INT64_MAX);
+    gd_frame_to_kin(&x.f, 1.0, INT64_MIN + 1, &kf);
+    assert_true(fabs(kf.time_s - 18446744073.709551614) < 1e-3);
+    make(&x, 2, 1765000000123456789LL);
+    gd_frame_to_kin(&x.f, 1.0, 1765000000000000000LL, &kf);
+    assert_true(fabs(kf.time_s - 0.123456789) < 1e-12);
+    assert_true(kf.valid != 0);
+    assert_true(fabs(kf.xyz[GAIT_JOINT_KNEE_L][1] - 0.2) < 1e-12);
+    /* back: exact for ordinary clocks, saturated at the ends */
+    assert_true(gd_ns_after(1765000000000000000LL, 1.25) == 1765000001250000000LL);
+    assert_true(gd_ns_after(-5, 1e-9) == -4);
+    assert_true(gd_ns_after(INT64_MAX - 10, 1.0) == INT64_MAX);
+    assert_true(gd_ns_after(INT64_MIN + 10, -1.0) == INT64_MIN);
+    assert_true(gd_ns_after(0, 1e30) == INT64_MAX);
+    assert_true(gd_ns_after(0, NAN) == INT64_MIN);
 }
 
 static void test_counters(void **state)
@@ -348,6 +386,7 @@ int main(void)
         cmocka_unit_test(test_rate_backlog),
         cmocka_unit_test(test_streaminfo),
         cmocka_unit_test(test_stride),
+        cmocka_unit_test(test_clock_range),
         cmocka_unit_test(test_counters),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

@@ -1,0 +1,291 @@
+/* Fuzz target: what a capture system can put on the wire for gaitd's
+ * ingest. The input describes a StreamInfo and a walk of Frames; they go
+ * through the daemon's own checks (daemon/validate.c) and, when accepted,
+ * through the path of a worker: the streaming kinematics, then for every
+ * stride the quality, the signature, and the stride's wire form back
+ * through the request checks and the signature from the wire.
+ *
+ * Cyclone checks the CDR of a sample itself (bounds of sequences and
+ * strings, enum ranges), so the samples are filled directly, with anything
+ * a well-formed sample can hold: NaN, infinities, huge values, repeated or
+ * unknown joints, sequence numbers and times in any order.
+ *
+ * So that the fuzzer reaches stride detection, the frames are a real
+ * synthetic walk (clients/synthwalk.c, 100 Hz) that the input perturbs:
+ * byte 0..15 set the stream (rate, axes, unit, joints), then each frame
+ * takes one operation byte (most values: the frame as it is) and its
+ * operands. When the input ends, the walk goes on unperturbed to its end,
+ * so that the empty input is a clean 6 s walk. */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "engine.h"
+#include "fuzz.h"
+#include "gait/kin.h"
+#include "gait/signature.h"
+#include "gait_proto.h"
+#include "synthwalk.h"
+#include "validate.h"
+
+const char *const fuzz_corpus_dir = "-";
+const char *const fuzz_corpus_suffix = "-";
+const size_t fuzz_corpus_max = 0;
+/* a stream in millimetres with the Z axis up, then a few perturbed frames */
+const char fuzz_seed[] = "\x03\x05\x01\x01\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00"
+                         "\xf0\x02\xf1\x05\xf2\x07\x00\x00\xf3\x01\xf4\xf5\x03\xf6\x02\xf7";
+const size_t fuzz_seed_len = sizeof fuzz_seed - 1;
+unsigned char *fuzz_extra_seed(size_t *len)
+{
+    *len = 0;
+    return NULL;
+}
+
+typedef struct in {
+    const uint8_t *p;
+    size_t n;
+} in;
+
+static unsigned u8(in *b)
+{
+    if (!b->n)
+        return 0;
+    b->n--;
+    return *b->p++;
+}
+
+static uint64_t u64(in *b)
+{
+    uint64_t u = 0;
+    for (int i = 0; i < 8; i++)
+        u = u << 8 | u8(b);
+    return u;
+}
+
+static double f64(in *b)
+{
+    uint64_t u = u64(b);
+    double d;
+    memcpy(&d, &u, sizeof d);
+    return d;
+}
+
+#define N_STRIDES 8
+#define WALK_S 6.0
+#define WALK_HZ 100.0
+
+/* The canonical joints of the walk, once (the walker is deterministic). */
+static gait_kin_joints *walk_joints(void)
+{
+    static gait_kin_joints *j;
+    if (j)
+        return j;
+    gait_trial *t = NULL;
+    gait_kin_options o;
+    gait_kin_options_default(&o);
+    gait_error e;
+    if (gs_synth_walk_rate(0, 1, WALK_S, WALK_HZ, &t) == 0)
+        gait_kin_joints_from_trial(t, &o, &j, &e);
+    gait_trial_free(t);
+    return j;
+}
+
+/* gait/kin.h joint of each wire joint (-1: none) */
+static int kin_of(int w)
+{
+    static const int map[gait_v1_JOINT_COUNT] = {
+        GAIT_JOINT_PELVIS, -1, GAIT_JOINT_NECK, -1, GAIT_JOINT_SHOULDER_L, GAIT_JOINT_SHOULDER_R,
+        GAIT_JOINT_HIP_L, GAIT_JOINT_HIP_R, GAIT_JOINT_KNEE_L, GAIT_JOINT_KNEE_R,
+        GAIT_JOINT_ANKLE_L, GAIT_JOINT_ANKLE_R, GAIT_JOINT_HEEL_L, GAIT_JOINT_HEEL_R,
+        GAIT_JOINT_TOE_L, GAIT_JOINT_TOE_R,
+    };
+    return w >= 0 && w < gait_v1_JOINT_COUNT ? map[w] : -1;
+}
+
+static void check_strides(const gait_stride *st, size_t n, int64_t t0)
+{
+    for (size_t i = 0; i < n; i++) {
+        double raw[GAIT_SIG_DIM];
+        char msg[256];
+        (void) gd_stride_quality(&st[i]);
+        (void) gd_engine_signature(&st[i], 0.0, raw, msg, sizeof msg);
+        static gait_v1_AngleCurve curves[gait_v1_CURVES_MAX];
+        gait_v1_StrideRecord w;
+        memset(&w, 0, sizeof w);
+        gd_stride_to_wire(&st[i], t0, &w, curves, gait_v1_CURVES_MAX);
+        if (gd_stride_check(&w, 0.0, msg, sizeof msg) == gait_v1_REASON_NONE) {
+            (void) gd_signature_from_wire(&w, 1.75, raw, msg, sizeof msg);
+            static gait_stride back;
+            (void) gd_stride_from_wire(&w, &back);
+        }
+    }
+}
+
+int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
+{
+    gait_kin_joints *wj = walk_joints();
+    if (!wj)
+        return 0;
+    in b = { data, size };
+
+    /* the stream */
+    static const double rates[8] = { 100, 30, 60, 120, 200, 250, 1, 2000 };
+    gait_v1_StreamInfo si;
+    memset(&si, 0, sizeof si);
+    strcpy(si.stream_id, "fuzz");
+    unsigned h0 = u8(&b);
+    si.frame_rate_hz = h0 < 8 ? rates[h0] : (h0 == 8 ? f64(&b) : 100.0);
+    unsigned up = u8(&b), fwd = u8(&b);
+    si.up_axis = (gait_v1_Axis) (up % 7 ? up % 7 : gait_v1_AXIS_Y_POS);
+    si.forward_axis = (gait_v1_Axis) (fwd % 7);
+    si.length_unit = (gait_v1_LengthUnit) (u8(&b) & 1);
+    unsigned jm = u8(&b);
+    si.joint_mask = jm == 0xff ? (uint32_t) u64(&b) : GD_ALL_JOINTS & ~((jm & 0x0f) << 12);
+    si.height_m = (u8(&b) & 1) ? f64(&b) : 0.0;
+    char why[256];
+    if (gd_streaminfo_check(&si, 2000.0, why, sizeof why) != gait_v1_REASON_NONE)
+        return 0;
+    double scale = gd_unit_scale(si.length_unit);
+    int up_axis = ((int) si.up_axis - 1) / 2, up_sign = (((int) si.up_axis - 1) % 2) ? -1 : 1;
+    for (int k = 0; k < 10; k++)
+        (void) u8(&b);
+
+    gait_kin_options o;
+    gait_kin_options_default(&o);
+    o.up_axis = up_axis;
+    o.up_sign = up_sign;
+    gait_kin_stream *ks = NULL;
+    gait_error err;
+    if (gait_kin_stream_create(&ks, &o, si.frame_rate_hz, 0, &err))
+        return 0;
+    gd_frame_check chk;
+    gd_frame_check_init(&chk, si.joint_mask, scale, si.frame_rate_hz);
+
+    static gait_v1_JointPosition jp[gait_v1_JOINT_COUNT + 4];
+    static gait_v1_FootForce ff[gait_v1_FOOT_COUNT];
+    gait_v1_Frame f;
+    memset(&f, 0, sizeof f);
+    strcpy(f.stream_id, "fuzz");
+    f.joints._buffer = jp;
+    f.forces._buffer = ff;
+    static gait_stride st[N_STRIDES]; /* large: not on the stack */
+    int64_t period = (int64_t) (1e9 / si.frame_rate_hz), t = 1000000000LL, arrival = 0, t0 = 0;
+    uint64_t seq = 1;
+    int have_t0 = 0;
+    /* the walk's frames map to the stream's axes: the walker's up axis
+     * (its own, from the trial) goes to the stream's */
+    int wup = wj->up_axis >= 0 ? wj->up_axis : 1;
+    for (size_t fr = 0; fr < wj->n_frames; fr++) {
+        unsigned op = u8(&b);
+        const double *x = &wj->xyz[fr * GAIT_JOINT_COUNT * 3];
+        f.seq = seq;
+        f.capture_time_ns = t;
+        f.joints._length = 0;
+        f.valid_mask = 0;
+        for (int w = 0; w < gait_v1_JOINT_COUNT; w++) {
+            if (!(si.joint_mask & (1u << w)))
+                continue;
+            gait_v1_JointPosition *p = &jp[f.joints._length++];
+            p->joint = (gait_v1_Joint) w;
+            int k = kin_of(w);
+            double v[3] = { 0, 0, 0 };
+            if (k >= 0 && wj->present[k])
+                memcpy(v, &x[k * 3], sizeof v);
+            /* walker axes -> stream axes: swap the up axes, flip for sign */
+            double a[3] = { v[0], v[1], v[2] };
+            a[up_axis] = v[wup] * up_sign;
+            a[wup] = up_axis == wup ? a[wup] : v[up_axis];
+            p->x = a[0] / scale;
+            p->y = a[1] / scale;
+            p->z = a[2] / scale;
+            if (isfinite(v[0]))
+                f.valid_mask |= 1u << w;
+        }
+        f.forces._length = 0;
+        /* the perturbation of this frame */
+        unsigned j = u8(&b) % (f.joints._length ? f.joints._length : 1);
+        switch (op) {
+        case 0xf0: /* a coordinate as raw bits (NaN, inf, denormal, huge) */
+            if (f.joints._length)
+                (&jp[j].x)[u8(&b) % 3] = f64(&b);
+            break;
+        case 0xf1: /* the sender's sequence jumps: a gap, a repeat, a restart */
+            seq += (uint64_t) (int64_t) (int8_t) u8(&b);
+            f.seq = seq;
+            break;
+        case 0xf2: /* time jitter or a step back */
+            f.capture_time_ns = t + (int64_t) (int8_t) u8(&b) * (period / 16 + 1);
+            break;
+        case 0xf3: /* a joint missing from the list, or marked invalid */
+            if (f.joints._length) {
+                if (u8(&b) & 1)
+                    jp[j] = jp[--f.joints._length];
+                else
+                    f.valid_mask &= ~(1u << jp[j].joint);
+            }
+            break;
+        case 0xf4: /* a joint twice, or an unknown one */
+            if (f.joints._length && f.joints._length < gait_v1_JOINT_COUNT) {
+                jp[f.joints._length] = jp[j];
+                if (u8(&b) & 1)
+                    jp[f.joints._length].joint = (gait_v1_Joint) u8(&b);
+                f.joints._length++;
+            }
+            break;
+        case 0xf5: /* foot forces */
+            f.forces._length = u8(&b) % (gait_v1_FOOT_COUNT + 1);
+            for (uint32_t k = 0; k < f.forces._length; k++) {
+                ff[k].side = (gait_v1_Side) (u8(&b) % 3);
+                ff[k].force[0] = f64(&b);
+                ff[k].force[1] = f64(&b);
+                ff[k].force[2] = 700.0;
+                ff[k].cop[0] = ff[k].cop[1] = ff[k].cop[2] = 0.0;
+                ff[k].free_moment = 0.0;
+            }
+            break;
+        case 0xf6: /* a dropout of several frames (the sender skips them) */
+            fr += u8(&b) % 32;
+            break;
+        case 0xf7: /* a spike on one joint */
+            if (f.joints._length)
+                (&jp[j].x)[u8(&b) % 3] += ((int8_t) u8(&b)) * 0.01 / scale;
+            break;
+        case 0xf8: /* a burst: arrival ahead of the pace */
+            arrival -= period * (int64_t) u8(&b);
+            break;
+        case 0xf9: /* valid_mask as raw bits */
+            f.valid_mask = (uint32_t) u64(&b);
+            break;
+        case 0xfa: /* the sender's clock jumps anywhere (the walk goes on from there) */
+            t = (int64_t) u64(&b);
+            f.capture_time_ns = t;
+            break;
+        default:
+            break;
+        }
+        arrival += period;
+        uint64_t missing = 0;
+        if (gd_frame_check_run(&chk, &f, arrival, &missing) == gait_v1_REASON_NONE) {
+            if (!have_t0) {
+                t0 = f.capture_time_ns;
+                have_t0 = 1;
+            }
+            gait_kin_frame kf;
+            gd_frame_to_kin(&f, scale, t0, &kf);
+            size_t n = 0;
+            if (gait_kin_stream_push(ks, &kf, st, N_STRIDES, &n, &err) == 0)
+                check_strides(st, n, t0);
+        }
+        seq++;
+        t = (int64_t) ((uint64_t) t + (uint64_t) period); /* wraps like a hostile clock */
+    }
+    size_t n = 0;
+    do {
+        n = 0;
+        if (gait_kin_stream_flush(ks, st, N_STRIDES, &n, &err))
+            break;
+        check_strides(st, n, t0);
+    } while (n == N_STRIDES);
+    gait_kin_stream_free(ks);
+    return 0;
+}
