@@ -414,6 +414,12 @@ void gd_config_dump(const gd_config *c, FILE *f)
             fprintf(f, "# %s, default %s\n", type_name(o->type), d);
         else
             fprintf(f, "# %s, %g..%g, default %s\n", type_name(o->type), o->min, o->max, d);
-        fprintf(f, "%s%s = %s\n", strcmp(v, d) ? "" : "#", o->name, v);
+        /* quoted when the parser would otherwise change it: it trims
+         * blanks and takes one pair of quotes off (found by fuzz_config) */
+        size_t n = strlen(v);
+        int quote = o->type == GD_OPT_STRING && n &&
+                    (v[0] == ' ' || v[n - 1] == ' ' || (n >= 2 && v[0] == '"' && v[n - 1] == '"'));
+        fprintf(f, "%s%s = %s%s%s\n", strcmp(v, d) ? "" : "#", o->name, quote ? "\"" : "", v,
+                quote ? "\"" : "");
     }
 }

@@ -154,6 +154,9 @@ static void test_dump_roundtrip(void **state)
     gd_config_set(&c, "target_fmr", "0.0025", msg, sizeof msg);
     gd_config_set(&c, "normative_file", "/data/Schwartz2008.json", msg, sizeof msg);
     gd_config_set(&c, "refine", "false", msg, sizeof msg);
+    /* blanks at the ends and quotes survive (the parser trims and unquotes) */
+    gd_config_set(&c, "daemon_id", " lab 2 ", msg, sizeof msg);
+    gd_config_set(&c, "store_file", "\"g.db\"", msg, sizeof msg);
     size_t len;
     char *text = dump_to_string(&c, &len);
     gd_config_default(&back);
@@ -168,6 +171,8 @@ static void test_dump_roundtrip(void **state)
     }
     assert_non_null(strstr(text, "\ndomain_id = 7\n"));
     assert_non_null(strstr(text, "\n#workers = 3\n"));
+    assert_non_null(strstr(text, "\ndaemon_id = \" lab 2 \"\n"));
+    assert_non_null(strstr(text, "\nstore_file = \"\"g.db\"\"\n"));
     free(text);
 }
 
