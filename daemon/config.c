@@ -28,6 +28,10 @@ static const gd_option options[] = {
       "directory of the gallery store; $STATE_DIRECTORY (systemd) replaces the default" },
     { "store_file", "daemon", GD_OPT_STRING, OFF(store_file), SZ(store_file), 1, 63, "gallery.db",
       "SQLite file of the gallery in state_dir (with its -wal and -shm files)" },
+    { "store_max_mb", "daemon", GD_OPT_INT, OFF(store_max_mb), 0, 0, 1048576, "0",
+      "cap on the gallery store's file, MiB (0: the disk's room only); at the cap, as on a "
+      "full disk, an enrollment is refused with STATUS_LIMIT and stores nothing, until "
+      "deletes or more room" },
     { "workers", "daemon", GD_OPT_INT, OFF(workers), 0, 1, 64, "3",
       "worker threads (stride analysis, identification, requests); 3 on 2 cores: a stride's "
       "urgent work starts while two run other streams' frames" },

@@ -18,6 +18,7 @@ typedef struct gd_config {
     /* [daemon] */
     char state_dir[GD_PATH_MAX];
     char store_file[GD_NAME_MAX];
+    int store_max_mb;
     long workers;
     long receive_nice;
     char log_level[16];

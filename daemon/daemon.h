@@ -106,6 +106,9 @@ typedef struct gd_daemon {
     int64_t started_real_ns;
     atomic_int stopping;
     atomic_int health_store_error;
+    /* the store refused a write for want of room (GAIT_ENOSPC: its cap or
+     * the disk); cleared by the next write that fits */
+    atomic_int health_store_full;
 
     pthread_mutex_t store_lock;
     gd_store *store;
@@ -207,6 +210,10 @@ void gd_enroll_commit(gd_daemon *d, const char *client_id, uint64_t request_id,
                       gait_v1_EnrollReply *rep);
 /* Write a reply (EnrollReply, IdentifyReply, GalleryReply) and remember its
  * instance; the oldest beyond reply_cache are unregistered. */
+/* After a write to the store (under store_lock or not): 0 clears the
+ * full state, GAIT_ENOSPC sets it, any other failure marks the store
+ * faulty (DaemonStatus health). Logs nothing. */
+void gd_store_note(gd_daemon *d, int rc);
 void gd_reply_write(gd_daemon *d, gait_proto_topic t, const void *sample, const char *client_id,
                     uint64_t request_id);
 void gd_replies_fini(gd_daemon *d);

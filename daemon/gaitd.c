@@ -535,6 +535,10 @@ static gait_v1_Health current_health(gd_daemon *d, char *reason, size_t cap)
         snprintf(reason, cap, "gallery store errors (see the log)");
         return gait_v1_HEALTH_DEGRADED;
     }
+    if (atomic_load(&d->health_store_full)) {
+        snprintf(reason, cap, "gallery store full (store_max_mb or the disk): enrollments refused");
+        return gait_v1_HEALTH_DEGRADED;
+    }
     size_t used = gd_pool_queued(d->pool), capq = gd_pool_capacity(d->pool);
     if (used * 10 > capq * 9) {
         snprintf(reason, cap, "work queue %zu of %zu: overloaded", used, capq);
@@ -592,6 +596,7 @@ int main(int argc, char **argv)
     gd_counters_init(&d->counters);
     atomic_init(&d->stopping, 0);
     atomic_init(&d->health_store_error, 0);
+    atomic_init(&d->health_store_full, 0);
     atomic_init(&d->requests_queued, 0);
     pthread_mutex_init(&d->store_lock, NULL);
     pthread_mutex_init(&d->reply_lock, NULL);
@@ -636,8 +641,13 @@ int main(int argc, char **argv)
         gd_log(GD_LOG_ERR, "gallery store: %s", msg);
         goto cleanup;
     }
-    gd_log(GD_LOG_INFO, "gallery store %s: schema %d, integrity ok", path,
-           gd_store_schema_version(d->store));
+    if (gd_store_set_max_bytes(d->store, (int64_t) d->cfg.store_max_mb << 20, msg, sizeof msg)) {
+        gd_log(GD_LOG_ERR, "gallery store: %s", msg);
+        goto cleanup;
+    }
+    gd_log(GD_LOG_INFO, "gallery store %s: schema %d, integrity ok, %.1f MiB%s", path,
+           gd_store_schema_version(d->store), (double) gd_store_bytes(d->store) / 1048576.0,
+           d->cfg.store_max_mb ? " (capped by store_max_mb)" : "");
     gd_engine_config ec = { d->cfg.target_fmr, d->cfg.normative_file, d->cfg.normative_speed };
     if (gd_engine_create(&d->engine, &ec, msg, sizeof msg)) {
         gd_log(GD_LOG_ERR, "%s", msg);

@@ -291,8 +291,17 @@ void gd_enroll_commit(gd_daemon *d, const char *client_id, uint64_t request_id,
     pthread_mutex_unlock(&d->store_lock);
     free(blobs);
     free(t);
+    gd_store_note(d, rc);
+    if (rc == GAIT_ENOSPC) {
+        gd_counters_add(&d->counters, gait_v1_REASON_REQUEST_LIMIT, 1);
+        gd_log_limited(&d->rl_request, GD_LOG_WARNING, "enrollment of %s refused: %s", subject_id,
+                       msg);
+        rep->status = gait_v1_STATUS_LIMIT;
+        snprintf(rep->reason, sizeof rep->reason,
+                 "the gallery store is full (store_max_mb or the disk); nothing was stored");
+        return;
+    }
     if (rc) {
-        atomic_store(&d->health_store_error, 1);
         gd_log(GD_LOG_ERR, "enrollment of %s: store: %s", subject_id, msg);
         rep->status = gait_v1_STATUS_INTERNAL;
         snprintf(rep->reason, sizeof rep->reason, "the gallery store failed; nothing was stored");
@@ -577,10 +586,10 @@ static void identify_task(void *arg)
                                 rq->client_id, rq->request_id, detail, gd_now_real_ns(), msg,
                                 sizeof msg);
         pthread_mutex_unlock(&d->store_lock);
-        if (rc) {
-            atomic_store(&d->health_store_error, 1);
-            gd_log_limited(&d->rl_worker, GD_LOG_ERR, "store: %s", msg);
-        }
+        gd_store_note(d, rc);
+        if (rc)
+            gd_log_limited(&d->rl_worker, rc == GAIT_ENOSPC ? GD_LOG_WARNING : GD_LOG_ERR,
+                           "identify audit record not stored: %s", msg);
     }
     gd_reply_write(d, GAIT_TOPIC_IDENTIFY_REPLY, &rep, rq->client_id, rq->request_id);
 out:
@@ -671,6 +680,7 @@ static void gallery_task(void *arg)
             if (!rc) {
                 rep.deleted_templates = nd;
                 changed = 1;
+                gd_store_note(d, 0); /* room made */
             }
             break;
         }
@@ -697,7 +707,7 @@ static void gallery_task(void *arg)
         rep.status = gait_v1_STATUS_NOT_FOUND;
         snprintf(rep.reason, sizeof rep.reason, "no subject '%s'", rq->subject_id);
     } else {
-        atomic_store(&d->health_store_error, 1);
+        gd_store_note(d, rc);
         gd_log(GD_LOG_ERR, "gallery %s: %s", rq->op == gait_v1_GALLERY_DELETE ? "delete" : "query",
                msg);
         rep.status = gait_v1_STATUS_INTERNAL;
@@ -916,4 +926,14 @@ void gd_requests_on_gallery(gd_daemon *d, gait_v1_GalleryQuery *rq)
         gallery_reply_simple(d, rq, (gait_v1_Status) q, "request queue full or gaitd stopping");
         dds_sample_free(rq, desc, DDS_FREE_ALL);
     }
+}
+
+void gd_store_note(gd_daemon *d, int rc)
+{
+    if (!rc)
+        atomic_store(&d->health_store_full, 0);
+    else if (rc == GAIT_ENOSPC)
+        atomic_store(&d->health_store_full, 1);
+    else
+        atomic_store(&d->health_store_error, 1);
 }

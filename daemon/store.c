@@ -65,11 +65,19 @@ static const char *const migrations[GD_STORE_SCHEMA_VERSION] = {
     "CREATE INDEX audit_time ON audit(time_ns);",
 };
 
+/* A full disk and the max_page_count cap (gd_store_set_max_bytes) are
+ * both SQLITE_FULL: GAIT_ENOSPC, so that gaitd can say so to the client
+ * and recover once there is room; every other failure GAIT_EIO. */
+static int sql_code(sqlite3 *db)
+{
+    return db && (sqlite3_extended_errcode(db) & 0xff) == SQLITE_FULL ? GAIT_ENOSPC : GAIT_EIO;
+}
+
 static int fail(sqlite3 *db, int code, char *msg, size_t cap, const char *what)
 {
     if (msg && cap)
         snprintf(msg, cap, "%s: %s", what, db ? sqlite3_errmsg(db) : "no database");
-    return code;
+    return code == GAIT_EIO ? sql_code(db) : code;
 }
 
 static int exec(gd_store *s, const char *sql, char *msg, size_t cap)
@@ -79,7 +87,7 @@ static int exec(gd_store *s, const char *sql, char *msg, size_t cap)
         if (msg && cap)
             snprintf(msg, cap, "%s", e ? e : sqlite3_errmsg(s->db));
         sqlite3_free(e);
-        return GAIT_EIO;
+        return sql_code(s->db);
     }
     return 0;
 }
@@ -129,6 +137,29 @@ int gd_store_checkpoint(gd_store *s, char *msg, size_t cap)
     if (rc != SQLITE_OK)
         return fail(s->db, GAIT_EIO, msg, cap, "wal_checkpoint(TRUNCATE)");
     return 0;
+}
+
+int gd_store_set_max_bytes(gd_store *s, int64_t max_bytes, char *msg, size_t cap)
+{
+    int64_t page = 0;
+    if (max_bytes < 0 || get_int(s, "PRAGMA page_size", &page) || page <= 0)
+        return fail(s->db, GAIT_EINVAL, msg, cap, "max size");
+    /* SQLite's own default cap, 4294967294 pages */
+    int64_t pages = max_bytes ? (max_bytes + page - 1) / page : 4294967294LL;
+    char sql[64];
+    snprintf(sql, sizeof sql, "PRAGMA max_page_count = %lld", (long long) pages);
+    int64_t got = 0;
+    if (get_int(s, sql, &got))
+        return fail(s->db, GAIT_EIO, msg, cap, "max_page_count");
+    return 0;
+}
+
+int64_t gd_store_bytes(gd_store *s)
+{
+    int64_t n = 0, page = 0;
+    if (get_int(s, "PRAGMA page_count", &n) || get_int(s, "PRAGMA page_size", &page))
+        return -1;
+    return n * page;
 }
 
 static int migrate(gd_store *s, int target, char *msg, size_t cap)
@@ -280,18 +311,16 @@ int gd_store_audit_many(gd_store *s, const char *op, const gd_store_audit_rec *r
     if (!n)
         return 0;
     char m[512];
-    if (exec(s, "BEGIN IMMEDIATE", m, sizeof m)) {
+    int rc;
+    if ((rc = exec(s, "BEGIN IMMEDIATE", m, sizeof m)) != 0) {
         snprintf(msg, cap, "audit: %s", m);
-        return GAIT_EIO;
+        return rc;
     }
     /* the per-record insert of gd_store_audit; the COMMIT is the cost */
-    int rc = 0;
     for (size_t i = 0; !rc && i < n; i++)
         rc = audit_insert(s, op, r[i].subject_id, "", 0, r[i].detail, r[i].at_ns, msg, cap);
-    if (!rc && exec(s, "COMMIT", m, sizeof m)) {
+    if (!rc && (rc = exec(s, "COMMIT", m, sizeof m)) != 0)
         snprintf(msg, cap, "audit: COMMIT: %s", m);
-        rc = GAIT_EIO;
-    }
     if (rc)
         sqlite3_exec(s->db, "ROLLBACK", NULL, NULL, NULL);
     return rc;
@@ -348,11 +377,11 @@ int gd_store_enroll(gd_store *s, const gd_enroll_in *in, const gd_template_in *t
             return GAIT_EINVAL;
         }
     char m[512];
-    if (exec(s, "BEGIN IMMEDIATE", m, sizeof m)) {
-        snprintf(msg, cap, "enroll: %s", m);
-        return GAIT_EIO;
-    }
     int rc;
+    if ((rc = exec(s, "BEGIN IMMEDIATE", m, sizeof m)) != 0) {
+        snprintf(msg, cap, "enroll: %s", m);
+        return rc;
+    }
     int64_t subj = 0;
     int dropped = 0;
     sqlite3_stmt *st;
@@ -449,10 +478,8 @@ int gd_store_enroll(gd_store *s, const gd_enroll_in *in, const gd_template_in *t
         rc = audit_insert(s, "enroll", in->subject_id, in->client_id, in->request_id, detail,
                           now_ns, msg, cap);
     }
-    if (!rc && exec(s, "COMMIT", m, sizeof m)) {
+    if (!rc && (rc = exec(s, "COMMIT", m, sizeof m)) != 0)
         snprintf(msg, cap, "enroll: COMMIT: %s", m);
-        rc = GAIT_EIO;
-    }
     if (rc) {
         sqlite3_exec(s->db, "ROLLBACK", NULL, NULL, NULL);
         return rc;
@@ -470,13 +497,14 @@ int gd_store_delete(gd_store *s, const char *subject_id, const char *client_id,
                     size_t cap)
 {
     char m[512];
-    if (exec(s, "BEGIN IMMEDIATE", m, sizeof m)) {
+    int rc;
+    if ((rc = exec(s, "BEGIN IMMEDIATE", m, sizeof m)) != 0) {
         snprintf(msg, cap, "delete: %s", m);
-        return GAIT_EIO;
+        return rc;
     }
     int64_t subj = 0;
     uint32_t n = 0;
-    int rc = subject_rowid(s, subject_id, &subj, msg, cap);
+    rc = subject_rowid(s, subject_id, &subj, msg, cap);
     if (rc == GAIT_ENOTFOUND)
         snprintf(msg, cap, "no subject '%s'", subject_id);
     if (!rc)
@@ -488,18 +516,16 @@ int gd_store_delete(gd_store *s, const char *subject_id, const char *client_id,
     }
     /* The trained model holds statistics of every subject's templates: it
      * goes too (gaitd retrains and saves a new one). */
-    if (!rc)
-        rc = exec(s, "DELETE FROM normalisation", m, sizeof m) ? GAIT_EIO : 0;
+    if (!rc && (rc = exec(s, "DELETE FROM normalisation", m, sizeof m)) != 0)
+        snprintf(msg, cap, "delete: normalisation: %s", m);
     if (!rc) {
         char detail[64];
         snprintf(detail, sizeof detail, "templates_deleted=%u", n);
         rc = audit_insert(s, "delete", subject_id, client_id, request_id, detail, now_ns, msg,
                           cap);
     }
-    if (!rc && exec(s, "COMMIT", m, sizeof m)) {
+    if (!rc && (rc = exec(s, "COMMIT", m, sizeof m)) != 0)
         snprintf(msg, cap, "delete: COMMIT: %s", m);
-        rc = GAIT_EIO;
-    }
     if (rc) {
         sqlite3_exec(s->db, "ROLLBACK", NULL, NULL, NULL);
         return rc;

@@ -37,6 +37,13 @@ int gd_store_schema_version(gd_store *s);
 int gd_store_integrity(gd_store *s, char *msg, size_t cap);
 /* PRAGMA wal_checkpoint(TRUNCATE). */
 int gd_store_checkpoint(gd_store *s, char *msg, size_t cap);
+/* Cap the database file at max_bytes (PRAGMA max_page_count; 0: no cap
+ * but the disk). A write that would grow it further fails with
+ * GAIT_ENOSPC, as on a full disk, and changes nothing; deletes still work
+ * and make room. A file already larger stays as it is (full). */
+int gd_store_set_max_bytes(gd_store *s, int64_t max_bytes, char *msg, size_t cap);
+/* Size of the database file in use (pages x page size), bytes. */
+int64_t gd_store_bytes(gd_store *s);
 
 typedef struct gd_template_in {
     const void *data;       /* template bytes (BLOB) */

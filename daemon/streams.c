@@ -494,12 +494,13 @@ void gd_audit_flush(gd_daemon *d)
     int failed = 0;
     pthread_mutex_lock(&d->store_lock);
     if (d->store)
-        failed = gd_store_audit_many(d->store, "identify", a, n, msg, sizeof msg) != 0;
+        failed = gd_store_audit_many(d->store, "identify", a, n, msg, sizeof msg);
     pthread_mutex_unlock(&d->store_lock);
     free(a);
+    gd_store_note(d, failed);
     if (failed) {
-        atomic_store(&d->health_store_error, 1);
-        gd_log_limited(&d->rl_worker, GD_LOG_ERR, "store: %s", msg);
+        gd_log_limited(&d->rl_worker, failed == GAIT_ENOSPC ? GD_LOG_WARNING : GD_LOG_ERR,
+                       "identify audit records not stored: %s", msg);
     }
 }
 

@@ -23,6 +23,7 @@ if is_variable('gaitd_exe')
     ['kill9', 'it_kill9.c', 64, 150, [sqlite_dep]],
     ['sigterm', 'it_sigterm.c', 65, 90, []],
     ['demo', 'it_demo.c', 66, 240, []],
+    ['store_full', 'it_store_full.c', 60, 240, []],
   ]
   foreach t : it_tests
     exe = executable('it_' + t[0], t[1],

@@ -21,7 +21,7 @@ enum {
     GAIT_OK = 0,
     GAIT_EINVAL = -1,       /* invalid argument (NULL, out of range, bad variant) */
     GAIT_ENOMEM = -2,       /* allocation failed */
-    GAIT_EIO = -3,          /* read/write failed (open, short read, full disk) */
+    GAIT_EIO = -3,          /* read/write failed (open, short read) */
     GAIT_EFORMAT = -4,      /* malformed input file or sample */
     GAIT_ERANGE = -5,       /* a size or count beyond the documented caps */
     GAIT_ENOTFOUND = -6,    /* unknown label, subject, point, ... */
@@ -29,7 +29,8 @@ enum {
     GAIT_EUNSUPPORTED = -8, /* valid but not supported (format variant, ...) */
     GAIT_ESTATE = -9,       /* call out of sequence (solve before setup, ...) */
     GAIT_ENODATA = -10,     /* not enough data (no stride, empty file, ...) */
-    GAIT_ESINGULAR = -11    /* singular or ill-posed numerical problem */
+    GAIT_ESINGULAR = -11,   /* singular or ill-posed numerical problem */
+    GAIT_ENOSPC = -12       /* no space: a full disk, or a configured size cap reached */
 };
 
 #define GAIT_ERROR_MSG_MAX 512

@@ -63,6 +63,7 @@ const char *gait_strerror(int code)
     case GAIT_ESTATE: return "call out of sequence";
     case GAIT_ENODATA: return "not enough data";
     case GAIT_ESINGULAR: return "singular problem";
+    case GAIT_ENOSPC: return "no space left";
     default: return "unknown error";
     }
 }

@@ -289,6 +289,69 @@ static void test_migrations(void **state)
     assert_non_null(strstr(msg, "newer"));
 }
 
+/* A full store (the size cap; a full disk is the same SQLITE_FULL): the
+ * enrollment that does not fit is GAIT_ENOSPC and changes nothing, every
+ * acknowledged one is still there, integrity holds, an audit record that
+ * does not fit is refused the same way, a delete makes room and enrolling
+ * works again. */
+static void test_full(void **state)
+{
+    (void) state;
+    char db[600], msg[512];
+    path_of(db, sizeof db, "full.db");
+    gd_store *s = NULL;
+    assert_int_equal(gd_store_open(&s, db, msg, sizeof msg), 0);
+    int64_t base = gd_store_bytes(s);
+    assert_true(base > 0);
+    /* room for a few enrollments of 4 templates of TSIZE bytes */
+    assert_int_equal(gd_store_set_max_bytes(s, base + 6 * 4 * TSIZE, msg, sizeof msg), 0);
+    char id[32];
+    int k = 0, rc = 0;
+    uint32_t stored = 0;
+    for (; k < 50; k++) {
+        snprintf(id, sizeof id, "s%02d", k);
+        if ((rc = enroll(s, id, "FULLFULLFULLFULL", 4, 0, 0, &stored)) != 0)
+            break;
+    }
+    assert_int_equal(rc, GAIT_ENOSPC);
+    assert_true(k >= 2 && k < 50);
+    uint32_t subjects = 0, templates = 0;
+    assert_int_equal(gd_store_count(s, &subjects, &templates, msg, sizeof msg), 0);
+    assert_int_equal(subjects, (uint32_t) k); /* the refused one left nothing */
+    assert_int_equal(templates, (uint32_t) (4 * k));
+    assert_int_equal(gd_store_integrity(s, msg, sizeof msg), 0);
+    /* audit records: refused too once nothing fits */
+    gd_store_audit_rec a[64];
+    for (int i = 0; i < 64; i++)
+        a[i] = (gd_store_audit_rec) { "s00", "x", 1000 };
+    int arc = 0;
+    for (int i = 0; i < 200 && !arc; i++)
+        arc = gd_store_audit_many(s, "identify", a, 64, msg, sizeof msg);
+    assert_int_equal(arc, GAIT_ENOSPC);
+    assert_non_null(strstr(msg, "full"));
+    for (arc = 0; !arc;)
+        arc = gd_store_audit(s, "identify", "s00", "c", 1, "x", 1000, msg, sizeof msg);
+    assert_int_equal(arc, GAIT_ENOSPC); /* not even one record fits now */
+    /* deletes still work when nothing fits (the subject's pages are freed
+     * before its audit record is written) and make room (two subjects: the
+     * first one's room goes to the audit records) */
+    uint32_t nd = 0;
+    assert_int_equal(gd_store_delete(s, "s00", "c", 1, 2000, &nd, msg, sizeof msg), 0);
+    assert_int_equal(nd, 4u);
+    assert_int_equal(gd_store_delete(s, "s01", "c", 2, 2000, &nd, msg, sizeof msg), 0);
+    assert_int_equal(enroll(s, "again", "FULLFULLFULLFULL", 4, 0, 0, &stored), 0);
+    /* no cap: the disk only */
+    assert_int_equal(gd_store_set_max_bytes(s, 0, msg, sizeof msg), 0);
+    assert_int_equal(enroll(s, id, "FULLFULLFULLFULL", 4, 0, 0, &stored), 0);
+    gd_store_close(s);
+    /* everything acknowledged is there after reopening */
+    assert_int_equal(gd_store_open(&s, db, msg, sizeof msg), 0);
+    assert_int_equal(gd_store_count(s, &subjects, &templates, msg, sizeof msg), 0);
+    assert_int_equal(subjects, (uint32_t) k);
+    assert_int_equal(gd_store_integrity(s, msg, sizeof msg), 0);
+    gd_store_close(s);
+}
+
 static void test_corrupt_refused(void **state)
 {
     (void) state;
@@ -325,6 +388,7 @@ int main(void)
         cmocka_unit_test(test_model_blob),
         cmocka_unit_test(test_migrations),
         cmocka_unit_test(test_corrupt_refused),
+        cmocka_unit_test(test_full),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }
