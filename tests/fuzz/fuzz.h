@@ -22,4 +22,43 @@ extern const size_t fuzz_seed_len;
  * buffer or NULL. */
 unsigned char *fuzz_extra_seed(size_t *len);
 
+/* The daemon targets read their input as a stream of operations: bytes,
+ * integers and raw IEEE bits, zero once the input is spent. */
+typedef struct fuzz_in {
+    const uint8_t *p;
+    size_t n;
+} fuzz_in;
+
+static inline unsigned fuzz_u8(fuzz_in *b)
+{
+    if (!b->n)
+        return 0;
+    b->n--;
+    return *b->p++;
+}
+
+static inline uint64_t fuzz_u64(fuzz_in *b)
+{
+    uint64_t u = 0;
+    for (int i = 0; i < 8; i++)
+        u = u << 8 | fuzz_u8(b);
+    return u;
+}
+
+static inline double fuzz_f64(fuzz_in *b)
+{
+    uint64_t u = fuzz_u64(b);
+    double d;
+    __builtin_memcpy(&d, &u, sizeof d);
+    return d;
+}
+
+static inline float fuzz_f32(fuzz_in *b)
+{
+    uint32_t u = (uint32_t) fuzz_u64(b);
+    float x;
+    __builtin_memcpy(&x, &u, sizeof x);
+    return x;
+}
+
 #endif

@@ -41,35 +41,6 @@ unsigned char *fuzz_extra_seed(size_t *len)
     return NULL;
 }
 
-typedef struct in {
-    const uint8_t *p;
-    size_t n;
-} in;
-
-static unsigned u8(in *b)
-{
-    if (!b->n)
-        return 0;
-    b->n--;
-    return *b->p++;
-}
-
-static uint64_t u64(in *b)
-{
-    uint64_t u = 0;
-    for (int i = 0; i < 8; i++)
-        u = u << 8 | u8(b);
-    return u;
-}
-
-static double f64(in *b)
-{
-    uint64_t u = u64(b);
-    double d;
-    memcpy(&d, &u, sizeof d);
-    return d;
-}
-
 #define N_STRIDES 8
 #define WALK_S 6.0
 #define WALK_HZ 100.0
@@ -126,29 +97,29 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     gait_kin_joints *wj = walk_joints();
     if (!wj)
         return 0;
-    in b = { data, size };
+    fuzz_in b = { data, size };
 
     /* the stream */
     static const double rates[8] = { 100, 30, 60, 120, 200, 250, 1, 2000 };
     gait_v1_StreamInfo si;
     memset(&si, 0, sizeof si);
     strcpy(si.stream_id, "fuzz");
-    unsigned h0 = u8(&b);
-    si.frame_rate_hz = h0 < 8 ? rates[h0] : (h0 == 8 ? f64(&b) : 100.0);
-    unsigned up = u8(&b), fwd = u8(&b);
+    unsigned h0 = fuzz_u8(&b);
+    si.frame_rate_hz = h0 < 8 ? rates[h0] : (h0 == 8 ? fuzz_f64(&b) : 100.0);
+    unsigned up = fuzz_u8(&b), fwd = fuzz_u8(&b);
     si.up_axis = (gait_v1_Axis) (up % 7 ? up % 7 : gait_v1_AXIS_Y_POS);
     si.forward_axis = (gait_v1_Axis) (fwd % 7);
-    si.length_unit = (gait_v1_LengthUnit) (u8(&b) & 1);
-    unsigned jm = u8(&b);
-    si.joint_mask = jm == 0xff ? (uint32_t) u64(&b) : GD_ALL_JOINTS & ~((jm & 0x0f) << 12);
-    si.height_m = (u8(&b) & 1) ? f64(&b) : 0.0;
+    si.length_unit = (gait_v1_LengthUnit) (fuzz_u8(&b) & 1);
+    unsigned jm = fuzz_u8(&b);
+    si.joint_mask = jm == 0xff ? (uint32_t) fuzz_u64(&b) : GD_ALL_JOINTS & ~((jm & 0x0f) << 12);
+    si.height_m = (fuzz_u8(&b) & 1) ? fuzz_f64(&b) : 0.0;
     char why[256];
     if (gd_streaminfo_check(&si, 2000.0, why, sizeof why) != gait_v1_REASON_NONE)
         return 0;
     double scale = gd_unit_scale(si.length_unit);
     int up_axis = ((int) si.up_axis - 1) / 2, up_sign = (((int) si.up_axis - 1) % 2) ? -1 : 1;
     for (int k = 0; k < 10; k++)
-        (void) u8(&b);
+        (void) fuzz_u8(&b);
 
     gait_kin_options o;
     gait_kin_options_default(&o);
@@ -176,7 +147,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
      * (its own, from the trial) goes to the stream's */
     int wup = wj->up_axis >= 0 ? wj->up_axis : 1;
     for (size_t fr = 0; fr < wj->n_frames; fr++) {
-        unsigned op = u8(&b);
+        unsigned op = fuzz_u8(&b);
         const double *x = &wj->xyz[fr * GAIT_JOINT_COUNT * 3];
         f.seq = seq;
         f.capture_time_ns = t;
@@ -203,22 +174,22 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         }
         f.forces._length = 0;
         /* the perturbation of this frame */
-        unsigned j = u8(&b) % (f.joints._length ? f.joints._length : 1);
+        unsigned j = fuzz_u8(&b) % (f.joints._length ? f.joints._length : 1);
         switch (op) {
         case 0xf0: /* a coordinate as raw bits (NaN, inf, denormal, huge) */
             if (f.joints._length)
-                (&jp[j].x)[u8(&b) % 3] = f64(&b);
+                (&jp[j].x)[fuzz_u8(&b) % 3] = fuzz_f64(&b);
             break;
         case 0xf1: /* the sender's sequence jumps: a gap, a repeat, a restart */
-            seq += (uint64_t) (int64_t) (int8_t) u8(&b);
+            seq += (uint64_t) (int64_t) (int8_t) fuzz_u8(&b);
             f.seq = seq;
             break;
         case 0xf2: /* time jitter or a step back */
-            f.capture_time_ns = t + (int64_t) (int8_t) u8(&b) * (period / 16 + 1);
+            f.capture_time_ns = t + (int64_t) (int8_t) fuzz_u8(&b) * (period / 16 + 1);
             break;
         case 0xf3: /* a joint missing from the list, or marked invalid */
             if (f.joints._length) {
-                if (u8(&b) & 1)
+                if (fuzz_u8(&b) & 1)
                     jp[j] = jp[--f.joints._length];
                 else
                     f.valid_mask &= ~(1u << jp[j].joint);
@@ -227,37 +198,37 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         case 0xf4: /* a joint twice, or an unknown one */
             if (f.joints._length && f.joints._length < gait_v1_JOINT_COUNT) {
                 jp[f.joints._length] = jp[j];
-                if (u8(&b) & 1)
-                    jp[f.joints._length].joint = (gait_v1_Joint) u8(&b);
+                if (fuzz_u8(&b) & 1)
+                    jp[f.joints._length].joint = (gait_v1_Joint) fuzz_u8(&b);
                 f.joints._length++;
             }
             break;
         case 0xf5: /* foot forces */
-            f.forces._length = u8(&b) % (gait_v1_FOOT_COUNT + 1);
+            f.forces._length = fuzz_u8(&b) % (gait_v1_FOOT_COUNT + 1);
             for (uint32_t k = 0; k < f.forces._length; k++) {
-                ff[k].side = (gait_v1_Side) (u8(&b) % 3);
-                ff[k].force[0] = f64(&b);
-                ff[k].force[1] = f64(&b);
+                ff[k].side = (gait_v1_Side) (fuzz_u8(&b) % 3);
+                ff[k].force[0] = fuzz_f64(&b);
+                ff[k].force[1] = fuzz_f64(&b);
                 ff[k].force[2] = 700.0;
                 ff[k].cop[0] = ff[k].cop[1] = ff[k].cop[2] = 0.0;
                 ff[k].free_moment = 0.0;
             }
             break;
         case 0xf6: /* a dropout of several frames (the sender skips them) */
-            fr += u8(&b) % 32;
+            fr += fuzz_u8(&b) % 32;
             break;
         case 0xf7: /* a spike on one joint */
             if (f.joints._length)
-                (&jp[j].x)[u8(&b) % 3] += ((int8_t) u8(&b)) * 0.01 / scale;
+                (&jp[j].x)[fuzz_u8(&b) % 3] += ((int8_t) fuzz_u8(&b)) * 0.01 / scale;
             break;
         case 0xf8: /* a burst: arrival ahead of the pace */
-            arrival -= period * (int64_t) u8(&b);
+            arrival -= period * (int64_t) fuzz_u8(&b);
             break;
         case 0xf9: /* valid_mask as raw bits */
-            f.valid_mask = (uint32_t) u64(&b);
+            f.valid_mask = (uint32_t) fuzz_u64(&b);
             break;
         case 0xfa: /* the sender's clock jumps anywhere (the walk goes on from there) */
-            t = (int64_t) u64(&b);
+            t = (int64_t) fuzz_u64(&b);
             f.capture_time_ns = t;
             break;
         default:

@@ -32,43 +32,6 @@ unsigned char *fuzz_extra_seed(size_t *len)
     return NULL;
 }
 
-typedef struct in {
-    const uint8_t *p;
-    size_t n;
-} in;
-
-static unsigned u8(in *b)
-{
-    if (!b->n)
-        return 0;
-    b->n--;
-    return *b->p++;
-}
-
-static uint64_t u64(in *b)
-{
-    uint64_t u = 0;
-    for (int i = 0; i < 8; i++)
-        u = u << 8 | u8(b);
-    return u;
-}
-
-static double f64(in *b)
-{
-    uint64_t u = u64(b);
-    double d;
-    memcpy(&d, &u, sizeof d);
-    return d;
-}
-
-static float f32(in *b)
-{
-    uint32_t u = (uint32_t) u64(b);
-    float x;
-    memcpy(&x, &u, sizeof x);
-    return x;
-}
-
 /* The deviation engine, once: it only reads its normative model. */
 static gd_engine *engine(void)
 {
@@ -128,7 +91,7 @@ static void plausible(gait_v1_StrideRecord *w, gait_v1_AngleCurve *c)
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
-    in b = { data, size };
+    fuzz_in b = { data, size };
     static gait_v1_AngleCurve curves[gait_v1_CURVES_MAX];
     gait_v1_StrideRecord w;
     plausible(&w, curves);
@@ -139,7 +102,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         (void) gd_template_decode(data, gd_template_size(), raw);
     }
     for (int k = 0; k < 256 && b.n; k++) {
-        unsigned op = u8(&b), arg = u8(&b);
+        unsigned op = fuzz_u8(&b), arg = fuzz_u8(&b);
         double *dfield[] = { &w.stride_time_s, &w.stride_length_m, &w.speed_mps, &w.cadence_spm,
                              &w.step_length_m, &w.step_time_s, &w.stance_pct,
                              &w.double_support_pct, &height };
@@ -148,22 +111,22 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
                             &w.foot_m[0], &w.foot_m[1], &w.filled_fraction, &w.quality };
         switch (op & 0x0f) {
         case 0: /* a double field, raw or scaled */
-            *dfield[arg % 9] = (op & 0x10) ? f64(&b) : *dfield[arg % 9] * ((int8_t) u8(&b)) / 16.0;
+            *dfield[arg % 9] = (op & 0x10) ? fuzz_f64(&b) : *dfield[arg % 9] * ((int8_t) fuzz_u8(&b)) / 16.0;
             break;
         case 1: /* a float field */
-            *ffield[arg % 12] = (op & 0x10) ? f32(&b) : *ffield[arg % 12] * ((int8_t) u8(&b)) / 16.0f;
+            *ffield[arg % 12] = (op & 0x10) ? fuzz_f32(&b) : *ffield[arg % 12] * ((int8_t) fuzz_u8(&b)) / 16.0f;
             break;
         case 2: /* one curve point, raw or shifted */
             if (w.curves._length) {
                 gait_v1_AngleCurve *c = &curves[arg % w.curves._length];
-                unsigned p = u8(&b) % gait_v1_CURVE_POINTS;
-                c->deg[p] = (op & 0x10) ? f32(&b) : c->deg[p] + (int8_t) u8(&b);
+                unsigned p = fuzz_u8(&b) % gait_v1_CURVE_POINTS;
+                c->deg[p] = (op & 0x10) ? fuzz_f32(&b) : c->deg[p] + (int8_t) fuzz_u8(&b);
             }
             break;
         case 3: /* a whole curve scaled (flat, inverted, huge) */
             if (w.curves._length) {
                 gait_v1_AngleCurve *c = &curves[arg % w.curves._length];
-                float s = (float) ((int8_t) u8(&b)) / 16.0f;
+                float s = (float) ((int8_t) fuzz_u8(&b)) / 16.0f;
                 for (int p = 0; p < (int) gait_v1_CURVE_POINTS; p++)
                     c->deg[p] *= s;
             }
@@ -172,15 +135,15 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             if (w.curves._length) {
                 gait_v1_AngleCurve *c = &curves[arg % w.curves._length];
                 if (op & 0x10)
-                    c->side = (gait_v1_Side) u8(&b);
+                    c->side = (gait_v1_Side) fuzz_u8(&b);
                 else
-                    c->channel = (gait_v1_AngleChannel) u8(&b);
+                    c->channel = (gait_v1_AngleChannel) fuzz_u8(&b);
             }
             break;
         case 5: /* curves added (copies) or removed */
             if ((op & 0x10) && w.curves._length < gait_v1_CURVES_MAX) {
                 curves[w.curves._length] = curves[arg % (w.curves._length ? w.curves._length : 1)];
-                curves[w.curves._length].channel = (gait_v1_AngleChannel) (u8(&b) % 8);
+                curves[w.curves._length].channel = (gait_v1_AngleChannel) (fuzz_u8(&b) % 8);
                 w.curves._length++;
             } else if (w.curves._length) {
                 curves[arg % w.curves._length] = curves[w.curves._length - 1];
@@ -192,13 +155,13 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             break;
         case 7: /* times */
             if (op & 0x10)
-                w.start_ns = (int64_t) u64(&b);
+                w.start_ns = (int64_t) fuzz_u64(&b);
             else
-                w.end_ns = (int64_t) u64(&b);
+                w.end_ns = (int64_t) fuzz_u64(&b);
             break;
         case 8:
-            w.nan_count = (uint32_t) u64(&b);
-            w.flags = (uint32_t) u64(&b);
+            w.nan_count = (uint32_t) fuzz_u64(&b);
+            w.flags = (uint32_t) fuzz_u64(&b);
             break;
         default:
             break;

@@ -25,14 +25,8 @@ int main(int argc, char **argv)
     static char paths[4][2][IT_PATH_MAX];
     it_synth_population(dir, 4, 10.0, paths);
 
-    gait_trial *t = NULL;
-    if (gs_synth_walk(1, 1, 10.0, &t) != 0)
-        it_fail("synthetic walker");
     static gait_v1_StrideRecord strides[gait_v1_STRIDES_MAX];
-    int ns = gc_trial_strides(t, strides, 8, "it", "synthetic");
-    gait_trial_free(t);
-    if (ns <= 0)
-        it_fail("no stride in the synthetic walk");
+    int ns = it_synth_strides(1, 1, strides, 8);
 
     gc_ctx ctx;
     it_ctx(&ctx, &e, 10);
@@ -41,11 +35,7 @@ int main(int argc, char **argv)
     it_gaitd_start(&d, &e, &ctx, state, extra, 30);
 
     gc_rpc rpc;
-    if (gc_rpc_open(&rpc, &ctx, &gait_v1_EnrollRequest_desc,
-                    gait_proto_topic_name(GAIT_TOPIC_ENROLL_REQUEST), &gait_v1_EnrollReply_desc,
-                    gait_proto_topic_name(GAIT_TOPIC_ENROLL_REPLY)) != 0 ||
-        gc_rpc_wait_daemon(&rpc, 10) != 0)
-        it_fail("no enrollment endpoints");
+    it_enroll_rpc_open(&rpc, &ctx);
     for (int k = 0; k < 4; k++) {
         char id[32];
         snprintf(id, sizeof id, "st-%d", k);

@@ -41,14 +41,8 @@ int main(int argc, char **argv)
     snprintf(state, sizeof state, "%s/state", dir);
     mkdir(state, 0700);
 
-    gait_trial *t = NULL;
-    if (gs_synth_walk(2, 1, 10.0, &t) != 0)
-        it_fail("synthetic walker");
     static gait_v1_StrideRecord strides[gait_v1_STRIDES_MAX];
-    int ns = gc_trial_strides(t, strides, 4, "it", "synthetic");
-    gait_trial_free(t);
-    if (ns <= 0)
-        it_fail("no stride in the synthetic walk");
+    int ns = it_synth_strides(2, 1, strides, 4);
 
     gc_ctx ctx;
     it_ctx(&ctx, &e, 10);
@@ -56,11 +50,7 @@ int main(int argc, char **argv)
     static const char *const extra[] = { "--store_max_mb", "1", NULL };
     it_gaitd_start(&d, &e, &ctx, state, extra, 30);
     gc_rpc rpc;
-    if (gc_rpc_open(&rpc, &ctx, &gait_v1_EnrollRequest_desc,
-                    gait_proto_topic_name(GAIT_TOPIC_ENROLL_REQUEST), &gait_v1_EnrollReply_desc,
-                    gait_proto_topic_name(GAIT_TOPIC_ENROLL_REPLY)) != 0 ||
-        gc_rpc_wait_daemon(&rpc, 10) != 0)
-        it_fail("no enrollment endpoints");
+    it_enroll_rpc_open(&rpc, &ctx);
 
     /* enroll until the store is full */
     static char ids[N_MAX][64];
@@ -93,6 +83,7 @@ int main(int argc, char **argv)
     char out[65536];
     char path[IT_PATH_MAX + 32];
     snprintf(path, sizeof path, "%s/probe.csv", dir);
+    gait_trial *t = NULL;
     if (gs_synth_walk(2, 2, 10.0, &t) != 0)
         it_fail("synthetic probe");
     it_write_kinect_csv(path, t);

@@ -25,17 +25,15 @@ int main(int argc, char **argv)
 
     gc_ctx ctx;
     it_ctx(&ctx, &e, 10);
-    const char *extra[] = { "--max_streams", "32", NULL };
+    /* refinements on whatever the machine's load (a busy CI host sheds
+     * them by design: refine_max_cpu_pressure) */
+    const char *extra[] = { "--max_streams", "32", "--refine_max_cpu_pressure", "1", NULL };
     it_daemon d;
     it_gaitd_start(&d, &e, &ctx, state, extra, 30);
 
     /* gallery: run 1 of every walker, from its strides */
     gc_rpc rpc;
-    if (gc_rpc_open(&rpc, &ctx, &gait_v1_EnrollRequest_desc,
-                    gait_proto_topic_name(GAIT_TOPIC_ENROLL_REQUEST), &gait_v1_EnrollReply_desc,
-                    gait_proto_topic_name(GAIT_TOPIC_ENROLL_REPLY)) != 0 ||
-        gc_rpc_wait_daemon(&rpc, 10) != 0)
-        it_fail("no enrollment endpoints");
+    it_enroll_rpc_open(&rpc, &ctx);
     static gait_v1_StrideRecord strides[gait_v1_STRIDES_MAX];
     char ids[N_STREAMS][64];
     for (int k = 0; k < N_STREAMS; k++) {

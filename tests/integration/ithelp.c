@@ -171,6 +171,27 @@ void it_synth_population(const char *dir, int n, double duration_s,
         }
 }
 
+void it_enroll_rpc_open(gc_rpc *rpc, gc_ctx *ctx)
+{
+    if (gc_rpc_open(rpc, ctx, &gait_v1_EnrollRequest_desc,
+                    gait_proto_topic_name(GAIT_TOPIC_ENROLL_REQUEST), &gait_v1_EnrollReply_desc,
+                    gait_proto_topic_name(GAIT_TOPIC_ENROLL_REPLY)) != 0 ||
+        gc_rpc_wait_daemon(rpc, 10) != 0)
+        it_fail("no enrollment endpoints");
+}
+
+int it_synth_strides(int walker, int run, gait_v1_StrideRecord *out, int cap)
+{
+    gait_trial *t = NULL;
+    if (gs_synth_walk(walker, run, 10.0, &t) != 0)
+        it_fail("synthetic walker %d", walker);
+    int ns = gc_trial_strides(t, out, cap, "it", "synthetic");
+    gait_trial_free(t);
+    if (ns <= 0)
+        it_fail("no stride in the walk of synthetic walker %d", walker);
+    return ns;
+}
+
 int it_enroll_strides(gc_rpc *rpc, const char *subject, const gait_v1_StrideRecord *s,
                       size_t n, double timeout_s)
 {

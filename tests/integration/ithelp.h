@@ -42,6 +42,13 @@ void it_write_kinect_csv(const char *path, const gait_trial *t);
 void it_synth_population(const char *dir, int n, double duration_s,
                          char (*paths)[2][IT_PATH_MAX]);
 
+/* The enrollment request/reply endpoints, gaitd's found within 10 s;
+ * fails the test otherwise. */
+void it_enroll_rpc_open(gc_rpc *rpc, gc_ctx *ctx);
+/* Up to cap strides of synthetic walker `walker`, walk `run` (10 s, 30 Hz):
+ * their number (> 0); fails the test otherwise. gc_strides_free them. */
+int it_synth_strides(int walker, int run, gait_v1_StrideRecord *out, int cap);
+
 /* Enroll subject from strides: the EnrollReply status, -1 without a reply. */
 int it_enroll_strides(gc_rpc *rpc, const char *subject, const gait_v1_StrideRecord *s,
                       size_t n, double timeout_s);

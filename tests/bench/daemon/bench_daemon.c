@@ -436,11 +436,7 @@ int main(int argc, char **argv)
 
     /* a gallery, so that results carry a real match */
     gc_rpc rpc;
-    if (gc_rpc_open(&rpc, &ctx, &gait_v1_EnrollRequest_desc,
-                    gait_proto_topic_name(GAIT_TOPIC_ENROLL_REQUEST), &gait_v1_EnrollReply_desc,
-                    gait_proto_topic_name(GAIT_TOPIC_ENROLL_REPLY)) != 0 ||
-        gc_rpc_wait_daemon(&rpc, 10) != 0)
-        it_fail("no enrollment endpoints");
+    it_enroll_rpc_open(&rpc, &ctx);
     static gait_v1_StrideRecord strides[gait_v1_STRIDES_MAX];
     for (int k = 0; k < N_WALKERS; k++) {
         gait_trial *t = NULL;
