@@ -81,6 +81,16 @@ int gait_normative_parse_schwartz(const char *json, size_t len, const char *name
             }
             lo[i] = a->valuedouble;
             hi[i] = b->valuedouble;
+            /* a band of angles: finite, in degrees, mean - SD <= mean + SD
+             * (found by tests/fuzz/fuzz_normative: lo > hi was a negative SD) */
+            if (!isfinite(lo[i]) || !isfinite(hi[i]) || fabs(lo[i]) > 360.0 ||
+                fabs(hi[i]) > 360.0 || lo[i] > hi[i]) {
+                rc = gait_error_set(err, GAIT_EFORMAT,
+                                    "%s: %s/%s/X row %d: [%g, %g] is not a band of angles "
+                                    "(mean - SD <= mean + SD, degrees)",
+                                    name, speed, schwartz_vars[j], i, lo[i], hi[i]);
+                goto done;
+            }
             /* the rows are mean - SD, mean + SD */
             mean[i] = 0.5 * (lo[i] + hi[i]);
             sd[i] = 0.5 * (hi[i] - lo[i]);

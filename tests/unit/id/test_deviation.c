@@ -150,6 +150,18 @@ static void test_schwartz_parse(void **state)
     assert_int_equal(gait_normative_parse_schwartz(json, strlen(json), "t", "Fast", &r, &err),
                      GAIT_ENOTFOUND);
     assert_int_equal(gait_normative_parse_schwartz("{", 1, "t", "Free", &r, &err), GAIT_EFORMAT);
+    /* a band upside down (a negative SD), or beyond degrees: refused, named */
+    const char *bad =
+        "{\"Schwartz2008\":{\"Free\":{"
+        "\"PelvisAngles\":{\"X\":[[0,0,2],[50,2,4],[100,4,6]]},"
+        "\"HipAngles\":{\"X\":[[0,10,20],[50,10,0],[100,10,20]]},"
+        "\"KneeAngles\":{\"X\":[[0,0,10],[50,50,70],[100,0,10]]},"
+        "\"AnkleAngles\":{\"X\":[[0,-1,1],[50,-1,1],[100,-1,1e999]]}}}}";
+    gait_normative keep = r;
+    assert_int_equal(gait_normative_parse_schwartz(bad, strlen(bad), "t", "Free", &r, &err),
+                     GAIT_EFORMAT);
+    assert_non_null(strstr(err.msg, "HipAngles/X row 1"));
+    assert_memory_equal(&r, &keep, sizeof r); /* untouched on failure */
     /* a table model: band z of the mean is 0 */
     gait_devmodel_config cfg;
     gait_devmodel_config_default(&cfg);
