@@ -68,6 +68,17 @@ case "$mode" in
       configure "$build-asan" -Db_sanitize=address,undefined -Db_lundef=false -Dbenchmarks=false
       ninja -C "$build-asan"
       meson test -C "$build-asan" --print-errorlogs --num-processes 2 --suite unit --suite data --suite fuzz || status=1
+      # Thread sanitizer over the daemon's integration tests: gaitd's
+      # workers, pool, refiner, trainer and store under real load. Cyclone
+      # DDS is not instrumented; tests/tsan.supp says why its reports are
+      # suppressed. The demo (minutes under TSan) runs in the plain build.
+      # GCC's target_clones are off under TSan (see core/src/kin).
+      its="roundtrip streams20 malformed kill9 sigterm store_full"
+      configure "$build-tsan" -Db_sanitize=thread -Dbenchmarks=false
+      ninja -C "$build-tsan" daemon/gaitd clients/gait $(for t in $its; do echo "tests/integration/it_$t"; done)
+      TSAN_OPTIONS="suppressions=$PWD/tests/tsan.supp second_deadlock_stack=1 halt_on_error=1" \
+        meson test -C "$build-tsan" --no-rebuild --print-errorlogs --num-processes 1 \
+        $(for t in $its; do echo "integration_$t"; done) || status=1
     fi
     exit $status
     ;;

@@ -38,7 +38,10 @@ void gait_match_free(float *p)
     free(p);
 }
 
-#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && !defined(__SANITIZE_ADDRESS__)
+/* not under ASan or TSan: GCC instruments the clones' resolver, which runs
+ * while the program is relocated, before the sanitizer's runtime is up */
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && \
+    !defined(__SANITIZE_ADDRESS__) && !defined(__SANITIZE_THREAD__)
 #define GAIT_CLONES __attribute__((target_clones("avx512f", "avx2", "default")))
 #else
 #define GAIT_CLONES

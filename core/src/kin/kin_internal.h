@@ -17,7 +17,10 @@
  * operations lane by lane (AVX2 alone brings no FMA, and contraction is off
  * in C11 mode anyway), so the results are bit for bit those of the
  * baseline. -DKIN_NO_CLONES builds the baseline alone (to measure it). */
-#if defined(__x86_64__) && defined(__ELF__) && defined(__has_attribute) && !defined(KIN_NO_CLONES)
+/* Not under GCC's TSan: it instruments the resolver, which runs during
+ * relocation, before its runtime is up (a crash at load). */
+#if defined(__x86_64__) && defined(__ELF__) && defined(__has_attribute) && !defined(KIN_NO_CLONES) && \
+    !defined(__SANITIZE_THREAD__)
 #if __has_attribute(target_clones)
 #define KIN_HOT_CLONES __attribute__((target_clones("avx2", "default")))
 #endif

@@ -18,7 +18,7 @@
  * build flags stay as they are. GCC on x86-64 Linux only (clang's
  * target_clones syntax differs); elsewhere plain functions. */
 #if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__linux__) && \
-    !defined(GAIT_NO_MULTIVERSION)
+    !defined(GAIT_NO_MULTIVERSION) && !defined(__SANITIZE_THREAD__)
 #define HOT __attribute__((target_clones("arch=x86-64-v3", "default")))
 #else
 #define HOT

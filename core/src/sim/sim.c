@@ -506,7 +506,7 @@ int gait_sim_reference_set_blend(gait_sim_reference *r, double Tds, const double
  * portable baseline, picked at load time, as the Riccati kernels in mpc.c
  * (see there); plain functions elsewhere. */
 #if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__linux__) && \
-    !defined(GAIT_NO_MULTIVERSION)
+    !defined(GAIT_NO_MULTIVERSION) && !defined(__SANITIZE_THREAD__)
 #define SIM_HOT __attribute__((target_clones("arch=x86-64-v3", "default")))
 #else
 #define SIM_HOT
