@@ -8,89 +8,97 @@
 
 #include "gait/error.h"
 
-#define OFF(f) offsetof(gd_config, f)
+/* The offset of a field that has the type its option is read and written
+ * as (long, double, int, char[]): a mismatch does not compile (an int
+ * field written as a long clobbers its neighbour). */
+#define OFF_AS(f, T)                                                                    \
+    (offsetof(gd_config, f) +                                                           \
+     0 * sizeof(struct { int type_ok : _Generic(((gd_config *) 0)->f, T: 1, default: -1); }))
 #define SZ(f) sizeof(((gd_config *) 0)->f)
 
 static const gd_option options[] = {
-    { "domain_id", "dds", GD_OPT_INT, OFF(domain_id), 0, 0, 232, "0",
+    { "domain_id", "dds", GD_OPT_INT, OFF_AS(domain_id, long), 0, 0, 232, "0",
       "DDS domain id of the participant" },
-    { "daemon_id", "dds", GD_OPT_STRING, OFF(daemon_id), SZ(daemon_id), 1, 63, "gaitd",
+    { "daemon_id", "dds", GD_OPT_STRING, OFF_AS(daemon_id, char *), SZ(daemon_id), 1, 63, "gaitd",
       "key of this daemon's DaemonStatus (id rule of proto/README.md)" },
 
-    { "receive_nice", "dds", GD_OPT_INT, OFF(receive_nice), 0, -20, 19, "-5",
+    { "receive_nice", "dds", GD_OPT_INT, OFF_AS(receive_nice, long), 0, -20, 19, "-5",
       "nice value of Cyclone DDS's receive and event threads (recv, recvUC, tev: they "
       "receive and acknowledge the frames), ahead of the analysis; below the process's own "
       "it needs CAP_SYS_NICE or an RLIMIT_NICE (systemd LimitNICE=), else they stay and "
       "gaitd says so" },
 
-    { "state_dir", "daemon", GD_OPT_STRING, OFF(state_dir), SZ(state_dir), 1, GD_PATH_MAX - 1,
+    { "state_dir", "daemon", GD_OPT_STRING, OFF_AS(state_dir, char *), SZ(state_dir), 1, GD_PATH_MAX - 1,
       "/var/lib/gaitid",
       "directory of the gallery store; $STATE_DIRECTORY (systemd) replaces the default" },
-    { "store_file", "daemon", GD_OPT_STRING, OFF(store_file), SZ(store_file), 1, 63, "gallery.db",
+    { "store_file", "daemon", GD_OPT_STRING, OFF_AS(store_file, char *), SZ(store_file), 1, 63, "gallery.db",
       "SQLite file of the gallery in state_dir (with its -wal and -shm files)" },
-    { "store_max_mb", "daemon", GD_OPT_INT, OFF(store_max_mb), 0, 0, 1048576, "0",
+    { "store_max_mb", "daemon", GD_OPT_INT, OFF_AS(store_max_mb, long), 0, 0, 1048576, "0",
       "cap on the gallery store's file, MiB (0: the disk's room only); at the cap, as on a "
       "full disk, an enrollment is refused with STATUS_LIMIT and stores nothing, until "
       "deletes or more room" },
-    { "workers", "daemon", GD_OPT_INT, OFF(workers), 0, 1, 64, "3",
+    { "audit_retention_days", "daemon", GD_OPT_INT, OFF_AS(audit_retention_days, long), 0, 0, 36500, "90",
+      "audit records (enroll, delete, identify) older than this are deleted, oldest first "
+      "(0: kept for ever); a daemon at 1000 streams writes about 1000 identify records a second" },
+    { "workers", "daemon", GD_OPT_INT, OFF_AS(workers, long), 0, 1, 64, "3",
       "worker threads (stride analysis, identification, requests); 3 on 2 cores: a stride's "
       "urgent work starts while two run other streams' frames" },
-    { "log_level", "daemon", GD_OPT_STRING, OFF(log_level), SZ(log_level), 1, 15, "info",
+    { "log_level", "daemon", GD_OPT_STRING, OFF_AS(log_level, char *), SZ(log_level), 1, 15, "info",
       "err, warning, notice, info or debug" },
-    { "log_burst", "daemon", GD_OPT_INT, OFF(log_burst), 0, 1, 1000, "10",
+    { "log_burst", "daemon", GD_OPT_INT, OFF_AS(log_burst, long), 0, 1, 1000, "10",
       "messages about bad client input allowed per log_interval_ms and kind" },
-    { "log_interval_ms", "daemon", GD_OPT_INT, OFF(log_interval_ms), 0, 100, 3600000, "10000",
+    { "log_interval_ms", "daemon", GD_OPT_INT, OFF_AS(log_interval_ms, long), 0, 100, 3600000, "10000",
       "window of the bad-input log rate limit, ms" },
-    { "status_period_ms", "daemon", GD_OPT_INT, OFF(status_period_ms), 0, 100, 60000, "1000",
+    { "status_period_ms", "daemon", GD_OPT_INT, OFF_AS(status_period_ms, long), 0, 100, 60000, "1000",
       "DaemonStatus publication period, ms" },
-    { "shutdown_timeout_ms", "daemon", GD_OPT_INT, OFF(shutdown_timeout_ms), 0, 100, 4000, "3000",
+    { "shutdown_timeout_ms", "daemon", GD_OPT_INT, OFF_AS(shutdown_timeout_ms, long), 0, 100, 4000, "3000",
       "time allowed to finish work in progress at SIGTERM before it is dropped, ms" },
 
-    { "max_streams", "limits", GD_OPT_INT, OFF(max_streams), 0, 1, 4096, "256",
+    { "max_streams", "limits", GD_OPT_INT, OFF_AS(max_streams, long), 0, 1, 4096, "256",
       "capture streams served at once; further streams are refused (too_many_streams)" },
-    { "max_frame_rate", "limits", GD_OPT_DOUBLE, OFF(max_frame_rate), 0, 1, 2000, "250",
+    { "max_frame_rate", "limits", GD_OPT_DOUBLE, OFF_AS(max_frame_rate, double), 0, 1, 2000, "250",
       "frames per second accepted per stream (nominal rate, and the rate of their send times); more is dropped (rate)" },
-    { "queue_depth", "limits", GD_OPT_INT, OFF(queue_depth), 0, 8, 65536, "256",
+    { "queue_depth", "limits", GD_OPT_INT, OFF_AS(queue_depth, long), 0, 8, 65536, "256",
       "frames waiting for analysis per stream; beyond it frames are dropped (queue_full)" },
-    { "request_queue", "limits", GD_OPT_INT, OFF(request_queue), 0, 1, 1024, "64",
+    { "request_queue", "limits", GD_OPT_INT, OFF_AS(request_queue, long), 0, 1, 1024, "64",
       "requests waiting for a worker; beyond it requests are refused (limit)" },
-    { "max_request_strides", "limits", GD_OPT_INT, OFF(max_request_strides), 0, 1, 32, "32",
+    { "max_request_strides", "limits", GD_OPT_INT, OFF_AS(max_request_strides, long), 0, 1, 32, "32",
       "strides accepted in one EnrollRequest or IdentifyRequest" },
-    { "max_clients", "limits", GD_OPT_INT, OFF(max_clients), 0, 1, 1024, "64",
+    { "max_clients", "limits", GD_OPT_INT, OFF_AS(max_clients, long), 0, 1, 1024, "64",
       "client ids with requests outstanding (reader resource limit)" },
-    { "reply_cache", "limits", GD_OPT_INT, OFF(reply_cache), 0, 16, 4096, "256",
+    { "reply_cache", "limits", GD_OPT_INT, OFF_AS(reply_cache, long), 0, 16, 4096, "256",
       "replies kept for late-joining reply readers before they are unregistered" },
 
-    { "top_k", "identify", GD_OPT_INT, OFF(top_k), 0, 1, 10, "5",
+    { "top_k", "identify", GD_OPT_INT, OFF_AS(top_k, long), 0, 1, 10, "5",
       "candidates in results and replies (a request may ask for fewer)" },
-    { "target_fmr", "identify", GD_OPT_DOUBLE, OFF(target_fmr), 0, 1e-6, 0.5, "0.01",
+    { "target_fmr", "identify", GD_OPT_DOUBLE, OFF_AS(target_fmr, double), 0, 1e-6, 0.5, "0.01",
       "open-set false-match rate the acceptance threshold is calibrated for" },
-    { "fusion_strides", "identify", GD_OPT_INT, OFF(fusion_strides), 0, 1, 32, "4",
+    { "fusion_strides", "identify", GD_OPT_INT, OFF_AS(fusion_strides, long), 0, 1, 32, "4",
       "consecutive strides of a stream fused for a live decision" },
-    { "result_latency_ms", "identify", GD_OPT_INT, OFF(result_latency_ms), 0, 10, 60000, "500",
+    { "result_latency_ms", "identify", GD_OPT_INT, OFF_AS(result_latency_ms, long), 0, 10, 60000, "500",
       "latency budget of a kinematic result after its stride ends; later ones are counted late" },
-    { "refine", "identify", GD_OPT_BOOL, OFF(refine), 0, 0, 1, "true",
+    { "refine", "identify", GD_OPT_BOOL, OFF_AS(refine, int), 0, 0, 1, "true",
       "publish a refined result (revision 1) after fitting the 7-link model to each stride" },
-    { "refine_queue", "identify", GD_OPT_INT, OFF(refine_queue), 0, 1, 1024, "32",
+    { "refine_queue", "identify", GD_OPT_INT, OFF_AS(refine_queue, long), 0, 1, 1024, "32",
       "strides waiting for the model fit; when full a new stride is not refined (its kinematic result is final)" },
-    { "refine_max_cpu_pressure", "identify", GD_OPT_DOUBLE, OFF(refine_max_cpu_pressure), 0, 0, 1,
+    { "refine_max_cpu_pressure", "identify", GD_OPT_DOUBLE, OFF_AS(refine_max_cpu_pressure, double), 0, 0, 1,
       "0.1",
       "a model fit starts only while the share of time tasks waited for a CPU "
       "(/proc/pressure/cpu, some) stays below this: the fits are shed under load; 1: never" },
-    { "min_stride_quality", "identify", GD_OPT_DOUBLE, OFF(min_stride_quality), 0, 0, 1, "0.5",
+    { "min_stride_quality", "identify", GD_OPT_DOUBLE, OFF_AS(min_stride_quality, double), 0, 0, 1, "0.5",
       "strides of lower quality are refused (stride_quality)" },
-    { "normative_file", "identify", GD_OPT_STRING, OFF(normative_file), SZ(normative_file), 0,
+    { "normative_file", "identify", GD_OPT_STRING, OFF_AS(normative_file, char *), SZ(normative_file), 0,
       GD_PATH_MAX - 1, "",
       "deviation reference, Schwartz 2008 JSON (or `gait normative` of healthy walkers); "
       "empty: none" },
-    { "normative_speed", "identify", GD_OPT_STRING, OFF(normative_speed), SZ(normative_speed), 1,
+    { "normative_speed", "identify", GD_OPT_STRING, OFF_AS(normative_speed, char *), SZ(normative_speed), 1,
       15, "Free", "speed band of normative_file: VerySlow, Slow, Free, Fast, VeryFast" },
 
-    { "enroll_strides", "enroll", GD_OPT_INT, OFF(enroll_strides), 0, 1, 32, "6",
+    { "enroll_strides", "enroll", GD_OPT_INT, OFF_AS(enroll_strides, long), 0, 1, 32, "6",
       "good strides collected from a live stream for one enrollment" },
-    { "enroll_timeout_ms", "enroll", GD_OPT_INT, OFF(enroll_timeout_ms), 0, 1000, 600000, "60000",
+    { "enroll_timeout_ms", "enroll", GD_OPT_INT, OFF_AS(enroll_timeout_ms, long), 0, 1000, 600000, "60000",
       "time allowed to collect them, ms" },
-    { "max_templates", "enroll", GD_OPT_INT, OFF(max_templates), 0, 1, 1000, "64",
+    { "max_templates", "enroll", GD_OPT_INT, OFF_AS(max_templates, long), 0, 1, 1000, "64",
       "templates kept per subject (oldest dropped beyond it)" },
 };
 
@@ -416,6 +424,8 @@ void gd_config_dump(const gd_config *c, FILE *f)
                     o->max, d);
         else if (o->type == GD_OPT_BOOL)
             fprintf(f, "# %s, default %s\n", type_name(o->type), d);
+        else if (o->type == GD_OPT_INT)
+            fprintf(f, "# %s, %.0f..%.0f, default %s\n", type_name(o->type), o->min, o->max, d);
         else
             fprintf(f, "# %s, %g..%g, default %s\n", type_name(o->type), o->min, o->max, d);
         /* quoted when the parser would otherwise change it: it trims

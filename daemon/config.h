@@ -18,7 +18,8 @@ typedef struct gd_config {
     /* [daemon] */
     char state_dir[GD_PATH_MAX];
     char store_file[GD_NAME_MAX];
-    int store_max_mb;
+    long store_max_mb;
+    long audit_retention_days;
     long workers;
     long receive_nice;
     char log_level[16];

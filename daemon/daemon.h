@@ -160,6 +160,7 @@ typedef struct gd_daemon {
     struct gd_store_audit_rec *audit;
     size_t audit_n, audit_cap;
     unsigned long long audit_dropped;
+    int64_t audit_pruned_ns; /* monotonic, last retention pass (trainer thread) */
     int train_stop, train_busy, train_started;
     pthread_t train_thread;
 } gd_daemon;

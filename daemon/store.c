@@ -326,6 +326,22 @@ int gd_store_audit_many(gd_store *s, const char *op, const gd_store_audit_rec *r
     return rc;
 }
 
+int gd_store_audit_prune(gd_store *s, int64_t before_ns, uint32_t max_rows, uint32_t *n_deleted,
+                         char *msg, size_t cap)
+{
+    sqlite3_stmt *st;
+    int rc = prep(s, &st, "DELETE FROM audit WHERE id IN (SELECT id FROM audit WHERE time_ns < ?1 "
+                          "ORDER BY time_ns LIMIT ?2)", msg, cap);
+    if (rc)
+        return rc;
+    sqlite3_bind_int64(st, 1, before_ns);
+    sqlite3_bind_int64(st, 2, max_rows);
+    rc = step_done(s, st, msg, cap, "audit retention");
+    if (!rc && n_deleted)
+        *n_deleted = (uint32_t) sqlite3_changes(s->db);
+    return rc;
+}
+
 static int subject_rowid(gd_store *s, const char *subject_id, int64_t *rowid, char *msg,
                          size_t cap)
 {

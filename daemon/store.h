@@ -138,6 +138,12 @@ typedef struct gd_store_audit_rec {
 } gd_store_audit_rec;
 int gd_store_audit_many(gd_store *s, const char *op, const gd_store_audit_rec *r, size_t n,
                         char *msg, size_t cap);
+/* Retention: delete the audit records written before before_ns (wall
+ * clock), the oldest first, at most max_rows in this call (a bounded
+ * transaction: the caller comes back for the rest); *n_deleted. Works on a
+ * full store and makes room. */
+int gd_store_audit_prune(gd_store *s, int64_t before_ns, uint32_t max_rows, uint32_t *n_deleted,
+                         char *msg, size_t cap);
 /* Audit records (oldest first) for tests and `gait show`: fn(op, subject, detail). */
 int gd_store_each_audit(gd_store *s, int (*fn)(const char *op, const char *subject,
                                                 const char *detail, void *),

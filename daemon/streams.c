@@ -474,8 +474,39 @@ static void audit_identify(gd_daemon *d, gd_stream *s, const gd_match *m)
     pthread_mutex_unlock(&d->audit_lock);
 }
 
+/* Retention (audit_retention_days): every 2 s at most 5000 records, the
+ * oldest first, so that the store lock is held a few ms at a time; 2500 a
+ * second is above what 1000 streams write. */
+#define AUDIT_PRUNE_EVERY_NS 2000000000LL
+#define AUDIT_PRUNE_ROWS 5000u
+static void audit_retention(gd_daemon *d)
+{
+    int64_t now = gd_now_mono_ns();
+    if (!d->cfg.audit_retention_days ||
+        (d->audit_pruned_ns && now - d->audit_pruned_ns < AUDIT_PRUNE_EVERY_NS))
+        return;
+    d->audit_pruned_ns = now;
+    int64_t before = gd_now_real_ns() - (int64_t) d->cfg.audit_retention_days * 86400000000000LL;
+    uint32_t n = 0;
+    char msg[256];
+    pthread_mutex_lock(&d->store_lock);
+    int rc = d->store ? gd_store_audit_prune(d->store, before, AUDIT_PRUNE_ROWS, &n, msg,
+                                             sizeof msg)
+                      : 0;
+    pthread_mutex_unlock(&d->store_lock);
+    if (rc) {
+        gd_store_note(d, rc);
+        gd_log_limited(&d->rl_worker, GD_LOG_ERR, "audit retention: %s", msg);
+    } else if (n) {
+        gd_store_note(d, 0); /* room made */
+        gd_log(GD_LOG_DEBUG, "audit retention: %u records older than %ld days deleted", n,
+               d->cfg.audit_retention_days);
+    }
+}
+
 void gd_audit_flush(gd_daemon *d)
 {
+    audit_retention(d);
     pthread_mutex_lock(&d->audit_lock);
     gd_store_audit_rec *a = d->audit;
     size_t n = d->audit_n;

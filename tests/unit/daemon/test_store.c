@@ -352,6 +352,41 @@ static void test_full(void **state)
     gd_store_close(s);
 }
 
+/* Audit retention: the records before the cut go, the oldest first and at
+ * most max_rows a call; the others stay. */
+static void test_audit_prune(void **state)
+{
+    (void) state;
+    char db[600], msg[512];
+    path_of(db, sizeof db, "prune.db");
+    gd_store *s = NULL;
+    assert_int_equal(gd_store_open(&s, db, msg, sizeof msg), 0);
+    gd_store_audit_rec a[100];
+    for (int i = 0; i < 100; i++) {
+        snprintf(a[i].subject_id, sizeof a[i].subject_id, "s%03d", i);
+        snprintf(a[i].detail, sizeof a[i].detail, "n=%d", i);
+        a[i].at_ns = 1000 + i; /* i = 0..99 in time order */
+    }
+    assert_int_equal(gd_store_audit_many(s, "identify", a, 100, msg, sizeof msg), 0);
+    uint32_t n = 0;
+    /* before t = 1060: 60 records, 25 a call */
+    assert_int_equal(gd_store_audit_prune(s, 1060, 25, &n, msg, sizeof msg), 0);
+    assert_int_equal(n, 25u);
+    assert_int_equal(gd_store_audit_prune(s, 1060, 25, &n, msg, sizeof msg), 0);
+    assert_int_equal(n, 25u);
+    assert_int_equal(gd_store_audit_prune(s, 1060, 25, &n, msg, sizeof msg), 0);
+    assert_int_equal(n, 10u);
+    assert_int_equal(gd_store_audit_prune(s, 1060, 25, &n, msg, sizeof msg), 0);
+    assert_int_equal(n, 0u);
+    static char out[16384];
+    out[0] = '\0';
+    assert_int_equal(gd_store_each_audit(s, audit_cb, out, msg, sizeof msg), 0);
+    assert_null(strstr(out, "s059"));
+    assert_non_null(strstr(out, "identify:s060:n=60\n"));
+    assert_non_null(strstr(out, "identify:s099:n=99\n"));
+    gd_store_close(s);
+}
+
 static void test_corrupt_refused(void **state)
 {
     (void) state;
@@ -389,6 +424,7 @@ int main(void)
         cmocka_unit_test(test_migrations),
         cmocka_unit_test(test_corrupt_refused),
         cmocka_unit_test(test_full),
+        cmocka_unit_test(test_audit_prune),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }
