@@ -39,7 +39,8 @@ static const gd_option options[] = {
       "deletes or more room" },
     { "audit_retention_days", "daemon", GD_OPT_INT, OFF_AS(audit_retention_days, long), 0, 0, 36500, "90",
       "audit records (enroll, delete, identify) older than this are deleted, oldest first "
-      "(0: kept for ever); a daemon at 1000 streams writes about 1000 identify records a second" },
+      "(0: kept for ever); a live stream adds an identify record whenever the walker it "
+      "recognises changes, an identify request one each" },
     { "workers", "daemon", GD_OPT_INT, OFF_AS(workers, long), 0, 1, 64, "3",
       "worker threads (stride analysis, identification, requests); 3 on 2 cores: a stride's "
       "urgent work starts while two run other streams' frames" },

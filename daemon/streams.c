@@ -476,7 +476,7 @@ static void audit_identify(gd_daemon *d, gd_stream *s, const gd_match *m)
 
 /* Retention (audit_retention_days): every 2 s at most 5000 records, the
  * oldest first, so that the store lock is held a few ms at a time; 2500 a
- * second is above what 1000 streams write. */
+ * second is more than the records are written at. */
 #define AUDIT_PRUNE_EVERY_NS 2000000000LL
 #define AUDIT_PRUNE_ROWS 5000u
 static void audit_retention(gd_daemon *d)
