@@ -61,24 +61,26 @@ case "$mode" in
     status=0
     meson test -C "$build" --print-errorlogs --num-processes 2 || status=1
     if [ "${GAIT_NO_SANITIZE:-0}" != 1 ]; then
-      # Address + undefined behaviour sanitizers over the unit, data and fuzz
-      # suites (integration and benchmarks run in the plain build only).
-      # GCC's -Warray-bounds/-Wstringop warnings are unreliable with the
-      # sanitizers' instrumentation, so werror stays with the plain build.
+      # Address + undefined behaviour (+ leak) sanitizers over the unit,
+      # data and fuzz suites and the daemon's integration tests (gaitd and
+      # gait run instrumented too); the demo and the benchmarks run in the
+      # plain build only. GCC's -Warray-bounds/-Wstringop warnings are
+      # unreliable with the sanitizers' instrumentation, so werror stays
+      # with the plain build.
       configure "$build-asan" -Db_sanitize=address,undefined -Db_lundef=false -Dbenchmarks=false
       ninja -C "$build-asan"
-      meson test -C "$build-asan" --print-errorlogs --num-processes 2 --suite unit --suite data --suite fuzz || status=1
-      # Thread sanitizer over the daemon's integration tests: gaitd's
-      # workers, pool, refiner, trainer and store under real load. Cyclone
-      # DDS is not instrumented; tests/tsan.supp says why its reports are
-      # suppressed. The demo (minutes under TSan) runs in the plain build.
+      meson test -C "$build-asan" --print-errorlogs --num-processes 2 --suite unit --suite data \
+        --suite fuzz --suite sanitize || status=1
+      # Thread sanitizer over the same integration tests: gaitd's workers,
+      # pool, refiner, trainer and store under real load. Cyclone DDS is not
+      # instrumented; tests/tsan.supp says why its reports are suppressed.
       # GCC's target_clones are off under TSan (see core/src/kin).
-      its="roundtrip streams20 malformed kill9 sigterm store_full"
+      its="roundtrip streams20 malformed kill9 sigterm store_full" # suite sanitize
       configure "$build-tsan" -Db_sanitize=thread -Dbenchmarks=false
       ninja -C "$build-tsan" daemon/gaitd clients/gait $(for t in $its; do echo "tests/integration/it_$t"; done)
       TSAN_OPTIONS="suppressions=$PWD/tests/tsan.supp second_deadlock_stack=1 halt_on_error=1" \
         meson test -C "$build-tsan" --no-rebuild --print-errorlogs --num-processes 1 \
-        $(for t in $its; do echo "integration_$t"; done) || status=1
+        --suite sanitize || status=1
     fi
     exit $status
     ;;

@@ -31,7 +31,9 @@ if is_variable('gaitd_exe')
     test('integration_' + t[0], exe,
       args : [gaitd_exe, gait_exe, t[2].to_string()],
       env : test_env,
-      suite : ['integration'],
+      # all but the demo (minutes when instrumented) run again under the
+      # sanitizers (deploy/bootstrap.sh test)
+      suite : t[0] == 'demo' ? ['integration'] : ['integration', 'sanitize'],
       timeout : t[3],
       depends : [gaitd_exe, gait_exe])
   endforeach
