@@ -8,7 +8,9 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <fcntl.h>
 #include <sys/eventfd.h>
+#include <sys/file.h>
 #include <sys/resource.h>
 #include <sys/signalfd.h>
 #include <sys/stat.h>
@@ -52,6 +54,8 @@ static void usage(FILE *f)
             "      --KEY VALUE        the same, e.g. --domain-id 42 or --state-dir /tmp/g\n"
             "      --check-config [FILE]  check the configuration and exit (0 valid, 2 not)\n"
             "      --dump-config      print the configuration in effect as INI and exit\n"
+            "      --backup FILE      copy the gallery store to FILE (online: while gaitd runs) and exit\n"
+            "      --restore FILE     replace the gallery store with the backup FILE (gaitd stopped) and exit\n"
             "      --version          print the version and exit\n"
             "  -h, --help             this help\n"
             "\n"
@@ -69,6 +73,7 @@ static void usage(FILE *f)
 typedef struct cli {
     const char *config;
     int no_config, check, dump;
+    const char *backup, *restore;
     int n_set;
     char **set_key, **set_val;
 } cli;
@@ -107,6 +112,12 @@ static int parse_cli(int argc, char **argv, cli *c)
                 c->config = argv[++i];
         } else if (!strcmp(a, "--dump-config")) {
             c->dump = 1;
+        } else if (!strcmp(a, "--backup") || !strcmp(a, "--restore")) {
+            if (++i >= argc) {
+                fprintf(stderr, "gaitd: %s needs a file\n", a);
+                return -1;
+            }
+            *(a[2] == 'b' ? &c->backup : &c->restore) = argv[i];
         } else if (!strcmp(a, "--set")) {
             if (++i >= argc || !strchr(argv[i], '=')) {
                 fprintf(stderr, "gaitd: --set needs KEY=VALUE\n");
@@ -560,6 +571,76 @@ static int ensure_dir(const char *path)
     return GAIT_EIO;
 }
 
+/* One gaitd per state directory: an exclusive flock on state_dir/gaitd.lock
+ * (holding the owner's pid), kept until the process ends, so that it goes
+ * with a kill -9 too. A second gaitd, or a restore while gaitd runs, is
+ * refused with the owner named. Returns the fd, or -1 with msg. */
+static int state_lock(const char *dir, char *msg, size_t cap)
+{
+    char path[GD_PATH_MAX + 16];
+    snprintf(path, sizeof path, "%.1023s/gaitd.lock", dir);
+    int fd = open(path, O_RDWR | O_CREAT | O_CLOEXEC, 0600);
+    if (fd < 0) {
+        snprintf(msg, cap, "%.400s: %s", path, strerror(errno));
+        return -1;
+    }
+    if (flock(fd, LOCK_EX | LOCK_NB) != 0) {
+        int e = errno;
+        char pid[32] = "";
+        ssize_t n = pread(fd, pid, sizeof pid - 1, 0);
+        pid[n > 0 ? n : 0] = '\0';
+        pid[strcspn(pid, "\n")] = '\0';
+        if (e == EWOULDBLOCK)
+            snprintf(msg, cap, "state directory %.400s is in use by gaitd pid %s", dir,
+                     pid[0] ? pid : "?");
+        else
+            snprintf(msg, cap, "%.400s: flock: %s", path, strerror(e));
+        close(fd);
+        return -1;
+    }
+    char pid[32];
+    int n = snprintf(pid, sizeof pid, "%ld\n", (long) getpid());
+    if (ftruncate(fd, 0) != 0 || pwrite(fd, pid, (size_t) n, 0) != n) {
+        snprintf(msg, cap, "%.400s: %s", path, strerror(errno));
+        close(fd);
+        return -1;
+    }
+    return fd;
+}
+
+/* --backup / --restore: the store of the configuration, then exit. */
+static int store_copy_cmd(const gd_config *cfg, const char *backup, const char *restore)
+{
+    char path[GD_PATH_MAX + GD_NAME_MAX + 2], msg[2 * GD_PATH_MAX + 512];
+    snprintf(path, sizeof path, "%.1023s/%.63s", cfg->state_dir, cfg->store_file);
+    uint32_t ns = 0, nt = 0;
+    int rc;
+    if (backup) {
+        rc = gd_store_backup(path, backup, &ns, &nt, msg, sizeof msg);
+    } else {
+        if (ensure_dir(cfg->state_dir)) {
+            fprintf(stderr, "gaitd: state directory %s: %s\n", cfg->state_dir, strerror(errno));
+            return EXIT_FAIL;
+        }
+        int lock = state_lock(cfg->state_dir, msg, sizeof msg);
+        if (lock < 0) {
+            fprintf(stderr, "gaitd: restore refused: %s (stop it first)\n", msg);
+            return EXIT_FAIL;
+        }
+        rc = gd_store_restore(restore, path, &ns, &nt, msg, sizeof msg);
+        close(lock);
+    }
+    if (rc) {
+        fprintf(stderr, "gaitd: %s of %s failed: %s\n", backup ? "backup" : "restore",
+                backup ? path : restore, msg);
+        return EXIT_FAIL;
+    }
+    printf("gaitd: %s %s to %s: %u subjects, %u templates, integrity ok\n",
+           backup ? "backed up" : "restored", backup ? path : restore, backup ? backup : path, ns,
+           nt);
+    return EXIT_OK;
+}
+
 int main(int argc, char **argv)
 {
     cli c;
@@ -587,6 +668,8 @@ int main(int argc, char **argv)
         gd_config_dump(&d->cfg, stdout);
         return fflush(stdout) == 0 ? EXIT_OK : EXIT_FAIL;
     }
+    if (c.backup || c.restore)
+        return store_copy_cmd(&d->cfg, c.backup, c.restore);
 
     int status = EXIT_FAIL;
     gd_log_set_journal(-1);
@@ -634,6 +717,10 @@ int main(int argc, char **argv)
     char path[GD_PATH_MAX + GD_NAME_MAX + 2];
     if (ensure_dir(d->cfg.state_dir)) {
         gd_log(GD_LOG_ERR, "state directory %s: %s", d->cfg.state_dir, strerror(errno));
+        goto cleanup;
+    }
+    if (state_lock(d->cfg.state_dir, msg, sizeof msg) < 0) {
+        gd_log(GD_LOG_ERR, "%s", msg);
         goto cleanup;
     }
     snprintf(path, sizeof path, "%.1023s/%.63s", d->cfg.state_dir, d->cfg.store_file);

@@ -1,9 +1,12 @@
 #include "store.h"
 
+#include <errno.h>
+#include <fcntl.h>
 #include <inttypes.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include <sqlite3.h>
 
@@ -137,6 +140,128 @@ int gd_store_checkpoint(gd_store *s, char *msg, size_t cap)
     if (rc != SQLITE_OK)
         return fail(s->db, GAIT_EIO, msg, cap, "wal_checkpoint(TRUNCATE)");
     return 0;
+}
+
+/* src -> dst page by page (sqlite3_backup); both open. */
+static int copy_db(sqlite3 *src, sqlite3 *dst, char *msg, size_t cap, const char *what)
+{
+    sqlite3_backup *b = sqlite3_backup_init(dst, "main", src, "main");
+    if (!b)
+        return fail(dst, GAIT_EIO, msg, cap, what);
+    int r;
+    /* 256 pages a step: gaitd's writers wait at most one step (busy timeout) */
+    while ((r = sqlite3_backup_step(b, 256)) == SQLITE_OK || r == SQLITE_BUSY || r == SQLITE_LOCKED)
+        if (r != SQLITE_OK)
+            sqlite3_sleep(10);
+    sqlite3_backup_finish(b);
+    if (r != SQLITE_DONE)
+        return fail(dst, GAIT_EIO, msg, cap, what);
+    return 0;
+}
+
+/* integrity_check, schema version and counts of the database at path */
+static int check_copy(const char *path, int *version, uint32_t *subjects, uint32_t *templates,
+                      char *msg, size_t cap)
+{
+    gd_store t = { 0 };
+    if (sqlite3_open_v2(path, &t.db, SQLITE_OPEN_READONLY, NULL) != SQLITE_OK) {
+        int rc = fail(t.db, GAIT_EIO, msg, cap, path);
+        sqlite3_close(t.db);
+        return rc;
+    }
+    int64_t v = -1;
+    int rc = gd_store_integrity(&t, msg, cap);
+    if (!rc && get_int(&t, "PRAGMA user_version", &v))
+        rc = fail(t.db, GAIT_EIO, msg, cap, "user_version");
+    if (!rc && (v < 1 || v > GD_STORE_SCHEMA_VERSION)) {
+        snprintf(msg, cap, "%s: schema version %lld, this gaitd reads 1..%d", path, (long long) v,
+                 GD_STORE_SCHEMA_VERSION);
+        rc = GAIT_EUNSUPPORTED;
+    }
+    if (!rc)
+        rc = gd_store_count(&t, subjects, templates, msg, cap);
+    *version = (int) v;
+    sqlite3_close(t.db);
+    return rc;
+}
+
+static int sync_path(const char *path)
+{
+    int fd = open(path, O_RDONLY | O_CLOEXEC);
+    if (fd < 0)
+        return -1;
+    int r = fsync(fd);
+    close(fd);
+    return r;
+}
+
+int gd_store_backup(const char *src_path, const char *dst_path, uint32_t *subjects,
+                    uint32_t *templates, char *msg, size_t cap)
+{
+    if (access(dst_path, F_OK) == 0) {
+        snprintf(msg, cap, "%s exists: a backup never overwrites a file", dst_path);
+        return GAIT_EINVAL;
+    }
+    char tmp[4096];
+    if (snprintf(tmp, sizeof tmp, "%s.tmp", dst_path) >= (int) sizeof tmp) {
+        snprintf(msg, cap, "backup path too long");
+        return GAIT_EINVAL;
+    }
+    unlink(tmp);
+    sqlite3 *src = NULL, *dst = NULL;
+    int rc = 0;
+    if (sqlite3_open_v2(src_path, &src, SQLITE_OPEN_READONLY, NULL) != SQLITE_OK)
+        rc = fail(src, GAIT_EIO, msg, cap, src_path);
+    else
+        sqlite3_busy_timeout(src, 2000);
+    if (!rc && sqlite3_open_v2(tmp, &dst, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE, NULL) !=
+                   SQLITE_OK)
+        rc = fail(dst, GAIT_EIO, msg, cap, tmp);
+    if (!rc)
+        rc = copy_db(src, dst, msg, cap, "backup");
+    /* the copy is a single file: no WAL beside it */
+    if (!rc && (rc = exec(&(gd_store) { .db = dst }, "PRAGMA journal_mode=DELETE", msg, cap)) != 0)
+        snprintf(msg, cap, "backup: journal_mode: %s", sqlite3_errmsg(dst));
+    sqlite3_close(dst);
+    sqlite3_close(src);
+    int version = 0;
+    if (!rc)
+        rc = check_copy(tmp, &version, subjects, templates, msg, cap);
+    if (!rc && (sync_path(tmp) || rename(tmp, dst_path))) {
+        snprintf(msg, cap, "%s: %s", dst_path, strerror(errno));
+        rc = errno == ENOSPC ? GAIT_ENOSPC : GAIT_EIO;
+    }
+    if (rc)
+        unlink(tmp);
+    return rc;
+}
+
+int gd_store_restore(const char *src_path, const char *dst_path, uint32_t *subjects,
+                     uint32_t *templates, char *msg, size_t cap)
+{
+    int version = 0;
+    char m[512];
+    int rc = check_copy(src_path, &version, subjects, templates, m, sizeof m);
+    if (rc) {
+        snprintf(msg, cap, "%s is not a usable backup: %s", src_path, m);
+        return rc;
+    }
+    /* into the store through SQLite (its WAL and locks stay coherent),
+     * then a checkpoint so that the file alone holds the result */
+    gd_store *s = NULL;
+    rc = gd_store_open(&s, dst_path, m, sizeof m);
+    if (rc) {
+        snprintf(msg, cap, "%s: %s", dst_path, m);
+        return rc;
+    }
+    sqlite3 *src = NULL;
+    if (sqlite3_open_v2(src_path, &src, SQLITE_OPEN_READONLY, NULL) != SQLITE_OK)
+        rc = fail(src, GAIT_EIO, msg, cap, src_path);
+    if (!rc)
+        rc = copy_db(src, s->db, msg, cap, "restore");
+    sqlite3_close(src);
+    gd_store_close(s);
+    return rc;
 }
 
 int gd_store_set_max_bytes(gd_store *s, int64_t max_bytes, char *msg, size_t cap)

@@ -37,6 +37,19 @@ int gd_store_schema_version(gd_store *s);
 int gd_store_integrity(gd_store *s, char *msg, size_t cap);
 /* PRAGMA wal_checkpoint(TRUNCATE). */
 int gd_store_checkpoint(gd_store *s, char *msg, size_t cap);
+/* Online backup (SQLite's backup API: a consistent copy while gaitd
+ * writes, page by page): the store at src_path copied to dst_path, which
+ * must not exist (written as dst_path.tmp, checked with integrity_check,
+ * synced, then renamed). *subjects, *templates (optional) of the copy. */
+int gd_store_backup(const char *src_path, const char *dst_path, uint32_t *subjects,
+                    uint32_t *templates, char *msg, size_t cap);
+/* Restore: the store at dst_path replaced by the backup at src_path, after
+ * the backup passed integrity_check and has a schema this gaitd reads
+ * (older ones are migrated at the next start). gaitd must not be running
+ * on dst_path (the caller holds the state directory's lock). */
+int gd_store_restore(const char *src_path, const char *dst_path, uint32_t *subjects,
+                     uint32_t *templates, char *msg, size_t cap);
+
 /* Cap the database file at max_bytes (PRAGMA max_page_count; 0: no cap
  * but the disk). A write that would grow it further fails with
  * GAIT_ENOSPC, as on a full disk, and changes nothing; deletes still work

@@ -387,6 +387,62 @@ static void test_audit_prune(void **state)
     gd_store_close(s);
 }
 
+/* Backup while the store is open and written, restore into a store that
+ * changed since: the restored store is the backup's (subjects, templates,
+ * integrity); a backup never overwrites a file; a damaged or foreign file
+ * is not restored and the store keeps what it had. */
+static void test_backup_restore(void **state)
+{
+    (void) state;
+    char db[600], bk[600], bad[600], msg[512];
+    path_of(db, sizeof db, "live.db");
+    path_of(bk, sizeof bk, "backup.db");
+    path_of(bad, sizeof bad, "bad.db");
+    gd_store *s = NULL;
+    assert_int_equal(gd_store_open(&s, db, msg, sizeof msg), 0);
+    uint32_t stored = 0, ns = 0, nt = 0;
+    assert_int_equal(enroll(s, "anna", "BACKUPBACKUPBACK", 3, 0, 0, &stored), 0);
+    assert_int_equal(enroll(s, "ben", "BACKUPBACKUPBACK", 2, 0, 0, &stored), 0);
+    /* online: the store stays open (a WAL with uncheckpointed frames) */
+    assert_int_equal(gd_store_backup(db, bk, &ns, &nt, msg, sizeof msg), 0);
+    assert_int_equal(ns, 2u);
+    assert_int_equal(nt, 5u);
+    assert_int_equal(gd_store_backup(db, bk, NULL, NULL, msg, sizeof msg), GAIT_EINVAL);
+    assert_non_null(strstr(msg, "exists"));
+    /* the store moves on */
+    assert_int_equal(enroll(s, "carl", "BACKUPBACKUPBACK", 4, 0, 0, &stored), 0);
+    uint32_t nd = 0;
+    assert_int_equal(gd_store_delete(s, "anna", "c", 1, 2000, &nd, msg, sizeof msg), 0);
+    gd_store_close(s);
+    /* a damaged file is refused, the store is untouched */
+    FILE *f = fopen(bad, "wb");
+    assert_non_null(f);
+    fputs("SQLite format 3", f);
+    for (int i = 0; i < 8192; i++)
+        fputc(i * 7, f);
+    fclose(f);
+    assert_int_not_equal(gd_store_restore(bad, db, NULL, NULL, msg, sizeof msg), 0);
+    assert_non_null(strstr(msg, "not a usable backup"));
+    assert_int_equal(gd_store_open(&s, db, msg, sizeof msg), 0);
+    assert_int_equal(gd_store_count(s, &ns, &nt, msg, sizeof msg), 0);
+    assert_int_equal(ns, 2u); /* ben, carl */
+    gd_store_close(s);
+    /* restore: the backup's content */
+    assert_int_equal(gd_store_restore(bk, db, &ns, &nt, msg, sizeof msg), 0);
+    assert_int_equal(gd_store_open(&s, db, msg, sizeof msg), 0);
+    assert_int_equal(gd_store_count(s, &ns, &nt, msg, sizeof msg), 0);
+    assert_int_equal(ns, 2u);
+    assert_int_equal(nt, 5u);
+    int64_t row = 0;
+    assert_int_equal(gd_store_subject_rowid(s, "anna", &row, msg, sizeof msg), 0);
+    assert_int_equal(gd_store_subject_rowid(s, "carl", &row, msg, sizeof msg), GAIT_ENOTFOUND);
+    assert_int_equal(gd_store_integrity(s, msg, sizeof msg), 0);
+    assert_int_equal(gd_store_schema_version(s), GD_STORE_SCHEMA_VERSION);
+    /* and it is writable as before */
+    assert_int_equal(enroll(s, "dora", "BACKUPBACKUPBACK", 1, 0, 0, &stored), 0);
+    gd_store_close(s);
+}
+
 static void test_corrupt_refused(void **state)
 {
     (void) state;
@@ -425,6 +481,7 @@ int main(void)
         cmocka_unit_test(test_corrupt_refused),
         cmocka_unit_test(test_full),
         cmocka_unit_test(test_audit_prune),
+        cmocka_unit_test(test_backup_restore),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }
