@@ -13,14 +13,6 @@
 
 #include "ithelp.h"
 
-static int in_list(char (*ids)[64], int n, const char *id)
-{
-    for (int i = 0; i < n; i++)
-        if (!strcmp(ids[i], id))
-            return 1;
-    return 0;
-}
-
 /* `gaitd --no-config --state-dir S ARGS`: its exit code, stdout in out,
  * stderr in err */
 static int gaitd_cmd(const it_env *e, const char *state, const char *a1, const char *a2,
@@ -94,9 +86,9 @@ int main(int argc, char **argv)
     if (nl != 3)
         it_fail("after the restore: %d subjects listed, want 3", nl);
     for (int k = 0; k < 3; k++)
-        if (!in_list(listed, nl, first[k]))
+        if (!it_in_list(listed, nl, first[k]))
             it_fail("after the restore: %s missing", first[k]);
-    if (in_list(listed, nl, "bk-dora"))
+    if (it_in_list(listed, nl, "bk-dora"))
         it_fail("after the restore: bk-dora (enrolled after the backup) is there");
     it_daemon_stop(&d, SIGTERM, 10, &el);
     gc_close(&ctx);

@@ -17,14 +17,6 @@
 #define KILL_AFTER 30
 #define IN_FLIGHT 8
 
-static int in_list(char (*ids)[64], int n, const char *id)
-{
-    for (int i = 0; i < n; i++)
-        if (!strcmp(ids[i], id))
-            return 1;
-    return 0;
-}
-
 int main(int argc, char **argv)
 {
     it_env e;
@@ -137,7 +129,7 @@ int main(int argc, char **argv)
         it_fail("no gallery reply after the restart");
     int missing = 0, extra = 0;
     for (int i = 0; i < n_sent; i++) {
-        int present = in_list(listed, nl, sent_ids[i]);
+        int present = it_in_list(listed, nl, sent_ids[i]);
         if (acked[i] == 1 && !present) {
             fprintf(stderr, "  acknowledged %s is missing\n", sent_ids[i]);
             missing++;

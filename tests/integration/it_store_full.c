@@ -19,14 +19,6 @@
 
 #define N_MAX 600
 
-static int in_list(char (*ids)[64], int n, const char *id)
-{
-    for (int i = 0; i < n; i++)
-        if (!strcmp(ids[i], id))
-            return 1;
-    return 0;
-}
-
 static int status_now(gc_ctx *ctx, gait_v1_DaemonStatus *st)
 {
     return it_status_after(ctx, st, gc_realtime_ns(), 10);
@@ -124,7 +116,7 @@ int main(int argc, char **argv)
         it_fail("no gallery reply after the restart");
     int missing = 0;
     for (int i = 3; i < n_ok; i++)
-        missing += !in_list(listed, nl, ids[i]);
+        missing += !it_in_list(listed, nl, ids[i]);
     if (missing || nl != n_ok - 3)
         it_fail("after the restart: %d listed, %d expected, %d missing", nl, n_ok - 3, missing);
     it_log("after the restart: %d subjects, none missing", nl);

@@ -287,3 +287,11 @@ int it_gait(const it_env *e, double timeout_s, char *out, size_t cap, ...)
         fprintf(stderr, "%s", err);
     return rc;
 }
+
+int it_in_list(char (*ids)[64], int n, const char *id)
+{
+    for (int i = 0; i < n; i++)
+        if (!strcmp(ids[i], id))
+            return 1;
+    return 0;
+}

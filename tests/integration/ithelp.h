@@ -54,6 +54,8 @@ int it_enroll_strides(gc_rpc *rpc, const char *subject, const gait_v1_StrideReco
                       size_t n, double timeout_s);
 /* Gallery LIST into ids (at most cap); number listed, -1 without a reply. */
 int it_gallery_list(gc_ctx *ctx, char (*ids)[64], int cap, double timeout_s);
+/* 1 when id is one of the n ids */
+int it_in_list(char (*ids)[64], int n, const char *id);
 
 /* Run `gait ARGS...` (NULL-terminated, without the binary) with --domain
  * added, capture stdout; returns the exit code. */
