@@ -215,6 +215,15 @@ static void *refine_thread(void *arg)
         if (setpriority(PRIO_PROCESS, (id_t) syscall(SYS_gettid), 19) != 0 && errno)
             gd_log(GD_LOG_DEBUG, "refiner: nice 19: %s", strerror(errno));
     }
+    /* said once: without PSI the load shedding is off, and a sandbox that
+     * hides /proc's system files (systemd ProcSubset=pid) is one way to
+     * lose it */
+    unsigned long long psi;
+    errno = 0;
+    if (r->d->cfg.refine_max_cpu_pressure < 1.0 && read_cpu_pressure_us(&psi) != 0)
+        gd_log(GD_LOG_WARNING, "refiner: /proc/pressure/cpu unreadable (%s): model fits are not "
+                               "shed under load, refine_max_cpu_pressure has no effect",
+               errno ? strerror(errno) : "no 'some' line");
     for (;;) {
         if (wait_for_quiet(r))
             break;
