@@ -28,7 +28,7 @@ endif
 m_dep = cc.find_library('m', required : true)
 thread_dep = dependency('threads')
 ddsc_dep = dependency('CycloneDDS', required : true)
-opencv_dep = dependency('opencv4', required : true)
+opencv_dep = dependency('opencv4', required : true, include_type : 'system')  # its headers' warnings are not ours (clang -Wpedantic)
 sqlite_dep = dependency('sqlite3', required : true)
 lapacke_dep = dependency('lapacke', required : true)
 cjson_dep = dependency('libcjson', required : true)  # Schwartz2008.json (normative curves)

@@ -82,6 +82,18 @@ case "$mode" in
         meson test -C "$build-tsan" --no-rebuild --print-errorlogs --num-processes 1 \
         --suite sanitize || status=1
     fi
+    # A second compiler, when the machine has one (clang is not installed
+    # for this): the library, daemon and clients build with -Werror too.
+    if command -v clang >/dev/null 2>&1 && command -v clang++ >/dev/null 2>&1; then
+      if CC=clang CXX=clang++ configure "$build-clang" -Dwerror=true -Dtests=disabled -Dbenchmarks=false &&
+        ninja -C "$build-clang" >"$build-clang/ninja.log" 2>&1; then
+        echo "clang build: ok"
+      else
+        tail -40 "$build-clang/ninja.log" >&2 2>/dev/null
+        echo "clang build failed" >&2
+        status=1
+      fi
+    fi
     exit $status
     ;;
   bench)
