@@ -66,8 +66,9 @@ static void usage(FILE *f)
     for (size_t i = 0; i < n; i++)
         fprintf(f, "  [%s] %s (default %s)\n", o[i].section, o[i].name,
                 o[i].def[0] ? o[i].def : "\"\"");
-    fprintf(f, "\nSignals: SIGTERM, SIGINT stop gracefully. Exit codes: 0 ok, 1 failure, "
-               "2 usage or invalid configuration.\n");
+    fprintf(f, "\nSignals: SIGTERM, SIGINT stop gracefully; SIGHUP rereads the configuration "
+               "(log_level at once, other options at the next start, as gaitd logs). Exit codes: "
+               "0 ok, 1 failure, 2 usage or invalid configuration.\n");
 }
 
 typedef struct cli {
@@ -214,7 +215,7 @@ static int build_config(const cli *c, gd_config *cfg, const char **used_file)
 typedef struct sigctx {
     int sfd, efd;
     dds_entity_t guard;
-    atomic_int *stop;
+    atomic_int *stop, *reload;
     pthread_t thread;
 } sigctx;
 
@@ -238,7 +239,8 @@ static void *signal_thread(void *arg)
                 atomic_store(s->stop, (int) si.ssi_signo);
                 dds_set_guardcondition(s->guard, true);
             } else if (si.ssi_signo == SIGHUP) {
-                gd_log(GD_LOG_NOTICE, "SIGHUP: configuration reload is not supported; restart gaitd");
+                atomic_store(s->reload, 1);
+                dds_set_guardcondition(s->guard, true);
             }
         }
     }
@@ -641,9 +643,45 @@ static int store_copy_cmd(const gd_config *cfg, const char *backup, const char *
     return EXIT_OK;
 }
 
+/* SIGHUP: the configuration rebuilt from the same file and overrides.
+ * log_level takes effect at once; any other change at the next start (the
+ * options size threads, queues, the store and the DDS participant), and
+ * gaitd says which. A configuration with errors changes nothing. */
+static void reload_config(gd_daemon *d, const cli *c)
+{
+    static gd_config n;
+    const char *file = NULL;
+    if (build_config(c, &n, &file)) {
+        gd_log(GD_LOG_ERR, "SIGHUP: the configuration has errors (above): nothing changed");
+        return;
+    }
+    size_t no;
+    const gd_option *o = gd_config_options(&no);
+    int changed = 0;
+    for (size_t i = 0; i < no; i++) {
+        char a[GD_PATH_MAX + 32], b[GD_PATH_MAX + 32];
+        gd_config_format(&d->cfg, &o[i], a, sizeof a);
+        gd_config_format(&n, &o[i], b, sizeof b);
+        if (!strcmp(a, b))
+            continue;
+        changed++;
+        if (!strcmp(o[i].name, "log_level")) {
+            gd_log_set_level(gd_log_parse_level(n.log_level));
+            snprintf(d->cfg.log_level, sizeof d->cfg.log_level, "%s", n.log_level);
+            gd_log(GD_LOG_NOTICE, "SIGHUP: log_level %s -> %s", a, b);
+        } else {
+            gd_log(GD_LOG_NOTICE, "SIGHUP: %s %s -> %s takes effect at the next start", o[i].name,
+                   a, b);
+        }
+    }
+    if (!changed)
+        gd_log(GD_LOG_NOTICE, "SIGHUP: %s reread, nothing changed", file ? file : "configuration");
+}
+
 int main(int argc, char **argv)
 {
-    cli c;
+    /* static: kept for SIGHUP, which rebuilds the configuration from it */
+    static cli c;
     int prc = parse_cli(argc, argv, &c);
     if (prc) {
         free(c.set_key);
@@ -658,8 +696,6 @@ int main(int argc, char **argv)
         free(c.set_val);
         return EXIT_USAGE;
     }
-    free(c.set_key);
-    free(c.set_val);
     if (c.check) {
         printf("%s: valid\n", file ? file : "(built-in defaults)");
         return EXIT_OK;
@@ -691,9 +727,10 @@ int main(int argc, char **argv)
     gd_ratelimit_init(&d->rl_request, (unsigned) d->cfg.log_burst, d->cfg.log_interval_ms);
     gd_ratelimit_init(&d->rl_worker, (unsigned) d->cfg.log_burst, d->cfg.log_interval_ms);
     gd_engine_set_fusion_strides((size_t) d->cfg.fusion_strides);
-    atomic_int stop_signal;
+    atomic_int stop_signal, reload_signal;
     atomic_init(&stop_signal, 0);
-    sigctx sig = { -1, -1, 0, &stop_signal, 0 };
+    atomic_init(&reload_signal, 0);
+    sigctx sig = { -1, -1, 0, &stop_signal, &reload_signal, 0 };
     int sig_thread = 0;
 
     gd_log(GD_LOG_INFO, "gaitd %s starting: domain %ld, state %s, %ld workers, config %s",
@@ -821,6 +858,8 @@ int main(int argc, char **argv)
         dds_take_guardcondition(d->guard, &trig);
         if (atomic_load(&stop_signal))
             break;
+        if (atomic_exchange(&reload_signal, 0))
+            reload_config(d, &c);
         take_stream_infos(d);
         take_frames(d);
         take_requests(d, GAIT_TOPIC_ENROLL_REQUEST);

@@ -75,7 +75,7 @@ case "$mode" in
       # pool, refiner, trainer and store under real load. Cyclone DDS is not
       # instrumented; tests/tsan.supp says why its reports are suppressed.
       # GCC's target_clones are off under TSan (see core/src/kin).
-      its="roundtrip streams20 malformed kill9 sigterm store_full backup" # suite sanitize
+      its="roundtrip streams20 malformed kill9 sigterm store_full backup reload" # suite sanitize
       configure "$build-tsan" -Db_sanitize=thread -Dbenchmarks=false
       ninja -C "$build-tsan" daemon/gaitd clients/gait $(for t in $its; do echo "tests/integration/it_$t"; done)
       TSAN_OPTIONS="suppressions=$PWD/tests/tsan.supp second_deadlock_stack=1 halt_on_error=1" \
