@@ -757,11 +757,9 @@ int gd_stride_from_wire(const gait_v1_StrideRecord *w, gait_stride *s)
     memset(s, 0, offsetof(gait_stride, raw_xy));
     s->side = w->side == gait_v1_SIDE_RIGHT ? GAIT_SIDE_RIGHT : GAIT_SIDE_LEFT;
     s->start_time_s = 0.0;
-    /* unsigned: the difference of two int64 can overflow in a record that
-     * gd_stride_check has not seen */
-    s->end_time_s = w->end_ns > w->start_ns
-                        ? (double) ((uint64_t) w->end_ns - (uint64_t) w->start_ns) * 1e-9
-                        : w->stride_time_s;
+    /* a record gd_stride_check has not seen may hold any two times */
+    s->end_time_s = w->end_ns > w->start_ns ? gd_ns_span_s(w->start_ns, w->end_ns)
+                                            : w->stride_time_s;
     s->foot_off = w->foot_off;
     s->opp_foot_off = w->opp_foot_off;
     s->opp_foot_strike = w->opp_foot_strike;

@@ -118,7 +118,10 @@ static int parse_cli(int argc, char **argv, cli *c)
                 fprintf(stderr, "gaitd: %s needs a file\n", a);
                 return -1;
             }
-            *(a[2] == 'b' ? &c->backup : &c->restore) = argv[i];
+            if (!strcmp(a, "--backup"))
+                c->backup = argv[i];
+            else
+                c->restore = argv[i];
         } else if (!strcmp(a, "--set")) {
             if (++i >= argc || !strchr(argv[i], '=')) {
                 fprintf(stderr, "gaitd: --set needs KEY=VALUE\n");
@@ -610,11 +613,18 @@ static int state_lock(const char *dir, char *msg, size_t cap)
     return fd;
 }
 
+/* The gallery store's file: state_dir/store_file. */
+#define STORE_PATH_MAX (GD_PATH_MAX + GD_NAME_MAX + 2)
+static void store_path(const gd_config *cfg, char *path)
+{
+    snprintf(path, STORE_PATH_MAX, "%.1023s/%.63s", cfg->state_dir, cfg->store_file);
+}
+
 /* --backup / --restore: the store of the configuration, then exit. */
 static int store_copy_cmd(const gd_config *cfg, const char *backup, const char *restore)
 {
-    char path[GD_PATH_MAX + GD_NAME_MAX + 2], msg[2 * GD_PATH_MAX + 512];
-    snprintf(path, sizeof path, "%.1023s/%.63s", cfg->state_dir, cfg->store_file);
+    char path[STORE_PATH_MAX], msg[2 * GD_PATH_MAX + 512];
+    store_path(cfg, path);
     uint32_t ns = 0, nt = 0;
     int rc;
     if (backup) {
@@ -751,7 +761,7 @@ int main(int argc, char **argv)
     signal(SIGPIPE, SIG_IGN);
 
     char msg[GAIT_ERROR_MSG_MAX + 256];
-    char path[GD_PATH_MAX + GD_NAME_MAX + 2];
+    char path[STORE_PATH_MAX];
     if (ensure_dir(d->cfg.state_dir)) {
         gd_log(GD_LOG_ERR, "state directory %s: %s", d->cfg.state_dir, strerror(errno));
         goto cleanup;
@@ -760,7 +770,7 @@ int main(int argc, char **argv)
         gd_log(GD_LOG_ERR, "%s", msg);
         goto cleanup;
     }
-    snprintf(path, sizeof path, "%.1023s/%.63s", d->cfg.state_dir, d->cfg.store_file);
+    store_path(&d->cfg, path);
     if (gd_store_open(&d->store, path, msg, sizeof msg)) {
         gd_log(GD_LOG_ERR, "gallery store: %s", msg);
         goto cleanup;

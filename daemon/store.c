@@ -160,8 +160,8 @@ static int copy_db(sqlite3 *src, sqlite3 *dst, char *msg, size_t cap, const char
 }
 
 /* integrity_check, schema version and counts of the database at path */
-static int check_copy(const char *path, int *version, uint32_t *subjects, uint32_t *templates,
-                      char *msg, size_t cap)
+static int check_copy(const char *path, uint32_t *subjects, uint32_t *templates, char *msg,
+                      size_t cap)
 {
     gd_store t = { 0 };
     if (sqlite3_open_v2(path, &t.db, SQLITE_OPEN_READONLY, NULL) != SQLITE_OK) {
@@ -180,7 +180,6 @@ static int check_copy(const char *path, int *version, uint32_t *subjects, uint32
     }
     if (!rc)
         rc = gd_store_count(&t, subjects, templates, msg, cap);
-    *version = (int) v;
     sqlite3_close(t.db);
     return rc;
 }
@@ -220,13 +219,12 @@ int gd_store_backup(const char *src_path, const char *dst_path, uint32_t *subjec
     if (!rc)
         rc = copy_db(src, dst, msg, cap, "backup");
     /* the copy is a single file: no WAL beside it */
-    if (!rc && (rc = exec(&(gd_store) { .db = dst }, "PRAGMA journal_mode=DELETE", msg, cap)) != 0)
-        snprintf(msg, cap, "backup: journal_mode: %s", sqlite3_errmsg(dst));
+    if (!rc && sqlite3_exec(dst, "PRAGMA journal_mode=DELETE", NULL, NULL, NULL) != SQLITE_OK)
+        rc = fail(dst, GAIT_EIO, msg, cap, "backup: journal_mode");
     sqlite3_close(dst);
     sqlite3_close(src);
-    int version = 0;
     if (!rc)
-        rc = check_copy(tmp, &version, subjects, templates, msg, cap);
+        rc = check_copy(tmp, subjects, templates, msg, cap);
     if (!rc && (sync_path(tmp) || rename(tmp, dst_path))) {
         snprintf(msg, cap, "%s: %s", dst_path, strerror(errno));
         rc = errno == ENOSPC ? GAIT_ENOSPC : GAIT_EIO;
@@ -239,9 +237,8 @@ int gd_store_backup(const char *src_path, const char *dst_path, uint32_t *subjec
 int gd_store_restore(const char *src_path, const char *dst_path, uint32_t *subjects,
                      uint32_t *templates, char *msg, size_t cap)
 {
-    int version = 0;
     char m[512];
-    int rc = check_copy(src_path, &version, subjects, templates, m, sizeof m);
+    int rc = check_copy(src_path, subjects, templates, m, sizeof m);
     if (rc) {
         snprintf(msg, cap, "%s is not a usable backup: %s", src_path, m);
         return rc;

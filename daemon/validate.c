@@ -242,10 +242,8 @@ gait_v1_Reason gd_stride_check(const gait_v1_StrideRecord *s, double min_quality
         BAD(gait_v1_REASON_STRIDE_SHAPE, "stride time %.3f s outside 0.4..2.5 s", s->stride_time_s);
     if (s->end_ns <= s->start_ns)
         BAD(gait_v1_REASON_STRIDE_SHAPE, "end_ns not after start_ns");
-    /* the heel strikes' interval is the stride time; taken in unsigned
-     * arithmetic, since a record can hold any two times (their signed
-     * difference can overflow: found by tests/fuzz/fuzz_strides) */
-    double span_s = (double) ((uint64_t) s->end_ns - (uint64_t) s->start_ns) * 1e-9;
+    /* the heel strikes' interval is the stride time */
+    double span_s = gd_ns_span_s(s->start_ns, s->end_ns);
     if (fabs(span_s - s->stride_time_s) > GD_STRIDE_SPAN_TOL_S)
         BAD(gait_v1_REASON_STRIDE_SHAPE, "end_ns - start_ns is %.3f s, the stride time %.3f s",
             span_s, s->stride_time_s);
@@ -296,16 +294,14 @@ static const int wire_to_kin[gait_v1_JOINT_COUNT] = {
 
 void gd_frame_to_kin(const gait_v1_Frame *f, double unit_scale, int64_t t0_ns, gait_kin_frame *out)
 {
-    /* unsigned: accepted times only increase from t0_ns, but a sender's
-     * clock may span the whole int64 range, where the signed difference
-     * overflows */
-    out->time_s = (double) ((uint64_t) f->capture_time_ns - (uint64_t) t0_ns) * 1e-9;
+    /* accepted times only increase from t0_ns */
+    out->time_s = gd_ns_span_s(t0_ns, f->capture_time_ns);
     out->valid = 0;
     for (int j = 0; j < GAIT_JOINT_COUNT; j++)
         out->xyz[j][0] = out->xyz[j][1] = out->xyz[j][2] = NAN;
     for (uint32_t i = 0; i < f->joints._length; i++) {
         const gait_v1_JointPosition *jp = &f->joints._buffer[i];
-        int k = wire_to_kin[jp->joint];
+        int k = gd_wire_joint_to_kin(jp->joint);
         if (k < 0 || !(f->valid_mask & (1u << jp->joint)))
             continue;
         out->xyz[k][0] = jp->x * unit_scale;
@@ -313,6 +309,16 @@ void gd_frame_to_kin(const gait_v1_Frame *f, double unit_scale, int64_t t0_ns, g
         out->xyz[k][2] = jp->z * unit_scale;
         out->valid |= 1u << k;
     }
+}
+
+double gd_ns_span_s(int64_t from_ns, int64_t to_ns)
+{
+    return (double) ((uint64_t) to_ns - (uint64_t) from_ns) * 1e-9;
+}
+
+int gd_wire_joint_to_kin(int joint)
+{
+    return joint >= 0 && joint < (int) gait_v1_JOINT_COUNT ? wire_to_kin[joint] : -1;
 }
 
 int64_t gd_ns_after(int64_t t0_ns, double s)

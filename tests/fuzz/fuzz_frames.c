@@ -61,18 +61,6 @@ static gait_kin_joints *walk_joints(void)
     return j;
 }
 
-/* gait/kin.h joint of each wire joint (-1: none) */
-static int kin_of(int w)
-{
-    static const int map[gait_v1_JOINT_COUNT] = {
-        GAIT_JOINT_PELVIS, -1, GAIT_JOINT_NECK, -1, GAIT_JOINT_SHOULDER_L, GAIT_JOINT_SHOULDER_R,
-        GAIT_JOINT_HIP_L, GAIT_JOINT_HIP_R, GAIT_JOINT_KNEE_L, GAIT_JOINT_KNEE_R,
-        GAIT_JOINT_ANKLE_L, GAIT_JOINT_ANKLE_R, GAIT_JOINT_HEEL_L, GAIT_JOINT_HEEL_R,
-        GAIT_JOINT_TOE_L, GAIT_JOINT_TOE_R,
-    };
-    return w >= 0 && w < gait_v1_JOINT_COUNT ? map[w] : -1;
-}
-
 static void check_strides(const gait_stride *st, size_t n, int64_t t0)
 {
     for (size_t i = 0; i < n; i++) {
@@ -158,7 +146,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
                 continue;
             gait_v1_JointPosition *p = &jp[f.joints._length++];
             p->joint = (gait_v1_Joint) w;
-            int k = kin_of(w);
+            int k = gd_wire_joint_to_kin(w);
             double v[3] = { 0, 0, 0 };
             if (k >= 0 && wj->present[k])
                 memcpy(v, &x[k * 3], sizeof v);
