@@ -358,12 +358,6 @@ static int add_trial(ev_set *set, const gait_trial *t, gait_fit *fit, int subjec
         set->failed++;
         return GAIT_ENODATA;
     }
-    gait_kin_joints *kj = NULL;
-    gait_sig_input lens;
-    gait_sig_input_init(&lens);
-    if (gait_kin_joints_from_trial(t, &o, &kj, &e2) == GAIT_OK)
-        gait_sig_lengths_from_joints(kj, 0, kj->n_frames, &lens, NULL);
-    gait_kin_joints_free(kj);
     size_t ns = gait_kin_result_n_strides(kr);
     if (ns == 0)
         set->no_stride++;
@@ -372,17 +366,10 @@ static int add_trial(ev_set *set, const gait_trial *t, gait_fit *fit, int subjec
         gait_sig_input in;
         if (gait_sig_from_stride(st, &in, &e2))
             continue;
-        /* 3D lengths over the whole run replace the sagittal ones */
-        memcpy(in.thigh_m, lens.thigh_m, sizeof in.thigh_m);
-        memcpy(in.shank_m, lens.shank_m, sizeof in.shank_m);
-        memcpy(in.foot_m, lens.foot_m, sizeof in.foot_m);
-        in.trunk_m = lens.trunk_m;
-        in.hip_width_m = lens.hip_width_m;
-        in.shoulder_width_m = lens.shoulder_width_m;
+        /* the lengths are the stride's 3D dims, over the whole run (as
+         * gaitd measures a template sent from a file) */
         if (isfinite(stature))
             in.stature_m = stature;
-        else if (isfinite(lens.stature_m))
-            in.stature_m = lens.stature_m;
         if (upper && set->upper_lengths) {
             /* --upper-lengths: over stature, in the model group's slots
              * (the signature layout has no place for them yet) */

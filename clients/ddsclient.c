@@ -737,11 +737,6 @@ static float fnan(double v)
 
 /* Mean length of the segment between joints a and b over the stride's raw
  * sagittal positions (NaN when unknown). */
-static float seg_len(const gait_stride *s, gait_kin_joint a, gait_kin_joint b)
-{
-    return (float)gait_stride_segment_length(s, a, b);
-}
-
 static void stride_to_record(const gait_stride *s, gait_v1_StrideRecord *r)
 {
     memset(r, 0, sizeof *r);
@@ -760,13 +755,16 @@ static void stride_to_record(const gait_stride *s, gait_v1_StrideRecord *r)
     r->step_time_s = s->st.step_time_s;
     r->stance_pct = s->st.stance_pct;
     r->double_support_pct = s->st.double_support_pct;
-    r->trunk_m = seg_len(s, GAIT_JOINT_PELVIS, GAIT_JOINT_NECK);
-    r->thigh_m[0] = seg_len(s, GAIT_JOINT_HIP_L, GAIT_JOINT_KNEE_L);
-    r->thigh_m[1] = seg_len(s, GAIT_JOINT_HIP_R, GAIT_JOINT_KNEE_R);
-    r->shank_m[0] = seg_len(s, GAIT_JOINT_KNEE_L, GAIT_JOINT_ANKLE_L);
-    r->shank_m[1] = seg_len(s, GAIT_JOINT_KNEE_R, GAIT_JOINT_ANKLE_R);
-    r->foot_m[0] = seg_len(s, GAIT_JOINT_ANKLE_L, GAIT_JOINT_TOE_L);
-    r->foot_m[1] = seg_len(s, GAIT_JOINT_ANKLE_R, GAIT_JOINT_TOE_R);
+    gait_body_dims d;
+    gait_stride_body_dims(s, &d);
+    r->trunk_m = (float)d.trunk_m;
+    for (int k = 0; k < 2; k++) {
+        r->thigh_m[k] = (float)d.thigh_m[k];
+        r->shank_m[k] = (float)d.shank_m[k];
+        r->foot_m[k] = (float)d.foot_m[k];
+    }
+    r->hip_width_m = (float)d.hip_width_m;
+    r->shoulder_width_m = (float)d.shoulder_width_m;
     r->filled_fraction = fnan(s->quality.filled_fraction);
     r->nan_count = (uint32_t)s->quality.nan_count;
     r->flags = s->quality.flags;

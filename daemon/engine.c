@@ -786,6 +786,17 @@ int gd_stride_from_wire(const gait_v1_StrideRecord *w, gait_stride *s)
     }
     s->n_raw = 0;
     s->raw_dt_s = 0;
+    /* the sender's body dimensions (0 from an older sender: unknown) */
+    gait_body_dims *d = &s->dims;
+    d->trunk_m = known(w->trunk_m);
+    for (int k = 0; k < 2; k++) {
+        d->thigh_m[k] = known(w->thigh_m[k]);
+        d->shank_m[k] = known(w->shank_m[k]);
+        d->foot_m[k] = known(w->foot_m[k]);
+    }
+    d->hip_width_m = known(w->hip_width_m);
+    d->shoulder_width_m = known(w->shoulder_width_m);
+    d->n_frames = 1;
     s->st.stride_time_s = w->stride_time_s;
     s->st.stride_length_m = w->stride_length_m;
     s->st.speed_m_s = w->speed_mps;
@@ -815,14 +826,7 @@ int gd_signature_from_wire(const gait_v1_StrideRecord *w, double height_m, doubl
     gait_error_clear(&err);
     int rc = gait_sig_from_stride(s, &in, &err);
     if (!rc) {
-        in.trunk_m = known(w->trunk_m);
-        for (int k = 0; k < 2; k++) {
-            in.thigh_m[k] = known(w->thigh_m[k]);
-            in.shank_m[k] = known(w->shank_m[k]);
-            in.foot_m[k] = known(w->foot_m[k]);
-        }
-        /* hip and shoulder widths stay unknown: live strides do not have
-         * them either (templates and probes must agree) */
+        /* lengths and widths: the record's, through s->dims */
         double leg = 0.5 * (in.thigh_m[0] + in.shank_m[0] + in.thigh_m[1] + in.shank_m[1]);
         if (!isfinite(leg))
             leg = isfinite(in.thigh_m[0] + in.shank_m[0]) ? in.thigh_m[0] + in.shank_m[0]
@@ -836,11 +840,6 @@ int gd_signature_from_wire(const gait_v1_StrideRecord *w, double height_m, doubl
     if (rc)
         snprintf(msg, cap, "signature: %s", err.msg);
     return rc;
-}
-
-static float median_len(const gait_stride *s, gait_kin_joint a, gait_kin_joint b)
-{
-    return (float) gait_stride_segment_length(s, a, b);
 }
 
 void gd_stride_to_wire(const gait_stride *s, int64_t t0_ns, gait_v1_StrideRecord *w,
@@ -861,16 +860,16 @@ void gd_stride_to_wire(const gait_stride *s, int64_t t0_ns, gait_v1_StrideRecord
     w->step_time_s = s->st.step_time_s;
     w->stance_pct = s->st.stance_pct;
     w->double_support_pct = s->st.double_support_pct;
-    w->trunk_m = median_len(s, GAIT_JOINT_PELVIS, GAIT_JOINT_NECK);
+    gait_body_dims d;
+    gait_stride_body_dims(s, &d);
+    w->trunk_m = (float) d.trunk_m;
     for (int k = 0; k < 2; k++) {
-        gait_side sd = k ? GAIT_SIDE_RIGHT : GAIT_SIDE_LEFT;
-        w->thigh_m[k] = median_len(s, gait_joint_side(GAIT_JOINT_HIP_L, sd),
-                                   gait_joint_side(GAIT_JOINT_KNEE_L, sd));
-        w->shank_m[k] = median_len(s, gait_joint_side(GAIT_JOINT_KNEE_L, sd),
-                                   gait_joint_side(GAIT_JOINT_ANKLE_L, sd));
-        w->foot_m[k] = median_len(s, gait_joint_side(GAIT_JOINT_ANKLE_L, sd),
-                                  gait_joint_side(GAIT_JOINT_TOE_L, sd));
+        w->thigh_m[k] = (float) d.thigh_m[k];
+        w->shank_m[k] = (float) d.shank_m[k];
+        w->foot_m[k] = (float) d.foot_m[k];
     }
+    w->hip_width_m = (float) d.hip_width_m;
+    w->shoulder_width_m = (float) d.shoulder_width_m;
     w->filled_fraction = (float) s->quality.filled_fraction;
     w->nan_count = (uint32_t) s->quality.nan_count;
     w->flags = s->quality.flags;

@@ -234,7 +234,7 @@ gait_v1_Reason gd_stride_check(const gait_v1_StrideRecord *s, double min_quality
                            s->speed_mps, s->cadence_spm, s->step_length_m, s->step_time_s,
                            s->stance_pct, s->double_support_pct, s->trunk_m, s->thigh_m[0],
                            s->thigh_m[1], s->shank_m[0], s->shank_m[1], s->foot_m[0],
-                           s->foot_m[1] };
+                           s->foot_m[1], s->hip_width_m, s->shoulder_width_m };
     for (size_t i = 0; i < sizeof opt / sizeof opt[0]; i++)
         if (isinf(opt[i]) || (isfinite(opt[i]) && fabs(opt[i]) > 1000.0))
             BAD(gait_v1_REASON_NONFINITE, "infinite or absurd value in field %zu", i);

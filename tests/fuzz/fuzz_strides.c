@@ -72,6 +72,8 @@ static void plausible(gait_v1_StrideRecord *w, gait_v1_AngleCurve *c)
     w->thigh_m[0] = w->thigh_m[1] = 0.43f;
     w->shank_m[0] = w->shank_m[1] = 0.42f;
     w->foot_m[0] = w->foot_m[1] = 0.2f;
+    w->hip_width_m = 0.2f;
+    w->shoulder_width_m = 0.35f;
     w->quality = 1.0f;
     static const gait_v1_AngleChannel ch[3] = { gait_v1_ANGLE_HIP, gait_v1_ANGLE_KNEE,
                                                 gait_v1_ANGLE_ANKLE };
@@ -108,13 +110,14 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
                              &w.double_support_pct, &height };
         float *ffield[] = { &w.foot_off, &w.opp_foot_off, &w.opp_foot_strike, &w.trunk_m,
                             &w.thigh_m[0], &w.thigh_m[1], &w.shank_m[0], &w.shank_m[1],
-                            &w.foot_m[0], &w.foot_m[1], &w.filled_fraction, &w.quality };
+                            &w.foot_m[0], &w.foot_m[1], &w.filled_fraction, &w.quality,
+                            &w.hip_width_m, &w.shoulder_width_m };
         switch (op & 0x0f) {
         case 0: /* a double field, raw or scaled */
             *dfield[arg % 9] = (op & 0x10) ? fuzz_f64(&b) : *dfield[arg % 9] * ((int8_t) fuzz_u8(&b)) / 16.0;
             break;
         case 1: /* a float field */
-            *ffield[arg % 12] = (op & 0x10) ? fuzz_f32(&b) : *ffield[arg % 12] * ((int8_t) fuzz_u8(&b)) / 16.0f;
+            *ffield[arg % 14] = (op & 0x10) ? fuzz_f32(&b) : *ffield[arg % 14] * ((int8_t) fuzz_u8(&b)) / 16.0f;
             break;
         case 2: /* one curve point, raw or shifted */
             if (w.curves._length) {

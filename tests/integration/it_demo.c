@@ -86,6 +86,12 @@ int main(int argc, char **argv)
         it_fail("rank-1 right for %ld of %ld enrolled Kinect walkers", rank1, enrolled);
     if (wrong != 0 || false_m != 0)
         it_fail("%ld wrong and %ld false open-set matches", wrong, false_m);
+    /* 8 of 13 measured (Run2 is another session than the enrolled Run1);
+     * 1 before the body dimensions were measured over the whole walk */
+    long accepts_k = field(sum, "correct_accepts");
+    if (2 * accepts_k < enrolled)
+        it_fail("recognised (open set, FMR 1 %%) %ld of %ld enrolled Kinect walkers", accepts_k,
+                enrolled);
     it_log("ok");
     return 0;
 }

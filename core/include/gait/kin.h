@@ -323,6 +323,30 @@ typedef struct gait_spatiotemporal {
     double single_support_pct; /* opposite foot in swing: opp off .. opp strike */
 } gait_spatiotemporal;
 
+/* Body dimensions, m, from the 3D joint centres: each the median over
+ * frames of the distance between two joints, over the frames where both
+ * were measured (gap-filled samples do not count). Taken over the whole
+ * trial in the batch pipeline and over the stream's buffer (the frames
+ * since its start or restart, at most gait_kin_stream_window_frames) in the
+ * streaming one: a walker's proportions do not change within a walk, and
+ * one stride's frames (30-40 of a Kinect) leave too much tracker noise.
+ * The one definition used by templates (files) and live strides alike.
+ * Over a range of more than GAIT_BODY_DIMS_FRAMES frames, the medians are
+ * taken over that many spread evenly over it: frames first + floor(i n / m),
+ * i < m. */
+#define GAIT_BODY_DIMS_FRAMES 128
+typedef struct gait_body_dims {
+    double thigh_m[2], shank_m[2], foot_m[2]; /* [left, right]: hip-knee, knee-ankle, ankle-toe */
+    double trunk_m;                           /* pelvis centre to neck base */
+    double hip_width_m, shoulder_width_m;     /* hip centres, shoulders (lateral) */
+    size_t n_frames; /* frames the medians were taken over; 0: unknown (every length NaN) */
+} gait_body_dims;
+
+/* Measure frames [first, first + n) of j; a dimension is NaN when no frame
+ * holds both of its joints (or the marker set lacks one). No allocation. */
+int gait_kin_joints_body_dims(const gait_kin_joints *j, size_t first, size_t n,
+                              gait_body_dims *out, gait_error *err);
+
 /* One stride of one side. Self-contained (no pointers): copy it freely. */
 typedef struct gait_stride {
     gait_side side;
@@ -343,14 +367,23 @@ typedef struct gait_stride {
     double raw_xy[GAIT_STRIDE_MAX_RAW][GAIT_JOINT_COUNT][2];
     gait_spatiotemporal st;
     gait_stride_quality quality;
+    /* 3D body dimensions over the trial or the stream's buffer (above);
+     * dims.n_frames 0 when unknown (a stride built elsewhere): then the
+     * signature falls back to the sagittal lengths of raw_xy. */
+    gait_body_dims dims;
 } gait_stride;
 
 /* Length of the segment between joints a and b over the stride: the
  * median of its sagittal length in raw_xy (robust to the outlying frames
- * of markerless trackers), m; NaN when no frame has both joints. The one
- * definition used by templates (files) and live strides alike. No
- * allocation. */
+ * of markerless trackers), m; NaN when no frame has both joints. What the
+ * model fit measures, and the signature's lengths when the stride has no
+ * dims. No allocation. */
 double gait_stride_segment_length(const gait_stride *s, gait_kin_joint a, gait_kin_joint b);
+
+/* The stride's body dimensions: s->dims when the pipeline measured them,
+ * else the sagittal lengths of raw_xy (widths unknown, n_frames = n_raw).
+ * What the signature and the wire's StrideRecord carry. No allocation. */
+void gait_stride_body_dims(const gait_stride *s, gait_body_dims *out);
 
 /* Means over strides per side and symmetry between sides. */
 typedef struct gait_spatiotemporal_summary {

@@ -146,7 +146,13 @@ static int train_projection(const gait_idmodel_config *cfg, const double *raw, c
                 s2 += (v - mean) * (v - mean);
         }
         double sd = sqrt(s2 / (double)(c - 1));
-        if (!(sd > 1e-12 * (1.0 + fabs(mean))) || d_mid >= MAX_DIM)
+        /* A feature constant over the training set is left out: constant
+         * to single precision (the wire and the store hold floats), since
+         * its spread is then rounding, 1 / sd would scale rounding up to
+         * the size of a real difference, and the metric would trust it
+         * (the strides of one walk share their body dimensions exactly;
+         * a simulated population shares its trunk ratio). */
+        if (!(sd > 1e-6 * (1e-3 + fabs(mean))) || d_mid >= MAX_DIM)
             continue;
         out->used[j] = 1;
         out->mu[j] = mean;

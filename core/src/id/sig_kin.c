@@ -9,12 +9,6 @@
 
 #include "base/la.h"
 
-/* Median over the stride's raw samples of |p_a - p_b| (sagittal plane). */
-static double median_dist(const gait_stride *s, gait_kin_joint a, gait_kin_joint b)
-{
-    return gait_stride_segment_length(s, a, b);
-}
-
 /* 101 samples; a loop, not memcpy, keeps GCC's bounds analysis quiet
  * under the sanitizers (a false -Warray-bounds on the row index) */
 static void copy_curve(double *dst, const double *src)
@@ -30,16 +24,18 @@ int gait_sig_from_stride(const struct gait_stride *s, gait_sig_input *in, gait_e
     if (s->side != GAIT_SIDE_LEFT && s->side != GAIT_SIDE_RIGHT)
         return gait_error_set(err, GAIT_EINVAL, "gait_sig_from_stride: stride without a side");
     gait_sig_input_init(in);
+    /* 3D over the trial or the stream's buffer, widths included (else
+     * sagittal over the stride) */
+    gait_body_dims d;
+    gait_stride_body_dims(s, &d);
     for (int sd = 0; sd < 2; sd++) {
-        gait_side side = sd ? GAIT_SIDE_RIGHT : GAIT_SIDE_LEFT;
-        int hip = gait_joint_side(GAIT_JOINT_HIP_L, side), knee = gait_joint_side(GAIT_JOINT_KNEE_L, side);
-        int ank = gait_joint_side(GAIT_JOINT_ANKLE_L, side), toe = gait_joint_side(GAIT_JOINT_TOE_L, side);
-        in->thigh_m[sd] = median_dist(s, hip, knee);
-        in->shank_m[sd] = median_dist(s, knee, ank);
-        in->foot_m[sd] = median_dist(s, ank, toe);
+        in->thigh_m[sd] = d.thigh_m[sd];
+        in->shank_m[sd] = d.shank_m[sd];
+        in->foot_m[sd] = d.foot_m[sd];
     }
-    in->trunk_m = median_dist(s, GAIT_JOINT_PELVIS, GAIT_JOINT_NECK);
-    /* widths are lateral: not in the sagittal plane (gait_sig_lengths_from_joints) */
+    in->trunk_m = d.trunk_m;
+    in->hip_width_m = d.hip_width_m;
+    in->shoulder_width_m = d.shoulder_width_m;
     double leg = 0.5 * (in->thigh_m[0] + in->shank_m[0] + in->thigh_m[1] + in->shank_m[1]);
     if (!isfinite(leg)) /* one leg known */
         leg = isfinite(in->thigh_m[0] + in->shank_m[0]) ? in->thigh_m[0] + in->shank_m[0]
@@ -76,24 +72,6 @@ int gait_sig_from_stride(const struct gait_stride *s, gait_sig_input *in, gait_e
     return GAIT_OK;
 }
 
-/* Median over frames of the 3D distance between joints a and b. */
-static double median_dist3(const gait_kin_joints *j, size_t first, size_t n, int a, int b,
-                           double *v)
-{
-    if (!j->present[a] || !j->present[b])
-        return NAN;
-    size_t c = 0;
-    for (size_t f = first; f < first + n; f++) {
-        const double *p = j->xyz + (f * GAIT_JOINT_COUNT + (size_t)a) * 3;
-        const double *q = j->xyz + (f * GAIT_JOINT_COUNT + (size_t)b) * 3;
-        double d = sqrt((p[0] - q[0]) * (p[0] - q[0]) + (p[1] - q[1]) * (p[1] - q[1]) +
-                        (p[2] - q[2]) * (p[2] - q[2]));
-        if (isfinite(d))
-            v[c++] = d;
-    }
-    return gait_la_median(v, c);
-}
-
 int gait_sig_lengths_from_joints(const struct gait_kin_joints *j, size_t first, size_t n,
                                  gait_sig_input *in, gait_error *err)
 {
@@ -102,21 +80,18 @@ int gait_sig_lengths_from_joints(const struct gait_kin_joints *j, size_t first, 
     if (first > j->n_frames || n > j->n_frames - first || n == 0)
         return gait_error_set(err, GAIT_EINVAL, "gait_sig_lengths_from_joints: frames %zu+%zu of %zu",
                               first, n, j->n_frames);
-    double *v = malloc(n * sizeof *v);
-    if (!v)
-        return gait_error_set(err, GAIT_ENOMEM, "gait_sig_lengths_from_joints: out of memory");
+    gait_body_dims d;
+    int rc = gait_kin_joints_body_dims(j, first, n, &d, err);
+    if (rc)
+        return rc;
     for (int sd = 0; sd < 2; sd++) {
-        gait_side side = sd ? GAIT_SIDE_RIGHT : GAIT_SIDE_LEFT;
-        int hip = gait_joint_side(GAIT_JOINT_HIP_L, side), knee = gait_joint_side(GAIT_JOINT_KNEE_L, side);
-        int ank = gait_joint_side(GAIT_JOINT_ANKLE_L, side), toe = gait_joint_side(GAIT_JOINT_TOE_L, side);
-        in->thigh_m[sd] = median_dist3(j, first, n, hip, knee, v);
-        in->shank_m[sd] = median_dist3(j, first, n, knee, ank, v);
-        in->foot_m[sd] = median_dist3(j, first, n, ank, toe, v);
+        in->thigh_m[sd] = d.thigh_m[sd];
+        in->shank_m[sd] = d.shank_m[sd];
+        in->foot_m[sd] = d.foot_m[sd];
     }
-    in->trunk_m = median_dist3(j, first, n, GAIT_JOINT_PELVIS, GAIT_JOINT_NECK, v);
-    in->hip_width_m = median_dist3(j, first, n, GAIT_JOINT_HIP_L, GAIT_JOINT_HIP_R, v);
-    in->shoulder_width_m = median_dist3(j, first, n, GAIT_JOINT_SHOULDER_L, GAIT_JOINT_SHOULDER_R, v);
-    free(v);
+    in->trunk_m = d.trunk_m;
+    in->hip_width_m = d.hip_width_m;
+    in->shoulder_width_m = d.shoulder_width_m;
     if (isnan(in->stature_m)) {
         double leg = 0.5 * (in->thigh_m[0] + in->shank_m[0] + in->thigh_m[1] + in->shank_m[1]);
         in->stature_m = leg + in->trunk_m;

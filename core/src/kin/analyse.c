@@ -334,6 +334,7 @@ static int build_stride(kin_ctx *c, const kin_window *w, gait_side side, size_t 
     gait_side opp = side == GAIT_SIDE_LEFT ? GAIT_SIDE_RIGHT : GAIT_SIDE_LEFT;
     double T = (double)(a1 - a0);
     memset(s, 0, sizeof *s);
+    kin_body_dims_unknown(&s->dims); /* the pipeline measures them over more than the stride */
     s->side = side;
     s->start_frame = a0;
     s->end_frame = a1;
@@ -971,4 +972,23 @@ double gait_stride_segment_length(const gait_stride *s, gait_kin_joint a, gait_k
             v[n++] = d;
     }
     return gait_la_median(v, n);
+}
+
+void gait_stride_body_dims(const gait_stride *s, gait_body_dims *out)
+{
+    if (s->dims.n_frames > 0) {
+        *out = s->dims;
+        return;
+    }
+    kin_body_dims_unknown(out);
+    for (int sd = 0; sd < 2; sd++) {
+        gait_side side = sd ? GAIT_SIDE_RIGHT : GAIT_SIDE_LEFT;
+        int hip = gait_joint_side(GAIT_JOINT_HIP_L, side), knee = gait_joint_side(GAIT_JOINT_KNEE_L, side);
+        int ank = gait_joint_side(GAIT_JOINT_ANKLE_L, side), toe = gait_joint_side(GAIT_JOINT_TOE_L, side);
+        out->thigh_m[sd] = gait_stride_segment_length(s, hip, knee);
+        out->shank_m[sd] = gait_stride_segment_length(s, knee, ank);
+        out->foot_m[sd] = gait_stride_segment_length(s, ank, toe);
+    }
+    out->trunk_m = gait_stride_segment_length(s, GAIT_JOINT_PELVIS, GAIT_JOINT_NECK);
+    out->n_frames = s->n_raw;
 }

@@ -100,6 +100,11 @@ int kin_frame_from_stats(const kin_stats *st, int up_axis, int up_sign, gait_sag
 int kin_frame_estimate(const kin_src *src, size_t first, size_t n, double rate, int up_axis,
                        int up_sign, gait_sagittal_frame *out, gait_error *err);
 
+/* Body dimensions over frames [first, first + n) of src (gait_body_dims).
+ * No allocation: the stream calls it per analysis. */
+void kin_body_dims(const kin_src *src, size_t first, size_t n, gait_body_dims *out);
+void kin_body_dims_unknown(gait_body_dims *out);
+
 /* Stride sink: called with each stride found (ctx->stride). Return < 0 to
  * stop with that code. */
 typedef int (*kin_emit_fn)(void *user, const gait_stride *s);

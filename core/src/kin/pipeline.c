@@ -197,6 +197,17 @@ static int analyse(const gait_kin_joints *j0, const gait_trial *t, const gait_ki
         }
         nf = 0;
     }
+    /* Body dimensions over the whole trial at its own rate (resampling
+     * would interpolate frames that no tracker measured): one walker, one
+     * set of proportions for all its strides. */
+    if (r->n_strides) {
+        gait_body_dims dims;
+        rc = gait_kin_joints_body_dims(j0, 0, j0->n_frames, &dims, err);
+        if (rc != GAIT_OK)
+            goto fail;
+        for (size_t i = 0; i < r->n_strides; i++)
+            r->strides[i].dims = dims;
+    }
     r->n_events = c.n_ev + nf;
     r->events = malloc((r->n_events ? r->n_events : 1) * sizeof *r->events);
     r->sag = malloc(cap * KIN_J * 2 * sizeof *r->sag);

@@ -349,7 +349,18 @@ static int analyse_window(gait_kin_stream *s, gait_kin_scratch *ws, gait_error *
      * another thread's) */
     if (ws)
         s->ctx.b = ws->b;
+    size_t n_before = s->n_out;
     int rc = kin_analyse(&s->ctx, &w, stream_emit, s, &e2);
+    if (rc == GAIT_OK && s->n_out > n_before) {
+        /* Body dimensions over the whole buffer of the run, not the
+         * analysis window (a stride or two): the batch takes the whole
+         * trial. */
+        size_t d0 = end - s->base > s->cap ? end - s->cap : s->base;
+        gait_body_dims dims;
+        kin_body_dims(&src, d0, end - d0, &dims);
+        for (size_t i = n_before; i < s->n_out; i++)
+            s->out[i].dims = dims;
+    }
     s->ctx.b = s->ctx.own;
     s->analysed = rc == GAIT_OK;
     if (rc == GAIT_ENODATA)

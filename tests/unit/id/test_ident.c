@@ -472,6 +472,40 @@ static int cancel_after(void *arg)
 /* A training whose cancel callback fires stops with GAIT_ESTATE and leaves
  * *out alone; the callback is polled once per projection (1 + one per
  * held-out subject). */
+/* A feature constant over the training set to single precision (the wire
+ * and the store hold floats; a simulated population shares its trunk
+ * ratio): left out, so that rounding at 1e-7 moves no template, where 1 /
+ * sd would have scaled it to the size of a real difference. */
+static void test_float_constant_feature(void **state)
+{
+    (void)state;
+    setup s = make_set(0, 6, 4, 1.0, 77);
+    const int col = GAIT_SIG_OFF_LENGTHS + 7; /* trunk over stature */
+    unsigned long long seed = 5;
+    for (size_t i = 0; i < s.n; i++) {
+        seed = seed * 6364136223846793005ull + 1442695040888963407ull;
+        double u = (double)(seed >> 11) / 9007199254740992.0 - 0.5;
+        s.raw[i * GAIT_SIG_DIM + col] = (double)(float)0.4137 * (1.0 + 2e-8 * u);
+    }
+    gait_idmodel *m = train_default(&s);
+    size_t st = gait_idmodel_stride(m);
+    float *t0 = calloc(st, sizeof *t0), *t1 = calloc(st, sizeof *t1);
+    double probe[GAIT_SIG_DIM];
+    memcpy(probe, s.raw, sizeof probe);
+    assert_int_equal(gait_idmodel_project(m, probe, t0, NULL, NULL), 0);
+    probe[col] = (double)(float)0.4137 * (1.0 + 1.2e-7); /* the next float up */
+    assert_int_equal(gait_idmodel_project(m, probe, t1, NULL, NULL), 0);
+    double d2 = 0;
+    for (size_t k = 0; k < st; k++)
+        d2 += ((double)t0[k] - t1[k]) * ((double)t0[k] - t1[k]);
+    assert_true(sqrt(d2) < 1e-6);
+    free(t0);
+    free(t1);
+    gait_idmodel_free(m);
+    free(s.raw);
+    free(s.subj);
+}
+
 static void test_train_cancel(void **state)
 {
     (void)state;
@@ -528,6 +562,7 @@ int main(void)
         cmocka_unit_test(test_fisher_direction),
         cmocka_unit_test(test_open_set_unseen),
         cmocka_unit_test(test_threshold_small_gallery),
+        cmocka_unit_test(test_float_constant_feature),
         cmocka_unit_test(test_train_cancel),
         cmocka_unit_test(test_errors),
         cmocka_unit_test(test_nuisance_direction),

@@ -94,6 +94,23 @@ static void test_from_stride(void **state)
     assert_true(fabs(in.foot_m[0] - 0.15) < 1e-12);
     assert_true(fabs(in.trunk_m - 0.5) < 1e-12);
     assert_true(fabs(in.stature_m - (0.39 + 0.41 + 0.5)) < 1e-12);
+    assert_true(isnan(in.hip_width_m)); /* lateral: not in raw_xy */
+    /* the pipeline's 3D dims, when it measured them, win, widths included */
+    s->dims.thigh_m[0] = 0.44;
+    s->dims.thigh_m[1] = 0.45;
+    s->dims.shank_m[0] = s->dims.shank_m[1] = 0.42;
+    s->dims.foot_m[0] = s->dims.foot_m[1] = 0.2;
+    s->dims.trunk_m = 0.55;
+    s->dims.hip_width_m = 0.19;
+    s->dims.shoulder_width_m = NAN;
+    s->dims.n_frames = 300;
+    assert_int_equal(gait_sig_from_stride(s, &in, NULL), 0);
+    assert_true(fabs(in.thigh_m[1] - 0.45) < 1e-12);
+    assert_true(fabs(in.trunk_m - 0.55) < 1e-12);
+    assert_true(fabs(in.hip_width_m - 0.19) < 1e-12);
+    assert_true(isnan(in.shoulder_width_m));
+    assert_true(fabs(in.stature_m - (0.445 + 0.42 + 0.55)) < 1e-12);
+    memset(&s->dims, 0, sizeof s->dims);
     /* right stride: index 0 holds the right curves (angles 3..5) */
     assert_true(fabs(in.curve[0][GAIT_SIG_KNEE][0] - 40.0) < 1e-12);
     assert_true(fabs(in.curve[1][GAIT_SIG_KNEE][0] - 10.0) < 1e-12);

@@ -874,6 +874,115 @@ static void test_segment_length_median(void **state)
     }
 }
 
+/* Slow reference of a body dimension: every 3D distance of the frames in
+ * which both joints are finite, sorted, the middle one(s); over at most
+ * GAIT_BODY_DIMS_FRAMES frames first + floor(i n / m) of the range. */
+static double ref_dim(const gait_kin_joints *j, size_t first, size_t n, int a, int b)
+{
+    double *v = malloc(n * sizeof *v);
+    size_t m = 0, nm = n < GAIT_BODY_DIMS_FRAMES ? n : GAIT_BODY_DIMS_FRAMES;
+    for (size_t i = 0; i < nm; i++) {
+        size_t f = first + i * n / nm;
+        const double *p = j->xyz + (f * GAIT_JOINT_COUNT + (size_t)a) * 3;
+        const double *q = j->xyz + (f * GAIT_JOINT_COUNT + (size_t)b) * 3;
+        double d = sqrt((p[0] - q[0]) * (p[0] - q[0]) + (p[1] - q[1]) * (p[1] - q[1]) +
+                        (p[2] - q[2]) * (p[2] - q[2]));
+        if (isfinite(d))
+            v[m++] = d;
+    }
+    qsort(v, m, sizeof v[0], cmp_double);
+    double r = !m ? NAN : (m % 2) ? v[m / 2] : 0.5 * (v[m / 2 - 1] + v[m / 2]);
+    free(v);
+    return r;
+}
+
+static void check_dims(const gait_body_dims *d, const gait_kin_joints *j, size_t first, size_t n)
+{
+    assert_int_equal(d->n_frames, n);
+    const struct { double got; int a, b; } c[] = {
+        { d->thigh_m[0], GAIT_JOINT_HIP_L, GAIT_JOINT_KNEE_L },
+        { d->thigh_m[1], GAIT_JOINT_HIP_R, GAIT_JOINT_KNEE_R },
+        { d->shank_m[0], GAIT_JOINT_KNEE_L, GAIT_JOINT_ANKLE_L },
+        { d->shank_m[1], GAIT_JOINT_KNEE_R, GAIT_JOINT_ANKLE_R },
+        { d->foot_m[0], GAIT_JOINT_ANKLE_L, GAIT_JOINT_TOE_L },
+        { d->foot_m[1], GAIT_JOINT_ANKLE_R, GAIT_JOINT_TOE_R },
+        { d->trunk_m, GAIT_JOINT_PELVIS, GAIT_JOINT_NECK },
+        { d->hip_width_m, GAIT_JOINT_HIP_L, GAIT_JOINT_HIP_R },
+        { d->shoulder_width_m, GAIT_JOINT_SHOULDER_L, GAIT_JOINT_SHOULDER_R },
+    };
+    for (size_t k = 0; k < sizeof c / sizeof c[0]; k++) {
+        double want = ref_dim(j, first, n, c[k].a, c[k].b);
+        assert_true(isfinite(want));
+        assert_true(fabs(c[k].got - want) <= 1e-12);
+    }
+}
+
+/* Body dimensions of the strides (gait_body_dims): the batch over the
+ * whole trial, the stream over its buffer when the stride came out, each
+ * against the slow reference; a tracker that puts the left knee 0.4 m off
+ * in one frame of 37 and loses the right shoulder in one of 23 moves the
+ * medians little. */
+static void test_body_dims(void **state)
+{
+    (void)state;
+    for (int trial = 0; trial < 2; trial++) {
+        kin_synth p;
+        kin_synth_default(&p);
+        p.n_frames = trial ? 1400 : 500; /* the longer one wraps the stream's ring */
+        p.noise_m = 0.004;
+        gait_kin_joints *j = synth_joints(&p);
+        gait_body_dims clean;
+        assert_int_equal(gait_kin_joints_body_dims(j, 0, j->n_frames, &clean, NULL), GAIT_OK);
+        for (size_t f = 0; f < j->n_frames; f++) {
+            double *row = j->xyz + f * GAIT_JOINT_COUNT * 3;
+            if (f % 37 == 5)
+                row[3 * GAIT_JOINT_KNEE_L] += 0.4;
+            if (f % 23 == 3)
+                row[3 * GAIT_JOINT_SHOULDER_R + 1] = NAN;
+        }
+        gait_kin_options o;
+        gait_kin_options_default(&o);
+        gait_kin_result *r;
+        assert_int_equal(gait_kin_analyse_joints(j, &o, &r, NULL), GAIT_OK);
+        size_t nb = gait_kin_result_n_strides(r);
+        assert_true(nb >= 3);
+        for (size_t i = 0; i < nb; i++)
+            check_dims(&gait_kin_result_stride(r, i)->dims, j, 0, j->n_frames);
+        const gait_body_dims *bd = &gait_kin_result_stride(r, 0)->dims;
+        assert_true(fabs(bd->thigh_m[0] - clean.thigh_m[0]) < 0.01);
+        assert_true(fabs(bd->shoulder_width_m - clean.shoulder_width_m) < 0.005);
+        gait_body_dims sd;
+        gait_stride_body_dims(gait_kin_result_stride(r, 0), &sd);
+        assert_true(sd.hip_width_m == bd->hip_width_m);
+        gait_kin_result_free(r);
+
+        gait_kin_stream *s;
+        assert_int_equal(gait_kin_stream_create(&s, &o, p.rate_hz, 0.0, NULL), GAIT_OK);
+        size_t cap = gait_kin_stream_window_frames(s);
+        assert_true(trial == 0 ? cap >= j->n_frames : cap < j->n_frames);
+        gait_stride *out = malloc(4 * sizeof *out);
+        gait_kin_frame fr;
+        size_t n, ns = 0;
+        for (size_t f = 0; f <= j->n_frames; f++) {
+            int flush = f == j->n_frames;
+            if (flush) {
+                assert_int_equal(gait_kin_stream_flush(s, out, 4, &n, NULL), GAIT_OK);
+            } else {
+                gait_kin_joints_frame(j, f, &fr);
+                assert_int_equal(gait_kin_stream_push(s, &fr, out, 4, &n, NULL), GAIT_OK);
+            }
+            size_t end = flush ? j->n_frames : f + 1, first = end > cap ? end - cap : 0;
+            for (size_t k = 0; k < n; k++)
+                check_dims(&out[k].dims, j, first, end - first);
+            ns += n;
+        }
+        assert_true(ns >= 3);
+        free(out);
+        gait_kin_stream_free(s);
+        gait_kin_joints_free(j);
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -894,6 +1003,7 @@ int main(void)
         cmocka_unit_test(test_stream_errors),
         cmocka_unit_test(test_stream_shared_scratch),
         cmocka_unit_test(test_segment_length_median),
+        cmocka_unit_test(test_body_dims),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
