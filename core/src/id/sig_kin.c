@@ -1,5 +1,6 @@
-/* Signature input from a stride of the kinematics pipeline. Reads the
- * gait_stride struct only (no kinematics code is called). */
+/* Signature input from a stride of the kinematics pipeline: its curves and
+ * spatiotemporal parameters, and its body dimensions as the kinematics
+ * measure them (gait_stride_body_dims, gait_kin_joints_body_dims). */
 #include "gait/kin.h"
 #include "gait/signature.h"
 
@@ -7,14 +8,25 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "base/la.h"
-
 /* 101 samples; a loop, not memcpy, keeps GCC's bounds analysis quiet
  * under the sanitizers (a false -Warray-bounds on the row index) */
 static void copy_curve(double *dst, const double *src)
 {
     for (size_t t = 0; t < GAIT_SIG_POINTS; t++)
         dst[t] = src[t];
+}
+
+/* The signature's body dimensions from the pipeline's. */
+static void set_dims(gait_sig_input *in, const gait_body_dims *d)
+{
+    for (int sd = 0; sd < 2; sd++) {
+        in->thigh_m[sd] = d->thigh_m[sd];
+        in->shank_m[sd] = d->shank_m[sd];
+        in->foot_m[sd] = d->foot_m[sd];
+    }
+    in->trunk_m = d->trunk_m;
+    in->hip_width_m = d->hip_width_m;
+    in->shoulder_width_m = d->shoulder_width_m;
 }
 
 int gait_sig_from_stride(const struct gait_stride *s, gait_sig_input *in, gait_error *err)
@@ -28,14 +40,7 @@ int gait_sig_from_stride(const struct gait_stride *s, gait_sig_input *in, gait_e
      * sagittal over the stride) */
     gait_body_dims d;
     gait_stride_body_dims(s, &d);
-    for (int sd = 0; sd < 2; sd++) {
-        in->thigh_m[sd] = d.thigh_m[sd];
-        in->shank_m[sd] = d.shank_m[sd];
-        in->foot_m[sd] = d.foot_m[sd];
-    }
-    in->trunk_m = d.trunk_m;
-    in->hip_width_m = d.hip_width_m;
-    in->shoulder_width_m = d.shoulder_width_m;
+    set_dims(in, &d);
     double leg = 0.5 * (in->thigh_m[0] + in->shank_m[0] + in->thigh_m[1] + in->shank_m[1]);
     if (!isfinite(leg)) /* one leg known */
         leg = isfinite(in->thigh_m[0] + in->shank_m[0]) ? in->thigh_m[0] + in->shank_m[0]
@@ -84,14 +89,7 @@ int gait_sig_lengths_from_joints(const struct gait_kin_joints *j, size_t first, 
     int rc = gait_kin_joints_body_dims(j, first, n, &d, err);
     if (rc)
         return rc;
-    for (int sd = 0; sd < 2; sd++) {
-        in->thigh_m[sd] = d.thigh_m[sd];
-        in->shank_m[sd] = d.shank_m[sd];
-        in->foot_m[sd] = d.foot_m[sd];
-    }
-    in->trunk_m = d.trunk_m;
-    in->hip_width_m = d.hip_width_m;
-    in->shoulder_width_m = d.shoulder_width_m;
+    set_dims(in, &d);
     if (isnan(in->stature_m)) {
         double leg = 0.5 * (in->thigh_m[0] + in->shank_m[0] + in->thigh_m[1] + in->shank_m[1]);
         in->stature_m = leg + in->trunk_m;
