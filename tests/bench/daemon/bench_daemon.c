@@ -533,6 +533,10 @@ int main(int argc, char **argv)
         }
     }
     long best_n = 0;
+    /* the kinematic result's latency at the target's load (1000 streams):
+     * the pooled figures below mix every step, overloaded ones included */
+    double tgt_p50 = NAN, tgt_p99 = NAN;
+    int tgt_lossless = 0;
     double best_fps = 0;
     double rss_slope_kb = NAN;
     static uint64_t seq[MAX_N];
@@ -669,6 +673,11 @@ int main(int argc, char **argv)
         }
         printf("}}\n");
         fflush(stdout);
+        if (n == 1000) {
+            tgt_p50 = sp50;
+            tgt_p99 = sp99;
+            tgt_lossless = lossless && paced;
+        }
         if (lossless && paced) {
             best_n = n;
             best_fps = fps;
@@ -705,6 +714,15 @@ int main(int argc, char **argv)
     printf("{\"name\":\"daemon_max_streams_lossless\",\"value\":%ld,\"unit\":\"streams\","
            "\"rate_hz\":%.0f,\"frames_per_s\":%.1f,\"target\":1000,\"max_streams_config\":%ld}\n",
            best_n, RATE_HZ, best_fps, max_streams);
+    if (!isnan(tgt_p99)) {
+        printf("{\"name\":\"stride_result_latency_p50_at_1000_streams\",");
+        print_num("value", tgt_p50);
+        printf(",\"unit\":\"ms\",\"lossless\":%s}\n", tgt_lossless ? "true" : "false");
+        printf("{\"name\":\"stride_result_latency_p99_at_1000_streams\",");
+        print_num("value", tgt_p99);
+        printf(",\"unit\":\"ms\",\"target\":10,\"lossless\":%s}\n", tgt_lossless ? "true" : "false");
+    }
+    /* pooled over every step of the ramp */
     static const struct {
         const char *name;
         int which;
@@ -717,7 +735,7 @@ int main(int argc, char **argv)
         printf("{\"name\":\"%s\",", rows[i].name);
         print_num("value", pct(l->v, l->n, rows[i].p));
         printf(",\"unit\":\"ms\",\"n\":%zu%s}\n", l->n,
-               rows[i].which == 0 && rows[i].p > 90 ? ",\"target\":10"
+               rows[i].which == 0 ? ",\"note\":\"all steps of the ramp\""
                : rows[i].which == 2 ? ",\"note\":\"gaitd latency_ms + transport to this reader\""
                                     : "");
     }
