@@ -149,11 +149,24 @@ static int copy_db(sqlite3 *src, sqlite3 *dst, char *msg, size_t cap, const char
     if (!b)
         return fail(dst, GAIT_EIO, msg, cap, what);
     int r;
-    /* 256 pages a step: gaitd's writers wait at most one step (busy timeout) */
-    while ((r = sqlite3_backup_step(b, 256)) == SQLITE_OK || r == SQLITE_BUSY || r == SQLITE_LOCKED)
-        if (r != SQLITE_OK)
-            sqlite3_sleep(10);
+    /* 256 pages a step: gaitd's writers wait at most one step (busy timeout).
+     * Busy or locked steps are retried for at most COPY_BUSY_MS in all: a
+     * source that another connection keeps locked (or, for a backup from
+     * another process, keeps changing: the copy restarts) ends in an error,
+     * not a hang. */
+    enum { COPY_BUSY_MS = 30000, COPY_WAIT_MS = 10 };
+    int waited = 0;
+    while ((r = sqlite3_backup_step(b, 256)) == SQLITE_OK ||
+           ((r == SQLITE_BUSY || r == SQLITE_LOCKED) && waited < COPY_BUSY_MS))
+        if (r != SQLITE_OK) {
+            sqlite3_sleep(COPY_WAIT_MS);
+            waited += COPY_WAIT_MS;
+        }
     sqlite3_backup_finish(b);
+    if (r == SQLITE_BUSY || r == SQLITE_LOCKED) {
+        snprintf(msg, cap, "%s: the database stayed busy for %d s", what, COPY_BUSY_MS / 1000);
+        return GAIT_EIO;
+    }
     if (r != SQLITE_DONE)
         return fail(dst, GAIT_EIO, msg, cap, what);
     return 0;

@@ -75,9 +75,17 @@ case "$mode" in
       # pool, refiner, trainer and store under real load. Cyclone DDS is not
       # instrumented; tests/tsan.supp says why its reports are suppressed.
       # GCC's target_clones are off under TSan (see core/src/kin).
-      its="roundtrip streams20 malformed kill9 sigterm store_full backup reload" # suite sanitize
       configure "$build-tsan" -Db_sanitize=thread -Dbenchmarks=false
-      ninja -C "$build-tsan" daemon/gaitd clients/gait $(for t in $its; do echo "tests/integration/it_$t"; done)
+      # only what suite sanitize runs is built (meson's own list of it;
+      # python3 is meson's interpreter)
+      its=$(meson introspect "$build-tsan" --tests | python3 -c '
+import json, os, sys
+b = os.path.realpath(sys.argv[1])
+for t in json.load(sys.stdin):
+    if any(s.endswith(":sanitize") for s in t["suite"]):
+        print(os.path.relpath(os.path.realpath(t["cmd"][0]), b))' "$build-tsan")
+      # shellcheck disable=SC2086
+      ninja -C "$build-tsan" daemon/gaitd clients/gait $its
       TSAN_OPTIONS="suppressions=$PWD/tests/tsan.supp second_deadlock_stack=1 halt_on_error=1" \
         meson test -C "$build-tsan" --no-rebuild --print-errorlogs --num-processes 1 \
         --suite sanitize || status=1
