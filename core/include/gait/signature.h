@@ -97,19 +97,21 @@ typedef struct gait_sig_input {
 /* Everything NaN, counts 0. */
 void gait_sig_input_init(gait_sig_input *in);
 
-/* From one stride of the kinematics (gait/kin.h): segment lengths (median
- * over the stride of the sagittal joint distances: thigh hip-knee, shank
- * knee-ankle, foot ankle-toe, trunk pelvis-neck), curves, spatiotemporal
- * parameters. stature_m is set to thigh + shank (mean of the sides) + trunk
+/* From one stride of the kinematics (gait/kin.h): body dimensions (the
+ * stride's gait_body_dims: 3D medians over the trial or the stream's
+ * buffer of thigh hip-knee, shank knee-ankle, foot ankle-toe, trunk
+ * pelvis-neck, hip and shoulder widths; for a stride without them, the
+ * sagittal medians over the stride, widths unknown), curves,
+ * spatiotemporal parameters. stature_m is set to thigh + shank (mean of the sides) + trunk
  * when the caller does not know better (a head-to-floor estimate, a
  * measured height): set it after the call. */
 struct gait_stride;
 int gait_sig_from_stride(const struct gait_stride *s, gait_sig_input *in, gait_error *err);
 
 /* Segment lengths in 3D from canonical joint trajectories (gait/kin.h),
- * frames [first, first + n): the median over the frames of each joint
- * distance (thigh, shank, foot, trunk, hip and shoulder width), more
- * stable than the sagittal projections of one stride. Overwrites those
+ * frames [first, first + n): gait_kin_joints_body_dims (thigh, shank,
+ * foot, trunk, hip and shoulder width), as the pipeline measures a
+ * stride's dims. Overwrites those
  * fields (NaN when a joint is absent) and, when stature_m is NaN, sets it as
  * gait_sig_from_stride does. */
 struct gait_kin_joints;
