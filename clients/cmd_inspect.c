@@ -291,7 +291,25 @@ int gait_cmd_inspect(int argc, char **argv)
                 jnum(f, s->st.speed_m_s);
                 fputc('}', f);
             }
-            fputs("]}", f);
+            fputs("]", f);
+            if (ns) {
+                /* the walker's body dimensions (the same on every stride) */
+                gait_body_dims d;
+                gait_stride_body_dims(gait_kin_result_stride(kr, 0), &d);
+                const struct { const char *k; double v; } b[] = {
+                    { "thigh_l_m", d.thigh_m[0] }, { "thigh_r_m", d.thigh_m[1] },
+                    { "shank_l_m", d.shank_m[0] }, { "shank_r_m", d.shank_m[1] },
+                    { "foot_l_m", d.foot_m[0] }, { "foot_r_m", d.foot_m[1] },
+                    { "trunk_m", d.trunk_m }, { "hip_width_m", d.hip_width_m },
+                    { "shoulder_width_m", d.shoulder_width_m } };
+                fputs(",\"body\":{", f);
+                for (size_t q = 0; q < sizeof b / sizeof b[0]; q++) {
+                    fprintf(f, "%s\"%s\":", q ? "," : "", b[q].k);
+                    jnum(f, b[q].v);
+                }
+                fprintf(f, ",\"frames\":%zu}", d.n_frames);
+            }
+            fputs("}", f);
         }
         fputs("}\n", f);
     } else {
@@ -341,6 +359,15 @@ int gait_cmd_inspect(int argc, char **argv)
                 printf("  %-5s %7.3f - %7.3f s (%.3f s), foot off at %.0f %%, length %.2f m, speed %.2f m/s\n",
                        side_name(s->side), s->start_time_s, s->end_time_s, s->end_time_s - s->start_time_s,
                        100.0 * s->foot_off, s->st.stride_length_m, s->st.speed_m_s);
+            }
+            if (ns) {
+                gait_body_dims d;
+                gait_stride_body_dims(gait_kin_result_stride(kr, 0), &d);
+                printf("body:          thigh %.3f / %.3f m, shank %.3f / %.3f m, foot %.3f / %.3f m "
+                       "(left / right), trunk %.3f m, hip width %.3f m, shoulders %.3f m "
+                       "(3D medians over %zu frames)\n",
+                       d.thigh_m[0], d.thigh_m[1], d.shank_m[0], d.shank_m[1], d.foot_m[0],
+                       d.foot_m[1], d.trunk_m, d.hip_width_m, d.shoulder_width_m, d.n_frames);
             }
         }
     }
