@@ -14,7 +14,7 @@
  * frames evenly spread over the range (f_i = first + floor(i n / m)): the
  * stream measures its whole buffer at every analysis (650 frames at
  * 100 Hz), and that took as long as the rest of the analysis: 128 frames
- * cost 0.1 us per frame pushed, and the median's standard error over them
+ * cost 0.16 us per frame pushed at 100 Hz, and the median's standard error over them
  * is 0.11 of the tracker's noise (1.25 sigma / sqrt(m)). */
 static double median_dist3(const kin_src *src, size_t first, size_t n, int a, int b)
 {
