@@ -15,7 +15,10 @@
  *   the stored ones within 1 frame;
  * - newwalk.c3d and the OpenSim subject01 trial: kinematic events against
  *   the force plate events (printed, within 3 frames);
- * - Winter's table: the heel strike of the right foot is found.
+ * - Winter's table: the heel strike of the right foot is found;
+ * - the Kinect runs' body dimensions (left thigh + shank, gait_body_dims)
+ *   against the recording software's leg length in the Height files: mean
+ *   |difference| under 1 cm, none over 5 cm.
  *
  * Exits 77 (skip) when GAIT_DATA is absent. */
 #include <math.h>
@@ -150,6 +153,55 @@ static int hs_label_onsets(const char *geom, size_t on[2][64], size_t non[2])
     return labelled ? 0 : -1;
 }
 
+static int cmp_dbl(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return x < y ? -1 : x > y;
+}
+
+/* The recording software's own left leg length of a Kinect run (the
+ * Height file beside it: "Left Leg CM", column 9, one row per frame, then
+ * spreadsheet formulas), the median over the frames, m; NaN when absent. */
+static double kinect_software_leg(const char *geom_path)
+{
+    char path[4096];
+    const char *at = strstr(geom_path, "GeometricPositions");
+    if (!at || strlen(geom_path) + 8 >= sizeof path)
+        return NAN;
+    snprintf(path, sizeof path, "%.*sHeight%s", (int)(at - geom_path), geom_path,
+             at + strlen("GeometricPositions"));
+    FILE *f = fopen(path, "r");
+    if (!f)
+        return NAN;
+    static double v[4096];
+    size_t n = 0;
+    char line[512];
+    int first = 1;
+    while (fgets(line, sizeof line, f) && n < 4096) {
+        if (first) {
+            first = 0;
+            continue;
+        }
+        if (line[0] == '=')
+            break;
+        char *p = line;
+        for (int c = 0; c < 8 && p; c++) {
+            p = strchr(p, ',');
+            if (p)
+                p++;
+        }
+        char *end;
+        double x = p ? strtod(p, &end) : NAN;
+        if (p && end != p && isfinite(x))
+            v[n++] = x / 100.0;
+    }
+    fclose(f);
+    if (!n)
+        return NAN;
+    qsort(v, n, sizeof v[0], cmp_dbl);
+    return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
 static void kinect_runs(void)
 {
     char dir[4096];
@@ -161,8 +213,8 @@ static void kinect_runs(void)
     CHECK(rc == GAIT_OK, "kinect scan: %s", e.msg);
     if (rc != GAIT_OK)
         return;
-    size_t runs = 0, total = 0, without = 0, exempt = 0;
-    double worst = 0;
+    size_t runs = 0, total = 0, without = 0, exempt = 0, n_leg = 0;
+    double worst = 0, leg_abs = 0, leg_max = 0;
     /* HS labels: histogram of the difference (detected - nearest onset) */
     long hist[21] = {0};
     size_t n_hs = 0, n_lab = 0;
@@ -206,6 +258,20 @@ static void kinect_runs(void)
             /* walking towards the camera: progression along -Z */
             CHECK(F->forward[2] < -0.95, "%s: forward %.2f %.2f %.2f", name, F->forward[0],
                   F->forward[1], F->forward[2]);
+            if (ns > 0) {
+                /* the body dimensions against the recording software's
+                 * leg length (an independent measurement of the same
+                 * skeleton): thigh + shank, left */
+                const gait_body_dims *d = &gait_kin_result_stride(r, 0)->dims;
+                double sw = kinect_software_leg(en[i].path);
+                if (isfinite(sw) && d->n_frames > 0) {
+                    double dl = d->thigh_m[0] + d->shank_m[0] - sw;
+                    leg_abs += fabs(dl);
+                    if (fabs(dl) > leg_max)
+                        leg_max = fabs(dl);
+                    n_leg++;
+                }
+            }
             runs++;
             total += ns;
             without += ns == 0;
@@ -249,6 +315,13 @@ static void kinect_runs(void)
     printf("kinect: %zu runs, %zu strides, %zu runs without a stride (%zu under two strides of "
            "walking); stream = batch on every run, worst angle difference %.3g deg\n",
            runs, total, without, exempt, worst);
+    printf("kinect body dimensions: left thigh + shank against the recording software's leg "
+           "length over %zu runs: mean |difference| %.1f mm, at most %.1f mm\n",
+           n_leg, n_leg ? 1e3 * leg_abs / (double)n_leg : NAN, 1e3 * leg_max);
+    CHECK(n_leg >= 90, "kinect: %zu runs with a software leg length", n_leg);
+    CHECK(n_leg && leg_abs / (double)n_leg < 0.010, "kinect: leg length off by %.1f mm on average",
+          n_leg ? 1e3 * leg_abs / (double)n_leg : NAN);
+    CHECK(leg_max < 0.05, "kinect: leg length off by %.1f mm in one run", 1e3 * leg_max);
     long within2 = 0;
     for (int d = -2; d <= 2; d++)
         within2 += hist[d + 10];
