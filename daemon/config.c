@@ -86,6 +86,10 @@ static const gd_option options[] = {
       "0.1",
       "a model fit starts only while the share of time tasks waited for a CPU "
       "(/proc/pressure/cpu, some) stays below this: the fits are shed under load; 1: never" },
+    { "refine_max_delay_ms", "identify", GD_OPT_INT, OFF_AS(refine_max_delay_ms, long), 0, 100, 600000,
+      "2000",
+      "a stride whose model fit has not started this long after its kinematic result is "
+      "published final without the fit (shed), so that a loaded machine still completes every result" },
     { "min_stride_quality", "identify", GD_OPT_DOUBLE, OFF_AS(min_stride_quality, double), 0, 0, 1, "0.5",
       "strides of lower quality are refused (stride_quality)" },
     { "normative_file", "identify", GD_OPT_STRING, OFF_AS(normative_file, char *), SZ(normative_file), 0,

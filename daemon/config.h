@@ -43,6 +43,7 @@ typedef struct gd_config {
     int refine;
     long refine_queue;
     double refine_max_cpu_pressure;
+    long refine_max_delay_ms;
     double min_stride_quality;
     char normative_file[GD_PATH_MAX];
     char normative_speed[16];

@@ -879,6 +879,7 @@ int main(int argc, char **argv)
         now = gd_now_mono_ns();
         if (now >= next_tick) {
             gd_streams_tick(d, now);
+            gd_refiner_shed_late(d->refiner);
             next_tick = now + 100000000LL;
         }
         /* a retraining that ended is told at once (clients wait for it

@@ -344,6 +344,42 @@ int gd_refiner_reserve(gd_refiner *r)
     return ok;
 }
 
+size_t gd_refiner_shed_late(gd_refiner *r)
+{
+    if (!r || r->d->cfg.refine_max_cpu_pressure >= 1.0) /* 1: never shed */
+        return 0;
+    const int64_t lim = (int64_t) r->d->cfg.refine_max_delay_ms * 1000000LL;
+    gait_v1_Candidate cand[gait_v1_TOPK_MAX];
+    gait_v1_Deviation dev[gait_v1_DEVIATIONS_MAX];
+    size_t n = 0;
+    while (n < 64) {
+        /* the fit thread may hold the lock without the CPU to release it:
+         * then try again at the next tick */
+        if (pthread_mutex_trylock(&r->lock) != 0)
+            break;
+        if (r->stop || r->count == 0 || gd_now_real_ns() - r->ring[r->head]->res.published_ns <= lim) {
+            pthread_mutex_unlock(&r->lock);
+            break;
+        }
+        /* the oldest waiting stride leaves the queue; its buffer stays in
+         * the ring as a free slot */
+        const job *j = r->ring[r->head];
+        gait_v1_IdentifyResult res = j->res;
+        memcpy(cand, j->cand, sizeof cand);
+        memcpy(dev, j->dev, sizeof dev);
+        r->head = (r->head + 1) % r->cap;
+        r->count--;
+        pthread_mutex_unlock(&r->lock);
+        res.candidates._buffer = cand;
+        res.deviations._buffer = dev;
+        res.refined = false;
+        atomic_fetch_add(&r->dropped, 1);
+        write_rev1(r, &res);
+        n++;
+    }
+    return n;
+}
+
 void gd_refiner_submit(gd_refiner *r, const gait_stride *st, const gait_v1_IdentifyResult *rev0,
                        double body_mass_kg)
 {

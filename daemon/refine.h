@@ -38,6 +38,14 @@ int gd_refiner_reserve(gd_refiner *r);
  * into the slot reserved for it. Never blocks on the fit. */
 void gd_refiner_submit(gd_refiner *r, const gait_stride *st, const gait_v1_IdentifyResult *rev0,
                        double body_mass_kg);
+/* Strides whose fit has not started refine_max_delay_ms after their
+ * revision 0 go out final, unrefined (counted as dropped), from the
+ * caller's thread: the daemon's main loop, every 100 ms. The fit thread
+ * runs at SCHED_IDLE and gets no CPU while other processes keep the CPUs
+ * busy, and a client waiting for a stride's final result would wait as
+ * long. Never waits for the fit thread; nothing to do when
+ * refine_max_cpu_pressure is 1 (never shed). Returns the strides shed. */
+size_t gd_refiner_shed_late(gd_refiner *r);
 /* Finish the fit in progress (or give up at deadline_ns), publish the
  * waiting strides unrefined, join. 0, or GAIT_ESTATE when the thread still
  * runs at the deadline (then r stays allocated). */

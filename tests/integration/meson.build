@@ -26,6 +26,7 @@ if is_variable('gaitd_exe')
     ['store_full', 'it_store_full.c', 60, 240, []],
     ['backup', 'it_backup.c', 59, 180, []],
     ['reload', 'it_reload.c', 58, 120, []],
+    ['refine_late', 'it_refine_late.c', 57, 150, []],
   ]
   foreach t : it_tests
     exe = executable('it_' + t[0], t[1],

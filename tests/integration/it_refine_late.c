@@ -1,0 +1,197 @@
+/* Integration: while other processes keep both CPUs busy, every stride still
+ * gets its final result in time. The model fit (refine.c) runs at SCHED_IDLE
+ * and only while the CPU pressure is low: here never (refine_max_cpu_pressure
+ * 0, and two busy threads of this process), so each stride must go out
+ * final, unrefined, refine_max_delay_ms (300 ms) after its kinematic result,
+ * shed by gaitd's main loop, instead of waiting for the load to pass. */
+#include <pthread.h>
+#include <stdatomic.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+
+#include "gait_proto.h"
+
+#include "ithelp.h"
+
+#define N_STREAMS 3
+#define MAX_STRIDES 64
+
+static atomic_int spin_stop;
+
+static void *spin(void *arg)
+{
+    (void)arg;
+    volatile unsigned long x = 0;
+    while (!atomic_load_explicit(&spin_stop, memory_order_relaxed))
+        x++;
+    return NULL;
+}
+
+int main(int argc, char **argv)
+{
+    it_env e;
+    it_env_init(&e, argc, argv, "refine_late", 170);
+    char dir[IT_PATH_MAX], state[IT_PATH_MAX + 16];
+    it_tmpdir(dir, sizeof dir, "refine");
+    snprintf(state, sizeof state, "%s/state", dir);
+    mkdir(state, 0700);
+    static char paths[N_STREAMS][2][IT_PATH_MAX];
+    it_synth_population(dir, N_STREAMS, 10.0, paths);
+
+    gc_ctx ctx;
+    it_ctx(&ctx, &e, 10);
+    const char *extra[] = { "--refine_max_cpu_pressure", "0", "--refine_max_delay_ms", "300", NULL };
+    it_daemon d;
+    it_gaitd_start(&d, &e, &ctx, state, extra, 30);
+
+    gc_rpc rpc;
+    it_enroll_rpc_open(&rpc, &ctx);
+    static gait_v1_StrideRecord strides[gait_v1_STRIDES_MAX];
+    char ids[N_STREAMS][64];
+    for (int k = 0; k < N_STREAMS; k++) {
+        snprintf(ids[k], sizeof ids[k], "late%02d", k + 1);
+        gait_trial *t = NULL;
+        if (gc_trial_read(paths[k][0], &t, "it") != 0)
+            it_fail("read %s", paths[k][0]);
+        int n = gc_trial_strides(t, strides, gait_v1_STRIDES_MAX, "it", paths[k][0]);
+        gait_trial_free(t);
+        if (n <= 0)
+            it_fail("no stride in %s", paths[k][0]);
+        int st = it_enroll_strides(&rpc, ids[k], strides, (size_t)n, 20);
+        if (st != gait_v1_STATUS_OK)
+            it_fail("enroll %s: status %d", ids[k], st);
+        if (k == N_STREAMS - 1 && gc_wait_model(&ctx, ids[k], strides, (size_t)n, 60) != 0)
+            it_fail("gaitd's model did not include %s within 60 s", ids[k]);
+        gc_strides_free(strides, (size_t)n);
+    }
+    gc_rpc_close(&rpc);
+
+    dds_entity_t tr = gc_topic(&ctx, &gait_v1_IdentifyResult_desc,
+                               gait_proto_topic_name(GAIT_TOPIC_IDENTIFY_RESULT));
+    dds_entity_t rd = gc_reader(&ctx, tr, GC_QOS_RESULT);
+    if (rd < 0)
+        it_fail("result reader");
+
+    /* the load: two threads that never yield, for the whole replay */
+    pthread_t th[2];
+    for (int i = 0; i < 2; i++)
+        if (pthread_create(&th[i], NULL, spin, NULL) != 0)
+            it_fail("spin thread");
+
+    char dom[16];
+    snprintf(dom, sizeof dom, "%d", e.domain);
+    const char *av[N_STREAMS + 16];
+    size_t na = 0;
+    av[na++] = e.gait;
+    av[na++] = "replay";
+    av[na++] = "--domain";
+    av[na++] = dom;
+    av[na++] = "--rate";
+    av[na++] = "2";
+    av[na++] = "--stream-prefix";
+    av[na++] = "late-";
+    av[na++] = "--timeout";
+    av[na++] = "20";
+    for (int k = 0; k < N_STREAMS; k++)
+        av[na++] = paths[k][1];
+    av[na] = NULL;
+    double t0 = it_now();
+    pid_t rp = it_spawn(av, NULL);
+
+    /* per stream and stride: revision 0 (published_ns, final?) and the
+     * final revision's publication */
+    static int64_t rev0_ns[N_STREAMS][MAX_STRIDES], final_ns[N_STREAMS][MAX_STRIDES];
+    static int pending[N_STREAMS][MAX_STRIDES];
+    int n_rev0 = 0, n_pending = 0, n_refined = 0;
+    double worst_s = 0;
+    int replay_rc = -2;
+    double t_quiet = 0;
+    gait_v1_IdentifyResult *buf = gait_v1_IdentifyResult__alloc();
+    while (it_now() - t0 < 90) {
+        int got = 0;
+        for (;;) {
+            void *ptrs[1] = { buf };
+            dds_sample_info_t info;
+            if (dds_take(rd, ptrs, &info, 1, 1) <= 0)
+                break;
+            if (!info.valid_data)
+                continue;
+            int k;
+            if (sscanf(buf->stream_id, "late-%d", &k) != 1 || k < 0 || k >= N_STREAMS ||
+                buf->stride_index >= MAX_STRIDES)
+                continue;
+            got = 1;
+            unsigned si = buf->stride_index;
+            if (buf->revision == 0) {
+                n_rev0++;
+                rev0_ns[k][si] = buf->published_ns;
+                if (!buf->final) {
+                    pending[k][si] = 1;
+                    n_pending++;
+                }
+            } else if (buf->final) {
+                final_ns[k][si] = buf->published_ns;
+                n_refined += buf->refined;
+                if (pending[k][si] && rev0_ns[k][si]) {
+                    double dt = 1e-9 * (double)(buf->published_ns - rev0_ns[k][si]);
+                    if (dt > worst_s)
+                        worst_s = dt;
+                }
+            }
+        }
+        if (replay_rc == -2) {
+            int st;
+            if (waitpid(rp, &st, WNOHANG) == rp) {
+                replay_rc = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
+                if (replay_rc != 0)
+                    it_fail("gait replay failed (exit %d)", replay_rc);
+                t_quiet = it_now();
+            }
+        }
+        if (got)
+            t_quiet = replay_rc == -2 ? 0 : it_now();
+        if (replay_rc != -2 && it_now() - t_quiet > 3.0)
+            break;
+        it_sleep(0.05);
+    }
+    atomic_store(&spin_stop, 1);
+    for (int i = 0; i < 2; i++)
+        pthread_join(th[i], NULL);
+    gait_v1_IdentifyResult_free(buf, DDS_FREE_ALL);
+    if (replay_rc == -2) {
+        it_wait(rp, 1);
+        it_fail("gait replay did not finish");
+    }
+    int missing = 0;
+    for (int k = 0; k < N_STREAMS; k++)
+        for (int si = 0; si < MAX_STRIDES; si++)
+            missing += pending[k][si] && !final_ns[k][si];
+    it_log("under load: %d kinematic results, %d waiting for a fit, %d of them without a final "
+           "result, %d refined; the final result at most %.2f s after the kinematic one",
+           n_rev0, n_pending, missing, n_refined, worst_s);
+    gait_v1_DaemonStatus st;
+    if (it_status_after(&ctx, &st, 0, 5) == 0) {
+        it_print_status(&st);
+        dds_sample_free(&st, &gait_v1_DaemonStatus_desc, DDS_FREE_CONTENTS);
+    }
+    double el;
+    int ds = it_daemon_stop(&d, SIGTERM, 10, &el);
+    if (ds < 0 || !WIFEXITED(ds) || WEXITSTATUS(ds) != 0) {
+        it_daemon_dump_log(&d, 4000);
+        it_fail("gaitd did not stop cleanly");
+    }
+    gc_close(&ctx);
+    if (n_rev0 == 0)
+        it_fail("no kinematic result");
+    if (missing)
+        it_fail("%d strides never got their final result", missing);
+    /* 0.3 s, the main loop's 100 ms tick, and the load's scheduling delays
+     * (generous: the sanitizers run this too) */
+    if (worst_s > 5.0)
+        it_fail("a final result came %.2f s after its kinematic one (refine_max_delay_ms 300)",
+                worst_s);
+    it_log("ok");
+    return 0;
+}
