@@ -46,27 +46,10 @@ int main(int argc, char **argv)
     it_daemon d;
     it_gaitd_start(&d, &e, &ctx, state, extra, 30);
 
-    gc_rpc rpc;
-    it_enroll_rpc_open(&rpc, &ctx);
-    static gait_v1_StrideRecord strides[gait_v1_STRIDES_MAX];
     char ids[N_STREAMS][64];
-    for (int k = 0; k < N_STREAMS; k++) {
+    for (int k = 0; k < N_STREAMS; k++)
         snprintf(ids[k], sizeof ids[k], "late%02d", k + 1);
-        gait_trial *t = NULL;
-        if (gc_trial_read(paths[k][0], &t, "it") != 0)
-            it_fail("read %s", paths[k][0]);
-        int n = gc_trial_strides(t, strides, gait_v1_STRIDES_MAX, "it", paths[k][0]);
-        gait_trial_free(t);
-        if (n <= 0)
-            it_fail("no stride in %s", paths[k][0]);
-        int st = it_enroll_strides(&rpc, ids[k], strides, (size_t)n, 20);
-        if (st != gait_v1_STATUS_OK)
-            it_fail("enroll %s: status %d", ids[k], st);
-        if (k == N_STREAMS - 1 && gc_wait_model(&ctx, ids[k], strides, (size_t)n, 60) != 0)
-            it_fail("gaitd's model did not include %s within 60 s", ids[k]);
-        gc_strides_free(strides, (size_t)n);
-    }
-    gc_rpc_close(&rpc);
+    it_enroll_population(&ctx, paths, N_STREAMS, ids);
 
     dds_entity_t tr = gc_topic(&ctx, &gait_v1_IdentifyResult_desc,
                                gait_proto_topic_name(GAIT_TOPIC_IDENTIFY_RESULT));
@@ -80,25 +63,8 @@ int main(int argc, char **argv)
         if (pthread_create(&th[i], NULL, spin, NULL) != 0)
             it_fail("spin thread");
 
-    char dom[16];
-    snprintf(dom, sizeof dom, "%d", e.domain);
-    const char *av[N_STREAMS + 16];
-    size_t na = 0;
-    av[na++] = e.gait;
-    av[na++] = "replay";
-    av[na++] = "--domain";
-    av[na++] = dom;
-    av[na++] = "--rate";
-    av[na++] = "2";
-    av[na++] = "--stream-prefix";
-    av[na++] = "late-";
-    av[na++] = "--timeout";
-    av[na++] = "20";
-    for (int k = 0; k < N_STREAMS; k++)
-        av[na++] = paths[k][1];
-    av[na] = NULL;
     double t0 = it_now();
-    pid_t rp = it_spawn(av, NULL);
+    pid_t rp = it_replay_spawn(&e, paths, N_STREAMS, "late-", "2");
 
     /* per stream and stride: revision 0 (published_ns, final?) and the
      * final revision's publication */

@@ -32,33 +32,10 @@ int main(int argc, char **argv)
     it_gaitd_start(&d, &e, &ctx, state, extra, 30);
 
     /* gallery: run 1 of every walker, from its strides */
-    gc_rpc rpc;
-    it_enroll_rpc_open(&rpc, &ctx);
-    static gait_v1_StrideRecord strides[gait_v1_STRIDES_MAX];
     char ids[N_STREAMS][64];
-    for (int k = 0; k < N_STREAMS; k++) {
+    for (int k = 0; k < N_STREAMS; k++)
         snprintf(ids[k], sizeof ids[k], "synth%02d", k + 1);
-        gait_trial *t = NULL;
-        if (gc_trial_read(paths[k][0], &t, "it") != 0)
-            it_fail("read %s", paths[k][0]);
-        int n = gc_trial_strides(t, strides, gait_v1_STRIDES_MAX, "it", paths[k][0]);
-        gait_trial_free(t);
-        if (n <= 0)
-            it_fail("no stride in %s", paths[k][0]);
-        int st = it_enroll_strides(&rpc, ids[k], strides, (size_t)n, 20);
-        if (st != gait_v1_STATUS_OK)
-            it_fail("enroll %s: status %d", ids[k], st);
-        if (k == N_STREAMS - 1) {
-            /* the model is retrained in the background: wait until it
-             * knows the last walker */
-            it_log("enrolled %d walkers; waiting for gaitd's model", N_STREAMS);
-            if (gc_wait_model(&ctx, ids[k], strides, (size_t)n, 60) != 0)
-                it_fail("gaitd's model did not include %s within 60 s", ids[k]);
-            it_log("model ready");
-        }
-        gc_strides_free(strides, (size_t)n);
-    }
-    gc_rpc_close(&rpc);
+    it_enroll_population(&ctx, paths, N_STREAMS, ids);
 
     /* results reader before the streams start */
     dds_entity_t tr = gc_topic(&ctx, &gait_v1_IdentifyResult_desc,
@@ -68,25 +45,8 @@ int main(int argc, char **argv)
         it_fail("result reader");
 
     /* 20 streams at once from one `gait replay` */
-    char dom[16];
-    snprintf(dom, sizeof dom, "%d", e.domain);
-    const char *av[N_STREAMS + 16];
-    size_t na = 0;
-    av[na++] = e.gait;
-    av[na++] = "replay";
-    av[na++] = "--domain";
-    av[na++] = dom;
-    av[na++] = "--rate";
-    av[na++] = "2";
-    av[na++] = "--stream-prefix";
-    av[na++] = "it20-";
-    av[na++] = "--timeout";
-    av[na++] = "20";
-    for (int k = 0; k < N_STREAMS; k++)
-        av[na++] = paths[k][1];
-    av[na] = NULL;
     double t0 = it_now();
-    pid_t rp = it_spawn(av, NULL);
+    pid_t rp = it_replay_spawn(&e, paths, N_STREAMS, "it20-", "2");
 
     int n_final[N_STREAMS] = { 0 }, n_correct[N_STREAMS] = { 0 }, n_any[N_STREAMS] = { 0 };
     int n_rank1[N_STREAMS] = { 0 };

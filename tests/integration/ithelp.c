@@ -180,6 +180,62 @@ void it_enroll_rpc_open(gc_rpc *rpc, gc_ctx *ctx)
         it_fail("no enrollment endpoints");
 }
 
+void it_enroll_population(gc_ctx *ctx, char (*paths)[2][IT_PATH_MAX], int n, char (*ids)[64])
+{
+    gc_rpc rpc;
+    it_enroll_rpc_open(&rpc, ctx);
+    static gait_v1_StrideRecord strides[gait_v1_STRIDES_MAX];
+    for (int k = 0; k < n; k++) {
+        gait_trial *t = NULL;
+        if (gc_trial_read(paths[k][0], &t, "it") != 0)
+            it_fail("read %s", paths[k][0]);
+        int ns = gc_trial_strides(t, strides, gait_v1_STRIDES_MAX, "it", paths[k][0]);
+        gait_trial_free(t);
+        if (ns <= 0)
+            it_fail("no stride in %s", paths[k][0]);
+        int st = it_enroll_strides(&rpc, ids[k], strides, (size_t)ns, 20);
+        if (st != gait_v1_STATUS_OK)
+            it_fail("enroll %s: status %d", ids[k], st);
+        if (k == n - 1) {
+            /* the model is retrained in the background: wait until it
+             * knows the last walker */
+            it_log("enrolled %d walkers; waiting for gaitd's model", n);
+            if (gc_wait_model(ctx, ids[k], strides, (size_t)ns, 60) != 0)
+                it_fail("gaitd's model did not include %s within 60 s", ids[k]);
+            it_log("model ready");
+        }
+        gc_strides_free(strides, (size_t)ns);
+    }
+    gc_rpc_close(&rpc);
+}
+
+pid_t it_replay_spawn(const it_env *e, char (*paths)[2][IT_PATH_MAX], int n, const char *prefix,
+                      const char *rate)
+{
+    char dom[16];
+    snprintf(dom, sizeof dom, "%d", e->domain);
+    const char **av = calloc((size_t)n + 16, sizeof *av);
+    if (!av)
+        it_fail("out of memory");
+    size_t na = 0;
+    av[na++] = e->gait;
+    av[na++] = "replay";
+    av[na++] = "--domain";
+    av[na++] = dom;
+    av[na++] = "--rate";
+    av[na++] = rate;
+    av[na++] = "--stream-prefix";
+    av[na++] = prefix;
+    av[na++] = "--timeout";
+    av[na++] = "20";
+    for (int k = 0; k < n; k++)
+        av[na++] = paths[k][1];
+    av[na] = NULL;
+    pid_t rp = it_spawn(av, NULL);
+    free(av);
+    return rp;
+}
+
 int it_synth_strides(int walker, int run, gait_v1_StrideRecord *out, int cap)
 {
     gait_trial *t = NULL;

@@ -52,6 +52,15 @@ int it_synth_strides(int walker, int run, gait_v1_StrideRecord *out, int cap);
 /* Enroll subject from strides: the EnrollReply status, -1 without a reply. */
 int it_enroll_strides(gc_rpc *rpc, const char *subject, const gait_v1_StrideRecord *s,
                       size_t n, double timeout_s);
+/* Enroll walker k of a synthetic population (it_synth_population) as
+ * ids[k] from the strides of its run 1, for k < n, then wait until gaitd's
+ * model includes the last one; fails the test otherwise. */
+void it_enroll_population(gc_ctx *ctx, char (*paths)[2][IT_PATH_MAX], int n, char (*ids)[64]);
+/* Start `gait replay` of the n walkers' run 2 as streams prefix0..,
+ * at rate x real time: its PID. */
+pid_t it_replay_spawn(const it_env *e, char (*paths)[2][IT_PATH_MAX], int n, const char *prefix,
+                      const char *rate);
+
 /* Gallery LIST into ids (at most cap); number listed, -1 without a reply. */
 int it_gallery_list(gc_ctx *ctx, char (*ids)[64], int cap, double timeout_s);
 /* 1 when id is one of the n ids */
