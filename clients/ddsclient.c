@@ -735,8 +735,8 @@ static float fnan(double v)
     return isfinite(v) ? (float)v : NAN;
 }
 
-/* Mean length of the segment between joints a and b over the stride's raw
- * sagittal positions (NaN when unknown). */
+/* The wire form of a stride (daemon/engine.c's gd_stride_to_wire is the
+ * daemon's; the clients do not link it). */
 static void stride_to_record(const gait_stride *s, gait_v1_StrideRecord *r)
 {
     memset(r, 0, sizeof *r);

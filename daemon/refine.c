@@ -344,6 +344,14 @@ int gd_refiner_reserve(gd_refiner *r)
     return ok;
 }
 
+/* A stride that will not be refined: its final revision, unrefined. */
+static void shed(gd_refiner *r, gait_v1_IdentifyResult *res)
+{
+    res->refined = false;
+    atomic_fetch_add(&r->dropped, 1);
+    write_rev1(r, res);
+}
+
 size_t gd_refiner_shed_late(gd_refiner *r)
 {
     if (!r || r->d->cfg.refine_max_cpu_pressure >= 1.0) /* 1: never shed */
@@ -372,9 +380,7 @@ size_t gd_refiner_shed_late(gd_refiner *r)
         pthread_mutex_unlock(&r->lock);
         res.candidates._buffer = cand;
         res.deviations._buffer = dev;
-        res.refined = false;
-        atomic_fetch_add(&r->dropped, 1);
-        write_rev1(r, &res);
+        shed(r, &res);
         n++;
     }
     return n;
@@ -401,9 +407,7 @@ void gd_refiner_submit(gd_refiner *r, const gait_stride *st, const gait_v1_Ident
         if (locked)
             pthread_mutex_unlock(&r->lock);
         gait_v1_IdentifyResult res = *rev0;
-        res.refined = false;
-        atomic_fetch_add(&r->dropped, 1);
-        write_rev1(r, &res);
+        shed(r, &res);
         return;
     }
     job *j = r->ring[(r->head + r->count) % r->cap];

@@ -82,10 +82,7 @@ int gait_sig_lengths_from_joints(const struct gait_kin_joints *j, size_t first, 
 {
     if (!j || !in || !j->xyz)
         return gait_error_set(err, GAIT_EINVAL, "gait_sig_lengths_from_joints: NULL argument");
-    if (first > j->n_frames || n > j->n_frames - first || n == 0)
-        return gait_error_set(err, GAIT_EINVAL, "gait_sig_lengths_from_joints: frames %zu+%zu of %zu",
-                              first, n, j->n_frames);
-    gait_body_dims d;
+    gait_body_dims d; /* which checks the frame range */
     int rc = gait_kin_joints_body_dims(j, first, n, &d, err);
     if (rc)
         return rc;

@@ -36,6 +36,9 @@
 #include "synthwalk.h"
 
 #define RATE_HZ 100.0
+/* the target load (issue 8: >= 1000 streams at 100 Hz, kinematic p99 <= 10 ms); its
+ * latency lines are named ..._at_1000_streams */
+#define TARGET_STREAMS 1000
 #define MAX_N 4096
 #define N_WALKERS 16
 #define STEP_S 4.0
@@ -533,7 +536,7 @@ int main(int argc, char **argv)
         }
     }
     long best_n = 0;
-    /* the kinematic result's latency at the target's load (1000 streams):
+    /* the kinematic result's latency at the target's load (TARGET_STREAMS):
      * the pooled figures below mix every step, overloaded ones included */
     double tgt_p50 = NAN, tgt_p99 = NAN;
     int tgt_lossless = 0;
@@ -673,7 +676,7 @@ int main(int argc, char **argv)
         }
         printf("}}\n");
         fflush(stdout);
-        if (n == 1000) {
+        if (n == TARGET_STREAMS) {
             tgt_p50 = sp50;
             tgt_p99 = sp99;
             tgt_lossless = lossless && paced;
@@ -712,8 +715,8 @@ int main(int argc, char **argv)
     atomic_store(&R.stop, 1);
     pthread_join(th, NULL);
     printf("{\"name\":\"daemon_max_streams_lossless\",\"value\":%ld,\"unit\":\"streams\","
-           "\"rate_hz\":%.0f,\"frames_per_s\":%.1f,\"target\":1000,\"max_streams_config\":%ld}\n",
-           best_n, RATE_HZ, best_fps, max_streams);
+           "\"rate_hz\":%.0f,\"frames_per_s\":%.1f,\"target\":%d,\"max_streams_config\":%ld}\n",
+           best_n, RATE_HZ, best_fps, TARGET_STREAMS, max_streams);
     if (!isnan(tgt_p99)) {
         printf("{\"name\":\"stride_result_latency_p50_at_1000_streams\",");
         print_num("value", tgt_p50);
