@@ -130,6 +130,9 @@ static void enroll_help(FILE *f)
             "  --subject ID       subject id (1..63 of [A-Za-z0-9._:@/-])\n"
             "  --name TEXT        display name\n"
             "  --replace          replace the subject's templates (default: add)\n"
+            "  --baseline         these strides become the subject's own baseline: its\n"
+            "                     deviation reference from now on (e.g. the session before\n"
+            "                     a treatment; the previous baseline still identifies)\n"
             "  --stream NAME      enroll from a live stream\n"
             "  --strides N        strides to collect from the stream (default: gaitd's)\n"
             "  --enroll-timeout S live enrollment deadline (default: gaitd's)\n"
@@ -162,7 +165,7 @@ int gait_cmd_enroll(int argc, char **argv)
     const char *subject = NULL, *name = "", *stream = NULL;
     long n_strides = 0;
     double enroll_timeout = 0, height = 0, mass = 0;
-    int replace = 0, dry_run = 0;
+    int replace = 0, baseline = 0, dry_run = 0;
     char **files = calloc((size_t)argc + 1, sizeof *files);
     int n_files = 0;
     if (!files)
@@ -180,6 +183,8 @@ int gait_cmd_enroll(int argc, char **argv)
         int has_val = i + 1 < argc, h;
         if (!strcmp(a, "--replace")) {
             replace = 1;
+        } else if (!strcmp(a, "--baseline")) {
+            baseline = 1;
         } else if (!strcmp(a, "--dry-run")) {
             dry_run = 1;
         } else if (!strcmp(a, "--subject") && has_val) {
@@ -263,6 +268,7 @@ int gait_cmd_enroll(int argc, char **argv)
         goto out_ctx;
     }
     req.replace = replace;
+    req.baseline = baseline;
     req.height_m = height;
     req.body_mass_kg = mass;
     if (stream) {
@@ -379,7 +385,7 @@ static void print_walk_deviation(const gait_v1_IdentifyReply *rep)
            (double)rep->gps_overall_deg, (double)rep->gdi);
     for (int ref = 0; ref < 2; ref++) {
         if (ref && rep->baseline_subject[0])
-            printf("against %s's enrolled strides: GPS %.1f deg\n", rep->baseline_subject,
+            printf("against %s's own baseline: GPS %.1f deg\n", rep->baseline_subject,
                    (double)rep->baseline_gps_deg);
         for (int side = gait_v1_SIDE_LEFT; side <= gait_v1_SIDE_RIGHT; side++) {
             char line[256];
@@ -767,10 +773,11 @@ int gait_cmd_show(int argc, char **argv)
         for (uint32_t i = 0; i < rep.templates._length; i++) {
             const gait_v1_TemplateSummary *t = &rep.templates._buffer[i];
             printf("%s{\"id\":%llu,\"created_ns\":%lld,\"strides\":%u,\"quality\":%.3f,"
-                   "\"side\":\"%s\",\"source\":",
+                   "\"side\":\"%s\",\"baseline\":%s,\"source\":",
                    i ? "," : "", (unsigned long long)t->template_id, (long long)t->created_ns,
                    t->n_strides, (double)t->quality,
-                   t->side == gait_v1_SIDE_NONE ? "unknown" : gc_side_name(t->side));
+                   t->side == gait_v1_SIDE_NONE ? "unknown" : gc_side_name(t->side),
+                   t->baseline ? "true" : "false");
             gc_json_str(stdout, t->source);
             printf("}");
         }
@@ -787,10 +794,10 @@ int gait_cmd_show(int argc, char **argv)
         }
         for (uint32_t i = 0; i < rep.templates._length; i++) {
             const gait_v1_TemplateSummary *t = &rep.templates._buffer[i];
-            printf("  template %llu: %u stride%s (%s), quality %.2f, from %s, ",
+            printf("  template %llu: %u stride%s (%s%s), quality %.2f, from %s, ",
                    (unsigned long long)t->template_id, t->n_strides, t->n_strides == 1 ? "" : "s",
                    t->side == gait_v1_SIDE_NONE ? "side unknown" : gc_side_name(t->side),
-                   (double)t->quality, t->source);
+                   t->baseline ? ", baseline" : "", (double)t->quality, t->source);
             print_time_ns(stdout, t->created_ns);
             putchar('\n');
         }

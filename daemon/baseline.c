@@ -15,12 +15,17 @@ static const int sig_curve[GAIT_DEV_N_JOINTS] = { -1, GAIT_SIG_HIP, GAIT_SIG_KNE
 static const int kin_angle[GAIT_DEV_N_JOINTS] = { -1, GAIT_ANGLE_HIP_L, GAIT_ANGLE_KNEE_L,
                                                   GAIT_ANGLE_ANKLE_L };
 
-typedef struct acc {
+/* sums of one set of templates (the marked baseline, or all others) */
+typedef struct acc_part {
     double sum[2][GAIT_DEV_N_JOINTS][GAIT_DEV_POINTS];
     uint32_t cnt[2][GAIT_DEV_N_JOINTS][GAIT_DEV_POINTS];
     double zsum[2][GAIT_DEV_N_JOINTS];
     uint32_t zn[2][GAIT_DEV_N_JOINTS];
     uint32_t n[2];
+} acc_part;
+
+typedef struct acc {
+    acc_part part[2]; /* [1]: templates enrolled as the baseline */
     const gait_devmodel *dev;
     double raw[GAIT_SIG_DIM];
 } acc;
@@ -35,6 +40,7 @@ static int add_template(const gd_template_info *ti, const char *sid, const void 
     if ((side != 0 && side != 1) || ti->sig_version != GAIT_SIG_VERSION ||
         gd_template_decode(data, len, a->raw))
         return 0;
+    acc_part *pt = &a->part[ti->baseline != 0];
     double curves[GAIT_DEV_N_JOINTS][GAIT_DEV_POINTS];
     for (int j = 0; j < GAIT_DEV_N_JOINTS; j++)
         for (int p = 0; p < GAIT_DEV_POINTS; p++) {
@@ -44,17 +50,17 @@ static int add_template(const gd_template_info *ti, const char *sid, const void 
                                     (size_t) p];
             curves[j][p] = v;
             if (isfinite(v)) {
-                a->sum[side][j][p] += v;
-                a->cnt[side][j][p]++;
+                pt->sum[side][j][p] += v;
+                pt->cnt[side][j][p]++;
             }
         }
-    a->n[side]++;
+    pt->n[side]++;
     gait_dev_score sc;
     if (a->dev && gait_dev_score_stride(a->dev, &curves[0][0], &sc, NULL) == 0)
         for (int j = 0; j < GAIT_DEV_N_JOINTS; j++)
             if (isfinite(sc.z[j])) {
-                a->zsum[side][j] += sc.z[j];
-                a->zn[side][j]++;
+                pt->zsum[side][j] += sc.z[j];
+                pt->zn[side][j]++;
             }
     return 0;
 }
@@ -69,7 +75,8 @@ int gd_baseline_resolve(gd_baseline *b, gd_store *s, const gait_devmodel *dev,
 {
     if (gd_baseline_current(b, subject, ver))
         return 0;
-    /* about 90 kB of sums: per thread, not on the worker's stack */
+    /* some 30 kB of sums and a raw signature: per thread, not on the
+     * worker's stack */
     static _Thread_local acc a;
     memset(&a, 0, sizeof a);
     a.dev = dev;
@@ -82,13 +89,18 @@ int gd_baseline_resolve(gd_baseline *b, gd_store *s, const gait_devmodel *dev,
     snprintf(b->subject, sizeof b->subject, "%s", subject);
     b->version = ver;
     b->resolved = 1;
+    /* the templates enrolled as the baseline when there are any (of
+     * either side: a baseline session is the reference of both legs),
+     * else all of them */
+    b->marked = a.part[1].n[0] + a.part[1].n[1] > 0;
+    const acc_part *pt = &a.part[b->marked];
     for (int sd = 0; sd < 2; sd++) {
-        b->n[sd] = a.n[sd];
+        b->n[sd] = pt->n[sd];
         for (int j = 0; j < GAIT_DEV_N_JOINTS; j++) {
             for (int p = 0; p < GAIT_DEV_POINTS; p++)
                 b->mean[sd][j][p] =
-                    a.cnt[sd][j][p] ? (float) (a.sum[sd][j][p] / a.cnt[sd][j][p]) : NAN;
-            b->z[sd][j] = a.zn[sd][j] ? (float) (a.zsum[sd][j] / a.zn[sd][j]) : NAN;
+                    pt->cnt[sd][j][p] ? (float) (pt->sum[sd][j][p] / pt->cnt[sd][j][p]) : NAN;
+            b->z[sd][j] = pt->zn[sd][j] ? (float) (pt->zsum[sd][j] / pt->zn[sd][j]) : NAN;
         }
     }
     return 0;

@@ -1,7 +1,9 @@
 /* gaitd: deviation from a walker's own enrolled baseline.
  *
- * The baseline of a subject is its stored templates (the strides it was
- * enrolled with), per side: the mean of their own-side hip, knee and ankle
+ * The baseline of a subject is its stored templates enrolled as its
+ * baseline (EnrollRequest.baseline: the latest such enrollment), or, when
+ * it has none, all its stored templates (the strides it was enrolled
+ * with), per side: the mean of their own-side hip, knee and ankle
  * curves and the mean of their normative z per joint. A stream resolves
  * the baseline of the subject its strides are compared with (the claimed
  * subject, else the match) on first use and again when that subject's
@@ -29,6 +31,7 @@ typedef struct gd_baseline {
     uint64_t version;     /* gd_engine_subject_version when resolved */
     uint64_t seen_gen;    /* the engine's generation when last found current */
     int resolved;         /* 1 when subject and version are set */
+    int marked;           /* 1: the templates enrolled as the baseline, 0: all */
     uint32_t n[2];        /* templates per side (0 left, 1 right) */
     /* per side and joint (GAIT_DEV_*): the mean own-side curve, deg, and
      * the mean normative z of those templates (NaN when unknown) */

@@ -30,7 +30,7 @@ typedef struct gd_live_enroll {
     uint64_t request_id;
     char subject_id[64];
     char display_name[128];
-    int replace;
+    int replace, baseline;
     uint32_t needed;
     int64_t deadline_ns;   /* monotonic */
     double height_m, body_mass_kg;
@@ -206,14 +206,23 @@ void gd_requests_on_gallery(gd_daemon *d, gait_v1_GalleryQuery *rq);     /* take
 /* main thread: resubmit the identify requests whose retraining is done,
  * timed out, or all of them when stopping */
 void gd_requests_tick(gd_daemon *d);
-/* Commit an enrollment of raw signatures (worker) of strides of sides[i]
- * (0 left, 1 right, -1 unknown; NULL: all unknown); fills the reply. */
-void gd_enroll_commit(gd_daemon *d, const char *client_id, uint64_t request_id,
-                      const char *subject_id, const char *display_name, int replace,
-                      const double *raw, const float *quality, const signed char *sides,
-                      uint32_t n, uint32_t n_rejected,
-                      const char *source, double height_m, double body_mass_kg,
-                      gait_v1_EnrollReply *rep);
+/* An enrollment's strides, from a request or a stream: n raw signatures
+ * with their quality and sides[i] (0 left, 1 right, -1 unknown; NULL: all
+ * unknown). */
+typedef struct gd_enroll_batch {
+    const char *client_id;
+    uint64_t request_id;
+    const char *subject_id, *display_name;
+    int replace, baseline;
+    const double *raw;
+    const float *quality;
+    const signed char *sides;
+    uint32_t n, n_rejected;
+    const char *source; /* stream id or "request" */
+    double height_m, body_mass_kg;
+} gd_enroll_batch;
+/* Commit an enrollment (worker); fills the reply. */
+void gd_enroll_commit(gd_daemon *d, const gd_enroll_batch *b, gait_v1_EnrollReply *rep);
 /* Write a reply (EnrollReply, IdentifyReply, GalleryReply) and remember its
  * instance; the oldest beyond reply_cache are unregistered. */
 /* After a write to the store (under store_lock or not): 0 clears the

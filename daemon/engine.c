@@ -30,6 +30,12 @@ struct gd_engine {
     int64_t *slot_rowid;
     uint64_t *slot_ver;   /* changes when the subject's templates do */
     size_t n_slots;
+    /* hash indexes of the slots by subject_id and by rowid (slot + 1, 0
+     * empty; open addressing, ix_cap a power of 2): the first ix_n slots
+     * are in them, any later ones (an index that could not grow) are
+     * looked up linearly */
+    uint32_t *ix_id, *ix_row;
+    size_t ix_cap, ix_n;
     uint32_t n_subjects, n_templates;
     atomic_size_t bad_templates;
     atomic_ullong generation;
@@ -160,6 +166,100 @@ int gd_engine_create(gd_engine **out, const gd_engine_config *cfg, char *msg, si
     return 0;
 }
 
+/* FNV-1a of a subject id, and a 64-bit mix of a row id */
+static uint64_t hash_id(const char *id)
+{
+    uint64_t h = 0xcbf29ce484222325ULL;
+    for (const unsigned char *p = (const unsigned char *) id; *p; p++)
+        h = (h ^ *p) * 0x100000001b3ULL;
+    return h;
+}
+
+static uint64_t hash_row(int64_t rowid)
+{
+    uint64_t z = (uint64_t) rowid * 0x9e3779b97f4a7c15ULL;
+    return z ^ (z >> 29);
+}
+
+static void index_put(uint32_t *ix, size_t cap, uint64_t h, size_t slot)
+{
+    size_t m = cap - 1, i = (size_t) h & m;
+    while (ix[i])
+        i = (i + 1) & m;
+    ix[i] = (uint32_t) slot + 1;
+}
+
+/* Index the slots not yet indexed (after slots were appended, or all of
+ * them after index_clear; under the write lock). Load at most 1/2; grown
+ * by doubling, so that enrolling subjects one by one rebuilds it O(log n)
+ * times. Out of memory keeps the old index: the slots beyond it are found
+ * linearly. Hand-written (a few lines) rather than a library: lookups run
+ * on the result path, under the engine's read lock, and allocate nothing. */
+static void index_slots(gd_engine *e)
+{
+    size_t cap = e->ix_cap;
+    if (cap < 2 * e->n_slots || !e->ix_id) {
+        cap = 64;
+        while (cap < 2 * e->n_slots)
+            cap *= 2;
+        uint32_t *a = calloc(cap, sizeof *a), *b = calloc(cap, sizeof *b);
+        if (!a || !b || e->n_slots > UINT32_MAX - 1) {
+            free(a);
+            free(b);
+            return;
+        }
+        free(e->ix_id);
+        free(e->ix_row);
+        e->ix_id = a;
+        e->ix_row = b;
+        e->ix_cap = cap;
+        e->ix_n = 0;
+    }
+    for (size_t k = e->ix_n; k < e->n_slots; k++) {
+        index_put(e->ix_id, cap, hash_id(e->slot_ids[k]), k);
+        index_put(e->ix_row, cap, hash_row(e->slot_rowid[k]), k);
+    }
+    e->ix_n = e->n_slots;
+}
+
+static void index_clear(gd_engine *e)
+{
+    if (e->ix_id) {
+        memset(e->ix_id, 0, e->ix_cap * sizeof *e->ix_id);
+        memset(e->ix_row, 0, e->ix_cap * sizeof *e->ix_row);
+    }
+    e->ix_n = 0;
+}
+
+/* The slot of a subject id / row id, or n_slots (under a lock). */
+static size_t slot_of_id(const gd_engine *e, const char *id)
+{
+    if (e->ix_n) {
+        size_t m = e->ix_cap - 1;
+        for (size_t i = (size_t) hash_id(id) & m; e->ix_id[i]; i = (i + 1) & m)
+            if (!strcmp(e->slot_ids[e->ix_id[i] - 1], id))
+                return e->ix_id[i] - 1;
+    }
+    for (size_t k = e->ix_n; k < e->n_slots; k++)
+        if (!strcmp(e->slot_ids[k], id))
+            return k;
+    return e->n_slots;
+}
+
+static size_t slot_of_row(const gd_engine *e, int64_t rowid)
+{
+    if (e->ix_n) {
+        size_t m = e->ix_cap - 1;
+        for (size_t i = (size_t) hash_row(rowid) & m; e->ix_row[i]; i = (i + 1) & m)
+            if (e->slot_rowid[e->ix_row[i] - 1] == rowid)
+                return e->ix_row[i] - 1;
+    }
+    for (size_t k = e->ix_n; k < e->n_slots; k++)
+        if (e->slot_rowid[k] == rowid)
+            return k;
+    return e->n_slots;
+}
+
 static void drop_space(gd_engine *e)
 {
     gait_idmodel_free(e->model);
@@ -173,6 +273,7 @@ static void drop_space(gd_engine *e)
     e->slot_rowid = NULL;
     e->slot_ver = NULL;
     e->n_slots = 0;
+    index_clear(e);
 }
 
 void gd_engine_free(gd_engine *e)
@@ -180,6 +281,8 @@ void gd_engine_free(gd_engine *e)
     if (!e)
         return;
     drop_space(e);
+    free(e->ix_id);
+    free(e->ix_row);
     gait_devmodel_free(e->dev);
     gait_devmodel_free(e->gdi);
     pthread_rwlock_destroy(&e->lock);
@@ -353,6 +456,7 @@ static void install(gd_engine *e, gait_idmodel *model, gait_gallery *gallery, lo
     e->slot_rowid = l->rowids;
     e->slot_ver = l->ver;
     e->n_slots = l->n_ids;
+    index_slots(e);
     e->n_subjects = (uint32_t) l->n_ids;
     e->n_templates = (uint32_t) l->n;
     atomic_fetch_add(&e->generation, 1);
@@ -479,10 +583,7 @@ int gd_engine_add(gd_engine *e, int64_t subject_rowid, const char *subject_id, c
     gait_error err;
     gait_error_clear(&err);
     int rc = 0;
-    size_t k;
-    for (k = 0; k < e->n_slots; k++)
-        if (e->slot_rowid[k] == subject_rowid)
-            break;
+    size_t k = slot_of_row(e, subject_rowid);
     if (k == e->n_slots) {
         char (*ids)[64] = realloc(e->slot_ids, (e->n_slots + 1) * sizeof *ids);
         if (ids)
@@ -502,6 +603,7 @@ int gd_engine_add(gd_engine *e, int64_t subject_rowid, const char *subject_id, c
         e->slot_rowid[k] = subject_rowid;
         e->slot_ver[k] = 0;
         e->n_slots++;
+        index_slots(e);
         e->n_subjects++;
     } else if (replace) {
         size_t before = gait_gallery_n(e->gallery);
@@ -534,11 +636,9 @@ uint64_t gd_engine_subject_version(gd_engine *e, const char *subject_id)
 {
     uint64_t v = 0;
     pthread_rwlock_rdlock(&e->lock);
-    for (size_t k = 0; k < e->n_slots; k++)
-        if (!strcmp(e->slot_ids[k], subject_id)) {
-            v = e->slot_ver[k];
-            break;
-        }
+    size_t k = slot_of_id(e, subject_id);
+    if (k < e->n_slots)
+        v = e->slot_ver[k];
     pthread_rwlock_unlock(&e->lock);
     return v;
 }
@@ -581,10 +681,8 @@ int gd_engine_signature(const gait_stride *s, double height_m, double *raw, char
 
 static const char *slot_name(const gd_engine *e, int64_t rowid)
 {
-    for (size_t i = 0; i < e->n_slots; i++)
-        if (e->slot_rowid[i] == rowid)
-            return e->slot_ids[i];
-    return "";
+    size_t k = slot_of_row(e, rowid);
+    return k < e->n_slots ? e->slot_ids[k] : "";
 }
 
 void gd_engine_fusion_free(gd_fusion_state *fs)

@@ -74,7 +74,7 @@ int gd_engine_add(gd_engine *e, int64_t subject_rowid, const char *subject_id, c
                   size_t n, int replace, char *msg, size_t cap);
 /* A value that changes whenever the templates of subject_id change (an
  * enrollment, a replacement, a deletion): 0 for a subject the gallery does
- * not hold. Linear in the gallery's subjects. */
+ * not hold. A hash lookup. */
 uint64_t gd_engine_subject_version(gd_engine *e, const char *subject_id);
 uint64_t gd_engine_generation(gd_engine *e);
 void gd_engine_size(gd_engine *e, uint32_t *subjects, uint32_t *templates, int *trained);

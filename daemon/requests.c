@@ -243,15 +243,13 @@ int gd_trainer_stop(gd_daemon *d, int64_t deadline_ns)
 
 /* ------------------------------------------------------------ enrollment */
 
-void gd_enroll_commit(gd_daemon *d, const char *client_id, uint64_t request_id,
-                      const char *subject_id, const char *display_name, int replace,
-                      const double *raw, const float *quality, const signed char *sides,
-                      uint32_t n, uint32_t n_rejected, const char *source, double height_m,
-                      double body_mass_kg, gait_v1_EnrollReply *rep)
+void gd_enroll_commit(gd_daemon *d, const gd_enroll_batch *b, gait_v1_EnrollReply *rep)
 {
+    const char *subject_id = b->subject_id;
+    uint32_t n = b->n;
     memset(rep, 0, sizeof *rep);
-    gait_proto_set_string(rep->client_id, sizeof rep->client_id, client_id);
-    rep->request_id = request_id;
+    gait_proto_set_string(rep->client_id, sizeof rep->client_id, b->client_id);
+    rep->request_id = b->request_id;
     gait_proto_set_string(rep->subject_id, sizeof rep->subject_id, subject_id);
     rep->strides_collected = n;
     size_t tsz = gd_template_size();
@@ -265,21 +263,22 @@ void gd_enroll_commit(gd_daemon *d, const char *client_id, uint64_t request_id,
         return;
     }
     for (uint32_t i = 0; i < n; i++) {
-        gd_template_encode(raw + (size_t) i * GAIT_SIG_DIM, blobs + i * tsz);
+        gd_template_encode(b->raw + (size_t) i * GAIT_SIG_DIM, blobs + i * tsz);
         t[i] = (gd_template_in) { blobs + i * tsz, tsz, GAIT_SIG_VERSION, 1,
-                                  quality ? quality[i] : 1.0, sides ? sides[i] : -1 };
+                                  b->quality ? b->quality[i] : 1.0, b->sides ? b->sides[i] : -1 };
     }
     gd_enroll_in in = {
         .subject_id = subject_id,
-        .display_name = display_name,
-        .height_m = height_m,
-        .body_mass_kg = body_mass_kg,
-        .source = source,
-        .client_id = client_id,
-        .request_id = request_id,
-        .n_rejected = n_rejected,
-        .replace = replace,
+        .display_name = b->display_name,
+        .height_m = b->height_m,
+        .body_mass_kg = b->body_mass_kg,
+        .source = b->source,
+        .client_id = b->client_id,
+        .request_id = b->request_id,
+        .n_rejected = b->n_rejected,
+        .replace = b->replace,
         .max_templates = (uint32_t) d->cfg.max_templates,
+        .baseline = b->baseline,
     };
     char msg[512];
     uint32_t stored = 0;
@@ -309,12 +308,14 @@ void gd_enroll_commit(gd_daemon *d, const char *client_id, uint64_t request_id,
         return;
     }
     atomic_fetch_add(&d->counters.enrollments, 1);
-    gd_log(GD_LOG_INFO, "enrolled %s: %u templates added (%u refused), %u stored (client %s, "
-                        "request %llu)", subject_id, n, n_rejected, stored, client_id,
-           (unsigned long long) request_id);
+    gd_log(GD_LOG_INFO, "enrolled %s: %u templates added (%u refused)%s, %u stored (client %s, "
+                        "request %llu)", subject_id, n, b->n_rejected,
+           b->baseline ? " as its baseline" : "", stored, b->client_id,
+           (unsigned long long) b->request_id);
     /* acknowledged after COMMIT; the matching space is retrained in the
      * background (identify requests wait for it, see identify_task) */
-    if (rowid && gd_engine_add(d->engine, rowid, subject_id, raw, n, replace, msg, sizeof msg))
+    if (rowid && gd_engine_add(d->engine, rowid, subject_id, b->raw, n, b->replace, msg,
+                                sizeof msg))
         gd_log(GD_LOG_WARNING, "enrollment of %s: %s (the retraining will include it)",
                subject_id, msg);
     gd_trainer_request(d);
@@ -445,9 +446,23 @@ static void enroll_task(void *arg)
         snprintf(rep.reason, sizeof rep.reason, "no stride of sufficient quality (%u refused)",
                  n_bad);
     } else {
-        gd_enroll_commit(d, rq->client_id, rq->request_id, rq->subject_id, rq->display_name,
-                         rq->replace, raw, q, sd, n_good, n_bad, "request", rq->height_m,
-                         rq->body_mass_kg, &rep);
+        gd_enroll_batch b = {
+            .client_id = rq->client_id,
+            .request_id = rq->request_id,
+            .subject_id = rq->subject_id,
+            .display_name = rq->display_name,
+            .replace = rq->replace,
+            .baseline = rq->baseline,
+            .raw = raw,
+            .quality = q,
+            .sides = sd,
+            .n = n_good,
+            .n_rejected = n_bad,
+            .source = "request",
+            .height_m = rq->height_m,
+            .body_mass_kg = rq->body_mass_kg,
+        };
+        gd_enroll_commit(d, &b, &rep);
     }
     rep.strides_collected = n_good;
     rep.strides_needed = n;
@@ -749,6 +764,7 @@ static int tmpl_cb(const gd_template_info *ti, void *arg)
         o->side = ti->side == 0   ? gait_v1_SIDE_LEFT
                   : ti->side == 1 ? gait_v1_SIDE_RIGHT
                                   : gait_v1_SIDE_NONE;
+        o->baseline = ti->baseline != 0;
     }
     return 0;
 }

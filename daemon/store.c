@@ -68,6 +68,8 @@ static const char *const migrations[GD_STORE_SCHEMA_VERSION] = {
     "CREATE INDEX audit_time ON audit(time_ns);",
     /* 2 -> 3: the side of a template's stride (the own baseline per side) */
     "ALTER TABLE templates ADD COLUMN side INTEGER NOT NULL DEFAULT -1;",
+    /* 3 -> 4: templates enrolled as the subject's own baseline */
+    "ALTER TABLE templates ADD COLUMN baseline INTEGER NOT NULL DEFAULT 0;",
 };
 
 /* A full disk and the max_page_count cap (gd_store_set_max_bytes) are
@@ -582,9 +584,21 @@ int gd_store_enroll(gd_store *s, const gd_enroll_in *in, const gd_template_in *t
             }
         }
     }
+    /* one baseline per subject: the latest enrolled as such (a new
+     * baseline after a treatment demotes the old one, which still serves
+     * identification) */
+    if (!rc && in->baseline && n) {
+        rc = prep(s, &st, "UPDATE templates SET baseline = 0 WHERE subject = ? AND baseline <> 0",
+                  msg, cap);
+        if (!rc) {
+            sqlite3_bind_int64(st, 1, subj);
+            rc = step_done(s, st, msg, cap, "demote baseline");
+        }
+    }
     for (size_t i = 0; !rc && i < n; i++) {
         rc = prep(s, &st, "INSERT INTO templates(subject, created_ns, sig_version, n_strides, "
-                          "quality, source, data, side) VALUES(?, ?, ?, ?, ?, ?, ?, ?)", msg, cap);
+                          "quality, source, data, side, baseline) VALUES(?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                  msg, cap);
         if (rc)
             break;
         sqlite3_bind_int64(st, 1, subj);
@@ -595,11 +609,15 @@ int gd_store_enroll(gd_store *s, const gd_enroll_in *in, const gd_template_in *t
         sqlite3_bind_text(st, 6, in->source ? in->source : "", -1, SQLITE_TRANSIENT);
         sqlite3_bind_blob(st, 7, t[i].data, (int) t[i].len, SQLITE_TRANSIENT);
         sqlite3_bind_int(st, 8, t[i].side == 0 || t[i].side == 1 ? t[i].side : -1);
+        sqlite3_bind_int(st, 9, in->baseline != 0);
         rc = step_done(s, st, msg, cap, "insert template");
     }
+    /* the cap drops the oldest templates that are not the baseline first:
+     * a clinic's baseline session outlives the follow-ups enrolled later */
     if (!rc && in->max_templates) {
         rc = prep(s, &st, "DELETE FROM templates WHERE subject = ?1 AND id NOT IN "
-                          "(SELECT id FROM templates WHERE subject = ?1 ORDER BY id DESC LIMIT ?2)",
+                          "(SELECT id FROM templates WHERE subject = ?1 "
+                          "ORDER BY baseline DESC, id DESC LIMIT ?2)",
                   msg, cap);
         if (!rc) {
             sqlite3_bind_int64(st, 1, subj);
@@ -628,9 +646,9 @@ int gd_store_enroll(gd_store *s, const gd_enroll_in *in, const gd_template_in *t
         rc = count_templates(s, subj, &total, msg, cap);
     if (!rc) {
         char detail[256];
-        snprintf(detail, sizeof detail, "templates_added=%zu templates=%u rejected=%u source=%s%s",
+        snprintf(detail, sizeof detail, "templates_added=%zu templates=%u rejected=%u source=%s%s%s",
                  n, total, in->n_rejected, in->source ? in->source : "",
-                 in->replace ? " replace" : "");
+                 in->replace ? " replace" : "", in->baseline ? " baseline" : "");
         rc = audit_insert(s, "enroll", in->subject_id, in->client_id, in->request_id, detail,
                           now_ns, msg, cap);
     }
@@ -769,6 +787,7 @@ static void read_template(sqlite3_stmt *st, gd_template_info *ti)
     copy_text(ti->source, sizeof ti->source, sqlite3_column_text(st, 6));
     int side = sqlite3_column_int(st, 7);
     ti->side = side == 0 || side == 1 ? side : -1;
+    ti->baseline = sqlite3_column_int(st, 8) != 0;
 }
 
 int gd_store_show(gd_store *s, const char *subject_id, gd_subject_info *out,
@@ -792,7 +811,7 @@ int gd_store_show(gd_store *s, const char *subject_id, gd_subject_info *out,
     if (!fn)
         return 0;
     if (prep(s, &st, "SELECT id, subject, created_ns, sig_version, n_strides, quality, source, "
-                     "side FROM templates WHERE subject = ? ORDER BY id", msg, cap))
+                     "side, baseline FROM templates WHERE subject = ? ORDER BY id", msg, cap))
         return GAIT_EIO;
     sqlite3_bind_int64(st, 1, out->rowid);
     int rc = 0;
@@ -816,11 +835,11 @@ static int each_template(gd_store *s, const char *subject_id,
     sqlite3_stmt *st;
     if (prep(s, &st, subject_id
                          ? "SELECT t.id, t.subject, t.created_ns, t.sig_version, t.n_strides, "
-                           "t.quality, t.source, t.side, s.subject_id, t.data FROM templates t "
+                           "t.quality, t.source, t.side, t.baseline, s.subject_id, t.data FROM templates t "
                            "JOIN subjects s ON s.id = t.subject WHERE s.subject_id = ? "
                            "ORDER BY t.id"
                          : "SELECT t.id, t.subject, t.created_ns, t.sig_version, t.n_strides, "
-                           "t.quality, t.source, t.side, s.subject_id, t.data FROM templates t "
+                           "t.quality, t.source, t.side, t.baseline, s.subject_id, t.data FROM templates t "
                            "JOIN subjects s ON s.id = t.subject ORDER BY t.id",
              msg, cap))
         return GAIT_EIO;
@@ -830,9 +849,9 @@ static int each_template(gd_store *s, const char *subject_id,
     while ((r = sqlite3_step(st)) == SQLITE_ROW) {
         gd_template_info ti;
         read_template(st, &ti);
-        const char *sid = (const char *) sqlite3_column_text(st, 8);
-        const void *data = sqlite3_column_blob(st, 9);
-        size_t len = (size_t) sqlite3_column_bytes(st, 9);
+        const char *sid = (const char *) sqlite3_column_text(st, 9);
+        const void *data = sqlite3_column_blob(st, 10);
+        size_t len = (size_t) sqlite3_column_bytes(st, 10);
         any = 1;
         if ((rc = fn(&ti, sid ? sid : "", data, len, arg)) != 0)
             break;

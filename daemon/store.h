@@ -2,7 +2,8 @@
  * secure_delete=ON, foreign keys) under the state directory.
  *
  * Tables: subjects; templates (several per subject, BLOBs); enrollments
- * (metadata of each enrollment); normalisation (the trained identification
+ * (metadata of each enrollment; a template may be marked as the subject's
+ * own baseline, which max_templates drops last); normalisation (the trained identification
  * model with its normalisation statistics, a BLOB); audit (enroll, delete,
  * identify: ids and counts, never template bytes). The schema version is
  * PRAGMA user_version, upgraded by migrations at open, each in its own
@@ -19,7 +20,7 @@
 #include <stddef.h>
 #include <stdint.h>
 
-#define GD_STORE_SCHEMA_VERSION 3
+#define GD_STORE_SCHEMA_VERSION 4
 #define GD_STORE_MAX_BLOB (4u << 20)
 
 typedef struct gd_store gd_store;
@@ -77,6 +78,9 @@ typedef struct gd_enroll_in {
     uint32_t n_rejected;        /* strides refused */
     int replace;                /* drop the subject's existing templates first */
     uint32_t max_templates;     /* keep at most this many (oldest dropped); 0 = no cap */
+    int baseline;               /* these templates become the subject's own baseline (the
+                                 * deviation reference): the previous baseline's templates
+                                 * are kept as ordinary ones */
 } gd_enroll_in;
 
 /* Add templates to a subject (created when new) and log the enrollment and
@@ -108,6 +112,7 @@ typedef struct gd_template_info {
     double quality;
     char source[64];
     int side;               /* of the stride: 0 left, 1 right, -1 unknown (schema < 3) */
+    int baseline;           /* enrolled as the own baseline (0 from schema < 4) */
 } gd_template_info;
 
 /* Row id of a subject (the label of its templates); GAIT_ENOTFOUND. */

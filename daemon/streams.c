@@ -711,10 +711,23 @@ static void handle_stride(gd_daemon *d, gd_stream *s, const gait_stride *st, int
     memset(e, 0, sizeof *e);
     pthread_mutex_unlock(&s->lock);
     gait_v1_EnrollReply rep;
-    gd_enroll_commit(d, done.client_id, done.request_id, done.subject_id, done.display_name,
-                     done.replace, done.raw, done.quality, done.side, done.collected,
-                     done.n_rejected, s->id,
-                     done.height_m, done.body_mass_kg, &rep);
+    gd_enroll_batch b = {
+        .client_id = done.client_id,
+        .request_id = done.request_id,
+        .subject_id = done.subject_id,
+        .display_name = done.display_name,
+        .replace = done.replace,
+        .baseline = done.baseline,
+        .raw = done.raw,
+        .quality = done.quality,
+        .sides = done.side,
+        .n = done.collected,
+        .n_rejected = done.n_rejected,
+        .source = s->id,
+        .height_m = done.height_m,
+        .body_mass_kg = done.body_mass_kg,
+    };
+    gd_enroll_commit(d, &b, &rep);
     rep.verdicts._buffer = done.verdicts;
     rep.verdicts._length = done.n_verdicts;
     rep.strides_collected = done.collected;
@@ -1011,6 +1024,7 @@ void gd_streams_enroll(gd_daemon *d, const gait_v1_EnrollRequest *rq)
         return;
     }
     e.replace = rq->replace;
+    e.baseline = rq->baseline;
     e.height_m = rq->height_m > 0 ? rq->height_m : (s ? s->height_m : 0);
     e.body_mass_kg = rq->body_mass_kg;
     int64_t timeout_ms = rq->timeout_ms ? (int64_t) rq->timeout_ms : d->cfg.enroll_timeout_ms;

@@ -10,7 +10,10 @@
  * walker01 and REFERENCE_OWN_BASELINE deviations: the right knee's
  * profile score against the own baseline is a few degrees in the normal
  * walk and far larger in the stiff one, where the left knee's stays as in
- * the normal walk. */
+ * the normal walk. The same from files through IdentifyRequests; then a
+ * follow-up enrolled as ordinary templates dilutes a baseline of all
+ * templates, and a session enrolled with --baseline is the reference
+ * again. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -191,6 +194,37 @@ int main(int argc, char **argv)
                 "(left %.1f)", fn_r, fs_r, fs_l);
     if (!(walk_gps(idn, "normative", "knee", "right") > 0))
         it_fail("identify reply without the normative deviation");
+
+    /* A follow-up session enrolled as ordinary templates (the stiff walk)
+     * becomes part of a baseline made of all templates and hides the
+     * stiffness; a session enrolled with --baseline (the normal walk
+     * again) is the reference from then on, the follow-up still
+     * identifies. */
+    static char en[8192];
+    if (it_gait(&e, 30, en, sizeof en, "enroll", "--subject", "walker01", live[1][1], NULL) != 0)
+        it_fail("gait enroll (follow-up): %.400s", en);
+    irc = it_gait(&e, 30, ids_, sizeof ids_, "identify", "--subject", "walker01", live[1][1],
+                  "--json", NULL);
+    if (irc != 0 && irc != 6)
+        it_fail("gait identify --subject (after the follow-up): exit %d %.400s", irc, ids_);
+    double mixed_r = walk_gps(ids_, "own_baseline", "knee", "right");
+    if (it_gait(&e, 30, en, sizeof en, "enroll", "--subject", "walker01", "--baseline",
+                paths[0][0], NULL) != 0)
+        it_fail("gait enroll --baseline: %.400s", en);
+    irc = it_gait(&e, 30, ids_, sizeof ids_, "identify", "--subject", "walker01", live[1][1],
+                  "--json", NULL);
+    if (irc != 0 && irc != 6)
+        it_fail("gait identify --subject (after the baseline): exit %d %.400s", irc, ids_);
+    double base_r = walk_gps(ids_, "own_baseline", "knee", "right");
+    fprintf(stderr, "  stiff walk against all templates after an ordinary follow-up: right knee "
+                    "%.1f deg; against the marked baseline: %.1f deg\n", mixed_r, base_r);
+    if (!(base_r > 8.0 && fabs(base_r - fs_r) < 3.0 && base_r > mixed_r + 2.0))
+        it_fail("own baseline: right knee %.1f deg against the marked baseline, %.1f before "
+                "any follow-up, %.1f with the follow-up among the templates", base_r, fs_r,
+                mixed_r);
+    if (it_gait(&e, 20, show, sizeof show, "show", "walker01", "--json", NULL) != 0 ||
+        !strstr(show, "\"baseline\":true") || !strstr(show, "\"baseline\":false"))
+        it_fail("gait show walker01: no baseline and ordinary templates in %.300s", show);
 
     it_gaitd_stop_clean(&d, 10);
     gc_close(&ctx);

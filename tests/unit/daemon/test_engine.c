@@ -470,9 +470,132 @@ static void test_own_baseline(void **state)
     assert_int_equal(gd_engine_rebuild(e, st, NULL, NULL, msg, sizeof msg), 0);
     assert_true(gd_engine_subject_version(e, "s02") == v2);
     assert_true(gd_engine_subject_version(e, "s01") == gen);
+    /* s01 enrolls a baseline session (templates 0, left, and 3, right,
+     * again): from then on its baseline is those two, not all seven */
+    {
+        size_t tsz = gd_template_size();
+        unsigned char *blob = malloc(2 * tsz);
+        assert_non_null(blob);
+        gd_template_encode(stored[0], blob);
+        gd_template_encode(stored[3], blob + tsz);
+        gd_template_in ti[2] = { { blob, tsz, GAIT_SIG_VERSION, 1, 1.0, 0 },
+                                 { blob + tsz, tsz, GAIT_SIG_VERSION, 1, 1.0, 1 } };
+        gd_enroll_in in = { .subject_id = "s01", .source = "request", .client_id = "t",
+                            .baseline = 1 };
+        uint32_t n_stored = 0;
+        assert_int_equal(gd_store_enroll(st, &in, ti, 2, 1, &n_stored, msg, sizeof msg), 0);
+        assert_int_equal(n_stored, NT + 2);
+        free(blob);
+        assert_int_equal(gd_baseline_resolve(b, st, gd_engine_normative(e), "s01", gen + 1, msg,
+                                             sizeof msg), 0);
+        assert_int_equal(b->marked, 1);
+        assert_int_equal(b->n[0], 1);
+        assert_int_equal(b->n[1], 1);
+        for (int c = 0; c < 3; c++)
+            for (int p = 0; p < GAIT_SIG_POINTS; p += 10)
+                for (int sd = 0; sd < 2; sd++) {
+                    double want = stored[sd ? 3 : 0][GAIT_SIG_OFF_ANGLES +
+                                                     (size_t) sigc[c] * GAIT_SIG_POINTS +
+                                                     (size_t) p];
+                    assert_true(fabs(b->mean[sd][c + 1][p] - want) < 1e-4 * (1 + fabs(want)));
+                }
+        /* a stride with template 3's curves is at 0 deg from that baseline */
+        gait_v1_Deviation dv3[16], out3[16];
+        float ov3, own3 = -1;
+        size_t n3 = dev_of_raw(e, stored[3], 1, dv3, &ov3);
+        make_stride(pst);
+        for (int c = 0; c < 3; c++)
+            for (int p = 0; p < GAIT_STRIDE_POINTS; p++)
+                pst->joint_deg[GAIT_ANGLE_HIP_R + c][p] =
+                    stored[3][GAIT_SIG_OFF_ANGLES + (size_t) sigc[c] * GAIT_SIG_POINTS + (size_t) p];
+        assert_int_equal(gd_baseline_score(b, pst, 1, dv3, n3, out3, 16, &own3), 3);
+        assert_true(own3 < 1e-3);
+        assert_true(fabs(out3[1].z) < 1e-3);
+    }
     free(pst);
     free(b);
     free(stored);
+    gd_engine_free(e);
+    trained_engine_free(st, dir, means);
+}
+
+/* The engine's subject index (hash lookups by subject id and row id):
+ * 500 subjects enrolled one by one after the training (the index grows
+ * several times), row ids far apart with equal low bits; every subject's
+ * version is found and distinct from the others', an unknown id has none,
+ * the candidate names of a match are the enrolled ones, and the same
+ * holds after a retraining swaps in a freshly indexed gallery. */
+static void test_subject_index(void **state)
+{
+    (void) state;
+    char dir[] = "/tmp/gaitd-engine-XXXXXX";
+    assert_non_null(mkdtemp(dir));
+    gd_engine *e = new_engine();
+    char msg[512];
+    enum { NS = 6, NT = 3, NA = 500 };
+    double *means = malloc(NS * GAIT_SIG_DIM * sizeof *means);
+    double *raw = malloc(GAIT_SIG_DIM * sizeof *raw);
+    double *probe = malloc(GAIT_SIG_DIM * sizeof *probe);
+    uint64_t *ver = calloc(NA, sizeof *ver);
+    assert_non_null(means);
+    assert_non_null(raw);
+    assert_non_null(probe);
+    assert_non_null(ver);
+    uint64_t seed = 7;
+    gd_store *st = trained_engine(e, dir, NS, NT, means, &seed);
+    for (int k = 0; k < NA; k++) {
+        char id[16];
+        snprintf(id, sizeof id, "a%04d", k);
+        for (size_t i = 0; i < GAIT_SIG_DIM; i++)
+            raw[i] = means[(size_t) (k % NS) * GAIT_SIG_DIM + i] + 2.0 * t_gauss(&seed);
+        if (k == 321)
+            memcpy(probe, raw, GAIT_SIG_DIM * sizeof *raw);
+        assert_int_equal(gd_engine_add(e, 1000000 + (int64_t) k * 4096, id, raw, 1, 0, msg,
+                                       sizeof msg), 0);
+    }
+    uint32_t n_subjects = 0;
+    gd_engine_size(e, &n_subjects, NULL, NULL);
+    assert_int_equal(n_subjects, NS + NA);
+    for (int k = 0; k < NA; k++) {
+        char id[16];
+        snprintf(id, sizeof id, "a%04d", k);
+        ver[k] = gd_engine_subject_version(e, id);
+        assert_true(ver[k] != 0);
+        if (k)
+            assert_true(ver[k] != ver[k - 1]);
+    }
+    assert_true(gd_engine_subject_version(e, "s00") != 0);
+    assert_true(gd_engine_subject_version(e, "a0500") == 0);
+    assert_true(gd_engine_subject_version(e, "") == 0);
+    gd_match m;
+    gd_engine_ws *ws = NULL;
+    assert_int_equal(gd_engine_ws_create(e, &ws), 0);
+    assert_int_equal(gd_engine_match(e, ws, probe, 5, NULL, &m, msg, sizeof msg), 0);
+    assert_true(m.n >= 1);
+    assert_string_equal(m.cand[0].subject_id, "a0321");
+    /* re-enrolling one (replace) finds its slot: no new subject */
+    assert_int_equal(gd_engine_add(e, 1000000 + 321 * 4096, "a0321", probe, 1, 1, msg,
+                                   sizeof msg), 0);
+    gd_engine_size(e, &n_subjects, NULL, NULL);
+    assert_int_equal(n_subjects, NS + NA);
+    assert_true(gd_engine_subject_version(e, "a0321") != ver[321]);
+    /* a retraining from the store (which holds only the NS trained ones) */
+    assert_int_equal(gd_engine_rebuild(e, st, NULL, NULL, msg, sizeof msg), 0);
+    gd_engine_size(e, &n_subjects, NULL, NULL);
+    assert_int_equal(n_subjects, NS);
+    assert_true(gd_engine_subject_version(e, "a0321") == 0);
+    for (int k = 0; k < NS; k++) {
+        char id[16];
+        snprintf(id, sizeof id, "s%02d", k);
+        assert_true(gd_engine_subject_version(e, id) != 0);
+    }
+    assert_int_equal(gd_engine_match(e, ws, means + 2 * GAIT_SIG_DIM, 3, NULL, &m, msg,
+                                     sizeof msg), 0);
+    assert_string_equal(m.cand[0].subject_id, "s02");
+    gd_engine_ws_free(ws);
+    free(ver);
+    free(probe);
+    free(raw);
     gd_engine_free(e);
     trained_engine_free(st, dir, means);
 }
@@ -851,6 +974,7 @@ int main(void)
         cmocka_unit_test(test_empty_gallery),
         cmocka_unit_test(test_old_sig_version_ignored),
         cmocka_unit_test(test_own_baseline),
+        cmocka_unit_test(test_subject_index),
         cmocka_unit_test(test_match_no_alloc),
         cmocka_unit_test(test_gdi_from_band),
         cmocka_unit_test(test_rebuild_cancel),

@@ -85,8 +85,8 @@ static size_t count_all(const char *db, const char *marker)
     return n;
 }
 
-static int enroll(gd_store *s, const char *subject, const char *marker, size_t n, int replace,
-                  uint32_t cap, uint32_t *stored)
+static int enroll_as(gd_store *s, const char *subject, const char *marker, size_t n, int replace,
+                     uint32_t cap, int baseline, uint32_t *stored)
 {
     unsigned char (*blobs)[TSIZE] = malloc(n * TSIZE);
     gd_template_in *t = calloc(n, sizeof *t);
@@ -96,7 +96,8 @@ static int enroll(gd_store *s, const char *subject, const char *marker, size_t n
         make_template(blobs[i], marker);
         t[i] = (gd_template_in) { blobs[i], TSIZE, 1, 1, 0.9, (int) (i % 2) };
     }
-    gd_enroll_in in = { subject, "Display", 1.75, 70.0, "request", "client-1", 7, 1, replace, cap };
+    gd_enroll_in in = { subject, "Display", 1.75, 70.0, "request", "client-1", 7, 1, replace, cap,
+                        baseline };
     char msg[512];
     int rc = gd_store_enroll(s, &in, t, n, 1000, stored, msg, sizeof msg);
     if (rc)
@@ -104,6 +105,12 @@ static int enroll(gd_store *s, const char *subject, const char *marker, size_t n
     free(blobs);
     free(t);
     return rc;
+}
+
+static int enroll(gd_store *s, const char *subject, const char *marker, size_t n, int replace,
+                  uint32_t cap, uint32_t *stored)
+{
+    return enroll_as(s, subject, marker, n, replace, cap, 0, stored);
 }
 
 static int list_cb(const gd_subject_info *si, void *arg)
@@ -147,6 +154,72 @@ static int side_data_cb(const gd_template_info *ti, const char *sid, const void 
     assert_true(len == TSIZE);
     add_side(arg, ti->side);
     return 0;
+}
+
+/* 'B' for a template enrolled as the baseline, '-' for another */
+static int mark_cb(const gd_template_info *ti, void *arg)
+{
+    strcat(arg, ti->baseline ? "B" : "-");
+    return 0;
+}
+
+static int mark_data_cb(const gd_template_info *ti, const char *sid, const void *data,
+                        size_t len, void *arg)
+{
+    (void) sid;
+    (void) data;
+    (void) len;
+    return mark_cb(ti, arg);
+}
+
+/* The own baseline: an enrollment marked as such becomes the subject's
+ * baseline and demotes the previous one (kept, for identification); the
+ * template cap drops ordinary templates before the baseline's; a replace
+ * drops everything. */
+static void test_baseline_marks(void **state)
+{
+    (void) state;
+    char db[600], msg[512], marks[64];
+    path_of(db, sizeof db, "baseline.db");
+    gd_store *s;
+    uint32_t stored;
+    gd_subject_info si;
+    assert_int_equal(gd_store_open(&s, db, msg, sizeof msg), 0);
+    assert_int_equal(enroll_as(s, "p1", "FIRST-VISIT-001", 2, 0, 0, 0, &stored), 0);
+    assert_int_equal(enroll_as(s, "p1", "BASELINE-00001", 2, 0, 0, 1, &stored), 0);
+    marks[0] = '\0';
+    assert_int_equal(gd_store_show(s, "p1", &si, mark_cb, marks, msg, sizeof msg), 0);
+    assert_string_equal(marks, "--BB");
+    /* a follow-up (not marked), then a new baseline after a treatment */
+    assert_int_equal(enroll_as(s, "p1", "FOLLOW-UP-0001", 1, 0, 0, 0, &stored), 0);
+    assert_int_equal(enroll_as(s, "p1", "BASELINE-00002", 2, 0, 0, 1, &stored), 0);
+    marks[0] = '\0';
+    assert_int_equal(gd_store_each_template_of(s, "p1", mark_data_cb, marks, msg, sizeof msg), 0);
+    assert_string_equal(marks, "-----BB");
+    assert_int_equal(stored, 7);
+    /* cap 4: the baseline and the two newest others (the follow-ups, one
+     * older than the baseline) are kept */
+    assert_int_equal(enroll_as(s, "p1", "FOLLOW-UP-0002", 1, 0, 4, 0, &stored), 0);
+    assert_int_equal(stored, 4);
+    marks[0] = '\0';
+    assert_int_equal(gd_store_show(s, "p1", &si, mark_cb, marks, msg, sizeof msg), 0);
+    assert_string_equal(marks, "-BB-");
+    /* another subject's baseline is its own */
+    assert_int_equal(enroll_as(s, "p2", "OTHER-BASE-0001", 1, 0, 0, 1, &stored), 0);
+    marks[0] = '\0';
+    assert_int_equal(gd_store_show(s, "p1", &si, mark_cb, marks, msg, sizeof msg), 0);
+    assert_string_equal(marks, "-BB-");
+    /* the audit record says which enrollment was a baseline */
+    char audit[4096] = "";
+    assert_int_equal(gd_store_each_audit(s, audit_cb, audit, msg, sizeof msg), 0);
+    assert_non_null(strstr(audit, "source=request baseline"));
+    /* replace: only the new ones */
+    assert_int_equal(enroll_as(s, "p1", "REPLACED-00001", 1, 1, 0, 0, &stored), 0);
+    marks[0] = '\0';
+    assert_int_equal(gd_store_show(s, "p1", &si, mark_cb, marks, msg, sizeof msg), 0);
+    assert_string_equal(marks, "-");
+    assert_int_equal(gd_store_integrity(s, msg, sizeof msg), 0);
+    gd_store_close(s);
 }
 
 static void test_enroll_delete_no_bytes(void **state)
@@ -315,7 +388,7 @@ static void test_enroll_oom(void **state)
         make_template(blobs[i], "OOM-MARK-000001");
         t[i] = (gd_template_in) { blobs[i], TSIZE, 1, 1, 0.9, i };
     }
-    gd_enroll_in in = { "count", "Display", 1.75, 70.0, "request", "client-1", 7, 1, 0, 0 };
+    gd_enroll_in in = { "count", "Display", 1.75, 70.0, "request", "client-1", 7, 1, 0, 0, 0 };
     /* the allocations of one enrollment */
     alloc_count_arm();
     assert_int_equal(gd_store_enroll(s, &in, t, 2, 1000, &stored, msg, sizeof msg), 0);
@@ -388,6 +461,10 @@ static void test_migrations(void **state)
     char sides[16] = "";
     assert_int_equal(gd_store_show(s, "old", &si, side_cb, sides, msg, sizeof msg), 0);
     assert_string_equal(sides, "?");
+    /* and before schema 4 it was no baseline */
+    char marks[16] = "";
+    assert_int_equal(gd_store_show(s, "old", &si, mark_cb, marks, msg, sizeof msg), 0);
+    assert_string_equal(marks, "-");
     gd_store_close(s);
     /* idempotent */
     assert_int_equal(gd_store_open(&s, db, msg, sizeof msg), 0);
@@ -588,6 +665,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_enroll_delete_no_bytes),
         cmocka_unit_test(test_model_blob),
+        cmocka_unit_test(test_baseline_marks),
         cmocka_unit_test(test_migrations),
         cmocka_unit_test(test_enroll_oom),
         cmocka_unit_test(test_corrupt_refused),
