@@ -3,6 +3,7 @@
 
 #include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "engine.h"
@@ -15,20 +16,50 @@ static const int sig_curve[GAIT_DEV_N_JOINTS] = { -1, GAIT_SIG_HIP, GAIT_SIG_KNE
 static const int kin_angle[GAIT_DEV_N_JOINTS] = { -1, GAIT_ANGLE_HIP_L, GAIT_ANGLE_KNEE_L,
                                                   GAIT_ANGLE_ANKLE_L };
 
-/* sums of one set of templates (the marked baseline, or all others) */
+/* the curves of one set of templates (the marked baseline, or all
+ * others) with their normative z: gait_dev_baseline_build's input */
 typedef struct acc_part {
-    double sum[2][GAIT_DEV_N_JOINTS][GAIT_DEV_POINTS];
-    uint32_t cnt[2][GAIT_DEV_N_JOINTS][GAIT_DEV_POINTS];
-    double zsum[2][GAIT_DEV_N_JOINTS];
-    uint32_t zn[2][GAIT_DEV_N_JOINTS];
-    uint32_t n[2];
+    double *curves; /* n x GAIT_DEV_N_JOINTS x 101 */
+    double *z;      /* n x GAIT_DEV_N_JOINTS */
+    int *sides;
+    size_t n, cap;
 } acc_part;
 
 typedef struct acc {
     acc_part part[2]; /* [1]: templates enrolled as the baseline */
     const gait_devmodel *dev;
     double raw[GAIT_SIG_DIM];
+    int oom;
 } acc;
+
+static int part_grow(acc_part *pt)
+{
+    if (pt->n < pt->cap)
+        return 0;
+    size_t nc = pt->cap ? 2 * pt->cap : 16;
+    double *c = realloc(pt->curves, nc * GAIT_DEV_N_JOINTS * GAIT_DEV_POINTS * sizeof *c);
+    if (c)
+        pt->curves = c;
+    double *z = c ? realloc(pt->z, nc * GAIT_DEV_N_JOINTS * sizeof *z) : NULL;
+    if (z)
+        pt->z = z;
+    int *sd = z ? realloc(pt->sides, nc * sizeof *sd) : NULL;
+    if (sd)
+        pt->sides = sd;
+    if (!sd)
+        return -1;
+    pt->cap = nc;
+    return 0;
+}
+
+static void acc_free(acc *a)
+{
+    for (int k = 0; k < 2; k++) {
+        free(a->part[k].curves);
+        free(a->part[k].z);
+        free(a->part[k].sides);
+    }
+}
 
 static int add_template(const gd_template_info *ti, const char *sid, const void *data,
                         size_t len, void *arg)
@@ -41,27 +72,23 @@ static int add_template(const gd_template_info *ti, const char *sid, const void 
         gd_template_decode(data, len, a->raw))
         return 0;
     acc_part *pt = &a->part[ti->baseline != 0];
-    double curves[GAIT_DEV_N_JOINTS][GAIT_DEV_POINTS];
+    if (part_grow(pt)) {
+        a->oom = 1;
+        return 1; /* stops the walk over the templates */
+    }
+    double *curves = pt->curves + pt->n * GAIT_DEV_N_JOINTS * GAIT_DEV_POINTS;
     for (int j = 0; j < GAIT_DEV_N_JOINTS; j++)
-        for (int p = 0; p < GAIT_DEV_POINTS; p++) {
-            double v = sig_curve[j] < 0
-                           ? NAN
-                           : a->raw[GAIT_SIG_OFF_ANGLES + (size_t) sig_curve[j] * GAIT_SIG_POINTS +
-                                    (size_t) p];
-            curves[j][p] = v;
-            if (isfinite(v)) {
-                pt->sum[side][j][p] += v;
-                pt->cnt[side][j][p]++;
-            }
-        }
-    pt->n[side]++;
+        for (int p = 0; p < GAIT_DEV_POINTS; p++)
+            curves[j * GAIT_DEV_POINTS + p] =
+                sig_curve[j] < 0
+                    ? NAN
+                    : a->raw[GAIT_SIG_OFF_ANGLES + (size_t) sig_curve[j] * GAIT_SIG_POINTS +
+                             (size_t) p];
     gait_dev_score sc;
-    if (a->dev && gait_dev_score_stride(a->dev, &curves[0][0], &sc, NULL) == 0)
-        for (int j = 0; j < GAIT_DEV_N_JOINTS; j++)
-            if (isfinite(sc.z[j])) {
-                pt->zsum[side][j] += sc.z[j];
-                pt->zn[side][j]++;
-            }
+    int scored = a->dev && gait_dev_score_stride(a->dev, curves, &sc, NULL) == 0;
+    for (int j = 0; j < GAIT_DEV_N_JOINTS; j++)
+        pt->z[pt->n * GAIT_DEV_N_JOINTS + (size_t) j] = scored ? sc.z[j] : NAN;
+    pt->sides[pt->n++] = side;
     return 0;
 }
 
@@ -75,34 +102,36 @@ int gd_baseline_resolve(gd_baseline *b, gd_store *s, const gait_devmodel *dev,
 {
     if (gd_baseline_current(b, subject, ver))
         return 0;
-    /* some 30 kB of sums and a raw signature: per thread, not on the
-     * worker's stack */
-    static _Thread_local acc a;
+    acc a;
     memset(&a, 0, sizeof a);
     a.dev = dev;
     b->resolved = 0;
     int rc = gd_store_each_template_of(s, subject, add_template, &a, msg, cap);
-    if (rc && rc != GAIT_ENOTFOUND)
+    if (a.oom) {
+        acc_free(&a);
+        snprintf(msg, cap, "out of memory");
+        return GAIT_ENOMEM;
+    }
+    if (rc && rc != GAIT_ENOTFOUND) {
+        acc_free(&a);
         return rc;
-    /* an unknown subject resolves to an empty baseline (until it enrolls,
-     * which changes its version) */
-    snprintf(b->subject, sizeof b->subject, "%s", subject);
-    b->version = ver;
-    b->resolved = 1;
+    }
     /* the templates enrolled as the baseline when there are any (of
      * either side: a baseline session is the reference of both legs),
-     * else all of them */
-    b->marked = a.part[1].n[0] + a.part[1].n[1] > 0;
-    const acc_part *pt = &a.part[b->marked];
-    for (int sd = 0; sd < 2; sd++) {
-        b->n[sd] = pt->n[sd];
-        for (int j = 0; j < GAIT_DEV_N_JOINTS; j++) {
-            for (int p = 0; p < GAIT_DEV_POINTS; p++)
-                b->mean[sd][j][p] =
-                    pt->cnt[sd][j][p] ? (float) (pt->sum[sd][j][p] / pt->cnt[sd][j][p]) : NAN;
-            b->z[sd][j] = pt->zn[sd][j] ? (float) (pt->zsum[sd][j] / pt->zn[sd][j]) : NAN;
-        }
+     * else all of them; an unknown subject resolves to an empty baseline
+     * (until it enrolls, which changes its version) */
+    int marked = a.part[1].n > 0;
+    const acc_part *pt = &a.part[marked];
+    rc = gait_dev_baseline_build(pt->curves, pt->sides, pt->z, pt->n, &b->own, NULL);
+    acc_free(&a);
+    if (rc) {
+        snprintf(msg, cap, "own baseline: %s", gait_strerror(rc));
+        return rc;
     }
+    snprintf(b->subject, sizeof b->subject, "%s", subject);
+    b->version = ver;
+    b->marked = marked;
+    b->resolved = 1;
     return 0;
 }
 
@@ -144,37 +173,45 @@ size_t gd_baseline_score(const gd_baseline *b, const gait_stride *st, int side,
                          size_t cap, float *gps_overall)
 {
     *gps_overall = NAN;
-    if (!b->resolved || (side != 0 && side != 1) || !b->n[side])
+    if (!b->resolved || (side != 0 && side != 1) || !b->own.n[side])
+        return 0;
+    /* the stride's own-side curves and normative z as the core scores them */
+    double curves[GAIT_DEV_N_JOINTS * GAIT_DEV_POINTS], z[GAIT_DEV_N_JOINTS];
+    for (int j = 0; j < GAIT_DEV_N_JOINTS; j++) {
+        z[j] = NAN;
+        for (int p = 0; p < GAIT_DEV_POINTS; p++)
+            curves[j * GAIT_DEV_POINTS + p] =
+                kin_angle[j] < 0 ? NAN : st->joint_deg[kin_angle[j] + (side ? 3 : 0)][p];
+    }
+    int listed[GAIT_DEV_N_JOINTS] = { 0 };
+    for (size_t i = 0; i < n_norm; i++) {
+        int j = joint_of_channel(norm[i].channel);
+        if (j >= 0 && kin_angle[j] >= 0 && norm[i].reference == gait_v1_REFERENCE_NORMATIVE) {
+            z[j] = norm[i].z;
+            listed[j] = 1;
+        }
+    }
+    /* only the joints the normative scores list (those gaitd reports) */
+    for (int j = 0; j < GAIT_DEV_N_JOINTS; j++)
+        if (!listed[j])
+            for (int p = 0; p < GAIT_DEV_POINTS; p++)
+                curves[j * GAIT_DEV_POINTS + p] = NAN;
+    gait_dev_own_score os;
+    if (gait_dev_baseline_score(&b->own, side, curves, z, &os, NULL))
         return 0;
     size_t m = 0;
-    double sq = 0.0;
     for (size_t i = 0; i < n_norm && m < cap; i++) {
         int j = joint_of_channel(norm[i].channel);
-        if (j < 0 || kin_angle[j] < 0 || norm[i].reference != gait_v1_REFERENCE_NORMATIVE)
+        if (j < 0 || !listed[j] || norm[i].reference != gait_v1_REFERENCE_NORMATIVE ||
+            !isfinite(os.gps[j]))
             continue;
-        /* own GPS_j = sqrt(mean_t (theta_j(t) - mean_baseline_j(t))^2), over
-         * the points both have */
-        const double *x = st->joint_deg[kin_angle[j] + (side ? 3 : 0)];
-        double ss = 0.0;
-        int c = 0;
-        for (int p = 0; p < GAIT_DEV_POINTS; p++) {
-            double dlt = x[p] - (double) b->mean[side][j][p];
-            if (isfinite(dlt)) {
-                ss += dlt * dlt;
-                c++;
-            }
-        }
-        if (!c)
-            continue;
-        double g = sqrt(ss / c);
         out[m] = norm[i];
-        out[m].gps_deg = (float) g;
-        out[m].z = isfinite(b->z[side][j]) ? norm[i].z - b->z[side][j] : NAN;
+        out[m].gps_deg = (float) os.gps[j];
+        out[m].z = (float) os.dz[j];
         out[m].reference = gait_v1_REFERENCE_OWN_BASELINE;
-        sq += g * g;
         m++;
     }
     if (m)
-        *gps_overall = (float) sqrt(sq / (double) m);
+        *gps_overall = (float) os.gps_overall;
     return m;
 }

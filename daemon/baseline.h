@@ -9,7 +9,7 @@
  * subject, else the match) on first use and again when that subject's
  * templates change (gd_engine_subject_version), reading them from the
  * store: nothing per subject is kept in memory beyond the streams' caches
- * (about 3 kB a stream). Resolving allocates inside SQLite and runs once
+ * (about 7 kB a stream). Resolving allocates inside SQLite and runs once
  * per stream and version of its subject; scoring a stride against a
  * resolved baseline allocates nothing.
  */
@@ -32,11 +32,9 @@ typedef struct gd_baseline {
     uint64_t seen_gen;    /* the engine's generation when last found current */
     int resolved;         /* 1 when subject and version are set */
     int marked;           /* 1: the templates enrolled as the baseline, 0: all */
-    uint32_t n[2];        /* templates per side (0 left, 1 right) */
     /* per side and joint (GAIT_DEV_*): the mean own-side curve, deg, and
-     * the mean normative z of those templates (NaN when unknown) */
-    float mean[2][GAIT_DEV_N_JOINTS][GAIT_DEV_POINTS];
-    float z[2][GAIT_DEV_N_JOINTS];
+     * the mean normative z of those templates (gait/deviation.h) */
+    gait_dev_baseline own;
 } gd_baseline;
 
 /* Resolve b for subject at its version ver: a no-op when it is

@@ -82,6 +82,16 @@ static double walk_gps(const char *json, const char *reference, const char *chan
     return p && sscanf(p + strlen(key), "%lf", &v) == 1 ? v : NAN;
 }
 
+/* `gait identify --subject walker01 FILE --json` into out (recognised or
+ * not: both answer), what: the step, for the failure message */
+static void identify_as_walker01(const it_env *e, const char *file, char *out, size_t cap,
+                                 const char *what)
+{
+    int rc = it_gait(e, 30, out, cap, "identify", "--subject", "walker01", file, "--json", NULL);
+    if (rc != 0 && rc != 6)
+        it_fail("gait identify --subject (%s): exit %d %.400s", what, rc, out);
+}
+
 int main(int argc, char **argv)
 {
     it_env e;
@@ -177,10 +187,7 @@ int main(int argc, char **argv)
     static char idn[65536], ids_[65536];
     if (it_gait(&e, 30, idn, sizeof idn, "identify", live[0][1], "--json", NULL) != 0)
         it_fail("gait identify (normal walk): %.400s", idn);
-    int irc = it_gait(&e, 30, ids_, sizeof ids_, "identify", "--subject", "walker01", live[1][1],
-                      "--json", NULL);
-    if (irc != 0 && irc != 6) /* recognised or not: both answer */
-        it_fail("gait identify --subject (stiff walk): exit %d %.400s", irc, ids_);
+    identify_as_walker01(&e, live[1][1], ids_, sizeof ids_, "stiff walk");
     double fn_r = walk_gps(idn, "own_baseline", "knee", "right");
     double fs_r = walk_gps(ids_, "own_baseline", "knee", "right");
     double fs_l = walk_gps(ids_, "own_baseline", "knee", "left");
@@ -203,18 +210,12 @@ int main(int argc, char **argv)
     static char en[8192];
     if (it_gait(&e, 30, en, sizeof en, "enroll", "--subject", "walker01", live[1][1], NULL) != 0)
         it_fail("gait enroll (follow-up): %.400s", en);
-    irc = it_gait(&e, 30, ids_, sizeof ids_, "identify", "--subject", "walker01", live[1][1],
-                  "--json", NULL);
-    if (irc != 0 && irc != 6)
-        it_fail("gait identify --subject (after the follow-up): exit %d %.400s", irc, ids_);
+    identify_as_walker01(&e, live[1][1], ids_, sizeof ids_, "after the follow-up");
     double mixed_r = walk_gps(ids_, "own_baseline", "knee", "right");
     if (it_gait(&e, 30, en, sizeof en, "enroll", "--subject", "walker01", "--baseline",
                 paths[0][0], NULL) != 0)
         it_fail("gait enroll --baseline: %.400s", en);
-    irc = it_gait(&e, 30, ids_, sizeof ids_, "identify", "--subject", "walker01", live[1][1],
-                  "--json", NULL);
-    if (irc != 0 && irc != 6)
-        it_fail("gait identify --subject (after the baseline): exit %d %.400s", irc, ids_);
+    identify_as_walker01(&e, live[1][1], ids_, sizeof ids_, "after the baseline");
     double base_r = walk_gps(ids_, "own_baseline", "knee", "right");
     fprintf(stderr, "  stiff walk against all templates after an ordinary follow-up: right knee "
                     "%.1f deg; against the marked baseline: %.1f deg\n", mixed_r, base_r);

@@ -61,6 +61,15 @@ int gait_devmodel_train(const gait_devmodel_config *cfg, const double *curves, s
 /* Build from a published band table only: GPS and band z, no GDI. */
 int gait_devmodel_from_normative(const gait_devmodel_config *cfg, const gait_normative *ref,
                                  gait_devmodel **out, gait_error *err);
+/* A model with the sagittal GDI for a published band, which has no
+ * strides: strides drawn from the band (a fixed pseudo-random sequence,
+ * smooth over the cycle, the band's SD reproduced pointwise) stand in for
+ * the normative strides of gait_devmodel_train. The index is on the GDI
+ * scale of that population: 100 at the band's mean curves, 10 points per
+ * SD of ln d over strides drawn from it. Every caller (gaitd, `gait
+ * report`) gets the same model from the same band. */
+int gait_devmodel_gdi_from_normative(const gait_devmodel_config *cfg, const gait_normative *ref,
+                                     gait_devmodel **out, gait_error *err);
 void gait_devmodel_free(gait_devmodel *m);
 /* Serialise (buf NULL: *len gets the size); versioned, little-endian,
  * checksummed, like the identification model. */
@@ -119,6 +128,30 @@ int gait_dev_curves_opposite(const struct gait_stride *st, double *curves);
 enum { GAIT_LEGF_KNEE_ROM = 0, GAIT_LEGF_STANCE = 1, GAIT_DEV_LEG_N = 2 };
 void gait_dev_leg_features(const struct gait_stride *st, double out[2][GAIT_DEV_LEG_N]);
 
+/* Deviation from the walker's own baseline (an enrolled session, an
+ * earlier visit): per side and joint the mean curve of the baseline's
+ * strides and their mean normative z. */
+typedef struct gait_dev_baseline {
+    size_t n[2];                                        /* strides [left, right] */
+    double mean[2][GAIT_DEV_N_JOINTS][GAIT_DEV_POINTS]; /* deg, NaN where none */
+    double z[2][GAIT_DEV_N_JOINTS];                     /* mean normative z, NaN unknown */
+} gait_dev_baseline;
+/* From n strides: curves n x GAIT_DEV_N_JOINTS x 101 (NaN absent), sides[i]
+ * (0 left, 1 right; others skipped), z n x GAIT_DEV_N_JOINTS their
+ * normative joint z (NULL: none). No allocation. */
+int gait_dev_baseline_build(const double *curves, const int *sides, const double *z, size_t n,
+                            gait_dev_baseline *out, gait_error *err);
+typedef struct gait_dev_own_score {
+    double gps[GAIT_DEV_N_JOINTS]; /* RMS over the cycle of the stride's curve minus the
+                                      baseline's mean curve, deg (NaN absent) */
+    double dz[GAIT_DEV_N_JOINTS];  /* the stride's normative z minus the baseline's mean z */
+    double gps_overall;            /* RMS of the joints' gps */
+} gait_dev_own_score;
+/* One stride of side against b: curves GAIT_DEV_N_JOINTS x 101, z its
+ * normative joint z (NULL: dz NaN). GAIT_ENODATA when b has no stride of
+ * that side or no joint in common. No allocation. */
+int gait_dev_baseline_score(const gait_dev_baseline *b, int side, const double *curves,
+                            const double *z, gait_dev_own_score *out, gait_error *err);
 /* scores[i] of a stride of side sides[i] (0 left, 1 right). */
 int gait_dev_attribute(const gait_dev_score *scores, const int *sides, size_t n,
                        gait_dev_attribution *out, gait_error *err);

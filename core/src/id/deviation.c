@@ -2,6 +2,7 @@
 #include "gait/deviation.h"
 
 #include <math.h>
+#include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -311,6 +312,83 @@ int gait_devmodel_from_normative(const gait_devmodel_config *cfg_in, const gait_
     m->band_only = 1;
     *out = m;
     return GAIT_OK;
+}
+
+
+/* splitmix64 and Box-Muller: a fixed sequence, so that every caller (gaitd,
+ * `gait report`, the tests) builds the same index from the same band. */
+static uint64_t band_sm64(uint64_t *x)
+{
+    uint64_t z = (*x += 0x9e3779b97f4a7c15ULL);
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+    return z ^ (z >> 31);
+}
+
+static double band_gauss(uint64_t *x)
+{
+    double u = ((double) (band_sm64(x) >> 11) + 0.5) * 0x1p-53;
+    double v = ((double) (band_sm64(x) >> 11) + 0.5) * 0x1p-53;
+    return sqrt(-2.0 * log(u)) * cos(2.0 * M_PI * v);
+}
+
+#define GDI_STRIDES 256
+#define GDI_HARMONICS 5
+
+/* A published band (mean, SD per point) has no strides, and the GDI needs
+ * the principal components of normative strides and the spread of their
+ * distances. We draw GDI_STRIDES normative strides from the band, per
+ * joint independently:
+ *
+ *   x_i(t) = mean(t) + sd(t) g_i(t),
+ *   g_i(t) = w_0 a_0 + sum_{h=1..H} w_h (a_h cos 2 pi h t + b_h sin 2 pi h t),
+ *   a, b ~ N(0, 1),  w_h proportional to 1 / (1 + h),  sum_h w_h^2 = 1,
+ *
+ * so that g has unit variance at every t (the band's SD is reproduced
+ * pointwise) and is smooth over the cycle (harmonics up to H = 5, as gait
+ * curves are), then train the core's deviation model on them
+ * (gait_devmodel_train). The index is on the GDI scale of that population:
+ * 100 at the band's mean curves, 10 points per SD of ln d over strides
+ * drawn from the band. */
+int gait_devmodel_gdi_from_normative(const gait_devmodel_config *dc, const gait_normative *ref,
+                                     gait_devmodel **out, gait_error *err)
+{
+    if (!ref || !out)
+        return gait_error_set(err, GAIT_EINVAL, "GDI index: NULL argument");
+    const size_t per = (size_t) GAIT_DEV_N_JOINTS * GAIT_DEV_POINTS;
+    double *cv = malloc(GDI_STRIDES * per * sizeof *cv);
+    if (!cv)
+        return gait_error_set(err, GAIT_ENOMEM, "GDI index: out of memory");
+    double w[GDI_HARMONICS + 1], sw = 0;
+    for (int h = 0; h <= GDI_HARMONICS; h++) {
+        w[h] = 1.0 / (1.0 + h);
+        sw += w[h] * w[h];
+    }
+    for (int h = 0; h <= GDI_HARMONICS; h++)
+        w[h] /= sqrt(sw);
+    uint64_t seed = 0x6761697464676469ULL; /* "gaitdgdi" */
+    for (size_t i = 0; i < GDI_STRIDES; i++)
+        for (int j = 0; j < GAIT_DEV_N_JOINTS; j++) {
+            double *x = cv + i * per + (size_t) j * GAIT_DEV_POINTS;
+            double a[GDI_HARMONICS + 1], b[GDI_HARMONICS + 1];
+            for (int h = 0; h <= GDI_HARMONICS; h++) {
+                a[h] = band_gauss(&seed);
+                b[h] = band_gauss(&seed);
+            }
+            for (int p = 0; p < GAIT_DEV_POINTS; p++) {
+                if (!(ref->joints & (1u << j))) {
+                    x[p] = NAN;
+                    continue;
+                }
+                double t = (double) p / (GAIT_DEV_POINTS - 1), g = w[0] * a[0];
+                for (int h = 1; h <= GDI_HARMONICS; h++)
+                    g += w[h] * (a[h] * cos(2 * M_PI * h * t) + b[h] * sin(2 * M_PI * h * t));
+                x[p] = ref->mean[j][p] + ref->sd[j][p] * g;
+            }
+        }
+    int rc = gait_devmodel_train(dc, cv, GDI_STRIDES, out, err);
+    free(cv);
+    return rc;
 }
 
 int gait_dev_score_stride(const gait_devmodel *m, const double *curves, gait_dev_score *out,

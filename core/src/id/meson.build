@@ -11,7 +11,7 @@ gait_id_match_lib = static_library('gait_id_match',
 
 gait_id_lib = static_library('gait_id',
   files('idutil.c', 'signature.c', 'sig_kin.c', 'idmodel.c', 'gallery.c', 'metrics.c', 'normative.c',
-        'deviation.c', 'dev_kin.c', 'dev_legs.c'),
+        'deviation.c', 'dev_kin.c', 'dev_legs.c', 'dev_own.c'),
   include_directories : core_inc,
   c_args : core_c_args,
   link_with : [gait_id_match_lib],

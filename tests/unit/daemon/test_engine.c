@@ -390,8 +390,8 @@ static void test_own_baseline(void **state)
     assert_int_equal(gd_baseline_resolve(b, st, gd_engine_normative(e), "s01", gen, msg,
                                          sizeof msg), 0);
     assert_true(gd_baseline_current(b, "s01", gen));
-    assert_int_equal(b->n[0], 3);
-    assert_int_equal(b->n[1], 2);
+    assert_int_equal(b->own.n[0], 3);
+    assert_int_equal(b->own.n[1], 2);
     /* a probe stride of either side from template 1's curves */
     gait_stride *pst = malloc(sizeof *pst);
     assert_non_null(pst);
@@ -433,12 +433,12 @@ static void test_own_baseline(void **state)
     size_t n = dev_of_raw(e, stored[0], 0, dv, &ov);
     assert_int_equal(gd_baseline_resolve(b, st, gd_engine_normative(e), "nobody", gen, msg,
                                          sizeof msg), 0);
-    assert_int_equal(b->n[0] + b->n[1], 0);
+    assert_int_equal(b->own.n[0] + b->own.n[1], 0);
     assert_int_equal(gd_baseline_score(b, pst, 0, dv, n, out, 16, &own), 0);
     assert_true(isnan(own));
     assert_int_equal(gd_baseline_resolve(b, st, gd_engine_normative(e), "s03", gen, msg,
                                          sizeof msg), 0);
-    assert_int_equal(b->n[0] + b->n[1], 0);
+    assert_int_equal(b->own.n[0] + b->own.n[1], 0);
     /* gaitd's path (gd_baseline_update): reads the store once, then not
      * again while nothing changed (a NULL store would not be touched),
      * and a busy store is GAIT_ESTATE, the baseline as it was */
@@ -447,7 +447,7 @@ static void test_own_baseline(void **state)
         gd_baseline *c = calloc(1, sizeof *c);
         assert_non_null(c);
         assert_int_equal(gd_baseline_update(c, e, st, &lk, "s01", 1000000, msg, sizeof msg), 0);
-        assert_int_equal(c->n[0], 3);
+        assert_int_equal(c->own.n[0], 3);
         assert_int_equal(gd_baseline_update(c, e, NULL, &lk, "s01", 1000000, msg, sizeof msg), 0);
         pthread_mutex_lock(&lk);
         assert_int_equal(gd_baseline_update(c, e, st, &lk, "s02", 1000000, msg, sizeof msg),
@@ -489,15 +489,15 @@ static void test_own_baseline(void **state)
         assert_int_equal(gd_baseline_resolve(b, st, gd_engine_normative(e), "s01", gen + 1, msg,
                                              sizeof msg), 0);
         assert_int_equal(b->marked, 1);
-        assert_int_equal(b->n[0], 1);
-        assert_int_equal(b->n[1], 1);
+        assert_int_equal(b->own.n[0], 1);
+        assert_int_equal(b->own.n[1], 1);
         for (int c = 0; c < 3; c++)
             for (int p = 0; p < GAIT_SIG_POINTS; p += 10)
                 for (int sd = 0; sd < 2; sd++) {
                     double want = stored[sd ? 3 : 0][GAIT_SIG_OFF_ANGLES +
                                                      (size_t) sigc[c] * GAIT_SIG_POINTS +
                                                      (size_t) p];
-                    assert_true(fabs(b->mean[sd][c + 1][p] - want) < 1e-4 * (1 + fabs(want)));
+                    assert_true(fabs(b->own.mean[sd][c + 1][p] - want) < 1e-4 * (1 + fabs(want)));
                 }
         /* a stride with template 3's curves is at 0 deg from that baseline */
         gait_v1_Deviation dv3[16], out3[16];
@@ -633,11 +633,11 @@ static void test_match_no_alloc(void **state)
     assert_non_null(pst);
     make_stride(pst);
     b->resolved = 1;
-    b->n[0] = 1;
+    b->own.n[0] = 1;
     for (int j = 0; j < GAIT_DEV_N_JOINTS; j++) {
-        b->z[0][j] = 0.5f;
+        b->own.z[0][j] = 0.5f;
         for (int p = 0; p < GAIT_DEV_POINTS; p++)
-            b->mean[0][j][p] = (float) p;
+            b->own.mean[0][j][p] = (float) p;
     }
     gait_v1_Deviation dv[4] = { { gait_v1_ANGLE_KNEE, gait_v1_SIDE_LEFT, 5.0f, 1.0f,
                                   gait_v1_REFERENCE_NORMATIVE } }, bdv[4];

@@ -296,6 +296,82 @@ static void test_leg_features(void **state)
     assert_true(isnan(f[0][0]) && isnan(f[1][1]));
 }
 
+/* The own baseline against a slow reference written out here: baseline
+ * strides whose curves are sines of different amplitude per stride and a
+ * NaN gap; the mean curve, the mean z, a stride's RMS from the mean curve
+ * over the points both have, its z change; a side without strides and a
+ * stride sharing no joint are GAIT_ENODATA, the output untouched. */
+static void test_own_baseline_core(void **state)
+{
+    (void) state;
+    enum { N = 5 };
+    static double curves[N][PER], z[N][GAIT_DEV_N_JOINTS];
+    int sides[N] = { 0, 1, 0, 1, -1 };
+    for (int i = 0; i < N; i++)
+        for (int j = 0; j < GAIT_DEV_N_JOINTS; j++) {
+            z[i][j] = 0.1 * i + j;
+            for (int p = 0; p < GAIT_DEV_POINTS; p++)
+                curves[i][j * GAIT_DEV_POINTS + p] =
+                    j == 0 ? NAN : (10.0 * j + i) * sin(2 * M_PI * p / 100.0) + 3 * i;
+        }
+    curves[2][GAIT_DEV_KNEE * GAIT_DEV_POINTS + 50] = NAN; /* a gap in one stride */
+    gait_dev_baseline b;
+    gait_error err;
+    assert_int_equal(gait_dev_baseline_build(&curves[0][0], sides, &z[0][0], N, &b, &err), 0);
+    assert_int_equal(b.n[0], 2);
+    assert_int_equal(b.n[1], 2);
+    for (int sd = 0; sd < 2; sd++)
+        for (int j = 0; j < GAIT_DEV_N_JOINTS; j++) {
+            int i0 = sd, i1 = sd + 2;
+            assert_true(fabs(b.z[sd][j] - 0.5 * (z[i0][j] + z[i1][j])) < 1e-12);
+            for (int p = 0; p < GAIT_DEV_POINTS; p++) {
+                double a = curves[i0][j * GAIT_DEV_POINTS + p], c = curves[i1][j * GAIT_DEV_POINTS + p];
+                double want = j == 0 ? NAN : isnan(c) ? a : 0.5 * (a + c);
+                if (j == 0)
+                    assert_true(isnan(b.mean[sd][j][p]));
+                else
+                    assert_true(fabs(b.mean[sd][j][p] - want) < 1e-12);
+            }
+        }
+    /* the unsided stride 4 against the left baseline */
+    gait_dev_own_score os;
+    assert_int_equal(gait_dev_baseline_score(&b, 0, curves[4], z[4], &os, &err), 0);
+    double sq = 0;
+    int m = 0;
+    for (int j = 1; j < GAIT_DEV_N_JOINTS; j++) {
+        double ss = 0;
+        for (int p = 0; p < GAIT_DEV_POINTS; p++) {
+            double d = curves[4][j * GAIT_DEV_POINTS + p] - b.mean[0][j][p];
+            ss += d * d;
+        }
+        double g = sqrt(ss / GAIT_DEV_POINTS);
+        assert_true(fabs(os.gps[j] - g) < 1e-9 * (1 + g));
+        assert_true(fabs(os.dz[j] - (z[4][j] - b.z[0][j])) < 1e-12);
+        sq += g * g;
+        m++;
+    }
+    assert_true(isnan(os.gps[0]) && isnan(os.dz[0]));
+    assert_true(fabs(os.gps_overall - sqrt(sq / m)) < 1e-9);
+    /* no z given: dz NaN, the profile scores as before */
+    gait_dev_own_score o2;
+    assert_int_equal(gait_dev_baseline_score(&b, 0, curves[4], NULL, &o2, &err), 0);
+    assert_true(isnan(o2.dz[2]) && fabs(o2.gps[2] - os.gps[2]) < 1e-12);
+    /* a baseline of left strides only has nothing for a right stride */
+    int left[2] = { 0, 0 };
+    gait_dev_baseline bl;
+    assert_int_equal(gait_dev_baseline_build(&curves[0][0], left, NULL, 2, &bl, &err), 0);
+    assert_true(isnan(bl.z[0][1]));
+    memset(&o2, 0x5a, sizeof o2);
+    gait_dev_own_score keep = o2;
+    assert_int_equal(gait_dev_baseline_score(&bl, 1, curves[4], NULL, &o2, &err), GAIT_ENODATA);
+    assert_memory_equal(&o2, &keep, sizeof o2);
+    static double nan_curves[PER];
+    for (int k = 0; k < PER; k++)
+        nan_curves[k] = NAN;
+    assert_int_equal(gait_dev_baseline_score(&bl, 0, nan_curves, NULL, &o2, &err), GAIT_ENODATA);
+    assert_int_equal(gait_dev_baseline_score(&bl, 2, curves[4], NULL, &o2, &err), GAIT_EINVAL);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -305,6 +381,7 @@ int main(void)
         cmocka_unit_test(test_gps_and_gdi),
         cmocka_unit_test(test_schwartz_parse),
         cmocka_unit_test(test_schwartz_save),
+        cmocka_unit_test(test_own_baseline_core),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
