@@ -464,17 +464,16 @@ static int load_kinect(const char *dir, const unsigned char *runs, ev_set *set, 
         }
         double upper[N_UPPER];
         kinect_upper_lengths(t, upper);
-        rc = add_trial(set, t, fit, e[i].subject, e[i].run, (int)e[i].condition,
-                       kinect_stature(t), upper, e[i].path, &e2);
+        int ar = add_trial(set, t, fit, e[i].subject, e[i].run, (int)e[i].condition,
+                           kinect_stature(t), upper, e[i].path, &e2);
         gait_trial_free(t);
-        if (rc == GAIT_ENOMEM) {
+        if (ar == GAIT_ENOMEM) {
             gait_fit_cleanup(fit);
             gait_kinect_entries_free(e);
             return gait_error_set(err, GAIT_ENOMEM, "eval: out of memory");
         }
-        if (rc)
+        if (ar)
             fprintf(stderr, "gait eval: %s, skipped\n", e2.msg);
-        rc = GAIT_OK;
     }
     gait_fit_cleanup(fit);
     gait_kinect_entries_free(e);
@@ -686,18 +685,17 @@ static int load_c3d(const char *dir, const unsigned char *runs, ev_set *set, gai
             continue;
         }
         size_t before = set->n;
-        rc = add_trial(set, t, fit, f->id, f->run, 0, NAN, NULL, f->path, &e2);
+        int ar = add_trial(set, t, fit, f->id, f->run, 0, NAN, NULL, f->path, &e2);
         gait_trial_free(t);
-        if (rc == GAIT_ENOMEM) {
+        if (ar == GAIT_ENOMEM) {
             gait_fit_cleanup(fit);
             return gait_error_set(err, GAIT_ENOMEM, "eval: out of memory");
         }
-        if (rc)
+        if (ar)
             fprintf(stderr, "gait eval: %s, skipped\n", e2.msg);
         else if (set->verbose)
             fprintf(stderr, "gait eval: %s: subject %s (%s), run %d: %zu strides\n", f->path,
                     f->subject, f->rule, f->run, set->n - before);
-        rc = GAIT_OK;
     }
     gait_fit_cleanup(fit);
     if (set->n == 0)
@@ -745,7 +743,6 @@ static int load_fgdi(const char *path, ev_set *set, gait_error *err)
         return gait_error_set(err, GAIT_EIO, "%s: %s", path, strerror(errno));
     char *line = NULL;
     size_t cap = 0;
-    ssize_t len;
     size_t lineno = 0;
     int rc = GAIT_OK;
     /* strides are keyed by subject, session, trial, side, stride id */
@@ -756,7 +753,7 @@ static int load_fgdi(const char *path, ev_set *set, gait_error *err)
     } key;
     key *keys = NULL;
     size_t nk = 0, ck = 0;
-    while ((len = getline(&line, &cap, f)) > 0) {
+    while (getline(&line, &cap, f) > 0) {
         lineno++;
         if (lineno == 1)
             continue; /* header */

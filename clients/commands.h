@@ -24,6 +24,7 @@ int gait_cmd_invdyn(int argc, char **argv);
 int gait_cmd_eval(int argc, char **argv);
 int gait_cmd_synth(int argc, char **argv);
 int gait_cmd_normative(int argc, char **argv);
+int gait_cmd_report(int argc, char **argv);
 /* Work with a running gaitd, over DDS only */
 int gait_cmd_enroll(int argc, char **argv);
 int gait_cmd_identify(int argc, char **argv);

@@ -17,6 +17,7 @@ static const struct {
     { "eval", gait_cmd_eval, "identification and deviation figures on a dataset" },
     { "synth", gait_cmd_synth, "a synthetic population of walkers from the simulator" },
     { "normative", gait_cmd_normative, "a normative reference from healthy walkers' trials" },
+    { "report", gait_cmd_report, "a gait report of a session's trials (HTML, JSON)" },
     { "enroll", gait_cmd_enroll, "enroll a subject with gaitd" },
     { "identify", gait_cmd_identify, "identify the walker of a trial file with gaitd" },
     { "list", gait_cmd_list, "list the subjects in gaitd's gallery" },

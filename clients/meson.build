@@ -8,6 +8,7 @@ gait_client_srcs = files(
   'cmd_eval.c',
   'cmd_synth.c',
   'cmd_normative.c',
+  'cmd_report.c',
   'cmd_daemon.c',
   'cmd_replay.c',
   'cmd_demo.c',

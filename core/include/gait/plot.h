@@ -55,6 +55,10 @@ int gait_plot_add_bars(gait_plot *p, const double *x, const double *y, size_t n,
 int gait_plot_set_xticks(gait_plot *p, const double *at, const char *const *labels, size_t n,
                          gait_error *err);
 
+/* The legend in the right margin (the plot area narrows) instead of the
+ * top right corner of the plot area, where it may hide data. */
+void gait_plot_set_legend_outside(gait_plot *p, int outside);
+
 /* Draw and write a PNG. GAIT_EIO when the file cannot be written. */
 int gait_plot_save_png(const gait_plot *p, const char *path, gait_error *err);
 /* Draw and encode a PNG in memory: *buf malloc'ed (the caller frees), *len

@@ -76,6 +76,7 @@ struct gait_plot {
     std::vector<Series> series;
     std::vector<Band> bands;
     std::vector<Bars> bars;
+    int legend_outside = 0;
     std::vector<double> xtick_at;
     std::vector<std::string> xtick_label;
 };
@@ -185,6 +186,12 @@ extern "C" int gait_plot_add_bars(gait_plot *p, const double *x, const double *y
     return GAIT_OK;
 }
 
+extern "C" void gait_plot_set_legend_outside(gait_plot *p, int outside)
+{
+    if (p)
+        p->legend_outside = outside != 0;
+}
+
 extern "C" int gait_plot_set_xticks(gait_plot *p, const double *at, const char *const *labels,
                                     size_t n, gait_error *err)
 {
@@ -257,7 +264,23 @@ int render(const gait_plot *p, cv::Mat &img, gait_error *err)
     img.setTo(cv::Scalar(255, 255, 255));
     const int font = cv::FONT_HERSHEY_SIMPLEX;
     const double fs = 0.45;
-    const int left = 70, right = 20, top = p->title.empty() ? 20 : 40, bottom = 55;
+    // the legend's size first: outside, it takes the right margin
+    int nl = 0, lw = 0;
+    auto count = [&](const std::string &label) {
+        if (!label.empty()) {
+            int base = 0;
+            lw = std::max(lw, cv::getTextSize(label, font, fs, 1, &base).width);
+            nl++;
+        }
+    };
+    for (const Band &b : p->bands)
+        count(b.label);
+    for (const Bars &b : p->bars)
+        count(b.label);
+    for (const Series &s : p->series)
+        count(s.label);
+    const int left = 70, right = p->legend_outside && nl ? lw + 64 : 20;
+    const int top = p->title.empty() ? 20 : 40, bottom = 55;
     cv::Rect area(left, top, p->w - left - right, p->h - top - bottom);
     if (area.width < 10 || area.height < 10)
         return gait_error_set(err, GAIT_EINVAL, "plot: figure too small");
@@ -378,23 +401,10 @@ int render(const gait_plot *p, cv::Mat &img, gait_error *err)
         if (y0 >= 0 && y0 + rot.rows <= img.rows && rot.cols + 4 < left)
             rot.copyTo(img(cv::Rect(4, y0, rot.cols, rot.rows)));
     }
-    // legend, top right inside the plot area
-    int nl = 0, lw = 0;
-    auto count = [&](const std::string &label) {
-        if (!label.empty()) {
-            int base = 0;
-            lw = std::max(lw, cv::getTextSize(label, font, fs, 1, &base).width);
-            nl++;
-        }
-    };
-    for (const Band &b : p->bands)
-        count(b.label);
-    for (const Bars &b : p->bars)
-        count(b.label);
-    for (const Series &s : p->series)
-        count(s.label);
+    // legend: top right, inside the plot area or in the right margin
     if (nl) {
-        int bx = area.x + area.width - lw - 60, by = area.y + 8;
+        int bx = p->legend_outside ? area.x + area.width + 6 : area.x + area.width - lw - 60;
+        int by = area.y + 8;
         cv::rectangle(img, cv::Rect(bx, by, lw + 52, nl * 18 + 8), cv::Scalar(255, 255, 255), cv::FILLED);
         cv::rectangle(img, cv::Rect(bx, by, lw + 52, nl * 18 + 8), cv::Scalar(120, 120, 120), 1);
         int row = 0;

@@ -92,7 +92,6 @@ int gait_eval_eer(const double *gen, size_t ng, const double *imp, size_t ni, do
             double e2 = prev_fnmr + w * (fnmr - prev_fnmr);
             best_e = 0.5 * (best_e + e2);
             best_t = isfinite(prev_t) ? prev_t + w * (t - prev_t) : t;
-            best_gap = 0.0;
             break;
         }
         if (fabs(d1) < best_gap) {

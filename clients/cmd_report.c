@@ -1,0 +1,1005 @@
+/* gait report: a gait report of one session from its trial files, as one
+ * self-contained HTML page (the plots embedded as PNG), for the clinical
+ * record, and as JSON for scripts.
+ *
+ *   gait report [--normative FILE [--speed NAME]] [--baseline TRIAL]...
+ *               [--title TEXT] [--out FILE] [--json] TRIAL...
+ *
+ * What it holds, every figure computed by core/ as gaitd computes it:
+ *   - the strides found (kinematics pipeline, gaitd's plausibility gate),
+ *     per side;
+ *   - spatiotemporal parameters per side, symmetry indices;
+ *   - sagittal kinematics over the gait cycle per joint: the mean of each
+ *     side with +-1 SD, toe off, the normative corridor (mean +- 1 SD) and
+ *     the baseline session's means;
+ *   - with a normative reference: the sagittal gait profile score per joint
+ *     and side (RMS from the normative mean, deg) and its z, the overall
+ *     score, the sagittal GDI-scale index (gait_devmodel_gdi_from_normative,
+ *     as gaitd), the side and joint that deviate most, and a movement
+ *     analysis profile (bars, after Baker et al. 2009);
+ *   - with a baseline session (an earlier visit): per joint and side the RMS
+ *     from the baseline's mean curve and the change of z
+ *     (gait_dev_baseline_*, as gaitd's own baseline), and the change of the
+ *     spatiotemporal parameters.
+ * These are sagittal indices: the clinical GPS and GDI use 3D variables.
+ */
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "commands.h"
+#include "ddsclient.h"
+#include "gait/deviation.h"
+#include "gait/io.h"
+#include "gait/kin.h"
+#include "gait/normative.h"
+#include "gait/plot.h"
+#include "gait/signature.h"
+
+#define PER (GAIT_DEV_N_JOINTS * GAIT_DEV_POINTS)
+#define MAX_FILES 256
+
+/* the joints gaitd scores (its live strides have no pelvis: the trunk's
+ * tilt stands in for it and is plotted, not scored) */
+#define SCORED_JOINTS ((1u << GAIT_DEV_HIP) | (1u << GAIT_DEV_KNEE) | (1u << GAIT_DEV_ANKLE))
+
+static const char *const side_name[2] = { "left", "right" };
+/* clinical convention: left red, right green */
+static const unsigned side_rgb[2] = { 0xd62728, 0x2ca02c };
+static const unsigned side_rgb_light[2] = { 0xf09a9a, 0x98d898 };
+
+typedef struct rp_session {
+    gait_stride *st; /* accepted strides, copies */
+    double *curves;  /* n x PER: trunk tilt, hip, knee, ankle of the stride's side */
+    int *sides;
+    size_t n, cap;
+    int n_files;
+    size_t files_failed, n_refused;
+    /* per side and joint: mean and SD over the strides, toe off */
+    double mean[2][GAIT_DEV_N_JOINTS][GAIT_DEV_POINTS], sd[2][GAIT_DEV_N_JOINTS][GAIT_DEV_POINTS];
+    double foot_off[2];
+    size_t n_side[2];
+    gait_spatiotemporal_summary sts;
+    int have_sts;
+} rp_session;
+
+typedef struct rp_dev {
+    int have;
+    char ref_name[512];
+    gait_normative ref;
+    gait_dev_score *score; /* per session stride */
+    double z[2][GAIT_DEV_N_JOINTS], gps[2][GAIT_DEV_N_JOINTS], overall[2], gdi[2];
+    gait_dev_attribution attr;
+    int have_attr;
+} rp_dev;
+
+typedef struct rp_own {
+    int have;
+    gait_dev_baseline base;
+    double gps[2][GAIT_DEV_N_JOINTS], dz[2][GAIT_DEV_N_JOINTS], overall[2];
+} rp_own;
+
+static void usage(FILE *f)
+{
+    fprintf(f,
+            "usage: gait report [--normative FILE [--speed NAME]] [--baseline TRIAL]...\n"
+            "                   [--title TEXT] [--out FILE] [--json] TRIAL...\n"
+            "\n"
+            "A gait report of one session from its trial files (C3D, TRC, Kinect CSV): the\n"
+            "strides found, spatiotemporal parameters, sagittal joint angles over the gait\n"
+            "cycle per side, and with a reference their sagittal deviation. Written as one\n"
+            "self-contained HTML page (plots embedded).\n"
+            "  --normative FILE  normative reference (Schwartz2008.json layout, or the\n"
+            "                    output of gait normative): corridors, profile scores per\n"
+            "                    joint and side, the GDI-scale index, the deviating side\n"
+            "  --speed NAME      the reference's speed (default Free)\n"
+            "  --baseline TRIAL  a trial of the walker's baseline session (repeat for\n"
+            "                    several): its curves beside the session's, the RMS from\n"
+            "                    them per joint and side, changes of the parameters\n"
+            "  --title TEXT      the report's title (default: the first trial's name)\n"
+            "  --out FILE        the HTML file (default gait-report.html)\n"
+            "  --json            a JSON summary of the figures on stdout\n"
+            "exit codes: 0 ok, 1 failed (no usable stride, unreadable reference, unwritable\n"
+            "output), 2 usage\n");
+}
+
+/* ------------------------------------------------------------ strides */
+
+static int session_add(rp_session *s, const gait_stride *st)
+{
+    if (s->n == s->cap) {
+        size_t nc = s->cap ? 2 * s->cap : 16;
+        gait_stride *a = realloc(s->st, nc * sizeof *a);
+        if (a)
+            s->st = a;
+        double *c = a ? realloc(s->curves, nc * PER * sizeof *c) : NULL;
+        if (c)
+            s->curves = c;
+        int *sd = c ? realloc(s->sides, nc * sizeof *sd) : NULL;
+        if (sd)
+            s->sides = sd;
+        if (!sd)
+            return -1;
+        s->cap = nc;
+    }
+    s->st[s->n] = *st;
+    gait_dev_curves_from_stride(st, s->curves + s->n * PER);
+    s->sides[s->n] = st->side == GAIT_SIDE_RIGHT;
+    s->n++;
+    return 0;
+}
+
+/* The strides of the trials that pass gaitd's plausibility gate. -1 on
+ * out of memory; unreadable files and refused strides are counted. */
+static int session_load(rp_session *s, char **files, int n_files, const char *what)
+{
+    s->n_files = n_files;
+    for (int k = 0; k < n_files; k++) {
+        gait_trial *t = NULL;
+        gait_error err;
+        gait_error_clear(&err);
+        if (gait_trial_read(files[k], &t, &err)) {
+            fprintf(stderr, "gait report: %s trial %s\n", what, err.msg);
+            s->files_failed++;
+            continue;
+        }
+        gait_kin_options o;
+        gait_kin_options_default(&o);
+        gait_kin_result *res = NULL;
+        int rc = gait_kin_analyse_trial(t, &o, &res, &err);
+        gait_trial_free(t);
+        if (rc) {
+            fprintf(stderr, "gait report: %s trial %s: %s\n", what, files[k], err.msg);
+            s->files_failed++;
+            continue;
+        }
+        size_t n = gait_kin_result_n_strides(res), used = 0;
+        for (size_t i = 0; i < n; i++) {
+            const gait_stride *st = gait_kin_result_stride(res, i);
+            gait_sig_input in;
+            gait_error e2;
+            if (gait_sig_from_stride(st, &in, &e2) || gait_sig_check(&in, &e2)) {
+                s->n_refused++;
+                continue;
+            }
+            if (session_add(s, st)) {
+                gait_kin_result_free(res);
+                return -1;
+            }
+            used++;
+        }
+        gait_kin_result_free(res);
+        if (!used)
+            fprintf(stderr, "gait report: %s trial %s: no usable stride\n", what, files[k]);
+    }
+    return 0;
+}
+
+/* Mean and SD per side, joint and point (NaN-aware), toe off, the
+ * spatiotemporal summary. */
+static void session_stats(rp_session *s)
+{
+    for (int sd = 0; sd < 2; sd++) {
+        double fo = 0;
+        size_t nfo = 0;
+        s->n_side[sd] = 0;
+        for (int j = 0; j < GAIT_DEV_N_JOINTS; j++)
+            for (int p = 0; p < GAIT_DEV_POINTS; p++) {
+                double sum = 0, sq = 0;
+                size_t c = 0;
+                for (size_t i = 0; i < s->n; i++) {
+                    double v = s->curves[i * PER + (size_t)j * GAIT_DEV_POINTS + (size_t)p];
+                    if (s->sides[i] != sd || !isfinite(v))
+                        continue;
+                    sum += v;
+                    sq += v * v;
+                    c++;
+                }
+                double m = c ? sum / (double)c : NAN;
+                s->mean[sd][j][p] = m;
+                s->sd[sd][j][p] = c > 1 ? sqrt(fmax(0.0, (sq - c * m * m) / (double)(c - 1))) : NAN;
+            }
+        for (size_t i = 0; i < s->n; i++)
+            if (s->sides[i] == sd) {
+                s->n_side[sd]++;
+                if (isfinite(s->st[i].foot_off)) {
+                    fo += s->st[i].foot_off;
+                    nfo++;
+                }
+            }
+        s->foot_off[sd] = nfo ? 100.0 * fo / (double)nfo : NAN;
+    }
+    gait_error err;
+    s->have_sts = s->n && gait_spatiotemporal_summarise(s->st, s->n, &s->sts, &err) == 0;
+}
+
+static void session_free(rp_session *s)
+{
+    free(s->st);
+    free(s->curves);
+    free(s->sides);
+}
+
+/* ------------------------------------------------------------ deviation */
+
+static int deviation_compute(rp_dev *d, const rp_session *s, const char *path, const char *speed)
+{
+    gait_error err;
+    gait_error_clear(&err);
+    if (gait_normative_load_schwartz(path, speed, &d->ref, &err)) {
+        fprintf(stderr, "gait report: normative reference: %s\n", err.msg);
+        return -1;
+    }
+    snprintf(d->ref_name, sizeof d->ref_name, "%s (%s)", path, speed);
+    gait_devmodel_config dc;
+    gait_devmodel_config_default(&dc);
+    dc.joints = SCORED_JOINTS;
+    gait_devmodel *band = NULL, *gdi = NULL;
+    int rc = gait_devmodel_from_normative(&dc, &d->ref, &band, &err);
+    if (!rc)
+        rc = gait_devmodel_gdi_from_normative(&dc, &d->ref, &gdi, &err);
+    if (!rc && !(d->score = calloc(s->n ? s->n : 1, sizeof *d->score)))
+        rc = gait_error_set(&err, GAIT_ENOMEM, "out of memory");
+    if (rc) {
+        fprintf(stderr, "gait report: normative reference %s: %s\n", path, err.msg);
+        gait_devmodel_free(band);
+        gait_devmodel_free(gdi);
+        return -1;
+    }
+    double zs[2][GAIT_DEV_N_JOINTS] = { { 0 } }, gs[2][GAIT_DEV_N_JOINTS] = { { 0 } };
+    double os[2] = { 0, 0 }, gd[2] = { 0, 0 };
+    size_t zc[2][GAIT_DEV_N_JOINTS] = { { 0 } }, oc[2] = { 0, 0 }, gc[2] = { 0, 0 };
+    for (size_t i = 0; i < s->n; i++) {
+        gait_dev_score *sc = &d->score[i];
+        gait_error e2;
+        if (gait_dev_score_stride(band, s->curves + i * PER, sc, &e2)) {
+            for (int j = 0; j < GAIT_DEV_N_JOINTS; j++)
+                sc->z[j] = sc->gps[j] = NAN;
+            sc->gdi = sc->gps_overall = NAN;
+            continue;
+        }
+        gait_dev_score sg;
+        sc->gdi = gait_dev_score_stride(gdi, s->curves + i * PER, &sg, &e2) == 0 ? sg.gdi : NAN;
+        int sd = s->sides[i];
+        for (int j = 0; j < GAIT_DEV_N_JOINTS; j++)
+            if (isfinite(sc->z[j])) {
+                zs[sd][j] += sc->z[j];
+                gs[sd][j] += sc->gps[j];
+                zc[sd][j]++;
+            }
+        if (isfinite(sc->gps_overall)) {
+            os[sd] += sc->gps_overall;
+            oc[sd]++;
+        }
+        if (isfinite(sc->gdi)) {
+            gd[sd] += sc->gdi;
+            gc[sd]++;
+        }
+    }
+    for (int sd = 0; sd < 2; sd++) {
+        for (int j = 0; j < GAIT_DEV_N_JOINTS; j++) {
+            d->z[sd][j] = zc[sd][j] ? zs[sd][j] / (double)zc[sd][j] : NAN;
+            d->gps[sd][j] = zc[sd][j] ? gs[sd][j] / (double)zc[sd][j] : NAN;
+        }
+        d->overall[sd] = oc[sd] ? os[sd] / (double)oc[sd] : NAN;
+        d->gdi[sd] = gc[sd] ? gd[sd] / (double)gc[sd] : NAN;
+    }
+    d->have_attr = gait_dev_attribute(d->score, s->sides, s->n, &d->attr, &err) == 0;
+    gait_devmodel_free(band);
+    gait_devmodel_free(gdi);
+    d->have = 1;
+    return 0;
+}
+
+/* The session's strides against the baseline session's (with their
+ * normative z when there is a reference). */
+static int own_compute(rp_own *o, const rp_session *s, const rp_session *b, const rp_dev *d,
+                       const rp_dev *db)
+{
+    double *bz = NULL;
+    if (db->have) {
+        if (!(bz = malloc((b->n ? b->n : 1) * GAIT_DEV_N_JOINTS * sizeof *bz)))
+            return -1;
+        for (size_t i = 0; i < b->n; i++)
+            for (int j = 0; j < GAIT_DEV_N_JOINTS; j++)
+                bz[i * GAIT_DEV_N_JOINTS + (size_t)j] = db->score[i].z[j];
+    }
+    /* only the joints gaitd scores: the trunk is not a baseline joint there */
+    double *bc = malloc((b->n ? b->n : 1) * PER * sizeof *bc);
+    if (!bc) {
+        free(bz);
+        return -1;
+    }
+    memcpy(bc, b->curves, b->n * PER * sizeof *bc);
+    for (size_t i = 0; i < b->n; i++)
+        for (int p = 0; p < GAIT_DEV_POINTS; p++)
+            bc[i * PER + GAIT_DEV_PELVIS * GAIT_DEV_POINTS + (size_t)p] = NAN;
+    gait_error err;
+    int rc = gait_dev_baseline_build(bc, b->sides, bz, b->n, &o->base, &err);
+    free(bc);
+    free(bz);
+    if (rc)
+        return -1;
+    double gs[2][GAIT_DEV_N_JOINTS] = { { 0 } }, zs[2][GAIT_DEV_N_JOINTS] = { { 0 } };
+    double os[2] = { 0, 0 };
+    size_t gc[2][GAIT_DEV_N_JOINTS] = { { 0 } }, zc[2][GAIT_DEV_N_JOINTS] = { { 0 } };
+    size_t oc[2] = { 0, 0 };
+    for (size_t i = 0; i < s->n; i++) {
+        int sd = s->sides[i];
+        double z[GAIT_DEV_N_JOINTS];
+        for (int j = 0; j < GAIT_DEV_N_JOINTS; j++)
+            z[j] = d->have ? d->score[i].z[j] : NAN;
+        gait_dev_own_score r;
+        if (gait_dev_baseline_score(&o->base, sd, s->curves + i * PER, z, &r, &err))
+            continue;
+        for (int j = 0; j < GAIT_DEV_N_JOINTS; j++) {
+            if (isfinite(r.gps[j])) {
+                gs[sd][j] += r.gps[j];
+                gc[sd][j]++;
+            }
+            if (isfinite(r.dz[j])) {
+                zs[sd][j] += r.dz[j];
+                zc[sd][j]++;
+            }
+        }
+        os[sd] += r.gps_overall;
+        oc[sd]++;
+    }
+    for (int sd = 0; sd < 2; sd++) {
+        for (int j = 0; j < GAIT_DEV_N_JOINTS; j++) {
+            o->gps[sd][j] = gc[sd][j] ? gs[sd][j] / (double)gc[sd][j] : NAN;
+            o->dz[sd][j] = zc[sd][j] ? zs[sd][j] / (double)zc[sd][j] : NAN;
+        }
+        o->overall[sd] = oc[sd] ? os[sd] / (double)oc[sd] : NAN;
+    }
+    o->have = 1;
+    return 0;
+}
+
+/* ------------------------------------------------------------ plots */
+
+typedef struct rp_png {
+    unsigned char *buf;
+    size_t len;
+    char caption[160];
+} rp_png;
+
+static void range_of(const double *v, size_t n, double *lo, double *hi)
+{
+    for (size_t i = 0; i < n; i++)
+        if (isfinite(v[i])) {
+            *lo = fmin(*lo, v[i]);
+            *hi = fmax(*hi, v[i]);
+        }
+}
+
+/* The joint's curves: normative corridor, each side's mean and +-1 SD,
+ * the baseline's means (dashed), toe off (dotted verticals). */
+static int plot_joint(const rp_session *s, const rp_session *b, const rp_dev *d, int j,
+                      rp_png *out, gait_error *err)
+{
+    static const char *const title[GAIT_DEV_N_JOINTS] = {
+        "Trunk tilt (forward +)", "Hip flexion (+) / extension", "Knee flexion (+)",
+        "Ankle dorsiflexion (+) / plantarflexion"
+    };
+    double x[GAIT_DEV_POINTS], lo_band[GAIT_DEV_POINTS], hi_band[GAIT_DEV_POINTS];
+    double up[GAIT_DEV_POINTS], dn[GAIT_DEV_POINTS];
+    for (int p = 0; p < GAIT_DEV_POINTS; p++)
+        x[p] = p;
+    gait_plot *pl = NULL;
+    int rc = gait_plot_create(&pl, 640, 340, err);
+    if (rc)
+        return rc;
+    gait_plot_set_legend_outside(pl, 1);
+    gait_plot_set_title(pl, title[j]);
+    gait_plot_set_labels(pl, "% gait cycle", "deg");
+    gait_plot_set_xlim(pl, 0, 100);
+    double ylo = INFINITY, yhi = -INFINITY;
+    int band = d->have && (d->ref.joints & (1u << j));
+    if (band) {
+        for (int p = 0; p < GAIT_DEV_POINTS; p++) {
+            lo_band[p] = d->ref.mean[j][p] - d->ref.sd[j][p];
+            hi_band[p] = d->ref.mean[j][p] + d->ref.sd[j][p];
+        }
+        range_of(lo_band, GAIT_DEV_POINTS, &ylo, &yhi);
+        range_of(hi_band, GAIT_DEV_POINTS, &ylo, &yhi);
+        rc = gait_plot_add_band(pl, x, lo_band, hi_band, GAIT_DEV_POINTS, 0x707070,
+                                "normative +-1 SD", err);
+    }
+    for (int sd = 0; !rc && sd < 2; sd++) {
+        if (!s->n_side[sd])
+            continue;
+        for (int p = 0; p < GAIT_DEV_POINTS; p++) {
+            up[p] = s->mean[sd][j][p] + s->sd[sd][j][p];
+            dn[p] = s->mean[sd][j][p] - s->sd[sd][j][p];
+        }
+        range_of(up, GAIT_DEV_POINTS, &ylo, &yhi);
+        range_of(dn, GAIT_DEV_POINTS, &ylo, &yhi);
+        range_of(s->mean[sd][j], GAIT_DEV_POINTS, &ylo, &yhi);
+        char label[32];
+        snprintf(label, sizeof label, "%s (%zu)", side_name[sd], s->n_side[sd]);
+        rc = gait_plot_add_line(pl, x, s->mean[sd][j], GAIT_DEV_POINTS, side_rgb[sd], 2,
+                                GAIT_PLOT_SOLID, label, err);
+        if (!rc)
+            rc = gait_plot_add_line(pl, x, up, GAIT_DEV_POINTS, side_rgb_light[sd], 1,
+                                    GAIT_PLOT_DOTTED, NULL, err);
+        if (!rc)
+            rc = gait_plot_add_line(pl, x, dn, GAIT_DEV_POINTS, side_rgb_light[sd], 1,
+                                    GAIT_PLOT_DOTTED, NULL, err);
+    }
+    for (int sd = 0; !rc && b && sd < 2; sd++) {
+        if (!b->n_side[sd])
+            continue;
+        range_of(b->mean[sd][j], GAIT_DEV_POINTS, &ylo, &yhi);
+        char label[32];
+        snprintf(label, sizeof label, "%s baseline", side_name[sd]);
+        rc = gait_plot_add_line(pl, x, b->mean[sd][j], GAIT_DEV_POINTS, side_rgb_light[sd], 2,
+                                GAIT_PLOT_DASHED, label, err);
+    }
+    if (!isfinite(ylo)) {
+        ylo = -1;
+        yhi = 1;
+    }
+    double pad = 0.08 * (yhi - ylo) + 0.5;
+    ylo -= pad;
+    yhi += pad;
+    gait_plot_set_ylim(pl, ylo, yhi);
+    for (int sd = 0; !rc && sd < 2; sd++)
+        if (s->n_side[sd] && isfinite(s->foot_off[sd])) {
+            double vx[2] = { s->foot_off[sd], s->foot_off[sd] }, vy[2] = { ylo, yhi };
+            rc = gait_plot_add_line(pl, vx, vy, 2, side_rgb[sd], 1, GAIT_PLOT_DOTTED, NULL, err);
+        }
+    if (!rc)
+        rc = gait_plot_encode_png(pl, &out->buf, &out->len, err);
+    gait_plot_free(pl);
+    snprintf(out->caption, sizeof out->caption, "%s over the gait cycle (heel strike to heel "
+             "strike of the same side); dotted verticals: toe off", title[j]);
+    return rc;
+}
+
+/* Movement analysis profile: the profile score per joint and side, and
+ * overall (after Baker et al. 2009), against reference ref ("normative" or
+ * "own baseline"). */
+static int plot_map(const double *gps, const double overall[2],
+                    const char *what, rp_png *out, gait_error *err)
+{
+    static const int jo[3] = { GAIT_DEV_HIP, GAIT_DEV_KNEE, GAIT_DEV_ANKLE };
+    static const char *const names[4] = { "hip", "knee", "ankle", "overall" };
+    double at[4] = { 0, 1, 2, 3 };
+    gait_plot *pl = NULL;
+    int rc = gait_plot_create(&pl, 560, 300, err);
+    if (rc)
+        return rc;
+    char title[96];
+    snprintf(title, sizeof title, "Profile score against the %s", what);
+    gait_plot_set_title(pl, title);
+    gait_plot_set_labels(pl, NULL, "RMS deg");
+    gait_plot_set_xlim(pl, -0.6, 3.6);
+    rc = gait_plot_set_xticks(pl, at, names, 4, err);
+    double ymax = 1;
+    for (int sd = 0; !rc && sd < 2; sd++) {
+        double bx[4], by[4];
+        for (int k = 0; k < 4; k++) {
+            bx[k] = k + (sd ? 0.18 : -0.18);
+            by[k] = k < 3 ? gps[sd * GAIT_DEV_N_JOINTS + jo[k]] : overall[sd];
+            if (isfinite(by[k]))
+                ymax = fmax(ymax, by[k]);
+        }
+        rc = gait_plot_add_bars(pl, bx, by, 4, 0.34, side_rgb[sd], side_name[sd], err);
+    }
+    gait_plot_set_ylim(pl, 0, 1.25 * ymax);
+    if (!rc)
+        rc = gait_plot_encode_png(pl, &out->buf, &out->len, err);
+    gait_plot_free(pl);
+    snprintf(out->caption, sizeof out->caption, "Movement analysis profile against the %s: "
+             "RMS difference over the cycle per joint and side (deg)", what);
+    return rc;
+}
+
+/* ------------------------------------------------------------ output */
+
+static void html_text(FILE *f, const char *s)
+{
+    for (; *s; s++)
+        switch (*s) {
+        case '<': fputs("&lt;", f); break;
+        case '>': fputs("&gt;", f); break;
+        case '&': fputs("&amp;", f); break;
+        case '"': fputs("&quot;", f); break;
+        default: fputc(*s, f);
+        }
+}
+
+static void base64(FILE *f, const unsigned char *b, size_t n)
+{
+    static const char t[] = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+    for (size_t i = 0; i < n; i += 3) {
+        unsigned v = (unsigned)b[i] << 16 | (i + 1 < n ? (unsigned)b[i + 1] << 8 : 0) |
+                     (i + 2 < n ? b[i + 2] : 0);
+        fputc(t[v >> 18 & 63], f);
+        fputc(t[v >> 12 & 63], f);
+        fputc(i + 1 < n ? t[v >> 6 & 63] : '=', f);
+        fputc(i + 2 < n ? t[v & 63] : '=', f);
+    }
+}
+
+static void cell(FILE *f, double v, const char *fmt)
+{
+    fputs("<td>", f);
+    if (isfinite(v))
+        fprintf(f, fmt, v);
+    else
+        fputs("&ndash;", f);
+    fputs("</td>", f);
+}
+
+typedef struct st_row {
+    const char *name, *unit, *fmt;
+    size_t off; /* offsetof in gait_spatiotemporal */
+    double scale;
+} st_row;
+
+#define ST(field) offsetof(gait_spatiotemporal, field)
+static const st_row st_rows[] = {
+    { "Stride time", "s", "%.3f", ST(stride_time_s), 1 },
+    { "Cadence", "steps/min", "%.1f", ST(cadence_steps_min), 1 },
+    { "Speed", "m/s", "%.2f", ST(speed_m_s), 1 },
+    { "Stride length", "m", "%.3f", ST(stride_length_m), 1 },
+    { "Step length", "m", "%.3f", ST(step_length_m), 1 },
+    { "Step time", "s", "%.3f", ST(step_time_s), 1 },
+    { "Stance", "% cycle", "%.1f", ST(stance_pct), 1 },
+    { "Double support", "% cycle", "%.1f", ST(double_support_pct), 1 },
+    { "Single support", "% cycle", "%.1f", ST(single_support_pct), 1 },
+};
+#define N_ST (sizeof st_rows / sizeof st_rows[0])
+
+static double st_value(const rp_session *s, int sd, const st_row *r)
+{
+    if (!s || !s->have_sts || !s->sts.n_strides[sd])
+        return NAN;
+    return *(const double *)((const char *)&s->sts.side[sd] + r->off) * r->scale;
+}
+
+static void figure(FILE *f, const rp_png *png)
+{
+    if (!png->buf)
+        return;
+    fputs("<figure><img width=\"570\" alt=\"", f);
+    html_text(f, png->caption);
+    fputs("\" src=\"data:image/png;base64,", f);
+    base64(f, png->buf, png->len);
+    fputs("\"><figcaption>", f);
+    html_text(f, png->caption);
+    fputs("</figcaption></figure>\n", f);
+}
+
+/* png: the GAIT_DEV_N_JOINTS joints' figures, then the profiles (n_png in all) */
+static int write_html(FILE *f, const char *title, char **files, int n_files, char **bfiles,
+                      int n_bfiles, const rp_session *s, const rp_session *b, const rp_dev *d,
+                      const rp_own *o, const rp_png *png, int n_png)
+{
+    static const int jo[3] = { GAIT_DEV_HIP, GAIT_DEV_KNEE, GAIT_DEV_ANKLE };
+    char when[64];
+    time_t now = time(NULL);
+    struct tm tm;
+    strftime(when, sizeof when, "%Y-%m-%d %H:%M UTC", gmtime_r(&now, &tm));
+    fputs("<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\n<title>", f);
+    html_text(f, title);
+    fputs("</title>\n<style>\n"
+          "body{font-family:sans-serif;max-width:1180px;margin:1em auto;color:#222}\n"
+          "h1{font-size:1.5em}h2{font-size:1.15em;border-bottom:1px solid #bbb;margin-top:1.6em}\n"
+          "table{border-collapse:collapse;margin:.5em 0}td,th{border:1px solid #ccc;"
+          "padding:3px 8px;text-align:right}th{background:#f0f0f0}td:first-child,"
+          "th:first-child{text-align:left}\n.l{color:#d62728}.r{color:#2ca02c}"
+          ".note{color:#555;font-size:.9em}\nfigure{display:inline-block;margin:.4em;"
+          "vertical-align:top;width:570px}figcaption{font-size:.8em;color:#555}\n"
+          "</style></head><body>\n<h1>", f);
+    html_text(f, title);
+    fprintf(f, "</h1>\n<p>Gait report by gaitid, %s. Session: %d trial%s", when, n_files,
+            n_files == 1 ? "" : "s");
+    for (int k = 0; k < n_files; k++) {
+        fputs(k ? ", " : " (", f);
+        html_text(f, files[k]);
+    }
+    fprintf(f, "); %zu strides used (<span class=\"l\">left %zu</span>, <span class=\"r\">"
+               "right %zu</span>), %zu refused by the plausibility gate, %zu trial%s "
+               "unreadable.",
+            s->n, s->n_side[0], s->n_side[1], s->n_refused, s->files_failed,
+            s->files_failed == 1 ? "" : "s");
+    if (b) {
+        fprintf(f, " Baseline session: %d trial%s (", n_bfiles, n_bfiles == 1 ? "" : "s");
+        for (int k = 0; k < n_bfiles; k++) {
+            if (k)
+                fputs(", ", f);
+            html_text(f, bfiles[k]);
+        }
+        fprintf(f, "), %zu strides (left %zu, right %zu).", b->n, b->n_side[0], b->n_side[1]);
+    }
+    fputs("</p>\n", f);
+
+    if (d->have) {
+        fputs("<h2>Summary</h2>\n<p>", f);
+        if (d->have_attr && d->attr.side >= 0)
+            fprintf(f, "Largest deviation from the normative reference: <b>%s %s</b> "
+                       "(mean z %.2f). ",
+                    side_name[d->attr.side], gait_dev_joint_name(d->attr.joint),
+                    d->attr.z[d->attr.side][d->attr.joint]);
+        fprintf(f, "Sagittal profile score: left %.1f&deg;, right %.1f&deg;; sagittal "
+                   "GDI-scale index: left %.1f, right %.1f (100 = the reference's mean, 10 "
+                   "points = 1 SD).",
+                d->overall[0], d->overall[1], d->gdi[0], d->gdi[1]);
+        if (o->have)
+            fprintf(f, " Against the baseline session: left %.1f&deg;, right %.1f&deg;.",
+                    o->overall[0], o->overall[1]);
+        fputs("</p>\n", f);
+    } else if (o->have) {
+        fprintf(f, "<h2>Summary</h2>\n<p>Profile score against the baseline session: left "
+                   "%.1f&deg;, right %.1f&deg;.</p>\n",
+                o->overall[0], o->overall[1]);
+    }
+
+    fputs("<h2>Spatiotemporal parameters</h2>\n<table><tr><th>parameter</th><th>unit</th>"
+          "<th class=\"l\">left</th><th class=\"r\">right</th>",
+          f);
+    if (b)
+        fputs("<th class=\"l\">left, baseline</th><th class=\"r\">right, baseline</th>", f);
+    fputs("</tr>\n", f);
+    for (size_t k = 0; k < N_ST; k++) {
+        fprintf(f, "<tr><td>%s</td><td>%s</td>", st_rows[k].name, st_rows[k].unit);
+        for (int sd = 0; sd < 2; sd++)
+            cell(f, st_value(s, sd, &st_rows[k]), st_rows[k].fmt);
+        for (int sd = 0; b && sd < 2; sd++)
+            cell(f, st_value(b, sd, &st_rows[k]), st_rows[k].fmt);
+        fputs("</tr>\n", f);
+    }
+    fputs("</table>\n", f);
+    if (s->have_sts)
+        fprintf(f, "<p class=\"note\">Symmetry index 100 (L &minus; R) / (&frac12; (L + R)) "
+                   "(Robinson et al. 1987): step length %.1f %%, stance %.1f %%, stride time "
+                   "%.1f %%. Speed over all strides %.2f m/s, cadence %.1f steps/min.</p>\n",
+                s->sts.symmetry_step_length_pct, s->sts.symmetry_stance_pct,
+                s->sts.symmetry_stride_time_pct, s->sts.speed_m_s, s->sts.cadence_steps_min);
+
+    if (d->have || o->have) {
+        fputs("<h2>Deviation per joint and side</h2>\n<table><tr><th>joint</th>", f);
+        for (int sd = 0; d->have && sd < 2; sd++)
+            fprintf(f, "<th class=\"%c\">%s GPS (deg)</th><th class=\"%c\">%s z</th>",
+                    sd ? 'r' : 'l', side_name[sd], sd ? 'r' : 'l', side_name[sd]);
+        for (int sd = 0; o->have && sd < 2; sd++)
+            fprintf(f, "<th class=\"%c\">%s vs baseline (deg)</th>%s", sd ? 'r' : 'l',
+                    side_name[sd],
+                    d->have ? (sd ? "<th class=\"r\">right &Delta;z</th>"
+                                  : "<th class=\"l\">left &Delta;z</th>")
+                            : "");
+        fputs("</tr>\n", f);
+        for (int k = 0; k < 3; k++) {
+            int j = jo[k];
+            fprintf(f, "<tr><td>%s</td>", gait_dev_joint_name(j));
+            for (int sd = 0; d->have && sd < 2; sd++) {
+                cell(f, d->gps[sd][j], "%.1f");
+                cell(f, d->z[sd][j], "%.2f");
+            }
+            for (int sd = 0; o->have && sd < 2; sd++) {
+                cell(f, o->gps[sd][j], "%.1f");
+                if (d->have)
+                    cell(f, o->dz[sd][j], "%+.2f");
+            }
+            fputs("</tr>\n", f);
+        }
+        fputs("<tr><td>overall</td>", f);
+        for (int sd = 0; d->have && sd < 2; sd++) {
+            cell(f, d->overall[sd], "%.1f");
+            cell(f, NAN, "");
+        }
+        for (int sd = 0; o->have && sd < 2; sd++) {
+            cell(f, o->overall[sd], "%.1f");
+            if (d->have)
+                cell(f, NAN, "");
+        }
+        fputs("</tr>\n</table>\n<p class=\"note\">", f);
+        if (d->have) {
+            fputs("Against the normative reference ", f);
+            html_text(f, d->ref_name);
+            fputs(": GPS is the RMS difference from its mean over the cycle (a sagittal gait "
+                  "variable score, after Baker et al. 2009), z that score against the "
+                  "reference's spread, each the mean over the side's strides. ",
+                  f);
+        }
+        if (o->have)
+            fputs("Against the baseline session: the RMS difference from the baseline's mean "
+                  "curve of the same side, and the change of z. ",
+                  f);
+        fputs("These are sagittal indices: the clinical GPS and GDI use 3D variables.</p>\n", f);
+        for (int k = GAIT_DEV_N_JOINTS; k < n_png; k++)
+            figure(f, &png[k]);
+    }
+
+    fputs("<h2>Kinematics</h2>\n", f);
+    for (int k = 0; k < GAIT_DEV_N_JOINTS && k < n_png; k++)
+        figure(f, &png[k]);
+    fputs("<p class=\"note\">Angles in the sagittal plane as gaitid's kinematics pipeline "
+          "derives them from the joint centres (core/include/gait/kin.h): the trunk's tilt "
+          "stands in for the pelvis and is not scored. Normative data: Schwartz, "
+          "Rozumalski, Trost 2008 (J Biomech 41:1639) when that table is the reference, "
+          "else the lab's own healthy walkers (gait normative).</p>\n</body></html>\n",
+          f);
+    return ferror(f) ? -1 : 0;
+}
+
+static void json_num(double v, const char *fmt)
+{
+    if (isfinite(v))
+        printf(fmt, v);
+    else
+        printf("null");
+}
+
+static void json_joints(const double *v, const char *fmt)
+{
+    static const int jo[3] = { GAIT_DEV_HIP, GAIT_DEV_KNEE, GAIT_DEV_ANKLE };
+    printf("{");
+    for (int sd = 0; sd < 2; sd++) {
+        printf("%s\"%s\":{", sd ? "," : "", side_name[sd]);
+        for (int k = 0; k < 3; k++) {
+            printf("%s\"%s\":", k ? "," : "", gait_dev_joint_name(jo[k]));
+            json_num(v[sd * GAIT_DEV_N_JOINTS + jo[k]], fmt);
+        }
+        printf("}");
+    }
+    printf("}");
+}
+
+static void json_sides(const double v[2], const char *fmt)
+{
+    printf("{\"left\":");
+    json_num(v[0], fmt);
+    printf(",\"right\":");
+    json_num(v[1], fmt);
+    printf("}");
+}
+
+static void json_session(const rp_session *s)
+{
+    printf("{\"trials\":%d,\"trials_failed\":%zu,\"strides\":{\"left\":%zu,\"right\":%zu},"
+           "\"refused\":%zu,\"spatiotemporal\":{",
+           s->n_files, s->files_failed, s->n_side[0], s->n_side[1], s->n_refused);
+    static const char *const key[N_ST] = { "stride_time_s", "cadence_steps_min", "speed_m_s",
+                                           "stride_length_m", "step_length_m", "step_time_s",
+                                           "stance_pct", "double_support_pct",
+                                           "single_support_pct" };
+    for (size_t k = 0; k < N_ST; k++) {
+        double v[2] = { st_value(s, 0, &st_rows[k]), st_value(s, 1, &st_rows[k]) };
+        printf("%s\"%s\":", k ? "," : "", key[k]);
+        json_sides(v, "%.4f");
+    }
+    printf("}}");
+}
+
+static void json_out(const char *out, const rp_session *s, const rp_session *b, const rp_dev *d,
+                     const rp_own *o)
+{
+    printf("{\"out\":");
+    gc_json_str(stdout, out);
+    printf(",\"session\":");
+    json_session(s);
+    if (b) {
+        printf(",\"baseline\":");
+        json_session(b);
+    }
+    if (d->have) {
+        printf(",\"deviation\":{\"reference\":");
+        gc_json_str(stdout, d->ref_name);
+        printf(",\"gps_deg\":");
+        json_joints(&d->gps[0][0], "%.3f");
+        printf(",\"z\":");
+        json_joints(&d->z[0][0], "%.3f");
+        printf(",\"gps_overall_deg\":");
+        json_sides(d->overall, "%.3f");
+        printf(",\"gdi\":");
+        json_sides(d->gdi, "%.2f");
+        printf(",\"attribution\":");
+        if (d->have_attr && d->attr.side >= 0)
+            printf("{\"side\":\"%s\",\"joint\":\"%s\"}", side_name[d->attr.side],
+                   gait_dev_joint_name(d->attr.joint));
+        else
+            printf("null");
+        printf("}");
+    }
+    if (o->have) {
+        printf(",\"own_baseline\":{\"gps_deg\":");
+        json_joints(&o->gps[0][0], "%.3f");
+        printf(",\"dz\":");
+        json_joints(&o->dz[0][0], "%.3f");
+        printf(",\"gps_overall_deg\":");
+        json_sides(o->overall, "%.3f");
+        printf("}");
+    }
+    printf("}\n");
+}
+
+/* ------------------------------------------------------------ main */
+
+int gait_cmd_report(int argc, char **argv)
+{
+    const char *out = "gait-report.html", *normative = NULL, *speed = "Free", *title = NULL;
+    int json = 0, n_files = 0, n_bfiles = 0;
+    char **files = calloc((size_t)argc + 1, sizeof *files);
+    char **bfiles = calloc((size_t)argc + 1, sizeof *bfiles);
+    if (!files || !bfiles) {
+        free(files);
+        free(bfiles);
+        fprintf(stderr, "gait report: out of memory\n");
+        return GAIT_EXIT_FAIL;
+    }
+    int rc = GAIT_EXIT_OK;
+    for (int i = 1; i < argc && rc == GAIT_EXIT_OK; i++) {
+        const char *a = argv[i];
+        int has_val = i + 1 < argc;
+        if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
+            usage(stdout);
+            free(files);
+            free(bfiles);
+            return GAIT_EXIT_OK;
+        } else if (!strcmp(a, "--out") && has_val) {
+            out = argv[++i];
+        } else if (!strcmp(a, "--normative") && has_val) {
+            normative = argv[++i];
+        } else if (!strcmp(a, "--speed") && has_val) {
+            speed = argv[++i];
+        } else if (!strcmp(a, "--title") && has_val) {
+            title = argv[++i];
+        } else if (!strcmp(a, "--baseline") && has_val) {
+            bfiles[n_bfiles++] = argv[++i];
+        } else if (!strcmp(a, "--json")) {
+            json = 1;
+        } else if (a[0] == '-' && a[1]) {
+            fprintf(stderr, "gait report: unknown option or missing value: %s\n", a);
+            rc = GAIT_EXIT_USAGE;
+        } else {
+            files[n_files++] = argv[i];
+        }
+    }
+    if (rc == GAIT_EXIT_OK && (!n_files || !*out || !*speed)) {
+        usage(stderr);
+        rc = GAIT_EXIT_USAGE;
+    }
+    if (rc == GAIT_EXIT_OK && (n_files > MAX_FILES || n_bfiles > MAX_FILES)) {
+        fprintf(stderr, "gait report: at most %d trials per session\n", MAX_FILES);
+        rc = GAIT_EXIT_USAGE;
+    }
+    if (rc != GAIT_EXIT_OK) {
+        free(files);
+        free(bfiles);
+        return rc;
+    }
+
+    rp_session *s = calloc(1, sizeof *s), *b = n_bfiles ? calloc(1, sizeof *b) : NULL;
+    rp_dev *d = calloc(1, sizeof *d), *db = calloc(1, sizeof *db);
+    rp_own *o = calloc(1, sizeof *o);
+    rp_png png[GAIT_DEV_N_JOINTS + 2];
+    memset(png, 0, sizeof png);
+    int n_png = 0;
+    char *tmp = NULL;
+    FILE *f = NULL;
+    if (!s || (n_bfiles && !b) || !d || !db || !o) {
+        fprintf(stderr, "gait report: out of memory\n");
+        rc = GAIT_EXIT_FAIL;
+        goto done;
+    }
+    if (session_load(s, files, n_files, "session") ||
+        (b && session_load(b, bfiles, n_bfiles, "baseline"))) {
+        fprintf(stderr, "gait report: out of memory\n");
+        rc = GAIT_EXIT_FAIL;
+        goto done;
+    }
+    if (!s->n) {
+        fprintf(stderr, "gait report: no usable stride in the session's %d trial%s\n", n_files,
+                n_files == 1 ? "" : "s");
+        rc = GAIT_EXIT_FAIL;
+        goto done;
+    }
+    if (b && !b->n) {
+        fprintf(stderr, "gait report: no usable stride in the baseline's %d trial%s\n",
+                n_bfiles, n_bfiles == 1 ? "" : "s");
+        rc = GAIT_EXIT_FAIL;
+        goto done;
+    }
+    session_stats(s);
+    if (b)
+        session_stats(b);
+    if (normative && (deviation_compute(d, s, normative, speed) ||
+                      (b && deviation_compute(db, b, normative, speed)))) {
+        rc = GAIT_EXIT_FAIL;
+        goto done;
+    }
+    if (b && own_compute(o, s, b, d, db)) {
+        fprintf(stderr, "gait report: out of memory\n");
+        rc = GAIT_EXIT_FAIL;
+        goto done;
+    }
+    gait_error err;
+    gait_error_clear(&err);
+    for (int j = 0; j < GAIT_DEV_N_JOINTS && rc == GAIT_EXIT_OK; j++)
+        if (plot_joint(s, b, d, j, &png[n_png++], &err))
+            rc = GAIT_EXIT_FAIL;
+    if (rc == GAIT_EXIT_OK && d->have && plot_map(&d->gps[0][0], d->overall, "normative reference",
+                                                  &png[n_png++], &err))
+        rc = GAIT_EXIT_FAIL;
+    if (rc == GAIT_EXIT_OK && o->have &&
+        plot_map(&o->gps[0][0], o->overall, "baseline session", &png[n_png++], &err))
+        rc = GAIT_EXIT_FAIL;
+    if (rc != GAIT_EXIT_OK) {
+        fprintf(stderr, "gait report: %s\n", err.msg);
+        goto done;
+    }
+    /* written beside the target and renamed: a full disk leaves no
+     * half-written report under the name */
+    size_t tl = strlen(out) + 8;
+    if (!(tmp = malloc(tl))) {
+        fprintf(stderr, "gait report: out of memory\n");
+        rc = GAIT_EXIT_FAIL;
+        goto done;
+    }
+    snprintf(tmp, tl, "%s.tmp", out);
+    int to_dev = !strncmp(out, "/dev/", 5);
+    if (!(f = fopen(to_dev ? out : tmp, "w"))) {
+        fprintf(stderr, "gait report: %s: %s\n", out, strerror(errno));
+        rc = GAIT_EXIT_FAIL;
+        goto done;
+    }
+    const char *base = strrchr(files[0], '/');
+    char deftitle[600];
+    snprintf(deftitle, sizeof deftitle, "Gait report: %s", base ? base + 1 : files[0]);
+    int wr = write_html(f, title ? title : deftitle, files, n_files, bfiles, n_bfiles, s, b, d,
+                        o, png, n_png);
+    int cl = fclose(f);
+    f = NULL;
+    if (wr || cl) {
+        fprintf(stderr, "gait report: %s: write failed (%s)\n", out, strerror(errno));
+        if (!to_dev)
+            remove(tmp);
+        rc = GAIT_EXIT_FAIL;
+        goto done;
+    }
+    if (!to_dev && rename(tmp, out)) {
+        fprintf(stderr, "gait report: %s: %s\n", out, strerror(errno));
+        remove(tmp);
+        rc = GAIT_EXIT_FAIL;
+        goto done;
+    }
+    if (json)
+        json_out(out, s, b, d, o);
+    else
+        printf("%s: %zu strides (left %zu, right %zu)%s%s\n", out, s->n, s->n_side[0],
+               s->n_side[1], d->have ? ", deviation from the normative reference" : "",
+               o->have ? ", against the baseline session" : "");
+    if (fflush(stdout) || ferror(stdout)) {
+        fprintf(stderr, "gait report: writing the output failed\n");
+        rc = GAIT_EXIT_FAIL;
+    }
+done:
+    if (f)
+        fclose(f);
+    free(tmp);
+    for (int k = 0; k < n_png; k++)
+        free(png[k].buf);
+    if (s)
+        session_free(s);
+    if (b)
+        session_free(b);
+    if (d)
+        free(d->score);
+    if (db)
+        free(db->score);
+    free(s);
+    free(b);
+    free(d);
+    free(db);
+    free(o);
+    free(files);
+    free(bfiles);
+    return rc;
+}
