@@ -12,8 +12,7 @@
 #include "gait/kin.h"
 #include "gait/trial.h"
 #include "commands.h"
-
-#define MAX_STRIDES 256
+#include "dynsession.h"
 
 static void usage(FILE *f)
 {
@@ -47,181 +46,11 @@ static void usage(FILE *f)
             "exit codes: 0 ok, 1 failed, 2 usage, 4 file not found\n");
 }
 
-#define MAX_OVERRIDES 8
-
-/* --segment SIDE,LINK,MASS,COM,INERTIA: a stump-prosthesis link, say */
-typedef struct seg_override {
-    int side, link;
-    gait_dyn_segment seg;
-} seg_override;
-
 typedef struct opts {
-    const char *forces;
-    double mass, height, cutoff;
-    int links, table, json;
+    dy_opts d;
+    int links, json;
     const char *csv;
-    size_t n_over;
-    seg_override over[MAX_OVERRIDES];
 } opts;
-
-static int parse_override(const char *v, seg_override *o)
-{
-    char side[8], link[16];
-    double mass, com, inertia;
-    if (sscanf(v, "%7[^,],%15[^,],%lf,%lf,%lf", side, link, &mass, &com, &inertia) != 5)
-        return -1;
-    o->side = !strcmp(side, "l") || !strcmp(side, "L") ? 0 : !strcmp(side, "r") || !strcmp(side, "R") ? 1 : -1;
-    o->link = !strcmp(link, "thigh") ? 0 : !strcmp(link, "shank") ? 1 : !strcmp(link, "foot") ? 2 : -1;
-    if (o->side < 0 || o->link < 0 || !(mass > 0.0) || !isfinite(com) || !(inertia >= 0.0))
-        return -1;
-    o->seg.mass = mass;
-    o->seg.com_long = com;
-    o->seg.com_perp = 0.0;
-    o->seg.inertia = inertia;
-    return 0;
-}
-
-typedef struct session {
-    const char *path;
-    gait_trial *t;
-    gait_kin_result *k;
-    gait_dyn_motion m;
-    gait_dyn_body body;
-    gait_dyn_result *r;
-    int mass_assumed, treadmill;
-    size_t n;
-    gait_dyn_stride_summary s[MAX_STRIDES];
-    gait_side side[MAX_STRIDES];
-    size_t n_rejected;
-    char first_reject[GAIT_ERROR_MSG_MAX];
-} session;
-
-static void session_free(session *s)
-{
-    gait_dyn_result_free(s->r);
-    gait_dyn_motion_release(&s->m);
-    gait_kin_result_free(s->k);
-    gait_trial_free(s->t);
-}
-
-/* Mean total vertical plate force / g, only when the plates carry the
- * subject all the time (a treadmill, an OpenSim GRF file): at least 98 %
- * of the samples above 20 N in total; else NaN. */
-static double mass_from_plates(const gait_trial *t, const gait_dyn_plane *pl)
-{
-    size_t np = gait_trial_n_plates(t), ns = gait_trial_plate_samples(t);
-    if (np == 0 || ns == 0)
-        return NAN;
-    double s = 0.0;
-    size_t loaded = 0;
-    for (size_t k = 0; k < ns; k++) {
-        double fz = 0.0;
-        for (size_t p = 0; p < np; p++) {
-            const gait_force_sample *f = &gait_trial_plate_const(t, p)[k];
-            if (isfinite(f->force[0]) && isfinite(f->force[1]) && isfinite(f->force[2]))
-                fz += f->force[0] * pl->up[0] + f->force[1] * pl->up[1] + f->force[2] * pl->up[2];
-        }
-        s += fz;
-        loaded += fz > 20.0;
-    }
-    if ((double)loaded < 0.98 * (double)ns)
-        return NAN;
-    double m = s / (double)ns / 9.81;
-    return m > 20.0 && m < 250.0 ? m : NAN;
-}
-
-/* On a treadmill the feet do not progress in the lab: the double step is
- * the belt's travel over the stride, L = v T, with v the backward speed of
- * the stance ankle from 15 to 45 % of the stance (foot flat). */
-static double belt_length(const gait_dyn_motion *m, const gait_stride *st)
-{
-    int sd = st->side == GAIT_SIDE_LEFT ? 0 : 1;
-    size_t n = st->end_frame - st->start_frame;
-    double fo = isfinite(st->foot_off) ? st->foot_off : 0.6;
-    size_t fa = st->start_frame + (size_t)(0.15 * fo * (double)n);
-    size_t fb = st->start_frame + (size_t)(0.45 * fo * (double)n);
-    if (fb <= fa || fb >= m->n_frames)
-        return NAN;
-    const double *pa = &m->leg_xy[((fa * 2 + (size_t)sd) * GAIT_DYN_LEG_POINTS + GAIT_DYN_PT_ANKLE) * 2];
-    const double *pb = &m->leg_xy[((fb * 2 + (size_t)sd) * GAIT_DYN_LEG_POINTS + GAIT_DYN_PT_ANKLE) * 2];
-    double v = -(pb[0] - pa[0]) * m->rate_hz / (double)(fb - fa);
-    return v * (double)n / m->rate_hz;
-}
-
-static int run_session(session *s, const opts *o, gait_error *err)
-{
-    int rc = gait_trial_read(s->path, &s->t, err);
-    if (rc)
-        return rc;
-    if (o->forces) {
-        rc = gait_trial_attach_grf(s->t, o->forces, err);
-        if (rc)
-            return rc;
-    }
-    gait_kin_options ko;
-    gait_kin_options_default(&ko);
-    if (o->cutoff > 0.0)
-        ko.cutoff_hz = o->cutoff;
-    rc = gait_kin_analyse_trial(s->t, &ko, &s->k, err);
-    if (rc)
-        return rc;
-    gait_dyn_plane pl;
-    rc = gait_dyn_motion_from_kin(s->k, &s->m, &pl, err);
-    if (rc)
-        return rc;
-    s->m.start_time_s = gait_trial_start_time(s->t);
-    double mass = o->mass;
-    s->mass_assumed = 0;
-    if (!(mass > 0.0)) {
-        mass = mass_from_plates(s->t, &pl);
-        if (!(mass > 0.0)) {
-            mass = 70.0;
-            s->mass_assumed = 1;
-        }
-    }
-    rc = gait_dyn_body_default(&s->body, 7, o->table, o->height, mass, err);
-    if (rc)
-        return rc;
-    for (size_t i = 0; i < o->n_over; i++)
-        s->body.leg[o->over[i].side][o->over[i].link] = o->over[i].seg;
-    s->body.mass = mass > s->body.mass ? mass : s->body.mass;
-    gait_dyn_options dop;
-    gait_dyn_options_default(&dop);
-    /* the kinematics pipeline already filtered the joints: differentiate
-     * them as they are, filter only the forces alike */
-    dop.kin_cutoff_hz = 0.0;
-    dop.force_cutoff_hz = o->cutoff > 0.0 ? o->cutoff : 6.0;
-    rc = gait_dyn_solve(&s->body, &s->m, s->t, &pl, &dop, &s->r, err);
-    if (rc)
-        return rc;
-    const gait_sagittal_frame *fr = gait_kin_result_frame(s->k);
-    int treadmill = fr && fr->treadmill;
-    s->treadmill = treadmill;
-    size_t ns = gait_kin_result_n_strides(s->k);
-    s->n = 0;
-    for (size_t i = 0; i < ns && s->n < MAX_STRIDES; i++) {
-        const gait_stride *st = gait_kin_result_stride(s->k, i);
-        double L = st->st.stride_length_m;
-        if (treadmill)
-            L = belt_length(&s->m, st);
-        gait_error e2;
-        if (!(L > 0.0)) {
-            if (s->n_rejected++ == 0)
-                snprintf(s->first_reject, sizeof s->first_reject,
-                         "stride %zu: no stride length", i);
-            continue;
-        }
-        if (gait_dyn_stride(s->r, &s->body, st->start_frame, st->end_frame, L,
-                            treadmill ? 0.0 : NAN, &s->s[s->n], &e2)) {
-            if (s->n_rejected++ == 0)
-                snprintf(s->first_reject, sizeof s->first_reject, "%s", e2.msg);
-            continue;
-        }
-        s->side[s->n] = st->side;
-        s->n++;
-    }
-    return GAIT_OK;
-}
 
 static const char *src_name(unsigned char mask)
 {
@@ -238,7 +67,7 @@ static void jnum(FILE *f, double v)
         fprintf(f, "null");
 }
 
-static void print_text(const session *s)
+static void print_text(const dy_session *s)
 {
     printf("%s: %zu frames at %.0f Hz, body mass %.1f kg%s, %zu strides",
            s->path, s->r->n_frames, s->r->rate_hz, s->body.mass,
@@ -290,7 +119,7 @@ static void jstr(FILE *f, const char *v)
     fputc('"', f);
 }
 
-static void print_json_session(FILE *f, const session *s)
+static void print_json_session(FILE *f, const dy_session *s)
 {
     fprintf(f, "{\"file\":");
     jstr(f, s->path);
@@ -403,9 +232,7 @@ int gait_cmd_invdyn(int argc, char **argv)
 {
     opts o;
     memset(&o, 0, sizeof o);
-    o.mass = NAN;
-    o.height = 1.75;
-    o.cutoff = 6.0;
+    dy_opts_default(&o.d);
     o.links = 7;
     const char *file = NULL, *file2 = NULL;
     for (int i = 1; i < argc; i++) {
@@ -417,7 +244,7 @@ int gait_cmd_invdyn(int argc, char **argv)
         } else if (!strcmp(a, "--json")) {
             o.json = 1;
         } else if (!strcmp(a, "--forces") && has) {
-            o.forces = argv[++i];
+            o.d.forces = argv[++i];
         } else if (!strcmp(a, "--csv") && has) {
             o.csv = argv[++i];
         } else if (!strcmp(a, "--compare") && has) {
@@ -431,25 +258,26 @@ int gait_cmd_invdyn(int argc, char **argv)
                 return GAIT_EXIT_USAGE;
             }
             if (!strcmp(a, "--body-mass"))
-                o.mass = v;
+                o.d.mass = v;
             else if (!strcmp(a, "--height"))
-                o.height = v;
+                o.d.height = v;
             else
-                o.cutoff = v;
+                o.d.cutoff = v;
         } else if (!strcmp(a, "--segment") && has) {
-            if (o.n_over >= MAX_OVERRIDES || parse_override(argv[++i], &o.over[o.n_over]) != 0) {
+            if (o.d.n_over >= DY_MAX_OVERRIDES ||
+                dy_parse_override(argv[++i], &o.d.over[o.d.n_over]) != 0) {
                 fprintf(stderr, "gait invdyn: --segment SIDE,LINK,MASS,COM,INERTIA (e.g. "
                                 "r,shank,2.1,0.30,0.015; side l|r, link thigh|shank|foot, COM "
                                 "from the proximal joint as a fraction of the length), at most %d\n",
-                        MAX_OVERRIDES);
+                        DY_MAX_OVERRIDES);
                 return GAIT_EXIT_USAGE;
             }
-            o.n_over++;
+            o.d.n_over++;
         } else if (!strcmp(a, "--table") && has) {
             const char *v = argv[++i];
-            o.table = !strcmp(v, "deleva-male") ? 0 : !strcmp(v, "deleva-female") ? 1
-                    : !strcmp(v, "dempster") ? 2 : -1;
-            if (o.table < 0) {
+            o.d.table = !strcmp(v, "deleva-male") ? 0 : !strcmp(v, "deleva-female") ? 1
+                      : !strcmp(v, "dempster") ? 2 : -1;
+            if (o.d.table < 0) {
                 fprintf(stderr, "gait invdyn: unknown table '%s'\n", v);
                 return GAIT_EXIT_USAGE;
             }
@@ -475,7 +303,7 @@ int gait_cmd_invdyn(int argc, char **argv)
         usage(stderr);
         return GAIT_EXIT_USAGE;
     }
-    session *s[2] = { calloc(1, sizeof(session)), file2 ? calloc(1, sizeof(session)) : NULL };
+    dy_session *s[2] = { calloc(1, sizeof(dy_session)), file2 ? calloc(1, sizeof(dy_session)) : NULL };
     if (!s[0] || (file2 && !s[1])) {
         fprintf(stderr, "gait invdyn: out of memory\n");
         free(s[0]);
@@ -490,7 +318,7 @@ int gait_cmd_invdyn(int argc, char **argv)
     for (int k = 0; k < 2 && code == GAIT_EXIT_OK; k++) {
         if (!s[k])
             continue;
-        int rc = run_session(s[k], &o, &err);
+        int rc = dy_run(s[k], &o.d, &err);
         if (rc) {
             fprintf(stderr, "gait invdyn: %s: %s\n", s[k]->path, err.msg);
             code = exit_code(rc);
@@ -566,7 +394,7 @@ int gait_cmd_invdyn(int argc, char **argv)
     }
     for (int k = 0; k < 2; k++)
         if (s[k]) {
-            session_free(s[k]);
+            dy_free(s[k]);
             free(s[k]);
         }
     return code;

@@ -3,6 +3,7 @@
  * record, and as JSON for scripts.
  *
  *   gait report [--normative FILE [--speed NAME]] [--baseline TRIAL]...
+ *               [--forces FILE] [--body-mass KG] [--height M]
  *               [--title TEXT] [--out FILE] [--json] TRIAL...
  *
  * What it holds, every figure computed by core/ as gaitd computes it:
@@ -20,11 +21,16 @@
  *   - with a baseline session (an earlier visit): per joint and side the RMS
  *     from the baseline's mean curve and the change of z
  *     (gait_dev_baseline_*, as gaitd's own baseline), and the change of the
- *     spatiotemporal parameters.
+ *     spatiotemporal parameters;
+ *   - with measured ground forces (force plates, a GRF file): per side the
+ *     joint moments and powers over the cycle per kg, peaks, work and the
+ *     energy criteria J2-J4 of the strides whose forces were all measured
+ *     (dynsession.h, as gait invdyn).
  * These are sagittal indices: the clinical GPS and GDI use 3D variables.
  */
 #include <errno.h>
 #include <math.h>
+#include <stddef.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -32,6 +38,7 @@
 
 #include "commands.h"
 #include "ddsclient.h"
+#include "dynsession.h"
 #include "gait/deviation.h"
 #include "gait/io.h"
 #include "gait/kin.h"
@@ -76,6 +83,25 @@ typedef struct rp_dev {
     int have_attr;
 } rp_dev;
 
+/* Kinetics of the strides whose ground forces were all measured (force
+ * plates, a GRF file): per side the clinical moment and power of hip, knee
+ * and ankle over the cycle, per kg of body mass, and the stride summaries
+ * (peaks, work, the energy criteria J2-J4, centre-of-mass energetics) of
+ * the stride's own leg. */
+#define RP_KJ 3
+typedef struct rp_kin {
+    int have;
+    size_t n_side[2], n_estimated, n_trials;
+    double mass_kg;
+    int mass_assumed;
+    double m[2][RP_KJ][GAIT_DEV_POINTS], pw[2][RP_KJ][GAIT_DEV_POINTS];
+    size_t mc[2][RP_KJ][GAIT_DEV_POINTS], pc[2][RP_KJ][GAIT_DEV_POINTS];
+    /* means over the side's strides */
+    double peak_max[2][RP_KJ], peak_min[2][RP_KJ], work_pos[2][RP_KJ], work_neg[2][RP_KJ];
+    double J2[2][RP_KJ], J3[2][RP_KJ], J4[2][RP_KJ], tot_J3[2], tot_J4[2], loss[2];
+    size_t cnt[2];
+} rp_kin;
+
 typedef struct rp_own {
     int have;
     gait_dev_baseline base;
@@ -86,6 +112,7 @@ static void usage(FILE *f)
 {
     fprintf(f,
             "usage: gait report [--normative FILE [--speed NAME]] [--baseline TRIAL]...\n"
+            "                   [--forces FILE] [--body-mass KG] [--height M]\n"
             "                   [--title TEXT] [--out FILE] [--json] TRIAL...\n"
             "\n"
             "A gait report of one session from its trial files (C3D, TRC, Kinect CSV): the\n"
@@ -99,6 +126,12 @@ static void usage(FILE *f)
             "  --baseline TRIAL  a trial of the walker's baseline session (repeat for\n"
             "                    several): its curves beside the session's, the RMS from\n"
             "                    them per joint and side, changes of the parameters\n"
+            "  --forces FILE     ground reaction forces (MOT/STO) of the one session trial;\n"
+            "                    trials with force plates (C3D) need none: kinetics of the\n"
+            "                    strides with measured forces (moments, powers, work, the\n"
+            "                    energy criteria J2-J4, as gait invdyn)\n"
+            "  --body-mass KG, --height M  for the kinetics (default: from the plates, else\n"
+            "                    70 kg, reported as assumed; 1.75 m)\n"
             "  --title TEXT      the report's title (default: the first trial's name)\n"
             "  --out FILE        the HTML file (default gait-report.html)\n"
             "  --json            a JSON summary of the figures on stdout\n"
@@ -156,12 +189,15 @@ static int session_load(rp_session *s, char **files, int n_files, const char *wh
             s->files_failed++;
             continue;
         }
-        size_t n = gait_kin_result_n_strides(res), used = 0;
+        size_t n = gait_kin_result_n_strides(res), used = 0, refused = 0;
+        char why[GAIT_ERROR_MSG_MAX] = "";
         for (size_t i = 0; i < n; i++) {
             const gait_stride *st = gait_kin_result_stride(res, i);
             gait_sig_input in;
             gait_error e2;
             if (gait_sig_from_stride(st, &in, &e2) || gait_sig_check(&in, &e2)) {
+                if (!refused++)
+                    snprintf(why, sizeof why, "%s", e2.msg);
                 s->n_refused++;
                 continue;
             }
@@ -172,6 +208,9 @@ static int session_load(rp_session *s, char **files, int n_files, const char *wh
             used++;
         }
         gait_kin_result_free(res);
+        if (refused)
+            fprintf(stderr, "gait report: %s trial %s: %zu of %zu strides refused by the "
+                            "plausibility gate (first: %s)\n", what, files[k], refused, n, why);
         if (!used)
             fprintf(stderr, "gait report: %s trial %s: no usable stride\n", what, files[k]);
     }
@@ -359,6 +398,150 @@ static int own_compute(rp_own *o, const rp_session *s, const rp_session *b, cons
     return 0;
 }
 
+/* ------------------------------------------------------------ kinetics */
+
+/* x over frames f0..f1 (inclusive, stride s of frames) linearly onto 101
+ * points of the cycle */
+static void cycle_of(const double *v, size_t f0, size_t f1, int side, int joint, double *out)
+{
+    size_t n = f1 - f0;
+    for (int p = 0; p < GAIT_DEV_POINTS; p++) {
+        double u = (double)p / (GAIT_DEV_POINTS - 1) * (double)n;
+        size_t i = (size_t)u;
+        if (i >= n)
+            i = n - 1;
+        double w = u - (double)i;
+        double a = v[((f0 + i) * 2 + (size_t)side) * GAIT_DYN_MAX_JOINTS + (size_t)joint];
+        double b = v[((f0 + i + 1) * 2 + (size_t)side) * GAIT_DYN_MAX_JOINTS + (size_t)joint];
+        out[p] = a + w * (b - a);
+    }
+}
+
+/* The stride's own leg (side sd) had its ground force measured while its
+ * foot was down: its moments need no other force (bottom-up from that
+ * foot), the other foot stepping off the plates does not matter. At least
+ * 90 % of its foot-down frames measured (a plate's load passes the contact
+ * threshold a frame or two after the kinematic strike; a GRF file's feet
+ * are assigned from the centre of pressure, which may miss the edges). */
+static int own_leg_measured(const dy_session *d, const gait_dyn_stride_summary *ss, int sd)
+{
+    if (ss->f1 <= ss->f0 + 2 || ss->f1 >= d->r->n_frames)
+        return 0;
+    size_t plate = 0, est = 0, down = 0, plate_down = 0;
+    for (size_t f = ss->f0; f <= ss->f1; f++) {
+        unsigned src = d->r->source[f * 2 + (size_t)sd];
+        int dn = d->m.contact ? d->m.contact[f * 2 + (size_t)sd] != 0 : 0;
+        plate += src == GAIT_DYN_SRC_PLATE;
+        est += src == GAIT_DYN_SRC_ESTIMATED;
+        down += dn;
+        plate_down += dn && src == GAIT_DYN_SRC_PLATE;
+    }
+    if (!d->m.contact)
+        return plate > 0 && !est;
+    return plate > 0 && (double)plate_down >= 0.9 * (double)down;
+}
+
+static void kin_add_trial(rp_kin *k, const dy_session *d)
+{
+    static const int dj[RP_KJ] = { GAIT_DYN_HIP, GAIT_DYN_KNEE, GAIT_DYN_ANKLE };
+    double mass = d->body.mass;
+    for (size_t i = 0; i < d->n; i++) {
+        const gait_dyn_stride_summary *ss = &d->s[i];
+        int sd = d->side[i] == GAIT_SIDE_RIGHT;
+        if (!own_leg_measured(d, ss, sd)) {
+            k->n_estimated++;
+            continue;
+        }
+        double c[GAIT_DEV_POINTS];
+        for (int q = 0; q < RP_KJ; q++) {
+            const gait_dyn_joint_summary *js = &ss->joint[sd][dj[q]];
+            cycle_of(d->r->moment, ss->f0, ss->f1, sd, dj[q], c);
+            for (int p = 0; p < GAIT_DEV_POINTS; p++)
+                if (isfinite(c[p])) {
+                    k->m[sd][q][p] += c[p] / mass;
+                    k->mc[sd][q][p]++;
+                }
+            cycle_of(d->r->power, ss->f0, ss->f1, sd, dj[q], c);
+            for (int p = 0; p < GAIT_DEV_POINTS; p++)
+                if (isfinite(c[p])) {
+                    k->pw[sd][q][p] += c[p] / mass;
+                    k->pc[sd][q][p]++;
+                }
+            k->peak_max[sd][q] += js->peak_max / mass;
+            k->peak_min[sd][q] += js->peak_min / mass;
+            k->work_pos[sd][q] += js->work_pos / mass;
+            k->work_neg[sd][q] += js->work_neg / mass;
+            k->J2[sd][q] += js->crit.J2;
+            k->J3[sd][q] += js->crit.J3;
+            k->J4[sd][q] += js->crit.J4;
+        }
+        k->tot_J3[sd] += ss->total.J3;
+        k->tot_J4[sd] += ss->total.J4;
+        k->loss[sd] += ss->com.loss_lower_limit / mass;
+        k->cnt[sd]++;
+    }
+}
+
+static void kin_finish(rp_kin *k)
+{
+    for (int sd = 0; sd < 2; sd++) {
+        double n = (double)k->cnt[sd];
+        k->n_side[sd] = k->cnt[sd];
+        for (int q = 0; q < RP_KJ; q++) {
+            for (int p = 0; p < GAIT_DEV_POINTS; p++) {
+                k->m[sd][q][p] = k->mc[sd][q][p] ? k->m[sd][q][p] / (double)k->mc[sd][q][p] : NAN;
+                k->pw[sd][q][p] = k->pc[sd][q][p] ? k->pw[sd][q][p] / (double)k->pc[sd][q][p] : NAN;
+            }
+            double *v[7] = { &k->peak_max[sd][q], &k->peak_min[sd][q], &k->work_pos[sd][q],
+                             &k->work_neg[sd][q], &k->J2[sd][q], &k->J3[sd][q], &k->J4[sd][q] };
+            for (int t = 0; t < 7; t++)
+                *v[t] = n > 0 ? *v[t] / n : NAN;
+        }
+        k->tot_J3[sd] = n > 0 ? k->tot_J3[sd] / n : NAN;
+        k->tot_J4[sd] = n > 0 ? k->tot_J4[sd] / n : NAN;
+        k->loss[sd] = n > 0 ? k->loss[sd] / n : NAN;
+    }
+    k->have = k->cnt[0] + k->cnt[1] > 0;
+}
+
+/* Inverse dynamics of the session's trials that carry ground forces (their
+ * plates, or the GRF file of a single trial). A trial without forces, or
+ * whose dynamics fail, is left out with a message: the kinematic report
+ * stands without it. */
+static void kin_compute(rp_kin *k, char **files, int n_files, const dy_opts *o)
+{
+    dy_session *d = calloc(1, sizeof *d);
+    if (!d) {
+        fprintf(stderr, "gait report: kinetics: out of memory\n");
+        return;
+    }
+    for (int f = 0; f < n_files; f++) {
+        if (!o->forces) {
+            gait_trial *t = NULL;
+            gait_error e0;
+            int plates = gait_trial_read(files[f], &t, &e0) == 0 && gait_trial_n_plates(t) > 0;
+            gait_trial_free(t);
+            if (!plates)
+                continue;
+        }
+        memset(d, 0, sizeof *d);
+        d->path = files[f];
+        gait_error err;
+        gait_error_clear(&err);
+        if (dy_run(d, o, &err)) {
+            fprintf(stderr, "gait report: kinetics of %s: %s (left out)\n", files[f], err.msg);
+        } else {
+            kin_add_trial(k, d);
+            k->n_trials++;
+            k->mass_kg = d->body.mass;
+            k->mass_assumed |= d->mass_assumed;
+        }
+        dy_free(d);
+    }
+    free(d);
+    kin_finish(k);
+}
+
 /* ------------------------------------------------------------ plots */
 
 typedef struct rp_png {
@@ -460,6 +643,50 @@ static int plot_joint(const rp_session *s, const rp_session *b, const rp_dev *d,
     return rc;
 }
 
+/* A kinetic curve per side (moment or power per kg) over the cycle. */
+static int plot_kinetic(const rp_kin *k, int q, int power, rp_png *out, gait_error *err)
+{
+    static const char *const mt[RP_KJ] = { "Hip moment (extensor +)", "Knee moment (extensor +)",
+                                           "Ankle moment (plantarflexor +)" };
+    static const char *const pt[RP_KJ] = { "Hip power (generation +)", "Knee power (generation +)",
+                                           "Ankle power (generation +)" };
+    double x[GAIT_DEV_POINTS];
+    for (int p = 0; p < GAIT_DEV_POINTS; p++)
+        x[p] = p;
+    gait_plot *pl = NULL;
+    int rc = gait_plot_create(&pl, 640, 300, err);
+    if (rc)
+        return rc;
+    gait_plot_set_legend_outside(pl, 1);
+    gait_plot_set_title(pl, power ? pt[q] : mt[q]);
+    gait_plot_set_labels(pl, "% gait cycle", power ? "W/kg" : "N m/kg");
+    gait_plot_set_xlim(pl, 0, 100);
+    double zero[2] = { 0, 0 }, zx[2] = { 0, 100 };
+    int finite = 0;
+    for (int sd = 0; sd < 2; sd++)
+        for (int p = 0; p < GAIT_DEV_POINTS && k->n_side[sd]; p++)
+            finite |= isfinite(power ? k->pw[sd][q][p] : k->m[sd][q][p]);
+    if (!finite) { /* the hip's power without a trunk: no figure */
+        gait_plot_free(pl);
+        return 0;
+    }
+    rc = gait_plot_add_line(pl, zx, zero, 2, 0x909090, 1, GAIT_PLOT_SOLID, NULL, err);
+    for (int sd = 0; !rc && sd < 2; sd++) {
+        if (!k->n_side[sd])
+            continue;
+        char label[32];
+        snprintf(label, sizeof label, "%s (%zu)", side_name[sd], k->n_side[sd]);
+        rc = gait_plot_add_line(pl, x, power ? k->pw[sd][q] : k->m[sd][q], GAIT_DEV_POINTS,
+                                side_rgb[sd], 2, GAIT_PLOT_SOLID, label, err);
+    }
+    if (!rc)
+        rc = gait_plot_encode_png(pl, &out->buf, &out->len, err);
+    gait_plot_free(pl);
+    snprintf(out->caption, sizeof out->caption, "%s over the gait cycle, per kg of body mass "
+             "(strides with measured ground forces)", power ? pt[q] : mt[q]);
+    return rc;
+}
+
 /* Movement analysis profile: the profile score per joint and side, and
  * overall (after Baker et al. 2009), against reference ref ("normative" or
  * "own baseline"). */
@@ -539,20 +766,19 @@ static void cell(FILE *f, double v, const char *fmt)
 typedef struct st_row {
     const char *name, *unit, *fmt;
     size_t off; /* offsetof in gait_spatiotemporal */
-    double scale;
 } st_row;
 
 #define ST(field) offsetof(gait_spatiotemporal, field)
 static const st_row st_rows[] = {
-    { "Stride time", "s", "%.3f", ST(stride_time_s), 1 },
-    { "Cadence", "steps/min", "%.1f", ST(cadence_steps_min), 1 },
-    { "Speed", "m/s", "%.2f", ST(speed_m_s), 1 },
-    { "Stride length", "m", "%.3f", ST(stride_length_m), 1 },
-    { "Step length", "m", "%.3f", ST(step_length_m), 1 },
-    { "Step time", "s", "%.3f", ST(step_time_s), 1 },
-    { "Stance", "% cycle", "%.1f", ST(stance_pct), 1 },
-    { "Double support", "% cycle", "%.1f", ST(double_support_pct), 1 },
-    { "Single support", "% cycle", "%.1f", ST(single_support_pct), 1 },
+    { "Stride time", "s", "%.3f", ST(stride_time_s) },
+    { "Cadence", "steps/min", "%.1f", ST(cadence_steps_min) },
+    { "Speed", "m/s", "%.2f", ST(speed_m_s) },
+    { "Stride length", "m", "%.3f", ST(stride_length_m) },
+    { "Step length", "m", "%.3f", ST(step_length_m) },
+    { "Step time", "s", "%.3f", ST(step_time_s) },
+    { "Stance", "% cycle", "%.1f", ST(stance_pct) },
+    { "Double support", "% cycle", "%.1f", ST(double_support_pct) },
+    { "Single support", "% cycle", "%.1f", ST(single_support_pct) },
 };
 #define N_ST (sizeof st_rows / sizeof st_rows[0])
 
@@ -560,7 +786,7 @@ static double st_value(const rp_session *s, int sd, const st_row *r)
 {
     if (!s || !s->have_sts || !s->sts.n_strides[sd])
         return NAN;
-    return *(const double *)((const char *)&s->sts.side[sd] + r->off) * r->scale;
+    return *(const double *)((const char *)&s->sts.side[sd] + r->off);
 }
 
 static void figure(FILE *f, const rp_png *png)
@@ -576,10 +802,59 @@ static void figure(FILE *f, const rp_png *png)
     fputs("</figcaption></figure>\n", f);
 }
 
-/* png: the GAIT_DEV_N_JOINTS joints' figures, then the profiles (n_png in all) */
+static void kin_table(FILE *f, const rp_kin *k)
+{
+    static const char *const jn[RP_KJ] = { "hip", "knee", "ankle" };
+    fprintf(f, "<h2>Kinetics</h2>\n<p>Sagittal inverse dynamics (bottom-up Newton-Euler, "
+               "7-link body from the segment tables, body mass %.1f kg%s) of the %zu strides "
+               "whose leg had measured ground forces (<span class=\"l\">left %zu</span>, "
+               "<span class=\"r\">right %zu</span>) in %zu trial%s; %zu others left out. "
+               "Moments per kg, Winter's convention (hip and knee extensor +, ankle "
+               "plantarflexor +); the energy criteria J2 = &int;|M| dt, J3 = K J2, J4 = K "
+               "&int;M&sup2; dt with K = T / (P L) over the stride.</p>\n",
+            k->mass_kg, k->mass_assumed ? ", assumed" : "", k->n_side[0] + k->n_side[1],
+            k->n_side[0], k->n_side[1], k->n_trials, k->n_trials == 1 ? "" : "s",
+            k->n_estimated);
+    fputs("<table><tr><th>joint</th><th>side</th><th>peak + (N m/kg)</th><th>peak &minus; "
+          "(N m/kg)</th><th>W+ (J/kg)</th><th>W&minus; (J/kg)</th><th>J2 (N m s)</th>"
+          "<th>J3 (s&sup2;)</th><th>J4 (N m s&sup2;)</th></tr>\n",
+          f);
+    for (int q = 0; q < RP_KJ; q++)
+        for (int sd = 0; sd < 2; sd++) {
+            if (!k->n_side[sd])
+                continue;
+            fprintf(f, "<tr><td>%s</td><td class=\"%c\">%s</td>", jn[q], sd ? 'r' : 'l',
+                    side_name[sd]);
+            cell(f, k->peak_max[sd][q], "%.2f");
+            cell(f, k->peak_min[sd][q], "%.2f");
+            cell(f, k->work_pos[sd][q], "%.3f");
+            cell(f, k->work_neg[sd][q], "%.3f");
+            cell(f, k->J2[sd][q], "%.1f");
+            cell(f, k->J3[sd][q], "%.5f");
+            cell(f, k->J4[sd][q], "%.4f");
+            fputs("</tr>\n", f);
+        }
+    fputs("</table>\n<p class=\"note\">Per stride, all joints of the body: J3", f);
+    for (int sd = 0; sd < 2; sd++)
+        if (k->n_side[sd] && isfinite(k->tot_J3[sd]))
+            fprintf(f, " %.5f s&sup2; (%s strides)", k->tot_J3[sd], side_name[sd]);
+    fputs("; centre-of-mass lower limit of losses (the amputee study's measure of the "
+          "energy expended)",
+          f);
+    int any = 0;
+    for (int sd = 0; sd < 2; sd++)
+        if (k->n_side[sd] && isfinite(k->loss[sd]))
+            fprintf(f, "%s %.2f J/kg (%s strides)", any++ ? "," : "", k->loss[sd], side_name[sd]);
+    if (!any)
+        fputs(" unknown (a foot's force was not measured over the whole stride)", f);
+    fputs(".</p>\n", f);
+}
+
+/* png: the GAIT_DEV_N_JOINTS joints' figures, the profiles, then the
+ * kinetics' (n_png in all; n_prof profiles) */
 static int write_html(FILE *f, const char *title, char **files, int n_files, char **bfiles,
                       int n_bfiles, const rp_session *s, const rp_session *b, const rp_dev *d,
-                      const rp_own *o, const rp_png *png, int n_png)
+                      const rp_own *o, const rp_kin *kn, const rp_png *png, int n_png, int n_prof)
 {
     static const int jo[3] = { GAIT_DEV_HIP, GAIT_DEV_KNEE, GAIT_DEV_ANKLE };
     char when[64];
@@ -713,19 +988,25 @@ static int write_html(FILE *f, const char *title, char **files, int n_files, cha
                   "curve of the same side, and the change of z. ",
                   f);
         fputs("These are sagittal indices: the clinical GPS and GDI use 3D variables.</p>\n", f);
-        for (int k = GAIT_DEV_N_JOINTS; k < n_png; k++)
-            figure(f, &png[k]);
+        for (int q = GAIT_DEV_N_JOINTS; q < GAIT_DEV_N_JOINTS + n_prof && q < n_png; q++)
+            figure(f, &png[q]);
     }
 
     fputs("<h2>Kinematics</h2>\n", f);
-    for (int k = 0; k < GAIT_DEV_N_JOINTS && k < n_png; k++)
-        figure(f, &png[k]);
+    for (int q = 0; q < GAIT_DEV_N_JOINTS && q < n_png; q++)
+        figure(f, &png[q]);
     fputs("<p class=\"note\">Angles in the sagittal plane as gaitid's kinematics pipeline "
           "derives them from the joint centres (core/include/gait/kin.h): the trunk's tilt "
           "stands in for the pelvis and is not scored. Normative data: Schwartz, "
           "Rozumalski, Trost 2008 (J Biomech 41:1639) when that table is the reference, "
-          "else the lab's own healthy walkers (gait normative).</p>\n</body></html>\n",
+          "else the lab's own healthy walkers (gait normative).</p>\n",
           f);
+    if (kn->have) {
+        kin_table(f, kn);
+        for (int q = GAIT_DEV_N_JOINTS + n_prof; q < n_png; q++)
+            figure(f, &png[q]);
+    }
+    fputs("</body></html>\n", f);
     return ferror(f) ? -1 : 0;
 }
 
@@ -779,7 +1060,7 @@ static void json_session(const rp_session *s)
 }
 
 static void json_out(const char *out, const rp_session *s, const rp_session *b, const rp_dev *d,
-                     const rp_own *o)
+                     const rp_own *o, const rp_kin *k)
 {
     printf("{\"out\":");
     gc_json_str(stdout, out);
@@ -808,6 +1089,42 @@ static void json_out(const char *out, const rp_session *s, const rp_session *b, 
             printf("null");
         printf("}");
     }
+    if (k->have) {
+        static const char *const jn[RP_KJ] = { "hip", "knee", "ankle" };
+        printf(",\"kinetics\":{\"trials\":%zu,\"strides\":{\"left\":%zu,\"right\":%zu},"
+               "\"strides_without_measured_forces\":%zu,\"body_mass_kg\":%.2f,"
+               "\"mass_assumed\":%s",
+               k->n_trials, k->n_side[0], k->n_side[1], k->n_estimated, k->mass_kg,
+               k->mass_assumed ? "true" : "false");
+        for (int sd = 0; sd < 2; sd++) {
+            printf(",\"%s\":{", side_name[sd]);
+            for (int q = 0; q < RP_KJ; q++) {
+                printf("%s\"%s\":{\"peak_max_nm_kg\":", q ? "," : "", jn[q]);
+                json_num(k->peak_max[sd][q], "%.6f");
+                printf(",\"peak_min_nm_kg\":");
+                json_num(k->peak_min[sd][q], "%.6f");
+                printf(",\"work_pos_j_kg\":");
+                json_num(k->work_pos[sd][q], "%.6f");
+                printf(",\"work_neg_j_kg\":");
+                json_num(k->work_neg[sd][q], "%.6f");
+                printf(",\"J2\":");
+                json_num(k->J2[sd][q], "%.4f");
+                printf(",\"J3\":");
+                json_num(k->J3[sd][q], "%.6f");
+                printf(",\"J4\":");
+                json_num(k->J4[sd][q], "%.6f");
+                printf("}");
+            }
+            printf(",\"total_J3\":");
+            json_num(k->tot_J3[sd], "%.6f");
+            printf(",\"total_J4\":");
+            json_num(k->tot_J4[sd], "%.6f");
+            printf(",\"com_loss_lower_limit_j_kg\":");
+            json_num(k->loss[sd], "%.4f");
+            printf("}");
+        }
+        printf("}");
+    }
     if (o->have) {
         printf(",\"own_baseline\":{\"gps_deg\":");
         json_joints(&o->gps[0][0], "%.3f");
@@ -825,6 +1142,8 @@ static void json_out(const char *out, const rp_session *s, const rp_session *b, 
 int gait_cmd_report(int argc, char **argv)
 {
     const char *out = "gait-report.html", *normative = NULL, *speed = "Free", *title = NULL;
+    dy_opts dyo;
+    dy_opts_default(&dyo);
     int json = 0, n_files = 0, n_bfiles = 0;
     char **files = calloc((size_t)argc + 1, sizeof *files);
     char **bfiles = calloc((size_t)argc + 1, sizeof *bfiles);
@@ -853,6 +1172,17 @@ int gait_cmd_report(int argc, char **argv)
             title = argv[++i];
         } else if (!strcmp(a, "--baseline") && has_val) {
             bfiles[n_bfiles++] = argv[++i];
+        } else if (!strcmp(a, "--forces") && has_val) {
+            dyo.forces = argv[++i];
+        } else if ((!strcmp(a, "--body-mass") || !strcmp(a, "--height")) && has_val) {
+            double v;
+            if (gc_parse_double(argv[++i], !strcmp(a, "--height") ? 0.5 : 10,
+                                !strcmp(a, "--height") ? 2.5 : 400, &v, a, "report"))
+                rc = GAIT_EXIT_USAGE;
+            else if (!strcmp(a, "--height"))
+                dyo.height = v;
+            else
+                dyo.mass = v;
         } else if (!strcmp(a, "--json")) {
             json = 1;
         } else if (a[0] == '-' && a[1]) {
@@ -864,6 +1194,11 @@ int gait_cmd_report(int argc, char **argv)
     }
     if (rc == GAIT_EXIT_OK && (!n_files || !*out || !*speed)) {
         usage(stderr);
+        rc = GAIT_EXIT_USAGE;
+    }
+    if (rc == GAIT_EXIT_OK && dyo.forces && n_files != 1) {
+        fprintf(stderr, "gait report: --forces goes with one trial (the one it was recorded "
+                        "with)\n");
         rc = GAIT_EXIT_USAGE;
     }
     if (rc == GAIT_EXIT_OK && (n_files > MAX_FILES || n_bfiles > MAX_FILES)) {
@@ -879,12 +1214,13 @@ int gait_cmd_report(int argc, char **argv)
     rp_session *s = calloc(1, sizeof *s), *b = n_bfiles ? calloc(1, sizeof *b) : NULL;
     rp_dev *d = calloc(1, sizeof *d), *db = calloc(1, sizeof *db);
     rp_own *o = calloc(1, sizeof *o);
-    rp_png png[GAIT_DEV_N_JOINTS + 2];
+    rp_kin *k = calloc(1, sizeof *k);
+    rp_png png[GAIT_DEV_N_JOINTS + 2 + 2 * RP_KJ];
     memset(png, 0, sizeof png);
     int n_png = 0;
     char *tmp = NULL;
     FILE *f = NULL;
-    if (!s || (n_bfiles && !b) || !d || !db || !o) {
+    if (!s || (n_bfiles && !b) || !d || !db || !o || !k) {
         fprintf(stderr, "gait report: out of memory\n");
         rc = GAIT_EXIT_FAIL;
         goto done;
@@ -920,6 +1256,7 @@ int gait_cmd_report(int argc, char **argv)
         rc = GAIT_EXIT_FAIL;
         goto done;
     }
+    kin_compute(k, files, n_files, &dyo);
     gait_error err;
     gait_error_clear(&err);
     for (int j = 0; j < GAIT_DEV_N_JOINTS && rc == GAIT_EXIT_OK; j++)
@@ -931,6 +1268,10 @@ int gait_cmd_report(int argc, char **argv)
     if (rc == GAIT_EXIT_OK && o->have &&
         plot_map(&o->gps[0][0], o->overall, "baseline session", &png[n_png++], &err))
         rc = GAIT_EXIT_FAIL;
+    int n_prof = n_png - GAIT_DEV_N_JOINTS;
+    for (int q = 0; k->have && q < 2 * RP_KJ && rc == GAIT_EXIT_OK; q++)
+        if (plot_kinetic(k, q % RP_KJ, q / RP_KJ, &png[n_png++], &err))
+            rc = GAIT_EXIT_FAIL;
     if (rc != GAIT_EXIT_OK) {
         fprintf(stderr, "gait report: %s\n", err.msg);
         goto done;
@@ -954,7 +1295,7 @@ int gait_cmd_report(int argc, char **argv)
     char deftitle[600];
     snprintf(deftitle, sizeof deftitle, "Gait report: %s", base ? base + 1 : files[0]);
     int wr = write_html(f, title ? title : deftitle, files, n_files, bfiles, n_bfiles, s, b, d,
-                        o, png, n_png);
+                        o, k, png, n_png, n_prof);
     int cl = fclose(f);
     f = NULL;
     if (wr || cl) {
@@ -971,7 +1312,7 @@ int gait_cmd_report(int argc, char **argv)
         goto done;
     }
     if (json)
-        json_out(out, s, b, d, o);
+        json_out(out, s, b, d, o, k);
     else
         printf("%s: %zu strides (left %zu, right %zu)%s%s\n", out, s->n, s->n_side[0],
                s->n_side[1], d->have ? ", deviation from the normative reference" : "",
@@ -984,8 +1325,8 @@ done:
     if (f)
         fclose(f);
     free(tmp);
-    for (int k = 0; k < n_png; k++)
-        free(png[k].buf);
+    for (int q = 0; q < n_png; q++)
+        free(png[q].buf);
     if (s)
         session_free(s);
     if (b)
@@ -999,6 +1340,7 @@ done:
     free(d);
     free(db);
     free(o);
+    free(k);
     free(files);
     free(bfiles);
     return rc;

@@ -5,6 +5,7 @@ gait_client_srcs = files(
   'cmd_inspect.c',
   'cmd_sim.c',
   'cmd_invdyn.c',
+  'dynsession.c',  # the inverse-dynamics pipeline of a trial (invdyn, report)
   'cmd_eval.c',
   'cmd_synth.c',
   'cmd_normative.c',

@@ -301,7 +301,9 @@ enum {
     GAIT_STRIDE_RAW_RESAMPLED = 1u << 3, /* raw positions resampled to GAIT_STRIDE_MAX_RAW */
     GAIT_STRIDE_NO_OPPOSITE = 1u << 4,   /* opposite-side events missing: double support NaN */
     GAIT_STRIDE_ONE_SIDE = 1u << 5,      /* the marker set has one leg only (Winter) */
-    GAIT_STRIDE_NO_FOOT_OFF = 1u << 6    /* no toe off of this side found: foot_off NaN */
+    GAIT_STRIDE_NO_FOOT_OFF = 1u << 6,   /* no toe off of this side found: foot_off NaN */
+    GAIT_STRIDE_TREADMILL = 1u << 7      /* on a treadmill (the pelvis hardly moved): stride
+                                            length and speed include the belt's travel */
 };
 
 typedef struct gait_stride_quality {

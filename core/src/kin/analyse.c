@@ -453,6 +453,24 @@ static int build_stride(kin_ctx *c, const kin_window *w, gait_side side, size_t 
     st->stride_length_m = r1[2 * heel] - r0[2 * heel];
     st->speed_m_s = (r1[2 * GAIT_JOINT_PELVIS] - r0[2 * GAIT_JOINT_PELVIS]) / st->stride_time_s;
     st->cadence_steps_min = 120.0 / st->stride_time_s;
+    /* On a treadmill the feet hardly progress in the lab: the belt carries
+     * the stance foot back at the walking speed,
+     *   v = -(x_heel(t_b) - x_heel(t_a)) / (t_b - t_a)
+     * over 15..45 % of the stance (foot flat), and L = v T, speed = v, each
+     * plus what the walker moved in the lab. The step length, taken at one
+     * instant (the strike), is the same in the belt's frame and the lab's. */
+    if (c->frame.treadmill) {
+        double fo = isfinite(s->foot_off) ? s->foot_off : 0.6;
+        size_t ia = (size_t)(0.15 * fo * (double)(n - 1)), ib = (size_t)(0.45 * fo * (double)(n - 1));
+        double xa = sag0[ia * KIN_J * 2 + 2 * (size_t)heel];
+        double xb = sag0[ib * KIN_J * 2 + 2 * (size_t)heel];
+        double v = ib > ia ? -(xb - xa) * rate / (double)(ib - ia) : NAN;
+        if (isfinite(v) && v > 0.0) {
+            st->stride_length_m += v * st->stride_time_s;
+            st->speed_m_s += v;
+            s->quality.flags |= GAIT_STRIDE_TREADMILL;
+        }
+    }
     st->step_length_m = c->present[oheel] ? r1[2 * heel] - r1[2 * oheel] : NAN;
     st->step_time_s = (1.0 - s->opp_foot_strike) * st->stride_time_s;
     st->stance_pct = 100.0 * s->foot_off;

@@ -1,0 +1,161 @@
+/* The inverse-dynamics pipeline of one trial (dynsession.h). */
+#include "dynsession.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "gait/io.h"
+
+void dy_opts_default(dy_opts *o)
+{
+    memset(o, 0, sizeof *o);
+    o->mass = NAN;
+    o->height = 1.75;
+    o->cutoff = 6.0;
+}
+
+int dy_parse_override(const char *v, dy_override *o)
+{
+    char side[8], link[16];
+    double mass, com, inertia;
+    if (sscanf(v, "%7[^,],%15[^,],%lf,%lf,%lf", side, link, &mass, &com, &inertia) != 5)
+        return -1;
+    o->side = !strcmp(side, "l") || !strcmp(side, "L") ? 0 : !strcmp(side, "r") || !strcmp(side, "R") ? 1 : -1;
+    o->link = !strcmp(link, "thigh") ? 0 : !strcmp(link, "shank") ? 1 : !strcmp(link, "foot") ? 2 : -1;
+    if (o->side < 0 || o->link < 0 || !(mass > 0.0) || !isfinite(com) || !(inertia >= 0.0))
+        return -1;
+    o->seg.mass = mass;
+    o->seg.com_long = com;
+    o->seg.com_perp = 0.0;
+    o->seg.inertia = inertia;
+    return 0;
+}
+
+void dy_free(dy_session *s)
+{
+    gait_dyn_result_free(s->r);
+    gait_dyn_motion_release(&s->m);
+    gait_kin_result_free(s->k);
+    gait_trial_free(s->t);
+}
+
+/* Mean total vertical plate force / g, only when the plates carry the
+ * subject all the time (a treadmill, an OpenSim GRF file): at least 98 %
+ * of the samples above 20 N in total; else NaN. */
+static double mass_from_plates(const gait_trial *t, const gait_dyn_plane *pl)
+{
+    size_t np = gait_trial_n_plates(t), ns = gait_trial_plate_samples(t);
+    if (np == 0 || ns == 0)
+        return NAN;
+    double s = 0.0;
+    size_t loaded = 0;
+    for (size_t k = 0; k < ns; k++) {
+        double fz = 0.0;
+        for (size_t p = 0; p < np; p++) {
+            const gait_force_sample *f = &gait_trial_plate_const(t, p)[k];
+            if (isfinite(f->force[0]) && isfinite(f->force[1]) && isfinite(f->force[2]))
+                fz += f->force[0] * pl->up[0] + f->force[1] * pl->up[1] + f->force[2] * pl->up[2];
+        }
+        s += fz;
+        loaded += fz > 20.0;
+    }
+    if ((double)loaded < 0.98 * (double)ns)
+        return NAN;
+    double m = s / (double)ns / 9.81;
+    return m > 20.0 && m < 250.0 ? m : NAN;
+}
+
+/* On a treadmill the feet do not progress in the lab: the double step is
+ * the belt's travel over the stride, L = v T, with v the backward speed of
+ * the stance ankle from 15 to 45 % of the stance (foot flat). */
+static double belt_length(const gait_dyn_motion *m, const gait_stride *st)
+{
+    int sd = st->side == GAIT_SIDE_LEFT ? 0 : 1;
+    size_t n = st->end_frame - st->start_frame;
+    double fo = isfinite(st->foot_off) ? st->foot_off : 0.6;
+    size_t fa = st->start_frame + (size_t)(0.15 * fo * (double)n);
+    size_t fb = st->start_frame + (size_t)(0.45 * fo * (double)n);
+    if (fb <= fa || fb >= m->n_frames)
+        return NAN;
+    const double *pa = &m->leg_xy[((fa * 2 + (size_t)sd) * GAIT_DYN_LEG_POINTS + GAIT_DYN_PT_ANKLE) * 2];
+    const double *pb = &m->leg_xy[((fb * 2 + (size_t)sd) * GAIT_DYN_LEG_POINTS + GAIT_DYN_PT_ANKLE) * 2];
+    double v = -(pb[0] - pa[0]) * m->rate_hz / (double)(fb - fa);
+    return v * (double)n / m->rate_hz;
+}
+
+int dy_run(dy_session *s, const dy_opts *o, gait_error *err)
+{
+    int rc = gait_trial_read(s->path, &s->t, err);
+    if (rc)
+        return rc;
+    if (o->forces) {
+        rc = gait_trial_attach_grf(s->t, o->forces, err);
+        if (rc)
+            return rc;
+    }
+    gait_kin_options ko;
+    gait_kin_options_default(&ko);
+    if (o->cutoff > 0.0)
+        ko.cutoff_hz = o->cutoff;
+    rc = gait_kin_analyse_trial(s->t, &ko, &s->k, err);
+    if (rc)
+        return rc;
+    gait_dyn_plane pl;
+    rc = gait_dyn_motion_from_kin(s->k, &s->m, &pl, err);
+    if (rc)
+        return rc;
+    s->m.start_time_s = gait_trial_start_time(s->t);
+    double mass = o->mass;
+    s->mass_assumed = 0;
+    if (!(mass > 0.0)) {
+        mass = mass_from_plates(s->t, &pl);
+        if (!(mass > 0.0)) {
+            mass = 70.0;
+            s->mass_assumed = 1;
+        }
+    }
+    rc = gait_dyn_body_default(&s->body, 7, o->table, o->height, mass, err);
+    if (rc)
+        return rc;
+    for (size_t i = 0; i < o->n_over; i++)
+        s->body.leg[o->over[i].side][o->over[i].link] = o->over[i].seg;
+    s->body.mass = mass > s->body.mass ? mass : s->body.mass;
+    gait_dyn_options dop;
+    gait_dyn_options_default(&dop);
+    /* the kinematics pipeline already filtered the joints: differentiate
+     * them as they are, filter only the forces alike */
+    dop.kin_cutoff_hz = 0.0;
+    dop.force_cutoff_hz = o->cutoff > 0.0 ? o->cutoff : 6.0;
+    rc = gait_dyn_solve(&s->body, &s->m, s->t, &pl, &dop, &s->r, err);
+    if (rc)
+        return rc;
+    const gait_sagittal_frame *fr = gait_kin_result_frame(s->k);
+    int treadmill = fr && fr->treadmill;
+    s->treadmill = treadmill;
+    size_t ns = gait_kin_result_n_strides(s->k);
+    s->n = 0;
+    for (size_t i = 0; i < ns && s->n < DY_MAX_STRIDES; i++) {
+        const gait_stride *st = gait_kin_result_stride(s->k, i);
+        double L = st->st.stride_length_m;
+        if (treadmill)
+            L = belt_length(&s->m, st);
+        gait_error e2;
+        if (!(L > 0.0)) {
+            if (s->n_rejected++ == 0)
+                snprintf(s->first_reject, sizeof s->first_reject,
+                         "stride %zu: no stride length", i);
+            continue;
+        }
+        if (gait_dyn_stride(s->r, &s->body, st->start_frame, st->end_frame, L,
+                            treadmill ? 0.0 : NAN, &s->s[s->n], &e2)) {
+            if (s->n_rejected++ == 0)
+                snprintf(s->first_reject, sizeof s->first_reject, "%s", e2.msg);
+            continue;
+        }
+        s->side[s->n] = st->side;
+        s->n++;
+    }
+    return GAIT_OK;
+}
+

@@ -1,0 +1,57 @@
+/* The inverse-dynamics pipeline of one trial (gait invdyn, gait report):
+ * read it (with an OpenSim GRF file when given), the kinematics, the
+ * sagittal motion, the 7-link body from the segment tables, the bottom-up
+ * Newton-Euler solution with its plates or estimated forces, and the
+ * summary of every stride with a length. */
+#ifndef GAIT_CLIENT_DYNSESSION_H
+#define GAIT_CLIENT_DYNSESSION_H
+
+#include <stddef.h>
+
+#include "gait/error.h"
+#include "gait/invdyn.h"
+#include "gait/kin.h"
+#include "gait/trial.h"
+
+#define DY_MAX_OVERRIDES 8
+#define DY_MAX_STRIDES 256
+
+/* --segment SIDE,LINK,MASS,COM,INERTIA: a stump-prosthesis link, say */
+typedef struct dy_override {
+    int side, link;
+    gait_dyn_segment seg;
+} dy_override;
+
+typedef struct dy_opts {
+    const char *forces;          /* GRF file replacing the plates, or NULL */
+    double mass, height, cutoff; /* NaN mass: from the plates, else 70 kg (assumed) */
+    int table;                   /* 0 de Leva male, 1 de Leva female, 2 Dempster */
+    size_t n_over;
+    dy_override over[DY_MAX_OVERRIDES];
+} dy_opts;
+
+/* mass NaN, height 1.75 m, cutoff 6 Hz, de Leva male, no overrides */
+void dy_opts_default(dy_opts *o);
+/* "S,L,M,C,I": 0, or -1 when malformed */
+int dy_parse_override(const char *v, dy_override *o);
+
+typedef struct dy_session {
+    const char *path;
+    gait_trial *t;
+    gait_kin_result *k;
+    gait_dyn_motion m;
+    gait_dyn_body body;
+    gait_dyn_result *r;
+    int mass_assumed, treadmill;
+    size_t n;
+    gait_dyn_stride_summary s[DY_MAX_STRIDES];
+    gait_side side[DY_MAX_STRIDES];
+    size_t n_rejected;
+    char first_reject[GAIT_ERROR_MSG_MAX];
+} dy_session;
+
+/* Run the pipeline on s->path (s zeroed but for path). */
+int dy_run(dy_session *s, const dy_opts *o, gait_error *err);
+void dy_free(dy_session *s);
+
+#endif

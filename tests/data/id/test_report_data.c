@@ -1,0 +1,104 @@
+/* `gait report` on real recordings (GAIT_DATA; skip without it).
+ *
+ *   Kinect sub1, Run3 (an induced right-leg abnormality) against its
+ *   normal Run1 as the baseline, with a normative reference built from
+ *   Run1 of sub2..sub10 (`gait normative`): the right knee lies further
+ *   from its baseline than the left (the figures gaitd gives for the same
+ *   walk, `gait identify --subject sub1`, README: 14.0 and 9.0 deg), and
+ *   the right knee deviates most from the reference.
+ *   OpenSim subject01 (TRC + GRF file, a treadmill: the belt's speed is
+ *   in the stride length): the report's kinetics are gait invdyn's (the
+ *   same pipeline: the right ankle's peak moment to 1e-4, the JSON's
+ *   digits), within 35 % of OpenSim's own inverse dynamics (a 10-dof 3D
+ *   model: 130 N m plantarflexor), and the stride is not refused for its
+ *   length.
+ *   gait-raw.c3d (two force plates, no body mass): the left stride's leg
+ *   was on a plate, the kinetics are per kg of an assumed 70 kg and the
+ *   ankle's plantarflexor peak is in the usual range of walking. */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "testutil.h"
+
+static char out[1 << 17];
+
+/* the number at path "a" > "b" > ... > key, each the key of an object
+ * found in turn after the previous */
+static double at(const char *json, const char *const *path, const char *key)
+{
+    const char *p = json;
+    char pat[96];
+    for (; *path && p; path++) {
+        snprintf(pat, sizeof pat, "\"%s\":%s", *path,
+                 !strcmp(*path, "strides") && strstr(json, "\"sessions\"") ? "[" : "{");
+        p = strstr(p, pat);
+    }
+    return p ? gait_test_json_number(p, key) : NAN;
+}
+
+int main(void)
+{
+    gait_test_require_data();
+    const char *data = gait_test_data_dir();
+    char dir[] = "/tmp/gait_report_dataXXXXXX", a[16384], kin[600];
+    if (!mkdtemp(dir))
+        return 1;
+    snprintf(kin, sizeof kin, "%s/kinect-ucalgary", data);
+
+    int n = snprintf(a, sizeof a, "normative --out '%s/kn.json'", dir);
+    for (int s = 2; s <= 10; s++)
+        n += snprintf(a + n, sizeof a - (size_t)n, " '%s'/sub%d/Run1/*GeometricPositions*", kin, s);
+    GAIT_CHECK(gait_test_run_gait(a, out, sizeof out) == 0, "gait normative");
+    snprintf(a, sizeof a, "report --normative '%s/kn.json' --baseline '%s'/sub1/Run1/*Geometric* "
+             "'%s'/sub1/Run3/*Geometric* --out '%s/k.html' --json", dir, kin, kin, dir);
+    GAIT_CHECK(gait_test_run_gait(a, out, sizeof out) == 0, "report sub1 Run3");
+    const char *own_l[] = { "own_baseline", "gps_deg", "left", NULL };
+    const char *own_r[] = { "own_baseline", "gps_deg", "right", NULL };
+    double kl = at(out, own_l, "knee"), kr = at(out, own_r, "knee");
+    printf("Kinect sub1 Run3 against Run1: knee left %.1f, right %.1f deg from the baseline\n",
+           kl, kr);
+    GAIT_CHECK(fabs(kl - 9.0) < 0.5 && fabs(kr - 14.0) < 0.5,
+               "own-baseline knee %.1f / %.1f, gaitd's 9.0 / 14.0", kl, kr);
+    GAIT_CHECK(strstr(out, "\"attribution\":{\"side\":\"right\",\"joint\":\"knee\"}") != NULL,
+               "attribution: %.200s", strstr(out, "\"attribution\"") ? strstr(out, "\"attribution\"") : "none");
+
+    /* OpenSim: the report's kinetics against gait invdyn and OpenSim */
+    snprintf(a, sizeof a, "report '%s/opensim/subject01_walk.trc' --forces "
+             "'%s/opensim/subject01_walk_grf.mot' --out '%s/o.html' --json", data, data, dir);
+    GAIT_CHECK(gait_test_run_gait(a, out, sizeof out) == 0, "report OpenSim");
+    const char *kr_ankle[] = { "kinetics", "right", "ankle", NULL };
+    const char *kmass[] = { "kinetics", NULL };
+    double mass = at(out, kmass, "body_mass_kg");
+    double rp = at(out, kr_ankle, "peak_max_nm_kg") * mass;
+    static char inv[1 << 17];
+    snprintf(a, sizeof a, "invdyn '%s/opensim/subject01_walk.trc' --forces "
+             "'%s/opensim/subject01_walk_grf.mot' --json", data, data);
+    GAIT_CHECK(gait_test_run_gait(a, inv, sizeof inv) == 0, "invdyn OpenSim");
+    const char *ia[] = { "strides", "ankle_r", NULL };
+    double ip = at(inv, ia, "peak_max");
+    printf("OpenSim subject01: right ankle plantarflexor peak %.1f N m (gait invdyn %.1f, "
+           "OpenSim ID 130.3), body mass %.1f kg\n", rp, ip, mass);
+    GAIT_CHECK(fabs(rp - ip) < 1e-4 * (1 + fabs(ip)), "report %.4f vs invdyn %.4f", rp,
+               ip);
+    GAIT_CHECK(fabs(rp - 130.3) < 0.35 * 130.3, "ankle peak %.1f vs OpenSim 130.3", rp);
+    const char *ssl[] = { "session", "stride_length_m", NULL };
+    double L = at(out, ssl, "right");
+    GAIT_CHECK(L > 1.2 && L < 1.6, "treadmill stride length %.3f m", L);
+
+    /* gait-raw.c3d: force plates, no body mass */
+    snprintf(a, sizeof a, "report '%s/c3d/gait-raw.c3d' --out '%s/g.html' --json", data, dir);
+    GAIT_CHECK(gait_test_run_gait(a, out, sizeof out) == 0, "report gait-raw");
+    const char *kl_ankle[] = { "kinetics", "left", "ankle", NULL };
+    double gp = at(out, kl_ankle, "peak_max_nm_kg");
+    printf("gait-raw.c3d: left ankle plantarflexor peak %.2f N m/kg\n", gp);
+    GAIT_CHECK(strstr(out, "\"mass_assumed\":true") != NULL, "mass not marked as assumed");
+    GAIT_CHECK(gp > 0.8 && gp < 2.2, "left ankle peak %.2f N m/kg", gp);
+
+    snprintf(a, sizeof a, "rm -rf '%s'", dir);
+    if (system(a) != 0)
+        fprintf(stderr, "could not remove %s\n", dir);
+    return gait_test_report();
+}
