@@ -59,9 +59,9 @@ static const unsigned side_rgb[2] = { 0xd62728, 0x2ca02c };
 static const unsigned side_rgb_light[2] = { 0xf09a9a, 0x98d898 };
 
 typedef struct rp_session {
-    gait_stride *st; /* accepted strides, copies */
-    double *curves;  /* n x PER: trunk tilt, hip, knee, ankle of the stride's side */
-    int *sides;
+    gait_stride *st;      /* accepted strides, copies */
+    gait_dev_strides set; /* their curves (trunk tilt, hip, knee, ankle of the stride's
+                             side) and sides */
     size_t n, cap;
     int n_files;
     size_t files_failed, n_refused;
@@ -146,22 +146,16 @@ static int session_add(rp_session *s, const gait_stride *st)
     if (s->n == s->cap) {
         size_t nc = s->cap ? 2 * s->cap : 16;
         gait_stride *a = realloc(s->st, nc * sizeof *a);
-        if (a)
-            s->st = a;
-        double *c = a ? realloc(s->curves, nc * PER * sizeof *c) : NULL;
-        if (c)
-            s->curves = c;
-        int *sd = c ? realloc(s->sides, nc * sizeof *sd) : NULL;
-        if (sd)
-            s->sides = sd;
-        if (!sd)
+        if (!a)
             return -1;
+        s->st = a;
         s->cap = nc;
     }
-    s->st[s->n] = *st;
-    gait_dev_curves_from_stride(st, s->curves + s->n * PER);
-    s->sides[s->n] = st->side == GAIT_SIDE_RIGHT;
-    s->n++;
+    double c[PER];
+    gait_dev_curves_from_stride(st, c);
+    if (gait_dev_strides_add(&s->set, c, st->side == GAIT_SIDE_RIGHT, NULL, NULL))
+        return -1;
+    s->st[s->n++] = *st;
     return 0;
 }
 
@@ -230,8 +224,8 @@ static void session_stats(rp_session *s)
                 double sum = 0, sq = 0;
                 size_t c = 0;
                 for (size_t i = 0; i < s->n; i++) {
-                    double v = s->curves[i * PER + (size_t)j * GAIT_DEV_POINTS + (size_t)p];
-                    if (s->sides[i] != sd || !isfinite(v))
+                    double v = s->set.curves[i * PER + (size_t)j * GAIT_DEV_POINTS + (size_t)p];
+                    if (s->set.sides[i] != sd || !isfinite(v))
                         continue;
                     sum += v;
                     sq += v * v;
@@ -242,7 +236,7 @@ static void session_stats(rp_session *s)
                 s->sd[sd][j][p] = c > 1 ? sqrt(fmax(0.0, (sq - c * m * m) / (double)(c - 1))) : NAN;
             }
         for (size_t i = 0; i < s->n; i++)
-            if (s->sides[i] == sd) {
+            if (s->set.sides[i] == sd) {
                 s->n_side[sd]++;
                 if (isfinite(s->st[i].foot_off)) {
                     fo += s->st[i].foot_off;
@@ -258,8 +252,7 @@ static void session_stats(rp_session *s)
 static void session_free(rp_session *s)
 {
     free(s->st);
-    free(s->curves);
-    free(s->sides);
+    gait_dev_strides_free(&s->set);
 }
 
 /* ------------------------------------------------------------ deviation */
@@ -294,15 +287,15 @@ static int deviation_compute(rp_dev *d, const rp_session *s, const char *path, c
     for (size_t i = 0; i < s->n; i++) {
         gait_dev_score *sc = &d->score[i];
         gait_error e2;
-        if (gait_dev_score_stride(band, s->curves + i * PER, sc, &e2)) {
+        if (gait_dev_score_stride(band, s->set.curves + i * PER, sc, &e2)) {
             for (int j = 0; j < GAIT_DEV_N_JOINTS; j++)
                 sc->z[j] = sc->gps[j] = NAN;
             sc->gdi = sc->gps_overall = NAN;
             continue;
         }
         gait_dev_score sg;
-        sc->gdi = gait_dev_score_stride(gdi, s->curves + i * PER, &sg, &e2) == 0 ? sg.gdi : NAN;
-        int sd = s->sides[i];
+        sc->gdi = gait_dev_score_stride(gdi, s->set.curves + i * PER, &sg, &e2) == 0 ? sg.gdi : NAN;
+        int sd = s->set.sides[i];
         for (int j = 0; j < GAIT_DEV_N_JOINTS; j++)
             if (isfinite(sc->z[j])) {
                 zs[sd][j] += sc->z[j];
@@ -326,7 +319,7 @@ static int deviation_compute(rp_dev *d, const rp_session *s, const char *path, c
         d->overall[sd] = oc[sd] ? os[sd] / (double)oc[sd] : NAN;
         d->gdi[sd] = gc[sd] ? gd[sd] / (double)gc[sd] : NAN;
     }
-    d->have_attr = gait_dev_attribute(d->score, s->sides, s->n, &d->attr, &err) == 0;
+    d->have_attr = gait_dev_attribute(d->score, s->set.sides, s->n, &d->attr, &err) == 0;
     gait_devmodel_free(band);
     gait_devmodel_free(gdi);
     d->have = 1;
@@ -352,12 +345,12 @@ static int own_compute(rp_own *o, const rp_session *s, const rp_session *b, cons
         free(bz);
         return -1;
     }
-    memcpy(bc, b->curves, b->n * PER * sizeof *bc);
+    memcpy(bc, b->set.curves, b->n * PER * sizeof *bc);
     for (size_t i = 0; i < b->n; i++)
         for (int p = 0; p < GAIT_DEV_POINTS; p++)
             bc[i * PER + GAIT_DEV_PELVIS * GAIT_DEV_POINTS + (size_t)p] = NAN;
     gait_error err;
-    int rc = gait_dev_baseline_build(bc, b->sides, bz, b->n, &o->base, &err);
+    int rc = gait_dev_baseline_build(bc, b->set.sides, bz, b->n, &o->base, &err);
     free(bc);
     free(bz);
     if (rc)
@@ -367,12 +360,12 @@ static int own_compute(rp_own *o, const rp_session *s, const rp_session *b, cons
     size_t gc[2][GAIT_DEV_N_JOINTS] = { { 0 } }, zc[2][GAIT_DEV_N_JOINTS] = { { 0 } };
     size_t oc[2] = { 0, 0 };
     for (size_t i = 0; i < s->n; i++) {
-        int sd = s->sides[i];
+        int sd = s->set.sides[i];
         double z[GAIT_DEV_N_JOINTS];
         for (int j = 0; j < GAIT_DEV_N_JOINTS; j++)
             z[j] = d->have ? d->score[i].z[j] : NAN;
         gait_dev_own_score r;
-        if (gait_dev_baseline_score(&o->base, sd, s->curves + i * PER, z, &r, &err))
+        if (gait_dev_baseline_score(&o->base, sd, s->set.curves + i * PER, z, &r, &err))
             continue;
         for (int j = 0; j < GAIT_DEV_N_JOINTS; j++) {
             if (isfinite(r.gps[j])) {

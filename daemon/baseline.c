@@ -16,50 +16,12 @@ static const int sig_curve[GAIT_DEV_N_JOINTS] = { -1, GAIT_SIG_HIP, GAIT_SIG_KNE
 static const int kin_angle[GAIT_DEV_N_JOINTS] = { -1, GAIT_ANGLE_HIP_L, GAIT_ANGLE_KNEE_L,
                                                   GAIT_ANGLE_ANKLE_L };
 
-/* the curves of one set of templates (the marked baseline, or all
- * others) with their normative z: gait_dev_baseline_build's input */
-typedef struct acc_part {
-    double *curves; /* n x GAIT_DEV_N_JOINTS x 101 */
-    double *z;      /* n x GAIT_DEV_N_JOINTS */
-    int *sides;
-    size_t n, cap;
-} acc_part;
-
 typedef struct acc {
-    acc_part part[2]; /* [1]: templates enrolled as the baseline */
+    gait_dev_strides part[2]; /* [1]: templates enrolled as the baseline, [0]: the others */
     const gait_devmodel *dev;
     double raw[GAIT_SIG_DIM];
     int oom;
 } acc;
-
-static int part_grow(acc_part *pt)
-{
-    if (pt->n < pt->cap)
-        return 0;
-    size_t nc = pt->cap ? 2 * pt->cap : 16;
-    double *c = realloc(pt->curves, nc * GAIT_DEV_N_JOINTS * GAIT_DEV_POINTS * sizeof *c);
-    if (c)
-        pt->curves = c;
-    double *z = c ? realloc(pt->z, nc * GAIT_DEV_N_JOINTS * sizeof *z) : NULL;
-    if (z)
-        pt->z = z;
-    int *sd = z ? realloc(pt->sides, nc * sizeof *sd) : NULL;
-    if (sd)
-        pt->sides = sd;
-    if (!sd)
-        return -1;
-    pt->cap = nc;
-    return 0;
-}
-
-static void acc_free(acc *a)
-{
-    for (int k = 0; k < 2; k++) {
-        free(a->part[k].curves);
-        free(a->part[k].z);
-        free(a->part[k].sides);
-    }
-}
 
 static int add_template(const gd_template_info *ti, const char *sid, const void *data,
                         size_t len, void *arg)
@@ -71,12 +33,7 @@ static int add_template(const gd_template_info *ti, const char *sid, const void 
     if ((side != 0 && side != 1) || ti->sig_version != GAIT_SIG_VERSION ||
         gd_template_decode(data, len, a->raw))
         return 0;
-    acc_part *pt = &a->part[ti->baseline != 0];
-    if (part_grow(pt)) {
-        a->oom = 1;
-        return 1; /* stops the walk over the templates */
-    }
-    double *curves = pt->curves + pt->n * GAIT_DEV_N_JOINTS * GAIT_DEV_POINTS;
+    double curves[GAIT_DEV_N_JOINTS * GAIT_DEV_POINTS], z[GAIT_DEV_N_JOINTS];
     for (int j = 0; j < GAIT_DEV_N_JOINTS; j++)
         for (int p = 0; p < GAIT_DEV_POINTS; p++)
             curves[j * GAIT_DEV_POINTS + p] =
@@ -87,9 +44,18 @@ static int add_template(const gd_template_info *ti, const char *sid, const void 
     gait_dev_score sc;
     int scored = a->dev && gait_dev_score_stride(a->dev, curves, &sc, NULL) == 0;
     for (int j = 0; j < GAIT_DEV_N_JOINTS; j++)
-        pt->z[pt->n * GAIT_DEV_N_JOINTS + (size_t) j] = scored ? sc.z[j] : NAN;
-    pt->sides[pt->n++] = side;
+        z[j] = scored ? sc.z[j] : NAN;
+    if (gait_dev_strides_add(&a->part[ti->baseline != 0], curves, side, z, NULL)) {
+        a->oom = 1;
+        return 1; /* stops the walk over the templates */
+    }
     return 0;
+}
+
+static void acc_free(acc *a)
+{
+    gait_dev_strides_free(&a->part[0]);
+    gait_dev_strides_free(&a->part[1]);
 }
 
 int gd_baseline_current(const gd_baseline *b, const char *subject, uint64_t ver)
@@ -121,7 +87,7 @@ int gd_baseline_resolve(gd_baseline *b, gd_store *s, const gait_devmodel *dev,
      * else all of them; an unknown subject resolves to an empty baseline
      * (until it enrolls, which changes its version) */
     int marked = a.part[1].n > 0;
-    const acc_part *pt = &a.part[marked];
+    const gait_dev_strides *pt = &a.part[marked];
     rc = gait_dev_baseline_build(pt->curves, pt->sides, pt->z, pt->n, &b->own, NULL);
     acc_free(&a);
     if (rc) {

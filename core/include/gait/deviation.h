@@ -136,6 +136,20 @@ typedef struct gait_dev_baseline {
     double mean[2][GAIT_DEV_N_JOINTS][GAIT_DEV_POINTS]; /* deg, NaN where none */
     double z[2][GAIT_DEV_N_JOINTS];                     /* mean normative z, NaN unknown */
 } gait_dev_baseline;
+/* A growing set of strides' curves, sides and normative z (the input of
+ * gait_dev_baseline_build), for callers that gather them one by one
+ * (zero-initialise; gait_dev_strides_free). */
+typedef struct gait_dev_strides {
+    double *curves; /* n x GAIT_DEV_N_JOINTS x 101 */
+    double *z;      /* n x GAIT_DEV_N_JOINTS */
+    int *sides;
+    size_t n, cap;
+} gait_dev_strides;
+/* Append one stride (curves GAIT_DEV_N_JOINTS x 101; z NULL: NaN). GAIT_ENOMEM
+ * leaves the set as it was. */
+int gait_dev_strides_add(gait_dev_strides *s, const double *curves, int side, const double *z,
+                         gait_error *err);
+void gait_dev_strides_free(gait_dev_strides *s);
 /* From n strides: curves n x GAIT_DEV_N_JOINTS x 101 (NaN absent), sides[i]
  * (0 left, 1 right; others skipped), z n x GAIT_DEV_N_JOINTS their
  * normative joint z (NULL: none). No allocation. */

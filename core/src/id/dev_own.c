@@ -4,7 +4,46 @@
 #include "gait/deviation.h"
 
 #include <math.h>
+#include <stdlib.h>
 #include <string.h>
+
+int gait_dev_strides_add(gait_dev_strides *s, const double *curves, int side, const double *z,
+                         gait_error *err)
+{
+    if (!s || !curves)
+        return gait_error_set(err, GAIT_EINVAL, "strides: NULL argument");
+    const size_t per = (size_t) GAIT_DEV_N_JOINTS * GAIT_DEV_POINTS;
+    if (s->n == s->cap) {
+        size_t nc = s->cap ? 2 * s->cap : 16;
+        double *c = realloc(s->curves, nc * per * sizeof *c);
+        if (c)
+            s->curves = c;
+        double *zz = c ? realloc(s->z, nc * GAIT_DEV_N_JOINTS * sizeof *zz) : NULL;
+        if (zz)
+            s->z = zz;
+        int *sd = zz ? realloc(s->sides, nc * sizeof *sd) : NULL;
+        if (sd)
+            s->sides = sd;
+        if (!sd)
+            return gait_error_set(err, GAIT_ENOMEM, "strides: out of memory (%zu)", nc);
+        s->cap = nc;
+    }
+    memcpy(s->curves + s->n * per, curves, per * sizeof *curves);
+    for (int j = 0; j < GAIT_DEV_N_JOINTS; j++)
+        s->z[s->n * GAIT_DEV_N_JOINTS + (size_t) j] = z ? z[j] : NAN;
+    s->sides[s->n++] = side;
+    return GAIT_OK;
+}
+
+void gait_dev_strides_free(gait_dev_strides *s)
+{
+    if (!s)
+        return;
+    free(s->curves);
+    free(s->z);
+    free(s->sides);
+    memset(s, 0, sizeof *s);
+}
 
 int gait_dev_baseline_build(const double *curves, const int *sides, const double *z, size_t n,
                             gait_dev_baseline *out, gait_error *err)

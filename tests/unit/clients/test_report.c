@@ -43,37 +43,32 @@ static int run(const char *args)
     return rc;
 }
 
-/* The number at "key":{..."side":{..."joint":N in a report's JSON, inside
- * the object that follows section ("own_baseline", "deviation"). */
+/* In a report's JSON, inside the object that follows section
+ * ("own_baseline", "deviation"): the object "key":{...} and in it, with
+ * joint, the side's object's number joint, else the number side. */
+static double value(const char *json, const char *section, const char *key, const char *side,
+                    const char *joint)
+{
+    const char *names[3] = { section, key, joint ? side : NULL };
+    const char *p = json;
+    char pat[96];
+    for (int i = 0; i < 3 && names[i] && p; i++) {
+        snprintf(pat, sizeof pat, "\"%s\":{", names[i]);
+        p = strstr(p, pat);
+    }
+    return p ? gait_test_json_number(p, joint ? joint : side) : NAN;
+}
+
 static double joint_value(const char *json, const char *section, const char *key,
                           const char *side, const char *joint)
 {
-    char pat[96];
-    snprintf(pat, sizeof pat, "\"%s\":{", section);
-    const char *p = strstr(json, pat);
-    if (!p)
-        return NAN;
-    snprintf(pat, sizeof pat, "\"%s\":{", key);
-    if (!(p = strstr(p, pat)))
-        return NAN;
-    snprintf(pat, sizeof pat, "\"%s\":{", side);
-    if (!(p = strstr(p, pat)))
-        return NAN;
-    return gait_test_json_number(p, joint);
+    return value(json, section, key, side, joint);
 }
 
 static double side_value(const char *json, const char *section, const char *key,
                          const char *side)
 {
-    char pat[96];
-    snprintf(pat, sizeof pat, "\"%s\":{", section);
-    const char *p = strstr(json, pat);
-    if (!p)
-        return NAN;
-    snprintf(pat, sizeof pat, "\"%s\":{", key);
-    if (!(p = strstr(p, pat)))
-        return NAN;
-    return gait_test_json_number(p, side);
+    return value(json, section, key, side, NULL);
 }
 
 static int b64(int c)

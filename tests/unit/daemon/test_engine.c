@@ -154,8 +154,9 @@ static void test_empty_gallery(void **state)
     gd_engine_free(e);
 }
 
-/* The same splitmix64 / Box-Muller as the engine's, another seed: strides
- * drawn from the band independently of the ones the index was built on. */
+/* The same splitmix64 / Box-Muller as the core's band index
+ * (gait_devmodel_gdi_from_normative), another seed: strides drawn from the
+ * band independently of the ones the index was built on. */
 static uint64_t t_sm64(uint64_t *x)
 {
     uint64_t z = (*x += 0x9e3779b97f4a7c15ULL);

@@ -299,8 +299,9 @@ static void test_leg_features(void **state)
 /* The own baseline against a slow reference written out here: baseline
  * strides whose curves are sines of different amplitude per stride and a
  * NaN gap; the mean curve, the mean z, a stride's RMS from the mean curve
- * over the points both have, its z change; a side without strides and a
- * stride sharing no joint are GAIT_ENODATA, the output untouched. */
+ * over the points both have, its z change; the strides gathered one by
+ * one build the same; a side without strides and a stride sharing no
+ * joint are GAIT_ENODATA, the output untouched. */
 static void test_own_baseline_core(void **state)
 {
     (void) state;
@@ -333,6 +334,26 @@ static void test_own_baseline_core(void **state)
                     assert_true(fabs(b.mean[sd][j][p] - want) < 1e-12);
             }
         }
+    /* the same strides gathered one by one (gait_dev_strides) build the same */
+    gait_dev_strides set;
+    memset(&set, 0, sizeof set);
+    for (int i = 0; i < N; i++)
+        assert_int_equal(gait_dev_strides_add(&set, curves[i], sides[i], z[i], &err), 0);
+    for (int i = 0; i < 40; i++) /* past the first growth */
+        assert_int_equal(gait_dev_strides_add(&set, curves[4], -1, NULL, &err), 0);
+    assert_int_equal(set.n, N + 40);
+    assert_true(isnan(set.z[(N + 3) * GAIT_DEV_N_JOINTS]));
+    gait_dev_baseline b2;
+    assert_int_equal(gait_dev_baseline_build(set.curves, set.sides, set.z, set.n, &b2, &err), 0);
+    assert_memory_equal(b2.n, b.n, sizeof b.n);
+    for (int sd = 0; sd < 2; sd++)
+        for (int j = 1; j < GAIT_DEV_N_JOINTS; j++) {
+            assert_true(b2.z[sd][j] == b.z[sd][j]);
+            for (int p = 0; p < GAIT_DEV_POINTS; p++)
+                assert_true(b2.mean[sd][j][p] == b.mean[sd][j][p]);
+        }
+    gait_dev_strides_free(&set);
+    gait_dev_strides_free(&set); /* idempotent */
     /* the unsided stride 4 against the left baseline */
     gait_dev_own_score os;
     assert_int_equal(gait_dev_baseline_score(&b, 0, curves[4], z[4], &os, &err), 0);
