@@ -58,6 +58,25 @@ static const char *const side_name[2] = { "left", "right" };
 static const unsigned side_rgb[2] = { 0xd62728, 0x2ca02c };
 static const unsigned side_rgb_light[2] = { 0xf09a9a, 0x98d898 };
 
+/* A mean over the finite values added. */
+typedef struct rp_avg {
+    double sum;
+    size_t n;
+} rp_avg;
+
+static void avg_add(rp_avg *a, double v)
+{
+    if (isfinite(v)) {
+        a->sum += v;
+        a->n++;
+    }
+}
+
+static double avg_get(const rp_avg *a)
+{
+    return a->n ? a->sum / (double)a->n : NAN;
+}
+
 typedef struct rp_session {
     gait_stride *st;      /* accepted strides, copies */
     gait_dev_strides set; /* their curves (trunk tilt, hip, knee, ankle of the stride's
@@ -94,13 +113,19 @@ typedef struct rp_kin {
     size_t n_side[2], n_estimated, n_trials;
     double mass_kg;
     int mass_assumed;
-    double m[2][RP_KJ][GAIT_DEV_POINTS], pw[2][RP_KJ][GAIT_DEV_POINTS];
-    size_t mc[2][RP_KJ][GAIT_DEV_POINTS], pc[2][RP_KJ][GAIT_DEV_POINTS];
     /* means over the side's strides */
+    double m[2][RP_KJ][GAIT_DEV_POINTS], pw[2][RP_KJ][GAIT_DEV_POINTS];
     double peak_max[2][RP_KJ], peak_min[2][RP_KJ], work_pos[2][RP_KJ], work_neg[2][RP_KJ];
     double J2[2][RP_KJ], J3[2][RP_KJ], J4[2][RP_KJ], tot_J3[2], tot_J4[2], loss[2];
-    size_t cnt[2];
 } rp_kin;
+
+/* rp_kin's sums while its trials are added */
+typedef struct rp_kin_acc {
+    rp_avg m[2][RP_KJ][GAIT_DEV_POINTS], pw[2][RP_KJ][GAIT_DEV_POINTS];
+    rp_avg peak_max[2][RP_KJ], peak_min[2][RP_KJ], work_pos[2][RP_KJ], work_neg[2][RP_KJ];
+    rp_avg J2[2][RP_KJ], J3[2][RP_KJ], J4[2][RP_KJ], tot_J3[2], tot_J4[2], loss[2];
+    size_t cnt[2];
+} rp_kin_acc;
 
 typedef struct rp_own {
     int have;
@@ -281,9 +306,11 @@ static int deviation_compute(rp_dev *d, const rp_session *s, const char *path, c
         gait_devmodel_free(gdi);
         return -1;
     }
-    double zs[2][GAIT_DEV_N_JOINTS] = { { 0 } }, gs[2][GAIT_DEV_N_JOINTS] = { { 0 } };
-    double os[2] = { 0, 0 }, gd[2] = { 0, 0 };
-    size_t zc[2][GAIT_DEV_N_JOINTS] = { { 0 } }, oc[2] = { 0, 0 }, gc[2] = { 0, 0 };
+    rp_avg z[2][GAIT_DEV_N_JOINTS], g[2][GAIT_DEV_N_JOINTS], ov[2], gd[2];
+    memset(z, 0, sizeof z);
+    memset(g, 0, sizeof g);
+    memset(ov, 0, sizeof ov);
+    memset(gd, 0, sizeof gd);
     for (size_t i = 0; i < s->n; i++) {
         gait_dev_score *sc = &d->score[i];
         gait_error e2;
@@ -296,28 +323,20 @@ static int deviation_compute(rp_dev *d, const rp_session *s, const char *path, c
         gait_dev_score sg;
         sc->gdi = gait_dev_score_stride(gdi, s->set.curves + i * PER, &sg, &e2) == 0 ? sg.gdi : NAN;
         int sd = s->set.sides[i];
-        for (int j = 0; j < GAIT_DEV_N_JOINTS; j++)
-            if (isfinite(sc->z[j])) {
-                zs[sd][j] += sc->z[j];
-                gs[sd][j] += sc->gps[j];
-                zc[sd][j]++;
-            }
-        if (isfinite(sc->gps_overall)) {
-            os[sd] += sc->gps_overall;
-            oc[sd]++;
+        for (int j = 0; j < GAIT_DEV_N_JOINTS; j++) {
+            avg_add(&z[sd][j], sc->z[j]);
+            avg_add(&g[sd][j], sc->gps[j]);
         }
-        if (isfinite(sc->gdi)) {
-            gd[sd] += sc->gdi;
-            gc[sd]++;
-        }
+        avg_add(&ov[sd], sc->gps_overall);
+        avg_add(&gd[sd], sc->gdi);
     }
     for (int sd = 0; sd < 2; sd++) {
         for (int j = 0; j < GAIT_DEV_N_JOINTS; j++) {
-            d->z[sd][j] = zc[sd][j] ? zs[sd][j] / (double)zc[sd][j] : NAN;
-            d->gps[sd][j] = zc[sd][j] ? gs[sd][j] / (double)zc[sd][j] : NAN;
+            d->z[sd][j] = avg_get(&z[sd][j]);
+            d->gps[sd][j] = avg_get(&g[sd][j]);
         }
-        d->overall[sd] = oc[sd] ? os[sd] / (double)oc[sd] : NAN;
-        d->gdi[sd] = gc[sd] ? gd[sd] / (double)gc[sd] : NAN;
+        d->overall[sd] = avg_get(&ov[sd]);
+        d->gdi[sd] = avg_get(&gd[sd]);
     }
     d->have_attr = gait_dev_attribute(d->score, s->set.sides, s->n, &d->attr, &err) == 0;
     gait_devmodel_free(band);
@@ -355,10 +374,10 @@ static int own_compute(rp_own *o, const rp_session *s, const rp_session *b, cons
     free(bz);
     if (rc)
         return -1;
-    double gs[2][GAIT_DEV_N_JOINTS] = { { 0 } }, zs[2][GAIT_DEV_N_JOINTS] = { { 0 } };
-    double os[2] = { 0, 0 };
-    size_t gc[2][GAIT_DEV_N_JOINTS] = { { 0 } }, zc[2][GAIT_DEV_N_JOINTS] = { { 0 } };
-    size_t oc[2] = { 0, 0 };
+    rp_avg g[2][GAIT_DEV_N_JOINTS], dz[2][GAIT_DEV_N_JOINTS], ov[2];
+    memset(g, 0, sizeof g);
+    memset(dz, 0, sizeof dz);
+    memset(ov, 0, sizeof ov);
     for (size_t i = 0; i < s->n; i++) {
         int sd = s->set.sides[i];
         double z[GAIT_DEV_N_JOINTS];
@@ -368,24 +387,17 @@ static int own_compute(rp_own *o, const rp_session *s, const rp_session *b, cons
         if (gait_dev_baseline_score(&o->base, sd, s->set.curves + i * PER, z, &r, &err))
             continue;
         for (int j = 0; j < GAIT_DEV_N_JOINTS; j++) {
-            if (isfinite(r.gps[j])) {
-                gs[sd][j] += r.gps[j];
-                gc[sd][j]++;
-            }
-            if (isfinite(r.dz[j])) {
-                zs[sd][j] += r.dz[j];
-                zc[sd][j]++;
-            }
+            avg_add(&g[sd][j], r.gps[j]);
+            avg_add(&dz[sd][j], r.dz[j]);
         }
-        os[sd] += r.gps_overall;
-        oc[sd]++;
+        avg_add(&ov[sd], r.gps_overall);
     }
     for (int sd = 0; sd < 2; sd++) {
         for (int j = 0; j < GAIT_DEV_N_JOINTS; j++) {
-            o->gps[sd][j] = gc[sd][j] ? gs[sd][j] / (double)gc[sd][j] : NAN;
-            o->dz[sd][j] = zc[sd][j] ? zs[sd][j] / (double)zc[sd][j] : NAN;
+            o->gps[sd][j] = avg_get(&g[sd][j]);
+            o->dz[sd][j] = avg_get(&dz[sd][j]);
         }
-        o->overall[sd] = oc[sd] ? os[sd] / (double)oc[sd] : NAN;
+        o->overall[sd] = avg_get(&ov[sd]);
     }
     o->have = 1;
     return 0;
@@ -434,7 +446,7 @@ static int own_leg_measured(const dy_session *d, const gait_dyn_stride_summary *
     return plate > 0 && (double)plate_down >= 0.9 * (double)down;
 }
 
-static void kin_add_trial(rp_kin *k, const dy_session *d)
+static void kin_add_trial(rp_kin *k, rp_kin_acc *a, const dy_session *d)
 {
     static const int dj[RP_KJ] = { GAIT_DYN_HIP, GAIT_DYN_KNEE, GAIT_DYN_ANKLE };
     double mass = d->body.mass;
@@ -450,51 +462,47 @@ static void kin_add_trial(rp_kin *k, const dy_session *d)
             const gait_dyn_joint_summary *js = &ss->joint[sd][dj[q]];
             cycle_of(d->r->moment, ss->f0, ss->f1, sd, dj[q], c);
             for (int p = 0; p < GAIT_DEV_POINTS; p++)
-                if (isfinite(c[p])) {
-                    k->m[sd][q][p] += c[p] / mass;
-                    k->mc[sd][q][p]++;
-                }
+                avg_add(&a->m[sd][q][p], c[p] / mass);
             cycle_of(d->r->power, ss->f0, ss->f1, sd, dj[q], c);
             for (int p = 0; p < GAIT_DEV_POINTS; p++)
-                if (isfinite(c[p])) {
-                    k->pw[sd][q][p] += c[p] / mass;
-                    k->pc[sd][q][p]++;
-                }
-            k->peak_max[sd][q] += js->peak_max / mass;
-            k->peak_min[sd][q] += js->peak_min / mass;
-            k->work_pos[sd][q] += js->work_pos / mass;
-            k->work_neg[sd][q] += js->work_neg / mass;
-            k->J2[sd][q] += js->crit.J2;
-            k->J3[sd][q] += js->crit.J3;
-            k->J4[sd][q] += js->crit.J4;
+                avg_add(&a->pw[sd][q][p], c[p] / mass);
+            avg_add(&a->peak_max[sd][q], js->peak_max / mass);
+            avg_add(&a->peak_min[sd][q], js->peak_min / mass);
+            avg_add(&a->work_pos[sd][q], js->work_pos / mass);
+            avg_add(&a->work_neg[sd][q], js->work_neg / mass);
+            avg_add(&a->J2[sd][q], js->crit.J2);
+            avg_add(&a->J3[sd][q], js->crit.J3);
+            avg_add(&a->J4[sd][q], js->crit.J4);
         }
-        k->tot_J3[sd] += ss->total.J3;
-        k->tot_J4[sd] += ss->total.J4;
-        k->loss[sd] += ss->com.loss_lower_limit / mass;
-        k->cnt[sd]++;
+        avg_add(&a->tot_J3[sd], ss->total.J3);
+        avg_add(&a->tot_J4[sd], ss->total.J4);
+        avg_add(&a->loss[sd], ss->com.loss_lower_limit / mass);
+        a->cnt[sd]++;
     }
 }
 
-static void kin_finish(rp_kin *k)
+static void kin_finish(rp_kin *k, const rp_kin_acc *a)
 {
     for (int sd = 0; sd < 2; sd++) {
-        double n = (double)k->cnt[sd];
-        k->n_side[sd] = k->cnt[sd];
+        k->n_side[sd] = a->cnt[sd];
         for (int q = 0; q < RP_KJ; q++) {
             for (int p = 0; p < GAIT_DEV_POINTS; p++) {
-                k->m[sd][q][p] = k->mc[sd][q][p] ? k->m[sd][q][p] / (double)k->mc[sd][q][p] : NAN;
-                k->pw[sd][q][p] = k->pc[sd][q][p] ? k->pw[sd][q][p] / (double)k->pc[sd][q][p] : NAN;
+                k->m[sd][q][p] = avg_get(&a->m[sd][q][p]);
+                k->pw[sd][q][p] = avg_get(&a->pw[sd][q][p]);
             }
-            double *v[7] = { &k->peak_max[sd][q], &k->peak_min[sd][q], &k->work_pos[sd][q],
-                             &k->work_neg[sd][q], &k->J2[sd][q], &k->J3[sd][q], &k->J4[sd][q] };
-            for (int t = 0; t < 7; t++)
-                *v[t] = n > 0 ? *v[t] / n : NAN;
+            k->peak_max[sd][q] = avg_get(&a->peak_max[sd][q]);
+            k->peak_min[sd][q] = avg_get(&a->peak_min[sd][q]);
+            k->work_pos[sd][q] = avg_get(&a->work_pos[sd][q]);
+            k->work_neg[sd][q] = avg_get(&a->work_neg[sd][q]);
+            k->J2[sd][q] = avg_get(&a->J2[sd][q]);
+            k->J3[sd][q] = avg_get(&a->J3[sd][q]);
+            k->J4[sd][q] = avg_get(&a->J4[sd][q]);
         }
-        k->tot_J3[sd] = n > 0 ? k->tot_J3[sd] / n : NAN;
-        k->tot_J4[sd] = n > 0 ? k->tot_J4[sd] / n : NAN;
-        k->loss[sd] = n > 0 ? k->loss[sd] / n : NAN;
+        k->tot_J3[sd] = avg_get(&a->tot_J3[sd]);
+        k->tot_J4[sd] = avg_get(&a->tot_J4[sd]);
+        k->loss[sd] = avg_get(&a->loss[sd]);
     }
-    k->have = k->cnt[0] + k->cnt[1] > 0;
+    k->have = a->cnt[0] + a->cnt[1] > 0;
 }
 
 /* Inverse dynamics of the session's trials that carry ground forces (their
@@ -504,7 +512,10 @@ static void kin_finish(rp_kin *k)
 static void kin_compute(rp_kin *k, char **files, int n_files, const dy_opts *o)
 {
     dy_session *d = calloc(1, sizeof *d);
-    if (!d) {
+    rp_kin_acc *a = calloc(1, sizeof *a);
+    if (!d || !a) {
+        free(d);
+        free(a);
         fprintf(stderr, "gait report: kinetics: out of memory\n");
         return;
     }
@@ -524,7 +535,7 @@ static void kin_compute(rp_kin *k, char **files, int n_files, const dy_opts *o)
         if (dy_run(d, o, &err)) {
             fprintf(stderr, "gait report: kinetics of %s: %s (left out)\n", files[f], err.msg);
         } else {
-            kin_add_trial(k, d);
+            kin_add_trial(k, a, d);
             k->n_trials++;
             k->mass_kg = d->body.mass;
             k->mass_assumed |= d->mass_assumed;
@@ -532,7 +543,8 @@ static void kin_compute(rp_kin *k, char **files, int n_files, const dy_opts *o)
         dy_free(d);
     }
     free(d);
-    kin_finish(k);
+    kin_finish(k, a);
+    free(a);
 }
 
 /* ------------------------------------------------------------ plots */
