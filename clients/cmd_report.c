@@ -1104,20 +1104,21 @@ static void json_out(const char *out, const rp_session *s, const rp_session *b, 
         for (int sd = 0; sd < 2; sd++) {
             printf(",\"%s\":{", side_name[sd]);
             for (int q = 0; q < RP_KJ; q++) {
-                printf("%s\"%s\":{\"peak_max_nm_kg\":", q ? "," : "", jn[q]);
-                json_num(k->peak_max[sd][q], "%.6f");
-                printf(",\"peak_min_nm_kg\":");
-                json_num(k->peak_min[sd][q], "%.6f");
-                printf(",\"work_pos_j_kg\":");
-                json_num(k->work_pos[sd][q], "%.6f");
-                printf(",\"work_neg_j_kg\":");
-                json_num(k->work_neg[sd][q], "%.6f");
-                printf(",\"J2\":");
-                json_num(k->J2[sd][q], "%.4f");
-                printf(",\"J3\":");
-                json_num(k->J3[sd][q], "%.6f");
-                printf(",\"J4\":");
-                json_num(k->J4[sd][q], "%.6f");
+                const struct {
+                    const char *name;
+                    double v;
+                } f[] = { { "peak_max_nm_kg", k->peak_max[sd][q] },
+                          { "peak_min_nm_kg", k->peak_min[sd][q] },
+                          { "work_pos_j_kg", k->work_pos[sd][q] },
+                          { "work_neg_j_kg", k->work_neg[sd][q] },
+                          { "J2", k->J2[sd][q] },
+                          { "J3", k->J3[sd][q] },
+                          { "J4", k->J4[sd][q] } };
+                printf("%s\"%s\":{", q ? "," : "", jn[q]);
+                for (size_t t = 0; t < sizeof f / sizeof f[0]; t++) {
+                    printf("%s\"%s\":", t ? "," : "", f[t].name);
+                    json_num(f[t].v, "%.6f");
+                }
                 printf("}");
             }
             printf(",\"total_J3\":");
