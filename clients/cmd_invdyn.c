@@ -30,9 +30,11 @@ static void usage(FILE *f)
             "J2 = int |M| dt (N m s), J3 = K J2 (s^2), J4 = K int M^2 dt (N m s^2)\n"
             "with K = T / (P L); centre-of-mass energetics from the ground forces.\n"
             "  --forces FILE   ground reaction forces (MOT/STO) replacing the plates\n"
-            "  --body-mass KG  body mass (default: mean vertical force / g when the\n"
-            "                  forces cover the trial, else 70 kg, reported as assumed)\n"
-            "  --height M      stature for the segment tables (default 1.75)\n"
+            "  --body-mass KG  body mass (default: the C3D's PROCESSING:Bodymass, else\n"
+            "                  mean vertical force / g when the forces cover the trial,\n"
+            "                  else 70 kg, reported as assumed)\n"
+            "  --height M      stature for the segment tables (default: the C3D's\n"
+            "                  PROCESSING:Height, else 1.75)\n"
             "  --table T       segment table: deleva-male (default), deleva-female,\n"
             "                  dempster (Dempster via Winter)\n"
             "  --cutoff HZ     low-pass of markers and forces (default 6)\n"
@@ -69,9 +71,9 @@ static void jnum(FILE *f, double v)
 
 static void print_text(const dy_session *s)
 {
-    printf("%s: %zu frames at %.0f Hz, body mass %.1f kg%s, %zu strides",
-           s->path, s->r->n_frames, s->r->rate_hz, s->body.mass,
-           s->mass_assumed ? " (assumed)" : "", s->n);
+    printf("%s: %zu frames at %.0f Hz, body mass %.1f kg (%s), height %.2f m, %zu strides",
+           s->path, s->r->n_frames, s->r->rate_hz, s->body.mass, s->mass_source, s->height_m,
+           s->n);
     if (s->n_rejected)
         printf(" (%zu rejected: %s)", s->n_rejected, s->first_reject);
     printf("\n");
@@ -124,9 +126,10 @@ static void print_json_session(FILE *f, const dy_session *s)
     fprintf(f, "{\"file\":");
     jstr(f, s->path);
     fprintf(f, ",\"frames\":%zu,\"rate_hz\":%g,\"body_mass_kg\":%g,"
-               "\"mass_assumed\":%s,\"rejected\":%zu,\"strides\":[",
+               "\"mass_assumed\":%s,\"mass_source\":\"%s\",\"height_m\":%g,"
+               "\"rejected\":%zu,\"strides\":[",
             s->r->n_frames, s->r->rate_hz, s->body.mass,
-            s->mass_assumed ? "true" : "false", s->n_rejected);
+            s->mass_assumed ? "true" : "false", s->mass_source, s->height_m, s->n_rejected);
     for (size_t i = 0; i < s->n; i++) {
         const gait_dyn_stride_summary *ss = &s->s[i];
         fprintf(f, "%s{\"side\":\"%s\",\"t0\":%.4f,\"t1\":%.4f,\"T\":%.4f,\"L\":%.4f,\"K\":",

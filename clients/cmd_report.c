@@ -111,8 +111,9 @@ typedef struct rp_dev {
 typedef struct rp_kin {
     int have;
     size_t n_side[2], n_estimated, n_trials;
-    double mass_kg;
+    double mass_kg, height_m;
     int mass_assumed;
+    const char *mass_source;
     /* means over the side's strides */
     double m[2][RP_KJ][GAIT_DEV_POINTS], pw[2][RP_KJ][GAIT_DEV_POINTS];
     double peak_max[2][RP_KJ], peak_min[2][RP_KJ], work_pos[2][RP_KJ], work_neg[2][RP_KJ];
@@ -155,8 +156,9 @@ static void usage(FILE *f)
             "                    trials with force plates (C3D) need none: kinetics of the\n"
             "                    strides with measured forces (moments, powers, work, the\n"
             "                    energy criteria J2-J4, as gait invdyn)\n"
-            "  --body-mass KG, --height M  for the kinetics (default: from the plates, else\n"
-            "                    70 kg, reported as assumed; 1.75 m)\n"
+            "  --body-mass KG, --height M  for the kinetics (default: the C3D's\n"
+            "                    PROCESSING:Bodymass and Height, else the mass from the\n"
+            "                    plates or 70 kg, reported as assumed, and 1.75 m)\n"
             "  --title TEXT      the report's title (default: the first trial's name)\n"
             "  --out FILE        the HTML file (default gait-report.html)\n"
             "  --json            a JSON summary of the figures on stdout\n"
@@ -538,6 +540,8 @@ static void kin_compute(rp_kin *k, char **files, int n_files, const dy_opts *o)
             kin_add_trial(k, a, d);
             k->n_trials++;
             k->mass_kg = d->body.mass;
+            k->height_m = d->height_m;
+            k->mass_source = d->mass_source;
             k->mass_assumed |= d->mass_assumed;
         }
         dy_free(d);
@@ -811,13 +815,15 @@ static void kin_table(FILE *f, const rp_kin *k)
 {
     static const char *const jn[RP_KJ] = { "hip", "knee", "ankle" };
     fprintf(f, "<h2>Kinetics</h2>\n<p>Sagittal inverse dynamics (bottom-up Newton-Euler, "
-               "7-link body from the segment tables, body mass %.1f kg%s) of the %zu strides "
+               "7-link body from the segment tables, body mass %.1f kg (%s), height %.2f m) of "
+               "the %zu strides "
                "whose leg had measured ground forces (<span class=\"l\">left %zu</span>, "
                "<span class=\"r\">right %zu</span>) in %zu trial%s; %zu others left out. "
                "Moments per kg, Winter's convention (hip and knee extensor +, ankle "
                "plantarflexor +); the energy criteria J2 = &int;|M| dt, J3 = K J2, J4 = K "
                "&int;M&sup2; dt with K = T / (P L) over the stride.</p>\n",
-            k->mass_kg, k->mass_assumed ? ", assumed" : "", k->n_side[0] + k->n_side[1],
+            k->mass_kg, k->mass_source ? k->mass_source : "", k->height_m,
+            k->n_side[0] + k->n_side[1],
             k->n_side[0], k->n_side[1], k->n_trials, k->n_trials == 1 ? "" : "s",
             k->n_estimated);
     fputs("<table><tr><th>joint</th><th>side</th><th>peak + (N m/kg)</th><th>peak &minus; "
@@ -1098,9 +1104,10 @@ static void json_out(const char *out, const rp_session *s, const rp_session *b, 
         static const char *const jn[RP_KJ] = { "hip", "knee", "ankle" };
         printf(",\"kinetics\":{\"trials\":%zu,\"strides\":{\"left\":%zu,\"right\":%zu},"
                "\"strides_without_measured_forces\":%zu,\"body_mass_kg\":%.2f,"
-               "\"mass_assumed\":%s",
+               "\"mass_assumed\":%s,\"mass_source\":\"%s\",\"height_m\":%.3f",
                k->n_trials, k->n_side[0], k->n_side[1], k->n_estimated, k->mass_kg,
-               k->mass_assumed ? "true" : "false");
+               k->mass_assumed ? "true" : "false", k->mass_source ? k->mass_source : "",
+               k->height_m);
         for (int sd = 0; sd < 2; sd++) {
             printf(",\"%s\":{", side_name[sd]);
             for (int q = 0; q < RP_KJ; q++) {

@@ -5,13 +5,14 @@
 #include <stdio.h>
 #include <string.h>
 
+#include "gait/c3d.h"
 #include "gait/io.h"
 
 void dy_opts_default(dy_opts *o)
 {
     memset(o, 0, sizeof *o);
     o->mass = NAN;
-    o->height = 1.75;
+    o->height = NAN;
     o->cutoff = 6.0;
 }
 
@@ -106,16 +107,32 @@ int dy_run(dy_session *s, const dy_opts *o, gait_error *err)
     if (rc)
         return rc;
     s->m.start_time_s = gait_trial_start_time(s->t);
-    double mass = o->mass;
-    s->mass_assumed = 0;
+    /* the subject: as given, else as the lab's model stored it in a C3D
+     * file, else (mass) the plates' mean load when they carry the walker
+     * throughout, else a default, reported as assumed */
+    double mass = o->mass, height = o->height, fm = NAN, fh = NAN;
+    gait_c3d *c3d = NULL;
+    gait_error e3;
+    if ((!(mass > 0.0) || !(height > 0.0)) && gait_c3d_parse(s->path, &c3d, &e3) == 0) {
+        gait_c3d_subject(c3d, &fm, &fh);
+        gait_c3d_free(c3d);
+    }
+    s->mass_source = "given";
+    if (!(mass > 0.0)) {
+        mass = fm;
+        s->mass_source = "file";
+    }
     if (!(mass > 0.0)) {
         mass = mass_from_plates(s->t, &pl);
-        if (!(mass > 0.0)) {
-            mass = 70.0;
-            s->mass_assumed = 1;
-        }
+        s->mass_source = "plates";
     }
-    rc = gait_dyn_body_default(&s->body, 7, o->table, o->height, mass, err);
+    s->mass_assumed = !(mass > 0.0);
+    if (s->mass_assumed) {
+        mass = 70.0;
+        s->mass_source = "assumed";
+    }
+    s->height_m = height > 0.0 ? height : fh > 0.0 ? fh : 1.75;
+    rc = gait_dyn_body_default(&s->body, 7, o->table, s->height_m, mass, err);
     if (rc)
         return rc;
     for (size_t i = 0; i < o->n_over; i++)

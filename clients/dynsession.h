@@ -24,13 +24,14 @@ typedef struct dy_override {
 
 typedef struct dy_opts {
     const char *forces;          /* GRF file replacing the plates, or NULL */
-    double mass, height, cutoff; /* NaN mass: from the plates, else 70 kg (assumed) */
+    double mass, height, cutoff; /* NaN: from the C3D's PROCESSING:Bodymass / Height; else
+                                    the mass from the plates (70 kg, assumed), height 1.75 */
     int table;                   /* 0 de Leva male, 1 de Leva female, 2 Dempster */
     size_t n_over;
     dy_override over[DY_MAX_OVERRIDES];
 } dy_opts;
 
-/* mass NaN, height 1.75 m, cutoff 6 Hz, de Leva male, no overrides */
+/* mass and height NaN (from the file), cutoff 6 Hz, de Leva male, no overrides */
 void dy_opts_default(dy_opts *o);
 /* "S,L,M,C,I": 0, or -1 when malformed */
 int dy_parse_override(const char *v, dy_override *o);
@@ -43,6 +44,8 @@ typedef struct dy_session {
     gait_dyn_body body;
     gait_dyn_result *r;
     int mass_assumed, treadmill;
+    const char *mass_source; /* "given", "file" (C3D PROCESSING), "plates", "assumed" */
+    double height_m;         /* the stature used */
     size_t n;
     gait_dyn_stride_summary s[DY_MAX_STRIDES];
     gait_side side[DY_MAX_STRIDES];

@@ -121,6 +121,11 @@ int gait_c3d_find(const gait_c3d *c, const char *group, const char *name);
 /* Element k of a numeric parameter as a double (NaN when out of range or
  * not numeric). */
 double gait_c3d_number(const gait_c3d *c, int param, size_t k);
+/* The subject's body mass (kg) and height (m) as a lab's model stores them
+ * (PROCESSING:Bodymass and PROCESSING:Height of Vicon Plug-in Gait; a
+ * height above 3 is taken as mm); NaN where absent or implausible (mass
+ * 20..300 kg, height 0.5..2.5 m). Either pointer may be NULL. */
+void gait_c3d_subject(const gait_c3d *c, double *mass_kg, double *height_m);
 /* Number of strings of a CHAR parameter (product of dims 2..n; 1 for a
  * 1-D or scalar string) and string k, blank-trimmed, into buf. */
 size_t gait_c3d_n_strings(const gait_c3d *c, int param);

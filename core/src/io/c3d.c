@@ -384,6 +384,25 @@ double gait_c3d_number(const gait_c3d *c, int param, size_t k)
     }
 }
 
+void gait_c3d_subject(const gait_c3d *c, double *mass_kg, double *height_m)
+{
+    double m = NAN, h = NAN;
+    if (c) {
+        int p = gait_c3d_find(c, "PROCESSING", "Bodymass");
+        if (p >= 0)
+            m = gait_c3d_number(c, p, 0);
+        p = gait_c3d_find(c, "PROCESSING", "Height");
+        if (p >= 0)
+            h = gait_c3d_number(c, p, 0);
+        if (h > 3.0)
+            h /= 1000.0; /* Plug-in Gait stores mm */
+    }
+    if (mass_kg)
+        *mass_kg = m >= 20.0 && m <= 300.0 ? m : NAN;
+    if (height_m)
+        *height_m = h >= 0.5 && h <= 2.5 ? h : NAN;
+}
+
 size_t gait_c3d_n_strings(const gait_c3d *c, int param)
 {
     if (!c || param < 0 || (size_t)param >= c->n_params)

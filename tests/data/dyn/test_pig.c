@@ -44,29 +44,16 @@ static double corr(const double *a, const double *b, size_t n)
     return (sab - sa * sb / k) / sqrt((saa - sa * sa / k) * (sbb - sb * sb / k));
 }
 
-/* PROCESSING:<name> of the file, NaN when absent. */
-static double processing(const char *path, const char *name)
+/* The subject of the file (gait_c3d_subject), NaN when absent. */
+static void subject_of(const char *path, double *mass, double *height)
 {
-    FILE *f = fopen(path, "rb");
-    if (!f)
-        return NAN;
-    fseek(f, 0, SEEK_END);
-    long len = ftell(f);
-    fseek(f, 0, SEEK_SET);
-    unsigned char *buf = malloc((size_t)len);
-    size_t got = fread(buf, 1, (size_t)len, f);
-    fclose(f);
     gait_c3d *c = NULL;
     gait_error err;
-    double v = NAN;
-    if (got == (size_t)len && gait_c3d_parse_mem(buf, got, path, &c, &err) == 0) {
-        int p = gait_c3d_find(c, "PROCESSING", name);
-        if (p >= 0)
-            v = gait_c3d_number(c, p, 0);
+    *mass = *height = NAN;
+    if (gait_c3d_parse(path, &c, &err) == 0) {
+        gait_c3d_subject(c, mass, height);
         gait_c3d_free(c);
     }
-    free(buf);
-    return v;
 }
 
 int main(void)
@@ -82,10 +69,12 @@ int main(void)
     }
     size_t nf = gait_trial_n_frames(t);
     double rate = gait_trial_rate(t);
-    double mass = processing(path, "Bodymass"), height = processing(path, "Height");
-    if (!(mass > 20.0 && mass < 200.0))
+    double mass, height;
+    subject_of(path, &mass, &height);
+    if (!(mass > 0.0))
         mass = 70.0;
-    height = height > 100.0 ? height / 1000.0 : 1.75; /* mm in Plug-in Gait */
+    if (!(height > 0.0))
+        height = 1.75;
     printf("gait-pig: %zu frames at %.0f Hz, %zu plates, mass %.1f kg, height %.2f m\n", nf, rate,
            gait_trial_n_plates(t), mass, height);
 

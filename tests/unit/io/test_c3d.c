@@ -269,6 +269,56 @@ static void test_processors_and_storage(void **state)
     cb_free(&b);
 }
 
+/* The subject's mass and height as Plug-in Gait stores them (PROCESSING:
+ * Bodymass in kg, Height in mm), on every processor; implausible values
+ * and an absent group are NaN. */
+static void test_subject(void **state)
+{
+    (void)state;
+    static const int procs[3] = { GAIT_C3D_INTEL, GAIT_C3D_DEC, GAIT_C3D_MIPS };
+    for (int i = 0; i < 4; i++) {
+        cb b;
+        cb_init(&b, procs[i % 3]);
+        cb_header(&b, 0, 0, 1, 1, -1.0, 0, RATE);
+        cb_params_begin(&b);
+        cb_group(&b, "POINT", 1, 0, "points");
+        cb_param_i16(&b, "USED", 1, 0);
+        cb_param_f32(&b, "SCALE", 1, -1.0);
+        cb_param_f32(&b, "RATE", 1, RATE);
+        cb_group(&b, "PROCESSING", 2, 0, "the lab's model");
+        cb_param_f32(&b, "Bodymass", 2, i < 3 ? 78.5 : 5.0);
+        cb_param_f32(&b, "Height", 2, i < 3 ? 1812.0 : 1.62);
+        cb_params_end(&b);
+        gait_c3d *c = NULL;
+        gait_error e = { 0 };
+        assert_int_equal(gait_c3d_parse_mem(b.p, b.n, "s", &c, &e), 0);
+        double m, h;
+        gait_c3d_subject(c, &m, &h);
+        if (i < 3) {
+            assert_true(fabs(m - 78.5) < 1e-4);
+            assert_true(fabs(h - 1.812) < 1e-6);
+        } else {
+            assert_true(isnan(m)); /* 5 kg */
+            assert_true(fabs(h - 1.62) < 1e-6); /* already metres */
+        }
+        gait_c3d_subject(c, NULL, &h);
+        gait_c3d_free(c);
+        cb_free(&b);
+    }
+    cb b;
+    build_basic(&b, GAIT_C3D_INTEL, 0, 0); /* no PROCESSING group */
+    gait_c3d *c = NULL;
+    gait_error e = { 0 };
+    assert_int_equal(gait_c3d_parse_mem(b.p, b.n, "x", &c, &e), 0);
+    double m = 0, h = 0;
+    gait_c3d_subject(c, &m, &h);
+    assert_true(isnan(m) && isnan(h));
+    gait_c3d_subject(NULL, &m, &h);
+    assert_true(isnan(m) && isnan(h));
+    gait_c3d_free(c);
+    cb_free(&b);
+}
+
 static void test_malformed(void **state)
 {
     (void)state;
@@ -561,6 +611,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_vax_known_values),
         cmocka_unit_test(test_processors_and_storage),
+        cmocka_unit_test(test_subject),
         cmocka_unit_test(test_malformed),
         cmocka_unit_test(test_plates),
         cmocka_unit_test(test_roundtrip),
