@@ -454,6 +454,8 @@ extern "C" int gait_plot_save_png(const gait_plot *p, const char *path, gait_err
         if (!cv::imwrite(path, img))
             return gait_error_set(err, GAIT_EIO, "plot: cannot write %s", path);
     } catch (const cv::Exception &e) {
+        if (e.code == cv::Error::StsNoMem) // OpenCV's own allocator: not the file's fault
+            return gait_error_set(err, GAIT_ENOMEM, "plot: out of memory");
         return gait_error_set(err, GAIT_EIO, "plot: %s: %s", path, e.what());
     } catch (const std::bad_alloc &) {
         return gait_error_set(err, GAIT_ENOMEM, "plot: out of memory");
@@ -474,8 +476,16 @@ extern "C" int gait_plot_encode_png(const gait_plot *p, unsigned char **buf, siz
         if (rc)
             return rc;
         std::vector<unsigned char> png;
-        if (!cv::imencode(".png", img, png) || png.empty())
-            return gait_error_set(err, GAIT_EIO, "plot: PNG encoding failed");
+        // in memory, of an image drawn here, the encoder fails only when
+        // libpng's or zlib's allocations do (OpenCV then asserts)
+        bool ok = false;
+        try {
+            ok = cv::imencode(".png", img, png) && !png.empty();
+        } catch (const cv::Exception &) {
+            ok = false;
+        }
+        if (!ok)
+            return gait_error_set(err, GAIT_ENOMEM, "plot: PNG encoding failed (out of memory)");
         unsigned char *out = static_cast<unsigned char *>(std::malloc(png.size()));
         if (!out)
             return gait_error_set(err, GAIT_ENOMEM, "plot: out of memory");
@@ -483,6 +493,8 @@ extern "C" int gait_plot_encode_png(const gait_plot *p, unsigned char **buf, siz
         *buf = out;
         *len = png.size();
     } catch (const cv::Exception &e) {
+        if (e.code == cv::Error::StsNoMem)
+            return gait_error_set(err, GAIT_ENOMEM, "plot: out of memory");
         return gait_error_set(err, GAIT_EIO, "plot: %s", e.what());
     } catch (const std::bad_alloc &) {
         return gait_error_set(err, GAIT_ENOMEM, "plot: out of memory");

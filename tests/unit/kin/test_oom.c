@@ -1,7 +1,9 @@
 /* Out of memory, at every allocation: core's entry points on a synthetic
  * walker (writing a C3D file in memory; reading it, and the walker as TRC
  * and Kinect CSV text; the kinematics pipeline; the fit's and the
- * simulation's set-up; the identification and deviation models) each run once to count
+ * simulation's set-up; the identification and deviation models, the GDI
+ * index of a band, a set of strides for an own baseline, a report's plot
+ * encoded in memory) each run once to count
  * their allocation calls, then once per call with that call failing. Every
  * run must end with 0 (a failure the code works around) or GAIT_ENOMEM,
  * with the output pointer untouched on failure, and never crash; OpenCV's
@@ -28,6 +30,8 @@
 #include "gait/io.h"
 #include "gait/kin.h"
 #include "gait/kinect.h"
+#include "gait/normative.h"
+#include "gait/plot.h"
 #include "gait/trial.h"
 #include "gait/signature.h"
 #include "gait/sim.h"
@@ -400,6 +404,117 @@ static void free_devmodel(void *p)
     gait_devmodel_free(p);
 }
 
+/* the band of the strides, and its GDI index (gait report, gaitd) */
+static int op_gdi_band(void *ctx, void **out)
+{
+    const train_set *s = ctx;
+    gait_normative ref;
+    int rc = gait_normative_from_strides(s->curves, s->n, &ref, NULL);
+    gait_devmodel_config c;
+    gait_devmodel_config_default(&c);
+    gait_devmodel *m = NULL;
+    if (!rc)
+        rc = gait_devmodel_gdi_from_normative(&c, &ref, &m, NULL);
+    if (!rc)
+        *out = m;
+    return rc;
+}
+
+static unsigned char *devmodel_bytes(const void *p, size_t *len)
+{
+    size_t n = 0;
+    assert_int_equal(gait_devmodel_save(p, NULL, 0, &n, NULL), GAIT_OK);
+    unsigned char *b = malloc(n);
+    assert_non_null(b);
+    assert_int_equal(gait_devmodel_save(p, b, n, &n, NULL), GAIT_OK);
+    *len = n;
+    return b;
+}
+
+/* the strides gathered one by one (an own baseline's input) */
+static int op_strides(void *ctx, void **out)
+{
+    const train_set *s = ctx;
+    gait_dev_strides *set = calloc(1, sizeof *set);
+    if (!set)
+        return GAIT_ENOMEM;
+    for (size_t i = 0; i < s->n; i++) {
+        int rc = gait_dev_strides_add(set, s->curves + i * GAIT_DEV_N_JOINTS * GAIT_DEV_POINTS,
+                                      (int)(i % 2), NULL, NULL);
+        if (rc) {
+            gait_dev_strides_free(set);
+            free(set);
+            return rc;
+        }
+    }
+    *out = set;
+    return GAIT_OK;
+}
+
+static void free_strides(void *p)
+{
+    gait_dev_strides_free(p);
+    free(p);
+}
+
+static unsigned char *strides_bytes(const void *p, size_t *len)
+{
+    const gait_dev_strides *set = p;
+    *len = set->n * GAIT_DEV_N_JOINTS * GAIT_DEV_POINTS * sizeof(double);
+    unsigned char *b = malloc(*len);
+    assert_non_null(b);
+    memcpy(b, set->curves, *len);
+    return b;
+}
+
+/* a report's figure: a band, bars, lines, named ticks, the legend outside */
+static int op_plot(void *ctx, void **out)
+{
+    const train_set *s = ctx;
+    double x[GAIT_DEV_POINTS], lo[GAIT_DEV_POINTS], hi[GAIT_DEV_POINTS];
+    const double *knee = s->curves + GAIT_DEV_KNEE * GAIT_DEV_POINTS;
+    for (int p = 0; p < GAIT_DEV_POINTS; p++) {
+        x[p] = p;
+        lo[p] = knee[p] - 5;
+        hi[p] = knee[p] + 5;
+    }
+    double at[2] = { 0, 1 }, bars[2] = { 3, 4 };
+    const char *names[2] = { "hip", "knee" };
+    gait_plot *pl = NULL;
+    int rc = gait_plot_create(&pl, 320, 200, NULL);
+    if (rc)
+        return rc;
+    gait_plot_set_title(pl, "Knee");
+    gait_plot_set_legend_outside(pl, 1);
+    rc = gait_plot_add_band(pl, x, lo, hi, GAIT_DEV_POINTS, 0x707070, "band", NULL);
+    if (!rc)
+        rc = gait_plot_add_line(pl, x, knee, GAIT_DEV_POINTS, 0xd62728, 2, GAIT_PLOT_DASHED,
+                                "left", NULL);
+    if (!rc)
+        rc = gait_plot_add_bars(pl, at, bars, 2, 0.3, 0x2ca02c, "bars", NULL);
+    if (!rc)
+        rc = gait_plot_set_xticks(pl, at, names, 2, NULL);
+    mem *m = rc ? NULL : calloc(1, sizeof *m);
+    if (!rc && !m)
+        rc = GAIT_ENOMEM;
+    if (!rc)
+        rc = gait_plot_encode_png(pl, &m->buf, &m->len, NULL);
+    gait_plot_free(pl);
+    if (rc) {
+        free(m);
+        return rc;
+    }
+    *out = m;
+    return GAIT_OK;
+}
+
+static void free_png(void *p)
+{
+    mem *m = p;
+    free(m->buf);
+    free(m);
+}
+
 /* ---- tests --------------------------------------------------------- */
 
 static int need_counter(void)
@@ -476,6 +591,9 @@ static void test_oom_models(void **state)
     assert_true(s.n >= 2 * NW);
     sweep("gait_idmodel_train", op_idmodel, free_idmodel, idmodel_bytes, &s);
     sweep("gait_devmodel_train", op_devmodel, free_devmodel, NULL, &s);
+    sweep("gait_devmodel_gdi_from_normative", op_gdi_band, free_devmodel, devmodel_bytes, &s);
+    sweep("gait_dev_strides_add", op_strides, free_strides, strides_bytes, &s);
+    sweep("gait_plot_encode_png", op_plot, free_png, mem_bytes, &s);
     free(s.raw);
     free(s.curves);
     free(s.label);
