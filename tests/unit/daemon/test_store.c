@@ -41,7 +41,8 @@ static void path_of(char *buf, size_t cap, const char *name)
     snprintf(buf, cap, "%s/%s", dir, name);
 }
 
-/* A template whose every 16-byte window at offset 16k is the marker. */
+/* A template whose every 16-byte window at offset 16k is the marker (15
+ * characters and its NUL). */
 static void make_template(unsigned char *t, const char *marker16)
 {
     for (size_t i = 0; i < TSIZE; i++)
@@ -186,20 +187,20 @@ static void test_baseline_marks(void **state)
     gd_subject_info si;
     assert_int_equal(gd_store_open(&s, db, msg, sizeof msg), 0);
     assert_int_equal(enroll_as(s, "p1", "FIRST-VISIT-001", 2, 0, 0, 0, &stored), 0);
-    assert_int_equal(enroll_as(s, "p1", "BASELINE-00001", 2, 0, 0, 1, &stored), 0);
+    assert_int_equal(enroll_as(s, "p1", "BASELINE-000001", 2, 0, 0, 1, &stored), 0);
     marks[0] = '\0';
     assert_int_equal(gd_store_show(s, "p1", &si, mark_cb, marks, msg, sizeof msg), 0);
     assert_string_equal(marks, "--BB");
     /* a follow-up (not marked), then a new baseline after a treatment */
-    assert_int_equal(enroll_as(s, "p1", "FOLLOW-UP-0001", 1, 0, 0, 0, &stored), 0);
-    assert_int_equal(enroll_as(s, "p1", "BASELINE-00002", 2, 0, 0, 1, &stored), 0);
+    assert_int_equal(enroll_as(s, "p1", "FOLLOW-UP-00001", 1, 0, 0, 0, &stored), 0);
+    assert_int_equal(enroll_as(s, "p1", "BASELINE-000002", 2, 0, 0, 1, &stored), 0);
     marks[0] = '\0';
     assert_int_equal(gd_store_each_template_of(s, "p1", mark_data_cb, marks, msg, sizeof msg), 0);
     assert_string_equal(marks, "-----BB");
     assert_int_equal(stored, 7);
     /* cap 4: the baseline and the two newest others (the follow-ups, one
      * older than the baseline) are kept */
-    assert_int_equal(enroll_as(s, "p1", "FOLLOW-UP-0002", 1, 0, 4, 0, &stored), 0);
+    assert_int_equal(enroll_as(s, "p1", "FOLLOW-UP-00002", 1, 0, 4, 0, &stored), 0);
     assert_int_equal(stored, 4);
     marks[0] = '\0';
     assert_int_equal(gd_store_show(s, "p1", &si, mark_cb, marks, msg, sizeof msg), 0);
@@ -214,7 +215,7 @@ static void test_baseline_marks(void **state)
     assert_int_equal(gd_store_each_audit(s, audit_cb, audit, msg, sizeof msg), 0);
     assert_non_null(strstr(audit, "source=request baseline"));
     /* replace: only the new ones */
-    assert_int_equal(enroll_as(s, "p1", "REPLACED-00001", 1, 1, 0, 0, &stored), 0);
+    assert_int_equal(enroll_as(s, "p1", "REPLACED-000001", 1, 1, 0, 0, &stored), 0);
     marks[0] = '\0';
     assert_int_equal(gd_store_show(s, "p1", &si, mark_cb, marks, msg, sizeof msg), 0);
     assert_string_equal(marks, "-");
