@@ -89,6 +89,8 @@ static void demo_help(FILE *f)
             "  --gaitd PATH      the daemon binary (default $GAITD, else ../daemon/gaitd\n"
             "                    next to this binary)\n"
             "  --keep            keep the state directory\n"
+            "  --report FILE     also write a gait report (gait report) of the first\n"
+            "                    enrolled walker's probe walk against its enrollment walk\n"
             "  --json            one JSON object per probe on stdout, then a summary\n"
             "  --timeout S       wait for gaitd and replies (default 20)\n"
             "Without CYCLONEDDS_URI the demo uses deploy/cyclonedds/loopback.xml and refuses\n"
@@ -657,6 +659,53 @@ static void collect_results(dds_entity_t rd, demo_subject *subs, int n, int json
 
 /* ------------------------------------------------------------ main */
 
+/* `gait report` of the first enrolled walker's probe walk against its
+ * enrollment walk (the demo's normative reference, when there is one): what
+ * a clinic prints after a session. A failure is reported, not fatal. */
+static void demo_report(const demo_subject *subs, int n, const char *normative, const char *out,
+                        int json)
+{
+    for (int k = 0; k < n; k++) {
+        const demo_subject *s = &subs[k];
+        if (!s->enrolled || !s->gallery_path[0] || !s->probe_path[0])
+            continue;
+        char title[160];
+        snprintf(title, sizeof title, "gait demo: %s, probe walk against the enrollment walk", s->id);
+        char *av[12];
+        int ac = 0;
+        av[ac++] = "report";
+        if (normative && normative[0]) {
+            av[ac++] = "--normative";
+            av[ac++] = (char *)normative;
+        }
+        av[ac++] = "--baseline";
+        av[ac++] = (char *)s->gallery_path;
+        av[ac++] = "--title";
+        av[ac++] = title;
+        av[ac++] = "--out";
+        av[ac++] = (char *)out;
+        av[ac++] = (char *)s->probe_path;
+        av[ac] = NULL;
+        /* its summary line goes to stderr: stdout is the demo's table or JSON */
+        fflush(stdout);
+        int saved = dup(1);
+        if (saved >= 0)
+            dup2(2, 1);
+        int rc = gait_cmd_report(ac, av);
+        fflush(stdout);
+        if (saved >= 0) {
+            dup2(saved, 1);
+            close(saved);
+        }
+        if (rc != GAIT_EXIT_OK)
+            fprintf(stderr, "gait demo: the report of %s failed (exit %d)\n", s->id, rc);
+        else if (!json)
+            printf("Report of %s's walk: %s\n", s->id, out);
+        return;
+    }
+    fprintf(stderr, "gait demo: no enrolled walker with a probe walk to report\n");
+}
+
 int gait_cmd_demo(int argc, char **argv)
 {
     const char *cmd = "demo";
@@ -664,7 +713,7 @@ int gait_cmd_demo(int argc, char **argv)
     gc_opts_default(&o);
     o.domain = DEMO_DOMAIN;
     o.timeout_s = 20;
-    const char *data_opt = NULL, *gaitd_opt = NULL;
+    const char *data_opt = NULL, *gaitd_opt = NULL, *report_opt = NULL;
     int synthetic = 0, builtin = 0;
     long max_subjects = 0;
     double rate = 1.0;
@@ -689,6 +738,8 @@ int gait_cmd_demo(int argc, char **argv)
             synthetic = builtin = 1;
         } else if (!strcmp(a, "--keep")) {
             demo_keep = 1;
+        } else if (!strcmp(a, "--report") && has_val) {
+            report_opt = argv[++i];
         } else if (!strcmp(a, "--subjects") && has_val) {
             if (gc_parse_long(argv[++i], 1, DEMO_MAX, &max_subjects, "--subjects", cmd))
                 return GAIT_EXIT_USAGE;
@@ -1009,6 +1060,8 @@ int gait_cmd_demo(int argc, char **argv)
                "from the enrolled walks: the people are their own healthy cohort here)\n");
     }
     fflush(stdout);
+    if (report_opt)
+        demo_report(subs, n, normative, report_opt, o.json);
     rc = n_answered > 0 ? GAIT_EXIT_OK : GAIT_EXIT_FAIL;
     if (rc != GAIT_EXIT_OK) {
         fprintf(stderr, "gait demo: gaitd published no result for the probes\n");

@@ -3,7 +3,8 @@
  * starts, the walkers are enrolled, their probe walks replayed live (x4),
  * every walk answered, the right walker first and recognised at gaitd's
  * threshold for all but at most one, no wrong open-set match, deviation
- * scores present, gaitd stopped cleanly (exit 0). With GAIT_DATA, the same
+ * scores present, a gait report of the first walker written (--report),
+ * gaitd stopped cleanly (exit 0). With GAIT_DATA, the same
  * on the Kinect walkers (Run1 enrolled, Run2 live x4): every walk
  * answered, the right walker first for all but two of the enrolled ones,
  * no wrong or false match. */
@@ -33,8 +34,10 @@ int main(int argc, char **argv)
     static char out[1 << 16];
     char n[8];
     snprintf(n, sizeof n, "%d", N_WALKERS);
+    char report[IT_PATH_MAX];
+    snprintf(report, sizeof report, "/tmp/it_demo_report_%d.html", (int)getpid());
     int rc = it_gait(&e, 200, out, sizeof out, "demo", "--synthetic", "--subjects", n, "--rate",
-                     "4", "--json", "--gaitd", e.gaitd, NULL);
+                     "4", "--json", "--gaitd", e.gaitd, "--report", report, NULL);
     if (rc != 0)
         it_fail("gait demo exited %d:\n%s", rc, out);
     const char *sum = strstr(out, "{\"summary\":true");
@@ -55,6 +58,21 @@ int main(int argc, char **argv)
         it_fail("%ld wrong open-set matches", wrong);
     if (!strstr(out, "\"gps_deg\":") || strstr(sum, "\"refused_walks\":0") == NULL)
         it_fail("deviation scores missing or walks refused:\n%s", out);
+    /* --report: the first enrolled walker's report, its plots embedded */
+    FILE *rf = fopen(report, "r");
+    if (!rf)
+        it_fail("gait demo --report wrote no %s", report);
+    static char html[1 << 20];
+    size_t hn = fread(html, 1, sizeof html - 1, rf);
+    fclose(rf);
+    html[hn] = 0;
+    remove(report);
+    int imgs = 0;
+    for (const char *q = html; (q = strstr(q, "data:image/png;base64,")) != NULL; q++)
+        imgs++;
+    if (!strstr(html, "<title>gait demo: ") || imgs < 5)
+        it_fail("the demo's report has %d plots: %.200s", imgs, html);
+    it_log("demo --report: %zu bytes, %d plots", hn, imgs);
 
     const char *gd = getenv("GAIT_DATA");
     char kin[IT_PATH_MAX];
