@@ -118,6 +118,7 @@ typedef struct rp_kin {
     double m[2][RP_KJ][GAIT_DEV_POINTS], pw[2][RP_KJ][GAIT_DEV_POINTS];
     double peak_max[2][RP_KJ], peak_min[2][RP_KJ], work_pos[2][RP_KJ], work_neg[2][RP_KJ];
     double J2[2][RP_KJ], J3[2][RP_KJ], J4[2][RP_KJ], tot_J3[2], tot_J4[2], loss[2];
+    gait_normative_kinetics norm; /* corridors of the normative file (present 0: none) */
 } rp_kin;
 
 /* rp_kin's sums while its trials are added */
@@ -680,6 +681,15 @@ static int plot_kinetic(const rp_kin *k, int q, int power, rp_png *out, gait_err
         return 0;
     }
     rc = gait_plot_add_line(pl, zx, zero, 2, 0x909090, 1, GAIT_PLOT_SOLID, NULL, err);
+    if (!rc && (k->norm.present & (1u << (2 * q + power)))) {
+        double lo[GAIT_DEV_POINTS], hi[GAIT_DEV_POINTS];
+        for (int p = 0; p < GAIT_DEV_POINTS; p++) {
+            lo[p] = k->norm.mean[q][power][p] - k->norm.sd[q][power][p];
+            hi[p] = k->norm.mean[q][power][p] + k->norm.sd[q][power][p];
+        }
+        rc = gait_plot_add_band(pl, x, lo, hi, GAIT_DEV_POINTS, 0x707070, "normative +-1 SD",
+                                err);
+    }
     for (int sd = 0; !rc && sd < 2; sd++) {
         if (!k->n_side[sd])
             continue;
@@ -795,7 +805,9 @@ static double st_value(const rp_session *s, int sd, const st_row *r)
 {
     if (!s || !s->have_sts || !s->sts.n_strides[sd])
         return NAN;
-    return *(const double *)((const char *)&s->sts.side[sd] + r->off);
+    double v;
+    memcpy(&v, (const char *)&s->sts.side[sd] + r->off, sizeof v);
+    return v;
 }
 
 static void figure(FILE *f, const rp_png *png)
@@ -1270,6 +1282,12 @@ int gait_cmd_report(int argc, char **argv)
         goto done;
     }
     kin_compute(k, files, n_files, &dyo);
+    if (k->have && normative) {
+        gait_error ek;
+        gait_error_clear(&ek);
+        if (gait_normative_load_schwartz_kinetics(normative, speed, &k->norm, &ek))
+            fprintf(stderr, "gait report: normative kinetics: %s (no corridors)\n", ek.msg);
+    }
     gait_error err;
     gait_error_clear(&err);
     for (int j = 0; j < GAIT_DEV_N_JOINTS && rc == GAIT_EXIT_OK; j++)

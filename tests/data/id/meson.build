@@ -10,5 +10,5 @@ test('id_data_normative', executable('test_id_data_normative', 'test_normative_d
 # `gait report` on Kinect, OpenSim and C3D lab recordings: the own-baseline
 # figures as gaitd's, the kinetics as gait invdyn's and near OpenSim's
 test('id_data_report', executable('test_id_data_report', 'test_report_data.c',
-    dependencies : [testutil_dep, m_dep]),
+    dependencies : [gaitcore_dep, testutil_dep, m_dep]),
   env : test_env, suite : ['data', 'id'], timeout : 120, depends : [gait_exe])

@@ -13,14 +13,16 @@
  *   model: 130 N m plantarflexor), and the stride is not refused for its
  *   length.
  *   gait-raw.c3d (two force plates, no body mass): the left stride's leg
- *   was on a plate, the kinetics are per kg of an assumed 70 kg and the
- *   ankle's plantarflexor peak is in the usual range of walking. */
+ *   was on a plate, the kinetics are per kg of an assumed 70 kg, and the
+ *   ankle's plantarflexor peak lies within 2 SD of the published one
+ *   (Schwartz 2008, free speed: the report's corridor). */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <unistd.h>
 
+#include "gait/normative.h"
 #include "testutil.h"
 
 static char out[1 << 17];
@@ -93,9 +95,22 @@ int main(void)
     GAIT_CHECK(gait_test_run_gait(a, out, sizeof out) == 0, "report gait-raw");
     const char *kl_ankle[] = { "kinetics", "left", "ankle", NULL };
     double gp = at(out, kl_ankle, "peak_max_nm_kg");
-    printf("gait-raw.c3d: left ankle plantarflexor peak %.2f N m/kg\n", gp);
+    char sch[700];
+    snprintf(sch, sizeof sch, "%s/normative/Schwartz2008.json", data);
+    gait_normative_kinetics nk;
+    gait_error err;
+    GAIT_CHECK(gait_normative_load_schwartz_kinetics(sch, "Free", &nk, &err) == 0 &&
+               (nk.present & (1u << 4)), "Schwartz kinetics: %s", err.msg);
+    int pk = 0;
+    for (int p = 1; p < GAIT_DEV_POINTS; p++)
+        if (nk.mean[2][0][p] > nk.mean[2][0][pk])
+            pk = p;
+    double pm = nk.mean[2][0][pk], ps = nk.sd[2][0][pk];
+    printf("gait-raw.c3d: left ankle plantarflexor peak %.2f N m/kg (Schwartz 2008: %.2f +- "
+           "%.2f at %d %%)\n", gp, pm, ps, pk);
     GAIT_CHECK(strstr(out, "\"mass_assumed\":true") != NULL, "mass not marked as assumed");
-    GAIT_CHECK(gp > 0.8 && gp < 2.2, "left ankle peak %.2f N m/kg", gp);
+    GAIT_CHECK(fabs(gp - pm) < 2 * ps, "left ankle peak %.2f N m/kg, published %.2f +- %.2f", gp,
+               pm, ps);
 
     snprintf(a, sizeof a, "rm -rf '%s'", dir);
     if (system(a) != 0)
