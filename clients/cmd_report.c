@@ -119,6 +119,8 @@ typedef struct rp_kin {
     double peak_max[2][RP_KJ], peak_min[2][RP_KJ], work_pos[2][RP_KJ], work_neg[2][RP_KJ];
     double J2[2][RP_KJ], J3[2][RP_KJ], J4[2][RP_KJ], tot_J3[2], tot_J4[2], loss[2];
     gait_normative_kinetics norm; /* corridors of the normative file (present 0: none) */
+    gait_dyn_stride_summary *kept; /* the strides counted, for the comparison of sessions */
+    size_t n_kept;
 } rp_kin;
 
 /* rp_kin's sums while its trials are added */
@@ -140,6 +142,7 @@ static void usage(FILE *f)
     fprintf(f,
             "usage: gait report [--normative FILE [--speed NAME]] [--baseline TRIAL]...\n"
             "                   [--forces FILE] [--body-mass KG] [--height M]\n"
+            "                   [--segment S,L,M,C,I]...\n"
             "                   [--title TEXT] [--out FILE] [--json] TRIAL...\n"
             "\n"
             "A gait report of one session from its trial files (C3D, TRC, Kinect CSV): the\n"
@@ -157,6 +160,9 @@ static void usage(FILE *f)
             "                    trials with force plates (C3D) need none: kinetics of the\n"
             "                    strides with measured forces (moments, powers, work, the\n"
             "                    energy criteria J2-J4, as gait invdyn)\n"
+            "  --segment S,L,M,C,I  a link of one side for the kinetics (a prosthesis:\n"
+            "                    side l|r, link thigh|shank|foot, mass kg, COM from the\n"
+            "                    proximal joint as a fraction, inertia kg m^2), as gait invdyn\n"
             "  --body-mass KG, --height M  for the kinetics (default: the C3D's\n"
             "                    PROCESSING:Bodymass and Height, else the mass from the\n"
             "                    plates or 70 kg, reported as assumed, and 1.75 m)\n"
@@ -449,6 +455,21 @@ static int own_leg_measured(const dy_session *d, const gait_dyn_stride_summary *
     return plate > 0 && (double)plate_down >= 0.9 * (double)down;
 }
 
+/* A stride summary without the figures of leg sd and of all joints
+ * together (NaN: "the stride does not tell"), for a leg whose forces were
+ * not measured. */
+static void mask_leg(gait_dyn_stride_summary *c, int sd)
+{
+    for (int j = 0; j < GAIT_DYN_MAX_JOINTS; j++) {
+        gait_dyn_joint_summary *js = &c->joint[sd][j];
+        js->peak_max = js->peak_min = js->work_pos = js->work_neg = NAN;
+        js->work_pos_phase[0] = js->work_pos_phase[1] = NAN;
+        js->work_neg_phase[0] = js->work_neg_phase[1] = NAN;
+        js->crit.J2 = js->crit.J3 = js->crit.J4 = NAN;
+    }
+    c->total.J2 = c->total.J3 = c->total.J4 = NAN;
+}
+
 static void kin_add_trial(rp_kin *k, rp_kin_acc *a, const dy_session *d)
 {
     static const int dj[RP_KJ] = { GAIT_DYN_HIP, GAIT_DYN_KNEE, GAIT_DYN_ANKLE };
@@ -477,8 +498,21 @@ static void kin_add_trial(rp_kin *k, rp_kin_acc *a, const dy_session *d)
             avg_add(&a->J3[sd][q], js->crit.J3);
             avg_add(&a->J4[sd][q], js->crit.J4);
         }
-        avg_add(&a->tot_J3[sd], ss->total.J3);
-        avg_add(&a->tot_J4[sd], ss->total.J4);
+        /* the other leg's figures over this stride (and the sums over all
+         * joints) only when its forces were measured too */
+        int other = own_leg_measured(d, ss, 1 - sd);
+        gait_dyn_stride_summary *nk = realloc(k->kept, (k->n_kept + 1) * sizeof *nk);
+        if (nk) {
+            k->kept = nk;
+            gait_dyn_stride_summary *kc = &k->kept[k->n_kept++];
+            *kc = *ss;
+            if (!other)
+                mask_leg(kc, 1 - sd);
+        }
+        if (other) {
+            avg_add(&a->tot_J3[sd], ss->total.J3);
+            avg_add(&a->tot_J4[sd], ss->total.J4);
+        }
         avg_add(&a->loss[sd], ss->com.loss_lower_limit / mass);
         a->cnt[sd]++;
     }
@@ -654,7 +688,8 @@ static int plot_joint(const rp_session *s, const rp_session *b, const rp_dev *d,
 }
 
 /* A kinetic curve per side (moment or power per kg) over the cycle. */
-static int plot_kinetic(const rp_kin *k, int q, int power, rp_png *out, gait_error *err)
+static int plot_kinetic(const rp_kin *k, const rp_kin *kb, int q, int power, rp_png *out,
+                        gait_error *err)
 {
     static const char *const mt[RP_KJ] = { "Hip moment (extensor +)", "Knee moment (extensor +)",
                                            "Ankle moment (plantarflexor +)" };
@@ -697,6 +732,14 @@ static int plot_kinetic(const rp_kin *k, int q, int power, rp_png *out, gait_err
         snprintf(label, sizeof label, "%s (%zu)", side_name[sd], k->n_side[sd]);
         rc = gait_plot_add_line(pl, x, power ? k->pw[sd][q] : k->m[sd][q], GAIT_DEV_POINTS,
                                 side_rgb[sd], 2, GAIT_PLOT_SOLID, label, err);
+    }
+    for (int sd = 0; !rc && kb && kb->have && sd < 2; sd++) {
+        if (!kb->n_side[sd])
+            continue;
+        char label[32];
+        snprintf(label, sizeof label, "%s baseline", side_name[sd]);
+        rc = gait_plot_add_line(pl, x, power ? kb->pw[sd][q] : kb->m[sd][q], GAIT_DEV_POINTS,
+                                side_rgb_light[sd], 2, GAIT_PLOT_DASHED, label, err);
     }
     if (!rc)
         rc = gait_plot_encode_png(pl, &out->buf, &out->len, err);
@@ -823,6 +866,35 @@ static void figure(FILE *f, const rp_png *png)
     fputs("</figcaption></figure>\n", f);
 }
 
+/* The criteria of the session's strides against the baseline session's
+ * (gait_dyn_compare, as gait invdyn --compare): two prostheses, or before
+ * and after a treatment. */
+static void kin_compare_table(FILE *f, const gait_dyn_compare_row *rows, size_t n)
+{
+    fputs("<h3>Against the baseline session</h3>\n<table><tr><th>criterion</th><th>unit</th>"
+          "<th>baseline</th><th>session</th><th>difference</th><th>Welch t</th></tr>\n",
+          f);
+    for (size_t i = 0; i < n; i++) {
+        if (!isfinite(rows[i].mean[0]) || !isfinite(rows[i].mean[1]))
+            continue;
+        fputs("<tr><td>", f);
+        html_text(f, rows[i].name);
+        fprintf(f, "</td><td>%s</td>", rows[i].unit);
+        for (int k = 0; k < 2; k++) {
+            fprintf(f, "<td>%.4g", rows[i].mean[k]);
+            if (isfinite(rows[i].sd[k]))
+                fprintf(f, " &plusmn; %.3g", rows[i].sd[k]);
+            fprintf(f, " (%zu)</td>", rows[i].n[k]);
+        }
+        cell(f, rows[i].diff, "%+.4g");
+        cell(f, rows[i].welch_t, "%.2f");
+        fputs("</tr>\n", f);
+    }
+    fputs("</table>\n<p class=\"note\">Mean &plusmn; SD over the strides (their number); "
+          "Welch's t of the difference where both sessions have two strides or more.</p>\n",
+          f);
+}
+
 static void kin_table(FILE *f, const rp_kin *k)
 {
     static const char *const jn[RP_KJ] = { "hip", "knee", "ankle" };
@@ -857,7 +929,8 @@ static void kin_table(FILE *f, const rp_kin *k)
             cell(f, k->J4[sd][q], "%.4f");
             fputs("</tr>\n", f);
         }
-    fputs("</table>\n<p class=\"note\">Per stride, all joints of the body: J3", f);
+    fputs("</table>\n<p class=\"note\">Per stride, all joints of the body (where both legs' "
+          "forces were measured): J3", f);
     for (int sd = 0; sd < 2; sd++)
         if (k->n_side[sd] && isfinite(k->tot_J3[sd]))
             fprintf(f, " %.5f s&sup2; (%s strides)", k->tot_J3[sd], side_name[sd]);
@@ -877,7 +950,8 @@ static void kin_table(FILE *f, const rp_kin *k)
  * kinetics' (n_png in all; n_prof profiles) */
 static int write_html(FILE *f, const char *title, char **files, int n_files, char **bfiles,
                       int n_bfiles, const rp_session *s, const rp_session *b, const rp_dev *d,
-                      const rp_own *o, const rp_kin *kn, const rp_png *png, int n_png, int n_prof)
+                      const rp_own *o, const rp_kin *kn, const gait_dyn_compare_row *cmp,
+                      size_t n_cmp, const rp_png *png, int n_png, int n_prof)
 {
     static const int jo[3] = { GAIT_DEV_HIP, GAIT_DEV_KNEE, GAIT_DEV_ANKLE };
     char when[64];
@@ -1026,6 +1100,8 @@ static int write_html(FILE *f, const char *title, char **files, int n_files, cha
           f);
     if (kn->have) {
         kin_table(f, kn);
+        if (n_cmp)
+            kin_compare_table(f, cmp, n_cmp);
         for (int q = GAIT_DEV_N_JOINTS + n_prof; q < n_png; q++)
             figure(f, &png[q]);
     }
@@ -1083,7 +1159,8 @@ static void json_session(const rp_session *s)
 }
 
 static void json_out(const char *out, const rp_session *s, const rp_session *b, const rp_dev *d,
-                     const rp_own *o, const rp_kin *k)
+                     const rp_own *o, const rp_kin *k, const gait_dyn_compare_row *cmp,
+                     size_t n_cmp)
 {
     printf("{\"out\":");
     gc_json_str(stdout, out);
@@ -1150,6 +1227,25 @@ static void json_out(const char *out, const rp_session *s, const rp_session *b, 
         }
         printf("}");
     }
+    if (n_cmp) {
+        printf(",\"kinetics_against_baseline\":[");
+        for (size_t i = 0; i < n_cmp; i++) {
+            printf("%s{\"name\":", i ? "," : "");
+            gc_json_str(stdout, cmp[i].name);
+            printf(",\"unit\":");
+            gc_json_str(stdout, cmp[i].unit);
+            printf(",\"baseline\":");
+            json_num(cmp[i].mean[0], "%.6g");
+            printf(",\"session\":");
+            json_num(cmp[i].mean[1], "%.6g");
+            printf(",\"n\":[%zu,%zu],\"diff\":", cmp[i].n[0], cmp[i].n[1]);
+            json_num(cmp[i].diff, "%.6g");
+            printf(",\"welch_t\":");
+            json_num(cmp[i].welch_t, "%.4g");
+            printf("}");
+        }
+        printf("]");
+    }
     if (o->have) {
         printf(",\"own_baseline\":{\"gps_deg\":");
         json_joints(&o->gps[0][0], "%.3f");
@@ -1208,6 +1304,15 @@ int gait_cmd_report(int argc, char **argv)
                 dyo.height = v;
             else
                 dyo.mass = v;
+        } else if (!strcmp(a, "--segment") && has_val) {
+            if (dyo.n_over >= DY_MAX_OVERRIDES ||
+                dy_parse_override(argv[++i], &dyo.over[dyo.n_over]) != 0) {
+                fprintf(stderr, "gait report: --segment SIDE,LINK,MASS,COM,INERTIA (e.g. "
+                                "r,shank,2.1,0.30,0.015), at most %d\n", DY_MAX_OVERRIDES);
+                rc = GAIT_EXIT_USAGE;
+            } else {
+                dyo.n_over++;
+            }
         } else if (!strcmp(a, "--json")) {
             json = 1;
         } else if (a[0] == '-' && a[1]) {
@@ -1239,13 +1344,15 @@ int gait_cmd_report(int argc, char **argv)
     rp_session *s = calloc(1, sizeof *s), *b = n_bfiles ? calloc(1, sizeof *b) : NULL;
     rp_dev *d = calloc(1, sizeof *d), *db = calloc(1, sizeof *db);
     rp_own *o = calloc(1, sizeof *o);
-    rp_kin *k = calloc(1, sizeof *k);
+    rp_kin *k = calloc(1, sizeof *k), *kb = calloc(1, sizeof *kb);
+    gait_dyn_compare_row *cmp = NULL;
+    size_t n_cmp = 0;
     rp_png png[GAIT_DEV_N_JOINTS + 2 + 2 * RP_KJ];
     memset(png, 0, sizeof png);
     int n_png = 0;
     char *tmp = NULL;
     FILE *f = NULL;
-    if (!s || (n_bfiles && !b) || !d || !db || !o || !k) {
+    if (!s || (n_bfiles && !b) || !d || !db || !o || !k || !kb) {
         fprintf(stderr, "gait report: out of memory\n");
         rc = GAIT_EXIT_FAIL;
         goto done;
@@ -1282,6 +1389,20 @@ int gait_cmd_report(int argc, char **argv)
         goto done;
     }
     kin_compute(k, files, n_files, &dyo);
+    if (k->have && b) {
+        /* the baseline's forces are its own trials' (--forces is the session's) */
+        dy_opts bo = dyo;
+        bo.forces = NULL;
+        kin_compute(kb, bfiles, n_bfiles, &bo);
+        if (kb->have && (cmp = calloc(GAIT_DYN_COMPARE_MAX_ROWS, sizeof *cmp)) != NULL) {
+            gait_error ec;
+            if (gait_dyn_compare(kb->kept, kb->n_kept, k->kept, k->n_kept, cmp,
+                                 GAIT_DYN_COMPARE_MAX_ROWS, &n_cmp, &ec)) {
+                fprintf(stderr, "gait report: kinetics against the baseline: %s\n", ec.msg);
+                n_cmp = 0;
+            }
+        }
+    }
     if (k->have && normative) {
         gait_error ek;
         gait_error_clear(&ek);
@@ -1301,7 +1422,7 @@ int gait_cmd_report(int argc, char **argv)
         rc = GAIT_EXIT_FAIL;
     int n_prof = n_png - GAIT_DEV_N_JOINTS;
     for (int q = 0; k->have && q < 2 * RP_KJ && rc == GAIT_EXIT_OK; q++)
-        if (plot_kinetic(k, q % RP_KJ, q / RP_KJ, &png[n_png++], &err))
+        if (plot_kinetic(k, kb, q % RP_KJ, q / RP_KJ, &png[n_png++], &err))
             rc = GAIT_EXIT_FAIL;
     if (rc != GAIT_EXIT_OK) {
         fprintf(stderr, "gait report: %s\n", err.msg);
@@ -1326,7 +1447,7 @@ int gait_cmd_report(int argc, char **argv)
     char deftitle[600];
     snprintf(deftitle, sizeof deftitle, "Gait report: %s", base ? base + 1 : files[0]);
     int wr = write_html(f, title ? title : deftitle, files, n_files, bfiles, n_bfiles, s, b, d,
-                        o, k, png, n_png, n_prof);
+                        o, k, cmp, n_cmp, png, n_png, n_prof);
     int cl = fclose(f);
     f = NULL;
     if (wr || cl) {
@@ -1343,7 +1464,7 @@ int gait_cmd_report(int argc, char **argv)
         goto done;
     }
     if (json)
-        json_out(out, s, b, d, o, k);
+        json_out(out, s, b, d, o, k, cmp, n_cmp);
     else
         printf("%s: %zu strides (left %zu, right %zu)%s%s\n", out, s->n, s->n_side[0],
                s->n_side[1], d->have ? ", deviation from the normative reference" : "",
@@ -1371,7 +1492,13 @@ done:
     free(d);
     free(db);
     free(o);
+    if (k)
+        free(k->kept);
+    if (kb)
+        free(kb->kept);
     free(k);
+    free(kb);
+    free(cmp);
     free(files);
     free(bfiles);
     return rc;

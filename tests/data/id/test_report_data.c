@@ -15,7 +15,12 @@
  *   gait-raw.c3d (two force plates, no body mass): the left stride's leg
  *   was on a plate, the kinetics are per kg of an assumed 70 kg, and the
  *   ankle's plantarflexor peak lies within 2 SD of the published one
- *   (Schwartz 2008, free speed: the report's corridor). */
+ *   (Schwartz 2008, free speed: the report's corridor). Against gait-pig.c3d
+ *   (the same walk, processed by Plug-in Gait) as the baseline: the left
+ *   leg's energy criterion J3 of the ankle within 10 %, and no figure of
+ *   the right leg, which stepped off the plates in that stride. A lighter
+ *   left shank (--segment, a prosthesis) changes the left knee's moment,
+ *   not the ankle's (bottom-up: the foot comes first). */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -111,6 +116,30 @@ int main(void)
     GAIT_CHECK(strstr(out, "\"mass_assumed\":true") != NULL, "mass not marked as assumed");
     GAIT_CHECK(fabs(gp - pm) < 2 * ps, "left ankle peak %.2f N m/kg, published %.2f +- %.2f", gp,
                pm, ps);
+
+    double knee_peak = at(out, (const char *[]){ "kinetics", "left", "knee", NULL },
+                          "peak_max_nm_kg");
+    snprintf(a, sizeof a, "report '%s/c3d/gait-raw.c3d' --baseline '%s/c3d/gait-pig.c3d' "
+             "--out '%s/gb.html' --json", data, data, dir);
+    GAIT_CHECK(gait_test_run_gait(a, out, sizeof out) == 0, "report gait-raw vs gait-pig");
+    const char *j3 = strstr(out, "\"name\":\"J3 ankle_l\"");
+    double j3b = j3 ? gait_test_json_number(j3, "baseline") : NAN;
+    double j3s = j3 ? gait_test_json_number(j3, "session") : NAN;
+    printf("gait-raw against gait-pig: left ankle J3 %.5f against %.5f s^2\n", j3s, j3b);
+    GAIT_CHECK(fabs(j3s - j3b) < 0.1 * j3b, "J3 ankle_l %.5f vs %.5f", j3s, j3b);
+    GAIT_CHECK(strstr(out, "\"name\":\"J3 ankle_r\"") == NULL ||
+               strstr(strstr(out, "\"name\":\"J3 ankle_r\""), "\"session\":null") != NULL,
+               "a right-leg figure from a stride without its forces");
+    snprintf(a, sizeof a, "report '%s/c3d/gait-raw.c3d' --segment l,shank,1.2,0.30,0.010 "
+             "--out '%s/gs.html' --json", data, dir);
+    GAIT_CHECK(gait_test_run_gait(a, out, sizeof out) == 0, "report --segment");
+    double knee_seg = at(out, (const char *[]){ "kinetics", "left", "knee", NULL },
+                         "peak_max_nm_kg");
+    double ankle_seg = at(out, kl_ankle, "peak_max_nm_kg");
+    printf("--segment l,shank: left knee peak %.4f N m/kg (default %.4f), ankle %.4f (%.4f)\n",
+           knee_seg, knee_peak, ankle_seg, gp);
+    GAIT_CHECK(fabs(ankle_seg - gp) < 1e-6 && fabs(knee_seg - knee_peak) > 1e-3,
+               "--segment: knee %.4f/%.4f ankle %.4f/%.4f", knee_seg, knee_peak, ankle_seg, gp);
 
     snprintf(a, sizeof a, "rm -rf '%s'", dir);
     if (system(a) != 0)
