@@ -80,6 +80,27 @@ static int read_band(const cJSON *sp, const char *var_name, const char *axis, do
     return GAIT_OK;
 }
 
+/* Parse json and find Schwartz2008/<speed> (NULL: "Free"): *root to be
+ * freed by the caller (cJSON_Delete) when 0 is returned. */
+static int open_speed(const char *json, size_t len, const char *name, const char **speed,
+                      cJSON **root, const cJSON **sp, gait_error *err)
+{
+    if (!*speed)
+        *speed = "Free";
+    cJSON *r = cJSON_ParseWithLength(json, len);
+    if (!r)
+        return gait_error_set(err, GAIT_EFORMAT, "%s: not valid JSON", name);
+    const cJSON *top = cJSON_GetObjectItemCaseSensitive(r, "Schwartz2008");
+    const cJSON *s = top ? cJSON_GetObjectItemCaseSensitive(top, *speed) : NULL;
+    if (!s) {
+        cJSON_Delete(r);
+        return gait_error_set(err, GAIT_ENOTFOUND, "%s: no Schwartz2008/%s", name, *speed);
+    }
+    *root = r;
+    *sp = s;
+    return GAIT_OK;
+}
+
 int gait_normative_parse_schwartz(const char *json, size_t len, const char *name,
                                   const char *speed, gait_normative *out, gait_error *err)
 {
@@ -87,20 +108,13 @@ int gait_normative_parse_schwartz(const char *json, size_t len, const char *name
         return gait_error_set(err, GAIT_EINVAL, "normative: NULL argument");
     if (!name)
         name = "Schwartz2008.json";
-    if (!speed)
-        speed = "Free";
-    cJSON *root = cJSON_ParseWithLength(json, len);
-    if (!root)
-        return gait_error_set(err, GAIT_EFORMAT, "%s: not valid JSON", name);
-    int rc = GAIT_OK;
+    cJSON *root = NULL;
+    const cJSON *sp = NULL;
+    int rc = open_speed(json, len, name, &speed, &root, &sp, err);
+    if (rc)
+        return rc;
     gait_normative r;
     memset(&r, 0, sizeof r);
-    const cJSON *top = cJSON_GetObjectItemCaseSensitive(root, "Schwartz2008");
-    const cJSON *sp = top ? cJSON_GetObjectItemCaseSensitive(top, speed) : NULL;
-    if (!sp) {
-        rc = gait_error_set(err, GAIT_ENOTFOUND, "%s: no Schwartz2008/%s", name, speed);
-        goto done;
-    }
     for (int j = 0; j < GAIT_DEV_N_JOINTS; j++) {
         /* X is the sagittal component (flexion, dorsiflexion, tilt) */
         rc = read_band(sp, schwartz_vars[j], "X", 1.0, 360.0, "angles", name, speed, r.mean[j],
@@ -190,20 +204,13 @@ int gait_normative_parse_schwartz_kinetics(const char *json, size_t len, const c
         return gait_error_set(err, GAIT_EINVAL, "normative kinetics: NULL argument");
     if (!name)
         name = "Schwartz2008.json";
-    if (!speed)
-        speed = "Free";
-    cJSON *root = cJSON_ParseWithLength(json, len);
-    if (!root)
-        return gait_error_set(err, GAIT_EFORMAT, "%s: not valid JSON", name);
-    int rc = GAIT_OK;
+    cJSON *root = NULL;
+    const cJSON *sp = NULL;
+    int rc = open_speed(json, len, name, &speed, &root, &sp, err);
+    if (rc)
+        return rc;
     gait_normative_kinetics r;
     memset(&r, 0, sizeof r);
-    const cJSON *top = cJSON_GetObjectItemCaseSensitive(root, "Schwartz2008");
-    const cJSON *sp = top ? cJSON_GetObjectItemCaseSensitive(top, speed) : NULL;
-    if (!sp) {
-        rc = gait_error_set(err, GAIT_ENOTFOUND, "%s: no Schwartz2008/%s", name, speed);
-        goto done;
-    }
     for (int j = 0; j < GAIT_NORM_KJ && !rc; j++)
         for (int k = 0; k < 2 && !rc; k++) {
             rc = read_band(sp, kin_vars[j][k], k ? "Z" : "X", k ? 1.0 : 1e-3, k ? 50.0 : 10.0,
@@ -218,7 +225,6 @@ int gait_normative_parse_schwartz_kinetics(const char *json, size_t len, const c
         }
     if (!rc)
         *out = r;
-done:
     cJSON_Delete(root);
     return rc;
 }
