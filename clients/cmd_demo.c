@@ -671,7 +671,7 @@ static void demo_report(const demo_subject *subs, int n, const char *normative, 
             continue;
         char title[160];
         snprintf(title, sizeof title, "gait demo: %s, probe walk against the enrollment walk", s->id);
-        char *av[12];
+        char *av[14];
         int ac = 0;
         av[ac++] = "report";
         if (normative && normative[0]) {
@@ -684,19 +684,10 @@ static void demo_report(const demo_subject *subs, int n, const char *normative, 
         av[ac++] = title;
         av[ac++] = "--out";
         av[ac++] = (char *)out;
+        av[ac++] = "--quiet"; /* stdout is the demo's table or JSON */
         av[ac++] = (char *)s->probe_path;
         av[ac] = NULL;
-        /* its summary line goes to stderr: stdout is the demo's table or JSON */
-        fflush(stdout);
-        int saved = dup(1);
-        if (saved >= 0)
-            dup2(2, 1);
         int rc = gait_cmd_report(ac, av);
-        fflush(stdout);
-        if (saved >= 0) {
-            dup2(saved, 1);
-            close(saved);
-        }
         if (rc != GAIT_EXIT_OK)
             fprintf(stderr, "gait demo: the report of %s failed (exit %d)\n", s->id, rc);
         else if (!json)

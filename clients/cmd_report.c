@@ -54,6 +54,10 @@
 #define SCORED_JOINTS ((1u << GAIT_DEV_HIP) | (1u << GAIT_DEV_KNEE) | (1u << GAIT_DEV_ANKLE))
 
 static const char *const side_name[2] = { "left", "right" };
+/* the scored joints in order, and the same joints of the dynamics (their
+ * kinetics: gait_normative_kinetics' order) */
+static const int scored_joint[3] = { GAIT_DEV_HIP, GAIT_DEV_KNEE, GAIT_DEV_ANKLE };
+static const int dyn_joint[GAIT_NORM_KJ] = { GAIT_DYN_HIP, GAIT_DYN_KNEE, GAIT_DYN_ANKLE };
 /* clinical convention: left red, right green */
 static const unsigned side_rgb[2] = { 0xd62728, 0x2ca02c };
 static const unsigned side_rgb_light[2] = { 0xf09a9a, 0x98d898 };
@@ -107,7 +111,6 @@ typedef struct rp_dev {
  * and ankle over the cycle, per kg of body mass, and the stride summaries
  * (peaks, work, the energy criteria J2-J4, centre-of-mass energetics) of
  * the stride's own leg. */
-#define RP_KJ 3
 typedef struct rp_kin {
     int have;
     size_t n_side[2], n_estimated, n_trials;
@@ -115,9 +118,9 @@ typedef struct rp_kin {
     int mass_assumed;
     const char *mass_source;
     /* means over the side's strides */
-    double m[2][RP_KJ][GAIT_DEV_POINTS], pw[2][RP_KJ][GAIT_DEV_POINTS];
-    double peak_max[2][RP_KJ], peak_min[2][RP_KJ], work_pos[2][RP_KJ], work_neg[2][RP_KJ];
-    double J2[2][RP_KJ], J3[2][RP_KJ], J4[2][RP_KJ], tot_J3[2], tot_J4[2], loss[2];
+    double m[2][GAIT_NORM_KJ][GAIT_DEV_POINTS], pw[2][GAIT_NORM_KJ][GAIT_DEV_POINTS];
+    double peak_max[2][GAIT_NORM_KJ], peak_min[2][GAIT_NORM_KJ], work_pos[2][GAIT_NORM_KJ], work_neg[2][GAIT_NORM_KJ];
+    double J2[2][GAIT_NORM_KJ], J3[2][GAIT_NORM_KJ], J4[2][GAIT_NORM_KJ], tot_J3[2], tot_J4[2], loss[2];
     gait_normative_kinetics norm; /* corridors of the normative file (present 0: none) */
     gait_dyn_stride_summary *kept; /* the strides counted, for the comparison of sessions */
     size_t n_kept;
@@ -125,9 +128,9 @@ typedef struct rp_kin {
 
 /* rp_kin's sums while its trials are added */
 typedef struct rp_kin_acc {
-    rp_avg m[2][RP_KJ][GAIT_DEV_POINTS], pw[2][RP_KJ][GAIT_DEV_POINTS];
-    rp_avg peak_max[2][RP_KJ], peak_min[2][RP_KJ], work_pos[2][RP_KJ], work_neg[2][RP_KJ];
-    rp_avg J2[2][RP_KJ], J3[2][RP_KJ], J4[2][RP_KJ], tot_J3[2], tot_J4[2], loss[2];
+    rp_avg m[2][GAIT_NORM_KJ][GAIT_DEV_POINTS], pw[2][GAIT_NORM_KJ][GAIT_DEV_POINTS];
+    rp_avg peak_max[2][GAIT_NORM_KJ], peak_min[2][GAIT_NORM_KJ], work_pos[2][GAIT_NORM_KJ], work_neg[2][GAIT_NORM_KJ];
+    rp_avg J2[2][GAIT_NORM_KJ], J3[2][GAIT_NORM_KJ], J4[2][GAIT_NORM_KJ], tot_J3[2], tot_J4[2], loss[2];
     size_t cnt[2];
 } rp_kin_acc;
 
@@ -143,7 +146,7 @@ static void usage(FILE *f)
             "usage: gait report [--normative FILE [--speed NAME]] [--baseline TRIAL]...\n"
             "                   [--forces FILE] [--body-mass KG] [--height M]\n"
             "                   [--segment S,L,M,C,I]...\n"
-            "                   [--title TEXT] [--out FILE] [--json] TRIAL...\n"
+            "                   [--title TEXT] [--out FILE] [--json|--quiet] TRIAL...\n"
             "\n"
             "A gait report of one session from its trial files (C3D, TRC, Kinect CSV): the\n"
             "strides found, spatiotemporal parameters, sagittal joint angles over the gait\n"
@@ -169,6 +172,7 @@ static void usage(FILE *f)
             "  --title TEXT      the report's title (default: the first trial's name)\n"
             "  --out FILE        the HTML file (default gait-report.html)\n"
             "  --json            a JSON summary of the figures on stdout\n"
+            "  --quiet           no summary line on stdout (the report only)\n"
             "exit codes: 0 ok, 1 failed (no usable stride, unreadable reference, unwritable\n"
             "output), 2 usage\n");
 }
@@ -193,33 +197,45 @@ static int session_add(rp_session *s, const gait_stride *st)
     return 0;
 }
 
+/* The kinetics of one trial's dynamics session d (dy_run or
+ * dy_run_trial gave rc), added to k; d freed. */
+static void kin_take(rp_kin *k, rp_kin_acc *a, dy_session *d, int rc, const gait_error *err);
+
 /* The strides of the trials that pass gaitd's plausibility gate. -1 on
- * out of memory; unreadable files and refused strides are counted. */
-static int session_load(rp_session *s, char **files, int n_files, const char *what)
+ * out of memory; unreadable files and refused strides are counted. With
+ * k (and its sums a, and the dynamics options o): the kinetics of the
+ * trials with force plates, from the trial and kinematics already in
+ * hand; with a GRF file (o->forces, one trial), its own pipeline, which
+ * attaches the file first. */
+static int session_load(rp_session *s, char **files, int n_files, const char *what, rp_kin *k,
+                        rp_kin_acc *a, const dy_opts *o)
 {
     s->n_files = n_files;
-    for (int k = 0; k < n_files; k++) {
+    dy_session *d = k ? calloc(1, sizeof *d) : NULL;
+    if (k && !d)
+        return -1;
+    for (int f = 0; f < n_files; f++) {
         gait_trial *t = NULL;
         gait_error err;
         gait_error_clear(&err);
-        if (gait_trial_read(files[k], &t, &err)) {
+        if (gait_trial_read(files[f], &t, &err)) {
             fprintf(stderr, "gait report: %s trial %s\n", what, err.msg);
             s->files_failed++;
             continue;
         }
-        gait_kin_options o;
-        gait_kin_options_default(&o);
+        gait_kin_options ko;
+        dy_kin_options(o, &ko);
         gait_kin_result *res = NULL;
-        int rc = gait_kin_analyse_trial(t, &o, &res, &err);
-        gait_trial_free(t);
+        int rc = gait_kin_analyse_trial(t, &ko, &res, &err);
         if (rc) {
-            fprintf(stderr, "gait report: %s trial %s: %s\n", what, files[k], err.msg);
+            gait_trial_free(t);
+            fprintf(stderr, "gait report: %s trial %s: %s\n", what, files[f], err.msg);
             s->files_failed++;
             continue;
         }
         size_t n = gait_kin_result_n_strides(res), used = 0, refused = 0;
         char why[GAIT_ERROR_MSG_MAX] = "";
-        for (size_t i = 0; i < n; i++) {
+        for (size_t i = 0; i < n && rc == 0; i++) {
             const gait_stride *st = gait_kin_result_stride(res, i);
             gait_sig_input in;
             gait_error e2;
@@ -229,19 +245,38 @@ static int session_load(rp_session *s, char **files, int n_files, const char *wh
                 s->n_refused++;
                 continue;
             }
-            if (session_add(s, st)) {
-                gait_kin_result_free(res);
-                return -1;
-            }
+            if (session_add(s, st))
+                rc = -1;
             used++;
         }
+        if (!rc && k && (o->forces || gait_trial_n_plates(t) > 0)) {
+            memset(d, 0, sizeof *d);
+            d->path = files[f];
+            gait_error ed;
+            gait_error_clear(&ed);
+            if (o->forces) {
+                gait_trial_free(t);
+                gait_kin_result_free(res);
+                kin_take(k, a, d, dy_run(d, o, &ed), &ed);
+            } else {
+                kin_take(k, a, d, dy_run_trial(d, t, res, o, &ed), &ed);
+            }
+            t = NULL;
+            res = NULL;
+        }
+        gait_trial_free(t);
         gait_kin_result_free(res);
+        if (rc) {
+            free(d);
+            return -1;
+        }
         if (refused)
             fprintf(stderr, "gait report: %s trial %s: %zu of %zu strides refused by the "
-                            "plausibility gate (first: %s)\n", what, files[k], refused, n, why);
+                            "plausibility gate (first: %s)\n", what, files[f], refused, n, why);
         if (!used)
-            fprintf(stderr, "gait report: %s trial %s: no usable stride\n", what, files[k]);
+            fprintf(stderr, "gait report: %s trial %s: no usable stride\n", what, files[f]);
     }
+    free(d);
     return 0;
 }
 
@@ -283,15 +318,35 @@ static void session_stats(rp_session *s)
     s->have_sts = s->n && gait_spatiotemporal_summarise(s->st, s->n, &s->sts, &err) == 0;
 }
 
+/* free s and what it holds (NULL: nothing) */
 static void session_free(rp_session *s)
 {
+    if (!s)
+        return;
     free(s->st);
     gait_dev_strides_free(&s->set);
+    free(s);
+}
+
+static void dev_free(rp_dev *d)
+{
+    if (d)
+        free(d->score);
+    free(d);
+}
+
+static void kin_free(rp_kin *k)
+{
+    if (k)
+        free(k->kept);
+    free(k);
 }
 
 /* ------------------------------------------------------------ deviation */
 
-static int deviation_compute(rp_dev *d, const rp_session *s, const char *path, const char *speed)
+/* The session's deviation from the reference at path; each stride's
+ * normative z also into s->set.z (the own baseline's input). */
+static int deviation_compute(rp_dev *d, rp_session *s, const char *path, const char *speed)
 {
     gait_error err;
     gait_error_clear(&err);
@@ -333,6 +388,7 @@ static int deviation_compute(rp_dev *d, const rp_session *s, const char *path, c
         sc->gdi = gait_dev_score_stride(gdi, s->set.curves + i * PER, &sg, &e2) == 0 ? sg.gdi : NAN;
         int sd = s->set.sides[i];
         for (int j = 0; j < GAIT_DEV_N_JOINTS; j++) {
+            s->set.z[i * GAIT_DEV_N_JOINTS + (size_t)j] = sc->z[j];
             avg_add(&z[sd][j], sc->z[j]);
             avg_add(&g[sd][j], sc->gps[j]);
         }
@@ -355,45 +411,28 @@ static int deviation_compute(rp_dev *d, const rp_session *s, const char *path, c
 }
 
 /* The session's strides against the baseline session's (with their
- * normative z when there is a reference). */
-static int own_compute(rp_own *o, const rp_session *s, const rp_session *b, const rp_dev *d,
-                       const rp_dev *db)
+ * normative z, which deviation_compute put in the sets, when there is a
+ * reference). */
+static int own_compute(rp_own *o, const rp_session *s, const rp_session *b)
 {
-    double *bz = NULL;
-    if (db->have) {
-        if (!(bz = malloc((b->n ? b->n : 1) * GAIT_DEV_N_JOINTS * sizeof *bz)))
-            return -1;
-        for (size_t i = 0; i < b->n; i++)
-            for (int j = 0; j < GAIT_DEV_N_JOINTS; j++)
-                bz[i * GAIT_DEV_N_JOINTS + (size_t)j] = db->score[i].z[j];
-    }
-    /* only the joints gaitd scores: the trunk is not a baseline joint there */
-    double *bc = malloc((b->n ? b->n : 1) * PER * sizeof *bc);
-    if (!bc) {
-        free(bz);
-        return -1;
-    }
-    memcpy(bc, b->set.curves, b->n * PER * sizeof *bc);
-    for (size_t i = 0; i < b->n; i++)
-        for (int p = 0; p < GAIT_DEV_POINTS; p++)
-            bc[i * PER + GAIT_DEV_PELVIS * GAIT_DEV_POINTS + (size_t)p] = NAN;
     gait_error err;
-    int rc = gait_dev_baseline_build(bc, b->set.sides, bz, b->n, &o->base, &err);
-    free(bc);
-    free(bz);
-    if (rc)
+    if (gait_dev_baseline_build(b->set.curves, b->set.sides, b->set.z, b->n, &o->base, &err))
         return -1;
+    /* only the joints gaitd scores: the trunk is not a baseline joint there */
+    for (int sd = 0; sd < 2; sd++) {
+        for (int p = 0; p < GAIT_DEV_POINTS; p++)
+            o->base.mean[sd][GAIT_DEV_PELVIS][p] = NAN;
+        o->base.z[sd][GAIT_DEV_PELVIS] = NAN;
+    }
     rp_avg g[2][GAIT_DEV_N_JOINTS], dz[2][GAIT_DEV_N_JOINTS], ov[2];
     memset(g, 0, sizeof g);
     memset(dz, 0, sizeof dz);
     memset(ov, 0, sizeof ov);
     for (size_t i = 0; i < s->n; i++) {
         int sd = s->set.sides[i];
-        double z[GAIT_DEV_N_JOINTS];
-        for (int j = 0; j < GAIT_DEV_N_JOINTS; j++)
-            z[j] = d->have ? d->score[i].z[j] : NAN;
         gait_dev_own_score r;
-        if (gait_dev_baseline_score(&o->base, sd, s->set.curves + i * PER, z, &r, &err))
+        if (gait_dev_baseline_score(&o->base, sd, s->set.curves + i * PER,
+                                    s->set.z + i * GAIT_DEV_N_JOINTS, &r, &err))
             continue;
         for (int j = 0; j < GAIT_DEV_N_JOINTS; j++) {
             avg_add(&g[sd][j], r.gps[j]);
@@ -472,7 +511,6 @@ static void mask_leg(gait_dyn_stride_summary *c, int sd)
 
 static void kin_add_trial(rp_kin *k, rp_kin_acc *a, const dy_session *d)
 {
-    static const int dj[RP_KJ] = { GAIT_DYN_HIP, GAIT_DYN_KNEE, GAIT_DYN_ANKLE };
     double mass = d->body.mass;
     for (size_t i = 0; i < d->n; i++) {
         const gait_dyn_stride_summary *ss = &d->s[i];
@@ -482,12 +520,12 @@ static void kin_add_trial(rp_kin *k, rp_kin_acc *a, const dy_session *d)
             continue;
         }
         double c[GAIT_DEV_POINTS];
-        for (int q = 0; q < RP_KJ; q++) {
-            const gait_dyn_joint_summary *js = &ss->joint[sd][dj[q]];
-            cycle_of(d->r->moment, ss->f0, ss->f1, sd, dj[q], c);
+        for (int q = 0; q < GAIT_NORM_KJ; q++) {
+            const gait_dyn_joint_summary *js = &ss->joint[sd][dyn_joint[q]];
+            cycle_of(d->r->moment, ss->f0, ss->f1, sd, dyn_joint[q], c);
             for (int p = 0; p < GAIT_DEV_POINTS; p++)
                 avg_add(&a->m[sd][q][p], c[p] / mass);
-            cycle_of(d->r->power, ss->f0, ss->f1, sd, dj[q], c);
+            cycle_of(d->r->power, ss->f0, ss->f1, sd, dyn_joint[q], c);
             for (int p = 0; p < GAIT_DEV_POINTS; p++)
                 avg_add(&a->pw[sd][q][p], c[p] / mass);
             avg_add(&a->peak_max[sd][q], js->peak_max / mass);
@@ -522,7 +560,7 @@ static void kin_finish(rp_kin *k, const rp_kin_acc *a)
 {
     for (int sd = 0; sd < 2; sd++) {
         k->n_side[sd] = a->cnt[sd];
-        for (int q = 0; q < RP_KJ; q++) {
+        for (int q = 0; q < GAIT_NORM_KJ; q++) {
             for (int p = 0; p < GAIT_DEV_POINTS; p++) {
                 k->m[sd][q][p] = avg_get(&a->m[sd][q][p]);
                 k->pw[sd][q][p] = avg_get(&a->pw[sd][q][p]);
@@ -542,48 +580,21 @@ static void kin_finish(rp_kin *k, const rp_kin_acc *a)
     k->have = a->cnt[0] + a->cnt[1] > 0;
 }
 
-/* Inverse dynamics of the session's trials that carry ground forces (their
- * plates, or the GRF file of a single trial). A trial without forces, or
- * whose dynamics fail, is left out with a message: the kinematic report
- * stands without it. */
-static void kin_compute(rp_kin *k, char **files, int n_files, const dy_opts *o)
+/* A trial without forces, or whose dynamics fail, is left out with a
+ * message: the kinematic report stands without it. */
+static void kin_take(rp_kin *k, rp_kin_acc *a, dy_session *d, int rc, const gait_error *err)
 {
-    dy_session *d = calloc(1, sizeof *d);
-    rp_kin_acc *a = calloc(1, sizeof *a);
-    if (!d || !a) {
-        free(d);
-        free(a);
-        fprintf(stderr, "gait report: kinetics: out of memory\n");
-        return;
+    if (rc) {
+        fprintf(stderr, "gait report: kinetics of %s: %s (left out)\n", d->path, err->msg);
+    } else {
+        kin_add_trial(k, a, d);
+        k->n_trials++;
+        k->mass_kg = d->body.mass;
+        k->height_m = d->height_m;
+        k->mass_source = d->mass_source;
+        k->mass_assumed |= d->mass_assumed;
     }
-    for (int f = 0; f < n_files; f++) {
-        if (!o->forces) {
-            gait_trial *t = NULL;
-            gait_error e0;
-            int plates = gait_trial_read(files[f], &t, &e0) == 0 && gait_trial_n_plates(t) > 0;
-            gait_trial_free(t);
-            if (!plates)
-                continue;
-        }
-        memset(d, 0, sizeof *d);
-        d->path = files[f];
-        gait_error err;
-        gait_error_clear(&err);
-        if (dy_run(d, o, &err)) {
-            fprintf(stderr, "gait report: kinetics of %s: %s (left out)\n", files[f], err.msg);
-        } else {
-            kin_add_trial(k, a, d);
-            k->n_trials++;
-            k->mass_kg = d->body.mass;
-            k->height_m = d->height_m;
-            k->mass_source = d->mass_source;
-            k->mass_assumed |= d->mass_assumed;
-        }
-        dy_free(d);
-    }
-    free(d);
-    kin_finish(k, a);
-    free(a);
+    dy_free(d);
 }
 
 /* ------------------------------------------------------------ plots */
@@ -691,9 +702,9 @@ static int plot_joint(const rp_session *s, const rp_session *b, const rp_dev *d,
 static int plot_kinetic(const rp_kin *k, const rp_kin *kb, int q, int power, rp_png *out,
                         gait_error *err)
 {
-    static const char *const mt[RP_KJ] = { "Hip moment (extensor +)", "Knee moment (extensor +)",
+    static const char *const mt[GAIT_NORM_KJ] = { "Hip moment (extensor +)", "Knee moment (extensor +)",
                                            "Ankle moment (plantarflexor +)" };
-    static const char *const pt[RP_KJ] = { "Hip power (generation +)", "Knee power (generation +)",
+    static const char *const pt[GAIT_NORM_KJ] = { "Hip power (generation +)", "Knee power (generation +)",
                                            "Ankle power (generation +)" };
     double x[GAIT_DEV_POINTS];
     for (int p = 0; p < GAIT_DEV_POINTS; p++)
@@ -755,7 +766,6 @@ static int plot_kinetic(const rp_kin *k, const rp_kin *kb, int q, int power, rp_
 static int plot_map(const double *gps, const double overall[2],
                     const char *what, rp_png *out, gait_error *err)
 {
-    static const int jo[3] = { GAIT_DEV_HIP, GAIT_DEV_KNEE, GAIT_DEV_ANKLE };
     static const char *const names[4] = { "hip", "knee", "ankle", "overall" };
     double at[4] = { 0, 1, 2, 3 };
     gait_plot *pl = NULL;
@@ -773,7 +783,7 @@ static int plot_map(const double *gps, const double overall[2],
         double bx[4], by[4];
         for (int k = 0; k < 4; k++) {
             bx[k] = k + (sd ? 0.18 : -0.18);
-            by[k] = k < 3 ? gps[sd * GAIT_DEV_N_JOINTS + jo[k]] : overall[sd];
+            by[k] = k < 3 ? gps[sd * GAIT_DEV_N_JOINTS + scored_joint[k]] : overall[sd];
             if (isfinite(by[k]))
                 ymax = fmax(ymax, by[k]);
         }
@@ -897,7 +907,6 @@ static void kin_compare_table(FILE *f, const gait_dyn_compare_row *rows, size_t 
 
 static void kin_table(FILE *f, const rp_kin *k)
 {
-    static const char *const jn[RP_KJ] = { "hip", "knee", "ankle" };
     fprintf(f, "<h2>Kinetics</h2>\n<p>Sagittal inverse dynamics (bottom-up Newton-Euler, "
                "7-link body from the segment tables, body mass %.1f kg (%s), height %.2f m) of "
                "the %zu strides "
@@ -914,11 +923,11 @@ static void kin_table(FILE *f, const rp_kin *k)
           "(N m/kg)</th><th>W+ (J/kg)</th><th>W&minus; (J/kg)</th><th>J2 (N m s)</th>"
           "<th>J3 (s&sup2;)</th><th>J4 (N m s&sup2;)</th></tr>\n",
           f);
-    for (int q = 0; q < RP_KJ; q++)
+    for (int q = 0; q < GAIT_NORM_KJ; q++)
         for (int sd = 0; sd < 2; sd++) {
             if (!k->n_side[sd])
                 continue;
-            fprintf(f, "<tr><td>%s</td><td class=\"%c\">%s</td>", jn[q], sd ? 'r' : 'l',
+            fprintf(f, "<tr><td>%s</td><td class=\"%c\">%s</td>", gait_dyn_joint_name(dyn_joint[q]), sd ? 'r' : 'l',
                     side_name[sd]);
             cell(f, k->peak_max[sd][q], "%.2f");
             cell(f, k->peak_min[sd][q], "%.2f");
@@ -953,7 +962,6 @@ static int write_html(FILE *f, const char *title, char **files, int n_files, cha
                       const rp_own *o, const rp_kin *kn, const gait_dyn_compare_row *cmp,
                       size_t n_cmp, const rp_png *png, int n_png, int n_prof)
 {
-    static const int jo[3] = { GAIT_DEV_HIP, GAIT_DEV_KNEE, GAIT_DEV_ANKLE };
     char when[64];
     time_t now = time(NULL);
     struct tm tm;
@@ -1048,7 +1056,7 @@ static int write_html(FILE *f, const char *title, char **files, int n_files, cha
                             : "");
         fputs("</tr>\n", f);
         for (int k = 0; k < 3; k++) {
-            int j = jo[k];
+            int j = scored_joint[k];
             fprintf(f, "<tr><td>%s</td>", gait_dev_joint_name(j));
             for (int sd = 0; d->have && sd < 2; sd++) {
                 cell(f, d->gps[sd][j], "%.1f");
@@ -1119,13 +1127,12 @@ static void json_num(double v, const char *fmt)
 
 static void json_joints(const double *v, const char *fmt)
 {
-    static const int jo[3] = { GAIT_DEV_HIP, GAIT_DEV_KNEE, GAIT_DEV_ANKLE };
     printf("{");
     for (int sd = 0; sd < 2; sd++) {
         printf("%s\"%s\":{", sd ? "," : "", side_name[sd]);
         for (int k = 0; k < 3; k++) {
-            printf("%s\"%s\":", k ? "," : "", gait_dev_joint_name(jo[k]));
-            json_num(v[sd * GAIT_DEV_N_JOINTS + jo[k]], fmt);
+            printf("%s\"%s\":", k ? "," : "", gait_dev_joint_name(scored_joint[k]));
+            json_num(v[sd * GAIT_DEV_N_JOINTS + scored_joint[k]], fmt);
         }
         printf("}");
     }
@@ -1190,8 +1197,7 @@ static void json_out(const char *out, const rp_session *s, const rp_session *b, 
         printf("}");
     }
     if (k->have) {
-        static const char *const jn[RP_KJ] = { "hip", "knee", "ankle" };
-        printf(",\"kinetics\":{\"trials\":%zu,\"strides\":{\"left\":%zu,\"right\":%zu},"
+            printf(",\"kinetics\":{\"trials\":%zu,\"strides\":{\"left\":%zu,\"right\":%zu},"
                "\"strides_without_measured_forces\":%zu,\"body_mass_kg\":%.2f,"
                "\"mass_assumed\":%s,\"mass_source\":\"%s\",\"height_m\":%.3f",
                k->n_trials, k->n_side[0], k->n_side[1], k->n_estimated, k->mass_kg,
@@ -1199,7 +1205,7 @@ static void json_out(const char *out, const rp_session *s, const rp_session *b, 
                k->height_m);
         for (int sd = 0; sd < 2; sd++) {
             printf(",\"%s\":{", side_name[sd]);
-            for (int q = 0; q < RP_KJ; q++) {
+            for (int q = 0; q < GAIT_NORM_KJ; q++) {
                 const struct {
                     const char *name;
                     double v;
@@ -1210,7 +1216,7 @@ static void json_out(const char *out, const rp_session *s, const rp_session *b, 
                           { "J2", k->J2[sd][q] },
                           { "J3", k->J3[sd][q] },
                           { "J4", k->J4[sd][q] } };
-                printf("%s\"%s\":{", q ? "," : "", jn[q]);
+                printf("%s\"%s\":{", q ? "," : "", gait_dyn_joint_name(dyn_joint[q]));
                 for (size_t t = 0; t < sizeof f / sizeof f[0]; t++) {
                     printf("%s\"%s\":", t ? "," : "", f[t].name);
                     json_num(f[t].v, "%.6f");
@@ -1265,7 +1271,7 @@ int gait_cmd_report(int argc, char **argv)
     const char *out = "gait-report.html", *normative = NULL, *speed = "Free", *title = NULL;
     dy_opts dyo;
     dy_opts_default(&dyo);
-    int json = 0, n_files = 0, n_bfiles = 0;
+    int json = 0, quiet = 0, n_files = 0, n_bfiles = 0;
     char **files = calloc((size_t)argc + 1, sizeof *files);
     char **bfiles = calloc((size_t)argc + 1, sizeof *bfiles);
     if (!files || !bfiles) {
@@ -1315,6 +1321,8 @@ int gait_cmd_report(int argc, char **argv)
             }
         } else if (!strcmp(a, "--json")) {
             json = 1;
+        } else if (!strcmp(a, "--quiet")) {
+            quiet = 1;
         } else if (a[0] == '-' && a[1]) {
             fprintf(stderr, "gait report: unknown option or missing value: %s\n", a);
             rc = GAIT_EXIT_USAGE;
@@ -1345,24 +1353,36 @@ int gait_cmd_report(int argc, char **argv)
     rp_dev *d = calloc(1, sizeof *d), *db = calloc(1, sizeof *db);
     rp_own *o = calloc(1, sizeof *o);
     rp_kin *k = calloc(1, sizeof *k), *kb = calloc(1, sizeof *kb);
+    rp_kin_acc *ka = calloc(1, sizeof *ka), *kba = calloc(1, sizeof *kba);
     gait_dyn_compare_row *cmp = NULL;
     size_t n_cmp = 0;
-    rp_png png[GAIT_DEV_N_JOINTS + 2 + 2 * RP_KJ];
+    rp_png png[GAIT_DEV_N_JOINTS + 2 + 2 * GAIT_NORM_KJ];
     memset(png, 0, sizeof png);
     int n_png = 0;
     char *tmp = NULL;
     FILE *f = NULL;
-    if (!s || (n_bfiles && !b) || !d || !db || !o || !k || !kb) {
+    if (!s || (n_bfiles && !b) || !d || !db || !o || !k || !kb || !ka || !kba) {
         fprintf(stderr, "gait report: out of memory\n");
         rc = GAIT_EXIT_FAIL;
         goto done;
     }
-    if (session_load(s, files, n_files, "session") ||
-        (b && session_load(b, bfiles, n_bfiles, "baseline"))) {
+    /* the baseline's kinetics only beside the session's; its forces are
+     * its own trials' (--forces is the session's) */
+    dy_opts bo = dyo;
+    bo.forces = NULL;
+    if (session_load(s, files, n_files, "session", k, ka, &dyo)) {
         fprintf(stderr, "gait report: out of memory\n");
         rc = GAIT_EXIT_FAIL;
         goto done;
     }
+    kin_finish(k, ka);
+    if (b && session_load(b, bfiles, n_bfiles, "baseline", k->have ? kb : NULL, kba, &bo)) {
+        fprintf(stderr, "gait report: out of memory\n");
+        rc = GAIT_EXIT_FAIL;
+        goto done;
+    }
+    if (b && k->have)
+        kin_finish(kb, kba);
     if (!s->n) {
         fprintf(stderr, "gait report: no usable stride in the session's %d trial%s\n", n_files,
                 n_files == 1 ? "" : "s");
@@ -1383,17 +1403,12 @@ int gait_cmd_report(int argc, char **argv)
         rc = GAIT_EXIT_FAIL;
         goto done;
     }
-    if (b && own_compute(o, s, b, d, db)) {
+    if (b && own_compute(o, s, b)) {
         fprintf(stderr, "gait report: out of memory\n");
         rc = GAIT_EXIT_FAIL;
         goto done;
     }
-    kin_compute(k, files, n_files, &dyo);
     if (k->have && b) {
-        /* the baseline's forces are its own trials' (--forces is the session's) */
-        dy_opts bo = dyo;
-        bo.forces = NULL;
-        kin_compute(kb, bfiles, n_bfiles, &bo);
         if (kb->have && (cmp = calloc(GAIT_DYN_COMPARE_MAX_ROWS, sizeof *cmp)) != NULL) {
             gait_error ec;
             if (gait_dyn_compare(kb->kept, kb->n_kept, k->kept, k->n_kept, cmp,
@@ -1421,8 +1436,8 @@ int gait_cmd_report(int argc, char **argv)
         plot_map(&o->gps[0][0], o->overall, "baseline session", &png[n_png++], &err))
         rc = GAIT_EXIT_FAIL;
     int n_prof = n_png - GAIT_DEV_N_JOINTS;
-    for (int q = 0; k->have && q < 2 * RP_KJ && rc == GAIT_EXIT_OK; q++)
-        if (plot_kinetic(k, kb, q % RP_KJ, q / RP_KJ, &png[n_png++], &err))
+    for (int q = 0; k->have && q < 2 * GAIT_NORM_KJ && rc == GAIT_EXIT_OK; q++)
+        if (plot_kinetic(k, kb, q % GAIT_NORM_KJ, q / GAIT_NORM_KJ, &png[n_png++], &err))
             rc = GAIT_EXIT_FAIL;
     if (rc != GAIT_EXIT_OK) {
         fprintf(stderr, "gait report: %s\n", err.msg);
@@ -1465,7 +1480,7 @@ int gait_cmd_report(int argc, char **argv)
     }
     if (json)
         json_out(out, s, b, d, o, k, cmp, n_cmp);
-    else
+    else if (!quiet)
         printf("%s: %zu strides (left %zu, right %zu)%s%s\n", out, s->n, s->n_side[0],
                s->n_side[1], d->have ? ", deviation from the normative reference" : "",
                o->have ? ", against the baseline session" : "");
@@ -1479,25 +1494,15 @@ done:
     free(tmp);
     for (int q = 0; q < n_png; q++)
         free(png[q].buf);
-    if (s)
-        session_free(s);
-    if (b)
-        session_free(b);
-    if (d)
-        free(d->score);
-    if (db)
-        free(db->score);
-    free(s);
-    free(b);
-    free(d);
-    free(db);
+    session_free(s);
+    session_free(b);
+    dev_free(d);
+    dev_free(db);
     free(o);
-    if (k)
-        free(k->kept);
-    if (kb)
-        free(kb->kept);
-    free(k);
-    free(kb);
+    kin_free(k);
+    kin_free(kb);
+    free(ka);
+    free(kba);
     free(cmp);
     free(files);
     free(bfiles);

@@ -85,6 +85,15 @@ static double belt_length(const gait_dyn_motion *m, const gait_stride *st)
     return v * (double)n / m->rate_hz;
 }
 
+void dy_kin_options(const dy_opts *o, gait_kin_options *ko)
+{
+    gait_kin_options_default(ko);
+    if (o->cutoff > 0.0)
+        ko->cutoff_hz = o->cutoff;
+}
+
+static int solve(dy_session *s, const dy_opts *o, gait_error *err);
+
 int dy_run(dy_session *s, const dy_opts *o, gait_error *err)
 {
     int rc = gait_trial_read(s->path, &s->t, err);
@@ -96,12 +105,27 @@ int dy_run(dy_session *s, const dy_opts *o, gait_error *err)
             return rc;
     }
     gait_kin_options ko;
-    gait_kin_options_default(&ko);
-    if (o->cutoff > 0.0)
-        ko.cutoff_hz = o->cutoff;
+    dy_kin_options(o, &ko);
     rc = gait_kin_analyse_trial(s->t, &ko, &s->k, err);
     if (rc)
         return rc;
+    return solve(s, o, err);
+}
+
+int dy_run_trial(dy_session *s, gait_trial *t, gait_kin_result *k, const dy_opts *o,
+                 gait_error *err)
+{
+    s->t = t;
+    s->k = k;
+    if (o->forces)
+        return gait_error_set(err, GAIT_EINVAL, "dy_run_trial: a GRF file needs dy_run");
+    return solve(s, o, err);
+}
+
+/* motion, body, Newton-Euler and the strides of s->k */
+static int solve(dy_session *s, const dy_opts *o, gait_error *err)
+{
+    int rc;
     gait_dyn_plane pl;
     rc = gait_dyn_motion_from_kin(s->k, &s->m, &pl, err);
     if (rc)

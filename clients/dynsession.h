@@ -55,6 +55,14 @@ typedef struct dy_session {
 
 /* Run the pipeline on s->path (s zeroed but for path). */
 int dy_run(dy_session *s, const dy_opts *o, gait_error *err);
+/* The kinematics options the pipeline analyses a trial with. */
+void dy_kin_options(const dy_opts *o, gait_kin_options *ko);
+/* The same on a trial the caller already read and analysed with
+ * dy_kin_options (s zeroed but for path, which names it): s takes t and k
+ * (dy_free frees them, whatever the outcome). Not with o->forces: a GRF
+ * file changes the trial, and so its kinematics. */
+int dy_run_trial(dy_session *s, gait_trial *t, gait_kin_result *k, const dy_opts *o,
+                 gait_error *err);
 void dy_free(dy_session *s);
 
 #endif

@@ -80,21 +80,24 @@ static int read_band(const cJSON *sp, const char *var_name, const char *axis, do
     return GAIT_OK;
 }
 
-/* Parse json and find Schwartz2008/<speed> (NULL: "Free"): *root to be
- * freed by the caller (cJSON_Delete) when 0 is returned. */
-static int open_speed(const char *json, size_t len, const char *name, const char **speed,
+/* Parse json and find Schwartz2008/<speed>; *name (NULL: the file's usual
+ * name) for messages, *speed NULL: "Free". *root to be freed by the caller
+ * (cJSON_Delete) when 0 is returned. */
+static int open_speed(const char *json, size_t len, const char **name, const char **speed,
                       cJSON **root, const cJSON **sp, gait_error *err)
 {
+    if (!*name)
+        *name = "Schwartz2008.json";
     if (!*speed)
         *speed = "Free";
     cJSON *r = cJSON_ParseWithLength(json, len);
     if (!r)
-        return gait_error_set(err, GAIT_EFORMAT, "%s: not valid JSON", name);
+        return gait_error_set(err, GAIT_EFORMAT, "%s: not valid JSON", *name);
     const cJSON *top = cJSON_GetObjectItemCaseSensitive(r, "Schwartz2008");
     const cJSON *s = top ? cJSON_GetObjectItemCaseSensitive(top, *speed) : NULL;
     if (!s) {
         cJSON_Delete(r);
-        return gait_error_set(err, GAIT_ENOTFOUND, "%s: no Schwartz2008/%s", name, *speed);
+        return gait_error_set(err, GAIT_ENOTFOUND, "%s: no Schwartz2008/%s", *name, *speed);
     }
     *root = r;
     *sp = s;
@@ -106,11 +109,9 @@ int gait_normative_parse_schwartz(const char *json, size_t len, const char *name
 {
     if (!json || !out)
         return gait_error_set(err, GAIT_EINVAL, "normative: NULL argument");
-    if (!name)
-        name = "Schwartz2008.json";
     cJSON *root = NULL;
     const cJSON *sp = NULL;
-    int rc = open_speed(json, len, name, &speed, &root, &sp, err);
+    int rc = open_speed(json, len, &name, &speed, &root, &sp, err);
     if (rc)
         return rc;
     gait_normative r;
@@ -202,11 +203,9 @@ int gait_normative_parse_schwartz_kinetics(const char *json, size_t len, const c
 {
     if (!json || !out)
         return gait_error_set(err, GAIT_EINVAL, "normative kinetics: NULL argument");
-    if (!name)
-        name = "Schwartz2008.json";
     cJSON *root = NULL;
     const cJSON *sp = NULL;
-    int rc = open_speed(json, len, name, &speed, &root, &sp, err);
+    int rc = open_speed(json, len, &name, &speed, &root, &sp, err);
     if (rc)
         return rc;
     gait_normative_kinetics r;
