@@ -609,16 +609,14 @@ static int cmd_compare(int argc, char **argv)
         }
     }
     if (ns && gait_kin_result_frame(kr) && gait_kin_result_frame(kr)->treadmill) {
-        /* belt velocity: median over the steps of the stance ankle's mean
-         * velocity over the first 60 % of single support (foot flat) */
+        /* belt velocity: the median of the kinematics' per-stride belt
+         * speeds (the one estimate, from each stride's foot flat) */
         double v[MAX_STEPS];
         size_t nv = 0;
-        for (size_t s = 0; s < ns; s++) {
-            double a0[2], a1[2], t1 = steps[s].t0 + 0.6 * (steps[s].t1 - steps[s].t0);
-            leg_at(&r, GAIT_JOINT_ANKLE_L, steps[s].stance, steps[s].t0, a0);
-            leg_at(&r, GAIT_JOINT_ANKLE_L, steps[s].stance, t1, a1);
-            if (isfinite(a0[0]) && isfinite(a1[0]))
-                v[nv++] = (a1[0] - a0[0]) / (t1 - steps[s].t0);
+        for (size_t i = 0; i < gait_kin_result_n_strides(kr) && nv < MAX_STEPS; i++) {
+            double b = gait_kin_result_stride(kr, i)->st.belt_speed_m_s;
+            if (isfinite(b) && b > 0.0)
+                v[nv++] = -b;
         }
         if (nv) {
             qsort(v, nv, sizeof *v, cmpd);

@@ -5,7 +5,6 @@
 #include <stdio.h>
 #include <string.h>
 
-#include "gait/c3d.h"
 #include "gait/io.h"
 
 void dy_opts_default(dy_opts *o)
@@ -67,24 +66,6 @@ static double mass_from_plates(const gait_trial *t, const gait_dyn_plane *pl)
     return m > 20.0 && m < 250.0 ? m : NAN;
 }
 
-/* On a treadmill the feet do not progress in the lab: the double step is
- * the belt's travel over the stride, L = v T, with v the backward speed of
- * the stance ankle from 15 to 45 % of the stance (foot flat). */
-static double belt_length(const gait_dyn_motion *m, const gait_stride *st)
-{
-    int sd = st->side == GAIT_SIDE_LEFT ? 0 : 1;
-    size_t n = st->end_frame - st->start_frame;
-    double fo = isfinite(st->foot_off) ? st->foot_off : 0.6;
-    size_t fa = st->start_frame + (size_t)(0.15 * fo * (double)n);
-    size_t fb = st->start_frame + (size_t)(0.45 * fo * (double)n);
-    if (fb <= fa || fb >= m->n_frames)
-        return NAN;
-    const double *pa = &m->leg_xy[((fa * 2 + (size_t)sd) * GAIT_DYN_LEG_POINTS + GAIT_DYN_PT_ANKLE) * 2];
-    const double *pb = &m->leg_xy[((fb * 2 + (size_t)sd) * GAIT_DYN_LEG_POINTS + GAIT_DYN_PT_ANKLE) * 2];
-    double v = -(pb[0] - pa[0]) * m->rate_hz / (double)(fb - fa);
-    return v * (double)n / m->rate_hz;
-}
-
 void dy_kin_options(const dy_opts *o, gait_kin_options *ko)
 {
     gait_kin_options_default(ko);
@@ -134,13 +115,8 @@ static int solve(dy_session *s, const dy_opts *o, gait_error *err)
     /* the subject: as given, else as the lab's model stored it in a C3D
      * file, else (mass) the plates' mean load when they carry the walker
      * throughout, else a default, reported as assumed */
-    double mass = o->mass, height = o->height, fm = NAN, fh = NAN;
-    gait_c3d *c3d = NULL;
-    gait_error e3;
-    if ((!(mass > 0.0) || !(height > 0.0)) && gait_c3d_parse(s->path, &c3d, &e3) == 0) {
-        gait_c3d_subject(c3d, &fm, &fh);
-        gait_c3d_free(c3d);
-    }
+    double mass = o->mass, height = o->height, fm, fh;
+    gait_trial_subject(s->t, &fm, &fh);
     s->mass_source = "given";
     if (!(mass > 0.0)) {
         mass = fm;
@@ -178,10 +154,16 @@ static int solve(dy_session *s, const dy_opts *o, gait_error *err)
     s->n = 0;
     for (size_t i = 0; i < ns && s->n < DY_MAX_STRIDES; i++) {
         const gait_stride *st = gait_kin_result_stride(s->k, i);
+        /* the double step, in the belt's frame on a treadmill: the
+         * kinematics' one estimate (stride length plus the belt's travel) */
         double L = st->st.stride_length_m;
-        if (treadmill)
-            L = belt_length(&s->m, st);
         gait_error e2;
+        if (treadmill && !(st->quality.flags & GAIT_STRIDE_TREADMILL)) {
+            if (s->n_rejected++ == 0)
+                snprintf(s->first_reject, sizeof s->first_reject,
+                         "stride %zu: no belt speed on the treadmill", i);
+            continue;
+        }
         if (!(L > 0.0)) {
             if (s->n_rejected++ == 0)
                 snprintf(s->first_reject, sizeof s->first_reject,

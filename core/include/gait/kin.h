@@ -314,8 +314,10 @@ typedef struct gait_stride_quality {
 
 typedef struct gait_spatiotemporal {
     double stride_time_s;
-    double stride_length_m;    /* heel (ankle) displacement along progression over the stride */
-    double speed_m_s;          /* pelvis displacement along progression / stride time */
+    double stride_length_m;    /* heel (ankle) displacement along progression over the stride,
+                                  plus the belt's travel on a treadmill */
+    double speed_m_s;          /* pelvis displacement along progression / stride time (plus the
+                                  belt speed on a treadmill) */
     double cadence_steps_min;  /* 120 / stride time */
     double step_length_m;      /* this side's heel ahead of the other's at the end strike (NaN unknown) */
     double step_time_s;        /* opposite strike -> end strike (NaN unknown) */
@@ -323,6 +325,9 @@ typedef struct gait_spatiotemporal {
     double swing_pct;
     double double_support_pct; /* both feet down: 0..opp off + opp strike..foot off */
     double single_support_pct; /* opposite foot in swing: opp off .. opp strike */
+    double belt_speed_m_s;     /* treadmill belt speed, m/s, from this stride's foot flat
+                                  (GAIT_STRIDE_TREADMILL); 0 over ground, NaN when the
+                                  treadmill's belt could not be measured */
 } gait_spatiotemporal;
 
 /* Body dimensions, m, from the 3D joint centres: each the median over

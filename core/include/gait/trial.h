@@ -71,6 +71,14 @@ double gait_trial_rate(const gait_trial *t);        /* point frames per second *
 double gait_trial_start_time(const gait_trial *t);
 void gait_trial_set_start_time(gait_trial *t, double s);
 
+/* The walker, as the recording stored it (C3D PROCESSING:Bodymass, kg, and
+ * PROCESSING:Height, m, as Plug-in Gait writes them; mm heights are
+ * converted): NaN when unknown or implausible (mass outside 20..300 kg,
+ * height outside 0.5..2.5 m), which the setter also stores as NaN. Read
+ * once with the trial, so that no caller parses its file again. */
+void gait_trial_set_subject(gait_trial *t, double mass_kg, double height_m);
+void gait_trial_subject(const gait_trial *t, double *mass_kg, double *height_m);
+
 int gait_trial_set_label(gait_trial *t, size_t point, const char *label, gait_error *err);
 const char *gait_trial_label(const gait_trial *t, size_t point);
 /* Index of a point by label, case-insensitive; "LASI" also matches a label

@@ -1082,6 +1082,9 @@ static int to_trial(const gait_c3d *c, gait_trial **out, gait_error *err)
         return rc;
     }
     read_events(c, t, start);
+    double mass, height;
+    gait_c3d_subject(c, &mass, &height);
+    gait_trial_set_subject(t, mass, height);
     gait_trial_set_source(t, "c3d");
     gait_trial_set_name(t, gait_io_basename(name));
     *out = t;

@@ -592,6 +592,16 @@ int gait_c3d_write_mem(const gait_trial *t, unsigned char **out, size_t *out_len
         }
         put_desc(&b, "");
     }
+    double sub_mass, sub_height;
+    gait_trial_subject(t, &sub_mass, &sub_height);
+    if (isfinite(sub_mass) || isfinite(sub_height)) {
+        /* as Plug-in Gait stores the walker: kg and mm */
+        group(&w, "PROCESSING", 5, "subject measurements");
+        if (isfinite(sub_mass))
+            p_f32(&w, "Bodymass", 5, sub_mass);
+        if (isfinite(sub_height))
+            p_f32(&w, "Height", 5, 1000.0 * sub_height);
+    }
     /* the last record: its offset stays 0 (end of the records) */
     pad_block(&b);
     size_t pblocks = (b.n - psec) / C3D_BLOCK;

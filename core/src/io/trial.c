@@ -15,6 +15,7 @@ typedef struct plate {
 struct gait_trial {
     size_t n_frames, n_points;
     double rate, start_time;
+    double subject_mass, subject_height; /* NaN unknown */
     double *xyz;
     char (*labels)[GAIT_LABEL_MAX];
     unsigned char *kinds; /* gait_point_kind per point */
@@ -68,6 +69,7 @@ int gait_trial_create(gait_trial **out, size_t n_frames, size_t n_points, double
     t->n_points = n_points;
     t->rate = rate_hz;
     t->up_axis = -1;
+    t->subject_mass = t->subject_height = NAN;
     t->up_sign = 1;
     size_t nv = n_frames * n_points * 3;
     t->xyz = malloc((nv ? nv : 1) * sizeof *t->xyz);
@@ -123,6 +125,8 @@ int gait_trial_clone(const gait_trial *t, gait_trial **out, gait_error *err)
     if (t->n_points)
         memcpy(c->kinds, t->kinds, t->n_points);
     c->start_time = t->start_time;
+    c->subject_mass = t->subject_mass;
+    c->subject_height = t->subject_height;
     c->up_axis = t->up_axis;
     c->up_sign = t->up_sign;
     if (t->n_analog && (rc = gait_trial_set_analog(c, t->n_analog, t->analog_per_frame, err)))
@@ -155,6 +159,22 @@ size_t gait_trial_n_frames(const gait_trial *t) { return t ? t->n_frames : 0; }
 size_t gait_trial_n_points(const gait_trial *t) { return t ? t->n_points : 0; }
 double gait_trial_rate(const gait_trial *t) { return t ? t->rate : 0.0; }
 double gait_trial_start_time(const gait_trial *t) { return t ? t->start_time : 0.0; }
+
+void gait_trial_set_subject(gait_trial *t, double mass_kg, double height_m)
+{
+    if (!t)
+        return;
+    t->subject_mass = mass_kg >= 20.0 && mass_kg <= 300.0 ? mass_kg : NAN;
+    t->subject_height = height_m >= 0.5 && height_m <= 2.5 ? height_m : NAN;
+}
+
+void gait_trial_subject(const gait_trial *t, double *mass_kg, double *height_m)
+{
+    if (mass_kg)
+        *mass_kg = t ? t->subject_mass : NAN;
+    if (height_m)
+        *height_m = t ? t->subject_height : NAN;
+}
 void gait_trial_set_start_time(gait_trial *t, double s)
 {
     if (t)

@@ -459,7 +459,9 @@ static int build_stride(kin_ctx *c, const kin_window *w, gait_side side, size_t 
      * over 15..45 % of the stance (foot flat), and L = v T, speed = v, each
      * plus what the walker moved in the lab. The step length, taken at one
      * instant (the strike), is the same in the belt's frame and the lab's. */
+    st->belt_speed_m_s = 0.0;
     if (c->frame.treadmill) {
+        st->belt_speed_m_s = NAN;
         double fo = isfinite(s->foot_off) ? s->foot_off : 0.6;
         size_t ia = (size_t)(0.15 * fo * (double)(n - 1)), ib = (size_t)(0.45 * fo * (double)(n - 1));
         double xa = sag0[ia * KIN_J * 2 + 2 * (size_t)heel];
@@ -468,6 +470,7 @@ static int build_stride(kin_ctx *c, const kin_window *w, gait_side side, size_t 
         if (isfinite(v) && v > 0.0) {
             st->stride_length_m += v * st->stride_time_s;
             st->speed_m_s += v;
+            st->belt_speed_m_s = v;
             s->quality.flags |= GAIT_STRIDE_TREADMILL;
         }
     }

@@ -44,18 +44,6 @@ static double corr(const double *a, const double *b, size_t n)
     return (sab - sa * sb / k) / sqrt((saa - sa * sa / k) * (sbb - sb * sb / k));
 }
 
-/* The subject of the file (gait_c3d_subject), NaN when absent. */
-static void subject_of(const char *path, double *mass, double *height)
-{
-    gait_c3d *c = NULL;
-    gait_error err;
-    *mass = *height = NAN;
-    if (gait_c3d_parse(path, &c, &err) == 0) {
-        gait_c3d_subject(c, mass, height);
-        gait_c3d_free(c);
-    }
-}
-
 int main(void)
 {
     gait_test_require_data();
@@ -70,7 +58,7 @@ int main(void)
     size_t nf = gait_trial_n_frames(t);
     double rate = gait_trial_rate(t);
     double mass, height;
-    subject_of(path, &mass, &height);
+    gait_trial_subject(t, &mass, &height); /* PROCESSING:Bodymass, Height */
     if (!(mass > 0.0))
         mass = 70.0;
     if (!(height > 0.0))

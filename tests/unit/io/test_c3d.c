@@ -303,6 +303,14 @@ static void test_subject(void **state)
         }
         gait_c3d_subject(c, NULL, &h);
         gait_c3d_free(c);
+        /* the trial carries the same, read once with it */
+        gait_trial *t = NULL;
+        assert_int_equal(gait_c3d_read_mem(b.p, b.n, "s", &t, &e), 0);
+        double tm, th;
+        gait_trial_subject(t, &tm, &th);
+        assert_true(i < 3 ? fabs(tm - 78.5) < 1e-4 : isnan(tm));
+        assert_true(fabs(th - (i < 3 ? 1.812 : 1.62)) < 1e-6);
+        gait_trial_free(t);
         cb_free(&b);
     }
     cb b;
@@ -554,6 +562,10 @@ static void test_roundtrip(void **state)
     gait_event ev2 = { GAIT_EVENT_TOE_OFF, GAIT_SIDE_LEFT, 0.31, "Foot Off" };
     gait_trial_add_event(t, &ev2, NULL);
     gait_trial_set_name(t, "synthetic");
+    double m0, h0;
+    gait_trial_subject(t, &m0, &h0);
+    assert_true(isnan(m0) && isnan(h0)); /* unknown until set */
+    gait_trial_set_subject(t, 81.25, 1.785);
 
     const char *path = iotest_write("rt.c3d", "", 0);
     assert_int_equal(gait_c3d_write(path, t, &e), 0);
@@ -601,6 +613,19 @@ static void test_roundtrip(void **state)
     assert_int_equal(gait_trial_event(r, 0)->kind, GAIT_EVENT_HEEL_STRIKE);
     assert_int_equal(gait_trial_event(r, 0)->side, GAIT_SIDE_RIGHT);
     NEAR(gait_trial_event(r, 1)->time_s, 0.31, 1e-5);
+    double m1, h1;
+    gait_trial_subject(r, &m1, &h1); /* PROCESSING:Bodymass and Height (mm) */
+    NEAR(m1, 81.25, 1e-4);
+    NEAR(h1, 1.785, 1e-6);
+    gait_trial *cl = NULL;
+    assert_int_equal(gait_trial_clone(r, &cl, &e), 0);
+    gait_trial_subject(cl, &m1, NULL);
+    NEAR(m1, 81.25, 1e-4);
+    gait_trial_free(cl);
+    gait_trial_set_subject(r, 5.0, 1.7); /* implausible mass: NaN */
+    gait_trial_subject(r, &m1, &h1);
+    assert_true(isnan(m1));
+    NEAR(h1, 1.7, 1e-12);
     gait_trial_free(r);
     gait_trial_free(t);
     iotest_cleanup();
