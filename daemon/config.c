@@ -299,8 +299,9 @@ int gd_config_load(gd_config *c, const char *path, char *msg, size_t cap)
 {
     FILE *f = fopen(path, "rb");
     if (!f) {
-        snprintf(msg, cap, "%s: %s", path, strerror(errno));
-        return GAIT_EIO;
+        int e = errno;
+        snprintf(msg, cap, "%s: %s", path, strerror(e));
+        return gait_errno_code(e);
     }
     char *buf = malloc(GD_CONFIG_MAX_BYTES + 1);
     if (!buf) {

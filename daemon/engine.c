@@ -404,27 +404,34 @@ static void install(gd_engine *e, gait_idmodel *model, gait_gallery *gallery, lo
 
 /* The trained model into the store (a failure costs a retraining at the
  * next start, nothing else: not reported). */
-static void save_model(gd_store *s, gd_store_lock_fn lock, void *lock_arg,
-                       const gait_idmodel *model, const loaded *l)
+/* 0, or why the model was not saved (msg): the engine works without,
+ * the next start retrains. */
+static int save_model(gd_store *s, gd_store_lock_fn lock, void *lock_arg,
+                      const gait_idmodel *model, const loaded *l, char *msg, size_t cap)
 {
     gait_error err;
     gait_error_clear(&err);
     size_t len = 0;
-    if (gait_idmodel_save(model, NULL, 0, &len, &err) || !len)
-        return;
-    void *buf = malloc(len);
-    if (buf && !gait_idmodel_save(model, buf, len, &len, &err)) {
+    int rc = gait_idmodel_save(model, NULL, 0, &len, &err);
+    void *buf = rc ? NULL : malloc(len ? len : 1);
+    if (!rc && !buf)
+        rc = gait_error_set(&err, GAIT_ENOMEM, "out of memory (%zu bytes)", len);
+    if (!rc)
+        rc = gait_idmodel_save(model, buf, len, &len, &err);
+    if (rc) {
+        snprintf(msg, cap, "%s", err.msg);
+    } else {
         if (lock)
             lock(lock_arg, 1);
-        char m2[256];
         struct timespec now;
         clock_gettime(CLOCK_REALTIME, &now);
-        gd_store_save_model(s, buf, len, (uint32_t) l->n_ids, (uint32_t) l->n,
-                            (int64_t) now.tv_sec * 1000000000 + now.tv_nsec, m2, sizeof m2);
+        rc = gd_store_save_model(s, buf, len, (uint32_t) l->n_ids, (uint32_t) l->n,
+                                 (int64_t) now.tv_sec * 1000000000 + now.tv_nsec, msg, cap);
         if (lock)
             lock(lock_arg, 0);
     }
     free(buf);
+    return rc;
 }
 
 int gd_engine_rebuild(gd_engine *e, gd_store *s, gd_store_lock_fn lock, void *lock_arg,
@@ -432,6 +439,8 @@ int gd_engine_rebuild(gd_engine *e, gd_store *s, gd_store_lock_fn lock, void *lo
 {
     loaded l;
     memset(&l, 0, sizeof l);
+    if (cap)
+        msg[0] = '\0';
     if (lock)
         lock(lock_arg, 1);
     int rc = gd_store_each_template(s, load_cb, &l, msg, cap);
@@ -467,8 +476,9 @@ int gd_engine_rebuild(gd_engine *e, gd_store *s, gd_store_lock_fn lock, void *lo
         loaded_free(&l);
         return rc;
     }
-    if (s)
-        save_model(s, lock, lock_arg, model, &l);
+    char sm[GAIT_ERROR_MSG_MAX];
+    if (s && save_model(s, lock, lock_arg, model, &l, sm, sizeof sm))
+        snprintf(msg, cap, "trained, not saved (the next start retrains): %s", sm);
     install(e, model, gallery, &l);
     return 0;
 }
@@ -482,29 +492,44 @@ int gd_engine_load(gd_engine *e, gd_store *s, char *msg, size_t cap)
     size_t blen = 0;
     int rc = gd_store_each_template(s, load_cb, &l, msg, cap);
     atomic_store(&e->bad_templates, (size_t) l.bad);
-    if (!rc && gd_store_model_counts(s, &ms, &mt, msg, cap) == 0 &&
-        gd_store_load_model(s, &blob, &blen, msg, cap) == 0) {
+    if (!rc)
+        rc = gd_store_model_counts(s, &ms, &mt, msg, cap);
+    if (!rc)
+        rc = gd_store_load_model(s, &blob, &blen, msg, cap);
+    if (rc == GAIT_ENOTFOUND) {
+        snprintf(msg, cap, "no saved model");
+        rc = GAIT_ENODATA;
+    }
+    if (!rc) {
         gait_idmodel *model = NULL;
         gait_gallery *gallery = NULL;
         gait_error err;
         gait_error_clear(&err);
         rc = gait_idmodel_load(blob, blen, &model, &err);
-        free(blob);
         if (!rc)
             rc = project_all(model, &l, &gallery, &err);
         if (!rc && l.n_ids >= 2) {
             /* the saved model covers what is stored, or a retraining follows */
             int covered = ms == l.n_ids && mt == l.n;
+            if (!covered)
+                snprintf(msg, cap, "the saved model is of %u subjects, %u templates; the store "
+                                   "holds %zu, %zu", ms, mt, l.n_ids, l.n);
             install(e, model, gallery, &l);
+            free(blob);
             return covered ? 0 : GAIT_ENODATA;
         }
         if (rc)
             snprintf(msg, cap, "saved model: %s", err.msg);
+        else {
+            snprintf(msg, cap, "%zu usable subjects: no model", l.n_ids);
+            rc = GAIT_ENODATA;
+        }
         gait_idmodel_free(model);
         gait_gallery_free(gallery);
     }
+    free(blob);
     loaded_free(&l);
-    return rc ? rc : GAIT_ENODATA;
+    return rc;
 }
 
 int gd_engine_add(gd_engine *e, int64_t subject_rowid, const char *subject_id, const double *raw,
@@ -517,9 +542,25 @@ int gd_engine_add(gd_engine *e, int64_t subject_rowid, const char *subject_id, c
     }
     gait_error err;
     gait_error_clear(&err);
-    int rc = 0;
+    /* All or nothing: the new templates projected and the room for them
+     * (and for a new subject's slot) taken before the gallery changes, so
+     * that a failure leaves the subject's old templates answering until
+     * the retraining that follows. */
+    size_t stride = gait_idmodel_stride(e->model);
+    float *t = n ? malloc(n * stride * sizeof *t) : NULL;
+    int rc = n && !t ? gait_error_set(&err, GAIT_ENOMEM, "out of memory") : 0;
+    for (size_t i = 0; !rc && i < n; i++) {
+        float *ti = t + i * stride;
+        rc = gait_idmodel_project(e->model, raw + i * GAIT_SIG_DIM, ti, NULL, &err);
+        for (size_t j = 0; !rc && j < stride; j++)
+            if (!isfinite(ti[j]))
+                rc = gait_error_set(&err, GAIT_ENONFINITE, "template %zu projects to a "
+                                    "non-finite entry %zu", i, j);
+    }
+    if (!rc)
+        rc = gait_gallery_reserve(e->gallery, gait_gallery_n(e->gallery) + n, &err);
     size_t k = slot_of_row(e, subject_rowid);
-    if (k == e->n_slots) {
+    if (!rc && k == e->n_slots) {
         char (*ids)[64] = realloc(e->slot_ids, (e->n_slots + 1) * sizeof *ids);
         if (ids)
             e->slot_ids = ids;
@@ -530,36 +571,34 @@ int gd_engine_add(gd_engine *e, int64_t subject_rowid, const char *subject_id, c
         if (v)
             e->slot_ver = v;
         if (!ids || !rw || !v) {
-            pthread_rwlock_unlock(&e->lock);
-            snprintf(msg, cap, "out of memory");
-            return GAIT_ENOMEM;
+            rc = gait_error_set(&err, GAIT_ENOMEM, "out of memory");
+        } else {
+            snprintf(e->slot_ids[k], 64, "%s", subject_id);
+            e->slot_rowid[k] = subject_rowid;
+            e->slot_ver[k] = 0;
+            e->n_slots++;
+            index_slots(e);
+            e->n_subjects++;
         }
-        snprintf(e->slot_ids[k], 64, "%s", subject_id);
-        e->slot_rowid[k] = subject_rowid;
-        e->slot_ver[k] = 0;
-        e->n_slots++;
-        index_slots(e);
-        e->n_subjects++;
-    } else if (replace) {
+    } else if (!rc && replace) {
         size_t before = gait_gallery_n(e->gallery);
         if (gait_gallery_remove(e->gallery, subject_rowid, &err) == 0)
             e->n_templates -= (uint32_t) (before - gait_gallery_n(e->gallery));
+        gait_error_clear(&err);
     }
-    float *t = calloc(gait_idmodel_stride(e->model), sizeof *t);
-    if (!t)
-        rc = GAIT_ENOMEM;
     for (size_t i = 0; !rc && i < n; i++) {
-        rc = gait_idmodel_project(e->model, raw + i * GAIT_SIG_DIM, t, NULL, &err);
-        if (!rc)
-            rc = gait_gallery_add(e->gallery, subject_rowid, t, &err);
+        rc = gait_gallery_add(e->gallery, subject_rowid, t + i * stride, &err); /* reserved */
         if (!rc)
             e->n_templates++;
     }
     free(t);
-    /* the subject's templates changed: a new version (the retraining that
-     * follows sets the one of its stored templates) */
-    uint64_t x = e->slot_ver[k] ^ (atomic_load(&e->generation) + 1);
-    e->slot_ver[k] += sm64(&x) | 1u;
+    /* the subject's templates changed (in the store, whatever happened
+     * here): a new version (the retraining that follows sets the one of
+     * its stored templates) */
+    if (k < e->n_slots) {
+        uint64_t x = e->slot_ver[k] ^ (atomic_load(&e->generation) + 1);
+        e->slot_ver[k] += sm64(&x) | 1u;
+    }
     atomic_fetch_add(&e->generation, 1);
     pthread_rwlock_unlock(&e->lock);
     if (rc)

@@ -52,7 +52,9 @@ void gd_engine_free(gd_engine *e);
 /* Reload every template from the store and retrain, then save the model
  * in the store; lock(lock_arg, 1/0) is called around each use of the store
  * (training runs without it, polling gd_engine_set_cancel's flag). Fewer than 2 subjects: no model (matching
- * answers DECISION_NO_GALLERY). */
+ * answers DECISION_NO_GALLERY). On success msg is empty, or says why the
+ * model trained and installed was not saved (a warning: the next start
+ * retrains). */
 typedef int (*gd_store_lock_fn)(void *arg, int lock);
 int gd_engine_rebuild(gd_engine *e, gd_store *s, gd_store_lock_fn lock, void *lock_arg,
                       char *msg, size_t cap);

@@ -804,15 +804,17 @@ int main(int argc, char **argv)
                                    "ignored (re-enroll those subjects)",
                    gd_engine_bad_templates(d->engine));
         uint32_t stored_subjects = 0;
-        gd_store_count(d->store, &stored_subjects, NULL, msg, sizeof msg);
+        char cmsg[256];
+        gd_store_count(d->store, &stored_subjects, NULL, cmsg, sizeof cmsg);
         if (lrc == 0) {
             gd_log(GD_LOG_INFO, "gallery: %u subjects, %u templates, saved model loaded", ns, nt);
         } else if (stored_subjects < 2) {
             gd_log(GD_LOG_INFO, "gallery: %u subjects: no model needed yet", stored_subjects);
         } else {
-            if (lrc != GAIT_ENODATA)
-                gd_log(GD_LOG_WARNING, "%s", msg);
-            gd_log(GD_LOG_INFO, "gallery: saved model missing or stale: retraining in the background");
+            /* missing or stale is the normal case after a crash; anything
+             * else (a damaged model, the store failing) is worth a warning */
+            gd_log(lrc == GAIT_ENODATA ? GD_LOG_INFO : GD_LOG_WARNING,
+                   "gallery: %s: retraining in the background", msg);
             gd_trainer_request(d);
         }
     }

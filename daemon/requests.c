@@ -117,7 +117,9 @@ void gd_engine_refresh(gd_daemon *d)
                (double) (gd_now_mono_ns() - t0) * 1e-6);
     else if (rc)
         gd_log(GD_LOG_ERR, "identification model: %s", msg);
-    else
+    else if (msg[0])
+        gd_log(GD_LOG_WARNING, "identification model: %s", msg);
+    if (!rc)
         gd_log(GD_LOG_INFO, "gallery: %u subjects, %u templates, model %s (%.0f ms)", ns, nt,
                trained ? "trained" : "not trained (fewer than 2 subjects)",
                (double) (gd_now_mono_ns() - t0) * 1e-6);

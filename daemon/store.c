@@ -78,7 +78,9 @@ static const char *const migrations[GD_STORE_SCHEMA_VERSION] = {
  * not the store's fault); every other failure GAIT_EIO. */
 static int sql_code(sqlite3 *db)
 {
-    int c = db ? sqlite3_extended_errcode(db) & 0xff : SQLITE_ERROR;
+    int x = db ? sqlite3_extended_errcode(db) : SQLITE_ERROR, c = x & 0xff;
+    if (x == SQLITE_IOERR_NOMEM)
+        return GAIT_ENOMEM;
     return c == SQLITE_FULL ? GAIT_ENOSPC : c == SQLITE_NOMEM ? GAIT_ENOMEM : GAIT_EIO;
 }
 
@@ -105,12 +107,12 @@ static int get_int(gd_store *s, const char *sql, int64_t *out)
 {
     sqlite3_stmt *st;
     if (sqlite3_prepare_v2(s->db, sql, -1, &st, NULL) != SQLITE_OK)
-        return GAIT_EIO;
-    int rc = GAIT_EIO;
-    if (sqlite3_step(st) == SQLITE_ROW) {
+        return sql_code(s->db);
+    int rc = 0;
+    if (sqlite3_step(st) == SQLITE_ROW)
         *out = sqlite3_column_int64(st, 0);
-        rc = 0;
-    }
+    else
+        rc = sql_code(s->db);
     sqlite3_finalize(st);
     return rc;
 }
@@ -120,7 +122,7 @@ int gd_store_schema_version(gd_store *s)
     return s ? s->version : -1;
 }
 
-int gd_store_integrity(gd_store *s, char *msg, size_t cap)
+static int integrity_once(gd_store *s, char *msg, size_t cap)
 {
     sqlite3_stmt *st;
     if (sqlite3_prepare_v2(s->db, "PRAGMA integrity_check", -1, &st, NULL) != SQLITE_OK)
@@ -136,6 +138,18 @@ int gd_store_integrity(gd_store *s, char *msg, size_t cap)
         rc = fail(s->db, GAIT_EIO, msg, cap, "integrity_check");
     }
     sqlite3_finalize(st);
+    return rc;
+}
+
+/* integrity_check reports a page it could not fetch for want of memory
+ * ("failed to get page N", and the pages below it as never used) as it
+ * reports corruption: a report is believed when a second check agrees
+ * (corruption stays; a transient failure does not). */
+int gd_store_integrity(gd_store *s, char *msg, size_t cap)
+{
+    int rc = integrity_once(s, msg, cap);
+    if (rc == GAIT_EFORMAT)
+        rc = integrity_once(s, msg, cap);
     return rc;
 }
 
@@ -316,16 +330,17 @@ static int migrate(gd_store *s, int target, char *msg, size_t cap)
     while (v < target) {
         char m[256];
         char sql[64];
-        if (exec(s, "BEGIN IMMEDIATE", m, sizeof m) || exec(s, migrations[v], m, sizeof m)) {
+        int e;
+        if ((e = exec(s, "BEGIN IMMEDIATE", m, sizeof m)) || (e = exec(s, migrations[v], m, sizeof m))) {
             snprintf(msg, cap, "migration %" PRId64 " -> %" PRId64 ": %s", v, v + 1, m);
             sqlite3_exec(s->db, "ROLLBACK", NULL, NULL, NULL);
-            return GAIT_EIO;
+            return e;
         }
         snprintf(sql, sizeof sql, "PRAGMA user_version = %d", (int) v + 1);
-        if (exec(s, sql, m, sizeof m) || exec(s, "COMMIT", m, sizeof m)) {
+        if ((e = exec(s, sql, m, sizeof m)) || (e = exec(s, "COMMIT", m, sizeof m))) {
             snprintf(msg, cap, "migration %" PRId64 " -> %" PRId64 ": %s", v, v + 1, m);
             sqlite3_exec(s->db, "ROLLBACK", NULL, NULL, NULL);
-            return GAIT_EIO;
+            return e;
         }
         v++;
     }
@@ -345,9 +360,12 @@ int gd_store_open_version(gd_store **out, const char *path, int version, char *m
         snprintf(msg, cap, "out of memory");
         return GAIT_ENOMEM;
     }
-    if (sqlite3_open_v2(path, &s->db, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE, NULL) !=
-        SQLITE_OK) {
+    int orc = sqlite3_open_v2(path, &s->db, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE, NULL);
+    if (orc != SQLITE_OK) {
+        /* without memory for its handle SQLite has no db to ask */
         int rc = fail(s->db, GAIT_EIO, msg, cap, path);
+        if (orc == SQLITE_NOMEM)
+            rc = GAIT_ENOMEM;
         sqlite3_close(s->db);
         free(s);
         return rc;
@@ -361,13 +379,13 @@ int gd_store_open_version(gd_store **out, const char *path, int version, char *m
     if (sqlite3_prepare_v2(s->db, "PRAGMA journal_mode=WAL", -1, &st, NULL) == SQLITE_OK) {
         if (sqlite3_step(st) != SQLITE_ROW ||
             strcmp((const char *) sqlite3_column_text(st, 0), "wal")) {
-            snprintf(m, sizeof m, "journal_mode=WAL refused");
-            rc = GAIT_EIO;
+            snprintf(m, sizeof m, "journal_mode=WAL refused: %s", sqlite3_errmsg(s->db));
+            rc = sql_code(s->db);
         }
         sqlite3_finalize(st);
     } else {
         snprintf(m, sizeof m, "%s", sqlite3_errmsg(s->db));
-        rc = GAIT_EIO;
+        rc = sql_code(s->db);
     }
     if (!rc)
         rc = exec(s, "PRAGMA synchronous=FULL; PRAGMA secure_delete=ON; PRAGMA foreign_keys=ON;"
@@ -406,6 +424,11 @@ void gd_store_close(gd_store *s)
     free(s);
 }
 
+/* Every statement is prepared, bound, stepped and finalized within one
+ * function while the values bound are alive: text and blobs are bound
+ * SQLITE_STATIC, without SQLite's copy, so that a binding cannot fail for
+ * want of memory (a failed SQLITE_TRANSIENT copy leaves the parameter NULL:
+ * a lookup that finds nothing, a row stored without its value). */
 static int prep(gd_store *s, sqlite3_stmt **st, const char *sql, char *msg, size_t cap)
 {
     if (sqlite3_prepare_v2(s->db, sql, -1, st, NULL) != SQLITE_OK)
@@ -429,13 +452,13 @@ static int audit_insert(gd_store *s, const char *op, const char *subject_id,
     sqlite3_stmt *st;
     if (prep(s, &st, "INSERT INTO audit(time_ns, op, subject_id, client_id, request_id, detail) "
                      "VALUES(?, ?, ?, ?, ?, ?)", msg, cap))
-        return GAIT_EIO;
+        return sql_code(s->db);
     sqlite3_bind_int64(st, 1, now_ns);
-    sqlite3_bind_text(st, 2, op, -1, SQLITE_TRANSIENT);
-    sqlite3_bind_text(st, 3, subject_id ? subject_id : "", -1, SQLITE_TRANSIENT);
-    sqlite3_bind_text(st, 4, client_id ? client_id : "", -1, SQLITE_TRANSIENT);
+    sqlite3_bind_text(st, 2, op, -1, SQLITE_STATIC);
+    sqlite3_bind_text(st, 3, subject_id ? subject_id : "", -1, SQLITE_STATIC);
+    sqlite3_bind_text(st, 4, client_id ? client_id : "", -1, SQLITE_STATIC);
     sqlite3_bind_int64(st, 5, (int64_t) request_id);
-    sqlite3_bind_text(st, 6, detail ? detail : "", -1, SQLITE_TRANSIENT);
+    sqlite3_bind_text(st, 6, detail ? detail : "", -1, SQLITE_STATIC);
     return step_done(s, st, msg, cap, "audit");
 }
 
@@ -488,8 +511,8 @@ static int subject_rowid(gd_store *s, const char *subject_id, int64_t *rowid, ch
 {
     sqlite3_stmt *st;
     if (prep(s, &st, "SELECT id FROM subjects WHERE subject_id = ?", msg, cap))
-        return GAIT_EIO;
-    sqlite3_bind_text(st, 1, subject_id, -1, SQLITE_TRANSIENT);
+        return sql_code(s->db);
+    sqlite3_bind_text(st, 1, subject_id, -1, SQLITE_STATIC);
     int r = sqlite3_step(st);
     int rc;
     if (r == SQLITE_ROW) {
@@ -508,7 +531,7 @@ static int count_templates(gd_store *s, int64_t subject, uint32_t *n, char *msg,
 {
     sqlite3_stmt *st;
     if (prep(s, &st, "SELECT count(*) FROM templates WHERE subject = ?", msg, cap))
-        return GAIT_EIO;
+        return sql_code(s->db);
     sqlite3_bind_int64(st, 1, subject);
     int rc = GAIT_EIO;
     if (sqlite3_step(st) == SQLITE_ROW) {
@@ -517,7 +540,7 @@ static int count_templates(gd_store *s, int64_t subject, uint32_t *n, char *msg,
     }
     sqlite3_finalize(st);
     if (rc)
-        fail(s->db, rc, msg, cap, "count");
+        rc = fail(s->db, rc, msg, cap, "count");
     return rc;
 }
 
@@ -547,9 +570,9 @@ int gd_store_enroll(gd_store *s, const gd_enroll_in *in, const gd_template_in *t
         rc = prep(s, &st, "INSERT INTO subjects(subject_id, display_name, height_m, body_mass_kg, "
                           "enrolled_ns, updated_ns) VALUES(?, ?, ?, ?, ?, ?)", msg, cap);
         if (!rc) {
-            sqlite3_bind_text(st, 1, in->subject_id, -1, SQLITE_TRANSIENT);
+            sqlite3_bind_text(st, 1, in->subject_id, -1, SQLITE_STATIC);
             sqlite3_bind_text(st, 2, in->display_name ? in->display_name : "", -1,
-                              SQLITE_TRANSIENT);
+                              SQLITE_STATIC);
             sqlite3_bind_double(st, 3, in->height_m > 0 ? in->height_m : 0);
             sqlite3_bind_double(st, 4, in->body_mass_kg > 0 ? in->body_mass_kg : 0);
             sqlite3_bind_int64(st, 5, now_ns);
@@ -566,8 +589,8 @@ int gd_store_enroll(gd_store *s, const gd_enroll_in *in, const gd_template_in *t
         if (!rc) {
             const char *dn = in->display_name ? in->display_name : "";
             sqlite3_bind_int64(st, 1, now_ns);
-            sqlite3_bind_text(st, 2, dn, -1, SQLITE_TRANSIENT);
-            sqlite3_bind_text(st, 3, dn, -1, SQLITE_TRANSIENT);
+            sqlite3_bind_text(st, 2, dn, -1, SQLITE_STATIC);
+            sqlite3_bind_text(st, 3, dn, -1, SQLITE_STATIC);
             sqlite3_bind_double(st, 4, in->height_m);
             sqlite3_bind_double(st, 5, in->height_m);
             sqlite3_bind_double(st, 6, in->body_mass_kg);
@@ -606,8 +629,8 @@ int gd_store_enroll(gd_store *s, const gd_enroll_in *in, const gd_template_in *t
         sqlite3_bind_int64(st, 3, t[i].sig_version);
         sqlite3_bind_int64(st, 4, t[i].n_strides);
         sqlite3_bind_double(st, 5, t[i].quality);
-        sqlite3_bind_text(st, 6, in->source ? in->source : "", -1, SQLITE_TRANSIENT);
-        sqlite3_bind_blob(st, 7, t[i].data, (int) t[i].len, SQLITE_TRANSIENT);
+        sqlite3_bind_text(st, 6, in->source ? in->source : "", -1, SQLITE_STATIC);
+        sqlite3_bind_blob(st, 7, t[i].data, (int) t[i].len, SQLITE_STATIC);
         sqlite3_bind_int(st, 8, t[i].side == 0 || t[i].side == 1 ? t[i].side : -1);
         sqlite3_bind_int(st, 9, in->baseline != 0);
         rc = step_done(s, st, msg, cap, "insert template");
@@ -633,10 +656,10 @@ int gd_store_enroll(gd_store *s, const gd_enroll_in *in, const gd_template_in *t
         if (!rc) {
             sqlite3_bind_int64(st, 1, subj);
             sqlite3_bind_int64(st, 2, now_ns);
-            sqlite3_bind_text(st, 3, in->source ? in->source : "", -1, SQLITE_TRANSIENT);
+            sqlite3_bind_text(st, 3, in->source ? in->source : "", -1, SQLITE_STATIC);
             sqlite3_bind_int64(st, 4, (int64_t) n);
             sqlite3_bind_int64(st, 5, in->n_rejected);
-            sqlite3_bind_text(st, 6, in->client_id ? in->client_id : "", -1, SQLITE_TRANSIENT);
+            sqlite3_bind_text(st, 6, in->client_id ? in->client_id : "", -1, SQLITE_STATIC);
             sqlite3_bind_int64(st, 7, (int64_t) in->request_id);
             rc = step_done(s, st, msg, cap, "insert enrollment");
         }
@@ -759,7 +782,7 @@ int gd_store_list(gd_store *s, uint32_t offset, uint32_t limit,
     sqlite3_stmt *st;
     if (prep(s, &st, "SELECT " SUBJECT_COLS " FROM subjects s ORDER BY s.subject_id LIMIT ? OFFSET ?",
              msg, cap))
-        return GAIT_EIO;
+        return sql_code(s->db);
     sqlite3_bind_int64(st, 1, limit);
     sqlite3_bind_int64(st, 2, offset);
     int r, rc = 0;
@@ -795,8 +818,8 @@ int gd_store_show(gd_store *s, const char *subject_id, gd_subject_info *out,
 {
     sqlite3_stmt *st;
     if (prep(s, &st, "SELECT " SUBJECT_COLS " FROM subjects s WHERE s.subject_id = ?", msg, cap))
-        return GAIT_EIO;
-    sqlite3_bind_text(st, 1, subject_id, -1, SQLITE_TRANSIENT);
+        return sql_code(s->db);
+    sqlite3_bind_text(st, 1, subject_id, -1, SQLITE_STATIC);
     int r = sqlite3_step(st);
     if (r != SQLITE_ROW) {
         sqlite3_finalize(st);
@@ -812,7 +835,7 @@ int gd_store_show(gd_store *s, const char *subject_id, gd_subject_info *out,
         return 0;
     if (prep(s, &st, "SELECT id, subject, created_ns, sig_version, n_strides, quality, source, "
                      "side, baseline FROM templates WHERE subject = ? ORDER BY id", msg, cap))
-        return GAIT_EIO;
+        return sql_code(s->db);
     sqlite3_bind_int64(st, 1, out->rowid);
     int rc = 0;
     while ((r = sqlite3_step(st)) == SQLITE_ROW) {
@@ -842,9 +865,9 @@ static int each_template(gd_store *s, const char *subject_id,
                            "t.quality, t.source, t.side, t.baseline, s.subject_id, t.data FROM templates t "
                            "JOIN subjects s ON s.id = t.subject ORDER BY t.id",
              msg, cap))
-        return GAIT_EIO;
+        return sql_code(s->db);
     if (subject_id)
-        sqlite3_bind_text(st, 1, subject_id, -1, SQLITE_TRANSIENT);
+        sqlite3_bind_text(st, 1, subject_id, -1, SQLITE_STATIC);
     int r, rc = 0, any = 0;
     while ((r = sqlite3_step(st)) == SQLITE_ROW) {
         gd_template_info ti;
@@ -853,8 +876,15 @@ static int each_template(gd_store *s, const char *subject_id,
         const void *data = sqlite3_column_blob(st, 10);
         size_t len = (size_t) sqlite3_column_bytes(st, 10);
         any = 1;
-        if ((rc = fn(&ti, sid ? sid : "", data, len, arg)) != 0)
+        if ((!sid || (!data && len)) && (sqlite3_errcode(s->db) & 0xff) == SQLITE_NOMEM) {
+            rc = fail(s->db, GAIT_EIO, msg, cap, "templates"); /* a column not fetched */
             break;
+        }
+        if ((rc = fn(&ti, sid ? sid : "", data, len, arg)) != 0) {
+            snprintf(msg, cap, "template %" PRId64 " of '%s': %s", ti.template_id, sid ? sid : "",
+                     gait_strerror(rc));
+            break;
+        }
     }
     if (!rc && r != SQLITE_DONE)
         rc = fail(s->db, GAIT_EIO, msg, cap, "templates");
@@ -892,11 +922,11 @@ int gd_store_save_model(gd_store *s, const void *data, size_t len, uint32_t n_su
     sqlite3_stmt *st;
     if (prep(s, &st, "INSERT OR REPLACE INTO normalisation(id, trained_ns, n_subjects, "
                      "n_templates, data) VALUES(1, ?, ?, ?, ?)", msg, cap))
-        return GAIT_EIO;
+        return sql_code(s->db);
     sqlite3_bind_int64(st, 1, now_ns);
     sqlite3_bind_int64(st, 2, n_subjects);
     sqlite3_bind_int64(st, 3, n_templates);
-    sqlite3_bind_blob(st, 4, data, (int) len, SQLITE_TRANSIENT);
+    sqlite3_bind_blob(st, 4, data, (int) len, SQLITE_STATIC);
     return step_done(s, st, msg, cap, "save model");
 }
 
@@ -906,7 +936,7 @@ int gd_store_load_model(gd_store *s, void **data, size_t *len, char *msg, size_t
     *data = NULL;
     *len = 0;
     if (prep(s, &st, "SELECT data FROM normalisation WHERE id = 1", msg, cap))
-        return GAIT_EIO;
+        return sql_code(s->db);
     int r = sqlite3_step(st), rc;
     if (r == SQLITE_ROW) {
         size_t n = (size_t) sqlite3_column_bytes(st, 0);
@@ -936,7 +966,7 @@ int gd_store_model_counts(gd_store *s, uint32_t *n_subjects, uint32_t *n_templat
 {
     sqlite3_stmt *st;
     if (prep(s, &st, "SELECT n_subjects, n_templates FROM normalisation WHERE id = 1", msg, cap))
-        return GAIT_EIO;
+        return sql_code(s->db);
     int r = sqlite3_step(st), rc = 0;
     if (r == SQLITE_ROW) {
         *n_subjects = (uint32_t) sqlite3_column_int64(st, 0);
@@ -962,7 +992,7 @@ int gd_store_each_audit(gd_store *s, int (*fn)(const char *op, const char *subje
 {
     sqlite3_stmt *st;
     if (prep(s, &st, "SELECT op, subject_id, detail FROM audit ORDER BY id", msg, cap))
-        return GAIT_EIO;
+        return sql_code(s->db);
     int r, rc = 0;
     while ((r = sqlite3_step(st)) == SQLITE_ROW) {
         if ((rc = fn((const char *) sqlite3_column_text(st, 0),

@@ -64,6 +64,11 @@ int gait_error_prefix(gait_error *err, const char *fmt, ...)
 
 void gait_error_clear(gait_error *err);
 
+/* The code of a failed system call's errno: ENOMEM GAIT_ENOMEM, ENOSPC and
+ * EDQUOT GAIT_ENOSPC, anything else GAIT_EIO (a file that would not open
+ * for want of memory is not the file's fault). */
+int gait_errno_code(int errnum);
+
 /* Static name of a code: "invalid argument", "malformed input", ... */
 const char *gait_strerror(int code);
 

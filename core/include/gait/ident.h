@@ -119,6 +119,10 @@ int gait_gallery_create(size_t stride, gait_gallery **out, gait_error *err);
 void gait_gallery_free(gait_gallery *g);
 /* Append one template (stride floats) of a subject (allocates when full). */
 int gait_gallery_add(gait_gallery *g, int64_t subject, const float *tmpl, gait_error *err);
+/* Room for n_templates in all: the adds up to that many allocate nothing
+ * and cannot fail for want of memory (a replacement made atomic: reserve,
+ * remove, add). 0 or GAIT_ENOMEM, the gallery unchanged on failure. */
+int gait_gallery_reserve(gait_gallery *g, size_t n_templates, gait_error *err);
 /* Remove every template of a subject; GAIT_ENOTFOUND when it has none. */
 int gait_gallery_remove(gait_gallery *g, int64_t subject, gait_error *err);
 size_t gait_gallery_n(const gait_gallery *g);          /* templates */

@@ -1,5 +1,6 @@
 #include "gait/error.h"
 
+#include <errno.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <string.h>
@@ -48,6 +49,19 @@ void gait_error_clear(gait_error *err)
     if (err) {
         err->code = GAIT_OK;
         err->msg[0] = '\0';
+    }
+}
+
+int gait_errno_code(int errnum)
+{
+    switch (errnum) {
+    case ENOMEM: return GAIT_ENOMEM;
+    case ENOSPC:
+#ifdef EDQUOT
+    case EDQUOT:
+#endif
+        return GAIT_ENOSPC;
+    default: return GAIT_EIO;
     }
 }
 

@@ -103,6 +103,13 @@ int gait_gallery_add(gait_gallery *g, int64_t subject, const float *tmpl, gait_e
     return GAIT_OK;
 }
 
+int gait_gallery_reserve(gait_gallery *g, size_t n_templates, gait_error *err)
+{
+    if (!g)
+        return gait_error_set(err, GAIT_EINVAL, "gait_gallery_reserve: NULL gallery");
+    return grow(g, n_templates, err);
+}
+
 int gait_gallery_remove(gait_gallery *g, int64_t subject, gait_error *err)
 {
     if (!g)

@@ -3,6 +3,7 @@
 
 #include <cjson/cJSON.h>
 #include <errno.h>
+#include <stddef.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -90,9 +91,17 @@ static int open_speed(const char *json, size_t len, const char **name, const cha
         *name = "Schwartz2008.json";
     if (!*speed)
         *speed = "Free";
-    cJSON *r = cJSON_ParseWithLength(json, len);
-    if (!r)
-        return gait_error_set(err, GAIT_EFORMAT, "%s: not valid JSON", *name);
+    /* cJSON says NULL both for bad JSON and for want of memory: a syntax
+     * error stops a second parse at the same place, a failed allocation
+     * seldom does (and the second parse may well succeed) */
+    const char *end1 = NULL, *end2 = NULL;
+    cJSON *r = cJSON_ParseWithLengthOpts(json, len, &end1, 0);
+    if (!r && !(r = cJSON_ParseWithLengthOpts(json, len, &end2, 0))) {
+        if (end1 != end2)
+            return gait_error_set(err, GAIT_ENOMEM, "%s: out of memory parsing it", *name);
+        return gait_error_set(err, GAIT_EFORMAT, "%s: not valid JSON (at byte %td)", *name,
+                              end1 ? end1 - json : (ptrdiff_t)0);
+    }
     const cJSON *top = cJSON_GetObjectItemCaseSensitive(r, "Schwartz2008");
     const cJSON *s = top ? cJSON_GetObjectItemCaseSensitive(top, *speed) : NULL;
     if (!s) {
@@ -138,7 +147,7 @@ static int read_file(const char *path, char **buf_out, size_t *len_out, gait_err
 {
     FILE *f = fopen(path, "rb");
     if (!f)
-        return gait_error_set(err, GAIT_EIO, "%s: %s", path, strerror(errno));
+        return gait_error_set(err, gait_errno_code(errno), "%s: %s", path, strerror(errno));
     size_t cap = 1 << 16, len = 0;
     char *buf = malloc(cap);
     int rc = GAIT_OK;
@@ -323,7 +332,7 @@ int gait_normative_save_schwartz(const gait_normative *ref, const char *speed, c
         return gait_error_set(err, GAIT_ENOMEM, "normative: out of memory");
     FILE *f = fopen(path, "wb");
     if (!f) {
-        rc = gait_error_set(err, GAIT_EIO, "%s: %s", path, strerror(errno));
+        rc = gait_error_set(err, gait_errno_code(errno), "%s: %s", path, strerror(errno));
     } else {
         size_t len = strlen(text);
         int bad = fwrite(text, 1, len, f) != len;

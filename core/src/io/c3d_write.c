@@ -14,6 +14,7 @@
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <errno.h>
 #include <string.h>
 
 #include "io/c3d_internal.h"
@@ -692,7 +693,8 @@ int gait_c3d_write(const char *path, const gait_trial *t, gait_error *err)
     FILE *f = fopen(path, "wb");
     if (!f) {
         free(buf);
-        return gait_error_set(err, GAIT_EIO, "%s: cannot create", path);
+        return gait_error_set(err, gait_errno_code(errno), "%s: cannot create: %s", path,
+                              strerror(errno));
     }
     size_t wr = fwrite(buf, 1, len, f);
     int bad = ferror(f);

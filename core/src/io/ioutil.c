@@ -13,7 +13,8 @@ int gait_io_slurp(const char *path, size_t max, unsigned char **buf, size_t *len
         return gait_error_set(err, GAIT_EINVAL, "read: NULL argument");
     FILE *f = fopen(path, "rb");
     if (!f)
-        return gait_error_set(err, GAIT_EIO, "%s: cannot open: %s", path, strerror(errno));
+        return gait_error_set(err, gait_errno_code(errno), "%s: cannot open: %s", path,
+                              strerror(errno));
     struct stat st;
     if (fstat(fileno(f), &st) != 0 || !S_ISREG(st.st_mode)) {
         fclose(f);

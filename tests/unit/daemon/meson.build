@@ -1,8 +1,11 @@
 # unit tests of daemon/ (gaitd_lib): configuration, gallery store, input
 # validation, engine glue and worker pool. No DDS here (the daemon over DDS
 # is tests/integration).
-foreach t : ['config', 'store', 'validate', 'engine']
-  test('daemon_' + t, executable('test_daemon_' + t, 'test_' + t + '.c',
+daemon_fixture = files('fixture.c')
+# oom: every allocation of gaitd's request paths failed in turn (SQLite's
+# and OpenCV's too), some thousands of runs
+foreach t, timeout : { 'config' : 30, 'store' : 30, 'validate' : 30, 'engine' : 30, 'oom' : 180 }
+  test('daemon_' + t, executable('test_daemon_' + t, 'test_' + t + '.c', daemon_fixture,
       dependencies : [gaitd_dep, sqlite_dep, cmocka_dep, alloc_count_dep]),
-    env : test_env, suite : ['unit', 'daemon'], timeout : 30)
+    env : test_env, suite : ['unit', 'daemon'], timeout : timeout)
 endforeach

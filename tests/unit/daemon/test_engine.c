@@ -18,6 +18,7 @@
 #include "alloc_count.h"
 #include "baseline.h"
 #include "engine.h"
+#include "fixture.h"
 #include "store.h"
 #include "gait/error.h"
 #include "gait/normative.h"
@@ -47,46 +48,13 @@ static void test_template_bytes(void **state)
     free(buf);
 }
 
-static void make_stride(gait_stride *s)
-{
-    memset(s, 0, sizeof *s);
-    s->side = GAIT_SIDE_LEFT;
-    s->start_time_s = 1.0;
-    s->end_time_s = 2.1;
-    s->foot_off = 0.62;
-    s->opp_foot_off = 0.12;
-    s->opp_foot_strike = 0.5;
-    for (int p = 0; p < GAIT_STRIDE_POINTS; p++) {
-        double x = 2 * M_PI * p / 100.0;
-        for (int k = 0; k < GAIT_SEG_COUNT; k++)
-            s->segment_deg[k][p] = 20 * sin(x + k) + (k == GAIT_SEG_FOOT_L || k == GAIT_SEG_FOOT_R ? 80 : 0);
-        s->joint_deg[GAIT_ANGLE_HIP_L][p] = 10 + 25 * cos(x);
-        s->joint_deg[GAIT_ANGLE_KNEE_L][p] = 30 + 30 * sin(x);
-        s->joint_deg[GAIT_ANGLE_ANKLE_L][p] = 5 * sin(2 * x);
-        s->joint_deg[GAIT_ANGLE_HIP_R][p] = 10 + 25 * cos(x + M_PI);
-        s->joint_deg[GAIT_ANGLE_KNEE_R][p] = 30 + 30 * sin(x + M_PI);
-        s->joint_deg[GAIT_ANGLE_ANKLE_R][p] = NAN; /* an unknown curve is not sent */
-    }
-    s->st.stride_time_s = 1.1;
-    s->st.stride_length_m = 1.3;
-    s->st.speed_m_s = 1.2;
-    s->st.cadence_steps_min = 109;
-    s->st.step_length_m = 0.65;
-    s->st.step_time_s = 0.55;
-    s->st.stance_pct = 61;
-    s->st.swing_pct = 39;
-    s->st.double_support_pct = 22;
-    s->quality.filled_fraction = 0.1;
-    s->quality.nan_count = 0;
-}
-
 static void test_stride_wire(void **state)
 {
     (void) state;
     gait_stride *s = malloc(sizeof *s), *b = malloc(sizeof *b);
     assert_non_null(s);
     assert_non_null(b);
-    make_stride(s);
+    dfx_make_stride(s);
     gait_v1_StrideRecord w;
     gait_v1_AngleCurve curves[gait_v1_CURVES_MAX];
     gait_wire_stride_to_record(s, 1000000000LL, &w, curves, gait_v1_CURVES_MAX);
@@ -137,7 +105,7 @@ static void test_empty_gallery(void **state)
     /* no normative reference: no deviation scores */
     gait_stride *s = malloc(sizeof *s);
     assert_non_null(s);
-    make_stride(s);
+    dfx_make_stride(s);
     gait_v1_Deviation dev[4];
     size_t n;
     float gps, gdi;
@@ -154,85 +122,6 @@ static void test_empty_gallery(void **state)
     gd_engine_free(e);
 }
 
-/* The same splitmix64 / Box-Muller as the core's band index
- * (gait_devmodel_gdi_from_normative), another seed: strides drawn from the
- * band independently of the ones the index was built on. */
-static uint64_t t_sm64(uint64_t *x)
-{
-    uint64_t z = (*x += 0x9e3779b97f4a7c15ULL);
-    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
-    z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
-    return z ^ (z >> 31);
-}
-
-static double t_gauss(uint64_t *x)
-{
-    double u = ((double) (t_sm64(x) >> 11) + 0.5) * 0x1p-53;
-    double v = ((double) (t_sm64(x) >> 11) + 0.5) * 0x1p-53;
-    return sqrt(-2.0 * log(u)) * cos(2.0 * M_PI * v);
-}
-
-/* Random raw signatures around per-subject means: ns subjects x nt
- * templates into the store (the last n_old of them under the previous
- * signature version), then the engine trained on them. */
-static gd_store *trained_engine_v(gd_engine *e, const char *dir, size_t ns, size_t nt,
-                                  double *means, uint64_t *seed, size_t n_old)
-{
-    char path[512], msg[512];
-    snprintf(path, sizeof path, "%s/g.db", dir);
-    gd_store *st = NULL;
-    assert_int_equal(gd_store_open(&st, path, msg, sizeof msg), 0);
-    double *raw = malloc(GAIT_SIG_DIM * sizeof *raw);
-    unsigned char *blob = malloc(nt * gd_template_size());
-    gd_template_in *t = calloc(nt, sizeof *t);
-    assert_non_null(raw);
-    assert_non_null(blob);
-    assert_non_null(t);
-    for (size_t k = 0; k < ns; k++) {
-        for (size_t i = 0; i < GAIT_SIG_DIM; i++)
-            means[k * GAIT_SIG_DIM + i] = t_gauss(seed);
-        for (size_t j = 0; j < nt; j++) {
-            for (size_t i = 0; i < GAIT_SIG_DIM; i++)
-                raw[i] = means[k * GAIT_SIG_DIM + i] + 0.1 * t_gauss(seed);
-            gd_template_encode(raw, blob + j * gd_template_size());
-            t[j] = (gd_template_in) { blob + j * gd_template_size(), gd_template_size(),
-                                      k + n_old >= ns ? GAIT_SIG_VERSION - 1 : GAIT_SIG_VERSION,
-                                      1, 1.0, (int) (j % 2) };
-        }
-        char id[16];
-        snprintf(id, sizeof id, "s%02zu", k);
-        gd_enroll_in in = { .subject_id = id, .source = "request", .client_id = "test" };
-        uint32_t stored = 0;
-        assert_int_equal(gd_store_enroll(st, &in, t, nt, 1, &stored, msg, sizeof msg), 0);
-    }
-    assert_int_equal(gd_engine_rebuild(e, st, NULL, NULL, msg, sizeof msg), 0);
-    free(raw);
-    free(blob);
-    free(t);
-    return st;
-}
-
-static gd_store *trained_engine(gd_engine *e, const char *dir, size_t ns, size_t nt,
-                                double *means, uint64_t *seed)
-{
-    return trained_engine_v(e, dir, ns, nt, means, seed, 0);
-}
-
-/* close and delete what trained_engine made (the store's files, dir) */
-static void trained_engine_free(gd_store *st, const char *dir, double *means)
-{
-    gd_store_close(st);
-    char path[600], side[640];
-    snprintf(path, sizeof path, "%s/g.db", dir);
-    unlink(path);
-    snprintf(side, sizeof side, "%s-wal", path);
-    unlink(side);
-    snprintf(side, sizeof side, "%s-shm", path);
-    unlink(side);
-    rmdir(dir);
-    free(means);
-}
-
 /* A template stored under another signature version has the right size
  * but features that mean something else (version 1: sagittal lengths):
  * the gallery leaves it out and counts it, the others still train. */
@@ -246,7 +135,7 @@ static void test_old_sig_version_ignored(void **state)
     double *means = malloc(NS * GAIT_SIG_DIM * sizeof *means);
     assert_non_null(means);
     uint64_t seed = 7;
-    gd_store *st = trained_engine_v(e, dir, NS, NT, means, &seed, NOLD);
+    gd_store *st = dfx_gallery_v(e, dir, NS, NT, means, &seed, NOLD);
     uint32_t ns = 0, nt = 0;
     int trained = 0;
     gd_engine_size(e, &ns, &nt, &trained);
@@ -255,32 +144,7 @@ static void test_old_sig_version_ignored(void **state)
     assert_true(trained);
     assert_int_equal(gd_engine_bad_templates(e), NOLD * NT);
     gd_engine_free(e);
-    trained_engine_free(st, dir, means);
-}
-
-/* A Schwartz-like normative band (rows [percent, lo, hi]) into a new
- * temporary file (path: a mkstemp template, filled in). */
-static void write_band(char *path)
-{
-    int fd = mkstemp(path);
-    assert_true(fd >= 0);
-    FILE *f = fdopen(fd, "w");
-    assert_non_null(f);
-    fprintf(f, "{\"Schwartz2008\":{\"Free\":{");
-    static const char *names[4] = { "PelvisAngles", "HipAngles", "KneeAngles", "AnkleAngles" };
-    for (int j = 0; j < 4; j++) {
-        fprintf(f, "%s\"%s\":{\"X\":[", j ? "," : "", names[j]);
-        for (int p = 0; p <= 100; p += 2) {
-            double x = 2 * M_PI * p / 100.0;
-            double mean = j == 0 ? 10 + 2 * sin(2 * x) : j == 1 ? 15 + 25 * cos(x)
-                        : j == 2 ? 30 - 28 * cos(x) + 8 * sin(2 * x) : 5 * sin(2 * x);
-            double sd = 3 + 1.5 * sin(x) * sin(x);
-            fprintf(f, "%s[%d,%.6f,%.6f]", p ? "," : "", p, mean - sd, mean + sd);
-        }
-        fprintf(f, "]}");
-    }
-    fprintf(f, "}}}");
-    fclose(f);
+    dfx_gallery_free(st, dir, means);
 }
 
 /* The raws of one subject's stored templates, in order. */
@@ -307,7 +171,7 @@ static size_t dev_of_raw(gd_engine *e, const double *raw, int side, gait_v1_Devi
 {
     gait_stride *st = malloc(sizeof *st);
     assert_non_null(st);
-    make_stride(st);
+    dfx_make_stride(st);
     st->side = side ? GAIT_SIDE_RIGHT : GAIT_SIDE_LEFT;
     int off = side ? 3 : 0;
     static const int sig[3] = { GAIT_SIG_HIP, GAIT_SIG_KNEE, GAIT_SIG_ANKLE };
@@ -338,7 +202,7 @@ static void test_own_baseline(void **state)
     char dir[] = "/tmp/gaitd-engine-XXXXXX";
     assert_non_null(mkdtemp(dir));
     char band[] = "/tmp/gaitd-normative-XXXXXX";
-    write_band(band);
+    dfx_write_band(band);
     gd_engine *e = NULL;
     char msg[512];
     gd_engine_config cfg = { 0.01, band, "Free" };
@@ -349,7 +213,7 @@ static void test_own_baseline(void **state)
     assert_non_null(means);
     uint64_t seed = 11;
     /* templates j of subject k: side j % 2; s03 under the old version */
-    gd_store *st = trained_engine_v(e, dir, NS, NT, means, &seed, 1);
+    gd_store *st = dfx_gallery_v(e, dir, NS, NT, means, &seed, 1);
     int64_t rowid = 0;
     assert_int_equal(gd_store_subject_rowid(st, "s01", &rowid, msg, sizeof msg), 0);
     double (*stored)[GAIT_SIG_DIM] = malloc(NT * sizeof *stored);
@@ -400,7 +264,7 @@ static void test_own_baseline(void **state)
         gait_v1_Deviation dv[16], out[16];
         float ov, own = 0;
         size_t n = dev_of_raw(e, stored[1], side, dv, &ov);
-        make_stride(pst);
+        dfx_make_stride(pst);
         for (int c = 0; c < 3; c++)
             for (int p = 0; p < GAIT_STRIDE_POINTS; p++)
                 pst->joint_deg[GAIT_ANGLE_HIP_L + (side ? 3 : 0) + c][p] =
@@ -504,7 +368,7 @@ static void test_own_baseline(void **state)
         gait_v1_Deviation dv3[16], out3[16];
         float ov3, own3 = -1;
         size_t n3 = dev_of_raw(e, stored[3], 1, dv3, &ov3);
-        make_stride(pst);
+        dfx_make_stride(pst);
         for (int c = 0; c < 3; c++)
             for (int p = 0; p < GAIT_STRIDE_POINTS; p++)
                 pst->joint_deg[GAIT_ANGLE_HIP_R + c][p] =
@@ -517,7 +381,7 @@ static void test_own_baseline(void **state)
     free(b);
     free(stored);
     gd_engine_free(e);
-    trained_engine_free(st, dir, means);
+    dfx_gallery_free(st, dir, means);
 }
 
 /* The engine's subject index (hash lookups by subject id and row id):
@@ -543,12 +407,12 @@ static void test_subject_index(void **state)
     assert_non_null(probe);
     assert_non_null(ver);
     uint64_t seed = 7;
-    gd_store *st = trained_engine(e, dir, NS, NT, means, &seed);
+    gd_store *st = dfx_gallery(e, dir, NS, NT, means, &seed);
     for (int k = 0; k < NA; k++) {
         char id[16];
         snprintf(id, sizeof id, "a%04d", k);
         for (size_t i = 0; i < GAIT_SIG_DIM; i++)
-            raw[i] = means[(size_t) (k % NS) * GAIT_SIG_DIM + i] + 2.0 * t_gauss(&seed);
+            raw[i] = means[(size_t) (k % NS) * GAIT_SIG_DIM + i] + 2.0 * dfx_gauss(&seed);
         if (k == 321)
             memcpy(probe, raw, GAIT_SIG_DIM * sizeof *raw);
         assert_int_equal(gd_engine_add(e, 1000000 + (int64_t) k * 4096, id, raw, 1, 0, msg,
@@ -598,7 +462,7 @@ static void test_subject_index(void **state)
     free(probe);
     free(raw);
     gd_engine_free(e);
-    trained_engine_free(st, dir, means);
+    dfx_gallery_free(st, dir, means);
 }
 
 /* Matching on the result path allocates nothing: the probe and the
@@ -615,7 +479,7 @@ static void test_match_no_alloc(void **state)
     double *means = malloc(NS * GAIT_SIG_DIM * sizeof *means);
     assert_non_null(means);
     uint64_t seed = 42;
-    gd_store *st = trained_engine(e, dir, NS, NT, means, &seed);
+    gd_store *st = dfx_gallery(e, dir, NS, NT, means, &seed);
     gd_engine_ws *ws = NULL;
     assert_int_equal(gd_engine_ws_create(e, &ws), 0);
     double *probe = malloc(GAIT_SIG_DIM * sizeof *probe);
@@ -624,7 +488,7 @@ static void test_match_no_alloc(void **state)
     memset(&fs, 0, sizeof fs);
     gd_match m;
     for (size_t i = 0; i < GAIT_SIG_DIM; i++)
-        probe[i] = means[3 * GAIT_SIG_DIM + i] + 0.1 * t_gauss(&seed);
+        probe[i] = means[3 * GAIT_SIG_DIM + i] + 0.1 * dfx_gauss(&seed);
     /* the stream's first stride sets up its fusion state */
     assert_int_equal(gd_engine_match(e, ws, probe, 5, &fs, &m, msg, sizeof msg), 0);
     /* and a stride against a resolved own baseline */
@@ -632,7 +496,7 @@ static void test_match_no_alloc(void **state)
     gait_stride *pst = malloc(sizeof *pst);
     assert_non_null(b);
     assert_non_null(pst);
-    make_stride(pst);
+    dfx_make_stride(pst);
     b->resolved = 1;
     b->own.n[0] = 1;
     for (int j = 0; j < GAIT_DEV_N_JOINTS; j++) {
@@ -673,7 +537,7 @@ static void test_match_no_alloc(void **state)
     double *more = malloc(NADD * GAIT_SIG_DIM * sizeof *more);
     assert_non_null(more);
     for (size_t i = 0; i < NADD * GAIT_SIG_DIM; i++)
-        more[i] = means[(i % GAIT_SIG_DIM)] + 0.1 * t_gauss(&seed);
+        more[i] = means[(i % GAIT_SIG_DIM)] + 0.1 * dfx_gauss(&seed);
     assert_int_equal(gd_engine_add(e, 999, "s99", more, NADD, 0, msg, sizeof msg), 0);
     free(more);
     assert_int_equal(gd_engine_match(e, ws, probe, 5, NULL, &m, msg, sizeof msg), 0);
@@ -683,7 +547,7 @@ static void test_match_no_alloc(void **state)
     assert_int_equal(gd_engine_ws_grown(ws), grown);
     gd_engine_fusion_free(&fs);
     gd_engine_ws_free(ws);
-    trained_engine_free(st, dir, means);
+    dfx_gallery_free(st, dir, means);
     free(probe);
     gd_engine_free(e);
 }
@@ -696,7 +560,7 @@ static void test_gdi_from_band(void **state)
 {
     (void) state;
     char path[] = "/tmp/gaitd-normative-XXXXXX";
-    write_band(path);
+    dfx_write_band(path);
     gd_engine *e = NULL;
     char msg[512];
     gd_engine_config cfg = { 0.01, path, "Free" };
@@ -707,7 +571,7 @@ static void test_gdi_from_band(void **state)
     unlink(path);
     gait_stride *s = malloc(sizeof *s);
     assert_non_null(s);
-    make_stride(s);
+    dfx_make_stride(s);
     gait_v1_Deviation dev[4];
     size_t n;
     float gps, gdi;
@@ -730,8 +594,8 @@ static void test_gdi_from_band(void **state)
             for (int h = 0; h < 6; h++) {
                 w[h] = 1.0 / (1.0 + h);
                 sw += w[h] * w[h];
-                a[h] = t_gauss(&seed);
-                b[h] = t_gauss(&seed);
+                a[h] = dfx_gauss(&seed);
+                b[h] = dfx_gauss(&seed);
             }
             for (int p = 0; p < GAIT_STRIDE_POINTS; p++) {
                 double t = p / 100.0, g = w[0] * a[0];
@@ -802,7 +666,7 @@ static void test_rebuild_cancel(void **state)
     assert_non_null(means);
     uint64_t seed = 9;
     double t0 = mono_s();
-    gd_store *st = trained_engine(e, dir, NS, NT, means, &seed);
+    gd_store *st = dfx_gallery(e, dir, NS, NT, means, &seed);
     double full = mono_s() - t0;
     uint64_t gen = gd_engine_generation(e);
     atomic_int stop;
@@ -828,7 +692,7 @@ static void test_rebuild_cancel(void **state)
     gd_engine_size(e, &ns, NULL, &trained);
     assert_true(trained);
     assert_int_equal(ns, NS);
-    trained_engine_free(st, dir, means);
+    dfx_gallery_free(st, dir, means);
     gd_engine_free(e);
 }
 

@@ -365,8 +365,7 @@ static void exec_sql(const char *db, const char *sql)
 
 /* Out of memory at every allocation of an enrollment (SQLite's included,
  * tests/common/alloc_count): each attempt is stored whole or not at all,
- * says so (0, or GAIT_EIO / GAIT_ENOMEM: SQLITE_NOMEM is the store's I/O
- * failure), leaves nothing allocated behind, and the store stays sound:
+ * says so (0, or GAIT_ENOMEM: SQLITE_NOMEM is not an I/O failure), leaves nothing allocated behind, and the store stays sound:
  * integrity_check ok, every acknowledged subject there with its templates,
  * and an enrollment works again once memory is back. */
 static void test_enroll_oom(void **state)
@@ -407,7 +406,7 @@ static void test_enroll_oom(void **state)
         alloc_count_disarm();
         long live = alloc_count_live();
         alloc_count_track(0);
-        if (rc != 0 && rc != GAIT_EIO && rc != GAIT_ENOMEM)
+        if (rc != 0 && rc != GAIT_ENOMEM)
             fail_msg("allocation %ld of %ld failing: enrollment gave %d", k, n, rc);
         /* SQLite keeps its page cache and statement caches: what stays
          * allocated is the connection's, bounded, not one leak per try */
