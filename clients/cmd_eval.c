@@ -22,6 +22,7 @@
 #include "gait/deviation.h"
 #include "gait/error.h"
 #include "gait/eval.h"
+#include "gait/fgdi.h"
 #include "gait/fit.h"
 #include "gait/ident.h"
 #include "gait/kin.h"
@@ -125,7 +126,7 @@ static void usage(FILE *f)
 }
 
 /* "1,2,5-7" into a bitmap over 0..cap-1. */
-static int parse_set(const char *s, unsigned char *set, size_t cap)
+int gc_parse_set(const char *s, unsigned char *set, size_t cap)
 {
     memset(set, 0, cap);
     const char *p = s;
@@ -735,101 +736,27 @@ static void c3d_json_subjects(const ev_set *set)
     printf("]");
 }
 
-/* FGDI layout: one row per (stride, variable, dim), 101 values. */
+/* FGDI layout (gait/fgdi.h): the sagittal curves of each stride. */
 static int load_fgdi(const char *path, ev_set *set, gait_error *err)
 {
-    FILE *f = fopen(path, "r");
-    if (!f)
-        return gait_error_set(err, GAIT_EIO, "%s: %s", path, strerror(errno));
-    char *line = NULL;
-    size_t cap = 0;
-    size_t lineno = 0;
-    int rc = GAIT_OK;
-    /* strides are keyed by subject, session, trial, side, stride id */
-    typedef struct key {
-        int subject;
-        char sess[64], trial[64], sid[32];
-        int side;
-    } key;
-    key *keys = NULL;
-    size_t nk = 0, ck = 0;
-    while (getline(&line, &cap, f) > 0) {
-        lineno++;
-        if (lineno == 1)
-            continue; /* header */
-        char *fld[9 + 101];
-        size_t nf = 0;
-        char *p = line;
-        while (nf < 110) {
-            fld[nf++] = p;
-            char *c = strchr(p, ',');
-            if (!c)
-                break;
-            *c = 0;
-            p = c + 1;
-        }
-        if (nf < 110) {
-            rc = gait_error_set(err, GAIT_EFORMAT, "%s:%zu: %zu fields (expected 110)", path, lineno, nf);
+    gait_fgdi *t = NULL;
+    int rc = gait_fgdi_read(path, &t, err);
+    if (rc)
+        return rc;
+    for (size_t i = 0; i < gait_fgdi_n(t); i++) {
+        const gait_fgdi_stride *fs = gait_fgdi_get(t, i);
+        ev_stride *r = ev_push(set);
+        if (!r) {
+            rc = gait_error_set(err, GAIT_ENOMEM, "eval: out of memory");
             break;
         }
-        const char *var = fld[6];
-        int dim = atoi(fld[7]);
-        int joint = -1;
-        if (dim == 2) {
-            if (!strcmp(var, "PelvisAngles"))
-                joint = GAIT_DEV_PELVIS;
-            else if (!strcmp(var, "HipAngles"))
-                joint = GAIT_DEV_HIP;
-            else if (!strcmp(var, "KneeAngles"))
-                joint = GAIT_DEV_KNEE;
-            else if (!strcmp(var, "AnkleAngles"))
-                joint = GAIT_DEV_ANKLE;
-        }
-        if (joint < 0)
-            continue;
-        key k;
-        memset(&k, 0, sizeof k);
-        k.subject = atoi(fld[0]);
-        snprintf(k.sess, sizeof k.sess, "%s", fld[2]);
-        snprintf(k.trial, sizeof k.trial, "%s", fld[4]);
-        snprintf(k.sid, sizeof k.sid, "%s", fld[8]);
-        k.side = fld[5][0] == 'R' ? 1 : 0;
-        size_t i = 0;
-        while (i < nk && !(keys[i].subject == k.subject && keys[i].side == k.side &&
-                           !strcmp(keys[i].sess, k.sess) && !strcmp(keys[i].trial, k.trial) &&
-                           !strcmp(keys[i].sid, k.sid)))
-            i++;
-        if (i == nk) {
-            key *nkp = grow(keys, nk, &ck, sizeof *keys, 256);
-            if (!nkp) {
-                rc = gait_error_set(err, GAIT_ENOMEM, "eval: out of memory");
-                break;
-            }
-            keys = nkp;
-            keys[nk++] = k;
-            ev_stride *r = ev_push(set);
-            if (!r) {
-                rc = gait_error_set(err, GAIT_ENOMEM, "eval: out of memory");
-                break;
-            }
-            r->subject = k.subject;
-            r->side = k.side;
-            for (size_t j = 0; j < DEV_PER; j++)
-                r->dev[j] = NAN;
-            for (size_t j = 0; j < GAIT_SIG_DIM; j++)
-                r->raw[j] = NAN;
-        }
-        for (int t = 0; t < GAIT_DEV_POINTS; t++) {
-            char *e;
-            double v = strtod(fld[9 + t], &e);
-            set->s[i].dev[joint * GAIT_DEV_POINTS + t] = (e == fld[9 + t]) ? NAN : v;
-        }
+        r->subject = fs->subject;
+        r->side = fs->side;
+        memcpy(r->dev, fs->curves, sizeof fs->curves);
+        for (size_t j = 0; j < GAIT_SIG_DIM; j++)
+            r->raw[j] = NAN;
     }
-    free(line);
-    free(keys);
-    fclose(f);
-    if (rc == GAIT_OK && set->n == 0)
-        rc = gait_error_set(err, GAIT_ENODATA, "%s: no stride", path);
+    gait_fgdi_free(t);
     set->files = 1;
     return rc;
 }
@@ -2241,7 +2168,7 @@ int gait_cmd_eval(int argc, char **argv)
                 nuis_mode = NUIS_AUTO;
             else if (!strcmp(v, "off"))
                 nuis_mode = NUIS_OFF;
-            else if (!parse_set(v, nuis_runs, sizeof nuis_runs))
+            else if (!gc_parse_set(v, nuis_runs, sizeof nuis_runs))
                 nuis_mode = NUIS_RUNS;
             else {
                 fprintf(stderr, "gait eval: --nuisance takes auto, off or a run LIST, not '%s'\n", v);
@@ -2363,7 +2290,7 @@ int gait_cmd_eval(int argc, char **argv)
             fprintf(stderr, "gait eval identify: dataset '%s' not supported (kinect, c3d)\n", dataset);
             return GAIT_EXIT_USAGE;
         }
-        if (!gl || !pl || parse_set(gl, s1, sizeof s1) || parse_set(pl, s2, sizeof s2)) {
+        if (!gl || !pl || gc_parse_set(gl, s1, sizeof s1) || gc_parse_set(pl, s2, sizeof s2)) {
             fprintf(stderr, "gait eval identify: --gallery-runs LIST and --probe-runs LIST are required\n");
             return GAIT_EXIT_USAGE;
         }
@@ -2375,7 +2302,7 @@ int gait_cmd_eval(int argc, char **argv)
                                nuis_mode, nuis_runs, plot_dir, json,
                                verbose, &err);
     } else if (!strcmp(dataset, "kinect") || is_c3d) {
-        if (!nl || !al || parse_set(nl, s1, sizeof s1) || parse_set(al, s2, sizeof s2)) {
+        if (!nl || !al || gc_parse_set(nl, s1, sizeof s1) || gc_parse_set(al, s2, sizeof s2)) {
             fprintf(stderr, "gait eval deviation: --normal-runs LIST and --abnormal-runs LIST are required\n");
             return GAIT_EXIT_USAGE;
         }
@@ -2387,7 +2314,7 @@ int gait_cmd_eval(int argc, char **argv)
                                  joints ? joints : (1u << GAIT_DEV_HIP) | (1u << GAIT_DEV_KNEE),
                                  whiten < 0 ? 0 : whiten, json, &err);
     } else if (!strcmp(dataset, "fgdi")) {
-        if (!rl || !tl || parse_set(rl, r1, sizeof r1) || parse_set(tl, r2, sizeof r2)) {
+        if (!rl || !tl || gc_parse_set(rl, r1, sizeof r1) || gc_parse_set(tl, r2, sizeof r2)) {
             fprintf(stderr, "gait eval deviation: --reference-ids RANGE and --test-ids RANGE are required\n");
             return GAIT_EXIT_USAGE;
         }

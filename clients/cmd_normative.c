@@ -12,7 +12,15 @@
  * usual remedy. Every stride the kinematics pipeline finds in the trials
  * and that passes gaitd's plausibility gate (gait_sig_check) counts, each
  * of its own side.
+ *
+ *   gait normative --out FILE --fgdi TABLE --ids RANGE [--speed NAME] [--json]
+ *
+ * The same from the strides of a table in the FGDI layout (gait/fgdi.h),
+ * those of the subjects in RANGE: with the healthy adults of Fukuchi et al.
+ * 2018 (ids 1-42 of the FGDI table) an adult reference, where the
+ * published table is of children.
  */
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -20,6 +28,7 @@
 #include "commands.h"
 #include "ddsclient.h"
 #include "gait/deviation.h"
+#include "gait/fgdi.h"
 #include "gait/io.h"
 #include "gait/kin.h"
 #include "gait/normative.h"
@@ -32,13 +41,19 @@ static void usage(FILE *f)
 {
     fprintf(f,
             "usage: gait normative --out FILE [--speed NAME] [--json] TRIAL...\n"
+            "       gait normative --out FILE --fgdi TABLE --ids RANGE [--speed NAME] [--json]\n"
             "\n"
             "Builds a normative reference (mean and SD of trunk tilt, hip, knee and ankle\n"
             "angles over the gait cycle) from the strides of healthy walkers' trials\n"
             "(C3D, TRC, Kinect CSV) and writes it as a Schwartz2008.json-layout file for\n"
-            "gaitd's normative_file, under speed NAME (default Free: normative_speed).\n"
-            "Use it when the capture system is not a marker-based 3D lab (Kinect).\n"
-            "  --json   one JSON summary on stdout\n"
+            "gaitd's normative_file and gait report --normative, under speed NAME (default\n"
+            "Free: normative_speed). Use it when the capture system is not a marker-based\n"
+            "3D lab (Kinect), or for adults (the published Schwartz 2008 table is of\n"
+            "children).\n"
+            "  --fgdi TABLE  the strides of a table in the FGDI layout (pelvic tilt, hip,\n"
+            "                knee, ankle, sagittal), those of the subjects in --ids RANGE\n"
+            "                (like 1-42: the FGDI table's healthy adults)\n"
+            "  --json        one JSON summary on stdout\n"
             "exit codes: 0 ok, 1 failed (no usable stride, unwritable file), 2 usage\n");
 }
 
@@ -82,6 +97,49 @@ int gn_add_trial(gn_builder *b, const gait_trial *t, double until_s, const char 
     return 0;
 }
 
+/* The strides of an FGDI table whose subject is in ids (set[0..cap)) and
+ * that have all four joints; *n_table: the table's strides. */
+static int gn_add_fgdi(gn_builder *b, const char *path, const unsigned char *ids, size_t cap,
+                       size_t *n_table)
+{
+    gait_fgdi *t = NULL;
+    gait_error err;
+    gait_error_clear(&err);
+    if (gait_fgdi_read(path, &t, &err)) {
+        fprintf(stderr, "gait normative: %s\n", err.msg);
+        return GAIT_EXIT_FAIL;
+    }
+    *n_table = gait_fgdi_n(t);
+    for (size_t i = 0; i < gait_fgdi_n(t); i++) {
+        const gait_fgdi_stride *fs = gait_fgdi_get(t, i);
+        if (fs->subject < 0 || (size_t)fs->subject >= cap || !ids[fs->subject])
+            continue;
+        int whole = 1;
+        for (int j = 0; j < GAIT_DEV_N_JOINTS; j++)
+            for (int p = 0; p < GAIT_DEV_POINTS; p++)
+                whole &= isfinite(fs->curves[j][p]) != 0;
+        if (!whole) {
+            b->n_refused++;
+            continue;
+        }
+        if (b->n == b->cap) {
+            size_t nc = b->cap ? 2 * b->cap : 64;
+            double *c = realloc(b->curves, nc * PER * sizeof *c);
+            if (!c) {
+                gait_fgdi_free(t);
+                fprintf(stderr, "gait normative: out of memory\n");
+                return GAIT_EXIT_FAIL;
+            }
+            b->curves = c;
+            b->cap = nc;
+        }
+        memcpy(b->curves + b->n * PER, fs->curves, PER * sizeof *b->curves);
+        b->n++;
+    }
+    gait_fgdi_free(t);
+    return GAIT_EXIT_OK;
+}
+
 int gn_write(const gn_builder *b, const char *speed, const char *path, gait_normative *ref)
 {
     gait_error err;
@@ -106,7 +164,7 @@ void gn_free(gn_builder *b)
 
 int gait_cmd_normative(int argc, char **argv)
 {
-    const char *out = NULL, *speed = "Free";
+    const char *out = NULL, *speed = "Free", *fgdi = NULL, *ids = NULL;
     int json = 0, n_files = 0;
     char **files = calloc((size_t)argc + 1, sizeof *files);
     if (!files)
@@ -120,6 +178,10 @@ int gait_cmd_normative(int argc, char **argv)
             out = argv[++i];
         } else if (!strcmp(argv[i], "--speed") && i + 1 < argc) {
             speed = argv[++i];
+        } else if (!strcmp(argv[i], "--fgdi") && i + 1 < argc) {
+            fgdi = argv[++i];
+        } else if (!strcmp(argv[i], "--ids") && i + 1 < argc) {
+            ids = argv[++i];
         } else if (!strcmp(argv[i], "--json")) {
             json = 1;
         } else if (argv[i][0] == '-' && argv[i][1]) {
@@ -130,14 +192,23 @@ int gait_cmd_normative(int argc, char **argv)
             files[n_files++] = argv[i];
         }
     }
-    if (!out || !n_files || !*speed) {
+    static unsigned char idset[1u << 16];
+    if (!out || !*speed || (fgdi ? n_files || !ids : !n_files || ids)) {
         usage(stderr);
+        free(files);
+        return GAIT_EXIT_USAGE;
+    }
+    if (ids && gc_parse_set(ids, idset, sizeof idset)) {
+        fprintf(stderr, "gait normative: --ids %s: not a list of ids like 1-42 or 1,3,5-9\n", ids);
         free(files);
         return GAIT_EXIT_USAGE;
     }
     gn_builder b;
     memset(&b, 0, sizeof b);
     int rc = GAIT_EXIT_OK;
+    size_t n_table = 0;
+    if (fgdi)
+        rc = gn_add_fgdi(&b, fgdi, idset, sizeof idset, &n_table);
     for (int k = 0; k < n_files && rc == GAIT_EXIT_OK; k++) {
         gait_trial *t = NULL;
         gait_error err;
@@ -160,9 +231,11 @@ int gait_cmd_normative(int argc, char **argv)
             gc_json_str(stdout, out);
             printf(",\"speed\":");
             gc_json_str(stdout, speed);
-            printf(",\"files\":%d,\"files_failed\":%zu,\"strides\":%zu,\"strides_refused\":%zu,"
-                   "\"mean_sd_deg\":{",
-                   n_files, b.n_files_failed, b.n, b.n_refused);
+            printf(",\"files\":%d,\"files_failed\":%zu,\"strides\":%zu,\"strides_refused\":%zu,",
+                   fgdi ? 1 : n_files, b.n_files_failed, b.n, b.n_refused);
+            if (fgdi)
+                printf("\"table_strides\":%zu,", n_table);
+            printf("\"mean_sd_deg\":{");
             for (int j = 0; j < GAIT_DEV_N_JOINTS; j++) {
                 double s = 0;
                 for (int p = 0; p < GAIT_DEV_POINTS; p++)
@@ -171,9 +244,13 @@ int gait_cmd_normative(int argc, char **argv)
             }
             printf("}}\n");
         } else {
-            printf("%s: %zu strides of %d files (%zu refused by the plausibility gate, %zu files "
-                   "unreadable); mean SD",
-                   out, b.n, n_files, b.n_refused, b.n_files_failed);
+            if (fgdi)
+                printf("%s: %zu strides of the %zu in %s (%zu without all four joints); mean SD",
+                       out, b.n, n_table, fgdi, b.n_refused);
+            else
+                printf("%s: %zu strides of %d files (%zu refused by the plausibility gate, %zu "
+                       "files unreadable); mean SD",
+                       out, b.n, n_files, b.n_refused, b.n_files_failed);
             for (int j = 0; j < GAIT_DEV_N_JOINTS; j++) {
                 double s = 0;
                 for (int p = 0; p < GAIT_DEV_POINTS; p++)

@@ -24,6 +24,10 @@ int gait_cmd_invdyn(int argc, char **argv);
 int gait_cmd_eval(int argc, char **argv);
 int gait_cmd_synth(int argc, char **argv);
 int gait_cmd_normative(int argc, char **argv);
+
+/* A list of non-negative integers like "1,3,5-9" into set[0..cap) (1 = in
+ * it). 0, or -1 when malformed, empty or beyond cap. */
+int gc_parse_set(const char *s, unsigned char *set, size_t cap);
 int gait_cmd_report(int argc, char **argv);
 /* Work with a running gaitd, over DDS only */
 int gait_cmd_enroll(int argc, char **argv);

@@ -9,7 +9,7 @@
 #                   seed) and a few thousand deterministic mutations of it
 #                   (truncations, byte flips), at most 4 s; registered as
 #                   tests of suite 'fuzz'. Meant for the ASan/UBSan build.
-fuzz_targets = ['c3d', 'trc', 'mot', 'kinect', 'winter', 'normative']
+fuzz_targets = ['c3d', 'trc', 'mot', 'kinect', 'winter', 'normative', 'fgdi']
 # name, extra sources, dependencies
 fuzz_daemon_targets = [
   ['frames', [meson.project_source_root() / 'clients' / 'synthwalk.c'], [gaitd_dep]],

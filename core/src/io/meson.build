@@ -6,6 +6,7 @@
 #   winter.c     Winter's Table A.1 (gait/winter.h)
 #   c3d.c        C3D reader, header and parameter access (gait/c3d.h)
 #   c3d_write.c  C3D writer (gait/c3d.h)
+#   fgdi.c       FGDI stride tables (gait/fgdi.h)
 #   io.c         gait_trial_read: format detection and dispatch (gait/io.h)
 gait_io_srcs = files(
   'trial.c',
@@ -15,6 +16,7 @@ gait_io_srcs = files(
   'winter.c',
   'c3d.c',
   'c3d_write.c',
+  'fgdi.c',
   'io.c',
 )
 gait_io_lib = static_library('gait_io',

@@ -12,3 +12,8 @@ test('id_data_normative', executable('test_id_data_normative', 'test_normative_d
 test('id_data_report', executable('test_id_data_report', 'test_report_data.c',
     dependencies : [gaitcore_dep, testutil_dep, m_dep]),
   env : test_env, suite : ['data', 'id'], timeout : 120, depends : [gait_exe])
+# the FGDI table through core's reader, and the adult reference `gait
+# normative --fgdi` builds from its healthy adults, against slow references
+test('id_data_fgdi', executable('test_id_data_fgdi', 'test_fgdi_data.c',
+    dependencies : [gaitcore_dep, testutil_dep, m_dep]),
+  env : test_env, suite : ['data', 'id'], timeout : 60, depends : [gait_exe])

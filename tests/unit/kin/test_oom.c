@@ -1,12 +1,12 @@
 /* Out of memory, at every allocation: core's entry points on a synthetic
  * walker (writing a C3D file in memory; reading it, and the walker as TRC
- * and Kinect CSV text; the kinematics pipeline; the fit's and the
- * simulation's set-up; the identification and deviation models, the GDI
- * index of a band, a set of strides for an own baseline, a report's plot
- * encoded in memory) each run once to count
- * their allocation calls, then once per call with that call failing. Every
- * run must end with 0 (a failure the code works around) or GAIT_ENOMEM,
- * with the output pointer untouched on failure, and never crash; OpenCV's
+ * and Kinect CSV text; an FGDI stride table; the kinematics pipeline; the
+ * fit's and the simulation's set-up; the identification and deviation
+ * models, the GDI index of a band, a set of strides for an own baseline, a
+ * report's plot encoded in memory) each run once to count their
+ * allocation calls, then once per call with that call failing. Every run
+ * must end with 0 (a failure the code works around) or GAIT_ENOMEM, with
+ * the output pointer untouched on failure, and never crash; OpenCV's
  * operator new failing inside the models must come back as an error too
  * (the C shim catches what C++ throws). Needs the counting allocator
  * (tests/common/alloc_count): skipped under AddressSanitizer. */
@@ -25,6 +25,7 @@
 #include "gait/c3d.h"
 #include "gait/deviation.h"
 #include "gait/error.h"
+#include "gait/fgdi.h"
 #include "gait/fit.h"
 #include "gait/ident.h"
 #include "gait/io.h"
@@ -264,6 +265,44 @@ static int op_kinect_read(void *ctx, void **out)
 static void free_trial(void *p)
 {
     gait_trial_free(p);
+}
+
+/* An FGDI table of n knee strides (600: the stride array and the key
+ * table grow several times). */
+static char *fgdi_text(size_t n, size_t *len)
+{
+    size_t cap = 2048 + n * (48 + 101 * 8);
+    char *b = malloc(cap);
+    assert_non_null(b);
+    size_t k = (size_t)snprintf(b, cap, "SubjectStudyID,GLID,SessionID,SessionName,TrialName,"
+                                        "Side,VariableName,Dim,StrideID");
+    for (int p = 0; p <= 100; p++)
+        k += (size_t)snprintf(b + k, cap - k, ",GCpc_%d", p);
+    k += (size_t)snprintf(b + k, cap - k, "\n");
+    for (size_t i = 0; i < n; i++) {
+        k += (size_t)snprintf(b + k, cap - k, "%zu,G,1,S,T,%c,KneeAngles,2,%zu", 1 + i / 2,
+                              i % 2 ? 'R' : 'L', i);
+        for (int p = 0; p <= 100; p++)
+            k += (size_t)snprintf(b + k, cap - k, ",%.2f", 30.0 + 0.3 * p);
+        k += (size_t)snprintf(b + k, cap - k, "\n");
+    }
+    *len = k;
+    return b;
+}
+
+static int op_fgdi(void *ctx, void **out)
+{
+    const named_mem *m = ctx;
+    gait_fgdi *t = NULL;
+    int rc = gait_fgdi_parse(m->buf, m->len, m->name, &t, NULL);
+    if (!rc)
+        *out = t;
+    return rc;
+}
+
+static void free_fgdi(void *p)
+{
+    gait_fgdi_free(p);
 }
 
 static int op_kin(void *ctx, void **out)
@@ -543,6 +582,10 @@ static void test_oom_io_kin(void **state)
     char *csv = kinect_csv(t, &len);
     named_mem km = { csv, len, "walker_GeometricPositions_N.csv" };
     sweep("gait_kinect_read_mem", op_kinect_read, free_trial, NULL, &km);
+    char *fg = fgdi_text(600, &len);
+    named_mem fm = { fg, len, "strides.csv" };
+    sweep("gait_fgdi_parse", op_fgdi, free_fgdi, NULL, &fm);
+    free(fg);
     sweep("gait_kin_analyse_trial", op_kin, free_kin, NULL, t);
     sweep("gait_kin_stream_create", op_kin_stream, free_kin_stream, NULL, NULL);
     sweep("gait_fit_setup", op_fit_setup, free_fit, NULL, NULL);

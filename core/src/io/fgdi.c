@@ -1,0 +1,368 @@
+/* FGDI stride tables (gait/fgdi.h). */
+#include "gait/fgdi.h"
+
+#include <ctype.h>
+#include <math.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <strings.h>
+
+#include "ioutil.h"
+
+struct gait_fgdi {
+    gait_fgdi_stride *s;
+    unsigned char *have; /* per stride: bit j when joint j's row was read */
+    size_t n, cap;
+    size_t *slot; /* open addressing: stride index + 1, 0 empty */
+    size_t n_slot;
+};
+
+void gait_fgdi_free(gait_fgdi *t)
+{
+    if (!t)
+        return;
+    free(t->s);
+    free(t->have);
+    free(t->slot);
+    free(t);
+}
+
+size_t gait_fgdi_n(const gait_fgdi *t) { return t ? t->n : 0; }
+
+const gait_fgdi_stride *gait_fgdi_get(const gait_fgdi *t, size_t i)
+{
+    return t && i < t->n ? &t->s[i] : NULL;
+}
+
+/* ---- fields ----------------------------------------------------------- */
+
+#define MAX_COLS 512
+
+/* Split one line at commas; a field that begins (after blanks) with '"'
+ * runs to the closing quote ("" inside stands for one quote and is kept as
+ * two characters: no name or number here contains one). Fields are
+ * trimmed, quotes removed. The number of fields, MAX_COLS + 1 when more,
+ * 0 with *bad set for an unterminated quote. */
+static size_t split_csv(const char *s, size_t n, const char **f, size_t *fn, int *bad)
+{
+    size_t k = 0, i = 0;
+    *bad = 0;
+    for (;;) {
+        while (i < n && (s[i] == ' ' || s[i] == '\t' || s[i] == '\r'))
+            i++;
+        size_t b = i, e;
+        if (i < n && s[i] == '"') {
+            b = ++i;
+            for (;;) {
+                while (i < n && s[i] != '"')
+                    i++;
+                if (i >= n) {
+                    *bad = 1;
+                    return 0;
+                }
+                if (i + 1 < n && s[i + 1] == '"') {
+                    i += 2;
+                    continue;
+                }
+                break;
+            }
+            e = i++;
+            while (i < n && s[i] != ',')
+                i++;
+        } else {
+            while (i < n && s[i] != ',')
+                i++;
+            e = i;
+            while (e > b && (s[e - 1] == ' ' || s[e - 1] == '\t' || s[e - 1] == '\r'))
+                e--;
+        }
+        if (k >= MAX_COLS)
+            return MAX_COLS + 1;
+        f[k] = s + b;
+        fn[k] = e - b;
+        k++;
+        if (i >= n)
+            return k;
+        i++; /* the comma */
+    }
+}
+
+static int field_is(const char *f, size_t n, const char *name)
+{
+    return strlen(name) == n && strncasecmp(f, name, n) == 0;
+}
+
+/* The whole field as an integer. */
+static int field_int(const char *f, size_t n, int *v)
+{
+    double x;
+    if (gait_io_field_number(f, n, &x) != 1 || !(fabs(x) < 2e9) || x != floor(x))
+        return -1;
+    *v = (int)x;
+    return 0;
+}
+
+/* ---- strides by key --------------------------------------------------- */
+
+static uint64_t fnv(uint64_t h, const void *p, size_t n)
+{
+    const unsigned char *c = p;
+    for (size_t i = 0; i < n; i++)
+        h = (h ^ c[i]) * 0x100000001b3ULL;
+    return h;
+}
+
+static uint64_t key_hash(int subject, int side, const char *sess, const char *trial,
+                         const char *sid)
+{
+    uint64_t h = 0xcbf29ce484222325ULL;
+    h = fnv(h, &subject, sizeof subject);
+    h = fnv(h, &side, sizeof side);
+    h = fnv(h, sess, strlen(sess) + 1);
+    h = fnv(h, trial, strlen(trial) + 1);
+    return fnv(h, sid, strlen(sid) + 1);
+}
+
+static int same_key(const gait_fgdi_stride *a, int subject, int side, const char *sess,
+                    const char *trial, const char *sid)
+{
+    return a->subject == subject && a->side == side && !strcmp(a->session, sess) &&
+           !strcmp(a->trial, trial) && !strcmp(a->stride_id, sid);
+}
+
+/* Room for one more stride and a table at most half full. */
+static int reserve(gait_fgdi *t)
+{
+    if (t->n == t->cap) {
+        size_t nc = t->cap ? 2 * t->cap : 256;
+        gait_fgdi_stride *s = realloc(t->s, nc * sizeof *s);
+        if (!s)
+            return GAIT_ENOMEM;
+        t->s = s;
+        unsigned char *h = realloc(t->have, nc);
+        if (!h)
+            return GAIT_ENOMEM;
+        t->have = h;
+        t->cap = nc;
+    }
+    if (2 * (t->n + 1) > t->n_slot) {
+        size_t ns = t->n_slot ? 2 * t->n_slot : 1024;
+        size_t *sl = calloc(ns, sizeof *sl);
+        if (!sl)
+            return GAIT_ENOMEM;
+        for (size_t i = 0; i < t->n; i++) {
+            const gait_fgdi_stride *a = &t->s[i];
+            size_t h = (size_t)key_hash(a->subject, a->side, a->session, a->trial, a->stride_id) &
+                       (ns - 1);
+            while (sl[h])
+                h = (h + 1) & (ns - 1);
+            sl[h] = i + 1;
+        }
+        free(t->slot);
+        t->slot = sl;
+        t->n_slot = ns;
+    }
+    return GAIT_OK;
+}
+
+/* The stride of that key, created (curves NaN) when new: its index, or
+ * (size_t)-1 for want of memory. */
+static size_t stride_of(gait_fgdi *t, int subject, int side, const char *sess, const char *trial,
+                        const char *sid, size_t line)
+{
+    if (reserve(t))
+        return (size_t)-1;
+    size_t h = (size_t)key_hash(subject, side, sess, trial, sid) & (t->n_slot - 1);
+    while (t->slot[h]) {
+        size_t i = t->slot[h] - 1;
+        if (same_key(&t->s[i], subject, side, sess, trial, sid))
+            return i;
+        h = (h + 1) & (t->n_slot - 1);
+    }
+    gait_fgdi_stride *a = &t->s[t->n];
+    memset(a, 0, sizeof *a);
+    a->subject = subject;
+    a->side = side;
+    snprintf(a->session, sizeof a->session, "%s", sess);
+    snprintf(a->trial, sizeof a->trial, "%s", trial);
+    snprintf(a->stride_id, sizeof a->stride_id, "%s", sid);
+    a->line = line;
+    for (int j = 0; j < GAIT_DEV_N_JOINTS; j++)
+        for (int p = 0; p < GAIT_DEV_POINTS; p++)
+            a->curves[j][p] = NAN;
+    t->have[t->n] = 0;
+    t->slot[h] = t->n + 1;
+    return t->n++;
+}
+
+/* ---- the table -------------------------------------------------------- */
+
+enum { C_SUBJECT, C_SESSION, C_TRIAL, C_SIDE, C_VAR, C_DIM, C_STRIDE, C_N };
+static const char *const col_names[C_N] = { "SubjectStudyID", "SessionName", "TrialName", "Side",
+                                            "VariableName", "Dim", "StrideID" };
+static const char *const var_names[GAIT_DEV_N_JOINTS] = { "PelvisAngles", "HipAngles",
+                                                          "KneeAngles", "AnkleAngles" };
+
+static int parse_text(const char *text, size_t len, const char *name, gait_fgdi **out,
+                      gait_error *err)
+{
+    const char *fv[MAX_COLS + 1];
+    size_t fn[MAX_COLS + 1];
+    gait_io_lines c;
+    gait_io_lines_init(&c, text, len);
+    const char *s;
+    size_t n;
+    int col[C_N], val[GAIT_DEV_POINTS], n_cols = 0, bad;
+    /* the header: the first line that is not blank */
+    while (gait_io_next_line(&c, &s, &n) && gait_io_blank(s, n))
+        ;
+    if (c.line == 0 || gait_io_blank(s, n))
+        return gait_error_set(err, GAIT_ENODATA, "%s: empty file", name);
+    size_t k = split_csv(s, n, fv, fn, &bad);
+    if (bad || k > MAX_COLS)
+        return gait_error_set(err, GAIT_EFORMAT, "%s:%zu: header: %s", name, c.line,
+                              bad ? "unterminated quote" : "more than 512 columns");
+    n_cols = (int)k;
+    for (int q = 0; q < C_N; q++) {
+        col[q] = -1;
+        for (int i = 0; i < n_cols && col[q] < 0; i++)
+            if (field_is(fv[i], fn[i], col_names[q]))
+                col[q] = i;
+        if (col[q] < 0)
+            return gait_error_set(err, GAIT_EFORMAT, "%s:%zu: header: no column %s (not the FGDI "
+                                  "layout)", name, c.line, col_names[q]);
+    }
+    for (int p = 0; p < GAIT_DEV_POINTS; p++) {
+        char nm[16];
+        snprintf(nm, sizeof nm, "GCpc_%d", p);
+        val[p] = -1;
+        for (int i = 0; i < n_cols && val[p] < 0; i++)
+            if (field_is(fv[i], fn[i], nm))
+                val[p] = i;
+        if (val[p] < 0)
+            return gait_error_set(err, GAIT_EFORMAT, "%s:%zu: header: no column %s", name, c.line,
+                                  nm);
+    }
+    gait_fgdi *t = calloc(1, sizeof *t);
+    if (!t)
+        return gait_error_set(err, GAIT_ENOMEM, "%s: out of memory", name);
+    int rc = GAIT_OK;
+    while (rc == GAIT_OK && gait_io_next_line(&c, &s, &n)) {
+        if (gait_io_blank(s, n))
+            continue;
+        k = split_csv(s, n, fv, fn, &bad);
+        if (bad) {
+            rc = gait_error_set(err, GAIT_EFORMAT, "%s:%zu: unterminated quote", name, c.line);
+            break;
+        }
+        if ((int)k != n_cols) {
+            rc = gait_error_set(err, GAIT_EFORMAT, "%s:%zu: %s%zu fields, the header has %d",
+                                name, c.line, k > MAX_COLS ? "more than " : "",
+                                k > MAX_COLS ? (size_t)MAX_COLS : k, n_cols);
+            break;
+        }
+        int dim, joint = -1;
+        for (int j = 0; j < GAIT_DEV_N_JOINTS; j++)
+            if (field_is(fv[col[C_VAR]], fn[col[C_VAR]], var_names[j]))
+                joint = j;
+        if (joint < 0)
+            continue; /* another variable */
+        if (field_int(fv[col[C_DIM]], fn[col[C_DIM]], &dim)) {
+            rc = gait_error_set(err, GAIT_EFORMAT, "%s:%zu: Dim is not an integer", name, c.line);
+            break;
+        }
+        if (dim != 2)
+            continue; /* frontal or transverse */
+        int subject, side;
+        if (field_int(fv[col[C_SUBJECT]], fn[col[C_SUBJECT]], &subject)) {
+            rc = gait_error_set(err, GAIT_EFORMAT, "%s:%zu: SubjectStudyID is not an integer",
+                                name, c.line);
+            break;
+        }
+        const char *sd = fv[col[C_SIDE]];
+        size_t sdn = fn[col[C_SIDE]];
+        if (field_is(sd, sdn, "L") || field_is(sd, sdn, "Left"))
+            side = 0;
+        else if (field_is(sd, sdn, "R") || field_is(sd, sdn, "Right"))
+            side = 1;
+        else {
+            rc = gait_error_set(err, GAIT_EFORMAT, "%s:%zu: Side is not L or R", name, c.line);
+            break;
+        }
+        char sess[48], trial[48], sid[24];
+        gait_io_copy_field(sess, sizeof sess, fv[col[C_SESSION]], fn[col[C_SESSION]]);
+        gait_io_copy_field(trial, sizeof trial, fv[col[C_TRIAL]], fn[col[C_TRIAL]]);
+        gait_io_copy_field(sid, sizeof sid, fv[col[C_STRIDE]], fn[col[C_STRIDE]]);
+        double v[GAIT_DEV_POINTS];
+        for (int p = 0; p < GAIT_DEV_POINTS && rc == GAIT_OK; p++) {
+            int r = gait_io_field_number(fv[val[p]], fn[val[p]], &v[p]);
+            if (r == 0)
+                v[p] = NAN;
+            else if (r < 0 || isinf(v[p]) || fabs(v[p]) > GAIT_FGDI_MAX_ABS_DEG)
+                rc = gait_error_set(err, GAIT_EFORMAT, "%s:%zu: GCpc_%d: %s", name, c.line, p,
+                                    r < 0 ? "not a number" : "not an angle within 360 deg");
+        }
+        if (rc)
+            break;
+        if (t->n >= GAIT_FGDI_MAX_STRIDES) {
+            rc = gait_error_set(err, GAIT_ERANGE, "%s:%zu: more than %u strides", name, c.line,
+                                GAIT_FGDI_MAX_STRIDES);
+            break;
+        }
+        size_t i = stride_of(t, subject, side, sess, trial, sid, c.line);
+        if (i == (size_t)-1) {
+            rc = gait_error_set(err, GAIT_ENOMEM, "%s:%zu: out of memory", name, c.line);
+            break;
+        }
+        if (t->have[i] & (1u << joint)) {
+            rc = gait_error_set(err, GAIT_EFORMAT, "%s:%zu: a second %s row for the stride of "
+                                "line %zu", name, c.line, var_names[joint], t->s[i].line);
+            break;
+        }
+        t->have[i] |= (unsigned char)(1u << joint);
+        memcpy(t->s[i].curves[joint], v, sizeof v);
+    }
+    if (rc == GAIT_OK && t->n == 0)
+        rc = gait_error_set(err, GAIT_ENODATA, "%s: no sagittal (Dim 2) row of PelvisAngles, "
+                            "HipAngles, KneeAngles or AnkleAngles", name);
+    if (rc) {
+        gait_fgdi_free(t);
+        return rc;
+    }
+    *out = t;
+    return GAIT_OK;
+}
+
+int gait_fgdi_parse(const char *text, size_t len, const char *name, gait_fgdi **out,
+                    gait_error *err)
+{
+    if (!out || (!text && len))
+        return gait_error_set(err, GAIT_EINVAL, "gait_fgdi_parse: NULL argument");
+    if (!name)
+        name = "(memory)";
+    if (len > GAIT_IO_MAX_TEXT_BYTES)
+        return gait_error_set(err, GAIT_ERANGE, "%s: %zu bytes is larger than the limit of %zu",
+                              name, len, GAIT_IO_MAX_TEXT_BYTES);
+    char *copy = gait_io_strndup(text, len);
+    if (!copy)
+        return gait_error_set(err, GAIT_ENOMEM, "%s: out of memory", name);
+    int rc = parse_text(copy, len, name, out, err);
+    free(copy);
+    return rc;
+}
+
+int gait_fgdi_read(const char *path, gait_fgdi **out, gait_error *err)
+{
+    if (!path || !out)
+        return gait_error_set(err, GAIT_EINVAL, "gait_fgdi_read: NULL argument");
+    unsigned char *buf = NULL;
+    size_t len = 0;
+    int rc = gait_io_slurp(path, GAIT_IO_MAX_TEXT_BYTES, &buf, &len, err);
+    if (rc)
+        return rc;
+    rc = parse_text((const char *)buf, len, path, out, err);
+    free(buf);
+    return rc;
+}
