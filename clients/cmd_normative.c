@@ -57,6 +57,21 @@ static void usage(FILE *f)
             "exit codes: 0 ok, 1 failed (no usable stride, unwritable file), 2 usage\n");
 }
 
+/* Room for one more stride's curves (counted): where to write them, NULL
+ * for want of memory. */
+static double *push(gn_builder *b)
+{
+    if (b->n == b->cap) {
+        size_t nc = b->cap ? 2 * b->cap : 64;
+        double *c = realloc(b->curves, nc * PER * sizeof *c);
+        if (!c)
+            return NULL;
+        b->curves = c;
+        b->cap = nc;
+    }
+    return b->curves + b->n++ * PER;
+}
+
 int gn_add_trial(gn_builder *b, const gait_trial *t, double until_s, const char *name)
 {
     gait_kin_options o;
@@ -80,18 +95,12 @@ int gn_add_trial(gn_builder *b, const gait_trial *t, double until_s, const char 
             b->n_refused++;
             continue;
         }
-        if (b->n == b->cap) {
-            size_t nc = b->cap ? 2 * b->cap : 64;
-            double *c = realloc(b->curves, nc * PER * sizeof *c);
-            if (!c) {
-                gait_kin_result_free(res);
-                return -1;
-            }
-            b->curves = c;
-            b->cap = nc;
+        double *c = push(b);
+        if (!c) {
+            gait_kin_result_free(res);
+            return -1;
         }
-        gait_dev_curves_from_stride(s, b->curves + b->n * PER);
-        b->n++;
+        gait_dev_curves_from_stride(s, c);
     }
     gait_kin_result_free(res);
     return 0;
@@ -122,19 +131,13 @@ static int gn_add_fgdi(gn_builder *b, const char *path, const unsigned char *ids
             b->n_refused++;
             continue;
         }
-        if (b->n == b->cap) {
-            size_t nc = b->cap ? 2 * b->cap : 64;
-            double *c = realloc(b->curves, nc * PER * sizeof *c);
-            if (!c) {
-                gait_fgdi_free(t);
-                fprintf(stderr, "gait normative: out of memory\n");
-                return GAIT_EXIT_FAIL;
-            }
-            b->curves = c;
-            b->cap = nc;
+        double *c = push(b);
+        if (!c) {
+            gait_fgdi_free(t);
+            fprintf(stderr, "gait normative: out of memory\n");
+            return GAIT_EXIT_FAIL;
         }
-        memcpy(b->curves + b->n * PER, fs->curves, PER * sizeof *b->curves);
-        b->n++;
+        memcpy(c, fs->curves, PER * sizeof *c);
     }
     gait_fgdi_free(t);
     return GAIT_EXIT_OK;
