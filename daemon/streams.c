@@ -131,6 +131,7 @@ static void stream_release(gd_stream *s)
         s->spare_rate_hz = s->rate_hz;
         s->spare_up_axis = s->up_axis;
         s->spare_up_sign = s->up_sign;
+        s->spare_neck_from_pelvis = s->neck_from_pelvis;
         s->kin = NULL;
     }
     free(s->ring);
@@ -253,7 +254,7 @@ static void axis_of(gait_v1_Axis a, int *axis, int *sign)
 static int make_kin(gd_daemon *d, gd_stream *s, gait_kin_stream **out)
 {
     if (s->spare_kin && s->spare_rate_hz == s->rate_hz && s->spare_up_axis == s->up_axis &&
-        s->spare_up_sign == s->up_sign) {
+        s->spare_up_sign == s->up_sign && s->spare_neck_from_pelvis == s->neck_from_pelvis) {
         gait_kin_stream_reset(s->spare_kin);
         *out = s->spare_kin;
         s->spare_kin = NULL;
@@ -265,6 +266,7 @@ static int make_kin(gd_daemon *d, gd_stream *s, gait_kin_stream **out)
     gait_kin_options_default(&o);
     o.up_axis = s->up_axis;
     o.up_sign = s->up_sign;
+    o.neck_from_pelvis = s->neck_from_pelvis;
     gait_error err;
     gait_error_clear(&err);
     int rc = gait_kin_stream_create_shared(out, &o, s->rate_hz, 0, &err);
@@ -336,13 +338,15 @@ void gd_streams_on_info(gd_daemon *d, const gait_v1_StreamInfo *si, int valid)
         if (s->state == GD_STREAM_ACTIVE) {
             int changed = s->rate_hz != si->frame_rate_hz || s->up_axis != axis ||
                           s->up_sign != sign || s->check.joint_mask != si->joint_mask ||
-                          s->check.unit_scale != gd_unit_scale(si->length_unit);
+                          s->check.unit_scale != gd_unit_scale(si->length_unit) ||
+                          s->neck_from_pelvis != (si->neck_from_pelvis != 0);
             s->height_m = si->height_m;
             snprintf(s->claimed_subject, sizeof s->claimed_subject, "%s", si->claimed_subject_id);
             if (changed) {
                 s->rate_hz = si->frame_rate_hz;
                 s->up_axis = axis;
                 s->up_sign = sign;
+                s->neck_from_pelvis = si->neck_from_pelvis != 0;
                 gd_frame_check_init(&s->check, si->joint_mask, gd_unit_scale(si->length_unit),
                                     d->cfg.max_frame_rate);
                 s->have_t0 = 0;
@@ -362,7 +366,7 @@ void gd_streams_on_info(gd_daemon *d, const gait_v1_StreamInfo *si, int valid)
         pthread_mutex_lock(&c->lock);
         if (c->state == GD_STREAM_FREE && !c->dirty && c->spare_kin &&
             c->spare_rate_hz == si->frame_rate_hz && c->spare_up_axis == axis &&
-            c->spare_up_sign == sign)
+            c->spare_up_sign == sign && c->spare_neck_from_pelvis == (si->neck_from_pelvis != 0))
             slot = c;
         pthread_mutex_unlock(&c->lock);
     }
@@ -389,6 +393,7 @@ void gd_streams_on_info(gd_daemon *d, const gait_v1_StreamInfo *si, int valid)
     s->rate_hz = si->frame_rate_hz;
     s->up_axis = axis;
     s->up_sign = sign;
+    s->neck_from_pelvis = si->neck_from_pelvis != 0;
     s->height_m = si->height_m;
     snprintf(s->claimed_subject, sizeof s->claimed_subject, "%s", si->claimed_subject_id);
     gd_frame_check_init(&s->check, si->joint_mask, gd_unit_scale(si->length_unit),

@@ -117,6 +117,13 @@ typedef struct gait_kin_joints {
     gait_markerset markerset;
     unsigned char present[GAIT_JOINT_COUNT];
     double *xyz;                  /* n_frames * GAIT_JOINT_COUNT * 3 */
+    /* 1: the marker set has no trunk markers (Plug-in Gait lower body: no
+     * C7, no shoulders) and NECK is not measured but the pelvis frame's up
+     * axis (0.5 m above the pelvis, perpendicular to the ASIS line and the
+     * ASIS-PSIS line): hip flexion is then the thigh's against the pelvis,
+     * as the clinical models define it, and the trunk is unknown (its angle
+     * and length NaN, no trunk in the dynamics). */
+    int neck_from_pelvis;
 } gait_kin_joints;
 
 int gait_kin_joints_create(gait_kin_joints **out, size_t n_frames, double rate_hz,
@@ -149,6 +156,9 @@ typedef struct gait_kin_options {
     double foot_offset_deg;    /* added to the foot angle (ankle->toe line) when no heel point exists; default 0 */
     double min_stride_s;       /* strides shorter or longer are rejected: default 0.6 s, */
     double max_stride_s;       /*   2.5 s */
+    int neck_from_pelvis;      /* the NECK joint is the pelvis axis (gait_kin_joints): a stream's
+                                  frames of a lower-body marker set (StreamInfo); batch analyses
+                                  take it from the joints. Default 0 */
 } gait_kin_options;
 
 void gait_kin_options_default(gait_kin_options *o);
@@ -297,13 +307,16 @@ const char *gait_kin_angle_name(int angle);       /* "hip_flexion_l", ... */
 enum {
     GAIT_STRIDE_FILLED = 1u << 0,        /* some samples were gap-filled */
     GAIT_STRIDE_NO_HEEL = 1u << 1,       /* no heel point: the ankle stood in for events */
-    GAIT_STRIDE_NO_TRUNK = 1u << 2,      /* no neck: trunk angle and hip flexion are NaN */
+    GAIT_STRIDE_NO_TRUNK = 1u << 2,      /* no neck: trunk angle NaN, and hip flexion unless
+                                            GAIT_STRIDE_HIP_PELVIS */
     GAIT_STRIDE_RAW_RESAMPLED = 1u << 3, /* raw positions resampled to GAIT_STRIDE_MAX_RAW */
     GAIT_STRIDE_NO_OPPOSITE = 1u << 4,   /* opposite-side events missing: double support NaN */
     GAIT_STRIDE_ONE_SIDE = 1u << 5,      /* the marker set has one leg only (Winter) */
     GAIT_STRIDE_NO_FOOT_OFF = 1u << 6,   /* no toe off of this side found: foot_off NaN */
-    GAIT_STRIDE_TREADMILL = 1u << 7      /* on a treadmill (the pelvis hardly moved): stride
+    GAIT_STRIDE_TREADMILL = 1u << 7,     /* on a treadmill (the pelvis hardly moved): stride
                                             length and speed include the belt's travel */
+    GAIT_STRIDE_HIP_PELVIS = 1u << 8     /* hip flexion against the pelvis (no trunk: a lower-
+                                            body marker set, neck_from_pelvis) */
 };
 
 typedef struct gait_stride_quality {

@@ -358,8 +358,10 @@ static int build_stride(kin_ctx *c, const kin_window *w, gait_side side, size_t 
         oheel = gait_joint_side(GAIT_JOINT_ANKLE_L, opp);
         s->quality.flags |= GAIT_STRIDE_NO_HEEL;
     }
-    if (!c->present[GAIT_JOINT_NECK])
+    if (!c->present[GAIT_JOINT_NECK] || c->o.neck_from_pelvis)
         s->quality.flags |= GAIT_STRIDE_NO_TRUNK;
+    if (c->present[GAIT_JOINT_NECK] && c->o.neck_from_pelvis)
+        s->quality.flags |= GAIT_STRIDE_HIP_PELVIS;
     if (!c->present[GAIT_JOINT_HIP_L] || !c->present[GAIT_JOINT_HIP_R])
         s->quality.flags |= GAIT_STRIDE_ONE_SIDE;
 
@@ -417,6 +419,12 @@ static int build_stride(kin_ctx *c, const kin_window *w, gait_side side, size_t 
         unwrap_deg(tmp, n);
         kin_tn_apply(&tn, tmp, 1, s->joint_deg[g]);
     }
+    /* The pelvis axis stood in for the trunk of the hip angles only: no
+     * trunk angle, position or length is known. */
+    if (c->o.neck_from_pelvis) {
+        for (int p = 0; p < GAIT_STRIDE_POINTS; p++)
+            s->segment_deg[GAIT_KIN_SEG_TRUNK][p] = NAN;
+    }
     /* Raw-time positions, resampled when the stride is longer than the
      * record holds. */
     if (n <= GAIT_STRIDE_MAX_RAW) {
@@ -435,6 +443,9 @@ static int build_stride(kin_ctx *c, const kin_window *w, gait_side side, size_t 
                     s->raw_xy[i][j][k] = tmp[i];
             }
     }
+    if (c->o.neck_from_pelvis)
+        for (size_t i = 0; i < s->n_raw; i++)
+            s->raw_xy[i][GAIT_JOINT_NECK][0] = s->raw_xy[i][GAIT_JOINT_NECK][1] = NAN;
     /* Raw heights above the stride's own floor (its lowest foot point), so
      * that a record does not depend on the frames around it. */
     double lowest = INFINITY;

@@ -446,6 +446,7 @@ static int fill_pelvis_set(const gait_trial *t, const labels *L, gait_markerset 
                               "%s: the pelvis frame needs LPSI/RPSI or SACR markers",
                               gait_trial_name(t));
     size_t n = J->n_frames;
+    const int trunk_markers = (c7 >= 0) || (lsho >= 0 && rsho >= 0);
     double legl[2];
     for (int s = 0; s < 2; s++) {
         legl[s] = o->leg_length_m[s];
@@ -496,11 +497,23 @@ static int fill_pelvis_set(const gait_trial *t, const labels *L, gait_markerset 
         }
         mid3(row + 3 * GAIT_JOINT_HIP_L, row + 3 * GAIT_JOINT_HIP_R, row + 3 * GAIT_JOINT_PELVIS);
         const double *c = pt(t, c7, f);
-        if (fin3(c))
+        if (fin3(c)) {
             memcpy(row + 3 * GAIT_JOINT_NECK, c, 3 * sizeof(double));
-        else
+        } else if (!trunk_markers) {
+            /* a lower-body set: the pelvis frame's up axis stands in for
+             * the trunk, so that hip flexion is the thigh's against the
+             * pelvis (Plug-in Gait's definition), neck = O_pelvis + 0.5 e_z */
+            double *nk = row + 3 * GAIT_JOINT_NECK;
+            const double *pc = row + 3 * GAIT_JOINT_PELVIS;
+            if (okp && fin3(pc))
+                for (int k = 0; k < 3; k++)
+                    nk[k] = pc[k] + 0.5 * ez[k];
+            else
+                set_nan3(nk);
+        } else {
             mid3(row + 3 * GAIT_JOINT_SHOULDER_L, row + 3 * GAIT_JOINT_SHOULDER_R,
                  row + 3 * GAIT_JOINT_NECK);
+        }
     }
     const int jl[5] = {GAIT_JOINT_KNEE_L, GAIT_JOINT_ANKLE_L, GAIT_JOINT_HEEL_L, GAIT_JOINT_TOE_L,
                        GAIT_JOINT_SHOULDER_L};
@@ -510,7 +523,8 @@ static int fill_pelvis_set(const gait_trial *t, const labels *L, gait_markerset 
             if (ids[q] >= 0)
                 J->present[gait_joint_side(jl[q], s == 0 ? GAIT_SIDE_LEFT : GAIT_SIDE_RIGHT)] = 1;
     }
-    J->present[GAIT_JOINT_NECK] = (c7 >= 0) || (lsho >= 0 && rsho >= 0);
+    J->present[GAIT_JOINT_NECK] = 1;
+    J->neck_from_pelvis = !trunk_markers;
     return GAIT_OK;
 }
 

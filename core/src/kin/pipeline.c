@@ -102,6 +102,7 @@ static int resample_joints(const gait_kin_joints *j, double rate, size_t max_gap
     r->up_axis = j->up_axis;
     r->up_sign = j->up_sign;
     r->markerset = j->markerset;
+    r->neck_from_pelvis = j->neck_from_pelvis;
     memcpy(r->present, j->present, sizeof r->present);
     double *x = malloc((n + ny + 1) * sizeof *x);
     if (!x) {
@@ -151,6 +152,7 @@ static int analyse(const gait_kin_joints *j0, const gait_trial *t, const gait_ki
     r->markerset = j->markerset;
     r->n_frames = j->n_frames;
     gait_kin_options oo = *o;
+    oo.neck_from_pelvis = o->neck_from_pelvis || j->neck_from_pelvis;
     if (oo.up_axis < 0) {
         oo.up_axis = j->up_axis;
         oo.up_sign = j->up_sign;
@@ -220,6 +222,10 @@ static int analyse(const gait_kin_joints *j0, const gait_trial *t, const gait_ki
     memcpy(r->sag, c.b.sag, j->n_frames * KIN_J * 2 * sizeof *r->sag);
     for (size_t i = 0; i < j->n_frames * KIN_J; i++)
         r->sag[2 * i + 1] -= c.frame.floor_up;
+    if (oo.neck_from_pelvis) /* no trunk position is known (gait_kin_joints) */
+        for (size_t f = 0; f < j->n_frames; f++)
+            r->sag[(f * KIN_J + GAIT_JOINT_NECK) * 2] =
+                r->sag[(f * KIN_J + GAIT_JOINT_NECK) * 2 + 1] = NAN;
     kin_ctx_cleanup(&c);
     gait_kin_joints_free(rs);
     *out = r;

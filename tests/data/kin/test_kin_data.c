@@ -16,6 +16,8 @@
  * - newwalk.c3d and the OpenSim subject01 trial: kinematic events against
  *   the force plate events (printed, within 3 frames);
  * - Winter's table: the heel strike of the right foot is found;
+ * - gait-pig.c3d, a lower-body marker set: hip flexion against the pelvis
+ *   axis, hip and knee against the file's own Plug-in Gait angles;
  * - the Kinect runs' body dimensions (left thigh + shank, gait_body_dims)
  *   against the recording software's leg length in the Height files: mean
  *   |difference| under 1 cm, none over 5 cm.
@@ -627,11 +629,129 @@ static void opensim_vs_ik(void)
     gait_trial_free(t);
 }
 
+/* A lower-body Plug-in Gait set (gait-pig.c3d: no C7, no shoulders): hip
+ * flexion against the pelvis axis (GAIT_STRIDE_HIP_PELVIS, the trunk
+ * unknown), and with the knee against the lab's own Plug-in Gait angles
+ * stored in the file (Vicon's 3D model, X = flexion), each stride's curve
+ * over the same frames, time-normalised alike: correlation and RMS. */
+static void pig_angles(void)
+{
+    gait_trial *t = read_trial("c3d/gait-pig.c3d");
+    if (!t)
+        return;
+    gait_kin_options o;
+    gait_kin_options_default(&o);
+    gait_kin_result *r;
+    gait_error e;
+    int rc = gait_kin_analyse_trial(t, &o, &r, &e);
+    GAIT_CHECK(rc == GAIT_OK, "gait-pig.c3d: %s", e.msg);
+    if (rc != GAIT_OK) {
+        gait_trial_free(t);
+        return;
+    }
+    static const char *lab[2][2] = { { "LHipAngles", "LKneeAngles" }, { "RHipAngles", "RKneeAngles" } };
+    for (size_t i = 0; i < gait_kin_result_n_strides(r); i++) {
+        const gait_stride *st = gait_kin_result_stride(r, i);
+        int sd = st->side == GAIT_SIDE_RIGHT;
+        GAIT_CHECK((st->quality.flags & GAIT_STRIDE_HIP_PELVIS) &&
+                       (st->quality.flags & GAIT_STRIDE_NO_TRUNK) &&
+                       isnan(st->segment_deg[GAIT_KIN_SEG_TRUNK][50]) && isnan(st->dims.trunk_m),
+                   "stride %zu: flags %#x, the trunk not unknown", i, st->quality.flags);
+        for (int q = 0; q < 2; q++) {
+            int pt = gait_trial_find(t, lab[sd][q]);
+            GAIT_CHECK(pt >= 0, "no %s", lab[sd][q]);
+            if (pt < 0)
+                continue;
+            size_t n = st->end_frame - st->start_frame + 1;
+            double *x = malloc(n * sizeof *x), y[GAIT_STRIDE_POINTS];
+            for (size_t f = 0; f < n; f++)
+                x[f] = gait_trial_point(t, st->start_frame + f, (size_t)pt)[0];
+            gait_time_normalise(x, n, 1, y, GAIT_STRIDE_POINTS);
+            free(x);
+            const double *ours = st->joint_deg[(sd ? GAIT_ANGLE_HIP_R : GAIT_ANGLE_HIP_L) + q];
+            double sa = 0, sb = 0, saa = 0, sbb = 0, sab = 0, se = 0;
+            int m = 0;
+            for (int p = 0; p < GAIT_STRIDE_POINTS; p++) {
+                if (!isfinite(y[p]) || !isfinite(ours[p]))
+                    continue;
+                sa += ours[p], sb += y[p], saa += ours[p] * ours[p], sbb += y[p] * y[p];
+                sab += ours[p] * y[p], se += (ours[p] - y[p]) * (ours[p] - y[p]);
+                m++;
+            }
+            double rr = (sab - sa * sb / m) / sqrt((saa - sa * sa / m) * (sbb - sb * sb / m));
+            double rms = sqrt(se / m), off = (sa - sb) / m;
+            printf("gait-pig.c3d %s stride %s against Plug-in Gait: r %.3f, RMS %.1f deg, mean "
+                   "offset %+.1f deg (%d points)\n", q ? "knee" : "hip", sd ? "right" : "left",
+                   rr, rms, off, m);
+            /* the knee's offset is the knee width's: Plug-in Gait puts the
+             * knee centre medial of the KNE marker by half the measured
+             * width, which this file does not store */
+            GAIT_CHECK(m > 80 && rr > 0.97 && (q || rms < 4.0), "%s: r %.3f, RMS %.1f",
+                       lab[sd][q], rr, rms);
+        }
+    }
+    /* live alike: gaitd's stream of the same joints, told by StreamInfo
+     * that the neck is the pelvis axis, gives the hip against the pelvis
+     * too (this 2.8 s trial's two strides sit at the stream's window edges,
+     * where its events may fall a frame apart from the batch's: the hip
+     * curves within 0.1 deg, not the Kinect runs' 0.01) */
+    gait_kin_joints *j = NULL;
+    if (gait_kin_joints_from_trial(t, &o, &j, &e) == GAIT_OK) {
+        GAIT_CHECK(j->neck_from_pelvis == 1, "gait-pig.c3d: the neck not from the pelvis");
+        gait_kin_options so = o;
+        so.neck_from_pelvis = j->neck_from_pelvis;
+        gait_kin_stream *ks = NULL;
+        GAIT_CHECK(gait_kin_stream_create(&ks, &so, j->rate_hz, 0.0, &e) == GAIT_OK, "%s", e.msg);
+        size_t ng = 0, nn;
+        gait_stride out[4];
+        gait_kin_frame f;
+        for (size_t i = 0; ks && i < j->n_frames; i++) {
+            gait_kin_joints_frame(j, i, &f);
+            if (gait_kin_stream_push(ks, &f, out, 4, &nn, &e) == GAIT_OK)
+                for (size_t k = 0; k < nn && ng < 64; k++)
+                    stream_out[ng++] = out[k];
+        }
+        do {
+            nn = 0;
+            if (ks)
+                gait_kin_stream_flush(ks, out, 4, &nn, &e);
+            for (size_t k = 0; k < nn && ng < 64; k++)
+                stream_out[ng++] = out[k];
+        } while (nn > 0);
+        gait_kin_stream_free(ks);
+        double worst = 0;
+        size_t matched = 0;
+        for (size_t k = 0; k < ng; k++) {
+            const gait_stride *g = &stream_out[k];
+            GAIT_CHECK((g->quality.flags & GAIT_STRIDE_HIP_PELVIS) && isnan(g->dims.trunk_m),
+                       "gait-pig.c3d stream: flags %#x, trunk %g m", g->quality.flags,
+                       g->dims.trunk_m);
+            for (size_t i = 0; i < gait_kin_result_n_strides(r); i++) {
+                const gait_stride *bs = gait_kin_result_stride(r, i);
+                if (bs->side != g->side || bs->start_frame != g->start_frame)
+                    continue;
+                matched++;
+                int h = g->side == GAIT_SIDE_RIGHT ? GAIT_ANGLE_HIP_R : GAIT_ANGLE_HIP_L;
+                for (int p = 0; p < GAIT_STRIDE_POINTS; p++)
+                    worst = fmax(worst, fabs(g->joint_deg[h][p] - bs->joint_deg[h][p]));
+            }
+        }
+        printf("gait-pig.c3d: %zu streamed strides, hip angles as the batch's within %.2g deg\n",
+               matched, worst);
+        GAIT_CHECK(matched == gait_kin_result_n_strides(r) && worst < 0.1,
+                   "gait-pig.c3d stream: %zu strides matched, hip within %g deg", matched, worst);
+        gait_kin_joints_free(j);
+    }
+    gait_kin_result_free(r);
+    gait_trial_free(t);
+}
+
 int main(void)
 {
     gait_test_require_data();
     kinect_runs();
     c3d_events();
+    pig_angles();
     other_trials();
     opensim_vs_ik();
     return gait_test_report();
