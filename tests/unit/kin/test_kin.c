@@ -563,6 +563,28 @@ static void test_markerset(void **state)
     assert_true(fabs(hl[2] - (1.0 + (-0.30 * PW - 10.9) / 1000)) < 1e-9);
     assert_true(fabs(hr[1] + (0.33 * PW + 7.3) / 1000) < 1e-9);
     assert_true(isnan(j->xyz[GAIT_JOINT_KNEE_L * 3]));
+    /* no C7 or shoulders (lower body): the neck is the pelvis frame's up
+     * axis, 0.5 m above the pelvis (the hip centres' midpoint) */
+    assert_int_equal(j->neck_from_pelvis, 1);
+    assert_int_equal(j->present[GAIT_JOINT_NECK], 1);
+    const double *pc = j->xyz + GAIT_JOINT_PELVIS * 3, *nk = j->xyz + GAIT_JOINT_NECK * 3;
+    assert_true(fabs(nk[0] - pc[0]) < 1e-12 && fabs(nk[1] - pc[1]) < 1e-12 &&
+                fabs(nk[2] - pc[2] - 0.5) < 1e-12);
+    gait_kin_joints_free(j);
+    /* tilted 10 deg anteriorly (ASIS down, PSIS up: a rotation about the
+     * left axis y): the axis leans forward by as much */
+    double a = 10.0 * M_PI / 180.0;
+    for (size_t f = 0; f < 3; f++)
+        for (size_t m = 0; m < 4; m++) {
+            double *q = x + (f * 12 + m) * 3;
+            double px = P[m][0], pz = P[m][2] - 1.0;
+            q[0] = px * cos(a) + pz * sin(a);
+            q[2] = 1.0 - px * sin(a) + pz * cos(a);
+        }
+    assert_int_equal(gait_kin_joints_from_trial(t, NULL, &j, NULL), GAIT_OK);
+    pc = j->xyz + GAIT_JOINT_PELVIS * 3;
+    nk = j->xyz + GAIT_JOINT_NECK * 3;
+    assert_true(fabs(atan2(nk[0] - pc[0], nk[2] - pc[2]) - a) < 1e-9);
     gait_kin_joints_free(j);
     gait_trial_free(t);
 
@@ -575,6 +597,7 @@ static void test_markerset(void **state)
     assert_int_equal(gait_kin_joints_from_trial(t, NULL, &j, NULL), GAIT_OK);
     assert_int_equal(j->present[GAIT_JOINT_HEEL_L], 0);
     assert_int_equal(j->present[GAIT_JOINT_TOE_L], 1);
+    assert_int_equal(j->neck_from_pelvis, 0); /* a measured neck */
     gait_kin_joints_free(j);
     gait_trial_free(t);
 
