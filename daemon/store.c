@@ -280,9 +280,9 @@ int gd_store_restore(const char *src_path, const char *dst_path, uint32_t *subje
      * then a checkpoint so that the file alone holds the result */
     gd_store *s = NULL;
     rc = gd_store_open(&s, dst_path, m, sizeof m);
-    if (rc) {
+    if (rc || !s) {
         snprintf(msg, cap, "%s: %s", dst_path, m);
-        return rc;
+        return rc ? rc : GAIT_EIO;
     }
     sqlite3 *src = NULL;
     if (sqlite3_open_v2(src_path, &src, SQLITE_OPEN_READONLY, NULL) != SQLITE_OK)

@@ -461,8 +461,11 @@ int gait_c3d_write_mem(const gait_trial *t, unsigned char **out, size_t *out_len
     long first = (isfinite(f0) && fabs(f0) < 1e6) ? llround(f0) + 1 : 1;
     if (first < 1 || first + (long)nf - 1 > 65535)
         first = 1;
-    if (b.oom) /* the header did not fit: nothing to patch */
+    if (b.oom) { /* the header did not fit: nothing to patch (scan-build: geo leaked) */
+        free(geo);
+        free(b.p);
         return gait_error_set(err, GAIT_ENOMEM, "%s: out of memory", nm);
+    }
     b.p[0] = 2;
     b.p[1] = C3D_KEY;
     set_i16(&b, 2, (int)np);

@@ -222,7 +222,6 @@ static int trc_parse(const char *text, size_t len, const char *name, gait_trial 
         rate = 0.0;
     double t_first = NAN, t_last = NAN;
     c = body;
-    rc = GAIT_OK;
     {
         /* pass 1b: first and last time, so that a missing DataRate can be
          * derived (and so that garbage in the time column is reported). */
