@@ -84,7 +84,10 @@ static void print_text(const dy_session *s)
                ss->L, s->treadmill ? " (treadmill belt)" : "", ss->K, src_name(ss->source_mask),
                (ss->flags & GAIT_DYN_STRIDE_PARTIAL_FORCE)
                    ? " (partial: a foot down had no force; COM figures withheld when > 5 %)" : "",
-               (ss->flags & GAIT_DYN_STRIDE_NO_TRUNK) ? " (no trunk: hip power unknown)" : "");
+               !(ss->flags & GAIT_DYN_STRIDE_NO_TRUNK) ? ""
+               : isfinite(ss->joint[s->side[i] == GAIT_SIDE_RIGHT][0].work_pos)
+                   ? " (no trunk: hip power against the pelvis)"
+                   : " (no trunk: hip power unknown)");
         printf("  %-8s %9s %9s %8s %8s %9s %9s %10s\n", "joint", "peak+", "peak-", "W+ J",
                "W- J", "J2 Nms", "J3 s^2", "J4 Nms^2");
         for (int sd = 0; sd < 2; sd++)

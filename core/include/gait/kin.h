@@ -445,6 +445,12 @@ const gait_sagittal_frame *gait_kin_result_frame(const gait_kin_result *r);
 /* Filtered, filled canonical joints in the sagittal frame: [frame][joint][2]
  * (NaN where not available), at gait_kin_result_rate(). */
 const double *gait_kin_result_sagittal(const gait_kin_result *r, size_t *n_frames);
+/* A lower-body marker set's pelvis axis (gait_kin_joints.neck_from_pelvis):
+ * per frame the sagittal position of its top, as the virtual neck was
+ * (which gait_kin_result_sagittal leaves NaN: no trunk position is known),
+ * [frame][2] like the joints there; NULL when the neck was measured or
+ * absent. The hip's reference for its angular velocity (hip power). */
+const double *gait_kin_result_pelvis_axis(const gait_kin_result *r);
 double gait_kin_result_rate(const gait_kin_result *r);
 gait_markerset gait_kin_result_markerset(const gait_kin_result *r);
 /* Samples filled and left NaN over the used joints of the whole trial. */

@@ -131,6 +131,7 @@ void gait_dyn_motion_release(gait_dyn_motion *m)
     free(m->trunk_xy);
     free(m->heel_xy);
     free(m->contact);
+    free(m->pelvis_axis_xy);
     memset(m, 0, sizeof *m);
 }
 
@@ -247,6 +248,7 @@ typedef struct dyn_ws {
     double *pts;     /* filtered leg points, like motion->leg_xy */
     double *trunk;   /* filtered trunk top [f][2] */
     unsigned char *valid; /* [f] all needed points finite */
+    unsigned char *valid_ref; /* [f] valid and the pelvis axis finite (no trunk), or NULL */
     /* segment kinematics: [f][s][link] (link GAIT_DYN_MAX_LINKS = trunk, side 0) */
     double *theta, *omega, *alpha;
     double *com;     /* [f][s][link][2] */
@@ -267,6 +269,7 @@ static void ws_free(dyn_ws *w)
     free(w->pts);
     free(w->trunk);
     free(w->valid);
+    free(w->valid_ref);
     free(w->theta);
     free(w->omega);
     free(w->alpha);
@@ -621,6 +624,11 @@ int gait_dyn_solve(const gait_dyn_body *body, const gait_dyn_motion *motion,
     const size_t n = m->n_frames, nlk = body->n_links;
     const double dt = 1.0 / m->rate_hz;
     const int have_trunk = m->trunk_xy && body->trunk.mass > 0.0;
+    /* without a trunk, a lower-body marker set's pelvis axis: the hip's
+     * reference for omega_hip = omega_thigh - omega_pelvis (Plug-in Gait's
+     * hip power), nothing else (no trunk mass, no COM) */
+    const double *axis = have_trunk ? NULL : m->pelvis_axis_xy;
+    const int have_ref = have_trunk || axis != NULL;
 
     dyn_ws w;
     memset(&w, 0, sizeof w);
@@ -629,6 +637,7 @@ int gait_dyn_solve(const gait_dyn_body *body, const gait_dyn_motion *motion,
     w.pts = malloc(npts * sizeof *w.pts);
     w.trunk = malloc(n * 2 * sizeof *w.trunk);
     w.valid = calloc(n, 1);
+    w.valid_ref = axis ? calloc(n, 1) : NULL;
     w.theta = malloc(n * 2 * NLK * sizeof(double));
     w.omega = malloc(n * 2 * NLK * sizeof(double));
     w.alpha = malloc(n * 2 * NLK * sizeof(double));
@@ -654,7 +663,7 @@ int gait_dyn_solve(const gait_dyn_body *body, const gait_dyn_motion *motion,
         r->com_acc = malloc(n * 2 * sizeof(double));
         r->residual = malloc(n * 3 * sizeof(double));
     }
-    if (!w.pts || !w.trunk || !w.valid || !w.theta || !w.omega || !w.alpha || !w.com ||
+    if (!w.pts || !w.trunk || !w.valid || (axis && !w.valid_ref) || !w.theta || !w.omega || !w.alpha || !w.com ||
         !w.acc || !w.series || !w.work || !w.ext || (n_plates && (!w.plate || !w.loaded)) || !r ||
         !r->moment || !r->moment_raw || !r->power || !r->omega || !r->reaction || !r->grf ||
         !r->source || !r->flags || !r->com || !r->com_acc || !r->residual) {
@@ -701,6 +710,9 @@ int gait_dyn_solve(const gait_dyn_body *body, const gait_dyn_motion *motion,
             w.trunk[f * 2 + 1] = m->trunk_xy[f * 2 + 1];
             if (!isfinite(w.trunk[f * 2]) || !isfinite(w.trunk[f * 2 + 1]))
                 ok = 0;
+        } else if (axis) { /* a frame without it loses its hip power only */
+            w.trunk[f * 2] = axis[f * 2];
+            w.trunk[f * 2 + 1] = axis[f * 2 + 1];
         }
         w.valid[f] = (unsigned char)ok;
     }
@@ -733,9 +745,12 @@ int gait_dyn_solve(const gait_dyn_body *body, const gait_dyn_motion *motion,
             }
         }
     }
-    if (have_trunk)
+    for (size_t f = 0; axis && f < n; f++)
+        w.valid_ref[f] = w.valid[f] && isfinite(w.trunk[f * 2]) && isfinite(w.trunk[f * 2 + 1]);
+    if (have_ref)
         for (int k = 0; k < 2; k++) {
-            rc = filter_runs(&w.trunk[k], n, 2, w.valid, o.kin_cutoff_hz, m->rate_hz, w.work, err);
+            rc = filter_runs(&w.trunk[k], n, 2, have_trunk ? w.valid : w.valid_ref,
+                             o.kin_cutoff_hz, m->rate_hz, w.work, err);
             if (rc)
                 goto fail;
         }
@@ -761,12 +776,16 @@ int gait_dyn_solve(const gait_dyn_body *body, const gait_dyn_motion *motion,
                 dyn_link_com(&body->leg[s][i], P, D, &w.com[SK(f, s, i) * 2]);
             }
         }
-        if (have_trunk) {
+        if (have_ref) {
             double base[2];
             trunk_base(m, w.pts, f, base);
             const double *T = &w.trunk[f * 2];
+            double *tc = &w.com[SK(f, 0, GAIT_DYN_MAX_LINKS) * 2];
             w.theta[SK(f, 0, GAIT_DYN_MAX_LINKS)] = atan2(T[1] - base[1], T[0] - base[0]);
-            dyn_link_com(&body->trunk, base, T, &w.com[SK(f, 0, GAIT_DYN_MAX_LINKS) * 2]);
+            if (have_trunk)
+                dyn_link_com(&body->trunk, base, T, tc);
+            else
+                tc[0] = tc[1] = NAN; /* the pelvis axis has no mass */
         }
     }
     for (size_t a = 0; a < n;) {
@@ -797,6 +816,29 @@ int gait_dyn_solve(const gait_dyn_body *body, const gait_dyn_motion *motion,
                 }
         }
         a = b;
+    }
+    if (axis) {
+        /* the pelvis axis' angle and rate over its own runs (it may miss
+         * frames the legs have: their hip power stays NaN) */
+        for (size_t f = 0; f < n; f++)
+            w.omega[SK(f, 0, GAIT_DYN_MAX_LINKS)] = w.alpha[SK(f, 0, GAIT_DYN_MAX_LINKS)] = NAN;
+        for (size_t a = 0; a < n;) {
+            while (a < n && !w.valid_ref[a])
+                a++;
+            size_t b = a;
+            while (b < n && w.valid_ref[b])
+                b++;
+            if (b - a >= 4) {
+                const size_t l = GAIT_DYN_MAX_LINKS;
+                for (size_t f = a + 1; f < b; f++) {
+                    double d = w.theta[SK(f, 0, l)] - w.theta[SK(f - 1, 0, l)];
+                    w.theta[SK(f, 0, l)] -= 2.0 * M_PI * floor(d / (2.0 * M_PI) + 0.5);
+                }
+                diff_run(&w.theta[SK(0, 0, l)], 2 * NLK, a, b, dt, &w.omega[SK(0, 0, l)],
+                         &w.alpha[SK(0, 0, l)], 2 * NLK);
+            }
+            a = b;
+        }
     }
 
     /* 4. Plates: resample, filter, find the loaded intervals, assign each
@@ -945,7 +987,7 @@ int gait_dyn_solve(const gait_dyn_body *body, const gait_dyn_motion *motion,
                 r->moment[FSJ(f, s, j)] = gait_dyn_clinical_sign((int)j) * M[j];
                 r->reaction[FSJ(f, s, j) * 2] = F[j][0];
                 r->reaction[FSJ(f, s, j) * 2 + 1] = F[j][1];
-                double wp = j == 0 ? (have_trunk ? w.omega[SK(f, 0, GAIT_DYN_MAX_LINKS)] : NAN)
+                double wp = j == 0 ? (have_ref ? w.omega[SK(f, 0, GAIT_DYN_MAX_LINKS)] : NAN)
                                    : w.omega[SK(f, s, j - 1)];
                 double om = w.omega[SK(f, s, j)] - wp;
                 r->omega[FSJ(f, s, j)] = om;

@@ -370,6 +370,16 @@ static void medial_offset(double *p, const double ey[3], int left, double width,
 }
 
 /* Mean distance between two points over the frames where both are valid. */
+/* Whether marker idx (-1: absent) is measured in any of the n frames (a
+ * label whose samples are all missing is no marker). */
+static int measured(const gait_trial *t, int idx, size_t n)
+{
+    for (size_t f = 0; idx >= 0 && f < n; f++)
+        if (fin3(pt(t, idx, f)))
+            return 1;
+    return 0;
+}
+
 static double mean_dist(const gait_trial *t, int a, int b, size_t n)
 {
     double s = 0.0;
@@ -446,7 +456,7 @@ static int fill_pelvis_set(const gait_trial *t, const labels *L, gait_markerset 
                               "%s: the pelvis frame needs LPSI/RPSI or SACR markers",
                               gait_trial_name(t));
     size_t n = J->n_frames;
-    const int trunk_markers = (c7 >= 0) || (lsho >= 0 && rsho >= 0);
+    const int trunk_markers = measured(t, c7, n) || (measured(t, lsho, n) && measured(t, rsho, n));
     double legl[2];
     for (int s = 0; s < 2; s++) {
         legl[s] = o->leg_length_m[s];

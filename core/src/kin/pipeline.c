@@ -13,6 +13,7 @@ struct gait_kin_result {
     size_t n_events;
     gait_sagittal_frame frame;
     double *sag;
+    double *axis; /* the pelvis axis' top [frame][2] (neck_from_pelvis), else NULL */
     size_t n_frames;
     double rate;
     gait_markerset markerset;
@@ -41,6 +42,7 @@ void gait_kin_result_free(gait_kin_result *r)
     free(r->strides);
     free(r->events);
     free(r->sag);
+    free(r->axis);
     free(r);
 }
 
@@ -64,6 +66,11 @@ const gait_sagittal_frame *gait_kin_result_frame(const gait_kin_result *r)
 {
     return r ? &r->frame : NULL;
 }
+const double *gait_kin_result_pelvis_axis(const gait_kin_result *r)
+{
+    return r ? r->axis : NULL;
+}
+
 const double *gait_kin_result_sagittal(const gait_kin_result *r, size_t *n_frames)
 {
     if (n_frames)
@@ -222,10 +229,19 @@ static int analyse(const gait_kin_joints *j0, const gait_trial *t, const gait_ki
     memcpy(r->sag, c.b.sag, j->n_frames * KIN_J * 2 * sizeof *r->sag);
     for (size_t i = 0; i < j->n_frames * KIN_J; i++)
         r->sag[2 * i + 1] -= c.frame.floor_up;
-    if (oo.neck_from_pelvis) /* no trunk position is known (gait_kin_joints) */
-        for (size_t f = 0; f < j->n_frames; f++)
-            r->sag[(f * KIN_J + GAIT_JOINT_NECK) * 2] =
-                r->sag[(f * KIN_J + GAIT_JOINT_NECK) * 2 + 1] = NAN;
+    if (oo.neck_from_pelvis) { /* no trunk position is known (gait_kin_joints) */
+        r->axis = malloc(cap * 2 * sizeof *r->axis);
+        if (!r->axis) {
+            rc = gait_error_set(err, GAIT_ENOMEM, "kinematics: no memory for the result");
+            goto fail;
+        }
+        for (size_t f = 0; f < j->n_frames; f++) {
+            double *nk = &r->sag[(f * KIN_J + GAIT_JOINT_NECK) * 2];
+            r->axis[2 * f] = nk[0];
+            r->axis[2 * f + 1] = nk[1];
+            nk[0] = nk[1] = NAN;
+        }
+    }
     kin_ctx_cleanup(&c);
     gait_kin_joints_free(rs);
     *out = r;

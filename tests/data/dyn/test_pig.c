@@ -8,7 +8,9 @@
  * PROCESSING:Bodymass and Height; this file has no PROCESSING group, so
  * 70 kg and 1.75 m are assumed (that scales our N mm/kg figures and the
  * segment masses, not much the correlation). Check: r >= 0.9 per sagittal
- * moment. */
+ * moment. Then the whole pipeline's hip power (the pelvis axis as the
+ * hip's reference, this being a lower-body set) against the file's
+ * Plug-in Gait powers: r >= 0.9. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -16,6 +18,7 @@
 
 #include "gait/c3d.h"
 #include "gait/invdyn.h"
+#include "gait/kin.h"
 #include "gait/model.h"
 #include "gait/trial.h"
 #include "testutil.h"
@@ -42,6 +45,70 @@ static double corr(const double *a, const double *b, size_t n)
     }
     double k = (double)n;
     return (sab - sa * sb / k) / sqrt((saa - sa * sa / k) * (sbb - sb * sb / k));
+}
+
+/* The whole pipeline (joint centres of gait/kin.h, this lower-body set's
+ * pelvis axis as the hip's reference: gait_kin_result_pelvis_axis) against
+ * the file's Plug-in Gait joint powers (LHipPower ...: the Z component,
+ * W/kg): hip power needs the pelvis' rotation, which the trunk-less
+ * dynamics did not have. Check: hip r >= 0.9 on each side. */
+static int hip_power(const gait_trial *t, const gait_dyn_body *body)
+{
+    gait_error err;
+    gait_kin_result *k = NULL;
+    gait_dyn_motion m;
+    gait_dyn_plane pl;
+    gait_dyn_result *r = NULL;
+    gait_dyn_options o;
+    gait_dyn_options_default(&o);
+    o.kin_cutoff_hz = 0.0; /* the pipeline filtered the joints */
+    if (gait_kin_analyse_trial(t, NULL, &k, &err) || gait_dyn_motion_from_kin(k, &m, &pl, &err)) {
+        fprintf(stderr, "FAIL: pipeline: %s\n", err.msg);
+        gait_kin_result_free(k);
+        return 1;
+    }
+    m.start_time_s = gait_trial_start_time(t);
+    int fail = 0;
+    if (!m.pelvis_axis_xy || m.trunk_xy) {
+        fprintf(stderr, "FAIL: no pelvis axis for this lower-body set\n");
+        fail = 1;
+    } else if (gait_dyn_solve(body, &m, t, &pl, &o, &r, &err)) {
+        fprintf(stderr, "FAIL: solve: %s\n", err.msg);
+        fail = 1;
+    }
+    static const char *const ref[2][3] = { { "LHipPower", "LKneePower", "LAnklePower" },
+                                           { "RHipPower", "RKneePower", "RAnklePower" } };
+    size_t nf = gait_trial_n_frames(t);
+    double *a = malloc(nf * sizeof *a), *b = malloc(nf * sizeof *b);
+    for (int s = 0; r && s < 2; s++)
+        for (int j = 0; j < 3; j++) {
+            int id = find(t, ref[s][j]);
+            size_t n = 0;
+            for (size_t f = 0; id >= 0 && f < nf && f < m.n_frames; f++) {
+                double mine = r->power[(f * 2 + (size_t)s) * GAIT_DYN_MAX_JOINTS + (size_t)j] /
+                              body->mass;
+                double pig = gait_trial_point(t, f, (size_t)id)[2];
+                if (!isfinite(mine) || !isfinite(pig))
+                    continue;
+                a[n] = mine;
+                b[n] = pig;
+                n++;
+            }
+            double rr = n >= 10 ? corr(a, b, n) : NAN;
+            printf("pig %s %-5s power against Plug-in Gait's: r = %.3f, %zu frames%s\n",
+                   s ? "right" : "left ", gait_dyn_joint_name(j), rr, n,
+                   j == 0 ? " (hip against the pelvis axis)" : "");
+            if (j == 0 && !(rr >= 0.9)) {
+                fprintf(stderr, "FAIL: %s r = %.3f < 0.9\n", ref[s][j], rr);
+                fail = 1;
+            }
+        }
+    free(a);
+    free(b);
+    gait_dyn_result_free(r);
+    gait_dyn_motion_release(&m);
+    gait_kin_result_free(k);
+    return fail;
 }
 
 int main(void)
@@ -151,6 +218,7 @@ int main(void)
     free(b);
     gait_dyn_result_free(r);
     gait_dyn_motion_release(&m);
+    fail |= hip_power(t, &body);
     gait_trial_free(t);
     return fail;
 }

@@ -359,6 +359,37 @@ static void recover_torques(gait_model_variant v)
     assert_true(isnan(s3.com.loss_lower_limit) && isnan(s3.com.work_pos));
     gait_dyn_result_free(r3);
 
+    /* (c'') the trunk's top given as a lower-body set's pelvis axis
+     * instead (no trunk: gait_dyn_motion.pelvis_axis_xy): the same leg
+     * moments and, with the axis as the hip's reference, the same hip
+     * power; no centre of mass without the trunk */
+    {
+        gait_dyn_motion ma = mo;
+        ma.pelvis_axis_xy = mo.trunk_xy;
+        ma.trunk_xy = NULL;
+        gait_dyn_result *ra = NULL;
+        assert_int_equal(gait_dyn_solve(&body, &ma, pt, NULL, &o, &ra, &err), 0);
+        double dm = 0.0, dp = 0.0;
+        size_t np = 0;
+        for (size_t k = 2; k + 2 < SIM_N; k++)
+            for (int sd = 0; sd < 2; sd++)
+                for (size_t i = 0; i < nl; i++) {
+                    size_t q = (k * 2 + (size_t)sd) * GAIT_DYN_MAX_JOINTS + i;
+                    dm = fmax(dm, fabs(ra->moment[q] - r->moment[q]));
+                    if (isfinite(r->power[q])) {
+                        assert_true(isfinite(ra->power[q]));
+                        dp = fmax(dp, fabs(ra->power[q] - r->power[q]));
+                        np += i == 0;
+                    }
+                }
+        printf("pelvis axis in place of the trunk: moments within %.3g N m, hip power within "
+               "%.3g W (%zu hip samples)\n", dm, dp, np);
+        assert_true(dm < 1e-9 && dp < 1e-9 && np > 100);
+        assert_true(ra->flags[100] & GAIT_DYN_FLAG_NO_TRUNK);
+        assert_true(isnan(ra->com[100 * 2]));
+        gait_dyn_result_free(ra);
+    }
+
     /* (d) a stride summary of it: criteria agree with the direct formula */
     gait_dyn_stride_summary ss;
     assert_int_equal(gait_dyn_stride(r, &body, 10, SIM_N - 11, 1.4, NAN, &ss, &err), 0);
