@@ -319,6 +319,16 @@ static void session_stats(rp_session *s)
 }
 
 /* free s and what it holds (NULL: nothing) */
+/* Whether the session's hip flexion is against the pelvis (a lower-body
+ * marker set: GAIT_STRIDE_HIP_PELVIS) rather than the trunk. */
+static int hip_pelvis(const rp_session *s)
+{
+    for (size_t i = 0; i < s->n; i++)
+        if (s->st[i].quality.flags & GAIT_STRIDE_HIP_PELVIS)
+            return 1;
+    return 0;
+}
+
 static void session_free(rp_session *s)
 {
     if (!s)
@@ -1104,8 +1114,13 @@ static int write_html(FILE *f, const char *title, char **files, int n_files, cha
           "derives them from the joint centres (core/include/gait/kin.h): the trunk's tilt "
           "stands in for the pelvis and is not scored. Normative data: Schwartz, "
           "Rozumalski, Trost 2008 (J Biomech 41:1639) when that table is the reference, "
-          "else the lab's own healthy walkers (gait normative).</p>\n",
+          "else the lab's own healthy walkers (gait normative).",
           f);
+    if (hip_pelvis(s))
+        fputs(" This is a lower-body marker set (no trunk markers): hip flexion is the "
+              "thigh's against the pelvis, as Plug-in Gait defines it, and the trunk's tilt "
+              "is unknown.", f);
+    fputs("</p>\n", f);
     if (kn->have) {
         kin_table(f, kn);
         if (n_cmp)
@@ -1162,7 +1177,7 @@ static void json_session(const rp_session *s)
         printf("%s\"%s\":", k ? "," : "", key[k]);
         json_sides(v, "%.4f");
     }
-    printf("}}");
+    printf("},\"hip_reference\":\"%s\"}", hip_pelvis(s) ? "pelvis" : "trunk");
 }
 
 static void json_out(const char *out, const rp_session *s, const rp_session *b, const rp_dev *d,

@@ -114,6 +114,12 @@ int main(void)
     printf("gait-raw.c3d: left ankle plantarflexor peak %.2f N m/kg (Schwartz 2008: %.2f +- "
            "%.2f at %d %%)\n", gp, pm, ps, pk);
     GAIT_CHECK(strstr(out, "\"mass_assumed\":true") != NULL, "mass not marked as assumed");
+    /* a lower-body marker set: hip against the pelvis, said so, and the
+     * left hip's power known (its work finite) */
+    GAIT_CHECK(strstr(out, "\"hip_reference\":\"pelvis\"") != NULL, "hip reference not the pelvis");
+    double hw = at(out, (const char *[]){ "kinetics", "left", "hip", NULL }, "work_pos_j_kg");
+    printf("gait-raw.c3d: hip flexion against the pelvis; left hip positive work %.3f J/kg\n", hw);
+    GAIT_CHECK(isfinite(hw) && hw > 0, "left hip work %g", hw);
     GAIT_CHECK(fabs(gp - pm) < 2 * ps, "left ankle peak %.2f N m/kg, published %.2f +- %.2f", gp,
                pm, ps);
 
