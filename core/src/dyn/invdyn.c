@@ -312,6 +312,18 @@ static void diff_run(const double *x, size_t stride, size_t a, size_t b, double 
     }
 }
 
+/* Link l of side s over frames [a, b): its angle unwrapped within the run
+ * (so that differences are smooth), then omega and alpha. */
+static void angle_rates(dyn_ws *w, int s, size_t l, size_t a, size_t b, double dt)
+{
+    for (size_t f = a + 1; f < b; f++) {
+        double d = w->theta[SK(f, s, l)] - w->theta[SK(f - 1, s, l)];
+        w->theta[SK(f, s, l)] -= 2.0 * M_PI * floor(d / (2.0 * M_PI) + 0.5);
+    }
+    diff_run(&w->theta[SK(0, s, l)], 2 * NLK, a, b, dt, &w->omega[SK(0, s, l)],
+             &w->alpha[SK(0, s, l)], 2 * NLK);
+}
+
 static int leg_present(const gait_dyn_motion *m, int s)
 {
     return (m->legs >> s) & 1u;
@@ -803,13 +815,7 @@ int gait_dyn_solve(const gait_dyn_body *body, const gait_dyn_motion *motion,
                                (l == GAIT_DYN_MAX_LINKS && s == 0 && have_trunk);
                     if (!used)
                         continue;
-                    /* unwrap the angle within the run so that differences are smooth */
-                    for (size_t f = a + 1; f < b; f++) {
-                        double d = w.theta[SK(f, s, l)] - w.theta[SK(f - 1, s, l)];
-                        w.theta[SK(f, s, l)] -= 2.0 * M_PI * floor(d / (2.0 * M_PI) + 0.5);
-                    }
-                    diff_run(&w.theta[SK(0, s, l)], 2 * NLK, a, b, dt, &w.omega[SK(0, s, l)],
-                             &w.alpha[SK(0, s, l)], 2 * NLK);
+                    angle_rates(&w, s, l, a, b, dt);
                     for (int k = 0; k < 2; k++)
                         diff_run(&w.com[SK(0, s, l) * 2 + (size_t)k], 2 * NLK * 2, a, b, dt, NULL,
                                  &w.acc[SK(0, s, l) * 2 + (size_t)k], 2 * NLK * 2);
@@ -828,15 +834,8 @@ int gait_dyn_solve(const gait_dyn_body *body, const gait_dyn_motion *motion,
             size_t b = a;
             while (b < n && w.valid_ref[b])
                 b++;
-            if (b - a >= 4) {
-                const size_t l = GAIT_DYN_MAX_LINKS;
-                for (size_t f = a + 1; f < b; f++) {
-                    double d = w.theta[SK(f, 0, l)] - w.theta[SK(f - 1, 0, l)];
-                    w.theta[SK(f, 0, l)] -= 2.0 * M_PI * floor(d / (2.0 * M_PI) + 0.5);
-                }
-                diff_run(&w.theta[SK(0, 0, l)], 2 * NLK, a, b, dt, &w.omega[SK(0, 0, l)],
-                         &w.alpha[SK(0, 0, l)], 2 * NLK);
-            }
+            if (b - a >= 4)
+                angle_rates(&w, 0, GAIT_DYN_MAX_LINKS, a, b, dt);
             a = b;
         }
     }

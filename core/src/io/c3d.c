@@ -398,9 +398,9 @@ void gait_c3d_subject(const gait_c3d *c, double *mass_kg, double *height_m)
             h /= 1000.0; /* Plug-in Gait stores mm */
     }
     if (mass_kg)
-        *mass_kg = m >= 20.0 && m <= 300.0 ? m : NAN;
+        *mass_kg = gait_io_plausible_mass(m);
     if (height_m)
-        *height_m = h >= 0.5 && h <= 2.5 ? h : NAN;
+        *height_m = gait_io_plausible_height(h);
 }
 
 size_t gait_c3d_n_strings(const gait_c3d *c, int param)

@@ -9,7 +9,7 @@
 #include <string.h>
 #include <strings.h>
 
-#include "ioutil.h"
+#include "io/ioutil.h"
 
 struct gait_fgdi {
     gait_fgdi_stride *s;

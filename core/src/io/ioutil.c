@@ -2,6 +2,7 @@
 
 #include <ctype.h>
 #include <errno.h>
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -53,6 +54,16 @@ char *gait_io_strndup(const void *p, size_t len)
         memcpy(s, p, len);
     s[len] = '\0';
     return s;
+}
+
+double gait_io_plausible_mass(double kg)
+{
+    return kg >= 20.0 && kg <= 300.0 ? kg : NAN;
+}
+
+double gait_io_plausible_height(double m)
+{
+    return m >= 0.5 && m <= 2.5 ? m : NAN;
 }
 
 const char *gait_io_basename(const char *path)

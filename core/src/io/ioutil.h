@@ -42,6 +42,12 @@ int gait_io_text_read_mem(gait_io_text_parser parse, const char *fn, const void 
 int gait_io_text_read_file(gait_io_text_parser parse, const char *fn, const char *path,
                            gait_trial **out, gait_error *err);
 
+/* A walker's mass (kg) and height (m) as a file states them, NaN when
+ * implausible (outside 20..300 kg, 0.5..2.5 m): gait_trial_set_subject,
+ * gait_c3d_subject. */
+double gait_io_plausible_mass(double kg);
+double gait_io_plausible_height(double m);
+
 /* The last component of a path ("a/b/c.c3d" -> "c.c3d"). */
 const char *gait_io_basename(const char *path);
 

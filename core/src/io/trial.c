@@ -6,6 +6,8 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "io/ioutil.h"
+
 typedef struct plate {
     gait_force_sample *samples;
     double corners[12];
@@ -164,8 +166,8 @@ void gait_trial_set_subject(gait_trial *t, double mass_kg, double height_m)
 {
     if (!t)
         return;
-    t->subject_mass = mass_kg >= 20.0 && mass_kg <= 300.0 ? mass_kg : NAN;
-    t->subject_height = height_m >= 0.5 && height_m <= 2.5 ? height_m : NAN;
+    t->subject_mass = gait_io_plausible_mass(mass_kg);
+    t->subject_height = gait_io_plausible_height(height_m);
 }
 
 void gait_trial_subject(const gait_trial *t, double *mass_kg, double *height_m)

@@ -47,6 +47,25 @@ static double corr(const double *a, const double *b, size_t n)
     return (sab - sa * sb / k) / sqrt((saa - sa * sa / k) * (sbb - sb * sb / k));
 }
 
+/* The frames where both are finite: ours (joint j of side s in a result
+ * array [frame][side][joint], times scale) into a, component comp of the
+ * file's point id into b. Their number. */
+static size_t pairs(const double *ours, int s, int j, double scale, const gait_trial *t, int id,
+                    int comp, size_t nf, double *a, double *b)
+{
+    size_t n = 0;
+    for (size_t f = 0; id >= 0 && f < nf; f++) {
+        double mine = ours[(f * 2 + (size_t)s) * GAIT_DYN_MAX_JOINTS + (size_t)j] * scale;
+        double pig = gait_trial_point(t, f, (size_t)id)[comp];
+        if (!isfinite(mine) || !isfinite(pig))
+            continue;
+        a[n] = mine;
+        b[n] = pig;
+        n++;
+    }
+    return n;
+}
+
 /* The whole pipeline (joint centres of gait/kin.h, this lower-body set's
  * pelvis axis as the hip's reference: gait_kin_result_pelvis_axis) against
  * the file's Plug-in Gait joint powers (LHipPower ...: the Z component,
@@ -82,18 +101,9 @@ static int hip_power(const gait_trial *t, const gait_dyn_body *body)
     double *a = malloc(nf * sizeof *a), *b = malloc(nf * sizeof *b);
     for (int s = 0; r && s < 2; s++)
         for (int j = 0; j < 3; j++) {
-            int id = find(t, ref[s][j]);
-            size_t n = 0;
-            for (size_t f = 0; id >= 0 && f < nf && f < m.n_frames; f++) {
-                double mine = r->power[(f * 2 + (size_t)s) * GAIT_DYN_MAX_JOINTS + (size_t)j] /
-                              body->mass;
-                double pig = gait_trial_point(t, f, (size_t)id)[2];
-                if (!isfinite(mine) || !isfinite(pig))
-                    continue;
-                a[n] = mine;
-                b[n] = pig;
-                n++;
-            }
+            /* W -> W/kg */
+            size_t n = pairs(r->power, s, j, 1.0 / body->mass, t, find(t, ref[s][j]), 2,
+                             nf < m.n_frames ? nf : m.n_frames, a, b);
             double rr = n >= 10 ? corr(a, b, n) : NAN;
             printf("pig %s %-5s power against Plug-in Gait's: r = %.3f, %zu frames%s\n",
                    s ? "right" : "left ", gait_dyn_joint_name(j), rr, n,
@@ -183,22 +193,12 @@ int main(void)
     printf("frames on a plate: left %zu, right %zu\n", nplate[0], nplate[1]);
     for (int s = 0; s < 2; s++)
         for (int j = 0; j < 3; j++) {
-            int id = find(t, ref[s][j]);
-            size_t k = 0;
+            /* ours in N m -> N mm/kg */
+            size_t k = pairs(r->moment, s, j, 1000.0 / mass, t, find(t, ref[s][j]), 0, nf, a, b);
             double se = 0.0, pk = 0.0;
-            for (size_t f = 0; f < nf; f++) {
-                /* ours in N m -> N mm/kg */
-                double mine = r->moment[(f * 2 + (size_t)s) * GAIT_DYN_MAX_JOINTS + (size_t)j] *
-                              1000.0 / mass;
-                double pig = gait_trial_point(t, f, (size_t)id)[0];
-                if (!isfinite(mine) || !isfinite(pig))
-                    continue;
-                a[k] = mine;
-                b[k] = pig;
-                se += (mine - pig) * (mine - pig);
-                if (fabs(pig) > pk)
-                    pk = fabs(pig);
-                k++;
+            for (size_t i = 0; i < k; i++) {
+                se += (a[i] - b[i]) * (a[i] - b[i]);
+                pk = fmax(pk, fabs(b[i]));
             }
             if (k < 10) {
                 fprintf(stderr, "FAIL: %s: %zu common frames\n", ref[s][j], k);
