@@ -4,6 +4,7 @@
 #include <math.h>
 #include <pthread.h>
 #include <sched.h>
+#include <semaphore.h>
 #include <stdatomic.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -29,26 +30,39 @@ typedef struct job {
     double mass_kg;
 } job;
 
+/* Two threads. The refine thread (normal priority) owns the queue with the
+ * workers and the main loop, decides when a fit may start or must be
+ * abandoned, and publishes revision 1. The fit thread (SCHED_IDLE) only
+ * computes: it takes no lock and calls no DDS, because a SCHED_IDLE thread
+ * preempted inside a critical section may not run again for seconds while
+ * other processes keep the CPUs busy, and every thread waiting for that
+ * lock (the queue's, or Cyclone's writer lock in dds_write) would wait as
+ * long. The two hand a job over through semaphores (sem_post never waits). */
 struct gd_refiner {
     gd_daemon *d;
-    pthread_t thread;
-    int started;
-    pthread_mutex_t lock;
+    pthread_t thread, fitter;
+    int started, fitter_started;
+    int orphaned;        /* the fit thread outlived gd_refiner_stop */
+    pthread_mutex_t lock; /* the queue: never held by the fit thread */
     pthread_cond_t cv;
     int stop;
-    int done;            /* the thread has left its loop */
+    int done;            /* the refine thread has left its loop */
     job *slots;          /* cap + 1 jobs, allocated once */
     job **ring;          /* cap of them waiting, in order */
     size_t cap, head, count;
-    /* slots promised by gd_refiner_reserve, not filled yet: counted up
-     * under lock, down by gd_refiner_submit (without it when the fit thread
-     * holds it) */
-    atomic_size_t reserved;
+    size_t reserved;     /* slots promised by gd_refiner_reserve, not filled yet */
     job *current;        /* the one being fitted: swapped with a ring slot */
-    atomic_int popping;  /* the fit thread holds lock (see gd_refiner_submit) */
+    /* the hand-over: go (a job in current, or quit), fitted (the fit's
+     * answer in fit_rc, fit_res, fit_err); cancel is the fit's cancel poll */
+    sem_t go, fitted;
+    int sems;
+    atomic_int cancel, quit, fitter_done;
+    int fit_rc;
+    gait_fit_result fit_res;
+    gait_error fit_err;
     gait_fit *fit;
     atomic_ullong refined, dropped;
-    /* CPU pressure at the fit's last cancel poll (fit thread only) */
+    /* CPU pressure at the last poll (refine thread only) */
     int poll_ok;
     unsigned long long poll_n;
     int64_t poll_t;
@@ -63,7 +77,7 @@ static void write_rev1(gd_refiner *r, gait_v1_IdentifyResult *res);
  * without them. So a fit starts only while the kernel's CPU pressure (the
  * share of time some task waited for a CPU, /proc/pressure/cpu "some",
  * over a 100 ms probe before the fit) is at most refine_max_cpu_pressure;
- * else this thread probes again 200 ms later, its queue fills and new
+ * else the refine thread probes again 200 ms later, its queue fills and new
  * strides go out final, unrefined
  * (gd_refiner_reserve). Without PSI (old kernels) the fits are not shed.
  * 1 when stopping. */
@@ -129,11 +143,12 @@ static int wait_for_quiet(gd_refiner *r)
     for (;;) {
         if (max_p >= 1.0 || pressure_mark(r))
             return stopping(r);
-        /* the pressure while this thread does not compete: over a 100 ms
-         * probe before the fit; shorter probes caught the moments when a
-         * loaded machine's threads all blocked at once, and every fit so
-         * started ran its start-up (a few tens of ms of simulation) before
-         * its first cancel poll. The mark then stays for fit_cancelled. */
+        /* the pressure while the fit thread does not compete: over a
+         * 100 ms probe before the fit; shorter probes caught the moments
+         * when a loaded machine's threads all blocked at once, and every
+         * fit so started ran its start-up (a few tens of ms of simulation)
+         * before its first cancel poll. The mark then stays for
+         * fit_loaded. */
         if (nap(r, 100))
             return 1;
         double p;
@@ -144,19 +159,24 @@ static int wait_for_quiet(gd_refiner *r)
     }
 }
 
-/* The fit's cancel poll (gait_fit_options.cancelled, every iteration): a
- * fit that started on a quiet CPU stops when the pressure since the last
- * poll rises above refine_max_cpu_pressure (load arrived while it ran: a
- * SCHED_IDLE thread still takes CPU time from it) or gaitd stops. */
+/* Load arrived while a fit runs (a SCHED_IDLE thread still takes CPU time
+ * from it, and gets none once the CPUs are busy): the pressure since the
+ * last poll above refine_max_cpu_pressure. */
+static int fit_loaded(gd_refiner *r)
+{
+    double p;
+    if (r->d->cfg.refine_max_cpu_pressure >= 1.0 || !r->poll_ok ||
+        gd_now_mono_ns() - r->poll_t < 20000000LL || pressure_since_mark(r, &p))
+        return 0;
+    return p > r->d->cfg.refine_max_cpu_pressure;
+}
+
+/* the fit's cancel poll (gait_fit_options.cancelled, every iteration):
+ * set by the refine thread, read here without a lock */
 static int fit_cancelled(void *arg)
 {
     gd_refiner *r = arg;
-    if (stopping(r))
-        return 1;
-    double p;
-    if (!r->poll_ok || gd_now_mono_ns() - r->poll_t < 20000000LL || pressure_since_mark(r, &p))
-        return 0;
-    return p > r->d->cfg.refine_max_cpu_pressure;
+    return atomic_load_explicit(&r->cancel, memory_order_relaxed);
 }
 
 static void publish(gd_refiner *r, job *j, const gait_fit_result *fr)
@@ -196,10 +216,8 @@ static void write_rev1(gd_refiner *r, gait_v1_IdentifyResult *res)
     }
 }
 
-static void *refine_thread(void *arg)
+static void set_idle_priority(void)
 {
-    gd_refiner *r = arg;
-    prctl(PR_SET_NAME, "gd-refine", 0, 0, 0);
     /* below everything: the kinematic results come first. nice 10 still
      * takes about a tenth of a CPU that a nice-0 worker wants (and far more
      * on a machine loaded by other processes); SCHED_IDLE runs the fits only
@@ -211,6 +229,69 @@ static void *refine_thread(void *arg)
         if (setpriority(PRIO_PROCESS, (id_t) syscall(SYS_gettid), 19) != 0 && errno)
             gd_log(GD_LOG_DEBUG, "refiner: nice 19: %s", strerror(errno));
     }
+}
+
+static void sem_wait_intr(sem_t *s)
+{
+    while (sem_wait(s) != 0 && errno == EINTR)
+        ;
+}
+
+/* The fit thread: one job at a time from the refine thread, answered
+ * through fitted. Its own memory only (current's stride, the workspace,
+ * fit_*) while it holds a job. */
+static void *fit_thread(void *arg)
+{
+    gd_refiner *r = arg;
+    prctl(PR_SET_NAME, "gd-fit", 0, 0, 0);
+    set_idle_priority();
+    for (;;) {
+        sem_wait_intr(&r->go);
+        if (atomic_load(&r->quit))
+            break;
+        const job *j = r->current;
+        r->fit_rc = gait_fit_update(r->fit, &j->stride, &r->fit_err);
+        if (r->fit_rc == 0)
+            r->fit_rc = gait_fit_solve(r->fit, &r->fit_res, &r->fit_err);
+        sem_post(&r->fitted);
+    }
+    atomic_store(&r->fitter_done, 1);
+    return NULL;
+}
+
+enum { FIT_ANSWERED, FIT_ABANDONED, FIT_STOPPING };
+
+/* Wait for the fit of current. When load arrives (fit_loaded) or gaitd
+ * stops, the stride goes out final, unrefined, at once, from here: the fit
+ * thread is told to stop (cancel), but it may not get the CPU to notice
+ * for as long as the load lasts. After an abandon the fit thread's answer
+ * is still awaited (it reads current until then); when stopping it is
+ * not (gd_refiner_stop waits for it). */
+static int await_fit(gd_refiner *r)
+{
+    int abandoned = 0;
+    for (;;) {
+        struct timespec ts = gd_realtime_in(25000000);
+        if (sem_timedwait(&r->fitted, &ts) == 0)
+            return abandoned ? FIT_ABANDONED : FIT_ANSWERED;
+        if (errno != ETIMEDOUT && errno != EINTR)
+            return FIT_STOPPING; /* not a semaphore: cannot happen */
+        int stop = stopping(r);
+        if (!abandoned && (stop || fit_loaded(r))) {
+            atomic_store(&r->cancel, 1);
+            atomic_fetch_add(&r->dropped, 1);
+            publish(r, r->current, NULL);
+            abandoned = 1;
+        }
+        if (stop)
+            return FIT_STOPPING;
+    }
+}
+
+static void *refine_thread(void *arg)
+{
+    gd_refiner *r = arg;
+    prctl(PR_SET_NAME, "gd-refine", 0, 0, 0);
     /* said once: without PSI the load shedding is off, and a sandbox that
      * hides /proc's system files (systemd ProcSubset=pid) is one way to
      * lose it */
@@ -221,51 +302,58 @@ static void *refine_thread(void *arg)
                                "shed under load, refine_max_cpu_pressure has no effect",
                errno ? strerror(errno) : "no 'some' line");
     for (;;) {
-        if (wait_for_quiet(r))
-            break;
-        /* while this thread (SCHED_IDLE: it may lose the CPU for long)
-         * holds the lock, popping tells the workers not to wait for it;
-         * what it does under the lock is a pointer swap, not a copy */
+        /* a stride waits; then the quiet CPU, probed just before its fit
+         * (a probe made before the stride arrived says nothing of the load
+         * it arrives in). Meanwhile the main loop sheds what waits too
+         * long (gd_refiner_shed_late). */
         pthread_mutex_lock(&r->lock);
-        atomic_store_explicit(&r->popping, 1, memory_order_relaxed);
-        while (!r->stop && r->count == 0) {
-            atomic_store_explicit(&r->popping, 0, memory_order_relaxed);
+        while (!r->stop && r->count == 0)
             pthread_cond_wait(&r->cv, &r->lock);
-            atomic_store_explicit(&r->popping, 1, memory_order_relaxed);
-        }
+        int stop = r->stop;
+        pthread_mutex_unlock(&r->lock);
+        if (stop || wait_for_quiet(r))
+            break;
+        pthread_mutex_lock(&r->lock);
         if (r->stop) {
-            atomic_store_explicit(&r->popping, 0, memory_order_relaxed);
             pthread_mutex_unlock(&r->lock);
             break;
+        }
+        if (r->count == 0) { /* shed while the probe ran */
+            pthread_mutex_unlock(&r->lock);
+            continue;
         }
         job *j = r->ring[r->head];
         r->ring[r->head] = r->current;
         r->current = j;
         r->head = (r->head + 1) % r->cap;
         r->count--;
-        atomic_store_explicit(&r->popping, 0, memory_order_relaxed);
         pthread_mutex_unlock(&r->lock);
 
-        gait_error err;
-        gait_fit_result fr;
-        int rc = gait_fit_update(r->fit, &j->stride, &err);
-        if (rc == 0)
-            rc = gait_fit_solve(r->fit, &fr, &err);
-        if (rc == 0 && fr.status == GAIT_FIT_CANCELLED) {
-            /* shed under load (or stopping): final, unrefined; the load
-             * is not gone in a moment */
+        atomic_store(&r->cancel, 0);
+        sem_post(&r->go);
+        int how = await_fit(r);
+        if (how == FIT_STOPPING)
+            break;
+        if (how == FIT_ABANDONED) {
+            /* the load is not gone in a moment */
+            if (nap(r, 200))
+                break;
+            continue;
+        }
+        const gait_fit_result *fr = &r->fit_res;
+        if (r->fit_rc == 0 && fr->status == GAIT_FIT_CANCELLED) {
+            /* cannot happen without an abandon; final, unrefined */
             atomic_fetch_add(&r->dropped, 1);
             publish(r, j, NULL);
-            nap(r, 200);
-        } else if (rc == 0 && fr.status != GAIT_FIT_SIM_FAILED) {
+        } else if (r->fit_rc == 0 && fr->status != GAIT_FIT_SIM_FAILED) {
             atomic_fetch_add(&r->refined, 1);
-            publish(r, j, &fr);
+            publish(r, j, fr);
         } else {
             /* the fit is data: a stride it cannot fit still gets its final
              * revision, unrefined, and the reason once in the log */
             gd_log_limited(&r->d->rl_worker, GD_LOG_INFO, "stream %s stride %u: no model fit: %s",
                            j->res.stream_id, j->res.stride_index,
-                           rc ? err.msg : gait_fit_status_name(fr.status));
+                           r->fit_rc ? r->fit_err.msg : gait_fit_status_name(fr->status));
             publish(r, j, NULL);
         }
     }
@@ -274,6 +362,22 @@ static void *refine_thread(void *arg)
     pthread_cond_broadcast(&r->cv);
     pthread_mutex_unlock(&r->lock);
     return NULL;
+}
+
+void gd_refiner_free(gd_refiner *r)
+{
+    if (!r || r->orphaned)
+        return;
+    gait_fit_cleanup(r->fit);
+    if (r->sems) {
+        sem_destroy(&r->go);
+        sem_destroy(&r->fitted);
+    }
+    pthread_mutex_destroy(&r->lock);
+    pthread_cond_destroy(&r->cv);
+    free(r->slots);
+    free(r->ring);
+    free(r);
 }
 
 int gd_refiner_start(gd_daemon *d, gd_refiner **out)
@@ -285,34 +389,42 @@ int gd_refiner_start(gd_daemon *d, gd_refiner **out)
     r->cap = (size_t) d->cfg.refine_queue;
     r->slots = calloc(r->cap + 1, sizeof *r->slots);
     r->ring = calloc(r->cap, sizeof *r->ring);
+    pthread_mutex_init(&r->lock, NULL);
+    pthread_cond_init(&r->cv, NULL);
     gait_fit_options o;
     gait_fit_options_default(&o);
-    if (d->cfg.refine_max_cpu_pressure < 1.0) {
-        o.cancelled = fit_cancelled;
-        o.cancel_arg = r;
-    }
+    o.cancelled = fit_cancelled;
+    o.cancel_arg = r;
     gait_error err;
     if (!r->slots || !r->ring || gait_fit_setup(&r->fit, &o, &err)) {
         gd_log(GD_LOG_ERR, "refiner: %s", r->slots && r->ring ? err.msg : "out of memory");
-        free(r->slots);
-        free(r->ring);
-        free(r);
+        gd_refiner_free(r);
         return GAIT_ENOMEM;
+    }
+    if (sem_init(&r->go, 0, 0) == 0) {
+        if (sem_init(&r->fitted, 0, 0) == 0)
+            r->sems = 1;
+        else
+            sem_destroy(&r->go);
     }
     for (size_t i = 0; i < r->cap; i++)
         r->ring[i] = &r->slots[i];
     r->current = &r->slots[r->cap];
-    atomic_init(&r->popping, 0);
-    atomic_init(&r->reserved, 0);
-    pthread_mutex_init(&r->lock, NULL);
-    pthread_cond_init(&r->cv, NULL);
+    atomic_init(&r->cancel, 0);
+    atomic_init(&r->quit, 0);
+    atomic_init(&r->fitter_done, 0);
     atomic_init(&r->refined, 0);
     atomic_init(&r->dropped, 0);
+    if (!r->sems || pthread_create(&r->fitter, NULL, fit_thread, r)) {
+        gd_refiner_free(r);
+        return GAIT_ENOMEM;
+    }
+    r->fitter_started = 1;
     if (pthread_create(&r->thread, NULL, refine_thread, r)) {
-        gait_fit_cleanup(r->fit);
-        free(r->slots);
-        free(r->ring);
-        free(r);
+        atomic_store(&r->quit, 1);
+        sem_post(&r->go);
+        pthread_join(r->fitter, NULL);
+        gd_refiner_free(r);
         return GAIT_ENOMEM;
     }
     r->started = 1;
@@ -322,18 +434,10 @@ int gd_refiner_start(gd_daemon *d, gd_refiner **out)
 
 int gd_refiner_reserve(gd_refiner *r)
 {
-    if (pthread_mutex_trylock(&r->lock) != 0) {
-        if (atomic_load_explicit(&r->popping, memory_order_relaxed)) {
-            /* the fit thread holds the lock and may not run again for a
-             * while: no promise of a refinement (never wait for it) */
-            atomic_fetch_add(&r->dropped, 1);
-            return 0;
-        }
-        pthread_mutex_lock(&r->lock);
-    }
-    int ok = !r->stop && r->count + atomic_load(&r->reserved) < r->cap;
+    pthread_mutex_lock(&r->lock);
+    int ok = !r->stop && r->count + r->reserved < r->cap;
     if (ok)
-        atomic_fetch_add(&r->reserved, 1);
+        r->reserved++;
     pthread_mutex_unlock(&r->lock);
     if (!ok)
         atomic_fetch_add(&r->dropped, 1);
@@ -357,10 +461,7 @@ size_t gd_refiner_shed_late(gd_refiner *r)
     gait_v1_Deviation dev[gait_v1_DEVIATIONS_MAX];
     size_t n = 0;
     while (n < 64) {
-        /* the fit thread may hold the lock without the CPU to release it:
-         * then try again at the next tick */
-        if (pthread_mutex_trylock(&r->lock) != 0)
-            break;
+        pthread_mutex_lock(&r->lock);
         if (r->stop || r->count == 0 || gd_now_real_ns() - r->ring[r->head]->res.published_ns <= lim) {
             pthread_mutex_unlock(&r->lock);
             break;
@@ -385,23 +486,15 @@ size_t gd_refiner_shed_late(gd_refiner *r)
 void gd_refiner_submit(gd_refiner *r, const gait_stride *st, const gait_v1_IdentifyResult *rev0,
                        double body_mass_kg)
 {
-    int locked = pthread_mutex_trylock(&r->lock) == 0;
-    if (!locked && !atomic_load_explicit(&r->popping, memory_order_relaxed)) {
-        pthread_mutex_lock(&r->lock);
-        locked = 1;
-    }
+    pthread_mutex_lock(&r->lock);
     /* the reservation is used now, whichever way the stride goes */
-    atomic_fetch_sub(&r->reserved, 1);
-    if (locked && r->stop) {
+    r->reserved--;
+    if (r->stop) {
         pthread_mutex_unlock(&r->lock);
         return;
     }
-    if (!locked || r->count == r->cap) {
-        /* the fit thread (SCHED_IDLE) holds the lock and may not run again
-         * for a while: never wait for it on the result path (a full queue
-         * cannot happen with a reservation); final, unrefined */
-        if (locked)
-            pthread_mutex_unlock(&r->lock);
+    if (r->count == r->cap) { /* not with a reservation: final, unrefined */
+        pthread_mutex_unlock(&r->lock);
         gait_v1_IdentifyResult res = *rev0;
         shed(r, &res);
         return;
@@ -443,6 +536,13 @@ int gd_refiner_stop(gd_refiner *r, int64_t deadline_ns)
         publish(r, old, NULL);
     }
     pthread_cond_broadcast(&r->cv);
+    pthread_mutex_unlock(&r->lock);
+    /* the fit in progress is cancelled; the fit thread leaves at its next
+     * hand-over */
+    atomic_store(&r->cancel, 1);
+    atomic_store(&r->quit, 1);
+    sem_post(&r->go);
+    pthread_mutex_lock(&r->lock);
     while (!r->done && gd_now_mono_ns() < deadline_ns) {
         struct timespec ts = gd_realtime_in(20000000);
         pthread_cond_timedwait(&r->cv, &r->lock, &ts);
@@ -451,21 +551,37 @@ int gd_refiner_stop(gd_refiner *r, int64_t deadline_ns)
     pthread_mutex_unlock(&r->lock);
     if (!done)
         return GAIT_ESTATE;
+    /* A fit thread that gets the CPU sees the cancel within an iteration
+     * (tens of ms); at SCHED_IDLE it may not get it for as long as the load
+     * lasts, and the process cannot end before it (each thread runs its own
+     * exit). Back to the normal policy, then, where RLIMIT_NICE allows
+     * (the systemd unit's LimitNICE does), and the shutdown's deadline for
+     * it; else 200 ms. */
+    struct sched_param sp = { .sched_priority = 0 };
+    int64_t fit_deadline = deadline_ns;
+    if (!atomic_load(&r->fitter_done) && pthread_setschedparam(r->fitter, SCHED_OTHER, &sp) != 0 &&
+        gd_now_mono_ns() + 200000000LL < deadline_ns)
+        fit_deadline = gd_now_mono_ns() + 200000000LL;
+    while (!atomic_load(&r->fitter_done) && gd_now_mono_ns() < fit_deadline) {
+        struct timespec ts = { 0, 10000000 };
+        nanosleep(&ts, NULL);
+    }
     pthread_join(r->thread, NULL);
     r->started = 0;
+    if (!atomic_load(&r->fitter_done)) {
+        /* the fit thread has had no CPU to see the cancel (other
+         * processes keep the CPUs busy): it writes nothing that gaitd
+         * still needs, so the shutdown goes on without it and r stays
+         * allocated for it (gd_refiner_free) */
+        gd_log(GD_LOG_INFO, "refiner: the model fit thread has had no CPU to see its cancel: "
+                            "left to finish");
+        pthread_detach(r->fitter);
+        r->orphaned = 1;
+        return 0;
+    }
+    pthread_join(r->fitter, NULL);
+    r->fitter_started = 0;
     return 0;
-}
-
-void gd_refiner_free(gd_refiner *r)
-{
-    if (!r)
-        return;
-    gait_fit_cleanup(r->fit);
-    pthread_mutex_destroy(&r->lock);
-    pthread_cond_destroy(&r->cv);
-    free(r->slots);
-    free(r->ring);
-    free(r);
 }
 
 unsigned long long gd_refiner_refined(const gd_refiner *r)

@@ -1,12 +1,16 @@
 /* gaitd refiner: the second revision of a stride's IdentifyResult.
  *
  * A worker publishes the kinematic result of a stride at once (revision 0,
- * final = false when refinement is on) and hands the stride to the refiner:
- * one low-priority thread that fits the subject-specific 7-link model to it
- * by MPC-driven simulation (core gait/fit.h, ~0.1-0.5 s a stride) and
- * publishes revision 1 of the same (stream_id, stride_index) instance with
- * refined = true and the fit's figures. The fit runs off the worker pool so
- * that it never delays the kinematic results of any stream.
+ * final = false when refinement is on) and hands the stride to the refiner,
+ * which fits the subject-specific 7-link model to it by MPC-driven
+ * simulation (core gait/fit.h, ~0.1-0.5 s a stride) and publishes revision
+ * 1 of the same (stream_id, stride_index) instance with refined = true and
+ * the fit's figures. The fit runs off the worker pool so that it never
+ * delays the kinematic results of any stream: on a fit thread at
+ * SCHED_IDLE that only computes (no lock, no DDS), driven by a refine
+ * thread at normal priority that owns the queue, decides when a fit may
+ * start (the CPU pressure) or must be abandoned (load arrived, gaitd
+ * stops), and publishes.
  *
  * The queue is bounded (refine_queue slots, allocated once). A worker
  * reserves a slot before it publishes revision 0: when none is free (the
@@ -30,9 +34,9 @@ typedef struct gd_refiner gd_refiner;
 
 int gd_refiner_start(struct gd_daemon *d, gd_refiner **out);
 /* Reserve a queue slot for a stride about to be published: 1, or 0 when
- * the queue is full, stopping or its lock is held by the fit thread (the
- * stride is then not refined: its revision 0 is final). Never blocks on
- * the fit. */
+ * the queue is full or stopping (the stride is then not refined: its
+ * revision 0 is final). Never waits for the fit: the queue's lock is held
+ * for O(1) work by threads of normal priority only. */
 int gd_refiner_reserve(gd_refiner *r);
 /* Copy a stride and its revision-0 result (candidates and deviations too)
  * into the slot reserved for it. Never blocks on the fit. */
@@ -40,15 +44,17 @@ void gd_refiner_submit(gd_refiner *r, const gait_stride *st, const gait_v1_Ident
                        double body_mass_kg);
 /* Strides whose fit has not started refine_max_delay_ms after their
  * revision 0 go out final, unrefined (counted as dropped), from the
- * caller's thread: the daemon's main loop, every 100 ms. The fit thread
- * runs at SCHED_IDLE and gets no CPU while other processes keep the CPUs
- * busy, and a client waiting for a stride's final result would wait as
- * long. Never waits for the fit thread; nothing to do when
+ * caller's thread: the daemon's main loop, every 100 ms. While other
+ * processes keep the CPUs busy no fit starts (and one that runs is
+ * abandoned), and a client waiting for a stride's final result would wait
+ * as long. Never waits for the fit thread; nothing to do when
  * refine_max_cpu_pressure is 1 (never shed). Returns the strides shed. */
 size_t gd_refiner_shed_late(gd_refiner *r);
-/* Finish the fit in progress (or give up at deadline_ns), publish the
- * waiting strides unrefined, join. 0, or GAIT_ESTATE when the thread still
- * runs at the deadline (then r stays allocated). */
+/* Cancel the fit in progress, publish it and the waiting strides
+ * unrefined, join. 0, or GAIT_ESTATE when the refine thread (it writes
+ * results) still runs at deadline_ns; a fit thread that has had no CPU to
+ * see the cancel by then is left running (it writes nothing gaitd still
+ * needs) and r stays allocated for it. */
 int gd_refiner_stop(gd_refiner *r, int64_t deadline_ns);
 void gd_refiner_free(gd_refiner *r);
 unsigned long long gd_refiner_refined(const gd_refiner *r);
