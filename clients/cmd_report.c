@@ -329,6 +329,17 @@ static int hip_pelvis(const rp_session *s)
     return 0;
 }
 
+/* What the session's pelvis slot holds (gait_dev_curves_from_stride): 1
+ * the pelvic tilt of every stride (the pelvis markers measured it), 0 the
+ * trunk's tilt of every stride, -1 some of each (trials of two marker sets). */
+static int pelvis_slot(const rp_session *s)
+{
+    size_t n = 0;
+    for (size_t i = 0; i < s->n; i++)
+        n += (s->st[i].quality.flags & GAIT_STRIDE_PELVIS_TILT) != 0;
+    return n == 0 ? 0 : n == s->n ? 1 : -1;
+}
+
 static void session_free(rp_session *s)
 {
     if (!s)
@@ -630,23 +641,34 @@ static int plot_joint(const rp_session *s, const rp_session *b, const rp_dev *d,
                       rp_png *out, gait_error *err)
 {
     static const char *const title[GAIT_DEV_N_JOINTS] = {
-        "Trunk tilt (forward +)", "Hip flexion (+) / extension", "Knee flexion (+)",
+        "Pelvic tilt (anterior +)", "Hip flexion (+) / extension", "Knee flexion (+)",
         "Ankle dorsiflexion (+) / plantarflexion"
     };
     double x[GAIT_DEV_POINTS], lo_band[GAIT_DEV_POINTS], hi_band[GAIT_DEV_POINTS];
-    double up[GAIT_DEV_POINTS], dn[GAIT_DEV_POINTS];
+    double up[GAIT_DEV_POINTS], dn[GAIT_DEV_POINTS], mean[GAIT_DEV_POINTS];
     for (int p = 0; p < GAIT_DEV_POINTS; p++)
         x[p] = p;
+    /* The pelvis slot holds the trunk's tilt where no pelvis markers
+     * measure the pelvis: drawn as a lean, forward + (minus the kinematics'
+     * convention, gait/kin.h), without the normative pelvic corridor, which
+     * is not a norm of the trunk. */
+    const char *t = title[j];
+    int ps = j == GAIT_DEV_PELVIS ? pelvis_slot(s) : 1;
+    double sg = ps == 0 ? -1.0 : 1.0;
+    if (ps == 0)
+        t = "Trunk lean (forward +; no pelvis markers)";
+    else if (ps < 0)
+        t = "Pelvic tilt and trunk lean (trials of two marker sets)";
     gait_plot *pl = NULL;
     int rc = gait_plot_create(&pl, 640, 340, err);
     if (rc)
         return rc;
     gait_plot_set_legend_outside(pl, 1);
-    gait_plot_set_title(pl, title[j]);
+    gait_plot_set_title(pl, t);
     gait_plot_set_labels(pl, "% gait cycle", "deg");
     gait_plot_set_xlim(pl, 0, 100);
     double ylo = INFINITY, yhi = -INFINITY;
-    int band = d->have && (d->ref.joints & (1u << j));
+    int band = d->have && (d->ref.joints & (1u << j)) && ps == 1;
     if (band) {
         for (int p = 0; p < GAIT_DEV_POINTS; p++) {
             lo_band[p] = d->ref.mean[j][p] - d->ref.sd[j][p];
@@ -661,15 +683,16 @@ static int plot_joint(const rp_session *s, const rp_session *b, const rp_dev *d,
         if (!s->n_side[sd])
             continue;
         for (int p = 0; p < GAIT_DEV_POINTS; p++) {
-            up[p] = s->mean[sd][j][p] + s->sd[sd][j][p];
-            dn[p] = s->mean[sd][j][p] - s->sd[sd][j][p];
+            mean[p] = sg * s->mean[sd][j][p];
+            up[p] = mean[p] + s->sd[sd][j][p];
+            dn[p] = mean[p] - s->sd[sd][j][p];
         }
         range_of(up, GAIT_DEV_POINTS, &ylo, &yhi);
         range_of(dn, GAIT_DEV_POINTS, &ylo, &yhi);
-        range_of(s->mean[sd][j], GAIT_DEV_POINTS, &ylo, &yhi);
+        range_of(mean, GAIT_DEV_POINTS, &ylo, &yhi);
         char label[32];
         snprintf(label, sizeof label, "%s (%zu)", side_name[sd], s->n_side[sd]);
-        rc = gait_plot_add_line(pl, x, s->mean[sd][j], GAIT_DEV_POINTS, side_rgb[sd], 2,
+        rc = gait_plot_add_line(pl, x, mean, GAIT_DEV_POINTS, side_rgb[sd], 2,
                                 GAIT_PLOT_SOLID, label, err);
         if (!rc)
             rc = gait_plot_add_line(pl, x, up, GAIT_DEV_POINTS, side_rgb_light[sd], 1,
@@ -678,13 +701,17 @@ static int plot_joint(const rp_session *s, const rp_session *b, const rp_dev *d,
             rc = gait_plot_add_line(pl, x, dn, GAIT_DEV_POINTS, side_rgb_light[sd], 1,
                                     GAIT_PLOT_DOTTED, NULL, err);
     }
-    for (int sd = 0; !rc && b && sd < 2; sd++) {
+    /* the baseline's curve when it holds the same (pelvis or trunk) */
+    int same = j != GAIT_DEV_PELVIS || (b && ps >= 0 && pelvis_slot(b) == ps);
+    for (int sd = 0; !rc && b && same && sd < 2; sd++) {
         if (!b->n_side[sd])
             continue;
-        range_of(b->mean[sd][j], GAIT_DEV_POINTS, &ylo, &yhi);
+        for (int p = 0; p < GAIT_DEV_POINTS; p++)
+            mean[p] = sg * b->mean[sd][j][p];
+        range_of(mean, GAIT_DEV_POINTS, &ylo, &yhi);
         char label[32];
         snprintf(label, sizeof label, "%s baseline", side_name[sd]);
-        rc = gait_plot_add_line(pl, x, b->mean[sd][j], GAIT_DEV_POINTS, side_rgb_light[sd], 2,
+        rc = gait_plot_add_line(pl, x, mean, GAIT_DEV_POINTS, side_rgb_light[sd], 2,
                                 GAIT_PLOT_DASHED, label, err);
     }
     if (!isfinite(ylo)) {
@@ -704,7 +731,7 @@ static int plot_joint(const rp_session *s, const rp_session *b, const rp_dev *d,
         rc = gait_plot_encode_png(pl, &out->buf, &out->len, err);
     gait_plot_free(pl);
     snprintf(out->caption, sizeof out->caption, "%s over the gait cycle (heel strike to heel "
-             "strike of the same side); dotted verticals: toe off", title[j]);
+             "strike of the same side); dotted verticals: toe off", t);
     return rc;
 }
 
@@ -1111,14 +1138,16 @@ static int write_html(FILE *f, const char *title, char **files, int n_files, cha
     for (int q = 0; q < GAIT_DEV_N_JOINTS && q < n_png; q++)
         figure(f, &png[q]);
     fputs("<p class=\"note\">Angles in the sagittal plane as gaitid's kinematics pipeline "
-          "derives them from the joint centres (core/include/gait/kin.h): the trunk's tilt "
-          "stands in for the pelvis and is not scored. Normative data: Schwartz, "
+          "derives them from the joint centres (core/include/gait/kin.h). The first is the "
+          "pelvic tilt where pelvis markers measure it (a lower-body Plug-in Gait set), else "
+          "the trunk's lean, which is no pelvic measure and has no corridor; neither is "
+          "scored. Normative data: Schwartz, "
           "Rozumalski, Trost 2008 (J Biomech 41:1639) when that table is the reference, "
           "else the lab's own healthy walkers (gait normative).",
           f);
     if (hip_pelvis(s))
         fputs(" This is a lower-body marker set (no trunk markers): hip flexion is the "
-              "thigh's against the pelvis, as Plug-in Gait defines it, and the trunk's tilt "
+              "thigh's against the pelvis, as Plug-in Gait defines it, and the trunk's lean "
               "is unknown.", f);
     fputs("</p>\n", f);
     if (kn->have) {
@@ -1177,7 +1206,25 @@ static void json_session(const rp_session *s)
         printf("%s\"%s\":", k ? "," : "", key[k]);
         json_sides(v, "%.4f");
     }
-    printf("},\"hip_reference\":\"%s\"}", hip_pelvis(s) ? "pelvis" : "trunk");
+    /* the first kinematic curve (pelvis_slot), and the mean pelvic tilt
+     * over the cycle per side where it is measured */
+    int ps = pelvis_slot(s);
+    double tilt[2] = { NAN, NAN };
+    for (int sd = 0; ps == 1 && sd < 2; sd++) {
+        double sum = 0;
+        int m = 0;
+        for (int p = 0; p < GAIT_DEV_POINTS; p++)
+            if (isfinite(s->mean[sd][GAIT_DEV_PELVIS][p])) {
+                sum += s->mean[sd][GAIT_DEV_PELVIS][p];
+                m++;
+            }
+        tilt[sd] = m ? sum / m : NAN;
+    }
+    printf("},\"hip_reference\":\"%s\",\"pelvis_curve\":\"%s\",\"pelvic_tilt_mean_deg\":",
+           hip_pelvis(s) ? "pelvis" : "trunk",
+           ps == 1 ? "pelvic_tilt" : ps == 0 ? "trunk_lean" : "mixed");
+    json_sides(tilt, "%.2f");
+    printf("}");
 }
 
 static void json_out(const char *out, const rp_session *s, const rp_session *b, const rp_dev *d,

@@ -57,6 +57,8 @@ int gait_wire_stride_from_record(const gait_v1_StrideRecord *w, gait_stride *s)
     s->source = GAIT_EVSRC_COORD;
     fill_nan(&s->segment_deg[0][0], GAIT_SEG_COUNT * GAIT_STRIDE_POINTS);
     fill_nan(&s->joint_deg[0][0], GAIT_ANGLE_COUNT * GAIT_STRIDE_POINTS);
+    fill_nan(s->pelvis_tilt_deg, GAIT_STRIDE_POINTS);
+    int have_pelvis = 0;
     for (uint32_t i = 0; i < w->curves._length; i++) {
         const gait_v1_AngleCurve *c = &w->curves._buffer[i];
         int right = c->side == gait_v1_SIDE_RIGHT;
@@ -69,7 +71,10 @@ int gait_wire_stride_from_record(const gait_v1_StrideRecord *w, gait_stride *s)
         case gait_v1_ANGLE_HIP: dst = s->joint_deg[right ? GAIT_ANGLE_HIP_R : GAIT_ANGLE_HIP_L]; break;
         case gait_v1_ANGLE_KNEE: dst = s->joint_deg[right ? GAIT_ANGLE_KNEE_R : GAIT_ANGLE_KNEE_L]; break;
         case gait_v1_ANGLE_ANKLE: dst = s->joint_deg[right ? GAIT_ANGLE_ANKLE_R : GAIT_ANGLE_ANKLE_L]; break;
-        case gait_v1_ANGLE_PELVIS: break;
+        case gait_v1_ANGLE_PELVIS:
+            dst = s->pelvis_tilt_deg;
+            have_pelvis = 1;
+            break;
         }
         if (dst)
             for (int p = 0; p < GAIT_STRIDE_POINTS; p++)
@@ -100,7 +105,9 @@ int gait_wire_stride_from_record(const gait_v1_StrideRecord *w, gait_stride *s)
     s->st.single_support_pct = NAN;
     s->quality.filled_fraction = w->filled_fraction;
     s->quality.nan_count = w->nan_count;
-    s->quality.flags = w->flags;
+    /* the pelvic tilt is measured when its curve came, whatever the flag */
+    s->quality.flags = (w->flags & ~(uint32_t)GAIT_STRIDE_PELVIS_TILT) |
+                       (have_pelvis ? (uint32_t)GAIT_STRIDE_PELVIS_TILT : 0u);
     return 0;
 }
 
@@ -140,6 +147,7 @@ void gait_wire_stride_to_record(const gait_stride *s, int64_t t0_ns, gait_v1_Str
     w->quality = gait_wire_stride_quality(s);
     static const struct { gait_v1_AngleChannel ch; int side; int seg; int joint; } map[] = {
         { gait_v1_ANGLE_TRUNK, 0, GAIT_SEG_TRUNK, -1 },
+        { gait_v1_ANGLE_PELVIS, 0, -1, -1 },
         { gait_v1_ANGLE_THIGH, 1, GAIT_SEG_THIGH_L, -1 },
         { gait_v1_ANGLE_SHANK, 1, GAIT_SEG_SHANK_L, -1 },
         { gait_v1_ANGLE_FOOT, 1, GAIT_SEG_FOOT_L, -1 },
@@ -155,8 +163,10 @@ void gait_wire_stride_to_record(const gait_stride *s, int64_t t0_ns, gait_v1_Str
     };
     size_t n = 0;
     for (size_t i = 0; i < sizeof map / sizeof map[0] && n < cap_curves; i++) {
-        const double *src = map[i].seg >= 0 ? s->segment_deg[map[i].seg] : s->joint_deg[map[i].joint];
-        int ok = 1;
+        const double *src = map[i].seg >= 0     ? s->segment_deg[map[i].seg]
+                            : map[i].joint >= 0 ? s->joint_deg[map[i].joint]
+                                                : s->pelvis_tilt_deg;
+        int ok = map[i].seg >= 0 || map[i].joint >= 0 || (s->quality.flags & GAIT_STRIDE_PELVIS_TILT);
         for (int p = 0; p < GAIT_STRIDE_POINTS; p++)
             if (!isfinite(src[p]))
                 ok = 0;

@@ -107,14 +107,16 @@ typedef struct gait_dev_attribution {
 } gait_dev_attribution;
 
 /* The GAIT_DEV_N_JOINTS x 101 curves of a stride of gait/kin.h, of its own
- * side: trunk tilt (standing in for the pelvis), hip, knee, ankle. */
+ * side: pelvic tilt where the pelvis markers measure it
+ * (GAIT_STRIDE_PELVIS_TILT), else the trunk tilt standing in for it; hip,
+ * knee, ankle. */
 struct gait_stride;
 void gait_dev_curves_from_stride(const struct gait_stride *st, double *curves);
 
 /* The same curves of the opposite leg over its own cycle within the
  * stride: each stride holds one full cycle of both legs, the opposite's
  * starting at its strike (opp_foot_strike) and wrapping past 100 %; the
- * trunk tilt is shifted alike. -1 (curves all NaN) when the opposite strike
+ * pelvis slot is shifted alike. -1 (curves all NaN) when the opposite strike
  * is unknown. */
 int gait_dev_curves_opposite(const struct gait_stride *st, double *curves);
 

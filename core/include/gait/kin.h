@@ -23,6 +23,12 @@
  *     foot: the heel->toe line, 0 when horizontal pointing forward; theta =
  *       atan2(u_y, u_x); positive lifts the toes. Without a heel point
  *       (Kinect) the ankle->toe line plus options.foot_offset_deg.
+ *     pelvic tilt (a lower-body marker set's pelvis frame): the lean of its
+ *       up axis (perpendicular to the ASIS line and the ASIS-PSIS line)
+ *       from the vertical, forward positive, i.e. minus the trunk's
+ *       convention: anterior tilt is positive, as Plug-in Gait's
+ *       PelvisAngles X and the normative tables read (about +10 deg in
+ *       normal gait, the ASIS below the PSIS).
  * - Joint angles (degrees) as clinicians read them, sagittal only:
  *     hip flexion  = theta_thigh - theta_trunk   (trunk stands in for the
  *                    pelvis: clinical hip flexion also holds pelvic tilt,
@@ -315,8 +321,9 @@ enum {
     GAIT_STRIDE_NO_FOOT_OFF = 1u << 6,   /* no toe off of this side found: foot_off NaN */
     GAIT_STRIDE_TREADMILL = 1u << 7,     /* on a treadmill (the pelvis hardly moved): stride
                                             length and speed include the belt's travel */
-    GAIT_STRIDE_HIP_PELVIS = 1u << 8     /* hip flexion against the pelvis (no trunk: a lower-
+    GAIT_STRIDE_HIP_PELVIS = 1u << 8,    /* hip flexion against the pelvis (no trunk: a lower-
                                             body marker set, neck_from_pelvis) */
+    GAIT_STRIDE_PELVIS_TILT = 1u << 9    /* pelvis_tilt_deg measured (the pelvis markers' frame) */
 };
 
 typedef struct gait_stride_quality {
@@ -379,6 +386,10 @@ typedef struct gait_stride {
     /* Time-normalised curves, degrees, conventions at the top of this file. */
     double segment_deg[GAIT_SEG_COUNT][GAIT_STRIDE_POINTS];
     double joint_deg[GAIT_ANGLE_COUNT][GAIT_STRIDE_POINTS];
+    /* Pelvic tilt (conventions above), when quality.flags has
+     * GAIT_STRIDE_PELVIS_TILT; else NaN (or anything: a stride built
+     * elsewhere, so read the flag). */
+    double pelvis_tilt_deg[GAIT_STRIDE_POINTS];
     /* Filtered sagittal joint positions at raw time (model fitting):
      * raw_xy[i][joint] at time start_time_s + i * raw_dt_s, i < n_raw; x
      * along the local heading, y above the stride's lowest foot point. */

@@ -5,12 +5,19 @@
 #include "gait/deviation.h"
 #include "gait/kin.h"
 
+/* The pelvis slot: the pelvic tilt where the pelvis markers measured it
+ * (GAIT_STRIDE_PELVIS_TILT), else the trunk's tilt stands in (markerless
+ * trackers and the joint-centre sets have no pelvis orientation). */
+static const double *pelvis_curve(const struct gait_stride *st)
+{
+    return (st->quality.flags & GAIT_STRIDE_PELVIS_TILT) ? st->pelvis_tilt_deg
+                                                         : st->segment_deg[GAIT_SEG_TRUNK];
+}
+
 void gait_dev_curves_from_stride(const struct gait_stride *st, double *curves)
 {
     int left = st->side == GAIT_SIDE_LEFT;
-    /* the trunk's tilt stands in for the pelvis (markerless trackers and
-     * the joint-centre sets have no pelvis orientation) */
-    memcpy(curves + GAIT_DEV_PELVIS * GAIT_DEV_POINTS, st->segment_deg[GAIT_SEG_TRUNK],
+    memcpy(curves + GAIT_DEV_PELVIS * GAIT_DEV_POINTS, pelvis_curve(st),
            GAIT_DEV_POINTS * sizeof *curves);
     memcpy(curves + GAIT_DEV_HIP * GAIT_DEV_POINTS,
            st->joint_deg[left ? GAIT_ANGLE_HIP_L : GAIT_ANGLE_HIP_R],
@@ -37,7 +44,7 @@ int gait_dev_curves_opposite(const struct gait_stride *st, double *curves)
         return -1;
     int left = st->side != GAIT_SIDE_LEFT; /* the opposite leg */
     const double *src[GAIT_DEV_N_JOINTS] = {
-        st->segment_deg[GAIT_SEG_TRUNK],
+        pelvis_curve(st),
         st->joint_deg[left ? GAIT_ANGLE_HIP_L : GAIT_ANGLE_HIP_R],
         st->joint_deg[left ? GAIT_ANGLE_KNEE_L : GAIT_ANGLE_KNEE_R],
         st->joint_deg[left ? GAIT_ANGLE_ANKLE_L : GAIT_ANGLE_ANKLE_R],

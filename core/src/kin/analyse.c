@@ -420,7 +420,16 @@ static int build_stride(kin_ctx *c, const kin_window *w, gait_side side, size_t 
         kin_tn_apply(&tn, tmp, 1, s->joint_deg[g]);
     }
     /* The pelvis axis stood in for the trunk of the hip angles only: no
-     * trunk angle, position or length is known. */
+     * trunk angle, position or length is known. Its own angle is the
+     * pelvic tilt, tilt = -theta(pelvis -> axis top) (anterior +). */
+    if (c->o.neck_from_pelvis && c->present[GAIT_JOINT_NECK]) {
+        for (int p = 0; p < GAIT_STRIDE_POINTS; p++)
+            s->pelvis_tilt_deg[p] = -s->segment_deg[GAIT_KIN_SEG_TRUNK][p];
+        s->quality.flags |= GAIT_STRIDE_PELVIS_TILT;
+    } else {
+        for (int p = 0; p < GAIT_STRIDE_POINTS; p++)
+            s->pelvis_tilt_deg[p] = NAN;
+    }
     if (c->o.neck_from_pelvis) {
         for (int p = 0; p < GAIT_STRIDE_POINTS; p++)
             s->segment_deg[GAIT_KIN_SEG_TRUNK][p] = NAN;

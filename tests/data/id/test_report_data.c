@@ -71,6 +71,8 @@ int main(void)
                "own-baseline knee %.1f / %.1f, gaitd's 9.0 / 14.0", kl, kr);
     GAIT_CHECK(strstr(out, "\"attribution\":{\"side\":\"right\",\"joint\":\"knee\"}") != NULL,
                "attribution: %.200s", strstr(out, "\"attribution\"") ? strstr(out, "\"attribution\"") : "none");
+    /* no pelvis markers: the first curve is the trunk's lean */
+    GAIT_CHECK(strstr(out, "\"pelvis_curve\":\"trunk_lean\"") != NULL, "Kinect: not the trunk's lean");
 
     /* OpenSim: the report's kinetics against gait invdyn and OpenSim */
     snprintf(a, sizeof a, "report '%s/opensim/subject01_walk.trc' --forces "
@@ -117,6 +119,13 @@ int main(void)
     /* a lower-body marker set: hip against the pelvis, said so, and the
      * left hip's power known (its work finite) */
     GAIT_CHECK(strstr(out, "\"hip_reference\":\"pelvis\"") != NULL, "hip reference not the pelvis");
+    /* and its pelvic tilt measured (kin_data checks the curve against
+     * Plug-in Gait's, on gait-pig.c3d: within 0.2 deg RMS) */
+    const char *ptm[] = { "session", "pelvic_tilt_mean_deg", NULL };
+    double tl = at(out, ptm, "left"), tr = at(out, ptm, "right");
+    printf("gait-raw.c3d: pelvic tilt over the cycle, mean left %.1f, right %.1f deg\n", tl, tr);
+    GAIT_CHECK(strstr(out, "\"pelvis_curve\":\"pelvic_tilt\"") != NULL && tl > 0 && tl < 20 &&
+                   tr > 0 && tr < 20, "gait-raw: pelvic tilt %g / %g", tl, tr);
     double hw = at(out, (const char *[]){ "kinetics", "left", "hip", NULL }, "work_pos_j_kg");
     printf("gait-raw.c3d: hip flexion against the pelvis; left hip positive work %.3f J/kg\n", hw);
     GAIT_CHECK(isfinite(hw) && hw > 0, "left hip work %g", hw);

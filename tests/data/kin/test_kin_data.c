@@ -649,15 +649,17 @@ static void pig_angles(void)
         gait_trial_free(t);
         return;
     }
-    static const char *lab[2][2] = { { "LHipAngles", "LKneeAngles" }, { "RHipAngles", "RKneeAngles" } };
+    static const char *lab[2][3] = { { "LHipAngles", "LKneeAngles", "LPelvisAngles" },
+                                     { "RHipAngles", "RKneeAngles", "RPelvisAngles" } };
     for (size_t i = 0; i < gait_kin_result_n_strides(r); i++) {
         const gait_stride *st = gait_kin_result_stride(r, i);
         int sd = st->side == GAIT_SIDE_RIGHT;
         GAIT_CHECK((st->quality.flags & GAIT_STRIDE_HIP_PELVIS) &&
                        (st->quality.flags & GAIT_STRIDE_NO_TRUNK) &&
+                       (st->quality.flags & GAIT_STRIDE_PELVIS_TILT) &&
                        isnan(st->segment_deg[GAIT_KIN_SEG_TRUNK][50]) && isnan(st->dims.trunk_m),
                    "stride %zu: flags %#x, the trunk not unknown", i, st->quality.flags);
-        for (int q = 0; q < 2; q++) {
+        for (int q = 0; q < 3; q++) {
             int pt = gait_trial_find(t, lab[sd][q]);
             GAIT_CHECK(pt >= 0, "no %s", lab[sd][q]);
             if (pt < 0)
@@ -668,7 +670,8 @@ static void pig_angles(void)
                 x[f] = gait_trial_point(t, st->start_frame + f, (size_t)pt)[0];
             gait_time_normalise(x, n, 1, y, GAIT_STRIDE_POINTS);
             free(x);
-            const double *ours = st->joint_deg[(sd ? GAIT_ANGLE_HIP_R : GAIT_ANGLE_HIP_L) + q];
+            const double *ours = q == 2 ? st->pelvis_tilt_deg
+                                        : st->joint_deg[(sd ? GAIT_ANGLE_HIP_R : GAIT_ANGLE_HIP_L) + q];
             double sa = 0, sb = 0, saa = 0, sbb = 0, sab = 0, se = 0;
             int m = 0;
             for (int p = 0; p < GAIT_STRIDE_POINTS; p++) {
@@ -680,14 +683,17 @@ static void pig_angles(void)
             }
             double rr = (sab - sa * sb / m) / sqrt((saa - sa * sa / m) * (sbb - sb * sb / m));
             double rms = sqrt(se / m), off = (sa - sb) / m;
+            static const char *what[3] = { "hip", "knee", "pelvic tilt" };
             printf("gait-pig.c3d %s stride %s against Plug-in Gait: r %.3f, RMS %.1f deg, mean "
-                   "offset %+.1f deg (%d points)\n", q ? "knee" : "hip", sd ? "right" : "left",
+                   "offset %+.1f deg (%d points)\n", what[q], sd ? "right" : "left",
                    rr, rms, off, m);
             /* the knee's offset is the knee width's: Plug-in Gait puts the
              * knee centre medial of the KNE marker by half the measured
              * width, which this file does not store */
-            GAIT_CHECK(m > 80 && rr > 0.97 && (q || rms < 4.0), "%s: r %.3f, RMS %.1f",
-                       lab[sd][q], rr, rms);
+            /* the pelvic tilt ranges over 2-3 deg of a cycle: its RMS
+             * is the test, r only that it follows */
+            GAIT_CHECK(m > 80 && (q == 2 ? rr > 0.9 && rms < 1.0 : rr > 0.97 && (q || rms < 4.0)),
+                       "%s: r %.3f, RMS %.1f", lab[sd][q], rr, rms);
         }
     }
     /* live alike: gaitd's stream of the same joints, told by StreamInfo
@@ -700,6 +706,11 @@ static void pig_angles(void)
         GAIT_CHECK(j->neck_from_pelvis == 1, "gait-pig.c3d: the neck not from the pelvis");
         gait_kin_options so = o;
         so.neck_from_pelvis = j->neck_from_pelvis;
+        /* and the lab's up axis, as StreamInfo tells gaitd (inferred from
+         * the frames instead, it tilts every absolute angle by 0.37 deg
+         * here, which the joint angles do not see) */
+        so.up_axis = j->up_axis;
+        so.up_sign = j->up_sign;
         gait_kin_stream *ks = NULL;
         GAIT_CHECK(gait_kin_stream_create(&ks, &so, j->rate_hz, 0.0, &e) == GAIT_OK, "%s", e.msg);
         size_t ng = 0, nn;
@@ -719,11 +730,12 @@ static void pig_angles(void)
                 stream_out[ng++] = out[k];
         } while (nn > 0);
         gait_kin_stream_free(ks);
-        double worst = 0;
+        double worst = 0, worst_tilt = 0;
         size_t matched = 0;
         for (size_t k = 0; k < ng; k++) {
             const gait_stride *g = &stream_out[k];
-            GAIT_CHECK((g->quality.flags & GAIT_STRIDE_HIP_PELVIS) && isnan(g->dims.trunk_m),
+            GAIT_CHECK((g->quality.flags & GAIT_STRIDE_HIP_PELVIS) &&
+                           (g->quality.flags & GAIT_STRIDE_PELVIS_TILT) && isnan(g->dims.trunk_m),
                        "gait-pig.c3d stream: flags %#x, trunk %g m", g->quality.flags,
                        g->dims.trunk_m);
             for (size_t i = 0; i < gait_kin_result_n_strides(r); i++) {
@@ -732,14 +744,17 @@ static void pig_angles(void)
                     continue;
                 matched++;
                 int h = g->side == GAIT_SIDE_RIGHT ? GAIT_ANGLE_HIP_R : GAIT_ANGLE_HIP_L;
-                for (int p = 0; p < GAIT_STRIDE_POINTS; p++)
+                for (int p = 0; p < GAIT_STRIDE_POINTS; p++) {
                     worst = fmax(worst, fabs(g->joint_deg[h][p] - bs->joint_deg[h][p]));
+                    worst_tilt = fmax(worst_tilt, fabs(g->pelvis_tilt_deg[p] - bs->pelvis_tilt_deg[p]));
+                }
             }
         }
-        printf("gait-pig.c3d: %zu streamed strides, hip angles as the batch's within %.2g deg\n",
-               matched, worst);
-        GAIT_CHECK(matched == gait_kin_result_n_strides(r) && worst < 0.1,
-                   "gait-pig.c3d stream: %zu strides matched, hip within %g deg", matched, worst);
+        printf("gait-pig.c3d: %zu streamed strides, hip angles as the batch's within %.2g deg, "
+               "pelvic tilt within %.2g deg\n", matched, worst, worst_tilt);
+        GAIT_CHECK(matched == gait_kin_result_n_strides(r) && worst < 0.1 && worst_tilt < 0.1,
+                   "gait-pig.c3d stream: %zu strides matched, hip within %g deg, pelvic tilt "
+                   "within %g deg", matched, worst, worst_tilt);
         gait_kin_joints_free(j);
     }
     gait_kin_result_free(r);

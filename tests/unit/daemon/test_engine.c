@@ -76,6 +76,23 @@ static void test_stride_wire(void **state)
     }
     assert_true(b->st.stride_time_s == 1.1);
     assert_true(fabs(b->st.swing_pct - 39) < 1e-9);
+    assert_false(b->quality.flags & GAIT_STRIDE_PELVIS_TILT);
+    /* a measured pelvic tilt travels as ANGLE_PELVIS, and only then is
+     * the stride's flag set on arrival */
+    s->quality.flags |= GAIT_STRIDE_PELVIS_TILT;
+    for (int p = 0; p < GAIT_STRIDE_POINTS; p++)
+        s->pelvis_tilt_deg[p] = 10.0 + 2.0 * sin(0.06 * p);
+    gait_wire_stride_to_record(s, 1000000000LL, &w, curves, gait_v1_CURVES_MAX);
+    assert_int_equal(w.curves._length, 13);
+    assert_int_equal(w.curves._buffer[1].channel, gait_v1_ANGLE_PELVIS);
+    gait_wire_stride_from_record(&w, b);
+    assert_true(b->quality.flags & GAIT_STRIDE_PELVIS_TILT);
+    for (int p = 0; p < GAIT_STRIDE_POINTS; p++)
+        assert_true(fabs(b->pelvis_tilt_deg[p] - s->pelvis_tilt_deg[p]) < 1e-5);
+    w.curves._length = 1; /* the flag without the curve: not measured */
+    gait_wire_stride_from_record(&w, b);
+    assert_false(b->quality.flags & GAIT_STRIDE_PELVIS_TILT);
+    assert_true(isnan(b->pelvis_tilt_deg[50]));
     free(s);
     free(b);
 }

@@ -290,8 +290,19 @@ static void test_curves_opposite(void **state)
         /* linear interpolation of amplitude A on a 1 % grid: <= A (2 pi h)^2 / 8 */
         assert_true(worst < 40.0 * pow(2.0 * M_PI * 0.01, 2) / 8.0 + 1e-9);
     }
-    st.opp_foot_strike = NAN;
+    /* the pelvis slot: the trunk's tilt unless the pelvic tilt is measured */
     double c[GAIT_DEV_N_JOINTS * GAIT_DEV_POINTS];
+    for (int t = 0; t < GAIT_STRIDE_POINTS; t++)
+        st.pelvis_tilt_deg[t] = 12.0 + t * 0.01;
+    gait_dev_curves_from_stride(&st, c);
+    assert_true(c[GAIT_DEV_PELVIS * GAIT_DEV_POINTS + 40] == st.segment_deg[GAIT_SEG_TRUNK][40]);
+    st.quality.flags |= GAIT_STRIDE_PELVIS_TILT;
+    gait_dev_curves_from_stride(&st, c);
+    assert_true(c[GAIT_DEV_PELVIS * GAIT_DEV_POINTS + 40] == st.pelvis_tilt_deg[40]);
+    assert_int_equal(gait_dev_curves_opposite(&st, c), 0);
+    /* shifted to the opposite leg's strike: 48.7 % of the stride is its 0 % */
+    assert_true(fabs(c[GAIT_DEV_PELVIS * GAIT_DEV_POINTS] - (12.0 + 48.7 * 0.01)) < 1e-9);
+    st.opp_foot_strike = NAN;
     assert_int_equal(gait_dev_curves_opposite(&st, c), -1);
     assert_true(isnan(c[0]) && isnan(c[GAIT_DEV_N_JOINTS * GAIT_DEV_POINTS - 1]));
 }
