@@ -41,7 +41,6 @@ typedef struct job {
 struct gd_refiner {
     gd_daemon *d;
     pthread_t thread, fitter;
-    int started, fitter_started;
     int orphaned;        /* the fit thread outlived gd_refiner_stop */
     pthread_mutex_t lock; /* the queue: never held by the fit thread */
     pthread_cond_t cv;
@@ -419,7 +418,6 @@ int gd_refiner_start(gd_daemon *d, gd_refiner **out)
         gd_refiner_free(r);
         return GAIT_ENOMEM;
     }
-    r->fitter_started = 1;
     if (pthread_create(&r->thread, NULL, refine_thread, r)) {
         atomic_store(&r->quit, 1);
         sem_post(&r->go);
@@ -427,7 +425,6 @@ int gd_refiner_start(gd_daemon *d, gd_refiner **out)
         gd_refiner_free(r);
         return GAIT_ENOMEM;
     }
-    r->started = 1;
     *out = r;
     return 0;
 }
@@ -567,7 +564,6 @@ int gd_refiner_stop(gd_refiner *r, int64_t deadline_ns)
         nanosleep(&ts, NULL);
     }
     pthread_join(r->thread, NULL);
-    r->started = 0;
     if (!atomic_load(&r->fitter_done)) {
         /* the fit thread has had no CPU to see the cancel (other
          * processes keep the CPUs busy): it writes nothing that gaitd
@@ -580,7 +576,6 @@ int gd_refiner_stop(gd_refiner *r, int64_t deadline_ns)
         return 0;
     }
     pthread_join(r->fitter, NULL);
-    r->fitter_started = 0;
     return 0;
 }
 
