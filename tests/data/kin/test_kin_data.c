@@ -629,14 +629,16 @@ static void opensim_vs_ik(void)
     gait_trial_free(t);
 }
 
-/* A lower-body Plug-in Gait set (gait-pig.c3d: no C7, no shoulders): hip
+/* A lower-body Plug-in Gait set (gait-pig.c3d and gait-pig-nz.c3d, two
+ * labs: no C7, no shoulders): hip
  * flexion against the pelvis axis (GAIT_STRIDE_HIP_PELVIS, the trunk
  * unknown), and with the knee against the lab's own Plug-in Gait angles
  * stored in the file (Vicon's 3D model, X = flexion), each stride's curve
  * over the same frames, time-normalised alike: correlation and RMS. */
-static void pig_angles(void)
+static void pig_angles(const char *rel)
 {
-    gait_trial *t = read_trial("c3d/gait-pig.c3d");
+    const char *name = strrchr(rel, '/') + 1;
+    gait_trial *t = read_trial(rel);
     if (!t)
         return;
     gait_kin_options o;
@@ -644,7 +646,7 @@ static void pig_angles(void)
     gait_kin_result *r;
     gait_error e;
     int rc = gait_kin_analyse_trial(t, &o, &r, &e);
-    GAIT_CHECK(rc == GAIT_OK, "gait-pig.c3d: %s", e.msg);
+    GAIT_CHECK(rc == GAIT_OK, "%s: %s", name, e.msg);
     if (rc != GAIT_OK) {
         gait_trial_free(t);
         return;
@@ -684,8 +686,8 @@ static void pig_angles(void)
             double rr = (sab - sa * sb / m) / sqrt((saa - sa * sa / m) * (sbb - sb * sb / m));
             double rms = sqrt(se / m), off = (sa - sb) / m;
             static const char *what[3] = { "hip", "knee", "pelvic tilt" };
-            printf("gait-pig.c3d %s stride %s against Plug-in Gait: r %.3f, RMS %.1f deg, mean "
-                   "offset %+.1f deg (%d points)\n", what[q], sd ? "right" : "left",
+            printf("%s %s stride %s against Plug-in Gait: r %.3f, RMS %.1f deg, mean "
+                   "offset %+.1f deg (%d points)\n", name, what[q], sd ? "right" : "left",
                    rr, rms, off, m);
             /* the knee's offset is the knee width's: Plug-in Gait puts the
              * knee centre medial of the KNE marker by half the measured
@@ -697,13 +699,12 @@ static void pig_angles(void)
         }
     }
     /* live alike: gaitd's stream of the same joints, told by StreamInfo
-     * that the neck is the pelvis axis, gives the hip against the pelvis
-     * too (this 2.8 s trial's two strides sit at the stream's window edges,
-     * where its events may fall a frame apart from the batch's: the hip
-     * curves within 0.1 deg, not the Kinect runs' 0.01) */
+     * that the neck is the pelvis axis (and the up axis), gives the hip
+     * against the pelvis and the pelvic tilt too, the batch's own curves
+     * (measured: within 3e-14 deg) */
     gait_kin_joints *j = NULL;
     if (gait_kin_joints_from_trial(t, &o, &j, &e) == GAIT_OK) {
-        GAIT_CHECK(j->neck_from_pelvis == 1, "gait-pig.c3d: the neck not from the pelvis");
+        GAIT_CHECK(j->neck_from_pelvis == 1, "%s: the neck not from the pelvis", name);
         gait_kin_options so = o;
         so.neck_from_pelvis = j->neck_from_pelvis;
         /* and the lab's up axis, as StreamInfo tells gaitd (inferred from
@@ -736,7 +737,7 @@ static void pig_angles(void)
             const gait_stride *g = &stream_out[k];
             GAIT_CHECK((g->quality.flags & GAIT_STRIDE_HIP_PELVIS) &&
                            (g->quality.flags & GAIT_STRIDE_PELVIS_TILT) && isnan(g->dims.trunk_m),
-                       "gait-pig.c3d stream: flags %#x, trunk %g m", g->quality.flags,
+                       "%s stream: flags %#x, trunk %g m", name, g->quality.flags,
                        g->dims.trunk_m);
             for (size_t i = 0; i < gait_kin_result_n_strides(r); i++) {
                 const gait_stride *bs = gait_kin_result_stride(r, i);
@@ -750,11 +751,11 @@ static void pig_angles(void)
                 }
             }
         }
-        printf("gait-pig.c3d: %zu streamed strides, hip angles as the batch's within %.2g deg, "
-               "pelvic tilt within %.2g deg\n", matched, worst, worst_tilt);
-        GAIT_CHECK(matched == gait_kin_result_n_strides(r) && worst < 0.1 && worst_tilt < 0.1,
-                   "gait-pig.c3d stream: %zu strides matched, hip within %g deg, pelvic tilt "
-                   "within %g deg", matched, worst, worst_tilt);
+        printf("%s: %zu streamed strides, hip angles as the batch's within %.2g deg, "
+               "pelvic tilt within %.2g deg\n", name, matched, worst, worst_tilt);
+        GAIT_CHECK(matched == gait_kin_result_n_strides(r) && worst < 1e-6 && worst_tilt < 1e-6,
+                   "%s stream: %zu strides matched, hip within %g deg, pelvic tilt "
+                   "within %g deg", name, matched, worst, worst_tilt);
         gait_kin_joints_free(j);
     }
     gait_kin_result_free(r);
@@ -766,7 +767,8 @@ int main(void)
     gait_test_require_data();
     kinect_runs();
     c3d_events();
-    pig_angles();
+    pig_angles("c3d/gait-pig.c3d");
+    pig_angles("c3d/gait-pig-nz.c3d");
     other_trials();
     opensim_vs_ik();
     return gait_test_report();
