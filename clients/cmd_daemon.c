@@ -47,18 +47,6 @@ static void print_time_ns(FILE *f, int64_t ns)
     fputs(buf, f);
 }
 
-static void print_candidates_json(FILE *f, const dds_sequence_gait_v1_Candidate *c)
-{
-    fputs("[", f);
-    for (uint32_t i = 0; i < c->_length; i++) {
-        fprintf(f, "%s{\"subject\":", i ? "," : "");
-        gc_json_str(f, c->_buffer[i].subject_id);
-        fprintf(f, ",\"score\":%.4f,\"distance\":%.4f}", (double)c->_buffer[i].score,
-                (double)c->_buffer[i].distance);
-    }
-    fputs("]", f);
-}
-
 /* Strides of the files, for enroll and identify; returns the count or -1. */
 static int strides_of_files(char **files, int n_files, gait_v1_StrideRecord *out, size_t cap,
                             const char *cmd, int progress)
@@ -479,40 +467,10 @@ int gait_cmd_identify(int argc, char **argv)
     gc_ctx ctx;
     if (gc_open(&ctx, &o, cmd) != 0)
         goto out;
-    gc_rpc rpc;
-    if (gc_rpc_open(&rpc, &ctx, &gait_v1_IdentifyRequest_desc,
-                    gait_proto_topic_name(GAIT_TOPIC_IDENTIFY_REQUEST),
-                    &gait_v1_IdentifyReply_desc,
-                    gait_proto_topic_name(GAIT_TOPIC_IDENTIFY_REPLY)) != 0)
-        goto out_ctx;
-    if (gc_rpc_wait_daemon(&rpc, o.timeout_s) != 0) {
-        rc = gc_no_daemon(&ctx, cmd);
-        goto out_rpc;
-    }
-    gait_v1_IdentifyRequest req;
-    memset(&req, 0, sizeof req);
-    snprintf(req.client_id, sizeof req.client_id, "%s", ctx.client_id);
-    req.request_id = ctx.next_request_id++;
-    req.strides._buffer = strides;
-    req.strides._length = req.strides._maximum = (uint32_t)n;
-    req.top_k = (uint32_t)top_k;
-    req.height_m = height;
-    req.body_mass_kg = mass;
-    gait_proto_set_string(req.claimed_subject_id, sizeof req.claimed_subject_id, claimed);
-    dds_return_t wr = gait_proto_write(rpc.req_w, &gait_v1_IdentifyRequest_desc, &req);
-    if (wr < 0) {
-        fprintf(stderr, "gait %s: cannot send the request: %s\n", cmd, dds_strretcode(wr));
-        goto out_rpc;
-    }
+    gc_identify_args ia = { claimed, (uint32_t)top_k, height, mass };
     gait_v1_IdentifyReply rep;
-    memset(&rep, 0, sizeof rep);
-    if (gc_rpc_wait_reply(&rpc, req.request_id, &rep, sizeof rep, &gait_v1_IdentifyReply_desc,
-                          o.timeout_s) != 0) {
-        fprintf(stderr, "gait %s: no reply from gaitd on domain %d within %g s\n", cmd, o.domain,
-                o.timeout_s);
-        rc = GAIT_EXIT_NODAEMON;
-        goto out_rpc;
-    }
+    if ((rc = gc_identify(&ctx, cmd, strides, (uint32_t)n, &ia, &rep)) != 0)
+        goto out_ctx;
     const char *best = rep.candidates._length ? rep.candidates._buffer[0].subject_id : "";
     if (o.json) {
         printf("{\"status\":\"%s\",\"reason\":", gc_status_name(rep.status));
@@ -521,7 +479,7 @@ int gait_cmd_identify(int argc, char **argv)
         gc_json_str(stdout, rep.decision == gait_v1_DECISION_MATCH ? best : "");
         printf(",\"threshold\":%.4f,\"target_fmr\":%.5f,\"strides\":%d,\"candidates\":",
                (double)rep.threshold, (double)rep.target_fmr, n);
-        print_candidates_json(stdout, &rep.candidates);
+        gc_print_candidates_json(stdout, &rep.candidates);
         printf(",\"per_stride\":[");
         for (uint32_t i = 0; i < rep.strides._length; i++) {
             const gait_v1_StrideMatch *m = &rep.strides._buffer[i];
@@ -566,8 +524,6 @@ int gait_cmd_identify(int argc, char **argv)
     else
         rc = GAIT_EXIT_UNKNOWN;
     dds_sample_free(&rep, &gait_v1_IdentifyReply_desc, DDS_FREE_CONTENTS);
-out_rpc:
-    gc_rpc_close(&rpc);
 out_ctx:
     gc_close(&ctx);
 out:

@@ -36,6 +36,8 @@
 #include <string.h>
 #include <time.h>
 
+#include "gait_proto.h"
+
 #include "commands.h"
 #include "ddsclient.h"
 #include "dynsession.h"
@@ -81,6 +83,17 @@ static double avg_get(const rp_avg *a)
     return a->n ? a->sum / (double)a->n : NAN;
 }
 
+/* gaitd's identification of the session's walker (--identify): over DDS,
+ * the session's strides in one IdentifyRequest, as gait identify sends a
+ * trial's. */
+typedef struct rp_ident {
+    int asked;                 /* --identify */
+    int rc;                    /* 0 answered (rep), else the exit code */
+    int domain;
+    uint32_t n_sent;           /* strides sent */
+    gait_v1_IdentifyReply rep; /* when rc is 0 */
+} rp_ident;
+
 typedef struct rp_session {
     gait_stride *st;      /* accepted strides, copies */
     gait_dev_strides set; /* their curves (trunk tilt, hip, knee, ankle of the stride's
@@ -94,6 +107,7 @@ typedef struct rp_session {
     size_t n_side[2];
     gait_spatiotemporal_summary sts;
     int have_sts;
+    rp_ident ident;       /* the session's (not the baseline's) */
 } rp_session;
 
 typedef struct rp_dev {
@@ -146,6 +160,8 @@ static void usage(FILE *f)
             "usage: gait report [--normative FILE [--speed NAME]] [--baseline TRIAL]...\n"
             "                   [--forces FILE] [--body-mass KG] [--height M]\n"
             "                   [--segment S,L,M,C,I]...\n"
+            "                   [--identify [--subject ID] [--top K] [--domain N]\n"
+            "                    [--timeout S]]\n"
             "                   [--title TEXT] [--out FILE] [--json|--quiet] TRIAL...\n"
             "\n"
             "A gait report of one session from its trial files (C3D, TRC, Kinect CSV): the\n"
@@ -169,12 +185,18 @@ static void usage(FILE *f)
             "  --body-mass KG, --height M  for the kinetics (default: the C3D's\n"
             "                    PROCESSING:Bodymass and Height, else the mass from the\n"
             "                    plates or 70 kg, reported as assumed, and 1.75 m)\n"
+            "  --identify        ask gaitd (over DDS, as gait identify) who walks: its\n"
+            "                    decision (open set: unknown is an answer), score and\n"
+            "                    candidates in the report; --subject ID the walker when\n"
+            "                    known (a clinic visit), --top K candidates, --domain N\n"
+            "                    and --timeout S as the daemon commands'\n"
             "  --title TEXT      the report's title (default: the first trial's name)\n"
             "  --out FILE        the HTML file (default gait-report.html)\n"
             "  --json            a JSON summary of the figures on stdout\n"
             "  --quiet           no summary line on stdout (the report only)\n"
             "exit codes: 0 ok, 1 failed (no usable stride, unreadable reference, unwritable\n"
-            "output), 2 usage\n");
+            "output), 2 usage, 3 (--identify) no daemon answered: the report is written and\n"
+            "says so\n");
 }
 
 /* ------------------------------------------------------------ strides */
@@ -344,6 +366,8 @@ static void session_free(rp_session *s)
 {
     if (!s)
         return;
+    if (s->ident.asked && s->ident.rc == 0)
+        dds_sample_free(&s->ident.rep, &gait_v1_IdentifyReply_desc, DDS_FREE_CONTENTS);
     free(s->st);
     gait_dev_strides_free(&s->set);
     free(s);
@@ -618,6 +642,38 @@ static void kin_take(rp_kin *k, rp_kin_acc *a, dy_session *d, int rc, const gait
     dy_free(d);
 }
 
+/* ------------------------------------------------------------ identification */
+
+/* Ask gaitd who walks the session (its first STRIDES_MAX strides): the
+ * exit code (0 answered; said on stderr otherwise), kept in s->ident. */
+static int ident_run(rp_session *s, const gc_opts *go, const gc_identify_args *ia)
+{
+    rp_ident *id = &s->ident;
+    id->domain = go->domain;
+    size_t n = s->n < gait_v1_STRIDES_MAX ? s->n : gait_v1_STRIDES_MAX, k = 0;
+    gait_v1_StrideRecord *w = calloc(n ? n : 1, sizeof *w);
+    for (; w && k < n; k++)
+        if (gc_stride_record(&s->st[k], &w[k]))
+            break;
+    if (!w || k < n) {
+        fprintf(stderr, "gait report: out of memory\n");
+        id->rc = GAIT_EXIT_FAIL;
+    } else {
+        gc_ctx ctx;
+        id->rc = GAIT_EXIT_FAIL;
+        if (gc_open(&ctx, go, "report") == 0) {
+            id->rc = gc_identify(&ctx, "report", w, (uint32_t)n, ia, &id->rep);
+            gc_close(&ctx);
+        }
+        id->n_sent = (uint32_t)n;
+    }
+    if (w) {
+        gc_strides_free(w, k);
+        free(w);
+    }
+    return id->rc;
+}
+
 /* ------------------------------------------------------------ plots */
 
 typedef struct rp_png {
@@ -849,6 +905,53 @@ static void html_text(FILE *f, const char *s)
         }
 }
 
+/* Who walks, as gaitd's gallery says (open set: "unknown" is an answer). */
+static void html_ident(FILE *f, const rp_ident *id)
+{
+    fputs("<h2>Identification</h2>\n<p>", f);
+    if (id->rc != 0) {
+        fprintf(f, "gaitd gave no answer on DDS domain %d (%s).</p>\n", id->domain,
+                id->rc == GAIT_EXIT_NODAEMON ? "no daemon answered" : "the request failed");
+        return;
+    }
+    const gait_v1_IdentifyReply *r = &id->rep;
+    if (r->status != gait_v1_STATUS_OK) {
+        fprintf(f, "gaitd refused the request: %s", gc_status_name(r->status));
+        if (r->reason[0]) {
+            fputs(": ", f);
+            html_text(f, r->reason);
+        }
+        fputs(".</p>\n", f);
+        return;
+    }
+    const gait_v1_Candidate *c = r->candidates._length ? &r->candidates._buffer[0] : NULL;
+    if (r->decision == gait_v1_DECISION_MATCH && c) {
+        fputs("Recognised by gaitd's gallery as <b>", f);
+        html_text(f, c->subject_id);
+        fprintf(f, "</b> (score %.3f, threshold %.3f", (double)c->score, (double)r->threshold);
+    } else {
+        fprintf(f, "Not recognised: %s (threshold %.3f", gc_decision_name(r->decision),
+                (double)r->threshold);
+    }
+    fprintf(f, " for a false-match rate of %.2g %%; %u strides sent, DDS domain %d).",
+            100.0 * (double)r->target_fmr, id->n_sent, id->domain);
+    fputs("</p>\n", f);
+    if (r->candidates._length) {
+        fputs("<table><tr><th>rank</th><th>subject</th><th>score</th><th>distance</th></tr>\n", f);
+        for (uint32_t i = 0; i < r->candidates._length; i++) {
+            fprintf(f, "<tr><td>%u</td><td>", i + 1);
+            html_text(f, r->candidates._buffer[i].subject_id);
+            fprintf(f, "</td><td>%.3f</td><td>%.3f</td></tr>\n",
+                    (double)r->candidates._buffer[i].score,
+                    (double)r->candidates._buffer[i].distance);
+        }
+        fputs("</table>\n", f);
+    }
+    fputs("<p class=\"note\">Scores are calibrated estimates of a true match; below the "
+          "threshold the answer is unknown (open set). The deviation below is this report's "
+          "own, from the trials.</p>\n", f);
+}
+
 static void base64(FILE *f, const unsigned char *b, size_t n)
 {
     static const char t[] = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
@@ -1036,6 +1139,8 @@ static int write_html(FILE *f, const char *title, char **files, int n_files, cha
         fprintf(f, "), %zu strides (left %zu, right %zu).", b->n, b->n_side[0], b->n_side[1]);
     }
     fputs("</p>\n", f);
+    if (s->ident.asked)
+        html_ident(f, &s->ident);
 
     if (d->have) {
         fputs("<h2>Summary</h2>\n<p>", f);
@@ -1227,6 +1332,24 @@ static void json_session(const rp_session *s)
     printf("}");
 }
 
+static void json_ident(const rp_ident *id)
+{
+    printf(",\"identification\":{\"domain\":%d,\"answered\":%s", id->domain,
+           id->rc == 0 ? "true" : "false");
+    if (id->rc == 0) {
+        const gait_v1_IdentifyReply *r = &id->rep;
+        const char *best = r->candidates._length ? r->candidates._buffer[0].subject_id : "";
+        printf(",\"status\":\"%s\",\"reason\":", gc_status_name(r->status));
+        gc_json_str(stdout, r->reason);
+        printf(",\"decision\":\"%s\",\"subject\":", gc_decision_name(r->decision));
+        gc_json_str(stdout, r->decision == gait_v1_DECISION_MATCH ? best : "");
+        printf(",\"threshold\":%.4f,\"target_fmr\":%.5f,\"strides\":%u,\"candidates\":",
+               (double)r->threshold, (double)r->target_fmr, id->n_sent);
+        gc_print_candidates_json(stdout, &r->candidates);
+    }
+    printf("}");
+}
+
 static void json_out(const char *out, const rp_session *s, const rp_session *b, const rp_dev *d,
                      const rp_own *o, const rp_kin *k, const gait_dyn_compare_row *cmp,
                      size_t n_cmp)
@@ -1235,6 +1358,8 @@ static void json_out(const char *out, const rp_session *s, const rp_session *b, 
     gc_json_str(stdout, out);
     printf(",\"session\":");
     json_session(s);
+    if (s->ident.asked)
+        json_ident(&s->ident);
     if (b) {
         printf(",\"baseline\":");
         json_session(b);
@@ -1333,7 +1458,11 @@ int gait_cmd_report(int argc, char **argv)
     const char *out = "gait-report.html", *normative = NULL, *speed = "Free", *title = NULL;
     dy_opts dyo;
     dy_opts_default(&dyo);
-    int json = 0, quiet = 0, n_files = 0, n_bfiles = 0;
+    int json = 0, quiet = 0, n_files = 0, n_bfiles = 0, identify = 0;
+    gc_opts go; /* --identify: DDS domain and timeout */
+    gc_opts_default(&go);
+    long top_k = 0;
+    gc_identify_args ia = { "", 0, 0, 0 };
     char **files = calloc((size_t)argc + 1, sizeof *files);
     char **bfiles = calloc((size_t)argc + 1, sizeof *bfiles);
     if (!files || !bfiles) {
@@ -1385,6 +1514,20 @@ int gait_cmd_report(int argc, char **argv)
             json = 1;
         } else if (!strcmp(a, "--quiet")) {
             quiet = 1;
+        } else if (!strcmp(a, "--identify")) {
+            identify = 1;
+        } else if (!strcmp(a, "--subject") && has_val) {
+            ia.claimed = argv[++i];
+            if (!gait_proto_id_valid(ia.claimed)) {
+                fprintf(stderr, "gait report: invalid subject id: %s\n", ia.claimed);
+                rc = GAIT_EXIT_USAGE;
+            }
+        } else if (!strcmp(a, "--top") && has_val) {
+            if (gc_parse_long(argv[++i], 1, gait_v1_TOPK_MAX, &top_k, "--top", "report"))
+                rc = GAIT_EXIT_USAGE;
+        } else if (!strcmp(a, "--domain") || !strcmp(a, "--timeout")) {
+            if (gc_parse_common(&go, argc, argv, &i, "report") != 1)
+                rc = GAIT_EXIT_USAGE;
         } else if (a[0] == '-' && a[1]) {
             fprintf(stderr, "gait report: unknown option or missing value: %s\n", a);
             rc = GAIT_EXIT_USAGE;
@@ -1460,6 +1603,16 @@ int gait_cmd_report(int argc, char **argv)
     session_stats(s);
     if (b)
         session_stats(b);
+    /* who walks, by gaitd's gallery: a report without an answer is still
+     * written (and says so), and the exit code tells */
+    int ident_rc = 0;
+    if (identify) {
+        ia.top_k = (uint32_t)top_k;
+        ia.height_m = isfinite(dyo.height) ? dyo.height : 0;
+        ia.body_mass_kg = isfinite(dyo.mass) ? dyo.mass : 0;
+        s->ident.asked = 1;
+        ident_rc = ident_run(s, &go, &ia);
+    }
     if (normative && (deviation_compute(d, s, normative, speed) ||
                       (b && deviation_compute(db, b, normative, speed)))) {
         rc = GAIT_EXIT_FAIL;
@@ -1550,6 +1703,8 @@ int gait_cmd_report(int argc, char **argv)
         fprintf(stderr, "gait report: writing the output failed\n");
         rc = GAIT_EXIT_FAIL;
     }
+    if (rc == GAIT_EXIT_OK)
+        rc = ident_rc;
 done:
     if (f)
         fclose(f);

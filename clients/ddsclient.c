@@ -716,7 +716,7 @@ void gc_strides_free(gait_v1_StrideRecord *s, size_t n)
 
 /* The wire form of a stride: gait_wire_stride_to_record (proto/gait_wire.h),
  * gaitd's own, with the curves in memory the record releases. */
-static int stride_to_record(const gait_stride *s, gait_v1_StrideRecord *r)
+int gc_stride_record(const struct gait_stride *s, gait_v1_StrideRecord *r)
 {
     gait_v1_AngleCurve *c = dds_alloc(sizeof *c * gait_v1_CURVES_MAX);
     if (!c)
@@ -743,7 +743,7 @@ int gc_trial_strides(const gait_trial *t, gait_v1_StrideRecord *out, size_t cap,
     size_t n = gait_kin_result_n_strides(res);
     size_t k = 0;
     for (; k < n && k < cap; k++)
-        if (stride_to_record(gait_kin_result_stride(res, k), &out[k])) {
+        if (gc_stride_record(gait_kin_result_stride(res, k), &out[k])) {
             fprintf(stderr, "gait %s: %s: out of memory\n", cmd, path);
             gc_strides_free(out, k);
             gait_kin_result_free(res);
@@ -893,4 +893,59 @@ void gc_frames_free(gc_frames *f)
 {
     free(f->xyz);
     f->xyz = NULL;
+}
+
+int gc_identify(gc_ctx *c, const char *cmd, gait_v1_StrideRecord *strides, uint32_t n,
+                const gc_identify_args *a, gait_v1_IdentifyReply *rep)
+{
+    gc_rpc rpc;
+    if (gc_rpc_open(&rpc, c, &gait_v1_IdentifyRequest_desc,
+                    gait_proto_topic_name(GAIT_TOPIC_IDENTIFY_REQUEST), &gait_v1_IdentifyReply_desc,
+                    gait_proto_topic_name(GAIT_TOPIC_IDENTIFY_REPLY)) != 0)
+        return GAIT_EXIT_FAIL;
+    int rc = GAIT_EXIT_FAIL;
+    if (gc_rpc_wait_daemon(&rpc, c->opts.timeout_s) != 0) {
+        rc = gc_no_daemon(c, cmd);
+        goto out;
+    }
+    gait_v1_IdentifyRequest req;
+    memset(&req, 0, sizeof req);
+    snprintf(req.client_id, sizeof req.client_id, "%s", c->client_id);
+    req.request_id = c->next_request_id++;
+    req.strides._buffer = strides;
+    req.strides._length = req.strides._maximum = n;
+    req.top_k = a->top_k;
+    req.height_m = a->height_m;
+    req.body_mass_kg = a->body_mass_kg;
+    gait_proto_set_string(req.claimed_subject_id, sizeof req.claimed_subject_id,
+                          a->claimed ? a->claimed : "");
+    dds_return_t wr = gait_proto_write(rpc.req_w, &gait_v1_IdentifyRequest_desc, &req);
+    if (wr < 0) {
+        fprintf(stderr, "gait %s: cannot send the request: %s\n", cmd, dds_strretcode(wr));
+        goto out;
+    }
+    memset(rep, 0, sizeof *rep);
+    if (gc_rpc_wait_reply(&rpc, req.request_id, rep, sizeof *rep, &gait_v1_IdentifyReply_desc,
+                          c->opts.timeout_s) != 0) {
+        fprintf(stderr, "gait %s: no reply from gaitd on domain %d within %g s\n", cmd,
+                c->opts.domain, c->opts.timeout_s);
+        rc = GAIT_EXIT_NODAEMON;
+        goto out;
+    }
+    rc = 0;
+out:
+    gc_rpc_close(&rpc);
+    return rc;
+}
+
+void gc_print_candidates_json(FILE *f, const dds_sequence_gait_v1_Candidate *c)
+{
+    fputs("[", f);
+    for (uint32_t i = 0; i < c->_length; i++) {
+        fprintf(f, "%s{\"subject\":", i ? "," : "");
+        gc_json_str(f, c->_buffer[i].subject_id);
+        fprintf(f, ",\"score\":%.4f,\"distance\":%.4f}", (double)c->_buffer[i].score,
+                (double)c->_buffer[i].distance);
+    }
+    fputs("]", f);
 }

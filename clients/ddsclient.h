@@ -118,6 +118,8 @@ void gc_print_result(FILE *f, const gait_v1_IdentifyResult *r, int json);
 /* The deviation of dev[0..n) against ref that stands out most: the
  * largest z (normative), the largest gps_deg (own baseline); -1 when none. */
 int gc_worst_deviation(const gait_v1_Deviation *dev, uint32_t n, gait_v1_DeviationReference ref);
+/* Candidates as a JSON array (subject, score, distance). */
+void gc_print_candidates_json(FILE *f, const dds_sequence_gait_v1_Candidate *c);
 /* dev[0..n) as a JSON array (reference, channel, side, gps_deg, z). */
 void gc_print_deviations_json(FILE *f, const gait_v1_Deviation *dev, uint32_t n);
 /* Wait for one DaemonStatus (out: caller frees the contents); 0 when one came. */
@@ -161,6 +163,23 @@ int gc_trial_strides(const gait_trial *t, gait_v1_StrideRecord *out, size_t cap,
                      const char *cmd, const char *path);
 /* Free the curve buffers of records made by gc_trial_strides. */
 void gc_strides_free(gait_v1_StrideRecord *s, size_t n);
+/* One stride as a wire record (gait_wire_stride_to_record), its curves in
+ * memory gc_strides_free releases: 0, or -1 when out of memory. */
+struct gait_stride;
+int gc_stride_record(const struct gait_stride *s, gait_v1_StrideRecord *r);
+
+/* What an IdentifyRequest asks besides the strides. */
+typedef struct gc_identify_args {
+    const char *claimed;           /* who is walking, when known ("" none) */
+    uint32_t top_k;                /* candidates (0: gaitd's) */
+    double height_m, body_mass_kg; /* hints (0 unknown) */
+} gc_identify_args;
+/* Ask gaitd (c open) to identify the walker of strides[0..n): 0 with *rep
+ * filled (the caller frees its contents: dds_sample_free with
+ * DDS_FREE_CONTENTS), else an exit code after a message on stderr
+ * (GAIT_EXIT_NODAEMON when no gaitd answered within the timeout). */
+int gc_identify(gc_ctx *c, const char *cmd, gait_v1_StrideRecord *strides, uint32_t n,
+                const gc_identify_args *a, gait_v1_IdentifyReply *rep);
 
 /* A trial as canonical wire frames: n_frames x GC_JOINTS positions (metres,
  * NaN for missing), the joint mask present in the trial, the up axis. */

@@ -201,6 +201,38 @@ int main(int argc, char **argv)
                 "(left %.1f)", fn_r, fs_r, fs_l);
     if (!(walk_gps(idn, "normative", "knee", "right") > 0))
         it_fail("identify reply without the normative deviation");
+    /* the report of the same walk asks gaitd too (--identify): the same
+     * strides in one request, so gait identify's answer */
+    static char rep[65536];
+    char html[IT_PATH_MAX + 16];
+    snprintf(html, sizeof html, "%s/report.html", dir);
+    if (it_gait(&e, 30, rep, sizeof rep, "report", "--identify", "--out", html, live[0][1],
+                "--json", NULL) != 0)
+        it_fail("gait report --identify: %.400s", rep);
+    const char *ri = strstr(rep, "\"identification\":");
+    static const char first[] = "\"candidates\":[{\"subject\":\"walker01\",\"score\":";
+    const char *p_id = strstr(idn, first), *p_rep = ri ? strstr(ri, first) : NULL;
+    double s_id = NAN, s_rep = NAN;
+    if (p_id)
+        sscanf(p_id + strlen(first), "%lf", &s_id);
+    if (p_rep)
+        sscanf(p_rep + strlen(first), "%lf", &s_rep);
+    fprintf(stderr, "  gait report --identify: walker01 score %.4f (gait identify %.4f)\n", s_rep,
+            s_id);
+    if (!ri || !strstr(ri, "\"answered\":true") ||
+        !strstr(ri, "\"decision\":\"match\",\"subject\":\"walker01\"") ||
+        !(fabs(s_rep - s_id) < 1e-3))
+        it_fail("gait report --identify: %.400s", ri ? ri : rep);
+    /* and the page says it */
+    static char page[1 << 16];
+    FILE *hf = fopen(html, "rb");
+    size_t hn = hf ? fread(page, 1, sizeof page - 1, hf) : 0;
+    if (hf)
+        fclose(hf);
+    page[hn] = 0;
+    if (!strstr(page, "<h2>Identification</h2>") ||
+        !strstr(page, "Recognised by gaitd's gallery as <b>walker01</b>"))
+        it_fail("%s: no identification of walker01", html);
 
     /* A follow-up session enrolled as ordinary templates (the stiff walk)
      * becomes part of a baseline made of all templates and hides the

@@ -221,6 +221,22 @@ int main(void)
                "full disk: %s", err);
     GAIT_CHECK(run("report") == 2, "no trial: usage");
     GAIT_CHECK(run("report --bogus x.c3d") == 2, "unknown option: usage");
+    GAIT_CHECK(run("report --identify --top 0 x.c3d") == 2, "--top 0: usage");
+    GAIT_CHECK(run("report --identify --subject 'no spaces' x.c3d") == 2 &&
+                   strstr(err, "invalid subject id"), "bad subject id: %s", err);
+    /* --identify without a daemon (domain 72 has none; loopback only, as
+     * test_env sets CYCLONEDDS_URI): the report is written all the same,
+     * says so, and the exit code is 3 */
+    snprintf(a, sizeof a, "report --identify --domain 72 --timeout 0.3 '%s/n/synth_000.c3d' "
+             "--out '%s/i.html' --json", dir, dir);
+    int irc = run(a);
+    snprintf(path, sizeof path, "%s/i.html", dir);
+    char *ih = slurp(path);
+    GAIT_CHECK(irc == 3 && strstr(out, "\"identification\":{\"domain\":72,\"answered\":false}") &&
+                   strstr(err, "no gaitd answered") && ih &&
+                   strstr(ih, "gaitd gave no answer on DDS domain 72"),
+               "--identify without gaitd: exit %d, %.300s", irc, err);
+    free(ih);
 
     snprintf(a, sizeof a, "rm -rf '%s'", dir);
     if (system(a) != 0)
