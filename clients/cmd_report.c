@@ -948,8 +948,8 @@ static void html_ident(FILE *f, const rp_ident *id)
         fputs("</table>\n", f);
     }
     fputs("<p class=\"note\">Scores are calibrated estimates of a true match; below the "
-          "threshold the answer is unknown (open set). The deviation below is this report's "
-          "own, from the trials.</p>\n", f);
+          "threshold the answer is unknown (open set). The rest of this page is computed "
+          "from the trials themselves.</p>\n", f);
 }
 
 static void base64(FILE *f, const unsigned char *b, size_t n)
