@@ -101,6 +101,12 @@ int gn_add_trial(gn_builder *b, const gait_trial *t, double until_s, const char 
             return -1;
         }
         gait_dev_curves_from_stride(s, c);
+        /* the pelvis slot's trunk tilt (no pelvis markers) is no pelvic
+         * tilt: a reference has one only from walkers whose pelvis markers
+         * measure it */
+        if (!(s->quality.flags & GAIT_STRIDE_PELVIS_TILT))
+            for (int p = 0; p < GAIT_DEV_POINTS; p++)
+                c[GAIT_DEV_PELVIS * GAIT_DEV_POINTS + p] = NAN;
     }
     gait_kin_result_free(res);
     return 0;
@@ -243,7 +249,11 @@ int gait_cmd_normative(int argc, char **argv)
                 double s = 0;
                 for (int p = 0; p < GAIT_DEV_POINTS; p++)
                     s += ref.sd[j][p];
-                printf("%s\"%s\":%.2f", j ? "," : "", gait_dev_joint_name(j), s / GAIT_DEV_POINTS);
+                printf("%s\"%s\":", j ? "," : "", gait_dev_joint_name(j));
+                if (ref.joints & (1u << j))
+                    printf("%.2f", s / GAIT_DEV_POINTS);
+                else
+                    printf("null"); /* no pelvic tilt measured */
             }
             printf("}}\n");
         } else {
@@ -258,7 +268,10 @@ int gait_cmd_normative(int argc, char **argv)
                 double s = 0;
                 for (int p = 0; p < GAIT_DEV_POINTS; p++)
                     s += ref.sd[j][p];
-                printf(" %s %.1f", gait_dev_joint_name(j), s / GAIT_DEV_POINTS);
+                if (ref.joints & (1u << j))
+                    printf(" %s %.1f", gait_dev_joint_name(j), s / GAIT_DEV_POINTS);
+                else
+                    printf(" %s -", gait_dev_joint_name(j));
             }
             printf(" deg\n");
         }

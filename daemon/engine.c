@@ -42,6 +42,8 @@ struct gd_engine {
     const atomic_int *cancel; /* set: a retraining in progress gives up */
     gait_devmodel *dev; /* const once built: GPS and band z */
     gait_devmodel *gdi; /* const once built: the GDI-scale index (gait_devmodel_gdi_from_normative) */
+    gait_devmodel *tilt; /* const once built: the pelvic tilt's GPS and band z (NULL when the
+                            reference has none); not part of the overall GPS or the index */
 };
 
 static atomic_size_t fusion_strides = 4;
@@ -91,6 +93,13 @@ int gd_engine_create(gd_engine **out, const gd_engine_config *cfg, char *msg, si
             rc = gait_devmodel_from_normative(&dc, &ref, &e->dev, &err);
         if (!rc)
             rc = gait_devmodel_gdi_from_normative(&dc, &ref, &e->gdi, &err);
+        /* the pelvic tilt of strides whose pelvis markers measure it (a
+         * lower-body marker set), scored apart: the overall score and the
+         * index stay those of the joints every stride has */
+        if (!rc && (ref.joints & (1u << GAIT_DEV_PELVIS))) {
+            dc.joints = 1u << GAIT_DEV_PELVIS;
+            rc = gait_devmodel_from_normative(&dc, &ref, &e->tilt, &err);
+        }
         if (rc) {
             snprintf(msg, cap, "normative reference: %s", err.msg);
             gd_engine_free(e);
@@ -220,6 +229,7 @@ void gd_engine_free(gd_engine *e)
     free(e->ix_row);
     gait_devmodel_free(e->dev);
     gait_devmodel_free(e->gdi);
+    gait_devmodel_free(e->tilt);
     pthread_rwlock_destroy(&e->lock);
     free(e);
 }
@@ -862,6 +872,21 @@ int gd_engine_deviation(gd_engine *e, const gait_stride *s, gait_v1_Deviation *o
     gait_dev_score sg;
     if (e->gdi && gait_dev_score_stride(e->gdi, &curves[0][0], &sg, &err) == 0)
         *gdi = (float) sg.gdi;
+    /* the measured pelvic tilt: one more deviation, of the stride's side */
+    if (e->tilt && (s->quality.flags & GAIT_STRIDE_PELVIS_TILT) && *n < cap) {
+        for (int p = 0; p < GAIT_DEV_POINTS; p++)
+            curves[GAIT_DEV_PELVIS][p] = s->pelvis_tilt_deg[p];
+        gait_dev_score st;
+        if (gait_dev_score_stride(e->tilt, &curves[0][0], &st, &err) == 0 &&
+            isfinite(st.gps[GAIT_DEV_PELVIS])) {
+            out[*n].channel = gait_v1_ANGLE_PELVIS;
+            out[*n].side = s->side == GAIT_SIDE_RIGHT ? gait_v1_SIDE_RIGHT : gait_v1_SIDE_LEFT;
+            out[*n].gps_deg = (float) st.gps[GAIT_DEV_PELVIS];
+            out[*n].z = (float) st.z[GAIT_DEV_PELVIS];
+            out[*n].reference = gait_v1_REFERENCE_NORMATIVE;
+            (*n)++;
+        }
+    }
     return 0;
 }
 

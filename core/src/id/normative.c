@@ -129,6 +129,14 @@ int gait_normative_parse_schwartz(const char *json, size_t len, const char *name
         /* X is the sagittal component (flexion, dorsiflexion, tilt) */
         rc = read_band(sp, schwartz_vars[j], "X", 1.0, 360.0, "angles", name, speed, r.mean[j],
                        r.sd[j], err);
+        /* a reference built of walkers without pelvis markers has no
+         * pelvic tilt (gait normative): that joint absent, NaN */
+        if (rc == GAIT_ENOTFOUND && j == GAIT_DEV_PELVIS) {
+            for (int i = 0; i < GAIT_DEV_POINTS; i++)
+                r.mean[j][i] = r.sd[j][i] = NAN;
+            rc = GAIT_OK;
+            continue;
+        }
         if (rc == GAIT_ENOTFOUND)
             rc = gait_error_set(err, GAIT_EFORMAT, "%s: %s/%s/X missing", name, speed,
                                 schwartz_vars[j]);
@@ -301,6 +309,8 @@ int gait_normative_save_schwartz(const gait_normative *ref, const char *speed, c
     if (!speed)
         speed = "Free";
     for (int j = 0; j < GAIT_DEV_N_JOINTS; j++) {
+        if (!(ref->joints & (1u << j)) && j == GAIT_DEV_PELVIS)
+            continue; /* no pelvic tilt measured: none written */
         if (!(ref->joints & (1u << j)))
             return gait_error_set(err, GAIT_ENODATA, "normative: no %s curves to write",
                                   gait_dev_joint_name(j));
@@ -313,6 +323,8 @@ int gait_normative_save_schwartz(const gait_normative *ref, const char *speed, c
     cJSON *root = cJSON_CreateObject(), *top = cJSON_AddObjectToObject(root, "Schwartz2008");
     cJSON *sp = top ? cJSON_AddObjectToObject(top, speed) : NULL;
     for (int j = 0; sp && j < GAIT_DEV_N_JOINTS; j++) {
+        if (!(ref->joints & (1u << j)))
+            continue;
         cJSON *var = cJSON_AddObjectToObject(sp, schwartz_vars[j]);
         cJSON *ax = var ? cJSON_AddArrayToObject(var, "X") : NULL;
         for (int i = 0; ax && i < GAIT_DEV_POINTS; i++) {

@@ -646,6 +646,52 @@ static void test_gdi_from_band(void **state)
     gd_engine_free(e);
 }
 
+/* A measured pelvic tilt (a lower-body marker set) is scored as one more
+ * deviation against the reference's pelvic band; the overall score and the
+ * index stay those of hip, knee and ankle. */
+static void test_pelvic_tilt(void **state)
+{
+    (void) state;
+    char path[] = "/tmp/gaitd-normative-XXXXXX";
+    dfx_write_band(path);
+    gd_engine *e = NULL;
+    char msg[512];
+    gd_engine_config cfg = { 0.01, path, "Free" };
+    assert_int_equal(gd_engine_create(&e, &cfg, msg, sizeof msg), 0);
+    gait_normative ref;
+    gait_error err;
+    assert_int_equal(gait_normative_load_schwartz(path, "Free", &ref, &err), 0);
+    unlink(path);
+    gait_stride *s = malloc(sizeof *s);
+    assert_non_null(s);
+    dfx_make_stride(s);
+    gait_v1_Deviation dev[8];
+    size_t n, n2;
+    float gps, gdi, gps2, gdi2;
+    assert_int_equal(gd_engine_deviation(e, s, dev, 8, &n, &gps, &gdi, msg, sizeof msg), 0);
+    for (size_t i = 0; i < n; i++)
+        assert_int_not_equal(dev[i].channel, gait_v1_ANGLE_PELVIS);
+    /* 3 degrees more anterior tilt than the band's mean all through */
+    double zref = 0;
+    for (int p = 0; p < GAIT_STRIDE_POINTS; p++) {
+        s->pelvis_tilt_deg[p] = ref.mean[GAIT_DEV_PELVIS][p] + 3.0;
+        zref += pow(3.0 / ref.sd[GAIT_DEV_PELVIS][p], 2) / GAIT_STRIDE_POINTS;
+    }
+    s->quality.flags |= GAIT_STRIDE_PELVIS_TILT;
+    assert_int_equal(gd_engine_deviation(e, s, dev, 8, &n2, &gps2, &gdi2, msg, sizeof msg), 0);
+    assert_int_equal(n2, n + 1);
+    assert_int_equal(dev[n].channel, gait_v1_ANGLE_PELVIS);
+    assert_int_equal(dev[n].reference, gait_v1_REFERENCE_NORMATIVE);
+    print_message("pelvic tilt 3 deg off the band's mean: GPS %.3f deg, z %.3f (RMS of 3/SD %.3f)\n",
+                  (double) dev[n].gps_deg, (double) dev[n].z, sqrt(zref));
+    assert_true(fabsf(dev[n].gps_deg - 3.0f) < 1e-4f);
+    assert_true(fabs(dev[n].z - sqrt(zref)) < 1e-3);
+    assert_true(gps2 == gps);
+    assert_true(gdi2 == gdi || (isnan(gdi) && isnan(gdi2)));
+    free(s);
+    gd_engine_free(e);
+}
+
 typedef struct rebuild_arg {
     gd_engine *e;
     gd_store *st;
@@ -859,6 +905,7 @@ int main(void)
         cmocka_unit_test(test_subject_index),
         cmocka_unit_test(test_match_no_alloc),
         cmocka_unit_test(test_gdi_from_band),
+        cmocka_unit_test(test_pelvic_tilt),
         cmocka_unit_test(test_rebuild_cancel),
         cmocka_unit_test(test_pool),
         cmocka_unit_test(test_ratelimit),
