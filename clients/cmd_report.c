@@ -118,6 +118,11 @@ typedef struct rp_dev {
     double z[2][GAIT_DEV_N_JOINTS], gps[2][GAIT_DEV_N_JOINTS], overall[2], gdi[2];
     gait_dev_attribution attr;
     int have_attr;
+    /* the measured pelvic tilt (strides of a lower-body marker set) against
+     * the reference's pelvic band, per side, as gaitd scores it: outside
+     * the overall score, the index and the attribution; NaN when not
+     * measured or the reference has none */
+    double tilt_gps[2], tilt_z[2];
 } rp_dev;
 
 /* Kinetics of the strides whose ground forces were all measured (force
@@ -403,26 +408,39 @@ static int deviation_compute(rp_dev *d, rp_session *s, const char *path, const c
     gait_devmodel_config dc;
     gait_devmodel_config_default(&dc);
     dc.joints = SCORED_JOINTS;
-    gait_devmodel *band = NULL, *gdi = NULL;
+    gait_devmodel *band = NULL, *gdi = NULL, *tilt = NULL;
     int rc = gait_devmodel_from_normative(&dc, &d->ref, &band, &err);
     if (!rc)
         rc = gait_devmodel_gdi_from_normative(&dc, &d->ref, &gdi, &err);
+    if (!rc && (d->ref.joints & (1u << GAIT_DEV_PELVIS)) && pelvis_slot(s) != 0) {
+        dc.joints = 1u << GAIT_DEV_PELVIS;
+        rc = gait_devmodel_from_normative(&dc, &d->ref, &tilt, &err);
+    }
     if (!rc && !(d->score = calloc(s->n ? s->n : 1, sizeof *d->score)))
         rc = gait_error_set(&err, GAIT_ENOMEM, "out of memory");
     if (rc) {
         fprintf(stderr, "gait report: normative reference %s: %s\n", path, err.msg);
         gait_devmodel_free(band);
         gait_devmodel_free(gdi);
+        gait_devmodel_free(tilt);
         return -1;
     }
-    rp_avg z[2][GAIT_DEV_N_JOINTS], g[2][GAIT_DEV_N_JOINTS], ov[2], gd[2];
+    rp_avg z[2][GAIT_DEV_N_JOINTS], g[2][GAIT_DEV_N_JOINTS], ov[2], gd[2], tg[2], tz[2];
     memset(z, 0, sizeof z);
     memset(g, 0, sizeof g);
     memset(ov, 0, sizeof ov);
     memset(gd, 0, sizeof gd);
+    memset(tg, 0, sizeof tg);
+    memset(tz, 0, sizeof tz);
     for (size_t i = 0; i < s->n; i++) {
         gait_dev_score *sc = &d->score[i];
         gait_error e2;
+        gait_dev_score st;
+        if (tilt && (s->st[i].quality.flags & GAIT_STRIDE_PELVIS_TILT) &&
+            gait_dev_score_stride(tilt, s->set.curves + i * PER, &st, &e2) == 0) {
+            avg_add(&tg[s->set.sides[i]], st.gps[GAIT_DEV_PELVIS]);
+            avg_add(&tz[s->set.sides[i]], st.z[GAIT_DEV_PELVIS]);
+        }
         if (gait_dev_score_stride(band, s->set.curves + i * PER, sc, &e2)) {
             for (int j = 0; j < GAIT_DEV_N_JOINTS; j++)
                 sc->z[j] = sc->gps[j] = NAN;
@@ -447,10 +465,13 @@ static int deviation_compute(rp_dev *d, rp_session *s, const char *path, const c
         }
         d->overall[sd] = avg_get(&ov[sd]);
         d->gdi[sd] = avg_get(&gd[sd]);
+        d->tilt_gps[sd] = avg_get(&tg[sd]);
+        d->tilt_z[sd] = avg_get(&tz[sd]);
     }
     d->have_attr = gait_dev_attribute(d->score, s->set.sides, s->n, &d->attr, &err) == 0;
     gait_devmodel_free(band);
     gait_devmodel_free(gdi);
+    gait_devmodel_free(tilt);
     d->have = 1;
     return 0;
 }
@@ -1221,7 +1242,20 @@ static int write_html(FILE *f, const char *title, char **files, int n_files, cha
             if (d->have)
                 cell(f, NAN, "");
         }
-        fputs("</tr>\n</table>\n<p class=\"note\">", f);
+        fputs("</tr>\n", f);
+        if (d->have && (isfinite(d->tilt_gps[0]) || isfinite(d->tilt_gps[1]))) {
+            fputs("<tr><td>pelvic tilt (not in overall)</td>", f);
+            for (int sd = 0; sd < 2; sd++) {
+                cell(f, d->tilt_gps[sd], "%.1f");
+                cell(f, d->tilt_z[sd], "%.2f");
+            }
+            for (int sd = 0; o->have && sd < 2; sd++) {
+                cell(f, NAN, "");
+                cell(f, NAN, "");
+            }
+            fputs("</tr>\n", f);
+        }
+        fputs("</table>\n<p class=\"note\">", f);
         if (d->have) {
             fputs("Against the normative reference ", f);
             html_text(f, d->ref_name);
@@ -1381,7 +1415,12 @@ static void json_out(const char *out, const rp_session *s, const rp_session *b, 
                    gait_dev_joint_name(d->attr.joint));
         else
             printf("null");
-        printf("}");
+        /* the measured pelvic tilt's, apart (null when not measured) */
+        printf(",\"pelvic_tilt\":{\"gps_deg\":");
+        json_sides(d->tilt_gps, "%.3f");
+        printf(",\"z\":");
+        json_sides(d->tilt_z, "%.3f");
+        printf("}}");
     }
     if (k->have) {
             printf(",\"kinetics\":{\"trials\":%zu,\"strides\":{\"left\":%zu,\"right\":%zu},"

@@ -126,6 +126,15 @@ int main(void)
     printf("gait-raw.c3d: pelvic tilt over the cycle, mean left %.1f, right %.1f deg\n", tl, tr);
     GAIT_CHECK(strstr(out, "\"pelvis_curve\":\"pelvic_tilt\"") != NULL && tl > 0 && tl < 20 &&
                    tr > 0 && tr < 20, "gait-raw: pelvic tilt %g / %g", tl, tr);
+    /* scored against Schwartz's pelvic band, apart from the overall score:
+     * its mean tilt is about 12 deg, this walker's 4 */
+    snprintf(a, sizeof a, "report --normative '%s' '%s/c3d/gait-raw.c3d' --out '%s/g2.html' "
+             "--json", sch, data, dir);
+    GAIT_CHECK(gait_test_run_gait(a, out, sizeof out) == 0, "report gait-raw --normative");
+    const char *ptg[] = { "deviation", "pelvic_tilt", "gps_deg", NULL };
+    double pg = at(out, ptg, "left");
+    printf("gait-raw.c3d: pelvic tilt against Schwartz 2008: GPS left %.1f deg\n", pg);
+    GAIT_CHECK(pg > 4 && pg < 12, "gait-raw: pelvic tilt GPS %g", pg);
     double hw = at(out, (const char *[]){ "kinetics", "left", "hip", NULL }, "work_pos_j_kg");
     printf("gait-raw.c3d: hip flexion against the pelvis; left hip positive work %.3f J/kg\n", hw);
     GAIT_CHECK(isfinite(hw) && hw > 0, "left hip work %g", hw);
