@@ -563,19 +563,9 @@ static int gallery_query(const gc_opts *o, const char *cmd, int op, const char *
         snprintf(q.subject_id, sizeof q.subject_id, "%s", subject);
     q.offset = offset;
     q.limit = limit;
-    dds_return_t wr = gait_proto_write(rpc.req_w, &gait_v1_GalleryQuery_desc, &q);
-    if (wr < 0) {
-        fprintf(stderr, "gait %s: cannot send the query: %s\n", cmd, dds_strretcode(wr));
+    if ((rc = gc_rpc_call(&rpc, &gait_v1_GalleryQuery_desc, &q, q.request_id, rep, sizeof *rep,
+                          &gait_v1_GalleryReply_desc, "query", cmd)) != 0)
         goto out;
-    }
-    memset(rep, 0, sizeof *rep);
-    if (gc_rpc_wait_reply(&rpc, q.request_id, rep, sizeof *rep, &gait_v1_GalleryReply_desc,
-                          o->timeout_s) != 0) {
-        fprintf(stderr, "gait %s: no reply from gaitd on domain %d within %g s\n", cmd,
-                o->domain, o->timeout_s);
-        rc = GAIT_EXIT_NODAEMON;
-        goto out;
-    }
     rc = gc_exit_for_status(rep->status);
 out:
     gc_rpc_close(&rpc);

@@ -407,6 +407,24 @@ int gc_rpc_wait_reply(gc_rpc *r, uint64_t request_id, void *out, size_t sz,
     return got;
 }
 
+int gc_rpc_call(gc_rpc *r, const dds_topic_descriptor_t *req_desc, const void *req,
+                uint64_t request_id, void *rep, size_t sz, const dds_topic_descriptor_t *rep_desc,
+                const char *what, const char *cmd)
+{
+    memset(rep, 0, sz);
+    dds_return_t wr = gait_proto_write(r->req_w, req_desc, req);
+    if (wr < 0) {
+        fprintf(stderr, "gait %s: cannot send the %s: %s\n", cmd, what, dds_strretcode(wr));
+        return GAIT_EXIT_FAIL;
+    }
+    if (gc_rpc_wait_reply(r, request_id, rep, sz, rep_desc, r->c->opts.timeout_s) != 0) {
+        fprintf(stderr, "gait %s: no reply from gaitd on domain %d within %g s\n", cmd,
+                r->c->opts.domain, r->c->opts.timeout_s);
+        return GAIT_EXIT_NODAEMON;
+    }
+    return 0;
+}
+
 void gc_rpc_close(gc_rpc *r)
 {
     if (r->ws > 0)
@@ -460,7 +478,7 @@ int gc_get_status(gc_ctx *c, gait_v1_DaemonStatus *out, double timeout_s)
     return status_until(c, timeout_s, NULL, 0, out);
 }
 
-static void print_candidates_json(FILE *f, const dds_sequence_gait_v1_Candidate *c)
+void gc_print_candidates_json(FILE *f, const dds_sequence_gait_v1_Candidate *c)
 {
     fputs("[", f);
     for (uint32_t i = 0; i < c->_length; i++) {
@@ -543,7 +561,7 @@ void gc_print_result(FILE *f, const gait_v1_IdentifyResult *r, int json)
         fputc(',', f);
         json_num(f, "baseline_gps_deg", (double)r->baseline_gps_deg);
         fprintf(f, "\"candidates\":");
-        print_candidates_json(f, &r->candidates);
+        gc_print_candidates_json(f, &r->candidates);
         fprintf(f, ",\"deviations\":");
         gc_print_deviations_json(f, r->deviations._buffer, r->deviations._length);
         fprintf(f, "}\n");
@@ -919,33 +937,9 @@ int gc_identify(gc_ctx *c, const char *cmd, gait_v1_StrideRecord *strides, uint3
     req.body_mass_kg = a->body_mass_kg;
     gait_proto_set_string(req.claimed_subject_id, sizeof req.claimed_subject_id,
                           a->claimed ? a->claimed : "");
-    dds_return_t wr = gait_proto_write(rpc.req_w, &gait_v1_IdentifyRequest_desc, &req);
-    if (wr < 0) {
-        fprintf(stderr, "gait %s: cannot send the request: %s\n", cmd, dds_strretcode(wr));
-        goto out;
-    }
-    memset(rep, 0, sizeof *rep);
-    if (gc_rpc_wait_reply(&rpc, req.request_id, rep, sizeof *rep, &gait_v1_IdentifyReply_desc,
-                          c->opts.timeout_s) != 0) {
-        fprintf(stderr, "gait %s: no reply from gaitd on domain %d within %g s\n", cmd,
-                c->opts.domain, c->opts.timeout_s);
-        rc = GAIT_EXIT_NODAEMON;
-        goto out;
-    }
-    rc = 0;
+    rc = gc_rpc_call(&rpc, &gait_v1_IdentifyRequest_desc, &req, req.request_id, rep, sizeof *rep,
+                     &gait_v1_IdentifyReply_desc, "request", cmd);
 out:
     gc_rpc_close(&rpc);
     return rc;
-}
-
-void gc_print_candidates_json(FILE *f, const dds_sequence_gait_v1_Candidate *c)
-{
-    fputs("[", f);
-    for (uint32_t i = 0; i < c->_length; i++) {
-        fprintf(f, "%s{\"subject\":", i ? "," : "");
-        gc_json_str(f, c->_buffer[i].subject_id);
-        fprintf(f, ",\"score\":%.4f,\"distance\":%.4f}", (double)c->_buffer[i].score,
-                (double)c->_buffer[i].distance);
-    }
-    fputs("]", f);
 }

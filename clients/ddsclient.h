@@ -110,6 +110,13 @@ int gc_rpc_wait_daemon(gc_rpc *r, double timeout_s);
  * every reply type. */
 int gc_rpc_wait_reply(gc_rpc *r, uint64_t request_id, void *out, size_t sz,
                       const dds_topic_descriptor_t *desc, double timeout_s);
+/* Write req (what: "request", "query", for the message) and wait for its
+ * reply into rep (sz bytes of rep_desc's type, zeroed first) within the
+ * context's timeout: 0, GAIT_EXIT_FAIL when it cannot be sent, or
+ * GAIT_EXIT_NODAEMON when no reply came, each said on stderr. */
+int gc_rpc_call(gc_rpc *r, const dds_topic_descriptor_t *req_desc, const void *req,
+                uint64_t request_id, void *rep, size_t sz, const dds_topic_descriptor_t *rep_desc,
+                const char *what, const char *cmd);
 void gc_rpc_close(gc_rpc *r);
 
 /* One IdentifyResult as a line of text or a JSON object (gait watch). */

@@ -573,22 +573,32 @@ static void test_match_no_alloc(void **state)
  * band alone: strides drawn from the band (independently of the engine's
  * draw) score 100 on average with 10 points per SD, the band's mean
  * scores above 100, a stiff knee far below. */
-static void test_gdi_from_band(void **state)
+/* An engine whose normative reference is the fixture's band (ref: the
+ * band as read), and a stride of the fixture's (*st, to free). */
+static gd_engine *band_engine(gait_normative *ref, gait_stride **st)
 {
-    (void) state;
+    *st = malloc(sizeof **st);
+    assert_non_null(*st);
+    dfx_make_stride(*st);
     char path[] = "/tmp/gaitd-normative-XXXXXX";
     dfx_write_band(path);
     gd_engine *e = NULL;
     char msg[512];
     gd_engine_config cfg = { 0.01, path, "Free" };
     assert_int_equal(gd_engine_create(&e, &cfg, msg, sizeof msg), 0);
-    gait_normative ref;
     gait_error err;
-    assert_int_equal(gait_normative_load_schwartz(path, "Free", &ref, &err), 0);
+    assert_int_equal(gait_normative_load_schwartz(path, "Free", ref, &err), 0);
     unlink(path);
-    gait_stride *s = malloc(sizeof *s);
-    assert_non_null(s);
-    dfx_make_stride(s);
+    return e;
+}
+
+static void test_gdi_from_band(void **state)
+{
+    (void) state;
+    gait_normative ref;
+    char msg[512];
+    gait_stride *s;
+    gd_engine *e = band_engine(&ref, &s);
     gait_v1_Deviation dev[4];
     size_t n;
     float gps, gdi;
@@ -652,19 +662,10 @@ static void test_gdi_from_band(void **state)
 static void test_pelvic_tilt(void **state)
 {
     (void) state;
-    char path[] = "/tmp/gaitd-normative-XXXXXX";
-    dfx_write_band(path);
-    gd_engine *e = NULL;
-    char msg[512];
-    gd_engine_config cfg = { 0.01, path, "Free" };
-    assert_int_equal(gd_engine_create(&e, &cfg, msg, sizeof msg), 0);
     gait_normative ref;
-    gait_error err;
-    assert_int_equal(gait_normative_load_schwartz(path, "Free", &ref, &err), 0);
-    unlink(path);
-    gait_stride *s = malloc(sizeof *s);
-    assert_non_null(s);
-    dfx_make_stride(s);
+    char msg[512];
+    gait_stride *s;
+    gd_engine *e = band_engine(&ref, &s);
     gait_v1_Deviation dev[8];
     size_t n, n2;
     float gps, gdi, gps2, gdi2;
