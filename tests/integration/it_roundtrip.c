@@ -63,10 +63,18 @@ int main(int argc, char **argv)
             snprintf(ids[k], sizeof ids[k], "synth%02d", k + 1);
     }
 
+    /* with the data, Schwartz 2008 as gaitd's normative reference (it has
+     * the pelvic tilt's band) */
+    char norm[IT_PATH_MAX], pig[IT_PATH_MAX];
+    const char *extra[] = { "--normative_file", norm, NULL };
+    if (real) {
+        snprintf(norm, sizeof norm, "%s/normative/Schwartz2008.json", data);
+        snprintf(pig, sizeof pig, "%s/c3d/gait-pig.c3d", data);
+    }
     gc_ctx ctx;
     it_ctx(&ctx, &e, 10);
     it_daemon d;
-    it_gaitd_start(&d, &e, &ctx, state, NULL, 30);
+    it_gaitd_start(&d, &e, &ctx, state, real ? extra : NULL, 30);
 
     static char out[1 << 16];
     expect_rc(it_gait(&e, 20, out, sizeof out, "status", "--json", NULL), 0, "status");
@@ -126,6 +134,19 @@ int main(int argc, char **argv)
            rank1, N_SUBJ);
     if (rank1 < N_SUBJ - 1)
         it_fail("rank-1 candidate wrong for %d of %d probe walks", N_SUBJ - rank1, N_SUBJ);
+    /* a lower-body Plug-in Gait walk: its pelvic tilt crosses the wire
+     * (ANGLE_PELVIS) and comes back scored against the pelvic band, beside
+     * hip, knee and ankle; the Kinect walks have none */
+    if (real) {
+        rc = it_gait(&e, 30, out, sizeof out, "identify", "--json", pig, NULL);
+        const char *pt = strstr(out, "{\"reference\":\"normative\",\"channel\":\"pelvis\"");
+        it_log("identify gait-pig.c3d: exit %d, pelvic tilt %.120s", rc, pt ? pt : "none");
+        if ((rc != 0 && rc != 6) || !pt || !strstr(out, "\"channel\":\"knee\""))
+            it_fail("gait-pig.c3d: no pelvic tilt deviation: %.400s", out);
+        rc = it_gait(&e, 30, out, sizeof out, "identify", "--json", paths[0][1], NULL);
+        if (strstr(out, "\"channel\":\"pelvis\""))
+            it_fail("a Kinect walk with a pelvic tilt deviation: %.400s", out);
+    }
 
     /* live enrollment from a replayed stream, watched by `gait watch` */
     {
