@@ -125,18 +125,14 @@ int main(int argc, char **argv)
     it_ctx(&ctx, &e, 10);
     const char *extra[] = { "--normative_file", norm, NULL };
     it_daemon d;
-    it_gaitd_start(&d, &e, &ctx, state, extra, 30);
     char ids[N_WALKERS][64];
-    for (int k = 0; k < N_WALKERS; k++)
-        snprintf(ids[k], sizeof ids[k], "walker%02d", k + 1);
-    it_enroll_population(&ctx, paths, N_WALKERS, ids);
+    dds_entity_t rd = it_gaitd_with_population(&d, &e, &ctx, state, extra, paths, N_WALKERS,
+                                               "walker%02d", ids);
     /* the templates know their stride's side (the baseline is per side) */
     char show[65536];
     if (it_gait(&e, 20, show, sizeof show, "show", "walker01", "--json", NULL) != 0 ||
         !strstr(show, "\"side\":\"left\"") || !strstr(show, "\"side\":\"right\""))
         it_fail("gait show walker01: no left and right templates in %.300s", show);
-
-    dds_entity_t rd = it_result_reader(&ctx);
     own_stats o;
     memset(&o, 0, sizeof o);
     /* the normal walk: stream own-0, no claim */

@@ -139,14 +139,9 @@ int main(int argc, char **argv)
     it_ctx(&ctx, &e, 10);
     const char *extra[] = { "--refine_max_cpu_pressure", "0.1", "--refine_max_delay_ms", "300", NULL };
     it_daemon d;
-    it_gaitd_start(&d, &e, &ctx, state, extra, 30);
-
     char ids[N_STREAMS][64];
-    for (int k = 0; k < N_STREAMS; k++)
-        snprintf(ids[k], sizeof ids[k], "late%02d", k + 1);
-    it_enroll_population(&ctx, paths, N_STREAMS, ids);
-
-    dds_entity_t rd = it_result_reader(&ctx);
+    dds_entity_t rd = it_gaitd_with_population(&d, &e, &ctx, state, extra, paths, N_STREAMS,
+                                               "late%02d", ids);
 
     /* the refiner settles on a quiet machine first (its CPU probe passes and
      * it waits for a stride), so that the strides arrive with the load:

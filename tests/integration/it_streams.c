@@ -89,16 +89,10 @@ int main(int argc, char **argv)
      * them by design: refine_max_cpu_pressure) */
     const char *extra[] = { "--max_streams", "32", "--refine_max_cpu_pressure", "1", NULL };
     it_daemon d;
-    it_gaitd_start(&d, &e, &ctx, state, extra, 30);
-
     /* gallery: run 1 of every walker, from its strides */
     char ids[N_STREAMS][64];
-    for (int k = 0; k < N_STREAMS; k++)
-        snprintf(ids[k], sizeof ids[k], "synth%02d", k + 1);
-    it_enroll_population(&ctx, paths, N_STREAMS, ids);
-
-    /* results reader before the streams start */
-    dds_entity_t rd = it_result_reader(&ctx);
+    dds_entity_t rd = it_gaitd_with_population(&d, &e, &ctx, state, extra, paths, N_STREAMS,
+                                               "synth%02d", ids);
 
     /* 20 streams at once from one `gait replay` */
     pid_t rp = it_replay_spawn(&e, paths, N_STREAMS, "it20-", "2");

@@ -419,3 +419,15 @@ void it_gaitd_stop_clean(it_daemon *d, double timeout_s)
         it_fail("gaitd did not stop cleanly");
     }
 }
+
+dds_entity_t it_gaitd_with_population(it_daemon *d, const it_env *e, gc_ctx *ctx,
+                                      const char *state, const char *const *extra,
+                                      char (*paths)[2][IT_PATH_MAX], int n, const char *id_fmt,
+                                      char (*ids)[64])
+{
+    it_gaitd_start(d, e, ctx, state, extra, 30);
+    for (int k = 0; k < n; k++)
+        snprintf(ids[k], sizeof ids[k], id_fmt, k + 1);
+    it_enroll_population(ctx, paths, n, ids);
+    return it_result_reader(ctx);
+}

@@ -69,6 +69,16 @@ pid_t it_replay_spawn(const it_env *e, char (*paths)[2][IT_PATH_MAX], int n, con
  * otherwise. */
 dds_entity_t it_result_reader(gc_ctx *ctx);
 
+/* The set-up of the tests of live streams: gaitd started on state with
+ * the extra options (NULL-terminated, or NULL), walker k of the n in paths
+ * enrolled as ids[k] = id_fmt % (k + 1) from its run 1 (it_enroll_population),
+ * and a reader of the results opened before any stream starts: the
+ * reader. Fails the test otherwise. */
+dds_entity_t it_gaitd_with_population(it_daemon *d, const it_env *e, gc_ctx *ctx,
+                                      const char *state, const char *const *extra,
+                                      char (*paths)[2][IT_PATH_MAX], int n, const char *id_fmt,
+                                      char (*ids)[64]);
+
 /* Take IdentifyResults from rd while `gait replay` (rp) runs, then until
  * none has come for quiet_s (early_s instead once done(arg) says every
  * expected result is in; done may be NULL), at most limit_s in all: fn for
