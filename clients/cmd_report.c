@@ -945,7 +945,8 @@ static void html_ident(FILE *f, const rp_ident *id)
         fputs(".</p>\n", f);
         return;
     }
-    const gait_v1_Candidate *c = r->candidates._length ? &r->candidates._buffer[0] : NULL;
+    const gait_v1_Candidate *c =
+        r->candidates._length && r->candidates._buffer ? &r->candidates._buffer[0] : NULL;
     if (r->decision == gait_v1_DECISION_MATCH && c) {
         fputs("Recognised by gaitd's gallery as <b>", f);
         html_text(f, c->subject_id);
@@ -957,7 +958,7 @@ static void html_ident(FILE *f, const rp_ident *id)
     fprintf(f, " for a false-match rate of %.2g %%; %u strides sent, DDS domain %d).",
             100.0 * (double)r->target_fmr, id->n_sent, id->domain);
     fputs("</p>\n", f);
-    if (r->candidates._length) {
+    if (c) {
         fputs("<table><tr><th>rank</th><th>subject</th><th>score</th><th>distance</th></tr>\n", f);
         for (uint32_t i = 0; i < r->candidates._length; i++) {
             fprintf(f, "<tr><td>%u</td><td>", i + 1);
