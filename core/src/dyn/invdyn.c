@@ -413,6 +413,18 @@ static double foot_dist(const gait_dyn_motion *m, const dyn_ws *w, size_t f, int
     return isfinite(d) ? d : INFINITY;
 }
 
+/* The next run of set flags at or after frame a: its first frame (n when
+ * none), *b one past its last. */
+static size_t next_run(const unsigned char *v, size_t n, size_t a, size_t *b)
+{
+    while (a < n && !v[a])
+        a++;
+    *b = a;
+    while (*b < n && v[*b])
+        (*b)++;
+    return a;
+}
+
 static int filter_runs(double *x, size_t n, size_t stride, const unsigned char *valid,
                        double fc, double rate, double *work, gait_error *err)
 {
@@ -420,11 +432,8 @@ static int filter_runs(double *x, size_t n, size_t stride, const unsigned char *
         return GAIT_OK;
     size_t a = 0;
     while (a < n) {
-        while (a < n && !valid[a])
-            a++;
-        size_t b = a;
-        while (b < n && valid[b])
-            b++;
+        size_t b;
+        a = next_run(valid, n, a, &b);
         if (b - a >= 4) {
             int rc = gait_filtfilt(x + a * stride, b - a, stride, fc, rate, work, err);
             if (rc)
@@ -730,11 +739,8 @@ int gait_dyn_solve(const gait_dyn_body *body, const gait_dyn_motion *motion,
     }
     /* runs shorter than 4 frames cannot be differentiated: invalid */
     for (size_t a = 0; a < n;) {
-        while (a < n && !w.valid[a])
-            a++;
-        size_t b = a;
-        while (b < n && w.valid[b])
-            b++;
+        size_t b;
+        a = next_run(w.valid, n, a, &b);
         if (b - a < 4)
             for (size_t f = a; f < b; f++)
                 w.valid[f] = 0;
@@ -801,11 +807,8 @@ int gait_dyn_solve(const gait_dyn_body *body, const gait_dyn_motion *motion,
         }
     }
     for (size_t a = 0; a < n;) {
-        while (a < n && !w.valid[a])
-            a++;
-        size_t b = a;
-        while (b < n && w.valid[b])
-            b++;
+        size_t b;
+        a = next_run(w.valid, n, a, &b);
         if (b > a) {
             r->flags[a] |= GAIT_DYN_FLAG_EDGE;
             r->flags[b - 1] |= GAIT_DYN_FLAG_EDGE;
@@ -829,11 +832,8 @@ int gait_dyn_solve(const gait_dyn_body *body, const gait_dyn_motion *motion,
         for (size_t f = 0; f < n; f++)
             w.omega[SK(f, 0, GAIT_DYN_MAX_LINKS)] = w.alpha[SK(f, 0, GAIT_DYN_MAX_LINKS)] = NAN;
         for (size_t a = 0; a < n;) {
-            while (a < n && !w.valid_ref[a])
-                a++;
-            size_t b = a;
-            while (b < n && w.valid_ref[b])
-                b++;
+            size_t b;
+            a = next_run(w.valid_ref, n, a, &b);
             if (b - a >= 4)
                 angle_rates(&w, 0, GAIT_DYN_MAX_LINKS, a, b, dt);
             a = b;
@@ -849,13 +849,9 @@ int gait_dyn_solve(const gait_dyn_body *body, const gait_dyn_motion *motion,
             w.loaded[p * n + f] = pd[f * 4 + 1] > o.contact_threshold_n && isfinite(pd[f * 4 + 3]);
         /* loaded intervals -> side + 1 in loaded[] (0 = unassigned) */
         for (size_t a = 0; a < n;) {
-            while (a < n && !w.loaded[p * n + a])
-                a++;
-            if (a >= n)
+            size_t b;
+            if ((a = next_run(&w.loaded[p * n], n, a, &b)) >= n)
                 break;
-            size_t b = a;
-            while (b < n && w.loaded[p * n + b])
-                b++;
             /* onset: the first frame with valid kinematics where the force
              * has reached a quarter of the interval's peak (near the
              * threshold the centre of pressure is mostly noise) */

@@ -422,18 +422,15 @@ static int build_stride(kin_ctx *c, const kin_window *w, gait_side side, size_t 
     /* The pelvis axis stood in for the trunk of the hip angles only: no
      * trunk angle, position or length is known. Its own angle is the
      * pelvic tilt, tilt = -theta(pelvis -> axis top) (anterior +). */
-    if (c->o.neck_from_pelvis && c->present[GAIT_JOINT_NECK]) {
-        for (int p = 0; p < GAIT_STRIDE_POINTS; p++)
-            s->pelvis_tilt_deg[p] = -s->segment_deg[GAIT_KIN_SEG_TRUNK][p];
+    const int tilt = c->o.neck_from_pelvis && c->present[GAIT_JOINT_NECK];
+    for (int p = 0; p < GAIT_STRIDE_POINTS; p++) {
+        double *tr = &s->segment_deg[GAIT_KIN_SEG_TRUNK][p];
+        s->pelvis_tilt_deg[p] = tilt ? -*tr : NAN;
+        if (c->o.neck_from_pelvis)
+            *tr = NAN;
+    }
+    if (tilt)
         s->quality.flags |= GAIT_STRIDE_PELVIS_TILT;
-    } else {
-        for (int p = 0; p < GAIT_STRIDE_POINTS; p++)
-            s->pelvis_tilt_deg[p] = NAN;
-    }
-    if (c->o.neck_from_pelvis) {
-        for (int p = 0; p < GAIT_STRIDE_POINTS; p++)
-            s->segment_deg[GAIT_KIN_SEG_TRUNK][p] = NAN;
-    }
     /* Raw-time positions, resampled when the stride is longer than the
      * record holds. */
     if (n <= GAIT_STRIDE_MAX_RAW) {

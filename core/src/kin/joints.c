@@ -369,7 +369,6 @@ static void medial_offset(double *p, const double ey[3], int left, double width,
         p[k] += s * d * ey[k];
 }
 
-/* Mean distance between two points over the frames where both are valid. */
 /* Whether marker idx (-1: absent) is measured in any of the n frames (a
  * label whose samples are all missing is no marker). */
 static int measured(const gait_trial *t, int idx, size_t n)
@@ -380,6 +379,7 @@ static int measured(const gait_trial *t, int idx, size_t n)
     return 0;
 }
 
+/* Mean distance between two points over the frames where both are valid. */
 static double mean_dist(const gait_trial *t, int a, int b, size_t n)
 {
     double s = 0.0;

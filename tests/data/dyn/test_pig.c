@@ -50,6 +50,15 @@ static double corr(const double *a, const double *b, size_t n)
 /* The frames where both are finite: ours (joint j of side s in a result
  * array [frame][side][joint], times scale) into a, component comp of the
  * file's point id into b. Their number. */
+/* 1 (said) when our curve correlates with Plug-in Gait's (ref) below 0.9 */
+static int r_below(const char *ref, double rr)
+{
+    if (rr >= 0.9)
+        return 0;
+    fprintf(stderr, "FAIL: %s r = %.3f < 0.9\n", ref, rr);
+    return 1;
+}
+
 static size_t pairs(const double *ours, int s, int j, double scale, const gait_trial *t, int id,
                     int comp, size_t nf, double *a, double *b)
 {
@@ -108,10 +117,8 @@ static int hip_power(const gait_trial *t, const gait_dyn_body *body)
             printf("pig %s %-5s power against Plug-in Gait's: r = %.3f, %zu frames%s\n",
                    s ? "right" : "left ", gait_dyn_joint_name(j), rr, n,
                    j == 0 ? " (hip against the pelvis axis)" : "");
-            if (j == 0 && !(rr >= 0.9)) {
-                fprintf(stderr, "FAIL: %s r = %.3f < 0.9\n", ref[s][j], rr);
-                fail = 1;
-            }
+            if (j == 0)
+                fail |= r_below(ref[s][j], rr);
         }
     free(a);
     free(b);
@@ -209,10 +216,7 @@ int main(void)
             printf("pig %s %-5s r = %.3f  RMS diff %.0f N mm/kg (%.0f %% of peak %.0f), %zu frames\n",
                    s ? "right" : "left ", gait_dyn_joint_name(j), rr, sqrt(se / (double)k),
                    100.0 * sqrt(se / (double)k) / pk, pk, k);
-            if (!(rr >= 0.9)) {
-                fprintf(stderr, "FAIL: %s r = %.3f < 0.9\n", ref[s][j], rr);
-                fail = 1;
-            }
+            fail |= r_below(ref[s][j], rr);
         }
     free(a);
     free(b);

@@ -466,17 +466,26 @@ static void c3d_events(void)
     gait_trial_free(raw);
 }
 
+/* The pipeline on t with the default options (*o gets them): the result,
+ * or NULL after a failed check naming the trial. */
+static gait_kin_result *analyse_default(const gait_trial *t, const char *name,
+                                        gait_kin_options *o)
+{
+    gait_kin_options_default(o);
+    gait_kin_result *r = NULL;
+    gait_error e;
+    int rc = gait_kin_analyse_trial(t, o, &r, &e);
+    GAIT_CHECK(rc == GAIT_OK, "%s: %s", name, e.msg);
+    return rc == GAIT_OK ? r : NULL;
+}
+
 /* Kinematic against force plate events of one trial (both from the
  * pipeline with AUTO). */
 static void kin_vs_force(const char *name, gait_trial *t, double tol)
 {
     gait_kin_options o;
-    gait_kin_options_default(&o);
-    gait_kin_result *r;
-    gait_error e;
-    int rc = gait_kin_analyse_trial(t, &o, &r, &e);
-    GAIT_CHECK(rc == GAIT_OK, "%s: %s", name, e.msg);
-    if (rc != GAIT_OK)
+    gait_kin_result *r = analyse_default(t, name, &o);
+    if (!r)
         return;
     gait_event ref[64];
     size_t nref = 0;
@@ -642,15 +651,12 @@ static void pig_angles(const char *rel)
     if (!t)
         return;
     gait_kin_options o;
-    gait_kin_options_default(&o);
-    gait_kin_result *r;
-    gait_error e;
-    int rc = gait_kin_analyse_trial(t, &o, &r, &e);
-    GAIT_CHECK(rc == GAIT_OK, "%s: %s", name, e.msg);
-    if (rc != GAIT_OK) {
+    gait_kin_result *r = analyse_default(t, name, &o);
+    if (!r) {
         gait_trial_free(t);
         return;
     }
+    gait_error e;
     static const char *lab[2][3] = { { "LHipAngles", "LKneeAngles", "LPelvisAngles" },
                                      { "RHipAngles", "RKneeAngles", "RPelvisAngles" } };
     for (size_t i = 0; i < gait_kin_result_n_strides(r); i++) {
