@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include "commands.h"
+#include "kinopts.h"
 #include "gait/io.h"
 #include "gait/kin.h"
 #include "gait/trial.h"
@@ -16,6 +17,8 @@ static void usage(FILE *f)
 {
     fprintf(f,
             "usage: gait inspect FILE [--json | --csv] [--grf GRF.mot] [--no-strides]\n"
+            "                    [--hjc H] [--leg-length M[,M]] [--knee-width M[,M]]\n"
+            "                    [--ankle-width M[,M]] [--marker-diameter M]\n"
             "\n"
             "Show what a trial file holds: frames, rate, point labels, analog channels,\n"
             "force plates, events and the strides the kinematics pipeline finds.\n"
@@ -31,6 +34,8 @@ static void usage(FILE *f)
             "                The same columns whatever the C3D processor format.\n"
             "  --grf FILE    attach the force plates of an OpenSim GRF file (MOT/STO)\n"
             "  --no-strides  skip the kinematics (stride detection)\n"
+            "  (the joint centres of the strides' kinematics:)\n"
+            GC_KIN_OPTIONS_USAGE
             "  --help        this text\n"
             "\n"
             "exit codes: 0 ok, 1 the file could not be read, 2 usage, 4 file not found\n");
@@ -58,6 +63,52 @@ static void jnum(FILE *f, double v)
         fprintf(f, "%.10g", v);
     else
         fputs("null", f);
+}
+
+/* The walker as the file stores it (PROCESSING of a C3D): mass, height and
+ * the Plug-in Gait measurements the joint centres use. */
+static void subject_json(FILE *f, const gait_trial *t)
+{
+    double mass, height;
+    gait_trial_subject(t, &mass, &height);
+    gait_trial_measures m;
+    gait_trial_measures_get(t, &m);
+    fputs(",\"subject\":{\"mass_kg\":", f);
+    jnum(f, mass);
+    fputs(",\"height_m\":", f);
+    jnum(f, height);
+    const struct { const char *k; const double *v; } p[] = {
+        { "leg_length_m", m.leg_length_m }, { "knee_width_m", m.knee_width_m },
+        { "ankle_width_m", m.ankle_width_m } };
+    for (int q = 0; q < 3; q++) {
+        fprintf(f, ",\"%s\":[", p[q].k);
+        jnum(f, p[q].v[0]);
+        fputc(',', f);
+        jnum(f, p[q].v[1]);
+        fputc(']', f);
+    }
+    fputs(",\"marker_diameter_m\":", f);
+    jnum(f, m.marker_diameter_m);
+    fputc('}', f);
+}
+
+static void subject_text(const gait_trial *t)
+{
+    double mass, height;
+    gait_trial_subject(t, &mass, &height);
+    gait_trial_measures m;
+    gait_trial_measures_get(t, &m);
+    if (isfinite(mass) || isfinite(height))
+        printf("subject:       mass %.1f kg, height %.3f m (NaN: not stored)\n", mass, height);
+    const struct { const char *k; const double *v; } p[] = {
+        { "leg length", m.leg_length_m }, { "knee width", m.knee_width_m },
+        { "ankle width", m.ankle_width_m } };
+    for (int q = 0; q < 3; q++)
+        if (isfinite(p[q].v[0]) || isfinite(p[q].v[1]))
+            printf("  %-12s left %.1f mm, right %.1f mm\n", p[q].k, 1e3 * p[q].v[0],
+                   1e3 * p[q].v[1]);
+    if (isfinite(m.marker_diameter_m))
+        printf("  marker diameter %.1f mm\n", 1e3 * m.marker_diameter_m);
 }
 
 static const char *kind_name(gait_point_kind k)
@@ -137,9 +188,14 @@ static int write_csv(const gait_trial *t)
 int gait_cmd_inspect(int argc, char **argv)
 {
     const char *path = NULL, *grf = NULL;
-    int json = 0, csv = 0, strides = 1;
+    int json = 0, csv = 0, strides = 1, ko;
+    gait_kin_options o;
+    gait_kin_options_default(&o);
     for (int i = 1; i < argc; i++) {
-        if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) {
+        if ((ko = gc_kin_option("inspect", argc, argv, &i, &o)) != 0) {
+            if (ko < 0)
+                return GAIT_EXIT_USAGE;
+        } else if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) {
             usage(stdout);
             return GAIT_EXIT_OK;
         } else if (!strcmp(argv[i], "--json"))
@@ -191,8 +247,6 @@ int gait_cmd_inspect(int argc, char **argv)
     gait_kin_result *kr = NULL;
     char kin_msg[GAIT_ERROR_MSG_MAX] = "";
     if (strides && gait_trial_n_points(t) > 0) {
-        gait_kin_options o;
-        gait_kin_options_default(&o);
         gait_error ke = { 0 };
         if (gait_kin_analyse_trial(t, &o, &kr, &ke) != 0) {
             snprintf(kin_msg, sizeof kin_msg, "%s", ke.msg[0] ? ke.msg : gait_strerror(ke.code));
@@ -221,6 +275,7 @@ int gait_cmd_inspect(int argc, char **argv)
             fprintf(f, ",\"up_axis\":\"%c%c\"", sign < 0 ? '-' : '+', 'X' + up);
         else
             fputs(",\"up_axis\":null", f);
+        subject_json(f, t);
         fputs(",\"points\":[", f);
         for (size_t p = 0; p < np; p++) {
             size_t valid = 0;
@@ -321,6 +376,7 @@ int gait_cmd_inspect(int argc, char **argv)
             printf("up axis:       %c%c\n", sign < 0 ? '-' : '+', 'X' + up);
         else
             printf("up axis:       not given by the file\n");
+        subject_text(t);
         printf("points:        %zu\n", np);
         for (size_t p = 0; p < np; p++) {
             size_t valid = 0;

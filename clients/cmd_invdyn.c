@@ -13,6 +13,7 @@
 #include "gait/trial.h"
 #include "commands.h"
 #include "dynsession.h"
+#include "kinopts.h"
 
 static void usage(FILE *f)
 {
@@ -20,6 +21,8 @@ static void usage(FILE *f)
             "usage: gait invdyn FILE [--forces FILE] [--body-mass KG] [--height M]\n"
             "                   [--table deleva-male|deleva-female|dempster]\n"
             "                   [--cutoff HZ] [--segment SIDE,LINK,MASS,COM,INERTIA]...\n"
+            "                   [--hjc H] [--leg-length M[,M]] [--knee-width M[,M]]\n"
+            "                   [--ankle-width M[,M]] [--marker-diameter M]\n"
             "                   [--csv OUT] [--compare FILE2] [--json]\n"
             "\n"
             "Sagittal inverse dynamics (bottom-up Newton-Euler, Winter's convention:\n"
@@ -41,6 +44,7 @@ static void usage(FILE *f)
             "  --segment S,L,M,C,I  override one link of one side (a stump-prosthesis\n"
             "                  shank, say): side l|r, link thigh|shank|foot, mass kg,\n"
             "                  COM from the proximal joint (fraction), inertia kg m^2\n"
+            GC_KIN_OPTIONS_USAGE
             "  --csv OUT       per-frame moment, power and ground-force curves\n"
             "  --compare FILE2 a second session: every criterion side by side with\n"
             "                  mean, SD over strides, difference and Welch t\n"
@@ -77,6 +81,12 @@ static void print_text(const dy_session *s)
     if (s->n_rejected)
         printf(" (%zu rejected: %s)", s->n_rejected, s->first_reject);
     printf("\n");
+    gait_kin_centres c;
+    gait_kin_result_centres(s->k, &c);
+    printf("joint centres: hip %s, knee %s / %s, ankle %s / %s (left / right)\n",
+           c.hip == GAIT_HJC_HARRINGTON ? "Harrington" : c.hip == GAIT_HJC_DAVIS ? "Davis" : "recorded",
+           gc_centre_name(c.knee[0]), gc_centre_name(c.knee[1]), gc_centre_name(c.ankle[0]),
+           gc_centre_name(c.ankle[1]));
     for (size_t i = 0; i < s->n; i++) {
         const gait_dyn_stride_summary *ss = &s->s[i];
         printf("stride %zu (%s) %.3f-%.3f s: T %.3f s, L %.3f m%s, K %.4g s/(N m), forces: %s%s%s\n",
@@ -130,9 +140,13 @@ static void print_json_session(FILE *f, const dy_session *s)
     jstr(f, s->path);
     fprintf(f, ",\"frames\":%zu,\"rate_hz\":%g,\"body_mass_kg\":%g,"
                "\"mass_assumed\":%s,\"mass_source\":\"%s\",\"height_m\":%g,"
-               "\"rejected\":%zu,\"strides\":[",
+               "\"rejected\":%zu,\"joint_centres\":",
             s->r->n_frames, s->r->rate_hz, s->body.mass,
             s->mass_assumed ? "true" : "false", s->mass_source, s->height_m, s->n_rejected);
+    gait_kin_centres c;
+    gait_kin_result_centres(s->k, &c);
+    gc_centres_json(f, &c, 0);
+    fputs(",\"strides\":[", f);
     for (size_t i = 0; i < s->n; i++) {
         const gait_dyn_stride_summary *ss = &s->s[i];
         fprintf(f, "%s{\"side\":\"%s\",\"t0\":%.4f,\"t1\":%.4f,\"T\":%.4f,\"L\":%.4f,\"K\":",
@@ -243,7 +257,7 @@ int gait_cmd_invdyn(int argc, char **argv)
     const char *file = NULL, *file2 = NULL;
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i];
-        int has = i + 1 < argc;
+        int has = i + 1 < argc, kr;
         if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
             usage(stdout);
             return GAIT_EXIT_OK;
@@ -294,6 +308,9 @@ int gait_cmd_invdyn(int argc, char **argv)
                                 "(the kinematics give hip, knee, ankle, toe)\n");
                 return GAIT_EXIT_USAGE;
             }
+        } else if ((kr = gc_kin_option("invdyn", argc, argv, &i, &o.d.kin)) != 0) {
+            if (kr < 0)
+                return GAIT_EXIT_USAGE;
         } else if (a[0] == '-') {
             fprintf(stderr, "gait invdyn: unknown or incomplete option '%s'\n\n", a);
             usage(stderr);

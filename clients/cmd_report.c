@@ -41,6 +41,7 @@
 #include "commands.h"
 #include "ddsclient.h"
 #include "dynsession.h"
+#include "kinopts.h"
 #include "gait/deviation.h"
 #include "gait/io.h"
 #include "gait/kin.h"
@@ -108,6 +109,9 @@ typedef struct rp_session {
     gait_spatiotemporal_summary sts;
     int have_sts;
     rp_ident ident;       /* the session's (not the baseline's) */
+    gait_kin_centres centres; /* the first trial's joint centres; mixed: others differ */
+    gait_markerset markerset; /* the first trial's */
+    int n_centres, centres_mixed;
 } rp_session;
 
 typedef struct rp_dev {
@@ -165,6 +169,8 @@ static void usage(FILE *f)
             "usage: gait report [--normative FILE [--speed NAME]] [--baseline TRIAL]...\n"
             "                   [--forces FILE] [--body-mass KG] [--height M]\n"
             "                   [--segment S,L,M,C,I]...\n"
+            "                   [--hjc H] [--leg-length M[,M]] [--knee-width M[,M]]\n"
+            "                   [--ankle-width M[,M]] [--marker-diameter M]\n"
             "                   [--identify [--subject ID] [--top K] [--domain N]\n"
             "                    [--timeout S]]\n"
             "                   [--title TEXT] [--out FILE] [--json|--quiet] TRIAL...\n"
@@ -190,6 +196,8 @@ static void usage(FILE *f)
             "  --body-mass KG, --height M  for the kinetics (default: the C3D's\n"
             "                    PROCESSING:Bodymass and Height, else the mass from the\n"
             "                    plates or 70 kg, reported as assumed, and 1.75 m)\n"
+            "  (the walker's measurements, for the joint centres of all its trials:)\n"
+            GC_KIN_OPTIONS_USAGE
             "  --identify        ask gaitd (over DDS, as gait identify) who walks: its\n"
             "                    decision (open set: unknown is an answer), score and\n"
             "                    candidates in the report; --subject ID the walker when\n"
@@ -262,6 +270,15 @@ static int session_load(rp_session *s, char **files, int n_files, const char *wh
         }
         size_t n = gait_kin_result_n_strides(res), used = 0, refused = 0;
         char why[GAIT_ERROR_MSG_MAX] = "";
+        gait_kin_centres ce;
+        gait_kin_result_centres(res, &ce);
+        if (!s->n_centres++) {
+            s->centres = ce;
+            s->markerset = gait_kin_result_markerset(res);
+        }
+        else if (ce.hip != s->centres.hip || memcmp(ce.knee, s->centres.knee, sizeof ce.knee) ||
+                 memcmp(ce.ankle, s->centres.ankle, sizeof ce.ankle))
+            s->centres_mixed = 1;
         for (size_t i = 0; i < n && rc == 0; i++) {
             const gait_stride *st = gait_kin_result_stride(res, i);
             gait_sig_input in;
@@ -1067,6 +1084,92 @@ static void kin_compare_table(FILE *f, const gait_dyn_compare_row *rows, size_t 
           f);
 }
 
+/* metres as mm to 0.1 mm, "101" rather than "101.0" */
+static void mm(FILE *f, double m)
+{
+    char b[32];
+    snprintf(b, sizeof b, "%.1f", 1e3 * m);
+    size_t n = strlen(b);
+    if (n > 2 && !strcmp(b + n - 2, ".0"))
+        b[n - 2] = 0;
+    fputs(b, f);
+}
+
+/* "Knee centre: Plug-in Gait's chord function (knee width 101 / 102 mm)."
+ * and the like, for one joint of both sides (left / right) */
+static void centre_one(FILE *f, const char *joint, const char *marker, int pig,
+                       gait_centre_method m, const double *w)
+{
+    switch (m) {
+    case GAIT_CENTRE_CHORD:
+    case GAIT_CENTRE_MEDIAL:
+        if (m == GAIT_CENTRE_CHORD)
+            fputs("Plug-in Gait's chord function", f);
+        else
+            fprintf(f, "the %s marker moved medially (no wand marker)", marker);
+        fprintf(f, " (%s width ", joint);
+        mm(f, w[0]);
+        if (w[1] != w[0]) {
+            fputs(" / ", f);
+            mm(f, w[1]);
+        }
+        fputs(" mm)", f);
+        break;
+    case GAIT_CENTRE_FUNCTIONAL:
+        fputs("functional (SCoRE, from the segments' marker clusters)", f);
+        break;
+    case GAIT_CENTRE_MARKER:
+        if (pig)
+            fprintf(f, "the %s marker", marker);
+        else
+            fprintf(f, "the recording's %s point", joint);
+        break;
+    }
+}
+
+static void centre_text(FILE *f, const char *joint, const char *marker, int pig,
+                        const gait_centre_method m[2], const double w[2])
+{
+    fprintf(f, " %c%s centre: ", joint[0] - 'a' + 'A', joint + 1);
+    if (m[0] == m[1]) {
+        centre_one(f, joint, marker, pig, m[0], w);
+    } else {
+        fputs("left ", f);
+        centre_one(f, joint, marker, pig, m[0], w);
+        fputs(", right ", f);
+        centre_one(f, joint, marker, pig, m[1], w + 1);
+    }
+    fputc('.', f);
+}
+
+/* How the joint centres were found: the angles of a Plug-in Gait set match
+ * the lab's own only with its measured knee and ankle widths. */
+static void centres_note(FILE *f, const rp_session *s)
+{
+    if (!s->n_centres)
+        return;
+    const gait_kin_centres *c = &s->centres;
+    fputs(" Joint centres", f);
+    if (s->centres_mixed)
+        fputs(" (of the first trial; the others' differ)", f);
+    fputc(':', f);
+    if (c->hip == GAIT_HJC_HARRINGTON)
+        fputs(" hip by Harrington's regression on the pelvis markers.", f);
+    else if (c->hip == GAIT_HJC_DAVIS)
+        fprintf(f, " hip by Davis's regression (Plug-in Gait's; leg length %.0f / %.0f mm%s).",
+                1e3 * c->leg_length_m[0], 1e3 * c->leg_length_m[1],
+                c->leg_measured[0] && c->leg_measured[1] ? "" : ", estimated from the markers");
+    else
+        fputs(" hip as the recording's joint.", f);
+    int pig = s->markerset == GAIT_MARKERSET_PIG;
+    centre_text(f, "knee", "KNE", pig, c->knee, c->knee_width_m);
+    centre_text(f, "ankle", "ANK", pig, c->ankle, c->ankle_width_m);
+    if (pig && c->knee[0] == GAIT_CENTRE_MARKER && c->knee[1] == GAIT_CENTRE_MARKER)
+        fputs(" Without the knee widths (the subject's measurements: a C3D file's "
+              "PROCESSING, or --knee-width) the knee centre is the lateral marker, and "
+              "knee flexion reads several degrees above Plug-in Gait's.", f);
+}
+
 static void kin_table(FILE *f, const rp_kin *k)
 {
     fprintf(f, "<h2>Kinetics</h2>\n<p>Sagittal inverse dynamics (bottom-up Newton-Euler, "
@@ -1289,6 +1392,7 @@ static int write_html(FILE *f, const char *title, char **files, int n_files, cha
         fputs(" This is a lower-body marker set (no trunk markers): hip flexion is the "
               "thigh's against the pelvis, as Plug-in Gait defines it, and the trunk's lean "
               "is unknown.", f);
+    centres_note(f, s);
     fputs("</p>\n", f);
     if (kn->have) {
         kin_table(f, kn);
@@ -1364,6 +1468,8 @@ static void json_session(const rp_session *s)
            hip_pelvis(s) ? "pelvis" : "trunk",
            ps == 1 ? "pelvic_tilt" : ps == 0 ? "trunk_lean" : "mixed");
     json_sides(tilt, "%.2f");
+    printf(",\"joint_centres\":");
+    gc_centres_json(stdout, s->n_centres ? &s->centres : NULL, s->centres_mixed);
     printf("}");
 }
 
@@ -1514,7 +1620,7 @@ int gait_cmd_report(int argc, char **argv)
     int rc = GAIT_EXIT_OK;
     for (int i = 1; i < argc && rc == GAIT_EXIT_OK; i++) {
         const char *a = argv[i];
-        int has_val = i + 1 < argc;
+        int has_val = i + 1 < argc, kr;
         if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
             usage(stdout);
             free(files);
@@ -1567,6 +1673,9 @@ int gait_cmd_report(int argc, char **argv)
                 rc = GAIT_EXIT_USAGE;
         } else if (!strcmp(a, "--domain") || !strcmp(a, "--timeout")) {
             if (gc_parse_common(&go, argc, argv, &i, "report") != 1)
+                rc = GAIT_EXIT_USAGE;
+        } else if ((kr = gc_kin_option("report", argc, argv, &i, &dyo.kin)) != 0) {
+            if (kr < 0)
                 rc = GAIT_EXIT_USAGE;
         } else if (a[0] == '-' && a[1]) {
             fprintf(stderr, "gait report: unknown option or missing value: %s\n", a);

@@ -13,6 +13,7 @@ void dy_opts_default(dy_opts *o)
     o->mass = NAN;
     o->height = NAN;
     o->cutoff = 6.0;
+    gait_kin_options_default(&o->kin);
 }
 
 int dy_parse_override(const char *v, dy_override *o)
@@ -68,7 +69,7 @@ static double mass_from_plates(const gait_trial *t, const gait_dyn_plane *pl)
 
 void dy_kin_options(const dy_opts *o, gait_kin_options *ko)
 {
-    gait_kin_options_default(ko);
+    *ko = o->kin;
     if (o->cutoff > 0.0)
         ko->cutoff_hz = o->cutoff;
 }

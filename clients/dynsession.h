@@ -29,6 +29,7 @@ typedef struct dy_opts {
     int table;                   /* 0 de Leva male, 1 de Leva female, 2 Dempster */
     size_t n_over;
     dy_override over[DY_MAX_OVERRIDES];
+    gait_kin_options kin;        /* hip centre, subject measurements (kinopts.h); cutoff above */
 } dy_opts;
 
 /* mass and height NaN (from the file), cutoff 6 Hz, de Leva male, no overrides */

@@ -6,6 +6,7 @@ gait_client_srcs = files(
   'cmd_sim.c',
   'cmd_invdyn.c',
   'dynsession.c',  # the inverse-dynamics pipeline of a trial (invdyn, report)
+  'kinopts.c',     # hip centre and subject measurement options (inspect, invdyn, report)
   'cmd_eval.c',
   'cmd_synth.c',
   'cmd_normative.c',

@@ -126,6 +126,11 @@ double gait_c3d_number(const gait_c3d *c, int param, size_t k);
  * height above 3 is taken as mm); NaN where absent or implausible (mass
  * 20..300 kg, height 0.5..2.5 m). Either pointer may be NULL. */
 void gait_c3d_subject(const gait_c3d *c, double *mass_kg, double *height_m);
+/* The Plug-in Gait subject measurements of PROCESSING (LLegLength,
+ * RLegLength, LKneeWidth, RKneeWidth, LAnkleWidth, RAnkleWidth,
+ * MarkerDiameter; a value above 2.5 is taken as mm), NaN where absent;
+ * gait_trial_set_measures applies the plausible ranges. */
+void gait_c3d_measures(const gait_c3d *c, gait_trial_measures *out);
 /* Number of strings of a CHAR parameter (product of dims 2..n; 1 for a
  * 1-D or scalar string) and string k, blank-trimmed, into buf. */
 size_t gait_c3d_n_strings(const gait_c3d *c, int param);

@@ -107,10 +107,31 @@ gait_markerset gait_markerset_detect(const gait_trial *t);
 
 /* Hip joint centre regression for pelvis marker sets. */
 typedef enum gait_hjc_method {
-    GAIT_HJC_AUTO = 0,       /* Harrington when PSIS/SACR are present, else Davis */
+    GAIT_HJC_AUTO = 0,       /* Davis when both leg lengths are measured (options or the
+                                trial's measurements), else Harrington */
     GAIT_HJC_HARRINGTON = 1, /* Harrington et al. 2007, J Biomech 40:595 */
     GAIT_HJC_DAVIS = 2       /* Davis et al. 1991 (Plug-in Gait), leg length needed */
 } gait_hjc_method;
+
+/* How a knee or ankle centre was found. */
+typedef enum gait_centre_method {
+    GAIT_CENTRE_MARKER = 0, /* the marker or joint as recorded (no width known) */
+    GAIT_CENTRE_MEDIAL = 1, /* the lateral marker moved medially by width / 2 + marker radius
+                               along the pelvis axis (a width, no wand marker) */
+    GAIT_CENTRE_CHORD = 2,  /* Plug-in Gait's chord function (width and wand) */
+    GAIT_CENTRE_FUNCTIONAL = 3 /* SCoRE, from segment clusters */
+} gait_centre_method;
+
+/* The joint centres' methods and the measurements they used (NaN: none),
+ * [left, right]: what a report states beside the angles. */
+typedef struct gait_kin_centres {
+    int hip;                      /* gait_hjc_method used (HARRINGTON or DAVIS); AUTO (0): the
+                                     marker set's own hip joint (Kinect, canonical) */
+    gait_centre_method knee[2], ankle[2];
+    double leg_length_m[2], knee_width_m[2], ankle_width_m[2];
+    unsigned char leg_measured[2]; /* 0: the Davis leg length estimated from the markers */
+    double marker_radius_m;
+} gait_kin_centres;
 
 /* Canonical joint trajectories in the lab frame: xyz[(f * GAIT_JOINT_COUNT
  * + j) * 3 + k], metres; NaN marks an invalid sample. present[j] is 1 when
@@ -130,6 +151,7 @@ typedef struct gait_kin_joints {
      * as the clinical models define it, and the trunk is unknown (its angle
      * and length NaN, no trunk in the dynamics). */
     int neck_from_pelvis;
+    gait_kin_centres centres;
 } gait_kin_joints;
 
 int gait_kin_joints_create(gait_kin_joints **out, size_t n_frames, double rate_hz,
@@ -155,10 +177,15 @@ typedef struct gait_kin_options {
     double force_threshold_n;  /* vertical force threshold for plate events; default 20 N */
     int up_axis, up_sign;      /* lab up axis (0..2, +-1); -1: from the trial, else inferred */
     gait_hjc_method hjc;       /* default GAIT_HJC_AUTO */
-    double leg_length_m[2];    /* [left, right] ASIS-malleolus, for Davis; NaN: estimated from the markers */
-    double knee_width_m[2];    /* knee width per side; NaN: knee centre = KNE marker */
-    double ankle_width_m[2];   /* ankle width per side; NaN: ankle centre = ANK marker */
-    double marker_radius_m;    /* default 0.007 m */
+    /* The subject's measurements; NaN (the default): the trial's
+     * (gait_trial_measures, C3D PROCESSING), else as said here. */
+    double leg_length_m[2];    /* [left, right] ASIS-malleolus, for Davis; else the mean ASIS-ANK distance */
+    double knee_width_m[2];    /* knee width per side: the knee centre by Plug-in Gait's chord function
+                                  (hip centre, KNE, THI wand; without the wand KNE moved medially);
+                                  else knee centre = KNE marker */
+    double ankle_width_m[2];   /* ankle width per side: the ankle centre alike (knee centre, ANK,
+                                  TIB wand); else ankle centre = ANK marker */
+    double marker_radius_m;    /* else half the trial's marker diameter, else 0.007 m */
     double foot_offset_deg;    /* added to the foot angle (ankle->toe line) when no heel point exists; default 0 */
     double min_stride_s;       /* strides shorter or longer are rejected: default 0.6 s, */
     double max_stride_s;       /*   2.5 s */
@@ -171,7 +198,8 @@ void gait_kin_options_default(gait_kin_options *o);
 
 /* Canonical joints of a trial: recognises the marker set (or uses the
  * labels when they are canonical names), computes joint centres (Harrington
- * or Davis hip, knee/ankle offset by half the widths when given; for the
+ * or Davis hip, knee/ankle centres by Plug-in Gait's chord function when
+ * the widths are known (options or the trial's measurements); for the
  * OpenSim set, which has no knee or ankle markers, the functional SCoRE
  * centres of the thigh/shank and shank/foot clusters, Ehrig et al. 2006),
  * keeps NaN where a marker needed is NaN. GAIT_ENOTFOUND names a missing
@@ -464,6 +492,9 @@ const double *gait_kin_result_sagittal(const gait_kin_result *r, size_t *n_frame
 const double *gait_kin_result_pelvis_axis(const gait_kin_result *r);
 double gait_kin_result_rate(const gait_kin_result *r);
 gait_markerset gait_kin_result_markerset(const gait_kin_result *r);
+/* The joint centres' methods of the joints analysed (zeros and NaN for a
+ * NULL result). */
+void gait_kin_result_centres(const gait_kin_result *r, gait_kin_centres *out);
 /* Samples filled and left NaN over the used joints of the whole trial. */
 size_t gait_kin_result_n_filled(const gait_kin_result *r);
 size_t gait_kin_result_n_nan(const gait_kin_result *r);

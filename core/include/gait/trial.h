@@ -79,6 +79,25 @@ void gait_trial_set_start_time(gait_trial *t, double s);
 void gait_trial_set_subject(gait_trial *t, double mass_kg, double height_m);
 void gait_trial_subject(const gait_trial *t, double *mass_kg, double *height_m);
 
+/* The walker's Plug-in Gait subject measurements, metres, [left, right]:
+ * C3D PROCESSING:LLegLength/RLegLength (ASIS to medial malleolus),
+ * LKneeWidth/RKneeWidth, LAnkleWidth/RAnkleWidth and MarkerDiameter, as
+ * Vicon Nexus stores them (mm; metres are taken as such). NaN unknown or
+ * implausible (leg 0.3..1.4 m, knee width 0.04..0.25 m, ankle width
+ * 0.03..0.20 m, marker diameter 3..50 mm), which the setter also stores
+ * as NaN. The kinematics take them where its options leave them NaN: the
+ * Davis hip centre, the knee and ankle centres (chord function). */
+typedef struct gait_trial_measures {
+    double leg_length_m[2];
+    double knee_width_m[2];
+    double ankle_width_m[2];
+    double marker_diameter_m;
+} gait_trial_measures;
+
+void gait_trial_measures_unknown(gait_trial_measures *m); /* all NaN */
+void gait_trial_set_measures(gait_trial *t, const gait_trial_measures *m);
+void gait_trial_measures_get(const gait_trial *t, gait_trial_measures *out);
+
 int gait_trial_set_label(gait_trial *t, size_t point, const char *label, gait_error *err);
 const char *gait_trial_label(const gait_trial *t, size_t point);
 /* Index of a point by label, case-insensitive; "LASI" also matches a label

@@ -403,6 +403,23 @@ void gait_c3d_subject(const gait_c3d *c, double *mass_kg, double *height_m)
         *height_m = gait_io_plausible_height(h);
 }
 
+void gait_c3d_measures(const gait_c3d *c, gait_trial_measures *out)
+{
+    if (!out)
+        return;
+    gait_trial_measures_unknown(out);
+    static const char *const nm[7] = {"LLegLength",  "RLegLength",  "LKneeWidth", "RKneeWidth",
+                                      "LAnkleWidth", "RAnkleWidth", "MarkerDiameter"};
+    double *dst[7] = {&out->leg_length_m[0],  &out->leg_length_m[1],  &out->knee_width_m[0],
+                      &out->knee_width_m[1],  &out->ankle_width_m[0], &out->ankle_width_m[1],
+                      &out->marker_diameter_m};
+    for (int q = 0; c && q < 7; q++) {
+        int p = gait_c3d_find(c, "PROCESSING", nm[q]);
+        double v = p >= 0 ? gait_c3d_number(c, p, 0) : NAN;
+        *dst[q] = v > 2.5 ? v / 1000.0 : v;
+    }
+}
+
 size_t gait_c3d_n_strings(const gait_c3d *c, int param)
 {
     if (!c || param < 0 || (size_t)param >= c->n_params)
@@ -1085,6 +1102,9 @@ static int to_trial(const gait_c3d *c, gait_trial **out, gait_error *err)
     double mass, height;
     gait_c3d_subject(c, &mass, &height);
     gait_trial_set_subject(t, mass, height);
+    gait_trial_measures ms;
+    gait_c3d_measures(c, &ms);
+    gait_trial_set_measures(t, &ms);
     gait_trial_set_source(t, "c3d");
     gait_trial_set_name(t, gait_io_basename(name));
     *out = t;

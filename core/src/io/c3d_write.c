@@ -598,13 +598,27 @@ int gait_c3d_write_mem(const gait_trial *t, unsigned char **out, size_t *out_len
     }
     double sub_mass, sub_height;
     gait_trial_subject(t, &sub_mass, &sub_height);
-    if (isfinite(sub_mass) || isfinite(sub_height)) {
+    gait_trial_measures sm;
+    gait_trial_measures_get(t, &sm);
+    static const char *const ms_name[7] = {"LLegLength",  "RLegLength",  "LKneeWidth",
+                                           "RKneeWidth",  "LAnkleWidth", "RAnkleWidth",
+                                           "MarkerDiameter"};
+    const double ms_val[7] = {sm.leg_length_m[0],  sm.leg_length_m[1],  sm.knee_width_m[0],
+                              sm.knee_width_m[1],  sm.ankle_width_m[0], sm.ankle_width_m[1],
+                              sm.marker_diameter_m};
+    int any_ms = 0;
+    for (int q = 0; q < 7; q++)
+        any_ms |= isfinite(ms_val[q]);
+    if (isfinite(sub_mass) || isfinite(sub_height) || any_ms) {
         /* as Plug-in Gait stores the walker: kg and mm */
         group(&w, "PROCESSING", 5, "subject measurements");
         if (isfinite(sub_mass))
             p_f32(&w, "Bodymass", 5, sub_mass);
         if (isfinite(sub_height))
             p_f32(&w, "Height", 5, 1000.0 * sub_height);
+        for (int q = 0; q < 7; q++)
+            if (isfinite(ms_val[q]))
+                p_f32(&w, ms_name[q], 5, 1000.0 * ms_val[q]);
     }
     /* the last record: its offset stays 0 (end of the records) */
     pad_block(&b);

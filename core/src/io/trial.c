@@ -18,6 +18,7 @@ struct gait_trial {
     size_t n_frames, n_points;
     double rate, start_time;
     double subject_mass, subject_height; /* NaN unknown */
+    gait_trial_measures measures;
     double *xyz;
     char (*labels)[GAIT_LABEL_MAX];
     unsigned char *kinds; /* gait_point_kind per point */
@@ -72,6 +73,7 @@ int gait_trial_create(gait_trial **out, size_t n_frames, size_t n_points, double
     t->rate = rate_hz;
     t->up_axis = -1;
     t->subject_mass = t->subject_height = NAN;
+    gait_trial_measures_unknown(&t->measures);
     t->up_sign = 1;
     size_t nv = n_frames * n_points * 3;
     t->xyz = malloc((nv ? nv : 1) * sizeof *t->xyz);
@@ -129,6 +131,7 @@ int gait_trial_clone(const gait_trial *t, gait_trial **out, gait_error *err)
     c->start_time = t->start_time;
     c->subject_mass = t->subject_mass;
     c->subject_height = t->subject_height;
+    c->measures = t->measures;
     c->up_axis = t->up_axis;
     c->up_sign = t->up_sign;
     if (t->n_analog && (rc = gait_trial_set_analog(c, t->n_analog, t->analog_per_frame, err)))
@@ -177,6 +180,46 @@ void gait_trial_subject(const gait_trial *t, double *mass_kg, double *height_m)
     if (height_m)
         *height_m = t ? t->subject_height : NAN;
 }
+void gait_trial_measures_unknown(gait_trial_measures *m)
+{
+    if (!m)
+        return;
+    for (int s = 0; s < 2; s++)
+        m->leg_length_m[s] = m->knee_width_m[s] = m->ankle_width_m[s] = NAN;
+    m->marker_diameter_m = NAN;
+}
+
+static double within(double v, double lo, double hi)
+{
+    return v >= lo && v <= hi ? v : NAN;
+}
+
+void gait_trial_set_measures(gait_trial *t, const gait_trial_measures *m)
+{
+    if (!t)
+        return;
+    if (!m) {
+        gait_trial_measures_unknown(&t->measures);
+        return;
+    }
+    for (int s = 0; s < 2; s++) {
+        t->measures.leg_length_m[s] = within(m->leg_length_m[s], 0.3, 1.4);
+        t->measures.knee_width_m[s] = within(m->knee_width_m[s], 0.04, 0.25);
+        t->measures.ankle_width_m[s] = within(m->ankle_width_m[s], 0.03, 0.20);
+    }
+    t->measures.marker_diameter_m = within(m->marker_diameter_m, 0.003, 0.05);
+}
+
+void gait_trial_measures_get(const gait_trial *t, gait_trial_measures *out)
+{
+    if (!out)
+        return;
+    if (t)
+        *out = t->measures;
+    else
+        gait_trial_measures_unknown(out);
+}
+
 void gait_trial_set_start_time(gait_trial *t, double s)
 {
     if (t)

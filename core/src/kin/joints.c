@@ -57,10 +57,18 @@ void gait_kin_options_default(gait_kin_options *o)
         o->knee_width_m[s] = NAN;
         o->ankle_width_m[s] = NAN;
     }
-    o->marker_radius_m = 0.007;
+    o->marker_radius_m = NAN;
     o->foot_offset_deg = 0.0;
     o->min_stride_s = 0.6;
     o->max_stride_s = 2.5;
+}
+
+void kin_centres_unknown(gait_kin_centres *c)
+{
+    memset(c, 0, sizeof *c);
+    for (int s = 0; s < 2; s++)
+        c->leg_length_m[s] = c->knee_width_m[s] = c->ankle_width_m[s] = NAN;
+    c->marker_radius_m = NAN;
 }
 
 int gait_kin_joints_create(gait_kin_joints **out, size_t n_frames, double rate_hz, gait_error *err)
@@ -83,6 +91,7 @@ int gait_kin_joints_create(gait_kin_joints **out, size_t n_frames, double rate_h
     j->rate_hz = rate_hz;
     j->up_axis = -1;
     j->xyz = xyz;
+    kin_centres_unknown(&j->centres);
     *out = j;
     return GAIT_OK;
 }
@@ -369,6 +378,35 @@ static void medial_offset(double *p, const double ey[3], int left, double width,
         p[k] += s * d * ey[k];
 }
 
+/* J on the Thales circle over P-M (right angle at J) at |J - M| = d: with
+ * L = |P - M|, u = (P - M) / L and v the unit vector of the P, M, W plane
+ * orthogonal to u on the medial side,
+ *   J = M + (d^2 / L) u + d sqrt(1 - d^2 / L^2) v,
+ * the closed form of the point Vicon's chord function iterates to. */
+int kin_chord(const double P[3], const double M[3], const double W[3], double d,
+              const double medial[3], double J[3])
+{
+    if (!fin3(P) || !fin3(M) || !fin3(W) || !fin3(medial) || !(d > 0.0))
+        return -1;
+    double u[3], w[3], n[3], v[3];
+    sub3(P, M, u);
+    double L = sqrt(dot3(u, u));
+    if (!(L > d) || unit3(u) != 0)
+        return -1;
+    sub3(W, M, w);
+    cross3(u, w, n);
+    if (unit3(n) != 0)
+        return -1;
+    cross3(n, u, v);
+    if (dot3(v, medial) < 0.0)
+        for (int k = 0; k < 3; k++)
+            v[k] = -v[k];
+    double a = d * d / L, b = d * sqrt(1.0 - (d / L) * (d / L));
+    for (int k = 0; k < 3; k++)
+        J[k] = M[k] + a * u[k] + b * v[k];
+    return 0;
+}
+
 /* Whether marker idx (-1: absent) is measured in any of the n frames (a
  * label whose samples are all missing is no marker). */
 static int measured(const gait_trial *t, int idx, size_t n)
@@ -399,6 +437,7 @@ static double mean_dist(const gait_trial *t, int a, int b, size_t n)
 typedef struct leg_ids {
     int knee, ankle, heel, toe, shoulder; /* markers; toe may be a midpoint pair */
     int toe2;                             /* second toe marker to average, -1 */
+    int thigh, tibia;                     /* Plug-in Gait's wands THI, TIB, -1 */
 } leg_ids;
 
 static int fill_pelvis_set(const gait_trial *t, const labels *L, gait_markerset ms,
@@ -414,9 +453,9 @@ static int fill_pelvis_set(const gait_trial *t, const labels *L, gait_markerset 
         id.rpsi = find_any(L, "rpsi");
         id.sacr = find_any(L, "sacr|sacrum|vsac");
         leg[0] = (leg_ids){find_any(L, "lkne"), find_any(L, "lank"), find_any(L, "lhee"),
-                           find_any(L, "ltoe"), -1, -1};
+                           find_any(L, "ltoe"), -1, -1, find_any(L, "lthi"), find_any(L, "ltib")};
         leg[1] = (leg_ids){find_any(L, "rkne"), find_any(L, "rank"), find_any(L, "rhee"),
-                           find_any(L, "rtoe"), -1, -1};
+                           find_any(L, "rtoe"), -1, -1, find_any(L, "rthi"), find_any(L, "rtib")};
         c7 = find_any(L, "c7");
         lsho = find_any(L, "lsho");
         rsho = find_any(L, "rsho");
@@ -430,9 +469,9 @@ static int fill_pelvis_set(const gait_trial *t, const labels *L, gait_markerset 
         id.rpsi = find_any(L, "rpsis");
         id.sacr = find_any(L, "vsacral|sacral|vsac");
         leg[0] = (leg_ids){find_any(L, "lshankupper"), find_any(L, "lmidfootlat"),
-                           find_any(L, "lheel"), find_any(L, "ltoetip"), -1, -1};
+                           find_any(L, "lheel"), find_any(L, "ltoetip"), -1, -1, -1, -1};
         leg[1] = (leg_ids){find_any(L, "rshankupper"), find_any(L, "rmidfootlat"),
-                           find_any(L, "rheel"), find_any(L, "rtoetip"), -1, -1};
+                           find_any(L, "rheel"), find_any(L, "rtoetip"), -1, -1, -1, -1};
         lsho = find_any(L, "lacromium|lacromion");
         rsho = find_any(L, "racromium|racromion");
     }
@@ -449,7 +488,14 @@ static int fill_pelvis_set(const gait_trial *t, const labels *L, gait_markerset 
     } else if (o->hjc == GAIT_HJC_DAVIS) {
         harrington = 0;
     } else {
-        harrington = have_back;
+        /* a measured leg length is the lab's Plug-in Gait input: its own
+         * (Davis) hip centre then, so that the angles are the lab's */
+        gait_trial_measures tl;
+        gait_trial_measures_get(t, &tl);
+        int measured_legs = 1;
+        for (int s = 0; s < 2; s++)
+            measured_legs &= isfinite(o->leg_length_m[s]) || isfinite(tl.leg_length_m[s]);
+        harrington = have_back && !measured_legs;
     }
     if (!have_back)
         return gait_error_set(err, GAIT_ENOTFOUND,
@@ -457,9 +503,20 @@ static int fill_pelvis_set(const gait_trial *t, const labels *L, gait_markerset 
                               gait_trial_name(t));
     size_t n = J->n_frames;
     const int trunk_markers = measured(t, c7, n) || (measured(t, lsho, n) && measured(t, rsho, n));
-    double legl[2];
+    /* the subject's measurements: as the options give them, else as the
+     * trial stores them (C3D PROCESSING), else estimated or left out */
+    gait_trial_measures tm;
+    gait_trial_measures_get(t, &tm);
+    double legl[2], kw[2], aw[2];
+    int leg_given[2];
+    const double mr = isfinite(o->marker_radius_m)       ? o->marker_radius_m
+                      : isfinite(tm.marker_diameter_m) ? 0.5 * tm.marker_diameter_m
+                                                       : 0.007;
     for (int s = 0; s < 2; s++) {
-        legl[s] = o->leg_length_m[s];
+        kw[s] = isfinite(o->knee_width_m[s]) ? o->knee_width_m[s] : tm.knee_width_m[s];
+        aw[s] = isfinite(o->ankle_width_m[s]) ? o->ankle_width_m[s] : tm.ankle_width_m[s];
+        legl[s] = isfinite(o->leg_length_m[s]) ? o->leg_length_m[s] : tm.leg_length_m[s];
+        leg_given[s] = isfinite(legl[s]);
         if (!isfinite(legl[s])) {
             /* Leg length stands in as the mean ASIS-to-ankle-marker
              * distance over the trial (the clinical ASIS-malleolus
@@ -467,8 +524,28 @@ static int fill_pelvis_set(const gait_trial *t, const labels *L, gait_markerset 
             legl[s] = mean_dist(t, s == 0 ? id.lasi : id.rasi, leg[s].ankle, n);
         }
     }
-    for (int s = 0; s < 2; s++)
+    int chord[2][2];
+    for (int s = 0; s < 2; s++) {
+        chord[s][0] = isfinite(kw[s]) && measured(t, leg[s].thigh, n);
+        chord[s][1] = isfinite(aw[s]) && measured(t, leg[s].tibia, n);
+    }
+    gait_kin_centres *ce = &J->centres;
+    ce->hip = harrington ? GAIT_HJC_HARRINGTON : GAIT_HJC_DAVIS;
+    ce->marker_radius_m = mr;
+    for (int s = 0; s < 2; s++) {
         J->present[gait_joint_side(GAIT_JOINT_HIP_L, s == 0 ? GAIT_SIDE_LEFT : GAIT_SIDE_RIGHT)] = 1;
+        int pig = ms == GAIT_MARKERSET_PIG;
+        ce->knee[s] = !pig || !isfinite(kw[s]) ? GAIT_CENTRE_MARKER
+                      : chord[s][0]            ? GAIT_CENTRE_CHORD
+                                               : GAIT_CENTRE_MEDIAL;
+        ce->ankle[s] = !pig || !isfinite(aw[s]) ? GAIT_CENTRE_MARKER
+                       : chord[s][1]            ? GAIT_CENTRE_CHORD
+                                                : GAIT_CENTRE_MEDIAL;
+        ce->leg_length_m[s] = harrington ? NAN : legl[s];
+        ce->leg_measured[s] = !harrington && leg_given[s];
+        ce->knee_width_m[s] = ce->knee[s] ? kw[s] : NAN;
+        ce->ankle_width_m[s] = ce->ankle[s] ? aw[s] : NAN;
+    }
     J->present[GAIT_JOINT_PELVIS] = 1;
     for (size_t f = 0; f < n; f++) {
         double *row = J->xyz + f * KIN_J * 3;
@@ -480,7 +557,7 @@ static int fill_pelvis_set(const gait_trial *t, const labels *L, gait_markerset 
             double *hip = row + 3 * gait_joint_side(GAIT_JOINT_HIP_L, side);
             if (okp && (harrington || isfinite(legl[s]))) {
                 double h[3];
-                hjc_local(harrington, pw, pd, legl[s], o->marker_radius_m, left, h);
+                hjc_local(harrington, pw, pd, legl[s], mr, left, h);
                 for (int k = 0; k < 3; k++)
                     hip[k] = O[k] + h[0] * ex[k] + h[1] * ey[k] + h[2] * ez[k];
             } else {
@@ -499,10 +576,28 @@ static int fill_pelvis_set(const gait_trial *t, const labels *L, gait_markerset 
                     set_nan3(dst);
             }
             if (okp && ms == GAIT_MARKERSET_PIG) {
-                medial_offset(row + 3 * gait_joint_side(GAIT_JOINT_KNEE_L, side), ey, left,
-                              o->knee_width_m[s], o->marker_radius_m);
-                medial_offset(row + 3 * gait_joint_side(GAIT_JOINT_ANKLE_L, side), ey, left,
-                              o->ankle_width_m[s], o->marker_radius_m);
+                /* Plug-in Gait's knee centre from the hip centre, KNE and
+                 * the thigh wand, its ankle centre from the knee centre,
+                 * ANK and the tibia wand (chord function); without a wand
+                 * the marker moved medially along the pelvis axis */
+                double med[3];
+                for (int k = 0; k < 3; k++)
+                    med[k] = left ? -ey[k] : ey[k];
+                double *kj = row + 3 * gait_joint_side(GAIT_JOINT_KNEE_L, side);
+                double *aj = row + 3 * gait_joint_side(GAIT_JOINT_ANKLE_L, side);
+                double kne[3], ank[3];
+                memcpy(kne, kj, sizeof kne);
+                memcpy(ank, aj, sizeof ank);
+                /* a frame without its wand is a gap, filled as one: the
+                 * fallback there would jump by the wand's sagittal share */
+                if (!chord[s][0])
+                    medial_offset(kj, ey, left, kw[s], mr);
+                else if (kin_chord(hip, kne, pt(t, leg[s].thigh, f), 0.5 * kw[s] + mr, med, kj) != 0)
+                    set_nan3(kj);
+                if (!chord[s][1])
+                    medial_offset(aj, ey, left, aw[s], mr);
+                else if (kin_chord(kj, ank, pt(t, leg[s].tibia, f), 0.5 * aw[s] + mr, med, aj) != 0)
+                    set_nan3(aj);
             }
         }
         mid3(row + 3 * GAIT_JOINT_HIP_L, row + 3 * GAIT_JOINT_HIP_R, row + 3 * GAIT_JOINT_PELVIS);
@@ -666,10 +761,12 @@ static void opensim_functional(const gait_trial *t, const labels *L, gait_kin_jo
             id[q] = find_any(L, nm[q]);
         }
         gait_side side = s == 0 ? GAIT_SIDE_LEFT : GAIT_SIDE_RIGHT;
-        if (id[0] >= 0 && id[1] >= 0 && id[2] >= 0 && id[3] >= 0 && id[4] >= 0 && id[5] >= 0)
-            score_centre(t, id, id + 3, J, gait_joint_side(GAIT_JOINT_KNEE_L, side));
-        if (id[3] >= 0 && id[4] >= 0 && id[5] >= 0 && id[6] >= 0 && id[7] >= 0 && id[8] >= 0)
-            score_centre(t, id + 3, id + 6, J, gait_joint_side(GAIT_JOINT_ANKLE_L, side));
+        if (id[0] >= 0 && id[1] >= 0 && id[2] >= 0 && id[3] >= 0 && id[4] >= 0 && id[5] >= 0 &&
+            score_centre(t, id, id + 3, J, gait_joint_side(GAIT_JOINT_KNEE_L, side)) == 0)
+            J->centres.knee[s] = GAIT_CENTRE_FUNCTIONAL;
+        if (id[3] >= 0 && id[4] >= 0 && id[5] >= 0 && id[6] >= 0 && id[7] >= 0 && id[8] >= 0 &&
+            score_centre(t, id + 3, id + 6, J, gait_joint_side(GAIT_JOINT_ANKLE_L, side)) == 0)
+            J->centres.ankle[s] = GAIT_CENTRE_FUNCTIONAL;
     }
 }
 

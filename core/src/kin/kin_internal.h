@@ -187,6 +187,18 @@ int kin_pair_strides(kin_ctx *c, const kin_window *w, const gait_kin_event *ev, 
                      gait_event_source src, kin_emit_fn emit, void *user);
 void kin_sort_events(gait_kin_event *ev, size_t n);
 
+/* Plug-in Gait's chord function: the joint centre J of a distal joint from
+ * the proximal centre P, the lateral marker M and a wand marker W, at the
+ * offset d (half the joint width plus the marker radius) from M, with the
+ * angle P-J-M a right angle and J in the plane of P, M, W, on the side of
+ * the unit direction medial. 0, or -1 (J untouched) when the points are
+ * missing, collinear or d >= |P - M|. */
+/* gait_kin_centres of recorded joints: markers, NaN measurements. */
+void kin_centres_unknown(gait_kin_centres *c);
+
+int kin_chord(const double P[3], const double M[3], const double W[3], double d,
+              const double medial[3], double J[3]);
+
 /* Foot joints (ankle, heel, toe of both sides) and the joints used by
  * angles and events (all but the shoulders), as bit masks. */
 #define KIN_FOOT_MASK                                                                      \

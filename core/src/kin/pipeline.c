@@ -17,6 +17,7 @@ struct gait_kin_result {
     size_t n_frames;
     double rate;
     gait_markerset markerset;
+    gait_kin_centres centres;
     size_t n_filled, n_nan;
 };
 
@@ -81,6 +82,17 @@ double gait_kin_result_rate(const gait_kin_result *r)
 {
     return r ? r->rate : NAN;
 }
+void gait_kin_result_centres(const gait_kin_result *r, gait_kin_centres *out)
+{
+    if (!out)
+        return;
+    if (r) {
+        *out = r->centres;
+        return;
+    }
+    kin_centres_unknown(out);
+}
+
 gait_markerset gait_kin_result_markerset(const gait_kin_result *r)
 {
     return r ? r->markerset : GAIT_MARKERSET_UNKNOWN;
@@ -109,6 +121,7 @@ static int resample_joints(const gait_kin_joints *j, double rate, size_t max_gap
     r->up_axis = j->up_axis;
     r->up_sign = j->up_sign;
     r->markerset = j->markerset;
+    r->centres = j->centres;
     r->neck_from_pelvis = j->neck_from_pelvis;
     memcpy(r->present, j->present, sizeof r->present);
     double *x = malloc((n + ny + 1) * sizeof *x);
@@ -157,6 +170,7 @@ static int analyse(const gait_kin_joints *j0, const gait_trial *t, const gait_ki
     }
     r->rate = j->rate_hz;
     r->markerset = j->markerset;
+    r->centres = j->centres;
     r->n_frames = j->n_frames;
     gait_kin_options oo = *o;
     oo.neck_from_pelvis = o->neck_from_pelvis || j->neck_from_pelvis;

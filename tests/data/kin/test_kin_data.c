@@ -644,21 +644,66 @@ static void opensim_vs_ik(void)
  * unknown), and with the knee against the lab's own Plug-in Gait angles
  * stored in the file (Vicon's 3D model, X = flexion), each stride's curve
  * over the same frames, time-normalised alike: correlation and RMS. */
-static void pig_angles(const char *rel)
+/* Mean distance between points a and b of t (labels), NaN when absent. */
+static double label_dist(const gait_trial *t, const char *a, const char *b)
+{
+    int pa = gait_trial_find(t, a), pb = gait_trial_find(t, b);
+    double s = 0.0;
+    size_t m = 0;
+    for (size_t f = 0; pa >= 0 && pb >= 0 && f < gait_trial_n_frames(t); f++) {
+        const double *x = gait_trial_point(t, f, (size_t)pa), *y = gait_trial_point(t, f, (size_t)pb);
+        double d = sqrt((x[0] - y[0]) * (x[0] - y[0]) + (x[1] - y[1]) * (x[1] - y[1]) +
+                        (x[2] - y[2]) * (x[2] - y[2]));
+        if (isfinite(d))
+            s += d, m++;
+    }
+    return m ? s / (double)m : NAN;
+}
+
+static void pig_angles(const char *rel, int measures)
 {
     const char *name = strrchr(rel, '/') + 1;
     gait_trial *t = read_trial(rel);
     if (!t)
         return;
+    if (measures) {
+        /* the knee and ankle widths the lab's model used, which these files
+         * do not store: recovered from its own knee and ankle centres
+         * (LFEO, LTIO: |KNE - KJC| = width / 2 + marker radius, 7 mm) */
+        gait_trial_measures ms;
+        gait_trial_measures_unknown(&ms);
+        for (int s = 0; s < 2; s++) {
+            char a[8], b[8];
+            snprintf(a, sizeof a, "%cKNE", "LR"[s]);
+            snprintf(b, sizeof b, "%cFEO", "LR"[s]);
+            ms.knee_width_m[s] = 2.0 * (label_dist(t, a, b) - 0.007);
+            snprintf(a, sizeof a, "%cANK", "LR"[s]);
+            snprintf(b, sizeof b, "%cTIO", "LR"[s]);
+            ms.ankle_width_m[s] = 2.0 * (label_dist(t, a, b) - 0.007);
+        }
+        ms.marker_diameter_m = 0.014;
+        printf("%s: knee widths %.1f, %.1f mm, ankle widths %.1f, %.1f mm (from Plug-in Gait's "
+               "centres)\n", name, 1e3 * ms.knee_width_m[0], 1e3 * ms.knee_width_m[1],
+               1e3 * ms.ankle_width_m[0], 1e3 * ms.ankle_width_m[1]);
+        gait_trial_set_measures(t, &ms);
+    }
     gait_kin_options o;
-    gait_kin_result *r = analyse_default(t, name, &o);
+    gait_kin_result *r = NULL;
+    gait_error e;
+    if (measures) {
+        /* and Plug-in Gait's hip centre (Davis), not the default Harrington */
+        gait_kin_options_default(&o);
+        o.hjc = GAIT_HJC_DAVIS;
+        GAIT_CHECK(gait_kin_analyse_trial(t, &o, &r, &e) == GAIT_OK, "%s: %s", name, e.msg);
+    } else {
+        r = analyse_default(t, name, &o);
+    }
     if (!r) {
         gait_trial_free(t);
         return;
     }
-    gait_error e;
-    static const char *lab[2][3] = { { "LHipAngles", "LKneeAngles", "LPelvisAngles" },
-                                     { "RHipAngles", "RKneeAngles", "RPelvisAngles" } };
+    static const char *lab[2][4] = { { "LHipAngles", "LKneeAngles", "LPelvisAngles", "LAnkleAngles" },
+                                     { "RHipAngles", "RKneeAngles", "RPelvisAngles", "RAnkleAngles" } };
     for (size_t i = 0; i < gait_kin_result_n_strides(r); i++) {
         const gait_stride *st = gait_kin_result_stride(r, i);
         int sd = st->side == GAIT_SIDE_RIGHT;
@@ -667,7 +712,7 @@ static void pig_angles(const char *rel)
                        (st->quality.flags & GAIT_STRIDE_PELVIS_TILT) &&
                        isnan(st->segment_deg[GAIT_KIN_SEG_TRUNK][50]) && isnan(st->dims.trunk_m),
                    "stride %zu: flags %#x, the trunk not unknown", i, st->quality.flags);
-        for (int q = 0; q < 3; q++) {
+        for (int q = 0; q < 4; q++) {
             int pt = gait_trial_find(t, lab[sd][q]);
             GAIT_CHECK(pt >= 0, "no %s", lab[sd][q]);
             if (pt < 0)
@@ -679,7 +724,8 @@ static void pig_angles(const char *rel)
             gait_time_normalise(x, n, 1, y, GAIT_STRIDE_POINTS);
             free(x);
             const double *ours = q == 2 ? st->pelvis_tilt_deg
-                                        : st->joint_deg[(sd ? GAIT_ANGLE_HIP_R : GAIT_ANGLE_HIP_L) + q];
+                                        : st->joint_deg[(sd ? GAIT_ANGLE_HIP_R : GAIT_ANGLE_HIP_L) +
+                                                        (q == 3 ? 2 : q)];
             double sa = 0, sb = 0, saa = 0, sbb = 0, sab = 0, se = 0;
             int m = 0;
             for (int p = 0; p < GAIT_STRIDE_POINTS; p++) {
@@ -691,17 +737,25 @@ static void pig_angles(const char *rel)
             }
             double rr = (sab - sa * sb / m) / sqrt((saa - sa * sa / m) * (sbb - sb * sb / m));
             double rms = sqrt(se / m), off = (sa - sb) / m;
-            static const char *what[3] = { "hip", "knee", "pelvic tilt" };
+            static const char *what[4] = { "hip", "knee", "pelvic tilt", "ankle" };
             printf("%s %s stride %s against Plug-in Gait: r %.3f, RMS %.1f deg, mean "
                    "offset %+.1f deg (%d points)\n", name, what[q], sd ? "right" : "left",
                    rr, rms, off, m);
-            /* the knee's offset is the knee width's: Plug-in Gait puts the
-             * knee centre medial of the KNE marker by half the measured
-             * width, which this file does not store */
+            /* without the widths (the default here: these files do not
+             * store them) the knee centre is the KNE marker, 3.6-7.9 deg
+             * off Plug-in Gait's knee, whose centre lies medially by the
+             * chord function; with them (and its Davis hip) gait-pig.c3d's
+             * hip and knee are Vicon's within 0.3 and 0.6 deg RMS;
+             * gait-pig-nz.c3d's knee stays 2.6-3.3 deg off: its knee
+             * centre sits 8-10 mm from the chord's, where a THI wand
+             * turned 7.5-8.5 deg about the thigh would put it (a static
+             * trial's thigh rotation offset, not stored) */
             /* the pelvic tilt ranges over 2-3 deg of a cycle: its RMS
              * is the test, r only that it follows */
-            GAIT_CHECK(m > 80 && (q == 2 ? rr > 0.9 && rms < 1.0 : rr > 0.97 && (q || rms < 4.0)),
-                       "%s: r %.3f, RMS %.1f", lab[sd][q], rr, rms);
+            double lim = q == 3 ? 1e9 : q == 2 ? 1.0 : !measures ? (q ? 1e9 : 4.0)
+                       : strstr(name, "-nz") ? (q ? 4.0 : 1.5) : (q ? 1.0 : 0.5);
+            GAIT_CHECK(m > 80 && rms < lim && rr > (q == 2 ? 0.9 : 0.97),
+                       "%s: r %.3f, RMS %.1f (limit %.1f)", lab[sd][q], rr, rms, lim);
         }
     }
     /* live alike: gaitd's stream of the same joints, told by StreamInfo
@@ -711,6 +765,36 @@ static void pig_angles(const char *rel)
     gait_kin_joints *j = NULL;
     if (gait_kin_joints_from_trial(t, &o, &j, &e) == GAIT_OK) {
         GAIT_CHECK(j->neck_from_pelvis == 1, "%s: the neck not from the pelvis", name);
+        /* the joint centres against Plug-in Gait's own (LFEP hip, LFEO
+         * knee, LTIO ankle, in the file): with the widths the chord
+         * function's knee and ankle of gait-pig.c3d are Vicon's within a
+         * millimetre (measured 0.2-0.3 and 0.1 mm, the hip 1.5-2.0 mm) */
+        for (int sd = 0; measures && sd < 2; sd++) {
+            static const char *nm[3] = { "FEP", "FEO", "TIO" };
+            const int jj[3] = { GAIT_JOINT_HIP_L, GAIT_JOINT_KNEE_L, GAIT_JOINT_ANKLE_L };
+            for (int q = 0; q < 3; q++) {
+                char lb[8];
+                snprintf(lb, sizeof lb, "%c%s", "LR"[sd], nm[q]);
+                int pt = gait_trial_find(t, lb);
+                int jx = gait_joint_side(jj[q], sd ? GAIT_SIDE_RIGHT : GAIT_SIDE_LEFT);
+                double sum = 0.0;
+                size_t m = 0;
+                for (size_t f = 0; pt >= 0 && f < j->n_frames; f++) {
+                    const double *a = j->xyz + (f * GAIT_JOINT_COUNT + (size_t)jx) * 3;
+                    const double *b = gait_trial_point(t, f, (size_t)pt);
+                    double d = sqrt((a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]) +
+                                    (a[2] - b[2]) * (a[2] - b[2]));
+                    if (isfinite(d))
+                        sum += d, m++;
+                }
+                double mean = m ? sum / (double)m : NAN;
+                printf("%s: %s joint centre against Plug-in Gait's %s: %.1f mm mean (%zu "
+                       "frames)\n", name, gait_kin_joint_name(jx), lb, 1e3 * mean, m);
+                if (!strstr(name, "-nz"))
+                    GAIT_CHECK(m > 100 && mean < (q ? 0.001 : 0.003), "%s: %s %.1f mm from %s",
+                               name, gait_kin_joint_name(jx), 1e3 * mean, lb);
+            }
+        }
         gait_kin_options so = o;
         so.neck_from_pelvis = j->neck_from_pelvis;
         /* and the lab's up axis, as StreamInfo tells gaitd (inferred from
@@ -773,8 +857,10 @@ int main(void)
     gait_test_require_data();
     kinect_runs();
     c3d_events();
-    pig_angles("c3d/gait-pig.c3d");
-    pig_angles("c3d/gait-pig-nz.c3d");
+    pig_angles("c3d/gait-pig.c3d", 0);
+    pig_angles("c3d/gait-pig-nz.c3d", 0);
+    pig_angles("c3d/gait-pig.c3d", 1);
+    pig_angles("c3d/gait-pig-nz.c3d", 1);
     other_trials();
     opensim_vs_ik();
     return gait_test_report();

@@ -238,6 +238,38 @@ int main(void)
                "--identify without gaitd: exit %d, %.300s", irc, err);
     free(ih);
 
+    /* the subject's measurements: metres, bounded; the joint centres said */
+    GAIT_CHECK(run("report --knee-width 101 x.c3d") == 2 && strstr(err, "metres in 0.04..0.25"),
+               "--knee-width in mm: %s", err);
+    GAIT_CHECK(run("report --hjc ellipse x.c3d") == 2 && strstr(err, "--hjc auto|harrington|davis"),
+               "bad --hjc: %s", err);
+    const char *data = getenv("GAIT_DATA");
+    if (data && *data) {
+        /* gait-pig.c3d with the widths its lab's model used (recovered
+         * from its knee and ankle centres, tests/data/kin): the chord
+         * function's centres and Plug-in Gait's Davis hip, as asked */
+        snprintf(a, sizeof a, "report --knee-width 0.101 --ankle-width 0.071,0.0712 --hjc davis "
+                 "'%s/c3d/gait-pig.c3d' --out '%s/p.html' --json", data, dir);
+        GAIT_CHECK(run(a) == 0 &&
+                       strstr(out, "\"joint_centres\":{\"hip\":\"davis\",\"knee\":[\"chord\","
+                                   "\"chord\"],\"ankle\":[\"chord\",\"chord\"]") &&
+                       strstr(out, "\"ankle_width_m\":{\"left\":0.0710,\"right\":0.0712}"),
+                   "report with widths: %.400s %s", out, err);
+        snprintf(path, sizeof path, "%s/p.html", dir);
+        char *ph = slurp(path);
+        GAIT_CHECK(ph && strstr(ph, "Knee centre: Plug-in Gait's chord function (knee width 101 mm)") &&
+                       strstr(ph, "ankle width 71 / 71.2 mm") && strstr(ph, "estimated from the markers"),
+                   "report with widths: the joint centres not said");
+        free(ph);
+        snprintf(a, sizeof a, "report '%s/c3d/gait-pig.c3d' --out '%s/q.html' --json", data, dir);
+        GAIT_CHECK(run(a) == 0 &&
+                       strstr(out, "\"joint_centres\":{\"hip\":\"harrington\",\"knee\":[\"marker\","
+                                   "\"marker\"]"),
+                   "report without widths: %.400s %s", out, err);
+    } else {
+        printf("GAIT_DATA not set: the joint centres of gait-pig.c3d not checked\n");
+    }
+
     snprintf(a, sizeof a, "rm -rf '%s'", dir);
     if (system(a) != 0)
         fprintf(stderr, "could not remove %s\n", dir);

@@ -566,6 +566,15 @@ static void test_roundtrip(void **state)
     gait_trial_subject(t, &m0, &h0);
     assert_true(isnan(m0) && isnan(h0)); /* unknown until set */
     gait_trial_set_subject(t, 81.25, 1.785);
+    /* Plug-in Gait's measurements, as Nexus stores them (PROCESSING, mm) */
+    gait_trial_measures ms, mr;
+    gait_trial_measures_get(t, &ms);
+    assert_true(isnan(ms.knee_width_m[0]) && isnan(ms.marker_diameter_m));
+    ms.leg_length_m[0] = 0.860, ms.leg_length_m[1] = 0.865;
+    ms.knee_width_m[0] = 0.102, ms.knee_width_m[1] = 0.1034;
+    ms.ankle_width_m[0] = 0.0753; /* the right one unknown */
+    ms.marker_diameter_m = 0.014;
+    gait_trial_set_measures(t, &ms);
 
     const char *path = iotest_write("rt.c3d", "", 0);
     assert_int_equal(gait_c3d_write(path, t, &e), 0);
@@ -617,10 +626,24 @@ static void test_roundtrip(void **state)
     gait_trial_subject(r, &m1, &h1); /* PROCESSING:Bodymass and Height (mm) */
     NEAR(m1, 81.25, 1e-4);
     NEAR(h1, 1.785, 1e-6);
+    gait_trial_measures_get(r, &mr);
+    NEAR(mr.leg_length_m[0], 0.860, 1e-7);
+    NEAR(mr.leg_length_m[1], 0.865, 1e-7);
+    NEAR(mr.knee_width_m[0], 0.102, 1e-7);
+    NEAR(mr.knee_width_m[1], 0.1034, 1e-7);
+    NEAR(mr.ankle_width_m[0], 0.0753, 1e-7);
+    assert_true(isnan(mr.ankle_width_m[1]));
+    NEAR(mr.marker_diameter_m, 0.014, 1e-7);
     gait_trial *cl = NULL;
     assert_int_equal(gait_trial_clone(r, &cl, &e), 0);
     gait_trial_subject(cl, &m1, NULL);
     NEAR(m1, 81.25, 1e-4);
+    gait_trial_measures_get(cl, &ms);
+    NEAR(ms.knee_width_m[1], 0.1034, 1e-7);
+    ms.knee_width_m[1] = 1.0; /* a metre-wide knee: implausible, NaN */
+    gait_trial_set_measures(cl, &ms);
+    gait_trial_measures_get(cl, &ms);
+    assert_true(isnan(ms.knee_width_m[1]) && ms.knee_width_m[0] > 0.1);
     gait_trial_free(cl);
     gait_trial_set_subject(r, 5.0, 1.7); /* implausible mass: NaN */
     gait_trial_subject(r, &m1, &h1);

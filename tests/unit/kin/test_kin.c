@@ -608,6 +608,138 @@ static void test_markerset(void **state)
     gait_trial_free(t);
 }
 
+/* Plug-in Gait's chord function, by construction: a knee centre J, the
+ * lateral marker M at d from it with the angle P-J-M right, a wand W in
+ * the plane; kin_chord must give J back, and the pipeline too, from the
+ * widths on the trial (PROCESSING) or in the options. */
+static void v3(double *r, const double *a, double s, const double *b)
+{
+    for (int k = 0; k < 3; k++)
+        r[k] = a[k] + s * b[k];
+}
+
+static void test_chord(void **state)
+{
+    (void)state;
+    const double P[3] = {0.01, 0.09, 0.92}, J[3] = {0.05, 0.085, 0.51};
+    double ax[3], e[3] = {0.25, 1.0, 0.0}, tmp[3];
+    v3(ax, P, -1.0, J);
+    double L = sqrt(ax[0] * ax[0] + ax[1] * ax[1] + ax[2] * ax[2]);
+    for (int k = 0; k < 3; k++)
+        ax[k] /= L;
+    /* e: lateral and 14 deg forward (a rotated thigh), orthogonal to P - J */
+    double dd = e[0] * ax[0] + e[1] * ax[1] + e[2] * ax[2];
+    v3(e, e, -dd, ax);
+    double ne = sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2]);
+    for (int k = 0; k < 3; k++)
+        e[k] /= ne;
+    const double d = 0.5 * 0.104 + 0.007;
+    double M[3], W[3], out[3] = {7, 7, 7};
+    v3(M, J, d, e);
+    v3(tmp, M, 0.12, ax);
+    v3(W, tmp, 0.05, e); /* a wand 5 cm out, 12 cm up the thigh */
+    const double medial[3] = {0.0, -1.0, 0.0};
+    assert_int_equal(kin_chord(P, M, W, d, medial, out), 0);
+    for (int k = 0; k < 3; k++)
+        assert_true(fabs(out[k] - J[k]) < 1e-12);
+    /* the other side of the P-M line is the lateral solution */
+    const double lateral[3] = {0.0, 1.0, 0.0};
+    assert_int_equal(kin_chord(P, M, W, d, lateral, out), 0);
+    assert_true(fabs(out[1] - J[1]) > 0.05);
+    /* no solution (d beyond |P - M|), a wand on the P-M line, NaN: -1,
+     * the output untouched */
+    double keep[3] = {1, 2, 3};
+    assert_int_equal(kin_chord(P, M, W, 2.0, medial, keep), -1);
+    double pm[3];
+    v3(pm, P, -1.0, M);
+    v3(tmp, M, 0.3, pm);
+    assert_int_equal(kin_chord(P, M, tmp, d, medial, keep), -1);
+    tmp[0] = NAN;
+    assert_int_equal(kin_chord(P, M, tmp, d, medial, keep), -1);
+    assert_true(keep[0] == 1 && keep[1] == 2 && keep[2] == 3);
+
+    /* the pipeline: a Plug-in Gait set with wands, the pelvis of
+     * test_markerset; the true knee centre 0.4 m below the left hip */
+    const char *lab[] = {"LASI", "RASI", "LPSI", "RPSI", "LKNE", "RKNE", "LANK", "RANK",
+                         "LTHI", "RTHI", "LTIB", "RTIB"};
+    gait_trial *t;
+    assert_int_equal(gait_trial_create(&t, 2, 12, 100.0, NULL), GAIT_OK);
+    for (size_t i = 0; i < 12; i++)
+        gait_trial_set_label(t, i, lab[i], NULL);
+    const double pel[4][3] = {{0.1, 0.125, 1.0}, {0.1, -0.125, 1.0}, {-0.06, 0.05, 1.0}, {-0.06, -0.05, 1.0}};
+    double PW = 250, PD = 160;
+    const double hip[3] = {0.1 + (-0.24 * PD - 9.9) / 1000, (0.33 * PW + 7.3) / 1000,
+                           1.0 + (-0.30 * PW - 10.9) / 1000};
+    const double kjc[3] = {hip[0] + 0.05, hip[1] - 0.01, hip[2] - 0.40};
+    double ax2[3], e2[3] = {0.25, 1.0, 0.0};
+    v3(ax2, hip, -1.0, kjc);
+    double L2 = sqrt(ax2[0] * ax2[0] + ax2[1] * ax2[1] + ax2[2] * ax2[2]);
+    for (int k = 0; k < 3; k++)
+        ax2[k] /= L2;
+    dd = e2[0] * ax2[0] + e2[1] * ax2[1] + e2[2] * ax2[2];
+    v3(e2, e2, -dd, ax2);
+    ne = sqrt(e2[0] * e2[0] + e2[1] * e2[1] + e2[2] * e2[2]);
+    for (int k = 0; k < 3; k++)
+        e2[k] /= ne;
+    const double kw = 0.104, mr = 0.007;
+    double kne[3], thi[3];
+    v3(kne, kjc, 0.5 * kw + mr, e2);
+    v3(tmp, kne, 0.12, ax2);
+    v3(thi, tmp, 0.05, e2);
+    double *x = gait_trial_xyz(t);
+    for (size_t f = 0; f < 2; f++) {
+        for (size_t m = 0; m < 4; m++)
+            memcpy(x + (f * 12 + m) * 3, pel[m], sizeof pel[m]);
+        memcpy(x + (f * 12 + 4) * 3, kne, sizeof kne);
+        memcpy(x + (f * 12 + 8) * 3, thi, sizeof thi);
+        const double ank[3] = {kjc[0], kjc[1] + 0.04, kjc[2] - 0.40};
+        memcpy(x + (f * 12 + 6) * 3, ank, sizeof ank);
+    }
+    gait_kin_joints *j;
+    /* no width: the knee centre is the KNE marker */
+    assert_int_equal(gait_kin_joints_from_trial(t, NULL, &j, NULL), GAIT_OK);
+    const double *kl = j->xyz + GAIT_JOINT_KNEE_L * 3;
+    for (int k = 0; k < 3; k++)
+        assert_true(fabs(kl[k] - kne[k]) < 1e-12);
+    gait_kin_joints_free(j);
+    /* the width on the trial (as a C3D's PROCESSING:LKneeWidth gives it) */
+    gait_trial_measures ms;
+    gait_trial_measures_unknown(&ms);
+    ms.knee_width_m[0] = kw;
+    ms.marker_diameter_m = 2 * mr;
+    gait_trial_set_measures(t, &ms);
+    assert_int_equal(gait_kin_joints_from_trial(t, NULL, &j, NULL), GAIT_OK);
+    kl = j->xyz + GAIT_JOINT_KNEE_L * 3;
+    for (int k = 0; k < 3; k++)
+        assert_true(fabs(kl[k] - kjc[k]) < 1e-12);
+    /* the hip stays Harrington's (no measured leg lengths) */
+    assert_true(fabs(j->xyz[GAIT_JOINT_HIP_L * 3 + 1] - hip[1]) < 1e-12);
+    gait_kin_joints_free(j);
+    /* the options win over the trial: a 2 cm wider knee moves the centre
+     * 1 cm further from KNE */
+    gait_kin_options o;
+    gait_kin_options_default(&o);
+    o.knee_width_m[0] = kw + 0.02;
+    assert_int_equal(gait_kin_joints_from_trial(t, &o, &j, NULL), GAIT_OK);
+    kl = j->xyz + GAIT_JOINT_KNEE_L * 3;
+    double dk = sqrt((kl[0] - kne[0]) * (kl[0] - kne[0]) + (kl[1] - kne[1]) * (kl[1] - kne[1]) +
+                     (kl[2] - kne[2]) * (kl[2] - kne[2]));
+    assert_true(fabs(dk - (0.5 * (kw + 0.02) + mr)) < 1e-12);
+    gait_kin_joints_free(j);
+    /* measured leg lengths: Plug-in Gait's Davis hip under GAIT_HJC_AUTO,
+     * x = C cos(th) sin(be) - (xdis + mr) cos(be), as in hjc_local */
+    ms.leg_length_m[0] = ms.leg_length_m[1] = 0.86;
+    gait_trial_set_measures(t, &ms);
+    assert_int_equal(gait_kin_joints_from_trial(t, NULL, &j, NULL), GAIT_OK);
+    double C = 0.115 * 0.86 - 0.0153, xdis = 0.1288 * 0.86 - 0.04856;
+    double hx = 0.1 + C * cos(0.5) * sin(0.314) - (xdis + mr) * cos(0.314);
+    double hy = 0.125 - C * sin(0.5);
+    assert_true(fabs(j->xyz[GAIT_JOINT_HIP_L * 3] - hx) < 1e-12);
+    assert_true(fabs(j->xyz[GAIT_JOINT_HIP_L * 3 + 1] - hy) < 1e-12);
+    gait_kin_joints_free(j);
+    gait_trial_free(t);
+}
+
 /* ---- streaming ------------------------------------------------------------------- */
 
 static void compare_stream_batch(const kin_synth *p, gait_kin_joints *j, int check_alloc,
@@ -1020,6 +1152,7 @@ int main(void)
         cmocka_unit_test(test_events_synthetic),
         cmocka_unit_test(test_gaps_split),
         cmocka_unit_test(test_markerset),
+        cmocka_unit_test(test_chord),
         cmocka_unit_test(test_resample_summary),
         cmocka_unit_test(test_force_events),
         cmocka_unit_test(test_stream_matches_batch),

@@ -1,0 +1,121 @@
+/* Hip centre and subject measurement options (kinopts.h). */
+#include "kinopts.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+/* "V" or "L,R" in [lo, hi] metres into out[0], out[1]; -1 when malformed */
+static int parse_pair(const char *s, double lo, double hi, double out[2])
+{
+    char *end;
+    double a = strtod(s, &end), b = a;
+    if (end == s)
+        return -1;
+    if (*end == ',') {
+        const char *r = end + 1;
+        b = strtod(r, &end);
+        if (end == r)
+            return -1;
+    }
+    if (*end || !(a >= lo && a <= hi) || !(b >= lo && b <= hi))
+        return -1;
+    out[0] = a;
+    out[1] = b;
+    return 0;
+}
+
+int gc_kin_option(const char *cmd, int argc, char **argv, int *i, gait_kin_options *o)
+{
+    static const struct {
+        const char *name;
+        double lo, hi;
+    } pairs[] = {{"--leg-length", 0.3, 1.4}, {"--knee-width", 0.04, 0.25},
+                 {"--ankle-width", 0.03, 0.20}, {"--marker-diameter", 0.003, 0.05}};
+    const char *a = argv[*i];
+    int q = -1;
+    for (int k = 0; k < 4; k++)
+        if (!strcmp(a, pairs[k].name))
+            q = k;
+    if (q < 0 && strcmp(a, "--hjc"))
+        return 0;
+    if (*i + 1 >= argc) {
+        fprintf(stderr, "gait %s: %s needs a value\n", cmd, a);
+        return -1;
+    }
+    const char *v = argv[++*i];
+    if (q < 0) {
+        o->hjc = !strcmp(v, "auto") ? GAIT_HJC_AUTO
+               : !strcmp(v, "harrington") ? GAIT_HJC_HARRINGTON
+               : !strcmp(v, "davis") ? GAIT_HJC_DAVIS : -1;
+        if ((int)o->hjc < 0) {
+            fprintf(stderr, "gait %s: --hjc auto|harrington|davis, not '%s'\n", cmd, v);
+            return -1;
+        }
+        return 1;
+    }
+    double p[2];
+    if (parse_pair(v, pairs[q].lo, pairs[q].hi, p) != 0 || (q == 3 && strchr(v, ','))) {
+        fprintf(stderr, "gait %s: %s %s, metres in %g..%g (e.g. %g%s), not '%s'\n", cmd, a,
+                q == 3 ? "M" : "M[,M] (left[,right])", pairs[q].lo, pairs[q].hi,
+                q == 0 ? 0.86 : q == 1 ? 0.102 : q == 2 ? 0.072 : 0.014, q == 3 ? "" : ",0.103",
+                v);
+        return -1;
+    }
+    double *dst = q == 0 ? o->leg_length_m : q == 1 ? o->knee_width_m : q == 2 ? o->ankle_width_m : NULL;
+    if (dst) {
+        dst[0] = p[0];
+        dst[1] = p[1];
+    } else {
+        o->marker_radius_m = 0.5 * p[0];
+    }
+    return 1;
+}
+
+const char *gc_centre_name(gait_centre_method m)
+{
+    switch (m) {
+    case GAIT_CENTRE_MEDIAL: return "medial";
+    case GAIT_CENTRE_CHORD: return "chord";
+    case GAIT_CENTRE_FUNCTIONAL: return "functional";
+    case GAIT_CENTRE_MARKER: break;
+    }
+    return "marker";
+}
+
+static void sides(FILE *f, const double v[2])
+{
+    fputs("{\"left\":", f);
+    for (int s = 0; s < 2; s++) {
+        if (s)
+            fputs(",\"right\":", f);
+        if (isfinite(v[s]))
+            fprintf(f, "%.4f", v[s]);
+        else
+            fputs("null", f);
+    }
+    fputc('}', f);
+}
+
+void gc_centres_json(FILE *f, const gait_kin_centres *c, int mixed)
+{
+    gait_kin_centres none;
+    if (!c) {
+        memset(&none, 0, sizeof none);
+        for (int s = 0; s < 2; s++)
+            none.leg_length_m[s] = none.knee_width_m[s] = none.ankle_width_m[s] = NAN;
+    }
+    const gait_kin_centres *k = c ? c : &none;
+    fprintf(f, "{\"hip\":\"%s\",\"knee\":[\"%s\",\"%s\"],\"ankle\":[\"%s\",\"%s\"],\"leg_length_m\":",
+            !c ? "none" : k->hip == GAIT_HJC_HARRINGTON ? "harrington"
+                        : k->hip == GAIT_HJC_DAVIS     ? "davis" : "recorded",
+            gc_centre_name(k->knee[0]), gc_centre_name(k->knee[1]), gc_centre_name(k->ankle[0]),
+            gc_centre_name(k->ankle[1]));
+    sides(f, k->leg_length_m);
+    fputs(",\"knee_width_m\":", f);
+    sides(f, k->knee_width_m);
+    fputs(",\"ankle_width_m\":", f);
+    sides(f, k->ankle_width_m);
+    fprintf(f, ",\"mixed\":%s}", mixed ? "true" : "false");
+}
