@@ -18,7 +18,7 @@ static void usage(FILE *f)
     fprintf(f,
             "usage: gait inspect FILE [--json | --csv] [--grf GRF.mot] [--no-strides]\n"
             "                    [--hjc H] [--leg-length M[,M]] [--knee-width M[,M]]\n"
-            "                    [--ankle-width M[,M]] [--marker-diameter M]\n"
+            "                    [--ankle-width M[,M]] [--marker-diameter M] [--foot-flat]\n"
             "\n"
             "Show what a trial file holds: frames, rate, point labels, analog channels,\n"
             "force plates, events and the strides the kinematics pipeline finds.\n"

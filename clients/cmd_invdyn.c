@@ -22,7 +22,7 @@ static void usage(FILE *f)
             "                   [--table deleva-male|deleva-female|dempster]\n"
             "                   [--cutoff HZ] [--segment SIDE,LINK,MASS,COM,INERTIA]...\n"
             "                   [--hjc H] [--leg-length M[,M]] [--knee-width M[,M]]\n"
-            "                   [--ankle-width M[,M]] [--marker-diameter M]\n"
+            "                   [--ankle-width M[,M]] [--marker-diameter M] [--foot-flat]\n"
             "                   [--csv OUT] [--compare FILE2] [--json]\n"
             "\n"
             "Sagittal inverse dynamics (bottom-up Newton-Euler, Winter's convention:\n"
@@ -73,6 +73,18 @@ static void jnum(FILE *f, double v)
         fprintf(f, "null");
 }
 
+/* the foot axis of all strides the kinematics found */
+static const char *foot_axis(const gait_kin_result *k)
+{
+    size_t n = gait_kin_result_n_strides(k), nh = 0, nl = 0;
+    for (size_t i = 0; i < n; i++) {
+        unsigned fl = gait_kin_result_stride(k, i)->quality.flags;
+        nh += (fl & GAIT_STRIDE_NO_HEEL) != 0;
+        nl += (fl & GAIT_STRIDE_FOOT_FLAT) != 0;
+    }
+    return gc_foot_axis(n, nh, nl);
+}
+
 static void print_text(const dy_session *s)
 {
     printf("%s: %zu frames at %.0f Hz, body mass %.1f kg (%s), height %.2f m, %zu strides",
@@ -83,10 +95,10 @@ static void print_text(const dy_session *s)
     printf("\n");
     gait_kin_centres c;
     gait_kin_result_centres(s->k, &c);
-    printf("joint centres: hip %s, knee %s / %s, ankle %s / %s (left / right)\n",
+    printf("joint centres: hip %s, knee %s / %s, ankle %s / %s (left / right); foot axis %s\n",
            c.hip == GAIT_HJC_HARRINGTON ? "Harrington" : c.hip == GAIT_HJC_DAVIS ? "Davis" : "recorded",
            gc_centre_name(c.knee[0]), gc_centre_name(c.knee[1]), gc_centre_name(c.ankle[0]),
-           gc_centre_name(c.ankle[1]));
+           gc_centre_name(c.ankle[1]), foot_axis(s->k));
     for (size_t i = 0; i < s->n; i++) {
         const gait_dyn_stride_summary *ss = &s->s[i];
         printf("stride %zu (%s) %.3f-%.3f s: T %.3f s, L %.3f m%s, K %.4g s/(N m), forces: %s%s%s\n",
@@ -145,7 +157,7 @@ static void print_json_session(FILE *f, const dy_session *s)
             s->mass_assumed ? "true" : "false", s->mass_source, s->height_m, s->n_rejected);
     gait_kin_centres c;
     gait_kin_result_centres(s->k, &c);
-    gc_centres_json(f, &c, 0);
+    gc_centres_json(f, &c, foot_axis(s->k), 0);
     fputs(",\"strides\":[", f);
     for (size_t i = 0; i < s->n; i++) {
         const gait_dyn_stride_summary *ss = &s->s[i];

@@ -33,6 +33,7 @@
 #include "gait/kin.h"
 #include "gait/normative.h"
 #include "gait/signature.h"
+#include "kinopts.h"
 #include "normbuild.h"
 
 #define PER (GAIT_DEV_N_JOINTS * GAIT_DEV_POINTS)
@@ -40,7 +41,8 @@
 static void usage(FILE *f)
 {
     fprintf(f,
-            "usage: gait normative --out FILE [--speed NAME] [--json] TRIAL...\n"
+            "usage: gait normative --out FILE [--speed NAME] [--hjc H] [--foot-flat] [--json]\n"
+            "                      TRIAL...\n"
             "       gait normative --out FILE --fgdi TABLE --ids RANGE [--speed NAME] [--json]\n"
             "\n"
             "Builds a normative reference (mean and SD of trunk tilt, hip, knee and ankle\n"
@@ -50,6 +52,9 @@ static void usage(FILE *f)
             "Free: normative_speed). Use it when the capture system is not a marker-based\n"
             "3D lab (Kinect), or for adults (the published Schwartz 2008 table is of\n"
             "children).\n"
+            "  --hjc auto|harrington|davis, --foot-flat  the joint centres and foot axis of\n"
+            "                all trials, as gait report's (use the same choice there); each\n"
+            "                walker's measurements come from its C3D file (PROCESSING)\n"
             "  --fgdi TABLE  the strides of a table in the FGDI layout (pelvic tilt, hip,\n"
             "                knee, ankle, sagittal), those of the subjects in --ids RANGE\n"
             "                (like 1-42: the FGDI table's healthy adults)\n"
@@ -76,6 +81,8 @@ int gn_add_trial(gn_builder *b, const gait_trial *t, double until_s, const char 
 {
     gait_kin_options o;
     gait_kin_options_default(&o);
+    if (b->kin)
+        o = *b->kin;
     gait_kin_result *res = NULL;
     gait_error err;
     gait_error_clear(&err);
@@ -174,12 +181,22 @@ void gn_free(gn_builder *b)
 int gait_cmd_normative(int argc, char **argv)
 {
     const char *out = NULL, *speed = "Free", *fgdi = NULL, *ids = NULL;
-    int json = 0, n_files = 0;
+    int json = 0, n_files = 0, kr;
+    gait_kin_options ko;
+    gait_kin_options_default(&ko);
     char **files = calloc((size_t)argc + 1, sizeof *files);
     if (!files)
         return GAIT_EXIT_FAIL;
     for (int i = 1; i < argc; i++) {
-        if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) {
+        /* the walkers' own measurements come with each trial (PROCESSING);
+         * the choices of method are the reference's, for all of them */
+        if ((!strcmp(argv[i], "--hjc") || !strcmp(argv[i], "--foot-flat")) &&
+            (kr = gc_kin_option("normative", argc, argv, &i, &ko)) != 0) {
+            if (kr < 0) {
+                free(files);
+                return GAIT_EXIT_USAGE;
+            }
+        } else if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) {
             usage(stdout);
             free(files);
             return GAIT_EXIT_OK;
@@ -214,6 +231,7 @@ int gait_cmd_normative(int argc, char **argv)
     }
     gn_builder b;
     memset(&b, 0, sizeof b);
+    b.kin = &ko;
     int rc = GAIT_EXIT_OK;
     size_t n_table = 0;
     if (fgdi)

@@ -170,7 +170,7 @@ static void usage(FILE *f)
             "                   [--forces FILE] [--body-mass KG] [--height M]\n"
             "                   [--segment S,L,M,C,I]...\n"
             "                   [--hjc H] [--leg-length M[,M]] [--knee-width M[,M]]\n"
-            "                   [--ankle-width M[,M]] [--marker-diameter M]\n"
+            "                   [--ankle-width M[,M]] [--marker-diameter M] [--foot-flat]\n"
             "                   [--identify [--subject ID] [--top K] [--domain N]\n"
             "                    [--timeout S]]\n"
             "                   [--title TEXT] [--out FILE] [--json|--quiet] TRIAL...\n"
@@ -1142,6 +1142,16 @@ static void centre_text(FILE *f, const char *joint, const char *marker, int pig,
     fputc('.', f);
 }
 
+static const char *session_foot(const rp_session *s)
+{
+    size_t nh = 0, nl = 0;
+    for (size_t i = 0; i < s->n; i++) {
+        nh += (s->st[i].quality.flags & GAIT_STRIDE_NO_HEEL) != 0;
+        nl += (s->st[i].quality.flags & GAIT_STRIDE_FOOT_FLAT) != 0;
+    }
+    return gc_foot_axis(s->n, nh, nl);
+}
+
 /* How the joint centres were found: the angles of a Plug-in Gait set match
  * the lab's own only with its measured knee and ankle widths. */
 static void centres_note(FILE *f, const rp_session *s)
@@ -1164,6 +1174,17 @@ static void centres_note(FILE *f, const rp_session *s)
     int pig = s->markerset == GAIT_MARKERSET_PIG;
     centre_text(f, "knee", "KNE", pig, c->knee, c->knee_width_m);
     centre_text(f, "ankle", "ANK", pig, c->ankle, c->ankle_width_m);
+    const char *foot = session_foot(s);
+    if (!strcmp(foot, "ankle_toe"))
+        fputs(" Foot axis: the ankle-to-toe line (no heel marker), not levelled: the ankle "
+              "reads that line's plantarflexion, 10-20 deg below a foot levelled in a "
+              "static trial (--foot-flat levels it at mid-stance).", f);
+    else if (!strcmp(foot, "ankle_toe_levelled"))
+        fputs(" Foot axis: the ankle-to-toe line (no heel marker), levelled at mid-stance "
+              "of each stride (--foot-flat): a foot that is never flat reads as flat.", f);
+    else if (!strcmp(foot, "mixed"))
+        fputs(" Foot axis: heel-to-toe where heel markers exist, else the ankle-to-toe "
+              "line.", f);
     if (pig && c->knee[0] == GAIT_CENTRE_MARKER && c->knee[1] == GAIT_CENTRE_MARKER)
         fputs(" Without the knee widths (the subject's measurements: a C3D file's "
               "PROCESSING, or --knee-width) the knee centre is the lateral marker, and "
@@ -1469,7 +1490,7 @@ static void json_session(const rp_session *s)
            ps == 1 ? "pelvic_tilt" : ps == 0 ? "trunk_lean" : "mixed");
     json_sides(tilt, "%.2f");
     printf(",\"joint_centres\":");
-    gc_centres_json(stdout, s->n_centres ? &s->centres : NULL, s->centres_mixed);
+    gc_centres_json(stdout, s->n_centres ? &s->centres : NULL, session_foot(s), s->centres_mixed);
     printf("}");
 }
 

@@ -34,6 +34,10 @@ int gc_kin_option(const char *cmd, int argc, char **argv, int *i, gait_kin_optio
     } pairs[] = {{"--leg-length", 0.3, 1.4}, {"--knee-width", 0.04, 0.25},
                  {"--ankle-width", 0.03, 0.20}, {"--marker-diameter", 0.003, 0.05}};
     const char *a = argv[*i];
+    if (!strcmp(a, "--foot-flat")) {
+        o->foot_flat = 1;
+        return 1;
+    }
     int q = -1;
     for (int k = 0; k < 4; k++)
         if (!strcmp(a, pairs[k].name))
@@ -98,7 +102,20 @@ static void sides(FILE *f, const double v[2])
     fputc('}', f);
 }
 
-void gc_centres_json(FILE *f, const gait_kin_centres *c, int mixed)
+const char *gc_foot_axis(size_t n, size_t n_no_heel, size_t n_levelled)
+{
+    if (!n)
+        return "none";
+    if (!n_no_heel)
+        return "heel";
+    if (n_no_heel == n && n_levelled == n)
+        return "ankle_toe_levelled";
+    if (n_no_heel == n && !n_levelled)
+        return "ankle_toe";
+    return "mixed";
+}
+
+void gc_centres_json(FILE *f, const gait_kin_centres *c, const char *foot, int mixed)
 {
     gait_kin_centres none;
     if (!c) {
@@ -117,5 +134,5 @@ void gc_centres_json(FILE *f, const gait_kin_centres *c, int mixed)
     sides(f, k->knee_width_m);
     fputs(",\"ankle_width_m\":", f);
     sides(f, k->ankle_width_m);
-    fprintf(f, ",\"mixed\":%s}", mixed ? "true" : "false");
+    fprintf(f, ",\"foot\":\"%s\",\"mixed\":%s}", foot ? foot : "none", mixed ? "true" : "false");
 }

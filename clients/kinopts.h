@@ -20,7 +20,11 @@
     "  --marker-diameter M marker diameter, metres (else the file's, else 0.014)\n"   \
     "                  the measurements default to the C3D file's PROCESSING\n"       \
     "                  values (LLegLength, LKneeWidth, ... as Vicon Nexus writes);\n" \
-    "                  without widths the centres are the KNE and ANK markers\n"
+    "                  without widths the centres are the KNE and ANK markers\n"   \
+    "  --foot-flat     without heel markers, level each foot (ankle->toe line) at\n"  \
+    "                  mid-stance, as Plug-in Gait's foot-flat static calibration\n"  \
+    "                  does (else the ankle reads that line's 10-20 deg of\n"         \
+    "                  plantarflexion); not for a foot that is never flat (equinus)\n"
 
 /* argv[*i] one of these options: 1 (its value consumed, *i advanced), 0
  * when it is none of them, -1 when its value is missing or malformed (the
@@ -29,10 +33,14 @@ int gc_kin_option(const char *cmd, int argc, char **argv, int *i, gait_kin_optio
 
 /* "marker", "medial", "chord", "functional" */
 const char *gc_centre_name(gait_centre_method m);
+/* The foot axis of strides with these flags (GAIT_STRIDE_*) counted over
+ * n strides: "heel" (heel -> toe), "ankle_toe", "ankle_toe_levelled"
+ * (foot flat), "mixed", "none" (n 0). */
+const char *gc_foot_axis(size_t n, size_t n_no_heel, size_t n_levelled);
 /* The joint centres as one JSON object: {"hip":"harrington"|"davis"|
  * "recorded"|"none" (c NULL), "knee":[L,R], "ankle":[L,R], "leg_length_m",
  * "knee_width_m", "ankle_width_m" ({"left":..,"right":..}, null unknown),
- * "mixed"} */
-void gc_centres_json(FILE *f, const gait_kin_centres *c, int mixed);
+ * "foot" (gc_foot_axis), "mixed"} */
+void gc_centres_json(FILE *f, const gait_kin_centres *c, const char *foot, int mixed);
 
 #endif

@@ -4,12 +4,14 @@
 
 #include <stddef.h>
 
+#include "gait/kin.h"
 #include "gait/normative.h"
 #include "gait/trial.h"
 
 typedef struct gn_builder {
     double *curves; /* n x GAIT_DEV_N_JOINTS x 101 */
     size_t n, cap, n_refused, n_files_failed;
+    const gait_kin_options *kin; /* the trials' kinematics; NULL: the defaults */
 } gn_builder;
 
 /* Add the strides of t (those ending by until_s when > 0) that pass the

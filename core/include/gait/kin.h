@@ -187,6 +187,11 @@ typedef struct gait_kin_options {
                                   TIB wand); else ankle centre = ANK marker */
     double marker_radius_m;    /* else half the trial's marker diameter, else 0.007 m */
     double foot_offset_deg;    /* added to the foot angle (ankle->toe line) when no heel point exists; default 0 */
+    int foot_flat;             /* no heel point: each stride's foot angle (ankle->toe line) taken as
+                                  level over the middle half of that foot's single support, as
+                                  Plug-in Gait's "foot flat" static calibration levels the foot
+                                  (GAIT_STRIDE_FOOT_FLAT; foot_offset_deg then unused). Opt-in:
+                                  a foot never flat (equinus, toe walking) reads as flat. Default 0 */
     double min_stride_s;       /* strides shorter or longer are rejected: default 0.6 s, */
     double max_stride_s;       /*   2.5 s */
     int neck_from_pelvis;      /* the NECK joint is the pelvis axis (gait_kin_joints): a stream's
@@ -351,7 +356,9 @@ enum {
                                             length and speed include the belt's travel */
     GAIT_STRIDE_HIP_PELVIS = 1u << 8,    /* hip flexion against the pelvis (no trunk: a lower-
                                             body marker set, neck_from_pelvis) */
-    GAIT_STRIDE_PELVIS_TILT = 1u << 9    /* pelvis_tilt_deg measured (the pelvis markers' frame) */
+    GAIT_STRIDE_PELVIS_TILT = 1u << 9,   /* pelvis_tilt_deg measured (the pelvis markers' frame) */
+    GAIT_STRIDE_FOOT_FLAT = 1u << 10     /* no heel point: the feet levelled at mid-stance
+                                            (gait_kin_options.foot_flat) */
 };
 
 typedef struct gait_stride_quality {

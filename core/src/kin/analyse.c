@@ -265,9 +265,10 @@ static seg_def seg_setup(const kin_ctx *c, int seg)
     int foot = seg == GAIT_SEG_FOOT_L || seg == GAIT_SEG_FOOT_R;
     d.off = 0.0;
     if (foot && !c->present[d.j0]) {
-        /* no heel: the ankle->toe line, offset by the option */
+        /* no heel: the ankle->toe line, offset by the option (or
+         * levelled per stride: level_feet) */
         d.j0 = seg == GAIT_SEG_FOOT_L ? GAIT_JOINT_ANKLE_L : GAIT_JOINT_ANKLE_R;
-        d.off = c->o.foot_offset_deg;
+        d.off = c->o.foot_flat ? 0.0 : c->o.foot_offset_deg;
     }
     d.kind = foot ? 2 : seg == GAIT_KIN_SEG_TRUNK ? 1 : 0;
     return d;
@@ -322,6 +323,44 @@ static size_t first_event(const gait_kin_event *ev, size_t n, gait_event_kind ki
         if (ev[i].kind == kind && ev[i].side == side && ev[i].frame > a && ev[i].frame < b)
             return ev[i].frame;
     return (size_t)-1;
+}
+
+/* Foot flat without a heel point: theta_foot(t) -= mean theta_foot over
+ * the middle half of the foot's single support (the other foot in swing:
+ * [opp_foot_off, opp_foot_strike] of the stride's own foot, [foot_off, 1]
+ * of the other), where a walking foot lies flat; 15-35 % (65-85 %) of the
+ * cycle when those events are missing. seg holds the stride's n unwrapped
+ * segment angles per segment. */
+static void level_feet(const kin_ctx *c, gait_stride *s, double *seg, size_t n)
+{
+    for (int fs = 0; fs < 2; fs++) {
+        gait_side fside = fs ? GAIT_SIDE_RIGHT : GAIT_SIDE_LEFT;
+        if (c->present[gait_joint_side(GAIT_JOINT_HEEL_L, fside)])
+            continue;
+        int own = fside == s->side;
+        double lo = own ? s->opp_foot_off : s->foot_off, hi = own ? s->opp_foot_strike : 1.0;
+        if (!(lo >= 0.0 && hi <= 1.0 && hi > lo + 0.05)) {
+            lo = own ? 0.10 : 0.60;
+            hi = own ? 0.40 : 0.90;
+        }
+        double q = 0.25 * (hi - lo);
+        size_t i0 = (size_t)ceil((lo + q) * (double)(n - 1));
+        size_t i1 = (size_t)floor((hi - q) * (double)(n - 1));
+        double *f = seg + (size_t)(fs ? GAIT_SEG_FOOT_R : GAIT_SEG_FOOT_L) * n;
+        double sum = 0.0;
+        size_t m = 0;
+        for (size_t i = i0; i <= i1 && i < n; i++)
+            if (isfinite(f[i])) {
+                sum += f[i];
+                m++;
+            }
+        if (!m)
+            continue;
+        double mean = sum / (double)m;
+        for (size_t i = 0; i < n; i++)
+            f[i] -= mean;
+        s->quality.flags |= GAIT_STRIDE_FOOT_FLAT;
+    }
 }
 
 static int build_stride(kin_ctx *c, const kin_window *w, gait_side side, size_t a0, size_t a1,
@@ -391,11 +430,12 @@ static int build_stride(kin_ctx *c, const kin_window *w, gait_side side, size_t 
                 seg[(size_t)g * n + i] = cv[g];
         }
     }
-    for (int g = 0; g < GAIT_SEG_COUNT; g++) {
-        double *sg = seg + (size_t)g * n;
-        unwrap_deg(sg, n);
-        kin_tn_apply(&tn, sg, 1, s->segment_deg[g]);
-    }
+    for (int g = 0; g < GAIT_SEG_COUNT; g++)
+        unwrap_deg(seg + (size_t)g * n, n);
+    if (c->o.foot_flat)
+        level_feet(c, s, seg, n);
+    for (int g = 0; g < GAIT_SEG_COUNT; g++)
+        kin_tn_apply(&tn, seg + (size_t)g * n, 1, s->segment_deg[g]);
     for (int g = 0; g < GAIT_ANGLE_COUNT; g++) {
         int right = g >= GAIT_ANGLE_HIP_R;
         int base = right ? GAIT_SEG_THIGH_R : GAIT_SEG_THIGH_L;

@@ -694,6 +694,7 @@ static void pig_angles(const char *rel, int measures)
         /* and Plug-in Gait's hip centre (Davis), not the default Harrington */
         gait_kin_options_default(&o);
         o.hjc = GAIT_HJC_DAVIS;
+        o.foot_flat = 1;
         GAIT_CHECK(gait_kin_analyse_trial(t, &o, &r, &e) == GAIT_OK, "%s: %s", name, e.msg);
     } else {
         r = analyse_default(t, name, &o);
@@ -752,7 +753,11 @@ static void pig_angles(const char *rel, int measures)
              * trial's thigh rotation offset, not stored) */
             /* the pelvic tilt ranges over 2-3 deg of a cycle: its RMS
              * is the test, r only that it follows */
-            double lim = q == 3 ? 1e9 : q == 2 ? 1.0 : !measures ? (q ? 1e9 : 4.0)
+            /* the ankle: Plug-in Gait's foot axis is levelled in a
+             * static trial, which these files lack; without a heel marker
+             * the ankle->toe line is 13-15 deg off it, levelled at
+             * mid-stance (foot_flat) within 1.3 deg RMS */
+            double lim = q == 3 ? (measures ? 2.0 : 1e9) : q == 2 ? 1.0 : !measures ? (q ? 1e9 : 4.0)
                        : strstr(name, "-nz") ? (q ? 4.0 : 1.5) : (q ? 1.0 : 0.5);
             GAIT_CHECK(m > 80 && rms < lim && rr > (q == 2 ? 0.9 : 0.97),
                        "%s: r %.3f, RMS %.1f (limit %.1f)", lab[sd][q], rr, rms, lim);
@@ -835,13 +840,18 @@ static void pig_angles(const char *rel, int measures)
                     continue;
                 matched++;
                 int h = g->side == GAIT_SIDE_RIGHT ? GAIT_ANGLE_HIP_R : GAIT_ANGLE_HIP_L;
+                GAIT_CHECK(g->quality.flags == bs->quality.flags, "%s stream: flags %#x, batch %#x",
+                           name, g->quality.flags, bs->quality.flags);
                 for (int p = 0; p < GAIT_STRIDE_POINTS; p++) {
                     worst = fmax(worst, fabs(g->joint_deg[h][p] - bs->joint_deg[h][p]));
+                    for (int a = 0; a < GAIT_ANGLE_COUNT; a++)
+                        if (isfinite(bs->joint_deg[a][p]) || isfinite(g->joint_deg[a][p]))
+                            worst = fmax(worst, fabs(g->joint_deg[a][p] - bs->joint_deg[a][p]));
                     worst_tilt = fmax(worst_tilt, fabs(g->pelvis_tilt_deg[p] - bs->pelvis_tilt_deg[p]));
                 }
             }
         }
-        printf("%s: %zu streamed strides, hip angles as the batch's within %.2g deg, "
+        printf("%s: %zu streamed strides, joint angles as the batch's within %.2g deg, "
                "pelvic tilt within %.2g deg\n", name, matched, worst, worst_tilt);
         GAIT_CHECK(matched == gait_kin_result_n_strides(r) && worst < 1e-6 && worst_tilt < 1e-6,
                    "%s stream: %zu strides matched, hip within %g deg, pelvic tilt "

@@ -249,11 +249,12 @@ int main(void)
          * from its knee and ankle centres, tests/data/kin): the chord
          * function's centres and Plug-in Gait's Davis hip, as asked */
         snprintf(a, sizeof a, "report --knee-width 0.101 --ankle-width 0.071,0.0712 --hjc davis "
-                 "'%s/c3d/gait-pig.c3d' --out '%s/p.html' --json", data, dir);
+                 "--foot-flat '%s/c3d/gait-pig.c3d' --out '%s/p.html' --json", data, dir);
         GAIT_CHECK(run(a) == 0 &&
                        strstr(out, "\"joint_centres\":{\"hip\":\"davis\",\"knee\":[\"chord\","
                                    "\"chord\"],\"ankle\":[\"chord\",\"chord\"]") &&
-                       strstr(out, "\"ankle_width_m\":{\"left\":0.0710,\"right\":0.0712}"),
+                       strstr(out, "\"ankle_width_m\":{\"left\":0.0710,\"right\":0.0712},"
+                                   "\"foot\":\"ankle_toe_levelled\""),
                    "report with widths: %.400s %s", out, err);
         snprintf(path, sizeof path, "%s/p.html", dir);
         char *ph = slurp(path);
@@ -264,7 +265,7 @@ int main(void)
         snprintf(a, sizeof a, "report '%s/c3d/gait-pig.c3d' --out '%s/q.html' --json", data, dir);
         GAIT_CHECK(run(a) == 0 &&
                        strstr(out, "\"joint_centres\":{\"hip\":\"harrington\",\"knee\":[\"marker\","
-                                   "\"marker\"]"),
+                                   "\"marker\"]") && strstr(out, "\"foot\":\"ankle_toe\""),
                    "report without widths: %.400s %s", out, err);
     } else {
         printf("GAIT_DATA not set: the joint centres of gait-pig.c3d not checked\n");

@@ -740,6 +740,65 @@ static void test_chord(void **state)
     gait_trial_free(t);
 }
 
+/* Foot flat without heel points: the synthetic walker's foot only
+ * translates, its ankle->toe line 0.07 m down over 0.17 m throughout
+ * (kin_synth.c); levelled at mid-stance it lies at 0 deg, so every ankle
+ * angle rises by atan2(0.07, 0.17) against the unlevelled run. */
+static void test_foot_flat(void **state)
+{
+    (void)state;
+    kin_synth p;
+    kin_synth_default(&p);
+    gait_kin_joints *j = synth_joints(&p);
+    double *heel = malloc(j->n_frames * 6 * sizeof *heel);
+    assert_non_null(heel);
+    for (size_t f = 0; f < j->n_frames; f++)
+        for (int s = 0; s < 2; s++) {
+            double *h = j->xyz + (f * GAIT_JOINT_COUNT + (s ? GAIT_JOINT_HEEL_R : GAIT_JOINT_HEEL_L)) * 3;
+            memcpy(heel + (f * 2 + (size_t)s) * 3, h, 3 * sizeof *h);
+            h[0] = h[1] = h[2] = NAN; /* no heel points */
+        }
+    gait_kin_options o;
+    gait_kin_options_default(&o);
+    o.up_axis = 1; /* y up, as built: no estimated tilt of the frame */
+    o.up_sign = 1;
+    gait_kin_result *r0, *r1;
+    assert_int_equal(gait_kin_analyse_joints(j, &o, &r0, NULL), GAIT_OK);
+    o.foot_flat = 1;
+    o.foot_offset_deg = 5.0; /* unused when levelled */
+    assert_int_equal(gait_kin_analyse_joints(j, &o, &r1, NULL), GAIT_OK);
+    size_t n = gait_kin_result_n_strides(r0);
+    assert_true(n >= 4);
+    assert_int_equal(gait_kin_result_n_strides(r1), n);
+    const double want = atan2(0.07, 0.17) * 180.0 / M_PI;
+    double worst = 0.0;
+    for (size_t i = 0; i < n; i++) {
+        const gait_stride *a = gait_kin_result_stride(r0, i), *b = gait_kin_result_stride(r1, i);
+        assert_true(!(a->quality.flags & GAIT_STRIDE_FOOT_FLAT));
+        assert_true(b->quality.flags & GAIT_STRIDE_FOOT_FLAT);
+        for (int g = GAIT_ANGLE_ANKLE_L; g < GAIT_ANGLE_COUNT; g += 3)
+            for (int k = 0; k < GAIT_STRIDE_POINTS; k++)
+                worst = fmax(worst, fabs(b->joint_deg[g][k] - a->joint_deg[g][k] - want));
+        for (int k = 0; k < GAIT_STRIDE_POINTS; k++)
+            assert_true(fabs(b->segment_deg[GAIT_SEG_FOOT_L][k]) < 1e-9);
+    }
+    printf("foot flat: ankle angles %.6f deg above the unlevelled (want %.6f), worst %.3g\n",
+           want + worst, want, worst);
+    assert_true(worst < 1e-9);
+    gait_kin_result_free(r0);
+    gait_kin_result_free(r1);
+    /* with heel points the option changes nothing */
+    for (size_t f = 0; f < j->n_frames; f++)
+        for (int s = 0; s < 2; s++)
+            memcpy(j->xyz + (f * GAIT_JOINT_COUNT + (s ? GAIT_JOINT_HEEL_R : GAIT_JOINT_HEEL_L)) * 3,
+                   heel + (f * 2 + (size_t)s) * 3, 3 * sizeof *heel);
+    free(heel);
+    assert_int_equal(gait_kin_analyse_joints(j, &o, &r1, NULL), GAIT_OK);
+    assert_true(!(gait_kin_result_stride(r1, 0)->quality.flags & GAIT_STRIDE_FOOT_FLAT));
+    gait_kin_result_free(r1);
+    gait_kin_joints_free(j);
+}
+
 /* ---- streaming ------------------------------------------------------------------- */
 
 static void compare_stream_batch(const kin_synth *p, gait_kin_joints *j, int check_alloc,
@@ -1153,6 +1212,7 @@ int main(void)
         cmocka_unit_test(test_gaps_split),
         cmocka_unit_test(test_markerset),
         cmocka_unit_test(test_chord),
+        cmocka_unit_test(test_foot_flat),
         cmocka_unit_test(test_resample_summary),
         cmocka_unit_test(test_force_events),
         cmocka_unit_test(test_stream_matches_batch),
