@@ -363,12 +363,22 @@ static void session_stats(rp_session *s)
 }
 
 /* free s and what it holds (NULL: nothing) */
-/* Whether the session's hip flexion is against the pelvis (a lower-body
- * marker set: GAIT_STRIDE_HIP_PELVIS) rather than the trunk. */
+/* Whether the session's hip flexion is against the pelvis (pelvis markers:
+ * GAIT_STRIDE_HIP_PELVIS) rather than the trunk. */
 static int hip_pelvis(const rp_session *s)
 {
     for (size_t i = 0; i < s->n; i++)
         if (s->st[i].quality.flags & GAIT_STRIDE_HIP_PELVIS)
+            return 1;
+    return 0;
+}
+
+/* Whether the session has strides without trunk markers (a lower-body
+ * set) */
+static int no_trunk(const rp_session *s)
+{
+    for (size_t i = 0; i < s->n; i++)
+        if (s->st[i].quality.flags & GAIT_STRIDE_NO_TRUNK)
             return 1;
     return 0;
 }
@@ -1403,16 +1413,22 @@ static int write_html(FILE *f, const char *title, char **files, int n_files, cha
         figure(f, &png[q]);
     fputs("<p class=\"note\">Angles in the sagittal plane as gaitid's kinematics pipeline "
           "derives them from the joint centres (core/include/gait/kin.h). The first is the "
-          "pelvic tilt where pelvis markers measure it (a lower-body Plug-in Gait set), else "
+          "pelvic tilt where pelvis markers measure it (Plug-in Gait, OpenSim sets), else "
           "the trunk's lean, which is no pelvic measure and has no corridor; neither is "
           "scored. Normative data: Schwartz, "
           "Rozumalski, Trost 2008 (J Biomech 41:1639) when that table is the reference, "
           "else the lab's own healthy walkers (gait normative).",
           f);
     if (hip_pelvis(s))
-        fputs(" This is a lower-body marker set (no trunk markers): hip flexion is the "
-              "thigh's against the pelvis, as Plug-in Gait defines it, and the trunk's lean "
-              "is unknown.", f);
+        fputs(" Hip flexion is the thigh's against the pelvis, as Plug-in Gait defines "
+              "it.", f);
+    else
+        fputs(" Without pelvis markers hip flexion is the thigh's against the trunk "
+              "(pelvis to neck), which reads the pelvic tilt's difference from the trunk's "
+              "lean higher than the clinical definition.", f);
+    if (no_trunk(s))
+        fputs(" This is a lower-body marker set (no trunk markers): the trunk's lean is "
+              "unknown.", f);
     centres_note(f, s);
     fputs("</p>\n", f);
     if (kn->have) {

@@ -810,6 +810,7 @@ static int wire_of_kin(int j)
     case GAIT_JOINT_HEEL_R: return gait_v1_JOINT_HEEL_R;
     case GAIT_JOINT_TOE_R: return gait_v1_JOINT_TOE_R;
     case GAIT_JOINT_SHOULDER_R: return gait_v1_JOINT_SHOULDER_R;
+    case GAIT_JOINT_PELVIS_UP: return gait_v1_JOINT_PELVIS_UP;
     default: return -1;
     }
 }

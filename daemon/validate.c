@@ -290,6 +290,7 @@ static const int wire_to_kin[gait_v1_JOINT_COUNT] = {
     [gait_v1_JOINT_HEEL_R] = GAIT_JOINT_HEEL_R,
     [gait_v1_JOINT_TOE_L] = GAIT_JOINT_TOE_L,
     [gait_v1_JOINT_TOE_R] = GAIT_JOINT_TOE_R,
+    [gait_v1_JOINT_PELVIS_UP] = GAIT_JOINT_PELVIS_UP,
 };
 
 void gd_frame_to_kin(const gait_v1_Frame *f, double unit_scale, int64_t t0_ns, gait_kin_frame *out)

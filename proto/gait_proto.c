@@ -409,6 +409,7 @@ const char *gait_proto_joint_name(gait_v1_Joint j)
     static const char *const names[] = {
         "pelvis", "spine_mid", "neck", "head", "shoulder_l", "shoulder_r", "hip_l", "hip_r",
         "knee_l", "knee_r", "ankle_l", "ankle_r", "heel_l", "heel_r", "toe_l", "toe_r",
+        "pelvis_up",
     };
     return (unsigned) j < sizeof names / sizeof names[0] ? names[j] : "?";
 }

@@ -157,10 +157,11 @@ typedef struct gait_dyn_motion {
     double *trunk_xy;     /* [frame][2] trunk top, or NULL (no trunk: no COM from kinematics, no estimation) */
     double *heel_xy;      /* [frame][side][2] or NULL: the heel, used only to assign plates to feet */
     unsigned char *contact; /* [frame][side] 1 = foot on the ground, or NULL: from the plates (estimation needs it) */
-    double *pelvis_axis_xy; /* [frame][2] or NULL: without a trunk (trunk_xy NULL), a point on
-                               the pelvis' up axis (a lower-body marker set,
-                               gait_kin_result_pelvis_axis): the hip's reference for its angular
-                               velocity, so that hip power is known; freed by
+    double *pelvis_axis_xy; /* [frame][2] or NULL: a point on the pelvis' up axis (pelvis
+                               markers, gait_kin_result_pelvis_axis): the hip's reference for
+                               its angular velocity (omega_thigh - omega_pelvis: Plug-in Gait's
+                               hip power; else the trunk's), the only one without a trunk
+                               (trunk_xy NULL: a lower-body set); freed by
                                gait_dyn_motion_release */
 } gait_dyn_motion;
 

@@ -79,7 +79,13 @@ typedef enum gait_kin_joint {
     GAIT_JOINT_HEEL_R = 11,
     GAIT_JOINT_TOE_R = 12,
     GAIT_JOINT_SHOULDER_R = 13,
-    GAIT_JOINT_COUNT = 14
+    /* A point on the pelvis frame's up axis, 0.5 m above PELVIS (marker
+     * sets with pelvis markers: ASIS and PSIS or sacrum): with it hip
+     * flexion is the thigh's against the pelvis, as the clinical models
+     * define it, and the pelvic tilt is measured, while NECK keeps the
+     * trunk (GAIT_STRIDE_HIP_PELVIS, GAIT_STRIDE_PELVIS_TILT). */
+    GAIT_JOINT_PELVIS_UP = 14,
+    GAIT_JOINT_COUNT = 15
 } gait_kin_joint;
 
 /* Joint of a side: gait_joint_side(GAIT_JOINT_KNEE_L, GAIT_SIDE_RIGHT) is
@@ -354,8 +360,8 @@ enum {
     GAIT_STRIDE_NO_FOOT_OFF = 1u << 6,   /* no toe off of this side found: foot_off NaN */
     GAIT_STRIDE_TREADMILL = 1u << 7,     /* on a treadmill (the pelvis hardly moved): stride
                                             length and speed include the belt's travel */
-    GAIT_STRIDE_HIP_PELVIS = 1u << 8,    /* hip flexion against the pelvis (no trunk: a lower-
-                                            body marker set, neck_from_pelvis) */
+    GAIT_STRIDE_HIP_PELVIS = 1u << 8,    /* hip flexion against the pelvis (PELVIS_UP, or no
+                                            trunk: a lower-body marker set, neck_from_pelvis) */
     GAIT_STRIDE_PELVIS_TILT = 1u << 9,   /* pelvis_tilt_deg measured (the pelvis markers' frame) */
     GAIT_STRIDE_FOOT_FLAT = 1u << 10     /* no heel point: the feet levelled at mid-stance
                                             (gait_kin_options.foot_flat) */
@@ -491,11 +497,12 @@ const gait_sagittal_frame *gait_kin_result_frame(const gait_kin_result *r);
 /* Filtered, filled canonical joints in the sagittal frame: [frame][joint][2]
  * (NaN where not available), at gait_kin_result_rate(). */
 const double *gait_kin_result_sagittal(const gait_kin_result *r, size_t *n_frames);
-/* A lower-body marker set's pelvis axis (gait_kin_joints.neck_from_pelvis):
- * per frame the sagittal position of its top, as the virtual neck was
- * (which gait_kin_result_sagittal leaves NaN: no trunk position is known),
- * [frame][2] like the joints there; NULL when the neck was measured or
- * absent. The hip's reference for its angular velocity (hip power). */
+/* The pelvis axis of a marker set with pelvis markers: per frame the
+ * sagittal position of its top, [frame][2] like the joints there: PELVIS_UP,
+ * or a lower-body set's virtual neck (gait_kin_joints.neck_from_pelvis;
+ * gait_kin_result_sagittal leaves that neck NaN: no trunk position is
+ * known); NULL without pelvis markers. The hip's reference for its angular
+ * velocity (hip power). */
 const double *gait_kin_result_pelvis_axis(const gait_kin_result *r);
 double gait_kin_result_rate(const gait_kin_result *r);
 gait_markerset gait_kin_result_markerset(const gait_kin_result *r);

@@ -52,14 +52,14 @@ int gait_dyn_motion_from_kin(const struct gait_kin_result *k, gait_dyn_motion *m
     if (!trunk_any) {
         free(o.trunk_xy);
         o.trunk_xy = NULL;
-        const double *ax = gait_kin_result_pelvis_axis(k);
-        if (ax) {
-            if (!(o.pelvis_axis_xy = malloc(nf * 2 * sizeof *o.pelvis_axis_xy))) {
-                gait_dyn_motion_release(&o);
-                return gait_error_set(err, GAIT_ENOMEM, "dyn motion: no memory for %zu frames", nf);
-            }
-            memcpy(o.pelvis_axis_xy, ax, nf * 2 * sizeof *o.pelvis_axis_xy);
+    }
+    const double *ax = gait_kin_result_pelvis_axis(k);
+    if (ax) {
+        if (!(o.pelvis_axis_xy = malloc(nf * 2 * sizeof *o.pelvis_axis_xy))) {
+            gait_dyn_motion_release(&o);
+            return gait_error_set(err, GAIT_ENOMEM, "dyn motion: no memory for %zu frames", nf);
         }
+        memcpy(o.pelvis_axis_xy, ax, nf * 2 * sizeof *o.pelvis_axis_xy);
     }
     /* contact: heel strike -> toe off per side, from the events in time order */
     double t0 = 0.0;

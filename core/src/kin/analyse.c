@@ -94,7 +94,7 @@ int kin_bufs_init(kin_bufs *b, size_t cap)
     /* kin_filtfilt_lanes: (n + 2 pad) rows and 2 of state; pad is at most
      * n - 1 (kin_filtfilt_run's reflection) */
     b->work = malloc((3 * cap + 4) * KIN_J * 3 * sizeof *b->work);
-    b->tmp = malloc((GAIT_SEG_COUNT + 1) * cap * sizeof *b->tmp);
+    b->tmp = malloc((GAIT_SEG_COUNT + 2) * cap * sizeof *b->tmp);
     b->stride = malloc(sizeof *b->stride);
     b->segc = malloc(cap * GAIT_SEG_COUNT * sizeof *b->segc);
     b->segc_ok = calloc(cap ? cap : 1, 1);
@@ -434,6 +434,21 @@ static int build_stride(kin_ctx *c, const kin_window *w, gait_side side, size_t 
         unwrap_deg(seg + (size_t)g * n, n);
     if (c->o.foot_flat)
         level_feet(c, s, seg, n);
+    /* A pelvis frame beside a measured trunk (a full-body set with pelvis
+     * markers): the pelvis axis' angle theta_pelvis = theta(PELVIS ->
+     * PELVIS_UP), against which hip flexion is measured, as the clinical
+     * models define it; the trunk keeps its own angle. */
+    double *pel = NULL;
+    if (!c->o.neck_from_pelvis && c->present[GAIT_JOINT_PELVIS_UP]) {
+        pel = seg + (size_t)GAIT_SEG_COUNT * n;
+        for (size_t i = 0; i < n; i++) {
+            const double *row = sag0 + i * KIN_J * 2;
+            const double *p = row + 2 * GAIT_JOINT_PELVIS, *q = row + 2 * GAIT_JOINT_PELVIS_UP;
+            pel[i] = isfinite(p[0]) && isfinite(p[1]) && isfinite(q[0]) && isfinite(q[1])
+                         ? trunk_angle(p, q) : NAN;
+        }
+        unwrap_deg(pel, n);
+    }
     for (int g = 0; g < GAIT_SEG_COUNT; g++)
         kin_tn_apply(&tn, seg + (size_t)g * n, 1, s->segment_deg[g]);
     for (int g = 0; g < GAIT_ANGLE_COUNT; g++) {
@@ -441,9 +456,9 @@ static int build_stride(kin_ctx *c, const kin_window *w, gait_side side, size_t 
         int base = right ? GAIT_SEG_THIGH_R : GAIT_SEG_THIGH_L;
         const double *p, *q;
         switch (g % 3) {
-        case 0: /* hip flexion = theta_thigh - theta_trunk */
+        case 0: /* hip flexion = theta_thigh - theta_trunk (theta_pelvis) */
             p = seg + (size_t)base * n;
-            q = seg + (size_t)GAIT_KIN_SEG_TRUNK * n;
+            q = pel ? pel : seg + (size_t)GAIT_KIN_SEG_TRUNK * n;
             break;
         case 1: /* knee flexion = theta_thigh - theta_shank */
             p = seg + (size_t)base * n;
@@ -469,7 +484,13 @@ static int build_stride(kin_ctx *c, const kin_window *w, gait_side side, size_t 
         if (c->o.neck_from_pelvis)
             *tr = NAN;
     }
-    if (tilt)
+    if (pel) {
+        kin_tn_apply(&tn, pel, 1, s->pelvis_tilt_deg);
+        for (int p = 0; p < GAIT_STRIDE_POINTS; p++)
+            s->pelvis_tilt_deg[p] = -s->pelvis_tilt_deg[p];
+        s->quality.flags |= GAIT_STRIDE_HIP_PELVIS;
+    }
+    if (tilt || pel)
         s->quality.flags |= GAIT_STRIDE_PELVIS_TILT;
     /* Raw-time positions, resampled when the stride is longer than the
      * record holds. */
@@ -905,7 +926,7 @@ static int analyse(kin_ctx *c, const kin_window *w, kin_emit_fn emit, void *user
     for (int j = 0; j < KIN_J; j++) {
         /* present and used joints; all but the neck essential */
         cons[j] = (unsigned char)(c->present[j] && kin_joint_used(j));
-        need[j] = (unsigned char)(cons[j] && j != GAIT_JOINT_NECK);
+        need[j] = (unsigned char)(cons[j] && j != GAIT_JOINT_NECK && j != GAIT_JOINT_PELVIS_UP);
         footm[j] = (unsigned char)(cons[j] && kin_is_foot(j));
     }
     const double u0 = F->up[0], u1 = F->up[1], u2 = F->up[2];

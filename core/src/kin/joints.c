@@ -12,7 +12,7 @@
 static const char *const joint_names[GAIT_JOINT_COUNT] = {
     "pelvis", "neck",
     "hip_l", "knee_l", "ankle_l", "heel_l", "toe_l", "shoulder_l",
-    "hip_r", "knee_r", "ankle_r", "heel_r", "toe_r", "shoulder_r"};
+    "hip_r", "knee_r", "ankle_r", "heel_r", "toe_r", "shoulder_r", "pelvis_up"};
 
 const char *gait_kin_joint_name(int joint)
 {
@@ -547,6 +547,7 @@ static int fill_pelvis_set(const gait_trial *t, const labels *L, gait_markerset 
         ce->ankle_width_m[s] = ce->ankle[s] ? aw[s] : NAN;
     }
     J->present[GAIT_JOINT_PELVIS] = 1;
+    J->present[GAIT_JOINT_PELVIS_UP] = 1;
     for (size_t f = 0; f < n; f++) {
         double *row = J->xyz + f * KIN_J * 3;
         double O[3] = {0}, ex[3] = {0}, ey[3] = {0}, ez[3] = {0}, pw = 0, pd = 0;
@@ -601,20 +602,23 @@ static int fill_pelvis_set(const gait_trial *t, const labels *L, gait_markerset 
             }
         }
         mid3(row + 3 * GAIT_JOINT_HIP_L, row + 3 * GAIT_JOINT_HIP_R, row + 3 * GAIT_JOINT_PELVIS);
+        /* the pelvis axis, PELVIS_UP = O_pelvis + 0.5 e_z (O the hip
+         * centres' midpoint) */
+        double *pu = row + 3 * GAIT_JOINT_PELVIS_UP;
+        const double *pc0 = row + 3 * GAIT_JOINT_PELVIS;
+        if (okp && fin3(pc0))
+            for (int k = 0; k < 3; k++)
+                pu[k] = pc0[k] + 0.5 * ez[k];
+        else
+            set_nan3(pu);
         const double *c = pt(t, c7, f);
         if (fin3(c)) {
             memcpy(row + 3 * GAIT_JOINT_NECK, c, 3 * sizeof(double));
         } else if (!trunk_markers) {
             /* a lower-body set: the pelvis frame's up axis stands in for
-             * the trunk, so that hip flexion is the thigh's against the
-             * pelvis (Plug-in Gait's definition), neck = O_pelvis + 0.5 e_z */
-            double *nk = row + 3 * GAIT_JOINT_NECK;
-            const double *pc = row + 3 * GAIT_JOINT_PELVIS;
-            if (okp && fin3(pc))
-                for (int k = 0; k < 3; k++)
-                    nk[k] = pc[k] + 0.5 * ez[k];
-            else
-                set_nan3(nk);
+             * the trunk (neck_from_pelvis), so that hip flexion is the
+             * thigh's against the pelvis (Plug-in Gait's definition) */
+            memcpy(row + 3 * GAIT_JOINT_NECK, pu, 3 * sizeof(double));
         } else {
             mid3(row + 3 * GAIT_JOINT_SHOULDER_L, row + 3 * GAIT_JOINT_SHOULDER_R,
                  row + 3 * GAIT_JOINT_NECK);

@@ -243,17 +243,23 @@ static int analyse(const gait_kin_joints *j0, const gait_trial *t, const gait_ki
     memcpy(r->sag, c.b.sag, j->n_frames * KIN_J * 2 * sizeof *r->sag);
     for (size_t i = 0; i < j->n_frames * KIN_J; i++)
         r->sag[2 * i + 1] -= c.frame.floor_up;
-    if (oo.neck_from_pelvis) { /* no trunk position is known (gait_kin_joints) */
+    /* the pelvis axis: the virtual neck of a lower-body set (no trunk
+     * position is known then: gait_kin_joints), else PELVIS_UP beside a
+     * measured trunk */
+    const int axis_joint = oo.neck_from_pelvis ? GAIT_JOINT_NECK
+                           : c.present[GAIT_JOINT_PELVIS_UP] ? GAIT_JOINT_PELVIS_UP : -1;
+    if (axis_joint >= 0) {
         r->axis = malloc(cap * 2 * sizeof *r->axis);
         if (!r->axis) {
             rc = gait_error_set(err, GAIT_ENOMEM, "kinematics: no memory for the result");
             goto fail;
         }
         for (size_t f = 0; f < j->n_frames; f++) {
-            double *nk = &r->sag[(f * KIN_J + GAIT_JOINT_NECK) * 2];
-            r->axis[2 * f] = nk[0];
-            r->axis[2 * f + 1] = nk[1];
-            nk[0] = nk[1] = NAN;
+            double *ax = &r->sag[(f * KIN_J + (size_t)axis_joint) * 2];
+            r->axis[2 * f] = ax[0];
+            r->axis[2 * f + 1] = ax[1];
+            if (oo.neck_from_pelvis)
+                ax[0] = ax[1] = NAN;
         }
     }
     kin_ctx_cleanup(&c);

@@ -597,7 +597,11 @@ static void opensim_vs_ik(void)
             if (kc < 0 || ac < 0)
                 continue;
             int off = s * GAIT_JOINT_SIDE_OFFSET;
+            int hc = gait_table_find(ik, s ? "hip_flexion_r" : "hip_flexion_l");
+            int pc = gait_table_find(ik, "pelvis_tilt");
+            GAIT_CHECK(hc >= 0 && pc >= 0, "IK: hip/pelvis columns");
             double sk = 0, sa = 0, sa2 = 0, ma = 0;
+            double sh = 0, sh2 = 0, st = 0, st2 = 0, sht = 0, sht2 = 0; /* hip, tilt, hip vs trunk */
             size_t m = 0;
             for (size_t f = 0; f < n && f < rows; f++) {
                 const double *row = sag + f * GAIT_JOINT_COUNT * 2;
@@ -613,6 +617,23 @@ static void opensim_vs_ik(void)
                 double knee = leg_deg(hip, kn) - shank;
                 double foot = atan2(to[1] - he[1], to[0] - he[0]) * 180.0 / 3.14159265358979323846;
                 double dorsi = foot - shank;
+                /* hip flexion against the pelvis axis (PELVIS_UP) as IK's
+                 * femur against pelvis, and the pelvic tilt (anterior +, as
+                 * OpenSim's pelvis_tilt): the model's pelvis frame sits a
+                 * constant 7 deg from the ASIS-sacrum plane that Plug-in
+                 * Gait's (and ours) follows, so the offsets are that
+                 * definition's and the check is on the RMS about them */
+                const double *pe = row + 2 * GAIT_JOINT_PELVIS, *pu = row + 2 * GAIT_JOINT_PELVIS_UP;
+                const double *nk = row + 2 * GAIT_JOINT_NECK;
+                double pel = atan2(pu[0] - pe[0], pu[1] - pe[1]) * 180.0 / 3.14159265358979323846;
+                double trunk = atan2(nk[0] - pe[0], nk[1] - pe[1]) * 180.0 / 3.14159265358979323846;
+                double thigh = leg_deg(hip, kn);
+                if (hc >= 0 && pc >= 0) {
+                    double dh = thigh - pel - gait_table_value(ik, f, (size_t)hc);
+                    double dt = -pel - gait_table_value(ik, f, (size_t)pc);
+                    double dht = thigh - trunk - gait_table_value(ik, f, (size_t)hc);
+                    sh += dh, sh2 += dh * dh, st += dt, st2 += dt * dt, sht += dht, sht2 += dht * dht;
+                }
                 double dk = knee - (-gait_table_value(ik, f, (size_t)kc));
                 double da = dorsi - gait_table_value(ik, f, (size_t)ac);
                 sk += dk * dk;
@@ -627,6 +648,17 @@ static void opensim_vs_ik(void)
             printf("subject01 %s vs OpenSim IK over %zu frames: knee flexion RMS %.1f deg; ankle "
                    "dorsiflexion offset %.1f deg, RMS about it %.1f deg\n",
                    s ? "right" : "left", m, rk, ma, ra);
+            double mh = sh / (double)m, mt = st / (double)m, mht = sht / (double)m;
+            double rh = sqrt(fmax(sh2 / (double)m - mh * mh, 0.0));
+            double rt = sqrt(fmax(st2 / (double)m - mt * mt, 0.0));
+            double rht = sqrt(fmax(sht2 / (double)m - mht * mht, 0.0));
+            printf("subject01 %s vs OpenSim IK: hip flexion against the pelvis offset %+.1f deg, "
+                   "RMS about it %.1f deg (against the trunk %+.1f, %.1f); pelvic tilt offset "
+                   "%+.1f deg, RMS about it %.1f deg\n", s ? "right" : "left", mh, rh, mht, rht,
+                   mt, rt);
+            GAIT_CHECK(rh < 3.0 && rt < 2.0 && rh <= rht + 0.05,
+                       "subject01 %s: hip RMS %.1f (trunk %.1f), tilt RMS %.1f deg",
+                       s ? "right" : "left", rh, rht, rt);
             GAIT_CHECK(m > 100, "subject01: %zu frames compared", m);
             GAIT_CHECK(rk < 8.0, "subject01 %s knee RMS %.1f deg", s ? "right" : "left", rk);
             GAIT_CHECK(ra < 6.0, "subject01 %s ankle RMS %.1f deg", s ? "right" : "left", ra);

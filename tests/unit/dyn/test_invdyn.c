@@ -390,6 +390,48 @@ static void recover_torques(gait_model_variant v)
         gait_dyn_result_free(ra);
     }
 
+    /* (c''') a trunk and a pelvis axis (a full-body set with pelvis
+     * markers): the axis, not the trunk, is the hip's reference, the trunk
+     * stays the trunk. A vertical axis over the hips' midpoint (omega_pelvis
+     * = 0) gives the hip the rates a vertical trunk gives it, and r's
+     * centre of mass */
+    {
+        gait_dyn_motion ma = mo, mb = mo;
+        double *vert = malloc(SIM_N * 2 * sizeof *vert);
+        assert_non_null(vert);
+        for (size_t k = 0; k < SIM_N; k++) {
+            const double *h0 = &mo.leg_xy[((k * 2 + 0) * GAIT_DYN_LEG_POINTS + GAIT_DYN_PT_HIP) * 2];
+            const double *h1 = &mo.leg_xy[((k * 2 + 1) * GAIT_DYN_LEG_POINTS + GAIT_DYN_PT_HIP) * 2];
+            vert[k * 2] = 0.5 * (h0[0] + h1[0]);
+            vert[k * 2 + 1] = 0.5 * (h0[1] + h1[1]) + 0.5;
+        }
+        ma.pelvis_axis_xy = vert;
+        mb.trunk_xy = vert;
+        gait_dyn_result *ra = NULL, *rb = NULL;
+        assert_int_equal(gait_dyn_solve(&body, &ma, pt, NULL, &o, &ra, &err), 0);
+        assert_int_equal(gait_dyn_solve(&body, &mb, pt, NULL, &o, &rb, &err), 0);
+        double dw = 0.0, dm = 0.0, dc = 0.0;
+        size_t nw = 0;
+        for (size_t k = 2; k + 2 < SIM_N; k++) {
+            for (int sd = 0; sd < 2; sd++) {
+                size_t q = (k * 2 + (size_t)sd) * GAIT_DYN_MAX_JOINTS;
+                dm = fmax(dm, fabs(ra->moment[q] - r->moment[q]));
+                if (isfinite(rb->omega[q])) {
+                    dw = fmax(dw, fabs(ra->omega[q] - rb->omega[q]));
+                    nw++;
+                }
+            }
+            if (isfinite(r->com[k * 2]))
+                dc = fmax(dc, fabs(ra->com[k * 2] - r->com[k * 2]));
+        }
+        printf("pelvis axis beside the trunk: hip rates as a vertical trunk's within %.3g "
+               "rad/s (%zu samples), moments within %.3g N m, COM within %.3g m\n", dw, nw, dm, dc);
+        assert_true(dw < 1e-9 && nw > 100 && dm < 1e-9 && dc < 1e-12);
+        gait_dyn_result_free(ra);
+        gait_dyn_result_free(rb);
+        free(vert);
+    }
+
     /* (d) a stride summary of it: criteria agree with the direct formula */
     gait_dyn_stride_summary ss;
     assert_int_equal(gait_dyn_stride(r, &body, 10, SIM_N - 11, 1.4, NAN, &ss, &err), 0);

@@ -894,6 +894,66 @@ static void test_stream_matches_batch(void **state)
     gait_kin_joints_free(j);
 }
 
+/* The pelvis axis beside a measured trunk (a full-body set with pelvis
+ * markers): the synthetic walker's pelvis tilted 12 deg anteriorly (its
+ * axis leaning forward), the neck where it was (0.03 m ahead of the
+ * pelvis over 0.52 m: a 3.30 deg forward lean). Pelvic tilt +12 deg; hip
+ * flexion against the pelvis, thigh - theta_pelvis, exceeds the one
+ * against the trunk by 12 - atan(0.03 / 0.52) deg; the trunk unchanged;
+ * the stream the batch's. */
+static void test_pelvis_axis(void **state)
+{
+    (void)state;
+    kin_synth p;
+    kin_synth_default(&p);
+    p.n_frames = 700;
+    gait_kin_joints *j = synth_joints(&p);
+    gait_kin_options o;
+    gait_kin_options_default(&o);
+    o.up_axis = 1;
+    o.up_sign = 1;
+    gait_kin_result *r0, *r1;
+    assert_int_equal(gait_kin_analyse_joints(j, &o, &r0, NULL), GAIT_OK);
+    const double a = 12.0 * M_PI / 180.0;
+    for (size_t f = 0; f < j->n_frames; f++) {
+        const double *pc = j->xyz + (f * GAIT_JOINT_COUNT + GAIT_JOINT_PELVIS) * 3;
+        double *pu = j->xyz + (f * GAIT_JOINT_COUNT + GAIT_JOINT_PELVIS_UP) * 3;
+        pu[0] = pc[0] + 0.5 * sin(a);
+        pu[1] = pc[1] + 0.5 * cos(a);
+        pu[2] = pc[2];
+    }
+    assert_int_equal(gait_kin_analyse_joints(j, &o, &r1, NULL), GAIT_OK);
+    size_t n = gait_kin_result_n_strides(r0);
+    assert_true(n >= 4);
+    assert_int_equal(gait_kin_result_n_strides(r1), n);
+    const double want = 12.0 - atan2(0.03, 0.52) * 180.0 / M_PI;
+    double worst = 0.0, worst_tilt = 0.0, worst_trunk = 0.0;
+    for (size_t i = 0; i < n; i++) {
+        const gait_stride *s0 = gait_kin_result_stride(r0, i), *s1 = gait_kin_result_stride(r1, i);
+        assert_true(!(s0->quality.flags & (GAIT_STRIDE_HIP_PELVIS | GAIT_STRIDE_PELVIS_TILT)));
+        assert_true((s1->quality.flags & GAIT_STRIDE_HIP_PELVIS) &&
+                    (s1->quality.flags & GAIT_STRIDE_PELVIS_TILT) &&
+                    !(s1->quality.flags & GAIT_STRIDE_NO_TRUNK));
+        for (int k = 0; k < GAIT_STRIDE_POINTS; k++) {
+            for (int g = GAIT_ANGLE_HIP_L; g < GAIT_ANGLE_COUNT; g += 3)
+                worst = fmax(worst, fabs(s1->joint_deg[g][k] - s0->joint_deg[g][k] - want));
+            worst_tilt = fmax(worst_tilt, fabs(s1->pelvis_tilt_deg[k] - 12.0));
+            worst_trunk = fmax(worst_trunk, fabs(s1->segment_deg[GAIT_KIN_SEG_TRUNK][k] -
+                                                 s0->segment_deg[GAIT_KIN_SEG_TRUNK][k]));
+        }
+    }
+    print_message("pelvis axis: hip %.6f deg above the trunk's (want %.6f), tilt within %.2g of "
+                  "12 deg\n", want + worst, want, worst_tilt);
+    assert_true(worst < 1e-9 && worst_tilt < 1e-9 && worst_trunk == 0.0);
+    /* and the pelvis axis for the hip power */
+    assert_non_null(gait_kin_result_pelvis_axis(r1));
+    assert_null(gait_kin_result_pelvis_axis(r0));
+    gait_kin_result_free(r0);
+    gait_kin_result_free(r1);
+    compare_stream_batch(&p, j, 1, 1);
+    gait_kin_joints_free(j);
+}
+
 static void test_stream_errors(void **state)
 {
     (void)state;
@@ -1213,6 +1273,7 @@ int main(void)
         cmocka_unit_test(test_markerset),
         cmocka_unit_test(test_chord),
         cmocka_unit_test(test_foot_flat),
+        cmocka_unit_test(test_pelvis_axis),
         cmocka_unit_test(test_resample_summary),
         cmocka_unit_test(test_force_events),
         cmocka_unit_test(test_stream_matches_batch),
