@@ -364,6 +364,8 @@ int gait_cmd_inspect(int argc, char **argv)
                 }
                 fprintf(f, ",\"frames\":%zu}", d.n_frames);
             }
+            fputs(",\"joint_centres\":", f);
+            gc_result_centres_json(f, kr);
             fputs("}", f);
         }
         fputs("}\n", f);
@@ -425,6 +427,7 @@ int gait_cmd_inspect(int argc, char **argv)
                        d.thigh_m[0], d.thigh_m[1], d.shank_m[0], d.shank_m[1], d.foot_m[0],
                        d.foot_m[1], d.trunk_m, d.hip_width_m, d.shoulder_width_m, d.n_frames);
             }
+            gc_result_centres_line(stdout, kr);
         }
     }
     gait_kin_result_free(kr);

@@ -73,18 +73,6 @@ static void jnum(FILE *f, double v)
         fprintf(f, "null");
 }
 
-/* the foot axis of all strides the kinematics found */
-static const char *foot_axis(const gait_kin_result *k)
-{
-    size_t n = gait_kin_result_n_strides(k), nh = 0, nl = 0;
-    for (size_t i = 0; i < n; i++) {
-        unsigned fl = gait_kin_result_stride(k, i)->quality.flags;
-        nh += (fl & GAIT_STRIDE_NO_HEEL) != 0;
-        nl += (fl & GAIT_STRIDE_FOOT_FLAT) != 0;
-    }
-    return gc_foot_axis(n, nh, nl);
-}
-
 static void print_text(const dy_session *s)
 {
     printf("%s: %zu frames at %.0f Hz, body mass %.1f kg (%s), height %.2f m, %zu strides",
@@ -93,12 +81,7 @@ static void print_text(const dy_session *s)
     if (s->n_rejected)
         printf(" (%zu rejected: %s)", s->n_rejected, s->first_reject);
     printf("\n");
-    gait_kin_centres c;
-    gait_kin_result_centres(s->k, &c);
-    printf("joint centres: hip %s, knee %s / %s, ankle %s / %s (left / right); foot axis %s\n",
-           c.hip == GAIT_HJC_HARRINGTON ? "Harrington" : c.hip == GAIT_HJC_DAVIS ? "Davis" : "recorded",
-           gc_centre_name(c.knee[0]), gc_centre_name(c.knee[1]), gc_centre_name(c.ankle[0]),
-           gc_centre_name(c.ankle[1]), foot_axis(s->k));
+    gc_result_centres_line(stdout, s->k);
     for (size_t i = 0; i < s->n; i++) {
         const gait_dyn_stride_summary *ss = &s->s[i];
         printf("stride %zu (%s) %.3f-%.3f s: T %.3f s, L %.3f m%s, K %.4g s/(N m), forces: %s%s%s\n",
@@ -155,9 +138,7 @@ static void print_json_session(FILE *f, const dy_session *s)
                "\"rejected\":%zu,\"joint_centres\":",
             s->r->n_frames, s->r->rate_hz, s->body.mass,
             s->mass_assumed ? "true" : "false", s->mass_source, s->height_m, s->n_rejected);
-    gait_kin_centres c;
-    gait_kin_result_centres(s->k, &c);
-    gc_centres_json(f, &c, foot_axis(s->k), 0);
+    gc_result_centres_json(f, s->k);
     fputs(",\"strides\":[", f);
     for (size_t i = 0; i < s->n; i++) {
         const gait_dyn_stride_summary *ss = &s->s[i];

@@ -136,3 +136,31 @@ void gc_centres_json(FILE *f, const gait_kin_centres *c, const char *foot, int m
     sides(f, k->ankle_width_m);
     fprintf(f, ",\"foot\":\"%s\",\"mixed\":%s}", foot ? foot : "none", mixed ? "true" : "false");
 }
+
+const char *gc_result_foot_axis(const gait_kin_result *k)
+{
+    size_t n = gait_kin_result_n_strides(k), nh = 0, nl = 0;
+    for (size_t i = 0; i < n; i++) {
+        unsigned fl = gait_kin_result_stride(k, i)->quality.flags;
+        nh += (fl & GAIT_STRIDE_NO_HEEL) != 0;
+        nl += (fl & GAIT_STRIDE_FOOT_FLAT) != 0;
+    }
+    return gc_foot_axis(n, nh, nl);
+}
+
+void gc_result_centres_json(FILE *f, const gait_kin_result *k)
+{
+    gait_kin_centres c;
+    gait_kin_result_centres(k, &c);
+    gc_centres_json(f, &c, gc_result_foot_axis(k), 0);
+}
+
+void gc_result_centres_line(FILE *f, const gait_kin_result *k)
+{
+    gait_kin_centres c;
+    gait_kin_result_centres(k, &c);
+    fprintf(f, "joint centres: hip %s, knee %s / %s, ankle %s / %s (left / right); foot axis %s\n",
+            c.hip == GAIT_HJC_HARRINGTON ? "Harrington" : c.hip == GAIT_HJC_DAVIS ? "Davis" : "recorded",
+            gc_centre_name(c.knee[0]), gc_centre_name(c.knee[1]), gc_centre_name(c.ankle[0]),
+            gc_centre_name(c.ankle[1]), gc_result_foot_axis(k));
+}

@@ -43,4 +43,11 @@ const char *gc_foot_axis(size_t n, size_t n_no_heel, size_t n_levelled);
  * "foot" (gc_foot_axis), "mixed"} */
 void gc_centres_json(FILE *f, const gait_kin_centres *c, const char *foot, int mixed);
 
+/* The same of a kinematics result: its centres and its strides' foot axis
+ * as JSON, and as one text line "joint centres: hip Harrington, knee chord /
+ * chord, ankle ... (left / right); foot axis heel" */
+const char *gc_result_foot_axis(const gait_kin_result *k);
+void gc_result_centres_json(FILE *f, const gait_kin_result *k);
+void gc_result_centres_line(FILE *f, const gait_kin_result *k);
+
 #endif

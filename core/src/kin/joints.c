@@ -478,31 +478,6 @@ static int fill_pelvis_set(const gait_trial *t, const labels *L, gait_markerset 
     leg[0].shoulder = lsho;
     leg[1].shoulder = rsho;
     int have_back = (id.lpsi >= 0 && id.rpsi >= 0) || id.sacr >= 0;
-    int harrington;
-    if (o->hjc == GAIT_HJC_HARRINGTON) {
-        if (!have_back)
-            return gait_error_set(err, GAIT_ENOTFOUND,
-                                  "%s: Harrington hip centre needs LPSI/RPSI or SACR",
-                                  gait_trial_name(t));
-        harrington = 1;
-    } else if (o->hjc == GAIT_HJC_DAVIS) {
-        harrington = 0;
-    } else {
-        /* a measured leg length is the lab's Plug-in Gait input: its own
-         * (Davis) hip centre then, so that the angles are the lab's */
-        gait_trial_measures tl;
-        gait_trial_measures_get(t, &tl);
-        int measured_legs = 1;
-        for (int s = 0; s < 2; s++)
-            measured_legs &= isfinite(o->leg_length_m[s]) || isfinite(tl.leg_length_m[s]);
-        harrington = have_back && !measured_legs;
-    }
-    if (!have_back)
-        return gait_error_set(err, GAIT_ENOTFOUND,
-                              "%s: the pelvis frame needs LPSI/RPSI or SACR markers",
-                              gait_trial_name(t));
-    size_t n = J->n_frames;
-    const int trunk_markers = measured(t, c7, n) || (measured(t, lsho, n) && measured(t, rsho, n));
     /* the subject's measurements: as the options give them, else as the
      * trial stores them (C3D PROCESSING), else estimated or left out */
     gait_trial_measures tm;
@@ -517,6 +492,28 @@ static int fill_pelvis_set(const gait_trial *t, const labels *L, gait_markerset 
         aw[s] = isfinite(o->ankle_width_m[s]) ? o->ankle_width_m[s] : tm.ankle_width_m[s];
         legl[s] = isfinite(o->leg_length_m[s]) ? o->leg_length_m[s] : tm.leg_length_m[s];
         leg_given[s] = isfinite(legl[s]);
+    }
+    int harrington;
+    if (o->hjc == GAIT_HJC_HARRINGTON) {
+        if (!have_back)
+            return gait_error_set(err, GAIT_ENOTFOUND,
+                                  "%s: Harrington hip centre needs LPSI/RPSI or SACR",
+                                  gait_trial_name(t));
+        harrington = 1;
+    } else if (o->hjc == GAIT_HJC_DAVIS) {
+        harrington = 0;
+    } else {
+        /* a measured leg length is the lab's Plug-in Gait input: its own
+         * (Davis) hip centre then, so that the angles are the lab's */
+        harrington = have_back && !(leg_given[0] && leg_given[1]);
+    }
+    if (!have_back)
+        return gait_error_set(err, GAIT_ENOTFOUND,
+                              "%s: the pelvis frame needs LPSI/RPSI or SACR markers",
+                              gait_trial_name(t));
+    size_t n = J->n_frames;
+    const int trunk_markers = measured(t, c7, n) || (measured(t, lsho, n) && measured(t, rsho, n));
+    for (int s = 0; s < 2; s++) {
         if (!isfinite(legl[s])) {
             /* Leg length stands in as the mean ASIS-to-ankle-marker
              * distance over the trial (the clinical ASIS-malleolus
