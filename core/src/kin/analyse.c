@@ -708,15 +708,23 @@ static int analyse(kin_ctx *c, const kin_window *w, kin_emit_fn emit, void *user
     /* Joints present in the window (a joint never valid is absent). */
     memset(c->present, 0, sizeof c->present);
     {
-        int np = 0;
-        for (size_t a = first; a < first + n && np < KIN_J; a++) {
+        /* only the joints not yet seen are looked at: a joint the marker
+         * set lacks (PELVIS_UP of a Kinect) would otherwise cost a check
+         * of every joint in every frame */
+        int missing[KIN_J], nm = KIN_J;
+        for (int j = 0; j < KIN_J; j++)
+            missing[j] = j;
+        for (size_t a = first; a < first + n && nm > 0; a++) {
             const double *row = kin_src_at(w->src, a);
-            for (int j = 0; j < KIN_J; j++)
-                if (!c->present[j] && isfinite(row[3 * j]) && isfinite(row[3 * j + 1]) &&
-                    isfinite(row[3 * j + 2])) {
+            for (int q = 0; q < nm;) {
+                int j = missing[q];
+                if (isfinite(row[3 * j]) && isfinite(row[3 * j + 1]) && isfinite(row[3 * j + 2])) {
                     c->present[j] = 1;
-                    np++;
+                    missing[q] = missing[--nm];
+                } else {
+                    q++;
                 }
+            }
         }
     }
     if (w->frame) {
@@ -734,6 +742,9 @@ static int analyse(kin_ctx *c, const kin_window *w, kin_emit_fn emit, void *user
     }
     /* Lab coordinates of the window, NaN where invalid (filled[] marks the
      * missing samples; cleared below for those that stay missing). */
+    unsigned char lane_on[KIN_LANES]; /* 1: a joint present in the window */
+    for (int l = 0; l < KIN_LANES; l++)
+        lane_on[l] = c->present[l / 3];
     for (size_t i = 0; i < n; i++) {
         const double *row = kin_src_at(w->src, first + i);
         double *o = c->b.lab + i * KIN_J * 3;
@@ -741,11 +752,14 @@ static int analyse(kin_ctx *c, const kin_window *w, kin_emit_fn emit, void *user
         /* x - x is 0 for a finite x and NaN for NaN or infinity: a frame
          * all finite (the common case) is copied by a vector loop, no
          * library memcpy (a 336-byte copy per frame went through rep movs),
-         * and has no flag set. */
-        double all = 0.0;
+         * and has no flag set. The joints absent from the window (all NaN:
+         * a marker set without them) do not count: they stay NaN, and
+         * nothing reads their flags. An OR of the lanes' tests, not a sum:
+         * it vectorises (a sum of doubles is one dependent chain). */
+        unsigned char bad = 0;
         for (int l = 0; l < KIN_LANES; l++)
-            all += row[l] - row[l];
-        if (all == 0.0) {
+            bad |= (unsigned char)(lane_on[l] & !(row[l] - row[l] == 0.0));
+        if (!bad) {
             for (int l = 0; l < KIN_LANES; l++)
                 o[l] = row[l];
             memset(fl, 0, KIN_J);
@@ -929,6 +943,9 @@ static int analyse(kin_ctx *c, const kin_window *w, kin_emit_fn emit, void *user
         need[j] = (unsigned char)(cons[j] && j != GAIT_JOINT_NECK && j != GAIT_JOINT_PELVIS_UP);
         footm[j] = (unsigned char)(cons[j] && kin_is_foot(j));
     }
+    unsigned char sag_on[KIN_J * 2]; /* 1: a lane of a joint present in the window */
+    for (int l = 0; l < KIN_J * 2; l++)
+        sag_on[l] = c->present[l / 2];
     const double u0 = F->up[0], u1 = F->up[1], u2 = F->up[2];
     for (size_t i = 0; i < n; i++) {
         const double *row = c->b.lab + i * KIN_J * 3;
@@ -941,15 +958,15 @@ static int analyse(kin_ctx *c, const kin_window *w, kin_emit_fn emit, void *user
         }
         unsigned char *fl = c->b.filled + i * KIN_J;
         int ok = 1;
-        /* a frame all finite (the common case): no flag changes, nothing
-         * missing, only the floor */
-        double all = 0.0;
-        unsigned char anyfl = 0;
+        /* a frame all finite (the common case; the joints absent from the
+         * window aside, which count for nothing below): no flag changes,
+         * nothing missing, only the floor */
+        unsigned char bad = 0;
         for (int l = 0; l < KIN_J * 2; l++)
-            all += o[l] - o[l];
+            bad |= (unsigned char)(sag_on[l] & !(o[l] - o[l] == 0.0));
         for (int j = 0; j < KIN_J; j++)
-            anyfl |= fl[j];
-        if (all == 0.0 && !anyfl) {
+            bad |= (unsigned char)(c->present[j] & fl[j]);
+        if (!bad) {
             for (int j = 0; j < KIN_J; j++) {
                 double y = o[2 * j + 1];
                 if (footm[j])
