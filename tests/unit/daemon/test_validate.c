@@ -74,6 +74,37 @@ static void test_good_and_sequence(void **state)
     assert_int_equal(missing, 0);
 }
 
+/* The wire's joints onto the kinematics' own: the pelvis axis (the last
+ * joint of each) among them, spine mid and head (no kinematics joint) not */
+static void test_joint_map(void **state)
+{
+    (void) state;
+    assert_int_equal(gd_wire_joint_to_kin(gait_v1_JOINT_PELVIS_UP), GAIT_JOINT_PELVIS_UP);
+    assert_int_equal(gd_wire_joint_to_kin(gait_v1_JOINT_NECK), GAIT_JOINT_NECK);
+    assert_int_equal(gd_wire_joint_to_kin(gait_v1_JOINT_TOE_R), GAIT_JOINT_TOE_R);
+    assert_int_equal(gd_wire_joint_to_kin(gait_v1_JOINT_SPINE_MID), -1);
+    assert_int_equal(gd_wire_joint_to_kin(gait_v1_JOINT_HEAD), -1);
+    assert_int_equal(gd_wire_joint_to_kin((int) gait_v1_JOINT_COUNT), -1);
+    /* every kinematics joint has exactly one wire joint */
+    int seen[GAIT_JOINT_COUNT] = { 0 };
+    for (int w = 0; w < (int) gait_v1_JOINT_COUNT; w++) {
+        int k = gd_wire_joint_to_kin(w);
+        if (k >= 0)
+            seen[k]++;
+    }
+    for (int k = 0; k < GAIT_JOINT_COUNT; k++)
+        assert_int_equal(seen[k], 1);
+    /* a frame with the pelvis axis gives the kinematics' PELVIS_UP */
+    fr x;
+    make(&x, 1, 0);
+    x.j[x.f.joints._length++] = (gait_v1_JointPosition) { gait_v1_JOINT_PELVIS_UP, 0.1, 1.4, 0.02 };
+    x.f.valid_mask |= 1u << gait_v1_JOINT_PELVIS_UP;
+    gait_kin_frame kf;
+    gd_frame_to_kin(&x.f, 1.0, 0, &kf);
+    assert_true(kf.valid & (1u << GAIT_JOINT_PELVIS_UP));
+    assert_true(fabs(kf.xyz[GAIT_JOINT_PELVIS_UP][1] - 1.4) < 1e-12);
+}
+
 static void test_bad_values(void **state)
 {
     (void) state;
@@ -381,6 +412,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_good_and_sequence),
+        cmocka_unit_test(test_joint_map),
         cmocka_unit_test(test_bad_values),
         cmocka_unit_test(test_rate_flood),
         cmocka_unit_test(test_rate_backlog),
