@@ -65,11 +65,12 @@ int main(int argc, char **argv)
 
     /* with the data, Schwartz 2008 as gaitd's normative reference (it has
      * the pelvic tilt's band) */
-    char norm[IT_PATH_MAX], pig[IT_PATH_MAX];
+    char norm[IT_PATH_MAX], pig[IT_PATH_MAX], full[IT_PATH_MAX];
     const char *extra[] = { "--normative_file", norm, NULL };
     if (real) {
         snprintf(norm, sizeof norm, "%s/normative/Schwartz2008.json", data);
         snprintf(pig, sizeof pig, "%s/c3d/gait-pig.c3d", data);
+        snprintf(full, sizeof full, "%s/opensim/subject01_walk.trc", data);
     }
     gc_ctx ctx;
     it_ctx(&ctx, &e, 10);
@@ -146,6 +147,13 @@ int main(int argc, char **argv)
         rc = it_gait(&e, 30, out, sizeof out, "identify", "--json", paths[0][1], NULL);
         if (strstr(out, "\"channel\":\"pelvis\""))
             it_fail("a Kinect walk with a pelvic tilt deviation: %.400s", out);
+        /* a full-body set with pelvis markers (OpenSim subject01: the
+         * trunk measured too) has its pelvic tilt measured and scored */
+        rc = it_gait(&e, 30, out, sizeof out, "identify", "--json", full, NULL);
+        pt = strstr(out, "{\"reference\":\"normative\",\"channel\":\"pelvis\"");
+        it_log("identify subject01_walk.trc: exit %d, pelvic tilt %.120s", rc, pt ? pt : "none");
+        if ((rc != 0 && rc != 6) || !pt)
+            it_fail("subject01_walk.trc: no pelvic tilt deviation: %.400s", out);
     }
 
     /* live enrollment from a replayed stream, watched by `gait watch` */
