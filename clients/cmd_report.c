@@ -1175,20 +1175,27 @@ static void centres_note(FILE *f, const rp_session *s)
     fputc(':', f);
     if (c->hip == GAIT_HJC_HARRINGTON)
         fputs(" hip by Harrington's regression on the pelvis markers.", f);
-    else if (c->hip == GAIT_HJC_DAVIS)
+    else if (c->hip == GAIT_HJC_DAVIS && isfinite(c->leg_length_m[0]) &&
+             isfinite(c->leg_length_m[1]))
         fprintf(f, " hip by Davis's regression (Plug-in Gait's; leg length %.0f / %.0f mm%s).",
                 1e3 * c->leg_length_m[0], 1e3 * c->leg_length_m[1],
                 c->leg_measured[0] && c->leg_measured[1] ? "" : ", estimated from the markers");
+    else if (c->hip == GAIT_HJC_DAVIS)
+        fputs(" hip by Davis's regression (Plug-in Gait's; a leg length unknown).", f);
     else
         fputs(" hip as the recording's joint.", f);
     int pig = s->markerset == GAIT_MARKERSET_PIG;
     centre_text(f, "knee", "KNE", pig, c->knee, c->knee_width_m);
     centre_text(f, "ankle", "ANK", pig, c->ankle, c->ankle_width_m);
     const char *foot = session_foot(s);
-    if (!strcmp(foot, "ankle_toe"))
+    if (!strcmp(foot, "ankle_toe") && pig)
         fputs(" Foot axis: the ankle-to-toe line (no heel marker), not levelled: the ankle "
               "reads that line's plantarflexion, 10-20 deg below a foot levelled in a "
               "static trial (--foot-flat levels it at mid-stance).", f);
+    else if (!strcmp(foot, "ankle_toe"))
+        fputs(" Foot axis: the ankle-to-toe line (no heel point), not levelled: the ankle "
+              "angle includes that line's inclination (--foot-flat levels it at "
+              "mid-stance).", f);
     else if (!strcmp(foot, "ankle_toe_levelled"))
         fputs(" Foot axis: the ankle-to-toe line (no heel marker), levelled at mid-stance "
               "of each stride (--foot-flat): a foot that is never flat reads as flat.", f);

@@ -50,13 +50,14 @@ int gc_kin_option(const char *cmd, int argc, char **argv, int *i, gait_kin_optio
     }
     const char *v = argv[++*i];
     if (q < 0) {
-        o->hjc = !strcmp(v, "auto") ? GAIT_HJC_AUTO
-               : !strcmp(v, "harrington") ? GAIT_HJC_HARRINGTON
-               : !strcmp(v, "davis") ? GAIT_HJC_DAVIS : -1;
-        if ((int)o->hjc < 0) {
+        int h = !strcmp(v, "auto") ? GAIT_HJC_AUTO
+              : !strcmp(v, "harrington") ? GAIT_HJC_HARRINGTON
+              : !strcmp(v, "davis") ? GAIT_HJC_DAVIS : -1;
+        if (h < 0) {
             fprintf(stderr, "gait %s: --hjc auto|harrington|davis, not '%s'\n", cmd, v);
             return -1;
         }
+        o->hjc = (gait_hjc_method)h;
         return 1;
     }
     double p[2];

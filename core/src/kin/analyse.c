@@ -328,8 +328,8 @@ static size_t first_event(const gait_kin_event *ev, size_t n, gait_event_kind ki
 /* Foot flat without a heel point: theta_foot(t) -= mean theta_foot over
  * the middle half of the foot's single support (the other foot in swing:
  * [opp_foot_off, opp_foot_strike] of the stride's own foot, [foot_off, 1]
- * of the other), where a walking foot lies flat; 15-35 % (65-85 %) of the
- * cycle when those events are missing. seg holds the stride's n unwrapped
+ * of the other), where a walking foot lies flat; of 10-40 % (60-90 %) of
+ * the cycle when those events are missing. seg holds the stride's n unwrapped
  * segment angles per segment. */
 static void level_feet(const kin_ctx *c, gait_stride *s, double *seg, size_t n)
 {
