@@ -145,8 +145,8 @@ int main(int argc, char **argv)
         if ((rc != 0 && rc != 6) || !pt || !strstr(out, "\"channel\":\"knee\""))
             it_fail("gait-pig.c3d: no pelvic tilt deviation: %.400s", out);
         rc = it_gait(&e, 30, out, sizeof out, "identify", "--json", paths[0][1], NULL);
-        if (strstr(out, "\"channel\":\"pelvis\""))
-            it_fail("a Kinect walk with a pelvic tilt deviation: %.400s", out);
+        if ((rc != 0 && rc != 6) || strstr(out, "\"channel\":\"pelvis\""))
+            it_fail("a Kinect walk: exit %d, or with a pelvic tilt deviation: %.400s", rc, out);
         /* a full-body set with pelvis markers (OpenSim subject01: the
          * trunk measured too) has its pelvic tilt measured and scored */
         rc = it_gait(&e, 30, out, sizeof out, "identify", "--json", full, NULL);
