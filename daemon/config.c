@@ -92,6 +92,9 @@ static const gd_option options[] = {
       "published final without the fit (shed), so that a loaded machine still completes every result" },
     { "min_stride_quality", "identify", GD_OPT_DOUBLE, OFF_AS(min_stride_quality, double), 0, 0, 1, "0.5",
       "strides of lower quality are refused (stride_quality)" },
+    { "foot_flat", "identify", GD_OPT_BOOL, OFF_AS(foot_flat, int), 0, 0, 1, "false",
+      "streams without heel points: each foot's ankle-to-toe line levelled at mid-stance, as "
+      "`gait report --foot-flat` does (take the same choice there); a foot never flat reads as flat" },
     { "normative_file", "identify", GD_OPT_STRING, OFF_AS(normative_file, char *), SZ(normative_file), 0,
       GD_PATH_MAX - 1, "",
       "deviation reference, Schwartz 2008 JSON (or `gait normative` of healthy walkers); "

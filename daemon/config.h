@@ -45,6 +45,7 @@ typedef struct gd_config {
     double refine_max_cpu_pressure;
     long refine_max_delay_ms;
     double min_stride_quality;
+    int foot_flat;
     char normative_file[GD_PATH_MAX];
     char normative_speed[16];
     /* [enroll] */

@@ -267,6 +267,7 @@ static int make_kin(gd_daemon *d, gd_stream *s, gait_kin_stream **out)
     o.up_axis = s->up_axis;
     o.up_sign = s->up_sign;
     o.neck_from_pelvis = s->neck_from_pelvis;
+    o.foot_flat = d->cfg.foot_flat;
     gait_error err;
     gait_error_clear(&err);
     int rc = gait_kin_stream_create_shared(out, &o, s->rate_hz, 0, &err);
