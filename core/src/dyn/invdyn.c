@@ -247,9 +247,9 @@ typedef struct dyn_ws {
     size_t n;
     double *pts;     /* filtered leg points, like motion->leg_xy */
     double *trunk;   /* filtered trunk top [f][2] */
-    double *pel;     /* filtered pelvis axis top [f][2] beside a trunk (slot side 1 of the trunk link), or NULL */
+    double *pel;     /* filtered pelvis axis top [f][2] (its angles in slot side 1 of the trunk link), or NULL */
     unsigned char *valid; /* [f] all needed points finite */
-    unsigned char *valid_ref; /* [f] valid and the pelvis axis finite (no trunk), or NULL */
+    unsigned char *valid_ref; /* [f] valid and the pelvis axis finite, or NULL */
     /* segment kinematics: [f][s][link] (link GAIT_DYN_MAX_LINKS = trunk, side 0) */
     double *theta, *omega, *alpha;
     double *com;     /* [f][s][link][2] */
@@ -647,13 +647,11 @@ int gait_dyn_solve(const gait_dyn_body *body, const gait_dyn_motion *motion,
     const size_t n = m->n_frames, nlk = body->n_links;
     const double dt = 1.0 / m->rate_hz;
     const int have_trunk = m->trunk_xy && body->trunk.mass > 0.0;
-    /* the pelvis axis: the hip's reference for omega_hip = omega_thigh -
-     * omega_pelvis (Plug-in Gait's hip power), nothing else (no mass, no
-     * COM); without a trunk (a lower-body set) in the trunk's slot, beside
-     * one in slot side 1 of the trunk link (pel) */
-    const double *axis = have_trunk ? NULL : m->pelvis_axis_xy;
-    const double *paxis = have_trunk ? m->pelvis_axis_xy : NULL;
-    const int have_ref = have_trunk || axis != NULL;
+    /* the pelvis axis (pelvis markers): the hip's reference for omega_hip
+     * = omega_thigh - omega_pelvis (Plug-in Gait's hip power), nothing else
+     * (no mass, no COM), its angles in slot side 1 of the trunk link; else
+     * the trunk is the hip's reference */
+    const double *axis = m->pelvis_axis_xy;
 
     dyn_ws w;
     memset(&w, 0, sizeof w);
@@ -662,8 +660,8 @@ int gait_dyn_solve(const gait_dyn_body *body, const gait_dyn_motion *motion,
     w.pts = malloc(npts * sizeof *w.pts);
     w.trunk = malloc(n * 2 * sizeof *w.trunk);
     w.valid = calloc(n, 1);
-    w.valid_ref = axis || paxis ? calloc(n, 1) : NULL;
-    w.pel = paxis ? malloc(n * 2 * sizeof *w.pel) : NULL;
+    w.valid_ref = axis ? calloc(n, 1) : NULL;
+    w.pel = axis ? malloc(n * 2 * sizeof *w.pel) : NULL;
     w.theta = malloc(n * 2 * NLK * sizeof(double));
     w.omega = malloc(n * 2 * NLK * sizeof(double));
     w.alpha = malloc(n * 2 * NLK * sizeof(double));
@@ -689,7 +687,7 @@ int gait_dyn_solve(const gait_dyn_body *body, const gait_dyn_motion *motion,
         r->com_acc = malloc(n * 2 * sizeof(double));
         r->residual = malloc(n * 3 * sizeof(double));
     }
-    if (!w.pts || !w.trunk || !w.valid || ((axis || paxis) && !w.valid_ref) || (paxis && !w.pel) || !w.theta || !w.omega || !w.alpha || !w.com ||
+    if (!w.pts || !w.trunk || !w.valid || (axis && (!w.valid_ref || !w.pel)) || !w.theta || !w.omega || !w.alpha || !w.com ||
         !w.acc || !w.series || !w.work || !w.ext || (n_plates && (!w.plate || !w.loaded)) || !r ||
         !r->moment || !r->moment_raw || !r->power || !r->omega || !r->reaction || !r->grf ||
         !r->source || !r->flags || !r->com || !r->com_acc || !r->residual) {
@@ -736,13 +734,10 @@ int gait_dyn_solve(const gait_dyn_body *body, const gait_dyn_motion *motion,
             w.trunk[f * 2 + 1] = m->trunk_xy[f * 2 + 1];
             if (!isfinite(w.trunk[f * 2]) || !isfinite(w.trunk[f * 2 + 1]))
                 ok = 0;
-        } else if (axis) { /* a frame without it loses its hip power only */
-            w.trunk[f * 2] = axis[f * 2];
-            w.trunk[f * 2 + 1] = axis[f * 2 + 1];
         }
-        if (paxis) {
-            w.pel[f * 2] = paxis[f * 2];
-            w.pel[f * 2 + 1] = paxis[f * 2 + 1];
+        if (axis) { /* a frame without it loses its hip power only */
+            w.pel[f * 2] = axis[f * 2];
+            w.pel[f * 2 + 1] = axis[f * 2 + 1];
         }
         w.valid[f] = (unsigned char)ok;
     }
@@ -772,21 +767,16 @@ int gait_dyn_solve(const gait_dyn_body *body, const gait_dyn_motion *motion,
             }
         }
     }
-    const double *ref_xy = axis ? w.trunk : w.pel;
-    for (size_t f = 0; ref_xy && f < n; f++)
-        w.valid_ref[f] = w.valid[f] && isfinite(ref_xy[f * 2]) && isfinite(ref_xy[f * 2 + 1]);
-    for (int k = 0; paxis && k < 2; k++) {
-        rc = filter_runs(&w.pel[k], n, 2, w.valid_ref, o.kin_cutoff_hz, m->rate_hz, w.work, err);
-        if (rc)
+    for (size_t f = 0; axis && f < n; f++)
+        w.valid_ref[f] = w.valid[f] && isfinite(w.pel[f * 2]) && isfinite(w.pel[f * 2 + 1]);
+    for (int k = 0; k < 2; k++) {
+        if (axis && (rc = filter_runs(&w.pel[k], n, 2, w.valid_ref, o.kin_cutoff_hz, m->rate_hz,
+                                      w.work, err)))
+            goto fail;
+        if (have_trunk && (rc = filter_runs(&w.trunk[k], n, 2, w.valid, o.kin_cutoff_hz,
+                                            m->rate_hz, w.work, err)))
             goto fail;
     }
-    if (have_ref)
-        for (int k = 0; k < 2; k++) {
-            rc = filter_runs(&w.trunk[k], n, 2, have_trunk ? w.valid : w.valid_ref,
-                             o.kin_cutoff_hz, m->rate_hz, w.work, err);
-            if (rc)
-                goto fail;
-        }
 
     /* 3. Segment angles and centres of mass, then their derivatives. */
     for (size_t f = 0; f < n; f++)
@@ -809,17 +799,15 @@ int gait_dyn_solve(const gait_dyn_body *body, const gait_dyn_motion *motion,
                 dyn_link_com(&body->leg[s][i], P, D, &w.com[SK(f, s, i) * 2]);
             }
         }
-        if (have_ref) {
+        if (have_trunk || axis) {
             double base[2];
             trunk_base(m, w.pts, f, base);
-            const double *T = &w.trunk[f * 2];
-            double *tc = &w.com[SK(f, 0, GAIT_DYN_MAX_LINKS) * 2];
-            w.theta[SK(f, 0, GAIT_DYN_MAX_LINKS)] = atan2(T[1] - base[1], T[0] - base[0]);
-            if (have_trunk)
-                dyn_link_com(&body->trunk, base, T, tc);
-            else
-                tc[0] = tc[1] = NAN; /* the pelvis axis has no mass */
-            if (paxis) {
+            if (have_trunk) {
+                const double *T = &w.trunk[f * 2];
+                w.theta[SK(f, 0, GAIT_DYN_MAX_LINKS)] = atan2(T[1] - base[1], T[0] - base[0]);
+                dyn_link_com(&body->trunk, base, T, &w.com[SK(f, 0, GAIT_DYN_MAX_LINKS) * 2]);
+            }
+            if (axis) {
                 const double *P = &w.pel[f * 2];
                 w.theta[SK(f, 1, GAIT_DYN_MAX_LINKS)] = atan2(P[1] - base[1], P[0] - base[0]);
             }
@@ -845,17 +833,16 @@ int gait_dyn_solve(const gait_dyn_body *body, const gait_dyn_motion *motion,
         }
         a = b;
     }
-    if (axis || paxis) {
+    if (axis) {
         /* the pelvis axis' angle and rate over its own runs (it may miss
          * frames the legs have: their hip power stays NaN) */
-        const int ps = paxis ? 1 : 0;
         for (size_t f = 0; f < n; f++)
-            w.omega[SK(f, ps, GAIT_DYN_MAX_LINKS)] = w.alpha[SK(f, ps, GAIT_DYN_MAX_LINKS)] = NAN;
+            w.omega[SK(f, 1, GAIT_DYN_MAX_LINKS)] = w.alpha[SK(f, 1, GAIT_DYN_MAX_LINKS)] = NAN;
         for (size_t a = 0; a < n;) {
             size_t b;
             a = next_run(w.valid_ref, n, a, &b);
             if (b - a >= 4)
-                angle_rates(&w, ps, GAIT_DYN_MAX_LINKS, a, b, dt);
+                angle_rates(&w, 1, GAIT_DYN_MAX_LINKS, a, b, dt);
             a = b;
         }
     }
@@ -1002,8 +989,8 @@ int gait_dyn_solve(const gait_dyn_body *body, const gait_dyn_motion *motion,
                 r->moment[FSJ(f, s, j)] = gait_dyn_clinical_sign((int)j) * M[j];
                 r->reaction[FSJ(f, s, j) * 2] = F[j][0];
                 r->reaction[FSJ(f, s, j) * 2 + 1] = F[j][1];
-                double wp = j == 0 ? (paxis ? w.omega[SK(f, 1, GAIT_DYN_MAX_LINKS)]
-                                      : have_ref ? w.omega[SK(f, 0, GAIT_DYN_MAX_LINKS)] : NAN)
+                double wp = j == 0 ? (axis ? w.omega[SK(f, 1, GAIT_DYN_MAX_LINKS)]
+                                      : have_trunk ? w.omega[SK(f, 0, GAIT_DYN_MAX_LINKS)] : NAN)
                                    : w.omega[SK(f, s, j - 1)];
                 double om = w.omega[SK(f, s, j)] - wp;
                 r->omega[FSJ(f, s, j)] = om;
