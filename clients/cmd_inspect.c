@@ -19,6 +19,7 @@ static void usage(FILE *f)
             "usage: gait inspect FILE [--json | --csv] [--grf GRF.mot] [--no-strides]\n"
             "                    [--hjc H] [--leg-length M[,M]] [--knee-width M[,M]]\n"
             "                    [--ankle-width M[,M]] [--marker-diameter M] [--foot-flat]\n"
+            "                    [--static STATIC]\n"
             "\n"
             "Show what a trial file holds: frames, rate, point labels, analog channels,\n"
             "force plates, events and the strides the kinematics pipeline finds.\n"
@@ -34,8 +35,9 @@ static void usage(FILE *f)
             "                The same columns whatever the C3D processor format.\n"
             "  --grf FILE    attach the force plates of an OpenSim GRF file (MOT/STO)\n"
             "  --no-strides  skip the kinematics (stride detection)\n"
-            "  (the joint centres of the strides' kinematics:)\n"
-            GC_KIN_OPTIONS_USAGE
+            "  (the joint centres of the strides' kinematics:)\n");
+    fputs(GC_KIN_OPTIONS_USAGE, f);
+    fprintf(f,
             "  --help        this text\n"
             "\n"
             "exit codes: 0 ok, 1 the file could not be read, 2 usage, 4 file not found\n");
@@ -191,8 +193,11 @@ int gait_cmd_inspect(int argc, char **argv)
     int json = 0, csv = 0, strides = 1, ko;
     gait_kin_options o;
     gait_kin_options_default(&o);
+    gc_static st;
+    memset(&st, 0, sizeof st);
     for (int i = 1; i < argc; i++) {
-        if ((ko = gc_kin_option("inspect", argc, argv, &i, &o)) != 0) {
+        if ((ko = gc_kin_option("inspect", argc, argv, &i, &o)) != 0 ||
+            (ko = gc_static_option("inspect", argc, argv, &i, "--static", &st)) != 0) {
             if (ko < 0)
                 return GAIT_EXIT_USAGE;
         } else if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) {
@@ -226,6 +231,9 @@ int gait_cmd_inspect(int argc, char **argv)
         fprintf(stderr, "gait inspect: %s: no such file\n", path);
         return GAIT_EXIT_NOTFOUND;
     }
+    int src = gc_static_apply("inspect", &st, &o);
+    if (src)
+        return src;
     gait_error e = { 0 };
     gait_trial *t = NULL;
     if (gait_trial_read(path, &t, &e) != 0) {
@@ -366,6 +374,8 @@ int gait_cmd_inspect(int argc, char **argv)
             }
             fputs(",\"joint_centres\":", f);
             gc_result_centres_json(f, kr);
+            fputs(",\"static_calibration\":", f);
+            gc_static_json(f, &st);
             fputs("}", f);
         }
         fputs("}\n", f);
@@ -428,6 +438,7 @@ int gait_cmd_inspect(int argc, char **argv)
                        d.foot_m[1], d.trunk_m, d.hip_width_m, d.shoulder_width_m, d.n_frames);
             }
             gc_result_centres_line(stdout, kr);
+            gc_static_line(stdout, &st);
         }
     }
     gait_kin_result_free(kr);

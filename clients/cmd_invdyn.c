@@ -23,7 +23,8 @@ static void usage(FILE *f)
             "                   [--cutoff HZ] [--segment SIDE,LINK,MASS,COM,INERTIA]...\n"
             "                   [--hjc H] [--leg-length M[,M]] [--knee-width M[,M]]\n"
             "                   [--ankle-width M[,M]] [--marker-diameter M] [--foot-flat]\n"
-            "                   [--csv OUT] [--compare FILE2] [--json]\n"
+            "                   [--static STATIC] [--csv OUT] [--compare FILE2\n"
+            "                   [--compare-static STATIC2]] [--json]\n"
             "\n"
             "Sagittal inverse dynamics (bottom-up Newton-Euler, Winter's convention:\n"
             "hip and knee extensor +, ankle plantarflexor +) with the trial's force\n"
@@ -43,11 +44,14 @@ static void usage(FILE *f)
             "  --cutoff HZ     low-pass of markers and forces (default 6)\n"
             "  --segment S,L,M,C,I  override one link of one side (a stump-prosthesis\n"
             "                  shank, say): side l|r, link thigh|shank|foot, mass kg,\n"
-            "                  COM from the proximal joint (fraction), inertia kg m^2\n"
-            GC_KIN_OPTIONS_USAGE
+            "                  COM from the proximal joint (fraction), inertia kg m^2\n");
+    fputs(GC_KIN_OPTIONS_USAGE, f);
+    fprintf(f,
             "  --csv OUT       per-frame moment, power and ground-force curves\n"
             "  --compare FILE2 a second session: every criterion side by side with\n"
             "                  mean, SD over strides, difference and Welch t\n"
+            "  --compare-static FILE  the second session's standing trial (--static is\n"
+            "                  the first's)\n"
             "  --json          one JSON object on stdout\n"
             "exit codes: 0 ok, 1 failed, 2 usage, 4 file not found\n");
 }
@@ -73,7 +77,7 @@ static void jnum(FILE *f, double v)
         fprintf(f, "null");
 }
 
-static void print_text(const dy_session *s)
+static void print_text(const dy_session *s, const gc_static *st)
 {
     printf("%s: %zu frames at %.0f Hz, body mass %.1f kg (%s), height %.2f m, %zu strides",
            s->path, s->r->n_frames, s->r->rate_hz, s->body.mass, s->mass_source, s->height_m,
@@ -82,6 +86,7 @@ static void print_text(const dy_session *s)
         printf(" (%zu rejected: %s)", s->n_rejected, s->first_reject);
     printf("\n");
     gc_result_centres_line(stdout, s->k);
+    gc_static_line(stdout, st);
     for (size_t i = 0; i < s->n; i++) {
         const gait_dyn_stride_summary *ss = &s->s[i];
         printf("stride %zu (%s) %.3f-%.3f s: T %.3f s, L %.3f m%s, K %.4g s/(N m), forces: %s%s%s\n",
@@ -129,7 +134,7 @@ static void jstr(FILE *f, const char *v)
     fputc('"', f);
 }
 
-static void print_json_session(FILE *f, const dy_session *s)
+static void print_json_session(FILE *f, const dy_session *s, const gc_static *st)
 {
     fprintf(f, "{\"file\":");
     jstr(f, s->path);
@@ -139,6 +144,8 @@ static void print_json_session(FILE *f, const dy_session *s)
             s->r->n_frames, s->r->rate_hz, s->body.mass,
             s->mass_assumed ? "true" : "false", s->mass_source, s->height_m, s->n_rejected);
     gc_result_centres_json(f, s->k);
+    fputs(",\"static_calibration\":", f);
+    gc_static_json(f, st);
     fputs(",\"strides\":[", f);
     for (size_t i = 0; i < s->n; i++) {
         const gait_dyn_stride_summary *ss = &s->s[i];
@@ -248,6 +255,8 @@ int gait_cmd_invdyn(int argc, char **argv)
     dy_opts_default(&o.d);
     o.links = 7;
     const char *file = NULL, *file2 = NULL;
+    gc_static st[2];
+    memset(st, 0, sizeof st);
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i];
         int has = i + 1 < argc, kr;
@@ -301,7 +310,9 @@ int gait_cmd_invdyn(int argc, char **argv)
                                 "(the kinematics give hip, knee, ankle, toe)\n");
                 return GAIT_EXIT_USAGE;
             }
-        } else if ((kr = gc_kin_option("invdyn", argc, argv, &i, &o.d.kin)) != 0) {
+        } else if ((kr = gc_kin_option("invdyn", argc, argv, &i, &o.d.kin)) != 0 ||
+                   (kr = gc_static_option("invdyn", argc, argv, &i, "--static", &st[0])) != 0 ||
+                   (kr = gc_static_option("invdyn", argc, argv, &i, "--compare-static", &st[1])) != 0) {
             if (kr < 0)
                 return GAIT_EXIT_USAGE;
         } else if (a[0] == '-') {
@@ -315,9 +326,16 @@ int gait_cmd_invdyn(int argc, char **argv)
             return GAIT_EXIT_USAGE;
         }
     }
-    if (!file) {
+    if (!file || (st[1].path && !file2)) {
         usage(stderr);
         return GAIT_EXIT_USAGE;
+    }
+    /* each session with its own standing trial */
+    dy_opts od[2] = {o.d, o.d};
+    for (int k = 0; k < 2; k++) {
+        int rc = gc_static_apply("invdyn", &st[k], &od[k].kin);
+        if (rc)
+            return rc;
     }
     dy_session *s[2] = { calloc(1, sizeof(dy_session)), file2 ? calloc(1, sizeof(dy_session)) : NULL };
     if (!s[0] || (file2 && !s[1])) {
@@ -334,7 +352,7 @@ int gait_cmd_invdyn(int argc, char **argv)
     for (int k = 0; k < 2 && code == GAIT_EXIT_OK; k++) {
         if (!s[k])
             continue;
-        int rc = dy_run(s[k], &o.d, &err);
+        int rc = dy_run(s[k], &od[k], &err);
         if (rc) {
             fprintf(stderr, "gait invdyn: %s: %s\n", s[k]->path, err.msg);
             code = exit_code(rc);
@@ -363,10 +381,10 @@ int gait_cmd_invdyn(int argc, char **argv)
     if (code == GAIT_EXIT_OK) {
         if (o.json) {
             printf("{\"sessions\":[");
-            print_json_session(stdout, s[0]);
+            print_json_session(stdout, s[0], &st[0]);
             if (s[1]) {
                 printf(",");
-                print_json_session(stdout, s[1]);
+                print_json_session(stdout, s[1], &st[1]);
             }
             printf("]");
             if (s[1]) {
@@ -393,9 +411,9 @@ int gait_cmd_invdyn(int argc, char **argv)
             }
             printf("}\n");
         } else {
-            print_text(s[0]);
+            print_text(s[0], &st[0]);
             if (s[1]) {
-                print_text(s[1]);
+                print_text(s[1], &st[1]);
                 printf("\ncomparison (A = %s, B = %s; mean +- SD over strides)\n", s[0]->path,
                        s[1]->path);
                 printf("  %-22s %-8s %20s %20s %10s %8s %6s\n", "criterion", "unit", "A",

@@ -112,6 +112,7 @@ typedef struct rp_session {
     gait_kin_centres centres; /* the first trial's joint centres; mixed: others differ */
     gait_markerset markerset; /* the first trial's */
     int n_centres, centres_mixed;
+    const gc_static *stat; /* the session's standing trial, or NULL */
 } rp_session;
 
 typedef struct rp_dev {
@@ -171,6 +172,7 @@ static void usage(FILE *f)
             "                   [--segment S,L,M,C,I]...\n"
             "                   [--hjc H] [--leg-length M[,M]] [--knee-width M[,M]]\n"
             "                   [--ankle-width M[,M]] [--marker-diameter M] [--foot-flat]\n"
+            "                   [--static STATIC] [--baseline-static STATIC]\n"
             "                   [--identify [--subject ID] [--top K] [--domain N]\n"
             "                    [--timeout S]]\n"
             "                   [--title TEXT] [--out FILE] [--json|--quiet] TRIAL...\n"
@@ -196,8 +198,9 @@ static void usage(FILE *f)
             "  --body-mass KG, --height M  for the kinetics (default: the C3D's\n"
             "                    PROCESSING:Bodymass and Height, else the mass from the\n"
             "                    plates or 70 kg, reported as assumed, and 1.75 m)\n"
-            "  (the walker's measurements, for the joint centres of all its trials:)\n"
-            GC_KIN_OPTIONS_USAGE
+            "  (the walker's measurements, for the joint centres of all its trials:)\n");
+    fputs(GC_KIN_OPTIONS_USAGE, f);
+    fprintf(f,
             "  --identify        ask gaitd (over DDS, as gait identify) who walks: its\n"
             "                    decision (open set: unknown is an answer), score and\n"
             "                    candidates in the report; --subject ID the walker when\n"
@@ -1128,6 +1131,10 @@ static void centre_one(FILE *f, const char *joint, const char *marker, int pig,
     case GAIT_CENTRE_FUNCTIONAL:
         fputs("functional (SCoRE, from the segments' marker clusters)", f);
         break;
+    case GAIT_CENTRE_STATIC:
+        fputs("the static trial's (midway between the lateral and medial markers), carried by "
+              "the wand", f);
+        break;
     case GAIT_CENTRE_MARKER:
         if (pig)
             fprintf(f, "the %s marker", marker);
@@ -1188,7 +1195,28 @@ static void centres_note(FILE *f, const rp_session *s)
     centre_text(f, "knee", "KNE", pig, c->knee, c->knee_width_m);
     centre_text(f, "ankle", "ANK", pig, c->ankle, c->ankle_width_m);
     const char *foot = session_foot(s);
-    if (!strcmp(foot, "ankle_toe") && pig)
+    const gc_static *st = s->stat && s->stat->done ? s->stat : NULL;
+    if (st) {
+        /* the static's figures, as gait calibrate prints them */
+        char *line = NULL;
+        size_t len = 0;
+        FILE *m = open_memstream(&line, &len);
+        if (m) {
+            gc_static_cal_line(m, st->path, &st->cal);
+            fclose(m);
+            if (line && len && line[len - 1] == '\n')
+                line[len - 1] = '\0';
+            fputs(" Calibrated on the ", f);
+            html_text(f, line ? line : "static trial");
+            fputc('.', f);
+        }
+        free(line);
+    }
+    if (st && (isfinite(st->cal.foot_offset_deg[0]) || isfinite(st->cal.foot_offset_deg[1])) &&
+        strcmp(foot, "heel"))
+        fprintf(f, " Foot axis: the ankle-to-toe line (no heel marker), levelled as the static "
+                   "trial's %s.", st->cal.foot_flat ? "foot, flat on the floor" : "heel-to-toe line");
+    else if (!strcmp(foot, "ankle_toe") && pig)
         fputs(" Foot axis: the ankle-to-toe line (no heel marker), not levelled: the ankle "
               "reads that line's plantarflexion, 10-20 deg below a foot levelled in a "
               "static trial (--foot-flat levels it at mid-stance).", f);
@@ -1514,6 +1542,8 @@ static void json_session(const rp_session *s)
     json_sides(tilt, "%.2f");
     printf(",\"joint_centres\":");
     gc_centres_json(stdout, s->n_centres ? &s->centres : NULL, session_foot(s), s->centres_mixed);
+    printf(",\"static_calibration\":");
+    gc_static_json(stdout, s->stat);
     printf("}");
 }
 
@@ -1649,6 +1679,9 @@ int gait_cmd_report(int argc, char **argv)
     dy_opts dyo;
     dy_opts_default(&dyo);
     int json = 0, quiet = 0, n_files = 0, n_bfiles = 0, identify = 0;
+    gc_static st, bst;
+    memset(&st, 0, sizeof st);
+    memset(&bst, 0, sizeof bst);
     gc_opts go; /* --identify: DDS domain and timeout */
     gc_opts_default(&go);
     long top_k = 0;
@@ -1718,7 +1751,9 @@ int gait_cmd_report(int argc, char **argv)
         } else if (!strcmp(a, "--domain") || !strcmp(a, "--timeout")) {
             if (gc_parse_common(&go, argc, argv, &i, "report") != 1)
                 rc = GAIT_EXIT_USAGE;
-        } else if ((kr = gc_kin_option("report", argc, argv, &i, &dyo.kin)) != 0) {
+        } else if ((kr = gc_kin_option("report", argc, argv, &i, &dyo.kin)) != 0 ||
+                   (kr = gc_static_option("report", argc, argv, &i, "--static", &st)) != 0 ||
+                   (kr = gc_static_option("report", argc, argv, &i, "--baseline-static", &bst)) != 0) {
             if (kr < 0)
                 rc = GAIT_EXIT_USAGE;
         } else if (a[0] == '-' && a[1]) {
@@ -1730,6 +1765,10 @@ int gait_cmd_report(int argc, char **argv)
     }
     if (rc == GAIT_EXIT_OK && (!n_files || !*out || !*speed)) {
         usage(stderr);
+        rc = GAIT_EXIT_USAGE;
+    }
+    if (rc == GAIT_EXIT_OK && bst.path && !n_bfiles) {
+        fprintf(stderr, "gait report: --baseline-static goes with --baseline trials\n");
         rc = GAIT_EXIT_USAGE;
     }
     if (rc == GAIT_EXIT_OK && dyo.forces && n_files != 1) {
@@ -1768,6 +1807,13 @@ int gait_cmd_report(int argc, char **argv)
      * its own trials' (--forces is the session's) */
     dy_opts bo = dyo;
     bo.forces = NULL;
+    /* each session with its own standing trial */
+    if ((rc = gc_static_apply("report", &st, &dyo.kin)) != 0 ||
+        (rc = gc_static_apply("report", &bst, &bo.kin)) != 0)
+        goto done;
+    s->stat = &st;
+    if (b)
+        b->stat = &bst;
     if (session_load(s, files, n_files, "session", k, ka, &dyo)) {
         fprintf(stderr, "gait report: out of memory\n");
         rc = GAIT_EXIT_FAIL;

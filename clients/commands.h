@@ -19,6 +19,7 @@ typedef int (*gait_cmd_fn)(int argc, char **argv);
 
 /* Offline work on files, through core/ */
 int gait_cmd_inspect(int argc, char **argv);
+int gait_cmd_calibrate(int argc, char **argv);
 int gait_cmd_sim(int argc, char **argv);
 int gait_cmd_invdyn(int argc, char **argv);
 int gait_cmd_eval(int argc, char **argv);

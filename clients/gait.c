@@ -13,6 +13,7 @@ static const struct {
 } commands[] = {
     { "inspect", gait_cmd_inspect, "show what a trial file holds (points, forces, events, strides)" },
     { "sim", gait_cmd_sim, "simulate steps with the MPC gait model, compare with a recording" },
+    { "calibrate", gait_cmd_calibrate, "what a session's standing trial measures (Plug-in Gait)" },
     { "invdyn", gait_cmd_invdyn, "joint moments, powers, energy criteria of a trial" },
     { "eval", gait_cmd_eval, "identification and deviation figures on a dataset" },
     { "synth", gait_cmd_synth, "a synthetic population of walkers from the simulator" },

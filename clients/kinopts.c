@@ -5,6 +5,10 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
+
+#include "ddsclient.h" /* gc_json_str */
+#include "gait/io.h"
 
 /* "V" or "L,R" in [lo, hi] metres into out[0], out[1]; -1 when malformed */
 static int parse_pair(const char *s, double lo, double hi, double out[2])
@@ -33,9 +37,25 @@ int gc_kin_option(const char *cmd, int argc, char **argv, int *i, gait_kin_optio
         double lo, hi;
     } pairs[] = {{"--leg-length", 0.3, 1.4}, {"--knee-width", 0.04, 0.25},
                  {"--ankle-width", 0.03, 0.20}, {"--marker-diameter", 0.003, 0.05}};
+    static const char *const angles[] = {"--thigh-rotation", "--shank-rotation", "--foot-offset"};
     const char *a = argv[*i];
     if (!strcmp(a, "--foot-flat")) {
         o->foot_flat = 1;
+        return 1;
+    }
+    for (int k = 0; k < 3; k++) {
+        if (strcmp(a, angles[k]))
+            continue;
+        double p[2];
+        if (*i + 1 >= argc || parse_pair(argv[*i + 1], -90.0, 90.0, p) != 0) {
+            fprintf(stderr, "gait %s: %s DEG[,DEG] (left[,right]), degrees in -90..90 (e.g. "
+                            "8.5,-3), not '%s'\n", cmd, a, *i + 1 < argc ? argv[*i + 1] : "");
+            return -1;
+        }
+        ++*i;
+        double *dst = k == 0 ? o->thigh_rotation_deg : k == 1 ? o->shank_rotation_deg : o->foot_offset_deg;
+        dst[0] = p[0];
+        dst[1] = p[1];
         return 1;
     }
     int q = -1;
@@ -84,6 +104,7 @@ const char *gc_centre_name(gait_centre_method m)
     case GAIT_CENTRE_MEDIAL: return "medial";
     case GAIT_CENTRE_CHORD: return "chord";
     case GAIT_CENTRE_FUNCTIONAL: return "functional";
+    case GAIT_CENTRE_STATIC: return "static";
     case GAIT_CENTRE_MARKER: break;
     }
     return "marker";
@@ -122,7 +143,8 @@ void gc_centres_json(FILE *f, const gait_kin_centres *c, const char *foot, int m
     if (!c) {
         memset(&none, 0, sizeof none);
         for (int s = 0; s < 2; s++)
-            none.leg_length_m[s] = none.knee_width_m[s] = none.ankle_width_m[s] = NAN;
+            none.leg_length_m[s] = none.knee_width_m[s] = none.ankle_width_m[s] =
+                none.thigh_rotation_deg[s] = none.shank_rotation_deg[s] = NAN;
     }
     const gait_kin_centres *k = c ? c : &none;
     fprintf(f, "{\"hip\":\"%s\",\"knee\":[\"%s\",\"%s\"],\"ankle\":[\"%s\",\"%s\"],\"leg_length_m\":",
@@ -135,6 +157,10 @@ void gc_centres_json(FILE *f, const gait_kin_centres *c, const char *foot, int m
     sides(f, k->knee_width_m);
     fputs(",\"ankle_width_m\":", f);
     sides(f, k->ankle_width_m);
+    fputs(",\"thigh_rotation_deg\":", f);
+    sides(f, k->thigh_rotation_deg);
+    fputs(",\"shank_rotation_deg\":", f);
+    sides(f, k->shank_rotation_deg);
     fprintf(f, ",\"foot\":\"%s\",\"mixed\":%s}", foot ? foot : "none", mixed ? "true" : "false");
 }
 
@@ -164,4 +190,129 @@ void gc_result_centres_line(FILE *f, const gait_kin_result *k)
             c.hip == GAIT_HJC_HARRINGTON ? "Harrington" : c.hip == GAIT_HJC_DAVIS ? "Davis" : "recorded",
             gc_centre_name(c.knee[0]), gc_centre_name(c.knee[1]), gc_centre_name(c.ankle[0]),
             gc_centre_name(c.ankle[1]), gc_result_foot_axis(k));
+}
+
+/* ---- a session's static trial ---------------------------------------------- */
+
+int gc_static_option(const char *cmd, int argc, char **argv, int *i, const char *name,
+                     gc_static *st)
+{
+    if (strcmp(argv[*i], name))
+        return 0;
+    if (*i + 1 >= argc || !argv[*i + 1][0]) {
+        fprintf(stderr, "gait %s: %s needs a file (the session's standing trial)\n", cmd, name);
+        return -1;
+    }
+    st->path = argv[++*i];
+    return 1;
+}
+
+int gc_static_apply(const char *cmd, gc_static *st, gait_kin_options *o)
+{
+    if (!st->path)
+        return 0;
+    gait_trial *t = NULL;
+    gait_error e = {0};
+    if (access(st->path, F_OK) != 0) {
+        fprintf(stderr, "gait %s: %s: no such file (the static trial)\n", cmd, st->path);
+        return 4; /* GAIT_EXIT_NOTFOUND */
+    }
+    if (gait_trial_read(st->path, &t, &e) != 0 ||
+        gait_kin_static_calibrate(t, o, &st->cal, &e) != 0) {
+        fprintf(stderr, "gait %s: static trial: %s\n", cmd, e.msg);
+        gait_trial_free(t);
+        return 1; /* GAIT_EXIT_FAIL */
+    }
+    gait_trial_free(t);
+    gait_kin_static_apply(&st->cal, o);
+    st->done = 1;
+    return 0;
+}
+
+static void node_json(FILE *f, const double n[2][3])
+{
+    fputs("{\"left\":", f);
+    for (int s = 0; s < 2; s++) {
+        if (s)
+            fputs(",\"right\":", f);
+        if (isfinite(n[s][0]) && isfinite(n[s][1]) && isfinite(n[s][2]))
+            fprintf(f, "[%.5f,%.5f,%.5f]", n[s][0], n[s][1], n[s][2]);
+        else
+            fputs("null", f);
+    }
+    fputc('}', f);
+}
+
+void gc_static_cal_json(FILE *f, const char *path, const gait_kin_static *c)
+{
+    fputs("{\"file\":", f);
+    gc_json_str(f, path);
+    fprintf(f, ",\"frames\":%zu,\"motion_mm\":%.2f,\"marker_diameter_m\":%.4f,\"foot_flat\":%s",
+            c->n_frames, 1e3 * c->motion_m, 2.0 * c->marker_radius_m, c->foot_flat ? "true" : "false");
+    fputs(",\"knee_width_m\":", f);
+    sides(f, c->measures.knee_width_m);
+    fputs(",\"ankle_width_m\":", f);
+    sides(f, c->measures.ankle_width_m);
+    fputs(",\"leg_length_m\":", f);
+    sides(f, c->measures.leg_length_m);
+    fputs(",\"thigh_rotation_deg\":", f);
+    sides(f, c->thigh_rotation_deg);
+    fputs(",\"shank_rotation_deg\":", f);
+    sides(f, c->shank_rotation_deg);
+    fputs(",\"tibial_torsion_deg\":", f);
+    sides(f, c->tibial_torsion_deg);
+    fputs(",\"foot_offset_deg\":", f);
+    sides(f, c->foot_offset_deg);
+    fputs(",\"heel_offset_deg\":", f);
+    sides(f, c->heel_offset_deg);
+    fputs(",\"knee_node_m\":", f);
+    node_json(f, c->knee_node_m);
+    fputs(",\"ankle_node_m\":", f);
+    node_json(f, c->ankle_node_m);
+    fputc('}', f);
+}
+
+void gc_static_json(FILE *f, const gc_static *st)
+{
+    if (!st || !st->done) {
+        fputs("null", f);
+        return;
+    }
+    gc_static_cal_json(f, st->path, &st->cal);
+}
+
+static void side_pair(FILE *f, const char *what, const double v[2], double scale, const char *unit)
+{
+    if (!isfinite(v[0]) && !isfinite(v[1]))
+        return;
+    fprintf(f, ", %s ", what);
+    for (int s = 0; s < 2; s++) {
+        if (s)
+            fputs(" / ", f);
+        if (isfinite(v[s]))
+            fprintf(f, "%.1f", scale * v[s]);
+        else
+            fputs("-", f);
+    }
+    fputs(unit, f);
+}
+
+void gc_static_cal_line(FILE *f, const char *path, const gait_kin_static *c)
+{
+    fprintf(f, "static trial %s: %zu frames, markers still within %.1f mm RMS", path, c->n_frames,
+            1e3 * c->motion_m);
+    side_pair(f, "knee width", c->measures.knee_width_m, 1e3, " mm");
+    side_pair(f, "ankle width", c->measures.ankle_width_m, 1e3, " mm");
+    side_pair(f, "thigh wand rotation", c->thigh_rotation_deg, 1.0, " deg");
+    side_pair(f, "shank wand rotation", c->shank_rotation_deg, 1.0, " deg");
+    side_pair(f, "tibial torsion", c->tibial_torsion_deg, 1.0, " deg");
+    side_pair(f, c->foot_flat ? "foot offset (foot flat)" : "foot offset", c->foot_offset_deg, 1.0,
+              " deg");
+    fputs(" (left / right)\n", f);
+}
+
+void gc_static_line(FILE *f, const gc_static *st)
+{
+    if (st && st->done)
+        gc_static_cal_line(f, st->path, &st->cal);
 }

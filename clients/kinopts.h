@@ -24,14 +24,46 @@
     "  --foot-flat     without heel markers, level each foot (ankle->toe line) at\n"  \
     "                  mid-stance, as Plug-in Gait's foot-flat static calibration\n"  \
     "                  does (else the ankle reads that line's 10-20 deg of\n"         \
-    "                  plantarflexion); not for a foot that is never flat (equinus)\n"
+    "                  plantarflexion); not for a foot that is never flat (equinus);\n" \
+    "                  with --static: the foot is levelled in the static instead\n"   \
+    "  --static FILE   the session's standing trial (Plug-in Gait markers): knee\n"   \
+    "                  and ankle centres from medial markers (LKNM/LMED ...) as\n"     \
+    "                  nodes of the wands, widths, wand rotations, foot offsets\n"    \
+    "                  (see gait calibrate); options given here win\n"               \
+    "  --thigh-rotation DEG[,DEG]  THI wand offset from the knee axis, posterior\n"   \
+    "                  positive (a static's; the chord turned back by it)\n"         \
+    "  --shank-rotation DEG[,DEG]  the TIB wand's from the ankle axis\n"              \
+    "  --foot-offset DEG[,DEG]     added to the foot angle without heel markers\n"
 
 /* argv[*i] one of these options: 1 (its value consumed, *i advanced), 0
  * when it is none of them, -1 when its value is missing or malformed (the
  * message, naming cmd, printed on stderr). */
 int gc_kin_option(const char *cmd, int argc, char **argv, int *i, gait_kin_options *o);
 
-/* "marker", "medial", "chord", "functional" */
+/* A session's standing trial, --static FILE (or another option name). */
+typedef struct gc_static {
+    const char *path; /* NULL: none given */
+    int done;         /* calibrated and applied */
+    gait_kin_static cal;
+} gc_static;
+
+/* argv[*i] is name with its file: 1 (consumed), 0 not it, -1 missing. */
+int gc_static_option(const char *cmd, int argc, char **argv, int *i, const char *name,
+                     gc_static *st);
+/* After every option (o then holds the hip centre, the measurements and
+ * foot flat): calibrate on st->path and apply into o. 0 (also without a
+ * static), else the exit code (4 no such file, 1 refused) with the reason
+ * on stderr. */
+int gc_static_apply(const char *cmd, gc_static *st, gait_kin_options *o);
+/* The calibration as a JSON object ({"file", "frames", "motion_mm",
+ * widths, rotations, torsion, foot offsets, nodes}; null without) and as
+ * one text line. */
+void gc_static_json(FILE *f, const gc_static *st);
+void gc_static_line(FILE *f, const gc_static *st);
+void gc_static_cal_json(FILE *f, const char *path, const gait_kin_static *c);
+void gc_static_cal_line(FILE *f, const char *path, const gait_kin_static *c);
+
+/* "marker", "medial", "chord", "functional", "static" */
 const char *gc_centre_name(gait_centre_method m);
 /* The foot axis of strides with these flags (GAIT_STRIDE_*) counted over
  * n strides: "heel" (heel -> toe), "ankle_toe", "ankle_toe_levelled"

@@ -3,6 +3,7 @@
 gait_client_srcs = files(
   'gait.c',
   'cmd_inspect.c',
+  'cmd_calibrate.c', # a session's standing trial (Plug-in Gait static calibration)
   'cmd_sim.c',
   'cmd_invdyn.c',
   'dynsession.c',  # the inverse-dynamics pipeline of a trial (invdyn, report)

@@ -22,7 +22,8 @@
  *       atan2(-u_x, u_y). A forward lean is negative (clockwise).
  *     foot: the heel->toe line, 0 when horizontal pointing forward; theta =
  *       atan2(u_y, u_x); positive lifts the toes. Without a heel point
- *       (Kinect) the ankle->toe line plus options.foot_offset_deg.
+ *       (Kinect) the ankle->toe line plus options.foot_offset_deg (the
+ *       heel->toe line plus options.heel_offset_deg: a static trial's).
  *     pelvic tilt (a lower-body marker set's pelvis frame): the lean of its
  *       up axis (perpendicular to the ASIS line and the ASIS-PSIS line)
  *       from the vertical, forward positive, i.e. minus the trunk's
@@ -125,7 +126,9 @@ typedef enum gait_centre_method {
     GAIT_CENTRE_MEDIAL = 1, /* the lateral marker moved medially by width / 2 + marker radius
                                along the pelvis axis (a width, no wand marker) */
     GAIT_CENTRE_CHORD = 2,  /* Plug-in Gait's chord function (width and wand) */
-    GAIT_CENTRE_FUNCTIONAL = 3 /* SCoRE, from segment clusters */
+    GAIT_CENTRE_FUNCTIONAL = 3, /* SCoRE, from segment clusters */
+    GAIT_CENTRE_STATIC = 4      /* a static trial's centre (medial markers), fixed in the frame of
+                                   the proximal centre, the lateral marker and the wand */
 } gait_centre_method;
 
 /* The joint centres' methods and the measurements they used (NaN: none),
@@ -135,6 +138,8 @@ typedef struct gait_kin_centres {
                                      marker set's own hip joint (Kinect, canonical) */
     gait_centre_method knee[2], ankle[2];
     double leg_length_m[2], knee_width_m[2], ankle_width_m[2];
+    double thigh_rotation_deg[2], shank_rotation_deg[2]; /* the chord's wand offsets (NaN: no
+                                                            chord) */
     unsigned char leg_measured[2]; /* 0: the Davis leg length estimated from the markers */
     double marker_radius_m;
 } gait_kin_centres;
@@ -192,7 +197,25 @@ typedef struct gait_kin_options {
     double ankle_width_m[2];   /* ankle width per side: the ankle centre alike (knee centre, ANK,
                                   TIB wand); else ankle centre = ANK marker */
     double marker_radius_m;    /* else half the trial's marker diameter, else 0.007 m */
-    double foot_offset_deg;    /* added to the foot angle (ankle->toe line) when no heel point exists; default 0 */
+    /* A static trial's wand offsets (gait_kin_static_calibrate), degrees
+     * per side, positive when the wand lies posterior of the joint's
+     * flexion axis: the chord function's plane turned back by it about
+     * the segment, as Plug-in Gait applies its thigh and shank rotation
+     * offsets. Default 0 (the wand in the flexion plane) */
+    double thigh_rotation_deg[2];
+    double shank_rotation_deg[2];
+    /* A static trial's knee and ankle centres (gait_kin_static_apply):
+     * [side][x, y, z] metres from the lateral marker M, x along P - M (P
+     * the proximal centre: hip for the knee, knee for the ankle), y medial
+     * across it in the plane of P, M and the wand, z = x X y. Finite: the
+     * centre is put there in every frame (GAIT_CENTRE_STATIC; widths and
+     * rotations then unused for that joint); default NaN */
+    double knee_node_m[2][3];
+    double ankle_node_m[2][3];
+    double foot_offset_deg[2]; /* [left, right] added to the foot angle when the foot is the
+                                  ankle->toe line (no heel point); default 0 */
+    double heel_offset_deg[2]; /* [left, right] added to the foot angle when it is the heel->toe
+                                  line; default 0 */
     int foot_flat;             /* no heel point: each stride's foot angle (ankle->toe line) taken as
                                   level over the middle half of that foot's single support, as
                                   Plug-in Gait's "foot flat" static calibration levels the foot
@@ -217,6 +240,49 @@ void gait_kin_options_default(gait_kin_options *o);
  * label. */
 int gait_kin_joints_from_trial(const gait_trial *t, const gait_kin_options *o,
                                gait_kin_joints **out, gait_error *err);
+
+/* ------------------------------------------------------------------------
+ * Static (standing) trial calibration, Plug-in Gait marker sets
+ * ------------------------------------------------------------------------ */
+
+/* What a standing trial of the session measures, [left, right], NaN where
+ * the markers do not allow it. Medial markers (knee: LKNM, LMKNE, LKNEM,
+ * LMFC; ankle: LMED, LMMA, LMMAL, LANKM, LANM; R alike) put the knee and
+ * ankle centres midway and give the widths (the markers' distance less a
+ * marker diameter); against them the wands' offsets; the foot offsets
+ * level a walk's foot line as the static's reference reads it. Angles in
+ * degrees. */
+typedef struct gait_kin_static {
+    size_t n_frames;              /* frames of the pelvis markers averaged */
+    double motion_m;              /* the largest RMS distance of a marker from its mean */
+    gait_trial_measures measures; /* the static's PROCESSING, widths replaced where measured */
+    double marker_radius_m;       /* used */
+    double thigh_rotation_deg[2]; /* THI wand from the knee flexion axis (KNE - medial),
+                                     posterior positive (gait_kin_options) */
+    double shank_rotation_deg[2]; /* TIB wand from the ankle axis (ANK - medial malleolus) */
+    double tibial_torsion_deg[2]; /* the ankle axis from the knee axis about the shank,
+                                     external positive (reported; not applied) */
+    double knee_node_m[2][3];     /* the centres as gait_kin_options' nodes (NaN: none) */
+    double ankle_node_m[2][3];
+    double foot_offset_deg[2];    /* for a walk's ankle->toe foot line (no heel markers) */
+    double heel_offset_deg[2];    /* for a heel->toe foot line: 0 unless foot_flat */
+    int foot_flat;                /* the reference: 1 the floor (options.foot_flat, Plug-in
+                                     Gait's "foot flat"), 0 the static's heel->toe line */
+    gait_kin_centres centres;     /* the static's own joint centre methods */
+} gait_kin_static;
+
+/* Calibrate on a standing trial t (Plug-in Gait markers, the subject still:
+ * GAIT_EINVAL naming the motion otherwise) with the hip centre and
+ * measurements of o (NULL: defaults); o->foot_flat picks the foot's
+ * reference. out untouched on failure. */
+int gait_kin_static_calibrate(const gait_trial *t, const gait_kin_options *o,
+                              gait_kin_static *out, gait_error *err);
+
+/* The calibration into a walk's options: widths and leg lengths where o
+ * leaves them NaN (what a command line gives wins), the wand and foot
+ * offsets where measured; with foot offsets, o->foot_flat is cleared (the
+ * foot is levelled in the static instead of in each stride). */
+void gait_kin_static_apply(const gait_kin_static *c, gait_kin_options *o);
 
 /* ------------------------------------------------------------------------
  * Signal processing (single series; NaN = missing sample)

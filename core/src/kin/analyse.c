@@ -263,12 +263,13 @@ static seg_def seg_setup(const kin_ctx *c, int seg)
     default: d.j0 = GAIT_JOINT_HEEL_R; d.j1 = GAIT_JOINT_TOE_R; break;
     }
     int foot = seg == GAIT_SEG_FOOT_L || seg == GAIT_SEG_FOOT_R;
-    d.off = 0.0;
+    int side = seg == GAIT_SEG_FOOT_R;
+    d.off = foot ? c->o.heel_offset_deg[side] : 0.0;
     if (foot && !c->present[d.j0]) {
         /* no heel: the ankle->toe line, offset by the option (or
          * levelled per stride: level_feet) */
-        d.j0 = seg == GAIT_SEG_FOOT_L ? GAIT_JOINT_ANKLE_L : GAIT_JOINT_ANKLE_R;
-        d.off = c->o.foot_flat ? 0.0 : c->o.foot_offset_deg;
+        d.j0 = side ? GAIT_JOINT_ANKLE_R : GAIT_JOINT_ANKLE_L;
+        d.off = c->o.foot_flat ? 0.0 : c->o.foot_offset_deg[side];
     }
     d.kind = foot ? 2 : seg == GAIT_KIN_SEG_TRUNK ? 1 : 0;
     return d;

@@ -58,7 +58,9 @@ void gait_kin_options_default(gait_kin_options *o)
         o->ankle_width_m[s] = NAN;
     }
     o->marker_radius_m = NAN;
-    o->foot_offset_deg = 0.0;
+    for (int s = 0; s < 2; s++)
+        for (int k = 0; k < 3; k++)
+            o->knee_node_m[s][k] = o->ankle_node_m[s][k] = NAN;
     o->min_stride_s = 0.6;
     o->max_stride_s = 2.5;
 }
@@ -67,7 +69,8 @@ void kin_centres_unknown(gait_kin_centres *c)
 {
     memset(c, 0, sizeof *c);
     for (int s = 0; s < 2; s++)
-        c->leg_length_m[s] = c->knee_width_m[s] = c->ankle_width_m[s] = NAN;
+        c->leg_length_m[s] = c->knee_width_m[s] = c->ankle_width_m[s] = c->thigh_rotation_deg[s] =
+            c->shank_rotation_deg[s] = NAN;
     c->marker_radius_m = NAN;
 }
 
@@ -380,13 +383,15 @@ static void medial_offset(double *p, const double ey[3], int left, double width,
 
 /* J on the Thales circle over P-M (right angle at J) at |J - M| = d: with
  * L = |P - M|, u = (P - M) / L and v the unit vector of the P, M, W plane
- * orthogonal to u on the medial side,
- *   J = M + (d^2 / L) u + d sqrt(1 - d^2 / L^2) v,
- * the closed form of the point Vicon's chord function iterates to. */
+ * orthogonal to u on the medial side, turned about u by beta,
+ *   v' = cos(beta) v + sin(beta) (u x v),
+ *   J = M + (d^2 / L) u + d sqrt(1 - d^2 / L^2) v',
+ * the closed form of the point Vicon's chord function iterates to (beta:
+ * its rotation of the wand plane by the static trial's offset). */
 int kin_chord(const double P[3], const double M[3], const double W[3], double d,
-              const double medial[3], double J[3])
+              const double medial[3], double beta, double J[3])
 {
-    if (!fin3(P) || !fin3(M) || !fin3(W) || !fin3(medial) || !(d > 0.0))
+    if (!fin3(P) || !fin3(M) || !fin3(W) || !fin3(medial) || !(d > 0.0) || !isfinite(beta))
         return -1;
     double u[3], w[3], n[3], v[3];
     sub3(P, M, u);
@@ -401,10 +406,80 @@ int kin_chord(const double P[3], const double M[3], const double W[3], double d,
     if (dot3(v, medial) < 0.0)
         for (int k = 0; k < 3; k++)
             v[k] = -v[k];
+    if (beta != 0.0) {
+        double uv[3], cb = cos(beta), sb = sin(beta);
+        cross3(u, v, uv);
+        for (int k = 0; k < 3; k++)
+            v[k] = cb * v[k] + sb * uv[k];
+    }
     double a = d * d / L, b = d * sqrt(1.0 - (d / L) * (d / L));
     for (int k = 0; k < 3; k++)
         J[k] = M[k] + a * u[k] + b * v[k];
     return 0;
+}
+
+/* The frame of a chord at M: e1 = u = (P - M) / |P - M|, e2 the medial
+ * unit across u in the plane of P, M, W, e3 = e1 x e2. -1 when degenerate. */
+static int node_frame(const double P[3], const double M[3], const double W[3], const double medial[3],
+                      double e1[3], double e2[3], double e3[3])
+{
+    if (!fin3(P) || !fin3(M) || !fin3(W) || !fin3(medial))
+        return -1;
+    double w[3], n[3];
+    sub3(P, M, e1);
+    if (unit3(e1) != 0)
+        return -1;
+    sub3(W, M, w);
+    cross3(e1, w, n);
+    if (unit3(n) != 0)
+        return -1;
+    cross3(n, e1, e2);
+    if (dot3(e2, medial) < 0.0)
+        for (int k = 0; k < 3; k++)
+            e2[k] = -e2[k];
+    cross3(e1, e2, e3);
+    return 0;
+}
+
+/* A centre fixed in the segment's markers (a static trial's, measured
+ * there from medial markers): J = M + x e1 + y e2 + z e3 in the chord's
+ * frame, with node = (x, y, z) = ((C - M) . e1, (C - M) . e2, (C - M) . e3)
+ * in the static. The chord is its special case x = d^2 / L, z = 0 (turned
+ * by beta: z != 0); a malleolar axis inclined to the shank (the centre off
+ * the Thales circle) needs the general one. */
+int kin_node(const double P[3], const double M[3], const double W[3], const double medial[3],
+             const double node[3], double J[3])
+{
+    double e1[3], e2[3], e3[3];
+    if (!fin3(node) || node_frame(P, M, W, medial, e1, e2, e3) != 0)
+        return -1;
+    for (int k = 0; k < 3; k++)
+        J[k] = M[k] + node[0] * e1[k] + node[1] * e2[k] + node[2] * e3[k];
+    return 0;
+}
+
+int kin_node_of(const double P[3], const double M[3], const double W[3], const double medial[3],
+                const double C[3], double node[3])
+{
+    double e1[3], e2[3], e3[3], d[3];
+    if (!fin3(C) || node_frame(P, M, W, medial, e1, e2, e3) != 0)
+        return -1;
+    sub3(C, M, d);
+    node[0] = dot3(d, e1);
+    node[1] = dot3(d, e2);
+    node[2] = dot3(d, e3);
+    return 0;
+}
+
+/* A wand turned by alpha posterior of the flexion axis turns the chord's
+ * medial direction the same way about u = P - M (up the segment): u x v
+ * points forward on the left (u up, v to the right), back on the right,
+ * so the medial direction is found again by beta = -alpha on the left and
+ * +alpha on the right. */
+double kin_wand_beta(double alpha_deg, int left)
+{
+    double b = alpha_deg * M_PI / 180.0;
+    return left ? -b : b;
 }
 
 /* Whether marker idx (-1: absent) is measured in any of the n frames (a
@@ -521,27 +596,38 @@ static int fill_pelvis_set(const gait_trial *t, const labels *L, gait_markerset 
             legl[s] = mean_dist(t, s == 0 ? id.lasi : id.rasi, leg[s].ankle, n);
         }
     }
-    int chord[2][2];
+    int chord[2][2], node[2][2];
     for (int s = 0; s < 2; s++) {
         chord[s][0] = isfinite(kw[s]) && measured(t, leg[s].thigh, n);
         chord[s][1] = isfinite(aw[s]) && measured(t, leg[s].tibia, n);
+        /* a static trial's centres as nodes of the wand frames: they need
+         * the wand, and the ankle's the knee's (its proximal point) */
+        node[s][0] = fin3(o->knee_node_m[s]) && measured(t, leg[s].thigh, n);
+        node[s][1] = fin3(o->ankle_node_m[s]) && measured(t, leg[s].tibia, n);
     }
     gait_kin_centres *ce = &J->centres;
+    double beta[2][2];
     ce->hip = harrington ? GAIT_HJC_HARRINGTON : GAIT_HJC_DAVIS;
     ce->marker_radius_m = mr;
     for (int s = 0; s < 2; s++) {
         J->present[gait_joint_side(GAIT_JOINT_HIP_L, s == 0 ? GAIT_SIDE_LEFT : GAIT_SIDE_RIGHT)] = 1;
         int pig = ms == GAIT_MARKERSET_PIG;
-        ce->knee[s] = !pig || !isfinite(kw[s]) ? GAIT_CENTRE_MARKER
+        ce->knee[s] = pig && node[s][0] ? GAIT_CENTRE_STATIC
+                      : !pig || !isfinite(kw[s]) ? GAIT_CENTRE_MARKER
                       : chord[s][0]            ? GAIT_CENTRE_CHORD
                                                : GAIT_CENTRE_MEDIAL;
-        ce->ankle[s] = !pig || !isfinite(aw[s]) ? GAIT_CENTRE_MARKER
+        ce->ankle[s] = pig && node[s][1] ? GAIT_CENTRE_STATIC
+                       : !pig || !isfinite(aw[s]) ? GAIT_CENTRE_MARKER
                        : chord[s][1]            ? GAIT_CENTRE_CHORD
                                                 : GAIT_CENTRE_MEDIAL;
         ce->leg_length_m[s] = harrington ? NAN : legl[s];
         ce->leg_measured[s] = !harrington && leg_given[s];
         ce->knee_width_m[s] = ce->knee[s] ? kw[s] : NAN;
         ce->ankle_width_m[s] = ce->ankle[s] ? aw[s] : NAN;
+        ce->thigh_rotation_deg[s] = ce->knee[s] == GAIT_CENTRE_CHORD ? o->thigh_rotation_deg[s] : NAN;
+        ce->shank_rotation_deg[s] = ce->ankle[s] == GAIT_CENTRE_CHORD ? o->shank_rotation_deg[s] : NAN;
+        beta[s][0] = kin_wand_beta(o->thigh_rotation_deg[s], s == 0);
+        beta[s][1] = kin_wand_beta(o->shank_rotation_deg[s], s == 0);
     }
     J->present[GAIT_JOINT_PELVIS] = 1;
     J->present[GAIT_JOINT_PELVIS_UP] = 1;
@@ -588,13 +674,21 @@ static int fill_pelvis_set(const gait_trial *t, const labels *L, gait_markerset 
                 memcpy(ank, aj, sizeof ank);
                 /* a frame without its wand is a gap, filled as one: the
                  * fallback there would jump by the wand's sagittal share */
-                if (!chord[s][0])
+                if (node[s][0]) {
+                    if (kin_node(hip, kne, pt(t, leg[s].thigh, f), med, o->knee_node_m[s], kj) != 0)
+                        set_nan3(kj);
+                } else if (!chord[s][0])
                     medial_offset(kj, ey, left, kw[s], mr);
-                else if (kin_chord(hip, kne, pt(t, leg[s].thigh, f), 0.5 * kw[s] + mr, med, kj) != 0)
+                else if (kin_chord(hip, kne, pt(t, leg[s].thigh, f), 0.5 * kw[s] + mr, med,
+                                        beta[s][0], kj) != 0)
                     set_nan3(kj);
-                if (!chord[s][1])
+                if (node[s][1]) {
+                    if (kin_node(kj, ank, pt(t, leg[s].tibia, f), med, o->ankle_node_m[s], aj) != 0)
+                        set_nan3(aj);
+                } else if (!chord[s][1])
                     medial_offset(aj, ey, left, aw[s], mr);
-                else if (kin_chord(kj, ank, pt(t, leg[s].tibia, f), 0.5 * aw[s] + mr, med, aj) != 0)
+                else if (kin_chord(kj, ank, pt(t, leg[s].tibia, f), 0.5 * aw[s] + mr, med,
+                                        beta[s][1], aj) != 0)
                     set_nan3(aj);
             }
         }

@@ -692,6 +692,170 @@ static double label_dist(const gait_trial *t, const char *a, const char *b)
     return m ? s / (double)m : NAN;
 }
 
+/* The wand rotation offsets a lab's Plug-in Gait model used (a static
+ * trial's, which these files do not store), recovered from its own knee
+ * and ankle centres (LFEO, LTIO) frame by frame, by a computation of its
+ * own: about u = P - M (proximal centre, lateral marker) the angle from
+ * the plane through the centre to the wand's, n_c = (M - C) and n_w =
+ * (W - M) across u, posterior positive (a turn about u, up the segment,
+ * that is positive on the left and negative on the right):
+ *   alpha = +-atan2((n_c x n_w) . u, n_c . n_w); the median of the frames. */
+static double wand_alpha(const double *P, const double *M, const double *W, const double *C, int left)
+{
+    double u[3], nc[3], nw[3];
+    for (int k = 0; k < 3; k++)
+        u[k] = P[k] - M[k], nc[k] = M[k] - C[k], nw[k] = W[k] - M[k];
+    double uu = sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);
+    for (int k = 0; k < 3; k++)
+        u[k] /= uu;
+    double dc = nc[0] * u[0] + nc[1] * u[1] + nc[2] * u[2];
+    double dw = nw[0] * u[0] + nw[1] * u[1] + nw[2] * u[2];
+    for (int k = 0; k < 3; k++)
+        nc[k] -= dc * u[k], nw[k] -= dw * u[k];
+    double x[3] = {nc[1] * nw[2] - nc[2] * nw[1], nc[2] * nw[0] - nc[0] * nw[2],
+                   nc[0] * nw[1] - nc[1] * nw[0]};
+    double a = atan2(x[0] * u[0] + x[1] * u[1] + x[2] * u[2],
+                     nc[0] * nw[0] + nc[1] * nw[1] + nc[2] * nw[2]) * 180.0 / M_PI;
+    if (fabs(a) > 90.0) /* the wand's line, oriented laterally */
+        a = a > 0 ? a - 180.0 : a + 180.0;
+    return left ? a : -a;
+}
+
+/* The same centres as nodes of the wand frame at M (e1 along P - M, e2
+ * medial across it in the P, M, W plane, e3 = e1 x e2), the medial side
+ * that of the pelvis' other hip centre. */
+static void wand_node(const double *P, const double *M, const double *W, const double *C,
+                      const double *other_hip, double node[3])
+{
+    double e1[3], e2[3], e3[3], w[3], d[3], m[3];
+    for (int k = 0; k < 3; k++)
+        e1[k] = P[k] - M[k], w[k] = W[k] - M[k], d[k] = C[k] - M[k], m[k] = other_hip[k] - M[k];
+    double n1 = sqrt(e1[0] * e1[0] + e1[1] * e1[1] + e1[2] * e1[2]);
+    for (int k = 0; k < 3; k++)
+        e1[k] /= n1;
+    double dw = w[0] * e1[0] + w[1] * e1[1] + w[2] * e1[2];
+    for (int k = 0; k < 3; k++)
+        e2[k] = w[k] - dw * e1[k];
+    double n2 = sqrt(e2[0] * e2[0] + e2[1] * e2[1] + e2[2] * e2[2]);
+    double sg = (e2[0] * m[0] + e2[1] * m[1] + e2[2] * m[2]) < 0 ? -1.0 : 1.0;
+    for (int k = 0; k < 3; k++)
+        e2[k] *= sg / n2;
+    e3[0] = e1[1] * e2[2] - e1[2] * e2[1];
+    e3[1] = e1[2] * e2[0] - e1[0] * e2[2];
+    e3[2] = e1[0] * e2[1] - e1[1] * e2[0];
+    node[0] = d[0] * e1[0] + d[1] * e1[1] + d[2] * e1[2];
+    node[1] = d[0] * e2[0] + d[1] * e2[1] + d[2] * e2[2];
+    node[2] = d[0] * e3[0] + d[1] * e3[1] + d[2] * e3[2];
+}
+
+static void wand_offsets(const gait_trial *t, gait_kin_options *o, const char *name, int nodes)
+{
+    gait_kin_joints *j = NULL;
+    gait_error e;
+    if (gait_kin_joints_from_trial(t, o, &j, &e) != GAIT_OK) {
+        GAIT_CHECK(0, "%s: %s", name, e.msg);
+        return;
+    }
+    size_t n = j->n_frames;
+    double *a = malloc((n ? n : 1) * 4 * sizeof *a);
+    for (int s = 0; s < 2 && a; s++)
+        for (int q = 0; q < 2; q++) {
+            char lm[8], lw[8], lc[8], lp[8];
+            snprintf(lm, sizeof lm, "%c%s", "LR"[s], q ? "ANK" : "KNE");
+            snprintf(lw, sizeof lw, "%c%s", "LR"[s], q ? "TIB" : "THI");
+            snprintf(lc, sizeof lc, "%c%s", "LR"[s], q ? "TIO" : "FEO");
+            snprintf(lp, sizeof lp, "%cFEO", "LR"[s]);
+            int im = gait_trial_find(t, lm), iw = gait_trial_find(t, lw), ic = gait_trial_find(t, lc),
+                ip = gait_trial_find(t, lp);
+            size_t m = 0;
+            for (size_t f = 0; im >= 0 && iw >= 0 && ic >= 0 && ip >= 0 && f < n; f++) {
+                /* the thigh about our hip centre; the shank about the
+                 * lab's knee centre, as its ankle chord took it */
+                const double *P = q ? gait_trial_point(t, f, (size_t)ip)
+                                    : j->xyz + (f * GAIT_JOINT_COUNT +
+                                                gait_joint_side(GAIT_JOINT_HIP_L,
+                                                                s ? GAIT_SIDE_RIGHT : GAIT_SIDE_LEFT)) * 3;
+                double v = wand_alpha(P, gait_trial_point(t, f, (size_t)im),
+                                      gait_trial_point(t, f, (size_t)iw),
+                                      gait_trial_point(t, f, (size_t)ic), s == 0);
+                double nd[3];
+                wand_node(P, gait_trial_point(t, f, (size_t)im), gait_trial_point(t, f, (size_t)iw),
+                          gait_trial_point(t, f, (size_t)ic),
+                          j->xyz + (f * GAIT_JOINT_COUNT +
+                                    gait_joint_side(GAIT_JOINT_HIP_L, s ? GAIT_SIDE_LEFT : GAIT_SIDE_RIGHT)) * 3,
+                          nd);
+                if (isfinite(v) && isfinite(nd[0] + nd[1] + nd[2])) {
+                    a[m] = v;
+                    for (int k = 0; k < 3; k++)
+                        a[(size_t)(k + 1) * n + m] = nd[k];
+                    m++;
+                }
+            }
+            if (nodes) {
+                double *dst = q ? o->ankle_node_m[s] : o->knee_node_m[s];
+                for (int k = 0; k < 3; k++) {
+                    double *col = a + (size_t)(k + 1) * n;
+                    qsort(col, m, sizeof *col, cmp_dbl);
+                    dst[k] = m ? col[m / 2] : NAN;
+                }
+                printf("%s: %s %s centre node (%.1f, %.1f, %.1f) mm (from Plug-in Gait's centres)\n",
+                       name, s ? "right" : "left", q ? "ankle" : "knee", 1e3 * dst[0], 1e3 * dst[1],
+                       1e3 * dst[2]);
+            }
+            qsort(a, m, sizeof *a, cmp_dbl);
+            double med = m ? a[m / 2] : 0.0, lo = m ? a[m / 20] : 0.0, hi = m ? a[m - 1 - m / 20] : 0.0;
+            printf("%s: %s %s wand offset %.2f deg (5-95 %% of %zu frames %.2f..%.2f; from "
+                   "Plug-in Gait's centres)\n", name, s ? "right" : "left", q ? "shank" : "thigh",
+                   med, m, lo, hi);
+            GAIT_CHECK(m > 100 && hi - lo < 1.0, "%s: the %s offset not constant (%.2f..%.2f)", name,
+                       q ? "shank" : "thigh", lo, hi);
+            (q ? o->shank_rotation_deg : o->thigh_rotation_deg)[s] = med;
+        }
+    free(a);
+    gait_kin_joints_free(j);
+}
+
+/* A standing trial made of one frame of the walk (frame f held for 20
+ * frames), with the medial markers a static of that lab would carry: each
+ * lateral marker mirrored through the lab's own centre (LKNM = 2 LFEO -
+ * LKNE, LMED = 2 LTIO - LANK). NULL when a marker is missing there. */
+static gait_trial *frozen_static(const gait_trial *t, size_t f)
+{
+    size_t np = gait_trial_n_points(t);
+    gait_trial *st = NULL;
+    if (gait_trial_create(&st, 20, np + 4, gait_trial_rate(t), NULL) != GAIT_OK)
+        return NULL;
+    double *x = gait_trial_xyz(st);
+    for (size_t i = 0; i < np; i++) {
+        gait_trial_set_label(st, i, gait_trial_label(t, i), NULL);
+        for (size_t g = 0; g < 20; g++)
+            memcpy(x + (g * (np + 4) + i) * 3, gait_trial_point(t, f, i), 3 * sizeof(double));
+    }
+    static const char *const med[4][3] = {{"LKNM", "LKNE", "LFEO"}, {"RKNM", "RKNE", "RFEO"},
+                                           {"LMED", "LANK", "LTIO"}, {"RMED", "RANK", "RTIO"}};
+    for (int q = 0; q < 4; q++) {
+        int a = gait_trial_find(t, med[q][1]), c = gait_trial_find(t, med[q][2]);
+        if (a < 0 || c < 0) {
+            gait_trial_free(st);
+            return NULL;
+        }
+        const double *pa = gait_trial_point(t, f, (size_t)a), *pc = gait_trial_point(t, f, (size_t)c);
+        gait_trial_set_label(st, np + (size_t)q, med[q][0], NULL);
+        for (size_t g = 0; g < 20; g++)
+            for (int k = 0; k < 3; k++)
+                x[(g * (np + 4) + np + (size_t)q) * 3 + (size_t)k] = 2.0 * pc[k] - pa[k];
+    }
+    int sign;
+    int ax = gait_trial_up_axis(t, &sign);
+    if (ax >= 0)
+        gait_trial_set_up_axis(st, ax, sign);
+    gait_trial_measures ms;
+    gait_trial_measures_unknown(&ms);
+    ms.marker_diameter_m = 0.014;
+    gait_trial_set_measures(st, &ms);
+    return st;
+}
+
 static void pig_angles(const char *rel, int measures)
 {
     const char *name = strrchr(rel, '/') + 1;
@@ -727,6 +891,29 @@ static void pig_angles(const char *rel, int measures)
         gait_kin_options_default(&o);
         o.hjc = GAIT_HJC_DAVIS;
         o.foot_flat = 1;
+        if (measures == 2 || measures == 3)
+            wand_offsets(t, &o, name, measures > 2);
+        if (measures == 4) {
+            /* the calibration itself, on a static made of the walk's middle
+             * frame: its nodes must be those the lab's model carried */
+            gait_trial *st = frozen_static(t, gait_trial_n_frames(t) / 2);
+            gait_kin_static cal;
+            gait_kin_options so = o;
+            so.foot_flat = 0;
+            GAIT_CHECK(st && gait_kin_static_calibrate(st, &so, &cal, &e) == GAIT_OK, "%s: static: %s",
+                       name, st ? e.msg : "no frame");
+            if (st) {
+                printf("%s: static of frame %zu: knee widths %.1f / %.1f mm, thigh wand %.2f / %.2f "
+                       "deg, shank wand %.2f / %.2f deg, tibial torsion %.1f / %.1f deg\n", name,
+                       gait_trial_n_frames(t) / 2, 1e3 * cal.measures.knee_width_m[0],
+                       1e3 * cal.measures.knee_width_m[1], cal.thigh_rotation_deg[0],
+                       cal.thigh_rotation_deg[1], cal.shank_rotation_deg[0], cal.shank_rotation_deg[1],
+                       cal.tibial_torsion_deg[0], cal.tibial_torsion_deg[1]);
+                gait_kin_static_apply(&cal, &o);
+                GAIT_CHECK(o.foot_flat == 1, "%s: no heel marker, no foot offset: still levelled", name);
+                gait_trial_free(st);
+            }
+        }
         GAIT_CHECK(gait_kin_analyse_trial(t, &o, &r, &e) == GAIT_OK, "%s: %s", name, e.msg);
     } else {
         r = analyse_default(t, name, &o);
@@ -780,9 +967,11 @@ static void pig_angles(const char *rel, int measures)
              * chord function; with them (and its Davis hip) gait-pig.c3d's
              * hip and knee are Vicon's within 0.3 and 0.6 deg RMS;
              * gait-pig-nz.c3d's knee stays 2.6-3.3 deg off: its knee
-             * centre sits 8-10 mm from the chord's, where a THI wand
-             * turned 7.5-8.5 deg about the thigh would put it (a static
-             * trial's thigh rotation offset, not stored) */
+             * centre sits 8-10 mm from the chord's, where its THI wands,
+             * turned 8.9 and 7.6 deg about the thigh, put it (a static
+             * trial's thigh rotation offsets, not stored: recovered from
+             * its centres, measures 2, the knee is Vicon's within 0.6 deg
+             * RMS) */
             /* the pelvic tilt ranges over 2-3 deg of a cycle: its RMS
              * is the test, r only that it follows */
             /* the ankle: Plug-in Gait's foot axis is levelled in a
@@ -790,7 +979,7 @@ static void pig_angles(const char *rel, int measures)
              * the ankle->toe line is 13-15 deg off it, levelled at
              * mid-stance (foot_flat) within 1.3 deg RMS */
             double lim = q == 3 ? (measures ? 2.0 : 1e9) : q == 2 ? 1.0 : !measures ? (q ? 1e9 : 4.0)
-                       : strstr(name, "-nz") ? (q ? 4.0 : 1.5) : (q ? 1.0 : 0.5);
+                       : strstr(name, "-nz") ? (q ? (measures > 1 ? 1.0 : 4.0) : 1.5) : (q ? 1.0 : 0.5);
             GAIT_CHECK(m > 80 && rms < lim && rr > (q == 2 ? 0.9 : 0.97),
                        "%s: r %.3f, RMS %.1f (limit %.1f)", lab[sd][q], rr, rms, lim);
         }
@@ -827,8 +1016,15 @@ static void pig_angles(const char *rel, int measures)
                 double mean = m ? sum / (double)m : NAN;
                 printf("%s: %s joint centre against Plug-in Gait's %s: %.1f mm mean (%zu "
                        "frames)\n", name, gait_kin_joint_name(jx), lb, 1e3 * mean, m);
-                if (!strstr(name, "-nz"))
-                    GAIT_CHECK(m > 100 && mean < (q ? 0.001 : 0.003), "%s: %s %.1f mm from %s",
+                /* gait-pig-nz.c3d's lab turned its wands (8.9 / 7.6 deg
+                 * at the thigh) and put its ankle centres off the chord's
+                 * right angle (100-104 deg: medial malleoli in its
+                 * static): with the wand rotations its knee centres are
+                 * Vicon's within 0.5 mm, as nodes (measures 3) its knee
+                 * and ankle centres within 0.2 and 0.1 mm */
+                int nz = strstr(name, "-nz") != NULL;
+                if (!nz || measures >= 3 || (measures == 2 && q == 1))
+                    GAIT_CHECK(m > 100 && mean < (q ? 0.001 : nz ? 0.0045 : 0.003), "%s: %s %.1f mm from %s",
                                name, gait_kin_joint_name(jx), 1e3 * mean, lb);
             }
         }
@@ -903,6 +1099,12 @@ int main(void)
     pig_angles("c3d/gait-pig-nz.c3d", 0);
     pig_angles("c3d/gait-pig.c3d", 1);
     pig_angles("c3d/gait-pig-nz.c3d", 1);
+    pig_angles("c3d/gait-pig.c3d", 2);
+    pig_angles("c3d/gait-pig-nz.c3d", 2);
+    pig_angles("c3d/gait-pig.c3d", 3);
+    pig_angles("c3d/gait-pig-nz.c3d", 3);
+    pig_angles("c3d/gait-pig.c3d", 4);
+    pig_angles("c3d/gait-pig-nz.c3d", 4);
     other_trials();
     opensim_vs_ik();
     return gait_test_report();

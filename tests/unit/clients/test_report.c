@@ -254,7 +254,10 @@ int main(void)
                        strstr(out, "\"joint_centres\":{\"hip\":\"davis\",\"knee\":[\"chord\","
                                    "\"chord\"],\"ankle\":[\"chord\",\"chord\"]") &&
                        strstr(out, "\"ankle_width_m\":{\"left\":0.0710,\"right\":0.0712},"
-                                   "\"foot\":\"ankle_toe_levelled\""),
+                                   "\"thigh_rotation_deg\":{\"left\":0.0000,\"right\":0.0000},"
+                                   "\"shank_rotation_deg\":{\"left\":0.0000,\"right\":0.0000},"
+                                   "\"foot\":\"ankle_toe_levelled\"") &&
+                       strstr(out, "\"static_calibration\":null"),
                    "report with widths: %.400s %s", out, err);
         snprintf(path, sizeof path, "%s/p.html", dir);
         char *ph = slurp(path);

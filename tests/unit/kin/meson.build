@@ -11,6 +11,13 @@ test('kin', executable('test_kin', files('test_kin.c'),
     dependencies : [gait_kin_dep, gait_io_dep, kin_synth_dep, alloc_count_dep, cmocka_dep, m_dep]),
   env : test_env, suite : ['unit', 'kin'], timeout : 30)
 
+# Static trial calibration (Plug-in Gait's widths, wand offsets, tibial
+# torsion, foot offsets) against a constructed subject, and a walk's chord
+# centres from its offsets.
+test('kin_static', executable('test_kin_static', files('test_static.c'),
+    dependencies : [gait_kin_dep, gait_io_dep, kin_synth_dep, cmocka_dep, m_dep]),
+  depends : gait_exe, env : test_env, suite : ['unit', 'kin'], timeout : 60)
+
 # Every allocation of core's entry points failed in turn (tests/common/
 # alloc_count's failure injection): GAIT_ENOMEM or a worked-around failure,
 # never a crash. Skipped under AddressSanitizer.

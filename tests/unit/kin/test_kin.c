@@ -639,23 +639,23 @@ static void test_chord(void **state)
     v3(tmp, M, 0.12, ax);
     v3(W, tmp, 0.05, e); /* a wand 5 cm out, 12 cm up the thigh */
     const double medial[3] = {0.0, -1.0, 0.0};
-    assert_int_equal(kin_chord(P, M, W, d, medial, out), 0);
+    assert_int_equal(kin_chord(P, M, W, d, medial, 0.0, out), 0);
     for (int k = 0; k < 3; k++)
         assert_true(fabs(out[k] - J[k]) < 1e-12);
     /* the other side of the P-M line is the lateral solution */
     const double lateral[3] = {0.0, 1.0, 0.0};
-    assert_int_equal(kin_chord(P, M, W, d, lateral, out), 0);
+    assert_int_equal(kin_chord(P, M, W, d, lateral, 0.0, out), 0);
     assert_true(fabs(out[1] - J[1]) > 0.05);
     /* no solution (d beyond |P - M|), a wand on the P-M line, NaN: -1,
      * the output untouched */
     double keep[3] = {1, 2, 3};
-    assert_int_equal(kin_chord(P, M, W, 2.0, medial, keep), -1);
+    assert_int_equal(kin_chord(P, M, W, 2.0, medial, 0.0, keep), -1);
     double pm[3];
     v3(pm, P, -1.0, M);
     v3(tmp, M, 0.3, pm);
-    assert_int_equal(kin_chord(P, M, tmp, d, medial, keep), -1);
+    assert_int_equal(kin_chord(P, M, tmp, d, medial, 0.0, keep), -1);
     tmp[0] = NAN;
-    assert_int_equal(kin_chord(P, M, tmp, d, medial, keep), -1);
+    assert_int_equal(kin_chord(P, M, tmp, d, medial, 0.0, keep), -1);
     assert_true(keep[0] == 1 && keep[1] == 2 && keep[2] == 3);
 
     /* the pipeline: a Plug-in Gait set with wands, the pelvis of
@@ -765,7 +765,7 @@ static void test_foot_flat(void **state)
     gait_kin_result *r0, *r1;
     assert_int_equal(gait_kin_analyse_joints(j, &o, &r0, NULL), GAIT_OK);
     o.foot_flat = 1;
-    o.foot_offset_deg = 5.0; /* unused when levelled */
+    o.foot_offset_deg[0] = o.foot_offset_deg[1] = 5.0; /* unused when levelled */
     assert_int_equal(gait_kin_analyse_joints(j, &o, &r1, NULL), GAIT_OK);
     size_t n = gait_kin_result_n_strides(r0);
     assert_true(n >= 4);

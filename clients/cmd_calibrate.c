@@ -1,0 +1,111 @@
+/* gait calibrate: what a session's standing trial measures (Plug-in Gait
+ * markers): the knee and ankle centres and widths from medial markers,
+ * the wands' rotation offsets, tibial torsion and the foot offsets, which
+ * inspect, invdyn and report apply to the session's walks with --static. */
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "commands.h"
+#include "gait/io.h"
+#include "gait/kin.h"
+#include "kinopts.h"
+
+static void usage(FILE *f)
+{
+    fprintf(f,
+            "usage: gait calibrate STATIC [--foot-flat] [--hjc H] [--leg-length M[,M]]\n"
+            "                      [--marker-diameter M] [--json]\n"
+            "\n"
+            "Calibrates on a standing trial of Plug-in Gait markers (the subject still;\n"
+            "a walk is refused): with medial markers (LKNM, LMKNE or LKNEM at the knee,\n"
+            "LMED, LMMA or LANKM at the ankle; R alike) the knee and ankle centres lie\n"
+            "midway and the widths are the markers' distance less a marker diameter;\n"
+            "against those the THI and TIB wands' rotation offsets (posterior\n"
+            "positive) and the tibial torsion (external positive); the foot offsets\n"
+            "that level a walk's foot line as this trial's heel-to-toe line (or, with\n"
+            "--foot-flat, the floor) reads. The session's walks take them with\n"
+            "gait inspect|invdyn|report --static STATIC.\n"
+            "  --json          one JSON object on stdout\n");
+    fputs(GC_KIN_OPTIONS_USAGE, f);
+    fprintf(f, "exit codes: 0 ok, 1 refused (not a standing Plug-in Gait trial, unreadable),\n"
+               "2 usage, 4 file not found\n");
+}
+
+static void side_line(const char *what, const double v[2], double scale, const char *unit)
+{
+    printf("  %-22s", what);
+    for (int s = 0; s < 2; s++) {
+        if (isfinite(v[s]))
+            printf(" %9.2f", scale * v[s]);
+        else
+            printf(" %9s", "-");
+    }
+    printf("  %s\n", unit);
+}
+
+int gait_cmd_calibrate(int argc, char **argv)
+{
+    const char *path = NULL;
+    int json = 0, kr;
+    gait_kin_options o;
+    gait_kin_options_default(&o);
+    for (int i = 1; i < argc; i++) {
+        if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) {
+            usage(stdout);
+            return GAIT_EXIT_OK;
+        } else if (!strcmp(argv[i], "--json")) {
+            json = 1;
+        } else if ((kr = gc_kin_option("calibrate", argc, argv, &i, &o)) != 0) {
+            if (kr < 0)
+                return GAIT_EXIT_USAGE;
+        } else if (argv[i][0] == '-' && argv[i][1]) {
+            fprintf(stderr, "gait calibrate: unknown option '%s'\n\n", argv[i]);
+            usage(stderr);
+            return GAIT_EXIT_USAGE;
+        } else if (!path) {
+            path = argv[i];
+        } else {
+            fprintf(stderr, "gait calibrate: one static trial ('%s')\n", argv[i]);
+            return GAIT_EXIT_USAGE;
+        }
+    }
+    if (!path) {
+        usage(stderr);
+        return GAIT_EXIT_USAGE;
+    }
+    gc_static st;
+    memset(&st, 0, sizeof st);
+    st.path = path;
+    int rc = gc_static_apply("calibrate", &st, &o);
+    if (rc)
+        return rc;
+    const gait_kin_static *c = &st.cal;
+    if (json) {
+        gc_static_cal_json(stdout, path, c);
+        fputc('\n', stdout);
+    } else {
+        printf("static trial %s: %zu frames, markers still within %.1f mm RMS, marker "
+               "diameter %.1f mm\n", path, c->n_frames, 1e3 * c->motion_m, 2e3 * c->marker_radius_m);
+        printf("  %-22s %9s %9s\n", "", "left", "right");
+        side_line("knee width", c->measures.knee_width_m, 1e3, "mm (medial markers)");
+        side_line("ankle width", c->measures.ankle_width_m, 1e3, "mm");
+        side_line("thigh wand rotation", c->thigh_rotation_deg, 1.0, "deg (posterior +)");
+        side_line("shank wand rotation", c->shank_rotation_deg, 1.0, "deg (posterior +)");
+        side_line("tibial torsion", c->tibial_torsion_deg, 1.0, "deg (external +)");
+        side_line(c->foot_flat ? "foot offset (flat)" : "foot offset", c->foot_offset_deg, 1.0,
+                  "deg (ankle->toe line)");
+        side_line("heel offset", c->heel_offset_deg, 1.0, "deg (heel->toe line)");
+        for (int s = 0; s < 2; s++)
+            for (int q = 0; q < 2; q++) {
+                const double *n = q ? c->ankle_node_m[s] : c->knee_node_m[s];
+                if (isfinite(n[0]) && isfinite(n[1]) && isfinite(n[2]))
+                    printf("  %s %s centre: %.1f mm along the segment, %.1f medial, %.1f across "
+                           "the wand plane, from the %s marker\n",
+                           s ? "right" : "left", q ? "ankle" : "knee", 1e3 * n[0], 1e3 * n[1],
+                           1e3 * n[2], q ? "ANK" : "KNE");
+            }
+    }
+    return ferror(stdout) ? GAIT_EXIT_FAIL : GAIT_EXIT_OK;
+}

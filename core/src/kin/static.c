@@ -1,0 +1,389 @@
+/* Static (standing) trial calibration of a Plug-in Gait marker set: the
+ * knee and ankle widths and centres from medial markers, the wands'
+ * rotation offsets, the tibial torsion and the foot offsets, which the
+ * walks of the same session then take (gait_kin_static_apply). */
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "gait/kin.h"
+#include "kin/kin_internal.h"
+
+#define RAD2DEG_S (180.0 / M_PI)
+
+/* The subject stands still: a marker that moves more than this (the RMS
+ * of its distance from its mean position) is not a standing trial. */
+#define STATIC_MAX_MOTION_M 0.05
+
+static double dot(const double *a, const double *b)
+{
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+}
+static void cross(const double *a, const double *b, double *r)
+{
+    r[0] = a[1] * b[2] - a[2] * b[1];
+    r[1] = a[2] * b[0] - a[0] * b[2];
+    r[2] = a[0] * b[1] - a[1] * b[0];
+}
+static int unit(double *a)
+{
+    double n = sqrt(dot(a, a));
+    if (!(n > 1e-9))
+        return -1;
+    for (int k = 0; k < 3; k++)
+        a[k] /= n;
+    return 0;
+}
+static int fin(const double *p)
+{
+    return isfinite(p[0]) && isfinite(p[1]) && isfinite(p[2]);
+}
+/* a minus its component along the unit u, made unit; -1 when none is left */
+static int perp(const double *a, const double *u, double *r)
+{
+    double d = dot(a, u);
+    for (int k = 0; k < 3; k++)
+        r[k] = a[k] - d * u[k];
+    return unit(r);
+}
+
+/* The first of '|'-separated labels the trial has, -1 when none. */
+static int find_alias(const gait_trial *t, const char *aliases)
+{
+    char want[GAIT_LABEL_MAX];
+    const char *p = aliases;
+    while (*p) {
+        size_t k = 0;
+        while (*p && *p != '|' && k + 1 < sizeof want)
+            want[k++] = *p++;
+        want[k] = '\0';
+        if (*p == '|')
+            p++;
+        int i = gait_trial_find(t, want);
+        if (i >= 0)
+            return i;
+    }
+    return -1;
+}
+
+/* Mean position of point idx over the trial's frames where it is valid,
+ * and the RMS distance of those samples from it; NaN when absent. */
+static void mean_point(const gait_trial *t, int idx, double out[3], double *rms, size_t *n_out)
+{
+    out[0] = out[1] = out[2] = NAN;
+    *rms = NAN;
+    *n_out = 0;
+    if (idx < 0)
+        return;
+    size_t n = gait_trial_n_frames(t), m = 0;
+    double s[3] = {0, 0, 0};
+    for (size_t f = 0; f < n; f++) {
+        const double *p = gait_trial_point(t, f, (size_t)idx);
+        if (!fin(p))
+            continue;
+        for (int k = 0; k < 3; k++)
+            s[k] += p[k];
+        m++;
+    }
+    if (!m)
+        return;
+    for (int k = 0; k < 3; k++)
+        out[k] = s[k] / (double)m;
+    double e = 0.0;
+    for (size_t f = 0; f < n; f++) {
+        const double *p = gait_trial_point(t, f, (size_t)idx);
+        if (!fin(p))
+            continue;
+        double d[3] = {p[0] - out[0], p[1] - out[1], p[2] - out[2]};
+        e += dot(d, d);
+    }
+    *rms = sqrt(e / (double)m);
+    *n_out = m;
+}
+
+/* Mean of joint jx of J over its valid frames. */
+static void mean_joint(const gait_kin_joints *J, int jx, double out[3])
+{
+    double s[3] = {0, 0, 0};
+    size_t m = 0;
+    for (size_t f = 0; f < J->n_frames; f++) {
+        const double *p = J->xyz + (f * KIN_J + (size_t)jx) * 3;
+        if (!fin(p))
+            continue;
+        for (int k = 0; k < 3; k++)
+            s[k] += p[k];
+        m++;
+    }
+    for (int k = 0; k < 3; k++)
+        out[k] = m ? s[k] / (double)m : NAN;
+}
+
+/* The angle of a direction w from a reference lateral direction l about
+ * the segment axis u (both first projected orthogonal to u), positive
+ * when w lies posterior of l:
+ *   alpha = atan2(-(w . a), w . l),  a = u x m (left), m x u (right),
+ * with m = -l the medial direction and a the anterior one (u up the
+ * segment: on the left u x m points forward). Degrees; NaN when a
+ * direction vanishes along u. */
+static double rotation_about(const double u[3], const double w_in[3], const double l_in[3], int left)
+{
+    double w[3], l[3], m[3], a[3];
+    if (perp(w_in, u, w) != 0 || perp(l_in, u, l) != 0)
+        return NAN;
+    for (int k = 0; k < 3; k++)
+        m[k] = -l[k];
+    if (left)
+        cross(u, m, a);
+    else
+        cross(m, u, a);
+    return atan2(-dot(w, a), dot(w, l)) * RAD2DEG_S;
+}
+
+/* A wand's rotation offset: the chord plane of P (proximal centre), M
+ * (lateral marker), W (wand) against the plane of P, M and the true
+ * centre C, about u = P - M. Its lateral line is the component of W - M
+ * orthogonal to u, oriented away from C as kin_chord orients it. */
+static double wand_offset(const double P[3], const double M[3], const double W[3], const double C[3],
+                          int left)
+{
+    double u[3] = {P[0] - M[0], P[1] - M[1], P[2] - M[2]};
+    if (unit(u) != 0)
+        return NAN;
+    double w[3] = {W[0] - M[0], W[1] - M[1], W[2] - M[2]};
+    double l[3] = {M[0] - C[0], M[1] - C[1], M[2] - C[2]};
+    double wp[3], lp[3];
+    if (perp(w, u, wp) != 0 || perp(l, u, lp) != 0)
+        return NAN;
+    if (dot(wp, lp) < 0.0) /* a line: the lateral of its two directions */
+        for (int k = 0; k < 3; k++)
+            wp[k] = -wp[k];
+    return rotation_about(u, wp, lp, left);
+}
+
+/* Foot line angle in the static's sagittal plane (forward fw, up up):
+ * atan2(d . up, d . fw), degrees, the gait_kin.h foot convention. */
+static double foot_line(const double a[3], const double b[3], const double fw[3], const double up[3])
+{
+    double d[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]};
+    return atan2(dot(d, up), dot(d, fw)) * RAD2DEG_S;
+}
+
+void gait_kin_static_apply(const gait_kin_static *c, gait_kin_options *o)
+{
+    if (!c || !o)
+        return;
+    for (int s = 0; s < 2; s++) {
+        if (!isfinite(o->knee_width_m[s]))
+            o->knee_width_m[s] = c->measures.knee_width_m[s];
+        if (!isfinite(o->ankle_width_m[s]))
+            o->ankle_width_m[s] = c->measures.ankle_width_m[s];
+        if (!isfinite(o->leg_length_m[s]))
+            o->leg_length_m[s] = c->measures.leg_length_m[s];
+        if (isfinite(c->thigh_rotation_deg[s]))
+            o->thigh_rotation_deg[s] = c->thigh_rotation_deg[s];
+        if (isfinite(c->shank_rotation_deg[s]))
+            o->shank_rotation_deg[s] = c->shank_rotation_deg[s];
+        if (fin(c->knee_node_m[s]))
+            memcpy(o->knee_node_m[s], c->knee_node_m[s], sizeof o->knee_node_m[s]);
+        if (fin(c->ankle_node_m[s]))
+            memcpy(o->ankle_node_m[s], c->ankle_node_m[s], sizeof o->ankle_node_m[s]);
+        if (isfinite(c->foot_offset_deg[s]))
+            o->foot_offset_deg[s] = c->foot_offset_deg[s];
+        if (isfinite(c->heel_offset_deg[s]))
+            o->heel_offset_deg[s] = c->heel_offset_deg[s];
+    }
+    if (!isfinite(o->marker_radius_m))
+        o->marker_radius_m = c->marker_radius_m;
+    /* the foot is levelled in the static now, not in each stride */
+    if (isfinite(c->foot_offset_deg[0]) || isfinite(c->foot_offset_deg[1]))
+        o->foot_flat = 0;
+}
+
+int gait_kin_static_calibrate(const gait_trial *t, const gait_kin_options *opt, gait_kin_static *out,
+                              gait_error *err)
+{
+    if (!t || !out)
+        return gait_error_set(err, GAIT_EINVAL, "static calibration: NULL trial or output");
+    const char *name = gait_trial_name(t);
+    gait_markerset ms = gait_markerset_detect(t);
+    if (ms != GAIT_MARKERSET_PIG)
+        return gait_error_set(err, GAIT_EINVAL,
+                              "%s: a static calibration needs a Plug-in Gait marker set "
+                              "(LASI, RASI, LKNE, RKNE, LANK, RANK, ...), not '%s'",
+                              name, gait_markerset_name(ms));
+    gait_kin_options o;
+    if (opt)
+        o = *opt;
+    else
+        gait_kin_options_default(&o);
+    gait_kin_static c;
+    memset(&c, 0, sizeof c);
+    gait_trial_measures_get(t, &c.measures);
+    c.foot_flat = o.foot_flat != 0;
+    for (int s = 0; s < 2; s++) {
+        c.thigh_rotation_deg[s] = c.shank_rotation_deg[s] = c.tibial_torsion_deg[s] = NAN;
+        c.foot_offset_deg[s] = c.heel_offset_deg[s] = NAN;
+        for (int k = 0; k < 3; k++)
+            c.knee_node_m[s][k] = c.ankle_node_m[s][k] = NAN;
+    }
+    c.marker_radius_m = isfinite(o.marker_radius_m)         ? o.marker_radius_m
+                        : isfinite(c.measures.marker_diameter_m) ? 0.5 * c.measures.marker_diameter_m
+                                                                 : 0.007;
+    const double mr = c.marker_radius_m;
+
+    /* the markers, averaged over the standing frames */
+    static const char *const names[2][9] = {
+        {"LASI", "LKNE", "LKNM|LMKNE|LKNEM|LMFC|LKNEEMED", "LTHI", "LANK",
+         "LMED|LMMA|LMMAL|LANKM|LANM|LMMALL", "LTIB", "LHEE", "LTOE"},
+        {"RASI", "RKNE", "RKNM|RMKNE|RKNEM|RMFC|RKNEEMED", "RTHI", "RANK",
+         "RMED|RMMA|RMMAL|RANKM|RANM|RMMALL", "RTIB", "RHEE", "RTOE"}};
+    enum { ASI, KNE, KNM, THI, ANK, MED, TIB, HEE, TOE, NM };
+    double P[2][NM][3];
+    int have[2][NM];
+    size_t frames = 0;
+    c.motion_m = 0.0;
+    for (int s = 0; s < 2; s++)
+        for (int q = 0; q < NM; q++) {
+            double rms;
+            size_t m;
+            mean_point(t, find_alias(t, names[s][q]), P[s][q], &rms, &m);
+            have[s][q] = m > 0;
+            if (m) {
+                c.motion_m = fmax(c.motion_m, rms);
+                if (q == ASI)
+                    frames = frames > m ? frames : m;
+            }
+        }
+    if (!have[0][ASI] || !have[1][ASI] || !have[0][KNE] || !have[1][KNE] || !have[0][ANK] ||
+        !have[1][ANK])
+        return gait_error_set(err, GAIT_ENOTFOUND,
+                              "%s: no frame of the pelvis, knee and ankle markers to calibrate on",
+                              name);
+    if (c.motion_m > STATIC_MAX_MOTION_M)
+        return gait_error_set(err, GAIT_EINVAL,
+                              "%s: not a standing trial: a marker moves %.0f mm RMS about its "
+                              "mean (at most %.0f mm for a static calibration)",
+                              name, 1e3 * c.motion_m, 1e3 * STATIC_MAX_MOTION_M);
+    c.n_frames = frames;
+
+    /* the static's own joint centres (its hip centre; the knee and ankle
+     * where no medial marker is), from its measurements */
+    gait_kin_options jo = o;
+    jo.foot_flat = 0;
+    jo.marker_radius_m = mr;
+    for (int s = 0; s < 2; s++) {
+        jo.thigh_rotation_deg[s] = jo.shank_rotation_deg[s] = 0.0;
+        for (int k = 0; k < 3; k++)
+            jo.knee_node_m[s][k] = jo.ankle_node_m[s][k] = NAN;
+    }
+    gait_kin_joints *J = NULL;
+    int rc = gait_kin_joints_from_trial(t, &jo, &J, err);
+    if (rc != GAIT_OK)
+        return rc;
+    c.centres = J->centres;
+    double pel_up[3], pel_c[3];
+    mean_joint(J, GAIT_JOINT_PELVIS_UP, pel_up);
+    mean_joint(J, GAIT_JOINT_PELVIS, pel_c);
+    double hjc[2][3], kjc_j[2][3], ajc_j[2][3];
+    for (int s = 0; s < 2; s++) {
+        gait_side sd = s ? GAIT_SIDE_RIGHT : GAIT_SIDE_LEFT;
+        mean_joint(J, gait_joint_side(GAIT_JOINT_HIP_L, sd), hjc[s]);
+        mean_joint(J, gait_joint_side(GAIT_JOINT_KNEE_L, sd), kjc_j[s]);
+        mean_joint(J, gait_joint_side(GAIT_JOINT_ANKLE_L, sd), ajc_j[s]);
+    }
+    int up_axis = J->up_axis, up_sign = J->up_sign;
+    gait_kin_joints_free(J);
+
+    /* the static's sagittal plane: up the lab's vertical (the trial's, else
+     * the lab axis nearest the pelvis' up axis), forward the ASIS line's
+     * horizontal normal pointing away from the back */
+    double pu[3] = {pel_up[0] - pel_c[0], pel_up[1] - pel_c[1], pel_up[2] - pel_c[2]};
+    if (!fin(pu) || unit(pu) != 0)
+        return gait_error_set(err, GAIT_EINVAL, "%s: no pelvis frame in the static trial", name);
+    double up[3] = {0, 0, 0};
+    if (up_axis >= 0 && up_axis <= 2 && (up_sign == 1 || up_sign == -1)) {
+        up[up_axis] = up_sign;
+    } else {
+        int ax = 0;
+        for (int k = 1; k < 3; k++)
+            if (fabs(pu[k]) > fabs(pu[ax]))
+                ax = k;
+        up[ax] = pu[ax] > 0 ? 1.0 : -1.0;
+    }
+    double yl[3] = {P[0][ASI][0] - P[1][ASI][0], P[0][ASI][1] - P[1][ASI][1],
+                    P[0][ASI][2] - P[1][ASI][2]}; /* to the left */
+    double fw[3];
+    cross(yl, up, fw); /* y x z = x: forward */
+    if (perp(fw, up, fw) != 0)
+        return gait_error_set(err, GAIT_EINVAL, "%s: the ASIS line is vertical", name);
+
+    for (int s = 0; s < 2; s++) {
+        int left = s == 0;
+        double kjc[3], ajc[3];
+        /* a medial marker: the centre midway, the width the markers'
+         * distance less a marker diameter (a caliper's width, bone to
+         * bone, as Plug-in Gait's KneeWidth and AnkleWidth) */
+        if (have[s][KNM]) {
+            for (int k = 0; k < 3; k++)
+                kjc[k] = 0.5 * (P[s][KNE][k] + P[s][KNM][k]);
+            double d[3] = {P[s][KNE][0] - P[s][KNM][0], P[s][KNE][1] - P[s][KNM][1],
+                           P[s][KNE][2] - P[s][KNM][2]};
+            c.measures.knee_width_m[s] = sqrt(dot(d, d)) - 2.0 * mr;
+        } else {
+            memcpy(kjc, kjc_j[s], sizeof kjc);
+        }
+        if (have[s][MED]) {
+            for (int k = 0; k < 3; k++)
+                ajc[k] = 0.5 * (P[s][ANK][k] + P[s][MED][k]);
+            double d[3] = {P[s][ANK][0] - P[s][MED][0], P[s][ANK][1] - P[s][MED][1],
+                           P[s][ANK][2] - P[s][MED][2]};
+            c.measures.ankle_width_m[s] = sqrt(dot(d, d)) - 2.0 * mr;
+        } else {
+            memcpy(ajc, ajc_j[s], sizeof ajc);
+        }
+        /* the centres as nodes of the walk's wand frames, exact whatever
+         * the anatomy (a malleolar axis inclined to the shank puts the
+         * ankle centre off the chord's right angle by 10 deg and more) */
+        double med[3];
+        for (int k = 0; k < 3; k++)
+            med[k] = left ? -yl[k] : yl[k];
+        if (have[s][KNM] && have[s][THI] && fin(hjc[s]) &&
+            kin_node_of(hjc[s], P[s][KNE], P[s][THI], med, kjc, c.knee_node_m[s]) != 0)
+            c.knee_node_m[s][0] = c.knee_node_m[s][1] = c.knee_node_m[s][2] = NAN;
+        if (have[s][MED] && have[s][TIB] && fin(kjc) &&
+            kin_node_of(kjc, P[s][ANK], P[s][TIB], med, ajc, c.ankle_node_m[s]) != 0)
+            c.ankle_node_m[s][0] = c.ankle_node_m[s][1] = c.ankle_node_m[s][2] = NAN;
+        /* the wands against the flexion axes the medial markers give */
+        if (have[s][KNM] && have[s][THI] && fin(hjc[s]))
+            c.thigh_rotation_deg[s] = wand_offset(hjc[s], P[s][KNE], P[s][THI], kjc, left);
+        if (have[s][MED] && have[s][TIB] && fin(kjc))
+            c.shank_rotation_deg[s] = wand_offset(kjc, P[s][ANK], P[s][TIB], ajc, left);
+        /* tibial torsion: the ankle axis' lateral direction from the
+         * knee's about the shank, posterior (external) positive */
+        if (have[s][KNM] && have[s][MED]) {
+            double u[3] = {kjc[0] - ajc[0], kjc[1] - ajc[1], kjc[2] - ajc[2]};
+            double lk[3] = {P[s][KNE][0] - P[s][KNM][0], P[s][KNE][1] - P[s][KNM][1],
+                            P[s][KNE][2] - P[s][KNM][2]};
+            double la[3] = {P[s][ANK][0] - P[s][MED][0], P[s][ANK][1] - P[s][MED][1],
+                            P[s][ANK][2] - P[s][MED][2]};
+            if (unit(u) == 0)
+                c.tibial_torsion_deg[s] = rotation_about(u, la, lk, left);
+        }
+        /* the foot: Plug-in Gait's static plantarflexion offset. The
+         * reference is the heel->toe line, or the floor (foot flat: the
+         * heel taken at the toe's height); a walk's foot line (ankle->toe
+         * without heel markers, heel->toe with them) reads that reference
+         * in the static:
+         *   offset = theta_ref - theta_line(static) */
+        if (have[s][TOE] && fin(ajc)) {
+            double ref = c.foot_flat         ? 0.0
+                         : have[s][HEE] ? foot_line(P[s][HEE], P[s][TOE], fw, up)
+                                        : NAN;
+            c.foot_offset_deg[s] = ref - foot_line(ajc, P[s][TOE], fw, up);
+            if (have[s][HEE])
+                c.heel_offset_deg[s] = ref - foot_line(P[s][HEE], P[s][TOE], fw, up);
+        }
+    }
+    *out = c;
+    return GAIT_OK;
+}
