@@ -199,18 +199,25 @@ void gait_kin_static_apply(const gait_kin_static *c, gait_kin_options *o)
         o->foot_flat = 0;
 }
 
+static int not_pig(gait_error *err, const char *name, gait_markerset ms)
+{
+    return gait_error_set(err, GAIT_EINVAL,
+                          "%s: a static calibration needs a Plug-in Gait marker set (LASI, RASI, "
+                          "LKNE, RKNE, LANK, RANK, ...), not '%s'",
+                          name, gait_markerset_name(ms));
+}
+
 int gait_kin_static_calibrate(const gait_trial *t, const gait_kin_options *opt, gait_kin_static *out,
                               gait_error *err)
 {
     if (!t || !out)
         return gait_error_set(err, GAIT_EINVAL, "static calibration: NULL trial or output");
     const char *name = gait_trial_name(t);
+    /* UNKNOWN also when the label table could not be allocated: the
+     * joints below tell that apart (GAIT_ENOMEM) */
     gait_markerset ms = gait_markerset_detect(t);
-    if (ms != GAIT_MARKERSET_PIG)
-        return gait_error_set(err, GAIT_EINVAL,
-                              "%s: a static calibration needs a Plug-in Gait marker set "
-                              "(LASI, RASI, LKNE, RKNE, LANK, RANK, ...), not '%s'",
-                              name, gait_markerset_name(ms));
+    if (ms != GAIT_MARKERSET_PIG && ms != GAIT_MARKERSET_UNKNOWN)
+        return not_pig(err, name, ms);
     gait_kin_options o;
     if (opt)
         o = *opt;
@@ -256,7 +263,8 @@ int gait_kin_static_calibrate(const gait_trial *t, const gait_kin_options *opt, 
         }
     if (!have[0][ASI] || !have[1][ASI] || !have[0][KNE] || !have[1][KNE] || !have[0][ANK] ||
         !have[1][ANK])
-        return gait_error_set(err, GAIT_ENOTFOUND,
+        return ms == GAIT_MARKERSET_UNKNOWN ? not_pig(err, name, ms)
+                                            : gait_error_set(err, GAIT_ENOTFOUND,
                               "%s: no frame of the pelvis, knee and ankle markers to calibrate on",
                               name);
     if (c.motion_m > STATIC_MAX_MOTION_M)
@@ -278,8 +286,15 @@ int gait_kin_static_calibrate(const gait_trial *t, const gait_kin_options *opt, 
     }
     gait_kin_joints *J = NULL;
     int rc = gait_kin_joints_from_trial(t, &jo, &J, err);
+    if (rc == GAIT_ENOTFOUND && ms == GAIT_MARKERSET_UNKNOWN)
+        return not_pig(err, name, ms);
     if (rc != GAIT_OK)
         return rc;
+    if (J->markerset != GAIT_MARKERSET_PIG) {
+        ms = J->markerset;
+        gait_kin_joints_free(J);
+        return not_pig(err, name, ms);
+    }
     c.centres = J->centres;
     double pel_up[3], pel_c[3];
     mean_joint(J, GAIT_JOINT_PELVIS_UP, pel_up);

@@ -319,6 +319,57 @@ static void free_kin(void *p)
     gait_kin_result_free(p);
 }
 
+/* A standing Plug-in Gait subject with medial markers (test_static.c has
+ * the exact construction; here only the allocations matter). */
+static gait_trial *static_pig_trial(void)
+{
+    static const char *const lab[] = {"LASI", "RASI", "LPSI", "RPSI", "LKNE", "RKNE", "LKNM",
+                                      "RKNM", "LTHI", "RTHI", "LANK", "RANK", "LMED", "RMED",
+                                      "LTIB", "RTIB", "LTOE", "RTOE", "LHEE", "RHEE"};
+    static const double p[20][3] = {
+        {0.10, 0.125, 1.00}, {0.10, -0.125, 1.00}, {-0.06, 0.05, 1.00}, {-0.06, -0.05, 1.00},
+        {0.06, 0.16, 0.50}, {0.06, -0.16, 0.50}, {0.06, 0.04, 0.50}, {0.06, -0.04, 0.50},
+        {0.07, 0.17, 0.70}, {0.07, -0.17, 0.70}, {0.03, 0.13, 0.08}, {0.03, -0.13, 0.08},
+        {0.03, 0.05, 0.09}, {0.03, -0.05, 0.09}, {0.04, 0.14, 0.25}, {0.04, -0.14, 0.25},
+        {0.20, 0.10, 0.03}, {0.20, -0.10, 0.03}, {-0.02, 0.09, 0.04}, {-0.02, -0.09, 0.04}};
+    gait_trial *t = NULL;
+    assert_int_equal(gait_trial_create(&t, 10, 20, 100.0, NULL), GAIT_OK);
+    for (size_t i = 0; i < 20; i++)
+        gait_trial_set_label(t, i, lab[i], NULL);
+    for (size_t f = 0; f < 10; f++)
+        memcpy(gait_trial_xyz(t) + f * 60, p, sizeof p);
+    gait_trial_set_up_axis(t, 2, 1);
+    return t;
+}
+
+typedef struct static_ctx {
+    gait_trial *t;
+    gait_kin_static cal;
+} static_ctx;
+
+static int op_static(void *ctx, void **out)
+{
+    static_ctx *c = ctx;
+    int rc = gait_kin_static_calibrate(c->t, NULL, &c->cal, NULL);
+    if (!rc)
+        *out = &c->cal;
+    return rc;
+}
+
+static void free_none(void *p)
+{
+    (void)p;
+}
+
+static unsigned char *static_bytes(const void *p, size_t *len)
+{
+    unsigned char *b = malloc(sizeof(gait_kin_static));
+    if (b)
+        memcpy(b, p, sizeof(gait_kin_static));
+    *len = b ? sizeof(gait_kin_static) : 0;
+    return b;
+}
+
 static int op_kin_stream(void *ctx, void **out)
 {
     (void)ctx;
@@ -588,6 +639,9 @@ static void test_oom_io_kin(void **state)
     free(fg);
     sweep("gait_kin_analyse_trial", op_kin, free_kin, NULL, t);
     sweep("gait_kin_stream_create", op_kin_stream, free_kin_stream, NULL, NULL);
+    static_ctx sc = { static_pig_trial(), { 0 } };
+    sweep("gait_kin_static_calibrate", op_static, free_none, static_bytes, &sc);
+    gait_trial_free(sc.t);
     sweep("gait_fit_setup", op_fit_setup, free_fit, NULL, NULL);
     /* the 7-link model and the MPC-driven simulation's workspace */
     sweep("gait_sim_model_create", op_sim_model, free_sim_model, NULL, NULL);
