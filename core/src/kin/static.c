@@ -240,9 +240,9 @@ int gait_kin_static_calibrate(const gait_trial *t, const gait_kin_options *opt, 
 
     /* the markers, averaged over the standing frames */
     static const char *const names[2][9] = {
-        {"LASI", "LKNE", "LKNM|LMKNE|LKNEM|LMFC|LKNEEMED", "LTHI", "LANK",
+        {"LASI", "LKNE", "LKNM|LMKNE|LMKN|LKNEM|LMFC|LKNEEMED", "LTHI", "LANK",
          "LMED|LMMA|LMMAL|LANKM|LANM|LMMALL", "LTIB", "LHEE", "LTOE"},
-        {"RASI", "RKNE", "RKNM|RMKNE|RKNEM|RMFC|RKNEEMED", "RTHI", "RANK",
+        {"RASI", "RKNE", "RKNM|RMKNE|RMKN|RKNEM|RMFC|RKNEEMED", "RTHI", "RANK",
          "RMED|RMMA|RMMAL|RANKM|RANM|RMMALL", "RTIB", "RHEE", "RTOE"}};
     enum { ASI, KNE, KNM, THI, ANK, MED, TIB, HEE, TOE, NM };
     double P[2][NM][3];

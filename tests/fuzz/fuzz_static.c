@@ -1,0 +1,91 @@
+/* Fuzz target: static trial calibration and a walk's centres from it. A
+ * standing Plug-in Gait subject (16 markers with medial ones, 3 frames)
+ * whose coordinates the input replaces, as pairs of (index, value): any
+ * IEEE value (NaN, infinities, huge, a marker pair at one point, a pelvis
+ * gone flat); options from the first byte. The calibration must return 0
+ * or an error, and a walk made of the same frames must take what it gave. */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "fuzz.h"
+#include "gait/kin.h"
+#include "gait/trial.h"
+
+const char *const fuzz_corpus_dir = "none";
+const char *const fuzz_corpus_suffix = ".none";
+const size_t fuzz_corpus_max = 0;
+const char fuzz_seed[] = "\x01";
+const size_t fuzz_seed_len = 1;
+enum { NP = 20, NF = 3 };
+static const char *const lab[NP] = {"LASI", "RASI", "LPSI", "RPSI", "LKNE", "RKNE", "LKNM",
+                                    "RKNM", "LTHI", "RTHI", "LANK", "RANK", "LMED", "RMED",
+                                    "LTIB", "RTIB", "LTOE", "RTOE", "LHEE", "RHEE"};
+static const double pose[NP][3] = {
+    {0.10, 0.125, 1.00}, {0.10, -0.125, 1.00}, {-0.06, 0.05, 1.00}, {-0.06, -0.05, 1.00},
+    {0.06, 0.16, 0.50}, {0.06, -0.16, 0.50}, {0.06, 0.04, 0.50}, {0.06, -0.04, 0.50},
+    {0.07, 0.17, 0.70}, {0.07, -0.17, 0.70}, {0.03, 0.13, 0.08}, {0.03, -0.13, 0.08},
+    {0.03, 0.05, 0.09}, {0.03, -0.05, 0.09}, {0.04, 0.14, 0.25}, {0.04, -0.14, 0.25},
+    {0.20, 0.10, 0.03}, {0.20, -0.10, 0.03}, {-0.02, 0.09, 0.04}, {-0.02, -0.09, 0.04}};
+
+/* A seed that moves every marker of frame 1 by a millimetre (a subject's
+ * sway): the byte flips of the driver then land in coordinates. */
+unsigned char *fuzz_extra_seed(size_t *len)
+{
+    size_t n = 1 + (size_t)NP * 3 * 9;
+    unsigned char *b = malloc(n);
+    if (!b) {
+        *len = 0;
+        return NULL;
+    }
+    b[0] = 1;
+    size_t q = 1;
+    for (unsigned k = 0; k < NP * 3; k++) {
+        double v = pose[k / 3][k % 3] + 0.001;
+        uint64_t u;
+        memcpy(&u, &v, sizeof u);
+        b[q++] = (unsigned char)(NP * 3 + k);
+        for (int i = 7; i >= 0; i--)
+            b[q++] = (unsigned char)(u >> (8 * i));
+    }
+    *len = n;
+    return b;
+}
+
+int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
+{
+    fuzz_in b = {data, size};
+    unsigned opt = fuzz_u8(&b);
+    gait_trial *t = NULL;
+    gait_error e;
+    if (gait_trial_create(&t, NF, NP, 100.0, &e))
+        return 0;
+    for (size_t i = 0; i < NP; i++)
+        gait_trial_set_label(t, i, lab[i], NULL);
+    double *x = gait_trial_xyz(t);
+    for (size_t f = 0; f < NF; f++)
+        memcpy(x + f * NP * 3, pose, sizeof pose);
+    while (b.n >= 9) {
+        unsigned k = fuzz_u8(&b) % (NF * NP * 3);
+        x[k] = fuzz_f64(&b);
+    }
+    if (opt & 1)
+        gait_trial_set_up_axis(t, 2, 1);
+    gait_kin_options o;
+    gait_kin_options_default(&o);
+    o.foot_flat = (opt >> 1) & 1;
+    o.hjc = (gait_hjc_method)((opt >> 2) % 3);
+    if (opt & 32)
+        o.leg_length_m[0] = o.leg_length_m[1] = 0.85;
+    gait_kin_static c;
+    if (gait_kin_static_calibrate(t, &o, &c, &e) == 0) {
+        gait_kin_options w;
+        gait_kin_options_default(&w);
+        gait_kin_static_apply(&c, &w);
+        gait_kin_joints *j = NULL;
+        if (gait_kin_joints_from_trial(t, &w, &j, &e) == 0)
+            gait_kin_joints_free(j);
+    }
+    gait_trial_free(t);
+    return 0;
+}
