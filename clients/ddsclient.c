@@ -877,7 +877,6 @@ int gc_frames_from_trial(const gait_trial *t, gc_frames *out, const char *cmd,
             }
             if (out->up_axis == gait_v1_AXIS_UNKNOWN)
                 out->up_axis = axis_of(kj->up_axis, kj->up_sign);
-            out->neck_from_pelvis = kj->neck_from_pelvis;
             done = 1;
         }
         gait_kin_joints_free(kj);

@@ -194,7 +194,6 @@ typedef struct gc_frames {
     size_t n_frames;
     double rate_hz;
     uint32_t joint_mask;           /* joints the trial provides */
-    int neck_from_pelvis;          /* NECK is the pelvis axis (gait_kin_joints) */
     int up_axis;                   /* gait_v1_Axis */
     double *xyz;                   /* [frame][gait_v1_JOINT_COUNT][3] */
     char name[128];

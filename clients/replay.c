@@ -97,7 +97,7 @@ int gr_run(gc_ctx *ctx, gr_stream *streams, size_t n, const gr_opts *o, gr_ready
         si.forward_axis = gait_v1_AXIS_UNKNOWN;
         si.length_unit = gait_v1_UNIT_METRE;
         si.joint_mask = streams[k].src->joint_mask;
-        si.neck_from_pelvis = streams[k].src->neck_from_pelvis != 0;
+        si.neck_from_pelvis = false; /* deprecated: the pelvis axis is JOINT_PELVIS_UP */
         si.has_forces = false;
         snprintf(si.claimed_subject_id, sizeof si.claimed_subject_id, "%s",
                  streams[k].claimed_subject);

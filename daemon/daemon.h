@@ -57,7 +57,7 @@ typedef struct gd_stream {
     int have_t0;
     double rate_hz;
     int up_axis, up_sign;
-    int neck_from_pelvis;        /* StreamInfo: NECK is the pelvis axis (a lower-body set) */
+    int neck_from_pelvis;        /* StreamInfo (deprecated): NECK is the pelvis axis */
     double height_m;
     char claimed_subject[64];
     /* shared, under lock */
@@ -85,7 +85,7 @@ typedef struct gd_stream {
     gait_kin_stream *kin;
     gait_kin_stream *spare_kin;  /* the last stream's, kept for the slot's next one */
     double spare_rate_hz;
-    int spare_up_axis, spare_up_sign, spare_neck_from_pelvis;
+    int spare_up_axis, spare_up_sign;
     uint32_t stride_index;
     gd_fusion_state fusion;
     gd_baseline base;            /* the own baseline its strides compare with */

@@ -131,7 +131,6 @@ static void stream_release(gd_stream *s)
         s->spare_rate_hz = s->rate_hz;
         s->spare_up_axis = s->up_axis;
         s->spare_up_sign = s->up_sign;
-        s->spare_neck_from_pelvis = s->neck_from_pelvis;
         s->kin = NULL;
     }
     free(s->ring);
@@ -254,7 +253,7 @@ static void axis_of(gait_v1_Axis a, int *axis, int *sign)
 static int make_kin(gd_daemon *d, gd_stream *s, gait_kin_stream **out)
 {
     if (s->spare_kin && s->spare_rate_hz == s->rate_hz && s->spare_up_axis == s->up_axis &&
-        s->spare_up_sign == s->up_sign && s->spare_neck_from_pelvis == s->neck_from_pelvis) {
+        s->spare_up_sign == s->up_sign) {
         gait_kin_stream_reset(s->spare_kin);
         *out = s->spare_kin;
         s->spare_kin = NULL;
@@ -266,7 +265,6 @@ static int make_kin(gd_daemon *d, gd_stream *s, gait_kin_stream **out)
     gait_kin_options_default(&o);
     o.up_axis = s->up_axis;
     o.up_sign = s->up_sign;
-    o.neck_from_pelvis = s->neck_from_pelvis;
     o.foot_flat = d->cfg.foot_flat;
     gait_error err;
     gait_error_clear(&err);
@@ -367,7 +365,7 @@ void gd_streams_on_info(gd_daemon *d, const gait_v1_StreamInfo *si, int valid)
         pthread_mutex_lock(&c->lock);
         if (c->state == GD_STREAM_FREE && !c->dirty && c->spare_kin &&
             c->spare_rate_hz == si->frame_rate_hz && c->spare_up_axis == axis &&
-            c->spare_up_sign == sign && c->spare_neck_from_pelvis == (si->neck_from_pelvis != 0))
+            c->spare_up_sign == sign)
             slot = c;
         pthread_mutex_unlock(&c->lock);
     }
@@ -895,6 +893,8 @@ void gd_streams_on_frame(gd_daemon *d, const gait_v1_Frame *f, int64_t arrival_n
     }
     gait_kin_frame kf;
     gd_frame_to_kin(f, s->check.unit_scale, s->t0_ns, &kf);
+    if (s->neck_from_pelvis)
+        gd_frame_neck_as_pelvis_axis(&kf);
     pthread_mutex_lock(&s->lock);
     if (s->state != GD_STREAM_ACTIVE) {
         /* its StreamInfo was disposed: the frames still in flight */

@@ -312,6 +312,17 @@ void gd_frame_to_kin(const gait_v1_Frame *f, double unit_scale, int64_t t0_ns, g
     }
 }
 
+void gd_frame_neck_as_pelvis_axis(gait_kin_frame *kf)
+{
+    const unsigned neck = 1u << GAIT_JOINT_NECK, up = 1u << GAIT_JOINT_PELVIS_UP;
+    if ((kf->valid & neck) && !(kf->valid & up)) {
+        memcpy(kf->xyz[GAIT_JOINT_PELVIS_UP], kf->xyz[GAIT_JOINT_NECK], sizeof kf->xyz[0]);
+        kf->valid |= up;
+    }
+    kf->xyz[GAIT_JOINT_NECK][0] = kf->xyz[GAIT_JOINT_NECK][1] = kf->xyz[GAIT_JOINT_NECK][2] = NAN;
+    kf->valid &= ~neck;
+}
+
 int gd_wire_joint_to_kin(int joint)
 {
     return joint >= 0 && joint < (int) gait_v1_JOINT_COUNT ? wire_to_kin[joint] : -1;

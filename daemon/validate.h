@@ -95,6 +95,10 @@ gait_v1_Reason gd_stride_check(const gait_v1_StrideRecord *s, double min_quality
  * from the stream's first frame t0_ns, positions in metres, the joints
  * gait/kin.h has and valid_mask marks. */
 void gd_frame_to_kin(const gait_v1_Frame *f, double unit_scale, int64_t t0_ns, gait_kin_frame *out);
+/* A sender of StreamInfo.neck_from_pelvis (deprecated: JOINT_PELVIS_UP
+ * says it) puts a lower-body set's pelvis axis in JOINT_NECK: it moves to
+ * PELVIS_UP, where no PELVIS_UP was sent, and the neck is absent. */
+void gd_frame_neck_as_pelvis_axis(gait_kin_frame *kf);
 
 /* The gait/kin.h joint of a wire joint (gait_v1_Joint), -1 when gait/kin.h
  * has none (spine mid, head) or the value is out of range. */

@@ -196,6 +196,42 @@ int main(int argc, char **argv)
         expect_rc(it_gait(&e, 20, out, sizeof out, "delete", "live01", NULL), 0, "delete live01");
     }
 
+    /* the same lower-body walk live: gait replay sends its pelvis axis as
+     * JOINT_PELVIS_UP and no neck, and gaitd's stride results score the
+     * pelvic tilt */
+    if (real) {
+        char dom[16], logp[IT_PATH_MAX + 32], wlog[IT_PATH_MAX + 32];
+        snprintf(dom, sizeof dom, "%d", e.domain);
+        snprintf(logp, sizeof logp, "%s/replay-pig.log", dir);
+        snprintf(wlog, sizeof wlog, "%s/watch-pig.log", dir);
+        const char *wv[] = { e.gait, "watch", "--domain", dom, "--count", "1", "--json",
+                             "--stream", "pig-0", "--timeout", "20", NULL };
+        pid_t wp = it_spawn(wv, wlog);
+        it_sleep(1.0);
+        const char *rv[] = { e.gait, "replay", "--domain", dom, "--stream-id", "pig-0", "--rate", "2",
+                             "--loop", "2", "--timeout", "20", pig, NULL };
+        pid_t rp = it_spawn(rv, logp);
+        int rrc = it_wait(rp, 60);
+        int wrc = it_wait(wp, 30);
+        FILE *f = fopen(wlog, "r");
+        char line[16384];
+        int pelvis = 0, knee = 0, n = 0;
+        while (f && fgets(line, sizeof line, f)) {
+            if (!strstr(line, "\"stream\":\"pig-0\""))
+                continue;
+            n++;
+            pelvis += strstr(line, "\"channel\":\"pelvis\"") != NULL;
+            knee += strstr(line, "\"channel\":\"knee\"") != NULL;
+        }
+        if (f)
+            fclose(f);
+        it_log("gait-pig.c3d live: replay exit %d, watch exit %d, %d results, pelvic tilt scored "
+               "in %d", rrc, wrc, n, pelvis);
+        if (rrc != 0 || wrc != 0 || n < 1 || pelvis < 1 || knee < 1)
+            it_fail("gait-pig.c3d live: replay %d, watch %d, %d results, %d with the pelvic tilt",
+                    rrc, wrc, n, pelvis);
+    }
+
     expect_rc(it_gait(&e, 20, out, sizeof out, "delete", ids[0], NULL), 0, "delete");
     expect_rc(it_gait(&e, 20, out, sizeof out, "show", ids[0], NULL), 4, "show deleted");
     expect_rc(it_gait(&e, 20, out, sizeof out, "delete", ids[0], NULL), 4, "delete again");

@@ -84,7 +84,9 @@ typedef enum gait_kin_joint {
      * sets with pelvis markers: ASIS and PSIS or sacrum): with it hip
      * flexion is the thigh's against the pelvis, as the clinical models
      * define it, and the pelvic tilt is measured, while NECK keeps the
-     * trunk (GAIT_STRIDE_HIP_PELVIS, GAIT_STRIDE_PELVIS_TILT). */
+     * trunk (GAIT_STRIDE_HIP_PELVIS, GAIT_STRIDE_PELVIS_TILT). A lower-body
+     * set (Plug-in Gait without C7 or shoulders) has no NECK: the trunk is
+     * unknown (its angle and length NaN, no trunk in the dynamics). */
     GAIT_JOINT_PELVIS_UP = 14,
     GAIT_JOINT_COUNT = 15
 } gait_kin_joint;
@@ -155,13 +157,6 @@ typedef struct gait_kin_joints {
     gait_markerset markerset;
     unsigned char present[GAIT_JOINT_COUNT];
     double *xyz;                  /* n_frames * GAIT_JOINT_COUNT * 3 */
-    /* 1: the marker set has no trunk markers (Plug-in Gait lower body: no
-     * C7, no shoulders) and NECK is not measured but the pelvis frame's up
-     * axis (0.5 m above the pelvis, perpendicular to the ASIS line and the
-     * ASIS-PSIS line): hip flexion is then the thigh's against the pelvis,
-     * as the clinical models define it, and the trunk is unknown (its angle
-     * and length NaN, no trunk in the dynamics). */
-    int neck_from_pelvis;
     gait_kin_centres centres;
 } gait_kin_joints;
 
@@ -223,9 +218,6 @@ typedef struct gait_kin_options {
                                   a foot never flat (equinus, toe walking) reads as flat. Default 0 */
     double min_stride_s;       /* strides shorter or longer are rejected: default 0.6 s, */
     double max_stride_s;       /*   2.5 s */
-    int neck_from_pelvis;      /* the NECK joint is the pelvis axis (gait_kin_joints): a stream's
-                                  frames of a lower-body marker set (StreamInfo); batch analyses
-                                  take it from the joints. Default 0 */
 } gait_kin_options;
 
 void gait_kin_options_default(gait_kin_options *o);
@@ -426,8 +418,7 @@ enum {
     GAIT_STRIDE_NO_FOOT_OFF = 1u << 6,   /* no toe off of this side found: foot_off NaN */
     GAIT_STRIDE_TREADMILL = 1u << 7,     /* on a treadmill (the pelvis hardly moved): stride
                                             length and speed include the belt's travel */
-    GAIT_STRIDE_HIP_PELVIS = 1u << 8,    /* hip flexion against the pelvis (PELVIS_UP, or no
-                                            trunk: a lower-body marker set, neck_from_pelvis) */
+    GAIT_STRIDE_HIP_PELVIS = 1u << 8,    /* hip flexion against the pelvis (PELVIS_UP) */
     GAIT_STRIDE_PELVIS_TILT = 1u << 9,   /* pelvis_tilt_deg measured (the pelvis markers' frame) */
     GAIT_STRIDE_FOOT_FLAT = 1u << 10     /* no heel point: the feet levelled at mid-stance
                                             (gait_kin_options.foot_flat) */
@@ -564,10 +555,8 @@ const gait_sagittal_frame *gait_kin_result_frame(const gait_kin_result *r);
  * (NaN where not available), at gait_kin_result_rate(). */
 const double *gait_kin_result_sagittal(const gait_kin_result *r, size_t *n_frames);
 /* The pelvis axis of a marker set with pelvis markers: per frame the
- * sagittal position of its top, [frame][2] like the joints there: PELVIS_UP,
- * or a lower-body set's virtual neck (gait_kin_joints.neck_from_pelvis;
- * gait_kin_result_sagittal leaves that neck NaN: no trunk position is
- * known); NULL without pelvis markers. The hip's reference for its angular
+ * sagittal position of its top (PELVIS_UP), [frame][2] like the joints
+ * there; NULL without pelvis markers. The hip's reference for its angular
  * velocity (hip power). */
 const double *gait_kin_result_pelvis_axis(const gait_kin_result *r);
 double gait_kin_result_rate(const gait_kin_result *r);

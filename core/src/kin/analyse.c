@@ -96,7 +96,7 @@ int kin_bufs_init(kin_bufs *b, size_t cap)
     b->work = malloc((3 * cap + 4) * KIN_J * 3 * sizeof *b->work);
     b->tmp = malloc((GAIT_SEG_COUNT + 2) * cap * sizeof *b->tmp);
     b->stride = malloc(sizeof *b->stride);
-    b->segc = malloc(cap * GAIT_SEG_COUNT * sizeof *b->segc);
+    b->segc = malloc(cap * KIN_SEGC * sizeof *b->segc);
     b->segc_ok = calloc(cap ? cap : 1, 1);
     if (!b->sag || !b->lab || !b->fwd || !b->filled || !b->ok || !b->work || !b->tmp ||
         !b->stride || !b->segc || !b->segc_ok) {
@@ -398,10 +398,8 @@ static int build_stride(kin_ctx *c, const kin_window *w, gait_side side, size_t 
         oheel = gait_joint_side(GAIT_JOINT_ANKLE_L, opp);
         s->quality.flags |= GAIT_STRIDE_NO_HEEL;
     }
-    if (!c->present[GAIT_JOINT_NECK] || c->o.neck_from_pelvis)
+    if (!c->present[GAIT_JOINT_NECK])
         s->quality.flags |= GAIT_STRIDE_NO_TRUNK;
-    if (c->present[GAIT_JOINT_NECK] && c->o.neck_from_pelvis)
-        s->quality.flags |= GAIT_STRIDE_HIP_PELVIS;
     if (!c->present[GAIT_JOINT_HIP_L] || !c->present[GAIT_JOINT_HIP_R])
         s->quality.flags |= GAIT_STRIDE_ONE_SIDE;
 
@@ -413,43 +411,36 @@ static int build_stride(kin_ctx *c, const kin_window *w, gait_side side, size_t 
     double *seg = c->b.tmp + c->cap; /* GAIT_SEG_COUNT x n */
     kin_tn_table tn;
     kin_tn_setup(&tn, n, GAIT_STRIDE_POINTS);
+    /* A pelvis frame (marker sets with pelvis markers): the pelvis axis'
+     * angle theta_pelvis = theta(PELVIS -> PELVIS_UP), against which hip
+     * flexion is measured, as the clinical models define it; a trunk, when
+     * measured, keeps its own angle. */
+    const int pelvis_axis = c->present[GAIT_JOINT_PELVIS_UP];
+    double *pel = pelvis_axis ? seg + (size_t)GAIT_SEG_COUNT * n : NULL;
     {
         /* raw angles of the stride's frames, from the analysis' cache */
-        seg_def d[GAIT_SEG_COUNT];
+        seg_def d[KIN_SEGC];
         for (int g = 0; g < GAIT_SEG_COUNT; g++)
             d[g] = seg_setup(c, g);
+        d[GAIT_SEG_COUNT] = (seg_def){GAIT_JOINT_PELVIS, GAIT_JOINT_PELVIS_UP, 1, 0.0};
+        const int ng = pelvis_axis ? KIN_SEGC : GAIT_SEG_COUNT;
         const size_t i0 = a0 - first;
         for (size_t i = 0; i < n; i++) {
-            double *cv = c->b.segc + (i0 + i) * GAIT_SEG_COUNT;
+            double *cv = c->b.segc + (i0 + i) * KIN_SEGC;
             if (!c->b.segc_ok[i0 + i]) {
                 const double *row = sag0 + i * KIN_J * 2;
-                for (int g = 0; g < GAIT_SEG_COUNT; g++)
+                for (int g = 0; g < ng; g++)
                     cv[g] = seg_angle(&d[g], row);
                 c->b.segc_ok[i0 + i] = 1;
             }
-            for (int g = 0; g < GAIT_SEG_COUNT; g++)
+            for (int g = 0; g < ng; g++)
                 seg[(size_t)g * n + i] = cv[g];
         }
+        for (int g = 0; g < ng; g++)
+            unwrap_deg(seg + (size_t)g * n, n);
     }
-    for (int g = 0; g < GAIT_SEG_COUNT; g++)
-        unwrap_deg(seg + (size_t)g * n, n);
     if (c->o.foot_flat)
         level_feet(c, s, seg, n);
-    /* A pelvis frame beside a measured trunk (a full-body set with pelvis
-     * markers): the pelvis axis' angle theta_pelvis = theta(PELVIS ->
-     * PELVIS_UP), against which hip flexion is measured, as the clinical
-     * models define it; the trunk keeps its own angle. */
-    double *pel = NULL;
-    if (!c->o.neck_from_pelvis && c->present[GAIT_JOINT_PELVIS_UP]) {
-        pel = seg + (size_t)GAIT_SEG_COUNT * n;
-        for (size_t i = 0; i < n; i++) {
-            const double *row = sag0 + i * KIN_J * 2;
-            const double *p = row + 2 * GAIT_JOINT_PELVIS, *q = row + 2 * GAIT_JOINT_PELVIS_UP;
-            pel[i] = isfinite(p[0]) && isfinite(p[1]) && isfinite(q[0]) && isfinite(q[1])
-                         ? trunk_angle(p, q) : NAN;
-        }
-        unwrap_deg(pel, n);
-    }
     for (int g = 0; g < GAIT_SEG_COUNT; g++)
         kin_tn_apply(&tn, seg + (size_t)g * n, 1, s->segment_deg[g]);
     for (int g = 0; g < GAIT_ANGLE_COUNT; g++) {
@@ -475,24 +466,16 @@ static int build_stride(kin_ctx *c, const kin_window *w, gait_side side, size_t 
         unwrap_deg(tmp, n);
         kin_tn_apply(&tn, tmp, 1, s->joint_deg[g]);
     }
-    /* The pelvis axis stood in for the trunk of the hip angles only: no
-     * trunk angle, position or length is known. Its own angle is the
-     * pelvic tilt, tilt = -theta(pelvis -> axis top) (anterior +). */
-    const int tilt = c->o.neck_from_pelvis && c->present[GAIT_JOINT_NECK];
-    for (int p = 0; p < GAIT_STRIDE_POINTS; p++) {
-        double *tr = &s->segment_deg[GAIT_KIN_SEG_TRUNK][p];
-        s->pelvis_tilt_deg[p] = tilt ? -*tr : NAN;
-        if (c->o.neck_from_pelvis)
-            *tr = NAN;
-    }
+    /* The pelvic tilt, tilt = -theta(pelvis -> axis top) (anterior +). */
     if (pel) {
         kin_tn_apply(&tn, pel, 1, s->pelvis_tilt_deg);
         for (int p = 0; p < GAIT_STRIDE_POINTS; p++)
             s->pelvis_tilt_deg[p] = -s->pelvis_tilt_deg[p];
-        s->quality.flags |= GAIT_STRIDE_HIP_PELVIS;
+        s->quality.flags |= GAIT_STRIDE_HIP_PELVIS | GAIT_STRIDE_PELVIS_TILT;
+    } else {
+        for (int p = 0; p < GAIT_STRIDE_POINTS; p++)
+            s->pelvis_tilt_deg[p] = NAN;
     }
-    if (tilt || pel)
-        s->quality.flags |= GAIT_STRIDE_PELVIS_TILT;
     /* Raw-time positions, resampled when the stride is longer than the
      * record holds. */
     if (n <= GAIT_STRIDE_MAX_RAW) {
@@ -511,9 +494,6 @@ static int build_stride(kin_ctx *c, const kin_window *w, gait_side side, size_t 
                     s->raw_xy[i][j][k] = tmp[i];
             }
     }
-    if (c->o.neck_from_pelvis)
-        for (size_t i = 0; i < s->n_raw; i++)
-            s->raw_xy[i][GAIT_JOINT_NECK][0] = s->raw_xy[i][GAIT_JOINT_NECK][1] = NAN;
     /* Raw heights above the stride's own floor (its lowest foot point), so
      * that a record does not depend on the frames around it. */
     double lowest = INFINITY;

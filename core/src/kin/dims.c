@@ -78,7 +78,7 @@ int gait_kin_joints_body_dims(const gait_kin_joints *j, size_t first, size_t n,
         if (!pr[ank] || !pr[toe])
             out->foot_m[sd] = NAN;
     }
-    if (!pr[GAIT_JOINT_PELVIS] || !pr[GAIT_JOINT_NECK] || j->neck_from_pelvis)
+    if (!pr[GAIT_JOINT_PELVIS] || !pr[GAIT_JOINT_NECK])
         out->trunk_m = NAN;
     if (!pr[GAIT_JOINT_HIP_L] || !pr[GAIT_JOINT_HIP_R])
         out->hip_width_m = NAN;

@@ -706,10 +706,8 @@ static int fill_pelvis_set(const gait_trial *t, const labels *L, gait_markerset 
         if (fin3(c)) {
             memcpy(row + 3 * GAIT_JOINT_NECK, c, 3 * sizeof(double));
         } else if (!trunk_markers) {
-            /* a lower-body set: the pelvis frame's up axis stands in for
-             * the trunk (neck_from_pelvis), so that hip flexion is the
-             * thigh's against the pelvis (Plug-in Gait's definition) */
-            memcpy(row + 3 * GAIT_JOINT_NECK, pu, 3 * sizeof(double));
+            /* a lower-body set: no trunk (hip flexion against PELVIS_UP) */
+            set_nan3(row + 3 * GAIT_JOINT_NECK);
         } else {
             mid3(row + 3 * GAIT_JOINT_SHOULDER_L, row + 3 * GAIT_JOINT_SHOULDER_R,
                  row + 3 * GAIT_JOINT_NECK);
@@ -723,8 +721,7 @@ static int fill_pelvis_set(const gait_trial *t, const labels *L, gait_markerset 
             if (ids[q] >= 0)
                 J->present[gait_joint_side(jl[q], s == 0 ? GAIT_SIDE_LEFT : GAIT_SIDE_RIGHT)] = 1;
     }
-    J->present[GAIT_JOINT_NECK] = 1;
-    J->neck_from_pelvis = !trunk_markers;
+    J->present[GAIT_JOINT_NECK] = (unsigned char)trunk_markers;
     return GAIT_OK;
 }
 

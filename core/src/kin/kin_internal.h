@@ -8,6 +8,7 @@
 #include "gait/kin.h"
 
 #define KIN_J GAIT_JOINT_COUNT
+#define KIN_SEGC (GAIT_SEG_COUNT + 1) /* cached angles per frame: segments, pelvis axis */
 
 /* Small allocation-free hot kernels (the lane loops of the filter and the
  * projection of a window) are compiled twice, for AVX2 and for the
@@ -121,10 +122,11 @@ typedef struct kin_bufs {
     unsigned char *ok;      /* cap: essential joints valid */
     double *work;           /* filtfilt work */
     double *tmp;            /* (GAIT_SEG_COUNT + 1) * cap scratch */
-    /* Segment angles of the window frames (cap * GAIT_SEG_COUNT, raw
-     * atan2 values before unwrapping), computed on first use by a stride
-     * of the analysis (segc_ok[i]): the strides of both sides overlap, and
-     * the stream emits both from one analysis. Cleared by kin_analyse. */
+    /* Segment angles of the window frames (cap * KIN_SEGC: the seven
+     * segments and the pelvis axis, NaN without PELVIS_UP; raw atan2 values
+     * before unwrapping), computed on first use by a stride of the analysis
+     * (segc_ok[i]): the strides of both sides overlap, and the stream emits
+     * both from one analysis. Cleared by kin_analyse. */
     double *segc;
     unsigned char *segc_ok;
     gait_stride *stride;    /* one stride being built */

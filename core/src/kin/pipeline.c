@@ -13,7 +13,7 @@ struct gait_kin_result {
     size_t n_events;
     gait_sagittal_frame frame;
     double *sag;
-    double *axis; /* the pelvis axis' top [frame][2] (neck_from_pelvis), else NULL */
+    double *axis; /* the pelvis axis' top [frame][2] (PELVIS_UP), else NULL */
     size_t n_frames;
     double rate;
     gait_markerset markerset;
@@ -122,7 +122,6 @@ static int resample_joints(const gait_kin_joints *j, double rate, size_t max_gap
     r->up_sign = j->up_sign;
     r->markerset = j->markerset;
     r->centres = j->centres;
-    r->neck_from_pelvis = j->neck_from_pelvis;
     memcpy(r->present, j->present, sizeof r->present);
     double *x = malloc((n + ny + 1) * sizeof *x);
     if (!x) {
@@ -173,7 +172,6 @@ static int analyse(const gait_kin_joints *j0, const gait_trial *t, const gait_ki
     r->centres = j->centres;
     r->n_frames = j->n_frames;
     gait_kin_options oo = *o;
-    oo.neck_from_pelvis = o->neck_from_pelvis || j->neck_from_pelvis;
     if (oo.up_axis < 0) {
         oo.up_axis = j->up_axis;
         oo.up_sign = j->up_sign;
@@ -243,23 +241,17 @@ static int analyse(const gait_kin_joints *j0, const gait_trial *t, const gait_ki
     memcpy(r->sag, c.b.sag, j->n_frames * KIN_J * 2 * sizeof *r->sag);
     for (size_t i = 0; i < j->n_frames * KIN_J; i++)
         r->sag[2 * i + 1] -= c.frame.floor_up;
-    /* the pelvis axis: the virtual neck of a lower-body set (no trunk
-     * position is known then: gait_kin_joints), else PELVIS_UP beside a
-     * measured trunk */
-    const int axis_joint = oo.neck_from_pelvis ? GAIT_JOINT_NECK
-                           : c.present[GAIT_JOINT_PELVIS_UP] ? GAIT_JOINT_PELVIS_UP : -1;
-    if (axis_joint >= 0) {
+    /* the pelvis axis (PELVIS_UP) of a marker set with pelvis markers */
+    if (c.present[GAIT_JOINT_PELVIS_UP]) {
         r->axis = malloc(cap * 2 * sizeof *r->axis);
         if (!r->axis) {
             rc = gait_error_set(err, GAIT_ENOMEM, "kinematics: no memory for the result");
             goto fail;
         }
         for (size_t f = 0; f < j->n_frames; f++) {
-            double *ax = &r->sag[(f * KIN_J + (size_t)axis_joint) * 2];
+            const double *ax = &r->sag[(f * KIN_J + GAIT_JOINT_PELVIS_UP) * 2];
             r->axis[2 * f] = ax[0];
             r->axis[2 * f + 1] = ax[1];
-            if (oo.neck_from_pelvis)
-                ax[0] = ax[1] = NAN;
         }
     }
     kin_ctx_cleanup(&c);

@@ -59,9 +59,13 @@ void kin_stats_points(kin_stats *st, const double *row, double sign)
 
 void kin_stats_points_up(kin_stats *st, const double *row, double sign)
 {
+    /* the trunk's points: the pelvis and the neck, else the pelvis axis'
+     * top (a lower-body set: up the pelvis as the neck would be) */
     static const int trunk[] = {GAIT_JOINT_PELVIS, GAIT_JOINT_NECK};
     for (int q = 0; q < 2; q++) {
         const double *t = row + 3 * trunk[q];
+        if (q == 1 && !fin3(t))
+            t = row + 3 * GAIT_JOINT_PELVIS_UP;
         if (fin3(t)) {
             for (int k = 0; k < 3; k++)
                 st->trunk[k] += sign * t[k];

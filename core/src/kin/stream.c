@@ -358,8 +358,6 @@ static int analyse_window(gait_kin_stream *s, gait_kin_scratch *ws, gait_error *
         size_t d0 = end - s->base > s->cap ? end - s->cap : s->base;
         gait_body_dims dims;
         kin_body_dims(&src, d0, end - d0, &dims);
-        if (s->ctx.o.neck_from_pelvis)
-            dims.trunk_m = NAN; /* the neck is the pelvis axis */
         for (size_t i = n_before; i < s->n_out; i++)
             s->out[i].dims = dims;
     }

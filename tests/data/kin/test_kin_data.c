@@ -984,13 +984,14 @@ static void pig_angles(const char *rel, int measures)
                        "%s: r %.3f, RMS %.1f (limit %.1f)", lab[sd][q], rr, rms, lim);
         }
     }
-    /* live alike: gaitd's stream of the same joints, told by StreamInfo
-     * that the neck is the pelvis axis (and the up axis), gives the hip
+    /* live alike: gaitd's stream of the same joints (the pelvis axis as
+     * PELVIS_UP, no neck; the up axis from StreamInfo) gives the hip
      * against the pelvis and the pelvic tilt too, the batch's own curves
      * (measured: within 3e-14 deg) */
     gait_kin_joints *j = NULL;
     if (gait_kin_joints_from_trial(t, &o, &j, &e) == GAIT_OK) {
-        GAIT_CHECK(j->neck_from_pelvis == 1, "%s: the neck not from the pelvis", name);
+        GAIT_CHECK(!j->present[GAIT_JOINT_NECK] && j->present[GAIT_JOINT_PELVIS_UP],
+                   "%s: a neck, or no pelvis axis", name);
         /* the joint centres against Plug-in Gait's own (LFEP hip, LFEO
          * knee, LTIO ankle, in the file): with the widths the chord
          * function's knee and ankle of gait-pig.c3d are Vicon's within a
@@ -1029,7 +1030,6 @@ static void pig_angles(const char *rel, int measures)
             }
         }
         gait_kin_options so = o;
-        so.neck_from_pelvis = j->neck_from_pelvis;
         /* and the lab's up axis, as StreamInfo tells gaitd (inferred from
          * the frames instead, it tilts every absolute angle by 0.37 deg
          * here, which the joint angles do not see) */

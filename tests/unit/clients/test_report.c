@@ -29,16 +29,19 @@ static char out[1 << 16], err[1 << 14];
 
 static int run(const char *args)
 {
-    char a[16384];
-    snprintf(a, sizeof a, "%s 2>/tmp/gait_report_err.txt", args);
+    /* stderr into a file of this process: two test runs on one machine
+     * (a CI clone beside a developer's build) must not read each other's */
+    char a[16384], ep[64];
+    snprintf(ep, sizeof ep, "/tmp/gait_report_err.%ld.txt", (long)getpid());
+    snprintf(a, sizeof a, "%s 2>%s", args, ep);
     int rc = gait_test_run_gait(a, out, sizeof out);
-    FILE *f = fopen("/tmp/gait_report_err.txt", "r");
+    FILE *f = fopen(ep, "r");
     err[0] = 0;
     if (f) {
         size_t n = fread(err, 1, sizeof err - 1, f);
         err[n] = 0;
         fclose(f);
-        remove("/tmp/gait_report_err.txt");
+        remove(ep);
     }
     return rc;
 }

@@ -103,6 +103,24 @@ static void test_joint_map(void **state)
     gd_frame_to_kin(&x.f, 1.0, 0, &kf);
     assert_true(kf.valid & (1u << GAIT_JOINT_PELVIS_UP));
     assert_true(fabs(kf.xyz[GAIT_JOINT_PELVIS_UP][1] - 1.4) < 1e-12);
+    /* an older writer's StreamInfo.neck_from_pelvis: its neck is the
+     * pelvis axis; a PELVIS_UP sent beside it wins */
+    gait_kin_frame k2 = kf;
+    gd_frame_neck_as_pelvis_axis(&k2);
+    assert_false(k2.valid & (1u << GAIT_JOINT_NECK));
+    assert_true(isnan(k2.xyz[GAIT_JOINT_NECK][0]));
+    assert_true(fabs(k2.xyz[GAIT_JOINT_PELVIS_UP][1] - 1.4) < 1e-12);
+    fr y;
+    make(&y, 1, 0);
+    gd_frame_to_kin(&y.f, 1.0, 0, &k2);
+    assert_true(k2.valid & (1u << GAIT_JOINT_NECK));
+    assert_false(k2.valid & (1u << GAIT_JOINT_PELVIS_UP));
+    double neck[3];
+    memcpy(neck, k2.xyz[GAIT_JOINT_NECK], sizeof neck);
+    gd_frame_neck_as_pelvis_axis(&k2);
+    assert_true(k2.valid & (1u << GAIT_JOINT_PELVIS_UP));
+    assert_false(k2.valid & (1u << GAIT_JOINT_NECK));
+    assert_memory_equal(k2.xyz[GAIT_JOINT_PELVIS_UP], neck, sizeof neck);
 }
 
 static void test_bad_values(void **state)

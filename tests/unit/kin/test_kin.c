@@ -563,11 +563,12 @@ static void test_markerset(void **state)
     assert_true(fabs(hl[2] - (1.0 + (-0.30 * PW - 10.9) / 1000)) < 1e-9);
     assert_true(fabs(hr[1] + (0.33 * PW + 7.3) / 1000) < 1e-9);
     assert_true(isnan(j->xyz[GAIT_JOINT_KNEE_L * 3]));
-    /* no C7 or shoulders (lower body): the neck is the pelvis frame's up
+    /* no C7 or shoulders (lower body): no neck; the pelvis frame's up
      * axis, 0.5 m above the pelvis (the hip centres' midpoint) */
-    assert_int_equal(j->neck_from_pelvis, 1);
-    assert_int_equal(j->present[GAIT_JOINT_NECK], 1);
-    const double *pc = j->xyz + GAIT_JOINT_PELVIS * 3, *nk = j->xyz + GAIT_JOINT_NECK * 3;
+    assert_int_equal(j->present[GAIT_JOINT_NECK], 0);
+    assert_true(isnan(j->xyz[GAIT_JOINT_NECK * 3]));
+    assert_int_equal(j->present[GAIT_JOINT_PELVIS_UP], 1);
+    const double *pc = j->xyz + GAIT_JOINT_PELVIS * 3, *nk = j->xyz + GAIT_JOINT_PELVIS_UP * 3;
     assert_true(fabs(nk[0] - pc[0]) < 1e-12 && fabs(nk[1] - pc[1]) < 1e-12 &&
                 fabs(nk[2] - pc[2] - 0.5) < 1e-12);
     gait_kin_joints_free(j);
@@ -583,7 +584,7 @@ static void test_markerset(void **state)
         }
     assert_int_equal(gait_kin_joints_from_trial(t, NULL, &j, NULL), GAIT_OK);
     pc = j->xyz + GAIT_JOINT_PELVIS * 3;
-    nk = j->xyz + GAIT_JOINT_NECK * 3;
+    nk = j->xyz + GAIT_JOINT_PELVIS_UP * 3;
     assert_true(fabs(atan2(nk[0] - pc[0], nk[2] - pc[2]) - a) < 1e-9);
     gait_kin_joints_free(j);
     gait_trial_free(t);
@@ -597,7 +598,8 @@ static void test_markerset(void **state)
     assert_int_equal(gait_kin_joints_from_trial(t, NULL, &j, NULL), GAIT_OK);
     assert_int_equal(j->present[GAIT_JOINT_HEEL_L], 0);
     assert_int_equal(j->present[GAIT_JOINT_TOE_L], 1);
-    assert_int_equal(j->neck_from_pelvis, 0); /* a measured neck */
+    assert_int_equal(j->present[GAIT_JOINT_NECK], 1); /* a measured neck */
+    assert_int_equal(j->present[GAIT_JOINT_PELVIS_UP], 0);
     gait_kin_joints_free(j);
     gait_trial_free(t);
 
