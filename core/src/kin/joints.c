@@ -246,43 +246,13 @@ gait_markerset gait_markerset_detect(const gait_trial *t)
 
 /* ---- small vector helpers -------------------------------------------- */
 
-static int fin3(const double *p)
-{
-    return p && isfinite(p[0]) && isfinite(p[1]) && isfinite(p[2]);
-}
-static void sub3(const double *a, const double *b, double *r)
-{
-    r[0] = a[0] - b[0];
-    r[1] = a[1] - b[1];
-    r[2] = a[2] - b[2];
-}
-static double dot3(const double *a, const double *b)
-{
-    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
-}
-static void cross3(const double *a, const double *b, double *r)
-{
-    r[0] = a[1] * b[2] - a[2] * b[1];
-    r[1] = a[2] * b[0] - a[0] * b[2];
-    r[2] = a[0] * b[1] - a[1] * b[0];
-}
-static int unit3(double *a)
-{
-    double n = sqrt(dot3(a, a));
-    if (!(n > 1e-12))
-        return -1;
-    a[0] /= n;
-    a[1] /= n;
-    a[2] /= n;
-    return 0;
-}
 static void set_nan3(double *p)
 {
     p[0] = p[1] = p[2] = NAN;
 }
 static void mid3(const double *a, const double *b, double *r)
 {
-    if (!fin3(a) || !fin3(b)) {
+    if (!kin_fin3(a) || !kin_fin3(b)) {
         set_nan3(r);
         return;
     }
@@ -311,29 +281,29 @@ static int pelvis_frame(const gait_trial *t, const pelvis_ids *id, size_t f, dou
 {
     const double *la = pt(t, id->lasi, f), *ra = pt(t, id->rasi, f);
     double back[3];
-    if (!fin3(la) || !fin3(ra))
+    if (!kin_fin3(la) || !kin_fin3(ra))
         return -1;
     const double *lp = pt(t, id->lpsi, f), *rp = pt(t, id->rpsi, f), *sc = pt(t, id->sacr, f);
-    if (fin3(lp) && fin3(rp))
+    if (kin_fin3(lp) && kin_fin3(rp))
         mid3(lp, rp, back);
-    else if (fin3(sc))
+    else if (kin_fin3(sc))
         memcpy(back, sc, sizeof back);
     else
         return -1;
     mid3(la, ra, O);
-    sub3(la, ra, ey);
-    *pw = sqrt(dot3(ey, ey));
-    if (unit3(ey) != 0)
+    kin_sub3(la, ra, ey);
+    *pw = sqrt(kin_dot3(ey, ey));
+    if (kin_unit3(ey) != 0)
         return -1;
     double v[3];
-    sub3(O, back, v);
-    *pd = sqrt(dot3(v, v));
-    double d = dot3(v, ey);
+    kin_sub3(O, back, v);
+    *pd = sqrt(kin_dot3(v, v));
+    double d = kin_dot3(v, ey);
     for (int k = 0; k < 3; k++)
         ex[k] = v[k] - d * ey[k];
-    if (unit3(ex) != 0)
+    if (kin_unit3(ex) != 0)
         return -1;
-    cross3(ex, ey, ez);
+    kin_cross3(ex, ey, ez);
     return 0;
 }
 
@@ -373,7 +343,7 @@ static void hjc_local(int harrington, double pw, double pd, double leg, double m
  * midline: the medial direction of the shank axis is close to it in gait. */
 static void medial_offset(double *p, const double ey[3], int left, double width, double mr)
 {
-    if (!isfinite(width) || !fin3(p))
+    if (!isfinite(width) || !kin_fin3(p))
         return;
     double d = 0.5 * width + mr;
     double s = left ? -1.0 : 1.0; /* left leg: towards -y (right) */
@@ -391,24 +361,24 @@ static void medial_offset(double *p, const double ey[3], int left, double width,
 int kin_chord(const double P[3], const double M[3], const double W[3], double d,
               const double medial[3], double beta, double J[3])
 {
-    if (!fin3(P) || !fin3(M) || !fin3(W) || !fin3(medial) || !(d > 0.0) || !isfinite(beta))
+    if (!kin_fin3(P) || !kin_fin3(M) || !kin_fin3(W) || !kin_fin3(medial) || !(d > 0.0) || !isfinite(beta))
         return -1;
     double u[3], w[3], n[3], v[3];
-    sub3(P, M, u);
-    double L = sqrt(dot3(u, u));
-    if (!(L > d) || unit3(u) != 0)
+    kin_sub3(P, M, u);
+    double L = sqrt(kin_dot3(u, u));
+    if (!(L > d) || kin_unit3(u) != 0)
         return -1;
-    sub3(W, M, w);
-    cross3(u, w, n);
-    if (unit3(n) != 0)
+    kin_sub3(W, M, w);
+    kin_cross3(u, w, n);
+    if (kin_unit3(n) != 0)
         return -1;
-    cross3(n, u, v);
-    if (dot3(v, medial) < 0.0)
+    kin_cross3(n, u, v);
+    if (kin_dot3(v, medial) < 0.0)
         for (int k = 0; k < 3; k++)
             v[k] = -v[k];
     if (beta != 0.0) {
         double uv[3], cb = cos(beta), sb = sin(beta);
-        cross3(u, v, uv);
+        kin_cross3(u, v, uv);
         for (int k = 0; k < 3; k++)
             v[k] = cb * v[k] + sb * uv[k];
     }
@@ -423,21 +393,21 @@ int kin_chord(const double P[3], const double M[3], const double W[3], double d,
 static int node_frame(const double P[3], const double M[3], const double W[3], const double medial[3],
                       double e1[3], double e2[3], double e3[3])
 {
-    if (!fin3(P) || !fin3(M) || !fin3(W) || !fin3(medial))
+    if (!kin_fin3(P) || !kin_fin3(M) || !kin_fin3(W) || !kin_fin3(medial))
         return -1;
     double w[3], n[3];
-    sub3(P, M, e1);
-    if (unit3(e1) != 0)
+    kin_sub3(P, M, e1);
+    if (kin_unit3(e1) != 0)
         return -1;
-    sub3(W, M, w);
-    cross3(e1, w, n);
-    if (unit3(n) != 0)
+    kin_sub3(W, M, w);
+    kin_cross3(e1, w, n);
+    if (kin_unit3(n) != 0)
         return -1;
-    cross3(n, e1, e2);
-    if (dot3(e2, medial) < 0.0)
+    kin_cross3(n, e1, e2);
+    if (kin_dot3(e2, medial) < 0.0)
         for (int k = 0; k < 3; k++)
             e2[k] = -e2[k];
-    cross3(e1, e2, e3);
+    kin_cross3(e1, e2, e3);
     return 0;
 }
 
@@ -451,7 +421,7 @@ int kin_node(const double P[3], const double M[3], const double W[3], const doub
              const double node[3], double J[3])
 {
     double e1[3], e2[3], e3[3];
-    if (!fin3(node) || node_frame(P, M, W, medial, e1, e2, e3) != 0)
+    if (!kin_fin3(node) || node_frame(P, M, W, medial, e1, e2, e3) != 0)
         return -1;
     for (int k = 0; k < 3; k++)
         J[k] = M[k] + node[0] * e1[k] + node[1] * e2[k] + node[2] * e3[k];
@@ -462,12 +432,12 @@ int kin_node_of(const double P[3], const double M[3], const double W[3], const d
                 const double C[3], double node[3])
 {
     double e1[3], e2[3], e3[3], d[3];
-    if (!fin3(C) || node_frame(P, M, W, medial, e1, e2, e3) != 0)
+    if (!kin_fin3(C) || node_frame(P, M, W, medial, e1, e2, e3) != 0)
         return -1;
-    sub3(C, M, d);
-    node[0] = dot3(d, e1);
-    node[1] = dot3(d, e2);
-    node[2] = dot3(d, e3);
+    kin_sub3(C, M, d);
+    node[0] = kin_dot3(d, e1);
+    node[1] = kin_dot3(d, e2);
+    node[2] = kin_dot3(d, e3);
     return 0;
 }
 
@@ -487,7 +457,7 @@ double kin_wand_beta(double alpha_deg, int left)
 static int measured(const gait_trial *t, int idx, size_t n)
 {
     for (size_t f = 0; idx >= 0 && f < n; f++)
-        if (fin3(pt(t, idx, f)))
+        if (kin_fin3(pt(t, idx, f)))
             return 1;
     return 0;
 }
@@ -499,11 +469,11 @@ static double mean_dist(const gait_trial *t, int a, int b, size_t n)
     size_t m = 0;
     for (size_t f = 0; f < n; f++) {
         const double *p = pt(t, a, f), *q = pt(t, b, f);
-        if (!fin3(p) || !fin3(q))
+        if (!kin_fin3(p) || !kin_fin3(q))
             continue;
         double v[3];
-        sub3(p, q, v);
-        s += sqrt(dot3(v, v));
+        kin_sub3(p, q, v);
+        s += sqrt(kin_dot3(v, v));
         m++;
     }
     return m ? s / (double)m : NAN;
@@ -602,8 +572,8 @@ static int fill_pelvis_set(const gait_trial *t, const labels *L, gait_markerset 
         chord[s][1] = isfinite(aw[s]) && measured(t, leg[s].tibia, n);
         /* a static trial's centres as nodes of the wand frames: they need
          * the wand, and the ankle's the knee's (its proximal point) */
-        node[s][0] = fin3(o->knee_node_m[s]) && measured(t, leg[s].thigh, n);
-        node[s][1] = fin3(o->ankle_node_m[s]) && measured(t, leg[s].tibia, n);
+        node[s][0] = kin_fin3(o->knee_node_m[s]) && measured(t, leg[s].thigh, n);
+        node[s][1] = kin_fin3(o->ankle_node_m[s]) && measured(t, leg[s].tibia, n);
     }
     gait_kin_centres *ce = &J->centres;
     double beta[2][2];
@@ -654,7 +624,7 @@ static int fill_pelvis_set(const gait_trial *t, const labels *L, gait_markerset 
             for (int q = 0; q < 5; q++) {
                 double *dst = row + 3 * gait_joint_side(js[q], side);
                 const double *src = pt(t, ids[q], f);
-                if (fin3(src))
+                if (kin_fin3(src))
                     memcpy(dst, src, 3 * sizeof *dst);
                 else
                     set_nan3(dst);
@@ -697,13 +667,13 @@ static int fill_pelvis_set(const gait_trial *t, const labels *L, gait_markerset 
          * centres' midpoint) */
         double *pu = row + 3 * GAIT_JOINT_PELVIS_UP;
         const double *pc0 = row + 3 * GAIT_JOINT_PELVIS;
-        if (okp && fin3(pc0))
+        if (okp && kin_fin3(pc0))
             for (int k = 0; k < 3; k++)
                 pu[k] = pc0[k] + 0.5 * ez[k];
         else
             set_nan3(pu);
         const double *c = pt(t, c7, f);
-        if (fin3(c)) {
+        if (kin_fin3(c)) {
             memcpy(row + 3 * GAIT_JOINT_NECK, c, 3 * sizeof(double));
         } else if (!trunk_markers) {
             /* a lower-body set: no trunk (hip flexion against PELVIS_UP) */
@@ -736,20 +706,20 @@ static int cluster_frame(const gait_trial *t, const int id[3], size_t f, double 
     const double *m[3];
     for (int q = 0; q < 3; q++) {
         m[q] = pt(t, id[q], f);
-        if (!fin3(m[q]))
+        if (!kin_fin3(m[q]))
             return -1;
     }
     double e1[3], e2[3], e3[3];
-    sub3(m[1], m[0], e1);
-    sub3(m[2], m[0], e2);
-    if (unit3(e1) != 0)
+    kin_sub3(m[1], m[0], e1);
+    kin_sub3(m[2], m[0], e2);
+    if (kin_unit3(e1) != 0)
         return -1;
-    double d = dot3(e2, e1);
+    double d = kin_dot3(e2, e1);
     for (int k = 0; k < 3; k++)
         e2[k] -= d * e1[k];
-    if (unit3(e2) != 0)
+    if (kin_unit3(e2) != 0)
         return -1;
-    cross3(e1, e2, e3);
+    kin_cross3(e1, e2, e3);
     for (int k = 0; k < 3; k++) {
         R[3 * k] = e1[k];
         R[3 * k + 1] = e2[k];
@@ -874,7 +844,7 @@ static int fill_point_set(const gait_trial *t, const labels *L, const char *cons
         double *row = J->xyz + f * KIN_J * 3;
         for (int k = 0; k < KIN_J; k++) {
             const double *p = pt(t, idx[k], f);
-            if (fin3(p))
+            if (kin_fin3(p))
                 memcpy(row + 3 * k, p, 3 * sizeof(double));
             else
                 set_nan3(row + 3 * k);

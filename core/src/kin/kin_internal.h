@@ -3,9 +3,44 @@
 #ifndef GAIT_KIN_INTERNAL_H
 #define GAIT_KIN_INTERNAL_H
 
+#include <math.h>
 #include <stddef.h>
 
 #include "gait/kin.h"
+
+/* Small 3-vector helpers of the kinematics (joint centres, the sagittal
+ * frame, the static calibration); kin_unit3 fails (-1, a untouched) on a
+ * vector shorter than 1e-12. */
+static inline int kin_fin3(const double *p)
+{
+    return p && isfinite(p[0]) && isfinite(p[1]) && isfinite(p[2]);
+}
+static inline void kin_sub3(const double *a, const double *b, double *r)
+{
+    r[0] = a[0] - b[0];
+    r[1] = a[1] - b[1];
+    r[2] = a[2] - b[2];
+}
+static inline double kin_dot3(const double *a, const double *b)
+{
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+}
+static inline void kin_cross3(const double *a, const double *b, double *r)
+{
+    r[0] = a[1] * b[2] - a[2] * b[1];
+    r[1] = a[2] * b[0] - a[0] * b[2];
+    r[2] = a[0] * b[1] - a[1] * b[0];
+}
+static inline int kin_unit3(double *a)
+{
+    double n = sqrt(kin_dot3(a, a));
+    if (!(n > 1e-12))
+        return -1;
+    a[0] /= n;
+    a[1] /= n;
+    a[2] /= n;
+    return 0;
+}
 
 #define KIN_J GAIT_JOINT_COUNT
 #define KIN_SEGC (GAIT_SEG_COUNT + 1) /* cached angles per frame: segments, pelvis axis */

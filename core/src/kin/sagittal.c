@@ -5,29 +5,6 @@
 #include "gait/kin.h"
 #include "kin/kin_internal.h"
 
-static int fin3(const double *p)
-{
-    return isfinite(p[0]) && isfinite(p[1]) && isfinite(p[2]);
-}
-static double dot3(const double *a, const double *b)
-{
-    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
-}
-static int unit3(double *a)
-{
-    double n = sqrt(dot3(a, a));
-    if (!(n > 1e-12))
-        return -1;
-    for (int k = 0; k < 3; k++)
-        a[k] /= n;
-    return 0;
-}
-static void cross3(const double *a, const double *b, double *r)
-{
-    r[0] = a[1] * b[2] - a[2] * b[1];
-    r[1] = a[2] * b[0] - a[0] * b[2];
-    r[2] = a[0] * b[1] - a[1] * b[0];
-}
 
 static const int foot_joints[] = {GAIT_JOINT_ANKLE_L, GAIT_JOINT_HEEL_L, GAIT_JOINT_TOE_L,
                                   GAIT_JOINT_ANKLE_R, GAIT_JOINT_HEEL_R, GAIT_JOINT_TOE_R};
@@ -41,10 +18,10 @@ double kin_jump_limit(double rate)
 void kin_stats_disp(kin_stats *st, const double *prev, const double *row, double jump, double sign)
 {
     const double *p = row + 3 * GAIT_JOINT_PELVIS, *q = prev + 3 * GAIT_JOINT_PELVIS;
-    if (!fin3(p) || !fin3(q))
+    if (!kin_fin3(p) || !kin_fin3(q))
         return;
     double d[3] = {p[0] - q[0], p[1] - q[1], p[2] - q[2]};
-    if (dot3(d, d) > jump * jump)
+    if (kin_dot3(d, d) > jump * jump)
         return;
     for (int k = 0; k < 3; k++)
         st->disp[k] += sign * d[k];
@@ -64,9 +41,9 @@ void kin_stats_points_up(kin_stats *st, const double *row, double sign)
     static const int trunk[] = {GAIT_JOINT_PELVIS, GAIT_JOINT_NECK};
     for (int q = 0; q < 2; q++) {
         const double *t = row + 3 * trunk[q];
-        if (q == 1 && !fin3(t))
+        if (q == 1 && !kin_fin3(t))
             t = row + 3 * GAIT_JOINT_PELVIS_UP;
-        if (fin3(t)) {
+        if (kin_fin3(t)) {
             for (int k = 0; k < 3; k++)
                 st->trunk[k] += sign * t[k];
             st->n_trunk += sign;
@@ -74,7 +51,7 @@ void kin_stats_points_up(kin_stats *st, const double *row, double sign)
     }
     for (size_t q = 0; q < sizeof foot_joints / sizeof *foot_joints; q++) {
         const double *f = row + 3 * foot_joints[q];
-        if (fin3(f)) {
+        if (kin_fin3(f)) {
             for (int k = 0; k < 3; k++)
                 st->feet[k] += sign * f[k];
             st->n_feet += sign;
@@ -87,9 +64,9 @@ void kin_stats_foot_dir(kin_stats *st, const double *row, double sign)
     for (int s = 0; s < 2; s++) {
         int off = s * GAIT_JOINT_SIDE_OFFSET;
         const double *h = row + 3 * (GAIT_JOINT_HEEL_L + off), *t = row + 3 * (GAIT_JOINT_TOE_L + off);
-        if (!fin3(h))
+        if (!kin_fin3(h))
             h = row + 3 * (GAIT_JOINT_ANKLE_L + off);
-        if (fin3(h) && fin3(t)) {
+        if (kin_fin3(h) && kin_fin3(t)) {
             for (int k = 0; k < 3; k++)
                 st->foot_dir[k] += sign * (t[k] - h[k]);
             st->n_foot_dir += sign;
@@ -132,33 +109,33 @@ int kin_frame_from_stats(const kin_stats *st, int up_axis, int up_sign, gait_sag
             F.up[k] = st->trunk[k] / st->n_trunk - st->feet[k] / st->n_feet;
         double pa[3];
         memcpy(pa, disp, sizeof pa);
-        if (sqrt(dot3(pa, pa)) >= 0.3 && unit3(pa) == 0) {
-            double d = dot3(F.up, pa);
+        if (sqrt(kin_dot3(pa, pa)) >= 0.3 && kin_unit3(pa) == 0) {
+            double d = kin_dot3(F.up, pa);
             for (int k = 0; k < 3; k++)
                 F.up[k] -= d * pa[k];
         }
-        if (unit3(F.up) != 0)
+        if (kin_unit3(F.up) != 0)
             return gait_error_set(err, GAIT_ENODATA, "sagittal frame: trunk and feet coincide");
         F.up_inferred = 1;
     }
-    double du = dot3(disp, F.up);
+    double du = kin_dot3(disp, F.up);
     double h[3];
     for (int k = 0; k < 3; k++)
         h[k] = disp[k] - du * F.up[k];
-    F.path_length_m = sqrt(dot3(h, h));
+    F.path_length_m = sqrt(kin_dot3(h, h));
     if (F.path_length_m < 0.3) {
         /* Treadmill or walking on the spot: the feet point forward. */
-        double fd = dot3(st->foot_dir, F.up);
+        double fd = kin_dot3(st->foot_dir, F.up);
         for (int k = 0; k < 3; k++)
             h[k] = st->foot_dir[k] - fd * F.up[k];
         F.treadmill = 1;
     }
-    if (unit3(h) != 0)
+    if (kin_unit3(h) != 0)
         return gait_error_set(err, GAIT_ENODATA,
                               "sagittal frame: no progression (the pelvis does not move and no "
                               "heel->toe direction is known)");
     memcpy(F.forward, h, sizeof h);
-    cross3(F.forward, F.up, F.lateral);
+    kin_cross3(F.forward, F.up, F.lateral);
     F.floor_up = 0.0;
     *out = F;
     return GAIT_OK;
@@ -192,8 +169,8 @@ int gait_sagittal_frame_estimate(const gait_kin_joints *j, size_t first, size_t 
         const double *row = j->xyz + a * KIN_J * 3;
         for (size_t q = 0; q < sizeof foot_joints / sizeof *foot_joints; q++) {
             const double *p = row + 3 * foot_joints[q];
-            if (fin3(p) && dot3(p, F.up) < fl)
-                fl = dot3(p, F.up);
+            if (kin_fin3(p) && kin_dot3(p, F.up) < fl)
+                fl = kin_dot3(p, F.up);
         }
     }
     F.floor_up = isfinite(fl) ? fl : 0.0;
@@ -203,6 +180,6 @@ int gait_sagittal_frame_estimate(const gait_kin_joints *j, size_t first, size_t 
 
 void gait_sagittal_project(const gait_sagittal_frame *f, const double p[3], double xy[2])
 {
-    xy[0] = dot3(p, f->forward);
-    xy[1] = dot3(p, f->up) - f->floor_up;
+    xy[0] = kin_dot3(p, f->forward);
+    xy[1] = kin_dot3(p, f->up) - f->floor_up;
 }

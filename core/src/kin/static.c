@@ -15,36 +15,13 @@
  * of its distance from its mean position) is not a standing trial. */
 #define STATIC_MAX_MOTION_M 0.05
 
-static double dot(const double *a, const double *b)
-{
-    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
-}
-static void cross(const double *a, const double *b, double *r)
-{
-    r[0] = a[1] * b[2] - a[2] * b[1];
-    r[1] = a[2] * b[0] - a[0] * b[2];
-    r[2] = a[0] * b[1] - a[1] * b[0];
-}
-static int unit(double *a)
-{
-    double n = sqrt(dot(a, a));
-    if (!(n > 1e-9))
-        return -1;
-    for (int k = 0; k < 3; k++)
-        a[k] /= n;
-    return 0;
-}
-static int fin(const double *p)
-{
-    return isfinite(p[0]) && isfinite(p[1]) && isfinite(p[2]);
-}
 /* a minus its component along the unit u, made unit; -1 when none is left */
 static int perp(const double *a, const double *u, double *r)
 {
-    double d = dot(a, u);
+    double d = kin_dot3(a, u);
     for (int k = 0; k < 3; k++)
         r[k] = a[k] - d * u[k];
-    return unit(r);
+    return kin_unit3(r);
 }
 
 /* The first of '|'-separated labels the trial has, -1 when none. */
@@ -79,7 +56,7 @@ static void mean_point(const gait_trial *t, int idx, double out[3], double *rms,
     double s[3] = {0, 0, 0};
     for (size_t f = 0; f < n; f++) {
         const double *p = gait_trial_point(t, f, (size_t)idx);
-        if (!fin(p))
+        if (!kin_fin3(p))
             continue;
         for (int k = 0; k < 3; k++)
             s[k] += p[k];
@@ -92,10 +69,10 @@ static void mean_point(const gait_trial *t, int idx, double out[3], double *rms,
     double e = 0.0;
     for (size_t f = 0; f < n; f++) {
         const double *p = gait_trial_point(t, f, (size_t)idx);
-        if (!fin(p))
+        if (!kin_fin3(p))
             continue;
         double d[3] = {p[0] - out[0], p[1] - out[1], p[2] - out[2]};
-        e += dot(d, d);
+        e += kin_dot3(d, d);
     }
     *rms = sqrt(e / (double)m);
     *n_out = m;
@@ -108,7 +85,7 @@ static void mean_joint(const gait_kin_joints *J, int jx, double out[3])
     size_t m = 0;
     for (size_t f = 0; f < J->n_frames; f++) {
         const double *p = J->xyz + (f * KIN_J + (size_t)jx) * 3;
-        if (!fin(p))
+        if (!kin_fin3(p))
             continue;
         for (int k = 0; k < 3; k++)
             s[k] += p[k];
@@ -133,10 +110,10 @@ static double rotation_about(const double u[3], const double w_in[3], const doub
     for (int k = 0; k < 3; k++)
         m[k] = -l[k];
     if (left)
-        cross(u, m, a);
+        kin_cross3(u, m, a);
     else
-        cross(m, u, a);
-    return atan2(-dot(w, a), dot(w, l)) * RAD2DEG_S;
+        kin_cross3(m, u, a);
+    return atan2(-kin_dot3(w, a), kin_dot3(w, l)) * RAD2DEG_S;
 }
 
 /* A wand's rotation offset: the chord plane of P (proximal centre), M
@@ -147,14 +124,14 @@ static double wand_offset(const double P[3], const double M[3], const double W[3
                           int left)
 {
     double u[3] = {P[0] - M[0], P[1] - M[1], P[2] - M[2]};
-    if (unit(u) != 0)
+    if (kin_unit3(u) != 0)
         return NAN;
     double w[3] = {W[0] - M[0], W[1] - M[1], W[2] - M[2]};
     double l[3] = {M[0] - C[0], M[1] - C[1], M[2] - C[2]};
     double wp[3], lp[3];
     if (perp(w, u, wp) != 0 || perp(l, u, lp) != 0)
         return NAN;
-    if (dot(wp, lp) < 0.0) /* a line: the lateral of its two directions */
+    if (kin_dot3(wp, lp) < 0.0) /* a line: the lateral of its two directions */
         for (int k = 0; k < 3; k++)
             wp[k] = -wp[k];
     return rotation_about(u, wp, lp, left);
@@ -165,7 +142,7 @@ static double wand_offset(const double P[3], const double M[3], const double W[3
 static double foot_line(const double a[3], const double b[3], const double fw[3], const double up[3])
 {
     double d[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]};
-    return atan2(dot(d, up), dot(d, fw)) * RAD2DEG_S;
+    return atan2(kin_dot3(d, up), kin_dot3(d, fw)) * RAD2DEG_S;
 }
 
 void gait_kin_static_apply(const gait_kin_static *c, gait_kin_options *o)
@@ -183,9 +160,9 @@ void gait_kin_static_apply(const gait_kin_static *c, gait_kin_options *o)
             o->thigh_rotation_deg[s] = c->thigh_rotation_deg[s];
         if (isfinite(c->shank_rotation_deg[s]))
             o->shank_rotation_deg[s] = c->shank_rotation_deg[s];
-        if (fin(c->knee_node_m[s]))
+        if (kin_fin3(c->knee_node_m[s]))
             memcpy(o->knee_node_m[s], c->knee_node_m[s], sizeof o->knee_node_m[s]);
-        if (fin(c->ankle_node_m[s]))
+        if (kin_fin3(c->ankle_node_m[s]))
             memcpy(o->ankle_node_m[s], c->ankle_node_m[s], sizeof o->ankle_node_m[s]);
         if (isfinite(c->foot_offset_deg[s]))
             o->foot_offset_deg[s] = c->foot_offset_deg[s];
@@ -313,7 +290,7 @@ int gait_kin_static_calibrate(const gait_trial *t, const gait_kin_options *opt, 
      * the lab axis nearest the pelvis' up axis), forward the ASIS line's
      * horizontal normal pointing away from the back */
     double pu[3] = {pel_up[0] - pel_c[0], pel_up[1] - pel_c[1], pel_up[2] - pel_c[2]};
-    if (!fin(pu) || unit(pu) != 0)
+    if (!kin_fin3(pu) || kin_unit3(pu) != 0)
         return gait_error_set(err, GAIT_EINVAL, "%s: no pelvis frame in the static trial", name);
     double up[3] = {0, 0, 0};
     if (up_axis >= 0 && up_axis <= 2 && (up_sign == 1 || up_sign == -1)) {
@@ -328,7 +305,7 @@ int gait_kin_static_calibrate(const gait_trial *t, const gait_kin_options *opt, 
     double yl[3] = {P[0][ASI][0] - P[1][ASI][0], P[0][ASI][1] - P[1][ASI][1],
                     P[0][ASI][2] - P[1][ASI][2]}; /* to the left */
     double fw[3];
-    cross(yl, up, fw); /* y x z = x: forward */
+    kin_cross3(yl, up, fw); /* y x z = x: forward */
     if (perp(fw, up, fw) != 0)
         return gait_error_set(err, GAIT_EINVAL, "%s: the ASIS line is vertical", name);
 
@@ -343,7 +320,7 @@ int gait_kin_static_calibrate(const gait_trial *t, const gait_kin_options *opt, 
                 kjc[k] = 0.5 * (P[s][KNE][k] + P[s][KNM][k]);
             double d[3] = {P[s][KNE][0] - P[s][KNM][0], P[s][KNE][1] - P[s][KNM][1],
                            P[s][KNE][2] - P[s][KNM][2]};
-            c.measures.knee_width_m[s] = sqrt(dot(d, d)) - 2.0 * mr;
+            c.measures.knee_width_m[s] = sqrt(kin_dot3(d, d)) - 2.0 * mr;
         } else {
             memcpy(kjc, kjc_j[s], sizeof kjc);
         }
@@ -352,7 +329,7 @@ int gait_kin_static_calibrate(const gait_trial *t, const gait_kin_options *opt, 
                 ajc[k] = 0.5 * (P[s][ANK][k] + P[s][MED][k]);
             double d[3] = {P[s][ANK][0] - P[s][MED][0], P[s][ANK][1] - P[s][MED][1],
                            P[s][ANK][2] - P[s][MED][2]};
-            c.measures.ankle_width_m[s] = sqrt(dot(d, d)) - 2.0 * mr;
+            c.measures.ankle_width_m[s] = sqrt(kin_dot3(d, d)) - 2.0 * mr;
         } else {
             memcpy(ajc, ajc_j[s], sizeof ajc);
         }
@@ -362,16 +339,16 @@ int gait_kin_static_calibrate(const gait_trial *t, const gait_kin_options *opt, 
         double med[3];
         for (int k = 0; k < 3; k++)
             med[k] = left ? -yl[k] : yl[k];
-        if (have[s][KNM] && have[s][THI] && fin(hjc[s]) &&
+        if (have[s][KNM] && have[s][THI] && kin_fin3(hjc[s]) &&
             kin_node_of(hjc[s], P[s][KNE], P[s][THI], med, kjc, c.knee_node_m[s]) != 0)
             c.knee_node_m[s][0] = c.knee_node_m[s][1] = c.knee_node_m[s][2] = NAN;
-        if (have[s][MED] && have[s][TIB] && fin(kjc) &&
+        if (have[s][MED] && have[s][TIB] && kin_fin3(kjc) &&
             kin_node_of(kjc, P[s][ANK], P[s][TIB], med, ajc, c.ankle_node_m[s]) != 0)
             c.ankle_node_m[s][0] = c.ankle_node_m[s][1] = c.ankle_node_m[s][2] = NAN;
         /* the wands against the flexion axes the medial markers give */
-        if (have[s][KNM] && have[s][THI] && fin(hjc[s]))
+        if (have[s][KNM] && have[s][THI] && kin_fin3(hjc[s]))
             c.thigh_rotation_deg[s] = wand_offset(hjc[s], P[s][KNE], P[s][THI], kjc, left);
-        if (have[s][MED] && have[s][TIB] && fin(kjc))
+        if (have[s][MED] && have[s][TIB] && kin_fin3(kjc))
             c.shank_rotation_deg[s] = wand_offset(kjc, P[s][ANK], P[s][TIB], ajc, left);
         /* tibial torsion: the ankle axis' lateral direction from the
          * knee's about the shank, posterior (external) positive */
@@ -381,7 +358,7 @@ int gait_kin_static_calibrate(const gait_trial *t, const gait_kin_options *opt, 
                             P[s][KNE][2] - P[s][KNM][2]};
             double la[3] = {P[s][ANK][0] - P[s][MED][0], P[s][ANK][1] - P[s][MED][1],
                             P[s][ANK][2] - P[s][MED][2]};
-            if (unit(u) == 0)
+            if (kin_unit3(u) == 0)
                 c.tibial_torsion_deg[s] = rotation_about(u, la, lk, left);
         }
         /* the foot: Plug-in Gait's static plantarflexion offset. The
@@ -390,7 +367,7 @@ int gait_kin_static_calibrate(const gait_trial *t, const gait_kin_options *opt, 
          * without heel markers, heel->toe with them) reads that reference
          * in the static:
          *   offset = theta_ref - theta_line(static) */
-        if (have[s][TOE] && fin(ajc)) {
+        if (have[s][TOE] && kin_fin3(ajc)) {
             double ref = c.foot_flat         ? 0.0
                          : have[s][HEE] ? foot_line(P[s][HEE], P[s][TOE], fw, up)
                                         : NAN;
