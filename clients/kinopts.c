@@ -153,14 +153,17 @@ void gc_centres_json(FILE *f, const gait_kin_centres *c, const char *foot, int m
             gc_centre_name(k->knee[0]), gc_centre_name(k->knee[1]), gc_centre_name(k->ankle[0]),
             gc_centre_name(k->ankle[1]));
     sides(f, k->leg_length_m);
-    fputs(",\"knee_width_m\":", f);
-    sides(f, k->knee_width_m);
-    fputs(",\"ankle_width_m\":", f);
-    sides(f, k->ankle_width_m);
-    fputs(",\"thigh_rotation_deg\":", f);
-    sides(f, k->thigh_rotation_deg);
-    fputs(",\"shank_rotation_deg\":", f);
-    sides(f, k->shank_rotation_deg);
+    const struct {
+        const char *key;
+        const double *v;
+    } rows[] = {{"knee_width_m", k->knee_width_m},
+                {"ankle_width_m", k->ankle_width_m},
+                {"thigh_rotation_deg", k->thigh_rotation_deg},
+                {"shank_rotation_deg", k->shank_rotation_deg}};
+    for (size_t q = 0; q < sizeof rows / sizeof rows[0]; q++) {
+        fprintf(f, ",\"%s\":", rows[q].key);
+        sides(f, rows[q].v);
+    }
     fprintf(f, ",\"foot\":\"%s\",\"mixed\":%s}", foot ? foot : "none", mixed ? "true" : "false");
 }
 
@@ -249,22 +252,21 @@ void gc_static_cal_json(FILE *f, const char *path, const gait_kin_static *c)
     gc_json_str(f, path);
     fprintf(f, ",\"frames\":%zu,\"motion_mm\":%.2f,\"marker_diameter_m\":%.4f,\"foot_flat\":%s",
             c->n_frames, 1e3 * c->motion_m, 2.0 * c->marker_radius_m, c->foot_flat ? "true" : "false");
-    fputs(",\"knee_width_m\":", f);
-    sides(f, c->measures.knee_width_m);
-    fputs(",\"ankle_width_m\":", f);
-    sides(f, c->measures.ankle_width_m);
-    fputs(",\"leg_length_m\":", f);
-    sides(f, c->measures.leg_length_m);
-    fputs(",\"thigh_rotation_deg\":", f);
-    sides(f, c->thigh_rotation_deg);
-    fputs(",\"shank_rotation_deg\":", f);
-    sides(f, c->shank_rotation_deg);
-    fputs(",\"tibial_torsion_deg\":", f);
-    sides(f, c->tibial_torsion_deg);
-    fputs(",\"foot_offset_deg\":", f);
-    sides(f, c->foot_offset_deg);
-    fputs(",\"heel_offset_deg\":", f);
-    sides(f, c->heel_offset_deg);
+    const struct {
+        const char *key;
+        const double *v;
+    } rows[] = {{"knee_width_m", c->measures.knee_width_m},
+                {"ankle_width_m", c->measures.ankle_width_m},
+                {"leg_length_m", c->measures.leg_length_m},
+                {"thigh_rotation_deg", c->thigh_rotation_deg},
+                {"shank_rotation_deg", c->shank_rotation_deg},
+                {"tibial_torsion_deg", c->tibial_torsion_deg},
+                {"foot_offset_deg", c->foot_offset_deg},
+                {"heel_offset_deg", c->heel_offset_deg}};
+    for (size_t q = 0; q < sizeof rows / sizeof rows[0]; q++) {
+        fprintf(f, ",\"%s\":", rows[q].key);
+        sides(f, rows[q].v);
+    }
     fputs(",\"knee_node_m\":", f);
     node_json(f, c->knee_node_m);
     fputs(",\"ankle_node_m\":", f);

@@ -161,17 +161,10 @@ static int find_any(const labels *L, const char *aliases)
 {
     char want[GAIT_LABEL_MAX];
     const char *p = aliases;
-    while (*p) {
-        size_t k = 0;
-        while (*p && *p != '|' && k + 1 < sizeof want)
-            want[k++] = *p++;
-        want[k] = '\0';
-        if (*p == '|')
-            p++;
+    while (kin_alias_next(&p, want, sizeof want))
         for (size_t i = 0; i < L->n; i++)
             if (strcmp(L->norm[i], want) == 0)
                 return (int)i;
-    }
     return -1;
 }
 

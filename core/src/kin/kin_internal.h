@@ -42,6 +42,23 @@ static inline int kin_unit3(double *a)
     return 0;
 }
 
+/* The next label of a '|'-separated alias list "lkne|lknee" into want
+ * (cap bytes), *p advanced past it; 0 when the list is spent. */
+static inline int kin_alias_next(const char **p, char *want, size_t cap)
+{
+    if (!**p)
+        return 0;
+    size_t k = 0;
+    while (**p && **p != '|' && k + 1 < cap)
+        want[k++] = *(*p)++;
+    want[k] = '\0';
+    while (**p && **p != '|')
+        (*p)++; /* past what did not fit */
+    if (**p == '|')
+        (*p)++;
+    return 1;
+}
+
 #define KIN_J GAIT_JOINT_COUNT
 #define KIN_SEGC (GAIT_SEG_COUNT + 1) /* cached angles per frame: segments, pelvis axis */
 

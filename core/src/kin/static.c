@@ -29,13 +29,7 @@ static int find_alias(const gait_trial *t, const char *aliases)
 {
     char want[GAIT_LABEL_MAX];
     const char *p = aliases;
-    while (*p) {
-        size_t k = 0;
-        while (*p && *p != '|' && k + 1 < sizeof want)
-            want[k++] = *p++;
-        want[k] = '\0';
-        if (*p == '|')
-            p++;
+    while (kin_alias_next(&p, want, sizeof want)) {
         int i = gait_trial_find(t, want);
         if (i >= 0)
             return i;
