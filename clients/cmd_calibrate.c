@@ -78,7 +78,7 @@ int gait_cmd_calibrate(int argc, char **argv)
     gc_static st;
     memset(&st, 0, sizeof st);
     st.path = path;
-    int rc = gc_static_apply("calibrate", &st, &o);
+    int rc = gc_static_apply("calibrate", &st, &o, NULL);
     if (rc)
         return rc;
     const gait_kin_static *c = &st.cal;

@@ -231,7 +231,7 @@ int gait_cmd_inspect(int argc, char **argv)
         fprintf(stderr, "gait inspect: %s: no such file\n", path);
         return GAIT_EXIT_NOTFOUND;
     }
-    int src = gc_static_apply("inspect", &st, &o);
+    int src = gc_static_apply("inspect", &st, &o, path);
     if (src)
         return src;
     gait_error e = { 0 };

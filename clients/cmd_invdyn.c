@@ -333,7 +333,7 @@ int gait_cmd_invdyn(int argc, char **argv)
     /* each session with its own standing trial */
     dy_opts od[2] = {o.d, o.d};
     for (int k = 0; k < 2; k++) {
-        int rc = gc_static_apply("invdyn", &st[k], &od[k].kin);
+        int rc = gc_static_apply("invdyn", &st[k], &od[k].kin, k ? file2 : file);
         if (rc)
             return rc;
     }

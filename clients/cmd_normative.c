@@ -41,8 +41,8 @@
 static void usage(FILE *f)
 {
     fprintf(f,
-            "usage: gait normative --out FILE [--speed NAME] [--hjc H] [--foot-flat] [--json]\n"
-            "                      TRIAL...\n"
+            "usage: gait normative --out FILE [--speed NAME] [--hjc H] [--foot-flat]\n"
+            "                      [--static auto|FILE] [--json] TRIAL...\n"
             "       gait normative --out FILE --fgdi TABLE --ids RANGE [--speed NAME] [--json]\n"
             "\n"
             "Builds a normative reference (mean and SD of trunk tilt, hip, knee and ankle\n"
@@ -55,6 +55,11 @@ static void usage(FILE *f)
             "  --hjc auto|harrington|davis, --foot-flat  the joint centres and foot axis of\n"
             "                all trials, as gait report's (use the same choice there); each\n"
             "                walker's measurements come from its C3D file (PROCESSING)\n"
+            "  --static auto each trial calibrated on the standing trial beside it (the\n"
+            "                one .c3d named like \"Static\" or \"Cal 01\" in its folder: a\n"
+            "                Nexus session per walker); FILE: one static for all trials\n"
+            "                (one walker's); a trial without one, or whose static is\n"
+            "                refused, is used with its own measurements, said on stderr\n"
             "  --fgdi TABLE  the strides of a table in the FGDI layout (pelvic tilt, hip,\n"
             "                knee, ankle, sagittal), those of the subjects in --ids RANGE\n"
             "                (like 1-42: the FGDI table's healthy adults)\n"
@@ -184,6 +189,9 @@ int gait_cmd_normative(int argc, char **argv)
     int json = 0, n_files = 0, kr;
     gait_kin_options ko;
     gait_kin_options_default(&ko);
+    gc_static st;
+    memset(&st, 0, sizeof st);
+    size_t n_static = 0;
     char **files = calloc((size_t)argc + 1, sizeof *files);
     if (!files)
         return GAIT_EXIT_FAIL;
@@ -192,6 +200,11 @@ int gait_cmd_normative(int argc, char **argv)
          * the choices of method are the reference's, for all of them */
         if ((!strcmp(argv[i], "--hjc") || !strcmp(argv[i], "--foot-flat")) &&
             (kr = gc_kin_option("normative", argc, argv, &i, &ko)) != 0) {
+            if (kr < 0) {
+                free(files);
+                return GAIT_EXIT_USAGE;
+            }
+        } else if ((kr = gc_static_option("normative", argc, argv, &i, "--static", &st)) != 0) {
             if (kr < 0) {
                 free(files);
                 return GAIT_EXIT_USAGE;
@@ -245,8 +258,16 @@ int gait_cmd_normative(int argc, char **argv)
             b.n_files_failed++;
             continue;
         }
+        /* the trial's own standing trial, when asked for */
+        gait_kin_options tko = ko;
+        gc_static ts = st;
+        if (st.path && gc_static_apply("normative", &ts, &tko, files[k]) != 0)
+            fprintf(stderr, "gait normative: %s: used without its static trial\n", files[k]);
+        n_static += ts.done;
+        b.kin = &tko;
         if (gn_add_trial(&b, t, 0, files[k]))
             rc = GAIT_EXIT_FAIL;
+        b.kin = &ko;
         gait_trial_free(t);
     }
     gait_normative ref;
@@ -258,8 +279,9 @@ int gait_cmd_normative(int argc, char **argv)
             gc_json_str(stdout, out);
             printf(",\"speed\":");
             gc_json_str(stdout, speed);
-            printf(",\"files\":%d,\"files_failed\":%zu,\"strides\":%zu,\"strides_refused\":%zu,",
-                   fgdi ? 1 : n_files, b.n_files_failed, b.n, b.n_refused);
+            printf(",\"files\":%d,\"files_failed\":%zu,\"strides\":%zu,\"strides_refused\":%zu,"
+                   "\"static_calibrated\":%zu,",
+                   fgdi ? 1 : n_files, b.n_files_failed, b.n, b.n_refused, n_static);
             if (fgdi)
                 printf("\"table_strides\":%zu,", n_table);
             printf("\"mean_sd_deg\":{");

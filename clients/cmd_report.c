@@ -1808,8 +1808,8 @@ int gait_cmd_report(int argc, char **argv)
     dy_opts bo = dyo;
     bo.forces = NULL;
     /* each session with its own standing trial */
-    if ((rc = gc_static_apply("report", &st, &dyo.kin)) != 0 ||
-        (rc = gc_static_apply("report", &bst, &bo.kin)) != 0)
+    if ((rc = gc_static_apply("report", &st, &dyo.kin, files[0])) != 0 ||
+        (rc = gc_static_apply("report", &bst, &bo.kin, n_bfiles ? bfiles[0] : NULL)) != 0)
         goto done;
     s->stat = &st;
     if (b)

@@ -4,6 +4,9 @@
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <ctype.h>
+#include <dirent.h>
+#include <errno.h>
 #include <string.h>
 #include <unistd.h>
 
@@ -210,10 +213,75 @@ int gc_static_option(const char *cmd, int argc, char **argv, int *i, const char 
     return 1;
 }
 
-int gc_static_apply(const char *cmd, gc_static *st, gait_kin_options *o)
+/* Whether a file name (no folder) reads like a static trial's: "static"
+ * anywhere, or "cal" as a word at the start ("Cal 01.c3d", "cal_1.c3d"),
+ * case-insensitive, a .c3d file. */
+static int static_name(const char *n)
+{
+    char low[256];
+    size_t k = 0;
+    for (; n[k] && k + 1 < sizeof low; k++)
+        low[k] = (char)tolower((unsigned char)n[k]);
+    low[k] = '\0';
+    if (k < 5 || strcmp(low + k - 4, ".c3d"))
+        return 0;
+    return strstr(low, "static") || (!strncmp(low, "cal", 3) && !isalpha((unsigned char)low[3]));
+}
+
+int gc_static_find(const char *walk, char *out, size_t cap, char *why, size_t wcap)
+{
+    char dir[4096];
+    const char *slash = strrchr(walk, '/');
+    if (slash)
+        snprintf(dir, sizeof dir, "%.*s", (int)(slash - walk), walk);
+    else
+        snprintf(dir, sizeof dir, ".");
+    const char *base = slash ? slash + 1 : walk;
+    DIR *d = opendir(dir[0] ? dir : "/");
+    if (!d) {
+        snprintf(why, wcap, "%s: %s", dir, strerror(errno));
+        return -1;
+    }
+    int n = 0;
+    char first[256] = "", second[256] = "";
+    struct dirent *e;
+    while ((e = readdir(d)) != NULL) {
+        if (!strcmp(e->d_name, base) || !static_name(e->d_name))
+            continue;
+        if (n == 0)
+            snprintf(first, sizeof first, "%s", e->d_name);
+        else if (n == 1)
+            snprintf(second, sizeof second, "%s", e->d_name);
+        n++;
+    }
+    closedir(d);
+    if (n == 1) {
+        snprintf(out, cap, "%s/%s", dir[0] ? dir : "", first);
+        return 0;
+    }
+    if (n == 0)
+        snprintf(why, wcap, "no static trial beside %s (a .c3d named like \"Static\" or \"Cal 01\" in %s)",
+                 walk, dir);
+    else
+        snprintf(why, wcap, "%d static trials beside %s (%s, %s%s): name one with --static FILE", n,
+                 walk, first, second, n > 2 ? ", ..." : "");
+    return -1;
+}
+
+int gc_static_apply(const char *cmd, gc_static *st, gait_kin_options *o, const char *walk)
 {
     if (!st->path)
         return 0;
+    if (!strcmp(st->path, "auto")) {
+        char why[512];
+        if (!walk || gc_static_find(walk, st->found, sizeof st->found, why, sizeof why) != 0) {
+            /* the walk without one, said */
+            fprintf(stderr, "gait %s: --static auto: %s; the walk's own measurements used\n", cmd,
+                    walk ? why : "no trial");
+            return 0;
+        }
+        st->path = st->found;
+    }
     gait_trial *t = NULL;
     gait_error e = {0};
     if (access(st->path, F_OK) != 0) {

@@ -26,10 +26,11 @@
     "                  does (else the ankle reads that line's 10-20 deg of\n"         \
     "                  plantarflexion); not for a foot that is never flat (equinus);\n" \
     "                  with --static: the foot is levelled in the static instead\n"   \
-    "  --static FILE   the session's standing trial (Plug-in Gait markers): knee\n"   \
-    "                  and ankle centres from medial markers (LKNM/LMED ...) as\n"     \
-    "                  nodes of the wands, widths, wand rotations, foot offsets\n"    \
-    "                  (see gait calibrate); options given here win\n"               \
+    "  --static FILE|auto  the session's standing trial (Plug-in Gait markers):\n"  \
+    "                  knee and ankle centres from medial markers (LKNM/LMED ...)\n"  \
+    "                  as nodes of the wands, widths, wand rotations, foot\n"         \
+    "                  offsets (see gait calibrate); options given here win; auto:\n" \
+    "                  the one .c3d named like \"Static\" or \"Cal 01\" beside the walk\n" \
     "  --thigh-rotation DEG[,DEG]  THI wand offset from the knee axis, posterior\n"   \
     "                  positive (a static's; the chord turned back by it)\n"         \
     "  --shank-rotation DEG[,DEG]  the TIB wand's from the ankle axis\n"              \
@@ -42,9 +43,10 @@ int gc_kin_option(const char *cmd, int argc, char **argv, int *i, gait_kin_optio
 
 /* A session's standing trial, --static FILE (or another option name). */
 typedef struct gc_static {
-    const char *path; /* NULL: none given */
+    const char *path; /* NULL: none given; "auto": found beside the walk */
     int done;         /* calibrated and applied */
     gait_kin_static cal;
+    char found[4096]; /* the file "auto" found */
 } gc_static;
 
 /* argv[*i] is name with its file: 1 (consumed), 0 not it, -1 missing. */
@@ -53,8 +55,14 @@ int gc_static_option(const char *cmd, int argc, char **argv, int *i, const char 
 /* After every option (o then holds the hip centre, the measurements and
  * foot flat): calibrate on st->path and apply into o. 0 (also without a
  * static), else the exit code (4 no such file, 1 refused) with the reason
- * on stderr. */
-int gc_static_apply(const char *cmd, gc_static *st, gait_kin_options *o);
+ * on stderr. "auto": the one static trial beside walk (gc_static_find);
+ * none, or several, is said on stderr and the walk goes on without. */
+int gc_static_apply(const char *cmd, gc_static *st, gait_kin_options *o, const char *walk);
+/* The session's standing trial beside a walk: the one .c3d file in its
+ * folder, other than the walk, named like a static ("static" anywhere in
+ * the name, or "cal" as a word at its start: "Static 01.c3d", "Cal 1.c3d").
+ * 0 and its path in out, or -1 and why (none, several, no folder). */
+int gc_static_find(const char *walk, char *out, size_t cap, char *why, size_t wcap);
 /* The calibration as a JSON object ({"file", "frames", "motion_mm",
  * widths, rotations, torsion, foot offsets, nodes}; null without) and as
  * one text line. */

@@ -509,6 +509,20 @@ static void test_static_cli(void **state)
     assert_int_equal(gait_test_run_gait(args, out, sizeof out), 0);
     assert_non_null(strstr(out, "\"static_calibration\":{\"file\""));
     assert_non_null(strstr(out, "\"knee\":[\"static\",\"static\"]"));
+    /* --static auto: the one static beside the walk; with two, none
+     * (said), the walk's own measurements */
+    snprintf(args, sizeof args, "inspect '%s' --static auto --json", wp);
+    assert_int_equal(gait_test_run_gait(args, out, sizeof out), 0);
+    assert_non_null(strstr(out, "static.c3d\",\"frames\":30"));
+    char cp[96];
+    snprintf(cp, sizeof cp, "%s/Cal 01.c3d", dir);
+    snprintf(args, sizeof args, "cp '%s' '%s'", sp, cp);
+    assert_int_equal(system(args), 0);
+    snprintf(args, sizeof args, "inspect '%s' --static auto --json 2>&1", wp);
+    assert_int_equal(gait_test_run_gait(args, out, sizeof out), 0);
+    assert_non_null(strstr(out, "2 static trials beside"));
+    assert_non_null(strstr(out, "\"static_calibration\":null"));
+    remove(cp);
     /* refusals: a walk as the static (exit 1, the reason), a missing one
      * (exit 4) */
     snprintf(args, sizeof args, "calibrate '%s' 2>&1", wp);
