@@ -11,6 +11,7 @@
 
 #include "commands.h"
 #include "ddsclient.h"
+#include "kinopts.h"
 #include "gait/trial.h"
 
 /* The options every daemon command shares, and --help, at argv[*i]:
@@ -48,7 +49,8 @@ static void print_time_ns(FILE *f, int64_t ns)
 }
 
 /* Strides of the files, for enroll and identify; returns the count or -1. */
-static int strides_of_files(char **files, int n_files, gait_v1_StrideRecord *out, size_t cap,
+static int strides_of_files(char **files, int n_files, const gait_kin_options *ko,
+                            const gc_static *st, gait_v1_StrideRecord *out, size_t cap,
                             const char *cmd, int progress)
 {
     size_t k = 0;
@@ -56,9 +58,16 @@ static int strides_of_files(char **files, int n_files, gait_v1_StrideRecord *out
         if (progress)
             fprintf(stderr, "\rgait %s: reading %d/%d %s\033[K", cmd, i + 1, n_files, files[i]);
         gait_trial *t = NULL;
-        if (gc_trial_read(files[i], &t, cmd) != 0)
+        gait_kin_options fo;
+        if (gc_kin_file_options(cmd, ko, st, files[i], &fo) != 0) {
+            gc_strides_free(out, k);
             return -1;
-        int n = gc_trial_strides(t, out + k, cap - k, cmd, files[i]);
+        }
+        if (gc_trial_read(files[i], &t, cmd) != 0) {
+            gc_strides_free(out, k);
+            return -1;
+        }
+        int n = gc_trial_strides(t, &fo, out + k, cap - k, cmd, files[i]);
         gait_trial_free(t);
         if (n < 0) {
             gc_strides_free(out, k);
@@ -75,14 +84,15 @@ static int strides_of_files(char **files, int n_files, gait_v1_StrideRecord *out
 
 /* The strides of the trial files, in a new array (*out, gc_strides_free
  * and free it): their number, or -1 (said) when none was read. */
-static int load_strides(char **files, int n_files, const char *cmd, int progress,
+static int load_strides(char **files, int n_files, const gait_kin_options *ko,
+                        const gc_static *st, const char *cmd, int progress,
                         gait_v1_StrideRecord **out)
 {
     gait_v1_StrideRecord *strides = calloc(gait_v1_STRIDES_MAX, sizeof *strides);
     *out = NULL;
     if (!strides)
         return -1;
-    int n = strides_of_files(files, n_files, strides, gait_v1_STRIDES_MAX, cmd, progress);
+    int n = strides_of_files(files, n_files, ko, st, strides, gait_v1_STRIDES_MAX, cmd, progress);
     if (n == 0)
         fprintf(stderr, "gait %s: no stride found in the file(s)\n", cmd);
     if (n <= 0) {
@@ -126,6 +136,7 @@ static void enroll_help(FILE *f)
             "  --enroll-timeout S live enrollment deadline (default: gaitd's)\n"
             "  --height M, --mass KG  subject hints\n"
             "  --dry-run          only compute and summarise the strides (no gaitd)\n");
+    fputs(GC_KIN_OPTIONS_SHORT, f);
     gc_common_help(f);
 }
 
@@ -150,6 +161,10 @@ int gait_cmd_enroll(int argc, char **argv)
     const char *cmd = "enroll";
     gc_opts o;
     gc_opts_default(&o);
+    gait_kin_options ko;
+    gait_kin_options_default(&ko);
+    gc_static st;
+    memset(&st, 0, sizeof st);
     const char *subject = NULL, *name = "", *stream = NULL;
     long n_strides = 0;
     double enroll_timeout = 0, height = 0, mass = 0;
@@ -187,7 +202,9 @@ int gait_cmd_enroll(int argc, char **argv)
         } else if (!strcmp(a, "--enroll-timeout") && has_val) {
             if (gc_parse_double(argv[++i], 0.1, 86400, &enroll_timeout, "--enroll-timeout", cmd))
                 goto out;
-        } else if ((h = hint_arg(argv, &i, has_val, &height, &mass, cmd)) != 0) {
+        } else if ((h = hint_arg(argv, &i, has_val, &height, &mass, cmd)) != 0 ||
+                   (h = gc_kin_option(cmd, argc, argv, &i, &ko)) != 0 ||
+                   (h = gc_static_option(cmd, argc, argv, &i, "--static", &st)) != 0) {
             if (h < 0)
                 goto out;
         } else if (a[0] == '-' && a[1]) {
@@ -220,7 +237,7 @@ int gait_cmd_enroll(int argc, char **argv)
     gait_v1_StrideRecord *strides = NULL;
     int n = 0;
     if (!stream) {
-        n = load_strides(files, n_files, cmd, progress, &strides);
+        n = load_strides(files, n_files, &ko, &st, cmd, progress, &strides);
         if (n < 0) {
             rc = GAIT_EXIT_FAIL;
             goto out;
@@ -408,6 +425,7 @@ static void identify_help(FILE *f)
             "  --subject ID       who is walking, when known (a clinic visit): the own-\n"
             "                     baseline deviation is that subject's (default: the match's)\n"
             "  --height M, --mass KG  subject hints\n");
+    fputs(GC_KIN_OPTIONS_SHORT, f);
     gc_common_help(f);
 }
 
@@ -416,6 +434,10 @@ int gait_cmd_identify(int argc, char **argv)
     const char *cmd = "identify";
     gc_opts o;
     gc_opts_default(&o);
+    gait_kin_options ko;
+    gait_kin_options_default(&ko);
+    gc_static st;
+    memset(&st, 0, sizeof st);
     long top_k = 0;
     double height = 0, mass = 0;
     const char *claimed = "";
@@ -444,7 +466,9 @@ int gait_cmd_identify(int argc, char **argv)
                 fprintf(stderr, "gait %s: invalid subject id: %s\n", cmd, claimed);
                 goto out;
             }
-        } else if ((h = hint_arg(argv, &i, has_val, &height, &mass, cmd)) != 0) {
+        } else if ((h = hint_arg(argv, &i, has_val, &height, &mass, cmd)) != 0 ||
+                   (h = gc_kin_option(cmd, argc, argv, &i, &ko)) != 0 ||
+                   (h = gc_static_option(cmd, argc, argv, &i, "--static", &st)) != 0) {
             if (h < 0)
                 goto out;
         } else if (a[0] == '-' && a[1]) {
@@ -459,7 +483,7 @@ int gait_cmd_identify(int argc, char **argv)
         goto out;
     }
     rc = GAIT_EXIT_FAIL;
-    n = load_strides(files, n_files, cmd, gc_progress_enabled(&o), &strides);
+    n = load_strides(files, n_files, &ko, &st, cmd, gc_progress_enabled(&o), &strides);
     if (n < 0) {
         n = 0;
         goto out;

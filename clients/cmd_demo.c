@@ -441,7 +441,7 @@ static int load_simulated(demo_subject *subs, int n, const char *dir)
             rc = -1;
             break;
         }
-        int ns = gc_trial_strides(t, strides, gait_v1_STRIDES_MAX, "demo", subs[k].gallery_path);
+        int ns = gc_trial_strides(t, NULL, strides, gait_v1_STRIDES_MAX, "demo", subs[k].gallery_path);
         double dur = (double)gait_trial_n_frames(t) / gait_trial_rate(t);
         if (ns < 4) {
             fprintf(stderr, "gait demo: gait synth output unusable: %s has %d strides (%.2f s)\n",
@@ -511,7 +511,7 @@ static int enroll_all(gc_ctx *ctx, demo_subject *subs, int n, double timeout_s, 
                     subs[subs[k].same_as].id);
             continue;
         }
-        int ns = gc_trial_strides(subs[k].gallery, strides, gait_v1_STRIDES_MAX, "demo",
+        int ns = gc_trial_strides(subs[k].gallery, NULL, strides, gait_v1_STRIDES_MAX, "demo",
                                   subs[k].gallery_path);
         if (ns > 0 && subs[k].gallery_until_s > 0) {
             /* one long simulated walk: its first half is the enrollment */
@@ -570,7 +570,7 @@ static int enroll_all(gc_ctx *ctx, demo_subject *subs, int n, double timeout_s, 
     for (int k = n - 1; k >= 0 && ok > 1; k--) {
         if (!subs[k].enrolled)
             continue;
-        int ns = gc_trial_strides(subs[k].gallery, strides, gait_v1_STRIDES_MAX, "demo",
+        int ns = gc_trial_strides(subs[k].gallery, NULL, strides, gait_v1_STRIDES_MAX, "demo",
                                   subs[k].gallery_path);
         if (ns > 0) {
             double t0 = gc_now();
@@ -881,7 +881,7 @@ int gait_cmd_demo(int argc, char **argv)
     for (int k = 0; k < n; k++) {
         if (!subs[k].probe)
             continue;
-        if (gc_frames_from_trial(subs[k].probe, &frames[ns], cmd, subs[k].probe_path) != 0)
+        if (gc_frames_from_trial(subs[k].probe, NULL, &frames[ns], cmd, subs[k].probe_path) != 0)
             continue;
         if (subs[k].probe_from_s > 0) {
             size_t from = (size_t)(subs[k].probe_from_s * frames[ns].rate_hz);

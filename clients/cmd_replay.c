@@ -8,6 +8,7 @@
 
 #include "commands.h"
 #include "ddsclient.h"
+#include "kinopts.h"
 #include "replay.h"
 
 static void replay_help(FILE *f)
@@ -27,6 +28,7 @@ static void replay_help(FILE *f)
             "  --stagger S            start offset between streams, seconds (default 0)\n"
             "  --linger S             keep the streams announced S s after the last frame\n"
             "  --no-dispose           do not dispose the streams at the end\n");
+    fputs(GC_KIN_OPTIONS_SHORT, f);
     gc_common_help(f);
 }
 
@@ -42,6 +44,11 @@ int gait_cmd_replay(int argc, char **argv)
     gc_opts o;
     gc_opts_default(&o);
     gr_opts ro = { .speed = 1.0, .loops = 1, .stagger_s = 0, .linger_s = 0.5, .dispose = 1 };
+    gait_kin_options ko;
+    gait_kin_options_default(&ko);
+    gc_static kst;
+    memset(&kst, 0, sizeof kst);
+    int kr;
     long n_streams = 0, loops = 1;
     const char *prefix = "replay-", *single_id = NULL, *subject = "";
     char **files = calloc((size_t)argc + 1, sizeof *files);
@@ -88,6 +95,10 @@ int gait_cmd_replay(int argc, char **argv)
                 goto out;
         } else if (!strcmp(a, "--no-dispose")) {
             ro.dispose = 0;
+        } else if ((kr = gc_kin_option(cmd, argc, argv, &i, &ko)) != 0 ||
+                   (kr = gc_static_option(cmd, argc, argv, &i, "--static", &kst)) != 0) {
+            if (kr < 0)
+                goto out;
         } else if (a[0] == '-' && a[1]) {
             fprintf(stderr, "gait %s: unknown option or missing value: %s\n", cmd, a);
             goto out;
@@ -119,11 +130,17 @@ int gait_cmd_replay(int argc, char **argv)
         goto out;
     for (int i = 0; i < n_files; i++) {
         gait_trial *t = NULL;
+        gait_kin_options fo;
+        int sr = gc_kin_file_options(cmd, &ko, &kst, files[i], &fo);
+        if (sr != 0) {
+            rc = sr;
+            goto out;
+        }
         if (gc_trial_read(files[i], &t, cmd) != 0) {
             rc = GAIT_EXIT_NOTFOUND;
             goto out;
         }
-        int r = gc_frames_from_trial(t, &frames[i], cmd, files[i]);
+        int r = gc_frames_from_trial(t, &fo, &frames[i], cmd, files[i]);
         gait_trial_free(t);
         if (r != 0)
             goto out;

@@ -744,11 +744,14 @@ int gc_stride_record(const struct gait_stride *s, gait_v1_StrideRecord *r)
     return 0;
 }
 
-int gc_trial_strides(const gait_trial *t, gait_v1_StrideRecord *out, size_t cap,
-                     const char *cmd, const char *path)
+int gc_trial_strides(const gait_trial *t, const gait_kin_options *ko, gait_v1_StrideRecord *out,
+                     size_t cap, const char *cmd, const char *path)
 {
     gait_kin_options o;
-    gait_kin_options_default(&o);
+    if (ko)
+        o = *ko;
+    else
+        gait_kin_options_default(&o);
     gait_kin_result *res = NULL;
     gait_error err;
     gait_error_clear(&err);
@@ -835,8 +838,8 @@ static int any_finite(const double *xyz, size_t nf, size_t stride, size_t j)
     return 0;
 }
 
-int gc_frames_from_trial(const gait_trial *t, gc_frames *out, const char *cmd,
-                         const char *path)
+int gc_frames_from_trial(const gait_trial *t, const gait_kin_options *ko, gc_frames *out,
+                         const char *cmd, const char *path)
 {
     memset(out, 0, sizeof *out);
     size_t nf = gait_trial_n_frames(t);
@@ -861,7 +864,10 @@ int gc_frames_from_trial(const gait_trial *t, gc_frames *out, const char *cmd,
     int done = 0;
     {
         gait_kin_options o;
-        gait_kin_options_default(&o);
+        if (ko)
+            o = *ko;
+        else
+            gait_kin_options_default(&o);
         gait_kin_joints *kj = NULL;
         gait_error err;
         gait_error_clear(&err);

@@ -12,6 +12,7 @@
 #include "dds/dds.h"
 #include "gait.h"
 
+#include "gait/kin.h"
 #include "gait/trial.h"
 
 /* Topic names (proto/README.md). */
@@ -166,8 +167,8 @@ int gc_trial_read(const char *path, gait_trial **out, const char *cmd);
 
 /* The strides of a trial as wire records (at most cap); returns the number
  * (0 when none), -1 on failure (message printed). */
-int gc_trial_strides(const gait_trial *t, gait_v1_StrideRecord *out, size_t cap,
-                     const char *cmd, const char *path);
+int gc_trial_strides(const gait_trial *t, const gait_kin_options *o, gait_v1_StrideRecord *out,
+                     size_t cap, const char *cmd, const char *path);
 /* Free the curve buffers of records made by gc_trial_strides. */
 void gc_strides_free(gait_v1_StrideRecord *s, size_t n);
 /* One stride as a wire record (gait_wire_stride_to_record), its curves in
@@ -199,8 +200,8 @@ typedef struct gc_frames {
     char name[128];
 } gc_frames;
 
-int gc_frames_from_trial(const gait_trial *t, gc_frames *out, const char *cmd,
-                         const char *path);
+int gc_frames_from_trial(const gait_trial *t, const gait_kin_options *o, gc_frames *out,
+                         const char *cmd, const char *path);
 void gc_frames_free(gc_frames *f);
 
 #endif

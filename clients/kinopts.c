@@ -300,6 +300,16 @@ int gc_static_apply(const char *cmd, gc_static *st, gait_kin_options *o, const c
     return 0;
 }
 
+int gc_kin_file_options(const char *cmd, const gait_kin_options *base, const gc_static *st,
+                        const char *file, gait_kin_options *out)
+{
+    *out = *base;
+    if (!st || !st->path)
+        return 0;
+    gc_static s = *st;
+    return gc_static_apply(cmd, &s, out, file);
+}
+
 static void node_json(FILE *f, const double n[2][3])
 {
     fputs("{\"left\":", f);

@@ -71,6 +71,19 @@ void gc_static_line(FILE *f, const gc_static *st);
 void gc_static_cal_json(FILE *f, const char *path, const gait_kin_static *c);
 void gc_static_cal_line(FILE *f, const char *path, const gait_kin_static *c);
 
+/* The options of one file of several: base with st's static applied
+ * (each file its own with "auto"); 0, else the exit code (said). */
+int gc_kin_file_options(const char *cmd, const gait_kin_options *base, const gc_static *st,
+                        const char *file, gait_kin_options *out);
+
+/* The joint centre options in a daemon command's help (enroll, identify,
+ * replay): named, with gait inspect --help for the details. */
+#define GC_KIN_OPTIONS_SHORT                                                        \
+    "  --hjc H, --leg-length M[,M], --knee-width M[,M], --ankle-width M[,M],\n"    \
+    "  --marker-diameter M, --foot-flat, --static FILE|auto, --thigh-rotation,\n"  \
+    "  --shank-rotation, --foot-offset  the joint centres of marker files, as\n"   \
+    "                     gait report's (gait inspect --help)\n"
+
 /* "marker", "medial", "chord", "functional", "static" */
 const char *gc_centre_name(gait_centre_method m);
 /* The foot axis of strides with these flags (GAIT_STRIDE_*) counted over

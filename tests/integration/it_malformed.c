@@ -84,7 +84,7 @@ int main(int argc, char **argv)
     if (gs_synth_walk(0, 1, 12.0, &t) != 0)
         it_fail("synthetic walker");
     gc_frames f;
-    if (gc_frames_from_trial(t, &f, "it", "synthetic") != 0)
+    if (gc_frames_from_trial(t, NULL, &f, "it", "synthetic") != 0)
         it_fail("frames");
     gait_trial_free(t);
 

@@ -189,7 +189,7 @@ void it_enroll_population(gc_ctx *ctx, char (*paths)[2][IT_PATH_MAX], int n, cha
         gait_trial *t = NULL;
         if (gc_trial_read(paths[k][0], &t, "it") != 0)
             it_fail("read %s", paths[k][0]);
-        int ns = gc_trial_strides(t, strides, gait_v1_STRIDES_MAX, "it", paths[k][0]);
+        int ns = gc_trial_strides(t, NULL, strides, gait_v1_STRIDES_MAX, "it", paths[k][0]);
         gait_trial_free(t);
         if (ns <= 0)
             it_fail("no stride in %s", paths[k][0]);
@@ -241,7 +241,7 @@ int it_synth_strides(int walker, int run, gait_v1_StrideRecord *out, int cap)
     gait_trial *t = NULL;
     if (gs_synth_walk(walker, run, 10.0, &t) != 0)
         it_fail("synthetic walker %d", walker);
-    int ns = gc_trial_strides(t, out, cap, "it", "synthetic");
+    int ns = gc_trial_strides(t, NULL, out, cap, "it", "synthetic");
     gait_trial_free(t);
     if (ns <= 0)
         it_fail("no stride in the walk of synthetic walker %d", walker);

@@ -402,7 +402,7 @@ int main(int argc, char **argv)
     for (int k = 0; k < N_WALKERS; k++) {
         gait_trial *t = NULL;
         if (gs_synth_walk_rate(k, 2, 10.0, RATE_HZ, &t) != 0 ||
-            gc_frames_from_trial(t, &walkers[k], "bench", "synthetic") != 0)
+            gc_frames_from_trial(t, NULL, &walkers[k], "bench", "synthetic") != 0)
             it_fail("synthetic walker %d", k);
         gait_trial_free(t);
     }
@@ -441,7 +441,7 @@ int main(int argc, char **argv)
     for (int k = 0; k < N_WALKERS; k++) {
         gait_trial *t = NULL;
         gs_synth_walk_rate(k, 1, 10.0, RATE_HZ, &t);
-        int ns = gc_trial_strides(t, strides, 4, "bench", "synthetic");
+        int ns = gc_trial_strides(t, NULL, strides, 4, "bench", "synthetic");
         gait_trial_free(t);
         char id[32];
         snprintf(id, sizeof id, "w%02d", k);
