@@ -4,4 +4,4 @@
 test('kin_data', executable('test_kin_data', files('test_kin_data.c', '../../common/testutil.c'),
     include_directories : include_directories('../../common'),
     dependencies : [gait_kin_dep, gait_io_dep, m_dep]),
-  env : test_env, suite : ['data', 'kin'], timeout : 60)
+  depends : gait_exe, env : test_env, suite : ['data', 'kin'], timeout : 60)

@@ -27,7 +27,9 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
+#include "gait/c3d.h"
 #include "gait/io.h"
 #include "gait/kin.h"
 #include "gait/kinect.h"
@@ -856,6 +858,35 @@ static gait_trial *frozen_static(const gait_trial *t, size_t f)
     return st;
 }
 
+/* The same static as a C3D file beside gait report: the report takes it
+ * (--static), says so, and its knee and ankle centres are the static's. */
+static void static_report(const char *rel, const char *name, const gait_trial *st)
+{
+    if (!getenv("GAIT_BUILD_ROOT")) {
+        printf("%s: GAIT_BUILD_ROOT unset: gait report --static not run\n", name);
+        return;
+    }
+    char dir[] = "/tmp/gait_kstaticXXXXXX", sp[64], args[2048], walk[1024];
+    static char out[1 << 16];
+    gait_error e;
+    if (!mkdtemp(dir) || !gait_test_data_path(walk, sizeof walk, rel))
+        return;
+    snprintf(sp, sizeof sp, "%s/Static.c3d", dir);
+    GAIT_CHECK(gait_c3d_write(sp, st, &e) == GAIT_OK, "%s: static C3D: %s", name, e.msg);
+    snprintf(args, sizeof args, "report '%s' --static '%s' --hjc davis --foot-flat --out '%s/r.html' "
+             "--json", walk, sp, dir);
+    int rc = gait_test_run_gait(args, out, sizeof out);
+    GAIT_CHECK(rc == 0 && strstr(out, "\"knee\":[\"static\",\"static\"],\"ankle\":[\"static\",\"static\"]") &&
+                   strstr(out, "\"static_calibration\":{\"file\""),
+               "%s: gait report --static: exit %d, %.300s", name, rc, out);
+    snprintf(args, sizeof args, "grep -q 'Calibrated on the static trial' '%s/r.html'", dir);
+    GAIT_CHECK(system(args) == 0, "%s: the report does not say its static trial", name);
+    printf("%s: gait report --static: exit %d, the knee and ankle centres the static's\n", name, rc);
+    snprintf(args, sizeof args, "rm -rf '%s'", dir);
+    if (system(args) != 0)
+        printf("%s: %s not removed\n", name, dir);
+}
+
 static void pig_angles(const char *rel, int measures)
 {
     const char *name = strrchr(rel, '/') + 1;
@@ -911,6 +942,7 @@ static void pig_angles(const char *rel, int measures)
                        cal.tibial_torsion_deg[0], cal.tibial_torsion_deg[1]);
                 gait_kin_static_apply(&cal, &o);
                 GAIT_CHECK(o.foot_flat == 1, "%s: no heel marker, no foot offset: still levelled", name);
+                static_report(rel, name, st);
                 gait_trial_free(st);
             }
         }
