@@ -283,7 +283,8 @@ int gait_kin_static_calibrate(const gait_trial *t, const gait_kin_options *opt, 
     /* the static's sagittal plane: up the lab's vertical (the trial's, else
      * the lab axis nearest the pelvis' up axis), forward the ASIS line's
      * horizontal normal pointing away from the back */
-    double pu[3] = {pel_up[0] - pel_c[0], pel_up[1] - pel_c[1], pel_up[2] - pel_c[2]};
+    double pu[3];
+    kin_sub3(pel_up, pel_c, pu);
     if (!kin_fin3(pu) || kin_unit3(pu) != 0)
         return gait_error_set(err, GAIT_EINVAL, "%s: no pelvis frame in the static trial", name);
     double up[3] = {0, 0, 0};
@@ -296,8 +297,8 @@ int gait_kin_static_calibrate(const gait_trial *t, const gait_kin_options *opt, 
                 ax = k;
         up[ax] = pu[ax] > 0 ? 1.0 : -1.0;
     }
-    double yl[3] = {P[0][ASI][0] - P[1][ASI][0], P[0][ASI][1] - P[1][ASI][1],
-                    P[0][ASI][2] - P[1][ASI][2]}; /* to the left */
+    double yl[3]; /* to the left */
+    kin_sub3(P[0][ASI], P[1][ASI], yl);
     double fw[3];
     kin_cross3(yl, up, fw); /* y x z = x: forward */
     if (perp(fw, up, fw) != 0)
@@ -312,8 +313,8 @@ int gait_kin_static_calibrate(const gait_trial *t, const gait_kin_options *opt, 
         if (have[s][KNM]) {
             for (int k = 0; k < 3; k++)
                 kjc[k] = 0.5 * (P[s][KNE][k] + P[s][KNM][k]);
-            double d[3] = {P[s][KNE][0] - P[s][KNM][0], P[s][KNE][1] - P[s][KNM][1],
-                           P[s][KNE][2] - P[s][KNM][2]};
+            double d[3];
+            kin_sub3(P[s][KNE], P[s][KNM], d);
             c.measures.knee_width_m[s] = sqrt(kin_dot3(d, d)) - 2.0 * mr;
         } else {
             memcpy(kjc, kjc_j[s], sizeof kjc);
@@ -321,8 +322,8 @@ int gait_kin_static_calibrate(const gait_trial *t, const gait_kin_options *opt, 
         if (have[s][MED]) {
             for (int k = 0; k < 3; k++)
                 ajc[k] = 0.5 * (P[s][ANK][k] + P[s][MED][k]);
-            double d[3] = {P[s][ANK][0] - P[s][MED][0], P[s][ANK][1] - P[s][MED][1],
-                           P[s][ANK][2] - P[s][MED][2]};
+            double d[3];
+            kin_sub3(P[s][ANK], P[s][MED], d);
             c.measures.ankle_width_m[s] = sqrt(kin_dot3(d, d)) - 2.0 * mr;
         } else {
             memcpy(ajc, ajc_j[s], sizeof ajc);
@@ -333,12 +334,11 @@ int gait_kin_static_calibrate(const gait_trial *t, const gait_kin_options *opt, 
         double med[3];
         for (int k = 0; k < 3; k++)
             med[k] = left ? -yl[k] : yl[k];
-        if (have[s][KNM] && have[s][THI] && kin_fin3(hjc[s]) &&
-            kin_node_of(hjc[s], P[s][KNE], P[s][THI], med, kjc, c.knee_node_m[s]) != 0)
-            c.knee_node_m[s][0] = c.knee_node_m[s][1] = c.knee_node_m[s][2] = NAN;
-        if (have[s][MED] && have[s][TIB] && kin_fin3(kjc) &&
-            kin_node_of(kjc, P[s][ANK], P[s][TIB], med, ajc, c.ankle_node_m[s]) != 0)
-            c.ankle_node_m[s][0] = c.ankle_node_m[s][1] = c.ankle_node_m[s][2] = NAN;
+        /* (left NaN where the points are degenerate) */
+        if (have[s][KNM] && have[s][THI])
+            (void)kin_node_of(hjc[s], P[s][KNE], P[s][THI], med, kjc, c.knee_node_m[s]);
+        if (have[s][MED] && have[s][TIB])
+            (void)kin_node_of(kjc, P[s][ANK], P[s][TIB], med, ajc, c.ankle_node_m[s]);
         /* the wands against the flexion axes the medial markers give */
         if (have[s][KNM] && have[s][THI] && kin_fin3(hjc[s]))
             c.thigh_rotation_deg[s] = wand_offset(hjc[s], P[s][KNE], P[s][THI], kjc, left);
@@ -347,11 +347,10 @@ int gait_kin_static_calibrate(const gait_trial *t, const gait_kin_options *opt, 
         /* tibial torsion: the ankle axis' lateral direction from the
          * knee's about the shank, posterior (external) positive */
         if (have[s][KNM] && have[s][MED]) {
-            double u[3] = {kjc[0] - ajc[0], kjc[1] - ajc[1], kjc[2] - ajc[2]};
-            double lk[3] = {P[s][KNE][0] - P[s][KNM][0], P[s][KNE][1] - P[s][KNM][1],
-                            P[s][KNE][2] - P[s][KNM][2]};
-            double la[3] = {P[s][ANK][0] - P[s][MED][0], P[s][ANK][1] - P[s][MED][1],
-                            P[s][ANK][2] - P[s][MED][2]};
+            double u[3], lk[3], la[3];
+            kin_sub3(kjc, ajc, u);
+            kin_sub3(P[s][KNE], P[s][KNM], lk);
+            kin_sub3(P[s][ANK], P[s][MED], la);
             if (kin_unit3(u) == 0)
                 c.tibial_torsion_deg[s] = rotation_about(u, la, lk, left);
         }
