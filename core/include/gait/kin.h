@@ -245,7 +245,8 @@ int gait_kin_joints_from_trial(const gait_trial *t, const gait_kin_options *o,
  * level a walk's foot line as the static's reference reads it. Angles in
  * degrees. */
 typedef struct gait_kin_static {
-    size_t n_frames;              /* frames of the pelvis markers averaged */
+    size_t n_frames;              /* frames averaged: those with every marker used (else, when
+                                     none has all, each marker's own) */
     double motion_m;              /* the largest RMS distance of a marker from its mean */
     gait_trial_measures measures; /* the static's PROCESSING, widths replaced where measured */
     double marker_radius_m;       /* used */

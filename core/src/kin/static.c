@@ -37,9 +37,27 @@ static int find_alias(const gait_trial *t, const char *aliases)
     return -1;
 }
 
-/* Mean position of point idx over the trial's frames where it is valid,
- * and the RMS distance of those samples from it; NaN when absent. */
-static void mean_point(const gait_trial *t, int idx, double out[3], double *rms, size_t *n_out)
+/* The frames averaged: where every marker the calibration uses is
+ * measured (one pose for all, not each marker's own frames, which a
+ * subject's sway would set apart), else (none such) each marker's own. */
+typedef struct frame_set {
+    const int *ids; /* the markers used */
+    int n_ids;
+    int common;     /* 1: only the frames with all of them */
+} frame_set;
+
+static int frame_used(const gait_trial *t, const frame_set *fs, size_t f)
+{
+    for (int q = 0; fs->common && q < fs->n_ids; q++)
+        if (!kin_fin3(gait_trial_point(t, f, (size_t)fs->ids[q])))
+            return 0;
+    return 1;
+}
+
+/* Mean position of point idx over the frames used where it is valid, and
+ * the RMS distance of those samples from it; NaN when absent. */
+static void mean_point(const gait_trial *t, const frame_set *fs, int idx, double out[3],
+                       double *rms, size_t *n_out)
 {
     out[0] = out[1] = out[2] = NAN;
     *rms = NAN;
@@ -50,7 +68,7 @@ static void mean_point(const gait_trial *t, int idx, double out[3], double *rms,
     double s[3] = {0, 0, 0};
     for (size_t f = 0; f < n; f++) {
         const double *p = gait_trial_point(t, f, (size_t)idx);
-        if (!kin_fin3(p))
+        if (!kin_fin3(p) || !frame_used(t, fs, f))
             continue;
         for (int k = 0; k < 3; k++)
             s[k] += p[k];
@@ -63,23 +81,25 @@ static void mean_point(const gait_trial *t, int idx, double out[3], double *rms,
     double e = 0.0;
     for (size_t f = 0; f < n; f++) {
         const double *p = gait_trial_point(t, f, (size_t)idx);
-        if (!kin_fin3(p))
+        if (!kin_fin3(p) || !frame_used(t, fs, f))
             continue;
-        double d[3] = {p[0] - out[0], p[1] - out[1], p[2] - out[2]};
+        double d[3];
+        kin_sub3(p, out, d);
         e += kin_dot3(d, d);
     }
     *rms = sqrt(e / (double)m);
     *n_out = m;
 }
 
-/* Mean of joint jx of J over its valid frames. */
-static void mean_joint(const gait_kin_joints *J, int jx, double out[3])
+/* Mean of joint jx of J over the frames used where it is valid. */
+static void mean_joint(const gait_kin_joints *J, const gait_trial *t, const frame_set *fs, int jx,
+                       double out[3])
 {
     double s[3] = {0, 0, 0};
     size_t m = 0;
     for (size_t f = 0; f < J->n_frames; f++) {
         const double *p = J->xyz + (f * KIN_J + (size_t)jx) * 3;
-        if (!kin_fin3(p))
+        if (!kin_fin3(p) || !frame_used(t, fs, f))
             continue;
         for (int k = 0; k < 3; k++)
             s[k] += p[k];
@@ -217,20 +237,37 @@ int gait_kin_static_calibrate(const gait_trial *t, const gait_kin_options *opt, 
          "RMED|RMMA|RMMAL|RANKM|RANM|RMMALL", "RTIB", "RHEE", "RTOE"}};
     enum { ASI, KNE, KNM, THI, ANK, MED, TIB, HEE, TOE, NM };
     double P[2][NM][3];
-    int have[2][NM];
+    int have[2][NM], idx[2][NM], used[2 * NM], n_used = 0;
     size_t frames = 0;
+    /* which markers the trial has (measured in any frame), then their
+     * means over the frames that have all of them */
+    frame_set fs = {used, 0, 0};
+    for (int s = 0; s < 2; s++)
+        for (int q = 0; q < NM; q++) {
+            double rms;
+            size_t m;
+            idx[s][q] = find_alias(t, names[s][q]);
+            mean_point(t, &fs, idx[s][q], P[s][q], &rms, &m);
+            if ((have[s][q] = m > 0))
+                used[n_used++] = idx[s][q];
+        }
+    fs.n_ids = n_used;
+    fs.common = 1;
+    size_t n_common = 0;
+    for (size_t f = 0; f < gait_trial_n_frames(t); f++)
+        n_common += (size_t)frame_used(t, &fs, f);
+    fs.common = n_common > 0;
     c.motion_m = 0.0;
     for (int s = 0; s < 2; s++)
         for (int q = 0; q < NM; q++) {
             double rms;
             size_t m;
-            mean_point(t, find_alias(t, names[s][q]), P[s][q], &rms, &m);
-            have[s][q] = m > 0;
-            if (m) {
-                c.motion_m = fmax(c.motion_m, rms);
-                if (q == ASI)
-                    frames = frames > m ? frames : m;
-            }
+            if (!have[s][q])
+                continue;
+            mean_point(t, &fs, idx[s][q], P[s][q], &rms, &m);
+            c.motion_m = fmax(c.motion_m, rms);
+            if (q == ASI)
+                frames = frames > m ? frames : m;
         }
     if (!have[0][ASI] || !have[1][ASI] || !have[0][KNE] || !have[1][KNE] || !have[0][ANK] ||
         !have[1][ANK])
@@ -268,14 +305,14 @@ int gait_kin_static_calibrate(const gait_trial *t, const gait_kin_options *opt, 
     }
     c.centres = J->centres;
     double pel_up[3], pel_c[3];
-    mean_joint(J, GAIT_JOINT_PELVIS_UP, pel_up);
-    mean_joint(J, GAIT_JOINT_PELVIS, pel_c);
+    mean_joint(J, t, &fs, GAIT_JOINT_PELVIS_UP, pel_up);
+    mean_joint(J, t, &fs, GAIT_JOINT_PELVIS, pel_c);
     double hjc[2][3], kjc_j[2][3], ajc_j[2][3];
     for (int s = 0; s < 2; s++) {
         gait_side sd = s ? GAIT_SIDE_RIGHT : GAIT_SIDE_LEFT;
-        mean_joint(J, gait_joint_side(GAIT_JOINT_HIP_L, sd), hjc[s]);
-        mean_joint(J, gait_joint_side(GAIT_JOINT_KNEE_L, sd), kjc_j[s]);
-        mean_joint(J, gait_joint_side(GAIT_JOINT_ANKLE_L, sd), ajc_j[s]);
+        mean_joint(J, t, &fs, gait_joint_side(GAIT_JOINT_HIP_L, sd), hjc[s]);
+        mean_joint(J, t, &fs, gait_joint_side(GAIT_JOINT_KNEE_L, sd), kjc_j[s]);
+        mean_joint(J, t, &fs, gait_joint_side(GAIT_JOINT_ANKLE_L, sd), ajc_j[s]);
     }
     int up_axis = J->up_axis, up_sign = J->up_sign;
     gait_kin_joints_free(J);

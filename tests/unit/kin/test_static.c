@@ -238,6 +238,16 @@ static void test_static_calibrate(void **state)
         worst = fmax(worst, fabs(c.heel_offset_deg[s]));
     }
     assert_true(worst < 1e-9);
+    /* a medial marker lost for 10 frames of the sway: the frames with
+     * every marker are averaged, one pose, the figures unchanged */
+    double *x = gait_trial_xyz(t);
+    for (size_t f = 0; f < 10; f++)
+        x[(f * NPT + (size_t)idx(0, KNM)) * 3] = NAN;
+    gait_kin_static c2;
+    assert_int_equal(gait_kin_static_calibrate(t, &o, &c2, &e), GAIT_OK);
+    assert_int_equal(c2.n_frames, 40);
+    assert_true(fabs(c2.thigh_rotation_deg[0] - S.thigh_rot[0]) < 1e-9);
+    assert_true(fabs(c2.measures.knee_width_m[0] - S.kw[0]) < 1e-9);
     gait_trial_free(t);
 
     /* foot flat: the floor is the reference */
