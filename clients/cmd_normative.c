@@ -42,7 +42,7 @@ static void usage(FILE *f)
 {
     fprintf(f,
             "usage: gait normative --out FILE [--speed NAME] [--hjc H] [--foot-flat]\n"
-            "                      [--static auto|FILE] [--json] TRIAL...\n"
+            "                      [--static auto|FILE] [--json] TRIAL|FOLDER...\n"
             "       gait normative --out FILE --fgdi TABLE --ids RANGE [--speed NAME] [--json]\n"
             "\n"
             "Builds a normative reference (mean and SD of trunk tilt, hip, knee and ankle\n"
@@ -59,7 +59,9 @@ static void usage(FILE *f)
             "                one .c3d named like \"Static\" or \"Cal 01\" in its folder: a\n"
             "                Nexus session per walker); FILE: one static for all trials\n"
             "                (one walker's); a trial without one, or whose static is\n"
-            "                refused, is used with its own measurements, said on stderr\n"
+            "                refused, is used with its own measurements, said on stderr;\n"
+            "                a FOLDER (a walker's session) stands for its .c3d walks, with\n"
+            "                --static auto unless --static names a file\n"
             "  --fgdi TABLE  the strides of a table in the FGDI layout (pelvic tilt, hip,\n"
             "                knee, ankle, sagittal), those of the subjects in --ids RANGE\n"
             "                (like 1-42: the FGDI table's healthy adults)\n"
@@ -231,15 +233,30 @@ int gait_cmd_normative(int argc, char **argv)
             files[n_files++] = argv[i];
         }
     }
+    /* a walker's session folder stands for its walks, each calibrated on
+     * the folder's static trial unless --static names one */
+    {
+        char **sv = NULL;
+        int ns = 0, had_dir = 0;
+        if (gc_session_files("normative", files, n_files, 1 << 16, &sv, &ns, &had_dir) != 0) {
+            free(files);
+            return GAIT_EXIT_FAIL;
+        }
+        free(files);
+        files = sv;
+        n_files = ns;
+        if (had_dir && !st.path)
+            st.path = "auto";
+    }
     static unsigned char idset[1u << 16];
     if (!out || !*speed || (fgdi ? n_files || !ids : !n_files || ids)) {
         usage(stderr);
-        free(files);
+        gc_session_free(files, n_files);
         return GAIT_EXIT_USAGE;
     }
     if (ids && gc_parse_set(ids, idset, sizeof idset)) {
         fprintf(stderr, "gait normative: --ids %s: not a list of ids like 1-42 or 1,3,5-9\n", ids);
-        free(files);
+        gc_session_free(files, n_files);
         return GAIT_EXIT_USAGE;
     }
     gn_builder b;
@@ -317,6 +334,6 @@ int gait_cmd_normative(int argc, char **argv)
         }
     }
     gn_free(&b);
-    free(files);
+    gc_session_free(files, n_files);
     return rc;
 }

@@ -177,7 +177,8 @@ static void usage(FILE *f)
             "                    [--timeout S]]\n"
             "                   [--title TEXT] [--out FILE] [--json|--quiet] TRIAL...\n"
             "\n"
-            "A gait report of one session from its trial files (C3D, TRC, Kinect CSV): the\n"
+            "A gait report of one session from its trial files (C3D, TRC, Kinect CSV; a\n"
+            "folder: its .c3d walks, calibrated on its static trial, --static auto): the\n"
             "strides found, spatiotemporal parameters, sagittal joint angles over the gait\n"
             "cycle per side, and with a reference their sagittal deviation. Written as one\n"
             "self-contained HTML page (plots embedded).\n"
@@ -1763,6 +1764,30 @@ int gait_cmd_report(int argc, char **argv)
             files[n_files++] = argv[i];
         }
     }
+    /* a session folder stands for its walks, calibrated on its static
+     * trial unless one is named (a Nexus session: walks and a static) */
+    {
+        char **sv = NULL, **bv = NULL;
+        int ns = 0, nb = 0, dir_s = 0, dir_b = 0;
+        if (rc == GAIT_EXIT_OK &&
+            (gc_session_files("report", files, n_files, MAX_FILES, &sv, &ns, &dir_s) != 0 ||
+             gc_session_files("report", bfiles, n_bfiles, MAX_FILES, &bv, &nb, &dir_b) != 0)) {
+            gc_session_free(sv, ns);
+            rc = GAIT_EXIT_FAIL;
+        }
+        free(files);
+        free(bfiles);
+        if (rc != GAIT_EXIT_OK)
+            return rc;
+        files = sv;
+        n_files = ns;
+        bfiles = bv;
+        n_bfiles = nb;
+        if (dir_s && !st.path)
+            st.path = "auto";
+        if (dir_b && !bst.path)
+            bst.path = "auto";
+    }
     if (rc == GAIT_EXIT_OK && (!n_files || !*out || !*speed)) {
         usage(stderr);
         rc = GAIT_EXIT_USAGE;
@@ -1781,8 +1806,8 @@ int gait_cmd_report(int argc, char **argv)
         rc = GAIT_EXIT_USAGE;
     }
     if (rc != GAIT_EXIT_OK) {
-        free(files);
-        free(bfiles);
+        gc_session_free(files, n_files);
+        gc_session_free(bfiles, n_bfiles);
         return rc;
     }
 
@@ -1960,7 +1985,7 @@ done:
     free(ka);
     free(kba);
     free(cmp);
-    free(files);
-    free(bfiles);
+    gc_session_free(files, n_files);
+    gc_session_free(bfiles, n_bfiles);
     return rc;
 }

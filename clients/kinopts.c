@@ -6,6 +6,8 @@
 #include <stdlib.h>
 #include <ctype.h>
 #include <dirent.h>
+#include <strings.h>
+#include <sys/stat.h>
 #include <errno.h>
 #include <string.h>
 #include <unistd.h>
@@ -298,6 +300,88 @@ int gc_static_apply(const char *cmd, gc_static *st, gait_kin_options *o, const c
     gait_kin_static_apply(&st->cal, o);
     st->done = 1;
     return 0;
+}
+
+static int cmp_str(const void *a, const void *b)
+{
+    return strcmp(*(char *const *)a, *(char *const *)b);
+}
+
+void gc_session_free(char **v, int n)
+{
+    for (int i = 0; v && i < n; i++)
+        free(v[i]);
+    free(v);
+}
+
+/* path appended to v (n of cap): 0, -1 over cap or out of memory */
+static int push_path(char ***v, int *n, int *room, int cap, const char *path)
+{
+    if (*n >= cap)
+        return -1;
+    if (*n == *room) {
+        int nr = *room ? 2 * *room : 16;
+        char **nv = realloc(*v, (size_t)nr * sizeof *nv);
+        if (!nv)
+            return -1;
+        *v = nv;
+        *room = nr;
+    }
+    if (!((*v)[*n] = strdup(path)))
+        return -1;
+    (*n)++;
+    return 0;
+}
+
+int gc_session_files(const char *cmd, char **in, int n_in, int cap, char ***out, int *n_out,
+                     int *had_dir)
+{
+    char **v = NULL;
+    int n = 0, room = 0;
+    *had_dir = 0;
+    for (int i = 0; i < n_in; i++) {
+        struct stat sb;
+        if (stat(in[i], &sb) != 0 || !S_ISDIR(sb.st_mode)) {
+            if (push_path(&v, &n, &room, cap, in[i]) != 0)
+                goto full;
+            continue;
+        }
+        *had_dir = 1;
+        DIR *d = opendir(in[i]);
+        if (!d) {
+            fprintf(stderr, "gait %s: %s: %s\n", cmd, in[i], strerror(errno));
+            gc_session_free(v, n);
+            return -1;
+        }
+        int first = n;
+        struct dirent *e;
+        while ((e = readdir(d)) != NULL) {
+            size_t len = strlen(e->d_name);
+            if (len < 5 || strcasecmp(e->d_name + len - 4, ".c3d") || static_name(e->d_name))
+                continue;
+            char path[4096];
+            snprintf(path, sizeof path, "%s/%s", in[i], e->d_name);
+            if (push_path(&v, &n, &room, cap, path) != 0) {
+                closedir(d);
+                goto full;
+            }
+        }
+        closedir(d);
+        if (n == first) {
+            fprintf(stderr, "gait %s: %s: no walk (.c3d not named like a static) in the folder\n",
+                    cmd, in[i]);
+            gc_session_free(v, n);
+            return -1;
+        }
+        qsort(v + first, (size_t)(n - first), sizeof *v, cmp_str);
+    }
+    *out = v;
+    *n_out = n;
+    return 0;
+full:
+    fprintf(stderr, "gait %s: more than %d trials, or out of memory\n", cmd, cap);
+    gc_session_free(v, n);
+    return -1;
 }
 
 int gc_kin_file_options(const char *cmd, const gait_kin_options *base, const gc_static *st,

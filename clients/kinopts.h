@@ -71,6 +71,15 @@ void gc_static_line(FILE *f, const gc_static *st);
 void gc_static_cal_json(FILE *f, const char *path, const gait_kin_static *c);
 void gc_static_cal_line(FILE *f, const char *path, const gait_kin_static *c);
 
+/* A session's trial arguments with each folder among them replaced by its
+ * walks: the .c3d files in it that are not named like a static (sorted by
+ * name). *out (n_out entries, at most cap) is new, its strings too
+ * (gc_session_free); *had_dir 1 when a folder was given. 0, or -1 (said:
+ * a folder unreadable or without walks, over cap, no memory). */
+int gc_session_files(const char *cmd, char **in, int n_in, int cap, char ***out, int *n_out,
+                     int *had_dir);
+void gc_session_free(char **v, int n);
+
 /* The options of one file of several: base with st's static applied
  * (each file its own with "auto"); 0, else the exit code (said). */
 int gc_kin_file_options(const char *cmd, const gait_kin_options *base, const gc_static *st,

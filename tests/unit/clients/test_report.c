@@ -210,6 +210,17 @@ int main(void)
                self_k, knee[1]);
     GAIT_CHECK(!strstr(out, "\"deviation\":"), "deviation without a reference");
 
+    /* a session folder: its walks (the 6 healthy walkers' files), and no
+     * static trial beside them, said */
+    snprintf(a, sizeof a, "report '%s/h' --out '%s/h.html' --json", dir, dir);
+    GAIT_CHECK(run(a) == 0 && strstr(out, "\"trials\":6,") && strstr(err, "no static trial beside") &&
+                   strstr(out, "\"static_calibration\":null"),
+               "report of a folder: %.200s %s", out, err);
+    snprintf(a, sizeof a, "mkdir -p '%s/empty'", dir);
+    GAIT_CHECK(system(a) == 0, "mkdir");
+    snprintf(a, sizeof a, "report '%s/empty' --out '%s/e.html'", dir, dir);
+    GAIT_CHECK(run(a) == 1 && strstr(err, "no walk"), "report of an empty folder: %s", err);
+
     /* bad input */
     snprintf(a, sizeof a, "report --normative '%s/missing.json' '%s/n/synth_000.c3d' --out "
              "'%s/x.html'", dir, dir, dir);
