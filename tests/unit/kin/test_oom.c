@@ -363,10 +363,11 @@ static void free_none(void *p)
 
 static unsigned char *static_bytes(const void *p, size_t *len)
 {
-    unsigned char *b = malloc(sizeof(gait_kin_static));
+    const size_t n = sizeof(gait_kin_static); /* the result's bytes, compared run to run */
+    unsigned char *b = malloc(n);
     if (b)
-        memcpy(b, p, sizeof(gait_kin_static));
-    *len = b ? sizeof(gait_kin_static) : 0;
+        memcpy(b, p, n);
+    *len = b ? n : 0;
     return b;
 }
 
