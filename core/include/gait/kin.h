@@ -195,8 +195,9 @@ typedef struct gait_kin_options {
     /* A static trial's wand offsets (gait_kin_static_calibrate), degrees
      * per side, positive when the wand lies posterior of the joint's
      * flexion axis: the chord function's plane turned back by it about
-     * the segment, as Plug-in Gait applies its thigh and shank rotation
-     * offsets. Default 0 (the wand in the flexion plane) */
+     * the hip centre-KNE (knee centre-ANK) line, as the lab's static
+     * turned it (not Nexus's LThighRotation, which is measured otherwise).
+     * Default 0 (the wand in the flexion plane) */
     double thigh_rotation_deg[2];
     double shank_rotation_deg[2];
     /* A static trial's knee and ankle centres (gait_kin_static_apply):
@@ -239,7 +240,8 @@ int gait_kin_joints_from_trial(const gait_trial *t, const gait_kin_options *o,
 
 /* What a standing trial of the session measures, [left, right], NaN where
  * the markers do not allow it. Medial markers (knee: LKNM, LMKNE, LKNEM,
- * LMFC; ankle: LMED, LMMA, LMMAL, LANKM, LANM; R alike) put the knee and
+ * LMFC; ankle: LMED, LMMA, LMMAL, LANKM, LANM; LMKN as pyCGM names it; R
+ * alike) put the knee and
  * ankle centres midway and give the widths (the markers' distance less a
  * marker diameter); against them the wands' offsets; the foot offsets
  * level a walk's foot line as the static's reference reads it. Angles in
@@ -271,10 +273,11 @@ typedef struct gait_kin_static {
 int gait_kin_static_calibrate(const gait_trial *t, const gait_kin_options *o,
                               gait_kin_static *out, gait_error *err);
 
-/* The calibration into a walk's options: widths and leg lengths where o
- * leaves them NaN (what a command line gives wins), the wand and foot
- * offsets where measured; with foot offsets, o->foot_flat is cleared (the
- * foot is levelled in the static instead of in each stride). */
+/* The calibration into a walk's options: widths, leg lengths and the
+ * marker radius where o leaves them NaN (what a command line gives wins),
+ * the centres' nodes and the wand and foot offsets where measured; with
+ * foot offsets, o->foot_flat is cleared (the foot is levelled in the
+ * static instead of in each stride). */
 void gait_kin_static_apply(const gait_kin_static *c, gait_kin_options *o);
 
 /* ------------------------------------------------------------------------
