@@ -239,9 +239,8 @@ int gait_kin_joints_from_trial(const gait_trial *t, const gait_kin_options *o,
  * ------------------------------------------------------------------------ */
 
 /* What a standing trial of the session measures, [left, right], NaN where
- * the markers do not allow it. Medial markers (knee: LKNM, LMKNE, LKNEM,
- * LMFC; ankle: LMED, LMMA, LMMAL, LANKM, LANM; LMKN as pyCGM names it; R
- * alike) put the knee and
+ * the markers do not allow it. Medial markers (knee: LKNM, LMKNE, LMKN,
+ * LKNEM, LMFC; ankle: LMED, LMMA, LMMAL, LANKM, LANM; R alike) put the knee and
  * ankle centres midway and give the widths (the markers' distance less a
  * marker diameter); against them the wands' offsets; the foot offsets
  * level a walk's foot line as the static's reference reads it. Angles in
