@@ -1170,6 +1170,50 @@ static const char *session_foot(const rp_session *s)
     return gc_foot_axis(s->n, nh, nl);
 }
 
+/* The session's static trial, as gait calibrate prints it: per measure
+ * and side. */
+static void static_table(FILE *f, const rp_session *s)
+{
+    if (!s->stat || !s->stat->done)
+        return;
+    const gait_kin_static *c = &s->stat->cal;
+    const struct {
+        const char *what, *unit;
+        const double *v;
+        double scale;
+    } rows[] = {
+        {"knee width (medial markers)", "mm", c->measures.knee_width_m, 1e3},
+        {"ankle width", "mm", c->measures.ankle_width_m, 1e3},
+        {"thigh wand rotation (posterior +)", "deg", c->thigh_rotation_deg, 1.0},
+        {"shank wand rotation (posterior +)", "deg", c->shank_rotation_deg, 1.0},
+        {"tibial torsion (external +)", "deg", c->tibial_torsion_deg, 1.0},
+        {c->foot_flat ? "foot offset, ankle-to-toe line (foot flat)" : "foot offset, ankle-to-toe line",
+         "deg", c->foot_offset_deg, 1.0},
+        {"foot offset, heel-to-toe line", "deg", c->heel_offset_deg, 1.0},
+    };
+    fputs("<h3>Static trial</h3>\n<table><tr><th>measure</th><th>unit</th><th>left</th>"
+          "<th>right</th></tr>\n", f);
+    for (size_t q = 0; q < sizeof rows / sizeof rows[0]; q++) {
+        if (!isfinite(rows[q].v[0]) && !isfinite(rows[q].v[1]))
+            continue;
+        fprintf(f, "<tr><td>%s</td><td>%s</td>", rows[q].what, rows[q].unit);
+        for (int sd = 0; sd < 2; sd++)
+            if (isfinite(rows[q].v[sd]))
+                fprintf(f, "<td>%.1f</td>", rows[q].scale * rows[q].v[sd]);
+            else
+                fputs("<td>&ndash;</td>", f);
+        fputs("</tr>\n", f);
+    }
+    int nodes = 0;
+    for (int sd = 0; sd < 2; sd++)
+        nodes += isfinite(c->knee_node_m[sd][0]) + isfinite(c->ankle_node_m[sd][0]);
+    fprintf(f, "</table>\n<p class=\"note\">%zu frames averaged, every marker still within "
+               "%.1f mm RMS.%s</p>\n", c->n_frames, 1e3 * c->motion_m,
+            nodes ? " Where the static had medial markers and wands, the walks' knee and ankle "
+                    "centres are the static's, carried by the wands."
+                  : "");
+}
+
 /* How the joint centres were found: the angles of a Plug-in Gait set match
  * the lab's own only with its measured knee and ankle widths. */
 static void centres_note(FILE *f, const rp_session *s)
@@ -1198,20 +1242,9 @@ static void centres_note(FILE *f, const rp_session *s)
     const char *foot = session_foot(s);
     const gc_static *st = s->stat && s->stat->done ? s->stat : NULL;
     if (st) {
-        /* the static's figures, as gait calibrate prints them */
-        char *line = NULL;
-        size_t len = 0;
-        FILE *m = open_memstream(&line, &len);
-        if (m) {
-            gc_static_cal_line(m, st->path, &st->cal);
-            fclose(m);
-            if (line && len && line[len - 1] == '\n')
-                line[len - 1] = '\0';
-            fputs(" Calibrated on the ", f);
-            html_text(f, line ? line : "static trial");
-            fputc('.', f);
-        }
-        free(line);
+        fputs(" Calibrated on the static trial ", f);
+        html_text(f, st->path);
+        fputs(" (its figures below).", f);
     }
     if (st && (isfinite(st->cal.foot_offset_deg[0]) || isfinite(st->cal.foot_offset_deg[1])) &&
         strcmp(foot, "heel"))
@@ -1467,6 +1500,7 @@ static int write_html(FILE *f, const char *title, char **files, int n_files, cha
               "unknown.", f);
     centres_note(f, s);
     fputs("</p>\n", f);
+    static_table(f, s);
     if (kn->have) {
         kin_table(f, kn);
         if (n_cmp)

@@ -879,7 +879,8 @@ static void static_report(const char *rel, const char *name, const gait_trial *s
     GAIT_CHECK(rc == 0 && strstr(out, "\"knee\":[\"static\",\"static\"],\"ankle\":[\"static\",\"static\"]") &&
                    strstr(out, "\"static_calibration\":{\"file\""),
                "%s: gait report --static: exit %d, %.300s", name, rc, out);
-    snprintf(args, sizeof args, "grep -q 'Calibrated on the static trial' '%s/r.html'", dir);
+    snprintf(args, sizeof args, "grep -q 'Calibrated on the static trial' '%s/r.html' && "
+             "grep -q '<h3>Static trial</h3>' '%s/r.html'", dir, dir);
     GAIT_CHECK(system(args) == 0, "%s: the report does not say its static trial", name);
     printf("%s: gait report --static: exit %d, the knee and ankle centres the static's\n", name, rc);
     snprintf(args, sizeof args, "rm -rf '%s'", dir);
