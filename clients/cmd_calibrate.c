@@ -97,6 +97,9 @@ int gait_cmd_calibrate(int argc, char **argv)
         side_line(c->foot_flat ? "foot offset (flat)" : "foot offset", c->foot_offset_deg, 1.0,
                   "deg (ankle->toe line)");
         side_line("heel offset", c->heel_offset_deg, 1.0, "deg (heel->toe line)");
+        for (int q = 0; q < 3; q++)
+            if (c->warnings & (1u << q))
+                printf("  warning: %s\n", gc_static_warning(1u << q));
         for (int s = 0; s < 2; s++)
             for (int q = 0; q < 2; q++) {
                 const double *n = q ? c->ankle_node_m[s] : c->knee_node_m[s];

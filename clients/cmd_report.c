@@ -1212,6 +1212,9 @@ static void static_table(FILE *f, const rp_session *s)
             nodes ? " Where the static had medial markers and wands, the walks' knee and ankle "
                     "centres are the static's, carried by the wands."
                   : "");
+    for (int q = 0; q < 3; q++)
+        if (c->warnings & (1u << q))
+            fprintf(f, "<p class=\"note\">Static trial: %s</p>\n", gc_static_warning(1u << q));
 }
 
 /* How the joint centres were found: the angles of a Plug-in Gait set match

@@ -408,6 +408,16 @@ static void node_json(FILE *f, const double n[2][3])
     fputc('}', f);
 }
 
+const char *gc_static_warning(unsigned w)
+{
+    switch (w) {
+    case GAIT_STATIC_WIDTH_RANGE: return "a width from the medial markers implausible: not used";
+    case GAIT_STATIC_FOOT_RANGE: return "a foot offset outside -5..40 deg: is the foot flat?";
+    case GAIT_STATIC_WAND_RANGE: return "a wand rotation beyond 45 deg: is the wand in place?";
+    }
+    return "";
+}
+
 void gc_static_cal_json(FILE *f, const char *path, const gait_kin_static *c)
 {
     fputs("{\"file\":", f);
@@ -433,7 +443,11 @@ void gc_static_cal_json(FILE *f, const char *path, const gait_kin_static *c)
     node_json(f, c->knee_node_m);
     fputs(",\"ankle_node_m\":", f);
     node_json(f, c->ankle_node_m);
-    fputc('}', f);
+    fputs(",\"warnings\":[", f);
+    for (int q = 0, n = 0; q < 3; q++)
+        if (c->warnings & (1u << q))
+            fprintf(f, "%s\"%s\"", n++ ? "," : "", gc_static_warning(1u << q));
+    fputs("]}", f);
 }
 
 void gc_static_json(FILE *f, const gc_static *st)
@@ -472,7 +486,11 @@ void gc_static_cal_line(FILE *f, const char *path, const gait_kin_static *c)
     side_pair(f, "tibial torsion", c->tibial_torsion_deg, 1.0, " deg");
     side_pair(f, c->foot_flat ? "foot offset (foot flat)" : "foot offset", c->foot_offset_deg, 1.0,
               " deg");
-    fputs(" (left / right)\n", f);
+    fputs(" (left / right)", f);
+    for (int q = 0; q < 3; q++)
+        if (c->warnings & (1u << q))
+            fprintf(f, "; %s", gc_static_warning(1u << q));
+    fputc('\n', f);
 }
 
 void gc_static_line(FILE *f, const gc_static *st)

@@ -69,6 +69,8 @@ int gc_static_find(const char *walk, char *out, size_t cap, char *why, size_t wc
 void gc_static_json(FILE *f, const gc_static *st);
 void gc_static_line(FILE *f, const gc_static *st);
 void gc_static_cal_json(FILE *f, const char *path, const gait_kin_static *c);
+/* A GAIT_STATIC_* warning as a sentence for the user. */
+const char *gc_static_warning(unsigned w);
 void gc_static_cal_line(FILE *f, const char *path, const gait_kin_static *c);
 
 /* A session's trial arguments with each folder among them replaced by its

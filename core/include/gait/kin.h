@@ -245,7 +245,19 @@ int gait_kin_joints_from_trial(const gait_trial *t, const gait_kin_options *o,
  * marker diameter); against them the wands' offsets; the foot offsets
  * level a walk's foot line as the static's reference reads it. Angles in
  * degrees. */
+/* What a static calibration found implausible (gait_kin_static.warnings). */
+enum {
+    GAIT_STATIC_WIDTH_RANGE = 1u << 0, /* a width from medial markers outside the plausible range
+                                          (knee 40-250 mm, ankle 30-200 mm: a marker mislabelled):
+                                          left NaN, the walk's own used */
+    GAIT_STATIC_FOOT_RANGE = 1u << 1,  /* a foot offset outside -5..40 deg (a foot not flat, a toe
+                                          marker misplaced): kept */
+    GAIT_STATIC_WAND_RANGE = 1u << 2   /* a wand rotation beyond 45 deg (a wand knocked or
+                                          mislabelled): kept */
+};
+
 typedef struct gait_kin_static {
+    unsigned warnings;            /* GAIT_STATIC_* */
     size_t n_frames;              /* frames averaged: those with every marker used (else, when
                                      none has all, each marker's own) */
     double motion_m;              /* the largest RMS distance of a marker from its mean */

@@ -406,6 +406,26 @@ int gait_kin_static_calibrate(const gait_trial *t, const gait_kin_options *opt, 
                 c.heel_offset_deg[s] = ref - foot_line(P[s][HEE], P[s][TOE], fw, up);
         }
     }
+    /* plausibility: a medial marker mislabelled gives a width no knee has
+     * (dropped, as gait_trial_set_measures drops one); an implausible foot
+     * or wand figure is kept and said */
+    for (int s = 0; s < 2; s++) {
+        double *kw = &c.measures.knee_width_m[s], *aw = &c.measures.ankle_width_m[s];
+        if (isfinite(*kw) && !(*kw >= 0.04 && *kw <= 0.25)) {
+            *kw = NAN;
+            c.warnings |= GAIT_STATIC_WIDTH_RANGE;
+        }
+        if (isfinite(*aw) && !(*aw >= 0.03 && *aw <= 0.20)) {
+            *aw = NAN;
+            c.warnings |= GAIT_STATIC_WIDTH_RANGE;
+        }
+        const double fo[2] = {c.foot_offset_deg[s], c.heel_offset_deg[s]};
+        for (int q = 0; q < 2; q++)
+            if (isfinite(fo[q]) && !(fo[q] >= -5.0 && fo[q] <= 40.0))
+                c.warnings |= GAIT_STATIC_FOOT_RANGE;
+        if (fabs(c.thigh_rotation_deg[s]) > 45.0 || fabs(c.shank_rotation_deg[s]) > 45.0)
+            c.warnings |= GAIT_STATIC_WAND_RANGE;
+    }
     *out = c;
     return GAIT_OK;
 }

@@ -248,6 +248,15 @@ static void test_static_calibrate(void **state)
     assert_int_equal(c2.n_frames, 40);
     assert_true(fabs(c2.thigh_rotation_deg[0] - S.thigh_rot[0]) < 1e-9);
     assert_true(fabs(c2.measures.knee_width_m[0] - S.kw[0]) < 1e-9);
+    assert_int_equal(c2.warnings, 0);
+    /* a medial knee marker mislabelled (the ASIS's): no knee is that
+     * wide, the width is dropped and said */
+    for (size_t f = 0; f < 50; f++)
+        memcpy(x + (f * NPT + (size_t)idx(0, KNM)) * 3, x + (f * NPT + LASI) * 3,
+               3 * sizeof(double));
+    assert_int_equal(gait_kin_static_calibrate(t, &o, &c2, &e), GAIT_OK);
+    assert_true(c2.warnings & GAIT_STATIC_WIDTH_RANGE);
+    assert_true(isnan(c2.measures.knee_width_m[0]) && isfinite(c2.measures.knee_width_m[1]));
     gait_trial_free(t);
 
     /* foot flat: the floor is the reference */
