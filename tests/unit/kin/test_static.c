@@ -93,6 +93,23 @@ static int idx(int s, int q)
     return 4 + s * NLEG + (q - KNE);
 }
 
+/* A wand marker W in the chord's terms: about u = P - M (P the proximal
+ * centre, M the lateral marker, C the true centre), the lateral direction
+ * M - C across u turned by turn_deg (posterior for a positive offset: the
+ * caller gives the side's sign), up the segment by along, out by out. */
+static void wand(const double *P, const double *M, const double *C, double turn_deg, double along,
+                 double out, double *W)
+{
+    double u[3], l[3], w[3];
+    axpy(u, P, -1.0, M);
+    normalise(u);
+    axpy(l, M, -1.0, C);
+    perp(w, l, u);
+    rot_about(w, (double[3]){0, 0, 0}, u, turn_deg * DEG);
+    axpy(W, M, along, u);
+    axpy(W, W, out, w);
+}
+
 /* The Harrington hip centre of this pelvis, as joints.c computes it (the
  * pelvis square to the lab: PW 0.25, PD 0.16) */
 static void build(subject *S, double incline_deg)
@@ -150,25 +167,8 @@ static void build(subject *S, double incline_deg)
         rot_about(ea, (double[3]){0, 0, 0}, fwd, -sg * incline_deg * DEG);
         axpy(S->p[idx(s, ANK)], a, da, ea);
         axpy(S->p[idx(s, MED)], a, -da, ea);
-        /* wands: in the chord's terms, about u = P - M, the lateral
-         * direction M - C across u turned posterior by the offset */
-        const double *M = S->p[idx(s, KNE)];
-        double u[3], l[3], w[3];
-        axpy(u, h, -1.0, M);
-        normalise(u);
-        axpy(l, M, -1.0, k);
-        perp(w, l, u);
-        rot_about(w, (double[3]){0, 0, 0}, u, sg * trot[s] * DEG);
-        axpy(S->p[idx(s, THI)], M, 0.15, u);
-        axpy(S->p[idx(s, THI)], S->p[idx(s, THI)], 0.06, w);
-        M = S->p[idx(s, ANK)];
-        axpy(u, k, -1.0, M);
-        normalise(u);
-        axpy(l, M, -1.0, a);
-        perp(w, l, u);
-        rot_about(w, (double[3]){0, 0, 0}, u, sg * srot[s] * DEG);
-        axpy(S->p[idx(s, TIB)], M, 0.14, u);
-        axpy(S->p[idx(s, TIB)], S->p[idx(s, TIB)], 0.05, w);
+        wand(h, S->p[idx(s, KNE)], k, sg * trot[s], 0.15, 0.06, S->p[idx(s, THI)]);
+        wand(k, S->p[idx(s, ANK)], a, sg * srot[s], 0.14, 0.05, S->p[idx(s, TIB)]);
         /* the foot: heel behind and below the ankle, toe ahead lower */
         const double he[3] = {a[0] - 0.05, a[1], a[2] - 0.035};
         const double to[3] = {a[0] + 0.15, a[1] + sg * 0.02, a[2] - 0.055};
