@@ -97,6 +97,11 @@ int gait_cmd_calibrate(int argc, char **argv)
         side_line(c->foot_flat ? "foot offset (flat)" : "foot offset", c->foot_offset_deg, 1.0,
                   "deg (ankle->toe line)");
         side_line("heel offset", c->heel_offset_deg, 1.0, "deg (heel->toe line)");
+        side_line("standing hip flexion", c->standing_hip_deg, 1.0, "deg (against the pelvis)");
+        side_line("standing knee flexion", c->standing_knee_deg, 1.0, "deg");
+        side_line("standing ankle", c->standing_ankle_deg, 1.0, "deg (dorsiflexion +)");
+        printf("  %-22s %9.2f            deg (anterior +)\n", "standing pelvic tilt",
+               c->standing_pelvic_tilt_deg);
         for (int q = 0; q < 3; q++)
             if (c->warnings & (1u << q))
                 printf("  warning: %s\n", gc_static_warning(1u << q));

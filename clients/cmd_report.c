@@ -1190,6 +1190,9 @@ static void static_table(FILE *f, const rp_session *s)
         {c->foot_flat ? "foot offset, ankle-to-toe line (foot flat)" : "foot offset, ankle-to-toe line",
          "deg", c->foot_offset_deg, 1.0},
         {"foot offset, heel-to-toe line", "deg", c->heel_offset_deg, 1.0},
+        {"standing hip flexion (against the pelvis)", "deg", c->standing_hip_deg, 1.0},
+        {"standing knee flexion", "deg", c->standing_knee_deg, 1.0},
+        {"standing ankle dorsiflexion", "deg", c->standing_ankle_deg, 1.0},
     };
     fputs("<h3>Static trial</h3>\n<table><tr><th>measure</th><th>unit</th><th>left</th>"
           "<th>right</th></tr>\n", f);
@@ -1208,7 +1211,8 @@ static void static_table(FILE *f, const rp_session *s)
     for (int sd = 0; sd < 2; sd++)
         nodes += isfinite(c->knee_node_m[sd][0]) + isfinite(c->ankle_node_m[sd][0]);
     fprintf(f, "</table>\n<p class=\"note\">%zu frames averaged, every marker still within "
-               "%.1f mm RMS.%s</p>\n", c->n_frames, 1e3 * c->motion_m,
+               "%.1f mm RMS; standing pelvic tilt %.1f deg (anterior +).%s</p>\n", c->n_frames,
+            1e3 * c->motion_m, c->standing_pelvic_tilt_deg,
             nodes ? " Where the static had medial markers and wands, the walks' knee and ankle "
                     "centres are the static's, carried by the wands."
                   : "");

@@ -434,11 +434,19 @@ void gc_static_cal_json(FILE *f, const char *path, const gait_kin_static *c)
                 {"shank_rotation_deg", c->shank_rotation_deg},
                 {"tibial_torsion_deg", c->tibial_torsion_deg},
                 {"foot_offset_deg", c->foot_offset_deg},
-                {"heel_offset_deg", c->heel_offset_deg}};
+                {"heel_offset_deg", c->heel_offset_deg},
+                {"standing_hip_deg", c->standing_hip_deg},
+                {"standing_knee_deg", c->standing_knee_deg},
+                {"standing_ankle_deg", c->standing_ankle_deg}};
     for (size_t q = 0; q < sizeof rows / sizeof rows[0]; q++) {
         fprintf(f, ",\"%s\":", rows[q].key);
         sides(f, rows[q].v);
     }
+    fputs(",\"standing_pelvic_tilt_deg\":", f);
+    if (isfinite(c->standing_pelvic_tilt_deg))
+        fprintf(f, "%.4f", c->standing_pelvic_tilt_deg);
+    else
+        fputs("null", f);
     fputs(",\"knee_node_m\":", f);
     node_json(f, c->knee_node_m);
     fputs(",\"ankle_node_m\":", f);

@@ -272,6 +272,15 @@ typedef struct gait_kin_static {
     double ankle_node_m[2][3];
     double foot_offset_deg[2];    /* for a walk's ankle->toe foot line (no heel markers) */
     double heel_offset_deg[2];    /* for a heel->toe foot line: 0 unless foot_flat */
+    /* The standing posture, sagittal, in the static's plane (the lab's
+     * vertical, forward across the ASIS line), as gait_kin.h defines the
+     * walk's angles: hip flexion against the pelvis axis, knee flexion,
+     * ankle dorsiflexion of the calibrated foot (its reference line, so 0
+     * with the shank vertical on a flat foot), [left, right]; pelvic tilt
+     * anterior +. NaN where a centre is missing. A knee that stands flexed
+     * (a contracture) shows here, where walking hides it. */
+    double standing_hip_deg[2], standing_knee_deg[2], standing_ankle_deg[2];
+    double standing_pelvic_tilt_deg;
     int foot_flat;                /* the reference: 1 the floor (options.foot_flat, Plug-in
                                      Gait's "foot flat"), 0 the static's heel->toe line */
     gait_kin_centres centres;     /* the static's own joint centre methods */

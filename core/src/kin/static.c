@@ -341,6 +341,12 @@ int gait_kin_static_calibrate(const gait_trial *t, const gait_kin_options *opt, 
     if (perp(fw, up, fw) != 0)
         return gait_error_set(err, GAIT_EINVAL, "%s: the ASIS line is vertical", name);
 
+    /* sagittal angles of the standing pose, gait_kin.h's conventions in
+     * the plane (fw, up): theta_leg = atan2(d . fw, -d . up) for a segment
+     * from its proximal to its distal joint, theta_pelvis = atan2(-d . fw,
+     * d . up) for the pelvis axis, pelvic tilt = -theta_pelvis */
+    const double th_pel = atan2(-kin_dot3(pu, fw), kin_dot3(pu, up)) * RAD2DEG_S;
+    c.standing_pelvic_tilt_deg = -th_pel;
     for (int s = 0; s < 2; s++) {
         int left = s == 0;
         double kjc[3], ajc[3];
@@ -397,14 +403,23 @@ int gait_kin_static_calibrate(const gait_trial *t, const gait_kin_options *opt, 
          * without heel markers, heel->toe with them) reads that reference
          * in the static:
          *   offset = theta_ref - theta_line(static) */
+        double ref = NAN;
         if (have[s][TOE] && kin_fin3(ajc)) {
-            double ref = c.foot_flat         ? 0.0
-                         : have[s][HEE] ? foot_line(P[s][HEE], P[s][TOE], fw, up)
-                                        : NAN;
+            ref = c.foot_flat         ? 0.0
+                  : have[s][HEE] ? foot_line(P[s][HEE], P[s][TOE], fw, up)
+                                 : NAN;
             c.foot_offset_deg[s] = ref - foot_line(ajc, P[s][TOE], fw, up);
             if (have[s][HEE])
                 c.heel_offset_deg[s] = ref - foot_line(P[s][HEE], P[s][TOE], fw, up);
         }
+        double dt[3], ds[3];
+        kin_sub3(kjc, hjc[s], dt);
+        kin_sub3(ajc, kjc, ds);
+        const double th_t = atan2(kin_dot3(dt, fw), -kin_dot3(dt, up)) * RAD2DEG_S;
+        const double th_s = atan2(kin_dot3(ds, fw), -kin_dot3(ds, up)) * RAD2DEG_S;
+        c.standing_hip_deg[s] = th_t - th_pel;
+        c.standing_knee_deg[s] = th_t - th_s;
+        c.standing_ankle_deg[s] = ref - th_s;
     }
     /* plausibility: a medial marker mislabelled gives a width no knee has
      * (dropped, as gait_trial_set_measures drops one); an implausible foot

@@ -236,7 +236,19 @@ static void test_static_calibrate(void **state)
         double want_ft = line_deg(he, to) - line_deg(a, to);
         worst = fmax(worst, fabs(c.foot_offset_deg[s] - want_ft));
         worst = fmax(worst, fabs(c.heel_offset_deg[s]));
+        /* the standing posture: the level pelvis' axis is vertical, so hip
+         * flexion is the thigh's angle; the ankle the heel->toe line's
+         * angle less the shank's */
+        const double *h = S.hjc[s], *k = S.kjc[s];
+        double th_t = atan2(k[0] - h[0], h[2] - k[2]) / DEG, th_s = atan2(a[0] - k[0], k[2] - a[2]) / DEG;
+        print_message("%s standing: hip %.3f knee %.3f ankle %.3f deg (want %.3f %.3f %.3f)\n",
+                      s ? "right" : "left", c.standing_hip_deg[s], c.standing_knee_deg[s],
+                      c.standing_ankle_deg[s], th_t, th_t - th_s, line_deg(he, to) - th_s);
+        worst = fmax(worst, fabs(c.standing_hip_deg[s] - th_t));
+        worst = fmax(worst, fabs(c.standing_knee_deg[s] - (th_t - th_s)));
+        worst = fmax(worst, fabs(c.standing_ankle_deg[s] - (line_deg(he, to) - th_s)));
     }
+    worst = fmax(worst, fabs(c.standing_pelvic_tilt_deg));
     assert_true(worst < 1e-9);
     /* a medial marker lost for 10 frames of the sway: the frames with
      * every marker are averaged, one pose, the figures unchanged */
