@@ -33,16 +33,19 @@ static void usage(FILE *f)
                "2 usage, 4 file not found\n");
 }
 
-static void side_line(const char *what, const double v[2], double scale, const char *unit)
+static void side_line(const gc_static_row *r)
 {
-    printf("  %-22s", what);
+    printf("  %-22s", r->label);
     for (int s = 0; s < 2; s++) {
-        if (isfinite(v[s]))
-            printf(" %9.2f", scale * v[s]);
+        if (isfinite(r->v[s]))
+            printf(" %9.2f", r->scale * r->v[s]);
         else
             printf(" %9s", "-");
     }
-    printf("  %s\n", unit);
+    if (r->note)
+        printf("  %s (%s)\n", r->unit, r->note);
+    else
+        printf("  %s\n", r->unit);
 }
 
 int gait_cmd_calibrate(int argc, char **argv)
@@ -89,17 +92,11 @@ int gait_cmd_calibrate(int argc, char **argv)
         printf("static trial %s: %zu frames, markers still within %.1f mm RMS, marker "
                "diameter %.1f mm\n", path, c->n_frames, 1e3 * c->motion_m, 2e3 * c->marker_radius_m);
         printf("  %-22s %9s %9s\n", "", "left", "right");
-        side_line("knee width", c->measures.knee_width_m, 1e3, "mm (medial markers)");
-        side_line("ankle width", c->measures.ankle_width_m, 1e3, "mm");
-        side_line("thigh wand rotation", c->thigh_rotation_deg, 1.0, "deg (posterior +)");
-        side_line("shank wand rotation", c->shank_rotation_deg, 1.0, "deg (posterior +)");
-        side_line("tibial torsion", c->tibial_torsion_deg, 1.0, "deg (external +)");
-        side_line(c->foot_flat ? "foot offset (flat)" : "foot offset", c->foot_offset_deg, 1.0,
-                  "deg (ankle->toe line)");
-        side_line("heel offset", c->heel_offset_deg, 1.0, "deg (heel->toe line)");
-        side_line("standing hip flexion", c->standing_hip_deg, 1.0, "deg (against the pelvis)");
-        side_line("standing knee flexion", c->standing_knee_deg, 1.0, "deg");
-        side_line("standing ankle", c->standing_ankle_deg, 1.0, "deg (dorsiflexion +)");
+        gc_static_row rows[GC_STATIC_ROWS];
+        gc_static_rows(c, rows);
+        for (int q = 0; q < GC_STATIC_ROWS; q++)
+            if (rows[q].shown)
+                side_line(&rows[q]);
         printf("  %-22s %9.2f            deg (anterior +)\n", "standing pelvic tilt",
                c->standing_pelvic_tilt_deg);
         for (int q = 0; q < 3; q++)

@@ -59,7 +59,7 @@ static int strides_of_files(char **files, int n_files, const gait_kin_options *k
             fprintf(stderr, "\rgait %s: reading %d/%d %s\033[K", cmd, i + 1, n_files, files[i]);
         gait_trial *t = NULL;
         gait_kin_options fo;
-        if (gc_kin_file_options(cmd, ko, st, files[i], &fo) != 0) {
+        if (gc_kin_file_options(cmd, ko, st, files[i], &fo, NULL) != 0) {
             gc_strides_free(out, k);
             return -1;
         }

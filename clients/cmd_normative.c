@@ -276,11 +276,13 @@ int gait_cmd_normative(int argc, char **argv)
             continue;
         }
         /* the trial's own standing trial, when asked for */
-        gait_kin_options tko = ko;
-        gc_static ts = st;
-        if (st.path && gc_static_apply("normative", &ts, &tko, files[k]) != 0)
+        gait_kin_options tko;
+        int calibrated = 0;
+        if (gc_kin_file_options("normative", &ko, &st, files[k], &tko, &calibrated) != 0) {
             fprintf(stderr, "gait normative: %s: used without its static trial\n", files[k]);
-        n_static += ts.done;
+            tko = ko;
+        }
+        n_static += (size_t)calibrated;
         b.kin = &tko;
         if (gn_add_trial(&b, t, 0, files[k]))
             rc = GAIT_EXIT_FAIL;

@@ -131,7 +131,7 @@ int gait_cmd_replay(int argc, char **argv)
     for (int i = 0; i < n_files; i++) {
         gait_trial *t = NULL;
         gait_kin_options fo;
-        int sr = gc_kin_file_options(cmd, &ko, &kst, files[i], &fo);
+        int sr = gc_kin_file_options(cmd, &ko, &kst, files[i], &fo, NULL);
         if (sr != 0) {
             rc = sr;
             goto out;

@@ -1177,29 +1177,21 @@ static void static_table(FILE *f, const rp_session *s)
     if (!s->stat || !s->stat->done)
         return;
     const gait_kin_static *c = &s->stat->cal;
-    const struct {
-        const char *what, *unit;
-        const double *v;
-        double scale;
-    } rows[] = {
-        {"knee width (medial markers)", "mm", c->measures.knee_width_m, 1e3},
-        {"ankle width", "mm", c->measures.ankle_width_m, 1e3},
-        {"thigh wand rotation (posterior +)", "deg", c->thigh_rotation_deg, 1.0},
-        {"shank wand rotation (posterior +)", "deg", c->shank_rotation_deg, 1.0},
-        {"tibial torsion (external +)", "deg", c->tibial_torsion_deg, 1.0},
-        {c->foot_flat ? "foot offset, ankle-to-toe line (foot flat)" : "foot offset, ankle-to-toe line",
-         "deg", c->foot_offset_deg, 1.0},
-        {"foot offset, heel-to-toe line", "deg", c->heel_offset_deg, 1.0},
-        {"standing hip flexion (against the pelvis)", "deg", c->standing_hip_deg, 1.0},
-        {"standing knee flexion", "deg", c->standing_knee_deg, 1.0},
-        {"standing ankle dorsiflexion", "deg", c->standing_ankle_deg, 1.0},
-    };
+    gc_static_row rows[GC_STATIC_ROWS];
+    gc_static_rows(c, rows);
     fputs("<h3>Static trial</h3>\n<table><tr><th>measure</th><th>unit</th><th>left</th>"
           "<th>right</th></tr>\n", f);
-    for (size_t q = 0; q < sizeof rows / sizeof rows[0]; q++) {
-        if (!isfinite(rows[q].v[0]) && !isfinite(rows[q].v[1]))
+    for (int q = 0; q < GC_STATIC_ROWS; q++) {
+        if (!rows[q].shown || (!isfinite(rows[q].v[0]) && !isfinite(rows[q].v[1])))
             continue;
-        fprintf(f, "<tr><td>%s</td><td>%s</td>", rows[q].what, rows[q].unit);
+        fputs("<tr><td>", f);
+        html_text(f, rows[q].label);
+        if (rows[q].note) {
+            fputs(" (", f);
+            html_text(f, rows[q].note);
+            fputc(')', f);
+        }
+        fprintf(f, "</td><td>%s</td>", rows[q].unit);
         for (int sd = 0; sd < 2; sd++)
             if (isfinite(rows[q].v[sd]))
                 fprintf(f, "<td>%.1f</td>", rows[q].scale * rows[q].v[sd]);

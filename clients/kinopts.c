@@ -385,13 +385,18 @@ full:
 }
 
 int gc_kin_file_options(const char *cmd, const gait_kin_options *base, const gc_static *st,
-                        const char *file, gait_kin_options *out)
+                        const char *file, gait_kin_options *out, int *calibrated)
 {
     *out = *base;
+    if (calibrated)
+        *calibrated = 0;
     if (!st || !st->path)
         return 0;
     gc_static s = *st;
-    return gc_static_apply(cmd, &s, out, file);
+    int rc = gc_static_apply(cmd, &s, out, file);
+    if (calibrated)
+        *calibrated = s.done;
+    return rc;
 }
 
 static void node_json(FILE *f, const double n[2][3])
@@ -418,27 +423,39 @@ const char *gc_static_warning(unsigned w)
     return "";
 }
 
+void gc_static_rows(const gait_kin_static *c, gc_static_row rows[GC_STATIC_ROWS])
+{
+    const gc_static_row r[GC_STATIC_ROWS] = {
+        {"knee_width_m", "knee width", "medial markers", "mm", c->measures.knee_width_m, 1e3, 1, 1},
+        {"ankle_width_m", "ankle width", NULL, "mm", c->measures.ankle_width_m, 1e3, 1, 1},
+        {"leg_length_m", "leg length", NULL, "mm", c->measures.leg_length_m, 1e3, 0, 0},
+        {"thigh_rotation_deg", "thigh wand rotation", "posterior +", "deg", c->thigh_rotation_deg,
+         1.0, 1, 1},
+        {"shank_rotation_deg", "shank wand rotation", "posterior +", "deg", c->shank_rotation_deg,
+         1.0, 1, 1},
+        {"tibial_torsion_deg", "tibial torsion", "external +", "deg", c->tibial_torsion_deg, 1.0, 1,
+         1},
+        {"foot_offset_deg", c->foot_flat ? "foot offset, foot flat" : "foot offset", "ankle->toe line",
+         "deg", c->foot_offset_deg, 1.0, 1, 1},
+        {"heel_offset_deg", "heel offset", "heel->toe line", "deg", c->heel_offset_deg, 1.0, 1, 0},
+        {"standing_hip_deg", "standing hip flexion", "against the pelvis", "deg", c->standing_hip_deg,
+         1.0, 1, 0},
+        {"standing_knee_deg", "standing knee flexion", NULL, "deg", c->standing_knee_deg, 1.0, 1, 0},
+        {"standing_ankle_deg", "standing ankle", "dorsiflexion +", "deg", c->standing_ankle_deg, 1.0,
+         1, 0},
+    };
+    memcpy(rows, r, sizeof r);
+}
+
 void gc_static_cal_json(FILE *f, const char *path, const gait_kin_static *c)
 {
     fputs("{\"file\":", f);
     gc_json_str(f, path);
     fprintf(f, ",\"frames\":%zu,\"motion_mm\":%.2f,\"marker_diameter_m\":%.4f,\"foot_flat\":%s",
             c->n_frames, 1e3 * c->motion_m, 2.0 * c->marker_radius_m, c->foot_flat ? "true" : "false");
-    const struct {
-        const char *key;
-        const double *v;
-    } rows[] = {{"knee_width_m", c->measures.knee_width_m},
-                {"ankle_width_m", c->measures.ankle_width_m},
-                {"leg_length_m", c->measures.leg_length_m},
-                {"thigh_rotation_deg", c->thigh_rotation_deg},
-                {"shank_rotation_deg", c->shank_rotation_deg},
-                {"tibial_torsion_deg", c->tibial_torsion_deg},
-                {"foot_offset_deg", c->foot_offset_deg},
-                {"heel_offset_deg", c->heel_offset_deg},
-                {"standing_hip_deg", c->standing_hip_deg},
-                {"standing_knee_deg", c->standing_knee_deg},
-                {"standing_ankle_deg", c->standing_ankle_deg}};
-    for (size_t q = 0; q < sizeof rows / sizeof rows[0]; q++) {
+    gc_static_row rows[GC_STATIC_ROWS];
+    gc_static_rows(c, rows);
+    for (int q = 0; q < GC_STATIC_ROWS; q++) {
         fprintf(f, ",\"%s\":", rows[q].key);
         sides(f, rows[q].v);
     }
@@ -480,20 +497,18 @@ static void side_pair(FILE *f, const char *what, const double v[2], double scale
         else
             fputs("-", f);
     }
-    fputs(unit, f);
+    fprintf(f, " %s", unit);
 }
 
 void gc_static_cal_line(FILE *f, const char *path, const gait_kin_static *c)
 {
     fprintf(f, "static trial %s: %zu frames, markers still within %.1f mm RMS", path, c->n_frames,
             1e3 * c->motion_m);
-    side_pair(f, "knee width", c->measures.knee_width_m, 1e3, " mm");
-    side_pair(f, "ankle width", c->measures.ankle_width_m, 1e3, " mm");
-    side_pair(f, "thigh wand rotation", c->thigh_rotation_deg, 1.0, " deg");
-    side_pair(f, "shank wand rotation", c->shank_rotation_deg, 1.0, " deg");
-    side_pair(f, "tibial torsion", c->tibial_torsion_deg, 1.0, " deg");
-    side_pair(f, c->foot_flat ? "foot offset (foot flat)" : "foot offset", c->foot_offset_deg, 1.0,
-              " deg");
+    gc_static_row rows[GC_STATIC_ROWS];
+    gc_static_rows(c, rows);
+    for (int q = 0; q < GC_STATIC_ROWS; q++)
+        if (rows[q].brief)
+            side_pair(f, rows[q].label, rows[q].v, rows[q].scale, rows[q].unit);
     fputs(" (left / right)", f);
     for (int q = 0; q < 3; q++)
         if (c->warnings & (1u << q))

@@ -69,6 +69,20 @@ int gc_static_find(const char *walk, char *out, size_t cap, char *why, size_t wc
 void gc_static_json(FILE *f, const gc_static *st);
 void gc_static_line(FILE *f, const gc_static *st);
 void gc_static_cal_json(FILE *f, const char *path, const gait_kin_static *c);
+/* The static calibration's per-side measures, one table for the JSON, gait
+ * calibrate, the one-line summary and the report: key (JSON, SI units),
+ * label and note (its sign convention or line: "label (note)"), the unit
+ * shown and the scale from SI to it; shown 0: JSON only; brief 1: in the
+ * one-line summary too. */
+typedef struct gc_static_row {
+    const char *key, *label, *note, *unit;
+    const double *v; /* [left, right] */
+    double scale;
+    int shown, brief;
+} gc_static_row;
+#define GC_STATIC_ROWS 11
+void gc_static_rows(const gait_kin_static *c, gc_static_row rows[GC_STATIC_ROWS]);
+
 /* A GAIT_STATIC_* warning as a sentence for the user. */
 const char *gc_static_warning(unsigned w);
 void gc_static_cal_line(FILE *f, const char *path, const gait_kin_static *c);
@@ -83,9 +97,10 @@ int gc_session_files(const char *cmd, char **in, int n_in, int cap, char ***out,
 void gc_session_free(char **v, int n);
 
 /* The options of one file of several: base with st's static applied
- * (each file its own with "auto"); 0, else the exit code (said). */
+ * (each file its own with "auto"); 0, else the exit code (said);
+ * *calibrated (NULL: not wanted) 1 when a static was applied. */
 int gc_kin_file_options(const char *cmd, const gait_kin_options *base, const gc_static *st,
-                        const char *file, gait_kin_options *out);
+                        const char *file, gait_kin_options *out, int *calibrated);
 
 /* The joint centre options in a daemon command's help (enroll, identify,
  * replay): named, with gait inspect --help for the details. */

@@ -445,12 +445,10 @@ double kin_wand_beta(double alpha_deg, int left)
     return left ? -b : b;
 }
 
-/* Whether marker idx (-1: absent) is measured in any of the n frames (a
- * label whose samples are all missing is no marker). */
-static int measured(const gait_trial *t, int idx, size_t n)
+int kin_measured(const gait_trial *t, int idx)
 {
-    for (size_t f = 0; idx >= 0 && f < n; f++)
-        if (kin_fin3(pt(t, idx, f)))
+    for (size_t f = 0; idx >= 0 && f < gait_trial_n_frames(t); f++)
+        if (kin_fin3(gait_trial_point(t, f, (size_t)idx)))
             return 1;
     return 0;
 }
@@ -550,7 +548,7 @@ static int fill_pelvis_set(const gait_trial *t, const labels *L, gait_markerset 
                               "%s: the pelvis frame needs LPSI/RPSI or SACR markers",
                               gait_trial_name(t));
     size_t n = J->n_frames;
-    const int trunk_markers = measured(t, c7, n) || (measured(t, lsho, n) && measured(t, rsho, n));
+    const int trunk_markers = kin_measured(t, c7) || (kin_measured(t, lsho) && kin_measured(t, rsho));
     for (int s = 0; s < 2; s++) {
         if (!isfinite(legl[s])) {
             /* Leg length stands in as the mean ASIS-to-ankle-marker
@@ -561,12 +559,12 @@ static int fill_pelvis_set(const gait_trial *t, const labels *L, gait_markerset 
     }
     int chord[2][2], node[2][2];
     for (int s = 0; s < 2; s++) {
-        chord[s][0] = isfinite(kw[s]) && measured(t, leg[s].thigh, n);
-        chord[s][1] = isfinite(aw[s]) && measured(t, leg[s].tibia, n);
+        chord[s][0] = isfinite(kw[s]) && kin_measured(t, leg[s].thigh);
+        chord[s][1] = isfinite(aw[s]) && kin_measured(t, leg[s].tibia);
         /* a static trial's centres as nodes of the wand frames: they need
          * the wand, and the ankle's the knee's (its proximal point) */
-        node[s][0] = kin_fin3(o->knee_node_m[s]) && measured(t, leg[s].thigh, n);
-        node[s][1] = kin_fin3(o->ankle_node_m[s]) && measured(t, leg[s].tibia, n);
+        node[s][0] = kin_fin3(o->knee_node_m[s]) && kin_measured(t, leg[s].thigh);
+        node[s][1] = kin_fin3(o->ankle_node_m[s]) && kin_measured(t, leg[s].tibia);
     }
     gait_kin_centres *ce = &J->centres;
     double beta[2][2];

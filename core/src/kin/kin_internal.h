@@ -248,6 +248,10 @@ void kin_sort_events(gait_kin_event *ev, size_t n);
  * (radians, right-handed about P - M: a static trial's wand rotation
  * offset, kin_wand_beta), on the side of the unit direction medial. 0, or
  * -1 (J untouched) when the points are missing, collinear or d >= |P - M|. */
+/* Whether point idx of t (-1: absent) is measured in any frame: a label
+ * whose samples are all missing is no marker. */
+int kin_measured(const gait_trial *t, int idx);
+
 /* gait_kin_centres of recorded joints: markers, NaN measurements. */
 void kin_centres_unknown(gait_kin_centres *c);
 

@@ -244,12 +244,11 @@ int gait_kin_static_calibrate(const gait_trial *t, const gait_kin_options *opt, 
     frame_set fs = {used, 0, 0};
     for (int s = 0; s < 2; s++)
         for (int q = 0; q < NM; q++) {
-            double rms;
-            size_t m;
             idx[s][q] = find_alias(t, names[s][q]);
-            mean_point(t, &fs, idx[s][q], P[s][q], &rms, &m);
-            if ((have[s][q] = m > 0))
+            if ((have[s][q] = kin_measured(t, idx[s][q])))
                 used[n_used++] = idx[s][q];
+            else
+                P[s][q][0] = P[s][q][1] = P[s][q][2] = NAN;
         }
     fs.n_ids = n_used;
     fs.common = 1;
