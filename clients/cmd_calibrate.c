@@ -22,6 +22,9 @@ static void usage(FILE *f)
             "a walk is refused): with medial markers (LKNM, LMKNE or LKNEM at the knee,\n"
             "LMED, LMMA or LANKM at the ankle; R alike) the knee and ankle centres lie\n"
             "midway and the widths are the markers' distance less a marker diameter;\n"
+            "with a knee alignment device (LKAX, LKD1, LKD2 in place of LKNE) the knee\n"
+            "centre lies on its axis (the knee width needed: the trial's or\n"
+            "--knee-width), and so does the ankle's without a medial malleolus marker;\n"
             "against those the THI and TIB wands' rotation offsets (posterior\n"
             "positive) and the tibial torsion (external positive); the foot offsets\n"
             "that level a walk's foot line as this trial's heel-to-toe line (or, with\n"
@@ -99,7 +102,14 @@ int gait_cmd_calibrate(int argc, char **argv)
                 side_line(&rows[q]);
         printf("  %-22s %9.2f            deg (anterior +)\n", "standing pelvic tilt",
                c->standing_pelvic_tilt_deg);
-        for (int q = 0; q < 3; q++)
+        for (int q = 0; q < 2; q++) {
+            const int *ax = q ? c->ankle_axis : c->knee_axis;
+            const char *n[2] = {gc_static_axis_name(ax[0], 1), gc_static_axis_name(ax[1], 1)};
+            if (n[0] || n[1])
+                printf("  %-22s %9s %9s\n", q ? "ankle centre from" : "knee centre from",
+                       n[0] ? n[0] : "-", n[1] ? n[1] : "-");
+        }
+        for (int q = 0; q < GAIT_STATIC_N_WARNINGS; q++)
             if (c->warnings & (1u << q))
                 printf("  warning: %s\n", gc_static_warning(1u << q));
         for (int s = 0; s < 2; s++)
@@ -109,7 +119,8 @@ int gait_cmd_calibrate(int argc, char **argv)
                     printf("  %s %s centre: %.1f mm along the segment, %.1f medial, %.1f across "
                            "the wand plane, from the %s marker\n",
                            s ? "right" : "left", q ? "ankle" : "knee", 1e3 * n[0], 1e3 * n[1],
-                           1e3 * n[2], q ? "ANK" : "KNE");
+                           1e3 * n[2],
+                           q ? "ANK" : c->knee_axis[s] == GAIT_STATIC_AXIS_KAD ? "KNE (KAD apex)" : "KNE");
             }
     }
     return ferror(stdout) ? GAIT_EXIT_FAIL : GAIT_EXIT_OK;

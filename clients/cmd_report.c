@@ -1133,8 +1133,8 @@ static void centre_one(FILE *f, const char *joint, const char *marker, int pig,
         fputs("functional (SCoRE, from the segments' marker clusters)", f);
         break;
     case GAIT_CENTRE_STATIC:
-        fputs("the static trial's (midway between the lateral and medial markers), carried by "
-              "the wand", f);
+        fputs("the static trial's (between the lateral and medial markers, or on a knee "
+              "alignment device's axis), carried by the wand", f);
         break;
     case GAIT_CENTRE_MARKER:
         if (pig)
@@ -1199,16 +1199,28 @@ static void static_table(FILE *f, const rp_session *s)
                 fputs("<td>&ndash;</td>", f);
         fputs("</tr>\n", f);
     }
+    for (int q = 0; q < 2; q++) {
+        const int *ax = q ? c->ankle_axis : c->knee_axis;
+        if (!ax[0] && !ax[1])
+            continue;
+        fprintf(f, "<tr><td>%s centre from</td><td></td>", q ? "ankle" : "knee");
+        for (int sd = 0; sd < 2; sd++) {
+            const char *n = gc_static_axis_name(ax[sd], 0);
+            fprintf(f, "<td>%s</td>", n ? n : "&ndash;");
+        }
+        fputs("</tr>\n", f);
+    }
     int nodes = 0;
     for (int sd = 0; sd < 2; sd++)
         nodes += isfinite(c->knee_node_m[sd][0]) + isfinite(c->ankle_node_m[sd][0]);
     fprintf(f, "</table>\n<p class=\"note\">%zu frames averaged, every marker still within "
                "%.1f mm RMS; standing pelvic tilt %.1f deg (anterior +).%s</p>\n", c->n_frames,
             1e3 * c->motion_m, c->standing_pelvic_tilt_deg,
-            nodes ? " Where the static had medial markers and wands, the walks' knee and ankle "
-                    "centres are the static's, carried by the wands."
+            nodes ? " Where the static located them (medial markers, a knee alignment device) "
+                    "and had wands, the walks' knee and ankle centres are the static's, carried "
+                    "by the wands."
                   : "");
-    for (int q = 0; q < 3; q++)
+    for (int q = 0; q < GAIT_STATIC_N_WARNINGS; q++)
         if (c->warnings & (1u << q))
             fprintf(f, "<p class=\"note\">Static trial: %s</p>\n", gc_static_warning(1u << q));
 }

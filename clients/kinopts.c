@@ -419,14 +419,41 @@ const char *gc_static_warning(unsigned w)
     case GAIT_STATIC_WIDTH_RANGE: return "a width from the medial markers implausible: not used";
     case GAIT_STATIC_FOOT_RANGE: return "a foot offset outside -5..40 deg: is the foot flat?";
     case GAIT_STATIC_WAND_RANGE: return "a wand rotation beyond 45 deg: is the wand in place?";
+    case GAIT_STATIC_KAD_WIDTH:
+        return "a knee alignment device without the knee or ankle width (--knee-width, "
+               "--ankle-width): that centre not located";
     }
     return "";
+}
+
+const char *gc_static_axis_name(int axis, int brief)
+{
+    switch (axis) {
+    case GAIT_STATIC_AXIS_MEDIAL: return brief ? "medial" : "medial markers";
+    case GAIT_STATIC_AXIS_KAD: return "KAD";
+    }
+    return NULL;
+}
+
+static void axis_json(FILE *f, const int a[2])
+{
+    fputs("{\"left\":", f);
+    for (int s = 0; s < 2; s++) {
+        const char *n = a[s] == GAIT_STATIC_AXIS_MEDIAL ? "medial" : a[s] == GAIT_STATIC_AXIS_KAD ? "kad" : NULL;
+        if (s)
+            fputs(",\"right\":", f);
+        if (n)
+            fprintf(f, "\"%s\"", n);
+        else
+            fputs("null", f);
+    }
+    fputc('}', f);
 }
 
 void gc_static_rows(const gait_kin_static *c, gc_static_row rows[GC_STATIC_ROWS])
 {
     const gc_static_row r[GC_STATIC_ROWS] = {
-        {"knee_width_m", "knee width", "medial markers", "mm", c->measures.knee_width_m, 1e3, 1, 1},
+        {"knee_width_m", "knee width", NULL, "mm", c->measures.knee_width_m, 1e3, 1, 1},
         {"ankle_width_m", "ankle width", NULL, "mm", c->measures.ankle_width_m, 1e3, 1, 1},
         {"leg_length_m", "leg length", NULL, "mm", c->measures.leg_length_m, 1e3, 0, 0},
         {"thigh_rotation_deg", "thigh wand rotation", "posterior +", "deg", c->thigh_rotation_deg,
@@ -443,6 +470,8 @@ void gc_static_rows(const gait_kin_static *c, gc_static_row rows[GC_STATIC_ROWS]
         {"standing_knee_deg", "standing knee flexion", NULL, "deg", c->standing_knee_deg, 1.0, 1, 0},
         {"standing_ankle_deg", "standing ankle", "dorsiflexion +", "deg", c->standing_ankle_deg, 1.0,
          1, 0},
+        {"kad_arm_m", "KAD arm", "apex to marker", "mm", c->kad_arm_m, 1e3,
+         isfinite(c->kad_arm_m[0]) || isfinite(c->kad_arm_m[1]), 0},
     };
     memcpy(rows, r, sizeof r);
 }
@@ -464,12 +493,16 @@ void gc_static_cal_json(FILE *f, const char *path, const gait_kin_static *c)
         fprintf(f, "%.4f", c->standing_pelvic_tilt_deg);
     else
         fputs("null", f);
+    fputs(",\"knee_centre\":", f);
+    axis_json(f, c->knee_axis);
+    fputs(",\"ankle_centre\":", f);
+    axis_json(f, c->ankle_axis);
     fputs(",\"knee_node_m\":", f);
     node_json(f, c->knee_node_m);
     fputs(",\"ankle_node_m\":", f);
     node_json(f, c->ankle_node_m);
     fputs(",\"warnings\":[", f);
-    for (int q = 0, n = 0; q < 3; q++)
+    for (int q = 0, n = 0; q < GAIT_STATIC_N_WARNINGS; q++)
         if (c->warnings & (1u << q))
             fprintf(f, "%s\"%s\"", n++ ? "," : "", gc_static_warning(1u << q));
     fputs("]}", f);
@@ -510,7 +543,7 @@ void gc_static_cal_line(FILE *f, const char *path, const gait_kin_static *c)
         if (rows[q].brief)
             side_pair(f, rows[q].label, rows[q].v, rows[q].scale, rows[q].unit);
     fputs(" (left / right)", f);
-    for (int q = 0; q < 3; q++)
+    for (int q = 0; q < GAIT_STATIC_N_WARNINGS; q++)
         if (c->warnings & (1u << q))
             fprintf(f, "; %s", gc_static_warning(1u << q));
     fputc('\n', f);

@@ -80,11 +80,14 @@ typedef struct gc_static_row {
     double scale;
     int shown, brief;
 } gc_static_row;
-#define GC_STATIC_ROWS 11
+#define GC_STATIC_ROWS 12
 void gc_static_rows(const gait_kin_static *c, gc_static_row rows[GC_STATIC_ROWS]);
 
 /* A GAIT_STATIC_* warning as a sentence for the user. */
 const char *gc_static_warning(unsigned w);
+/* What located a static's centre (gait_static_axis), NULL for none;
+ * brief: one word. */
+const char *gc_static_axis_name(int axis, int brief);
 void gc_static_cal_line(FILE *f, const char *path, const gait_kin_static *c);
 
 /* A session's trial arguments with each folder among them replaced by its

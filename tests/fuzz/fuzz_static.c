@@ -2,8 +2,10 @@
  * standing Plug-in Gait subject (16 markers with medial ones, 3 frames)
  * whose coordinates the input replaces, as pairs of (index, value): any
  * IEEE value (NaN, infinities, huge, a marker pair at one point, a pelvis
- * gone flat); options from the first byte. The calibration must return 0
- * or an error, and a walk made of the same frames must take what it gave. */
+ * gone flat); options from the first byte (bit 6: a knee alignment
+ * device, LKAX, LKD1, LKD2 and R alike, in place of the medial knee
+ * markers and the feet's). The calibration must return 0 or an error, and
+ * a walk made of the same frames must take what it gave. */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -38,7 +40,7 @@ unsigned char *fuzz_extra_seed(size_t *len)
         *len = 0;
         return NULL;
     }
-    b[0] = 1;
+    b[0] = 0xc1; /* up axis, a KAD, the widths given */
     size_t q = 1;
     for (unsigned k = 0; k < NP * 3; k++) {
         double v = pose[k / 3][k % 3] + 0.001;
@@ -60,11 +62,22 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     gait_error e;
     if (gait_trial_create(&t, NF, NP, 100.0, &e))
         return 0;
+    static const char *const kad[NP] = {[6] = "LKAX", [7] = "RKAX", [16] = "LKD1", [17] = "RKD1",
+                                        [18] = "LKD2", [19] = "RKD2"};
     for (size_t i = 0; i < NP; i++)
-        gait_trial_set_label(t, i, lab[i], NULL);
+        gait_trial_set_label(t, i, (opt & 64) && kad[i] ? kad[i] : lab[i], NULL);
     double *x = gait_trial_xyz(t);
-    for (size_t f = 0; f < NF; f++)
+    for (size_t f = 0; f < NF; f++) {
         memcpy(x + f * NP * 3, pose, sizeof pose);
+        /* the device's arms from KNE: out, forward, up (80 mm) */
+        for (int s = 0; opt & 64 && s < 2; s++) {
+            const int at[3] = {6 + s, 16 + s, 18 + s};
+            for (int m = 0; m < 3; m++)
+                for (int k = 0; k < 3; k++)
+                    x[(f * NP + (size_t)at[m]) * 3 + (size_t)k] =
+                        pose[4 + s][k] + (k == (m == 0 ? 1 : m == 1 ? 0 : 2) ? (m == 0 && s ? -0.08 : 0.08) : 0.0);
+        }
+    }
     while (b.n >= 9) {
         unsigned k = fuzz_u8(&b) % (NF * NP * 3);
         x[k] = fuzz_f64(&b);
@@ -77,6 +90,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     o.hjc = (gait_hjc_method)((opt >> 2) % 3);
     if (opt & 32)
         o.leg_length_m[0] = o.leg_length_m[1] = 0.85;
+    if (opt & 128)
+        o.knee_width_m[0] = o.knee_width_m[1] = o.ankle_width_m[0] = o.ankle_width_m[1] = 0.09;
     gait_kin_static c;
     if (gait_kin_static_calibrate(t, &o, &c, &e) == 0) {
         gait_kin_options w;

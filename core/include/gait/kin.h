@@ -129,7 +129,7 @@ typedef enum gait_centre_method {
                                along the pelvis axis (a width, no wand marker) */
     GAIT_CENTRE_CHORD = 2,  /* Plug-in Gait's chord function (width and wand) */
     GAIT_CENTRE_FUNCTIONAL = 3, /* SCoRE, from segment clusters */
-    GAIT_CENTRE_STATIC = 4      /* a static trial's centre (medial markers), fixed in the frame of
+    GAIT_CENTRE_STATIC = 4      /* a static trial's centre (medial markers, a KAD), fixed in the frame of
                                    the proximal centre, the lateral marker and the wand */
 } gait_centre_method;
 
@@ -245,6 +245,21 @@ int gait_kin_joints_from_trial(const gait_trial *t, const gait_kin_options *o,
  * marker diameter); against them the wands' offsets; the foot offsets
  * level a walk's foot line as the static's reference reads it. Angles in
  * degrees. */
+/* With a knee alignment device (KAD: markers LKAX, LKD1, LKD2 at the ends
+ * of its three orthogonal arms, clamped on the lateral condyle where the
+ * walks' LKNE goes, LKAX along the flexion axis; R alike) instead of LKNE,
+ * the apex is the static's LKNE and the knee centre is Plug-in Gait's
+ * chord in the plane of the hip centre, the apex and LKAX, with the knee
+ * width (the trial's or the options'); the ankle's too in the plane of
+ * the knee centre, LANK and LKAX where no medial malleolus marker is
+ * (the ankle axis then parallel to the knee's: tibial torsion 0). */
+/* What located a centre in the static (gait_kin_static.knee_axis, ankle_axis). */
+typedef enum gait_static_axis {
+    GAIT_STATIC_AXIS_NONE = 0,   /* nothing in the static: the walk's own centre */
+    GAIT_STATIC_AXIS_MEDIAL = 1, /* midway between the lateral and medial markers */
+    GAIT_STATIC_AXIS_KAD = 2     /* the chord in the KAD's flexion axis plane */
+} gait_static_axis;
+
 /* What a static calibration found implausible (gait_kin_static.warnings). */
 enum {
     GAIT_STATIC_WIDTH_RANGE = 1u << 0, /* a width from medial markers outside the plausible range
@@ -252,9 +267,12 @@ enum {
                                           left NaN, the walk's own used */
     GAIT_STATIC_FOOT_RANGE = 1u << 1,  /* a foot offset outside -5..40 deg (a foot not flat, a toe
                                           marker misplaced): kept */
-    GAIT_STATIC_WAND_RANGE = 1u << 2   /* a wand rotation beyond 45 deg (a wand knocked or
+    GAIT_STATIC_WAND_RANGE = 1u << 2,  /* a wand rotation beyond 45 deg (a wand knocked or
                                           mislabelled): kept */
+    GAIT_STATIC_KAD_WIDTH = 1u << 3    /* a KAD without the knee (ankle) width: that centre not
+                                          located, the walk's own used */
 };
+#define GAIT_STATIC_N_WARNINGS 4
 
 typedef struct gait_kin_static {
     unsigned warnings;            /* GAIT_STATIC_* */
@@ -284,10 +302,13 @@ typedef struct gait_kin_static {
     int foot_flat;                /* the reference: 1 the floor (options.foot_flat, Plug-in
                                      Gait's "foot flat"), 0 the static's heel->toe line */
     gait_kin_centres centres;     /* the static's own joint centre methods */
+    int knee_axis[2], ankle_axis[2]; /* gait_static_axis: what located each centre */
+    double kad_arm_m[2];          /* a KAD's arm, apex to marker (NaN: no KAD) */
 } gait_kin_static;
 
 /* Calibrate on a standing trial t (Plug-in Gait markers, the subject still:
- * GAIT_EINVAL naming the motion otherwise) with the hip centre and
+ * GAIT_EINVAL naming the motion otherwise; a KAD whose markers form no
+ * equilateral triangle in any frame: GAIT_EINVAL naming them) with the hip centre and
  * measurements of o (NULL: defaults); o->foot_flat picks the foot's
  * reference. out untouched on failure. */
 int gait_kin_static_calibrate(const gait_trial *t, const gait_kin_options *o,

@@ -241,13 +241,6 @@ int kin_pair_strides(kin_ctx *c, const kin_window *w, const gait_kin_event *ev, 
                      gait_event_source src, kin_emit_fn emit, void *user);
 void kin_sort_events(gait_kin_event *ev, size_t n);
 
-/* Plug-in Gait's chord function: the joint centre J of a distal joint from
- * the proximal centre P, the lateral marker M and a wand marker W, at the
- * offset d (half the joint width plus the marker radius) from M, with the
- * angle P-J-M a right angle and J in the plane of P, M, W turned by beta
- * (radians, right-handed about P - M: a static trial's wand rotation
- * offset, kin_wand_beta), on the side of the unit direction medial. 0, or
- * -1 (J untouched) when the points are missing, collinear or d >= |P - M|. */
 /* Whether point idx of t (-1: absent) is measured in any frame: a label
  * whose samples are all missing is no marker. */
 int kin_measured(const gait_trial *t, int idx);
@@ -255,6 +248,13 @@ int kin_measured(const gait_trial *t, int idx);
 /* gait_kin_centres of recorded joints: markers, NaN measurements. */
 void kin_centres_unknown(gait_kin_centres *c);
 
+/* Plug-in Gait's chord function: the joint centre J of a distal joint from
+ * the proximal centre P, the lateral marker M and a wand marker W, at the
+ * offset d (half the joint width plus the marker radius) from M, with the
+ * angle P-J-M a right angle and J in the plane of P, M, W turned by beta
+ * (radians, right-handed about P - M: a static trial's wand rotation
+ * offset, kin_wand_beta), on the side of the unit direction medial. 0, or
+ * -1 (J untouched) when the points are missing, collinear or d >= |P - M|. */
 int kin_chord(const double P[3], const double M[3], const double W[3], double d,
               const double medial[3], double beta, double J[3]);
 /* A joint centre as a node of the chord's frame at M (e1 along P - M, e2

@@ -190,6 +190,156 @@ void gait_kin_static_apply(const gait_kin_static *c, gait_kin_options *o)
         o->foot_flat = 0;
 }
 
+/* ---- knee alignment device ------------------------------------------- */
+
+/* The KAD's three markers sit at the ends of three mutually orthogonal
+ * arms of length a from its apex (on the condyle, where the walks' KNE
+ * goes): the corners of an equilateral triangle of side a sqrt 2, whose
+ * centroid G lies a / sqrt 3 from the apex along the triangle's normal n:
+ *   a = (|KAX - KD1| + |KAX - KD2| + |KD1 - KD2|) / (3 sqrt 2),
+ *   KNE = G - sign(n . l) (a / sqrt 3) n,
+ * l the side's lateral direction (the ASIS line): the apex lies medial of
+ * the triangle, whichever way round KD1 and KD2 are labelled. A triangle
+ * whose sides differ by more than KAD_SHAPE of their mean (a marker
+ * mislabelled or lost under another) gives no apex in that frame; so does
+ * a device seen edge-on from the side (|n . l| < KAD_MIN_LATERAL). */
+#define KAD_SHAPE 0.10
+#define KAD_MIN_LATERAL 0.2
+
+static int kad_apex(const double *kax, const double *kd1, const double *kd2, const double lat[3],
+                    double apex[3], double *arm)
+{
+    if (!kin_fin3(kax) || !kin_fin3(kd1) || !kin_fin3(kd2) || !kin_fin3(lat))
+        return -1;
+    double e1[3], e2[3], e3[3], n[3];
+    kin_sub3(kax, kd1, e1);
+    kin_sub3(kax, kd2, e2);
+    kin_sub3(kd1, kd2, e3);
+    const double d[3] = {sqrt(kin_dot3(e1, e1)), sqrt(kin_dot3(e2, e2)), sqrt(kin_dot3(e3, e3))};
+    const double mean = (d[0] + d[1] + d[2]) / 3.0;
+    for (int q = 0; q < 3; q++)
+        if (!(fabs(d[q] - mean) <= KAD_SHAPE * mean))
+            return -1;
+    kin_sub3(kd2, kd1, e2);
+    kin_sub3(kax, kd1, e1);
+    kin_cross3(e2, e1, n);
+    if (kin_unit3(n) != 0)
+        return -1;
+    double nl = kin_dot3(n, lat);
+    if (!(fabs(nl) >= KAD_MIN_LATERAL))
+        return -1;
+    const double a = mean / M_SQRT2, h = (nl > 0 ? -1.0 : 1.0) * a / sqrt(3.0);
+    for (int k = 0; k < 3; k++)
+        apex[k] = (kax[k] + kd1[k] + kd2[k]) / 3.0 + h * n[k];
+    *arm = a;
+    return 0;
+}
+
+/* A static with a KAD on a side (its three markers measured) becomes a
+ * copy of t whose KNE of that side is the apex, frame by frame (a label
+ * KNE the trial has is overwritten, else a point added): the rest of the
+ * calibration then reads the KAD's static as a KNE marker's. *out NULL
+ * when no side has a KAD. kad[s] the sides done, arm[s] their mean arm. */
+static int kad_trial(const gait_trial *t, const char *name, gait_trial **out, int kad[2],
+                     double arm[2], gait_error *err)
+{
+    static const char *const lbl[2][4] = {{"LKAX", "LKD1", "LKD2", "LKNE"},
+                                          {"RKAX", "RKD1", "RKD2", "RKNE"}};
+    int id[2][4], add = 0;
+    *out = NULL;
+    const int lasi = gait_trial_find(t, "LASI"), rasi = gait_trial_find(t, "RASI");
+    for (int s = 0; s < 2; s++) {
+        kad[s] = lasi >= 0 && rasi >= 0;
+        arm[s] = NAN;
+        for (int q = 0; q < 4; q++)
+            id[s][q] = gait_trial_find(t, lbl[s][q]);
+        for (int q = 0; q < 3; q++)
+            kad[s] = kad[s] && kin_measured(t, id[s][q]);
+        add += kad[s] && id[s][3] < 0;
+    }
+    if (!kad[0] && !kad[1])
+        return GAIT_OK;
+    const size_t nf = gait_trial_n_frames(t), np = gait_trial_n_points(t);
+    gait_trial *w = NULL;
+    int rc = gait_trial_create(&w, nf, np + (size_t)add, gait_trial_rate(t), err);
+    if (rc != GAIT_OK)
+        return rc;
+    double *x = gait_trial_xyz(w);
+    for (size_t f = 0; f < nf; f++)
+        memcpy(x + f * (np + (size_t)add) * 3, gait_trial_point(t, f, 0), np * 3 * sizeof(double));
+    for (size_t i = 0; i < np && rc == GAIT_OK; i++) {
+        rc = gait_trial_set_label(w, i, gait_trial_label(t, i), err);
+        gait_trial_set_point_kind(w, i, gait_trial_point_kind(t, i));
+    }
+    size_t next = np;
+    for (int s = 0; s < 2 && rc == GAIT_OK; s++)
+        if (kad[s] && id[s][3] < 0) {
+            id[s][3] = (int)next;
+            rc = gait_trial_set_label(w, next++, lbl[s][3], err);
+        }
+    if (rc != GAIT_OK) {
+        gait_trial_free(w);
+        return rc;
+    }
+    gait_trial_measures m;
+    gait_trial_measures_get(t, &m);
+    gait_trial_set_measures(w, &m);
+    double mass, height;
+    gait_trial_subject(t, &mass, &height);
+    gait_trial_set_subject(w, mass, height);
+    int up_sign, up_axis = gait_trial_up_axis(t, &up_sign);
+    gait_trial_set_up_axis(w, up_axis, up_sign);
+    gait_trial_set_name(w, name);
+    gait_trial_set_source(w, gait_trial_source(t));
+    gait_trial_set_start_time(w, gait_trial_start_time(t));
+    for (int s = 0; s < 2; s++) {
+        if (!kad[s])
+            continue;
+        double sum = 0.0;
+        size_t got = 0;
+        for (size_t f = 0; f < nf; f++) {
+            const double *la = gait_trial_point(t, f, (size_t)lasi), *ra = gait_trial_point(t, f, (size_t)rasi);
+            double lat[3], a;
+            kin_sub3(s ? ra : la, s ? la : ra, lat);
+            double *kne = x + (f * (np + (size_t)add) + (size_t)id[s][3]) * 3;
+            if (kin_unit3(lat) == 0 &&
+                kad_apex(gait_trial_point(t, f, (size_t)id[s][0]), gait_trial_point(t, f, (size_t)id[s][1]),
+                         gait_trial_point(t, f, (size_t)id[s][2]), lat, kne, &a) == 0) {
+                sum += a;
+                got++;
+            } else {
+                kne[0] = kne[1] = kne[2] = NAN;
+            }
+        }
+        if (!got) {
+            /* the sides of the first frame with all three, to say why */
+            double d[3] = {NAN, NAN, NAN};
+            for (size_t f = 0; f < nf && !isfinite(d[0]); f++) {
+                const double *p[3];
+                for (int q = 0; q < 3; q++)
+                    p[q] = gait_trial_point(t, f, (size_t)id[s][q]);
+                if (!kin_fin3(p[0]) || !kin_fin3(p[1]) || !kin_fin3(p[2]))
+                    continue;
+                for (int q = 0; q < 3; q++) {
+                    double e[3];
+                    kin_sub3(p[q], p[(q + 1) % 3], e);
+                    d[q] = sqrt(kin_dot3(e, e));
+                }
+            }
+            gait_trial_free(w);
+            return gait_error_set(err, GAIT_EINVAL,
+                                  "%s: %s, %s, %s are no knee alignment device's equilateral "
+                                  "triangle facing sideways in any frame (sides %.0f, %.0f, %.0f "
+                                  "mm): markers mislabelled?",
+                                  name, lbl[s][0], lbl[s][1], lbl[s][2], 1e3 * d[0], 1e3 * d[1],
+                                  1e3 * d[2]);
+        }
+        arm[s] = sum / (double)got;
+    }
+    *out = w;
+    return GAIT_OK;
+}
+
 static int not_pig(gait_error *err, const char *name, gait_markerset ms)
 {
     return gait_error_set(err, GAIT_EINVAL,
@@ -198,12 +348,9 @@ static int not_pig(gait_error *err, const char *name, gait_markerset ms)
                           name, gait_markerset_name(ms));
 }
 
-int gait_kin_static_calibrate(const gait_trial *t, const gait_kin_options *opt, gait_kin_static *out,
-                              gait_error *err)
+static int calibrate(const gait_trial *t, const char *name, const int kad[2], const double kad_arm[2],
+                     const gait_kin_options *opt, gait_kin_static *out, gait_error *err)
 {
-    if (!t || !out)
-        return gait_error_set(err, GAIT_EINVAL, "static calibration: NULL trial or output");
-    const char *name = gait_trial_name(t);
     /* UNKNOWN also when the label table could not be allocated: the
      * joints below tell that apart (GAIT_ENOMEM) */
     gait_markerset ms = gait_markerset_detect(t);
@@ -219,6 +366,7 @@ int gait_kin_static_calibrate(const gait_trial *t, const gait_kin_options *opt, 
     gait_trial_measures_get(t, &c.measures);
     c.foot_flat = o.foot_flat != 0;
     for (int s = 0; s < 2; s++) {
+        c.kad_arm_m[s] = kad[s] ? kad_arm[s] : NAN;
         c.thigh_rotation_deg[s] = c.shank_rotation_deg[s] = c.tibial_torsion_deg[s] = NAN;
         c.foot_offset_deg[s] = c.heel_offset_deg[s] = NAN;
         for (int k = 0; k < 3; k++)
@@ -230,12 +378,12 @@ int gait_kin_static_calibrate(const gait_trial *t, const gait_kin_options *opt, 
     const double mr = c.marker_radius_m;
 
     /* the markers, averaged over the standing frames */
-    static const char *const names[2][9] = {
+    static const char *const names[2][10] = {
         {"LASI", "LKNE", "LKNM|LMKNE|LMKN|LKNEM|LMFC|LKNEEMED", "LTHI", "LANK",
-         "LMED|LMMA|LMMAL|LANKM|LANM|LMMALL", "LTIB", "LHEE", "LTOE"},
+         "LMED|LMMA|LMMAL|LANKM|LANM|LMMALL", "LTIB", "LHEE", "LTOE", "LKAX"},
         {"RASI", "RKNE", "RKNM|RMKNE|RMKN|RKNEM|RMFC|RKNEEMED", "RTHI", "RANK",
-         "RMED|RMMA|RMMAL|RANKM|RANM|RMMALL", "RTIB", "RHEE", "RTOE"}};
-    enum { ASI, KNE, KNM, THI, ANK, MED, TIB, HEE, TOE, NM };
+         "RMED|RMMA|RMMAL|RANKM|RANM|RMMALL", "RTIB", "RHEE", "RTOE", "RKAX"}};
+    enum { ASI, KNE, KNM, THI, ANK, MED, TIB, HEE, TOE, KAX, NM };
     double P[2][NM][3];
     int have[2][NM], idx[2][NM], used[2 * NM], n_used = 0;
     size_t frames = 0;
@@ -244,7 +392,7 @@ int gait_kin_static_calibrate(const gait_trial *t, const gait_kin_options *opt, 
     frame_set fs = {used, 0, 0};
     for (int s = 0; s < 2; s++)
         for (int q = 0; q < NM; q++) {
-            idx[s][q] = find_alias(t, names[s][q]);
+            idx[s][q] = q == KAX && !kad[s] ? -1 : find_alias(t, names[s][q]);
             if ((have[s][q] = kin_measured(t, idx[s][q])))
                 used[n_used++] = idx[s][q];
             else
@@ -358,8 +506,27 @@ int gait_kin_static_calibrate(const gait_trial *t, const gait_kin_options *opt, 
             double d[3];
             kin_sub3(P[s][KNE], P[s][KNM], d);
             c.measures.knee_width_m[s] = sqrt(kin_dot3(d, d)) - 2.0 * mr;
+            c.knee_axis[s] = GAIT_STATIC_AXIS_MEDIAL;
         } else {
             memcpy(kjc, kjc_j[s], sizeof kjc);
+        }
+        /* the side's medial direction, across the ASIS line */
+        double med[3];
+        for (int k = 0; k < 3; k++)
+            med[k] = left ? -yl[k] : yl[k];
+        /* a KAD: its KAX arm lies along the flexion axis, so the chord in
+         * the plane of the hip centre, its apex (KNE here) and KAX puts
+         * the centre on that axis (pyCGM2's Kad decorator alike); the
+         * width from the options, else the trial's */
+        if (!c.knee_axis[s] && have[s][KAX]) {
+            const double kw = isfinite(o.knee_width_m[s]) ? o.knee_width_m[s] : c.measures.knee_width_m[s];
+            if (isfinite(kw) && kin_chord(hjc[s], P[s][KNE], P[s][KAX], 0.5 * kw + mr, med, 0.0, kjc) == 0) {
+                c.measures.knee_width_m[s] = kw;
+                c.knee_axis[s] = GAIT_STATIC_AXIS_KAD;
+            } else {
+                memcpy(kjc, kjc_j[s], sizeof kjc);
+                c.warnings |= GAIT_STATIC_KAD_WIDTH;
+            }
         }
         if (have[s][MED]) {
             for (int k = 0; k < 3; k++)
@@ -367,31 +534,44 @@ int gait_kin_static_calibrate(const gait_trial *t, const gait_kin_options *opt, 
             double d[3];
             kin_sub3(P[s][ANK], P[s][MED], d);
             c.measures.ankle_width_m[s] = sqrt(kin_dot3(d, d)) - 2.0 * mr;
+            c.ankle_axis[s] = GAIT_STATIC_AXIS_MEDIAL;
         } else {
             memcpy(ajc, ajc_j[s], sizeof ajc);
         }
+        /* with a KAD and no medial malleolus, the ankle axis parallel to
+         * the knee's (Plug-in Gait's KAD static without tibial torsion):
+         * the chord in the plane of the knee centre, ANK and KAX */
+        if (!c.ankle_axis[s] && c.knee_axis[s] == GAIT_STATIC_AXIS_KAD) {
+            const double aw = isfinite(o.ankle_width_m[s]) ? o.ankle_width_m[s] : c.measures.ankle_width_m[s];
+            if (isfinite(aw) && kin_chord(kjc, P[s][ANK], P[s][KAX], 0.5 * aw + mr, med, 0.0, ajc) == 0) {
+                c.measures.ankle_width_m[s] = aw;
+                c.ankle_axis[s] = GAIT_STATIC_AXIS_KAD;
+            } else {
+                memcpy(ajc, ajc_j[s], sizeof ajc);
+                c.warnings |= GAIT_STATIC_KAD_WIDTH;
+            }
+        }
         /* the centres as nodes of the walk's wand frames, exact whatever
          * the anatomy (a malleolar axis inclined to the shank puts the
-         * ankle centre off the chord's right angle by 10 deg and more) */
-        double med[3];
-        for (int k = 0; k < 3; k++)
-            med[k] = left ? -yl[k] : yl[k];
-        /* (left NaN where the points are degenerate) */
-        if (have[s][KNM] && have[s][THI])
+         * ankle centre off the chord's right angle by 10 deg and more);
+         * left NaN where the points are degenerate */
+        if (c.knee_axis[s] && have[s][THI])
             (void)kin_node_of(hjc[s], P[s][KNE], P[s][THI], med, kjc, c.knee_node_m[s]);
-        if (have[s][MED] && have[s][TIB])
+        if (c.ankle_axis[s] && have[s][TIB])
             (void)kin_node_of(kjc, P[s][ANK], P[s][TIB], med, ajc, c.ankle_node_m[s]);
-        /* the wands against the flexion axes the medial markers give */
-        if (have[s][KNM] && have[s][THI] && kin_fin3(hjc[s]))
+        /* the wands against the flexion axes the static located */
+        if (c.knee_axis[s] && have[s][THI] && kin_fin3(hjc[s]))
             c.thigh_rotation_deg[s] = wand_offset(hjc[s], P[s][KNE], P[s][THI], kjc, left);
-        if (have[s][MED] && have[s][TIB] && kin_fin3(kjc))
+        if (c.ankle_axis[s] && have[s][TIB] && kin_fin3(kjc))
             c.shank_rotation_deg[s] = wand_offset(kjc, P[s][ANK], P[s][TIB], ajc, left);
         /* tibial torsion: the ankle axis' lateral direction from the
-         * knee's about the shank, posterior (external) positive */
-        if (have[s][KNM] && have[s][MED]) {
+         * knee's (KNE - medial marker, or the KAD's KAX arm) about the
+         * shank, posterior (external) positive */
+        if (c.knee_axis[s] && have[s][MED]) {
             double u[3], lk[3], la[3];
             kin_sub3(kjc, ajc, u);
-            kin_sub3(P[s][KNE], P[s][KNM], lk);
+            kin_sub3(c.knee_axis[s] == GAIT_STATIC_AXIS_KAD ? P[s][KAX] : P[s][KNE],
+                     c.knee_axis[s] == GAIT_STATIC_AXIS_KAD ? P[s][KNE] : P[s][KNM], lk);
             kin_sub3(P[s][ANK], P[s][MED], la);
             if (kin_unit3(u) == 0)
                 c.tibial_torsion_deg[s] = rotation_about(u, la, lk, left);
@@ -442,4 +622,23 @@ int gait_kin_static_calibrate(const gait_trial *t, const gait_kin_options *opt, 
     }
     *out = c;
     return GAIT_OK;
+}
+
+int gait_kin_static_calibrate(const gait_trial *t, const gait_kin_options *opt, gait_kin_static *out,
+                              gait_error *err)
+{
+    if (!t || !out)
+        return gait_error_set(err, GAIT_EINVAL, "static calibration: NULL trial or output");
+    const char *name = gait_trial_name(t);
+    if (!name || !*name)
+        name = "static trial";
+    gait_trial *w = NULL;
+    int kad[2];
+    double arm[2];
+    int rc = kad_trial(t, name, &w, kad, arm, err);
+    if (rc != GAIT_OK)
+        return rc;
+    rc = calibrate(w ? w : t, name, kad, arm, opt, out, err);
+    gait_trial_free(w);
+    return rc;
 }

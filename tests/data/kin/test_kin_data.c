@@ -820,21 +820,28 @@ static void wand_offsets(const gait_trial *t, gait_kin_options *o, const char *n
 /* A standing trial made of one frame of the walk (frame f held for 20
  * frames), with the medial markers a static of that lab would carry: each
  * lateral marker mirrored through the lab's own centre (LKNM = 2 LFEO -
- * LKNE, LMED = 2 LTIO - LANK). NULL when a marker is missing there. */
-static gait_trial *frozen_static(const gait_trial *t, size_t f)
+ * LKNE, LMED = 2 LTIO - LANK). With kad, a knee alignment device instead
+ * of LKNE and LKNM: its apex on LKNE, LKAX 80 mm out along the lab's knee
+ * axis (LKNE - LFEO), LKD1 and LKD2 across it; the knee widths (the
+ * lab's: |LKNE - LFEO| = width / 2 + 7 mm) in the static's measures, as a
+ * lab enters them. NULL when a marker is missing there. */
+static gait_trial *frozen_static(const gait_trial *t, size_t f, int kad)
 {
-    size_t np = gait_trial_n_points(t);
+    const size_t np = gait_trial_n_points(t), nq = np + 10;
     gait_trial *st = NULL;
-    if (gait_trial_create(&st, 20, np + 4, gait_trial_rate(t), NULL) != GAIT_OK)
+    if (gait_trial_create(&st, 20, nq, gait_trial_rate(t), NULL) != GAIT_OK)
         return NULL;
     double *x = gait_trial_xyz(st);
     for (size_t i = 0; i < np; i++) {
         gait_trial_set_label(st, i, gait_trial_label(t, i), NULL);
         for (size_t g = 0; g < 20; g++)
-            memcpy(x + (g * (np + 4) + i) * 3, gait_trial_point(t, f, i), 3 * sizeof(double));
+            memcpy(x + (g * nq + i) * 3, gait_trial_point(t, f, i), 3 * sizeof(double));
     }
     static const char *const med[4][3] = {{"LKNM", "LKNE", "LFEO"}, {"RKNM", "RKNE", "RFEO"},
                                            {"LMED", "LANK", "LTIO"}, {"RMED", "RANK", "RTIO"}};
+    gait_trial_measures ms;
+    gait_trial_measures_unknown(&ms);
+    ms.marker_diameter_m = 0.014;
     for (int q = 0; q < 4; q++) {
         int a = gait_trial_find(t, med[q][1]), c = gait_trial_find(t, med[q][2]);
         if (a < 0 || c < 0) {
@@ -842,18 +849,47 @@ static gait_trial *frozen_static(const gait_trial *t, size_t f)
             return NULL;
         }
         const double *pa = gait_trial_point(t, f, (size_t)a), *pc = gait_trial_point(t, f, (size_t)c);
+        if (kad && q < 2) {
+            /* the device: e the lab's knee axis, b1, b2 across it */
+            double e[3], b1[3] = {0, 0, 1}, b2[3], r = 0.0, d = 0.0;
+            for (int k = 0; k < 3; k++)
+                e[k] = pa[k] - pc[k], r += e[k] * e[k];
+            r = sqrt(r);
+            for (int k = 0; k < 3; k++)
+                e[k] /= r, d += b1[k] * e[k];
+            for (int k = 0; k < 3; k++)
+                b1[k] -= d * e[k];
+            d = sqrt(b1[0] * b1[0] + b1[1] * b1[1] + b1[2] * b1[2]);
+            for (int k = 0; k < 3; k++)
+                b1[k] /= d;
+            b2[0] = e[1] * b1[2] - e[2] * b1[1];
+            b2[1] = e[2] * b1[0] - e[0] * b1[2];
+            b2[2] = e[0] * b1[1] - e[1] * b1[0];
+            ms.knee_width_m[q] = 2.0 * (r - 0.007);
+            char lb[8];
+            for (int m = 0; m < 3; m++) {
+                snprintf(lb, sizeof lb, "%c%s", "LR"[q], m == 0 ? "KAX" : m == 1 ? "KD1" : "KD2");
+                gait_trial_set_label(st, np + 4 + (size_t)(3 * q + m), lb, NULL);
+                const double c1 = cos(0.6), s1 = sin(0.6);
+                for (size_t g = 0; g < 20; g++)
+                    for (int k = 0; k < 3; k++)
+                        x[(g * nq + np + 4 + (size_t)(3 * q + m)) * 3 + (size_t)k] =
+                            pa[k] + 0.08 * (m == 0 ? e[k] : m == 1 ? c1 * b1[k] + s1 * b2[k]
+                                                                   : -s1 * b1[k] + c1 * b2[k]);
+            }
+            snprintf(lb, sizeof lb, "%cKNX", "LR"[q]);
+            gait_trial_set_label(st, (size_t)a, lb, NULL);
+            continue;
+        }
         gait_trial_set_label(st, np + (size_t)q, med[q][0], NULL);
         for (size_t g = 0; g < 20; g++)
             for (int k = 0; k < 3; k++)
-                x[(g * (np + 4) + np + (size_t)q) * 3 + (size_t)k] = 2.0 * pc[k] - pa[k];
+                x[(g * nq + np + (size_t)q) * 3 + (size_t)k] = 2.0 * pc[k] - pa[k];
     }
     int sign;
     int ax = gait_trial_up_axis(t, &sign);
     if (ax >= 0)
         gait_trial_set_up_axis(st, ax, sign);
-    gait_trial_measures ms;
-    gait_trial_measures_unknown(&ms);
-    ms.marker_diameter_m = 0.014;
     gait_trial_set_measures(st, &ms);
     return st;
 }
@@ -925,24 +961,30 @@ static void pig_angles(const char *rel, int measures)
         o.foot_flat = 1;
         if (measures == 2 || measures == 3)
             wand_offsets(t, &o, name, measures > 2);
-        if (measures == 4) {
+        if (measures >= 4) {
             /* the calibration itself, on a static made of the walk's middle
-             * frame: its nodes must be those the lab's model carried */
-            gait_trial *st = frozen_static(t, gait_trial_n_frames(t) / 2);
+             * frame: its nodes must be those the lab's model carried (5:
+             * with a knee alignment device) */
+            gait_trial *st = frozen_static(t, gait_trial_n_frames(t) / 2, measures == 5);
             gait_kin_static cal;
             gait_kin_options so = o;
             so.foot_flat = 0;
             GAIT_CHECK(st && gait_kin_static_calibrate(st, &so, &cal, &e) == GAIT_OK, "%s: static: %s",
                        name, st ? e.msg : "no frame");
             if (st) {
-                printf("%s: static of frame %zu: knee widths %.1f / %.1f mm, thigh wand %.2f / %.2f "
+                printf("%s: static of frame %zu%s: knee widths %.1f / %.1f mm, thigh wand %.2f / %.2f "
                        "deg, shank wand %.2f / %.2f deg, tibial torsion %.1f / %.1f deg\n", name,
-                       gait_trial_n_frames(t) / 2, 1e3 * cal.measures.knee_width_m[0],
+                       gait_trial_n_frames(t) / 2, measures == 5 ? " with a KAD" : "",
+                       1e3 * cal.measures.knee_width_m[0],
                        1e3 * cal.measures.knee_width_m[1], cal.thigh_rotation_deg[0],
                        cal.thigh_rotation_deg[1], cal.shank_rotation_deg[0], cal.shank_rotation_deg[1],
                        cal.tibial_torsion_deg[0], cal.tibial_torsion_deg[1]);
                 gait_kin_static_apply(&cal, &o);
                 GAIT_CHECK(o.foot_flat == 1, "%s: no heel marker, no foot offset: still levelled", name);
+                GAIT_CHECK(measures == 4 || (cal.knee_axis[0] == GAIT_STATIC_AXIS_KAD &&
+                                             cal.knee_axis[1] == GAIT_STATIC_AXIS_KAD &&
+                                             fabs(cal.kad_arm_m[0] - 0.08) < 1e-6),
+                           "%s: the KAD not taken", name);
                 static_report(rel, name, st);
                 gait_trial_free(st);
             }
@@ -1138,6 +1180,8 @@ int main(void)
     pig_angles("c3d/gait-pig-nz.c3d", 3);
     pig_angles("c3d/gait-pig.c3d", 4);
     pig_angles("c3d/gait-pig-nz.c3d", 4);
+    pig_angles("c3d/gait-pig.c3d", 5);
+    pig_angles("c3d/gait-pig-nz.c3d", 5);
     other_trials();
     opensim_vs_ik();
     return gait_test_report();

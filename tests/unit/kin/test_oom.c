@@ -342,6 +342,43 @@ static gait_trial *static_pig_trial(void)
     return t;
 }
 
+/* The same with a knee alignment device in place of the knee markers
+ * (its apex where KNE was, arms 80 mm), the knee widths measured: the
+ * calibration's copy of the trial allocates too. */
+static gait_trial *static_kad_trial(void)
+{
+    gait_trial *s = static_pig_trial(), *t = NULL;
+    assert_int_equal(gait_trial_create(&t, 10, 22, 100.0, NULL), GAIT_OK);
+    static const char *const kad[6] = {"LKAX", "LKD1", "LKD2", "RKAX", "RKD1", "RKD2"};
+    size_t n = 0;
+    for (size_t i = 0; i < 20; i++) {
+        if (i >= 4 && i < 8) /* LKNE, RKNE, LKNM, RKNM: the device instead */
+            continue;
+        gait_trial_set_label(t, n, gait_trial_label(s, i), NULL);
+        for (size_t f = 0; f < 10; f++)
+            memcpy(gait_trial_xyz(t) + (f * 22 + n) * 3, gait_trial_point(s, f, i), 3 * sizeof(double));
+        n++;
+    }
+    for (int side = 0; side < 2; side++) {
+        const double sg = side ? -1.0 : 1.0, arm[3][3] = {{0, sg * 0.08, 0}, {0.08, 0, 0}, {0, 0, 0.08}};
+        for (int m = 0; m < 3; m++, n++) {
+            gait_trial_set_label(t, n, kad[3 * side + m], NULL);
+            for (size_t f = 0; f < 10; f++)
+                for (int k = 0; k < 3; k++)
+                    gait_trial_xyz(t)[(f * 22 + n) * 3 + (size_t)k] =
+                        gait_trial_point(s, f, (size_t)(4 + side))[k] + arm[m][k];
+        }
+    }
+    gait_trial_measures ms;
+    gait_trial_measures_unknown(&ms);
+    ms.knee_width_m[0] = ms.knee_width_m[1] = 0.10;
+    ms.ankle_width_m[0] = ms.ankle_width_m[1] = 0.07;
+    gait_trial_set_measures(t, &ms);
+    gait_trial_set_up_axis(t, 2, 1);
+    gait_trial_free(s);
+    return t;
+}
+
 typedef struct static_ctx {
     gait_trial *t;
     gait_kin_static cal;
@@ -642,6 +679,9 @@ static void test_oom_io_kin(void **state)
     sweep("gait_kin_stream_create", op_kin_stream, free_kin_stream, NULL, NULL);
     static_ctx sc = { static_pig_trial(), { 0 } };
     sweep("gait_kin_static_calibrate", op_static, free_none, static_bytes, &sc);
+    gait_trial_free(sc.t);
+    sc.t = static_kad_trial();
+    sweep("gait_kin_static_calibrate (KAD)", op_static, free_none, static_bytes, &sc);
     gait_trial_free(sc.t);
     sweep("gait_fit_setup", op_fit_setup, free_fit, NULL, NULL);
     /* the 7-link model and the MPC-driven simulation's workspace */

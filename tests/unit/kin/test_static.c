@@ -112,7 +112,7 @@ static void wand(const double *P, const double *M, const double *C, double turn_
 
 /* The Harrington hip centre of this pelvis, as joints.c computes it (the
  * pelvis square to the lab: PW 0.25, PD 0.16) */
-static void build(subject *S, double incline_deg)
+static void build_ex(subject *S, double incline_deg, double torsion_scale)
 {
     memset(S, 0, sizeof *S);
     const double pel[4][3] = {{0.1, 0.125, 1.0}, {0.1, -0.125, 1.0}, {-0.06, 0.05, 1.0},
@@ -130,7 +130,7 @@ static void build(subject *S, double incline_deg)
         S->aw[s] = aw[s];
         S->thigh_rot[s] = trot[s];
         S->shank_rot[s] = srot[s];
-        S->torsion[s] = tors[s];
+        S->torsion[s] = torsion_scale * tors[s];
         double *h = S->hjc[s], *k = S->kjc[s], *a = S->ajc[s];
         h[0] = 0.1 + (-0.24 * PD - 9.9) / 1000;
         h[1] = sg * (0.33 * PW + 7.3) / 1000;
@@ -156,7 +156,7 @@ static void build(subject *S, double incline_deg)
          * by the torsion posterior (external) */
         double ea[3];
         perp(ea, S->ek[s], us);
-        rot_about(ea, (double[3]){0, 0, 0}, us, sg * tors[s] * DEG);
+        rot_about(ea, (double[3]){0, 0, 0}, us, sg * S->torsion[s] * DEG);
         /* and inclined, the lateral malleolus lower (about the axis
          * across both: the anterior one) */
         double fwd[3];
@@ -175,6 +175,11 @@ static void build(subject *S, double incline_deg)
         memcpy(S->p[idx(s, HEE)], he, sizeof he);
         memcpy(S->p[idx(s, TOE)], to, sizeof to);
     }
+}
+
+static void build(subject *S, double incline_deg)
+{
+    build_ex(S, incline_deg, 1.0);
 }
 
 /* A trial of n frames of S, each shifted by sway * (f, -f, 0.5 f) / n
@@ -498,6 +503,189 @@ static void test_foot_offsets(void **state)
     gait_kin_joints_free(j);
 }
 
+
+/* A static with a knee alignment device in place of KNE (and of the
+ * medial knee marker): its apex on S's KNE, KAX at arm along the knee
+ * flexion axis, KD1 and KD2 across it (turned phi about it; the right
+ * side's labelled the other way round, which the apex must not depend
+ * on). The walks' widths in the trial's measurements; medial_ankle keeps
+ * the medial malleolus marker; kne_label keeps LKNE/RKNE as empty
+ * labels (a Nexus static keeps them), else they are not in the trial. */
+#define KAD_ARM 0.08
+static gait_trial *kad_static(const subject *S, size_t n, int medial_ankle, int kne_label)
+{
+    gait_trial *t0 = static_trial(S, n, 0.003, 1);
+    gait_trial *t;
+    assert_int_equal(gait_trial_create(&t, n, NPT + 6, 100.0, NULL), GAIT_OK);
+    static const char *const kl[6] = {"LKAX", "LKD1", "LKD2", "RKAX", "RKD2", "RKD1"};
+    for (size_t i = 0; i < NPT; i++) {
+        int leg = (int)i - 4, q = leg % NLEG + KNE;
+        const char *nm = names[i];
+        if (leg >= 0 && q == KNE && !kne_label)
+            nm = leg < NLEG ? "LKNX" : "RKNX";
+        assert_int_equal(gait_trial_set_label(t, i, nm, NULL), GAIT_OK);
+    }
+    for (int q = 0; q < 6; q++)
+        assert_int_equal(gait_trial_set_label(t, NPT + (size_t)q, kl[q], NULL), GAIT_OK);
+    double kad[2][3][3];
+    for (int s = 0; s < 2; s++) {
+        const double *O = S->p[idx(s, KNE)], *ek = S->ek[s];
+        double b1[3], b2[3], phi = (s ? -25.0 : 35.0) * DEG;
+        axpy(b1, S->hjc[s], -1.0, S->kjc[s]);
+        perp(b1, b1, ek);
+        b2[0] = ek[1] * b1[2] - ek[2] * b1[1];
+        b2[1] = ek[2] * b1[0] - ek[0] * b1[2];
+        b2[2] = ek[0] * b1[1] - ek[1] * b1[0];
+        axpy(kad[s][0], O, KAD_ARM, ek);
+        for (int k = 0; k < 3; k++) {
+            kad[s][1][k] = O[k] + KAD_ARM * (cos(phi) * b1[k] + sin(phi) * b2[k]);
+            kad[s][2][k] = O[k] + KAD_ARM * (-sin(phi) * b1[k] + cos(phi) * b2[k]);
+        }
+    }
+    const double *x0 = gait_trial_xyz_const(t0);
+    double *x = gait_trial_xyz(t);
+    for (size_t f = 0; f < n; f++) {
+        memcpy(x + f * (NPT + 6) * 3, x0 + f * NPT * 3, NPT * 3 * sizeof(double));
+        double sh[3];
+        for (int k = 0; k < 3; k++) /* the frame's sway, as static_trial's */
+            sh[k] = x0[(f * NPT + LASI) * 3 + k] - S->p[LASI][k];
+        for (int s = 0; s < 2; s++) {
+            double *kne = x + (f * (NPT + 6) + (size_t)idx(s, KNE)) * 3;
+            double *knm = x + (f * (NPT + 6) + (size_t)idx(s, KNM)) * 3;
+            double *med = x + (f * (NPT + 6) + (size_t)idx(s, MED)) * 3;
+            kne[0] = kne[1] = kne[2] = knm[0] = knm[1] = knm[2] = NAN;
+            if (!medial_ankle)
+                med[0] = med[1] = med[2] = NAN;
+            for (int q = 0; q < 3; q++)
+                axpy(x + (f * (NPT + 6) + NPT + (size_t)(3 * s) + (size_t)(s ? (q ? 3 - q : 0) : q)) * 3,
+                     kad[s][q], 1.0, sh);
+        }
+    }
+    gait_trial_free(t0);
+    gait_trial_set_up_axis(t, 2, 1);
+    gait_trial_measures m;
+    gait_trial_measures_unknown(&m);
+    for (int s = 0; s < 2; s++) {
+        m.knee_width_m[s] = S->kw[s];
+        m.ankle_width_m[s] = S->aw[s];
+    }
+    gait_trial_set_measures(t, &m);
+    return t;
+}
+
+/* A knee alignment device: its apex is the static's KNE, the knee centre
+ * on its axis by the chord, and what follows from the centre (the thigh
+ * wand's offset, with a medial malleolus the torsion and the shank's)
+ * comes back as with medial markers; a walk takes its nodes. Without a
+ * medial malleolus the ankle axis is the knee's: exact for a subject
+ * without torsion. */
+static void test_static_kad(void **state)
+{
+    (void)state;
+    gait_kin_options o;
+    gait_kin_options_default(&o);
+    subject S;
+    build(&S, 0.0);
+    o.marker_radius_m = S.mr;
+    gait_error e;
+    gait_kin_static c;
+    for (int lab = 0; lab < 2; lab++) {
+        gait_trial *t = kad_static(&S, 30, 1, lab);
+        assert_int_equal(gait_kin_static_calibrate(t, &o, &c, &e), GAIT_OK);
+        gait_trial_free(t);
+        double worst = 0.0;
+        for (int s = 0; s < 2; s++) {
+            assert_int_equal(c.knee_axis[s], GAIT_STATIC_AXIS_KAD);
+            assert_int_equal(c.ankle_axis[s], GAIT_STATIC_AXIS_MEDIAL);
+            const double got[6] = {c.kad_arm_m[s], c.measures.knee_width_m[s], c.thigh_rotation_deg[s],
+                                   c.shank_rotation_deg[s], c.tibial_torsion_deg[s],
+                                   c.standing_knee_deg[s]};
+            const double *h = S.hjc[s], *k = S.kjc[s], *a = S.ajc[s];
+            double th_t = atan2(k[0] - h[0], h[2] - k[2]) / DEG, th_s = atan2(a[0] - k[0], k[2] - a[2]) / DEG;
+            const double want[6] = {KAD_ARM, S.kw[s], S.thigh_rot[s], S.shank_rot[s], S.torsion[s],
+                                    th_t - th_s};
+            for (int q = 0; q < 6; q++)
+                worst = fmax(worst, fabs(got[q] - want[q]));
+        }
+        print_message("KAD (KNE label %s), medial malleoli: arm, width, wand offsets, torsion, "
+                      "standing knee within %.3g\n", lab ? "kept empty" : "absent", worst);
+        assert_true(worst < 1e-9);
+        assert_int_equal(c.warnings, 0);
+    }
+    /* the walk: the KAD's static's nodes put its centres on the true ones */
+    {
+        gait_kin_options w;
+        gait_kin_options_default(&w);
+        w.marker_radius_m = S.mr;
+        gait_kin_static_apply(&c, &w);
+        const size_t n = 40;
+        double (*tk)[2][3] = calloc(n, sizeof *tk), (*ta)[2][3] = calloc(n, sizeof *ta);
+        assert_non_null(tk);
+        assert_non_null(ta);
+        gait_trial *t = make_walk(&S, n, tk, ta);
+        gait_kin_joints *j;
+        assert_int_equal(gait_kin_joints_from_trial(t, &w, &j, NULL), GAIT_OK);
+        double wk = 0.0, wa = 0.0;
+        for (size_t f = 0; f < n; f++)
+            for (int s = 0; s < 2; s++) {
+                gait_side sd = s ? GAIT_SIDE_RIGHT : GAIT_SIDE_LEFT;
+                wk = fmax(wk, dist(j->xyz + (f * GAIT_JOINT_COUNT + gait_joint_side(GAIT_JOINT_KNEE_L, sd)) * 3, tk[f][s]));
+                wa = fmax(wa, dist(j->xyz + (f * GAIT_JOINT_COUNT + gait_joint_side(GAIT_JOINT_ANKLE_L, sd)) * 3, ta[f][s]));
+                assert_int_equal(j->centres.knee[s], GAIT_CENTRE_STATIC);
+            }
+        print_message("a walk on the KAD static's nodes: knee centres within %.3g mm, ankle %.3g mm\n",
+                      1e3 * wk, 1e3 * wa);
+        assert_true(wk < 1e-9 && wa < 1e-9);
+        gait_kin_joints_free(j);
+        gait_trial_free(t);
+        free(tk);
+        free(ta);
+    }
+    /* no medial malleolus: the ankle axis parallel to the knee's, exact
+     * without torsion (the torsion not measured: NaN) */
+    subject S0;
+    build_ex(&S0, 0.0, 0.0);
+    gait_trial *t = kad_static(&S0, 20, 0, 0);
+    assert_int_equal(gait_kin_static_calibrate(t, &o, &c, &e), GAIT_OK);
+    for (int s = 0; s < 2; s++) {
+        assert_int_equal(c.ankle_axis[s], GAIT_STATIC_AXIS_KAD);
+        assert_true(isnan(c.tibial_torsion_deg[s]));
+        print_message("KAD, no medial malleolus, no torsion: shank wand %.9f deg (want %.9f)\n",
+                      c.shank_rotation_deg[s], S0.shank_rot[s]);
+        assert_true(fabs(c.shank_rotation_deg[s] - S0.shank_rot[s]) < 1e-9);
+        assert_true(fabs(c.thigh_rotation_deg[s] - S0.thigh_rot[s]) < 1e-9);
+    }
+    gait_trial_free(t);
+    /* no knee width: the KAD gives no centre, said */
+    t = kad_static(&S, 20, 1, 0);
+    gait_trial_measures m;
+    gait_trial_measures_unknown(&m);
+    gait_trial_set_measures(t, &m);
+    assert_int_equal(gait_kin_static_calibrate(t, &o, &c, &e), GAIT_OK);
+    assert_true(c.warnings & GAIT_STATIC_KAD_WIDTH);
+    assert_int_equal(c.knee_axis[0], GAIT_STATIC_AXIS_NONE);
+    assert_true(isnan(c.thigh_rotation_deg[0]) && isnan(c.knee_node_m[0][0]));
+    /* the width on the command line's options: located again */
+    o.knee_width_m[0] = S.kw[0];
+    o.knee_width_m[1] = S.kw[1];
+    assert_int_equal(gait_kin_static_calibrate(t, &o, &c, &e), GAIT_OK);
+    assert_int_equal(c.knee_axis[0], GAIT_STATIC_AXIS_KAD);
+    assert_true(fabs(c.thigh_rotation_deg[0] - S.thigh_rot[0]) < 1e-9);
+    /* a KAD marker mislabelled (LKD1 where the thigh wand is): no
+     * equilateral triangle, refused naming the markers; out untouched */
+    int kd1 = gait_trial_find(t, "LKD1"), thi = gait_trial_find(t, "LTHI");
+    double *x = gait_trial_xyz(t);
+    for (size_t f = 0; f < 20; f++)
+        memcpy(x + (f * (NPT + 6) + (size_t)kd1) * 3, x + (f * (NPT + 6) + (size_t)thi) * 3, 3 * sizeof(double));
+    memset(&c, 0x5a, sizeof c);
+    gait_kin_static keep = c;
+    assert_int_equal(gait_kin_static_calibrate(t, &o, &c, &e), GAIT_EINVAL);
+    print_message("%s\n", e.msg);
+    assert_non_null(strstr(e.msg, "LKAX, LKD1, LKD2"));
+    assert_memory_equal(&c, &keep, sizeof c);
+    gait_trial_free(t);
+}
+
 /* The command line: a static and a walk written as C3D files; gait
  * calibrate prints the calibration, gait inspect --static applies it (the
  * walk's centres from the static), and a walk is refused as a static. */
@@ -554,6 +742,29 @@ static void test_static_cli(void **state)
     assert_non_null(strstr(out, "2 static trials beside"));
     assert_non_null(strstr(out, "\"static_calibration\":null"));
     remove(cp);
+    /* a KAD static: its centres located on the device's axis, said */
+    gait_trial *kt = kad_static(&S, 20, 1, 0);
+    char kp[96];
+    snprintf(kp, sizeof kp, "%s/kad.c3d", dir);
+    ms.knee_width_m[0] = S.kw[0];
+    ms.knee_width_m[1] = S.kw[1];
+    gait_trial_set_measures(kt, &ms);
+    assert_int_equal(gait_c3d_write(kp, kt, &e), GAIT_OK);
+    gait_trial_free(kt);
+    snprintf(args, sizeof args, "calibrate '%s' --json", kp);
+    assert_int_equal(gait_test_run_gait(args, out, sizeof out), 0);
+    assert_non_null(strstr(out, "\"knee_centre\":{\"left\":\"kad\",\"right\":\"kad\"}"));
+    assert_true(fabs(gait_test_json_number(out, "kad_arm_m\":{\"left") - KAD_ARM) < 1e-4);
+    assert_true(fabs(gait_test_json_number(out, "thigh_rotation_deg\":{\"left") - S.thigh_rot[0]) < 0.01);
+    snprintf(args, sizeof args, "calibrate '%s'", kp);
+    assert_int_equal(gait_test_run_gait(args, out, sizeof out), 0);
+    print_message("%s", out);
+    assert_non_null(strstr(out, "knee centre from"));
+    assert_non_null(strstr(out, "KNE (KAD apex)"));
+    snprintf(args, sizeof args, "inspect '%s' --static '%s' --json", wp, kp);
+    assert_int_equal(gait_test_run_gait(args, out, sizeof out), 0);
+    assert_non_null(strstr(out, "\"knee\":[\"static\",\"static\"]"));
+    remove(kp);
     /* refusals: a walk as the static (exit 1, the reason), a missing one
      * (exit 4) */
     snprintf(args, sizeof args, "calibrate '%s' 2>&1", wp);
@@ -573,6 +784,7 @@ int main(void)
         cmocka_unit_test(test_static_calibrate),
         cmocka_unit_test(test_static_walk),
         cmocka_unit_test(test_foot_offsets),
+        cmocka_unit_test(test_static_kad),
         cmocka_unit_test(test_static_cli),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
