@@ -230,46 +230,6 @@ static int static_name(const char *n)
     return strstr(low, "static") || (!strncmp(low, "cal", 3) && !isalpha((unsigned char)low[3]));
 }
 
-int gc_static_find(const char *walk, char *out, size_t cap, char *why, size_t wcap)
-{
-    char dir[4096];
-    const char *slash = strrchr(walk, '/');
-    if (slash)
-        snprintf(dir, sizeof dir, "%.*s", (int)(slash - walk), walk);
-    else
-        snprintf(dir, sizeof dir, ".");
-    const char *base = slash ? slash + 1 : walk;
-    DIR *d = opendir(dir[0] ? dir : "/");
-    if (!d) {
-        snprintf(why, wcap, "%s: %s", dir, strerror(errno));
-        return -1;
-    }
-    int n = 0;
-    char first[256] = "", second[256] = "";
-    struct dirent *e;
-    while ((e = readdir(d)) != NULL) {
-        if (!strcmp(e->d_name, base) || !static_name(e->d_name))
-            continue;
-        if (n == 0)
-            snprintf(first, sizeof first, "%s", e->d_name);
-        else if (n == 1)
-            snprintf(second, sizeof second, "%s", e->d_name);
-        n++;
-    }
-    closedir(d);
-    if (n == 1) {
-        snprintf(out, cap, "%s/%s", dir[0] ? dir : "", first);
-        return 0;
-    }
-    if (n == 0)
-        snprintf(why, wcap, "no static trial beside %s (a .c3d named like \"Static\" or \"Cal 01\" in %s)",
-                 walk, dir);
-    else
-        snprintf(why, wcap, "%d static trials beside %s (%s, %s%s): name one with --static FILE", n,
-                 walk, first, second, n > 2 ? ", ..." : "");
-    return -1;
-}
-
 int gc_static_apply(const char *cmd, gc_static *st, gait_kin_options *o, const char *walk)
 {
     if (!st->path)
@@ -333,6 +293,61 @@ static int push_path(char ***v, int *n, int *room, int cap, const char *path)
     return 0;
 }
 
+/* The .c3d files of folder dir, statics (named like one) or walks (the
+ * others), but skip, appended to v sorted by name: 0, -1 the folder
+ * unreadable (errno), -2 over cap or out of memory. */
+static int c3d_files(const char *dir, int statics, const char *skip, char ***v, int *n, int *room,
+                     int cap)
+{
+    DIR *d = opendir(dir[0] ? dir : "/");
+    if (!d)
+        return -1;
+    const int first = *n;
+    struct dirent *e;
+    while ((e = readdir(d)) != NULL) {
+        size_t len = strlen(e->d_name);
+        if (len < 5 || strcasecmp(e->d_name + len - 4, ".c3d") || static_name(e->d_name) != statics ||
+            (skip && !strcmp(e->d_name, skip)))
+            continue;
+        char path[4096];
+        snprintf(path, sizeof path, "%s/%s", dir, e->d_name);
+        if (push_path(v, n, room, cap, path) != 0) {
+            closedir(d);
+            return -2;
+        }
+    }
+    closedir(d);
+    qsort(*v + first, (size_t)(*n - first), sizeof **v, cmp_str);
+    return 0;
+}
+
+int gc_static_find(const char *walk, char *out, size_t cap, char *why, size_t wcap)
+{
+    char dir[4096];
+    const char *slash = strrchr(walk, '/');
+    if (slash)
+        snprintf(dir, sizeof dir, "%.*s", (int)(slash - walk), walk);
+    else
+        snprintf(dir, sizeof dir, ".");
+    char **v = NULL;
+    int n = 0, room = 0;
+    int rc = c3d_files(dir, 1, slash ? slash + 1 : walk, &v, &n, &room, 1024);
+    if (rc == -1)
+        snprintf(why, wcap, "%s: %s", dir, strerror(errno));
+    else if (rc == -2)
+        snprintf(why, wcap, "%s: too many files named like a static, or out of memory", dir);
+    else if (n == 1)
+        snprintf(out, cap, "%s", v[0]);
+    else if (n == 0)
+        snprintf(why, wcap, "no static trial beside %s (a .c3d named like \"Static\" or \"Cal 01\" in %s)",
+                 walk, dir);
+    else
+        snprintf(why, wcap, "%d static trials beside %s (%s, %s%s): name one with --static FILE", n,
+                 walk, strrchr(v[0], '/') + 1, strrchr(v[1], '/') + 1, n > 2 ? ", ..." : "");
+    gc_session_free(v, n);
+    return rc == 0 && n == 1 ? 0 : -1;
+}
+
 int gc_session_files(const char *cmd, char **in, int n_in, int cap, char ***out, int *n_out,
                      int *had_dir)
 {
@@ -347,33 +362,20 @@ int gc_session_files(const char *cmd, char **in, int n_in, int cap, char ***out,
             continue;
         }
         *had_dir = 1;
-        DIR *d = opendir(in[i]);
-        if (!d) {
+        int first = n, rc = c3d_files(in[i], 0, NULL, &v, &n, &room, cap);
+        if (rc == -2)
+            goto full;
+        if (rc == -1) {
             fprintf(stderr, "gait %s: %s: %s\n", cmd, in[i], strerror(errno));
             gc_session_free(v, n);
             return -1;
         }
-        int first = n;
-        struct dirent *e;
-        while ((e = readdir(d)) != NULL) {
-            size_t len = strlen(e->d_name);
-            if (len < 5 || strcasecmp(e->d_name + len - 4, ".c3d") || static_name(e->d_name))
-                continue;
-            char path[4096];
-            snprintf(path, sizeof path, "%s/%s", in[i], e->d_name);
-            if (push_path(&v, &n, &room, cap, path) != 0) {
-                closedir(d);
-                goto full;
-            }
-        }
-        closedir(d);
         if (n == first) {
             fprintf(stderr, "gait %s: %s: no walk (.c3d not named like a static) in the folder\n",
                     cmd, in[i]);
             gc_session_free(v, n);
             return -1;
         }
-        qsort(v + first, (size_t)(n - first), sizeof *v, cmp_str);
     }
     *out = v;
     *n_out = n;

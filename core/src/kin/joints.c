@@ -346,15 +346,17 @@ static void medial_offset(double *p, const double ey[3], int left, double width,
 
 /* J on the Thales circle over P-M (right angle at J) at |J - M| = d: with
  * L = |P - M|, u = (P - M) / L and v the unit vector of the P, M, W plane
- * orthogonal to u on the medial side, turned about u by beta,
+ * orthogonal to u on the medial side, turned about u by beta (turn =
+ * {cos beta, sin beta}, taken once per trial, not per frame),
  *   v' = cos(beta) v + sin(beta) (u x v),
  *   J = M + (d^2 / L) u + d sqrt(1 - d^2 / L^2) v',
  * the closed form of the point Vicon's chord function iterates to (beta:
  * its rotation of the wand plane by the static trial's offset). */
 int kin_chord(const double P[3], const double M[3], const double W[3], double d,
-              const double medial[3], double beta, double J[3])
+              const double medial[3], const double turn[2], double J[3])
 {
-    if (!kin_fin3(P) || !kin_fin3(M) || !kin_fin3(W) || !kin_fin3(medial) || !(d > 0.0) || !isfinite(beta))
+    if (!kin_fin3(P) || !kin_fin3(M) || !kin_fin3(W) || !kin_fin3(medial) || !(d > 0.0) ||
+        (turn && !(isfinite(turn[0]) && isfinite(turn[1]))))
         return -1;
     double u[3], w[3], n[3], v[3];
     kin_sub3(P, M, u);
@@ -369,8 +371,9 @@ int kin_chord(const double P[3], const double M[3], const double W[3], double d,
     if (kin_dot3(v, medial) < 0.0)
         for (int k = 0; k < 3; k++)
             v[k] = -v[k];
-    if (beta != 0.0) {
-        double uv[3], cb = cos(beta), sb = sin(beta);
+    if (turn && (turn[1] != 0.0 || turn[0] != 1.0)) {
+        double uv[3];
+        const double cb = turn[0], sb = turn[1];
         kin_cross3(u, v, uv);
         for (int k = 0; k < 3; k++)
             v[k] = cb * v[k] + sb * uv[k];
@@ -439,10 +442,13 @@ int kin_node_of(const double P[3], const double M[3], const double W[3], const d
  * points forward on the left (u up, v to the right), back on the right,
  * so the medial direction is found again by beta = -alpha on the left and
  * +alpha on the right. */
-double kin_wand_beta(double alpha_deg, int left)
+void kin_wand_turn(double alpha_deg, int left, double turn[2])
 {
     double b = alpha_deg * M_PI / 180.0;
-    return left ? -b : b;
+    if (left)
+        b = -b;
+    turn[0] = cos(b);
+    turn[1] = sin(b);
 }
 
 int kin_measured(const gait_trial *t, int idx)
@@ -567,7 +573,7 @@ static int fill_pelvis_set(const gait_trial *t, const labels *L, gait_markerset 
         node[s][1] = kin_fin3(o->ankle_node_m[s]) && kin_measured(t, leg[s].tibia);
     }
     gait_kin_centres *ce = &J->centres;
-    double beta[2][2];
+    double turn[2][2][2]; /* [side][thigh, shank]: cos, sin of the chord's beta */
     ce->hip = harrington ? GAIT_HJC_HARRINGTON : GAIT_HJC_DAVIS;
     ce->marker_radius_m = mr;
     for (int s = 0; s < 2; s++) {
@@ -587,8 +593,8 @@ static int fill_pelvis_set(const gait_trial *t, const labels *L, gait_markerset 
         ce->ankle_width_m[s] = ce->ankle[s] ? aw[s] : NAN;
         ce->thigh_rotation_deg[s] = ce->knee[s] == GAIT_CENTRE_CHORD ? o->thigh_rotation_deg[s] : NAN;
         ce->shank_rotation_deg[s] = ce->ankle[s] == GAIT_CENTRE_CHORD ? o->shank_rotation_deg[s] : NAN;
-        beta[s][0] = kin_wand_beta(o->thigh_rotation_deg[s], s == 0);
-        beta[s][1] = kin_wand_beta(o->shank_rotation_deg[s], s == 0);
+        kin_wand_turn(o->thigh_rotation_deg[s], s == 0, turn[s][0]);
+        kin_wand_turn(o->shank_rotation_deg[s], s == 0, turn[s][1]);
     }
     J->present[GAIT_JOINT_PELVIS] = 1;
     J->present[GAIT_JOINT_PELVIS_UP] = 1;
@@ -641,7 +647,7 @@ static int fill_pelvis_set(const gait_trial *t, const labels *L, gait_markerset 
                 } else if (!chord[s][0])
                     medial_offset(kj, ey, left, kw[s], mr);
                 else if (kin_chord(hip, kne, pt(t, leg[s].thigh, f), 0.5 * kw[s] + mr, med,
-                                        beta[s][0], kj) != 0)
+                                        turn[s][0], kj) != 0)
                     set_nan3(kj);
                 if (node[s][1]) {
                     if (kin_node(kj, ank, pt(t, leg[s].tibia, f), med, o->ankle_node_m[s], aj) != 0)
@@ -649,7 +655,7 @@ static int fill_pelvis_set(const gait_trial *t, const labels *L, gait_markerset 
                 } else if (!chord[s][1])
                     medial_offset(aj, ey, left, aw[s], mr);
                 else if (kin_chord(kj, ank, pt(t, leg[s].tibia, f), 0.5 * aw[s] + mr, med,
-                                        beta[s][1], aj) != 0)
+                                        turn[s][1], aj) != 0)
                     set_nan3(aj);
             }
         }

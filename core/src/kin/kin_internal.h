@@ -253,10 +253,11 @@ void kin_centres_unknown(gait_kin_centres *c);
  * offset d (half the joint width plus the marker radius) from M, with the
  * angle P-J-M a right angle and J in the plane of P, M, W turned by beta
  * (radians, right-handed about P - M: a static trial's wand rotation
- * offset, kin_wand_beta), on the side of the unit direction medial. 0, or
+ * offset: turn = {cos beta, sin beta}, kin_wand_turn; NULL none), on the
+ * side of the unit direction medial. 0, or
  * -1 (J untouched) when the points are missing, collinear or d >= |P - M|. */
 int kin_chord(const double P[3], const double M[3], const double W[3], double d,
-              const double medial[3], double beta, double J[3]);
+              const double medial[3], const double turn[2], double J[3]);
 /* A joint centre as a node of the chord's frame at M (e1 along P - M, e2
  * medial across it in the P, M, W plane, e3 = e1 x e2): kin_node_of
  * measures it from a known centre C (a static trial's), kin_node puts it
@@ -265,10 +266,10 @@ int kin_node(const double P[3], const double M[3], const double W[3], const doub
              const double node[3], double J[3]);
 int kin_node_of(const double P[3], const double M[3], const double W[3], const double medial[3],
                 const double C[3], double node[3]);
-/* The chord's beta of a wand rotation offset alpha (degrees, the wand
- * posterior of the joint's flexion axis positive on either side,
- * gait_kin_options.thigh_rotation_deg). */
-double kin_wand_beta(double alpha_deg, int left);
+/* The chord's turn {cos beta, sin beta} of a wand rotation offset alpha
+ * (degrees, the wand posterior of the joint's flexion axis positive on
+ * either side, gait_kin_options.thigh_rotation_deg). */
+void kin_wand_turn(double alpha_deg, int left, double turn[2]);
 
 /* Foot joints (ankle, heel, toe of both sides) and the joints used by
  * angles and events (all but the shoulders), as bit masks. */

@@ -520,7 +520,7 @@ static int calibrate(const gait_trial *t, const char *name, const int kad[2], co
          * width from the options, else the trial's */
         if (!c.knee_axis[s] && have[s][KAX]) {
             const double kw = isfinite(o.knee_width_m[s]) ? o.knee_width_m[s] : c.measures.knee_width_m[s];
-            if (isfinite(kw) && kin_chord(hjc[s], P[s][KNE], P[s][KAX], 0.5 * kw + mr, med, 0.0, kjc) == 0) {
+            if (isfinite(kw) && kin_chord(hjc[s], P[s][KNE], P[s][KAX], 0.5 * kw + mr, med, NULL, kjc) == 0) {
                 c.measures.knee_width_m[s] = kw;
                 c.knee_axis[s] = GAIT_STATIC_AXIS_KAD;
             } else {
@@ -543,7 +543,7 @@ static int calibrate(const gait_trial *t, const char *name, const int kad[2], co
          * the chord in the plane of the knee centre, ANK and KAX */
         if (!c.ankle_axis[s] && c.knee_axis[s] == GAIT_STATIC_AXIS_KAD) {
             const double aw = isfinite(o.ankle_width_m[s]) ? o.ankle_width_m[s] : c.measures.ankle_width_m[s];
-            if (isfinite(aw) && kin_chord(kjc, P[s][ANK], P[s][KAX], 0.5 * aw + mr, med, 0.0, ajc) == 0) {
+            if (isfinite(aw) && kin_chord(kjc, P[s][ANK], P[s][KAX], 0.5 * aw + mr, med, NULL, ajc) == 0) {
                 c.measures.ankle_width_m[s] = aw;
                 c.ankle_axis[s] = GAIT_STATIC_AXIS_KAD;
             } else {

@@ -641,23 +641,23 @@ static void test_chord(void **state)
     v3(tmp, M, 0.12, ax);
     v3(W, tmp, 0.05, e); /* a wand 5 cm out, 12 cm up the thigh */
     const double medial[3] = {0.0, -1.0, 0.0};
-    assert_int_equal(kin_chord(P, M, W, d, medial, 0.0, out), 0);
+    assert_int_equal(kin_chord(P, M, W, d, medial, NULL, out), 0);
     for (int k = 0; k < 3; k++)
         assert_true(fabs(out[k] - J[k]) < 1e-12);
     /* the other side of the P-M line is the lateral solution */
     const double lateral[3] = {0.0, 1.0, 0.0};
-    assert_int_equal(kin_chord(P, M, W, d, lateral, 0.0, out), 0);
+    assert_int_equal(kin_chord(P, M, W, d, lateral, NULL, out), 0);
     assert_true(fabs(out[1] - J[1]) > 0.05);
     /* no solution (d beyond |P - M|), a wand on the P-M line, NaN: -1,
      * the output untouched */
     double keep[3] = {1, 2, 3};
-    assert_int_equal(kin_chord(P, M, W, 2.0, medial, 0.0, keep), -1);
+    assert_int_equal(kin_chord(P, M, W, 2.0, medial, NULL, keep), -1);
     double pm[3];
     v3(pm, P, -1.0, M);
     v3(tmp, M, 0.3, pm);
-    assert_int_equal(kin_chord(P, M, tmp, d, medial, 0.0, keep), -1);
+    assert_int_equal(kin_chord(P, M, tmp, d, medial, NULL, keep), -1);
     tmp[0] = NAN;
-    assert_int_equal(kin_chord(P, M, tmp, d, medial, 0.0, keep), -1);
+    assert_int_equal(kin_chord(P, M, tmp, d, medial, NULL, keep), -1);
     assert_true(keep[0] == 1 && keep[1] == 2 && keep[2] == 3);
 
     /* the pipeline: a Plug-in Gait set with wands, the pelvis of
