@@ -32,6 +32,7 @@ opencv_dep = dependency('opencv4', required : true, include_type : 'system')  # 
 sqlite_dep = dependency('sqlite3', required : true)
 lapacke_dep = dependency('lapacke', required : true)
 cjson_dep = dependency('libcjson', required : true)  # Schwartz2008.json (normative curves)
+xml_dep = dependency('libxml-2.0', required : true)  # Vicon .vsk subject files
 systemd_dep = dependency('libsystemd', required : false)
 cmocka_dep = dependency('cmocka', required : get_option('tests'))
 mujoco_dep = cc.find_library('mujoco', has_headers : ['mujoco/mujoco.h'], required : false)

@@ -16,7 +16,7 @@ static void usage(FILE *f)
 {
     fprintf(f,
             "usage: gait calibrate STATIC [--foot-flat] [--hjc H] [--leg-length M[,M]]\n"
-            "                      [--marker-diameter M] [--json]\n"
+            "                      [--marker-diameter M] [--subject-file FILE|auto] [--json]\n"
             "\n"
             "Calibrates on a standing trial of Plug-in Gait markers (the subject still;\n"
             "a walk is refused): with medial markers (LKNM, LMKNE or LKNEM at the knee,\n"
@@ -55,6 +55,7 @@ int gait_cmd_calibrate(int argc, char **argv)
 {
     const char *path = NULL;
     int json = 0, kr;
+    const char *sub = NULL;
     gait_kin_options o;
     gait_kin_options_default(&o);
     for (int i = 1; i < argc; i++) {
@@ -63,6 +64,12 @@ int gait_cmd_calibrate(int argc, char **argv)
             return GAIT_EXIT_OK;
         } else if (!strcmp(argv[i], "--json")) {
             json = 1;
+        } else if (!strcmp(argv[i], "--subject-file")) {
+            if (i + 1 >= argc || !argv[i + 1][0]) {
+                fprintf(stderr, "gait calibrate: --subject-file needs a file (.mp, .vsk) or auto\n");
+                return GAIT_EXIT_USAGE;
+            }
+            sub = argv[++i];
         } else if ((kr = gc_kin_option("calibrate", argc, argv, &i, &o)) != 0) {
             if (kr < 0)
                 return GAIT_EXIT_USAGE;
@@ -84,7 +91,8 @@ int gait_cmd_calibrate(int argc, char **argv)
     gc_static st;
     memset(&st, 0, sizeof st);
     st.path = path;
-    int rc = gc_static_apply("calibrate", &st, &o, NULL);
+    st.sub_path = sub;
+    int rc = gc_static_apply("calibrate", &st, &o, path);
     if (rc)
         return rc;
     const gait_kin_static *c = &st.cal;
@@ -94,6 +102,7 @@ int gait_cmd_calibrate(int argc, char **argv)
     } else {
         printf("static trial %s: %zu frames, markers still within %.1f mm RMS, marker "
                "diameter %.1f mm\n", path, c->n_frames, 1e3 * c->motion_m, 2e3 * c->marker_radius_m);
+        gc_subject_line(stdout, &st);
         printf("  %-22s %9s %9s\n", "", "left", "right");
         gc_static_row rows[GC_STATIC_ROWS];
         gc_static_rows(c, rows);

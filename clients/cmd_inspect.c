@@ -376,6 +376,8 @@ int gait_cmd_inspect(int argc, char **argv)
             gc_result_centres_json(f, kr);
             fputs(",\"static_calibration\":", f);
             gc_static_json(f, &st);
+            fputs(",\"subject_file\":", f);
+            gc_subject_json(f, &st);
             fputs("}", f);
         }
         fputs("}\n", f);
@@ -439,6 +441,7 @@ int gait_cmd_inspect(int argc, char **argv)
             }
             gc_result_centres_line(stdout, kr);
             gc_static_line(stdout, &st);
+            gc_subject_line(stdout, &st);
         }
     }
     gait_kin_result_free(kr);

@@ -87,6 +87,7 @@ static void print_text(const dy_session *s, const gc_static *st)
     printf("\n");
     gc_result_centres_line(stdout, s->k);
     gc_static_line(stdout, st);
+    gc_subject_line(stdout, st);
     for (size_t i = 0; i < s->n; i++) {
         const gait_dyn_stride_summary *ss = &s->s[i];
         printf("stride %zu (%s) %.3f-%.3f s: T %.3f s, L %.3f m%s, K %.4g s/(N m), forces: %s%s%s\n",
@@ -146,6 +147,8 @@ static void print_json_session(FILE *f, const dy_session *s, const gc_static *st
     gc_result_centres_json(f, s->k);
     fputs(",\"static_calibration\":", f);
     gc_static_json(f, st);
+    fputs(",\"subject_file\":", f);
+    gc_subject_json(f, st);
     fputs(",\"strides\":[", f);
     for (size_t i = 0; i < s->n; i++) {
         const gait_dyn_stride_summary *ss = &s->s[i];
@@ -336,6 +339,8 @@ int gait_cmd_invdyn(int argc, char **argv)
         int rc = gc_static_apply("invdyn", &st[k], &od[k].kin, k ? file2 : file);
         if (rc)
             return rc;
+        od[k].file_mass = gc_subject_mass(&st[k]);
+        od[k].file_height = gc_subject_height(&st[k]);
     }
     dy_session *s[2] = { calloc(1, sizeof(dy_session)), file2 ? calloc(1, sizeof(dy_session)) : NULL };
     if (!s[0] || (file2 && !s[1])) {

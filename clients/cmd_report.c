@@ -1257,6 +1257,11 @@ static void centres_note(FILE *f, const rp_session *s)
         html_text(f, st->path);
         fputs(" (its figures below).", f);
     }
+    if (s->stat && s->stat->sub_done) {
+        fputs(" The subject's measurements from ", f);
+        html_text(f, s->stat->sub_path);
+        fputs(" (the command line's win).", f);
+    }
     if (st && (isfinite(st->cal.foot_offset_deg[0]) || isfinite(st->cal.foot_offset_deg[1])) &&
         strcmp(foot, "heel"))
         fprintf(f, " Foot axis: the ankle-to-toe line (no heel marker), levelled as the static "
@@ -1590,6 +1595,8 @@ static void json_session(const rp_session *s)
     gc_centres_json(stdout, s->n_centres ? &s->centres : NULL, session_foot(s), s->centres_mixed);
     printf(",\"static_calibration\":");
     gc_static_json(stdout, s->stat);
+    printf(",\"subject_file\":");
+    gc_subject_json(stdout, s->stat);
     printf("}");
 }
 
@@ -1881,6 +1888,10 @@ int gait_cmd_report(int argc, char **argv)
     if ((rc = gc_static_apply("report", &st, &dyo.kin, files[0])) != 0 ||
         (rc = gc_static_apply("report", &bst, &bo.kin, n_bfiles ? bfiles[0] : NULL)) != 0)
         goto done;
+    dyo.file_mass = gc_subject_mass(&st);
+    dyo.file_height = gc_subject_height(&st);
+    bo.file_mass = gc_subject_mass(&bst);
+    bo.file_height = gc_subject_height(&bst);
     s->stat = &st;
     if (b)
         b->stat = &bst;

@@ -11,6 +11,7 @@ void dy_opts_default(dy_opts *o)
 {
     memset(o, 0, sizeof *o);
     o->mass = NAN;
+    o->file_mass = o->file_height = NAN;
     o->height = NAN;
     o->cutoff = 6.0;
     gait_kin_options_default(&o->kin);
@@ -119,6 +120,12 @@ static int solve(dy_session *s, const dy_opts *o, gait_error *err)
     double mass = o->mass, height = o->height, fm, fh;
     gait_trial_subject(s->t, &fm, &fh);
     s->mass_source = "given";
+    if (!(mass > 0.0) && o->file_mass > 0.0) {
+        mass = o->file_mass;
+        s->mass_source = "subject file";
+    }
+    if (!(height > 0.0))
+        height = o->file_height;
     if (!(mass > 0.0)) {
         mass = fm;
         s->mass_source = "file";

@@ -24,8 +24,10 @@ typedef struct dy_override {
 
 typedef struct dy_opts {
     const char *forces;          /* GRF file replacing the plates, or NULL */
-    double mass, height, cutoff; /* NaN: from the C3D's PROCESSING:Bodymass / Height; else
-                                    the mass from the plates (70 kg, assumed), height 1.75 */
+    double mass, height, cutoff; /* NaN: from the subject file, else the C3D's
+                                    PROCESSING:Bodymass / Height; else the mass from the
+                                    plates (70 kg, assumed), height 1.75 */
+    double file_mass, file_height; /* a subject file's (--subject-file), NaN: none */
     int table;                   /* 0 de Leva male, 1 de Leva female, 2 Dempster */
     size_t n_over;
     dy_override over[DY_MAX_OVERRIDES];
@@ -45,7 +47,8 @@ typedef struct dy_session {
     gait_dyn_body body;
     gait_dyn_result *r;
     int mass_assumed, treadmill;
-    const char *mass_source; /* "given", "file" (C3D PROCESSING), "plates", "assumed" */
+    const char *mass_source; /* "given", "subject file", "file" (C3D PROCESSING), "plates",
+                                "assumed" */
     double height_m;         /* the stature used */
     size_t n;
     gait_dyn_stride_summary s[DY_MAX_STRIDES];

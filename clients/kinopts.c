@@ -205,13 +205,23 @@ void gc_result_centres_line(FILE *f, const gait_kin_result *k)
 int gc_static_option(const char *cmd, int argc, char **argv, int *i, const char *name,
                      gc_static *st)
 {
-    if (strcmp(argv[*i], name))
+    /* the subject file's option: name with "static" read "subject-file" */
+    char twin[64] = "";
+    const char *at = strstr(name, "static");
+    if (at)
+        snprintf(twin, sizeof twin, "%.*ssubject-file%s", (int)(at - name), name, at + 6);
+    int sub = twin[0] && !strcmp(argv[*i], twin);
+    if (!sub && strcmp(argv[*i], name))
         return 0;
     if (*i + 1 >= argc || !argv[*i + 1][0]) {
-        fprintf(stderr, "gait %s: %s needs a file (the session's standing trial)\n", cmd, name);
+        fprintf(stderr, "gait %s: %s needs a file (%s)\n", cmd, argv[*i],
+                sub ? "the subject's .mp or .vsk" : "the session's standing trial");
         return -1;
     }
-    st->path = argv[++*i];
+    if (sub)
+        st->sub_path = argv[++*i];
+    else
+        st->path = argv[++*i];
     return 1;
 }
 
@@ -230,8 +240,13 @@ static int static_name(const char *n)
     return strstr(low, "static") || (!strncmp(low, "cal", 3) && !isalpha((unsigned char)low[3]));
 }
 
+static int subject_apply(const char *cmd, gc_static *st, gait_kin_options *o, const char *walk);
+
 int gc_static_apply(const char *cmd, gc_static *st, gait_kin_options *o, const char *walk)
 {
+    int src = subject_apply(cmd, st, o, walk);
+    if (src)
+        return src;
     if (!st->path)
         return 0;
     if (!strcmp(st->path, "auto")) {
@@ -293,11 +308,25 @@ static int push_path(char ***v, int *n, int *room, int cap, const char *path)
     return 0;
 }
 
-/* The .c3d files of folder dir, statics (named like one) or walks (the
- * others), but skip, appended to v sorted by name: 0, -1 the folder
- * unreadable (errno), -2 over cap or out of memory. */
-static int c3d_files(const char *dir, int statics, const char *skip, char ***v, int *n, int *room,
-                     int cap)
+/* The files of a session folder by kind. */
+enum { F_WALK, F_STATIC, F_MP, F_VSK };
+static int file_kind(const char *name, int kind)
+{
+    size_t len = strlen(name);
+    switch (kind) {
+    case F_MP: return len > 3 && !strcasecmp(name + len - 3, ".mp");
+    case F_VSK: return len > 4 && !strcasecmp(name + len - 4, ".vsk");
+    case F_STATIC: return static_name(name);
+    }
+    return len >= 5 && !strcasecmp(name + len - 4, ".c3d") && !static_name(name);
+}
+
+/* The files of folder dir of a kind (F_*: walks, the .c3d files not named
+ * like a static; statics; .mp; .vsk), but skip, appended to v sorted by
+ * name: 0, -1 the folder unreadable (errno), -2 over cap or out of
+ * memory. */
+static int session_files(const char *dir, int kind, const char *skip, char ***v, int *n, int *room,
+                         int cap)
 {
     DIR *d = opendir(dir[0] ? dir : "/");
     if (!d)
@@ -305,9 +334,7 @@ static int c3d_files(const char *dir, int statics, const char *skip, char ***v, 
     const int first = *n;
     struct dirent *e;
     while ((e = readdir(d)) != NULL) {
-        size_t len = strlen(e->d_name);
-        if (len < 5 || strcasecmp(e->d_name + len - 4, ".c3d") || static_name(e->d_name) != statics ||
-            (skip && !strcmp(e->d_name, skip)))
+        if (!file_kind(e->d_name, kind) || (skip && !strcmp(e->d_name, skip)))
             continue;
         char path[4096];
         snprintf(path, sizeof path, "%s/%s", dir, e->d_name);
@@ -317,11 +344,16 @@ static int c3d_files(const char *dir, int statics, const char *skip, char ***v, 
         }
     }
     closedir(d);
-    qsort(*v + first, (size_t)(*n - first), sizeof **v, cmp_str);
+    if (*n > first)
+        qsort(*v + first, (size_t)(*n - first), sizeof **v, cmp_str);
     return 0;
 }
 
-int gc_static_find(const char *walk, char *out, size_t cap, char *why, size_t wcap)
+/* The one file of a kind beside walk (kinds tried in turn: the first
+ * that has any decides): 0 and its path in out, -1 and why; *none 1 when
+ * there was none at all. */
+static int find_beside(const char *walk, const int *kinds, int n_kinds, const char *what,
+                       const char *option, char *out, size_t cap, char *why, size_t wcap, int *none)
 {
     char dir[4096];
     const char *slash = strrchr(walk, '/');
@@ -330,22 +362,119 @@ int gc_static_find(const char *walk, char *out, size_t cap, char *why, size_t wc
     else
         snprintf(dir, sizeof dir, ".");
     char **v = NULL;
-    int n = 0, room = 0;
-    int rc = c3d_files(dir, 1, slash ? slash + 1 : walk, &v, &n, &room, 1024);
+    int n = 0, room = 0, rc = 0;
+    for (int k = 0; k < n_kinds && rc == 0 && n == 0; k++)
+        rc = session_files(dir, kinds[k], slash ? slash + 1 : walk, &v, &n, &room, 1024);
+    *none = rc == 0 && n == 0;
     if (rc == -1)
         snprintf(why, wcap, "%s: %s", dir, strerror(errno));
     else if (rc == -2)
-        snprintf(why, wcap, "%s: too many files named like a static, or out of memory", dir);
+        snprintf(why, wcap, "%s: too many %s files, or out of memory", dir, what);
     else if (n == 1)
         snprintf(out, cap, "%s", v[0]);
     else if (n == 0)
-        snprintf(why, wcap, "no static trial beside %s (a .c3d named like \"Static\" or \"Cal 01\" in %s)",
-                 walk, dir);
+        snprintf(why, wcap, "no %s beside %s (in %s)", what, walk, dir);
     else
-        snprintf(why, wcap, "%d static trials beside %s (%s, %s%s): name one with --static FILE", n,
-                 walk, strrchr(v[0], '/') + 1, strrchr(v[1], '/') + 1, n > 2 ? ", ..." : "");
+        snprintf(why, wcap, "%d %ss beside %s (%s, %s%s): name one with %s FILE", n, what, walk,
+                 strrchr(v[0], '/') + 1, strrchr(v[1], '/') + 1, n > 2 ? ", ..." : "", option);
     gc_session_free(v, n);
     return rc == 0 && n == 1 ? 0 : -1;
+}
+
+int gc_static_find(const char *walk, char *out, size_t cap, char *why, size_t wcap)
+{
+    static const int kinds[] = {F_STATIC};
+    int none;
+    return find_beside(walk, kinds, 1, "static trial", "--static", out, cap, why, wcap, &none);
+}
+
+/* The subject file into o where o has no measurement of its own (the
+ * command line's win); the mass and height stay in st for the kinetics. */
+static int subject_apply(const char *cmd, gc_static *st, gait_kin_options *o, const char *walk)
+{
+    const char *path = st->sub_path;
+    int implied = !path && st->path && !strcmp(st->path, "auto");
+    if (!path && !implied)
+        return 0;
+    if (implied || !strcmp(path, "auto")) {
+        static const int kinds[] = {F_MP, F_VSK};
+        char why[512];
+        int none = 1;
+        if (!walk || find_beside(walk, kinds, 2, "subject file (.mp, .vsk)", "--subject-file",
+                                 st->sub_found, sizeof st->sub_found, why, sizeof why, &none) != 0) {
+            /* --static auto looks for one quietly: a session need not have it */
+            if (!implied || !none)
+                fprintf(stderr, "gait %s: --subject-file auto: %s; the walk's own measurements "
+                                "used\n", cmd, walk ? why : "no trial");
+            return 0;
+        }
+        path = st->sub_found;
+    }
+    if (access(path, F_OK) != 0) {
+        fprintf(stderr, "gait %s: %s: no such file (the subject's parameters)\n", cmd, path);
+        return 4; /* GAIT_EXIT_NOTFOUND */
+    }
+    gait_error e = {0};
+    if (gait_subject_params_read(path, &st->sub, &e) != 0) {
+        fprintf(stderr, "gait %s: subject file: %s\n", cmd, e.msg);
+        return 1; /* GAIT_EXIT_FAIL */
+    }
+    st->sub_path = path;
+    const gait_trial_measures *m = &st->sub.measures;
+    for (int s = 0; s < 2; s++) {
+        if (!isfinite(o->leg_length_m[s]))
+            o->leg_length_m[s] = m->leg_length_m[s];
+        if (!isfinite(o->knee_width_m[s]))
+            o->knee_width_m[s] = m->knee_width_m[s];
+        if (!isfinite(o->ankle_width_m[s]))
+            o->ankle_width_m[s] = m->ankle_width_m[s];
+    }
+    if (!isfinite(o->marker_radius_m) && isfinite(m->marker_diameter_m))
+        o->marker_radius_m = 0.5 * m->marker_diameter_m;
+    st->sub_done = 1;
+    return 0;
+}
+
+double gc_subject_mass(const gc_static *st)
+{
+    return st && st->sub_done ? st->sub.mass_kg : NAN;
+}
+
+double gc_subject_height(const gc_static *st)
+{
+    return st && st->sub_done ? st->sub.height_m : NAN;
+}
+
+static void num_or_null(FILE *f, double v, double scale)
+{
+    if (isfinite(v))
+        fprintf(f, "%.4f", scale * v);
+    else
+        fputs("null", f);
+}
+
+void gc_subject_json(FILE *f, const gc_static *st)
+{
+    if (!st || !st->sub_done) {
+        fputs("null", f);
+        return;
+    }
+    const gait_subject_params *p = &st->sub;
+    fputs("{\"file\":", f);
+    gc_json_str(f, st->sub_path);
+    fprintf(f, ",\"format\":\"%s\",\"body_mass_kg\":", p->vsk ? "vsk" : "mp");
+    num_or_null(f, p->mass_kg, 1.0);
+    fputs(",\"height_m\":", f);
+    num_or_null(f, p->height_m, 1.0);
+    fputs(",\"leg_length_m\":", f);
+    sides(f, p->measures.leg_length_m);
+    fputs(",\"knee_width_m\":", f);
+    sides(f, p->measures.knee_width_m);
+    fputs(",\"ankle_width_m\":", f);
+    sides(f, p->measures.ankle_width_m);
+    fputs(",\"marker_diameter_m\":", f);
+    num_or_null(f, p->measures.marker_diameter_m, 1.0);
+    fputc('}', f);
 }
 
 int gc_session_files(const char *cmd, char **in, int n_in, int cap, char ***out, int *n_out,
@@ -362,7 +491,7 @@ int gc_session_files(const char *cmd, char **in, int n_in, int cap, char ***out,
             continue;
         }
         *had_dir = 1;
-        int first = n, rc = c3d_files(in[i], 0, NULL, &v, &n, &room, cap);
+        int first = n, rc = session_files(in[i], F_WALK, NULL, &v, &n, &room, cap);
         if (rc == -2)
             goto full;
         if (rc == -1) {
@@ -555,4 +684,22 @@ void gc_static_line(FILE *f, const gc_static *st)
 {
     if (st && st->done)
         gc_static_cal_line(f, st->path, &st->cal);
+}
+
+void gc_subject_line(FILE *f, const gc_static *st)
+{
+    if (!st || !st->sub_done)
+        return;
+    const gait_subject_params *p = &st->sub;
+    fprintf(f, "subject file %s", st->sub_path);
+    if (isfinite(p->mass_kg))
+        fprintf(f, ", body mass %.1f kg", p->mass_kg);
+    if (isfinite(p->height_m))
+        fprintf(f, ", height %.0f mm", 1e3 * p->height_m);
+    side_pair(f, "leg length", p->measures.leg_length_m, 1e3, "mm");
+    side_pair(f, "knee width", p->measures.knee_width_m, 1e3, "mm");
+    side_pair(f, "ankle width", p->measures.ankle_width_m, 1e3, "mm");
+    if (isfinite(p->measures.marker_diameter_m))
+        fprintf(f, ", marker diameter %.1f mm", 1e3 * p->measures.marker_diameter_m);
+    fputs(" (left / right)\n", f);
 }

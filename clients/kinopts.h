@@ -7,6 +7,7 @@
 #include <stdio.h>
 
 #include "gait/kin.h"
+#include "gait/subject.h"
 
 #define GC_KIN_OPTIONS_USAGE                                                          \
     "  --hjc auto|harrington|davis\n"                                                 \
@@ -34,29 +35,43 @@
     "  --thigh-rotation DEG[,DEG]  THI wand offset from the knee axis, posterior\n"   \
     "                  positive (a static's; the chord turned back by it)\n"         \
     "  --shank-rotation DEG[,DEG]  the TIB wand's from the ankle axis\n"              \
-    "  --foot-offset DEG[,DEG]     added to the foot angle without heel markers\n"
+    "  --foot-offset DEG[,DEG]     added to the foot angle without heel markers\n"    \
+    "  --subject-file FILE|auto    the subject's Vicon parameters (.mp or .vsk):\n"   \
+    "                  body mass, height, leg lengths, widths, marker diameter,\n"   \
+    "                  over the file's PROCESSING (options given here win); auto\n"  \
+    "                  (also with --static auto): the one .mp, else .vsk, beside\n"  \
+    "                  the walk\n"
 
 /* argv[*i] one of these options: 1 (its value consumed, *i advanced), 0
  * when it is none of them, -1 when its value is missing or malformed (the
  * message, naming cmd, printed on stderr). */
 int gc_kin_option(const char *cmd, int argc, char **argv, int *i, gait_kin_options *o);
 
-/* A session's standing trial, --static FILE (or another option name). */
+/* A session's calibration: its standing trial, --static FILE (or another
+ * option name), and the subject's parameters file, --subject-file FILE
+ * (the option named alike: --compare-static, --compare-subject-file). */
 typedef struct gc_static {
     const char *path; /* NULL: none given; "auto": found beside the walk */
     int done;         /* calibrated and applied */
     gait_kin_static cal;
     char found[4096]; /* the file "auto" found */
+    const char *sub_path; /* NULL: none given (with path "auto": looked for, quietly); "auto" */
+    int sub_done;         /* read and applied */
+    gait_subject_params sub;
+    char sub_found[4096];
 } gc_static;
 
-/* argv[*i] is name with its file: 1 (consumed), 0 not it, -1 missing. */
+/* argv[*i] is name (or its subject-file twin) with its file: 1 (consumed),
+ * 0 not it, -1 missing. */
 int gc_static_option(const char *cmd, int argc, char **argv, int *i, const char *name,
                      gc_static *st);
 /* After every option (o then holds the hip centre, the measurements and
- * foot flat): calibrate on st->path and apply into o. 0 (also without a
- * static), else the exit code (4 no such file, 1 refused) with the reason
- * on stderr. "auto": the one static trial beside walk (gc_static_find);
- * none, or several, is said on stderr and the walk goes on without. */
+ * foot flat): the subject file's measurements into o where o has none,
+ * then calibrate on st->path and apply into o. 0 (also without either),
+ * else the exit code (4 no such file, 1 refused) with the reason on
+ * stderr. "auto": the one static trial (subject file) beside walk
+ * (gc_static_find); none, or several, is said on stderr and the walk goes
+ * on without. */
 int gc_static_apply(const char *cmd, gc_static *st, gait_kin_options *o, const char *walk);
 /* The session's standing trial beside a walk: the one .c3d file in its
  * folder, other than the walk, named like a static ("static" anywhere in
@@ -68,6 +83,13 @@ int gc_static_find(const char *walk, char *out, size_t cap, char *why, size_t wc
  * one text line. */
 void gc_static_json(FILE *f, const gc_static *st);
 void gc_static_line(FILE *f, const gc_static *st);
+/* The subject file read: {"file", "format", body mass, height, leg
+ * lengths, widths, marker diameter} or null; one text line (none without). */
+void gc_subject_json(FILE *f, const gc_static *st);
+void gc_subject_line(FILE *f, const gc_static *st);
+/* The subject file's body mass and height, NaN without. */
+double gc_subject_mass(const gc_static *st);
+double gc_subject_height(const gc_static *st);
 void gc_static_cal_json(FILE *f, const char *path, const gait_kin_static *c);
 /* The static calibration's per-side measures, one table for the JSON, gait
  * calibrate, the one-line summary and the report: key (JSON, SI units),

@@ -1,5 +1,5 @@
 # Fuzz targets with the libFuzzer entry point LLVMFuzzerTestOneInput
-# (fuzz_*.c): one per file reader, the static calibration, and three of gaitd's inputs (a
+# (fuzz_*.c): one per file reader (the subject files too), the static calibration, and three of gaitd's inputs (a
 # capture system's StreamInfo and Frames, a client's StrideRecord, the
 # configuration), on the daemon's own code (gaitd_lib).
 #   -Dfuzzing=true  (clang): built with -fsanitize=fuzzer; run them by hand,
@@ -9,7 +9,7 @@
 #                   seed) and a few thousand deterministic mutations of it
 #                   (truncations, byte flips), at most 4 s; registered as
 #                   tests of suite 'fuzz'. Meant for the ASan/UBSan build.
-fuzz_targets = ['c3d', 'trc', 'mot', 'kinect', 'winter', 'normative', 'fgdi', 'static']
+fuzz_targets = ['c3d', 'trc', 'mot', 'kinect', 'winter', 'normative', 'fgdi', 'static', 'subject']
 # name, extra sources, dependencies
 fuzz_daemon_targets = [
   ['frames', [meson.project_source_root() / 'clients' / 'synthwalk.c'], [gaitd_dep]],

@@ -8,6 +8,7 @@
 #   c3d_write.c  C3D writer (gait/c3d.h)
 #   fgdi.c       FGDI stride tables (gait/fgdi.h)
 #   io.c         gait_trial_read: format detection and dispatch (gait/io.h)
+#   subject.c    Vicon subject parameters, .mp and .vsk (gait/subject.h; libxml2)
 gait_io_srcs = files(
   'trial.c',
   'ioutil.c',
@@ -18,11 +19,12 @@ gait_io_srcs = files(
   'c3d_write.c',
   'fgdi.c',
   'io.c',
+  'subject.c',
 )
 gait_io_lib = static_library('gait_io',
   gait_io_srcs,
   include_directories : core_inc,
   c_args : core_c_args,
-  dependencies : [gait_base_dep, m_dep])
+  dependencies : [gait_base_dep, m_dep, xml_dep])
 gait_io_dep = declare_dependency(link_with : gait_io_lib,
-  include_directories : core_inc, dependencies : [gait_base_dep, m_dep])
+  include_directories : core_inc, dependencies : [gait_base_dep, m_dep, xml_dep])

@@ -30,6 +30,7 @@
 #include "gait/ident.h"
 #include "gait/io.h"
 #include "gait/kin.h"
+#include "gait/subject.h"
 #include "gait/kinect.h"
 #include "gait/normative.h"
 #include "gait/plot.h"
@@ -303,6 +304,29 @@ static int op_fgdi(void *ctx, void **out)
 static void free_fgdi(void *p)
 {
     gait_fgdi_free(p);
+}
+
+typedef struct subject_ctx {
+    const char *text;
+    gait_subject_params p;
+} subject_ctx;
+
+static int op_subject(void *ctx, void **out)
+{
+    subject_ctx *c = ctx;
+    int rc = gait_subject_params_read_mem(c->text, strlen(c->text), "Subject", &c->p, NULL);
+    if (!rc)
+        *out = &c->p;
+    return rc;
+}
+
+static unsigned char *subject_bytes(const void *p, size_t *len)
+{
+    unsigned char *b = malloc(sizeof(gait_subject_params));
+    if (b)
+        memcpy(b, p, sizeof(gait_subject_params));
+    *len = b ? sizeof(gait_subject_params) : 0;
+    return b;
 }
 
 static int op_kin(void *ctx, void **out)
@@ -675,6 +699,14 @@ static void test_oom_io_kin(void **state)
     named_mem fm = { fg, len, "strides.csv" };
     sweep("gait_fgdi_parse", op_fgdi, free_fgdi, NULL, &fm);
     free(fg);
+    /* the subject files: the .mp read here, the .vsk through libxml2 */
+    subject_ctx sub;
+    memset(&sub, 0, sizeof sub);
+    sub.text = "$Bodymass = 70\n$LeftKneeWidth = 101\n";
+    sweep("gait_subject_params_read_mem (.mp)", op_subject, free_none, subject_bytes, &sub);
+    sub.text = "<KinematicModel><Parameters><Parameter NAME=\"Bodymass\" VALUE=\"70\"/>"
+               "<StaticParameter NAME=\"LeftKneeWidth\" VALUE=\"101\"/></Parameters></KinematicModel>";
+    sweep("gait_subject_params_read_mem (.vsk)", op_subject, free_none, subject_bytes, &sub);
     sweep("gait_kin_analyse_trial", op_kin, free_kin, NULL, t);
     sweep("gait_kin_stream_create", op_kin_stream, free_kin_stream, NULL, NULL);
     static_ctx sc = { static_pig_trial(), { 0 } };

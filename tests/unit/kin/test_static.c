@@ -764,6 +764,54 @@ static void test_static_cli(void **state)
     snprintf(args, sizeof args, "inspect '%s' --static '%s' --json", wp, kp);
     assert_int_equal(gait_test_run_gait(args, out, sizeof out), 0);
     assert_non_null(strstr(out, "\"knee\":[\"static\",\"static\"]"));
+    /* the subject's Vicon parameters file: its widths as the options
+     * would give them (the same output, the file named), and a KAD static
+     * without widths of its own located by them */
+    char mpp[96], mp[512];
+    snprintf(mpp, sizeof mpp, "%s/Subject.mp", dir);
+    snprintf(mp, sizeof mp, "$Bodymass = 70\r\n$LeftKneeWidth = %.3f\r\n$RightKneeWidth = %.3f\r\n"
+             "$LeftAnkleWidth = %.3f\r\n$RightAnkleWidth = %.3f\r\n$MarkerDiameter = %.1f\r\n",
+             1e3 * S.kw[0], 1e3 * S.kw[1], 1e3 * S.aw[0], 1e3 * S.aw[1], 2e3 * S.mr);
+    FILE *mf = fopen(mpp, "w");
+    assert_non_null(mf);
+    fputs(mp, mf);
+    fclose(mf);
+    static char out2[65536];
+    snprintf(args, sizeof args, "inspect '%s' --subject-file auto --json", wp);
+    assert_int_equal(gait_test_run_gait(args, out, sizeof out), 0);
+    assert_non_null(strstr(out, "\"subject_file\":{\"file\":"));
+    assert_non_null(strstr(out, "\"knee\":[\"chord\",\"chord\"]"));
+    snprintf(args, sizeof args, "inspect '%s' --knee-width %.6f,%.6f --ankle-width %.6f,%.6f --json", wp,
+             S.kw[0], S.kw[1], S.aw[0], S.aw[1]);
+    assert_int_equal(gait_test_run_gait(args, out2, sizeof out2), 0);
+    char *cut = strstr(out, ",\"subject_file\":"), *cut2 = strstr(out2, ",\"subject_file\":");
+    assert_non_null(cut);
+    assert_non_null(cut2);
+    *cut = *cut2 = '\0';
+    assert_string_equal(out, out2);
+    kt = kad_static(&S, 20, 1, 0);
+    gait_trial_measures_unknown(&ms);
+    ms.marker_diameter_m = 2.0 * S.mr;
+    gait_trial_set_measures(kt, &ms);
+    assert_int_equal(gait_c3d_write(kp, kt, &e), GAIT_OK);
+    gait_trial_free(kt);
+    snprintf(args, sizeof args, "calibrate '%s' --json", kp);
+    assert_int_equal(gait_test_run_gait(args, out, sizeof out), 0);
+    assert_non_null(strstr(out, "\"knee_centre\":{\"left\":null,\"right\":null}"));
+    assert_non_null(strstr(out, "knee alignment device without the knee"));
+    snprintf(args, sizeof args, "calibrate '%s' --subject-file auto --json", kp);
+    assert_int_equal(gait_test_run_gait(args, out, sizeof out), 0);
+    assert_non_null(strstr(out, "\"knee_centre\":{\"left\":\"kad\",\"right\":\"kad\"}"));
+    assert_true(fabs(gait_test_json_number(out, "thigh_rotation_deg\":{\"left") - S.thigh_rot[0]) < 0.01);
+    /* a typing error in it: refused, naming the line */
+    mf = fopen(mpp, "w");
+    assert_non_null(mf);
+    fputs("$Bodymass = 70\n$LeftKneeWidth = 1040\n", mf);
+    fclose(mf);
+    snprintf(args, sizeof args, "inspect '%s' --subject-file '%s' 2>&1", wp, mpp);
+    assert_int_equal(gait_test_run_gait(args, out, sizeof out), 1);
+    assert_non_null(strstr(out, "Subject.mp:2: LeftKneeWidth 1040 mm is outside"));
+    remove(mpp);
     remove(kp);
     /* refusals: a walk as the static (exit 1, the reason), a missing one
      * (exit 4) */
