@@ -52,7 +52,7 @@ static void usage(FILE *f)
             "Free: normative_speed). Use it when the capture system is not a marker-based\n"
             "3D lab (Kinect), or for adults (the published Schwartz 2008 table is of\n"
             "children).\n"
-            "  --hjc auto|harrington|davis, --foot-flat  the joint centres and foot axis of\n"
+            "  --hjc auto|harrington|davis|hara, --foot-flat  the joint centres and foot axis of\n"
             "                all trials, as gait report's (use the same choice there); each\n"
             "                walker's measurements come from its C3D file (PROCESSING)\n"
             "  --static auto each trial calibrated on the standing trial beside it (the\n"

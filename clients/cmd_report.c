@@ -1245,6 +1245,12 @@ static void centres_note(FILE *f, const rp_session *s)
                 c->leg_measured[0] && c->leg_measured[1] ? "" : ", estimated from the markers");
     else if (c->hip == GAIT_HJC_DAVIS)
         fputs(" hip by Davis's regression (Plug-in Gait's; a leg length unknown).", f);
+    else if (c->hip == GAIT_HJC_HARA && isfinite(c->leg_length_m[0]) && isfinite(c->leg_length_m[1]))
+        fprintf(f, " hip by Hara's regression (CT of 157 pelves, CGM2's; leg length %.0f / %.0f mm%s).",
+                1e3 * c->leg_length_m[0], 1e3 * c->leg_length_m[1],
+                c->leg_measured[0] && c->leg_measured[1] ? "" : ", estimated from the markers");
+    else if (c->hip == GAIT_HJC_HARA)
+        fputs(" hip by Hara's regression (a leg length unknown).", f);
     else
         fputs(" hip as the recording's joint.", f);
     int pig = s->markerset == GAIT_MARKERSET_PIG;

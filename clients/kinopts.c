@@ -77,9 +77,10 @@ int gc_kin_option(const char *cmd, int argc, char **argv, int *i, gait_kin_optio
     if (q < 0) {
         int h = !strcmp(v, "auto") ? GAIT_HJC_AUTO
               : !strcmp(v, "harrington") ? GAIT_HJC_HARRINGTON
-              : !strcmp(v, "davis") ? GAIT_HJC_DAVIS : -1;
+              : !strcmp(v, "davis") ? GAIT_HJC_DAVIS
+              : !strcmp(v, "hara") ? GAIT_HJC_HARA : -1;
         if (h < 0) {
-            fprintf(stderr, "gait %s: --hjc auto|harrington|davis, not '%s'\n", cmd, v);
+            fprintf(stderr, "gait %s: --hjc auto|harrington|davis|hara, not '%s'\n", cmd, v);
             return -1;
         }
         o->hjc = (gait_hjc_method)h;
@@ -154,7 +155,8 @@ void gc_centres_json(FILE *f, const gait_kin_centres *c, const char *foot, int m
     const gait_kin_centres *k = c ? c : &none;
     fprintf(f, "{\"hip\":\"%s\",\"knee\":[\"%s\",\"%s\"],\"ankle\":[\"%s\",\"%s\"],\"leg_length_m\":",
             !c ? "none" : k->hip == GAIT_HJC_HARRINGTON ? "harrington"
-                        : k->hip == GAIT_HJC_DAVIS     ? "davis" : "recorded",
+                        : k->hip == GAIT_HJC_DAVIS     ? "davis"
+                        : k->hip == GAIT_HJC_HARA      ? "hara" : "recorded",
             gc_centre_name(k->knee[0]), gc_centre_name(k->knee[1]), gc_centre_name(k->ankle[0]),
             gc_centre_name(k->ankle[1]));
     sides(f, k->leg_length_m);
@@ -195,7 +197,8 @@ void gc_result_centres_line(FILE *f, const gait_kin_result *k)
     gait_kin_centres c;
     gait_kin_result_centres(k, &c);
     fprintf(f, "joint centres: hip %s, knee %s / %s, ankle %s / %s (left / right); foot axis %s\n",
-            c.hip == GAIT_HJC_HARRINGTON ? "Harrington" : c.hip == GAIT_HJC_DAVIS ? "Davis" : "recorded",
+            c.hip == GAIT_HJC_HARRINGTON ? "Harrington" : c.hip == GAIT_HJC_DAVIS ? "Davis"
+            : c.hip == GAIT_HJC_HARA ? "Hara" : "recorded",
             gc_centre_name(c.knee[0]), gc_centre_name(c.knee[1]), gc_centre_name(c.ankle[0]),
             gc_centre_name(c.ankle[1]), gc_result_foot_axis(k));
 }

@@ -10,9 +10,10 @@
 #include "gait/subject.h"
 
 #define GC_KIN_OPTIONS_USAGE                                                          \
-    "  --hjc auto|harrington|davis\n"                                                 \
+    "  --hjc auto|harrington|davis|hara\n"                                            \
     "                  hip joint centre (auto: Davis, as Plug-in Gait, when both\n"   \
-    "                  leg lengths are measured, else Harrington)\n"                  \
+    "                  leg lengths are measured, else Harrington; hara: Hara 2016,\n" \
+    "                  CGM2's, from the leg length)\n"                                 \
     "  --leg-length M[,M]  ASIS-malleolus leg length, metres (left[,right])\n"        \
     "  --knee-width M[,M]  knee width, metres: the knee centre by Plug-in Gait's\n"   \
     "                  chord function (hip centre, KNE, THI wand)\n"                  \
@@ -141,7 +142,7 @@ const char *gc_centre_name(gait_centre_method m);
  * n strides: "heel" (heel -> toe), "ankle_toe", "ankle_toe_levelled"
  * (foot flat), "mixed", "none" (n 0). */
 const char *gc_foot_axis(size_t n, size_t n_no_heel, size_t n_levelled);
-/* The joint centres as one JSON object: {"hip":"harrington"|"davis"|
+/* The joint centres as one JSON object: {"hip":"harrington"|"davis"|"hara"|
  * "recorded"|"none" (c NULL), "knee":[L,R], "ankle":[L,R], "leg_length_m",
  * "knee_width_m", "ankle_width_m" ({"left":..,"right":..}, null unknown),
  * "foot" (gc_foot_axis), "mixed"} */

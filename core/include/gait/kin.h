@@ -119,7 +119,9 @@ typedef enum gait_hjc_method {
     GAIT_HJC_AUTO = 0,       /* Davis when both leg lengths are measured (options or the
                                 trial's measurements), else Harrington */
     GAIT_HJC_HARRINGTON = 1, /* Harrington et al. 2007, J Biomech 40:595 */
-    GAIT_HJC_DAVIS = 2       /* Davis et al. 1991 (Plug-in Gait), leg length needed */
+    GAIT_HJC_DAVIS = 2,      /* Davis et al. 1991 (Plug-in Gait), leg length needed */
+    GAIT_HJC_HARA = 3        /* Hara et al. 2016, Sci Rep 6:37707 (CGM2's), from the leg length
+                                alone; opt-in */
 } gait_hjc_method;
 
 /* How a knee or ankle centre was found. */

@@ -302,6 +302,11 @@ static int pelvis_frame(const gait_trial *t, const pelvis_ids *id, size_t f, dou
 
 /* Hip joint centres in the pelvis frame (x forward, y left, z up), metres.
  *
+ * Hara et al. 2016 (CT of 157 pelves, leg length LL alone; mm, from the
+ * mid-ASIS, the ASIS bone: the markers sit mr and a 2 mm base plate
+ * anterior of it, as pyCGM2 takes it):
+ *   x = 11 - 0.063 LL - mr - 2,  y = +-(8 + 0.086 LL),  z = -9 - 0.078 LL
+ *
  * Harrington et al. 2007 (ISB frame x anterior, y superior, z right; mm):
  *   x = -0.24 PD - 9.9,  y = -0.30 PW - 10.9,  z = +-(0.33 PW + 7.3)
  * with PW the inter-ASIS distance and PD the mid-ASIS to mid-PSIS depth.
@@ -312,10 +317,15 @@ static int pelvis_frame(const gait_trial *t, const pelvis_ids *id, size_t f, dou
  *   x = C cos(theta) sin(beta) - (xdis + mr) cos(beta)
  *   y = -(C sin(theta) - aa)   (left hip; negated for the right)
  *   z = -C cos(theta) cos(beta) - (xdis + mr) sin(beta) */
-static void hjc_local(int harrington, double pw, double pd, double leg, double mr, int left,
+static void hjc_local(gait_hjc_method hm, double pw, double pd, double leg, double mr, int left,
                       double out[3])
 {
-    if (harrington) {
+    if (hm == GAIT_HJC_HARA) {
+        double LL = leg * 1000.0;
+        out[0] = (11.0 - 0.063 * LL - 1000.0 * mr - 2.0) / 1000.0;
+        out[1] = (left ? 1.0 : -1.0) * (8.0 + 0.086 * LL) / 1000.0;
+        out[2] = (-9.0 - 0.078 * LL) / 1000.0;
+    } else if (hm == GAIT_HJC_HARRINGTON) {
         double PW = pw * 1000.0, PD = pd * 1000.0;
         out[0] = (-0.24 * PD - 9.9) / 1000.0;
         out[1] = (left ? 1.0 : -1.0) * (0.33 * PW + 7.3) / 1000.0;
@@ -535,20 +545,21 @@ static int fill_pelvis_set(const gait_trial *t, const labels *L, gait_markerset 
         legl[s] = isfinite(o->leg_length_m[s]) ? o->leg_length_m[s] : tm.leg_length_m[s];
         leg_given[s] = isfinite(legl[s]);
     }
-    int harrington;
+    gait_hjc_method hm;
     if (o->hjc == GAIT_HJC_HARRINGTON) {
         if (!have_back)
             return gait_error_set(err, GAIT_ENOTFOUND,
                                   "%s: Harrington hip centre needs LPSI/RPSI or SACR",
                                   gait_trial_name(t));
-        harrington = 1;
-    } else if (o->hjc == GAIT_HJC_DAVIS) {
-        harrington = 0;
+        hm = GAIT_HJC_HARRINGTON;
+    } else if (o->hjc == GAIT_HJC_DAVIS || o->hjc == GAIT_HJC_HARA) {
+        hm = o->hjc;
     } else {
         /* a measured leg length is the lab's Plug-in Gait input: its own
          * (Davis) hip centre then, so that the angles are the lab's */
-        harrington = have_back && !(leg_given[0] && leg_given[1]);
+        hm = have_back && !(leg_given[0] && leg_given[1]) ? GAIT_HJC_HARRINGTON : GAIT_HJC_DAVIS;
     }
+    const int harrington = hm == GAIT_HJC_HARRINGTON;
     if (!have_back)
         return gait_error_set(err, GAIT_ENOTFOUND,
                               "%s: the pelvis frame needs LPSI/RPSI or SACR markers",
@@ -574,7 +585,7 @@ static int fill_pelvis_set(const gait_trial *t, const labels *L, gait_markerset 
     }
     gait_kin_centres *ce = &J->centres;
     double turn[2][2][2]; /* [side][thigh, shank]: cos, sin of the chord's beta */
-    ce->hip = harrington ? GAIT_HJC_HARRINGTON : GAIT_HJC_DAVIS;
+    ce->hip = (int)hm;
     ce->marker_radius_m = mr;
     for (int s = 0; s < 2; s++) {
         J->present[gait_joint_side(GAIT_JOINT_HIP_L, s == 0 ? GAIT_SIDE_LEFT : GAIT_SIDE_RIGHT)] = 1;
@@ -608,7 +619,7 @@ static int fill_pelvis_set(const gait_trial *t, const labels *L, gait_markerset 
             double *hip = row + 3 * gait_joint_side(GAIT_JOINT_HIP_L, side);
             if (okp && (harrington || isfinite(legl[s]))) {
                 double h[3];
-                hjc_local(harrington, pw, pd, legl[s], mr, left, h);
+                hjc_local(hm, pw, pd, legl[s], mr, left, h);
                 for (int k = 0; k < 3; k++)
                     hip[k] = O[k] + h[0] * ex[k] + h[1] * ey[k] + h[2] * ez[k];
             } else {

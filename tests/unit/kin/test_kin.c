@@ -739,6 +739,26 @@ static void test_chord(void **state)
     assert_true(fabs(j->xyz[GAIT_JOINT_HIP_L * 3] - hx) < 1e-12);
     assert_true(fabs(j->xyz[GAIT_JOINT_HIP_L * 3 + 1] - hy) < 1e-12);
     gait_kin_joints_free(j);
+    /* Hara et al. 2016 (opt-in), per side from its own leg length, mm from
+     * the mid-ASIS (0.1, 0, 1.0) of this level pelvis: x = 11 - 0.063 LL
+     * less the marker radius and a 2 mm base plate, y = +-(8 + 0.086 LL),
+     * z = -9 - 0.078 LL (the paper's equations, written out here) */
+    ms.leg_length_m[1] = 0.90;
+    gait_trial_set_measures(t, &ms);
+    o.hjc = GAIT_HJC_HARA;
+    o.knee_width_m[0] = NAN;
+    assert_int_equal(gait_kin_joints_from_trial(t, &o, &j, NULL), GAIT_OK);
+    assert_int_equal(j->centres.hip, GAIT_HJC_HARA);
+    for (int s = 0; s < 2; s++) {
+        const double LL = s ? 900.0 : 860.0, sg = s ? -1.0 : 1.0;
+        const double want[3] = {0.1 + (11.0 - 0.063 * LL - 7.0 - 2.0) / 1000.0, sg * (8.0 + 0.086 * LL) / 1000.0,
+                                1.0 + (-9.0 - 0.078 * LL) / 1000.0};
+        const double *h = j->xyz + (s ? GAIT_JOINT_HIP_R : GAIT_JOINT_HIP_L) * 3;
+        for (int k = 0; k < 3; k++)
+            assert_true(fabs(h[k] - want[k]) < 1e-12);
+        assert_true(j->centres.leg_measured[s] && fabs(j->centres.leg_length_m[s] - LL / 1000.0) < 1e-12);
+    }
+    gait_kin_joints_free(j);
     gait_trial_free(t);
 }
 
