@@ -686,6 +686,16 @@ static void test_static_kad(void **state)
     gait_trial_free(t);
 }
 
+/* S's KAD static (medial malleoli) as a C3D file with these measurements */
+static void write_kad(const subject *S, const char *path, const gait_trial_measures *ms)
+{
+    gait_trial *t = kad_static(S, 20, 1, 0);
+    gait_error e;
+    gait_trial_set_measures(t, ms);
+    assert_int_equal(gait_c3d_write(path, t, &e), GAIT_OK);
+    gait_trial_free(t);
+}
+
 /* The command line: a static and a walk written as C3D files; gait
  * calibrate prints the calibration, gait inspect --static applies it (the
  * walk's centres from the static), and a walk is refused as a static. */
@@ -743,14 +753,11 @@ static void test_static_cli(void **state)
     assert_non_null(strstr(out, "\"static_calibration\":null"));
     remove(cp);
     /* a KAD static: its centres located on the device's axis, said */
-    gait_trial *kt = kad_static(&S, 20, 1, 0);
     char kp[96];
     snprintf(kp, sizeof kp, "%s/kad.c3d", dir);
     ms.knee_width_m[0] = S.kw[0];
     ms.knee_width_m[1] = S.kw[1];
-    gait_trial_set_measures(kt, &ms);
-    assert_int_equal(gait_c3d_write(kp, kt, &e), GAIT_OK);
-    gait_trial_free(kt);
+    write_kad(&S, kp, &ms);
     snprintf(args, sizeof args, "calibrate '%s' --json", kp);
     assert_int_equal(gait_test_run_gait(args, out, sizeof out), 0);
     assert_non_null(strstr(out, "\"knee_centre\":{\"left\":\"kad\",\"right\":\"kad\"}"));
@@ -789,12 +796,9 @@ static void test_static_cli(void **state)
     assert_non_null(cut2);
     *cut = *cut2 = '\0';
     assert_string_equal(out, out2);
-    kt = kad_static(&S, 20, 1, 0);
     gait_trial_measures_unknown(&ms);
     ms.marker_diameter_m = 2.0 * S.mr;
-    gait_trial_set_measures(kt, &ms);
-    assert_int_equal(gait_c3d_write(kp, kt, &e), GAIT_OK);
-    gait_trial_free(kt);
+    write_kad(&S, kp, &ms);
     snprintf(args, sizeof args, "calibrate '%s' --json", kp);
     assert_int_equal(gait_test_run_gait(args, out, sizeof out), 0);
     assert_non_null(strstr(out, "\"knee_centre\":{\"left\":null,\"right\":null}"));
