@@ -133,8 +133,9 @@ int gc_kin_file_options(const char *cmd, const gait_kin_options *base, const gc_
 #define GC_KIN_OPTIONS_SHORT                                                        \
     "  --hjc H, --leg-length M[,M], --knee-width M[,M], --ankle-width M[,M],\n"    \
     "  --marker-diameter M, --foot-flat, --static FILE|auto, --thigh-rotation,\n"  \
-    "  --shank-rotation, --foot-offset  the joint centres of marker files, as\n"   \
-    "                     gait report's (gait inspect --help)\n"
+    "  --shank-rotation, --foot-offset, --subject-file FILE|auto  the joint\n"    \
+    "                     centres of marker files, as gait report's (gait\n"       \
+    "                     inspect --help)\n"
 
 /* "marker", "medial", "chord", "functional", "static" */
 const char *gc_centre_name(gait_centre_method m);
