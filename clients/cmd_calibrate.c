@@ -97,7 +97,7 @@ int gait_cmd_calibrate(int argc, char **argv)
         return rc;
     const gait_kin_static *c = &st.cal;
     if (json) {
-        gc_static_cal_json(stdout, path, c);
+        gc_static_cal_json(stdout, path, c, &st);
         fputc('\n', stdout);
     } else {
         printf("static trial %s: %zu frames, markers still within %.1f mm RMS, marker "

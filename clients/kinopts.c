@@ -610,7 +610,7 @@ void gc_static_rows(const gait_kin_static *c, gc_static_row rows[GC_STATIC_ROWS]
     memcpy(rows, r, sizeof r);
 }
 
-void gc_static_cal_json(FILE *f, const char *path, const gait_kin_static *c)
+void gc_static_cal_json(FILE *f, const char *path, const gait_kin_static *c, const gc_static *sub)
 {
     fputs("{\"file\":", f);
     gc_json_str(f, path);
@@ -639,7 +639,12 @@ void gc_static_cal_json(FILE *f, const char *path, const gait_kin_static *c)
     for (int q = 0, n = 0; q < GAIT_STATIC_N_WARNINGS; q++)
         if (c->warnings & (1u << q))
             fprintf(f, "%s\"%s\"", n++ ? "," : "", gc_static_warning(1u << q));
-    fputs("]}", f);
+    fputc(']', f);
+    if (sub) {
+        fputs(",\"subject_file\":", f);
+        gc_subject_json(f, sub);
+    }
+    fputc('}', f);
 }
 
 void gc_static_json(FILE *f, const gc_static *st)
@@ -648,7 +653,7 @@ void gc_static_json(FILE *f, const gc_static *st)
         fputs("null", f);
         return;
     }
-    gc_static_cal_json(f, st->path, &st->cal);
+    gc_static_cal_json(f, st->path, &st->cal, NULL);
 }
 
 static void side_pair(FILE *f, const char *what, const double v[2], double scale, const char *unit)

@@ -91,7 +91,8 @@ void gc_subject_line(FILE *f, const gc_static *st);
 /* The subject file's body mass and height, NaN without. */
 double gc_subject_mass(const gc_static *st);
 double gc_subject_height(const gc_static *st);
-void gc_static_cal_json(FILE *f, const char *path, const gait_kin_static *c);
+/* sub not NULL: its "subject_file" (gc_subject_json) in the object too */
+void gc_static_cal_json(FILE *f, const char *path, const gait_kin_static *c, const gc_static *sub);
 /* The static calibration's per-side measures, one table for the JSON, gait
  * calibrate, the one-line summary and the report: key (JSON, SI units),
  * label and note (its sign convention or line: "label (note)"), the unit

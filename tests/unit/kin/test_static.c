@@ -806,6 +806,7 @@ static void test_static_cli(void **state)
     snprintf(args, sizeof args, "calibrate '%s' --subject-file auto --json", kp);
     assert_int_equal(gait_test_run_gait(args, out, sizeof out), 0);
     assert_non_null(strstr(out, "\"knee_centre\":{\"left\":\"kad\",\"right\":\"kad\"}"));
+    assert_non_null(strstr(out, "\"subject_file\":{\"file\":"));
     assert_true(fabs(gait_test_json_number(out, "thigh_rotation_deg\":{\"left") - S.thigh_rot[0]) < 0.01);
     /* a typing error in it: refused, naming the line */
     mf = fopen(mpp, "w");
