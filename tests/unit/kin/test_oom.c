@@ -322,10 +322,11 @@ static int op_subject(void *ctx, void **out)
 
 static unsigned char *subject_bytes(const void *p, size_t *len)
 {
-    unsigned char *b = malloc(sizeof(gait_subject_params));
+    const size_t n = sizeof(gait_subject_params); /* the result's bytes, compared run to run */
+    unsigned char *b = malloc(n);
     if (b)
-        memcpy(b, p, sizeof(gait_subject_params));
-    *len = b ? sizeof(gait_subject_params) : 0;
+        memcpy(b, p, n);
+    *len = b ? n : 0;
     return b;
 }
 
