@@ -896,7 +896,7 @@ static gait_trial *frozen_static(const gait_trial *t, size_t f, int kad)
 
 /* The same static as a C3D file beside gait report: the report takes it
  * (--static), says so, and its knee and ankle centres are the static's. */
-static void static_report(const char *rel, const char *name, const gait_trial *st)
+static void static_report(const char *rel, const char *name, const gait_trial *st, int kad)
 {
     if (!getenv("GAIT_BUILD_ROOT")) {
         printf("%s: GAIT_BUILD_ROOT unset: gait report --static not run\n", name);
@@ -918,6 +918,11 @@ static void static_report(const char *rel, const char *name, const gait_trial *s
     snprintf(args, sizeof args, "grep -q 'Calibrated on the static trial' '%s/r.html' && "
              "grep -q '<h3>Static trial</h3>' '%s/r.html'", dir, dir);
     GAIT_CHECK(system(args) == 0, "%s: the report does not say its static trial", name);
+    if (kad) {
+        snprintf(args, sizeof args, "grep -q '<tr><td>knee centre from</td><td></td><td>KAD</td>"
+                 "<td>KAD</td></tr>' '%s/r.html'", dir);
+        GAIT_CHECK(system(args) == 0, "%s: the report does not say the KAD located the knees", name);
+    }
     printf("%s: gait report --static: exit %d, the knee and ankle centres the static's\n", name, rc);
     snprintf(args, sizeof args, "rm -rf '%s'", dir);
     if (system(args) != 0)
@@ -985,7 +990,7 @@ static void pig_angles(const char *rel, int measures)
                                              cal.knee_axis[1] == GAIT_STATIC_AXIS_KAD &&
                                              fabs(cal.kad_arm_m[0] - 0.08) < 1e-6),
                            "%s: the KAD not taken", name);
-                static_report(rel, name, st);
+                static_report(rel, name, st, measures == 5);
                 gait_trial_free(st);
             }
         }
