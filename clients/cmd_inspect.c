@@ -129,6 +129,23 @@ static const char *side_name(gait_side s)
     return s == GAIT_SIDE_LEFT ? "left" : s == GAIT_SIDE_RIGHT ? "right" : "none";
 }
 
+/* The vertical the kinematics used, as "+Z" (into buf), or "inferred"
+ * when it is no lab axis; NULL without kinematics. */
+static const char *up_used(const gait_kin_result *kr, char buf[3])
+{
+    const gait_sagittal_frame *F = kr ? gait_kin_result_frame(kr) : NULL;
+    if (!F)
+        return NULL;
+    for (int k = 0; k < 3; k++)
+        if (fabs(F->up[k]) > 0.9999) {
+            buf[0] = F->up[k] < 0 ? '-' : '+';
+            buf[1] = (char)('X' + k);
+            buf[2] = '\0';
+            return buf;
+        }
+    return "inferred";
+}
+
 /* Per plate: peak and mean vertical force (up axis, Z when unknown). */
 static void plate_stats(const gait_trial *t, size_t p, double *peak, double *mean_loaded)
 {
@@ -283,6 +300,13 @@ int gait_cmd_inspect(int argc, char **argv)
             fprintf(f, ",\"up_axis\":\"%c%c\"", sign < 0 ? '-' : '+', 'X' + up);
         else
             fputs(",\"up_axis\":null", f);
+        char ub[3];
+        const char *uu = up_used(kr, ub);
+        fputs(",\"up_axis_used\":", f);
+        if (uu)
+            jstr(f, uu);
+        else
+            fputs("null", f);
         subject_json(f, t);
         fputs(",\"points\":[", f);
         for (size_t p = 0; p < np; p++) {
@@ -386,10 +410,16 @@ int gait_cmd_inspect(int argc, char **argv)
         printf("format:        %s\n", gait_trial_source(t));
         printf("frames:        %zu at %g Hz (%.3f s from %.3f s)\n", nf, rate, nf ? (double)(nf - 1) / rate : 0.0,
                gait_trial_start_time(t));
+        char ub[3];
+        const char *uu = up_used(kr, ub);
         if (up >= 0)
-            printf("up axis:       %c%c\n", sign < 0 ? '-' : '+', 'X' + up);
+            printf("up axis:       %c%c", sign < 0 ? '-' : '+', 'X' + up);
         else
-            printf("up axis:       not given by the file\n");
+            printf("up axis:       not given by the file");
+        if (uu && (up < 0 || strcmp(uu + 1, (char[2]){(char)('X' + up), 0}) || (uu[0] == '-') != (sign < 0)))
+            printf(" (the walker's vertical: %s%s)", uu,
+                   up >= 0 ? ", the file's contradicted by the body" : "");
+        putchar('\n');
         subject_text(t);
         printf("points:        %zu\n", np);
         for (size_t p = 0; p < np; p++) {

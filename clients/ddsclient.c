@@ -861,7 +861,7 @@ int gc_frames_from_trial(const gait_trial *t, const gait_kin_options *ko, gc_fra
     for (size_t i = 0; i < nf * gait_v1_JOINT_COUNT * 3; i++)
         out->xyz[i] = NAN;
 
-    int done = 0;
+    int done = 0, contradicted = 0;
     {
         gait_kin_options o;
         if (ko)
@@ -881,8 +881,12 @@ int gc_frames_from_trial(const gait_trial *t, const gait_kin_options *ko, gc_fra
                     memcpy(&out->xyz[(f * gait_v1_JOINT_COUNT + (size_t)w) * 3],
                            &kj->xyz[(f * GAIT_JOINT_COUNT + (size_t)j) * 3], 3 * sizeof(double));
             }
-            if (out->up_axis == gait_v1_AXIS_UNKNOWN)
+            /* the joints' vertical where the trial's was a format's convention
+             * the body contradicts (a Z-up lab's TRC): gaitd infers it when
+             * no lab axis is */
+            if (out->up_axis == gait_v1_AXIS_UNKNOWN || kj->up_contradicted)
                 out->up_axis = axis_of(kj->up_axis, kj->up_sign);
+            contradicted = kj->up_contradicted;
             done = 1;
         }
         gait_kin_joints_free(kj);
@@ -908,7 +912,7 @@ int gc_frames_from_trial(const gait_trial *t, const gait_kin_options *ko, gc_fra
         gc_frames_free(out);
         return -1;
     }
-    if (out->up_axis == gait_v1_AXIS_UNKNOWN)
+    if (out->up_axis == gait_v1_AXIS_UNKNOWN && !contradicted)
         out->up_axis = gait_v1_AXIS_Y_POS; /* Kinect, OpenSim convention */
     return 0;
 }

@@ -155,7 +155,12 @@ typedef struct gait_kin_joints {
     size_t n_frames;
     double rate_hz;
     double start_time_s;          /* time of frame 0 (gait_trial_start_time) */
-    int up_axis, up_sign;         /* from the trial, or -1 / 0 when unknown */
+    int up_axis, up_sign;         /* from the trial, or -1 / 0 when unknown; also when the
+                                     body contradicts the trial's (see up_contradicted) */
+    int up_contradicted;          /* 1: the trial's up axis (a format's convention: a Z-up
+                                     lab's TRC read Y-up) points more than 60 deg from the
+                                     ankles-to-pelvis direction; up_axis is then the lab axis
+                                     nearest that direction, or -1 (inferred) */
     gait_markerset markerset;
     unsigned char present[GAIT_JOINT_COUNT];
     double *xyz;                  /* n_frames * GAIT_JOINT_COUNT * 3 */

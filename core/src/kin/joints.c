@@ -469,6 +469,46 @@ int kin_measured(const gait_trial *t, int idx)
     return 0;
 }
 
+/* A declared vertical the body contradicts: a format's convention rather
+ * than the lab's (TRC files are Y-up by OpenSim's, but Nexus, QTM and
+ * Cortex write theirs in a Z-up lab frame, and a walk read Y-up has its hip
+ * at -158 deg). The body's vertical b is the mean direction from the
+ * ankles to the pelvis over the frames; a declared up axis u with
+ *   b . u < cos 60 deg
+ * is replaced by the lab axis nearest b when b lies within about 37 deg of
+ * one (|b_k| >= 0.8: a levelled lab), else left to be inferred. */
+static void check_up(gait_kin_joints *J)
+{
+    if (J->up_axis < 0 || !J->present[GAIT_JOINT_PELVIS] || !J->present[GAIT_JOINT_ANKLE_L] ||
+        !J->present[GAIT_JOINT_ANKLE_R])
+        return;
+    double b[3] = {0, 0, 0};
+    size_t m = 0;
+    for (size_t f = 0; f < J->n_frames; f++) {
+        const double *row = J->xyz + f * KIN_J * 3, *p = row + 3 * GAIT_JOINT_PELVIS,
+                     *al = row + 3 * GAIT_JOINT_ANKLE_L, *ar = row + 3 * GAIT_JOINT_ANKLE_R;
+        if (!kin_fin3(p) || !kin_fin3(al) || !kin_fin3(ar))
+            continue;
+        for (int k = 0; k < 3; k++)
+            b[k] += p[k] - 0.5 * (al[k] + ar[k]);
+        m++;
+    }
+    if (!m || kin_unit3(b) != 0 || J->up_sign * b[J->up_axis] >= 0.5)
+        return;
+    int ax = 0;
+    for (int k = 1; k < 3; k++)
+        if (fabs(b[k]) > fabs(b[ax]))
+            ax = k;
+    J->up_contradicted = 1;
+    if (fabs(b[ax]) >= 0.8) {
+        J->up_axis = ax;
+        J->up_sign = b[ax] > 0 ? 1 : -1;
+    } else {
+        J->up_axis = -1;
+        J->up_sign = 0;
+    }
+}
+
 /* Mean distance between two points over the frames where both are valid. */
 static double mean_dist(const gait_trial *t, int a, int b, size_t n)
 {
@@ -933,6 +973,7 @@ int gait_kin_joints_from_trial(const gait_trial *t, const gait_kin_options *o,
         gait_kin_joints_free(J);
         return rc;
     }
+    check_up(J);
     *out = J;
     return GAIT_OK;
 }

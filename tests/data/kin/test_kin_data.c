@@ -1170,6 +1170,39 @@ static void pig_angles(const char *rel, int measures)
     gait_trial_free(t);
 }
 
+/* The same walk declared Y-up, as a TRC reader takes any TRC (OpenSim's
+ * convention; Nexus, QTM and Cortex write TRC files in their Z-up lab
+ * frame): the body contradicts it, the joints take +Z, and every stride is
+ * the C3D's to the bit (before: hip at -158 deg, every stride refused). */
+static void up_contradicted(const char *rel)
+{
+    const char *name = strrchr(rel, '/') + 1;
+    gait_trial *t = read_trial(rel);
+    if (!t)
+        return;
+    gait_kin_result *a = NULL, *b = NULL;
+    gait_error e;
+    GAIT_CHECK(gait_kin_analyse_trial(t, NULL, &a, &e) == GAIT_OK, "%s: %s", name, e.msg);
+    gait_trial_set_up_axis(t, 1, 1);
+    gait_kin_joints *j = NULL;
+    GAIT_CHECK(gait_kin_joints_from_trial(t, NULL, &j, &e) == GAIT_OK && j->up_contradicted &&
+                   j->up_axis == 2 && j->up_sign == 1,
+               "%s declared +Y: the joints' vertical not corrected", name);
+    gait_kin_joints_free(j);
+    GAIT_CHECK(gait_kin_analyse_trial(t, NULL, &b, &e) == GAIT_OK, "%s: %s", name, e.msg);
+    size_t n = a && b ? gait_kin_result_n_strides(a) : 0, same = 0;
+    for (size_t i = 0; b && i < n && i < gait_kin_result_n_strides(b); i++)
+        same += !memcmp(gait_kin_result_stride(a, i)->joint_deg, gait_kin_result_stride(b, i)->joint_deg,
+                        sizeof gait_kin_result_stride(a, i)->joint_deg);
+    printf("%s declared +Y (a Z-up lab's TRC): %zu of %zu strides identical to the C3D's\n", name,
+           same, n);
+    GAIT_CHECK(n > 0 && same == n && gait_kin_result_n_strides(b) == n, "%s: %zu of %zu strides", name,
+               same, n);
+    gait_kin_result_free(a);
+    gait_kin_result_free(b);
+    gait_trial_free(t);
+}
+
 int main(void)
 {
     gait_test_require_data();
@@ -1187,6 +1220,7 @@ int main(void)
     pig_angles("c3d/gait-pig-nz.c3d", 4);
     pig_angles("c3d/gait-pig.c3d", 5);
     pig_angles("c3d/gait-pig-nz.c3d", 5);
+    up_contradicted("c3d/gait-pig.c3d");
     other_trials();
     opensim_vs_ik();
     return gait_test_report();

@@ -1218,6 +1218,56 @@ static void check_dims(const gait_body_dims *d, const gait_kin_joints *j, size_t
  * against the slow reference; a tracker that puts the left knee 0.4 m off
  * in one frame of 37 and loses the right shoulder in one of 23 moves the
  * medians little. */
+/* A declared vertical the body contradicts (a Z-up lab's TRC, read Y-up
+ * by the format's convention; a C3D whose axes were written upside down):
+ * the joints take the lab axis nearest the ankles-to-pelvis direction; a
+ * consistent declaration is kept, and a body tilted between lab axes
+ * leaves the vertical to be inferred. */
+static void test_up_contradicted(void **state)
+{
+    (void)state;
+    const char *lab[] = {"LASI", "RASI", "LPSI", "RPSI", "LKNE", "RKNE", "LANK", "RANK"};
+    const double p[8][3] = {{0.1, 0.125, 1.0}, {0.1, -0.125, 1.0}, {-0.06, 0.05, 1.0},
+                            {-0.06, -0.05, 1.0}, {0.05, 0.1, 0.5}, {0.05, -0.1, 0.5},
+                            {0.0, 0.1, 0.08}, {0.0, -0.1, 0.08}};
+    static const int decl[4][2] = {{1, 1}, {2, -1}, {2, 1}, {-1, 0}};
+    static const int want[4][3] = {{2, 1, 1}, {2, 1, 1}, {2, 1, 0}, {-1, 0, 0}};
+    for (int tilt = 0; tilt < 2; tilt++)
+        for (int c = 0; c < 4; c++) {
+            gait_trial *t;
+            assert_int_equal(gait_trial_create(&t, 3, 8, 100.0, NULL), GAIT_OK);
+            for (size_t i = 0; i < 8; i++) {
+                gait_trial_set_label(t, i, lab[i], NULL);
+                for (size_t f = 0; f < 3; f++) {
+                    double *x = gait_trial_xyz(t) + (f * 8 + i) * 3;
+                    memcpy(x, p[i], sizeof p[i]);
+                    x[0] += 0.01 * (double)f;
+                    if (tilt) { /* the lab turned 45 deg about x: no lab axis is vertical */
+                        double y = x[1], z = x[2];
+                        x[1] = (y - z) / sqrt(2.0);
+                        x[2] = (y + z) / sqrt(2.0);
+                    }
+                }
+            }
+            gait_trial_set_up_axis(t, decl[c][0], decl[c][1]);
+            gait_kin_joints *j;
+            assert_int_equal(gait_kin_joints_from_trial(t, NULL, &j, NULL), GAIT_OK);
+            if (!tilt) {
+                assert_int_equal(j->up_axis, want[c][0]);
+                assert_int_equal(j->up_sign, want[c][1]);
+                assert_int_equal(j->up_contradicted, want[c][2]);
+            } else if (c < 3) {
+                /* the body 45 deg from +Z and from -Y: +Z declared is
+                 * kept; +Y and -Z are contradicted, and no lab axis is
+                 * near the body's vertical: inferred */
+                assert_int_equal(j->up_contradicted, c < 2);
+                assert_int_equal(j->up_axis, c < 2 ? -1 : 2);
+            }
+            gait_kin_joints_free(j);
+            gait_trial_free(t);
+        }
+}
+
 static void test_body_dims(void **state)
 {
     (void)state;
@@ -1303,6 +1353,7 @@ int main(void)
         cmocka_unit_test(test_stream_shared_scratch),
         cmocka_unit_test(test_segment_length_median),
         cmocka_unit_test(test_body_dims),
+        cmocka_unit_test(test_up_contradicted),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
