@@ -87,6 +87,7 @@ typedef struct gd_stream {
     double spare_rate_hz;
     int spare_up_axis, spare_up_sign;
     uint32_t stride_index;
+    int up_warned;               /* its StreamInfo's up axis said contradicted (once) */
     gd_fusion_state fusion;
     gd_baseline base;            /* the own baseline its strides compare with */
     char last_audited[64];

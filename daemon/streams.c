@@ -404,6 +404,7 @@ void gd_streams_on_info(gd_daemon *d, const gait_v1_StreamInfo *si, int valid)
     s->arrival = malloc(s->cap * sizeof *s->arrival);
     s->head = s->count = 0;
     s->stride_index = 0;
+    s->up_warned = 0;
     s->last_audited[0] = '\0';
     s->base.resolved = 0;
     s->reconfigure = 0;
@@ -546,6 +547,14 @@ static void handle_stride(gd_daemon *d, gd_stream *s, const gait_stride *st, int
     struct timespec c0;
     clock_gettime(CLOCK_THREAD_CPUTIME_ID, &c0);
     uint32_t index = s->stride_index++;
+    if ((st->quality.flags & GAIT_STRIDE_UP_CONTRADICTED) && !s->up_warned) {
+        /* the capture system's StreamInfo is wrong: said once per stream */
+        s->up_warned = 1;
+        gd_log(GD_LOG_WARNING,
+               "stream %s: its StreamInfo.up_axis is contradicted by the walker (more than 60 deg "
+               "from the feet-to-trunk direction): the lab axis nearest the body is used; correct "
+               "the capture system's StreamInfo", s->id);
+    }
     atomic_fetch_add(&s->strides, 1);
     atomic_fetch_add(&d->counters.strides, 1);
 

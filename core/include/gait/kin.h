@@ -386,6 +386,9 @@ typedef struct gait_sagittal_frame {
     double path_length_m; /* horizontal displacement of the pelvis, m */
     int up_inferred;    /* 1 when up was inferred from the data */
     int treadmill;      /* 1 when the pelvis hardly moved: forward from heel->toe */
+    int up_contradicted; /* 1 when the up axis given (options, the trial, a stream's
+                            StreamInfo) lay more than 60 deg from the feet-to-trunk
+                            direction: the lab axis nearest it used, else inferred */
 } gait_sagittal_frame;
 
 /* Sagittal frame of frames [first, first + n) of j: up from the options
@@ -472,8 +475,10 @@ enum {
                                             length and speed include the belt's travel */
     GAIT_STRIDE_HIP_PELVIS = 1u << 8,    /* hip flexion against the pelvis (PELVIS_UP) */
     GAIT_STRIDE_PELVIS_TILT = 1u << 9,   /* pelvis_tilt_deg measured (the pelvis markers' frame) */
-    GAIT_STRIDE_FOOT_FLAT = 1u << 10     /* no heel point: the feet levelled at mid-stance
+    GAIT_STRIDE_FOOT_FLAT = 1u << 10,    /* no heel point: the feet levelled at mid-stance
                                             (gait_kin_options.foot_flat) */
+    GAIT_STRIDE_UP_CONTRADICTED = 1u << 11 /* the up axis given was contradicted by the body
+                                              (gait_sagittal_frame.up_contradicted) */
 };
 
 typedef struct gait_stride_quality {

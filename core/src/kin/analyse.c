@@ -533,6 +533,8 @@ static int build_stride(kin_ctx *c, const kin_window *w, gait_side side, size_t 
             s->quality.flags |= GAIT_STRIDE_TREADMILL;
         }
     }
+    if (c->frame.up_contradicted)
+        s->quality.flags |= GAIT_STRIDE_UP_CONTRADICTED;
     st->step_length_m = c->present[oheel] ? r1[2 * heel] - r1[2 * oheel] : NAN;
     st->step_time_s = (1.0 - s->opp_foot_strike) * st->stride_time_s;
     st->stance_pct = 100.0 * s->foot_off;
@@ -711,11 +713,20 @@ static int analyse(kin_ctx *c, const kin_window *w, kin_emit_fn emit, void *user
     if (w->frame) {
         c->frame = *w->frame;
     } else {
-        kin_stats own;
+        kin_stats own, chk;
         const kin_stats *st = w->stats;
         if (!st) {
             kin_stats_range(&own, w->src, first, n, c->rate);
             st = &own;
+        }
+        if (c->o.up_axis >= 0 && c->o.up_axis <= 2 && !(st->n_trunk > 0.5)) {
+            /* a stream given the vertical keeps no trunk and foot sums (two
+             * thirds of their per-frame cost): every 8th frame of the window
+             * is plenty to see a vertical the body contradicts */
+            chk = *st;
+            for (size_t i = 0; i < n; i += 8)
+                kin_stats_points_up(&chk, kin_src_at(w->src, first + i), 1.0);
+            st = &chk;
         }
         int rc = kin_frame_from_stats(st, c->o.up_axis, c->o.up_sign, &c->frame, err);
         if (rc != GAIT_OK)

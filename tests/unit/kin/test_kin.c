@@ -1268,6 +1268,56 @@ static void test_up_contradicted(void **state)
         }
 }
 
+/* A capture system's StreamInfo (or the options) giving a wrong vertical:
+ * the synthetic walker is y-up; told +Z (and -Y), batch and stream take
+ * +Y, the strides are those of the right axis and carry
+ * GAIT_STRIDE_UP_CONTRADICTED (gaitd says it once per stream). */
+static void test_up_contradicted_stream(void **state)
+{
+    (void)state;
+    kin_synth p;
+    kin_synth_default(&p);
+    gait_kin_joints *j = synth_joints(&p);
+    gait_kin_options o;
+    gait_kin_options_default(&o);
+    o.up_axis = 1;
+    o.up_sign = 1;
+    gait_kin_result *r0;
+    assert_int_equal(gait_kin_analyse_joints(j, &o, &r0, NULL), GAIT_OK);
+    size_t n = gait_kin_result_n_strides(r0);
+    assert_true(n >= 4);
+    static const int wrong[2][2] = {{2, 1}, {1, -1}};
+    for (int w = 0; w < 2; w++) {
+        o.up_axis = wrong[w][0];
+        o.up_sign = wrong[w][1];
+        gait_kin_result *r1;
+        assert_int_equal(gait_kin_analyse_joints(j, &o, &r1, NULL), GAIT_OK);
+        assert_int_equal(gait_kin_result_n_strides(r1), n);
+        for (size_t i = 0; i < n; i++) {
+            const gait_stride *a = gait_kin_result_stride(r0, i), *b = gait_kin_result_stride(r1, i);
+            assert_false(a->quality.flags & GAIT_STRIDE_UP_CONTRADICTED);
+            assert_true(b->quality.flags & GAIT_STRIDE_UP_CONTRADICTED);
+            assert_memory_equal(a->joint_deg, b->joint_deg, sizeof a->joint_deg);
+        }
+        gait_kin_result_free(r1);
+        /* live: the first stride of the stream alike */
+        gait_kin_stream *s;
+        assert_int_equal(gait_kin_stream_create(&s, &o, p.rate_hz, 0.0, NULL), GAIT_OK);
+        gait_stride out[4];
+        size_t ng = 0, k;
+        gait_kin_frame fr;
+        for (size_t f = 0; f < j->n_frames && !ng; f++) {
+            gait_kin_joints_frame(j, f, &fr);
+            assert_int_equal(gait_kin_stream_push(s, &fr, out, 4, &k, NULL), GAIT_OK);
+            ng += k;
+        }
+        assert_true(ng > 0 && (out[0].quality.flags & GAIT_STRIDE_UP_CONTRADICTED));
+        gait_kin_stream_free(s);
+    }
+    gait_kin_result_free(r0);
+    gait_kin_joints_free(j);
+}
+
 static void test_body_dims(void **state)
 {
     (void)state;
@@ -1354,6 +1404,7 @@ int main(void)
         cmocka_unit_test(test_segment_length_median),
         cmocka_unit_test(test_body_dims),
         cmocka_unit_test(test_up_contradicted),
+        cmocka_unit_test(test_up_contradicted_stream),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
