@@ -469,14 +469,30 @@ int kin_measured(const gait_trial *t, int idx)
     return 0;
 }
 
+int kin_up_check(const double b_in[3], int *axis, int *sign)
+{
+    double b[3] = {b_in[0], b_in[1], b_in[2]};
+    if (*axis < 0 || *axis > 2 || kin_unit3(b) != 0 || (double)*sign * b[*axis] >= 0.5)
+        return 0;
+    int ax = 0;
+    for (int k = 1; k < 3; k++)
+        if (fabs(b[k]) > fabs(b[ax]))
+            ax = k;
+    if (fabs(b[ax]) >= 0.8) {
+        *axis = ax;
+        *sign = b[ax] > 0 ? 1 : -1;
+    } else {
+        *axis = -1;
+        *sign = 0;
+    }
+    return 1;
+}
+
 /* A declared vertical the body contradicts: a format's convention rather
  * than the lab's (TRC files are Y-up by OpenSim's, but Nexus, QTM and
  * Cortex write theirs in a Z-up lab frame, and a walk read Y-up has its hip
- * at -158 deg). The body's vertical b is the mean direction from the
- * ankles to the pelvis over the frames; a declared up axis u with
- *   b . u < cos 60 deg
- * is replaced by the lab axis nearest b when b lies within about 37 deg of
- * one (|b_k| >= 0.8: a levelled lab), else left to be inferred. */
+ * at -158 deg): b the mean direction from the ankles to the pelvis over
+ * the frames (kin_up_check). */
 static void check_up(gait_kin_joints *J)
 {
     if (J->up_axis < 0 || !J->present[GAIT_JOINT_PELVIS] || !J->present[GAIT_JOINT_ANKLE_L] ||
@@ -493,20 +509,8 @@ static void check_up(gait_kin_joints *J)
             b[k] += p[k] - 0.5 * (al[k] + ar[k]);
         m++;
     }
-    if (!m || kin_unit3(b) != 0 || J->up_sign * b[J->up_axis] >= 0.5)
-        return;
-    int ax = 0;
-    for (int k = 1; k < 3; k++)
-        if (fabs(b[k]) > fabs(b[ax]))
-            ax = k;
-    J->up_contradicted = 1;
-    if (fabs(b[ax]) >= 0.8) {
-        J->up_axis = ax;
-        J->up_sign = b[ax] > 0 ? 1 : -1;
-    } else {
-        J->up_axis = -1;
-        J->up_sign = 0;
-    }
+    if (m)
+        J->up_contradicted = kin_up_check(b, &J->up_axis, &J->up_sign);
 }
 
 /* Mean distance between two points over the frames where both are valid. */

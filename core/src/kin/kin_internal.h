@@ -245,6 +245,15 @@ void kin_sort_events(gait_kin_event *ev, size_t n);
  * whose samples are all missing is no marker. */
 int kin_measured(const gait_trial *t, int idx);
 
+/* A declared vertical (*axis, *sign) against the body's direction b (feet
+ * or ankles to the trunk, any length): when
+ *   b . u < cos 60 deg
+ * the body contradicts it: replaced by the lab axis nearest b when b lies
+ * within about 37 deg of one (|b_k| >= 0.8 of unit b: a levelled lab),
+ * else *axis -1, *sign 0 (to be inferred); returns 1 then, 0 when kept (or
+ * nothing to check: b zero, axis not given). */
+int kin_up_check(const double b[3], int *axis, int *sign);
+
 /* gait_kin_centres of recorded joints: markers, NaN measurements. */
 void kin_centres_unknown(gait_kin_centres *c);
 

@@ -101,21 +101,14 @@ int kin_frame_from_stats(const kin_stats *st, int up_axis, int up_sign, gait_sag
     int given = up_axis >= 0 && up_axis <= 2 && (up_sign == 1 || up_sign == -1);
     if (given && st->n_trunk > 0.5 && st->n_feet > 0.5) {
         /* a given vertical the body contradicts (a capture system's
-         * StreamInfo, a format's convention): more than 60 deg from the
-         * feet-to-trunk direction b, it is replaced by the lab axis nearest
-         * b (|b_k| >= 0.8), else inferred below */
+         * StreamInfo, a format's convention): replaced by the lab axis
+         * nearest the feet-to-trunk direction b, else inferred below */
         double b[3];
         for (int k = 0; k < 3; k++)
             b[k] = st->trunk[k] / st->n_trunk - st->feet[k] / st->n_feet;
-        if (kin_unit3(b) == 0 && (double)up_sign * b[up_axis] < 0.5) {
+        if (kin_up_check(b, &up_axis, &up_sign)) {
             F.up_contradicted = 1;
-            int ax = 0;
-            for (int k = 1; k < 3; k++)
-                if (fabs(b[k]) > fabs(b[ax]))
-                    ax = k;
-            given = fabs(b[ax]) >= 0.8;
-            up_axis = ax;
-            up_sign = b[ax] > 0 ? 1 : -1;
+            given = up_axis >= 0;
         }
     }
     if (given) {
