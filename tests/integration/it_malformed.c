@@ -18,14 +18,22 @@ typedef struct pub {
     dds_entity_t wf, wi;
 } pub;
 
+static void stream_info_up(pub *p, const char *id, const gc_frames *f, double rate, int up);
+
 static void stream_info(pub *p, const char *id, const gc_frames *f, double rate)
+{
+    stream_info_up(p, id, f, rate, f->up_axis);
+}
+
+/* StreamInfo of id with the vertical up (a gait_v1_Axis) */
+static void stream_info_up(pub *p, const char *id, const gc_frames *f, double rate, int up)
 {
     gait_v1_StreamInfo si;
     memset(&si, 0, sizeof si);
     snprintf(si.stream_id, sizeof si.stream_id, "%s", id);
     snprintf(si.source_system, sizeof si.source_system, "test");
     si.frame_rate_hz = rate;
-    si.up_axis = (gait_v1_Axis)f->up_axis;
+    si.up_axis = (gait_v1_Axis)up;
     si.joint_mask = f->joint_mask;
     /* plain dds_write: the invalid-id case must reach gaitd */
     dds_return_t r = dds_write(p->wi, &si);
@@ -112,6 +120,11 @@ int main(int argc, char **argv)
     const size_t n_streams = sizeof streams / sizeof streams[0];
     for (size_t s = 0; s < n_streams; s++)
         stream_info(&p, streams[s], &f, rate);
+    /* a capture system that declares the wrong vertical (the synthetic
+     * walker is y-up): gaitd analyses it with the body's, says so once */
+    if (f.up_axis != gait_v1_AXIS_Y_POS)
+        it_fail("the synthetic walker is not y-up");
+    stream_info_up(&p, "wrongup/0", &f, rate, gait_v1_AXIS_Z_POS);
     stream_info(&p, "bad id with spaces!", &f, rate); /* REASON_BAD_ID */
     stream_info(&p, "bad/info", &f, 0.0);             /* REASON_BAD_STREAMINFO */
     dds_wait_for_acks(p.wi, DDS_SECS(2));
@@ -156,6 +169,8 @@ int main(int argc, char **argv)
     for (size_t i = 0; i < n_good; i++) {
         int64_t ts = t0 + (int64_t)i * period;
         make_frame(&fr, "good/0", &f, i, seq[0]++, ts);
+        put(&p, &fr);
+        make_frame(&fr, "wrongup/0", &f, i, seq[11]++, ts);
         put(&p, &fr);
         if (i >= 5 && i < 5 + (size_t)n_bad) {
             /* NaN in a measured joint */
@@ -241,8 +256,11 @@ int main(int argc, char **argv)
     }
     /* the good stream went on: all its frames accepted, strides found */
     unsigned long long good_frames = 0, good_dropped = 0;
-    unsigned good_strides = 0;
+    unsigned good_strides = 0, wrongup_strides = 0;
     int found = 0;
+    for (uint32_t i = 0; i < st.stream_status._length; i++)
+        if (!strcmp(st.stream_status._buffer[i].stream_id, "wrongup/0"))
+            wrongup_strides = st.stream_status._buffer[i].strides;
     for (uint32_t i = 0; i < st.stream_status._length; i++)
         if (!strcmp(st.stream_status._buffer[i].stream_id, "good/0")) {
             found = 1;
@@ -267,6 +285,26 @@ int main(int argc, char **argv)
                 good_frames, n_good, good_dropped, qfull);
     if (found && good_strides == 0)
         it_fail("no stride was detected on the good stream");
+    fprintf(stderr, "  wrongup/0 (StreamInfo +Z, the walker y-up): %u strides (good/0: %u)\n",
+            wrongup_strides, good_strides);
+    if (found && wrongup_strides != good_strides)
+        it_fail("the stream declaring the wrong vertical got %u strides, the good one %u",
+                wrongup_strides, good_strides);
+    {
+        static char logbuf[1 << 20];
+        FILE *lf = fopen(d.log_path, "r");
+        size_t nl = lf ? fread(logbuf, 1, sizeof logbuf - 1, lf) : 0;
+        if (lf)
+            fclose(lf);
+        logbuf[nl] = '\0';
+        const char *w1 = strstr(logbuf, "stream wrongup/0: its StreamInfo.up_axis is contradicted");
+        if (!w1)
+            it_fail("gaitd did not say the wrong vertical of wrongup/0");
+        if (strstr(w1 + 1, "stream wrongup/0: its StreamInfo.up_axis is contradicted"))
+            it_fail("gaitd said the wrong vertical of wrongup/0 more than once");
+        if (strstr(logbuf, "stream good/0: its StreamInfo.up_axis"))
+            it_fail("gaitd said a wrong vertical of good/0");
+    }
     dds_sample_free(&st, &gait_v1_DaemonStatus_desc, DDS_FREE_CONTENTS);
     if (bad)
         it_fail("%d malformed-input counters missing", bad);
