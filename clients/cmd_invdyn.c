@@ -51,7 +51,7 @@ static void usage(FILE *f)
             "  --compare FILE2 a second session: every criterion side by side with\n"
             "                  mean, SD over strides, difference and Welch t\n"
             "  --compare-static FILE  the second session's standing trial (--static is\n"
-            "                  the first's)\n"
+            "                  the first's); --compare-subject-file FILE|auto alike\n"
             "  --json          one JSON object on stdout\n"
             "exit codes: 0 ok, 1 failed, 2 usage, 4 file not found\n");
 }

@@ -173,6 +173,7 @@ static void usage(FILE *f)
             "                   [--hjc H] [--leg-length M[,M]] [--knee-width M[,M]]\n"
             "                   [--ankle-width M[,M]] [--marker-diameter M] [--foot-flat]\n"
             "                   [--static STATIC] [--baseline-static STATIC]\n"
+            "                   [--subject-file F] [--baseline-subject-file F]\n"
             "                   [--identify [--subject ID] [--top K] [--domain N]\n"
             "                    [--timeout S]]\n"
             "                   [--title TEXT] [--out FILE] [--json|--quiet] TRIAL...\n"
