@@ -340,6 +340,32 @@ static int kad_trial(const gait_trial *t, const char *name, gait_trial **out, in
     return GAIT_OK;
 }
 
+/* A centre midway between the lateral marker M and the medial one N, the
+ * width their distance less a marker diameter (a caliper's width, bone to
+ * bone, as Plug-in Gait's KneeWidth and AnkleWidth). */
+static void medial_centre(const double M[3], const double N[3], double mr, double C[3], double *width)
+{
+    double d[3];
+    for (int k = 0; k < 3; k++)
+        C[k] = 0.5 * (M[k] + N[k]);
+    kin_sub3(M, N, d);
+    *width = sqrt(kin_dot3(d, d)) - 2.0 * mr;
+}
+
+/* A centre on a KAD's axis: the chord in the plane of the proximal
+ * centre P, the lateral marker M and KAX, with the width given (w_opt),
+ * else the trial's (*width, which takes the one used). 0, or -1 (C
+ * untouched) without a width or on degenerate points. */
+static int kad_centre(const double P[3], const double M[3], const double kax[3], double w_opt, double mr,
+                      const double med[3], double C[3], double *width)
+{
+    const double w = isfinite(w_opt) ? w_opt : *width;
+    if (!isfinite(w) || kin_chord(P, M, kax, 0.5 * w + mr, med, NULL, C) != 0)
+        return -1;
+    *width = w;
+    return 0;
+}
+
 static int not_pig(gait_error *err, const char *name, gait_markerset ms)
 {
     return gait_error_set(err, GAIT_EINVAL,
@@ -497,59 +523,39 @@ static int calibrate(const gait_trial *t, const char *name, const int kad[2], co
     for (int s = 0; s < 2; s++) {
         int left = s == 0;
         double kjc[3], ajc[3];
-        /* a medial marker: the centre midway, the width the markers'
-         * distance less a marker diameter (a caliper's width, bone to
-         * bone, as Plug-in Gait's KneeWidth and AnkleWidth) */
-        if (have[s][KNM]) {
-            for (int k = 0; k < 3; k++)
-                kjc[k] = 0.5 * (P[s][KNE][k] + P[s][KNM][k]);
-            double d[3];
-            kin_sub3(P[s][KNE], P[s][KNM], d);
-            c.measures.knee_width_m[s] = sqrt(kin_dot3(d, d)) - 2.0 * mr;
-            c.knee_axis[s] = GAIT_STATIC_AXIS_MEDIAL;
-        } else {
-            memcpy(kjc, kjc_j[s], sizeof kjc);
-        }
         /* the side's medial direction, across the ASIS line */
         double med[3];
         for (int k = 0; k < 3; k++)
             med[k] = left ? -yl[k] : yl[k];
-        /* a KAD: its KAX arm lies along the flexion axis, so the chord in
-         * the plane of the hip centre, its apex (KNE here) and KAX puts
-         * the centre on that axis (pyCGM2's Kad decorator alike); the
-         * width from the options, else the trial's */
-        if (!c.knee_axis[s] && have[s][KAX]) {
-            const double kw = isfinite(o.knee_width_m[s]) ? o.knee_width_m[s] : c.measures.knee_width_m[s];
-            if (isfinite(kw) && kin_chord(hjc[s], P[s][KNE], P[s][KAX], 0.5 * kw + mr, med, NULL, kjc) == 0) {
-                c.measures.knee_width_m[s] = kw;
-                c.knee_axis[s] = GAIT_STATIC_AXIS_KAD;
-            } else {
-                memcpy(kjc, kjc_j[s], sizeof kjc);
+        /* the knee: midway to a medial marker; else on a KAD's axis (its
+         * KAX arm lies along the flexion axis, pyCGM2's Kad decorator
+         * alike); else the walk's own centre */
+        if (have[s][KNM]) {
+            medial_centre(P[s][KNE], P[s][KNM], mr, kjc, &c.measures.knee_width_m[s]);
+            c.knee_axis[s] = GAIT_STATIC_AXIS_MEDIAL;
+        } else if (have[s][KAX] && kad_centre(hjc[s], P[s][KNE], P[s][KAX], o.knee_width_m[s], mr, med,
+                                              kjc, &c.measures.knee_width_m[s]) == 0) {
+            c.knee_axis[s] = GAIT_STATIC_AXIS_KAD;
+        } else {
+            memcpy(kjc, kjc_j[s], sizeof kjc);
+            if (have[s][KAX])
                 c.warnings |= GAIT_STATIC_KAD_WIDTH;
-            }
         }
+        /* the ankle alike: with a KAD and no medial malleolus, the ankle
+         * axis parallel to the knee's (Plug-in Gait's KAD static without
+         * tibial torsion), the chord in the plane of the knee centre, ANK
+         * and KAX */
+        const int kad_knee = c.knee_axis[s] == GAIT_STATIC_AXIS_KAD;
         if (have[s][MED]) {
-            for (int k = 0; k < 3; k++)
-                ajc[k] = 0.5 * (P[s][ANK][k] + P[s][MED][k]);
-            double d[3];
-            kin_sub3(P[s][ANK], P[s][MED], d);
-            c.measures.ankle_width_m[s] = sqrt(kin_dot3(d, d)) - 2.0 * mr;
+            medial_centre(P[s][ANK], P[s][MED], mr, ajc, &c.measures.ankle_width_m[s]);
             c.ankle_axis[s] = GAIT_STATIC_AXIS_MEDIAL;
+        } else if (kad_knee && kad_centre(kjc, P[s][ANK], P[s][KAX], o.ankle_width_m[s], mr, med, ajc,
+                                          &c.measures.ankle_width_m[s]) == 0) {
+            c.ankle_axis[s] = GAIT_STATIC_AXIS_KAD;
         } else {
             memcpy(ajc, ajc_j[s], sizeof ajc);
-        }
-        /* with a KAD and no medial malleolus, the ankle axis parallel to
-         * the knee's (Plug-in Gait's KAD static without tibial torsion):
-         * the chord in the plane of the knee centre, ANK and KAX */
-        if (!c.ankle_axis[s] && c.knee_axis[s] == GAIT_STATIC_AXIS_KAD) {
-            const double aw = isfinite(o.ankle_width_m[s]) ? o.ankle_width_m[s] : c.measures.ankle_width_m[s];
-            if (isfinite(aw) && kin_chord(kjc, P[s][ANK], P[s][KAX], 0.5 * aw + mr, med, NULL, ajc) == 0) {
-                c.measures.ankle_width_m[s] = aw;
-                c.ankle_axis[s] = GAIT_STATIC_AXIS_KAD;
-            } else {
-                memcpy(ajc, ajc_j[s], sizeof ajc);
+            if (kad_knee)
                 c.warnings |= GAIT_STATIC_KAD_WIDTH;
-            }
         }
         /* the centres as nodes of the walk's wand frames, exact whatever
          * the anatomy (a malleolar axis inclined to the shank puts the
