@@ -416,7 +416,9 @@ int gait_cmd_inspect(int argc, char **argv)
             printf("up axis:       %c%c", sign < 0 ? '-' : '+', 'X' + up);
         else
             printf("up axis:       not given by the file");
-        if (uu && (up < 0 || strcmp(uu + 1, (char[2]){(char)('X' + up), 0}) || (uu[0] == '-') != (sign < 0)))
+        /* the file's axis, unless the kinematics took another */
+        const int same = uu && up >= 0 && uu[0] == (sign < 0 ? '-' : '+') && uu[1] == 'X' + up;
+        if (uu && !same)
             printf(" (the walker's vertical: %s%s)", uu,
                    up >= 0 ? ", the file's contradicted by the body" : "");
         putchar('\n');
