@@ -524,7 +524,7 @@ int gc_kin_file_options(const char *cmd, const gait_kin_options *base, const gc_
     *out = *base;
     if (calibrated)
         *calibrated = 0;
-    if (!st || !st->path)
+    if (!st || (!st->path && !st->sub_path))
         return 0;
     gc_static s = *st;
     int rc = gc_static_apply(cmd, &s, out, file);

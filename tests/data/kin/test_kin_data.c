@@ -1203,6 +1203,39 @@ static void up_contradicted(const char *rel)
     gait_trial_free(t);
 }
 
+/* The subject's Vicon parameters file reaches every command that reads
+ * marker files: gait enroll (--dry-run, no daemon) on gait-pig.c3d with a
+ * .mp of the lab's widths gives the strides of the same widths given as
+ * options (the file was skipped there without --static before). */
+static void subject_file_enroll(const char *rel)
+{
+    const char *name = strrchr(rel, '/') + 1;
+    char dir[] = "/tmp/gait_ksubjXXXXXX", mp[64], walk[1024], args[2048];
+    static char a[1 << 14], b[1 << 14];
+    if (!getenv("GAIT_BUILD_ROOT") || !gait_test_data_path(walk, sizeof walk, rel) || !mkdtemp(dir)) {
+        printf("%s: GAIT_BUILD_ROOT unset: gait enroll --subject-file not run\n", name);
+        return;
+    }
+    snprintf(mp, sizeof mp, "%s/Subject.mp", dir);
+    FILE *f = fopen(mp, "w");
+    GAIT_CHECK(f != NULL, "%s: cannot write", mp);
+    if (!f)
+        return;
+    fputs("$LeftLegLength = 870\n$RightLegLength = 875\n$LeftKneeWidth = 101\n"
+          "$RightKneeWidth = 102\n$LeftAnkleWidth = 70\n$RightAnkleWidth = 71\n", f);
+    fclose(f);
+    snprintf(args, sizeof args, "enroll --subject x --dry-run --json '%s' --subject-file '%s'", walk, mp);
+    int ra = gait_test_run_gait(args, a, sizeof a);
+    snprintf(args, sizeof args, "enroll --subject x --dry-run --json '%s' --leg-length 0.870,0.875 "
+             "--knee-width 0.101,0.102 --ankle-width 0.070,0.071", walk);
+    int rb = gait_test_run_gait(args, b, sizeof b);
+    printf("%s: gait enroll --dry-run with the subject file: exit %d, %s the options' strides\n", name,
+           ra, strcmp(a, b) ? "NOT" : "exactly");
+    GAIT_CHECK(ra == 0 && rb == 0 && a[0] && !strcmp(a, b), "%s: enroll --subject-file: %.200s", name, a);
+    remove(mp);
+    rmdir(dir);
+}
+
 int main(void)
 {
     gait_test_require_data();
@@ -1221,6 +1254,7 @@ int main(void)
     pig_angles("c3d/gait-pig.c3d", 5);
     pig_angles("c3d/gait-pig-nz.c3d", 5);
     up_contradicted("c3d/gait-pig.c3d");
+    subject_file_enroll("c3d/gait-pig.c3d");
     other_trials();
     opensim_vs_ik();
     return gait_test_report();
