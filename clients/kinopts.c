@@ -448,10 +448,10 @@ double gc_subject_height(const gc_static *st)
     return st && st->sub_done ? st->sub.height_m : NAN;
 }
 
-static void num_or_null(FILE *f, double v, double scale)
+static void num_or_null(FILE *f, double v)
 {
     if (isfinite(v))
-        fprintf(f, "%.4f", scale * v);
+        fprintf(f, "%.4f", v);
     else
         fputs("null", f);
 }
@@ -466,9 +466,9 @@ void gc_subject_json(FILE *f, const gc_static *st)
     fputs("{\"file\":", f);
     gc_json_str(f, st->sub_path);
     fprintf(f, ",\"format\":\"%s\",\"body_mass_kg\":", p->vsk ? "vsk" : "mp");
-    num_or_null(f, p->mass_kg, 1.0);
+    num_or_null(f, p->mass_kg);
     fputs(",\"height_m\":", f);
-    num_or_null(f, p->height_m, 1.0);
+    num_or_null(f, p->height_m);
     fputs(",\"leg_length_m\":", f);
     sides(f, p->measures.leg_length_m);
     fputs(",\"knee_width_m\":", f);
@@ -476,7 +476,7 @@ void gc_subject_json(FILE *f, const gc_static *st)
     fputs(",\"ankle_width_m\":", f);
     sides(f, p->measures.ankle_width_m);
     fputs(",\"marker_diameter_m\":", f);
-    num_or_null(f, p->measures.marker_diameter_m, 1.0);
+    num_or_null(f, p->measures.marker_diameter_m);
     fputc('}', f);
 }
 
@@ -623,10 +623,7 @@ void gc_static_cal_json(FILE *f, const char *path, const gait_kin_static *c, con
         sides(f, rows[q].v);
     }
     fputs(",\"standing_pelvic_tilt_deg\":", f);
-    if (isfinite(c->standing_pelvic_tilt_deg))
-        fprintf(f, "%.4f", c->standing_pelvic_tilt_deg);
-    else
-        fputs("null", f);
+    num_or_null(f, c->standing_pelvic_tilt_deg);
     fputs(",\"knee_centre\":", f);
     axis_json(f, c->knee_axis);
     fputs(",\"ankle_centre\":", f);
