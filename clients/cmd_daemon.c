@@ -657,8 +657,6 @@ int gait_cmd_list(int argc, char **argv)
     if (rc)
         return rc < 0 ? GAIT_EXIT_OK : rc;
     uint32_t offset = 0, total = 0;
-    if (!o.json)
-        printf("%-24s %-24s %9s  %s\n", "SUBJECT", "NAME", "TEMPLATES", "UPDATED");
     do {
         gait_v1_GalleryReply rep;
         memset(&rep, 0, sizeof rep);
@@ -671,6 +669,9 @@ int gait_cmd_list(int argc, char **argv)
             return rc;
         }
         total = rep.total;
+        /* the header once gaitd answered: a refusal prints no table */
+        if (!o.json && offset == 0)
+            printf("%-24s %-24s %9s  %s\n", "SUBJECT", "NAME", "TEMPLATES", "UPDATED");
         for (uint32_t i = 0; i < rep.subjects._length; i++) {
             const gait_v1_SubjectSummary *s = &rep.subjects._buffer[i];
             if (o.json) {

@@ -236,8 +236,11 @@ int gc_open(gc_ctx *c, const gc_opts *o, const char *cmd)
     c->next_request_id = (uint64_t)gc_realtime_ns() / 1000u;
     c->pp = dds_create_participant((dds_domainid_t)o->domain, NULL, NULL);
     if (c->pp < 0) {
-        fprintf(stderr, "gait %s: cannot create a DDS participant on domain %d: %s\n", cmd,
-                o->domain, dds_strretcode(c->pp));
+        fprintf(stderr,
+                "gait %s: cannot create a DDS participant on domain %d: %s (Cyclone DDS says "
+                "why above: its configuration, CYCLONEDDS_URI, or with DDS Security a file it "
+                "could not read or verify)\n",
+                cmd, o->domain, dds_strretcode(c->pp));
         return -1;
     }
     return 0;
@@ -248,6 +251,28 @@ void gc_close(gc_ctx *c)
     if (c->pp > 0)
         dds_delete(c->pp);
     c->pp = 0;
+}
+
+/* Access control refuses before anything is sent: say which topic and
+ * what the identity lacks, which Cyclone's return code alone does not. */
+static void security_refused(const char *topic, const char *what)
+{
+    fprintf(stderr,
+            "gait: DDS Security: this participant's permissions do not allow it to %s %s "
+            "(its identity lacks the role: gait-security-kit roles)\n",
+            what, topic);
+}
+
+static void entity_failed(dds_entity_t topic, dds_return_t rc, int writer)
+{
+    char name[128] = "?";
+    if (dds_get_name(topic, name, sizeof name) < 0)
+        snprintf(name, sizeof name, "?");
+    if (rc == DDS_RETCODE_NOT_ALLOWED_BY_SECURITY)
+        security_refused(name, writer ? "publish" : "subscribe to");
+    else
+        fprintf(stderr, "gait: cannot create a %s of %s: %s\n", writer ? "writer" : "reader", name,
+                dds_strretcode(rc));
 }
 
 static gait_proto_topic topic_of_name(const char *name)
@@ -263,7 +288,9 @@ static gait_proto_topic topic_of_name(const char *name)
 dds_entity_t gc_topic(gc_ctx *c, const dds_topic_descriptor_t *desc, const char *name)
 {
     dds_entity_t t = dds_create_topic(c->pp, desc, name, NULL, NULL);
-    if (t < 0)
+    if (t == DDS_RETCODE_NOT_ALLOWED_BY_SECURITY)
+        security_refused(name, "use");
+    else if (t < 0)
         fprintf(stderr, "gait: cannot create topic %s: %s\n", name, dds_strretcode(t));
     return t;
 }
@@ -287,7 +314,7 @@ dds_entity_t gc_writer(gc_ctx *c, dds_entity_t topic, gc_qos kind)
     if (q)
         dds_delete_qos(q);
     if (w < 0)
-        fprintf(stderr, "gait: cannot create a writer: %s\n", dds_strretcode(w));
+        entity_failed(topic, w, 1);
     return w;
 }
 
@@ -299,7 +326,7 @@ dds_entity_t gc_reader(gc_ctx *c, dds_entity_t topic, gc_qos kind)
     if (q)
         dds_delete_qos(q);
     if (r < 0)
-        fprintf(stderr, "gait: cannot create a reader: %s\n", dds_strretcode(r));
+        entity_failed(topic, r, 0);
     return r;
 }
 

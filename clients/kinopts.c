@@ -340,7 +340,9 @@ static int session_files(const char *dir, int kind, const char *skip, char ***v,
         if (!file_kind(e->d_name, kind) || (skip && !strcmp(e->d_name, skip)))
             continue;
         char path[4096];
-        snprintf(path, sizeof path, "%s/%s", dir, e->d_name);
+        int pl = snprintf(path, sizeof path, "%s/%s", dir, e->d_name);
+        if (pl < 0 || (size_t)pl >= sizeof path)
+            continue; /* longer than PATH_MAX: no open() would take it */
         if (push_path(v, n, room, cap, path) != 0) {
             closedir(d);
             return -2;

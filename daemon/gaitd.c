@@ -305,12 +305,25 @@ static void receive_threads_nice(long nice)
         gd_log(GD_LOG_DEBUG, "DDS receive threads: %d at nice %ld", set, nice);
 }
 
+/* What a refusal by DDS Security means for gaitd: Cyclone says only
+ * "Not Allowed By Security". */
+static const char *security_hint(dds_return_t rc)
+{
+    return rc == DDS_RETCODE_NOT_ALLOWED_BY_SECURITY
+               ? " (the DDS Security permissions of gaitd's identity do not grant it: "
+                 "it needs role gaitd, deploy/security/gait-security-kit)"
+               : "";
+}
+
 static int make_entities(gd_daemon *d)
 {
     d->pp = dds_create_participant((dds_domainid_t) d->cfg.domain_id, NULL, NULL);
     if (d->pp < 0) {
-        gd_log(GD_LOG_ERR, "DDS participant on domain %ld: %s", d->cfg.domain_id,
-               dds_strretcode(d->pp));
+        /* Cyclone prints the cause itself (to stderr, the journal) */
+        gd_log(GD_LOG_ERR, "DDS participant on domain %ld: %s (the cause is in Cyclone DDS's "
+                           "message before this: its configuration, CYCLONEDDS_URI, or with DDS "
+                           "Security a file it could not read or verify)",
+               d->cfg.domain_id, dds_strretcode(d->pp));
         return GAIT_EIO;
     }
     receive_threads_nice(d->cfg.receive_nice);
@@ -318,8 +331,8 @@ static int make_entities(gd_daemon *d)
         d->topic[t] = dds_create_topic(d->pp, gait_proto_topic_desc((gait_proto_topic) t),
                                        gait_proto_topic_name((gait_proto_topic) t), NULL, NULL);
         if (d->topic[t] < 0) {
-            gd_log(GD_LOG_ERR, "topic %s: %s", gait_proto_topic_name((gait_proto_topic) t),
-                   dds_strretcode(d->topic[t]));
+            gd_log(GD_LOG_ERR, "topic %s: %s%s", gait_proto_topic_name((gait_proto_topic) t),
+                   dds_strretcode(d->topic[t]), security_hint(d->topic[t]));
             return GAIT_EIO;
         }
     }
@@ -357,7 +370,8 @@ static int make_entities(gd_daemon *d)
         d->reader[t] = dds_create_reader(d->pp, d->topic[t], q, NULL);
         dds_delete_qos(q);
         if (d->reader[t] < 0) {
-            gd_log(GD_LOG_ERR, "reader %s: %s", gait_proto_topic_name(t), dds_strretcode(d->reader[t]));
+            gd_log(GD_LOG_ERR, "reader %s: %s%s", gait_proto_topic_name(t),
+                   dds_strretcode(d->reader[t]), security_hint(d->reader[t]));
             return GAIT_EIO;
         }
         dds_entity_t rc = dds_create_readcondition(d->reader[t], DDS_ANY_STATE);
@@ -372,7 +386,8 @@ static int make_entities(gd_daemon *d)
         d->writer[t] = dds_create_writer(d->pp, d->topic[t], q, NULL);
         dds_delete_qos(q);
         if (d->writer[t] < 0) {
-            gd_log(GD_LOG_ERR, "writer %s: %s", gait_proto_topic_name(t), dds_strretcode(d->writer[t]));
+            gd_log(GD_LOG_ERR, "writer %s: %s%s", gait_proto_topic_name(t),
+                   dds_strretcode(d->writer[t]), security_hint(d->writer[t]));
             return GAIT_EIO;
         }
     }

@@ -2,3 +2,8 @@ loopback_xml = meson.current_source_dir() / 'cyclonedds' / 'loopback.xml'
 loopback_uri = 'file://' + loopback_xml
 install_data('gaitd.conf', install_dir : get_option('sysconfdir') / 'gaitid')
 install_data('systemd' / 'gaitd.service', install_dir : 'lib' / 'systemd' / 'system')
+# DDS Security: the site kit, its systemd drop-in and notes (deploy/security)
+install_data('security' / 'gait-security-kit', install_dir : get_option('bindir'),
+  install_mode : 'rwxr-xr-x')
+install_data('security' / 'gaitd-security.conf', 'security' / 'README.md',
+  install_dir : get_option('datadir') / 'gaitid' / 'security')

@@ -73,12 +73,14 @@
            frames lost for good). 65536 holds 0.65 s of 1000 streams. -->
       <PrimaryReorderMaxSamples>65536</PrimaryReorderMaxSamples>
     </Internal>
-    <!-- Security: DDS Security (authentication, access control,
-         encryption) needs certificates and governance/permissions
-         documents; configure it under <Security> when the capture network
-         is shared with other equipment. Biometric templates never cross
-         the wire (only scores and subject ids do), but subject ids are
-         personal data. -->
+    <!-- Security: when the capture network is shared with other
+         equipment, run every participant under DDS Security
+         (authentication, access control, encryption). Do not configure
+         it here: deploy/security/gait-security-kit makes one identity per
+         participant, with a <Security> fragment to append to this file in
+         CYCLONEDDS_URI (deploy/security/README.md). Biometric templates
+         never cross the wire, but frames are biometric data and results
+         name people. -->
     <Tracing>
       <!-- warnings and errors of Cyclone itself go to gaitd's stderr
            (the journal under systemd) -->

@@ -431,3 +431,43 @@ dds_entity_t it_gaitd_with_population(it_daemon *d, const it_env *e, gc_ctx *ctx
     it_enroll_population(ctx, paths, n, ids);
     return it_result_reader(ctx);
 }
+
+int it_kit(char *out, size_t cap, const char *const *args)
+{
+    static char script[IT_PATH_MAX + 64];
+    const char *src = getenv("GAIT_SOURCE_ROOT");
+    if (!src)
+        it_fail("GAIT_SOURCE_ROOT is not set: no deploy/security/gait-security-kit");
+    if (system("command -v openssl >/dev/null 2>&1") != 0)
+        it_skip("no openssl command (Debian package openssl): no DDS Security kit can be made");
+    snprintf(script, sizeof script, "%s/deploy/security/gait-security-kit", src);
+    const char *argv[24] = { "/bin/bash", script };
+    size_t n = 2;
+    for (size_t i = 0; args[i] && n < 23; i++)
+        argv[n++] = args[i];
+    argv[n] = NULL;
+    static char o[16384], err[8192];
+    int rc = it_run(argv, 60, o, sizeof o, err, sizeof err);
+    if (err[0])
+        fprintf(stderr, "%s", err);
+    if (out)
+        snprintf(out, cap, "%s", o);
+    return rc;
+}
+
+void it_kit_must(const char *const *args)
+{
+    char out[4096];
+    if (it_kit(out, sizeof out, args) != 0)
+        it_fail("gait-security-kit %s %s failed", args[0], args[1] ? args[1] : "");
+    fputs(out, stderr);
+}
+
+void it_kit_uri(char *out, size_t cap, const it_env *e, const char *kit, const char *name,
+                const char *fragment)
+{
+    int n = snprintf(out, cap, "%s,file://%s/%s/%s", e->uri, kit, name,
+                     fragment ? fragment : "cyclonedds.xml");
+    if (n < 0 || (size_t)n >= cap)
+        it_fail("CYCLONEDDS_URI of %s/%s: too long", kit, name);
+}

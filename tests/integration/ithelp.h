@@ -97,4 +97,16 @@ int it_in_list(char (*ids)[64], int n, const char *id);
  * added, capture stdout; returns the exit code. */
 int it_gait(const it_env *e, double timeout_s, char *out, size_t cap, ...);
 
+/* DDS Security with the site kit (deploy/security/gait-security-kit, from
+ * $GAIT_SOURCE_ROOT): `gait-security-kit ARGS...` (NULL-terminated), its
+ * exit code; stdout into out (may be NULL), stderr to ours. Skips the test
+ * (exit 77) when the machine has no openssl command. */
+int it_kit(char *out, size_t cap, const char *const *args);
+/* The same, failing the test unless it exits 0. */
+void it_kit_must(const char *const *args);
+/* CYCLONEDDS_URI of a kit identity: e->uri, then kit/name/fragment
+ * (fragment NULL: cyclonedds.xml). */
+void it_kit_uri(char *out, size_t cap, const it_env *e, const char *kit, const char *name,
+                const char *fragment);
+
 #endif

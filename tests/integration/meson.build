@@ -28,6 +28,7 @@ if is_variable('gaitd_exe')
     ['reload', 'it_reload.c', 58, 120, []],
     ['refine_late', 'it_refine_late.c', 57, 150, []],
     ['own_baseline', 'it_own_baseline.c', 56, 150, []],
+    ['security', 'it_security.c', 73, 150, []],
   ]
   foreach t : it_tests
     exe = executable('it_' + t[0], t[1],
@@ -35,9 +36,11 @@ if is_variable('gaitd_exe')
     test('integration_' + t[0], exe,
       args : [gaitd_exe, gait_exe, t[2].to_string()],
       env : test_env,
-      # all but the demo (minutes when instrumented) run again under the
+      # all but the demo (minutes when instrumented) and the DDS Security
+      # test (its time goes to the handshakes inside Cyclone's uninstrumented
+      # plugins; gaitd's code paths are the plain ones) run again under the
       # sanitizers (deploy/bootstrap.sh test)
-      suite : t[0] == 'demo' ? ['integration'] : ['integration', 'sanitize'],
+      suite : t[0] in ['demo', 'security'] ? ['integration'] : ['integration', 'sanitize'],
       timeout : t[3],
       depends : [gaitd_exe, gait_exe])
   endforeach

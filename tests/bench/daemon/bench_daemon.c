@@ -52,6 +52,10 @@
  * 10 ms tick (else the publisher did not keep 100 Hz) */
 #define LATE_BOUND_S 0.5
 
+/* "secure_" before every name when the run is under DDS Security (argument
+ * 4 "secure": the site kit's governance, every sample encrypted) */
+static const char *pfx = "";
+
 static long vmrss_kb(pid_t pid)
 {
     char p[64], line[256];
@@ -398,6 +402,27 @@ int main(int argc, char **argv)
     double t_begin = it_now();
     char dir[IT_PATH_MAX], state[IT_STATE_MAX];
     it_state_tmpdir(dir, state, "bench");
+    /* Under DDS Security (argument 4 "secure"): gaitd and this publisher
+     * take identities of a kit made for the run; the rest is the plain
+     * run's, so that the two compare. */
+    static char gaitd_uri[3 * IT_PATH_MAX], kit[IT_PATH_MAX + 16];
+    if (argc > 4 && !strcmp(argv[4], "secure")) {
+        pfx = "secure_";
+        char dom[16];
+        snprintf(dom, sizeof dom, "%d", e.domain);
+        snprintf(kit, sizeof kit, "%s/kit", dir);
+        it_kit_must((const char *const[]){ "init", kit, "--domains", dom, "--days", "2", NULL });
+        it_kit_must((const char *const[]){ "add", kit, "gaitd", "gaitd", NULL });
+        it_kit_must((const char *const[]){ "add", kit, "capture,operator", "bench", NULL });
+        it_kit_uri(gaitd_uri, sizeof gaitd_uri, &e, kit, "gaitd", NULL);
+        char pub_uri[3 * IT_PATH_MAX];
+        it_kit_uri(pub_uri, sizeof pub_uri, &e, kit, "bench", NULL);
+        size_t ul = strlen(pub_uri);
+        if (ul >= sizeof e.uri)
+            it_fail("CYCLONEDDS_URI too long for the secure run");
+        memcpy(e.uri, pub_uri, ul + 1);
+        setenv("CYCLONEDDS_URI", e.uri, 1);
+    }
 
     for (int k = 0; k < N_WALKERS; k++) {
         gait_trial *t = NULL;
@@ -417,7 +442,11 @@ int main(int argc, char **argv)
         /* BENCH_GAITD_SET="name=value": one more option (profiling runs) */
         const char *set = getenv("BENCH_GAITD_SET");
         const char *extra[] = { "--max_streams", caps[c], set ? "--set" : NULL, set, NULL };
+        if (gaitd_uri[0])
+            setenv("CYCLONEDDS_URI", gaitd_uri, 1);
         it_daemon_start(&d, e.gaitd, e.domain, state, extra);
+        if (gaitd_uri[0])
+            setenv("CYCLONEDDS_URI", e.uri, 1);
         it_sleep(0.3);
         if (it_daemon_alive(&d)) {
             max_streams = atol(caps[c]);
@@ -640,9 +669,9 @@ int main(int argc, char **argv)
         double sp50 = pct(R.step0.v, R.step0.n, 50), sp99 = pct(R.step0.v, R.step0.n, 99);
         size_t sn = R.step0.n;
         pthread_mutex_unlock(&R.mu);
-        printf("{\"name\":\"daemon_ingest\",\"streams\":%ld,\"rate_hz\":%.0f,\"value\":%.1f,"
+        printf("{\"name\":\"%sdaemon_ingest\",\"streams\":%ld,\"rate_hz\":%.0f,\"value\":%.1f,"
                "\"unit\":\"frames/s\",\"sent\":%llu,\"accepted\":%llu,\"write_errors\":%llu,",
-               n, RATE_HZ, fps, (unsigned long long)sent, acc, (unsigned long long)werr);
+               pfx, n, RATE_HZ, fps, (unsigned long long)sent, acc, (unsigned long long)werr);
         print_rejected_delta(&s0, &s1);
         printf(",\"publisher_threads\":%d,\"publisher_late_max_s\":%.3f,\"late_bound_s\":%.1f,\"lossless\":%s,\"rss_kb\":%ld,"
                "\"publisher_rss_kb\":%ld,\"results\":%zu,",
@@ -711,14 +740,14 @@ int main(int argc, char **argv)
     it_sleep(0.5);
     atomic_store(&R.stop, 1);
     pthread_join(th, NULL);
-    printf("{\"name\":\"daemon_max_streams_lossless\",\"value\":%ld,\"unit\":\"streams\","
+    printf("{\"name\":\"%sdaemon_max_streams_lossless\",\"value\":%ld,\"unit\":\"streams\","
            "\"rate_hz\":%.0f,\"frames_per_s\":%.1f,\"target\":%d,\"max_streams_config\":%ld}\n",
-           best_n, RATE_HZ, best_fps, TARGET_STREAMS, max_streams);
+           pfx, best_n, RATE_HZ, best_fps, TARGET_STREAMS, max_streams);
     if (!isnan(tgt_p99)) {
-        printf("{\"name\":\"stride_result_latency_p50_at_1000_streams\",");
+        printf("{\"name\":\"%sstride_result_latency_p50_at_1000_streams\",", pfx);
         print_num("value", tgt_p50);
         printf(",\"unit\":\"ms\",\"lossless\":%s}\n", tgt_lossless ? "true" : "false");
-        printf("{\"name\":\"stride_result_latency_p99_at_1000_streams\",");
+        printf("{\"name\":\"%sstride_result_latency_p99_at_1000_streams\",", pfx);
         print_num("value", tgt_p99);
         printf(",\"unit\":\"ms\",\"target\":10,\"lossless\":%s}\n", tgt_lossless ? "true" : "false");
     }
@@ -732,14 +761,14 @@ int main(int argc, char **argv)
                  { "refined_result_latency_p50", 1, 50 }, { "refined_result_latency_p99", 1, 99 } };
     for (size_t i = 0; i < sizeof rows / sizeof rows[0]; i++) {
         lat *l = rows[i].which == 0 ? &R.l0 : rows[i].which == 1 ? &R.l1 : &R.lt;
-        printf("{\"name\":\"%s\",", rows[i].name);
+        printf("{\"name\":\"%s%s\",", pfx, rows[i].name);
         print_num("value", pct(l->v, l->n, rows[i].p));
         printf(",\"unit\":\"ms\",\"n\":%zu%s}\n", l->n,
                rows[i].which == 0 ? ",\"note\":\"all steps of the ramp\""
                : rows[i].which == 2 ? ",\"note\":\"gaitd latency_ms + transport to this reader\""
                                     : "");
     }
-    printf("{\"name\":\"daemon_rss_per_stream\",");
+    printf("{\"name\":\"%sdaemon_rss_per_stream\",", pfx);
     print_num("value", rss_slope_kb);
     printf(",\"unit\":\"kB\",\"rss0_kb\":%ld}\n", rss0);
     fflush(stdout);
@@ -749,7 +778,7 @@ int main(int argc, char **argv)
     free(R.step0.v);
     double el;
     int ds = it_daemon_stop(&d, SIGTERM, 10, &el);
-    printf("{\"name\":\"daemon_sigterm_exit\",\"value\":%.3f,\"unit\":\"s\",\"status\":%d}\n", el,
+    printf("{\"name\":\"%sdaemon_sigterm_exit\",\"value\":%.3f,\"unit\":\"s\",\"status\":%d}\n", pfx, el,
            ds >= 0 && WIFEXITED(ds) ? WEXITSTATUS(ds) : -1);
     /* gaitd logs the CPU time of its kinematic results at stop */
     {
@@ -765,7 +794,7 @@ int main(int argc, char **argv)
         }
         if (lf)
             fclose(lf);
-        printf("{\"name\":\"stride_result_cpu\",");
+        printf("{\"name\":\"%sstride_result_cpu\",", pfx);
         print_num("value", mean);
         printf(",\"unit\":\"us\",");
         print_num("max_us", mx);

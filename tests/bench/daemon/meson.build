@@ -10,4 +10,11 @@ if is_variable('it_dep')
     env : test_env,
     suite : ['bench', 'daemon'],
     timeout : 120)
+  # The same under DDS Security (the site kit's governance: discovery and
+  # every sample encrypted, submessages signed); names prefixed secure_.
+  benchmark('bench_daemon_secure', bench_daemon,
+    args : [gaitd_exe, gait_exe, '71', 'secure'],
+    env : test_env,
+    suite : ['bench', 'daemon'],
+    timeout : 120)
 endif
