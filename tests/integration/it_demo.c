@@ -59,20 +59,17 @@ int main(int argc, char **argv)
     if (!strstr(out, "\"gps_deg\":") || strstr(sum, "\"refused_walks\":0") == NULL)
         it_fail("deviation scores missing or walks refused:\n%s", out);
     /* --report: the first enrolled walker's report, its plots embedded */
-    FILE *rf = fopen(report, "r");
-    if (!rf)
-        it_fail("gait demo --report wrote no %s", report);
     static char html[1 << 20];
-    size_t hn = fread(html, 1, sizeof html - 1, rf);
-    fclose(rf);
-    html[hn] = 0;
+    long hn = it_read_text(report, html, sizeof html);
+    if (hn < 0)
+        it_fail("gait demo --report wrote no %s", report);
     remove(report);
     int imgs = 0;
     for (const char *q = html; (q = strstr(q, "data:image/png;base64,")) != NULL; q++)
         imgs++;
     if (!strstr(html, "<title>gait demo: ") || imgs < 5)
         it_fail("the demo's report has %d plots: %.200s", imgs, html);
-    it_log("demo --report: %zu bytes, %d plots", hn, imgs);
+    it_log("demo --report: %ld bytes, %d plots", hn, imgs);
 
     const char *gd = getenv("GAIT_DATA");
     char kin[IT_PATH_MAX];

@@ -292,11 +292,7 @@ int main(int argc, char **argv)
                 wrongup_strides, good_strides);
     {
         static char logbuf[1 << 20];
-        FILE *lf = fopen(d.log_path, "r");
-        size_t nl = lf ? fread(logbuf, 1, sizeof logbuf - 1, lf) : 0;
-        if (lf)
-            fclose(lf);
-        logbuf[nl] = '\0';
+        it_read_text(d.log_path, logbuf, sizeof logbuf);
         const char *w1 = strstr(logbuf, "stream wrongup/0: its StreamInfo.up_axis is contradicted");
         if (!w1)
             it_fail("gaitd did not say the wrong vertical of wrongup/0");

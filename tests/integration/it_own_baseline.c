@@ -221,11 +221,7 @@ int main(int argc, char **argv)
         it_fail("gait report --identify: %.400s", ri ? ri : rep);
     /* and the page says it */
     static char page[1 << 16];
-    FILE *hf = fopen(html, "rb");
-    size_t hn = hf ? fread(page, 1, sizeof page - 1, hf) : 0;
-    if (hf)
-        fclose(hf);
-    page[hn] = 0;
+    it_read_text(html, page, sizeof page);
     if (!strstr(page, "<h2>Identification</h2>") ||
         !strstr(page, "Recognised by gaitd's gallery as <b>walker01</b>"))
         it_fail("%s: no identification of walker01", html);

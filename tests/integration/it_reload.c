@@ -25,11 +25,7 @@ static int log_has(const char *log, const char *needle, double timeout_s)
     double t0 = it_now();
     static char buf[1 << 20];
     do {
-        FILE *f = fopen(log, "r");
-        size_t n = f ? fread(buf, 1, sizeof buf - 1, f) : 0;
-        if (f)
-            fclose(f);
-        buf[n] = '\0';
+        it_read_text(log, buf, sizeof buf);
         if (strstr(buf, needle))
             return 1;
         it_sleep(0.1);

@@ -59,14 +59,11 @@ static int gait(char *out, size_t out_cap, char *err, size_t err_cap, const char
 
 static char *slurp(const char *path, size_t *len)
 {
-    FILE *f = fopen(path, "rb");
-    if (!f)
-        it_fail("open %s", path);
     static char buf[1 << 16];
-    size_t n = fread(buf, 1, sizeof buf - 1, f);
-    fclose(f);
-    buf[n] = 0;
-    *len = n;
+    long n = it_read_text(path, buf, sizeof buf);
+    if (n < 0)
+        it_fail("open %s", path);
+    *len = (size_t)n;
     return buf;
 }
 

@@ -469,6 +469,18 @@ int it_daemon_stop(it_daemon *d, int sig, double timeout_s, double *elapsed)
     }
 }
 
+long it_read_text(const char *path, char *buf, size_t cap)
+{
+    buf[0] = '\0';
+    FILE *f = fopen(path, "rb");
+    if (!f)
+        return -1;
+    size_t n = fread(buf, 1, cap - 1, f);
+    fclose(f);
+    buf[n] = '\0';
+    return (long)n;
+}
+
 void it_daemon_dump_log(const it_daemon *d, size_t max_bytes)
 {
     FILE *f = fopen(d->log_path, "rb");

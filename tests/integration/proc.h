@@ -36,6 +36,9 @@ void it_tmpdir(char *out, size_t cap, const char *tag);
 /* it_tmpdir, and its subfolder "state" (0700) for gaitd's --state_dir. */
 #define IT_STATE_MAX (IT_PATH_MAX + 16)
 void it_state_tmpdir(char dir[IT_PATH_MAX], char state[IT_STATE_MAX], const char *tag);
+/* The file's first cap - 1 bytes into buf, NUL-terminated: their number,
+ * -1 (buf "") when it cannot be opened. */
+long it_read_text(const char *path, char *buf, size_t cap);
 /* rm -rf of a directory we created. */
 void it_rmtree(const char *dir);
 
