@@ -63,6 +63,10 @@ int gait_trial_create(gait_trial **out, size_t n_frames, size_t n_points,
 void gait_trial_free(gait_trial *t);
 /* Deep copy. */
 int gait_trial_clone(const gait_trial *t, gait_trial **out, gait_error *err);
+/* Deep copy with n_extra more points after t's (unmeasured, NaN, labelled
+ * P<index> until set): a working copy to which derived points are added. */
+int gait_trial_clone_points(const gait_trial *t, size_t n_extra, gait_trial **out,
+                            gait_error *err);
 
 size_t gait_trial_n_frames(const gait_trial *t);
 size_t gait_trial_n_points(const gait_trial *t);

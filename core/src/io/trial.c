@@ -118,13 +118,27 @@ void gait_trial_free(gait_trial *t)
 
 int gait_trial_clone(const gait_trial *t, gait_trial **out, gait_error *err)
 {
+    return gait_trial_clone_points(t, 0, out, err);
+}
+
+int gait_trial_clone_points(const gait_trial *t, size_t n_extra, gait_trial **out,
+                            gait_error *err)
+{
     if (!t || !out)
         return gait_error_set(err, GAIT_EINVAL, "gait_trial_clone: NULL argument");
+    if (n_extra > GAIT_TRIAL_MAX_POINTS)
+        return gait_error_set(err, GAIT_ERANGE, "gait_trial_clone: %zu extra points", n_extra);
     gait_trial *c = NULL;
-    int rc = gait_trial_create(&c, t->n_frames, t->n_points, t->rate, err);
+    const size_t np = t->n_points + n_extra;
+    int rc = gait_trial_create(&c, t->n_frames, np, t->rate, err);
     if (rc)
         return rc;
-    memcpy(c->xyz, t->xyz, t->n_frames * t->n_points * 3 * sizeof *t->xyz);
+    if (n_extra == 0)
+        memcpy(c->xyz, t->xyz, t->n_frames * t->n_points * 3 * sizeof *t->xyz);
+    else
+        for (size_t f = 0; f < t->n_frames; f++)
+            memcpy(c->xyz + f * np * 3, t->xyz + f * t->n_points * 3,
+                   t->n_points * 3 * sizeof *t->xyz);
     memcpy(c->labels, t->labels, t->n_points * sizeof *t->labels);
     if (t->n_points)
         memcpy(c->kinds, t->kinds, t->n_points);

@@ -261,16 +261,10 @@ static int kad_trial(const gait_trial *t, const char *name, gait_trial **out, in
         return GAIT_OK;
     const size_t nf = gait_trial_n_frames(t), np = gait_trial_n_points(t);
     gait_trial *w = NULL;
-    int rc = gait_trial_create(&w, nf, np + (size_t)add, gait_trial_rate(t), err);
+    int rc = gait_trial_clone_points(t, (size_t)add, &w, err);
     if (rc != GAIT_OK)
         return rc;
     double *x = gait_trial_xyz(w);
-    for (size_t f = 0; f < nf; f++)
-        memcpy(x + f * (np + (size_t)add) * 3, gait_trial_point(t, f, 0), np * 3 * sizeof(double));
-    for (size_t i = 0; i < np && rc == GAIT_OK; i++) {
-        rc = gait_trial_set_label(w, i, gait_trial_label(t, i), err);
-        gait_trial_set_point_kind(w, i, gait_trial_point_kind(t, i));
-    }
     size_t next = np;
     for (int s = 0; s < 2 && rc == GAIT_OK; s++)
         if (kad[s] && id[s][3] < 0) {
@@ -281,17 +275,7 @@ static int kad_trial(const gait_trial *t, const char *name, gait_trial **out, in
         gait_trial_free(w);
         return rc;
     }
-    gait_trial_measures m;
-    gait_trial_measures_get(t, &m);
-    gait_trial_set_measures(w, &m);
-    double mass, height;
-    gait_trial_subject(t, &mass, &height);
-    gait_trial_set_subject(w, mass, height);
-    int up_sign, up_axis = gait_trial_up_axis(t, &up_sign);
-    gait_trial_set_up_axis(w, up_axis, up_sign);
     gait_trial_set_name(w, name);
-    gait_trial_set_source(w, gait_trial_source(t));
-    gait_trial_set_start_time(w, gait_trial_start_time(t));
     for (int s = 0; s < 2; s++) {
         if (!kad[s])
             continue;

@@ -97,6 +97,22 @@ static void test_trial(void **state)
     assert_true(gait_trial_plate_const(c, 1)[39].force[2] == 700.0);
     assert_int_equal((int)gait_trial_n_events(c), 2);
     gait_trial_free(c);
+    /* with points added: every frame's old points where they were, the new
+     * ones unmeasured and P-labelled, the rest (plates, events) copied */
+    gait_trial_xyz(t)[(7 * 3 + 2) * 3 + 1] = 0.25;
+    gait_trial_xyz(t)[(9 * 3 + 0) * 3 + 2] = -1.5;
+    assert_int_equal(gait_trial_clone_points(t, 2, &c, &e), 0);
+    assert_int_equal((int)gait_trial_n_points(c), 5);
+    assert_int_equal((int)gait_trial_n_frames(c), 10);
+    assert_true(gait_trial_point(c, 7, 2)[1] == 0.25);
+    assert_true(gait_trial_point(c, 9, 0)[2] == -1.5);
+    assert_true(isnan(gait_trial_point(c, 9, 3)[0]) && isnan(gait_trial_point(c, 0, 4)[2]));
+    assert_string_equal(gait_trial_label(c, 1), "Bob:LASI");
+    assert_string_equal(gait_trial_label(c, 4), "P5");
+    assert_true(gait_trial_plate_const(c, 1)[39].force[2] == 700.0);
+    assert_int_equal((int)gait_trial_n_events(c), 2);
+    gait_trial_free(c);
+    assert_int_equal(gait_trial_clone_points(t, (size_t)GAIT_TRIAL_MAX_POINTS + 1, &c, &e), GAIT_ERANGE);
     gait_trial_free(t);
     gait_trial_free(NULL);
 }
