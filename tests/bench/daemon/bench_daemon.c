@@ -53,7 +53,9 @@
 #define LATE_BOUND_S 0.5
 
 /* "secure_" before every name when the run is under DDS Security (argument
- * 4 "secure": the site kit's governance, every sample encrypted) */
+ * 4 "secure": the site kit's governance, every sample encrypted and its
+ * submessages signed; "secure-payload", names "secure_payload_": the
+ * frames' submessages not signed) */
 static const char *pfx = "";
 
 static long vmrss_kb(pid_t pid)
@@ -406,12 +408,16 @@ int main(int argc, char **argv)
      * take identities of a kit made for the run; the rest is the plain
      * run's, so that the two compare. */
     static char gaitd_uri[3 * IT_PATH_MAX], kit[IT_PATH_MAX + 16];
-    if (argc > 4 && !strcmp(argv[4], "secure")) {
-        pfx = "secure_";
+    if (argc > 4 && (!strcmp(argv[4], "secure") || !strcmp(argv[4], "secure-payload"))) {
+        /* secure-payload: the kit's --frames payload (the frames' payload
+         * encrypted, their reliability submessages not signed) */
+        const int light = !strcmp(argv[4], "secure-payload");
+        pfx = light ? "secure_payload_" : "secure_";
         char dom[16];
         snprintf(dom, sizeof dom, "%d", e.domain);
         snprintf(kit, sizeof kit, "%s/kit", dir);
-        it_kit_must((const char *const[]){ "init", kit, "--domains", dom, "--days", "2", NULL });
+        it_kit_must((const char *const[]){ "init", kit, "--domains", dom, "--days", "2", "--frames",
+                                           light ? "payload" : "full", NULL });
         it_kit_must((const char *const[]){ "add", kit, "gaitd", "gaitd", NULL });
         it_kit_must((const char *const[]){ "add", kit, "capture,operator", "bench", NULL });
         it_kit_uri(gaitd_uri, sizeof gaitd_uri, &e, kit, "gaitd", NULL);

@@ -17,4 +17,11 @@ if is_variable('it_dep')
     env : test_env,
     suite : ['bench', 'daemon'],
     timeout : 120)
+  # ... with the kit's --frames payload (the frames' reliability
+  # submessages not signed).
+  benchmark('bench_daemon_secure_payload', bench_daemon,
+    args : [gaitd_exe, gait_exe, '74', 'secure-payload'],
+    env : test_env,
+    suite : ['bench', 'daemon'],
+    timeout : 120)
 endif
