@@ -113,14 +113,22 @@ int main(int argc, char **argv)
     snprintf(dom, sizeof dom, "%d", env.domain);
     snprintf(kit, sizeof kit, "%s/kit", dir);
     snprintf(other, sizeof other, "%s/other", dir);
-    it_kit_must((const char *const[]){ "init", kit, "--domains", dom, "--days", "2", NULL });
-    it_kit_must((const char *const[]){ "add", kit, "gaitd", "gaitd", NULL });
-    it_kit_must((const char *const[]){ "add", kit, "capture", "cam1", NULL });
-    it_kit_must((const char *const[]){ "add", kit, "operator", "desk", NULL });
-    it_kit_must((const char *const[]){ "add", kit, "monitor", "wall", "--days", "1", NULL });
+    /* the site's CA keys encrypted under a passphrase */
+    setenv("GAIT_IT_KIT_PASS", "it-security passphrase", 1);
+    const char *pass = "env:GAIT_IT_KIT_PASS";
+    it_kit_must((const char *const[]){ "init", kit, "--domains", dom, "--days", "2", "--ca-pass",
+                                       pass, NULL });
+    it_kit_must((const char *const[]){ "add", kit, "gaitd", "gaitd", "--ca-pass", pass, NULL });
+    it_kit_must((const char *const[]){ "add", kit, "capture", "cam1", "--ca-pass", pass, NULL });
+    it_kit_must((const char *const[]){ "add", kit, "operator", "desk", "--ca-pass", pass, NULL });
+    it_kit_must((const char *const[]){ "add", kit, "monitor", "wall", "--days", "1", "--ca-pass",
+                                       pass, NULL });
+    if (it_kit(out, sizeof out, (const char *const[]){ "add", kit, "operator", "nopass", NULL }) != 1)
+        it_fail("the kit signed without its CA passphrase");
     it_kit_must((const char *const[]){ "init", other, "--domains", dom, NULL });
     it_kit_must((const char *const[]){ "add", other, "operator", "desk", NULL });
-    if (it_kit(out, sizeof out, (const char *const[]){ "add", kit, "root", "x", NULL }) != 1)
+    if (it_kit(out, sizeof out,
+               (const char *const[]){ "add", kit, "root", "x", "--ca-pass", pass, NULL }) != 1)
         it_fail("the kit took an unknown role");
     if (it_kit(out, sizeof out, (const char *const[]){ "check", kit, NULL }) != 0)
         it_fail("gait-security-kit check: the new kit does not verify");
