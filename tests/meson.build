@@ -12,6 +12,19 @@ test_env.set('GAIT_BUILD_ROOT', meson.project_build_root())
 test_env.set('ASAN_OPTIONS', 'detect_leaks=1:abort_on_error=1')
 test_env.set('UBSAN_OPTIONS', 'print_stacktrace=1:halt_on_error=1')
 
+# The project's shell scripts (the bootstrap, CI, the DDS Security kit)
+# under shellcheck, every warning an error.
+shellcheck = find_program('shellcheck', required : false)
+if shellcheck.found()
+  test('shellcheck', shellcheck,
+    args : ['--severity=info', '--external-sources',
+            meson.project_source_root() / 'deploy' / 'bootstrap.sh',
+            meson.project_source_root() / '.ci' / 'run',
+            meson.project_source_root() / 'deploy' / 'security' / 'gait-security-kit'],
+    suite : ['unit'],
+    timeout : 60)
+endif
+
 subdir('common')
 subdir('unit')
 subdir('data')
