@@ -39,6 +39,7 @@ int gait_cmd_delete(int argc, char **argv);
 int gait_cmd_watch(int argc, char **argv);
 int gait_cmd_status(int argc, char **argv);
 int gait_cmd_replay(int argc, char **argv);
+int gait_cmd_bridge(int argc, char **argv);
 int gait_cmd_demo(int argc, char **argv);
 
 #endif

@@ -212,6 +212,18 @@ int gc_check_dds_config(int set_loopback, const char *cmd)
     return -1;
 }
 
+void gc_host_id(char *out, size_t cap)
+{
+    snprintf(out, cap, "host");
+    if (cap > 1 && gethostname(out, cap - 1) != 0)
+        snprintf(out, cap, "host");
+    out[cap - 1] = 0;
+    for (char *p = out; *p; p++)
+        if (!((*p >= 'a' && *p <= 'z') || (*p >= 'A' && *p <= 'Z') || (*p >= '0' && *p <= '9') ||
+              *p == '-' || *p == '.'))
+            *p = '-';
+}
+
 int gc_open(gc_ctx *c, const gc_opts *o, const char *cmd)
 {
     memset(c, 0, sizeof *c);
@@ -224,13 +236,8 @@ int gc_open(gc_ctx *c, const gc_opts *o, const char *cmd)
             fprintf(stderr, "gait %s: CYCLONEDDS_URI is unset: using %s\n", cmd,
                     getenv("CYCLONEDDS_URI"));
     }
-    char host[32] = "host";
-    gethostname(host, sizeof host - 1);
-    host[sizeof host - 1] = 0;
-    for (char *p = host; *p; p++)
-        if (!((*p >= 'a' && *p <= 'z') || (*p >= 'A' && *p <= 'Z') || (*p >= '0' && *p <= '9') ||
-              *p == '-' || *p == '.'))
-            *p = '-';
+    char host[32];
+    gc_host_id(host, sizeof host);
     snprintf(c->client_id, sizeof c->client_id, "gait-%s-%ld", host, (long)getpid());
     /* Request ids: unique across runs of the same pid (time-based start). */
     c->next_request_id = (uint64_t)gc_realtime_ns() / 1000u;

@@ -82,6 +82,8 @@ dds_entity_t gc_topic(gc_ctx *c, const dds_topic_descriptor_t *desc, const char 
 dds_entity_t gc_writer(gc_ctx *c, dds_entity_t topic, gc_qos kind);
 dds_entity_t gc_reader(gc_ctx *c, dds_entity_t topic, gc_qos kind);
 
+/* This machine's name, as ids take it ([A-Za-z0-9.-], "host" without one). */
+void gc_host_id(char *out, size_t cap);
 double gc_now(void);           /* monotonic seconds */
 int64_t gc_realtime_ns(void);  /* CLOCK_REALTIME */
 void gc_sleep(double s);

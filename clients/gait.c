@@ -27,6 +27,7 @@ static const struct {
     { "watch", gait_cmd_watch, "print live identification results" },
     { "status", gait_cmd_status, "gaitd's counters and health" },
     { "replay", gait_cmd_replay, "publish recorded trials as live capture streams" },
+    { "bridge", gait_cmd_bridge, "publish a live text stream of joint positions as a capture stream" },
     { "demo", gait_cmd_demo, "run the end-to-end demo on built-in defaults" },
 };
 

@@ -14,6 +14,8 @@ gait_client_srcs = files(
   'cmd_report.c',
   'cmd_daemon.c',
   'cmd_replay.c',
+  'cmd_bridge.c',
+  'bridgein.c',    # the text stream of `gait bridge` (also in its unit test and fuzz target)
   'cmd_demo.c',
   'ddsclient.c',   # shared DDS plumbing of the daemon commands, replay, demo
   'replay.c',      # the frame publisher behind `gait replay` and `gait demo`

@@ -26,20 +26,15 @@ static double frame_time(const gr_stream *s, unsigned loop, size_t f)
     return (double)loop * loop_len + (double)f * period;
 }
 
-static void fill_frame(gait_v1_Frame *fr, gait_v1_JointPosition *jbuf, double *last,
-                       const gr_stream *s, int64_t t0_ns)
+void gr_fill_joints(gait_v1_Frame *fr, gait_v1_JointPosition *jbuf, double *last, uint32_t mask,
+                    const double *xyz)
 {
-    const gc_frames *src = s->src;
-    size_t f = s->next_frame;
-    snprintf(fr->stream_id, sizeof fr->stream_id, "%s", s->id);
-    fr->seq = s->seq;
-    fr->capture_time_ns = t0_ns + (int64_t)llround(frame_time(s, s->loop, f) * 1e9);
     fr->valid_mask = 0;
     uint32_t n = 0;
     for (int j = 0; j < gait_v1_JOINT_COUNT; j++) {
-        if (!(src->joint_mask & (1u << j)))
+        if (!(mask & (1u << j)))
             continue;
-        const double *p = &src->xyz[(f * gait_v1_JOINT_COUNT + (size_t)j) * 3];
+        const double *p = &xyz[(size_t)j * 3];
         double *l = &last[j * 3];
         gait_v1_JointPosition *jp = &jbuf[n++];
         jp->joint = (gait_v1_Joint)j;
@@ -60,6 +55,37 @@ static void fill_frame(gait_v1_Frame *fr, gait_v1_JointPosition *jbuf, double *l
     fr->forces._maximum = 0;
     fr->forces._buffer = NULL;
     fr->forces._release = false;
+}
+
+void gr_stream_info(gait_v1_StreamInfo *si, const char *id, const char *system,
+                    const char *detail, double rate_hz, int up_axis, uint32_t joint_mask,
+                    const char *claimed)
+{
+    memset(si, 0, sizeof *si);
+    snprintf(si->stream_id, sizeof si->stream_id, "%s", id);
+    snprintf(si->source_system, sizeof si->source_system, "%s", system);
+    snprintf(si->source_detail, sizeof si->source_detail, "%.*s", gait_v1_NAME_LEN, detail);
+    si->frame_rate_hz = rate_hz;
+    si->up_axis = (gait_v1_Axis)up_axis;
+    si->forward_axis = gait_v1_AXIS_UNKNOWN;
+    si->length_unit = gait_v1_UNIT_METRE;
+    si->joint_mask = joint_mask;
+    si->neck_from_pelvis = false; /* deprecated: the pelvis axis is JOINT_PELVIS_UP */
+    si->has_forces = false;
+    snprintf(si->claimed_subject_id, sizeof si->claimed_subject_id, "%s", claimed);
+    si->model = gait_v1_MODEL_7_LINK;
+    si->prosthetic_side = gait_v1_SIDE_NONE;
+}
+
+static void fill_frame(gait_v1_Frame *fr, gait_v1_JointPosition *jbuf, double *last,
+                       const gr_stream *s, int64_t t0_ns)
+{
+    const gc_frames *src = s->src;
+    size_t f = s->next_frame;
+    snprintf(fr->stream_id, sizeof fr->stream_id, "%s", s->id);
+    fr->seq = s->seq;
+    fr->capture_time_ns = t0_ns + (int64_t)llround(frame_time(s, s->loop, f) * 1e9);
+    gr_fill_joints(fr, jbuf, last, src->joint_mask, &src->xyz[f * gait_v1_JOINT_COUNT * 3]);
 }
 
 int gr_run(gc_ctx *ctx, gr_stream *streams, size_t n, const gr_opts *o, gr_ready_fn ready,
@@ -86,23 +112,11 @@ int gr_run(gc_ctx *ctx, gr_stream *streams, size_t n, const gr_opts *o, gr_ready
 
     for (size_t k = 0; k < n; k++) {
         gait_v1_StreamInfo si;
-        memset(&si, 0, sizeof si);
-        snprintf(si.stream_id, sizeof si.stream_id, "%s", streams[k].id);
-        snprintf(si.source_system, sizeof si.source_system, "replay");
         const char *base = strrchr(streams[k].src->name, '/');
         base = base ? base + 1 : streams[k].src->name;
-        snprintf(si.source_detail, sizeof si.source_detail, "%.*s", gait_v1_NAME_LEN, base);
-        si.frame_rate_hz = streams[k].src->rate_hz;
-        si.up_axis = (gait_v1_Axis)streams[k].src->up_axis;
-        si.forward_axis = gait_v1_AXIS_UNKNOWN;
-        si.length_unit = gait_v1_UNIT_METRE;
-        si.joint_mask = streams[k].src->joint_mask;
-        si.neck_from_pelvis = false; /* deprecated: the pelvis axis is JOINT_PELVIS_UP */
-        si.has_forces = false;
-        snprintf(si.claimed_subject_id, sizeof si.claimed_subject_id, "%s",
-                 streams[k].claimed_subject);
-        si.model = gait_v1_MODEL_7_LINK;
-        si.prosthetic_side = gait_v1_SIDE_NONE;
+        gr_stream_info(&si, streams[k].id, "replay", base, streams[k].src->rate_hz,
+                       streams[k].src->up_axis, streams[k].src->joint_mask,
+                       streams[k].claimed_subject);
         dds_return_t wr = gait_proto_write(wi, &gait_v1_StreamInfo_desc, &si);
         if (wr < 0) {
             fprintf(stderr, "gait %s: StreamInfo of %s refused: %s\n", cmd, streams[k].id,

@@ -46,4 +46,14 @@ int gr_run(gc_ctx *ctx, gr_stream *streams, size_t n, const gr_opts *o, gr_ready
 /* Stop an ongoing gr_run at the next frame (signal handler safe). */
 void gr_request_stop(void);
 
+/* A stream's StreamInfo (metres, no forces, the 7-link model). */
+void gr_stream_info(gait_v1_StreamInfo *si, const char *id, const char *system,
+                    const char *detail, double rate_hz, int up_axis, uint32_t joint_mask,
+                    const char *claimed);
+/* fr's joints from xyz[gait_v1_JOINT_COUNT][3] (metres, NaN missing) for
+ * the joints of mask, into jbuf: a missing joint is invalid in valid_mask
+ * and carries its last position from last[JOINT_COUNT][3] (or 0). */
+void gr_fill_joints(gait_v1_Frame *fr, gait_v1_JointPosition *jbuf, double *last, uint32_t mask,
+                    const double *xyz);
+
 #endif

@@ -1,7 +1,8 @@
 # Fuzz targets with the libFuzzer entry point LLVMFuzzerTestOneInput
-# (fuzz_*.c): one per file reader (the subject files too), the static calibration, and three of gaitd's inputs (a
+# (fuzz_*.c): one per file reader (the subject files too), the static calibration, three of gaitd's inputs (a
 # capture system's StreamInfo and Frames, a client's StrideRecord, the
-# configuration), on the daemon's own code (gaitd_lib).
+# configuration), on the daemon's own code (gaitd_lib), and the text
+# stream of `gait bridge`.
 #   -Dfuzzing=true  (clang): built with -fsanitize=fuzzer; run them by hand,
 #                   e.g. ./fuzz_c3d -max_total_time=600 corpus/
 #   -Dfuzzing=false (default): linked with driver.c, which replays the
@@ -15,6 +16,7 @@ fuzz_daemon_targets = [
   ['frames', [meson.project_source_root() / 'clients' / 'synthwalk.c'], [gaitd_dep]],
   ['strides', [], [gaitd_dep]],
   ['config', [], [gaitd_dep]],
+  ['bridge', [meson.project_source_root() / 'clients' / 'bridgein.c'], [gaitproto_dep]],
 ]
 if get_option('fuzzing')
   if cc.get_id() != 'clang'

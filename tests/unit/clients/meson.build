@@ -6,3 +6,9 @@ test('cli_output', executable('test_cli_output', 'test_cli_output.c',
 test('cli_report', executable('test_cli_report', 'test_report.c',
     dependencies : [testutil_dep, m_dep]),
   depends : gait_exe, env : test_env, suite : ['unit', 'clients'], timeout : 120)
+# the text stream of `gait bridge` (clients/bridgein.c), parsed alone
+test('cli_bridgein', executable('test_bridgein',
+    'test_bridgein.c', meson.project_source_root() / 'clients' / 'bridgein.c',
+    include_directories : [gait_client_inc],
+    dependencies : [cmocka_dep, gaitproto_dep, m_dep]),
+  env : test_env, suite : ['unit', 'clients'], timeout : 30)

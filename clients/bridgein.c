@@ -1,0 +1,214 @@
+/* The text stream of `gait bridge` (see bridgein.h). Hand-written: one
+ * line of a few dozen numbers per frame at up to 1 kHz, parsed in place
+ * without allocating; strtod does the numbers. */
+#include "bridgein.h"
+
+#include <ctype.h>
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "gait_proto.h"
+
+static int fail(char *msg, size_t cap, const char *fmt, ...) __attribute__((format(printf, 3, 4)));
+static int fail(char *msg, size_t cap, const char *fmt, ...)
+{
+    if (msg && cap) {
+        va_list ap;
+        va_start(ap, fmt);
+        vsnprintf(msg, cap, fmt, ap);
+        va_end(ap);
+    }
+    return -1;
+}
+
+/* the line without its end (\n, \r\n) */
+static size_t trim_end(const char *s, size_t len)
+{
+    while (len && (s[len - 1] == '\n' || s[len - 1] == '\r'))
+        len--;
+    return len;
+}
+
+int gb_skip(const char *line, size_t len)
+{
+    len = trim_end(line, len);
+    size_t i = 0;
+    while (i < len && (line[i] == ' ' || line[i] == '\t'))
+        i++;
+    return i == len || line[i] == '#';
+}
+
+/* Fields of a line: [b, e) pairs, blanks around each trimmed. With sep
+ * ' ' a field is a run of non-blanks. At most cap; the count (cap + 1
+ * when there are more). */
+static int split(const char *s, size_t len, char sep, size_t *b, size_t *e, int cap)
+{
+    int n = 0;
+    size_t i = 0;
+    if (sep == ' ') {
+        while (i < len) {
+            while (i < len && (s[i] == ' ' || s[i] == '\t'))
+                i++;
+            if (i == len)
+                break;
+            size_t a = i;
+            while (i < len && s[i] != ' ' && s[i] != '\t')
+                i++;
+            if (n == cap)
+                return cap + 1;
+            b[n] = a;
+            e[n++] = i;
+        }
+        return n;
+    }
+    for (;;) {
+        size_t a = i;
+        while (i < len && s[i] != sep)
+            i++;
+        size_t z = i;
+        while (a < z && (s[a] == ' ' || s[a] == '\t'))
+            a++;
+        while (z > a && (s[z - 1] == ' ' || s[z - 1] == '\t'))
+            z--;
+        if (n == cap)
+            return cap + 1;
+        b[n] = a;
+        e[n++] = z;
+        if (i == len)
+            return n;
+        i++; /* past the separator: a trailing one makes an empty last field */
+    }
+}
+
+/* case-insensitive equality of s[0..n) and the NUL-terminated w */
+static int eq(const char *s, size_t n, const char *w)
+{
+    size_t k = 0;
+    for (; k < n && w[k]; k++)
+        if (tolower((unsigned char)s[k]) != tolower((unsigned char)w[k]))
+            return 0;
+    return k == n && !w[k];
+}
+
+int gb_header(gb_format *f, const char *line, size_t len, char *msg, size_t cap)
+{
+    memset(f, 0, sizeof *f);
+    f->time_col = -1;
+    f->scale = 1.0;
+    len = trim_end(line, len);
+    if (len > GB_LINE_MAX)
+        return fail(msg, cap, "header longer than %d bytes", GB_LINE_MAX);
+    f->sep = memchr(line, ',', len) ? ',' : memchr(line, ';', len) ? ';'
+             : memchr(line, '\t', len) ? '\t' : ' ';
+    size_t b[GB_COLS_MAX], e[GB_COLS_MAX];
+    int n = split(line, len, f->sep, b, e, GB_COLS_MAX);
+    if (n > GB_COLS_MAX)
+        return fail(msg, cap, "header: more than %d columns (time, frame and 3 per joint)",
+                    GB_COLS_MAX);
+    unsigned char seen[gait_v1_JOINT_COUNT] = { 0 }; /* axes named, bit per axis */
+    int frame_col = -1;
+    for (int c = 0; c < n; c++) {
+        const char *s = line + b[c];
+        size_t l = e[c] - b[c];
+        f->joint[c] = -1;
+        f->axis[c] = -1;
+        if (eq(s, l, "time") || eq(s, l, "t") || eq(s, l, "time_s")) {
+            if (f->time_col >= 0)
+                return fail(msg, cap, "header: column %d '%.*s': a second time column", c + 1,
+                            (int)l, s);
+            f->time_col = c;
+            continue;
+        }
+        if (eq(s, l, "frame")) {
+            if (frame_col >= 0)
+                return fail(msg, cap, "header: column %d: a second frame column", c + 1);
+            frame_col = c;
+            continue;
+        }
+        /* JOINT followed by one of . _ : and the axis */
+        int j = -1, ax = -1;
+        if (l >= 3 && (s[l - 2] == '.' || s[l - 2] == '_' || s[l - 2] == ':')) {
+            char a = (char)tolower((unsigned char)s[l - 1]);
+            ax = a == 'x' ? 0 : a == 'y' ? 1 : a == 'z' ? 2 : -1;
+            for (int k = 0; k < gait_v1_JOINT_COUNT && ax >= 0; k++)
+                if (eq(s, l - 2, gait_proto_joint_name((gait_v1_Joint)k)))
+                    j = k;
+        }
+        if (j < 0)
+            return fail(msg, cap,
+                        "header: column %d '%.*s' is not time, frame or JOINT.x|y|z (joints: "
+                        "pelvis, spine_mid, neck, head, shoulder_l|r, hip_l|r, knee_l|r, "
+                        "ankle_l|r, heel_l|r, toe_l|r, pelvis_up)",
+                        c + 1, l > 64 ? 64 : (int)l, s);
+        if (seen[j] & (1u << ax))
+            return fail(msg, cap, "header: column %d '%.*s' repeats a column", c + 1, (int)l, s);
+        seen[j] |= (unsigned char)(1u << ax);
+        f->joint[c] = (signed char)j;
+        f->axis[c] = (signed char)ax;
+    }
+    for (int j = 0; j < gait_v1_JOINT_COUNT; j++) {
+        if (seen[j] == 7)
+            f->joint_mask |= 1u << j;
+        else if (seen[j])
+            return fail(msg, cap, "header: %s lacks its %s column", gait_proto_joint_name((gait_v1_Joint)j),
+                        !(seen[j] & 1) ? "x" : !(seen[j] & 2) ? "y" : "z");
+    }
+    if (!f->joint_mask)
+        return fail(msg, cap, "header: no joint column (JOINT.x, JOINT.y, JOINT.z)");
+    f->n_cols = n;
+    return 0;
+}
+
+int gb_row_parse(const gb_format *f, const char *line, size_t len, gb_row *r, char *msg,
+                 size_t cap)
+{
+    len = trim_end(line, len);
+    if (len > GB_LINE_MAX)
+        return fail(msg, cap, "longer than %d bytes", GB_LINE_MAX);
+    size_t b[GB_COLS_MAX], e[GB_COLS_MAX];
+    int n = split(line, len, f->sep, b, e, GB_COLS_MAX);
+    if (n != f->n_cols)
+        return fail(msg, cap, "%s%d fields, the header has %d", n > GB_COLS_MAX ? "more than " : "",
+                    n > GB_COLS_MAX ? GB_COLS_MAX : n, f->n_cols);
+    r->t = NAN;
+    r->valid_mask = 0;
+    for (int j = 0; j < gait_v1_JOINT_COUNT; j++)
+        r->xyz[j][0] = r->xyz[j][1] = r->xyz[j][2] = NAN;
+    for (int c = 0; c < n; c++) {
+        if (f->joint[c] < 0 && c != f->time_col)
+            continue; /* the frame column */
+        const char *s = line + b[c];
+        size_t l = e[c] - b[c];
+        double v = NAN;
+        if (l && !eq(s, l, "nan") && !eq(s, l, "-")) {
+            char buf[64], *end = NULL;
+            if (l >= sizeof buf)
+                return fail(msg, cap, "field %d is %zu characters long", c + 1, l);
+            memcpy(buf, s, l);
+            buf[l] = '\0';
+            v = strtod(buf, &end);
+            if (end != buf + l || !isfinite(v)) {
+                char col[32] = "time";
+                if (c != f->time_col)
+                    snprintf(col, sizeof col, "%s.%c",
+                             gait_proto_joint_name((gait_v1_Joint)f->joint[c]), "xyz"[f->axis[c]]);
+                return fail(msg, cap, "field %d (%s) '%s' is not a finite number", c + 1, col, buf);
+            }
+        }
+        if (c == f->time_col) {
+            if (!isfinite(v))
+                return fail(msg, cap, "field %d: no time", c + 1);
+            r->t = v;
+        } else {
+            r->xyz[f->joint[c]][f->axis[c]] = v * f->scale;
+        }
+    }
+    for (int j = 0; j < gait_v1_JOINT_COUNT; j++)
+        if ((f->joint_mask & (1u << j)) && isfinite(r->xyz[j][0]) && isfinite(r->xyz[j][1]) &&
+            isfinite(r->xyz[j][2]))
+            r->valid_mask |= 1u << j;
+    return 0;
+}

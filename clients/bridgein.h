@@ -1,0 +1,57 @@
+/* The text stream of `gait bridge`: a capture system's joint positions, one
+ * frame per line, as a script around a vendor's SDK (Vicon DataStream,
+ * QTM RT, a Kinect body tracker) prints them into a pipe.
+ *
+ *   time,hip_l.x,hip_l.y,hip_l.z,knee_l.x,...        header: the columns
+ *   0.000,0.0912,0.8871,0.1204,0.1010,...            a frame per line
+ *
+ * Columns: `time` (or `t`, `time_s`: seconds, strictly increasing; optional),
+ * `frame` (ignored), and JOINT.x / JOINT.y / JOINT.z for each joint sent
+ * (also JOINT_x or JOINT:x; case-insensitive), JOINT one of gait/v1's
+ * joints (pelvis, spine_mid, neck, head, shoulder_l, shoulder_r, hip_l,
+ * hip_r, knee_l, knee_r, ankle_l, ankle_r, heel_l, heel_r, toe_l, toe_r,
+ * pelvis_up), each with its three axes. Fields are separated as the header
+ * is: by commas, semicolons, tabs, or else blanks. A missing value (an
+ * occluded joint) is an empty field, `nan` or `-`: that joint is then
+ * invalid in that frame. Empty lines and lines starting with '#' are
+ * skipped. No allocation: a format and a row are plain structs. */
+#ifndef GAIT_CLIENT_BRIDGEIN_H
+#define GAIT_CLIENT_BRIDGEIN_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "gait.h"
+
+#define GB_LINE_MAX 65536                           /* bytes per line */
+#define GB_COLS_MAX (2 + 3 * gait_v1_JOINT_COUNT)   /* time, frame, the joints */
+
+typedef struct gb_format {
+    int n_cols;
+    int time_col;                /* -1 when the stream has no time column */
+    signed char joint[GB_COLS_MAX]; /* joint of column c, -1 for time / frame */
+    signed char axis[GB_COLS_MAX];  /* 0..2 */
+    uint32_t joint_mask;         /* joints with their three columns */
+    char sep;                    /* ',', ';', '\t' or ' ' (runs of blanks) */
+    double scale;                /* metres per unit of the values (1: m) */
+} gb_format;
+
+typedef struct gb_row {
+    double t;                                  /* seconds; NaN without a time column */
+    double xyz[gait_v1_JOINT_COUNT][3];        /* metres; NaN where missing */
+    uint32_t valid_mask;                       /* joints with three finite values */
+} gb_row;
+
+/* 1 for a line to skip (empty, blank, '#' comment), else 0. */
+int gb_skip(const char *line, size_t len);
+
+/* The header line into f (f->scale set to 1): 0, or -1 with the reason
+ * (naming the column) in msg. */
+int gb_header(gb_format *f, const char *line, size_t len, char *msg, size_t cap);
+
+/* One data line into r (values times f->scale): 0, or -1 with the reason
+ * (naming the field and column) in msg; r is then unspecified. */
+int gb_row_parse(const gb_format *f, const char *line, size_t len, gb_row *r, char *msg,
+                 size_t cap);
+
+#endif

@@ -1,0 +1,304 @@
+/* gait bridge: a live text stream of joint positions (bridgein.h) as one
+ * capture stream: the way in for a capture system that gaitid has no DDS
+ * publisher for, through a script around the vendor's SDK. */
+#include <errno.h>
+#include <math.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include "gait_proto.h"
+
+#include "bridgein.h"
+#include "commands.h"
+#include "ddsclient.h"
+#include "replay.h"
+
+static void bridge_help(FILE *f)
+{
+    fprintf(f,
+            "usage: gait bridge --rate HZ [OPTIONS] [FILE|-]\n"
+            "Publish a live text stream of joint positions (standard input, or FILE) as one\n"
+            "capture stream: StreamInfo, then a Frame per line. A header line names the\n"
+            "columns: time (seconds, optional), frame (ignored), JOINT.x JOINT.y JOINT.z for\n"
+            "each joint sent (pelvis, spine_mid, neck, head, shoulder_l|r, hip_l|r, knee_l|r,\n"
+            "ankle_l|r, heel_l|r, toe_l|r, pelvis_up), separated by commas, semicolons, tabs\n"
+            "or blanks. An empty field, nan or - is a missing value (the joint is invalid in\n"
+            "that frame). A line that cannot be read is refused with its number and the\n"
+            "reason, counted, and the stream goes on.\n"
+            "  --rate HZ        the capture rate (StreamInfo.frame_rate_hz; required)\n"
+            "  --units U        m (default), mm or cm\n"
+            "  --up AXIS        the lab's vertical: +z (default: Vicon, QTM, Cortex), +y (Kinect,\n"
+            "                   OpenSim), -y, +x, ...\n"
+            "  --stream-id ID   the stream's id (default bridge-HOST-PID)\n"
+            "  --subject ID     StreamInfo.claimed_subject_id (an enrollment walk)\n"
+            "  --source NAME    StreamInfo.source_system (default \"bridge\")\n"
+            "  --pace / --no-pace  publish each frame at its time (default for a regular\n"
+            "                   FILE) or as it is read (default for a pipe: a live source\n"
+            "                   sets the pace; gaitd refuses frames far above --rate)\n"
+            "  --speed X        with --pace, X times the frames' own pace (default 1)\n"
+            "Exit 0 when frames were published, 1 when none was (or the header is wrong),\n"
+            "3 when no gaitd matched within the timeout.\n");
+    gc_common_help(f);
+}
+
+static volatile sig_atomic_t stop;
+static void on_signal(int sig)
+{
+    (void)sig;
+    stop = 1;
+}
+
+static int parse_up(const char *s, int *axis)
+{
+    int neg = 0;
+    if (*s == '+' || *s == '-')
+        neg = *s++ == '-';
+    if (s[0] == '\0' || s[1] != '\0')
+        return -1;
+    int k = s[0] == 'x' || s[0] == 'X' ? 0 : s[0] == 'y' || s[0] == 'Y' ? 1
+            : s[0] == 'z' || s[0] == 'Z' ? 2 : -1;
+    if (k < 0)
+        return -1;
+    *axis = gait_v1_AXIS_X_POS + 2 * k + neg;
+    return 0;
+}
+
+/* The reasons of the first refused lines are printed; the rest counted. */
+#define BRIDGE_SAY_MAX 10
+
+int gait_cmd_bridge(int argc, char **argv)
+{
+    const char *cmd = "bridge";
+    gc_opts o;
+    gc_opts_default(&o);
+    double rate = 0, scale = 1.0, speed = 1.0;
+    int up = gait_v1_AXIS_Z_POS, pace = -1;
+    const char *path = NULL, *stream_id = NULL, *subject = "", *source = "bridge";
+    for (int i = 1; i < argc; i++) {
+        const char *a = argv[i];
+        int c = gc_parse_common(&o, argc, argv, &i, cmd);
+        if (c < 0)
+            return GAIT_EXIT_USAGE;
+        if (c)
+            continue;
+        int has_val = i + 1 < argc;
+        if (!strcmp(a, "-h") || !strcmp(a, "--help")) {
+            bridge_help(stdout);
+            return GAIT_EXIT_OK;
+        } else if (!strcmp(a, "--rate") && has_val) {
+            if (gc_parse_double(argv[++i], 1, 10000, &rate, "--rate", cmd))
+                return GAIT_EXIT_USAGE;
+        } else if (!strcmp(a, "--units") && has_val) {
+            const char *u = argv[++i];
+            scale = !strcmp(u, "m") ? 1.0 : !strcmp(u, "mm") ? 1e-3 : !strcmp(u, "cm") ? 1e-2 : NAN;
+            if (isnan(scale)) {
+                fprintf(stderr, "gait %s: --units '%s': m, mm or cm\n", cmd, u);
+                return GAIT_EXIT_USAGE;
+            }
+        } else if (!strcmp(a, "--up") && has_val) {
+            if (parse_up(argv[++i], &up) != 0) {
+                fprintf(stderr, "gait %s: --up '%s': +x, -x, +y, -y, +z or -z\n", cmd, argv[i]);
+                return GAIT_EXIT_USAGE;
+            }
+        } else if (!strcmp(a, "--stream-id") && has_val) {
+            stream_id = argv[++i];
+        } else if (!strcmp(a, "--subject") && has_val) {
+            subject = argv[++i];
+        } else if (!strcmp(a, "--source") && has_val) {
+            source = argv[++i];
+        } else if (!strcmp(a, "--speed") && has_val) {
+            if (gc_parse_double(argv[++i], 0.01, 1000, &speed, "--speed", cmd))
+                return GAIT_EXIT_USAGE;
+        } else if (!strcmp(a, "--pace")) {
+            pace = 1;
+        } else if (!strcmp(a, "--no-pace")) {
+            pace = 0;
+        } else if ((a[0] == '-' && a[1]) || path) {
+            fprintf(stderr, "gait %s: unknown option, missing value or second input: %s\n", cmd, a);
+            return GAIT_EXIT_USAGE;
+        } else {
+            path = a;
+        }
+    }
+    if (rate <= 0) {
+        fprintf(stderr, "gait %s: give the capture rate, --rate HZ (see --help)\n", cmd);
+        return GAIT_EXIT_USAGE;
+    }
+    char id[64];
+    if (stream_id)
+        snprintf(id, sizeof id, "%s", stream_id);
+    else {
+        char host[32];
+        gc_host_id(host, sizeof host);
+        snprintf(id, sizeof id, "bridge-%s-%ld", host, (long)getpid());
+    }
+    if (!gc_valid_id(id) || (*subject && !gc_valid_id(subject)) || strlen(source) > 63 ||
+        !*source) {
+        fprintf(stderr, "gait %s: invalid --stream-id, --subject or --source\n", cmd);
+        return GAIT_EXIT_USAGE;
+    }
+    FILE *in = stdin;
+    const char *name = "standard input";
+    if (path && strcmp(path, "-") != 0) {
+        in = fopen(path, "r");
+        if (!in) {
+            fprintf(stderr, "gait %s: %s: %s\n", cmd, path, strerror(errno));
+            return GAIT_EXIT_NOTFOUND;
+        }
+        name = path;
+    }
+    if (pace < 0) {
+        struct stat sb;
+        pace = fstat(fileno(in), &sb) == 0 && S_ISREG(sb.st_mode);
+    }
+
+    int rc = GAIT_EXIT_FAIL;
+    char *line = NULL;
+    size_t cap = 0;
+    ssize_t len;
+    unsigned long long lineno = 0, refused = 0, sent = 0, werr = 0;
+    char msg[512];
+    gb_format fmt;
+    gb_row row;
+    /* the header: the first line that is not empty or a comment */
+    int have_header = 0;
+    while (!have_header && (len = getline(&line, &cap, in)) >= 0) {
+        lineno++;
+        if (gb_skip(line, (size_t)len))
+            continue;
+        if (gb_header(&fmt, line, (size_t)len, msg, sizeof msg) != 0) {
+            fprintf(stderr, "gait %s: %s, line %llu: %s\n", cmd, name, lineno, msg);
+            goto done;
+        }
+        have_header = 1;
+    }
+    if (!have_header) {
+        fprintf(stderr, "gait %s: %s: no header line (the column names) before the end\n", cmd,
+                name);
+        goto done;
+    }
+    fmt.scale = scale;
+    static const int legs[] = { gait_v1_JOINT_HIP_L, gait_v1_JOINT_HIP_R, gait_v1_JOINT_KNEE_L,
+                                gait_v1_JOINT_KNEE_R, gait_v1_JOINT_ANKLE_L,
+                                gait_v1_JOINT_ANKLE_R };
+    char lacking[128] = "";
+    for (size_t k = 0; k < sizeof legs / sizeof legs[0]; k++)
+        if (!(fmt.joint_mask & (1u << legs[k])))
+            snprintf(lacking + strlen(lacking), sizeof lacking - strlen(lacking), " %s",
+                     gait_proto_joint_name((gait_v1_Joint)legs[k]));
+    if (lacking[0] && !o.quiet)
+        fprintf(stderr, "gait %s: note: no columns for%s: gaitd finds strides from the hips, "
+                        "knees and ankles of both legs\n",
+                cmd, lacking);
+
+    gc_ctx ctx;
+    if (gc_open(&ctx, &o, cmd) != 0)
+        goto done;
+    dds_entity_t tf = gc_topic(&ctx, &gait_v1_Frame_desc, gait_proto_topic_name(GAIT_TOPIC_FRAME));
+    dds_entity_t ti = gc_topic(&ctx, &gait_v1_StreamInfo_desc,
+                               gait_proto_topic_name(GAIT_TOPIC_STREAM_INFO));
+    dds_entity_t wf = tf < 0 ? tf : gc_writer(&ctx, tf, GC_QOS_FRAME);
+    dds_entity_t wi = ti < 0 ? ti : gc_writer(&ctx, ti, GC_QOS_STREAMINFO);
+    if (wf < 0 || wi < 0)
+        goto close;
+    if (gc_wait_matched(wf, 0, o.timeout_s) != 0 || gc_wait_matched(wi, 0, o.timeout_s) != 0) {
+        rc = gc_no_daemon(&ctx, cmd);
+        goto close;
+    }
+    gait_v1_StreamInfo si;
+    const char *base = strrchr(name, '/');
+    gr_stream_info(&si, id, source, base ? base + 1 : name, rate, up, fmt.joint_mask, subject);
+    dds_return_t wr = gait_proto_write(wi, &gait_v1_StreamInfo_desc, &si);
+    if (wr < 0) {
+        fprintf(stderr, "gait %s: StreamInfo of %s refused: %s\n", cmd, id, dds_strretcode(wr));
+        goto close;
+    }
+    dds_wait_for_acks(wi, DDS_SECS(2));
+    /* no SA_RESTART: a signal ends a read that waits on a silent source */
+    struct sigaction sa;
+    memset(&sa, 0, sizeof sa);
+    sa.sa_handler = on_signal;
+    sigemptyset(&sa.sa_mask);
+    sigaction(SIGINT, &sa, NULL);
+    sigaction(SIGTERM, &sa, NULL);
+    signal(SIGPIPE, SIG_IGN);
+
+    gait_v1_Frame fr;
+    memset(&fr, 0, sizeof fr);
+    snprintf(fr.stream_id, sizeof fr.stream_id, "%s", id);
+    gait_v1_JointPosition jbuf[gait_v1_JOINT_COUNT];
+    double last[gait_v1_JOINT_COUNT * 3];
+    for (size_t k = 0; k < sizeof last / sizeof last[0]; k++)
+        last[k] = NAN;
+    int64_t t0_ns = 0;
+    double wall0 = 0, t_first = NAN, t_prev = NAN;
+    uint64_t seq = 1;
+    while (!stop && (len = getline(&line, &cap, in)) >= 0) {
+        lineno++;
+        if (gb_skip(line, (size_t)len))
+            continue;
+        int bad = gb_row_parse(&fmt, line, (size_t)len, &row, msg, sizeof msg) != 0;
+        if (!bad && fmt.time_col >= 0 && isfinite(t_prev) && !(row.t > t_prev)) {
+            snprintf(msg, sizeof msg, "time %.6f s is not after the previous frame's %.6f s",
+                     row.t, t_prev);
+            bad = 1;
+        }
+        if (bad) {
+            if (++refused <= BRIDGE_SAY_MAX)
+                fprintf(stderr, "gait %s: %s, line %llu refused: %s%s\n", cmd, name, lineno, msg,
+                        refused == BRIDGE_SAY_MAX ? " (further refusals only counted)" : "");
+            continue;
+        }
+        /* the frame's time: its own, else its number at the rate; the
+         * stream's clock starts at this machine's time of the first one */
+        double t = fmt.time_col >= 0 ? row.t : (double)(seq - 1) / rate;
+        if (sent == 0 && seq == 1) {
+            t0_ns = gc_realtime_ns();
+            wall0 = gc_now();
+            t_first = t;
+        }
+        if (pace) {
+            double wait = (t - t_first) / speed - (gc_now() - wall0);
+            if (wait > 0)
+                gc_sleep(wait);
+        }
+        t_prev = row.t;
+        fr.seq = seq++;
+        fr.capture_time_ns = t0_ns + (int64_t)llround((t - t_first) * 1e9);
+        gr_fill_joints(&fr, jbuf, last, fmt.joint_mask, &row.xyz[0][0]);
+        if (dds_write(wf, &fr) < 0)
+            werr++;
+        else
+            sent++;
+    }
+    if (ferror(in) && !stop)
+        fprintf(stderr, "gait %s: %s, after line %llu: %s\n", cmd, name, lineno, strerror(errno));
+    dds_write_flush(wf);
+    dds_wait_for_acks(wf, DDS_SECS(5));
+    /* the stream has ended: gaitd finishes it (its last stride) */
+    dds_dispose(wi, &si);
+    dds_unregister_instance(wi, &si);
+    dds_wait_for_acks(wi, DDS_SECS(2));
+    rc = sent ? GAIT_EXIT_OK : GAIT_EXIT_FAIL;
+    if (o.json) {
+        printf("{\"stream\":");
+        gc_json_str(stdout, id);
+        printf(",\"lines\":%llu,\"frames_sent\":%llu,\"lines_refused\":%llu,\"write_errors\":%llu,"
+               "\"interrupted\":%s}\n",
+               lineno, sent, refused, werr, stop ? "true" : "false");
+    } else if (!o.quiet) {
+        fprintf(stderr, "gait %s: %s: %llu frames published, %llu lines refused, %llu write errors%s\n",
+                cmd, id, sent, refused, werr, stop ? " (interrupted)" : "");
+    }
+close:
+    gc_close(&ctx);
+done:
+    free(line);
+    if (in != stdin)
+        fclose(in);
+    return rc;
+}

@@ -1,0 +1,62 @@
+/* Fuzz target: the text stream of `gait bridge` (clients/bridgein.c), as
+ * the command reads it: lines, the first one not skipped the header, the
+ * rest rows; every value of a parsed row finite or NaN, its valid joints
+ * within the header's. */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "bridgein.h"
+#include "fuzz.h"
+
+const char *const fuzz_corpus_dir = "-";
+const char *const fuzz_corpus_suffix = "-";
+const size_t fuzz_corpus_max = 0;
+const char fuzz_seed[] =
+    "# seed\n"
+    "time,hip_l.x,hip_l.y,hip_l.z,knee_l.x,knee_l.y,knee_l.z,ankle_r_x,ankle_r_y,ankle_r_z\n"
+    "0.00,0.1,0.9,0.2,0.1,0.5,0.2,0.3,0.1,0.2\n"
+    "0.01,0.1,0.9,,nan,0.5,-,0.3,0.1,0.2\n"
+    "0.02;1;2\n"
+    "0.03,1e308,1e-308,-0,0x1p3,1,2,3,4,5\n";
+const size_t fuzz_seed_len = sizeof fuzz_seed - 1;
+unsigned char *fuzz_extra_seed(size_t *len)
+{
+    *len = 0;
+    return NULL;
+}
+
+int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
+{
+    gb_format f;
+    gb_row r;
+    char msg[512];
+    int have = 0;
+    size_t i = 0;
+    while (i < size) {
+        const uint8_t *nl = memchr(data + i, '\n', size - i);
+        size_t len = nl ? (size_t)(nl - (data + i)) + 1 : size - i;
+        const char *line = (const char *)data + i;
+        i += len;
+        if (gb_skip(line, len))
+            continue;
+        if (!have) {
+            if (gb_header(&f, line, len, msg, sizeof msg) != 0)
+                return 0;
+            if (f.n_cols < 1 || f.n_cols > GB_COLS_MAX || !f.joint_mask)
+                abort();
+            f.scale = 1e-3;
+            have = 1;
+            continue;
+        }
+        if (gb_row_parse(&f, line, len, &r, msg, sizeof msg) != 0)
+            continue;
+        if ((r.valid_mask & ~f.joint_mask) || (f.time_col >= 0 && !isfinite(r.t)))
+            abort();
+        for (int j = 0; j < gait_v1_JOINT_COUNT; j++)
+            for (int a = 0; a < 3; a++)
+                if (isinf(r.xyz[j][a]))
+                    abort();
+    }
+    return 0;
+}

@@ -1,0 +1,224 @@
+/* Integration: `gait bridge`, a text stream of joints as a capture stream.
+ * Three synthetic walkers enrolled; walker 2's second walk published three
+ * ways: by `gait replay` of its file (the reference), by `gait bridge` of
+ * the same joints written as text (semicolons, millimetres, paced at 4x),
+ * which must give the reference's strides, decisions and scores, and by
+ * `gait bridge` of a damaged copy (tabs, metres: a comment, a line of
+ * garbage, a field that is no number, a time that goes back, an occluded
+ * joint), whose three bad lines are refused by number and counted while
+ * every good frame goes out and the walker is still found. A header naming
+ * an unknown column and a missing --rate are refused before any DDS. */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "gait/io.h"
+#include "gait_proto.h"
+
+#include "ithelp.h"
+
+#define N_WALKERS 3
+#define MAX_STRIDES 64
+
+typedef struct seen {
+    int n;                          /* final results */
+    double score[MAX_STRIDES];      /* top candidate's score by stride index */
+    char top[MAX_STRIDES][64];
+    int has[MAX_STRIDES];
+} seen;
+
+typedef struct runs {
+    seen ref, clean, dirty;
+} runs;
+
+static void on_result(const gait_v1_IdentifyResult *r, void *arg)
+{
+    runs *o = arg;
+    seen *s = !strncmp(r->stream_id, "ref-", 4)     ? &o->ref
+              : !strncmp(r->stream_id, "clean-", 6) ? &o->clean
+              : !strncmp(r->stream_id, "dirty-", 6) ? &o->dirty
+                                                    : NULL;
+    if (!s || !r->final || r->stride_index >= MAX_STRIDES || !r->candidates._length)
+        return;
+    unsigned k = r->stride_index;
+    s->n += !s->has[k];
+    s->has[k] = 1;
+    s->score[k] = r->candidates._buffer[0].score;
+    snprintf(s->top[k], sizeof s->top[k], "%s", r->candidates._buffer[0].subject_id);
+}
+
+/* frame i of f at time t, joint `hide` (or none: -1) occluded: its fields empty */
+static void write_row(FILE *o, const gc_frames *f, size_t i, double t, char sep, double unit,
+                      int hide)
+{
+    fprintf(o, "%.9f", t);
+    for (int j = 0; j < gait_v1_JOINT_COUNT; j++) {
+        if (!(f->joint_mask & (1u << j)))
+            continue;
+        for (int a = 0; a < 3; a++) {
+            double v = f->xyz[(i * gait_v1_JOINT_COUNT + (size_t)j) * 3 + (size_t)a];
+            if (j == hide || !isfinite(v))
+                fprintf(o, "%c", sep);
+            else
+                fprintf(o, "%c%.9f", sep, v / unit);
+        }
+    }
+    fputc('\n', o);
+}
+
+/* walker's joints as bridge text: sep, unit (m per value), damaged or not */
+static int write_text(const char *path, const gc_frames *f, char sep, double unit, int damage)
+{
+    FILE *o = fopen(path, "w");
+    if (!o)
+        it_fail("write %s", path);
+    if (damage)
+        fprintf(o, "# a capture script's output, damaged on purpose\n");
+    fprintf(o, "time");
+    for (int j = 0; j < gait_v1_JOINT_COUNT; j++)
+        if (f->joint_mask & (1u << j))
+            for (int a = 0; a < 3; a++)
+                fprintf(o, "%c%s.%c", sep, gait_proto_joint_name((gait_v1_Joint)j), "xyz"[a]);
+    fputc('\n', o);
+    int first_joint = -1;
+    for (int j = 0; j < gait_v1_JOINT_COUNT && first_joint < 0; j++)
+        if (f->joint_mask & (1u << j))
+            first_joint = j;
+    for (size_t i = 0; i < f->n_frames; i++) {
+        double t = (double)i / f->rate_hz;
+        if (damage && i == 40)
+            fprintf(o, "garbage\n");
+        if (damage && i == 80)
+            fprintf(o, "%.9f%cabc\n", t, sep); /* no number (and too few fields) */
+        if (damage && i == 120)
+            write_row(o, f, i - 1, t - 1.0 / f->rate_hz, sep, unit, -1); /* time repeated */
+        write_row(o, f, i, t, sep, unit, damage && i == 60 ? first_joint : -1);
+    }
+    return fclose(o);
+}
+
+int main(int argc, char **argv)
+{
+    it_env e;
+    it_env_init(&e, argc, argv, "bridge", 170);
+    char dir[IT_PATH_MAX], state[IT_STATE_MAX];
+    it_state_tmpdir(dir, state, "bridge");
+    static char paths[N_WALKERS][2][IT_PATH_MAX];
+    it_synth_population(dir, N_WALKERS, 10.0, paths);
+    char dom[16];
+    snprintf(dom, sizeof dom, "%d", e.domain);
+
+    /* refused before DDS: a wrong header, no rate */
+    char bad[IT_PATH_MAX + 16], out[8192], err[8192];
+    snprintf(bad, sizeof bad, "%s/bad.txt", dir);
+    FILE *bf = fopen(bad, "w");
+    if (!bf)
+        it_fail("write %s", bad);
+    fprintf(bf, "time,hip_l.x,hip_l.y,hip_l.z,elbow.x\n0,1,2,3,4\n");
+    fclose(bf);
+    int rc = it_run((const char *const[]){ e.gait, "bridge", "--rate", "30", "--domain", dom,
+                                           bad, NULL },
+                    20, out, sizeof out, err, sizeof err);
+    if (rc != 1 || !strstr(err, "line 1: header: column 5 'elbow.x'"))
+        it_fail("bridge of a wrong header: exit %d: %s", rc, err);
+    rc = it_run((const char *const[]){ e.gait, "bridge", bad, NULL }, 20, out, sizeof out, err,
+                sizeof err);
+    if (rc != 2)
+        it_fail("bridge without --rate: exit %d", rc);
+
+    gc_ctx ctx;
+    it_ctx(&ctx, &e, 10);
+    it_daemon d;
+    char ids[N_WALKERS][64];
+    dds_entity_t rd = it_gaitd_with_population(&d, &e, &ctx, state, NULL, paths, N_WALKERS,
+                                               "walker%02d", ids);
+
+    /* walker 2's walk as text, clean and damaged */
+    gait_trial *t = NULL;
+    gait_error ge;
+    if (gait_trial_read(paths[1][1], &t, &ge) != 0)
+        it_fail("read %s: %s", paths[1][1], ge.msg);
+    gc_frames fr;
+    if (gc_frames_from_trial(t, NULL, &fr, "it", paths[1][1]) != 0)
+        it_fail("frames of %s", paths[1][1]);
+    gait_trial_free(t);
+    char clean[IT_PATH_MAX + 16], dirty[IT_PATH_MAX + 16];
+    snprintf(clean, sizeof clean, "%s/clean.txt", dir);
+    snprintf(dirty, sizeof dirty, "%s/dirty.txt", dir);
+    if (write_text(clean, &fr, ';', 1e-3, 0) != 0 || write_text(dirty, &fr, '\t', 1.0, 1) != 0)
+        it_fail("write the walk as text");
+    const char *up = fr.up_axis == gait_v1_AXIS_Y_POS ? "+y" : "+z";
+    char rate[32];
+    snprintf(rate, sizeof rate, "%g", fr.rate_hz);
+
+    static runs R;
+    char logp[IT_PATH_MAX + 32];
+    snprintf(logp, sizeof logp, "%s/ref.log", dir);
+    pid_t p = it_spawn((const char *const[]){ e.gait, "replay", "--domain", dom, "--rate", "4",
+                                              "--stream-id", "ref-0", paths[1][1], NULL },
+                       logp);
+    it_take_results(rd, p, 60, 3.0, 3.0, on_result, NULL, &R);
+    snprintf(logp, sizeof logp, "%s/clean.log", dir);
+    p = it_spawn((const char *const[]){ e.gait, "bridge", "--domain", dom, "--rate", rate,
+                                        "--units", "mm", "--up", up, "--speed", "4",
+                                        "--stream-id", "clean-0", clean, NULL },
+                 logp);
+    it_take_results(rd, p, 60, 3.0, 3.0, on_result, NULL, &R);
+    char dlog[IT_PATH_MAX + 32];
+    snprintf(dlog, sizeof dlog, "%s/dirty.log", dir);
+    p = it_spawn((const char *const[]){ e.gait, "bridge", "--domain", dom, "--rate", rate, "--up",
+                                        up, "--speed", "4", "--stream-id", "dirty-0", "--json",
+                                        dirty, NULL },
+                 dlog);
+    it_take_results(rd, p, 60, 3.0, 3.0, on_result, NULL, &R);
+
+    /* the clean text gives the file's strides, decisions and scores */
+    it_log("final results: replay %d, bridge %d, damaged bridge %d", R.ref.n, R.clean.n, R.dirty.n);
+    if (R.ref.n < 3 || R.clean.n != R.ref.n)
+        it_fail("bridge gave %d strides, replay %d", R.clean.n, R.ref.n);
+    double dmax = 0;
+    for (int k = 0; k < MAX_STRIDES; k++) {
+        if (R.ref.has[k] != R.clean.has[k])
+            it_fail("stride %d: in one stream only", k);
+        if (!R.ref.has[k])
+            continue;
+        if (strcmp(R.ref.top[k], R.clean.top[k]) != 0)
+            it_fail("stride %d: replay ranks %s first, bridge %s", k, R.ref.top[k], R.clean.top[k]);
+        double dd = fabs(R.ref.score[k] - R.clean.score[k]);
+        dmax = dd > dmax ? dd : dmax;
+    }
+    if (!(dmax < 1e-4))
+        it_fail("bridge scores differ from replay's by up to %g", dmax);
+    it_log("bridge = replay: %d strides, scores within %.1e", R.clean.n, dmax);
+
+    /* the damaged text: three lines refused by number, the rest sent */
+    static char dl[1 << 16];
+    it_read_text(dlog, dl, sizeof dl);
+    char want[3][64];
+    /* file lines: 1 comment, 2 header, frame i at 3 + i, plus the bad ones before it */
+    snprintf(want[0], sizeof want[0], "line %d refused", 3 + 40);
+    snprintf(want[1], sizeof want[1], "line %d refused", 3 + 80 + 1);
+    snprintf(want[2], sizeof want[2], "line %d refused", 3 + 120 + 2);
+    for (int k = 0; k < 3; k++)
+        if (!strstr(dl, want[k]))
+            it_fail("damaged bridge: no '%s' in:\n%s", want[k], dl);
+    if (!strstr(dl, "is not after the previous frame's"))
+        it_fail("damaged bridge: the time going back not named:\n%s", dl);
+    char js[128];
+    snprintf(js, sizeof js, "\"frames_sent\":%zu,\"lines_refused\":3,", fr.n_frames);
+    if (!strstr(dl, js))
+        it_fail("damaged bridge: want %s in:\n%s", js, dl);
+    int right = 0;
+    for (int k = 0; k < MAX_STRIDES; k++)
+        right += R.dirty.has[k] && !strcmp(R.dirty.top[k], ids[1]);
+    if (R.dirty.n < 3 || 2 * right <= R.dirty.n)
+        it_fail("damaged bridge: %s first on %d of %d strides", ids[1], right, R.dirty.n);
+    it_log("damaged bridge: 3 lines refused, %zu frames sent, %s first on %d of %d strides",
+           fr.n_frames, ids[1], right, R.dirty.n);
+
+    gc_frames_free(&fr);
+    gc_close(&ctx);
+    it_gaitd_stop_clean(&d, 10);
+    return 0;
+}

@@ -1,0 +1,133 @@
+/* The text stream of `gait bridge` (clients/bridgein.c): headers in every
+ * separator and spelling, the refusals that name the column or field, and
+ * rows against the numbers written (units, missing values). */
+#include <math.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <string.h>
+
+#include <cmocka.h>
+
+#include "bridgein.h"
+
+static int header(gb_format *f, const char *s, char *msg)
+{
+    return gb_header(f, s, strlen(s), msg, 256);
+}
+
+static void test_header(void **state)
+{
+    (void)state;
+    gb_format f;
+    char msg[256];
+    assert_int_equal(header(&f, "time,hip_l.x,hip_l.y,hip_l.z\r\n", msg), 0);
+    assert_int_equal(f.sep, ',');
+    assert_int_equal(f.n_cols, 4);
+    assert_int_equal(f.time_col, 0);
+    assert_int_equal(f.joint_mask, 1u << gait_v1_JOINT_HIP_L);
+    assert_true(f.scale == 1.0);
+    /* semicolons, tabs, blanks; _x and :X; frame ignored; no time */
+    assert_int_equal(header(&f, "frame;KNEE_R_X;knee_r_y;Knee_R:z", msg), 0);
+    assert_int_equal(f.sep, ';');
+    assert_int_equal(f.time_col, -1);
+    assert_int_equal(f.joint_mask, 1u << gait_v1_JOINT_KNEE_R);
+    assert_int_equal(f.joint[0], -1);
+    assert_int_equal(f.axis[3], 2);
+    assert_int_equal(header(&f, "t\tpelvis.x\tpelvis.y\tpelvis.z\tpelvis_up.x\tpelvis_up.y\tpelvis_up.z", msg), 0);
+    assert_int_equal(f.sep, '\t');
+    assert_int_equal(f.joint_mask, (1u << gait_v1_JOINT_PELVIS) | (1u << gait_v1_JOINT_PELVIS_UP));
+    assert_int_equal(header(&f, "  time_s   toe_l.x toe_l.y  toe_l.z  ", msg), 0);
+    assert_int_equal(f.sep, ' ');
+    assert_int_equal(f.n_cols, 4);
+    /* refusals name what is wrong */
+    assert_int_equal(header(&f, "time,hip_l.x,hip_l.y,hip_l.z,elbow.x", msg), -1);
+    assert_non_null(strstr(msg, "column 5 'elbow.x'"));
+    assert_int_equal(header(&f, "time,hip_l.x,hip_l.z", msg), -1);
+    assert_non_null(strstr(msg, "hip_l lacks its y column"));
+    assert_int_equal(header(&f, "hip_l.x,hip_l.y,hip_l.z,hip_l.y", msg), -1);
+    assert_non_null(strstr(msg, "column 4 'hip_l.y' repeats"));
+    assert_int_equal(header(&f, "time,t,hip_l.x,hip_l.y,hip_l.z", msg), -1);
+    assert_non_null(strstr(msg, "second time column"));
+    assert_int_equal(header(&f, "time,frame", msg), -1);
+    assert_non_null(strstr(msg, "no joint column"));
+    assert_int_equal(header(&f, "time,hip_l.w,hip_l.y,hip_l.z", msg), -1);
+    assert_int_equal(header(&f, "time,.x", msg), -1);
+    /* more columns than time, frame and every joint's three */
+    char big[4096] = "time";
+    for (int k = 0; k < GB_COLS_MAX; k++)
+        strcat(big, ",hip_l.x");
+    assert_int_equal(header(&f, big, msg), -1);
+    assert_non_null(strstr(msg, "more than"));
+}
+
+static void test_rows(void **state)
+{
+    (void)state;
+    gb_format f;
+    gb_row r;
+    char msg[256];
+    assert_int_equal(header(&f, "time;hip_l.x;hip_l.y;hip_l.z;knee_l.x;knee_l.y;knee_l.z", msg), 0);
+    f.scale = 1e-3;
+    const char *row = "0.0333; 91.25;887.5 ;120.0;101;;450\n";
+    assert_int_equal(gb_row_parse(&f, row, strlen(row), &r, msg, sizeof msg), 0);
+    assert_true(r.t == 0.0333);
+    assert_true(fabs(r.xyz[gait_v1_JOINT_HIP_L][0] - 0.09125) < 1e-15);
+    assert_true(fabs(r.xyz[gait_v1_JOINT_HIP_L][1] - 0.8875) < 1e-15);
+    assert_true(isnan(r.xyz[gait_v1_JOINT_KNEE_L][1]));
+    assert_true(isnan(r.xyz[gait_v1_JOINT_ANKLE_L][0])); /* not in the stream */
+    assert_int_equal(r.valid_mask, 1u << gait_v1_JOINT_HIP_L);
+    row = "0.1;nan;-;NaN;1;2;3";
+    assert_int_equal(gb_row_parse(&f, row, strlen(row), &r, msg, sizeof msg), 0);
+    assert_int_equal(r.valid_mask, 1u << gait_v1_JOINT_KNEE_L);
+    /* refusals, each naming the field */
+    static const char *const bad[][2] = {
+        { "0.1;1;2;3;4;5", "6 fields, the header has 7" },
+        { "0.1;1;2;3;4;5;6;", "8 fields" },
+        { "0.1;1;2x;3;4;5;6", "field 3 (hip_l.y) '2x' is not a finite number" },
+        { "0.1;1;2;inf;4;5;6", "field 4 (hip_l.z)" },
+        { ";1;2;3;4;5;6", "field 1: no time" },
+        { "zz;1;2;3;4;5;6", "field 1 (time)" },
+    };
+    for (size_t k = 0; k < sizeof bad / sizeof bad[0]; k++) {
+        msg[0] = 0;
+        assert_int_equal(gb_row_parse(&f, bad[k][0], strlen(bad[k][0]), &r, msg, sizeof msg), -1);
+        if (!strstr(msg, bad[k][1]))
+            fail_msg("'%s': '%s' lacks '%s'", bad[k][0], msg, bad[k][1]);
+    }
+    char longf[200];
+    memset(longf, '1', sizeof longf - 1);
+    longf[sizeof longf - 1] = 0;
+    char line[512];
+    snprintf(line, sizeof line, "0;%s;2;3;4;5;6", longf);
+    assert_int_equal(gb_row_parse(&f, line, strlen(line), &r, msg, sizeof msg), -1);
+    assert_non_null(strstr(msg, "characters long"));
+    /* blanks: runs of them separate, no empty fields */
+    assert_int_equal(header(&f, "hip_r.x hip_r.y hip_r.z", msg), 0);
+    row = "  1   2\t3  ";
+    assert_int_equal(gb_row_parse(&f, row, strlen(row), &r, msg, sizeof msg), 0);
+    assert_true(isnan(r.t));
+    assert_true(r.xyz[gait_v1_JOINT_HIP_R][2] == 3.0);
+}
+
+static void test_skip(void **state)
+{
+    (void)state;
+    assert_true(gb_skip("\n", 1));
+    assert_true(gb_skip("  \t \r\n", 6));
+    assert_true(gb_skip("# comment\n", 10));
+    assert_true(gb_skip("", 0));
+    assert_false(gb_skip(" 0,1\n", 5));
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_header),
+        cmocka_unit_test(test_rows),
+        cmocka_unit_test(test_skip),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
