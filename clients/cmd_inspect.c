@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include "commands.h"
+#include "ddsclient.h" /* gc_json_num */
 #include "kinopts.h"
 #include "gait/io.h"
 #include "gait/kin.h"
@@ -61,10 +62,7 @@ static void jstr(FILE *f, const char *s)
 
 static void jnum(FILE *f, double v)
 {
-    if (isfinite(v))
-        fprintf(f, "%.10g", v);
-    else
-        fputs("null", f);
+    gc_json_num(f, "%.10g", v);
 }
 
 /* The walker as the file stores it (PROCESSING of a C3D): mass, height and

@@ -12,6 +12,7 @@
 #include "gait/kin.h"
 #include "gait/trial.h"
 #include "commands.h"
+#include "ddsclient.h" /* gc_json_num */
 #include "dynsession.h"
 #include "kinopts.h"
 
@@ -71,10 +72,7 @@ static const char *src_name(unsigned char mask)
 /* JSON numbers: NaN as null */
 static void jnum(FILE *f, double v)
 {
-    if (isfinite(v))
-        fprintf(f, "%.6g", v);
-    else
-        fprintf(f, "null");
+    gc_json_num(f, "%.6g", v);
 }
 
 static void print_text(const dy_session *s, const gc_static *st)

@@ -1537,10 +1537,7 @@ static int write_html(FILE *f, const char *title, char **files, int n_files, cha
 
 static void json_num(double v, const char *fmt)
 {
-    if (isfinite(v))
-        printf(fmt, v);
-    else
-        printf("null");
+    gc_json_num(stdout, fmt, v);
 }
 
 static void json_joints(const double *v, const char *fmt)

@@ -527,10 +527,9 @@ void gc_print_candidates_json(FILE *f, const dds_sequence_gait_v1_Candidate *c)
 /* "name":value, with null for NaN */
 static void json_num(FILE *f, const char *name, double v)
 {
-    if (isfinite(v))
-        fprintf(f, "\"%s\":%.4g,", name, v);
-    else
-        fprintf(f, "\"%s\":null,", name);
+    fprintf(f, "\"%s\":", name);
+    gc_json_num(f, "%.4g", v);
+    fputc(',', f);
 }
 
 int gc_worst_deviation(const gait_v1_Deviation *dev, uint32_t n, gait_v1_DeviationReference ref)
@@ -712,6 +711,14 @@ int gc_exit_for_status(int status)
     default: /* EXISTS, REFUSED_QUALITY, LIMIT, TIMEOUT, SHUTTING_DOWN */
         return GAIT_EXIT_REFUSED;
     }
+}
+
+void gc_json_num(FILE *f, const char *fmt, double v)
+{
+    if (isfinite(v))
+        fprintf(f, fmt, v);
+    else
+        fputs("null", f);
 }
 
 void gc_json_str(FILE *f, const char *s)

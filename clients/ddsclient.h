@@ -158,6 +158,8 @@ int gc_exit_for_status(int status);
 
 /* JSON string escaping to f. */
 void gc_json_str(FILE *f, const char *s);
+/* A JSON number in printf format fmt, or null when v is not finite. */
+void gc_json_num(FILE *f, const char *fmt, double v);
 
 /* Whether an id is 1..63 chars of [A-Za-z0-9._:@/-]. */
 int gc_valid_id(const char *s);

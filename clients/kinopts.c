@@ -12,7 +12,7 @@
 #include <string.h>
 #include <unistd.h>
 
-#include "ddsclient.h" /* gc_json_str */
+#include "ddsclient.h" /* gc_json_str, gc_json_num */
 #include "gait/io.h"
 
 /* "V" or "L,R" in [lo, hi] metres into out[0], out[1]; -1 when malformed */
@@ -452,10 +452,7 @@ double gc_subject_height(const gc_static *st)
 
 static void num_or_null(FILE *f, double v)
 {
-    if (isfinite(v))
-        fprintf(f, "%.4f", v);
-    else
-        fputs("null", f);
+    gc_json_num(f, "%.4f", v);
 }
 
 void gc_subject_json(FILE *f, const gc_static *st)
