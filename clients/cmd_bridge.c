@@ -198,17 +198,10 @@ int gait_cmd_bridge(int argc, char **argv)
     gc_ctx ctx;
     if (gc_open(&ctx, &o, cmd) != 0)
         goto done;
-    dds_entity_t tf = gc_topic(&ctx, &gait_v1_Frame_desc, gait_proto_topic_name(GAIT_TOPIC_FRAME));
-    dds_entity_t ti = gc_topic(&ctx, &gait_v1_StreamInfo_desc,
-                               gait_proto_topic_name(GAIT_TOPIC_STREAM_INFO));
-    dds_entity_t wf = tf < 0 ? tf : gc_writer(&ctx, tf, GC_QOS_FRAME);
-    dds_entity_t wi = ti < 0 ? ti : gc_writer(&ctx, ti, GC_QOS_STREAMINFO);
-    if (wf < 0 || wi < 0)
+    dds_entity_t wf, wi;
+    if ((rc = gr_writers(&ctx, cmd, &wf, &wi)) != GAIT_EXIT_OK)
         goto close;
-    if (gc_wait_matched(wf, 0, o.timeout_s) != 0 || gc_wait_matched(wi, 0, o.timeout_s) != 0) {
-        rc = gc_no_daemon(&ctx, cmd);
-        goto close;
-    }
+    rc = GAIT_EXIT_FAIL;
     gait_v1_StreamInfo si;
     const char *base = strrchr(name, '/');
     gr_stream_info(&si, id, source, base ? base + 1 : name, rate, up, fmt.joint_mask, subject);
@@ -256,7 +249,7 @@ int gait_cmd_bridge(int argc, char **argv)
         /* the frame's time: its own, else its number at the rate; the
          * stream's clock starts at this machine's time of the first one */
         double t = fmt.time_col >= 0 ? row.t : (double)(seq - 1) / rate;
-        if (sent == 0 && seq == 1) {
+        if (seq == 1) {
             t0_ns = gc_realtime_ns();
             wall0 = gc_now();
             t_first = t;
@@ -280,8 +273,7 @@ int gait_cmd_bridge(int argc, char **argv)
     dds_write_flush(wf);
     dds_wait_for_acks(wf, DDS_SECS(5));
     /* the stream has ended: gaitd finishes it (its last stride) */
-    dds_dispose(wi, &si);
-    dds_unregister_instance(wi, &si);
+    gr_dispose(wi, id);
     dds_wait_for_acks(wi, DDS_SECS(2));
     rc = sent ? GAIT_EXIT_OK : GAIT_EXIT_FAIL;
     if (o.json) {

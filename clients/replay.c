@@ -88,26 +88,44 @@ static void fill_frame(gait_v1_Frame *fr, gait_v1_JointPosition *jbuf, double *l
     gr_fill_joints(fr, jbuf, last, src->joint_mask, &src->xyz[f * gait_v1_JOINT_COUNT * 3]);
 }
 
-int gr_run(gc_ctx *ctx, gr_stream *streams, size_t n, const gr_opts *o, gr_ready_fn ready,
-           void *ready_arg, gr_stats *stats)
+int gr_writers(gc_ctx *ctx, const char *cmd, dds_entity_t *wf, dds_entity_t *wi)
 {
-    const char *cmd = "replay";
-    memset(stats, 0, sizeof *stats);
+    *wf = *wi = 0;
     dds_entity_t tf = gc_topic(ctx, &gait_v1_Frame_desc, gait_proto_topic_name(GAIT_TOPIC_FRAME));
     dds_entity_t ti = gc_topic(ctx, &gait_v1_StreamInfo_desc,
                                gait_proto_topic_name(GAIT_TOPIC_STREAM_INFO));
     if (tf < 0 || ti < 0)
         return GAIT_EXIT_FAIL;
-    dds_entity_t wf = gc_writer(ctx, tf, GC_QOS_FRAME);
-    dds_entity_t wi = gc_writer(ctx, ti, GC_QOS_STREAMINFO);
-    if (wf < 0 || wi < 0)
+    dds_entity_t f = gc_writer(ctx, tf, GC_QOS_FRAME);
+    dds_entity_t i = gc_writer(ctx, ti, GC_QOS_STREAMINFO);
+    if (f < 0 || i < 0)
         return GAIT_EXIT_FAIL;
-    int rc = GAIT_EXIT_OK;
-    if (gc_wait_matched(wf, 0, ctx->opts.timeout_s) != 0 ||
-        gc_wait_matched(wi, 0, ctx->opts.timeout_s) != 0) {
-        rc = gc_no_daemon(ctx, cmd);
+    *wf = f;
+    *wi = i;
+    if (gc_wait_matched(f, 0, ctx->opts.timeout_s) != 0 ||
+        gc_wait_matched(i, 0, ctx->opts.timeout_s) != 0)
+        return gc_no_daemon(ctx, cmd);
+    return GAIT_EXIT_OK;
+}
+
+void gr_dispose(dds_entity_t wi, const char *id)
+{
+    gait_v1_StreamInfo si;
+    memset(&si, 0, sizeof si);
+    snprintf(si.stream_id, sizeof si.stream_id, "%s", id);
+    dds_dispose(wi, &si);
+    dds_unregister_instance(wi, &si);
+}
+
+int gr_run(gc_ctx *ctx, gr_stream *streams, size_t n, const gr_opts *o, gr_ready_fn ready,
+           void *ready_arg, gr_stats *stats)
+{
+    const char *cmd = "replay";
+    memset(stats, 0, sizeof *stats);
+    dds_entity_t wf, wi;
+    int rc = gr_writers(ctx, cmd, &wf, &wi);
+    if (rc != GAIT_EXIT_OK)
         goto out;
-    }
     gc_sleep(0.1); /* let gaitd's side of the discovery complete too */
 
     for (size_t k = 0; k < n; k++) {
@@ -209,13 +227,8 @@ int gr_run(gc_ctx *ctx, gr_stream *streams, size_t n, const gr_opts *o, gr_ready
     if (o->linger_s > 0)
         gc_sleep(o->linger_s);
     if (o->dispose) {
-        for (size_t k = 0; k < n; k++) {
-            gait_v1_StreamInfo si;
-            memset(&si, 0, sizeof si);
-            snprintf(si.stream_id, sizeof si.stream_id, "%s", streams[k].id);
-            dds_dispose(wi, &si);
-            dds_unregister_instance(wi, &si);
-        }
+        for (size_t k = 0; k < n; k++)
+            gr_dispose(wi, streams[k].id);
         dds_write_flush(wi);
         dds_wait_for_acks(wi, DDS_SECS(2));
     }

@@ -46,6 +46,14 @@ int gr_run(gc_ctx *ctx, gr_stream *streams, size_t n, const gr_opts *o, gr_ready
 /* Stop an ongoing gr_run at the next frame (signal handler safe). */
 void gr_request_stop(void);
 
+/* The Frame and StreamInfo writers, gaitd's readers matched within the
+ * context's timeout: GAIT_EXIT_OK, GAIT_EXIT_NODAEMON (said) or
+ * GAIT_EXIT_FAIL; the writers made are in *wf, *wi (0 otherwise), the
+ * caller's to delete. */
+int gr_writers(gc_ctx *ctx, const char *cmd, dds_entity_t *wf, dds_entity_t *wi);
+/* The stream id's StreamInfo instance disposed and unregistered: the
+ * stream has ended. */
+void gr_dispose(dds_entity_t wi, const char *id);
 /* A stream's StreamInfo (metres, no forces, the 7-link model). */
 void gr_stream_info(gait_v1_StreamInfo *si, const char *id, const char *system,
                     const char *detail, double rate_hz, int up_axis, uint32_t joint_mask,

@@ -320,14 +320,19 @@ static int op_subject(void *ctx, void **out)
     return rc;
 }
 
-static unsigned char *subject_bytes(const void *p, size_t *len)
+/* A plain struct result's bytes, compared run to run. */
+static unsigned char *struct_bytes(const void *p, size_t n, size_t *len)
 {
-    const size_t n = sizeof(gait_subject_params); /* the result's bytes, compared run to run */
     unsigned char *b = malloc(n);
     if (b)
         memcpy(b, p, n);
     *len = b ? n : 0;
     return b;
+}
+
+static unsigned char *subject_bytes(const void *p, size_t *len)
+{
+    return struct_bytes(p, sizeof(gait_subject_params), len);
 }
 
 static int op_kin(void *ctx, void **out)
@@ -425,12 +430,7 @@ static void free_none(void *p)
 
 static unsigned char *static_bytes(const void *p, size_t *len)
 {
-    const size_t n = sizeof(gait_kin_static); /* the result's bytes, compared run to run */
-    unsigned char *b = malloc(n);
-    if (b)
-        memcpy(b, p, n);
-    *len = b ? n : 0;
-    return b;
+    return struct_bytes(p, sizeof(gait_kin_static), len);
 }
 
 static int op_kin_stream(void *ctx, void **out)
