@@ -75,27 +75,31 @@ static void spit(const char *path, const char *s, size_t len)
 }
 
 /* dst = src with the first `from` replaced by `to` (it must be there) */
+/* dst = src with every `from` replaced by `to` (at least one must be
+ * there); from NULL: a plain copy */
 static void copy_replace(const char *src, const char *dst, const char *from, const char *to)
 {
     size_t len;
-    char *s = slurp(src, &len);
+    const char *s = slurp(src, &len);
     static char o[1 << 16];
-    size_t k = 0;
-    if (from) {
-        char *p = strstr(s, from);
-        if (!p)
-            it_fail("%s: no '%s' to replace", src, from);
-        size_t a = (size_t)(p - s), fl = strlen(from), tl = strlen(to);
-        if (len - fl + tl >= sizeof o)
+    size_t k = 0, fl = from ? strlen(from) : 0, tl = from ? strlen(to) : 0;
+    int n = 0;
+    for (const char *p = s; *p;) {
+        const char *q = from ? strstr(p, from) : NULL;
+        size_t a = q ? (size_t)(q - p) : strlen(p);
+        if (k + a + tl >= sizeof o)
             it_fail("%s: too long", src);
-        memcpy(o, s, a);
-        memcpy(o + a, to, tl);
-        memcpy(o + a + tl, p + fl, len - a - fl);
-        k = len - fl + tl;
-    } else {
-        memcpy(o, s, len);
-        k = len;
+        memcpy(o + k, p, a);
+        k += a;
+        if (!q)
+            break;
+        memcpy(o + k, to, tl);
+        k += tl;
+        p = q + fl;
+        n++;
     }
+    if (from && !n)
+        it_fail("%s: no '%s' to replace", src, from);
     spit(dst, o, k);
 }
 
@@ -148,19 +152,10 @@ int main(int argc, char **argv)
     snprintf(a, sizeof a, "%s/desk/permissions.p7s", kit);
     snprintf(b, sizeof b, "%s/permissions.p7s", forged);
     copy_replace(a, b, "gait/v1/EnrollRequest", "gait/v1/Frame");
-    char from[2 * P_MAX], to[2 * P_MAX];
+    /* its configuration: the same with the forged folder's files */
     snprintf(a, sizeof a, "%s/desk/cyclonedds.xml", kit);
     snprintf(b, sizeof b, "%s/cyclonedds.xml", forged);
-    snprintf(from, sizeof from, "%s/desk/cert.pem", kit);
-    snprintf(to, sizeof to, "%s/cert.pem", forged);
-    copy_replace(a, b, NULL, NULL);
-    copy_replace(b, b, from, to);
-    snprintf(from, sizeof from, "%s/desk/key.pem", kit);
-    snprintf(to, sizeof to, "%s/key.pem", forged);
-    copy_replace(b, b, from, to);
-    snprintf(from, sizeof from, "%s/desk/permissions.p7s", kit);
-    snprintf(to, sizeof to, "%s/permissions.p7s", forged);
-    copy_replace(b, b, from, to);
+    copy_replace(a, b, "/desk/", "/forged/");
     if (it_kit(out, sizeof out, (const char *const[]){ "check", kit, "forged", NULL }) != 1)
         it_fail("gait-security-kit check passed the forged permissions");
 
