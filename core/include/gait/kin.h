@@ -646,6 +646,41 @@ typedef struct gait_kin_frame {
 /* Frame f of j as a stream frame (time start_time + f / rate). */
 void gait_kin_joints_frame(const gait_kin_joints *j, size_t f, gait_kin_frame *out);
 
+/* Live marker streams: the joints of gait_kin_joints_from_trial frame by
+ * frame, from labelled marker positions as a capture system streams them
+ * (Vicon DataStream, QTM RT: lab frame, metres). The same numbers as a
+ * trial's, because the joint centres are frame-local: the Harrington hip
+ * centre (or Davis / Hara with both leg lengths given), Plug-in Gait's
+ * chord, medial or static-node knee and ankle centres (the subject's
+ * measurements and a static's calibration come in the options, not from a
+ * trial's PROCESSING). A declared marker counts as measured: with its
+ * wand declared a knee takes the chord function, and a frame without the
+ * wand is a gap (NaN), as in a trial. What needs a whole trial is refused
+ * at setup: the OpenSim set's functional (SCoRE) centres, a leg length
+ * estimated over the trial. Kinect, Winter and canonical labels are
+ * joints already and copied. Lifecycle as a solver's: setup allocates,
+ * solve does not. */
+typedef struct gait_kin_markers gait_kin_markers;
+
+/* label[n_markers] in the order of solve's xyz; rate_hz the stream's; o
+ * NULL for the defaults. GAIT_ENOTFOUND: no known marker set (naming what
+ * each needs); GAIT_EINVAL: the OpenSim set, Davis / Hara without leg
+ * lengths, no markers; *out untouched on failure. */
+int gait_kin_markers_setup(gait_kin_markers **out, const char *const *label, size_t n_markers,
+                           double rate_hz, const gait_kin_options *o, gait_error *err);
+/* One frame: xyz[n_markers][3] metres, NaN (or any non-finite) where a
+ * marker is missing; out the canonical joints at time_s. GAIT_EINVAL for a
+ * NULL argument (out untouched). No allocation. */
+int gait_kin_markers_solve(gait_kin_markers *k, const double *xyz, double time_s,
+                           gait_kin_frame *out);
+gait_markerset gait_kin_markers_set(const gait_kin_markers *k);
+/* Bit (1u << joint) for each canonical joint the marker set gives. */
+unsigned gait_kin_markers_present(const gait_kin_markers *k);
+/* The joint centres' methods and measurements used. */
+const gait_kin_centres *gait_kin_markers_centres(const gait_kin_markers *k);
+size_t gait_kin_markers_count(const gait_kin_markers *k);
+void gait_kin_markers_cleanup(gait_kin_markers *k); /* NULL accepted */
+
 typedef struct gait_kin_stream gait_kin_stream;
 
 /* A stream at rate_hz (frames are expected at that rate; a timestamp jump

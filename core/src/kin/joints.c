@@ -536,8 +536,31 @@ typedef struct leg_ids {
     int thigh, tibia;                     /* Plug-in Gait's wands THI, TIB, -1 */
 } leg_ids;
 
-static int fill_pelvis_set(const gait_trial *t, const labels *L, gait_markerset ms,
-                           const gait_kin_options *o, gait_kin_joints *J, gait_error *err)
+/* What a pelvis-based set's joints are made of, fixed before the first
+ * frame: the markers, the hip centre method and the subject's measurements,
+ * which centres have their wand. One trial's (batch) or one stream's
+ * (gait_kin_markers): the frame step below is the same for both. */
+typedef struct pelvis_plan {
+    pelvis_ids id;
+    leg_ids leg[2];
+    int c7, trunk_markers, pig, harrington;
+    gait_hjc_method hm;
+    double legl[2], kw[2], aw[2], mr;
+    int chord[2][2], node[2][2];  /* [side][knee, ankle] */
+    double turn[2][2][2];         /* [side][thigh, shank]: cos, sin of the chord's beta */
+    double knee_node[2][3], ankle_node[2][3];
+} pelvis_plan;
+
+/* A marker is measured: in a trial, when some frame has it; in a stream,
+ * when it is declared (a frame without it is then a gap, as in a trial). */
+static int measured(const gait_trial *t, int idx, int stream)
+{
+    return stream ? idx >= 0 : kin_measured(t, idx);
+}
+
+static int pelvis_plan_make(const gait_trial *t, const labels *L, gait_markerset ms,
+                            const gait_kin_options *o, int stream, pelvis_plan *P,
+                            gait_kin_joints *J, gait_error *err)
 {
     pelvis_ids id;
     leg_ids leg[2];
@@ -609,38 +632,56 @@ static int fill_pelvis_set(const gait_trial *t, const labels *L, gait_markerset 
                               "%s: the pelvis frame needs LPSI/RPSI or SACR markers",
                               gait_trial_name(t));
     size_t n = J->n_frames;
-    const int trunk_markers = kin_measured(t, c7) || (kin_measured(t, lsho) && kin_measured(t, rsho));
+    const int trunk_markers =
+        measured(t, c7, stream) || (measured(t, lsho, stream) && measured(t, rsho, stream));
     for (int s = 0; s < 2; s++) {
-        if (!isfinite(legl[s])) {
-            /* Leg length stands in as the mean ASIS-to-ankle-marker
-             * distance over the trial (the clinical ASIS-malleolus
-             * measure), for Davis only. */
-            legl[s] = mean_dist(t, s == 0 ? id.lasi : id.rasi, leg[s].ankle, n);
-        }
+        if (isfinite(legl[s]) || harrington)
+            continue;
+        /* Leg length stands in as the mean ASIS-to-ankle-marker distance
+         * over the trial (the clinical ASIS-malleolus measure), for Davis
+         * and Hara only; a stream has no trial to take it over. */
+        if (stream)
+            return gait_error_set(err, GAIT_EINVAL,
+                                  "%s: the %s hip centre of a live stream needs both leg lengths "
+                                  "(measured, or a subject file's), or Harrington's",
+                                  gait_trial_name(t), hm == GAIT_HJC_HARA ? "Hara" : "Davis");
+        legl[s] = mean_dist(t, s == 0 ? id.lasi : id.rasi, leg[s].ankle, n);
     }
-    int chord[2][2], node[2][2];
+    memset(P, 0, sizeof *P);
+    P->id = id;
+    P->c7 = c7;
+    P->trunk_markers = trunk_markers;
+    P->pig = ms == GAIT_MARKERSET_PIG;
+    P->harrington = harrington;
+    P->hm = hm;
+    P->mr = mr;
     for (int s = 0; s < 2; s++) {
-        chord[s][0] = isfinite(kw[s]) && kin_measured(t, leg[s].thigh);
-        chord[s][1] = isfinite(aw[s]) && kin_measured(t, leg[s].tibia);
+        P->leg[s] = leg[s];
+        P->legl[s] = legl[s];
+        P->kw[s] = kw[s];
+        P->aw[s] = aw[s];
+        P->chord[s][0] = isfinite(kw[s]) && measured(t, leg[s].thigh, stream);
+        P->chord[s][1] = isfinite(aw[s]) && measured(t, leg[s].tibia, stream);
         /* a static trial's centres as nodes of the wand frames: they need
          * the wand, and the ankle's the knee's (its proximal point) */
-        node[s][0] = kin_fin3(o->knee_node_m[s]) && kin_measured(t, leg[s].thigh);
-        node[s][1] = kin_fin3(o->ankle_node_m[s]) && kin_measured(t, leg[s].tibia);
+        P->node[s][0] = kin_fin3(o->knee_node_m[s]) && measured(t, leg[s].thigh, stream);
+        P->node[s][1] = kin_fin3(o->ankle_node_m[s]) && measured(t, leg[s].tibia, stream);
+        memcpy(P->knee_node[s], o->knee_node_m[s], sizeof P->knee_node[s]);
+        memcpy(P->ankle_node[s], o->ankle_node_m[s], sizeof P->ankle_node[s]);
     }
     gait_kin_centres *ce = &J->centres;
-    double turn[2][2][2]; /* [side][thigh, shank]: cos, sin of the chord's beta */
     ce->hip = (int)hm;
     ce->marker_radius_m = mr;
     for (int s = 0; s < 2; s++) {
         J->present[gait_joint_side(GAIT_JOINT_HIP_L, s == 0 ? GAIT_SIDE_LEFT : GAIT_SIDE_RIGHT)] = 1;
-        int pig = ms == GAIT_MARKERSET_PIG;
-        ce->knee[s] = pig && node[s][0] ? GAIT_CENTRE_STATIC
+        int pig = P->pig;
+        ce->knee[s] = pig && P->node[s][0] ? GAIT_CENTRE_STATIC
                       : !pig || !isfinite(kw[s]) ? GAIT_CENTRE_MARKER
-                      : chord[s][0]            ? GAIT_CENTRE_CHORD
+                      : P->chord[s][0]         ? GAIT_CENTRE_CHORD
                                                : GAIT_CENTRE_MEDIAL;
-        ce->ankle[s] = pig && node[s][1] ? GAIT_CENTRE_STATIC
+        ce->ankle[s] = pig && P->node[s][1] ? GAIT_CENTRE_STATIC
                        : !pig || !isfinite(aw[s]) ? GAIT_CENTRE_MARKER
-                       : chord[s][1]            ? GAIT_CENTRE_CHORD
+                       : P->chord[s][1]         ? GAIT_CENTRE_CHORD
                                                 : GAIT_CENTRE_MEDIAL;
         ce->leg_length_m[s] = harrington ? NAN : legl[s];
         ce->leg_measured[s] = !harrington && leg_given[s];
@@ -648,93 +689,11 @@ static int fill_pelvis_set(const gait_trial *t, const labels *L, gait_markerset 
         ce->ankle_width_m[s] = ce->ankle[s] ? aw[s] : NAN;
         ce->thigh_rotation_deg[s] = ce->knee[s] == GAIT_CENTRE_CHORD ? o->thigh_rotation_deg[s] : NAN;
         ce->shank_rotation_deg[s] = ce->ankle[s] == GAIT_CENTRE_CHORD ? o->shank_rotation_deg[s] : NAN;
-        kin_wand_turn(o->thigh_rotation_deg[s], s == 0, turn[s][0]);
-        kin_wand_turn(o->shank_rotation_deg[s], s == 0, turn[s][1]);
+        kin_wand_turn(o->thigh_rotation_deg[s], s == 0, P->turn[s][0]);
+        kin_wand_turn(o->shank_rotation_deg[s], s == 0, P->turn[s][1]);
     }
     J->present[GAIT_JOINT_PELVIS] = 1;
     J->present[GAIT_JOINT_PELVIS_UP] = 1;
-    for (size_t f = 0; f < n; f++) {
-        double *row = J->xyz + f * KIN_J * 3;
-        double O[3] = {0}, ex[3] = {0}, ey[3] = {0}, ez[3] = {0}, pw = 0, pd = 0;
-        int okp = pelvis_frame(t, &id, f, O, ex, ey, ez, &pw, &pd) == 0;
-        for (int s = 0; s < 2; s++) {
-            int left = s == 0;
-            gait_side side = left ? GAIT_SIDE_LEFT : GAIT_SIDE_RIGHT;
-            double *hip = row + 3 * gait_joint_side(GAIT_JOINT_HIP_L, side);
-            if (okp && (harrington || isfinite(legl[s]))) {
-                double h[3];
-                hjc_local(hm, pw, pd, legl[s], mr, left, h);
-                for (int k = 0; k < 3; k++)
-                    hip[k] = O[k] + h[0] * ex[k] + h[1] * ey[k] + h[2] * ez[k];
-            } else {
-                set_nan3(hip);
-            }
-            const int ids[5] = {leg[s].knee, leg[s].ankle, leg[s].heel, leg[s].toe,
-                                leg[s].shoulder};
-            const int js[5] = {GAIT_JOINT_KNEE_L, GAIT_JOINT_ANKLE_L, GAIT_JOINT_HEEL_L,
-                               GAIT_JOINT_TOE_L, GAIT_JOINT_SHOULDER_L};
-            for (int q = 0; q < 5; q++) {
-                double *dst = row + 3 * gait_joint_side(js[q], side);
-                const double *src = pt(t, ids[q], f);
-                if (kin_fin3(src))
-                    memcpy(dst, src, 3 * sizeof *dst);
-                else
-                    set_nan3(dst);
-            }
-            if (okp && ms == GAIT_MARKERSET_PIG) {
-                /* Plug-in Gait's knee centre from the hip centre, KNE and
-                 * the thigh wand, its ankle centre from the knee centre,
-                 * ANK and the tibia wand (chord function); without a wand
-                 * the marker moved medially along the pelvis axis */
-                double med[3];
-                for (int k = 0; k < 3; k++)
-                    med[k] = left ? -ey[k] : ey[k];
-                double *kj = row + 3 * gait_joint_side(GAIT_JOINT_KNEE_L, side);
-                double *aj = row + 3 * gait_joint_side(GAIT_JOINT_ANKLE_L, side);
-                double kne[3], ank[3];
-                memcpy(kne, kj, sizeof kne);
-                memcpy(ank, aj, sizeof ank);
-                /* a frame without its wand is a gap, filled as one: the
-                 * fallback there would jump by the wand's sagittal share */
-                if (node[s][0]) {
-                    if (kin_node(hip, kne, pt(t, leg[s].thigh, f), med, o->knee_node_m[s], kj) != 0)
-                        set_nan3(kj);
-                } else if (!chord[s][0])
-                    medial_offset(kj, ey, left, kw[s], mr);
-                else if (kin_chord(hip, kne, pt(t, leg[s].thigh, f), 0.5 * kw[s] + mr, med,
-                                        turn[s][0], kj) != 0)
-                    set_nan3(kj);
-                if (node[s][1]) {
-                    if (kin_node(kj, ank, pt(t, leg[s].tibia, f), med, o->ankle_node_m[s], aj) != 0)
-                        set_nan3(aj);
-                } else if (!chord[s][1])
-                    medial_offset(aj, ey, left, aw[s], mr);
-                else if (kin_chord(kj, ank, pt(t, leg[s].tibia, f), 0.5 * aw[s] + mr, med,
-                                        turn[s][1], aj) != 0)
-                    set_nan3(aj);
-            }
-        }
-        mid3(row + 3 * GAIT_JOINT_HIP_L, row + 3 * GAIT_JOINT_HIP_R, row + 3 * GAIT_JOINT_PELVIS);
-        /* the pelvis axis, PELVIS_UP = O_pelvis + 0.5 e_z (O the hip
-         * centres' midpoint) */
-        double *pu = row + 3 * GAIT_JOINT_PELVIS_UP;
-        const double *pc0 = row + 3 * GAIT_JOINT_PELVIS;
-        if (okp && kin_fin3(pc0))
-            for (int k = 0; k < 3; k++)
-                pu[k] = pc0[k] + 0.5 * ez[k];
-        else
-            set_nan3(pu);
-        const double *c = pt(t, c7, f);
-        if (kin_fin3(c)) {
-            memcpy(row + 3 * GAIT_JOINT_NECK, c, 3 * sizeof(double));
-        } else if (!trunk_markers) {
-            /* a lower-body set: no trunk (hip flexion against PELVIS_UP) */
-            set_nan3(row + 3 * GAIT_JOINT_NECK);
-        } else {
-            mid3(row + 3 * GAIT_JOINT_SHOULDER_L, row + 3 * GAIT_JOINT_SHOULDER_R,
-                 row + 3 * GAIT_JOINT_NECK);
-        }
-    }
     const int jl[5] = {GAIT_JOINT_KNEE_L, GAIT_JOINT_ANKLE_L, GAIT_JOINT_HEEL_L, GAIT_JOINT_TOE_L,
                        GAIT_JOINT_SHOULDER_L};
     for (int s = 0; s < 2; s++) {
@@ -744,6 +703,105 @@ static int fill_pelvis_set(const gait_trial *t, const labels *L, gait_markerset 
                 J->present[gait_joint_side(jl[q], s == 0 ? GAIT_SIDE_LEFT : GAIT_SIDE_RIGHT)] = 1;
     }
     J->present[GAIT_JOINT_NECK] = (unsigned char)trunk_markers;
+    return GAIT_OK;
+}
+
+/* The canonical joints of frame f of t into row ([joint][xyz]): frame-local
+ * (a pelvis frame, regressions, chords), so that a trial's and a stream's
+ * joints are the same numbers. No allocation. */
+static void pelvis_plan_frame(const pelvis_plan *P, const gait_trial *t, size_t f, double *row)
+{
+    const int harrington = P->harrington;
+    double O[3] = {0}, ex[3] = {0}, ey[3] = {0}, ez[3] = {0}, pw = 0, pd = 0;
+    int okp = pelvis_frame(t, &P->id, f, O, ex, ey, ez, &pw, &pd) == 0;
+    for (int s = 0; s < 2; s++) {
+        int left = s == 0;
+        const leg_ids *leg = &P->leg[s];
+        gait_side side = left ? GAIT_SIDE_LEFT : GAIT_SIDE_RIGHT;
+        double *hip = row + 3 * gait_joint_side(GAIT_JOINT_HIP_L, side);
+        if (okp && (harrington || isfinite(P->legl[s]))) {
+            double h[3];
+            hjc_local(P->hm, pw, pd, P->legl[s], P->mr, left, h);
+            for (int k = 0; k < 3; k++)
+                hip[k] = O[k] + h[0] * ex[k] + h[1] * ey[k] + h[2] * ez[k];
+        } else {
+            set_nan3(hip);
+        }
+        const int ids[5] = {leg->knee, leg->ankle, leg->heel, leg->toe, leg->shoulder};
+        const int js[5] = {GAIT_JOINT_KNEE_L, GAIT_JOINT_ANKLE_L, GAIT_JOINT_HEEL_L,
+                           GAIT_JOINT_TOE_L, GAIT_JOINT_SHOULDER_L};
+        for (int q = 0; q < 5; q++) {
+            double *dst = row + 3 * gait_joint_side(js[q], side);
+            const double *src = pt(t, ids[q], f);
+            if (kin_fin3(src))
+                memcpy(dst, src, 3 * sizeof *dst);
+            else
+                set_nan3(dst);
+        }
+        if (okp && P->pig) {
+            /* Plug-in Gait's knee centre from the hip centre, KNE and
+             * the thigh wand, its ankle centre from the knee centre,
+             * ANK and the tibia wand (chord function); without a wand
+             * the marker moved medially along the pelvis axis */
+            double med[3];
+            for (int k = 0; k < 3; k++)
+                med[k] = left ? -ey[k] : ey[k];
+            double *kj = row + 3 * gait_joint_side(GAIT_JOINT_KNEE_L, side);
+            double *aj = row + 3 * gait_joint_side(GAIT_JOINT_ANKLE_L, side);
+            double kne[3], ank[3];
+            memcpy(kne, kj, sizeof kne);
+            memcpy(ank, aj, sizeof ank);
+            /* a frame without its wand is a gap, filled as one: the
+             * fallback there would jump by the wand's sagittal share */
+            if (P->node[s][0]) {
+                if (kin_node(hip, kne, pt(t, leg->thigh, f), med, P->knee_node[s], kj) != 0)
+                    set_nan3(kj);
+            } else if (!P->chord[s][0])
+                medial_offset(kj, ey, left, P->kw[s], P->mr);
+            else if (kin_chord(hip, kne, pt(t, leg->thigh, f), 0.5 * P->kw[s] + P->mr, med,
+                               P->turn[s][0], kj) != 0)
+                set_nan3(kj);
+            if (P->node[s][1]) {
+                if (kin_node(kj, ank, pt(t, leg->tibia, f), med, P->ankle_node[s], aj) != 0)
+                    set_nan3(aj);
+            } else if (!P->chord[s][1])
+                medial_offset(aj, ey, left, P->aw[s], P->mr);
+            else if (kin_chord(kj, ank, pt(t, leg->tibia, f), 0.5 * P->aw[s] + P->mr, med,
+                               P->turn[s][1], aj) != 0)
+                set_nan3(aj);
+        }
+    }
+    mid3(row + 3 * GAIT_JOINT_HIP_L, row + 3 * GAIT_JOINT_HIP_R, row + 3 * GAIT_JOINT_PELVIS);
+    /* the pelvis axis, PELVIS_UP = O_pelvis + 0.5 e_z (O the hip
+     * centres' midpoint) */
+    double *pu = row + 3 * GAIT_JOINT_PELVIS_UP;
+    const double *pc0 = row + 3 * GAIT_JOINT_PELVIS;
+    if (okp && kin_fin3(pc0))
+        for (int k = 0; k < 3; k++)
+            pu[k] = pc0[k] + 0.5 * ez[k];
+    else
+        set_nan3(pu);
+    const double *c = pt(t, P->c7, f);
+    if (kin_fin3(c)) {
+        memcpy(row + 3 * GAIT_JOINT_NECK, c, 3 * sizeof(double));
+    } else if (!P->trunk_markers) {
+        /* a lower-body set: no trunk (hip flexion against PELVIS_UP) */
+        set_nan3(row + 3 * GAIT_JOINT_NECK);
+    } else {
+        mid3(row + 3 * GAIT_JOINT_SHOULDER_L, row + 3 * GAIT_JOINT_SHOULDER_R,
+             row + 3 * GAIT_JOINT_NECK);
+    }
+}
+
+static int fill_pelvis_set(const gait_trial *t, const labels *L, gait_markerset ms,
+                           const gait_kin_options *o, gait_kin_joints *J, gait_error *err)
+{
+    pelvis_plan P;
+    int rc = pelvis_plan_make(t, L, ms, o, 0, &P, J, err);
+    if (rc != GAIT_OK)
+        return rc;
+    for (size_t f = 0; f < J->n_frames; f++)
+        pelvis_plan_frame(&P, t, f, J->xyz + f * KIN_J * 3);
     return GAIT_OK;
 }
 
@@ -884,25 +942,57 @@ static void opensim_functional(const gait_trial *t, const labels *L, gait_kin_jo
     }
 }
 
-static int fill_point_set(const gait_trial *t, const labels *L, const char *const *map,
+/* The point of each canonical joint for the sets where a joint is one
+ * point; the set's joints present in J. */
+static void point_set_ids(const labels *L, const char *const *map, int idx[GAIT_JOINT_COUNT],
                           gait_kin_joints *J)
 {
-    int idx[GAIT_JOINT_COUNT];
     for (int k = 0; k < KIN_J; k++) {
         idx[k] = map[k] ? find_any(L, map[k]) : -1;
         J->present[k] = idx[k] >= 0;
     }
-    for (size_t f = 0; f < J->n_frames; f++) {
-        double *row = J->xyz + f * KIN_J * 3;
-        for (int k = 0; k < KIN_J; k++) {
-            const double *p = pt(t, idx[k], f);
-            if (kin_fin3(p))
-                memcpy(row + 3 * k, p, 3 * sizeof(double));
-            else
-                set_nan3(row + 3 * k);
-        }
+}
+
+static void point_set_frame(const int idx[GAIT_JOINT_COUNT], const gait_trial *t, size_t f,
+                            double *row)
+{
+    for (int k = 0; k < KIN_J; k++) {
+        const double *p = pt(t, idx[k], f);
+        if (kin_fin3(p))
+            memcpy(row + 3 * k, p, 3 * sizeof(double));
+        else
+            set_nan3(row + 3 * k);
     }
+}
+
+/* The canonical set's map, normalised like the labels. */
+static void canonical_map(char buf[GAIT_JOINT_COUNT][GAIT_LABEL_MAX],
+                          const char *canon[GAIT_JOINT_COUNT])
+{
+    for (int k = 0; k < KIN_J; k++) {
+        norm_label(joint_names[k], buf[k], GAIT_LABEL_MAX);
+        canon[k] = buf[k];
+    }
+}
+
+static int fill_point_set(const gait_trial *t, const labels *L, const char *const *map,
+                          gait_kin_joints *J)
+{
+    int idx[GAIT_JOINT_COUNT];
+    point_set_ids(L, map, idx, J);
+    for (size_t f = 0; f < J->n_frames; f++)
+        point_set_frame(idx, t, f, J->xyz + f * KIN_J * 3);
     return GAIT_OK;
+}
+
+static int unknown_set(gait_error *err, const char *name, size_t n)
+{
+    return gait_error_set(err, GAIT_ENOTFOUND,
+                          "%s: no known marker set among %zu point labels (need Plug-in "
+                          "Gait LASI RASI LKNE RKNE LANK RANK, Kinect HipL KneeL AnkleL "
+                          "SpineBase, OpenSim R.ASIS L.ASIS V.Sacral, Winter RIGHT HIP "
+                          "RIGHT KNEE RIGHT ANKLE RIGHT HEEL RIGHT TOE, or canonical names)",
+                          name, n);
 }
 
 int gait_kin_joints_from_trial(const gait_trial *t, const gait_kin_options *o,
@@ -922,12 +1012,7 @@ int gait_kin_joints_from_trial(const gait_trial *t, const gait_kin_options *o,
     const char *name = gait_trial_name(t) ? gait_trial_name(t) : "trial";
     if (ms == GAIT_MARKERSET_UNKNOWN) {
         free(L.norm);
-        return gait_error_set(err, GAIT_ENOTFOUND,
-                              "%s: no known marker set among %zu point labels (need Plug-in "
-                              "Gait LASI RASI LKNE RKNE LANK RANK, Kinect HipL KneeL AnkleL "
-                              "SpineBase, OpenSim R.ASIS L.ASIS V.Sacral, Winter RIGHT HIP "
-                              "RIGHT KNEE RIGHT ANKLE RIGHT HEEL RIGHT TOE, or canonical names)",
-                              name, L.n);
+        return unknown_set(err, name, L.n);
     }
     gait_kin_joints *J;
     int rc = gait_kin_joints_create(&J, gait_trial_n_frames(t), gait_trial_rate(t), err);
@@ -962,10 +1047,7 @@ int gait_kin_joints_from_trial(const gait_trial *t, const gait_kin_options *o,
     case GAIT_MARKERSET_CANONICAL: {
         const char *canon[GAIT_JOINT_COUNT];
         char buf[GAIT_JOINT_COUNT][GAIT_LABEL_MAX];
-        for (int k = 0; k < KIN_J; k++) {
-            norm_label(joint_names[k], buf[k], GAIT_LABEL_MAX);
-            canon[k] = buf[k];
-        }
+        canonical_map(buf, canon);
         rc = fill_point_set(t, &L, canon, J);
         break;
     }
@@ -980,4 +1062,133 @@ int gait_kin_joints_from_trial(const gait_trial *t, const gait_kin_options *o,
     check_up(J);
     *out = J;
     return GAIT_OK;
+}
+
+/* ---- live marker streams ---------------------------------------------- */
+
+struct gait_kin_markers {
+    gait_markerset ms;
+    size_t n_markers;
+    gait_trial *t;        /* one frame: the stream's labels and this frame's markers */
+    gait_kin_joints *J;   /* one frame: its joints, the centres, the joints present */
+    pelvis_plan plan;     /* Plug-in Gait */
+    int idx[GAIT_JOINT_COUNT]; /* the point sets' */
+};
+
+int gait_kin_markers_setup(gait_kin_markers **out, const char *const *label, size_t n_markers,
+                           double rate_hz, const gait_kin_options *o, gait_error *err)
+{
+    static const char name[] = "marker stream";
+    gait_kin_options def;
+    if (!out || !label)
+        return gait_error_set(err, GAIT_EINVAL, "%s: NULL labels or output", name);
+    if (!n_markers)
+        return gait_error_set(err, GAIT_EINVAL, "%s: no markers", name);
+    if (!o) {
+        gait_kin_options_default(&def);
+        o = &def;
+    }
+    gait_kin_markers *k = calloc(1, sizeof *k);
+    if (!k)
+        return gait_error_set(err, GAIT_ENOMEM, "%s: out of memory", name);
+    k->n_markers = n_markers;
+    labels L = {0, NULL};
+    int rc = gait_trial_create(&k->t, 1, n_markers, rate_hz, err);
+    for (size_t i = 0; rc == GAIT_OK && i < n_markers; i++)
+        rc = gait_trial_set_label(k->t, i, label[i] ? label[i] : "", err);
+    if (rc == GAIT_OK) {
+        gait_trial_set_name(k->t, name);
+        rc = gait_kin_joints_create(&k->J, 1, rate_hz, err);
+    }
+    if (rc == GAIT_OK && labels_load(k->t, &L) != GAIT_OK)
+        rc = gait_error_set(err, GAIT_ENOMEM, "%s: no memory for labels", name);
+    if (rc == GAIT_OK) {
+        k->ms = detect(&L);
+        k->J->markerset = k->ms;
+        switch (k->ms) {
+        case GAIT_MARKERSET_PIG:
+            rc = pelvis_plan_make(k->t, &L, k->ms, o, 1, &k->plan, k->J, err);
+            break;
+        case GAIT_MARKERSET_OPENSIM:
+            /* its knee and ankle are functional centres, fitted to the
+             * clusters' motion over a whole trial */
+            rc = gait_error_set(err, GAIT_EINVAL,
+                                "%s: the OpenSim marker set's knee and ankle centres are "
+                                "functional (SCoRE, fitted over a whole trial): not for a live "
+                                "stream",
+                                name);
+            break;
+        case GAIT_MARKERSET_KINECT:
+            point_set_ids(&L, kinect_map, k->idx, k->J);
+            break;
+        case GAIT_MARKERSET_WINTER:
+            point_set_ids(&L, winter_map, k->idx, k->J);
+            break;
+        case GAIT_MARKERSET_CANONICAL: {
+            const char *canon[GAIT_JOINT_COUNT];
+            char buf[GAIT_JOINT_COUNT][GAIT_LABEL_MAX];
+            canonical_map(buf, canon);
+            point_set_ids(&L, canon, k->idx, k->J);
+            break;
+        }
+        case GAIT_MARKERSET_UNKNOWN:
+            rc = unknown_set(err, name, L.n);
+            break;
+        }
+    }
+    free(L.norm);
+    if (rc != GAIT_OK) {
+        gait_kin_markers_cleanup(k);
+        return rc;
+    }
+    *out = k;
+    return GAIT_OK;
+}
+
+int gait_kin_markers_solve(gait_kin_markers *k, const double *xyz, double time_s,
+                           gait_kin_frame *out)
+{
+    if (!k || !xyz || !out)
+        return GAIT_EINVAL;
+    memcpy(gait_trial_xyz(k->t), xyz, k->n_markers * 3 * sizeof *xyz);
+    if (k->ms == GAIT_MARKERSET_PIG)
+        pelvis_plan_frame(&k->plan, k->t, 0, k->J->xyz);
+    else
+        point_set_frame(k->idx, k->t, 0, k->J->xyz);
+    k->J->start_time_s = time_s;
+    gait_kin_joints_frame(k->J, 0, out);
+    return GAIT_OK;
+}
+
+gait_markerset gait_kin_markers_set(const gait_kin_markers *k)
+{
+    return k ? k->ms : GAIT_MARKERSET_UNKNOWN;
+}
+
+unsigned gait_kin_markers_present(const gait_kin_markers *k)
+{
+    unsigned m = 0;
+    for (int j = 0; k && j < KIN_J; j++)
+        if (k->J->present[j])
+            m |= 1u << j;
+    return m;
+}
+
+const gait_kin_centres *gait_kin_markers_centres(const gait_kin_markers *k)
+{
+    return k ? &k->J->centres : NULL;
+}
+
+size_t gait_kin_markers_count(const gait_kin_markers *k)
+{
+    return k ? k->n_markers : 0;
+}
+
+void gait_kin_markers_cleanup(gait_kin_markers *k)
+{
+    if (!k)
+        return;
+    gait_trial_free(k->t);
+    gait_kin_joints_free(k->J);
+    free(k);
 }

@@ -15,6 +15,7 @@
 #include <cmocka.h>
 
 #include "alloc_count.h"
+#include "gait/io.h"
 #include "gait/kin.h"
 #include "gait/trial.h"
 #include "kin/kin_internal.h"
@@ -608,6 +609,190 @@ static void test_markerset(void **state)
     assert_int_equal(gait_kin_joints_from_trial(t, NULL, &j, &e), GAIT_ENOTFOUND);
     assert_non_null(strstr(e.msg, "marker set"));
     gait_trial_free(t);
+}
+
+/* ---- live marker streams -------------------------------------------------- */
+
+/* Stream and batch joints of t, frame by frame: the same numbers (the
+ * same NaN), validity, centres and joints present; no allocation per
+ * frame. */
+static void marker_stream_vs_batch(const gait_trial *t, const gait_kin_options *o, const char *what)
+{
+    size_t np = gait_trial_n_points(t), nf = gait_trial_n_frames(t);
+    const char **lab = calloc(np, sizeof *lab);
+    assert_non_null(lab);
+    for (size_t i = 0; i < np; i++)
+        lab[i] = gait_trial_label(t, i);
+    gait_kin_joints *J = NULL;
+    gait_error e;
+    assert_int_equal(gait_kin_joints_from_trial(t, o, &J, &e), GAIT_OK);
+    gait_kin_markers *k = NULL;
+    int rc = gait_kin_markers_setup(&k, lab, np, gait_trial_rate(t), o, &e);
+    if (rc != GAIT_OK)
+        fail_msg("%s: setup %d: %s", what, rc, e.msg);
+    assert_int_equal(gait_kin_markers_set(k), J->markerset);
+    assert_int_equal(gait_kin_markers_count(k), np);
+    /* present: the batch's joints, and any whose markers are declared
+     * but never measured (the joints themselves the same: NaN) */
+    unsigned present = 0, sp = gait_kin_markers_present(k);
+    for (int j = 0; j < GAIT_JOINT_COUNT; j++)
+        present |= J->present[j] ? 1u << j : 0;
+    assert_int_equal(sp & present, present);
+    for (int j = 0; j < GAIT_JOINT_COUNT; j++)
+        if ((sp & ~present) & (1u << j))
+            for (size_t f = 0; f < nf; f++)
+                assert_true(isnan(J->xyz[(f * GAIT_JOINT_COUNT + (size_t)j) * 3]));
+    const gait_kin_centres *c = gait_kin_markers_centres(k);
+    assert_int_equal(c->hip, J->centres.hip);
+    for (int s = 0; s < 2; s++) {
+        assert_int_equal(c->knee[s], J->centres.knee[s]);
+        assert_int_equal(c->ankle[s], J->centres.ankle[s]);
+    }
+    if (alloc_count_available())
+        alloc_count_arm();
+    size_t n_valid = 0, mism = 0;
+    for (size_t f = 0; f < nf; f++) {
+        gait_kin_frame sf, bf;
+        double time = 0.25 + (double)f / gait_trial_rate(t);
+        assert_int_equal(gait_kin_markers_solve(k, gait_trial_point(t, f, 0), time, &sf), GAIT_OK);
+        gait_kin_joints_frame(J, f, &bf);
+        mism += sf.valid != bf.valid || sf.time_s != time;
+        for (int j = 0; j < GAIT_JOINT_COUNT; j++)
+            for (int a = 0; a < 3; a++) {
+                double u = sf.xyz[j][a], v = bf.xyz[j][a];
+                mism += !(u == v || (isnan(u) && isnan(v)));
+                n_valid += isfinite(u);
+            }
+    }
+    if (alloc_count_available())
+        assert_int_equal(alloc_count_disarm(), 0);
+    else
+        printf("allocations per frame not counted (AddressSanitizer)\n");
+    if (mism)
+        fail_msg("%s: %zu values differ between stream and batch", what, mism);
+    assert_true(n_valid > 0);
+    printf("%s: %zu frames, %zu joint values, stream = batch\n", what, nf, n_valid);
+    gait_kin_markers_cleanup(k);
+    gait_kin_joints_free(J);
+    free(lab);
+}
+
+/* A Plug-in Gait set with wands, trunk markers, a subject prefix and
+ * markers nobody uses (as a Nexus stream has), moving and with gaps
+ * (wands too); batch is the reference. Then the refusals. */
+static void test_marker_stream(void **state)
+{
+    (void)state;
+    const char *lab[] = {"Bob:LASI", "Bob:RASI", "Bob:LPSI", "Bob:RPSI", "Bob:LTHI", "Bob:LKNE",
+                         "Bob:LTIB", "Bob:LANK", "Bob:LHEE", "Bob:LTOE", "Bob:RTHI", "Bob:RKNE",
+                         "Bob:RTIB", "Bob:RANK", "Bob:RHEE", "Bob:RTOE", "Bob:C7",   "Bob:LSHO",
+                         "Bob:RSHO", "Bob:LFIN", "*7"};
+    const size_t np = sizeof lab / sizeof lab[0], nf = 60;
+    const double base[21][3] = {
+        {0.10, 0.125, 1.00}, {0.10, -0.125, 1.00}, {-0.06, 0.05, 1.02}, {-0.06, -0.05, 1.02},
+        {0.08, 0.16, 0.75},  {0.05, 0.15, 0.52},   {0.06, 0.12, 0.30},  {0.02, 0.11, 0.09},
+        {-0.03, 0.10, 0.05}, {0.17, 0.10, 0.04},   {0.08, -0.16, 0.75}, {0.05, -0.15, 0.52},
+        {0.06, -0.12, 0.30}, {0.02, -0.11, 0.09},  {-0.03, -0.10, 0.05}, {0.17, -0.10, 0.04},
+        {-0.05, 0.0, 1.45},  {0.0, 0.18, 1.40},    {0.0, -0.18, 1.40},  {0.2, 0.3, 0.9},
+        {1.0, 1.0, 1.0}};
+    gait_trial *t;
+    assert_int_equal(gait_trial_create(&t, nf, np, 100.0, NULL), GAIT_OK);
+    for (size_t i = 0; i < np; i++)
+        gait_trial_set_label(t, i, lab[i], NULL);
+    double *x = gait_trial_xyz(t);
+    for (size_t f = 0; f < nf; f++)
+        for (size_t m = 0; m < np; m++)
+            for (int a = 0; a < 3; a++) {
+                double ph = 0.3 * (double)m + (double)a;
+                double v = base[m][a] + 0.012 * (double)f * (a == 0) +
+                           0.02 * sin(2.0 * M_PI * (double)f / 50.0 + ph);
+                /* gaps: the left wand now and then, an ASIS, a toe */
+                int gap = (m == 4 && f % 17 == 3) || (m == 0 && f >= 20 && f < 23) ||
+                          (m == 15 && f % 9 == 0) || (m == 12 && f == 40);
+                x[(f * np + m) * 3 + (size_t)a] = gap ? NAN : v;
+            }
+    gait_kin_options o;
+    gait_kin_options_default(&o);
+    marker_stream_vs_batch(t, &o, "Plug-in Gait, Harrington, markers as centres");
+    o.knee_width_m[0] = 0.105;
+    o.knee_width_m[1] = 0.102;
+    o.ankle_width_m[0] = 0.071;
+    o.ankle_width_m[1] = 0.069;
+    o.marker_radius_m = 0.0075;
+    o.thigh_rotation_deg[0] = 6.0;
+    o.shank_rotation_deg[1] = -4.0;
+    marker_stream_vs_batch(t, &o, "Plug-in Gait, Harrington, chord centres");
+    o.leg_length_m[0] = 0.91;
+    o.leg_length_m[1] = 0.905;
+    const double node[3] = {0.01, 0.05, -0.004};
+    memcpy(o.knee_node_m[1], node, sizeof node);
+    marker_stream_vs_batch(t, &o, "Plug-in Gait, Davis, chord and static-node centres");
+    o.hjc = GAIT_HJC_HARA;
+    marker_stream_vs_batch(t, &o, "Plug-in Gait, Hara");
+
+    /* refusals: *out untouched, the reason named */
+    gait_kin_markers *k = NULL;
+    gait_error e;
+    o.leg_length_m[1] = NAN;
+    assert_int_equal(gait_kin_markers_setup(&k, lab, np, 100.0, &o, &e), GAIT_EINVAL);
+    assert_non_null(strstr(e.msg, "leg length"));
+    assert_null(k);
+    gait_kin_options_default(&o);
+    o.hjc = GAIT_HJC_DAVIS;
+    assert_int_equal(gait_kin_markers_setup(&k, lab, np, 100.0, &o, &e), GAIT_EINVAL);
+    assert_null(k);
+    const char *osim[] = {"R.ASIS", "L.ASIS", "V.Sacral", "R.Heel", "L.Heel", "R.Toe.Tip",
+                          "L.Toe.Tip", "R.Shank.Upper", "L.Shank.Upper"};
+    assert_int_equal(gait_kin_markers_setup(&k, osim, 9, 100.0, NULL, &e), GAIT_EINVAL);
+    assert_non_null(strstr(e.msg, "functional"));
+    const char *junk[] = {"A", "B", "C"};
+    assert_int_equal(gait_kin_markers_setup(&k, junk, 3, 100.0, NULL, &e), GAIT_ENOTFOUND);
+    assert_non_null(strstr(e.msg, "marker set"));
+    assert_int_equal(gait_kin_markers_setup(&k, junk, 0, 100.0, NULL, &e), GAIT_EINVAL);
+    assert_int_equal(gait_kin_markers_setup(&k, lab, np, 0.0, NULL, &e), GAIT_EINVAL);
+    assert_null(k);
+    gait_kin_markers_cleanup(NULL);
+    assert_int_equal(gait_kin_markers_solve(NULL, x, 0, NULL), GAIT_EINVAL);
+    gait_trial_free(t);
+
+    /* a Kinect body's joints are copied */
+    const char *kin[] = {"FootL", "AnkleL", "KneeL", "HipL", "FootR", "AnkleR", "KneeR", "HipR",
+                         "SpineBase", "Neck"};
+    assert_int_equal(gait_trial_create(&t, 5, 10, 30.0, NULL), GAIT_OK);
+    for (size_t i = 0; i < 10; i++)
+        gait_trial_set_label(t, i, kin[i], NULL);
+    x = gait_trial_xyz(t);
+    for (size_t i = 0; i < 5 * 10 * 3; i++)
+        x[i] = i % 7 == 3 ? NAN : 0.01 * (double)i;
+    marker_stream_vs_batch(t, NULL, "Kinect joints");
+    gait_trial_free(t);
+
+    /* real Plug-in Gait recordings (their PROCESSING measurements given
+     * to both as options, since a stream has no trial to read them from) */
+    const char *data = getenv("GAIT_DATA");
+    if (!data || !*data) {
+        printf("GAIT_DATA not set: marker streams of the C3D recordings not checked\n");
+        return;
+    }
+    const char *files[] = {"c3d/gait-pig.c3d", "c3d/gait-pig-nz.c3d", "c3d/gait-raw.c3d"};
+    for (size_t i = 0; i < sizeof files / sizeof files[0]; i++) {
+        char path[4096];
+        snprintf(path, sizeof path, "%s/%s", data, files[i]);
+        if (gait_trial_read(path, &t, &e) != GAIT_OK)
+            fail_msg("%s: %s", path, e.msg);
+        gait_trial_measures tm;
+        gait_trial_measures_get(t, &tm);
+        gait_kin_options_default(&o);
+        for (int s = 0; s < 2; s++) {
+            o.leg_length_m[s] = tm.leg_length_m[s];
+            o.knee_width_m[s] = tm.knee_width_m[s];
+            o.ankle_width_m[s] = tm.ankle_width_m[s];
+        }
+        if (isfinite(tm.marker_diameter_m))
+            o.marker_radius_m = 0.5 * tm.marker_diameter_m;
+        marker_stream_vs_batch(t, &o, files[i]);
+        gait_trial_free(t);
+    }
 }
 
 /* Plug-in Gait's chord function, by construction: a knee centre J, the
@@ -1394,6 +1579,7 @@ int main(void)
         cmocka_unit_test(test_gaps_split),
         cmocka_unit_test(test_markerset),
         cmocka_unit_test(test_chord),
+        cmocka_unit_test(test_marker_stream),
         cmocka_unit_test(test_foot_flat),
         cmocka_unit_test(test_pelvis_axis),
         cmocka_unit_test(test_resample_summary),
