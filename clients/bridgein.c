@@ -93,6 +93,31 @@ static int eq(const char *s, size_t n, const char *w)
     return k == n && !w[k];
 }
 
+/* a coordinate column: NAME followed by one of . _ : and the axis; the
+ * axis (0..2) and NAME's length, or -1 */
+static int coord_col(const char *s, size_t l, size_t *name_len)
+{
+    if (l < 3 || (s[l - 2] != '.' && s[l - 2] != '_' && s[l - 2] != ':'))
+        return -1;
+    char a = (char)tolower((unsigned char)s[l - 1]);
+    *name_len = l - 2;
+    return a == 'x' ? 0 : a == 'y' ? 1 : a == 'z' ? 2 : -1;
+}
+
+static int joint_of(const char *s, size_t l)
+{
+    for (int k = 0; k < gait_v1_JOINT_COUNT; k++)
+        if (eq(s, l, gait_proto_joint_name((gait_v1_Joint)k)))
+            return k;
+    return -1;
+}
+
+/* case-sensitive equality of s[0..n) and the label w */
+static int same_label(const char *s, size_t n, const char *w)
+{
+    return strlen(w) == n && !memcmp(s, w, n);
+}
+
 int gb_header(gb_format *f, const char *line, size_t len, char *msg, size_t cap)
 {
     memset(f, 0, sizeof *f);
@@ -106,14 +131,24 @@ int gb_header(gb_format *f, const char *line, size_t len, char *msg, size_t cap)
     size_t b[GB_COLS_MAX], e[GB_COLS_MAX];
     int n = split(line, len, f->sep, b, e, GB_COLS_MAX);
     if (n > GB_COLS_MAX)
-        return fail(msg, cap, "header: more than %d columns (time, frame and 3 per joint)",
-                    GB_COLS_MAX);
-    unsigned char seen[gait_v1_JOINT_COUNT] = { 0 }; /* axes named, bit per axis */
+        return fail(msg, cap, "header: more than %d columns (time, frame and 3 per joint or "
+                              "marker, %d markers at most)",
+                    GB_COLS_MAX, GB_MARKERS_MAX);
+    /* joints, unless no column names one: then markers */
+    f->markers = 1;
+    for (int c = 0; c < n && f->markers; c++) {
+        size_t nl;
+        if (coord_col(line + b[c], e[c] - b[c], &nl) >= 0 && joint_of(line + b[c], nl) >= 0)
+            f->markers = 0;
+    }
+    f->n_items = f->markers ? 0 : gait_v1_JOINT_COUNT;
+    unsigned char seen[GB_ITEMS_MAX]; /* axes named, bit per axis */
+    memset(seen, 0, sizeof seen);
     int frame_col = -1;
     for (int c = 0; c < n; c++) {
         const char *s = line + b[c];
         size_t l = e[c] - b[c];
-        f->joint[c] = -1;
+        f->item[c] = -1;
         f->axis[c] = -1;
         if (eq(s, l, "time") || eq(s, l, "t") || eq(s, l, "time_s")) {
             if (f->time_col >= 0)
@@ -128,36 +163,51 @@ int gb_header(gb_format *f, const char *line, size_t len, char *msg, size_t cap)
             frame_col = c;
             continue;
         }
-        /* JOINT followed by one of . _ : and the axis */
-        int j = -1, ax = -1;
-        if (l >= 3 && (s[l - 2] == '.' || s[l - 2] == '_' || s[l - 2] == ':')) {
-            char a = (char)tolower((unsigned char)s[l - 1]);
-            ax = a == 'x' ? 0 : a == 'y' ? 1 : a == 'z' ? 2 : -1;
-            for (int k = 0; k < gait_v1_JOINT_COUNT && ax >= 0; k++)
-                if (eq(s, l - 2, gait_proto_joint_name((gait_v1_Joint)k)))
+        size_t nl = 0;
+        int ax = coord_col(s, l, &nl), j = -1;
+        if (ax >= 0 && !f->markers)
+            j = joint_of(s, nl);
+        else if (ax >= 0 && nl > 0) {
+            if (nl >= GB_LABEL_MAX)
+                return fail(msg, cap, "header: column %d: a marker's label longer than %d bytes",
+                            c + 1, GB_LABEL_MAX - 1);
+            for (int k = 0; k < f->n_items && j < 0; k++)
+                if (same_label(s, nl, f->label[k]))
                     j = k;
+            if (j < 0) {
+                if (f->n_items == GB_MARKERS_MAX)
+                    return fail(msg, cap, "header: column %d: more than %d markers", c + 1,
+                                GB_MARKERS_MAX);
+                j = f->n_items++;
+                memcpy(f->label[j], s, nl);
+                f->label[j][nl] = '\0';
+            }
         }
         if (j < 0)
             return fail(msg, cap,
                         "header: column %d '%.*s' is not time, frame or JOINT.x|y|z (joints: "
                         "pelvis, spine_mid, neck, head, shoulder_l|r, hip_l|r, knee_l|r, "
-                        "ankle_l|r, heel_l|r, toe_l|r, pelvis_up)",
+                        "ankle_l|r, heel_l|r, toe_l|r, pelvis_up; or markers, MARKER.x|y|z, "
+                        "when no column names a joint)",
                         c + 1, l > 64 ? 64 : (int)l, s);
         if (seen[j] & (1u << ax))
             return fail(msg, cap, "header: column %d '%.*s' repeats a column", c + 1, (int)l, s);
         seen[j] |= (unsigned char)(1u << ax);
-        f->joint[c] = (signed char)j;
+        f->item[c] = (short)j;
         f->axis[c] = (signed char)ax;
     }
-    for (int j = 0; j < gait_v1_JOINT_COUNT; j++) {
-        if (seen[j] == 7)
-            f->joint_mask |= 1u << j;
-        else if (seen[j])
-            return fail(msg, cap, "header: %s lacks its %s column", gait_proto_joint_name((gait_v1_Joint)j),
+    for (int j = 0; j < f->n_items; j++) {
+        if (seen[j] == 7) {
+            if (!f->markers)
+                f->joint_mask |= 1u << j;
+        } else if (seen[j]) {
+            return fail(msg, cap, "header: %s lacks its %s column",
+                        f->markers ? f->label[j] : gait_proto_joint_name((gait_v1_Joint)j),
                         !(seen[j] & 1) ? "x" : !(seen[j] & 2) ? "y" : "z");
+        }
     }
-    if (!f->joint_mask)
-        return fail(msg, cap, "header: no joint column (JOINT.x, JOINT.y, JOINT.z)");
+    if (!f->markers ? !f->joint_mask : !f->n_items)
+        return fail(msg, cap, "header: no joint or marker column (NAME.x, NAME.y, NAME.z)");
     f->n_cols = n;
     return 0;
 }
@@ -175,10 +225,10 @@ int gb_row_parse(const gb_format *f, const char *line, size_t len, gb_row *r, ch
                     n > GB_COLS_MAX ? GB_COLS_MAX : n, f->n_cols);
     r->t = NAN;
     r->valid_mask = 0;
-    for (int j = 0; j < gait_v1_JOINT_COUNT; j++)
+    for (int j = 0; j < f->n_items; j++)
         r->xyz[j][0] = r->xyz[j][1] = r->xyz[j][2] = NAN;
     for (int c = 0; c < n; c++) {
-        if (f->joint[c] < 0 && c != f->time_col)
+        if (f->item[c] < 0 && c != f->time_col)
             continue; /* the frame column */
         const char *s = line + b[c];
         size_t l = e[c] - b[c];
@@ -191,10 +241,12 @@ int gb_row_parse(const gb_format *f, const char *line, size_t len, gb_row *r, ch
             buf[l] = '\0';
             v = strtod(buf, &end);
             if (end != buf + l || !isfinite(v)) {
-                char col[32] = "time";
+                char col[GB_LABEL_MAX + 8] = "time";
                 if (c != f->time_col)
                     snprintf(col, sizeof col, "%s.%c",
-                             gait_proto_joint_name((gait_v1_Joint)f->joint[c]), "xyz"[f->axis[c]]);
+                             f->markers ? f->label[f->item[c]]
+                                        : gait_proto_joint_name((gait_v1_Joint)f->item[c]),
+                             "xyz"[f->axis[c]]);
                 return fail(msg, cap, "field %d (%s) '%s' is not a finite number", c + 1, col, buf);
             }
         }
@@ -203,10 +255,10 @@ int gb_row_parse(const gb_format *f, const char *line, size_t len, gb_row *r, ch
                 return fail(msg, cap, "field %d: no time", c + 1);
             r->t = v;
         } else {
-            r->xyz[f->joint[c]][f->axis[c]] = v * f->scale;
+            r->xyz[f->item[c]][f->axis[c]] = v * f->scale;
         }
     }
-    for (int j = 0; j < gait_v1_JOINT_COUNT; j++)
+    for (int j = 0; !f->markers && j < gait_v1_JOINT_COUNT; j++)
         if ((f->joint_mask & (1u << j)) && isfinite(r->xyz[j][0]) && isfinite(r->xyz[j][1]) &&
             isfinite(r->xyz[j][2]))
             r->valid_mask |= 1u << j;

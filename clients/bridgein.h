@@ -14,7 +14,14 @@
  * is: by commas, semicolons, tabs, or else blanks. A missing value (an
  * occluded joint) is an empty field, `nan` or `-`: that joint is then
  * invalid in that frame. Empty lines and lines starting with '#' are
- * skipped. No allocation: a format and a row are plain structs. */
+ * skipped.
+ *
+ * Or the columns name markers instead, MARKER.x / .y / .z (LASI.x,
+ * Bob:RKNE_x, ... as `gait inspect --csv` writes them, or a script prints
+ * Vicon DataStream's or QTM's labelled markers): a header with no column
+ * naming a gait/v1 joint is a marker header, its markers in the order of
+ * the columns, and the joint centres are computed frame by frame
+ * (gait_kin_markers). No allocation: a format and a row are plain structs. */
 #ifndef GAIT_CLIENT_BRIDGEIN_H
 #define GAIT_CLIENT_BRIDGEIN_H
 
@@ -24,22 +31,28 @@
 #include "gait.h"
 
 #define GB_LINE_MAX 65536                           /* bytes per line */
-#define GB_COLS_MAX (2 + 3 * gait_v1_JOINT_COUNT)   /* time, frame, the joints */
+#define GB_MARKERS_MAX 256                          /* markers of a marker header */
+#define GB_LABEL_MAX 64                             /* bytes of a marker's label, NUL included */
+#define GB_ITEMS_MAX GB_MARKERS_MAX                 /* joints or markers (>= the joints) */
+#define GB_COLS_MAX (2 + 3 * GB_ITEMS_MAX)          /* time, frame, the joints or markers */
 
 typedef struct gb_format {
     int n_cols;
     int time_col;                /* -1 when the stream has no time column */
-    signed char joint[GB_COLS_MAX]; /* joint of column c, -1 for time / frame */
+    int markers;                 /* 1: the columns name markers (label[]), 0: gait/v1 joints */
+    int n_items;                 /* gait_v1_JOINT_COUNT, or the markers */
+    short item[GB_COLS_MAX];     /* joint or marker of column c, -1 for time / frame */
     signed char axis[GB_COLS_MAX];  /* 0..2 */
-    uint32_t joint_mask;         /* joints with their three columns */
+    uint32_t joint_mask;         /* joints with their three columns (joints only) */
     char sep;                    /* ',', ';', '\t' or ' ' (runs of blanks) */
     double scale;                /* metres per unit of the values (1: m) */
+    char label[GB_MARKERS_MAX][GB_LABEL_MAX]; /* the markers, in column order */
 } gb_format;
 
 typedef struct gb_row {
     double t;                                  /* seconds; NaN without a time column */
-    double xyz[gait_v1_JOINT_COUNT][3];        /* metres; NaN where missing */
-    uint32_t valid_mask;                       /* joints with three finite values */
+    double xyz[GB_ITEMS_MAX][3];               /* metres, [joint] or [marker]; NaN where missing */
+    uint32_t valid_mask;                       /* joints with three finite values (joints only) */
 } gb_row;
 
 /* 1 for a line to skip (empty, blank, '#' comment), else 0. */
@@ -49,8 +62,9 @@ int gb_skip(const char *line, size_t len);
  * (naming the column) in msg. */
 int gb_header(gb_format *f, const char *line, size_t len, char *msg, size_t cap);
 
-/* One data line into r (values times f->scale): 0, or -1 with the reason
- * (naming the field and column) in msg; r is then unspecified. */
+/* One data line into r (values times f->scale; xyz[0 .. f->n_items)): 0,
+ * or -1 with the reason (naming the field and column) in msg; r is then
+ * unspecified. */
 int gb_row_parse(const gb_format *f, const char *line, size_t len, gb_row *r, char *msg,
                  size_t cap);
 

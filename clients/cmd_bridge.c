@@ -1,6 +1,9 @@
-/* gait bridge: a live text stream of joint positions (bridgein.h) as one
- * capture stream: the way in for a capture system that gaitid has no DDS
- * publisher for, through a script around the vendor's SDK. */
+/* gait bridge: a live text stream of joint or marker positions
+ * (bridgein.h) as one capture stream: the way in for a capture system that
+ * gaitid has no DDS publisher for, through a script around the vendor's
+ * SDK. Markers become joint centres here, frame by frame (gait_kin_markers),
+ * with the subject's measurements and static calibration of the offline
+ * commands. */
 #include <errno.h>
 #include <math.h>
 #include <signal.h>
@@ -12,23 +15,31 @@
 
 #include "gait_proto.h"
 
+#include "gait/kin.h"
+
 #include "bridgein.h"
 #include "commands.h"
 #include "ddsclient.h"
+#include "kinopts.h"
 #include "replay.h"
 
 static void bridge_help(FILE *f)
 {
     fprintf(f,
             "usage: gait bridge --rate HZ [OPTIONS] [FILE|-]\n"
-            "Publish a live text stream of joint positions (standard input, or FILE) as one\n"
-            "capture stream: StreamInfo, then a Frame per line. A header line names the\n"
-            "columns: time (seconds, optional), frame (ignored), JOINT.x JOINT.y JOINT.z for\n"
-            "each joint sent (pelvis, spine_mid, neck, head, shoulder_l|r, hip_l|r, knee_l|r,\n"
-            "ankle_l|r, heel_l|r, toe_l|r, pelvis_up), separated by commas, semicolons, tabs\n"
-            "or blanks. An empty field, nan or - is a missing value (the joint is invalid in\n"
-            "that frame). A line that cannot be read is refused with its number and the\n"
-            "reason, counted, and the stream goes on.\n"
+            "Publish a live text stream of joint or marker positions (standard input, or\n"
+            "FILE) as one capture stream: StreamInfo, then a Frame per line. A header line\n"
+            "names the columns: time (seconds, optional), frame (ignored), and JOINT.x\n"
+            "JOINT.y JOINT.z for each joint sent (pelvis, spine_mid, neck, head,\n"
+            "shoulder_l|r, hip_l|r, knee_l|r, ankle_l|r, heel_l|r, toe_l|r, pelvis_up), or,\n"
+            "when no column names a joint, MARKER.x MARKER.y MARKER.z for each labelled\n"
+            "marker (Plug-in Gait LASI RASI LPSI RPSI|SACR LKNE LTHI LANK LTIB LHEE LTOE ...,\n"
+            "a Vicon subject prefix allowed; or a body tracker's HipLeft KneeLeft ...; at\n"
+            "most 256): the joint centres are then computed from each frame's markers, as\n"
+            "gait inspect computes them from a trial's. Columns are separated by commas,\n"
+            "semicolons, tabs or blanks. An empty field, nan or - is a missing value (the\n"
+            "joint or marker is missing in that frame). A line that cannot be read is\n"
+            "refused with its number and the reason, counted, and the stream goes on.\n"
             "  --rate HZ        the capture rate (StreamInfo.frame_rate_hz; required)\n"
             "  --units U        m (default), mm or cm\n"
             "  --up AXIS        the lab's vertical: +z (default: Vicon, QTM, Cortex), +y (Kinect,\n"
@@ -40,6 +51,13 @@ static void bridge_help(FILE *f)
             "                   FILE) or as it is read (default for a pipe: a live source\n"
             "                   sets the pace; gaitd refuses frames far above --rate)\n"
             "  --speed X        with --pace, X times the frames' own pace (default 1)\n"
+            "Marker columns only: the joint centres (Harrington hip unless both leg lengths\n"
+            "are given; knee and ankle by Plug-in Gait's chord function with the widths):\n"
+            "  --hjc H, --leg-length M[,M], --knee-width M[,M], --ankle-width M[,M],\n"
+            "  --marker-diameter M, --thigh-rotation DEG[,DEG], --shank-rotation DEG[,DEG],\n"
+            "  --static FILE|auto, --subject-file FILE|auto  as gait inspect's (auto: beside\n"
+            "                   FILE); a live stream has no trial to estimate a leg length\n"
+            "                   over, so Davis and Hara need both lengths given\n"
             "Exit 0 when frames were published, 1 when none was (or the header is wrong),\n"
             "3 when no gaitd matched within the timeout.\n");
     gc_common_help(f);
@@ -78,6 +96,13 @@ int gait_cmd_bridge(int argc, char **argv)
     double rate = 0, scale = 1.0, speed = 1.0;
     int up = gait_v1_AXIS_Z_POS, pace = -1;
     const char *path = NULL, *stream_id = NULL, *subject = "", *source = "bridge";
+    gait_kin_options ko;
+    gait_kin_options_default(&ko);
+    gc_static kst;
+    memset(&kst, 0, sizeof kst);
+    const char *kin_opt = NULL; /* the first joint centre option given */
+    gait_kin_markers *km = NULL;
+    int kr;
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i];
         int c = gc_parse_common(&o, argc, argv, &i, cmd);
@@ -117,6 +142,12 @@ int gait_cmd_bridge(int argc, char **argv)
             pace = 1;
         } else if (!strcmp(a, "--no-pace")) {
             pace = 0;
+        } else if ((kr = gc_kin_option(cmd, argc, argv, &i, &ko)) != 0 ||
+                   (kr = gc_static_option(cmd, argc, argv, &i, "--static", &kst)) != 0) {
+            if (kr < 0)
+                return GAIT_EXIT_USAGE;
+            if (!kin_opt)
+                kin_opt = a;
         } else if ((a[0] == '-' && a[1]) || path) {
             fprintf(stderr, "gait %s: unknown option, missing value or second input: %s\n", cmd, a);
             return GAIT_EXIT_USAGE;
@@ -126,6 +157,11 @@ int gait_cmd_bridge(int argc, char **argv)
     }
     if (rate <= 0) {
         fprintf(stderr, "gait %s: give the capture rate, --rate HZ (see --help)\n", cmd);
+        return GAIT_EXIT_USAGE;
+    }
+    if (ko.foot_flat || ko.foot_offset_deg[0] != 0 || ko.foot_offset_deg[1] != 0) {
+        fprintf(stderr, "gait %s: --foot-flat and --foot-offset act on a stride's foot angle, "
+                        "which gaitd computes: not a stream's\n", cmd);
         return GAIT_EXIT_USAGE;
     }
     char id[64];
@@ -182,18 +218,62 @@ int gait_cmd_bridge(int argc, char **argv)
         goto done;
     }
     fmt.scale = scale;
+    uint32_t joint_mask = fmt.joint_mask;
+    if (fmt.markers) {
+        /* the marker columns' joint centres, fixed now for the stream */
+        int sr = gc_static_apply(cmd, &kst, &ko, path && strcmp(path, "-") != 0 ? path : NULL);
+        if (sr != 0) {
+            rc = sr;
+            goto done;
+        }
+        const char *lab[GB_MARKERS_MAX];
+        for (int k = 0; k < fmt.n_items; k++)
+            lab[k] = fmt.label[k];
+        gait_error err;
+        gait_error_clear(&err);
+        if (gait_kin_markers_setup(&km, lab, (size_t)fmt.n_items, rate, &ko, &err) != GAIT_OK) {
+            fprintf(stderr, "gait %s: %s: the %d marker columns: %s\n", cmd, name, fmt.n_items,
+                    err.msg);
+            goto done;
+        }
+        unsigned present = gait_kin_markers_present(km);
+        joint_mask = 0;
+        for (int j = 0; j < GAIT_JOINT_COUNT; j++) {
+            int w = gc_wire_of_kin(j);
+            if (w >= 0 && (present & (1u << j)))
+                joint_mask |= 1u << w;
+        }
+        if (!o.quiet) {
+            const gait_kin_centres *c = gait_kin_markers_centres(km);
+            fprintf(stderr,
+                    "gait %s: %d markers, %s set; joint centres: hip %s, knee %s / %s, ankle %s / "
+                    "%s (left / right)\n",
+                    cmd, fmt.n_items, gait_markerset_name(gait_kin_markers_set(km)),
+                    gait_kin_markers_set(km) != GAIT_MARKERSET_PIG ? "recorded"
+                    : c->hip == GAIT_HJC_HARRINGTON                ? "Harrington"
+                    : c->hip == GAIT_HJC_DAVIS                     ? "Davis"
+                                                                   : "Hara",
+                    gc_centre_name(c->knee[0]), gc_centre_name(c->knee[1]),
+                    gc_centre_name(c->ankle[0]), gc_centre_name(c->ankle[1]));
+        }
+    } else if (kin_opt) {
+        fprintf(stderr, "gait %s: %s: the columns are joints; %s applies to marker columns\n", cmd,
+                name, kin_opt);
+        rc = GAIT_EXIT_USAGE;
+        goto done;
+    }
     static const int legs[] = { gait_v1_JOINT_HIP_L, gait_v1_JOINT_HIP_R, gait_v1_JOINT_KNEE_L,
                                 gait_v1_JOINT_KNEE_R, gait_v1_JOINT_ANKLE_L,
                                 gait_v1_JOINT_ANKLE_R };
     char lacking[128] = "";
     for (size_t k = 0; k < sizeof legs / sizeof legs[0]; k++)
-        if (!(fmt.joint_mask & (1u << legs[k])))
+        if (!(joint_mask & (1u << legs[k])))
             snprintf(lacking + strlen(lacking), sizeof lacking - strlen(lacking), " %s",
                      gait_proto_joint_name((gait_v1_Joint)legs[k]));
     if (lacking[0] && !o.quiet)
-        fprintf(stderr, "gait %s: note: no columns for%s: gaitd finds strides from the hips, "
+        fprintf(stderr, "gait %s: note: no %s for%s: gaitd finds strides from the hips, "
                         "knees and ankles of both legs\n",
-                cmd, lacking);
+                cmd, fmt.markers ? "joint centres" : "columns", lacking);
 
     gc_ctx ctx;
     if (gc_open(&ctx, &o, cmd) != 0)
@@ -204,7 +284,7 @@ int gait_cmd_bridge(int argc, char **argv)
     rc = GAIT_EXIT_FAIL;
     gait_v1_StreamInfo si;
     const char *base = strrchr(name, '/');
-    gr_stream_info(&si, id, source, base ? base + 1 : name, rate, up, fmt.joint_mask, subject);
+    gr_stream_info(&si, id, source, base ? base + 1 : name, rate, up, joint_mask, subject);
     dds_return_t wr = gait_proto_write(wi, &gait_v1_StreamInfo_desc, &si);
     if (wr < 0) {
         fprintf(stderr, "gait %s: StreamInfo of %s refused: %s\n", cmd, id, dds_strretcode(wr));
@@ -224,7 +304,7 @@ int gait_cmd_bridge(int argc, char **argv)
     memset(&fr, 0, sizeof fr);
     snprintf(fr.stream_id, sizeof fr.stream_id, "%s", id);
     gait_v1_JointPosition jbuf[gait_v1_JOINT_COUNT];
-    double last[gait_v1_JOINT_COUNT * 3];
+    double last[gait_v1_JOINT_COUNT * 3], wire[gait_v1_JOINT_COUNT][3];
     for (size_t k = 0; k < sizeof last / sizeof last[0]; k++)
         last[k] = NAN;
     int64_t t0_ns = 0;
@@ -262,7 +342,21 @@ int gait_cmd_bridge(int argc, char **argv)
         t_prev = row.t;
         fr.seq = seq++;
         fr.capture_time_ns = t0_ns + (int64_t)llround((t - t_first) * 1e9);
-        gr_fill_joints(&fr, jbuf, last, fmt.joint_mask, &row.xyz[0][0]);
+        const double *xyz = &row.xyz[0][0];
+        if (km) {
+            /* the frame's joint centres, in the wire's joints */
+            gait_kin_frame kf;
+            gait_kin_markers_solve(km, xyz, t, &kf);
+            for (int w = 0; w < gait_v1_JOINT_COUNT; w++)
+                wire[w][0] = wire[w][1] = wire[w][2] = NAN;
+            for (int j = 0; j < GAIT_JOINT_COUNT; j++) {
+                int w = gc_wire_of_kin(j);
+                if (w >= 0 && (kf.valid & (1u << j)))
+                    memcpy(wire[w], kf.xyz[j], sizeof wire[w]);
+            }
+            xyz = &wire[0][0];
+        }
+        gr_fill_joints(&fr, jbuf, last, joint_mask, xyz);
         if (dds_write(wf, &fr) < 0)
             werr++;
         else
@@ -279,6 +373,11 @@ int gait_cmd_bridge(int argc, char **argv)
     if (o.json) {
         printf("{\"stream\":");
         gc_json_str(stdout, id);
+        printf(",\"markers\":%d,\"marker_set\":", fmt.markers ? fmt.n_items : 0);
+        if (km)
+            gc_json_str(stdout, gait_markerset_name(gait_kin_markers_set(km)));
+        else
+            fputs("null", stdout);
         printf(",\"lines\":%llu,\"frames_sent\":%llu,\"lines_refused\":%llu,\"write_errors\":%llu,"
                "\"interrupted\":%s}\n",
                lineno, sent, refused, werr, stop ? "true" : "false");
@@ -289,6 +388,7 @@ int gait_cmd_bridge(int argc, char **argv)
 close:
     gc_close(&ctx);
 done:
+    gait_kin_markers_cleanup(km);
     free(line);
     if (in != stdin)
         fclose(in);

@@ -837,7 +837,7 @@ static const struct {
     { GAIT_KINECT_LABEL_FOOT_R, gait_v1_JOINT_TOE_R },
 };
 
-static int wire_of_kin(int j)
+int gc_wire_of_kin(int j)
 {
     switch (j) {
     case GAIT_JOINT_PELVIS: return gait_v1_JOINT_PELVIS;
@@ -914,7 +914,7 @@ int gc_frames_from_trial(const gait_trial *t, const gait_kin_options *ko, gc_fra
         gait_error_clear(&err);
         if (gait_kin_joints_from_trial(t, &o, &kj, &err) == 0 && kj->n_frames == nf) {
             for (int j = 0; j < GAIT_JOINT_COUNT; j++) {
-                int w = wire_of_kin(j);
+                int w = gc_wire_of_kin(j);
                 if (w < 0 || !kj->present[j] || !any_finite(kj->xyz, nf, GAIT_JOINT_COUNT, j))
                     continue;
                 out->joint_mask |= 1u << w;

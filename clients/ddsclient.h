@@ -207,5 +207,8 @@ typedef struct gc_frames {
 int gc_frames_from_trial(const gait_trial *t, const gait_kin_options *o, gc_frames *out,
                          const char *cmd, const char *path);
 void gc_frames_free(gc_frames *f);
+/* The wire joint (gait_v1_Joint) of a canonical joint (gait_kin_joint), -1
+ * for none. */
+int gc_wire_of_kin(int j);
 
 #endif

@@ -1,7 +1,7 @@
 /* Fuzz target: the text stream of `gait bridge` (clients/bridgein.c), as
  * the command reads it: lines, the first one not skipped the header, the
- * rest rows; every value of a parsed row finite or NaN, its valid joints
- * within the header's. */
+ * rest rows; a header of joints or of labelled markers, every value of a
+ * parsed row finite or NaN, its valid joints within the header's. */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -20,10 +20,18 @@ const char fuzz_seed[] =
     "0.02;1;2\n"
     "0.03,1e308,1e-308,-0,0x1p3,1,2,3,4,5\n";
 const size_t fuzz_seed_len = sizeof fuzz_seed - 1;
+/* a marker header, as `gait inspect --csv` writes one */
 unsigned char *fuzz_extra_seed(size_t *len)
 {
-    *len = 0;
-    return NULL;
+    static const char m[] =
+        "frame,time,Bob:LASI_x,Bob:LASI_y,Bob:LASI_z,RASI.x,RASI.y,RASI.z,SACR:x,SACR:y,SACR:z\n"
+        "0,0.00,101.5,900.25,7,-3,,nan,1,2,3\n"
+        "1,0.01,101.5,900.25,7,-3,4,5,1,2\n";
+    unsigned char *b = malloc(sizeof m - 1);
+    if (b)
+        memcpy(b, m, sizeof m - 1);
+    *len = b ? sizeof m - 1 : 0;
+    return b;
 }
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
@@ -43,8 +51,13 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         if (!have) {
             if (gb_header(&f, line, len, msg, sizeof msg) != 0)
                 return 0;
-            if (f.n_cols < 1 || f.n_cols > GB_COLS_MAX || !f.joint_mask)
+            if (f.n_cols < 1 || f.n_cols > GB_COLS_MAX ||
+                (f.markers ? f.n_items < 1 || f.n_items > GB_MARKERS_MAX || f.joint_mask
+                           : !f.joint_mask || f.n_items != gait_v1_JOINT_COUNT))
                 abort();
+            for (int k = 0; k < f.n_items && f.markers; k++)
+                if (!memchr(f.label[k], '\0', GB_LABEL_MAX) || !f.label[k][0])
+                    abort();
             f.scale = 1e-3;
             have = 1;
             continue;
@@ -53,7 +66,9 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             continue;
         if ((r.valid_mask & ~f.joint_mask) || (f.time_col >= 0 && !isfinite(r.t)))
             abort();
-        for (int j = 0; j < gait_v1_JOINT_COUNT; j++)
+        if (f.markers && r.valid_mask)
+            abort();
+        for (int j = 0; j < f.n_items; j++)
             for (int a = 0; a < 3; a++)
                 if (isinf(r.xyz[j][a]))
                     abort();

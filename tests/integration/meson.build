@@ -30,6 +30,7 @@ if is_variable('gaitd_exe')
     ['own_baseline', 'it_own_baseline.c', 56, 150, []],
     ['security', 'it_security.c', 73, 150, []],
     ['bridge', 'it_bridge.c', 75, 150, []],
+    ['bridge_markers', 'it_bridge_markers.c', 76, 150, []],
   ]
   foreach t : it_tests
     exe = executable('it_' + t[0], t[1],

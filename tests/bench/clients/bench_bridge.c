@@ -1,12 +1,19 @@
 /* Lines per second through `gait bridge`'s text parser (clients/bridgein.c)
  * for a stream of 14 joints (time + 42 values, millimetres with three
  * decimals, as a capture script prints them), CPU time of the process;
- * prints JSON lines. What a 1 kHz stream costs the bridge before DDS. */
+ * prints JSON lines. What a 1 kHz stream costs the bridge before DDS.
+ * Then a marker stream: 21 Plug-in Gait markers (wands, trunk) per line,
+ * parsed and turned into joint centres (Harrington hip, chord knee and
+ * ankle: gait_kin_markers_solve) frame by frame, beside the batch
+ * reference (gait_kin_joints_from_trial over the same frames) as peer. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
+
+#include "gait/kin.h"
+#include "gait/trial.h"
 
 #include "bridgein.h"
 
@@ -15,6 +22,113 @@ static double cpu_s(void)
     struct timespec ts;
     clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+/* the marker stream: frames per second parsed and solved, beside batch */
+static int markers(void)
+{
+    static const char *const lab[] = { "LASI", "RASI", "LPSI", "RPSI", "LTHI", "LKNE", "LTIB",
+                                       "LANK", "LHEE", "LTOE", "RTHI", "RKNE", "RTIB", "RANK",
+                                       "RHEE", "RTOE", "C7",   "LSHO", "RSHO", "LFIN", "RFIN" };
+    static const double base[21][3] = {
+        { 100, 125, 1000 }, { 100, -125, 1000 }, { -60, 50, 1020 }, { -60, -50, 1020 },
+        { 80, 160, 750 },   { 50, 150, 520 },    { 60, 120, 300 },  { 20, 110, 90 },
+        { -30, 100, 50 },   { 170, 100, 40 },    { 80, -160, 750 }, { 50, -150, 520 },
+        { 60, -120, 300 },  { 20, -110, 90 },    { -30, -100, 50 }, { 170, -100, 40 },
+        { -50, 0, 1450 },   { 0, 180, 1400 },    { 0, -180, 1400 }, { 200, 300, 900 },
+        { 200, -300, 900 } };
+    enum { M = 21, N = 2048 };
+    char head[1024] = "time";
+    for (int m = 0; m < M; m++)
+        for (int a = 0; a < 3; a++)
+            snprintf(head + strlen(head), sizeof head - strlen(head), ",%s.%c", lab[m], "xyz"[a]);
+    static gb_format f;
+    char msg[256];
+    if (gb_header(&f, head, strlen(head), msg, sizeof msg) != 0 || !f.markers) {
+        fprintf(stderr, "bench_bridge: markers: %s\n", msg);
+        return 1;
+    }
+    f.scale = 1e-3;
+    static char lines[N][1024];
+    static size_t lens[N];
+    gait_trial *t = NULL;
+    if (gait_trial_create(&t, N, M, 100.0, NULL) != 0)
+        return 1;
+    for (int m = 0; m < M; m++)
+        gait_trial_set_label(t, (size_t)m, lab[m], NULL);
+    double *x = gait_trial_xyz(t);
+    for (int i = 0; i < N; i++) {
+        int n = snprintf(lines[i], sizeof lines[i], "%.4f", i / 100.0);
+        for (int m = 0; m < M; m++)
+            for (int a = 0; a < 3; a++) {
+                double v = base[m][a] + (a == 0 ? 12.0 * i : 0.0) +
+                           20.0 * sin(2.0 * 3.141592653589793 * i / 110.0 + 0.3 * m + a);
+                n += snprintf(lines[i] + n, sizeof lines[i] - (size_t)n, ",%.3f", v);
+                x[((size_t)i * M + (size_t)m) * 3 + (size_t)a] = 1e-3 * round(v * 1e3) / 1e3;
+            }
+        lines[i][n++] = '\n';
+        lines[i][n] = 0;
+        lens[i] = (size_t)n;
+    }
+    gait_kin_options o;
+    gait_kin_options_default(&o);
+    o.knee_width_m[0] = o.knee_width_m[1] = 0.105;
+    o.ankle_width_m[0] = o.ankle_width_m[1] = 0.07;
+    const char *labp[M];
+    for (int m = 0; m < M; m++)
+        labp[m] = lab[m];
+    gait_kin_markers *k = NULL;
+    gait_error e;
+    if (gait_kin_markers_setup(&k, labp, M, 100.0, &o, &e) != 0) {
+        fprintf(stderr, "bench_bridge: markers: %s\n", e.msg);
+        return 1;
+    }
+    static gb_row r;
+    static double parsed[N][M * 3];
+    gait_kin_frame kf;
+    double best = INFINITY, best_solve = INFINITY, best_batch = INFINITY, valid = 0;
+    for (int rep = 0; rep < 7; rep++) {
+        /* the bridge's loop: a line parsed, its joint centres */
+        double t0 = cpu_s();
+        for (int i = 0; i < N; i++) {
+            if (gb_row_parse(&f, lines[i], lens[i], &r, msg, sizeof msg) != 0) {
+                fprintf(stderr, "bench_bridge: markers: line %d: %s\n", i, msg);
+                return 1;
+            }
+            gait_kin_markers_solve(k, &r.xyz[0][0], r.t, &kf);
+            valid += __builtin_popcount(kf.valid);
+            if (rep == 0)
+                memcpy(parsed[i], r.xyz, sizeof parsed[i]);
+        }
+        double dt = cpu_s() - t0;
+        best = dt < best ? dt : best;
+        /* the joint centres alone, and the batch's over the same frames */
+        double t1 = cpu_s();
+        for (int i = 0; i < N; i++)
+            gait_kin_markers_solve(k, parsed[i], i / 100.0, &kf);
+        t1 = cpu_s() - t1;
+        best_solve = t1 < best_solve ? t1 : best_solve;
+        double tb = cpu_s();
+        gait_kin_joints *J = NULL;
+        if (gait_kin_joints_from_trial(t, &o, &J, &e) != 0)
+            return 1;
+        tb = cpu_s() - tb;
+        gait_kin_joints_free(J);
+        best_batch = tb < best_batch ? tb : best_batch;
+    }
+    double us = 1e6 * best / N, us_solve = 1e6 * best_solve / N, us_batch = 1e6 * best_batch / N;
+    printf("{\"name\":\"bridge_markers_us_per_frame\",\"value\":%.3f,\"unit\":\"us\","
+           "\"markers\":%d,\"note\":\"parse and joint centres, best of 7, CPU time\"}\n",
+           us, M);
+    printf("{\"name\":\"bridge_markers_frames_per_s\",\"value\":%.0f,\"unit\":\"frames/s\"}\n",
+           1e6 / us);
+    printf("{\"name\":\"kin_markers_solve_us_per_frame\",\"value\":%.3f,\"unit\":\"us\","
+           "\"peer\":\"gait_kin_joints_from_trial (batch, per frame)\",\"peer_value\":%.3f,"
+           "\"ratio\":%.2f,\"valid_joints_per_frame\":%.1f}\n",
+           us_solve, us_batch, us_solve / us_batch, valid / (7.0 * N));
+    gait_kin_markers_cleanup(k);
+    gait_trial_free(t);
+    return 0;
 }
 
 int main(void)
@@ -69,5 +183,5 @@ int main(void)
     printf("{\"name\":\"bridge_parse_us_per_line\",\"value\":%.3f,\"unit\":\"us\"}\n", 1e6 / lines_s);
     printf("{\"name\":\"bridge_parse_mb_per_s\",\"value\":%.1f,\"unit\":\"MB/s\",\"checksum\":%.3f}\n",
            lines_s * (double)bytes / N / 1e6, check);
-    return 0;
+    return markers();
 }

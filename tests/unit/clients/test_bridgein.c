@@ -1,6 +1,7 @@
 /* The text stream of `gait bridge` (clients/bridgein.c): headers in every
- * separator and spelling, the refusals that name the column or field, and
- * rows against the numbers written (units, missing values). */
+ * separator and spelling, joint and marker headers, the refusals that
+ * name the column or field, and rows against the numbers written (units,
+ * missing values). */
 #include <math.h>
 #include <setjmp.h>
 #include <stdarg.h>
@@ -34,7 +35,7 @@ static void test_header(void **state)
     assert_int_equal(f.sep, ';');
     assert_int_equal(f.time_col, -1);
     assert_int_equal(f.joint_mask, 1u << gait_v1_JOINT_KNEE_R);
-    assert_int_equal(f.joint[0], -1);
+    assert_int_equal(f.item[0], -1);
     assert_int_equal(f.axis[3], 2);
     assert_int_equal(header(&f, "t\tpelvis.x\tpelvis.y\tpelvis.z\tpelvis_up.x\tpelvis_up.y\tpelvis_up.z", msg), 0);
     assert_int_equal(f.sep, '\t');
@@ -52,11 +53,11 @@ static void test_header(void **state)
     assert_int_equal(header(&f, "time,t,hip_l.x,hip_l.y,hip_l.z", msg), -1);
     assert_non_null(strstr(msg, "second time column"));
     assert_int_equal(header(&f, "time,frame", msg), -1);
-    assert_non_null(strstr(msg, "no joint column"));
+    assert_non_null(strstr(msg, "no joint or marker column"));
     assert_int_equal(header(&f, "time,hip_l.w,hip_l.y,hip_l.z", msg), -1);
     assert_int_equal(header(&f, "time,.x", msg), -1);
     /* more columns than time, frame and every joint's three */
-    char big[4096] = "time";
+    static char big[16384] = "time";
     for (int k = 0; k < GB_COLS_MAX; k++)
         strcat(big, ",hip_l.x");
     assert_int_equal(header(&f, big, msg), -1);
@@ -112,6 +113,71 @@ static void test_rows(void **state)
     assert_true(r.xyz[gait_v1_JOINT_HIP_R][2] == 3.0);
 }
 
+/* Marker headers: no column names a joint; labels kept as written (a
+ * Vicon subject prefix, inspect --csv's _x), in column order; rows by
+ * marker. */
+static void test_markers(void **state)
+{
+    (void)state;
+    gb_format f;
+    gb_row r;
+    char msg[256];
+    assert_int_equal(header(&f, "frame,time,Bob:LASI_x,Bob:LASI_y,Bob:LASI_z,RASI.x,RASI.y,RASI.z", msg), 0);
+    assert_int_equal(f.markers, 1);
+    assert_int_equal(f.n_items, 2);
+    assert_string_equal(f.label[0], "Bob:LASI");
+    assert_string_equal(f.label[1], "RASI");
+    assert_int_equal(f.joint_mask, 0);
+    assert_int_equal(f.item[0], -1);
+    assert_int_equal(f.item[1], -1);
+    assert_int_equal(f.item[5], 1);
+    assert_int_equal(f.axis[7], 2);
+    f.scale = 1e-3;
+    const char *row = "3,0.03,100,200,300,,5,6";
+    assert_int_equal(gb_row_parse(&f, row, strlen(row), &r, msg, sizeof msg), 0);
+    assert_true(fabs(r.xyz[0][2] - 0.3) < 1e-15);
+    assert_true(isnan(r.xyz[1][0]));
+    assert_true(fabs(r.xyz[1][2] - 0.006) < 1e-15);
+    row = "3,0.03,100,x,300,4,5,6";
+    assert_int_equal(gb_row_parse(&f, row, strlen(row), &r, msg, sizeof msg), -1);
+    assert_non_null(strstr(msg, "field 4 (Bob:LASI.y) 'x'"));
+    /* axes in any order, interleaved markers */
+    assert_int_equal(header(&f, "A.z A.y B.x A.x B.y B.z", msg), 0);
+    assert_int_equal(f.n_items, 2);
+    assert_int_equal(f.item[3], 0);
+    assert_int_equal(f.axis[3], 0);
+    /* refusals */
+    assert_int_equal(header(&f, "time,A.x,A.y", msg), -1);
+    assert_non_null(strstr(msg, "A lacks its z column"));
+    assert_int_equal(header(&f, "A.x,A.y,A.z,A.x", msg), -1);
+    assert_non_null(strstr(msg, "repeats"));
+    assert_int_equal(header(&f, "time,A.x,A.y,A.z,junk", msg), -1);
+    assert_non_null(strstr(msg, "column 5 'junk'"));
+    /* one joint among markers: a joint header, the marker column named */
+    assert_int_equal(header(&f, "time,hip_l.x,hip_l.y,hip_l.z,LASI.x", msg), -1);
+    assert_non_null(strstr(msg, "column 5 'LASI.x'"));
+    static char big[GB_LINE_MAX];
+    char lab[GB_LABEL_MAX + 8];
+    memset(lab, 'M', GB_LABEL_MAX);
+    lab[GB_LABEL_MAX] = 0;
+    snprintf(big, sizeof big, "%s.x,%s.y,%s.z", lab, lab, lab);
+    assert_int_equal(header(&f, big, msg), -1);
+    assert_non_null(strstr(msg, "longer than"));
+    /* the most markers, and one more */
+    big[0] = 0;
+    for (int k = 0; k <= GB_MARKERS_MAX; k++) {
+        char c[64];
+        snprintf(c, sizeof c, "%sm%d.x,m%d.y,m%d.z", k ? "," : "", k, k, k);
+        strcat(big, c);
+        if (k == GB_MARKERS_MAX - 1) {
+            assert_int_equal(header(&f, big, msg), 0);
+            assert_int_equal(f.n_items, GB_MARKERS_MAX);
+        }
+    }
+    assert_int_equal(header(&f, big, msg), -1);
+    assert_non_null(strstr(msg, "more than"));
+}
+
 static void test_skip(void **state)
 {
     (void)state;
@@ -127,6 +193,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_header),
         cmocka_unit_test(test_rows),
+        cmocka_unit_test(test_markers),
         cmocka_unit_test(test_skip),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
