@@ -448,6 +448,26 @@ static void free_kin_stream(void *p)
     gait_kin_stream_free(p);
 }
 
+static int op_kin_markers(void *ctx, void **out)
+{
+    (void)ctx;
+    static const char *const lab[] = {"LASI", "RASI", "LPSI", "RPSI", "LTHI", "LKNE", "LTIB",
+                                      "LANK", "RTHI", "RKNE", "RTIB", "RANK", "C7"};
+    gait_kin_options o;
+    gait_kin_options_default(&o);
+    o.knee_width_m[0] = o.knee_width_m[1] = 0.1;
+    gait_kin_markers *k = NULL;
+    int rc = gait_kin_markers_setup(&k, lab, sizeof lab / sizeof lab[0], 100.0, &o, NULL);
+    if (!rc)
+        *out = k;
+    return rc;
+}
+
+static void free_kin_markers(void *p)
+{
+    gait_kin_markers_cleanup(p);
+}
+
 static int op_fit_setup(void *ctx, void **out)
 {
     (void)ctx;
@@ -710,6 +730,7 @@ static void test_oom_io_kin(void **state)
     sweep("gait_subject_params_read_mem (.vsk)", op_subject, free_none, subject_bytes, &sub);
     sweep("gait_kin_analyse_trial", op_kin, free_kin, NULL, t);
     sweep("gait_kin_stream_create", op_kin_stream, free_kin_stream, NULL, NULL);
+    sweep("gait_kin_markers_setup", op_kin_markers, free_kin_markers, NULL, NULL);
     static_ctx sc = { static_pig_trial(), { 0 } };
     sweep("gait_kin_static_calibrate", op_static, free_none, static_bytes, &sc);
     gait_trial_free(sc.t);
