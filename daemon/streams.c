@@ -293,6 +293,22 @@ static void publish_enroll_reply(gd_daemon *d, const gd_live_enroll *e, gait_v1_
     gd_reply_write(d, GAIT_TOPIC_ENROLL_REPLY, &rep, e->client_id, e->request_id);
 }
 
+static void stream_task(void *arg);
+static void stream_cancel(void *arg);
+
+/* A closing stream's end, its strides all handled (under s->lock): a live
+ * enrollment still collecting is answered, the slot released. */
+static void stream_end(gd_daemon *d, gd_stream *s)
+{
+    if (s->enroll.active) {
+        publish_enroll_reply(d, &s->enroll, gait_v1_STATUS_NOT_FOUND,
+                             "the stream ended before enough strides", 0);
+        live_enroll_clear(&s->enroll);
+    }
+    stream_release(s);
+    s->state = GD_STREAM_FREE;
+}
+
 void gd_streams_on_info(gd_daemon *d, const gait_v1_StreamInfo *si, int valid)
 {
     char why[256];
@@ -307,15 +323,32 @@ void gd_streams_on_info(gd_daemon *d, const gait_v1_StreamInfo *si, int valid)
             pthread_mutex_lock(&s->lock);
             if (s->state == GD_STREAM_ACTIVE) {
                 s->state = GD_STREAM_CLOSING;
-                if (s->enroll.active) {
-                    publish_enroll_reply(d, &s->enroll, gait_v1_STATUS_NOT_FOUND,
-                                         "the stream ended before enough strides", 0);
-                    live_enroll_clear(&s->enroll);
-                }
+                /* a live enrollment on it takes the flushed strides too:
+                 * answered by the task (stream_end) */
                 if (!s->scheduled) {
-                    /* nothing queued: release now */
-                    stream_release(s);
-                    s->state = GD_STREAM_FREE;
+                    /* nothing queued: a task on a worker all the same, for
+                     * the strides the analysis margin still holds back
+                     * (the last one or two of every walk), flushed and
+                     * answered there before the slot is released */
+                    s->scheduled = 1;
+                    pthread_mutex_unlock(&s->lock);
+                    void *args[1] = { s->task_arg };
+                    size_t queued = 0;
+                    if (!atomic_load(&d->stopping))
+                        gd_pool_submit_many(d->pool, stream_task, stream_cancel, args, 1,
+                                            &queued);
+                    pthread_mutex_lock(&s->lock);
+                    if (queued != 1 && s->state == GD_STREAM_CLOSING) {
+                        /* the queue is full (or gaitd stops): release now,
+                         * the held-back strides unanswered */
+                        if (!atomic_load(&d->stopping))
+                            gd_log_limited(&d->rl_stream, GD_LOG_WARNING,
+                                           "stream %s ended with the work queue full: its last "
+                                           "strides not analysed",
+                                           si->stream_id);
+                        stream_end(d, s);
+                        s->scheduled = 0;
+                    }
                 }
             }
             pthread_mutex_unlock(&s->lock);
@@ -848,20 +881,25 @@ static void stream_task(void *arg)
         s->count = 0;
     }
     if (s->state == GD_STREAM_CLOSING) {
-        if (s->kin && out && !atomic_load(&d->stopping)) {
-            size_t n_out = 0;
-            gait_error err;
-            gait_error_clear(&err);
-            if (gait_kin_scratch_reserve(kws, gait_kin_stream_window_frames(s->kin), &err) == 0 &&
-                gait_kin_stream_flush_ws(s->kin, kws, out, STRIDES_PER_PUSH, &n_out, &err) == 0) {
+        /* the strides the analysis margin held back, to the last one
+         * (each flush gives at most STRIDES_PER_PUSH) */
+        size_t n_out = 1;
+        gait_error err;
+        gait_error_clear(&err);
+        if (s->kin && out && !atomic_load(&d->stopping) &&
+            gait_kin_scratch_reserve(kws, gait_kin_stream_window_frames(s->kin), &err) == 0)
+            for (int pass = 0; n_out && pass < 8; pass++) {
+                if (gait_kin_stream_flush_ws(s->kin, kws, out, STRIDES_PER_PUSH, &n_out, &err))
+                    break;
                 pthread_mutex_unlock(&s->lock);
                 for (size_t k = 0; k < n_out; k++)
                     handle_stride(d, s, &out[k], gd_now_mono_ns());
                 pthread_mutex_lock(&s->lock);
             }
-        }
-        stream_release(s);
-        s->state = GD_STREAM_FREE;
+        if (err.code)
+            gd_log_limited(&d->rl_worker, GD_LOG_WARNING, "stream %s: end of stream: %s", s->id,
+                           err.msg);
+        stream_end(d, s);
     }
     s->scheduled = 0;
     pthread_mutex_unlock(&s->lock);

@@ -6,14 +6,19 @@
  * `gait bridge` of a damaged copy (tabs, metres: a comment, a line of
  * garbage, a field that is no number, a time that goes back, an occluded
  * joint), whose three bad lines are refused by number and counted while
- * every good frame goes out and the walker is still found. A header naming
- * an unknown column and a missing --rate are refused before any DDS. */
+ * every good frame goes out and the walker is still found. And the walk
+ * cut 0.25 s after a stride's end strike, as a lab's walk across the
+ * walkway ends: every stride the batch analysis finds is answered, the
+ * last ones (within the stream analysis's margin) at the stream's end (an
+ * older gaitd answered 3 of its 6). A header naming an unknown column and
+ * a missing --rate are refused before any DDS. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "gait/io.h"
+#include "gait/kin.h"
 #include "gait_proto.h"
 
 #include "ithelp.h"
@@ -29,7 +34,7 @@ typedef struct seen {
 } seen;
 
 typedef struct runs {
-    seen ref, clean, dirty;
+    seen ref, clean, dirty, cut;
 } runs;
 
 static void on_result(const gait_v1_IdentifyResult *r, void *arg)
@@ -38,6 +43,7 @@ static void on_result(const gait_v1_IdentifyResult *r, void *arg)
     seen *s = !strncmp(r->stream_id, "ref-", 4)     ? &o->ref
               : !strncmp(r->stream_id, "clean-", 6) ? &o->clean
               : !strncmp(r->stream_id, "dirty-", 6) ? &o->dirty
+              : !strncmp(r->stream_id, "cut-", 4)   ? &o->cut
                                                     : NULL;
     if (!s || !r->final || r->stride_index >= MAX_STRIDES || !r->candidates._length)
         return;
@@ -142,11 +148,34 @@ int main(int argc, char **argv)
     gc_frames fr;
     if (gc_frames_from_trial(t, NULL, &fr, "it", paths[1][1]) != 0)
         it_fail("frames of %s", paths[1][1]);
+    /* a walk that ends 0.25 s after a stride's end strike, as a lab's
+     * walk across the walkway does: its strides by the batch analysis of
+     * the same frames, the last one within the stream analysis's margin
+     * (0.7 s), which only the flush at the stream's end gives */
+    gait_kin_joints *kj = NULL;
+    gait_kin_result *kr = NULL;
+    if (gait_kin_joints_from_trial(t, NULL, &kj, &ge) != 0 ||
+        gait_kin_analyse_joints(kj, NULL, &kr, &ge) != 0 || gait_kin_result_n_strides(kr) < 6)
+        it_fail("batch analysis of %s: %s", paths[1][1], ge.msg);
+    double t_end = gait_kin_result_stride(kr, gait_kin_result_n_strides(kr) / 2)->end_time_s;
+    gait_kin_result_free(kr);
+    size_t cut = (size_t)ceil((t_end + 0.25 - kj->start_time_s) * kj->rate_hz);
+    kj->n_frames = cut;
+    if (gait_kin_analyse_joints(kj, NULL, &kr, &ge) != 0)
+        it_fail("batch analysis of %s cut at frame %zu: %s", paths[1][1], cut, ge.msg);
+    int batch_cut = (int)gait_kin_result_n_strides(kr);
+    gait_kin_result_free(kr);
+    gait_kin_joints_free(kj);
     gait_trial_free(t);
     char clean[IT_PATH_MAX + 16], dirty[IT_PATH_MAX + 16];
     snprintf(clean, sizeof clean, "%s/clean.txt", dir);
     snprintf(dirty, sizeof dirty, "%s/dirty.txt", dir);
-    if (write_text(clean, &fr, ';', 1e-3, 0) != 0 || write_text(dirty, &fr, '\t', 1.0, 1) != 0)
+    char cutp[IT_PATH_MAX + 16];
+    snprintf(cutp, sizeof cutp, "%s/cut.txt", dir);
+    gc_frames fc = fr;
+    fc.n_frames = cut;
+    if (write_text(clean, &fr, ';', 1e-3, 0) != 0 || write_text(dirty, &fr, '\t', 1.0, 1) != 0 ||
+        write_text(cutp, &fc, ',', 1.0, 0) != 0)
         it_fail("write the walk as text");
     const char *up = fr.up_axis == gait_v1_AXIS_Y_POS ? "+y" : "+z";
     char rate[32];
@@ -172,11 +201,25 @@ int main(int argc, char **argv)
                                         dirty, NULL },
                  dlog);
     it_take_results(rd, p, 60, 3.0, 3.0, on_result, NULL, &R);
+    snprintf(logp, sizeof logp, "%s/cut.log", dir);
+    p = it_spawn((const char *const[]){ e.gait, "bridge", "--domain", dom, "--rate", rate, "--up",
+                                        up, "--speed", "4", "--stream-id", "cut-0", cutp, NULL },
+                 logp);
+    it_take_results(rd, p, 60, 3.0, 3.0, on_result, NULL, &R);
+    if (R.cut.n != batch_cut)
+        it_fail("the walk cut 0.25 s after a stride: %d strides answered, the batch analysis "
+                "finds %d",
+                R.cut.n, batch_cut);
+    it_log("the walk cut 0.25 s after a stride's end: all %d strides answered", R.cut.n);
 
     /* the clean text gives the file's strides, decisions and scores */
     it_log("final results: replay %d, bridge %d, damaged bridge %d", R.ref.n, R.clean.n, R.dirty.n);
-    if (R.ref.n < 3 || R.clean.n != R.ref.n)
-        it_fail("bridge gave %d strides, replay %d", R.clean.n, R.ref.n);
+    /* every stride of the walk answered, the last ones (held back by the
+     * analysis margin, flushed at the stream's end) too */
+    int batch = it_batch_strides(paths[1][1]);
+    if (R.ref.n != batch || R.clean.n != R.ref.n)
+        it_fail("bridge gave %d strides, replay %d, the batch analysis of the file %d",
+                R.clean.n, R.ref.n, batch);
     double dmax = 0;
     for (int k = 0; k < MAX_STRIDES; k++) {
         if (R.ref.has[k] != R.clean.has[k])

@@ -214,8 +214,12 @@ int main(int argc, char **argv)
 
     /* exact markers: the replay's strides, decisions and scores; the
      * pipe's: the same strides and decisions */
-    if (R[REF].n < 1)
-        it_fail("the replay of %s gave no final result", walk[0]);
+    /* every stride of the walk: the last one too, held back by the
+     * analysis margin until the stream's end */
+    int batch = it_batch_strides(walk[0]);
+    if (R[REF].n != batch)
+        it_fail("the replay of %s: %d strides answered, the batch analysis finds %d", walk[0],
+                R[REF].n, batch);
     for (int run = EXACT; run <= PIPE; run++) {
         double dmax = 0;
         for (int k = 0; k < MAX_STRIDES; k++) {
@@ -256,7 +260,7 @@ int main(int argc, char **argv)
     int right = 0;
     for (int k = 0; k < MAX_STRIDES; k++)
         right += R[DIRTY].has[k] && !strcmp(R[DIRTY].top[k], ids[0]);
-    if (R[DIRTY].n < 1 || right != R[DIRTY].n)
+    if (R[DIRTY].n != batch || right != R[DIRTY].n)
         it_fail("damaged bridge: %s first on %d of %d strides", ids[0], right, R[DIRTY].n);
     it_log("damaged bridge: 1 line refused, %zu frames sent, %s first on %d of %d strides", nf,
            ids[0], right, R[DIRTY].n);

@@ -7,6 +7,8 @@
 
 #include "gait_proto.h"
 
+#include "gait/io.h"
+#include "gait/kin.h"
 #include "gait/kinect.h"
 #include "synthwalk.h"
 
@@ -470,4 +472,18 @@ void it_kit_uri(char *out, size_t cap, const it_env *e, const char *kit, const c
                      fragment ? fragment : "cyclonedds.xml");
     if (n < 0 || (size_t)n >= cap)
         it_fail("CYCLONEDDS_URI of %s/%s: too long", kit, name);
+}
+
+int it_batch_strides(const char *path)
+{
+    gait_trial *t = NULL;
+    gait_kin_result *r = NULL;
+    gait_error e;
+    gait_error_clear(&e);
+    if (gait_trial_read(path, &t, &e) != 0 || gait_kin_analyse_trial(t, NULL, &r, &e) != 0)
+        it_fail("batch analysis of %s: %s", path, e.msg);
+    int n = (int)gait_kin_result_n_strides(r);
+    gait_kin_result_free(r);
+    gait_trial_free(t);
+    return n;
 }

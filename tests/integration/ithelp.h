@@ -93,6 +93,11 @@ int it_gallery_list(gc_ctx *ctx, char (*ids)[64], int cap, double timeout_s);
 /* 1 when id is one of the n ids */
 int it_in_list(char (*ids)[64], int n, const char *id);
 
+/* The strides the batch analysis (gait_kin_analyse_trial, default
+ * options) finds in the trial file: what a live stream of it must answer,
+ * every one; fails the test when the file cannot be analysed. */
+int it_batch_strides(const char *path);
+
 /* Run `gait ARGS...` (NULL-terminated, without the binary) with --domain
  * added, capture stdout; returns the exit code. */
 int it_gait(const it_env *e, double timeout_s, char *out, size_t cap, ...);
