@@ -561,17 +561,23 @@ out:
 
 /* ------------------------------------------------------------ gallery */
 
-/* One gallery query; fills rep (caller frees) and returns an exit code. */
+/* One gallery request, a GalleryQuery (op: LIST, SHOW) or a GalleryDelete
+ * (op GALLERY_DELETE, with its reason); fills rep (caller frees) and
+ * returns an exit code. */
 static int gallery_query(const gc_opts *o, const char *cmd, int op, const char *subject,
-                         uint32_t offset, uint32_t limit, gait_v1_GalleryReply *rep)
+                         uint32_t offset, uint32_t limit, const char *reason,
+                         gait_v1_GalleryReply *rep)
 {
     gc_ctx ctx;
     if (gc_open(&ctx, o, cmd) != 0)
         return GAIT_EXIT_FAIL;
     int rc = GAIT_EXIT_FAIL;
+    /* deleting has a topic of its own (per-topic permissions) */
+    gait_proto_topic topic = op == gait_v1_GALLERY_DELETE ? GAIT_TOPIC_GALLERY_DELETE
+                                                          : GAIT_TOPIC_GALLERY_QUERY;
+    const dds_topic_descriptor_t *desc = gait_proto_topic_desc(topic);
     gc_rpc rpc;
-    if (gc_rpc_open(&rpc, &ctx, &gait_v1_GalleryQuery_desc,
-                    gait_proto_topic_name(GAIT_TOPIC_GALLERY_QUERY), &gait_v1_GalleryReply_desc,
+    if (gc_rpc_open(&rpc, &ctx, desc, gait_proto_topic_name(topic), &gait_v1_GalleryReply_desc,
                     gait_proto_topic_name(GAIT_TOPIC_GALLERY_REPLY)) != 0)
         goto out;
     if (gc_rpc_wait_daemon(&rpc, o->timeout_s) != 0) {
@@ -579,15 +585,27 @@ static int gallery_query(const gc_opts *o, const char *cmd, int op, const char *
         goto out;
     }
     gait_v1_GalleryQuery q;
+    gait_v1_GalleryDelete del;
     memset(&q, 0, sizeof q);
-    snprintf(q.client_id, sizeof q.client_id, "%s", ctx.client_id);
-    q.request_id = ctx.next_request_id++;
-    q.op = (gait_v1_GalleryOp)op;
-    if (subject)
-        snprintf(q.subject_id, sizeof q.subject_id, "%s", subject);
-    q.offset = offset;
-    q.limit = limit;
-    if ((rc = gc_rpc_call(&rpc, &gait_v1_GalleryQuery_desc, &q, q.request_id, rep, sizeof *rep,
+    memset(&del, 0, sizeof del);
+    uint64_t request_id = ctx.next_request_id++;
+    void *sample = &q;
+    if (topic == GAIT_TOPIC_GALLERY_DELETE) {
+        snprintf(del.client_id, sizeof del.client_id, "%s", ctx.client_id);
+        del.request_id = request_id;
+        snprintf(del.subject_id, sizeof del.subject_id, "%s", subject);
+        snprintf(del.reason, sizeof del.reason, "%s", reason ? reason : "");
+        sample = &del;
+    } else {
+        snprintf(q.client_id, sizeof q.client_id, "%s", ctx.client_id);
+        q.request_id = request_id;
+        q.op = (gait_v1_GalleryOp)op;
+        if (subject)
+            snprintf(q.subject_id, sizeof q.subject_id, "%s", subject);
+        q.offset = offset;
+        q.limit = limit;
+    }
+    if ((rc = gc_rpc_call(&rpc, desc, sample, request_id, rep, sizeof *rep,
                           &gait_v1_GalleryReply_desc, "query", cmd)) != 0)
         goto out;
     rc = gc_exit_for_status(rep->status);
@@ -609,8 +627,9 @@ static void subject_json(const gait_v1_SubjectSummary *s)
            s->body_mass_kg);
 }
 
+/* reason not NULL: --reason TEXT accepted into it */
 static int simple_parse(int argc, char **argv, const char *cmd, gc_opts *o, const char **pos,
-                        int want_pos, void (*help)(FILE *))
+                        int want_pos, void (*help)(FILE *), const char **reason)
 {
     gc_opts_default(o);
     int n_pos = 0;
@@ -622,6 +641,15 @@ static int simple_parse(int argc, char **argv, const char *cmd, gc_opts *o, cons
             return -1;
         if (c == ARG_DONE)
             continue;
+        if (reason && !strcmp(argv[i], "--reason") && i + 1 < argc) {
+            *reason = argv[++i];
+            if (strlen(*reason) > gait_v1_TEXT_LEN) {
+                fprintf(stderr, "gait %s: --reason: at most %d characters\n", cmd,
+                        gait_v1_TEXT_LEN);
+                return GAIT_EXIT_USAGE;
+            }
+            continue;
+        }
         if (argv[i][0] == '-' && argv[i][1]) {
             fprintf(stderr, "gait %s: unknown option %s\n", cmd, argv[i]);
             return GAIT_EXIT_USAGE;
@@ -653,14 +681,14 @@ int gait_cmd_list(int argc, char **argv)
 {
     const char *cmd = "list";
     gc_opts o;
-    int rc = simple_parse(argc, argv, cmd, &o, NULL, 0, list_help);
+    int rc = simple_parse(argc, argv, cmd, &o, NULL, 0, list_help, NULL);
     if (rc)
         return rc < 0 ? GAIT_EXIT_OK : rc;
     uint32_t offset = 0, total = 0;
     do {
         gait_v1_GalleryReply rep;
         memset(&rep, 0, sizeof rep);
-        rc = gallery_query(&o, cmd, gait_v1_GALLERY_LIST, NULL, offset, gait_v1_PAGE_MAX, &rep);
+        rc = gallery_query(&o, cmd, gait_v1_GALLERY_LIST, NULL, offset, gait_v1_PAGE_MAX, NULL, &rep);
         if (rc == GAIT_EXIT_NODAEMON || !rep.client_id[0])
             return rc;
         if (rc != GAIT_EXIT_OK) {
@@ -711,10 +739,12 @@ static int subject_query(int argc, char **argv, const char *cmd, int op, void (*
 {
     *have_reply = 0;
     memset(rep, 0, sizeof *rep);
-    int rc = simple_parse(argc, argv, cmd, o, id, 1, help);
+    const char *reason = NULL;
+    int rc = simple_parse(argc, argv, cmd, o, id, 1, help,
+                          op == gait_v1_GALLERY_DELETE ? &reason : NULL);
     if (rc)
         return rc < 0 ? GAIT_EXIT_OK : rc;
-    rc = gallery_query(o, cmd, op, id[0], 0, 0, rep);
+    rc = gallery_query(o, cmd, op, id[0], 0, 0, reason, rep);
     *have_reply = rc != GAIT_EXIT_NODAEMON && rep->client_id[0];
     if (rc != GAIT_EXIT_OK && *have_reply && !(o->json && op == gait_v1_GALLERY_DELETE))
         fprintf(stderr, "gait %s: %s: %s%s%s\n", cmd, id[0], gc_status_name(rep->status),
@@ -779,7 +809,11 @@ int gait_cmd_show(int argc, char **argv)
 
 static void delete_help(FILE *f)
 {
-    fprintf(f, "usage: gait delete [OPTIONS] ID\nDelete a subject and all its templates.\n"
+    fprintf(f, "usage: gait delete [OPTIONS] [--reason TEXT] ID\n"
+               "Delete a subject and all its templates (erased from gaitd's store files), over\n"
+               "gait/v1/GalleryDelete: under DDS Security an identity with the kit's admin role.\n"
+               "  --reason TEXT  why (an erasure request's reference, at most 255 characters):\n"
+               "                 kept in gaitd's audit trail with the deletion\n"
                "Exit 4 when the subject is not enrolled.\n");
     gc_common_help(f);
 }
@@ -927,7 +961,7 @@ int gait_cmd_status(int argc, char **argv)
 {
     const char *cmd = "status";
     gc_opts o;
-    int rc = simple_parse(argc, argv, cmd, &o, NULL, 0, status_help);
+    int rc = simple_parse(argc, argv, cmd, &o, NULL, 0, status_help, NULL);
     if (rc)
         return rc < 0 ? GAIT_EXIT_OK : rc;
     gc_ctx ctx;

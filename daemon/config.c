@@ -41,6 +41,10 @@ static const gd_option options[] = {
       "audit records (enroll, delete, identify) older than this are deleted, oldest first "
       "(0: kept for ever); a live stream adds an identify record whenever the walker it "
       "recognises changes, an identify request one each" },
+    { "gallery_query_delete", "daemon", GD_OPT_BOOL, OFF_AS(gallery_query_delete, int), 0, 0, 1, "true",
+      "a deletion also through GalleryQuery (GALLERY_DELETE, the older form) besides "
+      "gait/v1/GalleryDelete; false where DDS Security separates who may erase subjects "
+      "(the kit's admin role): an operator then lists and shows, and cannot delete" },
     { "workers", "daemon", GD_OPT_INT, OFF_AS(workers, long), 0, 1, 64, "3",
       "worker threads (stride analysis, identification, requests); 3 on 2 cores: a stride's "
       "urgent work starts while two run other streams' frames" },

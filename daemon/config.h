@@ -20,6 +20,7 @@ typedef struct gd_config {
     char store_file[GD_NAME_MAX];
     long store_max_mb;
     long audit_retention_days;
+    int gallery_query_delete;
     long workers;
     long receive_nice;
     char log_level[16];

@@ -205,6 +205,7 @@ gd_engine_ws *gd_worker_ws(void);
 void gd_requests_on_enroll(gd_daemon *d, gait_v1_EnrollRequest *rq);     /* takes ownership */
 void gd_requests_on_identify(gd_daemon *d, gait_v1_IdentifyRequest *rq); /* takes ownership */
 void gd_requests_on_gallery(gd_daemon *d, gait_v1_GalleryQuery *rq);     /* takes ownership */
+void gd_requests_on_delete(gd_daemon *d, gait_v1_GalleryDelete *rq);     /* takes ownership */
 /* main thread: resubmit the identify requests whose retraining is done,
  * timed out, or all of them when stopping */
 void gd_requests_tick(gd_daemon *d);

@@ -339,7 +339,8 @@ static int make_entities(gd_daemon *d)
     static const gait_proto_topic readers[] = { GAIT_TOPIC_FRAME, GAIT_TOPIC_STREAM_INFO,
                                                 GAIT_TOPIC_ENROLL_REQUEST,
                                                 GAIT_TOPIC_IDENTIFY_REQUEST,
-                                                GAIT_TOPIC_GALLERY_QUERY };
+                                                GAIT_TOPIC_GALLERY_QUERY,
+                                                GAIT_TOPIC_GALLERY_DELETE };
     static const gait_proto_topic writers[] = { GAIT_TOPIC_IDENTIFY_RESULT, GAIT_TOPIC_ENROLL_REPLY,
                                                 GAIT_TOPIC_IDENTIFY_REPLY, GAIT_TOPIC_GALLERY_REPLY,
                                                 GAIT_TOPIC_DAEMON_STATUS };
@@ -504,6 +505,7 @@ static int take_requests(gd_daemon *d, gait_proto_topic t)
         case GAIT_TOPIC_ENROLL_REQUEST: gd_requests_on_enroll(d, s); break;
         case GAIT_TOPIC_IDENTIFY_REQUEST: gd_requests_on_identify(d, s); break;
         case GAIT_TOPIC_GALLERY_QUERY: gd_requests_on_gallery(d, s); break;
+        case GAIT_TOPIC_GALLERY_DELETE: gd_requests_on_delete(d, s); break;
         default: dds_sample_free(s, desc, DDS_FREE_ALL); break;
         }
     }
@@ -892,6 +894,7 @@ int main(int argc, char **argv)
         take_requests(d, GAIT_TOPIC_ENROLL_REQUEST);
         take_requests(d, GAIT_TOPIC_IDENTIFY_REQUEST);
         take_requests(d, GAIT_TOPIC_GALLERY_QUERY);
+        take_requests(d, GAIT_TOPIC_GALLERY_DELETE);
         gd_requests_tick(d);
         now = gd_now_mono_ns();
         if (now >= next_tick) {

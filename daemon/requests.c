@@ -374,16 +374,17 @@ static void identify_reply_simple(gd_daemon *d, const gait_v1_IdentifyRequest *r
     gd_reply_write(d, GAIT_TOPIC_IDENTIFY_REPLY, &rep, rq->client_id, rq->request_id);
 }
 
-static void gallery_reply_simple(gd_daemon *d, const gait_v1_GalleryQuery *rq, gait_v1_Status st,
-                                 const char *reason)
+/* A GalleryReply without content, to a GalleryQuery or a GalleryDelete */
+static void gallery_reply_simple(gd_daemon *d, const char *client_id, uint64_t request_id,
+                                 gait_v1_Status st, const char *reason)
 {
     gait_v1_GalleryReply rep;
     memset(&rep, 0, sizeof rep);
-    gait_proto_set_string(rep.client_id, sizeof rep.client_id, rq->client_id);
-    rep.request_id = rq->request_id;
+    gait_proto_set_string(rep.client_id, sizeof rep.client_id, client_id);
+    rep.request_id = request_id;
     rep.status = st;
     snprintf(rep.reason, sizeof rep.reason, "%s", reason);
-    gd_reply_write(d, GAIT_TOPIC_GALLERY_REPLY, &rep, rq->client_id, rq->request_id);
+    gd_reply_write(d, GAIT_TOPIC_GALLERY_REPLY, &rep, client_id, request_id);
 }
 
 static void req_cancel(void *arg)
@@ -396,9 +397,18 @@ static void req_cancel(void *arg)
     case GAIT_TOPIC_IDENTIFY_REQUEST:
         identify_reply_simple(t->d, t->sample, gait_v1_STATUS_SHUTTING_DOWN, "gaitd is stopping");
         break;
-    default:
-        gallery_reply_simple(t->d, t->sample, gait_v1_STATUS_SHUTTING_DOWN, "gaitd is stopping");
+    case GAIT_TOPIC_GALLERY_DELETE: {
+        const gait_v1_GalleryDelete *rq = t->sample;
+        gallery_reply_simple(t->d, rq->client_id, rq->request_id, gait_v1_STATUS_SHUTTING_DOWN,
+                             "gaitd is stopping");
         break;
+    }
+    default: {
+        const gait_v1_GalleryQuery *rq = t->sample;
+        gallery_reply_simple(t->d, rq->client_id, rq->request_id, gait_v1_STATUS_SHUTTING_DOWN,
+                             "gaitd is stopping");
+        break;
+    }
     }
     gd_counters_add(&t->d->counters, gait_v1_REASON_SHUTDOWN, 1);
     req_free(t);
@@ -771,11 +781,65 @@ static int tmpl_cb(const gd_template_info *ti, void *arg)
     return 0;
 }
 
+/* A subject erased, its templates and the trained model with them (the
+ * store's secure delete and checkpoint), an audit record with the reason
+ * given; the model retrained; the reply (total: the subjects left). */
+static void gallery_delete(gd_daemon *d, const char *client_id, uint64_t request_id,
+                           const char *subject_id, const char *reason)
+{
+    gait_v1_GalleryReply rep;
+    memset(&rep, 0, sizeof rep);
+    gait_proto_set_string(rep.client_id, sizeof rep.client_id, client_id);
+    rep.request_id = request_id;
+    char msg[512];
+    uint32_t nd = 0, n_subj = 0;
+    pthread_mutex_lock(&d->store_lock);
+    int rc = gd_store_delete(d->store, subject_id, client_id, request_id, reason,
+                             gd_now_real_ns(), &nd, msg, sizeof msg);
+    if (!rc)
+        gd_store_note(d, 0); /* room made */
+    if (!rc || rc == GAIT_ENOTFOUND)
+        gd_store_count(d->store, &n_subj, NULL, msg, sizeof msg);
+    pthread_mutex_unlock(&d->store_lock);
+    rep.total = n_subj;
+    if (!rc) {
+        gd_log(GD_LOG_INFO, "deleted subject %s: %u templates (client %s, request %llu%s%s)",
+               subject_id, nd, client_id, (unsigned long long) request_id,
+               reason && reason[0] ? ", reason: " : "", reason ? reason : "");
+        gd_trainer_request(d);
+        rep.status = gait_v1_STATUS_OK;
+        snprintf(rep.reason, sizeof rep.reason, "ok");
+        rep.deleted_templates = nd;
+    } else if (rc == GAIT_ENOTFOUND) {
+        rep.status = gait_v1_STATUS_NOT_FOUND;
+        snprintf(rep.reason, sizeof rep.reason, "no subject '%s'", subject_id);
+    } else {
+        gd_store_note(d, rc);
+        gd_log(GD_LOG_ERR, "gallery delete: %s", msg);
+        rep.status = gait_v1_STATUS_INTERNAL;
+        snprintf(rep.reason, sizeof rep.reason, "the gallery store failed");
+    }
+    gd_reply_write(d, GAIT_TOPIC_GALLERY_REPLY, &rep, client_id, request_id);
+}
+
+static void delete_task(void *arg)
+{
+    req_task *t = arg;
+    const gait_v1_GalleryDelete *rq = t->sample;
+    gallery_delete(t->d, rq->client_id, rq->request_id, rq->subject_id, rq->reason);
+    req_free(t);
+}
+
 static void gallery_task(void *arg)
 {
     req_task *t = arg;
     gd_daemon *d = t->d;
     gait_v1_GalleryQuery *rq = t->sample;
+    if (rq->op == gait_v1_GALLERY_DELETE) {
+        gallery_delete(d, rq->client_id, rq->request_id, rq->subject_id, "");
+        req_free(t);
+        return;
+    }
     gait_v1_GalleryReply rep;
     memset(&rep, 0, sizeof rep);
     gait_proto_set_string(rep.client_id, sizeof rep.client_id, rq->client_id);
@@ -788,7 +852,6 @@ static void gallery_task(void *arg)
     c.templates = calloc(c.cap_t, sizeof *c.templates);
     char msg[512];
     int rc = (c.subjects && c.templates) ? 0 : GAIT_ENOMEM;
-    int changed = 0;
     uint32_t n_subj = 0;
     if (!rc) {
         pthread_mutex_lock(&d->store_lock);
@@ -805,27 +868,12 @@ static void gallery_task(void *arg)
                 to_summary(&si, &c.subjects[c.n++]);
             break;
         }
-        case gait_v1_GALLERY_DELETE: {
-            uint32_t nd = 0;
-            rc = gd_store_delete(d->store, rq->subject_id, rq->client_id, rq->request_id,
-                                 gd_now_real_ns(), &nd, msg, sizeof msg);
-            if (!rc) {
-                rep.deleted_templates = nd;
-                changed = 1;
-                gd_store_note(d, 0); /* room made */
-            }
+        case gait_v1_GALLERY_DELETE: /* above */
             break;
-        }
         }
         if (!rc || rc == GAIT_ENOTFOUND)
             gd_store_count(d->store, &n_subj, NULL, msg, sizeof msg);
         pthread_mutex_unlock(&d->store_lock);
-    }
-    if (changed) {
-        gd_log(GD_LOG_INFO, "deleted subject %s: %u templates (client %s, request %llu)",
-               rq->subject_id, rep.deleted_templates, rq->client_id,
-               (unsigned long long) rq->request_id);
-        gd_trainer_request(d);
     }
     rep.total = n_subj;
     if (!rc) {
@@ -840,8 +888,7 @@ static void gallery_task(void *arg)
         snprintf(rep.reason, sizeof rep.reason, "no subject '%s'", rq->subject_id);
     } else {
         gd_store_note(d, rc);
-        gd_log(GD_LOG_ERR, "gallery %s: %s", rq->op == gait_v1_GALLERY_DELETE ? "delete" : "query",
-               msg);
+        gd_log(GD_LOG_ERR, "gallery query: %s", msg);
         rep.status = gait_v1_STATUS_INTERNAL;
         snprintf(rep.reason, sizeof rep.reason, "the gallery store failed");
     }
@@ -1050,16 +1097,48 @@ void gd_requests_on_gallery(gd_daemon *d, gait_v1_GalleryQuery *rq)
         bad = "unknown operation";
     else if (rq->op != gait_v1_GALLERY_LIST && !gait_proto_id_valid(rq->subject_id))
         bad = "invalid subject id";
+    else if (rq->op == gait_v1_GALLERY_DELETE && !d->cfg.gallery_query_delete)
+        /* where permissions are per topic, erasing has its own */
+        bad = "GALLERY_DELETE on GalleryQuery is off here (gallery_query_delete = false): "
+              "deletions go through gait/v1/GalleryDelete";
     if (bad) {
         refuse(d, gait_v1_REASON_BAD_REQUEST, "GalleryQuery", rq->client_id, rq->request_id, bad);
-        gallery_reply_simple(d, rq, gait_v1_STATUS_INVALID, bad);
+        gallery_reply_simple(d, rq->client_id, rq->request_id, gait_v1_STATUS_INVALID, bad);
         dds_sample_free(rq, desc, DDS_FREE_ALL);
         return;
     }
     int q = queue_request(d, GAIT_TOPIC_GALLERY_QUERY, rq, gallery_task);
     if (q != gait_v1_STATUS_OK) {
         refuse_queued(d, q, "GalleryQuery", rq->client_id, rq->request_id);
-        gallery_reply_simple(d, rq, (gait_v1_Status) q, "request queue full or gaitd stopping");
+        gallery_reply_simple(d, rq->client_id, rq->request_id, (gait_v1_Status) q,
+                             "request queue full or gaitd stopping");
+        dds_sample_free(rq, desc, DDS_FREE_ALL);
+    }
+}
+
+void gd_requests_on_delete(gd_daemon *d, gait_v1_GalleryDelete *rq)
+{
+    const dds_topic_descriptor_t *desc = &gait_v1_GalleryDelete_desc;
+    atomic_fetch_add(&d->counters.requests, 1);
+    if (!client_ok(d, rq->client_id, "GalleryDelete")) {
+        dds_sample_free(rq, desc, DDS_FREE_ALL);
+        return;
+    }
+    const char *bad = !gait_proto_id_valid(rq->subject_id)     ? "invalid subject id"
+                      : !memchr(rq->reason, 0, sizeof rq->reason) ? "reason not terminated"
+                                                                  : NULL;
+    if (bad) {
+        refuse(d, gait_v1_REASON_BAD_REQUEST, "GalleryDelete", rq->client_id, rq->request_id,
+               bad);
+        gallery_reply_simple(d, rq->client_id, rq->request_id, gait_v1_STATUS_INVALID, bad);
+        dds_sample_free(rq, desc, DDS_FREE_ALL);
+        return;
+    }
+    int q = queue_request(d, GAIT_TOPIC_GALLERY_DELETE, rq, delete_task);
+    if (q != gait_v1_STATUS_OK) {
+        refuse_queued(d, q, "GalleryDelete", rq->client_id, rq->request_id);
+        gallery_reply_simple(d, rq->client_id, rq->request_id, (gait_v1_Status) q,
+                             "request queue full or gaitd stopping");
         dds_sample_free(rq, desc, DDS_FREE_ALL);
     }
 }

@@ -690,8 +690,8 @@ int gd_store_enroll(gd_store *s, const gd_enroll_in *in, const gd_template_in *t
 }
 
 int gd_store_delete(gd_store *s, const char *subject_id, const char *client_id,
-                    uint64_t request_id, int64_t now_ns, uint32_t *n_deleted, char *msg,
-                    size_t cap)
+                    uint64_t request_id, const char *reason, int64_t now_ns, uint32_t *n_deleted,
+                    char *msg, size_t cap)
 {
     char m[512];
     int rc;
@@ -716,8 +716,9 @@ int gd_store_delete(gd_store *s, const char *subject_id, const char *client_id,
     if (!rc && (rc = exec(s, "DELETE FROM normalisation", m, sizeof m)) != 0)
         snprintf(msg, cap, "delete: normalisation: %s", m);
     if (!rc) {
-        char detail[64];
-        snprintf(detail, sizeof detail, "templates_deleted=%u", n);
+        char detail[64 + 256]; /* the reason: GalleryDelete.reason, 255 at most */
+        snprintf(detail, sizeof detail, "templates_deleted=%u%s%s", n,
+                 reason && reason[0] ? " reason=" : "", reason ? reason : "");
         rc = audit_insert(s, "delete", subject_id, client_id, request_id, detail, now_ns, msg,
                           cap);
     }

@@ -89,11 +89,12 @@ typedef struct gd_enroll_in {
 int gd_store_enroll(gd_store *s, const gd_enroll_in *in, const gd_template_in *t, size_t n,
                     int64_t now_ns, uint32_t *n_stored, char *msg, size_t cap);
 
-/* Delete a subject with all its templates and enrollments, log it, then
- * checkpoint (TRUNCATE). GAIT_ENOTFOUND when absent. */
+/* Delete a subject with all its templates and enrollments, log it (the
+ * audit record keeps reason, NULL or "" for none), then checkpoint
+ * (TRUNCATE). GAIT_ENOTFOUND when absent. */
 int gd_store_delete(gd_store *s, const char *subject_id, const char *client_id,
-                    uint64_t request_id, int64_t now_ns, uint32_t *n_deleted, char *msg,
-                    size_t cap);
+                    uint64_t request_id, const char *reason, int64_t now_ns, uint32_t *n_deleted,
+                    char *msg, size_t cap);
 
 typedef struct gd_subject_info {
     int64_t rowid;

@@ -21,6 +21,7 @@ static const struct {
     [GAIT_TOPIC_GALLERY_QUERY] = { "gait/v1/GalleryQuery", &gait_v1_GalleryQuery_desc },
     [GAIT_TOPIC_GALLERY_REPLY] = { "gait/v1/GalleryReply", &gait_v1_GalleryReply_desc },
     [GAIT_TOPIC_DAEMON_STATUS] = { "gait/v1/DaemonStatus", &gait_v1_DaemonStatus_desc },
+    [GAIT_TOPIC_GALLERY_DELETE] = { "gait/v1/GalleryDelete", &gait_v1_GalleryDelete_desc },
 };
 
 const char *gait_proto_topic_name(gait_proto_topic t)
@@ -61,6 +62,7 @@ dds_qos_t *gait_proto_qos(gait_proto_topic t, gait_proto_role role)
     case GAIT_TOPIC_ENROLL_REQUEST:
     case GAIT_TOPIC_IDENTIFY_REQUEST:
     case GAIT_TOPIC_GALLERY_QUERY:
+    case GAIT_TOPIC_GALLERY_DELETE:
         dds_qset_durability(q, DDS_DURABILITY_VOLATILE);
         dds_qset_history(q, DDS_HISTORY_KEEP_ALL, 0);
         if (role == GAIT_ROLE_READER)

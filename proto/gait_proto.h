@@ -36,6 +36,7 @@ typedef enum gait_proto_topic {
     GAIT_TOPIC_GALLERY_QUERY,
     GAIT_TOPIC_GALLERY_REPLY,
     GAIT_TOPIC_DAEMON_STATUS,
+    GAIT_TOPIC_GALLERY_DELETE,
     GAIT_TOPIC_COUNT
 } gait_proto_topic;
 

@@ -238,6 +238,15 @@ int main(int argc, char **argv)
     expect_rc(it_gait(&e, 20, out, sizeof out, "list", "--json", NULL), 0, "list after delete");
     if (count_lines(out) != N_SUBJ - 1)
         it_fail("after delete: %d subjects listed", count_lines(out));
+    /* the older form, GalleryQuery's GALLERY_DELETE, still served by
+     * default (gallery_query_delete; gait delete uses GalleryDelete) */
+    char why[256] = "";
+    int qst = it_gallery_query_delete(&ctx, ids[1], why, sizeof why, 10);
+    if (qst != gait_v1_STATUS_OK)
+        it_fail("GalleryQuery GALLERY_DELETE of %s: status %d (%s)", ids[1], qst, why);
+    expect_rc(it_gait(&e, 20, out, sizeof out, "list", "--json", NULL), 0, "list after delete");
+    if (count_lines(out) != N_SUBJ - 2)
+        it_fail("after the GalleryQuery delete: %d subjects listed", count_lines(out));
     expect_rc(it_gait(&e, 10, out, sizeof out, "enroll", "--help", NULL), 0, "enroll --help");
     expect_rc(it_gait(&e, 10, out, sizeof out, "enroll", "--bogus", NULL), 2, "usage error");
 

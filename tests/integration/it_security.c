@@ -2,8 +2,10 @@
  * gait-security-kit) on loopback. gaitd runs with its kit identity; an
  * operator enrolls and identifies, a capture identity streams while a
  * monitor watches the results; each role is refused what its permissions
- * do not grant (a monitor's gallery query, a capture system's enrollment),
- * with the topic named. A participant of another kit, a plain participant
+ * do not grant (a monitor's gallery query, a capture system's enrollment,
+ * an operator's deletion, an admin's list), with the topic named; the
+ * older deletion through GalleryQuery is refused by gaitd as the kit's
+ * drop-in runs it, and the admin deletes. A participant of another kit, a plain participant
  * and one whose permissions document was edited to grant itself more are
  * never answered. The systemd credentials form of an identity works. */
 #include <stdio.h>
@@ -127,6 +129,7 @@ int main(int argc, char **argv)
     it_kit_must((const char *const[]){ "add", kit, "operator", "desk", "--ca-pass", pass, NULL });
     it_kit_must((const char *const[]){ "add", kit, "monitor", "wall", "--days", "1", "--ca-pass",
                                        pass, NULL });
+    it_kit_must((const char *const[]){ "add", kit, "admin", "dpo", "--ca-pass", pass, NULL });
     if (it_kit(out, sizeof out, (const char *const[]){ "add", kit, "operator", "nopass", NULL }) != 1)
         it_fail("the kit signed without its CA passphrase");
     it_kit_must((const char *const[]){ "init", other, "--domains", dom, NULL });
@@ -162,7 +165,10 @@ int main(int argc, char **argv)
     /* gaitd with its identity */
     as(kit, "gaitd", NULL);
     it_daemon d;
-    it_daemon_start(&d, env.gaitd, env.domain, state, NULL);
+    /* as the kit's systemd drop-in runs it: erasing through GalleryDelete
+     * alone */
+    static const char *const gd_extra[] = { "--gallery-query-delete", "false", NULL };
+    it_daemon_start(&d, env.gaitd, env.domain, state, gd_extra);
     if (it_daemon_wait_notify(&d, 30) != 0) {
         it_daemon_dump_log(&d, 4000);
         it_fail("secure gaitd not ready within 30 s");
@@ -219,6 +225,38 @@ int main(int argc, char **argv)
              (const char *const[]){ "enroll", "--subject", "intruder", paths[0][1], NULL }) != 1 ||
         !strstr(err, "gait/v1/EnrollRequest"))
         it_fail("capture: an enrollment was not refused by its permissions");
+
+    /* erasing: the operator may not (its permissions lack GalleryDelete,
+     * and gaitd refuses GalleryQuery's older delete), the admin may, with
+     * the reason kept */
+    as(kit, "desk", NULL);
+    if (gait(out, sizeof out, err, sizeof err, (const char *const[]){ "delete", "sec-1", NULL }) !=
+            1 ||
+        !strstr(err, "gait/v1/GalleryDelete"))
+        it_fail("operator: a deletion was not refused by its permissions: %s", err);
+    {
+        gc_ctx c;
+        it_ctx(&c, &env, 10); /* this process as the operator */
+        char why[256] = "";
+        int st = it_gallery_query_delete(&c, "sec-1", why, sizeof why, 10);
+        if (st != gait_v1_STATUS_INVALID || !strstr(why, "gallery_query_delete"))
+            it_fail("operator: GalleryQuery's GALLERY_DELETE: status %d (%s)", st, why);
+        gc_close(&c);
+    }
+    as(kit, "dpo", NULL);
+    if (gait(out, sizeof out, err, sizeof err,
+             (const char *const[]){ "delete", "--reason", "erasure request 2026-17", "sec-1",
+                                    NULL }) != 0 ||
+        !strstr(out, "deleted sec-1"))
+        it_fail("admin: delete sec-1: %s%s", out, err);
+    if (gait(out, sizeof out, err, sizeof err, (const char *const[]){ "list", NULL }) != 1 ||
+        !strstr(err, "gait/v1/GalleryQuery"))
+        it_fail("admin: a gallery list was not refused by its permissions");
+    as(kit, "desk", NULL);
+    if (gait(out, sizeof out, err, sizeof err, (const char *const[]){ "list", NULL }) != 0 ||
+        strstr(out, "sec-1") || !strstr(out, "sec-2"))
+        it_fail("operator: list after the admin's delete: %s", out);
+    it_log("erasing: operator refused (permissions; GalleryQuery's delete off), admin deleted");
 
     /* outsiders are never answered: exit 3, no gaitd */
     as(other, "desk", NULL);

@@ -276,6 +276,35 @@ int it_enroll_strides(gc_rpc *rpc, const char *subject, const gait_v1_StrideReco
     return status;
 }
 
+int it_gallery_query_delete(gc_ctx *ctx, const char *subject, char *reason, size_t cap,
+                            double timeout_s)
+{
+    gc_rpc rpc;
+    int st = -1;
+    if (gc_rpc_open(&rpc, ctx, &gait_v1_GalleryQuery_desc,
+                    gait_proto_topic_name(GAIT_TOPIC_GALLERY_QUERY), &gait_v1_GalleryReply_desc,
+                    gait_proto_topic_name(GAIT_TOPIC_GALLERY_REPLY)) == 0 &&
+        gc_rpc_wait_daemon(&rpc, timeout_s) == 0) {
+        gait_v1_GalleryQuery q;
+        memset(&q, 0, sizeof q);
+        snprintf(q.client_id, sizeof q.client_id, "%s", ctx->client_id);
+        q.request_id = ctx->next_request_id++;
+        q.op = gait_v1_GALLERY_DELETE;
+        snprintf(q.subject_id, sizeof q.subject_id, "%s", subject);
+        gait_v1_GalleryReply rep;
+        memset(&rep, 0, sizeof rep);
+        if (gait_proto_write(rpc.req_w, &gait_v1_GalleryQuery_desc, &q) >= 0 &&
+            gc_rpc_wait_reply(&rpc, q.request_id, &rep, sizeof rep, &gait_v1_GalleryReply_desc,
+                              timeout_s) == 0) {
+            st = (int)rep.status;
+            snprintf(reason, cap, "%s", rep.reason);
+            dds_sample_free(&rep, &gait_v1_GalleryReply_desc, DDS_FREE_CONTENTS);
+        }
+    }
+    gc_rpc_close(&rpc);
+    return st;
+}
+
 int it_gallery_list(gc_ctx *ctx, char (*ids)[64], int cap, double timeout_s)
 {
     gc_rpc rpc;

@@ -90,6 +90,11 @@ double it_take_results(dds_entity_t rd, pid_t rp, double limit_s, double quiet_s
 
 /* Gallery LIST into ids (at most cap); number listed, -1 without a reply. */
 int it_gallery_list(gc_ctx *ctx, char (*ids)[64], int cap, double timeout_s);
+/* GalleryQuery's older GALLERY_DELETE of subject (gaitd's
+ * gallery_query_delete): the reply's status, its reason in reason; -1
+ * without a reply. */
+int it_gallery_query_delete(gc_ctx *ctx, const char *subject, char *reason, size_t cap,
+                            double timeout_s);
 /* 1 when id is one of the n ids */
 int it_in_list(char (*ids)[64], int n, const char *id);
 
