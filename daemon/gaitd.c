@@ -330,6 +330,15 @@ static int make_entities(gd_daemon *d)
     for (int t = 0; t < GAIT_TOPIC_COUNT; t++) {
         d->topic[t] = dds_create_topic(d->pp, gait_proto_topic_desc((gait_proto_topic) t),
                                        gait_proto_topic_name((gait_proto_topic) t), NULL, NULL);
+        if (d->topic[t] == DDS_RETCODE_NOT_ALLOWED_BY_SECURITY && t == GAIT_TOPIC_GALLERY_DELETE) {
+            /* an identity made by an older kit: served without it */
+            gd_log(GD_LOG_WARNING, "topic %s: gaitd's DDS Security permissions do not include "
+                                   "it: deletions only through GalleryQuery (gallery_query_delete); "
+                                   "a gaitd identity from gait-security-kit add ... gaitd has it",
+                   gait_proto_topic_name((gait_proto_topic) t));
+            d->topic[t] = 0;
+            continue;
+        }
         if (d->topic[t] < 0) {
             gd_log(GD_LOG_ERR, "topic %s: %s%s", gait_proto_topic_name((gait_proto_topic) t),
                    dds_strretcode(d->topic[t]), security_hint(d->topic[t]));
@@ -352,6 +361,8 @@ static int make_entities(gd_daemon *d)
     }
     for (size_t i = 0; i < sizeof readers / sizeof readers[0]; i++) {
         gait_proto_topic t = readers[i];
+        if (!d->topic[t])
+            continue; /* not permitted (above) */
         dds_qos_t *q = gait_proto_qos(t, GAIT_ROLE_READER);
         if (t == GAIT_TOPIC_FRAME) {
             /* a deeper history than the writers' 64 (a reader's history is
@@ -486,6 +497,8 @@ static int take_requests(gd_daemon *d, gait_proto_topic t)
 {
     const dds_topic_descriptor_t *desc = gait_proto_topic_desc(t);
     int handled = 0;
+    if (d->reader[t] <= 0)
+        return 0; /* a topic gaitd's permissions do not include */
     for (int k = 0; k < REQUESTS_PER_WAKE; k++) {
         void *s = dds_alloc(desc->m_size);
         if (!s)
