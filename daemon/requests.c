@@ -1084,6 +1084,25 @@ void gd_requests_on_identify(gd_daemon *d, gait_v1_IdentifyRequest *rq)
     }
 }
 
+/* A gallery request (GalleryQuery, GalleryDelete: rq of topic t) refused
+ * with the reason bad (NULL: none), else queued for run; refused, or not
+ * queued, it is answered and freed here. */
+static void gallery_admit(gd_daemon *d, gait_proto_topic t, void *rq, const char *client_id,
+                          uint64_t request_id, const char *bad, gd_task_fn run)
+{
+    const char *what = t == GAIT_TOPIC_GALLERY_DELETE ? "GalleryDelete" : "GalleryQuery";
+    int q = gait_v1_STATUS_INVALID;
+    if (bad)
+        refuse(d, gait_v1_REASON_BAD_REQUEST, what, client_id, request_id, bad);
+    else if ((q = queue_request(d, t, rq, run)) == gait_v1_STATUS_OK)
+        return;
+    else
+        refuse_queued(d, q, what, client_id, request_id);
+    gallery_reply_simple(d, client_id, request_id, (gait_v1_Status) q,
+                         bad ? bad : "request queue full or gaitd stopping");
+    dds_sample_free(rq, gait_proto_topic_desc(t), DDS_FREE_ALL);
+}
+
 void gd_requests_on_gallery(gd_daemon *d, gait_v1_GalleryQuery *rq)
 {
     const dds_topic_descriptor_t *desc = &gait_v1_GalleryQuery_desc;
@@ -1101,46 +1120,22 @@ void gd_requests_on_gallery(gd_daemon *d, gait_v1_GalleryQuery *rq)
         /* where permissions are per topic, erasing has its own */
         bad = "GALLERY_DELETE on GalleryQuery is off here (gallery_query_delete = false): "
               "deletions go through gait/v1/GalleryDelete";
-    if (bad) {
-        refuse(d, gait_v1_REASON_BAD_REQUEST, "GalleryQuery", rq->client_id, rq->request_id, bad);
-        gallery_reply_simple(d, rq->client_id, rq->request_id, gait_v1_STATUS_INVALID, bad);
-        dds_sample_free(rq, desc, DDS_FREE_ALL);
-        return;
-    }
-    int q = queue_request(d, GAIT_TOPIC_GALLERY_QUERY, rq, gallery_task);
-    if (q != gait_v1_STATUS_OK) {
-        refuse_queued(d, q, "GalleryQuery", rq->client_id, rq->request_id);
-        gallery_reply_simple(d, rq->client_id, rq->request_id, (gait_v1_Status) q,
-                             "request queue full or gaitd stopping");
-        dds_sample_free(rq, desc, DDS_FREE_ALL);
-    }
+    gallery_admit(d, GAIT_TOPIC_GALLERY_QUERY, rq, rq->client_id, rq->request_id, bad,
+                  gallery_task);
 }
 
 void gd_requests_on_delete(gd_daemon *d, gait_v1_GalleryDelete *rq)
 {
-    const dds_topic_descriptor_t *desc = &gait_v1_GalleryDelete_desc;
     atomic_fetch_add(&d->counters.requests, 1);
     if (!client_ok(d, rq->client_id, "GalleryDelete")) {
-        dds_sample_free(rq, desc, DDS_FREE_ALL);
+        dds_sample_free(rq, &gait_v1_GalleryDelete_desc, DDS_FREE_ALL);
         return;
     }
     const char *bad = !gait_proto_id_valid(rq->subject_id)     ? "invalid subject id"
                       : !memchr(rq->reason, 0, sizeof rq->reason) ? "reason not terminated"
                                                                   : NULL;
-    if (bad) {
-        refuse(d, gait_v1_REASON_BAD_REQUEST, "GalleryDelete", rq->client_id, rq->request_id,
-               bad);
-        gallery_reply_simple(d, rq->client_id, rq->request_id, gait_v1_STATUS_INVALID, bad);
-        dds_sample_free(rq, desc, DDS_FREE_ALL);
-        return;
-    }
-    int q = queue_request(d, GAIT_TOPIC_GALLERY_DELETE, rq, delete_task);
-    if (q != gait_v1_STATUS_OK) {
-        refuse_queued(d, q, "GalleryDelete", rq->client_id, rq->request_id);
-        gallery_reply_simple(d, rq->client_id, rq->request_id, (gait_v1_Status) q,
-                             "request queue full or gaitd stopping");
-        dds_sample_free(rq, desc, DDS_FREE_ALL);
-    }
+    gallery_admit(d, GAIT_TOPIC_GALLERY_DELETE, rq, rq->client_id, rq->request_id, bad,
+                  delete_task);
 }
 
 void gd_store_note(gd_daemon *d, int rc)

@@ -24,34 +24,22 @@
 #include "ithelp.h"
 
 #define N_WALKERS 3
-#define MAX_STRIDES 64
-
-typedef struct seen {
-    int n;                          /* final results */
-    double score[MAX_STRIDES];      /* top candidate's score by stride index */
-    char top[MAX_STRIDES][64];
-    int has[MAX_STRIDES];
-} seen;
+#define MAX_STRIDES IT_MAX_STRIDES
 
 typedef struct runs {
-    seen ref, clean, dirty, cut;
+    it_seen ref, clean, dirty, cut;
 } runs;
 
 static void on_result(const gait_v1_IdentifyResult *r, void *arg)
 {
     runs *o = arg;
-    seen *s = !strncmp(r->stream_id, "ref-", 4)     ? &o->ref
-              : !strncmp(r->stream_id, "clean-", 6) ? &o->clean
-              : !strncmp(r->stream_id, "dirty-", 6) ? &o->dirty
-              : !strncmp(r->stream_id, "cut-", 4)   ? &o->cut
-                                                    : NULL;
-    if (!s || !r->final || r->stride_index >= MAX_STRIDES || !r->candidates._length)
-        return;
-    unsigned k = r->stride_index;
-    s->n += !s->has[k];
-    s->has[k] = 1;
-    s->score[k] = r->candidates._buffer[0].score;
-    snprintf(s->top[k], sizeof s->top[k], "%s", r->candidates._buffer[0].subject_id);
+    it_seen *s = !strncmp(r->stream_id, "ref-", 4)     ? &o->ref
+                 : !strncmp(r->stream_id, "clean-", 6) ? &o->clean
+                 : !strncmp(r->stream_id, "dirty-", 6) ? &o->dirty
+                 : !strncmp(r->stream_id, "cut-", 4)   ? &o->cut
+                                                       : NULL;
+    if (s)
+        it_seen_add(s, r);
 }
 
 /* frame i of f at time t, joint `hide` (or none: -1) occluded: its fields empty */

@@ -25,33 +25,17 @@
 
 #include "ithelp.h"
 
-#define MAX_STRIDES 64
-
-typedef struct seen {
-    int n;                     /* final results */
-    double score[MAX_STRIDES]; /* top candidate's score by stride index */
-    char top[MAX_STRIDES][64];
-    int has[MAX_STRIDES];
-} seen;
+#define MAX_STRIDES IT_MAX_STRIDES
 
 enum { REF, EXACT, PIPE, DIRTY, N_RUNS };
 static const char *const run_prefix[N_RUNS] = { "ref-", "exact-", "pipe-", "dirty-" };
 
 static void on_result(const gait_v1_IdentifyResult *r, void *arg)
 {
-    seen *runs = arg;
-    for (int k = 0; k < N_RUNS; k++) {
-        seen *s = &runs[k];
-        if (strncmp(r->stream_id, run_prefix[k], strlen(run_prefix[k])) != 0)
-            continue;
-        if (!r->final || r->stride_index >= MAX_STRIDES || !r->candidates._length)
-            return;
-        unsigned i = r->stride_index;
-        s->n += !s->has[i];
-        s->has[i] = 1;
-        s->score[i] = r->candidates._buffer[0].score;
-        snprintf(s->top[i], sizeof s->top[i], "%s", r->candidates._buffer[0].subject_id);
-    }
+    it_seen *runs = arg;
+    for (int k = 0; k < N_RUNS; k++)
+        if (!strncmp(r->stream_id, run_prefix[k], strlen(run_prefix[k])))
+            it_seen_add(&runs[k], r);
 }
 
 /* t's markers as bridge text: values in unit (m per value), %.17g for
@@ -184,7 +168,7 @@ int main(int argc, char **argv)
     snprintf(rate, sizeof rate, "%g", gait_trial_rate(t));
     gait_trial_free(t);
 
-    static seen R[N_RUNS];
+    static it_seen R[N_RUNS];
     char logp[N_RUNS][IT_PATH_MAX + 32];
     for (int k = 0; k < N_RUNS; k++)
         snprintf(logp[k], sizeof logp[k], "%s/%s.log", dir, run_prefix[k]);

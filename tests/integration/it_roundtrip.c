@@ -241,9 +241,14 @@ int main(int argc, char **argv)
     /* the older form, GalleryQuery's GALLERY_DELETE, still served by
      * default (gallery_query_delete; gait delete uses GalleryDelete) */
     char why[256] = "";
-    int qst = it_gallery_query_delete(&ctx, ids[1], why, sizeof why, 10);
+    int qst = it_delete_request(&ctx, GAIT_TOPIC_GALLERY_QUERY, ids[1], why, sizeof why, 10);
     if (qst != gait_v1_STATUS_OK)
         it_fail("GalleryQuery GALLERY_DELETE of %s: status %d (%s)", ids[1], qst, why);
+    /* a malformed deletion (an id gait delete would not send): refused,
+     * answered, counted */
+    qst = it_delete_request(&ctx, GAIT_TOPIC_GALLERY_DELETE, "no such id!", why, sizeof why, 10);
+    if (qst != gait_v1_STATUS_INVALID || !strstr(why, "invalid subject id"))
+        it_fail("GalleryDelete of an invalid id: status %d (%s)", qst, why);
     expect_rc(it_gait(&e, 20, out, sizeof out, "list", "--json", NULL), 0, "list after delete");
     if (count_lines(out) != N_SUBJ - 2)
         it_fail("after the GalleryQuery delete: %d subjects listed", count_lines(out));

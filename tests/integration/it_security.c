@@ -238,7 +238,7 @@ int main(int argc, char **argv)
         gc_ctx c;
         it_ctx(&c, &env, 10); /* this process as the operator */
         char why[256] = "";
-        int st = it_gallery_query_delete(&c, "sec-1", why, sizeof why, 10);
+        int st = it_delete_request(&c, GAIT_TOPIC_GALLERY_QUERY, "sec-1", why, sizeof why, 10);
         if (st != gait_v1_STATUS_INVALID || !strstr(why, "gallery_query_delete"))
             it_fail("operator: GalleryQuery's GALLERY_DELETE: status %d (%s)", st, why);
         gc_close(&c);

@@ -276,25 +276,31 @@ int it_enroll_strides(gc_rpc *rpc, const char *subject, const gait_v1_StrideReco
     return status;
 }
 
-int it_gallery_query_delete(gc_ctx *ctx, const char *subject, char *reason, size_t cap,
-                            double timeout_s)
+int it_delete_request(gc_ctx *ctx, gait_proto_topic topic, const char *subject, char *reason,
+                      size_t cap, double timeout_s)
 {
+    const dds_topic_descriptor_t *desc = gait_proto_topic_desc(topic);
     gc_rpc rpc;
     int st = -1;
-    if (gc_rpc_open(&rpc, ctx, &gait_v1_GalleryQuery_desc,
-                    gait_proto_topic_name(GAIT_TOPIC_GALLERY_QUERY), &gait_v1_GalleryReply_desc,
+    if (gc_rpc_open(&rpc, ctx, desc, gait_proto_topic_name(topic), &gait_v1_GalleryReply_desc,
                     gait_proto_topic_name(GAIT_TOPIC_GALLERY_REPLY)) == 0 &&
         gc_rpc_wait_daemon(&rpc, timeout_s) == 0) {
         gait_v1_GalleryQuery q;
+        gait_v1_GalleryDelete del;
         memset(&q, 0, sizeof q);
+        memset(&del, 0, sizeof del);
+        uint64_t id = ctx->next_request_id++;
         snprintf(q.client_id, sizeof q.client_id, "%s", ctx->client_id);
-        q.request_id = ctx->next_request_id++;
+        snprintf(del.client_id, sizeof del.client_id, "%s", ctx->client_id);
+        q.request_id = del.request_id = id;
         q.op = gait_v1_GALLERY_DELETE;
         snprintf(q.subject_id, sizeof q.subject_id, "%s", subject);
+        snprintf(del.subject_id, sizeof del.subject_id, "%s", subject);
         gait_v1_GalleryReply rep;
         memset(&rep, 0, sizeof rep);
-        if (gait_proto_write(rpc.req_w, &gait_v1_GalleryQuery_desc, &q) >= 0 &&
-            gc_rpc_wait_reply(&rpc, q.request_id, &rep, sizeof rep, &gait_v1_GalleryReply_desc,
+        if (gait_proto_write(rpc.req_w, desc, topic == GAIT_TOPIC_GALLERY_DELETE ? (void *)&del
+                                                                                 : (void *)&q) >= 0 &&
+            gc_rpc_wait_reply(&rpc, id, &rep, sizeof rep, &gait_v1_GalleryReply_desc,
                               timeout_s) == 0) {
             st = (int)rep.status;
             snprintf(reason, cap, "%s", rep.reason);
@@ -515,4 +521,15 @@ int it_batch_strides(const char *path)
     gait_kin_result_free(r);
     gait_trial_free(t);
     return n;
+}
+
+void it_seen_add(it_seen *s, const gait_v1_IdentifyResult *r)
+{
+    if (!r->final || r->stride_index >= IT_MAX_STRIDES || !r->candidates._length)
+        return;
+    unsigned k = r->stride_index;
+    s->n += !s->has[k];
+    s->has[k] = 1;
+    s->score[k] = r->candidates._buffer[0].score;
+    snprintf(s->top[k], sizeof s->top[k], "%s", r->candidates._buffer[0].subject_id);
 }

@@ -6,6 +6,7 @@
 #define GAIT_IT_HELP_H
 
 #include "ddsclient.h"
+#include "gait_proto.h"
 #include "proc.h"
 
 #include <signal.h>
@@ -90,13 +91,26 @@ double it_take_results(dds_entity_t rd, pid_t rp, double limit_s, double quiet_s
 
 /* Gallery LIST into ids (at most cap); number listed, -1 without a reply. */
 int it_gallery_list(gc_ctx *ctx, char (*ids)[64], int cap, double timeout_s);
-/* GalleryQuery's older GALLERY_DELETE of subject (gaitd's
- * gallery_query_delete): the reply's status, its reason in reason; -1
- * without a reply. */
-int it_gallery_query_delete(gc_ctx *ctx, const char *subject, char *reason, size_t cap,
-                            double timeout_s);
+/* A deletion of subject as a raw request (the id unchecked): topic
+ * GAIT_TOPIC_GALLERY_DELETE, or GAIT_TOPIC_GALLERY_QUERY's older
+ * GALLERY_DELETE (gaitd's gallery_query_delete). The reply's status, its
+ * reason in reason; -1 without a reply. */
+int it_delete_request(gc_ctx *ctx, gait_proto_topic topic, const char *subject, char *reason,
+                      size_t cap, double timeout_s);
 /* 1 when id is one of the n ids */
 int it_in_list(char (*ids)[64], int n, const char *id);
+
+/* The final results of one stream by stride index: how many, the top
+ * candidate and its score. */
+#define IT_MAX_STRIDES 64
+typedef struct it_seen {
+    int n;
+    double score[IT_MAX_STRIDES];
+    char top[IT_MAX_STRIDES][64];
+    int has[IT_MAX_STRIDES];
+} it_seen;
+/* r into s when it is final and has candidates (a stride counted once). */
+void it_seen_add(it_seen *s, const gait_v1_IdentifyResult *r);
 
 /* The strides the batch analysis (gait_kin_analyse_trial, default
  * options) finds in the trial file: what a live stream of it must answer,
