@@ -10,8 +10,9 @@
  * cut 0.25 s after a stride's end strike, as a lab's walk across the
  * walkway ends: every stride the batch analysis finds is answered, the
  * last ones (within the stream analysis's margin) at the stream's end (an
- * older gaitd answered 3 of its 6). A header naming an unknown column and
- * a missing --rate are refused before any DDS. */
+ * older gaitd answered 3 of its 6), and a live enrollment from it takes
+ * them. A header naming an unknown column and a missing --rate are refused
+ * before any DDS. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -199,6 +200,34 @@ int main(int argc, char **argv)
                 "finds %d",
                 R.cut.n, batch_cut);
     it_log("the walk cut 0.25 s after a stride's end: all %d strides answered", R.cut.n);
+    /* a live enrollment from that walk (asked before it starts: gaitd
+     * waits for the stream) takes all its strides, the ones flushed at its
+     * end too: an older gaitd answered 3 */
+    {
+        char nstr[16], elog[IT_PATH_MAX + 32];
+        snprintf(nstr, sizeof nstr, "%d", batch_cut);
+        snprintf(elog, sizeof elog, "%s/cut-enroll.log", dir);
+        pid_t ep = it_spawn((const char *const[]){ e.gait, "enroll", "--domain", dom, "--subject",
+                                                   "walker02-live", "--stream", "cutenr-0",
+                                                   "--strides", nstr, "--enroll-timeout", "60",
+                                                   "--json", NULL },
+                            elog);
+        it_sleep(1.5);
+        snprintf(logp, sizeof logp, "%s/cut-bridge.log", dir);
+        p = it_spawn((const char *const[]){ e.gait, "bridge", "--domain", dom, "--rate", rate,
+                                            "--up", up, "--speed", "4", "--stream-id", "cutenr-0",
+                                            cutp, NULL },
+                     logp);
+        if (it_wait(p, 60) != 0)
+            it_fail("bridge of the cut walk for the live enrollment failed");
+        int erc = it_wait(ep, 60);
+        static char eo[1 << 14];
+        it_read_text(elog, eo, sizeof eo);
+        if (erc != 0 || !strstr(eo, "\"status\":\"ok\""))
+            it_fail("live enrollment of %s strides from the cut walk: exit %d: %s", nstr, erc, eo);
+        it_log("live enrollment from the cut walk: all %s strides, the last ones flushed at its "
+               "end", nstr);
+    }
 
     /* the clean text gives the file's strides, decisions and scores */
     it_log("final results: replay %d, bridge %d, damaged bridge %d", R.ref.n, R.clean.n, R.dirty.n);

@@ -135,14 +135,18 @@ int main(int argc, char **argv)
     gait_v1_DaemonStatus st;
     double t_end = it_now() + 60;
     for (;;) {
-        if (it_status_after(&ctx, &st, gc_realtime_ns(), 5) == 0 && st.model_pending == 0 &&
-            st.model_templates >= 2)
-            break;
+        if (it_status_after(&ctx, &st, gc_realtime_ns(), 5) == 0) {
+            int ready = st.model_pending == 0 && st.model_templates >= 2;
+            dds_sample_free(&st, &gait_v1_DaemonStatus_desc, DDS_FREE_CONTENTS);
+            if (ready)
+                break;
+        }
         if (it_now() > t_end)
             it_fail("gaitd's model did not take the two walkers within 60 s");
         it_sleep(0.2);
     }
-    it_log("enrolled %s and %s: %u templates in the model", ids[0], ids[1], (unsigned)st.model_templates);
+    it_log("enrolled %s and %s: %u templates in the model", ids[0], ids[1],
+           (unsigned)st.model_templates);
     dds_entity_t rd = it_result_reader(&ctx);
 
     gait_trial *t = NULL;

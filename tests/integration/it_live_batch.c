@@ -100,8 +100,10 @@ int main(int argc, char **argv)
         it_fail("%d walks answered fewer strides live than the batch analysis finds, %d more",
                 short_n, over);
     gait_v1_DaemonStatus st;
-    if (it_status_after(&ctx, &st, gc_realtime_ns(), 5) == 0)
+    if (it_status_after(&ctx, &st, gc_realtime_ns(), 5) == 0) {
         it_print_status(&st);
+        dds_sample_free(&st, &gait_v1_DaemonStatus_desc, DDS_FREE_CONTENTS);
+    }
     globfree(&g);
     gc_close(&ctx);
     it_gaitd_stop_clean(&d, 10);
