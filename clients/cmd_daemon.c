@@ -957,6 +957,19 @@ static void status_help(FILE *f)
     gc_common_help(f);
 }
 
+/* DaemonStatus.security: a JSON word, or a line for people */
+static const char *security_name(gait_v1_SecurityState s, int json)
+{
+    switch (s) {
+    case gait_v1_SECURITY_OPEN:
+        return json ? "open" : "open: no DDS Security access control on this domain";
+    case gait_v1_SECURITY_ACCESS_CONTROLLED:
+        return json ? "access_controlled" : "DDS Security access control (topics by permission)";
+    default:
+        return json ? "unknown" : "not reported (an older gaitd)";
+    }
+}
+
 int gait_cmd_status(int argc, char **argv)
 {
     const char *cmd = "status";
@@ -1005,10 +1018,11 @@ int gait_cmd_status(int argc, char **argv)
                    (unsigned long long)s->frames, (unsigned long long)s->dropped, s->strides,
                    (double)s->frame_rate_hz);
         }
-        printf("]}\n");
+        printf("],\"security\":\"%s\"}\n", security_name(st.security, 1));
     } else {
         printf("gaitd %s (version %s) on domain %d: %s%s%s\n", st.daemon_id, st.version, o.domain,
                gc_health_name(st.health), st.health_reason[0] ? ": " : "", st.health_reason);
+        printf("  security     %s\n", security_name(st.security, 0));
         printf("  uptime       %.1f s\n", (double)(st.now_ns - st.started_ns) * 1e-9);
         printf("  streams      %u   workers %u   queue %u/%u\n", st.streams, st.workers,
                st.queue_used, st.queue_capacity);

@@ -123,6 +123,7 @@ typedef struct gd_daemon {
     atomic_uint requests_queued;
 
     dds_entity_t pp, waitset, guard;
+    int security;                           /* gait_v1_SecurityState, probed at start */
     dds_entity_t topic[GAIT_TOPIC_COUNT];
     dds_entity_t reader[GAIT_TOPIC_COUNT];  /* Frame, StreamInfo, request topics */
     dds_entity_t writer[GAIT_TOPIC_COUNT];  /* results, replies, status */

@@ -345,6 +345,27 @@ static int make_entities(gd_daemon *d)
             return GAIT_EIO;
         }
     }
+    /* Does DDS Security's access control guard the domain? A topic no
+     * permissions grant (the kit's governance access-controls every
+     * topic) is refused under it and created without it: the state goes
+     * into DaemonStatus, so that a site can check from any client that
+     * gaitd runs secured. */
+    {
+        dds_entity_t probe = dds_create_topic(d->pp, &gait_v1_DaemonStatus_desc,
+                                              "gait/v1/SecurityProbe", NULL, NULL);
+        d->security = probe == DDS_RETCODE_NOT_ALLOWED_BY_SECURITY ? gait_v1_SECURITY_ACCESS_CONTROLLED
+                      : probe > 0                                  ? gait_v1_SECURITY_OPEN
+                                                                   : gait_v1_SECURITY_UNKNOWN;
+        if (probe > 0)
+            dds_delete(probe);
+        gd_log(GD_LOG_NOTICE, "DDS Security: %s",
+               d->security == gait_v1_SECURITY_ACCESS_CONTROLLED
+                   ? "access control on (topics not granted by gaitd's permissions are refused)"
+               : d->security == gait_v1_SECURITY_OPEN
+                   ? "off: any participant on the domain may read the frames and results and "
+                     "send requests (deploy/security for a shared network)"
+                   : "unknown");
+    }
     static const gait_proto_topic readers[] = { GAIT_TOPIC_FRAME, GAIT_TOPIC_STREAM_INFO,
                                                 GAIT_TOPIC_ENROLL_REQUEST,
                                                 GAIT_TOPIC_IDENTIFY_REQUEST,
@@ -533,6 +554,7 @@ static void publish_status(gd_daemon *d, gait_v1_Health health, const char *reas
     gait_proto_set_string(st.version, sizeof st.version, d->version);
     st.health = health;
     snprintf(st.health_reason, sizeof st.health_reason, "%s", reason);
+    st.security = (gait_v1_SecurityState) d->security;
     st.started_ns = d->started_real_ns;
     st.now_ns = gd_now_real_ns();
     st.streams = (uint32_t) gd_streams_active(d);

@@ -79,6 +79,9 @@ int main(int argc, char **argv)
 
     static char out[1 << 16];
     expect_rc(it_gait(&e, 20, out, sizeof out, "status", "--json", NULL), 0, "status");
+    /* plain loopback DDS: gaitd says so */
+    if (!strstr(out, "\"security\":\"open\""))
+        it_fail("status: no \"security\":\"open\" on plain DDS: %s", out);
     if (!strstr(out, "\"health\":\"ok\"") && !strstr(out, "\"health\""))
         it_fail("status --json without health: %s", out);
 

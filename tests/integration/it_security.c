@@ -193,6 +193,11 @@ int main(int argc, char **argv)
     if (gait(out, sizeof out, err, sizeof err, (const char *const[]){ "list", NULL }) != 0 ||
         !strstr(out, "sec-3"))
         it_fail("operator: list");
+    /* gaitd reports that access control guards its domain */
+    if (gait(out, sizeof out, err, sizeof err, (const char *const[]){ "status", "--json", NULL }) !=
+            0 ||
+        !strstr(out, "\"security\":\"access_controlled\""))
+        it_fail("operator: status does not report access control: %s", out);
 
     /* the monitor watches while the capture identity streams walker 3 */
     as(kit, "wall", NULL);
