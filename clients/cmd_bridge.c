@@ -58,6 +58,8 @@ static void bridge_help(FILE *f)
             "  --static FILE|auto, --subject-file FILE|auto  as gait inspect's (auto: beside\n"
             "                   FILE); a live stream has no trial to estimate a leg length\n"
             "                   over, so Davis and Hara need both lengths given\n"
+            "  --markers-of S   the markers of subject S (labels S:LASI ...) when the columns\n"
+            "                   hold several subjects' (refused without: one walker a stream)\n"
             "Exit 0 when frames were published, 1 when none was (or the header is wrong),\n"
             "3 when no gaitd matched within the timeout.\n");
     gc_common_help(f);
@@ -102,6 +104,8 @@ int gait_cmd_bridge(int argc, char **argv)
     memset(&kst, 0, sizeof kst);
     const char *kin_opt = NULL; /* the first joint centre option given */
     gait_kin_markers *km = NULL;
+    const char *markers_of = NULL; /* --markers-of: one subject's markers of several */
+    int used[GB_MARKERS_MAX], n_used = 0; /* the marker columns of the stream's subject */
     int kr;
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i];
@@ -142,6 +146,8 @@ int gait_cmd_bridge(int argc, char **argv)
             pace = 1;
         } else if (!strcmp(a, "--no-pace")) {
             pace = 0;
+        } else if (!strcmp(a, "--markers-of") && has_val) {
+            markers_of = argv[++i];
         } else if ((kr = gc_kin_option(cmd, argc, argv, &i, &ko)) != 0 ||
                    (kr = gc_static_option(cmd, argc, argv, &i, "--static", &kst)) != 0) {
             if (kr < 0)
@@ -226,13 +232,43 @@ int gait_cmd_bridge(int argc, char **argv)
             rc = sr;
             goto done;
         }
+        /* Vicon names a subject's markers SUBJECT:LABEL: several subjects
+         * in one header are several walkers, one stream each */
         const char *lab[GB_MARKERS_MAX];
-        for (int k = 0; k < fmt.n_items; k++)
-            lab[k] = fmt.label[k];
+        char first[GB_LABEL_MAX] = "", other[GB_LABEL_MAX] = "";
+        for (int k = 0; k < fmt.n_items; k++) {
+            const char *c = strrchr(fmt.label[k], ':');
+            size_t pl = c ? (size_t)(c - fmt.label[k]) : 0;
+            char pre[GB_LABEL_MAX];
+            snprintf(pre, sizeof pre, "%.*s", (int)pl, fmt.label[k]);
+            if (markers_of ? !strcmp(pre, markers_of) : 1) {
+                used[n_used] = k;
+                lab[n_used++] = fmt.label[k];
+            }
+            /* subjects: the prefixes (an unprefixed label, "*7", is none) */
+            if (pre[0] && !first[0])
+                snprintf(first, sizeof first, "%s", pre);
+            else if (pre[0] && strcmp(pre, first) != 0 && !other[0])
+                snprintf(other, sizeof other, "%s", pre);
+        }
+        if (!markers_of && other[0]) {
+            fprintf(stderr,
+                    "gait %s: %s: the marker columns are of several subjects ('%s', '%s', ...): "
+                    "one stream per walker, --markers-of SUBJECT\n",
+                    cmd, name, first, other);
+            rc = GAIT_EXIT_USAGE;
+            goto done;
+        }
+        if (!n_used) {
+            fprintf(stderr, "gait %s: %s: no marker column of subject '%s' (%s:LABEL.x)\n", cmd,
+                    name, markers_of, markers_of);
+            rc = GAIT_EXIT_USAGE;
+            goto done;
+        }
         gait_error err;
         gait_error_clear(&err);
-        if (gait_kin_markers_setup(&km, lab, (size_t)fmt.n_items, rate, &ko, &err) != GAIT_OK) {
-            fprintf(stderr, "gait %s: %s: the %d marker columns: %s\n", cmd, name, fmt.n_items,
+        if (gait_kin_markers_setup(&km, lab, (size_t)n_used, rate, &ko, &err) != GAIT_OK) {
+            fprintf(stderr, "gait %s: %s: the %d marker columns: %s\n", cmd, name, n_used,
                     err.msg);
             goto done;
         }
@@ -248,7 +284,7 @@ int gait_cmd_bridge(int argc, char **argv)
             fprintf(stderr,
                     "gait %s: %d markers, %s set; joint centres: hip %s, knee %s / %s, ankle %s / "
                     "%s (left / right)\n",
-                    cmd, fmt.n_items, gait_markerset_name(gait_kin_markers_set(km)),
+                    cmd, n_used, gait_markerset_name(gait_kin_markers_set(km)),
                     gait_kin_markers_set(km) != GAIT_MARKERSET_PIG ? "recorded"
                     : c->hip == GAIT_HJC_HARRINGTON                ? "Harrington"
                     : c->hip == GAIT_HJC_DAVIS                     ? "Davis"
@@ -256,9 +292,9 @@ int gait_cmd_bridge(int argc, char **argv)
                     gc_centre_name(c->knee[0]), gc_centre_name(c->knee[1]),
                     gc_centre_name(c->ankle[0]), gc_centre_name(c->ankle[1]));
         }
-    } else if (kin_opt) {
+    } else if (kin_opt || markers_of) {
         fprintf(stderr, "gait %s: %s: the columns are joints; %s applies to marker columns\n", cmd,
-                name, kin_opt);
+                name, kin_opt ? kin_opt : "--markers-of");
         rc = GAIT_EXIT_USAGE;
         goto done;
     }
@@ -346,7 +382,10 @@ int gait_cmd_bridge(int argc, char **argv)
         if (km) {
             /* the frame's joint centres, in the wire's joints */
             gait_kin_frame kf;
-            gait_kin_markers_solve(km, xyz, t, &kf);
+            double sub[GB_MARKERS_MAX][3];
+            for (int k = 0; k < n_used; k++)
+                memcpy(sub[k], row.xyz[used[k]], sizeof sub[k]);
+            gait_kin_markers_solve(km, &sub[0][0], t, &kf);
             for (int w = 0; w < gait_v1_JOINT_COUNT; w++)
                 wire[w][0] = wire[w][1] = wire[w][2] = NAN;
             for (int j = 0; j < GAIT_JOINT_COUNT; j++) {
@@ -373,7 +412,7 @@ int gait_cmd_bridge(int argc, char **argv)
     if (o.json) {
         printf("{\"stream\":");
         gc_json_str(stdout, id);
-        printf(",\"markers\":%d,\"marker_set\":", fmt.markers ? fmt.n_items : 0);
+        printf(",\"markers\":%d,\"marker_set\":", fmt.markers ? n_used : 0);
         if (km)
             gc_json_str(stdout, gait_markerset_name(gait_kin_markers_set(km)));
         else

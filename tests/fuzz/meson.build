@@ -1,8 +1,9 @@
 # Fuzz targets with the libFuzzer entry point LLVMFuzzerTestOneInput
-# (fuzz_*.c): one per file reader (the subject files too), the static calibration, three of gaitd's inputs (a
-# capture system's StreamInfo and Frames, a client's StrideRecord, the
-# configuration), on the daemon's own code (gaitd_lib), and the text
-# stream of `gait bridge`.
+# (fuzz_*.c): one per file reader (the subject files too), the static
+# calibration, live marker streams (stream = batch), three of gaitd's
+# inputs (a capture system's StreamInfo and Frames, a client's
+# StrideRecord, the configuration), on the daemon's own code (gaitd_lib),
+# and the text stream of `gait bridge`.
 #   -Dfuzzing=true  (clang): built with -fsanitize=fuzzer; run them by hand,
 #                   e.g. ./fuzz_c3d -max_total_time=600 corpus/
 #   -Dfuzzing=false (default): linked with driver.c, which replays the
@@ -10,7 +11,8 @@
 #                   seed) and a few thousand deterministic mutations of it
 #                   (truncations, byte flips), at most 4 s; registered as
 #                   tests of suite 'fuzz'. Meant for the ASan/UBSan build.
-fuzz_targets = ['c3d', 'trc', 'mot', 'kinect', 'winter', 'normative', 'fgdi', 'static', 'subject']
+fuzz_targets = ['c3d', 'trc', 'mot', 'kinect', 'winter', 'normative', 'fgdi', 'static', 'subject',
+  'markers']
 # name, extra sources, dependencies
 fuzz_daemon_targets = [
   ['frames', [meson.project_source_root() / 'clients' / 'synthwalk.c'], [gaitd_dep]],

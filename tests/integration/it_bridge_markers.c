@@ -2,12 +2,14 @@
  * DataStream or QTM RT prints them: the joint centres computed frame by
  * frame in the bridge (gait_kin_markers). Two recorded Plug-in Gait walks
  * (GAIT_DATA c3d/gait-pig.c3d, c3d/gait-pig-nz.c3d) enrolled from their
- * files; the first then published four ways:
+ * files; the first then published five ways:
  *  - `gait replay` of its file (the reference: joints from the whole trial);
  *  - `gait bridge` of its markers written as text at full precision, which
  *    must give the reference's strides, decisions and scores exactly;
  *  - `gait inspect --csv FILE | gait bridge --pace`, the documented pipe
  *    (markers rounded to 0.1 um): the same strides and decisions;
+ *  - `gait bridge --markers-of B7` of its markers twice in one header, as
+ *    subjects A22 and B7 (refused without the option): the reference's;
  *  - `gait bridge` of a damaged copy in millimetres (a knee marker occluded
  *    for 6 frames of the stride, a line of garbage): the garbage refused by
  *    its number, the walker still found.
@@ -27,8 +29,8 @@
 
 #define MAX_STRIDES IT_MAX_STRIDES
 
-enum { REF, EXACT, PIPE, DIRTY, N_RUNS };
-static const char *const run_prefix[N_RUNS] = { "ref-", "exact-", "pipe-", "dirty-" };
+enum { REF, EXACT, PIPE, DIRTY, TWIN, N_RUNS };
+static const char *const run_prefix[N_RUNS] = { "ref-", "exact-", "pipe-", "dirty-", "twin-" };
 
 static void on_result(const gait_v1_IdentifyResult *r, void *arg)
 {
@@ -40,32 +42,43 @@ static void on_result(const gait_v1_IdentifyResult *r, void *arg)
 
 /* t's markers as bridge text: values in unit (m per value), %.17g for
  * unit 1 (the trial's doubles exactly); damage: a line of garbage before
- * frame 50 and point `hide` empty in frames 40..45 (within the stride) */
-static void write_markers(const char *path, const gait_trial *t, double unit, int damage, int hide)
+ * frame 50 and point `hide` empty in frames 40..45 (within the stride);
+ * twin not NULL: every point a second time as subject twin's
+ * (twin:LABEL), a second walker in the same frames */
+static void write_markers(const char *path, const gait_trial *t, double unit, int damage, int hide,
+                          const char *twin)
 {
     FILE *o = fopen(path, "w");
     if (!o)
         it_fail("write %s", path);
     size_t np = gait_trial_n_points(t), nf = gait_trial_n_frames(t);
+    int copies = twin ? 2 : 1;
     fprintf(o, "frame,time");
-    for (size_t p = 0; p < np; p++)
-        for (int a = 0; a < 3; a++)
-            fprintf(o, ",%s.%c", gait_trial_label(t, p), "xyz"[a]);
+    for (int c = 0; c < copies; c++)
+        for (size_t p = 0; p < np; p++) {
+            const char *l = gait_trial_label(t, p), *colon = strrchr(l, ':');
+            for (int a = 0; a < 3; a++)
+                if (c)
+                    fprintf(o, ",%s:%s.%c", twin, colon ? colon + 1 : l, "xyz"[a]);
+                else
+                    fprintf(o, ",%s.%c", l, "xyz"[a]);
+        }
     fputc('\n', o);
     for (size_t f = 0; f < nf; f++) {
         if (damage && f == 50)
             fprintf(o, "garbage\n");
         fprintf(o, "%zu,%.17g", f, (double)f / gait_trial_rate(t));
         const double *q = gait_trial_point(t, f, 0);
-        for (size_t i = 0; i < 3 * np; i++) {
-            int gap = damage && (int)(i / 3) == hide && f >= 40 && f < 46;
-            if (gap || !isfinite(q[i]))
-                fputc(',', o);
-            else if (unit == 1.0)
-                fprintf(o, ",%.17g", q[i]);
-            else
-                fprintf(o, ",%.6f", q[i] / unit);
-        }
+        for (int c = 0; c < copies; c++)
+            for (size_t i = 0; i < 3 * np; i++) {
+                int gap = damage && (int)(i / 3) == hide && f >= 40 && f < 46;
+                if (gap || !isfinite(q[i]))
+                    fputc(',', o);
+                else if (unit == 1.0)
+                    fprintf(o, ",%.17g", q[i]);
+                else
+                    fprintf(o, ",%.6f", q[i] / unit);
+            }
         fputc('\n', o);
     }
     if (fclose(o) != 0)
@@ -165,8 +178,11 @@ int main(int argc, char **argv)
     }
     if (lkne < 0)
         it_fail("%s: no LKNE", walk[0]);
-    write_markers(exact, t, 1.0, 0, -1);
-    write_markers(dirty, t, 1e-3, 1, lkne);
+    char twin[IT_PATH_MAX + 16];
+    snprintf(twin, sizeof twin, "%s/twin.txt", dir);
+    write_markers(exact, t, 1.0, 0, -1, NULL);
+    write_markers(dirty, t, 1e-3, 1, lkne, NULL);
+    write_markers(twin, t, 1.0, 0, -1, "B7");
     size_t nf = gait_trial_n_frames(t), np = gait_trial_n_points(t);
     char rate[32];
     snprintf(rate, sizeof rate, "%g", gait_trial_rate(t));
@@ -197,8 +213,24 @@ int main(int argc, char **argv)
                                         "dirty-0", "--json", dirty, NULL },
                  logp[DIRTY]);
     it_take_results(rd, p, 60, 3.0, 3.0, on_result, NULL, R);
-    it_log("final results: replay %d, markers exact %d, inspect pipe %d, damaged %d", R[REF].n,
-           R[EXACT].n, R[PIPE].n, R[DIRTY].n);
+    /* two walkers' markers in one header: refused before DDS without
+     * --markers-of, one stream with it */
+    {
+        char eo[4096], ee[8192];
+        int trc = it_run((const char *const[]){ e.gait, "bridge", "--domain", dom, "--rate", rate,
+                                                twin, NULL },
+                         20, eo, sizeof eo, ee, sizeof ee);
+        if (trc != 2 || !strstr(ee, "several subjects ('A22', 'B7'"))
+            it_fail("two subjects' markers without --markers-of: exit %d: %s", trc, ee);
+    }
+    p = it_spawn((const char *const[]){ e.gait, "bridge", "--domain", dom, "--rate", rate,
+                                        "--speed", "2", "--stream-id", "twin-0", "--markers-of",
+                                        "B7", twin, NULL },
+                 logp[TWIN]);
+    it_take_results(rd, p, 60, 3.0, 3.0, on_result, NULL, R);
+    it_log("final results: replay %d, markers exact %d, inspect pipe %d, damaged %d, second "
+           "subject's %d",
+           R[REF].n, R[EXACT].n, R[PIPE].n, R[DIRTY].n, R[TWIN].n);
 
     /* exact markers: the replay's strides, decisions and scores; the
      * pipe's: the same strides and decisions */
@@ -208,7 +240,9 @@ int main(int argc, char **argv)
     if (R[REF].n != batch)
         it_fail("the replay of %s: %d strides answered, the batch analysis finds %d", walk[0],
                 R[REF].n, batch);
-    for (int run = EXACT; run <= PIPE; run++) {
+    static const int same_runs[] = { EXACT, PIPE, TWIN };
+    for (size_t ri = 0; ri < sizeof same_runs / sizeof same_runs[0]; ri++) {
+        int run = same_runs[ri];
         double dmax = 0;
         for (int k = 0; k < MAX_STRIDES; k++) {
             if (R[REF].has[k] != R[run].has[k])
@@ -221,7 +255,7 @@ int main(int argc, char **argv)
             double dd = fabs(R[REF].score[k] - R[run].score[k]);
             dmax = dd > dmax ? dd : dmax;
         }
-        double tol = run == EXACT ? 0.0 : 1e-3;
+        double tol = run == PIPE ? 1e-3 : 0.0;
         if (!(dmax <= tol))
             it_fail("%s: scores differ from replay's by up to %g (tolerance %g)", run_prefix[run],
                     dmax, tol);

@@ -706,6 +706,16 @@ static int pelvis_plan_make(const gait_trial *t, const labels *L, gait_markerset
     return GAIT_OK;
 }
 
+/* A joint with a coordinate that is not finite (markers so far out that
+ * the arithmetic overflows) is invalid: NaN in all three, as every
+ * invalid sample is. */
+static void row_invalid_nan(double *row)
+{
+    for (int k = 0; k < KIN_J; k++)
+        if (!kin_fin3(row + 3 * k))
+            set_nan3(row + 3 * k);
+}
+
 /* The canonical joints of frame f of t into row ([joint][xyz]): frame-local
  * (a pelvis frame, regressions, chords), so that a trial's and a stream's
  * joints are the same numbers. No allocation. */
@@ -791,6 +801,7 @@ static void pelvis_plan_frame(const pelvis_plan *P, const gait_trial *t, size_t 
         mid3(row + 3 * GAIT_JOINT_SHOULDER_L, row + 3 * GAIT_JOINT_SHOULDER_R,
              row + 3 * GAIT_JOINT_NECK);
     }
+    row_invalid_nan(row);
 }
 
 static int fill_pelvis_set(const gait_trial *t, const labels *L, gait_markerset ms,
