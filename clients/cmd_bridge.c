@@ -285,11 +285,7 @@ int gait_cmd_bridge(int argc, char **argv)
                     "gait %s: %d markers, %s set; joint centres: hip %s, knee %s / %s, ankle %s / "
                     "%s (left / right)\n",
                     cmd, n_used, gait_markerset_name(gait_kin_markers_set(km)),
-                    gait_kin_markers_set(km) != GAIT_MARKERSET_PIG ? "recorded"
-                    : c->hip == GAIT_HJC_HARRINGTON                ? "Harrington"
-                    : c->hip == GAIT_HJC_DAVIS                     ? "Davis"
-                                                                   : "Hara",
-                    gc_centre_name(c->knee[0]), gc_centre_name(c->knee[1]),
+                    gc_hip_name(c->hip), gc_centre_name(c->knee[0]), gc_centre_name(c->knee[1]),
                     gc_centre_name(c->ankle[0]), gc_centre_name(c->ankle[1]));
         }
     } else if (kin_opt || markers_of) {
@@ -383,9 +379,13 @@ int gait_cmd_bridge(int argc, char **argv)
             /* the frame's joint centres, in the wire's joints */
             gait_kin_frame kf;
             double sub[GB_MARKERS_MAX][3];
-            for (int k = 0; k < n_used; k++)
-                memcpy(sub[k], row.xyz[used[k]], sizeof sub[k]);
-            gait_kin_markers_solve(km, &sub[0][0], t, &kf);
+            if (n_used != fmt.n_items) {
+                /* --markers-of: its subject's columns, in their order */
+                for (int k = 0; k < n_used; k++)
+                    memcpy(sub[k], row.xyz[used[k]], sizeof sub[k]);
+                xyz = &sub[0][0];
+            }
+            gait_kin_markers_solve(km, xyz, t, &kf);
             for (int w = 0; w < gait_v1_JOINT_COUNT; w++)
                 wire[w][0] = wire[w][1] = wire[w][2] = NAN;
             for (int j = 0; j < GAIT_JOINT_COUNT; j++) {

@@ -647,11 +647,10 @@ static void collect_results(dds_entity_t rd, demo_subject *subs, int n, int json
         /* the walk's decision: its latest stride's, fused over the
          * strides before it; a refused stride (no evidence either way)
          * only while no stride was accepted */
+        int first = s->n_results == 1, later = (long)buf->stride_index >= s->last_index;
+        int have_accepted = !first && s->last_decision != gait_v1_DECISION_REJECTED;
         int refused = buf->decision == gait_v1_DECISION_REJECTED;
-        int have_accepted = s->n_results > 1 && s->last_decision != gait_v1_DECISION_REJECTED;
-        if (s->n_results == 1 || (!refused && (!have_accepted ||
-                                               (long)buf->stride_index >= s->last_index)) ||
-            (refused && !have_accepted && (long)buf->stride_index >= s->last_index)) {
+        if (first || (refused ? !have_accepted && later : !have_accepted || later)) {
             s->last_index = (long)buf->stride_index;
             s->last_decision = (int)buf->decision;
             snprintf(s->last_id, sizeof s->last_id, "%s",

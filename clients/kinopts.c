@@ -192,14 +192,20 @@ void gc_result_centres_json(FILE *f, const gait_kin_result *k)
     gc_centres_json(f, &c, gc_result_foot_axis(k), 0);
 }
 
+const char *gc_hip_name(int hip)
+{
+    return hip == GAIT_HJC_HARRINGTON ? "Harrington"
+           : hip == GAIT_HJC_DAVIS    ? "Davis"
+           : hip == GAIT_HJC_HARA     ? "Hara"
+                                      : "recorded";
+}
+
 void gc_result_centres_line(FILE *f, const gait_kin_result *k)
 {
     gait_kin_centres c;
     gait_kin_result_centres(k, &c);
     fprintf(f, "joint centres: hip %s, knee %s / %s, ankle %s / %s (left / right); foot axis %s\n",
-            c.hip == GAIT_HJC_HARRINGTON ? "Harrington" : c.hip == GAIT_HJC_DAVIS ? "Davis"
-            : c.hip == GAIT_HJC_HARA ? "Hara" : "recorded",
-            gc_centre_name(c.knee[0]), gc_centre_name(c.knee[1]), gc_centre_name(c.ankle[0]),
+            gc_hip_name(c.hip), gc_centre_name(c.knee[0]), gc_centre_name(c.knee[1]), gc_centre_name(c.ankle[0]),
             gc_centre_name(c.ankle[1]), gc_result_foot_axis(k));
 }
 

@@ -140,6 +140,9 @@ int gc_kin_file_options(const char *cmd, const gait_kin_options *base, const gc_
 
 /* "marker", "medial", "chord", "functional", "static" */
 const char *gc_centre_name(gait_centre_method m);
+/* The hip centre of gait_kin_centres.hip for people: "Harrington", "Davis",
+ * "Hara", or "recorded" (the marker set's own hip joint) */
+const char *gc_hip_name(int hip);
 /* The foot axis of strides with these flags (GAIT_STRIDE_*) counted over
  * n strides: "heel" (heel -> toe), "ankle_toe", "ankle_toe_levelled"
  * (foot flat), "mixed", "none" (n 0). */
