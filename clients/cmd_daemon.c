@@ -501,8 +501,9 @@ int gait_cmd_identify(int argc, char **argv)
         gc_json_str(stdout, rep.reason);
         printf(",\"decision\":\"%s\",\"subject\":", gc_decision_name(rep.decision));
         gc_json_str(stdout, rep.decision == gait_v1_DECISION_MATCH ? best : "");
-        printf(",\"threshold\":%.4f,\"target_fmr\":%.5f,\"strides\":%d,\"candidates\":",
-               (double)rep.threshold, (double)rep.target_fmr, n);
+        printf(",\"threshold\":");
+        json_or_null(stdout, rep.threshold, "%.4f");
+        printf(",\"target_fmr\":%.5f,\"strides\":%d,\"candidates\":", (double)rep.target_fmr, n);
         gc_print_candidates_json(stdout, &rep.candidates);
         printf(",\"per_stride\":[");
         for (uint32_t i = 0; i < rep.strides._length; i++) {
@@ -510,7 +511,9 @@ int gait_cmd_identify(int argc, char **argv)
             printf("%s{\"index\":%u,\"decision\":\"%s\",\"reason\":\"%s\",\"subject\":", i ? "," : "",
                    m->index, gc_decision_name(m->decision), gc_reason_name(m->reason));
             gc_json_str(stdout, m->subject_id);
-            printf(",\"score\":%.4f}", (double)m->score);
+            printf(",\"score\":");
+            json_or_null(stdout, m->score, "%.4f"); /* NaN: a refused stride */
+            putchar('}');
         }
         printf("],\"gps_deg\":");
         json_or_null(stdout, rep.gps_overall_deg, "%.3f");
@@ -858,6 +861,9 @@ static void watch_help(FILE *f)
             "  --stream S    only results of stream S\n"
             "  --final       only final revisions\n"
             "  --duration S  stop after S seconds (exit 0 when at least one result, else 1)\n"
+            "A line's rN is the revision: r0 the kinematic result, r1 the refined one (the\n"
+            "model fit) or the rescored one (R: a stride early in its stream answered again\n"
+            "with the whole walk's body dimensions); F marks the final revision.\n"
             "The timeout applies to finding gaitd's result writer (exit 3).\n");
     gc_common_help(f);
 }

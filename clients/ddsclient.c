@@ -576,10 +576,11 @@ void gc_print_result(FILE *f, const gait_v1_IdentifyResult *r, int json)
         fprintf(f, "{\"stream\":");
         gc_json_str(f, r->stream_id);
         fprintf(f,
-                ",\"stride\":%u,\"revision\":%u,\"refined\":%s,\"final\":%s,\"side\":\"%s\","
-                "\"decision\":\"%s\",\"reason\":\"%s\",\"subject\":",
+                ",\"stride\":%u,\"revision\":%u,\"refined\":%s,\"rescored\":%s,\"final\":%s,"
+                "\"side\":\"%s\",\"decision\":\"%s\",\"reason\":\"%s\",\"subject\":",
                 r->stride_index, r->revision, r->refined ? "true" : "false",
-                r->final ? "true" : "false", gc_side_name(r->side), gc_decision_name(r->decision),
+                r->rescored ? "true" : "false", r->final ? "true" : "false",
+                gc_side_name(r->side), gc_decision_name(r->decision),
                 gc_reason_name(r->reason));
         gc_json_str(f, r->decision == gait_v1_DECISION_MATCH && best ? best->subject_id : "");
         fputc(',', f);
@@ -615,8 +616,10 @@ void gc_print_result(FILE *f, const gait_v1_IdentifyResult *r, int json)
         if (r->baseline_subject[0])
             snprintf(chg, sizeof chg, " own %s: GPS %.1f%s", r->baseline_subject,
                      (double)r->baseline_gps_deg, joint);
-        fprintf(f, "%-20s stride %3u r%u%s %-5s %-9s %-20s score %.3f GPS %5.1f GDI %5.1f (%s)%s %.1f ms\n",
+        /* F final; R rescored with the whole walk's body dimensions */
+        fprintf(f, "%-20s stride %3u r%u%s%s %-5s %-9s %-20s score %.3f GPS %5.1f GDI %5.1f (%s)%s %.1f ms\n",
                 r->stream_id, r->stride_index, r->revision, r->final ? "F" : " ",
+                r->rescored ? "R" : " ",
                 gc_side_name(r->side), gc_decision_name(r->decision),
                 best ? best->subject_id : "-", best ? (double)best->score : 0.0,
                 (double)r->gps_overall_deg, (double)r->gdi, dev, chg, (double)r->latency_ms);

@@ -80,6 +80,13 @@ static const gd_option options[] = {
       "open-set false-match rate the acceptance threshold is calibrated for" },
     { "fusion_strides", "identify", GD_OPT_INT, OFF_AS(fusion_strides, long), 0, 1, 32, "4",
       "consecutive strides of a stream fused for a live decision" },
+    { "rescore_strides", "identify", GD_OPT_INT, OFF_AS(rescore_strides, long), 0, 0, 32, "8",
+      "strides at a stream's start, answered at once with the body dimensions of its frames so far "
+      "(not final), answered again with the whole walk's (final, rescored): at the stream's end, or "
+      "once its 6.5 s buffer is full; 0: every result final at once" },
+    { "rescore_pool", "identify", GD_OPT_INT, OFF_AS(rescore_pool, long), 0, 0, 4096, "64",
+      "strides held for rescoring over all streams (73 kB each, allocated at start); a stream "
+      "that finds none free is rescored with the frames it has and answers the rest at once" },
     { "result_latency_ms", "identify", GD_OPT_INT, OFF_AS(result_latency_ms, long), 0, 10, 60000, "500",
       "latency budget of a kinematic result after its stride ends; later ones are counted late" },
     { "refine", "identify", GD_OPT_BOOL, OFF_AS(refine, int), 0, 0, 1, "true",

@@ -40,6 +40,8 @@ typedef struct gd_config {
     long top_k;
     double target_fmr;
     long fusion_strides;
+    long rescore_strides;
+    long rescore_pool;
     long result_latency_ms;
     int refine;
     long refine_queue;

@@ -49,6 +49,8 @@ typedef enum gd_stream_state {
     GD_STREAM_CLOSING
 } gd_stream_state;
 
+#define GD_RESCORE_MAX 32 /* rescore_strides' bound */
+
 typedef struct gd_stream {
     /* owned by the main thread (state under lock) */
     char id[64];
@@ -89,6 +91,14 @@ typedef struct gd_stream {
     uint32_t stride_index;
     int up_warned;               /* its StreamInfo's up axis said contradicted (once) */
     gd_fusion_state fusion;
+    /* The strides answered early in the stream with the body dimensions of
+     * its frames so far (revision 0, not final), scored again with the
+     * walk's at its end or once the kinematics' buffer is full (settled);
+     * at most rescore_strides, slots of the daemon's held pool. */
+    struct gd_held *held[GD_RESCORE_MAX];
+    size_t n_held;
+    int settled;
+    size_t held_base;            /* the kinematics' run start at the first held one */
     gd_baseline base;            /* the own baseline its strides compare with */
     char last_audited[64];
     /* statistics */
@@ -120,6 +130,17 @@ typedef struct gd_daemon {
     gd_engine *engine;
     gd_pool *pool;
     struct gd_refiner *refiner;  /* model fits off the pool (refine.c), NULL when off */
+    /* The strides held for rescoring (gd_stream.held): rescore_pool slots
+     * allocated at start, so that no stride allocates and a thousand
+     * streams in their first seconds hold no more than this; a free list
+     * under held_lock (taken after a stream's lock, never before). */
+    struct gd_held *held_pool;
+    struct gd_held **held_free;
+    size_t held_n_free;
+    pthread_mutex_t held_lock;
+    int held_lock_init;
+    atomic_ullong rescored;      /* strides answered again with their walk's dimensions */
+    atomic_ullong rescore_full;  /* strides of a stream's first seconds final at once: no slot */
     atomic_uint requests_queued;
 
     dds_entity_t pp, waitset, guard;
@@ -191,6 +212,9 @@ void gd_streams_tick(gd_daemon *d, int64_t now_ns);
 void gd_streams_enroll(gd_daemon *d, const gait_v1_EnrollRequest *rq);
 /* shutdown: drop queued frames, answer pending enrollments */
 void gd_streams_shutdown(gd_daemon *d);
+/* After the workers have stopped: the strides still held for re-scoring
+ * (streams that had not ended) published final as they were. */
+void gd_streams_settle_all(gd_daemon *d);
 size_t gd_streams_active(gd_daemon *d);
 /* fill the stream part of DaemonStatus */
 void gd_streams_status(gd_daemon *d, gait_v1_StreamStatus *out, size_t cap, size_t *n,

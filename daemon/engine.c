@@ -669,6 +669,12 @@ static const char *slot_name(const gd_engine *e, int64_t rowid)
     return k < e->n_slots ? e->slot_ids[k] : "";
 }
 
+void gd_engine_fusion_reset(gd_fusion_state *fs)
+{
+    if (fs->fusion)
+        gait_fusion_reset(fs->fusion);
+}
+
 void gd_engine_fusion_free(gd_fusion_state *fs)
 {
     if (fs->fusion)

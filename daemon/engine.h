@@ -108,6 +108,8 @@ size_t gd_engine_ws_grown(const gd_engine_ws *ws);
 int gd_engine_match(gd_engine *e, gd_engine_ws *ws, const double *raw, size_t k,
                     gd_fusion_state *fs, gd_match *out, char *msg, size_t cap);
 void gd_engine_fusion_free(gd_fusion_state *fs);
+/* the next match starts a new fusion (a stream's strides scored again) */
+void gd_engine_fusion_reset(gd_fusion_state *fs);
 size_t gd_engine_fusion_strides(void);
 void gd_engine_set_fusion_strides(size_t k);
 

@@ -779,6 +779,8 @@ int main(int argc, char **argv)
     atomic_init(&d->health_store_error, 0);
     atomic_init(&d->health_store_full, 0);
     atomic_init(&d->requests_queued, 0);
+    atomic_init(&d->rescored, 0);
+    atomic_init(&d->rescore_full, 0);
     pthread_mutex_init(&d->store_lock, NULL);
     pthread_mutex_init(&d->reply_lock, NULL);
     pthread_mutex_init(&d->train_lock, NULL);
@@ -987,6 +989,8 @@ cleanup:
                        d->cfg.shutdown_timeout_ms);
             }
         }
+        if (pool_joined && d->streams)
+            gd_streams_settle_all(d); /* before the refiner stops: it takes them */
         /* the refiner writes results: it leaves before the participant */
         if (d->refiner && gd_refiner_stop(d->refiner, deadline)) {
             joined = pool_joined = 0;
@@ -1051,6 +1055,12 @@ cleanup:
             gd_log(GD_LOG_INFO, "kinematic results: %llu, CPU per stride %.1f us mean, %.1f us max",
                    scn, 1e-3 * (double) atomic_load(&d->counters.stride_cpu_ns) / (double) scn,
                    1e-3 * (double) atomic_load(&d->counters.stride_cpu_max_ns));
+        if (atomic_load(&d->rescored) || atomic_load(&d->rescore_full))
+            gd_log(atomic_load(&d->rescore_full) ? GD_LOG_NOTICE : GD_LOG_INFO,
+                   "rescored with their walk's body dimensions: %llu strides; %llu streams found "
+                   "no free rescore slot (rescore_pool)",
+                   (unsigned long long) atomic_load(&d->rescored),
+                   (unsigned long long) atomic_load(&d->rescore_full));
         gd_log(GD_LOG_INFO, "stopped: %llu frames, %llu strides, %llu results, %llu requests",
                (unsigned long long) atomic_load(&d->counters.frames_accepted),
                (unsigned long long) atomic_load(&d->counters.strides),

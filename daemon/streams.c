@@ -80,6 +80,34 @@ static size_t id_hash(const char *id)
     return (size_t) (h ^ (h >> 29));
 }
 
+/* One stride's answer, everything of its IdentifyResult but the revision,
+ * the final flag and the publication times. */
+typedef struct stride_answer {
+    gait_v1_IdentifyResult r;
+    gait_v1_Candidate cand[gait_v1_TOPK_MAX];
+    gait_v1_Deviation dev[gait_v1_DEVIATIONS_MAX];
+    gd_match m;
+    int matched;                 /* m holds the match (the audit's) */
+    const double *raw;           /* its signature; NULL when refused */
+} stride_answer;
+
+/* A live enrollment that was collecting when a held stride came: only the
+ * same one takes it when it is settled. */
+typedef struct enroll_tag {
+    int on;
+    uint64_t request_id;
+    char client_id[64];
+} enroll_tag;
+
+typedef struct gd_held {
+    gait_stride st;
+    uint32_t index;
+    int64_t arrival_ns;
+    enroll_tag tag;
+    stride_answer a;             /* revision 0's: final as it is when not rescored */
+    double raw[GAIT_SIG_DIM];
+} gd_held;
+
 int gd_streams_init(gd_daemon *d)
 {
     d->n_slots = (size_t) d->cfg.max_streams;
@@ -97,9 +125,17 @@ int gd_streams_init(gd_daemon *d)
     d->urgent_args = calloc(d->n_slots, sizeof *d->urgent_args);
     d->n_dirty = 0;
     d->free_hint = 0;
+    size_t np = d->cfg.rescore_strides ? (size_t) d->cfg.rescore_pool : 0;
+    d->held_pool = np ? malloc(np * sizeof *d->held_pool) : NULL;
+    d->held_free = np ? malloc(np * sizeof *d->held_free) : NULL;
+    d->held_n_free = 0;
     if (!d->streams || !d->waiting || !d->waiting_stream || !d->hash || !d->dirty ||
-        !d->dirty_args || !d->urgent || !d->urgent_args)
+        !d->dirty_args || !d->urgent || !d->urgent_args || (np && (!d->held_pool || !d->held_free)))
         return GAIT_ENOMEM;
+    for (size_t i = 0; i < np; i++)
+        d->held_free[d->held_n_free++] = &d->held_pool[np - 1 - i];
+    pthread_mutex_init(&d->held_lock, NULL);
+    d->held_lock_init = 1;
     for (size_t i = 0; i < d->n_slots; i++) {
         gd_stream *s = &d->streams[i];
         pthread_mutex_init(&s->lock, NULL);
@@ -120,7 +156,14 @@ static void live_enroll_clear(gd_live_enroll *e)
     memset(e, 0, sizeof *e);
 }
 
-static void stream_release(gd_stream *s)
+static void held_give(gd_daemon *d, struct gd_held *h)
+{
+    pthread_mutex_lock(&d->held_lock);
+    d->held_free[d->held_n_free++] = h;
+    pthread_mutex_unlock(&d->held_lock);
+}
+
+static void stream_release(gd_daemon *d, gd_stream *s)
 {
     /* the kinematics' state (most of a stream's memory) stays with the
      * slot for its next stream: reset, not reallocated, when the rate and
@@ -139,6 +182,10 @@ static void stream_release(gd_stream *s)
     s->arrival = NULL;
     gd_engine_fusion_free(&s->fusion);
     live_enroll_clear(&s->enroll);
+    for (size_t i = 0; i < s->n_held; i++)
+        held_give(d, s->held[i]); /* gaitd stops: gd_streams_settle_all published them */
+    s->n_held = 0;
+    s->settled = 0;
     s->cap = s->head = s->count = 0;
 }
 
@@ -147,7 +194,7 @@ void gd_streams_fini(gd_daemon *d)
     if (!d->streams)
         return;
     for (size_t i = 0; i < d->n_slots; i++) {
-        stream_release(&d->streams[i]);
+        stream_release(d, &d->streams[i]);
         gait_kin_stream_free(d->streams[i].spare_kin);
         d->streams[i].spare_kin = NULL;
         pthread_mutex_destroy(&d->streams[i].lock);
@@ -156,6 +203,13 @@ void gd_streams_fini(gd_daemon *d)
     }
     free(d->streams);
     d->streams = NULL;
+    free(d->held_pool);
+    d->held_pool = NULL;
+    free(d->held_free);
+    d->held_free = NULL;
+    if (d->held_lock_init)
+        pthread_mutex_destroy(&d->held_lock);
+    d->held_lock_init = 0;
     free(d->waiting);
     d->waiting = NULL;
     free(d->waiting_stream);
@@ -298,14 +352,19 @@ static void stream_cancel(void *arg);
 
 /* A closing stream's end, its strides all handled (under s->lock): a live
  * enrollment still collecting is answered, the slot released. */
+static void settle(gd_daemon *d, gd_stream *s, const struct gait_body_dims *dims, int locked);
+
 static void stream_end(gd_daemon *d, gd_stream *s)
 {
+    /* held strides not settled by a task (the queue was full, or gaitd
+     * stops): final as they were */
+    settle(d, s, NULL, 1);
     if (s->enroll.active) {
         publish_enroll_reply(d, &s->enroll, gait_v1_STATUS_NOT_FOUND,
                              "the stream ended before enough strides", 0);
         live_enroll_clear(&s->enroll);
     }
-    stream_release(s);
+    stream_release(d, s);
     s->state = GD_STREAM_FREE;
 }
 
@@ -451,7 +510,7 @@ void gd_streams_on_info(gd_daemon *d, const gait_v1_StreamInfo *si, int valid)
     s->measured_rate = 0;
     int rc = (s->ring && s->arrival) ? make_kin(d, s, &s->kin) : GAIT_ENOMEM;
     if (rc) {
-        stream_release(s);
+        stream_release(d, s);
         pthread_mutex_unlock(&s->lock);
         gd_counters_add(&d->counters, gait_v1_REASON_INTERNAL, 1);
         return;
@@ -485,7 +544,7 @@ void gd_streams_on_info(gd_daemon *d, const gait_v1_StreamInfo *si, int valid)
 
 /* ------------------------------------------------------------ worker side */
 
-static void audit_identify(gd_daemon *d, gd_stream *s, const gd_match *m)
+static void audit_identify(gd_daemon *d, gd_stream *s, uint32_t index, const gd_match *m)
 {
     if (m->decision != gait_v1_DECISION_MATCH || !m->n ||
         !strcmp(s->last_audited, m->cand[0].subject_id))
@@ -505,8 +564,8 @@ static void audit_identify(gd_daemon *d, gd_stream *s, const gd_match *m)
     if (d->audit_n < d->audit_cap) {
         gd_store_audit_rec *a = &d->audit[d->audit_n++];
         snprintf(a->subject_id, sizeof a->subject_id, "%s", m->cand[0].subject_id);
-        snprintf(a->detail, sizeof a->detail, "stream=%s stride=%u score=%.3f", s->id,
-                 s->stride_index, (double) m->cand[0].score);
+        snprintf(a->detail, sizeof a->detail, "stream=%s stride=%u score=%.3f", s->id, index,
+                 (double) m->cand[0].score);
         a->at_ns = gd_now_real_ns();
     } else {
         d->audit_dropped++;
@@ -575,132 +634,123 @@ void gd_audit_flush(gd_daemon *d)
     }
 }
 
-static void handle_stride(gd_daemon *d, gd_stream *s, const gait_stride *st, int64_t arrival_ns)
+/* the buffers of a copied answer are its own */
+static void answer_bind(stride_answer *a)
 {
-    struct timespec c0;
-    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &c0);
-    uint32_t index = s->stride_index++;
-    if ((st->quality.flags & GAIT_STRIDE_UP_CONTRADICTED) && !s->up_warned) {
-        /* the capture system's StreamInfo is wrong: said once per stream */
-        s->up_warned = 1;
-        gd_log(GD_LOG_WARNING,
-               "stream %s: its StreamInfo.up_axis is contradicted by the walker (more than 60 deg "
-               "from the feet-to-trunk direction): the lab axis nearest the body is used; correct "
-               "the capture system's StreamInfo", s->id);
-    }
-    atomic_fetch_add(&s->strides, 1);
-    atomic_fetch_add(&d->counters.strides, 1);
+    a->r.candidates._buffer = a->cand;
+    a->r.deviations._buffer = a->dev;
+}
 
-    gait_v1_IdentifyResult r;
-    memset(&r, 0, sizeof r);
-    gait_proto_set_string(r.stream_id, sizeof r.stream_id, s->id);
-    r.stride_index = index;
-    r.revision = 0;
-    r.refined = false;
-    r.final = true; /* unless a refinement follows (below) */
-    r.side = st->side == GAIT_SIDE_RIGHT ? gait_v1_SIDE_RIGHT : gait_v1_SIDE_LEFT;
-    r.stride_start_ns = gait_wire_ns_after(s->t0_ns, st->start_time_s);
-    r.stride_end_ns = gait_wire_ns_after(s->t0_ns, st->end_time_s);
-    r.target_fmr = (float) d->cfg.target_fmr;
-    r.threshold = NAN;
-    r.gps_overall_deg = NAN;
-    r.gdi = NAN;
-    r.fit.rms_deg = NAN;
-    r.fit.cost = NAN;
-    r.baseline_gps_deg = NAN;
+/* prev: the stride's earlier answer (rescoring), whose refusal was
+ * counted already */
+static void refuse(gd_daemon *d, gait_v1_IdentifyResult *r, gait_v1_Reason why,
+                   const stride_answer *prev)
+{
+    r->decision = gait_v1_DECISION_REJECTED;
+    r->reason = why;
+    if (!prev || prev->r.decision != gait_v1_DECISION_REJECTED || prev->r.reason != why)
+        gd_counters_add(&d->counters, why, 1);
+}
+
+static void score_stride(gd_daemon *d, gd_stream *s, const gait_stride *st, uint32_t index,
+                         stride_answer *a, const stride_answer *prev)
+{
+    gait_v1_IdentifyResult *r = &a->r;
+    memset(r, 0, sizeof *r);
+    a->matched = 0;
+    a->raw = NULL;
+    a->m.n = 0;
+    gait_proto_set_string(r->stream_id, sizeof r->stream_id, s->id);
+    r->stride_index = index;
+    r->side = st->side == GAIT_SIDE_RIGHT ? gait_v1_SIDE_RIGHT : gait_v1_SIDE_LEFT;
+    r->stride_start_ns = gait_wire_ns_after(s->t0_ns, st->start_time_s);
+    r->stride_end_ns = gait_wire_ns_after(s->t0_ns, st->end_time_s);
+    r->target_fmr = (float) d->cfg.target_fmr;
+    r->threshold = NAN;
+    r->gps_overall_deg = NAN;
+    r->gdi = NAN;
+    r->fit.rms_deg = NAN;
+    r->fit.cost = NAN;
+    r->baseline_gps_deg = NAN;
     float quality = gait_wire_stride_quality(st);
-    r.stride_quality = quality;
-    gait_v1_Candidate cand[gait_v1_TOPK_MAX];
-    gait_v1_Deviation dev[gait_v1_DEVIATIONS_MAX];
+    r->stride_quality = quality;
+    answer_bind(a);
     gd_worker *w = tls_worker; /* non-NULL: checked by stream_task */
-    double *raw = NULL;
     char msg[GAIT_ERROR_MSG_MAX + 64];
     if (quality < d->cfg.min_stride_quality) {
-        r.decision = gait_v1_DECISION_REJECTED;
-        r.reason = gait_v1_REASON_STRIDE_QUALITY;
-        gd_counters_add(&d->counters, gait_v1_REASON_STRIDE_QUALITY, 1);
-    } else if (gd_engine_signature(st, s->height_m, w->raw, msg, sizeof msg)) {
-        r.decision = gait_v1_DECISION_REJECTED;
-        r.reason = gait_v1_REASON_STRIDE_SHAPE;
-        gd_counters_add(&d->counters, gait_v1_REASON_STRIDE_SHAPE, 1);
+        refuse(d, r, gait_v1_REASON_STRIDE_QUALITY, prev);
+        return;
+    }
+    if (gd_engine_signature(st, s->height_m, w->raw, msg, sizeof msg)) {
+        refuse(d, r, gait_v1_REASON_STRIDE_SHAPE, prev);
         gd_log_limited(&d->rl_worker, GD_LOG_WARNING, "stream %s stride %u: %s", s->id, index,
                        msg);
-    } else {
-        raw = w->raw;
-        gd_match m;
-        m.n = 0;
-        if (gd_engine_match(d->engine, w->ws, raw, (size_t) d->cfg.top_k, &s->fusion, &m, msg,
-                            sizeof msg)) {
-            gd_log_limited(&d->rl_worker, GD_LOG_ERR, "stream %s stride %u: %s", s->id, index, msg);
-            r.decision = gait_v1_DECISION_REJECTED;
-            r.reason = gait_v1_REASON_INTERNAL;
-            gd_counters_add(&d->counters, gait_v1_REASON_INTERNAL, 1);
-        } else {
-            r.decision = m.decision;
-            r.threshold = m.threshold;
-            for (size_t i = 0; i < m.n; i++) {
-                memset(&cand[i], 0, sizeof cand[i]);
-                gait_proto_set_string(cand[i].subject_id, sizeof cand[i].subject_id,
-                                      m.cand[i].subject_id);
-                cand[i].score = m.cand[i].score;
-                cand[i].distance = m.cand[i].distance;
-            }
-            r.candidates._buffer = cand;
-            r.candidates._length = (uint32_t) m.n;
-            audit_identify(d, s, &m);
-        }
-        size_t nd = 0;
-        if (gd_engine_deviation(d->engine, st, dev, gait_v1_DEVIATIONS_MAX, &nd, &r.gps_overall_deg,
-                                &r.gdi, msg, sizeof msg) == 0) {
-            /* against the walker's own enrolled strides too, after the
-             * normative scores: the subject the stream claims (a clinic
-             * session: who is walking is known), else the recognised one;
-             * its baseline read from the store when this stream has not got
-             * it for that subject's templates yet: store_lock waited 5 ms at
-             * most (another stream's baseline read takes a fraction of
-             * that; a retraining's load much longer: then the next stride
-             * tries again) */
-            char claimed[64];
-            pthread_mutex_lock(&s->lock);
-            snprintf(claimed, sizeof claimed, "%s", s->enroll.active ? "" : s->claimed_subject);
-            pthread_mutex_unlock(&s->lock);
-            const char *who = claimed[0] ? claimed
-                              : r.decision == gait_v1_DECISION_MATCH && m.n ? m.cand[0].subject_id
-                                                                            : NULL;
-            size_t nb = 0;
-            if (who) {
-                int brc = gd_baseline_update(&s->base, d->engine, d->store, &d->store_lock, who,
-                                             5000000, msg, sizeof msg);
-                if (brc && brc != GAIT_ESTATE)
-                    gd_log_limited(&d->rl_worker, GD_LOG_WARNING,
-                                   "stream %s: baseline of %s: %s", s->id, who, msg);
-                if (!brc)
-                    nb = gd_baseline_score(&s->base, st, r.side == gait_v1_SIDE_RIGHT, dev, nd,
-                                           dev + nd, gait_v1_DEVIATIONS_MAX - nd,
-                                           &r.baseline_gps_deg);
-                if (nb)
-                    gait_proto_set_string(r.baseline_subject, sizeof r.baseline_subject, who);
-            }
-            r.deviations._buffer = dev;
-            r.deviations._length = (uint32_t) (nd + nb);
-        }
+        return;
     }
-    /* A stride that was matched gets a second revision after the model fit
-     * (refine.c); the others are final now. */
-    int refine = d->refiner && raw && r.decision != gait_v1_DECISION_REJECTED &&
-                 gd_refiner_reserve(d->refiner);
-    r.final = !refine;
-    r.published_ns = gd_now_real_ns();
-    int64_t lat = gd_now_mono_ns() - arrival_ns;
-    r.latency_ms = (float) ((double) lat * 1e-6);
-    if (lat > d->cfg.result_latency_ms * 1000000LL)
-        atomic_fetch_add(&d->counters.late_results, 1);
+    a->raw = w->raw;
+    gd_match *m = &a->m;
+    if (gd_engine_match(d->engine, w->ws, w->raw, (size_t) d->cfg.top_k, &s->fusion, m, msg,
+                        sizeof msg)) {
+        gd_log_limited(&d->rl_worker, GD_LOG_ERR, "stream %s stride %u: %s", s->id, index, msg);
+        refuse(d, r, gait_v1_REASON_INTERNAL, prev);
+        m->n = 0;
+    } else {
+        r->decision = m->decision;
+        r->threshold = m->threshold;
+        for (size_t i = 0; i < m->n; i++) {
+            memset(&a->cand[i], 0, sizeof a->cand[i]);
+            gait_proto_set_string(a->cand[i].subject_id, sizeof a->cand[i].subject_id,
+                                  m->cand[i].subject_id);
+            a->cand[i].score = m->cand[i].score;
+            a->cand[i].distance = m->cand[i].distance;
+        }
+        r->candidates._length = (uint32_t) m->n;
+        a->matched = 1;
+    }
+    size_t nd = 0;
+    if (gd_engine_deviation(d->engine, st, a->dev, gait_v1_DEVIATIONS_MAX, &nd,
+                            &r->gps_overall_deg, &r->gdi, msg, sizeof msg) == 0) {
+        /* against the walker's own enrolled strides too, after the
+         * normative scores: the subject the stream claims (a clinic
+         * session: who is walking is known), else the recognised one;
+         * its baseline read from the store when this stream has not got
+         * it for that subject's templates yet: store_lock waited 5 ms at
+         * most (another stream's baseline read takes a fraction of
+         * that; a retraining's load much longer: then the next stride
+         * tries again) */
+        char claimed[64];
+        pthread_mutex_lock(&s->lock);
+        snprintf(claimed, sizeof claimed, "%s", s->enroll.active ? "" : s->claimed_subject);
+        pthread_mutex_unlock(&s->lock);
+        const char *who = claimed[0] ? claimed
+                          : r->decision == gait_v1_DECISION_MATCH && m->n ? m->cand[0].subject_id
+                                                                          : NULL;
+        size_t nb = 0;
+        if (who) {
+            int brc = gd_baseline_update(&s->base, d->engine, d->store, &d->store_lock, who,
+                                         5000000, msg, sizeof msg);
+            if (brc && brc != GAIT_ESTATE)
+                gd_log_limited(&d->rl_worker, GD_LOG_WARNING, "stream %s: baseline of %s: %s",
+                               s->id, who, msg);
+            if (!brc)
+                nb = gd_baseline_score(&s->base, st, r->side == gait_v1_SIDE_RIGHT, a->dev, nd,
+                                       a->dev + nd, gait_v1_DEVIATIONS_MAX - nd,
+                                       &r->baseline_gps_deg);
+            if (nb)
+                gait_proto_set_string(r->baseline_subject, sizeof r->baseline_subject, who);
+        }
+        r->deviations._length = (uint32_t) (nd + nb);
+    }
+}
+
+static void write_result(gd_daemon *d, gd_stream *s, gait_v1_IdentifyResult *r)
+{
     int64_t w0 = gd_now_mono_ns();
     dds_return_t wr = gait_proto_write(d->writer[GAIT_TOPIC_IDENTIFY_RESULT],
-                                       &gait_v1_IdentifyResult_desc, &r);
+                                       &gait_v1_IdentifyResult_desc, r);
     if (wr == DDS_RETCODE_OK) {
         atomic_fetch_add(&d->counters.results, 1);
-        dds_unregister_instance(d->writer[GAIT_TOPIC_IDENTIFY_RESULT], &r);
+        dds_unregister_instance(d->writer[GAIT_TOPIC_IDENTIFY_RESULT], r);
         /* a reliable result reader that does not acknowledge fills the
          * writer's history: dds_write then blocks this worker (up to the
          * max blocking time), and every stream queued behind it waits */
@@ -713,8 +763,180 @@ static void handle_stride(gd_daemon *d, gd_stream *s, const gait_stride *st, int
         gd_log_limited(&d->rl_worker, GD_LOG_ERR, "stream %s: IdentifyResult not written: %s",
                        s->id, dds_strretcode(wr));
     }
+}
+
+static void enroll_stride(gd_daemon *d, gd_stream *s, const gait_stride *st, uint32_t index,
+                          const stride_answer *a, const enroll_tag *tag);
+
+/* A stride's answer goes out: revision 0 at once (final unless the model
+ * fit follows), or, for a held stride, revision 1 (final: from here, or
+ * from the refiner after the fit); it is audited, and a live enrollment
+ * takes it. locked: under s->lock (a stream ended from the main thread):
+ * no enrollment then (it is answered right after). */
+static void finish_stride(gd_daemon *d, gd_stream *s, const gait_stride *st, uint32_t index,
+                          int64_t arrival_ns, stride_answer *a, int revision, int rescored,
+                          const enroll_tag *tag, int locked)
+{
+    gait_v1_IdentifyResult *r = &a->r;
+    answer_bind(a);
+    if (a->matched)
+        audit_identify(d, s, index, &a->m);
+    /* A stride that was matched gets a (further) revision after the model
+     * fit (refine.c); the others are final now. */
+    int refine = d->refiner && a->raw && r->decision != gait_v1_DECISION_REJECTED &&
+                 gd_refiner_reserve(d->refiner);
+    r->revision = (uint16_t) revision;
+    r->rescored = rescored != 0;
+    r->refined = false;
+    r->final = !refine;
+    r->published_ns = gd_now_real_ns();
+    int64_t lat = gd_now_mono_ns() - arrival_ns;
+    r->latency_ms = (float) ((double) lat * 1e-6);
+    if (!revision && lat > d->cfg.result_latency_ms * 1000000LL)
+        atomic_fetch_add(&d->counters.late_results, 1);
+    /* a held stride's revision 1 with the fit to come is the refiner's */
+    if (!(revision && refine))
+        write_result(d, s, r);
     if (refine)
-        gd_refiner_submit(d->refiner, st, &r, NAN);
+        gd_refiner_submit(d->refiner, st, r, NAN);
+    if (!locked)
+        enroll_stride(d, s, st, index, a, tag);
+}
+
+/* The held strides answered again: with dims, the walk's body dimensions
+ * (the fusion over the stream's strides starts again with them: they are
+ * its first), else as they were (a new run, a new StreamInfo, gaitd
+ * stopping). */
+static void settle(gd_daemon *d, gd_stream *s, const gait_body_dims *dims, int locked)
+{
+    size_t n = s->n_held;
+    s->n_held = 0;
+    s->settled = 1;
+    if (!n)
+        return;
+    if (dims)
+        gd_engine_fusion_reset(&s->fusion);
+    stride_answer a;
+    for (size_t i = 0; i < n; i++) {
+        gd_held *h = s->held[i];
+        if (dims) {
+            h->st.dims = *dims;
+            score_stride(d, s, &h->st, h->index, &a, &h->a);
+            finish_stride(d, s, &h->st, h->index, h->arrival_ns, &a, 1, 1, &h->tag, locked);
+            atomic_fetch_add(&d->rescored, 1);
+        } else {
+            if (h->a.raw)
+                h->a.raw = h->raw;
+            finish_stride(d, s, &h->st, h->index, h->arrival_ns, &h->a, 1, 0, &h->tag, locked);
+        }
+        held_give(d, h); /* the refiner copied what it needs */
+    }
+}
+
+/* Settle the held strides when the walk's dimensions are known (end: the
+ * stream ends; or its kinematics' buffer is full, so later frames no
+ * longer add to them), when the list is full, or as they were at a new
+ * run (a gap in time restarted the kinematics). */
+static void maybe_settle(gd_daemon *d, gd_stream *s, int end)
+{
+    if (!s->n_held)
+        return;
+    gait_body_dims dims;
+    size_t run = 0;
+    int ok = s->kin && gait_kin_stream_body_dims(s->kin, &dims, &run, NULL) == GAIT_OK &&
+             dims.n_frames > 0;
+    size_t base = s->kin ? gait_kin_stream_n_frames(s->kin) - run : 0;
+    if (ok && base != s->held_base) {
+        settle(d, s, NULL, 0);
+        return;
+    }
+    if (!end && ok && run < gait_kin_stream_window_frames(s->kin) &&
+        s->n_held < (size_t) d->cfg.rescore_strides)
+        return;
+    settle(d, s, ok ? &dims : NULL, 0);
+}
+
+/* Whether the stride about to be answered is held: the stream's first
+ * ones, while its buffer holds less than the walk; a slot of the pool. */
+static gd_held *hold_slot(gd_daemon *d, gd_stream *s)
+{
+    if (!d->cfg.rescore_strides || !d->held_pool || s->settled || !s->kin)
+        return NULL;
+    maybe_settle(d, s, 0);
+    if (s->settled)
+        return NULL;
+    gd_held *h = NULL;
+    pthread_mutex_lock(&d->held_lock);
+    if (d->held_n_free)
+        h = d->held_free[--d->held_n_free];
+    pthread_mutex_unlock(&d->held_lock);
+    if (!h) {
+        /* every slot taken (many streams in their first seconds): this
+         * stream's held strides rescored with the frames it has, the rest
+         * of it answered at once, in order */
+        atomic_fetch_add(&d->rescore_full, 1);
+        maybe_settle(d, s, 1);
+        s->settled = 1;
+        return NULL;
+    }
+    s->held[s->n_held] = h;
+    if (!s->n_held) {
+        size_t run = 0;
+        gait_body_dims dims;
+        gait_kin_stream_body_dims(s->kin, &dims, &run, NULL);
+        s->held_base = gait_kin_stream_n_frames(s->kin) - run;
+    }
+    return h;
+}
+
+static void handle_stride(gd_daemon *d, gd_stream *s, const gait_stride *st, int64_t arrival_ns)
+{
+    struct timespec c0;
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &c0);
+    gd_held *h = hold_slot(d, s);
+    uint32_t index = s->stride_index++;
+    if ((st->quality.flags & GAIT_STRIDE_UP_CONTRADICTED) && !s->up_warned) {
+        /* the capture system's StreamInfo is wrong: said once per stream */
+        s->up_warned = 1;
+        gd_log(GD_LOG_WARNING,
+               "stream %s: its StreamInfo.up_axis is contradicted by the walker (more than 60 deg "
+               "from the feet-to-trunk direction): the lab axis nearest the body is used; correct "
+               "the capture system's StreamInfo", s->id);
+    }
+    atomic_fetch_add(&s->strides, 1);
+    atomic_fetch_add(&d->counters.strides, 1);
+
+    stride_answer a;
+    score_stride(d, s, st, index, &a, NULL);
+    enroll_tag tag = { 0 };
+    pthread_mutex_lock(&s->lock);
+    if (s->enroll.active) {
+        tag.on = 1;
+        tag.request_id = s->enroll.request_id;
+        snprintf(tag.client_id, sizeof tag.client_id, "%s", s->enroll.client_id);
+    }
+    pthread_mutex_unlock(&s->lock);
+    if (h) {
+        /* answered now with the frames so far, final later (settle) */
+        a.r.revision = 0;
+        a.r.final = false;
+        a.r.published_ns = gd_now_real_ns();
+        int64_t lat = gd_now_mono_ns() - arrival_ns;
+        a.r.latency_ms = (float) ((double) lat * 1e-6);
+        if (lat > d->cfg.result_latency_ms * 1000000LL)
+            atomic_fetch_add(&d->counters.late_results, 1);
+        write_result(d, s, &a.r);
+        h->st = *st;
+        h->index = index;
+        h->arrival_ns = arrival_ns;
+        h->tag = tag;
+        h->a = a;
+        if (a.raw)
+            memcpy(h->raw, a.raw, sizeof h->raw);
+        s->n_held++;
+    } else {
+        finish_stride(d, s, st, index, arrival_ns, &a, 0, 0, &tag, 0);
+    }
     struct timespec c1;
     clock_gettime(CLOCK_THREAD_CPUTIME_ID, &c1);
     unsigned long long cpu = (unsigned long long) ((c1.tv_sec - c0.tv_sec) * 1000000000LL +
@@ -724,18 +946,26 @@ static void handle_stride(gd_daemon *d, gd_stream *s, const gait_stride *st, int
     unsigned long long mx = atomic_load_explicit(&d->counters.stride_cpu_max_ns, memory_order_relaxed);
     while (cpu > mx && !atomic_compare_exchange_weak(&d->counters.stride_cpu_max_ns, &mx, cpu))
         ;
+}
 
-    /* live enrollment on this stream */
+/* A live enrollment on this stream takes the stride (the one that was
+ * collecting when it came, for a held stride). */
+static void enroll_stride(gd_daemon *d, gd_stream *s, const gait_stride *st, uint32_t index,
+                          const stride_answer *a, const enroll_tag *tag)
+{
+    const double *raw = a->raw;
+    float quality = a->r.stride_quality;
     pthread_mutex_lock(&s->lock);
     gd_live_enroll *e = &s->enroll;
-    if (!e->active) {
+    if (!e->active || !tag->on || e->request_id != tag->request_id ||
+        strcmp(e->client_id, tag->client_id)) {
         pthread_mutex_unlock(&s->lock);
         return;
     }
     if (!raw) {
         e->n_rejected++;
         if (e->n_verdicts < gait_v1_STRIDES_MAX)
-            e->verdicts[e->n_verdicts++] = (gait_v1_StrideVerdict) { index, r.reason, quality };
+            e->verdicts[e->n_verdicts++] = (gait_v1_StrideVerdict) { index, a->r.reason, quality };
     } else if (e->collected < e->needed) {
         memcpy(e->raw + (size_t) e->collected * GAIT_SIG_DIM, raw, GAIT_SIG_DIM * sizeof *raw);
         e->quality[e->collected] = quality;
@@ -813,6 +1043,13 @@ static void stream_task(void *arg)
     pthread_mutex_lock(&s->lock);
     s->running = 1;
     s->promoted = 0;
+    if (s->reconfigure && s->state == GD_STREAM_ACTIVE && s->n_held && tls_worker) {
+        /* a new StreamInfo: the strides held so far settled with the
+         * kinematics that measured them */
+        pthread_mutex_unlock(&s->lock);
+        maybe_settle(d, s, 1);
+        pthread_mutex_lock(&s->lock);
+    }
     if (s->reconfigure && s->state == GD_STREAM_ACTIVE) {
         gait_kin_stream *k = NULL;
         gait_kin_stream_free(s->kin);
@@ -857,6 +1094,8 @@ static void stream_task(void *arg)
         for (size_t k = 0; k < n_out; k++)
             handle_stride(d, s, &out[k], arrivals[i]);
     }
+    if (n && out)
+        maybe_settle(d, s, 0);
     size_t due = gait_kin_stream_frames_to_analysis(s->kin);
 
     pthread_mutex_lock(&s->lock);
@@ -899,6 +1138,13 @@ static void stream_task(void *arg)
         if (err.code)
             gd_log_limited(&d->rl_worker, GD_LOG_WARNING, "stream %s: end of stream: %s", s->id,
                            err.msg);
+        /* the walk is whole: its first strides answered again with its
+         * body dimensions (as the batch analysis of its file has them) */
+        if (s->n_held && out && !atomic_load(&d->stopping)) {
+            pthread_mutex_unlock(&s->lock);
+            maybe_settle(d, s, 1);
+            pthread_mutex_lock(&s->lock);
+        }
         stream_end(d, s);
     }
     s->scheduled = 0;
@@ -1181,6 +1427,16 @@ void gd_streams_shutdown(gd_daemon *d)
                                  "gaitd is stopping", 0);
             live_enroll_clear(&s->enroll);
         }
+        pthread_mutex_unlock(&s->lock);
+    }
+}
+
+void gd_streams_settle_all(gd_daemon *d)
+{
+    for (size_t i = 0; d->streams && i < d->n_slots; i++) {
+        gd_stream *s = &d->streams[i];
+        pthread_mutex_lock(&s->lock);
+        settle(d, s, NULL, 1);
         pthread_mutex_unlock(&s->lock);
     }
 }

@@ -32,6 +32,7 @@ if is_variable('gaitd_exe')
     ['bridge', 'it_bridge.c', 75, 150, []],
     ['bridge_markers', 'it_bridge_markers.c', 76, 150, []],
     ['live_batch', 'it_live_batch.c', 77, 200, []],
+    ['live_rescore', 'it_live_rescore.c', 78, 300, []],
   ]
   foreach t : it_tests
     exe = executable('it_' + t[0], t[1],
@@ -43,7 +44,7 @@ if is_variable('gaitd_exe')
       # test (its time goes to the handshakes inside Cyclone's uninstrumented
       # plugins; gaitd's code paths are the plain ones) run again under the
       # sanitizers (deploy/bootstrap.sh test)
-      suite : t[0] in ['demo', 'security', 'live_batch'] ? ['integration'] : ['integration', 'sanitize'],
+      suite : t[0] in ['demo', 'security', 'live_batch', 'live_rescore'] ? ['integration'] : ['integration', 'sanitize'],
       timeout : t[3],
       depends : [gaitd_exe, gait_exe])
   endforeach

@@ -750,6 +750,18 @@ int gait_kin_stream_flush_ws(gait_kin_stream *s, gait_kin_scratch *ws, gait_stri
                              size_t cap, size_t *n_out, gait_error *err);
 
 size_t gait_kin_stream_n_frames(const gait_kin_stream *s);   /* pushed since create/reset */
+/* The body dimensions the stream's next strides would carry: over its
+ * buffer now, the frames of the current run (since the create, reset or
+ * restart at a gap in time), at most gait_kin_stream_window_frames of
+ * them. A stride emitted early in a walk carries those of the frames so
+ * far, while the batch pipeline measures the whole trial: a caller that
+ * can wait re-scores such strides with these at the walk's end (gaitd's
+ * rescored revision). *run_frames (optional): the current run's frames
+ * pushed so far; at least window_frames means the buffer no longer holds
+ * the whole run, less than at the last call means a new run. dims.n_frames
+ * 0 (every length NaN) before a frame with the joints. No allocation. */
+int gait_kin_stream_body_dims(const gait_kin_stream *s, gait_body_dims *out, size_t *run_frames,
+                              gait_error *err);
 /* Pushes until the one that runs the next analysis (the one that may emit
  * strides), that one included: >= 1; 0 for NULL. A scheduler can run such
  * a push first. */

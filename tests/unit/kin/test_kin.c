@@ -1535,6 +1535,8 @@ static void test_body_dims(void **state)
         gait_body_dims sd;
         gait_stride_body_dims(gait_kin_result_stride(r, 0), &sd);
         assert_true(sd.hip_width_m == bd->hip_width_m);
+        gait_body_dims whole = *bd;
+        const gait_body_dims *bd_whole = &whole;
         gait_kin_result_free(r);
 
         gait_kin_stream *s;
@@ -1556,8 +1558,29 @@ static void test_body_dims(void **state)
             for (size_t k = 0; k < n; k++)
                 check_dims(&out[k].dims, j, first, end - first);
             ns += n;
+            /* what the next strides would carry: the same frames */
+            if (flush || f % 97 == 50) {
+                gait_body_dims now;
+                size_t run = 0;
+                assert_int_equal(gait_kin_stream_body_dims(s, &now, &run, NULL), GAIT_OK);
+                assert_int_equal(run, end);
+                check_dims(&now, j, first, end - first);
+            }
         }
         assert_true(ns >= 3);
+        /* at the end of a walk the buffer holds (its 6.5 s at most): the
+         * batch's dimensions to the bit */
+        if (trial == 0) {
+            gait_body_dims now;
+            assert_int_equal(gait_kin_stream_body_dims(s, &now, NULL, NULL), GAIT_OK);
+            assert_true(memcmp(&now, bd_whole, sizeof now) == 0);
+        }
+        gait_kin_stream_reset(s);
+        gait_body_dims none;
+        size_t run0 = 1;
+        assert_int_equal(gait_kin_stream_body_dims(s, &none, &run0, NULL), GAIT_OK);
+        assert_true(run0 == 0 && none.n_frames == 0 && isnan(none.thigh_m[0]));
+        assert_int_equal(gait_kin_stream_body_dims(NULL, &none, NULL, NULL), GAIT_EINVAL);
         free(out);
         gait_kin_stream_free(s);
         gait_kin_joints_free(j);

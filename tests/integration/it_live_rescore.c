@@ -1,0 +1,222 @@
+/* Integration: a live walk's final answer is the offline answer of its
+ * file. Eight Kinect UCalgary walkers enrolled from their Run1 files; their
+ * Run2 walks identified from the files (`gait identify --json`: the batch
+ * analysis, body dimensions over the whole walk) and replayed at once as
+ * live streams into the same gaitd. The streams' first strides are answered
+ * with the body dimensions of the frames so far (revision 0, not final),
+ * then rescored with the walk's at its end: the final result of each
+ * stream's last scored stride must carry the file's decision, top
+ * candidate and fused score (to 0.002: the wire carries the frames in
+ * float). Before the rescoring, sub6's walk scored 0.69 on its first stride
+ * live against 0.99 from the file, and its fused live answer stayed
+ * "unknown" where the file's was a match. With rescore_strides=0 the old
+ * behaviour comes back: every result final at once. Skipped without
+ * GAIT_DATA. */
+#include <glob.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "gait_proto.h"
+
+#include "ithelp.h"
+
+#define N_WALKERS 8
+static const int walkers[N_WALKERS] = { 1, 2, 3, 5, 6, 8, 9, 11 };
+
+typedef struct live {
+    int last_index;            /* the last final with candidates */
+    char top[64];
+    double score;
+    int decision;
+    int finals, rescored;
+    int provisional;           /* revisions 0 not final (a fit or a rescoring follows) */
+} live;
+
+static live seen[N_WALKERS];
+static int want_finals; /* of the first run */
+static int any_final_not_rescored_early;
+
+static void on_result(const gait_v1_IdentifyResult *r, void *arg)
+{
+    (void)arg;
+    int k = -1;
+    if (sscanf(r->stream_id, "rs-%d", &k) != 1 || k < 0 || k >= N_WALKERS)
+        return;
+    live *l = &seen[k];
+    if (!r->final) {
+        if (r->revision == 0)
+            l->provisional++;
+        return;
+    }
+    l->finals++;
+    l->rescored += r->rescored;
+    if (r->revision == 0 && r->rescored)
+        any_final_not_rescored_early = 1; /* rescored is a revision 1's */
+    if (r->candidates._length && (int)r->stride_index >= l->last_index) {
+        l->last_index = (int)r->stride_index;
+        snprintf(l->top, sizeof l->top, "%s", r->candidates._buffer[0].subject_id);
+        l->score = r->candidates._buffer[0].score;
+        l->decision = r->decision;
+    }
+}
+
+static int first_file(const char *data, int subject, int run, char *out, size_t cap)
+{
+    char p[IT_PATH_MAX];
+    snprintf(p, sizeof p, "%s/kinect-ucalgary/sub%d/Run%d/*GeometricPositions*.csv", data, subject,
+             run);
+    glob_t g;
+    memset(&g, 0, sizeof g);
+    int ok = glob(p, 0, NULL, &g) == 0 && g.gl_pathc >= 1;
+    if (ok)
+        snprintf(out, cap, "%s", g.gl_pathv[0]);
+    globfree(&g);
+    return ok;
+}
+
+/* "key":value after the first occurrence of after (or from the start) */
+static const char *json_after(const char *s, const char *key)
+{
+    const char *p = strstr(s, key);
+    return p ? p + strlen(key) : NULL;
+}
+
+static void run(it_env *e, const char *data, int rescore, int pool)
+{
+    char gallery[N_WALKERS][IT_PATH_MAX], probe[N_WALKERS][IT_PATH_MAX];
+    for (int k = 0; k < N_WALKERS; k++)
+        if (!first_file(data, walkers[k], 1, gallery[k], sizeof gallery[k]) ||
+            !first_file(data, walkers[k], 2, probe[k], sizeof probe[k]))
+            it_skip("%s: the Kinect runs of sub%d missing", data, walkers[k]);
+
+    char dir[IT_PATH_MAX], state[IT_STATE_MAX], name[32];
+    snprintf(name, sizeof name, "live_rescore%d-%d", rescore, pool);
+    it_state_tmpdir(dir, state, name);
+    gc_ctx ctx;
+    it_ctx(&ctx, e, 10);
+    it_daemon d;
+    char rs[16], rp[16];
+    snprintf(rs, sizeof rs, "%d", rescore ? 8 : 0);
+    snprintf(rp, sizeof rp, "%d", pool);
+    const char *const extra[] = { "--rescore-strides", rs, "--rescore-pool", rp, NULL };
+    it_gaitd_start(&d, e, &ctx, state, extra, 20);
+    static char out[1 << 16];
+    for (int k = 0; k < N_WALKERS; k++) {
+        char id[16];
+        snprintf(id, sizeof id, "sub%d", walkers[k]);
+        if (it_gait(e, 30, out, sizeof out, "enroll", "--subject", id, "-q", gallery[k], NULL))
+            it_fail("enroll %s from %s failed", id, gallery[k]);
+    }
+    if (gc_wait_trained(&ctx, 20))
+        it_fail("gaitd's model does not cover the gallery");
+
+    /* the files' answers */
+    char want_top[N_WALKERS][64];
+    double want_score[N_WALKERS];
+    int want_match[N_WALKERS];
+    for (int k = 0; k < N_WALKERS; k++) {
+        int rc = it_gait(e, 30, out, sizeof out, "identify", "--json", probe[k], NULL);
+        if (rc != 0 && rc != 6)
+            it_fail("identify %s: exit %d", probe[k], rc);
+        if (strstr(out, "nan"))
+            it_fail("identify --json printed a NaN (not JSON): %s", out);
+        const char *c = json_after(out, "\"candidates\":[{\"subject\":\"");
+        const char *sc = c ? json_after(c, "\"score\":") : NULL;
+        if (!c || !sc)
+            it_fail("identify %s: no candidate in %s", probe[k], out);
+        size_t len = strcspn(c, "\"");
+        snprintf(want_top[k], sizeof want_top[k], "%.*s", (int)len, c);
+        want_score[k] = strtod(sc, NULL);
+        want_match[k] = strstr(out, "\"decision\":\"match\"") != NULL;
+    }
+
+    dds_entity_t rd = it_result_reader(&ctx);
+    memset(seen, 0, sizeof seen);
+    for (int k = 0; k < N_WALKERS; k++)
+        seen[k].last_index = -1;
+    char dom[16], logp[IT_PATH_MAX + 32];
+    snprintf(dom, sizeof dom, "%d", e->domain);
+    snprintf(logp, sizeof logp, "%s/replay.log", dir);
+    const char *av[N_WALKERS + 16];
+    int ac = 0;
+    av[ac++] = e->gait;
+    av[ac++] = "replay";
+    av[ac++] = "--domain";
+    av[ac++] = dom;
+    av[ac++] = "--rate";
+    av[ac++] = "2";
+    av[ac++] = "--stream-prefix";
+    av[ac++] = "rs-";
+    av[ac++] = "--no-progress";
+    for (int k = 0; k < N_WALKERS; k++)
+        av[ac++] = probe[k];
+    av[ac] = NULL;
+    pid_t p = it_spawn(av, logp);
+    it_take_results(rd, p, 120, 4.0, 4.0, on_result, NULL, NULL);
+
+    int same = 0, live_match = 0, file_match = 0, rescored = 0;
+    for (int k = 0; k < N_WALKERS; k++) {
+        live *l = &seen[k];
+        int ok = l->last_index >= 0 && !strcmp(l->top, want_top[k]) &&
+                 fabs(l->score - want_score[k]) <= 0.002 &&
+                 (l->decision == gait_v1_DECISION_MATCH) == want_match[k];
+        it_log("  sub%-3d file %-6s %.4f %-7s  live %-6s %.4f %-7s  finals %d (%d rescored, %d "
+               "revisions 0 not final)%s",
+               walkers[k], want_top[k], want_score[k], want_match[k] ? "match" : "unknown", l->top,
+               l->score, l->decision == gait_v1_DECISION_MATCH ? "match" : "unknown", l->finals,
+               l->rescored, l->provisional, ok ? "" : "  <- differs");
+        same += ok;
+        live_match += l->decision == gait_v1_DECISION_MATCH;
+        file_match += want_match[k];
+        rescored += l->rescored;
+        /* walks of 3-5 strides, shorter than the 6.5 s buffer: every
+         * stride held, and rescored (with a pool large enough) */
+        if (rescore && pool >= 64 && (l->rescored != l->finals || l->provisional != l->finals))
+            it_fail("sub%d: %d final results, %d rescored, %d revisions 0 not final",
+                    walkers[k], l->finals, l->rescored, l->provisional);
+    }
+    int finals = 0;
+    for (int k = 0; k < N_WALKERS; k++)
+        finals += seen[k].finals;
+    it_log("rescore_strides %d, rescore_pool %d: %d final results; %d of %d walks answered live as from their files; %d matched "
+           "live, %d from the files; %d strides rescored",
+           rescore ? 8 : 0, pool, finals, same, N_WALKERS, live_match, file_match, rescored);
+    if (any_final_not_rescored_early)
+        it_fail("a revision 0 said rescored");
+    if (rescore && pool < 64) {
+        /* 8 streams at once, 4 slots: the first strides take them, the
+         * streams without one are answered at once; every stride still
+         * gets one final result, and those rescored are rescored */
+        if (finals != want_finals)
+            it_fail("%d final results with a small pool, %d with a large one", finals,
+                    want_finals);
+        if (!rescored || rescored >= finals)
+            it_fail("%d of %d strides rescored with a pool of %d", rescored, finals, pool);
+    } else if (rescore) {
+        want_finals = finals;
+        if (same != N_WALKERS)
+            it_fail("%d of %d live walks differ from their files' answers", N_WALKERS - same,
+                    N_WALKERS);
+        if (!rescored)
+            it_fail("no stride was rescored");
+    } else if (rescored) {
+        it_fail("rescore_strides=0: %d results rescored", rescored);
+    }
+    gc_close(&ctx);
+    it_gaitd_stop_clean(&d, 10);
+}
+
+int main(int argc, char **argv)
+{
+    it_env e;
+    it_env_init(&e, argc, argv, "live_rescore", 300);
+    const char *data = getenv("GAIT_DATA");
+    if (!data || !*data)
+        it_skip("GAIT_DATA not set: no recorded walks");
+    run(&e, data, 1, 64);
+    run(&e, data, 0, 64);
+    run(&e, data, 1, 4);
+    return 0;
+}
