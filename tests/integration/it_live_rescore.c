@@ -85,10 +85,11 @@ static const char *json_after(const char *s, const char *key)
 
 static void run(it_env *e, const char *data, int rescore, int pool)
 {
-    char gallery[N_WALKERS][IT_PATH_MAX], probe[N_WALKERS][IT_PATH_MAX];
+    /* [k][0] Run1 (enrolled), [k][1] Run2 (identified, replayed) */
+    static char paths[N_WALKERS][2][IT_PATH_MAX];
     for (int k = 0; k < N_WALKERS; k++)
-        if (!first_file(data, walkers[k], 1, gallery[k], sizeof gallery[k]) ||
-            !first_file(data, walkers[k], 2, probe[k], sizeof probe[k]))
+        if (!first_file(data, walkers[k], 1, paths[k][0], sizeof paths[k][0]) ||
+            !first_file(data, walkers[k], 2, paths[k][1], sizeof paths[k][1]))
             it_skip("%s: the Kinect runs of sub%d missing", data, walkers[k]);
 
     char dir[IT_PATH_MAX], state[IT_STATE_MAX], name[32];
@@ -106,8 +107,8 @@ static void run(it_env *e, const char *data, int rescore, int pool)
     for (int k = 0; k < N_WALKERS; k++) {
         char id[16];
         snprintf(id, sizeof id, "sub%d", walkers[k]);
-        if (it_gait(e, 30, out, sizeof out, "enroll", "--subject", id, "-q", gallery[k], NULL))
-            it_fail("enroll %s from %s failed", id, gallery[k]);
+        if (it_gait(e, 30, out, sizeof out, "enroll", "--subject", id, "-q", paths[k][0], NULL))
+            it_fail("enroll %s from %s failed", id, paths[k][0]);
     }
     if (gc_wait_trained(&ctx, 20))
         it_fail("gaitd's model does not cover the gallery");
@@ -117,15 +118,15 @@ static void run(it_env *e, const char *data, int rescore, int pool)
     double want_score[N_WALKERS];
     int want_match[N_WALKERS];
     for (int k = 0; k < N_WALKERS; k++) {
-        int rc = it_gait(e, 30, out, sizeof out, "identify", "--json", probe[k], NULL);
+        int rc = it_gait(e, 30, out, sizeof out, "identify", "--json", paths[k][1], NULL);
         if (rc != 0 && rc != 6)
-            it_fail("identify %s: exit %d", probe[k], rc);
+            it_fail("identify %s: exit %d", paths[k][1], rc);
         if (strstr(out, "nan"))
             it_fail("identify --json printed a NaN (not JSON): %s", out);
         const char *c = json_after(out, "\"candidates\":[{\"subject\":\"");
         const char *sc = c ? json_after(c, "\"score\":") : NULL;
         if (!c || !sc)
-            it_fail("identify %s: no candidate in %s", probe[k], out);
+            it_fail("identify %s: no candidate in %s", paths[k][1], out);
         size_t len = strcspn(c, "\"");
         snprintf(want_top[k], sizeof want_top[k], "%.*s", (int)len, c);
         want_score[k] = strtod(sc, NULL);
@@ -136,24 +137,7 @@ static void run(it_env *e, const char *data, int rescore, int pool)
     memset(seen, 0, sizeof seen);
     for (int k = 0; k < N_WALKERS; k++)
         seen[k].last_index = -1;
-    char dom[16], logp[IT_PATH_MAX + 32];
-    snprintf(dom, sizeof dom, "%d", e->domain);
-    snprintf(logp, sizeof logp, "%s/replay.log", dir);
-    const char *av[N_WALKERS + 16];
-    int ac = 0;
-    av[ac++] = e->gait;
-    av[ac++] = "replay";
-    av[ac++] = "--domain";
-    av[ac++] = dom;
-    av[ac++] = "--rate";
-    av[ac++] = "2";
-    av[ac++] = "--stream-prefix";
-    av[ac++] = "rs-";
-    av[ac++] = "--no-progress";
-    for (int k = 0; k < N_WALKERS; k++)
-        av[ac++] = probe[k];
-    av[ac] = NULL;
-    pid_t p = it_spawn(av, logp);
+    pid_t p = it_replay_spawn(e, paths, N_WALKERS, "rs-", "2");
     it_take_results(rd, p, 120, 4.0, 4.0, on_result, NULL, NULL);
 
     int same = 0, live_match = 0, file_match = 0, rescored = 0;

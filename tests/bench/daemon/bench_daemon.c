@@ -9,7 +9,8 @@
  *    its last STEP_S (after a WARM_S warm-up); the largest N without loss;
  *  - latency: stride-to-result of the kinematic result (revision 0,
  *    IdentifyResult.latency_ms: arrival of the stride's last frame to
- *    publication) and of the refined one, p50 / p99, plus the transport
+ *    publication) and of the refined one (not the rescored first strides of
+ *    a stream, which wait for its walk), p50 / p99, plus the transport
  *    to this reader;
  *  - memory: gaitd's VmRSS (/proc/PID/status) per active stream.
  *
@@ -226,7 +227,9 @@ static void *results_thread(void *arg)
                 lat_add(&r->l0, res->latency_ms);
                 lat_add(&r->step0, res->latency_ms);
                 lat_add(&r->lt, res->latency_ms + transport);
-            } else {
+            } else if (!res->rescored) {
+                /* the refined ones (a stream's rescored first strides wait
+                 * for its walk's body dimensions, seconds by design) */
                 lat_add(&r->l1, res->latency_ms);
             }
             pthread_mutex_unlock(&r->mu);
