@@ -1024,7 +1024,11 @@ int gait_cmd_status(int argc, char **argv)
                    (unsigned long long)s->frames, (unsigned long long)s->dropped, s->strides,
                    (double)s->frame_rate_hz);
         }
-        printf("],\"security\":\"%s\"}\n", security_name(st.security, 1));
+        printf("],\"results_refined\":%llu,\"refine_dropped\":%llu,\"results_rescored\":%llu,"
+               "\"rescore_no_slot\":%llu,\"security\":\"%s\"}\n",
+               (unsigned long long)st.results_refined, (unsigned long long)st.refine_dropped,
+               (unsigned long long)st.results_rescored, (unsigned long long)st.rescore_no_slot,
+               security_name(st.security, 1));
     } else {
         printf("gaitd %s (version %s) on domain %d: %s%s%s\n", st.daemon_id, st.version, o.domain,
                gc_health_name(st.health), st.health_reason[0] ? ": " : "", st.health_reason);
@@ -1042,6 +1046,13 @@ int gait_cmd_status(int argc, char **argv)
         printf("  strides      %llu   results %llu   requests %llu   enrollments %llu\n",
                (unsigned long long)st.strides, (unsigned long long)st.results_published,
                (unsigned long long)st.requests, (unsigned long long)st.enrollments);
+        /* revisions 1: the model fits, the first strides of streams
+         * rescored with their walk's body dimensions */
+        printf("  revisions    %llu refined (%llu not: fit queue full, shed or stopping), %llu "
+               "rescored (%llu streams without a slot), %llu results late\n",
+               (unsigned long long)st.results_refined, (unsigned long long)st.refine_dropped,
+               (unsigned long long)st.results_rescored, (unsigned long long)st.rescore_no_slot,
+               (unsigned long long)st.results_late);
         for (uint32_t i = 0; i < st.rejected._length; i++)
             printf("  rejected     %-18s %llu\n", gc_reason_name(st.rejected._buffer[i].reason),
                    (unsigned long long)st.rejected._buffer[i].count);

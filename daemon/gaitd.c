@@ -577,6 +577,8 @@ static void publish_status(gd_daemon *d, gait_v1_Health health, const char *reas
     st.model_templates = st.gallery_templates;
     st.results_refined = gd_refiner_refined(d->refiner);
     st.refine_dropped = gd_refiner_dropped(d->refiner);
+    st.results_rescored = atomic_load(&d->rescored);
+    st.rescore_no_slot = atomic_load(&d->rescore_full);
     gait_v1_ReasonCount rc[gait_v1_REASONS_MAX];
     uint32_t nr = 0;
     for (unsigned r = 1; r < GD_REASON_COUNT && nr < gait_v1_REASONS_MAX; r++) {
