@@ -841,18 +841,20 @@ static void maybe_settle(gd_daemon *d, gd_stream *s, int end)
 {
     if (!s->n_held)
         return;
-    gait_body_dims dims;
     size_t run = 0;
-    int ok = s->kin && gait_kin_stream_body_dims(s->kin, &dims, &run, NULL) == GAIT_OK &&
-             dims.n_frames > 0;
-    size_t base = s->kin ? gait_kin_stream_n_frames(s->kin) - run : 0;
-    if (ok && base != s->held_base) {
+    if (!s->kin || gait_kin_stream_body_dims(s->kin, NULL, &run, NULL) != GAIT_OK) {
         settle(d, s, NULL, 0);
         return;
     }
-    if (!end && ok && run < gait_kin_stream_window_frames(s->kin) &&
+    if (gait_kin_stream_n_frames(s->kin) - run != s->held_base) {
+        settle(d, s, NULL, 0); /* a new run: the old one's frames are gone */
+        return;
+    }
+    if (!end && run < gait_kin_stream_window_frames(s->kin) &&
         s->n_held < (size_t) d->cfg.rescore_strides)
         return;
+    gait_body_dims dims;
+    int ok = gait_kin_stream_body_dims(s->kin, &dims, NULL, NULL) == GAIT_OK && dims.n_frames > 0;
     settle(d, s, ok ? &dims : NULL, 0);
 }
 
@@ -863,8 +865,15 @@ static gd_held *hold_slot(gd_daemon *d, gd_stream *s)
     if (!d->cfg.rescore_strides || !d->held_pool || s->settled || !s->kin)
         return NULL;
     maybe_settle(d, s, 0);
-    if (s->settled)
+    size_t run = 0;
+    if (s->settled || gait_kin_stream_body_dims(s->kin, NULL, &run, NULL) != GAIT_OK)
         return NULL;
+    if (run >= gait_kin_stream_window_frames(s->kin)) {
+        /* the buffer is full before the first stride (a walker standing
+         * first): the strides carry the dimensions they will keep */
+        s->settled = 1;
+        return NULL;
+    }
     gd_held *h = NULL;
     pthread_mutex_lock(&d->held_lock);
     if (d->held_n_free)
@@ -880,12 +889,8 @@ static gd_held *hold_slot(gd_daemon *d, gd_stream *s)
         return NULL;
     }
     s->held[s->n_held] = h;
-    if (!s->n_held) {
-        size_t run = 0;
-        gait_body_dims dims;
-        gait_kin_stream_body_dims(s->kin, &dims, &run, NULL);
+    if (!s->n_held)
         s->held_base = gait_kin_stream_n_frames(s->kin) - run;
-    }
     return h;
 }
 

@@ -15,7 +15,9 @@
  * byte 0..15 set the stream (rate, axes, unit, joints), then each frame
  * takes one operation byte (most values: the frame as it is) and its
  * operands. When the input ends, the walk goes on unperturbed to its end,
- * so that the empty input is a clean 6 s walk. */
+ * so that the empty input is a clean 6 s walk. Each stride's signature is
+ * also taken again with the stream's body dimensions of the moment (gaitd's
+ * rescoring, gait_kin_stream_body_dims). */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -59,6 +61,24 @@ static gait_kin_joints *walk_joints(void)
         gait_kin_joints_from_trial(t, &o, &j, &e);
     gait_trial_free(t);
     return j;
+}
+
+/* gaitd's rescoring: a stride's signature again with the stream's body
+ * dimensions now (whatever frames the input made of them) */
+static void check_rescore(const gait_kin_stream *ks, const gait_stride *st, size_t n)
+{
+    static gait_stride re;
+    gait_body_dims dims;
+    size_t run = 0;
+    if (gait_kin_stream_body_dims(ks, &dims, &run, NULL) || run > gait_kin_stream_n_frames(ks))
+        abort();
+    for (size_t i = 0; i < n && dims.n_frames; i++) {
+        double raw[GAIT_SIG_DIM];
+        char msg[256];
+        re = st[i];
+        re.dims = dims;
+        (void) gd_engine_signature(&re, 0.0, raw, msg, sizeof msg);
+    }
 }
 
 static void check_strides(const gait_stride *st, size_t n, int64_t t0)
@@ -232,8 +252,10 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             gait_kin_frame kf;
             gd_frame_to_kin(&f, scale, t0, &kf);
             size_t n = 0;
-            if (gait_kin_stream_push(ks, &kf, st, N_STRIDES, &n, &err) == 0)
+            if (gait_kin_stream_push(ks, &kf, st, N_STRIDES, &n, &err) == 0) {
                 check_strides(st, n, t0);
+                check_rescore(ks, st, n);
+            }
         }
         seq++;
         t = (int64_t) ((uint64_t) t + (uint64_t) period); /* wraps like a hostile clock */
@@ -244,6 +266,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         if (gait_kin_stream_flush(ks, st, N_STRIDES, &n, &err))
             break;
         check_strides(st, n, t0);
+        check_rescore(ks, st, n);
     } while (n == N_STRIDES);
     gait_kin_stream_free(ks);
     return 0;

@@ -1,6 +1,9 @@
 /* Integration: SIGTERM under load (16 streams replayed at 6x real time,
  * strides being analysed, enrollments in flight): gaitd exits within 5 s with status 0
- * and leaves the WAL checkpointed (gallery.db-wal empty or gone). */
+ * and leaves the WAL checkpointed (gallery.db-wal empty or gone); every
+ * stride whose revision 0 said a revision would follow (a model fit, or
+ * the rescoring of a stream's first strides) got its final one before
+ * gaitd left (none lost in the refiner's queue or a stream's held strides). */
 #include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -13,6 +16,51 @@
 #include "synthwalk.h"
 
 #define N_STREAMS 16
+#define MAX_SEEN 8192
+
+typedef struct seen_stride {
+    char stream[64];
+    uint32_t index;
+    int open, final;
+} seen_stride;
+static seen_stride seen[MAX_SEEN];
+static int n_seen, seen_overflow;
+
+static seen_stride *seen_of(const char *stream, uint32_t index)
+{
+    for (int i = n_seen - 1; i >= 0; i--)
+        if (seen[i].index == index && !strcmp(seen[i].stream, stream))
+            return &seen[i];
+    if (n_seen == MAX_SEEN) {
+        seen_overflow = 1;
+        return NULL;
+    }
+    seen_stride *x = &seen[n_seen++];
+    snprintf(x->stream, sizeof x->stream, "%s", stream);
+    x->index = index;
+    return x;
+}
+
+/* the results received (kept by the reader's history: at most two
+ * revisions per stride instance) */
+static void drain(dds_entity_t rd)
+{
+    gait_v1_IdentifyResult *buf = gait_v1_IdentifyResult__alloc();
+    for (;;) {
+        void *ptrs[1] = { buf };
+        dds_sample_info_t info;
+        if (dds_take(rd, ptrs, &info, 1, 1) <= 0)
+            break;
+        if (!info.valid_data)
+            continue;
+        seen_stride *x = seen_of(buf->stream_id, buf->stride_index);
+        if (x && buf->final)
+            x->final = 1;
+        else if (x)
+            x->open = 1;
+    }
+    gait_v1_IdentifyResult_free(buf, DDS_FREE_ALL);
+}
 
 int main(int argc, char **argv)
 {
@@ -41,6 +89,7 @@ int main(int argc, char **argv)
             it_fail("enroll %s", id);
     }
 
+    dds_entity_t rd = it_result_reader(&ctx);
     /* load: 16 streams as fast as possible, looping */
     char dom[16];
     snprintf(dom, sizeof dom, "%d", e.domain);
@@ -53,7 +102,19 @@ int main(int argc, char **argv)
     char logp[IT_PATH_MAX + 32];
     snprintf(logp, sizeof logp, "%s/replay.log", dir);
     pid_t rp = it_spawn(av, logp);
-    it_sleep(3.0);
+    /* and 4 streams at real time, in their first seconds at the signal:
+     * their first strides answered, held for the rescoring at the walk's
+     * end that will not come (gaitd publishes them final as they are) */
+    const char *av2[] = { e.gait, "replay", "--domain", dom, "--rate", "1",
+                          "--stream-prefix", "fresh-", "--timeout", "20", "-q",
+                          paths[0][1], paths[1][1], paths[2][1], paths[3][1], NULL };
+    char logp2[IT_PATH_MAX + 32];
+    snprintf(logp2, sizeof logp2, "%s/replay-fresh.log", dir);
+    pid_t rp2 = it_spawn(av2, logp2);
+    for (int i = 0; i < 35; i++) {
+        it_sleep(0.1);
+        drain(rd);
+    }
 
     /* enrollments in flight at the moment of the signal */
     for (int k = 0; k < 8; k++) {
@@ -82,6 +143,19 @@ int main(int argc, char **argv)
     /* stop the load generator (our child, by pid) */
     kill(rp, SIGTERM);
     it_wait(rp, 10);
+    kill(rp2, SIGTERM);
+    it_wait(rp2, 10);
+    it_sleep(0.3);
+    drain(rd);
+    int open = 0, finals = 0, fresh = 0;
+    for (int i = 0; i < n_seen; i++) {
+        finals += seen[i].final;
+        fresh += seen[i].final && !strncmp(seen[i].stream, "fresh-", 6);
+        if (seen[i].open && !seen[i].final && open++ < 5)
+            it_log("  %s stride %u: no final revision", seen[i].stream, seen[i].index);
+    }
+    it_log("%d strides answered, %d final (%d of streams in their first seconds), %d with a "
+           "revision still to come at the end", n_seen, finals, fresh, open);
     gc_rpc_close(&rpc);
     gc_strides_free(strides, (size_t)ns);
     gc_close(&ctx);
@@ -105,5 +179,9 @@ int main(int argc, char **argv)
         it_fail("gaitd took %.2f s to exit (limit 5 s)", el);
     if (wal_size > 0)
         it_fail("the WAL was not checkpointed: %ld bytes left", wal_size);
+    if (!seen_overflow && open)
+        it_fail("%d strides never got their final revision", open);
+    if (!finals)
+        it_fail("no stride result under load");
     return 0;
 }

@@ -758,8 +758,10 @@ size_t gait_kin_stream_n_frames(const gait_kin_stream *s);   /* pushed since cre
  * can wait re-scores such strides with these at the walk's end (gaitd's
  * rescored revision). *run_frames (optional): the current run's frames
  * pushed so far; at least window_frames means the buffer no longer holds
- * the whole run, less than at the last call means a new run. dims.n_frames
- * 0 (every length NaN) before a frame with the joints. No allocation. */
+ * the whole run, and n_frames - run_frames (the run's first frame) changes
+ * at a new run. out NULL: the run's length alone (the medians cost tens of
+ * us). dims.n_frames 0 (every length NaN) before a frame with the joints.
+ * No allocation. */
 int gait_kin_stream_body_dims(const gait_kin_stream *s, gait_body_dims *out, size_t *run_frames,
                               gait_error *err);
 /* Pushes until the one that runs the next analysis (the one that may emit

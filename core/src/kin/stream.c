@@ -131,12 +131,13 @@ size_t gait_kin_stream_window_frames(const gait_kin_stream *s)
 int gait_kin_stream_body_dims(const gait_kin_stream *s, gait_body_dims *out, size_t *run_frames,
                               gait_error *err)
 {
-    if (!s || !out)
+    if (!s || (!out && !run_frames))
         return gait_error_set(err, GAIT_EINVAL, "gait_kin_stream_body_dims: NULL argument");
     /* the frames analyse_window measures for the strides it emits */
     size_t end = s->n_pushed;
     size_t d0 = end - s->base > s->cap ? end - s->cap : s->base;
-    if (end > d0) {
+    if (!out) {
+    } else if (end > d0) {
         kin_src src = {s->ring, s->cap};
         kin_body_dims(&src, d0, end - d0, out);
     } else {

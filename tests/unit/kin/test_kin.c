@@ -1565,6 +1565,9 @@ static void test_body_dims(void **state)
                 assert_int_equal(gait_kin_stream_body_dims(s, &now, &run, NULL), GAIT_OK);
                 assert_int_equal(run, end);
                 check_dims(&now, j, first, end - first);
+                size_t run2 = 0; /* the length alone */
+                assert_int_equal(gait_kin_stream_body_dims(s, NULL, &run2, NULL), GAIT_OK);
+                assert_int_equal(run2, end);
             }
         }
         assert_true(ns >= 3);
@@ -1581,6 +1584,7 @@ static void test_body_dims(void **state)
         assert_int_equal(gait_kin_stream_body_dims(s, &none, &run0, NULL), GAIT_OK);
         assert_true(run0 == 0 && none.n_frames == 0 && isnan(none.thigh_m[0]));
         assert_int_equal(gait_kin_stream_body_dims(NULL, &none, NULL, NULL), GAIT_EINVAL);
+        assert_int_equal(gait_kin_stream_body_dims(s, NULL, NULL, NULL), GAIT_EINVAL);
         free(out);
         gait_kin_stream_free(s);
         gait_kin_joints_free(j);
