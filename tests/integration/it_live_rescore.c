@@ -10,8 +10,10 @@
  * float). Before the rescoring, sub6's walk scored 0.69 on its first stride
  * live against 0.99 from the file, and its fused live answer stayed
  * "unknown" where the file's was a match. With rescore_strides=0 the old
- * behaviour comes back: every result final at once. Skipped without
- * GAIT_DATA. */
+ * behaviour comes back: every result final at once; with a pool of 4 slots
+ * for the 8 streams every stride still gets one final result. And a
+ * gallery enrolled live from the Run1 walks answers the Run2 files as the
+ * gallery enrolled from the Run1 files does. Skipped without GAIT_DATA. */
 #include <glob.h>
 #include <math.h>
 #include <stdio.h>
@@ -35,6 +37,10 @@ typedef struct live {
 } live;
 
 static live seen[N_WALKERS];
+/* the files' answers against the gallery enrolled from the Run1 files */
+static char ref_top[N_WALKERS][64];
+static double ref_score[N_WALKERS];
+static int ref_match[N_WALKERS];
 static int want_finals; /* of the first run */
 static int any_final_not_rescored_early;
 
@@ -83,14 +89,102 @@ static const char *json_after(const char *s, const char *key)
     return p ? p + strlen(key) : NULL;
 }
 
-static void run(it_env *e, const char *data, int rescore, int pool)
+/* gait identify --json of each walker's Run2 file: the fused top candidate,
+ * its score, whether a match */
+static void file_answers(const it_env *e, char (*paths)[2][IT_PATH_MAX], char (*want_top)[64],
+                         double *want_score, int *want_match)
+{
+    static char out[1 << 16];
+    for (int k = 0; k < N_WALKERS; k++) {
+        int rc = it_gait(e, 30, out, sizeof out, "identify", "--json", paths[k][1], NULL);
+        if (rc != 0 && rc != 6)
+            it_fail("identify %s: exit %d", paths[k][1], rc);
+        if (strstr(out, "nan"))
+            it_fail("identify --json printed a NaN (not JSON): %s", out);
+        const char *c = json_after(out, "\"candidates\":[{\"subject\":\"");
+        const char *sc = c ? json_after(c, "\"score\":") : NULL;
+        if (!c || !sc)
+            it_fail("identify %s: no candidate in %s", paths[k][1], out);
+        size_t len = strcspn(c, "\"");
+        snprintf(want_top[k], 64, "%.*s", (int)len, c);
+        want_score[k] = strtod(sc, NULL);
+        want_match[k] = strstr(out, "\"decision\":\"match\"") != NULL;
+    }
+}
+
+static void kinect_paths(const char *data, char (*paths)[2][IT_PATH_MAX])
 {
     /* [k][0] Run1 (enrolled), [k][1] Run2 (identified, replayed) */
-    static char paths[N_WALKERS][2][IT_PATH_MAX];
     for (int k = 0; k < N_WALKERS; k++)
         if (!first_file(data, walkers[k], 1, paths[k][0], sizeof paths[k][0]) ||
             !first_file(data, walkers[k], 2, paths[k][1], sizeof paths[k][1]))
             it_skip("%s: the Kinect runs of sub%d missing", data, walkers[k]);
+}
+
+/* Live enrollment: each walker enrolled from its Run1 replayed as a live
+ * stream (`gait enroll --stream`, every stride of the walk), into a fresh
+ * gaitd. Its strides are rescored with the walk's body dimensions before
+ * they become templates, so the gallery is the one enrolled from the files:
+ * the files' Run2 answers must be the same (before, a stream's first
+ * strides became templates with the dimensions of its frames so far). */
+static void run_live_enroll(it_env *e, const char *data)
+{
+    static char paths[N_WALKERS][2][IT_PATH_MAX];
+    kinect_paths(data, paths);
+    char dir[IT_PATH_MAX], state[IT_STATE_MAX];
+    it_state_tmpdir(dir, state, "live_rescore_enroll");
+    gc_ctx ctx;
+    it_ctx(&ctx, e, 10);
+    it_daemon d;
+    it_gaitd_start(&d, e, &ctx, state, NULL, 20);
+    char dom[16];
+    snprintf(dom, sizeof dom, "%d", e->domain);
+    for (int k = 0; k < N_WALKERS; k++) {
+        char id[16], stream[32], n[16], logp[IT_PATH_MAX + 32];
+        snprintf(id, sizeof id, "sub%d", walkers[k]);
+        snprintf(stream, sizeof stream, "enroll-%s", id);
+        snprintf(n, sizeof n, "%d", it_batch_strides(paths[k][0]));
+        snprintf(logp, sizeof logp, "%s/enroll-%s.log", dir, id);
+        const char *ev[] = { e->gait, "enroll", "--domain", dom, "--subject", id, "--stream",
+                             stream, "--strides", n, "--enroll-timeout", "30", "-q", NULL };
+        pid_t ep = it_spawn(ev, logp);
+        it_sleep(0.5); /* the request before the stream's first frame */
+        const char *rv[] = { e->gait, "replay", "--domain", dom, "--rate", "2", "--stream-id",
+                             stream, "--timeout", "20", "-q", paths[k][0], NULL };
+        pid_t rp = it_spawn(rv, NULL);
+        if (it_wait(rp, 60) != 0)
+            it_fail("replay of %s failed", paths[k][0]);
+        int rc = it_wait(ep, 40);
+        if (rc != 0)
+            it_fail("live enrollment of %s from %s (%s strides): exit %d", id, paths[k][0], n, rc);
+    }
+    if (gc_wait_trained(&ctx, 20))
+        it_fail("gaitd's model does not cover the gallery");
+    char top[N_WALKERS][64];
+    double score[N_WALKERS];
+    int match[N_WALKERS], same = 0;
+    file_answers(e, paths, top, score, match);
+    for (int k = 0; k < N_WALKERS; k++) {
+        int ok = !strcmp(top[k], ref_top[k]) && fabs(score[k] - ref_score[k]) <= 0.002 &&
+                 match[k] == ref_match[k];
+        it_log("  sub%-3d enrolled live: %-6s %.4f %-7s  from the files: %-6s %.4f%s", walkers[k],
+               top[k], score[k], match[k] ? "match" : "unknown", ref_top[k], ref_score[k],
+               ok ? "" : "  <- differs");
+        same += ok;
+    }
+    it_log("live enrollment: %d of %d Run2 walks answered as against the gallery enrolled from "
+           "the files", same, N_WALKERS);
+    if (same != N_WALKERS)
+        it_fail("%d of %d answers differ with a gallery enrolled live", N_WALKERS - same,
+                N_WALKERS);
+    gc_close(&ctx);
+    it_gaitd_stop_clean(&d, 10);
+}
+
+static void run(it_env *e, const char *data, int rescore, int pool)
+{
+    static char paths[N_WALKERS][2][IT_PATH_MAX];
+    kinect_paths(data, paths);
 
     char dir[IT_PATH_MAX], state[IT_STATE_MAX], name[32];
     snprintf(name, sizeof name, "live_rescore%d-%d", rescore, pool);
@@ -113,25 +207,10 @@ static void run(it_env *e, const char *data, int rescore, int pool)
     if (gc_wait_trained(&ctx, 20))
         it_fail("gaitd's model does not cover the gallery");
 
-    /* the files' answers */
     char want_top[N_WALKERS][64];
     double want_score[N_WALKERS];
     int want_match[N_WALKERS];
-    for (int k = 0; k < N_WALKERS; k++) {
-        int rc = it_gait(e, 30, out, sizeof out, "identify", "--json", paths[k][1], NULL);
-        if (rc != 0 && rc != 6)
-            it_fail("identify %s: exit %d", paths[k][1], rc);
-        if (strstr(out, "nan"))
-            it_fail("identify --json printed a NaN (not JSON): %s", out);
-        const char *c = json_after(out, "\"candidates\":[{\"subject\":\"");
-        const char *sc = c ? json_after(c, "\"score\":") : NULL;
-        if (!c || !sc)
-            it_fail("identify %s: no candidate in %s", paths[k][1], out);
-        size_t len = strcspn(c, "\"");
-        snprintf(want_top[k], sizeof want_top[k], "%.*s", (int)len, c);
-        want_score[k] = strtod(sc, NULL);
-        want_match[k] = strstr(out, "\"decision\":\"match\"") != NULL;
-    }
+    file_answers(e, paths, want_top, want_score, want_match);
 
     dds_entity_t rd = it_result_reader(&ctx);
     memset(seen, 0, sizeof seen);
@@ -180,6 +259,11 @@ static void run(it_env *e, const char *data, int rescore, int pool)
             it_fail("%d of %d strides rescored with a pool of %d", rescored, finals, pool);
     } else if (rescore) {
         want_finals = finals;
+        for (int k = 0; k < N_WALKERS; k++) {
+            snprintf(ref_top[k], sizeof ref_top[k], "%s", want_top[k]);
+            ref_score[k] = want_score[k];
+            ref_match[k] = want_match[k];
+        }
         if (same != N_WALKERS)
             it_fail("%d of %d live walks differ from their files' answers", N_WALKERS - same,
                     N_WALKERS);
@@ -202,5 +286,6 @@ int main(int argc, char **argv)
     run(&e, data, 1, 64);
     run(&e, data, 0, 64);
     run(&e, data, 1, 4);
+    run_live_enroll(&e, data);
     return 0;
 }
