@@ -85,7 +85,7 @@ static const gd_option options[] = {
       "(not final), answered again with the whole walk's (final, rescored): at the stream's end, or "
       "once its 6.5 s buffer is full; 0: every result final at once" },
     { "rescore_pool", "identify", GD_OPT_INT, OFF_AS(rescore_pool, long), 0, 0, 4096, "64",
-      "strides held for rescoring over all streams (73 kB each, allocated at start); a stream "
+      "strides held for rescoring over all streams (85 kB each, allocated at start); a stream "
       "that finds none free is rescored with the frames it has and answers the rest at once" },
     { "result_latency_ms", "identify", GD_OPT_INT, OFF_AS(result_latency_ms, long), 0, 10, 60000, "500",
       "latency budget of a kinematic result after its stride ends; later ones are counted late" },
