@@ -41,25 +41,21 @@ static seen_stride *seen_of(const char *stream, uint32_t index)
     return x;
 }
 
+static void on_result(const gait_v1_IdentifyResult *r, void *arg)
+{
+    (void)arg;
+    seen_stride *x = seen_of(r->stream_id, r->stride_index);
+    if (x && r->final)
+        x->final = 1;
+    else if (x)
+        x->open = 1;
+}
+
 /* the results received (kept by the reader's history: at most two
  * revisions per stride instance) */
 static void drain(dds_entity_t rd)
 {
-    gait_v1_IdentifyResult *buf = gait_v1_IdentifyResult__alloc();
-    for (;;) {
-        void *ptrs[1] = { buf };
-        dds_sample_info_t info;
-        if (dds_take(rd, ptrs, &info, 1, 1) <= 0)
-            break;
-        if (!info.valid_data)
-            continue;
-        seen_stride *x = seen_of(buf->stream_id, buf->stride_index);
-        if (x && buf->final)
-            x->final = 1;
-        else if (x)
-            x->open = 1;
-    }
-    gait_v1_IdentifyResult_free(buf, DDS_FREE_ALL);
+    it_take_available(rd, on_result, NULL);
 }
 
 int main(int argc, char **argv)

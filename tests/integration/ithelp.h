@@ -85,6 +85,9 @@ dds_entity_t it_gaitd_with_population(it_daemon *d, const it_env *e, gc_ctx *ctx
  * expected result is in; done may be NULL), at most limit_s in all: fn for
  * each valid sample. Fails the test when the replay fails or does not
  * finish. The seconds from the call to the replay's end. */
+/* The IdentifyResults rd holds now, each to fn; their number. */
+int it_take_available(dds_entity_t rd, void (*fn)(const gait_v1_IdentifyResult *r, void *arg),
+                      void *arg);
 double it_take_results(dds_entity_t rd, pid_t rp, double limit_s, double quiet_s, double early_s,
                        void (*fn)(const gait_v1_IdentifyResult *r, void *arg),
                        int (*done)(void *arg), void *arg);
