@@ -15,6 +15,7 @@
 
 #include "gait_proto.h"
 
+#include "gait/io.h"
 #include "gait/kin.h"
 
 #include "bridgein.h"
@@ -60,6 +61,10 @@ static void bridge_help(FILE *f)
             "                   over, so Davis and Hara need both lengths given\n"
             "  --markers-of S   the markers of subject S (labels S:LASI ...) when the columns\n"
             "                   hold several subjects' (refused without: one walker a stream)\n"
+            "  --functional FILE  the OpenSim set: its knee and ankle centres are the points\n"
+            "                   fixed in the thigh, shank and foot clusters (SCoRE), fitted\n"
+            "                   over FILE, a trial of the session with these markers (a\n"
+            "                   functional trial, or an earlier walk); required for that set\n"
             "Exit 0 when frames were published, 1 when none was (or the header is wrong),\n"
             "3 when no gaitd matched within the timeout.\n");
     gc_common_help(f);
@@ -105,6 +110,8 @@ int gait_cmd_bridge(int argc, char **argv)
     const char *kin_opt = NULL; /* the first joint centre option given */
     gait_kin_markers *km = NULL;
     const char *markers_of = NULL; /* --markers-of: one subject's markers of several */
+    const char *functional = NULL; /* --functional: the OpenSim set's calibration trial */
+    gait_trial *calib = NULL;
     int used[GB_MARKERS_MAX], n_used = 0; /* the marker columns of the stream's subject */
     int kr;
     for (int i = 1; i < argc; i++) {
@@ -148,6 +155,10 @@ int gait_cmd_bridge(int argc, char **argv)
             pace = 0;
         } else if (!strcmp(a, "--markers-of") && has_val) {
             markers_of = argv[++i];
+        } else if (!strcmp(a, "--functional") && has_val) {
+            functional = argv[++i];
+            if (!kin_opt)
+                kin_opt = a;
         } else if ((kr = gc_kin_option(cmd, argc, argv, &i, &ko)) != 0 ||
                    (kr = gc_static_option(cmd, argc, argv, &i, "--static", &kst)) != 0) {
             if (kr < 0)
@@ -272,6 +283,31 @@ int gait_cmd_bridge(int argc, char **argv)
                     err.msg);
             goto done;
         }
+        /* the OpenSim set's functional centres: fitted over a calibration
+         * trial before the first frame */
+        if (gait_kin_markers_set(km) == GAIT_MARKERSET_OPENSIM && !functional) {
+            fprintf(stderr,
+                    "gait %s: %s: the OpenSim marker set's knee and ankle centres are functional "
+                    "(SCoRE, fitted to the clusters' motion): give --functional FILE, a trial of "
+                    "the session with these markers (a functional trial, or an earlier walk)\n",
+                    cmd, name);
+            rc = GAIT_EXIT_USAGE;
+            goto done;
+        }
+        if (functional) {
+            if (gait_kin_markers_set(km) != GAIT_MARKERSET_OPENSIM) {
+                fprintf(stderr, "gait %s: %s: --functional applies to the OpenSim marker set, "
+                                "not to the %s set's columns\n",
+                        cmd, name, gait_markerset_name(gait_kin_markers_set(km)));
+                rc = GAIT_EXIT_USAGE;
+                goto done;
+            }
+            if (gait_trial_read(functional, &calib, &err) != GAIT_OK ||
+                gait_kin_markers_calibrate(km, calib, &err) != GAIT_OK) {
+                fprintf(stderr, "gait %s: --functional %s: %s\n", cmd, functional, err.msg);
+                goto done;
+            }
+        }
         unsigned present = gait_kin_markers_present(km);
         joint_mask = 0;
         for (int j = 0; j < GAIT_JOINT_COUNT; j++) {
@@ -385,7 +421,8 @@ int gait_cmd_bridge(int argc, char **argv)
                     memcpy(sub[k], row.xyz[used[k]], sizeof sub[k]);
                 xyz = &sub[0][0];
             }
-            gait_kin_markers_solve(km, xyz, t, &kf);
+            if (gait_kin_markers_solve(km, xyz, t, &kf) != GAIT_OK)
+                kf.valid = 0; /* not reached: a set that needs a calibration has it */
             for (int w = 0; w < gait_v1_JOINT_COUNT; w++)
                 wire[w][0] = wire[w][1] = wire[w][2] = NAN;
             for (int j = 0; j < GAIT_JOINT_COUNT; j++) {
@@ -428,6 +465,7 @@ close:
     gc_close(&ctx);
 done:
     gait_kin_markers_cleanup(km);
+    gait_trial_free(calib);
     free(line);
     if (in != stdin)
         fclose(in);

@@ -13,9 +13,13 @@
  *  - `gait bridge` of a damaged copy in millimetres (a knee marker occluded
  *    for 6 frames of the stride, a line of garbage): the garbage refused by
  *    its number, the walker still found.
+ * And OpenSim's subject01 walk (opensim/subject01_walk.trc, enrolled too):
+ * its markers through `gait bridge --functional` (knee and ankle fitted by
+ * SCoRE over the walk's TRC) give the replay's strides, decisions and
+ * scores exactly.
  * Refused before any DDS: marker columns of no known set, the OpenSim set
- * (functional centres need a whole trial), a joint centre option with joint
- * columns. Skipped without GAIT_DATA. */
+ * without --functional (its centres are functional), a joint centre option
+ * with joint columns. Skipped without GAIT_DATA. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -29,8 +33,9 @@
 
 #define MAX_STRIDES IT_MAX_STRIDES
 
-enum { REF, EXACT, PIPE, DIRTY, TWIN, N_RUNS };
-static const char *const run_prefix[N_RUNS] = { "ref-", "exact-", "pipe-", "dirty-", "twin-" };
+enum { REF, EXACT, PIPE, DIRTY, TWIN, OSREF, OSEXACT, N_RUNS };
+static const char *const run_prefix[N_RUNS] = { "ref-",  "exact-", "pipe-",   "dirty-",
+                                                 "twin-", "osref-", "osexact-" };
 
 static void on_result(const gait_v1_IdentifyResult *r, void *arg)
 {
@@ -129,7 +134,7 @@ int main(int argc, char **argv)
                                 "L.Toe.Tip.x,L.Toe.Tip.y,L.Toe.Tip.z,R.Shank.Upper.x,"
                                 "R.Shank.Upper.y,R.Shank.Upper.z,L.Shank.Upper.x,"
                                 "L.Shank.Upper.y,L.Shank.Upper.z",
-            NULL, 1, "functional");
+            NULL, 2, "--functional FILE");
     refused(&e, dir, "joints-with-width", "time,hip_l.x,hip_l.y,hip_l.z",
             "--knee-width", 2, "applies to marker columns");
 
@@ -137,19 +142,23 @@ int main(int argc, char **argv)
     it_ctx(&ctx, &e, 10);
     it_daemon d;
     it_gaitd_start(&d, &e, &ctx, state, NULL, 20);
-    static const char *const ids[2] = { "pig", "pignz" };
+    static const char *const ids[3] = { "pig", "pignz", "osim" };
+    char osim[IT_PATH_MAX];
+    snprintf(osim, sizeof osim, "%s/opensim/subject01_walk.trc", data);
+    int have_osim = access(osim, R_OK) == 0;
     char out[8192];
-    for (int k = 0; k < 2; k++) {
-        int rc = it_gait(&e, 60, out, sizeof out, "enroll", "--subject", ids[k], walk[k], NULL);
+    for (int k = 0; k < 2 + have_osim; k++) {
+        const char *w = k < 2 ? walk[k] : osim;
+        int rc = it_gait(&e, 60, out, sizeof out, "enroll", "--subject", ids[k], w, NULL);
         if (rc != 0)
-            it_fail("enroll %s from %s: exit %d: %s", ids[k], walk[k], rc, out);
+            it_fail("enroll %s from %s: exit %d: %s", ids[k], w, rc, out);
     }
     /* the model is retrained in the background: until it holds both */
     gait_v1_DaemonStatus st;
     double t_end = it_now() + 60;
     for (;;) {
         if (it_status_after(&ctx, &st, gc_realtime_ns(), 5) == 0) {
-            int ready = st.model_pending == 0 && st.model_templates >= 2;
+            int ready = st.model_pending == 0 && st.model_templates >= 2u + (unsigned)have_osim;
             dds_sample_free(&st, &gait_v1_DaemonStatus_desc, DDS_FREE_CONTENTS);
             if (ready)
                 break;
@@ -158,8 +167,8 @@ int main(int argc, char **argv)
             it_fail("gaitd's model did not take the two walkers within 60 s");
         it_sleep(0.2);
     }
-    it_log("enrolled %s and %s: %u templates in the model", ids[0], ids[1],
-           (unsigned)st.model_templates);
+    it_log("enrolled %s, %s%s%s: %u templates in the model", ids[0], ids[1],
+           have_osim ? " and " : "", have_osim ? ids[2] : "", (unsigned)st.model_templates);
     dds_entity_t rd = it_result_reader(&ctx);
 
     gait_trial *t = NULL;
@@ -228,9 +237,33 @@ int main(int argc, char **argv)
                                         "B7", twin, NULL },
                  logp[TWIN]);
     it_take_results(rd, p, 60, 3.0, 3.0, on_result, NULL, R);
+    /* OpenSim's set: the replay of the TRC, and its markers through the
+     * bridge with the walk as the functional calibration (Y up, as the
+     * format's convention and the replay say) */
+    if (have_osim) {
+        gait_trial *ot = NULL;
+        if (gait_trial_read(osim, &ot, &ge) != 0)
+            it_fail("read %s: %s", osim, ge.msg);
+        char osx[IT_PATH_MAX + 16], orate[32];
+        snprintf(osx, sizeof osx, "%s/osim.txt", dir);
+        write_markers(osx, ot, 1.0, 0, -1, NULL);
+        snprintf(orate, sizeof orate, "%g", gait_trial_rate(ot));
+        gait_trial_free(ot);
+        p = it_spawn((const char *const[]){ e.gait, "replay", "--domain", dom, "--rate", "2",
+                                            "--stream-id", "osref-0", osim, NULL },
+                     logp[OSREF]);
+        it_take_results(rd, p, 60, 3.0, 3.0, on_result, NULL, R);
+        p = it_spawn((const char *const[]){ e.gait, "bridge", "--domain", dom, "--rate", orate,
+                                            "--up", "+y", "--speed", "2", "--stream-id",
+                                            "osexact-0", "--functional", osim, osx, NULL },
+                     logp[OSEXACT]);
+        it_take_results(rd, p, 60, 3.0, 3.0, on_result, NULL, R);
+    } else {
+        it_log("%s missing: the OpenSim set's stream not checked", osim);
+    }
     it_log("final results: replay %d, markers exact %d, inspect pipe %d, damaged %d, second "
-           "subject's %d",
-           R[REF].n, R[EXACT].n, R[PIPE].n, R[DIRTY].n, R[TWIN].n);
+           "subject's %d, OpenSim replay %d, OpenSim markers %d",
+           R[REF].n, R[EXACT].n, R[PIPE].n, R[DIRTY].n, R[TWIN].n, R[OSREF].n, R[OSEXACT].n);
 
     /* exact markers: the replay's strides, decisions and scores; the
      * pipe's: the same strides and decisions */
@@ -240,19 +273,24 @@ int main(int argc, char **argv)
     if (R[REF].n != batch)
         it_fail("the replay of %s: %d strides answered, the batch analysis finds %d", walk[0],
                 R[REF].n, batch);
-    static const int same_runs[] = { EXACT, PIPE, TWIN };
+    if (have_osim && (R[OSREF].n == 0 || R[OSREF].n != it_batch_strides(osim)))
+        it_fail("the replay of %s: %d strides answered, the batch analysis finds %d", osim,
+                R[OSREF].n, it_batch_strides(osim));
+    static const int same_runs[] = { EXACT, PIPE, TWIN, OSEXACT };
     for (size_t ri = 0; ri < sizeof same_runs / sizeof same_runs[0]; ri++) {
-        int run = same_runs[ri];
+        int run = same_runs[ri], ref = run == OSEXACT ? OSREF : REF;
+        if (run == OSEXACT && !have_osim)
+            continue;
         double dmax = 0;
         for (int k = 0; k < MAX_STRIDES; k++) {
-            if (R[REF].has[k] != R[run].has[k])
+            if (R[ref].has[k] != R[run].has[k])
                 it_fail("%s: stride %d in one stream only", run_prefix[run], k);
-            if (!R[REF].has[k])
+            if (!R[ref].has[k])
                 continue;
-            if (strcmp(R[REF].top[k], R[run].top[k]) != 0)
+            if (strcmp(R[ref].top[k], R[run].top[k]) != 0)
                 it_fail("%s stride %d: replay ranks %s first, bridge %s", run_prefix[run], k,
-                        R[REF].top[k], R[run].top[k]);
-            double dd = fabs(R[REF].score[k] - R[run].score[k]);
+                        R[ref].top[k], R[run].top[k]);
+            double dd = fabs(R[ref].score[k] - R[run].score[k]);
             dmax = dd > dmax ? dd : dmax;
         }
         double tol = run == PIPE ? 1e-3 : 0.0;
@@ -260,7 +298,7 @@ int main(int argc, char **argv)
             it_fail("%s: scores differ from replay's by up to %g (tolerance %g)", run_prefix[run],
                     dmax, tol);
         it_log("%s = replay: %d strides, top %s, scores within %.1e", run_prefix[run], R[run].n,
-               R[REF].top[0][0] ? R[REF].top[0] : R[REF].top[1], dmax);
+               R[ref].top[0][0] ? R[ref].top[0] : R[ref].top[1], dmax);
     }
     static char text[1 << 16];
     it_read_text(logp[PIPE], text, sizeof text);

@@ -655,22 +655,35 @@ void gait_kin_joints_frame(const gait_kin_joints *j, size_t f, gait_kin_frame *o
  * measurements and a static's calibration come in the options, not from a
  * trial's PROCESSING). A declared marker counts as measured: with its
  * wand declared a knee takes the chord function, and a frame without the
- * wand is a gap (NaN), as in a trial. What needs a whole trial is refused
- * at setup: the OpenSim set's functional (SCoRE) centres, a leg length
- * estimated over the trial. Kinect, Winter and canonical labels are
- * joints already and copied. Lifecycle as a solver's: setup allocates,
- * solve does not. */
+ * wand is a gap (NaN), as in a trial. What needs a whole trial: the
+ * OpenSim set's functional (SCoRE) knee and ankle centres are fitted over a
+ * calibration trial first (gait_kin_markers_calibrate: a functional trial
+ * of the session, or an earlier walk); a leg length estimated over a trial
+ * is refused at setup. Kinect, Winter and canonical labels are joints
+ * already and copied. Lifecycle as a solver's: setup allocates, solve does
+ * not. */
 typedef struct gait_kin_markers gait_kin_markers;
 
 /* label[n_markers] in the order of solve's xyz; rate_hz the stream's; o
  * NULL for the defaults. GAIT_ENOTFOUND: no known marker set (naming what
- * each needs); GAIT_EINVAL: the OpenSim set, Davis / Hara without leg
- * lengths, no markers; *out untouched on failure. */
+ * each needs); GAIT_EINVAL: Davis / Hara without leg lengths, no markers;
+ * *out untouched on failure. */
 int gait_kin_markers_setup(gait_kin_markers **out, const char *const *label, size_t n_markers,
                            double rate_hz, const gait_kin_options *o, gait_error *err);
+/* The OpenSim set: its knee and ankle centres, the points fixed in both
+ * the thigh and shank clusters (the shank and foot clusters for the
+ * ankle), fitted by SCoRE over the frames of calib, a trial with those
+ * markers under the same labels (its own order). Calibrated with the very
+ * walk it then streams, the joints are the batch's to the bit. A side
+ * whose clusters are incomplete or hardly move keeps its stand-in markers
+ * (centres MARKER), as in the batch; GAIT_ENODATA when no centre is
+ * fitted, GAIT_EINVAL for another set (k unchanged on failure). May be
+ * called again (a new calibration). */
+int gait_kin_markers_calibrate(gait_kin_markers *k, const gait_trial *calib, gait_error *err);
 /* One frame: xyz[n_markers][3] metres, NaN (or any non-finite) where a
  * marker is missing; out the canonical joints at time_s. GAIT_EINVAL for a
- * NULL argument (out untouched). No allocation. */
+ * NULL argument, GAIT_ESTATE for the OpenSim set before its calibration
+ * (out untouched). No allocation. */
 int gait_kin_markers_solve(gait_kin_markers *k, const double *xyz, double time_s,
                            gait_kin_frame *out);
 gait_markerset gait_kin_markers_set(const gait_kin_markers *k);

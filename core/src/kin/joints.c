@@ -858,12 +858,13 @@ static int cluster_frame(const gait_trial *t, const int id[3], size_t f, double 
  * mean of its two images. Writes joint dst of J where both clusters are
  * valid; returns -1 (J untouched) when too few frames or the motion does
  * not determine the point (no rotation). */
-static int score_centre(const gait_trial *t, const int a[3], const int b[3], gait_kin_joints *J,
-                        int dst)
+static int score_fit(const gait_trial *t, const int a[3], const int b[3], size_t n_frames,
+                     double r[6])
 {
-    double N[36] = {0}, r[6] = {0};
+    double N[36] = {0};
+    memset(r, 0, 6 * sizeof *r);
     size_t used = 0;
-    for (size_t f = 0; f < J->n_frames; f++) {
+    for (size_t f = 0; f < n_frames; f++) {
         double RA[9], RB[9], oA[3], oB[3];
         if (cluster_frame(t, a, f, RA, oA) != 0 || cluster_frame(t, b, f, RB, oB) != 0)
             continue;
@@ -907,22 +908,37 @@ static int score_centre(const gait_trial *t, const int a[3], const int b[3], gai
     if (!(pmin > 1e-8 * pmax))
         return -1;
     gait_la_chol_solve(6, Nc, r);
-    for (size_t f = 0; f < J->n_frames; f++) {
-        double RA[9], RB[9], oA[3], oB[3];
-        double *out = J->xyz + (f * KIN_J + (size_t)dst) * 3;
-        if (cluster_frame(t, a, f, RA, oA) != 0 || cluster_frame(t, b, f, RB, oB) != 0) {
-            set_nan3(out);
-            continue;
-        }
-        for (int i = 0; i < 3; i++) {
-            double pa = oA[i], pb = oB[i];
-            for (int k = 0; k < 3; k++) {
-                pa += RA[3 * i + k] * r[k];
-                pb += RB[3 * i + k] * r[3 + k];
-            }
-            out[i] = 0.5 * (pa + pb);
-        }
+    return 0;
+}
+
+/* The centre in frame f: the mean of R_A c_A + o_A and R_B c_B + o_B (NaN
+ * where a cluster is incomplete). */
+static void score_point(const gait_trial *t, const int a[3], const int b[3], const double r[6],
+                        size_t f, double out[3])
+{
+    double RA[9], RB[9], oA[3], oB[3];
+    if (cluster_frame(t, a, f, RA, oA) != 0 || cluster_frame(t, b, f, RB, oB) != 0) {
+        set_nan3(out);
+        return;
     }
+    for (int i = 0; i < 3; i++) {
+        double pa = oA[i], pb = oB[i];
+        for (int k = 0; k < 3; k++) {
+            pa += RA[3 * i + k] * r[k];
+            pb += RB[3 * i + k] * r[3 + k];
+        }
+        out[i] = 0.5 * (pa + pb);
+    }
+}
+
+static int score_centre(const gait_trial *t, const int a[3], const int b[3], gait_kin_joints *J,
+                        int dst)
+{
+    double r[6];
+    if (score_fit(t, a, b, J->n_frames, r) != 0)
+        return -1;
+    for (size_t f = 0; f < J->n_frames; f++)
+        score_point(t, a, b, r, f, J->xyz + (f * KIN_J + (size_t)dst) * 3);
     J->present[dst] = 1;
     return 0;
 }
@@ -930,24 +946,39 @@ static int score_centre(const gait_trial *t, const int a[3], const int b[3], gai
 /* OpenSim subject01: the walking trial has no knee or ankle markers; the
  * knee is the SCoRE centre of the thigh and shank clusters, the ankle that
  * of the shank and foot clusters (heel, midfoot superior and lateral). */
-static void opensim_functional(const gait_trial *t, const labels *L, gait_kin_joints *J)
+static void opensim_clusters(const labels *L, int s, int id[9])
 {
     static const char *const sides[2] = {"l", "r"};
+    static const char *const parts[9] = {"thighupper", "thighfront", "thighrear",
+                                         "shankupper", "shankfront", "shankrear",
+                                         "heel",       "midfootsup", "midfootlat"};
+    for (int q = 0; q < 9; q++) {
+        char nm[GAIT_LABEL_MAX];
+        snprintf(nm, sizeof nm, "%s%s", sides[s], parts[q]);
+        id[q] = find_any(L, nm);
+    }
+}
+
+/* the clusters of the knee (thigh, shank) and of the ankle (shank, foot)
+ * all labelled */
+static int opensim_has(const int id[9], int ankle)
+{
+    for (int q = ankle ? 3 : 0; q < (ankle ? 9 : 6); q++)
+        if (id[q] < 0)
+            return 0;
+    return 1;
+}
+
+static void opensim_functional(const gait_trial *t, const labels *L, gait_kin_joints *J)
+{
     for (int s = 0; s < 2; s++) {
-        char nm[9][GAIT_LABEL_MAX];
-        static const char *const parts[9] = {"thighupper", "thighfront", "thighrear",
-                                             "shankupper", "shankfront", "shankrear",
-                                             "heel",       "midfootsup", "midfootlat"};
         int id[9];
-        for (int q = 0; q < 9; q++) {
-            snprintf(nm[q], sizeof nm[q], "%s%s", sides[s], parts[q]);
-            id[q] = find_any(L, nm[q]);
-        }
+        opensim_clusters(L, s, id);
         gait_side side = s == 0 ? GAIT_SIDE_LEFT : GAIT_SIDE_RIGHT;
-        if (id[0] >= 0 && id[1] >= 0 && id[2] >= 0 && id[3] >= 0 && id[4] >= 0 && id[5] >= 0 &&
+        if (opensim_has(id, 0) &&
             score_centre(t, id, id + 3, J, gait_joint_side(GAIT_JOINT_KNEE_L, side)) == 0)
             J->centres.knee[s] = GAIT_CENTRE_FUNCTIONAL;
-        if (id[3] >= 0 && id[4] >= 0 && id[5] >= 0 && id[6] >= 0 && id[7] >= 0 && id[8] >= 0 &&
+        if (opensim_has(id, 1) &&
             score_centre(t, id + 3, id + 6, J, gait_joint_side(GAIT_JOINT_ANKLE_L, side)) == 0)
             J->centres.ankle[s] = GAIT_CENTRE_FUNCTIONAL;
     }
@@ -1082,8 +1113,15 @@ struct gait_kin_markers {
     size_t n_markers;
     gait_trial *t;        /* one frame: the stream's labels and this frame's markers */
     gait_kin_joints *J;   /* one frame: its joints, the centres, the joints present */
-    pelvis_plan plan;     /* Plug-in Gait */
+    pelvis_plan plan;     /* Plug-in Gait, OpenSim */
     int idx[GAIT_JOINT_COUNT]; /* the point sets' */
+    /* OpenSim: the thigh, shank and foot clusters per side (the stream's
+     * marker indices) and the functional centres fitted over a calibration
+     * trial: [side][0 knee, 1 ankle] */
+    int cl[2][9];
+    int fitted[2][2];
+    double r[2][2][6];
+    int calibrated;
 };
 
 int gait_kin_markers_setup(gait_kin_markers **out, const char *const *label, size_t n_markers,
@@ -1122,12 +1160,10 @@ int gait_kin_markers_setup(gait_kin_markers **out, const char *const *label, siz
             break;
         case GAIT_MARKERSET_OPENSIM:
             /* its knee and ankle are functional centres, fitted to the
-             * clusters' motion over a whole trial */
-            rc = gait_error_set(err, GAIT_EINVAL,
-                                "%s: the OpenSim marker set's knee and ankle centres are "
-                                "functional (SCoRE, fitted over a whole trial): not for a live "
-                                "stream",
-                                name);
+             * clusters' motion over a trial: gait_kin_markers_calibrate */
+            rc = pelvis_plan_make(k->t, &L, k->ms, o, 1, &k->plan, k->J, err);
+            for (int sd = 0; sd < 2; sd++)
+                opensim_clusters(&L, sd, k->cl[sd]);
             break;
         case GAIT_MARKERSET_KINECT:
             point_set_ids(&L, kinect_map, k->idx, k->J);
@@ -1156,16 +1192,66 @@ int gait_kin_markers_setup(gait_kin_markers **out, const char *const *label, siz
     return GAIT_OK;
 }
 
+int gait_kin_markers_calibrate(gait_kin_markers *k, const gait_trial *calib, gait_error *err)
+{
+    if (!k || !calib)
+        return gait_error_set(err, GAIT_EINVAL, "marker stream calibration: NULL argument");
+    if (k->ms != GAIT_MARKERSET_OPENSIM)
+        return gait_error_set(err, GAIT_EINVAL,
+                              "marker stream calibration: the %s set has no functional centres",
+                              gait_markerset_name(k->ms));
+    labels L = {0, NULL};
+    if (labels_load(calib, &L) != GAIT_OK)
+        return gait_error_set(err, GAIT_ENOMEM, "%s: no memory for labels", gait_trial_name(calib));
+    /* R_A c_A + o_A = R_B c_B + o_B over the calibration trial's frames
+     * (score_fit, as the batch fits a walk's own), with its own indices of
+     * the stream's cluster markers */
+    int fitted[2][2] = {{0, 0}, {0, 0}};
+    double r[2][2][6];
+    size_t nf = gait_trial_n_frames(calib);
+    for (int sd = 0; sd < 2; sd++) {
+        int id[9];
+        opensim_clusters(&L, sd, id);
+        for (int j = 0; j < 2; j++)
+            fitted[sd][j] = opensim_has(id, j) && opensim_has(k->cl[sd], j) &&
+                            score_fit(calib, id + 3 * j, id + 3 * j + 3, nf, r[sd][j]) == 0;
+    }
+    free(L.norm);
+    if (!fitted[0][0] && !fitted[0][1] && !fitted[1][0] && !fitted[1][1])
+        return gait_error_set(err, GAIT_ENODATA,
+                              "%s: no knee or ankle centre fitted (the thigh, shank and foot "
+                              "clusters complete in at least 20 frames that move the joints)",
+                              gait_trial_name(calib));
+    memcpy(k->fitted, fitted, sizeof fitted);
+    memcpy(k->r, r, sizeof r);
+    for (int sd = 0; sd < 2; sd++) {
+        k->J->centres.knee[sd] = fitted[sd][0] ? GAIT_CENTRE_FUNCTIONAL : GAIT_CENTRE_MARKER;
+        k->J->centres.ankle[sd] = fitted[sd][1] ? GAIT_CENTRE_FUNCTIONAL : GAIT_CENTRE_MARKER;
+    }
+    k->calibrated = 1;
+    return GAIT_OK;
+}
+
 int gait_kin_markers_solve(gait_kin_markers *k, const double *xyz, double time_s,
                            gait_kin_frame *out)
 {
     if (!k || !xyz || !out)
         return GAIT_EINVAL;
+    if (k->ms == GAIT_MARKERSET_OPENSIM && !k->calibrated)
+        return GAIT_ESTATE;
     memcpy(gait_trial_xyz(k->t), xyz, k->n_markers * 3 * sizeof *xyz);
-    if (k->ms == GAIT_MARKERSET_PIG)
+    if (k->ms == GAIT_MARKERSET_PIG || k->ms == GAIT_MARKERSET_OPENSIM)
         pelvis_plan_frame(&k->plan, k->t, 0, k->J->xyz);
     else
         point_set_frame(k->idx, k->t, 0, k->J->xyz);
+    for (int sd = 0; k->ms == GAIT_MARKERSET_OPENSIM && sd < 2; sd++)
+        for (int j = 0; j < 2; j++)
+            if (k->fitted[sd][j]) {
+                int dst = gait_joint_side(j ? GAIT_JOINT_ANKLE_L : GAIT_JOINT_KNEE_L,
+                                          sd ? GAIT_SIDE_RIGHT : GAIT_SIDE_LEFT);
+                score_point(k->t, k->cl[sd] + 3 * j, k->cl[sd] + 3 * j + 3, k->r[sd][j], 0,
+                            k->J->xyz + (size_t)dst * 3);
+            }
     k->J->start_time_s = time_s;
     gait_kin_joints_frame(k->J, 0, out);
     return GAIT_OK;

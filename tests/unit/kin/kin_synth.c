@@ -4,6 +4,7 @@
 #include <string.h>
 
 #include "testutil.h"
+#include "gait/trial.h"
 
 #ifndef M_PI
 #define M_PI 3.14159265358979323846
@@ -129,4 +130,43 @@ size_t kin_synth_events(const kin_synth *p, gait_side side, gait_event_kind kind
             t[m++] = e;
     }
     return m;
+}
+
+const char *const kin_synth_osim_labels[KIN_SYNTH_OSIM_N] = {
+    "R.ASIS",        "L.ASIS",        "V.Sacral", "L.Thigh.Upper", "L.Thigh.Front",
+    "L.Thigh.Rear",  "L.Shank.Upper", "L.Shank.Front", "L.Shank.Rear", "R.Heel",
+    "L.Heel",        "R.Toe.Tip",     "L.Toe.Tip", "R.Shank.Upper"};
+
+gait_trial *kin_synth_osim_knee(const double knee[3], size_t nf)
+{
+    const size_t np = KIN_SYNTH_OSIM_N;
+    static const double pel[3][3] = {{0.1, -0.12, 1.0}, {0.1, 0.12, 1.0}, {-0.08, 0.0, 1.02}};
+    static const double thi[3][3] = {{0.02, 0.13, 0.80}, {0.08, 0.12, 0.65}, {-0.05, 0.12, 0.66}};
+    /* the shank markers relative to the knee */
+    static const double shk[3][3] = {{0.03, 0.14, -0.08}, {0.07, 0.11, -0.22}, {-0.04, 0.12, -0.20}};
+    gait_trial *t = NULL;
+    if (gait_trial_create(&t, nf, np, 100.0, NULL) != GAIT_OK)
+        return NULL;
+    for (size_t i = 0; i < np; i++)
+        gait_trial_set_label(t, i, kin_synth_osim_labels[i], NULL);
+    double *x = gait_trial_xyz(t);
+    for (size_t f = 0; f < nf; f++) {
+        double a = 0.6 * sin(2.0 * M_PI * (double)f / 30.0);
+        double b = 0.3 * cos(2.0 * M_PI * (double)f / 20.0);
+        for (size_t m = 0; m < np; m++) {
+            const double *p = m < 3 ? pel[m] : m < 6 ? thi[m - 3] : pel[m % 3];
+            memcpy(x + (f * np + m) * 3, p, 3 * sizeof *p);
+        }
+        for (int m = 0; m < 3; m++) {
+            /* knee + Ry(a) Rx(b) q */
+            const double *q = shk[m];
+            double y1 = cos(b) * q[1] - sin(b) * q[2], z1 = sin(b) * q[1] + cos(b) * q[2];
+            double x2 = cos(a) * q[0] + sin(a) * z1, z2 = -sin(a) * q[0] + cos(a) * z1;
+            double *o = x + (f * np + 6 + (size_t)m) * 3;
+            o[0] = knee[0] + x2;
+            o[1] = knee[1] + y1;
+            o[2] = knee[2] + z2;
+        }
+    }
+    return t;
 }

@@ -41,4 +41,13 @@ size_t kin_synth_events(const kin_synth *s, gait_side side, gait_event_kind kind
 /* Rotation matrix from an axis (unit) and angle (rad). */
 void kin_synth_rotation(const double axis[3], double angle, double R[9]);
 
+/* OpenSim's labels for a functional knee: the set's required ones (pelvis,
+ * heels, toe tips, shank tops) and the left thigh and shank clusters. */
+#define KIN_SYNTH_OSIM_N 14
+extern const char *const kin_synth_osim_labels[KIN_SYNTH_OSIM_N];
+/* A calibration trial of them (100 Hz, n_frames): the left shank cluster
+ * swings about the point knee on two axes (a hinge alone leaves its axis
+ * undetermined), everything else still; NULL when out of memory. */
+struct gait_trial *kin_synth_osim_knee(const double knee[3], size_t n_frames);
+
 #endif

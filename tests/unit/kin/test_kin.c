@@ -632,6 +632,16 @@ static void marker_stream_vs_batch(const gait_trial *t, const gait_kin_options *
         fail_msg("%s: setup %d: %s", what, rc, e.msg);
     assert_int_equal(gait_kin_markers_set(k), J->markerset);
     assert_int_equal(gait_kin_markers_count(k), np);
+    if (J->markerset == GAIT_MARKERSET_OPENSIM) {
+        /* functional centres: fitted over the walk itself first, as the
+         * batch fits them */
+        gait_kin_frame sf;
+        assert_int_equal(gait_kin_markers_solve(k, gait_trial_point(t, 0, 0), 0.0, &sf),
+                         GAIT_ESTATE);
+        rc = gait_kin_markers_calibrate(k, t, &e);
+        if (rc != GAIT_OK)
+            fail_msg("%s: calibrate %d: %s", what, rc, e.msg);
+    }
     /* present: the batch's joints, and any whose markers are declared
      * but never measured (the joints themselves the same: NaN) */
     unsigned present = 0, sp = gait_kin_markers_present(k);
@@ -741,10 +751,50 @@ static void test_marker_stream(void **state)
     o.hjc = GAIT_HJC_DAVIS;
     assert_int_equal(gait_kin_markers_setup(&k, lab, np, 100.0, &o, &e), GAIT_EINVAL);
     assert_null(k);
+    /* the OpenSim set: its functional centres need a calibration trial;
+     * one without the thigh, shank and foot clusters fits none */
     const char *osim[] = {"R.ASIS", "L.ASIS", "V.Sacral", "R.Heel", "L.Heel", "R.Toe.Tip",
                           "L.Toe.Tip", "R.Shank.Upper", "L.Shank.Upper"};
-    assert_int_equal(gait_kin_markers_setup(&k, osim, 9, 100.0, NULL, &e), GAIT_EINVAL);
-    assert_non_null(strstr(e.msg, "functional"));
+    assert_int_equal(gait_kin_markers_setup(&k, osim, 9, 100.0, NULL, &e), GAIT_OK);
+    assert_int_equal(gait_kin_markers_set(k), GAIT_MARKERSET_OPENSIM);
+    double x9[27] = {0};
+    gait_kin_frame f9;
+    assert_int_equal(gait_kin_markers_solve(k, x9, 0.0, &f9), GAIT_ESTATE);
+    gait_trial *c9;
+    assert_int_equal(gait_trial_create(&c9, 30, 9, 100.0, NULL), GAIT_OK);
+    for (size_t i = 0; i < 9; i++)
+        gait_trial_set_label(c9, i, osim[i], NULL);
+    assert_int_equal(gait_kin_markers_calibrate(k, c9, &e), GAIT_ENODATA);
+    assert_non_null(strstr(e.msg, "cluster"));
+    assert_int_equal(gait_kin_markers_solve(k, x9, 0.0, &f9), GAIT_ESTATE);
+    assert_int_equal(gait_kin_markers_calibrate(k, NULL, &e), GAIT_EINVAL);
+    gait_trial_free(c9);
+    gait_kin_markers_cleanup(k);
+    k = NULL;
+    /* a knee that the shank cluster swings about: SCoRE finds the point
+     * (the independent source: the construction), stream = batch */
+    static const double knee[3] = {0.02, 0.1, 0.5};
+    gait_trial *ok = kin_synth_osim_knee(knee, 60);
+    assert_non_null(ok);
+    marker_stream_vs_batch(ok, NULL, "OpenSim clusters, functional knee");
+    assert_int_equal(gait_kin_markers_setup(&k, kin_synth_osim_labels, KIN_SYNTH_OSIM_N, 100.0,
+                                            NULL, &e), GAIT_OK);
+    assert_int_equal(gait_kin_markers_calibrate(k, ok, &e), GAIT_OK);
+    assert_int_equal(gait_kin_markers_centres(k)->knee[0], GAIT_CENTRE_FUNCTIONAL);
+    assert_int_equal(gait_kin_markers_centres(k)->knee[1], GAIT_CENTRE_MARKER);
+    assert_int_equal(gait_kin_markers_centres(k)->ankle[0], GAIT_CENTRE_MARKER);
+    double worst = 0;
+    for (size_t f = 0; f < 60; f++) {
+        gait_kin_frame kf;
+        assert_int_equal(gait_kin_markers_solve(k, gait_trial_point(ok, f, 0), 0.0, &kf), GAIT_OK);
+        for (int a = 0; a < 3; a++)
+            worst = fmax(worst, fabs(kf.xyz[GAIT_JOINT_KNEE_L][a] - knee[a]));
+    }
+    printf("functional knee of a stream: within %.2g m of the true centre\n", worst);
+    assert_true(worst < 1e-5);
+    gait_kin_markers_cleanup(k);
+    k = NULL;
+    gait_trial_free(ok);
     const char *junk[] = {"A", "B", "C"};
     assert_int_equal(gait_kin_markers_setup(&k, junk, 3, 100.0, NULL, &e), GAIT_ENOTFOUND);
     assert_non_null(strstr(e.msg, "marker set"));
@@ -791,8 +841,28 @@ static void test_marker_stream(void **state)
         if (isfinite(tm.marker_diameter_m))
             o.marker_radius_m = 0.5 * tm.marker_diameter_m;
         marker_stream_vs_batch(t, &o, files[i]);
+        /* no functional centres in Plug-in Gait */
+        const char **lb = calloc(gait_trial_n_points(t), sizeof *lb);
+        assert_non_null(lb);
+        for (size_t m = 0; m < gait_trial_n_points(t); m++)
+            lb[m] = gait_trial_label(t, m);
+        assert_int_equal(gait_kin_markers_setup(&k, lb, gait_trial_n_points(t),
+                                                gait_trial_rate(t), &o, &e), GAIT_OK);
+        assert_int_equal(gait_kin_markers_calibrate(k, t, &e), GAIT_EINVAL);
+        gait_kin_markers_cleanup(k);
+        k = NULL;
+        free(lb);
         gait_trial_free(t);
     }
+    /* OpenSim's subject01 walk: knee and ankle by SCoRE over the clusters
+     * (the walk has no knee or ankle markers), calibrated on the walk */
+    char path[4096];
+    snprintf(path, sizeof path, "%s/opensim/subject01_walk.trc", data);
+    if (gait_trial_read(path, &t, &e) != GAIT_OK)
+        fail_msg("%s: %s", path, e.msg);
+    gait_kin_options_default(&o);
+    marker_stream_vs_batch(t, &o, "OpenSim subject01, functional knee and ankle");
+    gait_trial_free(t);
 }
 
 /* Plug-in Gait's chord function, by construction: a knee centre J, the

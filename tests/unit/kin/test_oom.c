@@ -468,6 +468,20 @@ static void free_kin_markers(void *p)
     gait_kin_markers_cleanup(p);
 }
 
+static int op_kin_markers_calibrate(void *ctx, void **out)
+{
+    gait_kin_markers *k = NULL;
+    int rc = gait_kin_markers_setup(&k, kin_synth_osim_labels, KIN_SYNTH_OSIM_N, 100.0, NULL,
+                                    NULL);
+    if (!rc)
+        rc = gait_kin_markers_calibrate(k, ctx, NULL);
+    if (!rc)
+        *out = k;
+    else
+        gait_kin_markers_cleanup(k);
+    return rc;
+}
+
 static int op_fit_setup(void *ctx, void **out)
 {
     (void)ctx;
@@ -731,6 +745,11 @@ static void test_oom_io_kin(void **state)
     sweep("gait_kin_analyse_trial", op_kin, free_kin, NULL, t);
     sweep("gait_kin_stream_create", op_kin_stream, free_kin_stream, NULL, NULL);
     sweep("gait_kin_markers_setup", op_kin_markers, free_kin_markers, NULL, NULL);
+    static const double knee[3] = { 0.02, 0.1, 0.5 };
+    gait_trial *oc = kin_synth_osim_knee(knee, 60);
+    sweep("gait_kin_markers_calibrate (OpenSim)", op_kin_markers_calibrate, free_kin_markers, NULL,
+          oc);
+    gait_trial_free(oc);
     static_ctx sc = { static_pig_trial(), { 0 } };
     sweep("gait_kin_static_calibrate", op_static, free_none, static_bytes, &sc);
     gait_trial_free(sc.t);
