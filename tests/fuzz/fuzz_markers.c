@@ -7,7 +7,11 @@
  * Setup fails with a message or the stream runs; every joint it gives is
  * finite where it says valid and NaN where not. When every marker is
  * measured in some frame, the stream's joints are the batch's
- * (gait_kin_joints_from_trial of the same frames) bit for bit. */
+ * (gait_kin_joints_from_trial of the same frames) bit for bit. Flag 128
+ * picks from OpenSim's labels instead: the stream is calibrated on the
+ * input's frames (gait_kin_markers_calibrate, the functional knee and
+ * ankle) before it solves them, or refuses with a message and keeps
+ * refusing to solve. */
 #include <math.h>
 #include <stdint.h>
 #include <stdlib.h>
@@ -35,6 +39,13 @@ static const char *const vocab[] = { "LASI", "RASI", "LPSI", "RPSI", "SACR", "LT
                                      "HipLeft", "KneeLeft", "AnkleLeft", "SpineBase", "junk",
                                      "R.ASIS", "L.ASIS", "V.Sacral", "pelvis", "hip_l", "*9" };
 #define NV (sizeof vocab / sizeof vocab[0])
+static const char *const osim_vocab[] = {
+    "R.ASIS",        "L.ASIS",        "V.Sacral",      "R.Heel",        "L.Heel",
+    "R.Toe.Tip",     "L.Toe.Tip",     "R.Shank.Upper", "L.Shank.Upper", "R.Shank.Front",
+    "R.Shank.Rear",  "L.Shank.Front", "L.Shank.Rear",  "R.Thigh.Upper", "R.Thigh.Front",
+    "R.Thigh.Rear",  "L.Thigh.Upper", "L.Thigh.Front", "L.Thigh.Rear",  "R.Midfoot.Sup",
+    "R.Midfoot.Lat", "L.Midfoot.Sup", "L.Midfoot.Lat", "R.Acromium",    "L.Acromium"};
+#define NO (sizeof osim_vocab / sizeof osim_vocab[0])
 #define MAX_FRAMES 64
 
 static double take(const uint8_t **p, size_t *n)
@@ -59,11 +70,12 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     uint8_t flags = data[4], n_frames = (uint8_t)(1 + data[5] % (MAX_FRAMES - 1));
     const uint8_t *p = data + 6;
     size_t n = size - 6;
-    const char *lab[NV];
+    const char *lab[NV > NO ? NV : NO];
     size_t nm = 0;
-    for (size_t i = 0; i < NV; i++)
+    const int osim = flags & 128;
+    for (size_t i = 0; i < (osim ? NO : NV); i++)
         if (pick & (1u << (i % 32)))
-            lab[nm++] = vocab[i];
+            lab[nm++] = osim ? osim_vocab[i] : vocab[i];
     if (!nm)
         return 0;
     gait_kin_options o;
@@ -104,6 +116,22 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         for (size_t i = 0; i < nm; i++)
             measured[i] |= isfinite(row[3 * i]) && isfinite(row[3 * i + 1]) &&
                            isfinite(row[3 * i + 2]);
+    }
+    if (gait_kin_markers_set(k) == GAIT_MARKERSET_OPENSIM) {
+        gait_kin_frame none;
+        if (gait_kin_markers_solve(k, x, 0.0, &none) != GAIT_ESTATE)
+            abort(); /* not before its calibration */
+        e.msg[0] = '\0';
+        if (gait_kin_markers_calibrate(k, t, &e) != GAIT_OK) {
+            if (!e.msg[0] || gait_kin_markers_solve(k, x, 0.0, &none) != GAIT_ESTATE)
+                abort();
+            gait_trial_free(t);
+            gait_kin_markers_cleanup(k);
+            return 0;
+        }
+    }
+    for (size_t f = 0; f < n_frames; f++) {
+        double *row = x + f * nm * 3;
         if (gait_kin_markers_solve(k, row, (double)f / 100.0, &out[f]) != GAIT_OK)
             abort();
         for (int j = 0; j < GAIT_JOINT_COUNT; j++) {
