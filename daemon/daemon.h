@@ -138,7 +138,6 @@ typedef struct gd_daemon {
     struct gd_held **held_free;
     size_t held_n_free;
     pthread_mutex_t held_lock;
-    int held_lock_init;
     atomic_ullong rescored;      /* strides answered again with their walk's dimensions */
     atomic_ullong rescore_full;  /* strides of a stream's first seconds final at once: no slot */
     atomic_uint requests_queued;

@@ -86,8 +86,7 @@ typedef struct stride_answer {
     gait_v1_IdentifyResult r;
     gait_v1_Candidate cand[gait_v1_TOPK_MAX];
     gait_v1_Deviation dev[gait_v1_DEVIATIONS_MAX];
-    gd_match m;
-    int matched;                 /* m holds the match (the audit's) */
+    gd_match m;                  /* the match (n 0 without one): the audit's */
     const double *raw;           /* its signature; NULL when refused */
 } stride_answer;
 
@@ -110,6 +109,7 @@ typedef struct gd_held {
 
 int gd_streams_init(gd_daemon *d)
 {
+    pthread_mutex_init(&d->held_lock, NULL); /* destroyed by gd_streams_fini */
     d->n_slots = (size_t) d->cfg.max_streams;
     d->streams = calloc(d->n_slots, sizeof *d->streams);
     d->waiting = calloc(d->n_slots, sizeof *d->waiting);
@@ -134,8 +134,6 @@ int gd_streams_init(gd_daemon *d)
         return GAIT_ENOMEM;
     for (size_t i = 0; i < np; i++)
         d->held_free[d->held_n_free++] = &d->held_pool[np - 1 - i];
-    pthread_mutex_init(&d->held_lock, NULL);
-    d->held_lock_init = 1;
     for (size_t i = 0; i < d->n_slots; i++) {
         gd_stream *s = &d->streams[i];
         pthread_mutex_init(&s->lock, NULL);
@@ -207,9 +205,7 @@ void gd_streams_fini(gd_daemon *d)
     d->held_pool = NULL;
     free(d->held_free);
     d->held_free = NULL;
-    if (d->held_lock_init)
-        pthread_mutex_destroy(&d->held_lock);
-    d->held_lock_init = 0;
+    pthread_mutex_destroy(&d->held_lock);
     free(d->waiting);
     d->waiting = NULL;
     free(d->waiting_stream);
@@ -350,10 +346,10 @@ static void publish_enroll_reply(gd_daemon *d, const gd_live_enroll *e, gait_v1_
 static void stream_task(void *arg);
 static void stream_cancel(void *arg);
 
-/* A closing stream's end, its strides all handled (under s->lock): a live
- * enrollment still collecting is answered, the slot released. */
 static void settle(gd_daemon *d, gd_stream *s, const struct gait_body_dims *dims, int locked);
 
+/* A closing stream's end, its strides all handled (under s->lock): a live
+ * enrollment still collecting is answered, the slot released. */
 static void stream_end(gd_daemon *d, gd_stream *s)
 {
     /* held strides not settled by a task (the queue was full, or gaitd
@@ -657,8 +653,8 @@ static void score_stride(gd_daemon *d, gd_stream *s, const gait_stride *st, uint
 {
     gait_v1_IdentifyResult *r = &a->r;
     memset(r, 0, sizeof *r);
-    a->matched = 0;
     a->raw = NULL;
+    a->m.decision = gait_v1_DECISION_REJECTED;
     a->m.n = 0;
     gait_proto_set_string(r->stream_id, sizeof r->stream_id, s->id);
     r->stride_index = index;
@@ -693,7 +689,6 @@ static void score_stride(gd_daemon *d, gd_stream *s, const gait_stride *st, uint
                         sizeof msg)) {
         gd_log_limited(&d->rl_worker, GD_LOG_ERR, "stream %s stride %u: %s", s->id, index, msg);
         refuse(d, r, gait_v1_REASON_INTERNAL, prev);
-        m->n = 0;
     } else {
         r->decision = m->decision;
         r->threshold = m->threshold;
@@ -705,7 +700,6 @@ static void score_stride(gd_daemon *d, gd_stream *s, const gait_stride *st, uint
             a->cand[i].distance = m->cand[i].distance;
         }
         r->candidates._length = (uint32_t) m->n;
-        a->matched = 1;
     }
     size_t nd = 0;
     if (gd_engine_deviation(d->engine, st, a->dev, gait_v1_DEVIATIONS_MAX, &nd,
@@ -768,6 +762,17 @@ static void write_result(gd_daemon *d, gd_stream *s, gait_v1_IdentifyResult *r)
 static void enroll_stride(gd_daemon *d, gd_stream *s, const gait_stride *st, uint32_t index,
                           const stride_answer *a, const enroll_tag *tag);
 
+/* Publication time and latency (from the arrival of the stride's last
+ * frame); a revision 0 over the budget counts late. */
+static void stamp(gd_daemon *d, gait_v1_IdentifyResult *r, int64_t arrival_ns)
+{
+    r->published_ns = gd_now_real_ns();
+    int64_t lat = gd_now_mono_ns() - arrival_ns;
+    r->latency_ms = (float) ((double) lat * 1e-6);
+    if (!r->revision && lat > d->cfg.result_latency_ms * 1000000LL)
+        atomic_fetch_add(&d->counters.late_results, 1);
+}
+
 /* A stride's answer goes out: revision 0 at once (final unless the model
  * fit follows), or, for a held stride, revision 1 (final: from here, or
  * from the refiner after the fit); it is audited, and a live enrollment
@@ -779,8 +784,7 @@ static void finish_stride(gd_daemon *d, gd_stream *s, const gait_stride *st, uin
 {
     gait_v1_IdentifyResult *r = &a->r;
     answer_bind(a);
-    if (a->matched)
-        audit_identify(d, s, index, &a->m);
+    audit_identify(d, s, index, &a->m); /* a match only */
     /* A stride that was matched gets a (further) revision after the model
      * fit (refine.c); the others are final now. */
     int refine = d->refiner && a->raw && r->decision != gait_v1_DECISION_REJECTED &&
@@ -789,11 +793,7 @@ static void finish_stride(gd_daemon *d, gd_stream *s, const gait_stride *st, uin
     r->rescored = rescored != 0;
     r->refined = false;
     r->final = !refine;
-    r->published_ns = gd_now_real_ns();
-    int64_t lat = gd_now_mono_ns() - arrival_ns;
-    r->latency_ms = (float) ((double) lat * 1e-6);
-    if (!revision && lat > d->cfg.result_latency_ms * 1000000LL)
-        atomic_fetch_add(&d->counters.late_results, 1);
+    stamp(d, r, arrival_ns);
     /* a held stride's revision 1 with the fit to come is the refiner's */
     if (!(revision && refine))
         write_result(d, s, r);
@@ -841,11 +841,12 @@ static void maybe_settle(gd_daemon *d, gd_stream *s, int end)
 {
     if (!s->n_held)
         return;
-    size_t run = 0;
-    if (!s->kin || gait_kin_stream_body_dims(s->kin, NULL, &run, NULL) != GAIT_OK) {
+    if (!s->kin) {
         settle(d, s, NULL, 0);
         return;
     }
+    size_t run = 0;
+    gait_kin_stream_body_dims(s->kin, NULL, &run, NULL);
     if (gait_kin_stream_n_frames(s->kin) - run != s->held_base) {
         settle(d, s, NULL, 0); /* a new run: the old one's frames are gone */
         return;
@@ -854,8 +855,8 @@ static void maybe_settle(gd_daemon *d, gd_stream *s, int end)
         s->n_held < (size_t) d->cfg.rescore_strides)
         return;
     gait_body_dims dims;
-    int ok = gait_kin_stream_body_dims(s->kin, &dims, NULL, NULL) == GAIT_OK && dims.n_frames > 0;
-    settle(d, s, ok ? &dims : NULL, 0);
+    gait_kin_stream_body_dims(s->kin, &dims, NULL, NULL);
+    settle(d, s, dims.n_frames ? &dims : NULL, 0);
 }
 
 /* Whether the stride about to be answered is held: the stream's first
@@ -865,9 +866,10 @@ static gd_held *hold_slot(gd_daemon *d, gd_stream *s)
     if (!d->cfg.rescore_strides || !d->held_pool || s->settled || !s->kin)
         return NULL;
     maybe_settle(d, s, 0);
-    size_t run = 0;
-    if (s->settled || gait_kin_stream_body_dims(s->kin, NULL, &run, NULL) != GAIT_OK)
+    if (s->settled)
         return NULL;
+    size_t run = 0;
+    gait_kin_stream_body_dims(s->kin, NULL, &run, NULL);
     if (run >= gait_kin_stream_window_frames(s->kin)) {
         /* the buffer is full before the first stride (a walker standing
          * first): the strides carry the dimensions they will keep */
@@ -923,13 +925,8 @@ static void handle_stride(gd_daemon *d, gd_stream *s, const gait_stride *st, int
     pthread_mutex_unlock(&s->lock);
     if (h) {
         /* answered now with the frames so far, final later (settle) */
-        a.r.revision = 0;
-        a.r.final = false;
-        a.r.published_ns = gd_now_real_ns();
-        int64_t lat = gd_now_mono_ns() - arrival_ns;
-        a.r.latency_ms = (float) ((double) lat * 1e-6);
-        if (lat > d->cfg.result_latency_ms * 1000000LL)
-            atomic_fetch_add(&d->counters.late_results, 1);
+        a.r.final = false; /* revision 0, not rescored, not refined: score_stride's zeros */
+        stamp(d, &a.r, arrival_ns);
         write_result(d, s, &a.r);
         h->st = *st;
         h->index = index;

@@ -959,14 +959,21 @@ static void opensim_clusters(const labels *L, int s, int id[9])
     }
 }
 
-/* the clusters of the knee (thigh, shank) and of the ankle (shank, foot)
- * all labelled */
-static int opensim_has(const int id[9], int ankle)
+/* the clusters of the knee (j 0: thigh, shank) or of the ankle (j 1:
+ * shank, foot) all labelled: id + 3 j and id + 3 j + 3 */
+static int opensim_has(const int id[9], int j)
 {
-    for (int q = ankle ? 3 : 0; q < (ankle ? 9 : 6); q++)
+    for (int q = 3 * j; q < 3 * j + 6; q++)
         if (id[q] < 0)
             return 0;
     return 1;
+}
+
+/* the canonical joint of functional centre j (0 knee, 1 ankle) of side s */
+static int opensim_joint(int j, int s)
+{
+    return gait_joint_side(j ? GAIT_JOINT_ANKLE_L : GAIT_JOINT_KNEE_L,
+                           s ? GAIT_SIDE_RIGHT : GAIT_SIDE_LEFT);
 }
 
 static void opensim_functional(const gait_trial *t, const labels *L, gait_kin_joints *J)
@@ -974,13 +981,14 @@ static void opensim_functional(const gait_trial *t, const labels *L, gait_kin_jo
     for (int s = 0; s < 2; s++) {
         int id[9];
         opensim_clusters(L, s, id);
-        gait_side side = s == 0 ? GAIT_SIDE_LEFT : GAIT_SIDE_RIGHT;
-        if (opensim_has(id, 0) &&
-            score_centre(t, id, id + 3, J, gait_joint_side(GAIT_JOINT_KNEE_L, side)) == 0)
-            J->centres.knee[s] = GAIT_CENTRE_FUNCTIONAL;
-        if (opensim_has(id, 1) &&
-            score_centre(t, id + 3, id + 6, J, gait_joint_side(GAIT_JOINT_ANKLE_L, side)) == 0)
-            J->centres.ankle[s] = GAIT_CENTRE_FUNCTIONAL;
+        for (int j = 0; j < 2; j++)
+            if (opensim_has(id, j) &&
+                score_centre(t, id + 3 * j, id + 3 * j + 3, J, opensim_joint(j, s)) == 0) {
+                if (j)
+                    J->centres.ankle[s] = GAIT_CENTRE_FUNCTIONAL;
+                else
+                    J->centres.knee[s] = GAIT_CENTRE_FUNCTIONAL;
+            }
     }
 }
 
@@ -1119,9 +1127,8 @@ struct gait_kin_markers {
      * marker indices) and the functional centres fitted over a calibration
      * trial: [side][0 knee, 1 ankle] */
     int cl[2][9];
-    int fitted[2][2];
+    int fitted[2][2];     /* none before gait_kin_markers_calibrate */
     double r[2][2][6];
-    int calibrated;
 };
 
 int gait_kin_markers_setup(gait_kin_markers **out, const char *const *label, size_t n_markers,
@@ -1228,7 +1235,6 @@ int gait_kin_markers_calibrate(gait_kin_markers *k, const gait_trial *calib, gai
         k->J->centres.knee[sd] = fitted[sd][0] ? GAIT_CENTRE_FUNCTIONAL : GAIT_CENTRE_MARKER;
         k->J->centres.ankle[sd] = fitted[sd][1] ? GAIT_CENTRE_FUNCTIONAL : GAIT_CENTRE_MARKER;
     }
-    k->calibrated = 1;
     return GAIT_OK;
 }
 
@@ -1237,8 +1243,9 @@ int gait_kin_markers_solve(gait_kin_markers *k, const double *xyz, double time_s
 {
     if (!k || !xyz || !out)
         return GAIT_EINVAL;
-    if (k->ms == GAIT_MARKERSET_OPENSIM && !k->calibrated)
-        return GAIT_ESTATE;
+    if (k->ms == GAIT_MARKERSET_OPENSIM &&
+        !(k->fitted[0][0] || k->fitted[0][1] || k->fitted[1][0] || k->fitted[1][1]))
+        return GAIT_ESTATE; /* not calibrated: a calibration fits one at least */
     memcpy(gait_trial_xyz(k->t), xyz, k->n_markers * 3 * sizeof *xyz);
     if (k->ms == GAIT_MARKERSET_PIG || k->ms == GAIT_MARKERSET_OPENSIM)
         pelvis_plan_frame(&k->plan, k->t, 0, k->J->xyz);
@@ -1246,12 +1253,9 @@ int gait_kin_markers_solve(gait_kin_markers *k, const double *xyz, double time_s
         point_set_frame(k->idx, k->t, 0, k->J->xyz);
     for (int sd = 0; k->ms == GAIT_MARKERSET_OPENSIM && sd < 2; sd++)
         for (int j = 0; j < 2; j++)
-            if (k->fitted[sd][j]) {
-                int dst = gait_joint_side(j ? GAIT_JOINT_ANKLE_L : GAIT_JOINT_KNEE_L,
-                                          sd ? GAIT_SIDE_RIGHT : GAIT_SIDE_LEFT);
+            if (k->fitted[sd][j])
                 score_point(k->t, k->cl[sd] + 3 * j, k->cl[sd] + 3 * j + 3, k->r[sd][j], 0,
-                            k->J->xyz + (size_t)dst * 3);
-            }
+                            k->J->xyz + (size_t)opensim_joint(j, sd) * 3);
     k->J->start_time_s = time_s;
     gait_kin_joints_frame(k->J, 0, out);
     return GAIT_OK;

@@ -128,23 +128,30 @@ size_t gait_kin_stream_window_frames(const gait_kin_stream *s)
     return s ? s->cap : 0;
 }
 
-int gait_kin_stream_body_dims(const gait_kin_stream *s, gait_body_dims *out, size_t *run_frames,
-                              gait_error *err)
+/* Body dimensions over the whole buffer of the run, not an analysis
+ * window (a stride or two): the batch takes the whole trial. What the
+ * strides of an analysis carry, and gait_kin_stream_body_dims. */
+static void buffer_dims(const gait_kin_stream *s, gait_body_dims *out)
 {
-    if (!s || (!out && !run_frames))
-        return gait_error_set(err, GAIT_EINVAL, "gait_kin_stream_body_dims: NULL argument");
-    /* the frames analyse_window measures for the strides it emits */
     size_t end = s->n_pushed;
     size_t d0 = end - s->base > s->cap ? end - s->cap : s->base;
-    if (!out) {
-    } else if (end > d0) {
+    if (end > d0) {
         kin_src src = {s->ring, s->cap};
         kin_body_dims(&src, d0, end - d0, out);
     } else {
         kin_body_dims_unknown(out);
     }
+}
+
+int gait_kin_stream_body_dims(const gait_kin_stream *s, gait_body_dims *out, size_t *run_frames,
+                              gait_error *err)
+{
+    if (!s || (!out && !run_frames))
+        return gait_error_set(err, GAIT_EINVAL, "gait_kin_stream_body_dims: NULL argument");
+    if (out)
+        buffer_dims(s, out);
     if (run_frames)
-        *run_frames = end - s->base;
+        *run_frames = s->n_pushed - s->base;
     return GAIT_OK;
 }
 
@@ -372,12 +379,8 @@ static int analyse_window(gait_kin_stream *s, gait_kin_scratch *ws, gait_error *
     size_t n_before = s->n_out;
     int rc = kin_analyse(&s->ctx, &w, stream_emit, s, &e2);
     if (rc == GAIT_OK && s->n_out > n_before) {
-        /* Body dimensions over the whole buffer of the run, not the
-         * analysis window (a stride or two): the batch takes the whole
-         * trial. */
-        size_t d0 = end - s->base > s->cap ? end - s->cap : s->base;
         gait_body_dims dims;
-        kin_body_dims(&src, d0, end - d0, &dims);
+        buffer_dims(s, &dims);
         for (size_t i = n_before; i < s->n_out; i++)
             s->out[i].dims = dims;
     }
