@@ -1,9 +1,10 @@
 /* gait bridge: a live text stream of joint or marker positions
  * (bridgein.h) as one capture stream: the way in for a capture system that
  * gaitid has no DDS publisher for, through a script around the vendor's
- * SDK. Markers become joint centres here, frame by frame (gait_kin_markers),
- * with the subject's measurements and static calibration of the offline
- * commands. */
+ * SDK; or Qualisys Track Manager's own real-time protocol (qtmrt.h), a
+ * stream per measurement. Markers become joint centres here, frame by frame
+ * (gait_kin_markers), with the subject's measurements and static
+ * calibration of the offline commands. */
 #include <errno.h>
 #include <math.h>
 #include <signal.h>
@@ -22,12 +23,14 @@
 #include "commands.h"
 #include "ddsclient.h"
 #include "kinopts.h"
+#include "qtmrt.h"
 #include "replay.h"
 
 static void bridge_help(FILE *f)
 {
     fprintf(f,
             "usage: gait bridge --rate HZ [OPTIONS] [FILE|-]\n"
+            "       gait bridge --qtm HOST[:PORT] [--once] [OPTIONS]\n"
             "Publish a live text stream of joint or marker positions (standard input, or\n"
             "FILE) as one capture stream: StreamInfo, then a Frame per line. A header line\n"
             "names the columns: time (seconds, optional), frame (ignored), and JOINT.x\n"
@@ -52,6 +55,12 @@ static void bridge_help(FILE *f)
             "                   FILE) or as it is read (default for a pipe: a live source\n"
             "                   sets the pace; gaitd refuses frames far above --rate)\n"
             "  --speed X        with --pace, X times the frames' own pace (default 1)\n"
+            "  --qtm HOST[:PORT]  read Qualisys Track Manager's real-time server instead (QTM RT\n"
+            "                   protocol %s, its little-endian port, %d by default): each\n"
+            "                   measurement (a capture, or RT from a file) is a stream of its\n"
+            "                   labelled 3D markers at QTM's frequency and vertical (--up\n"
+            "                   overrides it), the N-th with the id ID-N; until interrupted\n"
+            "  --once           with --qtm: end after the first measurement\n"
             "Marker columns only: the joint centres (Harrington hip unless both leg lengths\n"
             "are given; knee and ankle by Plug-in Gait's chord function with the widths):\n"
             "  --hjc H, --leg-length M[,M], --knee-width M[,M], --ankle-width M[,M],\n"
@@ -66,7 +75,8 @@ static void bridge_help(FILE *f)
             "                   over FILE, a trial of the session with these markers (a\n"
             "                   functional trial, or an earlier walk); required for that set\n"
             "Exit 0 when frames were published, 1 when none was (or the header is wrong),\n"
-            "3 when no gaitd matched within the timeout.\n");
+            "3 when no gaitd matched within the timeout.\n",
+            QRT_VERSION, QRT_PORT);
     gc_common_help(f);
 }
 
@@ -94,6 +104,413 @@ static int parse_up(const char *s, int *axis)
 
 /* The reasons of the first refused lines are printed; the rest counted. */
 #define BRIDGE_SAY_MAX 10
+/* Seconds to wait for QTM: its greeting and answers (a measurement's
+ * packets come whenever QTM measures). */
+#define BRIDGE_QTM_TIMEOUT_S 5.0
+
+/* What one stream's joint centres are computed with: the options, given
+ * once for every stream of the bridge. */
+typedef struct bridge_kin {
+    gait_kin_options ko;
+    gc_static kst;
+    int static_done;           /* the static's and subject file's measurements applied */
+    const char *kin_opt;       /* the first joint centre option given */
+    const char *markers_of;    /* --markers-of: one subject's markers of several */
+    const char *functional;    /* --functional: the OpenSim set's calibration trial */
+    gait_trial *calib;         /* read at the first stream that needs it */
+} bridge_kin;
+
+/* One capture stream: its columns, joint centres and publication. */
+typedef struct bridge_stream {
+    const char *cmd, *name;    /* the command and the source, for messages */
+    const char *path;          /* the input file, for --static auto (NULL: none) */
+    gb_format *fmt;
+    gait_kin_markers *km;
+    int used[GB_MARKERS_MAX], n_used; /* the marker columns of the stream's subject */
+    uint32_t joint_mask;
+    dds_entity_t wf, wi;
+    int open;                  /* its StreamInfo written, not yet disposed */
+    char id[64];
+    double rate, speed;
+    int pace, up;
+    gait_v1_Frame fr;
+    gait_v1_JointPosition jbuf[gait_v1_JOINT_COUNT];
+    double last[gait_v1_JOINT_COUNT * 3];
+    int64_t t0_ns;
+    double wall0, t_first, t_prev;
+    uint64_t seq;
+    unsigned long long sent, werr; /* over the bridge's streams */
+    unsigned long long sent0;      /* sent when this stream began */
+} bridge_stream;
+
+/* The stream's joints: from the columns, or the markers' joint centres
+ * (b->km), fixed for the stream; the joints the legs lack said. A
+ * GAIT_EXIT_* code. */
+static int bridge_joints(bridge_stream *b, bridge_kin *k, int quiet)
+{
+    const char *cmd = b->cmd, *name = b->name;
+    gb_format *fmt = b->fmt;
+    b->joint_mask = fmt->joint_mask;
+    b->n_used = 0;
+    if (fmt->markers) {
+        /* the marker columns' joint centres, fixed now for the stream */
+        if (!k->static_done) {
+            int sr = gc_static_apply(cmd, &k->kst, &k->ko, b->path);
+            if (sr != 0)
+                return sr;
+            k->static_done = 1;
+        }
+        /* Vicon names a subject's markers SUBJECT:LABEL: several subjects
+         * in one header are several walkers, one stream each */
+        const char *lab[GB_MARKERS_MAX];
+        char first[GB_LABEL_MAX] = "", other[GB_LABEL_MAX] = "";
+        for (int i = 0; i < fmt->n_items; i++) {
+            const char *c = strrchr(fmt->label[i], ':');
+            size_t pl = c ? (size_t)(c - fmt->label[i]) : 0;
+            char pre[GB_LABEL_MAX];
+            snprintf(pre, sizeof pre, "%.*s", (int)pl, fmt->label[i]);
+            if (k->markers_of ? !strcmp(pre, k->markers_of) : 1) {
+                b->used[b->n_used] = i;
+                lab[b->n_used++] = fmt->label[i];
+            }
+            /* subjects: the prefixes (an unprefixed label, "*7", is none) */
+            if (pre[0] && !first[0])
+                snprintf(first, sizeof first, "%s", pre);
+            else if (pre[0] && strcmp(pre, first) != 0 && !other[0])
+                snprintf(other, sizeof other, "%s", pre);
+        }
+        if (!k->markers_of && other[0]) {
+            fprintf(stderr,
+                    "gait %s: %s: the marker columns are of several subjects ('%s', '%s', ...): "
+                    "one stream per walker, --markers-of SUBJECT\n",
+                    cmd, name, first, other);
+            return GAIT_EXIT_USAGE;
+        }
+        if (!b->n_used) {
+            fprintf(stderr, "gait %s: %s: no marker column of subject '%s' (%s:LABEL.x)\n", cmd,
+                    name, k->markers_of, k->markers_of);
+            return GAIT_EXIT_USAGE;
+        }
+        gait_error err;
+        gait_error_clear(&err);
+        gait_kin_markers_cleanup(b->km);
+        b->km = NULL;
+        if (gait_kin_markers_setup(&b->km, lab, (size_t)b->n_used, b->rate, &k->ko, &err) !=
+            GAIT_OK) {
+            fprintf(stderr, "gait %s: %s: the %d marker columns: %s\n", cmd, name, b->n_used,
+                    err.msg);
+            return GAIT_EXIT_FAIL;
+        }
+        /* the OpenSim set's functional centres: fitted over a calibration
+         * trial before the first frame */
+        if (gait_kin_markers_set(b->km) == GAIT_MARKERSET_OPENSIM && !k->functional) {
+            fprintf(stderr,
+                    "gait %s: %s: the OpenSim marker set's knee and ankle centres are functional "
+                    "(SCoRE, fitted to the clusters' motion): give --functional FILE, a trial of "
+                    "the session with these markers (a functional trial, or an earlier walk)\n",
+                    cmd, name);
+            return GAIT_EXIT_USAGE;
+        }
+        if (k->functional) {
+            if (gait_kin_markers_set(b->km) != GAIT_MARKERSET_OPENSIM) {
+                fprintf(stderr, "gait %s: %s: --functional applies to the OpenSim marker set, "
+                                "not to the %s set's columns\n",
+                        cmd, name, gait_markerset_name(gait_kin_markers_set(b->km)));
+                return GAIT_EXIT_USAGE;
+            }
+            if ((!k->calib && gait_trial_read(k->functional, &k->calib, &err) != GAIT_OK) ||
+                gait_kin_markers_calibrate(b->km, k->calib, &err) != GAIT_OK) {
+                fprintf(stderr, "gait %s: --functional %s: %s\n", cmd, k->functional, err.msg);
+                return GAIT_EXIT_FAIL;
+            }
+        }
+        unsigned present = gait_kin_markers_present(b->km);
+        b->joint_mask = 0;
+        for (int j = 0; j < GAIT_JOINT_COUNT; j++) {
+            int w = gc_wire_of_kin(j);
+            if (w >= 0 && (present & (1u << j)))
+                b->joint_mask |= 1u << w;
+        }
+        if (!quiet) {
+            const gait_kin_centres *c = gait_kin_markers_centres(b->km);
+            fprintf(stderr,
+                    "gait %s: %d markers, %s set; joint centres: hip %s, knee %s / %s, ankle %s / "
+                    "%s (left / right)\n",
+                    cmd, b->n_used, gait_markerset_name(gait_kin_markers_set(b->km)),
+                    gc_hip_name(c->hip), gc_centre_name(c->knee[0]), gc_centre_name(c->knee[1]),
+                    gc_centre_name(c->ankle[0]), gc_centre_name(c->ankle[1]));
+        }
+    } else if (k->kin_opt || k->markers_of) {
+        fprintf(stderr, "gait %s: %s: the columns are joints; %s applies to marker columns\n", cmd,
+                name, k->kin_opt ? k->kin_opt : "--markers-of");
+        return GAIT_EXIT_USAGE;
+    }
+    static const int legs[] = { gait_v1_JOINT_HIP_L, gait_v1_JOINT_HIP_R, gait_v1_JOINT_KNEE_L,
+                                gait_v1_JOINT_KNEE_R, gait_v1_JOINT_ANKLE_L,
+                                gait_v1_JOINT_ANKLE_R };
+    char lacking[128] = "";
+    for (size_t i = 0; i < sizeof legs / sizeof legs[0]; i++)
+        if (!(b->joint_mask & (1u << legs[i])))
+            snprintf(lacking + strlen(lacking), sizeof lacking - strlen(lacking), " %s",
+                     gait_proto_joint_name((gait_v1_Joint)legs[i]));
+    if (lacking[0] && !quiet)
+        fprintf(stderr, "gait %s: note: no %s for%s: gaitd finds strides from the hips, "
+                        "knees and ankles of both legs\n",
+                cmd, fmt->markers ? "joint centres" : "columns", lacking);
+    return GAIT_EXIT_OK;
+}
+
+/* The stream's StreamInfo, its frame clock reset: 0, or -1 (said). */
+static int bridge_begin(bridge_stream *b, const char *source, const char *subject)
+{
+    gait_v1_StreamInfo si;
+    const char *base = strrchr(b->name, '/');
+    gr_stream_info(&si, b->id, source, base ? base + 1 : b->name, b->rate, b->up, b->joint_mask,
+                   subject);
+    dds_return_t wr = gait_proto_write(b->wi, &gait_v1_StreamInfo_desc, &si);
+    if (wr < 0) {
+        fprintf(stderr, "gait %s: StreamInfo of %s refused: %s\n", b->cmd, b->id,
+                dds_strretcode(wr));
+        return -1;
+    }
+    dds_wait_for_acks(b->wi, DDS_SECS(2));
+    memset(&b->fr, 0, sizeof b->fr);
+    snprintf(b->fr.stream_id, sizeof b->fr.stream_id, "%s", b->id);
+    for (size_t i = 0; i < sizeof b->last / sizeof b->last[0]; i++)
+        b->last[i] = NAN;
+    b->t0_ns = 0;
+    b->wall0 = 0;
+    b->t_first = b->t_prev = NAN;
+    b->seq = 1;
+    b->sent0 = b->sent;
+    b->open = 1;
+    return 0;
+}
+
+/* One frame of the stream: 0 when published (or a write error counted),
+ * -1 when refused (the reason in msg). */
+static int bridge_frame(bridge_stream *b, const gb_row *row, char *msg, size_t cap)
+{
+    if (b->fmt->time_col >= 0 && isfinite(b->t_prev) && !(row->t > b->t_prev)) {
+        snprintf(msg, cap, "time %.6f s is not after the previous frame's %.6f s", row->t,
+                 b->t_prev);
+        return -1;
+    }
+    /* the frame's time: its own, else its number at the rate; the
+     * stream's clock starts at this machine's time of the first one */
+    double t = b->fmt->time_col >= 0 ? row->t : (double)(b->seq - 1) / b->rate;
+    if (b->seq == 1) {
+        b->t0_ns = gc_realtime_ns();
+        b->wall0 = gc_now();
+        b->t_first = t;
+    }
+    if (b->pace) {
+        double wait = (t - b->t_first) / b->speed - (gc_now() - b->wall0);
+        if (wait > 0)
+            gc_sleep(wait);
+    }
+    b->t_prev = row->t;
+    b->fr.seq = b->seq++;
+    b->fr.capture_time_ns = b->t0_ns + (int64_t)llround((t - b->t_first) * 1e9);
+    const double *xyz = &row->xyz[0][0];
+    double wire[gait_v1_JOINT_COUNT][3];
+    if (b->km) {
+        /* the frame's joint centres, in the wire's joints */
+        gait_kin_frame kf;
+        double sub[GB_MARKERS_MAX][3];
+        if (b->n_used != b->fmt->n_items) {
+            /* --markers-of: its subject's columns, in their order */
+            for (int k = 0; k < b->n_used; k++)
+                memcpy(sub[k], row->xyz[b->used[k]], sizeof sub[k]);
+            xyz = &sub[0][0];
+        }
+        if (gait_kin_markers_solve(b->km, xyz, t, &kf) != GAIT_OK)
+            kf.valid = 0; /* not reached: a set that needs a calibration has it */
+        for (int w = 0; w < gait_v1_JOINT_COUNT; w++)
+            wire[w][0] = wire[w][1] = wire[w][2] = NAN;
+        for (int j = 0; j < GAIT_JOINT_COUNT; j++) {
+            int w = gc_wire_of_kin(j);
+            if (w >= 0 && (kf.valid & (1u << j)))
+                memcpy(wire[w], kf.xyz[j], sizeof wire[w]);
+        }
+        xyz = &wire[0][0];
+    }
+    gr_fill_joints(&b->fr, b->jbuf, b->last, b->joint_mask, xyz);
+    if (dds_write(b->wf, &b->fr) < 0)
+        b->werr++;
+    else
+        b->sent++;
+    return 0;
+}
+
+/* The stream has ended: its frames delivered, gaitd finishes it (its last
+ * stride). */
+static void bridge_end(bridge_stream *b)
+{
+    if (!b->open)
+        return;
+    dds_write_flush(b->wf);
+    dds_wait_for_acks(b->wf, DDS_SECS(5));
+    gr_dispose(b->wi, b->id);
+    dds_wait_for_acks(b->wi, DDS_SECS(2));
+    b->open = 0;
+}
+
+/* Live from Qualisys Track Manager (qtmrt.h): each measurement QTM runs
+ * (a capture, or RT from a file) is a stream, its labelled 3D markers the
+ * columns (millimetres, QTM's frequency and vertical), id base for the
+ * first and base-N for the N-th. Until interrupted, or with once the
+ * first measurement's end, or QTM closing. A GAIT_EXIT_* code. */
+static int bridge_qtm(bridge_stream *b, bridge_kin *k, qrt_conn *cp, const char *name,
+                      const char *base_id, int up_given, const char *subject, const char *source,
+                      int once, const gc_opts *o, gb_format *fmt, gb_row *row)
+{
+    const char *cmd = b->cmd;
+    char msg[512];
+    qrt_conn c = *cp;
+    b->name = name;
+    b->path = NULL;
+    int rc = GAIT_EXIT_FAIL, streams = 0, need_params = 1, ended = 0;
+    unsigned long long packets = 0, refused = 0;
+    static qrt_params qp;
+    static qrt_frame qf;
+    while (!stop && !ended) {
+        if (need_params) {
+            /* a new measurement's markers: QTM's parameters now */
+            if (qrt_send(&c, "StreamFrames Stop", msg, sizeof msg) != 0 ||
+                qrt_get_params(&c, BRIDGE_QTM_TIMEOUT_S, &qp, msg, sizeof msg) != 0) {
+                fprintf(stderr, "gait %s: %s: %s\n", cmd, name, msg);
+                break;
+            }
+            if (!(qp.rate_hz > 0)) {
+                fprintf(stderr, "gait %s: %s: the parameters give no frequency\n", cmd, name);
+                break;
+            }
+            memset(fmt, 0, sizeof *fmt);
+            fmt->markers = 1;
+            fmt->time_col = 0; /* QTM's timestamps */
+            fmt->scale = 1e-3;
+            fmt->n_items = qp.n_labels;
+            for (int i = 0; i < qp.n_labels; i++)
+                memcpy(fmt->label[i], qp.label[i], GB_LABEL_MAX);
+            b->rate = qp.rate_hz;
+            if (!up_given && qp.up_axis >= 0)
+                b->up = gait_v1_AXIS_X_POS + 2 * qp.up_axis + (qp.up_sign < 0);
+            int jr = qp.n_labels ? bridge_joints(b, k, o->quiet) : GAIT_EXIT_FAIL;
+            if (!qp.n_labels)
+                fprintf(stderr, "gait %s: %s: no labelled 3D markers in QTM's parameters\n",
+                        cmd, name);
+            if (jr != GAIT_EXIT_OK) {
+                rc = jr;
+                break;
+            }
+            if (qrt_send(&c, "StreamFrames AllFrames 3D", msg, sizeof msg) != 0) {
+                fprintf(stderr, "gait %s: %s: %s\n", cmd, name, msg);
+                break;
+            }
+            need_params = 0;
+        }
+        int type;
+        const uint8_t *body;
+        size_t n;
+        int r = qrt_recv(&c, 1.0, &type, &body, &n, msg, sizeof msg);
+        if (r < 0) {
+            if (!stop)
+                fprintf(stderr, "gait %s: %s: %s\n", cmd, name, msg);
+            break;
+        }
+        if (r == 0)
+            continue; /* waiting for a measurement (or a signal) */
+        if (type == QRT_DATA) {
+            packets++;
+            int pr = qrt_parse_data(body, n, qp.n_labels, &qf, msg, sizeof msg);
+            if (pr == 0) {
+                row->t = 1e-6 * (double)qf.timestamp_us;
+                memcpy(row->xyz, qf.xyz, sizeof qf.xyz[0] * (size_t)qf.n_markers);
+                if (!b->open) {
+                    if (streams == 0)
+                        snprintf(b->id, sizeof b->id, "%s", base_id);
+                    else
+                        snprintf(b->id, sizeof b->id, "%.50s-%d", base_id, streams + 1);
+                    if (bridge_begin(b, source, subject) != 0)
+                        break;
+                    streams++;
+                    if (!o->quiet)
+                        fprintf(stderr, "gait %s: %s: %d markers at %g Hz: stream %s\n", cmd,
+                                name, qp.n_labels, qp.rate_hz, b->id);
+                }
+                if (bridge_frame(b, row, msg, sizeof msg) == 0)
+                    continue;
+            }
+            if (pr > 0)
+                snprintf(msg, sizeof msg, "no labelled 3D markers (StreamFrames asked for 3D)");
+            if (++refused <= BRIDGE_SAY_MAX)
+                fprintf(stderr, "gait %s: %s, frame %u refused: %s%s\n", cmd, name,
+                        n >= 12 ? (unsigned)(body[8] | body[9] << 8 | body[10] << 16 |
+                                             (unsigned)body[11] << 24)
+                                : 0u,
+                        msg, refused == BRIDGE_SAY_MAX ? " (further refusals only counted)" : "");
+            /* markers that the labels no longer describe: QTM's settings
+             * changed, its parameters again */
+            if (strstr(msg, "labels have changed")) {
+                bridge_end(b);
+                need_params = 1;
+            }
+        } else if (type == QRT_NO_MORE_DATA ||
+                   (type == QRT_EVENT && n >= 1 &&
+                    (body[0] == QRT_EV_CAPTURE_STOPPED || body[0] == QRT_EV_RT_FILE_STOPPED))) {
+            /* the measurement has ended: so has its stream */
+            if (b->open) {
+                bridge_end(b);
+                if (!o->quiet)
+                    fprintf(stderr, "gait %s: %s: stream %s ended, %llu frames\n", cmd, name,
+                            b->id, b->sent - b->sent0);
+                ended = once;
+            }
+        } else if (type == QRT_EVENT && n >= 1 &&
+                   (body[0] == QRT_EV_CAPTURE_STARTED || body[0] == QRT_EV_RT_FILE_STARTED ||
+                    body[0] == QRT_EV_CAMERA_SETTINGS_CHANGED)) {
+            bridge_end(b);
+            ended = once && streams > 0;
+            need_params = !ended;
+        } else if (type == QRT_EVENT && n >= 1 &&
+                   (body[0] == QRT_EV_QTM_SHUTTING_DOWN ||
+                    body[0] == QRT_EV_CONNECTION_CLOSED)) {
+            if (!o->quiet)
+                fprintf(stderr, "gait %s: %s: QTM %s\n", cmd, name,
+                        body[0] == QRT_EV_QTM_SHUTTING_DOWN ? "is shutting down"
+                                                            : "closed the measurement's connection");
+            break;
+        } else if (type == QRT_ERROR) {
+            size_t l = strnlen((const char *)body, n);
+            fprintf(stderr, "gait %s: %s: QTM: %.*s\n", cmd, name, (int)(l < 300 ? l : 300),
+                    (const char *)body);
+        }
+    }
+    bridge_end(b);
+    if (stop)
+        (void)qrt_send(&c, "StreamFrames Stop", msg, sizeof msg);
+    *cp = c;
+    if (streams || b->sent)
+        rc = rc == GAIT_EXIT_FAIL ? (b->sent ? GAIT_EXIT_OK : GAIT_EXIT_FAIL) : rc;
+    if (o->json) {
+        printf("{\"stream\":");
+        gc_json_str(stdout, streams ? base_id : "");
+        printf(",\"streams\":%d,\"markers\":%d,\"marker_set\":", streams, b->n_used);
+        if (b->km)
+            gc_json_str(stdout, gait_markerset_name(gait_kin_markers_set(b->km)));
+        else
+            fputs("null", stdout);
+        printf(",\"packets\":%llu,\"frames_sent\":%llu,\"packets_refused\":%llu,"
+               "\"write_errors\":%llu,\"interrupted\":%s}\n",
+               packets, b->sent, refused, b->werr, stop ? "true" : "false");
+    } else if (!o->quiet) {
+        fprintf(stderr, "gait %s: %s: %d streams, %llu frames published, %llu packets refused, "
+                        "%llu write errors%s\n",
+                cmd, name, streams, b->sent, refused, b->werr, stop ? " (interrupted)" : "");
+    }
+    return rc;
+}
 
 int gait_cmd_bridge(int argc, char **argv)
 {
@@ -101,18 +518,14 @@ int gait_cmd_bridge(int argc, char **argv)
     gc_opts o;
     gc_opts_default(&o);
     double rate = 0, scale = 1.0, speed = 1.0;
-    int up = gait_v1_AXIS_Z_POS, pace = -1;
-    const char *path = NULL, *stream_id = NULL, *subject = "", *source = "bridge";
-    gait_kin_options ko;
-    gait_kin_options_default(&ko);
-    gc_static kst;
-    memset(&kst, 0, sizeof kst);
-    const char *kin_opt = NULL; /* the first joint centre option given */
-    gait_kin_markers *km = NULL;
-    const char *markers_of = NULL; /* --markers-of: one subject's markers of several */
-    const char *functional = NULL; /* --functional: the OpenSim set's calibration trial */
-    gait_trial *calib = NULL;
-    int used[GB_MARKERS_MAX], n_used = 0; /* the marker columns of the stream's subject */
+    int up = gait_v1_AXIS_Z_POS, pace = -1, up_given = 0, once = 0;
+    const char *path = NULL, *stream_id = NULL, *subject = "", *source = NULL, *qtm = NULL;
+    const char *server_opt = NULL; /* --rate, --units, --pace ... given with --qtm */
+    static bridge_kin k;
+    static bridge_stream b;
+    memset(&k, 0, sizeof k);
+    memset(&b, 0, sizeof b);
+    gait_kin_options_default(&k.ko);
     int kr;
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i];
@@ -126,9 +539,11 @@ int gait_cmd_bridge(int argc, char **argv)
             bridge_help(stdout);
             return GAIT_EXIT_OK;
         } else if (!strcmp(a, "--rate") && has_val) {
+            server_opt = a;
             if (gc_parse_double(argv[++i], 1, 10000, &rate, "--rate", cmd))
                 return GAIT_EXIT_USAGE;
         } else if (!strcmp(a, "--units") && has_val) {
+            server_opt = a;
             const char *u = argv[++i];
             scale = !strcmp(u, "m") ? 1.0 : !strcmp(u, "mm") ? 1e-3 : !strcmp(u, "cm") ? 1e-2 : NAN;
             if (isnan(scale)) {
@@ -136,6 +551,7 @@ int gait_cmd_bridge(int argc, char **argv)
                 return GAIT_EXIT_USAGE;
             }
         } else if (!strcmp(a, "--up") && has_val) {
+            up_given = 1;
             if (parse_up(argv[++i], &up) != 0) {
                 fprintf(stderr, "gait %s: --up '%s': +x, -x, +y, -y, +z or -z\n", cmd, argv[i]);
                 return GAIT_EXIT_USAGE;
@@ -147,24 +563,31 @@ int gait_cmd_bridge(int argc, char **argv)
         } else if (!strcmp(a, "--source") && has_val) {
             source = argv[++i];
         } else if (!strcmp(a, "--speed") && has_val) {
+            server_opt = a;
             if (gc_parse_double(argv[++i], 0.01, 1000, &speed, "--speed", cmd))
                 return GAIT_EXIT_USAGE;
         } else if (!strcmp(a, "--pace")) {
+            server_opt = a;
             pace = 1;
         } else if (!strcmp(a, "--no-pace")) {
+            server_opt = a;
             pace = 0;
+        } else if (!strcmp(a, "--qtm") && has_val) {
+            qtm = argv[++i];
+        } else if (!strcmp(a, "--once")) {
+            once = 1;
         } else if (!strcmp(a, "--markers-of") && has_val) {
-            markers_of = argv[++i];
+            k.markers_of = argv[++i];
         } else if (!strcmp(a, "--functional") && has_val) {
-            functional = argv[++i];
-            if (!kin_opt)
-                kin_opt = a;
-        } else if ((kr = gc_kin_option(cmd, argc, argv, &i, &ko)) != 0 ||
-                   (kr = gc_static_option(cmd, argc, argv, &i, "--static", &kst)) != 0) {
+            k.functional = argv[++i];
+            if (!k.kin_opt)
+                k.kin_opt = a;
+        } else if ((kr = gc_kin_option(cmd, argc, argv, &i, &k.ko)) != 0 ||
+                   (kr = gc_static_option(cmd, argc, argv, &i, "--static", &k.kst)) != 0) {
             if (kr < 0)
                 return GAIT_EXIT_USAGE;
-            if (!kin_opt)
-                kin_opt = a;
+            if (!k.kin_opt)
+                k.kin_opt = a;
         } else if ((a[0] == '-' && a[1]) || path) {
             fprintf(stderr, "gait %s: unknown option, missing value or second input: %s\n", cmd, a);
             return GAIT_EXIT_USAGE;
@@ -172,29 +595,87 @@ int gait_cmd_bridge(int argc, char **argv)
             path = a;
         }
     }
-    if (rate <= 0) {
+    if (qtm && (path || server_opt)) {
+        fprintf(stderr, "gait %s: --qtm takes the frames, their rate, units and pace from QTM: "
+                        "not %s\n",
+                cmd, path ? path : server_opt);
+        return GAIT_EXIT_USAGE;
+    }
+    if (once && !qtm) {
+        fprintf(stderr, "gait %s: --once applies to --qtm (a file or pipe is one stream)\n", cmd);
+        return GAIT_EXIT_USAGE;
+    }
+    if (rate <= 0 && !qtm) {
         fprintf(stderr, "gait %s: give the capture rate, --rate HZ (see --help)\n", cmd);
         return GAIT_EXIT_USAGE;
     }
-    if (ko.foot_flat || ko.foot_offset_deg[0] != 0 || ko.foot_offset_deg[1] != 0) {
+    if (k.ko.foot_flat || k.ko.foot_offset_deg[0] != 0 || k.ko.foot_offset_deg[1] != 0) {
         fprintf(stderr, "gait %s: --foot-flat and --foot-offset act on a stride's foot angle, "
                         "which gaitd computes: not a stream's\n", cmd);
         return GAIT_EXIT_USAGE;
     }
+    if (!source)
+        source = qtm ? "qtm" : "bridge";
     char id[64];
     if (stream_id)
         snprintf(id, sizeof id, "%s", stream_id);
     else {
         char host[32];
         gc_host_id(host, sizeof host);
-        snprintf(id, sizeof id, "bridge-%s-%ld", host, (long)getpid());
+        snprintf(id, sizeof id, "%s-%s-%ld", qtm ? "qtm" : "bridge", host, (long)getpid());
     }
-    if (!gc_valid_id(id) || (*subject && !gc_valid_id(subject)) || strlen(source) > 63 ||
-        !*source) {
+    /* a QTM stream's id takes -N from its second measurement on */
+    if (!gc_valid_id(id) || (qtm && strlen(id) > 50) || (*subject && !gc_valid_id(subject)) ||
+        strlen(source) > 63 || !*source) {
         fprintf(stderr, "gait %s: invalid --stream-id, --subject or --source\n", cmd);
         return GAIT_EXIT_USAGE;
     }
-    FILE *in = stdin;
+    static gb_format fmt;
+    static gb_row row;
+    b.cmd = cmd;
+    b.fmt = &fmt;
+    b.rate = rate;
+    b.speed = speed;
+    b.up = up;
+    snprintf(b.id, sizeof b.id, "%s", id);
+    int rc = GAIT_EXIT_FAIL;
+    char *line = NULL;
+    FILE *in = NULL;
+    /* no SA_RESTART: a signal ends a read that waits on a silent source */
+    struct sigaction sa;
+    memset(&sa, 0, sizeof sa);
+    sa.sa_handler = on_signal;
+    sigemptyset(&sa.sa_mask);
+    gc_ctx ctx;
+    qrt_conn qc = { .fd = -1 };
+    if (qtm) {
+        /* QTM first: a wrong address is said at once, not after DDS */
+        char host[256], qmsg[512], qname[300];
+        int port;
+        if (qrt_parse_address(qtm, host, sizeof host, &port, qmsg, sizeof qmsg) != 0) {
+            fprintf(stderr, "gait %s: --qtm %s\n", cmd, qmsg);
+            return GAIT_EXIT_USAGE;
+        }
+        if (qrt_connect(&qc, host, port, BRIDGE_QTM_TIMEOUT_S, qmsg, sizeof qmsg) != 0) {
+            fprintf(stderr, "gait %s: QTM at %s: %s\n", cmd, qtm, qmsg);
+            return GAIT_EXIT_FAIL;
+        }
+        if (!o.quiet)
+            fprintf(stderr, "gait %s: connected to QTM at %s:%d (RT protocol %s)\n", cmd, host,
+                    port, QRT_VERSION);
+        snprintf(qname, sizeof qname, "QTM %s:%d", host, port);
+        if (gc_open(&ctx, &o, cmd) != 0)
+            goto done;
+        if ((rc = gr_writers(&ctx, cmd, &b.wf, &b.wi)) != GAIT_EXIT_OK)
+            goto close;
+        sigaction(SIGINT, &sa, NULL);
+        sigaction(SIGTERM, &sa, NULL);
+        signal(SIGPIPE, SIG_IGN);
+        rc = bridge_qtm(&b, &k, &qc, qname, id, up_given, subject, source, once, &o, &fmt, &row);
+        goto close;
+    }
+
+    in = stdin;
     const char *name = "standard input";
     if (path && strcmp(path, "-") != 0) {
         in = fopen(path, "r");
@@ -203,20 +684,19 @@ int gait_cmd_bridge(int argc, char **argv)
             return GAIT_EXIT_NOTFOUND;
         }
         name = path;
+        b.path = path;
     }
+    b.name = name;
     if (pace < 0) {
         struct stat sb;
         pace = fstat(fileno(in), &sb) == 0 && S_ISREG(sb.st_mode);
     }
+    b.pace = pace;
 
-    int rc = GAIT_EXIT_FAIL;
-    char *line = NULL;
     size_t cap = 0;
     ssize_t len;
-    unsigned long long lineno = 0, refused = 0, sent = 0, werr = 0;
+    unsigned long long lineno = 0, refused = 0;
     char msg[512];
-    gb_format fmt;
-    gb_row row;
     /* the header: the first line that is not empty or a comment */
     int have_header = 0;
     while (!have_header && (len = getline(&line, &cap, in)) >= 0) {
@@ -235,239 +715,62 @@ int gait_cmd_bridge(int argc, char **argv)
         goto done;
     }
     fmt.scale = scale;
-    uint32_t joint_mask = fmt.joint_mask;
-    if (fmt.markers) {
-        /* the marker columns' joint centres, fixed now for the stream */
-        int sr = gc_static_apply(cmd, &kst, &ko, path && strcmp(path, "-") != 0 ? path : NULL);
-        if (sr != 0) {
-            rc = sr;
-            goto done;
-        }
-        /* Vicon names a subject's markers SUBJECT:LABEL: several subjects
-         * in one header are several walkers, one stream each */
-        const char *lab[GB_MARKERS_MAX];
-        char first[GB_LABEL_MAX] = "", other[GB_LABEL_MAX] = "";
-        for (int k = 0; k < fmt.n_items; k++) {
-            const char *c = strrchr(fmt.label[k], ':');
-            size_t pl = c ? (size_t)(c - fmt.label[k]) : 0;
-            char pre[GB_LABEL_MAX];
-            snprintf(pre, sizeof pre, "%.*s", (int)pl, fmt.label[k]);
-            if (markers_of ? !strcmp(pre, markers_of) : 1) {
-                used[n_used] = k;
-                lab[n_used++] = fmt.label[k];
-            }
-            /* subjects: the prefixes (an unprefixed label, "*7", is none) */
-            if (pre[0] && !first[0])
-                snprintf(first, sizeof first, "%s", pre);
-            else if (pre[0] && strcmp(pre, first) != 0 && !other[0])
-                snprintf(other, sizeof other, "%s", pre);
-        }
-        if (!markers_of && other[0]) {
-            fprintf(stderr,
-                    "gait %s: %s: the marker columns are of several subjects ('%s', '%s', ...): "
-                    "one stream per walker, --markers-of SUBJECT\n",
-                    cmd, name, first, other);
-            rc = GAIT_EXIT_USAGE;
-            goto done;
-        }
-        if (!n_used) {
-            fprintf(stderr, "gait %s: %s: no marker column of subject '%s' (%s:LABEL.x)\n", cmd,
-                    name, markers_of, markers_of);
-            rc = GAIT_EXIT_USAGE;
-            goto done;
-        }
-        gait_error err;
-        gait_error_clear(&err);
-        if (gait_kin_markers_setup(&km, lab, (size_t)n_used, rate, &ko, &err) != GAIT_OK) {
-            fprintf(stderr, "gait %s: %s: the %d marker columns: %s\n", cmd, name, n_used,
-                    err.msg);
-            goto done;
-        }
-        /* the OpenSim set's functional centres: fitted over a calibration
-         * trial before the first frame */
-        if (gait_kin_markers_set(km) == GAIT_MARKERSET_OPENSIM && !functional) {
-            fprintf(stderr,
-                    "gait %s: %s: the OpenSim marker set's knee and ankle centres are functional "
-                    "(SCoRE, fitted to the clusters' motion): give --functional FILE, a trial of "
-                    "the session with these markers (a functional trial, or an earlier walk)\n",
-                    cmd, name);
-            rc = GAIT_EXIT_USAGE;
-            goto done;
-        }
-        if (functional) {
-            if (gait_kin_markers_set(km) != GAIT_MARKERSET_OPENSIM) {
-                fprintf(stderr, "gait %s: %s: --functional applies to the OpenSim marker set, "
-                                "not to the %s set's columns\n",
-                        cmd, name, gait_markerset_name(gait_kin_markers_set(km)));
-                rc = GAIT_EXIT_USAGE;
-                goto done;
-            }
-            if (gait_trial_read(functional, &calib, &err) != GAIT_OK ||
-                gait_kin_markers_calibrate(km, calib, &err) != GAIT_OK) {
-                fprintf(stderr, "gait %s: --functional %s: %s\n", cmd, functional, err.msg);
-                goto done;
-            }
-        }
-        unsigned present = gait_kin_markers_present(km);
-        joint_mask = 0;
-        for (int j = 0; j < GAIT_JOINT_COUNT; j++) {
-            int w = gc_wire_of_kin(j);
-            if (w >= 0 && (present & (1u << j)))
-                joint_mask |= 1u << w;
-        }
-        if (!o.quiet) {
-            const gait_kin_centres *c = gait_kin_markers_centres(km);
-            fprintf(stderr,
-                    "gait %s: %d markers, %s set; joint centres: hip %s, knee %s / %s, ankle %s / "
-                    "%s (left / right)\n",
-                    cmd, n_used, gait_markerset_name(gait_kin_markers_set(km)),
-                    gc_hip_name(c->hip), gc_centre_name(c->knee[0]), gc_centre_name(c->knee[1]),
-                    gc_centre_name(c->ankle[0]), gc_centre_name(c->ankle[1]));
-        }
-    } else if (kin_opt || markers_of) {
-        fprintf(stderr, "gait %s: %s: the columns are joints; %s applies to marker columns\n", cmd,
-                name, kin_opt ? kin_opt : "--markers-of");
-        rc = GAIT_EXIT_USAGE;
+    int jr = bridge_joints(&b, &k, o.quiet);
+    if (jr != GAIT_EXIT_OK) {
+        rc = jr;
         goto done;
     }
-    static const int legs[] = { gait_v1_JOINT_HIP_L, gait_v1_JOINT_HIP_R, gait_v1_JOINT_KNEE_L,
-                                gait_v1_JOINT_KNEE_R, gait_v1_JOINT_ANKLE_L,
-                                gait_v1_JOINT_ANKLE_R };
-    char lacking[128] = "";
-    for (size_t k = 0; k < sizeof legs / sizeof legs[0]; k++)
-        if (!(joint_mask & (1u << legs[k])))
-            snprintf(lacking + strlen(lacking), sizeof lacking - strlen(lacking), " %s",
-                     gait_proto_joint_name((gait_v1_Joint)legs[k]));
-    if (lacking[0] && !o.quiet)
-        fprintf(stderr, "gait %s: note: no %s for%s: gaitd finds strides from the hips, "
-                        "knees and ankles of both legs\n",
-                cmd, fmt.markers ? "joint centres" : "columns", lacking);
 
-    gc_ctx ctx;
     if (gc_open(&ctx, &o, cmd) != 0)
         goto done;
-    dds_entity_t wf, wi;
-    if ((rc = gr_writers(&ctx, cmd, &wf, &wi)) != GAIT_EXIT_OK)
+    if ((rc = gr_writers(&ctx, cmd, &b.wf, &b.wi)) != GAIT_EXIT_OK)
         goto close;
     rc = GAIT_EXIT_FAIL;
-    gait_v1_StreamInfo si;
-    const char *base = strrchr(name, '/');
-    gr_stream_info(&si, id, source, base ? base + 1 : name, rate, up, joint_mask, subject);
-    dds_return_t wr = gait_proto_write(wi, &gait_v1_StreamInfo_desc, &si);
-    if (wr < 0) {
-        fprintf(stderr, "gait %s: StreamInfo of %s refused: %s\n", cmd, id, dds_strretcode(wr));
+    if (bridge_begin(&b, source, subject) != 0)
         goto close;
-    }
-    dds_wait_for_acks(wi, DDS_SECS(2));
-    /* no SA_RESTART: a signal ends a read that waits on a silent source */
-    struct sigaction sa;
-    memset(&sa, 0, sizeof sa);
-    sa.sa_handler = on_signal;
-    sigemptyset(&sa.sa_mask);
     sigaction(SIGINT, &sa, NULL);
     sigaction(SIGTERM, &sa, NULL);
     signal(SIGPIPE, SIG_IGN);
 
-    gait_v1_Frame fr;
-    memset(&fr, 0, sizeof fr);
-    snprintf(fr.stream_id, sizeof fr.stream_id, "%s", id);
-    gait_v1_JointPosition jbuf[gait_v1_JOINT_COUNT];
-    double last[gait_v1_JOINT_COUNT * 3], wire[gait_v1_JOINT_COUNT][3];
-    for (size_t k = 0; k < sizeof last / sizeof last[0]; k++)
-        last[k] = NAN;
-    int64_t t0_ns = 0;
-    double wall0 = 0, t_first = NAN, t_prev = NAN;
-    uint64_t seq = 1;
     while (!stop && (len = getline(&line, &cap, in)) >= 0) {
         lineno++;
         if (gb_skip(line, (size_t)len))
             continue;
-        int bad = gb_row_parse(&fmt, line, (size_t)len, &row, msg, sizeof msg) != 0;
-        if (!bad && fmt.time_col >= 0 && isfinite(t_prev) && !(row.t > t_prev)) {
-            snprintf(msg, sizeof msg, "time %.6f s is not after the previous frame's %.6f s",
-                     row.t, t_prev);
-            bad = 1;
-        }
-        if (bad) {
+        if (gb_row_parse(&fmt, line, (size_t)len, &row, msg, sizeof msg) != 0 ||
+            bridge_frame(&b, &row, msg, sizeof msg) != 0) {
             if (++refused <= BRIDGE_SAY_MAX)
                 fprintf(stderr, "gait %s: %s, line %llu refused: %s%s\n", cmd, name, lineno, msg,
                         refused == BRIDGE_SAY_MAX ? " (further refusals only counted)" : "");
             continue;
         }
-        /* the frame's time: its own, else its number at the rate; the
-         * stream's clock starts at this machine's time of the first one */
-        double t = fmt.time_col >= 0 ? row.t : (double)(seq - 1) / rate;
-        if (seq == 1) {
-            t0_ns = gc_realtime_ns();
-            wall0 = gc_now();
-            t_first = t;
-        }
-        if (pace) {
-            double wait = (t - t_first) / speed - (gc_now() - wall0);
-            if (wait > 0)
-                gc_sleep(wait);
-        }
-        t_prev = row.t;
-        fr.seq = seq++;
-        fr.capture_time_ns = t0_ns + (int64_t)llround((t - t_first) * 1e9);
-        const double *xyz = &row.xyz[0][0];
-        if (km) {
-            /* the frame's joint centres, in the wire's joints */
-            gait_kin_frame kf;
-            double sub[GB_MARKERS_MAX][3];
-            if (n_used != fmt.n_items) {
-                /* --markers-of: its subject's columns, in their order */
-                for (int k = 0; k < n_used; k++)
-                    memcpy(sub[k], row.xyz[used[k]], sizeof sub[k]);
-                xyz = &sub[0][0];
-            }
-            if (gait_kin_markers_solve(km, xyz, t, &kf) != GAIT_OK)
-                kf.valid = 0; /* not reached: a set that needs a calibration has it */
-            for (int w = 0; w < gait_v1_JOINT_COUNT; w++)
-                wire[w][0] = wire[w][1] = wire[w][2] = NAN;
-            for (int j = 0; j < GAIT_JOINT_COUNT; j++) {
-                int w = gc_wire_of_kin(j);
-                if (w >= 0 && (kf.valid & (1u << j)))
-                    memcpy(wire[w], kf.xyz[j], sizeof wire[w]);
-            }
-            xyz = &wire[0][0];
-        }
-        gr_fill_joints(&fr, jbuf, last, joint_mask, xyz);
-        if (dds_write(wf, &fr) < 0)
-            werr++;
-        else
-            sent++;
     }
     if (ferror(in) && !stop)
         fprintf(stderr, "gait %s: %s, after line %llu: %s\n", cmd, name, lineno, strerror(errno));
-    dds_write_flush(wf);
-    dds_wait_for_acks(wf, DDS_SECS(5));
-    /* the stream has ended: gaitd finishes it (its last stride) */
-    gr_dispose(wi, id);
-    dds_wait_for_acks(wi, DDS_SECS(2));
-    rc = sent ? GAIT_EXIT_OK : GAIT_EXIT_FAIL;
+    bridge_end(&b);
+    rc = b.sent ? GAIT_EXIT_OK : GAIT_EXIT_FAIL;
     if (o.json) {
         printf("{\"stream\":");
         gc_json_str(stdout, id);
-        printf(",\"markers\":%d,\"marker_set\":", fmt.markers ? n_used : 0);
-        if (km)
-            gc_json_str(stdout, gait_markerset_name(gait_kin_markers_set(km)));
+        printf(",\"markers\":%d,\"marker_set\":", fmt.markers ? b.n_used : 0);
+        if (b.km)
+            gc_json_str(stdout, gait_markerset_name(gait_kin_markers_set(b.km)));
         else
             fputs("null", stdout);
         printf(",\"lines\":%llu,\"frames_sent\":%llu,\"lines_refused\":%llu,\"write_errors\":%llu,"
                "\"interrupted\":%s}\n",
-               lineno, sent, refused, werr, stop ? "true" : "false");
+               lineno, b.sent, refused, b.werr, stop ? "true" : "false");
     } else if (!o.quiet) {
         fprintf(stderr, "gait %s: %s: %llu frames published, %llu lines refused, %llu write errors%s\n",
-                cmd, id, sent, refused, werr, stop ? " (interrupted)" : "");
+                cmd, id, b.sent, refused, b.werr, stop ? " (interrupted)" : "");
     }
 close:
     gc_close(&ctx);
 done:
-    gait_kin_markers_cleanup(km);
-    gait_trial_free(calib);
+    qrt_close(&qc);
+    gait_kin_markers_cleanup(b.km);
+    gait_trial_free(k.calib);
     free(line);
-    if (in != stdin)
+    if (in && in != stdin)
         fclose(in);
     return rc;
 }

@@ -16,6 +16,7 @@ gait_client_srcs = files(
   'cmd_replay.c',
   'cmd_bridge.c',
   'bridgein.c',    # the text stream of `gait bridge` (also in its unit test and fuzz target)
+  'qtmrt.c',       # QTM's real-time protocol, `gait bridge --qtm` (also in its unit test and fuzz target)
   'cmd_demo.c',
   'ddsclient.c',   # shared DDS plumbing of the daemon commands, replay, demo
   'replay.c',      # the frame publisher behind `gait replay` and `gait demo`
@@ -34,5 +35,5 @@ gait_client_inc = include_directories('.')
 
 gait_exe = executable('gait', gait_client_srcs,
   c_args : gait_client_args,
-  dependencies : [gaitcore_dep, gaitproto_dep, gaitwire_dep, thread_dep],
+  dependencies : [gaitcore_dep, gaitproto_dep, gaitwire_dep, thread_dep, xml_dep],
   install : true)

@@ -3,7 +3,7 @@
 # calibration, live marker streams (stream = batch), three of gaitd's
 # inputs (a capture system's StreamInfo and Frames, a client's
 # StrideRecord, the configuration), on the daemon's own code (gaitd_lib),
-# and the text stream of `gait bridge`.
+# the text stream of `gait bridge` and what a QTM real-time server sends it.
 #   -Dfuzzing=true  (clang): built with -fsanitize=fuzzer; run them by hand,
 #                   e.g. ./fuzz_c3d -max_total_time=600 corpus/
 #   -Dfuzzing=false (default): linked with driver.c, which replays the
@@ -19,6 +19,7 @@ fuzz_daemon_targets = [
   ['strides', [], [gaitd_dep]],
   ['config', [], [gaitd_dep]],
   ['bridge', [meson.project_source_root() / 'clients' / 'bridgein.c'], [gaitproto_dep]],
+  ['qtm', [meson.project_source_root() / 'clients' / 'qtmrt.c'], [gaitproto_dep, xml_dep]],
 ]
 if get_option('fuzzing')
   if cc.get_id() != 'clang'

@@ -3,11 +3,11 @@
 # Each test is a C program (harness: proc.c starts gaitd as a child with a
 # temporary state directory, waits for sd_notify READY=1 / DaemonStatus,
 # kills it by PID at exit or on any failure; ithelp.c: DDS helpers on the
-# client's plumbing) run as `test gaitd gait domain`. CYCLONEDDS_URI comes
+# client's plumbing; qtmfake.c: a QTM real-time server on 127.0.0.1) run as `test gaitd gait domain`. CYCLONEDDS_URI comes
 # from test_env (deploy/cyclonedds/loopback.xml).
 if is_variable('gaitd_exe')
   it_lib = static_library('gait_it',
-    files('proc.c', 'ithelp.c') + gait_ddsclient_srcs,
+    files('proc.c', 'ithelp.c', 'qtmfake.c') + gait_ddsclient_srcs,
     c_args : gait_client_args,
     include_directories : [gait_client_inc],
     dependencies : [gaitcore_dep, gaitproto_dep, gaitwire_dep, thread_dep])
@@ -33,6 +33,7 @@ if is_variable('gaitd_exe')
     ['bridge_markers', 'it_bridge_markers.c', 76, 150, []],
     ['live_batch', 'it_live_batch.c', 77, 200, []],
     ['live_rescore', 'it_live_rescore.c', 78, 300, []],
+    ['bridge_qtm', 'it_bridge_qtm.c', 79, 240, []],
   ]
   foreach t : it_tests
     exe = executable('it_' + t[0], t[1],

@@ -12,3 +12,10 @@ test('cli_bridgein', executable('test_bridgein',
     include_directories : [gait_client_inc],
     dependencies : [cmocka_dep, gaitproto_dep, m_dep]),
   env : test_env, suite : ['unit', 'clients'], timeout : 30)
+# QTM's real-time protocol (clients/qtmrt.c): parameters, data packets,
+# framing, parsed alone
+test('cli_qtmrt', executable('test_qtmrt',
+    'test_qtmrt.c', meson.project_source_root() / 'clients' / 'qtmrt.c',
+    include_directories : [gait_client_inc],
+    dependencies : [cmocka_dep, gaitproto_dep, xml_dep, m_dep]),
+  env : test_env, suite : ['unit', 'clients'], timeout : 30)

@@ -1,0 +1,576 @@
+/* QTM RT protocol, the client side of `gait bridge --qtm` (qtmrt.h).
+ * Written from the protocol's description (Qualisys's QTM RT protocol
+ * documentation, version 1.x); the parameters' XML through libxml2. */
+#define _POSIX_C_SOURCE 200809L
+#include "qtmrt.h"
+
+#include <errno.h>
+#include <fcntl.h>
+#include <math.h>
+#include <netdb.h>
+#include <poll.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <strings.h>
+#include <sys/socket.h>
+#include <time.h>
+#include <unistd.h>
+
+#include <libxml/parser.h>
+#include <libxml/tree.h>
+
+static uint32_t le32(const uint8_t *p)
+{
+    return (uint32_t)p[0] | (uint32_t)p[1] << 8 | (uint32_t)p[2] << 16 | (uint32_t)p[3] << 24;
+}
+
+static uint16_t le16(const uint8_t *p)
+{
+    return (uint16_t)(p[0] | p[1] << 8);
+}
+
+static float lef32(const uint8_t *p)
+{
+    uint32_t u = le32(p);
+    float f;
+    memcpy(&f, &u, sizeof f);
+    return f;
+}
+
+/* ---- parameters ---------------------------------------------------------- */
+
+static void xml_quiet(void *user, const char *m, ...)
+{
+    (void)user;
+    (void)m;
+}
+
+static void xml_quiet_structured(void *user, xmlErrorPtr e)
+{
+    (void)user;
+    (void)e;
+}
+
+static const xmlNode *child(const xmlNode *n, const char *name)
+{
+    for (const xmlNode *c = n ? n->children : NULL; c; c = c->next)
+        if (c->type == XML_ELEMENT_NODE && !xmlStrcmp(c->name, BAD_CAST name))
+            return c;
+    return NULL;
+}
+
+/* An element's text, trimmed, into out: its length, or -1 when it does not
+ * fit (or the element has none). */
+static int text_of(const xmlNode *n, char *out, size_t cap)
+{
+    if (!n)
+        return -1;
+    xmlChar *s = xmlNodeGetContent(n);
+    if (!s)
+        return -1;
+    const char *a = (const char *)s;
+    while (*a == ' ' || *a == '\t' || *a == '\r' || *a == '\n')
+        a++;
+    size_t m = strlen(a);
+    while (m && (a[m - 1] == ' ' || a[m - 1] == '\t' || a[m - 1] == '\r' || a[m - 1] == '\n'))
+        m--;
+    int r = -1;
+    if (m < cap) {
+        memcpy(out, a, m);
+        out[m] = '\0';
+        r = (int)m;
+    }
+    xmlFree(s);
+    return r;
+}
+
+int qrt_parse_params(const char *xml, size_t n, qrt_params *p, char *msg, size_t cap)
+{
+    /* the packet's NUL terminator (and any padding after it) is not XML */
+    size_t len = strnlen(xml, n);
+    if (len > 0x7fffffff) {
+        snprintf(msg, cap, "parameters of %zu bytes: too large", len);
+        return -1;
+    }
+    xmlGenericErrorFunc old_g = xmlGenericError;
+    void *old_gc = xmlGenericErrorContext;
+    xmlStructuredErrorFunc old_s = xmlStructuredError;
+    void *old_sc = xmlStructuredErrorContext;
+    xmlSetGenericErrorFunc(NULL, xml_quiet);
+    xmlSetStructuredErrorFunc(NULL, xml_quiet_structured);
+    int rc = -1;
+    /* 16 kB of labels: off the stack */
+    qrt_params *w = malloc(sizeof *w);
+    /* no network, no entities, no DTD: the server's data only */
+    xmlDocPtr doc = w ? xmlReadMemory(xml, (int)len, "QTM parameters", NULL,
+                                      XML_PARSE_NONET | XML_PARSE_NOERROR | XML_PARSE_NOWARNING)
+                      : NULL;
+    if (!w) {
+        snprintf(msg, cap, "out of memory");
+        goto out;
+    }
+    if (!doc) {
+        const xmlError *xe = xmlGetLastError();
+        snprintf(msg, cap, "parameters not XML: %s", xe && xe->message ? xe->message : "");
+        size_t m = strlen(msg);
+        while (m && (msg[m - 1] == '\n' || msg[m - 1] == ' ' || msg[m - 1] == ':'))
+            msg[--m] = '\0';
+        goto out;
+    }
+    memset(w, 0, sizeof *w);
+    w->rate_hz = NAN;
+    w->up_axis = -1;
+    w->up_sign = 1;
+    const xmlNode *root = xmlDocGetRootElement(doc);
+    if (!root || xmlStrncmp(root->name, BAD_CAST "QTM_Parameters", 14) != 0) {
+        snprintf(msg, cap, "parameters: the root element is <%s>, not <QTM_Parameters_Ver_...>",
+                 root ? (const char *)root->name : "");
+        goto out;
+    }
+    char v[GB_LABEL_MAX];
+    const xmlNode *gen = child(root, "General");
+    if (gen && text_of(child(gen, "Frequency"), v, sizeof v) > 0) {
+        char *e;
+        double f = strtod(v, &e);
+        if (*e || !(f > 0 && f <= 1e5)) {
+            snprintf(msg, cap, "parameters: General/Frequency '%s' is no rate in (0, 100000] Hz",
+                     v);
+            goto out;
+        }
+        w->rate_hz = f;
+    }
+    const xmlNode *d3 = child(root, "The_3D");
+    if (!d3) {
+        snprintf(msg, cap, "parameters: no The_3D element (QTM sent no 3D settings)");
+        goto out;
+    }
+    if (text_of(child(d3, "AxisUpwards"), v, sizeof v) > 0) {
+        /* "+Z", "-Y", ... */
+        const char *a = v;
+        int sign = 1;
+        if (*a == '+' || *a == '-')
+            sign = *a++ == '-' ? -1 : 1;
+        int ax = (a[0] | 0x20) - 'x';
+        if (a[0] == '\0' || a[1] != '\0' || ax < 0 || ax > 2) {
+            snprintf(msg, cap, "parameters: The_3D/AxisUpwards '%s' is none of +X ... -Z", v);
+            goto out;
+        }
+        w->up_axis = ax;
+        w->up_sign = sign;
+    }
+    long declared = -1;
+    if (text_of(child(d3, "Labels"), v, sizeof v) > 0) {
+        char *e;
+        declared = strtol(v, &e, 10);
+        if (*e || declared < 0) {
+            snprintf(msg, cap, "parameters: The_3D/Labels '%s' is no count", v);
+            goto out;
+        }
+    }
+    for (const xmlNode *c = d3->children; c; c = c->next) {
+        if (c->type != XML_ELEMENT_NODE || xmlStrcmp(c->name, BAD_CAST "Label") != 0)
+            continue;
+        if (w->n_labels == GB_MARKERS_MAX) {
+            snprintf(msg, cap, "parameters: more than %d labelled markers", GB_MARKERS_MAX);
+            goto out;
+        }
+        const xmlNode *nm = child(c, "Name");
+        int l = text_of(nm, w->label[w->n_labels], GB_LABEL_MAX);
+        if (l < 0 && nm) {
+            snprintf(msg, cap, "parameters: label %d: a name of %d bytes or more", w->n_labels + 1,
+                     GB_LABEL_MAX);
+            goto out;
+        }
+        /* the data's markers come in the labels' order: one without a
+         * name still holds its place */
+        if (l <= 0)
+            snprintf(w->label[w->n_labels], GB_LABEL_MAX, "*%d", w->n_labels);
+        w->n_labels++;
+    }
+    if (declared >= 0 && declared != w->n_labels) {
+        snprintf(msg, cap, "parameters: The_3D/Labels says %ld, %d Label elements follow",
+                 declared, w->n_labels);
+        goto out;
+    }
+    *p = *w;
+    rc = 0;
+out:
+    xmlFreeDoc(doc);
+    free(w);
+    xmlSetGenericErrorFunc(old_gc, old_g);
+    xmlSetStructuredErrorFunc(old_sc, old_s);
+    return rc;
+}
+
+/* ---- data ---------------------------------------------------------------- */
+
+enum { COMP_3D = 1, COMP_3D_NO_LABELS = 2, COMP_3D_RES = 9, COMP_3D_NO_LABELS_RES = 10 };
+
+int qrt_parse_data(const uint8_t *body, size_t n, int n_labels, qrt_frame *f, char *msg,
+                   size_t cap)
+{
+    /* i64 timestamp (us), u32 frame number, u32 component count */
+    if (n < 16) {
+        snprintf(msg, cap, "data packet of %zu bytes: shorter than its header (16)", n);
+        return -1;
+    }
+    uint64_t ts = (uint64_t)le32(body) | (uint64_t)le32(body + 4) << 32;
+    uint32_t count = le32(body + 12);
+    size_t at = 16;
+    int unlabelled = 0;
+    for (uint32_t k = 0; k < count; k++) {
+        if (n - at < 8) {
+            snprintf(msg, cap, "data packet: component %u of %u starts past its end", k + 1,
+                     count);
+            return -1;
+        }
+        uint32_t size = le32(body + at), type = le32(body + at + 4);
+        if (size < 8 || size > n - at) {
+            snprintf(msg, cap, "data packet: component %u (type %u) of %u bytes overruns the "
+                     "packet's %zu",
+                     k + 1, type, size, n - at);
+            return -1;
+        }
+        if (type == COMP_3D_NO_LABELS || type == COMP_3D_NO_LABELS_RES)
+            unlabelled = 1;
+        if (type != COMP_3D && type != COMP_3D_RES) {
+            at += size;
+            continue;
+        }
+        /* u32 marker count, u16 2D drop rate, u16 2D out-of-sync rate, then
+         * f32 x y z (mm) per marker, and f32 residual with type 9 */
+        const uint8_t *c = body + at + 8;
+        size_t cn = size - 8, stride = type == COMP_3D ? 12 : 16;
+        if (cn < 8) {
+            snprintf(msg, cap, "data packet: 3D component of %u bytes: no marker count", size);
+            return -1;
+        }
+        uint32_t m = le32(c);
+        if (m != (uint32_t)n_labels) {
+            snprintf(msg, cap, "data packet: %u markers, the parameters label %d (the labels "
+                     "have changed)",
+                     m, n_labels);
+            return -1;
+        }
+        if ((cn - 8) / stride < m) {
+            snprintf(msg, cap, "data packet: %u markers do not fit the 3D component's %u bytes",
+                     m, size);
+            return -1;
+        }
+        (void)le16(c + 4); /* drop rates: QTM's 2D statistics, not the 3D data's */
+        c += 8;
+        for (uint32_t i = 0; i < m; i++, c += stride)
+            for (int a = 0; a < 3; a++) {
+                float v = lef32(c + 4 * a);
+                f->xyz[i][a] = isfinite(v) ? (double)v * 1e-3 : NAN;
+            }
+        f->timestamp_us = (int64_t)ts;
+        f->number = le32(body + 8);
+        f->n_markers = (int)m;
+        return 0;
+    }
+    if (unlabelled) {
+        snprintf(msg, cap, "data packet: unlabelled 3D markers only (identify the markers in "
+                 "QTM: an AIM model)");
+        return -1;
+    }
+    return 1;
+}
+
+/* ---- connection ---------------------------------------------------------- */
+
+int qrt_parse_address(const char *s, char *host, size_t host_cap, int *port, char *msg,
+                      size_t cap)
+{
+    const char *colon, *h = s;
+    size_t hl;
+    if (*s == '[') {
+        const char *e = strchr(s, ']');
+        if (!e || (e[1] && e[1] != ':')) {
+            snprintf(msg, cap, "'%s': [IPv6]:PORT", s);
+            return -1;
+        }
+        h = s + 1;
+        hl = (size_t)(e - h);
+        colon = e[1] ? e + 1 : NULL;
+    } else {
+        colon = strchr(s, ':');
+        if (colon && strchr(colon + 1, ':')) /* a bare IPv6 address */
+            colon = NULL;
+        hl = colon ? (size_t)(colon - s) : strlen(s);
+    }
+    if (hl == 0 || hl >= host_cap) {
+        snprintf(msg, cap, "'%s': no host, or a host name too long", s);
+        return -1;
+    }
+    long pv = QRT_PORT;
+    if (colon) {
+        char *e;
+        pv = strtol(colon + 1, &e, 10);
+        if (!colon[1] || *e || pv < 1 || pv > 65535) {
+            snprintf(msg, cap, "'%s': the port must be 1 to 65535", s);
+            return -1;
+        }
+    }
+    memcpy(host, h, hl);
+    host[hl] = '\0';
+    *port = (int)pv;
+    return 0;
+}
+
+static double mono(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+static int poll_ms(double left_s)
+{
+    return left_s <= 0 ? 0 : left_s > 3600 ? 3600000 : (int)ceil(left_s * 1e3);
+}
+
+void qrt_close(qrt_conn *c)
+{
+    if (c->fd >= 0)
+        close(c->fd);
+    c->fd = -1;
+    free(c->buf);
+    c->buf = NULL;
+    c->cap = c->have = c->used = 0;
+}
+
+int qrt_send(qrt_conn *c, const char *text, char *msg, size_t cap)
+{
+    size_t len = strlen(text) + 1, total = 8 + len;
+    uint8_t pk[512];
+    if (total > sizeof pk) {
+        snprintf(msg, cap, "command '%.40s...' too long", text);
+        return -1;
+    }
+    for (int i = 0; i < 4; i++) {
+        pk[i] = (uint8_t)(total >> 8 * i);
+        pk[4 + i] = (uint8_t)((unsigned)QRT_COMMAND >> 8 * i);
+    }
+    memcpy(pk + 8, text, len);
+    for (size_t off = 0; off < total;) {
+        ssize_t w = send(c->fd, pk + off, total - off, MSG_NOSIGNAL);
+        if (w < 0 && errno == EINTR)
+            continue;
+        if (w <= 0) {
+            snprintf(msg, cap, "sending '%s': %s", text, strerror(errno));
+            return -1;
+        }
+        off += (size_t)w;
+    }
+    return 0;
+}
+
+int qrt_recv(qrt_conn *c, double timeout_s, int *type, const uint8_t **body, size_t *n,
+             char *msg, size_t cap)
+{
+    if (c->used) {
+        memmove(c->buf, c->buf + c->used, c->have - c->used);
+        c->have -= c->used;
+        c->used = 0;
+    }
+    double deadline = mono() + timeout_s;
+    for (;;) {
+        if (c->have >= 8) {
+            uint32_t size = le32(c->buf);
+            if (size < 8 || size > QRT_PACKET_MAX) {
+                uint32_t be = (uint32_t)c->buf[0] << 24 | (uint32_t)c->buf[1] << 16 |
+                              (uint32_t)c->buf[2] << 8 | c->buf[3];
+                if (be >= 8 && be <= QRT_PACKET_MAX)
+                    snprintf(msg, cap, "the server speaks big endian: connect to QTM's "
+                             "little-endian port (%d by default)", QRT_PORT);
+                else
+                    snprintf(msg, cap, "a packet of %u bytes (type %u): not QTM RT", size,
+                             le32(c->buf + 4));
+                return -1;
+            }
+            if (c->have >= size) {
+                *type = (int)le32(c->buf + 4);
+                *body = c->buf + 8;
+                *n = size - 8;
+                c->used = size;
+                return 1;
+            }
+            if (size > c->cap) {
+                uint8_t *nb = realloc(c->buf, size);
+                if (!nb) {
+                    snprintf(msg, cap, "out of memory for a packet of %u bytes", size);
+                    return -1;
+                }
+                c->buf = nb;
+                c->cap = size;
+            }
+        }
+        struct pollfd pf = { .fd = c->fd, .events = POLLIN };
+        int pr = poll(&pf, 1, poll_ms(deadline - mono()));
+        if (pr < 0 && errno == EINTR)
+            return 0;
+        if (pr < 0) {
+            snprintf(msg, cap, "poll: %s", strerror(errno));
+            return -1;
+        }
+        if (pr == 0)
+            return 0;
+        ssize_t r = recv(c->fd, c->buf + c->have, c->cap - c->have, 0);
+        if (r < 0 && (errno == EINTR || errno == EAGAIN || errno == EWOULDBLOCK))
+            continue;
+        if (r < 0) {
+            snprintf(msg, cap, "receive: %s", strerror(errno));
+            return -1;
+        }
+        if (r == 0) {
+            snprintf(msg, cap, "the server closed the connection%s",
+                     c->have ? " in the middle of a packet" : "");
+            return -1;
+        }
+        c->have += (size_t)r;
+    }
+}
+
+/* The answer to a command: the next Command or Error packet (events and
+ * data in between are skipped: a measurement may run). 0 with the text
+ * (NUL-terminated within the packet) in out, -1 with the reason. */
+static int answer(qrt_conn *c, double timeout_s, char *out, size_t out_cap,
+                  char *msg, size_t cap)
+{
+    double deadline = mono() + timeout_s;
+    for (;;) {
+        int type;
+        const uint8_t *b;
+        size_t n;
+        double left = deadline - mono();
+        int r = left > 0 ? qrt_recv(c, left, &type, &b, &n, msg, cap) : 0;
+        if (r < 0)
+            return -1;
+        if (r == 0) {
+            if (mono() < deadline)
+                continue; /* a signal: the wait goes on (connect is short) */
+            snprintf(msg, cap, "no answer within %.0f s", timeout_s);
+            return -1;
+        }
+        size_t l = strnlen((const char *)b, n);
+        if (type == QRT_ERROR) {
+            snprintf(msg, cap, "QTM: %.*s", (int)(l < 300 ? l : 300), (const char *)b);
+            return -1;
+        }
+        if (type == QRT_COMMAND) {
+            snprintf(out, out_cap, "%.*s", (int)l, (const char *)b);
+            return 0;
+        }
+    }
+}
+
+int qrt_connect(qrt_conn *c, const char *host, int port, double timeout_s, char *msg, size_t cap)
+{
+    memset(c, 0, sizeof *c);
+    c->fd = -1;
+    char ps[16];
+    snprintf(ps, sizeof ps, "%d", port);
+    struct addrinfo hints, *ai = NULL;
+    memset(&hints, 0, sizeof hints);
+    hints.ai_socktype = SOCK_STREAM;
+    int g = getaddrinfo(host, ps, &hints, &ai);
+    if (g != 0) {
+        snprintf(msg, cap, "%s: %s", host, gai_strerror(g));
+        return -1;
+    }
+    double deadline = mono() + timeout_s;
+    snprintf(msg, cap, "%s:%d: no address", host, port);
+    for (struct addrinfo *a = ai; a && c->fd < 0; a = a->ai_next) {
+        int fd = socket(a->ai_family, a->ai_socktype | SOCK_CLOEXEC, a->ai_protocol);
+        if (fd < 0)
+            continue;
+        int fl = fcntl(fd, F_GETFL);
+        fcntl(fd, F_SETFL, fl | O_NONBLOCK);
+        int r = connect(fd, a->ai_addr, a->ai_addrlen), e = errno;
+        if (r < 0 && e == EINPROGRESS) {
+            struct pollfd pf = { .fd = fd, .events = POLLOUT };
+            int pr;
+            do
+                pr = poll(&pf, 1, poll_ms(deadline - mono()));
+            while (pr < 0 && errno == EINTR && mono() < deadline);
+            socklen_t sl = sizeof e;
+            if (pr > 0 && getsockopt(fd, SOL_SOCKET, SO_ERROR, &e, &sl) == 0)
+                r = e ? -1 : 0;
+            else
+                e = pr == 0 ? ETIMEDOUT : errno;
+        }
+        if (r == 0) {
+            fcntl(fd, F_SETFL, fl);
+            c->fd = fd;
+        } else {
+            snprintf(msg, cap, "%s:%d: %s", host, port, strerror(e));
+            close(fd);
+        }
+    }
+    freeaddrinfo(ai);
+    if (c->fd < 0)
+        return -1;
+    c->cap = 64 * 1024;
+    c->buf = malloc(c->cap);
+    if (!c->buf) {
+        snprintf(msg, cap, "out of memory");
+        qrt_close(c);
+        return -1;
+    }
+    char text[256], why[300];
+    double left = deadline - mono();
+    if (answer(c, left > 1 ? left : 1, text, sizeof text, why, sizeof why) != 0) {
+        snprintf(msg, cap, "%s:%d: no QTM greeting: %s", host, port, why);
+        qrt_close(c);
+        return -1;
+    }
+    if (strncasecmp(text, "QTM RT Interface connected", 26) != 0) {
+        snprintf(msg, cap, "%s:%d: greeted with '%.80s', not QTM RT's", host, port, text);
+        qrt_close(c);
+        return -1;
+    }
+    left = deadline - mono();
+    if (qrt_send(c, "Version " QRT_VERSION, why, sizeof why) != 0 ||
+        answer(c, left > 1 ? left : 1, text, sizeof text, why, sizeof why) != 0 ||
+        strncasecmp(text, "Version set to", 14) != 0) {
+        snprintf(msg, cap, "%s:%d: protocol version " QRT_VERSION ": %s", host, port,
+                 strncasecmp(text, "Version set to", 14) ? why : text);
+        qrt_close(c);
+        return -1;
+    }
+    return 0;
+}
+
+int qrt_get_params(qrt_conn *c, double timeout_s, qrt_params *p, char *msg, size_t cap)
+{
+    char why[300];
+    if (qrt_send(c, "GetParameters General 3D", msg, cap) != 0)
+        return -1;
+    double deadline = mono() + timeout_s;
+    for (;;) {
+        int type;
+        const uint8_t *b;
+        size_t n;
+        double left = deadline - mono();
+        int r = left > 0 ? qrt_recv(c, left, &type, &b, &n, why, sizeof why) : 0;
+        if (r < 0) {
+            snprintf(msg, cap, "%s", why);
+            return -1;
+        }
+        if (r == 0) {
+            if (mono() < deadline)
+                continue;
+            snprintf(msg, cap, "no parameters within %.0f s", timeout_s);
+            return -1;
+        }
+        if (type == QRT_ERROR) {
+            size_t l = strnlen((const char *)b, n);
+            snprintf(msg, cap, "QTM: %.*s", (int)(l < 300 ? l : 300), (const char *)b);
+            return -1;
+        }
+        if (type == QRT_XML)
+            return qrt_parse_params((const char *)b, n, p, msg, cap);
+    }
+}

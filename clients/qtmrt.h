@@ -1,0 +1,107 @@
+/* Qualisys Track Manager's real-time protocol (QTM RT, version 1.x), the
+ * client side that `gait bridge --qtm` needs: a TCP connection to QTM's
+ * little-endian port, its commands, the parameters of a measurement (rate,
+ * vertical, the labels of the 3D markers, from QTM's XML) and the labelled
+ * 3D markers of each data packet.
+ *
+ * A packet is u32 size (the whole packet, this header included), u32 type,
+ * then the body; integers little endian on the port used here (22223 by
+ * default; 22222 is QTM's legacy port, 22224 its big-endian one). The
+ * parsers are pure functions over a packet's bytes (fuzzed:
+ * tests/fuzz/fuzz_qtm.c); the connection holds one receive buffer, sized at
+ * connect and grown only for a larger packet than any before (at most
+ * QRT_PACKET_MAX). */
+#ifndef GAIT_CLIENT_QTMRT_H
+#define GAIT_CLIENT_QTMRT_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "bridgein.h"
+
+#define QRT_PORT 22223                 /* QTM's little-endian port */
+#define QRT_VERSION "1.24"             /* the protocol version asked for */
+#define QRT_PACKET_MAX (16u << 20)     /* bytes: a packet claiming more ends the connection */
+
+typedef enum qrt_type {
+    QRT_ERROR = 0,   /* body: the server's message */
+    QRT_COMMAND = 1, /* body: a command's answer, NUL-terminated */
+    QRT_XML = 2,     /* body: parameters, NUL-terminated */
+    QRT_DATA = 3,    /* body: one frame's components */
+    QRT_NO_MORE_DATA = 4,
+    QRT_C3D_FILE = 5,
+    QRT_EVENT = 6, /* body: one byte, the event */
+    QRT_DISCOVER = 7,
+    QRT_QTM_FILE = 8,
+    QRT_NONE = 9
+} qrt_type;
+
+/* QTM's events (an Event packet's byte) that end or begin a measurement. */
+enum {
+    QRT_EV_CONNECTED = 1,
+    QRT_EV_CONNECTION_CLOSED = 2,
+    QRT_EV_CAPTURE_STARTED = 3,
+    QRT_EV_CAPTURE_STOPPED = 4,
+    QRT_EV_RT_FILE_STARTED = 8,
+    QRT_EV_RT_FILE_STOPPED = 9,
+    QRT_EV_CAMERA_SETTINGS_CHANGED = 11,
+    QRT_EV_QTM_SHUTTING_DOWN = 12
+};
+
+/* A measurement's parameters, from GetParameters General 3D. */
+typedef struct qrt_params {
+    double rate_hz;   /* General/Frequency; NaN when absent */
+    int up_axis;      /* The_3D/AxisUpwards: 0, 1, 2 for X, Y, Z; -1 when absent */
+    int up_sign;      /* +1 or -1 */
+    int n_labels;     /* The_3D's Label elements, in the order of the data's markers */
+    char label[GB_MARKERS_MAX][GB_LABEL_MAX];
+} qrt_params;
+
+/* One data packet's labelled markers. */
+typedef struct qrt_frame {
+    int64_t timestamp_us; /* QTM's capture time, microseconds */
+    uint32_t number;      /* QTM's frame number */
+    int n_markers;
+    double xyz[GB_MARKERS_MAX][3]; /* metres (QTM sends millimetres); NaN where missing */
+} qrt_frame;
+
+/* The parameters' XML (an XML packet's body, n bytes, NUL or not) into p:
+ * 0, or -1 with the reason in msg (not XML, no The_3D, a label too long,
+ * more than GB_MARKERS_MAX labels, a Labels count that the Label elements
+ * contradict, a frequency out of (0, 100 kHz]). p untouched on failure. */
+int qrt_parse_params(const char *xml, size_t n, qrt_params *p, char *msg, size_t cap);
+
+/* A data packet's body (after the 8-byte header) into f: the 3D component
+ * (labelled, with or without residuals) whose marker count must be
+ * n_labels. 0; 1 when the packet holds no labelled 3D component; -1 with
+ * the reason in msg (a component that overruns the packet, a marker count
+ * other than n_labels: the labels have changed). f unspecified unless 0. */
+int qrt_parse_data(const uint8_t *body, size_t n, int n_labels, qrt_frame *f, char *msg,
+                   size_t cap);
+
+typedef struct qrt_conn {
+    int fd;
+    uint8_t *buf; /* the last packet received */
+    size_t cap, have, used;
+} qrt_conn;
+
+/* host[:port] (port QRT_PORT when absent; [v6]:port) into host and port:
+ * 0 or -1 with the reason. */
+int qrt_parse_address(const char *s, char *host, size_t host_cap, int *port, char *msg,
+                      size_t cap);
+/* Connect within timeout_s and read QTM's greeting; then set the protocol
+ * version (QRT_VERSION). 0 or -1 with the reason in msg (c closed). */
+int qrt_connect(qrt_conn *c, const char *host, int port, double timeout_s, char *msg, size_t cap);
+/* GetParameters General 3D, answered (data and events in between are
+ * skipped): 0, or -1 with the reason (QTM's error, the XML's). */
+int qrt_get_params(qrt_conn *c, double timeout_s, qrt_params *p, char *msg, size_t cap);
+/* A command packet (text without its NUL): 0 or -1 with the reason. */
+int qrt_send(qrt_conn *c, const char *text, char *msg, size_t cap);
+/* The next packet: 1 with *type, *body and *n (valid until the next call),
+ * 0 when none came within timeout_s or a signal interrupted the wait, -1
+ * when the connection ended or broke (the reason in msg). */
+int qrt_recv(qrt_conn *c, double timeout_s, int *type, const uint8_t **body, size_t *n,
+             char *msg, size_t cap);
+void qrt_close(qrt_conn *c); /* a closed or never opened c accepted */
+
+#endif

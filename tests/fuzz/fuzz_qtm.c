@@ -1,0 +1,146 @@
+/* Fuzz target: what a QTM real-time server sends `gait bridge --qtm`
+ * (clients/qtmrt.c): the input is the connection's byte stream, read
+ * through qrt_recv over a socket pair as the bridge reads it (the framing,
+ * the buffer's growth, a packet split anywhere); each XML packet through
+ * qrt_parse_params, each data packet through qrt_parse_data with the last
+ * parameters' labels. Checked: the parameters' labels are NUL-terminated
+ * and not empty, at most GB_MARKERS_MAX, the rate NaN or in (0, 100 kHz],
+ * the vertical an axis or none; a parsed frame's markers finite (within a
+ * float's range in metres) or NaN, as many as the labels. */
+#define _POSIX_C_SOURCE 200809L
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include "fuzz.h"
+#include "qtmrt.h"
+
+const char *const fuzz_corpus_dir = "-";
+const char *const fuzz_corpus_suffix = "-";
+const size_t fuzz_corpus_max = 0;
+const char fuzz_seed[] = "\x23\0\0\0\x01\0\0\0QTM RT Interface connected";
+const size_t fuzz_seed_len = sizeof fuzz_seed; /* its NUL too */
+
+static void put32(unsigned char *b, size_t *n, uint32_t v)
+{
+    for (int i = 0; i < 4; i++)
+        b[(*n)++] = (unsigned char)(v >> 8 * i);
+}
+
+/* a session: greeting, parameters of three markers, two frames (3D, and
+ * 3D with residuals after an analog component), NoMoreData, an event */
+unsigned char *fuzz_extra_seed(size_t *len)
+{
+    static const char xml[] = "<QTM_Parameters_Ver_1.24><General><Frequency>100</Frequency>"
+                              "</General><The_3D><AxisUpwards>+Z</AxisUpwards><Labels>3</Labels>"
+                              "<Label><Name>LASI</Name></Label><Label><Name>RASI</Name></Label>"
+                              "<Label><Name>SACR</Name></Label></The_3D>"
+                              "</QTM_Parameters_Ver_1.24>";
+    unsigned char *b = malloc(1024);
+    if (!b) {
+        *len = 0;
+        return NULL;
+    }
+    size_t n = 0;
+    memcpy(b, fuzz_seed, fuzz_seed_len);
+    n = fuzz_seed_len;
+    put32(b, &n, (uint32_t)(8 + sizeof xml));
+    put32(b, &n, QRT_XML);
+    memcpy(b + n, xml, sizeof xml);
+    n += sizeof xml;
+    for (int k = 0; k < 2; k++) {
+        uint32_t stride = k ? 16 : 12, comp = 16 + 3 * stride, extra = k ? 12 : 0;
+        put32(b, &n, 8 + 16 + extra + comp);
+        put32(b, &n, QRT_DATA);
+        put32(b, &n, 1000000u * (uint32_t)(k + 1));
+        put32(b, &n, 0);
+        put32(b, &n, (uint32_t)k + 1);
+        put32(b, &n, (uint32_t)k + 1);
+        if (k) { /* analog: no devices */
+            put32(b, &n, 12);
+            put32(b, &n, 3);
+            put32(b, &n, 0);
+        }
+        put32(b, &n, comp);
+        put32(b, &n, k ? 9 : 1);
+        put32(b, &n, 3);
+        put32(b, &n, 0);
+        for (uint32_t i = 0; i < 3 * stride / 4; i++) {
+            float f = i == 4 ? NAN : 100.0f * (float)i - 50.0f;
+            uint32_t u;
+            memcpy(&u, &f, sizeof u);
+            put32(b, &n, u);
+        }
+    }
+    put32(b, &n, 8);
+    put32(b, &n, QRT_NO_MORE_DATA);
+    put32(b, &n, 9);
+    put32(b, &n, QRT_EVENT);
+    b[n++] = QRT_EV_RT_FILE_STOPPED;
+    *len = n;
+    return b;
+}
+
+int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
+{
+    /* the socket pair's buffer holds the whole input: no writer thread */
+    if (size > 64 * 1024)
+        return 0;
+    int sv[2];
+    if (socketpair(AF_UNIX, SOCK_STREAM, 0, sv) != 0)
+        return 0;
+    int sz = 1 << 20;
+    setsockopt(sv[1], SOL_SOCKET, SO_SNDBUF, &sz, sizeof sz);
+    setsockopt(sv[0], SOL_SOCKET, SO_RCVBUF, &sz, sizeof sz);
+    for (size_t off = 0; off < size;) {
+        /* in pieces: a packet may arrive split anywhere */
+        size_t piece = size - off < 97 ? size - off : 97;
+        ssize_t w = write(sv[1], data + off, piece);
+        if (w <= 0)
+            break;
+        off += (size_t)w;
+    }
+    close(sv[1]);
+    qrt_conn c;
+    memset(&c, 0, sizeof c);
+    c.fd = sv[0];
+    c.cap = 64;
+    c.buf = malloc(c.cap);
+    if (!c.buf) {
+        close(sv[0]);
+        return 0;
+    }
+    static qrt_params p;
+    static qrt_frame f;
+    int n_labels = 3;
+    char msg[512];
+    for (;;) {
+        int type;
+        const uint8_t *b;
+        size_t n;
+        int r = qrt_recv(&c, 0.0, &type, &b, &n, msg, sizeof msg);
+        if (r <= 0)
+            break;
+        if (type == QRT_XML && qrt_parse_params((const char *)b, n, &p, msg, sizeof msg) == 0) {
+            if (p.n_labels < 0 || p.n_labels > GB_MARKERS_MAX || p.up_axis < -1 ||
+                p.up_axis > 2 || (p.up_sign != 1 && p.up_sign != -1) ||
+                !(isnan(p.rate_hz) || (p.rate_hz > 0 && p.rate_hz <= 1e5)))
+                abort();
+            for (int k = 0; k < p.n_labels; k++)
+                if (!memchr(p.label[k], '\0', GB_LABEL_MAX) || !p.label[k][0])
+                    abort();
+            n_labels = p.n_labels;
+        } else if (type == QRT_DATA && qrt_parse_data(b, n, n_labels, &f, msg, sizeof msg) == 0) {
+            if (f.n_markers != n_labels)
+                abort();
+            for (int k = 0; k < f.n_markers; k++)
+                for (int a = 0; a < 3; a++)
+                    if (!isnan(f.xyz[k][a]) && !(fabs(f.xyz[k][a]) <= 3.5e35))
+                        abort();
+        }
+    }
+    qrt_close(&c);
+    return 0;
+}

@@ -1,0 +1,280 @@
+/* Integration: `gait bridge --qtm`, live from Qualisys Track Manager's
+ * real-time server. QTM is played by qtmfake.c (written from the
+ * protocol's description, apart from the bridge's client): two recorded
+ * Plug-in Gait walks (GAIT_DATA c3d/gait-pig.c3d, c3d/gait-pig-nz.c3d),
+ * enrolled from their files, served as two measurements of RT from file,
+ * their markers in millimetres as float32 as QTM sends them.
+ *  - one bridge across both measurements: a stream each (ID, ID-2), each
+ *    with its replay's strides, decisions and scores exactly;
+ *  - a 3D component whose size overruns its packet: the packet refused
+ *    and counted, the walker still found;
+ *  - a frame of one marker fewer than the labels (QTM's settings changed):
+ *    the stream ended, the parameters asked again, a new stream;
+ *  - QTM gone in the middle of a measurement: what came is a stream,
+ *    ended, exit 0;
+ *  - refused with a message: no server at the address (at once, before
+ *    DDS), --qtm with a file, --once without --qtm.
+ * Skipped without GAIT_DATA. */
+#include <math.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "gait/io.h"
+#include "gait_proto.h"
+
+#include "ithelp.h"
+#include "qtmfake.h"
+
+#define MAX_STRIDES IT_MAX_STRIDES
+
+enum { REF, REF2, QTM1, QTM2, SIZE, COUNT1, COUNT2, CLOSE, N_RUNS };
+/* longest first: a stream counts under the first prefix it matches */
+static const char *const run_id[N_RUNS] = { "ref-0",     "ref2-0",     "qtm-0",    "qtm-0-2",
+                                            "qtmsize-0", "qtmcount-0", "qtmcount-0-2",
+                                            "qtmclose-0" };
+
+static void on_result(const gait_v1_IdentifyResult *r, void *arg)
+{
+    it_seen *runs = arg;
+    for (int k = 0; k < N_RUNS; k++)
+        if (!strcmp(r->stream_id, run_id[k]))
+            it_seen_add(&runs[k], r);
+}
+
+static it_seen R[N_RUNS];
+static int want_qtm1, want_qtm2;
+static int both_in(void *arg)
+{
+    (void)arg;
+    return R[QTM1].n >= want_qtm1 && R[QTM2].n >= want_qtm2;
+}
+
+/* The bridge p against a fake QTM serving trials: results taken until
+ * done() (or quiet_s without one), then QTM closed; the bridge's exit
+ * awaited. */
+static void serve(dds_entity_t rd, const gait_trial *const *trials, size_t n, qf_fault fault,
+                  size_t fault_frame, const it_env *e, const char *id, int once, const char *log,
+                  int (*done)(void *), qf_stats *st)
+{
+    qf_options qo;
+    memset(&qo, 0, sizeof qo);
+    qo.trials = trials;
+    qo.n_trials = n;
+    qo.speed = 2.0;
+    qo.gap_s = 0.5;
+    qo.fault = fault;
+    qo.fault_frame = fault_frame;
+    qf_server *q = NULL;
+    int port;
+    if (qf_start(&q, &qo, &port) != 0)
+        it_fail("the fake QTM did not start");
+    char addr[64], dom[16];
+    snprintf(addr, sizeof addr, "127.0.0.1:%d", port);
+    snprintf(dom, sizeof dom, "%d", e->domain);
+    pid_t p = it_spawn((const char *const[]){ e->gait, "bridge", "--domain", dom, "--qtm", addr,
+                                              "--stream-id", id, "--json",
+                                              once ? "--once" : NULL, NULL },
+                       log);
+    if (!once) {
+        /* a live bridge runs until interrupted: until the results are in */
+        double t_end = it_now() + 60;
+        while (!done(NULL) && it_now() < t_end) {
+            it_take_available(rd, on_result, R);
+            it_sleep(0.1);
+        }
+        if (!done(NULL))
+            it_fail("%s: the strides of both measurements did not come within 60 s", id);
+        kill(p, SIGINT);
+    }
+    it_take_results(rd, p, 60, 3.0, 3.0, on_result, NULL, R);
+    qf_stop(q, st);
+}
+
+/* run's strides, decisions and scores against ref's (within tol) */
+static void same(int run, int ref, double tol)
+{
+    double dmax = 0;
+    for (int k = 0; k < MAX_STRIDES; k++) {
+        if (R[ref].has[k] != R[run].has[k])
+            it_fail("%s: stride %d in one stream only", run_id[run], k);
+        if (!R[ref].has[k])
+            continue;
+        if (strcmp(R[ref].top[k], R[run].top[k]) != 0)
+            it_fail("%s stride %d: replay ranks %s first, QTM's %s", run_id[run], k,
+                    R[ref].top[k], R[run].top[k]);
+        double dd = fabs(R[ref].score[k] - R[run].score[k]);
+        dmax = dd > dmax ? dd : dmax;
+    }
+    if (!(dmax <= tol))
+        it_fail("%s: scores differ from %s's by up to %g (tolerance %g)", run_id[run],
+                run_id[ref], dmax, tol);
+    it_log("%s = %s: %d strides, top %s, scores within %.1e", run_id[run], run_id[ref], R[run].n,
+           R[ref].top[0][0] ? R[ref].top[0] : R[ref].top[1], dmax);
+}
+
+int main(int argc, char **argv)
+{
+    it_env e;
+    it_env_init(&e, argc, argv, "bridge_qtm", 280);
+    const char *data = getenv("GAIT_DATA");
+    char walk[2][IT_PATH_MAX];
+    if (!data || !*data)
+        it_skip("GAIT_DATA not set: no Plug-in Gait recordings for the fake QTM to play");
+    snprintf(walk[0], sizeof walk[0], "%s/c3d/gait-pig.c3d", data);
+    snprintf(walk[1], sizeof walk[1], "%s/c3d/gait-pig-nz.c3d", data);
+    if (access(walk[0], R_OK) != 0 || access(walk[1], R_OK) != 0)
+        it_skip("%s lacks c3d/gait-pig.c3d or c3d/gait-pig-nz.c3d", data);
+    char dir[IT_PATH_MAX], state[IT_STATE_MAX];
+    it_state_tmpdir(dir, state, "bridge_qtm");
+    char dom[16];
+    snprintf(dom, sizeof dom, "%d", e.domain);
+
+    /* refused with a message: no server (at once, before any DDS), a file
+     * besides QTM, --once of a file */
+    {
+        char out[4096], err[8192];
+        double t0 = it_now();
+        int rc = it_run((const char *const[]){ e.gait, "bridge", "--domain", dom, "--qtm",
+                                               "127.0.0.1:9", NULL },
+                        20, out, sizeof out, err, sizeof err);
+        if (rc != 1 || !strstr(err, "QTM at 127.0.0.1:9: 127.0.0.1:9: Connection refused"))
+            it_fail("--qtm to a closed port: exit %d: %s", rc, err);
+        it_log("no QTM at 127.0.0.1:9: exit 1 after %.2f s: %s", it_now() - t0, err);
+        rc = it_run((const char *const[]){ e.gait, "bridge", "--domain", dom, "--qtm",
+                                           "127.0.0.1", walk[0], NULL },
+                    20, out, sizeof out, err, sizeof err);
+        if (rc != 2 || !strstr(err, "--qtm takes the frames"))
+            it_fail("--qtm with a file: exit %d: %s", rc, err);
+        rc = it_run((const char *const[]){ e.gait, "bridge", "--domain", dom, "--rate", "100",
+                                           "--once", walk[0], NULL },
+                    20, out, sizeof out, err, sizeof err);
+        if (rc != 2 || !strstr(err, "--once applies to --qtm"))
+            it_fail("--once without --qtm: exit %d: %s", rc, err);
+    }
+
+    gc_ctx ctx;
+    it_ctx(&ctx, &e, 10);
+    it_daemon d;
+    it_gaitd_start(&d, &e, &ctx, state, NULL, 20);
+    static const char *const ids[2] = { "pig", "pignz" };
+    char out[8192];
+    for (int k = 0; k < 2; k++) {
+        int rc = it_gait(&e, 60, out, sizeof out, "enroll", "--subject", ids[k], walk[k], NULL);
+        if (rc != 0)
+            it_fail("enroll %s from %s: exit %d: %s", ids[k], walk[k], rc, out);
+    }
+    gait_v1_DaemonStatus st;
+    double t_end = it_now() + 60;
+    for (;;) {
+        if (it_status_after(&ctx, &st, gc_realtime_ns(), 5) == 0) {
+            int ready = st.model_pending == 0 && st.model_templates >= 2u;
+            dds_sample_free(&st, &gait_v1_DaemonStatus_desc, DDS_FREE_CONTENTS);
+            if (ready)
+                break;
+        }
+        if (it_now() > t_end)
+            it_fail("gaitd's model did not take the two walkers within 60 s");
+        it_sleep(0.2);
+    }
+    dds_entity_t rd = it_result_reader(&ctx);
+
+    gait_trial *t[2] = { NULL, NULL };
+    gait_error ge;
+    for (int k = 0; k < 2; k++)
+        if (gait_trial_read(walk[k], &t[k], &ge) != 0)
+            it_fail("read %s: %s", walk[k], ge.msg);
+    char logp[N_RUNS][IT_PATH_MAX + 32];
+    for (int k = 0; k < N_RUNS; k++)
+        snprintf(logp[k], sizeof logp[k], "%s/%s.log", dir, run_id[k]);
+
+    for (int k = 0; k < 2; k++) {
+        pid_t p = it_spawn((const char *const[]){ e.gait, "replay", "--domain", dom, "--rate",
+                                                  "2", "--stream-id", run_id[REF + k], walk[k],
+                                                  NULL },
+                           logp[REF + k]);
+        it_take_results(rd, p, 60, 3.0, 3.0, on_result, NULL, R);
+    }
+    int batch[2] = { it_batch_strides(walk[0]), it_batch_strides(walk[1]) };
+    for (int k = 0; k < 2; k++)
+        if (R[REF + k].n != batch[k])
+            it_fail("the replay of %s: %d strides answered, the batch analysis finds %d",
+                    walk[k], R[REF + k].n, batch[k]);
+    want_qtm1 = batch[0];
+    want_qtm2 = batch[1];
+
+    /* one live bridge, two measurements */
+    const gait_trial *const both[2] = { t[0], t[1] };
+    qf_stats qs;
+    serve(rd, both, 2, QF_FAULT_NONE, 0, &e, "qtm-0", 0, logp[QTM1], both_in, &qs);
+    it_log("fake QTM: %zu measurements, %zu + %zu frames, %zu parameter requests", qs.measurements,
+           qs.frames_sent[0], qs.frames_sent[1], qs.param_requests);
+    /* the file's markers are float32 millimetres, QTM sends the same
+     * floats, and both readers take them times 1e-3: the same doubles */
+    same(QTM1, REF, 0.0);
+    same(QTM2, REF2, 0.0);
+    static char text[1 << 16];
+    it_read_text(logp[QTM1], text, sizeof text);
+    it_log("the bridge across both measurements said:\n%s", text);
+    char want[200];
+    snprintf(want, sizeof want, "\"streams\":2,\"markers\":%zu,\"marker_set\":\"pig\",",
+             gait_trial_n_points(t[1]));
+    char ended[80];
+    snprintf(ended, sizeof ended, "stream qtm-0-2 ended, %zu frames", gait_trial_n_frames(t[1]));
+    if (!strstr(text, want) || !strstr(text, "\"packets_refused\":0,") ||
+        !strstr(text, "\"interrupted\":true") || !strstr(text, ended))
+        it_fail("the two measurements' bridge: want %s, '%s', no packet refused, interrupted, "
+                "in:\n%s",
+                want, ended, text);
+    snprintf(want, sizeof want, "\"frames_sent\":%zu,",
+             gait_trial_n_frames(t[0]) + gait_trial_n_frames(t[1]));
+    if (!strstr(text, want))
+        it_fail("the two measurements' bridge: want %s in:\n%s", want, text);
+
+    /* a packet whose component overruns it: refused, counted */
+    const gait_trial *const one[1] = { t[0] };
+    serve(rd, one, 1, QF_FAULT_COMPONENT_SIZE, 60, &e, "qtmsize-0", 1, logp[SIZE], NULL, &qs);
+    it_read_text(logp[SIZE], text, sizeof text);
+    snprintf(want, sizeof want, "\"frames_sent\":%zu,\"packets_refused\":1,",
+             gait_trial_n_frames(t[0]) - 1);
+    if (!strstr(text, "frame 61 refused: data packet: component 1 (type 1) of 1000000 bytes "
+                      "overruns") ||
+        !strstr(text, want))
+        it_fail("overrunning component: want 'frame 61 refused' and %s in:\n%s", want, text);
+    int right = 0;
+    for (int k = 0; k < MAX_STRIDES; k++)
+        right += R[SIZE].has[k] && !strcmp(R[SIZE].top[k], ids[0]);
+    if (R[SIZE].n != batch[0] || right != R[SIZE].n)
+        it_fail("overrunning component: %s first on %d of %d strides (want %d)", ids[0], right,
+                R[SIZE].n, batch[0]);
+    it_log("a component overrunning its packet: refused, %s first on %d of %d strides", ids[0],
+           right, R[SIZE].n);
+
+    /* one marker fewer than the labels: a new stream after new parameters
+     * (the fake plays its measurement again from its first frame) */
+    serve(rd, one, 1, QF_FAULT_MARKER_COUNT, 60, &e, "qtmcount-0", 1, logp[COUNT1], NULL, &qs);
+    it_read_text(logp[COUNT1], text, sizeof text);
+    it_log("the bridge given a marker fewer said:\n%s", text);
+    if (!strstr(text, "labels have changed") || !strstr(text, "\"streams\":2,") ||
+        !strstr(text, "\"packets_refused\":1,") || qs.param_requests != 2)
+        it_fail("a marker fewer: want the labels changed, 2 streams, 1 refusal, 2 parameter "
+                "requests (%zu) in:\n%s",
+                qs.param_requests, text);
+    same(COUNT2, REF, 0.0);
+
+    /* QTM gone in a measurement: the frames so far, a stream ended */
+    serve(rd, one, 1, QF_FAULT_CLOSE, 100, &e, "qtmclose-0", 1, logp[CLOSE], NULL, &qs);
+    it_read_text(logp[CLOSE], text, sizeof text);
+    if (!strstr(text, "the server closed the connection") ||
+        !strstr(text, "\"frames_sent\":100,") || !strstr(text, "\"interrupted\":false"))
+        it_fail("QTM gone: want its closing said, 100 frames sent, in:\n%s", text);
+    it_log("QTM gone after 100 frames: exit 0, %d strides answered of its stream", R[CLOSE].n);
+
+    for (int k = 0; k < 2; k++)
+        gait_trial_free(t[k]);
+    gc_close(&ctx);
+    it_gaitd_stop_clean(&d, 10);
+    return 0;
+}

@@ -1,0 +1,368 @@
+/* QTM's real-time protocol (clients/qtmrt.c), parsed alone: a
+ * measurement's parameters in the XML QTM writes (and the refusals that
+ * name what is wrong, an external entity not followed), data packets built
+ * byte by byte from the protocol's layout (3D, 3D with residuals, NaN for a
+ * missing marker, components before it, a component that overruns, a
+ * marker count the labels do not describe), the packets' framing over a
+ * socket pair (a packet in single bytes, two in one write, a big-endian
+ * server named, a connection closed in a packet), and the address. */
+#define _POSIX_C_SOURCE 200809L
+#include <math.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <cmocka.h>
+
+#include "qtmrt.h"
+
+static const char *const xml_ok =
+    "<QTM_Parameters_Ver_1.24>\r\n"
+    "    <General>\r\n"
+    "        <Frequency>100</Frequency>\r\n"
+    "        <Capture_Time>10.000000</Capture_Time>\r\n"
+    "    </General>\r\n"
+    "    <The_3D>\r\n"
+    "        <AxisUpwards>+Z</AxisUpwards>\r\n"
+    "        <CalibrationTime>2026-12-24 10:00:00</CalibrationTime>\r\n"
+    "        <Labels>3</Labels>\r\n"
+    "        <Label>\r\n"
+    "            <Name>LASI</Name>\r\n"
+    "            <RGBColor>65280</RGBColor>\r\n"
+    "        </Label>\r\n"
+    "        <Label>\r\n"
+    "            <Name> R&amp;ASI </Name>\r\n"
+    "            <RGBColor>65280</RGBColor>\r\n"
+    "            <Trajectory_Type>Measured</Trajectory_Type>\r\n"
+    "        </Label>\r\n"
+    "        <Label>\r\n"
+    "            <Name>Bob:LKNE</Name>\r\n"
+    "        </Label>\r\n"
+    "        <Bones/>\r\n"
+    "    </The_3D>\r\n"
+    "</QTM_Parameters_Ver_1.24>\r\n";
+
+static int params(const char *x, qrt_params *p, char *msg)
+{
+    /* with its NUL, as the packet carries it */
+    return qrt_parse_params(x, strlen(x) + 1, p, msg, 256);
+}
+
+static void test_params(void **state)
+{
+    (void)state;
+    static qrt_params p;
+    char msg[256];
+    assert_int_equal(params(xml_ok, &p, msg), 0);
+    assert_true(p.rate_hz == 100.0);
+    assert_int_equal(p.up_axis, 2);
+    assert_int_equal(p.up_sign, 1);
+    assert_int_equal(p.n_labels, 3);
+    assert_string_equal(p.label[0], "LASI");
+    assert_string_equal(p.label[1], "R&ASI"); /* unescaped, trimmed */
+    assert_string_equal(p.label[2], "Bob:LKNE");
+
+    /* -Y, no General (rate unknown), a label without a name keeps its place */
+    assert_int_equal(params("<QTM_Parameters_Ver_1.10><The_3D><AxisUpwards>-Y</AxisUpwards>"
+                            "<Label><Name>A</Name></Label><Label/></The_3D>"
+                            "</QTM_Parameters_Ver_1.10>",
+                            &p, msg),
+                     0);
+    assert_true(isnan(p.rate_hz));
+    assert_int_equal(p.up_axis, 1);
+    assert_int_equal(p.up_sign, -1);
+    assert_int_equal(p.n_labels, 2);
+    assert_string_equal(p.label[1], "*1");
+
+    /* refusals name what is wrong; p untouched */
+    p.n_labels = 77;
+    assert_int_equal(params("not xml <", &p, msg), -1);
+    assert_non_null(strstr(msg, "not XML"));
+    assert_int_equal(params("<Foo/>", &p, msg), -1);
+    assert_non_null(strstr(msg, "root element is <Foo>"));
+    assert_int_equal(params("<QTM_Parameters_Ver_1.24><General/></QTM_Parameters_Ver_1.24>", &p,
+                            msg),
+                     -1);
+    assert_non_null(strstr(msg, "no The_3D"));
+    assert_int_equal(params("<QTM_Parameters_Ver_1.24><General><Frequency>-5</Frequency>"
+                            "</General><The_3D/></QTM_Parameters_Ver_1.24>",
+                            &p, msg),
+                     -1);
+    assert_non_null(strstr(msg, "Frequency '-5'"));
+    assert_int_equal(params("<QTM_Parameters_Ver_1.24><The_3D><AxisUpwards>up</AxisUpwards>"
+                            "</The_3D></QTM_Parameters_Ver_1.24>",
+                            &p, msg),
+                     -1);
+    assert_non_null(strstr(msg, "AxisUpwards 'up'"));
+    assert_int_equal(params("<QTM_Parameters_Ver_1.24><The_3D><Labels>2</Labels>"
+                            "<Label><Name>A</Name></Label></The_3D></QTM_Parameters_Ver_1.24>",
+                            &p, msg),
+                     -1);
+    assert_non_null(strstr(msg, "Labels says 2, 1 Label"));
+    char longname[400];
+    snprintf(longname, sizeof longname,
+             "<QTM_Parameters_Ver_1.24><The_3D><Label><Name>%0*d</Name></Label></The_3D>"
+             "</QTM_Parameters_Ver_1.24>",
+             GB_LABEL_MAX, 7);
+    assert_int_equal(params(longname, &p, msg), -1);
+    assert_non_null(strstr(msg, "label 1: a name of 64 bytes or more"));
+    size_t cap = 64 + 40 * (GB_MARKERS_MAX + 2);
+    char *many = malloc(cap);
+    assert_non_null(many);
+    strcpy(many, "<QTM_Parameters_Ver_1.24><The_3D>");
+    for (int i = 0; i <= GB_MARKERS_MAX; i++) {
+        snprintf(many + strlen(many), cap - strlen(many), "<Label><Name>M%d</Name></Label>", i);
+        if (i == GB_MARKERS_MAX - 1) {
+            char *end = many + strlen(many);
+            strcpy(end, "</The_3D></QTM_Parameters_Ver_1.24>");
+            assert_int_equal(params(many, &p, msg), 0);
+            assert_int_equal(p.n_labels, GB_MARKERS_MAX);
+            *end = '\0';
+        }
+    }
+    strcat(many, "</The_3D></QTM_Parameters_Ver_1.24>");
+    assert_int_equal(params(many, &p, msg), -1);
+    assert_non_null(strstr(msg, "more than 256"));
+    free(many);
+    /* an external entity is not followed: the label is not the file's */
+    assert_int_equal(params("<?xml version=\"1.0\"?><!DOCTYPE q [<!ENTITY e SYSTEM "
+                            "\"file:///etc/hostname\">]><QTM_Parameters_Ver_1.24><The_3D>"
+                            "<Label><Name>&e;</Name></Label></The_3D></QTM_Parameters_Ver_1.24>",
+                            &p, msg),
+                     0);
+    assert_int_equal(p.n_labels, 1);
+    assert_string_equal(p.label[0], "*0");
+}
+
+/* ---- data packets, byte by byte ---- */
+
+typedef struct pk {
+    uint8_t b[4096];
+    size_t n;
+} pk;
+
+static void put32(pk *p, uint32_t v)
+{
+    for (int i = 0; i < 4; i++)
+        p->b[p->n++] = (uint8_t)(v >> 8 * i);
+}
+
+static void put16(pk *p, uint16_t v)
+{
+    p->b[p->n++] = (uint8_t)v;
+    p->b[p->n++] = (uint8_t)(v >> 8);
+}
+
+static void putf(pk *p, float f)
+{
+    uint32_t u;
+    memcpy(&u, &f, sizeof u);
+    put32(p, u);
+}
+
+/* A data body: timestamp, frame, then the components given. */
+static void body_head(pk *p, int64_t ts, uint32_t frame, uint32_t count)
+{
+    p->n = 0;
+    put32(p, (uint32_t)(uint64_t)ts);
+    put32(p, (uint32_t)((uint64_t)ts >> 32));
+    put32(p, frame);
+    put32(p, count);
+}
+
+static void comp_3d(pk *p, uint32_t type, int n, const float (*xyz)[3], uint32_t size_override)
+{
+    size_t stride = type == 9 ? 16 : 12, size = 8 + 8 + stride * (size_t)n;
+    put32(p, size_override ? size_override : (uint32_t)size);
+    put32(p, type);
+    put32(p, (uint32_t)n);
+    put16(p, 3);
+    put16(p, 0);
+    for (int i = 0; i < n; i++) {
+        for (int a = 0; a < 3; a++)
+            putf(p, xyz[i][a]);
+        if (type == 9)
+            putf(p, 0.25f);
+    }
+}
+
+static void test_data(void **state)
+{
+    (void)state;
+    static qrt_frame f;
+    char msg[256];
+    const float xyz[3][3] = { { 100.5f, -20.25f, 950.125f },
+                              { NAN, NAN, NAN },
+                              { 1e-3f, 1234.5f, -0.0f } };
+    pk p;
+    for (uint32_t type = 1; type <= 9; type += 8) {
+        /* an analog component first, skipped by its size */
+        body_head(&p, 123456789012LL, 4321, 2);
+        put32(&p, 8 + 4);
+        put32(&p, 3);
+        put32(&p, 0);
+        comp_3d(&p, type, 3, xyz, 0);
+        assert_int_equal(qrt_parse_data(p.b, p.n, 3, &f, msg, sizeof msg), 0);
+        assert_true(f.timestamp_us == 123456789012LL);
+        assert_int_equal(f.number, 4321);
+        assert_int_equal(f.n_markers, 3);
+        /* millimetres to metres: the float's value times 1e-3, as the C3D reader's */
+        for (int i = 0; i < 3; i += 2)
+            for (int a = 0; a < 3; a++)
+                assert_true(f.xyz[i][a] == (double)xyz[i][a] * 1e-3);
+        assert_true(isnan(f.xyz[1][0]) && isnan(f.xyz[1][1]) && isnan(f.xyz[1][2]));
+    }
+    /* the labels have changed: 3 markers, 2 labels */
+    body_head(&p, 1, 1, 1);
+    comp_3d(&p, 1, 3, xyz, 0);
+    assert_int_equal(qrt_parse_data(p.b, p.n, 2, &f, msg, sizeof msg), -1);
+    assert_non_null(strstr(msg, "labels have changed"));
+    /* a component that claims more than the packet holds */
+    body_head(&p, 1, 1, 1);
+    comp_3d(&p, 1, 3, xyz, 1000000);
+    assert_int_equal(qrt_parse_data(p.b, p.n, 3, &f, msg, sizeof msg), -1);
+    assert_non_null(strstr(msg, "overruns"));
+    /* a count of markers beyond the component's bytes */
+    body_head(&p, 1, 1, 1);
+    comp_3d(&p, 1, 3, xyz, 8 + 8 + 12 * 2);
+    assert_int_equal(qrt_parse_data(p.b, p.n, 3, &f, msg, sizeof msg), -1);
+    assert_non_null(strstr(msg, "do not fit"));
+    /* more components announced than there are */
+    body_head(&p, 1, 1, 2);
+    comp_3d(&p, 7, 0, xyz, 0);
+    assert_int_equal(qrt_parse_data(p.b, p.n, 3, &f, msg, sizeof msg), -1);
+    assert_non_null(strstr(msg, "starts past its end"));
+    /* no 3D at all: 1; unlabelled 3D only: refused, named */
+    body_head(&p, 1, 1, 0);
+    assert_int_equal(qrt_parse_data(p.b, p.n, 3, &f, msg, sizeof msg), 1);
+    body_head(&p, 1, 1, 1);
+    comp_3d(&p, 2, 0, xyz, 0);
+    assert_int_equal(qrt_parse_data(p.b, p.n, 3, &f, msg, sizeof msg), -1);
+    assert_non_null(strstr(msg, "unlabelled"));
+    assert_int_equal(qrt_parse_data(p.b, 15, 3, &f, msg, sizeof msg), -1);
+    assert_non_null(strstr(msg, "shorter than its header"));
+}
+
+/* ---- framing over a socket pair ---- */
+
+static void packet(pk *p, uint32_t type, const char *text)
+{
+    size_t l = strlen(text) + 1;
+    p->n = 0;
+    put32(p, (uint32_t)(8 + l));
+    put32(p, type);
+    memcpy(p->b + p->n, text, l);
+    p->n += l;
+}
+
+static void conn_pair(qrt_conn *c, int *peer)
+{
+    int sv[2];
+    assert_int_equal(socketpair(AF_UNIX, SOCK_STREAM, 0, sv), 0);
+    memset(c, 0, sizeof *c);
+    c->fd = sv[0];
+    c->cap = 16; /* small: the buffer grows for a larger packet */
+    c->buf = malloc(c->cap);
+    assert_non_null(c->buf);
+    *peer = sv[1];
+}
+
+static void test_framing(void **state)
+{
+    (void)state;
+    qrt_conn c;
+    int peer, type;
+    const uint8_t *b;
+    size_t n;
+    char msg[256];
+    conn_pair(&c, &peer);
+    /* nothing yet: a timeout, 0 */
+    assert_int_equal(qrt_recv(&c, 0.05, &type, &b, &n, msg, sizeof msg), 0);
+    /* two packets in one write, the second larger than the buffer */
+    pk a, z;
+    packet(&a, QRT_COMMAND, "QTM RT Interface connected");
+    packet(&z, QRT_XML, "<QTM_Parameters_Ver_1.24><The_3D/></QTM_Parameters_Ver_1.24>");
+    uint8_t both[512];
+    memcpy(both, a.b, a.n);
+    memcpy(both + a.n, z.b, z.n);
+    assert_int_equal(write(peer, both, a.n + z.n), (ssize_t)(a.n + z.n));
+    assert_int_equal(qrt_recv(&c, 1, &type, &b, &n, msg, sizeof msg), 1);
+    assert_int_equal(type, QRT_COMMAND);
+    assert_string_equal((const char *)b, "QTM RT Interface connected");
+    assert_int_equal(qrt_recv(&c, 1, &type, &b, &n, msg, sizeof msg), 1);
+    assert_int_equal(type, QRT_XML);
+    assert_int_equal(n, z.n - 8);
+    /* a packet in single bytes */
+    packet(&a, QRT_EVENT, "");
+    a.b[8] = QRT_EV_RT_FILE_STOPPED;
+    for (size_t i = 0; i < a.n; i++)
+        assert_int_equal(write(peer, a.b + i, 1), 1);
+    assert_int_equal(qrt_recv(&c, 1, &type, &b, &n, msg, sizeof msg), 1);
+    assert_int_equal(type, QRT_EVENT);
+    assert_int_equal(b[0], QRT_EV_RT_FILE_STOPPED);
+    /* closed in the middle of a packet */
+    packet(&a, QRT_COMMAND, "Version set to 1.24");
+    assert_int_equal(write(peer, a.b, 10), 10);
+    close(peer);
+    assert_int_equal(qrt_recv(&c, 1, &type, &b, &n, msg, sizeof msg), -1);
+    assert_non_null(strstr(msg, "closed the connection in the middle of a packet"));
+    qrt_close(&c);
+    qrt_close(&c); /* twice: accepted */
+
+    /* a big-endian server, named */
+    conn_pair(&c, &peer);
+    const uint8_t be[8] = { 0, 0, 0, 35, 0, 0, 0, 1 };
+    assert_int_equal(write(peer, be, 8), 8);
+    assert_int_equal(qrt_recv(&c, 1, &type, &b, &n, msg, sizeof msg), -1);
+    assert_non_null(strstr(msg, "big endian"));
+    qrt_close(&c);
+    close(peer);
+    /* a size beyond any packet, neither way round */
+    conn_pair(&c, &peer);
+    const uint8_t huge[8] = { 0xff, 0xff, 0xff, 0x7f, 3, 0, 0, 0 };
+    assert_int_equal(write(peer, huge, 8), 8);
+    assert_int_equal(qrt_recv(&c, 1, &type, &b, &n, msg, sizeof msg), -1);
+    assert_non_null(strstr(msg, "not QTM RT"));
+    qrt_close(&c);
+    close(peer);
+}
+
+static void test_address(void **state)
+{
+    (void)state;
+    char host[64], msg[256];
+    int port;
+    assert_int_equal(qrt_parse_address("127.0.0.1", host, sizeof host, &port, msg, 256), 0);
+    assert_string_equal(host, "127.0.0.1");
+    assert_int_equal(port, QRT_PORT);
+    assert_int_equal(qrt_parse_address("qtm-lab:22225", host, sizeof host, &port, msg, 256), 0);
+    assert_string_equal(host, "qtm-lab");
+    assert_int_equal(port, 22225);
+    assert_int_equal(qrt_parse_address("[::1]:4000", host, sizeof host, &port, msg, 256), 0);
+    assert_string_equal(host, "::1");
+    assert_int_equal(port, 4000);
+    assert_int_equal(qrt_parse_address("::1", host, sizeof host, &port, msg, 256), 0);
+    assert_string_equal(host, "::1");
+    assert_int_equal(port, QRT_PORT);
+    assert_int_equal(qrt_parse_address("host:0", host, sizeof host, &port, msg, 256), -1);
+    assert_int_equal(qrt_parse_address("host:", host, sizeof host, &port, msg, 256), -1);
+    assert_int_equal(qrt_parse_address(":22223", host, sizeof host, &port, msg, 256), -1);
+    assert_int_equal(qrt_parse_address("[::1", host, sizeof host, &port, msg, 256), -1);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_params),
+        cmocka_unit_test(test_data),
+        cmocka_unit_test(test_framing),
+        cmocka_unit_test(test_address),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
