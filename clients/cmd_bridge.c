@@ -61,6 +61,8 @@ static void bridge_help(FILE *f)
             "                   labelled 3D markers at QTM's frequency and vertical (--up\n"
             "                   overrides it), the N-th with the id ID-N; until interrupted\n"
             "  --once           with --qtm: end after the first measurement\n"
+            "  --max-rate HZ    with --qtm: QTM's every n-th frame when it captures faster\n"
+            "                   (default 250, gaitd's max_frame_rate)\n"
             "Marker columns only: the joint centres (Harrington hip unless both leg lengths\n"
             "are given; knee and ankle by Plug-in Gait's chord function with the widths):\n"
             "  --hjc H, --leg-length M[,M], --knee-width M[,M], --ankle-width M[,M],\n"
@@ -363,7 +365,7 @@ static void bridge_end(bridge_stream *b)
  * first measurement's end, or QTM closing. A GAIT_EXIT_* code. */
 static int bridge_qtm(bridge_stream *b, bridge_kin *k, qrt_conn *cp, const char *name,
                       const char *base_id, int up_given, const char *subject, const char *source,
-                      int once, const gc_opts *o, gb_format *fmt, gb_row *row)
+                      int once, double max_rate, const gc_opts *o, gb_format *fmt, gb_row *row)
 {
     const char *cmd = b->cmd;
     char msg[512];
@@ -393,7 +395,16 @@ static int bridge_qtm(bridge_stream *b, bridge_kin *k, qrt_conn *cp, const char 
             fmt->n_items = qp.n_labels;
             for (int i = 0; i < qp.n_labels; i++)
                 memcpy(fmt->label[i], qp.label[i], GB_LABEL_MAX);
-            b->rate = qp.rate_hz;
+            /* a capture faster than gaitd takes (its max_frame_rate): every
+             * n-th frame, QTM's FrequencyDivisor */
+            int div = (int)ceil(qp.rate_hz / max_rate - 1e-9);
+            div = div < 1 ? 1 : div;
+            b->rate = qp.rate_hz / div;
+            if (div > 1 && !o->quiet)
+                fprintf(stderr, "gait %s: %s: QTM captures at %g Hz, above --max-rate %g: every "
+                                "%d%s frame, %g Hz\n",
+                        cmd, name, qp.rate_hz, max_rate, div, div == 2 ? "nd" : div == 3 ? "rd" : "th",
+                        b->rate);
             if (!up_given && qp.up_axis >= 0)
                 b->up = gait_v1_AXIS_X_POS + 2 * qp.up_axis + (qp.up_sign < 0);
             int jr = qp.n_labels ? bridge_joints(b, k, o->quiet) : GAIT_EXIT_FAIL;
@@ -404,7 +415,10 @@ static int bridge_qtm(bridge_stream *b, bridge_kin *k, qrt_conn *cp, const char 
                 rc = jr;
                 break;
             }
-            if (qrt_send(&c, "StreamFrames AllFrames 3D", msg, sizeof msg) != 0) {
+            char sf[64] = "StreamFrames AllFrames 3D";
+            if (div > 1)
+                snprintf(sf, sizeof sf, "StreamFrames FrequencyDivisor:%d 3D", div);
+            if (qrt_send(&c, sf, msg, sizeof msg) != 0) {
                 fprintf(stderr, "gait %s: %s: %s\n", cmd, name, msg);
                 break;
             }
@@ -517,8 +531,9 @@ int gait_cmd_bridge(int argc, char **argv)
     const char *cmd = "bridge";
     gc_opts o;
     gc_opts_default(&o);
-    double rate = 0, scale = 1.0, speed = 1.0;
+    double rate = 0, scale = 1.0, speed = 1.0, max_rate = 250.0;
     int up = gait_v1_AXIS_Z_POS, pace = -1, up_given = 0, once = 0;
+    const char *qtm_opt = NULL; /* --once, --max-rate: QTM's */
     const char *path = NULL, *stream_id = NULL, *subject = "", *source = NULL, *qtm = NULL;
     const char *server_opt = NULL; /* --rate, --units, --pace ... given with --qtm */
     static bridge_kin k;
@@ -576,6 +591,11 @@ int gait_cmd_bridge(int argc, char **argv)
             qtm = argv[++i];
         } else if (!strcmp(a, "--once")) {
             once = 1;
+            qtm_opt = a;
+        } else if (!strcmp(a, "--max-rate") && has_val) {
+            qtm_opt = a;
+            if (gc_parse_double(argv[++i], 1, 10000, &max_rate, "--max-rate", cmd))
+                return GAIT_EXIT_USAGE;
         } else if (!strcmp(a, "--markers-of") && has_val) {
             k.markers_of = argv[++i];
         } else if (!strcmp(a, "--functional") && has_val) {
@@ -601,8 +621,10 @@ int gait_cmd_bridge(int argc, char **argv)
                 cmd, path ? path : server_opt);
         return GAIT_EXIT_USAGE;
     }
-    if (once && !qtm) {
-        fprintf(stderr, "gait %s: --once applies to --qtm (a file or pipe is one stream)\n", cmd);
+    if (qtm_opt && !qtm) {
+        fprintf(stderr, "gait %s: %s applies to --qtm (a file or pipe is one stream at its "
+                        "--rate)\n",
+                cmd, qtm_opt);
         return GAIT_EXIT_USAGE;
     }
     if (rate <= 0 && !qtm) {
@@ -671,7 +693,8 @@ int gait_cmd_bridge(int argc, char **argv)
         sigaction(SIGINT, &sa, NULL);
         sigaction(SIGTERM, &sa, NULL);
         signal(SIGPIPE, SIG_IGN);
-        rc = bridge_qtm(&b, &k, &qc, qname, id, up_given, subject, source, once, &o, &fmt, &row);
+        rc = bridge_qtm(&b, &k, &qc, qname, id, up_given, subject, source, once, max_rate, &o,
+                        &fmt, &row);
         goto close;
     }
 

@@ -12,6 +12,8 @@
  *    the stream ended, the parameters asked again, a new stream;
  *  - QTM gone in the middle of a measurement: what came is a stream,
  *    ended, exit 0;
+ *  - a 120 Hz capture under --max-rate 100: QTM asked for every 2nd
+ *    frame, a 60 Hz stream, the walker found;
  *  - refused with a message: no server at the address (at once, before
  *    DDS), --qtm with a file, --once without --qtm.
  * Skipped without GAIT_DATA. */
@@ -30,11 +32,11 @@
 
 #define MAX_STRIDES IT_MAX_STRIDES
 
-enum { REF, REF2, QTM1, QTM2, SIZE, COUNT1, COUNT2, CLOSE, N_RUNS };
+enum { REF, REF2, QTM1, QTM2, SIZE, COUNT1, COUNT2, CLOSE, HALF, N_RUNS };
 /* longest first: a stream counts under the first prefix it matches */
 static const char *const run_id[N_RUNS] = { "ref-0",     "ref2-0",     "qtm-0",    "qtm-0-2",
                                             "qtmsize-0", "qtmcount-0", "qtmcount-0-2",
-                                            "qtmclose-0" };
+                                            "qtmclose-0", "qtmhalf-0" };
 
 static void on_result(const gait_v1_IdentifyResult *r, void *arg)
 {
@@ -57,7 +59,7 @@ static int both_in(void *arg)
  * awaited. */
 static void serve(dds_entity_t rd, const gait_trial *const *trials, size_t n, qf_fault fault,
                   size_t fault_frame, const it_env *e, const char *id, int once, const char *log,
-                  int (*done)(void *), qf_stats *st)
+                  int (*done)(void *), qf_stats *st, const char *opt, const char *val)
 {
     qf_options qo;
     memset(&qo, 0, sizeof qo);
@@ -76,7 +78,8 @@ static void serve(dds_entity_t rd, const gait_trial *const *trials, size_t n, qf
     snprintf(dom, sizeof dom, "%d", e->domain);
     pid_t p = it_spawn((const char *const[]){ e->gait, "bridge", "--domain", dom, "--qtm", addr,
                                               "--stream-id", id, "--json",
-                                              once ? "--once" : NULL, NULL },
+                                              once ? "--once" : opt, once ? opt : val,
+                                              once ? val : NULL, NULL },
                        log);
     if (!once) {
         /* a live bridge runs until interrupted: until the results are in */
@@ -208,7 +211,7 @@ int main(int argc, char **argv)
     /* one live bridge, two measurements */
     const gait_trial *const both[2] = { t[0], t[1] };
     qf_stats qs;
-    serve(rd, both, 2, QF_FAULT_NONE, 0, &e, "qtm-0", 0, logp[QTM1], both_in, &qs);
+    serve(rd, both, 2, QF_FAULT_NONE, 0, &e, "qtm-0", 0, logp[QTM1], both_in, &qs, NULL, NULL);
     it_log("fake QTM: %zu measurements, %zu + %zu frames, %zu parameter requests", qs.measurements,
            qs.frames_sent[0], qs.frames_sent[1], qs.param_requests);
     /* the file's markers are float32 millimetres, QTM sends the same
@@ -235,7 +238,7 @@ int main(int argc, char **argv)
 
     /* a packet whose component overruns it: refused, counted */
     const gait_trial *const one[1] = { t[0] };
-    serve(rd, one, 1, QF_FAULT_COMPONENT_SIZE, 60, &e, "qtmsize-0", 1, logp[SIZE], NULL, &qs);
+    serve(rd, one, 1, QF_FAULT_COMPONENT_SIZE, 60, &e, "qtmsize-0", 1, logp[SIZE], NULL, &qs, NULL, NULL);
     it_read_text(logp[SIZE], text, sizeof text);
     snprintf(want, sizeof want, "\"frames_sent\":%zu,\"packets_refused\":1,",
              gait_trial_n_frames(t[0]) - 1);
@@ -254,7 +257,7 @@ int main(int argc, char **argv)
 
     /* one marker fewer than the labels: a new stream after new parameters
      * (the fake plays its measurement again from its first frame) */
-    serve(rd, one, 1, QF_FAULT_MARKER_COUNT, 60, &e, "qtmcount-0", 1, logp[COUNT1], NULL, &qs);
+    serve(rd, one, 1, QF_FAULT_MARKER_COUNT, 60, &e, "qtmcount-0", 1, logp[COUNT1], NULL, &qs, NULL, NULL);
     it_read_text(logp[COUNT1], text, sizeof text);
     it_log("the bridge given a marker fewer said:\n%s", text);
     if (!strstr(text, "labels have changed") || !strstr(text, "\"streams\":2,") ||
@@ -265,12 +268,30 @@ int main(int argc, char **argv)
     same(COUNT2, REF, 0.0);
 
     /* QTM gone in a measurement: the frames so far, a stream ended */
-    serve(rd, one, 1, QF_FAULT_CLOSE, 100, &e, "qtmclose-0", 1, logp[CLOSE], NULL, &qs);
+    serve(rd, one, 1, QF_FAULT_CLOSE, 100, &e, "qtmclose-0", 1, logp[CLOSE], NULL, &qs, NULL, NULL);
     it_read_text(logp[CLOSE], text, sizeof text);
     if (!strstr(text, "the server closed the connection") ||
         !strstr(text, "\"frames_sent\":100,") || !strstr(text, "\"interrupted\":false"))
         it_fail("QTM gone: want its closing said, 100 frames sent, in:\n%s", text);
     it_log("QTM gone after 100 frames: exit 0, %d strides answered of its stream", R[CLOSE].n);
+
+    /* 120 Hz above --max-rate 100: QTM's every 2nd frame, a 60 Hz stream */
+    const gait_trial *const nz[1] = { t[1] };
+    serve(rd, nz, 1, QF_FAULT_NONE, 0, &e, "qtmhalf-0", 1, logp[HALF], NULL, &qs, "--max-rate",
+          "100");
+    it_read_text(logp[HALF], text, sizeof text);
+    snprintf(want, sizeof want, "\"frames_sent\":%zu,", (gait_trial_n_frames(t[1]) + 1) / 2);
+    if (!strstr(text, "QTM captures at 120 Hz, above --max-rate 100: every 2nd frame, 60 Hz") ||
+        !strstr(text, want))
+        it_fail("120 Hz under --max-rate 100: want every 2nd frame and %s in:\n%s", want, text);
+    right = 0;
+    for (int k = 0; k < MAX_STRIDES; k++)
+        right += R[HALF].has[k] && !strcmp(R[HALF].top[k], ids[1]);
+    if (R[HALF].n < 1 || right != R[HALF].n)
+        it_fail("120 Hz at 60: %s first on %d of %d strides", ids[1], right, R[HALF].n);
+    it_log("120 Hz under --max-rate 100: every 2nd frame, %s first on %d of %d strides (%d at "
+           "120 Hz)",
+           ids[1], right, R[HALF].n, R[REF2].n);
 
     for (int k = 0; k < 2; k++)
         gait_trial_free(t[k]);

@@ -64,6 +64,7 @@ typedef struct qf_conn {
     int streaming;
     int comp_type;
     size_t next_frame;
+    size_t divisor; /* StreamFrames FrequencyDivisor:n: every n-th frame */
     double stream_t0;
     int gap_pending; /* the current measurement ended; the next follows at gap_end */
     double gap_end;
@@ -452,7 +453,7 @@ static void qf_stream(qf_server *s, qf_conn *c, double now)
             break;
         }
         qf_send_frame(s, c, f, fault);
-        c->next_frame = f + 1;
+        c->next_frame = f + (c->divisor ? c->divisor : 1);
     }
 }
 
@@ -482,6 +483,20 @@ static int qf_is_frequency(const char *w)
     return 1;
 }
 
+/* FrequencyDivisor:n (n >= 1): its n, else 0 */
+static size_t qf_divisor(const char *w)
+{
+    if (strncasecmp(w, "FrequencyDivisor:", 17) != 0 || !w[17])
+        return 0;
+    size_t d = 0;
+    for (const char *p = w + 17; *p; p++) {
+        if (!isdigit((unsigned char)*p) || d > 100000)
+            return 0;
+        d = 10 * d + (size_t)(*p - '0');
+    }
+    return d;
+}
+
 static void qf_stream_frames(qf_server *s, qf_conn *c, char **w, int n)
 {
     if (n == 2 && strcasecmp(w[1], "Stop") == 0) {
@@ -489,9 +504,12 @@ static void qf_stream_frames(qf_server *s, qf_conn *c, char **w, int n)
         return;
     }
     int rate_words = 0, want_3d = 0, want_res = 0;
+    size_t divisor = 1;
     for (int i = 1; i < n; i++) {
         if (strcasecmp(w[i], "AllFrames") == 0 || qf_is_frequency(w[i]))
             rate_words++;
+        else if (qf_divisor(w[i]))
+            rate_words++, divisor = qf_divisor(w[i]);
         else if (strcasecmp(w[i], "3D") == 0)
             want_3d = 1;
         else if (strcasecmp(w[i], "3DRes") == 0)
@@ -516,6 +534,7 @@ static void qf_stream_frames(qf_server *s, qf_conn *c, char **w, int n)
     c->comp_type = want_res || s->residual ? QF_COMP_3D_RES : QF_COMP_3D;
     c->streaming = 1;
     c->next_frame = 0;
+    c->divisor = divisor;
     c->stream_t0 = qf_now();
 }
 

@@ -8,7 +8,8 @@
  * protocol on one side is not silently shared by the other.
  *
  * Served: the "QTM RT Interface connected" greeting, Version, GetParameters
- * (General, 3D, All), StreamFrames AllFrames|Frequency:n 3D|3DRes and
+ * (General, 3D, All), StreamFrames AllFrames|Frequency:n|FrequencyDivisor:n
+ * 3D|3DRes (the divisor: every n-th frame) and
  * StreamFrames Stop; everything else gets an Error "Parse error". After a
  * measurement's last frame: NoMoreData, Event 9 (RT from file stopped),
  * gap_s later Event 8 (RT from file started) when another trial remains,

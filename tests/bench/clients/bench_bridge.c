@@ -5,7 +5,11 @@
  * Then a marker stream: 21 Plug-in Gait markers (wands, trunk) per line,
  * parsed and turned into joint centres (Harrington hip, chord knee and
  * ankle: gait_kin_markers_solve) frame by frame, beside the batch
- * reference (gait_kin_joints_from_trial over the same frames) as peer. */
+ * reference (gait_kin_joints_from_trial over the same frames) as peer.
+ * Then QTM's real-time data packets of 77 labelled markers (clients/qtmrt.c,
+ * what `gait bridge --qtm` reads), beside the same frames as text lines
+ * through the parser above (a script around QTM's SDK printing them) as
+ * peer. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -16,6 +20,7 @@
 #include "gait/trial.h"
 
 #include "bridgein.h"
+#include "qtmrt.h"
 
 static double cpu_s(void)
 {
@@ -131,6 +136,87 @@ static int markers(void)
     return 0;
 }
 
+static void put32(uint8_t *b, size_t *n, uint32_t v)
+{
+    for (int i = 0; i < 4; i++)
+        b[(*n)++] = (uint8_t)(v >> 8 * i);
+}
+
+/* QTM data packets against the same frames as text */
+static int qtm(void)
+{
+    enum { M = 77, N = 1024 };
+    static uint8_t pk[N][16 + 16 + 12 * M];
+    static char lines[N][M * 3 * 12 + 32];
+    static size_t lens[N];
+    size_t plen = sizeof pk[0];
+    char head[M * 3 * 12 + 16] = "time", msg[256];
+    for (int m = 0; m < M; m++)
+        for (int a = 0; a < 3; a++)
+            snprintf(head + strlen(head), sizeof head - strlen(head), ",M%02d.%c", m, "xyz"[a]);
+    gb_format f;
+    if (gb_header(&f, head, strlen(head), msg, sizeof msg) != 0) {
+        fprintf(stderr, "bench_bridge: qtm: %s\n", msg);
+        return 1;
+    }
+    f.scale = 1e-3;
+    for (int i = 0; i < N; i++) {
+        size_t n = 0;
+        put32(pk[i], &n, (uint32_t)(i * 10000));
+        put32(pk[i], &n, 0);
+        put32(pk[i], &n, (uint32_t)i + 1);
+        put32(pk[i], &n, 1);
+        put32(pk[i], &n, 16 + 12 * M);
+        put32(pk[i], &n, 1);
+        put32(pk[i], &n, M);
+        put32(pk[i], &n, 0);
+        int l = snprintf(lines[i], sizeof lines[i], "%.4f", i / 100.0);
+        for (int m = 0; m < 3 * M; m++) {
+            float v = (float)(1000.0 * sin(0.01 * i + m) + 10.0 * m);
+            v = roundf(v * 1000.0f) / 1000.0f;
+            uint32_t u;
+            memcpy(&u, &v, sizeof u);
+            put32(pk[i], &n, u);
+            l += snprintf(lines[i] + l, sizeof lines[i] - (size_t)l, ",%.3f", (double)v);
+        }
+        lines[i][l++] = '\n';
+        lines[i][l] = 0;
+        lens[i] = (size_t)l;
+    }
+    static qrt_frame fr;
+    static gb_row r;
+    double best = INFINITY, best_text = INFINITY, check = 0;
+    for (int rep = 0; rep < 7; rep++) {
+        double t0 = cpu_s();
+        for (int loop = 0; loop < 10; loop++)
+            for (int i = 0; i < N; i++) {
+                if (qrt_parse_data(pk[i], plen, M, &fr, msg, sizeof msg) != 0) {
+                    fprintf(stderr, "bench_bridge: qtm: packet %d: %s\n", i, msg);
+                    return 1;
+                }
+                check += fr.xyz[5][1];
+            }
+        double dt = cpu_s() - t0;
+        best = dt < best ? dt : best;
+        t0 = cpu_s();
+        for (int i = 0; i < N; i++) {
+            if (gb_row_parse(&f, lines[i], lens[i], &r, msg, sizeof msg) != 0) {
+                fprintf(stderr, "bench_bridge: qtm text: line %d: %s\n", i, msg);
+                return 1;
+            }
+        }
+        dt = cpu_s() - t0;
+        best_text = dt < best_text ? dt : best_text;
+    }
+    double us = 1e6 * best / (10.0 * N), us_text = 1e6 * best_text / N;
+    printf("{\"name\":\"qtm_parse_us_per_packet\",\"value\":%.3f,\"unit\":\"us\","
+           "\"markers\":%d,\"bytes_per_packet\":%zu,\"peer\":\"the same frame as a text line "
+           "(gb_row_parse)\",\"peer_value\":%.3f,\"ratio\":%.3f,\"checksum\":%.3g,"
+           "\"note\":\"best of 7, CPU time\"}\n",
+           us, M, plen + 8, us_text, us / us_text, check);
+    return 0;
+}
+
 int main(void)
 {
     static const char *const joints[] = { "pelvis", "spine_mid", "neck", "head", "shoulder_l",
@@ -183,5 +269,5 @@ int main(void)
     printf("{\"name\":\"bridge_parse_us_per_line\",\"value\":%.3f,\"unit\":\"us\"}\n", 1e6 / lines_s);
     printf("{\"name\":\"bridge_parse_mb_per_s\",\"value\":%.1f,\"unit\":\"MB/s\",\"checksum\":%.3f}\n",
            lines_s * (double)bytes / N / 1e6, check);
-    return markers();
+    return markers() || qtm();
 }

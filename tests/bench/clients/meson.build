@@ -1,8 +1,10 @@
 # benchmark of the `gait bridge` text parser (suite bench): lines per second
 # of 14 joints, and frames per second of 21 markers parsed and turned into
-# joint centres (beside the batch joints), CPU time; prints JSON lines.
+# joint centres (beside the batch joints), and QTM's data packets of 77
+# markers (beside the same frames as text), CPU time; prints JSON lines.
 benchmark('bridge_parse', executable('bench_bridge', files('bench_bridge.c',
-    meson.project_source_root() / 'clients' / 'bridgein.c'),
+    meson.project_source_root() / 'clients' / 'bridgein.c',
+    meson.project_source_root() / 'clients' / 'qtmrt.c'),
     include_directories : [gait_client_inc],
-    dependencies : [gaitproto_dep, gaitcore_dep, m_dep]),
+    dependencies : [gaitproto_dep, gaitcore_dep, xml_dep, m_dep]),
   env : test_env, suite : ['bench', 'clients'], timeout : 60)
