@@ -7,7 +7,11 @@
  * older deletion through GalleryQuery is refused by gaitd as the kit's
  * drop-in runs it, and the admin deletes. A participant of another kit, a plain participant
  * and one whose permissions document was edited to grant itself more are
- * never answered. The systemd credentials form of an identity works. */
+ * never answered. The systemd credentials form of an identity works. An
+ * operator's identity revoked (gait-security-kit revoke): a copy of its
+ * files and fragment without the revocation list, answered before, is
+ * refused by gaitd restarted with the list; with the list its own
+ * participant refuses to start; check names it revoked. */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -285,6 +289,7 @@ int main(int argc, char **argv)
         { "identity_ca.pem", "dds-identity_ca.pem" }, { "permissions_ca.pem", "dds-permissions_ca.pem" },
         { "governance.p7s", "dds-governance.p7s" },   { "desk/cert.pem", "dds-cert.pem" },
         { "desk/key.pem", "dds-key.pem" },           { "desk/permissions.p7s", "dds-permissions.p7s" },
+        { "crl.pem", "dds-crl.pem" },
     };
     for (size_t i = 0; i < sizeof cred / sizeof cred[0]; i++) {
         snprintf(a, sizeof a, "%s/%s", kit, cred[i][0]);
@@ -297,7 +302,78 @@ int main(int argc, char **argv)
         it_fail("operator by systemd credentials: no answer");
     unsetenv("CREDENTIALS_DIRECTORY");
 
+    /* Revocation: an operator's identity withdrawn before it expires. A
+     * copy of its files and of its fragment without the revocation list
+     * (what a thief of its laptop keeps) is refused by gaitd, restarted
+     * with the new list; its own fragment names the list, and its own
+     * participant refuses to start; the other identities stay. */
+    it_kit_must((const char *const[]){ "add", kit, "operator", "temp", "--ca-pass", pass, NULL });
+    /* outside the kit: the kit's commands rewrite its identities' fragments */
+    char old_dir[P_MAX + 16], tmp[P_MAX + 32];
+    snprintf(old_dir, sizeof old_dir, "%s/temp-old", dir);
+    if (mkdir(old_dir, 0700) != 0)
+        it_fail("mkdir %s", old_dir);
+    static const char *const keep[] = { "cert.pem", "key.pem", "permissions.p7s" };
+    for (size_t i = 0; i < sizeof keep / sizeof keep[0]; i++) {
+        snprintf(a, sizeof a, "%s/temp/%s", kit, keep[i]);
+        snprintf(b, sizeof b, "%s/%s", old_dir, keep[i]);
+        copy_replace(a, b, NULL, NULL);
+    }
+    snprintf(a, sizeof a, "%s/temp/cyclonedds.xml", kit);
+    snprintf(tmp, sizeof tmp, "%s/cyclonedds.tmp", old_dir);
+    snprintf(b, sizeof b, "%s/cyclonedds.xml", old_dir);
+    char own[P_MAX + 48];
+    snprintf(own, sizeof own, "%s/cyclonedds-crl.xml", old_dir);
+    char from[P_MAX + 16], to[P_MAX + 24];
+    snprintf(from, sizeof from, "%s/temp/", kit);
+    snprintf(to, sizeof to, "%s/", old_dir);
+    copy_replace(a, own, from, to);
+    copy_replace(own, tmp, "<CRL>", "<!-- no revocation list: ");
+    copy_replace(tmp, b, "</CRL>", " -->");
+    as(dir, "temp-old", NULL);
+    if (gait(out, sizeof out, err, sizeof err, (const char *const[]){ "status", NULL }) != 0)
+        it_fail("the operator to be revoked (its copy): no answer before its revocation");
+    it_kit_must((const char *const[]){ "revoke", kit, "temp", "--reason", "keyCompromise",
+                                       "--ca-pass", pass, NULL });
+    if (it_kit(out, sizeof out, (const char *const[]){ "check", kit, "desk", NULL }) != 0 ||
+        !strstr(out, "revocation list: 1 revoked") || !strstr(out, "revoked: temp (serial"))
+        it_fail("gait-security-kit check after the revocation: %s", out);
+    fputs(out, stderr);
+    /* the same certificate, elsewhere: named revoked */
+    snprintf(a, sizeof a, "%s/temp", kit);
+    if (mkdir(a, 0700) != 0)
+        it_fail("mkdir %s", a);
+    snprintf(a, sizeof a, "%s/cert.pem", old_dir);
+    snprintf(b, sizeof b, "%s/temp/cert.pem", kit);
+    copy_replace(a, b, NULL, NULL);
+    if (it_kit(out, sizeof out, (const char *const[]){ "check", kit, "temp", NULL }) != 1)
+        it_fail("gait-security-kit check passed a revoked certificate: %s", out);
+    snprintf(a, sizeof a, "%s/temp", kit);
+    it_rmtree(a);
+    /* Cyclone reads the list when a participant starts */
     it_gaitd_stop_clean(&d, 10);
-    it_log("ok: roles enforced, outsiders and forged permissions unanswered");
+    as(kit, "gaitd", NULL);
+    it_daemon_start(&d, env.gaitd, env.domain, state, gd_extra);
+    if (it_daemon_wait_notify(&d, 30) != 0) {
+        it_daemon_dump_log(&d, 4000);
+        it_fail("secure gaitd not ready again within 30 s");
+    }
+    as(kit, "desk", NULL);
+    if (gait(out, sizeof out, err, sizeof err, (const char *const[]){ "status", NULL }) != 0)
+        it_fail("operator desk: no answer after another operator's revocation");
+    as(dir, "temp-old", NULL);
+    if ((rc = gait(out, sizeof out, err, sizeof err, (const char *const[]){ "status", NULL })) != 3)
+        it_fail("the revoked operator's copy without the list: exit %d, want 3 (no answer)", rc);
+    /* with the list in its fragment its own participant refuses it */
+    as(dir, "temp-old", "cyclonedds-crl.xml");
+    if ((rc = gait(out, sizeof out, err, sizeof err, (const char *const[]){ "status", NULL })) != 1 ||
+        !strstr(err, "certificate revoked"))
+        it_fail("the revoked operator with the list: exit %d, want 1 and Cyclone's 'certificate "
+                "revoked'",
+                rc);
+    it_log("revoked: the operator's old copy unanswered, desk still answered");
+
+    it_gaitd_stop_clean(&d, 10);
+    it_log("ok: roles enforced, outsiders, forged permissions and a revoked identity unanswered");
     return 0;
 }
