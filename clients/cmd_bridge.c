@@ -30,7 +30,7 @@ static void bridge_help(FILE *f)
 {
     fprintf(f,
             "usage: gait bridge --rate HZ [OPTIONS] [FILE|-]\n"
-            "       gait bridge --qtm HOST[:PORT] [--once] [OPTIONS]\n"
+            "       gait bridge --qtm HOST[:PORT] [--once] [--skeleton NAME|any] [OPTIONS]\n"
             "Publish a live text stream of joint or marker positions (standard input, or\n"
             "FILE) as one capture stream: StreamInfo, then a Frame per line. A header line\n"
             "names the columns: time (seconds, optional), frame (ignored), and JOINT.x\n"
@@ -63,6 +63,9 @@ static void bridge_help(FILE *f)
             "  --once           with --qtm: end after the first measurement\n"
             "  --max-rate HZ    with --qtm: QTM's every n-th frame when it captures faster\n"
             "                   (default 250, gaitd's max_frame_rate)\n"
+            "  --skeleton NAME  with --qtm: the joints of QTM's skeleton NAME (any: the only one;\n"
+            "                   QTM's solver, or a markerless system through QTM) instead of\n"
+            "                   markers: Hips, LeftUpLeg, LeftLeg, LeftFoot, LeftToeBase, ...\n"
             "Marker columns only: the joint centres (Harrington hip unless both leg lengths\n"
             "are given; knee and ankle by Plug-in Gait's chord function with the widths):\n"
             "  --hjc H, --leg-length M[,M], --knee-width M[,M], --ankle-width M[,M],\n"
@@ -363,9 +366,76 @@ static void bridge_end(bridge_stream *b)
  * columns (millimetres, QTM's frequency and vertical), id base for the
  * first and base-N for the N-th. Until interrupted, or with once the
  * first measurement's end, or QTM closing. A GAIT_EXIT_* code. */
+/* The joints a QTM skeleton's segments begin at (a segment's position is
+ * its origin, the joint with its parent): QTM's skeleton names, which
+ * markerless systems streaming through QTM (Theia3D) use too. */
+static const struct {
+    const char *segment;
+    int joint;
+} qtm_segment_joint[] = {
+    { "Hips", gait_v1_JOINT_PELVIS },          { "Spine1", gait_v1_JOINT_SPINE_MID },
+    { "Neck", gait_v1_JOINT_NECK },            { "Head", gait_v1_JOINT_HEAD },
+    { "LeftArm", gait_v1_JOINT_SHOULDER_L },   { "RightArm", gait_v1_JOINT_SHOULDER_R },
+    { "LeftUpLeg", gait_v1_JOINT_HIP_L },      { "RightUpLeg", gait_v1_JOINT_HIP_R },
+    { "LeftLeg", gait_v1_JOINT_KNEE_L },       { "RightLeg", gait_v1_JOINT_KNEE_R },
+    { "LeftFoot", gait_v1_JOINT_ANKLE_L },     { "RightFoot", gait_v1_JOINT_ANKLE_R },
+    { "LeftToeBase", gait_v1_JOINT_TOE_L },    { "RightToeBase", gait_v1_JOINT_TOE_R },
+};
+
+/* The skeleton of qp that --skeleton names (any: the only one), its
+ * segments' wire joints in slot[]: its index, or -1 (said). */
+static int qtm_skeleton(const char *cmd, const char *name, const qrt_params *qp,
+                        const char *want, int slot[QRT_SEGMENTS_MAX], uint32_t *mask)
+{
+    int which = -1;
+    char names[256] = "";
+    for (int i = 0; i < qp->n_skeletons; i++) {
+        if (!strcmp(want, "any") ? qp->n_skeletons == 1 : !strcmp(qp->skeleton[i].name, want))
+            which = i;
+        if (strlen(names) < sizeof names - GB_LABEL_MAX - 8)
+            snprintf(names + strlen(names), sizeof names - strlen(names), "%s'%s'", i ? ", " : "",
+                     qp->skeleton[i].name);
+    }
+    if (which < 0) {
+        if (!qp->n_skeletons)
+            fprintf(stderr, "gait %s: %s: QTM defines no skeleton (its skeleton solver, or a "
+                            "markerless system's, is off)\n",
+                    cmd, name);
+        else if (!strcmp(want, "any"))
+            fprintf(stderr, "gait %s: %s: QTM has %d skeletons (%s): one stream per walker, "
+                            "--skeleton NAME\n",
+                    cmd, name, qp->n_skeletons, names);
+        else
+            fprintf(stderr, "gait %s: %s: no skeleton '%s' in QTM's %s\n", cmd, name, want,
+                    names);
+        return -1;
+    }
+    const qrt_skeleton *sk = &qp->skeleton[which];
+    *mask = 0;
+    for (int k = 0; k < sk->n_segments; k++) {
+        slot[k] = -1;
+        for (size_t j = 0; j < sizeof qtm_segment_joint / sizeof qtm_segment_joint[0]; j++)
+            if (!strcmp(sk->segment[k], qtm_segment_joint[j].segment))
+                slot[k] = qtm_segment_joint[j].joint;
+        if (slot[k] >= 0)
+            *mask |= 1u << slot[k];
+    }
+    static const int legs = (1 << gait_v1_JOINT_HIP_L) | (1 << gait_v1_JOINT_HIP_R) |
+                            (1 << gait_v1_JOINT_KNEE_L) | (1 << gait_v1_JOINT_KNEE_R) |
+                            (1 << gait_v1_JOINT_ANKLE_L) | (1 << gait_v1_JOINT_ANKLE_R);
+    if ((*mask & legs) != (uint32_t)legs) {
+        fprintf(stderr, "gait %s: %s: skeleton '%s' lacks the legs' segments (LeftUpLeg, LeftLeg, "
+                        "LeftFoot and the right's): not a skeleton to find strides in\n",
+                cmd, name, sk->name);
+        return -1;
+    }
+    return which;
+}
+
 static int bridge_qtm(bridge_stream *b, bridge_kin *k, qrt_conn *cp, const char *name,
                       const char *base_id, int up_given, const char *subject, const char *source,
-                      int once, double max_rate, const gc_opts *o, gb_format *fmt, gb_row *row)
+                      int once, double max_rate, const char *skeleton, const gc_opts *o,
+                      gb_format *fmt, gb_row *row)
 {
     const char *cmd = b->cmd;
     char msg[512];
@@ -376,11 +446,13 @@ static int bridge_qtm(bridge_stream *b, bridge_kin *k, qrt_conn *cp, const char 
     unsigned long long packets = 0, refused = 0;
     static qrt_params qp;
     static qrt_frame qf;
+    int want = skeleton ? QRT_WANT_SKELETON : QRT_WANT_3D, which = -1;
+    int slot[QRT_SEGMENTS_MAX];
     while (!stop && !ended) {
         if (need_params) {
             /* a new measurement's markers: QTM's parameters now */
             if (qrt_send(&c, "StreamFrames Stop", msg, sizeof msg) != 0 ||
-                qrt_get_params(&c, BRIDGE_QTM_TIMEOUT_S, &qp, msg, sizeof msg) != 0) {
+                qrt_get_params(&c, BRIDGE_QTM_TIMEOUT_S, want, &qp, msg, sizeof msg) != 0) {
                 fprintf(stderr, "gait %s: %s: %s\n", cmd, name, msg);
                 break;
             }
@@ -389,12 +461,19 @@ static int bridge_qtm(bridge_stream *b, bridge_kin *k, qrt_conn *cp, const char 
                 break;
             }
             memset(fmt, 0, sizeof *fmt);
-            fmt->markers = 1;
             fmt->time_col = 0; /* QTM's timestamps */
             fmt->scale = 1e-3;
-            fmt->n_items = qp.n_labels;
-            for (int i = 0; i < qp.n_labels; i++)
-                memcpy(fmt->label[i], qp.label[i], GB_LABEL_MAX);
+            if (skeleton) {
+                /* the skeleton's segments are joints already */
+                if ((which = qtm_skeleton(cmd, name, &qp, skeleton, slot, &fmt->joint_mask)) < 0)
+                    break;
+                fmt->n_items = gait_v1_JOINT_COUNT;
+            } else {
+                fmt->markers = 1;
+                fmt->n_items = qp.n_labels;
+                for (int i = 0; i < qp.n_labels; i++)
+                    memcpy(fmt->label[i], qp.label[i], GB_LABEL_MAX);
+            }
             /* a capture faster than gaitd takes (its max_frame_rate): every
              * n-th frame, QTM's FrequencyDivisor */
             int div = (int)ceil(qp.rate_hz / max_rate - 1e-9);
@@ -407,17 +486,21 @@ static int bridge_qtm(bridge_stream *b, bridge_kin *k, qrt_conn *cp, const char 
                         b->rate);
             if (!up_given && qp.up_axis >= 0)
                 b->up = gait_v1_AXIS_X_POS + 2 * qp.up_axis + (qp.up_sign < 0);
-            int jr = qp.n_labels ? bridge_joints(b, k, o->quiet) : GAIT_EXIT_FAIL;
-            if (!qp.n_labels)
+            int jr = skeleton || qp.n_labels ? bridge_joints(b, k, o->quiet) : GAIT_EXIT_FAIL;
+            if (!skeleton && !qp.n_labels)
                 fprintf(stderr, "gait %s: %s: no labelled 3D markers in QTM's parameters\n",
                         cmd, name);
             if (jr != GAIT_EXIT_OK) {
                 rc = jr;
                 break;
             }
-            char sf[64] = "StreamFrames AllFrames 3D";
+            /* a skeleton's segments in the lab's frame, not their parents' */
+            const char *comp = skeleton ? "Skeleton:global" : "3D";
+            char sf[64];
             if (div > 1)
-                snprintf(sf, sizeof sf, "StreamFrames FrequencyDivisor:%d 3D", div);
+                snprintf(sf, sizeof sf, "StreamFrames FrequencyDivisor:%d %s", div, comp);
+            else
+                snprintf(sf, sizeof sf, "StreamFrames AllFrames %s", comp);
             if (qrt_send(&c, sf, msg, sizeof msg) != 0) {
                 fprintf(stderr, "gait %s: %s: %s\n", cmd, name, msg);
                 break;
@@ -437,10 +520,20 @@ static int bridge_qtm(bridge_stream *b, bridge_kin *k, qrt_conn *cp, const char 
             continue; /* waiting for a measurement (or a signal) */
         if (type == QRT_DATA) {
             packets++;
-            int pr = qrt_parse_data(body, n, qp.n_labels, &qf, msg, sizeof msg);
+            int pr = skeleton ? qrt_parse_skeleton(body, n, which, &qp.skeleton[which], &qf, msg,
+                                                   sizeof msg)
+                              : qrt_parse_data(body, n, qp.n_labels, &qf, msg, sizeof msg);
             if (pr == 0) {
                 row->t = 1e-6 * (double)qf.timestamp_us;
-                memcpy(row->xyz, qf.xyz, sizeof qf.xyz[0] * (size_t)qf.n_markers);
+                if (skeleton) {
+                    for (int j = 0; j < gait_v1_JOINT_COUNT; j++)
+                        row->xyz[j][0] = row->xyz[j][1] = row->xyz[j][2] = NAN;
+                    for (int s = 0; s < qf.n_markers; s++)
+                        if (slot[s] >= 0)
+                            memcpy(row->xyz[slot[s]], qf.xyz[s], sizeof row->xyz[0]);
+                } else {
+                    memcpy(row->xyz, qf.xyz, sizeof qf.xyz[0] * (size_t)qf.n_markers);
+                }
                 if (!b->open) {
                     if (streams == 0)
                         snprintf(b->id, sizeof b->id, "%s", base_id);
@@ -449,24 +542,30 @@ static int bridge_qtm(bridge_stream *b, bridge_kin *k, qrt_conn *cp, const char 
                     if (bridge_begin(b, source, subject) != 0)
                         break;
                     streams++;
-                    if (!o->quiet)
+                    if (!o->quiet && skeleton)
+                        fprintf(stderr, "gait %s: %s: skeleton '%s' (%d segments) at %g Hz: "
+                                        "stream %s\n",
+                                cmd, name, qp.skeleton[which].name,
+                                qp.skeleton[which].n_segments, b->rate, b->id);
+                    else if (!o->quiet)
                         fprintf(stderr, "gait %s: %s: %d markers at %g Hz: stream %s\n", cmd,
-                                name, qp.n_labels, qp.rate_hz, b->id);
+                                name, qp.n_labels, b->rate, b->id);
                 }
                 if (bridge_frame(b, row, msg, sizeof msg) == 0)
                     continue;
             }
             if (pr > 0)
-                snprintf(msg, sizeof msg, "no labelled 3D markers (StreamFrames asked for 3D)");
+                snprintf(msg, sizeof msg, "no %s (StreamFrames asked for it)",
+                         skeleton ? "skeleton" : "labelled 3D markers");
             if (++refused <= BRIDGE_SAY_MAX)
                 fprintf(stderr, "gait %s: %s, frame %u refused: %s%s\n", cmd, name,
                         n >= 12 ? (unsigned)(body[8] | body[9] << 8 | body[10] << 16 |
                                              (unsigned)body[11] << 24)
                                 : 0u,
                         msg, refused == BRIDGE_SAY_MAX ? " (further refusals only counted)" : "");
-            /* markers that the labels no longer describe: QTM's settings
-             * changed, its parameters again */
-            if (strstr(msg, "labels have changed")) {
+            /* markers that the labels (segments the skeletons) no longer
+             * describe: QTM's settings changed, its parameters again */
+            if (strstr(msg, "have changed)")) {
                 bridge_end(b);
                 need_params = 1;
             }
@@ -515,6 +614,11 @@ static int bridge_qtm(bridge_stream *b, bridge_kin *k, qrt_conn *cp, const char 
             gc_json_str(stdout, gait_markerset_name(gait_kin_markers_set(b->km)));
         else
             fputs("null", stdout);
+        fputs(",\"skeleton\":", stdout);
+        if (which >= 0)
+            gc_json_str(stdout, qp.skeleton[which].name);
+        else
+            fputs("null", stdout);
         printf(",\"packets\":%llu,\"frames_sent\":%llu,\"packets_refused\":%llu,"
                "\"write_errors\":%llu,\"interrupted\":%s}\n",
                packets, b->sent, refused, b->werr, stop ? "true" : "false");
@@ -533,7 +637,8 @@ int gait_cmd_bridge(int argc, char **argv)
     gc_opts_default(&o);
     double rate = 0, scale = 1.0, speed = 1.0, max_rate = 250.0;
     int up = gait_v1_AXIS_Z_POS, pace = -1, up_given = 0, once = 0;
-    const char *qtm_opt = NULL; /* --once, --max-rate: QTM's */
+    const char *qtm_opt = NULL; /* --once, --max-rate, --skeleton: QTM's */
+    const char *skeleton = NULL; /* --skeleton NAME|any: its segments, not markers */
     const char *path = NULL, *stream_id = NULL, *subject = "", *source = NULL, *qtm = NULL;
     const char *server_opt = NULL; /* --rate, --units, --pace ... given with --qtm */
     static bridge_kin k;
@@ -592,6 +697,9 @@ int gait_cmd_bridge(int argc, char **argv)
         } else if (!strcmp(a, "--once")) {
             once = 1;
             qtm_opt = a;
+        } else if (!strcmp(a, "--skeleton") && has_val) {
+            qtm_opt = a;
+            skeleton = argv[++i];
         } else if (!strcmp(a, "--max-rate") && has_val) {
             qtm_opt = a;
             if (gc_parse_double(argv[++i], 1, 10000, &max_rate, "--max-rate", cmd))
@@ -693,8 +801,8 @@ int gait_cmd_bridge(int argc, char **argv)
         sigaction(SIGINT, &sa, NULL);
         sigaction(SIGTERM, &sa, NULL);
         signal(SIGPIPE, SIG_IGN);
-        rc = bridge_qtm(&b, &k, &qc, qname, id, up_given, subject, source, once, max_rate, &o,
-                        &fmt, &row);
+        rc = bridge_qtm(&b, &k, &qc, qname, id, up_given, subject, source, once, max_rate,
+                        skeleton, &o, &fmt, &row);
         goto close;
     }
 

@@ -85,7 +85,133 @@ static int text_of(const xmlNode *n, char *out, size_t cap)
     return r;
 }
 
-int qrt_parse_params(const char *xml, size_t n, qrt_params *p, char *msg, size_t cap)
+/* An attribute of n as unsigned, or a child element of that name: 0, or
+ * -1 when neither is a number. */
+static int uint_of(const xmlNode *n, const char *name, uint32_t *out)
+{
+    char v[32] = "";
+    xmlChar *a = xmlGetProp(n, BAD_CAST name);
+    if (a) {
+        snprintf(v, sizeof v, "%s", (const char *)a);
+        xmlFree(a);
+    } else if (text_of(child(n, name), v, sizeof v) < 0) {
+        return -1;
+    }
+    char *e;
+    unsigned long u = strtoul(v, &e, 10);
+    if (!v[0] || *e || v[0] == '-' || u > 0xffffffffUL)
+        return -1;
+    *out = (uint32_t)u;
+    return 0;
+}
+
+/* A Name attribute into out (trimmed): 0, -1 too long, 1 none. */
+static int name_of(const xmlNode *n, char *out, size_t cap)
+{
+    xmlChar *a = xmlGetProp(n, BAD_CAST "Name");
+    if (!a)
+        return 1;
+    const char *s = (const char *)a;
+    while (*s == ' ')
+        s++;
+    size_t m = strlen(s);
+    while (m && s[m - 1] == ' ')
+        m--;
+    int r = m < cap ? 0 : -1;
+    if (!r) {
+        memcpy(out, s, m);
+        out[m] = '\0';
+    }
+    xmlFree(a);
+    return r;
+}
+
+/* One Segment element into sk, then (nested layout) its child segments,
+ * depth first without recursion: a hostile document's depth costs no
+ * stack. */
+static int take_segments(const xmlNode *first, int nested, qrt_skeleton *sk, char *msg,
+                         size_t cap)
+{
+    const xmlNode *n = first, *top = first ? first->parent : NULL;
+    while (n) {
+        if (n->type == XML_ELEMENT_NODE && !xmlStrcmp(n->name, BAD_CAST "Segment")) {
+            if (sk->n_segments == QRT_SEGMENTS_MAX) {
+                snprintf(msg, cap, "parameters: skeleton '%s': more than %d segments", sk->name,
+                         QRT_SEGMENTS_MAX);
+                return -1;
+            }
+            int k = sk->n_segments;
+            int r = name_of(n, sk->segment[k], GB_LABEL_MAX);
+            if (r < 0) {
+                snprintf(msg, cap, "parameters: skeleton '%s': segment %d: a name of %d bytes "
+                         "or more",
+                         sk->name, k + 1, GB_LABEL_MAX);
+                return -1;
+            }
+            if (r > 0)
+                snprintf(sk->segment[k], GB_LABEL_MAX, "*%d", k);
+            if (uint_of(n, "ID", &sk->id[k]) != 0) {
+                snprintf(msg, cap, "parameters: skeleton '%s': segment '%s' without its ID",
+                         sk->name, sk->segment[k]);
+                return -1;
+            }
+            for (int j = 0; j < k; j++)
+                if (sk->id[j] == sk->id[k]) {
+                    snprintf(msg, cap, "parameters: skeleton '%s': segments '%s' and '%s' have "
+                             "ID %u",
+                             sk->name, sk->segment[j], sk->segment[k], sk->id[k]);
+                    return -1;
+                }
+            sk->n_segments++;
+            if (nested && n->children) {
+                n = n->children;
+                continue;
+            }
+        }
+        /* the next sibling, else (nested) the next of an ancestor below
+         * the container */
+        while (n && !n->next) {
+            if (!nested)
+                return 0;
+            n = n->parent;
+            if (n == top)
+                return 0;
+        }
+        n = n ? n->next : NULL;
+    }
+    return 0;
+}
+
+static int take_skeletons(const xmlNode *sks, qrt_params *w, char *msg, size_t cap)
+{
+    for (const xmlNode *c = sks->children; c; c = c->next) {
+        if (c->type != XML_ELEMENT_NODE || xmlStrcmp(c->name, BAD_CAST "Skeleton") != 0)
+            continue;
+        if (w->n_skeletons == QRT_SKELETONS_MAX) {
+            snprintf(msg, cap, "parameters: more than %d skeletons", QRT_SKELETONS_MAX);
+            return -1;
+        }
+        qrt_skeleton *sk = &w->skeleton[w->n_skeletons];
+        int r = name_of(c, sk->name, sizeof sk->name);
+        if (r < 0) {
+            snprintf(msg, cap, "parameters: skeleton %d: a name of %d bytes or more",
+                     w->n_skeletons + 1, GB_LABEL_MAX);
+            return -1;
+        }
+        if (r > 0)
+            snprintf(sk->name, sizeof sk->name, "*%d", w->n_skeletons);
+        w->n_skeletons++;
+        /* 1.21 on: Segments holds the root segment, children nested;
+         * before: the segments listed in the Skeleton, Parent_ID beside */
+        const xmlNode *segs = child(c, "Segments");
+        if (segs ? take_segments(segs->children, 1, sk, msg, cap)
+                 : take_segments(c->children, 0, sk, msg, cap))
+            return -1;
+    }
+    return 0;
+}
+
+int qrt_parse_params(const char *xml, size_t n, int want, qrt_params *p, char *msg, size_t cap)
 {
     /* the packet's NUL terminator (and any padding after it) is not XML */
     size_t len = strnlen(xml, n);
@@ -140,12 +266,19 @@ int qrt_parse_params(const char *xml, size_t n, qrt_params *p, char *msg, size_t
         }
         w->rate_hz = f;
     }
+    const xmlNode *sks = child(root, "Skeletons");
+    if (sks && take_skeletons(sks, w, msg, cap) != 0)
+        goto out;
+    if ((want & QRT_WANT_SKELETON) && !sks) {
+        snprintf(msg, cap, "parameters: no Skeletons element (QTM sent no skeleton settings)");
+        goto out;
+    }
     const xmlNode *d3 = child(root, "The_3D");
-    if (!d3) {
+    if (!d3 && (want & QRT_WANT_3D)) {
         snprintf(msg, cap, "parameters: no The_3D element (QTM sent no 3D settings)");
         goto out;
     }
-    if (text_of(child(d3, "AxisUpwards"), v, sizeof v) > 0) {
+    if (d3 && text_of(child(d3, "AxisUpwards"), v, sizeof v) > 0) {
         /* "+Z", "-Y", ... */
         const char *a = v;
         int sign = 1;
@@ -160,7 +293,7 @@ int qrt_parse_params(const char *xml, size_t n, qrt_params *p, char *msg, size_t
         w->up_sign = sign;
     }
     long declared = -1;
-    if (text_of(child(d3, "Labels"), v, sizeof v) > 0) {
+    if (d3 && text_of(child(d3, "Labels"), v, sizeof v) > 0) {
         char *e;
         declared = strtol(v, &e, 10);
         if (*e || declared < 0) {
@@ -168,7 +301,7 @@ int qrt_parse_params(const char *xml, size_t n, qrt_params *p, char *msg, size_t
             goto out;
         }
     }
-    for (const xmlNode *c = d3->children; c; c = c->next) {
+    for (const xmlNode *c = d3 ? d3->children : NULL; c; c = c->next) {
         if (c->type != XML_ELEMENT_NODE || xmlStrcmp(c->name, BAD_CAST "Label") != 0)
             continue;
         if (w->n_labels == GB_MARKERS_MAX) {
@@ -274,6 +407,95 @@ int qrt_parse_data(const uint8_t *body, size_t n, int n_labels, qrt_frame *f, ch
         snprintf(msg, cap, "data packet: unlabelled 3D markers only (identify the markers in "
                  "QTM: an AIM model)");
         return -1;
+    }
+    return 1;
+}
+
+enum { COMP_SKELETON = 18 };
+
+int qrt_parse_skeleton(const uint8_t *body, size_t n, int which, const qrt_skeleton *sk,
+                       qrt_frame *f, char *msg, size_t cap)
+{
+    if (n < 16) {
+        snprintf(msg, cap, "data packet of %zu bytes: shorter than its header (16)", n);
+        return -1;
+    }
+    uint32_t count = le32(body + 12);
+    size_t at = 16;
+    for (uint32_t k = 0; k < count; k++) {
+        if (n - at < 8) {
+            snprintf(msg, cap, "data packet: component %u of %u starts past its end", k + 1,
+                     count);
+            return -1;
+        }
+        uint32_t size = le32(body + at), type = le32(body + at + 4);
+        if (size < 8 || size > n - at) {
+            snprintf(msg, cap, "data packet: component %u (type %u) of %u bytes overruns the "
+                     "packet's %zu",
+                     k + 1, type, size, n - at);
+            return -1;
+        }
+        if (type != COMP_SKELETON) {
+            at += size;
+            continue;
+        }
+        /* u32 skeletons; each: u32 segments, then per segment u32 id,
+         * f32 x y z (mm), f32 qx qy qz qw */
+        const uint8_t *c = body + at + 8, *end = body + at + size;
+        if (end - c < 4) {
+            snprintf(msg, cap, "data packet: skeleton component of %u bytes: no count", size);
+            return -1;
+        }
+        uint32_t ns = le32(c);
+        c += 4;
+        if ((uint32_t)which >= ns) {
+            snprintf(msg, cap, "data packet: %u skeletons, not skeleton %d (the skeletons have "
+                     "changed)",
+                     ns, which + 1);
+            return -1;
+        }
+        for (int i = 0; i < sk->n_segments; i++)
+            f->xyz[i][0] = f->xyz[i][1] = f->xyz[i][2] = NAN;
+        for (uint32_t s = 0; s < ns; s++) {
+            if (end - c < 4) {
+                snprintf(msg, cap, "data packet: skeleton %u of %u past the component's end",
+                         s + 1, ns);
+                return -1;
+            }
+            uint32_t m = le32(c);
+            c += 4;
+            if ((size_t)(end - c) / 32 < m) {
+                snprintf(msg, cap, "data packet: skeleton %u's %u segments do not fit the "
+                         "component's %u bytes",
+                         s + 1, m, size);
+                return -1;
+            }
+            if (s != (uint32_t)which) {
+                c += 32 * (size_t)m;
+                continue;
+            }
+            for (uint32_t j = 0; j < m; j++, c += 32) {
+                uint32_t id = le32(c);
+                int slot = -1;
+                for (int q = 0; q < sk->n_segments && slot < 0; q++)
+                    if (sk->id[q] == id)
+                        slot = q;
+                if (slot < 0) {
+                    snprintf(msg, cap, "data packet: skeleton '%s' has no segment of id %u (the "
+                             "skeletons have changed)",
+                             sk->name, id);
+                    return -1;
+                }
+                for (int a = 0; a < 3; a++) {
+                    float v = lef32(c + 4 + 4 * a);
+                    f->xyz[slot][a] = isfinite(v) ? (double)v * 1e-3 : NAN;
+                }
+            }
+        }
+        f->timestamp_us = (int64_t)((uint64_t)le32(body) | (uint64_t)le32(body + 4) << 32);
+        f->number = le32(body + 8);
+        f->n_markers = sk->n_segments;
+        return 0;
     }
     return 1;
 }
@@ -543,10 +765,13 @@ int qrt_connect(qrt_conn *c, const char *host, int port, double timeout_s, char 
     return 0;
 }
 
-int qrt_get_params(qrt_conn *c, double timeout_s, qrt_params *p, char *msg, size_t cap)
+int qrt_get_params(qrt_conn *c, double timeout_s, int want, qrt_params *p, char *msg,
+                   size_t cap)
 {
-    char why[300];
-    if (qrt_send(c, "GetParameters General 3D", msg, cap) != 0)
+    char why[300], cmd[64];
+    snprintf(cmd, sizeof cmd, "GetParameters General%s%s", want & QRT_WANT_3D ? " 3D" : "",
+             want & QRT_WANT_SKELETON ? " Skeleton" : "");
+    if (qrt_send(c, cmd, msg, cap) != 0)
         return -1;
     double deadline = mono() + timeout_s;
     for (;;) {
@@ -571,6 +796,6 @@ int qrt_get_params(qrt_conn *c, double timeout_s, qrt_params *p, char *msg, size
             return -1;
         }
         if (type == QRT_XML)
-            return qrt_parse_params((const char *)b, n, p, msg, cap);
+            return qrt_parse_params((const char *)b, n, want, p, msg, cap);
     }
 }

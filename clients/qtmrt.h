@@ -48,13 +48,31 @@ enum {
     QRT_EV_QTM_SHUTTING_DOWN = 12
 };
 
-/* A measurement's parameters, from GetParameters General 3D. */
+#define QRT_SKELETONS_MAX 16 /* skeletons of a measurement (subjects) */
+#define QRT_SEGMENTS_MAX 64  /* segments of a skeleton */
+
+/* A skeleton of QTM's solver (its own, or a markerless system's such as
+ * Theia3D): its segments' names and ids; a segment's position in the data
+ * (Skeleton:global) is its origin, the joint with its parent. */
+typedef struct qrt_skeleton {
+    char name[GB_LABEL_MAX];
+    int n_segments;
+    uint32_t id[QRT_SEGMENTS_MAX];
+    char segment[QRT_SEGMENTS_MAX][GB_LABEL_MAX];
+} qrt_skeleton;
+
+/* What GetParameters asks for, and parsing requires. */
+enum { QRT_WANT_3D = 1, QRT_WANT_SKELETON = 2 };
+
+/* A measurement's parameters, from GetParameters General 3D [Skeleton]. */
 typedef struct qrt_params {
     double rate_hz;   /* General/Frequency; NaN when absent */
     int up_axis;      /* The_3D/AxisUpwards: 0, 1, 2 for X, Y, Z; -1 when absent */
     int up_sign;      /* +1 or -1 */
     int n_labels;     /* The_3D's Label elements, in the order of the data's markers */
     char label[GB_MARKERS_MAX][GB_LABEL_MAX];
+    int n_skeletons;  /* Skeletons/Skeleton elements */
+    qrt_skeleton skeleton[QRT_SKELETONS_MAX];
 } qrt_params;
 
 /* One data packet's labelled markers. */
@@ -66,10 +84,16 @@ typedef struct qrt_frame {
 } qrt_frame;
 
 /* The parameters' XML (an XML packet's body, n bytes, NUL or not) into p:
- * 0, or -1 with the reason in msg (not XML, no The_3D, a label too long,
- * more than GB_MARKERS_MAX labels, a Labels count that the Label elements
- * contradict, a frequency out of (0, 100 kHz]). p untouched on failure. */
-int qrt_parse_params(const char *xml, size_t n, qrt_params *p, char *msg, size_t cap);
+ * 0, or -1 with the reason in msg (not XML, no The_3D with QRT_WANT_3D in
+ * want, no Skeletons with QRT_WANT_SKELETON, a label or name too long,
+ * more than GB_MARKERS_MAX labels, QRT_SKELETONS_MAX skeletons or
+ * QRT_SEGMENTS_MAX segments, a Labels count that the Label elements
+ * contradict, a segment without its id or with another's, a frequency out
+ * of (0, 100 kHz]). Skeletons in either of QTM's layouts: segments nested
+ * in their parents under Segments (protocol 1.21 on), or listed in the
+ * Skeleton with their Parent_ID (1.20 and before). p untouched on
+ * failure. */
+int qrt_parse_params(const char *xml, size_t n, int want, qrt_params *p, char *msg, size_t cap);
 
 /* A data packet's body (after the 8-byte header) into f: the 3D component
  * (labelled, with or without residuals) whose marker count must be
@@ -78,6 +102,16 @@ int qrt_parse_params(const char *xml, size_t n, qrt_params *p, char *msg, size_t
  * other than n_labels: the labels have changed). f unspecified unless 0. */
 int qrt_parse_data(const uint8_t *body, size_t n, int n_labels, qrt_frame *f, char *msg,
                    size_t cap);
+
+/* A data packet's body into f: the skeleton component's skeleton number
+ * which (0-based, in the parameters' order), its segments' positions in
+ * the order of sk's segments (metres; NaN for a segment the packet lacks
+ * or does not solve), f->n_markers = sk->n_segments. 0; 1 when the packet
+ * holds no skeleton component; -1 with the reason (the component overruns
+ * the packet, no skeleton number which, a segment id sk does not list:
+ * the skeletons have changed). */
+int qrt_parse_skeleton(const uint8_t *body, size_t n, int which, const qrt_skeleton *sk,
+                       qrt_frame *f, char *msg, size_t cap);
 
 typedef struct qrt_conn {
     int fd;
@@ -92,9 +126,11 @@ int qrt_parse_address(const char *s, char *host, size_t host_cap, int *port, cha
 /* Connect within timeout_s and read QTM's greeting; then set the protocol
  * version (QRT_VERSION). 0 or -1 with the reason in msg (c closed). */
 int qrt_connect(qrt_conn *c, const char *host, int port, double timeout_s, char *msg, size_t cap);
-/* GetParameters General 3D, answered (data and events in between are
- * skipped): 0, or -1 with the reason (QTM's error, the XML's). */
-int qrt_get_params(qrt_conn *c, double timeout_s, qrt_params *p, char *msg, size_t cap);
+/* GetParameters General, and 3D and / or Skeleton as want says, answered
+ * (data and events in between are skipped): 0, or -1 with the reason
+ * (QTM's error, the XML's). */
+int qrt_get_params(qrt_conn *c, double timeout_s, int want, qrt_params *p, char *msg,
+                   size_t cap);
 /* A command packet (text without its NUL): 0 or -1 with the reason. */
 int qrt_send(qrt_conn *c, const char *text, char *msg, size_t cap);
 /* The next packet: 1 with *type, *body and *n (valid until the next call),

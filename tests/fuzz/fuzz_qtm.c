@@ -2,11 +2,14 @@
  * (clients/qtmrt.c): the input is the connection's byte stream, read
  * through qrt_recv over a socket pair as the bridge reads it (the framing,
  * the buffer's growth, a packet split anywhere); each XML packet through
- * qrt_parse_params, each data packet through qrt_parse_data with the last
- * parameters' labels. Checked: the parameters' labels are NUL-terminated
- * and not empty, at most GB_MARKERS_MAX, the rate NaN or in (0, 100 kHz],
- * the vertical an axis or none; a parsed frame's markers finite (within a
- * float's range in metres) or NaN, as many as the labels. */
+ * qrt_parse_params (3D or skeletons asked, by the packet's length), each
+ * data packet through qrt_parse_skeleton (one of the last parameters'
+ * skeletons) and qrt_parse_data with the last parameters' labels.
+ * Checked: the parameters' labels are NUL-terminated and not empty, at
+ * most GB_MARKERS_MAX, the rate NaN or in (0, 100 kHz], the vertical an
+ * axis or none, skeletons and segments within their caps, segment ids
+ * unique; a parsed frame's markers or segments finite (within a float's
+ * range in metres) or NaN, as many as the labels or segments. */
 #define _POSIX_C_SOURCE 200809L
 #include <math.h>
 #include <stdlib.h>
@@ -38,7 +41,7 @@ unsigned char *fuzz_extra_seed(size_t *len)
                               "<Label><Name>LASI</Name></Label><Label><Name>RASI</Name></Label>"
                               "<Label><Name>SACR</Name></Label></The_3D>"
                               "</QTM_Parameters_Ver_1.24>";
-    unsigned char *b = malloc(1024);
+    unsigned char *b = malloc(2048);
     if (!b) {
         *len = 0;
         return NULL;
@@ -69,6 +72,36 @@ unsigned char *fuzz_extra_seed(size_t *len)
         put32(b, &n, 0);
         for (uint32_t i = 0; i < 3 * stride / 4; i++) {
             float f = i == 4 ? NAN : 100.0f * (float)i - 50.0f;
+            uint32_t u;
+            memcpy(&u, &f, sizeof u);
+            put32(b, &n, u);
+        }
+    }
+    /* a skeleton (even length: parsed as skeletons asked) and a frame of it */
+    static const char sx[] = "<QTM_Parameters_Ver_1.25><Skeletons><Skeleton Name=\"S\"><Segments>"
+                             "<Segment Name=\"Hips\" ID=\"4\"><Segment Name=\"LeftUpLeg\" "
+                             "ID=\"9\"/></Segment></Segments></Skeleton></Skeletons>"
+                             "</QTM_Parameters_Ver_1.25>\0";
+    size_t sl = sizeof sx + (sizeof sx & 1);
+    put32(b, &n, (uint32_t)(8 + sl));
+    put32(b, &n, QRT_XML);
+    memset(b + n, 0, sl);
+    memcpy(b + n, sx, sizeof sx);
+    n += sl;
+    put32(b, &n, 8 + 16 + 16 + 2 * 32);
+    put32(b, &n, QRT_DATA);
+    put32(b, &n, 5000000u);
+    put32(b, &n, 0);
+    put32(b, &n, 3);
+    put32(b, &n, 1);
+    put32(b, &n, 16 + 2 * 32);
+    put32(b, &n, 18);
+    put32(b, &n, 1);
+    put32(b, &n, 2);
+    for (uint32_t j = 0; j < 2; j++) {
+        put32(b, &n, j ? 9 : 4);
+        for (int a = 0; a < 7; a++) {
+            float f = a == 6 ? 1.0f : a < 3 ? 100.0f * (float)(a + (int)j) : 0.0f;
             uint32_t u;
             memcpy(&u, &f, sizeof u);
             put32(b, &n, u);
@@ -114,7 +147,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     }
     static qrt_params p;
     static qrt_frame f;
-    int n_labels = 3;
+    int n_labels = 3, n_skel = 0;
     char msg[512];
     for (;;) {
         int type;
@@ -123,7 +156,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         int r = qrt_recv(&c, 0.0, &type, &b, &n, msg, sizeof msg);
         if (r <= 0)
             break;
-        if (type == QRT_XML && qrt_parse_params((const char *)b, n, &p, msg, sizeof msg) == 0) {
+        int want = n & 1 ? QRT_WANT_3D : QRT_WANT_SKELETON;
+        if (type == QRT_XML && qrt_parse_params((const char *)b, n, want, &p, msg, sizeof msg) == 0) {
             if (p.n_labels < 0 || p.n_labels > GB_MARKERS_MAX || p.up_axis < -1 ||
                 p.up_axis > 2 || (p.up_sign != 1 && p.up_sign != -1) ||
                 !(isnan(p.rate_hz) || (p.rate_hz > 0 && p.rate_hz <= 1e5)))
@@ -131,7 +165,29 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             for (int k = 0; k < p.n_labels; k++)
                 if (!memchr(p.label[k], '\0', GB_LABEL_MAX) || !p.label[k][0])
                     abort();
+            if (p.n_skeletons < 0 || p.n_skeletons > QRT_SKELETONS_MAX)
+                abort();
+            for (int k = 0; k < p.n_skeletons; k++) {
+                const qrt_skeleton *sk = &p.skeleton[k];
+                if (sk->n_segments < 0 || sk->n_segments > QRT_SEGMENTS_MAX ||
+                    !memchr(sk->name, '\0', GB_LABEL_MAX))
+                    abort();
+                for (int i = 0; i < sk->n_segments; i++)
+                    for (int j = 0; j < i; j++)
+                        if (sk->id[i] == sk->id[j])
+                            abort();
+            }
             n_labels = p.n_labels;
+            n_skel = p.n_skeletons;
+        } else if (type == QRT_DATA && n_skel > 0 &&
+                   qrt_parse_skeleton(b, n, (int)(n % (size_t)n_skel), &p.skeleton[n % (size_t)n_skel],
+                                      &f, msg, sizeof msg) == 0) {
+            if (f.n_markers != p.skeleton[n % (size_t)n_skel].n_segments)
+                abort();
+            for (int k = 0; k < f.n_markers; k++)
+                for (int a = 0; a < 3; a++)
+                    if (!isnan(f.xyz[k][a]) && !(fabs(f.xyz[k][a]) <= 3.5e35))
+                        abort();
         } else if (type == QRT_DATA && qrt_parse_data(b, n, n_labels, &f, msg, sizeof msg) == 0) {
             if (f.n_markers != n_labels)
                 abort();

@@ -14,6 +14,10 @@
  *    ended, exit 0;
  *  - a 120 Hz capture under --max-rate 100: QTM asked for every 2nd
  *    frame, a 60 Hz stream, the walker found;
+ *  - QTM's skeleton of the walk (--skeleton any: its segments at the
+ *    batch's joint centres, as a skeleton solver or a markerless system
+ *    streams them, no heel): the replay's strides and decisions, scores
+ *    within 1e-3;
  *  - refused with a message: no server at the address (at once, before
  *    DDS), --qtm with a file, --once without --qtm.
  * Skipped without GAIT_DATA. */
@@ -32,11 +36,11 @@
 
 #define MAX_STRIDES IT_MAX_STRIDES
 
-enum { REF, REF2, QTM1, QTM2, SIZE, COUNT1, COUNT2, CLOSE, HALF, N_RUNS };
+enum { REF, REF2, QTM1, QTM2, SIZE, COUNT1, COUNT2, CLOSE, HALF, SKEL, N_RUNS };
 /* longest first: a stream counts under the first prefix it matches */
 static const char *const run_id[N_RUNS] = { "ref-0",     "ref2-0",     "qtm-0",    "qtm-0-2",
                                             "qtmsize-0", "qtmcount-0", "qtmcount-0-2",
-                                            "qtmclose-0", "qtmhalf-0" };
+                                            "qtmclose-0", "qtmhalf-0", "qtmskel-0" };
 
 static void on_result(const gait_v1_IdentifyResult *r, void *arg)
 {
@@ -59,7 +63,8 @@ static int both_in(void *arg)
  * awaited. */
 static void serve(dds_entity_t rd, const gait_trial *const *trials, size_t n, qf_fault fault,
                   size_t fault_frame, const it_env *e, const char *id, int once, const char *log,
-                  int (*done)(void *), qf_stats *st, const char *opt, const char *val)
+                  int (*done)(void *), qf_stats *st, const char *opt, const char *val,
+                  const char *skeleton)
 {
     qf_options qo;
     memset(&qo, 0, sizeof qo);
@@ -69,6 +74,7 @@ static void serve(dds_entity_t rd, const gait_trial *const *trials, size_t n, qf
     qo.gap_s = 0.5;
     qo.fault = fault;
     qo.fault_frame = fault_frame;
+    qo.skeleton = skeleton;
     qf_server *q = NULL;
     int port;
     if (qf_start(&q, &qo, &port) != 0)
@@ -211,7 +217,8 @@ int main(int argc, char **argv)
     /* one live bridge, two measurements */
     const gait_trial *const both[2] = { t[0], t[1] };
     qf_stats qs;
-    serve(rd, both, 2, QF_FAULT_NONE, 0, &e, "qtm-0", 0, logp[QTM1], both_in, &qs, NULL, NULL);
+    serve(rd, both, 2, QF_FAULT_NONE, 0, &e, "qtm-0", 0, logp[QTM1], both_in, &qs, NULL, NULL,
+          NULL);
     it_log("fake QTM: %zu measurements, %zu + %zu frames, %zu parameter requests", qs.measurements,
            qs.frames_sent[0], qs.frames_sent[1], qs.param_requests);
     /* the file's markers are float32 millimetres, QTM sends the same
@@ -238,7 +245,8 @@ int main(int argc, char **argv)
 
     /* a packet whose component overruns it: refused, counted */
     const gait_trial *const one[1] = { t[0] };
-    serve(rd, one, 1, QF_FAULT_COMPONENT_SIZE, 60, &e, "qtmsize-0", 1, logp[SIZE], NULL, &qs, NULL, NULL);
+    serve(rd, one, 1, QF_FAULT_COMPONENT_SIZE, 60, &e, "qtmsize-0", 1, logp[SIZE], NULL, &qs,
+          NULL, NULL, NULL);
     it_read_text(logp[SIZE], text, sizeof text);
     snprintf(want, sizeof want, "\"frames_sent\":%zu,\"packets_refused\":1,",
              gait_trial_n_frames(t[0]) - 1);
@@ -257,7 +265,8 @@ int main(int argc, char **argv)
 
     /* one marker fewer than the labels: a new stream after new parameters
      * (the fake plays its measurement again from its first frame) */
-    serve(rd, one, 1, QF_FAULT_MARKER_COUNT, 60, &e, "qtmcount-0", 1, logp[COUNT1], NULL, &qs, NULL, NULL);
+    serve(rd, one, 1, QF_FAULT_MARKER_COUNT, 60, &e, "qtmcount-0", 1, logp[COUNT1], NULL, &qs,
+          NULL, NULL, NULL);
     it_read_text(logp[COUNT1], text, sizeof text);
     it_log("the bridge given a marker fewer said:\n%s", text);
     if (!strstr(text, "labels have changed") || !strstr(text, "\"streams\":2,") ||
@@ -268,7 +277,8 @@ int main(int argc, char **argv)
     same(COUNT2, REF, 0.0);
 
     /* QTM gone in a measurement: the frames so far, a stream ended */
-    serve(rd, one, 1, QF_FAULT_CLOSE, 100, &e, "qtmclose-0", 1, logp[CLOSE], NULL, &qs, NULL, NULL);
+    serve(rd, one, 1, QF_FAULT_CLOSE, 100, &e, "qtmclose-0", 1, logp[CLOSE], NULL, &qs,
+          NULL, NULL, NULL);
     it_read_text(logp[CLOSE], text, sizeof text);
     if (!strstr(text, "the server closed the connection") ||
         !strstr(text, "\"frames_sent\":100,") || !strstr(text, "\"interrupted\":false"))
@@ -278,7 +288,7 @@ int main(int argc, char **argv)
     /* 120 Hz above --max-rate 100: QTM's every 2nd frame, a 60 Hz stream */
     const gait_trial *const nz[1] = { t[1] };
     serve(rd, nz, 1, QF_FAULT_NONE, 0, &e, "qtmhalf-0", 1, logp[HALF], NULL, &qs, "--max-rate",
-          "100");
+          "100", NULL);
     it_read_text(logp[HALF], text, sizeof text);
     snprintf(want, sizeof want, "\"frames_sent\":%zu,", (gait_trial_n_frames(t[1]) + 1) / 2);
     if (!strstr(text, "QTM captures at 120 Hz, above --max-rate 100: every 2nd frame, 60 Hz") ||
@@ -292,6 +302,18 @@ int main(int argc, char **argv)
     it_log("120 Hz under --max-rate 100: every 2nd frame, %s first on %d of %d strides (%d at "
            "120 Hz)",
            ids[1], right, R[HALF].n, R[REF2].n);
+
+    /* QTM's skeleton of the walk (its segments at the joint centres the
+     * batch computes): the joints streamed as they are, no heel */
+    serve(rd, one, 1, QF_FAULT_NONE, 0, &e, "qtmskel-0", 1, logp[SKEL], NULL, &qs, "--skeleton",
+          "any", "pig");
+    it_read_text(logp[SKEL], text, sizeof text);
+    it_log("the skeleton's bridge said:\n%s", text);
+    snprintf(want, sizeof want, "\"frames_sent\":%zu,", gait_trial_n_frames(t[0]));
+    if (!strstr(text, "skeleton 'pig' (13 segments) at 50 Hz: stream qtmskel-0") ||
+        !strstr(text, want) || !strstr(text, "\"skeleton\":\"pig\""))
+        it_fail("the skeleton's bridge: want its stream and %s in:\n%s", want, text);
+    same(SKEL, REF, 1e-3);
 
     for (int k = 0; k < 2; k++)
         gait_trial_free(t[k]);

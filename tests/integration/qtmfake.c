@@ -13,6 +13,8 @@
 #endif
 #include "qtmfake.h"
 
+#include "gait/kin.h"
+
 #include <ctype.h>
 #include <errno.h>
 #include <fcntl.h>
@@ -42,7 +44,24 @@ enum {
 };
 
 enum { QF_EVENT_RT_FILE_STARTED = 8, QF_EVENT_RT_FILE_STOPPED = 9 };
-enum { QF_COMP_3D = 1, QF_COMP_3D_RES = 9 };
+enum { QF_COMP_3D = 1, QF_COMP_3D_RES = 9, QF_COMP_SKELETON = 18 };
+
+/* The skeleton's segments: name, the joint at its origin (-1: none),
+ * parent (index), id. */
+static const struct {
+    const char *name;
+    int joint, parent;
+    unsigned id;
+} qf_seg[] = {
+    { "Hips", GAIT_JOINT_PELVIS, -1, 11 },         { "LeftUpLeg", GAIT_JOINT_HIP_L, 0, 14 },
+    { "LeftLeg", GAIT_JOINT_KNEE_L, 1, 17 },       { "LeftFoot", GAIT_JOINT_ANKLE_L, 2, 20 },
+    { "LeftToeBase", GAIT_JOINT_TOE_L, 3, 23 },    { "RightUpLeg", GAIT_JOINT_HIP_R, 0, 26 },
+    { "RightLeg", GAIT_JOINT_KNEE_R, 5, 29 },      { "RightFoot", GAIT_JOINT_ANKLE_R, 6, 32 },
+    { "RightToeBase", GAIT_JOINT_TOE_R, 7, 35 },   { "Spine", -1, 0, 38 },
+    { "Neck", GAIT_JOINT_NECK, 9, 41 },            { "LeftArm", GAIT_JOINT_SHOULDER_L, 10, 44 },
+    { "RightArm", GAIT_JOINT_SHOULDER_R, 10, 47 },
+};
+#define QF_N_SEG (sizeof qf_seg / sizeof qf_seg[0])
 
 #define QF_MAX_PACKET (1024u * 1024u)
 /* Frames are generated only while less than this waits to be sent: the
@@ -78,6 +97,8 @@ struct qf_server {
     int residual;
     qf_fault fault;
     size_t fault_frame;
+    char skeleton[64];        /* "" when none */
+    gait_kin_joints **joints; /* per trial, with a skeleton */
 
     int listen_fd;
     int wake[2]; /* qf_stop writes to wake[1]; never read, so it stays readable */
@@ -315,7 +336,23 @@ static void qf_xml_escape(char *dst, size_t cap, const char *src)
     dst[n] = '\0';
 }
 
-static void qf_send_parameters(qf_server *s, qf_conn *c, int general, int three_d)
+/* Segment i and (nested) its children's, as QTM 1.21 on writes them. */
+static void qf_xml_segment(qf_buf *x, size_t i, int level)
+{
+    qf_xml_line(x, level, "<Segment Name=\"%s\" ID=\"%u\">", qf_seg[i].name, qf_seg[i].id);
+    qf_xml_line(x, level + 1, "<Solver>Global Optimization</Solver>");
+    qf_xml_line(x, level + 1, "<DefaultTransform>");
+    qf_xml_line(x, level + 2, "<Position X=\"0\" Y=\"0\" Z=\"0\"/>");
+    qf_xml_line(x, level + 2, "<Rotation X=\"0\" Y=\"0\" Z=\"0\" W=\"1\"/>");
+    qf_xml_line(x, level + 1, "</DefaultTransform>");
+    qf_xml_line(x, level + 1, "<Endpoint/>");
+    for (size_t k = 0; k < QF_N_SEG; k++)
+        if (qf_seg[k].parent == (int)i)
+            qf_xml_segment(x, k, level + 1);
+    qf_xml_line(x, level, "</Segment>");
+}
+
+static void qf_send_parameters(qf_server *s, qf_conn *c, int general, int three_d, int skeleton)
 {
     /* between measurements the client asks for what it is about to get */
     size_t m = s->cur_ended && s->cur + 1 < s->n_trials ? s->cur + 1 : s->cur;
@@ -370,6 +407,21 @@ static void qf_send_parameters(qf_server *s, qf_conn *c, int general, int three_
         }
         qf_xml_line(&x, 1, "</The_3D>");
     }
+    if (skeleton) {
+        qf_xml_line(&x, 1, "<Skeletons>");
+        if (s->skeleton[0]) {
+            char esc[6 * 64 + 1];
+            qf_xml_escape(esc, sizeof esc, s->skeleton);
+            qf_xml_line(&x, 2, "<Skeleton Name=\"%s\">", esc);
+            qf_xml_line(&x, 3, "<Solver>Global Optimization</Solver>");
+            qf_xml_line(&x, 3, "<Scale>1.000000</Scale>");
+            qf_xml_line(&x, 3, "<Segments>");
+            qf_xml_segment(&x, 0, 4);
+            qf_xml_line(&x, 3, "</Segments>");
+            qf_xml_line(&x, 2, "</Skeleton>");
+        }
+        qf_xml_line(&x, 1, "</Skeletons>");
+    }
     qf_xml_line(&x, 0, "</QTM_Parameters_Ver_1.24>");
     if (x.failed)
         c->out.failed = 1;
@@ -393,6 +445,42 @@ static void qf_put_marker(qf_buf *b, const double *xyz, int missing, int residua
 static void qf_send_frame(qf_server *s, qf_conn *c, size_t f, qf_fault fault)
 {
     const gait_trial *t = s->trials[s->cur];
+    if (c->comp_type == QF_COMP_SKELETON) {
+        /* one skeleton; per segment u32 id, f32 x y z (mm), f32 qx qy qz qw */
+        gait_kin_frame kf;
+        gait_kin_joints_frame(s->joints[s->cur], f, &kf);
+        qf_buf *b = &c->out;
+        size_t at = qf_packet_begin(b, QF_PKT_DATA);
+        int64_t ts = llround((double)f / gait_trial_rate(t) * 1e6) + 3600000000LL * (int64_t)s->cur;
+        qf_put_u64(b, (uint64_t)ts);
+        qf_put_u32(b, (uint32_t)(f + 1));
+        qf_put_u32(b, 1);
+        qf_put_u32(b, fault == QF_FAULT_COMPONENT_SIZE ? 1000000u
+                                                       : (uint32_t)(8 + 4 + 4 + 32 * QF_N_SEG));
+        qf_put_u32(b, QF_COMP_SKELETON);
+        qf_put_u32(b, 1);
+        qf_put_u32(b, (uint32_t)QF_N_SEG);
+        for (size_t i = 0; i < QF_N_SEG; i++) {
+            double p[3] = { NAN, NAN, NAN };
+            int j = qf_seg[i].joint;
+            if (j >= 0 && (kf.valid & (1u << j)))
+                memcpy(p, kf.xyz[j], sizeof p);
+            else if (j < 0 && (kf.valid & (1u << GAIT_JOINT_PELVIS)) &&
+                     (kf.valid & (1u << GAIT_JOINT_NECK)))
+                for (int a = 0; a < 3; a++)
+                    p[a] = 0.5 * (kf.xyz[GAIT_JOINT_PELVIS][a] + kf.xyz[GAIT_JOINT_NECK][a]);
+            qf_put_u32(b, qf_seg[i].id);
+            qf_put_marker(b, p, fault == QF_FAULT_NAN_FRAME, 0);
+            qf_put_f32(b, 0.0f);
+            qf_put_f32(b, 0.0f);
+            qf_put_f32(b, 0.0f);
+            qf_put_f32(b, 1.0f);
+        }
+        qf_packet_end(b, at);
+        if (s->cur < QF_N_COUNTED)
+            s->stats.frames_sent[s->cur]++;
+        return;
+    }
     size_t np = gait_trial_n_points(t);
     size_t nm = fault == QF_FAULT_MARKER_COUNT && np > 0 ? np - 1 : np;
     int residual = c->comp_type == QF_COMP_3D_RES;
@@ -503,7 +591,7 @@ static void qf_stream_frames(qf_server *s, qf_conn *c, char **w, int n)
         c->streaming = 0;
         return;
     }
-    int rate_words = 0, want_3d = 0, want_res = 0;
+    int rate_words = 0, want_3d = 0, want_res = 0, want_skel = 0;
     size_t divisor = 1;
     for (int i = 1; i < n; i++) {
         if (strcasecmp(w[i], "AllFrames") == 0 || qf_is_frequency(w[i]))
@@ -514,10 +602,13 @@ static void qf_stream_frames(qf_server *s, qf_conn *c, char **w, int n)
             want_3d = 1;
         else if (strcasecmp(w[i], "3DRes") == 0)
             want_res = 1;
+        else if ((strcasecmp(w[i], "Skeleton") == 0 || strcasecmp(w[i], "Skeleton:global") == 0) &&
+                 s->skeleton[0])
+            want_skel = 1;
         else
             rate_words = 99;
     }
-    if (rate_words != 1 || !(want_3d || want_res)) {
+    if (rate_words != 1 || want_3d + want_res + want_skel != 1) {
         qf_send_error(s, c, "Parse error");
         return;
     }
@@ -531,7 +622,9 @@ static void qf_stream_frames(qf_server *s, qf_conn *c, char **w, int n)
         s->cur_started = 1;
         s->stats.measurements++;
     }
-    c->comp_type = want_res || s->residual ? QF_COMP_3D_RES : QF_COMP_3D;
+    c->comp_type = want_skel                 ? QF_COMP_SKELETON
+                   : want_res || s->residual ? QF_COMP_3D_RES
+                                             : QF_COMP_3D;
     c->streaming = 1;
     c->next_frame = 0;
     c->divisor = divisor;
@@ -562,20 +655,22 @@ static void qf_command(qf_server *s, qf_conn *c, char *text)
         return;
     }
     if (n >= 2 && strcasecmp(w[0], "GetParameters") == 0) {
-        int general = 0, three_d = 0, ok = 1;
+        int general = 0, three_d = 0, skeleton = 0, ok = 1;
         for (int i = 1; i < n; i++) {
             if (strcasecmp(w[i], "General") == 0)
                 general = 1;
             else if (strcasecmp(w[i], "3D") == 0)
                 three_d = 1;
+            else if (strcasecmp(w[i], "Skeleton") == 0 || strcasecmp(w[i], "Skeleton:global") == 0)
+                skeleton = 1;
             else if (strcasecmp(w[i], "All") == 0)
-                general = three_d = 1;
+                general = three_d = skeleton = 1;
             else
                 ok = 0;
         }
         if (ok) {
             s->stats.param_requests++;
-            qf_send_parameters(s, c, general, three_d);
+            qf_send_parameters(s, c, general, three_d, skeleton);
             return;
         }
     }
@@ -789,6 +884,10 @@ static void qf_free(qf_server *s)
         close(s->wake[0]);
     if (s->wake[1] >= 0)
         close(s->wake[1]);
+    if (s->joints)
+        for (size_t i = 0; i < s->n_trials; i++)
+            gait_kin_joints_free(s->joints[i]);
+    free(s->joints);
     free(s->trials);
     free(s);
 }
@@ -819,6 +918,22 @@ int qf_start(qf_server **out, const qf_options *o, int *port)
     s->residual = o->residual;
     s->fault = o->fault;
     s->fault_frame = o->fault_frame;
+    if (o->skeleton) {
+        /* the joint centres the segments sit at, as the batch computes them */
+        snprintf(s->skeleton, sizeof s->skeleton, "%s", o->skeleton);
+        s->joints = calloc(o->n_trials, sizeof *s->joints);
+        if (!s->joints) {
+            qf_free(s);
+            return -1;
+        }
+        for (size_t i = 0; i < o->n_trials; i++) {
+            gait_error e;
+            if (gait_kin_joints_from_trial(o->trials[i], NULL, &s->joints[i], &e) != 0) {
+                qf_free(s);
+                return -1;
+            }
+        }
+    }
 
     if (pipe(s->wake) != 0 || qf_set_fd_flags(s->wake[0], 1) != 0 ||
         qf_set_fd_flags(s->wake[1], 1) != 0) {

@@ -49,6 +49,13 @@ typedef struct qf_options {
     int residual;   /* 1: answer 3D requests with component 9 (3D + residuals) regardless */
     qf_fault fault; /* injected once, in the first measurement, at frame fault_frame */
     size_t fault_frame;
+    /* not NULL: a skeleton of that name too (GetParameters Skeleton,
+     * StreamFrames Skeleton[:global]), its segments at the trial's joint
+     * centres (gait_kin_joints_from_trial): Hips, LeftUpLeg, LeftLeg,
+     * LeftFoot, LeftToeBase, the right's, Spine (no joint: between the
+     * pelvis and the neck), Neck, LeftArm, RightArm, nested as QTM 1.21
+     * on writes them, ids not in their order */
+    const char *skeleton;
 } qf_options;
 
 /* frames_sent[i]: Data packets queued to the client for measurement i

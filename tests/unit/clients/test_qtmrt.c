@@ -51,7 +51,7 @@ static const char *const xml_ok =
 static int params(const char *x, qrt_params *p, char *msg)
 {
     /* with its NUL, as the packet carries it */
-    return qrt_parse_params(x, strlen(x) + 1, p, msg, 256);
+    return qrt_parse_params(x, strlen(x) + 1, QRT_WANT_3D, p, msg, 256);
 }
 
 static void test_params(void **state)
@@ -138,6 +138,81 @@ static void test_params(void **state)
                      0);
     assert_int_equal(p.n_labels, 1);
     assert_string_equal(p.label[0], "*0");
+}
+
+/* Skeletons in both of QTM's layouts: nested (1.21 on), listed with
+ * Parent_ID (before). */
+static void test_skeleton_params(void **state)
+{
+    (void)state;
+    static qrt_params p;
+    char msg[256];
+    static const char nested[] =
+        "<QTM_Parameters_Ver_1.25><General><Frequency>100</Frequency></General><Skeletons>"
+        "<Skeleton Name=\"Bob\"><Solver>Global Optimization</Solver><Segments>"
+        "<Segment Name=\"Hips\" ID=\"7\"><DefaultTransform><Position X=\"0\" Y=\"0\" Z=\"9\"/>"
+        "</DefaultTransform><Endpoint/>"
+        "<Segment Name=\"LeftUpLeg\" ID=\"3\"><Markers><Marker Name=\"x\"/></Markers>"
+        "<Segment Name=\"LeftLeg\" ID=\"12\"/></Segment>"
+        "<Segment Name=\"RightUpLeg\" ID=\"4\"/></Segment></Segments></Skeleton>"
+        "<Skeleton Name=\"Ann\"><Segments><Segment Name=\"Hips\"><ID>1</ID></Segment>"
+        "</Segments></Skeleton></Skeletons></QTM_Parameters_Ver_1.25>";
+    assert_int_equal(qrt_parse_params(nested, sizeof nested, QRT_WANT_SKELETON, &p, msg, 256), 0);
+    assert_int_equal(p.n_skeletons, 2);
+    assert_string_equal(p.skeleton[0].name, "Bob");
+    assert_int_equal(p.skeleton[0].n_segments, 4);
+    /* depth first: a segment, then its children, then its next sibling */
+    static const char *const order[] = { "Hips", "LeftUpLeg", "LeftLeg", "RightUpLeg" };
+    static const uint32_t ids[] = { 7, 3, 12, 4 };
+    for (int k = 0; k < 4; k++) {
+        assert_string_equal(p.skeleton[0].segment[k], order[k]);
+        assert_int_equal(p.skeleton[0].id[k], ids[k]);
+    }
+    assert_int_equal(p.skeleton[1].n_segments, 1);
+    assert_int_equal(p.skeleton[1].id[0], 1); /* an ID element, not an attribute */
+    assert_int_equal(p.n_labels, 0);
+    /* the same asked with 3D: none there, refused */
+    assert_int_equal(qrt_parse_params(nested, sizeof nested, QRT_WANT_3D, &p, msg, 256), -1);
+    assert_non_null(strstr(msg, "no The_3D"));
+    static const char flat[] =
+        "<QTM_Parameters_Ver_1.20><Skeletons><Skeleton Name=\"S\">"
+        "<Segment Name=\"Hips\" ID=\"1\" Parent_ID=\"-1\"><Position X=\"0\" Y=\"0\" Z=\"0\"/>"
+        "</Segment><Segment Name=\"LeftUpLeg\" ID=\"2\" Parent_ID=\"1\"/></Skeleton></Skeletons>"
+        "</QTM_Parameters_Ver_1.20>";
+    assert_int_equal(qrt_parse_params(flat, sizeof flat, QRT_WANT_SKELETON, &p, msg, 256), 0);
+    assert_int_equal(p.n_skeletons, 1);
+    assert_int_equal(p.skeleton[0].n_segments, 2);
+    assert_string_equal(p.skeleton[0].segment[1], "LeftUpLeg");
+    /* refusals */
+    static const char only3d[] = "<QTM_Parameters_Ver_1.24><The_3D/></QTM_Parameters_Ver_1.24>";
+    assert_int_equal(params(only3d, &p, msg), 0);
+    assert_int_equal(qrt_parse_params(only3d, sizeof only3d, QRT_WANT_SKELETON, &p, msg, 256), -1);
+    assert_non_null(strstr(msg, "no Skeletons"));
+    static const char noid[] = "<QTM_Parameters_Ver_1.24><Skeletons><Skeleton Name=\"S\">"
+                               "<Segments><Segment Name=\"Hips\"/></Segments></Skeleton>"
+                               "</Skeletons></QTM_Parameters_Ver_1.24>";
+    assert_int_equal(qrt_parse_params(noid, sizeof noid, QRT_WANT_SKELETON, &p, msg, 256), -1);
+    assert_non_null(strstr(msg, "segment 'Hips' without its ID"));
+    static const char dup[] = "<QTM_Parameters_Ver_1.24><Skeletons><Skeleton Name=\"S\">"
+                              "<Segments><Segment Name=\"A\" ID=\"5\"><Segment Name=\"B\" "
+                              "ID=\"5\"/></Segment></Segments></Skeleton></Skeletons>"
+                              "</QTM_Parameters_Ver_1.24>";
+    assert_int_equal(qrt_parse_params(dup, sizeof dup, QRT_WANT_SKELETON, &p, msg, 256), -1);
+    assert_non_null(strstr(msg, "segments 'A' and 'B' have ID 5"));
+    /* more segments than a skeleton holds, nested deep: refused, no
+     * recursion to exhaust */
+    size_t cap = 128 + 64 * (QRT_SEGMENTS_MAX + 1);
+    char *deep = malloc(cap);
+    assert_non_null(deep);
+    strcpy(deep, "<QTM_Parameters_Ver_1.24><Skeletons><Skeleton Name=\"S\"><Segments>");
+    for (int i = 0; i <= QRT_SEGMENTS_MAX; i++)
+        snprintf(deep + strlen(deep), cap - strlen(deep), "<Segment Name=\"s%d\" ID=\"%d\">", i, i);
+    for (int i = 0; i <= QRT_SEGMENTS_MAX; i++)
+        strcat(deep, "</Segment>");
+    strcat(deep, "</Segments></Skeleton></Skeletons></QTM_Parameters_Ver_1.24>");
+    assert_int_equal(qrt_parse_params(deep, strlen(deep), QRT_WANT_SKELETON, &p, msg, 256), -1);
+    assert_non_null(strstr(msg, "more than 64 segments"));
+    free(deep);
 }
 
 /* ---- data packets, byte by byte ---- */
@@ -247,6 +322,66 @@ static void test_data(void **state)
     assert_non_null(strstr(msg, "unlabelled"));
     assert_int_equal(qrt_parse_data(p.b, 15, 3, &f, msg, sizeof msg), -1);
     assert_non_null(strstr(msg, "shorter than its header"));
+}
+
+static void test_skeleton_data(void **state)
+{
+    (void)state;
+    static qrt_frame f;
+    char msg[256];
+    qrt_skeleton sk;
+    memset(&sk, 0, sizeof sk);
+    snprintf(sk.name, sizeof sk.name, "Bob");
+    sk.n_segments = 3;
+    sk.id[0] = 7;
+    sk.id[1] = 3;
+    sk.id[2] = 12;
+    pk p;
+    /* two skeletons, the second one's; its segments in another order than
+     * the parameters', one of them (12) absent */
+    body_head(&p, 42, 9, 1);
+    size_t at = p.n;
+    put32(&p, 0); /* size, below */
+    put32(&p, 18);
+    put32(&p, 2);
+    put32(&p, 1); /* skeleton 1: one segment */
+    put32(&p, 99);
+    for (int k = 0; k < 7; k++)
+        putf(&p, 1.0f);
+    put32(&p, 2); /* skeleton 2 */
+    const float pos[2][3] = { { 150.25f, -80.5f, 1010.0f }, { 100.0f, 40.0f, NAN } };
+    static const uint32_t id2[2] = { 3, 7 };
+    for (int j = 0; j < 2; j++) {
+        put32(&p, id2[j]);
+        for (int a = 0; a < 3; a++)
+            putf(&p, pos[j][a]);
+        for (int a = 0; a < 4; a++)
+            putf(&p, a == 3 ? 1.0f : 0.0f);
+    }
+    uint32_t size = (uint32_t)(p.n - at);
+    for (int i = 0; i < 4; i++)
+        p.b[at + (size_t)i] = (uint8_t)(size >> 8 * i);
+    assert_int_equal(qrt_parse_skeleton(p.b, p.n, 1, &sk, &f, msg, sizeof msg), 0);
+    assert_int_equal(f.n_markers, 3);
+    assert_true(f.timestamp_us == 42);
+    for (int a = 0; a < 3; a++)
+        assert_true(f.xyz[1][a] == (double)pos[0][a] * 1e-3); /* id 3: slot 1 */
+    assert_true(f.xyz[0][0] == (double)100.0f * 1e-3);      /* id 7: slot 0 */
+    assert_true(isnan(f.xyz[0][2]));                        /* not solved */
+    assert_true(isnan(f.xyz[2][0]) && isnan(f.xyz[2][1])); /* id 12 absent */
+    /* skeleton 1 names an id Bob's parameters do not list */
+    assert_int_equal(qrt_parse_skeleton(p.b, p.n, 0, &sk, &f, msg, sizeof msg), -1);
+    assert_non_null(strstr(msg, "no segment of id 99"));
+    assert_int_equal(qrt_parse_skeleton(p.b, p.n, 2, &sk, &f, msg, sizeof msg), -1);
+    assert_non_null(strstr(msg, "2 skeletons, not skeleton 3"));
+    /* a segment count beyond the component */
+    p.b[at + 12] = 0xff;
+    assert_int_equal(qrt_parse_skeleton(p.b, p.n, 1, &sk, &f, msg, sizeof msg), -1);
+    assert_non_null(strstr(msg, "do not fit"));
+    /* no skeleton component: 1 */
+    body_head(&p, 1, 1, 1);
+    comp_3d(&p, 1, 0, NULL, 0);
+    assert_int_equal(qrt_parse_skeleton(p.b, p.n, 0, &sk, &f, msg, sizeof msg), 1);
 }
 
 /* ---- framing over a socket pair ---- */
@@ -360,7 +495,9 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_params),
+        cmocka_unit_test(test_skeleton_params),
         cmocka_unit_test(test_data),
+        cmocka_unit_test(test_skeleton_data),
         cmocka_unit_test(test_framing),
         cmocka_unit_test(test_address),
     };
