@@ -48,7 +48,7 @@ static void bridge_help(FILE *f)
             "  --units U        m (default), mm or cm\n"
             "  --up AXIS        the lab's vertical: +z (default: Vicon, QTM, Cortex), +y (Kinect,\n"
             "                   OpenSim), -y, +x, ...\n"
-            "  --stream-id ID   the stream's id (default bridge-HOST-PID)\n"
+            "  --stream-id ID   the stream's id (default bridge-HOST-PID, qtm-HOST-PID)\n"
             "  --subject ID     StreamInfo.claimed_subject_id (an enrollment walk)\n"
             "  --source NAME    StreamInfo.source_system (default \"bridge\")\n"
             "  --pace / --no-pace  publish each frame at its time (default for a regular\n"

@@ -6,7 +6,8 @@ install_data('gaitd.conf', install_dir : get_option('sysconfdir') / 'gaitid')
 # site.xml is the annotated example to adapt as /etc/gaitid/cyclonedds.xml.
 install_data('cyclonedds' / 'loopback.xml', 'cyclonedds' / 'site.xml',
   install_dir : get_option('datadir') / 'gaitid' / 'cyclonedds')
-install_data('systemd' / 'gaitd.service', install_dir : 'lib' / 'systemd' / 'system')
+install_data('systemd' / 'gaitd.service', 'systemd' / 'gait-qtm-bridge@.service',
+  install_dir : 'lib' / 'systemd' / 'system')
 # DDS Security: the site kit, its systemd drop-in and notes (deploy/security)
 install_data('security' / 'gait-security-kit', install_dir : get_option('bindir'),
   install_mode : 'rwxr-xr-x')
