@@ -25,11 +25,6 @@ static uint32_t le32(const uint8_t *p)
     return (uint32_t)p[0] | (uint32_t)p[1] << 8 | (uint32_t)p[2] << 16 | (uint32_t)p[3] << 24;
 }
 
-static uint16_t le16(const uint8_t *p)
-{
-    return (uint16_t)(p[0] | p[1] << 8);
-}
-
 static float lef32(const uint8_t *p)
 {
     uint32_t u = le32(p);
@@ -338,166 +333,171 @@ out:
 
 /* ---- data ---------------------------------------------------------------- */
 
-enum { COMP_3D = 1, COMP_3D_NO_LABELS = 2, COMP_3D_RES = 9, COMP_3D_NO_LABELS_RES = 10 };
+enum {
+    COMP_3D = 1,
+    COMP_3D_NO_LABELS = 2,
+    COMP_3D_RES = 9,
+    COMP_3D_NO_LABELS_RES = 10,
+    COMP_SKELETON = 18
+};
+
+/* A data packet's first component of a type in want (bit 1 << type):
+ * 1 with its body (after its 8-byte header) in *c, *len and its type;
+ * 0 when the packet has none (*seen: a bit per type it has); -1 with the
+ * reason (a header or a component that overruns the packet). The packet:
+ * i64 timestamp (us), u32 frame number, u32 component count, then per
+ * component u32 size (its header included), u32 type, its data. */
+static int component(const uint8_t *body, size_t n, uint32_t want, const uint8_t **c, size_t *len,
+                     uint32_t *type, uint32_t *seen, char *msg, size_t cap)
+{
+    *seen = 0;
+    if (n < 16) {
+        snprintf(msg, cap, "data packet of %zu bytes: shorter than its header (16)", n);
+        return -1;
+    }
+    uint32_t count = le32(body + 12);
+    size_t at = 16;
+    for (uint32_t k = 0; k < count; k++) {
+        if (n - at < 8) {
+            snprintf(msg, cap, "data packet: component %u of %u starts past its end", k + 1,
+                     count);
+            return -1;
+        }
+        uint32_t size = le32(body + at), t = le32(body + at + 4);
+        if (size < 8 || size > n - at) {
+            snprintf(msg, cap, "data packet: component %u (type %u) of %u bytes overruns the "
+                     "packet's %zu",
+                     k + 1, t, size, n - at);
+            return -1;
+        }
+        uint32_t bit = t < 32 ? 1u << t : 0;
+        *seen |= bit;
+        if (want & bit) {
+            *c = body + at + 8;
+            *len = size - 8;
+            *type = t;
+            return 1;
+        }
+        at += size;
+    }
+    return 0;
+}
 
 int qrt_parse_data(const uint8_t *body, size_t n, int n_labels, qrt_frame *f, char *msg,
                    size_t cap)
 {
-    /* i64 timestamp (us), u32 frame number, u32 component count */
-    if (n < 16) {
-        snprintf(msg, cap, "data packet of %zu bytes: shorter than its header (16)", n);
+    const uint8_t *c;
+    size_t cn;
+    uint32_t type, seen;
+    int r = component(body, n, 1u << COMP_3D | 1u << COMP_3D_RES, &c, &cn, &type, &seen, msg,
+                      cap);
+    if (r < 0)
         return -1;
-    }
-    uint64_t ts = (uint64_t)le32(body) | (uint64_t)le32(body + 4) << 32;
-    uint32_t count = le32(body + 12);
-    size_t at = 16;
-    int unlabelled = 0;
-    for (uint32_t k = 0; k < count; k++) {
-        if (n - at < 8) {
-            snprintf(msg, cap, "data packet: component %u of %u starts past its end", k + 1,
-                     count);
-            return -1;
-        }
-        uint32_t size = le32(body + at), type = le32(body + at + 4);
-        if (size < 8 || size > n - at) {
-            snprintf(msg, cap, "data packet: component %u (type %u) of %u bytes overruns the "
-                     "packet's %zu",
-                     k + 1, type, size, n - at);
-            return -1;
-        }
-        if (type == COMP_3D_NO_LABELS || type == COMP_3D_NO_LABELS_RES)
-            unlabelled = 1;
-        if (type != COMP_3D && type != COMP_3D_RES) {
-            at += size;
-            continue;
-        }
-        /* u32 marker count, u16 2D drop rate, u16 2D out-of-sync rate, then
-         * f32 x y z (mm) per marker, and f32 residual with type 9 */
-        const uint8_t *c = body + at + 8;
-        size_t cn = size - 8, stride = type == COMP_3D ? 12 : 16;
-        if (cn < 8) {
-            snprintf(msg, cap, "data packet: 3D component of %u bytes: no marker count", size);
-            return -1;
-        }
-        uint32_t m = le32(c);
-        if (m != (uint32_t)n_labels) {
-            snprintf(msg, cap, "data packet: %u markers, the parameters label %d (the labels "
-                     "have changed)",
-                     m, n_labels);
-            return -1;
-        }
-        if ((cn - 8) / stride < m) {
-            snprintf(msg, cap, "data packet: %u markers do not fit the 3D component's %u bytes",
-                     m, size);
-            return -1;
-        }
-        (void)le16(c + 4); /* drop rates: QTM's 2D statistics, not the 3D data's */
-        c += 8;
-        for (uint32_t i = 0; i < m; i++, c += stride)
-            for (int a = 0; a < 3; a++) {
-                float v = lef32(c + 4 * a);
-                f->xyz[i][a] = isfinite(v) ? (double)v * 1e-3 : NAN;
-            }
-        f->timestamp_us = (int64_t)ts;
-        f->number = le32(body + 8);
-        f->n_markers = (int)m;
-        return 0;
-    }
-    if (unlabelled) {
+    if (r == 0) {
+        if (!(seen & (1u << COMP_3D_NO_LABELS | 1u << COMP_3D_NO_LABELS_RES)))
+            return 1;
         snprintf(msg, cap, "data packet: unlabelled 3D markers only (identify the markers in "
                  "QTM: an AIM model)");
         return -1;
     }
-    return 1;
+    /* u32 marker count, u16 2D drop rate, u16 2D out-of-sync rate (QTM's
+     * 2D statistics), then f32 x y z (mm) per marker, and f32 residual
+     * with type 9 */
+    size_t stride = type == COMP_3D ? 12 : 16;
+    if (cn < 8) {
+        snprintf(msg, cap, "data packet: 3D component of %zu bytes: no marker count", cn + 8);
+        return -1;
+    }
+    uint32_t m = le32(c);
+    if (m != (uint32_t)n_labels) {
+        snprintf(msg, cap, "data packet: %u markers, the parameters label %d (the labels "
+                 "have changed)",
+                 m, n_labels);
+        return -1;
+    }
+    if ((cn - 8) / stride < m) {
+        snprintf(msg, cap, "data packet: %u markers do not fit the 3D component's %zu bytes", m,
+                 cn + 8);
+        return -1;
+    }
+    c += 8;
+    for (uint32_t i = 0; i < m; i++, c += stride)
+        for (int a = 0; a < 3; a++) {
+            float v = lef32(c + 4 * a);
+            f->xyz[i][a] = isfinite(v) ? (double)v * 1e-3 : NAN;
+        }
+    f->timestamp_us = (int64_t)((uint64_t)le32(body) | (uint64_t)le32(body + 4) << 32);
+    f->number = le32(body + 8);
+    f->n_markers = (int)m;
+    return 0;
 }
-
-enum { COMP_SKELETON = 18 };
 
 int qrt_parse_skeleton(const uint8_t *body, size_t n, int which, const qrt_skeleton *sk,
                        qrt_frame *f, char *msg, size_t cap)
 {
-    if (n < 16) {
-        snprintf(msg, cap, "data packet of %zu bytes: shorter than its header (16)", n);
+    const uint8_t *c;
+    size_t cn;
+    uint32_t type, seen;
+    int r = component(body, n, 1u << COMP_SKELETON, &c, &cn, &type, &seen, msg, cap);
+    if (r <= 0)
+        return r < 0 ? -1 : 1;
+    /* u32 skeletons; each: u32 segments, then per segment u32 id, f32 x y
+     * z (mm), f32 qx qy qz qw */
+    const uint8_t *end = c + cn;
+    if (cn < 4) {
+        snprintf(msg, cap, "data packet: skeleton component of %zu bytes: no count", cn + 8);
         return -1;
     }
-    uint32_t count = le32(body + 12);
-    size_t at = 16;
-    for (uint32_t k = 0; k < count; k++) {
-        if (n - at < 8) {
-            snprintf(msg, cap, "data packet: component %u of %u starts past its end", k + 1,
-                     count);
+    uint32_t ns = le32(c);
+    c += 4;
+    if ((uint32_t)which >= ns) {
+        snprintf(msg, cap, "data packet: %u skeletons, not skeleton %d (the skeletons have "
+                 "changed)",
+                 ns, which + 1);
+        return -1;
+    }
+    for (int i = 0; i < sk->n_segments; i++)
+        f->xyz[i][0] = f->xyz[i][1] = f->xyz[i][2] = NAN;
+    for (uint32_t s = 0; s <= (uint32_t)which; s++) {
+        if (end - c < 4) {
+            snprintf(msg, cap, "data packet: skeleton %u of %u past the component's end", s + 1,
+                     ns);
             return -1;
         }
-        uint32_t size = le32(body + at), type = le32(body + at + 4);
-        if (size < 8 || size > n - at) {
-            snprintf(msg, cap, "data packet: component %u (type %u) of %u bytes overruns the "
-                     "packet's %zu",
-                     k + 1, type, size, n - at);
+        uint32_t m = le32(c);
+        c += 4;
+        if ((size_t)(end - c) / 32 < m) {
+            snprintf(msg, cap, "data packet: skeleton %u's %u segments do not fit the "
+                     "component's %zu bytes",
+                     s + 1, m, cn + 8);
             return -1;
         }
-        if (type != COMP_SKELETON) {
-            at += size;
+        if (s != (uint32_t)which) {
+            c += 32 * (size_t)m;
             continue;
         }
-        /* u32 skeletons; each: u32 segments, then per segment u32 id,
-         * f32 x y z (mm), f32 qx qy qz qw */
-        const uint8_t *c = body + at + 8, *end = body + at + size;
-        if (end - c < 4) {
-            snprintf(msg, cap, "data packet: skeleton component of %u bytes: no count", size);
-            return -1;
-        }
-        uint32_t ns = le32(c);
-        c += 4;
-        if ((uint32_t)which >= ns) {
-            snprintf(msg, cap, "data packet: %u skeletons, not skeleton %d (the skeletons have "
-                     "changed)",
-                     ns, which + 1);
-            return -1;
-        }
-        for (int i = 0; i < sk->n_segments; i++)
-            f->xyz[i][0] = f->xyz[i][1] = f->xyz[i][2] = NAN;
-        for (uint32_t s = 0; s < ns; s++) {
-            if (end - c < 4) {
-                snprintf(msg, cap, "data packet: skeleton %u of %u past the component's end",
-                         s + 1, ns);
+        for (uint32_t j = 0; j < m; j++, c += 32) {
+            uint32_t id = le32(c);
+            int slot = -1;
+            for (int q = 0; q < sk->n_segments && slot < 0; q++)
+                if (sk->id[q] == id)
+                    slot = q;
+            if (slot < 0) {
+                snprintf(msg, cap, "data packet: skeleton '%s' has no segment of id %u (the "
+                         "skeletons have changed)",
+                         sk->name, id);
                 return -1;
             }
-            uint32_t m = le32(c);
-            c += 4;
-            if ((size_t)(end - c) / 32 < m) {
-                snprintf(msg, cap, "data packet: skeleton %u's %u segments do not fit the "
-                         "component's %u bytes",
-                         s + 1, m, size);
-                return -1;
-            }
-            if (s != (uint32_t)which) {
-                c += 32 * (size_t)m;
-                continue;
-            }
-            for (uint32_t j = 0; j < m; j++, c += 32) {
-                uint32_t id = le32(c);
-                int slot = -1;
-                for (int q = 0; q < sk->n_segments && slot < 0; q++)
-                    if (sk->id[q] == id)
-                        slot = q;
-                if (slot < 0) {
-                    snprintf(msg, cap, "data packet: skeleton '%s' has no segment of id %u (the "
-                             "skeletons have changed)",
-                             sk->name, id);
-                    return -1;
-                }
-                for (int a = 0; a < 3; a++) {
-                    float v = lef32(c + 4 + 4 * a);
-                    f->xyz[slot][a] = isfinite(v) ? (double)v * 1e-3 : NAN;
-                }
+            for (int a = 0; a < 3; a++) {
+                float v = lef32(c + 4 + 4 * a);
+                f->xyz[slot][a] = isfinite(v) ? (double)v * 1e-3 : NAN;
             }
         }
-        f->timestamp_us = (int64_t)((uint64_t)le32(body) | (uint64_t)le32(body + 4) << 32);
-        f->number = le32(body + 8);
-        f->n_markers = sk->n_segments;
-        return 0;
     }
-    return 1;
+    f->timestamp_us = (int64_t)((uint64_t)le32(body) | (uint64_t)le32(body + 4) << 32);
+    f->number = le32(body + 8);
+    f->n_markers = sk->n_segments;
+    return 0;
 }
 
 /* ---- connection ---------------------------------------------------------- */
@@ -655,37 +655,46 @@ int qrt_recv(qrt_conn *c, double timeout_s, int *type, const uint8_t **body, siz
     }
 }
 
-/* The answer to a command: the next Command or Error packet (events and
- * data in between are skipped: a measurement may run). 0 with the text
- * (NUL-terminated within the packet) in out, -1 with the reason. */
-static int answer(qrt_conn *c, double timeout_s, char *out, size_t out_cap,
-                  char *msg, size_t cap)
+/* The answer to a command: the next packet of type want, or an Error
+ * (events and data in between are skipped: a measurement may run). 0
+ * with its body in *b, *n (valid until the next receive), -1 with the
+ * reason; what names "no " what within the time. */
+static int answer(qrt_conn *c, double timeout_s, int want, const char *what,
+                  const uint8_t **b, size_t *n, char *msg, size_t cap)
 {
     double deadline = mono() + timeout_s;
     for (;;) {
         int type;
-        const uint8_t *b;
-        size_t n;
         double left = deadline - mono();
-        int r = left > 0 ? qrt_recv(c, left, &type, &b, &n, msg, cap) : 0;
+        int r = left > 0 ? qrt_recv(c, left, &type, b, n, msg, cap) : 0;
         if (r < 0)
             return -1;
         if (r == 0) {
             if (mono() < deadline)
-                continue; /* a signal: the wait goes on (connect is short) */
-            snprintf(msg, cap, "no answer within %.0f s", timeout_s);
+                continue; /* a signal: the wait goes on (answers are short) */
+            snprintf(msg, cap, "no %s within %.0f s", what, timeout_s);
             return -1;
         }
-        size_t l = strnlen((const char *)b, n);
         if (type == QRT_ERROR) {
-            snprintf(msg, cap, "QTM: %.*s", (int)(l < 300 ? l : 300), (const char *)b);
+            size_t l = strnlen((const char *)*b, *n);
+            snprintf(msg, cap, "QTM: %.*s", (int)(l < 300 ? l : 300), (const char *)*b);
             return -1;
         }
-        if (type == QRT_COMMAND) {
-            snprintf(out, out_cap, "%.*s", (int)l, (const char *)b);
+        if (type == want)
             return 0;
-        }
     }
+}
+
+/* A Command answer's text into out. */
+static int answer_text(qrt_conn *c, double timeout_s, char *out, size_t out_cap, char *msg,
+                       size_t cap)
+{
+    const uint8_t *b;
+    size_t n;
+    if (answer(c, timeout_s, QRT_COMMAND, "answer", &b, &n, msg, cap) != 0)
+        return -1;
+    snprintf(out, out_cap, "%.*s", (int)strnlen((const char *)b, n), (const char *)b);
+    return 0;
 }
 
 int qrt_connect(qrt_conn *c, const char *host, int port, double timeout_s, char *msg, size_t cap)
@@ -743,7 +752,7 @@ int qrt_connect(qrt_conn *c, const char *host, int port, double timeout_s, char 
     }
     char text[256], why[300];
     double left = deadline - mono();
-    if (answer(c, left > 1 ? left : 1, text, sizeof text, why, sizeof why) != 0) {
+    if (answer_text(c, left > 1 ? left : 1, text, sizeof text, why, sizeof why) != 0) {
         snprintf(msg, cap, "%s:%d: no QTM greeting: %s", host, port, why);
         qrt_close(c);
         return -1;
@@ -755,7 +764,7 @@ int qrt_connect(qrt_conn *c, const char *host, int port, double timeout_s, char 
     }
     left = deadline - mono();
     if (qrt_send(c, "Version " QRT_VERSION, why, sizeof why) != 0 ||
-        answer(c, left > 1 ? left : 1, text, sizeof text, why, sizeof why) != 0 ||
+        answer_text(c, left > 1 ? left : 1, text, sizeof text, why, sizeof why) != 0 ||
         strncasecmp(text, "Version set to", 14) != 0) {
         snprintf(msg, cap, "%s:%d: protocol version " QRT_VERSION ": %s", host, port,
                  strncasecmp(text, "Version set to", 14) ? why : text);
@@ -768,34 +777,13 @@ int qrt_connect(qrt_conn *c, const char *host, int port, double timeout_s, char 
 int qrt_get_params(qrt_conn *c, double timeout_s, int want, qrt_params *p, char *msg,
                    size_t cap)
 {
-    char why[300], cmd[64];
+    char cmd[64];
     snprintf(cmd, sizeof cmd, "GetParameters General%s%s", want & QRT_WANT_3D ? " 3D" : "",
              want & QRT_WANT_SKELETON ? " Skeleton" : "");
-    if (qrt_send(c, cmd, msg, cap) != 0)
+    const uint8_t *b;
+    size_t n;
+    if (qrt_send(c, cmd, msg, cap) != 0 ||
+        answer(c, timeout_s, QRT_XML, "parameters", &b, &n, msg, cap) != 0)
         return -1;
-    double deadline = mono() + timeout_s;
-    for (;;) {
-        int type;
-        const uint8_t *b;
-        size_t n;
-        double left = deadline - mono();
-        int r = left > 0 ? qrt_recv(c, left, &type, &b, &n, why, sizeof why) : 0;
-        if (r < 0) {
-            snprintf(msg, cap, "%s", why);
-            return -1;
-        }
-        if (r == 0) {
-            if (mono() < deadline)
-                continue;
-            snprintf(msg, cap, "no parameters within %.0f s", timeout_s);
-            return -1;
-        }
-        if (type == QRT_ERROR) {
-            size_t l = strnlen((const char *)b, n);
-            snprintf(msg, cap, "QTM: %.*s", (int)(l < 300 ? l : 300), (const char *)b);
-            return -1;
-        }
-        if (type == QRT_XML)
-            return qrt_parse_params((const char *)b, n, want, p, msg, cap);
-    }
+    return qrt_parse_params((const char *)b, n, want, p, msg, cap);
 }

@@ -146,29 +146,10 @@ int main(int argc, char **argv)
     char osim[IT_PATH_MAX];
     snprintf(osim, sizeof osim, "%s/opensim/subject01_walk.trc", data);
     int have_osim = access(osim, R_OK) == 0;
-    char out[8192];
-    for (int k = 0; k < 2 + have_osim; k++) {
-        const char *w = k < 2 ? walk[k] : osim;
-        int rc = it_gait(&e, 60, out, sizeof out, "enroll", "--subject", ids[k], w, NULL);
-        if (rc != 0)
-            it_fail("enroll %s from %s: exit %d: %s", ids[k], w, rc, out);
-    }
-    /* the model is retrained in the background: until it holds both */
-    gait_v1_DaemonStatus st;
-    double t_end = it_now() + 60;
-    for (;;) {
-        if (it_status_after(&ctx, &st, gc_realtime_ns(), 5) == 0) {
-            int ready = st.model_pending == 0 && st.model_templates >= 2u + (unsigned)have_osim;
-            dds_sample_free(&st, &gait_v1_DaemonStatus_desc, DDS_FREE_CONTENTS);
-            if (ready)
-                break;
-        }
-        if (it_now() > t_end)
-            it_fail("gaitd's model did not take the two walkers within 60 s");
-        it_sleep(0.2);
-    }
+    const char *const files[3] = { walk[0], walk[1], osim };
+    unsigned templates = it_enroll_files(&e, &ctx, ids, files, 2 + have_osim);
     it_log("enrolled %s, %s%s%s: %u templates in the model", ids[0], ids[1],
-           have_osim ? " and " : "", have_osim ? ids[2] : "", (unsigned)st.model_templates);
+           have_osim ? " and " : "", have_osim ? ids[2] : "", templates);
     dds_entity_t rd = it_result_reader(&ctx);
 
     gait_trial *t = NULL;

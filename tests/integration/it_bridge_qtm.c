@@ -169,25 +169,8 @@ int main(int argc, char **argv)
     it_daemon d;
     it_gaitd_start(&d, &e, &ctx, state, NULL, 20);
     static const char *const ids[2] = { "pig", "pignz" };
-    char out[8192];
-    for (int k = 0; k < 2; k++) {
-        int rc = it_gait(&e, 60, out, sizeof out, "enroll", "--subject", ids[k], walk[k], NULL);
-        if (rc != 0)
-            it_fail("enroll %s from %s: exit %d: %s", ids[k], walk[k], rc, out);
-    }
-    gait_v1_DaemonStatus st;
-    double t_end = it_now() + 60;
-    for (;;) {
-        if (it_status_after(&ctx, &st, gc_realtime_ns(), 5) == 0) {
-            int ready = st.model_pending == 0 && st.model_templates >= 2u;
-            dds_sample_free(&st, &gait_v1_DaemonStatus_desc, DDS_FREE_CONTENTS);
-            if (ready)
-                break;
-        }
-        if (it_now() > t_end)
-            it_fail("gaitd's model did not take the two walkers within 60 s");
-        it_sleep(0.2);
-    }
+    const char *const files[2] = { walk[0], walk[1] };
+    it_enroll_files(&e, &ctx, ids, files, 2);
     dds_entity_t rd = it_result_reader(&ctx);
 
     gait_trial *t[2] = { NULL, NULL };

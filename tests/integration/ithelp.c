@@ -549,3 +549,28 @@ void it_seen_add(it_seen *s, const gait_v1_IdentifyResult *r)
     s->score[k] = r->candidates._buffer[0].score;
     snprintf(s->top[k], sizeof s->top[k], "%s", r->candidates._buffer[0].subject_id);
 }
+
+unsigned it_enroll_files(const it_env *e, gc_ctx *ctx, const char *const *ids,
+                         const char *const *files, int n)
+{
+    char out[8192];
+    for (int k = 0; k < n; k++) {
+        int rc = it_gait(e, 60, out, sizeof out, "enroll", "--subject", ids[k], files[k], NULL);
+        if (rc != 0)
+            it_fail("enroll %s from %s: exit %d: %s", ids[k], files[k], rc, out);
+    }
+    double t_end = it_now() + 60;
+    for (;;) {
+        gait_v1_DaemonStatus st;
+        if (it_status_after(ctx, &st, gc_realtime_ns(), 5) == 0) {
+            unsigned got = st.model_templates;
+            int ready = st.model_pending == 0 && got >= (unsigned)n;
+            dds_sample_free(&st, &gait_v1_DaemonStatus_desc, DDS_FREE_CONTENTS);
+            if (ready)
+                return got;
+        }
+        if (it_now() > t_end)
+            it_fail("gaitd's model did not take the %d walkers within 60 s", n);
+        it_sleep(0.2);
+    }
+}

@@ -120,6 +120,12 @@ void it_seen_add(it_seen *s, const gait_v1_IdentifyResult *r);
  * every one; fails the test when the file cannot be analysed. */
 int it_batch_strides(const char *path);
 
+/* `gait enroll --subject ids[k] files[k]` for each of the n, then until
+ * gaitd's model (retrained in the background) holds a template of each,
+ * at most 60 s: the templates in it. Fails the test otherwise. */
+unsigned it_enroll_files(const it_env *e, gc_ctx *ctx, const char *const *ids,
+                         const char *const *files, int n);
+
 /* Run `gait ARGS...` (NULL-terminated, without the binary) with --domain
  * added, capture stdout; returns the exit code. */
 int it_gait(const it_env *e, double timeout_s, char *out, size_t cap, ...);

@@ -442,19 +442,28 @@ static void qf_put_marker(qf_buf *b, const double *xyz, int missing, int residua
         qf_put_f32(b, missing ? (float)NAN : 0.5f);
 }
 
+/* A Data packet of frame f begun: i64 timestamp (us; an hour per
+ * measurement apart, so that they never repeat), u32 frame number, one
+ * component; its offset, for qf_packet_end. */
+static size_t qf_frame_begin(qf_server *s, qf_buf *b, const gait_trial *t, size_t f)
+{
+    size_t at = qf_packet_begin(b, QF_PKT_DATA);
+    int64_t ts = llround((double)f / gait_trial_rate(t) * 1e6) + 3600000000LL * (int64_t)s->cur;
+    qf_put_u64(b, (uint64_t)ts);
+    qf_put_u32(b, (uint32_t)(f + 1));
+    qf_put_u32(b, 1);
+    return at;
+}
+
 static void qf_send_frame(qf_server *s, qf_conn *c, size_t f, qf_fault fault)
 {
     const gait_trial *t = s->trials[s->cur];
+    qf_buf *b = &c->out;
+    size_t at = qf_frame_begin(s, b, t, f);
     if (c->comp_type == QF_COMP_SKELETON) {
         /* one skeleton; per segment u32 id, f32 x y z (mm), f32 qx qy qz qw */
         gait_kin_frame kf;
         gait_kin_joints_frame(s->joints[s->cur], f, &kf);
-        qf_buf *b = &c->out;
-        size_t at = qf_packet_begin(b, QF_PKT_DATA);
-        int64_t ts = llround((double)f / gait_trial_rate(t) * 1e6) + 3600000000LL * (int64_t)s->cur;
-        qf_put_u64(b, (uint64_t)ts);
-        qf_put_u32(b, (uint32_t)(f + 1));
-        qf_put_u32(b, 1);
         qf_put_u32(b, fault == QF_FAULT_COMPONENT_SIZE ? 1000000u
                                                        : (uint32_t)(8 + 4 + 4 + 32 * QF_N_SEG));
         qf_put_u32(b, QF_COMP_SKELETON);
@@ -476,29 +485,19 @@ static void qf_send_frame(qf_server *s, qf_conn *c, size_t f, qf_fault fault)
             qf_put_f32(b, 0.0f);
             qf_put_f32(b, 1.0f);
         }
-        qf_packet_end(b, at);
-        if (s->cur < QF_N_COUNTED)
-            s->stats.frames_sent[s->cur]++;
-        return;
+    } else {
+        size_t np = gait_trial_n_points(t);
+        size_t nm = fault == QF_FAULT_MARKER_COUNT && np > 0 ? np - 1 : np;
+        int residual = c->comp_type == QF_COMP_3D_RES;
+        size_t comp_size = 16 + nm * (residual ? 16u : 12u);
+        qf_put_u32(b, fault == QF_FAULT_COMPONENT_SIZE ? 1000000u : (uint32_t)comp_size);
+        qf_put_u32(b, (uint32_t)c->comp_type);
+        qf_put_u32(b, (uint32_t)nm);
+        qf_put_u16(b, 0);
+        qf_put_u16(b, 0);
+        for (size_t i = 0; i < nm; i++)
+            qf_put_marker(b, gait_trial_point(t, f, i), fault == QF_FAULT_NAN_FRAME, residual);
     }
-    size_t np = gait_trial_n_points(t);
-    size_t nm = fault == QF_FAULT_MARKER_COUNT && np > 0 ? np - 1 : np;
-    int residual = c->comp_type == QF_COMP_3D_RES;
-    size_t comp_size = 16 + nm * (residual ? 16u : 12u);
-
-    qf_buf *b = &c->out;
-    size_t at = qf_packet_begin(b, QF_PKT_DATA);
-    int64_t ts = llround((double)f / gait_trial_rate(t) * 1e6) + 3600000000LL * (int64_t)s->cur;
-    qf_put_u64(b, (uint64_t)ts);
-    qf_put_u32(b, (uint32_t)(f + 1));
-    qf_put_u32(b, 1);
-    qf_put_u32(b, fault == QF_FAULT_COMPONENT_SIZE ? 1000000u : (uint32_t)comp_size);
-    qf_put_u32(b, (uint32_t)c->comp_type);
-    qf_put_u32(b, (uint32_t)nm);
-    qf_put_u16(b, 0);
-    qf_put_u16(b, 0);
-    for (size_t i = 0; i < nm; i++)
-        qf_put_marker(b, gait_trial_point(t, f, i), fault == QF_FAULT_NAN_FRAME, residual);
     qf_packet_end(b, at);
     if (s->cur < QF_N_COUNTED)
         s->stats.frames_sent[s->cur]++;
