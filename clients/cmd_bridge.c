@@ -75,10 +75,12 @@ static void bridge_help(FILE *f)
             "                   over, so Davis and Hara need both lengths given\n"
             "  --markers-of S   the markers of subject S (labels S:LASI ...) when the columns\n"
             "                   hold several subjects' (refused without: one walker a stream)\n"
-            "  --functional FILE  the OpenSim set: its knee and ankle centres are the points\n"
-            "                   fixed in the thigh, shank and foot clusters (SCoRE), fitted\n"
-            "                   over FILE, a trial of the session with these markers (a\n"
-            "                   functional trial, or an earlier walk); required for that set\n"
+            "  --functional FILE|self[:S]  the OpenSim set: its knee and ankle centres are the\n"
+            "                   points fixed in the thigh, shank and foot clusters (SCoRE),\n"
+            "                   fitted over FILE, a trial of the session with these markers\n"
+            "                   (a functional trial, or an earlier walk), or over the stream's\n"
+            "                   own first S seconds (default 10; its frames held until then,\n"
+            "                   sent after at up to 4x); required for that set\n"
             "Exit 0 when frames were published, 1 when none was (or the header is wrong),\n"
             "3 when no gaitd matched within the timeout.\n",
             QRT_VERSION, QRT_PORT);
@@ -122,6 +124,7 @@ typedef struct bridge_kin {
     const char *kin_opt;       /* the first joint centre option given */
     const char *markers_of;    /* --markers-of: one subject's markers of several */
     const char *functional;    /* --functional: the OpenSim set's calibration trial */
+    double self_s;             /* --functional self[:S]: on the stream's first S s (0: a file) */
     gait_trial *calib;         /* read at the first stream that needs it */
 } bridge_kin;
 
@@ -136,7 +139,7 @@ typedef struct bridge_stream {
     dds_entity_t wf, wi;
     int open;                  /* its StreamInfo written, not yet disposed */
     char id[64];
-    double rate, speed;
+    double rate, speed, max_rate;
     int pace, up;
     gait_v1_Frame fr;
     gait_v1_JointPosition jbuf[gait_v1_JOINT_COUNT];
@@ -146,7 +149,20 @@ typedef struct bridge_stream {
     uint64_t seq;
     unsigned long long sent, werr; /* over the bridge's streams */
     unsigned long long sent0;      /* sent when this stream began */
+    uint64_t n_in;                 /* frames taken (the time of a stream without times) */
+    /* --functional self: the OpenSim set's centres fitted on the stream's
+     * own first seconds; its frames held until then (the used markers, in
+     * a ring), sent after it at catchup frames per frame taken */
+    double self_s;
+    int holding, attempts, catchup;
+    const char *lab[GB_MARKERS_MAX];
+    double *held, *held_t;
+    size_t held_cap, held_head, held_n;
 } bridge_stream;
+
+/* How many times the first S seconds a stream's frames are held for the
+ * calibration, at most: a walker who has not walked by then is told so. */
+#define BRIDGE_SELF_TRIES 4
 
 /* The stream's joints: from the columns, or the markers' joint centres
  * (b->km), fixed for the stream; the joints the legs lack said. A
@@ -212,11 +228,36 @@ static int bridge_joints(bridge_stream *b, bridge_kin *k, int quiet)
             fprintf(stderr,
                     "gait %s: %s: the OpenSim marker set's knee and ankle centres are functional "
                     "(SCoRE, fitted to the clusters' motion): give --functional FILE, a trial of "
-                    "the session with these markers (a functional trial, or an earlier walk)\n",
+                    "the session with these markers (a functional trial, or an earlier walk), "
+                    "or --functional self to fit them on the stream's first seconds\n",
                     cmd, name);
             return GAIT_EXIT_USAGE;
         }
-        if (k->functional) {
+        b->self_s = 0;
+        b->holding = 0;
+        for (int i = 0; i < b->n_used; i++)
+            b->lab[i] = lab[i];
+        if (k->functional && k->self_s > 0 &&
+            gait_kin_markers_set(b->km) == GAIT_MARKERSET_OPENSIM) {
+            /* the stream's own first seconds: a ring for them */
+            size_t cap = (size_t)ceil(BRIDGE_SELF_TRIES * k->self_s * b->rate) + 8;
+            double *h = realloc(b->held, cap * (size_t)b->n_used * 3 * sizeof *h);
+            double *ht = h ? realloc(b->held_t, cap * sizeof *ht) : NULL;
+            if (h)
+                b->held = h;
+            if (ht)
+                b->held_t = ht;
+            if (!h || !ht) {
+                fprintf(stderr, "gait %s: %s: no memory to hold %zu frames for the calibration\n",
+                        cmd, name, cap);
+                return GAIT_EXIT_FAIL;
+            }
+            b->held_cap = cap;
+            b->held_head = b->held_n = 0;
+            b->self_s = k->self_s;
+            b->attempts = 0;
+            b->holding = 1;
+        } else if (k->functional) {
             if (gait_kin_markers_set(b->km) != GAIT_MARKERSET_OPENSIM) {
                 fprintf(stderr, "gait %s: %s: --functional applies to the OpenSim marker set, "
                                 "not to the %s set's columns\n",
@@ -229,6 +270,7 @@ static int bridge_joints(bridge_stream *b, bridge_kin *k, int quiet)
                 return GAIT_EXIT_FAIL;
             }
         }
+
         unsigned present = gait_kin_markers_present(b->km);
         b->joint_mask = 0;
         for (int j = 0; j < GAIT_JOINT_COUNT; j++) {
@@ -236,7 +278,11 @@ static int bridge_joints(bridge_stream *b, bridge_kin *k, int quiet)
             if (w >= 0 && (present & (1u << j)))
                 b->joint_mask |= 1u << w;
         }
-        if (!quiet) {
+        if (!quiet && b->holding) {
+            fprintf(stderr, "gait %s: %d markers, %s set; knee and ankle centres to be fitted "
+                            "on the stream's first %g s (its frames held until then)\n",
+                    cmd, b->n_used, gait_markerset_name(gait_kin_markers_set(b->km)), b->self_s);
+        } else if (!quiet) {
             const gait_kin_centres *c = gait_kin_markers_centres(b->km);
             fprintf(stderr,
                     "gait %s: %d markers, %s set; joint centres: hip %s, knee %s / %s, ankle %s / "
@@ -287,48 +333,27 @@ static int bridge_begin(bridge_stream *b, const char *source, const char *subjec
     b->wall0 = 0;
     b->t_first = b->t_prev = NAN;
     b->seq = 1;
+    b->n_in = 0;
     b->sent0 = b->sent;
+    /* the frames held for a calibration go out at up to 4x the stream's
+     * rate, within gaitd's max_frame_rate (its default: a bridge's
+     * --max-rate) */
+    b->catchup = (int)floor(0.9 * b->max_rate / b->rate);
+    b->catchup = b->catchup < 1 ? 1 : b->catchup > 4 ? 4 : b->catchup;
     b->open = 1;
     return 0;
 }
 
-/* One frame of the stream: 0 when published (or a write error counted),
- * -1 when refused (the reason in msg). */
-static int bridge_frame(bridge_stream *b, const gb_row *row, char *msg, size_t cap)
+/* A frame out: its joints (from the used markers' xyz, or the row's
+ * joints) at time t, published (or a write error counted). */
+static void bridge_emit(bridge_stream *b, double t, const double *xyz)
 {
-    if (b->fmt->time_col >= 0 && isfinite(b->t_prev) && !(row->t > b->t_prev)) {
-        snprintf(msg, cap, "time %.6f s is not after the previous frame's %.6f s", row->t,
-                 b->t_prev);
-        return -1;
-    }
-    /* the frame's time: its own, else its number at the rate; the
-     * stream's clock starts at this machine's time of the first one */
-    double t = b->fmt->time_col >= 0 ? row->t : (double)(b->seq - 1) / b->rate;
-    if (b->seq == 1) {
-        b->t0_ns = gc_realtime_ns();
-        b->wall0 = gc_now();
-        b->t_first = t;
-    }
-    if (b->pace) {
-        double wait = (t - b->t_first) / b->speed - (gc_now() - b->wall0);
-        if (wait > 0)
-            gc_sleep(wait);
-    }
-    b->t_prev = row->t;
     b->fr.seq = b->seq++;
     b->fr.capture_time_ns = b->t0_ns + (int64_t)llround((t - b->t_first) * 1e9);
-    const double *xyz = &row->xyz[0][0];
     double wire[gait_v1_JOINT_COUNT][3];
     if (b->km) {
         /* the frame's joint centres, in the wire's joints */
         gait_kin_frame kf;
-        double sub[GB_MARKERS_MAX][3];
-        if (b->n_used != b->fmt->n_items) {
-            /* --markers-of: its subject's columns, in their order */
-            for (int k = 0; k < b->n_used; k++)
-                memcpy(sub[k], row->xyz[b->used[k]], sizeof sub[k]);
-            xyz = &sub[0][0];
-        }
         if (gait_kin_markers_solve(b->km, xyz, t, &kf) != GAIT_OK)
             kf.valid = 0; /* not reached: a set that needs a calibration has it */
         for (int w = 0; w < gait_v1_JOINT_COUNT; w++)
@@ -345,6 +370,119 @@ static int bridge_frame(bridge_stream *b, const gb_row *row, char *msg, size_t c
         b->werr++;
     else
         b->sent++;
+}
+
+/* The held frames' oldest out. */
+static void bridge_emit_held(bridge_stream *b)
+{
+    size_t i = b->held_head, m = 3 * (size_t)b->n_used;
+    bridge_emit(b, b->held_t[i], b->held + i * m);
+    b->held_head = (i + 1) % b->held_cap;
+    b->held_n--;
+}
+
+/* --functional self: the OpenSim set's centres fitted on the frames held
+ * (all of them, final, at the stream's end or the ring full; else once
+ * they span the next multiple of self_s): 0 fitted or not due yet, -1
+ * when it cannot be (said: the stream cannot go on). */
+static int bridge_self_calibrate(bridge_stream *b, int final)
+{
+    size_t m = 3 * (size_t)b->n_used, n = b->held_n;
+    if (!n)
+        return final ? (fprintf(stderr, "gait %s: %s: no frame to fit the knee and ankle "
+                                        "centres on\n",
+                                b->cmd, b->name),
+                        -1)
+                     : 0;
+    double t0 = b->held_t[b->held_head], t1 = b->held_t[(b->held_head + n - 1) % b->held_cap];
+    if (!final && n < b->held_cap && t1 - t0 < b->self_s * (b->attempts + 1))
+        return 0;
+    gait_trial *t = NULL;
+    gait_error err;
+    gait_error_clear(&err);
+    int rc = gait_trial_create(&t, n, (size_t)b->n_used, b->rate, &err);
+    for (int i = 0; rc == GAIT_OK && i < b->n_used; i++)
+        rc = gait_trial_set_label(t, (size_t)i, b->lab[i], &err);
+    char what[64];
+    snprintf(what, sizeof what, "the stream's first %.1f s", t1 - t0);
+    if (rc == GAIT_OK) {
+        gait_trial_set_name(t, what);
+        double *xyz = gait_trial_xyz(t);
+        for (size_t f = 0; f < n; f++)
+            memcpy(xyz + f * m, b->held + ((b->held_head + f) % b->held_cap) * m,
+                   m * sizeof *xyz);
+        rc = gait_kin_markers_calibrate(b->km, t, &err);
+    }
+    gait_trial_free(t);
+    if (rc == GAIT_OK) {
+        const gait_kin_centres *c = gait_kin_markers_centres(b->km);
+        fprintf(stderr,
+                "gait %s: %s: knee and ankle centres fitted on the stream's first %.2f s (%zu "
+                "frames): knee %s / %s, ankle %s / %s; the frames held go out at %dx\n",
+                b->cmd, b->name, t1 - t0 + 1.0 / b->rate, n, gc_centre_name(c->knee[0]),
+                gc_centre_name(c->knee[1]), gc_centre_name(c->ankle[0]),
+                gc_centre_name(c->ankle[1]), b->catchup);
+        b->holding = 0;
+        return 0;
+    }
+    if (rc == GAIT_ENODATA && !final && n < b->held_cap && ++b->attempts < BRIDGE_SELF_TRIES) {
+        fprintf(stderr, "gait %s: %s: %s: holding on\n", b->cmd, b->name, err.msg);
+        return 0;
+    }
+    fprintf(stderr, "gait %s: %s: %s: the knee and ankle centres cannot be fitted, the stream "
+                    "ends\n",
+            b->cmd, b->name, err.msg);
+    /* nothing of it goes out */
+    b->holding = 0;
+    b->held_n = 0;
+    return -1;
+}
+
+/* One frame of the stream: 0 when taken (published, a write error
+ * counted, or held for the calibration), -1 when refused (the reason in
+ * msg), -2 when the stream cannot go on (said). */
+static int bridge_frame(bridge_stream *b, const gb_row *row, char *msg, size_t cap)
+{
+    if (b->fmt->time_col >= 0 && isfinite(b->t_prev) && !(row->t > b->t_prev)) {
+        snprintf(msg, cap, "time %.6f s is not after the previous frame's %.6f s", row->t,
+                 b->t_prev);
+        return -1;
+    }
+    /* the frame's time: its own, else its number at the rate; the
+     * stream's clock starts at this machine's time of the first one */
+    double t = b->fmt->time_col >= 0 ? row->t : (double)b->n_in / b->rate;
+    if (b->n_in++ == 0) {
+        b->t0_ns = gc_realtime_ns();
+        b->wall0 = gc_now();
+        b->t_first = t;
+    }
+    if (b->pace) {
+        double wait = (t - b->t_first) / b->speed - (gc_now() - b->wall0);
+        if (wait > 0)
+            gc_sleep(wait);
+    }
+    b->t_prev = row->t;
+    const double *xyz = &row->xyz[0][0];
+    double sub[GB_MARKERS_MAX][3];
+    if (b->km && b->n_used != b->fmt->n_items) {
+        /* --markers-of: its subject's columns, in their order */
+        for (int k = 0; k < b->n_used; k++)
+            memcpy(sub[k], row->xyz[b->used[k]], sizeof sub[k]);
+        xyz = &sub[0][0];
+    }
+    if (!b->holding && !b->held_n) {
+        bridge_emit(b, t, xyz);
+        return 0;
+    }
+    /* held: behind the calibration, or behind the frames still held */
+    size_t m = 3 * (size_t)b->n_used, at = (b->held_head + b->held_n) % b->held_cap;
+    memcpy(b->held + at * m, xyz, m * sizeof *xyz);
+    b->held_t[at] = t;
+    b->held_n++;
+    if (b->holding && bridge_self_calibrate(b, 0) != 0)
+        return -2;
+    for (int k = 0; k < b->catchup && !b->holding && b->held_n; k++)
+        bridge_emit_held(b);
     return 0;
 }
 
@@ -354,6 +492,16 @@ static void bridge_end(bridge_stream *b)
 {
     if (!b->open)
         return;
+    /* the held frames: fitted on all of them if it has not been done, then
+     * out at the catch-up pace */
+    if (b->holding && bridge_self_calibrate(b, 1) != 0)
+        b->held_n = 0;
+    b->holding = 0;
+    while (b->held_n && !stop) {
+        bridge_emit_held(b);
+        gc_sleep(1.0 / (b->catchup * b->rate));
+    }
+    b->held_n = 0;
     dds_write_flush(b->wf);
     dds_wait_for_acks(b->wf, DDS_SECS(5));
     gr_dispose(b->wi, b->id);
@@ -442,7 +590,7 @@ static int bridge_qtm(bridge_stream *b, bridge_kin *k, qrt_conn *cp, const char 
     qrt_conn c = *cp;
     b->name = name;
     b->path = NULL;
-    int rc = GAIT_EXIT_FAIL, streams = 0, need_params = 1, ended = 0;
+    int rc = GAIT_EXIT_FAIL, streams = 0, need_params = 1, ended = 0, fatal = 0;
     unsigned long long packets = 0, refused = 0;
     static qrt_params qp;
     static qrt_frame qf;
@@ -551,8 +699,14 @@ static int bridge_qtm(bridge_stream *b, bridge_kin *k, qrt_conn *cp, const char 
                         fprintf(stderr, "gait %s: %s: %d markers at %g Hz: stream %s\n", cmd,
                                 name, qp.n_labels, b->rate, b->id);
                 }
-                if (bridge_frame(b, row, msg, sizeof msg) == 0)
+                int fr = bridge_frame(b, row, msg, sizeof msg);
+                if (fr == 0)
                     continue;
+                if (fr == -2) {
+                    rc = GAIT_EXIT_FAIL;
+                    fatal = 1;
+                    break;
+                }
             }
             if (pr > 0)
                 snprintf(msg, sizeof msg, "no %s (StreamFrames asked for it)",
@@ -604,7 +758,7 @@ static int bridge_qtm(bridge_stream *b, bridge_kin *k, qrt_conn *cp, const char 
     if (stop)
         (void)qrt_send(&c, "StreamFrames Stop", msg, sizeof msg);
     *cp = c;
-    if (streams || b->sent)
+    if ((streams || b->sent) && !fatal)
         rc = rc == GAIT_EXIT_FAIL ? (b->sent ? GAIT_EXIT_OK : GAIT_EXIT_FAIL) : rc;
     if (o->json) {
         printf("{\"stream\":");
@@ -708,6 +862,15 @@ int gait_cmd_bridge(int argc, char **argv)
             k.markers_of = argv[++i];
         } else if (!strcmp(a, "--functional") && has_val) {
             k.functional = argv[++i];
+            /* self[:S]: the stream's own first S seconds */
+            if (!strncmp(k.functional, "self", 4) &&
+                (k.functional[4] == '\0' || k.functional[4] == ':')) {
+                k.self_s = 10.0;
+                if (k.functional[4] == ':' &&
+                    gc_parse_double(k.functional + 5, 0.5, 60, &k.self_s, "--functional self:S",
+                                    cmd))
+                    return GAIT_EXIT_USAGE;
+            }
             if (!k.kin_opt)
                 k.kin_opt = a;
         } else if ((kr = gc_kin_option(cmd, argc, argv, &i, &k.ko)) != 0 ||
@@ -766,6 +929,7 @@ int gait_cmd_bridge(int argc, char **argv)
     b.fmt = &fmt;
     b.rate = rate;
     b.speed = speed;
+    b.max_rate = max_rate;
     b.up = up;
     snprintf(b.id, sizeof b.id, "%s", id);
     int rc = GAIT_EXIT_FAIL;
@@ -827,6 +991,7 @@ int gait_cmd_bridge(int argc, char **argv)
     size_t cap = 0;
     ssize_t len;
     unsigned long long lineno = 0, refused = 0;
+    int fatal = 0; /* the stream could not go on */
     char msg[512];
     /* the header: the first line that is not empty or a comment */
     int have_header = 0;
@@ -867,8 +1032,14 @@ int gait_cmd_bridge(int argc, char **argv)
         lineno++;
         if (gb_skip(line, (size_t)len))
             continue;
-        if (gb_row_parse(&fmt, line, (size_t)len, &row, msg, sizeof msg) != 0 ||
-            bridge_frame(&b, &row, msg, sizeof msg) != 0) {
+        int fr = gb_row_parse(&fmt, line, (size_t)len, &row, msg, sizeof msg) != 0
+                     ? -1
+                     : bridge_frame(&b, &row, msg, sizeof msg);
+        if (fr == -2) {
+            fatal = 1;
+            break;
+        }
+        if (fr != 0) {
             if (++refused <= BRIDGE_SAY_MAX)
                 fprintf(stderr, "gait %s: %s, line %llu refused: %s%s\n", cmd, name, lineno, msg,
                         refused == BRIDGE_SAY_MAX ? " (further refusals only counted)" : "");
@@ -878,7 +1049,7 @@ int gait_cmd_bridge(int argc, char **argv)
     if (ferror(in) && !stop)
         fprintf(stderr, "gait %s: %s, after line %llu: %s\n", cmd, name, lineno, strerror(errno));
     bridge_end(&b);
-    rc = b.sent ? GAIT_EXIT_OK : GAIT_EXIT_FAIL;
+    rc = b.sent && !fatal ? GAIT_EXIT_OK : GAIT_EXIT_FAIL;
     if (o.json) {
         printf("{\"stream\":");
         gc_json_str(stdout, id);
@@ -899,6 +1070,8 @@ close:
 done:
     qrt_close(&qc);
     gait_kin_markers_cleanup(b.km);
+    free(b.held);
+    free(b.held_t);
     gait_trial_free(k.calib);
     free(line);
     if (in && in != stdin)

@@ -16,7 +16,9 @@
  * And OpenSim's subject01 walk (opensim/subject01_walk.trc, enrolled too):
  * its markers through `gait bridge --functional` (knee and ankle fitted by
  * SCoRE over the walk's TRC) give the replay's strides, decisions and
- * scores exactly.
+ * scores exactly; so does `--functional self` (fitted on the stream's own
+ * frames, held until then: all of the walk within the 10 s), and with
+ * `--functional self:1.5` (its first 1.5 s) the walker is still found.
  * Refused before any DDS: marker columns of no known set, the OpenSim set
  * without --functional (its centres are functional), a joint centre option
  * with joint columns. Skipped without GAIT_DATA. */
@@ -33,9 +35,10 @@
 
 #define MAX_STRIDES IT_MAX_STRIDES
 
-enum { REF, EXACT, PIPE, DIRTY, TWIN, OSREF, OSEXACT, N_RUNS };
-static const char *const run_prefix[N_RUNS] = { "ref-",  "exact-", "pipe-",   "dirty-",
-                                                 "twin-", "osref-", "osexact-" };
+enum { REF, EXACT, PIPE, DIRTY, TWIN, OSREF, OSEXACT, OSSELF, OSHALF, N_RUNS };
+static const char *const run_prefix[N_RUNS] = { "ref-",    "exact-",  "pipe-",  "dirty-",
+                                                 "twin-",   "osref-",  "osexact-",
+                                                 "osself-", "oshalf-" };
 
 static void on_result(const gait_v1_IdentifyResult *r, void *arg)
 {
@@ -229,6 +232,16 @@ int main(int argc, char **argv)
         snprintf(osx, sizeof osx, "%s/osim.txt", dir);
         write_markers(osx, ot, 1.0, 0, -1, NULL);
         snprintf(orate, sizeof orate, "%g", gait_trial_rate(ot));
+        /* a walker standing still: every frame the first one's */
+        char still[IT_PATH_MAX + 16];
+        snprintf(still, sizeof still, "%s/still.txt", dir);
+        {
+            size_t onp = gait_trial_n_points(ot), onf = gait_trial_n_frames(ot);
+            double *x = gait_trial_xyz(ot);
+            for (size_t f = 1; f < onf; f++)
+                memcpy(x + f * 3 * onp, x, 3 * onp * sizeof *x);
+            write_markers(still, ot, 1.0, 0, -1, NULL);
+        }
         gait_trial_free(ot);
         p = it_spawn((const char *const[]){ e.gait, "replay", "--domain", dom, "--rate", "2",
                                             "--stream-id", "osref-0", osim, NULL },
@@ -239,6 +252,31 @@ int main(int argc, char **argv)
                                             "osexact-0", "--functional", osim, osx, NULL },
                      logp[OSEXACT]);
         it_take_results(rd, p, 60, 3.0, 3.0, on_result, NULL, R);
+        /* calibrated on the stream's own first seconds: all of the walk
+         * (2.5 s, within the 10 s held: the same fit as above), and its
+         * first 1.5 s */
+        p = it_spawn((const char *const[]){ e.gait, "bridge", "--domain", dom, "--rate", orate,
+                                            "--up", "+y", "--speed", "2", "--stream-id",
+                                            "osself-0", "--functional", "self", osx, NULL },
+                     logp[OSSELF]);
+        it_take_results(rd, p, 60, 3.0, 3.0, on_result, NULL, R);
+        p = it_spawn((const char *const[]){ e.gait, "bridge", "--domain", dom, "--rate", orate,
+                                            "--up", "+y", "--speed", "2", "--stream-id",
+                                            "oshalf-0", "--functional", "self:1.5", "--json",
+                                            osx, NULL },
+                     logp[OSHALF]);
+        it_take_results(rd, p, 60, 3.0, 3.0, on_result, NULL, R);
+        /* no motion to fit the centres on: said, exit 1, no frame sent */
+        char so[4096], se[8192];
+        int src = it_run((const char *const[]){ e.gait, "bridge", "--domain", dom, "--rate",
+                                                orate, "--up", "+y", "--no-pace", "--json",
+                                                "--functional", "self:0.5", still, NULL },
+                         30, so, sizeof so, se, sizeof se);
+        if (src != 1 || !strstr(se, "first 2.0 s: no knee or ankle centre fitted") ||
+            !strstr(se, "cannot be fitted, the stream ends") || !strstr(se, "holding on") ||
+            !strstr(so, "\"frames_sent\":0,"))
+            it_fail("a still walker with --functional self: exit %d: %s%s", src, so, se);
+        it_log("a still walker with --functional self:0.5: exit 1, nothing sent: %s", se);
     } else {
         it_log("%s missing: the OpenSim set's stream not checked", osim);
     }
@@ -257,10 +295,10 @@ int main(int argc, char **argv)
     if (have_osim && (R[OSREF].n == 0 || R[OSREF].n != it_batch_strides(osim)))
         it_fail("the replay of %s: %d strides answered, the batch analysis finds %d", osim,
                 R[OSREF].n, it_batch_strides(osim));
-    static const int same_runs[] = { EXACT, PIPE, TWIN, OSEXACT };
+    static const int same_runs[] = { EXACT, PIPE, TWIN, OSEXACT, OSSELF };
     for (size_t ri = 0; ri < sizeof same_runs / sizeof same_runs[0]; ri++) {
-        int run = same_runs[ri], ref = run == OSEXACT ? OSREF : REF;
-        if (run == OSEXACT && !have_osim)
+        int run = same_runs[ri], ref = run >= OSEXACT ? OSREF : REF;
+        if (run >= OSEXACT && !have_osim)
             continue;
         double dmax = 0;
         for (int k = 0; k < MAX_STRIDES; k++) {
@@ -282,6 +320,26 @@ int main(int argc, char **argv)
                R[ref].top[0][0] ? R[ref].top[0] : R[ref].top[1], dmax);
     }
     static char text[1 << 16];
+    /* the first 1.5 s: held, fitted, sent after; the walker found */
+    if (have_osim) {
+        it_read_text(logp[OSHALF], text, sizeof text);
+        int right = 0;
+        for (int k = 0; k < MAX_STRIDES; k++)
+            right += R[OSHALF].has[k] && !strcmp(R[OSHALF].top[k], ids[2]);
+        if (!strstr(text, "knee and ankle centres fitted on the stream's first 1.52 s (91 frames)") ||
+            !strstr(text, "\"frames_sent\":151,") || R[OSHALF].n != R[OSREF].n ||
+            right != R[OSHALF].n)
+            it_fail("OpenSim set fitted on its first 1.5 s: %s first on %d of %d strides (want "
+                    "%d), in:\n%s",
+                    ids[2], right, R[OSHALF].n, R[OSREF].n, text);
+        double dh = 0;
+        for (int k = 0; k < MAX_STRIDES; k++)
+            if (R[OSHALF].has[k])
+                dh = fmax(dh, fabs(R[OSHALF].score[k] - R[OSREF].score[k]));
+        it_log("OpenSim set fitted on the stream's first 1.5 s: %s first on %d of %d strides, "
+               "scores within %.1e of the replay's",
+               ids[2], right, R[OSHALF].n, dh);
+    }
     it_read_text(logp[PIPE], text, sizeof text);
     char want[160];
     snprintf(want, sizeof want, "\"markers\":%zu,\"marker_set\":\"pig\",", np);

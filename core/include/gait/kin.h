@@ -675,7 +675,8 @@ int gait_kin_markers_setup(gait_kin_markers **out, const char *const *label, siz
  * ankle), fitted by SCoRE over the frames of calib, a trial with those
  * markers under the same labels (its own order). Calibrated with the very
  * walk it then streams, the joints are the batch's to the bit. A side
- * whose clusters are incomplete or hardly move keeps its stand-in markers
+ * whose clusters are incomplete or hardly move (turn less than 10 deg
+ * against each other over the trial) keeps its stand-in markers
  * (centres MARKER), as in the batch; GAIT_ENODATA when no centre is
  * fitted, GAIT_EINVAL for another set (k unchanged on failure). May be
  * called again (a new calibration). */

@@ -858,16 +858,40 @@ static int cluster_frame(const gait_trial *t, const int id[3], size_t f, double 
  * mean of its two images. Writes joint dst of J where both clusters are
  * valid; returns -1 (J untouched) when too few frames or the motion does
  * not determine the point (no rotation). */
+/* The least relative rotation between the clusters, over the frames, for
+ * which the fit is taken: below it the point is the Tikhonov term's, not
+ * the motion's (a walker standing still, clusters that do not turn; the
+ * conditioning test cannot tell, its floor is the term). A walk's knee
+ * turns 60 deg, its ankle 25. */
+#define SCORE_MIN_ROTATION_RAD (10.0 * M_PI / 180.0)
+
 static int score_fit(const gait_trial *t, const int a[3], const int b[3], size_t n_frames,
                      double r[6])
 {
     double N[36] = {0};
     memset(r, 0, 6 * sizeof *r);
     size_t used = 0;
+    /* Q = R_A^T R_B, B's orientation in A: its first value, and the
+     * largest angle of Q_0^T Q from it (cos of it the least) */
+    double Q0[9], cos_min = 1.0;
     for (size_t f = 0; f < n_frames; f++) {
         double RA[9], RB[9], oA[3], oB[3];
         if (cluster_frame(t, a, f, RA, oA) != 0 || cluster_frame(t, b, f, RB, oB) != 0)
             continue;
+        double Q[9];
+        for (int i = 0; i < 3; i++)
+            for (int k = 0; k < 3; k++)
+                Q[3 * i + k] = RA[i] * RB[k] + RA[3 + i] * RB[3 + k] + RA[6 + i] * RB[6 + k];
+        if (!used) {
+            memcpy(Q0, Q, sizeof Q);
+        } else {
+            /* angle of Q_0^T Q: (trace - 1) / 2 = cos */
+            double tr = 0;
+            for (int i = 0; i < 9; i++)
+                tr += Q0[i] * Q[i];
+            double c = 0.5 * (tr - 1.0);
+            cos_min = c < cos_min ? c : cos_min;
+        }
         double M[18]; /* 3 x 6 */
         for (int i = 0; i < 3; i++)
             for (int k = 0; k < 3; k++) {
@@ -884,7 +908,7 @@ static int score_fit(const gait_trial *t, const int a[3], const int b[3], size_t
         }
         used++;
     }
-    if (used < 20)
+    if (used < 20 || !(cos_min < cos(SCORE_MIN_ROTATION_RAD)))
         return -1;
     /* Tikhonov term 1e-6 of the mean diagonal: a rank-deficient motion
      * (pure translation) fails the conditioning test below instead. */

@@ -792,6 +792,34 @@ static void test_marker_stream(void **state)
     }
     printf("functional knee of a stream: within %.2g m of the true centre\n", worst);
     assert_true(worst < 1e-5);
+    /* clusters that do not turn against each other (a walker standing
+     * still, carried along 1 cm a frame): refused, where the fit was the
+     * regularisation's point; so is a knee that turns 5 deg */
+    double *ox = gait_trial_xyz(ok);
+    const size_t onp = KIN_SYNTH_OSIM_N;
+    for (size_t f = 1; f < 60; f++)
+        for (size_t m = 0; m < onp; m++)
+            for (int a = 0; a < 3; a++)
+                ox[(f * onp + m) * 3 + (size_t)a] = ox[m * 3 + (size_t)a] + (a ? 0.0 : 0.01 * (double)f);
+    assert_int_equal(gait_kin_markers_calibrate(k, ok, &e), GAIT_ENODATA);
+    assert_int_equal(gait_kin_markers_centres(k)->knee[0], GAIT_CENTRE_FUNCTIONAL); /* k unchanged */
+    gait_trial_free(ok);
+    ok = kin_synth_osim_knee(knee, 60);
+    assert_non_null(ok);
+    ox = gait_trial_xyz(ok);
+    for (size_t f = 0; f < 60; f++) {
+        /* the shank markers turned by 5 deg at most about y through the knee */
+        double th = 5.0 * M_PI / 180.0 * sin(2.0 * M_PI * (double)f / 30.0);
+        for (size_t m = 6; m < 9; m++) {
+            double *q = ox + (f * onp + m) * 3;
+            const double *r = gait_trial_point(ok, 0, m); /* frame 0's, turned */
+            double dx = r[0] - knee[0], dz = r[2] - knee[2];
+            q[0] = knee[0] + cos(th) * dx + sin(th) * dz;
+            q[1] = r[1];
+            q[2] = knee[2] - sin(th) * dx + cos(th) * dz;
+        }
+    }
+    assert_int_equal(gait_kin_markers_calibrate(k, ok, &e), GAIT_ENODATA);
     gait_kin_markers_cleanup(k);
     k = NULL;
     gait_trial_free(ok);
