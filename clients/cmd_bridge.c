@@ -61,8 +61,9 @@ static void bridge_help(FILE *f)
             "                   labelled 3D markers at QTM's frequency and vertical (--up\n"
             "                   overrides it), the N-th with the id ID-N; until interrupted\n"
             "  --once           with --qtm: end after the first measurement\n"
-            "  --max-rate HZ    with --qtm: QTM's every n-th frame when it captures faster\n"
-            "                   (default 250, gaitd's max_frame_rate)\n"
+            "  --max-rate HZ    gaitd's max_frame_rate (default 250): frames held for\n"
+            "                   --functional self go out within it, and with --qtm a faster\n"
+            "                   capture is asked of QTM as every n-th frame\n"
             "  --skeleton NAME  with --qtm: the joints of QTM's skeleton NAME (any: the only one;\n"
             "                   QTM's solver, or a markerless system through QTM) instead of\n"
             "                   markers: Hips, LeftUpLeg, LeftLeg, LeftFoot, LeftToeBase, ...\n"
@@ -791,7 +792,7 @@ int gait_cmd_bridge(int argc, char **argv)
     gc_opts_default(&o);
     double rate = 0, scale = 1.0, speed = 1.0, max_rate = 250.0;
     int up = gait_v1_AXIS_Z_POS, pace = -1, up_given = 0, once = 0;
-    const char *qtm_opt = NULL; /* --once, --max-rate, --skeleton: QTM's */
+    const char *qtm_opt = NULL; /* --once, --skeleton: QTM's */
     const char *skeleton = NULL; /* --skeleton NAME|any: its segments, not markers */
     const char *path = NULL, *stream_id = NULL, *subject = "", *source = NULL, *qtm = NULL;
     const char *server_opt = NULL; /* --rate, --units, --pace ... given with --qtm */
@@ -855,7 +856,6 @@ int gait_cmd_bridge(int argc, char **argv)
             qtm_opt = a;
             skeleton = argv[++i];
         } else if (!strcmp(a, "--max-rate") && has_val) {
-            qtm_opt = a;
             if (gc_parse_double(argv[++i], 1, 10000, &max_rate, "--max-rate", cmd))
                 return GAIT_EXIT_USAGE;
         } else if (!strcmp(a, "--markers-of") && has_val) {
