@@ -588,11 +588,12 @@ static int bridge_qtm(bridge_stream *b, bridge_kin *k, qrt_conn *cp, const char 
 {
     const char *cmd = b->cmd;
     char msg[512];
-    qrt_conn c = *cp;
+    qrt_conn *c = cp;
     b->name = name;
     b->path = NULL;
     int rc = GAIT_EXIT_FAIL, streams = 0, need_params = 1, ended = 0, fatal = 0;
     unsigned long long packets = 0, refused = 0;
+    /* some 90 kB of labels and skeletons, and a frame: off the stack */
     static qrt_params qp;
     static qrt_frame qf;
     int want = skeleton ? QRT_WANT_SKELETON : QRT_WANT_3D, which = -1;
@@ -600,8 +601,8 @@ static int bridge_qtm(bridge_stream *b, bridge_kin *k, qrt_conn *cp, const char 
     while (!stop && !ended) {
         if (need_params) {
             /* a new measurement's markers: QTM's parameters now */
-            if (qrt_send(&c, "StreamFrames Stop", msg, sizeof msg) != 0 ||
-                qrt_get_params(&c, BRIDGE_QTM_TIMEOUT_S, want, &qp, msg, sizeof msg) != 0) {
+            if (qrt_send(c, "StreamFrames Stop", msg, sizeof msg) != 0 ||
+                qrt_get_params(c, BRIDGE_QTM_TIMEOUT_S, want, &qp, msg, sizeof msg) != 0) {
                 fprintf(stderr, "gait %s: %s: %s\n", cmd, name, msg);
                 break;
             }
@@ -650,7 +651,7 @@ static int bridge_qtm(bridge_stream *b, bridge_kin *k, qrt_conn *cp, const char 
                 snprintf(sf, sizeof sf, "StreamFrames FrequencyDivisor:%d %s", div, comp);
             else
                 snprintf(sf, sizeof sf, "StreamFrames AllFrames %s", comp);
-            if (qrt_send(&c, sf, msg, sizeof msg) != 0) {
+            if (qrt_send(c, sf, msg, sizeof msg) != 0) {
                 fprintf(stderr, "gait %s: %s: %s\n", cmd, name, msg);
                 break;
             }
@@ -659,7 +660,7 @@ static int bridge_qtm(bridge_stream *b, bridge_kin *k, qrt_conn *cp, const char 
         int type;
         const uint8_t *body;
         size_t n;
-        int r = qrt_recv(&c, 1.0, &type, &body, &n, msg, sizeof msg);
+        int r = qrt_recv(c, 1.0, &type, &body, &n, msg, sizeof msg);
         if (r < 0) {
             if (!stop)
                 fprintf(stderr, "gait %s: %s: %s\n", cmd, name, msg);
@@ -721,6 +722,9 @@ static int bridge_qtm(bridge_stream *b, bridge_kin *k, qrt_conn *cp, const char 
             /* markers that the labels (segments the skeletons) no longer
              * describe: QTM's settings changed, its parameters again */
             if (strstr(msg, "have changed)")) {
+                if (b->open && !o->quiet)
+                    fprintf(stderr, "gait %s: %s: stream %s ended at the change, %llu frames\n",
+                            cmd, name, b->id, b->sent - b->sent0);
                 bridge_end(b);
                 need_params = 1;
             }
@@ -757,8 +761,7 @@ static int bridge_qtm(bridge_stream *b, bridge_kin *k, qrt_conn *cp, const char 
     }
     bridge_end(b);
     if (stop)
-        (void)qrt_send(&c, "StreamFrames Stop", msg, sizeof msg);
-    *cp = c;
+        (void)qrt_send(c, "StreamFrames Stop", msg, sizeof msg);
     if ((streams || b->sent) && !fatal)
         rc = rc == GAIT_EXIT_FAIL ? (b->sent ? GAIT_EXIT_OK : GAIT_EXIT_FAIL) : rc;
     if (o->json) {

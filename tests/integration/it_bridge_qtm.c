@@ -253,6 +253,7 @@ int main(int argc, char **argv)
     it_read_text(logp[COUNT1], text, sizeof text);
     it_log("the bridge given a marker fewer said:\n%s", text);
     if (!strstr(text, "labels have changed") || !strstr(text, "\"streams\":2,") ||
+        !strstr(text, "stream qtmcount-0 ended at the change, 60 frames") ||
         !strstr(text, "\"packets_refused\":1,") || qs.param_requests != 2)
         it_fail("a marker fewer: want the labels changed, 2 streams, 1 refusal, 2 parameter "
                 "requests (%zu) in:\n%s",
