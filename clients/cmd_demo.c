@@ -593,73 +593,80 @@ out:
 
 /* ------------------------------------------------------------ results */
 
+typedef struct demo_collect {
+    demo_subject *subs;
+    int n, json;
+} demo_collect;
+
+/* One result into its walker's tallies. */
+static void demo_result(const gait_v1_IdentifyResult *buf, void *arg)
+{
+    demo_collect *dc = arg;
+    demo_subject *subs = dc->subs;
+    int n = dc->n, json = dc->json;
+    /* The kinematic result (revision 0) and the refined one both count
+     * once per stride: keep the final revision when it comes. */
+    if (!buf->final)
+        return;
+    int k;
+    for (k = 0; k < n; k++) {
+        char sid[80];
+        snprintf(sid, sizeof sid, "demo/%s", subs[k].id);
+        if (!strcmp(sid, buf->stream_id))
+            break;
+    }
+    if (k == n)
+        return;
+    if (json > 1)
+        gc_print_result(stdout, buf, 1);
+    demo_subject *s = &subs[k];
+    s->n_results++;
+    if (buf->decision == gait_v1_DECISION_REJECTED) {
+        s->n_rejected++;
+        s->reject_reason = (int)buf->reason;
+    }
+    if (isfinite(buf->gps_overall_deg)) {
+        s->gps_sum += buf->gps_overall_deg;
+        s->n_gps++;
+    }
+    if (isfinite(buf->gdi)) {
+        s->gdi_sum += buf->gdi;
+        s->n_gdi++;
+    }
+    if (buf->baseline_subject[0] && isfinite(buf->baseline_gps_deg)) {
+        s->own_sum += buf->baseline_gps_deg;
+        s->n_own++;
+    }
+    for (uint32_t i = 0; i < buf->deviations._length; i++) {
+        const gait_v1_Deviation *d = &buf->deviations._buffer[i];
+        if (d->reference == gait_v1_REFERENCE_NORMATIVE && (unsigned)d->channel < 8 &&
+            (unsigned)d->side < 3 && isfinite(d->z)) {
+            s->dev_z[d->channel][d->side] += d->z;
+            s->dev_n[d->channel][d->side]++;
+        }
+    }
+    /* the walk's decision: its latest stride's, fused over the
+     * strides before it; a refused stride (no evidence either way)
+     * only while no stride was accepted */
+    int first = s->n_results == 1, later = (long)buf->stride_index >= s->last_index;
+    int have_accepted = !first && s->last_decision != gait_v1_DECISION_REJECTED;
+    int refused = buf->decision == gait_v1_DECISION_REJECTED;
+    if (first || (refused ? !have_accepted && later : !have_accepted || later)) {
+        s->last_index = (long)buf->stride_index;
+        s->last_decision = (int)buf->decision;
+        snprintf(s->last_id, sizeof s->last_id, "%s",
+                 buf->candidates._length ? buf->candidates._buffer[0].subject_id : "");
+        s->last_score = buf->candidates._length ? buf->candidates._buffer[0].score : NAN;
+    }
+    /* strides matched on their own (MATCH/N) */
+    s->n_match += buf->decision == gait_v1_DECISION_MATCH;
+}
+
 static void collect_results(dds_entity_t rd, demo_subject *subs, int n, int json)
 {
+    demo_collect dc = { subs, n, json };
     gait_v1_IdentifyResult *buf = gait_v1_IdentifyResult__alloc();
-    for (;;) {
-        void *ptrs[1] = { buf };
-        dds_sample_info_t info;
-        if (dds_take(rd, ptrs, &info, 1, 1) <= 0)
-            break;
-        if (!info.valid_data)
-            continue;
-        /* The kinematic result (revision 0) and the refined one both count
-         * once per stride: keep the final revision when it comes. */
-        if (!buf->final)
-            continue;
-        int k;
-        for (k = 0; k < n; k++) {
-            char sid[80];
-            snprintf(sid, sizeof sid, "demo/%s", subs[k].id);
-            if (!strcmp(sid, buf->stream_id))
-                break;
-        }
-        if (k == n)
-            continue;
-        if (json > 1)
-            gc_print_result(stdout, buf, 1);
-        demo_subject *s = &subs[k];
-        s->n_results++;
-        if (buf->decision == gait_v1_DECISION_REJECTED) {
-            s->n_rejected++;
-            s->reject_reason = (int)buf->reason;
-        }
-        if (isfinite(buf->gps_overall_deg)) {
-            s->gps_sum += buf->gps_overall_deg;
-            s->n_gps++;
-        }
-        if (isfinite(buf->gdi)) {
-            s->gdi_sum += buf->gdi;
-            s->n_gdi++;
-        }
-        if (buf->baseline_subject[0] && isfinite(buf->baseline_gps_deg)) {
-            s->own_sum += buf->baseline_gps_deg;
-            s->n_own++;
-        }
-        for (uint32_t i = 0; i < buf->deviations._length; i++) {
-            const gait_v1_Deviation *d = &buf->deviations._buffer[i];
-            if (d->reference == gait_v1_REFERENCE_NORMATIVE && (unsigned)d->channel < 8 &&
-                (unsigned)d->side < 3 && isfinite(d->z)) {
-                s->dev_z[d->channel][d->side] += d->z;
-                s->dev_n[d->channel][d->side]++;
-            }
-        }
-        /* the walk's decision: its latest stride's, fused over the
-         * strides before it; a refused stride (no evidence either way)
-         * only while no stride was accepted */
-        int first = s->n_results == 1, later = (long)buf->stride_index >= s->last_index;
-        int have_accepted = !first && s->last_decision != gait_v1_DECISION_REJECTED;
-        int refused = buf->decision == gait_v1_DECISION_REJECTED;
-        if (first || (refused ? !have_accepted && later : !have_accepted || later)) {
-            s->last_index = (long)buf->stride_index;
-            s->last_decision = (int)buf->decision;
-            snprintf(s->last_id, sizeof s->last_id, "%s",
-                     buf->candidates._length ? buf->candidates._buffer[0].subject_id : "");
-            s->last_score = buf->candidates._length ? buf->candidates._buffer[0].score : NAN;
-        }
-        /* strides matched on their own (MATCH/N) */
-        s->n_match += buf->decision == gait_v1_DECISION_MATCH;
-    }
+    gc_take_results(rd, buf, demo_result, &dc);
     gait_v1_IdentifyResult_free(buf, DDS_FREE_ALL);
 }
 

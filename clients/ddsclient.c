@@ -997,3 +997,20 @@ out:
     gc_rpc_close(&rpc);
     return rc;
 }
+
+int gc_take_results(dds_entity_t rd, gait_v1_IdentifyResult *buf,
+                    void (*fn)(const gait_v1_IdentifyResult *r, void *arg), void *arg)
+{
+    int n = 0;
+    for (;;) {
+        void *ptrs[1] = { buf };
+        dds_sample_info_t info;
+        if (dds_take(rd, ptrs, &info, 1, 1) <= 0)
+            break;
+        if (!info.valid_data)
+            continue;
+        n++;
+        fn(buf, arg);
+    }
+    return n;
+}

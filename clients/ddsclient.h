@@ -124,6 +124,10 @@ void gc_rpc_close(gc_rpc *r);
 
 /* One IdentifyResult as a line of text or a JSON object (gait watch). */
 void gc_print_result(FILE *f, const gait_v1_IdentifyResult *r, int json);
+/* Every valid IdentifyResult rd holds now, taken one by one into buf (the
+ * caller's, reused) and each given to fn: their number. */
+int gc_take_results(dds_entity_t rd, gait_v1_IdentifyResult *buf,
+                    void (*fn)(const gait_v1_IdentifyResult *r, void *arg), void *arg);
 /* Index of the deviation with the largest finite z, -1 when none. */
 /* The deviation of dev[0..n) against ref that stands out most: the
  * largest z (normative), the largest gps_deg (own baseline); -1 when none. */

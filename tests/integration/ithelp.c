@@ -389,28 +389,11 @@ int it_in_list(char (*ids)[64], int n, const char *id)
     return 0;
 }
 
-static int take_into(dds_entity_t rd, gait_v1_IdentifyResult *buf,
-                     void (*fn)(const gait_v1_IdentifyResult *r, void *arg), void *arg)
-{
-    int n = 0;
-    for (;;) {
-        void *ptrs[1] = { buf };
-        dds_sample_info_t info;
-        if (dds_take(rd, ptrs, &info, 1, 1) <= 0)
-            break;
-        if (!info.valid_data)
-            continue;
-        n++;
-        fn(buf, arg);
-    }
-    return n;
-}
-
 int it_take_available(dds_entity_t rd, void (*fn)(const gait_v1_IdentifyResult *r, void *arg),
                       void *arg)
 {
     gait_v1_IdentifyResult *buf = gait_v1_IdentifyResult__alloc();
-    int n = take_into(rd, buf, fn, arg);
+    int n = gc_take_results(rd, buf, fn, arg);
     gait_v1_IdentifyResult_free(buf, DDS_FREE_ALL);
     return n;
 }
@@ -422,7 +405,7 @@ double it_take_results(dds_entity_t rd, pid_t rp, double limit_s, double quiet_s
     double t0 = it_now(), t_end = -1, t_quiet = 0;
     gait_v1_IdentifyResult *buf = gait_v1_IdentifyResult__alloc();
     while (it_now() - t0 < limit_s) {
-        int got = take_into(rd, buf, fn, arg) > 0;
+        int got = gc_take_results(rd, buf, fn, arg) > 0;
         if (t_end < 0) {
             int st;
             if (waitpid(rp, &st, WNOHANG) == rp) {
