@@ -25,6 +25,7 @@
 #include "gait/fgdi.h"
 #include "gait/fit.h"
 #include "gait/ident.h"
+#include "gait/invdyn.h"
 #include "gait/kin.h"
 #include "gait/kinect.h"
 #include "gait/match.h"
@@ -59,6 +60,9 @@ static void usage(FILE *f)
         "  EER and FNMR at FMR = 1 %% (probe x subject comparisons), DIR at FPIR = 1 %% (each\n"
         "  subject in turn removed from model and gallery and probed as an unknown), and\n"
         "  the rates at the model's own gallery-set threshold.\n"
+        "--features: the signature's groups (default all,-energy: the energy group, joint\n"
+        "  moments' criteria from forces estimated by whole-body dynamics, measured to\n"
+        "  lower the open-set rate; `all` takes it in)\n"
         "--nuisance auto|off|LIST: the identification model also learns, as within-\n"
         "  walker scatter, how a condition moves each walker (gait/ident.h): the strides\n"
         "  of the other walkers' probe runs recorded in a condition the gallery runs do not\n"
@@ -177,6 +181,8 @@ typedef struct ev_set {
     int keep_duplicates, verbose, fit;
     size_t fit_ok, fit_failed;
     double fit_seconds;
+    gait_dyn_stride_work *dynw; /* the energy group: inverse dynamics per stride */
+    size_t energy_ok, energy_failed;
     int dup_of[MAX_ID];     /* subject -> the subject it duplicates (0: none) */
     size_t n_duplicates;
     unsigned char *dup_run; /* kinect entry -> a copy of another run of its subject */
@@ -371,6 +377,23 @@ static int add_trial(ev_set *set, const gait_trial *t, gait_fit *fit, int subjec
          * gaitd measures a template sent from a file) */
         if (isfinite(stature))
             in.stature_m = stature;
+        if (set->dynw) {
+            /* the energy group: the stride's inverse dynamics, ground
+             * reaction estimated from whole-body dynamics (no plates on
+             * the live path either), per kilogram */
+            double ev[GAIT_DYN_N_SIG_ENERGY];
+            if (isfinite(in.stature_m) &&
+                gait_dyn_stride_energy(set->dynw, st, in.stature_m, ev, NULL, &e2) == 0) {
+                in.n_energy = GAIT_DYN_N_SIG_ENERGY;
+                for (int q = 0; q < GAIT_DYN_N_SIG_ENERGY; q++)
+                    in.energy[q] = ev[q];
+                set->energy_ok++;
+            } else {
+                if (set->verbose)
+                    fprintf(stderr, "gait eval: %s: energy: %s\n", path, e2.msg);
+                set->energy_failed++;
+            }
+        }
         if (upper && set->upper_lengths) {
             /* --upper-lengths: over stature, in the model group's slots
              * (the signature layout has no place for them yet) */
@@ -1648,6 +1671,8 @@ static int eval_identify(const ev_set *set, const unsigned char *gruns, const un
     json_or_text(json, &first, "fpir_at_model_threshold", nun ? (double)un_acc / (double)nun : NAN);
     json_or_text(json, &first, "n_unenrolled_probes", (double)n_unenrolled);
     json_or_text(json, &first, "n_rejected_strides", (double)set->rejected);
+    json_or_text(json, &first, "n_strides_energy", (double)set->energy_ok);
+    json_or_text(json, &first, "n_strides_energy_failed", (double)set->energy_failed);
     if (set->fit) {
         json_or_text(json, &first, "n_strides_fitted", (double)set->fit_ok);
         json_or_text(json, &first, "n_strides_fit_failed", (double)set->fit_failed);
@@ -2137,6 +2162,10 @@ int gait_cmd_eval(int argc, char **argv)
     unsigned joints = 0;
     gait_idmodel_config cfg;
     gait_idmodel_config_default(&cfg);
+    /* the energy group stays out unless asked for: with forces estimated
+     * from a skeleton it lowered the normal protocol's DIR at FPIR 1 %
+     * (the rule fixed before measuring; README) */
+    cfg.groups &= ~(unsigned)GAIT_FEAT_ENERGY;
     gait_error err;
     gait_error_clear(&err);
     for (int i = 2; i < argc; i++) {
@@ -2284,6 +2313,10 @@ int gait_cmd_eval(int argc, char **argv)
     int rc;
     set.subject_rule = subject_rule;
     set.upper_lengths = upper_lengths;
+    if ((rc = gait_dyn_stride_work_setup(&set.dynw, &err))) {
+        fprintf(stderr, "gait eval: %s\n", err.msg);
+        return GAIT_EXIT_FAIL;
+    }
     int is_c3d = !strcmp(dataset, "c3d");
     if (!strcmp(mode, "identify")) {
         if (strcmp(dataset, "kinect") && !is_c3d) {
@@ -2326,6 +2359,7 @@ int gait_cmd_eval(int argc, char **argv)
         return GAIT_EXIT_USAGE;
     }
     free(set.s);
+    gait_dyn_stride_work_cleanup(set.dynw);
     free(set.c3d);
     free(set.dup_run);
     if (rc) {

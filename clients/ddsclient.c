@@ -594,6 +594,21 @@ void gc_print_result(FILE *f, const gait_v1_IdentifyResult *r, int json)
         gc_json_str(f, r->baseline_subject);
         fputc(',', f);
         json_num(f, "baseline_gps_deg", (double)r->baseline_gps_deg);
+        {
+            /* per kilogram; forces estimated (gait/v1 StrideKinetics) */
+            const gait_v1_StrideKinetics *k = &r->kinetics;
+            fprintf(f, "\"kinetics\":{");
+            json_num(f, "j2_hip", (double)k->j2_hip);
+            json_num(f, "j2_knee", (double)k->j2_knee);
+            json_num(f, "j2_ankle", (double)k->j2_ankle);
+            json_num(f, "j3_total", (double)k->j3_total);
+            json_num(f, "j4_total", (double)k->j4_total);
+            json_num(f, "work_pos", (double)k->work_pos);
+            json_num(f, "work_neg", (double)k->work_neg);
+            fprintf(f, "\"com_loss\":");
+            gc_json_num(f, "%.4g", (double)k->com_loss);
+            fprintf(f, "},");
+        }
         fprintf(f, "\"candidates\":");
         gc_print_candidates_json(f, &r->candidates);
         fprintf(f, ",\"deviations\":");

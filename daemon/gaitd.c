@@ -1057,6 +1057,10 @@ cleanup:
             gd_log(GD_LOG_INFO, "kinematic results: %llu, CPU per stride %.1f us mean, %.1f us max",
                    scn, 1e-3 * (double) atomic_load(&d->counters.stride_cpu_ns) / (double) scn,
                    1e-3 * (double) atomic_load(&d->counters.stride_cpu_max_ns));
+        if (scn)
+            gd_log(GD_LOG_INFO, "strides without kinetics (a joint, the neck or a foot event "
+                   "missing): %llu of %llu",
+                   (unsigned long long) atomic_load(&d->counters.kinetics_unknown), scn);
         if (atomic_load(&d->rescored) || atomic_load(&d->rescore_full))
             gd_log(atomic_load(&d->rescore_full) ? GD_LOG_NOTICE : GD_LOG_INFO,
                    "rescored with their walk's body dimensions: %llu strides; %llu streams found "

@@ -10,6 +10,7 @@
 #include <time.h>
 
 #include "gait/error.h"
+#include "gait/invdyn.h"
 
 #define STREAM_BATCH 128
 #define STRIDES_PER_PUSH 4
@@ -33,6 +34,7 @@ typedef struct gd_worker {
     double raw[GAIT_SIG_DIM];
     gd_engine_ws *ws;
     gait_kin_scratch *kin_ws;
+    gait_dyn_stride_work *dyn; /* the strides' kinetics */
 } gd_worker;
 
 static _Thread_local gd_worker *tls_worker;
@@ -43,8 +45,10 @@ void gd_worker_init(void *arg)
     gd_worker *w = calloc(1, sizeof *w);
     /* 100 Hz with the default stride limits (6.5 s): grown when needed */
     if (w && (gd_engine_ws_create(d->engine, &w->ws) ||
-              gait_kin_scratch_create(&w->kin_ws, 650, NULL))) {
+              gait_kin_scratch_create(&w->kin_ws, 650, NULL) ||
+              gait_dyn_stride_work_setup(&w->dyn, NULL))) {
         gd_engine_ws_free(w->ws);
+        gait_kin_scratch_free(w->kin_ws);
         free(w);
         w = NULL;
     }
@@ -59,6 +63,7 @@ void gd_worker_fini(void *arg)
     if (tls_worker) {
         gd_engine_ws_free(tls_worker->ws);
         gait_kin_scratch_free(tls_worker->kin_ws);
+        gait_dyn_stride_work_cleanup(tls_worker->dyn);
         free(tls_worker);
         tls_worker = NULL;
     }
@@ -637,6 +642,40 @@ static void answer_bind(stride_answer *a)
     a->r.deviations._buffer = a->dev;
 }
 
+/* The stride's kinetics: its own inverse dynamics, forces estimated, per
+ * kilogram (the body scaled to the stream's height, else to the stride's
+ * legs and trunk); NaN where it does not tell, counted. */
+static void stride_kinetics(gd_daemon *d, gd_worker *w, gd_stream *s, const gait_stride *st,
+                            gait_v1_StrideKinetics *k)
+{
+    k->j2_hip = k->j2_knee = k->j2_ankle = k->j3_total = k->j4_total = NAN;
+    k->work_pos = k->work_neg = k->com_loss = NAN;
+    double h = s->height_m;
+    if (!(h > 0.0)) {
+        /* stature from the stride: legs and trunk over the stature's
+         * share of de Leva's tables (what the signature does) */
+        gait_body_dims bd;
+        gait_stride_body_dims(st, &bd);
+        double leg = 0.5 * (bd.thigh_m[0] + bd.shank_m[0] + bd.thigh_m[1] + bd.shank_m[1]);
+        h = leg + bd.trunk_m;
+    }
+    double ev[GAIT_DYN_N_SIG_ENERGY];
+    gait_error err;
+    gait_error_clear(&err);
+    if (!(h >= 0.5 && h <= 2.5) || gait_dyn_stride_energy(w->dyn, st, h, ev, NULL, &err)) {
+        atomic_fetch_add_explicit(&d->counters.kinetics_unknown, 1, memory_order_relaxed);
+        return;
+    }
+    k->j2_hip = (float) ev[0];
+    k->j2_knee = (float) ev[1];
+    k->j2_ankle = (float) ev[2];
+    k->j3_total = (float) ev[3];
+    k->j4_total = (float) ev[4];
+    k->work_pos = (float) ev[5];
+    k->work_neg = (float) ev[6];
+    k->com_loss = (float) ev[7];
+}
+
 /* prev: the stride's earlier answer (rescoring), whose refusal was
  * counted already */
 static void refuse(gd_daemon *d, gait_v1_IdentifyResult *r, gait_v1_Reason why,
@@ -673,6 +712,7 @@ static void score_stride(gd_daemon *d, gd_stream *s, const gait_stride *st, uint
     answer_bind(a);
     gd_worker *w = tls_worker; /* non-NULL: checked by stream_task */
     char msg[GAIT_ERROR_MSG_MAX + 64];
+    stride_kinetics(d, w, s, st, &r->kinetics);
     if (quality < d->cfg.min_stride_quality) {
         refuse(d, r, gait_v1_REASON_STRIDE_QUALITY, prev);
         return;

@@ -32,6 +32,9 @@ typedef struct gd_counters {
      * signature, match, deviation, publication (ns, sum and max) */
     atomic_ullong stride_cpu_ns, stride_cpu_max_ns, stride_cpu_n;
     atomic_ullong requests, enrollments;
+    /* strides whose kinetics could not be estimated (a joint, the neck
+     * or a foot event missing): their StrideKinetics are NaN */
+    atomic_ullong kinetics_unknown;
 } gd_counters;
 
 void gd_counters_init(gd_counters *c);

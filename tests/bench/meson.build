@@ -2,6 +2,7 @@
 subdir('model')
 subdir('sim')
 subdir('kin')
+subdir('dyn')
 subdir('id')
 subdir('daemon')
 subdir('fit')

@@ -17,13 +17,15 @@
  * operands. When the input ends, the walk goes on unperturbed to its end,
  * so that the empty input is a clean 6 s walk. Each stride's signature is
  * also taken again with the stream's body dimensions of the moment (gaitd's
- * rescoring, gait_kin_stream_body_dims). */
+ * rescoring, gait_kin_stream_body_dims), and its kinetics (the stride's own
+ * inverse dynamics, forces estimated: gaitd's StrideKinetics). */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "engine.h"
 #include "fuzz.h"
+#include "gait/invdyn.h"
 #include "gait/kin.h"
 #include "gait/signature.h"
 #include "gait_proto.h"
@@ -83,9 +85,18 @@ static void check_rescore(const gait_kin_stream *ks, const gait_stride *st, size
 
 static void check_strides(const gait_stride *st, size_t n, int64_t t0)
 {
+    static gait_dyn_stride_work *dw; /* one per process, as one per worker */
+    if (!dw && gait_dyn_stride_work_setup(&dw, NULL))
+        abort();
     for (size_t i = 0; i < n; i++) {
         double raw[GAIT_SIG_DIM];
         char msg[256];
+        double ev[GAIT_DYN_N_SIG_ENERGY];
+        gait_error e2;
+        if (gait_dyn_stride_energy(dw, &st[i], 1.75, ev, NULL, &e2) == 0)
+            for (int q = 0; q < 3; q++)
+                if (ev[q] < 0.0) /* J2 is an integral of |M|: never negative */
+                    abort();
         (void) gait_wire_stride_quality(&st[i]);
         (void) gd_engine_signature(&st[i], 0.0, raw, msg, sizeof msg);
         static gait_v1_AngleCurve curves[gait_v1_CURVES_MAX];

@@ -1,6 +1,7 @@
 /* Integration: enroll, identify, list, show, delete, status through `gait`
  * against a real gaitd over loopback DDS; exit codes and --json output;
  * the "no gaitd answered" path (exit 3). */
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -186,14 +187,26 @@ int main(int argc, char **argv)
         if (wrc != 0)
             it_fail("gait watch --count 3: exit %d", wrc);
         FILE *f = fopen(wlog, "r");
-        int lines = 0;
+        int lines = 0, kin = 0;
         char line[8192];
-        while (f && fgets(line, sizeof line, f))
-            lines += strstr(line, "\"stream\":\"live-0\"") != NULL;
+        while (f && fgets(line, sizeof line, f)) {
+            if (!strstr(line, "\"stream\":\"live-0\""))
+                continue;
+            lines++;
+            /* each stride's kinetics, forces estimated: a number, not null */
+            const char *k = strstr(line, "\"kinetics\":{\"j2_hip\":");
+            double j2a = NAN;
+            const char *a = k ? strstr(k, "\"j2_ankle\":") : NULL;
+            if (a && sscanf(a, "\"j2_ankle\":%lf", &j2a) == 1 && j2a > 0.05 && j2a < 5.0)
+                kin++;
+        }
         if (f)
             fclose(f);
         if (lines != 3)
             it_fail("gait watch printed %d result lines for live-0, expected 3", lines);
+        it_log("live-0: %d of %d results with kinetics", kin, lines);
+        if (kin == 0)
+            it_fail("no live-0 result carried the stride's kinetics (ankle J2 per kg)");
         expect_rc(it_gait(&e, 20, out, sizeof out, "show", "live01", "--json", NULL), 0,
                   "show live01");
         expect_rc(it_gait(&e, 20, out, sizeof out, "delete", "live01", NULL), 0, "delete live01");
@@ -225,6 +238,9 @@ int main(int argc, char **argv)
             n++;
             pelvis += strstr(line, "\"channel\":\"pelvis\"") != NULL;
             knee += strstr(line, "\"channel\":\"knee\"") != NULL;
+            /* a lower-body set has no trunk: no kinetics, said as null */
+            if (!strstr(line, "\"kinetics\":{\"j2_hip\":null"))
+                it_fail("pig-0: kinetics without a trunk: %.300s", line);
         }
         if (f)
             fclose(f);

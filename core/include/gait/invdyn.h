@@ -396,6 +396,54 @@ int gait_dyn_signature_energy(const gait_dyn_stride_summary *s, double body_mass
                               double out[GAIT_DYN_N_SIG_ENERGY], gait_error *err);
 
 /* ------------------------------------------------------------------------
+ * One stride on its own: the live path and the signature's energy group
+ * ------------------------------------------------------------------------ */
+
+struct gait_stride; /* gait/kin.h */
+
+/* Inverse dynamics of a single stride of the kinematics pipeline
+ * (gait/kin.h: its raw_xy and its events), without force plates: the
+ * ground reaction is estimated from whole-body dynamics
+ * (estimate_forces, cosine transfer in double support) with the feet down
+ * as the stride's events say: this side from 0 to foot_off and at the end
+ * strike, the other side from 0 to opp_foot_off and from opp_foot_strike
+ * on. It needs hip, knee, ankle and toe of both legs and the neck (the
+ * trunk) in raw_xy at every sample, and the opposite foot's events
+ * (GAIT_ENODATA, naming what is missing, otherwise); the pelvis axis
+ * (PELVIS_UP) is the hip's reference when the stride has it
+ * (GAIT_STRIDE_HIP_PELVIS). The double-step length L is the stride length
+ * (belt travel included on a treadmill), the centre of mass shift S the hip
+ * midpoint's displacement over the stride (about 0 on a treadmill).
+ * raw_xy is the pipeline's filtered signal: it is not filtered again
+ * (kin_cutoff_hz 0 unless opt says otherwise); the first and last samples
+ * take one-sided differences (GAIT_DYN_FLAG_EDGE).
+ *
+ * The work is sized once (setup) for GAIT_STRIDE_MAX_RAW samples and owns
+ * the motion, the solve's arrays and its result: _solve allocates nothing
+ * (a worker calls it for every stride). One work per thread. */
+typedef struct gait_dyn_stride_work gait_dyn_stride_work;
+
+int gait_dyn_stride_work_setup(gait_dyn_stride_work **out, gait_error *err);
+/* opt NULL: defaults with kin_cutoff_hz 0. *out untouched on failure. */
+int gait_dyn_stride_work_solve(gait_dyn_stride_work *w, const gait_dyn_body *body,
+                               const struct gait_stride *st, const gait_dyn_options *opt,
+                               gait_dyn_stride_summary *out, gait_error *err);
+/* The curves of the last successful solve (frame i = raw_xy sample i), or
+ * NULL before one; valid until the next solve. */
+const gait_dyn_result *gait_dyn_stride_work_result(const gait_dyn_stride_work *w);
+void gait_dyn_stride_work_cleanup(gait_dyn_stride_work *w);
+
+/* The signature's energy group of one stride (gait_dyn_signature_energy
+ * on gait_dyn_stride_work_solve) with a body from Dempster and Winter's
+ * sex-neutral table scaled to height_m (the walker's stature) and a
+ * nominal mass: every feature is per kilogram and the table's segment
+ * masses and inertias are proportional to body mass, so the features do
+ * not depend on it. summary may be NULL. */
+int gait_dyn_stride_energy(gait_dyn_stride_work *w, const struct gait_stride *st,
+                           double height_m, double out[GAIT_DYN_N_SIG_ENERGY],
+                           gait_dyn_stride_summary *summary, gait_error *err);
+
+/* ------------------------------------------------------------------------
  * Two sessions (e.g. two prostheses on one person)
  * ------------------------------------------------------------------------ */
 

@@ -14,7 +14,9 @@
  *   spatiotemporal cadence, stride length / stature, speed / stature,
  *                  stance % per side, double support %, symmetry, stride time
  *   model          fitted body-model parameters made dimensionless
- *   energy         energy criteria from inverse dynamics (per body mass)
+ *   energy         energy criteria from inverse dynamics (per body mass):
+ *                  gait_dyn_stride_energy of gait/invdyn.h, the stride's
+ *                  own dynamics with the ground reaction estimated
  *
  * Unknown values are NaN: the identification model imputes them with its
  * training mean and counts them. The raw vector is what callers build; the

@@ -5,6 +5,7 @@
 
 #include "gait/invdyn.h"
 #include "gait/kin.h"
+#include "dyn/dyn_internal.h"
 
 int gait_dyn_motion_from_kin(const struct gait_kin_result *k, gait_dyn_motion *m,
                              gait_dyn_plane *plane, gait_error *err)
@@ -104,5 +105,75 @@ int gait_dyn_motion_from_kin(const struct gait_kin_result *k, gait_dyn_motion *m
         }
     }
     *m = o;
+    return GAIT_OK;
+}
+
+int dyn_motion_from_stride(const struct gait_stride *st, gait_dyn_motion *m, double *axis_store,
+                           double *com_shift, gait_error *err)
+{
+    const size_t n = st->n_raw;
+    if (n < 4 || n > GAIT_STRIDE_MAX_RAW || !(st->raw_dt_s > 0.0) || !isfinite(st->raw_dt_s))
+        return gait_error_set(err, GAIT_ENODATA, "stride dynamics: %zu samples at %g s", n,
+                              st->raw_dt_s);
+    const double fo = st->foot_off, ofo = st->opp_foot_off, ofs = st->opp_foot_strike;
+    if (!(fo > 0.0 && fo < 1.0) || !(ofo >= 0.0 && ofo < 1.0) || !(ofs > ofo && ofs < 1.0))
+        return gait_error_set(err, GAIT_ENODATA,
+                              "stride dynamics: events unknown or out of order (foot off %g, "
+                              "opposite foot off %g, opposite strike %g): the feet on the "
+                              "ground are not known", fo, ofo, ofs);
+    static const int jl[GAIT_DYN_LEG_POINTS] = { GAIT_JOINT_HIP_L, GAIT_JOINT_KNEE_L,
+                                                 GAIT_JOINT_ANKLE_L, -1, GAIT_JOINT_TOE_L };
+    static const char *const pname[GAIT_DYN_LEG_POINTS] = { "hip", "knee", "ankle", "mtp", "toe" };
+    /* this stride's side is 'own'; the motion's legs are [left, right] */
+    const int own = st->side == GAIT_SIDE_RIGHT ? 1 : 0;
+    const int pelvis = (st->quality.flags & GAIT_STRIDE_HIP_PELVIS) != 0;
+    m->n_frames = n;
+    m->rate_hz = 1.0 / st->raw_dt_s;
+    m->start_time_s = st->start_time_s;
+    m->n_links = 3;
+    m->legs = 3u;
+    m->heel_xy = NULL;
+    m->pelvis_axis_xy = pelvis ? axis_store : NULL;
+    for (size_t i = 0; i < n; i++) {
+        const double(*q)[2] = st->raw_xy[i];
+        double frac = (double)i / (double)(n - 1);
+        for (int s = 0; s < 2; s++) {
+            gait_side side = s ? GAIT_SIDE_RIGHT : GAIT_SIDE_LEFT;
+            for (int p = 0; p < GAIT_DYN_LEG_POINTS; p++) {
+                double *d = &m->leg_xy[(((i * 2 + (size_t)s) * GAIT_DYN_LEG_POINTS) + (size_t)p) * 2];
+                if (jl[p] < 0) {
+                    d[0] = d[1] = NAN;
+                    continue;
+                }
+                int j = gait_joint_side(jl[p], side);
+                if (!isfinite(q[j][0]) || !isfinite(q[j][1]))
+                    return gait_error_set(err, GAIT_ENODATA,
+                                          "stride dynamics: no %s %s at sample %zu of %zu",
+                                          s ? "right" : "left", pname[p], i, n);
+                d[0] = q[j][0];
+                d[1] = q[j][1];
+            }
+            /* the feet down, from the stride's events: the own foot from
+             * its strike to its toe off and at the end strike, the other
+             * from the start (it is down at this strike) to its toe off
+             * and from its own strike on */
+            int down = s == own ? (frac <= fo || i + 1 == n) : (frac <= ofo || frac >= ofs);
+            m->contact[i * 2 + (size_t)s] = (unsigned char)down;
+        }
+        if (!isfinite(q[GAIT_JOINT_NECK][0]) || !isfinite(q[GAIT_JOINT_NECK][1]))
+            return gait_error_set(err, GAIT_ENODATA,
+                                  "stride dynamics: no neck (trunk) at sample %zu of %zu: the "
+                                  "ground reaction cannot be estimated", i, n);
+        m->trunk_xy[i * 2] = q[GAIT_JOINT_NECK][0];
+        m->trunk_xy[i * 2 + 1] = q[GAIT_JOINT_NECK][1];
+        if (pelvis) {
+            axis_store[i * 2] = q[GAIT_JOINT_PELVIS_UP][0];
+            axis_store[i * 2 + 1] = q[GAIT_JOINT_PELVIS_UP][1];
+        }
+    }
+    /* S: the hip midpoint's travel (the lab's; ~0 on a treadmill) */
+    const double(*a)[2] = st->raw_xy[0], (*b)[2] = st->raw_xy[n - 1];
+    *com_shift = 0.5 * ((b[GAIT_JOINT_HIP_L][0] - a[GAIT_JOINT_HIP_L][0]) +
+                        (b[GAIT_JOINT_HIP_R][0] - a[GAIT_JOINT_HIP_R][0]));
     return GAIT_OK;
 }

@@ -203,12 +203,13 @@ static void com_nan(gait_dyn_com_energetics *e)
 
 /* Stride COM: integrate the summed ground force over frames f0..f1. */
 static int stride_com(const gait_dyn_result *r, const gait_dyn_body *body, size_t f0, size_t f1,
-                      double L, double S, gait_dyn_com_energetics *e, gait_error *err)
+                      double L, double S, double *scratch, gait_dyn_com_energetics *e,
+                      gait_error *err)
 {
     size_t n = f1 - f0 + 1;
     double dt = 1.0 / r->rate_hz;
-    /* scratch on the heap once per stride (not per frame) */
-    double *buf = malloc(n * 11 * sizeof *buf); /* fx fy x y vx vy, fleg (4 n), ux */
+    /* scratch on the heap once per stride (not per frame), or the caller's */
+    double *buf = scratch ? scratch : malloc(n * 11 * sizeof *buf); /* fx fy x y vx vy, fleg (4 n), ux */
     if (!buf)
         return gait_error_set(err, GAIT_ENOMEM, "stride: no memory for %zu frames", n);
     double *fx = buf, *fy = buf + n, *x = buf + 2 * n, *y = buf + 3 * n, *vx = buf + 4 * n,
@@ -265,13 +266,21 @@ static int stride_com(const gait_dyn_result *r, const gait_dyn_body *body, size_
         e->rms_kin[0] = sqrt(sx / (double)n);
         e->rms_kin[1] = sqrt(sy / (double)n);
     }
-    free(buf);
+    if (!scratch)
+        free(buf);
     return rc;
 }
 
 int gait_dyn_stride(const gait_dyn_result *r, const gait_dyn_body *body, size_t f0, size_t f1,
                     double step_length_m, double com_shift_m, gait_dyn_stride_summary *out,
                     gait_error *err)
+{
+    return dyn_stride_summarise(r, body, f0, f1, step_length_m, com_shift_m, NULL, out, err);
+}
+
+int dyn_stride_summarise(const gait_dyn_result *r, const gait_dyn_body *body, size_t f0,
+                         size_t f1, double step_length_m, double com_shift_m, double *buf,
+                         gait_dyn_stride_summary *out, gait_error *err)
 {
     if (!r || !body || !out)
         return gait_error_set(err, GAIT_EINVAL, "stride: NULL argument");
@@ -372,7 +381,7 @@ int gait_dyn_stride(const gait_dyn_result *r, const gait_dyn_body *body, size_t 
         }
     com_nan(&s.com);
     if (20 * n_noforce <= n) {
-        int rc = stride_com(r, body, f0, f1, step_length_m, com_shift_m, &s.com, err);
+        int rc = stride_com(r, body, f0, f1, step_length_m, com_shift_m, buf, &s.com, err);
         if (rc)
             return gait_error_prefix(err, "stride %zu..%zu: centre of mass: ", f0, f1);
     }

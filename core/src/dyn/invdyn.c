@@ -523,10 +523,12 @@ static size_t contact_start(const gait_dyn_motion *m, size_t f, int s)
 
 /* Ground force where a foot is on the ground without a plate: the part of
  * the whole-body load the plates do not explain; with both feet unmeasured,
- * forces split by a cosine weight from the trailing to the leading foot
- * over the double support, w_trail = (1 + cos(pi tau)) / 2, and the moment
- * split so that each centre of pressure stays nearest its foot's middle
- * (least squares on the shifts, delta_i = lambda F_y,i). */
+ * the vertical force split by a cosine weight from the trailing to the
+ * leading foot over the double support, w_trail = (1 + cos(pi tau)) / 2,
+ * the moment split so that each centre of pressure stays nearest its
+ * foot's middle (least squares on the shifts, delta_i = lambda F_y,i), and
+ * the horizontal force along each centre of pressure's line to the centre
+ * of mass (below). */
 static void estimate_forces(const gait_dyn_motion *m, const dyn_ws *w, const double *ext,
                             gait_dyn_result *r)
 {
@@ -572,10 +574,30 @@ static void estimate_forces(const gait_dyn_motion *m, const dyn_ws *w, const dou
                 sm += xr[s] * fy;
             }
             double lam = sf2 > 1e-9 ? (R[2] - sm) / sf2 : 0.0;
+            /* Horizontal: along the line from each centre of pressure to
+             * the centre of mass c (the legs' forces of an inverted
+             * pendulum: the trailing foot pushes, the leading one brakes),
+             *   F_x,i = F_y,i (c_x - x_cop,i) / c_y,
+             * then the rest of R_x by the same weights so that the sum is
+             * the whole-body load. Weights alone would give both feet the
+             * same sign, which is wrong for most of double support. */
+            const double *c = &r->com[f * 2];
+            int toward = isfinite(c[0]) && c[1] > 0.1 && sf2 > 1e-9;
+            double fx[2] = { wt[0] * R[0], wt[1] * R[0] };
+            if (toward) {
+                double hs = 0.0;
+                for (int s = 0; s < 2; s++) {
+                    double fy = wt[s] * R[1], cop = xr[s] + lam * fy;
+                    fx[s] = fy * (c[0] - cop) / c[1];
+                    hs += fx[s];
+                }
+                for (int s = 0; s < 2; s++)
+                    fx[s] += wt[s] * (R[0] - hs);
+            }
             for (int s = 0; s < 2; s++) {
                 double *g = &r->grf[(f * 2 + (size_t)s) * 3];
                 double fy = wt[s] * R[1];
-                g[0] = wt[s] * R[0];
+                g[0] = fx[s];
                 g[1] = fy;
                 g[2] = sf2 > 1e-9 ? (xr[s] + lam * fy) * fy : wt[s] * R[2];
             }
@@ -586,12 +608,12 @@ static void estimate_forces(const gait_dyn_motion *m, const dyn_ws *w, const dou
     }
 }
 
-int gait_dyn_solve(const gait_dyn_body *body, const gait_dyn_motion *motion,
-                   const gait_trial *plates, const gait_dyn_plane *plane,
-                   const gait_dyn_options *opt, gait_dyn_result **out, gait_error *err)
+/* The checks of a solve; *o and *pl get the options and plane it runs with. */
+static int dyn_check(const gait_dyn_body *body, const gait_dyn_motion *motion,
+                     const gait_trial *plates, const gait_dyn_plane *plane,
+                     const gait_dyn_options *opt, gait_dyn_options *o_out, gait_dyn_plane *pl_out,
+                     gait_error *err)
 {
-    if (!out)
-        return gait_error_set(err, GAIT_EINVAL, "dyn solve: NULL output");
     int rc = gait_dyn_body_check(body, err);
     if (rc)
         return rc;
@@ -643,7 +665,69 @@ int gait_dyn_solve(const gait_dyn_body *body, const gait_dyn_motion *motion,
     if (n_plates > 0 && (!(gait_trial_plate_rate(plates) > 0.0) ||
                          gait_trial_plate_samples(plates) == 0))
         return gait_error_set(err, GAIT_EINVAL, "dyn solve: plates without samples or rate");
+    *o_out = o;
+    *pl_out = pl;
+    return GAIT_OK;
+}
 
+/* Arrays of a solve of up to n frames with n_plates plates (and the
+ * pelvis axis' when axis): w's and r's, r itself zeroed by the caller.
+ * GAIT_ENOMEM leaves whatever was allocated for ws_free and
+ * gait_dyn_result_free. */
+static int dyn_alloc(dyn_ws *w, gait_dyn_result *r, size_t n, size_t n_plates, int axis)
+{
+    memset(w, 0, sizeof *w);
+    w->n = n;
+    size_t npts = n * 2 * GAIT_DYN_LEG_POINTS * 2;
+    w->pts = malloc(npts * sizeof *w->pts);
+    w->trunk = malloc(n * 2 * sizeof *w->trunk);
+    w->valid = calloc(n, 1);
+    w->valid_ref = axis ? calloc(n, 1) : NULL;
+    w->pel = axis ? malloc(n * 2 * sizeof *w->pel) : NULL;
+    w->theta = malloc(n * 2 * NLK * sizeof(double));
+    w->omega = malloc(n * 2 * NLK * sizeof(double));
+    w->alpha = malloc(n * 2 * NLK * sizeof(double));
+    w->com = malloc(n * 2 * NLK * 2 * sizeof(double));
+    w->acc = malloc(n * 2 * NLK * 2 * sizeof(double));
+    w->series = malloc(n * sizeof(double));
+    w->work = malloc(gait_filtfilt_work_size(n) * sizeof(double));
+    w->plate = n_plates ? malloc(n_plates * n * 4 * sizeof(double)) : NULL;
+    w->loaded = n_plates ? calloc(n_plates * n, 1) : NULL;
+    w->ext = malloc(n * 3 * sizeof(double));
+    size_t nj = n * 2 * GAIT_DYN_MAX_JOINTS;
+    r->moment = malloc(nj * sizeof(double));
+    r->moment_raw = malloc(nj * sizeof(double));
+    r->power = malloc(nj * sizeof(double));
+    r->omega = malloc(nj * sizeof(double));
+    r->reaction = malloc(nj * 2 * sizeof(double));
+    r->grf = malloc(n * 2 * 3 * sizeof(double));
+    r->source = calloc(n * 2, 1);
+    r->flags = calloc(n, 1);
+    r->com = malloc(n * 2 * sizeof(double));
+    r->com_acc = malloc(n * 2 * sizeof(double));
+    r->residual = malloc(n * 3 * sizeof(double));
+    if (!w->pts || !w->trunk || !w->valid || (axis && (!w->valid_ref || !w->pel)) || !w->theta ||
+        !w->omega || !w->alpha || !w->com || !w->acc || !w->series || !w->work || !w->ext ||
+        (n_plates && (!w->plate || !w->loaded)) || !r->moment || !r->moment_raw || !r->power ||
+        !r->omega || !r->reaction || !r->grf || !r->source || !r->flags || !r->com ||
+        !r->com_acc || !r->residual)
+        return GAIT_ENOMEM;
+    return GAIT_OK;
+}
+
+/* The solve proper on arrays sized for at least motion->n_frames frames
+ * (dyn_alloc), after dyn_check: no allocation here, so that a workspace
+ * can run it per stride. */
+static int dyn_run(const gait_dyn_body *body, const gait_dyn_motion *motion,
+                   const gait_trial *plates, const gait_dyn_plane *plane,
+                   const gait_dyn_options *opt, const dyn_ws *ws, gait_dyn_result *r,
+                   gait_error *err)
+{
+    const gait_dyn_motion *m = motion;
+    const gait_dyn_options o = *opt;
+    const gait_dyn_plane pl = *plane;
+    size_t n_plates = plates ? gait_trial_n_plates(plates) : 0;
+    int rc = GAIT_OK;
     const size_t n = m->n_frames, nlk = body->n_links;
     const double dt = 1.0 / m->rate_hz;
     const int have_trunk = m->trunk_xy && body->trunk.mass > 0.0;
@@ -653,48 +737,10 @@ int gait_dyn_solve(const gait_dyn_body *body, const gait_dyn_motion *motion,
      * the trunk is the hip's reference */
     const double *axis = m->pelvis_axis_xy;
 
-    dyn_ws w;
-    memset(&w, 0, sizeof w);
+    dyn_ws w = *ws;
     w.n = n;
-    size_t npts = n * 2 * GAIT_DYN_LEG_POINTS * 2;
-    w.pts = malloc(npts * sizeof *w.pts);
-    w.trunk = malloc(n * 2 * sizeof *w.trunk);
-    w.valid = calloc(n, 1);
-    w.valid_ref = axis ? calloc(n, 1) : NULL;
-    w.pel = axis ? malloc(n * 2 * sizeof *w.pel) : NULL;
-    w.theta = malloc(n * 2 * NLK * sizeof(double));
-    w.omega = malloc(n * 2 * NLK * sizeof(double));
-    w.alpha = malloc(n * 2 * NLK * sizeof(double));
-    w.com = malloc(n * 2 * NLK * 2 * sizeof(double));
-    w.acc = malloc(n * 2 * NLK * 2 * sizeof(double));
-    w.series = malloc(n * sizeof(double));
-    w.work = malloc(gait_filtfilt_work_size(n) * sizeof(double));
-    w.plate = n_plates ? malloc(n_plates * n * 4 * sizeof(double)) : NULL;
-    w.loaded = n_plates ? calloc(n_plates * n, 1) : NULL;
-    w.ext = malloc(n * 3 * sizeof(double));
-    gait_dyn_result *r = calloc(1, sizeof *r);
-    if (r) {
-        size_t nj = n * 2 * GAIT_DYN_MAX_JOINTS;
-        r->moment = malloc(nj * sizeof(double));
-        r->moment_raw = malloc(nj * sizeof(double));
-        r->power = malloc(nj * sizeof(double));
-        r->omega = malloc(nj * sizeof(double));
-        r->reaction = malloc(nj * 2 * sizeof(double));
-        r->grf = malloc(n * 2 * 3 * sizeof(double));
-        r->source = calloc(n * 2, 1);
-        r->flags = calloc(n, 1);
-        r->com = malloc(n * 2 * sizeof(double));
-        r->com_acc = malloc(n * 2 * sizeof(double));
-        r->residual = malloc(n * 3 * sizeof(double));
-    }
-    if (!w.pts || !w.trunk || !w.valid || (axis && (!w.valid_ref || !w.pel)) || !w.theta || !w.omega || !w.alpha || !w.com ||
-        !w.acc || !w.series || !w.work || !w.ext || (n_plates && (!w.plate || !w.loaded)) || !r ||
-        !r->moment || !r->moment_raw || !r->power || !r->omega || !r->reaction || !r->grf ||
-        !r->source || !r->flags || !r->com || !r->com_acc || !r->residual) {
-        ws_free(&w);
-        gait_dyn_result_free(r);
-        return gait_error_set(err, GAIT_ENOMEM, "dyn solve: no memory for %zu frames", n);
-    }
+    memset(r->source, 0, n * 2);
+    memset(r->flags, 0, n);
     r->n_frames = n;
     r->rate_hz = m->rate_hz;
     r->start_time_s = m->start_time_s;
@@ -715,6 +761,7 @@ int gait_dyn_solve(const gait_dyn_body *body, const gait_dyn_motion *motion,
     }
 
     /* 1. Valid frames: every point the present legs and the trunk need. */
+    const size_t npts = n * 2 * GAIT_DYN_LEG_POINTS * 2;
     memcpy(w.pts, m->leg_xy, npts * sizeof *w.pts);
     for (size_t f = 0; f < n; f++) {
         int ok = 1;
@@ -1019,11 +1066,170 @@ int gait_dyn_solve(const gait_dyn_body *body, const gait_dyn_motion *motion,
             r->residual[f * 3 + 2] = Mr;
         }
     }
-    ws_free(&w);
-    *out = r;
     return GAIT_OK;
 fail:
-    ws_free(&w);
-    gait_dyn_result_free(r);
     return rc;
+}
+
+int gait_dyn_solve(const gait_dyn_body *body, const gait_dyn_motion *motion,
+                   const gait_trial *plates, const gait_dyn_plane *plane,
+                   const gait_dyn_options *opt, gait_dyn_result **out, gait_error *err)
+{
+    if (!out)
+        return gait_error_set(err, GAIT_EINVAL, "dyn solve: NULL output");
+    gait_dyn_options o;
+    gait_dyn_options_default(&o);
+    gait_dyn_plane pl = { { 1.0, 0.0, 0.0 }, { 0.0, 1.0, 0.0 }, 0.0 };
+    int rc = dyn_check(body, motion, plates, plane, opt, &o, &pl, err);
+    if (rc)
+        return rc;
+    size_t n = motion->n_frames, n_plates = plates ? gait_trial_n_plates(plates) : 0;
+    dyn_ws w;
+    memset(&w, 0, sizeof w);
+    gait_dyn_result *r = calloc(1, sizeof *r);
+    if (!r || dyn_alloc(&w, r, n, n_plates, motion->pelvis_axis_xy != NULL)) {
+        ws_free(&w);
+        gait_dyn_result_free(r);
+        return gait_error_set(err, GAIT_ENOMEM, "dyn solve: no memory for %zu frames", n);
+    }
+    rc = dyn_run(body, motion, plates, &pl, &o, &w, r, err);
+    ws_free(&w);
+    if (rc) {
+        gait_dyn_result_free(r);
+        return rc;
+    }
+    *out = r;
+    return GAIT_OK;
+}
+
+/* ------------------------------------------------------------------------
+ * One stride on its own
+ * ------------------------------------------------------------------------ */
+
+struct gait_dyn_stride_work {
+    gait_dyn_motion motion; /* arrays for GAIT_STRIDE_MAX_RAW frames */
+    double *axis;           /* the pelvis axis' storage (motion.pelvis_axis_xy when used) */
+    dyn_ws ws;
+    gait_dyn_result result;
+    double *com_buf;        /* dyn_stride_summarise's scratch */
+    int solved;
+};
+
+int gait_dyn_stride_work_setup(gait_dyn_stride_work **out, gait_error *err)
+{
+    if (!out)
+        return gait_error_set(err, GAIT_EINVAL, "stride dynamics: NULL output");
+    const size_t n = GAIT_STRIDE_MAX_RAW;
+    gait_dyn_stride_work *w = calloc(1, sizeof *w);
+    if (!w)
+        return gait_error_set(err, GAIT_ENOMEM, "stride dynamics: no memory");
+    int rc = gait_dyn_motion_alloc(&w->motion, n, 100.0, 3, 1, 0, 1, err);
+    if (rc) {
+        free(w);
+        return rc;
+    }
+    w->axis = malloc(n * 2 * sizeof *w->axis);
+    w->com_buf = malloc(n * 11 * sizeof *w->com_buf);
+    if (!w->axis || !w->com_buf || dyn_alloc(&w->ws, &w->result, n, 0, 1)) {
+        gait_dyn_stride_work_cleanup(w);
+        return gait_error_set(err, GAIT_ENOMEM, "stride dynamics: no memory for %zu frames", n);
+    }
+    *out = w;
+    return GAIT_OK;
+}
+
+void gait_dyn_stride_work_cleanup(gait_dyn_stride_work *w)
+{
+    if (!w)
+        return;
+    w->motion.pelvis_axis_xy = NULL; /* w->axis, freed below */
+    gait_dyn_motion_release(&w->motion);
+    ws_free(&w->ws);
+    gait_dyn_result *r = &w->result;
+    free(r->moment);
+    free(r->moment_raw);
+    free(r->power);
+    free(r->omega);
+    free(r->reaction);
+    free(r->grf);
+    free(r->source);
+    free(r->flags);
+    free(r->com);
+    free(r->com_acc);
+    free(r->residual);
+    free(w->axis);
+    free(w->com_buf);
+    free(w);
+}
+
+int gait_dyn_stride_work_solve(gait_dyn_stride_work *w, const gait_dyn_body *body,
+                               const struct gait_stride *st, const gait_dyn_options *opt,
+                               gait_dyn_stride_summary *out, gait_error *err)
+{
+    if (!w || !body || !st || !out)
+        return gait_error_set(err, GAIT_EINVAL, "stride dynamics: NULL argument");
+    if (body->n_links != 3)
+        return gait_error_set(err, GAIT_EINVAL,
+                              "stride dynamics: a body of %zu links per leg (a stride has "
+                              "thigh, shank and foot: 3)", body->n_links);
+    if (!(st->st.stride_length_m > 0.0) || !isfinite(st->st.stride_length_m))
+        return gait_error_set(err, GAIT_ENODATA, "stride dynamics: stride length %g m",
+                              st->st.stride_length_m);
+    w->solved = 0;
+    double S = 0.0;
+    int rc = dyn_motion_from_stride(st, &w->motion, w->axis, &S, err);
+    if (rc)
+        return rc;
+    gait_dyn_options o0;
+    gait_dyn_options_default(&o0);
+    o0.kin_cutoff_hz = 0.0; /* raw_xy is the pipeline's filtered signal */
+    o0.force_cutoff_hz = 0.0;
+    gait_dyn_options o;
+    gait_dyn_plane pl = { { 1.0, 0.0, 0.0 }, { 0.0, 1.0, 0.0 }, 0.0 };
+    gait_dyn_options_default(&o);
+    if ((rc = dyn_check(body, &w->motion, NULL, NULL, opt ? opt : &o0, &o, &pl, err)))
+        return rc;
+    /* without plates nothing allocates below (dyn_alloc sized it) */
+    if ((rc = dyn_run(body, &w->motion, NULL, &pl, &o, &w->ws, &w->result, err)))
+        return rc;
+    gait_dyn_stride_summary s;
+    rc = dyn_stride_summarise(&w->result, body, 0, st->n_raw - 1, st->st.stride_length_m, S,
+                              w->com_buf, &s, err);
+    if (rc)
+        return rc;
+    w->solved = 1;
+    *out = s;
+    return GAIT_OK;
+}
+
+const gait_dyn_result *gait_dyn_stride_work_result(const gait_dyn_stride_work *w)
+{
+    return w && w->solved ? &w->result : NULL;
+}
+
+int gait_dyn_stride_energy(gait_dyn_stride_work *w, const struct gait_stride *st,
+                           double height_m, double out[GAIT_DYN_N_SIG_ENERGY],
+                           gait_dyn_stride_summary *summary, gait_error *err)
+{
+    if (!w || !st || !out)
+        return gait_error_set(err, GAIT_EINVAL, "stride energy: NULL argument");
+    if (!(height_m >= 0.5 && height_m <= 2.5))
+        return gait_error_set(err, GAIT_EINVAL, "stride energy: stature %g m (0.5 to 2.5)",
+                              height_m);
+    /* nominal mass: the features are per kilogram (see invdyn.h) */
+    const double mass = 70.0;
+    gait_dyn_body body;
+    int rc = gait_dyn_body_default(&body, 7, 2, height_m, mass, err);
+    if (rc)
+        return rc;
+    gait_dyn_stride_summary s;
+    if ((rc = gait_dyn_stride_work_solve(w, &body, st, NULL, &s, err)))
+        return rc;
+    double v[GAIT_DYN_N_SIG_ENERGY];
+    if ((rc = gait_dyn_signature_energy(&s, body.mass, v, err)))
+        return rc;
+    memcpy(out, v, sizeof v);
+    if (summary)
+        *summary = s;
+    return GAIT_OK;
 }

@@ -4,6 +4,8 @@
 #   opensim  subject01 walk vs OpenSim ID (r >= 0.9), COM force vs kinematics (1 cm RMS)
 #   pig      gait-pig.c3d vs its Plug-in Gait moments (r >= 0.9)
 #   cli      `gait invdyn` end to end (exit codes, text, JSON, CSV, --compare)
+#   stride   one stride on its own (estimated forces) against the allocating
+#            path (1e-9) and subject01's plates (J2 within 25 %), no malloc
 foreach name : ['bmc', 'opensim', 'pig']
   test('dyn_' + name,
     executable('test_dyn_' + name, files('test_' + name + '.c'),
@@ -12,4 +14,8 @@ foreach name : ['bmc', 'opensim', 'pig']
 endforeach
 test('dyn_cli', find_program('sh'),
   args : [files('cli_invdyn.sh'), gait_exe],
+  suite : ['data', 'dyn'], timeout : 60, env : test_env)
+test('dyn_stride',
+  executable('test_dyn_stride', files('test_stride.c'),
+    dependencies : [gaitcore_dep, testutil_dep, alloc_count_dep, m_dep]),
   suite : ['data', 'dyn'], timeout : 60, env : test_env)

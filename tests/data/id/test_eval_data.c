@@ -66,6 +66,21 @@ int main(void)
         failures++;
     }
 
+    /* the energy group: each stride's own inverse dynamics (forces
+     * estimated), filled for nearly every stride, identifying on its own
+     * well above chance (1/14; snapshot 0.538, floor less one probe) */
+    if (!(field(out, "n_strides_energy") >= 0.9 * (field(out, "n_strides_energy") +
+                                                  field(out, "n_strides_energy_failed")))) {
+        fprintf(stderr, "FAIL: energy of %g strides, %g failed\n", field(out, "n_strides_energy"),
+                field(out, "n_strides_energy_failed"));
+        failures++;
+    }
+    snprintf(a, sizeof a, "identify --dataset kinect %s --gallery-runs 1 --probe-runs 2 "
+             "--features energy", kin);
+    if (run(a, out, sizeof out))
+        return 1;
+    expect("normal Run1 -> Run2, energy group alone: rank-1", field(out, "rank1"), 0.0, 0, 0.45);
+
     snprintf(a, sizeof a, "identify --dataset kinect %s --gallery-runs 1 --probe-runs 2 "
              "--upper-lengths", kin);
     if (run(a, out, sizeof out))

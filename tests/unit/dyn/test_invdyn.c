@@ -787,6 +787,17 @@ static void test_double_support_estimate(void **state)
         assert_true(fabs(fy0 + fy1 - tot) < 1e-6 * tot);
         assert_true(fy0 <= prev + 1e-9); /* the trailing (left) foot unloads */
         prev = fy0;
+        /* horizontal: the whole-body load in sum, each foot's along its
+         * line to the centre of mass (the trailing foot, behind it, pushes
+         * forward; the leading one, ahead of it, brakes) */
+        double fx0 = r->grf[(f * 2) * 3], fx1 = r->grf[(f * 2 + 1) * 3];
+        double totx = (b.trunk.mass + 2 * (7.0 + 3.2 + 1.0)) * r->com_acc[f * 2];
+        assert_true(fabs(fx0 + fx1 - totx) < 1e-6 * (1.0 + fabs(totx)));
+        if (f > 110 && f < 190) {
+            double c0 = r->grf[(f * 2) * 3 + 2] / fy0, c1 = r->grf[(f * 2 + 1) * 3 + 2] / fy1;
+            assert_true(c0 < r->com[f * 2] && c1 > r->com[f * 2]);
+            assert_true(fx0 > 0.0 && fx1 < 0.0);
+        }
     }
     /* single support after: all on the right */
     assert_true(fabs(r->grf[(250 * 2) * 3 + 1]) < 1e-12);
