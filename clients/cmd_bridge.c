@@ -85,6 +85,8 @@ static void bridge_help(FILE *f)
             "Exit 0 when frames were published, 1 when none was (or the header is wrong),\n"
             "3 when no gaitd matched within the timeout.\n",
             QRT_VERSION, QRT_PORT);
+    fputs("The walker's body (gaitd's signature and its strides' kinetics; height and mass\n"
+          "from --subject-file when not given):\n" GR_BODY_USAGE, f);
     gc_common_help(f);
 }
 
@@ -142,6 +144,7 @@ typedef struct bridge_stream {
     char id[64];
     double rate, speed, max_rate;
     int pace, up;
+    gr_body body;              /* --height, --body-mass, --prosthesis */
     gait_v1_Frame fr;
     gait_v1_JointPosition jbuf[gait_v1_JOINT_COUNT];
     double last[gait_v1_JOINT_COUNT * 3];
@@ -181,6 +184,13 @@ static int bridge_joints(bridge_stream *b, bridge_kin *k, int quiet)
             if (sr != 0)
                 return sr;
             k->static_done = 1;
+            /* the subject file's body mass and height (Nexus .mp, .vsk)
+             * for StreamInfo, unless given */
+            double hm = gc_subject_height(&k->kst), mk = gc_subject_mass(&k->kst);
+            if (!(b->body.height_m > 0.0) && hm >= 0.5 && hm <= 2.5)
+                b->body.height_m = hm;
+            if (!(b->body.body_mass_kg > 0.0) && mk >= 10.0 && mk <= 300.0)
+                b->body.body_mass_kg = mk;
         }
         /* Vicon names a subject's markers SUBJECT:LABEL: several subjects
          * in one header are several walkers, one stream each */
@@ -319,6 +329,7 @@ static int bridge_begin(bridge_stream *b, const char *source, const char *subjec
     const char *base = strrchr(b->name, '/');
     gr_stream_info(&si, b->id, source, base ? base + 1 : b->name, b->rate, b->up, b->joint_mask,
                    subject);
+    gr_body_apply(&b->body, &si);
     dds_return_t wr = gait_proto_write(b->wi, &gait_v1_StreamInfo_desc, &si);
     if (wr < 0) {
         fprintf(stderr, "gait %s: StreamInfo of %s refused: %s\n", b->cmd, b->id,
@@ -803,6 +814,7 @@ int gait_cmd_bridge(int argc, char **argv)
     static bridge_stream b;
     memset(&k, 0, sizeof k);
     memset(&b, 0, sizeof b);
+    gr_body_init(&b.body);
     gait_kin_options_default(&k.ko);
     int kr;
     for (int i = 1; i < argc; i++) {
@@ -838,6 +850,9 @@ int gait_cmd_bridge(int argc, char **argv)
             stream_id = argv[++i];
         } else if (!strcmp(a, "--subject") && has_val) {
             subject = argv[++i];
+        } else if ((kr = gr_body_option(&b.body, cmd, argc, argv, &i)) != 0) {
+            if (kr < 0)
+                return GAIT_EXIT_USAGE;
         } else if (!strcmp(a, "--source") && has_val) {
             source = argv[++i];
         } else if (!strcmp(a, "--speed") && has_val) {

@@ -25,6 +25,7 @@ static void replay_help(FILE *f)
             "  --stream-prefix P      stream ids P0, P1, ... (default \"replay-\")\n"
             "  --stream-id ID         the id of a single stream (instead of the prefix)\n"
             "  --subject ID           StreamInfo.claimed_subject_id (an enrollment walk)\n"
+            GR_BODY_USAGE
             "  --stagger S            start offset between streams, seconds (default 0)\n"
             "  --linger S             keep the streams announced S s after the last frame\n"
             "  --no-dispose           do not dispose the streams at the end\n");
@@ -44,6 +45,9 @@ int gait_cmd_replay(int argc, char **argv)
     gc_opts o;
     gc_opts_default(&o);
     gr_opts ro = { .speed = 1.0, .loops = 1, .stagger_s = 0, .linger_s = 0.5, .dispose = 1 };
+    gr_body body;
+    gr_body_init(&body);
+    ro.body = &body;
     gait_kin_options ko;
     gait_kin_options_default(&ko);
     gc_static kst;
@@ -95,7 +99,8 @@ int gait_cmd_replay(int argc, char **argv)
                 goto out;
         } else if (!strcmp(a, "--no-dispose")) {
             ro.dispose = 0;
-        } else if ((kr = gc_kin_option(cmd, argc, argv, &i, &ko)) != 0 ||
+        } else if ((kr = gr_body_option(&body, cmd, argc, argv, &i)) != 0 ||
+                   (kr = gc_kin_option(cmd, argc, argv, &i, &ko)) != 0 ||
                    (kr = gc_static_option(cmd, argc, argv, &i, "--static", &kst)) != 0) {
             if (kr < 0)
                 goto out;

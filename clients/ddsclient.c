@@ -595,19 +595,27 @@ void gc_print_result(FILE *f, const gait_v1_IdentifyResult *r, int json)
         fputc(',', f);
         json_num(f, "baseline_gps_deg", (double)r->baseline_gps_deg);
         {
-            /* per kilogram; forces estimated (gait/v1 StrideKinetics) */
+            /* per kilogram; forces estimated (gait/v1 StrideKinetics);
+             * per leg [left, right] */
             const gait_v1_StrideKinetics *k = &r->kinetics;
+            const struct {
+                const char *name;
+                const float *v;
+            } legs[] = { { "j2_hip", k->j2_hip },     { "j2_knee", k->j2_knee },
+                         { "j2_ankle", k->j2_ankle }, { "work_pos", k->work_pos },
+                         { "work_neg", k->work_neg } };
             fprintf(f, "\"kinetics\":{");
-            json_num(f, "j2_hip", (double)k->j2_hip);
-            json_num(f, "j2_knee", (double)k->j2_knee);
-            json_num(f, "j2_ankle", (double)k->j2_ankle);
+            for (size_t q = 0; q < sizeof legs / sizeof legs[0]; q++) {
+                fprintf(f, "\"%s\":[", legs[q].name);
+                gc_json_num(f, "%.4g", (double)legs[q].v[0]);
+                fputc(',', f);
+                gc_json_num(f, "%.4g", (double)legs[q].v[1]);
+                fprintf(f, "],");
+            }
             json_num(f, "j3_total", (double)k->j3_total);
             json_num(f, "j4_total", (double)k->j4_total);
-            json_num(f, "work_pos", (double)k->work_pos);
-            json_num(f, "work_neg", (double)k->work_neg);
-            fprintf(f, "\"com_loss\":");
-            gc_json_num(f, "%.4g", (double)k->com_loss);
-            fprintf(f, "},");
+            json_num(f, "com_loss", (double)k->com_loss);
+            fprintf(f, "\"prosthesis\":%s},", k->prosthesis ? "true" : "false");
         }
         fprintf(f, "\"candidates\":");
         gc_print_candidates_json(f, &r->candidates);

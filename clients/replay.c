@@ -77,6 +77,82 @@ void gr_stream_info(gait_v1_StreamInfo *si, const char *id, const char *system,
     si->prosthetic_side = gait_v1_SIDE_NONE;
 }
 
+void gr_body_init(gr_body *b)
+{
+    memset(b, 0, sizeof *b);
+    b->prosthetic_side = -1;
+}
+
+int gr_body_option(gr_body *b, const char *cmd, int argc, char **argv, int *i)
+{
+    const char *a = argv[*i];
+    if (*i + 1 >= argc ||
+        (strcmp(a, "--height") && strcmp(a, "--body-mass") && strcmp(a, "--prosthesis")))
+        return 0;
+    const char *v = argv[++*i];
+    /* the bounds of gaitd's StreamInfo checks (daemon/validate.c) */
+    if (!strcmp(a, "--height"))
+        return gc_parse_double(v, 0.5, 2.5, &b->height_m, "--height", cmd) ? -1 : 1;
+    if (!strcmp(a, "--body-mass"))
+        return gc_parse_double(v, 10.0, 300.0, &b->body_mass_kg, "--body-mass", cmd) ? -1 : 1;
+    char side[8], link[16], tail;
+    double mass, com, inertia, length;
+    int n = sscanf(v, "%7[^,],%15[^,],%lf,%lf,%lf,%lf%c", side, link, &mass, &com, &inertia,
+                   &length, &tail);
+    int sd = !strcmp(side, "l") || !strcmp(side, "L") ? 0 : !strcmp(side, "r") || !strcmp(side, "R") ? 1 : -1;
+    static const char *const links[] = { "thigh", "shank", "foot", "toes" };
+    int lk = -1;
+    for (int q = 0; n >= 2 && q < 4; q++)
+        if (!strcmp(link, links[q]))
+            lk = q;
+    if (n != 6 || sd < 0 || lk < 0 || !(mass > 0.0 && mass <= 50.0) ||
+        !(com >= 0.0 && com <= 1.0) || !(inertia >= 0.0 && inertia <= 10.0) ||
+        !(length > 0.0 && length <= 1.5)) {
+        fprintf(stderr, "gait %s: --prosthesis SIDE,LINK,MASS,COM,INERTIA,LENGTH (e.g. "
+                        "r,shank,1.2,0.35,0.012,0.42: side l or r, link thigh, shank, foot or "
+                        "toes, mass 0-50 kg, centre of mass 0-1 of the length from the proximal "
+                        "joint, inertia 0-10 kg m^2, length 0-1.5 m): '%s'\n", cmd, v);
+        return -1;
+    }
+    if (b->prosthetic_side >= 0 && b->prosthetic_side != sd) {
+        fprintf(stderr, "gait %s: --prosthesis: segments of one side only (gaitd's "
+                        "StreamInfo.prosthetic_side)\n", cmd);
+        return -1;
+    }
+    for (uint32_t q = 0; q < b->n_segments; q++)
+        if ((int)b->segments[q].segment == lk) {
+            fprintf(stderr, "gait %s: --prosthesis: the %s given twice\n", cmd, links[lk]);
+            return -1;
+        }
+    if (b->n_segments >= gait_v1_SEGMENTS_MAX) {
+        fprintf(stderr, "gait %s: --prosthesis: at most %d segments\n", cmd, gait_v1_SEGMENTS_MAX);
+        return -1;
+    }
+    b->prosthetic_side = sd;
+    b->segments[b->n_segments++] = (gait_v1_SegmentParams){
+        .segment = (gait_v1_Segment)lk,
+        .length_m = length,
+        .mass_kg = mass,
+        .com_fraction = com,
+        .inertia_kgm2 = inertia,
+    };
+    return 1;
+}
+
+void gr_body_apply(const gr_body *b, gait_v1_StreamInfo *si)
+{
+    if (!b)
+        return;
+    si->height_m = b->height_m;
+    si->body_mass_kg = b->body_mass_kg;
+    if (b->prosthetic_side >= 0 && b->n_segments) {
+        si->prosthetic_side = b->prosthetic_side ? gait_v1_SIDE_RIGHT : gait_v1_SIDE_LEFT;
+        si->prosthetic_segments._buffer = (gait_v1_SegmentParams *)b->segments;
+        si->prosthetic_segments._length = si->prosthetic_segments._maximum = b->n_segments;
+        si->prosthetic_segments._release = false;
+    }
+}
+
 static void fill_frame(gait_v1_Frame *fr, gait_v1_JointPosition *jbuf, double *last,
                        const gr_stream *s, int64_t t0_ns)
 {
@@ -135,6 +211,7 @@ int gr_run(gc_ctx *ctx, gr_stream *streams, size_t n, const gr_opts *o, gr_ready
         gr_stream_info(&si, streams[k].id, "replay", base, streams[k].src->rate_hz,
                        streams[k].src->up_axis, streams[k].src->joint_mask,
                        streams[k].claimed_subject);
+        gr_body_apply(o->body, &si);
         dds_return_t wr = gait_proto_write(wi, &gait_v1_StreamInfo_desc, &si);
         if (wr < 0) {
             fprintf(stderr, "gait %s: StreamInfo of %s refused: %s\n", cmd, streams[k].id,

@@ -19,6 +19,32 @@ typedef struct gr_stream {
     int done;
 } gr_stream;
 
+/* The walker's body as StreamInfo declares it (--height, --body-mass,
+ * --prosthesis): gaitd's signature takes the stature, its strides'
+ * kinetics all three. */
+typedef struct gr_body {
+    double height_m, body_mass_kg;   /* 0: unknown */
+    int prosthetic_side;             /* -1 none, 0 left, 1 right */
+    uint32_t n_segments;
+    gait_v1_SegmentParams segments[gait_v1_SEGMENTS_MAX];
+} gr_body;
+
+#define GR_BODY_USAGE                                                                        \
+    "  --height M             the walker's stature (StreamInfo.height_m)\n"                  \
+    "  --body-mass KG         the walker's body mass, a prosthesis included\n"               \
+    "                         (StreamInfo.body_mass_kg: the strides' kinetics per kg)\n"     \
+    "  --prosthesis SIDE,LINK,MASS,COM,INERTIA,LENGTH  a prosthetic segment (l or r; thigh,\n" \
+    "                         shank, foot or toes; kg; centre of mass from the proximal\n"   \
+    "                         joint, a fraction; kg m^2 about it; m), up to 4 of one side:\n" \
+    "                         StreamInfo.prosthetic_segments, in the strides' kinetics\n"
+
+void gr_body_init(gr_body *b);
+/* argv[*i] one of the options above: 1 (its value taken and checked, *i
+ * moved on), 0 not one of them, -1 a bad value (said on stderr). */
+int gr_body_option(gr_body *b, const char *cmd, int argc, char **argv, int *i);
+/* Into a StreamInfo (segments pointing into b: b outlives the write). */
+void gr_body_apply(const gr_body *b, gait_v1_StreamInfo *si);
+
 typedef struct gr_opts {
     double speed;               /* 1 = real time; <= 0 = as fast as possible */
     unsigned loops;             /* times each trial is played (>= 1) */
@@ -26,6 +52,7 @@ typedef struct gr_opts {
     double linger_s;            /* keep the streams alive after the last frame */
     int progress;               /* progress line on stderr */
     int dispose;                /* dispose the StreamInfo instances at the end */
+    const gr_body *body;        /* the walker's body for every stream, or NULL */
 } gr_opts;
 
 typedef struct gr_stats {

@@ -18,6 +18,7 @@
 #include "baseline.h"
 #include "config.h"
 #include "engine.h"
+#include "kinetics.h"
 #include "log.h"
 #include "pool.h"
 #include "store.h"
@@ -61,6 +62,7 @@ typedef struct gd_stream {
     int up_axis, up_sign;
     int neck_from_pelvis;        /* StreamInfo (deprecated): NECK is the pelvis axis */
     double height_m;
+    gd_body_hints body;          /* StreamInfo: height, mass, prosthesis (the kinetics) */
     char claimed_subject[64];
     /* shared, under lock */
     pthread_mutex_t lock;

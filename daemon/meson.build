@@ -9,7 +9,7 @@ if systemd_dep.found()
 endif
 gaitd_lib = static_library('gaitd', files(
     'config.c', 'engine.c', 'log.c', 'notify.c', 'pool.c', 'requests.c', 'store.c',
-    'streams.c', 'validate.c', 'refine.c', 'baseline.c'),
+    'streams.c', 'validate.c', 'refine.c', 'baseline.c', 'kinetics.c'),
   c_args : gaitd_c_args,
   dependencies : gaitd_deps)
 gaitd_dep = declare_dependency(link_with : gaitd_lib,

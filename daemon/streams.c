@@ -433,6 +433,7 @@ void gd_streams_on_info(gd_daemon *d, const gait_v1_StreamInfo *si, int valid)
                           s->check.unit_scale != gd_unit_scale(si->length_unit) ||
                           s->neck_from_pelvis != (si->neck_from_pelvis != 0);
             s->height_m = si->height_m;
+            gd_body_hints_from_info(si, &s->body);
             snprintf(s->claimed_subject, sizeof s->claimed_subject, "%s", si->claimed_subject_id);
             if (changed) {
                 s->rate_hz = si->frame_rate_hz;
@@ -487,6 +488,7 @@ void gd_streams_on_info(gd_daemon *d, const gait_v1_StreamInfo *si, int valid)
     s->up_sign = sign;
     s->neck_from_pelvis = si->neck_from_pelvis != 0;
     s->height_m = si->height_m;
+    gd_body_hints_from_info(si, &s->body);
     snprintf(s->claimed_subject, sizeof s->claimed_subject, "%s", si->claimed_subject_id);
     gd_frame_check_init(&s->check, si->joint_mask, gd_unit_scale(si->length_unit),
                         d->cfg.max_frame_rate);
@@ -643,37 +645,18 @@ static void answer_bind(stride_answer *a)
 }
 
 /* The stride's kinetics: its own inverse dynamics, forces estimated, per
- * kilogram (the body scaled to the stream's height, else to the stride's
- * legs and trunk); NaN where it does not tell, counted. */
+ * kilogram, with the stream's body (kinetics.c); NaN where the stride does
+ * not tell, counted. */
 static void stride_kinetics(gd_daemon *d, gd_worker *w, gd_stream *s, const gait_stride *st,
                             gait_v1_StrideKinetics *k)
 {
-    k->j2_hip = k->j2_knee = k->j2_ankle = k->j3_total = k->j4_total = NAN;
-    k->work_pos = k->work_neg = k->com_loss = NAN;
-    double h = s->height_m;
-    if (!(h > 0.0)) {
-        /* stature from the stride: legs and trunk over the stature's
-         * share of de Leva's tables (what the signature does) */
-        gait_body_dims bd;
-        gait_stride_body_dims(st, &bd);
-        double leg = 0.5 * (bd.thigh_m[0] + bd.shank_m[0] + bd.thigh_m[1] + bd.shank_m[1]);
-        h = leg + bd.trunk_m;
-    }
-    double ev[GAIT_DYN_N_SIG_ENERGY];
     gait_error err;
     gait_error_clear(&err);
-    if (!(h >= 0.5 && h <= 2.5) || gait_dyn_stride_energy(w->dyn, st, h, ev, NULL, &err)) {
+    pthread_mutex_lock(&s->lock);
+    gd_body_hints h = s->body;
+    pthread_mutex_unlock(&s->lock);
+    if (gd_kinetics_fill(w->dyn, &h, st, k, &err))
         atomic_fetch_add_explicit(&d->counters.kinetics_unknown, 1, memory_order_relaxed);
-        return;
-    }
-    k->j2_hip = (float) ev[0];
-    k->j2_knee = (float) ev[1];
-    k->j2_ankle = (float) ev[2];
-    k->j3_total = (float) ev[3];
-    k->j4_total = (float) ev[4];
-    k->work_pos = (float) ev[5];
-    k->work_neg = (float) ev[6];
-    k->com_loss = (float) ev[7];
 }
 
 /* prev: the stride's earlier answer (rescoring), whose refusal was

@@ -105,3 +105,17 @@ int gait_test_report(void)
         fprintf(stderr, "%d check(s) failed\n", n_failures);
     return n_failures ? 1 : 0;
 }
+
+double gait_test_corr(const double *a, const double *b, size_t n)
+{
+    double sa = 0, sb = 0, saa = 0, sbb = 0, sab = 0;
+    for (size_t i = 0; i < n; i++) {
+        sa += a[i];
+        sb += b[i];
+        saa += a[i] * a[i];
+        sbb += b[i] * b[i];
+        sab += a[i] * b[i];
+    }
+    double k = (double)n;
+    return (sab - sa * sb / k) / sqrt((saa - sa * sa / k) * (sbb - sb * sb / k));
+}

@@ -13,6 +13,8 @@ const char *gait_test_data_dir(void);
 const char *gait_test_data_path(char *buf, size_t cap, const char *rel);
 /* Exit with GAIT_TEST_SKIP unless GAIT_DATA is usable. */
 void gait_test_require_data(void);
+/* Pearson's correlation of a[0..n) and b[0..n) (NaN when undefined). */
+double gait_test_corr(const double *a, const double *b, size_t n);
 /* A deterministic uniform random number in [lo, hi) (xorshift64*). */
 double gait_test_rand(unsigned long long *state, double lo, double hi);
 

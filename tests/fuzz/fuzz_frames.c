@@ -12,7 +12,8 @@
  *
  * So that the fuzzer reaches stride detection, the frames are a real
  * synthetic walk (clients/synthwalk.c, 100 Hz) that the input perturbs:
- * byte 0..15 set the stream (rate, axes, unit, joints), then each frame
+ * byte 0..15 set the stream (rate, axes, unit, joints, height, body mass
+ * and a prosthetic segment), then each frame
  * takes one operation byte (most values: the frame as it is) and its
  * operands. When the input ends, the walk goes on unperturbed to its end,
  * so that the empty input is a clean 6 s walk. Each stride's signature is
@@ -25,6 +26,7 @@
 
 #include "engine.h"
 #include "fuzz.h"
+#include "kinetics.h"
 #include "gait/invdyn.h"
 #include "gait/kin.h"
 #include "gait/signature.h"
@@ -83,6 +85,8 @@ static void check_rescore(const gait_kin_stream *ks, const gait_stride *st, size
     }
 }
 
+static gd_body_hints hints; /* the stream's body, from its StreamInfo */
+
 static void check_strides(const gait_stride *st, size_t n, int64_t t0)
 {
     static gait_dyn_stride_work *dw; /* one per process, as one per worker */
@@ -91,12 +95,12 @@ static void check_strides(const gait_stride *st, size_t n, int64_t t0)
     for (size_t i = 0; i < n; i++) {
         double raw[GAIT_SIG_DIM];
         char msg[256];
-        double ev[GAIT_DYN_N_SIG_ENERGY];
+        gait_v1_StrideKinetics kk;
         gait_error e2;
-        if (gait_dyn_stride_energy(dw, &st[i], 1.75, ev, NULL, &e2) == 0)
-            for (int q = 0; q < 3; q++)
-                if (ev[q] < 0.0) /* J2 is an integral of |M|: never negative */
-                    abort();
+        if (gd_kinetics_fill(dw, &hints, &st[i], &kk, &e2) == 0)
+            for (int q = 0; q < 2; q++)
+                if (kk.j2_hip[q] < 0.0f || kk.j2_knee[q] < 0.0f || kk.j2_ankle[q] < 0.0f)
+                    abort(); /* J2 is an integral of |M|: never negative */
         (void) gait_wire_stride_quality(&st[i]);
         (void) gd_engine_signature(&st[i], 0.0, raw, msg, sizeof msg);
         static gait_v1_AngleCurve curves[gait_v1_CURVES_MAX];
@@ -132,12 +136,27 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     unsigned jm = fuzz_u8(&b);
     si.joint_mask = jm == 0xff ? (uint32_t) fuzz_u64(&b) : GD_ALL_JOINTS & ~((jm & 0x0f) << 12);
     si.height_m = (fuzz_u8(&b) & 1) ? fuzz_f64(&b) : 0.0;
+    /* the walker's body (the kinetics): a mass, one prosthetic segment */
+    unsigned bm = fuzz_u8(&b), pr = fuzz_u8(&b);
+    si.body_mass_kg = bm ? 20.0 + bm : 0.0;
+    static gait_v1_SegmentParams pseg;
+    pseg.segment = (gait_v1_Segment) ((pr >> 2) & 3);
+    pseg.mass_kg = fuzz_u8(&b) / 5.0;
+    pseg.com_fraction = fuzz_u8(&b) / 255.0;
+    pseg.inertia_kgm2 = fuzz_u8(&b) / 1000.0;
+    pseg.length_m = fuzz_u8(&b) / 200.0;
+    if (pr & 1) {
+        si.prosthetic_side = (pr & 2) ? gait_v1_SIDE_RIGHT : gait_v1_SIDE_LEFT;
+        si.prosthetic_segments._buffer = &pseg;
+        si.prosthetic_segments._length = si.prosthetic_segments._maximum = 1;
+    }
     char why[256];
     if (gd_streaminfo_check(&si, 2000.0, why, sizeof why) != gait_v1_REASON_NONE)
         return 0;
+    gd_body_hints_from_info(&si, &hints);
     double scale = gd_unit_scale(si.length_unit);
     int up_axis = ((int) si.up_axis - 1) / 2, up_sign = (((int) si.up_axis - 1) % 2) ? -1 : 1;
-    for (int k = 0; k < 10; k++)
+    for (int k = 0; k < 4; k++)
         (void) fuzz_u8(&b);
 
     gait_kin_options o;

@@ -25,6 +25,45 @@ static int count_lines(const char *s)
     return n;
 }
 
+/* The kinetics of the first result of a replay of file as stream id with
+ * the body options given (NULL-terminated) into k (the JSON object, "" when
+ * none came). */
+static void live_kinetics(it_env *e, const char *dir, const char *id, const char *file,
+                          const char *const *body, char *k, size_t cap)
+{
+    char dom[16], logp[IT_PATH_MAX + 32], wlog[IT_PATH_MAX + 32];
+    snprintf(dom, sizeof dom, "%d", e->domain);
+    snprintf(logp, sizeof logp, "%s/replay-%s.log", dir, id);
+    snprintf(wlog, sizeof wlog, "%s/watch-%s.log", dir, id);
+    const char *wv[] = { e->gait, "watch", "--domain", dom, "--count", "1", "--json",
+                         "--stream", id, "--timeout", "20", NULL };
+    pid_t wp = it_spawn(wv, wlog);
+    it_sleep(1.0);
+    const char *rv[24] = { e->gait, "replay", "--domain", dom, "--stream-id", id, "--rate", "4",
+                           "--timeout", "20" };
+    size_t n = 10;
+    for (size_t i = 0; body[i] && n < 22; i++)
+        rv[n++] = body[i];
+    rv[n++] = file;
+    rv[n] = NULL;
+    pid_t rp = it_spawn(rv, logp);
+    int rrc = it_wait(rp, 60), wrc = it_wait(wp, 30);
+    k[0] = '\0';
+    FILE *f = fopen(wlog, "r");
+    char line[16384];
+    while (f && fgets(line, sizeof line, f)) {
+        const char *a = strstr(line, "\"kinetics\":{");
+        const char *b = a ? strchr(a, '}') : NULL;
+        if (a && b && !k[0])
+            snprintf(k, cap, "%.*s", (int)(b - a + 1), a);
+    }
+    if (f)
+        fclose(f);
+    it_log("%s: replay exit %d, watch exit %d: %.300s", id, rrc, wrc, k);
+    if (rrc != 0 || wrc != 0 || !k[0])
+        it_fail("%s: no result with kinetics (replay exit %d, watch exit %d)", id, rrc, wrc);
+}
+
 int main(int argc, char **argv)
 {
     it_env e;
@@ -197,7 +236,7 @@ int main(int argc, char **argv)
             const char *k = strstr(line, "\"kinetics\":{\"j2_hip\":");
             double j2a = NAN;
             const char *a = k ? strstr(k, "\"j2_ankle\":") : NULL;
-            if (a && sscanf(a, "\"j2_ankle\":%lf", &j2a) == 1 && j2a > 0.05 && j2a < 5.0)
+            if (a && sscanf(a, "\"j2_ankle\":[%lf", &j2a) == 1 && j2a > 0.05 && j2a < 5.0)
                 kin++;
         }
         if (f)
@@ -210,6 +249,26 @@ int main(int argc, char **argv)
         expect_rc(it_gait(&e, 20, out, sizeof out, "show", "live01", "--json", NULL), 0,
                   "show live01");
         expect_rc(it_gait(&e, 20, out, sizeof out, "delete", "live01", NULL), 0, "delete live01");
+    }
+
+    /* the walker's body over StreamInfo (gait replay --body-mass,
+     * --prosthesis): per kilogram the kinetics do not depend on the body
+     * mass (the table's segments scale with it), a prosthetic shank
+     * changes them and says so */
+    {
+        static char k50[2048], k90[2048], kp[2048];
+        const char *b50[] = { "--height", "1.75", "--body-mass", "50", NULL };
+        const char *b90[] = { "--height", "1.75", "--body-mass", "90", NULL };
+        const char *bp[] = { "--height", "1.75", "--body-mass", "75", "--prosthesis",
+                             "r,shank,1.2,0.35,0.012,0.42", NULL };
+        live_kinetics(&e, dir, "body-50", paths[1][0], b50, k50, sizeof k50);
+        live_kinetics(&e, dir, "body-90", paths[1][0], b90, k90, sizeof k90);
+        live_kinetics(&e, dir, "body-pro", paths[1][0], bp, kp, sizeof kp);
+        if (strcmp(k50, k90))
+            it_fail("kinetics per kg differ between 50 and 90 kg: %s / %s", k50, k90);
+        if (!strstr(kp, "\"prosthesis\":true") || !strstr(k50, "\"prosthesis\":false") ||
+            !strcmp(kp, k50))
+            it_fail("a prosthetic shank not in the kinetics: %s / %s", kp, k50);
     }
 
     /* the same lower-body walk live: gait replay sends its pelvis axis as
@@ -239,7 +298,7 @@ int main(int argc, char **argv)
             pelvis += strstr(line, "\"channel\":\"pelvis\"") != NULL;
             knee += strstr(line, "\"channel\":\"knee\"") != NULL;
             /* a lower-body set has no trunk: no kinetics, said as null */
-            if (!strstr(line, "\"kinetics\":{\"j2_hip\":null"))
+            if (!strstr(line, "\"kinetics\":{\"j2_hip\":[null,null]"))
                 it_fail("pig-0: kinetics without a trunk: %.300s", line);
         }
         if (f)

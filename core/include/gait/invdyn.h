@@ -442,6 +442,12 @@ void gait_dyn_stride_work_cleanup(gait_dyn_stride_work *w);
 int gait_dyn_stride_energy(gait_dyn_stride_work *w, const struct gait_stride *st,
                            double height_m, double out[GAIT_DYN_N_SIG_ENERGY],
                            gait_dyn_stride_summary *summary, gait_error *err);
+/* The same with the caller's body (3 links per leg: a prosthesis' own
+ * segments on its side, a known body mass): the features per kilogram of
+ * body->mass. */
+int gait_dyn_stride_energy_body(gait_dyn_stride_work *w, const struct gait_stride *st,
+                                const gait_dyn_body *body, double out[GAIT_DYN_N_SIG_ENERGY],
+                                gait_dyn_stride_summary *summary, gait_error *err);
 
 /* ------------------------------------------------------------------------
  * Two sessions (e.g. two prostheses on one person)

@@ -135,10 +135,9 @@ void gait_dyn_motion_release(gait_dyn_motion *m)
     memset(m, 0, sizeof *m);
 }
 
-void gait_dyn_result_free(gait_dyn_result *r)
+/* The arrays of a result (dyn_alloc's), not the result itself. */
+static void result_arrays_free(gait_dyn_result *r)
 {
-    if (!r)
-        return;
     free(r->moment);
     free(r->moment_raw);
     free(r->power);
@@ -150,6 +149,13 @@ void gait_dyn_result_free(gait_dyn_result *r)
     free(r->com);
     free(r->com_acc);
     free(r->residual);
+}
+
+void gait_dyn_result_free(gait_dyn_result *r)
+{
+    if (!r)
+        return;
+    result_arrays_free(r);
     free(r);
 }
 
@@ -1145,18 +1151,7 @@ void gait_dyn_stride_work_cleanup(gait_dyn_stride_work *w)
     w->motion.pelvis_axis_xy = NULL; /* w->axis, freed below */
     gait_dyn_motion_release(&w->motion);
     ws_free(&w->ws);
-    gait_dyn_result *r = &w->result;
-    free(r->moment);
-    free(r->moment_raw);
-    free(r->power);
-    free(r->omega);
-    free(r->reaction);
-    free(r->grf);
-    free(r->source);
-    free(r->flags);
-    free(r->com);
-    free(r->com_acc);
-    free(r->residual);
+    result_arrays_free(&w->result);
     free(w->axis);
     free(w->com_buf);
     free(w);
@@ -1222,11 +1217,21 @@ int gait_dyn_stride_energy(gait_dyn_stride_work *w, const struct gait_stride *st
     int rc = gait_dyn_body_default(&body, 7, 2, height_m, mass, err);
     if (rc)
         return rc;
+    return gait_dyn_stride_energy_body(w, st, &body, out, summary, err);
+}
+
+int gait_dyn_stride_energy_body(gait_dyn_stride_work *w, const struct gait_stride *st,
+                                const gait_dyn_body *body, double out[GAIT_DYN_N_SIG_ENERGY],
+                                gait_dyn_stride_summary *summary, gait_error *err)
+{
+    if (!w || !st || !body || !out)
+        return gait_error_set(err, GAIT_EINVAL, "stride energy: NULL argument");
     gait_dyn_stride_summary s;
-    if ((rc = gait_dyn_stride_work_solve(w, &body, st, NULL, &s, err)))
+    int rc = gait_dyn_stride_work_solve(w, body, st, NULL, &s, err);
+    if (rc)
         return rc;
     double v[GAIT_DYN_N_SIG_ENERGY];
-    if ((rc = gait_dyn_signature_energy(&s, body.mass, v, err)))
+    if ((rc = gait_dyn_signature_energy(&s, body->mass, v, err)))
         return rc;
     memcpy(out, v, sizeof v);
     if (summary)

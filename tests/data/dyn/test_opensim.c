@@ -187,19 +187,6 @@ static int harrington(const gait_trial *t, size_t f, int rasi, int lasi, int sac
     return 1;
 }
 
-static double corr(const double *a, const double *b, size_t n)
-{
-    double sa = 0, sb = 0, saa = 0, sbb = 0, sab = 0;
-    for (size_t i = 0; i < n; i++) {
-        sa += a[i];
-        sb += b[i];
-        saa += a[i] * a[i];
-        sbb += b[i] * b[i];
-        sab += a[i] * b[i];
-    }
-    double k = (double)n;
-    return (sab - sa * sb / k) / sqrt((saa - sa * sa / k) * (sbb - sb * sb / k));
-}
 
 int main(void)
 {
@@ -359,7 +346,7 @@ int main(void)
                     pk = fabs(ref);
                 k++;
             }
-            double rr = corr(a, b, k);
+            double rr = gait_test_corr(a, b, k);
             printf("opensim %s %-5s r = %.3f  RMS diff %.1f N m (%.0f %% of peak %.0f N m), %zu frames\n",
                    s ? "right" : "left ", gait_dyn_joint_name(j), rr, sqrt(se / (double)k),
                    100.0 * sqrt(se / (double)k) / pk, pk, k);

@@ -33,19 +33,6 @@ static int find(const gait_trial *t, const char *label)
     return i;
 }
 
-static double corr(const double *a, const double *b, size_t n)
-{
-    double sa = 0, sb = 0, saa = 0, sbb = 0, sab = 0;
-    for (size_t i = 0; i < n; i++) {
-        sa += a[i];
-        sb += b[i];
-        saa += a[i] * a[i];
-        sbb += b[i] * b[i];
-        sab += a[i] * b[i];
-    }
-    double k = (double)n;
-    return (sab - sa * sb / k) / sqrt((saa - sa * sa / k) * (sbb - sb * sb / k));
-}
 
 /* The frames where both are finite: ours (joint j of side s in a result
  * array [frame][side][joint], times scale) into a, component comp of the
@@ -113,7 +100,7 @@ static int hip_power(const gait_trial *t, const gait_dyn_body *body)
             /* W -> W/kg */
             size_t n = pairs(r->power, s, j, 1.0 / body->mass, t, find(t, ref[s][j]), 2,
                              nf < m.n_frames ? nf : m.n_frames, a, b);
-            double rr = n >= 10 ? corr(a, b, n) : NAN;
+            double rr = n >= 10 ? gait_test_corr(a, b, n) : NAN;
             printf("pig %s %-5s power against Plug-in Gait's: r = %.3f, %zu frames%s\n",
                    s ? "right" : "left ", gait_dyn_joint_name(j), rr, n,
                    j == 0 ? " (hip against the pelvis axis)" : "");
@@ -212,7 +199,7 @@ int main(void)
                 fail = 1;
                 continue;
             }
-            double rr = corr(a, b, k);
+            double rr = gait_test_corr(a, b, k);
             printf("pig %s %-5s r = %.3f  RMS diff %.0f N mm/kg (%.0f %% of peak %.0f), %zu frames\n",
                    s ? "right" : "left ", gait_dyn_joint_name(j), rr, sqrt(se / (double)k),
                    100.0 * sqrt(se / (double)k) / pk, pk, k);

@@ -35,19 +35,6 @@
 #include "gait/trial.h"
 #include "testutil.h"
 
-static double corr(const double *a, const double *b, size_t n)
-{
-    double sa = 0, sb = 0, saa = 0, sbb = 0, sab = 0;
-    for (size_t i = 0; i < n; i++) {
-        sa += a[i];
-        sb += b[i];
-        saa += a[i] * a[i];
-        sbb += b[i] * b[i];
-        sab += a[i] * b[i];
-    }
-    double k = (double)n;
-    return (sab - sa * sb / k) / sqrt((saa - sa * sa / k) * (sbb - sb * sb / k));
-}
 
 /* The slow reference: the stride's motion written out here from the
  * header's description (hip, knee, ankle, toe per leg, the neck as the
@@ -224,7 +211,7 @@ int main(void)
                         if (isfinite(a[c]) && isfinite(b[c]))
                             c++;
                     }
-                    double r = corr(a, b, c), rel = (e - g) / g;
+                    double r = gait_test_corr(a, b, c), rel = (e - g) / g;
                     static const double relmax[3] = { 0.5, 0.3, 0.2 }, rmins[3] = { 0.7, 0.7, 0.7 };
                     double rmin = rmins[j];
                     printf("  %s %-5s J2 %.2f against %.2f N m s (%+.1f %%), moment r = %.3f\n",

@@ -31,6 +31,26 @@ int main(void)
     GAIT_CHECK(run(args, "/dev/null", err, sizeof err) == 0, "synth: %s", err);
     snprintf(trial, sizeof trial, "%s/synth_000.c3d", dir);
 
+    /* the walker's body of gait replay and gait bridge: bad values are
+     * usage errors named before any DDS (exit 2) */
+    static const struct {
+        const char *args, *says;
+    } body[] = {
+        { "replay --prosthesis r,shank,1.2,0.35,0.012 X", "--prosthesis SIDE,LINK" },
+        { "replay --prosthesis r,knee,1.2,0.35,0.012,0.4 X", "--prosthesis SIDE,LINK" },
+        { "replay --prosthesis r,shank,1.2,0.35,0.012,0.4 --prosthesis l,foot,0.8,0.4,0.002,0.2 X",
+          "one side only" },
+        { "replay --prosthesis r,shank,1,0.3,0.01,0.4 --prosthesis r,shank,1,0.3,0.01,0.4 X",
+          "given twice" },
+        { "replay --height 3 X", "--height" },
+        { "bridge --rate 100 --body-mass 5", "--body-mass" },
+    };
+    for (size_t q = 0; q < sizeof body / sizeof body[0]; q++) {
+        int brc = run(body[q].args, "/dev/null", err, sizeof err);
+        GAIT_CHECK(brc == 2 && strstr(err, body[q].says), "gait %s: exit %d, %s", body[q].args,
+                   brc, err);
+    }
+
     snprintf(args, sizeof args, "inspect '%s' --json", trial);
     GAIT_CHECK(run(args, "/dev/null", err, sizeof err) == 0, "inspect --json: %s", err);
     GAIT_CHECK(run(args, "/dev/full", err, sizeof err) == 1, "inspect --json > /dev/full: exit");

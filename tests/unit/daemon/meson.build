@@ -9,3 +9,8 @@ foreach t, timeout : { 'config' : 30, 'store' : 30, 'validate' : 30, 'engine' : 
       dependencies : [gaitd_dep, sqlite_dep, cmocka_dep, alloc_count_dep]),
     env : test_env, suite : ['unit', 'daemon'], timeout : timeout)
 endforeach
+# kinetics: a stream's body (height, mass, prosthesis) and its strides'
+# StrideKinetics on the synthetic walker of the kinematics tests
+test('daemon_kinetics', executable('test_daemon_kinetics', 'test_kinetics.c',
+    dependencies : [gaitd_dep, kin_synth_dep, cmocka_dep]),
+  env : test_env, suite : ['unit', 'daemon'], timeout : 30)

@@ -1,0 +1,138 @@
+/* gaitd: the kinetics of a stream's strides (kinetics.h). */
+#include "kinetics.h"
+
+#include <math.h>
+#include <string.h>
+
+void gd_body_hints_from_info(const gait_v1_StreamInfo *si, gd_body_hints *h)
+{
+    memset(h, 0, sizeof *h);
+    h->height_m = si->height_m > 0.0 ? si->height_m : 0.0;
+    h->body_mass_kg = si->body_mass_kg > 0.0 ? si->body_mass_kg : 0.0;
+    h->prosthetic_side = si->prosthetic_side == gait_v1_SIDE_LEFT    ? 0
+                         : si->prosthetic_side == gait_v1_SIDE_RIGHT ? 1
+                                                                     : -1;
+    for (uint32_t i = 0; h->prosthetic_side >= 0 && i < si->prosthetic_segments._length &&
+                         h->n_segments < 4;
+         i++) {
+        const gait_v1_SegmentParams *p = &si->prosthetic_segments._buffer[i];
+        int link = p->segment == gait_v1_SEGMENT_THIGH   ? 0
+                   : p->segment == gait_v1_SEGMENT_SHANK ? 1
+                   : p->segment == gait_v1_SEGMENT_FOOT  ? 2
+                                                         : 3;
+        h->segment[h->n_segments].link = link;
+        h->segment[h->n_segments].length_m = p->length_m;
+        h->segment[h->n_segments].seg = (gait_dyn_segment){ p->mass_kg, p->com_fraction, 0.0,
+                                                             p->inertia_kgm2 };
+        h->n_segments++;
+    }
+}
+
+int gd_kinetics_body(const gd_body_hints *h, const gait_stride *st, gait_dyn_body *body,
+                     int *prosthesis, gait_error *err)
+{
+    double height = h->height_m;
+    if (!(height > 0.0)) {
+        /* the stride's stature: legs and trunk (as the signature's) */
+        gait_body_dims bd;
+        gait_stride_body_dims(st, &bd);
+        double leg = 0.5 * (bd.thigh_m[0] + bd.shank_m[0] + bd.thigh_m[1] + bd.shank_m[1]);
+        height = leg + bd.trunk_m;
+    }
+    if (!(height >= 0.5 && height <= 2.5))
+        return gait_error_set(err, GAIT_ENODATA, "kinetics: stature %g m unknown or implausible",
+                              height);
+    double mass = h->body_mass_kg > 0.0 ? h->body_mass_kg : 70.0;
+    gait_dyn_body b;
+    int rc = gait_dyn_body_default(&b, 7, 2, height, mass, err);
+    if (rc)
+        return rc;
+    int used = 0;
+    if (h->prosthetic_side >= 0) {
+        gait_dyn_segment *leg = b.leg[h->prosthetic_side];
+        int have_foot = -1, have_toes = -1;
+        for (unsigned i = 0; i < h->n_segments; i++) {
+            int l = h->segment[i].link;
+            if (l <= 1) {
+                leg[l] = h->segment[i].seg;
+                used = 1;
+            } else if (l == 2) {
+                have_foot = (int)i;
+            } else {
+                have_toes = (int)i;
+            }
+        }
+        if (have_foot >= 0) {
+            gait_dyn_segment f = h->segment[have_foot].seg;
+            if (have_toes >= 0) {
+                /* a 9-link prosthetic foot (ankle -> MTP, l_f) and toes
+                 * (MTP -> tip, l_t) as the 7-link foot (ankle -> tip):
+                 *   c = (m_f c_f l_f + m_t (l_f + c_t l_t)) / ((m_f + m_t)(l_f + l_t)),
+                 *   I = I_f + m_f (x_f - x_c)^2 + I_t + m_t (x_t - x_c)^2 about the new centre */
+                const gait_dyn_segment *t = &h->segment[have_toes].seg;
+                double lf = h->segment[have_foot].length_m, lt = h->segment[have_toes].length_m;
+                double m = f.mass + t->mass, L = lf + lt;
+                double xf = f.com_long * lf, xt = lf + t->com_long * lt;
+                double xc = (f.mass * xf + t->mass * xt) / m;
+                f.inertia = f.inertia + f.mass * (xf - xc) * (xf - xc) + t->inertia +
+                            t->mass * (xt - xc) * (xt - xc);
+                f.com_long = xc / L;
+                f.mass = m;
+            }
+            leg[2] = f;
+            used = 1;
+        }
+        double sum = b.trunk.mass;
+        for (int s = 0; s < 2; s++)
+            for (size_t l = 0; l < b.n_links; l++)
+                sum += b.leg[s][l].mass;
+        /* the given body mass holds the prosthesis; without one, the sum */
+        b.mass = h->body_mass_kg > 0.0 && h->body_mass_kg >= sum ? h->body_mass_kg : sum;
+        if ((rc = gait_dyn_body_check(&b, err)))
+            return rc;
+    }
+    *body = b;
+    *prosthesis = used;
+    return GAIT_OK;
+}
+
+static void kin_nan(gait_v1_StrideKinetics *k)
+{
+    for (int s = 0; s < 2; s++)
+        k->j2_hip[s] = k->j2_knee[s] = k->j2_ankle[s] = k->work_pos[s] = k->work_neg[s] = NAN;
+    k->j3_total = k->j4_total = k->com_loss = NAN;
+    k->prosthesis = false;
+}
+
+int gd_kinetics_fill(gait_dyn_stride_work *w, const gd_body_hints *h, const gait_stride *st,
+                     gait_v1_StrideKinetics *k, gait_error *err)
+{
+    kin_nan(k);
+    gait_dyn_body body;
+    int pro = 0;
+    int rc = gd_kinetics_body(h, st, &body, &pro, err);
+    double ev[GAIT_DYN_N_SIG_ENERGY];
+    gait_dyn_stride_summary s;
+    if (!rc)
+        rc = gait_dyn_stride_energy_body(w, st, &body, ev, &s, err);
+    if (rc)
+        return rc;
+    const double M = body.mass;
+    for (int sd = 0; sd < 2; sd++) {
+        k->j2_hip[sd] = (float)(s.joint[sd][GAIT_DYN_HIP].crit.J2 / M);
+        k->j2_knee[sd] = (float)(s.joint[sd][GAIT_DYN_KNEE].crit.J2 / M);
+        k->j2_ankle[sd] = (float)(s.joint[sd][GAIT_DYN_ANKLE].crit.J2 / M);
+        double wp = 0.0, wn = 0.0;
+        for (int j = 0; j < 3; j++) {
+            wp += s.joint[sd][j].work_pos;
+            wn += s.joint[sd][j].work_neg;
+        }
+        k->work_pos[sd] = (float)(wp / M);
+        k->work_neg[sd] = (float)(wn / M);
+    }
+    k->j3_total = (float)ev[3];
+    k->j4_total = (float)ev[4];
+    k->com_loss = (float)ev[7];
+    k->prosthesis = pro != 0;
+    return GAIT_OK;
+}

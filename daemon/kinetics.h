@@ -1,0 +1,40 @@
+/* gaitd: a stream's body for the kinetics of its strides (StreamInfo's
+ * height, body mass and prosthesis) and a stride's StrideKinetics. */
+#ifndef GD_KINETICS_H
+#define GD_KINETICS_H
+
+#include "gait/invdyn.h"
+#include "gait/kin.h"
+#include "gait_proto.h"
+
+/* What a StreamInfo says about the walker's body (copied, no pointers). */
+typedef struct gd_body_hints {
+    double height_m;      /* 0: unknown (then from the stride's legs and trunk) */
+    double body_mass_kg;  /* 0: unknown (then a nominal 70 kg) */
+    int prosthetic_side;  /* -1 none, 0 left, 1 right */
+    unsigned n_segments;
+    struct {
+        int link;                   /* 0 thigh, 1 shank, 2 foot, 3 toes */
+        double length_m;
+        gait_dyn_segment seg;
+    } segment[4];
+} gd_body_hints;
+
+/* From a StreamInfo the checks accepted (validate.c). */
+void gd_body_hints_from_info(const gait_v1_StreamInfo *si, gd_body_hints *h);
+
+/* The body of one stride: Dempster and Winter's table scaled to the
+ * stature (h, else the stride's legs and trunk) and the body mass (h, else
+ * 70 kg), the prosthetic segments in place of the table's on their side
+ * (TOES joins the FOOT given with it: the 7-link foot runs to the toe tip;
+ * without a FOOT it is not used). *prosthesis: whether a segment was
+ * replaced. GAIT_ENODATA when the stature is not known. */
+int gd_kinetics_body(const gd_body_hints *h, const gait_stride *st, gait_dyn_body *body,
+                     int *prosthesis, gait_error *err);
+
+/* k from the stride's own inverse dynamics (w: the worker's); every figure
+ * NaN when it fails (the error says why). No allocation. */
+int gd_kinetics_fill(gait_dyn_stride_work *w, const gd_body_hints *h, const gait_stride *st,
+                     gait_v1_StrideKinetics *k, gait_error *err);
+
+#endif

@@ -1,0 +1,186 @@
+/* gaitd's stride kinetics (daemon/kinetics.c): the stream's body from its
+ * StreamInfo (height, body mass, prosthesis) and a stride's
+ * StrideKinetics, on strides of the synthetic walker of the kinematics
+ * tests. Checked against physics and an independent construction:
+ *   - without a prosthesis the table's segments are proportional to the
+ *     body mass, so every figure per kilogram is the same at 50 and 90 kg;
+ *   - with a 1.2 kg prosthetic shank they are not, and the figures equal
+ *     those of core's gait_dyn_stride_energy_body on a body built here by
+ *     hand (the table, that shank put in);
+ *   - a 9-link foot and toes merged into the 7-link foot: mass, centre of
+ *     mass and inertia by the parallel axis theorem, worked out here;
+ *   - a stride without the neck: every figure NaN and an error. */
+#include <math.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <cmocka.h>
+
+#include "gait/invdyn.h"
+#include "gait/kin.h"
+#include "kin_synth.h"
+#include "kinetics.h"
+
+static gait_kin_result *walk(void)
+{
+    kin_synth p;
+    kin_synth_default(&p);
+    p.n_frames = 1000;
+    gait_kin_joints *j = NULL;
+    assert_int_equal(gait_kin_joints_create(&j, p.n_frames, p.rate_hz, NULL), GAIT_OK);
+    kin_synth_fill(&p, j);
+    gait_kin_options o;
+    gait_kin_options_default(&o);
+    o.up_axis = 1;
+    o.up_sign = 1;
+    gait_kin_result *k = NULL;
+    gait_error err;
+    assert_int_equal(gait_kin_analyse_joints(j, &o, &k, &err), GAIT_OK);
+    gait_kin_joints_free(j);
+    assert_true(gait_kin_result_n_strides(k) >= 4);
+    return k;
+}
+
+static gait_v1_SegmentParams seg(gait_v1_Segment s, double len, double m, double c, double i)
+{
+    return (gait_v1_SegmentParams){ .segment = s, .length_m = len, .mass_kg = m,
+                                    .com_fraction = c, .inertia_kgm2 = i };
+}
+
+static void hints(gd_body_hints *h, double height, double mass, int side,
+                  gait_v1_SegmentParams *segs, uint32_t n)
+{
+    gait_v1_StreamInfo si;
+    memset(&si, 0, sizeof si);
+    si.height_m = height;
+    si.body_mass_kg = mass;
+    si.prosthetic_side = side < 0 ? gait_v1_SIDE_NONE : side ? gait_v1_SIDE_RIGHT : gait_v1_SIDE_LEFT;
+    si.prosthetic_segments._buffer = segs;
+    si.prosthetic_segments._length = si.prosthetic_segments._maximum = n;
+    gd_body_hints_from_info(&si, h);
+}
+
+static double rel(double a, double b)
+{
+    return fabs(a - b) / (fabs(b) > 1e-12 ? fabs(b) : 1.0);
+}
+
+static void test_mass_invariance_and_prosthesis(void **state)
+{
+    (void)state;
+    gait_kin_result *k = walk();
+    gait_dyn_stride_work *w = NULL;
+    gait_error err;
+    assert_int_equal(gait_dyn_stride_work_setup(&w, &err), GAIT_OK);
+    const gait_stride *st = gait_kin_result_stride(k, 1);
+    gd_body_hints h50, h90, hp;
+    hints(&h50, 1.75, 50.0, -1, NULL, 0);
+    hints(&h90, 1.75, 90.0, -1, NULL, 0);
+    gait_v1_SegmentParams shank = seg(gait_v1_SEGMENT_SHANK, 0.42, 1.2, 0.35, 0.012);
+    hints(&hp, 1.75, 75.0, 1, &shank, 1);
+    gait_v1_StrideKinetics a, b, c;
+    assert_int_equal(gd_kinetics_fill(w, &h50, st, &a, &err), GAIT_OK);
+    assert_int_equal(gd_kinetics_fill(w, &h90, st, &b, &err), GAIT_OK);
+    assert_int_equal(gd_kinetics_fill(w, &hp, st, &c, &err), GAIT_OK);
+    assert_false(a.prosthesis);
+    assert_true(c.prosthesis);
+    double worst = 0.0;
+    for (int s = 0; s < 2; s++) {
+        assert_true(isfinite(a.j2_hip[s]) && a.j2_knee[s] > 0.0 && a.j2_ankle[s] > 0.0);
+        worst = fmax(worst, rel(a.j2_hip[s], b.j2_hip[s]));
+        worst = fmax(worst, rel(a.j2_knee[s], b.j2_knee[s]));
+        worst = fmax(worst, rel(a.j2_ankle[s], b.j2_ankle[s]));
+        worst = fmax(worst, rel(a.work_pos[s], b.work_pos[s]));
+    }
+    worst = fmax(worst, rel(a.j4_total, b.j4_total));
+    worst = fmax(worst, rel(a.com_loss, b.com_loss));
+    print_message("per kg at 50 and 90 kg: within %.2g relative\n", worst);
+    assert_true(worst < 1e-5); /* float on the wire */
+    /* the prosthetic shank (right) against the table's at 75 kg */
+    print_message("right knee J2/kg: table %.4f, prosthetic shank %.4f\n", (double)a.j2_knee[1],
+                  (double)c.j2_knee[1]);
+    assert_true(rel(c.j2_knee[1], a.j2_knee[1]) > 1e-3);
+    /* the same figures from core on a body built here */
+    gait_dyn_body body;
+    assert_int_equal(gait_dyn_body_default(&body, 7, 2, 1.75, 75.0, &err), GAIT_OK);
+    body.leg[1][1] = (gait_dyn_segment){ 1.2, 0.35, 0.0, 0.012 };
+    double sum = body.trunk.mass;
+    for (int s = 0; s < 2; s++)
+        for (int l = 0; l < 3; l++)
+            sum += body.leg[s][l].mass;
+    body.mass = 75.0 >= sum ? 75.0 : sum;
+    double ev[GAIT_DYN_N_SIG_ENERGY];
+    gait_dyn_stride_summary ss;
+    assert_int_equal(gait_dyn_stride_energy_body(w, st, &body, ev, &ss, &err), GAIT_OK);
+    for (int s = 0; s < 2; s++) {
+        assert_true(rel(c.j2_knee[s], ss.joint[s][GAIT_DYN_KNEE].crit.J2 / body.mass) < 1e-6);
+        assert_true(rel(c.j2_hip[s], ss.joint[s][GAIT_DYN_HIP].crit.J2 / body.mass) < 1e-6);
+    }
+    assert_true(rel(c.j4_total, ev[4]) < 1e-6);
+    assert_true(rel(c.com_loss, ev[7]) < 1e-6);
+
+    /* no stature in the hints: the stride's legs and trunk */
+    gd_body_hints h0;
+    hints(&h0, 0.0, 0.0, -1, NULL, 0);
+    gait_v1_StrideKinetics d;
+    assert_int_equal(gd_kinetics_fill(w, &h0, st, &d, &err), GAIT_OK);
+    assert_true(isfinite(d.j4_total));
+
+    /* a stride without the neck: NaN, said */
+    static gait_stride bad;
+    bad = *st;
+    for (size_t i = 0; i < bad.n_raw; i++)
+        bad.raw_xy[i][GAIT_JOINT_NECK][0] = NAN;
+    assert_int_equal(gd_kinetics_fill(w, &h50, &bad, &d, &err), GAIT_ENODATA);
+    assert_true(isnan(d.j2_hip[0]) && isnan(d.j4_total) && isnan(d.com_loss) && !d.prosthesis);
+    print_message("without the neck: %s\n", err.msg);
+    gait_dyn_stride_work_cleanup(w);
+    gait_kin_result_free(k);
+}
+
+static void test_foot_and_toes(void **state)
+{
+    (void)state;
+    gait_kin_result *k = walk();
+    const gait_stride *st = gait_kin_result_stride(k, 0);
+    gait_v1_SegmentParams ft[2] = { seg(gait_v1_SEGMENT_FOOT, 0.16, 0.8, 0.4, 0.002),
+                                    seg(gait_v1_SEGMENT_TOES, 0.06, 0.1, 0.5, 0.0001) };
+    gd_body_hints h;
+    hints(&h, 1.70, 68.0, 0, ft, 2);
+    gait_dyn_body b;
+    int pro = 0;
+    gait_error err;
+    assert_int_equal(gd_kinetics_body(&h, st, &b, &pro, &err), GAIT_OK);
+    assert_true(pro);
+    /* foot centre at 0.4 x 0.16 = 0.064 m from the ankle, toes' at
+     * 0.16 + 0.5 x 0.06 = 0.19 m: together (0.8 x 0.064 + 0.1 x 0.19) / 0.9
+     * = 0.07800 m, over the 0.22 m of ankle to tip = 0.354545; inertia
+     * 0.002 + 0.8 x 0.014^2 + 0.0001 + 0.1 x 0.112^2 = 0.0035112 kg m^2 */
+    assert_true(fabs(b.leg[0][2].mass - 0.9) < 1e-12);
+    assert_true(fabs(b.leg[0][2].com_long - 0.078 / 0.22) < 1e-9);
+    assert_true(fabs(b.leg[0][2].inertia - 0.0035112) < 1e-9);
+    /* the other leg is the table's; the body mass the given one */
+    gait_dyn_body t;
+    assert_int_equal(gait_dyn_body_default(&t, 7, 2, 1.70, 68.0, &err), GAIT_OK);
+    assert_true(b.leg[1][2].mass == t.leg[1][2].mass && b.leg[0][1].mass == t.leg[0][1].mass);
+    assert_true(b.mass == 68.0);
+    /* toes alone: not used (no foot to join) */
+    hints(&h, 1.70, 68.0, 0, &ft[1], 1);
+    assert_int_equal(gd_kinetics_body(&h, st, &b, &pro, &err), GAIT_OK);
+    assert_false(pro);
+    assert_true(b.leg[0][2].mass == t.leg[0][2].mass);
+    gait_kin_result_free(k);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_mass_invariance_and_prosthesis),
+        cmocka_unit_test(test_foot_and_toes),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
