@@ -647,15 +647,12 @@ static void answer_bind(stride_answer *a)
 /* The stride's kinetics: its own inverse dynamics, forces estimated, per
  * kilogram, with the stream's body (kinetics.c); NaN where the stride does
  * not tell, counted. */
-static void stride_kinetics(gd_daemon *d, gd_worker *w, gd_stream *s, const gait_stride *st,
-                            gait_v1_StrideKinetics *k)
+static void stride_kinetics(gd_daemon *d, gd_worker *w, const gd_body_hints *h,
+                            const gait_stride *st, gait_v1_StrideKinetics *k)
 {
     gait_error err;
     gait_error_clear(&err);
-    pthread_mutex_lock(&s->lock);
-    gd_body_hints h = s->body;
-    pthread_mutex_unlock(&s->lock);
-    if (gd_kinetics_fill(w->dyn, &h, st, k, &err))
+    if (gd_kinetics_fill(w->dyn, h, st, k, &err))
         atomic_fetch_add_explicit(&d->counters.kinetics_unknown, 1, memory_order_relaxed);
 }
 
@@ -670,8 +667,10 @@ static void refuse(gd_daemon *d, gait_v1_IdentifyResult *r, gait_v1_Reason why,
         gd_counters_add(&d->counters, why, 1);
 }
 
+/* tag, when not NULL: the live enrollment collecting as the stride is
+ * scored (taken with the rest of the stream's state, in one lock) */
 static void score_stride(gd_daemon *d, gd_stream *s, const gait_stride *st, uint32_t index,
-                         stride_answer *a, const stride_answer *prev)
+                         stride_answer *a, const stride_answer *prev, enroll_tag *tag)
 {
     gait_v1_IdentifyResult *r = &a->r;
     memset(r, 0, sizeof *r);
@@ -695,7 +694,20 @@ static void score_stride(gd_daemon *d, gd_stream *s, const gait_stride *st, uint
     answer_bind(a);
     gd_worker *w = tls_worker; /* non-NULL: checked by stream_task */
     char msg[GAIT_ERROR_MSG_MAX + 64];
-    stride_kinetics(d, w, s, st, &r->kinetics);
+    /* what the StreamInfo says, taken once: the body (the kinetics) and
+     * the subject it claims (the own-baseline deviations below) */
+    gd_body_hints body;
+    char claimed[64];
+    pthread_mutex_lock(&s->lock);
+    body = s->body;
+    snprintf(claimed, sizeof claimed, "%s", s->enroll.active ? "" : s->claimed_subject);
+    if (tag && s->enroll.active) {
+        tag->on = 1;
+        tag->request_id = s->enroll.request_id;
+        snprintf(tag->client_id, sizeof tag->client_id, "%s", s->enroll.client_id);
+    }
+    pthread_mutex_unlock(&s->lock);
+    stride_kinetics(d, w, &body, st, &r->kinetics);
     if (quality < d->cfg.min_stride_quality) {
         refuse(d, r, gait_v1_REASON_STRIDE_QUALITY, prev);
         return;
@@ -735,10 +747,6 @@ static void score_stride(gd_daemon *d, gd_stream *s, const gait_stride *st, uint
          * most (another stream's baseline read takes a fraction of
          * that; a retraining's load much longer: then the next stride
          * tries again) */
-        char claimed[64];
-        pthread_mutex_lock(&s->lock);
-        snprintf(claimed, sizeof claimed, "%s", s->enroll.active ? "" : s->claimed_subject);
-        pthread_mutex_unlock(&s->lock);
         const char *who = claimed[0] ? claimed
                           : r->decision == gait_v1_DECISION_MATCH && m->n ? m->cand[0].subject_id
                                                                           : NULL;
@@ -844,7 +852,7 @@ static void settle(gd_daemon *d, gd_stream *s, const gait_body_dims *dims, int l
         gd_held *h = s->held[i];
         if (dims) {
             h->st.dims = *dims;
-            score_stride(d, s, &h->st, h->index, &a, &h->a);
+            score_stride(d, s, &h->st, h->index, &a, &h->a, NULL);
             finish_stride(d, s, &h->st, h->index, h->arrival_ns, &a, 1, 1, &h->tag, locked);
             atomic_fetch_add(&d->rescored, 1);
         } else {
@@ -937,15 +945,8 @@ static void handle_stride(gd_daemon *d, gd_stream *s, const gait_stride *st, int
     atomic_fetch_add(&d->counters.strides, 1);
 
     stride_answer a;
-    score_stride(d, s, st, index, &a, NULL);
     enroll_tag tag = { 0 };
-    pthread_mutex_lock(&s->lock);
-    if (s->enroll.active) {
-        tag.on = 1;
-        tag.request_id = s->enroll.request_id;
-        snprintf(tag.client_id, sizeof tag.client_id, "%s", s->enroll.client_id);
-    }
-    pthread_mutex_unlock(&s->lock);
+    score_stride(d, s, st, index, &a, NULL, &tag);
     if (h) {
         /* answered now with the frames so far, final later (settle) */
         a.r.final = false; /* revision 0, not rescored, not refined: score_stride's zeros */
