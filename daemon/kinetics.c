@@ -105,7 +105,7 @@ static void kin_nan(gait_v1_StrideKinetics *k)
 }
 
 int gd_kinetics_fill(gait_dyn_stride_work *w, const gd_body_hints *h, const gait_stride *st,
-                     gait_v1_StrideKinetics *k, gait_error *err)
+                     const double *grf, gait_v1_StrideKinetics *k, gait_error *err)
 {
     kin_nan(k);
     gait_dyn_body body;
@@ -114,7 +114,7 @@ int gd_kinetics_fill(gait_dyn_stride_work *w, const gd_body_hints *h, const gait
     double ev[GAIT_DYN_N_SIG_ENERGY];
     gait_dyn_stride_summary s;
     if (!rc)
-        rc = gait_dyn_stride_energy_body(w, st, &body, ev, &s, err);
+        rc = gait_dyn_stride_energy_body(w, st, &body, grf, ev, &s, err);
     if (rc)
         return rc;
     const double M = body.mass;

@@ -32,9 +32,11 @@ void gd_body_hints_from_info(const gait_v1_StreamInfo *si, gd_body_hints *h);
 int gd_kinetics_body(const gd_body_hints *h, const gait_stride *st, gait_dyn_body *body,
                      int *prosthesis, gait_error *err);
 
-/* k from the stride's own inverse dynamics (w: the worker's); every figure
- * NaN when it fails (the error says why). No allocation. */
+/* k from the stride's own inverse dynamics (w: the worker's) with the
+ * forces measured per foot at its samples (grf as
+ * gait_dyn_stride_work_solve's, or NULL: every force estimated); every
+ * figure NaN when it fails (the error says why). No allocation. */
 int gd_kinetics_fill(gait_dyn_stride_work *w, const gd_body_hints *h, const gait_stride *st,
-                     gait_v1_StrideKinetics *k, gait_error *err);
+                     const double *grf, gait_v1_StrideKinetics *k, gait_error *err);
 
 #endif

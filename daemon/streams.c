@@ -652,7 +652,7 @@ static void stride_kinetics(gd_daemon *d, gd_worker *w, const gd_body_hints *h,
 {
     gait_error err;
     gait_error_clear(&err);
-    if (gd_kinetics_fill(w->dyn, h, st, k, &err))
+    if (gd_kinetics_fill(w->dyn, h, st, NULL, k, &err))
         atomic_fetch_add_explicit(&d->counters.kinetics_unknown, 1, memory_order_relaxed);
 }
 

@@ -108,6 +108,10 @@ int gait_wire_stride_from_record(const gait_v1_StrideRecord *w, gait_stride *s)
     /* the pelvic tilt is measured when its curve came, whatever the flag */
     s->quality.flags = (w->flags & ~(uint32_t)GAIT_STRIDE_PELVIS_TILT) |
                        (have_pelvis ? (uint32_t)GAIT_STRIDE_PELVIS_TILT : 0u);
+    /* no lab frame: a record carries no positions */
+    memset(s->heading, 0, sizeof s->heading);
+    memset(s->up, 0, sizeof s->up);
+    s->floor_y = 0.0;
     return 0;
 }
 

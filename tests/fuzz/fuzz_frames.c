@@ -97,7 +97,7 @@ static void check_strides(const gait_stride *st, size_t n, int64_t t0)
         char msg[256];
         gait_v1_StrideKinetics kk;
         gait_error e2;
-        if (gd_kinetics_fill(dw, &hints, &st[i], &kk, &e2) == 0)
+        if (gd_kinetics_fill(dw, &hints, &st[i], NULL, &kk, &e2) == 0)
             for (int q = 0; q < 2; q++)
                 if (kk.j2_hip[q] < 0.0f || kk.j2_knee[q] < 0.0f || kk.j2_ankle[q] < 0.0f)
                     abort(); /* J2 is an integral of |M|: never negative */

@@ -262,6 +262,21 @@ int gait_dyn_solve(const gait_dyn_body *body, const gait_dyn_motion *motion,
                    const gait_dyn_options *opt, gait_dyn_result **out, gait_error *err);
 void gait_dyn_result_free(gait_dyn_result *r);
 
+/* The plates' forces per foot at each frame of a trial solved with them
+ * (r = gait_dyn_solve of motion m with plates t and plane), in the lab, as
+ * a capture system that assigns its plates to the feet streams them
+ * (gait/v1 Frame.forces): out[(f * 2 + side) * 7 + k], k = force x, y, z
+ * (N, on the foot), centre of pressure x, y, z (m), free moment (N m);
+ * NaN where the foot has no plate force at frame f. The feet are r's (a
+ * foot measured at f: GAIT_DYN_SRC_PLATE), each loaded plate to the
+ * nearest such foot's ankle; each plate's samples averaged over the
+ * frame's interval, as gait_dyn_solve resamples them (two plates under
+ * one foot: forces summed, centres of pressure weighted by their vertical
+ * forces). out holds m->n_frames * 2 * 7 doubles. */
+int gait_dyn_foot_forces(const gait_trial *t, const gait_dyn_plane *plane,
+                         const gait_dyn_motion *m, const gait_dyn_result *r, double *out,
+                         gait_error *err);
+
 /* ------------------------------------------------------------------------
  * One chain, one instant (exact kinematics: simulators, the model check)
  * ------------------------------------------------------------------------ */
@@ -424,10 +439,23 @@ struct gait_stride; /* gait/kin.h */
 typedef struct gait_dyn_stride_work gait_dyn_stride_work;
 
 int gait_dyn_stride_work_setup(gait_dyn_stride_work **out, gait_error *err);
-/* opt NULL: defaults with kin_cutoff_hz 0. *out untouched on failure. */
+/* grf (or NULL): ground reaction forces measured per foot at the stride's
+ * samples, [i][side][3] = Fx, Fy (N) and their moment about the sagittal
+ * origin M0 (N m) in raw_xy's frame (gait_dyn_stride_grf_from_lab); NaN
+ * where none was measured: those feet, when down, are estimated from the
+ * rest. opt NULL: defaults with kin_cutoff_hz 0. *out untouched on
+ * failure. */
 int gait_dyn_stride_work_solve(gait_dyn_stride_work *w, const gait_dyn_body *body,
-                               const struct gait_stride *st, const gait_dyn_options *opt,
-                               gait_dyn_stride_summary *out, gait_error *err);
+                               const struct gait_stride *st, const double *grf,
+                               const gait_dyn_options *opt, gait_dyn_stride_summary *out,
+                               gait_error *err);
+/* One foot's force measured in the lab (force N, centre of pressure m,
+ * the lab's axes) as grf's entry for a stride: Fx = F . heading,
+ * Fy = F . up, the centre of pressure at (c . heading, c . up - floor_y),
+ * M0 = x Fy - y Fx. GAIT_ENODATA when the stride has no frame (heading and
+ * up unknown). */
+int gait_dyn_stride_grf_from_lab(const struct gait_stride *st, const double force[3],
+                                 const double cop[3], double out[3], gait_error *err);
 /* The curves of the last successful solve (frame i = raw_xy sample i), or
  * NULL before one; valid until the next solve. */
 const gait_dyn_result *gait_dyn_stride_work_result(const gait_dyn_stride_work *w);
@@ -443,10 +471,12 @@ int gait_dyn_stride_energy(gait_dyn_stride_work *w, const struct gait_stride *st
                            double height_m, double out[GAIT_DYN_N_SIG_ENERGY],
                            gait_dyn_stride_summary *summary, gait_error *err);
 /* The same with the caller's body (3 links per leg: a prosthesis' own
- * segments on its side, a known body mass): the features per kilogram of
+ * segments on its side, a known body mass) and measured forces (grf as
+ * gait_dyn_stride_work_solve's, or NULL): the features per kilogram of
  * body->mass. */
 int gait_dyn_stride_energy_body(gait_dyn_stride_work *w, const struct gait_stride *st,
-                                const gait_dyn_body *body, double out[GAIT_DYN_N_SIG_ENERGY],
+                                const gait_dyn_body *body, const double *grf,
+                                double out[GAIT_DYN_N_SIG_ENERGY],
                                 gait_dyn_stride_summary *summary, gait_error *err);
 
 /* ------------------------------------------------------------------------

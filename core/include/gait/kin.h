@@ -557,6 +557,13 @@ typedef struct gait_stride {
      * dims.n_frames 0 when unknown (a stride built elsewhere): then the
      * signature falls back to the sagittal lengths of raw_xy. */
     gait_body_dims dims;
+    /* The stride's sagittal frame in the lab, for what was measured there
+     * beside the joints (ground reaction forces): raw_xy[i] is
+     * (p . heading, p . up - floor_y) of a lab point p (the pipeline's
+     * heading at the stride's middle sample: it follows a curved walk,
+     * and over one stride it hardly turns). All 0 when unknown (a stride
+     * built elsewhere, from the wire). */
+    double heading[3], up[3], floor_y;
 } gait_stride;
 
 /* Length of the segment between joints a and b over the stride: the

@@ -723,11 +723,13 @@ static int dyn_alloc(dyn_ws *w, gait_dyn_result *r, size_t n, size_t n_plates, i
 
 /* The solve proper on arrays sized for at least motion->n_frames frames
  * (dyn_alloc), after dyn_check: no allocation here, so that a workspace
- * can run it per stride. */
+ * can run it per stride. foot_grf (or NULL): forces measured per foot and
+ * frame, [f][side][3] Fx, Fy, M0 in the sagittal frame (NaN: none), as
+ * a plate's once assigned to the foot. */
 static int dyn_run(const gait_dyn_body *body, const gait_dyn_motion *motion,
-                   const gait_trial *plates, const gait_dyn_plane *plane,
-                   const gait_dyn_options *opt, const dyn_ws *ws, gait_dyn_result *r,
-                   gait_error *err)
+                   const gait_trial *plates, const double *foot_grf,
+                   const gait_dyn_plane *plane, const gait_dyn_options *opt, const dyn_ws *ws,
+                   gait_dyn_result *r, gait_error *err)
 {
     const gait_dyn_motion *m = motion;
     const gait_dyn_options o = *opt;
@@ -980,6 +982,21 @@ static int dyn_run(const gait_dyn_body *body, const gait_dyn_motion *motion,
         }
     }
 
+    /* 4'. Forces measured per foot (a capture system that assigned its
+     * plates to the feet): as a plate's. */
+    for (size_t f = 0; foot_grf && f < n; f++)
+        for (int s = 0; s < 2; s++) {
+            const double *g = &foot_grf[(f * 2 + (size_t)s) * 3];
+            if (!leg_present(m, s) || !isfinite(g[0]) || !isfinite(g[1]) || !isfinite(g[2]))
+                continue;
+            double *gr = &r->grf[(f * 2 + (size_t)s) * 3];
+            gr[0] += g[0];
+            gr[1] += g[1];
+            gr[2] += g[2];
+            r->source[f * 2 + (size_t)s] = GAIT_DYN_SRC_PLATE;
+            r->flags[f] |= GAIT_DYN_FLAG_PLATE;
+        }
+
     /* 5. Whole-body dynamics: centre of mass, total external load, and the
      * estimate where a foot on the ground has no plate. */
     whole_body(body, m, &w, have_trunk, r, w.ext);
@@ -1098,7 +1115,7 @@ int gait_dyn_solve(const gait_dyn_body *body, const gait_dyn_motion *motion,
         gait_dyn_result_free(r);
         return gait_error_set(err, GAIT_ENOMEM, "dyn solve: no memory for %zu frames", n);
     }
-    rc = dyn_run(body, motion, plates, &pl, &o, &w, r, err);
+    rc = dyn_run(body, motion, plates, NULL, &pl, &o, &w, r, err);
     ws_free(&w);
     if (rc) {
         gait_dyn_result_free(r);
@@ -1158,8 +1175,9 @@ void gait_dyn_stride_work_cleanup(gait_dyn_stride_work *w)
 }
 
 int gait_dyn_stride_work_solve(gait_dyn_stride_work *w, const gait_dyn_body *body,
-                               const struct gait_stride *st, const gait_dyn_options *opt,
-                               gait_dyn_stride_summary *out, gait_error *err)
+                               const struct gait_stride *st, const double *grf,
+                               const gait_dyn_options *opt, gait_dyn_stride_summary *out,
+                               gait_error *err)
 {
     if (!w || !body || !st || !out)
         return gait_error_set(err, GAIT_EINVAL, "stride dynamics: NULL argument");
@@ -1185,7 +1203,7 @@ int gait_dyn_stride_work_solve(gait_dyn_stride_work *w, const gait_dyn_body *bod
     if ((rc = dyn_check(body, &w->motion, NULL, NULL, opt ? opt : &o0, &o, &pl, err)))
         return rc;
     /* without plates nothing allocates below (dyn_alloc sized it) */
-    if ((rc = dyn_run(body, &w->motion, NULL, &pl, &o, &w->ws, &w->result, err)))
+    if ((rc = dyn_run(body, &w->motion, NULL, grf, &pl, &o, &w->ws, &w->result, err)))
         return rc;
     gait_dyn_stride_summary s;
     rc = dyn_stride_summarise(&w->result, body, 0, st->n_raw - 1, st->st.stride_length_m, S,
@@ -1217,17 +1235,18 @@ int gait_dyn_stride_energy(gait_dyn_stride_work *w, const struct gait_stride *st
     int rc = gait_dyn_body_default(&body, 7, 2, height_m, mass, err);
     if (rc)
         return rc;
-    return gait_dyn_stride_energy_body(w, st, &body, out, summary, err);
+    return gait_dyn_stride_energy_body(w, st, &body, NULL, out, summary, err);
 }
 
 int gait_dyn_stride_energy_body(gait_dyn_stride_work *w, const struct gait_stride *st,
-                                const gait_dyn_body *body, double out[GAIT_DYN_N_SIG_ENERGY],
+                                const gait_dyn_body *body, const double *grf,
+                                double out[GAIT_DYN_N_SIG_ENERGY],
                                 gait_dyn_stride_summary *summary, gait_error *err)
 {
     if (!w || !st || !body || !out)
         return gait_error_set(err, GAIT_EINVAL, "stride energy: NULL argument");
     gait_dyn_stride_summary s;
-    int rc = gait_dyn_stride_work_solve(w, body, st, NULL, &s, err);
+    int rc = gait_dyn_stride_work_solve(w, body, st, grf, NULL, &s, err);
     if (rc)
         return rc;
     double v[GAIT_DYN_N_SIG_ENERGY];
@@ -1236,5 +1255,109 @@ int gait_dyn_stride_energy_body(gait_dyn_stride_work *w, const struct gait_strid
     memcpy(out, v, sizeof v);
     if (summary)
         *summary = s;
+    return GAIT_OK;
+}
+
+int gait_dyn_stride_grf_from_lab(const struct gait_stride *st, const double force[3],
+                                 const double cop[3], double out[3], gait_error *err)
+{
+    if (!st || !force || !cop || !out)
+        return gait_error_set(err, GAIT_EINVAL, "stride force: NULL argument");
+    const double *h = st->heading, *u = st->up;
+    double nh = h[0] * h[0] + h[1] * h[1] + h[2] * h[2], nu = u[0] * u[0] + u[1] * u[1] + u[2] * u[2];
+    if (!(fabs(nh - 1.0) < 1e-6) || !(fabs(nu - 1.0) < 1e-6))
+        return gait_error_set(err, GAIT_ENODATA,
+                              "stride force: the stride has no lab frame (built from the wire?)");
+    double fx = force[0] * h[0] + force[1] * h[1] + force[2] * h[2];
+    double fy = force[0] * u[0] + force[1] * u[1] + force[2] * u[2];
+    double x = cop[0] * h[0] + cop[1] * h[1] + cop[2] * h[2];
+    double y = cop[0] * u[0] + cop[1] * u[1] + cop[2] * u[2] - st->floor_y;
+    /* M0 = r x F about the sagittal origin, r = (x, y) */
+    out[0] = fx;
+    out[1] = fy;
+    out[2] = x * fy - y * fx;
+    return GAIT_OK;
+}
+
+int gait_dyn_foot_forces(const gait_trial *t, const gait_dyn_plane *plane,
+                         const gait_dyn_motion *m, const gait_dyn_result *r, double *out,
+                         gait_error *err)
+{
+    if (!t || !plane || !m || !r || !out || !m->leg_xy)
+        return gait_error_set(err, GAIT_EINVAL, "foot forces: NULL argument");
+    if (r->n_frames != m->n_frames)
+        return gait_error_set(err, GAIT_EINVAL, "foot forces: result of %zu frames, motion %zu",
+                              r->n_frames, m->n_frames);
+    const size_t n = m->n_frames, np = gait_trial_n_plates(t), ns = gait_trial_plate_samples(t);
+    const double pr = gait_trial_plate_rate(t), t0 = gait_trial_start_time(t);
+    const double dt = 1.0 / m->rate_hz;
+    for (size_t q = 0; q < n * 2 * 7; q++)
+        out[q] = NAN;
+    if (np == 0 || ns == 0 || !(pr > 0.0))
+        return GAIT_OK;
+    for (size_t f = 0; f < n; f++) {
+        double tf = m->start_time_s + (double)f * dt;
+        double lo = (tf - 0.5 * dt - t0) * pr, hi = (tf + 0.5 * dt - t0) * pr;
+        long k0 = (long)ceil(lo), k1 = (long)ceil(hi);
+        if (k1 <= k0)
+            k1 = k0 + 1;
+        double wsum[2] = { 0.0, 0.0 };
+        for (size_t p = 0; p < np; p++) {
+            const gait_force_sample *fs = gait_trial_plate_const(t, p);
+            double F[3] = { 0, 0, 0 }, C[3] = { 0, 0, 0 }, T = 0.0, w = 0.0;
+            long cnt = 0;
+            for (long k = k0; k < k1; k++) {
+                cnt++;
+                if (k < 0 || (size_t)k >= ns)
+                    continue;
+                const gait_force_sample *q = &fs[k];
+                if (!isfinite(q->force[0]) || !isfinite(q->force[1]) || !isfinite(q->force[2]) ||
+                    !isfinite(q->cop[0]) || !isfinite(q->cop[1]) || !isfinite(q->cop[2]))
+                    continue;
+                double fz = fabs(q->force[0] * plane->up[0] + q->force[1] * plane->up[1] +
+                                 q->force[2] * plane->up[2]);
+                for (int i = 0; i < 3; i++) {
+                    F[i] += q->force[i];
+                    C[i] += fz * q->cop[i];
+                }
+                T += isfinite(q->free_moment) ? q->free_moment : 0.0;
+                w += fz;
+            }
+            gait_dyn_options od;
+            gait_dyn_options_default(&od);
+            if (!(w > od.contact_threshold_n * (double)cnt))
+                continue; /* not loaded: gait_dyn_solve's threshold */
+            /* the measured foot nearest the centre of pressure (the
+             * sagittal coordinate of its ankle) */
+            double cx = (C[0] * plane->forward[0] + C[1] * plane->forward[1] +
+                         C[2] * plane->forward[2]) / w;
+            int side = -1;
+            double best = INFINITY;
+            for (int s = 0; s < 2; s++) {
+                if (r->source[f * 2 + (size_t)s] != GAIT_DYN_SRC_PLATE)
+                    continue;
+                double ax = m->leg_xy[LP(f, s, GAIT_DYN_PT_ANKLE, 0)];
+                if (isfinite(ax) && fabs(cx - ax) < best) {
+                    best = fabs(cx - ax);
+                    side = s;
+                }
+            }
+            if (side < 0)
+                continue;
+            double *o = &out[(f * 2 + (size_t)side) * 7];
+            double inv = 1.0 / (double)cnt;
+            if (!isfinite(o[0]))
+                for (int i = 0; i < 7; i++)
+                    o[i] = 0.0;
+            /* centres of pressure weighted by vertical force, over the
+             * plates under the foot */
+            for (int i = 0; i < 3; i++) {
+                o[3 + i] = (o[3 + i] * wsum[side] + C[i] * inv) / (wsum[side] + w * inv);
+                o[i] += F[i] * inv;
+            }
+            o[6] += T * inv;
+            wsum[side] += w * inv;
+        }
+    }
     return GAIT_OK;
 }

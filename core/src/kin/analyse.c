@@ -505,6 +505,15 @@ static int build_stride(kin_ctx *c, const kin_window *w, gait_side side, size_t 
         for (size_t i = 0; i < s->n_raw; i++)
             for (int j = 0; j < KIN_J; j++)
                 s->raw_xy[i][j][1] -= lowest;
+    /* the frame of raw_xy in the lab: the middle sample's heading */
+    {
+        const double *fw = c->b.fwd + 3 * ((a0 - first) + (n - 1) / 2);
+        for (int k = 0; k < 3; k++) {
+            s->heading[k] = fw[k];
+            s->up[k] = c->frame.up[k];
+        }
+        s->floor_y = isfinite(lowest) ? lowest : 0.0;
+    }
     /* Spatiotemporal parameters. */
     const double *r0 = sag0, *r1 = sag0 + (n - 1) * KIN_J * 2;
     gait_spatiotemporal *st = &s->st;

@@ -21,6 +21,10 @@
  *     walkers measured the same way: what matters most there is that the
  *     estimate is the same on every path;
  * (c) no allocation inside the solve (counting allocator);
+ * (d) the plates' forces given to the stride as measured per foot
+ *     (gait_dyn_foot_forces: what a capture system streams), from the lab
+ *     through the stride's own frame (gait_dyn_stride_grf_from_lab):
+ *     the trial path's moments with the plates, J2 within 1 %, r >= 0.999;
  * and bad input: a stride without the neck or without the opposite
  * foot's events is refused with GAIT_ENODATA, the output untouched. */
 #include <math.h>
@@ -125,6 +129,12 @@ int main(void)
         fprintf(stderr, "trial solve: %s\n", err.msg);
         return 1;
     }
+    /* the plates per foot in the lab, as a capture system streams them */
+    double *foot = malloc(m.n_frames * 2 * 7 * sizeof *foot);
+    if (!foot || gait_dyn_foot_forces(t, &pl, &m, rt, foot, &err)) {
+        fprintf(stderr, "foot forces: %s\n", err.msg);
+        return 1;
+    }
     gait_dyn_stride_work *w = NULL;
     if (gait_dyn_stride_work_setup(&w, &err)) {
         fprintf(stderr, "setup: %s\n", err.msg);
@@ -138,7 +148,7 @@ int main(void)
         gait_dyn_stride_summary sw, sr, sm;
         if (alloc_count_available())
             alloc_count_arm();
-        int rc = gait_dyn_stride_work_solve(w, &body, st, NULL, &sw, &err);
+        int rc = gait_dyn_stride_work_solve(w, &body, st, NULL, NULL, &sw, &err);
         long na = alloc_count_available() ? alloc_count_disarm() : 0;
         if (rc) {
             printf("stride %zu (%s): %s\n", i, st->side == GAIT_SIDE_LEFT ? "left" : "right",
@@ -237,6 +247,62 @@ int main(void)
             free(a);
             free(b);
         }
+        /* (d) the plates' forces given to the stride as measured per foot
+         * (what a capture system that assigns its plates to the feet would
+         * send): from the lab through the stride's own frame
+         * (gait_dyn_stride_grf_from_lab), each plate to the foot the trial
+         * path gave it, the mean over each frame's interval as the trial
+         * path takes it: the trial path's moments with the plates, frame
+         * by frame */
+        if (measured) {
+            static double fgrf[GAIT_STRIDE_MAX_RAW * 2 * 3];
+            for (size_t q = 0; q < n * 2 * 3; q++)
+                fgrf[q] = NAN;
+            for (size_t f = 0; f < n; f++)
+                for (int sd = 0; sd < 2; sd++) {
+                    const double *q7 = &foot[((f0 + f) * 2 + (size_t)sd) * 7];
+                    if (isfinite(q7[0]) &&
+                        gait_dyn_stride_grf_from_lab(st, q7, q7 + 3, &fgrf[(f * 2 + (size_t)sd) * 3],
+                                                     &err)) {
+                        fprintf(stderr, "FAIL: stride %zu: %s\n", i, err.msg);
+                        fail = 1;
+                    }
+                }
+            gait_dyn_stride_summary sp;
+            if (gait_dyn_stride_work_solve(w, &body, st, fgrf, NULL, &sp, &err)) {
+                fprintf(stderr, "FAIL: stride %zu with measured forces: %s\n", i, err.msg);
+                fail = 1;
+            } else {
+                const gait_dyn_result *rp = gait_dyn_stride_work_result(w);
+                double *a = malloc(n * sizeof *a), *b = malloc(n * sizeof *b);
+                printf("stride %zu with the plates' forces as measured per foot, against the "
+                       "trial path with the plates:\n", i);
+                for (int sd = 0; sd < 2; sd++)
+                    for (int j = 0; j < 3; j++) {
+                        size_t c = 0;
+                        for (size_t f = 0; f < n; f++) {
+                            a[c] = rp->moment[(f * 2 + (size_t)sd) * GAIT_DYN_MAX_JOINTS + (size_t)j];
+                            b[c] = rt->moment[((f0 + f) * 2 + (size_t)sd) * GAIT_DYN_MAX_JOINTS + (size_t)j];
+                            if (isfinite(a[c]) && isfinite(b[c]) &&
+                                rp->source[f * 2 + (size_t)sd] != GAIT_DYN_SRC_ESTIMATED)
+                                c++;
+                        }
+                        double r = gait_test_corr(a, b, c);
+                        double e = sp.joint[sd][j].crit.J2, g = sm.joint[sd][j].crit.J2;
+                        printf("  %s %-5s J2 %.2f against %.2f N m s (%+.1f %%), moment r = %.4f\n",
+                               sd ? "right" : "left ", gait_dyn_joint_name(j), e, g,
+                               100.0 * (e - g) / g, r);
+                        if (!(fabs(e - g) <= 0.01 * g) || !(r >= 0.999)) {
+                            fprintf(stderr, "FAIL: stride %zu %s %s, measured per foot: J2 %+.1f %% "
+                                    "(within 1 %%), r = %.4f (>= 0.999)\n", i, sd ? "right" : "left",
+                                    gait_dyn_joint_name(j), 100.0 * (e - g) / g, r);
+                            fail = 1;
+                        }
+                    }
+                free(a);
+                free(b);
+            }
+        }
         gait_dyn_result_free(rr);
     }
     printf("%zu strides; against the allocating reference within %.3g N m; %zu with both feet "
@@ -256,11 +322,11 @@ int main(void)
         memset(&keep, 0x5a, sizeof keep);
         gait_dyn_stride_summary before = keep;
         bad.raw_xy[3][GAIT_JOINT_NECK][0] = NAN;
-        int rc1 = gait_dyn_stride_work_solve(w, &body, &bad, NULL, &keep, &err);
+        int rc1 = gait_dyn_stride_work_solve(w, &body, &bad, NULL, NULL, &keep, &err);
         printf("without the neck: %d, %s\n", rc1, err.msg);
         bad = *gait_kin_result_stride(k, 0);
         bad.opp_foot_strike = NAN;
-        int rc2 = gait_dyn_stride_work_solve(w, &body, &bad, NULL, &keep, &err);
+        int rc2 = gait_dyn_stride_work_solve(w, &body, &bad, NULL, NULL, &keep, &err);
         printf("without the opposite strike: %d, %s\n", rc2, err.msg);
         double ev[GAIT_DYN_N_SIG_ENERGY];
         int rc3 = gait_dyn_stride_energy(w, &bad, 0.1, ev, NULL, &err);
@@ -273,6 +339,7 @@ int main(void)
     }
     gait_dyn_stride_work_cleanup(w);
     gait_dyn_stride_work_cleanup(NULL);
+    free(foot);
     gait_dyn_result_free(rt);
     gait_dyn_motion_release(&m);
     gait_kin_result_free(k);

@@ -83,9 +83,9 @@ static void test_mass_invariance_and_prosthesis(void **state)
     gait_v1_SegmentParams shank = seg(gait_v1_SEGMENT_SHANK, 0.42, 1.2, 0.35, 0.012);
     hints(&hp, 1.75, 75.0, 1, &shank, 1);
     gait_v1_StrideKinetics a, b, c;
-    assert_int_equal(gd_kinetics_fill(w, &h50, st, &a, &err), GAIT_OK);
-    assert_int_equal(gd_kinetics_fill(w, &h90, st, &b, &err), GAIT_OK);
-    assert_int_equal(gd_kinetics_fill(w, &hp, st, &c, &err), GAIT_OK);
+    assert_int_equal(gd_kinetics_fill(w, &h50, st, NULL, &a, &err), GAIT_OK);
+    assert_int_equal(gd_kinetics_fill(w, &h90, st, NULL, &b, &err), GAIT_OK);
+    assert_int_equal(gd_kinetics_fill(w, &hp, st, NULL, &c, &err), GAIT_OK);
     assert_false(a.prosthesis);
     assert_true(c.prosthesis);
     double worst = 0.0;
@@ -115,7 +115,7 @@ static void test_mass_invariance_and_prosthesis(void **state)
     body.mass = 75.0 >= sum ? 75.0 : sum;
     double ev[GAIT_DYN_N_SIG_ENERGY];
     gait_dyn_stride_summary ss;
-    assert_int_equal(gait_dyn_stride_energy_body(w, st, &body, ev, &ss, &err), GAIT_OK);
+    assert_int_equal(gait_dyn_stride_energy_body(w, st, &body, NULL, ev, &ss, &err), GAIT_OK);
     for (int s = 0; s < 2; s++) {
         assert_true(rel(c.j2_knee[s], ss.joint[s][GAIT_DYN_KNEE].crit.J2 / body.mass) < 1e-6);
         assert_true(rel(c.j2_hip[s], ss.joint[s][GAIT_DYN_HIP].crit.J2 / body.mass) < 1e-6);
@@ -127,7 +127,7 @@ static void test_mass_invariance_and_prosthesis(void **state)
     gd_body_hints h0;
     hints(&h0, 0.0, 0.0, -1, NULL, 0);
     gait_v1_StrideKinetics d;
-    assert_int_equal(gd_kinetics_fill(w, &h0, st, &d, &err), GAIT_OK);
+    assert_int_equal(gd_kinetics_fill(w, &h0, st, NULL, &d, &err), GAIT_OK);
     assert_true(isfinite(d.j4_total));
 
     /* a stride without the neck: NaN, said */
@@ -135,7 +135,7 @@ static void test_mass_invariance_and_prosthesis(void **state)
     bad = *st;
     for (size_t i = 0; i < bad.n_raw; i++)
         bad.raw_xy[i][GAIT_JOINT_NECK][0] = NAN;
-    assert_int_equal(gd_kinetics_fill(w, &h50, &bad, &d, &err), GAIT_ENODATA);
+    assert_int_equal(gd_kinetics_fill(w, &h50, &bad, NULL, &d, &err), GAIT_ENODATA);
     assert_true(isnan(d.j2_hip[0]) && isnan(d.j4_total) && isnan(d.com_loss) && !d.prosthesis);
     print_message("without the neck: %s\n", err.msg);
     gait_dyn_stride_work_cleanup(w);
