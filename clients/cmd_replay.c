@@ -7,6 +7,7 @@
 #include <string.h>
 
 #include "commands.h"
+#include "gait/io.h"
 #include "ddsclient.h"
 #include "kinopts.h"
 #include "replay.h"
@@ -26,6 +27,11 @@ static void replay_help(FILE *f)
             "  --stream-id ID         the id of a single stream (instead of the prefix)\n"
             "  --subject ID           StreamInfo.claimed_subject_id (an enrollment walk)\n"
             GR_BODY_USAGE
+            "  --forces FILE          the ground reaction forces (MOT/STO) of a single trial;\n"
+            "                         a trial with force plates (C3D, or with this file) sends\n"
+            "                         them per foot in each Frame (StreamInfo.has_forces): the\n"
+            "                         strides' kinetics take them as measured\n"
+            "  --no-forces            send no forces (the kinetics estimate them)\n"
             "  --stagger S            start offset between streams, seconds (default 0)\n"
             "  --linger S             keep the streams announced S s after the last frame\n"
             "  --no-dispose           do not dispose the streams at the end\n");
@@ -54,7 +60,8 @@ int gait_cmd_replay(int argc, char **argv)
     memset(&kst, 0, sizeof kst);
     int kr;
     long n_streams = 0, loops = 1;
-    const char *prefix = "replay-", *single_id = NULL, *subject = "";
+    const char *prefix = "replay-", *single_id = NULL, *subject = "", *forces = NULL;
+    int no_forces = 0;
     char **files = calloc((size_t)argc + 1, sizeof *files);
     int n_files = 0, rc = GAIT_EXIT_USAGE;
     gc_frames *frames = NULL;
@@ -99,6 +106,10 @@ int gait_cmd_replay(int argc, char **argv)
                 goto out;
         } else if (!strcmp(a, "--no-dispose")) {
             ro.dispose = 0;
+        } else if (!strcmp(a, "--forces") && has_val) {
+            forces = argv[++i];
+        } else if (!strcmp(a, "--no-forces")) {
+            no_forces = 1;
         } else if ((kr = gr_body_option(&body, cmd, argc, argv, &i)) != 0 ||
                    (kr = gc_kin_option(cmd, argc, argv, &i, &ko)) != 0 ||
                    (kr = gc_static_option(cmd, argc, argv, &i, "--static", &kst)) != 0) {
@@ -125,6 +136,11 @@ int gait_cmd_replay(int argc, char **argv)
         fprintf(stderr, "gait %s: invalid --subject '%s'\n", cmd, subject);
         goto out;
     }
+    if (forces && (n_files != 1 || no_forces)) {
+        fprintf(stderr, "gait %s: --forces goes with a single trial and not with --no-forces\n",
+                cmd);
+        goto out;
+    }
     ro.loops = (unsigned)loops;
     ro.progress = gc_progress_enabled(&o);
 
@@ -145,7 +161,18 @@ int gait_cmd_replay(int argc, char **argv)
             rc = GAIT_EXIT_NOTFOUND;
             goto out;
         }
+        gait_error ge;
+        if (forces && gait_trial_attach_grf(t, forces, &ge)) {
+            fprintf(stderr, "gait %s: --forces %s: %s\n", cmd, forces, ge.msg);
+            gait_trial_free(t);
+            rc = GAIT_EXIT_FAIL;
+            goto out;
+        }
         int r = gc_frames_from_trial(t, &fo, &frames[i], cmd, files[i]);
+        /* its plates per foot, as a capture system streams them (a trial
+         * whose plates cannot be assigned goes without) */
+        if (r == 0 && !no_forces)
+            (void)gc_frames_foot_forces(t, &fo, &frames[i], cmd, files[i]);
         gait_trial_free(t);
         if (r != 0)
             goto out;

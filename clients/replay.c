@@ -153,8 +153,8 @@ void gr_body_apply(const gr_body *b, gait_v1_StreamInfo *si)
     }
 }
 
-static void fill_frame(gait_v1_Frame *fr, gait_v1_JointPosition *jbuf, double *last,
-                       const gr_stream *s, int64_t t0_ns)
+static void fill_frame(gait_v1_Frame *fr, gait_v1_JointPosition *jbuf, gait_v1_FootForce *fbuf,
+                       double *last, const gr_stream *s, int64_t t0_ns)
 {
     const gc_frames *src = s->src;
     size_t f = s->next_frame;
@@ -162,6 +162,24 @@ static void fill_frame(gait_v1_Frame *fr, gait_v1_JointPosition *jbuf, double *l
     fr->seq = s->seq;
     fr->capture_time_ns = t0_ns + (int64_t)llround(frame_time(s, s->loop, f) * 1e9);
     gr_fill_joints(fr, jbuf, last, src->joint_mask, &src->xyz[f * gait_v1_JOINT_COUNT * 3]);
+    /* the plates per foot (metres: the stream's unit) */
+    uint32_t nf = 0;
+    for (int sd = 0; src->foot && sd < 2; sd++) {
+        const double *v = &src->foot[(f * 2 + (size_t)sd) * 7];
+        if (!isfinite(v[0]) || !isfinite(v[3]))
+            continue;
+        gait_v1_FootForce *o = &fbuf[nf++];
+        o->side = sd ? gait_v1_SIDE_RIGHT : gait_v1_SIDE_LEFT;
+        for (int k = 0; k < 3; k++) {
+            o->force[k] = v[k];
+            o->cop[k] = v[3 + k];
+        }
+        o->free_moment = isfinite(v[6]) ? v[6] : 0.0;
+    }
+    fr->forces._buffer = fbuf;
+    fr->forces._length = nf;
+    fr->forces._maximum = gait_v1_FOOT_COUNT;
+    fr->forces._release = false;
 }
 
 int gr_writers(gc_ctx *ctx, const char *cmd, dds_entity_t *wf, dds_entity_t *wi)
@@ -212,6 +230,7 @@ int gr_run(gc_ctx *ctx, gr_stream *streams, size_t n, const gr_opts *o, gr_ready
                        streams[k].src->up_axis, streams[k].src->joint_mask,
                        streams[k].claimed_subject);
         gr_body_apply(o->body, &si);
+        si.has_forces = streams[k].src->foot != NULL;
         dds_return_t wr = gait_proto_write(wi, &gait_v1_StreamInfo_desc, &si);
         if (wr < 0) {
             fprintf(stderr, "gait %s: StreamInfo of %s refused: %s\n", cmd, streams[k].id,
@@ -234,6 +253,7 @@ int gr_run(gc_ctx *ctx, gr_stream *streams, size_t n, const gr_opts *o, gr_ready
     gait_v1_Frame fr;
     memset(&fr, 0, sizeof fr);
     gait_v1_JointPosition jbuf[gait_v1_JOINT_COUNT];
+    gait_v1_FootForce fbuf[gait_v1_FOOT_COUNT];
     double *last = malloc(n * gait_v1_JOINT_COUNT * 3 * sizeof(double));
     if (!last) {
         rc = GAIT_EXIT_FAIL;
@@ -263,7 +283,7 @@ int gr_run(gc_ctx *ctx, gr_stream *streams, size_t n, const gr_opts *o, gr_ready
                         next_due = t_rel;
                     break;
                 }
-                fill_frame(&fr, jbuf, &last[k * gait_v1_JOINT_COUNT * 3], s, t0_ns);
+                fill_frame(&fr, jbuf, fbuf, &last[k * gait_v1_JOINT_COUNT * 3], s, t0_ns);
                 dds_return_t wr = dds_write(wf, &fr);
                 if (wr < 0)
                     stats->write_errors++;

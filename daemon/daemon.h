@@ -63,6 +63,9 @@ typedef struct gd_stream {
     int neck_from_pelvis;        /* StreamInfo (deprecated): NECK is the pelvis axis */
     double height_m;
     gd_body_hints body;          /* StreamInfo: height, mass, prosthesis (the kinetics) */
+    int has_forces;              /* StreamInfo.has_forces: frames' forces kept (fring) */
+    double *fring;               /* [cap][GD_FOOT_VALUES]: each queued frame's forces, or NULL */
+    gd_force_hist fh;            /* the worker's: forces of the recent frames */
     char claimed_subject[64];
     /* shared, under lock */
     pthread_mutex_t lock;

@@ -2,7 +2,102 @@
 #include "kinetics.h"
 
 #include <math.h>
+#include <stdlib.h>
 #include <string.h>
+
+int gd_force_hist_reserve(gd_force_hist *h, double rate_hz, double s)
+{
+    size_t cap = (size_t)ceil(rate_hz * s) + 2;
+    if (h->cap >= cap) {
+        h->rate_hz = rate_hz;
+        return GAIT_OK;
+    }
+    double *t = malloc(cap * sizeof *t), *v = malloc(cap * GD_FOOT_VALUES * sizeof *v);
+    if (!t || !v) {
+        free(t);
+        free(v);
+        return GAIT_ENOMEM;
+    }
+    gd_force_hist_free(h);
+    h->t = t;
+    h->v = v;
+    h->cap = cap;
+    h->rate_hz = rate_hz;
+    return GAIT_OK;
+}
+
+void gd_force_hist_free(gd_force_hist *h)
+{
+    free(h->t);
+    free(h->v);
+    memset(h, 0, sizeof *h);
+}
+
+void gd_force_hist_push(gd_force_hist *h, double t, const double v[GD_FOOT_VALUES])
+{
+    if (!h->cap)
+        return;
+    size_t at = (h->head + h->n) % h->cap;
+    if (h->n == h->cap) {
+        at = h->head;
+        h->head = (h->head + 1) % h->cap;
+    } else {
+        h->n++;
+    }
+    h->t[at] = t;
+    memcpy(&h->v[at * GD_FOOT_VALUES], v, GD_FOOT_VALUES * sizeof *v);
+}
+
+void gd_foot_values_from_frame(const gait_v1_Frame *f, double unit_scale,
+                               double out[GD_FOOT_VALUES])
+{
+    for (int i = 0; i < GD_FOOT_VALUES; i++)
+        out[i] = NAN;
+    for (uint32_t i = 0; i < f->forces._length; i++) {
+        const gait_v1_FootForce *ff = &f->forces._buffer[i];
+        double *o = &out[(ff->side == gait_v1_SIDE_RIGHT ? 1 : 0) * 7];
+        for (int k = 0; k < 3; k++) {
+            o[k] = ff->force[k];
+            o[3 + k] = ff->cop[k] * unit_scale;
+        }
+        o[6] = ff->free_moment;
+    }
+}
+
+size_t gd_force_hist_stride(const gd_force_hist *h, const gait_stride *st, double *grf)
+{
+    const size_t n = st->n_raw;
+    for (size_t q = 0; q < (size_t)GAIT_STRIDE_MAX_RAW * 2 * 3; q++)
+        grf[q] = NAN;
+    if (!h->n || !(h->rate_hz > 0.0) || n > GAIT_STRIDE_MAX_RAW)
+        return 0;
+    const double tol = 0.5 / h->rate_hz;
+    size_t got = 0, lo = 0; /* index into the history in time order */
+    for (size_t i = 0; i < n; i++) {
+        double t = st->start_time_s + (double)i * st->raw_dt_s;
+        /* times increase along the history and along the samples: walk on */
+        while (lo + 1 < h->n && h->t[(h->head + lo + 1) % h->cap] <= t)
+            lo++;
+        size_t best = lo;
+        if (lo + 1 < h->n && fabs(h->t[(h->head + lo + 1) % h->cap] - t) <
+                                 fabs(h->t[(h->head + lo) % h->cap] - t))
+            best = lo + 1;
+        size_t at = (h->head + best) % h->cap;
+        if (!(fabs(h->t[at] - t) <= tol))
+            continue;
+        int any = 0;
+        for (int s = 0; s < 2; s++) {
+            const double *v = &h->v[at * GD_FOOT_VALUES + (size_t)s * 7];
+            if (!isfinite(v[0]))
+                continue;
+            if (gait_dyn_stride_grf_from_lab(st, v, v + 3, &grf[(i * 2 + (size_t)s) * 3], NULL) ==
+                GAIT_OK)
+                any = 1;
+        }
+        got += (size_t)any;
+    }
+    return got;
+}
 
 void gd_body_hints_from_info(const gait_v1_StreamInfo *si, gd_body_hints *h)
 {
@@ -102,6 +197,7 @@ static void kin_nan(gait_v1_StrideKinetics *k)
         k->j2_hip[s] = k->j2_knee[s] = k->j2_ankle[s] = k->work_pos[s] = k->work_neg[s] = NAN;
     k->j3_total = k->j4_total = k->com_loss = NAN;
     k->prosthesis = false;
+    k->measured = 0.0f;
 }
 
 int gd_kinetics_fill(gait_dyn_stride_work *w, const gd_body_hints *h, const gait_stride *st,
@@ -134,5 +230,13 @@ int gd_kinetics_fill(gait_dyn_stride_work *w, const gd_body_hints *h, const gait
     k->j4_total = (float)ev[4];
     k->com_loss = (float)ev[7];
     k->prosthesis = pro != 0;
+    /* the feet down whose force was measured, over all the feet down */
+    const gait_dyn_result *r = gait_dyn_stride_work_result(w);
+    size_t down = 0, meas = 0;
+    for (size_t i = 0; r && i < r->n_frames * 2; i++) {
+        down += r->source[i] != GAIT_DYN_SRC_NONE;
+        meas += r->source[i] == GAIT_DYN_SRC_PLATE;
+    }
+    k->measured = down ? (float)((double)meas / (double)down) : 0.0f;
     return GAIT_OK;
 }

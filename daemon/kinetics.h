@@ -7,6 +7,32 @@
 #include "gait/kin.h"
 #include "gait_proto.h"
 
+/* One frame's forces per foot in the lab: [side][7] = force x, y, z (N),
+ * centre of pressure x, y, z (m), free moment (N m); NaN: none. */
+#define GD_FOOT_VALUES 14
+
+/* The forces of a stream's recent frames, by time (the worker's alone):
+ * room for cap frames, the oldest overwritten. */
+typedef struct gd_force_hist {
+    double *t;       /* [cap] frame time, s (the kinematics' clock) */
+    double *v;       /* [cap][GD_FOOT_VALUES] */
+    size_t cap, head, n;
+    double rate_hz;
+} gd_force_hist;
+
+/* Room for seconds s at rate_hz (0, or GAIT_ENOMEM leaving h as it was). */
+int gd_force_hist_reserve(gd_force_hist *h, double rate_hz, double s);
+void gd_force_hist_free(gd_force_hist *h);
+void gd_force_hist_push(gd_force_hist *h, double t, const double v[GD_FOOT_VALUES]);
+/* A frame's forces from the wire (unit_scale: metres per length unit) */
+void gd_foot_values_from_frame(const gait_v1_Frame *f, double unit_scale,
+                               double out[GD_FOOT_VALUES]);
+/* The stride's forces per foot at its samples (gait_dyn_stride_work_solve's
+ * grf: GAIT_STRIDE_MAX_RAW x 2 x 3) from the frames of h nearest each
+ * sample's time (within half a frame); the number of samples with a
+ * force (0: grf all NaN). */
+size_t gd_force_hist_stride(const gd_force_hist *h, const gait_stride *st, double *grf);
+
 /* What a StreamInfo says about the walker's body (copied, no pointers). */
 typedef struct gd_body_hints {
     double height_m;      /* 0: unknown (then from the stride's legs and trunk) */

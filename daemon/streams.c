@@ -35,6 +35,7 @@ typedef struct gd_worker {
     gd_engine_ws *ws;
     gait_kin_scratch *kin_ws;
     gait_dyn_stride_work *dyn; /* the strides' kinetics */
+    double grf[GAIT_STRIDE_MAX_RAW * 2 * 3]; /* a stride's measured forces */
 } gd_worker;
 
 static _Thread_local gd_worker *tls_worker;
@@ -159,6 +160,16 @@ static void live_enroll_clear(gd_live_enroll *e)
     memset(e, 0, sizeof *e);
 }
 
+/* A ring of cap frames' forces, none measured yet (NaN): frames queued
+ * before a StreamInfo said has_forces have none. */
+static double *fring_alloc(size_t cap)
+{
+    double *f = malloc(cap * GD_FOOT_VALUES * sizeof *f);
+    for (size_t i = 0; f && i < cap * GD_FOOT_VALUES; i++)
+        f[i] = NAN;
+    return f;
+}
+
 static void held_give(gd_daemon *d, struct gd_held *h)
 {
     pthread_mutex_lock(&d->held_lock);
@@ -183,6 +194,10 @@ static void stream_release(gd_daemon *d, gd_stream *s)
     s->ring = NULL;
     free(s->arrival);
     s->arrival = NULL;
+    free(s->fring);
+    s->fring = NULL;
+    gd_force_hist_free(&s->fh);
+    s->has_forces = 0;
     gd_engine_fusion_free(&s->fusion);
     live_enroll_clear(&s->enroll);
     for (size_t i = 0; i < s->n_held; i++)
@@ -434,6 +449,9 @@ void gd_streams_on_info(gd_daemon *d, const gait_v1_StreamInfo *si, int valid)
                           s->neck_from_pelvis != (si->neck_from_pelvis != 0);
             s->height_m = si->height_m;
             gd_body_hints_from_info(si, &s->body);
+            if (si->has_forces && !s->fring)
+                s->fring = fring_alloc(s->cap);
+            s->has_forces = si->has_forces && s->fring;
             snprintf(s->claimed_subject, sizeof s->claimed_subject, "%s", si->claimed_subject_id);
             if (changed) {
                 s->rate_hz = si->frame_rate_hz;
@@ -497,6 +515,9 @@ void gd_streams_on_info(gd_daemon *d, const gait_v1_StreamInfo *si, int valid)
     s->cap = (size_t) d->cfg.queue_depth < RING_INITIAL ? (size_t) d->cfg.queue_depth : RING_INITIAL;
     s->ring = malloc(s->cap * sizeof *s->ring);
     s->arrival = malloc(s->cap * sizeof *s->arrival);
+    /* the frames' forces per foot, only when the stream says it has them */
+    s->fring = si->has_forces ? fring_alloc(s->cap) : NULL;
+    s->has_forces = si->has_forces && s->fring;
     s->head = s->count = 0;
     s->stride_index = 0;
     s->up_warned = 0;
@@ -648,11 +669,11 @@ static void answer_bind(stride_answer *a)
  * kilogram, with the stream's body (kinetics.c); NaN where the stride does
  * not tell, counted. */
 static void stride_kinetics(gd_daemon *d, gd_worker *w, const gd_body_hints *h,
-                            const gait_stride *st, gait_v1_StrideKinetics *k)
+                            const gait_stride *st, const double *grf, gait_v1_StrideKinetics *k)
 {
     gait_error err;
     gait_error_clear(&err);
-    if (gd_kinetics_fill(w->dyn, h, st, NULL, k, &err))
+    if (gd_kinetics_fill(w->dyn, h, st, grf, k, &err))
         atomic_fetch_add_explicit(&d->counters.kinetics_unknown, 1, memory_order_relaxed);
 }
 
@@ -668,9 +689,11 @@ static void refuse(gd_daemon *d, gait_v1_IdentifyResult *r, gait_v1_Reason why,
 }
 
 /* tag, when not NULL: the live enrollment collecting as the stride is
- * scored (taken with the rest of the stream's state, in one lock) */
+ * scored (taken with the rest of the stream's state, in one lock); grf:
+ * the forces the stream measured at the stride's samples, or NULL */
 static void score_stride(gd_daemon *d, gd_stream *s, const gait_stride *st, uint32_t index,
-                         stride_answer *a, const stride_answer *prev, enroll_tag *tag)
+                         stride_answer *a, const stride_answer *prev, enroll_tag *tag,
+                         const double *grf)
 {
     gait_v1_IdentifyResult *r = &a->r;
     memset(r, 0, sizeof *r);
@@ -707,7 +730,7 @@ static void score_stride(gd_daemon *d, gd_stream *s, const gait_stride *st, uint
         snprintf(tag->client_id, sizeof tag->client_id, "%s", s->enroll.client_id);
     }
     pthread_mutex_unlock(&s->lock);
-    stride_kinetics(d, w, &body, st, &r->kinetics);
+    stride_kinetics(d, w, &body, st, grf, &r->kinetics);
     if (quality < d->cfg.min_stride_quality) {
         refuse(d, r, gait_v1_REASON_STRIDE_QUALITY, prev);
         return;
@@ -852,7 +875,10 @@ static void settle(gd_daemon *d, gd_stream *s, const gait_body_dims *dims, int l
         gd_held *h = s->held[i];
         if (dims) {
             h->st.dims = *dims;
-            score_stride(d, s, &h->st, h->index, &a, &h->a, NULL);
+            score_stride(d, s, &h->st, h->index, &a, &h->a, NULL, NULL);
+            /* the kinetics do not change with the walk's dimensions: the
+             * first answer's (with the forces measured then) */
+            a.r.kinetics = h->a.r.kinetics;
             finish_stride(d, s, &h->st, h->index, h->arrival_ns, &a, 1, 1, &h->tag, locked);
             atomic_fetch_add(&d->rescored, 1);
         } else {
@@ -946,7 +972,11 @@ static void handle_stride(gd_daemon *d, gd_stream *s, const gait_stride *st, int
 
     stride_answer a;
     enroll_tag tag = { 0 };
-    score_stride(d, s, st, index, &a, NULL, &tag);
+    /* the forces the stream measured over the stride (worker's history) */
+    const double *grf = NULL;
+    if (s->fh.n && tls_worker && gd_force_hist_stride(&s->fh, st, tls_worker->grf))
+        grf = tls_worker->grf;
+    score_stride(d, s, st, index, &a, NULL, &tag, grf);
     if (h) {
         /* answered now with the frames so far, final later (settle) */
         a.r.final = false; /* revision 0, not rescored, not refined: score_stride's zeros */
@@ -1063,6 +1093,9 @@ static void stream_task(void *arg)
     gd_stream *s = ((void **) arg)[1];
     gait_kin_frame batch[STREAM_BATCH];
     int64_t arrivals[STREAM_BATCH];
+    double fbatch[STREAM_BATCH][GD_FOOT_VALUES];
+    int with_forces = 0;
+    double rate = 0.0;
     gait_stride *out = tls_worker ? tls_worker->out : NULL;
     gait_kin_scratch *kws = tls_worker ? tls_worker->kin_ws : NULL;
     size_t n = 0;
@@ -1090,14 +1123,26 @@ static void stream_task(void *arg)
         atomic_fetch_add(&s->dropped, s->count);
         s->count = 0;
     }
+    with_forces = s->fring != NULL;
+    rate = s->rate_hz;
     while (out && n < STREAM_BATCH && s->count) {
         batch[n] = s->ring[s->head];
         arrivals[n] = s->arrival[s->head];
+        if (with_forces)
+            memcpy(fbatch[n], &s->fring[s->head * GD_FOOT_VALUES], sizeof fbatch[n]);
         s->head = (s->head + 1) % s->cap;
         s->count--;
         n++;
     }
     pthread_mutex_unlock(&s->lock);
+    /* the frames' forces kept over the kinematics' longest stride and
+     * more (the history is this worker's while it runs the stream; sized
+     * once per stream, or when the rate rises) */
+    if (n && with_forces && gd_force_hist_reserve(&s->fh, rate, 8.0)) {
+        gd_log_limited(&d->rl_worker, GD_LOG_ERR,
+                       "stream %s: no memory for its forces: its kinetics estimated", s->id);
+        with_forces = 0;
+    }
 
     if (n && s->kin) {
         gait_error err;
@@ -1110,6 +1155,8 @@ static void stream_task(void *arg)
         size_t n_out = 0;
         gait_error err;
         gait_error_clear(&err);
+        if (with_forces)
+            gd_force_hist_push(&s->fh, batch[i].time_s, fbatch[i]);
         int rc = gait_kin_stream_push_ws(s->kin, kws, &batch[i], out, STRIDES_PER_PUSH,
                                          &n_out, &err);
         if (rc) {
@@ -1229,20 +1276,28 @@ void gd_streams_on_frame(gd_daemon *d, const gait_v1_Frame *f, int64_t arrival_n
                                                               : 2 * s->cap;
         gait_kin_frame *nr = malloc(nc * sizeof *nr);
         int64_t *na = malloc(nc * sizeof *na);
-        if (nr && na) {
+        double *nf = s->fring ? fring_alloc(nc) : NULL;
+        if (nr && na && (nf || !s->fring)) {
             for (size_t i = 0; i < s->count; i++) {
-                nr[i] = s->ring[(s->head + i) % s->cap];
-                na[i] = s->arrival[(s->head + i) % s->cap];
+                size_t q = (s->head + i) % s->cap;
+                nr[i] = s->ring[q];
+                na[i] = s->arrival[q];
+                if (nf)
+                    memcpy(&nf[i * GD_FOOT_VALUES], &s->fring[q * GD_FOOT_VALUES],
+                           GD_FOOT_VALUES * sizeof *nf);
             }
             free(s->ring);
             free(s->arrival);
+            free(s->fring);
             s->ring = nr;
             s->arrival = na;
+            s->fring = nf;
             s->cap = nc;
             s->head = 0;
         } else {
             free(nr);
             free(na);
+            free(nf);
         }
     }
     if (s->count == s->cap) {
@@ -1255,6 +1310,8 @@ void gd_streams_on_frame(gd_daemon *d, const gait_v1_Frame *f, int64_t arrival_n
     size_t at = (s->head + s->count) % s->cap;
     s->ring[at] = kf;
     s->arrival[at] = arrival_ns;
+    if (s->fring)
+        gd_foot_values_from_frame(f, s->check.unit_scale, &s->fring[at * GD_FOOT_VALUES]);
     s->count++;
     int need = !s->scheduled || (!s->running && !s->promoted && analysis_due(s));
     pthread_mutex_unlock(&s->lock);

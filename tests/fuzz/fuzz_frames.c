@@ -86,6 +86,7 @@ static void check_rescore(const gait_kin_stream *ks, const gait_stride *st, size
 }
 
 static gd_body_hints hints; /* the stream's body, from its StreamInfo */
+static gd_force_hist fhist; /* the frames' forces, as a worker keeps them */
 
 static void check_strides(const gait_stride *st, size_t n, int64_t t0)
 {
@@ -97,6 +98,11 @@ static void check_strides(const gait_stride *st, size_t n, int64_t t0)
         char msg[256];
         gait_v1_StrideKinetics kk;
         gait_error e2;
+        static double grf[GAIT_STRIDE_MAX_RAW * 2 * 3];
+        size_t ng = gd_force_hist_stride(&fhist, &st[i], grf);
+        if (gd_kinetics_fill(dw, &hints, &st[i], ng ? grf : NULL, &kk, &e2) == 0 &&
+            !(kk.measured >= 0.0f && kk.measured <= 1.0f))
+            abort();
         if (gd_kinetics_fill(dw, &hints, &st[i], NULL, &kk, &e2) == 0)
             for (int q = 0; q < 2; q++)
                 if (kk.j2_hip[q] < 0.0f || kk.j2_knee[q] < 0.0f || kk.j2_ankle[q] < 0.0f)
@@ -154,6 +160,9 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     if (gd_streaminfo_check(&si, 2000.0, why, sizeof why) != gait_v1_REASON_NONE)
         return 0;
     gd_body_hints_from_info(&si, &hints);
+    fhist.n = fhist.head = 0;
+    if (gd_force_hist_reserve(&fhist, si.frame_rate_hz, 8.0))
+        return 0;
     double scale = gd_unit_scale(si.length_unit);
     int up_axis = ((int) si.up_axis - 1) / 2, up_sign = (((int) si.up_axis - 1) % 2) ? -1 : 1;
     for (int k = 0; k < 4; k++)
@@ -281,6 +290,9 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             }
             gait_kin_frame kf;
             gd_frame_to_kin(&f, scale, t0, &kf);
+            double fv[GD_FOOT_VALUES];
+            gd_foot_values_from_frame(&f, scale, fv);
+            gd_force_hist_push(&fhist, kf.time_s, fv);
             size_t n = 0;
             if (gait_kin_stream_push(ks, &kf, st, N_STRIDES, &n, &err) == 0) {
                 check_strides(st, n, t0);

@@ -271,6 +271,47 @@ int main(int argc, char **argv)
             it_fail("a prosthetic shank not in the kinetics: %s / %s", kp, k50);
     }
 
+    /* force plates live: gait replay sends subject01's plates per foot
+     * (Frame.forces, as a capture system that assigns them streams
+     * them); the stride's kinetics take them as measured and agree with
+     * `gait invdyn` on the file with the same body, per joint and leg
+     * within 3 % (estimated: the hip's 30 % lower) */
+    if (real) {
+        char mot[IT_PATH_MAX];
+        snprintf(mot, sizeof mot, "%s/opensim/subject01_walk_grf.mot", data);
+        static char km[2048], inv[1 << 16], ierr[4096];
+        const char *bm[] = { "--height", "1.8", "--body-mass", "72.6", "--forces", mot, NULL };
+        live_kinetics(&e, dir, "plates-0", full, bm, km, sizeof km);
+        const char *iv[] = { e.gait, "invdyn", full, "--forces", mot, "--table", "dempster",
+                             "--height", "1.8", "--body-mass", "72.6", "--json", NULL };
+        int irc = it_run(iv, 30, inv, sizeof inv, ierr, sizeof ierr);
+        double meas = NAN;
+        const char *mp = strstr(km, "\"measured\":");
+        if (mp)
+            sscanf(mp, "\"measured\":%lf", &meas);
+        if (irc != 0 || !(meas > 0.8))
+            it_fail("plates live: invdyn exit %d, measured share %g: %s", irc, meas, km);
+        static const char *const jn[3] = { "hip", "knee", "ankle" };
+        for (int j = 0; j < 3 && irc == 0; j++) {
+            char key[32];
+            snprintf(key, sizeof key, "\"j2_%s\":[", jn[j]);
+            const char *kp = strstr(km, key);
+            double live[2] = { NAN, NAN };
+            if (kp)
+                sscanf(kp + strlen(key), "%lf,%lf", &live[0], &live[1]);
+            for (int sd = 0; sd < 2; sd++) {
+                snprintf(key, sizeof key, "\"%s_%c\":{", jn[j], sd ? 'r' : 'l');
+                const char *q = strstr(inv, key), *j2 = q ? strstr(q, "\"J2\":") : NULL;
+                double off = j2 ? strtod(j2 + 5, NULL) / 72.6 : NAN;
+                it_log("plates live %s %c: J2 %.4f N m s/kg, gait invdyn %.4f", jn[j],
+                       sd ? 'r' : 'l', live[sd], off);
+                if (!(fabs(live[sd] - off) <= 0.03 * off))
+                    it_fail("plates live: %s %c J2 %.4f against gait invdyn's %.4f", jn[j],
+                            sd ? 'r' : 'l', live[sd], off);
+            }
+        }
+    }
+
     /* the same lower-body walk live: gait replay sends its pelvis axis as
      * JOINT_PELVIS_UP and no neck, and gaitd's stride results score the
      * pelvic tilt */

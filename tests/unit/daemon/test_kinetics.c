@@ -9,7 +9,9 @@
  *     hand (the table, that shank put in);
  *   - a 9-link foot and toes merged into the 7-link foot: mass, centre of
  *     mass and inertia by the parallel axis theorem, worked out here;
- *   - a stride without the neck: every figure NaN and an error. */
+ *   - a stride without the neck: every figure NaN and an error;
+ *   - the forces of the recent frames found at a stride's samples and
+ *     projected into its frame, the overwritten ones not. */
 #include <math.h>
 #include <setjmp.h>
 #include <stdarg.h>
@@ -176,11 +178,61 @@ static void test_foot_and_toes(void **state)
     gait_kin_result_free(k);
 }
 
+/* The worker's history of a stream's forces: a stride's samples take the
+ * frame nearest in time (within half a frame), projected into the
+ * stride's frame (M0 = x Fy - y Fx); frames overwritten by newer ones are
+ * not found (NaN). */
+static void test_force_history(void **state)
+{
+    (void)state;
+    gait_kin_result *k = walk();
+    const gait_stride *st = gait_kin_result_stride(k, 2);
+    gd_force_hist h;
+    memset(&h, 0, sizeof h);
+    /* 100 Hz, the stride's frames exactly and 3 s of room */
+    assert_int_equal(gd_force_hist_reserve(&h, 100.0, 3.0), GAIT_OK);
+    for (size_t f = 0; f < 400; f++) {
+        double t = st->start_time_s - 1.0 + (double)f * 0.01, v[GD_FOOT_VALUES];
+        for (int q = 0; q < GD_FOOT_VALUES; q++)
+            v[q] = NAN;
+        /* the left foot only: 700 N up, 50 N along the heading, its centre
+         * of pressure 0.3 m along the heading and on the floor */
+        for (int c = 0; c < 3; c++) {
+            v[c] = 700.0 * st->up[c] + 50.0 * st->heading[c];
+            v[3 + c] = 0.3 * st->heading[c] + st->floor_y * st->up[c];
+        }
+        v[6] = 0.0;
+        gd_force_hist_push(&h, t, v);
+    }
+    static double grf[GAIT_STRIDE_MAX_RAW * 2 * 3];
+    size_t got = gd_force_hist_stride(&h, st, grf);
+    assert_int_equal(got, st->n_raw);
+    for (size_t i = 0; i < st->n_raw; i++) {
+        const double *g = &grf[i * 6];
+        assert_true(fabs(g[0] - 50.0) < 1e-9 && fabs(g[1] - 700.0) < 1e-9);
+        assert_true(fabs(g[2] - 0.3 * 700.0) < 1e-9); /* x Fy - y Fx, y = 0 */
+        assert_true(isnan(grf[i * 6 + 3])); /* the right foot: none */
+    }
+    /* 2 s more: the stride's frames are overwritten (3 s of room) */
+    for (size_t f = 400; f < 700; f++) {
+        double v[GD_FOOT_VALUES];
+        for (int q = 0; q < GD_FOOT_VALUES; q++)
+            v[q] = 1.0;
+        gd_force_hist_push(&h, st->start_time_s - 1.0 + (double)f * 0.01, v);
+    }
+    assert_int_equal(gd_force_hist_stride(&h, st, grf), 0);
+    assert_true(isnan(grf[0]));
+    gd_force_hist_free(&h);
+    gd_force_hist_free(&h);
+    gait_kin_result_free(k);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_mass_invariance_and_prosthesis),
         cmocka_unit_test(test_foot_and_toes),
+        cmocka_unit_test(test_force_history),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
