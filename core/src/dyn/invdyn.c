@@ -340,32 +340,50 @@ static int leg_present(const gait_dyn_motion *m, int s)
 /* Resample plate p of t to the motion's frames in the sagittal plane: mean
  * force and mean moment about the sagittal origin over each frame interval
  * (which is the moment-weighted mean centre of pressure). */
+/* The plate samples [*k0, *k1) of the frame interval around time tf
+ * (frame period dt): the samples a frame's mean takes. */
+static void frame_samples(const gait_trial *t, double tf, double dt, long *k0, long *k1)
+{
+    double pr = gait_trial_plate_rate(t), t0 = gait_trial_start_time(t);
+    double lo = (tf - 0.5 * dt - t0) * pr, hi = (tf + 0.5 * dt - t0) * pr;
+    *k0 = (long)ceil(lo);
+    *k1 = (long)ceil(hi);
+    if (*k1 <= *k0)
+        *k1 = *k0 + 1;
+}
+
+/* Sample k of a plate, or NULL outside the recording or without a centre
+ * of pressure (below the plate's own threshold). */
+static const gait_force_sample *plate_sample(const gait_force_sample *fs, size_t ns, long k)
+{
+    if (k < 0 || (size_t)k >= ns)
+        return NULL;
+    const gait_force_sample *q = &fs[k];
+    if (!isfinite(q->force[0]) || !isfinite(q->force[1]) || !isfinite(q->force[2]) ||
+        !isfinite(q->cop[0]) || !isfinite(q->cop[1]) || !isfinite(q->cop[2]))
+        return NULL;
+    return q;
+}
+
 static void resample_plate(const gait_trial *t, size_t p, const gait_dyn_motion *m,
                            const gait_dyn_plane *pl, double *out)
 {
     const gait_force_sample *fs = gait_trial_plate_const(t, p);
     size_t ns = gait_trial_plate_samples(t);
-    double pr = gait_trial_plate_rate(t), t0 = gait_trial_start_time(t);
     double dt = 1.0 / m->rate_hz;
     double lat[3] = { pl->forward[1] * pl->up[2] - pl->forward[2] * pl->up[1],
                       pl->forward[2] * pl->up[0] - pl->forward[0] * pl->up[2],
                       pl->forward[0] * pl->up[1] - pl->forward[1] * pl->up[0] };
     for (size_t f = 0; f < m->n_frames; f++) {
-        double tf = m->start_time_s + (double)f * dt;
-        double lo = (tf - 0.5 * dt - t0) * pr, hi = (tf + 0.5 * dt - t0) * pr;
-        long k0 = (long)ceil(lo), k1 = (long)ceil(hi);
-        if (k1 <= k0)
-            k1 = k0 + 1;
+        long k0, k1;
+        frame_samples(t, m->start_time_s + (double)f * dt, dt, &k0, &k1);
         double sfx = 0.0, sfy = 0.0, sm = 0.0, sw = 0.0, scx = 0.0;
         long cnt = 0;
         for (long k = k0; k < k1; k++) {
             cnt++;
-            if (k < 0 || (size_t)k >= ns)
+            const gait_force_sample *q = plate_sample(fs, ns, k);
+            if (!q)
                 continue;
-            const gait_force_sample *q = &fs[k];
-            if (!isfinite(q->force[0]) || !isfinite(q->force[1]) || !isfinite(q->force[2]) ||
-                !isfinite(q->cop[0]) || !isfinite(q->cop[1]) || !isfinite(q->cop[2]))
-                continue; /* no centre of pressure: below the plate's own threshold */
             double F[3] = { q->force[0], q->force[1], q->force[2] };
             double r[3];
             for (int i = 0; i < 3; i++)
@@ -1289,18 +1307,15 @@ int gait_dyn_foot_forces(const gait_trial *t, const gait_dyn_plane *plane,
         return gait_error_set(err, GAIT_EINVAL, "foot forces: result of %zu frames, motion %zu",
                               r->n_frames, m->n_frames);
     const size_t n = m->n_frames, np = gait_trial_n_plates(t), ns = gait_trial_plate_samples(t);
-    const double pr = gait_trial_plate_rate(t), t0 = gait_trial_start_time(t);
+    const double pr = gait_trial_plate_rate(t);
     const double dt = 1.0 / m->rate_hz;
     for (size_t q = 0; q < n * 2 * 7; q++)
         out[q] = NAN;
     if (np == 0 || ns == 0 || !(pr > 0.0))
         return GAIT_OK;
     for (size_t f = 0; f < n; f++) {
-        double tf = m->start_time_s + (double)f * dt;
-        double lo = (tf - 0.5 * dt - t0) * pr, hi = (tf + 0.5 * dt - t0) * pr;
-        long k0 = (long)ceil(lo), k1 = (long)ceil(hi);
-        if (k1 <= k0)
-            k1 = k0 + 1;
+        long k0, k1;
+        frame_samples(t, m->start_time_s + (double)f * dt, dt, &k0, &k1);
         double wsum[2] = { 0.0, 0.0 };
         for (size_t p = 0; p < np; p++) {
             const gait_force_sample *fs = gait_trial_plate_const(t, p);
@@ -1308,11 +1323,8 @@ int gait_dyn_foot_forces(const gait_trial *t, const gait_dyn_plane *plane,
             long cnt = 0;
             for (long k = k0; k < k1; k++) {
                 cnt++;
-                if (k < 0 || (size_t)k >= ns)
-                    continue;
-                const gait_force_sample *q = &fs[k];
-                if (!isfinite(q->force[0]) || !isfinite(q->force[1]) || !isfinite(q->force[2]) ||
-                    !isfinite(q->cop[0]) || !isfinite(q->cop[1]) || !isfinite(q->cop[2]))
+                const gait_force_sample *q = plate_sample(fs, ns, k);
+                if (!q)
                     continue;
                 double fz = fabs(q->force[0] * plane->up[0] + q->force[1] * plane->up[1] +
                                  q->force[2] * plane->up[2]);
