@@ -104,6 +104,16 @@ static int coord_col(const char *s, size_t l, size_t *name_len)
     return a == 'x' ? 0 : a == 'y' ? 1 : a == 'z' ? 2 : -1;
 }
 
+/* force_l, cop_l, force_r, cop_r: side * 6 + kind * 3, or -1 */
+static int force_of(const char *s, size_t l)
+{
+    static const char *const names[4] = { "force_l", "cop_l", "force_r", "cop_r" };
+    for (int k = 0; k < 4; k++)
+        if (eq(s, l, names[k]))
+            return (k / 2) * 6 + (k % 2) * 3;
+    return -1;
+}
+
 static int joint_of(const char *s, size_t l)
 {
     for (int k = 0; k < gait_v1_JOINT_COUNT; k++)
@@ -145,11 +155,13 @@ int gb_header(gb_format *f, const char *line, size_t len, char *msg, size_t cap)
     unsigned char seen[GB_ITEMS_MAX]; /* axes named, bit per axis */
     memset(seen, 0, sizeof seen);
     int frame_col = -1;
+    unsigned char fseen[2] = { 0, 0 }; /* force columns named, bit per value */
     for (int c = 0; c < n; c++) {
         const char *s = line + b[c];
         size_t l = e[c] - b[c];
         f->item[c] = -1;
         f->axis[c] = -1;
+        f->fvalue[c] = -1;
         if (eq(s, l, "time") || eq(s, l, "t") || eq(s, l, "time_s")) {
             if (f->time_col >= 0)
                 return fail(msg, cap, "header: column %d '%.*s': a second time column", c + 1,
@@ -165,6 +177,16 @@ int gb_header(gb_format *f, const char *line, size_t len, char *msg, size_t cap)
         }
         size_t nl = 0;
         int ax = coord_col(s, l, &nl), j = -1;
+        int fo = ax >= 0 ? force_of(s, nl) : -1;
+        if (fo >= 0) {
+            int v = fo + ax, side = v / 6;
+            if (fseen[side] & (1u << (v % 6)))
+                return fail(msg, cap, "header: column %d '%.*s' repeats a column", c + 1, (int)l,
+                            s);
+            fseen[side] |= (unsigned char)(1u << (v % 6));
+            f->fvalue[c] = (signed char)v;
+            continue;
+        }
         if (ax >= 0 && !f->markers)
             j = joint_of(s, nl);
         else if (ax >= 0 && nl > 0) {
@@ -208,6 +230,14 @@ int gb_header(gb_format *f, const char *line, size_t len, char *msg, size_t cap)
     }
     if (!f->markers ? !f->joint_mask : !f->n_items)
         return fail(msg, cap, "header: no joint or marker column (NAME.x, NAME.y, NAME.z)");
+    for (int side = 0; side < 2; side++) {
+        if (fseen[side] == 0x3f)
+            f->force_sides |= 1u << side;
+        else if (fseen[side])
+            return fail(msg, cap, "header: the %s foot's force lacks a column (force_%c.x|y|z "
+                                  "and cop_%c.x|y|z together)",
+                        side ? "right" : "left", side ? 'r' : 'l', side ? 'r' : 'l');
+    }
     f->n_cols = n;
     return 0;
 }
@@ -225,10 +255,13 @@ int gb_row_parse(const gb_format *f, const char *line, size_t len, gb_row *r, ch
                     n > GB_COLS_MAX ? GB_COLS_MAX : n, f->n_cols);
     r->t = NAN;
     r->valid_mask = 0;
+    r->force_mask = 0;
     for (int j = 0; j < f->n_items; j++)
         r->xyz[j][0] = r->xyz[j][1] = r->xyz[j][2] = NAN;
+    for (int q = 0; q < 12; q++)
+        r->force[q / 6][q % 6] = NAN;
     for (int c = 0; c < n; c++) {
-        if (f->item[c] < 0 && c != f->time_col)
+        if (f->item[c] < 0 && c != f->time_col && f->fvalue[c] < 0)
             continue; /* the frame column */
         const char *s = line + b[c];
         size_t l = e[c] - b[c];
@@ -242,7 +275,10 @@ int gb_row_parse(const gb_format *f, const char *line, size_t len, gb_row *r, ch
             v = strtod(buf, &end);
             if (end != buf + l || !isfinite(v)) {
                 char col[GB_LABEL_MAX + 8] = "time";
-                if (c != f->time_col)
+                if (f->fvalue[c] >= 0)
+                    snprintf(col, sizeof col, "%s_%c.%c", f->fvalue[c] % 6 < 3 ? "force" : "cop",
+                             f->fvalue[c] < 6 ? 'l' : 'r', "xyz"[f->fvalue[c] % 3]);
+                else if (c != f->time_col)
                     snprintf(col, sizeof col, "%s.%c",
                              f->markers ? f->label[f->item[c]]
                                         : gait_proto_joint_name((gait_v1_Joint)f->item[c]),
@@ -254,6 +290,10 @@ int gb_row_parse(const gb_format *f, const char *line, size_t len, gb_row *r, ch
             if (!isfinite(v))
                 return fail(msg, cap, "field %d: no time", c + 1);
             r->t = v;
+        } else if (f->fvalue[c] >= 0) {
+            /* newtons as given; the centre of pressure in the positions' unit */
+            int q = f->fvalue[c];
+            r->force[q / 6][q % 6] = q % 6 < 3 ? v : v * f->scale;
         } else {
             r->xyz[f->item[c]][f->axis[c]] = v * f->scale;
         }
@@ -262,5 +302,12 @@ int gb_row_parse(const gb_format *f, const char *line, size_t len, gb_row *r, ch
         if ((f->joint_mask & (1u << j)) && isfinite(r->xyz[j][0]) && isfinite(r->xyz[j][1]) &&
             isfinite(r->xyz[j][2]))
             r->valid_mask |= 1u << j;
+    for (int side = 0; side < 2; side++) {
+        int ok = (f->force_sides >> side) & 1u;
+        for (int q = 0; ok && q < 6; q++)
+            ok = isfinite(r->force[side][q]);
+        if (ok)
+            r->force_mask |= 1u << side;
+    }
     return 0;
 }

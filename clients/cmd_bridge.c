@@ -86,7 +86,11 @@ static void bridge_help(FILE *f)
             "3 when no gaitd matched within the timeout.\n",
             QRT_VERSION, QRT_PORT);
     fputs("The walker's body (gaitd's signature and its strides' kinetics; height and mass\n"
-          "from --subject-file when not given):\n" GR_BODY_USAGE, f);
+          "from --subject-file when not given):\n" GR_BODY_USAGE
+          "Force plates, assigned to the feet by the capture system: columns force_l.x|y|z\n"
+          "(N, on the foot) and cop_l.x|y|z (the centre of pressure, in --units), the same\n"
+          "with _r; an empty field: no force on that foot. gaitd's kinetics take them as\n"
+          "measured (StreamInfo.has_forces).\n", f);
     gc_common_help(f);
 }
 
@@ -145,6 +149,8 @@ typedef struct bridge_stream {
     double rate, speed, max_rate;
     int pace, up;
     gr_body body;              /* --height, --body-mass, --prosthesis */
+    gait_v1_FootForce fbuf[gait_v1_FOOT_COUNT]; /* the frame's forces per foot */
+    double *held_f;            /* [held_cap][14] the held frames' forces (columns with them) */
     gait_v1_Frame fr;
     gait_v1_JointPosition jbuf[gait_v1_JOINT_COUNT];
     double last[gait_v1_JOINT_COUNT * 3];
@@ -254,11 +260,14 @@ static int bridge_joints(bridge_stream *b, bridge_kin *k, int quiet)
             size_t cap = (size_t)ceil(BRIDGE_SELF_TRIES * k->self_s * b->rate) + 8;
             double *h = realloc(b->held, cap * (size_t)b->n_used * 3 * sizeof *h);
             double *ht = h ? realloc(b->held_t, cap * sizeof *ht) : NULL;
+            double *hf = ht && fmt->force_sides ? realloc(b->held_f, cap * 14 * sizeof *hf) : NULL;
             if (h)
                 b->held = h;
             if (ht)
                 b->held_t = ht;
-            if (!h || !ht) {
+            if (hf)
+                b->held_f = hf;
+            if (!h || !ht || (fmt->force_sides && !hf)) {
                 fprintf(stderr, "gait %s: %s: no memory to hold %zu frames for the calibration\n",
                         cmd, name, cap);
                 return GAIT_EXIT_FAIL;
@@ -330,6 +339,7 @@ static int bridge_begin(bridge_stream *b, const char *source, const char *subjec
     gr_stream_info(&si, b->id, source, base ? base + 1 : b->name, b->rate, b->up, b->joint_mask,
                    subject);
     gr_body_apply(&b->body, &si);
+    si.has_forces = b->fmt && b->fmt->force_sides != 0;
     dds_return_t wr = gait_proto_write(b->wi, &gait_v1_StreamInfo_desc, &si);
     if (wr < 0) {
         fprintf(stderr, "gait %s: StreamInfo of %s refused: %s\n", b->cmd, b->id,
@@ -357,8 +367,10 @@ static int bridge_begin(bridge_stream *b, const char *source, const char *subjec
 }
 
 /* A frame out: its joints (from the used markers' xyz, or the row's
- * joints) at time t, published (or a write error counted). */
-static void bridge_emit(bridge_stream *b, double t, const double *xyz)
+ * joints) at time t and its forces per foot (fv: [side][7] force N,
+ * centre of pressure m, free moment; NaN none; or NULL), published (or a
+ * write error counted). */
+static void bridge_emit(bridge_stream *b, double t, const double *xyz, const double *fv)
 {
     b->fr.seq = b->seq++;
     b->fr.capture_time_ns = b->t0_ns + (int64_t)llround((t - b->t_first) * 1e9);
@@ -378,6 +390,23 @@ static void bridge_emit(bridge_stream *b, double t, const double *xyz)
         xyz = &wire[0][0];
     }
     gr_fill_joints(&b->fr, b->jbuf, b->last, b->joint_mask, xyz);
+    uint32_t nf = 0;
+    for (int sd = 0; fv && sd < 2; sd++) {
+        const double *v = fv + sd * 7;
+        if (!isfinite(v[0]))
+            continue;
+        gait_v1_FootForce *o = &b->fbuf[nf++];
+        o->side = sd ? gait_v1_SIDE_RIGHT : gait_v1_SIDE_LEFT;
+        for (int k = 0; k < 3; k++) {
+            o->force[k] = v[k];
+            o->cop[k] = v[3 + k];
+        }
+        o->free_moment = 0.0;
+    }
+    b->fr.forces._buffer = b->fbuf;
+    b->fr.forces._length = nf;
+    b->fr.forces._maximum = gait_v1_FOOT_COUNT;
+    b->fr.forces._release = false;
     if (dds_write(b->wf, &b->fr) < 0)
         b->werr++;
     else
@@ -388,7 +417,7 @@ static void bridge_emit(bridge_stream *b, double t, const double *xyz)
 static void bridge_emit_held(bridge_stream *b)
 {
     size_t i = b->held_head, m = 3 * (size_t)b->n_used;
-    bridge_emit(b, b->held_t[i], b->held + i * m);
+    bridge_emit(b, b->held_t[i], b->held + i * m, b->held_f ? b->held_f + i * 14 : NULL);
     b->held_head = (i + 1) % b->held_cap;
     b->held_n--;
 }
@@ -482,13 +511,25 @@ static int bridge_frame(bridge_stream *b, const gb_row *row, char *msg, size_t c
             memcpy(sub[k], row->xyz[b->used[k]], sizeof sub[k]);
         xyz = &sub[0][0];
     }
+    /* the row's forces per foot: [side][7] (the free moment not sent: 0) */
+    double fv[14];
+    const double *fvp = NULL;
+    if (b->fmt->force_sides) {
+        for (int sd = 0; sd < 2; sd++)
+            for (int k = 0; k < 7; k++)
+                fv[sd * 7 + k] = (row->force_mask >> sd) & 1u ? (k < 6 ? row->force[sd][k] : 0.0)
+                                                                : NAN;
+        fvp = fv;
+    }
     if (!b->holding && !b->held_n) {
-        bridge_emit(b, t, xyz);
+        bridge_emit(b, t, xyz, fvp);
         return 0;
     }
     /* held: behind the calibration, or behind the frames still held */
     size_t m = 3 * (size_t)b->n_used, at = (b->held_head + b->held_n) % b->held_cap;
     memcpy(b->held + at * m, xyz, m * sizeof *xyz);
+    if (b->held_f)
+        memcpy(b->held_f + at * 14, fv, sizeof fv);
     b->held_t[at] = t;
     b->held_n++;
     if (b->holding && bridge_self_calibrate(b, 0) != 0)
@@ -1090,6 +1131,7 @@ done:
     gait_kin_markers_cleanup(b.km);
     free(b.held);
     free(b.held_t);
+    free(b.held_f);
     gait_trial_free(k.calib);
     free(line);
     if (in && in != stdin)

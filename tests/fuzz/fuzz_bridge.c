@@ -1,7 +1,8 @@
 /* Fuzz target: the text stream of `gait bridge` (clients/bridgein.c), as
  * the command reads it: lines, the first one not skipped the header, the
- * rest rows; a header of joints or of labelled markers, every value of a
- * parsed row finite or NaN, its valid joints within the header's. */
+ * rest rows; a header of joints or of labelled markers (with force
+ * columns or not), every value of a parsed row finite or NaN, its valid
+ * joints and feet within the header's. */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -18,7 +19,10 @@ const char fuzz_seed[] =
     "0.00,0.1,0.9,0.2,0.1,0.5,0.2,0.3,0.1,0.2\n"
     "0.01,0.1,0.9,,nan,0.5,-,0.3,0.1,0.2\n"
     "0.02;1;2\n"
-    "0.03,1e308,1e-308,-0,0x1p3,1,2,3,4,5\n";
+    "0.03,1e308,1e-308,-0,0x1p3,1,2,3,4,5\n"
+    "time,hip_l.x,hip_l.y,hip_l.z,force_l.x,force_l.y,force_l.z,cop_l.x,cop_l.y,cop_l.z\n"
+    "0.04,0.1,0.9,0.2,10,700,-5,250,0,40\n"
+    "0.05,0.1,0.9,0.2,,,,,,\n";
 const size_t fuzz_seed_len = sizeof fuzz_seed - 1;
 /* a marker header, as `gait inspect --csv` writes one */
 unsigned char *fuzz_extra_seed(size_t *len)
@@ -68,6 +72,12 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             abort();
         if (f.markers && r.valid_mask)
             abort();
+        if (r.force_mask & ~f.force_sides)
+            abort();
+        for (int sd = 0; sd < 2; sd++)
+            for (int q = 0; q < 6; q++)
+                if (isinf(r.force[sd][q]) || (((r.force_mask >> sd) & 1u) && !isfinite(r.force[sd][q])))
+                    abort();
         for (int j = 0; j < f.n_items; j++)
             for (int a = 0; a < 3; a++)
                 if (isinf(r.xyz[j][a]))

@@ -7,6 +7,7 @@
 #include <string.h>
 #include <sys/stat.h>
 
+#include "gait/io.h"
 #include "ithelp.h"
 
 #define N_SUBJ 3
@@ -28,8 +29,18 @@ static int count_lines(const char *s)
 /* The kinetics of the first result of a replay of file as stream id with
  * the body options given (NULL-terminated) into k (the JSON object, "" when
  * none came). */
+static void live_kinetics_cmd(it_env *e, const char *cmd, const char *dir, const char *id,
+                              const char *file, const char *const *body, char *k, size_t cap);
+
 static void live_kinetics(it_env *e, const char *dir, const char *id, const char *file,
                           const char *const *body, char *k, size_t cap)
+{
+    live_kinetics_cmd(e, "replay", dir, id, file, body, k, cap);
+}
+
+/* the same with gait bridge (cmd "bridge": body holds its --rate, --up) */
+static void live_kinetics_cmd(it_env *e, const char *cmd, const char *dir, const char *id,
+                              const char *file, const char *const *body, char *k, size_t cap)
 {
     char dom[16], logp[IT_PATH_MAX + 32], wlog[IT_PATH_MAX + 32];
     snprintf(dom, sizeof dom, "%d", e->domain);
@@ -39,9 +50,10 @@ static void live_kinetics(it_env *e, const char *dir, const char *id, const char
                          "--stream", id, "--timeout", "20", NULL };
     pid_t wp = it_spawn(wv, wlog);
     it_sleep(1.0);
-    const char *rv[24] = { e->gait, "replay", "--domain", dom, "--stream-id", id, "--rate", "4",
-                           "--timeout", "20" };
-    size_t n = 10;
+    int replay = !strcmp(cmd, "replay");
+    const char *rv[24] = { e->gait, cmd, "--domain", dom, "--stream-id", id, "--timeout", "20",
+                           replay ? "--rate" : NULL, "4" };
+    size_t n = replay ? 10 : 8;
     for (size_t i = 0; body[i] && n < 22; i++)
         rv[n++] = body[i];
     rv[n++] = file;
@@ -59,9 +71,9 @@ static void live_kinetics(it_env *e, const char *dir, const char *id, const char
     }
     if (f)
         fclose(f);
-    it_log("%s: replay exit %d, watch exit %d: %.300s", id, rrc, wrc, k);
+    it_log("%s: %s exit %d, watch exit %d: %.300s", id, cmd, rrc, wrc, k);
     if (rrc != 0 || wrc != 0 || !k[0])
-        it_fail("%s: no result with kinetics (replay exit %d, watch exit %d)", id, rrc, wrc);
+        it_fail("%s: no result with kinetics (%s exit %d, watch exit %d)", id, cmd, rrc, wrc);
 }
 
 int main(int argc, char **argv)
@@ -310,6 +322,84 @@ int main(int argc, char **argv)
                             sd ? 'r' : 'l', live[sd], off);
             }
         }
+    }
+
+    /* the same walk as gait bridge's text, its plates per foot as force
+     * columns (force_l.x ... cop_r.z, as a capture script prints them):
+     * the same kinetics as the replay's, to the text's digits */
+    if (real) {
+        char mot[IT_PATH_MAX], txt[IT_PATH_MAX + 16];
+        snprintf(mot, sizeof mot, "%s/opensim/subject01_walk_grf.mot", data);
+        snprintf(txt, sizeof txt, "%s/plates.txt", dir);
+        gait_trial *t = NULL;
+        gait_error ge;
+        gc_frames fr;
+        memset(&fr, 0, sizeof fr);
+        if (gait_trial_read(full, &t, &ge) || gait_trial_attach_grf(t, mot, &ge) ||
+            gc_frames_from_trial(t, NULL, &fr, "it", full) ||
+            gc_frames_foot_forces(t, NULL, &fr, "it", full) || !fr.foot)
+            it_fail("subject01 with its plates per foot: %s", ge.msg);
+        gait_trial_free(t);
+        FILE *o = fopen(txt, "w");
+        if (!o || !fr.foot)
+            it_fail("write %s", txt);
+        fprintf(o, "time");
+        for (int j = 0; j < gait_v1_JOINT_COUNT; j++)
+            if (fr.joint_mask & (1u << j))
+                for (int a = 0; a < 3; a++)
+                    fprintf(o, ",%s.%c", gait_proto_joint_name((gait_v1_Joint)j), "xyz"[a]);
+        fprintf(o, ",force_l.x,force_l.y,force_l.z,cop_l.x,cop_l.y,cop_l.z,force_r.x,force_r.y,"
+                   "force_r.z,cop_r.x,cop_r.y,cop_r.z\n");
+        for (size_t i = 0; o && fr.foot && i < fr.n_frames; i++) {
+            fprintf(o, "%.9f", (double)i / fr.rate_hz);
+            for (int j = 0; j < gait_v1_JOINT_COUNT; j++)
+                if (fr.joint_mask & (1u << j))
+                    for (int a = 0; a < 3; a++) {
+                        double v = fr.xyz[(i * gait_v1_JOINT_COUNT + (size_t)j) * 3 + (size_t)a];
+                        if (isfinite(v))
+                            fprintf(o, ",%.9f", v);
+                        else
+                            fprintf(o, ",");
+                    }
+            for (int sd = 0; sd < 2; sd++)
+                for (int q = 0; q < 6; q++) {
+                    double v = fr.foot[(i * 2 + (size_t)sd) * 7 + (size_t)q];
+                    if (isfinite(fr.foot[(i * 2 + (size_t)sd) * 7]) && isfinite(v))
+                        fprintf(o, ",%.9f", v);
+                    else
+                        fprintf(o, ",");
+                }
+            fputc('\n', o);
+        }
+        if (o)
+            fclose(o);
+        char rate[32];
+        snprintf(rate, sizeof rate, "%g", fr.rate_hz);
+        const char *up = fr.up_axis == gait_v1_AXIS_Y_POS ? "+y" : "+z";
+        gc_frames_free(&fr);
+        static char kb[2048], kr[2048];
+        const char *bb[] = { "--rate", rate, "--up", up, "--height", "1.8", "--body-mass", "72.6",
+                             NULL };
+        live_kinetics_cmd(&e, "bridge", dir, "plates-b", txt, bb, kb, sizeof kb);
+        const char *br[] = { "--height", "1.8", "--body-mass", "72.6", "--forces", mot, NULL };
+        live_kinetics(&e, dir, "plates-1", full, br, kr, sizeof kr);
+        double mb = NAN, mr = NAN, hb = NAN, hr = NAN;
+        const char *q = strstr(kb, "\"measured\":");
+        if (q)
+            sscanf(q, "\"measured\":%lf", &mb);
+        q = strstr(kr, "\"measured\":");
+        if (q)
+            sscanf(q, "\"measured\":%lf", &mr);
+        q = strstr(kb, "\"j2_hip\":[");
+        if (q)
+            sscanf(q, "\"j2_hip\":[%lf", &hb);
+        q = strstr(kr, "\"j2_hip\":[");
+        if (q)
+            sscanf(q, "\"j2_hip\":[%lf", &hr);
+        it_log("bridge text with force columns: measured %.3f, hip J2 %.4f; replay %.3f, %.4f",
+               mb, hb, mr, hr);
+        if (!(mb > 0.8) || !(fabs(mb - mr) < 0.02) || !(fabs(hb - hr) <= 0.005 * hr))
+            it_fail("bridge with force columns: %s against the replay's %s", kb, kr);
     }
 
     /* the same lower-body walk live: gait replay sends its pelvis axis as

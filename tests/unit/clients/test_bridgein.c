@@ -178,6 +178,44 @@ static void test_markers(void **state)
     assert_non_null(strstr(msg, "more than"));
 }
 
+/* The ground reaction per foot beside joints or markers: force_l|r.x|y|z
+ * (N) and cop_l|r.x|y|z (the positions' unit); a side whole or refused;
+ * a missing value: no force on that foot in that frame. */
+static void test_forces(void **state)
+{
+    (void)state;
+    static gb_format f;
+    static gb_row r;
+    char msg[256];
+    const char *h = "time,hip_l.x,hip_l.y,hip_l.z,force_l.x,force_l.y,force_l.z,cop_l.x,cop_l.y,"
+                    "cop_l.z";
+    assert_int_equal(header(&f, h, msg), 0);
+    assert_int_equal(f.force_sides, 1u);
+    assert_int_equal(f.joint_mask, 1u << gait_v1_JOINT_HIP_L);
+    f.scale = 1e-3; /* millimetres */
+    const char *row = "0.01,100,900,50,12.5,700,-3,250,0,40";
+    assert_int_equal(gb_row_parse(&f, row, strlen(row), &r, msg, 256), 0);
+    assert_int_equal(r.force_mask, 1u);
+    assert_true(r.force[0][1] == 700.0 && r.force[0][0] == 12.5); /* newtons, not scaled */
+    assert_true(fabs(r.force[0][3] - 0.25) < 1e-12 && fabs(r.force[0][5] - 0.04) < 1e-12);
+    assert_true(fabs(r.xyz[gait_v1_JOINT_HIP_L][1] - 0.9) < 1e-12);
+    const char *off = "0.02,100,900,50,,,,,,";
+    assert_int_equal(gb_row_parse(&f, off, strlen(off), &r, msg, 256), 0);
+    assert_int_equal(r.force_mask, 0u);
+    const char *bad = "0.03,100,900,50,12,x,3,250,0,40";
+    assert_int_equal(gb_row_parse(&f, bad, strlen(bad), &r, msg, 256), -1);
+    assert_non_null(strstr(msg, "force_l.y"));
+    /* a side without its centre of pressure; a repeated column */
+    assert_int_equal(header(&f, "hip_l.x,hip_l.y,hip_l.z,force_r.x,force_r.y,force_r.z", msg), -1);
+    assert_non_null(strstr(msg, "right foot"));
+    assert_int_equal(header(&f, "hip_l.x,hip_l.y,hip_l.z,cop_l.x,cop_l.x", msg), -1);
+    assert_non_null(strstr(msg, "repeats"));
+    /* beside markers */
+    assert_int_equal(header(&f, "LASI.x,LASI.y,LASI.z,force_r.x,force_r.y,force_r.z,cop_r.x,"
+                                "cop_r.y,cop_r.z", msg), 0);
+    assert_true(f.markers && f.n_items == 1 && f.force_sides == 2u);
+}
+
 static void test_skip(void **state)
 {
     (void)state;
@@ -195,6 +233,7 @@ int main(void)
         cmocka_unit_test(test_rows),
         cmocka_unit_test(test_markers),
         cmocka_unit_test(test_skip),
+        cmocka_unit_test(test_forces),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
