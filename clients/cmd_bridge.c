@@ -390,23 +390,7 @@ static void bridge_emit(bridge_stream *b, double t, const double *xyz, const dou
         xyz = &wire[0][0];
     }
     gr_fill_joints(&b->fr, b->jbuf, b->last, b->joint_mask, xyz);
-    uint32_t nf = 0;
-    for (int sd = 0; fv && sd < 2; sd++) {
-        const double *v = fv + sd * 7;
-        if (!isfinite(v[0]))
-            continue;
-        gait_v1_FootForce *o = &b->fbuf[nf++];
-        o->side = sd ? gait_v1_SIDE_RIGHT : gait_v1_SIDE_LEFT;
-        for (int k = 0; k < 3; k++) {
-            o->force[k] = v[k];
-            o->cop[k] = v[3 + k];
-        }
-        o->free_moment = 0.0;
-    }
-    b->fr.forces._buffer = b->fbuf;
-    b->fr.forces._length = nf;
-    b->fr.forces._maximum = gait_v1_FOOT_COUNT;
-    b->fr.forces._release = false;
+    gr_fill_forces(&b->fr, b->fbuf, fv);
     if (dds_write(b->wf, &b->fr) < 0)
         b->werr++;
     else
