@@ -665,9 +665,10 @@ static void answer_bind(stride_answer *a)
     a->r.deviations._buffer = a->dev;
 }
 
-/* The stride's kinetics: its own inverse dynamics, forces estimated, per
- * kilogram, with the stream's body (kinetics.c); NaN where the stride does
- * not tell, counted. */
+/* The stride's kinetics: its own inverse dynamics with the forces the
+ * stream measured (grf, or NULL) and the rest estimated, per kilogram,
+ * with the stream's body (kinetics.c); NaN where the stride does not
+ * tell, counted. */
 static void stride_kinetics(gd_daemon *d, gd_worker *w, const gd_body_hints *h,
                             const gait_stride *st, const double *grf, gait_v1_StrideKinetics *k)
 {
@@ -1113,6 +1114,8 @@ static void stream_task(void *arg)
         gait_kin_stream *k = NULL;
         gait_kin_stream_free(s->kin);
         s->kin = NULL;
+        /* the stream's clock starts again: so do its forces */
+        s->fh.n = s->fh.head = 0;
         if (make_kin(d, s, &k) == 0)
             s->kin = k;
         s->reconfigure = 0;
