@@ -150,7 +150,7 @@ typedef struct bridge_stream {
     int pace, up;
     gr_body body;              /* --height, --body-mass, --prosthesis */
     gait_v1_FootForce fbuf[gait_v1_FOOT_COUNT]; /* the frame's forces per foot */
-    double *held_f;            /* [held_cap][14] the held frames' forces (columns with them) */
+    double *held_f;            /* [held_cap][2][GAIT_DYN_FOOT_VALUES] the held frames' forces */
     gait_v1_Frame fr;
     gait_v1_JointPosition jbuf[gait_v1_JOINT_COUNT];
     double last[gait_v1_JOINT_COUNT * 3];
@@ -260,7 +260,8 @@ static int bridge_joints(bridge_stream *b, bridge_kin *k, int quiet)
             size_t cap = (size_t)ceil(BRIDGE_SELF_TRIES * k->self_s * b->rate) + 8;
             double *h = realloc(b->held, cap * (size_t)b->n_used * 3 * sizeof *h);
             double *ht = h ? realloc(b->held_t, cap * sizeof *ht) : NULL;
-            double *hf = ht && fmt->force_sides ? realloc(b->held_f, cap * 14 * sizeof *hf) : NULL;
+            double *hf = ht && fmt->force_sides ? realloc(b->held_f, cap * 2 * GAIT_DYN_FOOT_VALUES * sizeof *hf)
+                                                  : NULL;
             if (h)
                 b->held = h;
             if (ht)
@@ -367,7 +368,7 @@ static int bridge_begin(bridge_stream *b, const char *source, const char *subjec
 }
 
 /* A frame out: its joints (from the used markers' xyz, or the row's
- * joints) at time t and its forces per foot (fv: [side][7] force N,
+ * joints) at time t and its forces per foot (fv: [side][GAIT_DYN_FOOT_VALUES] force N,
  * centre of pressure m, free moment; NaN none; or NULL), published (or a
  * write error counted). */
 static void bridge_emit(bridge_stream *b, double t, const double *xyz, const double *fv)
@@ -401,7 +402,8 @@ static void bridge_emit(bridge_stream *b, double t, const double *xyz, const dou
 static void bridge_emit_held(bridge_stream *b)
 {
     size_t i = b->held_head, m = 3 * (size_t)b->n_used;
-    bridge_emit(b, b->held_t[i], b->held + i * m, b->held_f ? b->held_f + i * 14 : NULL);
+    bridge_emit(b, b->held_t[i], b->held + i * m,
+                b->held_f ? b->held_f + i * 2 * GAIT_DYN_FOOT_VALUES : NULL);
     b->held_head = (i + 1) % b->held_cap;
     b->held_n--;
 }
@@ -495,14 +497,14 @@ static int bridge_frame(bridge_stream *b, const gb_row *row, char *msg, size_t c
             memcpy(sub[k], row->xyz[b->used[k]], sizeof sub[k]);
         xyz = &sub[0][0];
     }
-    /* the row's forces per foot: [side][7] (the free moment not sent: 0) */
-    double fv[14];
+    /* the row's forces per foot (the free moment not sent: 0) */
+    double fv[2 * GAIT_DYN_FOOT_VALUES];
     const double *fvp = NULL;
     if (b->fmt->force_sides) {
         for (int sd = 0; sd < 2; sd++)
-            for (int k = 0; k < 7; k++)
-                fv[sd * 7 + k] = (row->force_mask >> sd) & 1u ? (k < 6 ? row->force[sd][k] : 0.0)
-                                                                : NAN;
+            for (int k = 0; k < GAIT_DYN_FOOT_VALUES; k++)
+                fv[sd * GAIT_DYN_FOOT_VALUES + k] =
+                    (row->force_mask >> sd) & 1u ? (k < 6 ? row->force[sd][k] : 0.0) : NAN;
         fvp = fv;
     }
     if (!b->holding && !b->held_n) {
@@ -513,7 +515,7 @@ static int bridge_frame(bridge_stream *b, const gb_row *row, char *msg, size_t c
     size_t m = 3 * (size_t)b->n_used, at = (b->held_head + b->held_n) % b->held_cap;
     memcpy(b->held + at * m, xyz, m * sizeof *xyz);
     if (b->held_f)
-        memcpy(b->held_f + at * 14, fv, sizeof fv);
+        memcpy(b->held_f + at * 2 * GAIT_DYN_FOOT_VALUES, fv, sizeof fv);
     b->held_t[at] = t;
     b->held_n++;
     if (b->holding && bridge_self_calibrate(b, 0) != 0)

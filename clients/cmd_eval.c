@@ -379,8 +379,8 @@ static int add_trial(ev_set *set, const gait_trial *t, gait_fit *fit, int subjec
             in.stature_m = stature;
         if (set->dynw) {
             /* the energy group: the stride's inverse dynamics, ground
-             * reaction estimated from whole-body dynamics (no plates on
-             * the live path either), per kilogram */
+             * reaction estimated from whole-body dynamics (gaitd's
+             * estimate for a stream without plates), per kilogram */
             double ev[GAIT_DYN_N_SIG_ENERGY];
             if (isfinite(in.stature_m) &&
                 gait_dyn_stride_energy(set->dynw, st, in.stature_m, ev, NULL, &e2) == 0) {

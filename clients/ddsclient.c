@@ -13,6 +13,7 @@
 #include "gait_proto.h"
 
 #include "commands.h"
+#include "dynsession.h"
 #include "gait/error.h"
 #include "gait/io.h"
 #include "gait/invdyn.h"
@@ -994,63 +995,20 @@ void gc_frames_free(gc_frames *f)
     f->foot = NULL;
 }
 
-int gc_frames_foot_forces(const gait_trial *t, const gait_kin_options *ko, gc_frames *f,
+int gc_frames_foot_forces(gait_trial *t, const gait_kin_options *ko, gc_frames *f,
                           const char *cmd, const char *path)
 {
-    if (gait_trial_n_plates(t) == 0)
-        return 0;
-    gait_kin_options o;
-    if (ko)
-        o = *ko;
-    else
-        gait_kin_options_default(&o);
-    gait_kin_result *k = NULL;
-    gait_dyn_motion m;
-    memset(&m, 0, sizeof m);
-    gait_dyn_plane pl;
-    gait_dyn_body body;
-    gait_dyn_result *r = NULL;
-    gait_dyn_options dop;
-    gait_dyn_options_default(&dop);
-    dop.kin_cutoff_hz = 0.0; /* the pipeline filtered the joints */
     gait_error err;
     gait_error_clear(&err);
     double *foot = NULL;
-    int rc = gait_kin_analyse_trial(t, &o, &k, &err);
-    if (!rc)
-        rc = gait_dyn_motion_from_kin(k, &m, &pl, &err);
-    if (!rc) {
-        /* the feet's assignment hardly depends on the body: the table's */
-        m.start_time_s = gait_trial_start_time(t);
-        rc = gait_dyn_body_default(&body, 7, 2, 1.75, 70.0, &err);
-    }
-    if (!rc)
-        rc = gait_dyn_solve(&body, &m, t, &pl, &dop, &r, &err);
-    if (!rc && !(foot = malloc(m.n_frames * 2 * 7 * sizeof *foot)))
-        rc = gait_error_set(&err, GAIT_ENOMEM, "out of memory");
-    if (!rc)
-        rc = gait_dyn_foot_forces(t, &pl, &m, r, foot, &err);
-    if (!rc) {
-        /* the kinematics' frames onto the trial's, by time */
-        f->foot = malloc(f->n_frames * 2 * 7 * sizeof *f->foot);
-        if (!f->foot)
-            rc = gait_error_set(&err, GAIT_ENOMEM, "out of memory");
-        for (size_t i = 0; f->foot && i < f->n_frames; i++) {
-            double ti = (double)i / f->rate_hz;
-            long q = lround(ti * m.rate_hz);
-            for (int c = 0; c < 14; c++)
-                f->foot[i * 14 + (size_t)c] =
-                    q >= 0 && (size_t)q < m.n_frames ? foot[(size_t)q * 14 + (size_t)c] : NAN;
-        }
-    }
-    if (rc)
+    if (dy_trial_foot_forces(t, ko, f->n_frames, f->rate_hz, &foot, &err)) {
         fprintf(stderr, "gait %s: %s: its force plates per foot: %s (sent without forces)\n",
                 cmd, path, err.msg);
-    free(foot);
-    gait_dyn_result_free(r);
-    gait_dyn_motion_release(&m);
-    gait_kin_result_free(k);
-    return rc ? -1 : 0;
+        return -1;
+    }
+    free(f->foot);
+    f->foot = foot;
+    return 0;
 }
 
 int gc_identify(gc_ctx *c, const char *cmd, gait_v1_StrideRecord *strides, uint32_t n,

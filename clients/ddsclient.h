@@ -12,6 +12,7 @@
 #include "dds/dds.h"
 #include "gait.h"
 
+#include "gait/invdyn.h"
 #include "gait/kin.h"
 #include "gait/trial.h"
 
@@ -205,8 +206,8 @@ typedef struct gc_frames {
     uint32_t joint_mask;           /* joints the trial provides */
     int up_axis;                   /* gait_v1_Axis */
     double *xyz;                   /* [frame][gait_v1_JOINT_COUNT][3] */
-    double *foot;                  /* [frame][2][7] the plates per foot (force N, centre of
-                                      pressure m, free moment N m; NaN none), or NULL */
+    double *foot;                  /* [frame][2][GAIT_DYN_FOOT_VALUES] the plates per foot
+                                      (gait/invdyn.h; NaN none), or NULL */
     char name[128];
 } gc_frames;
 
@@ -214,10 +215,10 @@ int gc_frames_from_trial(const gait_trial *t, const gait_kin_options *o, gc_fram
                          const char *cmd, const char *path);
 void gc_frames_free(gc_frames *f);
 /* The trial's force plates per foot and frame into f->foot, as a capture
- * system that assigns its plates to the feet streams them (the trial's
- * own dynamics with its plates: gait_dyn_foot_forces); f->foot stays NULL
- * without plates. 0, or -1 (said). */
-int gc_frames_foot_forces(const gait_trial *t, const gait_kin_options *ko, gc_frames *f,
+ * system that assigns its plates to the feet streams them
+ * (dy_trial_foot_forces of dynsession.h); f->foot stays NULL without
+ * plates. 0, or -1 (said). */
+int gc_frames_foot_forces(gait_trial *t, const gait_kin_options *ko, gc_frames *f,
                           const char *cmd, const char *path);
 /* The wire joint (gait_v1_Joint) of a canonical joint (gait_kin_joint), -1
  * for none. */

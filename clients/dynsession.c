@@ -3,6 +3,7 @@
 
 #include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "gait/io.h"
@@ -109,8 +110,8 @@ int dy_run_trial(dy_session *s, gait_trial *t, gait_kin_result *k, const dy_opts
 static int solve(dy_session *s, const dy_opts *o, gait_error *err)
 {
     int rc;
-    gait_dyn_plane pl;
-    rc = gait_dyn_motion_from_kin(s->k, &s->m, &pl, err);
+    rc = gait_dyn_motion_from_kin(s->k, &s->m, &s->plane, err);
+    const gait_dyn_plane pl = s->plane;
     if (rc)
         return rc;
     s->m.start_time_s = gait_trial_start_time(s->t);
@@ -190,3 +191,47 @@ static int solve(dy_session *s, const dy_opts *o, gait_error *err)
     return GAIT_OK;
 }
 
+
+int dy_trial_foot_forces(gait_trial *t, const gait_kin_options *ko, size_t n_frames,
+                         double rate_hz, double **out, gait_error *err)
+{
+    *out = NULL;
+    if (gait_trial_n_plates(t) == 0)
+        return GAIT_OK;
+    gait_kin_result *k = NULL;
+    int rc = gait_kin_analyse_trial(t, ko, &k, err); /* NULL: the defaults */
+    if (rc)
+        return rc;
+    dy_session *s = calloc(1, sizeof *s);
+    double *foot = NULL, *res = NULL;
+    if (!s) {
+        gait_kin_result_free(k);
+        return gait_error_set(err, GAIT_ENOMEM, "foot forces: out of memory");
+    }
+    dy_opts dop;
+    dy_opts_default(&dop);
+    s->path = "trial";
+    rc = dy_run_trial(s, t, k, &dop, err); /* s holds k now; t is given back below */
+    size_t nk = s->m.n_frames, per = 2 * GAIT_DYN_FOOT_VALUES;
+    if (!rc && (!(foot = malloc(nk * per * sizeof *foot)) ||
+                !(res = malloc(n_frames * per * sizeof *res))))
+        rc = gait_error_set(err, GAIT_ENOMEM, "foot forces: out of memory");
+    if (!rc)
+        rc = gait_dyn_foot_forces(t, &s->plane, &s->m, s->r, foot, err);
+    for (size_t i = 0; !rc && i < n_frames; i++) {
+        /* the kinematics' frames onto the trial's, by time */
+        long q = lround((double)i / rate_hz * s->m.rate_hz);
+        for (size_t c = 0; c < per; c++)
+            res[i * per + c] = q >= 0 && (size_t)q < nk ? foot[(size_t)q * per + c] : NAN;
+    }
+    s->t = NULL; /* the caller's */
+    dy_free(s);
+    free(s);
+    free(foot);
+    if (rc) {
+        free(res);
+        return rc;
+    }
+    *out = res;
+    return GAIT_OK;
+}

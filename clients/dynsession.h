@@ -44,6 +44,7 @@ typedef struct dy_session {
     gait_trial *t;
     gait_kin_result *k;
     gait_dyn_motion m;
+    gait_dyn_plane plane;    /* the lab's sagittal plane of m */
     gait_dyn_body body;
     gait_dyn_result *r;
     int mass_assumed, treadmill;
@@ -68,5 +69,14 @@ void dy_kin_options(const dy_opts *o, gait_kin_options *ko);
 int dy_run_trial(dy_session *s, gait_trial *t, gait_kin_result *k, const dy_opts *o,
                  gait_error *err);
 void dy_free(dy_session *s);
+
+/* A trial's force plates per foot at n_frames frames from its start at
+ * rate_hz, as a capture system that assigns its plates to the feet
+ * streams them: the pipeline's dynamics of t (its kinematics by ko, NULL:
+ * the defaults) and gait_dyn_foot_forces. *out (malloc'd: n_frames x 2 x
+ * GAIT_DYN_FOOT_VALUES, NaN where a foot has none), NULL for a trial
+ * without plates. t stays the caller's. */
+int dy_trial_foot_forces(gait_trial *t, const gait_kin_options *ko, size_t n_frames,
+                         double rate_hz, double **out, gait_error *err);
 
 #endif

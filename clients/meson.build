@@ -30,7 +30,7 @@ gait_client_args = [
 # The DDS plumbing, replay engine and synthetic walkers, also compiled into
 # the integration tests and the daemon benchmark (tests/integration,
 # tests/bench/daemon).
-gait_ddsclient_srcs = files('ddsclient.c', 'replay.c', 'synthwalk.c')
+gait_ddsclient_srcs = files('ddsclient.c', 'dynsession.c', 'replay.c', 'synthwalk.c')
 gait_client_inc = include_directories('.')
 
 gait_exe = executable('gait', gait_client_srcs,

@@ -163,14 +163,14 @@ static void fill_frame(gait_v1_Frame *fr, gait_v1_JointPosition *jbuf, gait_v1_F
     fr->capture_time_ns = t0_ns + (int64_t)llround(frame_time(s, s->loop, f) * 1e9);
     gr_fill_joints(fr, jbuf, last, src->joint_mask, &src->xyz[f * gait_v1_JOINT_COUNT * 3]);
     /* the plates per foot (metres: the stream's unit) */
-    gr_fill_forces(fr, fbuf, src->foot ? &src->foot[f * 2 * 7] : NULL);
+    gr_fill_forces(fr, fbuf, src->foot ? &src->foot[f * 2 * GAIT_DYN_FOOT_VALUES] : NULL);
 }
 
 void gr_fill_forces(gait_v1_Frame *fr, gait_v1_FootForce *fbuf, const double *fv)
 {
     uint32_t nf = 0;
     for (int sd = 0; fv && sd < 2; sd++) {
-        const double *v = fv + sd * 7;
+        const double *v = fv + sd * GAIT_DYN_FOOT_VALUES;
         if (!isfinite(v[0]) || !isfinite(v[3]))
             continue;
         gait_v1_FootForce *o = &fbuf[nf++];

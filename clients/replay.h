@@ -90,8 +90,9 @@ void gr_stream_info(gait_v1_StreamInfo *si, const char *id, const char *system,
  * and carries its last position from last[JOINT_COUNT][3] (or 0). */
 void gr_fill_joints(gait_v1_Frame *fr, gait_v1_JointPosition *jbuf, double *last, uint32_t mask,
                     const double *xyz);
-/* The frame's forces per foot from fv ([side][7]: force N, centre of
- * pressure in the stream's unit, free moment N m; NaN force: none), or
+/* The frame's forces per foot from fv ([side][GAIT_DYN_FOOT_VALUES] of
+ * gait/invdyn.h, the centre of pressure in the stream's unit; a NaN force:
+ * none), or
  * none (fv NULL), into fbuf (gait_v1_FOOT_COUNT). */
 void gr_fill_forces(gait_v1_Frame *fr, gait_v1_FootForce *fbuf, const double *fv);
 

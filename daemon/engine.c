@@ -911,12 +911,10 @@ int gd_signature_from_wire(const gait_v1_StrideRecord *w, double height_m, doubl
     gait_error_clear(&err);
     int rc = gait_sig_from_stride(s, &in, &err);
     if (!rc) {
-        /* lengths and widths: the record's, through s->dims */
-        double leg = 0.5 * (in.thigh_m[0] + in.shank_m[0] + in.thigh_m[1] + in.shank_m[1]);
-        if (!isfinite(leg))
-            leg = isfinite(in.thigh_m[0] + in.shank_m[0]) ? in.thigh_m[0] + in.shank_m[0]
-                                                           : in.thigh_m[1] + in.shank_m[1];
-        in.stature_m = height_m > 0 ? height_m : leg + in.trunk_m;
+        /* lengths and widths: the record's, through s->dims (the stature
+         * from them, gait_body_dims_stature, unless the stream gives it) */
+        if (height_m > 0)
+            in.stature_m = height_m;
         rc = gait_sig_check(&in, &err);
     }
     if (!rc)

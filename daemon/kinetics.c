@@ -55,7 +55,7 @@ void gd_foot_values_from_frame(const gait_v1_Frame *f, double unit_scale,
         out[i] = NAN;
     for (uint32_t i = 0; i < f->forces._length; i++) {
         const gait_v1_FootForce *ff = &f->forces._buffer[i];
-        double *o = &out[(ff->side == gait_v1_SIDE_RIGHT ? 1 : 0) * 7];
+        double *o = &out[(ff->side == gait_v1_SIDE_RIGHT ? 1 : 0) * GAIT_DYN_FOOT_VALUES];
         for (int k = 0; k < 3; k++) {
             o[k] = ff->force[k];
             o[3 + k] = ff->cop[k] * unit_scale;
@@ -87,7 +87,7 @@ size_t gd_force_hist_stride(const gd_force_hist *h, const gait_stride *st, doubl
             continue;
         int any = 0;
         for (int s = 0; s < 2; s++) {
-            const double *v = &h->v[at * GD_FOOT_VALUES + (size_t)s * 7];
+            const double *v = &h->v[at * GD_FOOT_VALUES + (size_t)s * GAIT_DYN_FOOT_VALUES];
             if (!isfinite(v[0]))
                 continue;
             if (gait_dyn_stride_grf_from_lab(st, v, v + 3, &grf[(i * 2 + (size_t)s) * 3], NULL) ==
@@ -128,11 +128,10 @@ int gd_kinetics_body(const gd_body_hints *h, const gait_stride *st, gait_dyn_bod
 {
     double height = h->height_m;
     if (!(height > 0.0)) {
-        /* the stride's stature: legs and trunk (as the signature's) */
+        /* the stride's stature, as the signature's */
         gait_body_dims bd;
         gait_stride_body_dims(st, &bd);
-        double leg = 0.5 * (bd.thigh_m[0] + bd.shank_m[0] + bd.thigh_m[1] + bd.shank_m[1]);
-        height = leg + bd.trunk_m;
+        height = gait_body_dims_stature(&bd);
     }
     if (!(height >= 0.5 && height <= 2.5))
         return gait_error_set(err, GAIT_ENODATA, "kinetics: stature %g m unknown or implausible",

@@ -7,9 +7,9 @@
 #include "gait/kin.h"
 #include "gait_proto.h"
 
-/* One frame's forces per foot in the lab: [side][7] = force x, y, z (N),
- * centre of pressure x, y, z (m), free moment (N m); NaN: none. */
-#define GD_FOOT_VALUES 14
+/* One frame's forces per foot in the lab: [side][GAIT_DYN_FOOT_VALUES]
+ * (gait/invdyn.h); NaN: none. */
+#define GD_FOOT_VALUES (2 * GAIT_DYN_FOOT_VALUES)
 
 /* The forces of a stream's recent frames, by time (the worker's alone):
  * room for cap frames, the oldest overwritten. */

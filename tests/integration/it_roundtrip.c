@@ -363,8 +363,8 @@ int main(int argc, char **argv)
                     }
             for (int sd = 0; sd < 2; sd++)
                 for (int q = 0; q < 6; q++) {
-                    double v = fr.foot[(i * 2 + (size_t)sd) * 7 + (size_t)q];
-                    if (isfinite(fr.foot[(i * 2 + (size_t)sd) * 7]) && isfinite(v))
+                    double v = fr.foot[(i * 2 + (size_t)sd) * GAIT_DYN_FOOT_VALUES + (size_t)q];
+                    if (isfinite(fr.foot[(i * 2 + (size_t)sd) * GAIT_DYN_FOOT_VALUES]) && isfinite(v))
                         fprintf(o, ",%.9f", v);
                     else
                         fprintf(o, ",");

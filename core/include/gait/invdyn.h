@@ -262,17 +262,20 @@ int gait_dyn_solve(const gait_dyn_body *body, const gait_dyn_motion *motion,
                    const gait_dyn_options *opt, gait_dyn_result **out, gait_error *err);
 void gait_dyn_result_free(gait_dyn_result *r);
 
+/* One foot's measured ground reaction in the lab: force x, y, z (N),
+ * centre of pressure x, y, z (m), free moment (N m). */
+#define GAIT_DYN_FOOT_VALUES 7
+
 /* The plates' forces per foot at each frame of a trial solved with them
  * (r = gait_dyn_solve of motion m with plates t and plane), in the lab, as
  * a capture system that assigns its plates to the feet streams them
- * (gait/v1 Frame.forces): out[(f * 2 + side) * 7 + k], k = force x, y, z
- * (N, on the foot), centre of pressure x, y, z (m), free moment (N m);
+ * (gait/v1 Frame.forces): out[(f * 2 + side) * GAIT_DYN_FOOT_VALUES + k];
  * NaN where the foot has no plate force at frame f. The feet are r's (a
  * foot measured at f: GAIT_DYN_SRC_PLATE), each loaded plate to the
  * nearest such foot's ankle; each plate's samples averaged over the
  * frame's interval, as gait_dyn_solve resamples them (two plates under
  * one foot: forces summed, centres of pressure weighted by their vertical
- * forces). out holds m->n_frames * 2 * 7 doubles. */
+ * forces). out holds m->n_frames * 2 * GAIT_DYN_FOOT_VALUES doubles. */
 int gait_dyn_foot_forces(const gait_trial *t, const gait_dyn_plane *plane,
                          const gait_dyn_motion *m, const gait_dyn_result *r, double *out,
                          gait_error *err);

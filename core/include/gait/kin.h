@@ -577,6 +577,10 @@ double gait_stride_segment_length(const gait_stride *s, gait_kin_joint a, gait_k
  * else the sagittal lengths of raw_xy (widths unknown, n_frames = n_raw).
  * What the signature and the wire's StrideRecord carry. No allocation. */
 void gait_stride_body_dims(const gait_stride *s, gait_body_dims *out);
+/* The stature a body's dimensions suggest, when none is given: the mean
+ * leg (thigh + shank; the one leg known, else NaN) plus the trunk, m. What
+ * the signature and the kinetics take. */
+double gait_body_dims_stature(const gait_body_dims *d);
 
 /* Means over strides per side and symmetry between sides. */
 typedef struct gait_spatiotemporal_summary {

@@ -1309,7 +1309,7 @@ int gait_dyn_foot_forces(const gait_trial *t, const gait_dyn_plane *plane,
     const size_t n = m->n_frames, np = gait_trial_n_plates(t), ns = gait_trial_plate_samples(t);
     const double pr = gait_trial_plate_rate(t);
     const double dt = 1.0 / m->rate_hz;
-    for (size_t q = 0; q < n * 2 * 7; q++)
+    for (size_t q = 0; q < n * 2 * GAIT_DYN_FOOT_VALUES; q++)
         out[q] = NAN;
     if (np == 0 || ns == 0 || !(pr > 0.0))
         return GAIT_OK;
@@ -1356,10 +1356,10 @@ int gait_dyn_foot_forces(const gait_trial *t, const gait_dyn_plane *plane,
             }
             if (side < 0)
                 continue;
-            double *o = &out[(f * 2 + (size_t)side) * 7];
+            double *o = &out[(f * 2 + (size_t)side) * GAIT_DYN_FOOT_VALUES];
             double inv = 1.0 / (double)cnt;
             if (!isfinite(o[0]))
-                for (int i = 0; i < 7; i++)
+                for (int i = 0; i < GAIT_DYN_FOOT_VALUES; i++)
                     o[i] = 0.0;
             /* centres of pressure weighted by vertical force, over the
              * plates under the foot */

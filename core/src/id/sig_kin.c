@@ -41,11 +41,7 @@ int gait_sig_from_stride(const struct gait_stride *s, gait_sig_input *in, gait_e
     gait_body_dims d;
     gait_stride_body_dims(s, &d);
     set_dims(in, &d);
-    double leg = 0.5 * (in->thigh_m[0] + in->shank_m[0] + in->thigh_m[1] + in->shank_m[1]);
-    if (!isfinite(leg)) /* one leg known */
-        leg = isfinite(in->thigh_m[0] + in->shank_m[0]) ? in->thigh_m[0] + in->shank_m[0]
-                                                         : in->thigh_m[1] + in->shank_m[1];
-    in->stature_m = leg + in->trunk_m;
+    in->stature_m = gait_body_dims_stature(&d);
     /* curves: [0] the stride's side, [1] the other side */
     for (int k = 0; k < 2; k++) {
         int left = (s->side == GAIT_SIDE_LEFT) == (k == 0);

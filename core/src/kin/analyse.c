@@ -1091,6 +1091,15 @@ double gait_stride_segment_length(const gait_stride *s, gait_kin_joint a, gait_k
     return gait_la_median(v, n);
 }
 
+double gait_body_dims_stature(const gait_body_dims *d)
+{
+    double leg = 0.5 * (d->thigh_m[0] + d->shank_m[0] + d->thigh_m[1] + d->shank_m[1]);
+    if (!isfinite(leg)) /* one leg known */
+        leg = isfinite(d->thigh_m[0] + d->shank_m[0]) ? d->thigh_m[0] + d->shank_m[0]
+                                                       : d->thigh_m[1] + d->shank_m[1];
+    return leg + d->trunk_m;
+}
+
 void gait_stride_body_dims(const gait_stride *s, gait_body_dims *out)
 {
     if (s->dims.n_frames > 0) {

@@ -130,7 +130,7 @@ int main(void)
         return 1;
     }
     /* the plates per foot in the lab, as a capture system streams them */
-    double *foot = malloc(m.n_frames * 2 * 7 * sizeof *foot);
+    double *foot = malloc(m.n_frames * 2 * GAIT_DYN_FOOT_VALUES * sizeof *foot);
     if (!foot || gait_dyn_foot_forces(t, &pl, &m, rt, foot, &err)) {
         fprintf(stderr, "foot forces: %s\n", err.msg);
         return 1;
@@ -260,7 +260,7 @@ int main(void)
                 fgrf[q] = NAN;
             for (size_t f = 0; f < n; f++)
                 for (int sd = 0; sd < 2; sd++) {
-                    const double *q7 = &foot[((f0 + f) * 2 + (size_t)sd) * 7];
+                    const double *q7 = &foot[((f0 + f) * 2 + (size_t)sd) * GAIT_DYN_FOOT_VALUES];
                     if (isfinite(q7[0]) &&
                         gait_dyn_stride_grf_from_lab(st, q7, q7 + 3, &fgrf[(f * 2 + (size_t)sd) * 3],
                                                      &err)) {
