@@ -620,6 +620,16 @@ void gc_print_result(FILE *f, const gait_v1_IdentifyResult *r, int json)
             json_num(f, "measured", (double)k->measured);
             fprintf(f, "\"prosthesis\":%s},", k->prosthesis ? "true" : "false");
         }
+        if (r->refined) {
+            /* the model fit of a refined revision (gait/v1 FitSummary) */
+            fprintf(f, "\"fit\":{\"model\":\"%s\",\"converged\":%s,",
+                    r->fit.model == gait_v1_MODEL_5_LINK   ? "5-link"
+                    : r->fit.model == gait_v1_MODEL_9_LINK ? "9-link"
+                                                           : "7-link",
+                    r->fit.converged ? "true" : "false");
+            json_num(f, "rms_deg", (double)r->fit.rms_deg);
+            fprintf(f, "\"iterations\":%u},", (unsigned)r->fit.iterations);
+        }
         fprintf(f, "\"candidates\":");
         gc_print_candidates_json(f, &r->candidates);
         fprintf(f, ",\"deviations\":");

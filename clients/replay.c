@@ -80,6 +80,7 @@ void gr_stream_info(gait_v1_StreamInfo *si, const char *id, const char *system,
 void gr_body_init(gr_body *b)
 {
     memset(b, 0, sizeof *b);
+    b->model = 7;
     b->prosthetic_side = -1;
 }
 
@@ -87,9 +88,18 @@ int gr_body_option(gr_body *b, const char *cmd, int argc, char **argv, int *i)
 {
     const char *a = argv[*i];
     if (*i + 1 >= argc ||
-        (strcmp(a, "--height") && strcmp(a, "--body-mass") && strcmp(a, "--prosthesis")))
+        (strcmp(a, "--height") && strcmp(a, "--body-mass") && strcmp(a, "--prosthesis") &&
+         strcmp(a, "--model")))
         return 0;
     const char *v = argv[++*i];
+    if (!strcmp(a, "--model")) {
+        if (strcmp(v, "5") && strcmp(v, "7") && strcmp(v, "9")) {
+            fprintf(stderr, "gait %s: --model: 5, 7 or 9 links, not '%s'\n", cmd, v);
+            return -1;
+        }
+        b->model = atoi(v);
+        return 1;
+    }
     /* the bounds of gaitd's StreamInfo checks (daemon/validate.c) */
     if (!strcmp(a, "--height"))
         return gc_parse_double(v, 0.5, 2.5, &b->height_m, "--height", cmd) ? -1 : 1;
@@ -145,6 +155,9 @@ void gr_body_apply(const gr_body *b, gait_v1_StreamInfo *si)
         return;
     si->height_m = b->height_m;
     si->body_mass_kg = b->body_mass_kg;
+    si->model = b->model == 5 ? gait_v1_MODEL_5_LINK
+                : b->model == 9 ? gait_v1_MODEL_9_LINK
+                                : gait_v1_MODEL_7_LINK;
     if (b->prosthetic_side >= 0 && b->n_segments) {
         si->prosthetic_side = b->prosthetic_side ? gait_v1_SIDE_RIGHT : gait_v1_SIDE_LEFT;
         si->prosthetic_segments._buffer = (gait_v1_SegmentParams *)b->segments;

@@ -23,6 +23,7 @@ typedef struct gr_stream {
  * --prosthesis): gaitd's signature takes the stature, its strides'
  * kinetics all three. */
 typedef struct gr_body {
+    int model;                       /* links of StreamInfo.model: 5, 7 (default) or 9 */
     double height_m, body_mass_kg;   /* 0: unknown */
     int prosthetic_side;             /* -1 none, 0 left, 1 right */
     uint32_t n_segments;
@@ -36,7 +37,10 @@ typedef struct gr_body {
     "  --prosthesis SIDE,LINK,MASS,COM,INERTIA,LENGTH  a prosthetic segment (l or r; thigh,\n" \
     "                         shank, foot or toes; kg; centre of mass from the proximal\n"   \
     "                         joint, a fraction; kg m^2 about it; m), up to 4 of one side:\n" \
-    "                         StreamInfo.prosthetic_segments, in the strides' kinetics\n"
+    "                         StreamInfo.prosthetic_segments, in the strides' kinetics\n"   \
+    "                         and their model fit\n"                                          \
+    "  --model 5|7|9          the body model (StreamInfo.model): gaitd fits 5 or 7 links\n"  \
+    "                         (9: as 7, the prosthetic foot and toes one foot)\n"
 
 void gr_body_init(gr_body *b);
 /* argv[*i] one of the options above: 1 (its value taken and checked, *i

@@ -90,7 +90,7 @@ static const gd_option options[] = {
     { "result_latency_ms", "identify", GD_OPT_INT, OFF_AS(result_latency_ms, long), 0, 10, 60000, "500",
       "latency budget of a kinematic result after its stride ends; later ones are counted late" },
     { "refine", "identify", GD_OPT_BOOL, OFF_AS(refine, int), 0, 0, 1, "true",
-      "publish a refined result (revision 1) after fitting the 7-link model to each stride" },
+      "publish a refined result (revision 1) after fitting the stream's body model (StreamInfo: 5 or 7 links, a prosthesis) to each stride" },
     { "refine_queue", "identify", GD_OPT_INT, OFF_AS(refine_queue, long), 0, 1, 1024, "32",
       "strides waiting for the model fit; when full a new stride is not refined (its kinematic result is final)" },
     { "refine_max_cpu_pressure", "identify", GD_OPT_DOUBLE, OFF_AS(refine_max_cpu_pressure, double), 0, 0, 1,

@@ -102,6 +102,7 @@ size_t gd_force_hist_stride(const gd_force_hist *h, const gait_stride *st, doubl
 void gd_body_hints_from_info(const gait_v1_StreamInfo *si, gd_body_hints *h)
 {
     memset(h, 0, sizeof *h);
+    h->model = si->model == gait_v1_MODEL_5_LINK ? 5 : si->model == gait_v1_MODEL_9_LINK ? 9 : 7;
     h->height_m = si->height_m > 0.0 ? si->height_m : 0.0;
     h->body_mass_kg = si->body_mass_kg > 0.0 ? si->body_mass_kg : 0.0;
     h->prosthetic_side = si->prosthetic_side == gait_v1_SIDE_LEFT    ? 0
@@ -123,6 +124,65 @@ void gd_body_hints_from_info(const gait_v1_StreamInfo *si, gd_body_hints *h)
     }
 }
 
+/* The prosthetic side's links (0 thigh, 1 shank, 2 foot) the hints give:
+ * the returned mask, bit l for leg[l]. A 9-link prosthetic foot (ankle ->
+ * MTP, l_f) and toes (MTP -> tip, l_t) become the 7-link foot (ankle ->
+ * tip):
+ *   c = (m_f c_f l_f + m_t (l_f + c_t l_t)) / ((m_f + m_t)(l_f + l_t)),
+ *   I = I_f + m_f (x_f - x_c)^2 + I_t + m_t (x_t - x_c)^2 about the new centre;
+ * toes without a foot are not used. */
+static unsigned prosthetic_leg(const gd_body_hints *h, gait_dyn_segment leg[3])
+{
+    unsigned mask = 0;
+    if (h->prosthetic_side < 0)
+        return 0;
+    int have_foot = -1, have_toes = -1;
+    for (unsigned i = 0; i < h->n_segments; i++) {
+        int l = h->segment[i].link;
+        if (l <= 1) {
+            leg[l] = h->segment[i].seg;
+            mask |= 1u << l;
+        } else if (l == 2) {
+            have_foot = (int)i;
+        } else {
+            have_toes = (int)i;
+        }
+    }
+    if (have_foot >= 0) {
+        gait_dyn_segment f = h->segment[have_foot].seg;
+        if (have_toes >= 0) {
+            const gait_dyn_segment *t = &h->segment[have_toes].seg;
+            double lf = h->segment[have_foot].length_m, lt = h->segment[have_toes].length_m;
+            double m = f.mass + t->mass, L = lf + lt;
+            double xf = f.com_long * lf, xt = lf + t->com_long * lt;
+            double xc = (f.mass * xf + t->mass * xt) / m;
+            f.inertia = f.inertia + f.mass * (xf - xc) * (xf - xc) + t->inertia +
+                        t->mass * (xt - xc) * (xt - xc);
+            f.com_long = xc / L;
+            f.mass = m;
+        }
+        leg[2] = f;
+        mask |= 1u << 2;
+    }
+    return mask;
+}
+
+void gd_fit_body(const gd_body_hints *h, gait_fit_body *b)
+{
+    gait_fit_body_default(b);
+    b->variant = h->model == 5 ? 5 : 7;
+    b->mass_kg = h->body_mass_kg >= 10.0 && h->body_mass_kg <= 400.0 ? h->body_mass_kg : 0.0;
+    gait_dyn_segment pl[3];
+    unsigned mask = prosthetic_leg(h, pl);
+    if (!mask)
+        return;
+    b->prosthetic_side = h->prosthetic_side == 0 ? GAIT_SIDE_LEFT : GAIT_SIDE_RIGHT;
+    b->prosthetic_mask = mask;
+    for (int l = 0; l < GAIT_FIT_N_LINKS; l++)
+        if (mask & (1u << l))
+            b->prosthetic[l] = (gait_fit_prosthetic_segment){ pl[l].mass, pl[l].com_long, pl[l].inertia };
+}
+
 int gd_kinetics_body(const gd_body_hints *h, const gait_stride *st, gait_dyn_body *body,
                      int *prosthesis, gait_error *err)
 {
@@ -141,41 +201,14 @@ int gd_kinetics_body(const gd_body_hints *h, const gait_stride *st, gait_dyn_bod
     int rc = gait_dyn_body_default(&b, 7, 2, height, mass, err);
     if (rc)
         return rc;
-    int used = 0;
+    gait_dyn_segment pl[3];
+    unsigned mask = prosthetic_leg(h, pl);
+    int used = mask != 0;
     if (h->prosthetic_side >= 0) {
         gait_dyn_segment *leg = b.leg[h->prosthetic_side];
-        int have_foot = -1, have_toes = -1;
-        for (unsigned i = 0; i < h->n_segments; i++) {
-            int l = h->segment[i].link;
-            if (l <= 1) {
-                leg[l] = h->segment[i].seg;
-                used = 1;
-            } else if (l == 2) {
-                have_foot = (int)i;
-            } else {
-                have_toes = (int)i;
-            }
-        }
-        if (have_foot >= 0) {
-            gait_dyn_segment f = h->segment[have_foot].seg;
-            if (have_toes >= 0) {
-                /* a 9-link prosthetic foot (ankle -> MTP, l_f) and toes
-                 * (MTP -> tip, l_t) as the 7-link foot (ankle -> tip):
-                 *   c = (m_f c_f l_f + m_t (l_f + c_t l_t)) / ((m_f + m_t)(l_f + l_t)),
-                 *   I = I_f + m_f (x_f - x_c)^2 + I_t + m_t (x_t - x_c)^2 about the new centre */
-                const gait_dyn_segment *t = &h->segment[have_toes].seg;
-                double lf = h->segment[have_foot].length_m, lt = h->segment[have_toes].length_m;
-                double m = f.mass + t->mass, L = lf + lt;
-                double xf = f.com_long * lf, xt = lf + t->com_long * lt;
-                double xc = (f.mass * xf + t->mass * xt) / m;
-                f.inertia = f.inertia + f.mass * (xf - xc) * (xf - xc) + t->inertia +
-                            t->mass * (xt - xc) * (xt - xc);
-                f.com_long = xc / L;
-                f.mass = m;
-            }
-            leg[2] = f;
-            used = 1;
-        }
+        for (int l = 0; l < 3; l++)
+            if (mask & (1u << l))
+                leg[l] = pl[l];
         double sum = b.trunk.mass;
         for (int s = 0; s < 2; s++)
             for (size_t l = 0; l < b.n_links; l++)

@@ -3,6 +3,7 @@
 #ifndef GD_KINETICS_H
 #define GD_KINETICS_H
 
+#include "gait/fit.h"
 #include "gait/invdyn.h"
 #include "gait/kin.h"
 #include "gait_proto.h"
@@ -35,6 +36,7 @@ size_t gd_force_hist_stride(const gd_force_hist *h, const gait_stride *st, doubl
 
 /* What a StreamInfo says about the walker's body (copied, no pointers). */
 typedef struct gd_body_hints {
+    int model;            /* links of StreamInfo.model: 5, 7 or 9 */
     double height_m;      /* 0: unknown (then from the stride's legs and trunk) */
     double body_mass_kg;  /* 0: unknown (then a nominal 70 kg) */
     int prosthetic_side;  /* -1 none, 0 left, 1 right */
@@ -57,6 +59,12 @@ void gd_body_hints_from_info(const gait_v1_StreamInfo *si, gd_body_hints *h);
  * replaced. GAIT_ENODATA when the stature is not known. */
 int gd_kinetics_body(const gd_body_hints *h, const gait_stride *st, gait_dyn_body *body,
                      int *prosthesis, gait_error *err);
+
+/* The body of the stride's model fit (refine.c): StreamInfo.model (9
+ * links fit as 7, the prosthetic foot and toes as one foot, as the
+ * kinetics merge them), the body mass when the fit takes it (10..400 kg,
+ * else its nominal 70), the prosthetic segments. */
+void gd_fit_body(const gd_body_hints *h, gait_fit_body *b);
 
 /* k from the stride's own inverse dynamics (w: the worker's) with the
  * forces measured per foot at its samples (grf as

@@ -27,7 +27,7 @@ typedef struct job {
     gait_v1_IdentifyResult res;
     gait_v1_Candidate cand[gait_v1_TOPK_MAX];
     gait_v1_Deviation dev[gait_v1_DEVIATIONS_MAX];
-    double mass_kg;
+    gait_fit_body body; /* the stream's: model, mass, prosthesis */
 } job;
 
 /* Two threads. The refine thread (normal priority) owns the queue with the
@@ -185,7 +185,7 @@ static void publish(gd_refiner *r, job *j, const gait_fit_result *fr)
     res->candidates._buffer = j->cand;
     res->deviations._buffer = j->dev;
     if (fr) {
-        res->fit.model = gait_v1_MODEL_7_LINK;
+        res->fit.model = (fr->flags & GAIT_FIT_FLAG_5_LINK) ? gait_v1_MODEL_5_LINK : gait_v1_MODEL_7_LINK;
         res->fit.converged = fr->status == GAIT_FIT_CONVERGED;
         res->fit.rms_deg = (float) fr->rms_angle_deg;
         res->fit.cost = (float) fr->cost;
@@ -249,7 +249,9 @@ static void *fit_thread(void *arg)
         if (atomic_load(&r->quit))
             break;
         const job *j = r->current;
-        r->fit_rc = gait_fit_update(r->fit, &j->stride, &r->fit_err);
+        r->fit_rc = gait_fit_set_body(r->fit, &j->body, &r->fit_err);
+        if (r->fit_rc == 0)
+            r->fit_rc = gait_fit_update(r->fit, &j->stride, &r->fit_err);
         if (r->fit_rc == 0)
             r->fit_rc = gait_fit_solve(r->fit, &r->fit_res, &r->fit_err);
         sem_post(&r->fitted);
@@ -481,7 +483,7 @@ size_t gd_refiner_shed_late(gd_refiner *r)
 }
 
 void gd_refiner_submit(gd_refiner *r, const gait_stride *st, const gait_v1_IdentifyResult *rev0,
-                       double body_mass_kg)
+                       const gait_fit_body *body)
 {
     pthread_mutex_lock(&r->lock);
     /* the reservation is used now, whichever way the stride goes */
@@ -512,7 +514,10 @@ void gd_refiner_submit(gd_refiner *r, const gait_stride *st, const gait_v1_Ident
     j->res.deviations._length = (uint32_t) nd;
     j->res.candidates._release = false;
     j->res.deviations._release = false;
-    j->mass_kg = body_mass_kg;
+    if (body)
+        j->body = *body;
+    else
+        gait_fit_body_default(&j->body);
     r->count++;
     pthread_cond_signal(&r->cv);
     pthread_mutex_unlock(&r->lock);

@@ -26,6 +26,7 @@
 
 #include <stdint.h>
 
+#include "gait/fit.h"
 #include "gait/kin.h"
 #include "gait.h"
 
@@ -38,10 +39,12 @@ int gd_refiner_start(struct gd_daemon *d, gd_refiner **out);
  * revision 0 is final). Never waits for the fit: the queue's lock is held
  * for O(1) work by threads of normal priority only. */
 int gd_refiner_reserve(gd_refiner *r);
-/* Copy a stride and its revision-0 result (candidates and deviations too)
- * into the slot reserved for it. Never blocks on the fit. */
+/* Copy a stride, its revision-0 result (candidates and deviations too)
+ * and the body to fit it with (gd_fit_body of the stream's StreamInfo;
+ * NULL: the default 7-link body) into the slot reserved for it. Never
+ * blocks on the fit. */
 void gd_refiner_submit(gd_refiner *r, const gait_stride *st, const gait_v1_IdentifyResult *rev0,
-                       double body_mass_kg);
+                       const gait_fit_body *body);
 /* Strides whose fit has not started refine_max_delay_ms after their
  * revision 0 go out final, unrefined (counted as dropped), from the
  * caller's thread: the daemon's main loop, every 100 ms. While other

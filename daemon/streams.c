@@ -852,8 +852,17 @@ static void finish_stride(gd_daemon *d, gd_stream *s, const gait_stride *st, uin
     /* a held stride's revision 1 with the fit to come is the refiner's */
     if (!(revision && refine))
         write_result(d, s, r);
-    if (refine)
-        gd_refiner_submit(d->refiner, st, r, NAN);
+    if (refine) {
+        /* the body the StreamInfo declares: the model fit honours its
+         * model and prosthesis */
+        gait_fit_body fb;
+        if (!locked)
+            pthread_mutex_lock(&s->lock);
+        gd_fit_body(&s->body, &fb);
+        if (!locked)
+            pthread_mutex_unlock(&s->lock);
+        gd_refiner_submit(d->refiner, st, r, &fb);
+    }
     if (!locked)
         enroll_stride(d, s, st, index, a, tag);
 }

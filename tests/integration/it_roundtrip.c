@@ -31,6 +31,9 @@ static int count_lines(const char *s)
  * none came). */
 static void live_kinetics_cmd(it_env *e, const char *cmd, const char *dir, const char *id,
                               const char *file, const char *const *body, char *k, size_t cap);
+static void live_object(it_env *e, const char *cmd, const char *dir, const char *id,
+                        const char *file, const char *const *body, const char *key, int final,
+                        char *k, size_t cap);
 
 static void live_kinetics(it_env *e, const char *dir, const char *id, const char *file,
                           const char *const *body, char *k, size_t cap)
@@ -42,12 +45,21 @@ static void live_kinetics(it_env *e, const char *dir, const char *id, const char
 static void live_kinetics_cmd(it_env *e, const char *cmd, const char *dir, const char *id,
                               const char *file, const char *const *body, char *k, size_t cap)
 {
+    live_object(e, cmd, dir, id, file, body, "\"kinetics\":{", 0, k, cap);
+}
+
+/* the first result's JSON object `key` ("\"kinetics\":{"; with final, of
+ * the first final revision that has it) of stream id sent by gait cmd */
+static void live_object(it_env *e, const char *cmd, const char *dir, const char *id,
+                        const char *file, const char *const *body, const char *key, int final,
+                        char *k, size_t cap)
+{
     char dom[16], logp[IT_PATH_MAX + 32], wlog[IT_PATH_MAX + 32];
     snprintf(dom, sizeof dom, "%d", e->domain);
     snprintf(logp, sizeof logp, "%s/replay-%s.log", dir, id);
     snprintf(wlog, sizeof wlog, "%s/watch-%s.log", dir, id);
-    const char *wv[] = { e->gait, "watch", "--domain", dom, "--count", "1", "--json",
-                         "--stream", id, "--timeout", "20", NULL };
+    const char *wv[] = { e->gait, "watch", "--domain", dom, "--count", final ? "2" : "1", "--json",
+                         "--stream", id, "--timeout", "20", final ? "--final" : NULL, NULL };
     pid_t wp = it_spawn(wv, wlog);
     it_sleep(1.0);
     int replay = !strcmp(cmd, "replay");
@@ -64,7 +76,7 @@ static void live_kinetics_cmd(it_env *e, const char *cmd, const char *dir, const
     FILE *f = fopen(wlog, "r");
     char line[16384];
     while (f && fgets(line, sizeof line, f)) {
-        const char *a = strstr(line, "\"kinetics\":{");
+        const char *a = strstr(line, key);
         const char *b = a ? strchr(a, '}') : NULL;
         if (a && b && !k[0])
             snprintf(k, cap, "%.*s", (int)(b - a + 1), a);
@@ -73,7 +85,7 @@ static void live_kinetics_cmd(it_env *e, const char *cmd, const char *dir, const
         fclose(f);
     it_log("%s: %s exit %d, watch exit %d: %.300s", id, cmd, rrc, wrc, k);
     if (rrc != 0 || wrc != 0 || !k[0])
-        it_fail("%s: no result with kinetics (%s exit %d, watch exit %d)", id, cmd, rrc, wrc);
+        it_fail("%s: no result with %s (%s exit %d, watch exit %d)", id, key, cmd, rrc, wrc);
 }
 
 int main(int argc, char **argv)
@@ -281,6 +293,14 @@ int main(int argc, char **argv)
         if (!strstr(kp, "\"prosthesis\":true") || !strstr(k50, "\"prosthesis\":false") ||
             !strcmp(kp, k50))
             it_fail("a prosthetic shank not in the kinetics: %s / %s", kp, k50);
+        /* the model fit honours the declared body: a 5-link stream with a
+         * prosthesis gets refined results of the 5-link model */
+        static char f5[512];
+        const char *b5[] = { "--height", "1.75", "--body-mass", "75", "--model", "5", "--prosthesis",
+                             "r,shank,1.2,0.35,0.012,0.42", NULL };
+        live_object(&e, "replay", dir, "fit-5", paths[1][0], b5, "\"fit\":{", 1, f5, sizeof f5);
+        if (!strstr(f5, "\"model\":\"5-link\""))
+            it_fail("a 5-link stream's refined result: %s", f5);
     }
 
     /* force plates live: gait replay sends subject01's plates per foot

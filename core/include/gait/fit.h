@@ -1,5 +1,6 @@
-/* gaitid core: subject-specific 7-link parameters fitted to a stride by
- * MPC-driven simulation (issue 7, "Fitting").
+/* gaitid core: subject-specific 7-link (or 5-link) parameters fitted to a
+ * stride by MPC-driven simulation (issue 7, "Fitting"); per-side segment
+ * parameters for a prosthesis (gait_fit_body).
  *
  * Forward model (gait/sim.h, after Ovchinnikov, Minh, Kovalenko): a stride
  * of side s holds two single-support steps,
@@ -122,14 +123,56 @@ typedef struct gait_fit_options {
 
 void gait_fit_options_default(gait_fit_options *o);
 
+/* The walker's body beyond what the stride shows (gait_fit_set_body): the
+ * model variant, the body mass and a prosthesis. The 9-link amputee model
+ * of the second paper fits as its 7-link reduction: give the prosthetic
+ * foot and toes as one foot (ankle to toe tip; the MTP joint held).
+ *
+ * Prosthetic segments (per side, the amputee's own: "per-side segment
+ * parameters") replace the table's on their side with their mass, centre
+ * of mass (a fraction of the measured length from the proximal joint,
+ * on the segment's long axis) and inertia about it; they are held, not
+ * scaled by theta_0..2, which then scale the biological segments only. The
+ * trunk (HAT) takes the rest of mass_kg. Since the two legs then differ, each
+ * step gets its own model (leg 1 = that step's stance leg).
+ * 5 links (no feet): the foot angles and heel and toe paths are not
+ * compared, theta_2 (foot mass) is not fitted, and a prosthetic foot is
+ * lumped at the ankle into the prosthetic shank as gait_model_spec_default
+ * lumps the table's. */
+typedef struct gait_fit_prosthetic_segment {
+    double mass_kg;        /* > 0 */
+    double com_fraction;   /* 0..1 of the length, from the proximal joint */
+    double inertia_kgm2;   /* about the centre of mass, sagittal, >= 0 */
+} gait_fit_prosthetic_segment;
+
+enum {
+    GAIT_FIT_LINK_THIGH = 0,
+    GAIT_FIT_LINK_SHANK = 1,
+    GAIT_FIT_LINK_FOOT = 2,
+    GAIT_FIT_N_LINKS = 3
+};
+
+typedef struct gait_fit_body {
+    int variant;             /* 5 or 7 links (0: 7) */
+    double mass_kg;          /* 0: options.mass_kg; else 10..400 kg */
+    int prosthetic_side;     /* gait_side (gait/trial.h): GAIT_SIDE_NONE, LEFT, RIGHT */
+    unsigned prosthetic_mask; /* bit GAIT_FIT_LINK_*: that link of the side is prosthetic */
+    gait_fit_prosthetic_segment prosthetic[GAIT_FIT_N_LINKS];
+} gait_fit_body;
+
+/* All zero: 7 links, options.mass_kg, no prosthesis. */
+void gait_fit_body_default(gait_fit_body *b);
+
 /* Flags of a result. */
 enum {
     GAIT_FIT_FLAG_SYMMETRY = 1u << 0, /* contralateral angles from a half-cycle shift */
     GAIT_FIT_FLAG_NO_TRUNK = 1u << 1, /* trunk angle unobserved (held at 0 in poses) */
     GAIT_FIT_FLAG_NO_FEET = 1u << 2,  /* no heel: foot angles and heel/toe paths not used */
     GAIT_FIT_FLAG_DEFAULT_EVENTS = 1u << 3, /* opposite events missing: 0.5 / foot_off - 0.5 used */
-    GAIT_FIT_FLAG_REF_VELOCITY = 1u << 4    /* a step diverged from the observed rates: it starts
+    GAIT_FIT_FLAG_REF_VELOCITY = 1u << 4,   /* a step diverged from the observed rates: it starts
                                                at the reference's */
+    GAIT_FIT_FLAG_PROSTHESIS = 1u << 5,     /* the body's prosthetic segments were used */
+    GAIT_FIT_FLAG_5_LINK = 1u << 6          /* fitted on the 5-link model (no feet) */
 };
 
 typedef struct gait_fit_result {
@@ -149,7 +192,10 @@ typedef struct gait_fit_result {
      * report in tests/data/fit). */
     int at_bound[GAIT_FIT_N_PARAMS];
     /* physical reading */
-    double seg_mass_kg[4];      /* trunk (HAT), thigh, shank, foot (one side) */
+    /* trunk (HAT), thigh, shank, foot of one biological side (with a
+     * prosthesis the other side's; 5 links: the shank holds the foot, foot
+     * NaN); the trunk is the body mass less both legs' */
+    double seg_mass_kg[4];
     double lengths_m[4];        /* trunk (pelvis-neck, NaN unknown), thigh, shank, foot: measured */
     double step_time_obs_s[2];  /* single-support durations A, B */
     double step_time_s[2];      /* fitted planned step times T_ref */
@@ -176,6 +222,12 @@ void gait_fit_cleanup(gait_fit *f);
  * positions and the other side's NaN curves are allowed (rows dropped,
  * symmetry). */
 int gait_fit_update(gait_fit *f, const struct gait_stride *s, gait_error *err);
+/* The body for the strides loaded from now on (b NULL: the default). It
+ * unloads the current stride (load it again). GAIT_EINVAL naming the field
+ * for a variant other than 5 or 7, a mass out of range, a mask without a
+ * side, a prosthetic segment with mass <= 0, com_fraction outside 0..1 or a
+ * negative or non-finite inertia; on failure the body is unchanged. */
+int gait_fit_set_body(gait_fit *f, const gait_fit_body *b, gait_error *err);
 /* Fit; the outcome is in res->status. GAIT_ESTATE before an update. */
 int gait_fit_solve(gait_fit *f, gait_fit_result *res, gait_error *err);
 /* Simulate the loaded stride at theta (GAIT_FIT_N_PARAMS) and write the

@@ -33,6 +33,9 @@ typedef struct fit_step {
 
 struct gait_fit {
     gait_fit_options o;
+    gait_fit_body body;    /* for the strides loaded from now on */
+    int variant;           /* 5 or 7, the loaded stride's */
+    int asym;              /* legs differ (a prosthesis): a model per step */
     int loaded;
     gait_model_spec base;
     gait_stride *stride;   /* copy of the loaded stride (for _predict) */
@@ -42,11 +45,15 @@ struct gait_fit {
     double lengths[4], leg_m;
     size_t n_max;          /* sample capacity per step */
     double *obs_mem, *scratch;
-    /* the model and MPC of the current shared parameters (theta 0..3) */
+    /* the model and MPC of the current shared parameters (theta 0..3):
+     * one, or with asym one per step (slot k: leg 1 = step k's stance);
+     * m, sim: the slot of the step being simulated */
+    gait_model *ms[2];
+    gait_sim *sims[2];
+    double cache[2][4];
+    int cache_valid[2];
     gait_model *m;
     gait_sim *sim;
-    double cache[4];
-    int cache_valid;
     size_t n_sims, n_failed;
     /* least squares */
     size_t rows;           /* data rows (fixed layout) + NP prior rows */
@@ -141,7 +148,65 @@ static void bounds(size_t i, double *lo, double *hi)
         *lo = -15 * DEG, *hi = 15 * DEG;
 }
 
-static int is_free(const gait_fit *f, size_t i) { return i < GAIT_FIT_P_POSE_A || f->o.fit_poses; }
+static int is_free(const gait_fit *f, size_t i)
+{
+    if (i == GAIT_FIT_P_FOOT_MASS && f->variant == 5)
+        return 0; /* no feet: their mass is in the shanks' */
+    return i < GAIT_FIT_P_POSE_A || f->o.fit_poses;
+}
+
+void gait_fit_body_default(gait_fit_body *b)
+{
+    memset(b, 0, sizeof *b);
+    b->variant = 7;
+    b->prosthetic_side = GAIT_SIDE_NONE;
+}
+
+int gait_fit_set_body(gait_fit *f, const gait_fit_body *b, gait_error *err)
+{
+    gait_fit_body def;
+    gait_fit_body_default(&def);
+    if (!f)
+        return gait_error_set(err, GAIT_EINVAL, "fit body: NULL workspace");
+    if (!b)
+        b = &def;
+    gait_fit_body nb = *b;
+    if (!nb.variant)
+        nb.variant = 7;
+    if (nb.variant != 5 && nb.variant != 7)
+        return gait_error_set(err, GAIT_EINVAL, "fit body: variant %d (5 or 7 links)", nb.variant);
+    if (nb.mass_kg != 0.0 && !(nb.mass_kg >= 10.0 && nb.mass_kg <= 400.0))
+        return gait_error_set(err, GAIT_EINVAL, "fit body: mass %g kg (10..400, or 0 for the options')",
+                              nb.mass_kg);
+    if (nb.prosthetic_mask & ~((1u << GAIT_FIT_N_LINKS) - 1u))
+        return gait_error_set(err, GAIT_EINVAL, "fit body: prosthetic mask 0x%x (thigh, shank, foot: 0x7)",
+                              nb.prosthetic_mask);
+    if (nb.prosthetic_mask && nb.prosthetic_side != GAIT_SIDE_LEFT && nb.prosthetic_side != GAIT_SIDE_RIGHT)
+        return gait_error_set(err, GAIT_EINVAL, "fit body: prosthetic segments without a side (%d)",
+                              nb.prosthetic_side);
+    static const char *const link_name[GAIT_FIT_N_LINKS] = { "thigh", "shank", "foot" };
+    for (int l = 0; l < GAIT_FIT_N_LINKS; l++) {
+        const gait_fit_prosthetic_segment *ps = &nb.prosthetic[l];
+        if (!(nb.prosthetic_mask & (1u << l)))
+            continue;
+        if (!(ps->mass_kg > 0.0 && ps->mass_kg < 100.0) || !(ps->com_fraction >= 0.0 && ps->com_fraction <= 1.0) ||
+            !(ps->inertia_kgm2 >= 0.0 && ps->inertia_kgm2 < 100.0))
+            return gait_error_set(err, GAIT_EINVAL,
+                                  "fit body: prosthetic %s: mass %g kg, centre of mass %g, inertia %g kg m^2 "
+                                  "(mass > 0, fraction 0..1, inertia >= 0)",
+                                  link_name[l], ps->mass_kg, ps->com_fraction, ps->inertia_kgm2);
+    }
+    if (nb.variant == 5 && (nb.prosthetic_mask & (1u << GAIT_FIT_LINK_FOOT)) &&
+        !(nb.prosthetic_mask & (1u << GAIT_FIT_LINK_SHANK)))
+        return gait_error_set(err, GAIT_EINVAL,
+                              "fit body: 5 links lump the foot into the shank: a prosthetic foot needs the "
+                              "prosthetic shank it joins");
+    if (!nb.prosthetic_mask)
+        nb.prosthetic_side = GAIT_SIDE_NONE;
+    f->body = nb;
+    f->loaded = 0;
+    return GAIT_OK;
+}
 
 void gait_fit_prior(const gait_fit *f, double *theta)
 {
@@ -155,8 +220,10 @@ void gait_fit_cleanup(gait_fit *f)
 {
     if (!f)
         return;
-    gait_sim_cleanup(f->sim);
-    gait_model_free(f->m);
+    for (int k = 0; k < 2; k++) {
+        gait_sim_cleanup(f->sims[k]);
+        gait_model_free(f->ms[k]);
+    }
     free(f->stride);
     free(f->pred);
     free(f->obs_mem);
@@ -189,6 +256,8 @@ int gait_fit_setup(gait_fit **out, const gait_fit_options *o, gait_error *err)
     if (!f)
         return gait_error_set(err, GAIT_ENOMEM, "fit setup: out of memory");
     f->o = *o;
+    gait_fit_body_default(&f->body);
+    f->variant = 7;
     f->n_max = (size_t)ceil(o->max_step_s * o->control_hz) + 2;
     f->rows = 2 * f->n_max * ROWS_PER_SAMPLE + NP;
     f->stride = malloc(sizeof *f->stride);
@@ -284,7 +353,7 @@ static double obs_angle(const gait_fit *f, const gait_stride *s, int q, gait_sid
             phi += 0.5;
         }
     }
-    if ((f->flags & GAIT_FIT_FLAG_NO_FEET) && (q == 5 || q == 6))
+    if ((f->flags & (GAIT_FIT_FLAG_NO_FEET | GAIT_FIT_FLAG_5_LINK)) && (q == 5 || q == 6))
         return NAN;
     return curve_at(s->segment_deg[seg], phi) * DEG;
 }
@@ -292,7 +361,7 @@ static double obs_angle(const gait_fit *f, const gait_stride *s, int q, gait_sid
 /* observed joint of a simulated point for a step (-1: not compared) */
 static int obs_joint(const gait_fit *f, int p, gait_side stance, gait_side swing)
 {
-    int no_feet = (f->flags & GAIT_FIT_FLAG_NO_FEET) != 0;
+    int no_feet = (f->flags & (GAIT_FIT_FLAG_NO_FEET | GAIT_FIT_FLAG_5_LINK)) != 0;
     switch (p) {
     case GAIT_SIM_PT_HIP: return GAIT_JOINT_PELVIS;
     case GAIT_SIM_PT_KNEE1: return gait_joint_side(GAIT_JOINT_KNEE_L, stance);
@@ -359,6 +428,10 @@ int gait_fit_update(gait_fit *f, const gait_stride *s, gait_error *err)
         flags |= GAIT_FIT_FLAG_NO_TRUNK;
     if ((s->quality.flags & GAIT_STRIDE_NO_HEEL) || !curve_finite(s->segment_deg[own + 2]))
         flags |= GAIT_FIT_FLAG_NO_FEET;
+    if (f->body.variant == 5)
+        flags |= GAIT_FIT_FLAG_5_LINK;
+    if (f->body.prosthetic_mask)
+        flags |= GAIT_FIT_FLAG_PROSTHESIS;
     /* events: the two single-support phases */
     double fo = s->foot_off, ofo = s->opp_foot_off, ofs = s->opp_foot_strike;
     if (!(fo > 0.3 && fo < 0.9))
@@ -385,7 +458,7 @@ int gait_fit_update(gait_fit *f, const gait_stride *s, gait_error *err)
     double leg = thigh + shank, H = leg / 0.491;
     gait_sim_body body;
     memset(&body, 0, sizeof body);
-    body.mass_kg = f->o.mass_kg;
+    body.mass_kg = f->body.mass_kg > 0.0 ? f->body.mass_kg : f->o.mass_kg;
     body.thigh_m = thigh;
     body.shank_m = shank;
     body.trunk_m = trunk;
@@ -414,11 +487,13 @@ int gait_fit_update(gait_fit *f, const gait_stride *s, gait_error *err)
         }
     }
     gait_model *m = NULL;
-    int rc = gait_sim_model_create(&m, 7, &body, 0.5, 1, err);
+    int rc = gait_sim_model_create(&m, f->body.variant, &body, 0.5, 1, err);
     if (rc)
         return gait_error_prefix(err, "fit update: ");
     f->base = *gait_model_get_spec(m);
     gait_model_free(m);
+    f->variant = f->body.variant;
+    f->asym = f->body.prosthetic_mask != 0;
     f->lengths[0] = trunk;
     f->lengths[1] = thigh;
     f->lengths[2] = shank;
@@ -501,7 +576,7 @@ int gait_fit_update(gait_fit *f, const gait_stride *s, gait_error *err)
         }
     }
     *f->stride = *s;
-    f->cache_valid = 0;
+    f->cache_valid[0] = f->cache_valid[1] = 0;
     f->loaded = 1;
     return GAIT_OK;
 }
@@ -510,27 +585,78 @@ int gait_fit_update(gait_fit *f, const gait_stride *s, gait_error *err)
  * Forward model
  * ---------------------------------------------------------------------- */
 
-/* Model and MPC workspace for the shared parameters: masses m_i = k_i
- * m_i,table (inertia with them, same shape), trunk = M - legs; Q = w_angle,
- * R = w_angle / 10^rho. */
-static int ensure_model(gait_fit *f, const double *theta)
+/* The body's mass (kg) */
+static double body_mass(const gait_fit *f)
 {
-    if (f->cache_valid && !memcmp(f->cache, theta, sizeof f->cache))
+    return f->body.mass_kg > 0.0 ? f->body.mass_kg : f->o.mass_kg;
+}
+
+/* A prosthetic link l in place of the table's segment p (its measured
+ * length kept): mass m, centre of mass c L along the proximal -> distal
+ * axis (a foot: ankle -> toe tip, the sole's distal end heel + (L, 0)),
+ * inertia I about it. With 5 links the foot (l = 2) is lumped at the ankle
+ * into the shank p, as gait_model_spec_default lumps the table's:
+ *   m' = m_s + m_f,  c' = (m_s c_s + m_f L) / m',
+ *   I' = I_s + m_s (c_s - c')^2 + m_f (L - c')^2. */
+static void put_prosthetic(gait_segment_params *p, int l, int variant, const gait_fit_prosthetic_segment *ps)
+{
+    if (l == GAIT_FIT_LINK_FOOT && variant == 5) {
+        double m0 = p->mass, c0 = p->com[0], L = p->length, mf = ps->mass_kg;
+        double m = m0 + mf, c = (m0 * c0 + mf * L) / m;
+        p->inertia += m0 * (c0 - c) * (c0 - c) + mf * (L - c) * (L - c);
+        p->mass = m;
+        p->com[0] = c;
+        return;
+    }
+    double tip[2] = { p->length, 0.0 };
+    if (l == GAIT_FIT_LINK_FOOT) {
+        tip[0] = p->heel[0] + p->length;
+        tip[1] = p->heel[1];
+    }
+    p->mass = ps->mass_kg;
+    p->com[0] = ps->com_fraction * tip[0];
+    p->com[1] = ps->com_fraction * tip[1];
+    p->inertia = ps->inertia_kgm2;
+}
+
+/* Model and MPC workspace of step k for the shared parameters: the table's
+ * biological masses m_i = k_i m_i,table (inertia with them, same shape), the
+ * prosthetic segments as given, trunk = M - legs; Q = w_angle,
+ * R = w_angle / 10^rho. Symmetric legs share slot 0; a prosthesis makes
+ * step k's own (slot k), its leg 1 the step's stance side. */
+static int ensure_model(gait_fit *f, const double *theta, int k)
+{
+    int slot = f->asym ? k : 0;
+    if (f->cache_valid[slot] && !memcmp(f->cache[slot], theta, sizeof f->cache[slot])) {
+        f->m = f->ms[slot];
+        f->sim = f->sims[slot];
         return 0;
-    gait_sim_cleanup(f->sim);
-    gait_model_free(f->m);
-    f->sim = NULL;
+    }
+    gait_sim_cleanup(f->sims[slot]);
+    gait_model_free(f->ms[slot]);
+    f->sims[slot] = NULL;
+    f->ms[slot] = NULL;
     f->m = NULL;
-    f->cache_valid = 0;
+    f->sim = NULL;
+    f->cache_valid[slot] = 0;
     gait_model_spec sp = f->base;
-    double legs = 0.0, M = f->o.mass_kg;
-    for (int side = 0; side < 2; side++) {
-        int segs[3] = { GAIT_SEG_THIGH1 + side, GAIT_SEG_SHANK1 + side, GAIT_SEG_FOOT1 + side };
-        for (int k = 0; k < 3; k++) {
-            double sc = exp(theta[k]);
-            sp.seg[segs[k]].mass *= sc;
-            sp.seg[segs[k]].inertia *= sc;
-            legs += sp.seg[segs[k]].mass;
+    double legs = 0.0, M = body_mass(f);
+    int nl = f->variant == 5 ? 2 : 3; /* 5 links: the foot is in the shank */
+    /* leg index (0: leg 1) of the prosthetic side in this step */
+    int pleg = !f->asym ? -1 : (f->body.prosthetic_side == (int)f->st[k].stance ? 0 : 1);
+    for (int leg = 0; leg < 2; leg++) {
+        for (int l = 0; l < nl; l++) {
+            gait_segment_params *p = &sp.seg[GAIT_SEG_THIGH1 + 2 * l + leg];
+            if (leg == pleg && (f->body.prosthetic_mask & (1u << l))) {
+                put_prosthetic(p, l, f->variant, &f->body.prosthetic[l]);
+            } else {
+                double sc = exp(theta[l]);
+                p->mass *= sc;
+                p->inertia *= sc;
+            }
+            if (leg == pleg && nl == 2 && l == 1 && (f->body.prosthetic_mask & (1u << GAIT_FIT_LINK_FOOT)))
+                put_prosthetic(p, GAIT_FIT_LINK_FOOT, f->variant, &f->body.prosthetic[GAIT_FIT_LINK_FOOT]);
+            legs += p->mass;
         }
     }
     double trunk = M - legs;
@@ -539,10 +665,10 @@ static int ensure_model(gait_fit *f, const double *theta)
     double kt = trunk / sp.seg[GAIT_SEG_TRUNK].mass;
     sp.seg[GAIT_SEG_TRUNK].mass = trunk;
     sp.seg[GAIT_SEG_TRUNK].inertia *= kt;
-    if (gait_model_create(&sp, &f->m, NULL))
+    if (gait_model_create(&sp, &f->ms[slot], NULL))
         return -1;
     gait_sim_options so;
-    gait_sim_options_default(&so, f->m);
+    gait_sim_options_default(&so, f->ms[slot]);
     so.control_hz = f->o.control_hz;
     so.plant_hz = f->o.plant_hz;
     so.horizon = f->o.horizon;
@@ -552,10 +678,12 @@ static int ensure_model(gait_fit *f, const double *theta)
     if (!(rho > 1.0 && rho < 16.0))
         return -1;
     so.w_torque = so.w_angle / pow(10.0, rho);
-    if (gait_sim_setup(&f->sim, f->m, &so, NULL))
+    if (gait_sim_setup(&f->sims[slot], f->ms[slot], &so, NULL))
         return -1;
-    memcpy(f->cache, theta, sizeof f->cache);
-    f->cache_valid = 1;
+    memcpy(f->cache[slot], theta, sizeof f->cache[slot]);
+    f->cache_valid[slot] = 1;
+    f->m = f->ms[slot];
+    f->sim = f->sims[slot];
     return 0;
 }
 
@@ -579,7 +707,7 @@ static int eval_step(gait_fit *f, int k, const double *theta, double *rows, gait
 {
     fit_step *p = &f->st[k];
     f->n_sims++;
-    if (ensure_model(f, theta)) {
+    if (ensure_model(f, theta, k)) {
         f->n_failed++;
         return -1;
     }
@@ -596,14 +724,16 @@ static int eval_step(gait_fit *f, int k, const double *theta, double *rows, gait
     if (f->o.mid_keyframe > 0) {
         /* piecewise ballistic through the observed poses inside the step */
         int nk = f->o.mid_keyframe;
+        /* rows of the model's nq angles (5 links: trunk, thighs, shanks) */
+        size_t nq = (size_t)f->variant;
         double zk[5 * NQ], tk[5];
-        memcpy(zk, p->z0, sizeof p->z0);
+        memcpy(zk, p->z0, nq * sizeof *zk);
         tk[0] = 0;
         for (int j = 0; j < nk; j++) {
-            memcpy(zk + (size_t)(j + 1) * NQ, p->zM[j], sizeof p->zM[j]);
+            memcpy(zk + (size_t)(j + 1) * nq, p->zM[j], nq * sizeof *zk);
             tk[j + 1] = Tref * (double)(j + 1) / (double)(nk + 1);
         }
-        memcpy(zk + (size_t)(nk + 1) * NQ, zT, sizeof zT);
+        memcpy(zk + (size_t)(nk + 1) * nq, zT, nq * sizeof *zk);
         tk[nk + 1] = Tref;
         rc = gait_sim_reference_keyframes(&ref, f->m, GAIT_SIM_FEET_FOLLOW, zk, tk, (size_t)nk + 2, &bs,
                                           NULL);
@@ -636,7 +766,7 @@ static int eval_step(gait_fit *f, int k, const double *theta, double *rows, gait
             double *r = rows + i * ROWS_PER_SAMPLE;
             for (int q = 0; q < NQ; q++) {
                 double o = p->ang[i * NQ + (size_t)q];
-                r[q] = (i > 0 && isfinite(o)) ? wa * (sp->z[q] - o) : 0.0;
+                r[q] = (i > 0 && q < f->variant && isfinite(o)) ? wa * (sp->z[q] - o) : 0.0;
             }
             for (int q = 0; q < NPT; q++)
                 for (int c = 0; c < 2; c++) {
@@ -656,7 +786,7 @@ static int eval_step(gait_fit *f, int k, const double *theta, double *rows, gait
                 continue;
             const gait_sim_sample *a, *b;
             double w = sample_pair(f, p, t / dtc, &a, &b);
-            for (int q = 0; q < NQ; q++)
+            for (int q = 0; q < f->variant; q++)
                 pred->segment_deg[kin_seg(q, p->stance)][j] = ((1 - w) * a->z[q] + w * b->z[q]) / DEG;
         }
         for (size_t j = 0; j < pred->n_raw; j++) {
@@ -821,13 +951,20 @@ static void normal_eq(const gait_fit *f, size_t np, const double *r, double *A, 
 static void fill_physical(const gait_fit *f, const double *theta, gait_fit_result *res)
 {
     const gait_model_spec *sp = &f->base;
-    double k[3];
-    for (int i = 0; i < 3; i++)
-        k[i] = exp(theta[i]);
-    res->seg_mass_kg[1] = sp->seg[GAIT_SEG_THIGH1].mass * k[0];
-    res->seg_mass_kg[2] = sp->seg[GAIT_SEG_SHANK1].mass * k[1];
-    res->seg_mass_kg[3] = sp->seg[GAIT_SEG_FOOT1].mass * k[2];
-    res->seg_mass_kg[0] = f->o.mass_kg - 2 * (res->seg_mass_kg[1] + res->seg_mass_kg[2] + res->seg_mass_kg[3]);
+    int nl = f->variant == 5 ? 2 : 3;
+    double legs = 0.0;
+    for (int l = 0; l < 3; l++) {
+        /* the biological side's: the table's scaled */
+        double m = l < nl ? sp->seg[GAIT_SEG_THIGH1 + 2 * l].mass * exp(theta[l]) : NAN;
+        res->seg_mass_kg[1 + l] = m;
+        if (l >= nl)
+            continue;
+        /* both legs: the other side's the same, or its prosthetic link */
+        legs += m + ((f->body.prosthetic_mask & (1u << l)) ? f->body.prosthetic[l].mass_kg : m);
+    }
+    if (f->variant == 5 && (f->body.prosthetic_mask & (1u << GAIT_FIT_LINK_FOOT)))
+        legs += f->body.prosthetic[GAIT_FIT_LINK_FOOT].mass_kg;
+    res->seg_mass_kg[0] = body_mass(f) - legs;
     memcpy(res->lengths_m, f->lengths, sizeof res->lengths_m);
     for (int s = 0; s < 2; s++) {
         res->step_time_obs_s[s] = f->st[s].D;
@@ -1079,7 +1216,7 @@ int gait_fit_features(const gait_fit_result *r, float *out, size_t cap)
     double v[GAIT_FIT_N_FEATURES];
     int ok = r->status != GAIT_FIT_SIM_FAILED;
     for (int i = 0; i < 6; i++)
-        v[i] = ok ? r->theta[i] : NAN;
+        v[i] = ok && r->fitted[i] ? r->theta[i] : NAN; /* 5 links: no foot mass */
     /* step time over the pendulum time sqrt(leg / g): a Froude-like number */
     double leg = r->lengths_m[1] + r->lengths_m[2];
     for (int s = 0; s < 2; s++)

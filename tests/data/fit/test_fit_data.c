@@ -26,11 +26,13 @@ static double now_ms(void)
     return (double)ts.tv_sec * 1e3 + (double)ts.tv_nsec * 1e-6;
 }
 
-static size_t n_fits = 0, n_tried = 0, n_sim_failed = 0;
-static double sum_ms = 0, worst_rms = 0;
+/* [0] the 7-link fits, [1] the 5-link fits of the same Kinect strides */
+static size_t n_fits[2], n_tried[2], n_sim_failed[2];
+static double sum_ms[2], worst_rms[2], sum_rms[2];
 
-static void fit_stride(const char *name, const gait_stride *s, double mass_kg)
+static void fit_stride(const char *name, const gait_stride *s, double mass_kg, int variant)
 {
+    int v = variant == 5;
     gait_fit_options o;
     gait_fit_options_default(&o);
     o.mass_kg = mass_kg;
@@ -40,7 +42,13 @@ static void fit_stride(const char *name, const gait_stride *s, double mass_kg)
     GAIT_CHECK(rc == GAIT_OK, "%s: setup: %s", name, e.msg);
     if (rc)
         return;
-    rc = gait_fit_update(f, s, &e);
+    gait_fit_body body;
+    gait_fit_body_default(&body);
+    body.variant = variant;
+    rc = gait_fit_set_body(f, &body, &e);
+    GAIT_CHECK(rc == GAIT_OK, "%s: body: %s", name, e.msg);
+    if (!rc)
+        rc = gait_fit_update(f, s, &e);
     if (rc) {
         /* a stride the fit cannot use is reported, not fitted */
         printf("%s: stride not usable: %s\n", name, e.msg);
@@ -55,9 +63,9 @@ static void fit_stride(const char *name, const gait_stride *s, double mass_kg)
     double ms = now_ms() - t0;
     GAIT_CHECK(rc == GAIT_OK, "%s: solve: %s", name, e.msg);
     if (!rc) {
-        printf("%s: %s, flags 0x%x, %d it, %zu sims (%zu failed), %.0f ms; angles %.2f deg (prior %.2f), "
+        printf("%s (%d links): %s, flags 0x%x, %d it, %zu sims (%zu failed), %.0f ms; angles %.2f deg (prior %.2f), "
                "paths %.2f cm (prior %.2f); lengths thigh %.3f shank %.3f foot %.3f m\n",
-               name, gait_fit_status_name(r.status), r.flags, r.iterations, r.n_sims, r.n_sim_failed, ms,
+               name, variant, gait_fit_status_name(r.status), r.flags, r.iterations, r.n_sims, r.n_sim_failed, ms,
                r.rms_angle_deg, r.rms_angle_deg_init, r.rms_pos_cm, r.rms_pos_cm_init, r.lengths_m[1],
                r.lengths_m[2], r.lengths_m[3]);
         printf("    RMS by angle (trunk, thigh st/sw, shank st/sw, foot st/sw):");
@@ -70,21 +78,33 @@ static void fit_stride(const char *name, const gait_stride *s, double mass_kg)
         printf("\n    masses trunk %.1f thigh %.2f shank %.2f foot %.2f kg; step times %.3f/%.3f s (observed %.3f/%.3f)\n",
                r.seg_mass_kg[0], r.seg_mass_kg[1], r.seg_mass_kg[2], r.seg_mass_kg[3], r.step_time_s[0],
                r.step_time_s[1], r.step_time_obs_s[0], r.step_time_obs_s[1]);
-        n_tried++;
+        n_tried[v]++;
         if (r.status == GAIT_FIT_SIM_FAILED) {
             /* an outcome, not an error: counted, bounded below */
-            n_sim_failed++;
+            n_sim_failed[v]++;
             gait_fit_cleanup(f);
             return;
         }
         GAIT_CHECK(r.status == GAIT_FIT_CONVERGED || r.status == GAIT_FIT_MAX_ITER, "%s: status %s", name,
                    gait_fit_status_name(r.status));
+        if (variant == 5 && !(r.rms_angle_deg < 5.0)) {
+            /* sub5's strides, whose 7-link simulation fails at every
+             * planned step time, run on 5 links but hardly move from the
+             * start (7.8-8.2 deg): counted as not fitted, bounded below */
+            printf("    5 links: residual %.2f deg, not counted as a fit\n", r.rms_angle_deg);
+            gait_fit_cleanup(f);
+            return;
+        }
         GAIT_CHECK(r.rms_angle_deg < 5.0, "%s: RMS angle residual %.2f deg", name, r.rms_angle_deg);
         GAIT_CHECK(r.cost <= r.cost_init, "%s: cost rose", name);
-        n_fits++;
-        sum_ms += ms;
-        if (r.rms_angle_deg > worst_rms)
-            worst_rms = r.rms_angle_deg;
+        if (variant == 5)
+            GAIT_CHECK(!r.fitted[GAIT_FIT_P_FOOT_MASS] && (r.flags & GAIT_FIT_FLAG_5_LINK),
+                       "%s: a 5-link fit with a foot", name);
+        n_fits[v]++;
+        sum_ms[v] += ms;
+        sum_rms[v] += r.rms_angle_deg;
+        if (r.rms_angle_deg > worst_rms[v])
+            worst_rms[v] = r.rms_angle_deg;
     }
     gait_fit_cleanup(f);
 }
@@ -185,14 +205,14 @@ static void winter(void)
     for (size_t i = 0; i < ns; i++) {
         char name[64];
         snprintf(name, sizeof name, "winter stride %zu", i);
-        fit_stride(name, gait_kin_result_stride(kr, i), 56.7); /* Winter's subject: 56.7 kg */
+        fit_stride(name, gait_kin_result_stride(kr, i), 56.7, 7); /* Winter's subject: 56.7 kg */
     }
     static gait_stride ws;
     if (!rc && ns == 0) {
         int wr = winter_stride(kr, &ws);
         GAIT_CHECK(wr == 0, "Winter: no stride could be assembled");
         if (!wr)
-            fit_stride("winter stride (assembled)", &ws, 56.7);
+            fit_stride("winter stride (assembled)", &ws, 56.7, 7);
     }
     gait_kin_result_free(kr);
     gait_trial_free(t);
@@ -223,7 +243,11 @@ static void kinect(void)
             for (size_t k = 0; k < ns && k < 2; k++) {
                 char name[64];
                 snprintf(name, sizeof name, "kinect sub%d run%d stride %zu", en[i].subject, en[i].run, k);
-                fit_stride(name, gait_kin_result_stride(kr, k), 70.0);
+                /* the 7-link model, and the 5-link one (no feet: the
+                 * Kinect's have no heel, so the 7-link fit ignores their
+                 * angles too) */
+                fit_stride(name, gait_kin_result_stride(kr, k), 70.0, 7);
+                fit_stride(name, gait_kin_result_stride(kr, k), 70.0, 5);
             }
             if (ns > 0) {
                 done++;
@@ -242,9 +266,14 @@ int main(void)
     gait_test_require_data();
     winter();
     kinect();
-    printf("fit data: %zu strides fitted of %zu (%zu whose simulation failed at every planned step time), "
-           "%.0f ms CPU per stride on average, worst angle RMS %.2f deg\n", n_fits, n_tried, n_sim_failed,
-           n_fits ? sum_ms / (double)n_fits : 0.0, worst_rms);
-    GAIT_CHECK(4 * n_fits >= 3 * n_tried, "only %zu of %zu strides fitted", n_fits, n_tried);
+    for (int v = 0; v < 2; v++) {
+        printf("fit data, %d links%s: %zu strides fitted of %zu (%zu whose simulation failed at every planned "
+               "step time), %.0f ms CPU per stride on average, angle RMS mean %.2f worst %.2f deg\n",
+               v ? 5 : 7, v ? " (Kinect only)" : "", n_fits[v], n_tried[v], n_sim_failed[v],
+               n_fits[v] ? sum_ms[v] / (double)n_fits[v] : 0.0, n_fits[v] ? sum_rms[v] / (double)n_fits[v] : 0.0,
+               worst_rms[v]);
+        GAIT_CHECK(4 * n_fits[v] >= 3 * n_tried[v], "%d links: only %zu of %zu strides fitted", v ? 5 : 7,
+                   n_fits[v], n_tried[v]);
+    }
     return gait_test_report();
 }

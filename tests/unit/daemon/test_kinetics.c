@@ -178,6 +178,45 @@ static void test_foot_and_toes(void **state)
     gait_kin_result_free(k);
 }
 
+/* The model fit's body (gd_fit_body): StreamInfo.model (9 links fit as 7,
+ * its foot and toes the kinetics' merged foot), the mass when the fit takes
+ * it, the prosthetic links; what the core fit accepts. */
+static void test_fit_body(void **state)
+{
+    (void)state;
+    gait_v1_SegmentParams pro[3] = { seg(gait_v1_SEGMENT_SHANK, 0.42, 1.2, 0.3, 0.012),
+                                     seg(gait_v1_SEGMENT_FOOT, 0.16, 0.8, 0.4, 0.002),
+                                     seg(gait_v1_SEGMENT_TOES, 0.06, 0.1, 0.5, 0.0001) };
+    gd_body_hints h;
+    hints(&h, 1.70, 68.0, 1, pro, 3);
+    assert_int_equal(h.model, 7); /* MODEL_7_LINK (0) */
+    h.model = 9;
+    gait_fit_body b;
+    gd_fit_body(&h, &b);
+    assert_int_equal(b.variant, 7);
+    assert_true(b.mass_kg == 68.0);
+    assert_int_equal(b.prosthetic_side, GAIT_SIDE_RIGHT);
+    assert_int_equal(b.prosthetic_mask, (1u << GAIT_FIT_LINK_SHANK) | (1u << GAIT_FIT_LINK_FOOT));
+    assert_true(b.prosthetic[GAIT_FIT_LINK_SHANK].mass_kg == 1.2);
+    /* the merged foot of test_foot_and_toes */
+    assert_true(fabs(b.prosthetic[GAIT_FIT_LINK_FOOT].mass_kg - 0.9) < 1e-12);
+    assert_true(fabs(b.prosthetic[GAIT_FIT_LINK_FOOT].com_fraction - 0.078 / 0.22) < 1e-9);
+    assert_true(fabs(b.prosthetic[GAIT_FIT_LINK_FOOT].inertia_kgm2 - 0.0035112) < 1e-9);
+    gait_error err;
+    gait_fit *f = NULL;
+    assert_int_equal(gait_fit_setup(&f, NULL, &err), GAIT_OK);
+    assert_int_equal(gait_fit_set_body(f, &b, &err), GAIT_OK);
+    /* 5 links, a mass the fit does not take (nominal then), no prosthesis */
+    hints(&h, 1.70, 8.0, -1, NULL, 0);
+    h.model = 5;
+    gd_fit_body(&h, &b);
+    assert_int_equal(b.variant, 5);
+    assert_true(b.mass_kg == 0.0);
+    assert_int_equal(b.prosthetic_mask, 0u);
+    assert_int_equal(gait_fit_set_body(f, &b, &err), GAIT_OK);
+    gait_fit_cleanup(f);
+}
+
 /* The worker's history of a stream's forces: a stride's samples take the
  * frame nearest in time (within half a frame), projected into the
  * stride's frame (M0 = x Fy - y Fx); frames overwritten by newer ones are
@@ -232,6 +271,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_mass_invariance_and_prosthesis),
         cmocka_unit_test(test_foot_and_toes),
+        cmocka_unit_test(test_fit_body),
         cmocka_unit_test(test_force_history),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

@@ -1,6 +1,7 @@
 /* Unit tests of gait/fit.h: parameter recovery on a stride simulated with
  * known parameters (the fitter's own forward model, small noise on the
- * compared samples), bad input, allocation count, features. */
+ * compared samples), on 7 and 5 links and with a prosthesis, bad input,
+ * allocation count, features. */
 #include <math.h>
 #include <setjmp.h>
 #include <stdarg.h>
@@ -252,15 +253,209 @@ static void test_alloc(void **state)
     assert_int_equal(gait_fit_setup(&f, &o, &err), GAIT_OK);
     static gait_stride s;
     fit_synth_stride(&s);
+    /* symmetric legs, then a prosthesis (a model per step) */
+    gait_fit_body b;
+    gait_fit_body_default(&b);
+    for (int pass = 0; pass < 2; pass++) {
+        if (pass) {
+            b.prosthetic_side = GAIT_SIDE_LEFT;
+            b.prosthetic_mask = 1u << GAIT_FIT_LINK_SHANK;
+            b.prosthetic[GAIT_FIT_LINK_SHANK] = (gait_fit_prosthetic_segment){ 1.2, 0.3, 0.012 };
+        }
+        assert_int_equal(gait_fit_set_body(f, &b, &err), GAIT_OK);
+        assert_int_equal(gait_fit_update(f, &s, &err), GAIT_OK);
+        gait_fit_result res;
+        alloc_count_arm();
+        int rc = gait_fit_solve(f, &res, &err);
+        long n = alloc_count_disarm();
+        assert_int_equal(rc, GAIT_OK);
+        printf("alloc%s: %ld allocations over %zu simulated steps (%.1f per step)\n", pass ? " (prosthesis)" : "",
+               n, res.n_sims, (double)n / (double)res.n_sims);
+        assert_true((double)n / (double)res.n_sims < 40.0);
+    }
+    gait_fit_cleanup(f);
+}
+
+/* A stride simulated on the body `truth_body` at theta `truth` (one
+ * ballistic arc per step, as test_recovery), with noise, fitted on the body
+ * `fit_body`. */
+static void fit_body_case(const gait_fit_body *truth_body, const gait_fit_body *fit_body,
+                          const double *truth, gait_fit_result *res)
+{
+    gait_error err;
+    gait_fit *f = NULL;
+    gait_fit_options o;
+    gait_fit_options_default(&o);
+    o.mid_keyframe = 0;
+    assert_int_equal(gait_fit_setup(&f, &o, &err), GAIT_OK);
+    static gait_stride base, obs;
+    fit_synth_stride(&base);
+    assert_int_equal(gait_fit_set_body(f, truth_body, &err), GAIT_OK);
+    assert_int_equal(gait_fit_update(f, &base, &err), GAIT_OK);
+    assert_int_equal(gait_fit_predict(f, truth, &obs, &err), GAIT_OK);
+    unsigned long long seed = 11;
+    add_noise(&obs, 0.3, 0.003, &seed);
+    assert_int_equal(gait_fit_set_body(f, fit_body, &err), GAIT_OK);
+    assert_int_equal(gait_fit_solve(f, res, &err), GAIT_ESTATE); /* the body unloads */
+    assert_int_equal(gait_fit_update(f, &obs, &err), GAIT_OK);
+    assert_int_equal(gait_fit_solve(f, res, &err), GAIT_OK);
+    gait_fit_cleanup(f);
+}
+
+static void print_fit(const char *what, const gait_fit_result *r, const double *truth)
+{
+    printf("%s: %s, %d iterations, %.3f deg %.3f cm RMS, cost %.1f, flags 0x%x\n", what,
+           gait_fit_status_name(r->status), r->iterations, r->rms_angle_deg, r->rms_pos_cm, r->cost, r->flags);
+    for (int i = 0; i <= GAIT_FIT_P_TRACK_EFFORT; i++)
+        printf("  %-20s true %8.4f fit %8.4f sigma %8.4f\n", gait_fit_param_name((size_t)i), truth[i], r->theta[i],
+               r->sigma[i]);
+    printf("  masses (kg): trunk %.2f thigh %.2f shank %.2f foot %.2f\n", r->seg_mass_kg[0], r->seg_mass_kg[1],
+           r->seg_mass_kg[2], r->seg_mass_kg[3]);
+}
+
+/* An amputee's walk (the second paper: per-side segment parameters): a
+ * right below-knee prosthesis, shank 1.2 kg and foot 0.6 kg against the
+ * table's 3.3 and 1.0 kg for 70 kg. Fitted as a symmetric body, the fit
+ * cannot explain the light leg: its masses go to the bounds and the cost is
+ * several times higher. Fitted with the prosthesis declared, the
+ * biological masses come back within 0.08 in log (8 %), not within 3 sigma:
+ * even without noise the fitter's own prediction is not reproduced exactly
+ * (cost 42 at the truth: the end poses read from the 101-point curves, the
+ * MPC's tracking error), more so than with symmetric legs (13). */
+static void test_prosthesis(void **state)
+{
+    (void)state;
+    gait_fit_body amp, sym;
+    gait_fit_body_default(&amp);
+    gait_fit_body_default(&sym);
+    amp.prosthetic_side = GAIT_SIDE_RIGHT;
+    amp.prosthetic_mask = (1u << GAIT_FIT_LINK_SHANK) | (1u << GAIT_FIT_LINK_FOOT);
+    amp.prosthetic[GAIT_FIT_LINK_SHANK] = (gait_fit_prosthetic_segment){ 1.2, 0.30, 0.012 };
+    amp.prosthetic[GAIT_FIT_LINK_FOOT] = (gait_fit_prosthetic_segment){ 0.6, 0.40, 0.002 };
+    double truth[GAIT_FIT_N_PARAMS] = { 0 };
+    truth[GAIT_FIT_P_THIGH_MASS] = 0.12;
+    truth[GAIT_FIT_P_SHANK_MASS] = -0.10;
+    truth[GAIT_FIT_P_FOOT_MASS] = 0.05;
+    truth[GAIT_FIT_P_TRACK_EFFORT] = 6.5;
+    /* with one arc per step a light swing foot makes some planned step
+     * times diverge (-0.04 for step B does; the default's keyframes do not) */
+    truth[GAIT_FIT_P_STEP_TIME_A] = 0.05;
+    truth[GAIT_FIT_P_STEP_TIME_B] = 0.04;
+    gait_fit_result with, without;
+    fit_body_case(&amp, &amp, truth, &with);
+    fit_body_case(&amp, &sym, truth, &without);
+    print_fit("prosthesis declared", &with, truth);
+    print_fit("prosthesis not declared", &without, truth);
+    assert_true(with.flags & GAIT_FIT_FLAG_PROSTHESIS);
+    assert_false(without.flags & GAIT_FIT_FLAG_PROSTHESIS);
+    assert_true(with.status == GAIT_FIT_CONVERGED || with.status == GAIT_FIT_MAX_ITER);
+    assert_true(with.rms_angle_deg < 1.0);
+    for (int i = GAIT_FIT_P_THIGH_MASS; i <= GAIT_FIT_P_FOOT_MASS; i++) {
+        assert_true(fabs(with.theta[i] - truth[i]) < 0.08);
+        assert_true(fabs(without.theta[i] - truth[i]) > 3 * fabs(with.theta[i] - truth[i]));
+    }
+    assert_true(fabs(with.theta[GAIT_FIT_P_TRACK_EFFORT] - truth[GAIT_FIT_P_TRACK_EFFORT]) <
+                3 * with.sigma[GAIT_FIT_P_TRACK_EFFORT]);
+    assert_true(without.cost > 4 * with.cost);
+    /* the trunk takes the rest: 70 kg less both legs, the right one prosthetic below the knee */
+    double legs = 2 * with.seg_mass_kg[1] + with.seg_mass_kg[2] + with.seg_mass_kg[3] + 1.2 + 0.6;
+    assert_true(fabs(with.seg_mass_kg[0] + legs - 70.0) < 1e-9);
+}
+
+/* The 5-link model (the first paper's, no feet): the foot mass is not a
+ * parameter (its sigma NaN, its feature NaN), the foot angles are not
+ * compared, and the other masses come back within 3 sigma (with a
+ * prosthesis within 0.08 in log, as test_prosthesis). */
+static void test_five_link(void **state)
+{
+    (void)state;
+    gait_fit_body five;
+    gait_fit_body_default(&five);
+    five.variant = 5;
+    double truth[GAIT_FIT_N_PARAMS] = { 0 };
+    truth[GAIT_FIT_P_THIGH_MASS] = 0.15;
+    truth[GAIT_FIT_P_SHANK_MASS] = -0.12;
+    truth[GAIT_FIT_P_TRACK_EFFORT] = 6.5;
+    truth[GAIT_FIT_P_STEP_TIME_A] = 0.06;
+    truth[GAIT_FIT_P_STEP_TIME_B] = -0.05;
+    gait_fit_result r;
+    fit_body_case(&five, &five, truth, &r);
+    print_fit("5 links", &r, truth);
+    assert_true(r.flags & GAIT_FIT_FLAG_5_LINK);
+    assert_true(r.status == GAIT_FIT_CONVERGED || r.status == GAIT_FIT_MAX_ITER);
+    assert_true(r.rms_angle_deg < 1.0);
+    assert_false(r.fitted[GAIT_FIT_P_FOOT_MASS]);
+    assert_true(isnan(r.sigma[GAIT_FIT_P_FOOT_MASS]));
+    assert_true(isnan(r.seg_mass_kg[3]));
+    assert_true(isnan(r.rms_by_angle_deg[5]) && isnan(r.rms_by_angle_deg[6]));
+    for (int i = GAIT_FIT_P_THIGH_MASS; i <= GAIT_FIT_P_TRACK_EFFORT; i++)
+        if (i != GAIT_FIT_P_FOOT_MASS)
+            assert_true(fabs(r.theta[i] - truth[i]) < 3 * r.sigma[i] + 1e-3);
+    float feat[GAIT_FIT_N_FEATURES];
+    assert_int_equal(gait_fit_features(&r, feat, GAIT_FIT_N_FEATURES), GAIT_FIT_N_FEATURES);
+    assert_true(isnan(feat[2]) && isfinite(feat[0]) && isfinite(feat[1]) && isfinite(feat[3]));
+    /* a 5-link prosthesis: shank and foot lumped, the foot's mass at the ankle */
+    five.prosthetic_side = GAIT_SIDE_LEFT;
+    five.prosthetic_mask = (1u << GAIT_FIT_LINK_SHANK) | (1u << GAIT_FIT_LINK_FOOT);
+    five.prosthetic[GAIT_FIT_LINK_SHANK] = (gait_fit_prosthetic_segment){ 1.2, 0.30, 0.012 };
+    five.prosthetic[GAIT_FIT_LINK_FOOT] = (gait_fit_prosthetic_segment){ 0.6, 0.40, 0.002 };
+    fit_body_case(&five, &five, truth, &r);
+    print_fit("5 links, prosthesis", &r, truth);
+    assert_true(r.flags & GAIT_FIT_FLAG_PROSTHESIS);
+    assert_true(r.rms_angle_deg < 1.0);
+    assert_true(fabs(r.theta[GAIT_FIT_P_THIGH_MASS] - truth[GAIT_FIT_P_THIGH_MASS]) < 0.08);
+    assert_true(fabs(r.theta[GAIT_FIT_P_SHANK_MASS] - truth[GAIT_FIT_P_SHANK_MASS]) < 0.08);
+    assert_true(fabs(r.seg_mass_kg[0] + 2 * r.seg_mass_kg[1] + r.seg_mass_kg[2] + 1.8 - 70.0) < 1e-9);
+}
+
+/* A body the fit cannot use is refused, naming the field, and the body in
+ * force stays (the next fit is the default body's). */
+static void test_bad_body(void **state)
+{
+    (void)state;
+    gait_error err;
+    gait_fit *f = NULL;
+    assert_int_equal(gait_fit_setup(&f, NULL, &err), GAIT_OK);
+    gait_fit_body b;
+    gait_fit_body_default(&b);
+    b.variant = 9;
+    assert_int_equal(gait_fit_set_body(f, &b, &err), GAIT_EINVAL);
+    printf("variant: %s\n", err.msg);
+    gait_fit_body_default(&b);
+    b.mass_kg = 5;
+    assert_int_equal(gait_fit_set_body(f, &b, &err), GAIT_EINVAL);
+    gait_fit_body_default(&b);
+    b.prosthetic_mask = 1u << GAIT_FIT_LINK_SHANK;
+    b.prosthetic[GAIT_FIT_LINK_SHANK] = (gait_fit_prosthetic_segment){ 1.2, 0.3, 0.01 };
+    assert_int_equal(gait_fit_set_body(f, &b, &err), GAIT_EINVAL); /* no side */
+    printf("no side: %s\n", err.msg);
+    b.prosthetic_side = GAIT_SIDE_LEFT;
+    b.prosthetic[GAIT_FIT_LINK_SHANK].mass_kg = NAN;
+    assert_int_equal(gait_fit_set_body(f, &b, &err), GAIT_EINVAL);
+    printf("NaN mass: %s\n", err.msg);
+    b.prosthetic[GAIT_FIT_LINK_SHANK] = (gait_fit_prosthetic_segment){ 1.2, 1.5, 0.01 };
+    assert_int_equal(gait_fit_set_body(f, &b, &err), GAIT_EINVAL);
+    b.prosthetic[GAIT_FIT_LINK_SHANK] = (gait_fit_prosthetic_segment){ 1.2, 0.3, -1 };
+    assert_int_equal(gait_fit_set_body(f, &b, &err), GAIT_EINVAL);
+    b.prosthetic[GAIT_FIT_LINK_SHANK] = (gait_fit_prosthetic_segment){ 1.2, 0.3, 0.01 };
+    b.prosthetic_mask = 0x8;
+    assert_int_equal(gait_fit_set_body(f, &b, &err), GAIT_EINVAL);
+    gait_fit_body_default(&b);
+    b.variant = 5;
+    b.prosthetic_side = GAIT_SIDE_LEFT;
+    b.prosthetic_mask = 1u << GAIT_FIT_LINK_FOOT;
+    b.prosthetic[GAIT_FIT_LINK_FOOT] = (gait_fit_prosthetic_segment){ 0.6, 0.4, 0.002 };
+    assert_int_equal(gait_fit_set_body(f, &b, &err), GAIT_EINVAL);
+    printf("5-link foot: %s\n", err.msg);
+    assert_int_equal(gait_fit_set_body(NULL, &b, &err), GAIT_EINVAL);
+    /* still the default body: a 7-link fit without a prosthesis */
+    static gait_stride s;
+    fit_synth_stride(&s);
     assert_int_equal(gait_fit_update(f, &s, &err), GAIT_OK);
     gait_fit_result res;
-    alloc_count_arm();
-    int rc = gait_fit_solve(f, &res, &err);
-    long n = alloc_count_disarm();
-    assert_int_equal(rc, GAIT_OK);
-    printf("alloc: %ld allocations over %zu simulated steps (%.1f per step)\n", n, res.n_sims,
-           (double)n / (double)res.n_sims);
-    assert_true((double)n / (double)res.n_sims < 40.0);
+    assert_int_equal(gait_fit_solve(f, &res, &err), GAIT_OK);
+    assert_false(res.flags & (GAIT_FIT_FLAG_PROSTHESIS | GAIT_FIT_FLAG_5_LINK));
+    assert_int_equal(gait_fit_set_body(f, NULL, &err), GAIT_OK);
     gait_fit_cleanup(f);
 }
 
@@ -271,6 +466,9 @@ int main(void)
         cmocka_unit_test(test_bad_input),
         cmocka_unit_test(test_alloc),
         cmocka_unit_test(test_recovery),
+        cmocka_unit_test(test_prosthesis),
+        cmocka_unit_test(test_five_link),
+        cmocka_unit_test(test_bad_body),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
