@@ -104,14 +104,33 @@ static int coord_col(const char *s, size_t l, size_t *name_len)
     return a == 'x' ? 0 : a == 'y' ? 1 : a == 'z' ? 2 : -1;
 }
 
-/* force_l, cop_l, force_r, cop_r: side * 6 + kind * 3, or -1 */
+/* force_l, cop_l, force_r, cop_r, plateN_force, plateN_cop (N 1..8):
+ * item * 6 + kind * 3, or -1 */
 static int force_of(const char *s, size_t l)
 {
     static const char *const names[4] = { "force_l", "cop_l", "force_r", "cop_r" };
     for (int k = 0; k < 4; k++)
         if (eq(s, l, names[k]))
             return (k / 2) * 6 + (k % 2) * 3;
+    for (int p = 0; p < GB_PLATES; p++) {
+        char nm[2][24];
+        snprintf(nm[0], sizeof nm[0], "plate%d_force", p + 1);
+        snprintf(nm[1], sizeof nm[1], "plate%d_cop", p + 1);
+        for (int k = 0; k < 2; k++)
+            if (eq(s, l, nm[k]))
+                return (2 + p) * 6 + k * 3;
+    }
     return -1;
+}
+
+/* the name of force column value q (item * 6 + kind * 3 + axis) */
+static void force_name(int q, char *out, size_t cap)
+{
+    int item = q / 6, kind = q % 6 < 3;
+    if (item < 2)
+        snprintf(out, cap, "%s_%c.%c", kind ? "force" : "cop", item ? 'r' : 'l', "xyz"[q % 3]);
+    else
+        snprintf(out, cap, "plate%d_%s.%c", item - 1, kind ? "force" : "cop", "xyz"[q % 3]);
 }
 
 static int joint_of(const char *s, size_t l)
@@ -155,7 +174,7 @@ int gb_header(gb_format *f, const char *line, size_t len, char *msg, size_t cap)
     unsigned char seen[GB_ITEMS_MAX]; /* axes named, bit per axis */
     memset(seen, 0, sizeof seen);
     int frame_col = -1;
-    unsigned char fseen[2] = { 0, 0 }; /* force columns named, bit per value */
+    unsigned char fseen[GB_FORCE_ITEMS] = { 0 }; /* force columns named, bit per value */
     for (int c = 0; c < n; c++) {
         const char *s = line + b[c];
         size_t l = e[c] - b[c];
@@ -230,13 +249,17 @@ int gb_header(gb_format *f, const char *line, size_t len, char *msg, size_t cap)
     }
     if (!f->markers ? !f->joint_mask : !f->n_items)
         return fail(msg, cap, "header: no joint or marker column (NAME.x, NAME.y, NAME.z)");
-    for (int side = 0; side < 2; side++) {
+    for (int side = 0; side < GB_FORCE_ITEMS; side++) {
         if (fseen[side] == 0x3f)
             f->force_sides |= 1u << side;
-        else if (fseen[side])
+        else if (fseen[side] && side < 2)
             return fail(msg, cap, "header: the %s foot's force lacks a column (force_%c.x|y|z "
                                   "and cop_%c.x|y|z together)",
                         side ? "right" : "left", side ? 'r' : 'l', side ? 'r' : 'l');
+        else if (fseen[side])
+            return fail(msg, cap, "header: plate %d lacks a column (plate%d_force.x|y|z and "
+                                  "plate%d_cop.x|y|z together)",
+                        side - 1, side - 1, side - 1);
     }
     f->n_cols = n;
     return 0;
@@ -258,7 +281,7 @@ int gb_row_parse(const gb_format *f, const char *line, size_t len, gb_row *r, ch
     r->force_mask = 0;
     for (int j = 0; j < f->n_items; j++)
         r->xyz[j][0] = r->xyz[j][1] = r->xyz[j][2] = NAN;
-    for (int q = 0; q < 12; q++)
+    for (int q = 0; q < 6 * GB_FORCE_ITEMS; q++)
         r->force[q / 6][q % 6] = NAN;
     for (int c = 0; c < n; c++) {
         if (f->item[c] < 0 && c != f->time_col && f->fvalue[c] < 0)
@@ -276,8 +299,7 @@ int gb_row_parse(const gb_format *f, const char *line, size_t len, gb_row *r, ch
             if (end != buf + l || !isfinite(v)) {
                 char col[GB_LABEL_MAX + 8] = "time";
                 if (f->fvalue[c] >= 0)
-                    snprintf(col, sizeof col, "%s_%c.%c", f->fvalue[c] % 6 < 3 ? "force" : "cop",
-                             f->fvalue[c] < 6 ? 'l' : 'r', "xyz"[f->fvalue[c] % 3]);
+                    force_name(f->fvalue[c], col, sizeof col);
                 else if (c != f->time_col)
                     snprintf(col, sizeof col, "%s.%c",
                              f->markers ? f->label[f->item[c]]
@@ -302,7 +324,7 @@ int gb_row_parse(const gb_format *f, const char *line, size_t len, gb_row *r, ch
         if ((f->joint_mask & (1u << j)) && isfinite(r->xyz[j][0]) && isfinite(r->xyz[j][1]) &&
             isfinite(r->xyz[j][2]))
             r->valid_mask |= 1u << j;
-    for (int side = 0; side < 2; side++) {
+    for (int side = 0; side < GB_FORCE_ITEMS; side++) {
         int ok = (f->force_sides >> side) & 1u;
         for (int q = 0; ok && q < 6; q++)
             ok = isfinite(r->force[side][q]);

@@ -28,6 +28,10 @@
  * force_l.x|y|z (N, on the foot) and cop_l.x|y|z (the centre of pressure,
  * in the positions' unit), and the same with _r; a side's six columns
  * together. A missing value in them: no force on that foot in that frame.
+ * Or the force plates as they are, for gaitd to give to the feet (Vicon
+ * DataStream's and QTM's plates are not assigned): plate1_force.x|y|z and
+ * plate1_cop.x|y|z, ... up to plate8 (gait/v1 Frame.plates); a missing
+ * value: that plate unloaded.
  * No allocation: a format and a row are plain structs. */
 #ifndef GAIT_CLIENT_BRIDGEIN_H
 #define GAIT_CLIENT_BRIDGEIN_H
@@ -41,7 +45,9 @@
 #define GB_MARKERS_MAX 256                          /* markers of a marker header */
 #define GB_LABEL_MAX 64                             /* bytes of a marker's label, NUL included */
 #define GB_ITEMS_MAX GB_MARKERS_MAX                 /* joints or markers (>= the joints) */
-#define GB_COLS_MAX (2 + 3 * GB_ITEMS_MAX + 12)     /* time, frame, the joints or markers, forces */
+#define GB_PLATES 8                                 /* plate columns: plate1 .. plate8 */
+#define GB_FORCE_ITEMS (2 + GB_PLATES)              /* the feet, then the plates */
+#define GB_COLS_MAX (2 + 3 * GB_ITEMS_MAX + 6 * GB_FORCE_ITEMS) /* time, frame, joints or markers, forces */
 
 typedef struct gb_format {
     int n_cols;
@@ -51,8 +57,10 @@ typedef struct gb_format {
     short item[GB_COLS_MAX];     /* joint or marker of column c, -1 for time / frame */
     signed char axis[GB_COLS_MAX];  /* 0..2 */
     uint32_t joint_mask;         /* joints with their three columns (joints only) */
-    signed char fvalue[GB_COLS_MAX]; /* force column: side * 6 + (0..2 force, 3..5 cop); -1 */
-    unsigned force_sides;        /* bit side (0 left, 1 right): its six force columns */
+    /* force column: item * 6 + (0..2 force, 3..5 cop), item 0 left foot, 1
+     * right foot, 2 + p plate p; -1 */
+    signed char fvalue[GB_COLS_MAX];
+    unsigned force_sides;        /* bit item: its six force columns (bits 0, 1 the feet) */
     char sep;                    /* ',', ';', '\t' or ' ' (runs of blanks) */
     double scale;                /* metres per unit of the values (1: m) */
     char label[GB_MARKERS_MAX][GB_LABEL_MAX]; /* the markers, in column order */
@@ -62,8 +70,8 @@ typedef struct gb_row {
     double t;                                  /* seconds; NaN without a time column */
     double xyz[GB_ITEMS_MAX][3];               /* metres, [joint] or [marker]; NaN where missing */
     uint32_t valid_mask;                       /* joints with three finite values (joints only) */
-    double force[2][6];                        /* per foot: force N, centre of pressure m */
-    unsigned force_mask;                       /* bit side: its six values finite */
+    double force[GB_FORCE_ITEMS][6];           /* per foot, then plate: force N, centre of pressure m */
+    unsigned force_mask;                       /* bit item: its six values finite */
 } gb_row;
 
 /* 1 for a line to skip (empty, blank, '#' comment), else 0. */

@@ -89,8 +89,9 @@ static void bridge_help(FILE *f)
           "from --subject-file when not given):\n" GR_BODY_USAGE
           "Force plates, assigned to the feet by the capture system: columns force_l.x|y|z\n"
           "(N, on the foot) and cop_l.x|y|z (the centre of pressure, in --units), the same\n"
-          "with _r; an empty field: no force on that foot. gaitd's kinetics take them as\n"
-          "measured (StreamInfo.has_forces).\n", f);
+          "with _r; an empty field: no force on that foot. Or the plates as they are, for\n"
+          "gaitd to give to the feet: plate1_force.x|y|z and plate1_cop.x|y|z, ... plate8.\n"
+          "gaitd's kinetics take them as measured (StreamInfo.has_forces).\n", f);
     gc_common_help(f);
 }
 
@@ -150,7 +151,8 @@ typedef struct bridge_stream {
     int pace, up;
     gr_body body;              /* --height, --body-mass, --prosthesis */
     gait_v1_FootForce fbuf[gait_v1_FOOT_COUNT]; /* the frame's forces per foot */
-    double *held_f;            /* [held_cap][2][GAIT_DYN_FOOT_VALUES] the held frames' forces */
+    gait_v1_PlateForce pbuf[gait_v1_PLATES_MAX]; /* and its plates */
+    double *held_f;            /* [held_cap][BRIDGE_FV] the held frames' forces */
     gait_v1_Frame fr;
     gait_v1_JointPosition jbuf[gait_v1_JOINT_COUNT];
     double last[gait_v1_JOINT_COUNT * 3];
@@ -169,6 +171,10 @@ typedef struct bridge_stream {
     double *held, *held_t;
     size_t held_cap, held_head, held_n;
 } bridge_stream;
+
+/* A frame's forces: [GB_FORCE_ITEMS][GAIT_DYN_FOOT_VALUES], the feet
+ * then the plates (NaN: none) */
+#define BRIDGE_FV (GB_FORCE_ITEMS * GAIT_DYN_FOOT_VALUES)
 
 /* How many times the first S seconds a stream's frames are held for the
  * calibration, at most: a walker who has not walked by then is told so. */
@@ -260,8 +266,7 @@ static int bridge_joints(bridge_stream *b, bridge_kin *k, int quiet)
             size_t cap = (size_t)ceil(BRIDGE_SELF_TRIES * k->self_s * b->rate) + 8;
             double *h = realloc(b->held, cap * (size_t)b->n_used * 3 * sizeof *h);
             double *ht = h ? realloc(b->held_t, cap * sizeof *ht) : NULL;
-            double *hf = ht && fmt->force_sides ? realloc(b->held_f, cap * 2 * GAIT_DYN_FOOT_VALUES * sizeof *hf)
-                                                  : NULL;
+            double *hf = ht && fmt->force_sides ? realloc(b->held_f, cap * BRIDGE_FV * sizeof *hf) : NULL;
             if (h)
                 b->held = h;
             if (ht)
@@ -368,9 +373,9 @@ static int bridge_begin(bridge_stream *b, const char *source, const char *subjec
 }
 
 /* A frame out: its joints (from the used markers' xyz, or the row's
- * joints) at time t and its forces per foot (fv: [side][GAIT_DYN_FOOT_VALUES] force N,
- * centre of pressure m, free moment; NaN none; or NULL), published (or a
- * write error counted). */
+ * joints) at time t and its forces (fv: BRIDGE_FV, per foot then plate:
+ * force N, centre of pressure m, free moment; NaN none; or NULL),
+ * published (or a write error counted). */
 static void bridge_emit(bridge_stream *b, double t, const double *xyz, const double *fv)
 {
     b->fr.seq = b->seq++;
@@ -392,6 +397,7 @@ static void bridge_emit(bridge_stream *b, double t, const double *xyz, const dou
     }
     gr_fill_joints(&b->fr, b->jbuf, b->last, b->joint_mask, xyz);
     gr_fill_forces(&b->fr, b->fbuf, fv);
+    gr_fill_plates(&b->fr, b->pbuf, fv ? fv + 2 * GAIT_DYN_FOOT_VALUES : NULL, GB_PLATES);
     if (dds_write(b->wf, &b->fr) < 0)
         b->werr++;
     else
@@ -403,7 +409,7 @@ static void bridge_emit_held(bridge_stream *b)
 {
     size_t i = b->held_head, m = 3 * (size_t)b->n_used;
     bridge_emit(b, b->held_t[i], b->held + i * m,
-                b->held_f ? b->held_f + i * 2 * GAIT_DYN_FOOT_VALUES : NULL);
+                b->held_f ? b->held_f + i * BRIDGE_FV : NULL);
     b->held_head = (i + 1) % b->held_cap;
     b->held_n--;
 }
@@ -497,11 +503,11 @@ static int bridge_frame(bridge_stream *b, const gb_row *row, char *msg, size_t c
             memcpy(sub[k], row->xyz[b->used[k]], sizeof sub[k]);
         xyz = &sub[0][0];
     }
-    /* the row's forces per foot (the free moment not sent: 0) */
-    double fv[2 * GAIT_DYN_FOOT_VALUES];
+    /* the row's forces per foot and plate (the free moment not sent: 0) */
+    double fv[BRIDGE_FV];
     const double *fvp = NULL;
     if (b->fmt->force_sides) {
-        for (int sd = 0; sd < 2; sd++)
+        for (int sd = 0; sd < GB_FORCE_ITEMS; sd++)
             for (int k = 0; k < GAIT_DYN_FOOT_VALUES; k++)
                 fv[sd * GAIT_DYN_FOOT_VALUES + k] =
                     (row->force_mask >> sd) & 1u ? (k < 6 ? row->force[sd][k] : 0.0) : NAN;
@@ -515,7 +521,7 @@ static int bridge_frame(bridge_stream *b, const gb_row *row, char *msg, size_t c
     size_t m = 3 * (size_t)b->n_used, at = (b->held_head + b->held_n) % b->held_cap;
     memcpy(b->held + at * m, xyz, m * sizeof *xyz);
     if (b->held_f)
-        memcpy(b->held_f + at * 2 * GAIT_DYN_FOOT_VALUES, fv, sizeof fv);
+        memcpy(b->held_f + at * BRIDGE_FV, fv, sizeof fv);
     b->held_t[at] = t;
     b->held_n++;
     if (b->holding && bridge_self_calibrate(b, 0) != 0)

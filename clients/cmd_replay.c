@@ -32,6 +32,9 @@ static void replay_help(FILE *f)
             "                         them per foot in each Frame (StreamInfo.has_forces): the\n"
             "                         strides' kinetics take them as measured\n"
             "  --no-forces            send no forces (the kinetics estimate them)\n"
+            "  --plates               send the plates as they are (Frame.plates), not per foot:\n"
+            "                         gaitd gives them to the feet (a capture system that\n"
+            "                         does not assign them)\n"
             "  --stagger S            start offset between streams, seconds (default 0)\n"
             "  --linger S             keep the streams announced S s after the last frame\n"
             "  --no-dispose           do not dispose the streams at the end\n");
@@ -61,7 +64,7 @@ int gait_cmd_replay(int argc, char **argv)
     int kr;
     long n_streams = 0, loops = 1;
     const char *prefix = "replay-", *single_id = NULL, *subject = "", *forces = NULL;
-    int no_forces = 0;
+    int no_forces = 0, raw_plates = 0;
     char **files = calloc((size_t)argc + 1, sizeof *files);
     int n_files = 0, rc = GAIT_EXIT_USAGE;
     gc_frames *frames = NULL;
@@ -110,6 +113,8 @@ int gait_cmd_replay(int argc, char **argv)
             forces = argv[++i];
         } else if (!strcmp(a, "--no-forces")) {
             no_forces = 1;
+        } else if (!strcmp(a, "--plates")) {
+            raw_plates = 1;
         } else if ((kr = gr_body_option(&body, cmd, argc, argv, &i)) != 0 ||
                    (kr = gc_kin_option(cmd, argc, argv, &i, &ko)) != 0 ||
                    (kr = gc_static_option(cmd, argc, argv, &i, "--static", &kst)) != 0) {
@@ -134,6 +139,10 @@ int gait_cmd_replay(int argc, char **argv)
     }
     if (*subject && !gc_valid_id(subject)) {
         fprintf(stderr, "gait %s: invalid --subject '%s'\n", cmd, subject);
+        goto out;
+    }
+    if (raw_plates && no_forces) {
+        fprintf(stderr, "gait %s: --plates and --no-forces exclude each other\n", cmd);
         goto out;
     }
     if (forces && (n_files != 1 || no_forces)) {
@@ -171,7 +180,9 @@ int gait_cmd_replay(int argc, char **argv)
         int r = gc_frames_from_trial(t, &fo, &frames[i], cmd, files[i]);
         /* its plates per foot, as a capture system streams them (a trial
          * whose plates cannot be assigned goes without) */
-        if (r == 0 && !no_forces)
+        if (r == 0 && raw_plates)
+            (void)gc_frames_plates(t, &frames[i], cmd, files[i]);
+        else if (r == 0 && !no_forces)
             (void)gc_frames_foot_forces(t, &fo, &frames[i], cmd, files[i]);
         gait_trial_free(t);
         if (r != 0)

@@ -1003,6 +1003,43 @@ void gc_frames_free(gc_frames *f)
     f->xyz = NULL;
     free(f->foot);
     f->foot = NULL;
+    free(f->plates);
+    f->plates = NULL;
+    f->n_plates = 0;
+}
+
+int gc_frames_plates(const gait_trial *t, gc_frames *f, const char *cmd, const char *path)
+{
+    size_t np = gait_trial_n_plates(t);
+    if (np == 0 || gait_trial_plate_samples(t) == 0)
+        return 0;
+    if (np > gait_v1_PLATES_MAX) {
+        fprintf(stderr, "gait %s: %s: %zu force plates, a Frame carries %u (sent without forces)\n", cmd,
+                path, np, (unsigned)gait_v1_PLATES_MAX);
+        return -1;
+    }
+    double *pv = malloc(f->n_frames * np * GAIT_DYN_FOOT_VALUES * sizeof *pv);
+    if (!pv) {
+        fprintf(stderr, "gait %s: %s: out of memory for its plates\n", cmd, path);
+        return -1;
+    }
+    /* the lab's up axis (gait_v1_Axis: +x, -x, +y, ...) */
+    double up[3] = { 0.0, 0.0, 0.0 };
+    int ax = f->up_axis > 0 ? (f->up_axis - 1) / 2 : 1;
+    up[ax] = f->up_axis > 0 && (f->up_axis - 1) % 2 ? -1.0 : 1.0;
+    double t0 = gait_trial_start_time(t), dt = 1.0 / f->rate_hz;
+    for (size_t i = 0; i < f->n_frames; i++)
+        for (size_t p = 0; p < np; p++) {
+            double *v = &pv[(i * np + p) * GAIT_DYN_FOOT_VALUES], w;
+            gait_error err;
+            if (gait_dyn_plate_at(t, p, t0 + (double)i * dt, dt, up, v, &w, &err) || !(w > 0.0))
+                for (int k = 0; k < GAIT_DYN_FOOT_VALUES; k++)
+                    v[k] = NAN;
+        }
+    free(f->plates);
+    f->plates = pv;
+    f->n_plates = np;
+    return 0;
 }
 
 int gc_frames_foot_forces(gait_trial *t, const gait_kin_options *ko, gc_frames *f,

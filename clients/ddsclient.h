@@ -208,6 +208,9 @@ typedef struct gc_frames {
     double *xyz;                   /* [frame][gait_v1_JOINT_COUNT][3] */
     double *foot;                  /* [frame][2][GAIT_DYN_FOOT_VALUES] the plates per foot
                                       (gait/invdyn.h; NaN none), or NULL */
+    double *plates;                /* [frame][n_plates][GAIT_DYN_FOOT_VALUES] the plates as
+                                      they are (NaN: unloaded), or NULL */
+    size_t n_plates;
     char name[128];
 } gc_frames;
 
@@ -220,6 +223,12 @@ void gc_frames_free(gc_frames *f);
  * plates. 0, or -1 (said). */
 int gc_frames_foot_forces(gait_trial *t, const gait_kin_options *ko, gc_frames *f,
                           const char *cmd, const char *path);
+/* The trial's force plates as they are, per frame, into f->plates (as a
+ * capture system that leaves the assignment to gaitd streams them:
+ * Frame.plates): each plate's mean over the frame's interval
+ * (gait_dyn_plate_at). f->plates stays NULL without plates. 0, or -1
+ * (said: more plates than a Frame carries). */
+int gc_frames_plates(const gait_trial *t, gc_frames *f, const char *cmd, const char *path);
 /* The wire joint (gait_v1_Joint) of a canonical joint (gait_kin_joint), -1
  * for none. */
 int gc_wire_of_kin(int j);

@@ -167,7 +167,7 @@ void gr_body_apply(const gr_body *b, gait_v1_StreamInfo *si)
 }
 
 static void fill_frame(gait_v1_Frame *fr, gait_v1_JointPosition *jbuf, gait_v1_FootForce *fbuf,
-                       double *last, const gr_stream *s, int64_t t0_ns)
+                       gait_v1_PlateForce *pbuf, double *last, const gr_stream *s, int64_t t0_ns)
 {
     const gc_frames *src = s->src;
     size_t f = s->next_frame;
@@ -177,6 +177,29 @@ static void fill_frame(gait_v1_Frame *fr, gait_v1_JointPosition *jbuf, gait_v1_F
     gr_fill_joints(fr, jbuf, last, src->joint_mask, &src->xyz[f * gait_v1_JOINT_COUNT * 3]);
     /* the plates per foot (metres: the stream's unit) */
     gr_fill_forces(fr, fbuf, src->foot ? &src->foot[f * 2 * GAIT_DYN_FOOT_VALUES] : NULL);
+    gr_fill_plates(fr, pbuf, src->plates ? &src->plates[f * src->n_plates * GAIT_DYN_FOOT_VALUES] : NULL,
+                   src->n_plates);
+}
+
+void gr_fill_plates(gait_v1_Frame *fr, gait_v1_PlateForce *pbuf, const double *pv, size_t n)
+{
+    uint32_t np = 0;
+    for (size_t p = 0; pv && p < n && p < gait_v1_PLATES_MAX; p++) {
+        const double *v = pv + p * GAIT_DYN_FOOT_VALUES;
+        if (!isfinite(v[0]) || !isfinite(v[3]))
+            continue;
+        gait_v1_PlateForce *o = &pbuf[np++];
+        o->plate = (unsigned short)p;
+        for (int k = 0; k < 3; k++) {
+            o->force[k] = v[k];
+            o->cop[k] = v[3 + k];
+        }
+        o->free_moment = isfinite(v[6]) ? v[6] : 0.0;
+    }
+    fr->plates._buffer = pbuf;
+    fr->plates._length = np;
+    fr->plates._maximum = gait_v1_PLATES_MAX;
+    fr->plates._release = false;
 }
 
 void gr_fill_forces(gait_v1_Frame *fr, gait_v1_FootForce *fbuf, const double *fv)
@@ -248,7 +271,7 @@ int gr_run(gc_ctx *ctx, gr_stream *streams, size_t n, const gr_opts *o, gr_ready
                        streams[k].src->up_axis, streams[k].src->joint_mask,
                        streams[k].claimed_subject);
         gr_body_apply(o->body, &si);
-        si.has_forces = streams[k].src->foot != NULL;
+        si.has_forces = streams[k].src->foot != NULL || streams[k].src->plates != NULL;
         dds_return_t wr = gait_proto_write(wi, &gait_v1_StreamInfo_desc, &si);
         if (wr < 0) {
             fprintf(stderr, "gait %s: StreamInfo of %s refused: %s\n", cmd, streams[k].id,
@@ -272,6 +295,7 @@ int gr_run(gc_ctx *ctx, gr_stream *streams, size_t n, const gr_opts *o, gr_ready
     memset(&fr, 0, sizeof fr);
     gait_v1_JointPosition jbuf[gait_v1_JOINT_COUNT];
     gait_v1_FootForce fbuf[gait_v1_FOOT_COUNT];
+    gait_v1_PlateForce pbuf[gait_v1_PLATES_MAX];
     double *last = malloc(n * gait_v1_JOINT_COUNT * 3 * sizeof(double));
     if (!last) {
         rc = GAIT_EXIT_FAIL;
@@ -301,7 +325,7 @@ int gr_run(gc_ctx *ctx, gr_stream *streams, size_t n, const gr_opts *o, gr_ready
                         next_due = t_rel;
                     break;
                 }
-                fill_frame(&fr, jbuf, fbuf, &last[k * gait_v1_JOINT_COUNT * 3], s, t0_ns);
+                fill_frame(&fr, jbuf, fbuf, pbuf, &last[k * gait_v1_JOINT_COUNT * 3], s, t0_ns);
                 dds_return_t wr = dds_write(wf, &fr);
                 if (wr < 0)
                     stats->write_errors++;

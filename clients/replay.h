@@ -99,5 +99,8 @@ void gr_fill_joints(gait_v1_Frame *fr, gait_v1_JointPosition *jbuf, double *last
  * none), or
  * none (fv NULL), into fbuf (gait_v1_FOOT_COUNT). */
 void gr_fill_forces(gait_v1_Frame *fr, gait_v1_FootForce *fbuf, const double *fv);
+/* The frame's plates from pv ([n][GAIT_DYN_FOOT_VALUES], NaN: unloaded,
+ * left out; NULL: none) into pbuf (gait_v1_PLATES_MAX). */
+void gr_fill_plates(gait_v1_Frame *fr, gait_v1_PlateForce *pbuf, const double *pv, size_t n);
 
 #endif

@@ -65,6 +65,7 @@ typedef struct gd_stream {
     gd_body_hints body;          /* StreamInfo: height, mass, prosthesis (the kinetics) */
     int has_forces;              /* StreamInfo.has_forces: frames' forces kept (fring) */
     double *fring;               /* [cap][GD_FOOT_VALUES]: each queued frame's forces, or NULL */
+    gait_dyn_live_plates plates; /* Frame.plates given to the feet (the ingest's, under lock) */
     gd_force_hist fh;            /* the worker's: forces of the recent frames */
     char claimed_subject[64];
     /* shared, under lock */

@@ -48,11 +48,37 @@ void gd_force_hist_push(gd_force_hist *h, double t, const double v[GD_FOOT_VALUE
     memcpy(&h->v[at * GD_FOOT_VALUES], v, GD_FOOT_VALUES * sizeof *v);
 }
 
-void gd_foot_values_from_frame(const gait_v1_Frame *f, double unit_scale,
+_Static_assert(GAIT_DYN_LIVE_PLATES == gait_v1_PLATES_MAX, "core's live plates are the wire's");
+
+void gd_foot_values_from_frame(const gait_v1_Frame *f, double unit_scale, const gait_kin_frame *kf,
+                               const double up[3], gait_dyn_live_plates *lp,
                                double out[GD_FOOT_VALUES])
 {
-    for (int i = 0; i < GD_FOOT_VALUES; i++)
-        out[i] = NAN;
+    /* the plates first (lp sees every frame, with or without them), then
+     * the FootForces over them */
+    unsigned idx[GAIT_DYN_LIVE_PLATES];
+    double vals[GAIT_DYN_LIVE_PLATES][GAIT_DYN_FOOT_VALUES], feet[2][3][3];
+    size_t n = f->plates._length < GAIT_DYN_LIVE_PLATES ? f->plates._length : GAIT_DYN_LIVE_PLATES;
+    for (size_t i = 0; i < n; i++) {
+        const gait_v1_PlateForce *pf = &f->plates._buffer[i];
+        idx[i] = pf->plate;
+        for (int k = 0; k < 3; k++) {
+            vals[i][k] = pf->force[k];
+            vals[i][3 + k] = pf->cop[k] * unit_scale;
+        }
+        vals[i][6] = pf->free_moment;
+    }
+    static const int jn[2][3] = { { GAIT_JOINT_ANKLE_L, GAIT_JOINT_HEEL_L, GAIT_JOINT_TOE_L },
+                                  { GAIT_JOINT_ANKLE_R, GAIT_JOINT_HEEL_R, GAIT_JOINT_TOE_R } };
+    for (int s = 0; s < 2; s++)
+        for (int q = 0; q < 3; q++)
+            for (int c = 0; c < 3; c++)
+                feet[s][q][c] = (kf->valid & (1u << jn[s][q])) ? kf->xyz[jn[s][q]][c] : NAN;
+    double fromplates[2][GAIT_DYN_FOOT_VALUES];
+    /* the checks (validate.c) refused what the core would: rc < 0 leaves all NaN */
+    (void) gait_dyn_live_plates_frame(lp, n, idx, (const double (*)[GAIT_DYN_FOOT_VALUES]) vals,
+                                      (const double (*)[3][3]) feet, up, fromplates, NULL);
+    memcpy(out, fromplates, sizeof fromplates);
     for (uint32_t i = 0; i < f->forces._length; i++) {
         const gait_v1_FootForce *ff = &f->forces._buffer[i];
         double *o = &out[(ff->side == gait_v1_SIDE_RIGHT ? 1 : 0) * GAIT_DYN_FOOT_VALUES];

@@ -25,8 +25,12 @@ typedef struct gd_force_hist {
 int gd_force_hist_reserve(gd_force_hist *h, double rate_hz, double s);
 void gd_force_hist_free(gd_force_hist *h);
 void gd_force_hist_push(gd_force_hist *h, double t, const double v[GD_FOOT_VALUES]);
-/* A frame's forces from the wire (unit_scale: metres per length unit) */
-void gd_foot_values_from_frame(const gait_v1_Frame *f, double unit_scale,
+/* A frame's forces per foot from the wire (unit_scale: metres per length
+ * unit): its FootForces, and its plates given to the feet by lp (the
+ * stream's state; kf the frame's joints in metres, up the lab's up axis)
+ * where a foot has no FootForce. */
+void gd_foot_values_from_frame(const gait_v1_Frame *f, double unit_scale, const gait_kin_frame *kf,
+                               const double up[3], gait_dyn_live_plates *lp,
                                double out[GD_FOOT_VALUES]);
 /* The stride's forces per foot at its samples (gait_dyn_stride_work_solve's
  * grf: GAIT_STRIDE_MAX_RAW x 2 x 3) from the frames of h nearest each

@@ -460,6 +460,7 @@ void gd_streams_on_info(gd_daemon *d, const gait_v1_StreamInfo *si, int valid)
                 s->neck_from_pelvis = si->neck_from_pelvis != 0;
                 gd_frame_check_init(&s->check, si->joint_mask, gd_unit_scale(si->length_unit),
                                     d->cfg.max_frame_rate);
+                gait_dyn_live_plates_init(&s->plates);
                 s->have_t0 = 0;
                 s->reconfigure = 1;
             }
@@ -510,6 +511,7 @@ void gd_streams_on_info(gd_daemon *d, const gait_v1_StreamInfo *si, int valid)
     snprintf(s->claimed_subject, sizeof s->claimed_subject, "%s", si->claimed_subject_id);
     gd_frame_check_init(&s->check, si->joint_mask, gd_unit_scale(si->length_unit),
                         d->cfg.max_frame_rate);
+    gait_dyn_live_plates_init(&s->plates);
     s->have_t0 = 0;
     /* the ring grows up to queue_depth when a worker falls behind */
     s->cap = (size_t) d->cfg.queue_depth < RING_INITIAL ? (size_t) d->cfg.queue_depth : RING_INITIAL;
@@ -1322,8 +1324,12 @@ void gd_streams_on_frame(gd_daemon *d, const gait_v1_Frame *f, int64_t arrival_n
     size_t at = (s->head + s->count) % s->cap;
     s->ring[at] = kf;
     s->arrival[at] = arrival_ns;
-    if (s->fring)
-        gd_foot_values_from_frame(f, s->check.unit_scale, &s->fring[at * GD_FOOT_VALUES]);
+    if (s->fring) {
+        double up[3] = { 0.0, 0.0, 0.0 };
+        up[s->up_axis] = (double) s->up_sign;
+        gd_foot_values_from_frame(f, s->check.unit_scale, &kf, up, &s->plates,
+                                  &s->fring[at * GD_FOOT_VALUES]);
+    }
     s->count++;
     int need = !s->scheduled || (!s->running && !s->promoted && analysis_due(s));
     pthread_mutex_unlock(&s->lock);

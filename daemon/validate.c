@@ -149,6 +149,25 @@ gait_v1_Reason gd_frame_check_run(gd_frame_check *c, const gait_v1_Frame *f, int
             return gait_v1_REASON_OUT_OF_RANGE;
     }
 
+    /* Plates: each at most once, in range. */
+    if (f->plates._length > gait_v1_PLATES_MAX || (f->plates._length && !f->plates._buffer))
+        return gait_v1_REASON_OUT_OF_RANGE;
+    unsigned plates = 0;
+    for (uint32_t i = 0; i < f->plates._length; i++) {
+        const gait_v1_PlateForce *pf = &f->plates._buffer[i];
+        if (pf->plate >= gait_v1_PLATES_MAX || (plates & (1u << pf->plate)))
+            return gait_v1_REASON_OUT_OF_RANGE;
+        plates |= 1u << pf->plate;
+        if (!finite3(pf->force, 3) || !finite3(pf->cop, 3) || !isfinite(pf->free_moment))
+            return gait_v1_REASON_NONFINITE;
+        for (int k = 0; k < 3; k++)
+            if (fabs(pf->force[k]) > GD_MAX_ABS_FORCE_N ||
+                fabs(pf->cop[k] * c->unit_scale) > GD_MAX_ABS_POSITION_M)
+                return gait_v1_REASON_OUT_OF_RANGE;
+        if (fabs(pf->free_moment) > GD_MAX_ABS_MOMENT_NM)
+            return gait_v1_REASON_OUT_OF_RANGE;
+    }
+
     /* Sequence and time. */
     if (c->have_last) {
         if (f->seq <= c->last_seq)

@@ -181,11 +181,17 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 
     static gait_v1_JointPosition jp[gait_v1_JOINT_COUNT + 4];
     static gait_v1_FootForce ff[gait_v1_FOOT_COUNT];
+    static gait_v1_PlateForce pf[gait_v1_PLATES_MAX + 1];
     gait_v1_Frame f;
     memset(&f, 0, sizeof f);
     strcpy(f.stream_id, "fuzz");
     f.joints._buffer = jp;
     f.forces._buffer = ff;
+    f.plates._buffer = pf;
+    gait_dyn_live_plates lplates; /* the stream's, as streams.c keeps it */
+    gait_dyn_live_plates_init(&lplates);
+    double upv[3] = { 0.0, 0.0, 0.0 };
+    upv[up_axis] = up_sign;
     static gait_stride st[N_STRIDES]; /* large: not on the stack */
     int64_t period = (int64_t) (1e9 / si.frame_rate_hz), t = 1000000000LL, arrival = 0, t0 = 0;
     uint64_t seq = 1;
@@ -220,6 +226,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
                 f.valid_mask |= 1u << w;
         }
         f.forces._length = 0;
+        f.plates._length = 0;
         /* the perturbation of this frame */
         unsigned j = fuzz_u8(&b) % (f.joints._length ? f.joints._length : 1);
         switch (op) {
@@ -261,6 +268,18 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
                 ff[k].free_moment = 0.0;
             }
             break;
+        case 0xfb: /* plates, unassigned: indices, loads and centres of
+                    * pressure as raw bits, near a foot or not */
+            f.plates._length = fuzz_u8(&b) % (gait_v1_PLATES_MAX + 2);
+            for (uint32_t k = 0; k < f.plates._length; k++) {
+                pf[k].plate = (unsigned short) (fuzz_u8(&b) % (gait_v1_PLATES_MAX + 1));
+                for (int c = 0; c < 3; c++) {
+                    pf[k].force[c] = (c == up_axis ? 700.0 * up_sign : 0.0) + fuzz_f64(&b);
+                    pf[k].cop[c] = f.joints._length ? (&jp[j].x)[c] + fuzz_f64(&b) : fuzz_f64(&b);
+                }
+                pf[k].free_moment = fuzz_f64(&b);
+            }
+            break;
         case 0xf6: /* a dropout of several frames (the sender skips them) */
             fr += fuzz_u8(&b) % 32;
             break;
@@ -291,7 +310,10 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             gait_kin_frame kf;
             gd_frame_to_kin(&f, scale, t0, &kf);
             double fv[GD_FOOT_VALUES];
-            gd_foot_values_from_frame(&f, scale, fv);
+            gd_foot_values_from_frame(&f, scale, &kf, upv, &lplates, fv);
+            for (int q = 0; q < GD_FOOT_VALUES; q++)
+                if (isinf(fv[q]))
+                    abort(); /* NaN: no force; never infinite */
             gd_force_hist_push(&fhist, kf.time_s, fv);
             size_t n = 0;
             if (gait_kin_stream_push(ks, &kf, st, N_STRIDES, &n, &err) == 0) {

@@ -88,6 +88,56 @@ static void live_object(it_env *e, const char *cmd, const char *dir, const char 
         it_fail("%s: no result with %s (%s exit %d, watch exit %d)", id, key, cmd, rrc, wrc);
 }
 
+/* fr as gait bridge's text at path: its joints, and its plates per foot
+ * (force_l.x ... cop_r.z) or, with plates, its plates as they are
+ * (plate1_force.x ... plateN_cop.z), to 9 digits; -1 when not written */
+static int write_bridge_text(const char *path, const gc_frames *fr, int plates)
+{
+    FILE *o = fopen(path, "w");
+    if (!o)
+        return -1;
+    fprintf(o, "time");
+    for (int j = 0; j < gait_v1_JOINT_COUNT; j++)
+        if (fr->joint_mask & (1u << j))
+            for (int a = 0; a < 3; a++)
+                fprintf(o, ",%s.%c", gait_proto_joint_name((gait_v1_Joint)j), "xyz"[a]);
+    size_t items = plates ? fr->n_plates : 2;
+    for (size_t k = 0; k < items; k++)
+        for (int q = 0; q < 6; q++) {
+            if (plates)
+                fprintf(o, ",plate%zu_%s.%c", k + 1, q < 3 ? "force" : "cop", "xyz"[q % 3]);
+            else
+                fprintf(o, ",%s_%c.%c", q < 3 ? "force" : "cop", k ? 'r' : 'l', "xyz"[q % 3]);
+        }
+    fputc('\n', o);
+    const double *fv = plates ? fr->plates : fr->foot;
+    for (size_t i = 0; fv && i < fr->n_frames; i++) {
+        fprintf(o, "%.9f", (double)i / fr->rate_hz);
+        for (int j = 0; j < gait_v1_JOINT_COUNT; j++)
+            if (fr->joint_mask & (1u << j))
+                for (int a = 0; a < 3; a++) {
+                    double v = fr->xyz[(i * gait_v1_JOINT_COUNT + (size_t)j) * 3 + (size_t)a];
+                    if (isfinite(v))
+                        fprintf(o, ",%.9f", v);
+                    else
+                        fprintf(o, ",");
+                }
+        for (size_t k = 0; k < items; k++)
+            for (int q = 0; q < 6; q++) {
+                const double *v = &fv[(i * items + k) * GAIT_DYN_FOOT_VALUES];
+                if (isfinite(v[0]) && isfinite(v[q]))
+                    fprintf(o, ",%.9f", v[q]);
+                else
+                    fprintf(o, ",");
+            }
+        fputc('\n', o);
+    }
+    return fclose(o) == 0 && fv ? 0 : -1;
+}
+
+/* replay --plates's kinetics (the plates given to the feet by gaitd) */
+static char k_unassigned[2048];
+
 int main(int argc, char **argv)
 {
     it_env e;
@@ -342,6 +392,36 @@ int main(int argc, char **argv)
                             sd ? 'r' : 'l', live[sd], off);
             }
         }
+        /* the plates as they are (`--plates`: Frame.plates, as a capture
+         * system that does not assign them streams them): gaitd gives them
+         * to the feet itself (gait_dyn_live_plates_frame), the first frames
+         * of a contact undecided: the same kinetics within 5 % (2.9 % at most) */
+        char *ku = k_unassigned;
+        const size_t ku_cap = sizeof k_unassigned;
+        const char *bu[] = { "--height", "1.8", "--body-mass", "72.6", "--forces", mot, "--plates", NULL };
+        live_kinetics(&e, dir, "plates-u", full, bu, ku, ku_cap);
+        double measu = NAN;
+        const char *mu = strstr(ku, "\"measured\":");
+        if (mu)
+            sscanf(mu, "\"measured\":%lf", &measu);
+        if (!(measu > 0.75))
+            it_fail("plates unassigned: measured share %g: %s", measu, ku);
+        for (int j = 0; j < 3; j++) {
+            char key[32];
+            snprintf(key, sizeof key, "\"j2_%s\":[", jn[j]);
+            const char *pa = strstr(km, key), *pu = strstr(ku, key);
+            double a[2] = { NAN, NAN }, u[2] = { NAN, NAN };
+            if (pa)
+                sscanf(pa + strlen(key), "%lf,%lf", &a[0], &a[1]);
+            if (pu)
+                sscanf(pu + strlen(key), "%lf,%lf", &u[0], &u[1]);
+            for (int sd = 0; sd < 2; sd++) {
+                it_log("plates unassigned %s %c: J2 %.4f, per foot %.4f", jn[j], sd ? 'r' : 'l', u[sd], a[sd]);
+                if (!(fabs(u[sd] - a[sd]) <= 0.05 * a[sd]))
+                    it_fail("plates unassigned: %s %c J2 %.4f against %.4f per foot", jn[j], sd ? 'r' : 'l',
+                            u[sd], a[sd]);
+            }
+        }
     }
 
     /* the same walk as gait bridge's text, its plates per foot as force
@@ -359,40 +439,12 @@ int main(int argc, char **argv)
             gc_frames_from_trial(t, NULL, &fr, "it", full) ||
             gc_frames_foot_forces(t, NULL, &fr, "it", full) || !fr.foot)
             it_fail("subject01 with its plates per foot: %s", ge.msg);
+        char txtp[IT_PATH_MAX + 16];
+        snprintf(txtp, sizeof txtp, "%s/plates-u.txt", dir);
+        gc_frames_plates(t, &fr, "it", full);
         gait_trial_free(t);
-        FILE *o = fopen(txt, "w");
-        if (!o || !fr.foot)
-            it_fail("write %s", txt);
-        fprintf(o, "time");
-        for (int j = 0; j < gait_v1_JOINT_COUNT; j++)
-            if (fr.joint_mask & (1u << j))
-                for (int a = 0; a < 3; a++)
-                    fprintf(o, ",%s.%c", gait_proto_joint_name((gait_v1_Joint)j), "xyz"[a]);
-        fprintf(o, ",force_l.x,force_l.y,force_l.z,cop_l.x,cop_l.y,cop_l.z,force_r.x,force_r.y,"
-                   "force_r.z,cop_r.x,cop_r.y,cop_r.z\n");
-        for (size_t i = 0; o && fr.foot && i < fr.n_frames; i++) {
-            fprintf(o, "%.9f", (double)i / fr.rate_hz);
-            for (int j = 0; j < gait_v1_JOINT_COUNT; j++)
-                if (fr.joint_mask & (1u << j))
-                    for (int a = 0; a < 3; a++) {
-                        double v = fr.xyz[(i * gait_v1_JOINT_COUNT + (size_t)j) * 3 + (size_t)a];
-                        if (isfinite(v))
-                            fprintf(o, ",%.9f", v);
-                        else
-                            fprintf(o, ",");
-                    }
-            for (int sd = 0; sd < 2; sd++)
-                for (int q = 0; q < 6; q++) {
-                    double v = fr.foot[(i * 2 + (size_t)sd) * GAIT_DYN_FOOT_VALUES + (size_t)q];
-                    if (isfinite(fr.foot[(i * 2 + (size_t)sd) * GAIT_DYN_FOOT_VALUES]) && isfinite(v))
-                        fprintf(o, ",%.9f", v);
-                    else
-                        fprintf(o, ",");
-                }
-            fputc('\n', o);
-        }
-        if (o)
-            fclose(o);
+        if (write_bridge_text(txt, &fr, 0) || write_bridge_text(txtp, &fr, 1))
+            it_fail("write %s, %s", txt, txtp);
         char rate[32];
         snprintf(rate, sizeof rate, "%g", fr.rate_hz);
         const char *up = fr.up_axis == gait_v1_AXIS_Y_POS ? "+y" : "+z";
@@ -420,6 +472,23 @@ int main(int argc, char **argv)
                mb, hb, mr, hr);
         if (!(mb > 0.8) || !(fabs(mb - mr) < 0.02) || !(fabs(hb - hr) <= 0.005 * hr))
             it_fail("bridge with force columns: %s against the replay's %s", kb, kr);
+        /* the plates as they are, as plate columns: gaitd assigns them, the
+         * kinetics those of replay --plates (to the text's digits) */
+        static char kp[2048];
+        live_kinetics_cmd(&e, "bridge", dir, "plates-bu", txtp, bb, kp, sizeof kp);
+        double mp = NAN, hp = NAN, mu = NAN, hu = NAN;
+        if ((q = strstr(kp, "\"measured\":")))
+            sscanf(q, "\"measured\":%lf", &mp);
+        if ((q = strstr(kp, "\"j2_hip\":[")))
+            sscanf(q, "\"j2_hip\":[%lf", &hp);
+        if ((q = strstr(k_unassigned, "\"measured\":")))
+            sscanf(q, "\"measured\":%lf", &mu);
+        if ((q = strstr(k_unassigned, "\"j2_hip\":[")))
+            sscanf(q, "\"j2_hip\":[%lf", &hu);
+        it_log("bridge text with plate columns: measured %.3f, hip J2 %.4f; replay --plates %.3f, %.4f",
+               mp, hp, mu, hu);
+        if (!(mp > 0.75) || !(fabs(mp - mu) < 0.02) || !(fabs(hp - hu) <= 0.005 * hu))
+            it_fail("bridge with plate columns: %s against replay --plates' %s", kp, k_unassigned);
     }
 
     /* the same lower-body walk live: gait replay sends its pelvis axis as

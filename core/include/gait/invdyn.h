@@ -280,6 +280,57 @@ int gait_dyn_foot_forces(const gait_trial *t, const gait_dyn_plane *plane,
                          const gait_dyn_motion *m, const gait_dyn_result *r, double *out,
                          gait_error *err);
 
+/* Plate p of trial t over the frame interval around time tf (s, the
+ * trial's clock; frame period dt), in the lab, as a capture system streams
+ * a plate (gait/v1 Frame.plates): out = mean force (N), centre of pressure
+ * weighted by |F . up| (m), mean free moment (N m); *load_n the mean
+ * |F . up| (0 when no sample of the interval has a centre of pressure: out
+ * NaN then). gait_dyn_foot_forces and gait replay's plates take these. */
+int gait_dyn_plate_at(const gait_trial *t, size_t p, double tf, double dt, const double up[3],
+                      double out[GAIT_DYN_FOOT_VALUES], double *load_n, gait_error *err);
+
+/* ------------------------------------------------------------------------
+ * Live plates: a capture system's plates, not assigned to the feet, frame
+ * by frame (gaitd: gait/v1 Frame.plates)
+ * ------------------------------------------------------------------------ */
+
+/* gait_dyn_solve's rule made causal. A plate is loaded while its vertical
+ * force |F . up| exceeds threshold_n. A loaded plate is given to a foot
+ * once its force reaches decide_n (the offline rule decides at a quarter
+ * of the contact's peak, which a live stream cannot know; until then its
+ * force goes to no foot, and the kinetics estimate that foot's): to the
+ * foot nearest its centre of pressure, by the 3D form of gait_dyn_solve's
+ * distance (the horizontal gap between the point and the foot's extent,
+ * ankle, heel and toe, plus the height of the foot's lowest point above
+ * it); no foot within max_dist_m: the contact is dropped until the plate
+ * is unloaded (counted). Forces of two plates under one foot add, their
+ * centres of pressure weighted by vertical force, free moments add.
+ * State per stream (no allocation; fields are the function's). */
+#define GAIT_DYN_LIVE_PLATES 8
+
+typedef struct gait_dyn_live_plates {
+    double threshold_n;  /* default 20 N (gait_dyn_options.contact_threshold_n) */
+    double decide_n;     /* default 100 N (the offline rule drops contacts below 5 x threshold) */
+    double max_dist_m;   /* default 0.25 m (gait_dyn_options.contact_max_dist_m) */
+    signed char side[GAIT_DYN_LIVE_PLATES]; /* -3 dropped, -2 unloaded, -1 undecided, 0 left, 1 right */
+    unsigned long n_assigned, n_dropped;    /* contacts given to a foot, dropped */
+} gait_dyn_live_plates;
+
+void gait_dyn_live_plates_init(gait_dyn_live_plates *lp);
+
+/* One frame: n plates (index[i] < GAIT_DYN_LIVE_PLATES, each at most once;
+ * values[i]: force, centre of pressure, free moment in the lab, N, m, N m),
+ * the feet's points in the lab (feet[side][0..2] = ankle, heel, toe, m;
+ * NaN unknown), up the lab's unit up vector. out[side] (GAIT_DYN_FOOT_VALUES
+ * each, gait_dyn_foot_forces' layout): the foot's plate forces, NaN where
+ * it has none. Returns the number of feet with a force, or GAIT_EINVAL
+ * (an index out of range or twice, a non-finite value: the frame's plates
+ * are then not used, out all NaN, the state unchanged). */
+int gait_dyn_live_plates_frame(gait_dyn_live_plates *lp, size_t n, const unsigned *index,
+                               const double (*values)[GAIT_DYN_FOOT_VALUES],
+                               const double feet[2][3][3], const double up[3],
+                               double out[2][GAIT_DYN_FOOT_VALUES], gait_error *err);
+
 /* ------------------------------------------------------------------------
  * One chain, one instant (exact kinematics: simulators, the model check)
  * ------------------------------------------------------------------------ */

@@ -1297,6 +1297,69 @@ int gait_dyn_stride_grf_from_lab(const struct gait_stride *st, const double forc
     return GAIT_OK;
 }
 
+int gait_dyn_plate_at(const gait_trial *t, size_t p, double tf, double dt, const double up[3],
+                      double out[GAIT_DYN_FOOT_VALUES], double *load_n, gait_error *err)
+{
+    if (!t || !up || !out || !load_n)
+        return gait_error_set(err, GAIT_EINVAL, "plate: NULL argument");
+    const size_t np = gait_trial_n_plates(t), ns = gait_trial_plate_samples(t);
+    if (p >= np || !(dt > 0.0) || !isfinite(tf))
+        return gait_error_set(err, GAIT_EINVAL, "plate %zu of %zu, frame period %g s, time %g s", p, np, dt, tf);
+    for (int i = 0; i < GAIT_DYN_FOOT_VALUES; i++)
+        out[i] = NAN;
+    *load_n = 0.0;
+    if (ns == 0 || !(gait_trial_plate_rate(t) > 0.0))
+        return GAIT_OK;
+    long k0, k1;
+    frame_samples(t, tf, dt, &k0, &k1);
+    const gait_force_sample *fs = gait_trial_plate_const(t, p);
+    /* F = sum F_k / n, c = sum |F_k . up| c_k / sum |F_k . up|, T = sum T_k / n
+     * over the n samples of the frame's interval */
+    double F[3] = { 0, 0, 0 }, C[3] = { 0, 0, 0 }, T = 0.0, w = 0.0;
+    long cnt = 0;
+    for (long k = k0; k < k1; k++) {
+        cnt++;
+        const gait_force_sample *q = plate_sample(fs, ns, k);
+        if (!q)
+            continue;
+        double fz = fabs(q->force[0] * up[0] + q->force[1] * up[1] + q->force[2] * up[2]);
+        for (int i = 0; i < 3; i++) {
+            F[i] += q->force[i];
+            C[i] += fz * q->cop[i];
+        }
+        T += isfinite(q->free_moment) ? q->free_moment : 0.0;
+        w += fz;
+    }
+    if (!(w > 0.0))
+        return GAIT_OK;
+    double inv = 1.0 / (double)cnt;
+    for (int i = 0; i < 3; i++) {
+        out[i] = F[i] * inv;
+        out[3 + i] = C[i] / w;
+    }
+    out[6] = T * inv;
+    *load_n = w * inv;
+    return GAIT_OK;
+}
+
+/* Add a plate's values v (load w: its vertical force) to a foot's o
+ * (NaN: none yet; *wsum its load so far): forces and free moments add, the
+ * centres of pressure weighted by vertical force. */
+static void foot_add(double *o, double *wsum, const double *v, double w)
+{
+    if (!isfinite(o[0])) {
+        for (int i = 0; i < GAIT_DYN_FOOT_VALUES; i++)
+            o[i] = 0.0;
+        *wsum = 0.0;
+    }
+    for (int i = 0; i < 3; i++) {
+        o[3 + i] = (o[3 + i] * *wsum + v[3 + i] * w) / (*wsum + w);
+        o[i] += v[i];
+    }
+    o[6] += v[6];
+    *wsum += w;
+}
+
 int gait_dyn_foot_forces(const gait_trial *t, const gait_dyn_plane *plane,
                          const gait_dyn_motion *m, const gait_dyn_result *r, double *out,
                          gait_error *err)
@@ -1313,36 +1376,20 @@ int gait_dyn_foot_forces(const gait_trial *t, const gait_dyn_plane *plane,
         out[q] = NAN;
     if (np == 0 || ns == 0 || !(pr > 0.0))
         return GAIT_OK;
+    gait_dyn_options od;
+    gait_dyn_options_default(&od);
     for (size_t f = 0; f < n; f++) {
-        long k0, k1;
-        frame_samples(t, m->start_time_s + (double)f * dt, dt, &k0, &k1);
         double wsum[2] = { 0.0, 0.0 };
         for (size_t p = 0; p < np; p++) {
-            const gait_force_sample *fs = gait_trial_plate_const(t, p);
-            double F[3] = { 0, 0, 0 }, C[3] = { 0, 0, 0 }, T = 0.0, w = 0.0;
-            long cnt = 0;
-            for (long k = k0; k < k1; k++) {
-                cnt++;
-                const gait_force_sample *q = plate_sample(fs, ns, k);
-                if (!q)
-                    continue;
-                double fz = fabs(q->force[0] * plane->up[0] + q->force[1] * plane->up[1] +
-                                 q->force[2] * plane->up[2]);
-                for (int i = 0; i < 3; i++) {
-                    F[i] += q->force[i];
-                    C[i] += fz * q->cop[i];
-                }
-                T += isfinite(q->free_moment) ? q->free_moment : 0.0;
-                w += fz;
-            }
-            gait_dyn_options od;
-            gait_dyn_options_default(&od);
-            if (!(w > od.contact_threshold_n * (double)cnt))
+            double v[GAIT_DYN_FOOT_VALUES], w;
+            int rc = gait_dyn_plate_at(t, p, m->start_time_s + (double)f * dt, dt, plane->up, v, &w, err);
+            if (rc)
+                return rc;
+            if (!(w > od.contact_threshold_n))
                 continue; /* not loaded: gait_dyn_solve's threshold */
             /* the measured foot nearest the centre of pressure (the
              * sagittal coordinate of its ankle) */
-            double cx = (C[0] * plane->forward[0] + C[1] * plane->forward[1] +
-                         C[2] * plane->forward[2]) / w;
+            double cx = v[3] * plane->forward[0] + v[4] * plane->forward[1] + v[5] * plane->forward[2];
             int side = -1;
             double best = INFINITY;
             for (int s = 0; s < 2; s++) {
@@ -1356,20 +1403,129 @@ int gait_dyn_foot_forces(const gait_trial *t, const gait_dyn_plane *plane,
             }
             if (side < 0)
                 continue;
-            double *o = &out[(f * 2 + (size_t)side) * GAIT_DYN_FOOT_VALUES];
-            double inv = 1.0 / (double)cnt;
-            if (!isfinite(o[0]))
-                for (int i = 0; i < GAIT_DYN_FOOT_VALUES; i++)
-                    o[i] = 0.0;
-            /* centres of pressure weighted by vertical force, over the
-             * plates under the foot */
-            for (int i = 0; i < 3; i++) {
-                o[3 + i] = (o[3 + i] * wsum[side] + C[i] * inv) / (wsum[side] + w * inv);
-                o[i] += F[i] * inv;
-            }
-            o[6] += T * inv;
-            wsum[side] += w * inv;
+            foot_add(&out[(f * 2 + (size_t)side) * GAIT_DYN_FOOT_VALUES], &wsum[side], v, w);
         }
     }
     return GAIT_OK;
+}
+
+void gait_dyn_live_plates_init(gait_dyn_live_plates *lp)
+{
+    gait_dyn_options od;
+    gait_dyn_options_default(&od);
+    memset(lp, 0, sizeof *lp);
+    lp->threshold_n = od.contact_threshold_n;
+    lp->decide_n = 5.0 * od.contact_threshold_n;
+    lp->max_dist_m = od.contact_max_dist_m;
+    for (int i = 0; i < GAIT_DYN_LIVE_PLATES; i++)
+        lp->side[i] = -2;
+}
+
+/* gait_dyn_solve's foot distance (foot_dist) in 3D: with h(v) = v - (v . up) up
+ * the horizontal part, the distance from h(c) to the nearest of the foot's
+ * segments (ankle-heel, heel-toe, ankle-toe: its extent on the floor) plus
+ * the height of its lowest point above c, max((p - c) . up, 0). INFINITY
+ * when the foot has no point. */
+static double foot_dist3(const double pts[3][3], const double c[3], const double up[3])
+{
+    int ok[3];
+    double h[3][3], hc[3], cu = c[0] * up[0] + c[1] * up[1] + c[2] * up[2], low = INFINITY;
+    for (int i = 0; i < 3; i++)
+        hc[i] = c[i] - cu * up[i];
+    for (int k = 0; k < 3; k++) {
+        ok[k] = isfinite(pts[k][0]) && isfinite(pts[k][1]) && isfinite(pts[k][2]);
+        if (!ok[k])
+            continue;
+        double pu = pts[k][0] * up[0] + pts[k][1] * up[1] + pts[k][2] * up[2];
+        for (int i = 0; i < 3; i++)
+            h[k][i] = pts[k][i] - pu * up[i];
+        if (pu - cu < low)
+            low = pu - cu;
+    }
+    double gap = INFINITY;
+    for (int a = 0; a < 3; a++)
+        for (int b = a; b < 3; b++) {
+            if (!ok[a] || !ok[b])
+                continue;
+            /* nearest point of segment [h_a, h_b] to h(c) */
+            double d[3], e[3], dd = 0.0, de = 0.0;
+            for (int i = 0; i < 3; i++) {
+                d[i] = h[b][i] - h[a][i];
+                e[i] = hc[i] - h[a][i];
+                dd += d[i] * d[i];
+                de += d[i] * e[i];
+            }
+            double u = dd > 0.0 ? de / dd : 0.0;
+            u = u < 0.0 ? 0.0 : u > 1.0 ? 1.0 : u;
+            double q = 0.0;
+            for (int i = 0; i < 3; i++) {
+                double x = e[i] - u * d[i];
+                q += x * x;
+            }
+            if (sqrt(q) < gap)
+                gap = sqrt(q);
+        }
+    return isfinite(gap) ? gap + fmax(low, 0.0) : INFINITY;
+}
+
+int gait_dyn_live_plates_frame(gait_dyn_live_plates *lp, size_t n, const unsigned *index,
+                               const double (*values)[GAIT_DYN_FOOT_VALUES],
+                               const double feet[2][3][3], const double up[3],
+                               double out[2][GAIT_DYN_FOOT_VALUES], gait_error *err)
+{
+    if (out)
+        for (int s = 0; s < 2; s++)
+            for (int i = 0; i < GAIT_DYN_FOOT_VALUES; i++)
+                out[s][i] = NAN;
+    if (!lp || !feet || !up || !out || (n && (!index || !values)))
+        return gait_error_set(err, GAIT_EINVAL, "live plates: NULL argument");
+    if (n > GAIT_DYN_LIVE_PLATES)
+        return gait_error_set(err, GAIT_EINVAL, "live plates: %zu plates (at most %d)", n, GAIT_DYN_LIVE_PLATES);
+    double un = sqrt(up[0] * up[0] + up[1] * up[1] + up[2] * up[2]);
+    if (!(fabs(un - 1.0) < 1e-6))
+        return gait_error_set(err, GAIT_EINVAL, "live plates: up vector of length %g", un);
+    unsigned seen = 0;
+    for (size_t i = 0; i < n; i++) {
+        if (index[i] >= GAIT_DYN_LIVE_PLATES || (seen & (1u << index[i])))
+            return gait_error_set(err, GAIT_EINVAL, "live plates: plate %u %s", index[i],
+                                  index[i] >= GAIT_DYN_LIVE_PLATES ? "out of range" : "given twice");
+        seen |= 1u << index[i];
+        for (int k = 0; k < GAIT_DYN_FOOT_VALUES; k++)
+            if (!isfinite(values[i][k]))
+                return gait_error_set(err, GAIT_EINVAL, "live plates: plate %u: value %d not finite", index[i], k);
+    }
+    /* a plate the frame does not carry is unloaded */
+    for (unsigned p = 0; p < GAIT_DYN_LIVE_PLATES; p++)
+        if (!(seen & (1u << p)))
+            lp->side[p] = -2;
+    double wsum[2] = { 0.0, 0.0 };
+    int got = 0;
+    for (size_t i = 0; i < n; i++) {
+        const double *v = values[i];
+        signed char *sd = &lp->side[index[i]];
+        double w = fabs(v[0] * up[0] + v[1] * up[1] + v[2] * up[2]);
+        if (!(w > lp->threshold_n)) {
+            *sd = -2;
+            continue;
+        }
+        if (*sd == -2)
+            *sd = -1;
+        if (*sd == -1 && w >= lp->decide_n) {
+            double d0 = foot_dist3(feet[0], v + 3, up), d1 = foot_dist3(feet[1], v + 3, up);
+            double best = fmin(d0, d1);
+            if (best <= lp->max_dist_m) {
+                *sd = d0 <= d1 ? 0 : 1;
+                lp->n_assigned++;
+            } else if (isfinite(best)) {
+                *sd = -3; /* a load far from both feet: not a foot's */
+                lp->n_dropped++;
+            } /* else no foot known yet: decided later */
+        }
+        if (*sd < 0)
+            continue;
+        if (!isfinite(out[*sd][0]))
+            got++;
+        foot_add(out[*sd], &wsum[(int)*sd], v, w);
+    }
+    return got;
 }

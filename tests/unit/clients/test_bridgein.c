@@ -214,6 +214,25 @@ static void test_forces(void **state)
     assert_int_equal(header(&f, "LASI.x,LASI.y,LASI.z,force_r.x,force_r.y,force_r.z,cop_r.x,"
                                 "cop_r.y,cop_r.z", msg), 0);
     assert_true(f.markers && f.n_items == 1 && f.force_sides == 2u);
+    /* plates as they are (plate1 .. plate8): item 2 + p, an unloaded plate empty */
+    const char *hp = "time,hip_l.x,hip_l.y,hip_l.z,plate3_force.x,plate3_force.y,plate3_force.z,"
+                     "plate3_cop.x,plate3_cop.y,plate3_cop.z,plate1_force.x,plate1_force.y,"
+                     "plate1_force.z,plate1_cop.x,plate1_cop.y,plate1_cop.z";
+    assert_int_equal(header(&f, hp, msg), 0);
+    assert_int_equal(f.force_sides, (1u << 2) | (1u << 4));
+    f.scale = 1e-3;
+    const char *rp = "0.01,100,900,50,1,2,650,300,10,0,,,,,,";
+    assert_int_equal(gb_row_parse(&f, rp, strlen(rp), &r, msg, 256), 0);
+    assert_int_equal(r.force_mask, 1u << 4);
+    assert_true(r.force[4][2] == 650.0 && fabs(r.force[4][3] - 0.3) < 1e-12);
+    const char *bp = "0.02,100,900,50,1,2,650,300,10,0,5,5,z,0,0,0";
+    assert_int_equal(gb_row_parse(&f, bp, strlen(bp), &r, msg, 256), -1);
+    assert_non_null(strstr(msg, "plate1_force.z"));
+    assert_int_equal(header(&f, "hip_l.x,hip_l.y,hip_l.z,plate2_force.x,plate2_force.y,plate2_force.z", msg),
+                     -1);
+    assert_non_null(strstr(msg, "plate 2"));
+    /* plate9 is not a column */
+    assert_int_equal(header(&f, "hip_l.x,hip_l.y,hip_l.z,plate9_cop.x", msg), -1);
 }
 
 static void test_skip(void **state)

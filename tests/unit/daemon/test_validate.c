@@ -19,6 +19,7 @@ typedef struct fr {
     gait_v1_Frame f;
     gait_v1_JointPosition j[gait_v1_JOINT_COUNT + 1];
     gait_v1_FootForce ff[3];
+    gait_v1_PlateForce pf[gait_v1_PLATES_MAX + 1];
 } fr;
 
 static void make(fr *x, uint64_t seq, int64_t t)
@@ -37,6 +38,7 @@ static void make(fr *x, uint64_t seq, int64_t t)
     x->f.joints._length = n;
     x->f.valid_mask = MASK;
     x->f.forces._buffer = x->ff;
+    x->f.plates._buffer = x->pf;
 }
 
 #define MS 1000000LL
@@ -194,6 +196,27 @@ static void test_bad_values(void **state)
     x.f.forces._length = 2;
     CHECK(gait_v1_REASON_OUT_OF_RANGE);
     x.ff[1].side = gait_v1_SIDE_NONE;
+    CHECK(gait_v1_REASON_OUT_OF_RANGE);
+    /* plates (unassigned): each at most once, 0..7, finite, in range */
+    make(&x, seq, 1);
+    x.pf[0] = (gait_v1_PlateForce) { 0, { 0, 0, 700 }, { 0.1, 0.2, 0 }, 1.0 };
+    x.pf[1] = (gait_v1_PlateForce) { 7, { 0, 0, 10 }, { 0.6, 0.2, 0 }, 0.0 };
+    x.f.plates._length = 2;
+    CHECK(gait_v1_REASON_NONE);
+    x.pf[1].plate = 0;
+    CHECK(gait_v1_REASON_OUT_OF_RANGE);
+    x.pf[1].plate = gait_v1_PLATES_MAX;
+    CHECK(gait_v1_REASON_OUT_OF_RANGE);
+    x.pf[1].plate = 3;
+    x.pf[1].cop[1] = NAN;
+    CHECK(gait_v1_REASON_NONFINITE);
+    x.pf[1].cop[1] = 1e9;
+    CHECK(gait_v1_REASON_OUT_OF_RANGE);
+    x.pf[1].cop[1] = 0.2;
+    x.pf[1].free_moment = 1e9;
+    CHECK(gait_v1_REASON_OUT_OF_RANGE);
+    x.pf[1].free_moment = 0.0;
+    x.f.plates._length = gait_v1_PLATES_MAX + 1;
     CHECK(gait_v1_REASON_OUT_OF_RANGE);
 #undef CHECK
 }

@@ -118,6 +118,12 @@ static int take_one(fixture *f, gait_v1_Frame *out,
             if (valid) {
                 const gait_v1_Frame *s = buf[0];
                 *out = *s;
+                /* the plates (Frame.plates, appended) into the caller's */
+                static gait_v1_PlateForce plates[gait_v1_PLATES_MAX];
+                assert_true(s->plates._length <= gait_v1_PLATES_MAX);
+                if (s->plates._length)
+                    memcpy(plates, s->plates._buffer, s->plates._length * sizeof *plates);
+                out->plates._buffer = plates;
                 assert_true(s->joints._length <= gait_v1_JOINT_COUNT);
                 assert_true(s->forces._length <= gait_v1_FOOT_COUNT);
                 if (s->joints._length)
@@ -148,6 +154,17 @@ static void test_roundtrip_every_field(void **state)
     fill_frame(&fr, joints, forces);
     fr.joints._buffer[3].x = INFINITY; /* the wire carries it; gaitd rejects it */
     fr.joints._buffer[4].y = NAN;
+    gait_v1_PlateForce pl[3];
+    for (unsigned k = 0; k < 3; k++) {
+        pl[k].plate = (unsigned short) (7 - 2 * k);
+        for (unsigned a = 0; a < 3; a++) {
+            pl[k].force[a] = 812.5 * (k + 1) - 10.25 * a;
+            pl[k].cop[a] = -0.375 * a + k;
+        }
+        pl[k].free_moment = 1.5 - k;
+    }
+    fr.plates._buffer = pl;
+    fr.plates._length = fr.plates._maximum = 3;
     assert_int_equal(gait_proto_write(f->writer, &gait_v1_Frame_desc, &fr), DDS_RETCODE_OK);
 
     gait_v1_Frame got;
@@ -173,6 +190,14 @@ static void test_roundtrip_every_field(void **state)
         assert_memory_equal(gf[k].cop, forces[k].cop, sizeof forces[k].cop);
         assert_memory_equal(&gf[k].free_moment, &forces[k].free_moment, sizeof(double));
     }
+    assert_int_equal(got.plates._length, 3);
+    for (unsigned k = 0; k < 3; k++) {
+        assert_int_equal(got.plates._buffer[k].plate, pl[k].plate);
+        assert_memory_equal(got.plates._buffer[k].force, pl[k].force, sizeof pl[k].force);
+        assert_memory_equal(got.plates._buffer[k].cop, pl[k].cop, sizeof pl[k].cop);
+        assert_memory_equal(&got.plates._buffer[k].free_moment, &pl[k].free_moment, sizeof(double));
+    }
+    fr.plates._length = 0;
 
     /* Empty sequences round-trip as empty. */
     fr.joints._length = 0;
