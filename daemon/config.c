@@ -89,6 +89,9 @@ static const gd_option options[] = {
       "that finds none free is rescored with the frames it has and answers the rest at once" },
     { "result_latency_ms", "identify", GD_OPT_INT, OFF_AS(result_latency_ms, long), 0, 10, 60000, "500",
       "latency budget of a kinematic result after its stride ends; later ones are counted late" },
+    { "kinetics", "identify", GD_OPT_BOOL, OFF_AS(kinetics, int), 0, 0, 1, "true",
+      "each result carries its stride's inverse dynamics (IdentifyResult.kinetics: about 50 us a "
+      "stride at 100 Hz, 15 us at 30 Hz); false: NaN, not computed" },
     { "refine", "identify", GD_OPT_BOOL, OFF_AS(refine, int), 0, 0, 1, "true",
       "publish a refined result (revision 1) after fitting the stream's body model (StreamInfo: 5 or 7 links, a prosthesis) to each stride" },
     { "refine_queue", "identify", GD_OPT_INT, OFF_AS(refine_queue, long), 0, 1, 1024, "32",

@@ -43,6 +43,7 @@ typedef struct gd_config {
     long rescore_strides;
     long rescore_pool;
     long result_latency_ms;
+    int kinetics;
     int refine;
     long refine_queue;
     double refine_max_cpu_pressure;

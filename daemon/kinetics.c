@@ -249,7 +249,7 @@ int gd_kinetics_body(const gd_body_hints *h, const gait_stride *st, gait_dyn_bod
     return GAIT_OK;
 }
 
-static void kin_nan(gait_v1_StrideKinetics *k)
+void gd_kinetics_nan(gait_v1_StrideKinetics *k)
 {
     for (int s = 0; s < 2; s++)
         k->j2_hip[s] = k->j2_knee[s] = k->j2_ankle[s] = k->work_pos[s] = k->work_neg[s] = NAN;
@@ -261,7 +261,7 @@ static void kin_nan(gait_v1_StrideKinetics *k)
 int gd_kinetics_fill(gait_dyn_stride_work *w, const gd_body_hints *h, const gait_stride *st,
                      const double *grf, gait_v1_StrideKinetics *k, gait_error *err)
 {
-    kin_nan(k);
+    gd_kinetics_nan(k);
     gait_dyn_body body;
     int pro = 0;
     int rc = gd_kinetics_body(h, st, &body, &pro, err);

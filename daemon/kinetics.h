@@ -70,6 +70,9 @@ int gd_kinetics_body(const gd_body_hints *h, const gait_stride *st, gait_dyn_bod
  * else its nominal 70), the prosthetic segments. */
 void gd_fit_body(const gd_body_hints *h, gait_fit_body *b);
 
+/* k unknown: every figure NaN, measured 0, no prosthesis. */
+void gd_kinetics_nan(gait_v1_StrideKinetics *k);
+
 /* k from the stride's own inverse dynamics (w: the worker's) with the
  * forces measured per foot at its samples (grf as
  * gait_dyn_stride_work_solve's, or NULL: every force estimated); every

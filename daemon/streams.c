@@ -676,6 +676,11 @@ static void stride_kinetics(gd_daemon *d, gd_worker *w, const gd_body_hints *h,
 {
     gait_error err;
     gait_error_clear(&err);
+    if (!d->cfg.kinetics) {
+        /* switched off: unknown, not counted */
+        gd_kinetics_nan(k);
+        return;
+    }
     if (gd_kinetics_fill(w->dyn, h, st, grf, k, &err))
         atomic_fetch_add_explicit(&d->counters.kinetics_unknown, 1, memory_order_relaxed);
 }

@@ -12,6 +12,7 @@
  *   get the CPU again (measured: 6 fits started, 3 refined before the load,
  *   3 abandoned when it came; under ASan the replay alone is load enough
  *   that few fits start). */
+#include <math.h>
 #include <pthread.h>
 #include <stdatomic.h>
 #include <stdio.h>
@@ -44,6 +45,7 @@ typedef struct late {
     int64_t rev0_ns[N_STREAMS][MAX_STRIDES], final_ns[N_STREAMS][MAX_STRIDES];
     int pending[N_STREAMS][MAX_STRIDES];
     int n_rev0, n_pending, n_refined, missing;
+    int n_kinetics; /* results with kinetics: none, gaitd runs with --kinetics false */
     double worst_s;
 } late;
 
@@ -56,6 +58,8 @@ static void on_result(const gait_v1_IdentifyResult *buf, void *arg)
         k < 0 || k >= N_STREAMS || buf->stride_index >= MAX_STRIDES)
         return;
     unsigned si = buf->stride_index;
+    o->n_kinetics += isfinite(buf->kinetics.j2_ankle[0]) || isfinite(buf->kinetics.j2_ankle[1]) ||
+                     buf->kinetics.measured != 0.0f;
     if (buf->revision == 0) {
         o->n_rev0++;
         o->rev0_ns[k][si] = buf->published_ns;
@@ -119,6 +123,9 @@ static void check(const late *o, const char *what)
         it_fail("%s: no kinematic result", what);
     if (o->missing)
         it_fail("%s: %d strides never got their final result", what, o->missing);
+    if (o->n_kinetics)
+        it_fail("%s: %d results with kinetics though gaitd runs with --kinetics false", what,
+                o->n_kinetics);
     /* 0.3 s, the main loop's 100 ms tick, and the load's scheduling delays
      * (generous: the sanitizers run this too) */
     if (o->worst_s > 5.0)
@@ -137,7 +144,10 @@ int main(int argc, char **argv)
 
     gc_ctx ctx;
     it_ctx(&ctx, &e, 10);
-    const char *extra[] = { "--refine_max_cpu_pressure", "0.1", "--refine_max_delay_ms", "300", NULL };
+    /* the kinetics off (config kinetics = false): a worker's stride costs
+     * less under the load, and every result says NaN */
+    const char *extra[] = { "--refine_max_cpu_pressure", "0.1", "--refine_max_delay_ms", "300",
+                            "--kinetics", "false", NULL };
     it_daemon d;
     char ids[N_STREAMS][64];
     dds_entity_t rd = it_gaitd_with_population(&d, &e, &ctx, state, extra, paths, N_STREAMS,
