@@ -3,6 +3,7 @@
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
+#include <time.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
@@ -119,3 +120,14 @@ double gait_test_corr(const double *a, const double *b, size_t n)
     double k = (double)n;
     return (sab - sa * sb / k) / sqrt((saa - sa * sa / k) * (sbb - sb * sb / k));
 }
+
+static double clock_s(clockid_t c)
+{
+    struct timespec ts;
+    clock_gettime(c, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+double gait_test_cpu_s(void) { return clock_s(CLOCK_PROCESS_CPUTIME_ID); }
+double gait_test_thread_cpu_s(void) { return clock_s(CLOCK_THREAD_CPUTIME_ID); }
+double gait_test_wall_s(void) { return clock_s(CLOCK_MONOTONIC); }

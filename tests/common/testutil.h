@@ -17,6 +17,12 @@ void gait_test_require_data(void);
 double gait_test_corr(const double *a, const double *b, size_t n);
 /* A deterministic uniform random number in [lo, hi) (xorshift64*). */
 double gait_test_rand(unsigned long long *state, double lo, double hi);
+/* Clocks for timings (benchmarks, printed figures): CPU seconds of the
+ * process or of the calling thread (the machine is shared: wall time
+ * measures the neighbours too), and monotonic wall seconds. */
+double gait_test_cpu_s(void);
+double gait_test_thread_cpu_s(void);
+double gait_test_wall_s(void);
 
 /* Run `gait ARGS` through the shell (the built binary,
  * $GAIT_BUILD_ROOT/clients/gait; ARGS quoted by the caller and free to

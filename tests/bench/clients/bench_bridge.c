@@ -21,13 +21,7 @@
 
 #include "bridgein.h"
 #include "qtmrt.h"
-
-static double cpu_s(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
+#include "testutil.h"
 
 /* the marker stream: frames per second parsed and solved, beside batch */
 static int markers(void)
@@ -94,7 +88,7 @@ static int markers(void)
     double best = INFINITY, best_solve = INFINITY, best_batch = INFINITY, valid = 0;
     for (int rep = 0; rep < 7; rep++) {
         /* the bridge's loop: a line parsed, its joint centres */
-        double t0 = cpu_s();
+        double t0 = gait_test_cpu_s();
         for (int i = 0; i < N; i++) {
             if (gb_row_parse(&f, lines[i], lens[i], &r, msg, sizeof msg) != 0) {
                 fprintf(stderr, "bench_bridge: markers: line %d: %s\n", i, msg);
@@ -105,19 +99,19 @@ static int markers(void)
             if (rep == 0)
                 memcpy(parsed[i], r.xyz, sizeof parsed[i]);
         }
-        double dt = cpu_s() - t0;
+        double dt = gait_test_cpu_s() - t0;
         best = dt < best ? dt : best;
         /* the joint centres alone, and the batch's over the same frames */
-        double t1 = cpu_s();
+        double t1 = gait_test_cpu_s();
         for (int i = 0; i < N; i++)
             gait_kin_markers_solve(k, parsed[i], i / 100.0, &kf);
-        t1 = cpu_s() - t1;
+        t1 = gait_test_cpu_s() - t1;
         best_solve = t1 < best_solve ? t1 : best_solve;
-        double tb = cpu_s();
+        double tb = gait_test_cpu_s();
         gait_kin_joints *J = NULL;
         if (gait_kin_joints_from_trial(t, &o, &J, &e) != 0)
             return 1;
-        tb = cpu_s() - tb;
+        tb = gait_test_cpu_s() - tb;
         gait_kin_joints_free(J);
         best_batch = tb < best_batch ? tb : best_batch;
     }
@@ -187,7 +181,7 @@ static int qtm(void)
     static gb_row r;
     double best = INFINITY, best_text = INFINITY, check = 0;
     for (int rep = 0; rep < 7; rep++) {
-        double t0 = cpu_s();
+        double t0 = gait_test_cpu_s();
         for (int loop = 0; loop < 10; loop++)
             for (int i = 0; i < N; i++) {
                 if (qrt_parse_data(pk[i], plen, M, &fr, msg, sizeof msg) != 0) {
@@ -196,16 +190,16 @@ static int qtm(void)
                 }
                 check += fr.xyz[5][1];
             }
-        double dt = cpu_s() - t0;
+        double dt = gait_test_cpu_s() - t0;
         best = dt < best ? dt : best;
-        t0 = cpu_s();
+        t0 = gait_test_cpu_s();
         for (int i = 0; i < N; i++) {
             if (gb_row_parse(&f, lines[i], lens[i], &r, msg, sizeof msg) != 0) {
                 fprintf(stderr, "bench_bridge: qtm text: line %d: %s\n", i, msg);
                 return 1;
             }
         }
-        dt = cpu_s() - t0;
+        dt = gait_test_cpu_s() - t0;
         best_text = dt < best_text ? dt : best_text;
     }
     double us = 1e6 * best / (10.0 * N), us_text = 1e6 * best_text / N;
@@ -250,7 +244,7 @@ int main(void)
     gb_row r;
     double best = INFINITY, check = 0;
     for (int rep = 0; rep < 7; rep++) {
-        double t0 = cpu_s();
+        double t0 = gait_test_cpu_s();
         for (int loop = 0; loop < 25; loop++)
             for (int i = 0; i < N; i++) {
                 if (gb_row_parse(&f, lines[i], lens[i], &r, msg, sizeof msg) != 0) {
@@ -259,7 +253,7 @@ int main(void)
                 }
                 check += r.xyz[6][1];
             }
-        double dt = cpu_s() - t0;
+        double dt = gait_test_cpu_s() - t0;
         best = dt < best ? dt : best;
     }
     double lines_s = 25.0 * N / best;

@@ -6,5 +6,5 @@ benchmark('bridge_parse', executable('bench_bridge', files('bench_bridge.c',
     meson.project_source_root() / 'clients' / 'bridgein.c',
     meson.project_source_root() / 'clients' / 'qtmrt.c'),
     include_directories : [gait_client_inc],
-    dependencies : [gaitproto_dep, gaitcore_dep, xml_dep, m_dep]),
+    dependencies : [gaitproto_dep, gaitcore_dep, xml_dep, testutil_dep, m_dep]),
   env : test_env, suite : ['bench', 'clients'], timeout : 60)

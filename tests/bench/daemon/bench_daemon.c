@@ -34,6 +34,7 @@
 
 #include "ithelp.h"
 #include "synthwalk.h"
+#include "testutil.h"
 
 #define RATE_HZ 100.0
 /* the target load (issue 8: >= 1000 streams at 100 Hz, kinematic p99 <= 10 ms); its
@@ -142,20 +143,6 @@ static size_t threads_cpu(pid_t pid, thr_cpu *t, size_t cap)
     }
     closedir(dir);
     return n;
-}
-
-static double self_cpu_s(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
-
-static double thread_cpu_s(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
 /* Seconds this thread has waited on a run queue (runnable, no CPU):
@@ -306,7 +293,7 @@ static void *pub_thread(void *arg)
     double c0 = 0, q0 = 0, busy = 0;
     for (size_t i = 0; i < ticks; i++) {
         if (i == warm) {
-            c0 = thread_cpu_s();
+            c0 = gait_test_thread_cpu_s();
             q0 = thread_runq_wait_s();
         }
         double b0 = it_now();
@@ -335,7 +322,7 @@ static void *pub_thread(void *arg)
         else if (i >= warm && now - due > p->late_max)
             p->late_max = now - due;
     }
-    p->cpu_s = thread_cpu_s() - c0;
+    p->cpu_s = gait_test_thread_cpu_s() - c0;
     p->runq_s = thread_runq_wait_s() - q0;
     /* the sleeps between ticks are outside busy; what remains of the
      * writing time beyond CPU and run-queue wait was spent blocked */
@@ -635,7 +622,7 @@ int main(int argc, char **argv)
             pthread_create(&pth[t], NULL, pub_thread, &P[t]);
         /* CPU time from the end of the warm-up */
         it_sleep(w0 + WARM_S - it_now());
-        double g0 = proc_cpu_s(d.pid), p0 = self_cpu_s();
+        double g0 = proc_cpu_s(d.pid), p0 = gait_test_cpu_s();
         size_t ntc0 = threads_cpu(d.pid, tc0, 32);
         uint64_t ws0[N_WSTAT], ws1[N_WSTAT];
         writer_stats(wf, n_pub, ws0);
@@ -657,7 +644,7 @@ int main(int argc, char **argv)
             dds_write_flush(wf[t]);
             dds_wait_for_acks(wf[t], DDS_SECS(5));
         }
-        double g1 = proc_cpu_s(d.pid), p1 = self_cpu_s();
+        double g1 = proc_cpu_s(d.pid), p1 = gait_test_cpu_s();
         size_t ntc1 = threads_cpu(d.pid, tc1, 32);
         writer_stats(wf, n_pub, ws1);
         it_sleep(0.5);

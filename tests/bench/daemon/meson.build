@@ -4,7 +4,7 @@
 # Uses the integration harness (tests/integration: it_dep).
 if is_variable('it_dep')
   bench_daemon = executable('bench_daemon', 'bench_daemon.c',
-    dependencies : [it_dep])
+    dependencies : [it_dep, testutil_dep])
   benchmark('bench_daemon', bench_daemon,
     args : [gaitd_exe, gait_exe, '70'],
     env : test_env,

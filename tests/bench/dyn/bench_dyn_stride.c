@@ -12,13 +12,7 @@
 #include "gait/invdyn.h"
 #include "gait/kin.h"
 #include "kin_synth.h"
-
-static double now_s(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
+#include "testutil.h"
 
 static int run(double rate, const char *name)
 {
@@ -62,7 +56,7 @@ static int run(double rate, const char *name)
     double best = 1e30;
     size_t ok = 0;
     for (int rep = 0; rep < 5; rep++) {
-        double t0 = now_s();
+        double t0 = gait_test_cpu_s();
         size_t k = 0;
         for (int it = 0; it < 20; it++)
             for (size_t i = 0; i < ns; i++) {
@@ -70,7 +64,7 @@ static int run(double rate, const char *name)
                 if (gait_dyn_stride_energy(w, &st[i], 1.75, ev, NULL, &e) == 0)
                     k++;
             }
-        double us = 1e6 * (now_s() - t0) / (20.0 * (double)ns);
+        double us = 1e6 * (gait_test_cpu_s() - t0) / (20.0 * (double)ns);
         if (us < best)
             best = us;
         ok = k / 20;

@@ -9,13 +9,7 @@
 
 #include "fit_synth.h"
 #include "gait/fit.h"
-
-static double now_ms(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts); /* CPU time: the machine is shared */
-    return (double)ts.tv_sec * 1e3 + (double)ts.tv_nsec * 1e-6;
-}
+#include "testutil.h"
 
 static int cmpd(const void *a, const void *b)
 {
@@ -41,13 +35,13 @@ static int run(const char *tag, int keyframes)
     double ms[NR], sims = 0, rms = 0;
     for (int i = 0; i < NR; i++) {
         gait_fit_result r;
-        double t0 = now_ms();
+        double t0 = (1e3 * gait_test_thread_cpu_s());
         if (gait_fit_solve(f, &r, &e)) {
             fprintf(stderr, "bench fit: %s\n", e.msg);
             gait_fit_cleanup(f);
             return 1;
         }
-        ms[i] = now_ms() - t0;
+        ms[i] = (1e3 * gait_test_thread_cpu_s()) - t0;
         sims = (double)r.n_sims;
         rms = r.rms_angle_deg;
     }

@@ -19,13 +19,6 @@
 #include "gait/match.h"
 #include "testutil.h"
 
-static double now(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
-
 /* sum with 16 independent accumulators: a pure streaming read */
 static float stream_sum(const float *restrict x, size_t n)
 {
@@ -67,9 +60,9 @@ int main(void)
     double bw = 0.0;
     volatile float sink = 0.0f;
     for (int r = 0; r < 5; r++) {
-        double t0 = now();
+        double t0 = gait_test_wall_s();
         sink += stream_sum(buf, nb);
-        double t = now() - t0;
+        double t = gait_test_wall_s() - t0;
         double g = (double)nb * sizeof(float) / t / 1e9;
         if (g > bw)
             bw = g;
@@ -115,11 +108,11 @@ int main(void)
         size_t got;
         int prev = gait_cv_set_threads(-1);
         for (int r = 0; r < reps; r++) {
-            double t0 = now();
+            double t0 = gait_test_wall_s();
             sink += stream_sum(g, n * stride);
-            double t1 = now();
+            double t1 = gait_test_wall_s();
             gait_match_knn(g, n, stride, q, k, idx, d2);
-            double t2 = now();
+            double t2 = gait_test_wall_s();
             ts[r] = t1 - t0;
             to[r] = t2 - t1;
             for (int p = 0; p < 3; p++) {
@@ -128,9 +121,9 @@ int main(void)
                 if (!m)
                     continue;
                 gait_cv_set_threads(p == 0 ? 0 : prev);
-                double t3 = now();
+                double t3 = gait_test_wall_s();
                 int bad = gait_cv_matcher_knn(m, q, k, ci, cd, &got, &err);
-                tp[p][r] = bad ? NAN : now() - t3;
+                tp[p][r] = bad ? NAN : gait_test_wall_s() - t3;
                 if (bad)
                     fprintf(stderr, "%s: %s\n", pname[p], err.msg);
                 else if (pk[p] == GAIT_CV_BF_L2 && got && (uint32_t)ci[0] != idx[0])

@@ -9,16 +9,10 @@
 
 #include "gait/kin.h"
 #include "kin_synth.h"
+#include "testutil.h"
 
 /* CPU time of the process: frames per second of one core, whatever else
  * runs on the machine. */
-static double now_s(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
-
 static int run(double rate, const char *name, size_t total, int per_analysis)
 {
     kin_synth p;
@@ -53,7 +47,7 @@ static int run(double rate, const char *name, size_t total, int per_analysis)
     double best = 0;
     for (int rep = 0; rep < 3; rep++) {
         gait_kin_stream_reset(s);
-        double t0 = now_s();
+        double t0 = gait_test_cpu_s();
         for (size_t i = 0; i < total; i++) {
             gait_kin_frame *f = &fr[i % p.n_frames];
             f->time_s = (double)i / rate;
@@ -63,7 +57,7 @@ static int run(double rate, const char *name, size_t total, int per_analysis)
             }
             strides += n;
         }
-        double fps = (double)total / (now_s() - t0);
+        double fps = (double)total / (gait_test_cpu_s() - t0);
         if (fps > best)
             best = fps;
     }

@@ -25,13 +25,6 @@
 #define NQ GAIT_MODEL_MAX_NQ
 #define NSTATE 64
 
-static double now_ns(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec * 1e9 + (double)ts.tv_nsec;
-}
-
 static volatile double sink;
 
 /* Best of 5 repetitions of `iters` calls, ns per call. */
@@ -39,13 +32,13 @@ static volatile double sink;
     do {                                                              \
         double best_ = 1e300;                                         \
         for (int rep_ = 0; rep_ < 5; rep_++) {                        \
-            double t0_ = now_ns();                                    \
+            double t0_ = (1e9 * gait_test_wall_s());                                    \
             for (long it_ = 0; it_ < (iters); it_++) {                \
                 int k_ = (int)(it_ % NSTATE);                         \
                 (void)k_;                                             \
                 body;                                                 \
             }                                                         \
-            double dt_ = (now_ns() - t0_) / (double)(iters);          \
+            double dt_ = ((1e9 * gait_test_wall_s()) - t0_) / (double)(iters);          \
             if (dt_ < best_)                                          \
                 best_ = dt_;                                          \
         }                                                             \

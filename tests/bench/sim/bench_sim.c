@@ -14,16 +14,10 @@
 #include "gait/model.h"
 #include "gait/mpc.h"
 #include "gait/sim.h"
+#include "testutil.h"
 
 static const double Z0[7] = { -0.05, 0.30, -0.25, 0.18, -0.85, 0.0, -0.6 };
 static const double ZT[7] = { -0.05, -0.28, 0.38, -0.35, 0.22, 0.15, 0.2 };
-
-static double now_us(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts); /* CPU time: the build machine is shared */
-    return (double)ts.tv_sec * 1e6 + (double)ts.tv_nsec * 1e-3;
-}
 
 static int cmpd(const void *a, const void *b)
 {
@@ -115,9 +109,9 @@ int main(void)
         for (int k = 0; k < NB; k++)
             gait_mpc_update_bounds(mpc, (size_t)k, NULL, NULL);
         gait_mpc_info info;
-        double t0 = now_us();
+        double t0 = (1e6 * gait_test_thread_cpu_s());
         gait_mpc_solve(mpc, x0, &info);
-        t_ric[it] = now_us() - t0;
+        t_ric[it] = (1e6 * gait_test_thread_cpu_s()) - t0;
         /* tight limits: the interior point runs */
         double lb[NUB], ub[NUB];
         for (int i = 0; i < NUB; i++) {
@@ -126,10 +120,10 @@ int main(void)
         }
         for (int k = 0; k < NB; k++)
             gait_mpc_update_bounds(mpc, (size_t)k, lb, ub);
-        t0 = now_us();
+        t0 = (1e6 * gait_test_thread_cpu_s());
         gait_mpc_info ic;
         gait_mpc_solve(mpc, x0, &ic);
-        t_con[it] = now_us() - t0;
+        t_con[it] = (1e6 * gait_test_thread_cpu_s()) - t0;
         iters_con += ic.iter;
         fac_con += ic.n_factor;
         fac_ric += info.n_factor;
@@ -147,10 +141,10 @@ int main(void)
         for (int k = 0; k < NB; k++)
             gait_mpc_update_bounds(mpc, (size_t)k, NULL, NULL);
         gait_mpc_solve(mpc, x0, &info); /* for the comparison below */
-        t0 = now_us();
+        t0 = (1e6 * gait_test_thread_cpu_s());
         dense_condense(&o, x0, H, f);
         dense_solve_unconstrained(NB * NUB, H, f, U);
-        t_dense[it] = now_us() - t0;
+        t_dense[it] = (1e6 * gait_test_thread_cpu_s()) - t0;
         for (int k = 0; k < NB; k++)
             for (int i = 0; i < NUB; i++)
                 maxdiff = fmax(maxdiff, fabs(U[k * NUB + i] - gait_mpc_u(mpc, (size_t)k)[i]) /
@@ -183,9 +177,9 @@ int main(void)
     double t_run[NR];
     gait_sim_stats st;
     for (int i = 0; i < NR; i++) {
-        double t0 = now_us();
+        double t0 = (1e6 * gait_test_thread_cpu_s());
         gait_sim_run(s, r7, 0.4, Z0, NULL, NULL, &st, NULL);
-        t_run[i] = (now_us() - t0) / 1000.0;
+        t_run[i] = ((1e6 * gait_test_thread_cpu_s()) - t0) / 1000.0;
     }
     double run_med = pct(t_run, NR, 0.5);
     printf("{\"name\":\"sim7_step_ms_median\",\"value\":%.3f,\"unit\":\"ms\",\"step_s\":0.4,\"control_hz\":100,"
@@ -201,9 +195,9 @@ int main(void)
     gait_sim_reference_ballistic(&r7b, m7, GAIT_SIM_FEET_FOLLOW, Z0, ZT2, 0.4, &bs, NULL);
     for (int i = 0; i < NR; i++) { /* r7 timed, after r7b each time */
         gait_sim_run(s, r7b, 0.4, Z0, NULL, NULL, &st, NULL);
-        double t0 = now_us();
+        double t0 = (1e6 * gait_test_thread_cpu_s());
         gait_sim_run(s, r7, 0.4, Z0, NULL, NULL, &st, NULL);
-        t_run[i] = (now_us() - t0) / 1000.0;
+        t_run[i] = ((1e6 * gait_test_thread_cpu_s()) - t0) / 1000.0;
     }
     printf("{\"name\":\"sim7_step_new_reference_ms_median\",\"value\":%.3f,\"unit\":\"ms\","
            "\"tracking_rms_deg\":%.4f}\n", pct(t_run, NR, 0.5), st.tracking_rms_deg);

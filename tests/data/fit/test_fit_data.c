@@ -19,13 +19,6 @@
 #include "gait/winter.h"
 #include "testutil.h"
 
-static double now_ms(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-    return (double)ts.tv_sec * 1e3 + (double)ts.tv_nsec * 1e-6;
-}
-
 /* [0] the 7-link fits, [1] the 5-link fits of the same Kinect strides */
 static size_t n_fits[2], n_tried[2], n_sim_failed[2];
 static double sum_ms[2], worst_rms[2], sum_rms[2];
@@ -58,9 +51,9 @@ static void fit_stride(const char *name, const gait_stride *s, double mass_kg, i
         return;
     }
     gait_fit_result r;
-    double t0 = now_ms();
+    double t0 = (1e3 * gait_test_thread_cpu_s());
     rc = gait_fit_solve(f, &r, &e);
-    double ms = now_ms() - t0;
+    double ms = (1e3 * gait_test_thread_cpu_s()) - t0;
     GAIT_CHECK(rc == GAIT_OK, "%s: solve: %s", name, e.msg);
     if (!rc) {
         printf("%s (%d links): %s, flags 0x%x, %d it, %zu sims (%zu failed), %.0f ms; angles %.2f deg (prior %.2f), "

@@ -6,7 +6,7 @@ daemon_fixture = files('fixture.c')
 # and OpenCV's too), some thousands of runs
 foreach t, timeout : { 'config' : 30, 'store' : 30, 'validate' : 30, 'engine' : 30, 'oom' : 180 }
   test('daemon_' + t, executable('test_daemon_' + t, 'test_' + t + '.c', daemon_fixture,
-      dependencies : [gaitd_dep, sqlite_dep, cmocka_dep, alloc_count_dep]),
+      dependencies : [gaitd_dep, sqlite_dep, cmocka_dep, alloc_count_dep, testutil_dep]),
     env : test_env, suite : ['unit', 'daemon'], timeout : timeout)
 endforeach
 # kinetics: a stream's body (height, mass, prosthesis) and its strides'

@@ -33,6 +33,7 @@
 #include "fixture.h"
 #include "store.h"
 #include "gait/error.h"
+#include "testutil.h"
 
 enum { NS = 5, NT = 3 };
 
@@ -77,16 +78,9 @@ static run_out run(fx *f, op_fn op, long k)
     return r;
 }
 
-static double now_s(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
-
 static void sweep(fx *f, const char *name, op_fn op, check_fn check)
 {
-    double t0 = now_s();
+    double t0 = gait_test_wall_s();
     run_out ref = run(f, op, 0);
     if (check)
         check(f, 0, 0);
@@ -116,7 +110,7 @@ static void sweep(fx *f, const char *name, op_fn op, check_fn check)
     }
     print_message("%s: %ld allocation calls, each failed in turn: %ld GAIT_ENOMEM, %ld worked "
                   "around, nothing lost; nothing of ours leaked (%ld leaks inside OpenCV; "
-                  "%.1f s)\n", name, ref.calls, enomem, survived, foreign, now_s() - t0);
+                  "%.1f s)\n", name, ref.calls, enomem, survived, foreign, gait_test_wall_s() - t0);
 }
 
 /* A match with a worker's scratch of its own (created and freed). */

@@ -20,13 +20,6 @@
 #include "gait/kin.h"
 #include "testutil.h"
 
-static double now_ms(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-    return (double)ts.tv_sec * 1e3 + (double)ts.tv_nsec * 1e-6;
-}
-
 /* Gaussian by Box-Muller on the deterministic uniform */
 static double gauss(unsigned long long *seed)
 {
@@ -90,9 +83,9 @@ static void test_recovery(void **state)
     add_noise(&obs, 0.3, 0.003, &seed);
     assert_int_equal(gait_fit_update(f, &obs, &err), GAIT_OK);
     gait_fit_result res;
-    double t0 = now_ms();
+    double t0 = (1e3 * gait_test_thread_cpu_s());
     assert_int_equal(gait_fit_solve(f, &res, &err), GAIT_OK);
-    double ms = now_ms() - t0;
+    double ms = (1e3 * gait_test_thread_cpu_s()) - t0;
     printf("recovery: status %s, %d iterations, %zu simulated steps (%zu failed), %.0f ms CPU\n",
            gait_fit_status_name(res.status), res.iterations, res.n_sims, res.n_sim_failed, ms);
     printf("  residual: %.3f deg RMS angles, %.3f cm RMS paths (initial %.2f deg, %.2f cm), s2 %.3f, %zu rows\n",
