@@ -827,15 +827,10 @@ int gc_stride_record(const struct gait_stride *s, gait_v1_StrideRecord *r)
 int gc_trial_strides(const gait_trial *t, const gait_kin_options *ko, gait_v1_StrideRecord *out,
                      size_t cap, const char *cmd, const char *path)
 {
-    gait_kin_options o;
-    if (ko)
-        o = *ko;
-    else
-        gait_kin_options_default(&o);
     gait_kin_result *res = NULL;
     gait_error err;
     gait_error_clear(&err);
-    int rc = gait_kin_analyse_trial(t, &o, &res, &err);
+    int rc = gait_kin_analyse_trial(t, ko, &res, &err); /* NULL: the defaults */
     if (rc != 0) {
         fprintf(stderr, "gait %s: %s: strides: %s\n", cmd, path,
                 err.msg[0] ? err.msg : gait_strerror(rc));
@@ -943,15 +938,10 @@ int gc_frames_from_trial(const gait_trial *t, const gait_kin_options *ko, gc_fra
 
     int done = 0, contradicted = 0;
     {
-        gait_kin_options o;
-        if (ko)
-            o = *ko;
-        else
-            gait_kin_options_default(&o);
         gait_kin_joints *kj = NULL;
         gait_error err;
         gait_error_clear(&err);
-        if (gait_kin_joints_from_trial(t, &o, &kj, &err) == 0 && kj->n_frames == nf) {
+        if (gait_kin_joints_from_trial(t, ko, &kj, &err) == 0 && kj->n_frames == nf) {
             for (int j = 0; j < GAIT_JOINT_COUNT; j++) {
                 int w = gc_wire_of_kin(j);
                 if (w < 0 || !kj->present[j] || !any_finite(kj->xyz, nf, GAIT_JOINT_COUNT, j))
