@@ -1671,8 +1671,9 @@ static int eval_identify(const ev_set *set, const unsigned char *gruns, const un
     json_or_text(json, &first, "fpir_at_model_threshold", nun ? (double)un_acc / (double)nun : NAN);
     json_or_text(json, &first, "n_unenrolled_probes", (double)n_unenrolled);
     json_or_text(json, &first, "n_rejected_strides", (double)set->rejected);
-    json_or_text(json, &first, "n_strides_energy", (double)set->energy_ok);
-    json_or_text(json, &first, "n_strides_energy_failed", (double)set->energy_failed);
+    /* null: the energy group is out (not computed) */
+    json_or_text(json, &first, "n_strides_energy", set->dynw ? (double)set->energy_ok : NAN);
+    json_or_text(json, &first, "n_strides_energy_failed", set->dynw ? (double)set->energy_failed : NAN);
     if (set->fit) {
         json_or_text(json, &first, "n_strides_fitted", (double)set->fit_ok);
         json_or_text(json, &first, "n_strides_fit_failed", (double)set->fit_failed);
@@ -2313,7 +2314,8 @@ int gait_cmd_eval(int argc, char **argv)
     int rc;
     set.subject_rule = subject_rule;
     set.upper_lengths = upper_lengths;
-    if ((rc = gait_dyn_stride_work_setup(&set.dynw, &err))) {
+    /* the strides' inverse dynamics only when the energy group is in */
+    if ((cfg.groups & GAIT_FEAT_ENERGY) && (rc = gait_dyn_stride_work_setup(&set.dynw, &err))) {
         fprintf(stderr, "gait eval: %s\n", err.msg);
         return GAIT_EXIT_FAIL;
     }

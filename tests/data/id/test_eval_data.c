@@ -68,11 +68,10 @@ int main(void)
 
     /* the energy group: each stride's own inverse dynamics (forces
      * estimated), filled for nearly every stride, identifying on its own
-     * well above chance (1/14; snapshot 0.538, floor less one probe) */
-    if (!(field(out, "n_strides_energy") >= 0.9 * (field(out, "n_strides_energy") +
-                                                  field(out, "n_strides_energy_failed")))) {
-        fprintf(stderr, "FAIL: energy of %g strides, %g failed\n", field(out, "n_strides_energy"),
-                field(out, "n_strides_energy_failed"));
+     * well above chance (1/14; snapshot 0.538, floor less one probe); not
+     * computed when the group is out (the default) */
+    if (isfinite(field(out, "n_strides_energy"))) {
+        fprintf(stderr, "FAIL: energy computed (%g strides) with the group out\n", field(out, "n_strides_energy"));
         failures++;
     }
     snprintf(a, sizeof a, "identify --dataset kinect %s --gallery-runs 1 --probe-runs 2 "
@@ -80,6 +79,12 @@ int main(void)
     if (run(a, out, sizeof out))
         return 1;
     expect("normal Run1 -> Run2, energy group alone: rank-1", field(out, "rank1"), 0.0, 0, 0.45);
+    if (!(field(out, "n_strides_energy") >= 0.9 * (field(out, "n_strides_energy") +
+                                                  field(out, "n_strides_energy_failed")))) {
+        fprintf(stderr, "FAIL: energy of %g strides, %g failed\n", field(out, "n_strides_energy"),
+                field(out, "n_strides_energy_failed"));
+        failures++;
+    }
 
     snprintf(a, sizeof a, "identify --dataset kinect %s --gallery-runs 1 --probe-runs 2 "
              "--upper-lengths", kin);
