@@ -16,12 +16,12 @@ test('dyn_cli', find_program('sh'),
   args : [files('cli_invdyn.sh'), gait_exe],
   suite : ['data', 'dyn'], timeout : 60, env : test_env)
 test('dyn_stride',
-  executable('test_dyn_stride', files('test_stride.c'),
+  executable('test_dyn_stride', files('test_stride.c', 'subject01.c'),
     dependencies : [gaitcore_dep, testutil_dep, alloc_count_dep, m_dep]),
   suite : ['data', 'dyn'], timeout : 60, env : test_env)
 # live_plates: a capture system's unassigned plates given to the feet frame
 # by frame (gait_dyn_live_plates_frame) against the offline assignment
 test('dyn_live_plates',
-  executable('test_dyn_live_plates', files('test_live_plates.c'),
+  executable('test_dyn_live_plates', files('test_live_plates.c', 'subject01.c'),
     dependencies : [gaitcore_dep, testutil_dep, alloc_count_dep, m_dep]),
   suite : ['data', 'dyn'], timeout : 60, env : test_env)

@@ -24,22 +24,16 @@
 #include "gait/kin.h"
 #include "gait/trc.h"
 #include "gait/trial.h"
+#include "subject01.h"
 #include "testutil.h"
 
 int main(void)
 {
     gait_test_require_data();
-    char p1[1024], p2[1024];
-    gait_test_data_path(p1, sizeof p1, "opensim/subject01_walk.trc");
-    gait_test_data_path(p2, sizeof p2, "opensim/subject01_walk_grf.mot");
     gait_error err = { 0, "" };
     gait_trial *t = NULL;
-    gait_table *grf = NULL;
-    if (gait_trc_read(p1, &t, &err) || gait_table_read(p2, &grf, &err) ||
-        gait_table_to_plates(grf, t, &err)) {
-        fprintf(stderr, "read: %s\n", err.msg);
+    if (gait_test_subject01(&t))
         return 1;
-    }
     gait_kin_result *k = NULL;
     gait_kin_joints *j = NULL;
     gait_dyn_motion m;
@@ -157,7 +151,6 @@ int main(void)
     gait_dyn_motion_release(&m);
     gait_kin_joints_free(j);
     gait_kin_result_free(k);
-    gait_table_free(grf);
     gait_trial_free(t);
     return gait_test_report();
 }

@@ -37,6 +37,7 @@
 #include "gait/kin.h"
 #include "gait/trc.h"
 #include "gait/trial.h"
+#include "subject01.h"
 #include "testutil.h"
 
 
@@ -96,17 +97,10 @@ static int reference(const gait_stride *st, const gait_dyn_body *body, gait_dyn_
 int main(void)
 {
     gait_test_require_data();
-    char p1[1024], p2[1024];
-    gait_test_data_path(p1, sizeof p1, "opensim/subject01_walk.trc");
-    gait_test_data_path(p2, sizeof p2, "opensim/subject01_walk_grf.mot");
     gait_error err = { 0, "" };
     gait_trial *t = NULL;
-    gait_table *grf = NULL;
-    if (gait_trc_read(p1, &t, &err) || gait_table_read(p2, &grf, &err) ||
-        gait_table_to_plates(grf, t, &err)) {
-        fprintf(stderr, "read: %s\n", err.msg);
+    if (gait_test_subject01(&t))
         return 1;
-    }
     gait_kin_result *k = NULL;
     gait_dyn_motion m;
     gait_dyn_plane pl;
@@ -343,7 +337,6 @@ int main(void)
     gait_dyn_result_free(rt);
     gait_dyn_motion_release(&m);
     gait_kin_result_free(k);
-    gait_table_free(grf);
     gait_trial_free(t);
     return fail;
 }

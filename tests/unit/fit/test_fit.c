@@ -51,41 +51,52 @@ static void add_noise(gait_stride *s, double sd_deg, double sd_m, unsigned long 
     }
 }
 
-static void test_recovery(void **state)
+/* A stride simulated on the body `truth_body` at theta `truth` (one
+ * ballistic arc per step, as test_recovery), with noise, fitted on the body
+ * `fit_body` (NULL: the default, 7 links without a prosthesis); *ms
+ * (may be NULL) the fit's CPU time. */
+static void fit_body_case(const gait_fit_body *truth_body, const gait_fit_body *fit_body,
+                          const double *truth, unsigned long long seed, gait_fit_result *res, double *ms)
 {
-    (void)state;
     gait_error err;
     gait_fit *f = NULL;
-    /* One ballistic arc per step (the paper's reference): with interior
-     * keyframes the keyframe poses are read from the observed curves, and a
-     * stride simulated with T_ref != T_obs passes them at other times, so
-     * that no parameter vector reproduces it exactly. */
     gait_fit_options o;
     gait_fit_options_default(&o);
     o.mid_keyframe = 0;
     assert_int_equal(gait_fit_setup(&f, &o, &err), GAIT_OK);
     static gait_stride base, obs;
     fit_synth_stride(&base);
+    assert_int_equal(gait_fit_set_body(f, truth_body, &err), GAIT_OK);
     assert_int_equal(gait_fit_update(f, &base, &err), GAIT_OK);
-    double truth[GAIT_FIT_N_PARAMS];
-    gait_fit_prior(f, truth);
+    assert_int_equal(gait_fit_predict(f, truth, &obs, &err), GAIT_OK);
+    add_noise(&obs, 0.3, 0.003, &seed);
+    assert_int_equal(gait_fit_set_body(f, fit_body, &err), GAIT_OK);
+    assert_int_equal(gait_fit_solve(f, res, &err), GAIT_ESTATE); /* the body unloads */
+    assert_int_equal(gait_fit_update(f, &obs, &err), GAIT_OK);
+    double t0 = gait_test_thread_cpu_s();
+    assert_int_equal(gait_fit_solve(f, res, &err), GAIT_OK);
+    if (ms)
+        *ms = 1e3 * (gait_test_thread_cpu_s() - t0);
+    gait_fit_cleanup(f);
+}
+
+static void test_recovery(void **state)
+{
+    (void)state;
+    /* One ballistic arc per step (the paper's reference): with interior
+     * keyframes the keyframe poses are read from the observed curves, and a
+     * stride simulated with T_ref != T_obs passes them at other times, so
+     * that no parameter vector reproduces it exactly. */
+    double truth[GAIT_FIT_N_PARAMS] = { 0 }; /* the poses at their prior, 0 */
     truth[GAIT_FIT_P_THIGH_MASS] = 0.15;
     truth[GAIT_FIT_P_SHANK_MASS] = -0.12;
     truth[GAIT_FIT_P_FOOT_MASS] = 0.05;
     truth[GAIT_FIT_P_TRACK_EFFORT] = 6.5;
     truth[GAIT_FIT_P_STEP_TIME_A] = 0.08;
     truth[GAIT_FIT_P_STEP_TIME_B] = -0.06;
-    int rc = gait_fit_predict(f, truth, &obs, &err);
-    if (rc)
-        printf("predict: %s\n", err.msg);
-    assert_int_equal(rc, GAIT_OK);
-    unsigned long long seed = 7;
-    add_noise(&obs, 0.3, 0.003, &seed);
-    assert_int_equal(gait_fit_update(f, &obs, &err), GAIT_OK);
     gait_fit_result res;
-    double t0 = (1e3 * gait_test_thread_cpu_s());
-    assert_int_equal(gait_fit_solve(f, &res, &err), GAIT_OK);
-    double ms = (1e3 * gait_test_thread_cpu_s()) - t0;
+    double ms;
+    fit_body_case(NULL, NULL, truth, 7, &res, &ms);
     printf("recovery: status %s, %d iterations, %zu simulated steps (%zu failed), %.0f ms CPU\n",
            gait_fit_status_name(res.status), res.iterations, res.n_sims, res.n_sim_failed, ms);
     printf("  residual: %.3f deg RMS angles, %.3f cm RMS paths (initial %.2f deg, %.2f cm), s2 %.3f, %zu rows\n",
@@ -127,7 +138,6 @@ static void test_recovery(void **state)
         printf("  feature %-20s %8.4f\n", gait_fit_feature_name(i), (double)feat[i]);
     }
     assert_null(gait_fit_feature_name(GAIT_FIT_N_FEATURES));
-    gait_fit_cleanup(f);
 }
 
 /* cancels at its n-th poll (the polls counted in *arg) */
@@ -269,32 +279,6 @@ static void test_alloc(void **state)
     gait_fit_cleanup(f);
 }
 
-/* A stride simulated on the body `truth_body` at theta `truth` (one
- * ballistic arc per step, as test_recovery), with noise, fitted on the body
- * `fit_body`. */
-static void fit_body_case(const gait_fit_body *truth_body, const gait_fit_body *fit_body,
-                          const double *truth, gait_fit_result *res)
-{
-    gait_error err;
-    gait_fit *f = NULL;
-    gait_fit_options o;
-    gait_fit_options_default(&o);
-    o.mid_keyframe = 0;
-    assert_int_equal(gait_fit_setup(&f, &o, &err), GAIT_OK);
-    static gait_stride base, obs;
-    fit_synth_stride(&base);
-    assert_int_equal(gait_fit_set_body(f, truth_body, &err), GAIT_OK);
-    assert_int_equal(gait_fit_update(f, &base, &err), GAIT_OK);
-    assert_int_equal(gait_fit_predict(f, truth, &obs, &err), GAIT_OK);
-    unsigned long long seed = 11;
-    add_noise(&obs, 0.3, 0.003, &seed);
-    assert_int_equal(gait_fit_set_body(f, fit_body, &err), GAIT_OK);
-    assert_int_equal(gait_fit_solve(f, res, &err), GAIT_ESTATE); /* the body unloads */
-    assert_int_equal(gait_fit_update(f, &obs, &err), GAIT_OK);
-    assert_int_equal(gait_fit_solve(f, res, &err), GAIT_OK);
-    gait_fit_cleanup(f);
-}
-
 static void print_fit(const char *what, const gait_fit_result *r, const double *truth)
 {
     printf("%s: %s, %d iterations, %.3f deg %.3f cm RMS, cost %.1f, flags 0x%x\n", what,
@@ -335,8 +319,8 @@ static void test_prosthesis(void **state)
     truth[GAIT_FIT_P_STEP_TIME_A] = 0.05;
     truth[GAIT_FIT_P_STEP_TIME_B] = 0.04;
     gait_fit_result with, without;
-    fit_body_case(&amp, &amp, truth, &with);
-    fit_body_case(&amp, &sym, truth, &without);
+    fit_body_case(&amp, &amp, truth, 11, &with, NULL);
+    fit_body_case(&amp, &sym, truth, 11, &without, NULL);
     print_fit("prosthesis declared", &with, truth);
     print_fit("prosthesis not declared", &without, truth);
     assert_true(with.flags & GAIT_FIT_FLAG_PROSTHESIS);
@@ -372,7 +356,7 @@ static void test_five_link(void **state)
     truth[GAIT_FIT_P_STEP_TIME_A] = 0.06;
     truth[GAIT_FIT_P_STEP_TIME_B] = -0.05;
     gait_fit_result r;
-    fit_body_case(&five, &five, truth, &r);
+    fit_body_case(&five, &five, truth, 11, &r, NULL);
     print_fit("5 links", &r, truth);
     assert_true(r.flags & GAIT_FIT_FLAG_5_LINK);
     assert_true(r.status == GAIT_FIT_CONVERGED || r.status == GAIT_FIT_MAX_ITER);
@@ -392,7 +376,7 @@ static void test_five_link(void **state)
     five.prosthetic_mask = (1u << GAIT_FIT_LINK_SHANK) | (1u << GAIT_FIT_LINK_FOOT);
     five.prosthetic[GAIT_FIT_LINK_SHANK] = (gait_fit_prosthetic_segment){ 1.2, 0.30, 0.012 };
     five.prosthetic[GAIT_FIT_LINK_FOOT] = (gait_fit_prosthetic_segment){ 0.6, 0.40, 0.002 };
-    fit_body_case(&five, &five, truth, &r);
+    fit_body_case(&five, &five, truth, 11, &r, NULL);
     print_fit("5 links, prosthesis", &r, truth);
     assert_true(r.flags & GAIT_FIT_FLAG_PROSTHESIS);
     assert_true(r.rms_angle_deg < 1.0);
