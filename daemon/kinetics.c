@@ -152,11 +152,8 @@ void gd_body_hints_from_info(const gait_v1_StreamInfo *si, gd_body_hints *h)
 
 /* The prosthetic side's links (0 thigh, 1 shank, 2 foot) the hints give:
  * the returned mask, bit l for leg[l]. A 9-link prosthetic foot (ankle ->
- * MTP, l_f) and toes (MTP -> tip, l_t) become the 7-link foot (ankle ->
- * tip):
- *   c = (m_f c_f l_f + m_t (l_f + c_t l_t)) / ((m_f + m_t)(l_f + l_t)),
- *   I = I_f + m_f (x_f - x_c)^2 + I_t + m_t (x_t - x_c)^2 about the new centre;
- * toes without a foot are not used. */
+ * MTP) and toes (MTP -> tip) become the 7-link foot (ankle -> tip,
+ * gait_dyn_segment_join); toes without a foot are not used. */
 static unsigned prosthetic_leg(const gd_body_hints *h, gait_dyn_segment leg[3])
 {
     unsigned mask = 0;
@@ -176,17 +173,11 @@ static unsigned prosthetic_leg(const gd_body_hints *h, gait_dyn_segment leg[3])
     }
     if (have_foot >= 0) {
         gait_dyn_segment f = h->segment[have_foot].seg;
-        if (have_toes >= 0) {
-            const gait_dyn_segment *t = &h->segment[have_toes].seg;
-            double lf = h->segment[have_foot].length_m, lt = h->segment[have_toes].length_m;
-            double m = f.mass + t->mass, L = lf + lt;
-            double xf = f.com_long * lf, xt = lf + t->com_long * lt;
-            double xc = (f.mass * xf + t->mass * xt) / m;
-            f.inertia = f.inertia + f.mass * (xf - xc) * (xf - xc) + t->inertia +
-                        t->mass * (xt - xc) * (xt - xc);
-            f.com_long = xc / L;
-            f.mass = m;
-        }
+        /* StreamInfo's checks make both valid (masses, lengths > 0) */
+        if (have_toes >= 0)
+            (void)gait_dyn_segment_join(&h->segment[have_foot].seg, h->segment[have_foot].length_m,
+                                        &h->segment[have_toes].seg, h->segment[have_toes].length_m, &f,
+                                        NULL);
         leg[2] = f;
         mask |= 1u << 2;
     }

@@ -137,6 +137,17 @@ int gait_dyn_body_from_model(const struct gait_model_spec *spec, gait_side leg1_
 int gait_dyn_body_default(gait_dyn_body *out, int variant, int table, double height_m,
                           double mass_kg, gait_error *err);
 
+/* Two links end to end on one axis as one: a (proximal, length la) and b
+ * (distal, from a's distal point, length lb), e.g. a 9-link foot (ankle ->
+ * MTP) and its toes (MTP -> tip) as the 7-link foot (ankle -> tip, la + lb),
+ * the joint between them held:
+ *   m = m_a + m_b,  x_c = (m_a x_a + m_b x_b) / m  (x_a = c_a la, x_b = la + c_b lb),
+ *   I = I_a + m_a (x_a - x_c)^2 + I_b + m_b (x_b - x_c)^2  (parallel axes),
+ * com_long = x_c / (la + lb), com_perp mass-weighted likewise. GAIT_EINVAL
+ * for masses or lengths not > 0 or non-finite values; *out untouched then. */
+int gait_dyn_segment_join(const gait_dyn_segment *a, double la, const gait_dyn_segment *b,
+                          double lb, gait_dyn_segment *out, gait_error *err);
+
 /* Check a body (n_links 2..4, masses > 0 for the links used, inertias >= 0,
  * everything finite, body mass >= the sum of the links). */
 int gait_dyn_body_check(const gait_dyn_body *b, gait_error *err);

@@ -48,6 +48,30 @@ static int seg_ok(const gait_dyn_segment *s, int need_mass)
     return need_mass ? s->mass > 0.0 : 1;
 }
 
+int gait_dyn_segment_join(const gait_dyn_segment *a, double la, const gait_dyn_segment *b,
+                          double lb, gait_dyn_segment *out, gait_error *err)
+{
+    if (!a || !b || !out)
+        return gait_error_set(err, GAIT_EINVAL, "segment join: NULL argument");
+    if (!(a->mass > 0.0) || !(b->mass > 0.0) || !(la > 0.0) || !(lb > 0.0) || !isfinite(a->mass + b->mass) ||
+        !isfinite(la + lb) || !isfinite(a->com_long + a->com_perp + a->inertia) ||
+        !isfinite(b->com_long + b->com_perp + b->inertia))
+        return gait_error_set(err, GAIT_EINVAL,
+                              "segment join: masses %g, %g kg and lengths %g, %g m (all > 0 and finite)",
+                              a->mass, b->mass, la, lb);
+    double m = a->mass + b->mass, L = la + lb;
+    double xa = a->com_long * la, xb = la + b->com_long * lb, xc = (a->mass * xa + b->mass * xb) / m;
+    double ya = a->com_perp * la, yb = b->com_perp * lb, yc = (a->mass * ya + b->mass * yb) / m;
+    gait_dyn_segment o;
+    o.mass = m;
+    o.com_long = xc / L;
+    o.com_perp = yc / L;
+    o.inertia = a->inertia + a->mass * ((xa - xc) * (xa - xc) + (ya - yc) * (ya - yc)) + b->inertia +
+                b->mass * ((xb - xc) * (xb - xc) + (yb - yc) * (yb - yc));
+    *out = o;
+    return GAIT_OK;
+}
+
 int gait_dyn_body_check(const gait_dyn_body *b, gait_error *err)
 {
     if (!b)

@@ -806,6 +806,53 @@ static void test_double_support_estimate(void **state)
     gait_dyn_motion_release(&m);
 }
 
+/* gait_dyn_segment_join against point masses: each link as two masses
+ * m/2 at its centre +- sqrt(I/m) along its axis (the same mass, centre and
+ * inertia), the joined link's centre and inertia summed from the four
+ * points directly; bad input refused, out untouched. */
+static void test_segment_join(void **state)
+{
+    (void)state;
+    gait_dyn_segment a = { 0.8, 0.4, 0.05, 0.002 }, b = { 0.1, 0.5, -0.1, 0.0001 }, o;
+    double la = 0.16, lb = 0.06;
+    assert_int_equal(gait_dyn_segment_join(&a, la, &b, lb, &o, NULL), GAIT_OK);
+    double px[4], py[4], pm[4];
+    const gait_dyn_segment *s2[2] = { &a, &b };
+    double base[2] = { 0.0, la }, len[2] = { la, lb };
+    for (int k = 0; k < 2; k++) {
+        double cx = base[k] + s2[k]->com_long * len[k], cy = s2[k]->com_perp * len[k];
+        double r = sqrt(s2[k]->inertia / s2[k]->mass);
+        for (int q = 0; q < 2; q++) {
+            px[2 * k + q] = cx + (q ? r : -r);
+            py[2 * k + q] = cy;
+            pm[2 * k + q] = 0.5 * s2[k]->mass;
+        }
+    }
+    double M = 0, X = 0, Y = 0, I = 0;
+    for (int q = 0; q < 4; q++) {
+        M += pm[q];
+        X += pm[q] * px[q];
+        Y += pm[q] * py[q];
+    }
+    X /= M;
+    Y /= M;
+    for (int q = 0; q < 4; q++)
+        I += pm[q] * ((px[q] - X) * (px[q] - X) + (py[q] - Y) * (py[q] - Y));
+    printf("join: mass %.4f (%.4f), centre %.6f %.6f (%.6f %.6f), inertia %.8f (%.8f)\n", o.mass, M,
+           o.com_long * (la + lb), o.com_perp * (la + lb), X, Y, o.inertia, I);
+    assert_true(fabs(o.mass - M) < 1e-12);
+    assert_true(fabs(o.com_long * (la + lb) - X) < 1e-12 && fabs(o.com_perp * (la + lb) - Y) < 1e-12);
+    assert_true(fabs(o.inertia - I) < 1e-12);
+    gait_dyn_segment keep = o;
+    gait_dyn_segment bad = b;
+    bad.mass = 0.0;
+    assert_int_equal(gait_dyn_segment_join(&a, la, &bad, lb, &o, NULL), GAIT_EINVAL);
+    assert_int_equal(gait_dyn_segment_join(&a, NAN, &b, lb, &o, NULL), GAIT_EINVAL);
+    assert_int_equal(gait_dyn_segment_join(&a, la, &b, -1.0, &o, NULL), GAIT_EINVAL);
+    assert_int_equal(gait_dyn_segment_join(NULL, la, &b, lb, &o, NULL), GAIT_EINVAL);
+    assert_memory_equal(&keep, &o, sizeof o);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -816,6 +863,7 @@ int main(void)
         cmocka_unit_test(test_compare),
         cmocka_unit_test(test_bad_input),
         cmocka_unit_test(test_double_support_estimate),
+        cmocka_unit_test(test_segment_join),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
