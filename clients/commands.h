@@ -22,6 +22,7 @@ int gait_cmd_inspect(int argc, char **argv);
 int gait_cmd_calibrate(int argc, char **argv);
 int gait_cmd_sim(int argc, char **argv);
 int gait_cmd_invdyn(int argc, char **argv);
+int gait_cmd_fit(int argc, char **argv);
 int gait_cmd_eval(int argc, char **argv);
 int gait_cmd_synth(int argc, char **argv);
 int gait_cmd_normative(int argc, char **argv);

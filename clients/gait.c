@@ -15,6 +15,7 @@ static const struct {
     { "sim", gait_cmd_sim, "simulate steps with the MPC gait model, compare with a recording" },
     { "calibrate", gait_cmd_calibrate, "what a session's standing trial measures (Plug-in Gait)" },
     { "invdyn", gait_cmd_invdyn, "joint moments, powers, energy criteria of a trial" },
+    { "fit", gait_cmd_fit, "the body model fitted to each stride (MPC-driven simulation)" },
     { "eval", gait_cmd_eval, "identification and deviation figures on a dataset" },
     { "synth", gait_cmd_synth, "a synthetic population of walkers from the simulator" },
     { "normative", gait_cmd_normative, "a normative reference from healthy walkers' trials" },

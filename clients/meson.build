@@ -6,6 +6,7 @@ gait_client_srcs = files(
   'cmd_calibrate.c', # a session's standing trial (Plug-in Gait static calibration)
   'cmd_sim.c',
   'cmd_invdyn.c',
+  'cmd_fit.c',
   'dynsession.c',  # the inverse-dynamics pipeline of a trial (invdyn, report)
   'kinopts.c',     # hip centre and subject measurement options (inspect, invdyn, report)
   'cmd_eval.c',

@@ -1,0 +1,337 @@
+/* gait fit: the subject-specific body model fitted to every stride of a
+ * recording by MPC-driven simulation (core gait/fit.h, what gaitd's
+ * refinement runs live): per stride the outcome, the residual, each
+ * parameter with its uncertainty, the masses and the step times, on the
+ * 5- or 7-link model and with a prosthesis' segments when given. */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "gait/error.h"
+#include "gait/fit.h"
+#include "gait/kin.h"
+#include "gait/trial.h"
+#include "commands.h"
+#include "ddsclient.h" /* gc_json_num, gc_json_str, gc_trial_read */
+#include "dynsession.h" /* dy_parse_override: --segment as gait invdyn's */
+#include "kinopts.h"
+
+#define FIT_MAX_STRIDES 64
+
+/* this process' CPU seconds: the fit's cost, not the machine's load */
+static double cpu_s(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+static void usage(FILE *f)
+{
+    fprintf(f,
+            "usage: gait fit FILE [--model 5|7] [--body-mass KG]\n"
+            "                [--segment SIDE,LINK,MASS,COM,INERTIA]... [--max-strides N]\n"
+            "                [joint centre options] [--json]\n"
+            "\n"
+            "Fits the body model to each stride of FILE by simulating its two\n"
+            "single-support steps (the ballistic reference tracked by the MPC on the\n"
+            "nonlinear model) and minimising the difference to the observed segment\n"
+            "angles and joint paths (Levenberg-Marquardt, priors from the segment\n"
+            "tables): the mass scales of thigh, shank and foot, how the walker trades\n"
+            "tracking against effort, the planned step times and end poses, each with\n"
+            "its 1-sigma uncertainty. What gaitd's refinement runs on a live stride.\n"
+            "  --model 5|7      the body model (default 7; 5: no feet, the foot mass in\n"
+            "                   the shank's)\n"
+            "  --body-mass KG   body mass, a prosthesis included (default: the subject\n"
+            "                   file's, else the C3D's, else 70 kg, said to be assumed)\n"
+            "  --segment S,L,M,C,I  a prosthetic link held in the fit, as gait invdyn's\n"
+            "                   (side l|r, link thigh|shank|foot, mass kg, centre of mass\n"
+            "                   from the proximal joint as a fraction, inertia kg m^2);\n"
+            "                   the links of one side\n"
+            "  --max-strides N  fit the first N strides (default all, at most %d)\n",
+            FIT_MAX_STRIDES);
+    fputs(GC_KIN_OPTIONS_SHORT, f);
+    fprintf(f, "  --json           one JSON object on stdout\n"
+               "exit codes: 0 at least one stride fitted, 1 none (or the file failed), 2 usage,\n"
+               "4 file not found\n");
+}
+
+static const char *const flag_names[] = { "symmetry", "no_trunk", "no_feet", "default_events",
+                                          "ref_velocity", "prosthesis", "5_link" };
+
+static void json_flags(FILE *f, unsigned flags)
+{
+    fputc('[', f);
+    int first = 1;
+    for (size_t b = 0; b < sizeof flag_names / sizeof flag_names[0]; b++)
+        if (flags & (1u << b)) {
+            fprintf(f, "%s\"%s\"", first ? "" : ",", flag_names[b]);
+            first = 0;
+        }
+    fputc(']', f);
+}
+
+static void jnum(FILE *f, const char *name, double v, int comma)
+{
+    fprintf(f, "\"%s\":", name);
+    gc_json_num(f, "%.6g", v);
+    if (comma)
+        fputc(',', f);
+}
+
+typedef struct fitted {
+    int rc;                   /* of update / solve */
+    char why[GAIT_ERROR_MSG_MAX];
+    gait_fit_result r;
+    double cpu_ms;
+    const gait_stride *st;
+} fitted;
+
+static int usable(const fitted *x)
+{
+    return x->rc == 0 && (x->r.status == GAIT_FIT_CONVERGED || x->r.status == GAIT_FIT_MAX_ITER);
+}
+
+static void print_json(const char *path, const gait_fit_body *b, double mass, const char *mass_src,
+                       const fitted *x, size_t n, size_t n_all)
+{
+    FILE *f = stdout;
+    fprintf(f, "{\"file\":");
+    gc_json_str(f, path);
+    fprintf(f, ",\"model\":\"%d-link\",\"body_mass_kg\":%.6g,\"mass_source\":\"%s\",\"prosthesis\":%s,",
+            b->variant, mass, mass_src, b->prosthetic_mask ? "true" : "false");
+    size_t ok = 0;
+    for (size_t i = 0; i < n; i++)
+        ok += usable(&x[i]);
+    fprintf(f, "\"n_strides\":%zu,\"n_fitted\":%zu,\"strides\":[", n_all, ok);
+    for (size_t i = 0; i < n; i++) {
+        const gait_fit_result *r = &x[i].r;
+        const gait_stride *st = x[i].st;
+        fprintf(f, "%s{\"stride\":%zu,\"side\":\"%s\",", i ? "," : "", i + 1,
+                st->side == GAIT_SIDE_LEFT ? "left" : "right");
+        jnum(f, "t0", st->start_time_s, 1);
+        jnum(f, "t1", st->end_time_s, 1);
+        if (x[i].rc) {
+            fprintf(f, "\"status\":\"not usable\",\"reason\":");
+            gc_json_str(f, x[i].why);
+            fputc('}', f);
+            continue;
+        }
+        fprintf(f, "\"status\":\"%s\",\"flags\":", gait_fit_status_name(r->status));
+        json_flags(f, r->flags);
+        fprintf(f, ",\"iterations\":%d,\"simulated_steps\":%zu,\"failed_steps\":%zu,", r->iterations, r->n_sims,
+                r->n_sim_failed);
+        jnum(f, "cpu_ms", x[i].cpu_ms, 1);
+        jnum(f, "rms_angle_deg", r->rms_angle_deg, 1);
+        jnum(f, "rms_pos_cm", r->rms_pos_cm, 1);
+        jnum(f, "rms_angle_deg_start", r->rms_angle_deg_init, 1);
+        jnum(f, "rms_pos_cm_start", r->rms_pos_cm_init, 1);
+        jnum(f, "cost", r->cost, 1);
+        /* trunk, then per step's stance (1) and swing (2) leg */
+        static const char *const ang[7] = { "trunk", "thigh_stance", "thigh_swing", "shank_stance",
+                                            "shank_swing", "foot_stance", "foot_swing" };
+        fprintf(f, "\"rms_by_angle_deg\":{");
+        for (int q = 0; q < 7; q++)
+            jnum(f, ang[q], r->rms_by_angle_deg[q], q < 6);
+        fprintf(f, "},\"params\":{");
+        for (size_t p = 0; p < GAIT_FIT_N_PARAMS; p++) {
+            fprintf(f, "%s\"%s\":{", p ? "," : "", gait_fit_param_name(p));
+            jnum(f, "value", r->fitted[p] ? r->theta[p] : NAN, 1);
+            jnum(f, "sigma", r->sigma[p], 1);
+            fprintf(f, "\"at_bound\":%s}", r->at_bound[p] ? "true" : "false");
+        }
+        fprintf(f, "},\"masses_kg\":{");
+        jnum(f, "trunk", r->seg_mass_kg[0], 1);
+        jnum(f, "thigh", r->seg_mass_kg[1], 1);
+        jnum(f, "shank", r->seg_mass_kg[2], 1);
+        jnum(f, "foot", r->seg_mass_kg[3], 0);
+        fprintf(f, "},\"lengths_m\":{");
+        jnum(f, "trunk", r->lengths_m[0], 1);
+        jnum(f, "thigh", r->lengths_m[1], 1);
+        jnum(f, "shank", r->lengths_m[2], 1);
+        jnum(f, "foot", r->lengths_m[3], 0);
+        fprintf(f, "},\"step_time_s\":[");
+        gc_json_num(f, "%.6g", r->step_time_s[0]);
+        fputc(',', f);
+        gc_json_num(f, "%.6g", r->step_time_s[1]);
+        fprintf(f, "],\"step_time_obs_s\":[");
+        gc_json_num(f, "%.6g", r->step_time_obs_s[0]);
+        fputc(',', f);
+        gc_json_num(f, "%.6g", r->step_time_obs_s[1]);
+        fprintf(f, "]}");
+    }
+    fprintf(f, "]}\n");
+}
+
+static void print_text(const char *path, const gait_fit_body *b, double mass, const char *mass_src,
+                       const fitted *x, size_t n, size_t n_all)
+{
+    printf("%s: %zu strides, %d-link model, body mass %.1f kg (%s)%s\n", path, n_all, b->variant, mass,
+           mass_src, b->prosthetic_mask ? ", prosthetic segments held" : "");
+    size_t ok = 0;
+    for (size_t i = 0; i < n; i++) {
+        const gait_fit_result *r = &x[i].r;
+        const gait_stride *st = x[i].st;
+        printf("stride %zu (%s) %.3f-%.3f s: ", i + 1, st->side == GAIT_SIDE_LEFT ? "left" : "right",
+               st->start_time_s, st->end_time_s);
+        if (x[i].rc) {
+            printf("not usable: %s\n", x[i].why);
+            continue;
+        }
+        ok += usable(&x[i]);
+        printf("%s, %d iterations, %.0f ms CPU; angles %.2f deg RMS (start %.2f), paths %.2f cm (start %.2f)\n",
+               gait_fit_status_name(r->status), r->iterations, x[i].cpu_ms, r->rms_angle_deg,
+               r->rms_angle_deg_init, r->rms_pos_cm, r->rms_pos_cm_init);
+        if (r->status == GAIT_FIT_SIM_FAILED)
+            continue;
+        printf("  ");
+        for (size_t p = 0; p <= GAIT_FIT_P_STEP_TIME_B; p++) {
+            if (!r->fitted[p])
+                continue;
+            printf(" %s %.3f+-%.3f%s", gait_fit_param_name(p), r->theta[p], r->sigma[p],
+                   r->at_bound[p] ? " (bound)" : "");
+        }
+        printf("\n   masses: trunk %.1f, thigh %.2f, shank %.2f, foot %.2f kg; step times %.3f/%.3f s "
+               "(observed %.3f/%.3f)\n",
+               r->seg_mass_kg[0], r->seg_mass_kg[1], r->seg_mass_kg[2], r->seg_mass_kg[3], r->step_time_s[0],
+               r->step_time_s[1], r->step_time_obs_s[0], r->step_time_obs_s[1]);
+    }
+    printf("%zu of %zu strides fitted\n", ok, n);
+}
+
+int gait_cmd_fit(int argc, char **argv)
+{
+    const char *cmd = "fit", *path = NULL;
+    int json = 0, rc = GAIT_EXIT_USAGE;
+    long max_strides = FIT_MAX_STRIDES;
+    double mass = NAN;
+    gait_fit_body body;
+    gait_fit_body_default(&body);
+    gait_kin_options ko;
+    gait_kin_options_default(&ko);
+    gc_static kst;
+    memset(&kst, 0, sizeof kst);
+    for (int i = 1; i < argc; i++) {
+        const char *a = argv[i];
+        int has = i + 1 < argc, kr;
+        if (!strcmp(a, "-h") || !strcmp(a, "--help")) {
+            usage(stdout);
+            return GAIT_EXIT_OK;
+        } else if (!strcmp(a, "--json")) {
+            json = 1;
+        } else if (!strcmp(a, "--model") && has) {
+            const char *v = argv[++i];
+            if (strcmp(v, "5") && strcmp(v, "7")) {
+                fprintf(stderr, "gait fit: --model 5 or 7, not '%s' (a 9-link prosthetic foot and toes: "
+                                "give them as one foot)\n", v);
+                return GAIT_EXIT_USAGE;
+            }
+            body.variant = atoi(v);
+        } else if (!strcmp(a, "--body-mass") && has) {
+            if (gc_parse_double(argv[++i], 10.0, 400.0, &mass, "--body-mass", cmd))
+                return GAIT_EXIT_USAGE;
+        } else if (!strcmp(a, "--max-strides") && has) {
+            if (gc_parse_long(argv[++i], 1, FIT_MAX_STRIDES, &max_strides, "--max-strides", cmd))
+                return GAIT_EXIT_USAGE;
+        } else if (!strcmp(a, "--segment") && has) {
+            dy_override ov;
+            int side = -1;
+            if (dy_parse_override(argv[++i], &ov) == 0)
+                side = ov.side ? GAIT_SIDE_RIGHT : GAIT_SIDE_LEFT;
+            if (side < 0 || !(ov.seg.com_long >= 0.0 && ov.seg.com_long <= 1.0) ||
+                (body.prosthetic_mask && body.prosthetic_side != side) ||
+                (body.prosthetic_mask & (1u << ov.link))) {
+                fprintf(stderr, "gait fit: --segment SIDE,LINK,MASS,COM,INERTIA (e.g. r,shank,1.2,0.30,0.012: "
+                                "side l|r, link thigh|shank|foot, COM 0..1 from the proximal joint), each "
+                                "link once, the links of one side: '%s'\n", argv[i]);
+                return GAIT_EXIT_USAGE;
+            }
+            body.prosthetic_side = side;
+            body.prosthetic_mask |= 1u << ov.link;
+            body.prosthetic[ov.link] =
+                (gait_fit_prosthetic_segment){ ov.seg.mass, ov.seg.com_long, ov.seg.inertia };
+        } else if ((kr = gc_kin_option(cmd, argc, argv, &i, &ko)) != 0 ||
+                   (kr = gc_static_option(cmd, argc, argv, &i, "--static", &kst)) != 0) {
+            if (kr < 0)
+                return GAIT_EXIT_USAGE;
+        } else if (a[0] == '-' && a[1]) {
+            fprintf(stderr, "gait fit: unknown option or missing value: %s (see --help)\n", a);
+            return GAIT_EXIT_USAGE;
+        } else if (!path) {
+            path = a;
+        } else {
+            fprintf(stderr, "gait fit: one FILE only\n");
+            return GAIT_EXIT_USAGE;
+        }
+    }
+    if (!path) {
+        usage(stderr);
+        return GAIT_EXIT_USAGE;
+    }
+    gait_kin_options fo;
+    int sr = gc_kin_file_options(cmd, &ko, &kst, path, &fo, NULL);
+    if (sr != 0)
+        return sr;
+    gait_trial *t = NULL;
+    if (gc_trial_read(path, &t, cmd) != 0)
+        return GAIT_EXIT_NOTFOUND;
+    /* the body mass: given, the subject file's, the C3D's, else assumed */
+    const char *mass_src = "given";
+    if (!(mass > 0.0) && gc_subject_mass(&kst) > 0.0) {
+        mass = gc_subject_mass(&kst);
+        mass_src = "subject file";
+    }
+    double fm = NAN, fh = NAN;
+    gait_trial_subject(t, &fm, &fh);
+    if (!(mass > 0.0) && fm >= 10.0 && fm <= 400.0) {
+        mass = fm;
+        mass_src = "file";
+    }
+    if (!(mass > 0.0)) {
+        mass = 70.0;
+        mass_src = "assumed";
+    }
+    body.mass_kg = mass;
+    gait_error err;
+    gait_error_clear(&err);
+    gait_kin_result *k = NULL;
+    gait_fit *fit = NULL;
+    static fitted x[FIT_MAX_STRIDES];
+    rc = GAIT_EXIT_FAIL;
+    if (gait_kin_analyse_trial(t, &fo, &k, &err)) {
+        fprintf(stderr, "gait fit: %s: %s\n", path, err.msg);
+        goto out;
+    }
+    if (gait_fit_setup(&fit, NULL, &err) || gait_fit_set_body(fit, &body, &err)) {
+        fprintf(stderr, "gait fit: %s\n", err.msg);
+        goto out;
+    }
+    size_t n_all = gait_kin_result_n_strides(k), n = n_all < (size_t)max_strides ? n_all : (size_t)max_strides;
+    for (size_t i = 0; i < n; i++) {
+        x[i].st = gait_kin_result_stride(k, i);
+        x[i].rc = gait_fit_update(fit, x[i].st, &err);
+        if (!x[i].rc) {
+            double t0 = cpu_s();
+            x[i].rc = gait_fit_solve(fit, &x[i].r, &err);
+            x[i].cpu_ms = 1e3 * (cpu_s() - t0);
+        }
+        snprintf(x[i].why, sizeof x[i].why, "%s", x[i].rc ? err.msg : "");
+    }
+    if (json)
+        print_json(path, &body, mass, mass_src, x, n, n_all);
+    else
+        print_text(path, &body, mass, mass_src, x, n, n_all);
+    rc = GAIT_EXIT_FAIL;
+    for (size_t i = 0; i < n; i++)
+        if (usable(&x[i]))
+            rc = GAIT_EXIT_OK;
+    if (rc != GAIT_EXIT_OK)
+        fprintf(stderr, "gait fit: %s: no stride could be fitted (%zu strides)\n", path, n_all);
+out:
+    gait_fit_cleanup(fit);
+    gait_kin_result_free(k);
+    gait_trial_free(t);
+    return rc;
+}

@@ -1,0 +1,40 @@
+#!/bin/sh
+# gait fit end to end: exit codes, text and JSON on a Kinect walk, the
+# 5-link model, a prosthesis held, a stride that cannot be fitted said so.
+# $1 = the gait binary. Skips (77) without GAIT_DATA.
+set -u
+GAIT="$1"
+fail() { echo "FAIL: $*" >&2; exit 1; }
+"$GAIT" fit --help >/dev/null || fail "--help"
+"$GAIT" fit --bogus >/dev/null 2>&1; [ $? -eq 2 ] || fail "unknown option must exit 2"
+"$GAIT" fit >/dev/null 2>&1; [ $? -eq 2 ] || fail "no file must exit 2"
+"$GAIT" fit /nonexistent/trial.c3d >/dev/null 2>&1; [ $? -eq 4 ] || fail "missing file must exit 4"
+"$GAIT" fit x.csv --model 9 >/dev/null 2>&1; [ $? -eq 2 ] || fail "--model 9 must exit 2"
+"$GAIT" fit x.csv --segment r,shank,1.2,0.3,0.01 --segment l,foot,0.6,0.4,0.002 >/dev/null 2>&1
+[ $? -eq 2 ] || fail "segments of both sides must exit 2"
+"$GAIT" fit x.csv --segment r,shank,1.2,1.3,0.01 >/dev/null 2>&1; [ $? -eq 2 ] || fail "COM 1.3 must exit 2"
+if [ -z "${GAIT_DATA:-}" ] || [ ! -d "$GAIT_DATA" ]; then
+    echo "SKIP: GAIT_DATA is not set"; exit 77
+fi
+tmp=$(mktemp -d) || exit 1
+trap 'rm -rf "$tmp"' EXIT
+k="$GAIT_DATA/kinect-ucalgary/sub1/Run1/subject1_Seq_1_Gen_F_GeometricPositions_N.csv"
+"$GAIT" fit "$k" > "$tmp/out.txt" || fail "text run"
+grep -q "strides fitted" "$tmp/out.txt" || fail "no summary in the text output"
+"$GAIT" fit "$k" --json --body-mass 64 > "$tmp/out.json" || fail "json run"
+for key in '"model":"7-link"' '"body_mass_kg":64' '"mass_source":"given"' '"n_fitted":' \
+           '"thigh_mass_log":{"value":' '"rms_by_angle_deg"' '"step_time_obs_s"'; do
+    grep -q "$key" "$tmp/out.json" || fail "no $key in the JSON"
+done
+"$GAIT" fit "$k" --json --model 5 --segment r,shank,1.2,0.3,0.012 --segment r,foot,0.6,0.4,0.002 \
+    > "$tmp/p.json" || fail "5-link run with a prosthesis"
+grep -q '"model":"5-link"' "$tmp/p.json" || fail "not the 5-link model"
+grep -q '"prosthesis":true' "$tmp/p.json" || fail "the prosthesis not held"
+grep -q '"foot_mass_log":{"value":null' "$tmp/p.json" || fail "a 5-link fit with a foot mass"
+# a file without a known marker set: no stride to fit, exit 1, said
+"$GAIT" fit "$GAIT_DATA/c3d/Eb015pi.c3d" > "$tmp/s.txt" 2> "$tmp/s.err"
+rc=$?
+[ $rc -eq 1 ] || { cat "$tmp/s.err" >&2; fail "a file without strides must exit 1 ($rc)"; }
+grep -q "marker set" "$tmp/s.err" || fail "the reason not said"
+cat "$tmp/out.txt"
+echo "ok"
