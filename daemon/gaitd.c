@@ -1061,6 +1061,11 @@ cleanup:
             gd_log(GD_LOG_INFO, "strides without kinetics (a joint, the neck or a foot event "
                    "missing): %llu of %llu",
                    (unsigned long long) atomic_load(&d->counters.kinetics_unknown), scn);
+        if (atomic_load(&d->counters.plate_contacts) || atomic_load(&d->counters.plate_contacts_dropped))
+            gd_log(atomic_load(&d->counters.plate_contacts_dropped) ? GD_LOG_NOTICE : GD_LOG_INFO,
+                   "plate contacts given to a foot: %llu; dropped (no foot near): %llu",
+                   (unsigned long long) atomic_load(&d->counters.plate_contacts),
+                   (unsigned long long) atomic_load(&d->counters.plate_contacts_dropped));
         if (atomic_load(&d->rescored) || atomic_load(&d->rescore_full))
             gd_log(atomic_load(&d->rescore_full) ? GD_LOG_NOTICE : GD_LOG_INFO,
                    "rescored with their walk's body dimensions: %llu strides; %llu streams found "

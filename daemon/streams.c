@@ -1329,15 +1329,30 @@ void gd_streams_on_frame(gd_daemon *d, const gait_v1_Frame *f, int64_t arrival_n
     size_t at = (s->head + s->count) % s->cap;
     s->ring[at] = kf;
     s->arrival[at] = arrival_ns;
+    unsigned long dropped = 0;
+    double max_dist = s->plates.max_dist_m;
     if (s->fring) {
         double up[3] = { 0.0, 0.0, 0.0 };
         up[s->up_axis] = (double) s->up_sign;
+        unsigned long na = s->plates.n_assigned, nd = s->plates.n_dropped;
         gd_foot_values_from_frame(f, s->check.unit_scale, &kf, up, &s->plates,
                                   &s->fring[at * GD_FOOT_VALUES]);
+        if (s->plates.n_assigned != na)
+            atomic_fetch_add_explicit(&d->counters.plate_contacts, s->plates.n_assigned - na,
+                                      memory_order_relaxed);
+        dropped = s->plates.n_dropped - nd;
     }
     s->count++;
     int need = !s->scheduled || (!s->running && !s->promoted && analysis_due(s));
     pthread_mutex_unlock(&s->lock);
+    if (dropped) {
+        /* the sender's plates or axes disagree with the joints: said, counted */
+        atomic_fetch_add_explicit(&d->counters.plate_contacts_dropped, dropped, memory_order_relaxed);
+        gd_log_limited(&d->rl_frame, GD_LOG_WARNING,
+                       "stream %s: a plate's load with no foot within %.2f m of its centre of "
+                       "pressure, not taken (plate positions, units or axes wrong?)",
+                       s->id, max_dist);
+    }
     atomic_fetch_add_explicit(&s->frames, 1, memory_order_relaxed);
     atomic_fetch_add_explicit(&d->counters.frames_accepted, 1, memory_order_relaxed);
     /* the task is submitted once per batch of samples (gd_streams_flush),

@@ -21,6 +21,8 @@ void gd_counters_init(gd_counters *c)
     atomic_init(&c->stride_cpu_max_ns, 0);
     atomic_init(&c->stride_cpu_n, 0);
     atomic_init(&c->kinetics_unknown, 0);
+    atomic_init(&c->plate_contacts, 0);
+    atomic_init(&c->plate_contacts_dropped, 0);
 }
 
 void gd_counters_add(gd_counters *c, gait_v1_Reason r, unsigned long long n)

@@ -35,6 +35,9 @@ typedef struct gd_counters {
     /* strides whose kinetics could not be estimated (a joint, the neck
      * or a foot event missing): their StrideKinetics are NaN */
     atomic_ullong kinetics_unknown;
+    /* the streams' plate contacts (Frame.plates) given to a foot, and
+     * dropped: a load with no foot near its centre of pressure */
+    atomic_ullong plate_contacts, plate_contacts_dropped;
 } gd_counters;
 
 void gd_counters_init(gd_counters *c);

@@ -123,6 +123,31 @@ int main(void)
     GAIT_CHECK(same >= 0.9 * (double)ref_n, "%zu of %zu foot-frames the same live", same, ref_n);
     GAIT_CHECK(extra == 0, "%zu foot-frames with a plate force live and none offline", extra);
     GAIT_CHECK(allocs == 0, "%ld allocations", allocs);
+    /* a load far from both feet: dropped (counted) until the plate is
+     * unloaded; a load near a foot after that: that foot's */
+    {
+        gait_dyn_live_plates q;
+        gait_dyn_live_plates_init(&q);
+        double feet[2][3][3] = { { { 0.0, 0.1, 0.1 }, { -0.05, 0.05, 0.1 }, { 0.15, 0.02, 0.1 } },
+                                 { { 0.6, 0.1, -0.1 }, { 0.55, 0.05, -0.1 }, { 0.75, 0.02, -0.1 } } };
+        double far[1][GAIT_DYN_FOOT_VALUES] = { { 0, 600, 0, 2.5, 0, 0, 0 } };
+        double near[1][GAIT_DYN_FOOT_VALUES] = { { 0, 600, 0, 0.62, 0, -0.1, 0 } };
+        double upy[3] = { 0, 1, 0 }, ov[2][GAIT_DYN_FOOT_VALUES];
+        unsigned i0[1] = { 4 };
+        int r1 = gait_dyn_live_plates_frame(&q, 1, i0, (const double (*)[GAIT_DYN_FOOT_VALUES])far,
+                                            (const double(*)[3][3])feet, upy, ov, &err);
+        int r2 = gait_dyn_live_plates_frame(&q, 1, i0, (const double (*)[GAIT_DYN_FOOT_VALUES])near,
+                                            (const double(*)[3][3])feet, upy, ov, &err);
+        GAIT_CHECK(r1 == 0 && r2 == 0 && q.n_dropped == 1 && q.n_assigned == 0,
+                   "a far load: %d %d, dropped %lu, assigned %lu", r1, r2, q.n_dropped, q.n_assigned);
+        /* unloaded (left out of a frame), then loaded near the right foot */
+        GAIT_CHECK(gait_dyn_live_plates_frame(&q, 0, NULL, NULL, (const double(*)[3][3])feet, upy, ov, &err) == 0,
+                   "an empty frame");
+        int r3 = gait_dyn_live_plates_frame(&q, 1, i0, (const double (*)[GAIT_DYN_FOOT_VALUES])near,
+                                            (const double(*)[3][3])feet, upy, ov, &err);
+        GAIT_CHECK(r3 == 1 && q.n_assigned == 1 && isnan(ov[0][0]) && ov[1][1] == 600.0,
+                   "a near load after unloading: %d, assigned %lu", r3, q.n_assigned);
+    }
     /* bad input: refused, state unchanged */
     gait_dyn_live_plates before = lp;
     unsigned idx2[2] = { 1, 1 };
