@@ -180,7 +180,11 @@ int main(int argc, char **argv)
     /* with the data, Schwartz 2008 as gaitd's normative reference (it has
      * the pelvic tilt's band) */
     char norm[IT_PATH_MAX], pig[IT_PATH_MAX], full[IT_PATH_MAX];
-    const char *extra[] = { "--normative_file", norm, NULL };
+    /* the model fits never shed (refine_max_cpu_pressure 1): the 5-link
+     * stream below waits for its refined results, which under the
+     * sanitizers' load would otherwise go out unrefined */
+    const char *extra[] = { "--normative_file", norm, "--refine_max_cpu_pressure", "1", NULL };
+    const char *extra_synth[] = { "--refine_max_cpu_pressure", "1", NULL };
     if (real) {
         snprintf(norm, sizeof norm, "%s/normative/Schwartz2008.json", data);
         snprintf(pig, sizeof pig, "%s/c3d/gait-pig.c3d", data);
@@ -189,7 +193,7 @@ int main(int argc, char **argv)
     gc_ctx ctx;
     it_ctx(&ctx, &e, 10);
     it_daemon d;
-    it_gaitd_start(&d, &e, &ctx, state, real ? extra : NULL, 30);
+    it_gaitd_start(&d, &e, &ctx, state, real ? extra : extra_synth, 30);
 
     static char out[1 << 16];
     expect_rc(it_gait(&e, 20, out, sizeof out, "status", "--json", NULL), 0, "status");
