@@ -58,8 +58,9 @@ static void live_object(it_env *e, const char *cmd, const char *dir, const char 
     snprintf(dom, sizeof dom, "%d", e->domain);
     snprintf(logp, sizeof logp, "%s/replay-%s.log", dir, id);
     snprintf(wlog, sizeof wlog, "%s/watch-%s.log", dir, id);
+    /* final: behind the model fits (seconds each under the sanitizers) */
     const char *wv[] = { e->gait, "watch", "--domain", dom, "--count", final ? "2" : "1", "--json",
-                         "--stream", id, "--timeout", "20", final ? "--final" : NULL, NULL };
+                         "--stream", id, "--timeout", final ? "60" : "20", final ? "--final" : NULL, NULL };
     pid_t wp = it_spawn(wv, wlog);
     it_sleep(1.0);
     int replay = !strcmp(cmd, "replay");
@@ -71,7 +72,7 @@ static void live_object(it_env *e, const char *cmd, const char *dir, const char 
     rv[n++] = file;
     rv[n] = NULL;
     pid_t rp = it_spawn(rv, logp);
-    int rrc = it_wait(rp, 60), wrc = it_wait(wp, 30);
+    int rrc = it_wait(rp, 60), wrc = it_wait(wp, final ? 70 : 30);
     k[0] = '\0';
     FILE *f = fopen(wlog, "r");
     char line[16384];
@@ -277,6 +278,19 @@ int main(int argc, char **argv)
             it_fail("subject01_walk.trc: no pelvic tilt deviation: %.400s", out);
     }
 
+    /* the model fit honours the declared body: a 5-link stream with a
+     * prosthesis gets refined results of the 5-link model. The first live
+     * stream, so that no other stream's strides wait for the fit before
+     * its own (a fit takes seconds under the thread sanitizer) */
+    {
+        static char f5[512];
+        const char *b5[] = { "--height", "1.75", "--body-mass", "75", "--model", "5", "--prosthesis",
+                             "r,shank,1.2,0.35,0.012,0.42", NULL };
+        live_object(&e, "replay", dir, "fit-5", paths[1][0], b5, "\"fit\":{", 1, f5, sizeof f5);
+        if (!strstr(f5, "\"model\":\"5-link\""))
+            it_fail("a 5-link stream's refined result: %s", f5);
+    }
+
     /* live enrollment from a replayed stream, watched by `gait watch` */
     {
         char dom[16], logp[IT_PATH_MAX + 32], wlog[IT_PATH_MAX + 32];
@@ -347,14 +361,6 @@ int main(int argc, char **argv)
         if (!strstr(kp, "\"prosthesis\":true") || !strstr(k50, "\"prosthesis\":false") ||
             !strcmp(kp, k50))
             it_fail("a prosthetic shank not in the kinetics: %s / %s", kp, k50);
-        /* the model fit honours the declared body: a 5-link stream with a
-         * prosthesis gets refined results of the 5-link model */
-        static char f5[512];
-        const char *b5[] = { "--height", "1.75", "--body-mass", "75", "--model", "5", "--prosthesis",
-                             "r,shank,1.2,0.35,0.012,0.42", NULL };
-        live_object(&e, "replay", dir, "fit-5", paths[1][0], b5, "\"fit\":{", 1, f5, sizeof f5);
-        if (!strstr(f5, "\"model\":\"5-link\""))
-            it_fail("a 5-link stream's refined result: %s", f5);
     }
 
     /* force plates live: gait replay sends subject01's plates per foot
