@@ -277,22 +277,10 @@ int gait_cmd_fit(int argc, char **argv)
     gait_trial *t = NULL;
     if (gc_trial_read(path, &t, cmd) != 0)
         return GAIT_EXIT_NOTFOUND;
-    /* the body mass: given, the subject file's, the C3D's, else assumed */
-    const char *mass_src = "given";
-    if (!(mass > 0.0) && gc_subject_mass(&kst) > 0.0) {
-        mass = gc_subject_mass(&kst);
-        mass_src = "subject file";
-    }
-    double fm = NAN, fh = NAN;
-    gait_trial_subject(t, &fm, &fh);
-    if (!(mass > 0.0) && fm >= 10.0 && fm <= 400.0) {
-        mass = fm;
-        mass_src = "file";
-    }
-    if (!(mass > 0.0)) {
-        mass = 70.0;
-        mass_src = "assumed";
-    }
+    /* the body mass: given, the subject file's, the C3D's, else assumed (as
+     * gait invdyn's, without its plates: the fit reads the kinematics) */
+    const char *mass_src;
+    mass = dy_body_mass(t, mass, gc_subject_mass(&kst), NULL, &mass_src);
     body.mass_kg = mass;
     gait_error err;
     gait_error_clear(&err);

@@ -69,6 +69,32 @@ static double mass_from_plates(const gait_trial *t, const gait_dyn_plane *pl)
     return m > 20.0 && m < 250.0 ? m : NAN;
 }
 
+double dy_body_mass(const gait_trial *t, double given, double file_mass, const gait_dyn_plane *pl,
+                    const char **source)
+{
+    double fm, fh;
+    gait_trial_subject(t, &fm, &fh);
+    double mass = given;
+    *source = "given";
+    if (!(mass > 0.0) && file_mass > 0.0) {
+        mass = file_mass;
+        *source = "subject file";
+    }
+    if (!(mass > 0.0)) {
+        mass = fm;
+        *source = "file";
+    }
+    if (!(mass > 0.0) && pl) {
+        mass = mass_from_plates(t, pl);
+        *source = "plates";
+    }
+    if (!(mass > 0.0)) {
+        mass = 70.0;
+        *source = "assumed";
+    }
+    return mass;
+}
+
 void dy_kin_options(const dy_opts *o, gait_kin_options *ko)
 {
     *ko = o->kin;
@@ -118,28 +144,12 @@ static int solve(dy_session *s, const dy_opts *o, gait_error *err)
     /* the subject: as given, else as the lab's model stored it in a C3D
      * file, else (mass) the plates' mean load when they carry the walker
      * throughout, else a default, reported as assumed */
-    double mass = o->mass, height = o->height, fm, fh;
+    double height = o->height, fm, fh;
     gait_trial_subject(s->t, &fm, &fh);
-    s->mass_source = "given";
-    if (!(mass > 0.0) && o->file_mass > 0.0) {
-        mass = o->file_mass;
-        s->mass_source = "subject file";
-    }
     if (!(height > 0.0))
         height = o->file_height;
-    if (!(mass > 0.0)) {
-        mass = fm;
-        s->mass_source = "file";
-    }
-    if (!(mass > 0.0)) {
-        mass = mass_from_plates(s->t, &pl);
-        s->mass_source = "plates";
-    }
-    s->mass_assumed = !(mass > 0.0);
-    if (s->mass_assumed) {
-        mass = 70.0;
-        s->mass_source = "assumed";
-    }
+    double mass = dy_body_mass(s->t, o->mass, o->file_mass, &pl, &s->mass_source);
+    s->mass_assumed = !strcmp(s->mass_source, "assumed");
     s->height_m = height > 0.0 ? height : fh > 0.0 ? fh : 1.75;
     rc = gait_dyn_body_default(&s->body, 7, o->table, s->height_m, mass, err);
     if (rc)

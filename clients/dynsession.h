@@ -58,6 +58,14 @@ typedef struct dy_session {
     char first_reject[GAIT_ERROR_MSG_MAX];
 } dy_session;
 
+/* The walker's body mass (kg) for trial t: given (> 0), else the subject
+ * file's (file_mass > 0), else the C3D's PROCESSING:Bodymass, else (pl
+ * not NULL: the lab's plane) the plates' mean load when they carry the
+ * walker throughout, else 70 kg; *source says which: "given", "subject
+ * file", "file", "plates" or "assumed". */
+double dy_body_mass(const gait_trial *t, double given, double file_mass, const gait_dyn_plane *pl,
+                    const char **source);
+
 /* Run the pipeline on s->path (s zeroed but for path). */
 int dy_run(dy_session *s, const dy_opts *o, gait_error *err);
 /* The kinematics options the pipeline analyses a trial with. */

@@ -181,20 +181,29 @@ static void fill_frame(gait_v1_Frame *fr, gait_v1_JointPosition *jbuf, gait_v1_F
                    src->n_plates);
 }
 
+/* GAIT_DYN_FOOT_VALUES values v as a wire force (a FootForce's or a
+ * PlateForce's); 0 when v holds none (NaN force or centre of pressure) */
+static int wire_force(const double *v, double force[3], double cop[3], double *free_moment)
+{
+    if (!isfinite(v[0]) || !isfinite(v[3]))
+        return 0;
+    for (int k = 0; k < 3; k++) {
+        force[k] = v[k];
+        cop[k] = v[3 + k];
+    }
+    *free_moment = isfinite(v[6]) ? v[6] : 0.0;
+    return 1;
+}
+
 void gr_fill_plates(gait_v1_Frame *fr, gait_v1_PlateForce *pbuf, const double *pv, size_t n)
 {
     uint32_t np = 0;
     for (size_t p = 0; pv && p < n && p < gait_v1_PLATES_MAX; p++) {
-        const double *v = pv + p * GAIT_DYN_FOOT_VALUES;
-        if (!isfinite(v[0]) || !isfinite(v[3]))
-            continue;
-        gait_v1_PlateForce *o = &pbuf[np++];
-        o->plate = (unsigned short)p;
-        for (int k = 0; k < 3; k++) {
-            o->force[k] = v[k];
-            o->cop[k] = v[3 + k];
+        gait_v1_PlateForce *o = &pbuf[np];
+        if (wire_force(pv + p * GAIT_DYN_FOOT_VALUES, o->force, o->cop, &o->free_moment)) {
+            o->plate = (unsigned short)p;
+            np++;
         }
-        o->free_moment = isfinite(v[6]) ? v[6] : 0.0;
     }
     fr->plates._buffer = pbuf;
     fr->plates._length = np;
@@ -206,16 +215,11 @@ void gr_fill_forces(gait_v1_Frame *fr, gait_v1_FootForce *fbuf, const double *fv
 {
     uint32_t nf = 0;
     for (int sd = 0; fv && sd < 2; sd++) {
-        const double *v = fv + sd * GAIT_DYN_FOOT_VALUES;
-        if (!isfinite(v[0]) || !isfinite(v[3]))
-            continue;
-        gait_v1_FootForce *o = &fbuf[nf++];
-        o->side = sd ? gait_v1_SIDE_RIGHT : gait_v1_SIDE_LEFT;
-        for (int k = 0; k < 3; k++) {
-            o->force[k] = v[k];
-            o->cop[k] = v[3 + k];
+        gait_v1_FootForce *o = &fbuf[nf];
+        if (wire_force(fv + sd * GAIT_DYN_FOOT_VALUES, o->force, o->cop, &o->free_moment)) {
+            o->side = sd ? gait_v1_SIDE_RIGHT : gait_v1_SIDE_LEFT;
+            nf++;
         }
-        o->free_moment = isfinite(v[6]) ? v[6] : 0.0;
     }
     fr->forces._buffer = fbuf;
     fr->forces._length = nf;

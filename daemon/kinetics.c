@@ -50,6 +50,18 @@ void gd_force_hist_push(gd_force_hist *h, double t, const double v[GD_FOOT_VALUE
 
 _Static_assert(GAIT_DYN_LIVE_PLATES == gait_v1_PLATES_MAX, "core's live plates are the wire's");
 
+/* A wire force (a FootForce's or a PlateForce's) as GAIT_DYN_FOOT_VALUES
+ * values in metres */
+static void wire_values(const double force[3], const double cop[3], double free_moment,
+                        double unit_scale, double out[GAIT_DYN_FOOT_VALUES])
+{
+    for (int k = 0; k < 3; k++) {
+        out[k] = force[k];
+        out[3 + k] = cop[k] * unit_scale;
+    }
+    out[6] = free_moment;
+}
+
 void gd_foot_values_from_frame(const gait_v1_Frame *f, double unit_scale, const gait_kin_frame *kf,
                                const double up[3], gait_dyn_live_plates *lp,
                                double out[GD_FOOT_VALUES])
@@ -62,11 +74,7 @@ void gd_foot_values_from_frame(const gait_v1_Frame *f, double unit_scale, const 
     for (size_t i = 0; i < n; i++) {
         const gait_v1_PlateForce *pf = &f->plates._buffer[i];
         idx[i] = pf->plate;
-        for (int k = 0; k < 3; k++) {
-            vals[i][k] = pf->force[k];
-            vals[i][3 + k] = pf->cop[k] * unit_scale;
-        }
-        vals[i][6] = pf->free_moment;
+        wire_values(pf->force, pf->cop, pf->free_moment, unit_scale, vals[i]);
     }
     static const int jn[2][3] = { { GAIT_JOINT_ANKLE_L, GAIT_JOINT_HEEL_L, GAIT_JOINT_TOE_L },
                                   { GAIT_JOINT_ANKLE_R, GAIT_JOINT_HEEL_R, GAIT_JOINT_TOE_R } };
@@ -74,19 +82,15 @@ void gd_foot_values_from_frame(const gait_v1_Frame *f, double unit_scale, const 
         for (int q = 0; q < 3; q++)
             for (int c = 0; c < 3; c++)
                 feet[s][q][c] = (kf->valid & (1u << jn[s][q])) ? kf->xyz[jn[s][q]][c] : NAN;
-    double fromplates[2][GAIT_DYN_FOOT_VALUES];
-    /* the checks (validate.c) refused what the core would: rc < 0 leaves all NaN */
+    /* out is [side][GAIT_DYN_FOOT_VALUES]; the checks (validate.c) refused
+     * what the core would: rc < 0 leaves it all NaN */
     (void) gait_dyn_live_plates_frame(lp, n, idx, (const double (*)[GAIT_DYN_FOOT_VALUES]) vals,
-                                      (const double (*)[3][3]) feet, up, fromplates, NULL);
-    memcpy(out, fromplates, sizeof fromplates);
+                                      (const double (*)[3][3]) feet, up,
+                                      (double (*)[GAIT_DYN_FOOT_VALUES]) out, NULL);
     for (uint32_t i = 0; i < f->forces._length; i++) {
         const gait_v1_FootForce *ff = &f->forces._buffer[i];
-        double *o = &out[(ff->side == gait_v1_SIDE_RIGHT ? 1 : 0) * GAIT_DYN_FOOT_VALUES];
-        for (int k = 0; k < 3; k++) {
-            o[k] = ff->force[k];
-            o[3 + k] = ff->cop[k] * unit_scale;
-        }
-        o[6] = ff->free_moment;
+        wire_values(ff->force, ff->cop, ff->free_moment, unit_scale,
+                    &out[(ff->side == gait_v1_SIDE_RIGHT ? 1 : 0) * GAIT_DYN_FOOT_VALUES]);
     }
 }
 

@@ -94,6 +94,7 @@ typedef struct stride_answer {
     gait_v1_Deviation dev[gait_v1_DEVIATIONS_MAX];
     gd_match m;                  /* the match (n 0 without one): the audit's */
     const double *raw;           /* its signature; NULL when refused */
+    gait_fit_body fit_body;      /* the stream's body as it was scored: the model fit's */
 } stride_answer;
 
 /* A live enrollment that was collecting when a held stride came: only the
@@ -738,6 +739,7 @@ static void score_stride(gd_daemon *d, gd_stream *s, const gait_stride *st, uint
         snprintf(tag->client_id, sizeof tag->client_id, "%s", s->enroll.client_id);
     }
     pthread_mutex_unlock(&s->lock);
+    gd_fit_body(&body, &a->fit_body);
     stride_kinetics(d, w, &body, st, grf, &r->kinetics);
     if (quality < d->cfg.min_stride_quality) {
         refuse(d, r, gait_v1_REASON_STRIDE_QUALITY, prev);
@@ -859,17 +861,10 @@ static void finish_stride(gd_daemon *d, gd_stream *s, const gait_stride *st, uin
     /* a held stride's revision 1 with the fit to come is the refiner's */
     if (!(revision && refine))
         write_result(d, s, r);
-    if (refine) {
-        /* the body the StreamInfo declares: the model fit honours its
-         * model and prosthesis */
-        gait_fit_body fb;
-        if (!locked)
-            pthread_mutex_lock(&s->lock);
-        gd_fit_body(&s->body, &fb);
-        if (!locked)
-            pthread_mutex_unlock(&s->lock);
-        gd_refiner_submit(d->refiner, st, r, &fb);
-    }
+    /* the model fit honours the body the StreamInfo declares (its
+     * model and prosthesis, taken with the stream's state in score_stride) */
+    if (refine)
+        gd_refiner_submit(d->refiner, st, r, &a->fit_body);
     if (!locked)
         enroll_stride(d, s, st, index, a, tag);
 }

@@ -223,6 +223,12 @@ int gait_model_spec_default(gait_model_spec *spec, gait_model_variant variant,
                             gait_model_contact contact, gait_bsp_table table,
                             double height_m, double mass_kg, gait_error *err);
 
+/* A point mass at a segment's distal point (length, 0) lumped into it
+ * (a 5-link shank taking its foot at the ankle), along the first axis:
+ *   m' = m + m_p,  c' = (m c + m_p L) / m',
+ *   I' = I + m (c - c')^2 + m_p (L - c')^2. */
+void gait_model_segment_lump_distal(gait_segment_params *p, double mass);
+
 /* --- lifecycle -------------------------------------------------------- */
 
 /* Validate spec (variant, contact, masses and lengths > 0, inertias >= 0,

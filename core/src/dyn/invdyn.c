@@ -361,9 +361,6 @@ static int leg_present(const gait_dyn_motion *m, int s)
     return (m->legs >> s) & 1u;
 }
 
-/* Resample plate p of t to the motion's frames in the sagittal plane: mean
- * force and mean moment about the sagittal origin over each frame interval
- * (which is the moment-weighted mean centre of pressure). */
 /* The plate samples [*k0, *k1) of the frame interval around time tf
  * (frame period dt): the samples a frame's mean takes. */
 static void frame_samples(const gait_trial *t, double tf, double dt, long *k0, long *k1)
@@ -389,6 +386,9 @@ static const gait_force_sample *plate_sample(const gait_force_sample *fs, size_t
     return q;
 }
 
+/* Resample plate p of t to the motion's frames in the sagittal plane: mean
+ * force and mean moment about the sagittal origin over each frame interval
+ * (which is the moment-weighted mean centre of pressure). */
 static void resample_plate(const gait_trial *t, size_t p, const gait_dyn_motion *m,
                            const gait_dyn_plane *pl, double *out)
 {

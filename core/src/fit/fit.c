@@ -33,9 +33,10 @@ typedef struct fit_step {
 
 struct gait_fit {
     gait_fit_options o;
-    gait_fit_body body;    /* for the strides loaded from now on */
-    int variant;           /* 5 or 7, the loaded stride's */
-    int asym;              /* legs differ (a prosthesis): a model per step */
+    /* for the strides loaded from now on (gait_fit_set_body unloads, so it
+     * is also the loaded stride's): variant 5 or 7; a prosthetic_mask makes
+     * the legs differ, a model per step */
+    gait_fit_body body;
     int loaded;
     gait_model_spec base;
     gait_stride *stride;   /* copy of the loaded stride (for _predict) */
@@ -150,7 +151,7 @@ static void bounds(size_t i, double *lo, double *hi)
 
 static int is_free(const gait_fit *f, size_t i)
 {
-    if (i == GAIT_FIT_P_FOOT_MASS && f->variant == 5)
+    if (i == GAIT_FIT_P_FOOT_MASS && f->body.variant == 5)
         return 0; /* no feet: their mass is in the shanks' */
     return i < GAIT_FIT_P_POSE_A || f->o.fit_poses;
 }
@@ -257,7 +258,6 @@ int gait_fit_setup(gait_fit **out, const gait_fit_options *o, gait_error *err)
         return gait_error_set(err, GAIT_ENOMEM, "fit setup: out of memory");
     f->o = *o;
     gait_fit_body_default(&f->body);
-    f->variant = 7;
     f->n_max = (size_t)ceil(o->max_step_s * o->control_hz) + 2;
     f->rows = 2 * f->n_max * ROWS_PER_SAMPLE + NP;
     f->stride = malloc(sizeof *f->stride);
@@ -492,8 +492,6 @@ int gait_fit_update(gait_fit *f, const gait_stride *s, gait_error *err)
         return gait_error_prefix(err, "fit update: ");
     f->base = *gait_model_get_spec(m);
     gait_model_free(m);
-    f->variant = f->body.variant;
-    f->asym = f->body.prosthetic_mask != 0;
     f->lengths[0] = trunk;
     f->lengths[1] = thigh;
     f->lengths[2] = shank;
@@ -595,17 +593,12 @@ static double body_mass(const gait_fit *f)
  * length kept): mass m, centre of mass c L along the proximal -> distal
  * axis (a foot: ankle -> toe tip, the sole's distal end heel + (L, 0)),
  * inertia I about it. With 5 links the foot (l = 2) is lumped at the ankle
- * into the shank p, as gait_model_spec_default lumps the table's:
- *   m' = m_s + m_f,  c' = (m_s c_s + m_f L) / m',
- *   I' = I_s + m_s (c_s - c')^2 + m_f (L - c')^2. */
+ * into the shank p, as gait_model_spec_default lumps the table's
+ * (gait_model_segment_lump_distal). */
 static void put_prosthetic(gait_segment_params *p, int l, int variant, const gait_fit_prosthetic_segment *ps)
 {
     if (l == GAIT_FIT_LINK_FOOT && variant == 5) {
-        double m0 = p->mass, c0 = p->com[0], L = p->length, mf = ps->mass_kg;
-        double m = m0 + mf, c = (m0 * c0 + mf * L) / m;
-        p->inertia += m0 * (c0 - c) * (c0 - c) + mf * (L - c) * (L - c);
-        p->mass = m;
-        p->com[0] = c;
+        gait_model_segment_lump_distal(p, ps->mass_kg);
         return;
     }
     double tip[2] = { p->length, 0.0 };
@@ -626,7 +619,8 @@ static void put_prosthetic(gait_segment_params *p, int l, int variant, const gai
  * step k's own (slot k), its leg 1 the step's stance side. */
 static int ensure_model(gait_fit *f, const double *theta, int k)
 {
-    int slot = f->asym ? k : 0;
+    int asym = f->body.prosthetic_mask != 0;
+    int slot = asym ? k : 0;
     if (f->cache_valid[slot] && !memcmp(f->cache[slot], theta, sizeof f->cache[slot])) {
         f->m = f->ms[slot];
         f->sim = f->sims[slot];
@@ -641,21 +635,21 @@ static int ensure_model(gait_fit *f, const double *theta, int k)
     f->cache_valid[slot] = 0;
     gait_model_spec sp = f->base;
     double legs = 0.0, M = body_mass(f);
-    int nl = f->variant == 5 ? 2 : 3; /* 5 links: the foot is in the shank */
+    int nl = f->body.variant == 5 ? 2 : 3; /* 5 links: the foot is in the shank */
     /* leg index (0: leg 1) of the prosthetic side in this step */
-    int pleg = !f->asym ? -1 : (f->body.prosthetic_side == (int)f->st[k].stance ? 0 : 1);
+    int pleg = !asym ? -1 : (f->body.prosthetic_side == (int)f->st[k].stance ? 0 : 1);
     for (int leg = 0; leg < 2; leg++) {
         for (int l = 0; l < nl; l++) {
             gait_segment_params *p = &sp.seg[GAIT_SEG_THIGH1 + 2 * l + leg];
             if (leg == pleg && (f->body.prosthetic_mask & (1u << l))) {
-                put_prosthetic(p, l, f->variant, &f->body.prosthetic[l]);
+                put_prosthetic(p, l, f->body.variant, &f->body.prosthetic[l]);
             } else {
                 double sc = exp(theta[l]);
                 p->mass *= sc;
                 p->inertia *= sc;
             }
             if (leg == pleg && nl == 2 && l == 1 && (f->body.prosthetic_mask & (1u << GAIT_FIT_LINK_FOOT)))
-                put_prosthetic(p, GAIT_FIT_LINK_FOOT, f->variant, &f->body.prosthetic[GAIT_FIT_LINK_FOOT]);
+                put_prosthetic(p, GAIT_FIT_LINK_FOOT, f->body.variant, &f->body.prosthetic[GAIT_FIT_LINK_FOOT]);
             legs += p->mass;
         }
     }
@@ -725,7 +719,7 @@ static int eval_step(gait_fit *f, int k, const double *theta, double *rows, gait
         /* piecewise ballistic through the observed poses inside the step */
         int nk = f->o.mid_keyframe;
         /* rows of the model's nq angles (5 links: trunk, thighs, shanks) */
-        size_t nq = (size_t)f->variant;
+        size_t nq = (size_t)f->body.variant;
         double zk[5 * NQ], tk[5];
         memcpy(zk, p->z0, nq * sizeof *zk);
         tk[0] = 0;
@@ -766,7 +760,7 @@ static int eval_step(gait_fit *f, int k, const double *theta, double *rows, gait
             double *r = rows + i * ROWS_PER_SAMPLE;
             for (int q = 0; q < NQ; q++) {
                 double o = p->ang[i * NQ + (size_t)q];
-                r[q] = (i > 0 && q < f->variant && isfinite(o)) ? wa * (sp->z[q] - o) : 0.0;
+                r[q] = (i > 0 && q < f->body.variant && isfinite(o)) ? wa * (sp->z[q] - o) : 0.0;
             }
             for (int q = 0; q < NPT; q++)
                 for (int c = 0; c < 2; c++) {
@@ -786,7 +780,7 @@ static int eval_step(gait_fit *f, int k, const double *theta, double *rows, gait
                 continue;
             const gait_sim_sample *a, *b;
             double w = sample_pair(f, p, t / dtc, &a, &b);
-            for (int q = 0; q < f->variant; q++)
+            for (int q = 0; q < f->body.variant; q++)
                 pred->segment_deg[kin_seg(q, p->stance)][j] = ((1 - w) * a->z[q] + w * b->z[q]) / DEG;
         }
         for (size_t j = 0; j < pred->n_raw; j++) {
@@ -951,7 +945,7 @@ static void normal_eq(const gait_fit *f, size_t np, const double *r, double *A, 
 static void fill_physical(const gait_fit *f, const double *theta, gait_fit_result *res)
 {
     const gait_model_spec *sp = &f->base;
-    int nl = f->variant == 5 ? 2 : 3;
+    int nl = f->body.variant == 5 ? 2 : 3;
     double legs = 0.0;
     for (int l = 0; l < 3; l++) {
         /* the biological side's: the table's scaled */
@@ -962,7 +956,7 @@ static void fill_physical(const gait_fit *f, const double *theta, gait_fit_resul
         /* both legs: the other side's the same, or its prosthetic link */
         legs += m + ((f->body.prosthetic_mask & (1u << l)) ? f->body.prosthetic[l].mass_kg : m);
     }
-    if (f->variant == 5 && (f->body.prosthetic_mask & (1u << GAIT_FIT_LINK_FOOT)))
+    if (f->body.variant == 5 && (f->body.prosthetic_mask & (1u << GAIT_FIT_LINK_FOOT)))
         legs += f->body.prosthetic[GAIT_FIT_LINK_FOOT].mass_kg;
     res->seg_mass_kg[0] = body_mass(f) - legs;
     memcpy(res->lengths_m, f->lengths, sizeof res->lengths_m);

@@ -178,6 +178,15 @@ static void split_toes(gait_segment_params *f, gait_segment_params *t)
     f->inertia = Ir;
 }
 
+void gait_model_segment_lump_distal(gait_segment_params *p, double mass)
+{
+    double m0 = p->mass, c0 = p->com[0], L = p->length;
+    double m = m0 + mass, c = (m0 * c0 + mass * L) / m;
+    p->inertia += m0 * (c0 - c) * (c0 - c) + mass * (L - c) * (L - c);
+    p->mass = m;
+    p->com[0] = c;
+}
+
 int gait_model_spec_default(gait_model_spec *spec, gait_model_variant variant,
                             gait_model_contact contact, gait_bsp_table table, double height_m,
                             double mass_kg, gait_error *err)
@@ -239,14 +248,8 @@ int gait_model_spec_default(gait_model_spec *spec, gait_model_variant variant,
         /* Without feet, the foot mass is lumped at the ankle, inertia
          * moved there by the parallel-axis theorem, so that the total mass
          * is the subject's. */
-        for (int side = 0; side < 2; side++) {
-            gait_segment_params *p = &s.seg[GAIT_SEG_SHANK1 + side];
-            double m0 = p->mass, c0 = p->com[0], L = p->length, mf = ft.mass;
-            double m = m0 + mf, c = (m0 * c0 + mf * L) / m;
-            p->inertia += m0 * (c0 - c) * (c0 - c) + mf * (L - c) * (L - c);
-            p->mass = m;
-            p->com[0] = c;
-        }
+        for (int side = 0; side < 2; side++)
+            gait_model_segment_lump_distal(&s.seg[GAIT_SEG_SHANK1 + side], ft.mass);
     } else {
         s.seg[GAIT_SEG_FOOT1] = s.seg[GAIT_SEG_FOOT2] = ft;
         if (variant == GAIT_MODEL_9LINK) {
