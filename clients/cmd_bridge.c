@@ -23,6 +23,7 @@
 #include "commands.h"
 #include "ddsclient.h"
 #include "kinopts.h"
+#include "qtmforce.h"
 #include "qtmrt.h"
 #include "replay.h"
 
@@ -67,7 +68,12 @@ static void bridge_help(FILE *f)
             "  --skeleton NAME  with --qtm: the joints of QTM's skeleton NAME (any: the only one;\n"
             "                   QTM's solver, or a markerless system through QTM) instead of\n"
             "                   markers: Hips, LeftUpLeg, LeftLeg, LeftFoot, LeftToeBase, ...\n"
-            "Marker columns only: the joint centres (Harrington hip unless both leg lengths\n"
+            "  --qtm-forces auto|plate|lab|off  with --qtm: QTM's force plates (up to 8) as the\n"
+            "                   frames' plates, for gaitd to give to the feet; QTM sends them\n"
+            "                   in the plate's frame or the lab's (its Force data setting):\n"
+            "                   auto (default) finds which from each plate's first load\n",
+            QRT_VERSION, QRT_PORT);
+    fputs("Marker columns only: the joint centres (Harrington hip unless both leg lengths\n"
             "are given; knee and ankle by Plug-in Gait's chord function with the widths):\n"
             "  --hjc H, --leg-length M[,M], --knee-width M[,M], --ankle-width M[,M],\n"
             "  --marker-diameter M, --thigh-rotation DEG[,DEG], --shank-rotation DEG[,DEG],\n"
@@ -83,8 +89,7 @@ static void bridge_help(FILE *f)
             "                   own first S seconds (default 10; its frames held until then,\n"
             "                   sent after at up to 4x); required for that set\n"
             "Exit 0 when frames were published, 1 when none was (or the header is wrong),\n"
-            "3 when no gaitd matched within the timeout.\n",
-            QRT_VERSION, QRT_PORT);
+            "3 when no gaitd matched within the timeout.\n", f);
     fputs("The walker's body (gaitd's signature and its strides' kinetics; height and mass\n"
           "from --subject-file when not given):\n" GR_BODY_USAGE
           "Force plates, assigned to the feet by the capture system: columns force_l.x|y|z\n"
@@ -627,8 +632,8 @@ static int qtm_skeleton(const char *cmd, const char *name, const qrt_params *qp,
 
 static int bridge_qtm(bridge_stream *b, bridge_kin *k, qrt_conn *cp, const char *name,
                       const char *base_id, int up_given, const char *subject, const char *source,
-                      int once, double max_rate, const char *skeleton, const gc_opts *o,
-                      gb_format *fmt, gb_row *row)
+                      int once, double max_rate, const char *skeleton, int forces,
+                      const gc_opts *o, gb_format *fmt, gb_row *row)
 {
     const char *cmd = b->cmd;
     char msg[512];
@@ -640,7 +645,13 @@ static int bridge_qtm(bridge_stream *b, bridge_kin *k, qrt_conn *cp, const char 
     /* some 90 kB of labels and skeletons, and a frame: off the stack */
     static qrt_params qp;
     static qrt_frame qf;
-    int want = skeleton ? QRT_WANT_SKELETON : QRT_WANT_3D, which = -1;
+    /* the force plates' samples and rings (forces: a qpl_mode, -1 none) */
+    static qrt_force qfo;
+    static qpl_state qs;
+    int n_plates = 0;
+    unsigned long long force_refused = 0, plates_loaded = 0, plates_undecided = 0, plates_cut = 0;
+    int want = (skeleton ? QRT_WANT_SKELETON : QRT_WANT_3D) | (forces >= 0 ? QRT_WANT_FORCE : 0);
+    int which = -1;
     int slot[QRT_SEGMENTS_MAX];
     while (!stop && !ended) {
         if (need_params) {
@@ -680,6 +691,34 @@ static int bridge_qtm(bridge_stream *b, bridge_kin *k, qrt_conn *cp, const char 
                         b->rate);
             if (!up_given && qp.up_axis >= 0)
                 b->up = gait_v1_AXIS_X_POS + 2 * qp.up_axis + (qp.up_sign < 0);
+            /* the force plates, as the plates' columns of a text stream:
+             * Frame.plates, for gaitd to give to the feet */
+            plates_loaded += qs.loaded;
+            plates_undecided += qs.undecided;
+            plates_cut += qs.cut;
+            qs.loaded = qs.undecided = qs.cut = 0;
+            n_plates = forces >= 0 ? qp.n_plates : 0;
+            if (n_plates) {
+                double upv[3] = { 0, 0, 0 };
+                int ua = (b->up - gait_v1_AXIS_X_POS) / 2;
+                upv[ua] = (b->up - gait_v1_AXIS_X_POS) % 2 ? -1.0 : 1.0;
+                if (qpl_setup(&qs, &qp, (qpl_mode)forces, upv, qp.rate_hz, 1.0 / b->rate, msg,
+                              sizeof msg) != 0) {
+                    fprintf(stderr, "gait %s: %s: %s\n", cmd, name, msg);
+                    break;
+                }
+                for (int p = 0; p < n_plates; p++)
+                    fmt->force_sides |= 1u << (2 + p);
+                if (!o->quiet)
+                    fprintf(stderr, "gait %s: %s: %d force plates%s (their values: %s)\n", cmd,
+                            name, n_plates,
+                            qp.plates_total > n_plates ? ", the first of more: a frame carries "
+                                                         "8"
+                                                       : "",
+                            forces == QPL_PLATE ? "the plate's frame"
+                            : forces == QPL_LAB ? "the lab's frame"
+                                                : "their frame found from their first load");
+            }
             int jr = skeleton || qp.n_labels ? bridge_joints(b, k, o->quiet) : GAIT_EXIT_FAIL;
             if (!skeleton && !qp.n_labels)
                 fprintf(stderr, "gait %s: %s: no labelled 3D markers in QTM's parameters\n",
@@ -690,11 +729,13 @@ static int bridge_qtm(bridge_stream *b, bridge_kin *k, qrt_conn *cp, const char 
             }
             /* a skeleton's segments in the lab's frame, not their parents' */
             const char *comp = skeleton ? "Skeleton:global" : "3D";
-            char sf[64];
+            char sf[80];
             if (div > 1)
-                snprintf(sf, sizeof sf, "StreamFrames FrequencyDivisor:%d %s", div, comp);
+                snprintf(sf, sizeof sf, "StreamFrames FrequencyDivisor:%d %s%s", div, comp,
+                         n_plates ? " Force" : "");
             else
-                snprintf(sf, sizeof sf, "StreamFrames AllFrames %s", comp);
+                snprintf(sf, sizeof sf, "StreamFrames AllFrames %s%s", comp,
+                         n_plates ? " Force" : "");
             if (qrt_send(c, sf, msg, sizeof msg) != 0) {
                 fprintf(stderr, "gait %s: %s: %s\n", cmd, name, msg);
                 break;
@@ -727,6 +768,30 @@ static int bridge_qtm(bridge_stream *b, bridge_kin *k, qrt_conn *cp, const char 
                             memcpy(row->xyz[slot[s]], qf.xyz[s], sizeof row->xyz[0]);
                 } else {
                     memcpy(row->xyz, qf.xyz, sizeof qf.xyz[0] * (size_t)qf.n_markers);
+                }
+                row->force_mask = 0;
+                if (n_plates) {
+                    /* the plates' samples in the lab, a frame's interval
+                     * each (a force component refused: the frame's plates
+                     * from the samples so far) */
+                    char fmsg[256], note[1024];
+                    int fr = qrt_parse_force(body, n, &qp, &qfo, fmsg, sizeof fmsg);
+                    if (fr < 0 && ++force_refused <= BRIDGE_SAY_MAX)
+                        fprintf(stderr, "gait %s: %s, frame %u: its forces refused: %s%s\n", cmd,
+                                name, qf.number, fmsg,
+                                force_refused == BRIDGE_SAY_MAX ? " (further refusals only counted)"
+                                                                : "");
+                    double pv[QRT_PLATES_MAX][6];
+                    unsigned pm;
+                    qpl_frame(&qs, qf.number, fr == 0 ? &qfo : NULL, pv, &pm, &qp, note,
+                              sizeof note);
+                    if (note[0] && !o->quiet)
+                        fprintf(stderr, "gait %s: %s: %s\n", cmd, name, note);
+                    for (int p = 0; p < n_plates; p++)
+                        if (pm & (1u << p)) {
+                            memcpy(row->force[2 + p], pv[p], sizeof row->force[0]);
+                            row->force_mask |= 1u << (2 + p);
+                        }
                 }
                 if (!b->open) {
                     if (streams == 0)
@@ -804,6 +869,9 @@ static int bridge_qtm(bridge_stream *b, bridge_kin *k, qrt_conn *cp, const char 
         }
     }
     bridge_end(b);
+    plates_loaded += qs.loaded;
+    plates_undecided += qs.undecided;
+    plates_cut += qs.cut;
     if (stop)
         (void)qrt_send(c, "StreamFrames Stop", msg, sizeof msg);
     if ((streams || b->sent) && !fatal)
@@ -822,8 +890,11 @@ static int bridge_qtm(bridge_stream *b, bridge_kin *k, qrt_conn *cp, const char 
         else
             fputs("null", stdout);
         printf(",\"packets\":%llu,\"frames_sent\":%llu,\"packets_refused\":%llu,"
-               "\"write_errors\":%llu,\"interrupted\":%s}\n",
-               packets, b->sent, refused, b->werr, stop ? "true" : "false");
+               "\"write_errors\":%llu,\"plates\":%d,\"plate_frames\":%llu,"
+               "\"plate_frames_undecided\":%llu,\"plate_intervals_cut\":%llu,"
+               "\"forces_refused\":%llu,\"interrupted\":%s}\n",
+               packets, b->sent, refused, b->werr, n_plates, plates_loaded, plates_undecided,
+               plates_cut, force_refused, stop ? "true" : "false");
     } else if (!o->quiet) {
         fprintf(stderr, "gait %s: %s: %d streams, %llu frames published, %llu packets refused, "
                         "%llu write errors%s\n",
@@ -841,6 +912,7 @@ int gait_cmd_bridge(int argc, char **argv)
     int up = gait_v1_AXIS_Z_POS, pace = -1, up_given = 0, once = 0;
     const char *qtm_opt = NULL; /* --once, --skeleton: QTM's */
     const char *skeleton = NULL; /* --skeleton NAME|any: its segments, not markers */
+    int forces = QPL_AUTO;       /* --qtm-forces: a qpl_mode, -1 off */
     const char *path = NULL, *stream_id = NULL, *subject = "", *source = NULL, *qtm = NULL;
     const char *server_opt = NULL; /* --rate, --units, --pace ... given with --qtm */
     static bridge_kin k;
@@ -906,6 +978,18 @@ int gait_cmd_bridge(int argc, char **argv)
         } else if (!strcmp(a, "--skeleton") && has_val) {
             qtm_opt = a;
             skeleton = argv[++i];
+        } else if (!strcmp(a, "--qtm-forces") && has_val) {
+            qtm_opt = a;
+            const char *v = argv[++i];
+            forces = !strcmp(v, "auto")    ? QPL_AUTO
+                     : !strcmp(v, "plate") ? QPL_PLATE
+                     : !strcmp(v, "lab")   ? QPL_LAB
+                     : !strcmp(v, "off")   ? -1
+                                           : -2;
+            if (forces == -2) {
+                fprintf(stderr, "gait %s: --qtm-forces %s: auto, plate, lab or off\n", cmd, v);
+                return GAIT_EXIT_USAGE;
+            }
         } else if (!strcmp(a, "--max-rate") && has_val) {
             if (gc_parse_double(argv[++i], 1, 10000, &max_rate, "--max-rate", cmd))
                 return GAIT_EXIT_USAGE;
@@ -1017,7 +1101,7 @@ int gait_cmd_bridge(int argc, char **argv)
         sigaction(SIGTERM, &sa, NULL);
         signal(SIGPIPE, SIG_IGN);
         rc = bridge_qtm(&b, &k, &qc, qname, id, up_given, subject, source, once, max_rate,
-                        skeleton, &o, &fmt, &row);
+                        skeleton, forces, &o, &fmt, &row);
         goto close;
     }
 

@@ -18,6 +18,7 @@ gait_client_srcs = files(
   'cmd_bridge.c',
   'bridgein.c',    # the text stream of `gait bridge` (also in its unit test and fuzz target)
   'qtmrt.c',       # QTM's real-time protocol, `gait bridge --qtm` (also in its unit test and fuzz target)
+  'qtmforce.c',    # QTM's force plates into the lab's, `gait bridge --qtm` (also in its unit test)
   'cmd_demo.c',
   'ddsclient.c',   # shared DDS plumbing of the daemon commands, replay, demo
   'replay.c',      # the frame publisher behind `gait replay` and `gait demo`

@@ -206,6 +206,89 @@ static int take_skeletons(const xmlNode *sks, qrt_params *w, char *msg, size_t c
     return 0;
 }
 
+/* A child element's text as a finite number: 0, or -1 (absent, not a
+ * number). */
+static int number_of(const xmlNode *n, const char *name, double *out)
+{
+    char v[64];
+    if (text_of(child(n, name), v, sizeof v) <= 0)
+        return -1;
+    char *e;
+    double d = strtod(v, &e);
+    if (*e || !isfinite(d))
+        return -1;
+    *out = d;
+    return 0;
+}
+
+/* The Force element: its units, then each Plate (the first
+ * QRT_PLATES_MAX taken, all counted): id (Plate_ID, or Force_Plate_Index
+ * before protocol 1.8), Frequency, Name, the corners of Location. */
+static int take_plates(const xmlNode *force, qrt_params *w, char *msg, size_t cap)
+{
+    char v[GB_LABEL_MAX];
+    w->force_m = 1e-3; /* QTM's */
+    if (text_of(child(force, "Unit_Length"), v, sizeof v) > 0) {
+        if (!strcmp(v, "mm"))
+            w->force_m = 1e-3;
+        else if (!strcmp(v, "cm"))
+            w->force_m = 1e-2;
+        else if (!strcmp(v, "m"))
+            w->force_m = 1.0;
+        else {
+            snprintf(msg, cap, "parameters: Force/Unit_Length '%s' is none of mm, cm, m", v);
+            return -1;
+        }
+    }
+    if (text_of(child(force, "Unit_Force"), v, sizeof v) > 0 && strcmp(v, "N") != 0) {
+        snprintf(msg, cap, "parameters: Force/Unit_Force '%s' is not N", v);
+        return -1;
+    }
+    for (const xmlNode *c = force->children; c; c = c->next) {
+        if (c->type != XML_ELEMENT_NODE || xmlStrcmp(c->name, BAD_CAST "Plate") != 0)
+            continue;
+        int k = w->plates_total++;
+        if (k >= QRT_PLATES_MAX)
+            continue;
+        qrt_plate *pl = &w->plate[k];
+        if (uint_of(c, "Plate_ID", &pl->id) != 0 && uint_of(c, "Force_Plate_Index", &pl->id) != 0) {
+            snprintf(msg, cap, "parameters: force plate %d without its Plate_ID", k + 1);
+            return -1;
+        }
+        for (int j = 0; j < k; j++)
+            if (w->plate[j].id == pl->id) {
+                snprintf(msg, cap, "parameters: force plates %d and %d have Plate_ID %u", j + 1,
+                         k + 1, pl->id);
+                return -1;
+            }
+        if (number_of(c, "Frequency", &pl->rate_hz) != 0 || !(pl->rate_hz > 0 && pl->rate_hz <= 1e5)) {
+            snprintf(msg, cap, "parameters: force plate %u: no Frequency in (0, 100000] Hz", pl->id);
+            return -1;
+        }
+        int r = text_of(child(c, "Name"), pl->name, sizeof pl->name);
+        if (r <= 0)
+            snprintf(pl->name, sizeof pl->name, "#%u", pl->id);
+        const xmlNode *loc = child(c, "Location");
+        int have = loc != NULL;
+        for (int q = 0; q < 4 && have; q++) {
+            char cn[16];
+            snprintf(cn, sizeof cn, "Corner%d", q + 1);
+            const xmlNode *cr = child(loc, cn);
+            for (int a = 0; a < 3 && have; a++) {
+                const char ax[2] = { (char)('X' + a), '\0' };
+                double d = NAN;
+                have = cr && number_of(cr, ax, &d) == 0;
+                pl->corners[3 * q + a] = d * w->force_m;
+            }
+        }
+        if (!have)
+            for (int q = 0; q < 12; q++)
+                pl->corners[q] = NAN;
+        w->n_plates++;
+    }
+    return 0;
+}
+
 int qrt_parse_params(const char *xml, size_t n, int want, qrt_params *p, char *msg, size_t cap)
 {
     /* the packet's NUL terminator (and any padding after it) is not XML */
@@ -261,6 +344,10 @@ int qrt_parse_params(const char *xml, size_t n, int want, qrt_params *p, char *m
         }
         w->rate_hz = f;
     }
+    const xmlNode *force = child(root, "Force");
+    w->force_m = 1e-3;
+    if (force && take_plates(force, w, msg, cap) != 0)
+        goto out;
     const xmlNode *sks = child(root, "Skeletons");
     if (sks && take_skeletons(sks, w, msg, cap) != 0)
         goto out;
@@ -336,6 +423,7 @@ out:
 enum {
     COMP_3D = 1,
     COMP_3D_NO_LABELS = 2,
+    COMP_FORCE = 4,
     COMP_3D_RES = 9,
     COMP_3D_NO_LABELS_RES = 10,
     COMP_SKELETON = 18
@@ -497,6 +585,63 @@ int qrt_parse_skeleton(const uint8_t *body, size_t n, int which, const qrt_skele
     f->timestamp_us = (int64_t)((uint64_t)le32(body) | (uint64_t)le32(body + 4) << 32);
     f->number = le32(body + 8);
     f->n_markers = sk->n_segments;
+    return 0;
+}
+
+int qrt_parse_force(const uint8_t *body, size_t n, const qrt_params *p, qrt_force *f, char *msg,
+                    size_t cap)
+{
+    const uint8_t *c;
+    size_t cn;
+    uint32_t type, seen;
+    int r = component(body, n, 1u << COMP_FORCE, &c, &cn, &type, &seen, msg, cap);
+    if (r <= 0)
+        return r < 0 ? -1 : 1;
+    for (int k = 0; k < QRT_PLATES_MAX; k++)
+        f->plate[k].n = 0;
+    /* u32 plates; each: u32 id, u32 force count, u32 force number (of its
+     * first), then per force f32 Fx Fy Fz, Mx My Mz, the application
+     * point x y z */
+    if (cn < 4) {
+        snprintf(msg, cap, "data packet: force component of %zu bytes: no plate count", cn + 8);
+        return -1;
+    }
+    const uint8_t *end = c + cn;
+    uint32_t np = le32(c);
+    c += 4;
+    for (uint32_t q = 0; q < np; q++) {
+        if (end - c < 12) {
+            snprintf(msg, cap, "data packet: force plate %u of %u past the component's end",
+                     q + 1, np);
+            return -1;
+        }
+        uint32_t id = le32(c), cnt = le32(c + 4), num = le32(c + 8);
+        c += 12;
+        if ((size_t)(end - c) / 36 < cnt) {
+            snprintf(msg, cap, "data packet: force plate %u's %u samples do not fit the "
+                     "component's %zu bytes",
+                     id, cnt, cn + 8);
+            return -1;
+        }
+        int k = -1;
+        for (int j = 0; j < p->n_plates && k < 0; j++)
+            if (p->plate[j].id == id)
+                k = j;
+        if (k >= 0) {
+            uint32_t skip = cnt > QRT_FORCE_SAMPLES_MAX ? cnt - QRT_FORCE_SAMPLES_MAX : 0;
+            f->plate[k].n = (int)(cnt - skip);
+            f->plate[k].first = num + skip;
+            for (uint32_t i = skip; i < cnt; i++) {
+                const uint8_t *v = c + 36 * (size_t)i;
+                float *o = f->plate[k].v[i - skip];
+                for (int a = 0; a < 3; a++) {
+                    o[a] = lef32(v + 4 * a);
+                    o[3 + a] = (float)((double)lef32(v + 24 + 4 * a) * p->force_m);
+                }
+            }
+        }
+        c += 36 * (size_t)cnt;
+    }
     return 0;
 }
 
@@ -778,8 +923,8 @@ int qrt_get_params(qrt_conn *c, double timeout_s, int want, qrt_params *p, char 
                    size_t cap)
 {
     char cmd[64];
-    snprintf(cmd, sizeof cmd, "GetParameters General%s%s", want & QRT_WANT_3D ? " 3D" : "",
-             want & QRT_WANT_SKELETON ? " Skeleton" : "");
+    snprintf(cmd, sizeof cmd, "GetParameters General%s%s%s", want & QRT_WANT_3D ? " 3D" : "",
+             want & QRT_WANT_SKELETON ? " Skeleton" : "", want & QRT_WANT_FORCE ? " Force" : "");
     const uint8_t *b;
     size_t n;
     if (qrt_send(c, cmd, msg, cap) != 0 ||

@@ -61,8 +61,22 @@ typedef struct qrt_skeleton {
     char segment[QRT_SEGMENTS_MAX][GB_LABEL_MAX];
 } qrt_skeleton;
 
-/* What GetParameters asks for, and parsing requires. */
-enum { QRT_WANT_3D = 1, QRT_WANT_SKELETON = 2 };
+/* What GetParameters asks for, and parsing requires (QRT_WANT_FORCE:
+ * asked for, not required: a lab without plates has none). */
+enum { QRT_WANT_3D = 1, QRT_WANT_SKELETON = 2, QRT_WANT_FORCE = 4 };
+
+#define QRT_PLATES_MAX GB_PLATES /* force plates taken (a gait/v1 Frame's PLATES_MAX) */
+
+/* A force plate of QTM's Force settings. */
+typedef struct qrt_plate {
+    uint32_t id;             /* Plate_ID (Force_Plate_Index before 1.8): the data's Force Plate ID */
+    char name[GB_LABEL_MAX]; /* Name ("#n" when none) */
+    double rate_hz;          /* Frequency */
+    /* Location/Corner1..4 X Y Z, metres, the lab frame, numbered by the
+     * quadrants of the plate's x-y plane (gait_plate_frame); NaN when
+     * QTM sent none */
+    double corners[12];
+} qrt_plate;
 
 /* A measurement's parameters, from GetParameters General 3D [Skeleton]. */
 typedef struct qrt_params {
@@ -73,6 +87,10 @@ typedef struct qrt_params {
     char label[GB_MARKERS_MAX][GB_LABEL_MAX];
     int n_skeletons;  /* Skeletons/Skeleton elements */
     qrt_skeleton skeleton[QRT_SKELETONS_MAX];
+    int n_plates;     /* Force/Plate elements, the first QRT_PLATES_MAX */
+    int plates_total; /* Force/Plate elements (beyond QRT_PLATES_MAX: not taken) */
+    double force_m;   /* metres per Force/Unit_Length (the data's application points) */
+    qrt_plate plate[QRT_PLATES_MAX];
 } qrt_params;
 
 /* One data packet's labelled markers. */
@@ -89,7 +107,8 @@ typedef struct qrt_frame {
  * more than GB_MARKERS_MAX labels, QRT_SKELETONS_MAX skeletons or
  * QRT_SEGMENTS_MAX segments, a Labels count that the Label elements
  * contradict, a segment without its id or with another's, a frequency out
- * of (0, 100 kHz]). Skeletons in either of QTM's layouts: segments nested
+ * of (0, 100 kHz], a plate without its id or with another's, or a rate out
+ * of (0, 100 kHz], a Unit_Length none of mm, cm, m, a Unit_Force not N). Skeletons in either of QTM's layouts: segments nested
  * in their parents under Segments (protocol 1.21 on), or listed in the
  * Skeleton with their Parent_ID (1.20 and before). p untouched on
  * failure. */
@@ -113,6 +132,31 @@ int qrt_parse_data(const uint8_t *body, size_t n, int n_labels, qrt_frame *f, ch
 int qrt_parse_skeleton(const uint8_t *body, size_t n, int which, const qrt_skeleton *sk,
                        qrt_frame *f, char *msg, size_t cap);
 
+#define QRT_FORCE_SAMPLES_MAX 256 /* a plate's samples taken from one packet (the latest) */
+
+/* One data packet's force samples per plate of the parameters (by index):
+ * a plate's n samples numbered first, first + 1, ... (QTM's Force Number,
+ * counting at the plate's rate), each F x y z (N) and the force's
+ * application point x y z (metres), in the frame QTM sends them in (its
+ * plate's, or the lab's: QTM's Force data setting), the force as QTM
+ * gives it (the force on the plate, QTM's documents say). The moments are
+ * not taken. */
+typedef struct qrt_force {
+    struct {
+        int n;
+        uint32_t first;
+        float v[QRT_FORCE_SAMPLES_MAX][6];
+    } plate[QRT_PLATES_MAX];
+} qrt_force;
+
+/* A data packet's body into f: its Force component (type 4), a plate of
+ * p by its id (a plate not in p skipped), NaN values kept. 0; 1 when the
+ * packet holds no Force component; -1 with the reason (the component
+ * overruns the packet). A plate with more than QRT_FORCE_SAMPLES_MAX
+ * samples keeps its latest. f unspecified unless 0. */
+int qrt_parse_force(const uint8_t *body, size_t n, const qrt_params *p, qrt_force *f, char *msg,
+                    size_t cap);
+
 typedef struct qrt_conn {
     int fd;
     uint8_t *buf; /* the last packet received */
@@ -126,7 +170,7 @@ int qrt_parse_address(const char *s, char *host, size_t host_cap, int *port, cha
 /* Connect within timeout_s and read QTM's greeting; then set the protocol
  * version (QRT_VERSION). 0 or -1 with the reason in msg (c closed). */
 int qrt_connect(qrt_conn *c, const char *host, int port, double timeout_s, char *msg, size_t cap);
-/* GetParameters General, and 3D and / or Skeleton as want says, answered
+/* GetParameters General, and 3D, Skeleton, Force as want says, answered
  * (data and events in between are skipped): 0, or -1 with the reason
  * (QTM's error, the XML's). */
 int qrt_get_params(qrt_conn *c, double timeout_s, int want, qrt_params *p, char *msg,

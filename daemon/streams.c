@@ -682,8 +682,10 @@ static void stride_kinetics(gd_daemon *d, gd_worker *w, const gd_body_hints *h,
         gd_kinetics_nan(k);
         return;
     }
-    if (gd_kinetics_fill(w->dyn, h, st, grf, k, &err))
+    if (gd_kinetics_fill(w->dyn, h, st, grf, k, &err)) {
         atomic_fetch_add_explicit(&d->counters.kinetics_unknown, 1, memory_order_relaxed);
+        gd_log_limited(&d->rl_worker, GD_LOG_DEBUG, "a stride's kinetics unknown: %s", err.msg);
+    }
 }
 
 /* prev: the stride's earlier answer (rescoring), whose refusal was

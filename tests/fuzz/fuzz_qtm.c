@@ -4,12 +4,18 @@
  * the buffer's growth, a packet split anywhere); each XML packet through
  * qrt_parse_params (3D or skeletons asked, by the packet's length), each
  * data packet through qrt_parse_skeleton (one of the last parameters'
- * skeletons) and qrt_parse_data with the last parameters' labels.
+ * skeletons) and qrt_parse_data with the last parameters' labels, and
+ * qrt_parse_force with its plates, the samples then windowed into the
+ * frame's plates (qtmforce.c, its frame found or given by the packet's
+ * length).
  * Checked: the parameters' labels are NUL-terminated and not empty, at
  * most GB_MARKERS_MAX, the rate NaN or in (0, 100 kHz], the vertical an
  * axis or none, skeletons and segments within their caps, segment ids
  * unique; a parsed frame's markers or segments finite (within a float's
- * range in metres) or NaN, as many as the labels or segments. */
+ * range in metres) or NaN, as many as the labels or segments; plates
+ * within their cap, ids unique, rates in (0, 100 kHz], names
+ * NUL-terminated, a packet's samples per plate within theirs, a loaded
+ * plate's force and centre of pressure finite. */
 #define _POSIX_C_SOURCE 200809L
 #include <math.h>
 #include <stdlib.h>
@@ -18,6 +24,7 @@
 #include <unistd.h>
 
 #include "fuzz.h"
+#include "qtmforce.h"
 #include "qtmrt.h"
 
 const char *const fuzz_corpus_dir = "-";
@@ -39,9 +46,14 @@ unsigned char *fuzz_extra_seed(size_t *len)
     static const char xml[] = "<QTM_Parameters_Ver_1.24><General><Frequency>100</Frequency>"
                               "</General><The_3D><AxisUpwards>+Z</AxisUpwards><Labels>3</Labels>"
                               "<Label><Name>LASI</Name></Label><Label><Name>RASI</Name></Label>"
-                              "<Label><Name>SACR</Name></Label></The_3D>"
+                              "<Label><Name>SACR</Name></Label></The_3D><Force><Unit_Length>mm"
+                              "</Unit_Length><Plate><Plate_ID>1</Plate_ID><Frequency>1000"
+                              "</Frequency><Location><Corner1><X>600</X><Y>400</Y><Z>0</Z>"
+                              "</Corner1><Corner2><X>0</X><Y>400</Y><Z>0</Z></Corner2><Corner3>"
+                              "<X>0</X><Y>0</Y><Z>0</Z></Corner3><Corner4><X>600</X><Y>0</Y>"
+                              "<Z>0</Z></Corner4></Location></Plate></Force>"
                               "</QTM_Parameters_Ver_1.24>";
-    unsigned char *b = malloc(2048);
+    unsigned char *b = malloc(4096);
     if (!b) {
         *len = 0;
         return NULL;
@@ -77,6 +89,31 @@ unsigned char *fuzz_extra_seed(size_t *len)
             put32(b, &n, u);
         }
     }
+    /* a frame of the plate: 3D (no markers: refused, its forces still
+     * parsed) and a Force component of 10 samples */
+    put32(b, &n, 8 + 16 + 16 + 12 + 12 + 10 * 36);
+    put32(b, &n, QRT_DATA);
+    put32(b, &n, 3000000u);
+    put32(b, &n, 0);
+    put32(b, &n, 3);
+    put32(b, &n, 2);
+    put32(b, &n, 16);
+    put32(b, &n, 1);
+    put32(b, &n, 0);
+    put32(b, &n, 0);
+    put32(b, &n, 12 + 12 + 10 * 36);
+    put32(b, &n, 4);
+    put32(b, &n, 1);
+    put32(b, &n, 1);
+    put32(b, &n, 10);
+    put32(b, &n, 30);
+    for (int i = 0; i < 10; i++)
+        for (int a = 0; a < 9; a++) {
+            float f = a == 2 ? -700.0f : a == 6 ? 300.0f : a == 7 ? 200.0f : 5.0f;
+            uint32_t u;
+            memcpy(&u, &f, sizeof u);
+            put32(b, &n, u);
+        }
     /* a skeleton (even length: parsed as skeletons asked) and a frame of it */
     static const char sx[] = "<QTM_Parameters_Ver_1.25><Skeletons><Skeleton Name=\"S\"><Segments>"
                              "<Segment Name=\"Hips\" ID=\"4\"><Segment Name=\"LeftUpLeg\" "
@@ -147,7 +184,9 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     }
     static qrt_params p;
     static qrt_frame f;
-    int n_labels = 3, n_skel = 0;
+    static qrt_force fo;
+    static qpl_state qs;
+    int n_labels = 3, n_skel = 0, n_plates = 0;
     char msg[512];
     for (;;) {
         int type;
@@ -156,7 +195,26 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         int r = qrt_recv(&c, 0.0, &type, &b, &n, msg, sizeof msg);
         if (r <= 0)
             break;
-        int want = n & 1 ? QRT_WANT_3D : QRT_WANT_SKELETON;
+        if (type == QRT_DATA && n_plates > 0) {
+            int fr = qrt_parse_force(b, n, &p, &fo, msg, sizeof msg);
+            if (fr == 0)
+                for (int k = 0; k < n_plates; k++)
+                    if (fo.plate[k].n < 0 || fo.plate[k].n > QRT_FORCE_SAMPLES_MAX)
+                        abort();
+            double out[QRT_PLATES_MAX][6];
+            unsigned mask;
+            char note[512];
+            uint32_t num = n >= 12 ? (uint32_t)b[8] | (uint32_t)b[9] << 8 |
+                                         (uint32_t)b[10] << 16 | (uint32_t)b[11] << 24
+                                   : 0;
+            qpl_frame(&qs, num, fr == 0 ? &fo : NULL, out, &mask, &p, note, sizeof note);
+            for (int k = 0; k < n_plates; k++)
+                if (mask & (1u << k))
+                    for (int a = 0; a < 6; a++)
+                        if (!isfinite(out[k][a]))
+                            abort();
+        }
+        int want = (n & 1 ? QRT_WANT_3D : QRT_WANT_SKELETON) | QRT_WANT_FORCE;
         if (type == QRT_XML && qrt_parse_params((const char *)b, n, want, &p, msg, sizeof msg) == 0) {
             if (p.n_labels < 0 || p.n_labels > GB_MARKERS_MAX || p.up_axis < -1 ||
                 p.up_axis > 2 || (p.up_sign != 1 && p.up_sign != -1) ||
@@ -177,8 +235,25 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
                         if (sk->id[i] == sk->id[j])
                             abort();
             }
+            if (p.n_plates < 0 || p.n_plates > QRT_PLATES_MAX || p.plates_total < p.n_plates ||
+                (p.n_plates && p.force_m != 1e-3 && p.force_m != 1e-2 && p.force_m != 1.0))
+                abort();
+            for (int k = 0; k < p.n_plates; k++) {
+                if (!(p.plate[k].rate_hz > 0 && p.plate[k].rate_hz <= 1e5) ||
+                    !memchr(p.plate[k].name, '\0', GB_LABEL_MAX))
+                    abort();
+                for (int j = 0; j < k; j++)
+                    if (p.plate[k].id == p.plate[j].id)
+                        abort();
+            }
             n_labels = p.n_labels;
             n_skel = p.n_skeletons;
+            /* the plates' frame found, or given, by the packet's length */
+            static const double up[3] = { 0, 0, 1 };
+            n_plates = qpl_setup(&qs, &p, (qpl_mode)(n % 3), up, 100.0, 0.01, msg, sizeof msg) == 0
+                           ? p.n_plates
+                           : 0;
+            continue;
         } else if (type == QRT_DATA && n_skel > 0 &&
                    qrt_parse_skeleton(b, n, (int)(n % (size_t)n_skel), &p.skeleton[n % (size_t)n_skel],
                                       &f, msg, sizeof msg) == 0) {

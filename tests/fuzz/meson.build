@@ -19,7 +19,8 @@ fuzz_daemon_targets = [
   ['strides', [], [gaitd_dep]],
   ['config', [], [gaitd_dep]],
   ['bridge', [meson.project_source_root() / 'clients' / 'bridgein.c'], [gaitproto_dep]],
-  ['qtm', [meson.project_source_root() / 'clients' / 'qtmrt.c'], [gaitproto_dep, xml_dep]],
+  ['qtm', [meson.project_source_root() / 'clients' / 'qtmrt.c',
+           meson.project_source_root() / 'clients' / 'qtmforce.c'], [gaitproto_dep, xml_dep]],
 ]
 if get_option('fuzzing')
   if cc.get_id() != 'clang'

@@ -18,6 +18,12 @@
  *    batch's joint centres, as a skeleton solver or a markerless system
  *    streams them, no heel): the replay's strides and decisions, scores
  *    within 1e-3;
+ *  - QTM's force plates (GAIT_DATA c3d/gait-raw.c3d, two plates at
+ *    800 Hz under a 50 Hz walk): sent in the plate's frame as the force
+ *    on the plate (QTM's default), and in the lab's frame: the bridge
+ *    finds which and turns the force, gaitd gives the plates to the feet,
+ *    and each stride's kinetics (measured share, J2 per joint and side)
+ *    are those of `gait replay --plates` of the file, within 1e-4;
  *  - refused with a message: no server at the address (at once, before
  *    DDS), --qtm with a file, --once without --qtm.
  * Skipped without GAIT_DATA. */
@@ -36,21 +42,71 @@
 
 #define MAX_STRIDES IT_MAX_STRIDES
 
-enum { REF, REF2, QTM1, QTM2, SIZE, COUNT1, COUNT2, CLOSE, HALF, SKEL, N_RUNS };
+enum { REF, REF2, QTM1, QTM2, SIZE, COUNT1, COUNT2, CLOSE, HALF, SKEL, REFRAW, FPLATE, FLAB,
+       N_RUNS };
 /* longest first: a stream counts under the first prefix it matches */
 static const char *const run_id[N_RUNS] = { "ref-0",     "ref2-0",     "qtm-0",    "qtm-0-2",
                                             "qtmsize-0", "qtmcount-0", "qtmcount-0-2",
-                                            "qtmclose-0", "qtmhalf-0", "qtmskel-0" };
+                                            "qtmclose-0", "qtmhalf-0", "qtmskel-0",
+                                            "refraw-0", "qtmforce-0", "qtmforcelab-0" };
+
+static it_seen R[N_RUNS];
+/* the results' kinetics, per run and stride */
+static gait_v1_StrideKinetics K[N_RUNS][MAX_STRIDES];
+static int has_k[N_RUNS][MAX_STRIDES];
 
 static void on_result(const gait_v1_IdentifyResult *r, void *arg)
 {
     it_seen *runs = arg;
     for (int k = 0; k < N_RUNS; k++)
-        if (!strcmp(r->stream_id, run_id[k]))
+        if (!strcmp(r->stream_id, run_id[k])) {
             it_seen_add(&runs[k], r);
+            /* the same in every revision: the first's */
+            if (r->stride_index < MAX_STRIDES && !has_k[k][r->stride_index]) {
+                K[k][r->stride_index] = r->kinetics;
+                has_k[k][r->stride_index] = 1;
+            }
+        }
 }
 
-static it_seen R[N_RUNS];
+/* run's strides' kinetics against ref's: the same strides, measured share
+ * and J2 within tol (relative, the share absolute); the strides measured */
+static int same_kinetics(int run, int ref, double tol)
+{
+    int measured = 0;
+    double dmax = 0;
+    for (int k = 0; k < MAX_STRIDES; k++) {
+        if (has_k[ref][k] != has_k[run][k])
+            it_fail("%s: stride %d's kinetics in one stream only", run_id[run], k);
+        if (!has_k[ref][k])
+            continue;
+        const gait_v1_StrideKinetics *a = &K[ref][k], *b = &K[run][k];
+        if (!(fabs(a->measured - b->measured) <= tol))
+            it_fail("%s stride %d: measured share %.4f, %s's %.4f", run_id[run], k, b->measured,
+                    run_id[ref], a->measured);
+        measured += a->measured > 0.0f;
+        it_log("%s stride %d: measured %.4f (%s %.4f), hip J2 %.4f %.4f (%.4f %.4f)", run_id[run],
+               k, b->measured, run_id[ref], a->measured, b->j2_hip[0], b->j2_hip[1], a->j2_hip[0],
+               a->j2_hip[1]);
+        for (int sd = 0; sd < 2; sd++) {
+            const float ja[3] = { a->j2_hip[sd], a->j2_knee[sd], a->j2_ankle[sd] };
+            const float jb[3] = { b->j2_hip[sd], b->j2_knee[sd], b->j2_ankle[sd] };
+            for (int j = 0; j < 3; j++) {
+                if (!isfinite(ja[j]) && !isfinite(jb[j]))
+                    continue;
+                double d = fabs(ja[j] - jb[j]) / (fabs(ja[j]) > 1e-3 ? fabs(ja[j]) : 1e-3);
+                if (!(d <= tol))
+                    it_fail("%s stride %d: J2 of joint %d side %d %.5f, %s's %.5f", run_id[run],
+                            k, j, sd, jb[j], run_id[ref], ja[j]);
+                dmax = d > dmax ? d : dmax;
+            }
+        }
+    }
+    it_log("%s = %s: kinetics of %d strides (%d with measured forces), J2 within %.1e", run_id[run],
+           run_id[ref], R[run].n, measured, dmax);
+    return measured;
+}
+
 static int want_qtm1, want_qtm2;
 static int both_in(void *arg)
 {
@@ -64,7 +120,7 @@ static int both_in(void *arg)
 static void serve(dds_entity_t rd, const gait_trial *const *trials, size_t n, qf_fault fault,
                   size_t fault_frame, const it_env *e, const char *id, int once, const char *log,
                   int (*done)(void *), qf_stats *st, const char *opt, const char *val,
-                  const char *skeleton)
+                  const char *skeleton, int force_lab)
 {
     qf_options qo;
     memset(&qo, 0, sizeof qo);
@@ -75,6 +131,7 @@ static void serve(dds_entity_t rd, const gait_trial *const *trials, size_t n, qf
     qo.fault = fault;
     qo.fault_frame = fault_frame;
     qo.skeleton = skeleton;
+    qo.force_lab = force_lab > 0;
     qf_server *q = NULL;
     int port;
     if (qf_start(&q, &qo, &port) != 0)
@@ -82,11 +139,25 @@ static void serve(dds_entity_t rd, const gait_trial *const *trials, size_t n, qf
     char addr[64], dom[16];
     snprintf(addr, sizeof addr, "127.0.0.1:%d", port);
     snprintf(dom, sizeof dom, "%d", e->domain);
-    pid_t p = it_spawn((const char *const[]){ e->gait, "bridge", "--domain", dom, "--qtm", addr,
-                                              "--stream-id", id, "--json",
-                                              once ? "--once" : opt, once ? opt : val,
-                                              once ? val : NULL, NULL },
-                       log);
+    /* opt: an option and its value, or with force_lab the walker's
+     * height and mass (the kinetics need them) */
+    const char *av[24] = { e->gait, "bridge", "--domain", dom, "--qtm", addr, "--stream-id", id,
+                           "--json" };
+    int na = 9;
+    if (once)
+        av[na++] = "--once";
+    if (opt) {
+        av[na++] = opt;
+        av[na++] = val;
+    }
+    if (force_lab >= 0 && !opt) {
+        av[na++] = "--height";
+        av[na++] = "1.75";
+        av[na++] = "--body-mass";
+        av[na++] = "70";
+    }
+    av[na] = NULL;
+    pid_t p = it_spawn(av, log);
     if (!once) {
         /* a live bridge runs until interrupted: until the results are in */
         double t_end = it_now() + 60;
@@ -201,7 +272,7 @@ int main(int argc, char **argv)
     const gait_trial *const both[2] = { t[0], t[1] };
     qf_stats qs;
     serve(rd, both, 2, QF_FAULT_NONE, 0, &e, "qtm-0", 0, logp[QTM1], both_in, &qs, NULL, NULL,
-          NULL);
+          NULL, -1);
     it_log("fake QTM: %zu measurements, %zu + %zu frames, %zu parameter requests", qs.measurements,
            qs.frames_sent[0], qs.frames_sent[1], qs.param_requests);
     /* the file's markers are float32 millimetres, QTM sends the same
@@ -229,7 +300,7 @@ int main(int argc, char **argv)
     /* a packet whose component overruns it: refused, counted */
     const gait_trial *const one[1] = { t[0] };
     serve(rd, one, 1, QF_FAULT_COMPONENT_SIZE, 60, &e, "qtmsize-0", 1, logp[SIZE], NULL, &qs,
-          NULL, NULL, NULL);
+          NULL, NULL, NULL, -1);
     it_read_text(logp[SIZE], text, sizeof text);
     snprintf(want, sizeof want, "\"frames_sent\":%zu,\"packets_refused\":1,",
              gait_trial_n_frames(t[0]) - 1);
@@ -249,7 +320,7 @@ int main(int argc, char **argv)
     /* one marker fewer than the labels: a new stream after new parameters
      * (the fake plays its measurement again from its first frame) */
     serve(rd, one, 1, QF_FAULT_MARKER_COUNT, 60, &e, "qtmcount-0", 1, logp[COUNT1], NULL, &qs,
-          NULL, NULL, NULL);
+          NULL, NULL, NULL, -1);
     it_read_text(logp[COUNT1], text, sizeof text);
     it_log("the bridge given a marker fewer said:\n%s", text);
     if (!strstr(text, "labels have changed") || !strstr(text, "\"streams\":2,") ||
@@ -262,7 +333,7 @@ int main(int argc, char **argv)
 
     /* QTM gone in a measurement: the frames so far, a stream ended */
     serve(rd, one, 1, QF_FAULT_CLOSE, 100, &e, "qtmclose-0", 1, logp[CLOSE], NULL, &qs,
-          NULL, NULL, NULL);
+          NULL, NULL, NULL, -1);
     it_read_text(logp[CLOSE], text, sizeof text);
     if (!strstr(text, "the server closed the connection") ||
         !strstr(text, "\"frames_sent\":100,") || !strstr(text, "\"interrupted\":false"))
@@ -272,7 +343,7 @@ int main(int argc, char **argv)
     /* 120 Hz above --max-rate 100: QTM's every 2nd frame, a 60 Hz stream */
     const gait_trial *const nz[1] = { t[1] };
     serve(rd, nz, 1, QF_FAULT_NONE, 0, &e, "qtmhalf-0", 1, logp[HALF], NULL, &qs, "--max-rate",
-          "100", NULL);
+          "100", NULL, -1);
     it_read_text(logp[HALF], text, sizeof text);
     snprintf(want, sizeof want, "\"frames_sent\":%zu,", (gait_trial_n_frames(t[1]) + 1) / 2);
     if (!strstr(text, "QTM captures at 120 Hz, above --max-rate 100: every 2nd frame, 60 Hz") ||
@@ -290,7 +361,7 @@ int main(int argc, char **argv)
     /* QTM's skeleton of the walk (its segments at the joint centres the
      * batch computes): the joints streamed as they are, no heel */
     serve(rd, one, 1, QF_FAULT_NONE, 0, &e, "qtmskel-0", 1, logp[SKEL], NULL, &qs, "--skeleton",
-          "any", "pig");
+          "any", "pig", -1);
     it_read_text(logp[SKEL], text, sizeof text);
     it_log("the skeleton's bridge said:\n%s", text);
     snprintf(want, sizeof want, "\"frames_sent\":%zu,", gait_trial_n_frames(t[0]));
@@ -298,6 +369,53 @@ int main(int argc, char **argv)
         !strstr(text, want) || !strstr(text, "\"skeleton\":\"pig\""))
         it_fail("the skeleton's bridge: want its stream and %s in:\n%s", want, text);
     same(SKEL, REF, 1e-3);
+
+    /* QTM's force plates: gait-raw.c3d's two plates, in the plate's frame
+     * as the force on the plate (QTM's default), then in the lab's; the
+     * kinetics those of replay --plates of the file */
+    char raw[IT_PATH_MAX];
+    snprintf(raw, sizeof raw, "%s/c3d/gait-raw.c3d", data);
+    gait_trial *tr = NULL;
+    if (gait_trial_read(raw, &tr, &ge) != 0)
+        it_fail("read %s: %s", raw, ge.msg);
+    if (gait_trial_n_plates(tr) != 2)
+        it_fail("%s: %zu force plates, 2 expected", raw, gait_trial_n_plates(tr));
+    /* the strides' kinetics need the walker's height (no head) and mass */
+    pid_t rp = it_spawn((const char *const[]){ e.gait, "replay", "--domain", dom, "--rate", "2",
+                                               "--plates", "--height", "1.75", "--body-mass",
+                                               "70", "--stream-id", run_id[REFRAW], raw, NULL },
+                        logp[REFRAW]);
+    it_take_results(rd, rp, 90, 3.0, 10.0, on_result, NULL, R);
+    const gait_trial *const rw[1] = { tr };
+    static const char *const frame_said[2] = {
+        "values in the plate's frame, the force on the plate (turned into the reaction on the "
+        "walker)",
+        "values in the lab's frame, the force on the plate (turned into the reaction on the "
+        "walker)"
+    };
+    for (int lab = 0; lab < 2; lab++) {
+        int run = lab ? FLAB : FPLATE;
+        serve(rd, rw, 1, QF_FAULT_NONE, 0, &e, run_id[run], 1, logp[run], NULL, &qs, NULL,
+              NULL, NULL, lab);
+        it_read_text(logp[run], text, sizeof text);
+        it_log("the force plates' bridge (%s frame) said:\n%s", lab ? "lab" : "plate", text);
+        /* a plate's frames loaded below 100 N before its first load
+         * above (its frame not known yet, the frames before heel strike)
+         * dropped: at most one each here */
+        const char *q = strstr(text, "\"plate_frames_undecided\":");
+        int undecided = q ? atoi(q + strlen("\"plate_frames_undecided\":")) : -1;
+        if (!strstr(text, "2 force plates (their values: their frame found from their first "
+                          "load)") ||
+            !strstr(text, frame_said[lab]) || !strstr(text, "\"plates\":2,") ||
+            undecided < 0 || undecided > 2 ||
+            !strstr(text, "\"plate_intervals_cut\":0,\"forces_refused\":0,"))
+            it_fail("the force plates' bridge: want 2 plates, '%s', at most 2 frames "
+                    "undecided, none cut or refused in:\n%s",
+                    frame_said[lab], text);
+        if (same_kinetics(run, REFRAW, 1e-4) < 1)
+            it_fail("%s: no stride's forces measured", run_id[run]);
+    }
+    gait_trial_free(tr);
 
     for (int k = 0; k < 2; k++)
         gait_trial_free(t[k]);

@@ -520,21 +520,31 @@ int main(int argc, char **argv)
         int wrc = it_wait(wp, 30);
         FILE *f = fopen(wlog, "r");
         char line[16384];
-        int pelvis = 0, knee = 0, n = 0;
+        int pelvis = 0, knee = 0, n = 0, pig_kin = 0;
         while (f && fgets(line, sizeof line, f)) {
             if (!strstr(line, "\"stream\":\"pig-0\""))
                 continue;
             n++;
             pelvis += strstr(line, "\"channel\":\"pelvis\"") != NULL;
             knee += strstr(line, "\"channel\":\"knee\"") != NULL;
-            /* a lower-body set has no trunk: no kinetics, said as null */
-            if (!strstr(line, "\"kinetics\":{\"j2_hip\":[null,null]"))
-                it_fail("pig-0: kinetics without a trunk: %.300s", line);
+            /* a lower-body set has no trunk to estimate the ground's
+             * reaction by: a leg's kinetics only where its plates
+             * measured it (the replay sends gait-pig's two plates per
+             * foot), null elsewhere */
+            const char *kq = strstr(line, "\"kinetics\":{");
+            double meas = -1;
+            const char *mq = kq ? strstr(kq, "\"measured\":") : NULL;
+            if (mq)
+                meas = atof(mq + strlen("\"measured\":"));
+            if (!kq || !mq ||
+                (!strstr(kq, "\"kinetics\":{\"j2_hip\":[null,null]") && !(meas > 0.5)))
+                it_fail("pig-0: kinetics without a trunk, the forces not measured: %.300s", line);
+            pig_kin += kq && !strstr(kq, "\"kinetics\":{\"j2_hip\":[null,null]");
         }
         if (f)
             fclose(f);
         it_log("gait-pig.c3d live: replay exit %d, watch exit %d, %d results, pelvic tilt scored "
-               "in %d", rrc, wrc, n, pelvis);
+               "in %d, a leg's kinetics (measured) in %d", rrc, wrc, n, pelvis, pig_kin);
         if (rrc != 0 || wrc != 0 || n < 1 || pelvis < 1 || knee < 1)
             it_fail("gait-pig.c3d live: replay %d, watch %d, %d results, %d with the pelvic tilt",
                     rrc, wrc, n, pelvis);

@@ -44,7 +44,7 @@ enum {
 };
 
 enum { QF_EVENT_RT_FILE_STARTED = 8, QF_EVENT_RT_FILE_STOPPED = 9 };
-enum { QF_COMP_3D = 1, QF_COMP_3D_RES = 9, QF_COMP_SKELETON = 18 };
+enum { QF_COMP_3D = 1, QF_COMP_FORCE = 4, QF_COMP_3D_RES = 9, QF_COMP_SKELETON = 18 };
 
 /* The skeleton's segments: name, the joint at its origin (-1: none),
  * parent (index), id. */
@@ -84,6 +84,7 @@ typedef struct qf_conn {
     int comp_type;
     size_t next_frame;
     size_t divisor; /* StreamFrames FrequencyDivisor:n: every n-th frame */
+    int force;      /* StreamFrames ... Force */
     double stream_t0;
     int gap_pending; /* the current measurement ended; the next follows at gap_end */
     double gap_end;
@@ -98,6 +99,7 @@ struct qf_server {
     qf_fault fault;
     size_t fault_frame;
     char skeleton[64];        /* "" when none */
+    int force_lab;
     gait_kin_joints **joints; /* per trial, with a skeleton */
 
     int listen_fd;
@@ -352,7 +354,49 @@ static void qf_xml_segment(qf_buf *x, size_t i, int level)
     qf_xml_line(x, level, "</Segment>");
 }
 
-static void qf_send_parameters(qf_server *s, qf_conn *c, int general, int three_d, int skeleton)
+/* Plate p's frame from its corners (C3D's numbering by the plate's
+ * quadrants: x along c1 - c2, y along c1 - c4, z = x cross y) as a
+ * matrix whose rows are the axes, the inverse of the plate-to-lab map,
+ * and the surface centre: 0, or -1 without corners. */
+static int qf_plate_axes(const gait_trial *t, size_t p, double A[9], double c[3])
+{
+    const double *cn = gait_trial_plate_corners_const(t, p);
+    double x[3], y[3], R[9];
+    for (int i = 0; i < 3; i++) {
+        x[i] = cn[i] - cn[3 + i];
+        y[i] = cn[i] - cn[9 + i];
+        c[i] = 0.25 * (cn[i] + cn[3 + i] + cn[6 + i] + cn[9 + i]);
+    }
+    double nx = sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2]);
+    double ny = sqrt(y[0] * y[0] + y[1] * y[1] + y[2] * y[2]);
+    if (!(nx > 0) || !(ny > 0) || !isfinite(nx + ny + c[0] + c[1] + c[2]))
+        return -1;
+    double z[3] = { x[1] * y[2] - x[2] * y[1], x[2] * y[0] - x[0] * y[2], x[0] * y[1] - x[1] * y[0] };
+    double nz = sqrt(z[0] * z[0] + z[1] * z[1] + z[2] * z[2]);
+    /* R's columns the axes; A = R^-1 (measured corners: not orthogonal) */
+    for (int i = 0; i < 3; i++) {
+        R[3 * i] = x[i] / nx;
+        R[3 * i + 1] = y[i] / ny;
+        R[3 * i + 2] = z[i] / nz;
+    }
+    double d = R[0] * (R[4] * R[8] - R[5] * R[7]) - R[1] * (R[3] * R[8] - R[5] * R[6]) +
+               R[2] * (R[3] * R[7] - R[4] * R[6]);
+    if (!(fabs(d) > 1e-9))
+        return -1;
+    A[0] = (R[4] * R[8] - R[5] * R[7]) / d;
+    A[1] = (R[2] * R[7] - R[1] * R[8]) / d;
+    A[2] = (R[1] * R[5] - R[2] * R[4]) / d;
+    A[3] = (R[5] * R[6] - R[3] * R[8]) / d;
+    A[4] = (R[0] * R[8] - R[2] * R[6]) / d;
+    A[5] = (R[2] * R[3] - R[0] * R[5]) / d;
+    A[6] = (R[3] * R[7] - R[4] * R[6]) / d;
+    A[7] = (R[1] * R[6] - R[0] * R[7]) / d;
+    A[8] = (R[0] * R[4] - R[1] * R[3]) / d;
+    return 0;
+}
+
+static void qf_send_parameters(qf_server *s, qf_conn *c, int general, int three_d, int skeleton,
+                               int force)
 {
     /* between measurements the client asks for what it is about to get */
     size_t m = s->cur_ended && s->cur + 1 < s->n_trials ? s->cur + 1 : s->cur;
@@ -422,6 +466,42 @@ static void qf_send_parameters(qf_server *s, qf_conn *c, int general, int three_
         }
         qf_xml_line(&x, 1, "</Skeletons>");
     }
+    if (force) {
+        qf_xml_line(&x, 1, "<Force>");
+        qf_xml_line(&x, 2, "<Unit_Length>mm</Unit_Length>");
+        qf_xml_line(&x, 2, "<Unit_Force>N</Unit_Force>");
+        for (size_t p = 0; p < gait_trial_n_plates(t); p++) {
+            const double *cn = gait_trial_plate_corners_const(t, p);
+            double A[9], ctr[3];
+            int have = qf_plate_axes(t, p, A, ctr) == 0;
+            qf_xml_line(&x, 2, "<Plate>");
+            qf_xml_line(&x, 3, "<Plate_ID>%zu</Plate_ID>", p + 1);
+            qf_xml_line(&x, 3, "<Analog_Device_ID>1</Analog_Device_ID>");
+            qf_xml_line(&x, 3, "<Frequency>%.9g</Frequency>", gait_trial_plate_rate(t));
+            qf_xml_line(&x, 3, "<Type>AMTI</Type>");
+            qf_xml_line(&x, 3, "<Name>Force-plate %zu</Name>", p + 1);
+            if (have) {
+                double L = 0, W = 0;
+                for (int i = 0; i < 3; i++) {
+                    L += (cn[i] - cn[3 + i]) * (cn[i] - cn[3 + i]);
+                    W += (cn[i] - cn[9 + i]) * (cn[i] - cn[9 + i]);
+                }
+                qf_xml_line(&x, 3, "<Length>%.3f</Length>", 1e3 * sqrt(L));
+                qf_xml_line(&x, 3, "<Width>%.3f</Width>", 1e3 * sqrt(W));
+                qf_xml_line(&x, 3, "<Location>");
+                for (int q = 0; q < 4; q++) {
+                    qf_xml_line(&x, 4, "<Corner%d>", q + 1);
+                    for (int a = 0; a < 3; a++)
+                        qf_xml_line(&x, 5, "<%c>%.4f</%c>", 'X' + a, 1e3 * cn[3 * q + a], 'X' + a);
+                    qf_xml_line(&x, 4, "</Corner%d>", q + 1);
+                }
+                qf_xml_line(&x, 3, "</Location>");
+                qf_xml_line(&x, 3, "<Origin><X>0.00</X><Y>0.00</Y><Z>-40.00</Z></Origin>");
+            }
+            qf_xml_line(&x, 2, "</Plate>");
+        }
+        qf_xml_line(&x, 1, "</Force>");
+    }
     qf_xml_line(&x, 0, "</QTM_Parameters_Ver_1.24>");
     if (x.failed)
         c->out.failed = 1;
@@ -445,21 +525,64 @@ static void qf_put_marker(qf_buf *b, const double *xyz, int missing, int residua
 /* A Data packet of frame f begun: i64 timestamp (us; an hour per
  * measurement apart, so that they never repeat), u32 frame number, one
  * component; its offset, for qf_packet_end. */
-static size_t qf_frame_begin(qf_server *s, qf_buf *b, const gait_trial *t, size_t f)
+static size_t qf_frame_begin(qf_server *s, qf_buf *b, const gait_trial *t, size_t f,
+                             uint32_t components)
 {
     size_t at = qf_packet_begin(b, QF_PKT_DATA);
     int64_t ts = llround((double)f / gait_trial_rate(t) * 1e6) + 3600000000LL * (int64_t)s->cur;
     qf_put_u64(b, (uint64_t)ts);
     qf_put_u32(b, (uint32_t)(f + 1));
-    qf_put_u32(b, 1);
+    qf_put_u32(b, components);
     return at;
+}
+
+/* The Force component of frame f: per plate u32 id, u32 count, u32 the
+ * first's number, then per sample f32 F x y z (the force on the plate),
+ * M x y z (0), the application point x y z (mm); in the plate's frame
+ * (from its surface centre), or with force_lab the lab's. */
+static void qf_put_force(qf_server *s, qf_buf *b, const gait_trial *t, size_t f)
+{
+    size_t np = gait_trial_n_plates(t), ns = gait_trial_plate_samples(t);
+    double spf = gait_trial_plate_rate(t) / gait_trial_rate(t);
+    size_t k0 = (size_t)ceil((double)f * spf - 1e-9), k1 = (size_t)ceil((double)(f + 1) * spf - 1e-9);
+    k0 = k0 > ns ? ns : k0;
+    k1 = k1 > ns ? ns : k1;
+    size_t at = b->len;
+    qf_put_u32(b, 0);
+    qf_put_u32(b, QF_COMP_FORCE);
+    qf_put_u32(b, (uint32_t)np);
+    for (size_t p = 0; p < np; p++) {
+        double A[9] = { 1, 0, 0, 0, 1, 0, 0, 0, 1 }, c[3] = { 0, 0, 0 };
+        int local = !s->force_lab && qf_plate_axes(t, p, A, c) == 0;
+        const gait_force_sample *fs = gait_trial_plate_const(t, p);
+        qf_put_u32(b, (uint32_t)(p + 1));
+        qf_put_u32(b, (uint32_t)(k1 - k0));
+        qf_put_u32(b, (uint32_t)k0);
+        for (size_t k = k0; k < k1; k++) {
+            double F[3], P[3];
+            for (int i = 0; i < 3; i++) {
+                F[i] = -fs[k].force[i];
+                P[i] = fs[k].cop[i] - (local ? c[i] : 0.0);
+            }
+            for (int i = 0; i < 3; i++)
+                qf_put_f32(b, (float)(local ? A[3 * i] * F[0] + A[3 * i + 1] * F[1] + A[3 * i + 2] * F[2]
+                                            : F[i]));
+            for (int i = 0; i < 3; i++)
+                qf_put_f32(b, 0.0f);
+            for (int i = 0; i < 3; i++)
+                qf_put_f32(b, (float)(1e3 * (local ? A[3 * i] * P[0] + A[3 * i + 1] * P[1] + A[3 * i + 2] * P[2]
+                                                   : P[i])));
+        }
+    }
+    qf_patch_u32(b, at, (uint32_t)(b->len - at));
 }
 
 static void qf_send_frame(qf_server *s, qf_conn *c, size_t f, qf_fault fault)
 {
     const gait_trial *t = s->trials[s->cur];
     qf_buf *b = &c->out;
-    size_t at = qf_frame_begin(s, b, t, f);
+    int force = c->force && gait_trial_n_plates(t) > 0;
+    size_t at = qf_frame_begin(s, b, t, f, force ? 2u : 1u);
     if (c->comp_type == QF_COMP_SKELETON) {
         /* one skeleton; per segment u32 id, f32 x y z (mm), f32 qx qy qz qw */
         gait_kin_frame kf;
@@ -498,6 +621,8 @@ static void qf_send_frame(qf_server *s, qf_conn *c, size_t f, qf_fault fault)
         for (size_t i = 0; i < nm; i++)
             qf_put_marker(b, gait_trial_point(t, f, i), fault == QF_FAULT_NAN_FRAME, residual);
     }
+    if (force)
+        qf_put_force(s, b, t, f);
     qf_packet_end(b, at);
     if (s->cur < QF_N_COUNTED)
         s->stats.frames_sent[s->cur]++;
@@ -590,7 +715,7 @@ static void qf_stream_frames(qf_server *s, qf_conn *c, char **w, int n)
         c->streaming = 0;
         return;
     }
-    int rate_words = 0, want_3d = 0, want_res = 0, want_skel = 0;
+    int rate_words = 0, want_3d = 0, want_res = 0, want_skel = 0, want_force = 0;
     size_t divisor = 1;
     for (int i = 1; i < n; i++) {
         if (strcasecmp(w[i], "AllFrames") == 0 || qf_is_frequency(w[i]))
@@ -601,6 +726,8 @@ static void qf_stream_frames(qf_server *s, qf_conn *c, char **w, int n)
             want_3d = 1;
         else if (strcasecmp(w[i], "3DRes") == 0)
             want_res = 1;
+        else if (strcasecmp(w[i], "Force") == 0)
+            want_force = 1;
         else if ((strcasecmp(w[i], "Skeleton") == 0 || strcasecmp(w[i], "Skeleton:global") == 0) &&
                  s->skeleton[0])
             want_skel = 1;
@@ -625,6 +752,7 @@ static void qf_stream_frames(qf_server *s, qf_conn *c, char **w, int n)
                    : want_res || s->residual ? QF_COMP_3D_RES
                                              : QF_COMP_3D;
     c->streaming = 1;
+    c->force = want_force;
     c->next_frame = 0;
     c->divisor = divisor;
     c->stream_t0 = qf_now();
@@ -654,7 +782,7 @@ static void qf_command(qf_server *s, qf_conn *c, char *text)
         return;
     }
     if (n >= 2 && strcasecmp(w[0], "GetParameters") == 0) {
-        int general = 0, three_d = 0, skeleton = 0, ok = 1;
+        int general = 0, three_d = 0, skeleton = 0, force = 0, ok = 1;
         for (int i = 1; i < n; i++) {
             if (strcasecmp(w[i], "General") == 0)
                 general = 1;
@@ -662,14 +790,16 @@ static void qf_command(qf_server *s, qf_conn *c, char *text)
                 three_d = 1;
             else if (strcasecmp(w[i], "Skeleton") == 0 || strcasecmp(w[i], "Skeleton:global") == 0)
                 skeleton = 1;
+            else if (strcasecmp(w[i], "Force") == 0)
+                force = 1;
             else if (strcasecmp(w[i], "All") == 0)
-                general = three_d = skeleton = 1;
+                general = three_d = skeleton = force = 1;
             else
                 ok = 0;
         }
         if (ok) {
             s->stats.param_requests++;
-            qf_send_parameters(s, c, general, three_d, skeleton);
+            qf_send_parameters(s, c, general, three_d, skeleton, force);
             return;
         }
     }
@@ -917,6 +1047,7 @@ int qf_start(qf_server **out, const qf_options *o, int *port)
     s->residual = o->residual;
     s->fault = o->fault;
     s->fault_frame = o->fault_frame;
+    s->force_lab = o->force_lab;
     if (o->skeleton) {
         /* the joint centres the segments sit at, as the batch computes them */
         snprintf(s->skeleton, sizeof s->skeleton, "%s", o->skeleton);

@@ -8,8 +8,9 @@
  * protocol on one side is not silently shared by the other.
  *
  * Served: the "QTM RT Interface connected" greeting, Version, GetParameters
- * (General, 3D, All), StreamFrames AllFrames|Frequency:n|FrequencyDivisor:n
- * 3D|3DRes (the divisor: every n-th frame) and
+ * (General, 3D, Skeleton, Force, All), StreamFrames
+ * AllFrames|Frequency:n|FrequencyDivisor:n 3D|3DRes|Skeleton [Force] (the
+ * divisor: every n-th frame) and
  * StreamFrames Stop; everything else gets an Error "Parse error". After a
  * measurement's last frame: NoMoreData, Event 9 (RT from file stopped),
  * gap_s later Event 8 (RT from file started) when another trial remains,
@@ -56,6 +57,20 @@ typedef struct qf_options {
      * pelvis and the neck), Neck, LeftArm, RightArm, nested as QTM 1.21
      * on writes them, ids not in their order */
     const char *skeleton;
+    /* A trial's force plates (gait_trial_plates with their corners) are
+     * served as QTM's: GetParameters Force (millimetres and newtons; each
+     * plate's Plate_ID (1, 2, ...), Frequency, Name, Length, Width and the
+     * corners of its Location), and with StreamFrames ... Force a Force
+     * component (type 4) after the 3D one: per plate the samples of the
+     * frame, C3D's analog samples of it (those from the frame's time to
+     * the next's), numbered from 0 at the measurement's first frame, each
+     * the force on the plate (the reaction's opposite, as QTM's documents
+     * say it gives) and its application point, in the plate's own frame
+     * (QTM's default Local setting: the plate's x along corner 1 - corner
+     * 2, y along corner 1 - corner 4, from the centre of its surface) or,
+     * force_lab 1, in the lab's; the moments zero. A plate without corners
+     * gets no Location. */
+    int force_lab;
 } qf_options;
 
 /* frames_sent[i]: Data packets queued to the client for measurement i

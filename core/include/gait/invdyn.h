@@ -291,6 +291,17 @@ int gait_dyn_foot_forces(const gait_trial *t, const gait_dyn_plane *plane,
                          const gait_dyn_motion *m, const gait_dyn_result *r, double *out,
                          gait_error *err);
 
+/* A plate's samples s[0 .. n) over a frame's interval of n_window samples
+ * (n <= n_window: those the interval has beyond s, outside the recording
+ * or not received, count as unloaded), as gait_dyn_plate_at averages
+ * them: out = mean force, centre of pressure weighted by |F . up|, mean
+ * free moment; *load_n the mean |F . up|. A sample without a finite
+ * force and centre of pressure counts as unloaded. out NaN and *load_n 0
+ * when none is loaded. gait replay's plates and gait bridge's QTM plates
+ * take these. GAIT_EINVAL for NULL or n > n_window (out untouched). */
+int gait_dyn_plate_mean(const gait_force_sample *s, size_t n, size_t n_window, const double up[3],
+                        double out[GAIT_DYN_FOOT_VALUES], double *load_n, gait_error *err);
+
 /* Plate p of trial t over the frame interval around time tf (s, the
  * trial's clock; frame period dt), in the lab, as a capture system streams
  * a plate (gait/v1 Frame.plates): out = mean force (N), centre of pressure
@@ -487,9 +498,13 @@ struct gait_stride; /* gait/kin.h */
  * (estimate_forces, cosine transfer in double support) with the feet down
  * as the stride's events say: this side from 0 to foot_off and at the end
  * strike, the other side from 0 to opp_foot_off and from opp_foot_strike
- * on. It needs hip, knee, ankle and toe of both legs and the neck (the
- * trunk) in raw_xy at every sample, and the opposite foot's events
- * (GAIT_ENODATA, naming what is missing, otherwise); the pelvis axis
+ * on. It needs hip, knee, ankle and toe of both legs in raw_xy at every
+ * sample, and the opposite foot's events (GAIT_ENODATA, naming what is
+ * missing, otherwise); the neck (the trunk) at every sample for the
+ * estimate: a lower-body set (no neck in any sample) has no trunk, its
+ * feet down take the forces measured (grf) or none (counted by
+ * gait_dyn_stride_work_unloaded: their legs' moments are then not
+ * known), and a neck missing in some samples only is a gap; the pelvis axis
  * (PELVIS_UP) is the hip's reference when the stride has it
  * (GAIT_STRIDE_HIP_PELVIS). The double-step length L is the stride length
  * (belt travel included on a treadmill), the centre of mass shift S the hip
@@ -524,6 +539,11 @@ int gait_dyn_stride_grf_from_lab(const struct gait_stride *st, const double forc
 /* The curves of the last successful solve (frame i = raw_xy sample i), or
  * NULL before one; valid until the next solve. */
 const gait_dyn_result *gait_dyn_stride_work_result(const gait_dyn_stride_work *w);
+/* The last solve's frames per side ([left, right]) whose foot was down
+ * with no force, measured or estimated (a lower-body set off the plates):
+ * that leg's joint moments there miss the ground's reaction. GAIT_EINVAL
+ * before a solve. */
+int gait_dyn_stride_work_unloaded(const gait_dyn_stride_work *w, size_t out[2]);
 void gait_dyn_stride_work_cleanup(gait_dyn_stride_work *w);
 
 /* The signature's energy group of one stride (gait_dyn_signature_energy

@@ -161,6 +161,15 @@ gait_force_sample *gait_trial_plate(gait_trial *t, size_t plate);
 const gait_force_sample *gait_trial_plate_const(const gait_trial *t, size_t plate);
 double *gait_trial_plate_corners(gait_trial *t, size_t plate);
 const double *gait_trial_plate_corners_const(const gait_trial *t, size_t plate);
+/* A plate's frame from its corners (4 x 3, lab frame, numbered by the
+ * quadrants of the plate's own x-y plane: +x+y, -x+y, -x-y, +x-y, as C3D's
+ * FORCE_PLATFORM:CORNERS and QTM's force plate Location give them): R
+ * (row-major; its columns the plate's axes in the lab: x along c1 - c2,
+ * y along c1 - c4, z = x cross y, normalised but not made orthogonal,
+ * since measured corners are not) and the surface centre (the mean of c1
+ * and c3). GAIT_EINVAL when the corners make no plane (coincident,
+ * collinear, not finite); R and centre untouched then. */
+int gait_plate_frame(const double corners[12], double R[9], double centre[3]);
 void gait_trial_set_plate_type(gait_trial *t, size_t plate, int type);
 int gait_trial_plate_type(const gait_trial *t, size_t plate);
 

@@ -16,11 +16,12 @@ void dyn_link_points(size_t n, size_t i, int *p, int *d);
 struct gait_stride;
 
 /* Motion of one stride (gait_dyn_stride_work): m's arrays preallocated
- * for GAIT_STRIDE_MAX_RAW frames with trunk and contact (pelvis_axis_xy
- * too: set to NULL here when the stride has no pelvis axis, *axis_store
- * keeps the array); *com_shift gets S. No allocation. */
-int dyn_motion_from_stride(const struct gait_stride *st, gait_dyn_motion *m, double *axis_store,
-                           double *com_shift, gait_error *err);
+ * for GAIT_STRIDE_MAX_RAW frames with contact; the trunk in trunk_store
+ * (m->trunk_xy NULL for a lower-body set: no neck in any sample), the
+ * pelvis axis in axis_store (pelvis_axis_xy NULL when the stride has
+ * none); *com_shift gets S. No allocation. */
+int dyn_motion_from_stride(const struct gait_stride *st, gait_dyn_motion *m, double *trunk_store,
+                           double *axis_store, double *com_shift, gait_error *err);
 
 /* gait_dyn_stride with caller scratch: buf holds 11 (f1 - f0 + 1) doubles
  * (NULL: allocated). */

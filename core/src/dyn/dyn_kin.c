@@ -108,8 +108,8 @@ int gait_dyn_motion_from_kin(const struct gait_kin_result *k, gait_dyn_motion *m
     return GAIT_OK;
 }
 
-int dyn_motion_from_stride(const struct gait_stride *st, gait_dyn_motion *m, double *axis_store,
-                           double *com_shift, gait_error *err)
+int dyn_motion_from_stride(const struct gait_stride *st, gait_dyn_motion *m, double *trunk_store,
+                           double *axis_store, double *com_shift, gait_error *err)
 {
     const size_t n = st->n_raw;
     if (n < 4 || n > GAIT_STRIDE_MAX_RAW || !(st->raw_dt_s > 0.0) || !isfinite(st->raw_dt_s))
@@ -134,6 +134,12 @@ int dyn_motion_from_stride(const struct gait_stride *st, gait_dyn_motion *m, dou
     m->legs = 3u;
     m->heel_xy = NULL;
     m->pelvis_axis_xy = pelvis ? axis_store : NULL;
+    /* a lower-body set (no neck in any sample): no trunk, the ground
+     * reaction measured or not known; a neck in some samples only: a gap */
+    int neck = 0;
+    for (size_t i = 0; i < n && !neck; i++)
+        neck = isfinite(st->raw_xy[i][GAIT_JOINT_NECK][0]) && isfinite(st->raw_xy[i][GAIT_JOINT_NECK][1]);
+    m->trunk_xy = neck ? trunk_store : NULL;
     for (size_t i = 0; i < n; i++) {
         const double(*q)[2] = st->raw_xy[i];
         double frac = (double)i / (double)(n - 1);
@@ -160,12 +166,14 @@ int dyn_motion_from_stride(const struct gait_stride *st, gait_dyn_motion *m, dou
             int down = s == own ? (frac <= fo || i + 1 == n) : (frac <= ofo || frac >= ofs);
             m->contact[i * 2 + (size_t)s] = (unsigned char)down;
         }
-        if (!isfinite(q[GAIT_JOINT_NECK][0]) || !isfinite(q[GAIT_JOINT_NECK][1]))
+        if (neck && (!isfinite(q[GAIT_JOINT_NECK][0]) || !isfinite(q[GAIT_JOINT_NECK][1])))
             return gait_error_set(err, GAIT_ENODATA,
                                   "stride dynamics: no neck (trunk) at sample %zu of %zu: the "
                                   "ground reaction cannot be estimated", i, n);
-        m->trunk_xy[i * 2] = q[GAIT_JOINT_NECK][0];
-        m->trunk_xy[i * 2 + 1] = q[GAIT_JOINT_NECK][1];
+        if (neck) {
+            m->trunk_xy[i * 2] = q[GAIT_JOINT_NECK][0];
+            m->trunk_xy[i * 2 + 1] = q[GAIT_JOINT_NECK][1];
+        }
         if (pelvis) {
             axis_store[i * 2] = q[GAIT_JOINT_PELVIS_UP][0];
             axis_store[i * 2 + 1] = q[GAIT_JOINT_PELVIS_UP][1];

@@ -1174,6 +1174,7 @@ int gait_dyn_solve(const gait_dyn_body *body, const gait_dyn_motion *motion,
 struct gait_dyn_stride_work {
     gait_dyn_motion motion; /* arrays for GAIT_STRIDE_MAX_RAW frames */
     double *axis;           /* the pelvis axis' storage (motion.pelvis_axis_xy when used) */
+    double *trunk;          /* the trunk's storage (motion.trunk_xy unless a lower-body set) */
     dyn_ws ws;
     gait_dyn_result result;
     double *com_buf;        /* dyn_stride_summarise's scratch */
@@ -1193,6 +1194,7 @@ int gait_dyn_stride_work_setup(gait_dyn_stride_work **out, gait_error *err)
         free(w);
         return rc;
     }
+    w->trunk = w->motion.trunk_xy;
     w->axis = malloc(n * 2 * sizeof *w->axis);
     w->com_buf = malloc(n * 11 * sizeof *w->com_buf);
     if (!w->axis || !w->com_buf || dyn_alloc(&w->ws, &w->result, n, 0, 1)) {
@@ -1208,6 +1210,7 @@ void gait_dyn_stride_work_cleanup(gait_dyn_stride_work *w)
     if (!w)
         return;
     w->motion.pelvis_axis_xy = NULL; /* w->axis, freed below */
+    w->motion.trunk_xy = w->trunk;
     gait_dyn_motion_release(&w->motion);
     ws_free(&w->ws);
     result_arrays_free(&w->result);
@@ -1232,7 +1235,7 @@ int gait_dyn_stride_work_solve(gait_dyn_stride_work *w, const gait_dyn_body *bod
                               st->st.stride_length_m);
     w->solved = 0;
     double S = 0.0;
-    int rc = dyn_motion_from_stride(st, &w->motion, w->axis, &S, err);
+    int rc = dyn_motion_from_stride(st, &w->motion, w->trunk, w->axis, &S, err);
     if (rc)
         return rc;
     gait_dyn_options o0;
@@ -1260,6 +1263,21 @@ int gait_dyn_stride_work_solve(gait_dyn_stride_work *w, const gait_dyn_body *bod
 const gait_dyn_result *gait_dyn_stride_work_result(const gait_dyn_stride_work *w)
 {
     return w && w->solved ? &w->result : NULL;
+}
+
+int gait_dyn_stride_work_unloaded(const gait_dyn_stride_work *w, size_t out[2])
+{
+    if (!w || !out || !w->solved)
+        return GAIT_EINVAL;
+    const gait_dyn_motion *m = &w->motion;
+    const gait_dyn_result *r = &w->result;
+    size_t u[2] = { 0, 0 };
+    for (size_t f = 0; m->contact && f < r->n_frames; f++)
+        for (int s = 0; s < 2; s++)
+            u[s] += m->contact[f * 2 + (size_t)s] && r->source[f * 2 + (size_t)s] == GAIT_DYN_SRC_NONE;
+    out[0] = u[0];
+    out[1] = u[1];
+    return GAIT_OK;
 }
 
 int gait_dyn_stride_energy(gait_dyn_stride_work *w, const struct gait_stride *st,
@@ -1336,14 +1354,26 @@ int gait_dyn_plate_at(const gait_trial *t, size_t p, double tf, double dt, const
         return GAIT_OK;
     long k0, k1;
     frame_samples(t, tf, dt, &k0, &k1);
-    const gait_force_sample *fs = gait_trial_plate_const(t, p);
+    long a = k0 < 0 ? 0 : k0, b = k1 > (long)ns ? (long)ns : k1;
+    return gait_dyn_plate_mean(gait_trial_plate_const(t, p) + (b > a ? a : 0),
+                               b > a ? (size_t)(b - a) : 0, (size_t)(k1 - k0), up, out, load_n,
+                               err);
+}
+
+int gait_dyn_plate_mean(const gait_force_sample *s, size_t n, size_t n_window, const double up[3],
+                        double out[GAIT_DYN_FOOT_VALUES], double *load_n, gait_error *err)
+{
+    if ((!s && n) || !up || !out || !load_n || n > n_window)
+        return gait_error_set(err, GAIT_EINVAL, "plate mean: %zu samples of a window of %zu%s", n,
+                              n_window, (!s && n) || !up || !out || !load_n ? ", a NULL argument" : "");
+    for (int i = 0; i < GAIT_DYN_FOOT_VALUES; i++)
+        out[i] = NAN;
+    *load_n = 0.0;
     /* F = sum F_k / n, c = sum |F_k . up| c_k / sum |F_k . up|, T = sum T_k / n
      * over the n samples of the frame's interval */
     double F[3] = { 0, 0, 0 }, C[3] = { 0, 0, 0 }, T = 0.0, w = 0.0;
-    long cnt = 0;
-    for (long k = k0; k < k1; k++) {
-        cnt++;
-        const gait_force_sample *q = plate_sample(fs, ns, k);
+    for (size_t k = 0; k < n; k++) {
+        const gait_force_sample *q = plate_sample(s, n, (long)k);
         if (!q)
             continue;
         double fz = fabs(q->force[0] * up[0] + q->force[1] * up[1] + q->force[2] * up[2]);
@@ -1356,7 +1386,7 @@ int gait_dyn_plate_at(const gait_trial *t, size_t p, double tf, double dt, const
     }
     if (!(w > 0.0))
         return GAIT_OK;
-    double inv = 1.0 / (double)cnt;
+    double inv = 1.0 / (double)n_window;
     for (int i = 0; i < 3; i++) {
         out[i] = F[i] * inv;
         out[3 + i] = C[i] / w;

@@ -565,46 +565,12 @@ static size_t collect_family(const gait_c3d *c, const char *group, const char *n
     return k;
 }
 
-/* 3x3 column vectors from the corners (plate frame axes in the lab). */
+/* A plate's frame in the lab (gait_plate_frame). */
 typedef struct plate_geom {
     double R[9]; /* row-major: R[3*i + j], columns are the plate axes */
     double t[3]; /* surface centre, m */
     int have;
 } plate_geom;
-
-static void plate_frame(const double *cn /* 12, m */, plate_geom *g)
-{
-    double x[3], y[3], z[3];
-    for (int i = 0; i < 3; i++) {
-        x[i] = cn[0 + i] - cn[3 + i]; /* c1 - c2 */
-        y[i] = cn[0 + i] - cn[9 + i]; /* c1 - c4 */
-        g->t[i] = 0.5 * (cn[0 + i] + cn[6 + i]);
-    }
-    double nx = sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2]);
-    double ny = sqrt(y[0] * y[0] + y[1] * y[1] + y[2] * y[2]);
-    if (!(nx > 0) || !(ny > 0) || !isfinite(nx) || !isfinite(ny)) {
-        g->have = 0;
-        return;
-    }
-    for (int i = 0; i < 3; i++) {
-        x[i] /= nx;
-        y[i] /= ny;
-    }
-    z[0] = x[1] * y[2] - x[2] * y[1];
-    z[1] = x[2] * y[0] - x[0] * y[2];
-    z[2] = x[0] * y[1] - x[1] * y[0];
-    double nz = sqrt(z[0] * z[0] + z[1] * z[1] + z[2] * z[2]);
-    if (!(nz > 1e-6)) {
-        g->have = 0;
-        return;
-    }
-    for (int i = 0; i < 3; i++) {
-        g->R[3 * i + 0] = x[i];
-        g->R[3 * i + 1] = y[i];
-        g->R[3 * i + 2] = z[i] / nz;
-    }
-    g->have = 1;
-}
 
 #define COP_MIN_FORCE_N 10.0
 
@@ -699,7 +665,7 @@ static int read_plates(const gait_c3d *c, gait_trial *t, double pt_scale, gait_e
         if (pcor >= 0 && c->params[pcor].n_elems >= 12 * (p + 1)) {
             for (int k = 0; k < 12; k++)
                 cn[k] = gait_c3d_number(c, pcor, 12 * p + (size_t)k) * pt_scale;
-            plate_frame(cn, &g);
+            g.have = gait_plate_frame(cn, g.R, g.t) == GAIT_OK;
         }
         if (!g.have) {
             for (int k = 0; k < 12; k++)

@@ -303,37 +303,7 @@ static const char *event_context(const void *ctx, size_t i, char *tmp, size_t ca
     return s == GAIT_SIDE_LEFT ? "Left" : s == GAIT_SIDE_RIGHT ? "Right" : "General";
 }
 
-/* ---- plate geometry (same convention as the reader) ---- */
-
-static int frame_of(const double *cn, double R[9], double t[3])
-{
-    double x[3], y[3], z[3];
-    for (int i = 0; i < 3; i++) {
-        x[i] = cn[i] - cn[3 + i];
-        y[i] = cn[i] - cn[9 + i];
-        t[i] = 0.5 * (cn[i] + cn[6 + i]);
-    }
-    double nx = sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2]);
-    double ny = sqrt(y[0] * y[0] + y[1] * y[1] + y[2] * y[2]);
-    if (!(nx > 0) || !(ny > 0) || !isfinite(nx + ny))
-        return -1;
-    for (int i = 0; i < 3; i++) {
-        x[i] /= nx;
-        y[i] /= ny;
-    }
-    z[0] = x[1] * y[2] - x[2] * y[1];
-    z[1] = x[2] * y[0] - x[0] * y[2];
-    z[2] = x[0] * y[1] - x[1] * y[0];
-    double nz = sqrt(z[0] * z[0] + z[1] * z[1] + z[2] * z[2]);
-    if (!(nz > 1e-6))
-        return -1;
-    for (int i = 0; i < 3; i++) {
-        R[3 * i] = x[i];
-        R[3 * i + 1] = y[i];
-        R[3 * i + 2] = z[i] / nz;
-    }
-    return 0;
-}
+/* ---- plate geometry (gait_plate_frame, as the reader) ---- */
 
 /* Inverse of a 3x3 (row-major); the plate frame from measured corners is
  * not exactly orthogonal, so its transpose is not its inverse. */
@@ -436,7 +406,7 @@ int gait_c3d_write_mem(const gait_trial *t, unsigned char **out, size_t *out_len
             memcpy(cn, c0, 12 * sizeof(double));
         else
             default_corners(t, p, up, cn);
-        if (frame_of(cn, R, tc) != 0 || inv3(R, Ri) != 0 || fabs(R[2] * upv[0] + R[5] * upv[1] + R[8] * upv[2]) < 0.5) {
+        if (gait_plate_frame(cn, R, tc) != GAIT_OK || inv3(R, Ri) != 0 || fabs(R[2] * upv[0] + R[5] * upv[1] + R[8] * upv[2]) < 0.5) {
             free(geo);
             return gait_error_set(err, GAIT_EUNSUPPORTED, "%s: plate %zu: corners do not make a horizontal plate", nm,
                                   p + 1);

@@ -450,6 +450,39 @@ const double *gait_trial_plate_corners_const(const gait_trial *t, size_t plate_i
     return (t && plate_i < t->n_plates) ? t->plates[plate_i].corners : NULL;
 }
 
+int gait_plate_frame(const double corners[12], double R[9], double centre[3])
+{
+    if (!corners || !R || !centre)
+        return GAIT_EINVAL;
+    const double *cn = corners;
+    double x[3], y[3], z[3];
+    for (int i = 0; i < 3; i++) {
+        x[i] = cn[i] - cn[3 + i]; /* c1 - c2 */
+        y[i] = cn[i] - cn[9 + i]; /* c1 - c4 */
+    }
+    double nx = sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2]);
+    double ny = sqrt(y[0] * y[0] + y[1] * y[1] + y[2] * y[2]);
+    if (!(nx > 0) || !(ny > 0) || !isfinite(nx + ny) || !isfinite(cn[6] + cn[7] + cn[8]))
+        return GAIT_EINVAL;
+    for (int i = 0; i < 3; i++) {
+        x[i] /= nx;
+        y[i] /= ny;
+    }
+    z[0] = x[1] * y[2] - x[2] * y[1];
+    z[1] = x[2] * y[0] - x[0] * y[2];
+    z[2] = x[0] * y[1] - x[1] * y[0];
+    double nz = sqrt(z[0] * z[0] + z[1] * z[1] + z[2] * z[2]);
+    if (!(nz > 1e-6))
+        return GAIT_EINVAL;
+    for (int i = 0; i < 3; i++) {
+        R[3 * i] = x[i];
+        R[3 * i + 1] = y[i];
+        R[3 * i + 2] = z[i] / nz;
+        centre[i] = 0.5 * (cn[i] + cn[6 + i]);
+    }
+    return GAIT_OK;
+}
+
 void gait_trial_set_plate_type(gait_trial *t, size_t plate_i, int type)
 {
     if (t && plate_i < t->n_plates)

@@ -19,3 +19,10 @@ test('cli_qtmrt', executable('test_qtmrt',
     include_directories : [gait_client_inc],
     dependencies : [cmocka_dep, gaitproto_dep, xml_dep, m_dep]),
   env : test_env, suite : ['unit', 'clients'], timeout : 30)
+# QTM's force plates into the lab's (clients/qtmforce.c): the frame and sign
+# found, a frame's interval averaged, against values known in the lab
+test('cli_qtmforce', executable('test_qtmforce',
+    'test_qtmforce.c', meson.project_source_root() / 'clients' / 'qtmforce.c',
+    include_directories : [gait_client_inc],
+    dependencies : [cmocka_dep, gaitcore_dep, gaitproto_dep, m_dep]),
+  env : test_env, suite : ['unit', 'clients'], timeout : 30)

@@ -491,6 +491,156 @@ static void test_address(void **state)
     assert_int_equal(qrt_parse_address("[::1", host, sizeof host, &port, msg, 256), -1);
 }
 
+/* QTM's Force settings: units, plates by id, their corners (mm to m) */
+static void test_force_params(void **state)
+{
+    (void)state;
+    static qrt_params p;
+    char msg[256];
+    static char x[16384];
+    /* QTM's layout, with the channels and calibration a client skips */
+    snprintf(x, sizeof x,
+             "<QTM_Parameters_Ver_1.24><General><Frequency>100</Frequency></General>"
+             "<The_3D><Labels>0</Labels></The_3D>"
+             "<Force><Unit_Length>mm</Unit_Length><Unit_Force>N</Unit_Force>"
+             "<Plate><Plate_ID>2</Plate_ID><Analog_Device_ID>1</Analog_Device_ID>"
+             "<Frequency>1000</Frequency><Type>AMTI</Type><Name>First force plate</Name>"
+             "<Length>600.0</Length><Width>400.0</Width><Location>"
+             "<Corner1><X>1300.00</X><Y>1800.00</Y><Z>0.00</Z></Corner1>"
+             "<Corner2><X>700.00</X><Y>1800.00</Y><Z>0.00</Z></Corner2>"
+             "<Corner3><X>700.00</X><Y>2200.00</Y><Z>0.00</Z></Corner3>"
+             "<Corner4><X>1300.00</X><Y>2200.00</Y><Z>0.00</Z></Corner4></Location>"
+             "<Origin><X>-4.00</X><Y>5.00</Y><Z>-40.00</Z></Origin>"
+             "<Channels><Channel><Channel_No>1</Channel_No><ConversionFactor>4623.454"
+             "</ConversionFactor></Channel></Channels><Calibration_Matrix><Rows><Row><Columns>"
+             "<Column>1.00</Column></Columns></Row></Rows></Calibration_Matrix></Plate>"
+             "<Plate><Force_Plate_Index>7</Force_Plate_Index><Frequency>2000</Frequency></Plate>"
+             "</Force></QTM_Parameters_Ver_1.24>");
+    assert_int_equal(qrt_parse_params(x, strlen(x) + 1, QRT_WANT_3D | QRT_WANT_FORCE, &p, msg,
+                                      sizeof msg),
+                     0);
+    assert_int_equal(p.n_plates, 2);
+    assert_int_equal(p.plates_total, 2);
+    assert_true(p.force_m == 1e-3);
+    assert_int_equal(p.plate[0].id, 2);
+    assert_string_equal(p.plate[0].name, "First force plate");
+    assert_true(p.plate[0].rate_hz == 1000.0);
+    assert_true(fabs(p.plate[0].corners[0] - 1.3) < 1e-12 && fabs(p.plate[0].corners[10] - 2.2) < 1e-12);
+    /* the older index, no name, no Location */
+    assert_int_equal(p.plate[1].id, 7);
+    assert_string_equal(p.plate[1].name, "#7");
+    assert_true(isnan(p.plate[1].corners[0]));
+    /* no Force element: no plates, not an error */
+    assert_int_equal(params(xml_ok, &p, msg), 0);
+    assert_int_equal(p.n_plates, 0);
+    /* refused, named */
+    static const struct {
+        const char *force, *why;
+    } bad[] = {
+        { "<Unit_Length>in</Unit_Length>", "Unit_Length 'in'" },
+        { "<Unit_Force>kN</Unit_Force>", "Unit_Force 'kN'" },
+        { "<Plate><Frequency>1000</Frequency></Plate>", "without its Plate_ID" },
+        { "<Plate><Plate_ID>1</Plate_ID></Plate>", "no Frequency" },
+        { "<Plate><Plate_ID>1</Plate_ID><Frequency>-5</Frequency></Plate>", "no Frequency" },
+        { "<Plate><Plate_ID>1</Plate_ID><Frequency>100</Frequency></Plate>"
+          "<Plate><Plate_ID>1</Plate_ID><Frequency>100</Frequency></Plate>",
+          "have Plate_ID 1" },
+    };
+    for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
+        snprintf(x, sizeof x, "<QTM_Parameters_Ver_1.24><Force>%s</Force></QTM_Parameters_Ver_1.24>",
+                 bad[i].force);
+        assert_int_equal(qrt_parse_params(x, strlen(x) + 1, QRT_WANT_FORCE, &p, msg, sizeof msg), -1);
+        assert_non_null(strstr(msg, bad[i].why));
+    }
+    /* centimetres; beyond the 8 plates a frame carries: counted, not taken */
+    size_t n = (size_t)snprintf(x, sizeof x, "<QTM_Parameters_Ver_1.24><Force><Unit_Length>cm"
+                                             "</Unit_Length>");
+    for (int k = 0; k < 10; k++)
+        n += (size_t)snprintf(x + n, sizeof x - n,
+                              "<Plate><Plate_ID>%d</Plate_ID><Frequency>100</Frequency></Plate>", k + 1);
+    snprintf(x + n, sizeof x - n, "</Force></QTM_Parameters_Ver_1.24>");
+    assert_int_equal(qrt_parse_params(x, strlen(x) + 1, QRT_WANT_FORCE, &p, msg, sizeof msg), 0);
+    assert_int_equal(p.n_plates, QRT_PLATES_MAX);
+    assert_int_equal(p.plates_total, 10);
+    assert_true(p.force_m == 1e-2);
+}
+
+/* A Force component: per plate id, count, first number, 9 floats each */
+static void comp_force(pk *p, int n_plates, const uint32_t *id, const uint32_t *count,
+                       const uint32_t *first, const float (*v)[9], uint32_t size_override)
+{
+    size_t size = 8 + 4, k = 0;
+    for (int q = 0; q < n_plates; q++)
+        size += 12 + 36 * (size_t)count[q];
+    put32(p, size_override ? size_override : (uint32_t)size);
+    put32(p, 4);
+    put32(p, (uint32_t)n_plates);
+    for (int q = 0; q < n_plates; q++) {
+        put32(p, id[q]);
+        put32(p, count[q]);
+        put32(p, first[q]);
+        for (uint32_t i = 0; i < count[q]; i++, k++)
+            for (int a = 0; a < 9; a++)
+                putf(p, v[k][a]);
+    }
+}
+
+static void test_force_data(void **state)
+{
+    (void)state;
+    static qrt_params p;
+    static qrt_force f;
+    char msg[256];
+    memset(&p, 0, sizeof p);
+    p.n_plates = 2;
+    p.plate[0].id = 2;
+    p.plate[1].id = 1;
+    p.force_m = 1e-3;
+    const float v[4][9] = { { 1, 2, 700, 9, 9, 9, 100, 200, 0 },
+                            { -3, 4, 650, 9, 9, 9, 110, 210, 0 },
+                            { NAN, NAN, NAN, 0, 0, 0, NAN, NAN, NAN },
+                            { 5, 6, 7, 0, 0, 0, 8, 9, 10 } };
+    /* plate 1 (index 1) first, then an id the parameters lack, then 2 */
+    const uint32_t id[3] = { 1, 9, 2 }, count[3] = { 1, 1, 2 }, first[3] = { 77, 0, 500 };
+    pk pb;
+    body_head(&pb, 1, 10, 2);
+    comp_3d(&pb, 1, 0, NULL, 0);
+    const float vv[4][9] = { { v[2][0], v[2][1], v[2][2], 0, 0, 0, v[2][6], v[2][7], v[2][8] },
+                             { v[3][0], v[3][1], v[3][2], 0, 0, 0, v[3][6], v[3][7], v[3][8] },
+                             { v[0][0], v[0][1], v[0][2], 9, 9, 9, v[0][6], v[0][7], v[0][8] },
+                             { v[1][0], v[1][1], v[1][2], 9, 9, 9, v[1][6], v[1][7], v[1][8] } };
+    comp_force(&pb, 3, id, count, first, vv, 0);
+    assert_int_equal(qrt_parse_force(pb.b, pb.n, &p, &f, msg, sizeof msg), 0);
+    assert_int_equal(f.plate[0].n, 2);
+    assert_int_equal(f.plate[0].first, 500);
+    assert_true(f.plate[0].v[1][0] == -3.0f && f.plate[0].v[1][2] == 650.0f);
+    /* the application point in metres */
+    assert_true(f.plate[0].v[0][3] == (float)(100.0 * 1e-3) && f.plate[0].v[1][4] == (float)(210.0 * 1e-3));
+    assert_int_equal(f.plate[1].n, 1);
+    assert_int_equal(f.plate[1].first, 77);
+    assert_true(isnan(f.plate[1].v[0][0]) && isnan(f.plate[1].v[0][3]));
+    /* no force component: 1; one that overruns, or whose samples do not fit */
+    body_head(&pb, 1, 10, 1);
+    comp_3d(&pb, 1, 0, NULL, 0);
+    assert_int_equal(qrt_parse_force(pb.b, pb.n, &p, &f, msg, sizeof msg), 1);
+    body_head(&pb, 1, 10, 1);
+    comp_force(&pb, 3, id, count, first, vv, 100000);
+    assert_int_equal(qrt_parse_force(pb.b, pb.n, &p, &f, msg, sizeof msg), -1);
+    assert_non_null(strstr(msg, "overruns"));
+    /* a plate's count of 50 samples in the bytes of one */
+    body_head(&pb, 1, 10, 1);
+    put32(&pb, 8 + 4 + 12 + 36);
+    put32(&pb, 4);
+    put32(&pb, 1);
+    put32(&pb, 2);
+    put32(&pb, 50);
+    put32(&pb, 0);
+    for (int a = 0; a < 9; a++)
+        putf(&pb, v[0][a]);
+    assert_int_equal(qrt_parse_force(pb.b, pb.n, &p, &f, msg, sizeof msg), -1);
+    assert_non_null(strstr(msg, "do not fit"));
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -500,6 +650,8 @@ int main(void)
         cmocka_unit_test(test_skeleton_data),
         cmocka_unit_test(test_framing),
         cmocka_unit_test(test_address),
+        cmocka_unit_test(test_force_params),
+        cmocka_unit_test(test_force_data),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -9,7 +9,11 @@
  *     hand (the table, that shank put in);
  *   - a 9-link foot and toes merged into the 7-link foot: mass, centre of
  *     mass and inertia by the parallel axis theorem, worked out here;
- *   - a stride without the neck: every figure NaN and an error;
+ *   - a stride without the neck and no force measured: every figure NaN
+ *     and an error; with the reaction measured (the one the whole body's
+ *     solve estimated, given back), each leg's figures as that solve's,
+ *     the trunk not entering a leg solved from the ground up; with the
+ *     left foot's only, the left's, the right's NaN;
  *   - the forces of the recent frames found at a stride's samples and
  *     projected into its frame, the overwritten ones not. */
 #include <math.h>
@@ -266,6 +270,65 @@ static void test_force_history(void **state)
     gait_kin_result_free(k);
 }
 
+/* A lower-body set (no neck): nothing to estimate the ground's reaction
+ * by, so a leg's kinetics only where it is measured. Given as measured
+ * the reaction the whole body's solve estimated, each leg's moments are
+ * those of that solve (a leg is solved from the ground up: the trunk does
+ * not enter); given the left foot's only, the left's figures, the right's
+ * NaN, the totals NaN. */
+static void test_lower_body(void **state)
+{
+    (void)state;
+    gait_kin_result *k = walk();
+    gait_dyn_stride_work *w = NULL;
+    gait_error err;
+    assert_int_equal(gait_dyn_stride_work_setup(&w, &err), GAIT_OK);
+    const gait_stride *st = gait_kin_result_stride(k, 1);
+    gd_body_hints h;
+    hints(&h, 1.75, 70.0, -1, NULL, 0);
+    gait_v1_StrideKinetics full, both, left;
+    assert_int_equal(gd_kinetics_fill(w, &h, st, NULL, &full, &err), GAIT_OK);
+    const gait_dyn_result *r = gait_dyn_stride_work_result(w);
+    assert_non_null(r);
+    static double grf[GAIT_STRIDE_MAX_RAW * 2 * 3], grf_l[GAIT_STRIDE_MAX_RAW * 2 * 3];
+    for (size_t i = 0; i < st->n_raw; i++)
+        for (int sd = 0; sd < 2; sd++)
+            for (int q = 0; q < 3; q++) {
+                double v = r->source[i * 2 + (size_t)sd] != GAIT_DYN_SRC_NONE
+                               ? r->grf[(i * 2 + (size_t)sd) * 3 + (size_t)q]
+                               : NAN;
+                grf[(i * 2 + (size_t)sd) * 3 + (size_t)q] = v;
+                grf_l[(i * 2 + (size_t)sd) * 3 + (size_t)q] = sd == 0 ? v : NAN;
+            }
+    static gait_stride lower;
+    lower = *st;
+    for (size_t i = 0; i < lower.n_raw; i++)
+        lower.raw_xy[i][GAIT_JOINT_NECK][0] = lower.raw_xy[i][GAIT_JOINT_NECK][1] = NAN;
+    assert_int_equal(gd_kinetics_fill(w, &h, &lower, grf, &both, &err), GAIT_OK);
+    assert_true(both.measured == 1.0f);
+    double worst = 0.0;
+    for (int sd = 0; sd < 2; sd++) {
+        worst = fmax(worst, rel(both.j2_hip[sd], full.j2_hip[sd]));
+        worst = fmax(worst, rel(both.j2_knee[sd], full.j2_knee[sd]));
+        worst = fmax(worst, rel(both.j2_ankle[sd], full.j2_ankle[sd]));
+    }
+    print_message("a lower-body stride given the estimated reaction: J2 within %.2g\n", worst);
+    assert_true(worst < 1e-5);
+    assert_int_equal(gd_kinetics_fill(w, &h, &lower, grf_l, &left, &err), GAIT_OK);
+    assert_true(rel(left.j2_knee[0], full.j2_knee[0]) < 1e-5 &&
+                rel(left.j2_ankle[0], full.j2_ankle[0]) < 1e-5);
+    assert_true(isnan(left.j2_hip[1]) && isnan(left.j2_knee[1]) && isnan(left.work_pos[1]));
+    assert_true(isnan(left.j3_total) && isnan(left.j4_total) && isnan(left.com_loss));
+    assert_true(left.measured > 0.0f && left.measured < 1.0f);
+    size_t unl[2];
+    assert_int_equal(gait_dyn_stride_work_unloaded(w, unl), GAIT_OK);
+    assert_true(unl[0] == 0 && unl[1] > st->n_raw / 10);
+    print_message("the left foot's only: right foot down %zu of %zu samples without a force, "
+                  "measured share %.3f\n", unl[1], st->n_raw, (double)left.measured);
+    gait_dyn_stride_work_cleanup(w);
+    gait_kin_result_free(k);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -273,6 +336,7 @@ int main(void)
         cmocka_unit_test(test_foot_and_toes),
         cmocka_unit_test(test_fit_body),
         cmocka_unit_test(test_force_history),
+        cmocka_unit_test(test_lower_body),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

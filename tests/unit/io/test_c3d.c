@@ -654,6 +654,39 @@ static void test_roundtrip(void **state)
     iotest_cleanup();
 }
 
+/* A plate's frame from its corners (gait_plate_frame): a plate turned 30
+ * degrees about the vertical, its z down (the corners' quadrant order
+ * seen from below), its centre; coincident or non-finite corners refused,
+ * the outputs untouched. */
+static void test_plate_frame(void **state)
+{
+    (void)state;
+    const double a = 30.0 * M_PI / 180.0, hx = 0.3, hy = 0.2, c[3] = { 1.0, 2.0, 0.01 };
+    /* the plate's axes in the lab: x = (cos a, sin a, 0), y = (sin a, -cos a, 0), z = (0, 0, -1) */
+    const double X[3] = { cos(a), sin(a), 0 }, Y[3] = { sin(a), -cos(a), 0 };
+    static const int q[4][2] = { { 1, 1 }, { -1, 1 }, { -1, -1 }, { 1, -1 } };
+    double cn[12], R[9], t[3];
+    for (int k = 0; k < 4; k++)
+        for (int i = 0; i < 3; i++)
+            cn[3 * k + i] = c[i] + q[k][0] * hx * X[i] + q[k][1] * hy * Y[i];
+    assert_int_equal(gait_plate_frame(cn, R, t), GAIT_OK);
+    for (int i = 0; i < 3; i++) {
+        assert_true(fabs(R[3 * i] - X[i]) < 1e-12);
+        assert_true(fabs(R[3 * i + 1] - Y[i]) < 1e-12);
+        assert_true(fabs(R[3 * i + 2] - (i == 2 ? -1.0 : 0.0)) < 1e-12);
+        assert_true(fabs(t[i] - c[i]) < 1e-12);
+    }
+    double R0[9] = { 7 }, t0[3] = { 7 };
+    double bad[12];
+    memcpy(bad, cn, sizeof bad);
+    memcpy(bad + 3, bad, 3 * sizeof bad[0]); /* corner 2 on corner 1 */
+    assert_int_equal(gait_plate_frame(bad, R0, t0), GAIT_EINVAL);
+    memcpy(bad, cn, sizeof bad);
+    bad[7] = NAN;
+    assert_int_equal(gait_plate_frame(bad, R0, t0), GAIT_EINVAL);
+    assert_true(R0[0] == 7 && t0[0] == 7);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -662,6 +695,7 @@ int main(void)
         cmocka_unit_test(test_subject),
         cmocka_unit_test(test_malformed),
         cmocka_unit_test(test_plates),
+        cmocka_unit_test(test_plate_frame),
         cmocka_unit_test(test_roundtrip),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
