@@ -88,11 +88,19 @@ static void print_text(const dy_session *s, const gc_static *st)
     gc_subject_line(stdout, st);
     for (size_t i = 0; i < s->n; i++) {
         const gait_dyn_stride_summary *ss = &s->s[i];
-        printf("stride %zu (%s) %.3f-%.3f s: T %.3f s, L %.3f m%s, K %.4g s/(N m), forces: %s%s%s\n",
+        char unknown[160] = "";
+        if (ss->flags & GAIT_DYN_STRIDE_LEG_UNKNOWN)
+            snprintf(unknown, sizeof unknown,
+                     " (feet down without a force: left %zu, right %zu of %zu frames; a leg "
+                     "beyond %.0f %%: its joints and the totals not given)",
+                     ss->no_force[0], ss->no_force[1], ss->f1 - ss->f0 + 1,
+                     100.0 * GAIT_DYN_NO_FORCE_MAX);
+        printf("stride %zu (%s) %.3f-%.3f s: T %.3f s, L %.3f m%s, K %.4g s/(N m), forces: %s%s%s%s\n",
                i + 1, s->side[i] == GAIT_SIDE_LEFT ? "left" : "right", ss->t0, ss->t1, ss->T,
                ss->L, s->treadmill ? " (treadmill belt)" : "", ss->K, src_name(ss->source_mask),
                (ss->flags & GAIT_DYN_STRIDE_PARTIAL_FORCE)
                    ? " (partial: a foot down had no force; COM figures withheld when > 5 %)" : "",
+               unknown,
                !(ss->flags & GAIT_DYN_STRIDE_NO_TRUNK) ? ""
                : isfinite(ss->joint[s->side[i] == GAIT_SIDE_RIGHT][0].work_pos)
                    ? " (no trunk: hip power against the pelvis)"
@@ -154,10 +162,12 @@ static void print_json_session(FILE *f, const dy_session *s, const gc_static *st
                 i ? "," : "", s->side[i] == GAIT_SIDE_LEFT ? "left" : "right", ss->t0, ss->t1,
                 ss->T, ss->L);
         jnum(f, ss->K);
-        fprintf(f, ",\"forces\":\"%s\",\"partial_force\":%s,\"no_trunk\":%s,\"joints\":{",
+        fprintf(f, ",\"forces\":\"%s\",\"partial_force\":%s,\"no_trunk\":%s,"
+                   "\"down_without_force\":[%zu,%zu],\"leg_unknown\":%s,\"joints\":{",
                 src_name(ss->source_mask),
                 (ss->flags & GAIT_DYN_STRIDE_PARTIAL_FORCE) ? "true" : "false",
-                (ss->flags & GAIT_DYN_STRIDE_NO_TRUNK) ? "true" : "false");
+                (ss->flags & GAIT_DYN_STRIDE_NO_TRUNK) ? "true" : "false", ss->no_force[0],
+                ss->no_force[1], (ss->flags & GAIT_DYN_STRIDE_LEG_UNKNOWN) ? "true" : "false");
         int first = 1;
         for (int sd = 0; sd < 2; sd++)
             for (int j = 0; j < GAIT_DYN_MAX_JOINTS; j++) {

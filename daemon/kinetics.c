@@ -268,22 +268,14 @@ int gd_kinetics_fill(gait_dyn_stride_work *w, const gd_body_hints *h, const gait
         return rc;
     const double M = body.mass;
     /* a leg down without a force (a lower-body set off the plates, no
-     * trunk to estimate it by) on more than a tenth of the stride: its
-     * moments are not known, nor the totals. A few samples are the
-     * kinematic events' foot down before the plate's load rises, or after
-     * it has fallen: little force missed there. */
-    size_t unl[2] = { 0, 0 }, n_raw = st->n_raw;
-    (void)gait_dyn_stride_work_unloaded(w, unl);
-    int known[2];
-    for (int sd = 0; sd < 2; sd++)
-        known[sd] = unl[sd] * 10 <= n_raw;
-    if (!known[0] && !known[1])
+     * trunk to estimate it by) beyond GAIT_DYN_NO_FORCE_MAX of the stride:
+     * core gives its figures and the totals as NaN; both: nothing known */
+    const double lim = GAIT_DYN_NO_FORCE_MAX * (double)(s.f1 - s.f0 + 1);
+    if ((double)s.no_force[0] > lim && (double)s.no_force[1] > lim)
         return gait_error_set(err, GAIT_ENODATA, "kinetics: both feet down without a force "
                               "(%zu and %zu of %zu samples): no trunk to estimate it by, no "
-                              "plate under them", unl[0], unl[1], n_raw);
+                              "plate under them", s.no_force[0], s.no_force[1], st->n_raw);
     for (int sd = 0; sd < 2; sd++) {
-        if (!known[sd])
-            continue;
         k->j2_hip[sd] = (float)(s.joint[sd][GAIT_DYN_HIP].crit.J2 / M);
         k->j2_knee[sd] = (float)(s.joint[sd][GAIT_DYN_KNEE].crit.J2 / M);
         k->j2_ankle[sd] = (float)(s.joint[sd][GAIT_DYN_ANKLE].crit.J2 / M);
@@ -295,11 +287,9 @@ int gd_kinetics_fill(gait_dyn_stride_work *w, const gd_body_hints *h, const gait
         k->work_pos[sd] = (float)(wp / M);
         k->work_neg[sd] = (float)(wn / M);
     }
-    if (known[0] && known[1]) {
-        k->j3_total = (float)ev[3];
-        k->j4_total = (float)ev[4];
-        k->com_loss = (float)ev[7];
-    }
+    k->j3_total = (float)ev[3];
+    k->j4_total = (float)ev[4];
+    k->com_loss = (float)ev[7];
     k->prosthesis = pro != 0;
     /* the feet down whose force was measured, over all the feet down */
     const gait_dyn_result *r = gait_dyn_stride_work_result(w);
@@ -308,7 +298,7 @@ int gd_kinetics_fill(gait_dyn_stride_work *w, const gd_body_hints *h, const gait
         down += r->source[i] != GAIT_DYN_SRC_NONE;
         meas += r->source[i] == GAIT_DYN_SRC_PLATE;
     }
-    down += unl[0] + unl[1]; /* down without a force: not measured either */
+    down += s.no_force[0] + s.no_force[1]; /* down without a force: not measured either */
     k->measured = down ? (float)((double)meas / (double)down) : 0.0f;
     return GAIT_OK;
 }

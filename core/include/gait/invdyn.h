@@ -253,6 +253,8 @@ typedef struct gait_dyn_result {
     double *grf;           /* [f][s][3]: ground force on the foot Fx, Fy (N) and its moment about the
                               sagittal origin (N m): the centre of pressure on y = c is x = (M0 + c Fx) / Fy */
     unsigned char *source; /* [f][s]: GAIT_DYN_SRC_* */
+    unsigned char *no_force; /* [f][s]: 1 where motion->contact has the foot down and it got no
+                                force, measured or estimated (GAIT_DYN_FLAG_NO_FORCE per side) */
     unsigned char *flags;  /* [f]: GAIT_DYN_FLAG_* */
     double *com;           /* [f][2] whole-body centre of mass from the segments, m (NaN without trunk) */
     double *com_acc;       /* [f][2] its acceleration, m/s^2 */
@@ -444,8 +446,16 @@ enum {
     GAIT_DYN_STRIDE_PARTIAL_FORCE = 1u << 1, /* a foot down (motion->contact) got no force on some
                                                 frames; beyond 5 % of the frames the centre-of-mass
                                                 figures are NaN (the forces do not hold the body) */
-    GAIT_DYN_STRIDE_NO_TRUNK = 1u << 2
+    GAIT_DYN_STRIDE_NO_TRUNK = 1u << 2,
+    GAIT_DYN_STRIDE_LEG_UNKNOWN = 1u << 3 /* a leg down without a force on more than
+                                             GAIT_DYN_NO_FORCE_MAX of the frames: its joints and
+                                             the totals NaN */
 };
+
+/* The share of a stride's frames a leg may be down without a force (its
+ * foot down by the events before the plate's load rises, or after it has
+ * fallen: little force missed) and its moments still count. */
+#define GAIT_DYN_NO_FORCE_MAX 0.1
 
 typedef struct gait_dyn_stride_summary {
     size_t f0, f1;                /* first and last frame (inclusive) */
@@ -453,6 +463,8 @@ typedef struct gait_dyn_stride_summary {
     double T, L, P, K;            /* s, m, N, s / (N m) */
     unsigned flags;               /* GAIT_DYN_STRIDE_* */
     unsigned char source_mask;    /* OR of the GAIT_DYN_SRC_* bits (1 << src) met */
+    size_t no_force[2];           /* frames each foot was down without a force (a lower-body set
+                                     off the plates: no trunk to estimate it by) */
     gait_dyn_joint_summary joint[2][GAIT_DYN_MAX_JOINTS]; /* [side][joint]; NaN when absent */
     gait_dyn_criteria total;      /* sums over all joints present */
     gait_dyn_com_energetics com;  /* from the ground forces; NaN when a foot's force is unknown */
@@ -502,9 +514,9 @@ struct gait_stride; /* gait/kin.h */
  * sample, and the opposite foot's events (GAIT_ENODATA, naming what is
  * missing, otherwise); the neck (the trunk) at every sample for the
  * estimate: a lower-body set (no neck in any sample) has no trunk, its
- * feet down take the forces measured (grf) or none (counted by
- * gait_dyn_stride_work_unloaded: their legs' moments are then not
- * known), and a neck missing in some samples only is a gap; the pelvis axis
+ * feet down take the forces measured (grf) or none (the summary's
+ * no_force; a leg without one beyond GAIT_DYN_NO_FORCE_MAX: NaN), and a
+ * neck missing in some samples only is a gap; the pelvis axis
  * (PELVIS_UP) is the hip's reference when the stride has it
  * (GAIT_STRIDE_HIP_PELVIS). The double-step length L is the stride length
  * (belt travel included on a treadmill), the centre of mass shift S the hip
@@ -539,11 +551,6 @@ int gait_dyn_stride_grf_from_lab(const struct gait_stride *st, const double forc
 /* The curves of the last successful solve (frame i = raw_xy sample i), or
  * NULL before one; valid until the next solve. */
 const gait_dyn_result *gait_dyn_stride_work_result(const gait_dyn_stride_work *w);
-/* The last solve's frames per side ([left, right]) whose foot was down
- * with no force, measured or estimated (a lower-body set off the plates):
- * that leg's joint moments there miss the ground's reaction. GAIT_EINVAL
- * before a solve. */
-int gait_dyn_stride_work_unloaded(const gait_dyn_stride_work *w, size_t out[2]);
 void gait_dyn_stride_work_cleanup(gait_dyn_stride_work *w);
 
 /* The signature's energy group of one stride (gait_dyn_signature_energy

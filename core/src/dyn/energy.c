@@ -328,12 +328,23 @@ int dyn_stride_summarise(const gait_dyn_result *r, const gait_dyn_body *body, si
             s.flags |= GAIT_DYN_STRIDE_PARTIAL_FORCE;
             n_noforce++;
         }
+        for (int sd = 0; sd < 2; sd++)
+            s.no_force[sd] += r->no_force[f * 2 + (size_t)sd];
+    }
+    /* a leg down without its ground reaction (no trunk to estimate it by,
+     * no plate under it) beyond a few frames: its moments miss the load
+     * that made them, so neither they nor the totals are given */
+    int known[2];
+    for (int sd = 0; sd < 2; sd++) {
+        known[sd] = (double)s.no_force[sd] <= GAIT_DYN_NO_FORCE_MAX * (double)n;
+        if (!known[sd])
+            s.flags |= GAIT_DYN_STRIDE_LEG_UNKNOWN;
     }
     for (int sd = 0; sd < 2; sd++)
         for (int j = 0; j < GAIT_DYN_MAX_JOINTS; j++) {
             gait_dyn_joint_summary *js = &s.joint[sd][j];
             joint_nan(js);
-            if (!((r->legs >> sd) & 1u) || (size_t)j >= r->n_links)
+            if (!((r->legs >> sd) & 1u) || (size_t)j >= r->n_links || !known[sd])
                 continue;
             int rc = gait_dyn_criteria_compute(&r->moment[FSJ(f0, (size_t)sd, (size_t)j)], n,
                                                2 * GAIT_DYN_MAX_JOINTS, dt, s.P, s.L, &js->crit,
@@ -379,6 +390,8 @@ int dyn_stride_summarise(const gait_dyn_result *r, const gait_dyn_body *body, si
                 }
             }
         }
+    if (!known[0] || !known[1])
+        s.total.J2 = s.total.J3 = s.total.J4 = NAN;
     com_nan(&s.com);
     if (20 * n_noforce <= n) {
         int rc = stride_com(r, body, f0, f1, step_length_m, com_shift_m, buf, &s.com, err);

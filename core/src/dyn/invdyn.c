@@ -169,6 +169,7 @@ static void result_arrays_free(gait_dyn_result *r)
     free(r->reaction);
     free(r->grf);
     free(r->source);
+    free(r->no_force);
     free(r->flags);
     free(r->com);
     free(r->com_acc);
@@ -750,6 +751,7 @@ static int dyn_alloc(dyn_ws *w, gait_dyn_result *r, size_t n, size_t n_plates, i
     r->reaction = malloc(nj * 2 * sizeof(double));
     r->grf = malloc(n * 2 * 3 * sizeof(double));
     r->source = calloc(n * 2, 1);
+    r->no_force = calloc(n * 2, 1);
     r->flags = calloc(n, 1);
     r->com = malloc(n * 2 * sizeof(double));
     r->com_acc = malloc(n * 2 * sizeof(double));
@@ -757,7 +759,7 @@ static int dyn_alloc(dyn_ws *w, gait_dyn_result *r, size_t n, size_t n_plates, i
     if (!w->pts || !w->trunk || !w->valid || (axis && (!w->valid_ref || !w->pel)) || !w->theta ||
         !w->omega || !w->alpha || !w->com || !w->acc || !w->series || !w->work || !w->ext ||
         (n_plates && (!w->plate || !w->loaded)) || !r->moment || !r->moment_raw || !r->power ||
-        !r->omega || !r->reaction || !r->grf || !r->source || !r->flags || !r->com ||
+        !r->omega || !r->reaction || !r->grf || !r->source || !r->no_force || !r->flags || !r->com ||
         !r->com_acc || !r->residual)
         return GAIT_ENOMEM;
     return GAIT_OK;
@@ -790,6 +792,7 @@ static int dyn_run(const gait_dyn_body *body, const gait_dyn_motion *motion,
     dyn_ws w = *ws;
     w.n = n;
     memset(r->source, 0, n * 2);
+    memset(r->no_force, 0, n * 2);
     memset(r->flags, 0, n);
     r->n_frames = n;
     r->rate_hz = m->rate_hz;
@@ -1049,8 +1052,10 @@ static int dyn_run(const gait_dyn_body *body, const gait_dyn_motion *motion,
         for (size_t f = 0; f < n; f++)
             for (int s = 0; s < 2; s++)
                 if (leg_present(m, s) && m->contact[f * 2 + (size_t)s] &&
-                    r->source[f * 2 + (size_t)s] == GAIT_DYN_SRC_NONE)
+                    r->source[f * 2 + (size_t)s] == GAIT_DYN_SRC_NONE) {
                     r->flags[f] |= GAIT_DYN_FLAG_NO_FORCE;
+                    r->no_force[f * 2 + (size_t)s] = 1;
+                }
 
     /* 6. Newton-Euler per leg and frame, then the trunk from the hips. */
     for (size_t f = 0; f < n; f++) {
@@ -1263,21 +1268,6 @@ int gait_dyn_stride_work_solve(gait_dyn_stride_work *w, const gait_dyn_body *bod
 const gait_dyn_result *gait_dyn_stride_work_result(const gait_dyn_stride_work *w)
 {
     return w && w->solved ? &w->result : NULL;
-}
-
-int gait_dyn_stride_work_unloaded(const gait_dyn_stride_work *w, size_t out[2])
-{
-    if (!w || !out || !w->solved)
-        return GAIT_EINVAL;
-    const gait_dyn_motion *m = &w->motion;
-    const gait_dyn_result *r = &w->result;
-    size_t u[2] = { 0, 0 };
-    for (size_t f = 0; m->contact && f < r->n_frames; f++)
-        for (int s = 0; s < 2; s++)
-            u[s] += m->contact[f * 2 + (size_t)s] && r->source[f * 2 + (size_t)s] == GAIT_DYN_SRC_NONE;
-    out[0] = u[0];
-    out[1] = u[1];
-    return GAIT_OK;
 }
 
 int gait_dyn_stride_energy(gait_dyn_stride_work *w, const struct gait_stride *st,

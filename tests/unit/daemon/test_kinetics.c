@@ -320,11 +320,17 @@ static void test_lower_body(void **state)
     assert_true(isnan(left.j2_hip[1]) && isnan(left.j2_knee[1]) && isnan(left.work_pos[1]));
     assert_true(isnan(left.j3_total) && isnan(left.j4_total) && isnan(left.com_loss));
     assert_true(left.measured > 0.0f && left.measured < 1.0f);
-    size_t unl[2];
-    assert_int_equal(gait_dyn_stride_work_unloaded(w, unl), GAIT_OK);
-    assert_true(unl[0] == 0 && unl[1] > st->n_raw / 10);
+    /* core's summary: the right leg down without a force, its joints NaN */
+    gait_dyn_body body;
+    assert_int_equal(gait_dyn_body_default(&body, 7, 2, 1.75, 70.0, &err), GAIT_OK);
+    double ev[GAIT_DYN_N_SIG_ENERGY];
+    gait_dyn_stride_summary ss;
+    assert_int_equal(gait_dyn_stride_energy_body(w, &lower, &body, grf_l, ev, &ss, &err), GAIT_OK);
+    assert_true(ss.no_force[0] == 0 && ss.no_force[1] > st->n_raw / 10);
+    assert_true((ss.flags & GAIT_DYN_STRIDE_LEG_UNKNOWN) && isnan(ss.joint[1][GAIT_DYN_KNEE].crit.J2) &&
+                isnan(ss.total.J2) && isfinite(ss.joint[0][GAIT_DYN_KNEE].crit.J2));
     print_message("the left foot's only: right foot down %zu of %zu samples without a force, "
-                  "measured share %.3f\n", unl[1], st->n_raw, (double)left.measured);
+                  "measured share %.3f\n", ss.no_force[1], st->n_raw, (double)left.measured);
     gait_dyn_stride_work_cleanup(w);
     gait_kin_result_free(k);
 }
