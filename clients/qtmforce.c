@@ -191,8 +191,17 @@ void qpl_frame(qpl_state *s, uint32_t frame, const qrt_force *f, double out[QRT_
             k1 = pl->latest + 1;
             s->cut++;
         }
+        /* the interval's samples: the ring's newest back to the first
+         * before k0 (QTM numbers them in order: the ring is sorted) */
+        unsigned first = pl->count;
+        while (first > 0) {
+            unsigned at = (pl->head + first - 1) % QPL_RING;
+            if (pl->s0 + (int64_t)(uint32_t)(pl->num[at] - (uint32_t)pl->s0) < k0)
+                break;
+            first--;
+        }
         /* undecided: the interval's first sample loaded enough decides */
-        for (unsigned i = 0; i < pl->count && pl->sign == 0.0; i++) {
+        for (unsigned i = first; i < pl->count && pl->sign == 0.0; i++) {
             unsigned at = (pl->head + i) % QPL_RING;
             int64_t nk = pl->s0 + (int64_t)(uint32_t)(pl->num[at] - (uint32_t)pl->s0);
             const float *v = pl->v[at];
@@ -202,7 +211,7 @@ void qpl_frame(qpl_state *s, uint32_t frame, const qrt_force *f, double out[QRT_
         }
         size_t m = 0;
         int loaded = 0;
-        for (unsigned i = 0; i < pl->count; i++) {
+        for (unsigned i = first; i < pl->count; i++) {
             unsigned at = (pl->head + i) % QPL_RING;
             int64_t nk = pl->s0 + (int64_t)(uint32_t)(pl->num[at] - (uint32_t)pl->s0);
             const float *v = pl->v[at];

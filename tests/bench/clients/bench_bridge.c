@@ -9,6 +9,11 @@
  * Then QTM's real-time data packets of 77 labelled markers (clients/qtmrt.c,
  * what `gait bridge --qtm` reads), beside the same frames as text lines
  * through the parser above (a script around QTM's SDK printing them) as
+ * peer. Then QTM's force plates: packets of two plates of 16 samples each
+ * (800 Hz plates under a 50 Hz capture), parsed (qrt_parse_force) and
+ * windowed into the frame's plates in the lab (qpl_frame: the ring, the
+ * plate's frame, the mean over the frame's interval), beside the bare
+ * mean of the same samples already in the lab (gait_dyn_plate_mean) as
  * peer. */
 #include <math.h>
 #include <stdio.h>
@@ -16,10 +21,12 @@
 #include <string.h>
 #include <time.h>
 
+#include "gait/invdyn.h"
 #include "gait/kin.h"
 #include "gait/trial.h"
 
 #include "bridgein.h"
+#include "qtmforce.h"
 #include "qtmrt.h"
 #include "testutil.h"
 
@@ -211,6 +218,107 @@ static int qtm(void)
     return 0;
 }
 
+/* QTM's force plates: per packet parsed and windowed */
+static int qtm_forces(void)
+{
+    enum { N = 1024, P = 2, S = 16 };
+    static uint8_t pk[N][16 + 16 + 12 + P * (12 + 36 * S)];
+    static qrt_params qp;
+    memset(&qp, 0, sizeof qp);
+    qp.n_plates = qp.plates_total = P;
+    qp.force_m = 1e-3;
+    for (int p = 0; p < P; p++) {
+        qp.plate[p].id = (uint32_t)p + 1;
+        qp.plate[p].rate_hz = 800;
+        snprintf(qp.plate[p].name, sizeof qp.plate[p].name, "FP%d", p + 1);
+        /* 0.6 x 0.4 m, z down, centred at x = 0.6 p */
+        const double c[4][2] = { { 0.3, -0.2 }, { -0.3, -0.2 }, { -0.3, 0.2 }, { 0.3, 0.2 } };
+        for (int k = 0; k < 4; k++) {
+            qp.plate[p].corners[3 * k] = 0.6 * p + c[k][0];
+            qp.plate[p].corners[3 * k + 1] = c[k][1];
+            qp.plate[p].corners[3 * k + 2] = 0.0;
+        }
+    }
+    static gait_force_sample lab[N][P][S];
+    for (int i = 0; i < N; i++) {
+        size_t n = 0;
+        put32(pk[i], &n, (uint32_t)(i * 20000));
+        put32(pk[i], &n, 0);
+        put32(pk[i], &n, (uint32_t)i + 1);
+        put32(pk[i], &n, 2);
+        put32(pk[i], &n, 16); /* an empty 3D component first */
+        put32(pk[i], &n, 1);
+        put32(pk[i], &n, 0);
+        put32(pk[i], &n, 0);
+        put32(pk[i], &n, (uint32_t)(12 + P * (12 + 36 * S)));
+        put32(pk[i], &n, 4);
+        put32(pk[i], &n, P);
+        for (int p = 0; p < P; p++) {
+            put32(pk[i], &n, (uint32_t)p + 1);
+            put32(pk[i], &n, S);
+            put32(pk[i], &n, (uint32_t)(i * S));
+            for (int k = 0; k < S; k++) {
+                double ph = 0.05 * (i * S + k) / S + p;
+                double fz = 700.0 * fabs(sin(ph)), fx = 50.0 * cos(ph), x = 0.1 * sin(2 * ph);
+                /* the force on the plate in its frame (x, -y, -z of the lab's) */
+                const float v[9] = { (float)-fx, 0.0f, (float)fz, 0, 0, 0, (float)(1e3 * x), 0.0f, 0.0f };
+                for (int a = 0; a < 9; a++) {
+                    uint32_t u;
+                    memcpy(&u, &v[a], sizeof u);
+                    put32(pk[i], &n, u);
+                }
+                gait_force_sample *q = &lab[i][p][k];
+                q->force[0] = fx;
+                q->force[1] = 0.0;
+                q->force[2] = fz;
+                q->cop[0] = 0.6 * p + x;
+                q->cop[1] = q->cop[2] = 0.0;
+                q->free_moment = 0.0;
+            }
+        }
+    }
+    static qrt_force fo;
+    static qpl_state qs;
+    const double up[3] = { 0, 0, 1 };
+    double best = INFINITY, best_peer = INFINITY, check = 0;
+    char msg[256], note[1024];
+    for (int rep = 0; rep < 7; rep++) {
+        if (qpl_setup(&qs, &qp, QPL_AUTO, up, 50.0, 0.02, msg, sizeof msg) != 0) {
+            fprintf(stderr, "bench_bridge: qtm forces: %s\n", msg);
+            return 1;
+        }
+        double t0 = gait_test_cpu_s();
+        for (int i = 0; i < N; i++) {
+            if (qrt_parse_force(pk[i], sizeof pk[i], &qp, &fo, msg, sizeof msg) != 0) {
+                fprintf(stderr, "bench_bridge: qtm forces: packet %d: %s\n", i, msg);
+                return 1;
+            }
+            double out[QRT_PLATES_MAX][6];
+            unsigned mask;
+            qpl_frame(&qs, (uint32_t)i + 1, &fo, out, &mask, &qp, note, sizeof note);
+            check += (mask & 1u) ? out[0][2] : 0.0;
+        }
+        double dt = gait_test_cpu_s() - t0;
+        best = dt < best ? dt : best;
+        t0 = gait_test_cpu_s();
+        for (int i = 0; i < N; i++)
+            for (int p = 0; p < P; p++) {
+                double o[GAIT_DYN_FOOT_VALUES], load;
+                (void)gait_dyn_plate_mean(lab[i][p], S, S, up, o, &load, NULL);
+                check += o[2];
+            }
+        dt = gait_test_cpu_s() - t0;
+        best_peer = dt < best_peer ? dt : best_peer;
+    }
+    double us = 1e6 * best / N, us_peer = 1e6 * best_peer / N;
+    printf("{\"name\":\"qtm_forces_us_per_packet\",\"value\":%.3f,\"unit\":\"us\","
+           "\"plates\":%d,\"samples_per_plate\":%d,\"peer\":\"the mean of the same samples in "
+           "the lab (gait_dyn_plate_mean)\",\"peer_value\":%.3f,\"ratio\":%.3f,"
+           "\"checksum\":%.6g,\"note\":\"best of 7, CPU time; parse, ring, frame, mean\"}\n",
+           us, P, S, us_peer, us / us_peer, check);
+    return 0;
+}
+
 int main(void)
 {
     static const char *const joints[] = { "pelvis", "spine_mid", "neck", "head", "shoulder_l",
@@ -263,5 +371,5 @@ int main(void)
     printf("{\"name\":\"bridge_parse_us_per_line\",\"value\":%.3f,\"unit\":\"us\"}\n", 1e6 / lines_s);
     printf("{\"name\":\"bridge_parse_mb_per_s\",\"value\":%.1f,\"unit\":\"MB/s\",\"checksum\":%.3f}\n",
            lines_s * (double)bytes / N / 1e6, check);
-    return markers() || qtm();
+    return markers() || qtm() || qtm_forces();
 }
