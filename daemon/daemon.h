@@ -64,8 +64,9 @@ typedef struct gd_stream {
     double height_m;
     gd_body_hints body;          /* StreamInfo: height, mass, prosthesis (the kinetics) */
     int has_forces;              /* StreamInfo.has_forces: frames' forces kept (fring) */
-    double *fring;               /* [cap][GD_FOOT_VALUES]: each queued frame's forces, or NULL */
-    gait_dyn_live_plates plates; /* Frame.plates given to the feet (the ingest's, under lock) */
+    double *fring;               /* [cap][GD_FRAME_FORCE_VALUES]: each queued frame's forces as the
+                                    wire gave them, or NULL */
+    gait_dyn_live_plates plates; /* the worker's: Frame.plates given to the feet */
     gd_force_hist fh;            /* the worker's: forces of the recent frames */
     char claimed_subject[64];
     /* shared, under lock */

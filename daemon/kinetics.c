@@ -13,14 +13,17 @@ int gd_force_hist_reserve(gd_force_hist *h, double rate_hz, double s)
         return GAIT_OK;
     }
     double *t = malloc(cap * sizeof *t), *v = malloc(cap * GD_FOOT_VALUES * sizeof *v);
-    if (!t || !v) {
+    unsigned char *wire = malloc(cap);
+    if (!t || !v || !wire) {
         free(t);
         free(v);
+        free(wire);
         return GAIT_ENOMEM;
     }
     gd_force_hist_free(h);
     h->t = t;
     h->v = v;
+    h->wire = wire;
     h->cap = cap;
     h->rate_hz = rate_hz;
     return GAIT_OK;
@@ -30,10 +33,12 @@ void gd_force_hist_free(gd_force_hist *h)
 {
     free(h->t);
     free(h->v);
+    free(h->wire);
     memset(h, 0, sizeof *h);
 }
 
-void gd_force_hist_push(gd_force_hist *h, double t, const double v[GD_FOOT_VALUES])
+void gd_force_hist_push(gd_force_hist *h, double t, const double v[GD_FOOT_VALUES],
+                        unsigned wire)
 {
     if (!h->cap)
         return;
@@ -45,7 +50,24 @@ void gd_force_hist_push(gd_force_hist *h, double t, const double v[GD_FOOT_VALUE
         h->n++;
     }
     h->t[at] = t;
+    h->wire[at] = (unsigned char)wire;
     memcpy(&h->v[at * GD_FOOT_VALUES], v, GD_FOOT_VALUES * sizeof *v);
+}
+
+void gd_force_hist_backfill(gd_force_hist *h, const gait_dyn_live_backfill *bf, const double up[3])
+{
+    for (size_t i = 0; bf && i < bf->n; i++) {
+        /* age 1: the newest frame pushed */
+        size_t a = bf->e[i].age;
+        int s = bf->e[i].side;
+        if (a < 1 || a > h->n || s < 0 || s > 1)
+            continue;
+        size_t at = (h->head + h->n - a) % h->cap;
+        if (h->wire[at] & (1u << s))
+            continue;
+        gait_dyn_foot_merge(&h->v[at * GD_FOOT_VALUES + (size_t)s * GAIT_DYN_FOOT_VALUES],
+                            bf->e[i].v, up);
+    }
 }
 
 _Static_assert(GAIT_DYN_LIVE_PLATES == gait_v1_PLATES_MAX, "core's live plates are the wire's");
@@ -62,19 +84,40 @@ static void wire_values(const double force[3], const double cop[3], double free_
     out[6] = free_moment;
 }
 
-void gd_foot_values_from_frame(const gait_v1_Frame *f, double unit_scale, const gait_kin_frame *kf,
-                               const double up[3], gait_dyn_live_plates *lp,
-                               double out[GD_FOOT_VALUES])
+void gd_frame_forces_from_wire(const gait_v1_Frame *f, double unit_scale,
+                               double out[GD_FRAME_FORCE_VALUES])
+{
+    for (size_t i = 0; i < GD_FRAME_FORCE_VALUES; i++)
+        out[i] = NAN;
+    for (uint32_t i = 0; i < f->forces._length; i++) {
+        const gait_v1_FootForce *ff = &f->forces._buffer[i];
+        wire_values(ff->force, ff->cop, ff->free_moment, unit_scale,
+                    &out[(ff->side == gait_v1_SIDE_RIGHT ? 1 : 0) * GAIT_DYN_FOOT_VALUES]);
+    }
+    /* the checks (validate.c) refused a plate out of range or twice */
+    for (uint32_t i = 0; i < f->plates._length; i++) {
+        const gait_v1_PlateForce *pf = &f->plates._buffer[i];
+        if (pf->plate < GAIT_DYN_LIVE_PLATES)
+            wire_values(pf->force, pf->cop, pf->free_moment, unit_scale,
+                        &out[GD_FOOT_VALUES + (size_t)pf->plate * GAIT_DYN_FOOT_VALUES]);
+    }
+}
+
+void gd_foot_values(const double in[GD_FRAME_FORCE_VALUES], const gait_kin_frame *kf,
+                    const double up[3], gait_dyn_live_plates *lp, double out[GD_FOOT_VALUES],
+                    unsigned *wire, gait_dyn_live_backfill *bf)
 {
     /* the plates first (lp sees every frame, with or without them), then
      * the FootForces over them */
     unsigned idx[GAIT_DYN_LIVE_PLATES];
     double vals[GAIT_DYN_LIVE_PLATES][GAIT_DYN_FOOT_VALUES], feet[2][3][3];
-    size_t n = f->plates._length < GAIT_DYN_LIVE_PLATES ? f->plates._length : GAIT_DYN_LIVE_PLATES;
-    for (size_t i = 0; i < n; i++) {
-        const gait_v1_PlateForce *pf = &f->plates._buffer[i];
-        idx[i] = pf->plate;
-        wire_values(pf->force, pf->cop, pf->free_moment, unit_scale, vals[i]);
+    size_t n = 0;
+    for (unsigned p = 0; p < GAIT_DYN_LIVE_PLATES; p++) {
+        const double *v = &in[GD_FOOT_VALUES + (size_t)p * GAIT_DYN_FOOT_VALUES];
+        if (!isfinite(v[0]))
+            continue;
+        idx[n] = p;
+        memcpy(vals[n++], v, sizeof vals[0]);
     }
     static const int jn[2][3] = { { GAIT_JOINT_ANKLE_L, GAIT_JOINT_HEEL_L, GAIT_JOINT_TOE_L },
                                   { GAIT_JOINT_ANKLE_R, GAIT_JOINT_HEEL_R, GAIT_JOINT_TOE_R } };
@@ -87,11 +130,15 @@ void gd_foot_values_from_frame(const gait_v1_Frame *f, double unit_scale, const 
     (void) gait_dyn_live_plates_frame(lp, n, idx, (const double (*)[GAIT_DYN_FOOT_VALUES]) vals,
                                       (const double (*)[3][3]) feet, up,
                                       (double (*)[GAIT_DYN_FOOT_VALUES]) out, NULL);
-    for (uint32_t i = 0; i < f->forces._length; i++) {
-        const gait_v1_FootForce *ff = &f->forces._buffer[i];
-        wire_values(ff->force, ff->cop, ff->free_moment, unit_scale,
-                    &out[(ff->side == gait_v1_SIDE_RIGHT ? 1 : 0) * GAIT_DYN_FOOT_VALUES]);
-    }
+    if (bf)
+        (void) gait_dyn_live_plates_backfill(lp, bf);
+    *wire = 0;
+    for (int s = 0; s < 2; s++)
+        if (isfinite(in[s * GAIT_DYN_FOOT_VALUES])) {
+            memcpy(&out[s * GAIT_DYN_FOOT_VALUES], &in[s * GAIT_DYN_FOOT_VALUES],
+                   GAIT_DYN_FOOT_VALUES * sizeof *out);
+            *wire |= 1u << s;
+        }
 }
 
 size_t gd_force_hist_stride(const gd_force_hist *h, const gait_stride *st, double *grf)

@@ -12,11 +12,18 @@
  * (gait/invdyn.h); NaN: none. */
 #define GD_FOOT_VALUES (2 * GAIT_DYN_FOOT_VALUES)
 
+/* A frame's forces as the wire gave them, in metres: its FootForces per
+ * foot (GD_FOOT_VALUES, NaN none), then each plate's values (plate p at
+ * GD_FOOT_VALUES + p * GAIT_DYN_FOOT_VALUES, NaN: not in the frame). The
+ * worker gives the plates to the feet, in the frames' order. */
+#define GD_FRAME_FORCE_VALUES (GD_FOOT_VALUES + GAIT_DYN_LIVE_PLATES * GAIT_DYN_FOOT_VALUES)
+
 /* The forces of a stream's recent frames, by time (the worker's alone):
  * room for cap frames, the oldest overwritten. */
 typedef struct gd_force_hist {
     double *t;       /* [cap] frame time, s (the kinematics' clock) */
     double *v;       /* [cap][GD_FOOT_VALUES] */
+    unsigned char *wire; /* [cap] bit s: foot s's a FootForce (the sender's: kept as it is) */
     size_t cap, head, n;
     double rate_hz;
 } gd_force_hist;
@@ -24,14 +31,23 @@ typedef struct gd_force_hist {
 /* Room for seconds s at rate_hz (0, or GAIT_ENOMEM leaving h as it was). */
 int gd_force_hist_reserve(gd_force_hist *h, double rate_hz, double s);
 void gd_force_hist_free(gd_force_hist *h);
-void gd_force_hist_push(gd_force_hist *h, double t, const double v[GD_FOOT_VALUES]);
-/* A frame's forces per foot from the wire (unit_scale: metres per length
- * unit): its FootForces, and its plates given to the feet by lp (the
- * stream's state; kf the frame's joints in metres, up the lab's up axis)
- * where a foot has no FootForce. */
-void gd_foot_values_from_frame(const gait_v1_Frame *f, double unit_scale, const gait_kin_frame *kf,
-                               const double up[3], gait_dyn_live_plates *lp,
-                               double out[GD_FOOT_VALUES]);
+void gd_force_hist_push(gd_force_hist *h, double t, const double v[GD_FOOT_VALUES],
+                        unsigned wire);
+/* The undecided frames of the contacts lp decided with the frame about to
+ * be pushed (gait_dyn_live_plates_backfill: ages from it) given to their
+ * foot in the history, unless the sender's FootForce holds it there. */
+void gd_force_hist_backfill(gd_force_hist *h, const gait_dyn_live_backfill *bf, const double up[3]);
+/* A frame's forces from the wire (unit_scale: metres per length unit)
+ * into out, as they are. */
+void gd_frame_forces_from_wire(const gait_v1_Frame *f, double unit_scale,
+                               double out[GD_FRAME_FORCE_VALUES]);
+/* A frame's forces per foot: its plates (in) given to the feet by lp (the
+ * stream's state, the worker's; kf the frame's joints in metres, up the
+ * lab's up axis), the FootForces over them; *wire the feet a FootForce
+ * holds; bf (or NULL) what the contacts decided now had before. */
+void gd_foot_values(const double in[GD_FRAME_FORCE_VALUES], const gait_kin_frame *kf,
+                    const double up[3], gait_dyn_live_plates *lp, double out[GD_FOOT_VALUES],
+                    unsigned *wire, gait_dyn_live_backfill *bf);
 /* The stride's forces per foot at its samples (gait_dyn_stride_work_solve's
  * grf: GAIT_STRIDE_MAX_RAW x 2 x 3) from the frames of h nearest each
  * sample's time (within half a frame); the number of samples with a

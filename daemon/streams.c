@@ -165,8 +165,8 @@ static void live_enroll_clear(gd_live_enroll *e)
  * before a StreamInfo said has_forces have none. */
 static double *fring_alloc(size_t cap)
 {
-    double *f = malloc(cap * GD_FOOT_VALUES * sizeof *f);
-    for (size_t i = 0; f && i < cap * GD_FOOT_VALUES; i++)
+    double *f = malloc(cap * GD_FRAME_FORCE_VALUES * sizeof *f);
+    for (size_t i = 0; f && i < cap * GD_FRAME_FORCE_VALUES; i++)
         f[i] = NAN;
     return f;
 }
@@ -461,9 +461,8 @@ void gd_streams_on_info(gd_daemon *d, const gait_v1_StreamInfo *si, int valid)
                 s->neck_from_pelvis = si->neck_from_pelvis != 0;
                 gd_frame_check_init(&s->check, si->joint_mask, gd_unit_scale(si->length_unit),
                                     d->cfg.max_frame_rate);
-                gait_dyn_live_plates_init(&s->plates);
                 s->have_t0 = 0;
-                s->reconfigure = 1;
+                s->reconfigure = 1; /* the worker starts its kinematics, forces, plates again */
             }
             pthread_mutex_unlock(&s->lock);
             return;
@@ -1107,9 +1106,9 @@ static void stream_task(void *arg)
     gd_stream *s = ((void **) arg)[1];
     gait_kin_frame batch[STREAM_BATCH];
     int64_t arrivals[STREAM_BATCH];
-    double fbatch[STREAM_BATCH][GD_FOOT_VALUES];
+    double fbatch[STREAM_BATCH][GD_FRAME_FORCE_VALUES];
     int with_forces = 0;
-    double rate = 0.0;
+    double rate = 0.0, up[3] = { 0.0, 0.0, 0.0 };
     gait_stride *out = tls_worker ? tls_worker->out : NULL;
     gait_kin_scratch *kws = tls_worker ? tls_worker->kin_ws : NULL;
     size_t n = 0;
@@ -1129,6 +1128,7 @@ static void stream_task(void *arg)
         s->kin = NULL;
         /* the stream's clock starts again: so do its forces */
         s->fh.n = s->fh.head = 0;
+        gait_dyn_live_plates_init(&s->plates);
         if (make_kin(d, s, &k) == 0)
             s->kin = k;
         s->reconfigure = 0;
@@ -1141,11 +1141,12 @@ static void stream_task(void *arg)
     }
     with_forces = s->fring != NULL;
     rate = s->rate_hz;
+    up[s->up_axis] = (double) s->up_sign;
     while (out && n < STREAM_BATCH && s->count) {
         batch[n] = s->ring[s->head];
         arrivals[n] = s->arrival[s->head];
         if (with_forces)
-            memcpy(fbatch[n], &s->fring[s->head * GD_FOOT_VALUES], sizeof fbatch[n]);
+            memcpy(fbatch[n], &s->fring[s->head * GD_FRAME_FORCE_VALUES], sizeof fbatch[n]);
         s->head = (s->head + 1) % s->cap;
         s->count--;
         n++;
@@ -1167,12 +1168,22 @@ static void stream_task(void *arg)
             gd_log_limited(&d->rl_worker, GD_LOG_ERR, "stream %s: kinematics: %s", s->id,
                            err.msg);
     }
+    unsigned long contacts = s->plates.n_assigned, dropped = s->plates.n_dropped;
     for (size_t i = 0; i < n && s->kin; i++) {
         size_t n_out = 0;
         gait_error err;
         gait_error_clear(&err);
-        if (with_forces)
-            gd_force_hist_push(&s->fh, batch[i].time_s, fbatch[i]);
+        if (with_forces) {
+            /* the frame's plates given to the feet (in the frames' order,
+             * here), a contact decided now given its undecided frames
+             * before, as the offline rule gives it from its onset */
+            static _Thread_local gait_dyn_live_backfill bf;
+            double fv[GD_FOOT_VALUES];
+            unsigned wire;
+            gd_foot_values(fbatch[i], &batch[i], up, &s->plates, fv, &wire, &bf);
+            gd_force_hist_backfill(&s->fh, &bf, up);
+            gd_force_hist_push(&s->fh, batch[i].time_s, fv, wire);
+        }
         int rc = gait_kin_stream_push_ws(s->kin, kws, &batch[i], out, STRIDES_PER_PUSH,
                                          &n_out, &err);
         if (rc) {
@@ -1182,6 +1193,18 @@ static void stream_task(void *arg)
         }
         for (size_t k = 0; k < n_out; k++)
             handle_stride(d, s, &out[k], arrivals[i]);
+    }
+    if (s->plates.n_assigned != contacts)
+        atomic_fetch_add_explicit(&d->counters.plate_contacts, s->plates.n_assigned - contacts,
+                                  memory_order_relaxed);
+    if (s->plates.n_dropped != dropped) {
+        /* the sender's plates or axes disagree with the joints: said, counted */
+        atomic_fetch_add_explicit(&d->counters.plate_contacts_dropped,
+                                  s->plates.n_dropped - dropped, memory_order_relaxed);
+        gd_log_limited(&d->rl_worker, GD_LOG_WARNING,
+                       "stream %s: a plate's load with no foot within %.2f m of its centre of "
+                       "pressure, not taken (plate positions, units or axes wrong?)",
+                       s->id, s->plates.max_dist_m);
     }
     if (n && out)
         maybe_settle(d, s, 0);
@@ -1299,8 +1322,8 @@ void gd_streams_on_frame(gd_daemon *d, const gait_v1_Frame *f, int64_t arrival_n
                 nr[i] = s->ring[q];
                 na[i] = s->arrival[q];
                 if (nf)
-                    memcpy(&nf[i * GD_FOOT_VALUES], &s->fring[q * GD_FOOT_VALUES],
-                           GD_FOOT_VALUES * sizeof *nf);
+                    memcpy(&nf[i * GD_FRAME_FORCE_VALUES], &s->fring[q * GD_FRAME_FORCE_VALUES],
+                           GD_FRAME_FORCE_VALUES * sizeof *nf);
             }
             free(s->ring);
             free(s->arrival);
@@ -1326,30 +1349,11 @@ void gd_streams_on_frame(gd_daemon *d, const gait_v1_Frame *f, int64_t arrival_n
     size_t at = (s->head + s->count) % s->cap;
     s->ring[at] = kf;
     s->arrival[at] = arrival_ns;
-    unsigned long dropped = 0;
-    double max_dist = s->plates.max_dist_m;
-    if (s->fring) {
-        double up[3] = { 0.0, 0.0, 0.0 };
-        up[s->up_axis] = (double) s->up_sign;
-        unsigned long na = s->plates.n_assigned, nd = s->plates.n_dropped;
-        gd_foot_values_from_frame(f, s->check.unit_scale, &kf, up, &s->plates,
-                                  &s->fring[at * GD_FOOT_VALUES]);
-        if (s->plates.n_assigned != na)
-            atomic_fetch_add_explicit(&d->counters.plate_contacts, s->plates.n_assigned - na,
-                                      memory_order_relaxed);
-        dropped = s->plates.n_dropped - nd;
-    }
+    if (s->fring)
+        gd_frame_forces_from_wire(f, s->check.unit_scale, &s->fring[at * GD_FRAME_FORCE_VALUES]);
     s->count++;
     int need = !s->scheduled || (!s->running && !s->promoted && analysis_due(s));
     pthread_mutex_unlock(&s->lock);
-    if (dropped) {
-        /* the sender's plates or axes disagree with the joints: said, counted */
-        atomic_fetch_add_explicit(&d->counters.plate_contacts_dropped, dropped, memory_order_relaxed);
-        gd_log_limited(&d->rl_frame, GD_LOG_WARNING,
-                       "stream %s: a plate's load with no foot within %.2f m of its centre of "
-                       "pressure, not taken (plate positions, units or axes wrong?)",
-                       s->id, max_dist);
-    }
     atomic_fetch_add_explicit(&s->frames, 1, memory_order_relaxed);
     atomic_fetch_add_explicit(&d->counters.frames_accepted, 1, memory_order_relaxed);
     /* the task is submitted once per batch of samples (gd_streams_flush),

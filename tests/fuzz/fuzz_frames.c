@@ -309,12 +309,20 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             }
             gait_kin_frame kf;
             gd_frame_to_kin(&f, scale, t0, &kf);
-            double fv[GD_FOOT_VALUES];
-            gd_foot_values_from_frame(&f, scale, &kf, upv, &lplates, fv);
+            double fin[GD_FRAME_FORCE_VALUES], fv[GD_FOOT_VALUES];
+            static gait_dyn_live_backfill bf;
+            unsigned wire;
+            gd_frame_forces_from_wire(&f, scale, fin);
+            gd_foot_values(fin, &kf, upv, &lplates, fv, &wire, &bf);
             for (int q = 0; q < GD_FOOT_VALUES; q++)
                 if (isinf(fv[q]))
                     abort(); /* NaN: no force; never infinite */
-            gd_force_hist_push(&fhist, kf.time_s, fv);
+            for (size_t q = 0; q < bf.n; q++)
+                if (bf.e[q].age < 1 || bf.e[q].age > GAIT_DYN_LIVE_PENDING || bf.e[q].side < 0 ||
+                    bf.e[q].side > 1)
+                    abort();
+            gd_force_hist_backfill(&fhist, &bf, upv);
+            gd_force_hist_push(&fhist, kf.time_s, fv, wire);
             size_t n = 0;
             if (gait_kin_stream_push(ks, &kf, st, N_STRIDES, &n, &err) == 0) {
                 check_strides(st, n, t0);

@@ -404,8 +404,10 @@ int main(int argc, char **argv)
         }
         /* the plates as they are (`--plates`: Frame.plates, as a capture
          * system that does not assign them streams them): gaitd gives them
-         * to the feet itself (gait_dyn_live_plates_frame), the first frames
-         * of a contact undecided: the same kinetics within 5 % (2.9 % at most) */
+         * to the feet itself (gait_dyn_live_plates_frame), a contact's
+         * first frames given to its foot once decided
+         * (gait_dyn_live_plates_backfill): the same kinetics and measured
+         * share as the per-foot stream's, to the JSON's 4 digits */
         char *ku = k_unassigned;
         const size_t ku_cap = sizeof k_unassigned;
         const char *bu[] = { "--height", "1.8", "--body-mass", "72.6", "--forces", mot, "--plates", NULL };
@@ -414,8 +416,12 @@ int main(int argc, char **argv)
         const char *mu = strstr(ku, "\"measured\":");
         if (mu)
             sscanf(mu, "\"measured\":%lf", &measu);
-        if (!(measu > 0.75))
-            it_fail("plates unassigned: measured share %g: %s", measu, ku);
+        double measa = NAN;
+        const char *ma = strstr(km, "\"measured\":");
+        if (ma)
+            sscanf(ma, "\"measured\":%lf", &measa);
+        if (!(measu > 0.75) || !(fabs(measu - measa) <= 2e-4))
+            it_fail("plates unassigned: measured share %g, per foot %g: %s", measu, measa, ku);
         for (int j = 0; j < 3; j++) {
             char key[32];
             snprintf(key, sizeof key, "\"j2_%s\":[", jn[j]);
@@ -427,7 +433,7 @@ int main(int argc, char **argv)
                 sscanf(pu + strlen(key), "%lf,%lf", &u[0], &u[1]);
             for (int sd = 0; sd < 2; sd++) {
                 it_log("plates unassigned %s %c: J2 %.4f, per foot %.4f", jn[j], sd ? 'r' : 'l', u[sd], a[sd]);
-                if (!(fabs(u[sd] - a[sd]) <= 0.05 * a[sd]))
+                if (!(fabs(u[sd] - a[sd]) <= 1e-3 * a[sd]))
                     it_fail("plates unassigned: %s %c J2 %.4f against %.4f per foot", jn[j], sd ? 'r' : 'l',
                             u[sd], a[sd]);
             }

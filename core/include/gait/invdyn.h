@@ -332,12 +332,20 @@ int gait_dyn_plate_at(const gait_trial *t, size_t p, double tf, double dt, const
  * State per stream (no allocation; fields are the function's). */
 #define GAIT_DYN_LIVE_PLATES 8
 
+#define GAIT_DYN_LIVE_PENDING 16 /* a contact's undecided frames kept to be given back */
+
 typedef struct gait_dyn_live_plates {
     double threshold_n;  /* default 20 N (gait_dyn_options.contact_threshold_n) */
     double decide_n;     /* default 100 N (the offline rule drops contacts below 5 x threshold) */
     double max_dist_m;   /* default 0.25 m (gait_dyn_options.contact_max_dist_m) */
     signed char side[GAIT_DYN_LIVE_PLATES]; /* -3 dropped, -2 unloaded, -1 undecided, 0 left, 1 right */
     unsigned long n_assigned, n_dropped;    /* contacts given to a foot, dropped */
+    /* a contact's loaded frames before its decision (the latest
+     * GAIT_DYN_LIVE_PENDING, oldest first), given back by
+     * gait_dyn_live_plates_backfill once decided */
+    unsigned char n_pending[GAIT_DYN_LIVE_PLATES];
+    unsigned decided_now; /* bit p: plate p decided by the last frame */
+    double pending[GAIT_DYN_LIVE_PLATES][GAIT_DYN_LIVE_PENDING][GAIT_DYN_FOOT_VALUES];
 } gait_dyn_live_plates;
 
 void gait_dyn_live_plates_init(gait_dyn_live_plates *lp);
@@ -354,6 +362,30 @@ int gait_dyn_live_plates_frame(gait_dyn_live_plates *lp, size_t n, const unsigne
                                const double (*values)[GAIT_DYN_FOOT_VALUES],
                                const double feet[2][3][3], const double up[3],
                                double out[2][GAIT_DYN_FOOT_VALUES], gait_error *err);
+
+/* What the offline rule gives a contact from its onset, and the live one
+ * only from its decision: the contacts decided by the last
+ * gait_dyn_live_plates_frame, their loaded frames before it (at most
+ * GAIT_DYN_LIVE_PENDING, oldest first), for the caller to give to the
+ * foot in its record of those frames (gait_dyn_foot_merge). */
+typedef struct gait_dyn_live_backfill {
+    size_t n;
+    struct {
+        unsigned age; /* frames before the last one (1: the one before it) */
+        int side;     /* 0 left, 1 right */
+        double v[GAIT_DYN_FOOT_VALUES];
+    } e[GAIT_DYN_LIVE_PLATES * GAIT_DYN_LIVE_PENDING];
+} gait_dyn_live_backfill;
+
+/* Those entries into bf; their number. */
+size_t gait_dyn_live_plates_backfill(const gait_dyn_live_plates *lp, gait_dyn_live_backfill *bf);
+
+/* A plate's values v (GAIT_DYN_FOOT_VALUES) added to a foot's o (NaN:
+ * none yet): forces and free moments add, the centres of pressure
+ * weighted by their vertical forces (|F . up|), as two plates under one
+ * foot are. */
+void gait_dyn_foot_merge(double o[GAIT_DYN_FOOT_VALUES], const double v[GAIT_DYN_FOOT_VALUES],
+                         const double up[3]);
 
 /* ------------------------------------------------------------------------
  * One chain, one instant (exact kinematics: simulators, the model check)

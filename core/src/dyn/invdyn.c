@@ -1465,6 +1465,45 @@ void gait_dyn_live_plates_init(gait_dyn_live_plates *lp)
         lp->side[i] = -2;
 }
 
+size_t gait_dyn_live_plates_backfill(const gait_dyn_live_plates *lp, gait_dyn_live_backfill *bf)
+{
+    if (!bf)
+        return 0;
+    bf->n = 0;
+    if (!lp)
+        return 0;
+    for (unsigned p = 0; p < GAIT_DYN_LIVE_PLATES; p++) {
+        if (!(lp->decided_now & (1u << p)) || lp->side[p] < 0)
+            continue;
+        unsigned np = lp->n_pending[p];
+        for (unsigned j = 0; j < np; j++) {
+            bf->e[bf->n].age = np - j;
+            bf->e[bf->n].side = lp->side[p];
+            memcpy(bf->e[bf->n].v, lp->pending[p][j], sizeof bf->e[bf->n].v);
+            bf->n++;
+        }
+    }
+    return bf->n;
+}
+
+void gait_dyn_foot_merge(double o[GAIT_DYN_FOOT_VALUES], const double v[GAIT_DYN_FOOT_VALUES],
+                         const double up[3])
+{
+    if (!isfinite(o[0])) {
+        memcpy(o, v, GAIT_DYN_FOOT_VALUES * sizeof *o);
+        return;
+    }
+    double wo = fabs(o[0] * up[0] + o[1] * up[1] + o[2] * up[2]);
+    double wv = fabs(v[0] * up[0] + v[1] * up[1] + v[2] * up[2]);
+    if (wo + wv > 0.0) {
+        foot_add(o, &wo, v, wv);
+    } else {
+        for (int i = 0; i < 3; i++)
+            o[i] += v[i];
+        o[6] += v[6];
+    }
+}
+
 /* gait_dyn_solve's foot distance (foot_dist) in 3D: with h(v) = v - (v . up) up
  * the horizontal part, the distance from h(c) to the nearest of the foot's
  * segments (ankle-heel, heel-toe, ankle-toe: its extent on the floor) plus
@@ -1538,18 +1577,27 @@ int gait_dyn_live_plates_frame(gait_dyn_live_plates *lp, size_t n, const unsigne
             if (!isfinite(values[i][k]))
                 return gait_error_set(err, GAIT_EINVAL, "live plates: plate %u: value %d not finite", index[i], k);
     }
-    /* a plate the frame does not carry is unloaded */
+    /* the last frame's decisions have been given back; a plate the frame
+     * does not carry is unloaded */
     for (unsigned p = 0; p < GAIT_DYN_LIVE_PLATES; p++)
-        if (!(seen & (1u << p)))
+        if (lp->decided_now & (1u << p))
+            lp->n_pending[p] = 0;
+    lp->decided_now = 0;
+    for (unsigned p = 0; p < GAIT_DYN_LIVE_PLATES; p++)
+        if (!(seen & (1u << p))) {
             lp->side[p] = -2;
+            lp->n_pending[p] = 0;
+        }
     double wsum[2] = { 0.0, 0.0 };
     int got = 0;
     for (size_t i = 0; i < n; i++) {
         const double *v = values[i];
         signed char *sd = &lp->side[index[i]];
         double w = fabs(v[0] * up[0] + v[1] * up[1] + v[2] * up[2]);
+        unsigned pi = index[i];
         if (!(w > lp->threshold_n)) {
             *sd = -2;
+            lp->n_pending[pi] = 0;
             continue;
         }
         if (*sd == -2)
@@ -1560,10 +1608,25 @@ int gait_dyn_live_plates_frame(gait_dyn_live_plates *lp, size_t n, const unsigne
             if (best <= lp->max_dist_m) {
                 *sd = d0 <= d1 ? 0 : 1;
                 lp->n_assigned++;
+                if (lp->n_pending[pi])
+                    lp->decided_now |= 1u << pi;
             } else if (isfinite(best)) {
                 *sd = -3; /* a load far from both feet: not a foot's */
                 lp->n_dropped++;
+                lp->n_pending[pi] = 0;
             } /* else no foot known yet: decided later */
+        }
+        if (*sd == -1) {
+            /* undecided: kept, for the foot it will go to (the latest
+             * GAIT_DYN_LIVE_PENDING frames) */
+            unsigned char *np = &lp->n_pending[pi];
+            if (*np == GAIT_DYN_LIVE_PENDING) {
+                memmove(lp->pending[pi][0], lp->pending[pi][1],
+                        (GAIT_DYN_LIVE_PENDING - 1) * sizeof lp->pending[pi][0]);
+                (*np)--;
+            }
+            memcpy(lp->pending[pi][*np], v, sizeof lp->pending[pi][0]);
+            (*np)++;
         }
         if (*sd < 0)
             continue;

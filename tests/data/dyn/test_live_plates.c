@@ -9,7 +9,9 @@
  *   - every foot-frame the reference gives a plate force to gets the same
  *     force live (to 1e-9 N), except while a contact is undecided (its load
  *     between 20 and 100 N: the first frames of a heel strike): at least
- *     90 % of them;
+ *     90 % of them; and every one of them once the undecided frames are
+ *     given back at the decision (gait_dyn_live_plates_backfill), as the
+ *     offline rule gives a contact from its onset;
  *   - no foot-frame gets a plate force live that the reference does not
  *     give it (no plate to the wrong foot);
  *   - bad input (an index twice or out of range, NaN) is refused, the
@@ -61,6 +63,12 @@ int main(void)
     gait_dyn_live_plates_init(&lp);
     size_t ref_n = 0, same = 0, undecided = 0, wrong = 0, extra = 0;
     long allocs = 0;
+    /* the live forces per foot-frame, given back as decided */
+    double *live = malloc(m.n_frames * 2 * GAIT_DYN_FOOT_VALUES * sizeof *live);
+    static gait_dyn_live_backfill bf;
+    size_t given_back = 0;
+    if (!live)
+        return 1;
     for (size_t f = 0; f < m.n_frames; f++) {
         unsigned idx[GAIT_DYN_LIVE_PLATES];
         double vals[GAIT_DYN_LIVE_PLATES][GAIT_DYN_FOOT_VALUES];
@@ -88,11 +96,21 @@ int main(void)
             alloc_count_arm();
         int rc = gait_dyn_live_plates_frame(&lp, n, idx, (const double (*)[GAIT_DYN_FOOT_VALUES])vals,
                                             (const double(*)[3][3])feet, pl.up, out, &err);
+        size_t nb = gait_dyn_live_plates_backfill(&lp, &bf);
         if (alloc_count_available())
             allocs += alloc_count_disarm();
         if (rc < 0) {
             fprintf(stderr, "FAIL: frame %zu: %s\n", f, err.msg);
             return 1;
+        }
+        memcpy(&live[f * 2 * GAIT_DYN_FOOT_VALUES], out, sizeof out);
+        for (size_t b = 0; b < nb; b++) {
+            GAIT_CHECK(bf.e[b].age >= 1 && bf.e[b].age <= f, "given back %u frames before frame %zu", bf.e[b].age, f);
+            if (!(bf.e[b].age >= 1 && bf.e[b].age <= f))
+                continue;
+            gait_dyn_foot_merge(&live[((f - bf.e[b].age) * 2 + (size_t)bf.e[b].side) * GAIT_DYN_FOOT_VALUES],
+                                bf.e[b].v, pl.up);
+            given_back++;
         }
         for (int s = 0; s < 2; s++) {
             const double *r = &foot[(f * 2 + (size_t)s) * GAIT_DYN_FOOT_VALUES];
@@ -119,6 +137,30 @@ int main(void)
            "%zu undecided (onset), %zu other forces, %zu where offline has none; %lu contacts assigned, "
            "%lu dropped; %ld allocations\n",
            ref_n, same, undecided, wrong, extra, lp.n_assigned, lp.n_dropped, allocs);
+    /* the undecided frames given back: every foot-frame as offline */
+    size_t same_b = 0, other_b = 0;
+    for (size_t f = 0; f < m.n_frames; f++)
+        for (int s = 0; s < 2; s++) {
+            const double *r = &foot[(f * 2 + (size_t)s) * GAIT_DYN_FOOT_VALUES];
+            const double *l = &live[(f * 2 + (size_t)s) * GAIT_DYN_FOOT_VALUES];
+            if (!isfinite(r[0]) && !isfinite(l[0]))
+                continue;
+            double e = INFINITY;
+            if (isfinite(r[0]) && isfinite(l[0])) {
+                e = 0.0;
+                for (int q = 0; q < 6; q++)
+                    e = fmax(e, fabs(l[q] - r[q]));
+            }
+            if (e < 1e-9)
+                same_b++;
+            else
+                other_b++;
+        }
+    printf("with the undecided frames given back at the decision (%zu foot-frames): %zu of %zu the "
+           "same, %zu other\n", given_back, same_b, ref_n, other_b);
+    GAIT_CHECK(given_back == undecided, "%zu foot-frames given back, %zu were undecided", given_back, undecided);
+    GAIT_CHECK(same_b == ref_n && other_b == 0, "given back: %zu of %zu the same, %zu other", same_b, ref_n, other_b);
+    free(live);
     GAIT_CHECK(ref_n > 100, "only %zu foot-frames with plates", ref_n);
     GAIT_CHECK(same >= 0.9 * (double)ref_n, "%zu of %zu foot-frames the same live", same, ref_n);
     GAIT_CHECK(extra == 0, "%zu foot-frames with a plate force live and none offline", extra);

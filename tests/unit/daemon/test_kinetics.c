@@ -15,7 +15,9 @@
  *     the trunk not entering a leg solved from the ground up; with the
  *     left foot's only, the left's, the right's NaN;
  *   - the forces of the recent frames found at a stride's samples and
- *     projected into its frame, the overwritten ones not. */
+ *     projected into its frame, the overwritten ones not; a contact's
+ *     undecided frames given back to its foot (merged with another
+ *     plate's by vertical force, the sender's FootForce left as it is). */
 #include <math.h>
 #include <setjmp.h>
 #include <stdarg.h>
@@ -245,7 +247,7 @@ static void test_force_history(void **state)
             v[3 + c] = 0.3 * st->heading[c] + st->floor_y * st->up[c];
         }
         v[6] = 0.0;
-        gd_force_hist_push(&h, t, v);
+        gd_force_hist_push(&h, t, v, 0);
     }
     static double grf[GAIT_STRIDE_MAX_RAW * 2 * 3];
     size_t got = gd_force_hist_stride(&h, st, grf);
@@ -261,10 +263,42 @@ static void test_force_history(void **state)
         double v[GD_FOOT_VALUES];
         for (int q = 0; q < GD_FOOT_VALUES; q++)
             v[q] = 1.0;
-        gd_force_hist_push(&h, st->start_time_s - 1.0 + (double)f * 0.01, v);
+        gd_force_hist_push(&h, st->start_time_s - 1.0 + (double)f * 0.01, v, 0);
     }
     assert_int_equal(gd_force_hist_stride(&h, st, grf), 0);
     assert_true(isnan(grf[0]));
+    /* a contact's undecided frames given back (gait_dyn_live_plates_backfill):
+     * to a foot without a force, merged where another plate has one (the
+     * centres of pressure by vertical force), not where the sender's
+     * FootForce holds it */
+    {
+        const double up[3] = { 0, 0, 1 };
+        double v[GD_FOOT_VALUES];
+        for (int q = 0; q < GD_FOOT_VALUES; q++)
+            v[q] = NAN;
+        gd_force_hist_push(&h, 10.00, v, 0);
+        gd_force_hist_push(&h, 10.01, v, 2); /* the right foot a FootForce's (NaN here) */
+        for (int q = 0; q < GAIT_DYN_FOOT_VALUES; q++)
+            v[GAIT_DYN_FOOT_VALUES + q] = q < 3 ? (q == 2 ? 300.0 : 0.0) : q < 6 ? (q == 3 ? 1.0 : 0.0) : 0.0;
+        gd_force_hist_push(&h, 10.02, v, 0); /* another plate under the right foot */
+        static gait_dyn_live_backfill bf;
+        bf.n = 3;
+        for (int i = 0; i < 3; i++) {
+            bf.e[i].age = 3u - (unsigned)i;
+            bf.e[i].side = 1;
+            const double w[GAIT_DYN_FOOT_VALUES] = { 0, 0, 100, 2.0, 0, 0, 0 };
+            memcpy(bf.e[i].v, w, sizeof w);
+        }
+        gd_force_hist_backfill(&h, &bf, up);
+        size_t n = h.n;
+        const double *a = &h.v[((h.head + n - 3) % h.cap) * GD_FOOT_VALUES + GAIT_DYN_FOOT_VALUES];
+        const double *b = &h.v[((h.head + n - 2) % h.cap) * GD_FOOT_VALUES + GAIT_DYN_FOOT_VALUES];
+        const double *c = &h.v[((h.head + n - 1) % h.cap) * GD_FOOT_VALUES + GAIT_DYN_FOOT_VALUES];
+        assert_true(a[2] == 100.0 && a[3] == 2.0); /* given */
+        assert_true(isnan(b[2]));                  /* the sender's: kept */
+        assert_true(c[2] == 400.0 && fabs(c[3] - (300.0 * 1.0 + 100.0 * 2.0) / 400.0) < 1e-12);
+        assert_true(isnan(h.v[((h.head + n - 3) % h.cap) * GD_FOOT_VALUES])); /* the left: none */
+    }
     gd_force_hist_free(&h);
     gd_force_hist_free(&h);
     gait_kin_result_free(k);
