@@ -656,8 +656,18 @@ static int bridge_qtm(bridge_stream *b, bridge_kin *k, qrt_conn *cp, const char 
     while (!stop && !ended) {
         if (need_params) {
             /* a new measurement's markers: QTM's parameters now */
-            if (qrt_send(c, "StreamFrames Stop", msg, sizeof msg) != 0 ||
-                qrt_get_params(c, BRIDGE_QTM_TIMEOUT_S, want, &qp, msg, sizeof msg) != 0) {
+            int pr = qrt_send(c, "StreamFrames Stop", msg, sizeof msg) != 0
+                         ? -1
+                         : qrt_get_params(c, BRIDGE_QTM_TIMEOUT_S, want, &qp, msg, sizeof msg);
+            if (pr != 0 && (want & QRT_WANT_FORCE) && c->fd >= 0) {
+                /* a QTM that will not give its Force settings: the markers
+                 * without the plates */
+                fprintf(stderr, "gait %s: %s: %s: asked again without the force plates\n", cmd,
+                        name, msg);
+                want &= ~QRT_WANT_FORCE;
+                pr = qrt_get_params(c, BRIDGE_QTM_TIMEOUT_S, want, &qp, msg, sizeof msg);
+            }
+            if (pr != 0) {
                 fprintf(stderr, "gait %s: %s: %s\n", cmd, name, msg);
                 break;
             }

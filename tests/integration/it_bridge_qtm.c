@@ -23,7 +23,9 @@
  *    on the plate (QTM's default), and in the lab's frame: the bridge
  *    finds which and turns the force, gaitd gives the plates to the feet,
  *    and each stride's kinetics (measured share, J2 per joint and side)
- *    are those of `gait replay --plates` of the file, within 1e-4;
+ *    are those of `gait replay --plates` of the file, within 1e-4; a QTM
+ *    that refuses its Force settings: asked again without them, the
+ *    walk's strides as the replay's;
  *  - refused with a message: no server at the address (at once, before
  *    DDS), --qtm with a file, --once without --qtm.
  * Skipped without GAIT_DATA. */
@@ -43,12 +45,13 @@
 #define MAX_STRIDES IT_MAX_STRIDES
 
 enum { REF, REF2, QTM1, QTM2, SIZE, COUNT1, COUNT2, CLOSE, HALF, SKEL, REFRAW, FPLATE, FLAB,
-       N_RUNS };
+       NOFORCE, N_RUNS };
 /* longest first: a stream counts under the first prefix it matches */
 static const char *const run_id[N_RUNS] = { "ref-0",     "ref2-0",     "qtm-0",    "qtm-0-2",
                                             "qtmsize-0", "qtmcount-0", "qtmcount-0-2",
                                             "qtmclose-0", "qtmhalf-0", "qtmskel-0",
-                                            "refraw-0", "qtmforce-0", "qtmforcelab-0" };
+                                            "refraw-0", "qtmforce-0", "qtmforcelab-0",
+                                            "qtmnoforce-0" };
 
 static it_seen R[N_RUNS];
 /* the results' kinetics, per run and stride */
@@ -132,6 +135,7 @@ static void serve(dds_entity_t rd, const gait_trial *const *trials, size_t n, qf
     qo.fault_frame = fault_frame;
     qo.skeleton = skeleton;
     qo.force_lab = force_lab > 0;
+    qo.refuse_force = force_lab == 2;
     qf_server *q = NULL;
     int port;
     if (qf_start(&q, &qo, &port) != 0)
@@ -415,6 +419,17 @@ int main(int argc, char **argv)
         if (same_kinetics(run, REFRAW, 1e-4) < 1)
             it_fail("%s: no stride's forces measured", run_id[run]);
     }
+    /* a QTM that will not give its Force settings: asked again without
+     * them, the markers streamed, the walk's strides as the replay's */
+    serve(rd, rw, 1, QF_FAULT_NONE, 0, &e, run_id[NOFORCE], 1, logp[NOFORCE], NULL, &qs, NULL,
+          NULL, NULL, 2);
+    it_read_text(logp[NOFORCE], text, sizeof text);
+    if (!strstr(text, "QTM: Parse error: asked again without the force plates") ||
+        !strstr(text, "\"plates\":0,"))
+        it_fail("a QTM refusing its Force settings: want them asked again without, no plates, "
+                "in:\n%s",
+                text);
+    same(NOFORCE, REFRAW, 1e-4);
     gait_trial_free(tr);
 
     for (int k = 0; k < 2; k++)

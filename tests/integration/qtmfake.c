@@ -99,7 +99,7 @@ struct qf_server {
     qf_fault fault;
     size_t fault_frame;
     char skeleton[64];        /* "" when none */
-    int force_lab;
+    int force_lab, refuse_force;
     gait_kin_joints **joints; /* per trial, with a skeleton */
 
     int listen_fd;
@@ -791,7 +791,7 @@ static void qf_command(qf_server *s, qf_conn *c, char *text)
             else if (strcasecmp(w[i], "Skeleton") == 0 || strcasecmp(w[i], "Skeleton:global") == 0)
                 skeleton = 1;
             else if (strcasecmp(w[i], "Force") == 0)
-                force = 1;
+                force = 1, ok = ok && !s->refuse_force;
             else if (strcasecmp(w[i], "All") == 0)
                 general = three_d = skeleton = force = 1;
             else
@@ -1048,6 +1048,7 @@ int qf_start(qf_server **out, const qf_options *o, int *port)
     s->fault = o->fault;
     s->fault_frame = o->fault_frame;
     s->force_lab = o->force_lab;
+    s->refuse_force = o->refuse_force;
     if (o->skeleton) {
         /* the joint centres the segments sit at, as the batch computes them */
         snprintf(s->skeleton, sizeof s->skeleton, "%s", o->skeleton);

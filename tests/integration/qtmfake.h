@@ -71,6 +71,9 @@ typedef struct qf_options {
      * force_lab 1, in the lab's; the moments zero. A plate without corners
      * gets no Location. */
     int force_lab;
+    /* 1: GetParameters asking for Force answered by Error "Parse error"
+     * (a QTM that will not give them) */
+    int refuse_force;
 } qf_options;
 
 /* frames_sent[i]: Data packets queued to the client for measurement i
