@@ -909,6 +909,11 @@ static int bridge_qtm(bridge_stream *b, bridge_kin *k, qrt_conn *cp, const char 
         fprintf(stderr, "gait %s: %s: %d streams, %llu frames published, %llu packets refused, "
                         "%llu write errors%s\n",
                 cmd, name, streams, b->sent, refused, b->werr, stop ? " (interrupted)" : "");
+        if (n_plates)
+            fprintf(stderr, "gait %s: %s: %d force plates: %llu plate-frames loaded, %llu dropped "
+                            "before their plate's frame was known, %llu intervals cut, %llu force "
+                            "components refused\n",
+                    cmd, name, n_plates, plates_loaded, plates_undecided, plates_cut, force_refused);
     }
     return rc;
 }
