@@ -98,10 +98,10 @@ static void to_lab(const qpl_plate *pl, const double up[3], const float *v, gait
     o->free_moment = 0.0;
 }
 
-/* The plate's frame and sign from a loaded sample v (|F| >= QPL_DECIDE_N):
- * 1 decided (said in note), 0 not (its centre of pressure on the plate
- * in neither frame). */
-static int decide(qpl_state *s, int k, const float *v, const qrt_params *p, char *note,
+/* The plate's frame and sign from a loaded sample v (|F| >= QPL_DECIDE_N),
+ * said in note; left undecided when its centre of pressure is on the
+ * plate in neither frame. */
+static void decide(qpl_state *s, int k, const float *v, const qrt_params *p, char *note,
                   size_t cap)
 {
     qpl_plate *pl = &s->p[k];
@@ -119,7 +119,7 @@ static int decide(qpl_state *s, int k, const float *v, const qrt_params *p, char
             why = " (its centre of pressure on it in either frame: QTM's default taken; "
                   "--qtm-forces lab if QTM sends its force data in the lab's)";
         } else {
-            return 0;
+            return;
         }
     }
     if (pl->frame == QPL_PLATE)
@@ -135,7 +135,6 @@ static int decide(qpl_state *s, int k, const float *v, const qrt_params *p, char
              pl->sign < 0 ? "the force on the plate (turned into the reaction on the walker)"
                           : "the reaction on the walker",
              why);
-    return 1;
 }
 
 void qpl_frame(qpl_state *s, uint32_t frame, const qrt_force *f, double out[QRT_PLATES_MAX][6],
@@ -165,9 +164,11 @@ void qpl_frame(qpl_state *s, uint32_t frame, const qrt_force *f, double out[QRT_
                     pl->head = (pl->head + 1) % QPL_RING;
                 else
                     pl->count++;
-                pl->num[at] = f->plate[k].first + (uint32_t)i;
+                /* QTM's 32-bit number, counted on from s0 past a wrap */
+                int64_t nk = pl->s0 + (int64_t)(uint32_t)(f->plate[k].first + (uint32_t)i -
+                                                          (uint32_t)pl->s0);
+                pl->num[at] = nk;
                 memcpy(pl->v[at], f->plate[k].v[i], sizeof pl->v[at]);
-                int64_t nk = pl->s0 + (int64_t)(uint32_t)(pl->num[at] - (uint32_t)pl->s0);
                 if (nk > pl->latest)
                     pl->latest = nk;
             }
@@ -196,24 +197,24 @@ void qpl_frame(qpl_state *s, uint32_t frame, const qrt_force *f, double out[QRT_
         unsigned first = pl->count;
         while (first > 0) {
             unsigned at = (pl->head + first - 1) % QPL_RING;
-            if (pl->s0 + (int64_t)(uint32_t)(pl->num[at] - (uint32_t)pl->s0) < k0)
+            if (pl->num[at] < k0)
                 break;
             first--;
         }
         /* undecided: the interval's first sample loaded enough decides */
         for (unsigned i = first; i < pl->count && pl->sign == 0.0; i++) {
             unsigned at = (pl->head + i) % QPL_RING;
-            int64_t nk = pl->s0 + (int64_t)(uint32_t)(pl->num[at] - (uint32_t)pl->s0);
+            int64_t nk = pl->num[at];
             const float *v = pl->v[at];
             if (nk >= k0 && nk < k1 && isfinite(v[0] + v[1] + v[2] + v[3] + v[4] + v[5]) &&
                 sqrt((double)v[0] * v[0] + (double)v[1] * v[1] + (double)v[2] * v[2]) >= QPL_DECIDE_N)
-                (void)decide(s, k, v, p, note, cap);
+                decide(s, k, v, p, note, cap);
         }
         size_t m = 0;
         int loaded = 0;
         for (unsigned i = first; i < pl->count; i++) {
             unsigned at = (pl->head + i) % QPL_RING;
-            int64_t nk = pl->s0 + (int64_t)(uint32_t)(pl->num[at] - (uint32_t)pl->s0);
+            int64_t nk = pl->num[at];
             const float *v = pl->v[at];
             if (nk < k0 || nk >= k1 || !isfinite(v[0] + v[1] + v[2]))
                 continue;

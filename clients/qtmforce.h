@@ -52,7 +52,7 @@ typedef struct qpl_plate {
     int64_t s0;
     uint32_t f0;
     int64_t latest;  /* the latest sample number received */
-    uint32_t num[QPL_RING];
+    int64_t num[QPL_RING]; /* the samples' numbers, counted on from s0 */
     float v[QPL_RING][6]; /* F (N), the application point (m), as QTM sends them */
     unsigned head, count;
 } qpl_plate;

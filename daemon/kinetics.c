@@ -317,8 +317,7 @@ int gd_kinetics_fill(gait_dyn_stride_work *w, const gd_body_hints *h, const gait
     /* a leg down without a force (a lower-body set off the plates, no
      * trunk to estimate it by) beyond GAIT_DYN_NO_FORCE_MAX of the stride:
      * core gives its figures and the totals as NaN; both: nothing known */
-    const double lim = GAIT_DYN_NO_FORCE_MAX * (double)(s.f1 - s.f0 + 1);
-    if ((double)s.no_force[0] > lim && (double)s.no_force[1] > lim)
+    if ((s.legs_unknown & 3u) == 3u)
         return gait_error_set(err, GAIT_ENODATA, "kinetics: both feet down without a force "
                               "(%zu and %zu of %zu samples): no trunk to estimate it by, no "
                               "plate under them", s.no_force[0], s.no_force[1], st->n_raw);

@@ -497,6 +497,8 @@ typedef struct gait_dyn_stride_summary {
     unsigned char source_mask;    /* OR of the GAIT_DYN_SRC_* bits (1 << src) met */
     size_t no_force[2];           /* frames each foot was down without a force (a lower-body set
                                      off the plates: no trunk to estimate it by) */
+    unsigned legs_unknown;        /* bit s: leg s down without a force beyond
+                                     GAIT_DYN_NO_FORCE_MAX (its joints NaN) */
     gait_dyn_joint_summary joint[2][GAIT_DYN_MAX_JOINTS]; /* [side][joint]; NaN when absent */
     gait_dyn_criteria total;      /* sums over all joints present */
     gait_dyn_com_energetics com;  /* from the ground forces; NaN when a foot's force is unknown */

@@ -334,17 +334,16 @@ int dyn_stride_summarise(const gait_dyn_result *r, const gait_dyn_body *body, si
     /* a leg down without its ground reaction (no trunk to estimate it by,
      * no plate under it) beyond a few frames: its moments miss the load
      * that made them, so neither they nor the totals are given */
-    int known[2];
-    for (int sd = 0; sd < 2; sd++) {
-        known[sd] = (double)s.no_force[sd] <= GAIT_DYN_NO_FORCE_MAX * (double)n;
-        if (!known[sd])
+    for (int sd = 0; sd < 2; sd++)
+        if ((double)s.no_force[sd] > GAIT_DYN_NO_FORCE_MAX * (double)n) {
+            s.legs_unknown |= 1u << sd;
             s.flags |= GAIT_DYN_STRIDE_LEG_UNKNOWN;
-    }
+        }
     for (int sd = 0; sd < 2; sd++)
         for (int j = 0; j < GAIT_DYN_MAX_JOINTS; j++) {
             gait_dyn_joint_summary *js = &s.joint[sd][j];
             joint_nan(js);
-            if (!((r->legs >> sd) & 1u) || (size_t)j >= r->n_links || !known[sd])
+            if (!((r->legs >> sd) & 1u) || (size_t)j >= r->n_links || ((s.legs_unknown >> sd) & 1u))
                 continue;
             int rc = gait_dyn_criteria_compute(&r->moment[FSJ(f0, (size_t)sd, (size_t)j)], n,
                                                2 * GAIT_DYN_MAX_JOINTS, dt, s.P, s.L, &js->crit,
@@ -390,7 +389,7 @@ int dyn_stride_summarise(const gait_dyn_result *r, const gait_dyn_body *body, si
                 }
             }
         }
-    if (!known[0] || !known[1])
+    if (s.legs_unknown)
         s.total.J2 = s.total.J3 = s.total.J4 = NAN;
     com_nan(&s.com);
     if (20 * n_noforce <= n) {

@@ -361,6 +361,7 @@ static void test_lower_body(void **state)
     gait_dyn_stride_summary ss;
     assert_int_equal(gait_dyn_stride_energy_body(w, &lower, &body, grf_l, ev, &ss, &err), GAIT_OK);
     assert_true(ss.no_force[0] == 0 && ss.no_force[1] > st->n_raw / 10);
+    assert_true(ss.legs_unknown == 2u);
     assert_true((ss.flags & GAIT_DYN_STRIDE_LEG_UNKNOWN) && isnan(ss.joint[1][GAIT_DYN_KNEE].crit.J2) &&
                 isnan(ss.total.J2) && isfinite(ss.joint[0][GAIT_DYN_KNEE].crit.J2));
     print_message("the left foot's only: right foot down %zu of %zu samples without a force, "
