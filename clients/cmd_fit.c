@@ -42,6 +42,8 @@ static void usage(FILE *f)
             "tables): the mass scales of thigh, shank and foot, how the walker trades\n"
             "tracking against effort, the planned step times and end poses, each with\n"
             "its 1-sigma uncertainty. What gaitd's refinement runs on a live stride.\n"
+            "The MPC runs at 50 Hz; a stride that diverges there at every planned step\n"
+            "time is simulated at 250 Hz (said; JSON control_hz, flag fine_control).\n"
             "  --model 5|7      the body model (default 7; 5: no feet, the foot mass in\n"
             "                   the shank's)\n"
             "  --body-mass KG   body mass, a prosthesis included (default: the subject\n"
@@ -59,7 +61,7 @@ static void usage(FILE *f)
 }
 
 static const char *const flag_names[] = { "symmetry", "no_trunk", "no_feet", "default_events",
-                                          "ref_velocity", "prosthesis", "5_link" };
+                                          "ref_velocity", "prosthesis", "5_link", "fine_control" };
 
 static void json_flags(FILE *f, unsigned flags)
 {
@@ -124,6 +126,7 @@ static void print_json(const char *path, const gait_fit_body *b, double mass, co
         fprintf(f, ",\"iterations\":%d,\"simulated_steps\":%zu,\"failed_steps\":%zu,", r->iterations, r->n_sims,
                 r->n_sim_failed);
         jnum(f, "cpu_ms", x[i].cpu_ms, 1);
+        jnum(f, "control_hz", r->control_hz, 1);
         jnum(f, "rms_angle_deg", r->rms_angle_deg, 1);
         jnum(f, "rms_pos_cm", r->rms_pos_cm, 1);
         jnum(f, "rms_angle_deg_start", r->rms_angle_deg_init, 1);
@@ -184,6 +187,9 @@ static void print_text(const char *path, const gait_fit_body *b, double mass, co
         printf("%s, %d iterations, %.0f ms CPU; angles %.2f deg RMS (start %.2f), paths %.2f cm (start %.2f)\n",
                gait_fit_status_name(r->status), r->iterations, x[i].cpu_ms, r->rms_angle_deg,
                r->rms_angle_deg_init, r->rms_pos_cm, r->rms_pos_cm_init);
+        if (r->flags & GAIT_FIT_FLAG_FINE_CONTROL)
+            printf("   diverged at every step time at the usual control rate: simulated at %.0f Hz\n",
+                   r->control_hz);
         if (r->status == GAIT_FIT_SIM_FAILED)
             continue;
         printf("  ");

@@ -66,7 +66,7 @@ static void usage(FILE *f)
     fprintf(f,
             "usage: gait sim compare FILE [--model 5|7] [--reference ballistic[:K]|recorded]\n"
             "                             [--mass KG] [--contact F] [--no-limits] [--verbose]\n"
-            "                             [--plot OUT.png] [--json]\n"
+            "                             [--control-hz HZ] [--plot OUT.png] [--json]\n"
             "\n"
             "Simulates every complete single-support step of a recorded trial (TRC,\n"
             "Winter's table A.1, C3D) with the MPC-driven 5- or 7-link model and compares\n"
@@ -83,6 +83,8 @@ static void usage(FILE *f)
             "  --mass KG          body mass for the segment tables (default 70)\n"
             "  --no-limits        no torque limits (defaults: human joint torque capacity)\n"
             "  --verbose          one line per simulated step on stderr (poses, tracking)\n"
+            "  --control-hz HZ    the MPC's rate (default 100, 10..1000; the plant at\n"
+            "                     1000 Hz or this rate, the higher)\n"
             "  --contact F        7 links: the stance foot pivots at F of the heel->toe\n"
             "                     line (default 0.75, the metatarsal heads)\n"
             "  --plot OUT.png     write OUT_knee_{swing,stance}_{x,y}.png: recording,\n"
@@ -274,8 +276,8 @@ typedef struct figures {
 
 /* Simulate every step with one model variant; fill res[s].sim[vi]. */
 static int simulate(const rec *r, const step *steps, size_t ns, int variant, const gait_sim_body *body,
-                    int recorded_ref, int pieces, double contact, int limits, int verbose,
-                    step_result *res, int vi, figures *fig, gait_error *err)
+                    int recorded_ref, int pieces, double contact, int limits, double control_hz,
+                    int verbose, step_result *res, int vi, figures *fig, gait_error *err)
 {
     gait_model *m = NULL;
     int rc = gait_sim_model_create(&m, variant, body, contact, 1, err);
@@ -284,6 +286,11 @@ static int simulate(const rec *r, const step *steps, size_t ns, int variant, con
     gait_sim_options o;
     gait_sim_options_default(&o, m);
     o.limits = limits;
+    if (control_hz > 0) {
+        o.control_hz = control_hz;
+        if (o.plant_hz < control_hz)
+            o.plant_hz = control_hz;
+    }
     gait_sim *sim = NULL;
     rc = gait_sim_setup(&sim, m, &o, err);
     if (rc) {
@@ -471,7 +478,7 @@ static int cmd_compare(int argc, char **argv)
 {
     const char *file = NULL, *plot = NULL;
     int variant = 7, json = 0, recorded_ref = 0, pieces = 4, limits = 1, verbose = 0;
-    double mass = 70.0, contact = 0.75;
+    double mass = 70.0, contact = 0.75, control_hz = 0;
     for (int i = 1; i < argc; i++) {
         if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) {
             usage(stdout);
@@ -503,6 +510,9 @@ static int cmd_compare(int argc, char **argv)
             }
         } else if (!strcmp(argv[i], "--mass") && i + 1 < argc) {
             if (gc_parse_double(argv[++i], 10, 300, &mass, "--mass", "sim compare"))
+                return GAIT_EXIT_USAGE;
+        } else if (!strcmp(argv[i], "--control-hz") && i + 1 < argc) {
+            if (gc_parse_double(argv[++i], 10, 1000, &control_hz, "--control-hz", "sim compare"))
                 return GAIT_EXIT_USAGE;
         } else if (!strcmp(argv[i], "--contact") && i + 1 < argc) {
             if (gc_parse_double(argv[++i], 0, 1, &contact, "--contact", "sim compare"))
@@ -646,7 +656,7 @@ static int cmd_compare(int argc, char **argv)
         int v = vi == 0 ? 5 : 7;
         if (v != variant && !plot)
             continue;
-        if (simulate(&r, steps, ns, v, &body, recorded_ref, pieces, contact, limits, verbose, res, vi,
+        if (simulate(&r, steps, ns, v, &body, recorded_ref, pieces, contact, limits, control_hz, verbose, res, vi,
                      &fig[vi], &err)) {
             fprintf(stderr, "gait sim compare: %s: %d links: %s\n", file, v, err.msg);
             if (v == variant)

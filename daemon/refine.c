@@ -348,6 +348,10 @@ static void *refine_thread(void *arg)
             publish(r, j, NULL);
         } else if (r->fit_rc == 0 && fr->status != GAIT_FIT_SIM_FAILED) {
             atomic_fetch_add(&r->refined, 1);
+            if (fr->flags & GAIT_FIT_FLAG_FINE_CONTROL)
+                gd_log(GD_LOG_DEBUG, "stream %s stride %u: fitted at the fine control rate (%.0f Hz): "
+                       "it diverged at every planned step time at the usual one",
+                       j->res.stream_id, j->res.stride_index, fr->control_hz);
             publish(r, j, fr);
         } else {
             /* the fit is data: a stride it cannot fit still gets its final

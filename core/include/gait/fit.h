@@ -114,6 +114,18 @@ typedef struct gait_fit_options {
     int max_iter;            /* LM iterations (default 15) */
     double tol;              /* relative cost decrease that ends the fit (default 1e-3) */
     double max_step_s;       /* longest single-support phase accepted (default 1.2 s) */
+    /* A stride whose steps diverge at every planned step time at control_hz
+     * is simulated again at fine_control x control_hz (capped at plant_hz;
+     * default 5: 250 Hz; 1: never), compared at the same samples of
+     * control_hz. Why: the MPC holds each torque for one control period
+     * and plans on the model linearised along the reference; a short stance
+     * foot (the ankle a few cm from its pivot, as the heel and toe markers
+     * of newwalk.c3d place it) and a reference far from the observed state
+     * at the step's start make that loop unstable at 20 ms (the stance
+     * foot spins within 3 periods), not at 4 ms. Not the default rate for
+     * every stride: it costs 3-5x the time and changes no fit that works
+     * (Kinect strides: the same residuals within 0.15 deg). */
+    int fine_control;
     /* Polled before the first Jacobian and at every iteration (a few
      * tens of simulated steps apart): non-zero stops the fit with
      * GAIT_FIT_CANCELLED. NULL (the default): never. */
@@ -172,7 +184,9 @@ enum {
     GAIT_FIT_FLAG_REF_VELOCITY = 1u << 4,   /* a step diverged from the observed rates: it starts
                                                at the reference's */
     GAIT_FIT_FLAG_PROSTHESIS = 1u << 5,     /* the body's prosthetic segments were used */
-    GAIT_FIT_FLAG_5_LINK = 1u << 6          /* fitted on the 5-link model (no feet) */
+    GAIT_FIT_FLAG_5_LINK = 1u << 6,         /* fitted on the 5-link model (no feet) */
+    GAIT_FIT_FLAG_FINE_CONTROL = 1u << 7    /* diverged at control_hz everywhere: simulated at
+                                               options.fine_control x control_hz (result.control_hz) */
 };
 
 typedef struct gait_fit_result {
@@ -207,6 +221,7 @@ typedef struct gait_fit_result {
     double rms_by_angle_deg[7];
     double cost, cost_init;     /* 1/2 |r|^2 */
     double s2;                  /* residual variance factor of the covariance */
+    double control_hz;          /* the MPC rate the stride was simulated at */
 } gait_fit_result;
 
 typedef struct gait_fit gait_fit;
@@ -230,7 +245,8 @@ int gait_fit_update(gait_fit *f, const struct gait_stride *s, gait_error *err);
 int gait_fit_set_body(gait_fit *f, const gait_fit_body *b, gait_error *err);
 /* Fit; the outcome is in res->status. GAIT_ESTATE before an update. */
 int gait_fit_solve(gait_fit *f, gait_fit_result *res, gait_error *err);
-/* Simulate the loaded stride at theta (GAIT_FIT_N_PARAMS) and write the
+/* Simulate the loaded stride at theta (GAIT_FIT_N_PARAMS), at the control
+ * rate the last _solve of this stride chose (control_hz before one), and write the
  * simulated segment curves (single-support points only) and joint paths
  * (raw samples inside single support) over a copy of the loaded stride.
  * For plots and for parameter-recovery tests. */

@@ -55,6 +55,10 @@ struct gait_fit {
     int cache_valid[2];
     gait_model *m;
     gait_sim *sim;
+    /* the simulation's control rate over options.control_hz (1, or the
+     * fine rate's factor for the loaded stride); the compared samples stay
+     * those of control_hz: rows, weights and J are the same at any rate */
+    int mult;
     size_t n_sims, n_failed;
     /* least squares */
     size_t rows;           /* data rows (fixed layout) + NP prior rows */
@@ -84,6 +88,7 @@ void gait_fit_options_default(gait_fit_options *o)
     o->max_iter = 15;
     o->tol = 1e-3;
     o->max_step_s = 1.2;
+    o->fine_control = 5;
 }
 
 const char *gait_fit_status_name(gait_fit_status s)
@@ -249,14 +254,17 @@ int gait_fit_setup(gait_fit **out, const gait_fit_options *o, gait_error *err)
         !(o->sigma_angle_deg > 0) || !(o->sigma_pos_cm > 0) || !(o->prior_mass_log > 0) ||
         !(o->prior_rho_sd > 0) || !isfinite(o->prior_rho_mean) || !(o->prior_time_log > 0) ||
         !(o->prior_pose_deg > 0) || o->max_iter < 1 || !(o->tol > 0) ||
-        !(o->max_step_s > 0.1 && o->max_step_s <= 3.0) || o->mid_keyframe < 0 || o->mid_keyframe > 3)
+        !(o->max_step_s > 0.1 && o->max_step_s <= 3.0) || o->mid_keyframe < 0 || o->mid_keyframe > 3 ||
+        o->fine_control < 1 || o->fine_control > 10)
         return gait_error_set(err, GAIT_EINVAL,
                               "fit setup: options out of range (mass 10..400 kg, control 10..500 Hz, "
-                              "plant >= control, horizon 2..100, positive sigmas and priors, 0..3 keyframes)");
+                              "plant >= control, horizon 2..100, positive sigmas and priors, 0..3 keyframes, "
+                              "fine control 1..10)");
     gait_fit *f = calloc(1, sizeof *f);
     if (!f)
         return gait_error_set(err, GAIT_ENOMEM, "fit setup: out of memory");
     f->o = *o;
+    f->mult = 1;
     gait_fit_body_default(&f->body);
     f->n_max = (size_t)ceil(o->max_step_s * o->control_hz) + 2;
     f->rows = 2 * f->n_max * ROWS_PER_SAMPLE + NP;
@@ -575,6 +583,7 @@ int gait_fit_update(gait_fit *f, const gait_stride *s, gait_error *err)
     }
     *f->stride = *s;
     f->cache_valid[0] = f->cache_valid[1] = 0;
+    f->mult = 1;
     f->loaded = 1;
     return GAIT_OK;
 }
@@ -663,7 +672,7 @@ static int ensure_model(gait_fit *f, const double *theta, int k)
         return -1;
     gait_sim_options so;
     gait_sim_options_default(&so, f->ms[slot]);
-    so.control_hz = f->o.control_hz;
+    so.control_hz = f->o.control_hz * f->mult;
     so.plant_hz = f->o.plant_hz;
     so.horizon = f->o.horizon;
     so.limits = f->o.limits;
@@ -684,17 +693,19 @@ static int ensure_model(gait_fit *f, const double *theta, int k)
 /* Simulate step k at theta; rows (the step's block of the residual) get
  * the weighted differences. pred (may be NULL) receives the simulated
  * curves and paths. Returns 0, or -1 when the simulation failed. */
-/* The simulated samples around control step u (>= 0) of step p, for a
- * linear interpolation: returns the weight w of *b, (1 - w) of *a. */
+/* The simulated samples around control step u (>= 0, of control_hz) of
+ * step p, for a linear interpolation between the simulation's own samples
+ * (f->mult per control step): returns the weight w of *b, (1 - w) of *a. */
 static double sample_pair(const gait_fit *f, const fit_step *p, double u,
                           const gait_sim_sample **a, const gait_sim_sample **b)
 {
-    size_t i = (size_t)u;
-    if (i >= p->n - 1)
-        i = p->n - 2;
+    double uf = u * (double)f->mult;
+    size_t i = (size_t)uf, last = (p->n - 1) * (size_t)f->mult;
+    if (i >= last)
+        i = last - 1;
     *a = gait_sim_sample_at(f->sim, i);
     *b = gait_sim_sample_at(f->sim, i + 1);
-    return u - (double)i;
+    return uf - (double)i;
 }
 
 static int eval_step(gait_fit *f, int k, const double *theta, double *rows, gait_stride *pred)
@@ -738,7 +749,8 @@ static int eval_step(gait_fit *f, int k, const double *theta, double *rows, gait
         rc = gait_sim_run(f->sim, ref, (double)(p->n - 1) / f->o.control_hz + 1e-9, p->z0,
                           p->ref_velocity ? NULL : p->zd0, NULL, &st, NULL);
     gait_sim_reference_free(ref);
-    if (rc || !ref || st.status == GAIT_SIM_DIVERGED || gait_sim_n_samples(f->sim) < p->n) {
+    size_t mult = (size_t)f->mult;
+    if (rc || !ref || st.status == GAIT_SIM_DIVERGED || gait_sim_n_samples(f->sim) < (p->n - 1) * mult + 1) {
         f->n_failed++;
         return -1;
     }
@@ -756,7 +768,7 @@ static int eval_step(gait_fit *f, int k, const double *theta, double *rows, gait
     double wa = 1.0 / (f->o.sigma_angle_deg * DEG), wp = 100.0 / f->o.sigma_pos_cm;
     if (rows) {
         for (size_t i = 0; i < p->n; i++) {
-            const gait_sim_sample *sp = gait_sim_sample_at(f->sim, i);
+            const gait_sim_sample *sp = gait_sim_sample_at(f->sim, i * mult);
             double *r = rows + i * ROWS_PER_SAMPLE;
             for (int q = 0; q < NQ; q++) {
                 double o = p->ang[i * NQ + (size_t)q];
@@ -968,6 +980,27 @@ static void fill_physical(const gait_fit *f, const double *theta, gait_fit_resul
 }
 
 /* the caller's cancel callback, if any */
+/* The fine rate's factor: options.fine_control, lowered until the MPC
+ * rate stays within the plant's (the plant steps per control period are
+ * an integer). */
+static int fine_mult(const gait_fit *f)
+{
+    int m = f->o.fine_control;
+    while (m > 1 && f->o.control_hz * m > f->o.plant_hz * (1 + 1e-9))
+        m--;
+    return m;
+}
+
+/* A change of rate needs new MPC workspaces (gait/sim.h binds the rate at
+ * setup): the cached ones are dropped. */
+static void set_mult(gait_fit *f, int m)
+{
+    if (f->mult == m)
+        return;
+    f->mult = m;
+    f->cache_valid[0] = f->cache_valid[1] = 0;
+}
+
 static int cancel_poll(const gait_fit *f)
 {
     return f->o.cancelled && f->o.cancelled(f->o.cancel_arg);
@@ -1005,30 +1038,42 @@ int gait_fit_solve(gait_fit *f, gait_fit_result *res, gait_error *err)
      * leg make long steps diverge), and the scan costs 9 simulations per
      * step. A step that diverges at every T from the observed rates (noisy
      * velocities at the events of a marker-less recording) starts from the
-     * reference's rates. */
+     * reference's rates. A stride with a step that diverges at every T
+     * either way is scanned again at the fine control rate
+     * (options.fine_control). */
     static const double scan[9] = { 0, -0.1, 0.1, -0.2, 0.2, -0.3, 0.3, -0.4, 0.4 };
-    int start_ok = 1;
-    for (int k = 0; k < 2; k++) {
-        size_t ip = GAIT_FIT_P_STEP_TIME_A + (size_t)k;
-        double best = INFINITY, best_v = 0;
-        for (int pass = 0; pass < 2 && !isfinite(best); pass++) {
-            f->st[k].ref_velocity = pass;
-            for (int c = 0; c < 9; c++) {
-                theta[ip] = scan[c];
-                double *rk = f->r + f->st[k].row0;
-                if (eval_step(f, k, theta, rk, NULL))
-                    continue;
-                double pr = scan[c] / prior_sd(f, ip);
-                double ck = half_sq(f->n_max * ROWS_PER_SAMPLE, rk) + 0.5 * pr * pr;
-                if (ck < best)
-                    best = ck, best_v = scan[c];
+    int rates[2] = { 1, fine_mult(f) }, start_ok = 0;
+    for (int ri = 0; ri < 2 && !start_ok; ri++) {
+        if (ri > 0 && rates[ri] == 1)
+            break;
+        set_mult(f, rates[ri]);
+        out.flags &= ~(unsigned)GAIT_FIT_FLAG_REF_VELOCITY;
+        start_ok = 1;
+        for (int k = 0; k < 2; k++) {
+            size_t ip = GAIT_FIT_P_STEP_TIME_A + (size_t)k;
+            double best = INFINITY, best_v = 0;
+            for (int pass = 0; pass < 2 && !isfinite(best); pass++) {
+                f->st[k].ref_velocity = pass;
+                for (int c = 0; c < 9; c++) {
+                    theta[ip] = scan[c];
+                    double *rk = f->r + f->st[k].row0;
+                    if (eval_step(f, k, theta, rk, NULL))
+                        continue;
+                    double pr = scan[c] / prior_sd(f, ip);
+                    double ck = half_sq(f->n_max * ROWS_PER_SAMPLE, rk) + 0.5 * pr * pr;
+                    if (ck < best)
+                        best = ck, best_v = scan[c];
+                }
             }
+            if (f->st[k].ref_velocity)
+                out.flags |= GAIT_FIT_FLAG_REF_VELOCITY;
+            theta[ip] = best_v;
+            start_ok &= isfinite(best);
         }
-        if (f->st[k].ref_velocity)
-            out.flags |= GAIT_FIT_FLAG_REF_VELOCITY;
-        theta[ip] = best_v;
-        start_ok &= isfinite(best);
     }
+    if (f->mult > 1)
+        out.flags |= GAIT_FIT_FLAG_FINE_CONTROL;
+    out.control_hz = f->o.control_hz * f->mult;
     if (!start_ok || eval_all(f, theta, f->r)) {
         out.status = GAIT_FIT_SIM_FAILED;
         fill_physical(f, theta, &out);

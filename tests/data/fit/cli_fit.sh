@@ -1,6 +1,7 @@
 #!/bin/sh
 # gait fit end to end: exit codes, text and JSON on a Kinect walk, the
-# 5-link model, a prosthesis held, a stride that cannot be fitted said so.
+# 5-link model, a prosthesis held, the fine control rate of a walk that
+# diverges at the usual one, a stride that cannot be fitted said so.
 # $1 = the gait binary. Skips (77) without GAIT_DATA.
 set -u
 GAIT="$1"
@@ -31,6 +32,12 @@ done
 grep -q '"model":"5-link"' "$tmp/p.json" || fail "not the 5-link model"
 grep -q '"prosthesis":true' "$tmp/p.json" || fail "the prosthesis not held"
 grep -q '"foot_mass_log":{"value":null' "$tmp/p.json" || fail "a 5-link fit with a foot mass"
+# newwalk.c3d: every stride diverges at 50 Hz, is simulated at 250 Hz, said
+"$GAIT" fit "$GAIT_DATA/c3d/newwalk.c3d" --json > "$tmp/n.json" || fail "newwalk.c3d: no stride fitted"
+grep -q '"control_hz":250,' "$tmp/n.json" || fail "newwalk.c3d: not at the fine control rate"
+grep -q '"flags":\["fine_control"\]' "$tmp/n.json" || fail "newwalk.c3d: the fine_control flag not said"
+"$GAIT" fit "$GAIT_DATA/c3d/newwalk.c3d" | grep -q "simulated at 250 Hz" || fail "newwalk.c3d: the rate not said"
+grep -q '"control_hz":50,' "$tmp/out.json" || fail "the Kinect walk not at 50 Hz"
 # a file without a known marker set: no stride to fit, exit 1, said
 "$GAIT" fit "$GAIT_DATA/c3d/Eb015pi.c3d" > "$tmp/s.txt" 2> "$tmp/s.err"
 rc=$?

@@ -1,5 +1,5 @@
 # data tests of fit (suite data, fit): fits on Winter's Table A.1 and Kinect
-# strides of GAIT_DATA; exits 77 (skip) when GAIT_DATA is absent.
+# strides and newwalk.c3d of GAIT_DATA; exits 77 (skip) when GAIT_DATA is absent.
 test('fit_data', executable('test_fit_data', files('test_fit_data.c', '../../common/testutil.c'),
     include_directories : include_directories('../../common'),
     dependencies : [gait_fit_dep, gait_kin_dep, gait_io_dep, m_dep]),

@@ -436,6 +436,85 @@ static void test_bad_body(void **state)
     gait_fit_cleanup(f);
 }
 
+/* The fine control rate: a stride whose steps diverge at every planned
+ * step time at control_hz (here an MPC at 10 Hz on the synthetic stride:
+ * each torque held 0.1 s) is simulated at fine_control x control_hz and
+ * compared at the samples of control_hz. Its simulation is then the one of
+ * a fit set up at the fine rate itself (the same curves to rounding: an
+ * independent path through the sample indexing), and with fine_control 1
+ * the stride fails as it did. */
+static void test_fine_control(void **state)
+{
+    (void)state;
+    gait_error err;
+    gait_fit_options o;
+    gait_fit_options_default(&o);
+    assert_int_equal(o.fine_control, 5);
+    gait_fit *f = NULL;
+    o.fine_control = 0;
+    assert_int_equal(gait_fit_setup(&f, &o, &err), GAIT_EINVAL);
+    o.fine_control = 11;
+    assert_int_equal(gait_fit_setup(&f, &o, &err), GAIT_EINVAL);
+    assert_null(f);
+    static gait_stride s, pa, pb;
+    fit_synth_stride(&s);
+    o.control_hz = 10;
+    o.fine_control = 1;
+    assert_int_equal(gait_fit_setup(&f, &o, &err), GAIT_OK);
+    assert_int_equal(gait_fit_update(f, &s, &err), GAIT_OK);
+    gait_fit_result coarse, fine, plain;
+    assert_int_equal(gait_fit_solve(f, &coarse, &err), GAIT_OK);
+    gait_fit_cleanup(f);
+    printf("10 Hz: %s, %zu of %zu simulated steps failed, control %g Hz\n", gait_fit_status_name(coarse.status),
+           coarse.n_sim_failed, coarse.n_sims, coarse.control_hz);
+    assert_int_equal(coarse.status, GAIT_FIT_SIM_FAILED);
+    assert_false(coarse.flags & GAIT_FIT_FLAG_FINE_CONTROL);
+    o.fine_control = 5;
+    assert_int_equal(gait_fit_setup(&f, &o, &err), GAIT_OK);
+    assert_int_equal(gait_fit_update(f, &s, &err), GAIT_OK);
+    assert_int_equal(gait_fit_solve(f, &fine, &err), GAIT_OK);
+    printf("10 Hz, fine 5: %s, %d iterations, control %g Hz, %.2f deg, %.2f cm\n", gait_fit_status_name(fine.status),
+           fine.iterations, fine.control_hz, fine.rms_angle_deg, fine.rms_pos_cm);
+    assert_true(fine.status == GAIT_FIT_CONVERGED || fine.status == GAIT_FIT_MAX_ITER);
+    assert_true(fine.flags & GAIT_FIT_FLAG_FINE_CONTROL);
+    assert_true(fine.control_hz == 50.0);
+    assert_true(fine.rms_angle_deg < 5.0);
+    assert_int_equal(gait_fit_predict(f, fine.theta, &pa, &err), GAIT_OK);
+    gait_fit_cleanup(f);
+    /* the same parameters simulated by a fit at 50 Hz */
+    o.control_hz = 50;
+    o.fine_control = 1;
+    assert_int_equal(gait_fit_setup(&f, &o, &err), GAIT_OK);
+    assert_int_equal(gait_fit_update(f, &s, &err), GAIT_OK);
+    assert_int_equal(gait_fit_predict(f, fine.theta, &pb, &err), GAIT_OK);
+    assert_int_equal(gait_fit_solve(f, &plain, &err), GAIT_OK);
+    gait_fit_cleanup(f);
+    assert_false(plain.flags & GAIT_FIT_FLAG_FINE_CONTROL);
+    assert_true(plain.control_hz == 50.0);
+    /* compared where the 10 Hz fit simulates: up to the last whole 0.1 s
+     * of each single support */
+    double T = s.st.stride_time_s, ph[2][2] = { { s.opp_foot_off, s.opp_foot_strike }, { s.foot_off, 1.0 } };
+    double worst = 0;
+    size_t n = 0;
+    for (int k = 0; k < 2; k++) {
+        double D = (ph[k][1] - ph[k][0]) * T, tmax = floor(D * 10 + 1e-9) / 10;
+        for (size_t j = 0; j < GAIT_STRIDE_POINTS; j++) {
+            double t = ((double)j / (GAIT_STRIDE_POINTS - 1) - ph[k][0]) * T;
+            if (t < 0 || t > tmax || t >= D - 1e-9)
+                continue;
+            for (int q = 0; q < GAIT_SEG_COUNT; q++) {
+                double d = fabs(pa.segment_deg[q][j] - pb.segment_deg[q][j]);
+                if (isfinite(d) && d > worst)
+                    worst = d;
+                n += isfinite(d);
+            }
+        }
+    }
+    printf("predicted curves at 10 Hz x 5 and at 50 Hz: %zu values, max difference %.3g deg\n", n, worst);
+    assert_true(n > 100);
+    assert_true(worst < 1e-9);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -446,6 +525,7 @@ int main(void)
         cmocka_unit_test(test_prosthesis),
         cmocka_unit_test(test_five_link),
         cmocka_unit_test(test_bad_body),
+        cmocka_unit_test(test_fine_control),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
