@@ -678,12 +678,13 @@ static int cmd_compare(int argc, char **argv)
                "\"knee_stance_x_pct_leg\":%.3f,\"knee_stance_y_pct_leg\":%.3f,\"max_pct_leg\":%.3f,"
                "\"knee_swing_x_pct_excursion\":%.3f,\"knee_swing_y_pct_excursion\":%.3f,"
                "\"knee_stance_x_pct_excursion\":%.3f,\"knee_stance_y_pct_excursion\":%.3f,"
-               "\"tracking_rms_deg\":%.4f,\"mpc_not_solved\":%zu,\"steps_with_limit_active\":%zu}\n",
+               "\"tracking_rms_deg\":%.4f,\"mpc_not_solved\":%zu,\"steps_with_limit_active\":%zu,"
+               "\"control_hz\":%g}\n",
                file, variant, f->steps_ok, recorded_ref ? "recorded" : "ballistic",
                recorded_ref ? 0 : pieces, r.belt, leg, json_num(f->pct_leg[0]), json_num(f->pct_leg[1]), json_num(f->pct_leg[2]),
                json_num(f->pct_leg[3]), json_num(f->max_pct_leg), json_num(f->pct_exc[0]),
                json_num(f->pct_exc[1]), json_num(f->pct_exc[2]), json_num(f->pct_exc[3]),
-               f->tracking_rms_deg, f->mpc_not_solved, f->active_steps);
+               f->tracking_rms_deg, f->mpc_not_solved, f->active_steps, control_hz > 0 ? control_hz : 100.0);
     } else {
         printf("%s: %d-link model, %zu steps (single support), %s reference (%d pieces), leg %.3f m%s\n",
                file, variant, f->steps_ok, recorded_ref ? "recorded" : "ballistic",

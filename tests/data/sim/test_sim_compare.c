@@ -5,7 +5,8 @@
  * the default reference (closed-form ballistic pieces between 5 recorded
  * poses per step) and reports whether < 2 % is met. The paper's pure
  * two-pose ballistic reference is run and printed too (not asserted: its
- * path departs from real swing). Also: the PNG plots, exit codes. */
+ * path departs from real swing). newwalk.c3d at two control rates (the
+ * faster tracks better). Also: the PNG plots, exit codes. */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -74,6 +75,21 @@ int main(void)
             compare(files[i].path, files[i].label, model, "ballistic", 0, 1);
             compare(files[i].path, files[i].label, model, "recorded", 0, files[i].min_steps);
         }
+    /* newwalk.c3d's short stance foot: the MPC tracks its reference the
+     * better the faster it runs (7 links: 15.8 % of the leg at 100 Hz,
+     * 8.0 % at 250; reported, the bound not asserted) */
+    char nw[4096], a2[4600], o2[8192];
+    gait_test_data_path(nw, sizeof nw, "c3d/newwalk.c3d");
+    double mx_hz[2] = { 0, 0 };
+    for (int k = 0; k < 2; k++) {
+        snprintf(a2, sizeof a2, "sim compare '%s' --model 7 --control-hz %d --json", nw, k ? 250 : 100);
+        GAIT_CHECK(run(a2, o2, sizeof o2) == 0, "newwalk at %d Hz: exit", k ? 250 : 100);
+        GAIT_CHECK(field(o2, "control_hz") == (k ? 250 : 100), "newwalk: control_hz %g", field(o2, "control_hz"));
+        mx_hz[k] = field(o2, "max_pct_leg");
+    }
+    printf("newwalk    7-link ballistic:4 max %.2f %% leg at 100 Hz, %.2f %% at 250 Hz\n", mx_hz[0], mx_hz[1]);
+    GAIT_CHECK(mx_hz[1] < mx_hz[0], "newwalk: 250 Hz (%.2f %%) not better than 100 Hz (%.2f %%)", mx_hz[1], mx_hz[0]);
+    GAIT_CHECK(run("sim compare --control-hz 5 x.trc", o2, sizeof o2) == 2, "--control-hz 5: exit 2");
     /* plots: four PNG files */
     char dir[] = "/tmp/gait_sim_plotXXXXXX", args[8192], out[8192];
     if (mkdtemp(dir)) {
