@@ -61,7 +61,8 @@ static void usage(FILE *f)
 }
 
 static const char *const flag_names[] = { "symmetry", "no_trunk", "no_feet", "default_events",
-                                          "ref_velocity", "prosthesis", "5_link", "fine_control" };
+                                          "ref_velocity", "prosthesis", "5_link", "fine_control",
+                                          "treadmill" };
 
 static void json_flags(FILE *f, unsigned flags)
 {

@@ -185,8 +185,10 @@ enum {
                                                at the reference's */
     GAIT_FIT_FLAG_PROSTHESIS = 1u << 5,     /* the body's prosthetic segments were used */
     GAIT_FIT_FLAG_5_LINK = 1u << 6,         /* fitted on the 5-link model (no feet) */
-    GAIT_FIT_FLAG_FINE_CONTROL = 1u << 7    /* diverged at control_hz everywhere: simulated at
+    GAIT_FIT_FLAG_FINE_CONTROL = 1u << 7,   /* diverged at control_hz everywhere: simulated at
                                                options.fine_control x control_hz (result.control_hz) */
+    GAIT_FIT_FLAG_TREADMILL = 1u << 8       /* a treadmill stride: the joint paths compared in the
+                                               belt's frame (dropped when its speed is unknown) */
 };
 
 typedef struct gait_fit_result {

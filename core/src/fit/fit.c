@@ -44,6 +44,9 @@ struct gait_fit {
     fit_step st[2];
     unsigned flags;
     double lengths[4], leg_m;
+    /* the loaded stride's treadmill belt speed (m/s, 0 over ground): the
+     * joint paths are compared in the belt's frame */
+    double belt;
     size_t n_max;          /* sample capacity per step */
     double *obs_mem, *scratch;
     /* the model and MPC of the current shared parameters (theta 0..3):
@@ -440,6 +443,16 @@ int gait_fit_update(gait_fit *f, const gait_stride *s, gait_error *err)
         flags |= GAIT_FIT_FLAG_5_LINK;
     if (f->body.prosthetic_mask)
         flags |= GAIT_FIT_FLAG_PROSTHESIS;
+    /* On a treadmill the stance foot rides the belt backwards at v_b while
+     * the model's stays pinned: the joint paths are compared in the belt's
+     * frame, x_b(t) = x(t) + v_b (t - t_0) (the frame moves uniformly, so
+     * the dynamics and the angles are the same). A belt speed the
+     * kinematics could not measure drops the paths. */
+    double belt = 0.0;
+    if (s->quality.flags & GAIT_STRIDE_TREADMILL) {
+        flags |= GAIT_FIT_FLAG_TREADMILL;
+        belt = s->st.belt_speed_m_s >= 0.0 ? s->st.belt_speed_m_s : NAN;
+    }
     /* events: the two single-support phases */
     double fo = s->foot_off, ofo = s->opp_foot_off, ofs = s->opp_foot_strike;
     if (!(fo > 0.3 && fo < 0.9))
@@ -575,6 +588,7 @@ int gait_fit_update(gait_fit *f, const gait_stride *s, gait_error *err)
                 double xy[2];
                 raw_at(s, f->o.use_positions ? obs_joint(f, q, p->stance, p->swing) : -1,
                        p->t0 + (double)i * dtc, xy);
+                xy[0] += belt * (double)i * dtc;
                 p->pos[(i * NPT + (size_t)q) * 2] = xy[0];
                 p->pos[(i * NPT + (size_t)q) * 2 + 1] = xy[1];
                 p->n_pos += (isfinite(xy[0]) && isfinite(xy[1]) && i > 0) ? 2 : 0;
@@ -582,6 +596,7 @@ int gait_fit_update(gait_fit *f, const gait_stride *s, gait_error *err)
         }
     }
     *f->stride = *s;
+    f->belt = belt;
     f->cache_valid[0] = f->cache_valid[1] = 0;
     f->mult = 1;
     f->loaded = 1;
@@ -806,7 +821,9 @@ static int eval_step(gait_fit *f, int k, const double *theta, double *rows, gait
                 if (jt < 0)
                     continue;
                 for (int c = 0; c < 2; c++) {
-                    double v = (1 - w) * a->pts[q][c] + w * b->pts[q][c] + off[c];
+                    /* back from the belt's frame into the stride's */
+                    double v = (1 - w) * a->pts[q][c] + w * b->pts[q][c] + off[c] -
+                               (c == 0 && f->belt != 0.0 ? f->belt * t : 0.0);
                     pred->raw_xy[j][jt][c] = v;
                     /* the model has one hip point: both hips and the pelvis */
                     if (q == GAIT_SIM_PT_HIP) {

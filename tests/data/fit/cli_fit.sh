@@ -38,6 +38,9 @@ grep -q '"control_hz":250,' "$tmp/n.json" || fail "newwalk.c3d: not at the fine 
 grep -q '"flags":\["fine_control"\]' "$tmp/n.json" || fail "newwalk.c3d: the fine_control flag not said"
 "$GAIT" fit "$GAIT_DATA/c3d/newwalk.c3d" | grep -q "simulated at 250 Hz" || fail "newwalk.c3d: the rate not said"
 grep -q '"control_hz":50,' "$tmp/out.json" || fail "the Kinect walk not at 50 Hz"
+# OpenSim's subject01, a treadmill walk: its paths in the belt's frame
+"$GAIT" fit "$GAIT_DATA/opensim/subject01_walk.trc" --json > "$tmp/t.json" || fail "subject01: not fitted"
+grep -q '"flags":\["treadmill"\]' "$tmp/t.json" || fail "subject01: the treadmill flag not said"
 # a file without a known marker set: no stride to fit, exit 1, said
 "$GAIT" fit "$GAIT_DATA/c3d/Eb015pi.c3d" > "$tmp/s.txt" 2> "$tmp/s.err"
 rc=$?

@@ -9,7 +9,8 @@
  * newwalk.c3d's three strides (Plug-in Gait markers, heel and toe: feet
  * observed), whose simulation diverged at every planned step time at the
  * MPC's 50 Hz until the fit fell back on its fine control rate, must now
- * fit on 7 links, every one at that rate (options.fine_control).
+ * fit on 7 links, every one at that rate (options.fine_control). OpenSim's
+ * subject01 (a treadmill walk) fits with its paths in the belt's frame.
  * Residuals, parameters and times are printed. */
 #include <math.h>
 #include <stdio.h>
@@ -31,6 +32,7 @@ static double sum_ms[2], worst_rms[2], sum_rms[2];
 /* fit_stride's outcome: 1 fitted (below 5 deg), 0 not, and its flags */
 static int last_fitted;
 static unsigned last_flags;
+static double last_rms[2]; /* deg, cm */
 
 static void fit_stride(const char *name, const gait_stride *s, double mass_kg, int variant)
 {
@@ -84,6 +86,8 @@ static void fit_stride(const char *name, const gait_stride *s, double mass_kg, i
                r.step_time_s[1], r.step_time_obs_s[0], r.step_time_obs_s[1]);
         n_tried[v]++;
         last_flags = r.flags;
+        last_rms[0] = r.rms_angle_deg;
+        last_rms[1] = r.rms_pos_cm;
         if (r.status == GAIT_FIT_SIM_FAILED) {
             /* an outcome, not an error: counted, bounded below */
             n_sim_failed[v]++;
@@ -302,12 +306,41 @@ static void newwalk(void)
     gait_trial_free(t);
 }
 
+/* OpenSim's subject01 walks on a treadmill: its one stride, compared in
+ * the belt's frame, fits at 1.75 deg and 1.4 cm (until the fit knew of the
+ * belt, 6.4 deg and 15 cm: the stance foot carried back 0.45 m a step). */
+static void subject01(void)
+{
+    char path[4096];
+    gait_test_data_path(path, sizeof path, "opensim/subject01_walk.trc");
+    gait_trial *t = NULL;
+    gait_error e;
+    int rc = gait_trial_read(path, &t, &e);
+    GAIT_CHECK(rc == GAIT_OK, "subject01: %s", e.msg);
+    if (rc)
+        return;
+    gait_kin_result *kr = NULL;
+    rc = gait_kin_analyse_trial(t, NULL, &kr, &e);
+    GAIT_CHECK(rc == GAIT_OK && gait_kin_result_n_strides(kr) == 1, "subject01: analysis: %s",
+               rc ? e.msg : "not one stride");
+    if (!rc && gait_kin_result_n_strides(kr) == 1) {
+        fit_stride("subject01 stride 0", gait_kin_result_stride(kr, 0), 72.6, 7);
+        GAIT_CHECK(last_fitted && (last_flags & GAIT_FIT_FLAG_TREADMILL), "subject01: fitted %d, flags 0x%x",
+                   last_fitted, last_flags);
+        GAIT_CHECK(last_rms[0] < 3.0 && last_rms[1] < 3.0, "subject01: %.2f deg, %.2f cm", last_rms[0],
+                   last_rms[1]);
+    }
+    gait_kin_result_free(kr);
+    gait_trial_free(t);
+}
+
 int main(void)
 {
     gait_test_require_data();
     winter();
     kinect();
     newwalk();
+    subject01();
     for (int v = 0; v < 2; v++) {
         printf("fit data, %d links%s: %zu strides fitted of %zu (%zu whose simulation failed at every planned "
                "step time), %.0f ms CPU per stride on average, angle RMS mean %.2f worst %.2f deg\n",

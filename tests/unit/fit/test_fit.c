@@ -515,6 +515,71 @@ static void test_fine_control(void **state)
     assert_true(worst < 1e-9);
 }
 
+/* A treadmill stride: the same walk with the whole body carried backwards
+ * at the belt's speed fits as the walk over ground (its paths compared in
+ * the belt's frame: the same parameters and residuals to rounding); its
+ * prediction is the ground walk's carried back; with the belt's speed
+ * unknown the paths are dropped. */
+static void test_treadmill(void **state)
+{
+    (void)state;
+    gait_error err;
+    static gait_stride ground, belt, pg, pb;
+    fit_synth_stride(&ground);
+    belt = ground;
+    const double v = 1.1;
+    for (size_t i = 0; i < belt.n_raw; i++)
+        for (int j = 0; j < GAIT_JOINT_COUNT; j++)
+            belt.raw_xy[i][j][0] -= v * (double)i * belt.raw_dt_s;
+    belt.quality.flags |= GAIT_STRIDE_TREADMILL;
+    belt.st.belt_speed_m_s = v;
+    gait_fit *f = NULL;
+    assert_int_equal(gait_fit_setup(&f, NULL, &err), GAIT_OK);
+    gait_fit_result rg, rb, rn;
+    assert_int_equal(gait_fit_update(f, &ground, &err), GAIT_OK);
+    assert_int_equal(gait_fit_solve(f, &rg, &err), GAIT_OK);
+    assert_int_equal(gait_fit_predict(f, rg.theta, &pg, &err), GAIT_OK);
+    assert_int_equal(gait_fit_update(f, &belt, &err), GAIT_OK);
+    assert_int_equal(gait_fit_solve(f, &rb, &err), GAIT_OK);
+    assert_int_equal(gait_fit_predict(f, rg.theta, &pb, &err), GAIT_OK);
+    printf("ground: %.4f deg, %.4f cm, %zu rows; treadmill: %.4f deg, %.4f cm, %zu rows, flags 0x%x\n",
+           rg.rms_angle_deg, rg.rms_pos_cm, rg.n_rows, rb.rms_angle_deg, rb.rms_pos_cm, rb.n_rows, rb.flags);
+    assert_false(rg.flags & GAIT_FIT_FLAG_TREADMILL);
+    assert_true(rb.flags & GAIT_FIT_FLAG_TREADMILL);
+    assert_int_equal(rb.n_rows, rg.n_rows);
+    assert_true(fabs(rb.rms_pos_cm - rg.rms_pos_cm) < 1e-6);
+    assert_true(fabs(rb.rms_angle_deg - rg.rms_angle_deg) < 1e-6);
+    for (size_t i = 0; i < GAIT_FIT_N_PARAMS; i++)
+        assert_true(fabs(rb.theta[i] - rg.theta[i]) < 1e-6);
+    /* predicted paths: the ground walk's, carried back by the belt (the
+     * samples the fit writes differ from the stride's own) */
+    double worst = 0;
+    size_t moved = 0;
+    for (size_t i = 0; i < belt.n_raw; i++)
+        for (int j = 0; j < GAIT_JOINT_COUNT; j++) {
+            double t = (double)i * belt.raw_dt_s;
+            double d = fabs(pb.raw_xy[i][j][0] - (pg.raw_xy[i][j][0] - v * t));
+            double dy = fabs(pb.raw_xy[i][j][1] - pg.raw_xy[i][j][1]);
+            if (!isfinite(d))
+                continue;
+            moved += pg.raw_xy[i][j][0] != ground.raw_xy[i][j][0];
+            if (d + dy > worst)
+                worst = d + dy;
+        }
+    printf("predicted paths: %zu simulated, max difference %.3g m\n", moved, worst);
+    assert_true(moved > 100);
+    assert_true(worst < 1e-9);
+    belt.st.belt_speed_m_s = NAN;
+    assert_int_equal(gait_fit_update(f, &belt, &err), GAIT_OK);
+    assert_int_equal(gait_fit_solve(f, &rn, &err), GAIT_OK);
+    printf("belt speed unknown: %zu rows (angles only), %s, %.4f deg\n", rn.n_rows,
+           gait_fit_status_name(rn.status), rn.rms_angle_deg);
+    assert_true(rn.flags & GAIT_FIT_FLAG_TREADMILL);
+    assert_true(rn.n_rows < rg.n_rows);
+    assert_true(isnan(rn.rms_pos_cm));
+    gait_fit_cleanup(f);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -526,6 +591,7 @@ int main(void)
         cmocka_unit_test(test_five_link),
         cmocka_unit_test(test_bad_body),
         cmocka_unit_test(test_fine_control),
+        cmocka_unit_test(test_treadmill),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
