@@ -1,14 +1,17 @@
 /* Benchmark of fit: one stride fitted (CPU ms, median of repeats) on the
  * synthetic normal stride of tests/unit/fit, with the default options
  * (two interior keyframes) and with one ballistic arc per step; also the
- * simulated steps per fit and the CPU time per simulated step. Target: a
- * stride in < 500 ms. One JSON object per line. */
+ * simulated steps per fit and the CPU time per simulated step; newwalk.c3d's
+ * strides, fitted at the fine control rate. Target: a stride in < 500 ms.
+ * One JSON object per line. */
 #include <stdio.h>
 #include <stdlib.h>
 #include <time.h>
 
 #include "fit_synth.h"
 #include "gait/fit.h"
+#include "gait/io.h"
+#include "gait/kin.h"
 #include "testutil.h"
 
 static int cmpd(const void *a, const void *b)
@@ -54,9 +57,54 @@ static int run(const char *tag, int keyframes)
     return 0;
 }
 
+/* newwalk.c3d (GAIT_DATA; skipped without): every stride diverges at the
+ * MPC's 50 Hz and is fitted at the fine control rate (250 Hz): the slowest
+ * of its strides, against the same 500 ms. */
+static int fine_control(void)
+{
+    const char *root = getenv("GAIT_DATA");
+    if (!root || !*root)
+        return 0;
+    char path[4096];
+    gait_test_data_path(path, sizeof path, "c3d/newwalk.c3d");
+    gait_trial *t = NULL;
+    gait_kin_result *kr = NULL;
+    gait_fit *f = NULL;
+    gait_error e;
+    int rc = 1;
+    if (gait_trial_read(path, &t, &e) || gait_kin_analyse_trial(t, NULL, &kr, &e) ||
+        gait_fit_setup(&f, NULL, &e)) {
+        fprintf(stderr, "bench fit: newwalk.c3d: %s\n", e.msg);
+        goto out;
+    }
+    double worst = 0;
+    size_t n = gait_kin_result_n_strides(kr), fine = 0;
+    for (size_t k = 0; k < n; k++) {
+        gait_fit_result r;
+        if (gait_fit_update(f, gait_kin_result_stride(kr, k), &e))
+            continue;
+        double t0 = 1e3 * gait_test_thread_cpu_s();
+        if (gait_fit_solve(f, &r, &e))
+            continue;
+        double ms = 1e3 * gait_test_thread_cpu_s() - t0;
+        if (ms > worst)
+            worst = ms;
+        fine += (r.flags & GAIT_FIT_FLAG_FINE_CONTROL) != 0;
+    }
+    printf("{\"name\": \"fit_stride_fine_control_max_ms\", \"value\": %.1f, \"unit\": \"ms\"}\n", worst);
+    printf("{\"name\": \"fit_strides_fine_control\", \"value\": %zu, \"unit\": \"strides of %zu\"}\n", fine, n);
+    rc = 0;
+out:
+    gait_fit_cleanup(f);
+    gait_kin_result_free(kr);
+    gait_trial_free(t);
+    return rc;
+}
+
 int main(void)
 {
     int rc = run("keyframes", 2);
     rc |= run("ballistic", 0);
+    rc |= fine_control();
     return rc;
 }
