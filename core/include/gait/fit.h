@@ -188,7 +188,8 @@ enum {
     GAIT_FIT_FLAG_FINE_CONTROL = 1u << 7,   /* diverged at control_hz everywhere: simulated at
                                                options.fine_control x control_hz (result.control_hz) */
     GAIT_FIT_FLAG_TREADMILL = 1u << 8       /* a treadmill stride: the joint paths compared in the
-                                               belt's frame (dropped when its speed is unknown) */
+                                               belt's frame (dropped when its speed is unknown:
+                                               belt_speed_m_s NaN) */
 };
 
 typedef struct gait_fit_result {

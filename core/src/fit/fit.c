@@ -447,11 +447,12 @@ int gait_fit_update(gait_fit *f, const gait_stride *s, gait_error *err)
      * the model's stays pinned: the joint paths are compared in the belt's
      * frame, x_b(t) = x(t) + v_b (t - t_0) (the frame moves uniformly, so
      * the dynamics and the angles are the same). A belt speed the
-     * kinematics could not measure drops the paths. */
+     * kinematics could not measure (NaN, the treadmill flag then unset)
+     * drops the paths. */
     double belt = 0.0;
-    if (s->quality.flags & GAIT_STRIDE_TREADMILL) {
+    if ((s->quality.flags & GAIT_STRIDE_TREADMILL) || isnan(s->st.belt_speed_m_s)) {
         flags |= GAIT_FIT_FLAG_TREADMILL;
-        belt = s->st.belt_speed_m_s >= 0.0 ? s->st.belt_speed_m_s : NAN;
+        belt = isfinite(s->st.belt_speed_m_s) && s->st.belt_speed_m_s >= 0.0 ? s->st.belt_speed_m_s : NAN;
     }
     /* events: the two single-support phases */
     double fo = s->foot_off, ofo = s->opp_foot_off, ofs = s->opp_foot_strike;

@@ -569,7 +569,10 @@ static void test_treadmill(void **state)
     printf("predicted paths: %zu simulated, max difference %.3g m\n", moved, worst);
     assert_true(moved > 100);
     assert_true(worst < 1e-9);
+    /* as the kinematics leave a treadmill whose belt they could not
+     * measure: the speed NaN, the flag unset */
     belt.st.belt_speed_m_s = NAN;
+    belt.quality.flags &= ~(unsigned)GAIT_STRIDE_TREADMILL;
     assert_int_equal(gait_fit_update(f, &belt, &err), GAIT_OK);
     assert_int_equal(gait_fit_solve(f, &rn, &err), GAIT_OK);
     printf("belt speed unknown: %zu rows (angles only), %s, %.4f deg\n", rn.n_rows,
