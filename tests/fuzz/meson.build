@@ -3,7 +3,8 @@
 # calibration, live marker streams (stream = batch), three of gaitd's
 # inputs (a capture system's StreamInfo and Frames, a client's
 # StrideRecord, the configuration), on the daemon's own code (gaitd_lib),
-# the text stream of `gait bridge` and what a QTM real-time server sends it.
+# the text stream of `gait bridge` and what a QTM real-time server sends it,
+# and the body-model fit on a damaged stride (what gaitd's refinement runs).
 #   -Dfuzzing=true  (clang): built with -fsanitize=fuzzer; run them by hand,
 #                   e.g. ./fuzz_c3d -max_total_time=600 corpus/
 #   -Dfuzzing=false (default): linked with driver.c, which replays the
@@ -21,6 +22,7 @@ fuzz_daemon_targets = [
   ['bridge', [meson.project_source_root() / 'clients' / 'bridgein.c'], [gaitproto_dep]],
   ['qtm', [meson.project_source_root() / 'clients' / 'qtmrt.c',
            meson.project_source_root() / 'clients' / 'qtmforce.c'], [gaitproto_dep, xml_dep]],
+  ['fit', [meson.project_source_root() / 'tests' / 'unit' / 'fit' / 'fit_synth.c'], []],
 ]
 if get_option('fuzzing')
   if cc.get_id() != 'clang'
