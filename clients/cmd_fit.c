@@ -33,7 +33,7 @@ static void usage(FILE *f)
     fprintf(f,
             "usage: gait fit FILE [--model 5|7] [--body-mass KG]\n"
             "                [--segment SIDE,LINK,MASS,COM,INERTIA]... [--max-strides N]\n"
-            "                [joint centre options] [--json]\n"
+            "                [--control-hz HZ] [--fine-control K] [joint centre options] [--json]\n"
             "\n"
             "Fits the body model to each stride of FILE by simulating its two\n"
             "single-support steps (the ballistic reference tracked by the MPC on the\n"
@@ -43,7 +43,8 @@ static void usage(FILE *f)
             "tracking against effort, the planned step times and end poses, each with\n"
             "its 1-sigma uncertainty. What gaitd's refinement runs on a live stride.\n"
             "The MPC runs at 50 Hz; a stride that diverges there at every planned step\n"
-            "time is simulated at 250 Hz (said; JSON control_hz, flag fine_control).\n"
+            "time is simulated at 5 x 50 = 250 Hz (said; JSON control_hz, flag\n"
+            "fine_control), compared at the same 50 Hz samples.\n"
             "  --model 5|7      the body model (default 7; 5: no feet, the foot mass in\n"
             "                   the shank's)\n"
             "  --body-mass KG   body mass, a prosthesis included (default: the subject\n"
@@ -52,7 +53,11 @@ static void usage(FILE *f)
             "                   (side l|r, link thigh|shank|foot, mass kg, centre of mass\n"
             "                   from the proximal joint as a fraction, inertia kg m^2);\n"
             "                   the links of one side\n"
-            "  --max-strides N  fit the first N strides (default all, at most %d)\n",
+            "  --max-strides N  fit the first N strides (default all, at most %d)\n"
+            "  --control-hz HZ  the MPC's rate and the samples compared (default 50,\n"
+            "                   10..500)\n"
+            "  --fine-control K the rate of a stride that diverges at every step time:\n"
+            "                   K x HZ, at most 500 Hz (default 5; 1: none)\n",
             FIT_MAX_STRIDES);
     fputs(GC_KIN_OPTIONS_SHORT, f);
     fprintf(f, "  --json           one JSON object on stdout\n"
@@ -170,7 +175,7 @@ static void print_json(const char *path, const gait_fit_body *b, double mass, co
 }
 
 static void print_text(const char *path, const gait_fit_body *b, double mass, const char *mass_src,
-                       const fitted *x, size_t n, size_t n_all)
+                       const fitted *x, size_t n, size_t n_all, double base_hz)
 {
     printf("%s: %zu strides, %d-link model, body mass %.1f kg (%s)%s\n", path, n_all, b->variant, mass,
            mass_src, b->prosthetic_mask ? ", prosthetic segments held" : "");
@@ -189,8 +194,8 @@ static void print_text(const char *path, const gait_fit_body *b, double mass, co
                gait_fit_status_name(r->status), r->iterations, x[i].cpu_ms, r->rms_angle_deg,
                r->rms_angle_deg_init, r->rms_pos_cm, r->rms_pos_cm_init);
         if (r->flags & GAIT_FIT_FLAG_FINE_CONTROL)
-            printf("   diverged at every step time at the usual control rate: simulated at %.0f Hz\n",
-                   r->control_hz);
+            printf("   diverged at every planned step time at %.0f Hz: simulated at %.0f Hz\n",
+                   base_hz, r->control_hz);
         if (r->status == GAIT_FIT_SIM_FAILED)
             continue;
         printf("  ");
@@ -212,7 +217,8 @@ int gait_cmd_fit(int argc, char **argv)
 {
     const char *cmd = "fit", *path = NULL;
     int json = 0, rc = GAIT_EXIT_USAGE;
-    long max_strides = FIT_MAX_STRIDES;
+    long max_strides = FIT_MAX_STRIDES, fine = 5;
+    double control_hz = 50.0;
     double mass = NAN;
     gait_fit_body body;
     gait_fit_body_default(&body);
@@ -241,6 +247,12 @@ int gait_cmd_fit(int argc, char **argv)
                 return GAIT_EXIT_USAGE;
         } else if (!strcmp(a, "--max-strides") && has) {
             if (gc_parse_long(argv[++i], 1, FIT_MAX_STRIDES, &max_strides, "--max-strides", cmd))
+                return GAIT_EXIT_USAGE;
+        } else if (!strcmp(a, "--control-hz") && has) {
+            if (gc_parse_double(argv[++i], 10.0, 500.0, &control_hz, "--control-hz", cmd))
+                return GAIT_EXIT_USAGE;
+        } else if (!strcmp(a, "--fine-control") && has) {
+            if (gc_parse_long(argv[++i], 1, 10, &fine, "--fine-control", cmd))
                 return GAIT_EXIT_USAGE;
         } else if (!strcmp(a, "--segment") && has) {
             dy_override ov;
@@ -299,7 +311,11 @@ int gait_cmd_fit(int argc, char **argv)
         fprintf(stderr, "gait fit: %s: %s\n", path, err.msg);
         goto out;
     }
-    if (gait_fit_setup(&fit, NULL, &err) || gait_fit_set_body(fit, &body, &err)) {
+    gait_fit_options fopt;
+    gait_fit_options_default(&fopt);
+    fopt.control_hz = control_hz;
+    fopt.fine_control = (int)fine;
+    if (gait_fit_setup(&fit, &fopt, &err) || gait_fit_set_body(fit, &body, &err)) {
         fprintf(stderr, "gait fit: %s\n", err.msg);
         goto out;
     }
@@ -317,7 +333,7 @@ int gait_cmd_fit(int argc, char **argv)
     if (json)
         print_json(path, &body, mass, mass_src, x, n, n_all);
     else
-        print_text(path, &body, mass, mass_src, x, n, n_all);
+        print_text(path, &body, mass, mass_src, x, n, n_all, control_hz);
     rc = GAIT_EXIT_FAIL;
     for (size_t i = 0; i < n; i++)
         if (usable(&x[i]))

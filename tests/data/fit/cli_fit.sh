@@ -11,6 +11,8 @@ fail() { echo "FAIL: $*" >&2; exit 1; }
 "$GAIT" fit >/dev/null 2>&1; [ $? -eq 2 ] || fail "no file must exit 2"
 "$GAIT" fit /nonexistent/trial.c3d >/dev/null 2>&1; [ $? -eq 4 ] || fail "missing file must exit 4"
 "$GAIT" fit x.csv --model 9 >/dev/null 2>&1; [ $? -eq 2 ] || fail "--model 9 must exit 2"
+"$GAIT" fit x.csv --fine-control 0 >/dev/null 2>&1; [ $? -eq 2 ] || fail "--fine-control 0 must exit 2"
+"$GAIT" fit x.csv --control-hz 600 >/dev/null 2>&1; [ $? -eq 2 ] || fail "--control-hz 600 must exit 2"
 "$GAIT" fit x.csv --segment r,shank,1.2,0.3,0.01 --segment l,foot,0.6,0.4,0.002 >/dev/null 2>&1
 [ $? -eq 2 ] || fail "segments of both sides must exit 2"
 "$GAIT" fit x.csv --segment r,shank,1.2,1.3,0.01 >/dev/null 2>&1; [ $? -eq 2 ] || fail "COM 1.3 must exit 2"
@@ -37,6 +39,10 @@ grep -q '"foot_mass_log":{"value":null' "$tmp/p.json" || fail "a 5-link fit with
 grep -q '"control_hz":250,' "$tmp/n.json" || fail "newwalk.c3d: not at the fine control rate"
 grep -q '"flags":\["fine_control"\]' "$tmp/n.json" || fail "newwalk.c3d: the fine_control flag not said"
 "$GAIT" fit "$GAIT_DATA/c3d/newwalk.c3d" | grep -q "simulated at 250 Hz" || fail "newwalk.c3d: the rate not said"
+# without the fine rate every stride fails, as it did: exit 1
+"$GAIT" fit "$GAIT_DATA/c3d/newwalk.c3d" --fine-control 1 > "$tmp/n1.txt" 2>&1
+[ $? -eq 1 ] || fail "newwalk.c3d --fine-control 1 must exit 1"
+grep -q "simulation failed" "$tmp/n1.txt" || fail "newwalk.c3d --fine-control 1: the failure not said"
 grep -q '"control_hz":50,' "$tmp/out.json" || fail "the Kinect walk not at 50 Hz"
 # OpenSim's subject01, a treadmill walk: its paths in the belt's frame
 "$GAIT" fit "$GAIT_DATA/opensim/subject01_walk.trc" --json > "$tmp/t.json" || fail "subject01: not fitted"
