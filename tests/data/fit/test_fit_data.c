@@ -279,20 +279,29 @@ static void kinect(void)
     gait_kinect_entries_free(en);
 }
 
-static void newwalk(void)
+/* A recording of GAIT_DATA (rel) read by content and analysed: its
+ * kinematics (NULL, the failure checked, when either fails); *t to free. */
+static gait_kin_result *analysed(const char *rel, gait_trial **t)
 {
     char path[4096];
-    gait_test_data_path(path, sizeof path, "c3d/newwalk.c3d");
-    gait_trial *t = NULL;
+    gait_test_data_path(path, sizeof path, rel);
     gait_error e;
-    int rc = gait_trial_read(path, &t, &e);
-    GAIT_CHECK(rc == GAIT_OK, "newwalk.c3d: %s", e.msg);
-    if (rc)
-        return;
+    *t = NULL;
+    int rc = gait_trial_read(path, t, &e);
+    GAIT_CHECK(rc == GAIT_OK, "%s: %s", rel, e.msg);
     gait_kin_result *kr = NULL;
-    rc = gait_kin_analyse_trial(t, NULL, &kr, &e);
-    GAIT_CHECK(rc == GAIT_OK, "newwalk.c3d: analysis: %s", e.msg);
-    size_t ns = rc ? 0 : gait_kin_result_n_strides(kr), ok = 0, fine = 0;
+    if (!rc) {
+        rc = gait_kin_analyse_trial(*t, NULL, &kr, &e);
+        GAIT_CHECK(rc == GAIT_OK, "%s: analysis: %s", rel, e.msg);
+    }
+    return rc ? NULL : kr;
+}
+
+static void newwalk(void)
+{
+    gait_trial *t;
+    gait_kin_result *kr = analysed("c3d/newwalk.c3d", &t);
+    size_t ns = kr ? gait_kin_result_n_strides(kr) : 0, ok = 0, fine = 0;
     for (size_t k = 0; k < ns; k++) {
         char name[64];
         snprintf(name, sizeof name, "newwalk.c3d stride %zu", k);
@@ -311,19 +320,11 @@ static void newwalk(void)
  * belt, 6.4 deg and 15 cm: the stance foot carried back 0.45 m a step). */
 static void subject01(void)
 {
-    char path[4096];
-    gait_test_data_path(path, sizeof path, "opensim/subject01_walk.trc");
-    gait_trial *t = NULL;
-    gait_error e;
-    int rc = gait_trial_read(path, &t, &e);
-    GAIT_CHECK(rc == GAIT_OK, "subject01: %s", e.msg);
-    if (rc)
-        return;
-    gait_kin_result *kr = NULL;
-    rc = gait_kin_analyse_trial(t, NULL, &kr, &e);
-    GAIT_CHECK(rc == GAIT_OK && gait_kin_result_n_strides(kr) == 1, "subject01: analysis: %s",
-               rc ? e.msg : "not one stride");
-    if (!rc && gait_kin_result_n_strides(kr) == 1) {
+    gait_trial *t;
+    gait_kin_result *kr = analysed("opensim/subject01_walk.trc", &t);
+    GAIT_CHECK(!kr || gait_kin_result_n_strides(kr) == 1, "subject01: %zu strides, not one",
+               gait_kin_result_n_strides(kr));
+    if (kr && gait_kin_result_n_strides(kr) == 1) {
         fit_stride("subject01 stride 0", gait_kin_result_stride(kr, 0), 72.6, 7);
         GAIT_CHECK(last_fitted && (last_flags & GAIT_FIT_FLAG_TREADMILL), "subject01: fitted %d, flags 0x%x",
                    last_fitted, last_flags);
