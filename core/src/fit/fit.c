@@ -997,7 +997,6 @@ static void fill_physical(const gait_fit *f, const double *theta, gait_fit_resul
     memcpy(res->theta, theta, sizeof res->theta);
 }
 
-/* the caller's cancel callback, if any */
 /* The fine rate's factor: options.fine_control, lowered until the MPC
  * rate stays within the plant's (the plant steps per control period are
  * an integer). */
@@ -1019,6 +1018,7 @@ static void set_mult(gait_fit *f, int m)
     f->cache_valid[0] = f->cache_valid[1] = 0;
 }
 
+/* the caller's cancel callback, if any */
 static int cancel_poll(const gait_fit *f)
 {
     return f->o.cancelled && f->o.cancelled(f->o.cancel_arg);
