@@ -83,8 +83,9 @@ static void usage(FILE *f)
             "  --mass KG          body mass for the segment tables (default 70)\n"
             "  --no-limits        no torque limits (defaults: human joint torque capacity)\n"
             "  --verbose          one line per simulated step on stderr (poses, tracking)\n"
-            "  --control-hz HZ    the MPC's rate (default 100, 10..1000; the plant at\n"
-            "                     1000 Hz or this rate, the higher)\n"
+            "  --control-hz HZ    the MPC's rate (default 100, 10..1000; the plant takes\n"
+            "                     round(1000 / HZ) steps of 1 / (HZ x that) s per period,\n"
+            "                     at least one)\n"
             "  --contact F        7 links: the stance foot pivots at F of the heel->toe\n"
             "                     line (default 0.75, the metatarsal heads)\n"
             "  --plot OUT.png     write OUT_knee_{swing,stance}_{x,y}.png: recording,\n"
@@ -369,9 +370,12 @@ static int simulate(const rec *r, const step *steps, size_t ns, int variant, con
         trk += st.tracking_rms_deg * st.tracking_rms_deg * (double)st.n_samples;
         ntrk += st.n_samples;
         step_result *sr = &res[s];
-        size_t n = gait_sim_n_samples(sim);
-        if (n > MAX_SAMP)
-            n = MAX_SAMP;
+        /* every dec-th sample, so that a step at a high control rate is
+         * compared over its whole length */
+        size_t ns_all = gait_sim_n_samples(sim), dec = (ns_all + MAX_SAMP - 1) / MAX_SAMP;
+        if (dec < 1)
+            dec = 1;
+        size_t n = (ns_all + dec - 1) / dec;
         sr->n = n;
         sr->have[vi] = 1;
         double lo[4], hi[4], e2[4] = { 0 };
@@ -380,7 +384,7 @@ static int simulate(const rec *r, const step *steps, size_t ns, int variant, con
             hi[c] = -INFINITY;
         }
         for (size_t k = 0; k < n; k++) {
-            const gait_sim_sample *sp = gait_sim_sample_at(sim, k);
+            const gait_sim_sample *sp = gait_sim_sample_at(sim, k * dec);
             double t = steps[s].t0 + sp->t, p[GAIT_SIM_PT_COUNT][2];
             pose_points(r, steps[s].stance, t, p);
             sr->t[k] = t;

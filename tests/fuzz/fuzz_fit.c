@@ -7,7 +7,8 @@
  * when the operation says so (NaN, infinities, denormals), or sets the body
  * (variant, mass, a prosthetic segment). Then gait_fit_update and, when the
  * first byte asks, gait_fit_solve (one iteration: a fit costs tens of
- * simulated steps) and gait_fit_predict: every outcome must be a code or a
+ * simulated steps; the MPC at 10 Hz when it asks, so that the fine control
+ * rate takes over) and gait_fit_predict: every outcome must be a code or a
  * status, finite residuals or NaN, never a crash. */
 #include <math.h>
 #include <stdio.h>
@@ -22,12 +23,19 @@
 const char *const fuzz_corpus_dir = "-";
 const char *const fuzz_corpus_suffix = "-";
 const size_t fuzz_corpus_max = 0;
-const char fuzz_seed[] = "\x81\x00\x00\x05\x10\x01\x02\x30\x03\x40\x06\x02\x22\x7f\x30\x05";
+/* mode 0x86 (solve, two keyframes, the fine rate), the stride time kept (x 16/16), a
+ * curve point moved, a joint unobserved, the treadmill flag */
+const char fuzz_seed[] = "\x86\x00\x00\x10\x01\x02\x30\x03\x06\x05\x04\x07";
 const size_t fuzz_seed_len = sizeof fuzz_seed - 1;
+/* mode 0x96: solve at a 10 Hz MPC, which the synthetic stride diverges at,
+ * so that the fine control rate's scan runs (50 Hz) */
 unsigned char *fuzz_extra_seed(size_t *len)
 {
-    *len = 0;
-    return NULL;
+    unsigned char *b = malloc(1);
+    if (b)
+        b[0] = 0x96;
+    *len = b ? 1 : 0;
+    return b;
 }
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
@@ -52,13 +60,14 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             break;
         }
         case 2: { /* one joint position */
-            size_t i = ((size_t) fuzz_u8(&b) << 8 | fuzz_u8(&b)) % GAIT_STRIDE_MAX_RAW;
+            size_t hi = fuzz_u8(&b), lo = fuzz_u8(&b); /* in this order, whatever the compiler */
+            size_t i = (hi << 8 | lo) % GAIT_STRIDE_MAX_RAW;
             double *x = &s.raw_xy[i][arg % GAIT_JOINT_COUNT][op >> 7];
             *x = (op & 0x10) ? fuzz_f64(&b) : *x + (int8_t) fuzz_u8(&b) / 64.0;
             break;
         }
         case 3: /* the raw sample count */
-            s.n_raw = ((size_t) arg << 8 | fuzz_u8(&b)) % (GAIT_STRIDE_MAX_RAW + 1);
+            s.n_raw = ((size_t) arg << 8 | (size_t) fuzz_u8(&b)) % (GAIT_STRIDE_MAX_RAW + 1);
             break;
         case 4: /* quality flags (treadmill, no heel, ...) */
             s.quality.flags ^= 1u << (arg % 16);
@@ -90,6 +99,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     o.mid_keyframe = (int) (mode & 3);
     o.fine_control = (mode & 0x04) ? 5 : 1;
     o.limits = (mode & 0x08) != 0;
+    if (mode & 0x10)
+        o.control_hz = 10.0; /* too slow for the stride: the fine rate's path */
     gait_fit *f = NULL;
     gait_error e;
     if (gait_fit_setup(&f, &o, &e))

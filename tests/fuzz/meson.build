@@ -22,7 +22,10 @@ fuzz_daemon_targets = [
   ['bridge', [meson.project_source_root() / 'clients' / 'bridgein.c'], [gaitproto_dep]],
   ['qtm', [meson.project_source_root() / 'clients' / 'qtmrt.c',
            meson.project_source_root() / 'clients' / 'qtmforce.c'], [gaitproto_dep, xml_dep]],
-  ['fit', [meson.project_source_root() / 'tests' / 'unit' / 'fit' / 'fit_synth.c'], []],
+]
+# core targets with extra sources: name, sources, suite
+fuzz_core_extra_targets = [
+  ['fit', [meson.project_source_root() / 'tests' / 'unit' / 'fit' / 'fit_synth.c'], 'fit'],
 ]
 if get_option('fuzzing')
   if cc.get_id() != 'clang'
@@ -30,6 +33,12 @@ if get_option('fuzzing')
   endif
   foreach name : fuzz_targets
     executable('fuzz_' + name, files('fuzz_' + name + '.c'),
+      c_args : ['-fsanitize=fuzzer'],
+      link_args : ['-fsanitize=fuzzer'],
+      dependencies : [gaitcore_dep, m_dep])
+  endforeach
+  foreach t : fuzz_core_extra_targets
+    executable('fuzz_' + t[0], files('fuzz_' + t[0] + '.c') + t[1],
       c_args : ['-fsanitize=fuzzer'],
       link_args : ['-fsanitize=fuzzer'],
       dependencies : [gaitcore_dep, m_dep])
@@ -47,6 +56,12 @@ else
       executable('fuzz_' + name, files('fuzz_' + name + '.c', 'driver.c'),
         dependencies : [gaitcore_dep, m_dep]),
       suite : ['fuzz', 'io'], timeout : 30, env : test_env)
+  endforeach
+  foreach t : fuzz_core_extra_targets
+    test('fuzz_' + t[0],
+      executable('fuzz_' + t[0], files('fuzz_' + t[0] + '.c', 'driver.c') + t[1],
+        dependencies : [gaitcore_dep, m_dep]),
+      suite : ['fuzz', t[2]], timeout : 30, env : test_env)
   endforeach
   foreach t : fuzz_daemon_targets
     test('fuzz_' + t[0],

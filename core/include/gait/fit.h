@@ -115,9 +115,13 @@ typedef struct gait_fit_options {
     double tol;              /* relative cost decrease that ends the fit (default 1e-3) */
     double max_step_s;       /* longest single-support phase accepted (default 1.2 s) */
     /* A stride whose steps diverge at every planned step time at control_hz
-     * is simulated again at fine_control x control_hz (capped at plant_hz;
-     * default 5: 250 Hz; 1: never), compared at the same samples of
-     * control_hz. Why: the MPC holds each torque for one control period
+     * is simulated again at fine_control x control_hz (default 5: 250 Hz;
+     * 1: never; lowered until the plant takes a whole number of its steps
+     * per control period), compared at the same samples of control_hz.
+     * The horizon stays `horizon` control periods (40 ms at 250 Hz, not
+     * 200): theta_3 (rho) of such a stride is the effort weight of that
+     * controller, comparable with other fine-rate strides' (the result's
+     * control_hz says which). Why: the MPC holds each torque for one control period
      * and plans on the model linearised along the reference; a short stance
      * foot (the ankle a few cm from its pivot, as the heel and toe markers
      * of newwalk.c3d place it) and a reference far from the observed state
@@ -126,9 +130,10 @@ typedef struct gait_fit_options {
      * every stride: it costs 3-5x the time and changes no fit that works
      * (Kinect strides: the same residuals within 0.15 deg). */
     int fine_control;
-    /* Polled before the first Jacobian and at every iteration (a few
-     * tens of simulated steps apart): non-zero stops the fit with
-     * GAIT_FIT_CANCELLED. NULL (the default): never. */
+    /* Polled before the fine control rate's scan, before the first
+     * Jacobian and at every iteration (a few tens of simulated steps
+     * apart): non-zero stops the fit with GAIT_FIT_CANCELLED (before the
+     * scan: the prior, residuals NaN). NULL (the default): never. */
     int (*cancelled)(void *arg);
     void *cancel_arg;
 } gait_fit_options;
@@ -185,8 +190,9 @@ enum {
                                                at the reference's */
     GAIT_FIT_FLAG_PROSTHESIS = 1u << 5,     /* the body's prosthetic segments were used */
     GAIT_FIT_FLAG_5_LINK = 1u << 6,         /* fitted on the 5-link model (no feet) */
-    GAIT_FIT_FLAG_FINE_CONTROL = 1u << 7,   /* diverged at control_hz everywhere: simulated at
-                                               options.fine_control x control_hz (result.control_hz) */
+    GAIT_FIT_FLAG_FINE_CONTROL = 1u << 7,   /* diverged at control_hz everywhere, simulated at
+                                               options.fine_control x control_hz (result.control_hz);
+                                               not set when no rate simulates it */
     GAIT_FIT_FLAG_TREADMILL = 1u << 8       /* a treadmill stride: the joint paths compared in the
                                                belt's frame (dropped when its speed is unknown:
                                                belt_speed_m_s NaN) */
@@ -251,8 +257,10 @@ int gait_fit_solve(gait_fit *f, gait_fit_result *res, gait_error *err);
 /* Simulate the loaded stride at theta (GAIT_FIT_N_PARAMS), at the control
  * rate the last _solve of this stride chose (control_hz before one), and write the
  * simulated segment curves (single-support points only) and joint paths
- * (raw samples inside single support) over a copy of the loaded stride.
- * For plots and for parameter-recovery tests. */
+ * (raw samples inside single support; in the stride's frame, a treadmill
+ * stride's carried back by its belt, NaN when its belt speed is unknown)
+ * over a copy of the loaded stride. For plots and for parameter-recovery
+ * tests. */
 int gait_fit_predict(gait_fit *f, const double *theta, struct gait_stride *out, gait_error *err);
 /* The prior mean of theta (the initial guess). */
 void gait_fit_prior(const gait_fit *f, double *theta);

@@ -16,6 +16,9 @@
 #define NP GAIT_FIT_N_PARAMS
 #define ROWS_PER_SAMPLE (NQ + 2 * NPT)
 #define DEG (M_PI / 180.0)
+/* the fastest treadmill belt taken (m/s): a faster one is a measurement
+ * gone wrong, treated as unknown */
+#define GAIT_FIT_BELT_MAX 10.0
 
 typedef struct fit_step {
     gait_side stance, swing;
@@ -448,11 +451,12 @@ int gait_fit_update(gait_fit *f, const gait_stride *s, gait_error *err)
      * frame, x_b(t) = x(t) + v_b (t - t_0) (the frame moves uniformly, so
      * the dynamics and the angles are the same). A belt speed the
      * kinematics could not measure (NaN, the treadmill flag then unset)
-     * drops the paths. */
+     * or one beyond GAIT_FIT_BELT_MAX drops the paths. */
     double belt = 0.0;
     if ((s->quality.flags & GAIT_STRIDE_TREADMILL) || isnan(s->st.belt_speed_m_s)) {
         flags |= GAIT_FIT_FLAG_TREADMILL;
-        belt = isfinite(s->st.belt_speed_m_s) && s->st.belt_speed_m_s >= 0.0 ? s->st.belt_speed_m_s : NAN;
+        belt = s->st.belt_speed_m_s >= 0.0 && s->st.belt_speed_m_s <= GAIT_FIT_BELT_MAX ? s->st.belt_speed_m_s
+                                                                                          : NAN;
     }
     /* events: the two single-support phases */
     double fo = s->foot_off, ofo = s->opp_foot_off, ofs = s->opp_foot_strike;
@@ -822,9 +826,12 @@ static int eval_step(gait_fit *f, int k, const double *theta, double *rows, gait
                 if (jt < 0)
                     continue;
                 for (int c = 0; c < 2; c++) {
-                    /* back from the belt's frame into the stride's */
+                    /* back from the belt's frame into the stride's (a belt of
+                     * unknown speed: the paths were not compared, nor placed) */
                     double v = (1 - w) * a->pts[q][c] + w * b->pts[q][c] + off[c] -
-                               (c == 0 && f->belt != 0.0 ? f->belt * t : 0.0);
+                               (c == 0 ? f->belt * t : 0.0);
+                    if (!isfinite(f->belt))
+                        v = NAN;
                     pred->raw_xy[j][jt][c] = v;
                     /* the model has one hip point: both hips and the pelvis */
                     if (q == GAIT_SIM_PT_HIP) {
@@ -997,14 +1004,18 @@ static void fill_physical(const gait_fit *f, const double *theta, gait_fit_resul
     memcpy(res->theta, theta, sizeof res->theta);
 }
 
-/* The fine rate's factor: options.fine_control, lowered until the MPC
- * rate stays within the plant's (the plant steps per control period are
- * an integer). */
+/* The fine rate's factor: options.fine_control, lowered until the plant
+ * takes a whole number (>= 1) of its steps per control period, so that
+ * the plant runs at plant_hz whatever the factor (gait/sim.h rounds the
+ * steps per period). */
 static int fine_mult(const gait_fit *f)
 {
     int m = f->o.fine_control;
-    while (m > 1 && f->o.control_hz * m > f->o.plant_hz * (1 + 1e-9))
-        m--;
+    for (; m > 1; m--) {
+        double q = f->o.plant_hz / (f->o.control_hz * m);
+        if (q >= 1.0 - 1e-9 && fabs(q - round(q)) < 1e-9)
+            break;
+    }
     return m;
 }
 
@@ -1064,6 +1075,19 @@ int gait_fit_solve(gait_fit *f, gait_fit_result *res, gait_error *err)
     for (int ri = 0; ri < 2 && !start_ok; ri++) {
         if (ri > 0 && rates[ri] == 1)
             break;
+        if (ri > 0 && cancel_poll(f)) {
+            /* before the fine scan's tens of simulated steps at 5x the cost */
+            set_mult(f, 1);
+            out.status = GAIT_FIT_CANCELLED;
+            fill_physical(f, theta, &out);
+            out.rms_angle_deg = out.rms_pos_cm = out.rms_angle_deg_init = out.rms_pos_cm_init = NAN;
+            out.cost = out.cost_init = NAN;
+            out.control_hz = f->o.control_hz;
+            out.n_sims = f->n_sims;
+            out.n_sim_failed = f->n_failed;
+            *res = out;
+            return GAIT_OK;
+        }
         set_mult(f, rates[ri]);
         out.flags &= ~(unsigned)GAIT_FIT_FLAG_REF_VELOCITY;
         start_ok = 1;
@@ -1089,6 +1113,8 @@ int gait_fit_solve(gait_fit *f, gait_fit_result *res, gait_error *err)
             start_ok &= isfinite(best);
         }
     }
+    if (!start_ok)
+        set_mult(f, 1); /* no rate simulates it: the stride's own rate for _predict */
     if (f->mult > 1)
         out.flags |= GAIT_FIT_FLAG_FINE_CONTROL;
     out.control_hz = f->o.control_hz * f->mult;

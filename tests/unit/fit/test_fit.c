@@ -513,6 +513,62 @@ static void test_fine_control(void **state)
     printf("predicted curves at 10 Hz x 5 and at 50 Hz: %zu values, max difference %.3g deg\n", n, worst);
     assert_true(n > 100);
     assert_true(worst < 1e-9);
+
+    /* a factor the plant's steps do not divide is lowered: 10 Hz x 7 with
+     * the plant at 500 Hz runs at 50 Hz (10 plant steps a period), not 70 */
+    o.control_hz = 10;
+    o.fine_control = 7;
+    assert_int_equal(gait_fit_setup(&f, &o, &err), GAIT_OK);
+    assert_int_equal(gait_fit_update(f, &s, &err), GAIT_OK);
+    gait_fit_result r7;
+    assert_int_equal(gait_fit_solve(f, &r7, &err), GAIT_OK);
+    printf("10 Hz, fine 7: %s at %g Hz\n", gait_fit_status_name(r7.status), r7.control_hz);
+    assert_true(r7.control_hz == 50.0 && (r7.flags & GAIT_FIT_FLAG_FINE_CONTROL));
+
+    /* the cancel poll before the fine scan: the prior, no residuals, the
+     * coarse scan's simulations only */
+    cancel_at = 1;
+    int polls = 0;
+    o.fine_control = 5;
+    o.cancelled = cancel_cb;
+    o.cancel_arg = &polls;
+    gait_fit_cleanup(f);
+    assert_int_equal(gait_fit_setup(&f, &o, &err), GAIT_OK);
+    assert_int_equal(gait_fit_update(f, &s, &err), GAIT_OK);
+    gait_fit_result rc;
+    assert_int_equal(gait_fit_solve(f, &rc, &err), GAIT_OK);
+    printf("cancelled before the fine scan: %s, %zu simulated steps, poll %d\n", gait_fit_status_name(rc.status),
+           rc.n_sims, polls);
+    assert_int_equal(rc.status, GAIT_FIT_CANCELLED);
+    assert_int_equal(polls, 1);
+    assert_int_equal(rc.n_sims, coarse.n_sims);
+    assert_true(isnan(rc.rms_angle_deg) && rc.control_hz == 10.0);
+    assert_false(rc.flags & GAIT_FIT_FLAG_FINE_CONTROL);
+    gait_fit_cleanup(f);
+
+    /* a stride no rate simulates (a prosthetic thigh of 60 kg leaves the
+     * trunk less than a quarter of the body): failed, the flag unset, the
+     * stride's own rate */
+    o.cancelled = NULL;
+    o.control_hz = 50;
+    assert_int_equal(gait_fit_setup(&f, &o, &err), GAIT_OK);
+    gait_fit_body heavy;
+    gait_fit_body_default(&heavy);
+    heavy.mass_kg = 70;
+    heavy.prosthetic_side = GAIT_SIDE_RIGHT;
+    heavy.prosthetic_mask = 1u << GAIT_FIT_LINK_THIGH;
+    heavy.prosthetic[GAIT_FIT_LINK_THIGH] = (gait_fit_prosthetic_segment){ 60.0, 0.4, 0.5 };
+    assert_int_equal(gait_fit_set_body(f, &heavy, &err), GAIT_OK);
+    assert_int_equal(gait_fit_update(f, &s, &err), GAIT_OK);
+    gait_fit_result rf;
+    assert_int_equal(gait_fit_solve(f, &rf, &err), GAIT_OK);
+    printf("no rate simulates it: %s, %zu of %zu failed, control %g Hz, flags 0x%x\n", gait_fit_status_name(rf.status),
+           rf.n_sim_failed, rf.n_sims, rf.control_hz, rf.flags);
+    assert_int_equal(rf.status, GAIT_FIT_SIM_FAILED);
+    assert_true(rf.n_sims == rf.n_sim_failed && rf.n_sims > coarse.n_sims);
+    assert_false(rf.flags & GAIT_FIT_FLAG_FINE_CONTROL);
+    assert_true(rf.control_hz == 50.0);
+    gait_fit_cleanup(f);
 }
 
 /* A treadmill stride: the same walk with the whole body carried backwards
@@ -580,6 +636,23 @@ static void test_treadmill(void **state)
     assert_true(rn.flags & GAIT_FIT_FLAG_TREADMILL);
     assert_true(rn.n_rows < rg.n_rows);
     assert_true(isnan(rn.rms_pos_cm));
+    /* its predicted paths are not placed: both coordinates NaN where the
+     * ground walk's were simulated */
+    assert_int_equal(gait_fit_predict(f, rn.theta, &pb, &err), GAIT_OK);
+    size_t unplaced = 0, placed = 0;
+    for (size_t i = 0; i < belt.n_raw; i++)
+        for (int j = 0; j < GAIT_JOINT_COUNT; j++)
+            if (pg.raw_xy[i][j][0] != ground.raw_xy[i][j][0]) {
+                unplaced += isnan(pb.raw_xy[i][j][0]) && isnan(pb.raw_xy[i][j][1]);
+                placed++;
+            }
+    assert_true(placed > 100 && unplaced == placed);
+    /* a belt speed beyond any treadmill (a measurement gone wrong): unknown */
+    belt.st.belt_speed_m_s = 50.0;
+    belt.quality.flags |= GAIT_STRIDE_TREADMILL;
+    assert_int_equal(gait_fit_update(f, &belt, &err), GAIT_OK);
+    assert_int_equal(gait_fit_solve(f, &rn, &err), GAIT_OK);
+    assert_true(isnan(rn.rms_pos_cm) && rn.n_rows < rg.n_rows);
     gait_fit_cleanup(f);
 }
 
