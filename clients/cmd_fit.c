@@ -133,6 +133,8 @@ static void print_json(const char *path, const gait_fit_body *b, double mass, co
                 r->n_sim_failed);
         jnum(f, "cpu_ms", x[i].cpu_ms, 1);
         jnum(f, "control_hz", r->control_hz, 1);
+        /* the frame its paths were compared in: the belt's on a treadmill */
+        jnum(f, "belt_speed_m_s", (r->flags & GAIT_FIT_FLAG_TREADMILL) ? st->st.belt_speed_m_s : 0.0, 1);
         jnum(f, "rms_angle_deg", r->rms_angle_deg, 1);
         jnum(f, "rms_pos_cm", r->rms_pos_cm, 1);
         jnum(f, "rms_angle_deg_start", r->rms_angle_deg_init, 1);

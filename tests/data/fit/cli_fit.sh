@@ -47,6 +47,8 @@ grep -q '"control_hz":50,' "$tmp/out.json" || fail "the Kinect walk not at 50 Hz
 # OpenSim's subject01, a treadmill walk: its paths in the belt's frame
 "$GAIT" fit "$GAIT_DATA/opensim/subject01_walk.trc" --json > "$tmp/t.json" || fail "subject01: not fitted"
 grep -q '"flags":\["treadmill"\]' "$tmp/t.json" || fail "subject01: the treadmill flag not said"
+grep -q '"belt_speed_m_s":1\.' "$tmp/t.json" || fail "subject01: the belt speed not said"
+grep -q '"belt_speed_m_s":0,' "$tmp/out.json" || fail "the Kinect walk not over ground"
 # a file without a known marker set: no stride to fit, exit 1, said
 "$GAIT" fit "$GAIT_DATA/c3d/Eb015pi.c3d" > "$tmp/s.txt" 2> "$tmp/s.err"
 rc=$?
