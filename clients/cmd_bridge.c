@@ -648,8 +648,9 @@ static int bridge_qtm(bridge_stream *b, bridge_kin *k, qrt_conn *cp, const char 
     /* the force plates' samples and rings (forces: a qpl_mode, -1 none) */
     static qrt_force qfo;
     static qpl_state qs;
+    qs.loaded = qs.undecided = qs.cut = 0; /* this run's (qpl_setup keeps them) */
     int n_plates = 0;
-    unsigned long long force_refused = 0, plates_loaded = 0, plates_undecided = 0, plates_cut = 0;
+    unsigned long long force_refused = 0;
     int want = (skeleton ? QRT_WANT_SKELETON : QRT_WANT_3D) | (forces >= 0 ? QRT_WANT_FORCE : 0);
     int which = -1;
     int slot[QRT_SEGMENTS_MAX];
@@ -703,10 +704,6 @@ static int bridge_qtm(bridge_stream *b, bridge_kin *k, qrt_conn *cp, const char 
                 b->up = gait_v1_AXIS_X_POS + 2 * qp.up_axis + (qp.up_sign < 0);
             /* the force plates, as the plates' columns of a text stream:
              * Frame.plates, for gaitd to give to the feet */
-            plates_loaded += qs.loaded;
-            plates_undecided += qs.undecided;
-            plates_cut += qs.cut;
-            qs.loaded = qs.undecided = qs.cut = 0;
             n_plates = forces >= 0 ? qp.n_plates : 0;
             if (n_plates) {
                 double upv[3] = { 0, 0, 0 };
@@ -879,9 +876,6 @@ static int bridge_qtm(bridge_stream *b, bridge_kin *k, qrt_conn *cp, const char 
         }
     }
     bridge_end(b);
-    plates_loaded += qs.loaded;
-    plates_undecided += qs.undecided;
-    plates_cut += qs.cut;
     if (stop)
         (void)qrt_send(c, "StreamFrames Stop", msg, sizeof msg);
     if ((streams || b->sent) && !fatal)
@@ -903,8 +897,8 @@ static int bridge_qtm(bridge_stream *b, bridge_kin *k, qrt_conn *cp, const char 
                "\"write_errors\":%llu,\"plates\":%d,\"plate_frames\":%llu,"
                "\"plate_frames_undecided\":%llu,\"plate_intervals_cut\":%llu,"
                "\"forces_refused\":%llu,\"interrupted\":%s}\n",
-               packets, b->sent, refused, b->werr, n_plates, plates_loaded, plates_undecided,
-               plates_cut, force_refused, stop ? "true" : "false");
+               packets, b->sent, refused, b->werr, n_plates, qs.loaded, qs.undecided, qs.cut,
+               force_refused, stop ? "true" : "false");
     } else if (!o->quiet) {
         fprintf(stderr, "gait %s: %s: %d streams, %llu frames published, %llu packets refused, "
                         "%llu write errors%s\n",
@@ -913,7 +907,7 @@ static int bridge_qtm(bridge_stream *b, bridge_kin *k, qrt_conn *cp, const char 
             fprintf(stderr, "gait %s: %s: %d force plates: %llu plate-frames loaded, %llu dropped "
                             "before their plate's frame was known, %llu intervals cut, %llu force "
                             "components refused\n",
-                    cmd, name, n_plates, plates_loaded, plates_undecided, plates_cut, force_refused);
+                    cmd, name, n_plates, qs.loaded, qs.undecided, qs.cut, force_refused);
     }
     return rc;
 }

@@ -11,7 +11,11 @@
 int qpl_setup(qpl_state *s, const qrt_params *p, qpl_mode mode, const double up[3],
               double cam_rate, double period, char *msg, size_t cap)
 {
+    unsigned long long loaded = s->loaded, undecided = s->undecided, cut = s->cut;
     memset(s, 0, sizeof *s);
+    s->loaded = loaded;
+    s->undecided = undecided;
+    s->cut = cut;
     s->mode = mode;
     s->n = p->n_plates;
     memcpy(s->up, up, sizeof s->up);
@@ -45,6 +49,31 @@ int qpl_setup(qpl_state *s, const qrt_params *p, qpl_mode mode, const double up[
         }
     }
     return 0;
+}
+
+/* |F| of a sample's force (N) */
+static double force_norm(const float *v)
+{
+    return sqrt((double)v[0] * v[0] + (double)v[1] * v[1] + (double)v[2] * v[2]);
+}
+
+/* A packet's samples of plate pl (n of them from QTM's number first) into
+ * its ring, the oldest overwritten. */
+static void ring_push(qpl_plate *pl, int n, uint32_t first, const float (*v)[6])
+{
+    for (int i = 0; i < n; i++) {
+        unsigned at = (pl->head + pl->count) % QPL_RING;
+        if (pl->count == QPL_RING)
+            pl->head = (pl->head + 1) % QPL_RING;
+        else
+            pl->count++;
+        /* QTM's 32-bit number, counted on from s0 past a wrap */
+        int64_t nk = pl->s0 + (int64_t)(uint32_t)(first + (uint32_t)i - (uint32_t)pl->s0);
+        pl->num[at] = nk;
+        memcpy(pl->v[at], v[i], sizeof pl->v[at]);
+        if (nk > pl->latest)
+            pl->latest = nk;
+    }
 }
 
 /* x = R v (R row-major) */
@@ -158,20 +187,7 @@ void qpl_frame(qpl_state *s, uint32_t frame, const qrt_force *f, double out[QRT_
                 pl->f0 = frame;
                 pl->latest = pl->s0 - 1;
             }
-            for (int i = 0; i < f->plate[k].n; i++) {
-                unsigned at = (pl->head + pl->count) % QPL_RING;
-                if (pl->count == QPL_RING)
-                    pl->head = (pl->head + 1) % QPL_RING;
-                else
-                    pl->count++;
-                /* QTM's 32-bit number, counted on from s0 past a wrap */
-                int64_t nk = pl->s0 + (int64_t)(uint32_t)(f->plate[k].first + (uint32_t)i -
-                                                          (uint32_t)pl->s0);
-                pl->num[at] = nk;
-                memcpy(pl->v[at], f->plate[k].v[i], sizeof pl->v[at]);
-                if (nk > pl->latest)
-                    pl->latest = nk;
-            }
+            ring_push(pl, f->plate[k].n, f->plate[k].first, (const float (*)[6])f->plate[k].v);
         }
         if (!pl->have_origin)
             continue;
@@ -207,7 +223,7 @@ void qpl_frame(qpl_state *s, uint32_t frame, const qrt_force *f, double out[QRT_
             int64_t nk = pl->num[at];
             const float *v = pl->v[at];
             if (nk >= k0 && nk < k1 && isfinite(v[0] + v[1] + v[2] + v[3] + v[4] + v[5]) &&
-                sqrt((double)v[0] * v[0] + (double)v[1] * v[1] + (double)v[2] * v[2]) >= QPL_DECIDE_N)
+                force_norm(v) >= QPL_DECIDE_N)
                 decide(s, k, v, p, note, cap);
         }
         size_t m = 0;
@@ -218,8 +234,7 @@ void qpl_frame(qpl_state *s, uint32_t frame, const qrt_force *f, double out[QRT_
             const float *v = pl->v[at];
             if (nk < k0 || nk >= k1 || !isfinite(v[0] + v[1] + v[2]))
                 continue;
-            loaded |= isfinite(v[3] + v[4] + v[5]) &&
-                      sqrt((double)v[0] * v[0] + (double)v[1] * v[1] + (double)v[2] * v[2]) >= QPL_LOADED_N;
+            loaded |= isfinite(v[3] + v[4] + v[5]) && force_norm(v) >= QPL_LOADED_N;
             if (pl->sign != 0.0)
                 to_lab(pl, s->up, v, &s->w[m++]);
         }

@@ -65,7 +65,7 @@ typedef struct qpl_state {
     int have_frame0;
     uint32_t frame0;        /* the first frame with a force component */
     qpl_plate p[QRT_PLATES_MAX];
-    /* counted over the measurement */
+    /* counted over the bridge's run (qpl_setup keeps them; zero at first) */
     unsigned long long loaded;    /* frames x plates sent with a load */
     unsigned long long undecided; /* loaded, dropped: the plate's frame not yet known */
     unsigned long long cut;       /* frames x plates whose interval the samples did not reach */

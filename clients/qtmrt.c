@@ -227,7 +227,6 @@ static int number_of(const xmlNode *n, const char *name, double *out)
 static int take_plates(const xmlNode *force, qrt_params *w, char *msg, size_t cap)
 {
     char v[GB_LABEL_MAX];
-    w->force_m = 1e-3; /* QTM's */
     if (text_of(child(force, "Unit_Length"), v, sizeof v) > 0) {
         if (!strcmp(v, "mm"))
             w->force_m = 1e-3;
@@ -345,7 +344,7 @@ int qrt_parse_params(const char *xml, size_t n, int want, qrt_params *p, char *m
         w->rate_hz = f;
     }
     const xmlNode *force = child(root, "Force");
-    w->force_m = 1e-3;
+    w->force_m = 1e-3; /* QTM's unit when Force says none */
     if (force && take_plates(force, w, msg, cap) != 0)
         goto out;
     const xmlNode *sks = child(root, "Skeletons");

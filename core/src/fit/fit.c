@@ -47,9 +47,6 @@ struct gait_fit {
     fit_step st[2];
     unsigned flags;
     double lengths[4], leg_m;
-    /* the loaded stride's treadmill belt speed (m/s, 0 over ground): the
-     * joint paths are compared in the belt's frame */
-    double belt;
     size_t n_max;          /* sample capacity per step */
     double *obs_mem, *scratch;
     /* the model and MPC of the current shared parameters (theta 0..3):
@@ -407,6 +404,20 @@ static void raw_at(const gait_stride *s, int j, double t, double xy[2])
         xy[k] = (1 - w) * s->raw_xy[i][j][k] + w * s->raw_xy[i + 1][j][k];
 }
 
+/* On a treadmill the stance foot rides the belt backwards at v_b while
+ * the model's stays pinned: the joint paths are compared in the belt's
+ * frame, x_b(t) = x(t) + v_b (t - t_0) (the frame moves uniformly, so the
+ * dynamics and the angles are the same). v_b of stride s: 0 over ground,
+ * NaN (the paths dropped) for a belt the kinematics could not measure
+ * (NaN, the treadmill flag then unset) or one beyond GAIT_FIT_BELT_MAX. */
+static double belt_speed(const gait_stride *s)
+{
+    double v = s->st.belt_speed_m_s;
+    if (!(s->quality.flags & GAIT_STRIDE_TREADMILL) && !isnan(v))
+        return 0.0;
+    return v >= 0.0 && v <= GAIT_FIT_BELT_MAX ? v : NAN;
+}
+
 int gait_fit_update(gait_fit *f, const gait_stride *s, gait_error *err)
 {
     if (!f || !s)
@@ -446,18 +457,9 @@ int gait_fit_update(gait_fit *f, const gait_stride *s, gait_error *err)
         flags |= GAIT_FIT_FLAG_5_LINK;
     if (f->body.prosthetic_mask)
         flags |= GAIT_FIT_FLAG_PROSTHESIS;
-    /* On a treadmill the stance foot rides the belt backwards at v_b while
-     * the model's stays pinned: the joint paths are compared in the belt's
-     * frame, x_b(t) = x(t) + v_b (t - t_0) (the frame moves uniformly, so
-     * the dynamics and the angles are the same). A belt speed the
-     * kinematics could not measure (NaN, the treadmill flag then unset)
-     * or one beyond GAIT_FIT_BELT_MAX drops the paths. */
-    double belt = 0.0;
-    if ((s->quality.flags & GAIT_STRIDE_TREADMILL) || isnan(s->st.belt_speed_m_s)) {
+    double belt = belt_speed(s);
+    if ((s->quality.flags & GAIT_STRIDE_TREADMILL) || isnan(s->st.belt_speed_m_s))
         flags |= GAIT_FIT_FLAG_TREADMILL;
-        belt = s->st.belt_speed_m_s >= 0.0 && s->st.belt_speed_m_s <= GAIT_FIT_BELT_MAX ? s->st.belt_speed_m_s
-                                                                                          : NAN;
-    }
     /* events: the two single-support phases */
     double fo = s->foot_off, ofo = s->opp_foot_off, ofs = s->opp_foot_strike;
     if (!(fo > 0.3 && fo < 0.9))
@@ -601,7 +603,6 @@ int gait_fit_update(gait_fit *f, const gait_stride *s, gait_error *err)
         }
     }
     *f->stride = *s;
-    f->belt = belt;
     f->cache_valid[0] = f->cache_valid[1] = 0;
     f->mult = 1;
     f->loaded = 1;
@@ -815,6 +816,7 @@ static int eval_step(gait_fit *f, int k, const double *theta, double *rows, gait
             for (int q = 0; q < f->body.variant; q++)
                 pred->segment_deg[kin_seg(q, p->stance)][j] = ((1 - w) * a->z[q] + w * b->z[q]) / DEG;
         }
+        double belt = belt_speed(f->stride);
         for (size_t j = 0; j < pred->n_raw; j++) {
             double t = (double)j * pred->raw_dt_s - p->t0;
             if (t < 0 || t > (double)(p->n - 1) * dtc)
@@ -829,8 +831,8 @@ static int eval_step(gait_fit *f, int k, const double *theta, double *rows, gait
                     /* back from the belt's frame into the stride's (a belt of
                      * unknown speed: the paths were not compared, nor placed) */
                     double v = (1 - w) * a->pts[q][c] + w * b->pts[q][c] + off[c] -
-                               (c == 0 ? f->belt * t : 0.0);
-                    if (!isfinite(f->belt))
+                               (c == 0 ? belt * t : 0.0);
+                    if (!isfinite(belt))
                         v = NAN;
                     pred->raw_xy[j][jt][c] = v;
                     /* the model has one hip point: both hips and the pelvis */

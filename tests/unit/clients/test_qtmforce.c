@@ -41,6 +41,16 @@ static void setup_params(qrt_params *p, int with_corners)
 /* frame's packet: 10 samples numbered from first, load scale times the
  * walker's (scale 0: unloaded), as QTM sends them (lab: in the lab's
  * frame) */
+/* One plate with its corners, a fresh state (its counters zero) set up
+ * for it: QPL_AUTO, 100 Hz frames of 10 ms. */
+static void start(qrt_params *p, qpl_state *s)
+{
+    char msg[256];
+    setup_params(p, 1);
+    memset(s, 0, sizeof *s);
+    assert_int_equal(qpl_setup(s, p, QPL_AUTO, up, 100.0, 0.01, msg, sizeof msg), 0);
+}
+
 static void packet(qrt_force *f, uint32_t first, double scale, int lab)
 {
     /* the force on the plate: -F; the plate's frame: (x, -y, -z) */
@@ -67,11 +77,10 @@ static void check_frames(int lab)
     static qrt_params p;
     static qpl_state s;
     static qrt_force f;
-    char msg[256], note[512];
+    char note[512];
     double out[QRT_PLATES_MAX][6];
     unsigned mask;
-    setup_params(&p, 1);
-    assert_int_equal(qpl_setup(&s, &p, QPL_AUTO, up, 100.0, 0.01, msg, sizeof msg), 0);
+    start(&p, &s);
     /* frame 5: its interval [-5, 5) samples about the first, half of it
      * before the measurement: half the load */
     packet(&f, 50, 1.0, lab);
@@ -127,8 +136,7 @@ static void test_undecided(void **state)
     char msg[256], note[512];
     double out[QRT_PLATES_MAX][6];
     unsigned mask;
-    setup_params(&p, 1);
-    assert_int_equal(qpl_setup(&s, &p, QPL_AUTO, up, 100.0, 0.01, msg, sizeof msg), 0);
+    start(&p, &s);
     /* 7 % of the walker's 700 N: below the 100 N that decides */
     packet(&f, 0, 0.07, 0);
     qpl_frame(&s, 1, &f, out, &mask, &p, note, sizeof note);
