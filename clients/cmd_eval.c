@@ -52,7 +52,8 @@ static void usage(FILE *f)
         "       gait eval deviation --dataset kinect|c3d DIR --normal-runs LIST --abnormal-runs LIST\n"
         "                          [--baseline population|own] [--joints LIST] [--distance D] [--json]\n"
         "       gait eval deviation --dataset fgdi FILE --reference-ids RANGE --test-ids RANGE\n"
-        "                          [--joints LIST] [--distance euclidean|mahalanobis] [--json]\n"
+        "                          [--joints LIST] [--distance euclidean|mahalanobis]\n"
+        "                          [--sides FILE [--side-column NAME]] [--verbose] [--json]\n"
         "\n"
         "identify: gallery = strides of the gallery runs (the model, its calibration and\n"
         "  open-set threshold are learned on them only, leave-one-subject-out); a probe =\n"
@@ -96,6 +97,14 @@ static void usage(FILE *f)
         "deviation (fgdi): sagittal GDI (pelvis, hip, knee, ankle) of each stride against\n"
         "  a model of the reference subjects' strides (a reference subject's own strides\n"
         "  are scored by the model without it); AUC between test and reference strides.\n"
+        "--sides FILE (fgdi): the side each test walker deviates on (an amputation side, a\n"
+        "  more affected side: a CSV, the walker in its first column, as the FGDI\n"
+        "  repository's Amp_Info.csv or PDGinfo.csv; gait/fgdi.h); per walker and visit\n"
+        "  (SessionID) side_accuracy: the attribution's side (the higher mean joint z, as\n"
+        "  gaitd and gait report attribute) against the table's; side_accuracy_gdi: the\n"
+        "  side of the lower mean GDI. --side-column NAME: the table's side column\n"
+        "  (default: the one whose name holds 'side' or 'asymmetry'; with several, the\n"
+        "  one that begins with the SessionID's suffix: SUB01_off -> 'OFF - ...').\n"
         "--joints: of pelvis,hip,knee,ankle (kinect default hip,knee: the Kinect foot joint\n"
         "  is too noisy for the ankle; fgdi default all four, pelvis = pelvic tilt).\n"
         "--distance: euclidean (the GDI's, kinect default) or mahalanobis in the features\n"
@@ -172,6 +181,7 @@ typedef struct ev_stride {
     double dev_opp[DEV_PER];  /* the opposite leg's cycle within the stride */
     int has_opp;
     double leg[2][GAIT_DEV_LEG_N]; /* per-leg features (knee range, stance) */
+    char unit[48];            /* fgdi: the SessionID (walker and visit), "" unknown */
 } ev_stride;
 
 typedef struct ev_set {
@@ -775,6 +785,7 @@ static int load_fgdi(const char *path, ev_set *set, gait_error *err)
         }
         r->subject = fs->subject;
         r->side = fs->side;
+        memcpy(r->unit, fs->session_id, sizeof r->unit);
         memcpy(r->dev, fs->curves, sizeof fs->curves);
         for (size_t j = 0; j < GAIT_SIG_DIM; j++)
             r->raw[j] = NAN;
@@ -2050,13 +2061,92 @@ out:
     return rc;
 }
 
+/* The walker and visit of an FGDI stride, as a side table names it: its
+ * SessionID, else its SubjectStudyID. */
+static void fgdi_unit(const ev_stride *r, char *key, size_t cap)
+{
+    if (r->unit[0])
+        snprintf(key, cap, "%s", r->unit);
+    else
+        snprintf(key, cap, "%d", r->subject);
+}
+
+typedef struct side_figures {
+    size_t units;       /* test walker-visits with a known side and scored strides */
+    size_t right;       /* the attribution's side (gait_dev_attribute) is the table's */
+    size_t right_gdi;   /* the side of the lower mean GDI is */
+    size_t undecided;   /* the attribution had no side (strides of one side only) */
+    size_t unknown;     /* test walker-visits the table gives no side for */
+} side_figures;
+
+/* Side attribution per test walker-visit against the side table: the
+ * strides scored by the reference model (sc, ok), grouped by fgdi_unit. */
+static int fgdi_sides(const ev_set *set, const unsigned char *test, const gait_dev_score *sc,
+                      const unsigned char *ok, const gait_fgdi_sides *sides, int verbose,
+                      side_figures *f, gait_error *err)
+{
+    memset(f, 0, sizeof *f);
+    unsigned char *done = calloc(set->n ? set->n : 1, 1);
+    gait_dev_score *buf = malloc((set->n ? set->n : 1) * sizeof *buf);
+    int *sd = malloc((set->n ? set->n : 1) * sizeof *sd);
+    if (!done || !buf || !sd) {
+        free(done); free(buf); free(sd);
+        return gait_error_set(err, GAIT_ENOMEM, "eval: out of memory");
+    }
+    for (size_t i = 0; i < set->n; i++) {
+        if (done[i] || !ok[i] || set->s[i].subject >= MAX_ID || !test[set->s[i].subject])
+            continue;
+        char key[64], other[64];
+        fgdi_unit(&set->s[i], key, sizeof key);
+        size_t n = 0;
+        for (size_t j = i; j < set->n; j++) {
+            if (done[j] || !ok[j])
+                continue;
+            fgdi_unit(&set->s[j], other, sizeof other);
+            if (strcmp(key, other))
+                continue;
+            done[j] = 1;
+            buf[n] = sc[j];
+            sd[n++] = set->s[j].side;
+        }
+        int truth = gait_fgdi_sides_lookup(sides, key);
+        if (truth < 0 && set->s[i].unit[0]) {
+            snprintf(other, sizeof other, "%d", set->s[i].subject);
+            truth = gait_fgdi_sides_lookup(sides, other);
+        }
+        gait_dev_attribution at;
+        int have = !gait_dev_attribute(buf, sd, n, &at, NULL);
+        int by_gdi = have && isfinite(at.gdi[0]) && isfinite(at.gdi[1]) && at.gdi[0] != at.gdi[1]
+                         ? (at.gdi[0] < at.gdi[1] ? 0 : 1)
+                         : -1;
+        int side = have ? at.side : -1;
+        if (verbose)
+            fprintf(stderr, "side %s: %zu strides, table %s, attribution %s (z %.2f / %.2f), "
+                    "GDI %.1f / %.1f\n", key, n, truth < 0 ? "-" : truth ? "right" : "left",
+                    side < 0 ? "-" : side ? "right" : "left", have ? at.side_score[0] : NAN,
+                    have ? at.side_score[1] : NAN, have ? at.gdi[0] : NAN, have ? at.gdi[1] : NAN);
+        if (truth < 0) {
+            f->unknown++;
+            continue;
+        }
+        f->units++;
+        f->right += side == truth;
+        f->right_gdi += by_gdi == truth;
+        f->undecided += side < 0;
+    }
+    free(done); free(buf); free(sd);
+    return GAIT_OK;
+}
+
 static int eval_dev_fgdi(const ev_set *set, const unsigned char *ref, const unsigned char *test,
-                         unsigned joints, int whiten, int json, gait_error *err)
+                         unsigned joints, int whiten, const gait_fgdi_sides *sides, int json,
+                         int verbose, gait_error *err)
 {
     int rc = GAIT_OK;
-    unsigned char *take = malloc(set->n);
+    unsigned char *take = malloc(set->n), *ok = calloc(set->n ? set->n : 1, 1);
     double *pos = malloc(set->n * sizeof *pos), *neg = malloc(set->n * sizeof *neg);
-    if (!take || !pos || !neg) {
+    gait_dev_score *tsc = malloc((set->n ? set->n : 1) * sizeof *tsc);
+    if (!take || !pos || !neg || !ok || !tsc) {
         rc = gait_error_set(err, GAIT_ENOMEM, "eval: out of memory");
         goto out;
     }
@@ -2071,11 +2161,15 @@ static int eval_dev_fgdi(const ev_set *set, const unsigned char *ref, const unsi
     double gdi_test = 0.0;
     for (size_t i = 0; i < set->n; i++)
         if (set->s[i].subject < MAX_ID && test[set->s[i].subject] &&
-            !gait_dev_score_stride(dm, set->s[i].dev, &sc, NULL)) {
-            pos[np++] = 100.0 - sc.gdi;
-            gdi_test += sc.gdi;
+            !gait_dev_score_stride(dm, set->s[i].dev, &tsc[i], NULL)) {
+            ok[i] = 1;
+            pos[np++] = 100.0 - tsc[i].gdi;
+            gdi_test += tsc[i].gdi;
         }
     gait_devmodel_free(dm);
+    side_figures sf;
+    if (sides && (rc = fgdi_sides(set, test, tsc, ok, sides, verbose, &sf, err)))
+        goto out;
     /* reference strides: leave-one-subject-out */
     double gdi_ref = 0.0;
     for (size_t i = 0; i < set->n; i++) {
@@ -2109,10 +2203,18 @@ static int eval_dev_fgdi(const ev_set *set, const unsigned char *ref, const unsi
     json_or_text(json, &first, "auc", auc);
     json_or_text(json, &first, "mean_gdi_reference_cv", nn ? gdi_ref / (double)nn : NAN);
     json_or_text(json, &first, "mean_gdi_test", np ? gdi_test / (double)np : NAN);
+    if (sides) {
+        double u = (double)sf.units;
+        json_or_text(json, &first, "side_accuracy", sf.units ? (double)sf.right / u : NAN);
+        json_or_text(json, &first, "side_accuracy_gdi", sf.units ? (double)sf.right_gdi / u : NAN);
+        json_or_text(json, &first, "n_side_units", u);
+        json_or_text(json, &first, "n_side_undecided", (double)sf.undecided);
+        json_or_text(json, &first, "n_side_unknown", (double)sf.unknown);
+    }
     if (json)
         printf("}\n");
 out:
-    free(take); free(pos); free(neg);
+    free(take); free(pos); free(neg); free(ok); free(tsc);
     return rc;
 }
 
@@ -2153,6 +2255,7 @@ int gait_cmd_eval(int argc, char **argv)
     }
     const char *dataset = NULL, *path = NULL, *plot_dir = NULL;
     const char *gl = NULL, *pl = NULL, *nl = NULL, *al = NULL, *rl = NULL, *tl = NULL;
+    const char *sides_path = NULL, *side_column = NULL;
     int json = 0, own = 1, keep_dup = 0, do_fit = 0, whiten = -1, verbose = 0, side_match = 0;
     int subject_rule = SUBJ_AUTO, stride_fusion = FUSE_MEAN, upper_lengths = 0;
     int nuis_mode = NUIS_AUTO;
@@ -2226,6 +2329,10 @@ int gait_cmd_eval(int argc, char **argv)
             NEEDV(); al = v;
         } else if (!strcmp(a, "--reference-ids")) {
             NEEDV(); rl = v;
+        } else if (!strcmp(a, "--sides")) {
+            NEEDV(); sides_path = v;
+        } else if (!strcmp(a, "--side-column")) {
+            NEEDV(); side_column = v;
         } else if (!strcmp(a, "--test-ids")) {
             NEEDV(); tl = v;
         } else if (!strcmp(a, "--fusion")) {
@@ -2304,6 +2411,14 @@ int gait_cmd_eval(int argc, char **argv)
         fprintf(stderr, "gait eval: --dataset KIND PATH is required\n");
         return GAIT_EXIT_USAGE;
     }
+    if ((sides_path || side_column) && (strcmp(mode, "deviation") || strcmp(dataset, "fgdi"))) {
+        fprintf(stderr, "gait eval: --sides and --side-column go with deviation --dataset fgdi\n");
+        return GAIT_EXIT_USAGE;
+    }
+    if (side_column && !sides_path) {
+        fprintf(stderr, "gait eval: --side-column needs --sides FILE\n");
+        return GAIT_EXIT_USAGE;
+    }
     unsigned char s1[MAX_RUN + 1], s2[MAX_RUN + 1], all[MAX_RUN + 1];
     static unsigned char r1[MAX_ID], r2[MAX_ID];
     static ev_set set;
@@ -2353,9 +2468,14 @@ int gait_cmd_eval(int argc, char **argv)
             fprintf(stderr, "gait eval deviation: --reference-ids RANGE and --test-ids RANGE are required\n");
             return GAIT_EXIT_USAGE;
         }
-        rc = load_fgdi(path, &set, &err);
+        gait_fgdi_sides *sides = NULL;
+        rc = sides_path ? gait_fgdi_sides_read(sides_path, side_column, &sides, &err) : GAIT_OK;
         if (!rc)
-            rc = eval_dev_fgdi(&set, r1, r2, joints ? joints : 0xFu, whiten < 0 ? 1 : whiten, json, &err);
+            rc = load_fgdi(path, &set, &err);
+        if (!rc)
+            rc = eval_dev_fgdi(&set, r1, r2, joints ? joints : 0xFu, whiten < 0 ? 1 : whiten, sides,
+                               json, verbose, &err);
+        gait_fgdi_sides_free(sides);
     } else {
         fprintf(stderr, "gait eval deviation: dataset '%s' not supported (kinect, c3d, fgdi)\n", dataset);
         return GAIT_EXIT_USAGE;

@@ -1,5 +1,6 @@
 # Fuzz targets with the libFuzzer entry point LLVMFuzzerTestOneInput
-# (fuzz_*.c): one per file reader (the subject files too), the static
+# (fuzz_*.c): one per file reader (the subject files and the FGDI side
+# tables too), the static
 # calibration, live marker streams (stream = batch), three of gaitd's
 # inputs (a capture system's StreamInfo and Frames, a client's
 # StrideRecord, the configuration), on the daemon's own code (gaitd_lib),
@@ -12,8 +13,8 @@
 #                   seed) and a few thousand deterministic mutations of it
 #                   (truncations, byte flips), at most 4 s; registered as
 #                   tests of suite 'fuzz'. Meant for the ASan/UBSan build.
-fuzz_targets = ['c3d', 'trc', 'mot', 'kinect', 'winter', 'normative', 'fgdi', 'static', 'subject',
-  'markers']
+fuzz_targets = ['c3d', 'trc', 'mot', 'kinect', 'winter', 'normative', 'fgdi', 'sides', 'static',
+  'subject', 'markers']
 # name, extra sources, dependencies
 fuzz_daemon_targets = [
   ['frames', [meson.project_source_root() / 'clients' / 'synthwalk.c'], [gaitd_dep]],

@@ -94,6 +94,21 @@ static int field_is(const char *f, size_t n, const char *name)
     return strlen(name) == n && strncasecmp(f, name, n) == 0;
 }
 
+/* The header: the first line that is not blank, after a UTF-8 byte order
+ * mark (a CSV saved by a spreadsheet). 0 when there is none. */
+static int header_line(gait_io_lines *c, const char **s, size_t *n)
+{
+    while (gait_io_next_line(c, s, n)) {
+        if (c->line == 1 && *n >= 3 && !memcmp(*s, "\xEF\xBB\xBF", 3)) {
+            *s += 3;
+            *n -= 3;
+        }
+        if (!gait_io_blank(*s, *n))
+            return 1;
+    }
+    return 0;
+}
+
 /* The whole field as an integer. */
 static int field_int(const char *f, size_t n, int *v)
 {
@@ -215,10 +230,7 @@ static int parse_text(const char *text, size_t len, const char *name, gait_fgdi 
     const char *s;
     size_t n;
     int col[C_N], val[GAIT_DEV_POINTS], n_cols = 0, bad;
-    /* the header: the first line that is not blank */
-    while (gait_io_next_line(&c, &s, &n) && gait_io_blank(s, n))
-        ;
-    if (c.line == 0 || gait_io_blank(s, n))
+    if (!header_line(&c, &s, &n))
         return gait_error_set(err, GAIT_ENODATA, "%s: empty file", name);
     size_t k = split_csv(s, n, fv, fn, &bad);
     if (bad || k > MAX_COLS)
@@ -234,6 +246,10 @@ static int parse_text(const char *text, size_t len, const char *name, gait_fgdi 
             return gait_error_set(err, GAIT_EFORMAT, "%s:%zu: header: no column %s (not the FGDI "
                                   "layout)", name, c.line, col_names[q]);
     }
+    int col_sid = -1; /* SessionID: optional */
+    for (int i = 0; i < n_cols && col_sid < 0; i++)
+        if (field_is(fv[i], fn[i], "SessionID"))
+            col_sid = i;
     for (int p = 0; p < GAIT_DEV_POINTS; p++) {
         char nm[16];
         snprintf(nm, sizeof nm, "GCpc_%d", p);
@@ -316,6 +332,9 @@ static int parse_text(const char *text, size_t len, const char *name, gait_fgdi 
             rc = gait_error_set(err, GAIT_ENOMEM, "%s:%zu: out of memory", name, c.line);
             break;
         }
+        if (col_sid >= 0 && !t->have[i])
+            gait_io_copy_field(t->s[i].session_id, sizeof t->s[i].session_id, fv[col_sid],
+                               fn[col_sid]);
         if (t->have[i] & (1u << joint)) {
             rc = gait_error_set(err, GAIT_EFORMAT, "%s:%zu: a second %s row for the stride of "
                                 "line %zu", name, c.line, var_names[joint], t->s[i].line);
@@ -365,4 +384,215 @@ int gait_fgdi_read(const char *path, gait_fgdi **out, gait_error *err)
     rc = parse_text((const char *)buf, len, path, out, err);
     free(buf);
     return rc;
+}
+
+/* ---- the side that deviates, per walker ------------------------------- */
+
+typedef struct side_row {
+    char key[48];
+    size_t line;
+    signed char side[GAIT_FGDI_MAX_SIDE_COLS]; /* per side column: 0, 1, -1 */
+} side_row;
+
+struct gait_fgdi_sides {
+    side_row *r;
+    size_t n, cap;
+    int n_side;                                /* side columns */
+    char header[GAIT_FGDI_MAX_SIDE_COLS][64];  /* their names, for the session rule */
+};
+
+void gait_fgdi_sides_free(gait_fgdi_sides *t)
+{
+    if (!t)
+        return;
+    free(t->r);
+    free(t);
+}
+
+size_t gait_fgdi_sides_n(const gait_fgdi_sides *t) { return t ? t->n : 0; }
+
+/* Case-insensitive "contains". */
+static int has_word(const char *f, size_t n, const char *w)
+{
+    size_t m = strlen(w);
+    for (size_t i = 0; i + m <= n; i++)
+        if (!strncasecmp(f + i, w, m))
+            return 1;
+    return 0;
+}
+
+static signed char side_value(const char *f, size_t n)
+{
+    if (field_is(f, n, "L") || field_is(f, n, "Left"))
+        return 0;
+    if (field_is(f, n, "R") || field_is(f, n, "Right"))
+        return 1;
+    return -1;
+}
+
+static int parse_sides(const char *text, size_t len, const char *name, const char *column,
+                       gait_fgdi_sides **out, gait_error *err)
+{
+    const char *fv[MAX_COLS + 1];
+    size_t fn[MAX_COLS + 1];
+    gait_io_lines c;
+    gait_io_lines_init(&c, text, len);
+    const char *s;
+    size_t n;
+    int bad, cols[GAIT_FGDI_MAX_SIDE_COLS], nc = 0;
+    if (!header_line(&c, &s, &n))
+        return gait_error_set(err, GAIT_ENODATA, "%s: empty file", name);
+    size_t k = split_csv(s, n, fv, fn, &bad);
+    if (bad || k > MAX_COLS)
+        return gait_error_set(err, GAIT_EFORMAT, "%s:%zu: header: %s", name, c.line,
+                              bad ? "unterminated quote" : "more than 512 columns");
+    if (k < 2)
+        return gait_error_set(err, GAIT_EFORMAT, "%s:%zu: header: a key column and a side "
+                              "column are needed", name, c.line);
+    gait_fgdi_sides *t = calloc(1, sizeof *t);
+    if (!t)
+        return gait_error_set(err, GAIT_ENOMEM, "%s: out of memory", name);
+    int use_name = column && *column;
+    for (size_t i = 1; i < k; i++) {
+        int take = use_name ? field_is(fv[i], fn[i], column)
+                            : has_word(fv[i], fn[i], "side") || has_word(fv[i], fn[i], "asymmetry");
+        if (!take)
+            continue;
+        if (nc == GAIT_FGDI_MAX_SIDE_COLS || (use_name && nc == 1)) {
+            gait_fgdi_sides_free(t);
+            return gait_error_set(err, GAIT_EFORMAT, "%s:%zu: header: %s", name, c.line,
+                                  use_name ? "the side column is named twice"
+                                           : "more than 8 columns name a side (give one)");
+        }
+        gait_io_copy_field(t->header[nc], sizeof t->header[nc], fv[i], fn[i]);
+        cols[nc++] = (int)i;
+    }
+    if (!nc) {
+        gait_fgdi_sides_free(t);
+        if (use_name)
+            return gait_error_set(err, GAIT_EFORMAT, "%s:%zu: header: no column '%s'", name, c.line,
+                                  column);
+        return gait_error_set(err, GAIT_EFORMAT, "%s:%zu: header: no column whose name holds "
+                              "'side' or 'asymmetry' (name the side column)", name, c.line);
+    }
+    t->n_side = nc;
+    int rc = GAIT_OK;
+    while (rc == GAIT_OK && gait_io_next_line(&c, &s, &n)) {
+        if (gait_io_blank(s, n))
+            continue;
+        size_t m = split_csv(s, n, fv, fn, &bad);
+        if (bad) {
+            rc = gait_error_set(err, GAIT_EFORMAT, "%s:%zu: unterminated quote", name, c.line);
+            break;
+        }
+        if (m > MAX_COLS) {
+            rc = gait_error_set(err, GAIT_EFORMAT, "%s:%zu: more than 512 fields", name, c.line);
+            break;
+        }
+        if (!fn[0])
+            continue; /* no walker: a spreadsheet's trailing rows */
+        if (t->n >= GAIT_FGDI_MAX_SIDE_ROWS) {
+            rc = gait_error_set(err, GAIT_ERANGE, "%s:%zu: more than %u walkers", name, c.line,
+                                GAIT_FGDI_MAX_SIDE_ROWS);
+            break;
+        }
+        char key[48];
+        gait_io_copy_field(key, sizeof key, fv[0], fn[0]);
+        for (size_t i = 0; i < t->n; i++)
+            if (!strcasecmp(t->r[i].key, key)) {
+                rc = gait_error_set(err, GAIT_EFORMAT, "%s:%zu: walker '%s' again (line %zu)",
+                                    name, c.line, key, t->r[i].line);
+                break;
+            }
+        if (rc)
+            break;
+        if (t->n == t->cap) {
+            size_t ncap = t->cap ? 2 * t->cap : 64;
+            side_row *r = realloc(t->r, ncap * sizeof *r);
+            if (!r) {
+                rc = gait_error_set(err, GAIT_ENOMEM, "%s:%zu: out of memory", name, c.line);
+                break;
+            }
+            t->r = r;
+            t->cap = ncap;
+        }
+        side_row *r = &t->r[t->n++];
+        memcpy(r->key, key, sizeof key);
+        r->line = c.line;
+        /* a short row (a spreadsheet drops trailing empty cells) has no side */
+        for (int j = 0; j < nc; j++)
+            r->side[j] = (size_t)cols[j] < m ? side_value(fv[cols[j]], fn[cols[j]]) : -1;
+    }
+    if (rc == GAIT_OK && t->n == 0)
+        rc = gait_error_set(err, GAIT_ENODATA, "%s: no walker", name);
+    if (rc) {
+        gait_fgdi_sides_free(t);
+        return rc;
+    }
+    *out = t;
+    return GAIT_OK;
+}
+
+int gait_fgdi_sides_parse(const char *text, size_t len, const char *name, const char *column,
+                          gait_fgdi_sides **out, gait_error *err)
+{
+    if (!out || (!text && len))
+        return gait_error_set(err, GAIT_EINVAL, "gait_fgdi_sides_parse: NULL argument");
+    if (!name)
+        name = "(memory)";
+    if (len > GAIT_IO_MAX_TEXT_BYTES)
+        return gait_error_set(err, GAIT_ERANGE, "%s: %zu bytes is larger than the limit of %zu",
+                              name, len, GAIT_IO_MAX_TEXT_BYTES);
+    char *copy = gait_io_strndup(text, len);
+    if (!copy)
+        return gait_error_set(err, GAIT_ENOMEM, "%s: out of memory", name);
+    int rc = parse_sides(copy, len, name, column, out, err);
+    free(copy);
+    return rc;
+}
+
+int gait_fgdi_sides_read(const char *path, const char *column, gait_fgdi_sides **out,
+                         gait_error *err)
+{
+    if (!path || !out)
+        return gait_error_set(err, GAIT_EINVAL, "gait_fgdi_sides_read: NULL argument");
+    unsigned char *buf = NULL;
+    size_t len = 0;
+    int rc = gait_io_slurp(path, GAIT_IO_MAX_TEXT_BYTES, &buf, &len, err);
+    if (rc)
+        return rc;
+    rc = parse_sides((const char *)buf, len, path, column, out, err);
+    free(buf);
+    return rc;
+}
+
+int gait_fgdi_sides_lookup(const gait_fgdi_sides *t, const char *session_id)
+{
+    if (!t || !session_id || !*session_id)
+        return -1;
+    const char *us = strrchr(session_id, '_');
+    size_t whole = strlen(session_id), stem = us ? (size_t)(us - session_id) : whole;
+    const side_row *r = NULL;
+    for (size_t i = 0; i < t->n && !r; i++)
+        if (!strcasecmp(t->r[i].key, session_id))
+            r = &t->r[i];
+    for (size_t i = 0; i < t->n && !r && us; i++)
+        if (strlen(t->r[i].key) == stem && !strncasecmp(t->r[i].key, session_id, stem))
+            r = &t->r[i];
+    if (!r)
+        return -1;
+    if (t->n_side == 1)
+        return r->side[0];
+    /* several side columns: the session's own (SUB01_off: "OFF - ...") */
+    if (!us || !us[1])
+        return -1;
+    size_t sl = strlen(us + 1);
+    int pick = -1;
+    for (int j = 0; j < t->n_side; j++)
+        if (!strncasecmp(t->header[j], us + 1, sl)) {
+            if (pick >= 0)
+                return -1;
+            pick = j;
+        }
+    return pick < 0 ? -1 : r->side[pick];
 }

@@ -152,6 +152,25 @@ int main(void)
     if (run(a, out, sizeof out))
         return 1;
     expect("fgdi: AUC healthy vs Parkinson's (LOSO)", field(out, "auc"), 0.85, 1, 0.85);
+    /* the side table of the Parkinson's patients (PDGinfo.csv: the UPDRS-III
+     * asymmetry of each visit, ON and OFF medication): 44 visits, three
+     * without a side ("-", "Undetermined"); the AUC as without it. The
+     * accuracy is printed, not asserted: a motor score's side, not gait's. */
+    double auc_pd = field(out, "auc");
+    char info[4096];
+    gait_test_data_path(info, sizeof info, "fgdi/PDGinfo.csv");
+    snprintf(a, sizeof a, "deviation --dataset fgdi %s --reference-ids 1-42 --test-ids 43-64 "
+             "--sides %s", fgdi, info);
+    if (run(a, out, sizeof out))
+        return 1;
+    if (field(out, "auc") != auc_pd || field(out, "n_side_units") != 41 ||
+        field(out, "n_side_unknown") != 3 || !(field(out, "side_accuracy") >= 0) ||
+        !(field(out, "side_accuracy_gdi") >= 0)) {
+        fprintf(stderr, "FAIL: gait eval deviation --dataset fgdi --sides: unexpected JSON\n");
+        failures++;
+    }
+    printf("  %-44s %.4f (GDI side %.4f, %g visits)\n", "fgdi: side vs UPDRS-III asymmetry",
+           field(out, "side_accuracy"), field(out, "side_accuracy_gdi"), field(out, "n_side_units"));
 
     /* the C3D folder: four gait trials with strides (gait-pig and gait-raw
      * of subject A22 by SUBJECTS:NAMES, gait-pig-nz of "Sylvia", newwalk by

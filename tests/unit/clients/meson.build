@@ -26,3 +26,8 @@ test('cli_qtmforce', executable('test_qtmforce',
     include_directories : [gait_client_inc],
     dependencies : [cmocka_dep, gaitcore_dep, gaitproto_dep, m_dep]),
   env : test_env, suite : ['unit', 'clients'], timeout : 30)
+# `gait eval deviation --dataset fgdi --sides`: side attribution per walker
+# against a side table, on a synthetic table of known truth; bad use
+test('cli_eval_sides', executable('test_cli_eval_sides', 'test_eval_sides.c',
+    dependencies : [testutil_dep, m_dep]),
+  depends : gait_exe, env : test_env, suite : ['unit', 'clients'], timeout : 60)

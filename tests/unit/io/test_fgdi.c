@@ -2,7 +2,7 @@
  * name, quoted fields, strides keyed by subject, session, trial, side and
  * stride id, other variables and axes skipped, empty and NaN cells; every
  * malformed table an error that names the file and line, the output
- * untouched. */
+ * untouched. The side tables (walker -> deviating side) alike. */
 #include <math.h>
 #include <setjmp.h>
 #include <stdarg.h>
@@ -102,6 +102,8 @@ static void test_read(void **state)
         assert_string_equal(l->trial, "T1");
         assert_string_equal(o->session, "S2_off");
         assert_string_equal(o->stride_id, "7");
+        /* SessionID: the table's column (1 in every row here), "" without one */
+        assert_string_equal(l->session_id, shuffled ? "" : "1");
         assert_int_equal(l->line, 2);
         for (int j = 0; j < 4; j++) {
             assert_true(fabs(l->curves[j][0] - 10.0 * j) < 1e-9);
@@ -198,6 +200,140 @@ static void test_malformed(void **state)
     assert_null(o);
 }
 
+/* A spreadsheet's byte order mark before the header. */
+static void test_bom(void **state)
+{
+    (void)state;
+    buf b = { 0 };
+    put(&b, "\xEF\xBB\xBF");
+    header(&b, 0);
+    row(&b, 0, 5, "S", "T", "R", "HipAngles", 2, "1", 3.0, NULL);
+    gait_fgdi *t = NULL;
+    gait_error e = { 0 };
+    if (gait_fgdi_parse(b.p, b.n, "bom.csv", &t, &e))
+        fail_msg("%s", e.msg);
+    assert_int_equal(gait_fgdi_n(t), 1);
+    assert_int_equal(gait_fgdi_get(t, 0)->subject, 5);
+    gait_fgdi_free(t);
+    free(b.p);
+}
+
+/* The side tables of the FGDI repository's layouts: the amputees'
+ * (Amp_Info.csv: one "side" column) and the Parkinson's patients'
+ * (PDGinfo.csv: a BOM, quoted fields with commas, ON and OFF asymmetry
+ * columns, trailing blank rows). */
+static void test_sides(void **state)
+{
+    (void)state;
+    static const char amp[] =
+        "Subject Code,Age(yrs),Gender,Mass(kg),Height(m),Amputation side,Etiology,Hand-rails?\n"
+        "TF01,26,Male,64.9,1.78,Right,Traumatic,No\n"
+        "TF02,79,Male,126.1,1.75,Right,Infection,\"Yes, All\"\n"
+        "TF05,72,Male,79.4,1.65,left,Traumatic,No\n"
+        "TF06,60,Male,86.6,1.7,Bilateral,Dysvascular,No\n"
+        "TF07,49,Male,102.1,1.91\n";
+    gait_fgdi_sides *t = NULL;
+    gait_error e = { 0 };
+    if (gait_fgdi_sides_parse(amp, sizeof amp - 1, "amp.csv", NULL, &t, &e))
+        fail_msg("%s", e.msg);
+    assert_int_equal(gait_fgdi_sides_n(t), 5);
+    assert_int_equal(gait_fgdi_sides_lookup(t, "TF01"), 1);
+    assert_int_equal(gait_fgdi_sides_lookup(t, "tf02"), 1); /* case-insensitive */
+    assert_int_equal(gait_fgdi_sides_lookup(t, "TF05"), 0);
+    assert_int_equal(gait_fgdi_sides_lookup(t, "TF05_visit2"), 0); /* up to the last '_' */
+    assert_int_equal(gait_fgdi_sides_lookup(t, "TF06"), -1);       /* not a side */
+    assert_int_equal(gait_fgdi_sides_lookup(t, "TF07"), -1);       /* a short row */
+    assert_int_equal(gait_fgdi_sides_lookup(t, "TF99"), -1);
+    assert_int_equal(gait_fgdi_sides_lookup(t, ""), -1);
+    assert_int_equal(gait_fgdi_sides_lookup(t, NULL), -1);
+    assert_int_equal(gait_fgdi_sides_lookup(NULL, "TF01"), -1);
+    gait_fgdi_sides_free(t);
+
+    static const char pd[] =
+        "\xEF\xBB\xBFID,Gender,\"Other disease (cardiovascular, bone, etc.)\",ON - UPDRS-III asymmetry,"
+        "ON - MoCA,OFF - UPDRS-III asymmetry,FGDI\n"
+        "SUB01,M,\"Muscle, respiratory\",Left,27,Right,0.53\n"
+        "SUB02,F,No,Right,30,-,0.62\n"
+        "SUB03,F,No,Undetermined,30,L,0.62\n"
+        "   \n"
+        ",,,,,,\n";
+    t = NULL;
+    if (gait_fgdi_sides_parse(pd, sizeof pd - 1, "pd.csv", NULL, &t, &e))
+        fail_msg("%s", e.msg);
+    assert_int_equal(gait_fgdi_sides_n(t), 3);
+    /* two side columns: the session's own by its suffix */
+    assert_int_equal(gait_fgdi_sides_lookup(t, "SUB01_on"), 0);
+    assert_int_equal(gait_fgdi_sides_lookup(t, "SUB01_off"), 1);
+    assert_int_equal(gait_fgdi_sides_lookup(t, "SUB01_OFF"), 1);
+    assert_int_equal(gait_fgdi_sides_lookup(t, "SUB02_on"), 1);
+    assert_int_equal(gait_fgdi_sides_lookup(t, "SUB02_off"), -1);
+    assert_int_equal(gait_fgdi_sides_lookup(t, "SUB03_off"), 0);
+    assert_int_equal(gait_fgdi_sides_lookup(t, "SUB01"), -1);      /* which column? */
+    assert_int_equal(gait_fgdi_sides_lookup(t, "SUB01_mid"), -1);  /* no column begins so */
+    assert_int_equal(gait_fgdi_sides_lookup(t, "SUB01_o"), -1);    /* both do */
+    gait_fgdi_sides_free(t);
+    /* a named column, whatever the session */
+    t = NULL;
+    if (gait_fgdi_sides_parse(pd, sizeof pd - 1, "pd.csv", "off - updrs-iii asymmetry", &t, &e))
+        fail_msg("%s", e.msg);
+    assert_int_equal(gait_fgdi_sides_lookup(t, "SUB01_on"), 1);
+    assert_int_equal(gait_fgdi_sides_lookup(t, "SUB01"), 1);
+    gait_fgdi_sides_free(t);
+    /* from a file */
+    const char *path = iotest_write("amp.csv", amp, sizeof amp - 1);
+    t = NULL;
+    if (gait_fgdi_sides_read(path, "Amputation side", &t, &e))
+        fail_msg("%s", e.msg);
+    assert_int_equal(gait_fgdi_sides_lookup(t, "TF05"), 0);
+    gait_fgdi_sides_free(t);
+    gait_fgdi_sides_free(NULL);
+    assert_int_equal(gait_fgdi_sides_n(NULL), 0);
+    iotest_cleanup();
+}
+
+static void expect_sides(const char *text, const char *column, int code, const char *where)
+{
+    gait_fgdi_sides *sentinel = (gait_fgdi_sides *)&sentinel, *t = sentinel;
+    gait_error e = { 0 };
+    int rc = gait_fgdi_sides_parse(text, strlen(text), "s.csv", column, &t, &e);
+    if (rc != code)
+        fail_msg("expected %d, got %d (%s) for: %.80s", code, rc, e.msg, text);
+    assert_ptr_equal(t, sentinel);
+    if (where && !strstr(e.msg, where))
+        fail_msg("message '%s' does not name '%s'", e.msg, where);
+}
+
+static void test_sides_malformed(void **state)
+{
+    (void)state;
+    expect_sides("", NULL, GAIT_ENODATA, "s.csv: empty file");
+    expect_sides("ID\nTF01\n", NULL, GAIT_EFORMAT, "s.csv:1: header: a key column and a side");
+    expect_sides("ID,Age\nTF01,3\n", NULL, GAIT_EFORMAT, "no column whose name holds 'side'");
+    expect_sides("ID,Side\nTF01,L\n", "Limb", GAIT_EFORMAT, "s.csv:1: header: no column 'Limb'");
+    expect_sides("ID,Side,side\nTF01,L,R\n", "side", GAIT_EFORMAT, "named twice");
+    expect_sides("ID,s1 side,s2 side,s3 side,s4 side,s5 side,s6 side,s7 side,s8 side,s9 side\n"
+                 "TF01,L,L,L,L,L,L,L,L,L\n", NULL, GAIT_EFORMAT, "more than 8 columns");
+    expect_sides("ID,Side\n,L\n\n", NULL, GAIT_ENODATA, "s.csv: no walker");
+    expect_sides("ID,Side\nTF01,L\nTF02,R\ntf01,R\n", NULL, GAIT_EFORMAT,
+                 "s.csv:4: walker 'tf01' again (line 2)");
+    expect_sides("ID,Side\nTF01,\"L\n", NULL, GAIT_EFORMAT, "s.csv:2: unterminated quote");
+    expect_sides("\"ID,Side\n", NULL, GAIT_EFORMAT, "s.csv:1: header: unterminated quote");
+    gait_fgdi_sides *o = NULL;
+    gait_error e;
+    assert_int_equal(gait_fgdi_sides_parse(NULL, 3, "x", NULL, &o, &e), GAIT_EINVAL);
+    assert_int_equal(gait_fgdi_sides_parse("", 0, "x", NULL, NULL, &e), GAIT_EINVAL);
+    assert_int_equal(gait_fgdi_sides_read("/nonexistent/sides.csv", NULL, &o, &e), GAIT_EIO);
+    assert_non_null(strstr(e.msg, "/nonexistent/sides.csv"));
+    assert_null(o);
+    /* the row cap */
+    buf b = { 0 };
+    put(&b, "ID,Side\n");
+    for (unsigned i = 0; i <= GAIT_FGDI_MAX_SIDE_ROWS; i++)
+        put(&b, "W%u,L\n", i);
+    expect_sides(b.p, NULL, GAIT_ERANGE, "more than 10000 walkers");
+    free(b.p);
+}
+
 /* Many strides (the key table grows and rehashes), read from a file. */
 static void test_many(void **state)
 {
@@ -231,6 +367,9 @@ int main(void)
         cmocka_unit_test(test_read),
         cmocka_unit_test(test_malformed),
         cmocka_unit_test(test_many),
+        cmocka_unit_test(test_bom),
+        cmocka_unit_test(test_sides),
+        cmocka_unit_test(test_sides_malformed),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
