@@ -306,6 +306,34 @@ static void free_fgdi(void *p)
     gait_fgdi_free(p);
 }
 
+/* A side table of n walkers (300: the row array grows several times). */
+static char *sides_text(size_t n, size_t *len)
+{
+    size_t cap = 128 + n * 32;
+    char *b = malloc(cap);
+    assert_non_null(b);
+    size_t k = (size_t)snprintf(b, cap, "\xEF\xBB\xBFSubject Code,Age,Amputation side\n");
+    for (size_t i = 0; i < n; i++)
+        k += (size_t)snprintf(b + k, cap - k, "TF%03zu,50,%s\n", i, i % 2 ? "Right" : "Left");
+    *len = k;
+    return b;
+}
+
+static int op_sides(void *ctx, void **out)
+{
+    const named_mem *m = ctx;
+    gait_fgdi_sides *t = NULL;
+    int rc = gait_fgdi_sides_parse(m->buf, m->len, m->name, NULL, &t, NULL);
+    if (!rc)
+        *out = t;
+    return rc;
+}
+
+static void free_sides(void *p)
+{
+    gait_fgdi_sides_free(p);
+}
+
 typedef struct subject_ctx {
     const char *text;
     gait_subject_params p;
@@ -734,6 +762,10 @@ static void test_oom_io_kin(void **state)
     named_mem fm = { fg, len, "strides.csv" };
     sweep("gait_fgdi_parse", op_fgdi, free_fgdi, NULL, &fm);
     free(fg);
+    char *sd = sides_text(300, &len);
+    named_mem sdm = { sd, len, "Amp_Info.csv" };
+    sweep("gait_fgdi_sides_parse", op_sides, free_sides, NULL, &sdm);
+    free(sd);
     /* the subject files: the .mp read here, the .vsk through libxml2 */
     subject_ctx sub;
     memset(&sub, 0, sizeof sub);
