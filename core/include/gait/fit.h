@@ -265,6 +265,79 @@ int gait_fit_predict(gait_fit *f, const double *theta, struct gait_stride *out, 
 /* The prior mean of theta (the initial guess). */
 void gait_fit_prior(const gait_fit *f, double *theta);
 
+/* ---- a walk: several strides of one walker fitted together ------------
+ *
+ * Issue 7's "per set of strides of one walk": the body's parameters
+ * theta_0..3 (mass scales, rho) are shared by the walk's strides; each
+ * stride keeps its own step times and end-pose offsets theta_4..15 and its
+ * own measured lengths (the model of each stride is built from them, the
+ * mass scales applied alike). The objective stacks the strides':
+ *
+ *   r = [ r_1 ; p_1 ; ... ; r_K ; p_K ; p_shared ],   min 1/2 |r|^2
+ *
+ * r_s stride s's data rows (as gait_fit_solve's), p_s the priors of its own
+ * parameters, p_shared those of theta_0..3 once (not K times: K strides'
+ * fits combined would count the prior K times).
+ * Start: each stride's own fit (gait_fit_solve, its control rate and start
+ * velocities kept), the shared parameters at the mean of the strides'
+ * estimates weighted by 1 / sigma^2. Then Levenberg-Marquardt on the joint
+ * parameters, the Jacobian assembled from each stride's own forward
+ * differences (a shared column re-simulates that stride's two steps, an
+ * own column one step: the same simulations as K separate fits), normal
+ * equations of the arrow-shaped J^T J by LAPACKE (dposv), box bounds by
+ * projection. Cov = s^2 (J^T J)^-1 of the joint J at the solution,
+ * s^2 = sum of the data rows' r^2 / (m_data - p).
+ * A stride whose own fit cannot simulate it (GAIT_FIT_SIM_FAILED) is left
+ * out and counted. Lifecycle as gait_fit: _setup / _add (the _update of
+ * a walk: one more stride) / _solve / _reset / _cleanup (accepts NULL). */
+#define GAIT_FIT_WALK_MAX 8
+#define GAIT_FIT_N_SHARED 4 /* theta_0..3 */
+
+typedef struct gait_fit_walk gait_fit_walk;
+
+typedef struct gait_fit_walk_result {
+    gait_fit_status status;          /* of the joint fit (CONVERGED, MAX_ITER, ...) */
+    int iterations;
+    size_t n_strides;                /* strides added */
+    size_t n_used;                   /* of them fitted jointly (their own fit simulated them) */
+    size_t n_params, n_rows;         /* free joint parameters, data rows */
+    double theta[GAIT_FIT_N_SHARED]; /* the shared parameters */
+    double sigma[GAIT_FIT_N_SHARED]; /* 1-sigma from the joint covariance (NaN not fitted) */
+    int fitted[GAIT_FIT_N_SHARED];
+    int at_bound[GAIT_FIT_N_SHARED];
+    /* the same parameters from the strides' own fits: the 1 / sigma^2
+     * weighted mean and its sigma (the joint fit's start) */
+    double theta_separate[GAIT_FIT_N_SHARED], sigma_separate[GAIT_FIT_N_SHARED];
+    double seg_mass_kg[4];           /* trunk, thigh, shank, foot: the mean over the used strides */
+    double rms_angle_deg, rms_pos_cm; /* over the used strides' data rows, at the solution */
+    double rms_angle_deg_init, rms_pos_cm_init; /* at the start */
+    double cost, cost_init, s2;
+    size_t n_sims, n_sim_failed;     /* the joint fit's simulated steps (the own fits' in stride[]) */
+    /* each stride at the joint solution: theta_0..3 the shared, sigma from
+     * the joint covariance, residuals its own; status its own fit's when
+     * not used */
+    int used[GAIT_FIT_WALK_MAX];
+    gait_fit_result stride[GAIT_FIT_WALK_MAX];
+} gait_fit_walk_result;
+
+/* Workspace for up to GAIT_FIT_WALK_MAX strides (o may be NULL: defaults;
+ * options.cancelled is polled by the strides' fits and at every joint
+ * iteration). */
+int gait_fit_walk_setup(gait_fit_walk **out, const gait_fit_options *o, gait_error *err);
+void gait_fit_walk_cleanup(gait_fit_walk *w);
+/* The body of every stride added from now on (gait_fit_set_body's rules);
+ * it drops the strides added. */
+int gait_fit_walk_set_body(gait_fit_walk *w, const gait_fit_body *b, gait_error *err);
+/* Add a stride (gait_fit_update's checks; on failure nothing is added);
+ * GAIT_ERANGE when the walk holds GAIT_FIT_WALK_MAX already. */
+int gait_fit_walk_add(gait_fit_walk *w, const struct gait_stride *s, gait_error *err);
+size_t gait_fit_walk_n(const gait_fit_walk *w);
+/* Drop the strides added (the body stays). */
+void gait_fit_walk_reset(gait_fit_walk *w);
+/* Fit the strides added; the outcome is in res->status (GAIT_FIT_SIM_FAILED
+ * when no stride simulates). GAIT_ESTATE before an add. */
+int gait_fit_walk_solve(gait_fit_walk *w, gait_fit_walk_result *res, gait_error *err);
+
 /* Dimensionless features for the signature's model group (gait/signature.h,
  * GAIT_SIG_N_MODEL = 16 >= 8): writes min(cap, 8) values, returns the count
  * GAIT_FIT_N_FEATURES (or GAIT_EINVAL for NULL). In order:

@@ -656,6 +656,197 @@ static void test_treadmill(void **state)
     gait_fit_cleanup(f);
 }
 
+/* Strides simulated on one body (the shared truth) with their own step
+ * times and noise, as fit_body_case's, into obs[0..n). */
+static void walk_strides(const double *shared, const double (*times)[2], size_t n, gait_stride *obs)
+{
+    gait_error err;
+    gait_fit *f = NULL;
+    gait_fit_options o;
+    gait_fit_options_default(&o);
+    o.mid_keyframe = 0;
+    assert_int_equal(gait_fit_setup(&f, &o, &err), GAIT_OK);
+    static gait_stride base;
+    fit_synth_stride(&base);
+    assert_int_equal(gait_fit_update(f, &base, &err), GAIT_OK);
+    unsigned long long seed = 21;
+    for (size_t k = 0; k < n; k++) {
+        double th[GAIT_FIT_N_PARAMS] = { 0 };
+        memcpy(th, shared, GAIT_FIT_N_SHARED * sizeof *th);
+        th[GAIT_FIT_P_STEP_TIME_A] = times[k][0];
+        th[GAIT_FIT_P_STEP_TIME_B] = times[k][1];
+        assert_int_equal(gait_fit_predict(f, th, &obs[k], &err), GAIT_OK);
+        add_noise(&obs[k], 0.3, 0.003, &seed);
+    }
+    gait_fit_cleanup(f);
+}
+
+/* A walk of one stride is that stride's fit: the joint problem is the
+ * same (its shared priors once), started at the stride's solution. */
+static void test_walk_one(void **state)
+{
+    (void)state;
+    static const double shared[GAIT_FIT_N_SHARED] = { 0.15, -0.12, 0.05, 6.5 };
+    static const double times[1][2] = { { 0.08, -0.06 } };
+    static gait_stride obs[1];
+    walk_strides(shared, times, 1, obs);
+    gait_error err;
+    gait_fit_options o;
+    gait_fit_options_default(&o);
+    o.mid_keyframe = 0;
+    gait_fit *f = NULL;
+    gait_fit_walk *w = NULL;
+    assert_int_equal(gait_fit_setup(&f, &o, &err), GAIT_OK);
+    assert_int_equal(gait_fit_walk_setup(&w, &o, &err), GAIT_OK);
+    assert_int_equal(gait_fit_update(f, &obs[0], &err), GAIT_OK);
+    assert_int_equal(gait_fit_walk_add(w, &obs[0], &err), GAIT_OK);
+    gait_fit_result one;
+    static gait_fit_walk_result wr;
+    assert_int_equal(gait_fit_solve(f, &one, &err), GAIT_OK);
+    assert_int_equal(gait_fit_walk_solve(w, &wr, &err), GAIT_OK);
+    printf("walk of one: %s, %d joint iterations, cost %.4f (stride's own fit %.4f), %zu joint simulated steps\n",
+           gait_fit_status_name(wr.status), wr.iterations, wr.cost, one.cost, wr.n_sims);
+    assert_int_equal(wr.n_strides, 1);
+    assert_int_equal(wr.n_used, 1);
+    assert_true(wr.status == GAIT_FIT_CONVERGED);
+    assert_true(wr.cost <= one.cost * (1 + 1e-9));
+    assert_true(fabs(wr.cost - one.cost) < 1e-3 * one.cost);
+    for (size_t i = 0; i < GAIT_FIT_N_PARAMS; i++) {
+        if (!one.fitted[i])
+            continue;
+        double d = wr.stride[0].theta[i] - one.theta[i];
+        printf("  %-20s own %9.5f walk %9.5f sigma own %8.5f walk %8.5f\n", gait_fit_param_name(i),
+               one.theta[i], wr.stride[0].theta[i], one.sigma[i], wr.stride[0].sigma[i]);
+        /* the stride's own fit stops at a relative decrease of 1e-3: the
+         * walk's iteration goes on a little (0.07 sigma here) */
+        assert_true(fabs(d) < 0.2 * one.sigma[i]);
+        assert_true(fabs(wr.stride[0].sigma[i] / one.sigma[i] - 1) < 0.02);
+        if (i < GAIT_FIT_N_SHARED) {
+            assert_true(wr.theta[i] == wr.stride[0].theta[i]);
+            assert_true(wr.sigma[i] == wr.stride[0].sigma[i]);
+            /* the start: the stride's own estimate and sigma */
+            assert_true(fabs(wr.theta_separate[i] - one.theta[i]) < 1e-12);
+            assert_true(fabs(wr.sigma_separate[i] / one.sigma[i] - 1) < 1e-9);
+        }
+    }
+    gait_fit_cleanup(f);
+    gait_fit_walk_cleanup(w);
+}
+
+/* Four strides of one body, each its own step times: the shared
+ * parameters come back within the forward model's bias, with sigmas below
+ * every stride's own; the step times of each stride within 2 % (as
+ * test_recovery); the joint cost below its start's. */
+static void test_walk_recovery(void **state)
+{
+    (void)state;
+    static const double shared[GAIT_FIT_N_SHARED] = { 0.15, -0.12, 0.05, 6.5 };
+    static const double times[4][2] = { { 0.08, -0.06 }, { 0.03, 0.05 }, { -0.05, 0.02 }, { 0.06, 0.0 } };
+    static gait_stride obs[4];
+    walk_strides(shared, times, 4, obs);
+    gait_error err;
+    gait_fit_options o;
+    gait_fit_options_default(&o);
+    o.mid_keyframe = 0;
+    gait_fit_walk *w = NULL;
+    assert_int_equal(gait_fit_walk_setup(&w, &o, &err), GAIT_OK);
+    for (int k = 0; k < 4; k++)
+        assert_int_equal(gait_fit_walk_add(w, &obs[k], &err), GAIT_OK);
+    assert_int_equal(gait_fit_walk_n(w), 4);
+    static gait_fit_walk_result wr;
+    double t0 = gait_test_thread_cpu_s();
+    assert_int_equal(gait_fit_walk_solve(w, &wr, &err), GAIT_OK);
+    double ms = 1e3 * (gait_test_thread_cpu_s() - t0);
+    printf("walk of four: %s, %d joint iterations, %zu params, %zu rows, %.3f deg %.3f cm RMS "
+           "(start %.3f deg), cost %.1f (start %.1f), %zu joint simulated steps, %.0f ms CPU in all\n",
+           gait_fit_status_name(wr.status), wr.iterations, wr.n_params, wr.n_rows, wr.rms_angle_deg,
+           wr.rms_pos_cm, wr.rms_angle_deg_init, wr.cost, wr.cost_init, wr.n_sims, ms);
+    assert_int_equal(wr.n_used, 4);
+    assert_true(wr.status == GAIT_FIT_CONVERGED || wr.status == GAIT_FIT_MAX_ITER);
+    assert_true(wr.rms_angle_deg < 1.0);
+    assert_true(wr.cost <= wr.cost_init);
+    for (size_t i = 0; i < GAIT_FIT_N_SHARED; i++) {
+        double smin = INFINITY;
+        for (int k = 0; k < 4; k++)
+            smin = fmin(smin, wr.stride[k].sigma[i]);
+        printf("  %-20s true %8.4f walk %8.4f sigma %7.4f; separate %8.4f sigma %7.4f\n",
+               gait_fit_param_name(i), shared[i], wr.theta[i], wr.sigma[i], wr.theta_separate[i],
+               wr.sigma_separate[i]);
+        assert_true(isfinite(wr.sigma[i]) && wr.sigma[i] > 0);
+        /* Not within 3 sigma: with four strides the sigmas (0.006-0.008 on
+         * the log masses) fall below the bias of the forward model on its
+         * own prediction (the 101-point curves interpolated between
+         * simulated samples, the MPC's tracking: test_recovery), which the
+         * strides share: each stride's own fit puts the foot 0.02 high too.
+         * Within 0.05 in log (5 %) and 0.15 decades. */
+        assert_true(fabs(wr.theta[i] - shared[i]) < (i == GAIT_FIT_P_TRACK_EFFORT ? 0.15 : 0.05));
+        for (int k = 0; k < 4; k++)
+            assert_true(wr.stride[k].theta[i] == wr.theta[i]);
+    }
+    /* each stride's own fit, for the sigmas to compare */
+    gait_fit *f = NULL;
+    assert_int_equal(gait_fit_setup(&f, &o, &err), GAIT_OK);
+    for (int k = 0; k < 4; k++) {
+        gait_fit_result one;
+        assert_int_equal(gait_fit_update(f, &obs[k], &err), GAIT_OK);
+        assert_int_equal(gait_fit_solve(f, &one, &err), GAIT_OK);
+        printf("  stride %d own fit: cost %.1f, masses %7.4f %7.4f %7.4f rho %6.3f (sigma %6.4f %6.4f %6.4f %6.3f)\n",
+               k, one.cost, one.theta[0], one.theta[1], one.theta[2], one.theta[3], one.sigma[0], one.sigma[1],
+               one.sigma[2], one.sigma[3]);
+        for (size_t i = 0; i < GAIT_FIT_N_SHARED; i++)
+            assert_true(wr.sigma[i] < one.sigma[i]);
+        for (int s = 0; s < 2; s++) {
+            size_t ip = GAIT_FIT_P_STEP_TIME_A + (size_t)s;
+            printf("  stride %d %-16s true %7.4f walk %7.4f own %7.4f\n", k, gait_fit_param_name(ip),
+                   times[k][s], wr.stride[k].theta[ip], one.theta[ip]);
+            assert_true(fabs(wr.stride[k].theta[ip] - times[k][s]) < 0.02);
+        }
+    }
+    gait_fit_cleanup(f);
+    gait_fit_walk_cleanup(w);
+}
+
+/* Bad use: NULLs, a full walk, a stride that does not load (nothing
+ * added), a solve before an add, a bad body (the walk unchanged). */
+static void test_walk_bad(void **state)
+{
+    (void)state;
+    gait_error err;
+    gait_fit_walk *w = NULL;
+    gait_fit_walk_result wr;
+    assert_int_equal(gait_fit_walk_setup(NULL, NULL, &err), GAIT_EINVAL);
+    gait_fit_options o;
+    gait_fit_options_default(&o);
+    o.control_hz = 5; /* out of range */
+    assert_int_equal(gait_fit_walk_setup(&w, &o, &err), GAIT_EINVAL);
+    assert_null(w);
+    assert_int_equal(gait_fit_walk_setup(&w, NULL, &err), GAIT_OK);
+    assert_int_equal(gait_fit_walk_solve(w, &wr, &err), GAIT_ESTATE);
+    assert_int_equal(gait_fit_walk_add(w, NULL, &err), GAIT_EINVAL);
+    static gait_stride s, bad;
+    fit_synth_stride(&s);
+    bad = s;
+    bad.segment_deg[GAIT_SEG_THIGH_R][40] = NAN;
+    assert_int_equal(gait_fit_walk_add(w, &bad, &err), GAIT_ENONFINITE);
+    assert_int_equal(gait_fit_walk_n(w), 0);
+    for (int k = 0; k < GAIT_FIT_WALK_MAX; k++)
+        assert_int_equal(gait_fit_walk_add(w, &s, &err), GAIT_OK);
+    assert_int_equal(gait_fit_walk_add(w, &s, &err), GAIT_ERANGE);
+    assert_non_null(strstr(err.msg, "8 strides"));
+    gait_fit_body b;
+    gait_fit_body_default(&b);
+    b.variant = 6;
+    assert_int_equal(gait_fit_walk_set_body(w, &b, &err), GAIT_EINVAL);
+    assert_int_equal(gait_fit_walk_n(w), GAIT_FIT_WALK_MAX);
+    gait_fit_walk_reset(w);
+    assert_int_equal(gait_fit_walk_n(w), 0);
+    assert_int_equal(gait_fit_walk_set_body(NULL, &b, &err), GAIT_EINVAL);
+    assert_int_equal(gait_fit_walk_n(NULL), 0);
+    gait_fit_walk_reset(NULL);
+    gait_fit_walk_cleanup(w);
+    gait_fit_walk_cleanup(NULL);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -668,6 +859,9 @@ int main(void)
         cmocka_unit_test(test_bad_body),
         cmocka_unit_test(test_fine_control),
         cmocka_unit_test(test_treadmill),
+        cmocka_unit_test(test_walk_one),
+        cmocka_unit_test(test_walk_recovery),
+        cmocka_unit_test(test_walk_bad),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
