@@ -35,6 +35,9 @@
 
 #define MAX_RUN 31
 #define MAX_ID 4096
+/* --fit-walk: strides of one trial looked at for its walk (the first
+ * GAIT_FIT_WALK_MAX that load are fitted together) */
+#define WALK_SLOTS 64
 #define DEV_PER (GAIT_DEV_N_JOINTS * GAIT_DEV_POINTS)
 
 static void usage(FILE *f)
@@ -191,6 +194,10 @@ typedef struct ev_set {
     int keep_duplicates, verbose, fit;
     size_t fit_ok, fit_failed;
     double fit_seconds;
+    /* --fit-walk: a run's strides fitted as one walk (gait_fit_walk) */
+    gait_fit_walk *walk;
+    gait_fit_walk_result *walk_res;
+    size_t walk_strides, walk_runs;
     gait_dyn_stride_work *dynw; /* the energy group: inverse dynamics per stride */
     size_t energy_ok, energy_failed;
     int dup_of[MAX_ID];     /* subject -> the subject it duplicates (0: none) */
@@ -378,6 +385,28 @@ static int add_trial(ev_set *set, const gait_trial *t, gait_fit *fit, int subjec
     size_t ns = gait_kin_result_n_strides(kr);
     if (ns == 0)
         set->no_stride++;
+    /* --fit-walk: the run's strides (the first GAIT_FIT_WALK_MAX that load)
+     * fitted together; slot[k] the walk's index of stride k, -1 none */
+    int slot[WALK_SLOTS];
+    int walked = 0;
+    for (size_t k = 0; k < ns && k < WALK_SLOTS; k++)
+        slot[k] = -1;
+    if (fit && set->walk) {
+        struct timespec t0, t1;
+        clock_gettime(CLOCK_MONOTONIC, &t0);
+        gait_fit_walk_reset(set->walk);
+        for (size_t k = 0; k < ns && k < WALK_SLOTS; k++)
+            if (gait_fit_walk_n(set->walk) < GAIT_FIT_WALK_MAX &&
+                !gait_fit_walk_add(set->walk, gait_kin_result_stride(kr, k), NULL))
+                slot[k] = (int)gait_fit_walk_n(set->walk) - 1;
+        walked = gait_fit_walk_n(set->walk) > 0 &&
+                 !gait_fit_walk_solve(set->walk, set->walk_res, &e2) &&
+                 set->walk_res->status != GAIT_FIT_SIM_FAILED &&
+                 set->walk_res->status != GAIT_FIT_CANCELLED;
+        clock_gettime(CLOCK_MONOTONIC, &t1);
+        set->fit_seconds += (double)(t1.tv_sec - t0.tv_sec) + 1e-9 * (double)(t1.tv_nsec - t0.tv_nsec);
+        set->walk_runs += (size_t)walked;
+    }
     for (size_t k = 0; k < ns; k++) {
         const gait_stride *st = gait_kin_result_stride(kr, k);
         gait_sig_input in;
@@ -416,14 +445,22 @@ static int add_trial(ev_set *set, const gait_trial *t, gait_fit *fit, int subjec
              * model fitted to this stride by simulation (gait/fit.h) */
             gait_fit_result fr;
             float fv[GAIT_FIT_N_FEATURES];
-            struct timespec t0, t1;
-            clock_gettime(CLOCK_MONOTONIC, &t0);
-            int frc = gait_fit_update(fit, st, &e2);
-            if (!frc)
-                frc = gait_fit_solve(fit, &fr, &e2);
-            int nf = frc ? -1 : gait_fit_features(&fr, fv, GAIT_FIT_N_FEATURES);
-            clock_gettime(CLOCK_MONOTONIC, &t1);
-            set->fit_seconds += (double)(t1.tv_sec - t0.tv_sec) + 1e-9 * (double)(t1.tv_nsec - t0.tv_nsec);
+            int nf = -1;
+            int sl = k < WALK_SLOTS ? slot[k] : -1;
+            if (walked && sl >= 0 && set->walk_res->used[sl]) {
+                /* the walk's body (theta_0..3), the stride's own step times */
+                nf = gait_fit_features(&set->walk_res->stride[sl], fv, GAIT_FIT_N_FEATURES);
+                set->walk_strides++;
+            } else {
+                struct timespec t0, t1;
+                clock_gettime(CLOCK_MONOTONIC, &t0);
+                int frc = gait_fit_update(fit, st, &e2);
+                if (!frc)
+                    frc = gait_fit_solve(fit, &fr, &e2);
+                nf = frc ? -1 : gait_fit_features(&fr, fv, GAIT_FIT_N_FEATURES);
+                clock_gettime(CLOCK_MONOTONIC, &t1);
+                set->fit_seconds += (double)(t1.tv_sec - t0.tv_sec) + 1e-9 * (double)(t1.tv_nsec - t0.tv_nsec);
+            }
             if (nf > 0) {
                 in.n_model = (size_t)nf < GAIT_SIG_N_MODEL ? (size_t)nf : GAIT_SIG_N_MODEL;
                 for (size_t m = 0; m < in.n_model; m++)
@@ -1687,6 +1724,10 @@ static int eval_identify(const ev_set *set, const unsigned char *gruns, const un
     json_or_text(json, &first, "n_strides_energy_failed", set->dynw ? (double)set->energy_failed : NAN);
     if (set->fit) {
         json_or_text(json, &first, "n_strides_fitted", (double)set->fit_ok);
+        if (set->walk) {
+            json_or_text(json, &first, "n_walks_fitted", (double)set->walk_runs);
+            json_or_text(json, &first, "n_strides_from_walks", (double)set->walk_strides);
+        }
         json_or_text(json, &first, "n_strides_fit_failed", (double)set->fit_failed);
         json_or_text(json, &first, "fit_seconds_per_stride",
                      set->fit_ok + set->fit_failed ? set->fit_seconds / (double)(set->fit_ok + set->fit_failed) : NAN);
@@ -2308,7 +2349,9 @@ int gait_cmd_eval(int argc, char **argv)
                 return GAIT_EXIT_USAGE;
             }
         } else if (!strcmp(a, "--fit")) {
-            do_fit = 1;
+            do_fit = do_fit ? do_fit : 1;
+        } else if (!strcmp(a, "--fit-walk")) {
+            do_fit = 2;
         } else if (!strcmp(a, "--keep-duplicates")) {
             keep_dup = 1;
         } else if (!strcmp(a, "--dataset")) {
@@ -2426,6 +2469,12 @@ int gait_cmd_eval(int argc, char **argv)
     set.keep_duplicates = keep_dup;
     set.verbose = verbose;
     set.fit = do_fit;
+    static gait_fit_walk_result walk_res;
+    if (do_fit == 2 && gait_fit_walk_setup(&set.walk, NULL, &err)) {
+        fprintf(stderr, "gait eval: %s\n", err.msg);
+        return GAIT_EXIT_FAIL;
+    }
+    set.walk_res = &walk_res;
     int rc;
     set.subject_rule = subject_rule;
     set.upper_lengths = upper_lengths;
@@ -2481,6 +2530,7 @@ int gait_cmd_eval(int argc, char **argv)
         return GAIT_EXIT_USAGE;
     }
     free(set.s);
+    gait_fit_walk_cleanup(set.walk);
     gait_dyn_stride_work_cleanup(set.dynw);
     free(set.c3d);
     free(set.dup_run);

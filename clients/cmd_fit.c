@@ -33,7 +33,8 @@ static void usage(FILE *f)
     fprintf(f,
             "usage: gait fit FILE [--model 5|7] [--body-mass KG]\n"
             "                [--segment SIDE,LINK,MASS,COM,INERTIA]... [--max-strides N]\n"
-            "                [--control-hz HZ] [--fine-control K] [joint centre options] [--json]\n"
+            "                [--control-hz HZ] [--fine-control K] [--walk]\n"
+            "                [joint centre options] [--json]\n"
             "\n"
             "Fits the body model to each stride of FILE by simulating its two\n"
             "single-support steps (the ballistic reference tracked by the MPC on the\n"
@@ -57,8 +58,13 @@ static void usage(FILE *f)
             "  --control-hz HZ  the MPC's rate and the samples compared (default 50,\n"
             "                   10..500)\n"
             "  --fine-control K the rate of a stride that diverges at every step time:\n"
-            "                   K x HZ, at most 500 Hz (default 5; 1: none)\n",
-            FIT_MAX_STRIDES);
+            "                   K x HZ, at most 500 Hz (default 5; 1: none)\n"
+            "  --walk           also fit the strides together, as one walk (the first %d\n"
+            "                   that load): the body's mass scales and tracking/effort\n"
+            "                   shared, each stride's step times and poses its own; the\n"
+            "                   shared parameters with their joint uncertainty beside the\n"
+            "                   strides' own estimates combined (JSON walk)\n",
+            FIT_MAX_STRIDES, GAIT_FIT_WALK_MAX);
     fputs(GC_KIN_OPTIONS_SHORT, f);
     fprintf(f, "  --json           one JSON object on stdout\n"
                "exit codes: 0 at least one stride fitted, 1 none (or the file failed), 2 usage,\n"
@@ -102,8 +108,77 @@ static int usable(const fitted *x)
     return x->rc == 0 && (x->r.status == GAIT_FIT_CONVERGED || x->r.status == GAIT_FIT_MAX_ITER);
 }
 
+/* the walk's fit (gait_fit_walk): which strides (idx, 0-based, of x) */
+typedef struct walked {
+    int done;
+    size_t n, idx[GAIT_FIT_WALK_MAX];
+    gait_fit_walk_result r;
+    double cpu_ms;
+} walked;
+
+static void print_walk_json(FILE *f, const walked *w)
+{
+    const gait_fit_walk_result *r = &w->r;
+    fprintf(f, ",\"walk\":{\"status\":\"%s\",\"n_strides\":%zu,\"n_used\":%zu,\"iterations\":%d,",
+            gait_fit_status_name(r->status), r->n_strides, r->n_used, r->iterations);
+    fprintf(f, "\"simulated_steps\":%zu,", r->n_sims);
+    jnum(f, "cpu_ms", w->cpu_ms, 1);
+    jnum(f, "rms_angle_deg", r->rms_angle_deg, 1);
+    jnum(f, "rms_pos_cm", r->rms_pos_cm, 1);
+    jnum(f, "rms_angle_deg_start", r->rms_angle_deg_init, 1);
+    jnum(f, "rms_pos_cm_start", r->rms_pos_cm_init, 1);
+    jnum(f, "cost", r->cost, 1);
+    fprintf(f, "\"params\":{");
+    for (size_t p = 0; p < GAIT_FIT_N_SHARED; p++) {
+        fprintf(f, "%s\"%s\":{", p ? "," : "", gait_fit_param_name(p));
+        jnum(f, "value", r->fitted[p] ? r->theta[p] : NAN, 1);
+        jnum(f, "sigma", r->sigma[p], 1);
+        jnum(f, "separate", r->fitted[p] ? r->theta_separate[p] : NAN, 1);
+        jnum(f, "separate_sigma", r->sigma_separate[p], 1);
+        fprintf(f, "\"at_bound\":%s}", r->at_bound[p] ? "true" : "false");
+    }
+    fprintf(f, "},\"masses_kg\":{");
+    jnum(f, "trunk", r->seg_mass_kg[0], 1);
+    jnum(f, "thigh", r->seg_mass_kg[1], 1);
+    jnum(f, "shank", r->seg_mass_kg[2], 1);
+    jnum(f, "foot", r->seg_mass_kg[3], 0);
+    fprintf(f, "},\"strides\":[");
+    for (size_t k = 0; k < w->n; k++) {
+        const gait_fit_result *s = &r->stride[k];
+        fprintf(f, "%s{\"stride\":%zu,\"used\":%s,", k ? "," : "", w->idx[k] + 1, r->used[k] ? "true" : "false");
+        jnum(f, "rms_angle_deg", r->used[k] ? s->rms_angle_deg : NAN, 1);
+        jnum(f, "rms_pos_cm", r->used[k] ? s->rms_pos_cm : NAN, 1);
+        fprintf(f, "\"step_time_s\":[");
+        gc_json_num(f, "%.6g", r->used[k] ? s->step_time_s[0] : NAN);
+        fputc(',', f);
+        gc_json_num(f, "%.6g", r->used[k] ? s->step_time_s[1] : NAN);
+        fprintf(f, "]}");
+    }
+    fprintf(f, "]}");
+}
+
+static void print_walk_text(const walked *w)
+{
+    const gait_fit_walk_result *r = &w->r;
+    printf("walk: %zu strides fitted together (%zu used), %s, %d iterations, %.0f ms CPU; angles %.2f deg "
+           "RMS (the strides' own fits combined: %.2f), paths %.2f cm (%.2f)\n",
+           r->n_strides, r->n_used, gait_fit_status_name(r->status), r->iterations, w->cpu_ms,
+           r->rms_angle_deg, r->rms_angle_deg_init, r->rms_pos_cm, r->rms_pos_cm_init);
+    if (r->status == GAIT_FIT_SIM_FAILED || r->status == GAIT_FIT_CANCELLED)
+        return;
+    for (size_t p = 0; p < GAIT_FIT_N_SHARED; p++) {
+        if (!r->fitted[p])
+            continue;
+        printf("   %s %.3f+-%.3f%s (the strides' own, combined: %.3f+-%.3f)\n", gait_fit_param_name(p),
+               r->theta[p], r->sigma[p], r->at_bound[p] ? " (bound)" : "", r->theta_separate[p],
+               r->sigma_separate[p]);
+    }
+    printf("   masses: trunk %.1f, thigh %.2f, shank %.2f, foot %.2f kg\n", r->seg_mass_kg[0],
+           r->seg_mass_kg[1], r->seg_mass_kg[2], r->seg_mass_kg[3]);
+}
+
 static void print_json(const char *path, const gait_fit_body *b, double mass, const char *mass_src,
-                       const fitted *x, size_t n, size_t n_all)
+                       const fitted *x, size_t n, size_t n_all, const walked *w)
 {
     FILE *f = stdout;
     fprintf(f, "{\"file\":");
@@ -173,11 +248,14 @@ static void print_json(const char *path, const gait_fit_body *b, double mass, co
         gc_json_num(f, "%.6g", r->step_time_obs_s[1]);
         fprintf(f, "]}");
     }
-    fprintf(f, "]}\n");
+    fprintf(f, "]");
+    if (w->done)
+        print_walk_json(f, w);
+    fprintf(f, "}\n");
 }
 
 static void print_text(const char *path, const gait_fit_body *b, double mass, const char *mass_src,
-                       const fitted *x, size_t n, size_t n_all, double base_hz)
+                       const fitted *x, size_t n, size_t n_all, double base_hz, const walked *w)
 {
     printf("%s: %zu strides, %d-link model, body mass %.1f kg (%s)%s\n", path, n_all, b->variant, mass,
            mass_src, b->prosthetic_mask ? ", prosthetic segments held" : "");
@@ -213,12 +291,14 @@ static void print_text(const char *path, const gait_fit_body *b, double mass, co
                r->step_time_s[1], r->step_time_obs_s[0], r->step_time_obs_s[1]);
     }
     printf("%zu of %zu strides fitted\n", ok, n);
+    if (w->done)
+        print_walk_text(w);
 }
 
 int gait_cmd_fit(int argc, char **argv)
 {
     const char *cmd = "fit", *path = NULL;
-    int json = 0, rc = GAIT_EXIT_USAGE;
+    int json = 0, walk = 0, rc = GAIT_EXIT_USAGE;
     long max_strides = FIT_MAX_STRIDES, fine = 5;
     double control_hz = 50.0;
     double mass = NAN;
@@ -236,6 +316,8 @@ int gait_cmd_fit(int argc, char **argv)
             return GAIT_EXIT_OK;
         } else if (!strcmp(a, "--json")) {
             json = 1;
+        } else if (!strcmp(a, "--walk")) {
+            walk = 1;
         } else if (!strcmp(a, "--model") && has) {
             const char *v = argv[++i];
             if (strcmp(v, "5") && strcmp(v, "7")) {
@@ -307,7 +389,10 @@ int gait_cmd_fit(int argc, char **argv)
     gait_error_clear(&err);
     gait_kin_result *k = NULL;
     gait_fit *fit = NULL;
+    gait_fit_walk *gw = NULL;
     static fitted x[FIT_MAX_STRIDES];
+    static walked w;
+    memset(&w, 0, sizeof w);
     rc = GAIT_EXIT_FAIL;
     if (gait_kin_analyse_trial(t, &fo, &k, &err)) {
         fprintf(stderr, "gait fit: %s: %s\n", path, err.msg);
@@ -332,10 +417,31 @@ int gait_cmd_fit(int argc, char **argv)
         }
         snprintf(x[i].why, sizeof x[i].why, "%s", x[i].rc ? err.msg : "");
     }
+    if (walk) {
+        /* the strides that load, the first GAIT_FIT_WALK_MAX */
+        if (gait_fit_walk_setup(&gw, &fopt, &err) || gait_fit_walk_set_body(gw, &body, &err)) {
+            fprintf(stderr, "gait fit: %s\n", err.msg);
+            goto out;
+        }
+        for (size_t i = 0; i < n && w.n < GAIT_FIT_WALK_MAX; i++)
+            if (!x[i].rc && !gait_fit_walk_add(gw, x[i].st, NULL))
+                w.idx[w.n++] = i;
+        if (w.n) {
+            double t0 = cpu_s();
+            if (gait_fit_walk_solve(gw, &w.r, &err)) {
+                fprintf(stderr, "gait fit: the walk: %s\n", err.msg);
+                goto out;
+            }
+            w.cpu_ms = 1e3 * (cpu_s() - t0);
+            w.done = 1;
+        } else {
+            fprintf(stderr, "gait fit: %s: no stride for the walk's fit\n", path);
+        }
+    }
     if (json)
-        print_json(path, &body, mass, mass_src, x, n, n_all);
+        print_json(path, &body, mass, mass_src, x, n, n_all, &w);
     else
-        print_text(path, &body, mass, mass_src, x, n, n_all, control_hz);
+        print_text(path, &body, mass, mass_src, x, n, n_all, control_hz, &w);
     rc = GAIT_EXIT_FAIL;
     for (size_t i = 0; i < n; i++)
         if (usable(&x[i]))
@@ -343,6 +449,7 @@ int gait_cmd_fit(int argc, char **argv)
     if (rc != GAIT_EXIT_OK)
         fprintf(stderr, "gait fit: %s: no stride could be fitted (%zu strides)\n", path, n_all);
 out:
+    gait_fit_walk_cleanup(gw);
     gait_fit_cleanup(fit);
     gait_kin_result_free(k);
     gait_trial_free(t);

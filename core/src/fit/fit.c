@@ -1493,6 +1493,13 @@ static double walk_eval(gait_fit_walk *w, const int *used, double th[][NP], int 
     return first < NWALK ? c + shared_prior_cost(w->f[first], th[first]) : INFINITY;
 }
 
+/* every stride's shared parameters (theta_0..3) set to v's */
+static void walk_set_shared(gait_fit_walk *w, const double *v)
+{
+    for (size_t s = 0; s < w->n; s++)
+        memcpy(w->th[s], v, NS * sizeof *v);
+}
+
 /* RMS of all used strides' data rows (f->r), degrees and cm */
 static void walk_rms(const gait_fit_walk *w, const int *used, double *ang_deg, double *pos_cm)
 {
@@ -1593,8 +1600,42 @@ int gait_fit_walk_solve(gait_fit_walk *w, gait_fit_walk_result *res, gait_error 
         for (size_t s = 0; s < w->n; s++)
             w->th[s][i] = out->theta_separate[i];
     }
+    size_t sims0 = 0, failed0 = 0;
+    for (size_t s = 0; s < w->n; s++) {
+        sims0 += w->f[s]->n_sims;
+        failed0 += w->f[s]->n_failed;
+    }
+    /* 3. a start that simulates every stride: the combined estimate; else
+     * the best of the strides' own shared estimates; else the combined one
+     * without the strides it cannot simulate */
+    double comb[NS];
+    memcpy(comb, w->th[first], sizeof comb);
+    double cost = walk_eval(w, used, w->th, 0);
+    if (!isfinite(cost)) {
+        double best = INFINITY;
+        size_t bs = NWALK;
+        for (size_t c = 0; c < w->n; c++) {
+            if (!used[c])
+                continue;
+            walk_set_shared(w, out->stride[c].theta);
+            double cc = walk_eval(w, used, w->th, 0);
+            if (cc < best)
+                best = cc, bs = c;
+        }
+        walk_set_shared(w, bs < NWALK ? out->stride[bs].theta : comb);
+        if (bs == NWALK)
+            for (size_t c = 0; c < w->n; c++)
+                if (used[c] && eval_all(w->f[c], w->th[c], w->f[c]->r)) {
+                    used[c] = 0;
+                    out->n_used--;
+                }
+        first = 0;
+        while (first < w->n && !used[first])
+            first++;
+        cost = first < w->n ? walk_eval(w, used, w->th, 0) : INFINITY;
+    }
     /* the joint columns: shared, then each used stride's own */
-    size_t np = 0, n_data = 0, sims0 = 0, failed0 = 0;
+    size_t np = 0, n_data = 0;
     for (size_t i = 0; i < NS; i++)
         if (out->fitted[i]) {
             w->jst[np] = -1;
@@ -1615,23 +1656,12 @@ int gait_fit_walk_solve(gait_fit_walk *w, gait_fit_walk_result *res, gait_error 
                 w->jpar[np++] = (int)i;
             }
         n_data += f->st[0].n_ang + f->st[0].n_pos + f->st[1].n_ang + f->st[1].n_pos;
-        sims0 += f->n_sims;
-        failed0 += f->n_failed;
     }
     out->n_params = np;
     out->n_rows = n_data;
-    /* 3. Levenberg-Marquardt on the joint parameters (a fresh J each
+    /* 4. Levenberg-Marquardt on the joint parameters (a fresh J each
      * iteration: the walk's J costs the same simulations as K strides') */
     gait_fit_status status = GAIT_FIT_MAX_ITER;
-    double cost = walk_eval(w, used, w->th, 0);
-    if (!isfinite(cost)) {
-        /* the combined start does not simulate: the first used stride's
-         * shared estimate, whose own fit did */
-        for (size_t i = 0; i < NS; i++)
-            for (size_t s = 0; s < w->n; s++)
-                w->th[s][i] = out->stride[first].theta[i];
-        cost = walk_eval(w, used, w->th, 0);
-    }
     int it = 0, fresh = 0;
     if (isfinite(cost)) {
         out->cost_init = cost;
@@ -1758,13 +1788,11 @@ int gait_fit_walk_solve(gait_fit_walk *w, gait_fit_walk_result *res, gait_error 
     /* the strides at the joint solution */
     size_t nm = 0, sims = 0, failed = 0;
     for (size_t s = 0; s < w->n; s++) {
-        if (!used[s])
-            continue;
         gait_fit *f = w->f[s];
         gait_fit_result *r = &out->stride[s];
         sims += f->n_sims;
         failed += f->n_failed;
-        if (status == GAIT_FIT_SIM_FAILED)
+        if (!used[s] || status == GAIT_FIT_SIM_FAILED)
             continue;
         r->status = status;
         fill_physical(f, w->th[s], r);

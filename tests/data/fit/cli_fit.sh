@@ -1,7 +1,8 @@
 #!/bin/sh
 # gait fit end to end: exit codes, text and JSON on a Kinect walk, the
 # 5-link model, a prosthesis held, the fine control rate of a walk that
-# diverges at the usual one, a stride that cannot be fitted said so.
+# diverges at the usual one, a walk's strides fitted together (--walk), a
+# stride that cannot be fitted said so.
 # $1 = the gait binary. Skips (77) without GAIT_DATA.
 set -u
 GAIT="$1"
@@ -49,6 +50,23 @@ grep -q '"control_hz":50,' "$tmp/out.json" || fail "the Kinect walk not at 50 Hz
 grep -q '"flags":\["treadmill"\]' "$tmp/t.json" || fail "subject01: the treadmill flag not said"
 grep -q '"belt_speed_m_s":1\.' "$tmp/t.json" || fail "subject01: the belt speed not said"
 grep -q '"belt_speed_m_s":0,' "$tmp/out.json" || fail "the Kinect walk not over ground"
+# --walk: gait-pig.c3d's two strides fitted together, the shared body said
+# in text and JSON, the mass scales' sigmas below both strides' own (not
+# rho's: the joint solution sits elsewhere, its residual variance too)
+"$GAIT" fit "$GAIT_DATA/c3d/gait-pig.c3d" --walk > "$tmp/w.txt" || fail "--walk text run"
+grep -q "walk: 2 strides fitted together (2 used)" "$tmp/w.txt" || fail "--walk: no walk summary"
+"$GAIT" fit "$GAIT_DATA/c3d/gait-pig.c3d" --walk --json > "$tmp/w.json" || fail "--walk json run"
+grep -q '"walk":{"status":"converged","n_strides":2,"n_used":2,' "$tmp/w.json" || fail "--walk: no JSON walk"
+python3 - "$tmp/w.json" <<'PYEOF' || fail "--walk: the joint sigmas"
+import json, sys
+d = json.load(open(sys.argv[1]))
+w = d["walk"]
+for p in ("thigh_mass_log", "shank_mass_log", "foot_mass_log"):
+    own = [s["params"][p]["sigma"] for s in d["strides"]]
+    assert w["params"][p]["sigma"] < min(own), (p, w["params"][p]["sigma"], own)
+assert [s["stride"] for s in w["strides"]] == [1, 2]
+PYEOF
+grep -q '"walk"' "$tmp/out.json" && fail "a walk without --walk"
 # a file without a known marker set: no stride to fit, exit 1, said
 "$GAIT" fit "$GAIT_DATA/c3d/Eb015pi.c3d" > "$tmp/s.txt" 2> "$tmp/s.err"
 rc=$?
