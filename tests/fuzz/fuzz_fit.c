@@ -9,7 +9,9 @@
  * first byte asks, gait_fit_solve (one iteration: a fit costs tens of
  * simulated steps; the MPC at 10 Hz when it asks, so that the fine control
  * rate takes over) and gait_fit_predict: every outcome must be a code or a
- * status, finite residuals or NaN, never a crash. */
+ * status, finite residuals or NaN, never a crash. When the first byte says
+ * so (0x20), the damaged stride is also fitted as a walk with the clean
+ * one (gait_fit_walk: the body shared). */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -28,13 +30,15 @@ const size_t fuzz_corpus_max = 0;
 const char fuzz_seed[] = "\x86\x00\x00\x10\x01\x02\x30\x03\x06\x05\x04\x07";
 const size_t fuzz_seed_len = sizeof fuzz_seed - 1;
 /* mode 0x96: solve at a 10 Hz MPC, which the synthetic stride diverges at,
- * so that the fine control rate's scan runs (50 Hz) */
+ * so that the fine control rate's scan runs (50 Hz); with 0x20 (0xB6) the
+ * walk of both strides too, the damaged one's step time moved */
 unsigned char *fuzz_extra_seed(size_t *len)
 {
-    unsigned char *b = malloc(1);
+    static const unsigned char seed[] = { 0xB6, 0x00, 0x00, 0x0E };
+    unsigned char *b = malloc(sizeof seed);
     if (b)
-        b[0] = 0x96;
-    *len = b ? 1 : 0;
+        memcpy(b, seed, sizeof seed);
+    *len = b ? sizeof seed : 0;
     return b;
 }
 
@@ -118,6 +122,31 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         (void) gait_fit_features(&r, feat, GAIT_FIT_N_FEATURES);
     } else if (rc != 0 && (rc >= 0 || !e.msg[0])) {
         abort(); /* a failure is a negative code with a message */
+    }
+    if (mode & 0x20) {
+        static gait_stride clean;
+        fit_synth_stride(&clean);
+        gait_fit_walk *w = NULL;
+        if (gait_fit_walk_setup(&w, &o, &e))
+            abort();
+        (void) gait_fit_walk_set_body(w, &body, &e);
+        if (gait_fit_walk_add(w, &clean, &e) == 0)
+            (void) gait_fit_walk_add(w, &s, &e);
+        static gait_fit_walk_result wr;
+        rc = gait_fit_walk_solve(w, &wr, &e);
+        if (gait_fit_walk_n(w) ? rc != 0 : rc != GAIT_ESTATE)
+            abort(); /* strides added: the outcome is a status; none: the state */
+        if (rc == 0) {
+            if (wr.n_used > wr.n_strides || wr.n_strides != gait_fit_walk_n(w))
+                abort();
+            int simulated = wr.status != GAIT_FIT_SIM_FAILED && wr.status != GAIT_FIT_CANCELLED;
+            if (simulated && wr.n_rows && !(wr.rms_angle_deg >= 0))
+                abort();
+            for (int i = 0; i < GAIT_FIT_N_SHARED; i++)
+                if (wr.sigma[i] < 0)
+                    abort();
+        }
+        gait_fit_walk_cleanup(w);
     }
     gait_fit_cleanup(f);
     return 0;

@@ -279,8 +279,11 @@ void gait_fit_prior(const gait_fit *f, double *theta);
  * parameters, p_shared those of theta_0..3 once (not K times: K strides'
  * fits combined would count the prior K times).
  * Start: each stride's own fit (gait_fit_solve, its control rate and start
- * velocities kept), the shared parameters at the mean of the strides'
- * estimates weighted by 1 / sigma^2. Then Levenberg-Marquardt on the joint
+ * velocities kept), the shared parameters at the strides' estimates
+ * combined (precision-weighted, their common prior counted once); when
+ * that body does not simulate every stride, the stride's own estimate that
+ * does best, else the combined one without the strides it cannot simulate
+ * (left out: used[] 0). Then Levenberg-Marquardt on the joint
  * parameters, the Jacobian assembled from each stride's own forward
  * differences (a shared column re-simulates that stride's two steps, an
  * own column one step: the same simulations as K separate fits), normal
@@ -288,7 +291,13 @@ void gait_fit_prior(const gait_fit *f, double *theta);
  * projection. Cov = s^2 (J^T J)^-1 of the joint J at the solution,
  * s^2 = sum of the data rows' r^2 / (m_data - p).
  * A stride whose own fit cannot simulate it (GAIT_FIT_SIM_FAILED) is left
- * out and counted. Lifecycle as gait_fit: _setup / _add (the _update of
+ * out and counted. Measured (tests/data/fit, README): on 2-5 strides of one
+ * walk the mass scales' sigmas fall to 0.7-0.9 of a stride's own, and the
+ * thigh's mass scale ends on its bound more often than alone: the shared
+ * body's priors count once, and the scales absorb the model's error. For
+ * identification the walk's body is a constant within a run, which a
+ * within-walker scatter learned from one run cannot weigh (`gait eval
+ * identify --fit-walk`). Lifecycle as gait_fit: _setup / _add (the _update of
  * a walk: one more stride) / _solve / _reset / _cleanup (accepts NULL). */
 #define GAIT_FIT_WALK_MAX 8
 #define GAIT_FIT_N_SHARED 4 /* theta_0..3 */
