@@ -718,7 +718,7 @@ static void test_walk_one(void **state)
         printf("  %-20s own %9.5f walk %9.5f sigma own %8.5f walk %8.5f\n", gait_fit_param_name(i),
                one.theta[i], wr.stride[0].theta[i], one.sigma[i], wr.stride[0].sigma[i]);
         /* the stride's own fit stops at a relative decrease of 1e-3: the
-         * walk's iteration goes on a little (0.07 sigma here) */
+         * walk's iteration goes on a little (up to 0.14 sigma here) */
         assert_true(fabs(d) < 0.2 * one.sigma[i]);
         assert_true(fabs(wr.stride[0].sigma[i] / one.sigma[i] - 1) < 0.02);
         if (i < GAIT_FIT_N_SHARED) {
