@@ -628,7 +628,38 @@ void gc_print_result(FILE *f, const gait_v1_IdentifyResult *r, int json)
                                                            : "7-link",
                     r->fit.converged ? "true" : "false");
             json_num(f, "rms_deg", (double)r->fit.rms_deg);
-            fprintf(f, "\"iterations\":%u},", (unsigned)r->fit.iterations);
+            json_num(f, "rms_pos_cm", (double)r->fit.rms_pos_cm);
+            fprintf(f, "\"iterations\":%u,\"fine_control\":%s,", (unsigned)r->fit.iterations,
+                    r->fit.fine_control ? "true" : "false");
+            /* the fitted parameters: arrays of thigh, shank, foot; steps A, B */
+            const struct {
+                const char *name;
+                const float *v;
+                int n;
+            } arr[] = { { "mass_scale_log", r->fit.mass_scale_log, 3 },
+                        { "mass_scale_log_sigma", r->fit.mass_scale_log_sigma, 3 },
+                        { "step_time_s", r->fit.step_time_s, 2 },
+                        { "step_time_obs_s", r->fit.step_time_obs_s, 2 } };
+            for (size_t q = 0; q < sizeof arr / sizeof arr[0]; q++) {
+                fprintf(f, "\"%s\":[", arr[q].name);
+                for (int i = 0; i < arr[q].n; i++) {
+                    gc_json_num(f, "%.5g", (double)arr[q].v[i]);
+                    if (i + 1 < arr[q].n)
+                        fputc(',', f);
+                }
+                fprintf(f, "],");
+            }
+            json_num(f, "track_effort_log10", (double)r->fit.track_effort_log10);
+            json_num(f, "track_effort_log10_sigma", (double)r->fit.track_effort_log10_sigma);
+            fprintf(f, "\"segment_mass_kg\":{");
+            static const char *const segn[4] = { "trunk", "thigh", "shank", "foot" };
+            for (int q = 0; q < 4; q++) {
+                fprintf(f, "\"%s\":", segn[q]);
+                gc_json_num(f, "%.5g", (double)r->fit.segment_mass_kg[q]);
+                if (q < 3)
+                    fputc(',', f);
+            }
+            fprintf(f, "}},");
         }
         fprintf(f, "\"candidates\":");
         gc_print_candidates_json(f, &r->candidates);

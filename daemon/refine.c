@@ -190,6 +190,21 @@ static void publish(gd_refiner *r, job *j, const gait_fit_result *fr)
         res->fit.rms_deg = (float) fr->rms_angle_deg;
         res->fit.cost = (float) fr->cost;
         res->fit.iterations = (uint32_t) (fr->iterations > 0 ? fr->iterations : 0);
+        for (int l = 0; l < 3; l++) {
+            int p = GAIT_FIT_P_THIGH_MASS + l;
+            res->fit.mass_scale_log[l] = fr->fitted[p] ? (float) fr->theta[p] : NAN;
+            res->fit.mass_scale_log_sigma[l] = fr->fitted[p] ? (float) fr->sigma[p] : NAN;
+        }
+        res->fit.track_effort_log10 = (float) fr->theta[GAIT_FIT_P_TRACK_EFFORT];
+        res->fit.track_effort_log10_sigma = (float) fr->sigma[GAIT_FIT_P_TRACK_EFFORT];
+        for (int k = 0; k < 2; k++) {
+            res->fit.step_time_s[k] = (float) fr->step_time_s[k];
+            res->fit.step_time_obs_s[k] = (float) fr->step_time_obs_s[k];
+        }
+        for (int q = 0; q < 4; q++)
+            res->fit.segment_mass_kg[q] = (float) fr->seg_mass_kg[q];
+        res->fit.rms_pos_cm = (float) fr->rms_pos_cm;
+        res->fit.fine_control = (fr->flags & GAIT_FIT_FLAG_FINE_CONTROL) != 0;
     }
     write_rev1(r, res);
 }

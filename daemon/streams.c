@@ -721,6 +721,15 @@ static void score_stride(gd_daemon *d, gd_stream *s, const gait_stride *st, uint
     r->gdi = NAN;
     r->fit.rms_deg = NAN;
     r->fit.cost = NAN;
+    /* the fitted parameters too: NaN until a refined revision says them */
+    for (int l = 0; l < 3; l++)
+        r->fit.mass_scale_log[l] = r->fit.mass_scale_log_sigma[l] = NAN;
+    r->fit.track_effort_log10 = r->fit.track_effort_log10_sigma = NAN;
+    for (int k = 0; k < 2; k++)
+        r->fit.step_time_s[k] = r->fit.step_time_obs_s[k] = NAN;
+    for (int q = 0; q < 4; q++)
+        r->fit.segment_mass_kg[q] = NAN;
+    r->fit.rms_pos_cm = NAN;
     r->baseline_gps_deg = NAN;
     float quality = gait_wire_stride_quality(st);
     r->stride_quality = quality;

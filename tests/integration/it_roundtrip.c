@@ -289,6 +289,17 @@ int main(int argc, char **argv)
         live_object(&e, "replay", dir, "fit-5", paths[1][0], b5, "\"fit\":{", 1, f5, sizeof f5);
         if (!strstr(f5, "\"model\":\"5-link\""))
             it_fail("a 5-link stream's refined result: %s", f5);
+        /* what was fitted, as gait watch prints it: no foot (its scale
+         * null), and the 75 kg are the trunk, both thighs, the biological
+         * shank (its foot lumped in) and the 1.2 kg prosthetic shank */
+        const char *sm = strstr(f5, "\"segment_mass_kg\":{\"trunk\":");
+        const char *th = sm ? strstr(sm, "\"thigh\":") : NULL, *sh = sm ? strstr(sm, "\"shank\":") : NULL;
+        double mt = sm ? strtod(sm + strlen("\"segment_mass_kg\":{\"trunk\":"), NULL) : NAN;
+        double mth = th ? strtod(th + 8, NULL) : NAN, msh = sh ? strtod(sh + 8, NULL) : NAN;
+        it_log("5-link fit: trunk %g, thigh %g, shank %g kg", mt, mth, msh);
+        if (!(fabs(mt + 2 * mth + msh + 1.2 - 75.0) < 0.01) || !strstr(f5, "\"mass_scale_log\":[") ||
+            !strstr(f5, ",null],\"mass_scale_log_sigma\"") || !strstr(f5, "\"foot\":null}"))
+            it_fail("a 5-link stream's fitted body: %s", f5);
     }
 
     /* live enrollment from a replayed stream, watched by `gait watch` */

@@ -1,6 +1,7 @@
 /* Integration: 20 replayed streams at once (`gait replay --streams 20`, one
  * participant, one writer per topic), every stream identified: each gets
  * IdentifyResults and its final decisions name the enrolled walker. */
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -39,8 +40,33 @@ static void on_result(const gait_v1_IdentifyResult *buf, void *arg)
     /* revision 1: the same stride after the 7-link model fit */
     if (buf->revision == 1 && buf->refined) {
         o->n_refined++;
-        if (!(buf->fit.rms_deg >= 0 && buf->fit.rms_deg < 30))
+        const gait_v1_ModelFit *m = &buf->fit;
+        if (!(m->rms_deg >= 0 && m->rms_deg < 30))
             o->n_refined_bad++;
+        /* what was fitted: the body mass (nominal 70 kg: the replay
+         * declares none) is the trunk and both legs' segments; mass scales
+         * and planned step times within the fit's bounds (gait/fit.h:
+         * +-0.7 and exp(+-0.4) of the observed) */
+        double legs = 2.0 * ((double)m->segment_mass_kg[1] + m->segment_mass_kg[2] + m->segment_mass_kg[3]);
+        int ok = fabs(m->segment_mass_kg[0] + legs - 70.0) < 0.01;
+        for (int l = 0; l < 3; l++)
+            ok &= fabs(m->mass_scale_log[l]) <= 0.7 + 1e-5 && m->mass_scale_log_sigma[l] >= 0;
+        for (int st = 0; st < 2; st++) {
+            double q = (double)m->step_time_s[st] / m->step_time_obs_s[st];
+            ok &= m->step_time_obs_s[st] > 0 && q >= exp(-0.4) - 1e-5 && q <= exp(0.4) + 1e-5;
+        }
+        ok &= m->track_effort_log10 >= 3 && m->track_effort_log10 <= 13 && m->rms_pos_cm >= 0;
+        if (!ok) {
+            it_log("stream %s stride %u: fitted body %g + 2 x (%g + %g + %g) kg, scales %g %g %g, "
+                   "step times %g/%g %g/%g s, rho %g", buf->stream_id, buf->stride_index,
+                   (double)m->segment_mass_kg[0], (double)m->segment_mass_kg[1], (double)m->segment_mass_kg[2],
+                   (double)m->segment_mass_kg[3], (double)m->mass_scale_log[0], (double)m->mass_scale_log[1],
+                   (double)m->mass_scale_log[2], (double)m->step_time_s[0], (double)m->step_time_obs_s[0],
+                   (double)m->step_time_s[1], (double)m->step_time_obs_s[1], (double)m->track_effort_log10);
+            o->n_refined_bad++;
+        }
+    } else if (buf->revision == 0 && !isnan(buf->fit.mass_scale_log[0])) {
+        o->n_refined_bad++; /* nothing fitted yet: NaN */
     }
     if (!buf->candidates._length)
         return;

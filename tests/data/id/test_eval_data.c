@@ -40,7 +40,7 @@ static void expect(const char *what, double v, double target, int asserted, doub
 int main(void)
 {
     gait_test_require_data();
-    char kin[4096], fgdi[4096], a[8192];
+    char kin[4096], fgdi[4096], a[12288];
     static char out[65536];
     gait_test_data_path(kin, sizeof kin, "kinect-ucalgary");
     gait_test_data_path(fgdi, sizeof fgdi, "fgdi/strides_healthy_pd.csv");
