@@ -631,6 +631,14 @@ void gc_print_result(FILE *f, const gait_v1_IdentifyResult *r, int json)
             json_num(f, "rms_pos_cm", (double)r->fit.rms_pos_cm);
             fprintf(f, "\"iterations\":%u,\"fine_control\":%s,", (unsigned)r->fit.iterations,
                     r->fit.fine_control ? "true" : "false");
+            /* the parameters that ended on their bounds, by name */
+            static const char *const pname[6] = { "thigh_mass", "shank_mass", "foot_mass", "track_effort",
+                                                  "step_time_a", "step_time_b" };
+            fprintf(f, "\"at_bound\":[");
+            for (int q = 0, n = 0; q < 6; q++)
+                if (r->fit.at_bound & (1u << q))
+                    fprintf(f, "%s\"%s\"", n++ ? "," : "", pname[q]);
+            fprintf(f, "],");
             /* the fitted parameters: arrays of thigh, shank, foot; steps A, B */
             const struct {
                 const char *name;

@@ -205,6 +205,10 @@ static void publish(gd_refiner *r, job *j, const gait_fit_result *fr)
             res->fit.segment_mass_kg[q] = (float) fr->seg_mass_kg[q];
         res->fit.rms_pos_cm = (float) fr->rms_pos_cm;
         res->fit.fine_control = (fr->flags & GAIT_FIT_FLAG_FINE_CONTROL) != 0;
+        res->fit.at_bound = 0;
+        for (int p = 0; p <= GAIT_FIT_P_STEP_TIME_B; p++)
+            if (fr->at_bound[p])
+                res->fit.at_bound |= (uint16_t) (1u << p);
     }
     write_rev1(r, res);
 }

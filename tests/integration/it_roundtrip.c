@@ -298,7 +298,8 @@ int main(int argc, char **argv)
         double mth = th ? strtod(th + 8, NULL) : NAN, msh = sh ? strtod(sh + 8, NULL) : NAN;
         it_log("5-link fit: trunk %g, thigh %g, shank %g kg", mt, mth, msh);
         if (!(fabs(mt + 2 * mth + msh + 1.2 - 75.0) < 0.01) || !strstr(f5, "\"mass_scale_log\":[") ||
-            !strstr(f5, ",null],\"mass_scale_log_sigma\"") || !strstr(f5, "\"foot\":null}"))
+            !strstr(f5, ",null],\"mass_scale_log_sigma\"") || !strstr(f5, "\"foot\":null}") ||
+            !strstr(f5, "\"at_bound\":["))
             it_fail("a 5-link stream's fitted body: %s", f5);
     }
 
