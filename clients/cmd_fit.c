@@ -95,6 +95,17 @@ static void jnum(FILE *f, const char *name, double v, int comma)
         fputc(',', f);
 }
 
+/* "name":{"trunk":v[0],"thigh":v[1],"shank":v[2],"foot":v[3]} */
+static void json_segments(FILE *f, const char *name, const double *v)
+{
+    fprintf(f, "\"%s\":{", name);
+    jnum(f, "trunk", v[0], 1);
+    jnum(f, "thigh", v[1], 1);
+    jnum(f, "shank", v[2], 1);
+    jnum(f, "foot", v[3], 0);
+    fputc('}', f);
+}
+
 typedef struct fitted {
     int rc;                   /* of update / solve */
     char why[GAIT_ERROR_MSG_MAX];
@@ -137,12 +148,9 @@ static void print_walk_json(FILE *f, const walked *w)
         jnum(f, "separate_sigma", r->sigma_separate[p], 1);
         fprintf(f, "\"at_bound\":%s}", r->at_bound[p] ? "true" : "false");
     }
-    fprintf(f, "},\"masses_kg\":{");
-    jnum(f, "trunk", r->seg_mass_kg[0], 1);
-    jnum(f, "thigh", r->seg_mass_kg[1], 1);
-    jnum(f, "shank", r->seg_mass_kg[2], 1);
-    jnum(f, "foot", r->seg_mass_kg[3], 0);
-    fprintf(f, "},\"strides\":[");
+    fprintf(f, "},");
+    json_segments(f, "masses_kg", r->seg_mass_kg);
+    fprintf(f, ",\"strides\":[");
     for (size_t k = 0; k < w->n; k++) {
         const gait_fit_result *s = &r->stride[k];
         fprintf(f, "%s{\"stride\":%zu,\"used\":%s,", k ? "," : "", w->idx[k] + 1, r->used[k] ? "true" : "false");
@@ -228,17 +236,11 @@ static void print_json(const char *path, const gait_fit_body *b, double mass, co
             jnum(f, "sigma", r->sigma[p], 1);
             fprintf(f, "\"at_bound\":%s}", r->at_bound[p] ? "true" : "false");
         }
-        fprintf(f, "},\"masses_kg\":{");
-        jnum(f, "trunk", r->seg_mass_kg[0], 1);
-        jnum(f, "thigh", r->seg_mass_kg[1], 1);
-        jnum(f, "shank", r->seg_mass_kg[2], 1);
-        jnum(f, "foot", r->seg_mass_kg[3], 0);
-        fprintf(f, "},\"lengths_m\":{");
-        jnum(f, "trunk", r->lengths_m[0], 1);
-        jnum(f, "thigh", r->lengths_m[1], 1);
-        jnum(f, "shank", r->lengths_m[2], 1);
-        jnum(f, "foot", r->lengths_m[3], 0);
-        fprintf(f, "},\"step_time_s\":[");
+        fprintf(f, "},");
+        json_segments(f, "masses_kg", r->seg_mass_kg);
+        fputc(',', f);
+        json_segments(f, "lengths_m", r->lengths_m);
+        fprintf(f, ",\"step_time_s\":[");
         gc_json_num(f, "%.6g", r->step_time_s[0]);
         fputc(',', f);
         gc_json_num(f, "%.6g", r->step_time_s[1]);

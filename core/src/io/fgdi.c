@@ -354,35 +354,56 @@ static int parse_text(const char *text, size_t len, const char *name, gait_fgdi 
     return GAIT_OK;
 }
 
+/* The entry points' common part. From memory: the text copied and
+ * NUL-terminated (capped at GAIT_IO_MAX_TEXT_BYTES), *name defaulted. From
+ * a file: read whole. fn names the public function in argument errors; the
+ * caller parses *text and frees it. */
+static int text_of_mem(const char *fn, int out_ok, const char *text, size_t len, const char **name,
+                       char **copy, gait_error *err)
+{
+    if (!out_ok || (!text && len))
+        return gait_error_set(err, GAIT_EINVAL, "%s: NULL argument", fn);
+    if (!*name)
+        *name = "(memory)";
+    if (len > GAIT_IO_MAX_TEXT_BYTES)
+        return gait_error_set(err, GAIT_ERANGE, "%s: %zu bytes is larger than the limit of %zu",
+                              *name, len, GAIT_IO_MAX_TEXT_BYTES);
+    *copy = gait_io_strndup(text, len);
+    if (!*copy)
+        return gait_error_set(err, GAIT_ENOMEM, "%s: out of memory", *name);
+    return GAIT_OK;
+}
+
+static int text_of_file(const char *fn, int out_ok, const char *path, char **text, size_t *len,
+                        gait_error *err)
+{
+    if (!path || !out_ok)
+        return gait_error_set(err, GAIT_EINVAL, "%s: NULL argument", fn);
+    unsigned char *buf = NULL;
+    int rc = gait_io_slurp(path, GAIT_IO_MAX_TEXT_BYTES, &buf, len, err);
+    *text = (char *)buf;
+    return rc;
+}
+
 int gait_fgdi_parse(const char *text, size_t len, const char *name, gait_fgdi **out,
                     gait_error *err)
 {
-    if (!out || (!text && len))
-        return gait_error_set(err, GAIT_EINVAL, "gait_fgdi_parse: NULL argument");
-    if (!name)
-        name = "(memory)";
-    if (len > GAIT_IO_MAX_TEXT_BYTES)
-        return gait_error_set(err, GAIT_ERANGE, "%s: %zu bytes is larger than the limit of %zu",
-                              name, len, GAIT_IO_MAX_TEXT_BYTES);
-    char *copy = gait_io_strndup(text, len);
-    if (!copy)
-        return gait_error_set(err, GAIT_ENOMEM, "%s: out of memory", name);
-    int rc = parse_text(copy, len, name, out, err);
+    char *copy = NULL;
+    int rc = text_of_mem("gait_fgdi_parse", out != NULL, text, len, &name, &copy, err);
+    if (!rc)
+        rc = parse_text(copy, len, name, out, err);
     free(copy);
     return rc;
 }
 
 int gait_fgdi_read(const char *path, gait_fgdi **out, gait_error *err)
 {
-    if (!path || !out)
-        return gait_error_set(err, GAIT_EINVAL, "gait_fgdi_read: NULL argument");
-    unsigned char *buf = NULL;
+    char *text = NULL;
     size_t len = 0;
-    int rc = gait_io_slurp(path, GAIT_IO_MAX_TEXT_BYTES, &buf, &len, err);
-    if (rc)
-        return rc;
-    rc = parse_text((const char *)buf, len, path, out, err);
-    free(buf);
+    int rc = text_of_file("gait_fgdi_read", out != NULL, path, &text, &len, err);
+    if (!rc)
+        rc = parse_text(text, len, path, out, err);
+    free(text);
     return rc;
 }
 
@@ -536,17 +557,10 @@ static int parse_sides(const char *text, size_t len, const char *name, const cha
 int gait_fgdi_sides_parse(const char *text, size_t len, const char *name, const char *column,
                           gait_fgdi_sides **out, gait_error *err)
 {
-    if (!out || (!text && len))
-        return gait_error_set(err, GAIT_EINVAL, "gait_fgdi_sides_parse: NULL argument");
-    if (!name)
-        name = "(memory)";
-    if (len > GAIT_IO_MAX_TEXT_BYTES)
-        return gait_error_set(err, GAIT_ERANGE, "%s: %zu bytes is larger than the limit of %zu",
-                              name, len, GAIT_IO_MAX_TEXT_BYTES);
-    char *copy = gait_io_strndup(text, len);
-    if (!copy)
-        return gait_error_set(err, GAIT_ENOMEM, "%s: out of memory", name);
-    int rc = parse_sides(copy, len, name, column, out, err);
+    char *copy = NULL;
+    int rc = text_of_mem("gait_fgdi_sides_parse", out != NULL, text, len, &name, &copy, err);
+    if (!rc)
+        rc = parse_sides(copy, len, name, column, out, err);
     free(copy);
     return rc;
 }
@@ -554,15 +568,12 @@ int gait_fgdi_sides_parse(const char *text, size_t len, const char *name, const 
 int gait_fgdi_sides_read(const char *path, const char *column, gait_fgdi_sides **out,
                          gait_error *err)
 {
-    if (!path || !out)
-        return gait_error_set(err, GAIT_EINVAL, "gait_fgdi_sides_read: NULL argument");
-    unsigned char *buf = NULL;
+    char *text = NULL;
     size_t len = 0;
-    int rc = gait_io_slurp(path, GAIT_IO_MAX_TEXT_BYTES, &buf, &len, err);
-    if (rc)
-        return rc;
-    rc = parse_sides((const char *)buf, len, path, column, out, err);
-    free(buf);
+    int rc = text_of_file("gait_fgdi_sides_read", out != NULL, path, &text, &len, err);
+    if (!rc)
+        rc = parse_sides(text, len, path, column, out, err);
+    free(text);
     return rc;
 }
 
