@@ -298,7 +298,10 @@ void gait_fit_prior(const gait_fit *f, double *theta);
  * identification the walk's body is a constant within a run, which a
  * within-walker scatter learned from one run cannot weigh (`gait eval
  * identify --fit-walk`). Lifecycle as gait_fit: _setup / _add (the _update of
- * a walk: one more stride) / _solve / _reset / _cleanup (accepts NULL). */
+ * a walk: one more stride) / _solve / _reset / _cleanup (accepts NULL).
+ * Allocation: _setup makes every workspace (GAIT_FIT_WALK_MAX strides' and
+ * the joint normal equations); _solve allocates as gait_fit_solve does, a
+ * bounded number of blocks per simulated step (counted by the unit test). */
 #define GAIT_FIT_WALK_MAX 8
 #define GAIT_FIT_N_SHARED 4 /* theta_0..3 */
 

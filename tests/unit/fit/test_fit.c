@@ -277,6 +277,22 @@ static void test_alloc(void **state)
         assert_true((double)n / (double)res.n_sims < 40.0);
     }
     gait_fit_cleanup(f);
+    /* a walk of two strides: the same bound over its own fits' steps and
+     * the joint ones */
+    gait_fit_walk *w = NULL;
+    assert_int_equal(gait_fit_walk_setup(&w, &o, &err), GAIT_OK);
+    assert_int_equal(gait_fit_walk_add(w, &s, &err), GAIT_OK);
+    assert_int_equal(gait_fit_walk_add(w, &s, &err), GAIT_OK);
+    static gait_fit_walk_result wr;
+    alloc_count_arm();
+    int rc = gait_fit_walk_solve(w, &wr, &err);
+    long n = alloc_count_disarm();
+    assert_int_equal(rc, GAIT_OK);
+    size_t sims = wr.n_sims + wr.stride[0].n_sims + wr.stride[1].n_sims;
+    printf("alloc (walk of two): %ld allocations over %zu simulated steps (%.1f per step)\n", n, sims,
+           (double)n / (double)sims);
+    assert_true((double)n / (double)sims < 40.0);
+    gait_fit_walk_cleanup(w);
 }
 
 static void print_fit(const char *what, const gait_fit_result *r, const double *truth)
