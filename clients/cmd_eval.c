@@ -49,7 +49,8 @@ static void usage(FILE *f)
         "                          [--side-match off|min] [--fusion G1+G2[+..]]\n"
         "                          [--upper-lengths] [--stride-fusion mean|median|znorm|rank]\n"
         "                          [--nuisance auto|off|LIST]\n"
-        "                          [--fit] [--plot-dir DIR] [--keep-duplicates] [--verbose] [--json]\n"
+        "                          [--fit|--fit-walk] [--plot-dir DIR] [--keep-duplicates]\n"
+        "                          [--verbose] [--json]\n"
         "       gait eval identify --dataset c3d DIR --gallery-runs LIST --probe-runs LIST\n"
         "                          [--subject-from auto|param|dir|name] [options as for kinect]\n"
         "       gait eval deviation --dataset kinect|c3d DIR --normal-runs LIST --abnormal-runs LIST\n"
@@ -114,7 +115,9 @@ static void usage(FILE *f)
         "  (each over its normative SD, plus the residual; fgdi default).\n"
         "LIST: runs like 1,2 or 3-6.  RANGE: ids like 1-42 or 1,3,5-9.\n"
         "--fit fits the 7-link model to every stride by simulation (gait/fit.h) and puts its\n"
-        "  dimensionless parameters in the signature's model group (slow: ~0.1-0.5 s a stride).\n"
+        "  dimensionless parameters in the signature's model group (slow: ~0.1-0.5 s a stride);\n"
+        "  --fit-walk fits each run's strides together (gait_fit_walk: one body, each stride\n"
+        "  its own step times) and puts the walk's body with the stride's step times there.\n"
         );
     fprintf(f,
         "--upper-lengths (kinect): upper-body segment lengths over stature (upper arm,\n"
