@@ -2,7 +2,8 @@
  * synthetic normal stride of tests/unit/fit, with the default options
  * (two interior keyframes) and with one ballistic arc per step; also the
  * simulated steps per fit and the CPU time per simulated step; newwalk.c3d's
- * strides, fitted at the fine control rate. Target: a stride in < 500 ms.
+ * strides, fitted at the fine control rate; a walk of four strides fitted
+ * together. Target: a stride in < 500 ms.
  * One JSON object per line. */
 #include <stdio.h>
 #include <stdlib.h>
@@ -101,10 +102,46 @@ out:
     return rc;
 }
 
+/* A walk of four strides (four copies of the synthetic stride) fitted
+ * together: the whole solve (the strides' own fits and the joint one), CPU
+ * ms, and per stride. */
+static int walk(void)
+{
+    static gait_stride s[4];
+    gait_fit_walk *w = NULL;
+    gait_error e;
+    if (gait_fit_walk_setup(&w, NULL, &e)) {
+        fprintf(stderr, "bench fit: %s\n", e.msg);
+        return 1;
+    }
+    for (int k = 0; k < 4; k++) {
+        fit_synth_stride(&s[k]);
+        if (gait_fit_walk_add(w, &s[k], &e)) {
+            fprintf(stderr, "bench fit: %s\n", e.msg);
+            gait_fit_walk_cleanup(w);
+            return 1;
+        }
+    }
+    static gait_fit_walk_result r;
+    double t0 = 1e3 * gait_test_thread_cpu_s();
+    int rc = gait_fit_walk_solve(w, &r, &e);
+    double ms = 1e3 * gait_test_thread_cpu_s() - t0;
+    gait_fit_walk_cleanup(w);
+    if (rc) {
+        fprintf(stderr, "bench fit: %s\n", e.msg);
+        return 1;
+    }
+    printf("{\"name\": \"fit_walk_4_strides_ms\", \"value\": %.1f, \"unit\": \"ms\"}\n", ms);
+    printf("{\"name\": \"fit_walk_ms_per_stride\", \"value\": %.1f, \"unit\": \"ms\"}\n", ms / 4);
+    printf("{\"name\": \"fit_walk_joint_sims\", \"value\": %zu, \"unit\": \"simulated steps\"}\n", r.n_sims);
+    return 0;
+}
+
 int main(void)
 {
     int rc = run("keyframes", 2);
     rc |= run("ballistic", 0);
     rc |= fine_control();
+    rc |= walk();
     return rc;
 }
