@@ -11,6 +11,7 @@
  * MPC's 50 Hz until the fit fell back on its fine control rate, must now
  * fit on 7 links, every one at that rate (options.fine_control). OpenSim's
  * subject01 (a treadmill walk) fits with its paths in the belt's frame.
+ * Two Kinect walks fitted as walks (gait_fit_walk) use every stride.
  * Residuals, parameters and times are printed. */
 #include <math.h>
 #include <stdio.h>
@@ -335,6 +336,56 @@ static void subject01(void)
     gait_trial_free(t);
 }
 
+/* Kinect walks fitted as walks (gait_fit_walk): sub16 Run1, whose
+ * strides' combined body does not simulate every stride (the walk starts
+ * from a stride's own), and sub6 Run1, whose strides' own fits end far
+ * worse than the walk's: every stride used, the joint cost at most its
+ * start's, the shared sigmas finite. */
+static void walks(void)
+{
+    static const char *const rel[] = {
+        "kinect-ucalgary/sub16/Run1/subject16_Seq_1_Gen_M_GeometricPositions_N.csv",
+        "kinect-ucalgary/sub6/Run1/subject6_Seq_1_Gen_M_GeometricPositions_N.csv",
+    };
+    for (size_t f = 0; f < sizeof rel / sizeof rel[0]; f++) {
+        gait_trial *t = NULL;
+        gait_kin_result *kr = analysed(rel[f], &t);
+        if (!kr) {
+            gait_trial_free(t);
+            continue;
+        }
+        gait_fit_walk *w = NULL;
+        gait_error e;
+        int rc = gait_fit_walk_setup(&w, NULL, &e);
+        GAIT_CHECK(rc == GAIT_OK, "walk setup: %s", e.msg);
+        size_t ns = gait_kin_result_n_strides(kr), added = 0;
+        for (size_t k = 0; !rc && k < ns && added < GAIT_FIT_WALK_MAX; k++)
+            added += gait_fit_walk_add(w, gait_kin_result_stride(kr, k), NULL) == GAIT_OK;
+        static gait_fit_walk_result r;
+        if (!rc && added) {
+            double t0 = gait_test_cpu_s();
+            rc = gait_fit_walk_solve(w, &r, &e);
+            double ms = 1e3 * (gait_test_cpu_s() - t0);
+            GAIT_CHECK(rc == GAIT_OK, "%s: walk solve: %s", rel[f], e.msg);
+            printf("walk %s: %zu strides, %zu used, %s, %.2f deg RMS (start %.2f), cost %.1f (start %.1f), "
+                   "%.0f ms CPU; thigh %.3f+-%.3f shank %.3f+-%.3f rho %.2f+-%.2f\n", rel[f], r.n_strides,
+                   r.n_used, gait_fit_status_name(r.status), r.rms_angle_deg, r.rms_angle_deg_init, r.cost,
+                   r.cost_init, ms, r.theta[0], r.sigma[0], r.theta[1], r.sigma[1], r.theta[3], r.sigma[3]);
+            GAIT_CHECK(r.status == GAIT_FIT_CONVERGED || r.status == GAIT_FIT_MAX_ITER, "%s: walk %s", rel[f],
+                       gait_fit_status_name(r.status));
+            GAIT_CHECK(r.n_used == added, "%s: %zu of %zu strides used", rel[f], r.n_used, added);
+            GAIT_CHECK(r.cost <= r.cost_init, "%s: cost %g above its start %g", rel[f], r.cost, r.cost_init);
+            for (int i = 0; i < GAIT_FIT_N_SHARED; i++)
+                GAIT_CHECK(r.sigma[i] > 0 && isfinite(r.sigma[i]), "%s: shared sigma %d: %g", rel[f], i,
+                           r.sigma[i]);
+        }
+        GAIT_CHECK(added >= 3, "%s: %zu strides for the walk", rel[f], added);
+        gait_fit_walk_cleanup(w);
+        gait_kin_result_free(kr);
+        gait_trial_free(t);
+    }
+}
+
 int main(void)
 {
     gait_test_require_data();
@@ -342,6 +393,7 @@ int main(void)
     kinect();
     newwalk();
     subject01();
+    walks();
     for (int v = 0; v < 2; v++) {
         printf("fit data, %d links%s: %zu strides fitted of %zu (%zu whose simulation failed at every planned "
                "step time), %.0f ms CPU per stride on average, angle RMS mean %.2f worst %.2f deg\n",
