@@ -10,63 +10,11 @@
 #include "gait/kin.h"
 #include "gait/model.h"
 #include "gait/sim.h"
+#include "fit/fit_internal.h"
 
-#define NQ 7
-#define NPT GAIT_SIM_PT_COUNT
-#define NP GAIT_FIT_N_PARAMS
-#define ROWS_PER_SAMPLE (NQ + 2 * NPT)
-#define DEG (M_PI / 180.0)
 /* the fastest treadmill belt taken (m/s): a faster one is a measurement
  * gone wrong, treated as unknown */
 #define GAIT_FIT_BELT_MAX 10.0
-
-typedef struct fit_step {
-    gait_side stance, swing;
-    double phi0, phi1;     /* stride fractions of the single-support phase */
-    double t0, D;          /* start (s from the stride's start) and duration */
-    size_t n;              /* control samples compared: k / control_hz <= D */
-    double z0[NQ], zd0[NQ], zT[NQ];
-    double zM[3][NQ];      /* observed poses inside single support (keyframes) */
-    double *ang;           /* n x NQ observed angles, rad (NaN: no row) */
-    double *pos;           /* n x NPT x 2 observed positions, m (NaN: no row) */
-    size_t row0;           /* first row in the residual vector */
-    size_t n_ang, n_pos;   /* valid rows */
-    int ref_velocity;      /* 1: start at the reference's rates (observed ones diverged) */
-} fit_step;
-
-struct gait_fit {
-    gait_fit_options o;
-    /* for the strides loaded from now on (gait_fit_set_body unloads, so it
-     * is also the loaded stride's): variant 5 or 7; a prosthetic_mask makes
-     * the legs differ, a model per step */
-    gait_fit_body body;
-    int loaded;
-    gait_model_spec base;
-    gait_stride *stride;   /* copy of the loaded stride (for _predict) */
-    gait_stride *pred;     /* _predict's scratch: out stays untouched on failure */
-    fit_step st[2];
-    unsigned flags;
-    double lengths[4], leg_m;
-    size_t n_max;          /* sample capacity per step */
-    double *obs_mem, *scratch;
-    /* the model and MPC of the current shared parameters (theta 0..3):
-     * one, or with asym one per step (slot k: leg 1 = step k's stance);
-     * m, sim: the slot of the step being simulated */
-    gait_model *ms[2];
-    gait_sim *sims[2];
-    double cache[2][4];
-    int cache_valid[2];
-    gait_model *m;
-    gait_sim *sim;
-    /* the simulation's control rate over options.control_hz (1, or the
-     * fine rate's factor for the loaded stride); the compared samples stay
-     * those of control_hz: rows, weights and J are the same at any rate */
-    int mult;
-    size_t n_sims, n_failed;
-    /* least squares */
-    size_t rows;           /* data rows (fixed layout) + NP prior rows */
-    double *r, *rt, *rp, *J;
-};
 
 /* ---------------------------------------------------------------------- */
 
@@ -125,12 +73,12 @@ const char *gait_fit_feature_name(size_t i)
     return i < GAIT_FIT_N_FEATURES ? feature_names[i] : NULL;
 }
 
-static double prior_mean(const gait_fit *f, size_t i)
+double fit_prior_mean(const gait_fit *f, size_t i)
 {
     return i == GAIT_FIT_P_TRACK_EFFORT ? f->o.prior_rho_mean : 0.0;
 }
 
-static double prior_sd(const gait_fit *f, size_t i)
+double fit_prior_sd(const gait_fit *f, size_t i)
 {
     if (i <= GAIT_FIT_P_SHANK_MASS)
         return f->o.prior_mass_log;
@@ -145,7 +93,7 @@ static double prior_sd(const gait_fit *f, size_t i)
 
 /* Box bounds (projected LM steps): beyond them the fit would explain model
  * error by absurd bodies (a foot of 6 kg, a walker that stops tracking). */
-static void bounds(size_t i, double *lo, double *hi)
+void fit_bounds(size_t i, double *lo, double *hi)
 {
     if (i <= GAIT_FIT_P_FOOT_MASS)
         *lo = -0.7, *hi = 0.7; /* a factor 2 either way */
@@ -157,7 +105,7 @@ static void bounds(size_t i, double *lo, double *hi)
         *lo = -15 * DEG, *hi = 15 * DEG;
 }
 
-static int is_free(const gait_fit *f, size_t i)
+int fit_is_free(const gait_fit *f, size_t i)
 {
     if (i == GAIT_FIT_P_FOOT_MASS && f->body.variant == 5)
         return 0; /* no feet: their mass is in the shanks' */
@@ -220,7 +168,7 @@ int gait_fit_set_body(gait_fit *f, const gait_fit_body *b, gait_error *err)
 void gait_fit_prior(const gait_fit *f, double *theta)
 {
     for (size_t i = 0; i < NP; i++)
-        theta[i] = f ? prior_mean(f, i) : 0.0;
+        theta[i] = f ? fit_prior_mean(f, i) : 0.0;
 }
 
 /* ---------------------------------------------------------------------- */
@@ -850,10 +798,10 @@ static int eval_step(gait_fit *f, int k, const double *theta, double *rows, gait
 static void prior_rows(const gait_fit *f, const double *theta, double *r)
 {
     for (size_t i = 0; i < NP; i++)
-        r[i] = is_free(f, i) ? (theta[i] - prior_mean(f, i)) / prior_sd(f, i) : 0.0;
+        r[i] = fit_is_free(f, i) ? (theta[i] - fit_prior_mean(f, i)) / fit_prior_sd(f, i) : 0.0;
 }
 
-static int eval_all(gait_fit *f, const double *theta, double *r)
+int fit_eval_all(gait_fit *f, const double *theta, double *r)
 {
     for (int k = 0; k < 2; k++)
         if (eval_step(f, k, theta, r + f->st[k].row0, NULL))
@@ -862,7 +810,7 @@ static int eval_all(gait_fit *f, const double *theta, double *r)
     return 0;
 }
 
-static double half_sq(size_t n, const double *r)
+double fit_half_sq(size_t n, const double *r)
 {
     double s = 0;
     for (size_t i = 0; i < n; i++)
@@ -871,7 +819,7 @@ static double half_sq(size_t n, const double *r)
 }
 
 /* RMS per model angle (leg 1 = stance of each step), degrees */
-static void rms_by_angle(const gait_fit *f, const double *r, double *out)
+void fit_rms_by_angle(const gait_fit *f, const double *r, double *out)
 {
     for (int q = 0; q < NQ; q++) {
         double s2 = 0;
@@ -891,7 +839,7 @@ static void rms_by_angle(const gait_fit *f, const double *r, double *out)
 }
 
 /* RMS of the data rows in degrees and cm */
-static void rms_of(const gait_fit *f, const double *r, double *ang_deg, double *pos_cm)
+void fit_rms_of(const gait_fit *f, const double *r, double *ang_deg, double *pos_cm)
 {
     double sa = 0, sp = 0;
     size_t na = 0, np = 0;
@@ -919,7 +867,7 @@ static void rms_of(const gait_fit *f, const double *r, double *ang_deg, double *
  * the free parameters only; a step's own parameters re-simulate that step
  * only. A failed perturbation tries the other side; then the column is 0
  * (the prior row alone determines that parameter). */
-static void jacobian(gait_fit *f, const double *theta, const double *r, const size_t *idx, size_t np)
+void fit_jacobian(gait_fit *f, const double *theta, const double *r, const size_t *idx, size_t np)
 {
     size_t rows = f->rows;
     double th[NP];
@@ -957,7 +905,7 @@ static void jacobian(gait_fit *f, const double *theta, const double *r, const si
             }
             if (!ok) {
                 memset(col, 0, rows * sizeof *col);
-                col[rows - NP + j] = 1.0 / prior_sd(f, j);
+                col[rows - NP + j] = 1.0 / fit_prior_sd(f, j);
             }
         }
 }
@@ -981,7 +929,7 @@ static void normal_eq(const gait_fit *f, size_t np, const double *r, double *A, 
     }
 }
 
-static void fill_physical(const gait_fit *f, const double *theta, gait_fit_result *res)
+void fit_fill_physical(const gait_fit *f, const double *theta, gait_fit_result *res)
 {
     const gait_model_spec *sp = &f->base;
     int nl = f->body.variant == 5 ? 2 : 3;
@@ -1032,7 +980,7 @@ static void set_mult(gait_fit *f, int m)
 }
 
 /* the caller's cancel callback, if any */
-static int cancel_poll(const gait_fit *f)
+int fit_cancel_poll(const gait_fit *f)
 {
     return f->o.cancelled && f->o.cancelled(f->o.cancel_arg);
 }
@@ -1049,7 +997,7 @@ int gait_fit_solve(gait_fit *f, gait_fit_result *res, gait_error *err)
     f->n_sims = f->n_failed = 0;
     size_t idx[NP], np = 0;
     for (size_t i = 0; i < NP; i++) {
-        out.fitted[i] = is_free(f, i);
+        out.fitted[i] = fit_is_free(f, i);
         out.sigma[i] = NAN;
         if (out.fitted[i])
             idx[np++] = i;
@@ -1077,11 +1025,11 @@ int gait_fit_solve(gait_fit *f, gait_fit_result *res, gait_error *err)
     for (int ri = 0; ri < 2 && !start_ok; ri++) {
         if (ri > 0 && rates[ri] == 1)
             break;
-        if (ri > 0 && cancel_poll(f)) {
+        if (ri > 0 && fit_cancel_poll(f)) {
             /* before the fine scan's tens of simulated steps at 5x the cost */
             set_mult(f, 1);
             out.status = GAIT_FIT_CANCELLED;
-            fill_physical(f, theta, &out);
+            fit_fill_physical(f, theta, &out);
             out.rms_angle_deg = out.rms_pos_cm = out.rms_angle_deg_init = out.rms_pos_cm_init = NAN;
             out.cost = out.cost_init = NAN;
             out.control_hz = f->o.control_hz;
@@ -1103,8 +1051,8 @@ int gait_fit_solve(gait_fit *f, gait_fit_result *res, gait_error *err)
                     double *rk = f->r + f->st[k].row0;
                     if (eval_step(f, k, theta, rk, NULL))
                         continue;
-                    double pr = scan[c] / prior_sd(f, ip);
-                    double ck = half_sq(f->n_max * ROWS_PER_SAMPLE, rk) + 0.5 * pr * pr;
+                    double pr = scan[c] / fit_prior_sd(f, ip);
+                    double ck = fit_half_sq(f->n_max * ROWS_PER_SAMPLE, rk) + 0.5 * pr * pr;
                     if (ck < best)
                         best = ck, best_v = scan[c];
                 }
@@ -1120,9 +1068,9 @@ int gait_fit_solve(gait_fit *f, gait_fit_result *res, gait_error *err)
     if (f->mult > 1)
         out.flags |= GAIT_FIT_FLAG_FINE_CONTROL;
     out.control_hz = f->o.control_hz * f->mult;
-    if (!start_ok || eval_all(f, theta, f->r)) {
+    if (!start_ok || fit_eval_all(f, theta, f->r)) {
         out.status = GAIT_FIT_SIM_FAILED;
-        fill_physical(f, theta, &out);
+        fit_fill_physical(f, theta, &out);
         out.rms_angle_deg = out.rms_pos_cm = out.rms_angle_deg_init = out.rms_pos_cm_init = NAN;
         out.cost = out.cost_init = NAN;
         out.n_sims = f->n_sims;
@@ -1130,9 +1078,9 @@ int gait_fit_solve(gait_fit *f, gait_fit_result *res, gait_error *err)
         *res = out;
         return GAIT_OK;
     }
-    double cost = half_sq(f->rows, f->r);
+    double cost = fit_half_sq(f->rows, f->r);
     out.cost_init = cost;
-    rms_of(f, f->r, &out.rms_angle_deg_init, &out.rms_pos_cm_init);
+    fit_rms_of(f, f->r, &out.rms_angle_deg_init, &out.rms_pos_cm_init);
     double A[NP * NP], g[NP], M[NP * NP], d[NP];
     double lambda = 1e-2, nu = 2.0;
     gait_fit_status status = GAIT_FIT_MAX_ITER;
@@ -1141,12 +1089,12 @@ int gait_fit_solve(gait_fit *f, gait_fit_result *res, gait_error *err)
      * (Madsen, Nielsen, Tingleff 2004, sec. 3.4): a full J costs about 20
      * simulated steps, an update nothing. A failed iteration on an updated
      * J recomputes it before the fit may stop. */
-    int cancelled = cancel_poll(f);
+    int cancelled = fit_cancel_poll(f);
     if (!cancelled)
-        jacobian(f, theta, f->r, idx, np);
+        fit_jacobian(f, theta, f->r, idx, np);
     int fresh = 1, since_full = 0, it;
     for (it = 0; it < f->o.max_iter && !cancelled; it++) {
-        if ((cancelled = cancel_poll(f)) != 0)
+        if ((cancelled = fit_cancel_poll(f)) != 0)
             break;
         normal_eq(f, np, f->r, A, g);
         int accepted = 0, done = 0;
@@ -1165,7 +1113,7 @@ int gait_fit_solve(gait_fit *f, gait_fit_result *res, gait_error *err)
             memcpy(trial, theta, sizeof trial);
             for (size_t a = 0; a < np; a++) {
                 double lo, hi, v = theta[idx[a]] + d[a];
-                bounds(idx[a], &lo, &hi);
+                fit_bounds(idx[a], &lo, &hi);
                 trial[idx[a]] = v < lo ? lo : v > hi ? hi : v;
                 d[a] = trial[idx[a]] - theta[idx[a]];
             }
@@ -1184,7 +1132,7 @@ int gait_fit_solve(gait_fit *f, gait_fit_result *res, gait_error *err)
                 done = 1;
                 break;
             }
-            double cnew = eval_all(f, trial, f->rt) ? INFINITY : half_sq(f->rows, f->rt);
+            double cnew = fit_eval_all(f, trial, f->rt) ? INFINITY : fit_half_sq(f->rows, f->rt);
             if (cnew < cost) {
                 double rho = pred > 0 ? (cost - cnew) / pred : 0.5;
                 double fac = 1 - pow(2 * rho - 1, 3);
@@ -1222,7 +1170,7 @@ int gait_fit_solve(gait_fit *f, gait_fit_result *res, gait_error *err)
         }
         if (!accepted && !fresh && !done) {
             /* the updated J may be poor: a fresh one before giving up */
-            jacobian(f, theta, f->r, idx, np);
+            fit_jacobian(f, theta, f->r, idx, np);
             fresh = 1;
             since_full = 0;
             continue;
@@ -1235,7 +1183,7 @@ int gait_fit_solve(gait_fit *f, gait_fit_result *res, gait_error *err)
             break;
         }
         if (++since_full >= 3) {
-            jacobian(f, theta, f->r, idx, np);
+            fit_jacobian(f, theta, f->r, idx, np);
             fresh = 1;
             since_full = 0;
         }
@@ -1249,10 +1197,10 @@ int gait_fit_solve(gait_fit *f, gait_fit_result *res, gait_error *err)
     } else {
         /* the covariance needs the true J at the solution */
         if (!fresh)
-            jacobian(f, theta, f->r, idx, np);
+            fit_jacobian(f, theta, f->r, idx, np);
         normal_eq(f, np, f->r, A, g);
         /* Cov = s^2 (J^T J)^-1 at the solution, s^2 from the data rows */
-        double sdata = 2.0 * (cost - half_sq(NP, f->r + f->rows - NP));
+        double sdata = 2.0 * (cost - fit_half_sq(NP, f->r + f->rows - NP));
         out.s2 = n_data > np ? sdata / (double)(n_data - np) : NAN;
         memcpy(M, A, np * np * sizeof *M);
         if (LAPACKE_dpotrf(LAPACK_ROW_MAJOR, 'L', (lapack_int)np, M, (lapack_int)np) == 0 &&
@@ -1266,13 +1214,13 @@ int gait_fit_solve(gait_fit *f, gait_fit_result *res, gait_error *err)
     out.status = status;
     for (size_t i = 0; i < NP; i++) {
         double lo, hi;
-        bounds(i, &lo, &hi);
+        fit_bounds(i, &lo, &hi);
         out.at_bound[i] = out.fitted[i] && (theta[i] <= lo + 1e-9 || theta[i] >= hi - 1e-9);
     }
-    fill_physical(f, theta, &out);
+    fit_fill_physical(f, theta, &out);
     out.cost = cost;
-    rms_of(f, f->r, &out.rms_angle_deg, &out.rms_pos_cm);
-    rms_by_angle(f, f->r, out.rms_by_angle_deg);
+    fit_rms_of(f, f->r, &out.rms_angle_deg, &out.rms_pos_cm);
+    fit_rms_by_angle(f, f->r, out.rms_by_angle_deg);
     out.n_sims = f->n_sims;
     out.n_sim_failed = f->n_failed;
     *res = out;
@@ -1311,524 +1259,3 @@ int gait_fit_features(const gait_fit_result *r, float *out, size_t cap)
     return GAIT_FIT_N_FEATURES;
 }
 
-/* ---------------------------------------------------------------------- *
- * A walk: the body's parameters shared by several strides (gait/fit.h)
- * ---------------------------------------------------------------------- */
-
-#define NS GAIT_FIT_N_SHARED
-#define NWALK GAIT_FIT_WALK_MAX
-/* joint parameters at most: the shared ones and each stride's own */
-#define NJ (NS + NWALK * (NP - NS))
-
-struct gait_fit_walk {
-    gait_fit_options o;
-    gait_fit_body body;
-    gait_fit *f[NWALK];
-    size_t n;
-    /* the joint problem: normal equations (NJ x NJ), gradient, step */
-    double *A, *M, g[NJ], d[NJ];
-    double th[NWALK][NP], tt[NWALK][NP]; /* each stride's theta: current, trial */
-    int jst[NJ], jpar[NJ]; /* joint column -> stride (-1: shared), parameter */
-    size_t lidx[NWALK][NP], nl[NWALK]; /* each stride's local columns: shared, then its own */
-};
-
-void gait_fit_walk_cleanup(gait_fit_walk *w)
-{
-    if (!w)
-        return;
-    for (size_t s = 0; s < NWALK; s++)
-        gait_fit_cleanup(w->f[s]);
-    free(w->A);
-    free(w->M);
-    free(w);
-}
-
-int gait_fit_walk_setup(gait_fit_walk **out, const gait_fit_options *o, gait_error *err)
-{
-    if (!out)
-        return gait_error_set(err, GAIT_EINVAL, "fit walk setup: NULL argument");
-    gait_fit_walk *w = calloc(1, sizeof *w);
-    if (!w)
-        return gait_error_set(err, GAIT_ENOMEM, "fit walk setup: out of memory");
-    int rc = GAIT_OK;
-    for (size_t s = 0; s < NWALK && !rc; s++)
-        rc = gait_fit_setup(&w->f[s], o, err);
-    if (!rc) {
-        w->o = w->f[0]->o;
-        gait_fit_body_default(&w->body);
-        w->A = malloc(NJ * NJ * sizeof *w->A);
-        w->M = malloc(NJ * NJ * sizeof *w->M);
-        if (!w->A || !w->M)
-            rc = gait_error_set(err, GAIT_ENOMEM, "fit walk setup: out of memory");
-    }
-    if (rc) {
-        gait_fit_walk_cleanup(w);
-        return rc;
-    }
-    *out = w;
-    return GAIT_OK;
-}
-
-int gait_fit_walk_set_body(gait_fit_walk *w, const gait_fit_body *b, gait_error *err)
-{
-    if (!w)
-        return gait_error_set(err, GAIT_EINVAL, "fit walk body: NULL workspace");
-    /* checked on the first stride's workspace, then the same for all */
-    int rc = gait_fit_set_body(w->f[0], b, err);
-    if (rc)
-        return rc;
-    w->body = w->f[0]->body;
-    for (size_t s = 1; s < NWALK; s++)
-        gait_fit_set_body(w->f[s], &w->body, NULL);
-    w->n = 0;
-    return GAIT_OK;
-}
-
-int gait_fit_walk_add(gait_fit_walk *w, const gait_stride *s, gait_error *err)
-{
-    if (!w || !s)
-        return gait_error_set(err, GAIT_EINVAL, "fit walk add: NULL argument");
-    if (w->n >= NWALK)
-        return gait_error_set(err, GAIT_ERANGE, "fit walk add: the walk holds %d strides already", NWALK);
-    int rc = gait_fit_update(w->f[w->n], s, err);
-    if (rc)
-        return rc;
-    w->n++;
-    return GAIT_OK;
-}
-
-size_t gait_fit_walk_n(const gait_fit_walk *w) { return w ? w->n : 0; }
-
-void gait_fit_walk_reset(gait_fit_walk *w)
-{
-    if (w)
-        w->n = 0;
-}
-
-/* Stride f's part of the joint cost: its data rows and its own priors
- * (its shared priors' rows, r[rows - NP .. rows - NP + NS), are counted
- * once for the walk). */
-static double own_cost(const gait_fit *f, const double *r)
-{
-    return half_sq(f->rows - NP, r) + half_sq(NP - NS, r + f->rows - NP + NS);
-}
-
-/* the shared priors at theta: 1/2 |(theta - mu) / sd|^2 over the free ones */
-static double shared_prior_cost(const gait_fit *f, const double *theta)
-{
-    double c = 0;
-    for (size_t i = 0; i < NS; i++)
-        if (is_free(f, i)) {
-            double z = (theta[i] - prior_mean(f, i)) / prior_sd(f, i);
-            c += 0.5 * z * z;
-        }
-    return c;
-}
-
-/* J^T J and J^T r of the walk (np joint columns) from the strides' own
- * Jacobians (fresh: f->J columns lidx) at their residuals f->r; the used
- * strides are those with nl > 0. */
-static void walk_normal_eq(gait_fit_walk *w, const int *used, size_t np, const double *theta0)
-{
-    memset(w->A, 0, np * np * sizeof *w->A);
-    memset(w->g, 0, np * sizeof *w->g);
-    /* joint column of each stride's local column */
-    for (size_t s = 0; s < w->n; s++) {
-        if (!used[s])
-            continue;
-        gait_fit *f = w->f[s];
-        size_t jc[NP], nl = w->nl[s];
-        for (size_t c = 0; c < nl; c++)
-            for (size_t a = 0; a < np; a++)
-                if (w->jpar[a] == (int)w->lidx[s][c] && (w->jst[a] < 0 || w->jst[a] == (int)s))
-                    jc[c] = a;
-        size_t rows = f->rows, skip0 = rows - NP, skip1 = rows - NP + NS;
-        for (size_t a = 0; a < nl; a++) {
-            const double *ca = f->J + a * rows;
-            double ga = 0;
-            for (size_t i = 0; i < rows; i++)
-                if (i < skip0 || i >= skip1)
-                    ga += ca[i] * f->r[i];
-            w->g[jc[a]] += ga;
-            for (size_t b = 0; b <= a; b++) {
-                const double *cb = f->J + b * rows;
-                double t = 0;
-                for (size_t i = 0; i < rows; i++)
-                    if (i < skip0 || i >= skip1)
-                        t += ca[i] * cb[i];
-                w->A[jc[a] * np + jc[b]] += t;
-                if (jc[a] != jc[b])
-                    w->A[jc[b] * np + jc[a]] += t;
-            }
-        }
-    }
-    /* the shared priors once: rows (theta_i - mu_i) / sd_i */
-    const gait_fit *f0 = w->f[0];
-    for (size_t a = 0; a < np; a++)
-        if (w->jst[a] < 0) {
-            size_t i = (size_t)w->jpar[a];
-            double sd = prior_sd(f0, i);
-            w->A[a * np + a] += 1.0 / (sd * sd);
-            w->g[a] += (theta0[i] - prior_mean(f0, i)) / (sd * sd);
-        }
-}
-
-/* residuals of every used stride at the trial thetas into f->rt; the
- * joint cost, INFINITY when a simulation failed */
-static double walk_eval(gait_fit_walk *w, const int *used, double th[][NP], int trial)
-{
-    double c = 0;
-    size_t first = NWALK;
-    for (size_t s = 0; s < w->n; s++) {
-        if (!used[s])
-            continue;
-        gait_fit *f = w->f[s];
-        double *r = trial ? f->rt : f->r;
-        if (eval_all(f, th[s], r))
-            return INFINITY;
-        c += own_cost(f, r);
-        if (first == NWALK)
-            first = s;
-    }
-    return first < NWALK ? c + shared_prior_cost(w->f[first], th[first]) : INFINITY;
-}
-
-/* every stride's shared parameters (theta_0..3) set to v's */
-static void walk_set_shared(gait_fit_walk *w, const double *v)
-{
-    for (size_t s = 0; s < w->n; s++)
-        memcpy(w->th[s], v, NS * sizeof *v);
-}
-
-/* RMS of all used strides' data rows (f->r), degrees and cm */
-static void walk_rms(const gait_fit_walk *w, const int *used, double *ang_deg, double *pos_cm)
-{
-    double sa = 0, sp = 0;
-    size_t na = 0, np = 0;
-    for (size_t s = 0; s < w->n; s++) {
-        if (!used[s])
-            continue;
-        const gait_fit *f = w->f[s];
-        double a, p;
-        rms_of(f, f->r, &a, &p);
-        size_t ka = f->st[0].n_ang + f->st[1].n_ang, kp = f->st[0].n_pos + f->st[1].n_pos;
-        if (ka)
-            sa += a * a * (double)ka, na += ka;
-        if (kp)
-            sp += p * p * (double)kp, np += kp;
-    }
-    *ang_deg = na ? sqrt(sa / (double)na) : NAN;
-    *pos_cm = np ? sqrt(sp / (double)np) : NAN;
-}
-
-static void walk_jacobians(gait_fit_walk *w, const int *used)
-{
-    for (size_t s = 0; s < w->n; s++)
-        if (used[s])
-            jacobian(w->f[s], w->th[s], w->f[s]->r, w->lidx[s], w->nl[s]);
-}
-
-int gait_fit_walk_solve(gait_fit_walk *w, gait_fit_walk_result *res, gait_error *err)
-{
-    if (!w || !res)
-        return gait_error_set(err, GAIT_EINVAL, "fit walk solve: NULL argument");
-    if (!w->n)
-        return gait_error_set(err, GAIT_ESTATE, "fit walk solve: no stride added (gait_fit_walk_add)");
-    gait_fit_walk_result *out = res;
-    gait_fit_walk_result tmp;
-    memset(&tmp, 0, sizeof tmp);
-    out = &tmp;
-    out->n_strides = w->n;
-    int used[NWALK] = { 0 }, cancelled = 0;
-    /* 1. each stride on its own */
-    for (size_t s = 0; s < w->n; s++) {
-        gait_fit_result *r = &out->stride[s];
-        int rc = gait_fit_solve(w->f[s], r, err);
-        if (rc)
-            return rc;
-        if (r->status == GAIT_FIT_CANCELLED) {
-            cancelled = 1;
-            break;
-        }
-        used[s] = r->status != GAIT_FIT_SIM_FAILED;
-        memcpy(w->th[s], r->theta, sizeof w->th[s]);
-        out->n_used += (size_t)used[s];
-    }
-    const gait_fit *f0 = w->f[0];
-    size_t first = 0;
-    while (first < w->n && !used[first])
-        first++;
-    for (size_t i = 0; i < NS; i++) {
-        out->fitted[i] = is_free(f0, i);
-        out->sigma[i] = out->sigma_separate[i] = NAN;
-        out->theta[i] = out->theta_separate[i] = prior_mean(f0, i);
-    }
-    out->rms_angle_deg = out->rms_pos_cm = out->rms_angle_deg_init = out->rms_pos_cm_init = NAN;
-    out->cost = out->cost_init = out->s2 = NAN;
-    for (int q = 0; q < 4; q++)
-        out->seg_mass_kg[q] = NAN;
-    if (cancelled || first == w->n) {
-        out->status = cancelled ? GAIT_FIT_CANCELLED : GAIT_FIT_SIM_FAILED;
-        memcpy(out->used, used, sizeof used);
-        *res = *out;
-        return GAIT_OK;
-    }
-    /* 2. the start: the strides' shared estimates combined, their common
-     * prior counted once. Precisions P_s = 1 / sigma_s^2 each hold the
-     * prior's P_0 = 1 / sd^2:
-     *   P = P_0 + sum_s (P_s - P_0),
-     *   theta = (P_0 mu + sum_s (P_s theta_s - P_0 mu)) / P */
-    for (size_t i = 0; i < NS; i++) {
-        if (!out->fitted[i])
-            continue;
-        double sd = prior_sd(f0, i), P0 = 1.0 / (sd * sd), mu = prior_mean(f0, i);
-        double P = P0, num = P0 * mu;
-        for (size_t s = 0; s < w->n; s++) {
-            double sg = out->stride[s].sigma[i];
-            if (!used[s] || !(sg > 0) || !isfinite(sg))
-                continue;
-            double Ps = 1.0 / (sg * sg);
-            if (Ps <= P0)
-                continue;
-            P += Ps - P0;
-            num += Ps * w->th[s][i] - P0 * mu;
-        }
-        double v = num / P, lo, hi;
-        bounds(i, &lo, &hi);
-        out->theta_separate[i] = v < lo ? lo : v > hi ? hi : v;
-        out->sigma_separate[i] = 1.0 / sqrt(P);
-        for (size_t s = 0; s < w->n; s++)
-            w->th[s][i] = out->theta_separate[i];
-    }
-    size_t sims0 = 0, failed0 = 0;
-    for (size_t s = 0; s < w->n; s++) {
-        sims0 += w->f[s]->n_sims;
-        failed0 += w->f[s]->n_failed;
-    }
-    /* 3. a start that simulates every stride: the combined estimate; else
-     * the best of the strides' own shared estimates; else the combined one
-     * without the strides it cannot simulate */
-    double comb[NS];
-    memcpy(comb, w->th[first], sizeof comb);
-    double cost = walk_eval(w, used, w->th, 0);
-    if (!isfinite(cost)) {
-        double best = INFINITY;
-        size_t bs = NWALK;
-        for (size_t c = 0; c < w->n; c++) {
-            if (!used[c])
-                continue;
-            walk_set_shared(w, out->stride[c].theta);
-            double cc = walk_eval(w, used, w->th, 0);
-            if (cc < best)
-                best = cc, bs = c;
-        }
-        walk_set_shared(w, bs < NWALK ? out->stride[bs].theta : comb);
-        if (bs == NWALK)
-            for (size_t c = 0; c < w->n; c++)
-                if (used[c] && eval_all(w->f[c], w->th[c], w->f[c]->r)) {
-                    used[c] = 0;
-                    out->n_used--;
-                }
-        first = 0;
-        while (first < w->n && !used[first])
-            first++;
-        cost = first < w->n ? walk_eval(w, used, w->th, 0) : INFINITY;
-    }
-    /* the joint columns: shared, then each used stride's own */
-    size_t np = 0, n_data = 0;
-    for (size_t i = 0; i < NS; i++)
-        if (out->fitted[i]) {
-            w->jst[np] = -1;
-            w->jpar[np++] = (int)i;
-        }
-    size_t ns = np;
-    for (size_t s = 0; s < w->n; s++) {
-        w->nl[s] = 0;
-        if (!used[s])
-            continue;
-        gait_fit *f = w->f[s];
-        for (size_t c = 0; c < ns; c++)
-            w->lidx[s][w->nl[s]++] = (size_t)w->jpar[c];
-        for (size_t i = NS; i < NP; i++)
-            if (is_free(f, i)) {
-                w->lidx[s][w->nl[s]++] = i;
-                w->jst[np] = (int)s;
-                w->jpar[np++] = (int)i;
-            }
-        n_data += f->st[0].n_ang + f->st[0].n_pos + f->st[1].n_ang + f->st[1].n_pos;
-    }
-    out->n_params = np;
-    out->n_rows = n_data;
-    /* 4. Levenberg-Marquardt on the joint parameters (a fresh J each
-     * iteration: the walk's J costs the same simulations as K strides') */
-    gait_fit_status status = GAIT_FIT_MAX_ITER;
-    int it = 0, fresh = 0;
-    if (isfinite(cost)) {
-        out->cost_init = cost;
-        walk_rms(w, used, &out->rms_angle_deg_init, &out->rms_pos_cm_init);
-        double lambda = 1e-3, nu = 2.0;
-        for (it = 0; it < w->o.max_iter; it++) {
-            if ((cancelled = cancel_poll(f0)) != 0)
-                break;
-            walk_jacobians(w, used);
-            fresh = 1;
-            walk_normal_eq(w, used, np, w->th[first]);
-            int accepted = 0, done = 0;
-            for (int tries = 0; tries < 8 && !accepted && !done; tries++) {
-                /* (J^T J + lambda diag(J^T J)) d = -J^T r */
-                memcpy(w->M, w->A, np * np * sizeof *w->M);
-                for (size_t a = 0; a < np; a++) {
-                    double Aa = w->A[a * np + a];
-                    w->M[a * np + a] += lambda * (Aa > 1e-12 ? Aa : 1e-12);
-                    w->d[a] = -w->g[a];
-                }
-                if (LAPACKE_dposv(LAPACK_ROW_MAJOR, 'L', (lapack_int)np, 1, w->M, (lapack_int)np, w->d, 1)) {
-                    lambda *= nu;
-                    nu *= 2;
-                    continue;
-                }
-                memcpy(w->tt, w->th, sizeof w->tt);
-                for (size_t a = 0; a < np; a++) {
-                    int s = w->jst[a];
-                    size_t i = (size_t)w->jpar[a];
-                    double lo, hi, base = w->th[s < 0 ? first : (size_t)s][i], v = base + w->d[a];
-                    bounds(i, &lo, &hi);
-                    v = v < lo ? lo : v > hi ? hi : v;
-                    w->d[a] = v - base;
-                    if (s < 0) {
-                        for (size_t k = 0; k < w->n; k++)
-                            w->tt[k][i] = v;
-                    } else {
-                        w->tt[s][i] = v;
-                    }
-                }
-                /* L(0) - L(d) = -d^T g - 1/2 d^T A d */
-                double pred = 0, dmax = 0;
-                for (size_t a = 0; a < np; a++) {
-                    double Ad = 0;
-                    for (size_t b = 0; b < np; b++)
-                        Ad += w->A[a * np + b] * w->d[b];
-                    pred -= w->d[a] * w->g[a] + 0.5 * w->d[a] * Ad;
-                    dmax = fmax(dmax, fabs(w->d[a]));
-                }
-                if (dmax < 1e-7) {
-                    done = 1;
-                    break;
-                }
-                double cnew = walk_eval(w, used, w->tt, 1);
-                if (cnew < cost) {
-                    double rho = pred > 0 ? (cost - cnew) / pred : 0.5;
-                    double fac = 1 - pow(2 * rho - 1, 3);
-                    lambda *= fac > 1.0 / 3 ? fac : 1.0 / 3;
-                    nu = 2;
-                    double dec = cost - cnew;
-                    memcpy(w->th, w->tt, sizeof w->th);
-                    for (size_t s = 0; s < w->n; s++) {
-                        if (!used[s])
-                            continue;
-                        double *sw = w->f[s]->r;
-                        w->f[s]->r = w->f[s]->rt;
-                        w->f[s]->rt = sw;
-                    }
-                    cost = cnew;
-                    accepted = 1;
-                    fresh = 0;
-                    if (dec < w->o.tol * cost)
-                        done = 1;
-                } else {
-                    lambda *= nu;
-                    nu *= 2;
-                }
-            }
-            if (!accepted)
-                done = 1; /* no descent at any damping: a (local) minimum */
-            if (done) {
-                status = GAIT_FIT_CONVERGED;
-                it++;
-                break;
-            }
-        }
-    } else {
-        status = GAIT_FIT_SIM_FAILED;
-    }
-    out->iterations = it;
-    if (cancelled) {
-        status = GAIT_FIT_CANCELLED;
-    } else if (status != GAIT_FIT_SIM_FAILED) {
-        /* Cov = s^2 (J^T J)^-1 of the joint J at the solution */
-        if (!fresh)
-            walk_jacobians(w, used);
-        walk_normal_eq(w, used, np, w->th[first]);
-        double sdata = 0;
-        for (size_t s = 0; s < w->n; s++)
-            if (used[s])
-                sdata += 2.0 * half_sq(w->f[s]->rows - NP, w->f[s]->r);
-        out->s2 = n_data > np ? sdata / (double)(n_data - np) : NAN;
-        memcpy(w->M, w->A, np * np * sizeof *w->M);
-        if (LAPACKE_dpotrf(LAPACK_ROW_MAJOR, 'L', (lapack_int)np, w->M, (lapack_int)np) == 0 &&
-            LAPACKE_dpotri(LAPACK_ROW_MAJOR, 'L', (lapack_int)np, w->M, (lapack_int)np) == 0) {
-            for (size_t a = 0; a < np; a++) {
-                double sg = sqrt(out->s2 * w->M[a * np + a]);
-                int s = w->jst[a];
-                size_t i = (size_t)w->jpar[a];
-                if (s < 0) {
-                    out->sigma[i] = sg;
-                    for (size_t k = 0; k < w->n; k++)
-                        if (used[k])
-                            out->stride[k].sigma[i] = sg;
-                } else {
-                    out->stride[s].sigma[i] = sg;
-                }
-            }
-        } else if (status == GAIT_FIT_CONVERGED) {
-            status = GAIT_FIT_SINGULAR;
-        }
-    }
-    out->status = status;
-    /* the strides at the joint solution */
-    size_t nm = 0, sims = 0, failed = 0;
-    for (size_t s = 0; s < w->n; s++) {
-        gait_fit *f = w->f[s];
-        gait_fit_result *r = &out->stride[s];
-        sims += f->n_sims;
-        failed += f->n_failed;
-        if (!used[s] || status == GAIT_FIT_SIM_FAILED)
-            continue;
-        r->status = status;
-        fill_physical(f, w->th[s], r);
-        for (size_t i = 0; i < NP; i++) {
-            double lo, hi;
-            bounds(i, &lo, &hi);
-            r->at_bound[i] = r->fitted[i] && (w->th[s][i] <= lo + 1e-9 || w->th[s][i] >= hi - 1e-9);
-            if (cancelled)
-                r->sigma[i] = NAN;
-        }
-        r->cost = own_cost(f, f->r);
-        rms_of(f, f->r, &r->rms_angle_deg, &r->rms_pos_cm);
-        rms_by_angle(f, f->r, r->rms_by_angle_deg);
-        for (int q = 0; q < 4; q++)
-            out->seg_mass_kg[q] = (nm ? out->seg_mass_kg[q] : 0.0) + r->seg_mass_kg[q];
-        nm++;
-    }
-    for (int q = 0; q < 4 && nm; q++)
-        out->seg_mass_kg[q] /= (double)nm;
-    if (status != GAIT_FIT_SIM_FAILED) {
-        out->cost = cost;
-        walk_rms(w, used, &out->rms_angle_deg, &out->rms_pos_cm);
-        for (size_t i = 0; i < NS; i++)
-            out->theta[i] = w->th[first][i];
-        for (size_t i = 0; i < NS; i++) {
-            double lo, hi;
-            bounds(i, &lo, &hi);
-            out->at_bound[i] = out->fitted[i] && (out->theta[i] <= lo + 1e-9 || out->theta[i] >= hi - 1e-9);
-        }
-        if (cancelled)
-            for (size_t i = 0; i < NS; i++)
-                out->sigma[i] = NAN;
-    }
-    out->n_sims = sims - sims0;
-    out->n_sim_failed = failed - failed0;
-    memcpy(out->used, used, sizeof used);
-    *res = *out;
-    return GAIT_OK;
-}
