@@ -41,6 +41,7 @@
 #include "commands.h"
 #include "ddsclient.h"
 #include "dynsession.h"
+#include "reportfit.h"
 #include "kinopts.h"
 #include "gait/deviation.h"
 #include "gait/io.h"
@@ -113,6 +114,7 @@ typedef struct rp_session {
     gait_markerset markerset; /* the first trial's */
     int n_centres, centres_mixed;
     const gc_static *stat; /* the session's standing trial, or NULL */
+    double file_mass_kg;   /* the first trial's own body mass (C3D PROCESSING), NaN none */
 } rp_session;
 
 typedef struct rp_dev {
@@ -169,7 +171,7 @@ static void usage(FILE *f)
     fprintf(f,
             "usage: gait report [--normative FILE [--speed NAME]] [--baseline TRIAL]...\n"
             "                   [--forces FILE] [--body-mass KG] [--height M]\n"
-            "                   [--segment S,L,M,C,I]...\n"
+            "                   [--segment S,L,M,C,I]... [--fit]\n"
             "                   [--hjc H] [--leg-length M[,M]] [--knee-width M[,M]]\n"
             "                   [--ankle-width M[,M]] [--marker-diameter M] [--foot-flat]\n"
             "                   [--static STATIC] [--baseline-static STATIC]\n"
@@ -208,13 +210,17 @@ static void usage(FILE *f)
             "                    candidates in the report; --subject ID the walker when\n"
             "                    known (a clinic visit), --top K candidates, --domain N\n"
             "                    and --timeout S as the daemon commands'\n"
+            "  --fit             the body model fitted to the session's strides as one walk\n"
+            "                    (the first %d; gait fit --walk): mass scales, tracking/\n"
+            "                    effort, step times, segment masses, with sigmas (slower:\n"
+            "                    ~0.1-0.5 s a stride)\n"
             "  --title TEXT      the report's title (default: the first trial's name)\n"
             "  --out FILE        the HTML file (default gait-report.html)\n"
             "  --json            a JSON summary of the figures on stdout\n"
             "  --quiet           no summary line on stdout (the report only)\n"
             "exit codes: 0 ok, 1 failed (no usable stride, unreadable reference, unwritable\n"
             "output), 2 usage, 3 (--identify) no daemon answered: the report is written and\n"
-            "says so\n");
+            "says so\n", GAIT_FIT_WALK_MAX);
 }
 
 /* ------------------------------------------------------------ strides */
@@ -251,6 +257,7 @@ static int session_load(rp_session *s, char **files, int n_files, const char *wh
                         rp_kin_acc *a, const dy_opts *o)
 {
     s->n_files = n_files;
+    s->file_mass_kg = NAN;
     dy_session *d = k ? calloc(1, sizeof *d) : NULL;
     if (k && !d)
         return -1;
@@ -263,6 +270,10 @@ static int session_load(rp_session *s, char **files, int n_files, const char *wh
             s->files_failed++;
             continue;
         }
+        double fm, fh;
+        gait_trial_subject(t, &fm, &fh);
+        if (!isfinite(s->file_mass_kg) && fm > 0.0)
+            s->file_mass_kg = fm;
         gait_kin_options ko;
         dy_kin_options(o, &ko);
         gait_kin_result *res = NULL;
@@ -1348,7 +1359,7 @@ static void kin_table(FILE *f, const rp_kin *k)
 static int write_html(FILE *f, const char *title, char **files, int n_files, char **bfiles,
                       int n_bfiles, const rp_session *s, const rp_session *b, const rp_dev *d,
                       const rp_own *o, const rp_kin *kn, const gait_dyn_compare_row *cmp,
-                      size_t n_cmp, const rp_png *png, int n_png, int n_prof)
+                      size_t n_cmp, const rp_png *png, int n_png, int n_prof, const rp_fit *fit)
 {
     char when[64];
     time_t now = time(NULL);
@@ -1531,6 +1542,7 @@ static int write_html(FILE *f, const char *title, char **files, int n_files, cha
         for (int q = GAIT_DEV_N_JOINTS + n_prof; q < n_png; q++)
             figure(f, &png[q]);
     }
+    rp_fit_html(f, fit);
     fputs("</body></html>\n", f);
     return ferror(f) ? -1 : 0;
 }
@@ -1624,7 +1636,7 @@ static void json_ident(const rp_ident *id)
 
 static void json_out(const char *out, const rp_session *s, const rp_session *b, const rp_dev *d,
                      const rp_own *o, const rp_kin *k, const gait_dyn_compare_row *cmp,
-                     size_t n_cmp)
+                     size_t n_cmp, const rp_fit *fit)
 {
     printf("{\"out\":");
     gc_json_str(stdout, out);
@@ -1725,6 +1737,7 @@ static void json_out(const char *out, const rp_session *s, const rp_session *b, 
         json_sides(o->overall, "%.3f");
         printf("}");
     }
+    rp_fit_json(stdout, fit);
     printf("}\n");
 }
 
@@ -1735,7 +1748,7 @@ int gait_cmd_report(int argc, char **argv)
     const char *out = "gait-report.html", *normative = NULL, *speed = "Free", *title = NULL;
     dy_opts dyo;
     dy_opts_default(&dyo);
-    int json = 0, quiet = 0, n_files = 0, n_bfiles = 0, identify = 0;
+    int json = 0, quiet = 0, n_files = 0, n_bfiles = 0, identify = 0, do_fit = 0;
     gc_static st, bst;
     memset(&st, 0, sizeof st);
     memset(&bst, 0, sizeof bst);
@@ -1796,6 +1809,8 @@ int gait_cmd_report(int argc, char **argv)
             quiet = 1;
         } else if (!strcmp(a, "--identify")) {
             identify = 1;
+        } else if (!strcmp(a, "--fit")) {
+            do_fit = 1;
         } else if (!strcmp(a, "--subject") && has_val) {
             ia.claimed = argv[++i];
             if (!gait_proto_id_valid(ia.claimed)) {
@@ -1870,6 +1885,7 @@ int gait_cmd_report(int argc, char **argv)
     rp_session *s = calloc(1, sizeof *s), *b = n_bfiles ? calloc(1, sizeof *b) : NULL;
     rp_dev *d = calloc(1, sizeof *d), *db = calloc(1, sizeof *db);
     rp_own *o = calloc(1, sizeof *o);
+    rp_fit *fit = calloc(1, sizeof *fit);
     rp_kin *k = calloc(1, sizeof *k), *kb = calloc(1, sizeof *kb);
     rp_kin_acc *ka = calloc(1, sizeof *ka), *kba = calloc(1, sizeof *kba);
     gait_dyn_compare_row *cmp = NULL;
@@ -1879,7 +1895,7 @@ int gait_cmd_report(int argc, char **argv)
     int n_png = 0;
     char *tmp = NULL;
     FILE *f = NULL;
-    if (!s || (n_bfiles && !b) || !d || !db || !o || !k || !kb || !ka || !kba) {
+    if (!s || (n_bfiles && !b) || !d || !db || !o || !fit || !k || !kb || !ka || !kba) {
         fprintf(stderr, "gait report: out of memory\n");
         rc = GAIT_EXIT_FAIL;
         goto done;
@@ -1937,6 +1953,17 @@ int gait_cmd_report(int argc, char **argv)
         s->ident.asked = 1;
         ident_rc = ident_run(s, &go, &ia);
     }
+    /* --fit: the session's strides as one walk (the body mass the kinetics
+     * took when they ran) */
+    fit->asked = do_fit;
+    if (do_fit && rp_fit_compute(fit, s->st, s->n, &dyo, s->file_mass_kg, k->have ? k->mass_kg : NAN,
+                                 k->have ? k->mass_source : NULL)) {
+        fprintf(stderr, "gait report: out of memory\n");
+        rc = GAIT_EXIT_FAIL;
+        goto done;
+    }
+    if (do_fit && fit->rc)
+        fprintf(stderr, "gait report: the body model fit: %s (the report says so)\n", fit->why);
     if (normative && (deviation_compute(d, s, normative, speed) ||
                       (b && deviation_compute(db, b, normative, speed)))) {
         rc = GAIT_EXIT_FAIL;
@@ -2001,7 +2028,7 @@ int gait_cmd_report(int argc, char **argv)
     char deftitle[600];
     snprintf(deftitle, sizeof deftitle, "Gait report: %s", base ? base + 1 : files[0]);
     int wr = write_html(f, title ? title : deftitle, files, n_files, bfiles, n_bfiles, s, b, d,
-                        o, k, cmp, n_cmp, png, n_png, n_prof);
+                        o, k, cmp, n_cmp, png, n_png, n_prof, fit);
     int cl = fclose(f);
     f = NULL;
     if (wr || cl) {
@@ -2018,7 +2045,7 @@ int gait_cmd_report(int argc, char **argv)
         goto done;
     }
     if (json)
-        json_out(out, s, b, d, o, k, cmp, n_cmp);
+        json_out(out, s, b, d, o, k, cmp, n_cmp, fit);
     else if (!quiet)
         printf("%s: %zu strides (left %zu, right %zu)%s%s\n", out, s->n, s->n_side[0],
                s->n_side[1], d->have ? ", deviation from the normative reference" : "",
@@ -2040,6 +2067,7 @@ done:
     dev_free(d);
     dev_free(db);
     free(o);
+    free(fit);
     kin_free(k);
     kin_free(kb);
     free(ka);

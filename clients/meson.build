@@ -13,6 +13,7 @@ gait_client_srcs = files(
   'cmd_synth.c',
   'cmd_normative.c',
   'cmd_report.c',
+  'reportfit.c',   # gait report --fit: the session's strides fitted as one walk
   'cmd_daemon.c',
   'cmd_replay.c',
   'cmd_bridge.c',

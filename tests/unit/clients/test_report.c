@@ -14,6 +14,8 @@
  *     mean overall lies between the joints' smallest and largest);
  *   - the HTML holds six embedded PNGs (four joints, two profiles) that
  *     decode to PNG images of the plotted size;
+ *   - --fit: the session's strides fitted as one walk with a prosthetic
+ *     shank held, the segment masses adding up to the body mass given;
  *   - bad input: an unreadable normative file, a session without strides
  *     and an unwritable output each fail with a message naming them, and
  *     leave no report behind. */
@@ -209,6 +211,32 @@ int main(void)
     GAIT_CHECK(self_k < 3.0 && self_k < 0.5 * knee[1], "self right knee %.2f (asym %.2f)",
                self_k, knee[1]);
     GAIT_CHECK(!strstr(out, "\"deviation\":"), "deviation without a reference");
+    GAIT_CHECK(!strstr(out, "\"model_fit\""), "a model fit without --fit");
+
+    /* --fit: the session's strides as one walk, a right prosthetic shank
+     * held: the 64 kg given are the trunk, both thighs and feet, the
+     * biological shank and the 1.2 kg prosthetic one */
+    snprintf(a, sizeof a, "report --fit --body-mass 64 --segment r,shank,1.2,0.30,0.012 "
+             "'%s/n/synth_000.c3d' --out '%s/fit.html' --json", dir, dir);
+    GAIT_CHECK(run(a) == 0, "report --fit: %s", err);
+    const char *mf = strstr(out, "\"model_fit\":{");
+    const char *sm = mf ? strstr(mf, "\"segment_mass_kg\":{") : NULL;
+    double mt = sm ? gait_test_json_number(sm, "trunk") : NAN, mth = sm ? gait_test_json_number(sm, "thigh") : NAN;
+    double msh = sm ? gait_test_json_number(sm, "shank") : NAN, mft = sm ? gait_test_json_number(sm, "foot") : NAN;
+    double used = mf ? gait_test_json_number(mf, "n_used") : NAN;
+    printf("report --fit: %g strides used, trunk %.2f thigh %.2f shank %.2f foot %.2f kg\n", used, mt, mth, msh, mft);
+    GAIT_CHECK(mf && (strstr(mf, "\"status\":\"converged\"") || strstr(mf, "\"status\":\"iteration limit\"")) &&
+                   strstr(mf, "\"prosthesis\":true") && strstr(mf, "\"mass_source\":\"given\""),
+               "report --fit: %.400s", mf ? mf : out);
+    GAIT_CHECK(used >= 4 && used <= 8, "report --fit: %g strides used", used);
+    GAIT_CHECK(fabs(mt + 2 * mth + msh + 2 * mft + 1.2 - 64.0) < 0.01,
+               "report --fit: the masses do not add up to 64 kg");
+    snprintf(path, sizeof path, "%s/fit.html", dir);
+    char *fh = slurp(path);
+    GAIT_CHECK(fh && strstr(fh, "<h2>Body model fit</h2>") && strstr(fh, "as one walk") &&
+                   strstr(fh, "the prosthetic segments held"),
+               "report --fit: no body model section");
+    free(fh);
 
     /* a session folder: its walks (the 6 healthy walkers' files), and no
      * static trial beside them, said */
