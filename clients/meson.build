@@ -10,6 +10,9 @@ gait_client_srcs = files(
   'dynsession.c',  # the inverse-dynamics pipeline of a trial (invdyn, report)
   'kinopts.c',     # hip centre and subject measurement options (inspect, invdyn, report)
   'cmd_eval.c',
+  'eval_data.c',      # gait eval's datasets as strides (Kinect, C3D folder, FGDI table)
+  'eval_identify.c',  # gait eval identify: the identification protocol
+  'eval_deviation.c', # gait eval deviation: the deviation protocols
   'cmd_synth.c',
   'cmd_normative.c',
   'cmd_report.c',
