@@ -365,6 +365,9 @@ typedef struct side_figures {
     size_t right_gdi;   /* the side of the lower mean GDI is */
     size_t undecided;   /* the attribution had no side (strides of one side only) */
     size_t unknown;     /* test walker-visits the table gives no side for */
+    /* the joint of the highest mean z on the table's side (which joint
+     * deviates there), per joint of gait/normative.h */
+    size_t worst[GAIT_DEV_N_JOINTS];
 } side_figures;
 
 /* Side attribution per test walker-visit against the side table: the
@@ -421,6 +424,12 @@ static int fgdi_sides(const ev_set *set, const unsigned char *test, const gait_d
         f->right += side == truth;
         f->right_gdi += by_gdi == truth;
         f->undecided += side < 0;
+        int wj = -1;
+        for (int j = 0; have && j < GAIT_DEV_N_JOINTS; j++)
+            if (isfinite(at.z[truth][j]) && (wj < 0 || at.z[truth][j] > at.z[truth][wj]))
+                wj = j;
+        if (wj >= 0)
+            f->worst[wj]++;
     }
     free(done); free(buf); free(sd);
     return GAIT_OK;
@@ -498,6 +507,12 @@ int ev_dev_fgdi(const ev_set *set, const unsigned char *ref, const unsigned char
         ev_json_or_text(json, &first, "n_side_units", u);
         ev_json_or_text(json, &first, "n_side_undecided", (double)sf.undecided);
         ev_json_or_text(json, &first, "n_side_unknown", (double)sf.unknown);
+        /* which joint deviates most on the table's side, over the scored visits */
+        for (int j = 0; j < GAIT_DEV_N_JOINTS; j++) {
+            char nm[48];
+            snprintf(nm, sizeof nm, "n_worst_joint_%s", gait_dev_joint_name(j));
+            ev_json_or_text(json, &first, nm, (double)sf.worst[j]);
+        }
     }
     if (json)
         printf("}\n");

@@ -11,8 +11,8 @@
  *     compensation (knee x 0.9), the side alternating;
  *   - the side table (Amp_Info.csv's layout) names ten of them, one with
  *     "-", one not at all: 10 scored walker-visits, side_accuracy and
- *     side_accuracy_gdi 1; the same table with the sides swapped: 0; the
- *     AUC as without --sides;
+ *     side_accuracy_gdi 1, the worst joint on that side never the pelvis;
+ *     the same table with the sides swapped: 0; the AUC as without --sides;
  *   - bad use: --side-column without --sides, --sides with another dataset
  *     (usage, exit 2), a missing table and a missing named column (exit 1,
  *     the message naming them). */
@@ -172,6 +172,15 @@ int main(void)
                gait_test_json_number(out, "n_side_undecided"));
     GAIT_CHECK(strstr(errbuf, "side TF03: 2 strides, table right, attribution right") != NULL,
                "--verbose does not list TF03");
+    /* the joint that deviates most on the table's side: one of the three
+     * the prosthetic leg changes, never the pelvis (the same in both legs) */
+    double wj[4];
+    static const char *const jn[4] = { "n_worst_joint_pelvis", "n_worst_joint_hip", "n_worst_joint_knee",
+                                       "n_worst_joint_ankle" };
+    for (int j = 0; j < 4; j++)
+        wj[j] = gait_test_json_number(out, jn[j]);
+    GAIT_CHECK(wj[0] == 0 && wj[1] + wj[2] + wj[3] == 10, "worst joints %g %g %g %g", wj[0], wj[1], wj[2],
+               wj[3]);
 
     snprintf(a, sizeof a, "eval deviation --dataset fgdi %s %s --sides %s --side-column "
              "'amputation SIDE' --json", table, ids, flipped);
