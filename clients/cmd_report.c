@@ -957,18 +957,6 @@ static int plot_map(const double *gps, const double overall[2],
 
 /* ------------------------------------------------------------ output */
 
-static void html_text(FILE *f, const char *s)
-{
-    for (; *s; s++)
-        switch (*s) {
-        case '<': fputs("&lt;", f); break;
-        case '>': fputs("&gt;", f); break;
-        case '&': fputs("&amp;", f); break;
-        case '"': fputs("&quot;", f); break;
-        default: fputc(*s, f);
-        }
-}
-
 /* Who walks, as gaitd's gallery says (open set: "unknown" is an answer). */
 static void html_ident(FILE *f, const rp_ident *id)
 {
@@ -983,7 +971,7 @@ static void html_ident(FILE *f, const rp_ident *id)
         fprintf(f, "gaitd refused the request: %s", gc_status_name(r->status));
         if (r->reason[0]) {
             fputs(": ", f);
-            html_text(f, r->reason);
+            rp_html_text(f, r->reason);
         }
         fputs(".</p>\n", f);
         return;
@@ -992,7 +980,7 @@ static void html_ident(FILE *f, const rp_ident *id)
         r->candidates._length && r->candidates._buffer ? &r->candidates._buffer[0] : NULL;
     if (r->decision == gait_v1_DECISION_MATCH && c) {
         fputs("Recognised by gaitd's gallery as <b>", f);
-        html_text(f, c->subject_id);
+        rp_html_text(f, c->subject_id);
         fprintf(f, "</b> (score %.3f, threshold %.3f", (double)c->score, (double)r->threshold);
     } else {
         fprintf(f, "Not recognised: %s (threshold %.3f", gc_decision_name(r->decision),
@@ -1005,7 +993,7 @@ static void html_ident(FILE *f, const rp_ident *id)
         fputs("<table><tr><th>rank</th><th>subject</th><th>score</th><th>distance</th></tr>\n", f);
         for (uint32_t i = 0; i < r->candidates._length; i++) {
             fprintf(f, "<tr><td>%u</td><td>", i + 1);
-            html_text(f, r->candidates._buffer[i].subject_id);
+            rp_html_text(f, r->candidates._buffer[i].subject_id);
             fprintf(f, "</td><td>%.3f</td><td>%.3f</td></tr>\n",
                     (double)r->candidates._buffer[i].score,
                     (double)r->candidates._buffer[i].distance);
@@ -1030,15 +1018,6 @@ static void base64(FILE *f, const unsigned char *b, size_t n)
     }
 }
 
-static void cell(FILE *f, double v, const char *fmt)
-{
-    fputs("<td>", f);
-    if (isfinite(v))
-        fprintf(f, fmt, v);
-    else
-        fputs("&ndash;", f);
-    fputs("</td>", f);
-}
 
 typedef struct st_row {
     const char *name, *unit, *fmt;
@@ -1073,11 +1052,11 @@ static void figure(FILE *f, const rp_png *png)
     if (!png->buf)
         return;
     fputs("<figure><img width=\"570\" alt=\"", f);
-    html_text(f, png->caption);
+    rp_html_text(f, png->caption);
     fputs("\" src=\"data:image/png;base64,", f);
     base64(f, png->buf, png->len);
     fputs("\"><figcaption>", f);
-    html_text(f, png->caption);
+    rp_html_text(f, png->caption);
     fputs("</figcaption></figure>\n", f);
 }
 
@@ -1093,7 +1072,7 @@ static void kin_compare_table(FILE *f, const gait_dyn_compare_row *rows, size_t 
         if (!isfinite(rows[i].mean[0]) || !isfinite(rows[i].mean[1]))
             continue;
         fputs("<tr><td>", f);
-        html_text(f, rows[i].name);
+        rp_html_text(f, rows[i].name);
         fprintf(f, "</td><td>%s</td>", rows[i].unit);
         for (int k = 0; k < 2; k++) {
             fprintf(f, "<td>%.4g", rows[i].mean[k]);
@@ -1101,8 +1080,8 @@ static void kin_compare_table(FILE *f, const gait_dyn_compare_row *rows, size_t 
                 fprintf(f, " &plusmn; %.3g", rows[i].sd[k]);
             fprintf(f, " (%zu)</td>", rows[i].n[k]);
         }
-        cell(f, rows[i].diff, "%+.4g");
-        cell(f, rows[i].welch_t, "%.2f");
+        rp_html_cell(f, rows[i].diff, "%+.4g");
+        rp_html_cell(f, rows[i].welch_t, "%.2f");
         fputs("</tr>\n", f);
     }
     fputs("</table>\n<p class=\"note\">Mean &plusmn; SD over the strides (their number); "
@@ -1197,10 +1176,10 @@ static void static_table(FILE *f, const rp_session *s)
         if (!rows[q].shown || (!isfinite(rows[q].v[0]) && !isfinite(rows[q].v[1])))
             continue;
         fputs("<tr><td>", f);
-        html_text(f, rows[q].label);
+        rp_html_text(f, rows[q].label);
         if (rows[q].note) {
             fputs(" (", f);
-            html_text(f, rows[q].note);
+            rp_html_text(f, rows[q].note);
             fputc(')', f);
         }
         fprintf(f, "</td><td>%s</td>", rows[q].unit);
@@ -1272,12 +1251,12 @@ static void centres_note(FILE *f, const rp_session *s)
     const gc_static *st = s->stat && s->stat->done ? s->stat : NULL;
     if (st) {
         fputs(" Calibrated on the static trial ", f);
-        html_text(f, st->path);
+        rp_html_text(f, st->path);
         fputs(" (its figures below).", f);
     }
     if (s->stat && s->stat->sub_done) {
         fputs(" The subject's measurements from ", f);
-        html_text(f, s->stat->sub_path);
+        rp_html_text(f, s->stat->sub_path);
         fputs(" (the command line's win).", f);
     }
     if (st && (isfinite(st->cal.foot_offset_deg[0]) || isfinite(st->cal.foot_offset_deg[1])) &&
@@ -1328,13 +1307,13 @@ static void kin_table(FILE *f, const rp_kin *k)
                 continue;
             fprintf(f, "<tr><td>%s</td><td class=\"%c\">%s</td>", gait_dyn_joint_name(dyn_joint[q]), sd ? 'r' : 'l',
                     side_name[sd]);
-            cell(f, k->peak_max[sd][q], "%.2f");
-            cell(f, k->peak_min[sd][q], "%.2f");
-            cell(f, k->work_pos[sd][q], "%.3f");
-            cell(f, k->work_neg[sd][q], "%.3f");
-            cell(f, k->J2[sd][q], "%.1f");
-            cell(f, k->J3[sd][q], "%.5f");
-            cell(f, k->J4[sd][q], "%.4f");
+            rp_html_cell(f, k->peak_max[sd][q], "%.2f");
+            rp_html_cell(f, k->peak_min[sd][q], "%.2f");
+            rp_html_cell(f, k->work_pos[sd][q], "%.3f");
+            rp_html_cell(f, k->work_neg[sd][q], "%.3f");
+            rp_html_cell(f, k->J2[sd][q], "%.1f");
+            rp_html_cell(f, k->J3[sd][q], "%.5f");
+            rp_html_cell(f, k->J4[sd][q], "%.4f");
             fputs("</tr>\n", f);
         }
     fputs("</table>\n<p class=\"note\">Per stride, all joints of the body (where both legs' "
@@ -1366,7 +1345,7 @@ static int write_html(FILE *f, const char *title, char **files, int n_files, cha
     struct tm tm;
     strftime(when, sizeof when, "%Y-%m-%d %H:%M UTC", gmtime_r(&now, &tm));
     fputs("<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\n<title>", f);
-    html_text(f, title);
+    rp_html_text(f, title);
     fputs("</title>\n<style>\n"
           "body{font-family:sans-serif;max-width:1180px;margin:1em auto;color:#222}\n"
           "h1{font-size:1.5em}h2{font-size:1.15em;border-bottom:1px solid #bbb;margin-top:1.6em}\n"
@@ -1376,12 +1355,12 @@ static int write_html(FILE *f, const char *title, char **files, int n_files, cha
           ".note{color:#555;font-size:.9em}\nfigure{display:inline-block;margin:.4em;"
           "vertical-align:top;width:570px}figcaption{font-size:.8em;color:#555}\n"
           "</style></head><body>\n<h1>", f);
-    html_text(f, title);
+    rp_html_text(f, title);
     fprintf(f, "</h1>\n<p>Gait report by gaitid, %s. Session: %d trial%s", when, n_files,
             n_files == 1 ? "" : "s");
     for (int k = 0; k < n_files; k++) {
         fputs(k ? ", " : " (", f);
-        html_text(f, files[k]);
+        rp_html_text(f, files[k]);
     }
     fprintf(f, "); %zu strides used (<span class=\"l\">left %zu</span>, <span class=\"r\">"
                "right %zu</span>), %zu refused by the plausibility gate, %zu trial%s "
@@ -1393,7 +1372,7 @@ static int write_html(FILE *f, const char *title, char **files, int n_files, cha
         for (int k = 0; k < n_bfiles; k++) {
             if (k)
                 fputs(", ", f);
-            html_text(f, bfiles[k]);
+            rp_html_text(f, bfiles[k]);
         }
         fprintf(f, "), %zu strides (left %zu, right %zu).", b->n, b->n_side[0], b->n_side[1]);
     }
@@ -1431,9 +1410,9 @@ static int write_html(FILE *f, const char *title, char **files, int n_files, cha
     for (size_t k = 0; k < N_ST; k++) {
         fprintf(f, "<tr><td>%s</td><td>%s</td>", st_rows[k].name, st_rows[k].unit);
         for (int sd = 0; sd < 2; sd++)
-            cell(f, st_value(s, sd, &st_rows[k]), st_rows[k].fmt);
+            rp_html_cell(f, st_value(s, sd, &st_rows[k]), st_rows[k].fmt);
         for (int sd = 0; b && sd < 2; sd++)
-            cell(f, st_value(b, sd, &st_rows[k]), st_rows[k].fmt);
+            rp_html_cell(f, st_value(b, sd, &st_rows[k]), st_rows[k].fmt);
         fputs("</tr>\n", f);
     }
     fputs("</table>\n", f);
@@ -1460,43 +1439,43 @@ static int write_html(FILE *f, const char *title, char **files, int n_files, cha
             int j = scored_joint[k];
             fprintf(f, "<tr><td>%s</td>", gait_dev_joint_name(j));
             for (int sd = 0; d->have && sd < 2; sd++) {
-                cell(f, d->gps[sd][j], "%.1f");
-                cell(f, d->z[sd][j], "%.2f");
+                rp_html_cell(f, d->gps[sd][j], "%.1f");
+                rp_html_cell(f, d->z[sd][j], "%.2f");
             }
             for (int sd = 0; o->have && sd < 2; sd++) {
-                cell(f, o->gps[sd][j], "%.1f");
+                rp_html_cell(f, o->gps[sd][j], "%.1f");
                 if (d->have)
-                    cell(f, o->dz[sd][j], "%+.2f");
+                    rp_html_cell(f, o->dz[sd][j], "%+.2f");
             }
             fputs("</tr>\n", f);
         }
         fputs("<tr><td>overall</td>", f);
         for (int sd = 0; d->have && sd < 2; sd++) {
-            cell(f, d->overall[sd], "%.1f");
-            cell(f, NAN, "");
+            rp_html_cell(f, d->overall[sd], "%.1f");
+            rp_html_cell(f, NAN, "");
         }
         for (int sd = 0; o->have && sd < 2; sd++) {
-            cell(f, o->overall[sd], "%.1f");
+            rp_html_cell(f, o->overall[sd], "%.1f");
             if (d->have)
-                cell(f, NAN, "");
+                rp_html_cell(f, NAN, "");
         }
         fputs("</tr>\n", f);
         if (d->have && (isfinite(d->tilt_gps[0]) || isfinite(d->tilt_gps[1]))) {
             fputs("<tr><td>pelvic tilt (not in overall)</td>", f);
             for (int sd = 0; sd < 2; sd++) {
-                cell(f, d->tilt_gps[sd], "%.1f");
-                cell(f, d->tilt_z[sd], "%.2f");
+                rp_html_cell(f, d->tilt_gps[sd], "%.1f");
+                rp_html_cell(f, d->tilt_z[sd], "%.2f");
             }
             for (int sd = 0; o->have && sd < 2; sd++) {
-                cell(f, NAN, "");
-                cell(f, NAN, "");
+                rp_html_cell(f, NAN, "");
+                rp_html_cell(f, NAN, "");
             }
             fputs("</tr>\n", f);
         }
         fputs("</table>\n<p class=\"note\">", f);
         if (d->have) {
             fputs("Against the normative reference ", f);
-            html_text(f, d->ref_name);
+            rp_html_text(f, d->ref_name);
             fputs(": GPS is the RMS difference from its mean over the cycle (a sagittal gait "
                   "variable score, after Baker et al. 2009), z that score against the "
                   "reference's spread, each the mean over the side's strides. ",

@@ -83,7 +83,19 @@ static const char *const pretty[GAIT_FIT_N_SHARED] = { "thigh mass scale (log)",
                                                       "foot mass scale (log)",
                                                       "tracking / effort, log10(Q/R)" };
 
-static void cell(FILE *out, double v, const char *fmt)
+void rp_html_text(FILE *out, const char *s)
+{
+    for (; *s; s++)
+        switch (*s) {
+        case '<': fputs("&lt;", out); break;
+        case '>': fputs("&gt;", out); break;
+        case '&': fputs("&amp;", out); break;
+        case '"': fputs("&quot;", out); break;
+        default: fputc(*s, out);
+        }
+}
+
+void rp_html_cell(FILE *out, double v, const char *fmt)
 {
     fputs("<td>", out);
     if (isfinite(v))
@@ -100,8 +112,7 @@ void rp_fit_html(FILE *out, const rp_fit *f)
     fputs("<h2>Body model fit</h2>\n", out);
     if (f->rc) {
         fputs("<p>Not fitted: ", out);
-        for (const char *c = f->why; *c; c++)
-            fputs(*c == '<' ? "&lt;" : *c == '>' ? "&gt;" : *c == '&' ? "&amp;" : (char[]){ *c, 0 }, out);
+        rp_html_text(out, f->why);
         fputs(".</p>\n", out);
         return;
     }
@@ -122,16 +133,16 @@ void rp_fit_html(FILE *out, const rp_fit *f)
         if (!r->fitted[i])
             continue;
         fprintf(out, "<tr><td>%s</td>", pretty[i]);
-        cell(out, r->theta[i], "%.3f");
-        cell(out, r->sigma[i], "%.3f");
-        cell(out, r->theta_separate[i], "%.3f");
-        cell(out, r->sigma_separate[i], "%.3f");
+        rp_html_cell(out, r->theta[i], "%.3f");
+        rp_html_cell(out, r->sigma[i], "%.3f");
+        rp_html_cell(out, r->theta_separate[i], "%.3f");
+        rp_html_cell(out, r->sigma_separate[i], "%.3f");
         fprintf(out, "<td>%s</td></tr>\n", r->at_bound[i] ? "on its bound" : "");
     }
     fputs("</table>\n<table><tr><th>segment</th><th>trunk (HAT)</th><th>thigh</th><th>shank</th>"
           "<th>foot</th></tr>\n<tr><td>mass, kg (one biological side)</td>", out);
     for (int q = 0; q < 4; q++)
-        cell(out, r->seg_mass_kg[q], "%.2f");
+        rp_html_cell(out, r->seg_mass_kg[q], "%.2f");
     fputs("</tr></table>\n<table><tr><th>stride</th><th>side</th><th>angles RMS, &deg;</th>"
           "<th>step A planned / observed, s</th><th>step B planned / observed, s</th></tr>\n", out);
     for (size_t k = 0; k < r->n_strides; k++) {
@@ -143,7 +154,7 @@ void rp_fit_html(FILE *out, const rp_fit *f)
         }
         fprintf(out, "<tr><td>%zu</td><td>%s%s</td>", k + 1, f->side[k] == GAIT_SIDE_LEFT ? "left" : "right",
                 s->flags & GAIT_FIT_FLAG_SYMMETRY ? " (one-sided)" : "");
-        cell(out, s->rms_angle_deg, "%.2f");
+        rp_html_cell(out, s->rms_angle_deg, "%.2f");
         fprintf(out, "<td>%.3f / %.3f</td><td>%.3f / %.3f</td></tr>\n", s->step_time_s[0],
                 s->step_time_obs_s[0], s->step_time_s[1], s->step_time_obs_s[1]);
     }

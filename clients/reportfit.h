@@ -36,4 +36,9 @@ void rp_fit_html(FILE *out, const rp_fit *f);
 /* ,"model_fit":{...} */
 void rp_fit_json(FILE *out, const rp_fit *f);
 
+/* The report's HTML helpers (cmd_report.c's too): text escaped (< > & "),
+ * and a table cell of v in fmt, a dash when v is not finite. */
+void rp_html_text(FILE *out, const char *s);
+void rp_html_cell(FILE *out, double v, const char *fmt);
+
 #endif
