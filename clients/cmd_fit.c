@@ -33,7 +33,7 @@ static void usage(FILE *f)
     fprintf(f,
             "usage: gait fit FILE [--model 5|7] [--body-mass KG]\n"
             "                [--segment SIDE,LINK,MASS,COM,INERTIA]... [--max-strides N]\n"
-            "                [--control-hz HZ] [--fine-control K] [--walk]\n"
+            "                [--control-hz HZ] [--fine-control K] [--keyframes N] [--walk]\n"
             "                [joint centre options] [--json]\n"
             "\n"
             "Fits the body model to each stride of FILE by simulating its two\n"
@@ -59,6 +59,8 @@ static void usage(FILE *f)
             "                   10..500)\n"
             "  --fine-control K the rate of a stride that diverges at every step time:\n"
             "                   K x HZ, at most 500 Hz (default 5; 1: none)\n"
+            "  --keyframes N    observed poses inside each step the reference passes\n"
+            "                   (0..3, default 2; 0: one ballistic arc, the paper's)\n"
             "  --walk           also fit the strides together, as one walk (the first %d\n"
             "                   that load): the body's mass scales and tracking/effort\n"
             "                   shared, each stride's step times and poses its own; the\n"
@@ -301,7 +303,7 @@ int gait_cmd_fit(int argc, char **argv)
 {
     const char *cmd = "fit", *path = NULL;
     int json = 0, walk = 0, rc = GAIT_EXIT_USAGE;
-    long max_strides = FIT_MAX_STRIDES, fine = 5;
+    long max_strides = FIT_MAX_STRIDES, fine = 5, keyframes = 2;
     double control_hz = 50.0;
     double mass = NAN;
     gait_fit_body body;
@@ -336,6 +338,9 @@ int gait_cmd_fit(int argc, char **argv)
                 return GAIT_EXIT_USAGE;
         } else if (!strcmp(a, "--control-hz") && has) {
             if (gc_parse_double(argv[++i], 10.0, 500.0, &control_hz, "--control-hz", cmd))
+                return GAIT_EXIT_USAGE;
+        } else if (!strcmp(a, "--keyframes") && has) {
+            if (gc_parse_long(argv[++i], 0, 3, &keyframes, "--keyframes", cmd))
                 return GAIT_EXIT_USAGE;
         } else if (!strcmp(a, "--fine-control") && has) {
             if (gc_parse_long(argv[++i], 1, 10, &fine, "--fine-control", cmd))
@@ -404,6 +409,7 @@ int gait_cmd_fit(int argc, char **argv)
     gait_fit_options_default(&fopt);
     fopt.control_hz = control_hz;
     fopt.fine_control = (int)fine;
+    fopt.mid_keyframe = (int)keyframes;
     if (gait_fit_setup(&fit, &fopt, &err) || gait_fit_set_body(fit, &body, &err)) {
         fprintf(stderr, "gait fit: %s\n", err.msg);
         goto out;

@@ -16,7 +16,10 @@
  * same fractions of T_ref (gait_sim_reference_keyframes): one ballistic arc
  * cannot bend the swing knee as a walker does (measured on 9 Kinect
  * strides: 5-10 deg RMS on the swing thigh and shank with n = 0, 3-7 with
- * n = 1, 1.8-3.7 with n = 2). The double-support phases
+ * n = 1, 1.8-3.7 with n = 2; over 109 Kinect Run1-2 strides the whole
+ * residual is 3.38 deg with n = 2 and 2.81 with n = 3 at the same CPU, but
+ * with n = 3 the reference passes more of the observed path and leaves less
+ * of the motion to the model's dynamics: the default stays 2). The double-support phases
  * are not simulated (the paper's model is single support); the residual
  * covers the two single-support phases (about 75 % of the stride).
  *

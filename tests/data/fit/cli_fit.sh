@@ -14,6 +14,7 @@ fail() { echo "FAIL: $*" >&2; exit 1; }
 "$GAIT" fit x.csv --model 9 >/dev/null 2>&1; [ $? -eq 2 ] || fail "--model 9 must exit 2"
 "$GAIT" fit x.csv --fine-control 0 >/dev/null 2>&1; [ $? -eq 2 ] || fail "--fine-control 0 must exit 2"
 "$GAIT" fit x.csv --control-hz 600 >/dev/null 2>&1; [ $? -eq 2 ] || fail "--control-hz 600 must exit 2"
+"$GAIT" fit x.csv --keyframes 4 >/dev/null 2>&1; [ $? -eq 2 ] || fail "--keyframes 4 must exit 2"
 "$GAIT" fit x.csv --segment r,shank,1.2,0.3,0.01 --segment l,foot,0.6,0.4,0.002 >/dev/null 2>&1
 [ $? -eq 2 ] || fail "segments of both sides must exit 2"
 "$GAIT" fit x.csv --segment r,shank,1.2,1.3,0.01 >/dev/null 2>&1; [ $? -eq 2 ] || fail "COM 1.3 must exit 2"
@@ -67,6 +68,15 @@ for p in ("thigh_mass_log", "shank_mass_log", "foot_mass_log"):
 assert [s["stride"] for s in w["strides"]] == [1, 2]
 PYEOF
 grep -q '"walk"' "$tmp/out.json" && fail "a walk without --walk"
+# --keyframes 3: sub5's strides, the slowest Kinect walker's, fit under 5 deg
+"$GAIT" fit "$GAIT_DATA/kinect-ucalgary/sub5/Run1/subject5_Seq_1_Gen_F_GeometricPositions_N.csv" \
+    --keyframes 3 --json > "$tmp/k3.json" || fail "--keyframes 3 run"
+python3 - "$tmp/k3.json" <<'PYEOF' || fail "--keyframes 3: sub5 not under 5 deg"
+import json, sys
+d = json.load(open(sys.argv[1]))
+r = [s["rms_angle_deg"] for s in d["strides"] if s.get("rms_angle_deg") is not None]
+assert r and max(r) < 5.0, r
+PYEOF
 # a file without a known marker set: no stride to fit, exit 1, said
 "$GAIT" fit "$GAIT_DATA/c3d/Eb015pi.c3d" > "$tmp/s.txt" 2> "$tmp/s.err"
 rc=$?
