@@ -134,7 +134,12 @@ static void print_walk_json(FILE *f, const walked *w)
     const gait_fit_walk_result *r = &w->r;
     fprintf(f, ",\"walk\":{\"status\":\"%s\",\"n_strides\":%zu,\"n_used\":%zu,\"iterations\":%d,",
             gait_fit_status_name(r->status), r->n_strides, r->n_used, r->iterations);
-    fprintf(f, "\"simulated_steps\":%zu,", r->n_sims);
+    fprintf(f, "\"simulated_steps\":%zu,\"start\":\"%s\",", r->n_sims,
+            r->start == GAIT_FIT_WALK_START_STRIDE    ? "stride"
+            : r->start == GAIT_FIT_WALK_START_REDUCED ? "reduced"
+                                                      : "combined");
+    if (r->start == GAIT_FIT_WALK_START_STRIDE && r->start_stride >= 0 && (size_t)r->start_stride < w->n)
+        fprintf(f, "\"start_stride\":%zu,", w->idx[r->start_stride] + 1);
     jnum(f, "cpu_ms", w->cpu_ms, 1);
     jnum(f, "rms_angle_deg", r->rms_angle_deg, 1);
     jnum(f, "rms_pos_cm", r->rms_pos_cm, 1);

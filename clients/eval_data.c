@@ -631,6 +631,13 @@ int ev_load_fgdi(const char *path, ev_set *set, gait_error *err)
         return rc;
     for (size_t i = 0; i < gait_fgdi_n(t); i++) {
         const gait_fgdi_stride *fs = gait_fgdi_get(t, i);
+        if (fs->subject < 1 || fs->subject >= MAX_ID) {
+            /* the id ranges and per-subject tables hold 1..MAX_ID - 1 */
+            fprintf(stderr, "gait eval: %s:%zu: SubjectStudyID %d outside 1..%d: stride left out\n", path,
+                    fs->line, fs->subject, MAX_ID - 1);
+            set->rejected++;
+            continue;
+        }
         ev_stride *r = ev_push(set);
         if (!r) {
             rc = gait_error_set(err, GAIT_ENOMEM, "eval: out of memory");

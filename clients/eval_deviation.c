@@ -500,6 +500,7 @@ int ev_dev_fgdi(const ev_set *set, const unsigned char *ref, const unsigned char
     ev_json_or_text(json, &first, "auc", auc);
     ev_json_or_text(json, &first, "mean_gdi_reference_cv", nn ? gdi_ref / (double)nn : NAN);
     ev_json_or_text(json, &first, "mean_gdi_test", np ? gdi_test / (double)np : NAN);
+    ev_json_or_text(json, &first, "n_rejected_strides", (double)set->rejected);
     if (sides) {
         double u = (double)sf.units;
         ev_json_or_text(json, &first, "side_accuracy", sf.units ? (double)sf.right / u : NAN);

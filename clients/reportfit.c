@@ -58,8 +58,10 @@ int rp_fit_compute(rp_fit *f, const gait_stride *st, size_t n, const dy_opts *o,
     if (!rc)
         rc = gait_fit_walk_set_body(w, &body, &err);
     for (size_t i = 0; !rc && i < n && gait_fit_walk_n(w) < GAIT_FIT_WALK_MAX; i++)
-        if (gait_fit_walk_add(w, &st[i], NULL) == 0) /* a stride the fit refuses is left out */
+        if (gait_fit_walk_add(w, &st[i], NULL) == 0) { /* a stride the fit refuses is left out */
             f->side[gait_fit_walk_n(w) - 1] = st[i].side;
+            f->index[gait_fit_walk_n(w) - 1] = i;
+        }
     if (!rc && !gait_fit_walk_n(w)) {
         rc = GAIT_ENODATA;
         gait_error_set(&err, rc, "no stride the model fit takes");
@@ -148,11 +150,11 @@ void rp_fit_html(FILE *out, const rp_fit *f)
     for (size_t k = 0; k < r->n_strides; k++) {
         const gait_fit_result *s = &r->stride[k];
         if (!r->used[k]) {
-            fprintf(out, "<tr><td>%zu</td><td colspan=\"4\">left out (%s)</td></tr>\n", k + 1,
+            fprintf(out, "<tr><td>%zu</td><td colspan=\"4\">left out (%s)</td></tr>\n", f->index[k] + 1,
                     gait_fit_status_name(s->status));
             continue;
         }
-        fprintf(out, "<tr><td>%zu</td><td>%s%s</td>", k + 1, f->side[k] == GAIT_SIDE_LEFT ? "left" : "right",
+        fprintf(out, "<tr><td>%zu</td><td>%s%s</td>", f->index[k] + 1, f->side[k] == GAIT_SIDE_LEFT ? "left" : "right",
                 s->flags & GAIT_FIT_FLAG_SYMMETRY ? " (one-sided)" : "");
         rp_html_cell(out, s->rms_angle_deg, "%.2f");
         fprintf(out, "<td>%.3f / %.3f</td><td>%.3f / %.3f</td></tr>\n", s->step_time_s[0],

@@ -22,6 +22,7 @@ typedef struct rp_fit {
     int prosthesis;             /* the session's --segment links held as a prosthesis */
     int overrides_ignored;      /* --segment of both sides: not a prosthesis the fit holds */
     int side[GAIT_FIT_WALK_MAX]; /* gait_side of the walk's strides */
+    size_t index[GAIT_FIT_WALK_MAX]; /* and their index among the session's */
     double cpu_ms;
 } rp_fit;
 

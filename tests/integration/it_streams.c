@@ -49,8 +49,10 @@ static void on_result(const gait_v1_IdentifyResult *buf, void *arg)
          * +-0.7 and exp(+-0.4) of the observed) */
         double legs = 2.0 * ((double)m->segment_mass_kg[1] + m->segment_mass_kg[2] + m->segment_mass_kg[3]);
         int ok = fabs(m->segment_mass_kg[0] + legs - 70.0) < 0.01;
+        /* (a fit without a covariance, singular: sigmas NaN) */
         for (int l = 0; l < 3; l++)
-            ok &= fabs(m->mass_scale_log[l]) <= 0.7 + 1e-5 && m->mass_scale_log_sigma[l] >= 0;
+            ok &= fabs(m->mass_scale_log[l]) <= 0.7 + 1e-5 &&
+                  (m->mass_scale_log_sigma[l] >= 0 || (!m->converged && isnan(m->mass_scale_log_sigma[l])));
         for (int st = 0; st < 2; st++) {
             double q = (double)m->step_time_s[st] / m->step_time_obs_s[st];
             ok &= m->step_time_obs_s[st] > 0 && q >= exp(-0.4) - 1e-5 && q <= exp(0.4) + 1e-5;

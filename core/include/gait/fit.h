@@ -283,10 +283,11 @@ void gait_fit_prior(const gait_fit *f, double *theta);
  * fits combined would count the prior K times).
  * Start: each stride's own fit (gait_fit_solve, its control rate and start
  * velocities kept), the shared parameters at the strides' estimates
- * combined (precision-weighted, their common prior counted once); when
- * that body does not simulate every stride, the stride's own estimate that
- * does best, else the combined one without the strides it cannot simulate
- * (left out: used[] 0). Then Levenberg-Marquardt on the joint
+ * combined (precision-weighted, their common prior counted once: each
+ * stride's sigma scales the prior by its s^2, K - 1 of those taken out),
+ * or a stride's own estimate where that gives a lower joint cost (local
+ * minima); when none simulates every stride, the combined one without the
+ * strides it cannot simulate (left out: used[] 0). Then Levenberg-Marquardt on the joint
  * parameters, the Jacobian assembled from each stride's own forward
  * differences (a shared column re-simulates that stride's two steps, an
  * own column one step: the same simulations as K separate fits), normal
@@ -310,6 +311,15 @@ void gait_fit_prior(const gait_fit *f, double *theta);
 
 typedef struct gait_fit_walk gait_fit_walk;
 
+/* Where the joint fit started (gait_fit_walk_result.start). */
+typedef enum gait_fit_walk_start {
+    GAIT_FIT_WALK_START_COMBINED = 0, /* the strides' own estimates combined (theta_separate) */
+    GAIT_FIT_WALK_START_STRIDE = 1,   /* stride start_stride's own estimate: of these bodies
+                                         and the combined one, the lowest joint cost */
+    GAIT_FIT_WALK_START_REDUCED = 2   /* none simulates every stride: the combined body,
+                                         without the strides it cannot simulate (used[] 0) */
+} gait_fit_walk_start;
+
 typedef struct gait_fit_walk_result {
     gait_fit_status status;          /* of the joint fit (CONVERGED, MAX_ITER, ...) */
     int iterations;
@@ -320,17 +330,23 @@ typedef struct gait_fit_walk_result {
     double sigma[GAIT_FIT_N_SHARED]; /* 1-sigma from the joint covariance (NaN not fitted) */
     int fitted[GAIT_FIT_N_SHARED];
     int at_bound[GAIT_FIT_N_SHARED];
-    /* the same parameters from the strides' own fits: the 1 / sigma^2
-     * weighted mean and its sigma (the joint fit's start) */
+    /* the same parameters from the strides' own fits, combined by
+     * precision with their common prior counted once, and its sigma */
     double theta_separate[GAIT_FIT_N_SHARED], sigma_separate[GAIT_FIT_N_SHARED];
+    gait_fit_walk_start start;       /* where the joint fit started */
+    int start_stride;                /* GAIT_FIT_WALK_START_STRIDE: which stride's body; else -1 */
     double seg_mass_kg[4];           /* trunk, thigh, shank, foot: the mean over the used strides */
     double rms_angle_deg, rms_pos_cm; /* over the used strides' data rows, at the solution */
     double rms_angle_deg_init, rms_pos_cm_init; /* at the start */
     double cost, cost_init, s2;
     size_t n_sims, n_sim_failed;     /* the joint fit's simulated steps (the own fits' in stride[]) */
-    /* each stride at the joint solution: theta_0..3 the shared, sigma from
-     * the joint covariance, residuals its own; status its own fit's when
-     * not used */
+    /* each stride at the joint solution: status, iterations and s2 the
+     * walk's; theta_0..3 the shared; sigma from the joint covariance (NaN
+     * when it has none); at_bound, the masses and step times, cost (its
+     * data rows and own priors) and residuals its own at that solution;
+     * flags, control_hz, n_params, n_rows, n_sims and the start's figures
+     * its own fit's. A stride not used: its own fit's result; one a
+     * cancel did not reach: status GAIT_FIT_CANCELLED, the prior, NaN. */
     int used[GAIT_FIT_WALK_MAX];
     gait_fit_result stride[GAIT_FIT_WALK_MAX];
 } gait_fit_walk_result;

@@ -243,6 +243,16 @@ int gait_fit_walk_solve(gait_fit_walk *w, gait_fit_walk_result *res, gait_error 
         if (rc)
             return rc;
         if (r->status == GAIT_FIT_CANCELLED) {
+            /* the strides not reached: no fit, said so */
+            for (size_t k = s + 1; k < w->n; k++) {
+                gait_fit_result *u = &out->stride[k];
+                u->status = GAIT_FIT_CANCELLED;
+                gait_fit_prior(w->f[k], u->theta);
+                for (size_t i = 0; i < NP; i++)
+                    u->sigma[i] = NAN;
+                u->cost = u->cost_init = u->s2 = NAN;
+                u->rms_angle_deg = u->rms_pos_cm = u->rms_angle_deg_init = u->rms_pos_cm_init = NAN;
+            }
             cancelled = 1;
             break;
         }
@@ -270,29 +280,34 @@ int gait_fit_walk_solve(gait_fit_walk *w, gait_fit_walk_result *res, gait_error 
         return GAIT_OK;
     }
     /* 2. the start: the strides' shared estimates combined, their common
-     * prior counted once. Precisions P_s = 1 / sigma_s^2 each hold the
-     * prior's P_0 = 1 / sd^2:
-     *   P = P_0 + sum_s (P_s - P_0),
-     *   theta = (P_0 mu + sum_s (P_s theta_s - P_0 mu)) / P */
+     * prior counted once. A stride's sigma is s_s^2 [(J^T J)^-1]_ii, the
+     * prior's precision P_0 = 1 / sd^2 inside J^T J: its precision
+     * P_s = 1 / sigma_s^2 holds the prior as P_0 / s_s^2. Of the K strides'
+     * priors K - 1 are taken out, as their mean:
+     *   P = sum_s P_s - (K - 1) / K sum_s P_0 / s_s^2,
+     *   theta = (sum_s P_s theta_s - (K - 1) / K sum_s (P_0 / s_s^2) mu) / P
+     * (K = 1: the stride's own estimate and sigma). */
     for (size_t i = 0; i < NS; i++) {
         if (!out->fitted[i])
             continue;
         double sd = fit_prior_sd(f0, i), P0 = 1.0 / (sd * sd), mu = fit_prior_mean(f0, i);
-        double P = P0, num = P0 * mu;
+        double sp = 0, spt = 0, sq = 0;
+        size_t k = 0;
         for (size_t s = 0; s < w->n; s++) {
-            double sg = out->stride[s].sigma[i];
-            if (!used[s] || !(sg > 0) || !isfinite(sg))
+            double sg = out->stride[s].sigma[i], s2 = out->stride[s].s2;
+            if (!used[s] || !(sg > 0) || !isfinite(sg) || !(s2 > 0) || !isfinite(s2))
                 continue;
             double Ps = 1.0 / (sg * sg);
-            if (Ps <= P0)
-                continue;
-            P += Ps - P0;
-            num += Ps * w->th[s][i] - P0 * mu;
+            sp += Ps;
+            spt += Ps * w->th[s][i];
+            sq += P0 / s2;
+            k++;
         }
-        double v = num / P, lo, hi;
+        double c = k ? (double)(k - 1) / (double)k : 0.0, P = sp - c * sq;
+        double v = P > 0 ? (spt - c * sq * mu) / P : mu, lo, hi;
         fit_bounds(i, &lo, &hi);
         out->theta_separate[i] = v < lo ? lo : v > hi ? hi : v;
-        out->sigma_separate[i] = 1.0 / sqrt(P);
+        out->sigma_separate[i] = P > 0 ? 1.0 / sqrt(P) : sd;
         for (size_t s = 0; s < w->n; s++)
             w->th[s][i] = out->theta_separate[i];
     }
@@ -301,35 +316,39 @@ int gait_fit_walk_solve(gait_fit_walk *w, gait_fit_walk_result *res, gait_error 
         sims0 += w->f[s]->n_sims;
         failed0 += w->f[s]->n_failed;
     }
-    /* 3. a start that simulates every stride: the combined estimate; else
-     * the best of the strides' own shared estimates; else the combined one
-     * without the strides it cannot simulate */
+    /* 3. the start: of the combined body and each stride's own, the one of
+     * the lowest joint cost that simulates every stride (the joint cost has
+     * local minima: a poor stride's own fit, or a combined body between
+     * two basins, can hold the walk far from the best); when none does,
+     * the combined body without the strides it cannot simulate */
     double comb[NS];
     memcpy(comb, w->th[first], sizeof comb);
-    double cost = walk_eval(w, used, w->th, 0);
-    if (!isfinite(cost)) {
-        double best = INFINITY;
-        size_t bs = NWALK;
-        for (size_t c = 0; c < w->n; c++) {
-            if (!used[c])
-                continue;
-            walk_set_shared(w, out->stride[c].theta);
-            double cc = walk_eval(w, used, w->th, 0);
-            if (cc < best)
-                best = cc, bs = c;
-        }
-        walk_set_shared(w, bs < NWALK ? out->stride[bs].theta : comb);
-        if (bs == NWALK)
-            for (size_t c = 0; c < w->n; c++)
-                if (used[c] && fit_eval_all(w->f[c], w->th[c], w->f[c]->r)) {
-                    used[c] = 0;
-                    out->n_used--;
-                }
+    double best = walk_eval(w, used, w->th, 0);
+    size_t bs = NWALK; /* NWALK: the combined body */
+    for (size_t c = 0; c < w->n; c++) {
+        if (!used[c])
+            continue;
+        walk_set_shared(w, out->stride[c].theta);
+        double cc = walk_eval(w, used, w->th, 0);
+        if (cc < best)
+            best = cc, bs = c;
+    }
+    walk_set_shared(w, bs < NWALK ? out->stride[bs].theta : comb);
+    out->start = bs < NWALK ? GAIT_FIT_WALK_START_STRIDE : GAIT_FIT_WALK_START_COMBINED;
+    out->start_stride = bs < NWALK ? (int)bs : -1;
+    if (!isfinite(best)) {
+        out->start = GAIT_FIT_WALK_START_REDUCED;
+        for (size_t c = 0; c < w->n; c++)
+            if (used[c] && fit_eval_all(w->f[c], w->th[c], w->f[c]->r)) {
+                used[c] = 0;
+                out->n_used--;
+            }
         first = 0;
         while (first < w->n && !used[first])
             first++;
-        cost = first < w->n ? walk_eval(w, used, w->th, 0) : INFINITY;
     }
+    /* the residuals of the start chosen (f->r of every used stride) */
+    double cost = first < w->n ? walk_eval(w, used, w->th, 0) : INFINITY;
     /* the joint columns: shared, then each used stride's own */
     size_t np = 0, n_data = 0;
     for (size_t i = 0; i < NS; i++)
@@ -460,6 +479,10 @@ int gait_fit_walk_solve(gait_fit_walk *w, gait_fit_walk_result *res, gait_error 
             if (used[s])
                 sdata += 2.0 * fit_half_sq(w->f[s]->rows - NP, w->f[s]->r);
         out->s2 = n_data > np ? sdata / (double)(n_data - np) : NAN;
+        /* the strides' sigmas are the joint covariance's, or none */
+        for (size_t k = 0; k < w->n; k++)
+            for (size_t i = 0; used[k] && i < NP; i++)
+                out->stride[k].sigma[i] = NAN;
         memcpy(w->M, w->A, np * np * sizeof *w->M);
         if (LAPACKE_dpotrf(LAPACK_ROW_MAJOR, 'L', (lapack_int)np, w->M, (lapack_int)np) == 0 &&
             LAPACKE_dpotri(LAPACK_ROW_MAJOR, 'L', (lapack_int)np, w->M, (lapack_int)np) == 0) {
@@ -500,6 +523,8 @@ int gait_fit_walk_solve(gait_fit_walk *w, gait_fit_walk_result *res, gait_error 
                 r->sigma[i] = NAN;
         }
         r->cost = own_cost(f, f->r);
+        r->s2 = out->s2;
+        r->iterations = out->iterations;
         fit_rms_of(f, f->r, &r->rms_angle_deg, &r->rms_pos_cm);
         fit_rms_by_angle(f, f->r, r->rms_by_angle_deg);
         for (int q = 0; q < 4; q++)

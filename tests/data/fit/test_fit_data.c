@@ -336,11 +336,11 @@ static void subject01(void)
     gait_trial_free(t);
 }
 
-/* Kinect walks fitted as walks (gait_fit_walk): sub16 Run1, whose
- * strides' combined body does not simulate every stride (the walk starts
- * from a stride's own), and sub6 Run1, whose strides' own fits end far
- * worse than the walk's: every stride used, the joint cost at most its
- * start's, the shared sigmas finite. */
+/* Kinect walks fitted as walks (gait_fit_walk): sub16 Run1 (five strides,
+ * one of which its own fit leaves at 26 deg) and sub6 Run1 (three, one at
+ * 11 deg): every stride used, the shared sigmas finite, the start said,
+ * and one body for the walk costs at most half again the strides' own
+ * fits' mean residual (10.3 against 8.1 and 7.9 against 7.1 deg). */
 static void walks(void)
 {
     static const char *const rel[] = {
@@ -355,31 +355,55 @@ static void walks(void)
             continue;
         }
         gait_fit_walk *w = NULL;
+        gait_fit *one = NULL;
         gait_error e;
         int rc = gait_fit_walk_setup(&w, NULL, &e);
+        if (!rc)
+            rc = gait_fit_setup(&one, NULL, &e);
         GAIT_CHECK(rc == GAIT_OK, "walk setup: %s", e.msg);
-        size_t ns = gait_kin_result_n_strides(kr), added = 0;
-        for (size_t k = 0; !rc && k < ns && added < GAIT_FIT_WALK_MAX; k++)
-            added += gait_fit_walk_add(w, gait_kin_result_stride(kr, k), NULL) == GAIT_OK;
+        size_t ns = gait_kin_result_n_strides(kr), added = 0, n_own = 0;
+        double own_rms = 0;
+        for (size_t k = 0; !rc && k < ns && added < GAIT_FIT_WALK_MAX; k++) {
+            const gait_stride *st = gait_kin_result_stride(kr, k);
+            if (gait_fit_walk_add(w, st, NULL) != GAIT_OK)
+                continue;
+            added++;
+            gait_fit_result r1;
+            if (!gait_fit_update(one, st, NULL) && !gait_fit_solve(one, &r1, NULL) &&
+                isfinite(r1.rms_angle_deg)) {
+                own_rms += r1.rms_angle_deg;
+                n_own++;
+            }
+        }
+        own_rms = n_own ? own_rms / (double)n_own : NAN;
         static gait_fit_walk_result r;
         if (!rc && added) {
             double t0 = gait_test_cpu_s();
             rc = gait_fit_walk_solve(w, &r, &e);
             double ms = 1e3 * (gait_test_cpu_s() - t0);
             GAIT_CHECK(rc == GAIT_OK, "%s: walk solve: %s", rel[f], e.msg);
-            printf("walk %s: %zu strides, %zu used, %s, %.2f deg RMS (start %.2f), cost %.1f (start %.1f), "
-                   "%.0f ms CPU; thigh %.3f+-%.3f shank %.3f+-%.3f rho %.2f+-%.2f\n", rel[f], r.n_strides,
-                   r.n_used, gait_fit_status_name(r.status), r.rms_angle_deg, r.rms_angle_deg_init, r.cost,
-                   r.cost_init, ms, r.theta[0], r.sigma[0], r.theta[1], r.sigma[1], r.theta[3], r.sigma[3]);
+            static const char *const start[3] = { "combined", "a stride's own", "reduced" };
+            printf("walk %s: %zu strides, %zu used, %s, start %s (%d), %.2f deg RMS (start %.2f; the strides' "
+                   "own fits %.2f), cost %.1f (start %.1f), %.0f ms CPU; thigh %.3f+-%.3f shank %.3f+-%.3f "
+                   "rho %.2f+-%.2f\n", rel[f], r.n_strides, r.n_used, gait_fit_status_name(r.status),
+                   r.start <= GAIT_FIT_WALK_START_REDUCED ? start[r.start] : "?", r.start_stride,
+                   r.rms_angle_deg, r.rms_angle_deg_init, own_rms, r.cost, r.cost_init, ms, r.theta[0],
+                   r.sigma[0], r.theta[1], r.sigma[1], r.theta[3], r.sigma[3]);
             GAIT_CHECK(r.status == GAIT_FIT_CONVERGED || r.status == GAIT_FIT_MAX_ITER, "%s: walk %s", rel[f],
                        gait_fit_status_name(r.status));
             GAIT_CHECK(r.n_used == added, "%s: %zu of %zu strides used", rel[f], r.n_used, added);
-            GAIT_CHECK(r.cost <= r.cost_init, "%s: cost %g above its start %g", rel[f], r.cost, r.cost_init);
+            GAIT_CHECK(r.start != GAIT_FIT_WALK_START_REDUCED &&
+                           (r.start != GAIT_FIT_WALK_START_STRIDE ||
+                            (r.start_stride >= 0 && (size_t)r.start_stride < added)),
+                       "%s: start %d (%d)", rel[f], (int)r.start, r.start_stride);
+            GAIT_CHECK(r.rms_angle_deg <= 1.5 * own_rms, "%s: the walk at %.2f deg, its strides' own %.2f",
+                       rel[f], r.rms_angle_deg, own_rms);
             for (int i = 0; i < GAIT_FIT_N_SHARED; i++)
                 GAIT_CHECK(r.sigma[i] > 0 && isfinite(r.sigma[i]), "%s: shared sigma %d: %g", rel[f], i,
                            r.sigma[i]);
         }
         GAIT_CHECK(added >= 3, "%s: %zu strides for the walk", rel[f], added);
+        gait_fit_cleanup(one);
         gait_fit_walk_cleanup(w);
         gait_kin_result_free(kr);
         gait_trial_free(t);

@@ -13,6 +13,8 @@
  *     "-", one not at all: 10 scored walker-visits, side_accuracy and
  *     side_accuracy_gdi 1, the worst joint on that side never the pelvis;
  *     the same table with the sides swapped: 0; the AUC as without --sides;
+ *   - a stride whose SubjectStudyID is outside 1..4095: left out, said,
+ *     counted (n_rejected_strides);
  *   - bad use: --side-column without --sides, --sides with another dataset
  *     (usage, exit 2), a missing table and a missing named column (exit 1,
  *     the message naming them). */
@@ -190,6 +192,26 @@ int main(void)
     GAIT_CHECK(gait_test_json_number(out, "side_accuracy_gdi") == 0.0,
                "swapped sides: side_accuracy_gdi %g", gait_test_json_number(out, "side_accuracy_gdi"));
 
+    /* a stride of a SubjectStudyID outside 1..4095 (here -3): left out,
+     * said and counted, the rest scored as before */
+    char bad[512], cmd[2048];
+    snprintf(bad, sizeof bad, "%s/bad.csv", dir);
+    snprintf(cmd, sizeof cmd, "cp '%s' '%s'", table, bad);
+    GAIT_CHECK(system(cmd) == 0, "cp");
+    FILE *bf = fopen(bad, "a");
+    if (bf) {
+        double v[101];
+        for (int p = 0; p <= 100; p++)
+            v[p] = base(2, p / 100.0);
+        put_row(bf, -3, "TF99", 999, 'L', 2, v);
+        fclose(bf);
+    }
+    snprintf(a, sizeof a, "eval deviation --dataset fgdi %s %s --sides %s --json", bad, ids, sides);
+    GAIT_CHECK(run(a) == 0 && strstr(errbuf, "SubjectStudyID -3 outside 1..4095: stride left out") &&
+                   gait_test_json_number(out, "n_rejected_strides") == 1 &&
+                   gait_test_json_number(out, "side_accuracy") == 1.0,
+               "a negative SubjectStudyID: %s", errbuf);
+
     /* bad use */
     snprintf(a, sizeof a, "eval deviation --dataset fgdi %s %s --side-column X", table, ids);
     GAIT_CHECK(run(a) == 2 && strstr(errbuf, "--side-column needs --sides"), "--side-column alone");
@@ -203,7 +225,7 @@ int main(void)
     GAIT_CHECK(run(a) == 1 && strstr(errbuf, "no column 'Limb'"), "a missing side column");
 
     char p[600];
-    const char *files[] = { "strides.csv", "Amp_Info.csv", "flipped.csv", "err.txt" };
+    const char *files[] = { "strides.csv", "Amp_Info.csv", "flipped.csv", "err.txt", "bad.csv" };
     for (size_t i = 0; i < sizeof files / sizeof files[0]; i++) {
         snprintf(p, sizeof p, "%s/%s", dir, files[i]);
         remove(p);
