@@ -279,8 +279,13 @@ static void print_text(const char *path, const gait_fit_body *b, double mass, co
             continue;
         }
         ok += usable(&x[i]);
-        printf("%s, %d iterations, %.0f ms CPU; angles %.2f deg RMS (start %.2f), paths %.2f cm (start %.2f)\n",
-               gait_fit_status_name(r->status), r->iterations, x[i].cpu_ms, r->rms_angle_deg,
+        char cpu[48];
+        if (isfinite(x[i].cpu_ms))
+            snprintf(cpu, sizeof cpu, "%.0f ms CPU", x[i].cpu_ms);
+        else
+            snprintf(cpu, sizeof cpu, "fitted in the walk's first step");
+        printf("%s, %d iterations, %s; angles %.2f deg RMS (start %.2f), paths %.2f cm (start %.2f)\n",
+               gait_fit_status_name(r->status), r->iterations, cpu, r->rms_angle_deg,
                r->rms_angle_deg_init, r->rms_pos_cm, r->rms_pos_cm_init);
         if (r->flags & GAIT_FIT_FLAG_FINE_CONTROL)
             printf("   diverged at every planned step time at %.0f Hz: simulated at %.0f Hz\n",
@@ -419,9 +424,23 @@ int gait_cmd_fit(int argc, char **argv)
         fprintf(stderr, "gait fit: %s\n", err.msg);
         goto out;
     }
+    /* --walk: the first GAIT_FIT_WALK_MAX strides that load go to the walk,
+     * whose first step fits each of them alone (their results below) */
+    if (walk && (gait_fit_walk_setup(&gw, &fopt, &err) || gait_fit_walk_set_body(gw, &body, &err))) {
+        fprintf(stderr, "gait fit: %s\n", err.msg);
+        goto out;
+    }
     size_t n_all = gait_kin_result_n_strides(k), n = n_all < (size_t)max_strides ? n_all : (size_t)max_strides;
     for (size_t i = 0; i < n; i++) {
         x[i].st = gait_kin_result_stride(k, i);
+        if (gw && w.n < GAIT_FIT_WALK_MAX) {
+            x[i].rc = gait_fit_walk_add(gw, x[i].st, &err);
+            x[i].cpu_ms = NAN; /* within the walk's */
+            if (!x[i].rc)
+                w.idx[w.n++] = i;
+            snprintf(x[i].why, sizeof x[i].why, "%s", x[i].rc ? err.msg : "");
+            continue;
+        }
         x[i].rc = gait_fit_update(fit, x[i].st, &err);
         if (!x[i].rc) {
             double t0 = cpu_s();
@@ -431,14 +450,6 @@ int gait_cmd_fit(int argc, char **argv)
         snprintf(x[i].why, sizeof x[i].why, "%s", x[i].rc ? err.msg : "");
     }
     if (walk) {
-        /* the strides that load, the first GAIT_FIT_WALK_MAX */
-        if (gait_fit_walk_setup(&gw, &fopt, &err) || gait_fit_walk_set_body(gw, &body, &err)) {
-            fprintf(stderr, "gait fit: %s\n", err.msg);
-            goto out;
-        }
-        for (size_t i = 0; i < n && w.n < GAIT_FIT_WALK_MAX; i++)
-            if (!x[i].rc && !gait_fit_walk_add(gw, x[i].st, NULL))
-                w.idx[w.n++] = i;
         if (w.n) {
             double t0 = cpu_s();
             if (gait_fit_walk_solve(gw, &w.r, &err)) {
@@ -447,6 +458,8 @@ int gait_cmd_fit(int argc, char **argv)
             }
             w.cpu_ms = 1e3 * (cpu_s() - t0);
             w.done = 1;
+            for (size_t q = 0; q < w.n; q++)
+                x[w.idx[q]].r = w.r.own[q];
         } else {
             fprintf(stderr, "gait fit: %s: no stride for the walk's fit\n", path);
         }

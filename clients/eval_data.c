@@ -205,7 +205,7 @@ static int add_trial(ev_set *set, const gait_trial *t, gait_fit *fit, int subjec
     /* --fit-walk: the run's strides (the first GAIT_FIT_WALK_MAX that load)
      * fitted together; slot[k] the walk's index of stride k, -1 none */
     int slot[WALK_SLOTS];
-    int walked = 0;
+    int walked = 0, solved = 0; /* the joint fit ran; the walk's solve returned (its own fits) */
     for (size_t k = 0; k < ns && k < WALK_SLOTS; k++)
         slot[k] = -1;
     if (fit && set->walk) {
@@ -216,9 +216,8 @@ static int add_trial(ev_set *set, const gait_trial *t, gait_fit *fit, int subjec
             if (gait_fit_walk_n(set->walk) < GAIT_FIT_WALK_MAX &&
                 !gait_fit_walk_add(set->walk, gait_kin_result_stride(kr, k), NULL))
                 slot[k] = (int)gait_fit_walk_n(set->walk) - 1;
-        walked = gait_fit_walk_n(set->walk) > 0 &&
-                 !gait_fit_walk_solve(set->walk, set->walk_res, &e2) &&
-                 set->walk_res->status != GAIT_FIT_SIM_FAILED &&
+        solved = gait_fit_walk_n(set->walk) > 0 && !gait_fit_walk_solve(set->walk, set->walk_res, &e2);
+        walked = solved && set->walk_res->status != GAIT_FIT_SIM_FAILED &&
                  set->walk_res->status != GAIT_FIT_CANCELLED;
         clock_gettime(CLOCK_MONOTONIC, &t1);
         set->fit_seconds += (double)(t1.tv_sec - t0.tv_sec) + 1e-9 * (double)(t1.tv_nsec - t0.tv_nsec);
@@ -268,6 +267,9 @@ static int add_trial(ev_set *set, const gait_trial *t, gait_fit *fit, int subjec
                 /* the walk's body (theta_0..3), the stride's own step times */
                 nf = gait_fit_features(&set->walk_res->stride[sl], fv, GAIT_FIT_N_FEATURES);
                 set->walk_strides++;
+            } else if (solved && sl >= 0) {
+                /* not in the joint fit: its own, which the walk's first step made */
+                nf = gait_fit_features(&set->walk_res->own[sl], fv, GAIT_FIT_N_FEATURES);
             } else {
                 struct timespec t0, t1;
                 clock_gettime(CLOCK_MONOTONIC, &t0);

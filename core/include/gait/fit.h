@@ -349,6 +349,10 @@ typedef struct gait_fit_walk_result {
      * cancel did not reach: status GAIT_FIT_CANCELLED, the prior, NaN. */
     int used[GAIT_FIT_WALK_MAX];
     gait_fit_result stride[GAIT_FIT_WALK_MAX];
+    /* each stride's own fit, the joint fit's first step: what
+     * gait_fit_solve gives that stride alone (status CANCELLED when a
+     * cancel came before it), for callers that want both */
+    gait_fit_result own[GAIT_FIT_WALK_MAX];
 } gait_fit_walk_result;
 
 /* Workspace for up to GAIT_FIT_WALK_MAX strides (o may be NULL: defaults;

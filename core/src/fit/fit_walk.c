@@ -17,9 +17,7 @@
 #define NJ (NS + NWALK * (NP - NS))
 
 struct gait_fit_walk {
-    gait_fit_options o;
-    gait_fit_body body;
-    gait_fit *f[NWALK];
+    gait_fit *f[NWALK]; /* each stride's workspace (options and body: f[0]'s, shared) */
     size_t n;
     /* the joint problem: normal equations (NJ x NJ), gradient, step */
     double *A, *M, g[NJ], d[NJ];
@@ -50,8 +48,6 @@ int gait_fit_walk_setup(gait_fit_walk **out, const gait_fit_options *o, gait_err
     for (size_t s = 0; s < NWALK && !rc; s++)
         rc = gait_fit_setup(&w->f[s], o, err);
     if (!rc) {
-        w->o = w->f[0]->o;
-        gait_fit_body_default(&w->body);
         w->A = malloc(NJ * NJ * sizeof *w->A);
         w->M = malloc(NJ * NJ * sizeof *w->M);
         if (!w->A || !w->M)
@@ -73,9 +69,8 @@ int gait_fit_walk_set_body(gait_fit_walk *w, const gait_fit_body *b, gait_error 
     int rc = gait_fit_set_body(w->f[0], b, err);
     if (rc)
         return rc;
-    w->body = w->f[0]->body;
     for (size_t s = 1; s < NWALK; s++)
-        gait_fit_set_body(w->f[s], &w->body, NULL);
+        gait_fit_set_body(w->f[s], &w->f[0]->body, NULL);
     w->n = 0;
     return GAIT_OK;
 }
@@ -260,6 +255,7 @@ int gait_fit_walk_solve(gait_fit_walk *w, gait_fit_walk_result *res, gait_error 
         memcpy(w->th[s], r->theta, sizeof w->th[s]);
         out->n_used += (size_t)used[s];
     }
+    memcpy(out->own, out->stride, sizeof out->own);
     const gait_fit *f0 = w->f[0];
     size_t first = 0;
     while (first < w->n && !used[first])
@@ -382,7 +378,7 @@ int gait_fit_walk_solve(gait_fit_walk *w, gait_fit_walk_result *res, gait_error 
         out->cost_init = cost;
         walk_rms(w, used, &out->rms_angle_deg_init, &out->rms_pos_cm_init);
         double lambda = 1e-3, nu = 2.0;
-        for (it = 0; it < w->o.max_iter; it++) {
+        for (it = 0; it < w->f[0]->o.max_iter; it++) {
             if ((cancelled = fit_cancel_poll(f0)) != 0)
                 break;
             walk_jacobians(w, used);
@@ -448,7 +444,7 @@ int gait_fit_walk_solve(gait_fit_walk *w, gait_fit_walk_result *res, gait_error 
                     cost = cnew;
                     accepted = 1;
                     fresh = 0;
-                    if (dec < w->o.tol * cost)
+                    if (dec < w->f[0]->o.tol * cost)
                         done = 1;
                 } else {
                     lambda *= nu;
