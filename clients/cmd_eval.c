@@ -35,7 +35,8 @@ static void usage(FILE *f)
         "                          [--side-match off|min] [--fusion G1+G2[+..]]\n"
         "                          [--upper-lengths] [--stride-fusion mean|median|znorm|rank]\n"
         "                          [--nuisance auto|off|LIST]\n"
-        "                          [--fit|--fit-walk] [--plot-dir DIR] [--keep-duplicates]\n"
+        "                          [--fit|--fit-walk [--fit-stance-knee held|ballistic]]\n"
+        "                          [--plot-dir DIR] [--keep-duplicates]\n"
         "                          [--verbose] [--json]\n"
         "       gait eval identify --dataset c3d DIR --gallery-runs LIST --probe-runs LIST\n"
         "                          [--subject-from auto|param|dir|name] [options as for kinect]\n"
@@ -105,6 +106,8 @@ static void usage(FILE *f)
         "  dimensionless parameters in the signature's model group (slow: ~0.1-0.5 s a stride);\n"
         "  --fit-walk fits each run's strides together (gait_fit_walk: one body, each stride\n"
         "  its own step times) and puts the walk's body with the stride's step times there.\n"
+        "  --fit-stance-knee held: those fits' reference holds the stance knee (gait fit's\n"
+        "  --stance-knee); default ballistic.\n"
         );
     fprintf(f,
         "--upper-lengths (kinect): upper-body segment lengths over stature (upper arm,\n"
@@ -202,7 +205,7 @@ int gait_cmd_eval(int argc, char **argv)
     const char *dataset = NULL, *path = NULL, *plot_dir = NULL;
     const char *gl = NULL, *pl = NULL, *nl = NULL, *al = NULL, *rl = NULL, *tl = NULL;
     const char *sides_path = NULL, *side_column = NULL;
-    int json = 0, own = 1, keep_dup = 0, do_fit = 0, whiten = -1, verbose = 0, side_match = 0;
+    int json = 0, own = 1, keep_dup = 0, do_fit = 0, fit_knee = -1, whiten = -1, verbose = 0, side_match = 0;
     int subject_rule = SUBJ_AUTO, stride_fusion = FUSE_MEAN, upper_lengths = 0;
     int nuis_mode = NUIS_AUTO;
     static unsigned char nuis_runs[MAX_RUN + 1];
@@ -257,6 +260,13 @@ int gait_cmd_eval(int argc, char **argv)
             do_fit = do_fit ? do_fit : 1;
         } else if (!strcmp(a, "--fit-walk")) {
             do_fit = 2;
+        } else if (!strcmp(a, "--fit-stance-knee") && i + 1 < argc) {
+            const char *how = argv[++i];
+            if (strcmp(how, "held") && strcmp(how, "ballistic")) {
+                fprintf(stderr, "gait eval: --fit-stance-knee held or ballistic, not '%s'\n", how);
+                return GAIT_EXIT_USAGE;
+            }
+            fit_knee = !strcmp(how, "held");
         } else if (!strcmp(a, "--keep-duplicates")) {
             keep_dup = 1;
         } else if (!strcmp(a, "--dataset")) {
@@ -343,6 +353,10 @@ int gait_cmd_eval(int argc, char **argv)
             nfg++;
         }
     }
+    if (fit_knee >= 0 && !do_fit) {
+        fprintf(stderr, "gait eval: --fit-stance-knee needs --fit or --fit-walk\n");
+        return GAIT_EXIT_USAGE;
+    }
     if (upper_lengths && do_fit) {
         fprintf(stderr, "gait eval: --upper-lengths and --fit both use the model group\n");
         return GAIT_EXIT_USAGE;
@@ -374,8 +388,11 @@ int gait_cmd_eval(int argc, char **argv)
     set.keep_duplicates = keep_dup;
     set.verbose = verbose;
     set.fit = do_fit;
+    set.fit_knee_held = fit_knee == 1;
     static gait_fit_walk_result walk_res;
-    if (do_fit == 2 && gait_fit_walk_setup(&set.walk, NULL, &err)) {
+    gait_fit_options fo;
+    ev_fit_options(&set, &fo);
+    if (do_fit == 2 && gait_fit_walk_setup(&set.walk, &fo, &err)) {
         fprintf(stderr, "gait eval: %s\n", err.msg);
         return GAIT_EXIT_FAIL;
     }

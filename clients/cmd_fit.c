@@ -33,7 +33,8 @@ static void usage(FILE *f)
     fprintf(f,
             "usage: gait fit FILE [--model 5|7] [--body-mass KG]\n"
             "                [--segment SIDE,LINK,MASS,COM,INERTIA]... [--max-strides N]\n"
-            "                [--control-hz HZ] [--fine-control K] [--keyframes N] [--walk]\n"
+            "                [--control-hz HZ] [--fine-control K] [--keyframes N]\n"
+            "                [--stance-knee ballistic|held] [--walk]\n"
             "                [joint centre options] [--json]\n"
             "\n"
             "Fits the body model to each stride of FILE by simulating its two\n"
@@ -61,6 +62,11 @@ static void usage(FILE *f)
             "                   K x HZ, at most 500 Hz (default 5; 1: none)\n"
             "  --keyframes N    observed poses inside each step the reference passes\n"
             "                   (0..3, default 2; 0: one ballistic arc, the paper's)\n"
+            "  --stance-knee HOW  ballistic (default, the paper's reduction: the stance\n"
+            "                   knee a mode of the reference) or held (its flexion blends\n"
+            "                   between the keyframes, the stance leg one rigid link in\n"
+            "                   each piece: lower residuals, fewer strides at the fine\n"
+            "                   rate; JSON stance_knee)\n"
             "  --walk           also fit the strides together, as one walk (the first %d\n"
             "                   that load): the body's mass scales and tracking/effort\n"
             "                   shared, each stride's step times and poses its own; the\n"
@@ -193,13 +199,14 @@ static void print_walk_text(const walked *w)
 }
 
 static void print_json(const char *path, const gait_fit_body *b, double mass, const char *mass_src,
-                       const fitted *x, size_t n, size_t n_all, const walked *w)
+                       int knee_held, const fitted *x, size_t n, size_t n_all, const walked *w)
 {
     FILE *f = stdout;
     fprintf(f, "{\"file\":");
     gc_json_str(f, path);
-    fprintf(f, ",\"model\":\"%d-link\",\"body_mass_kg\":%.6g,\"mass_source\":\"%s\",\"prosthesis\":%s,",
-            b->variant, mass, mass_src, b->prosthetic_mask ? "true" : "false");
+    fprintf(f, ",\"model\":\"%d-link\",\"body_mass_kg\":%.6g,\"mass_source\":\"%s\",\"prosthesis\":%s,"
+               "\"stance_knee\":\"%s\",",
+            b->variant, mass, mass_src, b->prosthetic_mask ? "true" : "false", knee_held ? "held" : "ballistic");
     size_t ok = 0;
     for (size_t i = 0; i < n; i++)
         ok += usable(&x[i]);
@@ -264,10 +271,11 @@ static void print_json(const char *path, const gait_fit_body *b, double mass, co
 }
 
 static void print_text(const char *path, const gait_fit_body *b, double mass, const char *mass_src,
-                       const fitted *x, size_t n, size_t n_all, double base_hz, const walked *w)
+                       int knee_held, const fitted *x, size_t n, size_t n_all, double base_hz, const walked *w)
 {
-    printf("%s: %zu strides, %d-link model, body mass %.1f kg (%s)%s\n", path, n_all, b->variant, mass,
-           mass_src, b->prosthetic_mask ? ", prosthetic segments held" : "");
+    printf("%s: %zu strides, %d-link model, body mass %.1f kg (%s)%s%s\n", path, n_all, b->variant, mass,
+           mass_src, b->prosthetic_mask ? ", prosthetic segments held" : "",
+           knee_held ? ", stance knee held in the reference" : "");
     size_t ok = 0;
     for (size_t i = 0; i < n; i++) {
         const gait_fit_result *r = &x[i].r;
@@ -314,6 +322,7 @@ int gait_cmd_fit(int argc, char **argv)
     const char *cmd = "fit", *path = NULL;
     int json = 0, walk = 0, rc = GAIT_EXIT_USAGE;
     long max_strides = FIT_MAX_STRIDES, fine = 5, keyframes = 2;
+    int knee_held = 0;
     double control_hz = 50.0;
     double mass = NAN;
     gait_fit_body body;
@@ -352,6 +361,13 @@ int gait_cmd_fit(int argc, char **argv)
         } else if (!strcmp(a, "--keyframes") && has) {
             if (gc_parse_long(argv[++i], 0, 3, &keyframes, "--keyframes", cmd))
                 return GAIT_EXIT_USAGE;
+        } else if (!strcmp(a, "--stance-knee") && has) {
+            const char *v = argv[++i];
+            if (strcmp(v, "held") && strcmp(v, "ballistic")) {
+                fprintf(stderr, "gait fit: --stance-knee ballistic or held, not '%s'\n", v);
+                return GAIT_EXIT_USAGE;
+            }
+            knee_held = !strcmp(v, "held");
         } else if (!strcmp(a, "--fine-control") && has) {
             if (gc_parse_long(argv[++i], 1, 10, &fine, "--fine-control", cmd))
                 return GAIT_EXIT_USAGE;
@@ -420,6 +436,7 @@ int gait_cmd_fit(int argc, char **argv)
     fopt.control_hz = control_hz;
     fopt.fine_control = (int)fine;
     fopt.mid_keyframe = (int)keyframes;
+    fopt.stance_knee_held = knee_held;
     if (gait_fit_setup(&fit, &fopt, &err) || gait_fit_set_body(fit, &body, &err)) {
         fprintf(stderr, "gait fit: %s\n", err.msg);
         goto out;
@@ -465,9 +482,9 @@ int gait_cmd_fit(int argc, char **argv)
         }
     }
     if (json)
-        print_json(path, &body, mass, mass_src, x, n, n_all, &w);
+        print_json(path, &body, mass, mass_src, knee_held, x, n, n_all, &w);
     else
-        print_text(path, &body, mass, mass_src, x, n, n_all, control_hz, &w);
+        print_text(path, &body, mass, mass_src, knee_held, x, n, n_all, control_hz, &w);
     rc = GAIT_EXIT_FAIL;
     for (size_t i = 0; i < n; i++)
         if (usable(&x[i]))

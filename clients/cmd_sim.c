@@ -65,6 +65,7 @@ static void usage(FILE *f)
 {
     fprintf(f,
             "usage: gait sim compare FILE [--model 5|7] [--reference ballistic[:K]|recorded]\n"
+            "                             [--stance-knee held|ballistic]\n"
             "                             [--mass KG] [--contact F] [--no-limits] [--verbose]\n"
             "                             [--control-hz HZ] [--plot OUT.png] [--json]\n"
             "\n"
@@ -80,6 +81,11 @@ static void usage(FILE *f)
             "                     method (start and end poses only: the ballistic path\n"
             "                     departs far from real swing); recorded: track the\n"
             "                     recorded angles (checks the model and the MPC only)\n"
+            "  --stance-knee HOW  held (default): the stance knee's flexion blends between\n"
+            "                     the poses, the stance leg one rigid link in each piece;\n"
+            "                     ballistic: the paper's reduction, the knee a mode of its\n"
+            "                     own (its fast buckling mode runs out and back between\n"
+            "                     the poses where the stance knee is flexed)\n"
             "  --mass KG          body mass for the segment tables (default 70)\n"
             "  --no-limits        no torque limits (defaults: human joint torque capacity)\n"
             "  --verbose          one line per simulated step on stderr (poses, tracking)\n"
@@ -277,7 +283,7 @@ typedef struct figures {
 
 /* Simulate every step with one model variant; fill res[s].sim[vi]. */
 static int simulate(const rec *r, const step *steps, size_t ns, int variant, const gait_sim_body *body,
-                    int recorded_ref, int pieces, double contact, int limits, double control_hz,
+                    int recorded_ref, int pieces, int knee_held, double contact, int limits, double control_hz,
                     int verbose, step_result *res, int vi, figures *fig, gait_error *err)
 {
     gait_model *m = NULL;
@@ -299,6 +305,8 @@ static int simulate(const rec *r, const step *steps, size_t ns, int variant, con
         return rc;
     }
     double leg = body->thigh_m + body->shank_m;
+    gait_sim_feet feet = knee_held ? (gait_sim_feet)(GAIT_SIM_FEET_FOLLOW | GAIT_SIM_STANCE_KNEE_HELD)
+                                   : GAIT_SIM_FEET_FOLLOW;
     double se[4] = { 0 }, exc_sum[4] = { 0 }, trk = 0;
     size_t nse = 0, ntrk = 0;
     memset(fig, 0, sizeof *fig);
@@ -338,7 +346,7 @@ static int simulate(const rec *r, const step *steps, size_t ns, int variant, con
             }
             gait_ballistic_status bs;
             if (ok)
-                gait_sim_reference_keyframes(&ref, m, GAIT_SIM_FEET_FOLLOW, zk, tk, (size_t)pieces + 1,
+                gait_sim_reference_keyframes(&ref, m, feet, zk, tk, (size_t)pieces + 1,
                                              &bs, NULL);
         }
         if (!ref)
@@ -481,7 +489,7 @@ static int write_plots(const char *out, const step_result *res, size_t ns, int h
 static int cmd_compare(int argc, char **argv)
 {
     const char *file = NULL, *plot = NULL;
-    int variant = 7, json = 0, recorded_ref = 0, pieces = 4, limits = 1, verbose = 0;
+    int variant = 7, json = 0, recorded_ref = 0, pieces = 4, knee_held = 1, limits = 1, verbose = 0;
     double mass = 70.0, contact = 0.75, control_hz = 0;
     for (int i = 1; i < argc; i++) {
         if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) {
@@ -510,6 +518,14 @@ static int cmd_compare(int argc, char **argv)
                 pieces = 1;
             else {
                 fprintf(stderr, "gait sim compare: --reference ballistic or recorded\n");
+                return GAIT_EXIT_USAGE;
+            }
+        } else if (!strcmp(argv[i], "--stance-knee") && i + 1 < argc) {
+            i++;
+            if (!strcmp(argv[i], "held") || !strcmp(argv[i], "ballistic")) {
+                knee_held = !strcmp(argv[i], "held");
+            } else {
+                fprintf(stderr, "gait sim compare: --stance-knee held or ballistic, not '%s'\n", argv[i]);
                 return GAIT_EXIT_USAGE;
             }
         } else if (!strcmp(argv[i], "--mass") && i + 1 < argc) {
@@ -660,7 +676,7 @@ static int cmd_compare(int argc, char **argv)
         int v = vi == 0 ? 5 : 7;
         if (v != variant && !plot)
             continue;
-        if (simulate(&r, steps, ns, v, &body, recorded_ref, pieces, contact, limits, control_hz, verbose, res, vi,
+        if (simulate(&r, steps, ns, v, &body, recorded_ref, pieces, knee_held, contact, limits, control_hz, verbose, res, vi,
                      &fig[vi], &err)) {
             fprintf(stderr, "gait sim compare: %s: %d links: %s\n", file, v, err.msg);
             if (v == variant)
@@ -677,6 +693,7 @@ static int cmd_compare(int argc, char **argv)
     double leg = body.thigh_m + body.shank_m;
     if (json) {
         printf("{\"file\":\"%s\",\"model\":%d,\"steps\":%zu,\"reference\":\"%s\",\"pieces\":%d,"
+               "\"stance_knee\":\"%s\","
                "\"treadmill_belt_m_s\":%.3f,\"leg_length_m\":%.4f,"
                "\"knee_swing_x_pct_leg\":%.3f,\"knee_swing_y_pct_leg\":%.3f,"
                "\"knee_stance_x_pct_leg\":%.3f,\"knee_stance_y_pct_leg\":%.3f,\"max_pct_leg\":%.3f,"
@@ -685,14 +702,15 @@ static int cmd_compare(int argc, char **argv)
                "\"tracking_rms_deg\":%.4f,\"mpc_not_solved\":%zu,\"steps_with_limit_active\":%zu,"
                "\"control_hz\":%g}\n",
                file, variant, f->steps_ok, recorded_ref ? "recorded" : "ballistic",
-               recorded_ref ? 0 : pieces, r.belt, leg, json_num(f->pct_leg[0]), json_num(f->pct_leg[1]), json_num(f->pct_leg[2]),
+               recorded_ref ? 0 : pieces, recorded_ref ? "recorded" : knee_held ? "held" : "ballistic", r.belt, leg,
+               json_num(f->pct_leg[0]), json_num(f->pct_leg[1]), json_num(f->pct_leg[2]),
                json_num(f->pct_leg[3]), json_num(f->max_pct_leg), json_num(f->pct_exc[0]),
                json_num(f->pct_exc[1]), json_num(f->pct_exc[2]), json_num(f->pct_exc[3]),
                f->tracking_rms_deg, f->mpc_not_solved, f->active_steps, control_hz > 0 ? control_hz : 100.0);
     } else {
-        printf("%s: %d-link model, %zu steps (single support), %s reference (%d pieces), leg %.3f m%s\n",
+        printf("%s: %d-link model, %zu steps (single support), %s reference (%d pieces%s), leg %.3f m%s\n",
                file, variant, f->steps_ok, recorded_ref ? "recorded" : "ballistic",
-               recorded_ref ? 0 : pieces, leg, r.belt != 0 ? ", treadmill (belt frame)" : "");
+               recorded_ref ? 0 : pieces, recorded_ref ? "" : knee_held ? ", stance knee held" : ", stance knee ballistic", leg, r.belt != 0 ? ", treadmill (belt frame)" : "");
         static const char *nm[4] = { "swing knee X", "swing knee Y", "stance knee X", "stance knee Y" };
         for (int c = 0; c < 4; c++)
             printf("  %-14s RMS %6.2f %% of leg length, %6.1f %% of excursion\n", nm[c], f->pct_leg[c],

@@ -43,6 +43,7 @@ typedef struct ev_set {
     size_t n, cap;
     size_t files, empty, failed, no_stride, rejected;
     int keep_duplicates, verbose, fit;
+    int fit_knee_held;      /* --fit-stance-knee held: options.stance_knee_held */
     size_t fit_ok, fit_failed;
     double fit_seconds;
     /* --fit-walk: a run's strides fitted as one walk (gait_fit_walk) */
@@ -63,7 +64,9 @@ typedef struct ev_set {
 
 /* eval_data.c: the strides of a dataset's runs flagged in runs (0..MAX_RUN)
  * into set, whose options the caller has filled in (keep_duplicates,
- * verbose, fit, walk, dynw, subject_rule, upper_lengths). */
+ * verbose, fit, fit_knee_held, walk, dynw, subject_rule, upper_lengths). */
+/* The fit's options of the set's --fit flags (fit_knee_held). */
+void ev_fit_options(const ev_set *set, gait_fit_options *o);
 int ev_load_kinect(const char *dir, const unsigned char *runs, ev_set *set, gait_error *err);
 int ev_load_c3d(const char *dir, const unsigned char *runs, ev_set *set, gait_error *err);
 /* FGDI layout (gait/fgdi.h): every stride of the table. */

@@ -30,6 +30,13 @@
 /* Room for one more element in arr (n used of *cap, each size bytes):
  * doubled when full (first: the first capacity). The array, moved or not,
  * or NULL when out of memory (arr is then still valid). */
+/* The fit's options of the set's --fit flags. */
+void ev_fit_options(const ev_set *set, gait_fit_options *o)
+{
+    gait_fit_options_default(o);
+    o->stance_knee_held = set->fit_knee_held;
+}
+
 static void *grow(void *arr, size_t n, size_t *cap, size_t size, size_t first)
 {
     if (n < *cap)
@@ -327,7 +334,9 @@ int ev_load_kinect(const char *dir, const unsigned char *runs, ev_set *set, gait
     }
     find_duplicates(e, ne, set);
     gait_fit *fit = NULL;
-    if (set->fit && (rc = gait_fit_setup(&fit, NULL, err))) {
+    gait_fit_options fo;
+    ev_fit_options(set, &fo);
+    if (set->fit && (rc = gait_fit_setup(&fit, &fo, err))) {
         gait_kinect_entries_free(e);
         return rc;
     }
@@ -550,7 +559,9 @@ int ev_load_c3d(const char *dir, const unsigned char *runs, ev_set *set, gait_er
         return gait_error_set(err, GAIT_ERANGE, "%s: %zu subjects (at most %d)", dir, nn, MAX_ID - 1);
     }
     gait_fit *fit = NULL;
-    if (set->fit && (rc = gait_fit_setup(&fit, NULL, err))) {
+    gait_fit_options fo;
+    ev_fit_options(set, &fo);
+    if (set->fit && (rc = gait_fit_setup(&fit, &fo, err))) {
         free(fs);
         return rc;
     }

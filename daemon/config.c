@@ -104,6 +104,11 @@ static const gd_option options[] = {
       "2000",
       "a stride whose model fit has not started this long after its kinematic result is "
       "published final without the fit (shed), so that a loaded machine still completes every result" },
+    { "refine_stance_knee_held", "identify", GD_OPT_BOOL, OFF_AS(refine_stance_knee_held, int), 0, 0, 1,
+      "false",
+      "the model fit's reference holds the stance knee's flexion between its keyframes (closer "
+      "paths, no stride at the fine control rate, but the masses less well determined); "
+      "false: the paper's reduction" },
     { "min_stride_quality", "identify", GD_OPT_DOUBLE, OFF_AS(min_stride_quality, double), 0, 0, 1, "0.5",
       "strides of lower quality are refused (stride_quality)" },
     { "foot_flat", "identify", GD_OPT_BOOL, OFF_AS(foot_flat, int), 0, 0, 1, "false",

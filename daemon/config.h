@@ -48,6 +48,7 @@ typedef struct gd_config {
     long refine_queue;
     double refine_max_cpu_pressure;
     long refine_max_delay_ms;
+    int refine_stance_knee_held;
     double min_stride_quality;
     int foot_flat;
     char normative_file[GD_PATH_MAX];

@@ -417,6 +417,7 @@ int gd_refiner_start(gd_daemon *d, gd_refiner **out)
     pthread_cond_init(&r->cv, NULL);
     gait_fit_options o;
     gait_fit_options_default(&o);
+    o.stance_knee_held = d->cfg.refine_stance_knee_held;
     o.cancelled = fit_cancelled;
     o.cancel_arg = r;
     gait_error err;

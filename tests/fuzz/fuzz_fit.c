@@ -11,7 +11,8 @@
  * rate takes over) and gait_fit_predict: every outcome must be a code or a
  * status, finite residuals or NaN, never a crash. When the first byte says
  * so (0x20), the damaged stride is also fitted as a walk with the clean
- * one (gait_fit_walk: the body shared). */
+ * one (gait_fit_walk: the body shared); 0x40 holds the stance knee in the
+ * reference (options.stance_knee_held). */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -105,6 +106,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     o.limits = (mode & 0x08) != 0;
     if (mode & 0x10)
         o.control_hz = 10.0; /* too slow for the stride: the fine rate's path */
+    o.stance_knee_held = (mode & 0x40) != 0;
     gait_fit *f = NULL;
     gait_error e;
     if (gait_fit_setup(&f, &o, &e))

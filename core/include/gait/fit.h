@@ -139,6 +139,18 @@ typedef struct gait_fit_options {
      * scan: the prior, residuals NaN). NULL (the default): never. */
     int (*cancelled)(void *arg);
     void *cancel_arg;
+    /* The stance knee's flexion held in the reference, blending between
+     * the keyframes (gait/sim.h, GAIT_SIM_STANCE_KNEE_HELD; default 0: the
+     * paper's reduction, the knee a ballistic mode). It fits the observed
+     * path closer: over the 109 Kinect Run1-2 strides both fit, 3.38 ->
+     * 2.98 deg and 3.67 -> 3.52 cm (lower on 100), no stride at the fine
+     * control rate (8 before), 67 ms against 87 a stride; newwalk.c3d's
+     * three 2.1-2.6 -> 1.4-1.5 deg at 50 Hz. Not the default: with the
+     * stance leg's motion prescribed the masses tell less in the dynamics,
+     * and on the unit tests' synthetic strides they come back worse (a
+     * declared prosthesis: thigh and foot scales 0.06 and 0.11 off in log,
+     * 4-7 sigma, against within 0.08). */
+    int stance_knee_held;
 } gait_fit_options;
 
 void gait_fit_options_default(gait_fit_options *o);

@@ -21,6 +21,21 @@
  *     deviations from the shanks.
  *   7 links, GAIT_SIM_FEET_MODAL: the foot angles are modes of their own
  *     (the 7 x 7 eigenproblem).
+ *   GAIT_SIM_STANCE_KNEE_HELD (a flag, with either, 5 or 7 links): the
+ *     stance knee is held too, beta1 = alpha1 - kappa(t), its flexion
+ *     kappa blending linearly between the keyframes as the feet's offsets
+ *     do; the stance leg swings as one rigid link (the stance leg of
+ *     ballistic walking, Mochon and McMahon 1980, J Biomech 13:49), the
+ *     swing leg stays ballistic. Why: linearised at z = 0 the pinned stance
+ *     leg has a fast unstable mode, the knee buckling under the body's
+ *     weight (alpha1 and beta1 opposite); the closed-form boundary-value
+ *     solution of that sinh mode runs out and back within each piece (on
+ *     newwalk.c3d, whose stance knee is flexed 40 deg at the start of
+ *     single support: the stance thigh at -660 deg/s at a keyframe, the
+ *     recorded -110), a path no torque within the joints' capacity
+ *     tracks. Reduced: z = T z_r + offset(t), B_r = T^T B0 T, A_r = T^T A0 T,
+ *     z_r = [phi, alpha1, alpha2, beta2] (5 and 7 links with the feet
+ *     following; the feet appended with MODAL).
  *   Beyond its duration a reference continues at constant velocity.
  *   A sampled reference (recorded angles) is also available.
  *
@@ -129,7 +144,8 @@ void gait_sim_contact_from_points(const gait_model *m, const double *pts, double
 
 typedef enum gait_sim_feet {
     GAIT_SIM_FEET_FOLLOW = 0, /* feet follow the shanks with small deviations (paper) */
-    GAIT_SIM_FEET_MODAL = 1   /* foot angles as modes of their own */
+    GAIT_SIM_FEET_MODAL = 1,  /* foot angles as modes of their own */
+    GAIT_SIM_STANCE_KNEE_HELD = 0x10 /* flag, with either: the stance knee's flexion held (above) */
 } gait_sim_feet;
 
 typedef struct gait_sim_reference gait_sim_reference;

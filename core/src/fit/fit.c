@@ -206,11 +206,11 @@ int gait_fit_setup(gait_fit **out, const gait_fit_options *o, gait_error *err)
         !(o->prior_rho_sd > 0) || !isfinite(o->prior_rho_mean) || !(o->prior_time_log > 0) ||
         !(o->prior_pose_deg > 0) || o->max_iter < 1 || !(o->tol > 0) ||
         !(o->max_step_s > 0.1 && o->max_step_s <= 3.0) || o->mid_keyframe < 0 || o->mid_keyframe > 3 ||
-        o->fine_control < 1 || o->fine_control > 10)
+        o->fine_control < 1 || o->fine_control > 10 || (o->stance_knee_held != 0 && o->stance_knee_held != 1))
         return gait_error_set(err, GAIT_EINVAL,
                               "fit setup: options out of range (mass 10..400 kg, control 10..500 Hz, "
                               "plant >= control, horizon 2..100, positive sigmas and priors, 0..3 keyframes, "
-                              "fine control 1..10)");
+                              "fine control 1..10, stance_knee_held 0 or 1)");
     gait_fit *f = calloc(1, sizeof *f);
     if (!f)
         return gait_error_set(err, GAIT_ENOMEM, "fit setup: out of memory");
@@ -695,6 +695,9 @@ static int eval_step(gait_fit *f, int k, const double *theta, double *rows, gait
     gait_ballistic_status bs = GAIT_BALLISTIC_UNSOLVED;
     gait_sim_stats st;
     int rc;
+    gait_sim_feet feet = f->o.stance_knee_held
+                             ? (gait_sim_feet)(GAIT_SIM_FEET_FOLLOW | GAIT_SIM_STANCE_KNEE_HELD)
+                             : GAIT_SIM_FEET_FOLLOW;
     if (f->o.mid_keyframe > 0) {
         /* piecewise ballistic through the observed poses inside the step */
         int nk = f->o.mid_keyframe;
@@ -709,10 +712,10 @@ static int eval_step(gait_fit *f, int k, const double *theta, double *rows, gait
         }
         memcpy(zk + (size_t)(nk + 1) * nq, zT, nq * sizeof *zk);
         tk[nk + 1] = Tref;
-        rc = gait_sim_reference_keyframes(&ref, f->m, GAIT_SIM_FEET_FOLLOW, zk, tk, (size_t)nk + 2, &bs,
+        rc = gait_sim_reference_keyframes(&ref, f->m, feet, zk, tk, (size_t)nk + 2, &bs,
                                           NULL);
     } else {
-        rc = gait_sim_reference_ballistic(&ref, f->m, GAIT_SIM_FEET_FOLLOW, p->z0, zT, Tref, &bs, NULL);
+        rc = gait_sim_reference_ballistic(&ref, f->m, feet, p->z0, zT, Tref, &bs, NULL);
     }
     if (!rc && ref)
         rc = gait_sim_run(f->sim, ref, (double)(p->n - 1) / f->o.control_hz + 1e-9, p->z0,

@@ -222,6 +222,7 @@ struct gait_sim_reference {
     /* ballistic pieces between keyframes */
     size_t nb, npieces;
     double Tm[NQ * NQ];
+    size_t sel[NQ];
     piece pc[MAX_PIECES];
     /* samples */
     size_t ns;
@@ -260,6 +261,9 @@ int gait_sim_reference_keyframes(gait_sim_reference **out, const gait_model *m,
             return gait_error_set(err, GAIT_EINVAL, "sim reference: keyframe times must increase");
     if (gait_model_get_contact(m) != GAIT_CONTACT_PINNED)
         return gait_error_set(err, GAIT_EINVAL, "sim reference: the model must be pinned (single support)");
+    int feet_kind = (int)feet & ~(int)GAIT_SIM_STANCE_KNEE_HELD;
+    if (feet_kind != GAIT_SIM_FEET_FOLLOW && feet_kind != GAIT_SIM_FEET_MODAL)
+        return gait_error_set(err, GAIT_EINVAL, "sim reference: feet %d is neither FOLLOW nor MODAL", (int)feet);
     size_t nq = gait_model_nq(m);
     if (nq > NQ)
         return gait_error_set(err, GAIT_ERANGE, "sim reference: %zu coordinates", nq);
@@ -280,20 +284,31 @@ int gait_sim_reference_keyframes(gait_sim_reference **out, const gait_model *m,
     r->nq = nq;
     r->kind = REF_BALLISTIC;
     r->T = t[n - 1] - t[0];
-    size_t nb = nq;
-    if (nq == 7 && feet == GAIT_SIM_FEET_FOLLOW) {
-        /* z7 = Tm z5 + offset: stance foot fixed, swing foot locked to the
-         * swing shank; reduce B and K by the constraint. */
-        nb = 5;
-        for (size_t i = 0; i < 5; i++)
-            r->Tm[i * nb + i] = 1;
-        r->Tm[6 * nb + 4] = 1;
-    } else {
-        for (size_t i = 0; i < nq; i++)
-            r->Tm[i * nb + i] = 1;
+    /* z = Tm zb + offset(t): zb the ballistic coordinates, sel[a] the
+     * angle each one is. Constraints reduce the model (B_r = Tm^T B0 Tm,
+     * A_r = Tm^T K0 Tm / g); what a constraint holds blends linearly
+     * between keyframes through the offsets. */
+    int knee_held = ((int)feet & (int)GAIT_SIM_STANCE_KNEE_HELD) != 0;
+    int follow = nq == 7 && feet_kind == GAIT_SIM_FEET_FOLLOW;
+    size_t nb = 0;
+    for (size_t i = 0; i < nq; i++) {
+        if (knee_held && i == GAIT_SEG_SHANK1)
+            continue; /* stance shank: its thigh's angle + the held flexion */
+        if (follow && (i == GAIT_SEG_FOOT1 || i == GAIT_SEG_FOOT2))
+            continue; /* stance foot fixed; swing foot locked to its shank */
+        r->sel[nb++] = i;
     }
+    for (size_t a = 0; a < nb; a++)
+        r->Tm[r->sel[a] * nb + a] = 1;
+    size_t col_of[NQ] = { 0 };
+    for (size_t a = 0; a < nb; a++)
+        col_of[r->sel[a]] = a;
+    if (knee_held)
+        r->Tm[GAIT_SEG_SHANK1 * nb + col_of[GAIT_SEG_THIGH1]] = 1;
+    if (follow)
+        r->Tm[GAIT_SEG_FOOT2 * nb + col_of[GAIT_SEG_SHANK2]] = 1;
     r->nb = nb;
-    /* B5 = Tm^T B0 Tm, A5 = Tm^T K0 Tm / g */
+    /* B_r = Tm^T B0 Tm, A_r = Tm^T K0 Tm / g */
     double Br[NQ * NQ], Ar[NQ * NQ];
     double g = gait_model_get_spec(m)->gravity;
     if (!(g > 0))
@@ -322,18 +337,23 @@ int gait_sim_reference_keyframes(gait_sim_reference **out, const gait_model *m,
         if (rc)
             break;
         r->npieces = k + 1;
-        /* boundary values of the ballistic coordinates (the first nb angles) */
+        /* boundary values of the ballistic coordinates */
+        double xa[NQ], xb[NQ];
+        for (size_t a = 0; a < nb; a++) {
+            xa[a] = za[r->sel[a]];
+            xb[a] = zb[r->sel[a]];
+        }
         for (size_t i = 0; i < nq; i++) {
             double s0 = 0, sT = 0;
             for (size_t a = 0; a < nb; a++) {
-                s0 += r->Tm[i * nb + a] * za[a];
-                sT += r->Tm[i * nb + a] * zb[a];
+                s0 += r->Tm[i * nb + a] * xa[a];
+                sT += r->Tm[i * nb + a] * xb[a];
             }
             p->off0[i] = za[i] - s0;
             p->off1[i] = zb[i] - sT;
         }
         int mode = -1;
-        rc = gait_ballistic_solve(p->bal, za, zb, p->T, status, &mode, err);
+        rc = gait_ballistic_solve(p->bal, xa, xb, p->T, status, &mode, err);
         if (!rc && *status != GAIT_BALLISTIC_OK)
             break;
     }

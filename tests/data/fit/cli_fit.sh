@@ -1,7 +1,8 @@
 #!/bin/sh
 # gait fit end to end: exit codes, text and JSON on a Kinect walk, the
 # 5-link model, a prosthesis held, the fine control rate of a walk that
-# diverges at the usual one, a walk's strides fitted together (--walk), a
+# diverges at the usual one, the stance knee held in the reference, a
+# walk's strides fitted together (--walk), a
 # stride that cannot be fitted said so.
 # $1 = the gait binary. Skips (77) without GAIT_DATA.
 set -u
@@ -15,6 +16,7 @@ fail() { echo "FAIL: $*" >&2; exit 1; }
 "$GAIT" fit x.csv --fine-control 0 >/dev/null 2>&1; [ $? -eq 2 ] || fail "--fine-control 0 must exit 2"
 "$GAIT" fit x.csv --control-hz 600 >/dev/null 2>&1; [ $? -eq 2 ] || fail "--control-hz 600 must exit 2"
 "$GAIT" fit x.csv --keyframes 4 >/dev/null 2>&1; [ $? -eq 2 ] || fail "--keyframes 4 must exit 2"
+"$GAIT" fit x.csv --stance-knee bent >/dev/null 2>&1; [ $? -eq 2 ] || fail "--stance-knee bent must exit 2"
 "$GAIT" fit x.csv --segment r,shank,1.2,0.3,0.01 --segment l,foot,0.6,0.4,0.002 >/dev/null 2>&1
 [ $? -eq 2 ] || fail "segments of both sides must exit 2"
 "$GAIT" fit x.csv --segment r,shank,1.2,1.3,0.01 >/dev/null 2>&1; [ $? -eq 2 ] || fail "COM 1.3 must exit 2"
@@ -76,6 +78,20 @@ import json, sys
 d = json.load(open(sys.argv[1]))
 r = [s["rms_angle_deg"] for s in d["strides"] if s.get("rms_angle_deg") is not None]
 assert r and max(r) < 5.0, r
+PYEOF
+# --stance-knee held: sub5's strides under 5 deg at the default keyframes,
+# none at the fine control rate, the choice in the JSON (the default's is
+# "ballistic")
+"$GAIT" fit "$GAIT_DATA/kinect-ucalgary/sub5/Run1/subject5_Seq_1_Gen_F_GeometricPositions_N.csv" \
+    --stance-knee held --json > "$tmp/kh.json" || fail "--stance-knee held run"
+python3 - "$tmp/kh.json" "$tmp/out.json" <<'PYEOF' || fail "--stance-knee held: sub5"
+import json, sys
+d = json.load(open(sys.argv[1]))
+assert d["stance_knee"] == "held", d["stance_knee"]
+assert json.load(open(sys.argv[2]))["stance_knee"] == "ballistic"
+s = [x for x in d["strides"] if x.get("rms_angle_deg") is not None]
+assert len(s) == 3 and max(x["rms_angle_deg"] for x in s) < 5.0, [x["rms_angle_deg"] for x in s]
+assert not any("fine_control" in x["flags"] for x in s), [x["flags"] for x in s]
 PYEOF
 # a file without a known marker set: no stride to fit, exit 1, said
 "$GAIT" fit "$GAIT_DATA/c3d/Eb015pi.c3d" > "$tmp/s.txt" 2> "$tmp/s.err"

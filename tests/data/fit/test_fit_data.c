@@ -9,7 +9,8 @@
  * newwalk.c3d's three strides (Plug-in Gait markers, heel and toe: feet
  * observed), whose simulation diverged at every planned step time at the
  * MPC's 50 Hz until the fit fell back on its fine control rate, must now
- * fit on 7 links, every one at that rate (options.fine_control). OpenSim's
+ * fit on 7 links, every one at that rate (options.fine_control); with the
+ * stance knee held in the reference each fits at 50 Hz, better. OpenSim's
  * subject01 (a treadmill walk) fits with its paths in the belt's frame.
  * Two Kinect walks fitted as walks (gait_fit_walk) use every stride.
  * Residuals, parameters and times are printed. */
@@ -303,15 +304,47 @@ static void newwalk(void)
     gait_trial *t;
     gait_kin_result *kr = analysed("c3d/newwalk.c3d", &t);
     size_t ns = kr ? gait_kin_result_n_strides(kr) : 0, ok = 0, fine = 0;
+    double paper_rms[3] = { NAN, NAN, NAN };
     for (size_t k = 0; k < ns; k++) {
         char name[64];
         snprintf(name, sizeof name, "newwalk.c3d stride %zu", k);
         fit_stride(name, gait_kin_result_stride(kr, k), 70.0, 7);
         ok += (size_t)last_fitted;
         fine += (last_flags & GAIT_FIT_FLAG_FINE_CONTROL) != 0;
+        if (k < 3 && last_fitted)
+            paper_rms[k] = last_rms[0];
     }
     printf("newwalk.c3d: %zu of %zu strides fitted, %zu at the fine control rate\n", ok, ns, fine);
     GAIT_CHECK(ns == 3 && ok == 3 && fine == 3, "newwalk.c3d: %zu of %zu strides fitted, %zu fine", ok, ns, fine);
+    /* The stance knee held in the reference (options.stance_knee_held):
+     * its flexed stance knee no longer buckles in the reference, so every
+     * stride fits at the MPC's 50 Hz, each below its fit with the paper's
+     * reduction (1.4-1.5 deg against 2.1-2.6). */
+    gait_fit_options o;
+    gait_fit_options_default(&o);
+    o.stance_knee_held = 1;
+    gait_fit *f = NULL;
+    gait_error e;
+    int rc = gait_fit_setup(&f, &o, &e);
+    GAIT_CHECK(rc == GAIT_OK, "newwalk, knee held: setup: %s", e.msg);
+    for (size_t k = 0; !rc && k < ns && k < 3; k++) {
+        gait_fit_result r;
+        rc = gait_fit_update(f, gait_kin_result_stride(kr, k), &e);
+        if (!rc)
+            rc = gait_fit_solve(f, &r, &e);
+        GAIT_CHECK(rc == GAIT_OK, "newwalk stride %zu, knee held: %s", k, e.msg);
+        if (rc)
+            break;
+        printf("newwalk.c3d stride %zu, stance knee held: %s, flags 0x%x, %d it, %.2f deg (paper's reduction "
+               "%.2f), %.2f cm\n", k, gait_fit_status_name(r.status), r.flags, r.iterations, r.rms_angle_deg,
+               paper_rms[k], r.rms_pos_cm);
+        GAIT_CHECK(r.status == GAIT_FIT_CONVERGED || r.status == GAIT_FIT_MAX_ITER, "newwalk %zu, knee held: %s", k,
+                   gait_fit_status_name(r.status));
+        GAIT_CHECK(!(r.flags & GAIT_FIT_FLAG_FINE_CONTROL), "newwalk %zu, knee held: at the fine rate", k);
+        GAIT_CHECK(r.rms_angle_deg < paper_rms[k], "newwalk %zu, knee held: %.2f deg, not below %.2f", k,
+                   r.rms_angle_deg, paper_rms[k]);
+    }
+    gait_fit_cleanup(f);
     gait_kin_result_free(kr);
     gait_trial_free(t);
 }

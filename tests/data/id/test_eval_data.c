@@ -66,6 +66,26 @@ int main(void)
         failures++;
     }
 
+    /* the model fit with the stance knee held in its reference (--fit
+     * --fit-stance-knee held): every normal stride fitted, rank-1 at the
+     * target (snapshot 1.000, EER 0.018, DIR 0.923); without --fit the
+     * option is a usage error */
+    snprintf(a, sizeof a, "identify --dataset kinect %s --gallery-runs 1 --probe-runs 2 --fit --fit-stance-knee held",
+             kin);
+    if (run(a, out, sizeof out))
+        return 1;
+    expect("normal, fit (stance knee held): rank-1", field(out, "rank1"), 0.95, 1, 0.95);
+    if (!(field(out, "n_strides_fitted") >= 100)) {
+        fprintf(stderr, "FAIL: %g strides fitted with the stance knee held\n", field(out, "n_strides_fitted"));
+        failures++;
+    }
+    snprintf(a, sizeof a, "eval identify --dataset kinect %s --gallery-runs 1 --probe-runs 2 --fit-stance-knee held",
+             kin);
+    if (gait_test_run_gait(a, out, sizeof out) != 2) {
+        fprintf(stderr, "FAIL: --fit-stance-knee without --fit not a usage error\n");
+        failures++;
+    }
+
     /* the energy group: each stride's own inverse dynamics (forces
      * estimated), filled for nearly every stride, identifying on its own
      * well above chance (1/14; snapshot 0.538, floor less one probe); not

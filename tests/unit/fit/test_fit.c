@@ -55,6 +55,9 @@ static void add_noise(gait_stride *s, double sd_deg, double sd_m, unsigned long 
  * ballistic arc per step, as test_recovery), with noise, fitted on the body
  * `fit_body` (NULL: the default, 7 links without a prosthesis); *ms
  * (may be NULL) the fit's CPU time. */
+/* options.stance_knee_held of fit_body_case's fits (and their truth) */
+static int case_knee_held;
+
 static void fit_body_case(const gait_fit_body *truth_body, const gait_fit_body *fit_body,
                           const double *truth, unsigned long long seed, gait_fit_result *res, double *ms)
 {
@@ -63,6 +66,7 @@ static void fit_body_case(const gait_fit_body *truth_body, const gait_fit_body *
     gait_fit_options o;
     gait_fit_options_default(&o);
     o.mid_keyframe = 0;
+    o.stance_knee_held = case_knee_held;
     assert_int_equal(gait_fit_setup(&f, &o, &err), GAIT_OK);
     static gait_stride base, obs;
     fit_synth_stride(&base);
@@ -353,6 +357,48 @@ static void test_prosthesis(void **state)
     /* the trunk takes the rest: 70 kg less both legs, the right one prosthetic below the knee */
     double legs = 2 * with.seg_mass_kg[1] + with.seg_mass_kg[2] + with.seg_mass_kg[3] + 1.2 + 0.6;
     assert_true(fabs(with.seg_mass_kg[0] + legs - 70.0) < 1e-9);
+}
+
+/* The stance knee held in the reference (options.stance_knee_held): not 0
+ * or 1 is refused; the prosthesis case of test_prosthesis, simulated and
+ * fitted with it, converges to its noise, and its mass scales are printed
+ * beside the truth: they come back worse than with the paper's reduction
+ * (fit.h says why; the reason it is not the default). */
+static void test_knee_held(void **state)
+{
+    (void)state;
+    gait_fit_options o;
+    gait_fit_options_default(&o);
+    assert_int_equal(o.stance_knee_held, 0);
+    o.stance_knee_held = 2;
+    gait_fit *f = NULL;
+    gait_error err;
+    assert_int_equal(gait_fit_setup(&f, &o, &err), GAIT_EINVAL);
+    assert_null(f);
+    printf("stance_knee_held 2: %s\n", err.msg);
+    gait_fit_body amp;
+    gait_fit_body_default(&amp);
+    amp.prosthetic_side = GAIT_SIDE_RIGHT;
+    amp.prosthetic_mask = (1u << GAIT_FIT_LINK_SHANK) | (1u << GAIT_FIT_LINK_FOOT);
+    amp.prosthetic[GAIT_FIT_LINK_SHANK] = (gait_fit_prosthetic_segment){ 1.2, 0.30, 0.012 };
+    amp.prosthetic[GAIT_FIT_LINK_FOOT] = (gait_fit_prosthetic_segment){ 0.6, 0.40, 0.002 };
+    double truth[GAIT_FIT_N_PARAMS] = { 0 };
+    truth[GAIT_FIT_P_THIGH_MASS] = 0.12;
+    truth[GAIT_FIT_P_SHANK_MASS] = -0.10;
+    truth[GAIT_FIT_P_FOOT_MASS] = 0.05;
+    truth[GAIT_FIT_P_TRACK_EFFORT] = 6.5;
+    truth[GAIT_FIT_P_STEP_TIME_A] = 0.05;
+    truth[GAIT_FIT_P_STEP_TIME_B] = 0.04;
+    gait_fit_result r;
+    case_knee_held = 1;
+    fit_body_case(&amp, &amp, truth, 11, &r, NULL);
+    case_knee_held = 0;
+    print_fit("prosthesis declared, stance knee held", &r, truth);
+    assert_true(r.status == GAIT_FIT_CONVERGED || r.status == GAIT_FIT_MAX_ITER);
+    assert_true(r.rms_angle_deg < 1.0);
+    assert_false(r.flags & GAIT_FIT_FLAG_FINE_CONTROL);
+    for (int i = GAIT_FIT_P_THIGH_MASS; i <= GAIT_FIT_P_TRACK_EFFORT; i++)
+        assert_true(isfinite(r.theta[i]) && r.sigma[i] > 0);
 }
 
 /* The 5-link model (the first paper's, no feet): the foot mass is not a
@@ -871,6 +917,7 @@ int main(void)
         cmocka_unit_test(test_alloc),
         cmocka_unit_test(test_recovery),
         cmocka_unit_test(test_prosthesis),
+        cmocka_unit_test(test_knee_held),
         cmocka_unit_test(test_five_link),
         cmocka_unit_test(test_bad_body),
         cmocka_unit_test(test_fine_control),

@@ -15,6 +15,7 @@
 
 #include "alloc_count.h"
 #include "base/la.h" /* plain-loop products for the reference */
+#include "gait/model.h"
 #include "gait/sim.h"
 #include "testutil.h"
 
@@ -92,6 +93,153 @@ static void test_reference_boundaries(void **state)
             gait_sim_reference_free(r);
             gait_sim_model_free(m);
         }
+}
+
+/* The stance knee held (GAIT_SIM_STANCE_KNEE_HELD): the keyframes passed,
+ * the knee's flexion kappa = alpha1 - beta1 linear within each piece, and
+ * the reduced coordinates z_r = [phi, alpha1, alpha2, beta2] (+ the feet
+ * with MODAL) solving B_r z_r'' + g A_r z_r = 0 with B_r = T^T B(0) T and
+ * g A_r = T^T (dG/dz)(0) T built here from the model's own mass matrix and a
+ * central difference of its gravity terms (not the reference's code). */
+static void test_reference_knee_held(void **state)
+{
+    (void)state;
+    for (int v = 5; v <= 7; v += 2)
+        for (int feet = 0; feet < 2; feet++) {
+            gait_model *m = make_model(v);
+            size_t nq = (size_t)v;
+            const double *z0 = v == 5 ? Z0_5 : Z0_7, *zT = v == 5 ? ZT_5 : ZT_7;
+            double zk[3 * 7], tk[3] = { 0, 0.15, T_STEP };
+            memcpy(zk, z0, nq * sizeof *zk);
+            for (size_t i = 0; i < nq; i++)
+                zk[nq + i] = 0.4 * z0[i] + 0.6 * zT[i] + (i == 3 ? -0.1 : 0.0); /* knee flexed more */
+            memcpy(zk + 2 * nq, zT, nq * sizeof *zk);
+            gait_sim_feet how = (gait_sim_feet)(feet | GAIT_SIM_STANCE_KNEE_HELD);
+            gait_sim_reference *r = NULL;
+            gait_ballistic_status bs;
+            assert_int_equal(gait_sim_reference_keyframes(&r, m, how, zk, tk, 3, &bs, NULL), GAIT_OK);
+            assert_int_equal(bs, GAIT_BALLISTIC_OK);
+            for (int k = 0; k < 3; k++) {
+                double z[11];
+                gait_sim_reference_eval(r, tk[k], z, NULL, NULL);
+                for (size_t i = 0; i < nq; i++)
+                    assert_true(fabs(z[i] - zk[k * (int)nq + (int)i]) < 1e-9);
+            }
+            /* independent B(0) and dG/dz(0) */
+            gait_model_data *d = NULL;
+            assert_int_equal(gait_model_data_create(m, &d, NULL), GAIT_OK);
+            double zero[11] = { 0 }, B0[121], K0[121], gp[11], gm[11];
+            assert_int_equal(gait_model_mass_matrix(m, d, zero, B0, NULL), GAIT_OK);
+            for (size_t j = 0; j < nq; j++) {
+                double zz[11] = { 0 };
+                zz[j] = 1e-5;
+                assert_int_equal(gait_model_gravity(m, d, zz, gp, NULL), GAIT_OK);
+                zz[j] = -1e-5;
+                assert_int_equal(gait_model_gravity(m, d, zz, gm, NULL), GAIT_OK);
+                for (size_t i = 0; i < nq; i++)
+                    K0[i * nq + j] = (gp[i] - gm[i]) / 2e-5;
+            }
+            gait_model_data_free(d);
+            /* T: columns phi, alpha1, alpha2, beta2 (+ gamma1, gamma2 with MODAL) */
+            size_t sel[7], nr = 0;
+            for (size_t i = 0; i < nq; i++)
+                if (i != 3 && !(v == 7 && feet == GAIT_SIM_FEET_FOLLOW && i >= 5))
+                    sel[nr++] = i;
+            double T[7 * 7] = { 0 };
+            for (size_t a = 0; a < nr; a++)
+                T[sel[a] * nr + a] = 1;
+            T[3 * nr + 1] = 1; /* beta1 moves with alpha1 */
+            if (v == 7 && feet == GAIT_SIM_FEET_FOLLOW)
+                T[6 * nr + 3] = 1; /* the swing foot with its shank */
+            for (int piece = 0; piece < 2; piece++)
+                for (int q = 1; q < 4; q++) {
+                    double t = tk[piece] + (tk[piece + 1] - tk[piece]) * q / 4.0;
+                    double z[11], zd[11], zdd[11], za[11], zb[11];
+                    gait_sim_reference_eval(r, t, z, zd, zdd);
+                    /* kappa linear: its value the chord's, its acceleration 0 */
+                    gait_sim_reference_eval(r, tk[piece] + 1e-12, za, NULL, NULL);
+                    gait_sim_reference_eval(r, tk[piece + 1], zb, NULL, NULL);
+                    double ka = za[1] - za[3], kb = zb[1] - zb[3], kq = z[1] - z[3];
+                    assert_true(fabs(kq - (ka + (kb - ka) * q / 4.0)) < 1e-9);
+                    assert_true(fabs(zdd[1] - zdd[3]) < 1e-9);
+                    double res_max = 0, scale = 0;
+                    for (size_t a = 0; a < nr; a++) {
+                        double rb = 0, rk = 0;
+                        for (size_t i = 0; i < nq; i++)
+                            for (size_t j = 0; j < nq; j++) {
+                                double w = T[i * nr + a];
+                                if (w == 0)
+                                    continue;
+                                /* z_r'' and z_r: the selected angles themselves */
+                                for (size_t b = 0; b < nr; b++) {
+                                    double wb = T[j * nr + b];
+                                    if (wb == 0)
+                                        continue;
+                                    rb += w * B0[i * nq + j] * wb * zdd[sel[b]];
+                                    rk += w * K0[i * nq + j] * wb * z[sel[b]];
+                                }
+                            }
+                        res_max = fmax(res_max, fabs(rb + rk));
+                        scale = fmax(scale, fabs(rk));
+                    }
+                    assert_true(res_max < 1e-4 * scale);
+                }
+            gait_sim_reference_free(r);
+            gait_sim_model_free(m);
+        }
+    /* neither FOLLOW nor MODAL: refused */
+    gait_model *m = make_model(7);
+    gait_sim_reference *r = NULL;
+    gait_ballistic_status bs;
+    gait_error e;
+    assert_int_equal(gait_sim_reference_ballistic(&r, m, (gait_sim_feet)7, Z0_7, ZT_7, T_STEP, &bs, &e),
+                     GAIT_EINVAL);
+    assert_null(r);
+    gait_sim_model_free(m);
+}
+
+/* Why the knee is held: a step begun on a stance knee flexed 40 deg (the
+ * poses of newwalk.c3d's first step, gait sim compare --verbose). The
+ * paper's reduction leaves the knee's fast buckling mode in the reference,
+ * whose boundary-value solution runs out and back: the stance thigh's peak
+ * rate is many times the held reference's, and the MPC within the joints'
+ * torque limits tracks the held one better. */
+static void test_knee_held_flexed_stance(void **state)
+{
+    (void)state;
+    static const double z0[7] = { 0.07, 0.46, -0.11, -0.26, -0.80, 0.06, -0.83 };
+    static const double zT[7] = { 0.08, -0.05, 0.55, -0.65, -0.07, -0.28, 0.04 };
+    const double Ts = 0.317;
+    gait_model *m = make_model(7);
+    gait_sim_options o;
+    gait_sim_options_default(&o, m);
+    gait_sim *s = NULL;
+    assert_int_equal(gait_sim_setup(&s, m, &o, NULL), GAIT_OK);
+    double peak[2], trk[2];
+    for (int held = 0; held < 2; held++) {
+        gait_sim_feet how = held ? (gait_sim_feet)(GAIT_SIM_FEET_FOLLOW | GAIT_SIM_STANCE_KNEE_HELD)
+                                 : GAIT_SIM_FEET_FOLLOW;
+        gait_sim_reference *r = NULL;
+        gait_ballistic_status bs;
+        assert_int_equal(gait_sim_reference_ballistic(&r, m, how, z0, zT, Ts, &bs, NULL), GAIT_OK);
+        assert_int_equal(bs, GAIT_BALLISTIC_OK);
+        peak[held] = 0;
+        for (int k = 0; k <= 100; k++) {
+            double zd[11];
+            gait_sim_reference_eval(r, Ts * k / 100.0, NULL, zd, NULL);
+            peak[held] = fmax(peak[held], fabs(zd[1]));
+        }
+        gait_sim_stats st;
+        assert_int_equal(gait_sim_run(s, r, Ts, z0, NULL, NULL, &st, NULL), GAIT_OK);
+        trk[held] = st.status == GAIT_SIM_DIVERGED ? INFINITY : st.tracking_rms_deg;
+        gait_sim_reference_free(r);
+    }
+    printf("flexed stance knee: stance thigh peak rate %.0f deg/s (paper's reduction) vs %.0f (held); "
+           "tracking %.2f vs %.2f deg\n", peak[0] * 57.29578, peak[1] * 57.29578, trk[0], trk[1]);
+    assert_true(peak[0] > 3 * peak[1]);
+    assert_true(trk[1] < trk[0]);
+    gait_sim_cleanup(s);
+    gait_sim_model_free(m);
 }
 
 static void test_discretise(void **state)
@@ -433,6 +581,8 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_reference_boundaries),
+        cmocka_unit_test(test_reference_knee_held),
+        cmocka_unit_test(test_knee_held_flexed_stance),
         cmocka_unit_test(test_discretise),
         cmocka_unit_test(test_discretise_blocked),
         cmocka_unit_test(test_tracking),
