@@ -451,6 +451,38 @@ static signed char side_value(const char *f, size_t n)
     return -1;
 }
 
+static int side_row_cmp(const void *a, const void *b)
+{
+    const side_row *x = *(const side_row *const *)a, *y = *(const side_row *const *)b;
+    int c = strcasecmp(x->key, y->key);
+    return c ? c : (x->line > y->line) - (x->line < y->line);
+}
+
+/* A walker's key on two rows is an error at the first row (in file order)
+ * that repeats an earlier one: sorted by key and line, each key's second
+ * row is a candidate, the lowest line of them the one named. O(n log n). */
+static int sides_check_unique(const gait_fgdi_sides *t, const char *name, gait_error *err)
+{
+    const side_row **ix = malloc(t->n * sizeof *ix);
+    if (!ix)
+        return gait_error_set(err, GAIT_ENOMEM, "%s: out of memory", name);
+    for (size_t i = 0; i < t->n; i++)
+        ix[i] = &t->r[i];
+    qsort(ix, t->n, sizeof *ix, side_row_cmp);
+    const side_row *again = NULL, *first = NULL;
+    for (size_t i = 1; i < t->n; i++)
+        if (!strcasecmp(ix[i]->key, ix[i - 1]->key) && (i < 2 || strcasecmp(ix[i]->key, ix[i - 2]->key)) &&
+            (!again || ix[i]->line < again->line)) {
+            again = ix[i];
+            first = ix[i - 1];
+        }
+    int rc = again ? gait_error_set(err, GAIT_EFORMAT, "%s:%zu: walker '%s' again (line %zu)", name, again->line,
+                                    again->key, first->line)
+                   : GAIT_OK;
+    free(ix);
+    return rc;
+}
+
 static int parse_sides(const char *text, size_t len, const char *name, const char *column,
                        gait_fgdi_sides **out, gait_error *err)
 {
@@ -519,14 +551,6 @@ static int parse_sides(const char *text, size_t len, const char *name, const cha
         }
         char key[48];
         gait_io_copy_field(key, sizeof key, fv[0], fn[0]);
-        for (size_t i = 0; i < t->n; i++)
-            if (!strcasecmp(t->r[i].key, key)) {
-                rc = gait_error_set(err, GAIT_EFORMAT, "%s:%zu: walker '%s' again (line %zu)",
-                                    name, c.line, key, t->r[i].line);
-                break;
-            }
-        if (rc)
-            break;
         if (t->n == t->cap) {
             size_t ncap = t->cap ? 2 * t->cap : 64;
             side_row *r = realloc(t->r, ncap * sizeof *r);
@@ -546,6 +570,8 @@ static int parse_sides(const char *text, size_t len, const char *name, const cha
     }
     if (rc == GAIT_OK && t->n == 0)
         rc = gait_error_set(err, GAIT_ENODATA, "%s: no walker", name);
+    if (rc == GAIT_OK)
+        rc = sides_check_unique(t, name, err);
     if (rc) {
         gait_fgdi_sides_free(t);
         return rc;

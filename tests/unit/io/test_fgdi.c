@@ -332,6 +332,34 @@ static void test_sides_malformed(void **state)
         put(&b, "W%u,L\n", i);
     expect_sides(b.p, NULL, GAIT_ERANGE, "more than 10000 walkers");
     free(b.p);
+    /* a full table with keys repeated out of order: the first repeating row
+     * in file order is named, with its earlier row, as a plain scan of the
+     * rows before each one finds it (the reader sorts) */
+    for (int pass = 0; pass < 2; pass++) {
+        buf d = { 0 };
+        put(&d, "ID,Side\n");
+        unsigned n = GAIT_FGDI_MAX_SIDE_ROWS, key[GAIT_FGDI_MAX_SIDE_ROWS];
+        for (unsigned i = 0; i < n; i++) {
+            key[i] = (i * 7919u) % 100003u; /* distinct */
+            if (i == 9000)
+                key[i] = key[pass ? 8999 : 17];
+            if (i == 9500)
+                key[i] = key[3]; /* a later repeat of an earlier key */
+            put(&d, "w%u,%s\n", key[i], i % 2 ? "L" : "R");
+        }
+        unsigned rep = 0, of = 0;
+        for (unsigned i = 0; i < n && !rep; i++)
+            for (unsigned j = 0; j < i; j++)
+                if (key[j] == key[i]) {
+                    rep = i;
+                    of = j;
+                    break;
+                }
+        char want[96];
+        snprintf(want, sizeof want, "s.csv:%u: walker 'w%u' again (line %u)", rep + 2, key[rep], of + 2);
+        expect_sides(d.p, NULL, GAIT_EFORMAT, want);
+        free(d.p);
+    }
 }
 
 /* Many strides (the key table grows and rehashes), read from a file. */
