@@ -54,7 +54,15 @@
  * equations by LAPACKE (dposv). A step's columns re-simulate only that
  * step. Start: the prior mean, the planned step times scanned on a grid.
  * Uncertainty: Cov = s^2 (J^T J)^-1 at the solution (J including the prior rows),
- * s^2 = sum r_data^2 / (m_data - p); sigma_i = sqrt(Cov_ii).
+ * s^2 = sum r_data^2 / (m_data - p); sigma_i = sqrt(Cov_ii). It is the
+ * statistical uncertainty (rows taken as independent) and does not cover
+ * the forward model's error. Measured on walkers simulated with the
+ * table's masses by `gait synth` (an independent path: its own reference,
+ * double support, impacts, controller; tests/unit/fit, fit_calibration):
+ * the thigh, shank and foot log scales come back 0.34, 0.24, 0.13 off on
+ * average against sigmas of 0.09, 0.09, 0.17 (rms z 4.7, 3.8, 1.0), the
+ * thigh's too high on 7 of 8 walkers, a walker's errors alike on all its
+ * strides. Read the mass scales as the model's, not the walker's.
  *
  * Lifecycle as OSQP: _setup (workspace) / _update (a stride) / _solve /
  * _cleanup (accepts NULL). Allocation: gait_sim_run, the simulation loop,
