@@ -319,17 +319,16 @@ static void print_fit(const char *what, const gait_fit_result *r, const double *
  * even without noise the fitter's own prediction is not reproduced exactly
  * (cost 42 at the truth: the end poses read from the 101-point curves, the
  * MPC's tracking error), more so than with symmetric legs (13). */
-static void test_prosthesis(void **state)
+/* The amputee of test_prosthesis and test_knee_held: a right below-knee
+ * prosthesis and the true parameters of the walk simulated with it. */
+static void prosthesis_case(gait_fit_body *amp, double *truth)
 {
-    (void)state;
-    gait_fit_body amp, sym;
-    gait_fit_body_default(&amp);
-    gait_fit_body_default(&sym);
-    amp.prosthetic_side = GAIT_SIDE_RIGHT;
-    amp.prosthetic_mask = (1u << GAIT_FIT_LINK_SHANK) | (1u << GAIT_FIT_LINK_FOOT);
-    amp.prosthetic[GAIT_FIT_LINK_SHANK] = (gait_fit_prosthetic_segment){ 1.2, 0.30, 0.012 };
-    amp.prosthetic[GAIT_FIT_LINK_FOOT] = (gait_fit_prosthetic_segment){ 0.6, 0.40, 0.002 };
-    double truth[GAIT_FIT_N_PARAMS] = { 0 };
+    gait_fit_body_default(amp);
+    amp->prosthetic_side = GAIT_SIDE_RIGHT;
+    amp->prosthetic_mask = (1u << GAIT_FIT_LINK_SHANK) | (1u << GAIT_FIT_LINK_FOOT);
+    amp->prosthetic[GAIT_FIT_LINK_SHANK] = (gait_fit_prosthetic_segment){ 1.2, 0.30, 0.012 };
+    amp->prosthetic[GAIT_FIT_LINK_FOOT] = (gait_fit_prosthetic_segment){ 0.6, 0.40, 0.002 };
+    memset(truth, 0, GAIT_FIT_N_PARAMS * sizeof *truth);
     truth[GAIT_FIT_P_THIGH_MASS] = 0.12;
     truth[GAIT_FIT_P_SHANK_MASS] = -0.10;
     truth[GAIT_FIT_P_FOOT_MASS] = 0.05;
@@ -338,6 +337,15 @@ static void test_prosthesis(void **state)
      * times diverge (-0.04 for step B does; the default's keyframes do not) */
     truth[GAIT_FIT_P_STEP_TIME_A] = 0.05;
     truth[GAIT_FIT_P_STEP_TIME_B] = 0.04;
+}
+
+static void test_prosthesis(void **state)
+{
+    (void)state;
+    gait_fit_body amp, sym;
+    double truth[GAIT_FIT_N_PARAMS];
+    prosthesis_case(&amp, truth);
+    gait_fit_body_default(&sym);
     gait_fit_result with, without;
     fit_body_case(&amp, &amp, truth, 11, &with, NULL);
     fit_body_case(&amp, &sym, truth, 11, &without, NULL);
@@ -377,18 +385,8 @@ static void test_knee_held(void **state)
     assert_null(f);
     printf("stance_knee_held 2: %s\n", err.msg);
     gait_fit_body amp;
-    gait_fit_body_default(&amp);
-    amp.prosthetic_side = GAIT_SIDE_RIGHT;
-    amp.prosthetic_mask = (1u << GAIT_FIT_LINK_SHANK) | (1u << GAIT_FIT_LINK_FOOT);
-    amp.prosthetic[GAIT_FIT_LINK_SHANK] = (gait_fit_prosthetic_segment){ 1.2, 0.30, 0.012 };
-    amp.prosthetic[GAIT_FIT_LINK_FOOT] = (gait_fit_prosthetic_segment){ 0.6, 0.40, 0.002 };
-    double truth[GAIT_FIT_N_PARAMS] = { 0 };
-    truth[GAIT_FIT_P_THIGH_MASS] = 0.12;
-    truth[GAIT_FIT_P_SHANK_MASS] = -0.10;
-    truth[GAIT_FIT_P_FOOT_MASS] = 0.05;
-    truth[GAIT_FIT_P_TRACK_EFFORT] = 6.5;
-    truth[GAIT_FIT_P_STEP_TIME_A] = 0.05;
-    truth[GAIT_FIT_P_STEP_TIME_B] = 0.04;
+    double truth[GAIT_FIT_N_PARAMS];
+    prosthesis_case(&amp, truth);
     gait_fit_result r;
     case_knee_held = 1;
     fit_body_case(&amp, &amp, truth, 11, &r, NULL);
