@@ -131,6 +131,10 @@ int gait_cmd_replay(int argc, char **argv)
         fprintf(stderr, "gait %s: give at least one trial FILE (see --help)\n", cmd);
         goto out;
     }
+    if (ko.events != GAIT_EVENTS_AUTO) {
+        fprintf(stderr, "gait %s: --events: gaitd finds a live stream's events itself\n", cmd);
+        goto out;
+    }
     if (n_streams == 0)
         n_streams = n_files;
     if (single_id && (n_streams != 1 || !gc_valid_id(single_id))) {

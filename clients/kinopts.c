@@ -48,6 +48,18 @@ int gc_kin_option(const char *cmd, int argc, char **argv, int *i, gait_kin_optio
         o->foot_flat = 1;
         return 1;
     }
+    if (!strcmp(a, "--events")) {
+        static const char *const names[] = { "auto", "coord", "velocity", "force", "file" };
+        const char *v = *i + 1 < argc ? argv[*i + 1] : "";
+        for (int k = 0; k < 5; k++)
+            if (!strcmp(v, names[k])) {
+                o->events = (gait_event_method)k; /* the order of gait_event_method */
+                ++*i;
+                return 1;
+            }
+        fprintf(stderr, "gait %s: --events auto|coord|velocity|force|file, not '%s'\n", cmd, v);
+        return -1;
+    }
     for (int k = 0; k < 3; k++) {
         if (strcmp(a, angles[k]))
             continue;

@@ -10,6 +10,12 @@
 #include "gait/subject.h"
 
 #define GC_KIN_OPTIONS_USAGE                                                          \
+    "  --events auto|coord|velocity|force|file\n"                                     \
+    "                  the gait events that bound the strides: auto (coord, the\n"   \
+    "                  force plates' reported beside), Zeni 2008's coordinate or\n"  \
+    "                  velocity method, the force plates' (strides only over\n"      \
+    "                  them), or the file's own (C3D EVENT: a lab's checked Foot\n"  \
+    "                  Strike and Foot Off, at the nearest frame)\n"                 \
     "  --hjc auto|harrington|davis|hara\n"                                            \
     "                  hip joint centre (auto: Davis, as Plug-in Gait, when both\n"   \
     "                  leg lengths are measured, else Harrington; hara: Hara 2016,\n" \
@@ -132,11 +138,11 @@ int gc_kin_file_options(const char *cmd, const gait_kin_options *base, const gc_
 /* The joint centre options in a daemon command's help (enroll, identify,
  * replay): named, with gait inspect --help for the details. */
 #define GC_KIN_OPTIONS_SHORT                                                        \
-    "  --hjc H, --leg-length M[,M], --knee-width M[,M], --ankle-width M[,M],\n"    \
-    "  --marker-diameter M, --foot-flat, --static FILE|auto, --thigh-rotation,\n"  \
-    "  --shank-rotation, --foot-offset, --subject-file FILE|auto  the joint\n"    \
-    "                     centres of marker files, as gait report's (gait\n"       \
-    "                     inspect --help)\n"
+    "  --events E, --hjc H, --leg-length M[,M], --knee-width M[,M],\n"             \
+    "  --ankle-width M[,M], --marker-diameter M, --foot-flat, --static FILE|auto,\n" \
+    "  --thigh-rotation, --shank-rotation, --foot-offset, --subject-file FILE|auto\n" \
+    "                     the events and joint centres of marker files, as gait\n" \
+    "                     report's (gait inspect --help)\n"
 
 /* "marker", "medial", "chord", "functional", "static" */
 const char *gc_centre_name(gait_centre_method m);

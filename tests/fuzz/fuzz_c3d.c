@@ -1,11 +1,16 @@
 /* Fuzz target: C3D reader (header, parameters, data, plates, events), the
  * parameter accessors, and the writer on whatever the reader accepted
- * (inputs up to 128 KiB: the round trip doubles the cost of a run). */
+ * (inputs up to 128 KiB: the round trip doubles the cost of a run); a
+ * trial of up to 2000 frames also goes through the kinematics with the
+ * file's own events (GAIT_EVENTS_FILE: times NaN, negative, past the
+ * frames, of no side), which end in strides or a message. */
 #include <math.h>
 #include <stdlib.h>
 
 #include "fuzz.h"
 #include "gait/c3d.h"
+#include "gait/kin.h"
+#include "gait/trial.h"
 
 const char *const fuzz_corpus_dir = "c3d";
 const char *const fuzz_corpus_suffix = ".c3d";
@@ -79,6 +84,21 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             if (gait_c3d_read_mem(buf, len, "fuzz-rt.c3d", &r, &e) == 0)
                 gait_trial_free(r);
             free(buf);
+        }
+        if (gait_trial_n_frames(t) <= 2000) {
+            gait_kin_options o;
+            gait_kin_options_default(&o);
+            o.events = GAIT_EVENTS_FILE;
+            gait_kin_result *kr = NULL;
+            int rc = gait_kin_analyse_trial(t, &o, &kr, &e);
+            if (rc == 0) {
+                for (size_t i = 0; i < gait_kin_result_n_strides(kr); i++)
+                    if (gait_kin_result_stride(kr, i)->end_frame >= gait_trial_n_frames(t))
+                        abort(); /* a stride past the trial */
+                gait_kin_result_free(kr);
+            } else if (!e.msg[0]) {
+                abort(); /* a failure says why */
+            }
         }
     }
     gait_trial_free(t);

@@ -179,7 +179,10 @@ typedef enum gait_event_method {
     GAIT_EVENTS_AUTO = 0,     /* coordinate method (force plates are reported as extra events) */
     GAIT_EVENTS_COORD = 1,    /* Zeni et al. 2008, coordinate: extrema of heel/toe - pelvis along progression */
     GAIT_EVENTS_VELOCITY = 2, /* Zeni et al. 2008, velocity: sign changes of the heel/toe velocity relative to the pelvis */
-    GAIT_EVENTS_FORCE = 3     /* vertical force threshold on force plates (strides only where plates cover them) */
+    GAIT_EVENTS_FORCE = 3,    /* vertical force threshold on force plates (strides only where plates cover them) */
+    GAIT_EVENTS_FILE = 4      /* the trial's own foot strikes and foot offs (C3D EVENT: a lab's checked
+                                 events), each at its nearest frame; strides only between them (batch,
+                                 gait_kin_analyse_trial only) */
 } gait_event_method;
 
 typedef struct gait_kin_options {
@@ -414,7 +417,8 @@ void gait_sagittal_project(const gait_sagittal_frame *f, const double p[3], doub
 typedef enum gait_event_source {
     GAIT_EVSRC_COORD = 1,
     GAIT_EVSRC_VELOCITY = 2,
-    GAIT_EVSRC_FORCE = 3
+    GAIT_EVSRC_FORCE = 3,
+    GAIT_EVSRC_FILE = 4
 } gait_event_source;
 
 typedef struct gait_kin_event {

@@ -142,6 +142,35 @@ static int resample_joints(const gait_kin_joints *j, double rate, size_t max_gap
     return GAIT_OK;
 }
 
+/* The trial's foot strikes and foot offs as the window's events, each at
+ * its nearest frame of the joints' rate (time_s counts from the trial's
+ * first frame); others (general events, no side, outside the frames) are
+ * left out. GAIT_ENODATA when no side has both kinds. */
+static int file_events(const gait_trial *t, const gait_kin_joints *j, kin_ctx *c)
+{
+    c->n_ev = 0;
+    int kinds[3] = { 0, 0, 0 }; /* bit 1 strike, bit 2 off, per side */
+    for (size_t i = 0, n = gait_trial_n_events(t); i < n && c->n_ev < c->ev_cap; i++) {
+        const gait_event *e = gait_trial_event(t, i);
+        if ((e->kind != GAIT_EVENT_HEEL_STRIKE && e->kind != GAIT_EVENT_TOE_OFF) ||
+            (e->side != GAIT_SIDE_LEFT && e->side != GAIT_SIDE_RIGHT) || !isfinite(e->time_s))
+            continue;
+        double f = floor(e->time_s * j->rate_hz + 0.5);
+        if (!(f >= 0) || f >= (double)j->n_frames)
+            continue;
+        gait_kin_event *k = &c->ev[c->n_ev++];
+        k->kind = e->kind;
+        k->side = e->side;
+        k->frame = (size_t)f;
+        k->time_s = j->start_time_s + f / j->rate_hz;
+        k->source = GAIT_EVSRC_FILE;
+        k->plate = -1;
+        kinds[e->side] |= e->kind == GAIT_EVENT_HEEL_STRIKE ? 1 : 2;
+    }
+    kin_sort_events(c->ev, c->n_ev);
+    return kinds[GAIT_SIDE_LEFT] == 3 || kinds[GAIT_SIDE_RIGHT] == 3 ? GAIT_OK : GAIT_ENODATA;
+}
+
 static int analyse(const gait_kin_joints *j0, const gait_trial *t, const gait_kin_options *o,
                    gait_kin_result **out, gait_error *err)
 {
@@ -186,13 +215,17 @@ static int analyse(const gait_kin_joints *j0, const gait_trial *t, const gait_ki
     }
     kin_src src = {j->xyz, cap};
     kin_window w = {&src, 0, j->n_frames, NULL, j->start_time_s, NULL, NULL, NULL, NULL};
-    int use_force = o->events == GAIT_EVENTS_FORCE;
+    int use_force = o->events == GAIT_EVENTS_FORCE, use_file = o->events == GAIT_EVENTS_FILE;
+    if (use_file && !t) {
+        rc = gait_error_set(err, GAIT_EINVAL, "kinematics: the file's events need a trial (not joints alone)");
+        goto fail;
+    }
     if (j->n_frames == 0) {
         rc = gait_error_set(err, GAIT_ENODATA, "%s: no frames",
                             t && gait_trial_name(t) ? gait_trial_name(t) : "joints");
         goto fail;
     }
-    rc = kin_analyse(&c, &w, use_force ? NULL : result_emit, r, err);
+    rc = kin_analyse(&c, &w, use_force || use_file ? NULL : result_emit, r, err);
     if (rc != GAIT_OK)
         goto fail;
     r->frame = c.frame;
@@ -205,6 +238,18 @@ static int analyse(const gait_kin_joints *j0, const gait_trial *t, const gait_ki
         rc = gait_kin_force_events(t, j, o->force_threshold_n, fev, 256, &nf, err);
         if (rc != GAIT_OK)
             goto fail;
+    }
+    if (use_file) {
+        rc = file_events(t, j, &c);
+        if (rc != GAIT_OK) {
+            rc = gait_error_set(err, rc, "no side has both foot strike and foot off events in the file");
+            goto fail;
+        }
+        rc = kin_pair_strides(&c, &w, c.ev, c.n_ev, GAIT_EVSRC_FILE, result_emit, r);
+        if (rc < 0) {
+            rc = gait_error_set(err, rc, "kinematics: no memory for strides");
+            goto fail;
+        }
     }
     if (use_force) {
         c.n_ev = 0;
@@ -284,7 +329,7 @@ int gait_kin_analyse_trial(const gait_trial *t, const gait_kin_options *o, gait_
         return rc;
     rc = analyse(j, t, o, out, err);
     gait_kin_joints_free(j);
-    if (rc != GAIT_OK && err && t && gait_trial_name(t))
+    if (rc != GAIT_OK && err && t && gait_trial_name(t) && *gait_trial_name(t))
         gait_error_prefix(err, "%s: ", gait_trial_name(t));
     return rc;
 }

@@ -1,7 +1,8 @@
 /* `gait inspect` on real files: --csv gives the same columns and values
  * (to 1e-4 of the scale) for every processor variant of a recording,
  * (the reader tests compare all six; here two per recording), --json holds
- * the expected counts, exit codes. */
+ * the expected counts, the strides between the file's own events
+ * (--events file), exit codes. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -129,6 +130,23 @@ int main(void)
     GAIT_CHECK(o && o[0] == '{' && strstr(o, "\"frames\":142") && strstr(o, "\"count\":2") && strstr(o, "Foot Strike"),
                "--json content");
     free(o);
+    /* --events file: the strides between Vicon's own Foot Strike events
+     * (0.57, 1.036, 1.52, 2.0, 2.48 s), at their nearest 50 Hz frames: one
+     * more than the detection finds, its strikes 20 ms before Vicon's */
+    snprintf(args, sizeof args, "'%s/gait-pig.c3d' --events file --json", d);
+    GAIT_CHECK(run(args, &o, &n) == 0, "--events file exit");
+    GAIT_CHECK(o && strstr(o, "\"count\":3") && strstr(o, "\"start_s\":0.56,") && strstr(o, "\"start_s\":1.04,") &&
+                   strstr(o, "\"start_s\":1.52,"),
+               "--events file: the strides between the file's strikes: %.300s", o ? strstr(o, "\"strides\"") : "");
+    free(o);
+    o = NULL;
+    /* a file without events: said, no strides */
+    snprintf(args, sizeof args, "'%s/newwalk.c3d' --events file --json", d);
+    GAIT_CHECK(run(args, &o, &n) == 0 && o && strstr(o, "\"available\":false") &&
+                   strstr(o, "no side has both foot strike and foot off"),
+               "--events file on newwalk.c3d");
+    free(o);
+    GAIT_CHECK(run("--events fft x.c3d", NULL, NULL) == 2, "--events fft: exit 2");
     snprintf(args, sizeof args, "'%s/bad_parameter_section.c3d'", d);
     GAIT_CHECK(run(args, NULL, NULL) == 1, "malformed file: exit 1");
     GAIT_CHECK(run("/nonexistent/x.c3d", NULL, NULL) == 4, "missing file: exit 4");

@@ -535,6 +535,84 @@ static void test_force_events(void **state)
     gait_kin_joints_free(j);
 }
 
+/* The file's own events (GAIT_EVENTS_FILE): the synthetic walker's foot
+ * strikes and foot offs, 13 ms late (so that they are not what the
+ * detection would find), stored in the trial with a general event and an
+ * event of no side beside them. Every stride runs between consecutive
+ * strikes of a side at their nearest frames, its foot off where the
+ * file's is; the events reported are the file's; joints alone and a trial
+ * without such events are refused. */
+static void test_file_events(void **state)
+{
+    (void)state;
+    kin_synth p;
+    kin_synth_default(&p);
+    p.n_frames = 600;
+    gait_kin_joints *j = synth_joints(&p);
+    gait_trial *t;
+    assert_int_equal(gait_trial_create(&t, p.n_frames, GAIT_JOINT_COUNT, p.rate_hz, NULL), GAIT_OK);
+    for (int k = 0; k < GAIT_JOINT_COUNT; k++)
+        gait_trial_set_label(t, (size_t)k, gait_kin_joint_name(k), NULL);
+    memcpy(gait_trial_xyz(t), j->xyz, p.n_frames * GAIT_JOINT_COUNT * 3 * sizeof(double));
+    gait_trial_set_up_axis(t, 1, 1);
+    gait_kin_options o;
+    gait_kin_options_default(&o);
+    o.events = GAIT_EVENTS_FILE;
+    gait_kin_result *r = NULL;
+    gait_error e;
+    assert_int_equal(gait_kin_analyse_trial(t, &o, &r, &e), GAIT_ENODATA);
+    print_message("no events: %s\n", e.msg);
+    assert_null(r);
+    assert_int_equal(gait_kin_analyse_joints(j, &o, &r, &e), GAIT_EINVAL);
+    const double late = 0.013;
+    double hs[2][32], to[2][32];
+    size_t nh[2], nt[2];
+    for (int sd = 0; sd < 2; sd++) {
+        gait_side side = sd ? GAIT_SIDE_RIGHT : GAIT_SIDE_LEFT;
+        nh[sd] = kin_synth_events(&p, side, GAIT_EVENT_HEEL_STRIKE, hs[sd], 32);
+        nt[sd] = kin_synth_events(&p, side, GAIT_EVENT_TOE_OFF, to[sd], 32);
+        for (size_t k = 0; k < nh[sd] + nt[sd]; k++) {
+            gait_event ev = { k < nh[sd] ? GAIT_EVENT_HEEL_STRIKE : GAIT_EVENT_TOE_OFF, side,
+                              (k < nh[sd] ? hs[sd][k] : to[sd][k - nh[sd]]) + late, "" };
+            assert_int_equal(gait_trial_add_event(t, &ev, NULL), GAIT_OK);
+        }
+    }
+    gait_event other = { GAIT_EVENT_OTHER, GAIT_SIDE_NONE, 1.0, "General" };
+    gait_event noside = { GAIT_EVENT_HEEL_STRIKE, GAIT_SIDE_NONE, 2.0, "" };
+    assert_int_equal(gait_trial_add_event(t, &other, NULL), GAIT_OK);
+    assert_int_equal(gait_trial_add_event(t, &noside, NULL), GAIT_OK);
+    gait_trial_sort_events(t);
+    assert_int_equal(gait_kin_analyse_trial(t, &o, &r, &e), GAIT_OK);
+    size_t n = gait_kin_result_n_strides(r), want = 0;
+    for (int sd = 0; sd < 2; sd++)
+        for (size_t k = 0; k + 1 < nh[sd]; k++)
+            want += floor((hs[sd][k + 1] + late) * p.rate_hz + 0.5) < (double)p.n_frames;
+    assert_int_equal(n, want);
+    for (size_t i = 0; i < n; i++) {
+        const gait_stride *st = gait_kin_result_stride(r, i);
+        int sd = st->side == GAIT_SIDE_RIGHT;
+        size_t k = 0;
+        while (k < nh[sd] && (size_t)floor((hs[sd][k] + late) * p.rate_hz + 0.5) != st->start_frame)
+            k++;
+        assert_true(k + 1 < nh[sd]);
+        assert_int_equal(st->end_frame, (size_t)floor((hs[sd][k + 1] + late) * p.rate_hz + 0.5));
+        double off = NAN;
+        for (size_t q = 0; q < nt[sd]; q++) {
+            double f = floor((to[sd][q] + late) * p.rate_hz + 0.5);
+            if (f > (double)st->start_frame && f < (double)st->end_frame)
+                off = (f - (double)st->start_frame) / (double)(st->end_frame - st->start_frame);
+        }
+        assert_true(fabs(st->foot_off - off) < 1e-9);
+    }
+    for (size_t i = 0; i < gait_kin_result_n_events(r); i++)
+        assert_int_equal(gait_kin_result_event(r, i)->source, GAIT_EVSRC_FILE);
+    assert_int_equal(gait_kin_result_n_events(r), nh[0] + nt[0] + nh[1] + nt[1]);
+    print_message("file events: %zu strides between the file's strikes\n", n);
+    gait_kin_result_free(r);
+    gait_trial_free(t);
+    gait_kin_joints_free(j);
+}
+
 /* ---- markersets ----------------------------------------------------------------- */
 
 static void test_markerset(void **state)
@@ -1709,6 +1787,7 @@ int main(void)
         cmocka_unit_test(test_pelvis_axis),
         cmocka_unit_test(test_resample_summary),
         cmocka_unit_test(test_force_events),
+        cmocka_unit_test(test_file_events),
         cmocka_unit_test(test_stream_matches_batch),
         cmocka_unit_test(test_stream_errors),
         cmocka_unit_test(test_stream_shared_scratch),
