@@ -122,6 +122,18 @@ static const char *event_name(gait_event_kind k)
     return k == GAIT_EVENT_HEEL_STRIKE ? "heel strike" : k == GAIT_EVENT_TOE_OFF ? "toe off" : "other";
 }
 
+/* Where a stride's events came from (gait_event_source). */
+static const char *events_name(gait_event_source s)
+{
+    switch (s) {
+    case GAIT_EVSRC_COORD: return "coordinate";
+    case GAIT_EVSRC_VELOCITY: return "velocity";
+    case GAIT_EVSRC_FORCE: return "force";
+    case GAIT_EVSRC_FILE: return "file";
+    }
+    return "unknown";
+}
+
 static const char *side_name(gait_side s)
 {
     return s == GAIT_SIDE_LEFT ? "left" : s == GAIT_SIDE_RIGHT ? "right" : "none";
@@ -374,7 +386,7 @@ int gait_cmd_inspect(int argc, char **argv)
                 jnum(f, s->st.stride_length_m);
                 fputs(",\"speed_m_s\":", f);
                 jnum(f, s->st.speed_m_s);
-                fputc('}', f);
+                fprintf(f, ",\"events\":\"%s\"}", events_name(s->source));
             }
             fputs("]", f);
             if (ns) {
@@ -453,7 +465,8 @@ int gait_cmd_inspect(int argc, char **argv)
             printf("strides:       unavailable (%s)\n", kin_msg);
         else {
             size_t ns = gait_kin_result_n_strides(kr);
-            printf("strides:       %zu\n", ns);
+            printf("strides:       %zu%s%s\n", ns, ns ? ", events: " : "",
+                   ns ? events_name(gait_kin_result_stride(kr, 0)->source) : "");
             for (size_t i = 0; i < ns; i++) {
                 const gait_stride *s = gait_kin_result_stride(kr, i);
                 printf("  %-5s %7.3f - %7.3f s (%.3f s), foot off at %.0f %%, length %.2f m, speed %.2f m/s\n",

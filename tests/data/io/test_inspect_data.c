@@ -136,7 +136,7 @@ int main(void)
     snprintf(args, sizeof args, "'%s/gait-pig.c3d' --events file --json", d);
     GAIT_CHECK(run(args, &o, &n) == 0, "--events file exit");
     GAIT_CHECK(o && strstr(o, "\"count\":3") && strstr(o, "\"start_s\":0.56,") && strstr(o, "\"start_s\":1.04,") &&
-                   strstr(o, "\"start_s\":1.52,"),
+                   strstr(o, "\"start_s\":1.52,") && strstr(o, "\"events\":\"file\""),
                "--events file: the strides between the file's strikes: %.300s", o ? strstr(o, "\"strides\"") : "");
     free(o);
     o = NULL;
