@@ -476,6 +476,18 @@ static void test_resample_summary(void **state)
     gait_kin_joints_free(j);
 }
 
+/* The synthetic walker's joints as a trial of canonical joint labels, y up. */
+static gait_trial *canonical_trial(const kin_synth *p, const gait_kin_joints *j)
+{
+    gait_trial *t = NULL;
+    assert_int_equal(gait_trial_create(&t, p->n_frames, GAIT_JOINT_COUNT, p->rate_hz, NULL), GAIT_OK);
+    for (int k = 0; k < GAIT_JOINT_COUNT; k++)
+        gait_trial_set_label(t, (size_t)k, gait_kin_joint_name(k), NULL);
+    memcpy(gait_trial_xyz(t), j->xyz, p->n_frames * GAIT_JOINT_COUNT * 3 * sizeof(double));
+    gait_trial_set_up_axis(t, 1, 1);
+    return t;
+}
+
 /* A trial with canonical labels and one force plate under one contact of
  * the left foot: the plate events fall on the strike and toe off of that
  * contact, assigned to the left foot. */
@@ -486,12 +498,7 @@ static void test_force_events(void **state)
     kin_synth_default(&p);
     p.n_frames = 400;
     gait_kin_joints *j = synth_joints(&p);
-    gait_trial *t;
-    assert_int_equal(gait_trial_create(&t, p.n_frames, GAIT_JOINT_COUNT, p.rate_hz, NULL), GAIT_OK);
-    for (int k = 0; k < GAIT_JOINT_COUNT; k++)
-        gait_trial_set_label(t, (size_t)k, gait_kin_joint_name(k), NULL);
-    memcpy(gait_trial_xyz(t), j->xyz, p.n_frames * GAIT_JOINT_COUNT * 3 * sizeof(double));
-    gait_trial_set_up_axis(t, 1, 1);
+    gait_trial *t = canonical_trial(&p, j);
     assert_int_equal(gait_markerset_detect(t), GAIT_MARKERSET_CANONICAL);
     double hs[8], to[8];
     size_t nh = kin_synth_events(&p, GAIT_SIDE_LEFT, GAIT_EVENT_HEEL_STRIKE, hs, 8);
@@ -549,12 +556,7 @@ static void test_file_events(void **state)
     kin_synth_default(&p);
     p.n_frames = 600;
     gait_kin_joints *j = synth_joints(&p);
-    gait_trial *t;
-    assert_int_equal(gait_trial_create(&t, p.n_frames, GAIT_JOINT_COUNT, p.rate_hz, NULL), GAIT_OK);
-    for (int k = 0; k < GAIT_JOINT_COUNT; k++)
-        gait_trial_set_label(t, (size_t)k, gait_kin_joint_name(k), NULL);
-    memcpy(gait_trial_xyz(t), j->xyz, p.n_frames * GAIT_JOINT_COUNT * 3 * sizeof(double));
-    gait_trial_set_up_axis(t, 1, 1);
+    gait_trial *t = canonical_trial(&p, j);
     gait_kin_options o;
     gait_kin_options_default(&o);
     o.events = GAIT_EVENTS_FILE;
