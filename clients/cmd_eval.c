@@ -261,12 +261,9 @@ int gait_cmd_eval(int argc, char **argv)
         } else if (!strcmp(a, "--fit-walk")) {
             do_fit = 2;
         } else if (!strcmp(a, "--fit-stance-knee") && i + 1 < argc) {
-            const char *how = argv[++i];
-            if (strcmp(how, "held") && strcmp(how, "ballistic")) {
-                fprintf(stderr, "gait eval: --fit-stance-knee held or ballistic, not '%s'\n", how);
+            static const char *const how[2] = { "ballistic", "held" };
+            if (gc_parse_choice(argv[++i], how, 2, &fit_knee, "--fit-stance-knee", "eval"))
                 return GAIT_EXIT_USAGE;
-            }
-            fit_knee = !strcmp(how, "held");
         } else if (!strcmp(a, "--keep-duplicates")) {
             keep_dup = 1;
         } else if (!strcmp(a, "--dataset")) {

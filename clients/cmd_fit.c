@@ -362,12 +362,9 @@ int gait_cmd_fit(int argc, char **argv)
             if (gc_parse_long(argv[++i], 0, 3, &keyframes, "--keyframes", cmd))
                 return GAIT_EXIT_USAGE;
         } else if (!strcmp(a, "--stance-knee") && has) {
-            const char *v = argv[++i];
-            if (strcmp(v, "held") && strcmp(v, "ballistic")) {
-                fprintf(stderr, "gait fit: --stance-knee ballistic or held, not '%s'\n", v);
+            static const char *const how[2] = { "ballistic", "held" };
+            if (gc_parse_choice(argv[++i], how, 2, &knee_held, "--stance-knee", cmd))
                 return GAIT_EXIT_USAGE;
-            }
-            knee_held = !strcmp(v, "held");
         } else if (!strcmp(a, "--fine-control") && has) {
             if (gc_parse_long(argv[++i], 1, 10, &fine, "--fine-control", cmd))
                 return GAIT_EXIT_USAGE;

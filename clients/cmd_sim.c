@@ -521,13 +521,9 @@ static int cmd_compare(int argc, char **argv)
                 return GAIT_EXIT_USAGE;
             }
         } else if (!strcmp(argv[i], "--stance-knee") && i + 1 < argc) {
-            i++;
-            if (!strcmp(argv[i], "held") || !strcmp(argv[i], "ballistic")) {
-                knee_held = !strcmp(argv[i], "held");
-            } else {
-                fprintf(stderr, "gait sim compare: --stance-knee held or ballistic, not '%s'\n", argv[i]);
+            static const char *const how[2] = { "ballistic", "held" };
+            if (gc_parse_choice(argv[++i], how, 2, &knee_held, "--stance-knee", "sim compare"))
                 return GAIT_EXIT_USAGE;
-            }
         } else if (!strcmp(argv[i], "--mass") && i + 1 < argc) {
             if (gc_parse_double(argv[++i], 10, 300, &mass, "--mass", "sim compare"))
                 return GAIT_EXIT_USAGE;

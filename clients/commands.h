@@ -30,6 +30,8 @@ int gait_cmd_normative(int argc, char **argv);
 /* A list of non-negative integers like "1,3,5-9" into set[0..cap) (1 = in
  * it). 0, or -1 when malformed, empty or beyond cap. */
 int gc_parse_set(const char *s, unsigned char *set, size_t cap);
+/* s one of names[0..n): *out its index, 0; else -1 with "gait CMD: WHAT a|b|..., not 's'". */
+int gc_parse_choice(const char *s, const char *const *names, int n, int *out, const char *what, const char *cmd);
 int gait_cmd_report(int argc, char **argv);
 /* Work with a running gaitd, over DDS only */
 int gait_cmd_enroll(int argc, char **argv);

@@ -1,5 +1,6 @@
 /* Shared DDS plumbing of the gait daemon commands (see ddsclient.h). */
 #include "ddsclient.h"
+#include "commands.h" /* gc_parse_choice */
 
 #include <errno.h>
 #include <limits.h>
@@ -65,6 +66,20 @@ int gc_parse_long(const char *s, long lo, long hi, long *out, const char *what, 
     }
     *out = v;
     return 0;
+}
+
+int gc_parse_choice(const char *s, const char *const *names, int n, int *out, const char *what, const char *cmd)
+{
+    for (int k = 0; s && k < n; k++)
+        if (!strcmp(s, names[k])) {
+            *out = k;
+            return 0;
+        }
+    fprintf(stderr, "gait %s: %s ", cmd, what);
+    for (int k = 0; k < n; k++)
+        fprintf(stderr, "%s%s", k ? "|" : "", names[k]);
+    fprintf(stderr, ", not '%s'\n", s ? s : "");
+    return -1;
 }
 
 int gc_parse_common(gc_opts *o, int argc, char **argv, int *i, const char *cmd)

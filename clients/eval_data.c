@@ -30,13 +30,6 @@
 /* Room for one more element in arr (n used of *cap, each size bytes):
  * doubled when full (first: the first capacity). The array, moved or not,
  * or NULL when out of memory (arr is then still valid). */
-/* The fit's options of the set's --fit flags. */
-void ev_fit_options(const ev_set *set, gait_fit_options *o)
-{
-    gait_fit_options_default(o);
-    o->stance_knee_held = set->fit_knee_held;
-}
-
 static void *grow(void *arr, size_t n, size_t *cap, size_t size, size_t first)
 {
     if (n < *cap)
@@ -46,6 +39,13 @@ static void *grow(void *arr, size_t n, size_t *cap, size_t size, size_t first)
     if (p)
         *cap = nc;
     return p;
+}
+
+/* The fit's options of the set's --fit flags. */
+void ev_fit_options(const ev_set *set, gait_fit_options *o)
+{
+    gait_fit_options_default(o);
+    o->stance_knee_held = set->fit_knee_held;
 }
 
 static ev_stride *ev_push(ev_set *set)

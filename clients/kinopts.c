@@ -12,6 +12,7 @@
 #include <string.h>
 #include <unistd.h>
 
+#include "commands.h" /* gc_parse_choice */
 #include "ddsclient.h" /* gc_json_str, gc_json_num */
 #include "gait/io.h"
 
@@ -49,16 +50,14 @@ int gc_kin_option(const char *cmd, int argc, char **argv, int *i, gait_kin_optio
         return 1;
     }
     if (!strcmp(a, "--events")) {
+        /* the order of gait_event_method */
         static const char *const names[] = { "auto", "coord", "velocity", "force", "file" };
-        const char *v = *i + 1 < argc ? argv[*i + 1] : "";
-        for (int k = 0; k < 5; k++)
-            if (!strcmp(v, names[k])) {
-                o->events = (gait_event_method)k; /* the order of gait_event_method */
-                ++*i;
-                return 1;
-            }
-        fprintf(stderr, "gait %s: --events auto|coord|velocity|force|file, not '%s'\n", cmd, v);
-        return -1;
+        int k;
+        if (gc_parse_choice(*i + 1 < argc ? argv[*i + 1] : "", names, 5, &k, "--events", cmd))
+            return -1;
+        o->events = (gait_event_method)k;
+        ++*i;
+        return 1;
     }
     for (int k = 0; k < 3; k++) {
         if (strcmp(a, angles[k]))
