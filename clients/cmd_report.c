@@ -1814,6 +1814,10 @@ int gait_cmd_report(int argc, char **argv)
             files[n_files++] = argv[i];
         }
     }
+    if (rc == GAIT_EXIT_OK && (!out || !*out)) {
+        fprintf(stderr, "gait report: --out needs a file name\n");
+        rc = GAIT_EXIT_USAGE;
+    }
     /* a session folder stands for its walks, calibrated on its static
      * trial unless one is named (a Nexus session: walks and a static) */
     {

@@ -100,7 +100,7 @@ void rp_html_text(FILE *out, const char *s)
 void rp_html_cell(FILE *out, double v, const char *fmt)
 {
     fputs("<td>", out);
-    if (isfinite(v))
+    if (isfinite(v) && fmt)
         fprintf(out, fmt, v);
     else
         fputs("&ndash;", out);

@@ -263,6 +263,8 @@ int main(void)
                "full disk: %s", err);
     GAIT_CHECK(run("report") == 2, "no trial: usage");
     GAIT_CHECK(run("report --bogus x.c3d") == 2, "unknown option: usage");
+    GAIT_CHECK(run("report --out '' x.c3d") == 2 && strstr(err, "--out needs a file name"),
+               "empty --out: usage, named");
     GAIT_CHECK(run("report --identify --top 0 x.c3d") == 2, "--top 0: usage");
     GAIT_CHECK(run("report --identify --subject 'no spaces' x.c3d") == 2 &&
                    strstr(err, "invalid subject id"), "bad subject id: %s", err);
