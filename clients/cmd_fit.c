@@ -152,6 +152,7 @@ static void print_walk_json(FILE *f, const walked *w)
     jnum(f, "rms_angle_deg_start", r->rms_angle_deg_init, 1);
     jnum(f, "rms_pos_cm_start", r->rms_pos_cm_init, 1);
     jnum(f, "cost", r->cost, 1);
+    jnum(f, "tau", r->tau, 1);
     fprintf(f, "\"params\":{");
     for (size_t p = 0; p < GAIT_FIT_N_SHARED; p++) {
         fprintf(f, "%s\"%s\":{", p ? "," : "", gait_fit_param_name(p));
@@ -237,6 +238,8 @@ static void print_json(const char *path, const gait_fit_body *b, double mass, co
         jnum(f, "rms_angle_deg_start", r->rms_angle_deg_init, 1);
         jnum(f, "rms_pos_cm_start", r->rms_pos_cm_init, 1);
         jnum(f, "cost", r->cost, 1);
+        /* the residuals' serial correlation the sigmas include */
+        jnum(f, "tau", r->tau, 1);
         /* trunk, then per step's stance (1) and swing (2) leg */
         static const char *const ang[7] = { "trunk", "thigh_stance", "thigh_swing", "shank_stance",
                                             "shank_swing", "foot_stance", "foot_swing" };

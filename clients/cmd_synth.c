@@ -2,7 +2,7 @@
  * simulator, written as C3D trials of canonical joint markers.
  *
  *   gait synth --subjects N --strides K --out DIR [--seed S]
- *              [--asymmetry left|right:AMOUNT]
+ *              [--asymmetry left|right:AMOUNT] [--mass-spread SD]
  *
  * Per subject: leg length, thigh/shank proportion, foot length, mass, step
  * time (speed), the amplitude of a normal step's angles and a posture of
@@ -17,6 +17,10 @@
  * A draw whose walk diverges is drawn again (synth.csv: draws). The
  * asymmetry shrinks the angle excursions of the named leg by AMOUNT
  * (0..0.5) and lengthens the steps on which it swings by the same fraction.
+ * The mass spread scales each walker's thigh, shank and foot masses off the
+ * de Leva table (log scales uniform with sd SD, the foot's 1.5 SD: walkers
+ * drawn from the fit's priors, whose masses the fit should find; synth.csv
+ * gives them); without it every segment has the table's mass.
  * Output: DIR/synth_NNN.c3d (points pelvis, neck, hip_l, knee_l, ...,
  * in the lab frame: x forward, y up, z to the right; 100 Hz; heel-strike
  * and toe-off events) and DIR/synth.csv (one line per subject).
@@ -70,13 +74,16 @@ static void usage(FILE *f)
 {
     fprintf(f,
             "usage: gait synth --subjects N --strides K --out DIR [--seed S]\n"
-            "                  [--asymmetry left|right:AMOUNT]\n"
+            "                  [--asymmetry left|right:AMOUNT] [--mass-spread SD]\n"
             "\n"
             "Simulates N walkers (random size, proportions, mass, speed and style) for K strides\n"
             "each with the MPC-driven 7-link model and writes DIR/synth_NNN.c3d (canonical\n"
             "joint markers, 100 Hz, gait events) and DIR/synth.csv (the drawn parameters).\n"
             "  --asymmetry SIDE:A  excursions of that leg shrunk by A (0..0.5), its swing\n"
             "                      steps A longer\n"
+            "  --mass-spread SD    thigh, shank and foot masses off the de Leva table: log\n"
+            "                      scales uniform with sd SD (0..0.3; the foot's 1.5 SD),\n"
+            "                      in synth.csv (default 0: the table's)\n"
             "exit codes: 0 ok, 1 failed, 2 usage\n");
 }
 
@@ -165,8 +172,8 @@ static int pin_switch(const gait_model *mp, gait_model_data *dp, const gait_mode
 
 /* 0, SYNTH_REDRAW, or a negative GAIT_E* code */
 static int simulate_subject(int idx, int draw, const char *dir, unsigned long long *seed,
-                            int strides, gait_side asym_side, double asym, FILE *csv,
-                            gait_error *err)
+                            int strides, gait_side asym_side, double asym, double mass_spread,
+                            FILE *csv, gait_error *err)
 {
     double leg = urand(seed, 0.78, 1.0), mass = urand(seed, 50, 95);
     double T = urand(seed, 0.34, 0.46), amp = urand(seed, 0.85, 1.12), Tds = 0.1;
@@ -187,10 +194,38 @@ static int simulate_subject(int idx, int draw, const char *dir, unsigned long lo
     b.ankle_in_foot[0] = 0.25 * b.foot_m;
     b.ankle_in_foot[1] = 0.039 * leg / 0.491;
     b.trunk_m = 0.5;
+    /* mass distribution (--mass-spread): the thigh, shank and foot log
+     * mass scales against the table, uniform with sd mass_spread (the
+     * foot's 1.5 x, as the fit's priors, gait/fit.h), both legs alike, the
+     * trunk the rest; drawn only with a spread, so that without one a seed
+     * gives the walkers it always gave */
+    double mlog[3] = { 0, 0, 0 };
+    for (int l = 0; mass_spread > 0 && l < 3; l++)
+        mlog[l] = urand(seed, -1, 1) * SQRT3 * mass_spread * (l == 2 ? 1.5 : 1.0);
     gait_model *m = NULL;
     int rc = gait_sim_model_create(&m, 7, &b, 0.75, 1, err);
     if (rc)
         return rc;
+    if (mass_spread > 0) {
+        gait_model_spec ms = *gait_model_get_spec(m);
+        double legs = 0;
+        for (int l = 0; l < 3; l++)
+            for (int sd2 = 0; sd2 < 2; sd2++) {
+                gait_segment_params *sg = &ms.seg[GAIT_SEG_THIGH1 + 2 * l + sd2];
+                sg->mass *= exp(mlog[l]);
+                sg->inertia *= exp(mlog[l]);
+                legs += sg->mass;
+            }
+        double trunk = mass - legs;
+        ms.seg[GAIT_SEG_TRUNK].inertia *= trunk / ms.seg[GAIT_SEG_TRUNK].mass;
+        ms.seg[GAIT_SEG_TRUNK].mass = trunk;
+        gait_model *m2 = NULL;
+        rc = gait_model_create(&ms, &m2, err);
+        gait_sim_model_free(m);
+        if (rc)
+            return rc;
+        m = m2;
+    }
     gait_sim_options o;
     gait_sim_options_default(&o, m);
     o.max_duration_s = 2.0;
@@ -338,9 +373,10 @@ static int simulate_subject(int idx, int draw, const char *dir, unsigned long lo
         snprintf(path, sizeof path, "%s/synth_%03d.c3d", dir, idx);
         rc = gait_c3d_write(path, t, err);
         if (!rc)
-            fprintf(csv, "%d,synth_%03d.c3d,%.4f,%.2f,%.4f,%.4f,%s,%.3f,%zu,%d\n", idx, idx, leg, mass, T, amp,
+            fprintf(csv, "%d,synth_%03d.c3d,%.4f,%.2f,%.4f,%.4f,%s,%.3f,%.4f,%.4f,%.4f,%zu,%d\n", idx, idx, leg,
+                    mass, T, amp,
                     asym_side == GAIT_SIDE_LEFT ? "left" : asym_side == GAIT_SIDE_RIGHT ? "right" : "none",
-                    asym, nf, draw);
+                    asym, mlog[0], mlog[1], mlog[2], nf, draw);
     }
     gait_trial_free(t);
     free(frames);
@@ -358,7 +394,7 @@ int gait_cmd_synth(int argc, char **argv)
     unsigned long long seed = 1;
     const char *out = NULL;
     gait_side asym_side = GAIT_SIDE_NONE;
-    double asym = 0;
+    double asym = 0, mass_spread = 0;
     for (int i = 1; i < argc; i++) {
         if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) {
             usage(stdout);
@@ -388,6 +424,9 @@ int gait_cmd_synth(int argc, char **argv)
             asym_side = a[0] == 'l' ? GAIT_SIDE_LEFT : GAIT_SIDE_RIGHT;
             if (gc_parse_double(c + 1, 0, 0.5, &asym, "--asymmetry amount", "synth"))
                 return GAIT_EXIT_USAGE;
+        } else if (!strcmp(argv[i], "--mass-spread") && i + 1 < argc) {
+            if (gc_parse_double(argv[++i], 0, 0.3, &mass_spread, "--mass-spread", "synth"))
+                return GAIT_EXIT_USAGE;
         } else {
             fprintf(stderr, "gait synth: unexpected argument '%s'\n", argv[i]);
             usage(stderr);
@@ -411,15 +450,16 @@ int gait_cmd_synth(int argc, char **argv)
         fprintf(stderr, "gait synth: %s: %s\n", path, strerror(errno));
         return GAIT_EXIT_FAIL;
     }
-    fprintf(csv, "subject,file,leg_length_m,mass_kg,step_time_s,amplitude,asymmetry_side,asymmetry,frames,draws\n");
+    fprintf(csv, "subject,file,leg_length_m,mass_kg,step_time_s,amplitude,asymmetry_side,asymmetry,"
+                 "thigh_mass_log,shank_mass_log,foot_mass_log,frames,draws\n");
     int ret = GAIT_EXIT_OK;
     for (long s = 0; s < subjects; s++) {
         gait_error err;
         gait_error_clear(&err);
         int r = SYNTH_REDRAW, draw = 0;
         while (r == SYNTH_REDRAW && draw < SYNTH_MAX_DRAWS)
-            r = simulate_subject((int)s, ++draw, out, &seed, (int)strides, asym_side, asym, csv,
-                                 &err);
+            r = simulate_subject((int)s, ++draw, out, &seed, (int)strides, asym_side, asym, mass_spread,
+                                 csv, &err);
         if (r == SYNTH_REDRAW) {
             fprintf(stderr, "gait synth: subject %ld: the simulation diverged in %d draws\n", s,
                     draw);

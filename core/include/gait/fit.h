@@ -53,16 +53,28 @@
  * refreshed every third iteration and Broyden-updated in between; normal
  * equations by LAPACKE (dposv). A step's columns re-simulate only that
  * step. Start: the prior mean, the planned step times scanned on a grid.
- * Uncertainty: Cov = s^2 (J^T J)^-1 at the solution (J including the prior rows),
- * s^2 = sum r_data^2 / (m_data - p); sigma_i = sqrt(Cov_ii). It is the
- * statistical uncertainty (rows taken as independent) and does not cover
- * the forward model's error. Measured on walkers simulated with the
- * table's masses by `gait synth` (an independent path: its own reference,
- * double support, impacts, controller; tests/unit/fit, fit_calibration):
- * the thigh, shank and foot log scales come back 0.34, 0.24, 0.13 off on
- * average against sigmas of 0.09, 0.09, 0.17 (rms z 4.7, 3.8, 1.0), the
- * thigh's too high on 7 of 8 walkers, a walker's errors alike on all its
- * strides. Read the mass scales as the model's, not the walker's.
+ * Uncertainty: the Laplace posterior at the solution,
+ *   Cov = (J_d^T J_d / (s^2 tau) + P_0)^-1,
+ * J_d the data rows' Jacobian, s^2 = sum r_data^2 / (m_data - p), tau the
+ * residuals' serial correlation ((1 + rho) / (1 - rho), rho their pooled
+ * lag-1 correlation, at most 0.95: m_data rows count as m_data / tau
+ * independent ones; result.tau), P_0 = diag(1 / sd_i^2) the priors'
+ * precision; sigma_i = sqrt(Cov_ii). Why tau: a channel's rows are samples
+ * of one smooth miss of the model over a step (rho 0.8 on synthetic
+ * strides, at the cap on Kinect strides), and rows taken as independent
+ * gave sigmas 4-5 times too small. It covers the rows' correlation, not
+ * the forward model's bias. Measured on walkers simulated by `gait synth
+ * --mass-spread 0.2` (an independent path: its own reference, double
+ * support, impacts, controller; their masses drawn off the table as the
+ * priors assume; tests/unit/fit, fit_calibration): the thigh, shank and
+ * foot log scales come back 0.33, 0.32, 0.40 off on average against
+ * sigmas of 0.17, 0.17, 0.29 (rms z 2.8, 2.3, 1.6), and they do not follow
+ * the walkers' true scales (correlation about 0 over 24 strides, and over
+ * 72 strides of 24 walkers). On Kinect strides tau reaches its cap and
+ * the mass sigmas are within a few % of the priors' sd. Read the mass
+ * scales as the model's, the values that make it reproduce the
+ * kinematics, not as the walker's: kinematics through this forward model
+ * do not tell a walker's mass distribution.
  *
  * Lifecycle as OSQP: _setup (workspace) / _update (a stride) / _solve /
  * _cleanup (accepts NULL). Allocation: gait_sim_run, the simulation loop,
@@ -252,7 +264,10 @@ typedef struct gait_fit_result {
      * (1 = stance leg of each step; NaN when unobserved) */
     double rms_by_angle_deg[7];
     double cost, cost_init;     /* 1/2 |r|^2 */
-    double s2;                  /* residual variance factor of the covariance */
+    double s2;                  /* variance factor of the covariance: the data rows' residual
+                                   variance times tau */
+    double tau;                 /* the residuals' serial correlation: their long-run over their
+                                   plain variance (1: rows independent; fit.c, fit_tau_sums) */
     double control_hz;          /* the MPC rate the stride was simulated at */
 } gait_fit_result;
 
@@ -358,10 +373,11 @@ typedef struct gait_fit_walk_result {
     double seg_mass_kg[4];           /* trunk, thigh, shank, foot: the mean over the used strides */
     double rms_angle_deg, rms_pos_cm; /* over the used strides' data rows, at the solution */
     double rms_angle_deg_init, rms_pos_cm_init; /* at the start */
-    double cost, cost_init, s2;
+    double cost, cost_init, s2;      /* s2: the variance factor, tau included */
+    double tau;                      /* the used strides' rows' serial correlation, pooled */
     size_t n_sims, n_sim_failed;     /* the joint fit's simulated steps (the own fits' in stride[]) */
-    /* each stride at the joint solution: status, iterations and s2 the
-     * walk's; theta_0..3 the shared; sigma from the joint covariance (NaN
+    /* each stride at the joint solution: status, iterations, s2 and tau
+     * the walk's; theta_0..3 the shared; sigma from the joint covariance (NaN
      * when it has none); at_bound, the masses and step times, cost (its
      * data rows and own priors) and residuals its own at that solution;
      * flags, control_hz, n_params, n_rows, n_sims and the start's figures

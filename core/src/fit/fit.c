@@ -841,6 +841,48 @@ void fit_rms_by_angle(const gait_fit *f, const double *r, double *out)
     }
 }
 
+/* Serial correlation of the residuals (the variance inflation tau).
+ *
+ * The rows of one channel (an angle, a joint coordinate) of one step are
+ * samples of a smooth curve: where the model misses the walker it misses
+ * over many samples, and s^2 (J^T J)^-1, which takes every row as an
+ * independent observation, understates the parameters' spread (on gait
+ * synth's walkers of known masses the mass scales came back 4-5 of those
+ * sigmas off). The residuals taken as a first-order autoregressive series
+ * of lag-1 correlation rho (pooled over the channels and both steps), the
+ * long-run variance of their mean is tau = (1 + rho) / (1 - rho) times
+ * their plain variance: m rows count as m / tau independent ones (the
+ * effective sample size of Bretherton et al. 1999, J Climate 12:1990, eq.
+ * 30; Bayley and Hammersley 1946), and the covariance is s^2 tau
+ * (J^T J)^-1. rho is kept in 0..0.95 (tau <= 39). Why parametric: a step
+ * holds 15-25 samples at 50 Hz, too few for a lag-window (Newey-West)
+ * estimate, which on these strides came out 2 at rho 0.8 against the
+ * AR(1)'s 9. It takes the regressors (the columns of J, sensitivities of
+ * simulated paths) to vary slowly against the residuals, as they do over a
+ * step; it covers the rows' correlation, not a bias the model would have
+ * on every stride. */
+void fit_tau_sums(const gait_fit *f, const double *r, double *sxy, double *sxx)
+{
+    for (int k = 0; k < 2; k++) {
+        const fit_step *p = &f->st[k];
+        for (size_t i = 1; i < p->n; i++)
+            for (size_t c = 0; c < ROWS_PER_SAMPLE; c++) {
+                double a = r[p->row0 + i * ROWS_PER_SAMPLE + c], b = r[p->row0 + (i - 1) * ROWS_PER_SAMPLE + c];
+                if (a == 0.0 || b == 0.0)
+                    continue; /* an unobserved row (and a step's first sample) */
+                *sxy += a * b;
+                *sxx += 0.5 * (a * a + b * b);
+            }
+    }
+}
+
+double fit_tau_of(double sxy, double sxx)
+{
+    double rho = sxx > 0 ? sxy / sxx : 0.0;
+    rho = rho > 0 ? (rho < 0.95 ? rho : 0.95) : 0.0;
+    return (1 + rho) / (1 - rho);
+}
+
 /* RMS of the data rows in degrees and cm */
 void fit_rms_of(const gait_fit *f, const double *r, double *ang_deg, double *pos_cm)
 {
@@ -997,6 +1039,7 @@ int gait_fit_solve(gait_fit *f, gait_fit_result *res, gait_error *err)
     gait_fit_result out;
     memset(&out, 0, sizeof out);
     out.flags = f->flags;
+    out.tau = NAN;
     f->n_sims = f->n_failed = 0;
     size_t idx[NP], np = 0;
     for (size_t i = 0; i < NP; i++) {
@@ -1201,15 +1244,37 @@ int gait_fit_solve(gait_fit *f, gait_fit_result *res, gait_error *err)
         /* the covariance needs the true J at the solution */
         if (!fresh)
             fit_jacobian(f, theta, f->r, idx, np);
-        normal_eq(f, np, f->r, A, g);
-        /* Cov = s^2 (J^T J)^-1 at the solution, s^2 from the data rows */
+        /* The Laplace posterior: Cov = (J_d^T J_d / (s^2 tau) + P_0)^-1,
+         * J_d the data rows' Jacobian, s^2 their residual variance (in
+         * units of sigma_angle, sigma_pos), tau their serial correlation
+         * (fit_tau_sums), P_0 = diag(1 / sd_i^2) the priors' precision,
+         * which the data's noise scale does not touch. */
         double sdata = 2.0 * (cost - fit_half_sq(NP, f->r + f->rows - NP));
-        out.s2 = n_data > np ? sdata / (double)(n_data - np) : NAN;
-        memcpy(M, A, np * np * sizeof *M);
-        if (LAPACKE_dpotrf(LAPACK_ROW_MAJOR, 'L', (lapack_int)np, M, (lapack_int)np) == 0 &&
+        double sxy = 0, sxx = 0;
+        fit_tau_sums(f, f->r, &sxy, &sxx);
+        out.tau = fit_tau_of(sxy, sxx);
+        out.s2 = n_data > np ? out.tau * sdata / (double)(n_data - np) : NAN;
+        size_t nd = f->rows - NP;
+        /* no noise scale (no more rows than parameters, or none off): no sigmas */
+        for (size_t a = 0; out.s2 > 0 && isfinite(out.s2) && a < np; a++)
+            for (size_t b = 0; b <= a; b++) {
+                const double *ca = f->J + a * f->rows, *cb = f->J + b * f->rows;
+                double t = 0;
+                for (size_t i = 0; i < nd; i++)
+                    t += ca[i] * cb[i];
+                t /= out.s2;
+                if (a == b) {
+                    double sd = fit_prior_sd(f, idx[a]);
+                    t += 1.0 / (sd * sd);
+                }
+                M[a * np + b] = M[b * np + a] = t;
+            }
+        if (!(out.s2 > 0) || !isfinite(out.s2)) {
+            /* sigmas NaN */
+        } else if (LAPACKE_dpotrf(LAPACK_ROW_MAJOR, 'L', (lapack_int)np, M, (lapack_int)np) == 0 &&
             LAPACKE_dpotri(LAPACK_ROW_MAJOR, 'L', (lapack_int)np, M, (lapack_int)np) == 0) {
             for (size_t a = 0; a < np; a++)
-                out.sigma[idx[a]] = sqrt(out.s2 * M[a * np + a]);
+                out.sigma[idx[a]] = sqrt(M[a * np + a]);
         } else if (status == GAIT_FIT_CONVERGED) {
             status = GAIT_FIT_SINGULAR;
         }

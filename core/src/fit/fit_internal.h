@@ -82,6 +82,11 @@ void fit_jacobian(gait_fit *f, const double *theta, const double *r, const size_
 /* RMS of the data rows of r in degrees and cm; per model angle. */
 void fit_rms_of(const gait_fit *f, const double *r, double *ang_deg, double *pos_cm);
 void fit_rms_by_angle(const gait_fit *f, const double *r, double *out);
+/* The residuals' serial correlation (fit.c): the lag-1 sums of f's data
+ * rows r added to *sxy, *sxx (a walk pools its strides'), and tau of such
+ * sums. */
+void fit_tau_sums(const gait_fit *f, const double *r, double *sxy, double *sxx);
+double fit_tau_of(double sxy, double sxx);
 /* The physical reading of theta (masses, lengths, step times) into res. */
 void fit_fill_physical(const gait_fit *f, const double *theta, gait_fit_result *res);
 /* options.cancelled, polled */

@@ -119,7 +119,7 @@ static double shared_prior_cost(const gait_fit *f, const double *theta)
 /* J^T J and J^T r of the walk (np joint columns) from the strides' own
  * Jacobians (fresh: f->J columns lidx) at their residuals f->r; the used
  * strides are those with nl > 0. */
-static void walk_normal_eq(gait_fit_walk *w, const int *used, size_t np, const double *theta0)
+static void walk_normal_eq(gait_fit_walk *w, const int *used, size_t np, const double *theta0, int data_only)
 {
     memset(w->A, 0, np * np * sizeof *w->A);
     memset(w->g, 0, np * sizeof *w->g);
@@ -133,7 +133,7 @@ static void walk_normal_eq(gait_fit_walk *w, const int *used, size_t np, const d
             for (size_t a = 0; a < np; a++)
                 if (w->jpar[a] == (int)w->lidx[s][c] && (w->jst[a] < 0 || w->jst[a] == (int)s))
                     jc[c] = a;
-        size_t rows = f->rows, skip0 = rows - NP, skip1 = rows - NP + NS;
+        size_t rows = f->rows, skip0 = rows - NP, skip1 = data_only ? rows : rows - NP + NS;
         for (size_t a = 0; a < nl; a++) {
             const double *ca = f->J + a * rows;
             double ga = 0;
@@ -155,7 +155,7 @@ static void walk_normal_eq(gait_fit_walk *w, const int *used, size_t np, const d
     }
     /* the shared priors once: rows (theta_i - mu_i) / sd_i */
     const gait_fit *f0 = w->f[0];
-    for (size_t a = 0; a < np; a++)
+    for (size_t a = 0; !data_only && a < np; a++)
         if (w->jst[a] < 0) {
             size_t i = (size_t)w->jpar[a];
             double sd = fit_prior_sd(f0, i);
@@ -245,7 +245,7 @@ int gait_fit_walk_solve(gait_fit_walk *w, gait_fit_walk_result *res, gait_error 
                 gait_fit_prior(w->f[k], u->theta);
                 for (size_t i = 0; i < NP; i++)
                     u->sigma[i] = NAN;
-                u->cost = u->cost_init = u->s2 = NAN;
+                u->cost = u->cost_init = u->s2 = u->tau = NAN;
                 u->rms_angle_deg = u->rms_pos_cm = u->rms_angle_deg_init = u->rms_pos_cm_init = NAN;
             }
             cancelled = 1;
@@ -266,7 +266,7 @@ int gait_fit_walk_solve(gait_fit_walk *w, gait_fit_walk_result *res, gait_error 
         out->theta[i] = out->theta_separate[i] = fit_prior_mean(f0, i);
     }
     out->rms_angle_deg = out->rms_pos_cm = out->rms_angle_deg_init = out->rms_pos_cm_init = NAN;
-    out->cost = out->cost_init = out->s2 = NAN;
+    out->cost = out->cost_init = out->s2 = out->tau = NAN;
     for (int q = 0; q < 4; q++)
         out->seg_mass_kg[q] = NAN;
     if (cancelled || first == w->n) {
@@ -276,31 +276,29 @@ int gait_fit_walk_solve(gait_fit_walk *w, gait_fit_walk_result *res, gait_error 
         return GAIT_OK;
     }
     /* 2. the start: the strides' shared estimates combined, their common
-     * prior counted once. A stride's sigma is s_s^2 [(J^T J)^-1]_ii, the
-     * prior's precision P_0 = 1 / sd^2 inside J^T J: its precision
-     * P_s = 1 / sigma_s^2 holds the prior as P_0 / s_s^2. Of the K strides'
-     * priors K - 1 are taken out, as their mean:
-     *   P = sum_s P_s - (K - 1) / K sum_s P_0 / s_s^2,
-     *   theta = (sum_s P_s theta_s - (K - 1) / K sum_s (P_0 / s_s^2) mu) / P
+     * prior counted once. A stride's precision P_s = 1 / sigma_s^2 holds
+     * the prior's P_0 = 1 / sd^2 (fit.c: the posterior's, the prior's
+     * precision unscaled); of the K strides' priors K - 1 are taken out:
+     *   P = sum_s P_s - (K - 1) P_0,
+     *   theta = (sum_s P_s theta_s - (K - 1) P_0 mu) / P
      * (K = 1: the stride's own estimate and sigma). */
     for (size_t i = 0; i < NS; i++) {
         if (!out->fitted[i])
             continue;
         double sd = fit_prior_sd(f0, i), P0 = 1.0 / (sd * sd), mu = fit_prior_mean(f0, i);
-        double sp = 0, spt = 0, sq = 0;
+        double sp = 0, spt = 0;
         size_t k = 0;
         for (size_t s = 0; s < w->n; s++) {
-            double sg = out->stride[s].sigma[i], s2 = out->stride[s].s2;
-            if (!used[s] || !(sg > 0) || !isfinite(sg) || !(s2 > 0) || !isfinite(s2))
+            double sg = out->stride[s].sigma[i];
+            if (!used[s] || !(sg > 0) || !isfinite(sg))
                 continue;
             double Ps = 1.0 / (sg * sg);
             sp += Ps;
             spt += Ps * w->th[s][i];
-            sq += P0 / s2;
             k++;
         }
-        double c = k ? (double)(k - 1) / (double)k : 0.0, P = sp - c * sq;
-        double v = P > 0 ? (spt - c * sq * mu) / P : mu, lo, hi;
+        double c = k ? (double)(k - 1) : 0.0, P = sp - c * P0;
+        double v = P > 0 ? (spt - c * P0 * mu) / P : mu, lo, hi;
         fit_bounds(i, &lo, &hi);
         out->theta_separate[i] = v < lo ? lo : v > hi ? hi : v;
         out->sigma_separate[i] = P > 0 ? 1.0 / sqrt(P) : sd;
@@ -383,7 +381,7 @@ int gait_fit_walk_solve(gait_fit_walk *w, gait_fit_walk_result *res, gait_error 
                 break;
             walk_jacobians(w, used);
             fresh = 1;
-            walk_normal_eq(w, used, np, w->th[first]);
+            walk_normal_eq(w, used, np, w->th[first], 0);
             int accepted = 0, done = 0;
             for (int tries = 0; tries < 8 && !accepted && !done; tries++) {
                 /* (J^T J + lambda diag(J^T J)) d = -J^T r */
@@ -466,24 +464,38 @@ int gait_fit_walk_solve(gait_fit_walk *w, gait_fit_walk_result *res, gait_error 
     if (cancelled) {
         status = GAIT_FIT_CANCELLED;
     } else if (status != GAIT_FIT_SIM_FAILED) {
-        /* Cov = s^2 (J^T J)^-1 of the joint J at the solution */
+        /* Cov = (J_d^T J_d / (s^2 tau) + P_0)^-1 of the joint data rows at
+         * the solution (fit.c), tau the serial correlation of all used
+         * strides' rows, P_0 the shared priors once and each stride's own */
         if (!fresh)
             walk_jacobians(w, used);
-        walk_normal_eq(w, used, np, w->th[first]);
-        double sdata = 0;
+        walk_normal_eq(w, used, np, w->th[first], 1);
+        double sdata = 0, sxy = 0, sxx = 0;
         for (size_t s = 0; s < w->n; s++)
-            if (used[s])
+            if (used[s]) {
                 sdata += 2.0 * fit_half_sq(w->f[s]->rows - NP, w->f[s]->r);
-        out->s2 = n_data > np ? sdata / (double)(n_data - np) : NAN;
+                fit_tau_sums(w->f[s], w->f[s]->r, &sxy, &sxx);
+            }
+        out->tau = fit_tau_of(sxy, sxx);
+        out->s2 = n_data > np ? out->tau * sdata / (double)(n_data - np) : NAN;
         /* the strides' sigmas are the joint covariance's, or none */
         for (size_t k = 0; k < w->n; k++)
             for (size_t i = 0; used[k] && i < NP; i++)
                 out->stride[k].sigma[i] = NAN;
-        memcpy(w->M, w->A, np * np * sizeof *w->M);
-        if (LAPACKE_dpotrf(LAPACK_ROW_MAJOR, 'L', (lapack_int)np, w->M, (lapack_int)np) == 0 &&
+        int noise = out->s2 > 0 && isfinite(out->s2);
+        for (size_t a = 0; noise && a < np; a++) {
+            for (size_t b = 0; b < np; b++)
+                w->M[a * np + b] = w->A[a * np + b] / out->s2;
+            const gait_fit *fa = w->jst[a] < 0 ? w->f[first] : w->f[w->jst[a]];
+            double sd = fit_prior_sd(fa, (size_t)w->jpar[a]);
+            w->M[a * np + a] += 1.0 / (sd * sd);
+        }
+        if (!noise) {
+            /* no noise scale: no sigmas */
+        } else if (LAPACKE_dpotrf(LAPACK_ROW_MAJOR, 'L', (lapack_int)np, w->M, (lapack_int)np) == 0 &&
             LAPACKE_dpotri(LAPACK_ROW_MAJOR, 'L', (lapack_int)np, w->M, (lapack_int)np) == 0) {
             for (size_t a = 0; a < np; a++) {
-                double sg = sqrt(out->s2 * w->M[a * np + a]);
+                double sg = sqrt(w->M[a * np + a]);
                 int s = w->jst[a];
                 size_t i = (size_t)w->jpar[a];
                 if (s < 0) {
@@ -520,6 +532,7 @@ int gait_fit_walk_solve(gait_fit_walk *w, gait_fit_walk_result *res, gait_error 
         }
         r->cost = own_cost(f, f->r);
         r->s2 = out->s2;
+        r->tau = out->tau;
         r->iterations = out->iterations;
         fit_rms_of(f, f->r, &r->rms_angle_deg, &r->rms_pos_cm);
         fit_rms_by_angle(f, f->r, r->rms_by_angle_deg);

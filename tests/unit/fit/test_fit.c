@@ -834,7 +834,7 @@ static void test_walk_recovery(void **state)
                wr.sigma_separate[i]);
         assert_true(isfinite(wr.sigma[i]) && wr.sigma[i] > 0);
         /* Not within 3 sigma: with four strides the sigmas (0.006-0.008 on
-         * the log masses) fall below the bias of the forward model on its
+         * the log masses, the residuals' serial correlation included) fall below the bias of the forward model on its
          * own prediction (the 101-point curves interpolated between
          * simulated samples, the MPC's tracking: test_recovery), which the
          * strides share: each stride's own fit puts the foot 0.02 high too.

@@ -3,23 +3,26 @@
  * strides: the simulator's own reference through five template poses,
  * double support with the impact of the leading foot, its MPC at 100 Hz
  * with the torque limits, C3D files read back through the kinematics),
- * every segment at the de Leva table's mass for its length, so that each
- * true log mass scale is 0. Each stride is fitted on its own (gait_fit,
- * the body mass given) and each walker's strides as one walk
+ * its thigh, shank and foot masses drawn off the de Leva table as the
+ * fit's priors assume (--mass-spread 0.2: log scales of sd 0.2, the foot's
+ * 0.3; the truth in synth.csv). Each stride is fitted on its own
+ * (gait_fit, the body mass given) and each walker's strides as one walk
  * (gait_fit_walk).
  *
- * What it shows (printed): the fit's sigmas are statistical, from the
- * residual's scatter; they do not cover the error of a forward model that
- * is not the one that made the stride. Measured (seed 11, 8 walkers, 24
- * strides): mean |error| of the log mass scales 0.34 thigh, 0.24 shank,
- * 0.13 foot against mean sigmas 0.09, 0.09, 0.17 (rms z 4.7, 3.8, 1.0); the
- * thigh's is high on 7 of the 8 walkers and a walker's errors are alike
- * from stride to stride, so that a walk's smaller sigma does not bring it
- * closer (walks: rms z 7.4, 6.1, 1.5). Fitting with the synthesiser's own
- * controller (100 Hz, horizon 20, the torque limits) makes it worse (thigh
- * rms z 19): not the controller's settings. Asserted: every stride and
- * walk converges, and the strides' rms z stays below 8 (a regression
- * bound, not a target). Not a timed test. */
+ * What it shows (printed): the sigmas, with the residuals' serial
+ * correlation (tau, gait/fit.h) and the priors' precision unscaled, come
+ * within 1.5-3 of the errors (seed 11, 8 walkers, 24 strides: rms z 2.83
+ * thigh, 2.33 shank, 1.60 foot; before tau and the posterior form 4.7,
+ * 3.8, 1.0 with the table's masses); what is left is the forward model's
+ * bias, alike on a walker's strides (walks: rms z higher). And the fitted
+ * scales do not follow the true ones: their correlation over the strides
+ * is about 0 (-0.01, 0.09, -0.30 here; over 24 walkers -0.05, -0.19,
+ * 0.03): kinematics through this forward model do not tell a walker's
+ * mass distribution. Fitting with the synthesiser's own controller (100
+ * Hz, horizon 20, the torque limits) made it worse (thigh rms z 19): not
+ * the controller's settings. Asserted: every stride and walk converges,
+ * and the strides' rms z stays below 4 (a regression bound, not a target).
+ * Not a timed test. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -36,19 +39,33 @@
 
 typedef struct tally {
     double z2[N_MASS], err[N_MASS], sig[N_MASS];
+    double sx[N_MASS], sy[N_MASS], sxx[N_MASS], syy[N_MASS], sxy[N_MASS]; /* truth x, fit y */
     size_t n[N_MASS];
 } tally;
 
-static void add(tally *t, const double *theta, const double *sigma)
+static void add(tally *t, const double *theta, const double *sigma, const double *truth)
 {
     for (int i = 0; i < N_MASS; i++)
         if (isfinite(theta[i]) && sigma[i] > 0 && isfinite(sigma[i])) {
-            double z = theta[i] / sigma[i]; /* the truth is 0 */
+            double e = theta[i] - truth[i], z = e / sigma[i];
             t->z2[i] += z * z;
-            t->err[i] += fabs(theta[i]);
+            t->err[i] += fabs(e);
             t->sig[i] += sigma[i];
+            t->sx[i] += truth[i];
+            t->sy[i] += theta[i];
+            t->sxx[i] += truth[i] * truth[i];
+            t->syy[i] += theta[i] * theta[i];
+            t->sxy[i] += truth[i] * theta[i];
             t->n[i]++;
         }
+}
+
+static double corr(const tally *t, int i)
+{
+    double n = (double)t->n[i];
+    double cxy = t->sxy[i] - t->sx[i] * t->sy[i] / n, cxx = t->sxx[i] - t->sx[i] * t->sx[i] / n,
+           cyy = t->syy[i] - t->sy[i] * t->sy[i] / n;
+    return n > 2 && cxx > 0 && cyy > 0 ? cxy / sqrt(cxx * cyy) : NAN;
 }
 
 static double rms_z(const tally *t, int i) { return t->n[i] ? sqrt(t->z2[i] / (double)t->n[i]) : NAN; }
@@ -57,9 +74,9 @@ static void print(const char *what, const tally *t)
 {
     static const char *nm[N_MASS] = { "thigh", "shank", "foot" };
     for (int i = 0; i < N_MASS; i++)
-        printf("%-7s %-5s: n %2zu  mean |error| %.3f  mean sigma %.3f  rms z %.2f\n", what, nm[i], t->n[i],
-               t->n[i] ? t->err[i] / (double)t->n[i] : NAN, t->n[i] ? t->sig[i] / (double)t->n[i] : NAN,
-               rms_z(t, i));
+        printf("%-7s %-5s: n %2zu  mean |error| %.3f  mean sigma %.3f  rms z %.2f  corr(truth, fit) %+.2f\n",
+               what, nm[i], t->n[i], t->n[i] ? t->err[i] / (double)t->n[i] : NAN,
+               t->n[i] ? t->sig[i] / (double)t->n[i] : NAN, rms_z(t, i), corr(t, i));
 }
 
 int main(void)
@@ -67,22 +84,28 @@ int main(void)
     char dir[] = "/tmp/gait_fitcalXXXXXX", args[8192], out[8192], path[4200];
     if (!mkdtemp(dir))
         return 1;
-    snprintf(args, sizeof args, "synth --subjects %d --strides 3 --out '%s' --seed 11", N_WALKERS, dir);
+    snprintf(args, sizeof args, "synth --subjects %d --strides 3 --out '%s' --seed 11 --mass-spread 0.2", N_WALKERS,
+             dir);
     GAIT_CHECK(gait_test_run_gait(args, out, sizeof out) == 0, "synth run");
-    /* the walkers' body masses from synth.csv (column 4) */
-    double mass[N_WALKERS];
+    /* the walkers' body masses and true log mass scales from synth.csv
+     * (columns mass_kg, thigh_mass_log, shank_mass_log, foot_mass_log) */
+    double mass[N_WALKERS], truth[N_WALKERS][N_MASS];
     for (int w = 0; w < N_WALKERS; w++)
-        mass[w] = NAN;
+        mass[w] = truth[w][0] = truth[w][1] = truth[w][2] = NAN;
     snprintf(path, sizeof path, "%s/synth.csv", dir);
     FILE *csv = fopen(path, "r");
     char line[1024];
     for (int k = 0; csv && fgets(line, sizeof line, csv); k++) {
         int subject;
-        char file[64];
-        double leg, kg;
-        if (k > 0 && sscanf(line, "%d,%63[^,],%lf,%lf", &subject, file, &leg, &kg) == 4 && subject >= 0 &&
-            subject < N_WALKERS)
+        char file[64], side[16];
+        double leg, kg, T, amp, asym, ml[N_MASS];
+        if (k > 0 &&
+            sscanf(line, "%d,%63[^,],%lf,%lf,%lf,%lf,%15[^,],%lf,%lf,%lf,%lf", &subject, file, &leg, &kg, &T, &amp,
+                   side, &asym, &ml[0], &ml[1], &ml[2]) == 11 &&
+            subject >= 0 && subject < N_WALKERS) {
             mass[subject] = kg;
+            memcpy(truth[subject], ml, sizeof ml);
+        }
     }
     if (csv)
         fclose(csv);
@@ -102,7 +125,7 @@ int main(void)
         snprintf(path, sizeof path, "%s/synth_%03d.c3d", dir, w);
         gait_trial *t = NULL;
         gait_kin_result *kr = NULL;
-        GAIT_CHECK(isfinite(mass[w]), "walker %d: no mass in synth.csv", w);
+        GAIT_CHECK(isfinite(mass[w]) && isfinite(truth[w][0]), "walker %d: no mass in synth.csv", w);
         if (gait_trial_read(path, &t, &e) || gait_kin_analyse_trial(t, NULL, &kr, &e)) {
             GAIT_CHECK(0, "%s: %s", path, e.msg);
             gait_trial_free(t);
@@ -123,10 +146,12 @@ int main(void)
             GAIT_CHECK(gait_fit_solve(fit, &r, &e) == GAIT_OK, "walker %d stride %zu: %s", w, k, e.msg);
             GAIT_CHECK(r.status == GAIT_FIT_CONVERGED || r.status == GAIT_FIT_MAX_ITER, "walker %d stride %zu: %s",
                        w, k, gait_fit_status_name(r.status));
-            printf("walker %d (%.1f kg) stride %zu: %.2f deg; thigh %+.3f+-%.3f shank %+.3f+-%.3f foot %+.3f+-%.3f\n",
-                   w, mass[w], k, r.rms_angle_deg, r.theta[0], r.sigma[0], r.theta[1], r.sigma[1], r.theta[2],
-                   r.sigma[2]);
-            add(&strides, r.theta, r.sigma);
+            printf("walker %d (%.1f kg; %+.3f %+.3f %+.3f) stride %zu: %.2f deg, tau %.1f; thigh %+.3f+-%.3f "
+                   "shank %+.3f+-%.3f foot %+.3f+-%.3f\n",
+                   w, mass[w], truth[w][0], truth[w][1], truth[w][2], k, r.rms_angle_deg, r.tau, r.theta[0],
+                   r.sigma[0], r.theta[1], r.sigma[1], r.theta[2], r.sigma[2]);
+            GAIT_CHECK(r.tau >= 1 && isfinite(r.tau), "walker %d stride %zu: tau %g", w, k, r.tau);
+            add(&strides, r.theta, r.sigma, truth[w]);
             if (added < GAIT_FIT_WALK_MAX && gait_fit_walk_add(walk, st, NULL) == GAIT_OK)
                 added++;
         }
@@ -136,7 +161,7 @@ int main(void)
                        gait_fit_status_name(wr.status));
             printf("walker %d walk of %zu: thigh %+.3f+-%.3f shank %+.3f+-%.3f foot %+.3f+-%.3f\n", w, added,
                    wr.theta[0], wr.sigma[0], wr.theta[1], wr.sigma[1], wr.theta[2], wr.sigma[2]);
-            add(&walks, wr.theta, wr.sigma);
+            add(&walks, wr.theta, wr.sigma, truth[w]);
         }
         gait_kin_result_free(kr);
         gait_trial_free(t);
@@ -152,6 +177,6 @@ int main(void)
     GAIT_CHECK(strides.n[0] >= 2 * N_WALKERS, "only %zu strides fitted", strides.n[0]);
     GAIT_CHECK(walks.n[0] >= N_WALKERS / 2, "only %zu walks fitted", walks.n[0]);
     for (int i = 0; i < N_MASS; i++)
-        GAIT_CHECK(rms_z(&strides, i) < 8.0, "mass scale %d: rms z %.2f over the strides", i, rms_z(&strides, i));
+        GAIT_CHECK(rms_z(&strides, i) < 4.0, "mass scale %d: rms z %.2f over the strides", i, rms_z(&strides, i));
     return gait_test_report();
 }

@@ -2,6 +2,7 @@
  * reads back through the io readers and the kinematics (strides found) in
  * `gait sim compare`, whose knee figures on the synthetic walkers stay
  * within 10 % of leg length. Exit codes of bad usage. */
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -92,6 +93,46 @@ int main(void)
     GAIT_CHECK(run("synth --subjects 0 --strides 1 --out /tmp/x", out, sizeof out) == 2, "bad count: exit 2");
     GAIT_CHECK(run("synth --subjects 1 --strides 1 --out /tmp/x --asymmetry up:0.1", out, sizeof out) == 2,
                "bad asymmetry: exit 2");
+    GAIT_CHECK(run("synth --subjects 1 --strides 1 --out /tmp/x --mass-spread 0.4", out, sizeof out) == 2,
+               "--mass-spread beyond 0.3: exit 2");
+    /* walkers off the table: their log mass scales in synth.csv, within
+     * the uniform draw's range (sd 0.2: +-0.35, the foot's +-0.52) */
+    char dir3[] = "/tmp/gait_synthXXXXXX";
+    GAIT_CHECK(mkdtemp(dir3) != NULL, "mkdtemp");
+    snprintf(args, sizeof args, "synth --subjects 2 --strides 1 --out '%s' --seed 5 --mass-spread 0.2", dir3);
+    GAIT_CHECK(run(args, out, sizeof out) == 0, "synth --mass-spread run");
+    snprintf(path, sizeof path, "%s/synth.csv", dir3);
+    f = fopen(path, "r");
+    lines = 0;
+    int off_table = 0;
+    while (f && fgets(line, sizeof line, f)) {
+        double ml[3];
+        char file[64], side[16];
+        int subj;
+        double leg, kg, T, amp, asym;
+        if (lines++ == 0) {
+            GAIT_CHECK(strstr(line, ",thigh_mass_log,shank_mass_log,foot_mass_log,frames,draws") != NULL,
+                       "synth.csv header: %s", line);
+            continue;
+        }
+        GAIT_CHECK(sscanf(line, "%d,%63[^,],%lf,%lf,%lf,%lf,%15[^,],%lf,%lf,%lf,%lf", &subj, file, &leg, &kg, &T,
+                          &amp, side, &asym, &ml[0], &ml[1], &ml[2]) == 11,
+                   "synth.csv line: %s", line);
+        for (int q = 0; q < 3; q++) {
+            GAIT_CHECK(fabs(ml[q]) <= (q == 2 ? 0.52 : 0.35), "log mass scale %d: %g", q, ml[q]);
+            off_table += ml[q] != 0.0;
+        }
+    }
+    if (f)
+        fclose(f);
+    GAIT_CHECK(lines == 3 && off_table == 6, "synth.csv: %d lines, %d scales off the table", lines, off_table);
+    for (int s = 0; s < 2; s++) {
+        snprintf(path, sizeof path, "%s/synth_%03d.c3d", dir3, s);
+        remove(path);
+    }
+    snprintf(path, sizeof path, "%s/synth.csv", dir3);
+    remove(path);
+    rmdir(dir3);
     GAIT_CHECK(run("synth --help", out, sizeof out) == 0, "--help");
     return gait_test_report();
 }
