@@ -167,7 +167,7 @@ size_t gd_force_hist_stride(const gd_force_hist *h, const gait_stride *st, doubl
             const double *v = &h->v[at * GD_FOOT_VALUES + (size_t)s * GAIT_DYN_FOOT_VALUES];
             if (!isfinite(v[0]))
                 continue;
-            if (gait_dyn_stride_grf_from_lab(st, v, v + 3, &grf[(i * 2 + (size_t)s) * 3], NULL) ==
+            if (gait_dyn_stride_grf_from_lab(st, i, v, v + 3, &grf[(i * 2 + (size_t)s) * 3], NULL) ==
                 GAIT_OK)
                 any = 1;
         }

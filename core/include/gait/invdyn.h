@@ -183,11 +183,18 @@ int gait_dyn_motion_alloc(gait_dyn_motion *m, size_t n_frames, double rate_hz, s
 void gait_dyn_motion_release(gait_dyn_motion *m);
 
 /* Sagittal plane of the lab: x = p . forward, y = p . up - floor_up. The
- * lateral axis forward x up points to the right of the walker. */
+ * lateral axis forward x up points to the right of the walker. With
+ * frames (gait_dyn_motion_from_kin: the kinematics' own projection,
+ * gait_kin_result_headings) frame f of the motion has its own:
+ * x = p . frames[4f..4f+2] + frames[4f+3], the lateral axis that heading x
+ * up; frames points into the kinematics result (valid while it is), NULL:
+ * forward at every frame. */
 typedef struct gait_dyn_plane {
     double forward[3];
     double up[3];
     double floor_up;
+    const double *frames;  /* [n_frames][4] or NULL */
+    size_t n_frames;
 } gait_dyn_plane;
 
 struct gait_kin_result; /* gait/kin.h */
@@ -576,11 +583,12 @@ int gait_dyn_stride_work_solve(gait_dyn_stride_work *w, const gait_dyn_body *bod
                                const gait_dyn_options *opt, gait_dyn_stride_summary *out,
                                gait_error *err);
 /* One foot's force measured in the lab (force N, centre of pressure m,
- * the lab's axes) as grf's entry for a stride: Fx = F . heading,
- * Fy = F . up, the centre of pressure at (c . heading, c . up - floor_y),
- * M0 = x Fy - y Fx. GAIT_ENODATA when the stride has no frame (heading and
- * up unknown). */
-int gait_dyn_stride_grf_from_lab(const struct gait_stride *st, const double force[3],
+ * the lab's axes) at raw sample `sample` as grf's entry for a stride, in
+ * the joints' projection of that sample (h = raw_frame[sample], gait/kin.h):
+ * Fx = F . h, Fy = F . up, the centre of pressure at (c . h + shift,
+ * c . up - floor_y), M0 = x Fy - y Fx. GAIT_ENODATA when the stride has no
+ * frame (from the wire), GAIT_EINVAL past its samples. */
+int gait_dyn_stride_grf_from_lab(const struct gait_stride *st, size_t sample, const double force[3],
                                  const double cop[3], double out[3], gait_error *err);
 /* The curves of the last successful solve (frame i = raw_xy sample i), or
  * NULL before one; valid until the next solve. */

@@ -10,9 +10,14 @@
  *   metres. The direction of progression is local: the horizontal pelvis
  *   displacement over +-0.5 s around each frame (curved walks follow; the
  *   lateral sway of a stride cancels), so a stream window and the whole
- *   trial give the same projection. y = 0 at the floor (the lowest foot
- *   point of the trial; of the stride in a stride record); x = 0 at the lab
- *   origin projected.
+ *   trial give the same projection. x is taken about a point o that moves
+ *   with the walker (the midpoint of the pelvis samples that give the
+ *   heading f), placed on the window's axis F: x = (p - o) . f + o . F, so
+ *   that moving the lab's origin moves every x by one constant (p . f
+ *   alone would move with the heading: false accelerations in the
+ *   dynamics); a stride record takes its middle sample's heading for F.
+ *   y = 0 at the floor (the lowest foot point of the trial; of the stride
+ *   in a stride record); x = 0 at the lab origin projected on F.
  * - Segment angles (degrees), absolute, counter-clockwise positive in the
  *   sagittal frame (x forward, y up), the references of gait/model.h:
  *     thigh (hip->knee), shank (knee->ankle): 0 when the vector from the
@@ -563,11 +568,13 @@ typedef struct gait_stride {
     gait_body_dims dims;
     /* The stride's sagittal frame in the lab, for what was measured there
      * beside the joints (ground reaction forces): raw_xy[i] is
-     * (p . heading, p . up - floor_y) of a lab point p (the pipeline's
-     * heading at the stride's middle sample: it follows a curved walk,
-     * and over one stride it hardly turns). All 0 when unknown (a stride
-     * built elsewhere, from the wire). */
+     * (p . raw_frame[i][0..2] + raw_frame[i][3], p . up - floor_y) of a lab
+     * point p at sample i: the pipeline's heading there and the shift that
+     * puts x on the axis of the stride's middle sample, heading (it follows
+     * a curved walk, and over one stride it hardly turns; conventions
+     * above). All 0 when unknown (a stride built elsewhere, from the wire). */
     double heading[3], up[3], floor_y;
+    double raw_frame[GAIT_STRIDE_MAX_RAW][4];
 } gait_stride;
 
 /* Length of the segment between joints a and b over the stride: the
@@ -626,6 +633,12 @@ const gait_sagittal_frame *gait_kin_result_frame(const gait_kin_result *r);
 /* Filtered, filled canonical joints in the sagittal frame: [frame][joint][2]
  * (NaN where not available), at gait_kin_result_rate(). */
 const double *gait_kin_result_sagittal(const gait_kin_result *r, size_t *n_frames);
+/* The projection per frame (conventions above): [frame][4], the heading f
+ * (3) and the x shift s: a lab point p is at x = p . f + s, y = p . up -
+ * floor_up (up and floor_up of gait_kin_result_frame), so that what was
+ * measured in the lab beside the joints (force plates) goes into their
+ * frame. */
+const double *gait_kin_result_headings(const gait_kin_result *r, size_t *n_frames);
 /* The pelvis axis of a marker set with pelvis markers: per frame the
  * sagittal position of its top (PELVIS_UP), [frame][2] like the joints
  * there; NULL without pelvis markers. The hip's reference for its angular

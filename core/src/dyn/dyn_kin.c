@@ -102,6 +102,11 @@ int gait_dyn_motion_from_kin(const struct gait_kin_result *k, gait_dyn_motion *m
             memcpy(plane->forward, fr->forward, sizeof plane->forward);
             memcpy(plane->up, fr->up, sizeof plane->up);
             plane->floor_up = fr->floor_up;
+            size_t nh = 0;
+            plane->frames = gait_kin_result_headings(k, &nh);
+            plane->n_frames = plane->frames && nh == nf ? nh : 0;
+            if (!plane->n_frames)
+                plane->frames = NULL;
         }
     }
     *m = o;

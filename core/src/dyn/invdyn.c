@@ -396,10 +396,15 @@ static void resample_plate(const gait_trial *t, size_t p, const gait_dyn_motion 
     const gait_force_sample *fs = gait_trial_plate_const(t, p);
     size_t ns = gait_trial_plate_samples(t);
     double dt = 1.0 / m->rate_hz;
-    double lat[3] = { pl->forward[1] * pl->up[2] - pl->forward[2] * pl->up[1],
-                      pl->forward[2] * pl->up[0] - pl->forward[0] * pl->up[2],
-                      pl->forward[0] * pl->up[1] - pl->forward[1] * pl->up[0] };
+    const int per_frame = pl->frames && pl->n_frames == m->n_frames;
     for (size_t f = 0; f < m->n_frames; f++) {
+        /* the joints' projection of this frame (gait_dyn_plane):
+         *   x = p . fw + xs, lat = fw x up, and about the sagittal origin
+         *   M0 = (r x F + T n) . lat + xs F_y */
+        const double *fw = per_frame ? pl->frames + 4 * f : pl->forward;
+        const double xs = per_frame ? pl->frames[4 * f + 3] : 0.0;
+        double lat[3] = { fw[1] * pl->up[2] - fw[2] * pl->up[1], fw[2] * pl->up[0] - fw[0] * pl->up[2],
+                          fw[0] * pl->up[1] - fw[1] * pl->up[0] };
         long k0, k1;
         frame_samples(t, m->start_time_s + (double)f * dt, dt, &k0, &k1);
         double sfx = 0.0, sfy = 0.0, sm = 0.0, sw = 0.0, scx = 0.0;
@@ -418,12 +423,14 @@ static void resample_plate(const gait_trial *t, size_t p, const gait_dyn_motion 
             double fm = isfinite(q->free_moment) ? q->free_moment : 0.0;
             double fx = 0.0, fy = 0.0, m0 = 0.0, cx = 0.0;
             for (int i = 0; i < 3; i++) {
-                fx += F[i] * pl->forward[i];
+                fx += F[i] * fw[i];
                 fy += F[i] * pl->up[i];
                 /* (r x F + T n) . (forward x up) = r_x F_y - r_y F_x (+ T n . lat) */
                 m0 += (M[i] + fm * pl->up[i]) * lat[i];
-                cx += q->cop[i] * pl->forward[i];
+                cx += q->cop[i] * fw[i];
             }
+            m0 += xs * fy;
+            cx += xs;
             sfx += fx;
             sfy += fy;
             sm += m0;
@@ -696,7 +703,7 @@ static int dyn_check(const gait_dyn_body *body, const gait_dyn_motion *motion,
         return gait_error_set(err, GAIT_EINVAL,
                               "dyn solve: options: force cut-off %g Hz at %g Hz (below half the "
                               "frame rate, or <= 0 for none)", o.force_cutoff_hz, m->rate_hz);
-    gait_dyn_plane pl = { { 1.0, 0.0, 0.0 }, { 0.0, 1.0, 0.0 }, 0.0 };
+    gait_dyn_plane pl = { { 1.0, 0.0, 0.0 }, { 0.0, 1.0, 0.0 }, 0.0, NULL, 0 };
     if (plane)
         pl = *plane;
     {
@@ -1149,7 +1156,7 @@ int gait_dyn_solve(const gait_dyn_body *body, const gait_dyn_motion *motion,
         return gait_error_set(err, GAIT_EINVAL, "dyn solve: NULL output");
     gait_dyn_options o;
     gait_dyn_options_default(&o);
-    gait_dyn_plane pl = { { 1.0, 0.0, 0.0 }, { 0.0, 1.0, 0.0 }, 0.0 };
+    gait_dyn_plane pl = { { 1.0, 0.0, 0.0 }, { 0.0, 1.0, 0.0 }, 0.0, NULL, 0 };
     int rc = dyn_check(body, motion, plates, plane, opt, &o, &pl, err);
     if (rc)
         return rc;
@@ -1248,7 +1255,7 @@ int gait_dyn_stride_work_solve(gait_dyn_stride_work *w, const gait_dyn_body *bod
     o0.kin_cutoff_hz = 0.0; /* raw_xy is the pipeline's filtered signal */
     o0.force_cutoff_hz = 0.0;
     gait_dyn_options o;
-    gait_dyn_plane pl = { { 1.0, 0.0, 0.0 }, { 0.0, 1.0, 0.0 }, 0.0 };
+    gait_dyn_plane pl = { { 1.0, 0.0, 0.0 }, { 0.0, 1.0, 0.0 }, 0.0, NULL, 0 };
     gait_dyn_options_default(&o);
     if ((rc = dyn_check(body, &w->motion, NULL, NULL, opt ? opt : &o0, &o, &pl, err)))
         return rc;
@@ -1308,19 +1315,22 @@ int gait_dyn_stride_energy_body(gait_dyn_stride_work *w, const struct gait_strid
     return GAIT_OK;
 }
 
-int gait_dyn_stride_grf_from_lab(const struct gait_stride *st, const double force[3],
+int gait_dyn_stride_grf_from_lab(const struct gait_stride *st, size_t sample, const double force[3],
                                  const double cop[3], double out[3], gait_error *err)
 {
     if (!st || !force || !cop || !out)
         return gait_error_set(err, GAIT_EINVAL, "stride force: NULL argument");
-    const double *h = st->heading, *u = st->up;
+    if (sample >= st->n_raw || sample >= GAIT_STRIDE_MAX_RAW)
+        return gait_error_set(err, GAIT_EINVAL, "stride force: sample %zu of %zu", sample, st->n_raw);
+    /* the joints' projection at that sample (gait_stride.raw_frame) */
+    const double *h = st->raw_frame[sample], *u = st->up;
     double nh = h[0] * h[0] + h[1] * h[1] + h[2] * h[2], nu = u[0] * u[0] + u[1] * u[1] + u[2] * u[2];
-    if (!(fabs(nh - 1.0) < 1e-6) || !(fabs(nu - 1.0) < 1e-6))
+    if (!(fabs(nh - 1.0) < 1e-3) || !(fabs(nu - 1.0) < 1e-6) || !isfinite(h[3]))
         return gait_error_set(err, GAIT_ENODATA,
                               "stride force: the stride has no lab frame (built from the wire?)");
     double fx = force[0] * h[0] + force[1] * h[1] + force[2] * h[2];
     double fy = force[0] * u[0] + force[1] * u[1] + force[2] * u[2];
-    double x = cop[0] * h[0] + cop[1] * h[1] + cop[2] * h[2];
+    double x = cop[0] * h[0] + cop[1] * h[1] + cop[2] * h[2] + h[3];
     double y = cop[0] * u[0] + cop[1] * u[1] + cop[2] * u[2] - st->floor_y;
     /* M0 = r x F about the sagittal origin, r = (x, y) */
     out[0] = fx;
@@ -1433,7 +1443,9 @@ int gait_dyn_foot_forces(const gait_trial *t, const gait_dyn_plane *plane,
                 continue; /* not loaded: gait_dyn_solve's threshold */
             /* the measured foot nearest the centre of pressure (the
              * sagittal coordinate of its ankle) */
-            double cx = v[3] * plane->forward[0] + v[4] * plane->forward[1] + v[5] * plane->forward[2];
+            const int pf = plane->frames && plane->n_frames == n;
+            const double *fw = pf ? plane->frames + 4 * f : plane->forward;
+            double cx = v[3] * fw[0] + v[4] * fw[1] + v[5] * fw[2] + (pf ? plane->frames[4 * f + 3] : 0.0);
             int side = -1;
             double best = INFINITY;
             for (int s = 0; s < 2; s++) {

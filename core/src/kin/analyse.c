@@ -89,6 +89,8 @@ int kin_bufs_init(kin_bufs *b, size_t cap)
     b->sag = malloc(cap * KIN_J * 2 * sizeof *b->sag);
     b->lab = malloc(cap * KIN_J * 3 * sizeof *b->lab);
     b->fwd = malloc(cap * 3 * sizeof *b->fwd);
+    b->xsh = malloc(cap * sizeof *b->xsh);
+    b->org = malloc(cap * 3 * sizeof *b->org);
     b->filled = malloc(cap * KIN_J);
     b->ok = malloc(cap);
     /* kin_filtfilt_lanes: (n + 2 pad) rows and 2 of state; pad is at most
@@ -98,7 +100,7 @@ int kin_bufs_init(kin_bufs *b, size_t cap)
     b->stride = malloc(sizeof *b->stride);
     b->segc = malloc(cap * KIN_SEGC * sizeof *b->segc);
     b->segc_ok = calloc(cap ? cap : 1, 1);
-    if (!b->sag || !b->lab || !b->fwd || !b->filled || !b->ok || !b->work || !b->tmp ||
+    if (!b->sag || !b->lab || !b->fwd || !b->xsh || !b->org || !b->filled || !b->ok || !b->work || !b->tmp ||
         !b->stride || !b->segc || !b->segc_ok) {
         kin_bufs_cleanup(b);
         return GAIT_ENOMEM;
@@ -113,6 +115,8 @@ void kin_bufs_cleanup(kin_bufs *b)
     free(b->sag);
     free(b->lab);
     free(b->fwd);
+    free(b->xsh);
+    free(b->org);
     free(b->filled);
     free(b->ok);
     free(b->work);
@@ -476,13 +480,31 @@ static int build_stride(kin_ctx *c, const kin_window *w, gait_side side, size_t 
         for (int p = 0; p < GAIT_STRIDE_POINTS; p++)
             s->pelvis_tilt_deg[p] = NAN;
     }
+    /* A stride's own x axis: its middle sample's heading f_m in place of
+     * the window's F (x = (p - o) . f_i + o . f_m, i.e. the window's x plus
+     * o . (f_m - F)), so that a stride record is the same whichever window
+     * (a stream's, the whole trial's) it came from, and its x at the middle
+     * sample is p . f_m (gait_stride.heading). */
+    const size_t mid = (a0 - first) + (n - 1) / 2;
+    const double *fmid = c->b.fwd + 3 * mid, *Fw = c->frame.forward;
+    const double df[3] = { fmid[0] - Fw[0], fmid[1] - Fw[1], fmid[2] - Fw[2] };
+#define KIN_STRIDE_DX(i) (c->b.org[3 * (a0 - first + (i))] * df[0] + \
+                          c->b.org[3 * (a0 - first + (i)) + 1] * df[1] + \
+                          c->b.org[3 * (a0 - first + (i)) + 2] * df[2])
     /* Raw-time positions, resampled when the stride is longer than the
      * record holds. */
     if (n <= GAIT_STRIDE_MAX_RAW) {
         s->n_raw = n;
         s->raw_dt_s = 1.0 / rate;
-        for (size_t i = 0; i < n; i++)
+        for (size_t i = 0; i < n; i++) {
             memcpy(s->raw_xy[i], sag0 + i * KIN_J * 2, KIN_J * 2 * sizeof(double));
+            double dx = KIN_STRIDE_DX(i);
+            for (int j = 0; j < KIN_J; j++)
+                s->raw_xy[i][j][0] += dx;
+            const double *fi = c->b.fwd + 3 * (a0 - first + i);
+            memcpy(s->raw_frame[i], fi, 3 * sizeof *fi);
+            s->raw_frame[i][3] = c->b.xsh[a0 - first + i] + dx;
+        }
     } else {
         s->n_raw = GAIT_STRIDE_MAX_RAW;
         s->raw_dt_s = T / rate / (double)(GAIT_STRIDE_MAX_RAW - 1);
@@ -493,6 +515,20 @@ static int build_stride(kin_ctx *c, const kin_window *w, gait_side side, size_t 
                 for (size_t i = 0; i < GAIT_STRIDE_MAX_RAW; i++)
                     s->raw_xy[i][j][k] = tmp[i];
             }
+        /* the stride's own x axis, the shift interpolated to the samples */
+        for (size_t i = 0; i < GAIT_STRIDE_MAX_RAW; i++) {
+            double u = (double)i * (double)(n - 1) / (double)(GAIT_STRIDE_MAX_RAW - 1);
+            size_t i0 = (size_t)u < n - 1 ? (size_t)u : n - 2;
+            double wu = u - (double)i0, dx = (1 - wu) * KIN_STRIDE_DX(i0) + wu * KIN_STRIDE_DX(i0 + 1);
+            for (int j = 0; j < KIN_J; j++)
+                s->raw_xy[i][j][0] += dx;
+            /* the projection between the two frames: the time-normalised
+             * x is their blend, (1 - w) x0 + w x1 = p . h + shift */
+            const double *f0 = c->b.fwd + 3 * (a0 - first + i0), *f1 = f0 + 3;
+            for (int k = 0; k < 3; k++)
+                s->raw_frame[i][k] = (1 - wu) * f0[k] + wu * f1[k];
+            s->raw_frame[i][3] = (1 - wu) * c->b.xsh[a0 - first + i0] + wu * c->b.xsh[a0 - first + i0 + 1] + dx;
+        }
     }
     /* Raw heights above the stride's own floor (its lowest foot point), so
      * that a record does not depend on the frames around it. */
@@ -507,9 +543,8 @@ static int build_stride(kin_ctx *c, const kin_window *w, gait_side side, size_t 
                 s->raw_xy[i][j][1] -= lowest;
     /* the frame of raw_xy in the lab: the middle sample's heading */
     {
-        const double *fw = c->b.fwd + 3 * ((a0 - first) + (n - 1) / 2);
         for (int k = 0; k < 3; k++) {
-            s->heading[k] = fw[k];
+            s->heading[k] = fmid[k];
             s->up[k] = c->frame.up[k];
         }
         s->floor_y = isfinite(lowest) ? lowest : 0.0;
@@ -518,8 +553,9 @@ static int build_stride(kin_ctx *c, const kin_window *w, gait_side side, size_t 
     const double *r0 = sag0, *r1 = sag0 + (n - 1) * KIN_J * 2;
     gait_spatiotemporal *st = &s->st;
     st->stride_time_s = T / rate;
-    st->stride_length_m = r1[2 * heel] - r0[2 * heel];
-    st->speed_m_s = (r1[2 * GAIT_JOINT_PELVIS] - r0[2 * GAIT_JOINT_PELVIS]) / st->stride_time_s;
+    const double dx01 = KIN_STRIDE_DX(n - 1) - KIN_STRIDE_DX(0); /* in the stride's own x */
+    st->stride_length_m = r1[2 * heel] - r0[2 * heel] + dx01;
+    st->speed_m_s = (r1[2 * GAIT_JOINT_PELVIS] - r0[2 * GAIT_JOINT_PELVIS] + dx01) / st->stride_time_s;
     st->cadence_steps_min = 120.0 / st->stride_time_s;
     /* On a treadmill the feet hardly progress in the lab: the belt carries
      * the stance foot back at the walking speed,
@@ -534,7 +570,7 @@ static int build_stride(kin_ctx *c, const kin_window *w, gait_side side, size_t 
         size_t ia = (size_t)(0.15 * fo * (double)(n - 1)), ib = (size_t)(0.45 * fo * (double)(n - 1));
         double xa = sag0[ia * KIN_J * 2 + 2 * (size_t)heel];
         double xb = sag0[ib * KIN_J * 2 + 2 * (size_t)heel];
-        double v = ib > ia ? -(xb - xa) * rate / (double)(ib - ia) : NAN;
+        double v = ib > ia ? -(xb - xa + KIN_STRIDE_DX(ib) - KIN_STRIDE_DX(ia)) * rate / (double)(ib - ia) : NAN;
         if (isfinite(v) && v > 0.0) {
             st->stride_length_m += v * st->stride_time_s;
             st->speed_m_s += v;
@@ -563,6 +599,7 @@ static int build_stride(kin_ctx *c, const kin_window *w, gait_side side, size_t 
             nnan += !isfinite(row[2 * j]);
         }
     }
+#undef KIN_STRIDE_DX
     s->quality.filled_fraction = used ? (double)nfill / (double)used : 0.0;
     s->quality.nan_count = nnan;
     if (nfill)
@@ -889,6 +926,9 @@ static int analyse(kin_ctx *c, const kin_window *w, kin_emit_fn emit, void *user
             size_t ib = i + h < rend ? i + h : rend - 1;
             double *fw = c->b.fwd + 3 * i;
             memcpy(fw, F->forward, 3 * sizeof *fw);
+            c->b.xsh[i] = 0.0;
+            double *org = c->b.org + 3 * i;
+            org[0] = org[1] = org[2] = 0.0;
             /* nearest valid pelvis samples inside [ia, ib] */
             while (ia < i && !isfinite(c->b.lab[(ia * KIN_J + GAIT_JOINT_PELVIS) * 3]))
                 ia++;
@@ -928,6 +968,26 @@ static int analyse(kin_ctx *c, const kin_window *w, kin_emit_fn emit, void *user
             }
             for (int k = 0; k < 3; k++)
                 fw[k] = d[k] / nd;
+            /* Projected about a point that moves with the walker, o (the
+             * midpoint of the heading's pelvis samples), placed on the
+             * trial's axis:
+             *   x(p) = (p - o) . f_i + o . F  =  p . f_i + xsh_i,
+             *   xsh_i = o . (F - f_i).
+             * Why: with p . f_i alone a lab origin at distance d across
+             * the walkway adds d sin(f_i - F) to every x, which moves as
+             * the heading turns: false accelerations in the dynamics
+             * (moments 15-40 % off with the origin 1 m aside), and a
+             * heading that flips (a walker turning, or nearly standing)
+             * made x jump by twice the distance to the origin. Now a
+             * translation of the lab moves every x by the same constant
+             * o-independent amount, and with f_i = F it is p . F as
+             * before. */
+            double sh = 0.0;
+            for (int k = 0; k < 3; k++) {
+                org[k] = 0.5 * (pa[k] + pb[k]);
+                sh += org[k] * (F->forward[k] - fw[k]);
+            }
+            c->b.xsh[i] = sh;
         }
     }
     /* Projection, then filled flags, counts, essential validity per frame
@@ -951,10 +1011,11 @@ static int analyse(kin_ctx *c, const kin_window *w, kin_emit_fn emit, void *user
     for (size_t i = 0; i < n; i++) {
         const double *row = c->b.lab + i * KIN_J * 3;
         const double f0 = c->b.fwd[3 * i], f1 = c->b.fwd[3 * i + 1], f2 = c->b.fwd[3 * i + 2];
+        const double xs = c->b.xsh[i];
         double *restrict o = c->b.sag + i * KIN_J * 2;
         for (int j = 0; j < KIN_J; j++) {
             const double *p = row + 3 * j;
-            o[2 * j] = p[0] * f0 + p[1] * f1 + p[2] * f2;
+            o[2 * j] = p[0] * f0 + p[1] * f1 + p[2] * f2 + xs;
             o[2 * j + 1] = p[0] * u0 + p[1] * u1 + p[2] * u2;
         }
         unsigned char *fl = c->b.filled + i * KIN_J;

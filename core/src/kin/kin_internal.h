@@ -170,6 +170,8 @@ typedef struct kin_bufs {
     double *sag;            /* cap * KIN_J * 2: sagittal, filled, filtered */
     double *lab;            /* cap * KIN_J * 3: lab, filled, filtered */
     double *fwd;            /* cap * 3: local heading per frame */
+    double *xsh;            /* cap: x shift per frame, x = p . fwd + xsh (analyse.c) */
+    double *org;            /* cap * 3: the point the shift is about (0 where xsh is 0) */
     unsigned char *filled;  /* cap * KIN_J */
     unsigned char *ok;      /* cap: essential joints valid */
     double *work;           /* filtfilt work */

@@ -14,6 +14,7 @@ struct gait_kin_result {
     gait_sagittal_frame frame;
     double *sag;
     double *axis; /* the pelvis axis' top [frame][2] (PELVIS_UP), else NULL */
+    double *heading; /* [frame][4]: the local heading and the x shift (analyse.c) */
     size_t n_frames;
     double rate;
     gait_markerset markerset;
@@ -44,6 +45,7 @@ void gait_kin_result_free(gait_kin_result *r)
     free(r->events);
     free(r->sag);
     free(r->axis);
+    free(r->heading);
     free(r);
 }
 
@@ -70,6 +72,13 @@ const gait_sagittal_frame *gait_kin_result_frame(const gait_kin_result *r)
 const double *gait_kin_result_pelvis_axis(const gait_kin_result *r)
 {
     return r ? r->axis : NULL;
+}
+
+const double *gait_kin_result_headings(const gait_kin_result *r, size_t *n_frames)
+{
+    if (n_frames)
+        *n_frames = r ? r->n_frames : 0;
+    return r ? r->heading : NULL;
 }
 
 const double *gait_kin_result_sagittal(const gait_kin_result *r, size_t *n_frames)
@@ -277,7 +286,8 @@ static int analyse(const gait_kin_joints *j0, const gait_trial *t, const gait_ki
     r->n_events = c.n_ev + nf;
     r->events = malloc((r->n_events ? r->n_events : 1) * sizeof *r->events);
     r->sag = malloc(cap * KIN_J * 2 * sizeof *r->sag);
-    if (!r->events || !r->sag) {
+    r->heading = malloc(cap * 4 * sizeof *r->heading);
+    if (!r->events || !r->sag || !r->heading) {
         rc = gait_error_set(err, GAIT_ENOMEM, "kinematics: no memory for the result");
         goto fail;
     }
@@ -286,6 +296,10 @@ static int analyse(const gait_kin_joints *j0, const gait_trial *t, const gait_ki
     memcpy(r->sag, c.b.sag, j->n_frames * KIN_J * 2 * sizeof *r->sag);
     for (size_t i = 0; i < j->n_frames * KIN_J; i++)
         r->sag[2 * i + 1] -= c.frame.floor_up;
+    for (size_t f = 0; f < j->n_frames; f++) {
+        memcpy(r->heading + 4 * f, c.b.fwd + 3 * f, 3 * sizeof *r->heading);
+        r->heading[4 * f + 3] = c.b.xsh[f];
+    }
     /* the pelvis axis (PELVIS_UP) of a marker set with pelvis markers */
     if (c.present[GAIT_JOINT_PELVIS_UP]) {
         r->axis = malloc(cap * 2 * sizeof *r->axis);

@@ -4,9 +4,10 @@
 #   opensim  subject01 walk vs OpenSim ID (r >= 0.9), COM force vs kinematics (1 cm RMS)
 #   pig      gait-pig.c3d vs its Plug-in Gait moments (r >= 0.9)
 #   cli      `gait invdyn` end to end (exit codes, text, JSON, CSV, --compare)
+#   origin   the same walk with the lab moved and turned: the same moments
 #   stride   one stride on its own (estimated forces) against the allocating
 #            path (1e-9) and subject01's plates (J2 within 25 %), no malloc
-foreach name : ['bmc', 'opensim', 'pig']
+foreach name : ['bmc', 'opensim', 'pig', 'origin']
   test('dyn_' + name,
     executable('test_dyn_' + name, files('test_' + name + '.c'),
       dependencies : [gaitcore_dep, testutil_dep, m_dep]),

@@ -148,7 +148,7 @@ int main(void)
     body.mass = mass;
 
     /* lab: +X forward (ASIS ahead of SACR), +Z up, plates at z = 0 */
-    gait_dyn_plane pl = { { 1, 0, 0 }, { 0, 0, 1 }, 0.0 };
+    gait_dyn_plane pl = { { 1, 0, 0 }, { 0, 0, 1 }, 0.0, NULL, 0 };
     gait_dyn_motion m;
     if (gait_dyn_motion_alloc(&m, nf, rate, 3, 0, 0, 0, &err)) {
         fprintf(stderr, "%s\n", err.msg);

@@ -256,7 +256,7 @@ int main(void)
                 for (int sd = 0; sd < 2; sd++) {
                     const double *q7 = &foot[((f0 + f) * 2 + (size_t)sd) * GAIT_DYN_FOOT_VALUES];
                     if (isfinite(q7[0]) &&
-                        gait_dyn_stride_grf_from_lab(st, q7, q7 + 3, &fgrf[(f * 2 + (size_t)sd) * 3],
+                        gait_dyn_stride_grf_from_lab(st, f, q7, q7 + 3, &fgrf[(f * 2 + (size_t)sd) * 3],
                                                      &err)) {
                         fprintf(stderr, "FAIL: stride %zu: %s\n", i, err.msg);
                         fail = 1;

@@ -741,7 +741,7 @@ static void test_bad_input(void **state)
     gait_dyn_result_free(r);
 
     /* a plane that is not orthonormal */
-    gait_dyn_plane pl = { { 1, 0, 0 }, { 0.5, 1, 0 }, 0 };
+    gait_dyn_plane pl = { { 1, 0, 0 }, { 0.5, 1, 0 }, 0, NULL, 0 };
     r = NULL;
     assert_int_equal(gait_dyn_solve(&b, &m, t, &pl, NULL, &r, &err), GAIT_EINVAL);
     assert_null(r);
