@@ -20,6 +20,19 @@ static double field(const char *json, const char *name)
     return gait_test_json_number(json, name);
 }
 
+/* a synth output folder of n walkers removed */
+static void remove_synth(const char *dir, int n)
+{
+    char path[4200];
+    for (int s = 0; s < n; s++) {
+        snprintf(path, sizeof path, "%s/synth_%03d.c3d", dir, s);
+        remove(path);
+    }
+    snprintf(path, sizeof path, "%s/synth.csv", dir);
+    remove(path);
+    rmdir(dir);
+}
+
 int main(void)
 {
     char dir[] = "/tmp/gait_synthXXXXXX", args[8192], out[8192];
@@ -83,13 +96,7 @@ int main(void)
     if (f)
         fclose(f);
     GAIT_CHECK(lines == 4, "synth.csv (seed 17) has %d lines", lines);
-    for (int s = 0; s < 3; s++) {
-        snprintf(path, sizeof path, "%s/synth_%03d.c3d", dir2, s);
-        remove(path);
-    }
-    snprintf(path, sizeof path, "%s/synth.csv", dir2);
-    remove(path);
-    rmdir(dir2);
+    remove_synth(dir2, 3);
     GAIT_CHECK(run("synth --subjects 0 --strides 1 --out /tmp/x", out, sizeof out) == 2, "bad count: exit 2");
     GAIT_CHECK(run("synth --subjects 1 --strides 1 --out /tmp/x --asymmetry up:0.1", out, sizeof out) == 2,
                "bad asymmetry: exit 2");
@@ -126,13 +133,7 @@ int main(void)
     if (f)
         fclose(f);
     GAIT_CHECK(lines == 3 && off_table == 6, "synth.csv: %d lines, %d scales off the table", lines, off_table);
-    for (int s = 0; s < 2; s++) {
-        snprintf(path, sizeof path, "%s/synth_%03d.c3d", dir3, s);
-        remove(path);
-    }
-    snprintf(path, sizeof path, "%s/synth.csv", dir3);
-    remove(path);
-    rmdir(dir3);
+    remove_synth(dir3, 2);
     GAIT_CHECK(run("synth --help", out, sizeof out) == 0, "--help");
     return gait_test_report();
 }
