@@ -655,7 +655,9 @@ size_t gait_kin_result_n_nan(const gait_kin_result *r);
 
 /* Force plate events of a trial: heel strike when the vertical force rises
  * above threshold_n, toe off when it falls below, assigned to the foot
- * (heel/toe midpoint) nearest the COP at the strike. Writes at most cap
+ * (heel/toe midpoint) nearest the COP at the strike. A load already on a
+ * plate at its first sample is no strike (its fall is a toe off), a load
+ * still on at its last sample gives no toe off. Writes at most cap
  * events, *n gets the number found. */
 int gait_kin_force_events(const gait_trial *t, const gait_kin_joints *j, double threshold_n,
                           gait_kin_event *events, size_t cap, size_t *n, gait_error *err);

@@ -370,7 +370,7 @@ int gait_kin_force_events(const gait_trial *t, const gait_kin_joints *j, double 
     const double *up = F.up;
     for (size_t p = 0; p < np; p++) {
         const gait_force_sample *fs = gait_trial_plate_const(t, p);
-        int down = 0;
+        int down = 0, first = 1;
         gait_side side = GAIT_SIDE_NONE;
         for (size_t k = 0; k < ns; k++) {
             /* Vertical component of the ground reaction on the subject. */
@@ -378,6 +378,11 @@ int gait_kin_force_events(const gait_trial *t, const gait_kin_joints *j, double 
             if (!isfinite(fz))
                 continue;
             int now = fz > threshold_n;
+            /* A load already there at the plate's first sample began before
+             * the recording: no strike (its foot is still found, for its
+             * toe off); one still there at the end gives no toe off. */
+            int before = first && now;
+            first = 0;
             if (now == down)
                 continue;
             down = now;
@@ -422,7 +427,7 @@ int gait_kin_force_events(const gait_trial *t, const gait_kin_joints *j, double 
                     }
                 }
             }
-            if (side == GAIT_SIDE_NONE)
+            if (side == GAIT_SIDE_NONE || before)
                 continue;
             if (m < cap) {
                 gait_kin_event *e = &events[m];

@@ -25,5 +25,11 @@ rc=$?
 # --forces applies to both sessions: a one-stride trial gives a comparison with n = 1
 [ $rc -eq 0 ] || { cat "$tmp/cmp.txt" >&2; fail "compare run ($rc)"; }
 grep -q "Welch" "$tmp/cmp.txt" || fail "no comparison table"
+# the plates' events: a load on a plate at the first sample is no strike,
+# so no stride starts at 0 s
+"$GAIT" invdyn "$GAIT_DATA/opensim/subject01_walk.trc" --forces "$GAIT_DATA/opensim/subject01_walk_grf.mot" \
+    --events force --json > "$tmp/ev.json" || fail "--events force run"
+grep -q '"t0":' "$tmp/ev.json" || fail "--events force: no stride"
+! grep -q '"t0":0.0000' "$tmp/ev.json" || fail "--events force: a stride from the first sample"
 cat "$tmp/out.txt"
 echo "ok"

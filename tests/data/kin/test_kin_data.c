@@ -515,6 +515,40 @@ static void kin_vs_force(const char *name, gait_trial *t, double tol)
     gait_kin_result_free(r);
 }
 
+/* The plates' strides (GAIT_EVENTS_FORCE) of a trial whose plates are
+ * loaded at its first sample (both feet of subject01 are on the ground at
+ * 0 s): that load is no strike, so no stride starts at the first frame and
+ * every stride starts at a strike found inside the recording. */
+static void force_strides_start_at_strikes(const char *name, const gait_trial *t)
+{
+    gait_kin_options o;
+    gait_kin_options_default(&o);
+    o.events = GAIT_EVENTS_FORCE;
+    gait_kin_result *r;
+    gait_error e;
+    int rc = gait_kin_analyse_trial(t, &o, &r, &e);
+    GAIT_CHECK(rc == GAIT_OK, "%s (force events): %s", name, e.msg);
+    if (rc != GAIT_OK)
+        return;
+    size_t ns = gait_kin_result_n_strides(r), nhs = 0;
+    for (size_t k = 0; k < gait_kin_result_n_events(r); k++) {
+        const gait_kin_event *ev = gait_kin_result_event(r, k);
+        if (ev->kind == GAIT_EVENT_HEEL_STRIKE) {
+            nhs++;
+            GAIT_CHECK(ev->frame > 0, "%s: a heel strike at the first frame (%.3f s)", name,
+                       ev->time_s);
+        }
+    }
+    for (size_t i = 0; i < ns; i++) {
+        const gait_stride *st = gait_kin_result_stride(r, i);
+        GAIT_CHECK(st->start_frame > 0, "%s: stride %zu starts at the first frame", name, i + 1);
+    }
+    printf("%s: %zu plate heel strikes, %zu strides by the plates, none from 0 s\n", name, nhs,
+           ns);
+    GAIT_CHECK(ns >= 2, "%s: %zu strides by the plates", name, ns);
+    gait_kin_result_free(r);
+}
+
 static void other_trials(void)
 {
     gait_trial *t = read_trial("c3d/newwalk.c3d");
@@ -531,8 +565,10 @@ static void other_trials(void)
         GAIT_CHECK(rc == GAIT_OK, "subject01_walk_grf.mot: %s", e.msg);
         GAIT_CHECK(gait_markerset_detect(t) == GAIT_MARKERSET_OPENSIM, "subject01: marker set %s",
                    gait_markerset_name(gait_markerset_detect(t)));
-        if (rc == GAIT_OK)
+        if (rc == GAIT_OK) {
             kin_vs_force("subject01_walk", t, 3.0);
+            force_strides_start_at_strikes("subject01_walk", t);
+        }
         gait_trial_free(t);
     }
     t = read_trial("bmc/WinterTableA1.txt");

@@ -542,6 +542,65 @@ static void test_force_events(void **state)
     gait_kin_joints_free(j);
 }
 
+/* A plate already loaded at its first sample and one still loaded at its
+ * last: the load there before the recording is no heel strike (its fall
+ * still a toe off of the foot on it), the load there after it no toe off;
+ * the force events then pair no stride from the trial's start. */
+static void test_force_events_edges(void **state)
+{
+    (void)state;
+    kin_synth p;
+    kin_synth_default(&p);
+    p.n_frames = 400;
+    gait_kin_joints *j = synth_joints(&p);
+    gait_trial *t = canonical_trial(&p, j);
+    double hs[8], to[8];
+    size_t nh = kin_synth_events(&p, GAIT_SIDE_LEFT, GAIT_EVENT_HEEL_STRIKE, hs, 8);
+    size_t nt = kin_synth_events(&p, GAIT_SIDE_LEFT, GAIT_EVENT_TOE_OFF, to, 8);
+    assert_true(nh >= 2 && nt >= 2);
+    double tA = to[0], tB = hs[nh - 1];
+    assert_true(tA > 0.05 && tB > tA);
+    const double prate = 1000.0;
+    size_t ns = (size_t)(p.n_frames / p.rate_hz * prate);
+    assert_int_equal(gait_trial_set_plates(t, 1, ns, prate, NULL), GAIT_OK);
+    gait_force_sample *fs = gait_trial_plate(t, 0);
+    for (size_t k = 0; k < ns; k++) {
+        double tt = (double)k / prate;
+        int on = tt < tA || tt >= tB;
+        size_t f = (size_t)lround(tt * p.rate_hz);
+        if (f >= p.n_frames)
+            f = p.n_frames - 1;
+        const double *heel = j->xyz + (f * GAIT_JOINT_COUNT + GAIT_JOINT_HEEL_L) * 3;
+        fs[k].force[0] = fs[k].force[2] = 0.0;
+        fs[k].force[1] = on ? 600.0 : 0.0;
+        for (int d = 0; d < 3; d++)
+            fs[k].cop[d] = on ? heel[d] : NAN;
+        fs[k].free_moment = 0.0;
+    }
+    gait_kin_event ev[8];
+    size_t n;
+    assert_int_equal(gait_kin_force_events(t, j, 20.0, ev, 8, &n, NULL), GAIT_OK);
+    assert_int_equal(n, 2);
+    assert_int_equal(ev[0].kind, GAIT_EVENT_TOE_OFF);
+    assert_int_equal(ev[0].side, GAIT_SIDE_LEFT);
+    assert_true(fabs(ev[0].time_s - tA) < 2e-3);
+    assert_int_equal(ev[1].kind, GAIT_EVENT_HEEL_STRIKE);
+    assert_int_equal(ev[1].side, GAIT_SIDE_LEFT);
+    assert_true(fabs(ev[1].time_s - tB) < 2e-3);
+    /* one strike: no stride by the plates */
+    gait_kin_options o;
+    gait_kin_options_default(&o);
+    o.events = GAIT_EVENTS_FORCE;
+    gait_kin_result *r;
+    assert_int_equal(gait_kin_analyse_trial(t, &o, &r, NULL), GAIT_OK);
+    assert_int_equal(gait_kin_result_n_strides(r), 0);
+    for (size_t i = 0; i < gait_kin_result_n_events(r); i++)
+        assert_true(gait_kin_result_event(r, i)->time_s > 0.05);
+    gait_kin_result_free(r);
+    gait_trial_free(t);
+    gait_kin_joints_free(j);
+}
+
 /* The file's own events (GAIT_EVENTS_FILE): the synthetic walker's foot
  * strikes and foot offs, 13 ms late (so that they are not what the
  * detection would find), stored in the trial with a general event and an
@@ -1789,6 +1848,7 @@ int main(void)
         cmocka_unit_test(test_pelvis_axis),
         cmocka_unit_test(test_resample_summary),
         cmocka_unit_test(test_force_events),
+        cmocka_unit_test(test_force_events_edges),
         cmocka_unit_test(test_file_events),
         cmocka_unit_test(test_stream_matches_batch),
         cmocka_unit_test(test_stream_errors),
