@@ -200,14 +200,19 @@ static void print_walk_text(const walked *w)
 }
 
 static void print_json(const char *path, const gait_fit_body *b, double mass, const char *mass_src,
-                       int knee_held, const fitted *x, size_t n, size_t n_all, const walked *w)
+                       const gc_static *cal, int knee_held, const fitted *x, size_t n, size_t n_all,
+                       const walked *w)
 {
     FILE *f = stdout;
     fprintf(f, "{\"file\":");
     gc_json_str(f, path);
     fprintf(f, ",\"model\":\"%d-link\",\"body_mass_kg\":%.6g,\"mass_source\":\"%s\",\"prosthesis\":%s,"
-               "\"stance_knee\":\"%s\",",
+               "\"stance_knee\":\"%s\",\"static_calibration\":",
             b->variant, mass, mass_src, b->prosthetic_mask ? "true" : "false", knee_held ? "held" : "ballistic");
+    gc_static_json(f, cal);
+    fputs(",\"subject_file\":", f);
+    gc_subject_json(f, cal);
+    fputc(',', f);
     size_t ok = 0;
     for (size_t i = 0; i < n; i++)
         ok += usable(&x[i]);
@@ -274,11 +279,14 @@ static void print_json(const char *path, const gait_fit_body *b, double mass, co
 }
 
 static void print_text(const char *path, const gait_fit_body *b, double mass, const char *mass_src,
-                       int knee_held, const fitted *x, size_t n, size_t n_all, double base_hz, const walked *w)
+                       const gc_static *cal, int knee_held, const fitted *x, size_t n, size_t n_all,
+                       double base_hz, const walked *w)
 {
     printf("%s: %zu strides, %d-link model, body mass %.1f kg (%s)%s%s\n", path, n_all, b->variant, mass,
            mass_src, b->prosthetic_mask ? ", prosthetic segments held" : "",
            knee_held ? ", stance knee held in the reference" : "");
+    gc_static_line(stdout, cal);
+    gc_subject_line(stdout, cal);
     size_t ok = 0;
     for (size_t i = 0; i < n; i++) {
         const gait_fit_result *r = &x[i].r;
@@ -406,8 +414,11 @@ int gait_cmd_fit(int argc, char **argv)
         usage(stderr);
         return GAIT_EXIT_USAGE;
     }
-    gait_kin_options fo;
-    int sr = gc_kin_file_options(cmd, &ko, &kst, path, &fo, NULL);
+    /* the static and the subject file applied to kst itself (not a copy,
+     * as gc_kin_file_options' of several files): the subject file's body
+     * mass below */
+    gait_kin_options fo = ko;
+    int sr = gc_static_apply(cmd, &kst, &fo, path);
     if (sr != 0)
         return sr;
     gait_trial *t = NULL;
@@ -482,9 +493,9 @@ int gait_cmd_fit(int argc, char **argv)
         }
     }
     if (json)
-        print_json(path, &body, mass, mass_src, knee_held, x, n, n_all, &w);
+        print_json(path, &body, mass, mass_src, &kst, knee_held, x, n, n_all, &w);
     else
-        print_text(path, &body, mass, mass_src, knee_held, x, n, n_all, control_hz, &w);
+        print_text(path, &body, mass, mass_src, &kst, knee_held, x, n, n_all, control_hz, &w);
     rc = GAIT_EXIT_FAIL;
     for (size_t i = 0; i < n; i++)
         if (usable(&x[i]))

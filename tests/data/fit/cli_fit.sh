@@ -93,6 +93,22 @@ s = [x for x in d["strides"] if x.get("rms_angle_deg") is not None]
 assert len(s) == 3 and max(x["rms_angle_deg"] for x in s) < 5.0, [x["rms_angle_deg"] for x in s]
 assert not any("fine_control" in x["flags"] for x in s), [x["flags"] for x in s]
 PYEOF
+# the body mass from a subject file (a Vicon .mp) when none is given, said
+# where it came from; --body-mass wins over it; a missing one exits 4
+printf '$Bodymass = 82\n$Height = 1800\n' > "$tmp/subj.mp"
+"$GAIT" fit "$GAIT_DATA/c3d/gait-pig.c3d" --subject-file "$tmp/subj.mp" --max-strides 1 --json \
+    > "$tmp/m.json" || fail "--subject-file run"
+for key in '"body_mass_kg":82,' '"mass_source":"subject file"' '"subject_file":{"file":'; do
+    grep -q "$key" "$tmp/m.json" || fail "--subject-file: no $key in the JSON"
+done
+"$GAIT" fit "$GAIT_DATA/c3d/gait-pig.c3d" --subject-file "$tmp/subj.mp" --max-strides 1 \
+    | grep -q "body mass 82.0 kg (subject file)" || fail "--subject-file: the mass not said"
+"$GAIT" fit "$GAIT_DATA/c3d/gait-pig.c3d" --subject-file "$tmp/subj.mp" --body-mass 64 --max-strides 1 \
+    --json | grep -q '"body_mass_kg":64,"mass_source":"given"' || fail "--body-mass must win over the subject file"
+"$GAIT" fit "$GAIT_DATA/c3d/gait-pig.c3d" --json --max-strides 1 | grep -q '"subject_file":null' \
+    || fail "no subject file: subject_file not null"
+"$GAIT" fit "$GAIT_DATA/c3d/gait-pig.c3d" --subject-file "$tmp/none.mp" >/dev/null 2>&1
+[ $? -eq 4 ] || fail "a missing subject file must exit 4"
 # a file without a known marker set: no stride to fit, exit 1, said
 "$GAIT" fit "$GAIT_DATA/c3d/Eb015pi.c3d" > "$tmp/s.txt" 2> "$tmp/s.err"
 rc=$?
