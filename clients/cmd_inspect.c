@@ -44,22 +44,6 @@ static void usage(FILE *f)
             "exit codes: 0 ok, 1 the file could not be read, 2 usage, 4 file not found\n");
 }
 
-/* JSON string with escapes */
-static void jstr(FILE *f, const char *s)
-{
-    fputc('"', f);
-    for (; s && *s; s++) {
-        unsigned char c = (unsigned char)*s;
-        if (c == '"' || c == '\\')
-            fprintf(f, "\\%c", c);
-        else if (c < 0x20)
-            fprintf(f, "\\u%04x", c);
-        else
-            fputc(c, f);
-    }
-    fputc('"', f);
-}
-
 static void jnum(FILE *f, double v)
 {
     gc_json_num(f, "%.10g", v);
@@ -297,9 +281,9 @@ int gait_cmd_inspect(int argc, char **argv)
     FILE *f = stdout;
     if (json) {
         fputs("{\"file\":", f);
-        jstr(f, path);
+        gc_json_str(f, path);
         fputs(",\"source\":", f);
-        jstr(f, gait_trial_source(t));
+        gc_json_str(f, gait_trial_source(t));
         fprintf(f, ",\"frames\":%zu,\"rate_hz\":", nf);
         jnum(f, rate);
         fputs(",\"start_time_s\":", f);
@@ -314,7 +298,7 @@ int gait_cmd_inspect(int argc, char **argv)
         const char *uu = up_used(kr, ub);
         fputs(",\"up_axis_used\":", f);
         if (uu)
-            jstr(f, uu);
+            gc_json_str(f, uu);
         else
             fputs("null", f);
         subject_json(f, t);
@@ -324,7 +308,7 @@ int gait_cmd_inspect(int argc, char **argv)
             for (size_t k = 0; k < nf; k++)
                 valid += !isnan(gait_trial_point(t, k, p)[0]);
             fputs(p ? ",{\"label\":" : "{\"label\":", f);
-            jstr(f, gait_trial_label(t, p));
+            gc_json_str(f, gait_trial_label(t, p));
             fprintf(f, ",\"kind\":\"%s\",\"valid_frames\":%zu}", kind_name(gait_trial_point_kind(t, p)), valid);
         }
         fprintf(f, "],\"analog\":{\"channels\":%zu,\"samples_per_frame\":%zu,\"rate_hz\":", na,
@@ -333,9 +317,9 @@ int gait_cmd_inspect(int argc, char **argv)
         fputs(",\"labels\":[", f);
         for (size_t c = 0; c < na; c++) {
             fputs(c ? ",{\"label\":" : "{\"label\":", f);
-            jstr(f, gait_trial_analog_label(t, c));
+            gc_json_str(f, gait_trial_analog_label(t, c));
             fputs(",\"unit\":", f);
-            jstr(f, gait_trial_analog_unit(t, c));
+            gc_json_str(f, gait_trial_analog_unit(t, c));
             fputc('}', f);
         }
         fprintf(f, "]},\"force_plates\":{\"count\":%zu,\"rate_hz\":", npl);
@@ -363,13 +347,13 @@ int gait_cmd_inspect(int argc, char **argv)
             fputs(i ? ",{\"time_s\":" : "{\"time_s\":", f);
             jnum(f, ev->time_s);
             fprintf(f, ",\"kind\":\"%s\",\"side\":\"%s\",\"label\":", event_name(ev->kind), side_name(ev->side));
-            jstr(f, ev->label);
+            gc_json_str(f, ev->label);
             fputc('}', f);
         }
         fputs("],\"strides\":", f);
         if (!kr) {
             fputs("{\"available\":false,\"reason\":", f);
-            jstr(f, kin_msg);
+            gc_json_str(f, kin_msg);
             fputc('}', f);
         } else {
             size_t ns = gait_kin_result_n_strides(kr);

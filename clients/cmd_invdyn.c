@@ -12,7 +12,7 @@
 #include "gait/kin.h"
 #include "gait/trial.h"
 #include "commands.h"
-#include "ddsclient.h" /* gc_json_num */
+#include "ddsclient.h" /* gc_json_num, gc_json_str */
 #include "dynsession.h"
 #include "kinopts.h"
 
@@ -126,25 +126,10 @@ static void print_text(const dy_session *s, const gc_static *st)
     }
 }
 
-/* A JSON string (quotes, backslashes and control characters escaped). */
-static void jstr(FILE *f, const char *v)
-{
-    fputc('"', f);
-    for (const unsigned char *p = (const unsigned char *)v; *p; p++) {
-        if (*p == '"' || *p == '\\')
-            fprintf(f, "\\%c", *p);
-        else if (*p < 0x20)
-            fprintf(f, "\\u%04x", *p);
-        else
-            fputc(*p, f);
-    }
-    fputc('"', f);
-}
-
 static void print_json_session(FILE *f, const dy_session *s, const gc_static *st)
 {
     fprintf(f, "{\"file\":");
-    jstr(f, s->path);
+    gc_json_str(f, s->path);
     fprintf(f, ",\"frames\":%zu,\"rate_hz\":%g,\"body_mass_kg\":%g,"
                "\"mass_assumed\":%s,\"mass_source\":\"%s\",\"height_m\":%g,"
                "\"rejected\":%zu,\"joint_centres\":",
@@ -403,8 +388,11 @@ int gait_cmd_invdyn(int argc, char **argv)
             if (s[1]) {
                 printf(",\"compare\":[");
                 for (size_t i = 0; i < nr; i++) {
-                    printf("%s{\"name\":\"%s\",\"unit\":\"%s\",\"mean\":[", i ? "," : "",
-                           rows[i].name, rows[i].unit);
+                    printf("%s{\"name\":", i ? "," : "");
+                    gc_json_str(stdout, rows[i].name);
+                    printf(",\"unit\":");
+                    gc_json_str(stdout, rows[i].unit);
+                    printf(",\"mean\":[");
                     jnum(stdout, rows[i].mean[0]);
                     printf(",");
                     jnum(stdout, rows[i].mean[1]);

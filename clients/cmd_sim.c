@@ -688,7 +688,9 @@ static int cmd_compare(int argc, char **argv)
     const figures *f = &fig[variant == 5 ? 0 : 1];
     double leg = body.thigh_m + body.shank_m;
     if (json) {
-        printf("{\"file\":\"%s\",\"model\":%d,\"steps\":%zu,\"reference\":\"%s\",\"pieces\":%d,"
+        fputs("{\"file\":", stdout);
+        gc_json_str(stdout, file);
+        printf(",\"model\":%d,\"steps\":%zu,\"reference\":\"%s\",\"pieces\":%d,"
                "\"stance_knee\":\"%s\","
                "\"treadmill_belt_m_s\":%.3f,\"leg_length_m\":%.4f,"
                "\"knee_swing_x_pct_leg\":%.3f,\"knee_swing_y_pct_leg\":%.3f,"
@@ -697,7 +699,7 @@ static int cmd_compare(int argc, char **argv)
                "\"knee_stance_x_pct_excursion\":%.3f,\"knee_stance_y_pct_excursion\":%.3f,"
                "\"tracking_rms_deg\":%.4f,\"mpc_not_solved\":%zu,\"steps_with_limit_active\":%zu,"
                "\"control_hz\":%g}\n",
-               file, variant, f->steps_ok, recorded_ref ? "recorded" : "ballistic",
+               variant, f->steps_ok, recorded_ref ? "recorded" : "ballistic",
                recorded_ref ? 0 : pieces, recorded_ref ? "recorded" : knee_held ? "held" : "ballistic", r.belt, leg,
                json_num(f->pct_leg[0]), json_num(f->pct_leg[1]), json_num(f->pct_leg[2]),
                json_num(f->pct_leg[3]), json_num(f->max_pct_leg), json_num(f->pct_exc[0]),

@@ -13,6 +13,7 @@
 #include <time.h>
 
 #include "eval.h"
+#include "ddsclient.h" /* gc_json_str */
 #include "gait/c3d.h"
 #include "gait/deviation.h"
 #include "gait/error.h"
@@ -623,13 +624,9 @@ void ev_c3d_json_subjects(const ev_set *set)
         size_t strides = 0;
         for (size_t j = 0; j < set->n; j++)
             strides += set->s[j].subject == f->id;
-        printf("%s{\"id\": %d, \"name\": \"", firsts ? "" : ", ", f->id);
-        for (const char *c = f->subject; *c; c++)
-            if (*c == '"' || *c == '\\')
-                printf("\\%c", *c);
-            else if ((unsigned char)*c >= 0x20)
-                putchar(*c);
-        printf("\", \"rule\": \"%s\", \"runs\": %d, \"strides\": %zu}", f->rule, runs, strides);
+        printf("%s{\"id\": %d, \"name\": ", firsts ? "" : ", ", f->id);
+        gc_json_str(stdout, f->subject);
+        printf(", \"rule\": \"%s\", \"runs\": %d, \"strides\": %zu}", f->rule, runs, strides);
         firsts = 0;
     }
     printf("]");

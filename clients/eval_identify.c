@@ -19,6 +19,7 @@
 #include "gait/match.h"
 #include "gait/plot.h"
 #include "gait/signature.h"
+#include "ddsclient.h" /* gc_json_str */
 
 typedef struct probe_unit {
     int subject, run;
@@ -677,11 +678,13 @@ int ev_identify(const ev_set *set, const unsigned char *gruns, const unsigned ch
                          "of the %zu gallery subjects", nu, sg);
             if (json) {
                 printf("{\"protocol\": \"identify\", \"dataset\": \"%s\", \"status\": "
-                       "\"insufficient\", \"note\": \"%s\", \"n_subjects\": %zu, \"n_probes\": %zu, "
+                       "\"insufficient\", \"note\": ", set->c3d ? "c3d" : "kinect");
+                gc_json_str(stdout, why);
+                printf(", \"n_subjects\": %zu, \"n_probes\": %zu, "
                        "\"n_gallery_strides\": %zu, \"n_probe_strides\": %zu, \"n_files\": %zu, "
                        "\"n_files_failed\": %zu, \"rank1\": null, \"eer\": null, "
                        "\"fnmr_at_fmr_1pct\": null, \"dir_at_fpir_1pct\": null",
-                       set->c3d ? "c3d" : "kinect", why, sg, nprobe, ng, np, set->files,
+                       sg, nprobe, ng, np, set->files,
                        set->failed);
                 if (set->c3d)
                     ev_c3d_json_subjects(set);

@@ -1,5 +1,6 @@
 #include "testutil.h"
 
+#include <ctype.h>
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -84,6 +85,139 @@ double gait_test_json_number(const char *json, const char *name)
     char *end;
     double v = strtod(p, &end);
     return end == p ? NAN : v;
+}
+
+/* RFC 8259's grammar, recursive descent: *p moved past one value (and
+ * the whitespace after it), 0 when the text there is none. */
+static void json_ws(const char **p)
+{
+    while (**p == ' ' || **p == '\t' || **p == '\n' || **p == '\r')
+        ++*p;
+}
+
+static int json_value(const char **p, int depth);
+
+static int json_string(const char **p)
+{
+    if (**p != '"')
+        return 0;
+    for (++*p; **p != '"'; ++*p) {
+        unsigned char c = (unsigned char)**p;
+        if (c < 0x20) /* a raw control character (or the text's end) */
+            return 0;
+        if (c != '\\')
+            continue;
+        ++*p;
+        if (**p == 'u') {
+            for (int k = 1; k <= 4; k++)
+                if (!isxdigit((unsigned char)(*p)[k]))
+                    return 0;
+            *p += 4;
+        } else if (!strchr("\"\\/bfnrt", **p) || !**p) {
+            return 0;
+        }
+    }
+    ++*p;
+    return 1;
+}
+
+static int json_number(const char **p)
+{
+    const char *q = *p;
+    if (*q == '-')
+        q++;
+    if (*q == '0')
+        q++;
+    else if (*q >= '1' && *q <= '9')
+        while (isdigit((unsigned char)*q))
+            q++;
+    else
+        return 0;
+    if (*q == '.') {
+        if (!isdigit((unsigned char)*++q))
+            return 0;
+        while (isdigit((unsigned char)*q))
+            q++;
+    }
+    if (*q == 'e' || *q == 'E') {
+        q++;
+        if (*q == '+' || *q == '-')
+            q++;
+        if (!isdigit((unsigned char)*q))
+            return 0;
+        while (isdigit((unsigned char)*q))
+            q++;
+    }
+    *p = q;
+    return 1;
+}
+
+static int json_members(const char **p, int depth, char close, int keyed)
+{
+    ++*p;
+    json_ws(p);
+    if (**p == close) {
+        ++*p;
+        return 1;
+    }
+    for (;;) {
+        if (keyed) {
+            if (!json_string(p))
+                return 0;
+            json_ws(p);
+            if (**p != ':')
+                return 0;
+            ++*p;
+            json_ws(p);
+        }
+        if (!json_value(p, depth + 1))
+            return 0;
+        if (**p == close) {
+            ++*p;
+            return 1;
+        }
+        if (**p != ',')
+            return 0;
+        ++*p;
+        json_ws(p);
+    }
+}
+
+static int json_literal(const char **p, const char *word)
+{
+    size_t n = strlen(word);
+    if (strncmp(*p, word, n))
+        return 0;
+    *p += n;
+    return 1;
+}
+
+static int json_value(const char **p, int depth)
+{
+    int ok;
+    if (depth > 256)
+        return 0;
+    switch (**p) {
+    case '{': ok = json_members(p, depth, '}', 1); break;
+    case '[': ok = json_members(p, depth, ']', 0); break;
+    case '"': ok = json_string(p); break;
+    case 't': ok = json_literal(p, "true"); break;
+    case 'f': ok = json_literal(p, "false"); break;
+    case 'n': ok = json_literal(p, "null"); break;
+    default: ok = json_number(p); break;
+    }
+    if (ok)
+        json_ws(p);
+    return ok;
+}
+
+int gait_test_json_valid(const char *text)
+{
+    const char *p = text;
+    if (!p)
+        return 0;
+    json_ws(&p);
+    return json_value(&p, 0) && *p == '\0';
 }
 
 /* one test program, one thread: the count of GAIT_CHECK failures */

@@ -34,6 +34,10 @@ int gait_test_run_gait(const char *args, char *out, size_t cap);
  * NaN when absent or null. */
 double gait_test_json_number(const char *json, const char *name);
 
+/* 1 when text is one JSON value (RFC 8259: strings without raw control
+ * characters, numbers without NaN, inf or a leading +), whitespace around
+ * it allowed; else 0. */
+int gait_test_json_valid(const char *text);
 /* Non-fatal checks, for tests that compare many numbers and should show
  * every one that is off, not only the first: GAIT_CHECK prints
  * "FAIL file:line: message" to stderr and counts; gait_test_report prints

@@ -2,7 +2,8 @@
  * written (/dev/full) fails the command with a message naming it, whether
  * the command writes a file (gait normative --out) or stdout (gait inspect
  * --json / --csv); a missing trial is named and exits 4 (inspect) or is
- * counted and skipped (normative). */
+ * counted and skipped (normative); a file name with a quote and a control
+ * character gives valid JSON. */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -72,6 +73,28 @@ int main(void)
     snprintf(args, sizeof args, "inspect '%s/missing.c3d'", dir);
     GAIT_CHECK(run(args, "/dev/null", err, sizeof err) == 4, "inspect of a missing file: exit");
     GAIT_CHECK(strstr(err, "missing.c3d") != NULL, "inspect names the missing file: %s", err);
+
+    /* JSON naming a file whose name has a quote and a tab: valid JSON,
+     * the name escaped (gc_json_str), for every command that prints it */
+    char odd[1024];
+    snprintf(odd, sizeof odd, "%s/q\"uo\te.c3d", dir);
+    GAIT_CHECK(link(trial, odd) == 0, "link %s", odd);
+    static const char *const named[] = { "sim compare '%s' --json", "inspect '%s' --json",
+                                         "invdyn '%s' --json", "fit '%s' --max-strides 1 --json" };
+    static char json[1 << 20];
+    for (size_t q = 0; q < sizeof named / sizeof named[0]; q++) {
+        snprintf(args, sizeof args, named[q], odd);
+        int jrc = gait_test_run_gait(args, json, sizeof json);
+        GAIT_CHECK(jrc == 0, "gait %s: exit %d", args, jrc);
+        GAIT_CHECK(gait_test_json_valid(json), "gait %s: invalid JSON: %.300s", args, json);
+        GAIT_CHECK(strstr(json, "q\\\"uo\\u0009e.c3d") != NULL, "gait %s: the name not escaped: %.300s",
+                   args, json);
+    }
+    GAIT_CHECK(!gait_test_json_valid("{\"file\":\"q\"uote.c3d\"}") &&
+                   !gait_test_json_valid("{\"a\":nan}") && !gait_test_json_valid("{\"a\":1,}") &&
+                   gait_test_json_valid(" {\"a\":[1,-2.5e3,null,true,\"\\u00e9\"]}\n"),
+               "the JSON check itself");
+    remove(odd);
 
     remove(outp);
     remove(trial);
