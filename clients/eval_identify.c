@@ -580,6 +580,34 @@ static int nuisance_cfg(const ev_set *set, const unsigned char *nflag, int skip,
     return GAIT_OK;
 }
 
+/* Whether the gallery strides gi[0..ng) without subject skip (-1: none
+ * left out) can train a model: >= 2 subjects, >= 3 strides, one subject
+ * with >= 2 (gait_idmodel_train's needs); their counts in *n_subj,
+ * *n_strides. */
+static int gallery_enough(const ev_set *set, const size_t *gi, size_t ng, int skip, size_t *n_subj,
+                          size_t *n_strides)
+{
+    size_t sg = 0, multi = 0, n = 0;
+    for (size_t i = 0; i < ng; i++) {
+        int subj = set->s[gi[i]].subject, first = 1;
+        if (subj == skip)
+            continue;
+        n++;
+        size_t c = 0;
+        for (size_t j = 0; j < ng; j++) {
+            first &= !(j < i && set->s[gi[j]].subject == subj);
+            c += set->s[gi[j]].subject == subj;
+        }
+        sg += (size_t)first;
+        multi += first && c >= 2;
+    }
+    if (n_subj)
+        *n_subj = sg;
+    if (n_strides)
+        *n_strides = n;
+    return sg >= 2 && n >= 3 && multi;
+}
+
 int ev_identify(const ev_set *set, const unsigned char *gruns, const unsigned char *pruns,
                 const gait_idmodel_config *cfg0, int side_match, const unsigned *fg,
                 size_t nfg, int stride_fusion, int nuis_mode, const unsigned char *nuis_runs,
@@ -619,7 +647,8 @@ int ev_identify(const ev_set *set, const unsigned char *gruns, const unsigned ch
     fuse_set fs, fs2;
     memset(&fs, 0, sizeof fs);
     int rc = GAIT_OK;
-    size_t *gi = malloc(set->n * sizeof *gi), *pi = malloc(set->n * sizeof *pi);
+    /* calloc: gallery_enough reads gi through a const pointer */
+    size_t *gi = calloc(set->n ? set->n : 1, sizeof *gi), *pi = malloc(set->n * sizeof *pi);
     probe_unit *units = malloc(set->n * sizeof *units);
     if (!gi || !pi || !units) {
         free(gi); free(pi); free(units); free(nuis);
@@ -650,26 +679,17 @@ int ev_identify(const ev_set *set, const unsigned char *gruns, const unsigned ch
          * needs a probe of an enrolled subject. Otherwise say so (status
          * "insufficient") rather than fail: a small C3D folder is a valid
          * dataset. */
-        size_t sg = 0, multi = 0, nprobe = 0;
-        for (size_t i = 0; i < ng; i++) {
-            int subj = set->s[gi[i]].subject, first = 1;
-            size_t c = 0;
-            for (size_t j = 0; j < ng; j++) {
-                first &= !(j < i && set->s[gi[j]].subject == subj);
-                c += set->s[gi[j]].subject == subj;
-            }
-            sg += (size_t)first;
-            multi += first && c >= 2;
-        }
+        size_t sg = 0, nprobe = 0;
+        int enough = gallery_enough(set, gi, ng, -1, &sg, NULL);
         for (size_t u = 0; u < nu; u++)
             for (size_t i = 0; i < ng; i++)
                 if (set->s[gi[i]].subject == units[u].subject) {
                     nprobe++;
                     break;
                 }
-        if (sg < 2 || ng < 3 || !multi || !nprobe) {
+        if (!enough || !nprobe) {
             char why[256];
-            if (sg < 2 || ng < 3 || !multi)
+            if (!enough)
                 snprintf(why, sizeof why, "identification needs >= 2 subjects with strides in the "
                          "gallery runs (>= 3 strides, one subject with >= 2): found %zu subjects, "
                          "%zu strides", sg, ng);
@@ -795,7 +815,9 @@ int ev_identify(const ev_set *set, const unsigned char *gruns, const unsigned ch
         goto out;
     }
     /* unknowns: each gallery subject removed from model and gallery in turn
-     * (its nuisance rows, if any, are ignored: it is not in the training) */
+     * (its nuisance rows, if any, are ignored: it is not in the training);
+     * none when the others cannot train a model alone (two subjects: the
+     * open-set figures null, as n_unknown_probes 0 says) */
     if (nuis) {
         free(nbuf);
         free(nsub);
@@ -807,6 +829,8 @@ int ev_identify(const ev_set *set, const unsigned char *gruns, const unsigned ch
     size_t nun = 0, un_acc = 0;
     for (size_t s = 0; s < S && !rc; s++) {
         int subj = (int)gait_gallery_subject_id(g, s);
+        if (!gallery_enough(set, gi, ng, subj, NULL, NULL))
+            continue;
         gait_idmodel *m2 = NULL;
         gait_gallery *g2 = NULL, *gs2[2] = { NULL, NULL };
         memset(&fs2, 0, sizeof fs2);

@@ -6,6 +6,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include "testutil.h"
 
@@ -207,6 +208,40 @@ int main(void)
         fprintf(stderr, "FAIL: gait eval identify --dataset c3d: unexpected JSON\n");
         failures++;
     }
+    /* Kinect subsets of one, two and three walkers (sub1..sub3 linked in a
+     * folder of their own): one "insufficient", two and three "too_few"
+     * with figures, exit 0 each; two have no open-set figure (one walker
+     * left cannot train a model) */
+    char sub[4096], lnk[8192], src[8192];
+    const char *tmp = getenv("TMPDIR");
+    snprintf(sub, sizeof sub, "%s/gait_kin_XXXXXX", tmp && *tmp ? tmp : "/tmp");
+    if (!mkdtemp(sub))
+        return 1;
+    for (int n = 1; n <= 3; n++) {
+        snprintf(src, sizeof src, "%s/sub%d", kin, n);
+        snprintf(lnk, sizeof lnk, "%s/sub%d", sub, n);
+        if (symlink(src, lnk) != 0) {
+            fprintf(stderr, "FAIL: symlink %s\n", lnk);
+            failures++;
+        }
+        snprintf(a, sizeof a, "identify --dataset kinect %s --gallery-runs 1 --probe-runs 2", sub);
+        int st = run(a, out, sizeof out);
+        const char *status = n == 1 ? "\"status\": \"insufficient\"" : "\"status\": \"too_few\"";
+        if (st != 0 || !gait_test_json_valid(out) || !strstr(out, status) ||
+            field(out, "n_subjects") != n || (n == 2 && field(out, "n_unknown_probes") != 0) ||
+            (n > 1 && !(field(out, "rank1") >= 0.0)) ||
+            (n == 3 && !(field(out, "n_unknown_probes") > 0))) {
+            fprintf(stderr, "FAIL: gait eval identify of %d Kinect subjects: exit %d, unexpected JSON\n",
+                    n, st);
+            failures++;
+        }
+    }
+    for (int n = 1; n <= 3; n++) {
+        snprintf(lnk, sizeof lnk, "%s/sub%d", sub, n);
+        unlink(lnk);
+    }
+    rmdir(sub);
+
     snprintf(a, sizeof a, "identify --dataset c3d %s --gallery-runs 1 --probe-runs 3", c3d);
     if (run(a, out, sizeof out))
         return 1;

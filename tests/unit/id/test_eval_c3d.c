@@ -3,8 +3,8 @@
  * 100 Hz) written by the C3D writer as DIR/walkerNN_runM.c3d (subjects by
  * the file-name rule) and DIR/walker07/w7_trialM.c3d (by the folder rule; alone, by the name rule); the
  * command's JSON must name the subjects and runs it found, identify the
- * walkers of run 2 from run 1, and say "insufficient" (exit 0) for a
- * folder of one walker. */
+ * walkers of run 2 from run 1, say "insufficient" (exit 0) for a
+ * folder of one walker and "too_few" (figures, no open-set ones) for two. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -113,6 +113,26 @@ int main(void)
     CHECK(run(args, out, sizeof out) == 0);
     CHECK(strstr(out, "\"status\": \"insufficient\"") && strstr(out, "\"rank1\": null"));
     CHECK(field(out, "n_subjects") == 1);
+
+    /* two walkers (one named with a quote): figures computed, "too_few",
+     * the open-set ones null (one walker left cannot train a model to
+     * probe the other as an unknown), exit 0, valid JSON */
+    char two[4096];
+    snprintf(two, sizeof two, "%s/two", dir);
+    CHECK(mkdir(two, 0777) == 0);
+    for (int r = 1; r <= 2; r++) {
+        snprintf(path, sizeof path, "%s/q\"w_run%d.c3d", two, r);
+        CHECK(write_walk(path, 0, r) == 0);
+        snprintf(path, sizeof path, "%s/walker02_run%d.c3d", two, r);
+        CHECK(write_walk(path, 1, r) == 0);
+    }
+    snprintf(args, sizeof args, "identify --dataset c3d %s --gallery-runs 1 --probe-runs 2", two);
+    CHECK(run(args, out, sizeof out) == 0);
+    CHECK(gait_test_json_valid(out));
+    CHECK(strstr(out, "\"status\": \"too_few\"") && strstr(out, "\"dir_at_fpir_1pct\": null"));
+    CHECK(field(out, "n_subjects") == 2 && field(out, "n_unknown_probes") == 0);
+    CHECK(field(out, "rank1") >= 0.99);
+    CHECK(strstr(out, "\"name\": \"q\\\"w\", \"rule\": \"name\", \"runs\": 2"));
 
     /* a folder that is not there: exit 4 (not found) */
     snprintf(args, sizeof args, "identify --dataset c3d %s/absent --gallery-runs 1 --probe-runs 2", dir);
