@@ -17,6 +17,7 @@
 #include <string.h>
 
 #include "commands.h"
+#include "ddsclient.h" /* gc_parse_double, gc_parse_long */
 #include "eval.h"
 #include "gait/deviation.h"
 #include "gait/error.h"
@@ -52,6 +53,9 @@ static void usage(FILE *f)
         "  EER and FNMR at FMR = 1 %% (probe x subject comparisons), DIR at FPIR = 1 %% (each\n"
         "  subject in turn removed from model and gallery and probed as an unknown), and\n"
         "  the rates at the model's own gallery-set threshold.\n"
+        "--space lda|wccn|plain: the learned metric (default lda); --reg R: the shrinkage\n"
+        "  of the within-walker scatter towards its mean diagonal, 0..1 (default 0.2);\n"
+        "  --angle-pcs K: at most K principal components of the curves, 1..64 (default 12)\n"
         "--features: the signature's groups (default all,-energy: the energy group, joint\n"
         "  moments' criteria from forces estimated by whole-body dynamics, measured to\n"
         "  lower the open-set rate; `all` takes it in)\n"
@@ -327,10 +331,14 @@ int gait_cmd_eval(int argc, char **argv)
             }
         } else if (!strcmp(a, "--reg")) {
             NEEDV();
-            cfg.reg = strtod(v, NULL);
+            if (gc_parse_double(v, 0.0, 1.0, &cfg.reg, "--reg", "eval"))
+                return GAIT_EXIT_USAGE;
         } else if (!strcmp(a, "--angle-pcs")) {
             NEEDV();
-            cfg.angle_pcs = (size_t)strtoul(v, NULL, 10);
+            long k;
+            if (gc_parse_long(v, 1, 64, &k, "--angle-pcs", "eval"))
+                return GAIT_EXIT_USAGE;
+            cfg.angle_pcs = (size_t)k;
         } else if (!strcmp(a, "--space")) {
             NEEDV();
             int sp; /* in the order of gait_id_space */

@@ -15,8 +15,8 @@
  *     the same table with the sides swapped: 0; the AUC as without --sides;
  *   - a stride whose SubjectStudyID is outside 1..4095: left out, said,
  *     counted (n_rejected_strides);
- *   - bad use: --side-column without --sides, --sides with another dataset
- *     (usage, exit 2), a missing table and a missing named column (exit 1,
+ *   - bad use: --side-column without --sides, --sides with another dataset,
+ *     --reg and --angle-pcs out of their range or not numbers (usage, exit 2), a missing table and a missing named column (exit 1,
  *     the message naming them). */
 #include <math.h>
 #include <stdio.h>
@@ -218,6 +218,28 @@ int main(void)
     snprintf(a, sizeof a, "eval deviation --dataset kinect %s --normal-runs 1 --abnormal-runs 3 "
              "--sides %s", dir, sides);
     GAIT_CHECK(run(a) == 2 && strstr(errbuf, "go with deviation --dataset fgdi"), "--sides on kinect");
+    /* --reg and --angle-pcs: a number in their range, else a usage error
+     * naming the option, the range and the value (not silently 0 or the
+     * default) */
+    static const struct {
+        const char *opt, *val, *says;
+    } nums[] = {
+        { "--reg", "abc", "--reg must be a number in [0, 1], got 'abc'" },
+        { "--reg", "5", "--reg must be a number in [0, 1], got '5'" },
+        { "--reg", "nan", "got 'nan'" },
+        { "--reg", "inf", "got 'inf'" },
+        { "--reg", "0.2x", "got '0.2x'" },
+        { "--angle-pcs", "-1", "--angle-pcs must be an integer in [1, 64], got '-1'" },
+        { "--angle-pcs", "0", "got '0'" },
+        { "--angle-pcs", "65", "got '65'" },
+        { "--angle-pcs", "3.5", "got '3.5'" },
+    };
+    for (size_t q = 0; q < sizeof nums / sizeof nums[0]; q++) {
+        snprintf(a, sizeof a, "eval identify --dataset kinect %s --gallery-runs 1 --probe-runs 2 %s %s",
+                 dir, nums[q].opt, nums[q].val);
+        GAIT_CHECK(run(a) == 2 && strstr(errbuf, nums[q].says), "%s %s: %s", nums[q].opt, nums[q].val,
+                   errbuf);
+    }
     snprintf(a, sizeof a, "eval deviation --dataset fgdi %s %s --sides %s/none.csv", table, ids, dir);
     GAIT_CHECK(run(a) == 1 && strstr(errbuf, "none.csv"), "a missing side table");
     snprintf(a, sizeof a, "eval deviation --dataset fgdi %s %s --sides %s --side-column Limb",
