@@ -90,7 +90,7 @@ static int trc_parse(const char *text, size_t len, const char *name, gait_trial 
     }
     /* lines 2 and 3: keys and values */
     double rate = NAN, scale = 0.0;
-    long n_markers = -1;
+    long n_markers = -1, n_frames_hdr = -1;
     {
         char keys[16][32];
         size_t nk = 0;
@@ -132,6 +132,14 @@ static int trc_parse(const char *text, size_t len, const char *name, gait_trial 
                     goto done;
                 }
                 n_markers = (long)v;
+            } else if (!strcmp(keys[i], "NumFrames")) {
+                if (gait_io_field_number(f[i], fn[i], &v) != 1 || !(v >= 0.0) || v != floor(v) ||
+                    v > GAIT_TRIAL_MAX_FRAMES) {
+                    rc = gait_error_set(err, GAIT_EFORMAT, "%s: line 3: NumFrames '%.*s' is not a count", name,
+                                        (int)(fn[i] > 32 ? 32 : fn[i]), f[i]);
+                    goto done;
+                }
+                n_frames_hdr = (long)v;
             } else if (!strcmp(keys[i], "Units")) {
                 if (ieq_n(f[i], fn[i], "mm"))
                     scale = 1e-3;
@@ -202,10 +210,11 @@ static int trc_parse(const char *text, size_t len, const char *name, gait_trial 
 
     /* pass 1: count rows */
     gait_io_lines body = c;
-    size_t rows = 0;
+    size_t rows = 0, last_line = c.line;
     while (gait_io_next_line(&c, &s, &n)) {
         if (gait_io_blank(s, n))
             continue;
+        last_line = c.line;
         if (++rows > GAIT_TRIAL_MAX_FRAMES) {
             rc = gait_error_set(err, GAIT_ERANGE, "%s: line %zu: more than %u frames", name, c.line,
                                 GAIT_TRIAL_MAX_FRAMES);
@@ -261,7 +270,18 @@ static int trc_parse(const char *text, size_t len, const char *name, gait_trial 
     while (gait_io_next_line(&c, &s, &n)) {
         if (gait_io_blank(s, n))
             continue;
-        size_t k = split_trim(s, n, f, fn, TRC_MAX_FIELDS);
+        /* the fields as written (a missing marker's are there, empty), then
+         * without the trailing empty ones */
+        size_t k = split_row(s, n, f, fn, TRC_MAX_FIELDS), written = k;
+        while (k > 0 && k <= TRC_MAX_FIELDS && fn[k - 1] == 0)
+            k--;
+        if (written < ncol) {
+            rc = gait_error_set(err, GAIT_EFORMAT,
+                                "%s: line %zu (frame %zu): %zu fields, expected %zu (Frame#, Time and 3 for "
+                                "each of %ld markers): the row stops early (truncated?)",
+                                name, c.line, frame + 1, written, ncol, n_markers);
+            goto done;
+        }
         if (k > ncol) {
             rc = gait_error_set(err, GAIT_EFORMAT, "%s: line %zu (frame %zu): %s%zu columns, expected %zu", name,
                                 c.line, frame + 1, k > TRC_MAX_FIELDS ? "more than " : "",
@@ -285,6 +305,16 @@ static int trc_parse(const char *text, size_t len, const char *name, gait_trial 
                 q[0] = q[1] = q[2] = NAN;
         }
         frame++;
+    }
+    /* Fewer rows than the header's NumFrames: the file ends early (a copy
+     * cut short), as a C3D shorter than its frames is refused. A file
+     * trimmed on purpose says so by its NumFrames. */
+    if (n_frames_hdr >= 0 && rows < (size_t)n_frames_hdr) {
+        rc = gait_error_set(err, GAIT_EFORMAT,
+                            "%s: line %zu: the file ends after %zu frames, NumFrames (line 3) says %ld: "
+                            "truncated? (a file trimmed on purpose: set NumFrames to %zu)",
+                            name, last_line, rows, n_frames_hdr, rows);
+        goto done;
     }
     gait_trial_set_start_time(t, t_first);
     gait_trial_set_up_axis(t, 1, +1);

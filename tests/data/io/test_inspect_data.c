@@ -2,12 +2,13 @@
  * (to 1e-4 of the scale) for every processor variant of a recording,
  * (the reader tests compare all six; here two per recording), --json holds
  * the expected counts, the strides between the file's own events
- * (--events file), exit codes. */
+ * (--events file), exit codes, a truncated TRC refused. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include "testutil.h"
 
@@ -150,6 +151,37 @@ int main(void)
     snprintf(args, sizeof args, "'%s/bad_parameter_section.c3d'", d);
     GAIT_CHECK(run(args, NULL, NULL) == 1, "malformed file: exit 1");
     GAIT_CHECK(run("/nonexistent/x.c3d", NULL, NULL) == 4, "missing file: exit 4");
+    /* subject01_walk.trc cut short: mid-row (its first 100000 bytes) and
+     * at a row's end (its first 50 lines): exit 1, the line named */
+    {
+        char src[4096], cut[2][256], msg[4096];
+        gait_test_data_path(src, sizeof src, "opensim/subject01_walk.trc");
+        FILE *in = fopen(src, "rb");
+        static char text[1 << 20];
+        size_t len = in ? fread(text, 1, sizeof text, in) : 0;
+        if (in)
+            fclose(in);
+        GAIT_CHECK(len > 100000, "%s: %zu bytes", src, len);
+        size_t at[2] = { 100000, 0 };
+        for (size_t q = 0, lines = 0; q < len && lines < 50; q++)
+            if (text[q] == '\n' && ++lines == 50)
+                at[1] = q + 1;
+        static const char *const says[2] = {
+            "line 78 (frame 72): 92 fields, expected 125", "line 50: the file ends after 44 frames, "
+                                                           "NumFrames (line 3) says 151" };
+        for (int k = 0; k < 2 && len > 100000; k++) {
+            snprintf(cut[k], sizeof cut[k], "/tmp/gait_trunc_%d_%ld.trc", k, (long)getpid());
+            FILE *w = fopen(cut[k], "wb");
+            GAIT_CHECK(w && fwrite(text, 1, at[k], w) == at[k], "%s", cut[k]);
+            if (w)
+                fclose(w);
+            snprintf(args, sizeof args, "inspect '%s' 2>&1", cut[k]);
+            int rc = gait_test_run_gait(args, msg, sizeof msg);
+            GAIT_CHECK(rc == 1 && strstr(msg, cut[k]) && strstr(msg, says[k]) && strstr(msg, "truncated"),
+                       "a truncated TRC: exit %d, %s", rc, msg);
+            remove(cut[k]);
+        }
+    }
     GAIT_CHECK(run("--bogus", NULL, NULL) == 2, "bad option: exit 2");
     return gait_test_report();
 }

@@ -77,6 +77,28 @@ static void test_trc(void **state)
     /* header only */
     const char *h = strstr(trc, "\n\n");
     assert_int_equal(gait_trc_read_mem(trc, (size_t)(h - trc) + 2, "h.trc", &t, &e), GAIT_ENODATA);
+    /* truncated: a row cut short (the last marker's Y and Z gone; its
+     * empty fields written as tabs are a missing marker, not this), and a
+     * file that ends a frame before its NumFrames; each named by line */
+    t = NULL;
+    snprintf(buf, sizeof buf, "%s", trc);
+    n = strlen(buf);
+    buf[n - 6] = '\0'; /* "3\t0.520\t...\tNaN\t": 7 fields of 8, the last empty */
+    assert_int_equal(gait_trc_read_mem(buf, strlen(buf), "c.trc", &t, &e), GAIT_EFORMAT);
+    assert_non_null(strstr(e.msg, "c.trc: line 9 (frame 3): 7 fields, expected 8"));
+    assert_non_null(strstr(e.msg, "truncated"));
+    assert_null(t);
+    snprintf(buf, sizeof buf, "%s", trc);
+    *(strstr(buf, "\n3\t0.520") + 1) = '\0'; /* two complete frames of NumFrames 3 */
+    assert_int_equal(gait_trc_read_mem(buf, strlen(buf), "e.trc", &t, &e), GAIT_EFORMAT);
+    assert_non_null(strstr(e.msg, "e.trc: line 8: the file ends after 2 frames, NumFrames (line 3) says 3"));
+    assert_null(t);
+    /* ... which a NumFrames of 2 (a file trimmed on purpose) reads */
+    memcpy(strstr(buf, "\t3\t2\tmm"), "\t2\t2\tmm", 7);
+    assert_int_equal(gait_trc_read_mem(buf, strlen(buf), "e.trc", &t, &e), 0);
+    assert_int_equal(gait_trial_n_frames(t), 2);
+    gait_trial_free(t);
+    t = NULL;
     /* absurd marker count */
     snprintf(buf, sizeof buf, "%s", trc);
     memcpy(strstr(buf, "\t3\t2\tmm"), "\t3\t9999", 7); /* NumMarkers 9999, Units gone */
