@@ -15,7 +15,7 @@
 #include "gait/trial.h"
 #include "commands.h"
 #include "ddsclient.h" /* gc_json_num, gc_json_str, gc_trial_read */
-#include "dynsession.h" /* dy_parse_override: --segment as gait invdyn's */
+#include "dynsession.h" /* dy_segment_option: --segment as gait invdyn's */
 #include "kinopts.h"
 
 #define FIT_MAX_STRIDES 64
@@ -52,9 +52,9 @@ static void usage(FILE *f)
             "  --body-mass KG   body mass, a prosthesis included (default: the subject\n"
             "                   file's, else the C3D's, else 70 kg, said to be assumed)\n"
             "  --segment S,L,M,C,I  a prosthetic link held in the fit, as gait invdyn's\n"
-            "                   (side l|r, link thigh|shank|foot, mass kg, centre of mass\n"
-            "                   from the proximal joint as a fraction, inertia kg m^2);\n"
-            "                   the links of one side\n"
+            "                   (side l|r, link thigh|shank|foot, mass kg (0..50), centre\n"
+            "                   of mass from the proximal joint as a fraction (0..1),\n"
+            "                   inertia kg m^2 (0..10); each link once); the links of one side\n"
             "  --max-strides N  fit the first N strides (default all, at most %d)\n"
             "  --control-hz HZ  the MPC's rate and the samples compared (default 50,\n"
             "                   10..500)\n"
@@ -342,6 +342,8 @@ int gait_cmd_fit(int argc, char **argv)
     gait_kin_options_default(&ko);
     gc_static kst;
     memset(&kst, 0, sizeof kst);
+    dy_override over[DY_MAX_OVERRIDES];
+    size_t n_over = 0;
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i];
         int has = i + 1 < argc, kr;
@@ -380,16 +382,14 @@ int gait_cmd_fit(int argc, char **argv)
             if (gc_parse_long(argv[++i], 1, 10, &fine, "--fine-control", cmd))
                 return GAIT_EXIT_USAGE;
         } else if (!strcmp(a, "--segment") && has) {
-            dy_override ov;
-            int side = -1;
-            if (dy_parse_override(argv[++i], &ov) == 0)
-                side = ov.side ? GAIT_SIDE_RIGHT : GAIT_SIDE_LEFT;
-            if (side < 0 || !(ov.seg.com_long >= 0.0 && ov.seg.com_long <= 1.0) ||
-                (body.prosthetic_mask && body.prosthetic_side != side) ||
-                (body.prosthetic_mask & (1u << ov.link))) {
-                fprintf(stderr, "gait fit: --segment SIDE,LINK,MASS,COM,INERTIA (e.g. r,shank,1.2,0.30,0.012: "
-                                "side l|r, link thigh|shank|foot, COM 0..1 from the proximal joint), each "
-                                "link once, the links of one side: '%s'\n", argv[i]);
+            /* gait invdyn's parser and rules, then the fit's own: one side */
+            if (dy_segment_option(cmd, argv[++i], over, &n_over))
+                return GAIT_EXIT_USAGE;
+            const dy_override ov = over[n_over - 1];
+            int side = ov.side ? GAIT_SIDE_RIGHT : GAIT_SIDE_LEFT;
+            if (body.prosthetic_mask && body.prosthetic_side != side) {
+                fprintf(stderr, "gait fit: --segment '%s': the fit holds the links of one side "
+                                "only (a prosthesis), not both\n", argv[i]);
                 return GAIT_EXIT_USAGE;
             }
             body.prosthetic_side = side;

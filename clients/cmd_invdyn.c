@@ -44,8 +44,10 @@ static void usage(FILE *f)
             "                  dempster (Dempster via Winter)\n"
             "  --cutoff HZ     low-pass of markers and forces (default 6)\n"
             "  --segment S,L,M,C,I  override one link of one side (a stump-prosthesis\n"
-            "                  shank, say): side l|r, link thigh|shank|foot, mass kg,\n"
-            "                  COM from the proximal joint (fraction), inertia kg m^2\n");
+            "                  shank, say): side l|r, link thigh|shank|foot, mass kg\n"
+            "                  (0..50), COM from the proximal joint (a fraction, 0..1),\n"
+            "                  inertia kg m^2 (0..10); each link of a side once, at most %d\n",
+            DY_MAX_OVERRIDES);
     fputs(GC_KIN_OPTIONS_USAGE, f);
     fprintf(f,
             "  --csv OUT       per-frame moment, power and ground-force curves\n"
@@ -282,15 +284,8 @@ int gait_cmd_invdyn(int argc, char **argv)
             else
                 o.d.cutoff = v;
         } else if (!strcmp(a, "--segment") && has) {
-            if (o.d.n_over >= DY_MAX_OVERRIDES ||
-                dy_parse_override(argv[++i], &o.d.over[o.d.n_over]) != 0) {
-                fprintf(stderr, "gait invdyn: --segment SIDE,LINK,MASS,COM,INERTIA (e.g. "
-                                "r,shank,2.1,0.30,0.015; side l|r, link thigh|shank|foot, COM "
-                                "from the proximal joint as a fraction of the length), at most %d\n",
-                        DY_MAX_OVERRIDES);
+            if (dy_segment_option("invdyn", argv[++i], o.d.over, &o.d.n_over))
                 return GAIT_EXIT_USAGE;
-            }
-            o.d.n_over++;
         } else if (!strcmp(a, "--table") && has) {
             const char *v = argv[++i];
             o.d.table = !strcmp(v, "deleva-male") ? 0 : !strcmp(v, "deleva-female") ? 1

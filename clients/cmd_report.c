@@ -197,8 +197,9 @@ static void usage(FILE *f)
             "                    strides with measured forces (moments, powers, work, the\n"
             "                    energy criteria J2-J4, as gait invdyn)\n"
             "  --segment S,L,M,C,I  a link of one side for the kinetics (a prosthesis:\n"
-            "                    side l|r, link thigh|shank|foot, mass kg, COM from the\n"
-            "                    proximal joint as a fraction, inertia kg m^2), as gait invdyn\n"
+            "                    side l|r, link thigh|shank|foot, mass kg (0..50), COM from\n"
+            "                    the proximal joint as a fraction (0..1), inertia kg m^2\n"
+            "                    (0..10); each link of a side once), as gait invdyn\n"
             "  --body-mass KG, --height M  for the kinetics (default: the C3D's\n"
             "                    PROCESSING:Bodymass and Height, else the mass from the\n"
             "                    plates or 70 kg, reported as assumed, and 1.75 m)\n"
@@ -1774,14 +1775,8 @@ int gait_cmd_report(int argc, char **argv)
             else
                 dyo.mass = v;
         } else if (!strcmp(a, "--segment") && has_val) {
-            if (dyo.n_over >= DY_MAX_OVERRIDES ||
-                dy_parse_override(argv[++i], &dyo.over[dyo.n_over]) != 0) {
-                fprintf(stderr, "gait report: --segment SIDE,LINK,MASS,COM,INERTIA (e.g. "
-                                "r,shank,2.1,0.30,0.015), at most %d\n", DY_MAX_OVERRIDES);
+            if (dy_segment_option("report", argv[++i], dyo.over, &dyo.n_over))
                 rc = GAIT_EXIT_USAGE;
-            } else {
-                dyo.n_over++;
-            }
         } else if (!strcmp(a, "--json")) {
             json = 1;
         } else if (!strcmp(a, "--quiet")) {

@@ -1,6 +1,8 @@
 /* The inverse-dynamics pipeline of one trial (dynsession.h). */
 #include "dynsession.h"
 
+#include <ctype.h>
+#include <errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -18,20 +20,99 @@ void dy_opts_default(dy_opts *o)
     gait_kin_options_default(&o->kin);
 }
 
-int dy_parse_override(const char *v, dy_override *o)
+/* one number field of v (at *p, up to the next comma or the end) in
+ * [lo, hi] (lo itself excluded when open): 0 and *p past it, else -1 */
+static int override_number(const char **p, double lo, double hi, int open, double *out)
 {
-    char side[8], link[16];
-    double mass, com, inertia;
-    if (sscanf(v, "%7[^,],%15[^,],%lf,%lf,%lf", side, link, &mass, &com, &inertia) != 5)
+    char *end;
+    errno = 0;
+    double x = strtod(*p, &end);
+    if (end == *p || errno || (*end && *end != ',') || !isfinite(x) || x < lo || x > hi ||
+        (open && x == lo))
         return -1;
-    o->side = !strcmp(side, "l") || !strcmp(side, "L") ? 0 : !strcmp(side, "r") || !strcmp(side, "R") ? 1 : -1;
-    o->link = !strcmp(link, "thigh") ? 0 : !strcmp(link, "shank") ? 1 : !strcmp(link, "foot") ? 2 : -1;
-    if (o->side < 0 || o->link < 0 || !(mass > 0.0) || !isfinite(com) || !(inertia >= 0.0))
+    *out = x;
+    *p = *end ? end + 1 : end;
+    return 0;
+}
+
+int dy_parse_override(const char *v, dy_override *o, char *why, size_t cap)
+{
+    static const char *const sides[2] = { "l", "r" }, *const links[3] = { "thigh", "shank", "foot" };
+    static const char *const field[3] = { "MASS", "COM", "INERTIA" };
+    const double lo[3] = { 0.0, 0.0, 0.0 }, hi[3] = { DY_SEGMENT_MASS_MAX, 1.0, DY_SEGMENT_INERTIA_MAX };
+    const char *p = v ? v : "";
+    size_t len = strcspn(p, ",");
+    int side = -1, link = -1;
+    for (int k = 0; k < 2; k++)
+        if (len == 1 && tolower((unsigned char)p[0]) == sides[k][0])
+            side = k;
+    if (side < 0) {
+        snprintf(why, cap, "SIDE '%.*s' is not l or r", (int)(len > 16 ? 16 : len), p);
         return -1;
-    o->seg.mass = mass;
-    o->seg.com_long = com;
+    }
+    p += len + (p[len] == ',');
+    len = strcspn(p, ",");
+    for (int k = 0; k < 3; k++)
+        if (len == strlen(links[k]) && !strncmp(p, links[k], len))
+            link = k;
+    if (link < 0) {
+        snprintf(why, cap, "LINK '%.*s' is not thigh, shank or foot", (int)(len > 16 ? 16 : len), p);
+        return -1;
+    }
+    p += len + (p[len] == ',');
+    double x[3];
+    for (int k = 0; k < 3; k++) {
+        const char *at = p;
+        len = strcspn(at, ",");
+        if (!*at) {
+            snprintf(why, cap, "no %s", field[k]);
+            return -1;
+        }
+        if (override_number(&p, lo[k], hi[k], k == 0, &x[k])) {
+            snprintf(why, cap, "%s '%.*s' is %s", field[k], (int)(len > 24 ? 24 : len), at,
+                     k == 0 ? "not a number in (0, 50] kg"
+                     : k == 1 ? "not a fraction in [0, 1]" : "not a number in [0, 10] kg m^2");
+            return -1;
+        }
+        if (k == 2 && *p) {
+            snprintf(why, cap, "'%.*s' after INERTIA", (int)(strlen(p) > 24 ? 24 : strlen(p)), p);
+            return -1;
+        }
+    }
+    if (p[-1] == ',') {
+        snprintf(why, cap, "a comma after INERTIA");
+        return -1;
+    }
+    o->side = side;
+    o->link = link;
+    o->seg.mass = x[0];
+    o->seg.com_long = x[1];
     o->seg.com_perp = 0.0;
-    o->seg.inertia = inertia;
+    o->seg.inertia = x[2];
+    return 0;
+}
+
+int dy_segment_option(const char *cmd, const char *v, dy_override *over, size_t *n)
+{
+    static const char *const sides[2] = { "left", "right" }, *const links[3] = { "thigh", "shank", "foot" };
+    char why[160] = "";
+    dy_override o;
+    int rc = dy_parse_override(v, &o, why, sizeof why);
+    for (size_t i = 0; rc == 0 && i < *n; i++)
+        if (over[i].side == o.side && over[i].link == o.link) {
+            snprintf(why, sizeof why, "the %s %s given twice", sides[o.side], links[o.link]);
+            rc = -1;
+        }
+    if (rc == 0 && *n >= DY_MAX_OVERRIDES) {
+        snprintf(why, sizeof why, "more than %d", DY_MAX_OVERRIDES);
+        rc = -1;
+    }
+    if (rc) {
+        fprintf(stderr, "gait %s: --segment '%s': %s; --segment " DY_SEGMENT_SYNTAX "\n", cmd,
+                v ? v : "", why);
+        return -1;
+    }
+    over[(*n)++] = o;
     return 0;
 }
 

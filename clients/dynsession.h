@@ -36,8 +36,22 @@ typedef struct dy_opts {
 
 /* mass and height NaN (from the file), cutoff 6 Hz, de Leva male, no overrides */
 void dy_opts_default(dy_opts *o);
-/* "S,L,M,C,I": 0, or -1 when malformed */
-int dy_parse_override(const char *v, dy_override *o);
+
+/* --segment SIDE,LINK,MASS,COM,INERTIA of gait invdyn, report and fit: one
+ * parser, one set of rules, one message. The bounds are gaitd's for a
+ * live stream's prosthetic segments (gait replay --prosthesis). */
+#define DY_SEGMENT_MASS_MAX 50.0    /* kg */
+#define DY_SEGMENT_INERTIA_MAX 10.0 /* kg m^2 */
+#define DY_SEGMENT_SYNTAX                                                                 \
+    "SIDE,LINK,MASS,COM,INERTIA (e.g. r,shank,2.1,0.30,0.015: side l|r, link "            \
+    "thigh|shank|foot, mass in (0, 50] kg, COM in [0, 1] of the length from the proximal " \
+    "joint, inertia in [0, 10] kg m^2 about the COM), each link of a side once"
+/* v into o: 0, or -1 with what is wrong (the field and its value) in why. */
+int dy_parse_override(const char *v, dy_override *o, char *why, size_t cap);
+/* The value of a --segment given to cmd appended to over[*n] (at most
+ * DY_MAX_OVERRIDES, a side's link once): 0, or -1 after the message
+ * "gait CMD: --segment 'V': why; --segment SYNTAX" on stderr. */
+int dy_segment_option(const char *cmd, const char *v, dy_override *over, size_t *n);
 
 typedef struct dy_session {
     const char *path;

@@ -8,6 +8,8 @@ fail() { echo "FAIL: $*" >&2; exit 1; }
 "$GAIT" invdyn --bogus >/dev/null 2>&1; [ $? -eq 2 ] || fail "unknown option must exit 2"
 "$GAIT" invdyn >/dev/null 2>&1; [ $? -eq 2 ] || fail "no file must exit 2"
 "$GAIT" invdyn /nonexistent/trial.c3d >/dev/null 2>&1; [ $? -eq 4 ] || fail "missing file must exit 4"
+# --segment range-checked (a COM of -50 gave a knee moment of -33218 N m)
+"$GAIT" invdyn x.c3d --segment l,shank,1,-50,0.05 >/dev/null 2>&1; [ $? -eq 2 ] || fail "--segment COM -50 must exit 2"
 if [ -z "${GAIT_DATA:-}" ] || [ ! -d "$GAIT_DATA" ]; then
     echo "SKIP: GAIT_DATA is not set"; exit 77
 fi
@@ -25,6 +27,17 @@ rc=$?
 # --forces applies to both sessions: a one-stride trial gives a comparison with n = 1
 [ $rc -eq 0 ] || { cat "$tmp/cmp.txt" >&2; fail "compare run ($rc)"; }
 grep -q "Welch" "$tmp/cmp.txt" || fail "no comparison table"
+# a prosthetic shank within the ranges: applied, the knee moments of the
+# ordinary size (below 200 N m)
+"$GAIT" invdyn "$GAIT_DATA/opensim/subject01_walk.trc" --forces "$GAIT_DATA/opensim/subject01_walk_grf.mot" \
+    --segment l,shank,1.2,0.3,0.012 --json > "$tmp/seg.json" || fail "--segment run"
+python3 - "$tmp/seg.json" <<'PYEOF' || fail "--segment: knee moments"
+import json, sys
+d = json.load(open(sys.argv[1]))
+k = [abs(s["joints"]["knee_l"][p]) for s in d["sessions"][0]["strides"] for p in ("peak_max", "peak_min")
+     if "knee_l" in s["joints"]]
+assert k and max(k) < 200, k
+PYEOF
 # the plates' events: a load on a plate at the first sample is no strike,
 # so no stride starts at 0 s
 "$GAIT" invdyn "$GAIT_DATA/opensim/subject01_walk.trc" --forces "$GAIT_DATA/opensim/subject01_walk_grf.mot" \

@@ -52,6 +52,38 @@ int main(void)
                    brc, err);
     }
 
+    /* --segment: one parser for gait invdyn, report and fit, the same
+     * rules and message (a usage error, before any file is read) */
+    static const struct {
+        const char *v, *says;
+    } seg[] = {
+        { "l,shank,1,-50,0.05", "COM '-50' is not a fraction in [0, 1]" },
+        { "l,shank,1,2,0.05", "COM '2' is not a fraction in [0, 1]" },
+        { "r,shank,2.1,0.30,0.015junk", "INERTIA '0.015junk' is not a number in [0, 10] kg m^2" },
+        { "r,shank,2.1,0.30,0.015,", "a comma after INERTIA" },
+        { "r,shank,0,0.3,0.01", "MASS '0' is not a number in (0, 50] kg" },
+        { "r,shank,1,nan,0.01", "COM 'nan' is not a fraction in [0, 1]" },
+        { "r,shank,1,0.3", "no INERTIA" },
+        { "left,shank,1,0.3,0.01", "SIDE 'left' is not l or r" },
+        { "r,knee,1,0.3,0.01", "LINK 'knee' is not thigh, shank or foot" },
+        { "r,shank,1,0.3,0.01 --segment r,shank,1.1,0.3,0.01", "the right shank given twice" },
+    };
+    static const char *const seg_cmd[] = { "invdyn", "report", "fit" };
+    for (size_t q = 0; q < sizeof seg / sizeof seg[0]; q++)
+        for (size_t c = 0; c < 3; c++) {
+            char says[256];
+            snprintf(args, sizeof args, "%s X --segment %s", seg_cmd[c], seg[q].v);
+            snprintf(says, sizeof says, "gait %s: --segment '", seg_cmd[c]);
+            int src = run(args, "/dev/null", err, sizeof err);
+            GAIT_CHECK(src == 2 && strstr(err, says) && strstr(err, seg[q].says) &&
+                           strstr(err, "SIDE,LINK,MASS,COM,INERTIA (e.g. r,shank,2.1,0.30,0.015"),
+                       "gait %s: exit %d, %s", args, src, err);
+        }
+    /* the fit's own rule beside them: the links of one side */
+    GAIT_CHECK(run("fit X --segment r,shank,1,0.3,0.01 --segment l,foot,1,0.5,0.01", "/dev/null", err,
+                   sizeof err) == 2 && strstr(err, "one side only"),
+               "fit with segments of both sides: %s", err);
+
     snprintf(args, sizeof args, "inspect '%s' --json", trial);
     GAIT_CHECK(run(args, "/dev/null", err, sizeof err) == 0, "inspect --json: %s", err);
     GAIT_CHECK(run(args, "/dev/full", err, sizeof err) == 1, "inspect --json > /dev/full: exit");
