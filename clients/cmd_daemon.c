@@ -48,7 +48,9 @@ static void print_time_ns(FILE *f, int64_t ns)
     fputs(buf, f);
 }
 
-/* Strides of the files, for enroll and identify; returns the count or -1. */
+/* Strides of the files, for enroll and identify; returns the count, or
+ * minus the exit code (said: 4 a file or static that does not exist, 1
+ * one that cannot be read). */
 static int strides_of_files(char **files, int n_files, const gait_kin_options *ko,
                             const gc_static *st, gait_v1_StrideRecord *out, size_t cap,
                             const char *cmd, int progress)
@@ -59,19 +61,18 @@ static int strides_of_files(char **files, int n_files, const gait_kin_options *k
             fprintf(stderr, "\rgait %s: reading %d/%d %s\033[K", cmd, i + 1, n_files, files[i]);
         gait_trial *t = NULL;
         gait_kin_options fo;
-        if (gc_kin_file_options(cmd, ko, st, files[i], &fo, NULL) != 0) {
+        int code = gc_kin_file_options(cmd, ko, st, files[i], &fo, NULL);
+        if (!code)
+            code = gc_trial_read(files[i], &t, cmd);
+        if (code) {
             gc_strides_free(out, k);
-            return -1;
-        }
-        if (gc_trial_read(files[i], &t, cmd) != 0) {
-            gc_strides_free(out, k);
-            return -1;
+            return -code;
         }
         int n = gc_trial_strides(t, &fo, out + k, cap - k, cmd, files[i]);
         gait_trial_free(t);
         if (n < 0) {
             gc_strides_free(out, k);
-            return -1;
+            return -GAIT_EXIT_FAIL;
         }
         k += (size_t)n;
         if (k >= cap)
@@ -83,7 +84,8 @@ static int strides_of_files(char **files, int n_files, const gait_kin_options *k
 }
 
 /* The strides of the trial files, in a new array (*out, gc_strides_free
- * and free it): their number, or -1 (said) when none was read. */
+ * and free it): their number, or minus the exit code (said) when none was
+ * read. */
 static int load_strides(char **files, int n_files, const gait_kin_options *ko,
                         const gc_static *st, const char *cmd, int progress,
                         gait_v1_StrideRecord **out)
@@ -91,13 +93,18 @@ static int load_strides(char **files, int n_files, const gait_kin_options *ko,
     gait_v1_StrideRecord *strides = calloc(gait_v1_STRIDES_MAX, sizeof *strides);
     *out = NULL;
     if (!strides)
-        return -1;
-    int n = strides_of_files(files, n_files, ko, st, strides, gait_v1_STRIDES_MAX, cmd, progress);
+        return -GAIT_EXIT_FAIL;
+    /* every file there before the first is read: a missing one is exit 4 */
+    int n = gc_input_files(cmd, files, n_files, NULL);
+    if (n)
+        n = -n;
+    else
+        n = strides_of_files(files, n_files, ko, st, strides, gait_v1_STRIDES_MAX, cmd, progress);
     if (n == 0)
         fprintf(stderr, "gait %s: no stride found in the file(s)\n", cmd);
     if (n <= 0) {
         free(strides);
-        return -1;
+        return n ? n : -GAIT_EXIT_FAIL;
     }
     *out = strides;
     return n;
@@ -239,7 +246,7 @@ int gait_cmd_enroll(int argc, char **argv)
     if (!stream) {
         n = load_strides(files, n_files, &ko, &st, cmd, progress, &strides);
         if (n < 0) {
-            rc = GAIT_EXIT_FAIL;
+            rc = -n;
             goto out;
         }
         if (dry_run) {
@@ -485,6 +492,7 @@ int gait_cmd_identify(int argc, char **argv)
     rc = GAIT_EXIT_FAIL;
     n = load_strides(files, n_files, &ko, &st, cmd, gc_progress_enabled(&o), &strides);
     if (n < 0) {
+        rc = -n;
         n = 0;
         goto out;
     }

@@ -12,6 +12,7 @@
  * eval_data.c, the protocols run in eval_identify.c and eval_deviation.c
  * (eval.h). */
 #include <errno.h>
+#include <sys/stat.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -138,7 +139,8 @@ static void usage(FILE *f)
         "A Kinect subject whose files are byte-identical to another subject's (UCalgary\n"
         "sub10 = sub4) is reported and left out unless --keep-duplicates; so is a run\n"
         "byte-identical to another run of the same subject (sub6 Run6 = Run5).\n"
-        "exit codes: 0 ok, 1 failed, 2 usage.\n");
+        "exit codes: 0 ok, 1 failed (a dataset or table that cannot be read), 2 usage,\n"
+        "4 the dataset folder or file, or the --sides table, does not exist.\n");
 }
 
 /* "1,2,5-7" into a bitmap over 0..cap-1. */
@@ -197,6 +199,29 @@ static int pick(const char *opt, const char *v, const char *const *names, int n)
             return GAIT_EXIT_USAGE;                                                \
         dst = k_;                                                                  \
     } while (0)
+
+/* The dataset (a folder; fgdi: a file) and the side table, after the
+ * usage checks and before any work: 0, 4 when one does not exist, 1 when
+ * it is not what it should be (said). */
+static int dataset_check(const char *dataset, const char *path, const char *sides_path)
+{
+    int in = 0;
+    if (!strcmp(dataset, "fgdi")) {
+        in = gc_input_file("eval", path, "--dataset fgdi");
+    } else {
+        struct stat sb;
+        int there = stat(path, &sb) == 0, e = errno;
+        if (!there || !S_ISDIR(sb.st_mode)) {
+            int missing = !there && (e == ENOENT || e == ENOTDIR);
+            fprintf(stderr, "gait eval: %s: %s (--dataset %s: a folder)\n", path,
+                    missing ? "no such folder" : "not a folder", dataset);
+            in = missing ? GAIT_EXIT_NOTFOUND : GAIT_EXIT_FAIL;
+        }
+    }
+    if (!in && sides_path)
+        in = gc_input_file("eval", sides_path, "--sides");
+    return in;
+}
 
 int gait_cmd_eval(int argc, char **argv)
 {
@@ -413,7 +438,7 @@ int gait_cmd_eval(int argc, char **argv)
         fprintf(stderr, "gait eval: %s\n", err.msg);
         return GAIT_EXIT_FAIL;
     }
-    int is_c3d = !strcmp(dataset, "c3d");
+    int is_c3d = !strcmp(dataset, "c3d"), code = 0;
     if (!strcmp(mode, "identify")) {
         if (strcmp(dataset, "kinect") && !is_c3d) {
             fprintf(stderr, "gait eval identify: dataset '%s' not supported (kinect, c3d)\n", dataset);
@@ -425,8 +450,9 @@ int gait_cmd_eval(int argc, char **argv)
         }
         for (int r = 0; r <= MAX_RUN; r++)
             all[r] = s1[r] || s2[r];
-        rc = is_c3d ? ev_load_c3d(path, all, &set, &err) : ev_load_kinect(path, all, &set, &err);
-        if (!rc)
+        rc = (code = dataset_check(dataset, path, NULL)) ? GAIT_OK
+             : is_c3d ? ev_load_c3d(path, all, &set, &err) : ev_load_kinect(path, all, &set, &err);
+        if (!rc && !code)
             rc = ev_identify(&set, s1, s2, &cfg, side_match, fg, nfg, stride_fusion,
                              nuis_mode, nuis_runs, plot_dir, json,
                              verbose, &err);
@@ -437,8 +463,9 @@ int gait_cmd_eval(int argc, char **argv)
         }
         for (int r = 0; r <= MAX_RUN; r++)
             all[r] = s1[r] || s2[r];
-        rc = is_c3d ? ev_load_c3d(path, all, &set, &err) : ev_load_kinect(path, all, &set, &err);
-        if (!rc)
+        rc = (code = dataset_check(dataset, path, NULL)) ? GAIT_OK
+             : is_c3d ? ev_load_c3d(path, all, &set, &err) : ev_load_kinect(path, all, &set, &err);
+        if (!rc && !code)
             rc = ev_dev_kinect(&set, s1, s2, own,
                                joints ? joints : (1u << GAIT_DEV_HIP) | (1u << GAIT_DEV_KNEE),
                                whiten < 0 ? 0 : whiten, json, &err);
@@ -448,10 +475,11 @@ int gait_cmd_eval(int argc, char **argv)
             return GAIT_EXIT_USAGE;
         }
         gait_fgdi_sides *sides = NULL;
-        rc = sides_path ? gait_fgdi_sides_read(sides_path, side_column, &sides, &err) : GAIT_OK;
-        if (!rc)
+        code = dataset_check(dataset, path, sides_path);
+        rc = sides_path && !code ? gait_fgdi_sides_read(sides_path, side_column, &sides, &err) : GAIT_OK;
+        if (!rc && !code)
             rc = ev_load_fgdi(path, &set, &err);
-        if (!rc)
+        if (!rc && !code)
             rc = ev_dev_fgdi(&set, r1, r2, joints ? joints : 0xFu, whiten < 0 ? 1 : whiten, sides,
                              json, verbose, &err);
         gait_fgdi_sides_free(sides);
@@ -464,6 +492,8 @@ int gait_cmd_eval(int argc, char **argv)
     gait_dyn_stride_work_cleanup(set.dynw);
     free(set.c3d);
     free(set.dup_run);
+    if (code)
+        return code; /* dataset_check's, said */
     if (rc) {
         fprintf(stderr, "gait eval: %s\n", err.msg);
         return rc == GAIT_ENOTFOUND ? GAIT_EXIT_NOTFOUND : GAIT_EXIT_FAIL;

@@ -75,8 +75,8 @@ static void usage(FILE *f)
             FIT_MAX_STRIDES, GAIT_FIT_WALK_MAX);
     fputs(GC_KIN_OPTIONS_SHORT, f);
     fprintf(f, "  --json           one JSON object on stdout\n"
-               "exit codes: 0 at least one stride fitted, 1 none (or the file failed), 2 usage,\n"
-               "4 file not found\n");
+               "exit codes: 0 at least one stride fitted, 1 none (or a file that cannot be read:\n"
+               "empty, truncated, a folder), 2 usage, 4 a file named does not exist\n");
 }
 
 static const char *const flag_names[] = { "symmetry", "no_trunk", "no_feet", "default_events",
@@ -418,12 +418,14 @@ int gait_cmd_fit(int argc, char **argv)
      * as gc_kin_file_options' of several files): the subject file's body
      * mass below */
     gait_kin_options fo = ko;
-    int sr = gc_static_apply(cmd, &kst, &fo, path);
+    int sr = gc_input_file(cmd, path, NULL);
+    if (sr == 0)
+        sr = gc_static_apply(cmd, &kst, &fo, path);
     if (sr != 0)
         return sr;
     gait_trial *t = NULL;
-    if (gc_trial_read(path, &t, cmd) != 0)
-        return GAIT_EXIT_NOTFOUND;
+    if ((sr = gc_trial_read(path, &t, cmd)) != 0)
+        return sr;
     /* the body mass: given, the subject file's, the C3D's, else assumed (as
      * gait invdyn's, without its plates: the fit reads the kinematics) */
     const char *mass_src;

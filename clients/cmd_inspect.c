@@ -41,7 +41,8 @@ static void usage(FILE *f)
     fprintf(f,
             "  --help        this text\n"
             "\n"
-            "exit codes: 0 ok, 1 the file could not be read, 2 usage, 4 file not found\n");
+            "exit codes: 0 ok, 1 a file that cannot be read (empty, truncated, a folder),\n"
+            "2 usage, 4 a file named does not exist (FILE, --grf, a static or subject file)\n");
 }
 
 static void jnum(FILE *f, double v)
@@ -238,11 +239,11 @@ int gait_cmd_inspect(int argc, char **argv)
         usage(stderr);
         return GAIT_EXIT_USAGE;
     }
-    if (access(path, F_OK) != 0) {
-        fprintf(stderr, "gait inspect: %s: no such file\n", path);
-        return GAIT_EXIT_NOTFOUND;
-    }
-    int src = gc_static_apply("inspect", &st, &o, path);
+    int src = gc_input_file("inspect", path, NULL);
+    if (!src && grf)
+        src = gc_input_file("inspect", grf, "--grf");
+    if (!src)
+        src = gc_static_apply("inspect", &st, &o, path);
     if (src)
         return src;
     gait_error e = { 0 };
@@ -254,7 +255,7 @@ int gait_cmd_inspect(int argc, char **argv)
     if (grf && gait_trial_attach_grf(t, grf, &e) != 0) {
         fprintf(stderr, "gait inspect: %s\n", e.msg);
         gait_trial_free(t);
-        return access(grf, F_OK) != 0 ? GAIT_EXIT_NOTFOUND : GAIT_EXIT_FAIL;
+        return GAIT_EXIT_FAIL;
     }
     if (csv) {
         int rc = write_csv(t);

@@ -56,7 +56,9 @@ static void usage(FILE *f)
             "  --compare-static FILE  the second session's standing trial (--static is\n"
             "                  the first's); --compare-subject-file FILE|auto alike\n"
             "  --json          one JSON object on stdout\n"
-            "exit codes: 0 ok, 1 failed, 2 usage, 4 file not found\n");
+            "exit codes: 0 ok, 1 failed (a file that cannot be read: empty, truncated, a\n"
+            "folder; no stride), 2 usage, 4 a file named does not exist (FILE, FILE2,\n"
+            "--forces, a static or subject file)\n");
 }
 
 typedef struct opts {
@@ -241,11 +243,6 @@ static int write_csv(const char *path, const gait_dyn_result *r, gait_error *err
     return GAIT_OK;
 }
 
-static int exit_code(int rc)
-{
-    return rc == GAIT_ENOTFOUND || rc == GAIT_EIO ? GAIT_EXIT_NOTFOUND : GAIT_EXIT_FAIL;
-}
-
 int gait_cmd_invdyn(int argc, char **argv)
 {
     opts o;
@@ -321,6 +318,17 @@ int gait_cmd_invdyn(int argc, char **argv)
         usage(stderr);
         return GAIT_EXIT_USAGE;
     }
+    /* the files named: 4 when one does not exist, 1 when it cannot be read
+     * (a folder, a pipe), before any work; a read failure after that is 1 */
+    {
+        int in = gc_input_file("invdyn", file, NULL);
+        if (!in && file2)
+            in = gc_input_file("invdyn", file2, NULL);
+        if (!in && o.d.forces)
+            in = gc_input_file("invdyn", o.d.forces, "--forces");
+        if (in)
+            return in;
+    }
     /* each session with its own standing trial */
     dy_opts od[2] = {o.d, o.d};
     for (int k = 0; k < 2; k++) {
@@ -348,7 +356,7 @@ int gait_cmd_invdyn(int argc, char **argv)
         int rc = dy_run(s[k], &od[k], &err);
         if (rc) {
             fprintf(stderr, "gait invdyn: %s: %s\n", s[k]->path, err.msg);
-            code = exit_code(rc);
+            code = GAIT_EXIT_FAIL;
         }
     }
     if (code == GAIT_EXIT_OK && o.csv) {

@@ -69,7 +69,10 @@ static void usage(FILE *f)
             "                knee, ankle, sagittal), those of the subjects in --ids RANGE\n"
             "                (like 1-42: the FGDI table's healthy adults)\n"
             "  --json        one JSON summary on stdout\n"
-            "exit codes: 0 ok, 1 failed (no usable stride, unwritable file), 2 usage\n");
+            "a TRIAL that cannot be read (empty, truncated) is said, counted and skipped\n"
+            "exit codes: 0 ok, 1 failed (no usable stride, unwritable file, a folder named\n"
+            "as --fgdi, --static ...), 2 usage, 4 a file named does not exist (a TRIAL,\n"
+            "--fgdi, --static, --subject-file)\n");
 }
 
 /* Room for one more stride's curves (counted): where to write them, NULL
@@ -261,6 +264,21 @@ int gait_cmd_normative(int argc, char **argv)
         fprintf(stderr, "gait normative: --ids %s: not a list of ids like 1-42 or 1,3,5-9\n", ids);
         gc_session_free(files, n_files);
         return GAIT_EXIT_USAGE;
+    }
+    /* every file named must be there (4) and be a file (1) before any
+     * work; one that is there but cannot be read is counted and skipped */
+    {
+        int in = gc_input_files("normative", files, n_files, NULL);
+        if (!in && fgdi)
+            in = gc_input_file("normative", fgdi, "--fgdi");
+        if (!in && st.path && strcmp(st.path, "auto"))
+            in = gc_input_file("normative", st.path, "the static trial");
+        if (!in && st.sub_path && strcmp(st.sub_path, "auto"))
+            in = gc_input_file("normative", st.sub_path, "the subject's parameters");
+        if (in) {
+            gc_session_free(files, n_files);
+            return in;
+        }
     }
     gn_builder b;
     memset(&b, 0, sizeof b);

@@ -170,10 +170,8 @@ int gait_cmd_replay(int argc, char **argv)
             rc = sr;
             goto out;
         }
-        if (gc_trial_read(files[i], &t, cmd) != 0) {
-            rc = GAIT_EXIT_NOTFOUND;
+        if ((rc = gc_trial_read(files[i], &t, cmd)) != 0)
             goto out;
-        }
         gait_error ge;
         if (forces && gait_trial_attach_grf(t, forces, &ge)) {
             fprintf(stderr, "gait %s: --forces %s: %s\n", cmd, forces, ge.msg);

@@ -219,9 +219,11 @@ static void usage(FILE *f)
             "  --out FILE        the HTML file (default gait-report.html)\n"
             "  --json            a JSON summary of the figures on stdout\n"
             "  --quiet           no summary line on stdout (the report only)\n"
-            "exit codes: 0 ok, 1 failed (no usable stride, unreadable reference, unwritable\n"
-            "output), 2 usage, 3 (--identify) no daemon answered: the report is written and\n"
-            "says so\n", GAIT_FIT_WALK_MAX);
+            "exit codes: 0 ok, 1 failed (no usable stride, a file that cannot be read: a\n"
+            "folder, --forces or the reference malformed; unwritable output), 2 usage,\n"
+            "3 (--identify) no daemon answered: the report is written and says so, 4 a file\n"
+            "named does not exist (a trial, --baseline, --forces, --normative, a static or\n"
+            "subject file)\n", GAIT_FIT_WALK_MAX);
 }
 
 /* ------------------------------------------------------------ strides */
@@ -1854,6 +1856,17 @@ int gait_cmd_report(int argc, char **argv)
         fprintf(stderr, "gait report: at most %d trials per session\n", MAX_FILES);
         rc = GAIT_EXIT_USAGE;
     }
+    /* every file named must be there (4) and be a file (1), before any
+     * work: a report without one of its trials, its forces or its
+     * reference is not the one asked for */
+    if (rc == GAIT_EXIT_OK)
+        rc = gc_input_files("report", files, n_files, NULL);
+    if (rc == GAIT_EXIT_OK)
+        rc = gc_input_files("report", bfiles, n_bfiles, "--baseline");
+    if (rc == GAIT_EXIT_OK && dyo.forces)
+        rc = gc_input_file("report", dyo.forces, "--forces");
+    if (rc == GAIT_EXIT_OK && normative)
+        rc = gc_input_file("report", normative, "--normative");
     if (rc != GAIT_EXIT_OK) {
         gc_session_free(files, n_files);
         gc_session_free(bfiles, n_bfiles);

@@ -99,7 +99,8 @@ static void usage(FILE *f)
             "  --json             one JSON object: model, steps, knee_swing_x_pct_leg,\n"
             "                     knee_swing_y_pct_leg, knee_stance_x_pct_leg,\n"
             "                     knee_stance_y_pct_leg, max_pct_leg, ...\n"
-            "exit codes: 0 ok, 1 failed, 2 usage, 4 file not found\n");
+            "exit codes: 0 ok, 1 failed (a file that cannot be read: empty, truncated, a\n"
+            "folder), 2 usage, 4 the file does not exist\n");
 }
 
 /* joint of a side */
@@ -547,12 +548,9 @@ static int cmd_compare(int argc, char **argv)
         usage(stderr);
         return GAIT_EXIT_USAGE;
     }
-    FILE *probe = fopen(file, "rb");
-    if (!probe) {
-        fprintf(stderr, "gait sim compare: %s: cannot open\n", file);
-        return GAIT_EXIT_NOTFOUND;
-    }
-    fclose(probe);
+    int in = gc_input_file("sim compare", file, NULL);
+    if (in)
+        return in;
     gait_error err;
     gait_error_clear(&err);
     gait_trial *trial = NULL;

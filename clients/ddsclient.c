@@ -844,15 +844,54 @@ int gc_valid_id(const char *s)
 
 /* ------------------------------------------------------------ trials */
 
+int gc_input_file(const char *cmd, const char *path, const char *what)
+{
+    struct stat sb;
+    const char *why = NULL;
+    int code = GAIT_EXIT_FAIL;
+    if (!path || stat(path, &sb) != 0) {
+        int e = path ? errno : ENOENT;
+        why = strerror(e);
+        if (e == ENOENT || e == ENOTDIR) {
+            why = "no such file";
+            code = GAIT_EXIT_NOTFOUND;
+        }
+    } else if (S_ISDIR(sb.st_mode)) {
+        why = "a folder, not a file";
+    } else if (!S_ISREG(sb.st_mode)) {
+        why = S_ISFIFO(sb.st_mode) ? "a named pipe, not a regular file"
+                                   : "not a regular file (a socket or device)";
+    } else if (access(path, R_OK) != 0) {
+        why = strerror(errno);
+    }
+    if (!why)
+        return 0;
+    fprintf(stderr, "gait %s: %s: %s%s%s%s\n", cmd, path ? path : "", why, what ? " (" : "",
+            what ? what : "", what ? ")" : "");
+    return code;
+}
+
+int gc_input_files(const char *cmd, char *const *files, int n, const char *what)
+{
+    for (int i = 0; i < n; i++) {
+        int rc = gc_input_file(cmd, files[i], what);
+        if (rc)
+            return rc;
+    }
+    return 0;
+}
+
 int gc_trial_read(const char *path, gait_trial **out, const char *cmd)
 {
+    int rc = gc_input_file(cmd, path, NULL);
+    if (rc)
+        return rc;
     gait_error err;
     gait_error_clear(&err);
-    int rc;
     rc = gait_trial_read(path, out, &err);
     if (rc != 0) {
         fprintf(stderr, "gait %s: %s\n", cmd, err.msg[0] ? err.msg : gait_strerror(rc));
-        return -1;
+        return GAIT_EXIT_FAIL;
     }
     return 0;
 }

@@ -171,7 +171,18 @@ int gc_valid_id(const char *s);
 
 /* ---- trials ---- */
 
-/* Read a trial file (C3D, TRC, Kinect CSV). Message printed on failure. */
+/* An input file named on the command line (what: how the message names
+ * it, "the static trial", "--forces", or NULL): 0 when it is a regular
+ * file that can be read; else "gait CMD: PATH: why (what)" on stderr and
+ * the exit code: GAIT_EXIT_NOTFOUND when it does not exist,
+ * GAIT_EXIT_FAIL when it does but cannot be used (a folder, a pipe or
+ * device, no permission). Checked before any blocking open. */
+int gc_input_file(const char *cmd, const char *path, const char *what);
+/* The same for files[0..n): the first one's code that is not 0. */
+int gc_input_files(const char *cmd, char *const *files, int n, const char *what);
+/* Read a trial file (C3D, TRC, Kinect CSV): 0, else the exit code
+ * (gc_input_file's, GAIT_EXIT_FAIL for one that cannot be read), the
+ * message printed. */
 int gc_trial_read(const char *path, gait_trial **out, const char *cmd);
 
 /* The strides of a trial as wire records (at most cap); returns the number

@@ -281,10 +281,9 @@ int gc_static_apply(const char *cmd, gc_static *st, gait_kin_options *o, const c
     }
     gait_trial *t = NULL;
     gait_error e = {0};
-    if (access(st->path, F_OK) != 0) {
-        fprintf(stderr, "gait %s: %s: no such file (the static trial)\n", cmd, st->path);
-        return 4; /* GAIT_EXIT_NOTFOUND */
-    }
+    int in = gc_input_file(cmd, st->path, "the static trial");
+    if (in)
+        return in; /* 4 no such file, 1 not one that can be read */
     if (gait_trial_read(st->path, &t, &e) != 0 ||
         gait_kin_static_calibrate(t, o, &st->cal, &e) != 0) {
         fprintf(stderr, "gait %s: static trial: %s\n", cmd, e.msg);
@@ -432,10 +431,9 @@ static int subject_apply(const char *cmd, gc_static *st, gait_kin_options *o, co
         }
         path = st->sub_found;
     }
-    if (access(path, F_OK) != 0) {
-        fprintf(stderr, "gait %s: %s: no such file (the subject's parameters)\n", cmd, path);
-        return 4; /* GAIT_EXIT_NOTFOUND */
-    }
+    int in = gc_input_file(cmd, path, "the subject's parameters");
+    if (in)
+        return in; /* 4 no such file, 1 not one that can be read */
     gait_error e = {0};
     if (gait_subject_params_read(path, &st->sub, &e) != 0) {
         fprintf(stderr, "gait %s: subject file: %s\n", cmd, e.msg);

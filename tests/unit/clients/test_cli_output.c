@@ -1,12 +1,13 @@
 /* `gait` on a full disk and on missing input: output that cannot be
  * written (/dev/full) fails the command with a message naming it, whether
  * the command writes a file (gait normative --out) or stdout (gait inspect
- * --json / --csv); a missing trial is named and exits 4 (inspect) or is
- * counted and skipped (normative); a file name with a quote and a control
- * character gives valid JSON. */
+ * --json / --csv); a file named that does not exist exits 4, one that
+ * cannot be used (empty, truncated, a folder) 1, for every offline command;
+ * a file name with a quote and a control character gives valid JSON. */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include "testutil.h"
@@ -97,10 +98,72 @@ int main(void)
     GAIT_CHECK(strstr(err, "/dev/full") && strstr(err, "write failed"), "normative message: %s", err);
     char outp[1024];
     snprintf(outp, sizeof outp, "%s/n.json", dir);
+    /* a file named that does not exist is exit 4 before any work (it was
+     * skipped, exit 0, a reference written without it) */
     snprintf(args, sizeof args, "normative --out '%s' '%s' '%s/missing.c3d' --json", outp, trial, dir);
-    GAIT_CHECK(run(args, "/dev/null", err, sizeof err) == 0, "normative with a missing file: %s", err);
-    GAIT_CHECK(strstr(err, "missing.c3d") != NULL, "normative names the missing file: %s", err);
+    GAIT_CHECK(run(args, "/dev/null", err, sizeof err) == 4, "normative with a missing file: %s", err);
+    GAIT_CHECK(strstr(err, "missing.c3d: no such file") != NULL, "normative names the missing file: %s", err);
+    GAIT_CHECK(access(outp, F_OK) != 0, "normative wrote %s with a trial missing", outp);
+    snprintf(args, sizeof args, "normative --out '%s' '%s' --json", outp, trial);
+    GAIT_CHECK(run(args, "/dev/null", err, sizeof err) == 0, "normative: %s", err);
     GAIT_CHECK(access(outp, R_OK) == 0, "normative wrote %s", outp);
+
+    /* the exit codes of every offline command that reads a trial: 4 for
+     * a file that does not exist, 1 for one that does but cannot be used
+     * (empty, truncated, a folder), each named */
+    {
+        char empty[1024], cut[1024], folder[1024], rep[1024], nref[1024];
+        snprintf(empty, sizeof empty, "%s/empty.c3d", dir);
+        snprintf(cut, sizeof cut, "%s/cut.c3d", dir);
+        snprintf(folder, sizeof folder, "%s/folder.c3d", dir);
+        snprintf(rep, sizeof rep, "%s/r.html", dir);
+        snprintf(nref, sizeof nref, "%s/r.json", dir);
+        FILE *fe = fopen(empty, "wb");
+        if (fe)
+            fclose(fe);
+        static char head[3000];
+        FILE *fi = fopen(trial, "rb"), *fc = fopen(cut, "wb");
+        size_t got = fi ? fread(head, 1, sizeof head, fi) : 0;
+        GAIT_CHECK(fc && got == sizeof head && fwrite(head, 1, got, fc) == got, "%s", cut);
+        if (fi)
+            fclose(fi);
+        if (fc)
+            fclose(fc);
+        GAIT_CHECK(mkdir(folder, 0700) == 0, "mkdir %s", folder);
+        char report_cmd[1100], normative_cmd[1100];
+        snprintf(report_cmd, sizeof report_cmd, "report --out '%s'", rep);
+        snprintf(normative_cmd, sizeof normative_cmd, "normative --out '%s'", nref);
+        const char *const cmds[] = { "inspect", "invdyn", "fit", "sim compare", report_cmd, normative_cmd,
+                                     "enroll --subject a --dry-run", "calibrate" };
+        char missing[1024];
+        snprintf(missing, sizeof missing, "%s/missing.c3d", dir);
+        const struct {
+            const char *path;
+            int code;
+        } cases[] = { { missing, 4 }, { empty, 1 }, { cut, 1 }, { folder, 1 } };
+        for (size_t c = 0; c < sizeof cmds / sizeof cmds[0]; c++)
+            for (size_t q = 0; q < sizeof cases / sizeof cases[0]; q++) {
+                snprintf(args, sizeof args, "%s '%s'", cmds[c], cases[q].path);
+                int xrc = run(args, "/dev/null", err, sizeof err);
+                GAIT_CHECK(xrc == cases[q].code && strstr(err, cases[q].path), "gait %s: exit %d (want %d), %s",
+                           args, xrc, cases[q].code, err);
+            }
+        /* the other files named, alike: --forces, --grf, --static, --subject-file */
+        static const char *const named[] = { "invdyn '%s' --forces '%s'", "inspect '%s' --grf '%s'",
+                                              "fit '%s' --static '%s'", "invdyn '%s' --subject-file '%s'" };
+        for (size_t c = 0; c < sizeof named / sizeof named[0]; c++)
+            for (size_t q = 0; q < sizeof cases / sizeof cases[0]; q += 3) { /* missing, folder */
+                snprintf(args, sizeof args, named[c], trial, cases[q].path);
+                int xrc = run(args, "/dev/null", err, sizeof err);
+                GAIT_CHECK(xrc == cases[q].code && strstr(err, cases[q].path), "gait %s: exit %d (want %d), %s",
+                           args, xrc, cases[q].code, err);
+            }
+        remove(empty);
+        remove(cut);
+        rmdir(folder);
+        remove(rep);
+        remove(nref);
+    }
 
     snprintf(args, sizeof args, "inspect '%s/missing.c3d'", dir);
     GAIT_CHECK(run(args, "/dev/null", err, sizeof err) == 4, "inspect of a missing file: exit");

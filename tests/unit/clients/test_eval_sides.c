@@ -16,8 +16,9 @@
  *   - a stride whose SubjectStudyID is outside 1..4095: left out, said,
  *     counted (n_rejected_strides);
  *   - bad use: --side-column without --sides, --sides with another dataset,
- *     --reg and --angle-pcs out of their range or not numbers (usage, exit 2), a missing table and a missing named column (exit 1,
- *     the message naming them). */
+ *     --reg and --angle-pcs out of their range or not numbers (usage, exit
+ *     2), a missing table (exit 4) and a missing named column (exit 1),
+ *     the message naming them. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -241,7 +242,7 @@ int main(void)
                    errbuf);
     }
     snprintf(a, sizeof a, "eval deviation --dataset fgdi %s %s --sides %s/none.csv", table, ids, dir);
-    GAIT_CHECK(run(a) == 1 && strstr(errbuf, "none.csv"), "a missing side table");
+    GAIT_CHECK(run(a) == 4 && strstr(errbuf, "none.csv: no such file (--sides)"), "a missing side table");
     snprintf(a, sizeof a, "eval deviation --dataset fgdi %s %s --sides %s --side-column Limb",
              table, ids, sides);
     GAIT_CHECK(run(a) == 1 && strstr(errbuf, "no column 'Limb'"), "a missing side column");

@@ -252,7 +252,8 @@ int main(void)
     /* bad input */
     snprintf(a, sizeof a, "report --normative '%s/missing.json' '%s/n/synth_000.c3d' --out "
              "'%s/x.html'", dir, dir, dir);
-    GAIT_CHECK(run(a) == 1 && strstr(err, "missing.json"), "missing reference: %s", err);
+    GAIT_CHECK(run(a) == 4 && strstr(err, "missing.json: no such file (--normative)"),
+               "missing reference: %s", err);
     snprintf(path, sizeof path, "%s/x.html", dir);
     GAIT_CHECK(access(path, F_OK) != 0, "a report was written without its reference");
     snprintf(a, sizeof a, "report '%s/norm.json' --out '%s/x.html'", dir, dir);
