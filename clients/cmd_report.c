@@ -251,11 +251,12 @@ static int session_add(rp_session *s, const gait_stride *st)
 static void kin_take(rp_kin *k, rp_kin_acc *a, dy_session *d, int rc, const gait_error *err);
 
 /* The strides of the trials that pass gaitd's plausibility gate. -1 on
- * out of memory; unreadable files and refused strides are counted. With
+ * out of memory; unreadable files and refused strides are counted. A GRF
+ * file (o->forces, one trial) is attached to the trial before its
+ * kinematics, as gait invdyn does (--events force takes its plates). With
  * k (and its sums a, and the dynamics options o): the kinetics of the
  * trials with force plates, from the trial and kinematics already in
- * hand; with a GRF file (o->forces, one trial), its own pipeline, which
- * attaches the file first. */
+ * hand. */
 static int session_load(rp_session *s, char **files, int n_files, const char *what, rp_kin *k,
                         rp_kin_acc *a, const dy_opts *o)
 {
@@ -272,6 +273,13 @@ static int session_load(rp_session *s, char **files, int n_files, const char *wh
             fprintf(stderr, "gait report: %s trial %s\n", what, err.msg);
             s->files_failed++;
             continue;
+        }
+        int forces = 0; /* o->forces attached */
+        if (o->forces) {
+            if (gait_trial_attach_grf(t, o->forces, &err))
+                fprintf(stderr, "gait report: kinetics of %s: %s (left out)\n", files[f], err.msg);
+            else
+                forces = 1;
         }
         double fm, fh;
         gait_trial_subject(t, &fm, &fh);
@@ -312,18 +320,15 @@ static int session_load(rp_session *s, char **files, int n_files, const char *wh
                 rc = -1;
             used++;
         }
-        if (!rc && k && (o->forces || gait_trial_n_plates(t) > 0)) {
+        if (!rc && k && (forces || (!o->forces && gait_trial_n_plates(t) > 0))) {
             memset(d, 0, sizeof *d);
             d->path = files[f];
             gait_error ed;
             gait_error_clear(&ed);
-            if (o->forces) {
-                gait_trial_free(t);
-                gait_kin_result_free(res);
-                kin_take(k, a, d, dy_run(d, o, &ed), &ed);
-            } else {
-                kin_take(k, a, d, dy_run_trial(d, t, res, o, &ed), &ed);
-            }
+            /* the GRF file is in the trial already, its kinematics by it */
+            dy_opts on = *o;
+            on.forces = NULL;
+            kin_take(k, a, d, dy_run_trial(d, t, res, &on, &ed), &ed);
             t = NULL;
             res = NULL;
         }

@@ -11,7 +11,8 @@
  *   same pipeline: the right ankle's peak moment to 1e-4, the JSON's
  *   digits), within 35 % of OpenSim's own inverse dynamics (a 10-dof 3D
  *   model: 130 N m plantarflexor), and the stride is not refused for its
- *   length.
+ *   length; with --events force the strides by the GRF file's plates,
+ *   those gait invdyn finds.
  *   gait-raw.c3d (two force plates, no body mass): the left stride's leg
  *   was on a plate, the kinetics are per kg of an assumed 70 kg, and the
  *   ankle's plantarflexor peak lies within 2 SD of the published one
@@ -96,6 +97,28 @@ int main(void)
     const char *ssl[] = { "session", "stride_length_m", NULL };
     double L = at(out, ssl, "right");
     GAIT_CHECK(L > 1.2 && L < 1.6, "treadmill stride length %.3f m", L);
+
+    /* --events force with --forces: the strides by the GRF file's plates,
+     * as gait invdyn finds them (the file is in the trial before its
+     * kinematics), the session's and the kinetics' alike */
+    snprintf(a, sizeof a, "report '%s/opensim/subject01_walk.trc' --forces "
+             "'%s/opensim/subject01_walk_grf.mot' --events force --out '%s/of.html' --json",
+             data, data, dir);
+    int frc = gait_test_run_gait(a, out, sizeof out);
+    snprintf(a, sizeof a, "invdyn '%s/opensim/subject01_walk.trc' --forces "
+             "'%s/opensim/subject01_walk_grf.mot' --events force --json", data, data);
+    GAIT_CHECK(gait_test_run_gait(a, inv, sizeof inv) == 0, "invdyn --events force");
+    size_t n_inv = 0;
+    for (const char *p = inv; (p = strstr(p, "{\"side\":")) != NULL; p++)
+        n_inv++;
+    const char *sst[] = { "session", "strides", NULL }, *kst[] = { "kinetics", "strides", NULL };
+    double sl = at(out, sst, "left"), sr = at(out, sst, "right");
+    double kl2 = at(out, kst, "left"), kr2 = at(out, kst, "right");
+    printf("OpenSim subject01 --events force: report %g + %g strides (kinetics %g + %g), gait "
+           "invdyn %zu\n", sl, sr, kl2, kr2, n_inv);
+    GAIT_CHECK(frc == 0 && n_inv >= 2 && sl + sr == (double)n_inv && kl2 + kr2 == (double)n_inv,
+               "report --events force: exit %d, %g + %g strides, kinetics %g + %g, invdyn %zu", frc,
+               sl, sr, kl2, kr2, n_inv);
 
     /* gait-raw.c3d: force plates, no body mass */
     snprintf(a, sizeof a, "report '%s/c3d/gait-raw.c3d' --out '%s/g.html' --json", data, dir);
