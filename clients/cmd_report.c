@@ -253,7 +253,9 @@ static void kin_take(rp_kin *k, rp_kin_acc *a, dy_session *d, int rc, const gait
 /* The strides of the trials that pass gaitd's plausibility gate. -1 on
  * out of memory; unreadable files and refused strides are counted. A GRF
  * file (o->forces, one trial) is attached to the trial before its
- * kinematics, as gait invdyn does (--events force takes its plates). With
+ * kinematics, as gait invdyn does (--events force takes its plates); one
+ * that cannot be read is -2 (said): the kinetics asked for would be
+ * missing, as gait invdyn fails. With
  * k (and its sums a, and the dynamics options o): the kinetics of the
  * trials with force plates, from the trial and kinematics already in
  * hand. */
@@ -276,10 +278,13 @@ static int session_load(rp_session *s, char **files, int n_files, const char *wh
         }
         int forces = 0; /* o->forces attached */
         if (o->forces) {
-            if (gait_trial_attach_grf(t, o->forces, &err))
-                fprintf(stderr, "gait report: kinetics of %s: %s (left out)\n", files[f], err.msg);
-            else
-                forces = 1;
+            if (gait_trial_attach_grf(t, o->forces, &err)) {
+                fprintf(stderr, "gait report: --forces: %s\n", err.msg); /* it names the file */
+                gait_trial_free(t);
+                free(d);
+                return -2;
+            }
+            forces = 1;
         }
         double fm, fh;
         gait_trial_subject(t, &fm, &fh);
@@ -1911,8 +1916,10 @@ int gait_cmd_report(int argc, char **argv)
     s->stat = &st;
     if (b)
         b->stat = &bst;
-    if (session_load(s, files, n_files, "session", k, ka, &dyo)) {
-        fprintf(stderr, "gait report: out of memory\n");
+    int sl = session_load(s, files, n_files, "session", k, ka, &dyo);
+    if (sl) {
+        if (sl == -1)
+            fprintf(stderr, "gait report: out of memory\n");
         rc = GAIT_EXIT_FAIL;
         goto done;
     }

@@ -256,6 +256,19 @@ int main(void)
                "missing reference: %s", err);
     snprintf(path, sizeof path, "%s/x.html", dir);
     GAIT_CHECK(access(path, F_OK) != 0, "a report was written without its reference");
+    /* a named --forces file that does not exist (4) or cannot be used (1:
+     * not a GRF table): an error, no report without the kinetics asked
+     * for (it was written, exit 0, kinetics "left out") */
+    snprintf(a, sizeof a, "report --forces '%s/none.mot' '%s/n/synth_000.c3d' --out '%s/x.html'",
+             dir, dir, dir);
+    GAIT_CHECK(run(a) == 4 && strstr(err, "none.mot: no such file (--forces)"), "missing --forces: %s",
+               err);
+    GAIT_CHECK(access(path, F_OK) != 0, "a report was written without its --forces");
+    snprintf(a, sizeof a, "report --forces '%s/norm.json' '%s/n/synth_000.c3d' --out '%s/x.html'",
+             dir, dir, dir);
+    GAIT_CHECK(run(a) == 1 && strstr(err, "--forces: ") && strstr(err, "norm.json"),
+               "unusable --forces: %s", err);
+    GAIT_CHECK(access(path, F_OK) != 0, "a report was written without its --forces");
     snprintf(a, sizeof a, "report '%s/norm.json' --out '%s/x.html'", dir, dir);
     GAIT_CHECK(run(a) == 1 && strstr(err, "norm.json") && strstr(err, "no usable stride"),
                "no strides: %s", err);
