@@ -30,8 +30,19 @@ static void usage(FILE *f)
             "that level a walk's foot line as this trial's heel-to-toe line (or, with\n"
             "--foot-flat, the floor) reads. The session's walks take them with\n"
             "gait inspect|invdyn|report --static STATIC.\n"
-            "  --json          one JSON object on stdout\n");
-    fputs(GC_KIN_OPTIONS_USAGE, f);
+            "  --json          one JSON object on stdout\n"
+            "  (the measurements the centres take, as the walks' options:)\n");
+    /* not --static (STATIC is the standing trial) nor --events (it has no
+     * strides): the walks' other options */
+    fputs(GC_KIN_CENTRES_USAGE, f);
+    fputs("  --foot-flat     the foot offsets level each foot's ankle->toe line on the\n"
+          "                  floor (a foot-flat static) rather than as the heel->toe line\n"
+          "                  reads\n", f);
+    fputs(GC_KIN_WANDS_USAGE, f);
+    fputs("  --subject-file FILE|auto    the subject's Vicon parameters (.mp or .vsk):\n"
+          "                  leg lengths, widths, marker diameter, over the file's\n"
+          "                  PROCESSING (options given here win); auto: the one .mp,\n"
+          "                  else .vsk, beside STATIC\n", f);
     fprintf(f, "exit codes: 0 ok, 1 refused (not a standing Plug-in Gait trial, unreadable),\n"
                "2 usage, 4 file not found\n");
 }
@@ -70,6 +81,12 @@ int gait_cmd_calibrate(int argc, char **argv)
                 return GAIT_EXIT_USAGE;
             }
             sub = argv[++i];
+        } else if (!strcmp(argv[i], "--static") || !strcmp(argv[i], "--events")) {
+            fprintf(stderr, "gait calibrate: %s is not an option here: %s\n", argv[i],
+                    !strcmp(argv[i], "--static") ? "STATIC, the standing trial, is the file "
+                                                   "calibrated (gait calibrate STATIC)"
+                                                 : "a standing trial has no strides");
+            return GAIT_EXIT_USAGE;
         } else if ((kr = gc_kin_option("calibrate", argc, argv, &i, &o)) != 0) {
             if (kr < 0)
                 return GAIT_EXIT_USAGE;

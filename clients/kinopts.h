@@ -9,13 +9,18 @@
 #include "gait/kin.h"
 #include "gait/subject.h"
 
-#define GC_KIN_OPTIONS_USAGE                                                          \
+/* The help of these options, in pieces: the events, the joint centres'
+ * measurements, foot flat, the static trial, the wand rotations, the
+ * subject file; GC_KIN_OPTIONS_USAGE all of them (gait calibrate, whose
+ * STATIC is the standing trial itself, shows its own selection). */
+#define GC_KIN_EVENTS_USAGE                                                           \
     "  --events auto|coord|velocity|force|file\n"                                     \
     "                  the gait events that bound the strides: auto (coord, the\n"   \
     "                  force plates' reported beside), Zeni 2008's coordinate or\n"  \
     "                  velocity method, the force plates' (strides only over\n"      \
     "                  them), or the file's own (C3D EVENT: a lab's checked Foot\n"  \
-    "                  Strike and Foot Off, at the nearest frame)\n"                 \
+    "                  Strike and Foot Off, at the nearest frame)\n"
+#define GC_KIN_CENTRES_USAGE                                                          \
     "  --hjc auto|harrington|davis|hara\n"                                            \
     "                  hip joint centre (auto: Davis, as Plug-in Gait, when both\n"   \
     "                  leg lengths are measured, else Harrington; hara: Hara 2016,\n" \
@@ -28,26 +33,33 @@
     "  --marker-diameter M marker diameter, metres (else the file's, else 0.014)\n"   \
     "                  the measurements default to the C3D file's PROCESSING\n"       \
     "                  values (LLegLength, LKneeWidth, ... as Vicon Nexus writes);\n" \
-    "                  without widths the centres are the KNE and ANK markers\n"   \
+    "                  without widths the centres are the KNE and ANK markers\n"
+#define GC_KIN_FOOT_FLAT_USAGE                                                        \
     "  --foot-flat     without heel markers, level each foot (ankle->toe line) at\n"  \
     "                  mid-stance, as Plug-in Gait's foot-flat static calibration\n"  \
     "                  does (else the ankle reads that line's 10-20 deg of\n"         \
     "                  plantarflexion); not for a foot that is never flat (equinus);\n" \
-    "                  with --static: the foot is levelled in the static instead\n"   \
+    "                  with --static: the foot is levelled in the static instead\n"
+#define GC_KIN_STATIC_USAGE                                                           \
     "  --static FILE|auto  the session's standing trial (Plug-in Gait markers):\n"  \
     "                  knee and ankle centres from medial markers (LKNM/LMED ...)\n"  \
     "                  as nodes of the wands, widths, wand rotations, foot\n"         \
     "                  offsets (see gait calibrate); options given here win; auto:\n" \
-    "                  the one .c3d named like \"Static\" or \"Cal 01\" beside the walk\n" \
+    "                  the one .c3d named like \"Static\" or \"Cal 01\" beside the walk\n"
+#define GC_KIN_WANDS_USAGE                                                            \
     "  --thigh-rotation DEG[,DEG]  THI wand offset from the knee axis, posterior\n"   \
     "                  positive (a static's; the chord turned back by it)\n"         \
     "  --shank-rotation DEG[,DEG]  the TIB wand's from the ankle axis\n"              \
-    "  --foot-offset DEG[,DEG]     added to the foot angle without heel markers\n"    \
+    "  --foot-offset DEG[,DEG]     added to the foot angle without heel markers\n"
+#define GC_KIN_SUBJECT_USAGE                                                          \
     "  --subject-file FILE|auto    the subject's Vicon parameters (.mp or .vsk):\n"   \
     "                  body mass, height, leg lengths, widths, marker diameter,\n"   \
     "                  over the file's PROCESSING (options given here win); auto\n"  \
     "                  (also with --static auto): the one .mp, else .vsk, beside\n"  \
     "                  the walk\n"
+#define GC_KIN_OPTIONS_USAGE                                                          \
+    GC_KIN_EVENTS_USAGE GC_KIN_CENTRES_USAGE GC_KIN_FOOT_FLAT_USAGE GC_KIN_STATIC_USAGE \
+        GC_KIN_WANDS_USAGE GC_KIN_SUBJECT_USAGE
 
 /* argv[*i] one of these options: 1 (its value consumed, *i advanced), 0
  * when it is none of them, -1 when its value is missing or malformed (the

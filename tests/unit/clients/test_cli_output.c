@@ -85,6 +85,20 @@ int main(void)
                    sizeof err) == 2 && strstr(err, "one side only"),
                "fit with segments of both sides: %s", err);
 
+    /* gait calibrate's help lists what it takes: not --static (STATIC is
+     * the standing trial itself) nor --events, both refused, named */
+    {
+        static char help[1 << 15];
+        GAIT_CHECK(gait_test_run_gait("calibrate --help", help, sizeof help) == 0, "calibrate --help");
+        GAIT_CHECK(!strstr(help, "--static FILE|auto") && !strstr(help, "--events") && strstr(help, "--subject-file") &&
+                       strstr(help, "--knee-width") && strstr(help, "--thigh-rotation"),
+                   "calibrate --help: %.200s", help);
+        GAIT_CHECK(run("calibrate --static x.c3d y.c3d", "/dev/null", err, sizeof err) == 2 &&
+                       strstr(err, "--static is not an option here"), "calibrate --static: %s", err);
+        GAIT_CHECK(run("calibrate --events coord y.c3d", "/dev/null", err, sizeof err) == 2 &&
+                       strstr(err, "--events is not an option here"), "calibrate --events: %s", err);
+    }
+
     snprintf(args, sizeof args, "inspect '%s' --json", trial);
     GAIT_CHECK(run(args, "/dev/null", err, sizeof err) == 0, "inspect --json: %s", err);
     GAIT_CHECK(run(args, "/dev/full", err, sizeof err) == 1, "inspect --json > /dev/full: exit");
