@@ -1004,7 +1004,7 @@ static int dyn_run(const gait_dyn_body *body, const gait_dyn_motion *motion,
                                         "dyn solve: plate %zu: a load of %.0f N from t = %.3f s (frame %zu) "
                                         "with no foot within %.2f m of the centre of pressure "
                                         "(nearest %.2f m): a force without a contact",
-                                        p, peak, m->start_time_s + (double)fon * dt,
+                                        p + 1, peak, m->start_time_s + (double)fon * dt,
                                         fon, o.contact_max_dist_m, best);
                     goto fail;
                 }

@@ -44,5 +44,12 @@ PYEOF
     --events force --json > "$tmp/ev.json" || fail "--events force run"
 grep -q '"t0":' "$tmp/ev.json" || fail "--events force: no stride"
 ! grep -q '"t0":0.0000' "$tmp/ev.json" || fail "--events force: a stride from the first sample"
+# gait-pig-nz.c3d: a load with no foot near it on the third plate, numbered
+# from 1 as gait inspect numbers them
+"$GAIT" invdyn "$GAIT_DATA/c3d/gait-pig-nz.c3d" > /dev/null 2> "$tmp/nz.err"
+[ $? -eq 1 ] || fail "gait-pig-nz.c3d: a force without a contact must exit 1"
+grep -q "plate 3: a load of" "$tmp/nz.err" || { cat "$tmp/nz.err" >&2; fail "gait-pig-nz.c3d: not plate 3"; }
+"$GAIT" inspect "$GAIT_DATA/c3d/gait-pig-nz.c3d" --no-strides | grep -q "plate 3: .*peak vertical force 150.9 N" \
+    || fail "gait inspect: plate 3 of gait-pig-nz.c3d not the 150.9 N one"
 cat "$tmp/out.txt"
 echo "ok"
