@@ -9,7 +9,9 @@
 #include <stdlib.h>
 #include <string.h>
 #include <dirent.h>
+#include <fcntl.h>
 #include <sys/stat.h>
+#include <unistd.h>
 #include <time.h>
 
 #include "eval.h"
@@ -132,12 +134,19 @@ static void kinect_upper_lengths(const gait_trial *t, double *out)
     free(v);
 }
 
-/* FNV-1a 64 of a file's bytes (0 when unreadable). */
+/* FNV-1a 64 of a file's bytes (0 when unreadable or not a regular file:
+ * a named pipe in the folder is not waited on). */
 static uint64_t file_hash(const char *path)
 {
-    FILE *f = fopen(path, "rb");
-    if (!f)
+    int fd = open(path, O_RDONLY | O_NONBLOCK | O_CLOEXEC);
+    struct stat sb;
+    if (fd < 0)
         return 0;
+    FILE *f = fstat(fd, &sb) == 0 && S_ISREG(sb.st_mode) ? fdopen(fd, "rb") : NULL;
+    if (!f) {
+        close(fd);
+        return 0;
+    }
     uint64_t h = 1469598103934665603ULL;
     unsigned char buf[8192];
     size_t n;

@@ -9,6 +9,8 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "io/ioutil.h"
+
 static const char *const joint_names[GAIT_DEV_N_JOINTS] = { "pelvis", "hip", "knee", "ankle" };
 static const char *const schwartz_vars[GAIT_DEV_N_JOINTS] = { "PelvisAngles", "HipAngles",
                                                               "KneeAngles", "AnkleAngles" };
@@ -150,46 +152,16 @@ done:
     return rc;
 }
 
-/* The whole file at path into *buf (malloc'ed), *len bytes. */
+/* The whole file at path into *buf (malloc'ed), *len bytes, at most 64
+ * MiB: io's reader, which refuses a folder or a named pipe without
+ * blocking on it. */
 static int read_file(const char *path, char **buf_out, size_t *len_out, gait_error *err)
 {
-    FILE *f = fopen(path, "rb");
-    if (!f)
-        return gait_error_set(err, gait_errno_code(errno), "%s: %s", path, strerror(errno));
-    size_t cap = 1 << 16, len = 0;
-    char *buf = malloc(cap);
-    int rc = GAIT_OK;
-    while (buf) {
-        size_t got = fread(buf + len, 1, cap - len, f);
-        len += got;
-        if (len < cap)
-            break;
-        if (cap >= (64u << 20)) {
-            rc = gait_error_set(err, GAIT_ERANGE, "%s: larger than 64 MiB", path);
-            break;
-        }
-        char *nb = realloc(buf, cap * 2);
-        if (!nb) {
-            free(buf);
-            buf = NULL;
-            break;
-        }
-        buf = nb;
-        cap *= 2;
-    }
-    int rerr = ferror(f);
-    fclose(f);
-    if (!buf)
-        return gait_error_set(err, GAIT_ENOMEM, "%s: out of memory", path);
-    if (rc == GAIT_OK && rerr)
-        rc = gait_error_set(err, GAIT_EIO, "%s: read error", path);
-    if (rc) {
-        free(buf);
-        return rc;
-    }
-    *buf_out = buf;
-    *len_out = len;
-    return GAIT_OK;
+    unsigned char *b = NULL;
+    int rc = gait_io_slurp(path, (size_t)64 << 20, &b, len_out, err);
+    if (rc == GAIT_OK)
+        *buf_out = (char *)b;
+    return rc;
 }
 
 int gait_normative_load_schwartz(const char *path, const char *speed, gait_normative *out,

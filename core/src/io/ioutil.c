@@ -6,20 +6,34 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <fcntl.h>
 #include <sys/stat.h>
+#include <unistd.h>
 
 int gait_io_slurp(const char *path, size_t max, unsigned char **buf, size_t *len, gait_error *err)
 {
     if (!path || !buf || !len)
         return gait_error_set(err, GAIT_EINVAL, "read: NULL argument");
-    FILE *f = fopen(path, "rb");
-    if (!f)
+    /* O_NONBLOCK: a named pipe (or a device) must not block the open
+     * before fstat can say it is not a regular file; no effect on one */
+    int fd = open(path, O_RDONLY | O_NONBLOCK | O_CLOEXEC);
+    if (fd < 0)
         return gait_error_set(err, gait_errno_code(errno), "%s: cannot open: %s", path,
                               strerror(errno));
     struct stat st;
-    if (fstat(fileno(f), &st) != 0 || !S_ISREG(st.st_mode)) {
-        fclose(f);
-        return gait_error_set(err, GAIT_EIO, "%s: not a regular file", path);
+    int stated = fstat(fd, &st) == 0;
+    if (!stated || !S_ISREG(st.st_mode)) {
+        int fifo = stated && S_ISFIFO(st.st_mode), dir = stated && S_ISDIR(st.st_mode);
+        close(fd);
+        return gait_error_set(err, GAIT_EIO, "%s: not a regular file%s", path,
+                              dir ? " (a folder)" : fifo ? " (a named pipe)" : "");
+    }
+    int fl = fcntl(fd, F_GETFL);
+    FILE *f = fl < 0 || fcntl(fd, F_SETFL, fl & ~O_NONBLOCK) < 0 ? NULL : fdopen(fd, "rb");
+    if (!f) {
+        int e = errno;
+        close(fd);
+        return gait_error_set(err, gait_errno_code(e), "%s: cannot open: %s", path, strerror(e));
     }
     if ((unsigned long long)st.st_size > (unsigned long long)max) {
         fclose(f);

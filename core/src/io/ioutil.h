@@ -23,7 +23,8 @@
 
 /* Read a whole file into a malloc'd buffer with one extra NUL byte after
  * the data (so text can be parsed in place). GAIT_EIO when it cannot be
- * opened or read, GAIT_ERANGE when larger than max. */
+ * opened or read or is not a regular file (a folder, a named pipe: found
+ * without blocking), GAIT_ERANGE when larger than max. */
 int gait_io_slurp(const char *path, size_t max, unsigned char **buf, size_t *len, gait_error *err);
 
 /* Malloc'd NUL-terminated copy of len bytes. NULL when out of memory. */

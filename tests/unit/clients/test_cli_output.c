@@ -2,7 +2,8 @@
  * written (/dev/full) fails the command with a message naming it, whether
  * the command writes a file (gait normative --out) or stdout (gait inspect
  * --json / --csv); a file named that does not exist exits 4, one that
- * cannot be used (empty, truncated, a folder) 1, for every offline command;
+ * cannot be used (empty, truncated, a folder, a named pipe: at once) 1,
+ * for every offline command;
  * a file name with a quote and a control character gives valid JSON. */
 #include <stdio.h>
 #include <stdlib.h>
@@ -144,6 +145,10 @@ int main(void)
         if (fc)
             fclose(fc);
         GAIT_CHECK(mkdir(folder, 0700) == 0, "mkdir %s", folder);
+        /* a named pipe: refused at once, not waited on (it hung) */
+        char fifo[1024];
+        snprintf(fifo, sizeof fifo, "%s/pipe.c3d", dir);
+        GAIT_CHECK(mkfifo(fifo, 0600) == 0, "mkfifo %s", fifo);
         char report_cmd[1100], normative_cmd[1100];
         snprintf(report_cmd, sizeof report_cmd, "report --out '%s'", rep);
         snprintf(normative_cmd, sizeof normative_cmd, "normative --out '%s'", nref);
@@ -154,7 +159,7 @@ int main(void)
         const struct {
             const char *path;
             int code;
-        } cases[] = { { missing, 4 }, { empty, 1 }, { cut, 1 }, { folder, 1 } };
+        } cases[] = { { missing, 4 }, { empty, 1 }, { cut, 1 }, { folder, 1 }, { fifo, 1 } };
         for (size_t c = 0; c < sizeof cmds / sizeof cmds[0]; c++)
             for (size_t q = 0; q < sizeof cases / sizeof cases[0]; q++) {
                 snprintf(args, sizeof args, "%s '%s'", cmds[c], cases[q].path);
@@ -166,7 +171,7 @@ int main(void)
         static const char *const named[] = { "invdyn '%s' --forces '%s'", "inspect '%s' --grf '%s'",
                                               "fit '%s' --static '%s'", "invdyn '%s' --subject-file '%s'" };
         for (size_t c = 0; c < sizeof named / sizeof named[0]; c++)
-            for (size_t q = 0; q < sizeof cases / sizeof cases[0]; q += 3) { /* missing, folder */
+            for (size_t q = 0; q < sizeof cases / sizeof cases[0]; q += q ? 1 : 3) { /* missing, folder, pipe */
                 snprintf(args, sizeof args, named[c], trial, cases[q].path);
                 int xrc = run(args, "/dev/null", err, sizeof err);
                 GAIT_CHECK(xrc == cases[q].code && strstr(err, cases[q].path), "gait %s: exit %d (want %d), %s",
@@ -175,6 +180,7 @@ int main(void)
         remove(empty);
         remove(cut);
         rmdir(folder);
+        unlink(fifo);
         remove(rep);
         remove(nref);
     }

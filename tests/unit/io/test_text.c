@@ -10,6 +10,8 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include "gait/io.h"
 #include "gait/trc.h"
@@ -246,6 +248,36 @@ static void test_dispatch(void **state)
     iotest_cleanup();
 }
 
+/* Not a regular file: a named pipe is refused at once (no open that waits
+ * for a writer), a folder too, each said; the trial left untouched. The
+ * readers of every format go through the same open. */
+static void test_not_regular(void **state)
+{
+    (void)state;
+    const char *any = iotest_write("any.c3d", "", 0);
+    assert_non_null(any);
+    char fifo[600], folder[600];
+    snprintf(fifo, sizeof fifo, "%.*s/pipe.c3d", (int)(strrchr(any, '/') - any), any);
+    snprintf(folder, sizeof folder, "%.*s/folder.trc", (int)(strrchr(any, '/') - any), any);
+    assert_int_equal(mkfifo(fifo, 0600), 0);
+    assert_int_equal(mkdir(folder, 0700), 0);
+    gait_trial *t = NULL;
+    gait_error e = { 0 };
+    assert_int_equal(gait_trial_read(fifo, &t, &e), GAIT_EIO);
+    assert_non_null(strstr(e.msg, "pipe.c3d: not a regular file (a named pipe)"));
+    assert_null(t);
+    assert_int_equal(gait_trc_read(fifo, &t, &e), GAIT_EIO);
+    gait_table *tb = NULL;
+    assert_int_equal(gait_table_read(fifo, &tb, &e), GAIT_EIO);
+    assert_null(tb);
+    assert_int_equal(gait_trial_read(folder, &t, &e), GAIT_EIO);
+    assert_non_null(strstr(e.msg, "folder.trc: not a regular file (a folder)"));
+    assert_null(t);
+    unlink(fifo);
+    rmdir(folder);
+    iotest_cleanup();
+}
+
 /* Mutations of each fixture: no crash, errors name the input. */
 static void test_mutations(void **state)
 {
@@ -279,6 +311,7 @@ int main(void)
         cmocka_unit_test(test_table_and_plates),
         cmocka_unit_test(test_winter),
         cmocka_unit_test(test_dispatch),
+        cmocka_unit_test(test_not_regular),
         cmocka_unit_test(test_mutations),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
