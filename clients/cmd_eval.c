@@ -176,6 +176,25 @@ int gc_parse_set(const char *s, unsigned char *set, size_t cap)
     return any ? 0 : -1;
 }
 
+/* A LIST (runs) or RANGE (ids) option's value into set (cap entries):
+ * 0, else -1 after a message that names the option and says what is
+ * wrong: missing, or the value that is not such a list. */
+static int parse_list(const char *cmd, const char *opt, const char *v, unsigned char *set, size_t cap)
+{
+    const char *kind = cap == MAX_RUN + 1 ? "LIST" : "RANGE";
+    if (!v) {
+        fprintf(stderr, "gait %s: %s %s is required\n", cmd, opt, kind);
+        return -1;
+    }
+    if (gc_parse_set(v, set, cap)) {
+        fprintf(stderr, "gait %s: %s '%s': not a %s of %s in 0..%zu, like %s\n", cmd, opt, v, kind,
+                cap == MAX_RUN + 1 ? "runs" : "ids", cap - 1,
+                cap == MAX_RUN + 1 ? "1,2 or 3-6" : "1-42 or 1,3,5-9");
+        return -1;
+    }
+    return 0;
+}
+
 /* ----------------------------------------------------------------- main -- */
 
 /* The index of v among names (n of them), or -1 after a usage message
@@ -444,10 +463,9 @@ int gait_cmd_eval(int argc, char **argv)
             fprintf(stderr, "gait eval identify: dataset '%s' not supported (kinect, c3d)\n", dataset);
             return GAIT_EXIT_USAGE;
         }
-        if (!gl || !pl || gc_parse_set(gl, s1, sizeof s1) || gc_parse_set(pl, s2, sizeof s2)) {
-            fprintf(stderr, "gait eval identify: --gallery-runs LIST and --probe-runs LIST are required\n");
+        if (parse_list("eval identify", "--gallery-runs", gl, s1, sizeof s1) ||
+            parse_list("eval identify", "--probe-runs", pl, s2, sizeof s2))
             return GAIT_EXIT_USAGE;
-        }
         for (int r = 0; r <= MAX_RUN; r++)
             all[r] = s1[r] || s2[r];
         rc = (code = dataset_check(dataset, path, NULL)) ? GAIT_OK
@@ -457,10 +475,9 @@ int gait_cmd_eval(int argc, char **argv)
                              nuis_mode, nuis_runs, plot_dir, json,
                              verbose, &err);
     } else if (!strcmp(dataset, "kinect") || is_c3d) {
-        if (!nl || !al || gc_parse_set(nl, s1, sizeof s1) || gc_parse_set(al, s2, sizeof s2)) {
-            fprintf(stderr, "gait eval deviation: --normal-runs LIST and --abnormal-runs LIST are required\n");
+        if (parse_list("eval deviation", "--normal-runs", nl, s1, sizeof s1) ||
+            parse_list("eval deviation", "--abnormal-runs", al, s2, sizeof s2))
             return GAIT_EXIT_USAGE;
-        }
         for (int r = 0; r <= MAX_RUN; r++)
             all[r] = s1[r] || s2[r];
         rc = (code = dataset_check(dataset, path, NULL)) ? GAIT_OK
@@ -470,10 +487,9 @@ int gait_cmd_eval(int argc, char **argv)
                                joints ? joints : (1u << GAIT_DEV_HIP) | (1u << GAIT_DEV_KNEE),
                                whiten < 0 ? 0 : whiten, json, &err);
     } else if (!strcmp(dataset, "fgdi")) {
-        if (!rl || !tl || gc_parse_set(rl, r1, sizeof r1) || gc_parse_set(tl, r2, sizeof r2)) {
-            fprintf(stderr, "gait eval deviation: --reference-ids RANGE and --test-ids RANGE are required\n");
+        if (parse_list("eval deviation", "--reference-ids", rl, r1, sizeof r1) ||
+            parse_list("eval deviation", "--test-ids", tl, r2, sizeof r2))
             return GAIT_EXIT_USAGE;
-        }
         gait_fgdi_sides *sides = NULL;
         code = dataset_check(dataset, path, sides_path);
         rc = sides_path && !code ? gait_fgdi_sides_read(sides_path, side_column, &sides, &err) : GAIT_OK;

@@ -441,7 +441,7 @@ int gait_cmd_fit(int argc, char **argv)
     memset(&w, 0, sizeof w);
     rc = GAIT_EXIT_FAIL;
     if (gait_kin_analyse_trial(t, &fo, &k, &err)) {
-        fprintf(stderr, "gait fit: %s: %s\n", path, err.msg);
+        gc_file_error(cmd, NULL, path, err.msg);
         goto out;
     }
     gait_fit_options fopt;

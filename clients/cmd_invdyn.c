@@ -355,7 +355,7 @@ int gait_cmd_invdyn(int argc, char **argv)
             continue;
         int rc = dy_run(s[k], &od[k], &err);
         if (rc) {
-            fprintf(stderr, "gait invdyn: %s: %s\n", s[k]->path, err.msg);
+            gc_file_error("invdyn", NULL, s[k]->path, err.msg);
             code = GAIT_EXIT_FAIL;
         }
     }

@@ -100,7 +100,7 @@ int gn_add_trial(gn_builder *b, const gait_trial *t, double until_s, const char 
     gait_error err;
     gait_error_clear(&err);
     if (gait_kin_analyse_trial(t, &o, &res, &err)) {
-        fprintf(stderr, "gait normative: %s: %s\n", name, err.msg);
+        gc_file_error("normative", NULL, name, err.msg);
         b->n_files_failed++;
         return 0;
     }
@@ -273,8 +273,14 @@ int gait_cmd_normative(int argc, char **argv)
             in = gc_input_file("normative", fgdi, "--fgdi");
         if (!in && st.path && strcmp(st.path, "auto"))
             in = gc_input_file("normative", st.path, "the static trial");
-        if (!in && st.sub_path && strcmp(st.sub_path, "auto"))
-            in = gc_input_file("normative", st.sub_path, "the subject's parameters");
+        if (!in && st.sub_path && strcmp(st.sub_path, "auto")) {
+            /* the subject file named, read once: one that does not exist
+             * (4) or cannot be used (1) is the same for every trial */
+            gc_static probe = st;
+            probe.path = NULL;
+            gait_kin_options po = ko;
+            in = gc_static_apply("normative", &probe, &po, NULL);
+        }
         if (in) {
             gc_session_free(files, n_files);
             return in;
@@ -300,7 +306,8 @@ int gait_cmd_normative(int argc, char **argv)
         gait_kin_options tko;
         int calibrated = 0;
         if (gc_kin_file_options("normative", &ko, &st, files[k], &tko, &calibrated) != 0) {
-            fprintf(stderr, "gait normative: %s: used without its static trial\n", files[k]);
+            fprintf(stderr, "gait normative: %s: used with its own measurements (its static trial "
+                            "refused, said above)\n", files[k]);
             tko = ko;
         }
         n_static += (size_t)calibrated;

@@ -296,7 +296,9 @@ static int session_load(rp_session *s, char **files, int n_files, const char *wh
         int rc = gait_kin_analyse_trial(t, &ko, &res, &err);
         if (rc) {
             gait_trial_free(t);
-            fprintf(stderr, "gait report: %s trial %s: %s\n", what, files[f], err.msg);
+            char wt[32];
+            snprintf(wt, sizeof wt, "%s trial", what);
+            gc_file_error("report", wt, files[f], err.msg);
             s->files_failed++;
             continue;
         }
@@ -475,7 +477,7 @@ static int deviation_compute(rp_dev *d, rp_session *s, const char *path, const c
     if (!rc && !(d->score = calloc(s->n ? s->n : 1, sizeof *d->score)))
         rc = gait_error_set(&err, GAIT_ENOMEM, "out of memory");
     if (rc) {
-        fprintf(stderr, "gait report: normative reference %s: %s\n", path, err.msg);
+        gc_file_error("report", "normative reference", path, err.msg);
         gait_devmodel_free(band);
         gait_devmodel_free(gdi);
         gait_devmodel_free(tilt);

@@ -562,7 +562,7 @@ static int cmd_compare(int argc, char **argv)
     gait_kin_options_default(&ko);
     gait_kin_result *kr = NULL;
     if (gait_kin_analyse_trial(trial, &ko, &kr, &err)) {
-        fprintf(stderr, "gait sim compare: %s: %s\n", file, err.msg);
+        gc_file_error("sim compare", NULL, file, err.msg);
         gait_trial_free(trial);
         return GAIT_EXIT_FAIL;
     }

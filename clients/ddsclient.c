@@ -871,6 +871,23 @@ int gc_input_file(const char *cmd, const char *path, const char *what)
     return code;
 }
 
+void gc_file_error(const char *cmd, const char *what, const char *path, const char *msg)
+{
+    const char *p = path ? path : "", *m = msg ? msg : "";
+    const char *base = strrchr(p, '/') ? strrchr(p, '/') + 1 : p;
+    const char *names[2] = { p, base };
+    for (int k = 0; k < 2; k++) {
+        size_t n = strlen(names[k]);
+        if (n && !strncmp(m, names[k], n) && m[n] == ':') {
+            m += n + 1;
+            while (*m == ' ')
+                m++;
+            break;
+        }
+    }
+    fprintf(stderr, "gait %s: %s%s%s: %s\n", cmd, what ? what : "", what ? " " : "", p, m);
+}
+
 int gc_input_files(const char *cmd, char *const *files, int n, const char *what)
 {
     for (int i = 0; i < n; i++) {
@@ -925,8 +942,7 @@ int gc_trial_strides(const gait_trial *t, const gait_kin_options *ko, gait_v1_St
     gait_error_clear(&err);
     int rc = gait_kin_analyse_trial(t, ko, &res, &err); /* NULL: the defaults */
     if (rc != 0) {
-        fprintf(stderr, "gait %s: %s: strides: %s\n", cmd, path,
-                err.msg[0] ? err.msg : gait_strerror(rc));
+        gc_file_error(cmd, NULL, path, err.msg[0] ? err.msg : gait_strerror(rc));
         return -1;
     }
     size_t n = gait_kin_result_n_strides(res);

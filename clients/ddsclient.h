@@ -178,6 +178,10 @@ int gc_valid_id(const char *s);
  * GAIT_EXIT_FAIL when it does but cannot be used (a folder, a pipe or
  * device, no permission). Checked before any blocking open. */
 int gc_input_file(const char *cmd, const char *path, const char *what);
+/* "gait CMD: [WHAT ]PATH: MSG" on stderr, the file named once: the
+ * core's messages begin with the file they read ("x.c3d: ..." or the
+ * whole path), and such a MSG is shown from there after PATH. */
+void gc_file_error(const char *cmd, const char *what, const char *path, const char *msg);
 /* The same for files[0..n): the first one's code that is not 0. */
 int gc_input_files(const char *cmd, char *const *files, int n, const char *what);
 /* Read a trial file (C3D, TRC, Kinect CSV): 0, else the exit code

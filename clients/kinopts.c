@@ -38,11 +38,13 @@ static int parse_pair(const char *s, double lo, double hi, double out[2])
 
 int gc_kin_option(const char *cmd, int argc, char **argv, int *i, gait_kin_options *o)
 {
+    /* each with an example of its own within its range */
     static const struct {
         const char *name;
         double lo, hi;
-    } pairs[] = {{"--leg-length", 0.3, 1.4}, {"--knee-width", 0.04, 0.25},
-                 {"--ankle-width", 0.03, 0.20}, {"--marker-diameter", 0.003, 0.05}};
+        const char *example;
+    } pairs[] = {{"--leg-length", 0.3, 1.4, "0.86,0.87"}, {"--knee-width", 0.04, 0.25, "0.102,0.104"},
+                 {"--ankle-width", 0.03, 0.20, "0.072,0.070"}, {"--marker-diameter", 0.003, 0.05, "0.014"}};
     static const char *const angles[] = {"--thigh-rotation", "--shank-rotation", "--foot-offset"};
     const char *a = argv[*i];
     if (!strcmp(a, "--foot-flat")) {
@@ -99,10 +101,8 @@ int gc_kin_option(const char *cmd, int argc, char **argv, int *i, gait_kin_optio
     }
     double p[2];
     if (parse_pair(v, pairs[q].lo, pairs[q].hi, p) != 0 || (q == 3 && strchr(v, ','))) {
-        fprintf(stderr, "gait %s: %s %s, metres in %g..%g (e.g. %g%s), not '%s'\n", cmd, a,
-                q == 3 ? "M" : "M[,M] (left[,right])", pairs[q].lo, pairs[q].hi,
-                q == 0 ? 0.86 : q == 1 ? 0.102 : q == 2 ? 0.072 : 0.014, q == 3 ? "" : ",0.103",
-                v);
+        fprintf(stderr, "gait %s: %s %s, metres in %g..%g (e.g. %s), not '%s'\n", cmd, a,
+                q == 3 ? "M" : "M[,M] (left[,right])", pairs[q].lo, pairs[q].hi, pairs[q].example, v);
         return -1;
     }
     double *dst = q == 0 ? o->leg_length_m : q == 1 ? o->knee_width_m : q == 2 ? o->ankle_width_m : NULL;

@@ -13,6 +13,15 @@
 
 #include "testutil.h"
 
+/* how many times s occurs in text */
+static int occurs(const char *text, const char *s)
+{
+    int n = 0;
+    for (const char *p = text; (p = strstr(p, s)) != NULL; p += strlen(s))
+        n++;
+    return n;
+}
+
 /* run `gait ARGS` with stdout to out_path, its stderr captured in err */
 static int run(const char *args, const char *out_path, char *err, size_t cap)
 {
@@ -85,6 +94,42 @@ int main(void)
     GAIT_CHECK(run("fit X --segment r,shank,1,0.3,0.01 --segment l,foot,1,0.5,0.01", "/dev/null", err,
                    sizeof err) == 2 && strstr(err, "one side only"),
                "fit with segments of both sides: %s", err);
+
+    /* the example a measurement option's message gives is one it takes
+     * (--leg-length said "e.g. 0.86,0.103", outside its own range) */
+    static const char *const meas[] = { "--leg-length", "--knee-width", "--ankle-width", "--marker-diameter" };
+    for (size_t q = 0; q < sizeof meas / sizeof meas[0]; q++) {
+        snprintf(args, sizeof args, "inspect '%s/missing.c3d' %s 9", dir, meas[q]);
+        GAIT_CHECK(run(args, "/dev/null", err, sizeof err) == 2, "%s 9: %s", meas[q], err);
+        const char *eg = strstr(err, "(e.g. ");
+        char ex[64] = "";
+        if (eg)
+            sscanf(eg + 6, "%63[^)]", ex);
+        snprintf(args, sizeof args, "inspect '%s/missing.c3d' %s %s", dir, meas[q], ex);
+        GAIT_CHECK(ex[0] && run(args, "/dev/null", err, sizeof err) == 4, "%s %s (its example): %s", meas[q],
+                   ex, err);
+    }
+    /* gait normative --subject-file: one that does not exist is exit 4,
+     * one that cannot be used 1, before any trial (it was "used without
+     * its static trial", exit 0) */
+    {
+        char mp[1024];
+        snprintf(mp, sizeof mp, "%s/bad.mp", dir);
+        FILE *fm = fopen(mp, "w");
+        GAIT_CHECK(fm && fputs("not a subject file\n", fm) >= 0, "%s", mp);
+        if (fm)
+            fclose(fm);
+        snprintf(args, sizeof args, "normative --out '%s/s.json' --subject-file '%s/none.mp' '%s'", dir, dir,
+                 trial);
+        GAIT_CHECK(run(args, "/dev/null", err, sizeof err) == 4 && strstr(err, "none.mp: no such file") &&
+                       !strstr(err, "used without"), "normative --subject-file missing: %s", err);
+        snprintf(args, sizeof args, "normative --out '%s/s.json' --subject-file '%s' '%s'", dir, mp, trial);
+        GAIT_CHECK(run(args, "/dev/null", err, sizeof err) == 1 && strstr(err, "subject file: ") &&
+                       occurs(err, "bad.mp") == 1, "normative --subject-file unusable: %s", err);
+        snprintf(args, sizeof args, "%s/s.json", dir);
+        GAIT_CHECK(access(args, F_OK) != 0, "normative wrote a reference with its subject file refused");
+        remove(mp);
+    }
 
     /* gait calibrate's help lists what it takes: not --static (STATIC is
      * the standing trial itself) nor --events, both refused, named */
@@ -166,6 +211,9 @@ int main(void)
                 int xrc = run(args, "/dev/null", err, sizeof err);
                 GAIT_CHECK(xrc == cases[q].code && strstr(err, cases[q].path), "gait %s: exit %d (want %d), %s",
                            args, xrc, cases[q].code, err);
+                /* the file named once ("x.c3d: x.c3d: ..." was said) */
+                GAIT_CHECK(occurs(err, cases[q].path) == 1, "gait %s: the file named %d times: %s", args,
+                           occurs(err, cases[q].path), err);
             }
         /* the other files named, alike: --forces, --grf, --static, --subject-file */
         static const char *const named[] = { "invdyn '%s' --forces '%s'", "inspect '%s' --grf '%s'",

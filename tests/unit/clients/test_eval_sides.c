@@ -241,6 +241,16 @@ int main(void)
         GAIT_CHECK(run(a) == 2 && strstr(errbuf, nums[q].says), "%s %s: %s", nums[q].opt, nums[q].val,
                    errbuf);
     }
+    /* a LIST or RANGE given but wrong: said what is wrong with it, not
+     * that it is "required" */
+    snprintf(a, sizeof a, "eval identify --dataset kinect %s --gallery-runs 99 --probe-runs 2", dir);
+    GAIT_CHECK(run(a) == 2 && strstr(errbuf, "--gallery-runs '99': not a LIST of runs in 0..31") &&
+                   !strstr(errbuf, "required"), "--gallery-runs 99: %s", errbuf);
+    snprintf(a, sizeof a, "eval identify --dataset kinect %s --gallery-runs 1", dir);
+    GAIT_CHECK(run(a) == 2 && strstr(errbuf, "--probe-runs LIST is required"), "no --probe-runs: %s", errbuf);
+    snprintf(a, sizeof a, "eval deviation --dataset fgdi %s --reference-ids 1-5000 --test-ids 25-36", table);
+    GAIT_CHECK(run(a) == 2 && strstr(errbuf, "--reference-ids '1-5000': not a RANGE of ids in 0..4095"),
+               "--reference-ids 1-5000: %s", errbuf);
     snprintf(a, sizeof a, "eval deviation --dataset fgdi %s %s --sides %s/none.csv", table, ids, dir);
     GAIT_CHECK(run(a) == 4 && strstr(errbuf, "none.csv: no such file (--sides)"), "a missing side table");
     snprintf(a, sizeof a, "eval deviation --dataset fgdi %s %s --sides %s --side-column Limb",
