@@ -577,6 +577,31 @@ static size_t contact_start(const gait_dyn_motion *m, size_t f, int s)
     return a;
 }
 
+/* The middle of the foot of side s at frame f along the progression,
+ * x = (x_ankle + x_tip) / 2 (tip: the toe, the ankle for a 2-link leg):
+ * the point the double-support split keeps each centre of pressure near. */
+static double foot_mid(const gait_dyn_motion *m, const dyn_ws *w, size_t f, int s)
+{
+    int tip = m->n_links == 2 ? GAIT_DYN_PT_ANKLE : GAIT_DYN_PT_TOE;
+    return 0.5 * (w->pts[LP(f, s, GAIT_DYN_PT_ANKLE, 0)] + w->pts[LP(f, s, tip, 0)]);
+}
+
+/* The trailing foot of the double support at frame f, which began at
+ * frame a (the later of the two contacts' starts a0, a1): the foot whose
+ * contact began first. When both began on the same frame (in practice
+ * the record's first: a stride record starts at its own foot's strike,
+ * the other foot down since before it, and contact_start stops at 0 for
+ * both), the foot further back along the progression at a: at a heel
+ * strike the striking foot is the one ahead. */
+static int trailing_foot(const gait_dyn_motion *m, const dyn_ws *w, size_t f, size_t a,
+                         size_t a0, size_t a1)
+{
+    if (a0 != a1)
+        return a0 < a1 ? 0 : 1;
+    size_t fa = w->valid[a] ? a : f;
+    return foot_mid(m, w, fa, 0) <= foot_mid(m, w, fa, 1) ? 0 : 1;
+}
+
 /* Ground force where a foot is on the ground without a plate: the part of
  * the whole-body load the plates do not explain; with both feet unmeasured,
  * the vertical force split by a cosine weight from the trailing to the
@@ -612,19 +637,27 @@ static void estimate_forces(const gait_dyn_motion *m, const dyn_ws *w, const dou
             g[1] = R[1];
             g[2] = R[2];
         } else {
+            /* the double support runs over frames a..b */
             size_t a0 = contact_start(m, f, 0), a1 = contact_start(m, f, 1);
-            int trail = a0 <= a1 ? 0 : 1;
             size_t a = a0 > a1 ? a0 : a1, b = f;
             while (b + 1 < n && m->contact[(b + 1) * 2] && m->contact[(b + 1) * 2 + 1])
                 b++;
-            double tau = b > a ? (double)(f - a) / (double)(b - a) : 0.5;
+            int trail = trailing_foot(m, w, f, a, a0, a1);
+            /* tau = (f - a) / (b - a), 0 at the leading foot's strike, 1
+             * when the trailing foot leaves. A one-frame double support cut
+             * by the record's end (a stride record's last sample: its own
+             * foot strikes again there) is a strike: tau = 0, as on the
+             * first frame of every double support (the next stride's first
+             * sample gives that foot nothing either); one inside the record
+             * (the strike and the other foot's toe off on one frame) is
+             * taken halfway. */
+            double tau = b > a ? (double)(f - a) / (double)(b - a) : b + 1 == n ? 0.0 : 0.5;
             double wt[2];
             wt[trail] = 0.5 * (1.0 + cos(M_PI * tau));
             wt[1 - trail] = 1.0 - wt[trail];
             double xr[2], sf2 = 0.0, sm = 0.0;
             for (int s = 0; s < 2; s++) {
-                int tip = m->n_links == 2 ? GAIT_DYN_PT_ANKLE : GAIT_DYN_PT_TOE;
-                xr[s] = 0.5 * (w->pts[LP(f, s, GAIT_DYN_PT_ANKLE, 0)] + w->pts[LP(f, s, tip, 0)]);
+                xr[s] = foot_mid(m, w, f, s);
                 double fy = wt[s] * R[1];
                 sf2 += fy * fy;
                 sm += xr[s] * fy;

@@ -8,6 +8,8 @@
  *    plate) to a fraction of a percent;
  *  - closed forms for the criteria, the centre-of-mass integration and the
  *    energetics; Welch's t by hand;
+ *  - symmetry: a left and a right stride of a symmetric walker (one leg the
+ *    other's copy half a stride later) get mirrored estimated forces;
  *  - bad input: NaN, gaps, a force without a foot, too few frames. */
 #include <setjmp.h>
 #include <stdarg.h>
@@ -21,6 +23,7 @@
 #include <string.h>
 
 #include "gait/invdyn.h"
+#include "gait/kin.h"
 #include "gait/model.h"
 #include "alloc_count.h"
 #include "gait/trial.h"
@@ -806,6 +809,149 @@ static void test_double_support_estimate(void **state)
     gait_dyn_motion_release(&m);
 }
 
+
+/* ------------------------------------------------------------------------
+ * 5. Stride records of a symmetric walker
+ * ------------------------------------------------------------------------ */
+
+/* A planar walker whose right leg is its left leg half a stride later and
+ * half a stride length ahead: stride T, length L, stance 60 % (double
+ * supports 0-10 % and 50-60 % of a left stride). Feet rigid, planted in
+ * stance (ankle 8 cm up, toe 15 cm ahead of it, 2 cm up); in swing moved
+ * by s(u) = u - sin(2 pi u) / (2 pi) (velocity and acceleration 0 at both
+ * ends) and lifted 5 cm. The hips (both at the hip midpoint) progress at
+ * L / T with a 2 cm surge and bob twice a stride; knee halfway between hip
+ * and ankle, 5 cm forward; neck 0.5 m above the hips. */
+#define SW_T 1.1
+#define SW_L 1.3
+#define SW_DT 0.01
+
+static void sw_foot(double t, double off, double ank[2], double toe[2])
+{
+    /* t - off: time since this foot's first strike; k: its stance number */
+    double u = (t - off) / SW_T, k = floor(u), ph = u - k;
+    double x, y = 0.08;
+    if (ph <= 0.6) {
+        x = k * SW_L;
+    } else {
+        double q = (ph - 0.6) / 0.4;
+        x = (k + q - sin(2.0 * M_PI * q) / (2.0 * M_PI)) * SW_L;
+        y += 0.05 * sin(M_PI * q);
+    }
+    x += off / SW_T * SW_L;
+    ank[0] = x;
+    ank[1] = y;
+    toe[0] = x + 0.15;
+    toe[1] = y - 0.06;
+}
+
+static void sw_pose(double t, double q[GAIT_JOINT_COUNT][2])
+{
+    for (int j = 0; j < GAIT_JOINT_COUNT; j++)
+        q[j][0] = q[j][1] = NAN;
+    double w = 4.0 * M_PI / SW_T;
+    double hx = SW_L / SW_T * t + 0.02 * sin(w * t), hy = 0.92 + 0.02 * cos(w * t);
+    for (int s = 0; s < 2; s++) {
+        int o = s ? GAIT_JOINT_SIDE_OFFSET : 0;
+        double ank[2], toe[2];
+        sw_foot(t, s ? 0.5 * SW_T : 0.0, ank, toe);
+        q[GAIT_JOINT_HIP_L + o][0] = hx;
+        q[GAIT_JOINT_HIP_L + o][1] = hy;
+        q[GAIT_JOINT_KNEE_L + o][0] = 0.5 * (hx + ank[0]) + 0.05;
+        q[GAIT_JOINT_KNEE_L + o][1] = 0.5 * (hy + ank[1]);
+        q[GAIT_JOINT_ANKLE_L + o][0] = ank[0];
+        q[GAIT_JOINT_ANKLE_L + o][1] = ank[1];
+        q[GAIT_JOINT_TOE_L + o][0] = toe[0];
+        q[GAIT_JOINT_TOE_L + o][1] = toe[1];
+    }
+    q[GAIT_JOINT_NECK][0] = hx + 0.02;
+    q[GAIT_JOINT_NECK][1] = hy + 0.5;
+}
+
+/* The stride of side starting at its strike t0 (the left's at k T, the
+ * right's at (k + 1/2) T), as the kinematics pipeline records it. */
+static void sw_stride(gait_stride *st, gait_side side, double t0)
+{
+    memset(st, 0, sizeof *st);
+    st->side = side;
+    st->n_raw = (size_t)(SW_T / SW_DT + 0.5) + 1;
+    st->raw_dt_s = SW_DT;
+    st->start_time_s = t0;
+    st->end_time_s = t0 + SW_T;
+    st->foot_off = 0.6;
+    st->opp_foot_off = 0.1;
+    st->opp_foot_strike = 0.5;
+    st->st.stride_length_m = SW_L;
+    st->st.stride_time_s = SW_T;
+    for (size_t i = 0; i < st->n_raw; i++)
+        sw_pose(t0 + (double)i * SW_DT, st->raw_xy[i]);
+}
+
+/* Estimated forces of a left and a right stride of the symmetric walker:
+ * the same samples with the legs swapped (the right stride is the left one
+ * half a stride later, translation aside) must give the same force to the
+ * own foot and to the opposite one at every sample. In the first double
+ * support the load passes from the opposite foot (trailing: down since
+ * before the record) to the own foot (leading: it strikes at sample 0),
+ * which takes none at its strike; so again at the last sample, where the
+ * own foot strikes anew. */
+static void test_stride_mirror(void **state)
+{
+    (void)state;
+    static gait_stride st[2];
+    gait_error err;
+    gait_dyn_body b;
+    assert_int_equal(gait_dyn_body_default(&b, 7, 2, 1.75, 70.0, &err), 0);
+    sw_stride(&st[0], GAIT_SIDE_LEFT, 2.0 * SW_T);
+    sw_stride(&st[1], GAIT_SIDE_RIGHT, 2.5 * SW_T);
+    gait_dyn_stride_work *w = NULL;
+    assert_int_equal(gait_dyn_stride_work_setup(&w, &err), 0);
+    const size_t n = st[0].n_raw;
+    double fy[2][GAIT_STRIDE_MAX_RAW][2], fx[2][GAIT_STRIDE_MAX_RAW][2]; /* [stride][i][own, opp] */
+    double W = b.mass * b.gravity, worst = 0.0;
+    for (int k = 0; k < 2; k++) {
+        gait_dyn_stride_summary sum;
+        assert_int_equal(gait_dyn_stride_work_solve(w, &b, &st[k], NULL, NULL, &sum, &err), 0);
+        const gait_dyn_result *r = gait_dyn_stride_work_result(w);
+        int own = k; /* stride 0 left, stride 1 right */
+        for (size_t i = 0; i < n; i++)
+            for (int q = 0; q < 2; q++) {
+                int sd = q ? 1 - own : own;
+                fx[k][i][q] = r->grf[(i * 2 + (size_t)sd) * 3];
+                fy[k][i][q] = r->grf[(i * 2 + (size_t)sd) * 3 + 1];
+            }
+    }
+    for (size_t i = 0; i < n; i++)
+        for (int q = 0; q < 2; q++) {
+            worst = fmax(worst, fabs(fy[0][i][q] - fy[1][i][q]));
+            worst = fmax(worst, fabs(fx[0][i][q] - fx[1][i][q]));
+        }
+    printf("symmetric walker: left and right strides' own/opposite forces differ by at most "
+           "%.3g N (body weight %.0f N); first double support own/opposite Fy:", worst, W);
+    for (size_t i = 0; i <= 12; i += 3)
+        printf(" %.0f/%.0f", fy[0][i][0], fy[0][i][1]);
+    printf("; last sample %.0f/%.0f\n", fy[0][n - 1][0], fy[0][n - 1][1]);
+    assert_true(worst < 1e-6 * W);
+    for (int k = 0; k < 2; k++) {
+        /* the own foot strikes at 0: no load yet, the opposite carries it */
+        assert_true(fabs(fy[k][0][0]) < 1e-9 * W);
+        assert_true(fy[k][0][1] > 0.5 * W);
+        /* over the double support (samples 0..11: opposite foot off at
+         * 10 %) the load moves from the opposite foot to the own one */
+        for (size_t i = 1; i <= 11; i++) {
+            assert_true(fy[k][i][0] >= fy[k][i - 1][0] - 1e-9 * W);
+            assert_true(fy[k][i][1] <= fy[k][i - 1][1] + 1e-9 * W);
+        }
+        assert_true(fabs(fy[k][11][1]) < 1e-9 * W);
+        /* single support on the own foot, then the own foot's next
+         * strike at the last sample: none on it there either */
+        assert_true(fabs(fy[k][20][1]) < 1e-12 && fy[k][20][0] > 0.5 * W);
+        assert_true(fabs(fy[k][n - 1][0]) < 1e-9 * W);
+        assert_true(fy[k][n - 1][1] > 0.5 * W);
+    }
+    gait_dyn_stride_work_cleanup(w);
+}
+
 /* gait_dyn_segment_join against point masses: each link as two masses
  * m/2 at its centre +- sqrt(I/m) along its axis (the same mass, centre and
  * inertia), the joined link's centre and inertia summed from the four
@@ -864,6 +1010,7 @@ int main(void)
         cmocka_unit_test(test_bad_input),
         cmocka_unit_test(test_double_support_estimate),
         cmocka_unit_test(test_segment_join),
+        cmocka_unit_test(test_stride_mirror),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
