@@ -219,6 +219,10 @@ typedef struct gait_dyn_options {
     int estimate_forces;        /* 1: where motion->contact has a foot down without a plate, estimate its
                                    ground reaction from whole-body dynamics (needs the trunk and both
                                    legs); 0: such a foot gets no force (flagged) (default 1) */
+    int cop_on_foot;            /* 1: an estimated foot's centre of pressure is held on the foot
+                                   (GAIT_DYN_FLAG_COP_CLAMPED, below; default); 0: wherever the
+                                   whole-body moment puts it (a simulator's pinned foot, which
+                                   takes any moment from the ground) */
 } gait_dyn_options;
 
 void gait_dyn_options_default(gait_dyn_options *o);
@@ -227,7 +231,8 @@ void gait_dyn_options_default(gait_dyn_options *o);
 enum {
     GAIT_DYN_SRC_NONE = 0,      /* no load (swing) */
     GAIT_DYN_SRC_PLATE = 1,     /* measured force plate(s) */
-    GAIT_DYN_SRC_ESTIMATED = 2  /* whole-body dynamics, cosine transfer in double support */
+    GAIT_DYN_SRC_ESTIMATED = 2  /* whole-body dynamics, cosine transfer in double support, the
+                                   centre of pressure held on the foot (GAIT_DYN_FLAG_COP_CLAMPED) */
 };
 
 /* Per-frame flags. */
@@ -238,9 +243,26 @@ enum {
     GAIT_DYN_FLAG_EDGE = 1u << 3,       /* first or last frame of a valid run (one-sided differences) */
     GAIT_DYN_FLAG_NO_TRUNK = 1u << 4,   /* no trunk: COM, trunk residual NaN */
     GAIT_DYN_FLAG_NO_FORCE = 1u << 5,   /* motion->contact has a foot down that got no force */
-    GAIT_DYN_FLAG_PLATE_DROPPED = 1u << 6 /* a plate load peaking below 5 x the threshold, near no
+    GAIT_DYN_FLAG_PLATE_DROPPED = 1u << 6, /* a plate load peaking below 5 x the threshold, near no
                                              foot, was dropped (a larger one is an error) */
+    GAIT_DYN_FLAG_COP_CLAMPED = 1u << 7 /* an estimated foot's centre of pressure, where the
+                                           whole-body moment put it off the foot, held at the
+                                           foot's edge (gait_dyn_result.cop_clamped, cop_excess) */
 };
+
+/* The foot's extent along the progression that an estimated centre of
+ * pressure (on the floor, y = 0: x = M0 / Fy) is held in: from
+ * min(ankle - 0.09, heel - 0.02, toe) to max(ankle + 0.18, toe + 0.05,
+ * heel) m (an adult foot's sole from the heel's back to the hallux, see
+ * invdyn.c). In double support the moment is first shared so that both
+ * stay on their feet where that is possible (least squares from the
+ * feet's middles under the bounds); what no placement on the feet gives,
+ * the excess, is left out (the forces unchanged): the legs' moments, found
+ * from the foot up, carry the force at its place on the foot, and the
+ * excess arrives at the trunk as its residual (residual[2] = cop_excess
+ * when every force is estimated), the hips' moments taking it from below
+ * as the trunk no longer balances them. Measured feet are left as
+ * measured. */
 
 /* Curves of a trial (owned by the library: gait_dyn_result_free). Index
  * [f][s][j] = (f * 2 + s) * GAIT_DYN_MAX_JOINTS + j; joints beyond n_links
@@ -262,10 +284,17 @@ typedef struct gait_dyn_result {
     unsigned char *source; /* [f][s]: GAIT_DYN_SRC_* */
     unsigned char *no_force; /* [f][s]: 1 where motion->contact has the foot down and it got no
                                 force, measured or estimated (GAIT_DYN_FLAG_NO_FORCE per side) */
+    unsigned char *cop_clamped; /* [f][s]: 1 where the foot's force was estimated and its centre
+                                   of pressure held at the foot's edge (GAIT_DYN_FLAG_COP_CLAMPED
+                                   per side) */
+    double *cop_excess;    /* [f]: the moment about the origin (N m) the whole-body dynamics asked
+                              of the estimated feet beyond what their centres of pressure on the
+                              feet give: left to the trunk residual; 0 elsewhere */
     unsigned char *flags;  /* [f]: GAIT_DYN_FLAG_* */
     double *com;           /* [f][2] whole-body centre of mass from the segments, m (NaN without trunk) */
     double *com_acc;       /* [f][2] its acceleration, m/s^2 */
-    double *residual;      /* [f][3] trunk residual: force x, y (N), moment (N m); 0 for consistent data */
+    double *residual;      /* [f][3] trunk residual: force x, y (N), moment (N m); 0 for consistent data
+                              (the moment: cop_excess where a centre of pressure was held on the foot) */
 } gait_dyn_result;
 
 /* Whole trial: filter and differentiate the points (central differences),
@@ -486,10 +515,20 @@ enum {
                                                 frames; beyond 5 % of the frames the centre-of-mass
                                                 figures are NaN (the forces do not hold the body) */
     GAIT_DYN_STRIDE_NO_TRUNK = 1u << 2,
-    GAIT_DYN_STRIDE_LEG_UNKNOWN = 1u << 3 /* a leg down without a force on more than
+    GAIT_DYN_STRIDE_LEG_UNKNOWN = 1u << 3, /* a leg down without a force on more than
                                              GAIT_DYN_NO_FORCE_MAX of the frames: its joints and
                                              the totals NaN */
+    GAIT_DYN_STRIDE_COP_CLAMPED = 1u << 4 /* a leg's estimated centre of pressure held at its
+                                             foot's edge on more than GAIT_DYN_COP_CLAMP_MAX of
+                                             its estimated frames (cop_legs): its moments rest on
+                                             the bound, not on the whole-body dynamics, on most
+                                             of its stance; the figures are still given */
 };
+
+/* The share of a leg's estimated frames beyond which its clamped centre of
+ * pressure flags the stride (GAIT_DYN_STRIDE_COP_CLAMPED): most of its
+ * stance. */
+#define GAIT_DYN_COP_CLAMP_MAX 0.5
 
 /* The share of a stride's frames a leg may be down without a force (its
  * foot down by the events before the plate's load rises, or after it has
@@ -506,6 +545,12 @@ typedef struct gait_dyn_stride_summary {
                                      off the plates: no trunk to estimate it by) */
     unsigned legs_unknown;        /* bit s: leg s down without a force beyond
                                      GAIT_DYN_NO_FORCE_MAX (its joints NaN) */
+    size_t est_frames[2];         /* frames each foot's force was estimated (GAIT_DYN_SRC_ESTIMATED) */
+    size_t cop_clamped[2];        /* of those, the frames its centre of pressure was held at the
+                                     foot's edge (gait_dyn_result.cop_clamped) */
+    unsigned cop_legs;            /* bit s: cop_clamped[s] > GAIT_DYN_COP_CLAMP_MAX est_frames[s] */
+    double cop_excess_max;        /* largest |cop_excess| over the stride's frames, N m (0: none):
+                                     the moment the clamps left to the trunk residual */
     gait_dyn_joint_summary joint[2][GAIT_DYN_MAX_JOINTS]; /* [side][joint]; NaN when absent */
     gait_dyn_criteria total;      /* sums over all joints present */
     gait_dyn_com_energetics com;  /* from the ground forces; NaN when a foot's force is unknown */
@@ -548,10 +593,12 @@ struct gait_stride; /* gait/kin.h */
 /* Inverse dynamics of a single stride of the kinematics pipeline
  * (gait/kin.h: its raw_xy and its events), without force plates: the
  * ground reaction is estimated from whole-body dynamics
- * (estimate_forces, cosine transfer in double support) with the feet down
- * as the stride's events say: this side from 0 to foot_off and at the end
- * strike, the other side from 0 to opp_foot_off and from opp_foot_strike
- * on. It needs hip, knee, ankle and toe of both legs in raw_xy at every
+ * (estimate_forces, cosine transfer in double support, the centres of
+ * pressure held on the feet: the summary's est_frames, cop_clamped and
+ * GAIT_DYN_STRIDE_COP_CLAMPED) with the feet down as the stride's events
+ * say: this side from 0 to foot_off and at the end strike, the other side
+ * from 0 to opp_foot_off and from opp_foot_strike on; at sample 0 both
+ * feet are down, the other foot trailing (the one further back). It needs hip, knee, ankle and toe of both legs in raw_xy at every
  * sample, and the opposite foot's events (GAIT_ENODATA, naming what is
  * missing, otherwise); the neck (the trunk) at every sample for the
  * estimate: a lower-body set (no neck in any sample) has no trunk, its

@@ -328,9 +328,21 @@ int dyn_stride_summarise(const gait_dyn_result *r, const gait_dyn_body *body, si
             s.flags |= GAIT_DYN_STRIDE_PARTIAL_FORCE;
             n_noforce++;
         }
-        for (int sd = 0; sd < 2; sd++)
+        for (int sd = 0; sd < 2; sd++) {
             s.no_force[sd] += r->no_force[f * 2 + (size_t)sd];
+            s.est_frames[sd] += r->source[f * 2 + (size_t)sd] == GAIT_DYN_SRC_ESTIMATED;
+            s.cop_clamped[sd] += r->cop_clamped[f * 2 + (size_t)sd];
+        }
+        if (fabs(r->cop_excess[f]) > s.cop_excess_max)
+            s.cop_excess_max = fabs(r->cop_excess[f]);
     }
+    /* a leg whose estimated centre of pressure sat at its foot's edge on
+     * most of its stance: said so, the figures kept (the caller judges) */
+    for (int sd = 0; sd < 2; sd++)
+        if ((double)s.cop_clamped[sd] > GAIT_DYN_COP_CLAMP_MAX * (double)s.est_frames[sd]) {
+            s.cop_legs |= 1u << sd;
+            s.flags |= GAIT_DYN_STRIDE_COP_CLAMPED;
+        }
     /* a leg down without its ground reaction (no trunk to estimate it by,
      * no plate under it) beyond a few frames: its moments miss the load
      * that made them, so neither they nor the totals are given */

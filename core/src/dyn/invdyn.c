@@ -36,6 +36,7 @@ void gait_dyn_options_default(gait_dyn_options *o)
     o->contact_threshold_n = 20.0;
     o->contact_max_dist_m = 0.25;
     o->estimate_forces = 1;
+    o->cop_on_foot = 1;
 }
 
 static int seg_ok(const gait_dyn_segment *s, int need_mass)
@@ -170,6 +171,8 @@ static void result_arrays_free(gait_dyn_result *r)
     free(r->grf);
     free(r->source);
     free(r->no_force);
+    free(r->cop_clamped);
+    free(r->cop_excess);
     free(r->flags);
     free(r->com);
     free(r->com_acc);
@@ -602,16 +605,150 @@ static int trailing_foot(const gait_dyn_motion *m, const dyn_ws *w, size_t f, si
     return foot_mid(m, w, fa, 0) <= foot_mid(m, w, fa, 1) ? 0 : 1;
 }
 
+/* The foot's extent on the floor along the progression, which an
+ * estimated centre of pressure must not leave, from the points the motion
+ * has (ankle, toe, heel when given) with margins for what they do not
+ * mark; an adult foot is l_f ~ 0.27 m long (0.152 of stature), its ankle
+ * centre ~0.22 l_f from the heel's back:
+ *   lo = min(x_ankle - 0.09, x_heel - 0.02, x_toe),
+ *   hi = max(x_ankle + 0.18, x_toe + 0.05, x_heel).
+ * Behind: the heel's back (a shoe's) 0.06-0.08 m behind the ankle centre,
+ * plus 0.01-0.03 m for the joint centre's error; a heel marker sits on it
+ * (the centre of pressure at most 0.02 m behind it). Ahead: the centre of
+ * pressure leaves the foot under the hallux's pad, at ~0.9 l_f, 0.18 m
+ * ahead of the ankle, and at most ~0.05 m ahead of a toe marker (on the
+ * metatarsal heads or the shoe's tip); the ankle's term holds when the
+ * toe point is nearer the ankle (a Kinect's foot joint, ~0.09 m ahead of
+ * it) or absent (a 2-link leg, tip = ankle). Checked on subject01's
+ * plates (181 foot-frames over 100 N): the measured centre of pressure
+ * between 0.069 m behind and 0.121 m ahead of the ankle, 0.005 m or more
+ * ahead of the heel marker, at most 0.017 m ahead of the toe marker. A
+ * loose bound on purpose: it catches the whole-body estimate's gross
+ * errors (its moment carries every segment's second derivatives), it does
+ * not model the roll-over. */
+#define COP_BACK_ANKLE 0.09
+#define COP_BACK_HEEL 0.02
+#define COP_FRONT_ANKLE 0.18
+#define COP_FRONT_TOE 0.05
+
+static void foot_extent(const gait_dyn_motion *m, const dyn_ws *w, size_t f, int s, double *lo,
+                        double *hi)
+{
+    int tip = m->n_links == 2 ? GAIT_DYN_PT_ANKLE : GAIT_DYN_PT_TOE;
+    double xa = w->pts[LP(f, s, GAIT_DYN_PT_ANKLE, 0)], xt = w->pts[LP(f, s, tip, 0)];
+    double l = fmin(xa - COP_BACK_ANKLE, xt), h = fmax(xa + COP_FRONT_ANKLE, xt + COP_FRONT_TOE);
+    if (m->heel_xy) {
+        double xh = m->heel_xy[(f * 2 + (size_t)s) * 2];
+        if (isfinite(xh)) {
+            l = fmin(l, xh - COP_BACK_HEEL);
+            h = fmax(h, xh);
+        }
+    }
+    *lo = l;
+    *hi = h;
+}
+
+static double clampd(double x, double lo, double hi)
+{
+    return x < lo ? lo : x > hi ? hi : x;
+}
+
+/* Centres of pressure x_i (on the floor, y = 0) of k = 1 or 2 estimated
+ * feet with vertical forces F_i that make the moment M about the origin
+ * the whole-body dynamics ask of them, each nearest its foot's middle xm_i
+ * and within its extent [lo_i, hi_i]:
+ *   min sum (x_i - xm_i)^2  s.t.  sum F_i x_i = M,  lo_i <= x_i <= hi_i.
+ * Without the bounds x_i = xm_i + lam F_i, lam = (M - sum F_i xm_i) /
+ * sum F_i^2 (the split the estimate has always made, kept as it is when it
+ * stays on the feet). With them (KKT) x_i(lam) = clamp(xm_i + lam F_i),
+ * and g(lam) = sum F_i x_i(lam) is continuous, piecewise linear and
+ * non-decreasing (slope sum F_i^2 over the feet not at a bound), its
+ * breakpoints where a foot reaches a bound: lam solves g(lam) = M on the
+ * segment that brackets M, or, M beyond g's range (no placement on the
+ * feet makes it), the nearest end, every foot at a bound. Returns the
+ * excess M - sum F_i x_i (0 when the feet make M), the moment the ground
+ * cannot give, which the trunk residual then carries; at[i] = 1 for a
+ * foot at a bound. */
+static double cop_place(int k, const double *F, const double *xm, const double *lo,
+                        const double *hi, double M, double *x, unsigned char *at)
+{
+    double sf2 = 0.0, sm = 0.0;
+    for (int i = 0; i < k; i++) {
+        sf2 += F[i] * F[i];
+        sm += F[i] * xm[i];
+    }
+    double lam = sf2 > 1e-9 ? (M - sm) / sf2 : 0.0;
+    int inside = 1;
+    for (int i = 0; i < k; i++) {
+        x[i] = xm[i] + lam * F[i];
+        at[i] = 0;
+        inside &= x[i] >= lo[i] && x[i] <= hi[i];
+    }
+    if (inside)
+        return sf2 > 1e-9 ? 0.0 : M - sm;
+    /* breakpoints (at most 2 k), sorted by insertion */
+    double bp[4];
+    int nb = 0;
+    for (int i = 0; i < k; i++) {
+        if (F[i] == 0.0)
+            continue;
+        double e[2] = { (lo[i] - xm[i]) / F[i], (hi[i] - xm[i]) / F[i] };
+        for (int q = 0; q < 2; q++) {
+            int j = nb++;
+            while (j > 0 && bp[j - 1] > e[q]) {
+                bp[j] = bp[j - 1];
+                j--;
+            }
+            bp[j] = e[q];
+        }
+    }
+    if (nb == 0) { /* no vertical force: no centre of pressure to place */
+        for (int i = 0; i < k; i++)
+            x[i] = clampd(xm[i], lo[i], hi[i]);
+        return M;
+    }
+    double gb[4];
+    for (int j = 0; j < nb; j++) {
+        gb[j] = 0.0;
+        for (int i = 0; i < k; i++)
+            gb[j] += F[i] * clampd(xm[i] + bp[j] * F[i], lo[i], hi[i]);
+    }
+    if (M <= gb[0] || M >= gb[nb - 1]) {
+        /* beyond what the feet can make: each at the bound nearest it (F_i
+         * x_i at its largest when M is above, at its smallest below) */
+        int up = M >= gb[nb - 1];
+        double got = 0.0;
+        for (int i = 0; i < k; i++) {
+            at[i] = F[i] != 0.0;
+            x[i] = !at[i] ? clampd(xm[i], lo[i], hi[i]) : (F[i] > 0.0) == up ? hi[i] : lo[i];
+            got += F[i] * x[i];
+        }
+        return M - got;
+    }
+    int j = 0;
+    while (j + 2 < nb && gb[j + 1] < M)
+        j++;
+    double dg = gb[j + 1] - gb[j];
+    lam = dg > 0.0 ? bp[j] + (M - gb[j]) / dg * (bp[j + 1] - bp[j]) : bp[j];
+    for (int i = 0; i < k; i++) {
+        x[i] = clampd(xm[i] + lam * F[i], lo[i], hi[i]);
+        at[i] = F[i] != 0.0 && (x[i] <= lo[i] || x[i] >= hi[i]);
+    }
+    /* on a bracketed segment the feet make M: the excess is rounding only */
+    return 0.0;
+}
+
 /* Ground force where a foot is on the ground without a plate: the part of
  * the whole-body load the plates do not explain; with both feet unmeasured,
  * the vertical force split by a cosine weight from the trailing to the
  * leading foot over the double support, w_trail = (1 + cos(pi tau)) / 2,
  * the moment split so that each centre of pressure stays nearest its
- * foot's middle (least squares on the shifts, delta_i = lambda F_y,i), and
- * the horizontal force along each centre of pressure's line to the centre
- * of mass (below). */
+ * foot's middle and on the foot (cop_place: the moment a centre of
+ * pressure off the foot would need is left to the trunk residual, the
+ * frame flagged), and the horizontal force along each centre of
+ * pressure's line to the centre of mass (below). */
 static void estimate_forces(const gait_dyn_motion *m, const dyn_ws *w, const double *ext,
-                            gait_dyn_result *r)
+                            int on_foot, gait_dyn_result *r)
 {
     size_t n = m->n_frames;
     for (size_t f = 0; f < n; f++) {
@@ -631,11 +768,30 @@ static void estimate_forces(const gait_dyn_motion *m, const dyn_ws *w, const dou
         }
         if (nu == 0)
             continue;
+        double lo[2], hi[2], xr[2], cop[2], excess = 0.0;
+        unsigned char at[2] = { 0, 0 };
+        for (int k = 0; k < nu; k++) {
+            if (on_foot) {
+                foot_extent(m, w, f, unm[k], &lo[k], &hi[k]);
+            } else {
+                lo[k] = -INFINITY;
+                hi[k] = INFINITY;
+            }
+            xr[k] = foot_mid(m, w, f, unm[k]);
+        }
         if (nu == 1) {
+            /* the one foot takes the rest of the load: its centre of
+             * pressure x = M0 / F_y, held on the foot (M0 = x F_y); without
+             * a vertical force none, the moment stays a couple */
             double *g = &r->grf[(f * 2 + (size_t)unm[0]) * 3];
             g[0] = R[0];
             g[1] = R[1];
             g[2] = R[2];
+            double x = R[1] != 0.0 ? R[2] / R[1] : xr[0];
+            if (!(x >= lo[0] && x <= hi[0])) {
+                excess = cop_place(1, &R[1], xr, lo, hi, R[2], cop, at);
+                g[2] = cop[0] * R[1];
+            }
         } else {
             /* the double support runs over frames a..b */
             size_t a0 = contact_start(m, f, 0), a1 = contact_start(m, f, 1);
@@ -655,14 +811,17 @@ static void estimate_forces(const gait_dyn_motion *m, const dyn_ws *w, const dou
             double wt[2];
             wt[trail] = 0.5 * (1.0 + cos(M_PI * tau));
             wt[1 - trail] = 1.0 - wt[trail];
-            double xr[2], sf2 = 0.0, sm = 0.0;
-            for (int s = 0; s < 2; s++) {
-                xr[s] = foot_mid(m, w, f, s);
-                double fy = wt[s] * R[1];
-                sf2 += fy * fy;
-                sm += xr[s] * fy;
+            double fyv[2] = { wt[0] * R[1], wt[1] * R[1] }, sf2 = 0.0;
+            for (int s = 0; s < 2; s++)
+                sf2 += fyv[s] * fyv[s];
+            /* no vertical force (the body falling freely): no centre of
+             * pressure, the moment as a couple by the weights, below */
+            if (sf2 > 1e-9) {
+                excess = cop_place(2, fyv, xr, lo, hi, R[2], cop, at);
+            } else {
+                cop[0] = xr[0];
+                cop[1] = xr[1];
             }
-            double lam = sf2 > 1e-9 ? (R[2] - sm) / sf2 : 0.0;
             /* Horizontal: along the line from each centre of pressure to
              * the centre of mass c (the legs' forces of an inverted
              * pendulum: the trailing foot pushes, the leading one brakes),
@@ -676,8 +835,7 @@ static void estimate_forces(const gait_dyn_motion *m, const dyn_ws *w, const dou
             if (toward) {
                 double hs = 0.0;
                 for (int s = 0; s < 2; s++) {
-                    double fy = wt[s] * R[1], cop = xr[s] + lam * fy;
-                    fx[s] = fy * (c[0] - cop) / c[1];
+                    fx[s] = fyv[s] * (c[0] - cop[s]) / c[1];
                     hs += fx[s];
                 }
                 for (int s = 0; s < 2; s++)
@@ -685,14 +843,20 @@ static void estimate_forces(const gait_dyn_motion *m, const dyn_ws *w, const dou
             }
             for (int s = 0; s < 2; s++) {
                 double *g = &r->grf[(f * 2 + (size_t)s) * 3];
-                double fy = wt[s] * R[1];
                 g[0] = fx[s];
-                g[1] = fy;
-                g[2] = sf2 > 1e-9 ? (xr[s] + lam * fy) * fy : wt[s] * R[2];
+                g[1] = fyv[s];
+                /* M0 = x F_y - y F_x at (x_cop, 0) */
+                g[2] = sf2 > 1e-9 ? cop[s] * fyv[s] : wt[s] * R[2];
             }
         }
-        for (int k = 0; k < nu; k++)
+        for (int k = 0; k < nu; k++) {
             r->source[f * 2 + (size_t)unm[k]] = GAIT_DYN_SRC_ESTIMATED;
+            if (at[k]) {
+                r->cop_clamped[f * 2 + (size_t)unm[k]] = 1;
+                r->flags[f] |= GAIT_DYN_FLAG_COP_CLAMPED;
+            }
+        }
+        r->cop_excess[f] = excess;
         r->flags[f] |= GAIT_DYN_FLAG_ESTIMATED;
     }
 }
@@ -792,6 +956,8 @@ static int dyn_alloc(dyn_ws *w, gait_dyn_result *r, size_t n, size_t n_plates, i
     r->grf = malloc(n * 2 * 3 * sizeof(double));
     r->source = calloc(n * 2, 1);
     r->no_force = calloc(n * 2, 1);
+    r->cop_clamped = calloc(n * 2, 1);
+    r->cop_excess = malloc(n * sizeof(double));
     r->flags = calloc(n, 1);
     r->com = malloc(n * 2 * sizeof(double));
     r->com_acc = malloc(n * 2 * sizeof(double));
@@ -799,8 +965,8 @@ static int dyn_alloc(dyn_ws *w, gait_dyn_result *r, size_t n, size_t n_plates, i
     if (!w->pts || !w->trunk || !w->valid || (axis && (!w->valid_ref || !w->pel)) || !w->theta ||
         !w->omega || !w->alpha || !w->com || !w->acc || !w->series || !w->work || !w->ext ||
         (n_plates && (!w->plate || !w->loaded)) || !r->moment || !r->moment_raw || !r->power ||
-        !r->omega || !r->reaction || !r->grf || !r->source || !r->no_force || !r->flags || !r->com ||
-        !r->com_acc || !r->residual)
+        !r->omega || !r->reaction || !r->grf || !r->source || !r->no_force || !r->cop_clamped ||
+        !r->cop_excess || !r->flags || !r->com || !r->com_acc || !r->residual)
         return GAIT_ENOMEM;
     return GAIT_OK;
 }
@@ -833,6 +999,7 @@ static int dyn_run(const gait_dyn_body *body, const gait_dyn_motion *motion,
     w.n = n;
     memset(r->source, 0, n * 2);
     memset(r->no_force, 0, n * 2);
+    memset(r->cop_clamped, 0, n * 2);
     memset(r->flags, 0, n);
     r->n_frames = n;
     r->rate_hz = m->rate_hz;
@@ -849,6 +1016,8 @@ static int dyn_run(const gait_dyn_body *body, const gait_dyn_motion *motion,
             r->grf[i] = 0.0;
         for (size_t i = 0; i < n * 2; i++)
             r->com[i] = r->com_acc[i] = NAN;
+        for (size_t i = 0; i < n; i++)
+            r->cop_excess[i] = 0.0;
         for (size_t i = 0; i < n * 3; i++)
             r->residual[i] = NAN;
     }
@@ -1086,7 +1255,7 @@ static int dyn_run(const gait_dyn_body *body, const gait_dyn_motion *motion,
      * estimate where a foot on the ground has no plate. */
     whole_body(body, m, &w, have_trunk, r, w.ext);
     if (o.estimate_forces && have_trunk && m->contact && (m->legs & 3u) == 3u)
-        estimate_forces(m, &w, w.ext, r);
+        estimate_forces(m, &w, w.ext, o.cop_on_foot, r);
 
     if (m->contact)
         for (size_t f = 0; f < n; f++)

@@ -20,6 +20,12 @@ test('dyn_stride',
   executable('test_dyn_stride', files('test_stride.c', 'subject01.c'),
     dependencies : [gaitcore_dep, testutil_dep, alloc_count_dep, m_dep]),
   suite : ['data', 'dyn'], timeout : 60, env : test_env)
+# kinect_cop: the estimated centre of pressure of Kinect strides held on the
+# foot (flags, counts, the trunk residual, peak ankle moments)
+test('dyn_kinect_cop',
+  executable('test_dyn_kinect_cop', files('test_kinect_cop.c'),
+    dependencies : [gaitcore_dep, testutil_dep, m_dep]),
+  suite : ['data', 'dyn'], timeout : 60, env : test_env)
 # live_plates: a capture system's unassigned plates given to the feet frame
 # by frame (gait_dyn_live_plates_frame) against the offline assignment
 test('dyn_live_plates',

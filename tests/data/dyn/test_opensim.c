@@ -12,7 +12,19 @@
  * (least squares over the trial):
  *     o_A(f) + R_A(f) c_A = o_B(f) + R_B(f) c_B   for all frames f.
  * Body segment parameters: de Leva (male) via the body model, stature from
- * the head marker, mass from the mean vertical ground force. */
+ * the head marker, mass from the mean vertical ground force.
+ *
+ * Then the kinematics pipeline's motion (what `gait invdyn` solves), its
+ * feet down by the kinematic events: where a foot is down off the plates
+ * (a plate's load rises a frame or two after the strike and falls before
+ * the toe off) its force is estimated, the whole-body load less the other
+ * foot's plate: a few to a few tens of newtons whose moment is the
+ * whole-body estimate's error, which put the centre of pressure up to 23 m
+ * off the foot and gave those frames 24-40 N m RMS against OpenSim at the
+ * knees and ankles. Held on the foot (gait/invdyn.h): 9-21 N m, bounded at
+ * 25 N m (the measured frames' own RMS is 7-22 N m over the trial); the
+ * hips, where the moment left out of the foot arrives from below, 16-32 N
+ * m either way, printed only. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -20,6 +32,7 @@
 
 #include "base/la.h"
 #include "gait/invdyn.h"
+#include "gait/kin.h"
 #include "gait/model.h"
 #include "gait/trc.h"
 #include "gait/trial.h"
@@ -402,6 +415,70 @@ int main(void)
     if (!(rms < 0.01)) {
         fprintf(stderr, "FAIL: COM RMS %.2f cm >= 1 cm\n", 100.0 * rms);
         fail = 1;
+    }
+
+    /* the pipeline's motion, plates and estimated edges, as gait invdyn */
+    {
+        gait_kin_result *k = NULL;
+        gait_dyn_motion mk;
+        gait_dyn_plane pl;
+        gait_dyn_result *rk = NULL;
+        gait_dyn_options ok;
+        gait_dyn_options_default(&ok);
+        ok.kin_cutoff_hz = 0.0; /* the pipeline filtered the joints; the forces at 6 Hz */
+        ok.force_cutoff_hz = 6.0;
+        if (gait_kin_analyse_trial(t, NULL, &k, &err) || gait_dyn_motion_from_kin(k, &mk, &pl, &err)) {
+            fprintf(stderr, "pipeline: %s\n", err.msg);
+            return 1;
+        }
+        mk.start_time_s = gait_trial_start_time(t);
+        if (gait_dyn_solve(&body, &mk, t, &pl, &ok, &rk, &err)) {
+            fprintf(stderr, "pipeline solve: %s\n", err.msg);
+            return 1;
+        }
+        size_t nk = mk.n_frames < nr ? mk.n_frames : nr, n_est = 0, n_cl = 0;
+        for (int s = 1; s >= 0; s--)
+            for (int j = 0; j < 3; j++) {
+                int c = gait_table_find(ids, cols[s][j]);
+                size_t kk = 0, ke = 0;
+                double se = 0.0, see = 0.0;
+                for (size_t f = 0; f < nk; f++) {
+                    double mine = rk->moment[(f * 2 + (size_t)s) * GAIT_DYN_MAX_JOINTS + (size_t)j];
+                    double ref = sgn[j] * gait_table_value(ids, f, (size_t)c);
+                    if (!isfinite(mine) || !isfinite(ref))
+                        continue;
+                    a[kk] = mine;
+                    b[kk] = ref;
+                    kk++;
+                    se += (mine - ref) * (mine - ref);
+                    if (rk->source[f * 2 + (size_t)s] == GAIT_DYN_SRC_ESTIMATED) {
+                        ke++;
+                        see += (mine - ref) * (mine - ref);
+                        if (j == 0) {
+                            n_est++;
+                            n_cl += rk->cop_clamped[f * 2 + (size_t)s];
+                        }
+                    }
+                }
+                double rms_e = ke ? sqrt(see / (double)ke) : NAN;
+                printf("pipeline %s %-5s r = %.3f  RMS diff %.1f N m over %zu frames, %.1f N m on "
+                       "its %zu estimated frames\n", s ? "right" : "left ", gait_dyn_joint_name(j),
+                       gait_test_corr(a, b, kk), sqrt(se / (double)kk), kk, rms_e, ke);
+                if (j > 0 && ke > 0 && !(rms_e <= 25.0)) {
+                    fprintf(stderr, "FAIL: pipeline %s %s: %.1f N m RMS on the estimated frames "
+                            "(within 25)\n", s ? "right" : "left", gait_dyn_joint_name(j), rms_e);
+                    fail = 1;
+                }
+            }
+        printf("pipeline: %zu foot-frames estimated, %zu with the centre of pressure held on the foot\n",
+               n_est, n_cl);
+        if (n_est == 0) {
+            fprintf(stderr, "FAIL: no estimated foot-frame in the pipeline's motion\n");
+            fail = 1;
+        }
+        gait_dyn_result_free(rk);
+        gait_dyn_motion_release(&mk);
+        gait_kin_result_free(k);
     }
     free(a);
     free(b);

@@ -20,6 +20,10 @@
  *     within 10 %; every moment curve r >= 0.7. The signature compares
  *     walkers measured the same way: what matters most there is that the
  *     estimate is the same on every path;
+ * (b') a marker set's estimate keeps its centre of pressure on the foot:
+ *     held at the foot's edge on at most 10 % of the estimated foot-frames
+ *     (subject01: none of 102), the stride not flagged
+ *     (GAIT_DYN_STRIDE_COP_CLAMPED; a Kinect's is, test_kinect_cop.c);
  * (c) no allocation inside the solve (counting allocator);
  * (d) the plates' forces given to the stride as measured per foot
  *     (gait_dyn_foot_forces: what a capture system streams), from the lab
@@ -182,6 +186,16 @@ int main(void)
         if (isnan(sw.com.loss_lower_limit) != isnan(sr.com.loss_lower_limit) ||
             fabs(sw.com.loss_lower_limit - sr.com.loss_lower_limit) > 1e-9 * (1.0 + fabs(sr.com.loss_lower_limit))) {
             fprintf(stderr, "FAIL: stride %zu: centre-of-mass losses differ\n", i);
+            fail = 1;
+        }
+        /* (b') the centre of pressure held on the foot, rarely */
+        size_t n_fe = sw.est_frames[0] + sw.est_frames[1], n_cl = sw.cop_clamped[0] + sw.cop_clamped[1];
+        printf("stride %zu: centre of pressure held at the foot's edge on %zu of %zu estimated "
+               "foot-frames%s\n", i, n_cl, n_fe,
+               (sw.flags & GAIT_DYN_STRIDE_COP_CLAMPED) ? " (flagged)" : "");
+        if (10 * n_cl > n_fe || (sw.flags & GAIT_DYN_STRIDE_COP_CLAMPED)) {
+            fprintf(stderr, "FAIL: stride %zu: centre of pressure held on %zu of %zu foot-frames\n",
+                    i, n_cl, n_fe);
             fail = 1;
         }
         /* (b) the measured forces over the same frames, where both feet's

@@ -10,6 +10,9 @@
  *    energetics; Welch's t by hand;
  *  - symmetry: a left and a right stride of a symmetric walker (one leg the
  *    other's copy half a stride later) get mirrored estimated forces;
+ *  - statics: an estimated centre of pressure off the foot (a still pose,
+ *    its centre of mass known) held at the foot's edge, flagged, the rest
+ *    in the trunk residual; the double-support share against brute force;
  *  - bad input: NaN, gaps, a force without a foot, too few frames. */
 #include <setjmp.h>
 #include <stdarg.h>
@@ -331,13 +334,17 @@ static void recover_torques(gait_model_variant v)
     assert_true(w2 < 0.005 * peak);
     assert_true(wres < 0.005 * peak);
 
-    /* (c) no plate: the same load estimated from whole-body dynamics */
+    /* (c) no plate: the same load estimated from whole-body dynamics, the
+     * centre of pressure wherever that load puts it (the pinned model's
+     * ground gives any moment: its torque P2 is an input) */
+    o.cop_on_foot = 0;
     gait_dyn_result *r2 = NULL;
     assert_int_equal(gait_dyn_solve(&body, &mo, NULL, NULL, &o, &r2, &err), 0);
     double w3 = 0.0;
     for (size_t k = 2; k + 2 < SIM_N; k++) {
         assert_int_equal(r2->source[k * 2 + 1], GAIT_DYN_SRC_ESTIMATED);
         assert_true(r2->flags[k] & GAIT_DYN_FLAG_ESTIMATED);
+        assert_false(r2->flags[k] & GAIT_DYN_FLAG_COP_CLAMPED);
         for (int L = 0; L < 2; L++)
             for (size_t i = 0; i < nl; i++) {
                 int side = L == 0 ? 1 : 0;
@@ -349,6 +356,47 @@ static void recover_torques(gait_model_variant v)
     }
     printf("estimated ground force (no plate, single support): max torque error %.3g N m\n", w3);
     assert_true(w3 < 0.005 * peak);
+
+    /* (c0) the same with the centre of pressure held on the foot (the
+     * default): where the load's own centre of pressure x = M0 / Fy is on
+     * the foot the moments are (c)'s to the bit; elsewhere it sits at the
+     * foot's edge (the frame flagged), the forces are (c)'s, and the
+     * moment it leaves out, (x - x_edge) Fy, is the trunk's residual */
+    {
+        o.cop_on_foot = 1;
+        gait_dyn_result *rc0 = NULL;
+        assert_int_equal(gait_dyn_solve(&body, &mo, NULL, NULL, &o, &rc0, &err), 0);
+        size_t ncl = 0, nin = 0;
+        double dres = 0.0;
+        for (size_t k = 2; k + 2 < SIM_N; k++) {
+            const double *g2 = &r2->grf[(k * 2 + 1) * 3], *g0 = &rc0->grf[(k * 2 + 1) * 3];
+            double x = g2[2] / g2[1];
+            const double *an = &mo.leg_xy[((k * 2 + 1) * GAIT_DYN_LEG_POINTS + GAIT_DYN_PT_ANKLE) * 2];
+            const double *to = &mo.leg_xy[((k * 2 + 1) * GAIT_DYN_LEG_POINTS + GAIT_DYN_PT_TOE) * 2];
+            double lo = fmin(an[0] - 0.09, to[0]), hi = fmax(an[0] + 0.18, to[0] + 0.05);
+            assert_true(g0[0] == g2[0] && g0[1] == g2[1]);
+            if (x >= lo && x <= hi) {
+                nin++;
+                assert_false(rc0->cop_clamped[k * 2 + 1]);
+                assert_true(g0[2] == g2[2] && rc0->cop_excess[k] == 0.0);
+                for (size_t i = 0; i < nl; i++)
+                    assert_true(rc0->moment_raw[(k * 2 + 1) * GAIT_DYN_MAX_JOINTS + i] ==
+                                r2->moment_raw[(k * 2 + 1) * GAIT_DYN_MAX_JOINTS + i]);
+            } else {
+                ncl++;
+                double xe = x < lo ? lo : hi, ex = (x - xe) * g2[1];
+                assert_true(rc0->cop_clamped[k * 2 + 1] && (rc0->flags[k] & GAIT_DYN_FLAG_COP_CLAMPED));
+                assert_true(fabs(g0[2] / g0[1] - xe) < 1e-12);
+                assert_true(fabs(rc0->cop_excess[k] - ex) < 1e-9 * (1.0 + fabs(ex)));
+                /* the trunk residual: r2's (consistent data: ~0) plus the excess */
+                dres = fmax(dres, fabs(rc0->residual[k * 3 + 2] - r2->residual[k * 3 + 2] - ex));
+            }
+        }
+        printf("centre of pressure held on the foot: %zu of %zu frames clamped, the trunk "
+               "residual moment their excess to %.3g N m\n", ncl, ncl + nin, dres);
+        assert_true(dres < 1e-6);
+        gait_dyn_result_free(rc0);
+    }
 
     /* (c') no plate and no estimate: the foot down without force is flagged,
      * the stride's centre-of-mass figures are NaN, not numbers */
@@ -952,6 +1000,208 @@ static void test_stride_mirror(void **state)
     gait_dyn_stride_work_cleanup(w);
 }
 
+
+/* ------------------------------------------------------------------------
+ * 6. The estimated centre of pressure held on the foot
+ * ------------------------------------------------------------------------ */
+
+/* A still pose (every acceleration 0: the ground holds the weight W at the
+ * centre of mass' x, M0 = x_c W, exactly) over n frames: the left foot
+ * down (ankle (0, 0.08), toe (0.15, 0.02): its extent [-0.09, 0.20] by
+ * gait/invdyn.h, the toe's margin ahead of the ankle's), the hips at
+ * (hx, 0.9), the trunk's top lean ahead of them at 1.45 m; the right foot
+ * down at ankle rx (both = 1) or held up in front. Returns x_c, from the
+ * segments directly (c = p + com_long (d - p)). */
+static double still_pose(gait_dyn_motion *m, const gait_dyn_body *b, size_t n, double hx,
+                         double lean, int both, double rx)
+{
+    gait_error err;
+    assert_int_equal(gait_dyn_motion_alloc(m, n, 100.0, 3, 1, 0, 1, &err), 0);
+    double pt[2][5][2] = {
+        { { hx, 0.9 }, { 0.5 * hx + 0.04, 0.49 }, { 0.0, 0.08 }, { NAN, NAN }, { 0.15, 0.02 } },
+        { { hx, 0.9 }, { hx + 0.12, 0.55 }, { hx + 0.05, 0.2 }, { NAN, NAN }, { hx + 0.2, 0.18 } },
+    };
+    if (both) {
+        double r[5][2] = { { hx, 0.9 }, { 0.5 * (hx + rx) + 0.04, 0.49 }, { rx, 0.08 },
+                           { NAN, NAN }, { rx + 0.15, 0.02 } };
+        memcpy(pt[1], r, sizeof r);
+    }
+    double top[2] = { hx + lean, 1.45 };
+    for (size_t f = 0; f < n; f++) {
+        memcpy(&m->leg_xy[f * 2 * GAIT_DYN_LEG_POINTS * 2], pt, sizeof pt);
+        m->trunk_xy[f * 2] = top[0];
+        m->trunk_xy[f * 2 + 1] = top[1];
+        m->contact[f * 2] = 1;
+        m->contact[f * 2 + 1] = (unsigned char)both;
+    }
+    double sm = 0.0, sx = 0.0;
+    for (int sd = 0; sd < 2; sd++)
+        for (int l = 0; l < 3; l++) {
+            const double *p0 = pt[sd][l], *p1 = pt[sd][l == 2 ? 4 : l + 1];
+            double c = p0[0] + b->leg[sd][l].com_long * (p1[0] - p0[0]);
+            sm += b->leg[sd][l].mass;
+            sx += b->leg[sd][l].mass * c;
+        }
+    sm += b->trunk.mass;
+    sx += b->trunk.mass * (hx + b->trunk.com_long * lean);
+    return sx / sm;
+}
+
+/* Single support with the centre of mass 0.1 m beyond the toe's margin:
+ * the whole-body moment puts the centre of pressure at x_c, off the foot;
+ * it is held at the foot's front edge (0.20 m), the frames flagged, the
+ * moment (x_c - 0.20) W left to the trunk residual, and the ankle's
+ * plantarflexor moment the foot's statics with the force there,
+ * 0.20 W - x_foot m_foot g (not x_c W - ...). The same pose with the
+ * centre of mass over the foot is untouched; and with a plate measuring
+ * the off-foot load the foot keeps it. Then double support: the moment
+ * shared between the feet under their bounds against a brute-force
+ * minimisation, and beyond both feet each at its front edge. */
+static void test_cop_clamp(void **state)
+{
+    (void)state;
+    gait_error err;
+    gait_dyn_body b;
+    simple_body(&b);
+    b.trunk = (gait_dyn_segment){ 48.0, 0.5, 0.0, 2.0 };
+    b.mass = 48.0 + 2 * (7.0 + 3.2 + 1.0);
+    const double W = b.mass * b.gravity;
+    const size_t n = 50;
+    gait_dyn_options o;
+    gait_dyn_options_default(&o);
+    o.kin_cutoff_hz = 0.0;
+    o.force_cutoff_hz = 0.0;
+
+    /* (a) off the foot */
+    gait_dyn_motion m;
+    double xc = still_pose(&m, &b, n, 0.30, 0.10, 0, 0.0);
+    assert_true(xc > 0.30 && xc < 0.38); /* beyond 0.20, a plate would still find the foot */
+    gait_dyn_result *r = NULL;
+    assert_int_equal(gait_dyn_solve(&b, &m, NULL, NULL, &o, &r, &err), 0);
+    double ex = (xc - 0.20) * W, worst = 0.0;
+    double xf = 0.0 + b.leg[0][2].com_long * 0.15; /* the foot's centre of mass */
+    double ank = 0.20 * W - xf * b.leg[0][2].mass * b.gravity;
+    for (size_t f = 0; f < n; f++) {
+        const double *g = &r->grf[(f * 2) * 3];
+        assert_int_equal(r->source[f * 2], GAIT_DYN_SRC_ESTIMATED);
+        assert_true(r->cop_clamped[f * 2] && !r->cop_clamped[f * 2 + 1]);
+        assert_true(r->flags[f] & GAIT_DYN_FLAG_COP_CLAMPED);
+        worst = fmax(worst, fabs(g[1] - W) / W);
+        worst = fmax(worst, fabs(g[2] / g[1] - 0.20));
+        worst = fmax(worst, fabs(r->cop_excess[f] - ex) / ex);
+        worst = fmax(worst, fabs(r->residual[f * 3 + 2] - ex) / ex);
+        worst = fmax(worst, fabs(r->moment[(f * 2) * GAIT_DYN_MAX_JOINTS + GAIT_DYN_ANKLE] - ank) / ank);
+    }
+    printf("centre of mass at %.3f m, 0.20 m the foot's front edge: centre of pressure held "
+           "there, excess %.1f N m to the trunk residual, ankle %.1f N m (unclamped %.1f); "
+           "worst relative deviation %.3g\n", xc, ex, ank,
+           xc * W - xf * b.leg[0][2].mass * b.gravity, worst);
+    assert_true(worst < 1e-9);
+    gait_dyn_stride_summary ss;
+    assert_int_equal(gait_dyn_stride(r, &b, 5, 44, 1.2, NAN, &ss, &err), 0);
+    assert_true(ss.est_frames[0] == 40 && ss.cop_clamped[0] == 40);
+    assert_true(ss.est_frames[1] == 0 && ss.cop_clamped[1] == 0);
+    assert_true((ss.flags & GAIT_DYN_STRIDE_COP_CLAMPED) && ss.cop_legs == 1u);
+    assert_true(fabs(ss.cop_excess_max - ex) < 1e-9 * ex);
+    gait_dyn_result_free(r);
+
+    /* (a') a plate under the foot measuring that load: kept as measured */
+    gait_trial *t = NULL;
+    assert_int_equal(gait_trial_create(&t, n, 0, 100.0, &err), 0);
+    assert_int_equal(gait_trial_set_plates(t, 1, n, 100.0, &err), 0);
+    gait_force_sample *fs = gait_trial_plate(t, 0);
+    for (size_t f = 0; f < n; f++) {
+        fs[f].force[0] = 0.0;
+        fs[f].force[1] = W;
+        fs[f].force[2] = 0.0;
+        fs[f].cop[0] = xc;
+        fs[f].cop[1] = fs[f].cop[2] = 0.0;
+        fs[f].free_moment = 0.0;
+    }
+    assert_int_equal(gait_dyn_solve(&b, &m, t, NULL, &o, &r, &err), 0);
+    for (size_t f = 0; f < n; f++) {
+        assert_int_equal(r->source[f * 2], GAIT_DYN_SRC_PLATE);
+        assert_false(r->flags[f] & GAIT_DYN_FLAG_COP_CLAMPED);
+        assert_true(fabs(r->grf[(f * 2) * 3 + 2] / r->grf[(f * 2) * 3 + 1] - xc) < 1e-12);
+        assert_true(r->cop_excess[f] == 0.0);
+    }
+    gait_dyn_result_free(r);
+    gait_trial_free(t);
+    gait_dyn_motion_release(&m);
+
+    /* (b) over the foot: nothing held, nothing flagged */
+    xc = still_pose(&m, &b, n, 0.06, 0.0, 0, 0.0);
+    assert_true(xc > -0.09 && xc < 0.20);
+    assert_int_equal(gait_dyn_solve(&b, &m, NULL, NULL, &o, &r, &err), 0);
+    for (size_t f = 0; f < n; f++) {
+        assert_false(r->flags[f] & GAIT_DYN_FLAG_COP_CLAMPED);
+        assert_true(fabs(r->grf[(f * 2) * 3 + 2] / r->grf[(f * 2) * 3 + 1] - xc) < 1e-9);
+        assert_true(r->cop_excess[f] == 0.0 && fabs(r->residual[f * 3 + 2]) < 1e-9);
+    }
+    assert_int_equal(gait_dyn_stride(r, &b, 5, 44, 1.2, NAN, &ss, &err), 0);
+    assert_true(ss.est_frames[0] == 40 && ss.cop_clamped[0] == 0 && ss.cop_excess_max == 0.0);
+    assert_false(ss.flags & GAIT_DYN_STRIDE_COP_CLAMPED);
+    gait_dyn_result_free(r);
+    gait_dyn_motion_release(&m);
+
+    /* (c) double support, the right foot down 0.6 m ahead (extent [0.51,
+     * 0.80]), the load passing from the left (trailing: further back) to
+     * the right over the record; each frame's centres of pressure against
+     * a brute-force minimisation of sum (x_i - mid_i)^2 under sum F_i x_i =
+     * x_c W and the bounds (x_left on a grid, x_right from the constraint;
+     * none feasible: both feet at the edges nearest M, the rest the
+     * excess), for a centre of mass between the feet (feasible while the
+     * vertical shares allow, beyond the front or the back edges near the
+     * ends of the transfer) and one ahead of both */
+    const double pos[2][2] = { { 0.40, 0.0 }, { 0.85, 0.15 } };
+    for (int c = 0; c < 2; c++) {
+        xc = still_pose(&m, &b, n, pos[c][0], pos[c][1], 1, 0.6);
+        assert_int_equal(gait_dyn_solve(&b, &m, NULL, NULL, &o, &r, &err), 0);
+        const double lo[2] = { -0.09, 0.51 }, hi[2] = { 0.20, 0.80 }, mid[2] = { 0.075, 0.675 };
+        double dev = 0.0, dex = 0.0;
+        size_t nclamp = 0, nref = 0;
+        for (size_t f = 0; f < n; f++) {
+            double F[2] = { r->grf[(f * 2) * 3 + 1], r->grf[(f * 2 + 1) * 3 + 1] };
+            assert_true(fabs(F[0] + F[1] - W) < 1e-9 * W);
+            nclamp += r->cop_clamped[f * 2] || r->cop_clamped[f * 2 + 1];
+            double M = xc * W, best = INFINITY, bx[2] = { NAN, NAN };
+            if (F[0] < 0.01 * W || F[1] < 0.01 * W)
+                continue; /* a foot all but unloaded: its centre of pressure hardly matters */
+            for (int q = 0; q <= 200000; q++) {
+                double x0 = lo[0] + (hi[0] - lo[0]) * q / 200000.0, x1 = (M - F[0] * x0) / F[1];
+                if (x1 < lo[1] || x1 > hi[1])
+                    continue;
+                double obj = (x0 - mid[0]) * (x0 - mid[0]) + (x1 - mid[1]) * (x1 - mid[1]);
+                if (obj < best) {
+                    best = obj;
+                    bx[0] = x0;
+                    bx[1] = x1;
+                }
+            }
+            double exr = 0.0;
+            if (!isfinite(best)) {
+                /* no placement makes M: both at the edges nearest it */
+                const double *e = M > F[0] * hi[0] + F[1] * hi[1] ? hi : lo;
+                bx[0] = e[0];
+                bx[1] = e[1];
+                exr = M - F[0] * e[0] - F[1] * e[1];
+            }
+            nref++;
+            for (int sd = 0; sd < 2; sd++)
+                dev = fmax(dev, fabs(r->grf[(f * 2 + (size_t)sd) * 3 + 2] / F[sd] - bx[sd]));
+            dex = fmax(dex, fabs(r->cop_excess[f] - exr));
+            dex = fmax(dex, fabs(r->residual[f * 3 + 2] - exr));
+        }
+        printf("double support, centre of mass at %.3f m: %zu of %zu frames held at an edge; "
+               "centres of pressure within %.2g m of the brute force (%zu frames), excess "
+               "and trunk residual within %.2g N m\n", xc, nclamp, n, dev, nref, dex);
+        assert_true(nref > 30 && nclamp > 0);
+        assert_true(dev < 2e-5 && dex < 1e-6 * W);
+        gait_dyn_result_free(r);
+        gait_dyn_motion_release(&m);
+    }
+}
+
 /* gait_dyn_segment_join against point masses: each link as two masses
  * m/2 at its centre +- sqrt(I/m) along its axis (the same mass, centre and
  * inertia), the joined link's centre and inertia summed from the four
@@ -1011,6 +1261,7 @@ int main(void)
         cmocka_unit_test(test_double_support_estimate),
         cmocka_unit_test(test_segment_join),
         cmocka_unit_test(test_stride_mirror),
+        cmocka_unit_test(test_cop_clamp),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
