@@ -275,9 +275,12 @@ typedef struct gait_dyn_result {
     unsigned legs;
     double *moment;        /* clinical moment (see top), N m */
     double *moment_raw;    /* counter-clockwise moment on the distal segment, N m */
-    double *power;         /* W, + generation; hip: relative to the trunk (the HAT link stands in
-                              for the pelvis), NaN without a trunk */
-    double *omega;         /* joint angular velocity omega_distal - omega_proximal, rad/s */
+    double *power;         /* W, + generation; hip: relative to the pelvis axis when the motion has
+                              one (motion->pelvis_axis_xy, with or without a trunk: Plug-in Gait's
+                              hip power; NaN at frames the axis misses), else to the trunk (the HAT
+                              link standing in for the pelvis); NaN with neither */
+    double *omega;         /* joint angular velocity omega_distal - omega_proximal, rad/s (the hip's
+                              proximal: the pelvis axis, else the trunk, as for power) */
     double *reaction;      /* [f][s][j][2]: joint force on the distal segment from the proximal one, N */
     double *grf;           /* [f][s][3]: ground force on the foot Fx, Fy (N) and its moment about the
                               sagittal origin (N m): the centre of pressure on y = c is x = (M0 + c Fx) / Fy */
