@@ -491,23 +491,35 @@ static gait_trial *canonical_trial(const kin_synth *p, const gait_kin_joints *j)
 /* A trial with canonical labels and one force plate under one contact of
  * the left foot: the plate events fall on the strike and toe off of that
  * contact, assigned to the left foot. */
+/* The synthetic walker (400 frames) as a canonical trial with one plate
+ * of *ns samples at prate (forces to be filled), its left strikes and toe
+ * offs (at least two of each) into hs, to. */
+static gait_trial *plate_walker(kin_synth *p, gait_kin_joints **j, double prate, size_t *ns, double hs[8],
+                                size_t *nh, double to[8], size_t *nt)
+{
+    kin_synth_default(p);
+    p->n_frames = 400;
+    *j = synth_joints(p);
+    gait_trial *t = canonical_trial(p, *j);
+    *nh = kin_synth_events(p, GAIT_SIDE_LEFT, GAIT_EVENT_HEEL_STRIKE, hs, 8);
+    *nt = kin_synth_events(p, GAIT_SIDE_LEFT, GAIT_EVENT_TOE_OFF, to, 8);
+    assert_true(*nh >= 2 && *nt >= 2);
+    *ns = (size_t)(p->n_frames / p->rate_hz * prate);
+    assert_int_equal(gait_trial_set_plates(t, 1, *ns, prate, NULL), GAIT_OK);
+    return t;
+}
+
 static void test_force_events(void **state)
 {
     (void)state;
     kin_synth p;
-    kin_synth_default(&p);
-    p.n_frames = 400;
-    gait_kin_joints *j = synth_joints(&p);
-    gait_trial *t = canonical_trial(&p, j);
-    assert_int_equal(gait_markerset_detect(t), GAIT_MARKERSET_CANONICAL);
+    gait_kin_joints *j;
     double hs[8], to[8];
-    size_t nh = kin_synth_events(&p, GAIT_SIDE_LEFT, GAIT_EVENT_HEEL_STRIKE, hs, 8);
-    size_t nt = kin_synth_events(&p, GAIT_SIDE_LEFT, GAIT_EVENT_TOE_OFF, to, 8);
-    assert_true(nh >= 2 && nt >= 2);
-    double t0 = hs[1], t1 = t0 + p.stance * p.stride_s;
+    size_t nh, nt, ns;
     const double prate = 1000.0;
-    size_t ns = (size_t)(p.n_frames / p.rate_hz * prate);
-    assert_int_equal(gait_trial_set_plates(t, 1, ns, prate, NULL), GAIT_OK);
+    gait_trial *t = plate_walker(&p, &j, prate, &ns, hs, &nh, to, &nt);
+    assert_int_equal(gait_markerset_detect(t), GAIT_MARKERSET_CANONICAL);
+    double t0 = hs[1], t1 = t0 + p.stance * p.stride_s;
     gait_force_sample *fs = gait_trial_plate(t, 0);
     size_t f0 = (size_t)lround(t0 * p.rate_hz);
     const double *heel = j->xyz + (f0 * GAIT_JOINT_COUNT + GAIT_JOINT_HEEL_L) * 3;
@@ -550,19 +562,14 @@ static void test_force_events_edges(void **state)
 {
     (void)state;
     kin_synth p;
-    kin_synth_default(&p);
-    p.n_frames = 400;
-    gait_kin_joints *j = synth_joints(&p);
-    gait_trial *t = canonical_trial(&p, j);
+    gait_kin_joints *j;
     double hs[8], to[8];
-    size_t nh = kin_synth_events(&p, GAIT_SIDE_LEFT, GAIT_EVENT_HEEL_STRIKE, hs, 8);
-    size_t nt = kin_synth_events(&p, GAIT_SIDE_LEFT, GAIT_EVENT_TOE_OFF, to, 8);
-    assert_true(nh >= 2 && nt >= 2);
+    size_t nh, nt, ns;
+    const double prate = 1000.0;
+    gait_trial *t = plate_walker(&p, &j, prate, &ns, hs, &nh, to, &nt);
+    (void)nt;
     double tA = to[0], tB = hs[nh - 1];
     assert_true(tA > 0.05 && tB > tA);
-    const double prate = 1000.0;
-    size_t ns = (size_t)(p.n_frames / p.rate_hz * prate);
-    assert_int_equal(gait_trial_set_plates(t, 1, ns, prate, NULL), GAIT_OK);
     gait_force_sample *fs = gait_trial_plate(t, 0);
     for (size_t k = 0; k < ns; k++) {
         double tt = (double)k / prate;
