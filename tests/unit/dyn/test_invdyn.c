@@ -696,6 +696,14 @@ static void simple_body(gait_dyn_body *b)
     }
 }
 
+/* simple_body with a 48 kg trunk (HAT), the body mass its segments' sum */
+static void trunk_body(gait_dyn_body *b)
+{
+    simple_body(b);
+    b->trunk = (gait_dyn_segment){ 48.0, 0.5, 0.0, 2.0 };
+    b->mass = 48.0 + 2 * (7.0 + 3.2 + 1.0);
+}
+
 /* A standing pose with a small sway, both legs. */
 static void standing(gait_dyn_motion *m, size_t n)
 {
@@ -807,9 +815,7 @@ static void test_double_support_estimate(void **state)
     (void)state;
     gait_error err;
     gait_dyn_body b;
-    simple_body(&b);
-    b.trunk = (gait_dyn_segment){ 48.0, 0.5, 0.0, 2.0 };
-    b.mass = 48.0 + 2 * (7.0 + 3.2 + 1.0);
+    trunk_body(&b);
     gait_dyn_motion m;
     const size_t n = 300;
     assert_int_equal(gait_dyn_motion_alloc(&m, n, 100.0, 3, 1, 0, 1, &err), 0);
@@ -1062,9 +1068,7 @@ static void test_cop_clamp(void **state)
     (void)state;
     gait_error err;
     gait_dyn_body b;
-    simple_body(&b);
-    b.trunk = (gait_dyn_segment){ 48.0, 0.5, 0.0, 2.0 };
-    b.mass = 48.0 + 2 * (7.0 + 3.2 + 1.0);
+    trunk_body(&b);
     const double W = b.mass * b.gravity;
     const size_t n = 50;
     gait_dyn_options o;
