@@ -266,8 +266,9 @@ void gd_store_note(gd_daemon *d, int rc);
 void gd_reply_write(gd_daemon *d, gait_proto_topic t, const void *sample, const char *client_id,
                     uint64_t request_id);
 void gd_replies_fini(gd_daemon *d);
-/* Rebuild the engine from the store now (start-up); logs a failure once. */
-void gd_engine_refresh(gd_daemon *d);
+/* Rebuild the engine from the store now (the trainer); logs a failure
+ * once and returns it (the trainer then tries again later). */
+int gd_engine_refresh(gd_daemon *d);
 /* The trainer thread: start; ask for a retrain (returns its ticket); wait
  * until the retrain of a ticket is done (0, or GAIT_ESTATE on timeout);
  * stop (0, or GAIT_ESTATE when a training still runs at deadline_ns). */

@@ -39,6 +39,19 @@ struct gd_engine {
     uint32_t n_subjects, n_templates;
     atomic_size_t bad_templates;
     atomic_ullong generation;
+    /* Subjects removed (gd_engine_remove) while a retraining may hold
+     * templates loaded before: each removal's row id with its sequence
+     * number (removals, counted under the write lock). A retraining that
+     * loaded at sequence q drops, when it installs, the subjects removed
+     * after q; tombstones at or below the last installed load are no
+     * longer needed. tomb_lost: the last removal whose tombstone could not
+     * be kept (out of memory): a retraining loaded before it is not
+     * installed at all. */
+    atomic_ullong removals;
+    int64_t *tomb_row;
+    uint64_t *tomb_seq;
+    size_t n_tomb, cap_tomb;
+    uint64_t tomb_lost, installed_seq;
     const atomic_int *cancel; /* set: a retraining in progress gives up */
     gait_devmodel *dev; /* const once built: GPS and band z */
     gait_devmodel *gdi; /* const once built: the GDI-scale index (gait_devmodel_gdi_from_normative) */
@@ -227,6 +240,8 @@ void gd_engine_free(gd_engine *e)
     drop_space(e);
     free(e->ix_id);
     free(e->ix_row);
+    free(e->tomb_row);
+    free(e->tomb_seq);
     gait_devmodel_free(e->dev);
     gait_devmodel_free(e->gdi);
     gait_devmodel_free(e->tilt);
@@ -388,12 +403,69 @@ static int project_all(const gait_idmodel *model, const loaded *l, gait_gallery 
     return 0;
 }
 
+/* The subjects removed after a load at sequence seq (gd_engine_remove:
+ * tombstones) taken out of what that load brought, gallery and subjects,
+ * before it is installed (under the write lock; allocates nothing). */
+static void drop_removed(gd_engine *e, gait_gallery *gallery, loaded *l, uint64_t seq)
+{
+    for (size_t t = 0; t < e->n_tomb; t++) {
+        if (e->tomb_seq[t] <= seq)
+            continue;
+        int64_t row = e->tomb_row[t];
+        gait_error err;
+        gait_error_clear(&err);
+        if (gallery)
+            gait_gallery_remove(gallery, row, &err); /* GAIT_ENOTFOUND: not loaded */
+        /* the labels only: the raw signatures are done with (projected) */
+        size_t w = 0;
+        for (size_t i = 0; i < l->n; i++)
+            if (l->label[i] != row)
+                l->label[w++] = l->label[i];
+        l->n = w;
+        w = 0;
+        for (size_t k = 0; k < l->n_ids; k++)
+            if (l->rowids[k] != row) {
+                if (w != k) {
+                    memcpy(l->ids[w], l->ids[k], sizeof l->ids[w]);
+                    l->rowids[w] = l->rowids[k];
+                    l->ver[w] = l->ver[k];
+                }
+                w++;
+            }
+        l->n_ids = w;
+    }
+}
+
 /* Swap in model, gallery and the loaded subjects (their slots taken from l,
  * its templates freed) under the write lock; a new generation for the
- * streams' fusion states. */
-static void install(gd_engine *e, gait_idmodel *model, gait_gallery *gallery, loaded *l)
+ * streams' fusion states. seq: the removal sequence when the templates
+ * were loaded: subjects removed since are left out (a retraining that
+ * loaded before a deletion must not bring the subject back), and when one
+ * of those removals could not be recorded, or a later load was installed
+ * already, nothing is installed: GAIT_ESTATE (model, gallery and l freed;
+ * the deletion asked for another retraining). */
+static int install(gd_engine *e, gait_idmodel *model, gait_gallery *gallery, loaded *l,
+                   uint64_t seq)
 {
     pthread_rwlock_wrlock(&e->lock);
+    if (e->tomb_lost > seq || e->installed_seq > seq) {
+        pthread_rwlock_unlock(&e->lock);
+        gait_idmodel_free(model);
+        gait_gallery_free(gallery);
+        loaded_free(l);
+        return GAIT_ESTATE;
+    }
+    drop_removed(e, gallery, l, seq);
+    /* the tombstones this load saw the effect of are done with: every
+     * later install loaded after them */
+    size_t w = 0;
+    for (size_t t = 0; t < e->n_tomb; t++)
+        if (e->tomb_seq[t] > seq) {
+            e->tomb_row[w] = e->tomb_row[t];
+            e->tomb_seq[w++] = e->tomb_seq[t];
+        }
+    e->n_tomb = w;
+    e->installed_seq = seq;
     drop_space(e);
     e->model = model;
     e->gallery = gallery;
@@ -410,14 +482,20 @@ static void install(gd_engine *e, gait_idmodel *model, gait_gallery *gallery, lo
     l->rowids = NULL;
     l->ver = NULL;
     loaded_free(l);
+    return 0;
 }
 
 /* The trained model into the store (a failure costs a retraining at the
  * next start, nothing else: not reported). */
 /* 0, or why the model was not saved (msg): the engine works without,
  * the next start retrains. */
-static int save_model(gd_store *s, gd_store_lock_fn lock, void *lock_arg,
-                      const gait_idmodel *model, const loaded *l, char *msg, size_t cap)
+/* A model trained on templates loaded before a removal (seq: the removal
+ * sequence at the load) holds statistics of the removed subject, whose
+ * saved model its deletion erased: not saved (GAIT_ESTATE; checked under
+ * the store's lock, which removals are made under). */
+static int save_model(gd_engine *e, gd_store *s, gd_store_lock_fn lock, void *lock_arg,
+                      const gait_idmodel *model, const loaded *l, uint64_t seq, char *msg,
+                      size_t cap)
 {
     gait_error err;
     gait_error_clear(&err);
@@ -435,8 +513,13 @@ static int save_model(gd_store *s, gd_store_lock_fn lock, void *lock_arg,
             lock(lock_arg, 1);
         struct timespec now;
         clock_gettime(CLOCK_REALTIME, &now);
-        rc = gd_store_save_model(s, buf, len, (uint32_t) l->n_ids, (uint32_t) l->n,
-                                 (int64_t) now.tv_sec * 1000000000 + now.tv_nsec, msg, cap);
+        if (atomic_load(&e->removals) != seq) {
+            snprintf(msg, cap, "a subject was deleted during the training");
+            rc = GAIT_ESTATE;
+        } else {
+            rc = gd_store_save_model(s, buf, len, (uint32_t) l->n_ids, (uint32_t) l->n,
+                                     (int64_t) now.tv_sec * 1000000000 + now.tv_nsec, msg, cap);
+        }
         if (lock)
             lock(lock_arg, 0);
     }
@@ -453,6 +536,9 @@ int gd_engine_rebuild(gd_engine *e, gd_store *s, gd_store_lock_fn lock, void *lo
         msg[0] = '\0';
     if (lock)
         lock(lock_arg, 1);
+    /* under the store's lock, as removals are: the templates loaded are
+     * those of the store after exactly seq removals */
+    uint64_t seq = atomic_load(&e->removals);
     int rc = gd_store_each_template(s, load_cb, &l, msg, cap);
     if (lock)
         lock(lock_arg, 0);
@@ -463,7 +549,10 @@ int gd_engine_rebuild(gd_engine *e, gd_store *s, gd_store_lock_fn lock, void *lo
     }
     if (l.n_ids < 2) {
         /* nothing to learn from: no model, the subjects still counted */
-        install(e, NULL, NULL, &l);
+        if (install(e, NULL, NULL, &l, seq)) {
+            snprintf(msg, cap, "the gallery changed during the reload: not installed");
+            return GAIT_ESTATE;
+        }
         return 0;
     }
     gait_idmodel *model = NULL;
@@ -487,9 +576,13 @@ int gd_engine_rebuild(gd_engine *e, gd_store *s, gd_store_lock_fn lock, void *lo
         return rc;
     }
     char sm[GAIT_ERROR_MSG_MAX];
-    if (s && save_model(s, lock, lock_arg, model, &l, sm, sizeof sm))
+    if (s && save_model(e, s, lock, lock_arg, model, &l, seq, sm, sizeof sm))
         snprintf(msg, cap, "trained, not saved (the next start retrains): %s", sm);
-    install(e, model, gallery, &l);
+    if (install(e, model, gallery, &l, seq)) {
+        snprintf(msg, cap, "the gallery changed during the training (a deletion): not "
+                           "installed");
+        return GAIT_ESTATE;
+    }
     return 0;
 }
 
@@ -500,6 +593,7 @@ int gd_engine_load(gd_engine *e, gd_store *s, char *msg, size_t cap)
     uint32_t ms = 0, mt = 0;
     void *blob = NULL;
     size_t blen = 0;
+    uint64_t seq = atomic_load(&e->removals);
     int rc = gd_store_each_template(s, load_cb, &l, msg, cap);
     atomic_store(&e->bad_templates, (size_t) l.bad);
     if (!rc)
@@ -524,8 +618,11 @@ int gd_engine_load(gd_engine *e, gd_store *s, char *msg, size_t cap)
             if (!covered)
                 snprintf(msg, cap, "the saved model is of %u subjects, %u templates; the store "
                                    "holds %zu, %zu", ms, mt, l.n_ids, l.n);
-            install(e, model, gallery, &l);
             free(blob);
+            if (install(e, model, gallery, &l, seq)) {
+                snprintf(msg, cap, "the gallery changed during the load: not installed");
+                return GAIT_ESTATE;
+            }
             return covered ? 0 : GAIT_ENODATA;
         }
         if (rc)
@@ -614,6 +711,59 @@ int gd_engine_add(gd_engine *e, int64_t subject_rowid, const char *subject_id, c
     if (rc)
         snprintf(msg, cap, "gallery: %s", err.msg[0] ? err.msg : gait_strerror(rc));
     return rc;
+}
+
+size_t gd_engine_remove(gd_engine *e, int64_t subject_rowid)
+{
+    size_t removed = 0;
+    pthread_rwlock_wrlock(&e->lock);
+    /* the tombstone first: a retraining that loaded the subject before
+     * this must leave it out when it installs */
+    uint64_t seq = atomic_load(&e->removals) + 1;
+    if (e->n_tomb == e->cap_tomb) {
+        size_t nc = e->cap_tomb ? 2 * e->cap_tomb : 16;
+        int64_t *r = realloc(e->tomb_row, nc * sizeof *r);
+        if (r)
+            e->tomb_row = r;
+        uint64_t *q = r ? realloc(e->tomb_seq, nc * sizeof *q) : NULL;
+        if (q) {
+            e->tomb_seq = q;
+            e->cap_tomb = nc;
+        }
+    }
+    if (e->n_tomb < e->cap_tomb) {
+        e->tomb_row[e->n_tomb] = subject_rowid;
+        e->tomb_seq[e->n_tomb++] = seq;
+    } else {
+        e->tomb_lost = seq; /* no room: such a retraining is not installed at all */
+    }
+    atomic_store(&e->removals, seq);
+    if (e->gallery) {
+        size_t before = gait_gallery_n(e->gallery);
+        gait_error err;
+        gait_error_clear(&err);
+        if (gait_gallery_remove(e->gallery, subject_rowid, &err) == 0)
+            removed = before - gait_gallery_n(e->gallery);
+        e->n_templates -= (uint32_t) removed;
+    }
+    size_t k = slot_of_row(e, subject_rowid);
+    if (k < e->n_slots) {
+        /* the slots stay in order; the indexes are rebuilt in place (their
+         * capacity only had to hold more) */
+        size_t tail = e->n_slots - k - 1;
+        memmove(e->slot_ids + k, e->slot_ids + k + 1, tail * sizeof *e->slot_ids);
+        memmove(e->slot_rowid + k, e->slot_rowid + k + 1, tail * sizeof *e->slot_rowid);
+        memmove(e->slot_ver + k, e->slot_ver + k + 1, tail * sizeof *e->slot_ver);
+        e->n_slots--;
+        index_clear(e);
+        index_slots(e);
+        e->n_subjects--;
+        if (!e->n_subjects)
+            e->n_templates = 0;
+    }
+    atomic_fetch_add(&e->generation, 1);
+    pthread_rwlock_unlock(&e->lock);
+    return removed;
 }
 
 uint64_t gd_engine_subject_version(gd_engine *e, const char *subject_id)

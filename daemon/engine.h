@@ -54,7 +54,10 @@ void gd_engine_free(gd_engine *e);
  * (training runs without it, polling gd_engine_set_cancel's flag). Fewer than 2 subjects: no model (matching
  * answers DECISION_NO_GALLERY). On success msg is empty, or says why the
  * model trained and installed was not saved (a warning: the next start
- * retrains). */
+ * retrains; a subject deleted during the training: the model is not
+ * saved, its subjects installed without the deleted one). GAIT_ESTATE:
+ * cancelled, or a later retraining was installed already, or a deletion
+ * during the training could not be recorded: the previous space stays. */
 typedef int (*gd_store_lock_fn)(void *arg, int lock);
 int gd_engine_rebuild(gd_engine *e, gd_store *s, gd_store_lock_fn lock, void *lock_arg,
                       char *msg, size_t cap);
@@ -74,6 +77,17 @@ int gd_engine_load(gd_engine *e, gd_store *s, char *msg, size_t cap);
  * trained space. */
 int gd_engine_add(gd_engine *e, int64_t subject_rowid, const char *subject_id, const double *raw,
                   size_t n, int replace, char *msg, size_t cap);
+/* Right after a committed deletion (under the same store lock as the
+ * delete, so that a retraining's load sees both or neither): the subject's
+ * templates (by its store row id) out of the in-memory gallery, its slot
+ * out of the indexes, a new generation, so that no match names it from
+ * here on, before the retraining that follows. A retraining that loaded
+ * its templates before leaves them out when it installs (gd_engine_rebuild
+ * does not save such a model, which holds the subject's statistics).
+ * Allocates at most a tombstone (out of memory: such a retraining is not
+ * installed at all, GAIT_ESTATE); never fails. The number of templates
+ * taken out of the gallery (0 without a trained space). */
+size_t gd_engine_remove(gd_engine *e, int64_t subject_rowid);
 /* A value that changes whenever the templates of subject_id change (an
  * enrollment, a replacement, a deletion): 0 for a subject the gallery does
  * not hold. A hash lookup. */

@@ -100,7 +100,7 @@ static int store_lock_fn(void *arg, int lock)
     return 0;
 }
 
-void gd_engine_refresh(gd_daemon *d)
+int gd_engine_refresh(gd_daemon *d)
 {
     char msg[GAIT_ERROR_MSG_MAX + 128];
     int64_t t0 = gd_now_mono_ns();
@@ -116,13 +116,15 @@ void gd_engine_refresh(gd_daemon *d)
         gd_log(GD_LOG_NOTICE, "identification model: %s after %.0f ms", msg,
                (double) (gd_now_mono_ns() - t0) * 1e-6);
     else if (rc)
-        gd_log(GD_LOG_ERR, "identification model: %s", msg);
+        /* GAIT_ESTATE: a deletion during the training, retrained at once */
+        gd_log(rc == GAIT_ESTATE ? GD_LOG_NOTICE : GD_LOG_ERR, "identification model: %s", msg);
     else if (msg[0])
         gd_log(GD_LOG_WARNING, "identification model: %s", msg);
     if (!rc)
         gd_log(GD_LOG_INFO, "gallery: %u subjects, %u templates, model %s (%.0f ms)", ns, nt,
                trained ? "trained" : "not trained (fewer than 2 subjects)",
                (double) (gd_now_mono_ns() - t0) * 1e-6);
+    return rc;
 }
 
 /* ------------------------------------------------------------ trainer */
@@ -144,6 +146,12 @@ static void *trainer(void *arg)
     errno = 0;
     if (setpriority(PRIO_PROCESS, (id_t) syscall(SYS_gettid), 10) != 0 && errno)
         gd_log(GD_LOG_DEBUG, "trainer: nice 10: %s", strerror(errno));
+    /* A retraining that failed (the store, memory) is tried again after
+     * a pause, doubling from 1 s to 1 min while it keeps failing: the
+     * space in use may still be trained on a deleted subject's templates
+     * (they are out of the gallery, not out of the model's statistics),
+     * and without a new request nobody would retrain. */
+    int64_t retry_ns = 0, backoff_ns = 1000000000LL;
     pthread_mutex_lock(&d->train_lock);
     for (;;) {
         while (!d->train_stop && d->train_done >= d->train_wanted) {
@@ -153,6 +161,11 @@ static void *trainer(void *arg)
             pthread_mutex_lock(&d->train_lock);
             if (d->train_stop || d->train_done < d->train_wanted)
                 break;
+            if (retry_ns && gd_now_mono_ns() >= retry_ns) {
+                d->train_wanted++; /* model_pending says it */
+                retry_ns = 0;
+                break;
+            }
             struct timespec ts;
             abs_deadline(&ts, 200000000);
             pthread_cond_timedwait(&d->train_cv, &d->train_lock, &ts);
@@ -162,7 +175,16 @@ static void *trainer(void *arg)
         uint64_t w = d->train_wanted;
         d->train_busy = 1;
         pthread_mutex_unlock(&d->train_lock);
-        gd_engine_refresh(d);
+        int rc = gd_engine_refresh(d);
+        if (rc && !atomic_load(&d->stopping)) {
+            retry_ns = gd_now_mono_ns() + backoff_ns;
+            gd_log(GD_LOG_NOTICE, "identification model: retraining again in %.0f s",
+                   (double) backoff_ns * 1e-9);
+            backoff_ns = backoff_ns < 30000000000LL ? 2 * backoff_ns : 60000000000LL;
+        } else if (!rc) {
+            retry_ns = 0;
+            backoff_ns = 1000000000LL;
+        }
         gd_audit_flush(d);
         pthread_mutex_lock(&d->train_lock);
         d->train_done = w;
@@ -285,10 +307,18 @@ void gd_enroll_commit(gd_daemon *d, const gd_enroll_batch *b, gait_v1_EnrollRepl
     char msg[512];
     uint32_t stored = 0;
     int64_t rowid = 0;
+    char amsg[512];
+    int arc = 0;
     pthread_mutex_lock(&d->store_lock);
     int rc = gd_store_enroll(d->store, &in, t, n, gd_now_real_ns(), &stored, msg, sizeof msg);
     if (!rc)
         gd_store_subject_rowid(d->store, subject_id, &rowid, msg, sizeof msg);
+    /* into the in-memory gallery under the store lock, as a deletion
+     * leaves it: a deletion committed after this enrollment cannot be
+     * undone by it (the subject matched again, not in the store) */
+    if (!rc && rowid)
+        arc = gd_engine_add(d->engine, rowid, subject_id, b->raw, n, b->replace, amsg,
+                            sizeof amsg);
     pthread_mutex_unlock(&d->store_lock);
     free(blobs);
     free(t);
@@ -316,10 +346,9 @@ void gd_enroll_commit(gd_daemon *d, const gd_enroll_batch *b, gait_v1_EnrollRepl
            (unsigned long long) b->request_id);
     /* acknowledged after COMMIT; the matching space is retrained in the
      * background (identify requests wait for it, see identify_task) */
-    if (rowid && gd_engine_add(d->engine, rowid, subject_id, b->raw, n, b->replace, msg,
-                                sizeof msg))
+    if (arc)
         gd_log(GD_LOG_WARNING, "enrollment of %s: %s (the retraining will include it)",
-               subject_id, msg);
+               subject_id, amsg);
     gd_trainer_request(d);
     rep->status = gait_v1_STATUS_OK;
     rep->templates_stored = stored;
@@ -793,9 +822,17 @@ static void gallery_delete(gd_daemon *d, const char *client_id, uint64_t request
     rep.request_id = request_id;
     char msg[512];
     uint32_t nd = 0, n_subj = 0;
+    int64_t rowid = 0;
     pthread_mutex_lock(&d->store_lock);
     int rc = gd_store_delete(d->store, subject_id, client_id, request_id, reason,
-                             gd_now_real_ns(), &nd, msg, sizeof msg);
+                             gd_now_real_ns(), &nd, &rowid, msg, sizeof msg);
+    /* Gone from the store: gone from matching too, before the reply and
+     * not at the end of the retraining (seconds on a large gallery, and it
+     * may fail), under the store lock so that a retraining loading the
+     * store sees both or neither, and an enrollment's gd_engine_add (made
+     * under it too) cannot put the subject back after this */
+    if (!rc)
+        gd_engine_remove(d->engine, rowid);
     if (!rc)
         gd_store_note(d, 0); /* room made */
     if (!rc || rc == GAIT_ENOTFOUND)

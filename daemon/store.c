@@ -691,7 +691,7 @@ int gd_store_enroll(gd_store *s, const gd_enroll_in *in, const gd_template_in *t
 
 int gd_store_delete(gd_store *s, const char *subject_id, const char *client_id,
                     uint64_t request_id, const char *reason, int64_t now_ns, uint32_t *n_deleted,
-                    char *msg, size_t cap)
+                    int64_t *rowid_out, char *msg, size_t cap)
 {
     char m[512];
     int rc;
@@ -730,6 +730,8 @@ int gd_store_delete(gd_store *s, const char *subject_id, const char *client_id,
     }
     if (n_deleted)
         *n_deleted = n;
+    if (rowid_out)
+        *rowid_out = subj;
     /* secure_delete zeroed the freed pages in their new versions; the
      * checkpoint writes them over the database file and truncates the WAL
      * that still held the old versions. */

@@ -91,10 +91,12 @@ int gd_store_enroll(gd_store *s, const gd_enroll_in *in, const gd_template_in *t
 
 /* Delete a subject with all its templates and enrollments, log it (the
  * audit record keeps reason, NULL or "" for none), then checkpoint
- * (TRUNCATE). GAIT_ENOTFOUND when absent. */
+ * (TRUNCATE). GAIT_ENOTFOUND when absent. *n_deleted (optional): its
+ * templates; *rowid_out (optional): the row id it had (the label of
+ * its templates in the engine). */
 int gd_store_delete(gd_store *s, const char *subject_id, const char *client_id,
                     uint64_t request_id, const char *reason, int64_t now_ns, uint32_t *n_deleted,
-                    char *msg, size_t cap);
+                    int64_t *rowid_out, char *msg, size_t cap);
 
 typedef struct gd_subject_info {
     int64_t rowid;

@@ -34,6 +34,7 @@ if is_variable('gaitd_exe')
     ['live_batch', 'it_live_batch.c', 77, 200, []],
     ['live_rescore', 'it_live_rescore.c', 78, 300, []],
     ['bridge_qtm', 'it_bridge_qtm.c', 79, 240, []],
+    ['delete_now', 'it_delete_now.c', 91, 180, []],
   ]
   foreach t : it_tests
     exe = executable('it_' + t[0], t[1],

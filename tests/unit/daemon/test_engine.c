@@ -482,6 +482,138 @@ static void test_subject_index(void **state)
     dfx_gallery_free(st, dir, means);
 }
 
+/* Whether a match of probe names subject id among its candidates. */
+static int match_names(gd_engine *e, gd_engine_ws *ws, const double *probe, const char *id)
+{
+    gd_match m;
+    char msg[512];
+    assert_int_equal(gd_engine_match(e, ws, probe, 10, NULL, &m, msg, sizeof msg), 0);
+    for (size_t i = 0; i < m.n; i++)
+        if (!strcmp(m.cand[i].subject_id, id))
+            return 1;
+    return 0;
+}
+
+/* The delete of rm_id in the middle of a retraining: after its load (the
+ * first unlock of the store), as gaitd's gallery_delete does it (store,
+ * then engine, under the store lock). */
+typedef struct delete_during {
+    gd_engine *e;
+    gd_store *st;
+    const char *rm_id;
+    int unlocks;
+    size_t removed;
+} delete_during;
+
+static int delete_during_lock(void *arg, int lock)
+{
+    delete_during *a = arg;
+    if (!lock && a->unlocks++ == 0) {
+        char msg[512];
+        uint32_t nd = 0;
+        int64_t row = 0;
+        assert_int_equal(gd_store_delete(a->st, a->rm_id, "test", 1, "", 2000, &nd, &row, msg,
+                                         sizeof msg), 0);
+        assert_true(row > 0);
+        a->removed = gd_engine_remove(a->e, row);
+    }
+    return 0;
+}
+
+/* A deleted subject is out of matching at once (gd_engine_remove), not
+ * after the retraining: its templates gone from the gallery, its name
+ * from every candidate list, its version 0, the others still found by
+ * name (the slot index rebuilt). A retraining that loaded the store
+ * before a deletion does not bring the subject back, nor saves a model
+ * holding its statistics; the next one saves. Counts against the
+ * gallery as built: NS subjects of NT templates each. */
+static void test_remove(void **state)
+{
+    (void) state;
+    char dir[] = "/tmp/gaitd-remove-XXXXXX";
+    assert_non_null(mkdtemp(dir));
+    gd_engine *e = new_engine();
+    char msg[512];
+    enum { NS = 8, NT = 3 };
+    double *means = malloc(NS * GAIT_SIG_DIM * sizeof *means);
+    assert_non_null(means);
+    uint64_t seed = 11;
+    gd_store *st = dfx_gallery(e, dir, NS, NT, means, &seed);
+    gd_engine_ws *ws = NULL;
+    assert_int_equal(gd_engine_ws_create(e, &ws), 0);
+    uint32_t ns = 0, nt = 0;
+    int trained = 0;
+    gd_engine_size(e, &ns, &nt, &trained);
+    assert_true(trained);
+    assert_int_equal(ns, NS);
+    assert_int_equal(nt, NS * NT);
+    const double *m2 = means + 2 * GAIT_SIG_DIM, *m4 = means + 4 * GAIT_SIG_DIM;
+    assert_true(match_names(e, ws, m2, "s02"));
+    assert_true(gd_engine_subject_version(e, "s02") != 0);
+
+    /* a deletion: out of the gallery before any retraining */
+    uint64_t gen = gd_engine_generation(e);
+    uint32_t nd = 0;
+    int64_t row = 0;
+    assert_int_equal(gd_store_delete(st, "s02", "test", 1, "", 2000, &nd, &row, msg, sizeof msg),
+                     0);
+    assert_int_equal(nd, NT);
+    assert_int_equal(gd_engine_remove(e, row), NT);
+    assert_true(gd_engine_generation(e) > gen);
+    gd_engine_size(e, &ns, &nt, &trained);
+    assert_int_equal(ns, NS - 1);
+    assert_int_equal(nt, (NS - 1) * NT);
+    assert_true(gd_engine_subject_version(e, "s02") == 0);
+    assert_false(match_names(e, ws, m2, "s02"));
+    for (int k = 0; k < NS; k++) {
+        char id[16];
+        snprintf(id, sizeof id, "s%02d", k);
+        if (k == 2)
+            continue;
+        /* every other subject still found by name, and as its own match */
+        assert_true(gd_engine_subject_version(e, id) != 0);
+        gd_match m;
+        assert_int_equal(gd_engine_match(e, ws, means + (size_t) k * GAIT_SIG_DIM, 3, NULL, &m,
+                                         msg, sizeof msg), 0);
+        assert_true(m.n >= 1);
+        assert_string_equal(m.cand[0].subject_id, id);
+    }
+    /* a second removal of the same subject changes nothing but the generation */
+    assert_int_equal(gd_engine_remove(e, row), 0);
+    gd_engine_size(e, &ns, &nt, NULL);
+    assert_int_equal(ns, NS - 1);
+
+    /* s04 deleted while a retraining trains on templates loaded before */
+    assert_true(match_names(e, ws, m4, "s04"));
+    delete_during dd = { e, st, "s04", 0, 0 };
+    assert_int_equal(gd_engine_rebuild(e, st, delete_during_lock, &dd, msg, sizeof msg), 0);
+    print_message("retraining across a deletion: %s\n", msg);
+    assert_int_equal(dd.removed, NT);
+    assert_non_null(strstr(msg, "not saved"));
+    uint32_t ms = 0, mt = 0;
+    assert_int_equal(gd_store_model_counts(st, &ms, &mt, msg, sizeof msg), GAIT_ENOTFOUND);
+    gd_engine_size(e, &ns, &nt, &trained);
+    assert_true(trained);
+    assert_int_equal(ns, NS - 2);
+    assert_int_equal(nt, (NS - 2) * NT);
+    assert_true(gd_engine_subject_version(e, "s04") == 0);
+    assert_false(match_names(e, ws, m4, "s04"));
+    assert_false(match_names(e, ws, m2, "s02"));
+
+    /* the next retraining loads the store as it is: saved */
+    assert_int_equal(gd_engine_rebuild(e, st, NULL, NULL, msg, sizeof msg), 0);
+    assert_string_equal(msg, "");
+    assert_int_equal(gd_store_model_counts(st, &ms, &mt, msg, sizeof msg), 0);
+    assert_int_equal(ms, NS - 2);
+    assert_int_equal(mt, (NS - 2) * NT);
+    gd_engine_size(e, &ns, &nt, NULL);
+    assert_int_equal(ns, NS - 2);
+    assert_false(match_names(e, ws, m4, "s04"));
+    gd_engine_ws_free(ws);
+    gd_engine_free(e);
+    dfx_gallery_free(st, dir, means);
+}
+
 /* Matching on the result path allocates nothing: the probe and the
  * identification workspace are the worker's (gd_engine_ws, created once),
  * the stream's fusion state is set up at its first stride. */
@@ -904,6 +1036,7 @@ int main(void)
         cmocka_unit_test(test_old_sig_version_ignored),
         cmocka_unit_test(test_own_baseline),
         cmocka_unit_test(test_subject_index),
+        cmocka_unit_test(test_remove),
         cmocka_unit_test(test_match_no_alloc),
         cmocka_unit_test(test_gdi_from_band),
         cmocka_unit_test(test_pelvic_tilt),

@@ -273,13 +273,13 @@ static void test_enroll_delete_no_bytes(void **state)
     assert_true(count_all(db, MB) > 0);
 
     uint32_t nd = 0;
-    assert_int_equal(gd_store_delete(s, "alice", "client-2", 9, "erasure request 17", 2000, &nd,
+    assert_int_equal(gd_store_delete(s, "alice", "client-2", 9, "erasure request 17", 2000, &nd, NULL,
                                      msg, sizeof msg),
                      0);
     assert_int_equal(nd, 3);
     assert_int_equal(count_all(db, MA), 0); /* not in db, -wal, -shm */
     assert_true(count_all(db, MB) > 0);
-    assert_int_equal(gd_store_delete(s, "alice", "client-2", 10, NULL, 2000, &nd, msg, sizeof msg),
+    assert_int_equal(gd_store_delete(s, "alice", "client-2", 10, NULL, 2000, &nd, NULL, msg, sizeof msg),
                      GAIT_ENOTFOUND);
 
     /* replace: bob's old templates are gone from the files as well */
@@ -526,9 +526,9 @@ static void test_full(void **state)
      * before its audit record is written) and make room (two subjects: the
      * first one's room goes to the audit records) */
     uint32_t nd = 0;
-    assert_int_equal(gd_store_delete(s, "s00", "c", 1, "", 2000, &nd, msg, sizeof msg), 0);
+    assert_int_equal(gd_store_delete(s, "s00", "c", 1, "", 2000, &nd, NULL, msg, sizeof msg), 0);
     assert_int_equal(nd, 4u);
-    assert_int_equal(gd_store_delete(s, "s01", "c", 2, "", 2000, &nd, msg, sizeof msg), 0);
+    assert_int_equal(gd_store_delete(s, "s01", "c", 2, "", 2000, &nd, NULL, msg, sizeof msg), 0);
     assert_int_equal(enroll(s, "again", "FULLFULLFULLFULL", 4, 0, 0, &stored), 0);
     /* no cap: the disk only */
     assert_int_equal(gd_store_set_max_bytes(s, 0, msg, sizeof msg), 0);
@@ -602,7 +602,7 @@ static void test_backup_restore(void **state)
     /* the store moves on */
     assert_int_equal(enroll(s, "carl", "BACKUPBACKUPBACK", 4, 0, 0, &stored), 0);
     uint32_t nd = 0;
-    assert_int_equal(gd_store_delete(s, "anna", "c", 1, NULL, 2000, &nd, msg, sizeof msg), 0);
+    assert_int_equal(gd_store_delete(s, "anna", "c", 1, NULL, 2000, &nd, NULL, msg, sizeof msg), 0);
     gd_store_close(s);
     /* a damaged file is refused, the store is untouched */
     FILE *f = fopen(bad, "wb");
