@@ -835,6 +835,9 @@ static void gallery_delete(gd_daemon *d, const char *client_id, uint64_t request
         gd_engine_remove(d->engine, rowid);
     if (!rc)
         gd_store_note(d, 0); /* room made */
+    /* committed, the checkpoint failed: said, the store is sound */
+    char ckpt[512];
+    snprintf(ckpt, sizeof ckpt, "%s", !rc ? msg : "");
     if (!rc || rc == GAIT_ENOTFOUND)
         gd_store_count(d->store, &n_subj, NULL, msg, sizeof msg);
     pthread_mutex_unlock(&d->store_lock);
@@ -843,6 +846,8 @@ static void gallery_delete(gd_daemon *d, const char *client_id, uint64_t request
         gd_log(GD_LOG_INFO, "deleted subject %s: %u templates (client %s, request %llu%s%s)",
                subject_id, nd, client_id, (unsigned long long) request_id,
                reason && reason[0] ? ", reason: " : "", reason ? reason : "");
+        if (ckpt[0])
+            gd_log(GD_LOG_WARNING, "gallery delete of %s: %s", subject_id, ckpt);
         gd_trainer_request(d);
         rep.status = gait_v1_STATUS_OK;
         snprintf(rep.reason, sizeof rep.reason, "ok");

@@ -734,8 +734,17 @@ int gd_store_delete(gd_store *s, const char *subject_id, const char *client_id,
         *rowid_out = subj;
     /* secure_delete zeroed the freed pages in their new versions; the
      * checkpoint writes them over the database file and truncates the WAL
-     * that still held the old versions. */
-    return gd_store_checkpoint(s, msg, cap);
+     * that still held the old versions. The subject is gone at COMMIT:
+     * a checkpoint that fails (a reader holding an old snapshot, an I/O
+     * error) leaves the old pages in the WAL until the next one (the next
+     * delete, replacement or close), and is said in msg, not returned. */
+    if (msg && cap)
+        msg[0] = '\0';
+    char cm[512];
+    if (gd_store_checkpoint(s, cm, sizeof cm))
+        snprintf(msg, cap, "deleted; the checkpoint that erases its pages from the WAL "
+                           "failed (retried at the next delete or close): %s", cm);
+    return 0;
 }
 
 int gd_store_subject_rowid(gd_store *s, const char *subject_id, int64_t *rowid, char *msg,

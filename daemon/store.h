@@ -91,7 +91,9 @@ int gd_store_enroll(gd_store *s, const gd_enroll_in *in, const gd_template_in *t
 
 /* Delete a subject with all its templates and enrollments, log it (the
  * audit record keeps reason, NULL or "" for none), then checkpoint
- * (TRUNCATE). GAIT_ENOTFOUND when absent. *n_deleted (optional): its
+ * (TRUNCATE). GAIT_ENOTFOUND when absent. 0 once committed: msg is then
+ * empty, or says that the checkpoint failed (a warning: the subject is
+ * gone, its old pages stay in the WAL until the next checkpoint). *n_deleted (optional): its
  * templates; *rowid_out (optional): the row id it had (the label of
  * its templates in the engine). */
 int gd_store_delete(gd_store *s, const char *subject_id, const char *client_id,

@@ -333,6 +333,56 @@ static void test_enroll_delete_no_bytes(void **state)
     assert_int_equal(count_all(db, MB), 0);
 }
 
+/* A delete whose COMMIT succeeded is a success even when the checkpoint
+ * after it fails (another connection holds a read snapshot from before
+ * it: TRUNCATE waits the busy timeout, then gives up): 0, the checkpoint's
+ * failure said in msg, the subject gone; the next checkpoint, once the
+ * reader lets go, erases its bytes from the WAL too. */
+static void test_delete_checkpoint_fails(void **state)
+{
+    (void) state;
+    char db[512], msg[512];
+    path_of(db, sizeof db, "ckpt.db");
+    gd_store *s = NULL;
+    assert_int_equal(gd_store_open(&s, db, msg, sizeof msg), 0);
+    const char *MA = "@@ERIN---MARK-05@", *MB = "@@FRED---MARK-06@";
+    uint32_t stored = 0;
+    assert_int_equal(enroll(s, "erin", MA, 2, 0, 0, &stored), 0);
+    assert_int_equal(enroll(s, "fred", MB, 1, 0, 0, &stored), 0);
+    sqlite3 *rd = NULL;
+    assert_int_equal(sqlite3_open_v2(db, &rd, SQLITE_OPEN_READONLY, NULL), SQLITE_OK);
+    sqlite3_stmt *st = NULL;
+    assert_int_equal(sqlite3_exec(rd, "BEGIN", NULL, NULL, NULL), SQLITE_OK);
+    assert_int_equal(sqlite3_prepare_v2(rd, "SELECT count(*) FROM templates", -1, &st, NULL),
+                     SQLITE_OK);
+    assert_int_equal(sqlite3_step(st), SQLITE_ROW);
+    assert_int_equal(sqlite3_column_int(st, 0), 3); /* the snapshot before the delete */
+    uint32_t nd = 0;
+    int64_t row = 0;
+    msg[0] = '\0';
+    assert_int_equal(gd_store_delete(s, "erin", "c", 1, "", 2000, &nd, &row, msg, sizeof msg), 0);
+    print_message("delete with a reader holding an old snapshot: '%s'\n", msg);
+    assert_int_equal(nd, 2);
+    assert_true(row > 0);
+    assert_non_null(strstr(msg, "checkpoint"));
+    gd_subject_info si;
+    assert_int_equal(gd_store_show(s, "erin", &si, NULL, NULL, msg, sizeof msg), GAIT_ENOTFOUND);
+    uint32_t ns = 0, nt = 0;
+    assert_int_equal(gd_store_count(s, &ns, &nt, msg, sizeof msg), 0);
+    assert_int_equal(ns, 1);
+    assert_int_equal(nt, 1);
+    sqlite3_finalize(st);
+    sqlite3_exec(rd, "COMMIT", NULL, NULL, NULL);
+    sqlite3_close(rd);
+    /* the reader gone: a delete's checkpoint is clean again, msg empty,
+     * and neither subject's bytes are left in any of the files */
+    assert_int_equal(gd_store_delete(s, "fred", "c", 2, "", 2000, &nd, NULL, msg, sizeof msg), 0);
+    assert_string_equal(msg, "");
+    assert_int_equal(count_all(db, MA), 0);
+    assert_int_equal(count_all(db, MB), 0);
+    gd_store_close(s);
+}
+
 static void test_model_blob(void **state)
 {
     (void) state;
@@ -666,6 +716,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_enroll_delete_no_bytes),
+        cmocka_unit_test(test_delete_checkpoint_fails),
         cmocka_unit_test(test_model_blob),
         cmocka_unit_test(test_baseline_marks),
         cmocka_unit_test(test_migrations),
