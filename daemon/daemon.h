@@ -89,6 +89,7 @@ typedef struct gd_stream {
     struct gd_stream *hnext;
     int in_hash;
     int dirty;                   /* in d->dirty: frames queued since the last flush */
+    int close_pending;           /* in d->closing: ended, closed once the wake's frames are in */
     void *task_arg[2];           /* { d, s }: the pool task of this stream */
     /* worker only */
     gait_kin_stream *kin;
@@ -167,6 +168,10 @@ typedef struct gd_daemon {
     void **dirty_args; /* their task arguments, one gd_pool_submit_many */
     gd_stream **urgent; /* gd_streams_flush: tasks for the urgent queue */
     void **urgent_args;
+    /* streams whose end (a dispose, no writers) came with the StreamInfo
+     * samples of this wake: closed after its Frame samples are taken */
+    gd_stream **closing;
+    size_t n_closing;
     size_t n_dirty;
     size_t free_hint;
     /* live enrollments waiting for their stream to appear (main thread) */
@@ -201,8 +206,15 @@ typedef struct gd_daemon {
 /* streams.c */
 int gd_streams_init(gd_daemon *d);
 void gd_streams_fini(gd_daemon *d);
-/* main thread: one StreamInfo sample (valid) or its disposal (valid == 0) */
+/* main thread: one StreamInfo sample (valid) or its disposal (valid == 0:
+ * the stream ends at the next gd_streams_close_pending, so that the
+ * frames in the reader already are taken first) */
 void gd_streams_on_info(gd_daemon *d, const gait_v1_StreamInfo *si, int valid);
+/* main thread: the ends taken since the last call, applied (after the
+ * frames of the wake: the frames written before a stream's end are its
+ * own, analysed); how many are pending */
+void gd_streams_close_pending(gd_daemon *d);
+size_t gd_streams_closes_pending(const gd_daemon *d);
 /* main thread: one Frame (queued; its stream's task is submitted by
  * gd_streams_flush, once per batch of samples) */
 /* arrival_ns: when the main thread took it (latency); sent_ns: its send

@@ -485,14 +485,16 @@ static void frame_buf_fini(gd_daemon *d)
  * the lock that Cyclone's receive thread needs for every sample it
  * delivers, and at hundreds of streams the two threads then spent more
  * time waking each other (futex calls) than deserialising. */
-static void take_frames(gd_daemon *d)
+/* 1 when the reader was emptied, 0 when FRAME_BATCHES_PER_WAKE batches
+ * were taken and more may be waiting (the next wake takes them) */
+static int take_frames(gd_daemon *d)
 {
     dds_sample_info_t si[FRAME_BATCH];
     struct ddsi_serdata *sd[FRAME_BATCH];
     for (int b = 0; b < FRAME_BATCHES_PER_WAKE; b++) {
         int n = dds_takecdr(d->reader[GAIT_TOPIC_FRAME], sd, FRAME_BATCH, si, DDS_ANY_STATE);
         if (n <= 0)
-            return;
+            return 1;
         int64_t now = gd_now_mono_ns(), now_real = gd_now_real_ns();
         for (int i = 0; i < n; i++) {
             if (si[i].valid_data) {
@@ -510,8 +512,9 @@ static void take_frames(gd_daemon *d)
         /* one task submission per stream and batch */
         gd_streams_flush(d);
         if (n < FRAME_BATCH)
-            return;
+            return 1;
     }
+    return 0;
 }
 
 static int take_requests(gd_daemon *d, gait_proto_topic t)
@@ -907,6 +910,7 @@ int main(int argc, char **argv)
     int64_t wd = gd_watchdog_ns();
     int64_t now = gd_now_mono_ns();
     int64_t next_status = now, next_wd = now, next_tick = now;
+    int64_t closes_since = 0; /* monotonic: the oldest stream end not yet applied */
     char hreason[128];
     uint64_t status_gen = 0;
     publish_status(d, gait_v1_HEALTH_OK, "serving");
@@ -929,7 +933,18 @@ int main(int argc, char **argv)
         if (atomic_exchange(&reload_signal, 0))
             reload_config(d, &c);
         take_stream_infos(d);
-        take_frames(d);
+        /* Streams that ended in this wake close after its frames: a
+         * sender's last frames, written before its dispose and in the
+         * reader already, are the stream's (analysed), not frames after its
+         * end. Behind a backlog longer than a wake takes, the close waits
+         * for the reader to be emptied, 1 s at most. */
+        if (gd_streams_closes_pending(d) && !closes_since)
+            closes_since = gd_now_mono_ns();
+        if ((take_frames(d) || gd_now_mono_ns() - closes_since > 1000000000LL) &&
+            gd_streams_closes_pending(d)) {
+            gd_streams_close_pending(d);
+            closes_since = 0;
+        }
         take_requests(d, GAIT_TOPIC_ENROLL_REQUEST);
         take_requests(d, GAIT_TOPIC_IDENTIFY_REQUEST);
         take_requests(d, GAIT_TOPIC_GALLERY_QUERY);

@@ -130,6 +130,8 @@ int gd_streams_init(gd_daemon *d)
     d->dirty_args = calloc(d->n_slots, sizeof *d->dirty_args);
     d->urgent = calloc(d->n_slots, sizeof *d->urgent);
     d->urgent_args = calloc(d->n_slots, sizeof *d->urgent_args);
+    d->closing = calloc(d->n_slots, sizeof *d->closing);
+    d->n_closing = 0;
     d->n_dirty = 0;
     d->free_hint = 0;
     size_t np = d->cfg.rescore_strides ? (size_t) d->cfg.rescore_pool : 0;
@@ -137,7 +139,8 @@ int gd_streams_init(gd_daemon *d)
     d->held_free = np ? malloc(np * sizeof *d->held_free) : NULL;
     d->held_n_free = 0;
     if (!d->streams || !d->waiting || !d->waiting_stream || !d->hash || !d->dirty ||
-        !d->dirty_args || !d->urgent || !d->urgent_args || (np && (!d->held_pool || !d->held_free)))
+        !d->dirty_args || !d->urgent || !d->urgent_args || !d->closing ||
+        (np && (!d->held_pool || !d->held_free)))
         return GAIT_ENOMEM;
     for (size_t i = 0; i < np; i++)
         d->held_free[d->held_n_free++] = &d->held_pool[np - 1 - i];
@@ -237,8 +240,11 @@ void gd_streams_fini(gd_daemon *d)
     free(d->dirty_args);
     free(d->urgent);
     free(d->urgent_args);
+    free(d->closing);
     d->dirty = NULL;
     d->urgent = NULL;
+    d->closing = NULL;
+    d->n_closing = 0;
     pthread_mutex_lock(&d->audit_lock);
     free(d->audit);
     d->audit = NULL;
@@ -385,6 +391,60 @@ static void stream_end(gd_daemon *d, gd_stream *s)
     s->state = GD_STREAM_FREE;
 }
 
+/* The end of an active stream (main thread): CLOSING, and a last task
+ * that analyses its queued frames, flushes the strides the analysis
+ * margin holds back and releases the slot. */
+static void stream_close(gd_daemon *d, gd_stream *s)
+{
+    s->close_pending = 0;
+    pthread_mutex_lock(&s->lock);
+    if (s->state == GD_STREAM_ACTIVE) {
+        s->state = GD_STREAM_CLOSING;
+        /* a live enrollment on it takes the flushed strides too:
+         * answered by the task (stream_end) */
+        if (!s->scheduled) {
+            /* nothing queued: a task on a worker all the same, for
+             * the strides the analysis margin still holds back
+             * (the last one or two of every walk), flushed and
+             * answered there before the slot is released */
+            s->scheduled = 1;
+            pthread_mutex_unlock(&s->lock);
+            void *args[1] = { s->task_arg };
+            size_t queued = 0;
+            if (!atomic_load(&d->stopping))
+                gd_pool_submit_many(d->pool, stream_task, stream_cancel, args, 1, &queued);
+            pthread_mutex_lock(&s->lock);
+            if (queued != 1 && s->state == GD_STREAM_CLOSING) {
+                /* the queue is full (or gaitd stops): release now,
+                 * the held-back strides unanswered */
+                if (!atomic_load(&d->stopping))
+                    gd_log_limited(&d->rl_stream, GD_LOG_WARNING,
+                                   "stream %s ended with the work queue full: its last "
+                                   "strides not analysed",
+                                   s->id);
+                stream_end(d, s);
+                s->scheduled = 0;
+            }
+        }
+    }
+    pthread_mutex_unlock(&s->lock);
+    gd_log(GD_LOG_INFO, "stream %s ended", s->id);
+}
+
+void gd_streams_close_pending(gd_daemon *d)
+{
+    size_t n = d->n_closing;
+    d->n_closing = 0;
+    for (size_t i = 0; i < n; i++)
+        if (d->closing[i]->close_pending)
+            stream_close(d, d->closing[i]);
+}
+
+size_t gd_streams_closes_pending(const gd_daemon *d)
+{
+    return d->n_closing;
+}
+
 void gd_streams_on_info(gd_daemon *d, const gait_v1_StreamInfo *si, int valid)
 {
     char why[256];
@@ -395,42 +455,26 @@ void gd_streams_on_info(gd_daemon *d, const gait_v1_StreamInfo *si, int valid)
     }
     gd_stream *s = find_stream(d, si->stream_id);
     if (!valid) {
-        if (s) {
-            pthread_mutex_lock(&s->lock);
-            if (s->state == GD_STREAM_ACTIVE) {
-                s->state = GD_STREAM_CLOSING;
-                /* a live enrollment on it takes the flushed strides too:
-                 * answered by the task (stream_end) */
-                if (!s->scheduled) {
-                    /* nothing queued: a task on a worker all the same, for
-                     * the strides the analysis margin still holds back
-                     * (the last one or two of every walk), flushed and
-                     * answered there before the slot is released */
-                    s->scheduled = 1;
-                    pthread_mutex_unlock(&s->lock);
-                    void *args[1] = { s->task_arg };
-                    size_t queued = 0;
-                    if (!atomic_load(&d->stopping))
-                        gd_pool_submit_many(d->pool, stream_task, stream_cancel, args, 1,
-                                            &queued);
-                    pthread_mutex_lock(&s->lock);
-                    if (queued != 1 && s->state == GD_STREAM_CLOSING) {
-                        /* the queue is full (or gaitd stops): release now,
-                         * the held-back strides unanswered */
-                        if (!atomic_load(&d->stopping))
-                            gd_log_limited(&d->rl_stream, GD_LOG_WARNING,
-                                           "stream %s ended with the work queue full: its last "
-                                           "strides not analysed",
-                                           si->stream_id);
-                        stream_end(d, s);
-                        s->scheduled = 0;
-                    }
-                }
-            }
-            pthread_mutex_unlock(&s->lock);
-            gd_log(GD_LOG_INFO, "stream %s ended", si->stream_id);
+        /* The end is taken with the StreamInfo samples, before the Frame
+         * samples of the same wake (gaitd.c): closed now, the frames the
+         * sender wrote before its dispose, in our reader already, would be
+         * dropped as after the end. So the close waits for the frames
+         * (gd_streams_close_pending, after they are taken); the stream
+         * takes frames until then. */
+        if (s && !s->close_pending && stream_active(s) && d->n_closing < d->n_slots) {
+            s->close_pending = 1;
+            d->closing[d->n_closing++] = s;
+        } else if (s && !s->close_pending) {
+            stream_close(d, s); /* not active: nothing happens but the log */
         }
         return;
+    }
+    if (s && s->close_pending) {
+        /* a new StreamInfo for a stream whose end is still pending (its
+         * sender restarted it at once): the old one ends now, the frames
+         * from here on are the new one's */
+        stream_close(d, s);
+        s = find_stream(d, si->stream_id);
     }
     gait_v1_Reason r = gd_streaminfo_check(si, d->cfg.max_frame_rate, why, sizeof why);
     if (r != gait_v1_REASON_NONE) {

@@ -35,6 +35,7 @@ if is_variable('gaitd_exe')
     ['live_rescore', 'it_live_rescore.c', 78, 300, []],
     ['bridge_qtm', 'it_bridge_qtm.c', 79, 240, []],
     ['delete_now', 'it_delete_now.c', 91, 180, []],
+    ['stream_end', 'it_stream_end.c', 92, 180, []],
   ]
   foreach t : it_tests
     exe = executable('it_' + t[0], t[1],

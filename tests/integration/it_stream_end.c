@@ -1,0 +1,160 @@
+/* Integration: a stream's frames and its end, from a sender of our own
+ * (not gait replay, which waits for the frames' acknowledgements and
+ * lingers before it disposes).
+ *
+ * 1. A sender that writes its last frames and disposes its StreamInfo at
+ *    once: gaitd stopped (SIGSTOP, by PID) while the last 2 s of the
+ *    walk and the dispose are written, so that they reach its readers
+ *    together when it goes on (SIGCONT). Every frame is the stream's (no
+ *    REASON_UNKNOWN_STREAM: "after its end"), and the stream is answered
+ *    every stride the batch analysis finds in the walk's file. */
+#include <math.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "gait_proto.h"
+
+#include "ithelp.h"
+#include "commands.h"
+#include "replay.h"
+
+typedef struct finals {
+    const char *stream;
+    int n;
+} finals;
+
+static void on_result(const gait_v1_IdentifyResult *r, void *arg)
+{
+    finals *f = arg;
+    if (r->final && !strcmp(r->stream_id, f->stream))
+        f->n++;
+}
+
+/* The DaemonStatus published after now: its counter of reason r. */
+static unsigned long long reason_now(gc_ctx *ctx, int r, gait_v1_DaemonStatus *keep)
+{
+    gait_v1_DaemonStatus st;
+    if (it_status_after(ctx, &st, gc_realtime_ns(), 5) != 0)
+        it_fail("no DaemonStatus");
+    unsigned long long n = it_reason_count(&st, r);
+    if (keep)
+        *keep = st;
+    else
+        dds_sample_free(&st, &gait_v1_DaemonStatus_desc, DDS_FREE_CONTENTS);
+    return n;
+}
+
+/* Frame k of fr as stream id (seq k + 1, capture times at fr's rate from
+ * t0_ns) written on wf. */
+static void write_frame(dds_entity_t wf, const gc_frames *fr, const char *id, size_t k,
+                        int64_t t0_ns, double *last)
+{
+    gait_v1_Frame f;
+    memset(&f, 0, sizeof f);
+    gait_v1_JointPosition jbuf[gait_v1_JOINT_COUNT];
+    gait_v1_FootForce fbuf[gait_v1_FOOT_COUNT];
+    gait_v1_PlateForce pbuf[gait_v1_PLATES_MAX];
+    snprintf(f.stream_id, sizeof f.stream_id, "%s", id);
+    f.seq = (uint64_t)k + 1;
+    f.capture_time_ns = t0_ns + (int64_t)llround((double)k / fr->rate_hz * 1e9);
+    gr_fill_joints(&f, jbuf, last, fr->joint_mask, &fr->xyz[k * gait_v1_JOINT_COUNT * 3]);
+    gr_fill_forces(&f, fbuf, NULL);
+    gr_fill_plates(&f, pbuf, NULL, 0);
+    if (dds_write(wf, &f) < 0)
+        it_fail("frame %zu of %s not written", k, id);
+}
+
+int main(int argc, char **argv)
+{
+    it_env e;
+    it_env_init(&e, argc, argv, "stream_end", 170);
+    char dir[IT_PATH_MAX], state[IT_STATE_MAX];
+    it_state_tmpdir(dir, state, "stream_end");
+    char paths[1][2][IT_PATH_MAX];
+    it_synth_population(dir, 1, 10.0, paths);
+    const char *file = paths[0][1];
+    int batch = it_batch_strides(file);
+    gait_trial *t = NULL;
+    gc_frames fr;
+    memset(&fr, 0, sizeof fr);
+    if (gc_trial_read(file, &t, "it") != 0 || gc_frames_from_trial(t, NULL, &fr, "it", file) != 0)
+        it_fail("frames of %s", file);
+    gait_trial_free(t);
+    it_log("%s: %zu frames at %g Hz, %d strides by the batch analysis", file, fr.n_frames,
+           fr.rate_hz, batch);
+
+    gc_ctx ctx;
+    it_ctx(&ctx, &e, 10);
+    it_daemon d;
+    /* the frames at 4 x their rate; no model fits (their revision 1 is not
+     * what is counted here) */
+    static const char *const extra[] = { "--max_frame_rate", "1000", "--refine", "false", NULL };
+    it_gaitd_start(&d, &e, &ctx, state, extra, 30);
+    dds_entity_t rd = it_result_reader(&ctx);
+    dds_entity_t wf = 0, wi = 0;
+    if (gr_writers(&ctx, "it", &wf, &wi) != GAIT_EXIT_OK)
+        it_fail("no gaitd reader matched the Frame and StreamInfo writers");
+    it_sleep(0.2);
+
+    /* 1. the last 2 s and the dispose at once */
+    {
+        const char *id = "end-now";
+        finals f = { id, 0 };
+        gait_v1_StreamInfo si;
+        gr_stream_info(&si, id, "it", "stream_end", fr.rate_hz, fr.up_axis, fr.joint_mask, "");
+        if (gait_proto_write(wi, &gait_v1_StreamInfo_desc, &si) < 0)
+            it_fail("StreamInfo of %s", id);
+        dds_wait_for_acks(wi, DDS_SECS(2));
+        it_sleep(0.2);
+        unsigned long long unknown0 = reason_now(&ctx, gait_v1_REASON_UNKNOWN_STREAM, NULL);
+        double *last = malloc(gait_v1_JOINT_COUNT * 3 * sizeof *last);
+        if (!last)
+            it_fail("out of memory");
+        for (int i = 0; i < gait_v1_JOINT_COUNT * 3; i++)
+            last[i] = NAN;
+        int64_t t0_ns = gc_realtime_ns();
+        size_t tail = (size_t)lround(2.0 * fr.rate_hz); /* the last 2 s */
+        double w0 = it_now();
+        for (size_t k = 0; k + tail < fr.n_frames; k++) {
+            write_frame(wf, &fr, id, k, t0_ns, last);
+            double due = w0 + (double)(k + 1) / (4.0 * fr.rate_hz);
+            if (due > it_now())
+                it_sleep(due - it_now());
+        }
+        dds_wait_for_acks(wf, DDS_SECS(5));
+        it_sleep(0.3);
+        if (kill(d.pid, SIGSTOP) != 0)
+            it_fail("SIGSTOP gaitd");
+        for (size_t k = fr.n_frames - tail; k < fr.n_frames; k++)
+            write_frame(wf, &fr, id, k, t0_ns, last);
+        gr_dispose(wi, id);
+        it_sleep(0.3);
+        if (kill(d.pid, SIGCONT) != 0)
+            it_fail("SIGCONT gaitd");
+        free(last);
+        double t1 = it_now();
+        gait_v1_IdentifyResult *buf = gait_v1_IdentifyResult__alloc();
+        while (it_now() - t1 < 20 && (f.n < batch || it_now() - t1 < 3)) {
+            gc_take_results(rd, buf, on_result, &f);
+            it_sleep(0.05);
+        }
+        gait_v1_IdentifyResult_free(buf, DDS_FREE_ALL);
+        unsigned long long unknown = reason_now(&ctx, gait_v1_REASON_UNKNOWN_STREAM, NULL) - unknown0;
+        it_log("%s: %d final results, batch %d; %llu frames dropped as after its end", id, f.n,
+               batch, unknown);
+        if (unknown)
+            it_fail("%llu frames written before the dispose dropped as after the stream's end",
+                    unknown);
+        if (f.n != batch)
+            it_fail("%s: %d strides answered, the batch analysis finds %d", id, f.n, batch);
+    }
+
+    gc_frames_free(&fr);
+    dds_delete(wf);
+    dds_delete(wi);
+    gc_close(&ctx);
+    it_gaitd_stop_clean(&d, 10);
+    return 0;
+}
