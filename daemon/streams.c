@@ -339,10 +339,7 @@ static int make_kin(gd_daemon *d, gd_stream *s, gait_kin_stream **out)
     gait_kin_stream_free(s->spare_kin);
     s->spare_kin = NULL;
     gait_kin_options o;
-    gait_kin_options_default(&o);
-    o.up_axis = s->up_axis;
-    o.up_sign = s->up_sign;
-    o.foot_flat = d->cfg.foot_flat;
+    gd_kin_options(&o, s->up_axis, s->up_sign, d->cfg.foot_flat);
     gait_error err;
     gait_error_clear(&err);
     int rc = gait_kin_stream_create_shared(out, &o, s->rate_hz, 0, &err);
@@ -1205,6 +1202,15 @@ static void stream_task(void *arg)
         n++;
     }
     pthread_mutex_unlock(&s->lock);
+    if (n && !s->kin) {
+        /* no kinematics (their creation failed at a new StreamInfo, said
+         * then): the frames cannot be analysed; dropped and counted, not
+         * taken as accepted and lost */
+        gd_counters_add(&d->counters, gait_v1_REASON_INTERNAL, n);
+        atomic_fetch_add(&s->dropped, n);
+        gd_log_limited(&d->rl_worker, GD_LOG_ERR,
+                       "stream %s: no kinematics: %zu frames dropped", s->id, n);
+    }
     /* the frames' forces kept over the kinematics' longest stride and
      * more (the history is this worker's while it runs the stream; sized
      * once per stream, or when the rate rises) */

@@ -184,6 +184,14 @@ gait_v1_Reason gd_frame_check_run(gd_frame_check *c, const gait_v1_Frame *f, int
     return gait_v1_REASON_NONE;
 }
 
+void gd_kin_options(gait_kin_options *o, int up_axis, int up_sign, int foot_flat)
+{
+    gait_kin_options_default(o);
+    o->up_axis = up_axis;
+    o->up_sign = up_sign;
+    o->foot_flat = foot_flat;
+}
+
 static int axis_dir(gait_v1_Axis a)
 {
     return a == gait_v1_AXIS_UNKNOWN ? -1 : (int) (a - 1) / 2;
@@ -208,6 +216,16 @@ gait_v1_Reason gd_streaminfo_check(const gait_v1_StreamInfo *si, double max_rate
     if (si->frame_rate_hz > max_rate_hz)
         BAD(gait_v1_REASON_RATE, "frame_rate_hz %g above max_frame_rate %g", si->frame_rate_hz,
             max_rate_hz);
+    /* the streaming kinematics refuse such a rate (their low-pass): the
+     * client's input, said here, not a failure of ours at the stream's
+     * creation */
+    gait_kin_options ko;
+    gd_kin_options(&ko, -1, 0, 0);
+    double lo = gait_kin_stream_min_rate_hz(&ko);
+    if (!(si->frame_rate_hz > lo))
+        BAD(gait_v1_REASON_BAD_STREAMINFO,
+            "frame_rate_hz %g: the kinematics need more than %g Hz (twice their low-pass "
+            "cut-off of %g Hz)", si->frame_rate_hz, lo, ko.cutoff_hz);
     if ((unsigned) si->up_axis > gait_v1_AXIS_Z_NEG || si->up_axis == gait_v1_AXIS_UNKNOWN)
         BAD(gait_v1_REASON_BAD_STREAMINFO, "up_axis must be given");
     if ((unsigned) si->forward_axis > gait_v1_AXIS_Z_NEG ||

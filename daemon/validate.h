@@ -80,7 +80,14 @@ int64_t gd_frame_sent_ns(int64_t arrival_ns, int64_t now_real_ns, int64_t source
 gait_v1_Reason gd_frame_check_run(gd_frame_check *c, const gait_v1_Frame *f, int64_t arrival_ns,
                                   uint64_t *missing);
 
-/* StreamInfo checks: id, 1 <= rate <= max_rate, up axis known, forward axis
+/* The kinematics options of a live stream: the defaults, the StreamInfo's
+ * up axis (up_axis 0..2, up_sign +-1; -1: unknown) and gaitd's foot_flat.
+ * One place, so that the rate the StreamInfo check admits is the one
+ * the stream's kinematics take. */
+void gd_kin_options(gait_kin_options *o, int up_axis, int up_sign, int foot_flat);
+
+/* StreamInfo checks: id, 1 <= rate <= max_rate and above the lowest rate
+ * the kinematics take (gait_kin_stream_min_rate_hz), up axis known, forward axis
  * not collinear with up, unit, model, joint mask with the required joints
  * and no unknown bits, finite hints, prosthetic segments consistent.
  * REASON_NONE or the reason, with a message. */

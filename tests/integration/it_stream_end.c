@@ -7,7 +7,12 @@
  *    walk and the dispose are written, so that they reach its readers
  *    together when it goes on (SIGCONT). Every frame is the stream's (no
  *    REASON_UNKNOWN_STREAM: "after its end"), and the stream is answered
- *    every stride the batch analysis finds in the walk's file. */
+ *    every stride the batch analysis finds in the walk's file.
+ * 2. A StreamInfo at a rate the kinematics refuse (10 Hz: at most twice
+ *    their 6 Hz low-pass cut-off) is the client's error: a new stream is
+ *    refused and a running one keeps its StreamInfo, counted
+ *    REASON_BAD_STREAMINFO, never REASON_INTERNAL; the running one's
+ *    frames go on being accepted. */
 #include <math.h>
 #include <signal.h>
 #include <stdio.h>
@@ -149,6 +154,66 @@ int main(int argc, char **argv)
                     unknown);
         if (f.n != batch)
             it_fail("%s: %d strides answered, the batch analysis finds %d", id, f.n, batch);
+    }
+
+    /* 2. rates the kinematics refuse */
+    {
+        gait_v1_DaemonStatus st0, st1;
+        reason_now(&ctx, gait_v1_REASON_BAD_STREAMINFO, &st0);
+        gait_v1_StreamInfo si;
+        gr_stream_info(&si, "slow-new", "it", "stream_end", 10.0, fr.up_axis, fr.joint_mask, "");
+        if (gait_proto_write(wi, &gait_v1_StreamInfo_desc, &si) < 0)
+            it_fail("StreamInfo of slow-new");
+        gr_stream_info(&si, "slow-upd", "it", "stream_end", fr.rate_hz, fr.up_axis,
+                       fr.joint_mask, "");
+        if (gait_proto_write(wi, &gait_v1_StreamInfo_desc, &si) < 0)
+            it_fail("StreamInfo of slow-upd");
+        dds_wait_for_acks(wi, DDS_SECS(2));
+        it_sleep(0.3);
+        double *last = malloc(gait_v1_JOINT_COUNT * 3 * sizeof *last);
+        if (!last)
+            it_fail("out of memory");
+        for (int i = 0; i < gait_v1_JOINT_COUNT * 3; i++)
+            last[i] = NAN;
+        int64_t t0_ns = gc_realtime_ns();
+        size_t half = (size_t)lround(fr.rate_hz); /* 1 s of frames, the update, 1 s more */
+        for (size_t k = 0; k < 2 * half; k++) {
+            if (k == half) {
+                gr_stream_info(&si, "slow-upd", "it", "stream_end", 10.0, fr.up_axis,
+                               fr.joint_mask, "");
+                if (gait_proto_write(wi, &gait_v1_StreamInfo_desc, &si) < 0)
+                    it_fail("StreamInfo update of slow-upd");
+                dds_wait_for_acks(wi, DDS_SECS(2));
+                it_sleep(0.2);
+            }
+            write_frame(wf, &fr, "slow-upd", k, t0_ns, last);
+            it_sleep(0.5 / fr.rate_hz);
+        }
+        free(last);
+        dds_wait_for_acks(wf, DDS_SECS(5));
+        it_sleep(0.5);
+        reason_now(&ctx, gait_v1_REASON_BAD_STREAMINFO, &st1);
+        unsigned long long bad = it_reason_count(&st1, gait_v1_REASON_BAD_STREAMINFO) -
+                                 it_reason_count(&st0, gait_v1_REASON_BAD_STREAMINFO);
+        unsigned long long internal = it_reason_count(&st1, gait_v1_REASON_INTERNAL) -
+                                      it_reason_count(&st0, gait_v1_REASON_INTERNAL);
+        unsigned long long accepted = st1.frames_accepted - st0.frames_accepted;
+        int has_new = 0, has_upd = 0;
+        for (uint32_t i = 0; i < st1.stream_status._length; i++) {
+            has_new |= !strcmp(st1.stream_status._buffer[i].stream_id, "slow-new");
+            has_upd |= !strcmp(st1.stream_status._buffer[i].stream_id, "slow-upd");
+        }
+        it_log("10 Hz StreamInfos: %llu refused as bad_streaminfo, %llu internal; slow-upd %s, "
+               "%llu of its %zu frames accepted; slow-new %s", bad, internal,
+               has_upd ? "running" : "gone", accepted, 2 * half, has_new ? "created" : "refused");
+        dds_sample_free(&st0, &gait_v1_DaemonStatus_desc, DDS_FREE_CONTENTS);
+        dds_sample_free(&st1, &gait_v1_DaemonStatus_desc, DDS_FREE_CONTENTS);
+        if (bad != 2 || internal != 0 || has_new || !has_upd || accepted != 2 * half)
+            it_fail("10 Hz StreamInfos: %llu bad_streaminfo (2 expected), %llu internal (0), "
+                    "slow-new %s, slow-upd %s, %llu of %zu frames accepted",
+                    bad, internal, has_new ? "created" : "refused", has_upd ? "running" : "gone",
+                    accepted, 2 * half);
+        gr_dispose(wi, "slow-upd");
     }
 
     gc_frames_free(&fr);

@@ -734,6 +734,12 @@ typedef struct gait_kin_stream gait_kin_stream;
  * analysis. Options: o->events must be AUTO, COORD or VELOCITY. */
 int gait_kin_stream_create(gait_kin_stream **out, const gait_kin_options *o, double rate_hz,
                            double buffer_s, gait_error *err);
+/* The rate a stream's kinematics need with options o (NULL: the
+ * defaults), exclusive: gait_kin_stream_create refuses rates at or below
+ * it (GAIT_EINVAL), since the zero-lag low-pass' cut-off must lie below
+ * half the rate: 2 x cutoff_hz (12 Hz by default); 0 without the filter
+ * (cutoff_hz <= 0). For a caller that checks a declared rate first. */
+double gait_kin_stream_min_rate_hz(const gait_kin_options *o);
 void gait_kin_stream_free(gait_kin_stream *s);
 /* Forget all frames (the up axis inferred so far too). */
 void gait_kin_stream_reset(gait_kin_stream *s);

@@ -111,6 +111,17 @@ static int stream_create(gait_kin_stream **out, const gait_kin_options *o, doubl
     return GAIT_OK;
 }
 
+double gait_kin_stream_min_rate_hz(const gait_kin_options *o)
+{
+    gait_kin_options def;
+    if (!o) {
+        gait_kin_options_default(&def);
+        o = &def;
+    }
+    /* kin_filter_setup's condition, fc < rate / 2 (doubling is exact) */
+    return o->cutoff_hz > 0.0 ? 2.0 * o->cutoff_hz : 0.0;
+}
+
 int gait_kin_stream_create(gait_kin_stream **out, const gait_kin_options *o, double rate_hz,
                            double buffer_s, gait_error *err)
 {

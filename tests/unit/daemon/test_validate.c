@@ -324,6 +324,26 @@ static void test_streaminfo(void **state)
     b = si;
     b.frame_rate_hz = NAN;
     assert_int_equal(gd_streaminfo_check(&b, 250, why, sizeof why), gait_v1_REASON_NONFINITE);
+    /* the rates the kinematics refuse are the client's error, refused here
+     * (BAD_STREAMINFO, not an internal failure at the stream's creation):
+     * checked against the streams the core creates with gaitd's options */
+    static const double rates[] = { 1, 10, 12, 12.5, 13, 30 };
+    for (size_t i = 0; i < sizeof rates / sizeof rates[0]; i++) {
+        b = si;
+        b.frame_rate_hz = rates[i];
+        gait_kin_options ko;
+        gd_kin_options(&ko, 2, 1, 0);
+        gait_kin_stream *ks = NULL;
+        gait_error ke;
+        gait_error_clear(&ke);
+        int made = gait_kin_stream_create_shared(&ks, &ko, rates[i], 0, &ke) == 0;
+        gait_kin_stream_free(ks);
+        gait_v1_Reason r = gd_streaminfo_check(&b, 250, why, sizeof why);
+        assert_int_equal(r, made ? gait_v1_REASON_NONE : gait_v1_REASON_BAD_STREAMINFO);
+        assert_int_equal(made, rates[i] > 12);
+        if (!made)
+            assert_non_null(strstr(why, "the kinematics need more than 12 Hz"));
+    }
     b = si;
     b.up_axis = gait_v1_AXIS_UNKNOWN;
     assert_int_equal(gd_streaminfo_check(&b, 250, why, sizeof why), gait_v1_REASON_BAD_STREAMINFO);

@@ -1415,6 +1415,25 @@ static void test_stream_errors(void **state)
     assert_int_equal(gait_kin_stream_create(&s, &o, 0.0, 0.0, &e), GAIT_EINVAL);
     assert_int_equal(gait_kin_stream_create(&s, &o, 100.0, 2.0, &e), GAIT_EINVAL);
     assert_non_null(strstr(e.msg, "buffer"));
+    /* the lowest rate the low-pass allows, exclusive: the streams at it
+     * and just above (a cut-off of 6 Hz by default, 4 Hz, none) */
+    double cuts[3] = { o.cutoff_hz, 4.0, 0.0 };
+    for (int c = 0; c < 3; c++) {
+        gait_kin_options oc = o;
+        oc.cutoff_hz = cuts[c];
+        double lo = gait_kin_stream_min_rate_hz(&oc);
+        assert_true(lo == (cuts[c] > 0 ? 2.0 * cuts[c] : 0.0));
+        if (lo > 0) {
+            assert_int_equal(gait_kin_stream_create(&s, &oc, lo, 0.0, &e), GAIT_EINVAL);
+            assert_null(s);
+            assert_int_equal(gait_kin_stream_create(&s, &oc, 0.5 * lo, 0.0, &e), GAIT_EINVAL);
+        }
+        assert_int_equal(gait_kin_stream_create(&s, &oc, nextafter(lo, INFINITY) + (lo ? 0 : 1),
+                                                0.0, &e), GAIT_OK);
+        gait_kin_stream_free(s);
+        s = NULL;
+    }
+    assert_true(gait_kin_stream_min_rate_hz(NULL) == 12.0);
     o.events = GAIT_EVENTS_FORCE;
     assert_int_equal(gait_kin_stream_create(&s, &o, 100.0, 0.0, &e), GAIT_EUNSUPPORTED);
     assert_null(s);
