@@ -122,7 +122,7 @@ static const gd_option options[] = {
       15, "Free", "speed band of normative_file: VerySlow, Slow, Free, Fast, VeryFast" },
 
     { "enroll_strides", "enroll", GD_OPT_INT, OFF_AS(enroll_strides, long), 0, 1, 32, "6",
-      "good strides collected from a live stream for one enrollment" },
+      "good strides collected from a live stream for one enrollment (at most max_request_strides)" },
     { "enroll_timeout_ms", "enroll", GD_OPT_INT, OFF_AS(enroll_timeout_ms, long), 0, 1000, 600000, "60000",
       "time allowed to collect them, ms" },
     { "max_templates", "enroll", GD_OPT_INT, OFF_AS(max_templates, long), 0, 1, 1000, "64",
@@ -383,6 +383,14 @@ int gd_config_validate(const gd_config *c, char *msg, size_t cap)
     }
     if (c->state_dir[0] != '/') {
         snprintf(msg, cap, "state_dir: '%s' must be an absolute path", c->state_dir);
+        return GAIT_EINVAL;
+    }
+    /* a live enrollment asks for enroll_strides when its n_strides is 0
+     * (the default): above the cap, every such enrollment is refused */
+    if (c->enroll_strides > c->max_request_strides) {
+        snprintf(msg, cap, "enroll_strides: %ld is above max_request_strides (%ld): every live "
+                           "enrollment with the default number of strides would be refused",
+                 c->enroll_strides, c->max_request_strides);
         return GAIT_EINVAL;
     }
     return 0;

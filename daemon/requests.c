@@ -1072,10 +1072,13 @@ void gd_requests_on_enroll(gd_daemon *d, gait_v1_EnrollRequest *rq)
         return;
     }
     if (rq->source == gait_v1_ENROLL_FROM_STREAM) {
-        if (atomic_load(&d->stopping))
+        if (atomic_load(&d->stopping)) {
+            refuse(d, gait_v1_REASON_SHUTDOWN, "EnrollRequest", rq->client_id, rq->request_id,
+                   "gaitd is stopping");
             enroll_reply_simple(d, rq, gait_v1_STATUS_SHUTTING_DOWN, "gaitd is stopping");
-        else
+        } else {
             gd_streams_enroll(d, rq);
+        }
         dds_sample_free(rq, desc, DDS_FREE_ALL);
         return;
     }

@@ -369,6 +369,8 @@ static void publish_enroll_reply(gd_daemon *d, const gd_live_enroll *e, gait_v1_
 
 static void stream_task(void *arg);
 static void stream_cancel(void *arg);
+static void enroll_refuse(gd_daemon *d, gd_live_enroll *e, gait_v1_Reason r, gait_v1_Status st,
+                          const char *why);
 
 static void settle(gd_daemon *d, gd_stream *s, const struct gait_body_dims *dims, int locked);
 
@@ -593,9 +595,8 @@ void gd_streams_on_info(gd_daemon *d, const gait_v1_StreamInfo *si, int valid)
                 snprintf(s->enroll.subject_id, sizeof s->enroll.subject_id, "%s",
                          s->claimed_subject);
             if (!gait_proto_id_valid(s->enroll.subject_id)) {
-                publish_enroll_reply(d, &s->enroll, gait_v1_STATUS_INVALID,
-                                     "no subject id (request or StreamInfo.claimed_subject_id)", 0);
-                live_enroll_clear(&s->enroll);
+                enroll_refuse(d, &s->enroll, gait_v1_REASON_BAD_ID, gait_v1_STATUS_INVALID,
+                              "no subject id (request or StreamInfo.claimed_subject_id)");
             } else {
                 if (!(s->enroll.height_m > 0))
                     s->enroll.height_m = s->height_m;
@@ -1480,6 +1481,18 @@ void gd_streams_flush(gd_daemon *d)
         gd_pool_promote_many(d->pool, stream_task, d->urgent_args + d->n_slots - np, np);
 }
 
+/* A live enrollment refused: counted under r and logged (rate-limited),
+ * as the request path refuses (requests.c), then answered. */
+static void enroll_refuse(gd_daemon *d, gd_live_enroll *e, gait_v1_Reason r, gait_v1_Status st,
+                          const char *why)
+{
+    gd_counters_add(&d->counters, r, 1);
+    gd_log_limited(&d->rl_request, GD_LOG_NOTICE, "EnrollRequest %s/%llu refused: %s",
+                   e->client_id, (unsigned long long) e->request_id, why);
+    publish_enroll_reply(d, e, st, why, 0);
+    live_enroll_clear(e);
+}
+
 void gd_streams_enroll(gd_daemon *d, const gait_v1_EnrollRequest *rq)
 {
     gd_live_enroll e;
@@ -1495,12 +1508,13 @@ void gd_streams_enroll(gd_daemon *d, const gait_v1_EnrollRequest *rq)
     if (s && !e.subject_id[0])
         snprintf(e.subject_id, sizeof e.subject_id, "%s", s->claimed_subject);
     if (s && !gait_proto_id_valid(e.subject_id)) {
-        publish_enroll_reply(d, &e, gait_v1_STATUS_INVALID,
-                             "no subject id (request or StreamInfo.claimed_subject_id)", 0);
+        enroll_refuse(d, &e, gait_v1_REASON_BAD_ID, gait_v1_STATUS_INVALID,
+                      "no subject id (request or StreamInfo.claimed_subject_id)");
         return;
     }
     if (e.needed > (uint32_t) d->cfg.max_request_strides) {
-        publish_enroll_reply(d, &e, gait_v1_STATUS_LIMIT, "n_strides above max_request_strides", 0);
+        enroll_refuse(d, &e, gait_v1_REASON_REQUEST_LIMIT, gait_v1_STATUS_LIMIT,
+                      "n_strides above max_request_strides");
         return;
     }
     e.replace = rq->replace;
@@ -1515,8 +1529,7 @@ void gd_streams_enroll(gd_daemon *d, const gait_v1_EnrollRequest *rq)
     e.quality = malloc((size_t) e.needed * sizeof *e.quality);
     e.side = malloc(e.needed);
     if (!e.raw || !e.quality || !e.side) {
-        publish_enroll_reply(d, &e, gait_v1_STATUS_INTERNAL, "out of memory", 0);
-        live_enroll_clear(&e);
+        enroll_refuse(d, &e, gait_v1_REASON_INTERNAL, gait_v1_STATUS_INTERNAL, "out of memory");
         return;
     }
     e.active = 1;
@@ -1532,11 +1545,9 @@ void gd_streams_enroll(gd_daemon *d, const gait_v1_EnrollRequest *rq)
                 slot = i;
         }
         if (slot >= d->n_slots) {
-            publish_enroll_reply(d, &e, gait_v1_STATUS_LIMIT,
-                                 slot == d->n_slots + 1
-                                     ? "an enrollment is already waiting for this stream"
-                                     : "too many enrollments waiting for streams", 0);
-            live_enroll_clear(&e);
+            enroll_refuse(d, &e, gait_v1_REASON_REQUEST_LIMIT, gait_v1_STATUS_LIMIT,
+                          slot == d->n_slots + 1 ? "an enrollment is already waiting for this stream"
+                                                 : "too many enrollments waiting for streams");
             return;
         }
         d->waiting[slot] = e;
@@ -1551,9 +1562,8 @@ void gd_streams_enroll(gd_daemon *d, const gait_v1_EnrollRequest *rq)
     pthread_mutex_lock(&s->lock);
     if (s->enroll.active) {
         pthread_mutex_unlock(&s->lock);
-        publish_enroll_reply(d, &e, gait_v1_STATUS_LIMIT,
-                             "an enrollment is already collecting strides on this stream", 0);
-        live_enroll_clear(&e);
+        enroll_refuse(d, &e, gait_v1_REASON_REQUEST_LIMIT, gait_v1_STATUS_LIMIT,
+                      "an enrollment is already collecting strides on this stream");
         return;
     }
     s->enroll = e;

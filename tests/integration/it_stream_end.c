@@ -12,7 +12,12 @@
  *    their 6 Hz low-pass cut-off) is the client's error: a new stream is
  *    refused and a running one keeps its StreamInfo, counted
  *    REASON_BAD_STREAMINFO, never REASON_INTERNAL; the running one's
- *    frames go on being accepted. */
+ *    frames go on being accepted.
+ * 3. Live enrollments refused by gaitd's stream side are counted as the
+ *    request path counts its refusals: a second one waiting for the same
+ *    stream and one asking more strides than max_request_strides
+ *    (REASON_REQUEST_LIMIT), one on a stream without a claimed subject and
+ *    without a subject of its own (REASON_BAD_ID). */
 #include <math.h>
 #include <signal.h>
 #include <stdio.h>
@@ -49,6 +54,32 @@ static unsigned long long reason_now(gc_ctx *ctx, int r, gait_v1_DaemonStatus *k
     else
         dds_sample_free(&st, &gait_v1_DaemonStatus_desc, DDS_FREE_CONTENTS);
     return n;
+}
+
+/* A live enrollment of subject on stream (n_strides 0: gaitd's): the
+ * status of its first reply, the reason in why. */
+static int live_enroll(gc_rpc *rpc, const char *stream, const char *subject, uint32_t n_strides,
+                       char *why, size_t cap)
+{
+    gait_v1_EnrollRequest req;
+    memset(&req, 0, sizeof req);
+    snprintf(req.client_id, sizeof req.client_id, "%s", rpc->c->client_id);
+    req.request_id = rpc->c->next_request_id++;
+    snprintf(req.subject_id, sizeof req.subject_id, "%s", subject);
+    snprintf(req.stream_id, sizeof req.stream_id, "%s", stream);
+    req.source = gait_v1_ENROLL_FROM_STREAM;
+    req.n_strides = n_strides;
+    req.timeout_ms = 60000;
+    if (gait_proto_write(rpc->req_w, &gait_v1_EnrollRequest_desc, &req) < 0)
+        it_fail("EnrollRequest not written");
+    gait_v1_EnrollReply rep;
+    memset(&rep, 0, sizeof rep);
+    if (gc_rpc_wait_reply(rpc, req.request_id, &rep, sizeof rep, &gait_v1_EnrollReply_desc, 10))
+        it_fail("no EnrollReply for stream %s", stream);
+    int st = (int)rep.status;
+    snprintf(why, cap, "%s", rep.reason);
+    dds_sample_free(&rep, &gait_v1_EnrollReply_desc, DDS_FREE_CONTENTS);
+    return st;
 }
 
 /* Frame k of fr as stream id (seq k + 1, capture times at fr's rate from
@@ -214,6 +245,49 @@ int main(int argc, char **argv)
                     bad, internal, has_new ? "created" : "refused", has_upd ? "running" : "gone",
                     accepted, 2 * half);
         gr_dispose(wi, "slow-upd");
+    }
+
+    /* 3. live enrollments refused on the stream side, counted */
+    {
+        gait_v1_StreamInfo si;
+        gr_stream_info(&si, "anon", "it", "stream_end", fr.rate_hz, fr.up_axis, fr.joint_mask,
+                       "");
+        if (gait_proto_write(wi, &gait_v1_StreamInfo_desc, &si) < 0)
+            it_fail("StreamInfo of anon");
+        dds_wait_for_acks(wi, DDS_SECS(2));
+        it_sleep(0.3);
+        gait_v1_DaemonStatus st0, st1;
+        reason_now(&ctx, gait_v1_REASON_REQUEST_LIMIT, &st0);
+        gc_rpc rpc;
+        it_enroll_rpc_open(&rpc, &ctx);
+        char why[256];
+        int a = live_enroll(&rpc, "not-yet", "walker-a", 0, why, sizeof why);
+        it_log("enrollment waiting for a stream: %s (%s)", gc_status_name(a), why);
+        int b = live_enroll(&rpc, "not-yet", "walker-b", 0, why, sizeof why);
+        it_log("a second one for the same stream: %s (%s)", gc_status_name(b), why);
+        int c = live_enroll(&rpc, "anon", "walker-c", 33, why, sizeof why);
+        it_log("33 strides: %s (%s)", gc_status_name(c), why);
+        int n = live_enroll(&rpc, "anon", "", 0, why, sizeof why);
+        it_log("no subject on a stream that claims none: %s (%s)", gc_status_name(n), why);
+        gc_rpc_close(&rpc);
+        it_sleep(0.2);
+        reason_now(&ctx, gait_v1_REASON_REQUEST_LIMIT, &st1);
+        unsigned long long lim = it_reason_count(&st1, gait_v1_REASON_REQUEST_LIMIT) -
+                                 it_reason_count(&st0, gait_v1_REASON_REQUEST_LIMIT);
+        unsigned long long bad_id = it_reason_count(&st1, gait_v1_REASON_BAD_ID) -
+                                    it_reason_count(&st0, gait_v1_REASON_BAD_ID);
+        dds_sample_free(&st0, &gait_v1_DaemonStatus_desc, DDS_FREE_CONTENTS);
+        dds_sample_free(&st1, &gait_v1_DaemonStatus_desc, DDS_FREE_CONTENTS);
+        it_log("live enrollments refused: %llu counted request_limit, %llu bad_id", lim, bad_id);
+        if (a != gait_v1_STATUS_IN_PROGRESS || b != gait_v1_STATUS_LIMIT ||
+            c != gait_v1_STATUS_LIMIT || n != gait_v1_STATUS_INVALID)
+            it_fail("live enrollments: %s, %s, %s, %s (in_progress, limit, limit, invalid "
+                    "expected)", gc_status_name(a), gc_status_name(b), gc_status_name(c),
+                    gc_status_name(n));
+        if (lim != 2 || bad_id != 1)
+            it_fail("live enrollments refused: %llu request_limit (2 expected), %llu bad_id (1)",
+                    lim, bad_id);
+        gr_dispose(wi, "anon");
     }
 
     gc_frames_free(&fr);

@@ -85,6 +85,16 @@ static void test_set_bounds(void **state)
     gd_config_default(&c);
     assert_int_equal(gd_config_set(&c, "store_file", "../x.db", msg, sizeof msg), 0);
     assert_int_equal(gd_config_validate(&c, msg, sizeof msg), GAIT_EINVAL);
+    /* a live enrollment's default strides within the request cap: equal
+     * passes, one above is refused, naming both options */
+    gd_config_default(&c);
+    assert_int_equal(gd_config_set(&c, "max_request_strides", "6", msg, sizeof msg), 0);
+    assert_int_equal(gd_config_validate(&c, msg, sizeof msg), 0);
+    assert_int_equal(gd_config_set(&c, "max_request_strides", "5", msg, sizeof msg), 0);
+    assert_int_equal(gd_config_validate(&c, msg, sizeof msg), GAIT_EINVAL);
+    assert_non_null(strstr(msg, "enroll_strides: 6 is above max_request_strides (5)"));
+    assert_int_equal(gd_config_set(&c, "enroll_strides", "5", msg, sizeof msg), 0);
+    assert_int_equal(gd_config_validate(&c, msg, sizeof msg), 0);
 }
 
 static void test_parse_ini(void **state)
