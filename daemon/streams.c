@@ -742,7 +742,11 @@ static void refuse(gd_daemon *d, gait_v1_IdentifyResult *r, gait_v1_Reason why,
 
 /* tag, when not NULL: the live enrollment collecting as the stride is
  * scored (taken with the rest of the stream's state, in one lock); grf:
- * the forces the stream measured at the stride's samples, or NULL */
+ * the forces the stream measured at the stride's samples, or NULL; prev:
+ * the stride's first answer when it is scored again (rescoring), whose
+ * kinetics it keeps: they do not depend on the walk's dimensions, the
+ * forces measured then are gone, and computing them again would count an
+ * unknown stride twice */
 static void score_stride(gd_daemon *d, gd_stream *s, const gait_stride *st, uint32_t index,
                          stride_answer *a, const stride_answer *prev, enroll_tag *tag,
                          const double *grf)
@@ -792,7 +796,10 @@ static void score_stride(gd_daemon *d, gd_stream *s, const gait_stride *st, uint
     }
     pthread_mutex_unlock(&s->lock);
     gd_fit_body(&body, &a->fit_body);
-    stride_kinetics(d, w, &body, st, grf, &r->kinetics);
+    if (prev)
+        r->kinetics = prev->r.kinetics;
+    else
+        stride_kinetics(d, w, &body, st, grf, &r->kinetics);
     if (quality < d->cfg.min_stride_quality) {
         refuse(d, r, gait_v1_REASON_STRIDE_QUALITY, prev);
         return;
@@ -939,10 +946,8 @@ static void settle(gd_daemon *d, gd_stream *s, const gait_body_dims *dims, int l
         gd_held *h = s->held[i];
         if (dims) {
             h->st.dims = *dims;
+            /* the first answer's kinetics kept (score_stride, prev) */
             score_stride(d, s, &h->st, h->index, &a, &h->a, NULL, NULL);
-            /* the kinetics do not change with the walk's dimensions: the
-             * first answer's (with the forces measured then) */
-            a.r.kinetics = h->a.r.kinetics;
             finish_stride(d, s, &h->st, h->index, h->arrival_ns, &a, 1, 1, &h->tag, locked);
             atomic_fetch_add(&d->rescored, 1);
         } else {

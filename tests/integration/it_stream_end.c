@@ -17,7 +17,12 @@
  *    request path counts its refusals: a second one waiting for the same
  *    stream and one asking more strides than max_request_strides
  *    (REASON_REQUEST_LIMIT), one on a stream without a claimed subject and
- *    without a subject of its own (REASON_BAD_ID). */
+ *    without a subject of its own (REASON_BAD_ID).
+ * 4. A lower-body stream (no neck, no shoulders: no trunk to estimate the
+ *    ground's reaction by, no plates): every stride's kinetics unknown,
+ *    each counted once, its held strides' rescoring included: gaitd's
+ *    count at stop ("strides without kinetics") is the number of final
+ *    results without kinetics it published. */
 #include <math.h>
 #include <signal.h>
 #include <stdio.h>
@@ -35,10 +40,18 @@ typedef struct finals {
     int n;
 } finals;
 
+/* every final result of the test: its kinetics known or not */
+static int n_final, n_final_nan;
+
 static void on_result(const gait_v1_IdentifyResult *r, void *arg)
 {
     finals *f = arg;
-    if (r->final && !strcmp(r->stream_id, f->stream))
+    if (!r->final)
+        return;
+    n_final++;
+    n_final_nan += isnan(r->kinetics.j2_hip[0]) && isnan(r->kinetics.j2_hip[1]) &&
+                   isnan(r->kinetics.j3_total);
+    if (!strcmp(r->stream_id, f->stream))
         f->n++;
 }
 
@@ -290,10 +303,70 @@ int main(int argc, char **argv)
         gr_dispose(wi, "anon");
     }
 
+    /* 4. a lower-body stream: its kinetics unknown, counted once a stride */
+    int lower_n = 0;
+    {
+        const char *id = "lower";
+        finals f = { id, 0 };
+        uint32_t mask = fr.joint_mask & ~((1u << gait_v1_JOINT_NECK) | (1u << gait_v1_JOINT_HEAD) |
+                                          (1u << gait_v1_JOINT_SHOULDER_L) |
+                                          (1u << gait_v1_JOINT_SHOULDER_R) |
+                                          (1u << gait_v1_JOINT_SPINE_MID));
+        gait_v1_StreamInfo si;
+        gr_stream_info(&si, id, "it", "stream_end", fr.rate_hz, fr.up_axis, mask, "");
+        if (gait_proto_write(wi, &gait_v1_StreamInfo_desc, &si) < 0)
+            it_fail("StreamInfo of %s", id);
+        dds_wait_for_acks(wi, DDS_SECS(2));
+        it_sleep(0.3);
+        gc_frames lo = fr;
+        lo.joint_mask = mask;
+        double *last = malloc(gait_v1_JOINT_COUNT * 3 * sizeof *last);
+        if (!last)
+            it_fail("out of memory");
+        for (int i = 0; i < gait_v1_JOINT_COUNT * 3; i++)
+            last[i] = NAN;
+        int64_t t0_ns = gc_realtime_ns();
+        double w0 = it_now();
+        for (size_t k = 0; k < lo.n_frames; k++) {
+            write_frame(wf, &lo, id, k, t0_ns, last);
+            double due = w0 + (double)(k + 1) / (4.0 * lo.rate_hz);
+            if (due > it_now())
+                it_sleep(due - it_now());
+        }
+        free(last);
+        dds_wait_for_acks(wf, DDS_SECS(5));
+        gr_dispose(wi, id);
+        double t1 = it_now();
+        gait_v1_IdentifyResult *buf = gait_v1_IdentifyResult__alloc();
+        while (it_now() - t1 < 20 && (f.n < batch || it_now() - t1 < 3)) {
+            gc_take_results(rd, buf, on_result, &f);
+            it_sleep(0.05);
+        }
+        gait_v1_IdentifyResult_free(buf, DDS_FREE_ALL);
+        lower_n = f.n;
+        it_log("%s: %d final results", id, f.n);
+        if (f.n < 4)
+            it_fail("%s: %d strides answered", id, f.n);
+    }
+
     gc_frames_free(&fr);
     dds_delete(wf);
     dds_delete(wi);
     gc_close(&ctx);
     it_gaitd_stop_clean(&d, 10);
+    /* gaitd's count of strides without kinetics against its results' */
+    static char logt[1 << 20];
+    it_read_text(d.log_path, logt, sizeof logt);
+    const char *k = strstr(logt, "strides without kinetics");
+    const char *c = k ? strstr(k, "): ") : NULL;
+    unsigned long long unknown = 0, strides = 0;
+    if (!c || sscanf(c, "): %llu of %llu", &unknown, &strides) != 2)
+        it_fail("no count of strides without kinetics in gaitd's log");
+    it_log("gaitd: %llu of %llu strides without kinetics; its final results: %d of %d without "
+           "(the lower-body stream's %d)", unknown, strides, n_final_nan, n_final, lower_n);
+    if (unknown != (unsigned long long)n_final_nan || n_final_nan < lower_n ||
+        strides != (unsigned long long)n_final)
+        it_fail("%llu strides counted without kinetics, %d final results without them (%llu "
+                "kinematic results, %d final)", unknown, n_final_nan, strides, n_final);
     return 0;
 }
