@@ -127,6 +127,10 @@ static const gd_option options[] = {
       "time allowed to collect them, ms" },
     { "max_templates", "enroll", GD_OPT_INT, OFF_AS(max_templates, long), 0, 1, 1000, "64",
       "templates kept per subject (oldest dropped beyond it)" },
+    { "max_subjects", "enroll", GD_OPT_INT, OFF_AS(max_subjects, long), 0, 1, 10000000, "100000",
+      "subjects the gallery holds at most; an enrollment of a new subject beyond it is refused "
+      "(STATUS_LIMIT, nothing stored, counted request_limit); the enrolled ones may still add "
+      "templates, and deletes make room" },
 };
 
 const gd_option *gd_config_options(size_t *n)

@@ -57,6 +57,7 @@ typedef struct gd_config {
     long enroll_strides;
     long enroll_timeout_ms;
     long max_templates;
+    long max_subjects;
 } gd_config;
 
 typedef enum gd_opt_type {

@@ -302,6 +302,7 @@ void gd_enroll_commit(gd_daemon *d, const gd_enroll_batch *b, gait_v1_EnrollRepl
         .n_rejected = b->n_rejected,
         .replace = b->replace,
         .max_templates = (uint32_t) d->cfg.max_templates,
+        .max_subjects = (uint32_t) d->cfg.max_subjects,
         .baseline = b->baseline,
     };
     char msg[512];
@@ -322,6 +323,17 @@ void gd_enroll_commit(gd_daemon *d, const gd_enroll_batch *b, gait_v1_EnrollRepl
     pthread_mutex_unlock(&d->store_lock);
     free(blobs);
     free(t);
+    if (rc == GAIT_ERANGE) {
+        /* max_subjects: the client's limit, not the store's state */
+        gd_counters_add(&d->counters, gait_v1_REASON_REQUEST_LIMIT, 1);
+        gd_log_limited(&d->rl_request, GD_LOG_WARNING, "enrollment of %s refused: %s", subject_id,
+                       msg);
+        rep->status = gait_v1_STATUS_LIMIT;
+        snprintf(rep->reason, sizeof rep->reason,
+                 "the gallery holds max_subjects (%ld) subjects: a new subject is refused; "
+                 "nothing was stored", d->cfg.max_subjects);
+        return;
+    }
     gd_store_note(d, rc);
     if (rc == GAIT_ENOSPC) {
         gd_counters_add(&d->counters, gait_v1_REASON_REQUEST_LIMIT, 1);

@@ -566,6 +566,20 @@ int gd_store_enroll(gd_store *s, const gd_enroll_in *in, const gd_template_in *t
     int dropped = 0;
     sqlite3_stmt *st;
     rc = subject_rowid(s, in->subject_id, &subj, msg, cap);
+    if (rc == GAIT_ENOTFOUND && in->max_subjects) {
+        /* the cap on the gallery's subjects, in the transaction that would
+         * add one (a scan of the subjects' index, for new subjects only) */
+        int64_t have = 0;
+        if ((rc = get_int(s, "SELECT count(*) FROM subjects", &have)) != 0)
+            snprintf(msg, cap, "enroll: count subjects: %s", sqlite3_errmsg(s->db));
+        else if (have >= (int64_t) in->max_subjects) {
+            snprintf(msg, cap, "the gallery holds %lld subjects, max_subjects is %u: a new "
+                               "subject is refused", (long long) have, in->max_subjects);
+            rc = GAIT_ERANGE;
+        } else {
+            rc = GAIT_ENOTFOUND;
+        }
+    }
     if (rc == GAIT_ENOTFOUND) {
         rc = prep(s, &st, "INSERT INTO subjects(subject_id, display_name, height_m, body_mass_kg, "
                           "enrolled_ns, updated_ns) VALUES(?, ?, ?, ?, ?, ?)", msg, cap);

@@ -81,11 +81,14 @@ typedef struct gd_enroll_in {
     int baseline;               /* these templates become the subject's own baseline (the
                                  * deviation reference): the previous baseline's templates
                                  * are kept as ordinary ones */
+    uint32_t max_subjects;      /* a new subject is refused (GAIT_ERANGE, nothing stored) while
+                                 * the gallery holds this many; 0 = no cap */
 } gd_enroll_in;
 
 /* Add templates to a subject (created when new) and log the enrollment and
  * an audit record, in one transaction; returns 0 only after COMMIT.
- * *n_stored: templates of the subject after the enrollment. */
+ * *n_stored: templates of the subject after the enrollment. GAIT_ERANGE:
+ * a new subject beyond in->max_subjects (nothing stored). */
 int gd_store_enroll(gd_store *s, const gd_enroll_in *in, const gd_template_in *t, size_t n,
                     int64_t now_ns, uint32_t *n_stored, char *msg, size_t cap);
 

@@ -6,7 +6,10 @@
  * published after the reply, nor the reply to an IdentifyRequest of its
  * strides, names it among the candidates, while the stream goes on being
  * answered and the others stay in the gallery. The model fits are off
- * (their revision 1 carries its revision 0's candidates, matched before). */
+ * (their revision 1 carries its revision 0's candidates, matched before).
+ * gaitd runs with max_subjects N: a new subject beyond it is refused
+ * (STATUS_LIMIT, counted request_limit, nothing stored) while an enrolled
+ * one still enrolls; after the deletion a new one fits. */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -60,10 +63,38 @@ int main(int argc, char **argv)
     gc_ctx ctx;
     it_ctx(&ctx, &e, 10);
     it_daemon d;
-    static const char *const extra[] = { "--refine", "false", NULL };
+    static const char *const extra[] = { "--refine", "false", "--max_subjects", "24", NULL };
     dds_entity_t rd = it_gaitd_with_population(&d, &e, &ctx, state, extra, paths, N_WALKERS,
                                                "walker%02d", ids);
     seen s = { .deleted = ids[0] };
+
+    /* at max_subjects: a new subject refused, counted; an enrolled one not */
+    static gait_v1_StrideRecord extra_strides[gait_v1_STRIDES_MAX];
+    int n_extra = it_synth_strides(N_WALKERS + 3, 1, extra_strides, gait_v1_STRIDES_MAX);
+    gc_rpc rpc;
+    it_enroll_rpc_open(&rpc, &ctx);
+    gait_v1_DaemonStatus st0, st1;
+    if (it_status_after(&ctx, &st0, gc_realtime_ns(), 5) != 0)
+        it_fail("no DaemonStatus");
+    int over = it_enroll_strides(&rpc, "newcomer", extra_strides, (size_t)n_extra, 20);
+    static gait_v1_StrideRecord own[gait_v1_STRIDES_MAX];
+    int n_own = it_synth_strides(N_WALKERS - 1, 1, own, gait_v1_STRIDES_MAX);
+    int again = it_enroll_strides(&rpc, ids[N_WALKERS - 1], own, (size_t)n_own, 20);
+    gc_strides_free(own, (size_t)n_own);
+    if (it_status_after(&ctx, &st1, gc_realtime_ns(), 5) != 0)
+        it_fail("no DaemonStatus");
+    unsigned long long lim = it_reason_count(&st1, gait_v1_REASON_REQUEST_LIMIT) -
+                             it_reason_count(&st0, gait_v1_REASON_REQUEST_LIMIT);
+    it_log("at max_subjects %d: a new subject %s, %s again %s; %llu counted request_limit, "
+           "gallery %u subjects", N_WALKERS, gc_status_name(over), ids[N_WALKERS - 1],
+           gc_status_name(again), lim, st1.gallery_subjects);
+    if (over != gait_v1_STATUS_LIMIT || again != gait_v1_STATUS_OK || lim != 1 ||
+        st1.gallery_subjects != N_WALKERS)
+        it_fail("max_subjects: new %s (limit expected), enrolled %s (ok), %llu request_limit (1), "
+                "%u subjects (%d)", gc_status_name(over), gc_status_name(again), lim,
+                st1.gallery_subjects, N_WALKERS);
+    dds_sample_free(&st0, &gait_v1_DaemonStatus_desc, DDS_FREE_CONTENTS);
+    dds_sample_free(&st1, &gait_v1_DaemonStatus_desc, DDS_FREE_CONTENTS);
 
     /* walker 1's second walk, three times over at twice real time */
     char dom[16], logp[IT_PATH_MAX + 32];
@@ -136,6 +167,12 @@ int main(int argc, char **argv)
     if (nl != N_WALKERS - 1 || it_in_list(listed, nl, ids[0]))
         it_fail("after the deletion %d subjects listed (expected %d, without %s)", nl,
                 N_WALKERS - 1, ids[0]);
+    /* the deletion made room under max_subjects */
+    over = it_enroll_strides(&rpc, "newcomer", extra_strides, (size_t)n_extra, 20);
+    if (over != gait_v1_STATUS_OK)
+        it_fail("a new subject after the deletion: %s", gc_status_name(over));
+    gc_rpc_close(&rpc);
+    gc_strides_free(extra_strides, (size_t)n_extra);
     gc_close(&ctx);
     it_gaitd_stop_clean(&d, 10);
     return 0;

@@ -86,6 +86,9 @@ static size_t count_all(const char *db, const char *marker)
     return n;
 }
 
+/* the cap on subjects of enroll_as (0: none) */
+static uint32_t max_subjects;
+
 static int enroll_as(gd_store *s, const char *subject, const char *marker, size_t n, int replace,
                      uint32_t cap, int baseline, uint32_t *stored)
 {
@@ -98,7 +101,7 @@ static int enroll_as(gd_store *s, const char *subject, const char *marker, size_
         t[i] = (gd_template_in) { blobs[i], TSIZE, 1, 1, 0.9, (int) (i % 2) };
     }
     gd_enroll_in in = { subject, "Display", 1.75, 70.0, "request", "client-1", 7, 1, replace, cap,
-                        baseline };
+                        baseline, max_subjects };
     char msg[512];
     int rc = gd_store_enroll(s, &in, t, n, 1000, stored, msg, sizeof msg);
     if (rc)
@@ -383,6 +386,43 @@ static void test_delete_checkpoint_fails(void **state)
     gd_store_close(s);
 }
 
+/* max_subjects: at the cap a new subject is refused (GAIT_ERANGE) and
+ * nothing of it stored; the enrolled ones still add and replace
+ * templates; a delete makes room. Counts against what was enrolled. */
+static void test_max_subjects(void **state)
+{
+    (void) state;
+    char db[512], msg[512];
+    path_of(db, sizeof db, "cap.db");
+    gd_store *s = NULL;
+    assert_int_equal(gd_store_open(&s, db, msg, sizeof msg), 0);
+    uint32_t stored = 0, ns = 0, nt = 0, nd = 0;
+    max_subjects = 2;
+    assert_int_equal(enroll(s, "ann", "@@ANN----MARK-07@", 2, 0, 0, &stored), 0);
+    assert_int_equal(enroll(s, "ben", "@@BEN----MARK-08@", 1, 0, 0, &stored), 0);
+    assert_int_equal(enroll(s, "cid", "@@CID----MARK-09@", 3, 0, 0, &stored), GAIT_ERANGE);
+    assert_int_equal(count_all(db, "@@CID----MARK-09@"), 0);
+    assert_int_equal(gd_store_count(s, &ns, &nt, msg, sizeof msg), 0);
+    assert_int_equal(ns, 2);
+    assert_int_equal(nt, 3);
+    gd_subject_info si;
+    assert_int_equal(gd_store_show(s, "cid", &si, NULL, NULL, msg, sizeof msg), GAIT_ENOTFOUND);
+    /* at the cap, the enrolled subjects' own enrollments go on */
+    assert_int_equal(enroll(s, "ann", "@@ANN----MARK-07@", 2, 0, 0, &stored), 0);
+    assert_int_equal(stored, 4);
+    assert_int_equal(enroll(s, "ben", "@@BEN----MARK-08@", 2, 1, 0, &stored), 0);
+    assert_int_equal(stored, 2);
+    /* a delete makes room */
+    assert_int_equal(gd_store_delete(s, "ben", "c", 3, "", 2000, &nd, NULL, msg, sizeof msg), 0);
+    assert_int_equal(enroll(s, "cid", "@@CID----MARK-09@", 3, 0, 0, &stored), 0);
+    assert_int_equal(gd_store_count(s, &ns, &nt, msg, sizeof msg), 0);
+    assert_int_equal(ns, 2);
+    assert_int_equal(nt, 7);
+    max_subjects = 0;
+    assert_int_equal(enroll(s, "dee", "@@DEE----MARK-10@", 1, 0, 0, &stored), 0);
+    gd_store_close(s);
+}
+
 static void test_model_blob(void **state)
 {
     (void) state;
@@ -440,7 +480,7 @@ static void test_enroll_oom(void **state)
         make_template(blobs[i], "OOM-MARK-000001");
         t[i] = (gd_template_in) { blobs[i], TSIZE, 1, 1, 0.9, i };
     }
-    gd_enroll_in in = { "count", "Display", 1.75, 70.0, "request", "client-1", 7, 1, 0, 0, 0 };
+    gd_enroll_in in = { "count", "Display", 1.75, 70.0, "request", "client-1", 7, 1, 0, 0, 0, 0 };
     /* the allocations of one enrollment */
     alloc_count_arm();
     assert_int_equal(gd_store_enroll(s, &in, t, 2, 1000, &stored, msg, sizeof msg), 0);
@@ -717,6 +757,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_enroll_delete_no_bytes),
         cmocka_unit_test(test_delete_checkpoint_fails),
+        cmocka_unit_test(test_max_subjects),
         cmocka_unit_test(test_model_blob),
         cmocka_unit_test(test_baseline_marks),
         cmocka_unit_test(test_migrations),
