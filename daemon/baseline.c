@@ -109,8 +109,7 @@ int gd_baseline_update(gd_baseline *b, gd_engine *e, gd_store *s, pthread_mutex_
         return 0;
     uint64_t ver = gd_engine_subject_version(e, subject);
     if (!gd_baseline_current(b, subject, ver)) {
-        struct timespec until = gd_realtime_in(wait_ns);
-        if (pthread_mutex_timedlock(store_lock, &until) != 0) {
+        if (gd_mutex_lock_for(store_lock, wait_ns) != 0) {
             snprintf(msg, cap, "the store is busy");
             return GAIT_ESTATE;
         }

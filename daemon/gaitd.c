@@ -790,7 +790,7 @@ int main(int argc, char **argv)
     pthread_mutex_init(&d->reply_lock, NULL);
     pthread_mutex_init(&d->train_lock, NULL);
     pthread_mutex_init(&d->audit_lock, NULL);
-    pthread_cond_init(&d->train_cv, NULL);
+    gd_cond_init(&d->train_cv); /* timed waits on CLOCK_MONOTONIC deadlines */
     gd_ratelimit_init(&d->rl_frame, (unsigned) d->cfg.log_burst, d->cfg.log_interval_ms);
     gd_ratelimit_init(&d->rl_stream, (unsigned) d->cfg.log_burst, d->cfg.log_interval_ms);
     gd_ratelimit_init(&d->rl_request, (unsigned) d->cfg.log_burst, d->cfg.log_interval_ms);

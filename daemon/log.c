@@ -1,5 +1,8 @@
+/* sem_clockwait, pthread_mutex_clocklock (glibc 2.30) */
+#define _GNU_SOURCE
 #include "log.h"
 
+#include <errno.h>
 #include <stdarg.h>
 #include <stdatomic.h>
 #include <stdio.h>
@@ -157,12 +160,64 @@ int64_t gd_now_real_ns(void)
     return (int64_t) ts.tv_sec * 1000000000 + ts.tv_nsec;
 }
 
-struct timespec gd_realtime_in(int64_t ns)
+/* ThreadSanitizer (GCC 12's) intercepts neither sem_clockwait nor
+ * pthread_mutex_clocklock: it would not see the synchronisation they make
+ * and report races on what they hand over. Its builds wait on the
+ * realtime calls, which it does intercept. */
+#if defined(__SANITIZE_THREAD__)
+#define GD_TSAN 1
+#elif defined(__has_feature)
+#if __has_feature(thread_sanitizer)
+#define GD_TSAN 1
+#endif
+#endif
+
+static struct timespec clock_in(clockid_t clk, int64_t ns)
 {
     struct timespec ts;
-    clock_gettime(CLOCK_REALTIME, &ts);
+    clock_gettime(clk, &ts);
     int64_t t = (int64_t) ts.tv_nsec + (ns > 0 ? ns : 0);
     ts.tv_sec += (time_t) (t / 1000000000);
     ts.tv_nsec = (long) (t % 1000000000);
     return ts;
+}
+
+struct timespec gd_monotonic_in(int64_t ns)
+{
+    return clock_in(CLOCK_MONOTONIC, ns);
+}
+
+int gd_cond_init(pthread_cond_t *cv)
+{
+    pthread_condattr_t a;
+    int rc = pthread_condattr_init(&a);
+    if (rc)
+        return rc;
+    rc = pthread_condattr_setclock(&a, CLOCK_MONOTONIC);
+    if (!rc)
+        rc = pthread_cond_init(cv, &a);
+    pthread_condattr_destroy(&a);
+    return rc;
+}
+
+int gd_sem_wait_for(sem_t *s, int64_t ns)
+{
+#ifdef GD_TSAN
+    struct timespec ts = clock_in(CLOCK_REALTIME, ns);
+    return sem_timedwait(s, &ts);
+#else
+    struct timespec ts = clock_in(CLOCK_MONOTONIC, ns);
+    return sem_clockwait(s, CLOCK_MONOTONIC, &ts);
+#endif
+}
+
+int gd_mutex_lock_for(pthread_mutex_t *m, int64_t ns)
+{
+#ifdef GD_TSAN
+    struct timespec ts = clock_in(CLOCK_REALTIME, ns);
+    return pthread_mutex_timedlock(m, &ts);
+#else
+    struct timespec ts = clock_in(CLOCK_MONOTONIC, ns);
+    return pthread_mutex_clocklock(m, CLOCK_MONOTONIC, &ts);
+#endif
 }

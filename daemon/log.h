@@ -8,6 +8,7 @@
 
 #include <stdint.h>
 #include <pthread.h>
+#include <semaphore.h>
 #include <time.h>
 
 enum {
@@ -60,9 +61,17 @@ void gd_log_limited(gd_ratelimit *rl, int level, const char *fmt, ...)
 /* CLOCK_MONOTONIC and CLOCK_REALTIME in ns. */
 int64_t gd_now_mono_ns(void);
 int64_t gd_now_real_ns(void);
-/* The CLOCK_REALTIME instant ns from now (ns < 0: now), for
- * pthread_cond_timedwait and pthread_mutex_timedlock, which take absolute
- * realtime deadlines. */
-struct timespec gd_realtime_in(int64_t ns);
+/* Timed waits measured on CLOCK_MONOTONIC: a step of the wall clock (NTP,
+ * an operator's date) cannot stretch them, as it stretches a wait on an
+ * absolute CLOCK_REALTIME deadline (a step back of an hour: an hour).
+ * gd_cond_init makes a condition variable whose pthread_cond_timedwait
+ * takes such deadlines (0 or an errno); gd_monotonic_in gives the
+ * CLOCK_MONOTONIC instant ns from now (ns < 0: now). */
+int gd_cond_init(pthread_cond_t *cv);
+struct timespec gd_monotonic_in(int64_t ns);
+/* sem_wait / pthread_mutex_lock for at most ns: 0, else -1 with errno
+ * ETIMEDOUT (or EINTR) / an errno (ETIMEDOUT). */
+int gd_sem_wait_for(sem_t *s, int64_t ns);
+int gd_mutex_lock_for(pthread_mutex_t *m, int64_t ns);
 
 #endif

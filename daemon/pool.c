@@ -128,8 +128,8 @@ int gd_pool_create_ex(gd_pool **out, size_t threads, size_t capacity, const char
     p->fini = fini;
     p->hook_arg = arg;
     pthread_mutex_init(&p->lock, NULL);
-    pthread_cond_init(&p->work, NULL);
-    pthread_cond_init(&p->idle, NULL);
+    gd_cond_init(&p->work); /* timed waits on CLOCK_MONOTONIC deadlines */
+    gd_cond_init(&p->idle);
     for (size_t i = 0; i < threads; i++) {
         pthread_mutex_lock(&p->lock);
         p->running++;
@@ -257,9 +257,9 @@ int gd_pool_stop(gd_pool *p, int64_t deadline_ns)
             rc = GAIT_ESTATE;
             break;
         }
-        /* condvars wait on CLOCK_REALTIME by default: convert the budget */
+        /* idle waits on CLOCK_MONOTONIC (gd_cond_init), as deadline_ns is */
         int64_t left = deadline_ns - now_ns;
-        ts = gd_realtime_in(left > 100000000 ? 100000000 : left);
+        ts = gd_monotonic_in(left > 100000000 ? 100000000 : left);
         pthread_cond_timedwait(&p->idle, &p->lock, &ts);
     }
     pthread_mutex_unlock(&p->lock);

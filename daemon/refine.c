@@ -28,6 +28,9 @@ typedef struct job {
     gait_v1_Candidate cand[gait_v1_TOPK_MAX];
     gait_v1_Deviation dev[gait_v1_DEVIATIONS_MAX];
     gait_fit_body body; /* the stream's: model, mass, prosthesis */
+    int64_t rev0_mono_ns; /* monotonic, when its kinematic result was handed over: the wait
+                             for the fit (shedding) and the latency are measured from it,
+                             never on the wall clock, which may step */
 } job;
 
 /* Two threads. The refine thread (normal priority) owns the queue with the
@@ -67,7 +70,7 @@ struct gd_refiner {
     int64_t poll_t;
 };
 
-static void write_rev1(gd_refiner *r, gait_v1_IdentifyResult *res);
+static void write_rev1(gd_refiner *r, gait_v1_IdentifyResult *res, int64_t rev0_mono_ns);
 
 /* The fits are optional work: under load they are shed. SCHED_IDLE alone
  * does not make them free: measured at 512 streams, the fits made the
@@ -99,7 +102,7 @@ static int read_cpu_pressure_us(unsigned long long *total)
 /* wait up to ms milliseconds (woken by stop): 1 when stopping */
 static int nap(gd_refiner *r, long ms)
 {
-    struct timespec ts = gd_realtime_in((int64_t) ms * 1000000);
+    struct timespec ts = gd_monotonic_in((int64_t) ms * 1000000);
     pthread_mutex_lock(&r->lock);
     if (!r->stop)
         pthread_cond_timedwait(&r->cv, &r->lock, &ts);
@@ -210,19 +213,19 @@ static void publish(gd_refiner *r, job *j, const gait_fit_result *fr)
             if (fr->at_bound[p])
                 res->fit.at_bound |= (uint16_t) (1u << p);
     }
-    write_rev1(r, res);
+    write_rev1(r, res, j->rev0_mono_ns);
 }
 
-static void write_rev1(gd_refiner *r, gait_v1_IdentifyResult *res)
+static void write_rev1(gd_refiner *r, gait_v1_IdentifyResult *res, int64_t rev0_mono_ns)
 {
     res->revision = 1;
     res->final = true;
     /* latency_ms: still from the arrival of the stride's last frame, now to
-     * this publication (revision 0's plus the time since it) */
-    int64_t now = gd_now_real_ns();
-    if (now > res->published_ns)
-        res->latency_ms += (float) ((double) (now - res->published_ns) * 1e-6);
-    res->published_ns = now;
+     * this publication (revision 0's plus the time since it, monotonic) */
+    int64_t since = gd_now_mono_ns() - rev0_mono_ns;
+    if (since > 0)
+        res->latency_ms += (float) ((double) since * 1e-6);
+    res->published_ns = gd_now_real_ns();
     dds_return_t wr = gait_proto_write(r->d->writer[GAIT_TOPIC_IDENTIFY_RESULT],
                                        &gait_v1_IdentifyResult_desc, res);
     if (wr == DDS_RETCODE_OK) {
@@ -291,8 +294,7 @@ static int await_fit(gd_refiner *r)
 {
     int abandoned = 0;
     for (;;) {
-        struct timespec ts = gd_realtime_in(25000000);
-        if (sem_timedwait(&r->fitted, &ts) == 0)
+        if (gd_sem_wait_for(&r->fitted, 25000000) == 0)
             return abandoned ? FIT_ABANDONED : FIT_ANSWERED;
         if (errno != ETIMEDOUT && errno != EINTR)
             return FIT_STOPPING; /* not a semaphore: cannot happen */
@@ -414,7 +416,7 @@ int gd_refiner_start(gd_daemon *d, gd_refiner **out)
     r->slots = calloc(r->cap + 1, sizeof *r->slots);
     r->ring = calloc(r->cap, sizeof *r->ring);
     pthread_mutex_init(&r->lock, NULL);
-    pthread_cond_init(&r->cv, NULL);
+    gd_cond_init(&r->cv); /* timed waits on CLOCK_MONOTONIC deadlines */
     gait_fit_options o;
     gait_fit_options_default(&o);
     o.stance_knee_held = d->cfg.refine_stance_knee_held;
@@ -468,11 +470,11 @@ int gd_refiner_reserve(gd_refiner *r)
 }
 
 /* A stride that will not be refined: its final revision, unrefined. */
-static void shed(gd_refiner *r, gait_v1_IdentifyResult *res)
+static void shed(gd_refiner *r, gait_v1_IdentifyResult *res, int64_t rev0_mono_ns)
 {
     res->refined = false;
     atomic_fetch_add(&r->dropped, 1);
-    write_rev1(r, res);
+    write_rev1(r, res, rev0_mono_ns);
 }
 
 size_t gd_refiner_shed_late(gd_refiner *r)
@@ -485,7 +487,7 @@ size_t gd_refiner_shed_late(gd_refiner *r)
     size_t n = 0;
     while (n < 64) {
         pthread_mutex_lock(&r->lock);
-        if (r->stop || r->count == 0 || gd_now_real_ns() - r->ring[r->head]->res.published_ns <= lim) {
+        if (r->stop || r->count == 0 || gd_now_mono_ns() - r->ring[r->head]->rev0_mono_ns <= lim) {
             pthread_mutex_unlock(&r->lock);
             break;
         }
@@ -493,6 +495,7 @@ size_t gd_refiner_shed_late(gd_refiner *r)
          * the ring as a free slot */
         const job *j = r->ring[r->head];
         gait_v1_IdentifyResult res = j->res;
+        int64_t rev0 = j->rev0_mono_ns;
         memcpy(cand, j->cand, sizeof cand);
         memcpy(dev, j->dev, sizeof dev);
         r->head = (r->head + 1) % r->cap;
@@ -500,7 +503,7 @@ size_t gd_refiner_shed_late(gd_refiner *r)
         pthread_mutex_unlock(&r->lock);
         res.candidates._buffer = cand;
         res.deviations._buffer = dev;
-        shed(r, &res);
+        shed(r, &res, rev0);
         n++;
     }
     return n;
@@ -509,6 +512,8 @@ size_t gd_refiner_shed_late(gd_refiner *r)
 void gd_refiner_submit(gd_refiner *r, const gait_stride *st, const gait_v1_IdentifyResult *rev0,
                        const gait_fit_body *body)
 {
+    /* right after revision 0's stamp (finish_stride) */
+    int64_t now = gd_now_mono_ns();
     pthread_mutex_lock(&r->lock);
     /* the reservation is used now, whichever way the stride goes */
     r->reserved--;
@@ -519,12 +524,13 @@ void gd_refiner_submit(gd_refiner *r, const gait_stride *st, const gait_v1_Ident
     if (r->count == r->cap) { /* not with a reservation: final, unrefined */
         pthread_mutex_unlock(&r->lock);
         gait_v1_IdentifyResult res = *rev0;
-        shed(r, &res);
+        shed(r, &res, now);
         return;
     }
     job *j = r->ring[(r->head + r->count) % r->cap];
     j->stride = *st;
     j->res = *rev0;
+    j->rev0_mono_ns = now;
     size_t nc = rev0->candidates._length, nd = rev0->deviations._length;
     if (nc > gait_v1_TOPK_MAX)
         nc = gait_v1_TOPK_MAX;
@@ -570,7 +576,7 @@ int gd_refiner_stop(gd_refiner *r, int64_t deadline_ns)
     sem_post(&r->go);
     pthread_mutex_lock(&r->lock);
     while (!r->done && gd_now_mono_ns() < deadline_ns) {
-        struct timespec ts = gd_realtime_in(20000000);
+        struct timespec ts = gd_monotonic_in(20000000);
         pthread_cond_timedwait(&r->cv, &r->lock, &ts);
     }
     int done = r->done;

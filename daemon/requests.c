@@ -129,12 +129,10 @@ int gd_engine_refresh(gd_daemon *d)
 
 /* ------------------------------------------------------------ trainer */
 
+/* train_cv waits on CLOCK_MONOTONIC (gd_cond_init, gaitd.c) */
 static void abs_deadline(struct timespec *ts, int64_t rel_ns)
 {
-    clock_gettime(CLOCK_REALTIME, ts);
-    int64_t ns = ts->tv_nsec + rel_ns;
-    ts->tv_sec += ns / 1000000000;
-    ts->tv_nsec = ns % 1000000000;
+    *ts = gd_monotonic_in(rel_ns);
 }
 
 static void *trainer(void *arg)

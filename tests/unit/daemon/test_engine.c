@@ -1,7 +1,9 @@
 /* gaitd engine and pool: template bytes, wire <-> kinematics strides, the
  * empty gallery, the worker pool's cancel-at-stop and deadline. */
+#include <errno.h>
 #include <math.h>
 #include <pthread.h>
+#include <semaphore.h>
 #include <stdatomic.h>
 #include <time.h>
 #include <setjmp.h>
@@ -1009,6 +1011,66 @@ static void test_pool(void **state)
     gd_pool_free(p);
 }
 
+static void *hold_for(void *arg)
+{
+    pthread_mutex_t *m = arg;
+    pthread_mutex_lock(m);
+    usleep(300000);
+    pthread_mutex_unlock(m);
+    return NULL;
+}
+
+/* The timed waits of gaitd's threads (trainer, pool, refiner, a stride's
+ * store lock) run on CLOCK_MONOTONIC, so that a step of the wall clock
+ * cannot stretch them: a condition variable of gd_cond_init waits the
+ * 50 ms of a gd_monotonic_in deadline (on CLOCK_REALTIME that instant,
+ * the time since boot, lies decades in the past: no wait at all), and
+ * gd_sem_wait_for / gd_mutex_lock_for time out after their 50 ms. */
+static void test_monotonic_waits(void **state)
+{
+    (void) state;
+    pthread_mutex_t m = PTHREAD_MUTEX_INITIALIZER;
+    pthread_cond_t cv;
+    assert_int_equal(gd_cond_init(&cv), 0);
+    pthread_mutex_lock(&m);
+    struct timespec ts = gd_monotonic_in(50000000);
+    double t0 = mono_s();
+    int rc = 0;
+    while (rc == 0)
+        rc = pthread_cond_timedwait(&cv, &m, &ts); /* 0: spurious */
+    double w = mono_s() - t0;
+    pthread_mutex_unlock(&m);
+    print_message("condition variable: %.3f s for a 0.050 s deadline\n", w);
+    assert_int_equal(rc, ETIMEDOUT);
+    assert_true(w >= 0.045 && w < 1.0);
+    pthread_cond_destroy(&cv);
+
+    sem_t sem;
+    assert_int_equal(sem_init(&sem, 0, 0), 0);
+    t0 = mono_s();
+    while ((rc = gd_sem_wait_for(&sem, 50000000)) != 0 && errno == EINTR)
+        ;
+    w = mono_s() - t0;
+    assert_int_equal(rc, -1);
+    assert_int_equal(errno, ETIMEDOUT);
+    assert_true(w >= 0.045 && w < 1.0);
+    sem_post(&sem);
+    assert_int_equal(gd_sem_wait_for(&sem, 50000000), 0);
+    sem_destroy(&sem);
+
+    pthread_t th;
+    assert_int_equal(pthread_create(&th, NULL, hold_for, &m), 0);
+    usleep(50000);
+    t0 = mono_s();
+    rc = gd_mutex_lock_for(&m, 50000000);
+    w = mono_s() - t0;
+    assert_int_equal(rc, ETIMEDOUT);
+    assert_true(w >= 0.045 && w < 0.25);
+    pthread_join(th, NULL);
+    assert_int_equal(gd_mutex_lock_for(&m, 50000000), 0);
+    pthread_mutex_unlock(&m);
+}
+
 static void test_ratelimit(void **state)
 {
     (void) state;
@@ -1043,6 +1105,7 @@ int main(void)
         cmocka_unit_test(test_rebuild_cancel),
         cmocka_unit_test(test_pool),
         cmocka_unit_test(test_ratelimit),
+        cmocka_unit_test(test_monotonic_waits),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
