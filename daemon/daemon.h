@@ -56,7 +56,13 @@ typedef struct gd_stream {
     /* owned by the main thread (state under lock) */
     char id[64];
     gd_frame_check check;
-    int64_t t0_ns;               /* capture time of the first frame */
+    /* capture time of the kinematics' time 0 (the first frame's); after a
+     * restarted sender whose clock went back (gd_frame_check.resynced),
+     * moved so that the kinematics' time goes on, and the strides before
+     * resync_kin_s (kinematics' time) keep t0_prev_ns. Written by the main
+     * thread under lock, read by the worker under it (score_stride). */
+    int64_t t0_ns, t0_prev_ns;
+    double resync_kin_s;
     int have_t0;
     double rate_hz;
     int up_axis, up_sign;

@@ -16,6 +16,9 @@
 #define STRIDES_PER_PUSH 4
 #define RING_INITIAL 32
 #define AUDIT_MAX 4096
+/* a restarted sender's clock went back: the kinematics' time jumps this
+ * far ahead instead, past any gap they bridge (a new run) */
+#define GD_RESYNC_JUMP_S 5.0
 
 /* The identify audit records (gd_store_audit_rec) are queued here and
  * written by the trainer thread, a batch per transaction. */
@@ -759,8 +762,6 @@ static void score_stride(gd_daemon *d, gd_stream *s, const gait_stride *st, uint
     gait_proto_set_string(r->stream_id, sizeof r->stream_id, s->id);
     r->stride_index = index;
     r->side = st->side == GAIT_SIDE_RIGHT ? gait_v1_SIDE_RIGHT : gait_v1_SIDE_LEFT;
-    r->stride_start_ns = gait_wire_ns_after(s->t0_ns, st->start_time_s);
-    r->stride_end_ns = gait_wire_ns_after(s->t0_ns, st->end_time_s);
     r->target_fmr = (float) d->cfg.target_fmr;
     r->threshold = NAN;
     r->gps_overall_deg = NAN;
@@ -787,6 +788,10 @@ static void score_stride(gd_daemon *d, gd_stream *s, const gait_stride *st, uint
     gd_body_hints body;
     char claimed[64];
     pthread_mutex_lock(&s->lock);
+    /* the stride's times on the sender's clock: the t0 of its run */
+    int64_t t0 = st->start_time_s < s->resync_kin_s ? s->t0_prev_ns : s->t0_ns;
+    r->stride_start_ns = gait_wire_ns_after(t0, st->start_time_s);
+    r->stride_end_ns = gait_wire_ns_after(t0, st->end_time_s);
     body = s->body;
     snprintf(claimed, sizeof claimed, "%s", s->enroll.active ? "" : s->claimed_subject);
     if (tag && s->enroll.active) {
@@ -1357,15 +1362,45 @@ void gd_streams_on_frame(gd_daemon *d, const gait_v1_Frame *f, int64_t arrival_n
                        s->id, (unsigned long long) f->seq, gait_proto_reason_name(r));
         return;
     }
+    /* the stream's time 0: the main thread's to write (under the lock, as
+     * the worker reads it), so read here without */
+    int64_t t0 = s->t0_ns, t0_prev = s->t0_prev_ns;
+    double resync_kin_s = s->resync_kin_s;
+    int t0_moved = 0;
     if (!s->have_t0) {
-        s->t0_ns = f->capture_time_ns;
+        t0 = t0_prev = f->capture_time_ns;
+        resync_kin_s = -INFINITY;
+        t0_moved = 1;
         s->have_t0 = 1;
+    } else if (s->check.resynced) {
+        /* the sender started again: counted once, its frames taken from
+         * here (gd_frame_check_run) */
+        gd_counters_add(&d->counters, gait_v1_REASON_SEQ_REPEATED, 1);
+        gd_log_limited(&d->rl_frame, GD_LOG_NOTICE,
+                       "stream %s: seq stepped back to %llu, more than a burst: its sender "
+                       "restarted; the sequence and time start again", s->id,
+                       (unsigned long long) f->seq);
+        if (f->capture_time_ns <= s->check.resync_prev_time_ns) {
+            /* its clock went back too: the kinematics' time goes on
+             * instead, GD_RESYNC_JUMP_S past the last frame's (a gap: they
+             * start a new run), and the strides before keep their t0 */
+            resync_kin_s = gait_wire_ns_span_s(t0, s->check.resync_prev_time_ns) +
+                           GD_RESYNC_JUMP_S;
+            t0_prev = t0;
+            t0 = f->capture_time_ns - (int64_t) llround(resync_kin_s * 1e9);
+            t0_moved = 1;
+        }
     }
     gait_kin_frame kf;
-    gd_frame_to_kin(f, s->check.unit_scale, s->t0_ns, &kf);
+    gd_frame_to_kin(f, s->check.unit_scale, t0, &kf);
     if (s->neck_from_pelvis)
         gd_frame_neck_as_pelvis_axis(&kf);
     pthread_mutex_lock(&s->lock);
+    if (t0_moved) {
+        s->t0_ns = t0;
+        s->t0_prev_ns = t0_prev;
+        s->resync_kin_s = resync_kin_s;
+    }
     if (s->state != GD_STREAM_ACTIVE) {
         /* its StreamInfo was disposed: the frames still in flight */
         pthread_mutex_unlock(&s->lock);

@@ -84,6 +84,14 @@ gait_v1_Reason gd_frame_check_run(gd_frame_check *c, const gait_v1_Frame *f, int
                                   uint64_t *missing)
 {
     *missing = 0;
+    c->resynced = 0;
+    /* Gaps: from the highest seq that came (a refused frame came) */
+    if (!c->have_seen || f->seq > c->seen_seq) {
+        if (c->have_seen)
+            *missing = f->seq - c->seen_seq - 1;
+        c->seen_seq = f->seq;
+        c->have_seen = 1;
+    }
     /* Rate: token bucket on arrival time. */
     if (c->last_arrival_ns != INT64_MIN && arrival_ns > c->last_arrival_ns) {
         c->tokens += (double) (arrival_ns - c->last_arrival_ns) * 1e-9 * c->max_rate_hz;
@@ -93,8 +101,8 @@ gait_v1_Reason gd_frame_check_run(gd_frame_check *c, const gait_v1_Frame *f, int
     if (c->last_arrival_ns == INT64_MIN || arrival_ns > c->last_arrival_ns)
         c->last_arrival_ns = arrival_ns;
     if (c->tokens < 1.0) {
-        /* dropped by us, not missing: the sequence moves on so that the
-         * next accepted frame does not count these as a gap */
+        /* dropped by us, not missing (seen_seq moved on above); the
+         * accepted sequence and time move on too, as before */
         if (c->have_last && f->seq > c->last_seq && f->capture_time_ns > c->last_time_ns) {
             c->last_seq = f->seq;
             c->last_time_ns = f->capture_time_ns;
@@ -171,12 +179,21 @@ gait_v1_Reason gd_frame_check_run(gd_frame_check *c, const gait_v1_Frame *f, int
     }
 
     /* Sequence and time. */
+    if (c->have_last && f->seq <= c->last_seq && c->last_seq - f->seq > (uint64_t) c->burst) {
+        /* far behind: the sender started again (its seq from 1, its clock
+         * perhaps too); refusing it would refuse every frame until its
+         * seq passes the old one. Restarted from this frame. */
+        c->resynced = 1;
+        c->resync_prev_time_ns = c->last_time_ns;
+        c->seen_seq = f->seq;
+        *missing = 0;
+        c->have_last = 0;
+    }
     if (c->have_last) {
         if (f->seq <= c->last_seq)
             return gait_v1_REASON_SEQ_REPEATED;
         if (f->capture_time_ns <= c->last_time_ns)
             return gait_v1_REASON_TIME_BACKWARDS;
-        *missing = f->seq - c->last_seq - 1;
     }
     c->have_last = 1;
     c->last_seq = f->seq;

@@ -53,8 +53,18 @@ typedef struct gd_frame_check {
     double tokens;
     int64_t last_arrival_ns;
     int have_last;
-    uint64_t last_seq;
+    uint64_t last_seq;        /* of the last accepted frame: repeats, time */
     int64_t last_time_ns;
+    /* The highest seq of any frame that came, refused ones included (they
+     * arrived: not missing): the reference of the gaps. */
+    uint64_t seen_seq;
+    int have_seen;
+    /* Set by the last gd_frame_check_run that accepted a frame whose seq
+     * stepped back by more than a burst (a restarted sender): the sequence
+     * and time started again from it; resync_prev_time_ns is the capture
+     * time of the last frame accepted before. */
+    int resynced;
+    int64_t resync_prev_time_ns;
 } gd_frame_check;
 
 void gd_frame_check_init(gd_frame_check *c, uint32_t joint_mask, double unit_scale,
@@ -67,9 +77,17 @@ void gd_frame_check_init(gd_frame_check *c, uint32_t joint_mask, double unit_sca
  * than the configured rate over the wall time that passed). Returns
  * REASON_NONE when it is accepted (and updates the state); *missing gets
  * the number of frames skipped before it (sequence gap, counted by the
- * caller as REASON_SEQ_GAP). Order: rate, stream id, joints, values,
- * forces, sequence, time. A refused frame leaves the sequence state as it
- * was (a rate-dropped one still counts against the rate). */
+ * caller as REASON_SEQ_GAP), accepted or not: the gaps are measured from
+ * the highest seq that came, so that a refused frame (its values, its
+ * joints) is counted for its refusal only, not again as a gap. Order:
+ * rate, stream id, joints, values, forces, sequence, time. A refused frame
+ * leaves the accepted sequence and time as they were (a rate-dropped one
+ * still counts against the rate). A seq more than a burst (the rate
+ * limit's, 0.2 s of frames, at least 4) below the last accepted one is a
+ * restarted sender, not a repeat: the frame is accepted, whatever its
+ * time, the sequence and time start again from it and c->resynced says so
+ * (the caller counts it once, REASON_SEQ_REPEATED); a smaller step back is
+ * REASON_SEQ_REPEATED, refused. */
 /* The send time of a sample taken at arrival_ns (monotonic) and now_real
  * (realtime), written at source_ns (the writer's realtime clock): on the
  * monotonic clock, never after arrival_ns nor more than

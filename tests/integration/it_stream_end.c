@@ -22,7 +22,13 @@
  *    ground's reaction by, no plates): every stride's kinetics unknown,
  *    each counted once, its held strides' rescoring included: gaitd's
  *    count at stop ("strides without kinetics") is the number of final
- *    results without kinetics it published. */
+ *    results without kinetics it published.
+ * 5. Frames refused for their values are counted for that only, not again
+ *    as missing (REASON_SEQ_GAP), and a sender that restarts (its seq from
+ *    1, its clock 100 s back) is resynchronised, counted once
+ *    (REASON_SEQ_REPEATED), its frames accepted from the first: the walk
+ *    it sends again is answered, every stride the batch analysis finds, on
+ *    its new clock. */
 #include <math.h>
 #include <signal.h>
 #include <stdio.h>
@@ -95,10 +101,10 @@ static int live_enroll(gc_rpc *rpc, const char *stream, const char *subject, uin
     return st;
 }
 
-/* Frame k of fr as stream id (seq k + 1, capture times at fr's rate from
- * t0_ns) written on wf. */
-static void write_frame(dds_entity_t wf, const gc_frames *fr, const char *id, size_t k,
-                        int64_t t0_ns, double *last)
+/* Frame k of fr as stream id with seq, capture time k / rate after t0_ns,
+ * a joint's coordinate NaN when nan, written on wf. */
+static void write_frame_as(dds_entity_t wf, const gc_frames *fr, const char *id, size_t k,
+                           uint64_t seq, int64_t t0_ns, double *last, int nan)
 {
     gait_v1_Frame f;
     memset(&f, 0, sizeof f);
@@ -106,13 +112,44 @@ static void write_frame(dds_entity_t wf, const gc_frames *fr, const char *id, si
     gait_v1_FootForce fbuf[gait_v1_FOOT_COUNT];
     gait_v1_PlateForce pbuf[gait_v1_PLATES_MAX];
     snprintf(f.stream_id, sizeof f.stream_id, "%s", id);
-    f.seq = (uint64_t)k + 1;
+    f.seq = seq;
     f.capture_time_ns = t0_ns + (int64_t)llround((double)k / fr->rate_hz * 1e9);
     gr_fill_joints(&f, jbuf, last, fr->joint_mask, &fr->xyz[k * gait_v1_JOINT_COUNT * 3]);
     gr_fill_forces(&f, fbuf, NULL);
     gr_fill_plates(&f, pbuf, NULL, 0);
+    if (nan)
+        jbuf[0].x = NAN;
     if (dds_write(wf, &f) < 0)
         it_fail("frame %zu of %s not written", k, id);
+}
+
+/* Frame k of fr as stream id (seq k + 1, capture times at fr's rate from
+ * t0_ns) written on wf. */
+static void write_frame(dds_entity_t wf, const gc_frames *fr, const char *id, size_t k,
+                        int64_t t0_ns, double *last)
+{
+    write_frame_as(wf, fr, id, k, (uint64_t)k + 1, t0_ns, last, 0);
+}
+
+/* The final results of stream "restart": on the first clock or the second */
+typedef struct restart_seen {
+    int64_t a0, a1, b0, b1; /* the two runs' capture times */
+    int in_a, in_b, other;
+} restart_seen;
+
+static void on_restart(const gait_v1_IdentifyResult *r, void *arg)
+{
+    restart_seen *q = arg;
+    finals none = { "", 0 };
+    on_result(r, &none); /* the counts of part 4 */
+    if (!r->final || strcmp(r->stream_id, "restart"))
+        return;
+    if (r->stride_start_ns >= q->a0 && r->stride_end_ns <= q->a1)
+        q->in_a++;
+    else if (r->stride_start_ns >= q->b0 && r->stride_end_ns <= q->b1)
+        q->in_b++;
+    else
+        q->other++;
 }
 
 int main(int argc, char **argv)
@@ -347,6 +384,77 @@ int main(int argc, char **argv)
         it_log("%s: %d final results", id, f.n);
         if (f.n < 4)
             it_fail("%s: %d strides answered", id, f.n);
+    }
+
+    /* 5. refused frames are no gaps; a restarted sender resynchronised */
+    {
+        const char *id = "restart";
+        gait_v1_StreamInfo si;
+        gr_stream_info(&si, id, "it", "stream_end", fr.rate_hz, fr.up_axis, fr.joint_mask, "");
+        if (gait_proto_write(wi, &gait_v1_StreamInfo_desc, &si) < 0)
+            it_fail("StreamInfo of %s", id);
+        dds_wait_for_acks(wi, DDS_SECS(2));
+        it_sleep(0.3);
+        gait_v1_DaemonStatus st0, st1;
+        reason_now(&ctx, gait_v1_REASON_SEQ_GAP, &st0);
+        double *last = malloc(gait_v1_JOINT_COUNT * 3 * sizeof *last);
+        if (!last)
+            it_fail("out of memory");
+        for (int i = 0; i < gait_v1_JOINT_COUNT * 3; i++)
+            last[i] = NAN;
+        /* the first run longer than a burst (0.2 s at max_frame_rate 1000:
+         * 200 frames), so that the restart steps back by more */
+        size_t half = fr.n_frames;
+        int64_t ta = gc_realtime_ns(), tb = ta - 100000000000LL;
+        restart_seen q = { ta, ta + (int64_t)((double)half / fr.rate_hz * 1e9), tb,
+                           tb + (int64_t)((double)fr.n_frames / fr.rate_hz * 1e9), 0, 0, 0 };
+        double w0 = it_now();
+        size_t sent = 0;
+        /* the walk, frames 40..42 with a NaN; then the sender restarts: the
+         * walk again, seq from 1, its clock 100 s back */
+        for (size_t i = 0; i < half + fr.n_frames; i++) {
+            int second = i >= half;
+            size_t k = second ? i - half : i;
+            write_frame_as(wf, &fr, id, k, (uint64_t)k + 1, second ? tb : ta, last,
+                           !second && k >= 40 && k <= 42);
+            sent++;
+            double due = w0 + (double)(i + 1) / (4.0 * fr.rate_hz);
+            if (due > it_now())
+                it_sleep(due - it_now());
+        }
+        free(last);
+        dds_wait_for_acks(wf, DDS_SECS(5));
+        gr_dispose(wi, id);
+        double t1 = it_now();
+        gait_v1_IdentifyResult *buf = gait_v1_IdentifyResult__alloc();
+        while (it_now() - t1 < 20 && (q.in_b < batch || it_now() - t1 < 3)) {
+            gc_take_results(rd, buf, on_restart, &q);
+            it_sleep(0.05);
+        }
+        gait_v1_IdentifyResult_free(buf, DDS_FREE_ALL);
+        reason_now(&ctx, gait_v1_REASON_SEQ_GAP, &st1);
+        unsigned long long d_gap = it_reason_count(&st1, gait_v1_REASON_SEQ_GAP) -
+                                   it_reason_count(&st0, gait_v1_REASON_SEQ_GAP);
+        unsigned long long d_rep = it_reason_count(&st1, gait_v1_REASON_SEQ_REPEATED) -
+                                   it_reason_count(&st0, gait_v1_REASON_SEQ_REPEATED);
+        unsigned long long d_nan = it_reason_count(&st1, gait_v1_REASON_NONFINITE) -
+                                   it_reason_count(&st0, gait_v1_REASON_NONFINITE);
+        unsigned long long d_back = it_reason_count(&st1, gait_v1_REASON_TIME_BACKWARDS) -
+                                    it_reason_count(&st0, gait_v1_REASON_TIME_BACKWARDS);
+        unsigned long long d_acc = st1.frames_accepted - st0.frames_accepted;
+        dds_sample_free(&st0, &gait_v1_DaemonStatus_desc, DDS_FREE_CONTENTS);
+        dds_sample_free(&st1, &gait_v1_DaemonStatus_desc, DDS_FREE_CONTENTS);
+        it_log("%s: %zu frames sent, %llu accepted; non-finite %llu, seq gap %llu, seq repeated "
+               "%llu, time backwards %llu; final results %d on the first clock, %d on the "
+               "second (batch %d), %d elsewhere", id, sent, d_acc, d_nan, d_gap, d_rep, d_back,
+               q.in_a, q.in_b, batch, q.other);
+        if (d_nan != 3 || d_gap != 0 || d_rep != 1 || d_back != 0 || d_acc != sent - 3)
+            it_fail("%s: non-finite %llu (3), seq gap %llu (0), repeated %llu (1), backwards "
+                    "%llu (0), accepted %llu (%zu)", id, d_nan, d_gap, d_rep, d_back, d_acc,
+                    sent - 3);
+        if (q.in_b != batch || q.other)
+            it_fail("%s: %d strides answered on the restarted sender's clock (batch %d), %d "
+                    "on neither clock", id, q.in_b, batch, q.other);
     }
 
     gc_frames_free(&fr);

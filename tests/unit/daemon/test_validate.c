@@ -66,14 +66,111 @@ static void test_good_and_sequence(void **state)
     assert_int_equal(gd_frame_check_run(&c, &x.f, now += 10 * MS, &missing), gait_v1_REASON_TIME_BACKWARDS);
     make(&x, 12, 1010 * MS);
     assert_int_equal(gd_frame_check_run(&c, &x.f, now += 10 * MS, &missing), gait_v1_REASON_TIME_BACKWARDS);
-    /* missing sequence numbers: accepted, the gap reported */
+    /* missing sequence numbers: accepted, the gap reported: 13 and 14
+     * (12 came, refused for its time: counted for that, not as a gap) */
     make(&x, 15, 1040 * MS);
     assert_int_equal(gd_frame_check_run(&c, &x.f, now += 10 * MS, &missing), gait_v1_REASON_NONE);
-    assert_int_equal(missing, 3);
+    assert_int_equal(missing, 2);
     /* a refused frame did not move the state */
     make(&x, 16, 1050 * MS);
     assert_int_equal(gd_frame_check_run(&c, &x.f, now += 10 * MS, &missing), gait_v1_REASON_NONE);
     assert_int_equal(missing, 0);
+}
+
+/* A frame refused for its content (a value, its joints) came: it is
+ * counted for that, and the next accepted frame does not count it again
+ * as missing; frames that never came are, once, whether the frame after
+ * the gap is accepted or not. Counted against the frames sent. */
+static void test_refused_not_gap(void **state)
+{
+    (void) state;
+    gd_frame_check c;
+    gd_frame_check_init(&c, MASK, 1.0, 200);
+    fr x;
+    uint64_t missing, gaps = 0, refused = 0;
+    int64_t now = 0;
+    /* seq 1..30: 5, 6 non-finite, 9 out of range, 12 a joint short, 13
+     * one too many; 20..22 and 27 never sent; 23 non-finite */
+    for (uint64_t q = 1; q <= 30; q++) {
+        if ((q >= 20 && q <= 22) || q == 27)
+            continue;
+        make(&x, q, (int64_t) q * 10 * MS);
+        if (q == 5 || q == 6 || q == 23)
+            x.j[1].x = NAN;
+        if (q == 9)
+            x.j[0].y = 500.0;
+        if (q == 12)
+            x.f.joints._length--;
+        if (q == 13) {
+            x.j[x.f.joints._length] = (gait_v1_JointPosition) { gait_v1_JOINT_HEAD, 0, 0, 1 };
+            x.f.joints._length++;
+        }
+        gait_v1_Reason r = gd_frame_check_run(&c, &x.f, now += 10 * MS, &missing);
+        gaps += missing;
+        refused += r != gait_v1_REASON_NONE;
+        if (q == 5 || q == 6 || q == 23)
+            assert_int_equal(r, gait_v1_REASON_NONFINITE);
+        else if (q == 9)
+            assert_int_equal(r, gait_v1_REASON_OUT_OF_RANGE);
+        else if (q == 12)
+            assert_int_equal(r, gait_v1_REASON_JOINT_COUNT);
+        else if (q == 13)
+            assert_int_equal(r, gait_v1_REASON_JOINT_COUNT);
+        else
+            assert_int_equal(r, gait_v1_REASON_NONE);
+        if (q == 23)
+            assert_int_equal(missing, 3); /* 20..22, said with the frame after them */
+        if (q == 7 || q == 10 || q == 14 || q == 24)
+            assert_int_equal(missing, 0); /* after refused ones: none */
+    }
+    assert_int_equal(refused, 6);
+    assert_int_equal(gaps, 4);
+}
+
+/* A sender that restarts (its seq from 1 again, its clock perhaps too):
+ * a step back of more than a burst (0.2 s at the rate limit, 40 frames at
+ * 200 Hz) resynchronises at the first such frame, accepted, whatever its
+ * time; the frames after it are accepted without a gap. A smaller step
+ * back stays a repeat, and so does a frame at the old seq once more. */
+static void test_seq_resync(void **state)
+{
+    (void) state;
+    gd_frame_check c;
+    gd_frame_check_init(&c, MASK, 1.0, 200);
+    fr x;
+    uint64_t missing;
+    int64_t now = 0;
+    for (uint64_t q = 1000; q < 1100; q++) {
+        make(&x, q, (int64_t) q * 10 * MS);
+        assert_int_equal(gd_frame_check_run(&c, &x.f, now += 10 * MS, &missing),
+                         gait_v1_REASON_NONE);
+        assert_false(c.resynced);
+    }
+    /* 40 back (the burst): a repeat, refused */
+    make(&x, 1059, 1099 * 10 * MS + 5 * MS);
+    assert_int_equal(gd_frame_check_run(&c, &x.f, now += 10 * MS, &missing),
+                     gait_v1_REASON_SEQ_REPEATED);
+    assert_false(c.resynced);
+    /* far back: seq 1 at an earlier time, the sender restarted */
+    make(&x, 1, 5 * MS);
+    assert_int_equal(gd_frame_check_run(&c, &x.f, now += 10 * MS, &missing), gait_v1_REASON_NONE);
+    assert_true(c.resynced);
+    assert_int_equal(missing, 0);
+    assert_true(c.resync_prev_time_ns == 1099 * 10 * MS);
+    for (uint64_t q = 2; q < 50; q++) {
+        make(&x, q, 5 * MS + (int64_t) (q - 1) * 10 * MS);
+        assert_int_equal(gd_frame_check_run(&c, &x.f, now += 10 * MS, &missing),
+                         gait_v1_REASON_NONE);
+        assert_int_equal(missing, 0);
+        assert_false(c.resynced);
+    }
+    /* the restarted sender's own repeats and gaps as before */
+    make(&x, 49, 49 * 10 * MS);
+    assert_int_equal(gd_frame_check_run(&c, &x.f, now += 10 * MS, &missing),
+                     gait_v1_REASON_SEQ_REPEATED);
+    make(&x, 53, 53 * 10 * MS);
+    assert_int_equal(gd_frame_check_run(&c, &x.f, now += 10 * MS, &missing), gait_v1_REASON_NONE);
+    assert_int_equal(missing, 3);
 }
 
 /* The wire's joints onto the kinematics' own: the pelvis axis (the last
@@ -473,6 +570,8 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_good_and_sequence),
+        cmocka_unit_test(test_refused_not_gap),
+        cmocka_unit_test(test_seq_resync),
         cmocka_unit_test(test_joint_map),
         cmocka_unit_test(test_bad_values),
         cmocka_unit_test(test_rate_flood),
