@@ -174,12 +174,18 @@ static void *trainer(void *arg)
         d->train_busy = 1;
         pthread_mutex_unlock(&d->train_lock);
         int rc = gd_engine_refresh(d);
-        if (rc && !atomic_load(&d->stopping)) {
+        /* A failure the gallery's data makes (too few templates, a
+         * singular scatter, a bad argument) comes back the same until an
+         * enrollment or deletion changes the gallery, which asks again: no
+         * retry. Others (memory, the store's I/O, a deletion during the
+         * training) are worth another try. */
+        int transient = rc != GAIT_ENODATA && rc != GAIT_EINVAL && rc != GAIT_ESINGULAR;
+        if (rc && transient && !atomic_load(&d->stopping)) {
             retry_ns = gd_now_mono_ns() + backoff_ns;
             gd_log(GD_LOG_NOTICE, "identification model: retraining again in %.0f s",
                    (double) backoff_ns * 1e-9);
             backoff_ns = backoff_ns < 30000000000LL ? 2 * backoff_ns : 60000000000LL;
-        } else if (!rc) {
+        } else if (!rc || !transient) {
             retry_ns = 0;
             backoff_ns = 1000000000LL;
         }

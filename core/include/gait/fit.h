@@ -319,7 +319,8 @@ void gait_fit_prior(const gait_fit *f, double *theta);
  * Start: each stride's own fit (gait_fit_solve, its control rate and start
  * velocities kept), the shared parameters at the strides' estimates
  * combined (precision-weighted, their common prior counted once: each
- * stride's sigma scales the prior by its s^2, K - 1 of those taken out),
+ * stride's precision 1 / sigma^2 holds the prior's P_0, K - 1 of those
+ * taken out: P = sum P_s - (K - 1) P_0),
  * or a stride's own estimate where that gives a lower joint cost (local
  * minima); when none simulates every stride, the combined one without the
  * strides it cannot simulate (left out: used[] 0). Then Levenberg-Marquardt on the joint
@@ -327,13 +328,17 @@ void gait_fit_prior(const gait_fit *f, double *theta);
  * differences (a shared column re-simulates that stride's two steps, an
  * own column one step: the same simulations as K separate fits), normal
  * equations of the arrow-shaped J^T J by LAPACKE (dposv), box bounds by
- * projection. Cov = s^2 (J^T J)^-1 of the joint J at the solution,
- * s^2 = sum of the data rows' r^2 / (m_data - p).
+ * projection. Cov = (J_d^T J_d / (s^2 tau) + P_0)^-1 of the joint data
+ * rows at the solution, as gait_fit_solve's (s^2 the data rows' r^2 over
+ * m_data - p, tau their serial correlation pooled over the strides, P_0
+ * the shared priors once and each stride's own).
  * A stride whose own fit cannot simulate it (GAIT_FIT_SIM_FAILED) is left
- * out and counted. Measured (tests/data/fit, README): on 2-5 strides of one
- * walk the mass scales' sigmas fall to 0.7-0.9 of a stride's own, and the
- * thigh's mass scale ends on its bound more often than alone: the shared
- * body's priors count once, and the scales absorb the model's error. For
+ * out and counted. Measured (tests/data/fit, README): on the recordings'
+ * walks the mass scales' sigmas are about a stride's own (median ratios
+ * 0.98-1.00), both near the priors' sd (the data add little to the prior
+ * on the masses), and the thigh's mass scale ends on its bound more often
+ * than alone: the shared body's priors count once, and the scales absorb
+ * the model's error. For
  * identification the walk's body is a constant within a run, which a
  * within-walker scatter learned from one run cannot weigh (`gait eval
  * identify --fit-walk`). Lifecycle as gait_fit: _setup / _add (the _update of

@@ -17,7 +17,8 @@
  *   alone would move with the heading: false accelerations in the
  *   dynamics); a stride record takes its middle sample's heading for F.
  *   y = 0 at the floor (the lowest foot point of the trial; of the stride
- *   in a stride record); x = 0 at the lab origin projected on F.
+ *   in a stride record); where the heading is F, x = p . F (0 at the lab's
+ *   origin).
  * - Segment angles (degrees), absolute, counter-clockwise positive in the
  *   sagittal frame (x forward, y up), the references of gait/model.h:
  *     thigh (hip->knee), shank (knee->ankle): 0 when the vector from the

@@ -8,9 +8,12 @@
  *   line 5  "" "" X1 Y1 Z1 X2 ...
  *   then (after an optional blank line) one row per frame: frame number,
  *   time in s, 3 coordinates per marker. An empty field or "NaN" is a
- *   missing marker (NaN); a row with fewer fields than 2 + 3 NumMarkers
- *   (empty ones counted), or fewer rows than NumFrames (when given), is a
- *   truncated file: GAIT_EFORMAT naming the line.
+ *   missing marker (NaN); a tab-separated row with fewer fields than
+ *   2 + 3 NumMarkers (empty ones counted), or fewer rows than NumFrames
+ *   (when given), is a truncated file: GAIT_EFORMAT naming the line. A
+ *   space-separated row (runs of blanks one separator, so a missing
+ *   marker cannot be written empty) that stops early has its last markers
+ *   missing (NaN).
  * The trial is in metres, rate DataRate, start time the first row's Time,
  * up axis +Y (OpenSim's ground frame: gravity along -Y), source "trc".
  *

@@ -275,7 +275,11 @@ static int trc_parse(const char *text, size_t len, const char *name, gait_trial 
         size_t k = split_row(s, n, f, fn, TRC_MAX_FIELDS), written = k;
         while (k > 0 && k <= TRC_MAX_FIELDS && fn[k - 1] == 0)
             k--;
-        if (written < ncol) {
+        /* tab separated, a missing marker's fields are there (empty): a
+         * short row is a cut one. Space separated, runs of spaces are one
+         * separator and a row whose last markers are missing can only stop
+         * early: those are NaN, and truncation is told by NumFrames. */
+        if (written < ncol && memchr(s, '\t', n)) {
             rc = gait_error_set(err, GAIT_EFORMAT,
                                 "%s: line %zu (frame %zu): %zu fields, expected %zu (Frame#, Time and 3 for "
                                 "each of %ld markers): the row stops early (truncated?)",

@@ -101,6 +101,23 @@ static void test_trc(void **state)
     assert_int_equal(gait_trial_n_frames(t), 2);
     gait_trial_free(t);
     t = NULL;
+    /* rows space separated (runs of blanks one separator): a row whose
+     * last marker is missing can only stop early, and reads as that marker
+     * NaN */
+    static const char sp[] = "PathFileType\t4\t(X/Y/Z)\tsp.trc\n"
+                             "DataRate\tCameraRate\tNumFrames\tNumMarkers\tUnits\n"
+                             "100\t100\t2\t2\tmm\n"
+                             "Frame#\tTime\tA\t\t\tB\t\t\n"
+                             "\t\tX1\tY1\tZ1\tX2\tY2\tZ2\n"
+                             "\n"
+                             "1 0.5 1 2 3 4 5 6\n"
+                             "2 0.51 1 2 3\n";
+    assert_int_equal(gait_trc_read_mem(sp, strlen(sp), "sp.trc", &t, &e), 0);
+    assert_int_equal(gait_trial_n_frames(t), 2);
+    NEAR(gait_trial_point(t, 1, 0)[2], 0.003, 1e-12);
+    assert_true(isnan(gait_trial_point(t, 1, 1)[0]));
+    gait_trial_free(t);
+    t = NULL;
     /* absurd marker count */
     snprintf(buf, sizeof buf, "%s", trc);
     memcpy(strstr(buf, "\t3\t2\tmm"), "\t3\t9999", 7); /* NumMarkers 9999, Units gone */
