@@ -132,6 +132,39 @@ static void write_frame(dds_entity_t wf, const gc_frames *fr, const char *id, si
 }
 
 /* The final results of stream "restart": on the first clock or the second */
+/* The previous frame's joints of a sender (write_frame's), none yet. */
+static double *last_joints(void)
+{
+    double *last = malloc(gait_v1_JOINT_COUNT * 3 * sizeof *last);
+    if (!last)
+        it_fail("out of memory");
+    for (int i = 0; i < gait_v1_JOINT_COUNT * 3; i++)
+        last[i] = NAN;
+    return last;
+}
+
+/* Sleep until frame k of a send at 4 x rate, started at wall time w0, is due. */
+static void pace(double w0, size_t k, double rate_hz)
+{
+    double due = w0 + (double)(k + 1) / (4.0 * rate_hz);
+    if (due > it_now())
+        it_sleep(due - it_now());
+}
+
+/* Results given to fn until *count reaches want (at least 3 s, at most
+ * 20 s from now). */
+static void take_until(dds_entity_t rd, void (*fn)(const gait_v1_IdentifyResult *r, void *arg), void *arg,
+                       const int *count, int want)
+{
+    double t1 = it_now();
+    gait_v1_IdentifyResult *buf = gait_v1_IdentifyResult__alloc();
+    while (it_now() - t1 < 20 && (*count < want || it_now() - t1 < 3)) {
+        gc_take_results(rd, buf, fn, arg);
+        it_sleep(0.05);
+    }
+    gait_v1_IdentifyResult_free(buf, DDS_FREE_ALL);
+}
+
 typedef struct restart_seen {
     int64_t a0, a1, b0, b1; /* the two runs' capture times */
     int in_a, in_b, other;
@@ -195,19 +228,13 @@ int main(int argc, char **argv)
         dds_wait_for_acks(wi, DDS_SECS(2));
         it_sleep(0.2);
         unsigned long long unknown0 = reason_now(&ctx, gait_v1_REASON_UNKNOWN_STREAM, NULL);
-        double *last = malloc(gait_v1_JOINT_COUNT * 3 * sizeof *last);
-        if (!last)
-            it_fail("out of memory");
-        for (int i = 0; i < gait_v1_JOINT_COUNT * 3; i++)
-            last[i] = NAN;
+        double *last = last_joints();
         int64_t t0_ns = gc_realtime_ns();
         size_t tail = (size_t)lround(2.0 * fr.rate_hz); /* the last 2 s */
         double w0 = it_now();
         for (size_t k = 0; k + tail < fr.n_frames; k++) {
             write_frame(wf, &fr, id, k, t0_ns, last);
-            double due = w0 + (double)(k + 1) / (4.0 * fr.rate_hz);
-            if (due > it_now())
-                it_sleep(due - it_now());
+            pace(w0, k, fr.rate_hz);
         }
         dds_wait_for_acks(wf, DDS_SECS(5));
         it_sleep(0.3);
@@ -220,13 +247,7 @@ int main(int argc, char **argv)
         if (kill(d.pid, SIGCONT) != 0)
             it_fail("SIGCONT gaitd");
         free(last);
-        double t1 = it_now();
-        gait_v1_IdentifyResult *buf = gait_v1_IdentifyResult__alloc();
-        while (it_now() - t1 < 20 && (f.n < batch || it_now() - t1 < 3)) {
-            gc_take_results(rd, buf, on_result, &f);
-            it_sleep(0.05);
-        }
-        gait_v1_IdentifyResult_free(buf, DDS_FREE_ALL);
+        take_until(rd, on_result, &f, &f.n, batch);
         unsigned long long unknown = reason_now(&ctx, gait_v1_REASON_UNKNOWN_STREAM, NULL) - unknown0;
         it_log("%s: %d final results, batch %d; %llu frames dropped as after its end", id, f.n,
                batch, unknown);
@@ -251,11 +272,7 @@ int main(int argc, char **argv)
             it_fail("StreamInfo of slow-upd");
         dds_wait_for_acks(wi, DDS_SECS(2));
         it_sleep(0.3);
-        double *last = malloc(gait_v1_JOINT_COUNT * 3 * sizeof *last);
-        if (!last)
-            it_fail("out of memory");
-        for (int i = 0; i < gait_v1_JOINT_COUNT * 3; i++)
-            last[i] = NAN;
+        double *last = last_joints();
         int64_t t0_ns = gc_realtime_ns();
         size_t half = (size_t)lround(fr.rate_hz); /* 1 s of frames, the update, 1 s more */
         for (size_t k = 0; k < 2 * half; k++) {
@@ -357,29 +374,17 @@ int main(int argc, char **argv)
         it_sleep(0.3);
         gc_frames lo = fr;
         lo.joint_mask = mask;
-        double *last = malloc(gait_v1_JOINT_COUNT * 3 * sizeof *last);
-        if (!last)
-            it_fail("out of memory");
-        for (int i = 0; i < gait_v1_JOINT_COUNT * 3; i++)
-            last[i] = NAN;
+        double *last = last_joints();
         int64_t t0_ns = gc_realtime_ns();
         double w0 = it_now();
         for (size_t k = 0; k < lo.n_frames; k++) {
             write_frame(wf, &lo, id, k, t0_ns, last);
-            double due = w0 + (double)(k + 1) / (4.0 * lo.rate_hz);
-            if (due > it_now())
-                it_sleep(due - it_now());
+            pace(w0, k, lo.rate_hz);
         }
         free(last);
         dds_wait_for_acks(wf, DDS_SECS(5));
         gr_dispose(wi, id);
-        double t1 = it_now();
-        gait_v1_IdentifyResult *buf = gait_v1_IdentifyResult__alloc();
-        while (it_now() - t1 < 20 && (f.n < batch || it_now() - t1 < 3)) {
-            gc_take_results(rd, buf, on_result, &f);
-            it_sleep(0.05);
-        }
-        gait_v1_IdentifyResult_free(buf, DDS_FREE_ALL);
+        take_until(rd, on_result, &f, &f.n, batch);
         lower_n = f.n;
         it_log("%s: %d final results", id, f.n);
         if (f.n < 4)
@@ -397,11 +402,7 @@ int main(int argc, char **argv)
         it_sleep(0.3);
         gait_v1_DaemonStatus st0, st1;
         reason_now(&ctx, gait_v1_REASON_SEQ_GAP, &st0);
-        double *last = malloc(gait_v1_JOINT_COUNT * 3 * sizeof *last);
-        if (!last)
-            it_fail("out of memory");
-        for (int i = 0; i < gait_v1_JOINT_COUNT * 3; i++)
-            last[i] = NAN;
+        double *last = last_joints();
         /* the first run longer than a burst (0.2 s at max_frame_rate 1000:
          * 200 frames), so that the restart steps back by more */
         size_t half = fr.n_frames;
@@ -418,20 +419,12 @@ int main(int argc, char **argv)
             write_frame_as(wf, &fr, id, k, (uint64_t)k + 1, second ? tb : ta, last,
                            !second && k >= 40 && k <= 42);
             sent++;
-            double due = w0 + (double)(i + 1) / (4.0 * fr.rate_hz);
-            if (due > it_now())
-                it_sleep(due - it_now());
+            pace(w0, i, fr.rate_hz);
         }
         free(last);
         dds_wait_for_acks(wf, DDS_SECS(5));
         gr_dispose(wi, id);
-        double t1 = it_now();
-        gait_v1_IdentifyResult *buf = gait_v1_IdentifyResult__alloc();
-        while (it_now() - t1 < 20 && (q.in_b < batch || it_now() - t1 < 3)) {
-            gc_take_results(rd, buf, on_restart, &q);
-            it_sleep(0.05);
-        }
-        gait_v1_IdentifyResult_free(buf, DDS_FREE_ALL);
+        take_until(rd, on_restart, &q, &q.in_b, batch);
         reason_now(&ctx, gait_v1_REASON_SEQ_GAP, &st1);
         unsigned long long d_gap = it_reason_count(&st1, gait_v1_REASON_SEQ_GAP) -
                                    it_reason_count(&st0, gait_v1_REASON_SEQ_GAP);
